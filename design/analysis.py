@@ -1,0 +1,116 @@
+"""Case-level linear analysis: modes, thermal buckling and the flutter boundary of a case.
+
+:func:`analyze` is what ``flutterquell analyze`` prints. The flutter boundary is computed at
+the case's thermal load when the heated flat panel is still below buckling; for a case
+beyond buckling (the linear flat-panel boundary does not exist there) it is computed for
+the unheated panel and ``flutter_thermal_load`` says so.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from . import linear, thermal
+from .model import PanelModel, build
+
+
+@dataclass
+class ThermalLoad:
+    """The case's temperature field resolved to an amplitude (K) and its ratio to critical."""
+
+    distribution: str
+    amplitude: float
+    critical: float | None
+    ratio_to_critical: float | None
+
+
+@dataclass
+class LinearAnalysis:
+    """Everything ``analyze`` reports; :meth:`to_json` gives the documented JSON object."""
+
+    case: str
+    mesh: list
+    dofs: int
+    frequencies_hz: list
+    mode_labels: list
+    open_circuit_frequencies_hz: list
+    lambda_cr: float
+    lambda_cr_damped: float | None
+    flutter_frequency_hz: float
+    flutter_frequency_damped_hz: float | None
+    flutter_pair: list
+    flutter_thermal_load: str
+    dT_cr_uniform: float
+    T0_cr_sine: float
+    thermal: dict
+    patches: list
+    reference: dict
+    n_basis: int
+    mu_over_mach: float
+    sweep: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        return asdict(self)
+
+
+def thermal_load(case, model: PanelModel, critical: dict) -> ThermalLoad:
+    """Resolve ``[thermal]`` (dT, T0 or ratio_to_critical) to an amplitude in kelvin."""
+    th = case.thermal
+    dist = th.distribution
+    if dist == "none":
+        return ThermalLoad("none", 0.0, None, None)
+    crit = critical[dist]
+    if th.ratio_to_critical is not None:
+        amp = th.ratio_to_critical * crit
+    else:
+        amp = th.dT if dist == "uniform" else th.T0
+    return ThermalLoad(dist, float(amp), float(crit), float(amp / crit))
+
+
+def analyze(case, n_modes: int = 12, n_basis: int = 40, sweep_points: int = 0,
+            model: PanelModel | None = None) -> LinearAnalysis:
+    """Linear analyses of ``case``: modes (short/open circuit), dTcr, T0cr, flutter boundary."""
+    m = model if model is not None else build(case)
+    short = linear.modes(m, n_modes)
+    opened = linear.modes(m, n_modes, open_circuit=True) if m.patches else short
+    pre = {d: thermal.prestress(m, d) for d in ("uniform", "sine")}
+    crit = {d: linear.critical_temperature(m, p.KG) for d, p in pre.items()}
+    load = thermal_load(case, m, crit)
+
+    KG, where = None, "none"
+    if load.amplitude != 0.0:
+        if load.ratio_to_critical is not None and load.ratio_to_critical < 1.0:
+            KG, where = load.amplitude * pre[load.distribution].KG, "case"
+        else:
+            where = "none (the case's temperature is at or beyond buckling)"
+    basis = linear.modes(m, n_basis, KG=KG)
+    aero = linear.ModalAero.project(m, basis.phi, KG)
+    mu = case.flow.mu_over_mach
+    fb = linear.flutter_boundary(aero, mu)
+
+    sweep = {}
+    if sweep_points:
+        lams = np.linspace(0.0, 1.5 * fb.lambda_cr, sweep_points)
+        F, Z = linear.sweep(aero, lams, mu)
+        sweep = {"lambda": lams.tolist(), "frequency_hz": F.tolist(), "damping_ratio": Z.tolist()}
+
+    patches = []
+    for p in m.patches:
+        patches.append({"name": p.name, "elements": len(p.elements), "area_m2": p.area,
+                        "thickness_m": p.thickness, "Cp_farad": p.Cp, "V_max": p.V_max})
+    return LinearAnalysis(
+        case=case.name, mesh=[m.mesh.nx, m.mesh.ny], dofs=m.n_free,
+        frequencies_hz=short.frequencies_hz.tolist(), mode_labels=short.labels,
+        open_circuit_frequencies_hz=opened.frequencies_hz.tolist(),
+        lambda_cr=fb.lambda_cr, lambda_cr_damped=fb.lambda_cr_damped,
+        flutter_frequency_hz=fb.frequency_hz, flutter_frequency_damped_hz=fb.frequency_damped_hz,
+        flutter_pair=[basis.labels[i] for i in fb.pair], flutter_thermal_load=where,
+        dT_cr_uniform=crit["uniform"], T0_cr_sine=crit["sine"],
+        thermal={"distribution": load.distribution, "amplitude": load.amplitude,
+                 "critical": load.critical, "ratio_to_critical": load.ratio_to_critical},
+        patches=patches,
+        reference={"D110_Nm": m.D110, "omega0_rad_s": m.omega0, "rho_h_kg_m2": m.rho_h,
+                   "thickness_m": m.h},
+        n_basis=fb.n_basis, mu_over_mach=mu, sweep=sweep,
+    )
