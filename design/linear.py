@@ -228,11 +228,11 @@ def flutter_boundary(aero: ModalAero, mu_over_mach: float = 0.0, lam_max: float 
     ev = np.linalg.eigvals(aero.stiffness(lam_cr))
     hit = np.flatnonzero(_coalesced(ev, cutoff))
     f_cr = float(np.sqrt(ev[hit].real.min()) / (2 * np.pi))
-    # which modes: the two basis eigenvalues nearest the coalescence point just below
-    ev_below = np.sort(np.linalg.eigvals(aero.stiffness(lam_cr * (1 - 1e-4))).real)
-    target = ev[hit].real.min()
-    idx = np.argsort(np.abs(ev_below - target))[:2]
-    pair = tuple(sorted(int(i) for i in idx))
+    # which modes: the two basis modes that dominate the coalescing eigenvector
+    ev_, vec = np.linalg.eig(aero.stiffness(lam_cr))
+    k = np.flatnonzero(_coalesced(ev_, cutoff))
+    k = k[np.argmin(ev_[k].real)]
+    pair = tuple(sorted(int(i) for i in np.argsort(np.abs(vec[:, k]))[-2:]))
 
     lam_d, f_d = None, None
     if mu_over_mach > 0:

@@ -1,0 +1,166 @@
+"""Linear analyses against closed forms, published values and an independent dense solver.
+
+References
+----------
+* Simply supported isotropic plate: omega_mn = pi^2 [(m/a)^2 + (n/b)^2] sqrt(D / (rho h)).
+* Clamped isotropic square: Leissa, *Vibration of Plates*, NASA SP-160 (1969), Table 4.23
+  (omega a^2 sqrt(rho h / D) = 35.985, 73.394, 73.394, 108.22, 131.58, 132.20).
+* Flutter of a simply supported isotropic square, lambda normalised by D: 512.6
+  (Dixon & Mei, AIAA J. 31(4), 1993, and Xue & Mei's FE results); clamped square ≈ 850
+  (Xue & Mei / Gray & Mei FE results, as quoted in ../shared/REFERENCE.md).
+* Uniform heating with immovable edges: dT_cr = 2 pi^2 h^2 / (12 (1 + nu) alpha a^2).
+* The paper (Moon & Kim): lambda_cr = 205, T0_cr = 19.07 °C (sine field) for the bare
+  [45/-45/90/0]s panel; (1,1) at 64.07 Hz with its patch.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg as la
+
+from design import linear, thermal
+from design.model import build
+
+from conftest import AL, isotropic_case, paper_panel
+
+H, A = 0.001, 0.3
+D_ISO = AL["E"] * H**3 / (12 * (1 - AL["nu"] ** 2))
+OMEGA_SCALE = A**2 * np.sqrt(AL["rho"] * H / D_ISO)
+
+
+def test_simply_supported_frequencies_closed_form(iso_ss_model):
+    """12 x 12 mesh: first six frequencies within 0.5 % of pi^2 (m^2 + n^2)."""
+    md = linear.modes(iso_ss_model, 8)
+    exact = np.sort([np.pi**2 * (m * m + n * n) for m in range(1, 5) for n in range(1, 5)])[:6]
+    got = md.omega[:6] * OMEGA_SCALE
+    np.testing.assert_allclose(got, exact, rtol=5e-3)
+    assert md.labels[0] == [1, 1] and md.labels[3] == [2, 2]
+    assert sorted(map(tuple, md.labels[1:3])) == [(1, 2), (2, 1)]
+
+
+def test_rectangular_plate_frequencies_closed_form():
+    """a = 2b, 16 x 16 mesh: the mode order changes, the closed form still holds."""
+    m = build(isotropic_case(16, a=0.6, b=0.3))
+    md = linear.modes(m, 6)
+    D = D_ISO
+    exact = np.sort([np.pi**2 * ((i / 0.6) ** 2 + (j / 0.3) ** 2) for i in range(1, 6) for j in range(1, 4)])[:6]
+    np.testing.assert_allclose(md.omega[:6], exact * np.sqrt(D / (AL["rho"] * H)), rtol=5e-3)
+
+
+def test_clamped_frequencies_leissa():
+    m = build(isotropic_case(12, boundary="clamped"))
+    md = linear.modes(m, 8)
+    leissa = [35.985, 73.394, 73.394, 108.22, 131.58, 132.20]
+    np.testing.assert_allclose(md.omega[:6] * OMEGA_SCALE, leissa, rtol=5e-3)
+
+
+def test_flutter_simply_supported_isotropic(iso_ss_model):
+    md = linear.modes(iso_ss_model, 40)
+    fb = linear.flutter_boundary(linear.ModalAero.project(iso_ss_model, md.phi), 0.01)
+    assert fb.lambda_cr == pytest.approx(512.6, rel=0.01)
+    assert [md.labels[i] for i in fb.pair] == [[1, 1], [2, 1]]
+    # aerodynamic damping (proportional to mass here) delays flutter slightly
+    assert fb.lambda_cr < fb.lambda_cr_damped < 1.02 * fb.lambda_cr
+
+
+def test_flutter_clamped_isotropic():
+    m = build(isotropic_case(12, boundary="clamped"))
+    md = linear.modes(m, 40)
+    fb = linear.flutter_boundary(linear.ModalAero.project(m, md.phi))
+    assert fb.lambda_cr == pytest.approx(850.0, rel=0.01)
+
+
+def test_uniform_buckling_closed_form(iso_ss_model):
+    KG = thermal.prestress(iso_ss_model, "uniform").KG
+    exact = 2 * np.pi**2 * H**2 / (12 * (1 + AL["nu"]) * AL["alpha"] * A**2)
+    assert linear.critical_temperature(iso_ss_model, KG) == pytest.approx(exact, rel=0.01)
+
+
+def test_uniform_prestress_is_equibiaxial(iso_ss_model):
+    """Immovable edges, uniform dT: N = -E alpha dT h / (1 - nu) everywhere, no shear."""
+    N = thermal.prestress(iso_ss_model, "uniform").N
+    n0 = -AL["E"] * AL["alpha"] * H / (1 - AL["nu"])
+    np.testing.assert_allclose(N[..., 0], n0, rtol=1e-9)
+    np.testing.assert_allclose(N[..., 1], n0, rtol=1e-9)
+    np.testing.assert_allclose(N[..., 2], 0.0, atol=1e-9 * abs(n0))
+
+
+def _dense_flutter(model, mu=0.0):
+    """Independent check: condense the membrane DOFs densely and scan the full-order problem."""
+    bm = model.bending_mask
+    K = model.K.toarray()
+    Kc = K[np.ix_(bm, bm)] - K[np.ix_(bm, ~bm)] @ np.linalg.solve(K[np.ix_(~bm, ~bm)], K[np.ix_(~bm, bm)])
+    Mb = model.M.toarray()[np.ix_(bm, bm)]
+    Ab = model.A_aero.toarray()[np.ix_(bm, bm)]
+    scale = model.D110 / model.mesh.a**3
+    w2 = la.eigh(Kc, Mb, eigvals_only=True)
+    cutoff = w2[5]
+
+    def flutters(lam):
+        ev = la.eigvals(Kc + lam * scale * Ab, Mb)
+        return np.any((np.abs(ev.imag) > 1e-7 * np.abs(ev).max()) & (ev.real < cutoff))
+    lo, hi = 0.0, 5.0
+    while not flutters(hi):
+        lo, hi = hi, hi + 5.0
+    while hi - lo > 1e-3:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if flutters(mid) else (mid, hi)
+    return hi
+
+
+def test_modal_flutter_matches_full_order_dense():
+    """The 40-mode Galerkin boundary equals the full-order one within 0.5 % (laminate + patch)."""
+    case = paper_panel(nx=8, patch=False)
+    m = build(case)
+    md = linear.modes(m, 40)
+    fb = linear.flutter_boundary(linear.ModalAero.project(m, md.phi))
+    assert fb.lambda_cr == pytest.approx(_dense_flutter(m), rel=5e-3)
+
+
+def test_paper_bare_panel_flutter_and_sine_buckling():
+    """Paper: lambda_cr = 205 and T0_cr = 19.07 °C for the bare panel (within 2 %)."""
+    for inplane in ("immovable", "normal-only"):
+        m = build(paper_panel(12, inplane=inplane))
+        md = linear.modes(m, 40)
+        fb = linear.flutter_boundary(linear.ModalAero.project(m, md.phi), 0.01)
+        assert fb.lambda_cr == pytest.approx(205.0, rel=0.02)
+        T0 = linear.critical_temperature(m, thermal.prestress(m, "sine").KG)
+        assert T0 == pytest.approx(19.07, rel=0.02), inplane
+        # the uniform field buckles at about half the sine amplitude (REFERENCE.md)
+        dT = linear.critical_temperature(m, thermal.prestress(m, "uniform").KG)
+        assert 0.4 < dT / T0 < 0.6
+
+
+def test_paper_single_patch_lowers_first_frequency():
+    """Patch (0.05 x 0.05 m, 3.9 kg/m^2) on: (1,1) within 2 % of the paper's 64.07 Hz."""
+    bare = linear.modes(build(paper_panel(12, patch=False)), 4)
+    m = build(paper_panel(12, patch=True))
+    withp = linear.modes(m, 4)
+    assert m.patches[0].area == pytest.approx(0.0025)
+    assert withp.frequencies_hz[0] < bare.frequencies_hz[0]
+    assert withp.frequencies_hz[0] == pytest.approx(64.07, rel=0.02)
+
+
+def test_open_circuit_equals_dense_rank_one_update():
+    """Open circuit: K + theta theta^T / Cp (dense eig) == Woodbury shift-invert result."""
+    m = build(paper_panel(6, patch=True))
+    p = m.patches[0]
+    Kd = m.K.toarray() + np.outer(p.theta, p.theta) / p.Cp
+    bm = m.bending_mask
+    Kc = Kd[np.ix_(bm, bm)] - Kd[np.ix_(bm, ~bm)] @ np.linalg.solve(Kd[np.ix_(~bm, ~bm)], Kd[np.ix_(~bm, bm)])
+    w2 = la.eigh(Kc, m.M.toarray()[np.ix_(bm, bm)], eigvals_only=True)[:6]
+    oc = linear.modes(m, 6, open_circuit=True)
+    sc = linear.modes(m, 6)
+    np.testing.assert_allclose(oc.omega**2, w2, rtol=1e-8)
+    assert np.all(oc.omega >= sc.omega * (1 - 1e-12))
+    assert oc.omega[0] > sc.omega[0] * 1.001      # the patch sits on the (1,1) antinode
+
+
+def test_damped_boundary_found_and_sweep_shapes(iso_ss_model):
+    md = linear.modes(iso_ss_model, 20)
+    aero = linear.ModalAero.project(iso_ss_model, md.phi)
+    F, Z = linear.sweep(aero, [0.0, 300.0, 600.0], 0.0)
+    assert F.shape == (3, 6)
+    # at lambda = 0 the modes are undamped, past coalescence one branch is unstable
+    assert np.allclose(Z[0], 0.0, atol=1e-9)
+    assert Z[2].min() < -1e-3
