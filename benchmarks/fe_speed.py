@@ -17,12 +17,13 @@ mesh).  Per mesh it prints
 Then it times one full ``design.analysis.analyze(load_case(name))`` for every built-in case
 and checks the targets: 24x24 assembly < 0.5 s and analyze of a built-in case < 5 s.
 
-Usage: ``python benchmarks/fe_speed.py [--quick]``
+Usage: ``python benchmarks/fe_speed.py [--quick] [--repeats N]``
 """
 from __future__ import annotations
 
 import argparse
 import copy
+import gc
 import platform
 import sys
 import time
@@ -56,9 +57,15 @@ def best_of(fn, repeats: int = REPEATS) -> tuple[float, object]:
     """Smallest wall time of ``repeats`` calls of ``fn`` (time.perf_counter) and the last result."""
     best, out = float("inf"), None
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
+        out = None
+        gc.collect()
+        gc.disable()           # as timeit does: keep collector pauses out of the timings
+        try:
+            t0 = time.perf_counter()
+            out = fn()
+            best = min(best, time.perf_counter() - t0)
+        finally:
+            gc.enable()
     return best, out
 
 
@@ -85,13 +92,18 @@ def verdict(ok: bool | None) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="only the 8x8, 12x12, 16x16 meshes")
+    ap.add_argument("--repeats", type=int, default=REPEATS,
+                    help=f"timing repeats, the best is shown (default {REPEATS})")
     args = ap.parse_args(argv)
+    if args.repeats < 1:
+        ap.error("--repeats must be >= 1")
+    rep = args.repeats
     meshes = QUICK_MESHES if args.quick else MESHES
 
     with open(CASE_TOML, "rb") as fh:
         base = tomllib.load(fh)
 
-    print(f"flutterquell FE speed benchmark: paper-single, best of {REPEATS} "
+    print(f"flutterquell FE speed benchmark: paper-single, best of {rep} "
           f"(Python {platform.python_version()}, NumPy {np.__version__}, SciPy {scipy.__version__}, "
           f"{platform.machine()})")
     build(case_with_mesh(base, 8))  # warm-up (imports, first-call caches), not timed
@@ -103,9 +115,9 @@ def main(argv=None) -> int:
     t_asm: dict[int, float] = {}
     for n in meshes:
         case = case_with_mesh(base, n)
-        ta, model = best_of(lambda: build(case))
-        te, _ = best_of(lambda: linear.modes(model, 12))
-        tb, _ = best_of(lambda: buckling(model))
+        ta, model = best_of(lambda: build(case), rep)
+        te, _ = best_of(lambda: linear.modes(model, 12), rep)
+        tb, _ = best_of(lambda: buckling(model), rep)
         mem = peak_memory_mb(case)
         t_asm[n] = ta
         ratio = ta / t_asm[meshes[0]]

@@ -164,3 +164,28 @@ def test_damped_boundary_found_and_sweep_shapes(iso_ss_model):
     # at lambda = 0 the modes are undamped, past coalescence one branch is unstable
     assert np.allclose(Z[0], 0.0, atol=1e-9)
     assert Z[2].min() < -1e-3
+
+
+def test_force_per_volt_equals_thermal_analogue():
+    """A field V/h_p strains free PZT by d31 V/h_p, like heating a layer with alpha = d31/h_p.
+
+    Heating only the PZT layer (host alpha = 0) by 1 K must load the panel exactly like
+    1 V across the patch: two independent code paths (thermal resultants vs. e31).
+    """
+    from design.case import case_from_dict
+    from conftest import builtin_dict
+    d = builtin_dict("paper-single")
+    hp = d["patch"][0]["thickness"]
+    d31 = -190e-12
+    d["materials"] = {
+        "ply0": {"E1": 155e9, "E2": 8.07e9, "G12": 4.55e9, "nu12": 0.22, "rho": 1550.0, "alpha1": 0.0, "alpha2": 0.0},
+        "pzt-analogue": {"E": 66e9, "nu": 0.31, "rho": 7800.0, "alpha": d31 / hp, "d31": d31,
+                         "h31": -1.622e9, "E_max": 5e5},
+    }
+    d["laminate"]["material"] = "ply0"
+    d["patch"][0]["material"] = "pzt-analogue"
+    m = build(case_from_dict(d))
+    load = thermal.prestress(m, "uniform").load
+    theta = m.patches[0].theta
+    np.testing.assert_allclose(load, theta, rtol=1e-12, atol=1e-12 * np.abs(theta).max())
+    assert np.abs(theta).max() > 0

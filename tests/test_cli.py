@@ -1,0 +1,58 @@
+"""The command line: contract keys, readable errors, no tracebacks."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from flutterquell.cli import main
+
+ANALYZE_KEYS = {"frequencies_hz", "mode_labels", "lambda_cr", "lambda_cr_damped", "flutter_frequency_hz",
+                "dT_cr_uniform", "T0_cr_sine", "dofs", "mesh"}
+
+
+def test_cases_lists_builtins(capsys):
+    assert main(["cases"]) == 0
+    out = capsys.readouterr().out
+    for name in ("paper-fig2", "paper-single", "paper-dual", "paper-thermal-20", "paper-thermal-30"):
+        assert name in out
+
+
+def test_analyze_json_contract(capsys):
+    assert main(["analyze", "paper-single", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert ANALYZE_KEYS <= set(d)
+    f = d["frequencies_hz"]
+    assert len(f) >= 8 and f == sorted(f)
+    assert len(d["mode_labels"]) == len(f) and d["mode_labels"][0] == [1, 1]
+    assert d["mesh"] == [12, 12] and d["dofs"] > 0
+    assert 0 < d["lambda_cr"] < 1000 and d["flutter_frequency_hz"] > f[0]
+    assert d["patches"][0]["area_m2"] == pytest.approx(0.0025)
+
+
+def test_analyze_table(capsys):
+    assert main(["analyze", "paper-fig2"]) == 0
+    out = capsys.readouterr().out
+    assert "lambda_cr" in out and "T0_cr" in out
+
+
+@pytest.mark.parametrize("body, key", [
+    ('name = "x"\n[panel]\nlength = -0.3\nwidth = 0.3\n[laminate]\nmaterial = "graphite-epoxy"\n'
+     'angles_deg = [0]\nply_thickness = 0.001\n', "panel.length"),
+    ('name = "x"\n[panel\n', "not valid TOML"),
+])
+def test_bad_case_one_clear_line_no_traceback(tmp_path, body, key):
+    f = tmp_path / "bad.toml"
+    f.write_text(body)
+    r = subprocess.run([sys.executable, "-m", "flutterquell.cli", "analyze", str(f)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr and key in r.stderr and r.stderr.startswith("error:")
+    assert r.stdout == ""
+
+
+def test_missing_case_file(capsys):
+    assert main(["analyze", "does-not-exist.toml"]) == 2
+    assert "does-not-exist" in capsys.readouterr().err
