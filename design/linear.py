@@ -35,6 +35,7 @@ class Modes:
     omega: np.ndarray
     phi: np.ndarray
     labels: list
+    projection: np.ndarray = None    # (n, K, K) sine coefficients c_mn of each mode (normalised)
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -84,13 +85,15 @@ def modes(model, n_modes: int = 12, KG: sp.spmatrix | None = None, open_circuit:
     vecs = vecs / mnorm
     big = np.argmax(np.abs(vecs), axis=0)
     vecs = vecs * np.sign(vecs[big, np.arange(vecs.shape[1])])
-    return Modes(np.sqrt(vals), vecs, mode_labels(model, vecs))
+    c = sine_projection(model, vecs)
+    return Modes(np.sqrt(vals), vecs, labels_from_projection(c), c)
 
 
-def mode_labels(model, phi: np.ndarray, max_half_waves: int = 10) -> list:
-    """[m, n] of each mode: the sine pair sin(m pi x/a) sin(n pi y/b) it projects on most.
+def sine_projection(model, phi: np.ndarray, max_half_waves: int = 10) -> np.ndarray:
+    """Coefficients (n, K, K) of each mode on sin(m pi x/a) sin(n pi y/b), m, n = 1..K.
 
-    The projection is integrated with the element Gauss rule on the exact BFS field.
+    Integrated with the element Gauss rule on the exact BFS field, and normalised so that
+    the squares of a mode's coefficients sum to at most 1 (Parseval).
     """
     mesh, ref = model.mesh, model.ref
     full = mesh.expand(phi)                                 # (ndof, nm)
@@ -99,10 +102,21 @@ def mode_labels(model, phi: np.ndarray, max_half_waves: int = 10) -> list:
     k = np.arange(1, max_half_waves + 1)
     sx = np.sin(np.pi * k[:, None, None] * xy[None, ..., 0] / mesh.a)      # (k, E, G)
     sy = np.sin(np.pi * k[:, None, None] * xy[None, ..., 1] / mesh.b)
-    c = np.einsum("g,meg,neg,egj->jmn", ref.weight, sx, sy, w, optimize=True)
+    c = np.einsum("g,meg,neg,egj->jmn", ref.weight, sx, sy, w, optimize=True) * 4.0 / (mesh.a * mesh.b)
+    norm2 = np.einsum("g,egj,egj->j", ref.weight, w, w) * 4.0 / (mesh.a * mesh.b)
+    return c / np.sqrt(norm2)[:, None, None]
+
+
+def labels_from_projection(c: np.ndarray) -> list:
+    """[m, n] of each mode: the sine pair it projects on most."""
     flat = np.abs(c).reshape(c.shape[0], -1).argmax(axis=1)
     m, n = np.unravel_index(flat, c.shape[1:])
     return [[int(i) + 1, int(j) + 1] for i, j in zip(m, n)]
+
+
+def mode_labels(model, phi: np.ndarray) -> list:
+    """[m, n] of each mode by the dominant sine projection (see :func:`sine_projection`)."""
+    return labels_from_projection(sine_projection(model, phi))
 
 
 # --- thermal buckling ---------------------------------------------------------------------

@@ -35,6 +35,8 @@ class PatchModel:
     theta: np.ndarray             # (n_free,) N/V: generalised force per volt across the patch
     V_max: float                  # V, E_max * thickness (full-scale command)
     material: object = None
+    N_E: np.ndarray = None        # (3,) N/m/V piezoelectric membrane resultant of its section
+    M_E: np.ndarray = None        # (3,) N/V piezoelectric moment resultant of its section
 
 
 @dataclass
@@ -139,7 +141,8 @@ def build(case, gauss_order: int = 4) -> PanelModel:
         area = len(ids) * mesh.dx * mesh.dy
         patches.append(PatchModel(p.name, ids, area, p.thickness,
                                   p.material.eps33_S * area / p.thickness, theta[f],
-                                  p.material.E_max * p.thickness, p.material))
+                                  p.material.E_max * p.thickness, p.material,
+                                  secs[k].N_E, secs[k].M_E))
 
     host = lam.material
     return PanelModel(
