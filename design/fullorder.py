@@ -48,7 +48,7 @@ class FullOrderPlant:
         return np.concatenate([[self.dT] if self.thermal else [], self.V])
 
     def _force(self, x):
-        f, _ = self.forces.evaluate(x, self.params(), tangent=False)
+        f, _ = self.forces.evaluate(x, self.params(), tangent=True)   # cached for _tangent
         return f + self.Kaero @ x
 
     def _tangent(self, x):

@@ -81,19 +81,31 @@ class ReducedModel:
         return [self.load_names[i] for i in self.patch_index]
 
     # --- forces -----------------------------------------------------------------------
+    def _flat(self):
+        """Flattened tensors for fast evaluation (built on first use)."""
+        if getattr(self, "_flat_cache", None) is None:
+            n = self.n
+            self._flat_cache = (self.Q2.reshape(n, n * n), self.C3.reshape(n, n ** 3),
+                                self.Q2.reshape(n * n, n), self.C3.reshape(n * n, n * n),
+                                self.Kg.reshape(len(self.load_names), n * n))
+        return self._flat_cache
+
     def force(self, q: np.ndarray, p: np.ndarray) -> np.ndarray:
         """Structural modal force F(q, p) (N/sqrt(kg)), without aerodynamics."""
-        qq = np.outer(q, q)
-        f = self.K @ q + np.einsum("rst,st->r", self.Q2, qq) + np.einsum("rstu,stu->r", self.C3, qq[:, :, None] * q)
+        Q2f, C3f, _, _, Kgf = self._flat()
+        qq = np.outer(q, q).ravel()
+        f = self.K @ q + Q2f @ qq + C3f @ np.outer(qq, q).ravel()
         if len(p):
-            f = f - p @ self.b + np.einsum("k,krs,s->r", p, self.Kg, q)
+            f = f - p @ self.b + (p @ Kgf).reshape(self.n, self.n) @ q
         return f
 
     def tangent(self, q: np.ndarray, p: np.ndarray) -> np.ndarray:
         """dF/dq (n, n)."""
-        T = self.K + 2.0 * np.einsum("rst,t->rs", self.Q2, q) + 3.0 * np.einsum("rstu,t,u->rs", self.C3, q, q)
+        n = self.n
+        _, _, Q2t, C3t, Kgf = self._flat()
+        T = self.K + 2.0 * (Q2t @ q).reshape(n, n) + 3.0 * (C3t @ np.outer(q, q).ravel()).reshape(n, n)
         if len(p):
-            T = T + np.einsum("k,krs->rs", p, self.Kg)
+            T = T + (p @ Kgf).reshape(n, n)
         return T
 
     def dforce_dp(self, q: np.ndarray) -> np.ndarray:

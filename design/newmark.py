@@ -16,6 +16,10 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 
+DENSE_LIMIT = 1500
+"""Below this many DOFs a sparse system is solved densely (faster than SuperLU there)."""
+
+
 class NewmarkError(RuntimeError):
     """A Newmark step did not converge (the message says when, and by how much)."""
 
@@ -55,6 +59,7 @@ class Newmark:
         self.sparse = sp.issparse(M)
         self.a0 = 1.0 / (beta * dt * dt)
         self.a1 = gamma / (beta * dt)
+        self._Mc = (self.a0 * M + self.a1 * C) if self.sparse else None
 
     def initial_acceleration(self, x, v, force, r) -> np.ndarray:
         """a(0) from the equation of motion (least squares where M is singular)."""
@@ -79,9 +84,11 @@ class Newmark:
             v = xp_v + dt * g * a
             res = r - self.M @ a - self.C @ v - force(x)
             KT = tangent(x)
-            if self.sparse:
+            if self.sparse and len(res) > DENSE_LIMIT:
                 Keff = (KT + self.a0 * self.M + self.a1 * self.C).tocsc()
                 dx = spla.splu(Keff).solve(res)
+            elif self.sparse:
+                dx = np.linalg.solve((KT + self._Mc).toarray(), res)
             else:
                 Keff = KT + self.a0 * self.M + self.a1 * self.C
                 dx = np.linalg.solve(Keff, res)

@@ -89,8 +89,8 @@ class ReducedPlant:
 
     # --- state ------------------------------------------------------------------------
     def initial_condition(self, w_over_h: float = 0.01) -> np.ndarray:
-        """Mode-1 disturbance with peak |w| = w_over_h * h (the default start)."""
-        x = np.zeros(self.integrator.M.shape[0])
+        """Modal coordinates of a mode-1 disturbance with peak |w| = w_over_h * h (default start)."""
+        x = np.zeros(self.rom.n)
         x[0] = w_over_h * self.rom.h / self.rom.w_peak[0]
         return x
 
@@ -98,8 +98,15 @@ class ReducedPlant:
         """Start again at t = 0 from x0 (default: the mode-1 disturbance), at rest."""
         x = self.initial_condition() if x0 is None else np.asarray(x0, float).copy()
         v = np.zeros_like(x) if v0 is None else np.asarray(v0, float).copy()
-        self.Q[:] = 0.0; self.I[:] = 0.0
+        n = self.rom.n
+        # patches start discharged through their circuit: V = 0, Q = Q_mech(q0)
+        Q0 = self.rom.mechanical_charge(x[:n], self.dT) if self.rom.n_patches else np.zeros(0)
+        if self.electrical == "shunt" and (x0 is None or len(x0) == n):
+            x = np.concatenate([x[:n], Q0])
+            v = np.concatenate([v[:n], np.zeros(self.rom.n_patches)])
+        self.Q = Q0.copy(); self.I[:] = 0.0
         self.t = 0.0
+        self._k = 0
         self._u = np.zeros(self.rom.n_patches)
         a = self.integrator.initial_acceleration(x, v, self._force, np.zeros_like(x))
         self.state = State(x, v, a)
@@ -110,6 +117,7 @@ class ReducedPlant:
 
     def set_state(self, s: dict) -> None:
         self.t = float(s["t"])
+        self._k = int(round(self.t / self.dt))
         self.state = State(np.array(s["x"], float), np.array(s["v"], float), np.array(s["a"], float))
         self.Q = np.array(s["Q"], float); self.I = np.array(s["I"], float)
 
@@ -162,7 +170,8 @@ class ReducedPlant:
         self.state, it = self.integrator.step(self.state, self._force, self._tangent,
                                               np.zeros_like(self.state.x), self.t + self.dt)
         self.iterations += it
-        self.t += self.dt
+        self._k += 1
+        self.t = self._k * self.dt
         return self.outputs()
 
     def outputs(self) -> Outputs:

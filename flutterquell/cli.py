@@ -12,6 +12,8 @@ import sys
 
 from design.case import CaseError, builtin_cases, load_case
 from design.linear import AnalysisError
+from design.modal import ReductionError
+from design.newmark import NewmarkError
 
 
 def _cmd_cases(args) -> int:
@@ -61,6 +63,67 @@ def _cmd_analyze(args) -> int:
     return 0
 
 
+def _write_history(path: str, hist) -> None:
+    """Time history to CSV (header row) or .npz; the file is written whole or not at all."""
+    import os
+    import tempfile
+
+    import numpy as np
+    cols = {"t_s": hist.t, "tau": hist.tau, "w_over_h": hist.w_over_h[:, 0]}
+    for j in range(hist.V.shape[1] if hist.V.ndim == 2 else 0):
+        cols[f"V{j + 1}_volt"] = hist.V[:, j]
+        cols[f"Q{j + 1}_coulomb"] = hist.Q[:, j]
+    d = os.path.dirname(os.path.abspath(path))
+    if path.endswith(".npz"):
+        fd, tmp = tempfile.mkstemp(dir=d, suffix=".npz"); os.close(fd)
+        np.savez(tmp, **cols)
+    elif path.endswith(".csv"):
+        fd, tmp = tempfile.mkstemp(dir=d, suffix=".csv"); os.close(fd)
+        np.savetxt(tmp, np.column_stack(list(cols.values())), delimiter=",",
+                   header=",".join(cols), comments="", fmt="%.10g")
+    else:
+        raise CaseError("--out", [("", f"{path}: the time history must be a .csv or .npz file")])
+    os.replace(tmp, path)
+
+
+def _cmd_simulate(args) -> int:
+    from design import plant as plant_mod
+    from design import simulate
+    case = load_case(args.case)
+    if args.out and not (args.out.endswith(".csv") or args.out.endswith(".npz")):
+        raise CaseError("--out", [("", f"{args.out}: the time history must be a .csv or .npz file")])
+    setup = simulate.reduced_setup(case)
+    lam = case.flow.lambda_ if args.lam is None else args.lam
+    p = plant_mod.ReducedPlant(setup.rom, lam, case.flow.mu_over_mach, dT=setup.dT, dt=args.dt)
+    t_end = args.tend if args.tend is not None else simulate.default_t_end(setup)
+    hist = simulate.run(p, t_end)
+    m = simulate.lco_metrics(hist.t, hist.w_over_h[:, 0], diverged=hist.diverged)
+    result = {
+        "case": case.name, "lambda": lam, "peak_w_over_h": m.peak_w_over_h,
+        "lco_frequency_hz": m.frequency_hz, "state": m.state,
+        "lambda_cr_reduced": setup.lambda_cr_reduced, "lambda_cr_reduced_damped": setup.lambda_cr_reduced_damped,
+        "lambda_cr_full": setup.lambda_cr_full, "modes": setup.rom.labels,
+        "mean_w_over_h": m.mean_w_over_h, "growth_per_cycle": m.growth_per_cycle,
+        "cycles_measured": m.cycles, "t_end_s": float(hist.t[-1]), "dt_s": args.dt,
+        "tau_end": float(hist.tau[-1]), "thermal_amplitude": setup.dT, "notes": m.notes,
+    }
+    if args.out:
+        _write_history(args.out, hist)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        f = f"{m.frequency_hz:.2f} Hz" if m.frequency_hz else "-"
+        print(f"case {case.name}: lambda = {lam:g}, short circuit, {len(setup.rom.labels)} modes "
+              f"{setup.rom.labels}")
+        print(f"  flutter boundary: full model {setup.lambda_cr_full:.2f}, reduced model "
+              f"{setup.lambda_cr_reduced:.2f}")
+        print(f"  response at (0.75a, 0.5b) after {hist.t[-1]:.3f} s (tau = {hist.tau[-1]:.1f}): "
+              f"{m.state}, peak w/h = {m.peak_w_over_h:.4f}, frequency {f}")
+        if args.out:
+            print(f"  time history written to {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="flutterquell", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -71,6 +134,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--basis", type=int, default=40, help="modal basis size for flutter (default 40)")
     s.set_defaults(func=_cmd_analyze)
+    s = sub.add_parser("simulate", help="uncontrolled (short-circuit) nonlinear response of a case")
+    s.add_argument("case", help="case file (TOML) or built-in case name")
+    s.add_argument("--tend", type=float, default=None, help="simulated time, s (default: 120 cycles of mode 1)")
+    s.add_argument("--dt", type=float, default=1e-4, help="Newmark step, s (default 1e-4)")
+    s.add_argument("--lambda", dest="lam", type=float, default=None, help="override the case's lambda")
+    s.add_argument("--json", action="store_true", help="print one JSON object")
+    s.add_argument("--out", default=None, help="write the time history to FILE (.csv or .npz)")
+    s.set_defaults(func=_cmd_simulate)
     return p
 
 
@@ -81,7 +152,10 @@ def main(argv=None) -> int:
     except CaseError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    except AnalysisError as e:
+    except ReductionError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except (AnalysisError, NewmarkError) as e:
         print(f"error: analysis failed: {e}", file=sys.stderr)
         return 3
     except OSError as e:

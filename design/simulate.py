@@ -1,0 +1,187 @@
+"""Time simulation of a case and the limit-cycle measures the tool reports.
+
+:func:`reduced_setup` builds the reduced plant of a case (model, modes, basis, the full and
+reduced flutter boundaries); :func:`run` integrates a plant with an optional controller in
+the loop; :func:`lco_metrics` classifies a response as ``"decay"``, ``"lco"`` or
+``"divergent"`` and measures the peak ``w/h`` and frequency over the last cycles.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import linear, loads, modal, thermal
+from .analysis import thermal_load
+from .model import PanelModel, build
+from .newmark import NewmarkError
+from .plant import ReducedPlant
+
+DIVERGENCE_W_OVER_H = 20.0
+"""|w/h| beyond which a response is declared divergent (far outside plate theory)."""
+
+
+@dataclass
+class ReducedSetup:
+    """A case's model, its modes, the reduced model and the flutter boundaries."""
+
+    case: object
+    model: PanelModel
+    modes: linear.Modes
+    rom: modal.ReducedModel
+    basis: list
+    lambda_cr_full: float
+    lambda_cr_reduced: float
+    lambda_cr_reduced_damped: float | None
+    dT: float
+    distribution: str
+
+
+def reduction_spec(case):
+    """The ``[reduction] modes`` entry of a case: "paper" (default), "auto" or a list."""
+    red = case.extra.get("reduction", {}) if getattr(case, "extra", None) else {}
+    if not isinstance(red, dict):
+        raise modal.ReductionError("reduction: must be a table")
+    unknown = set(red) - {"modes", "n_modes"}
+    if unknown:
+        raise modal.ReductionError(f"reduction.{sorted(unknown)[0]}: unknown key (allowed: modes, n_modes)")
+    spec = red.get("modes", "paper")
+    if isinstance(spec, str) and spec not in ("paper", "auto"):
+        raise modal.ReductionError(f"reduction.modes: {spec!r} is not 'paper', 'auto' or a list of [m, n]")
+    return spec, int(red.get("n_modes", 40))
+
+
+def reduced_setup(case, spec=None, n_modes: int | None = None) -> ReducedSetup:
+    """Build the reduced nonlinear model of ``case`` on the requested basis."""
+    model = build(case)
+    cspec, cn = reduction_spec(case)
+    spec = cspec if spec is None else spec
+    n_modes = cn if n_modes is None else n_modes
+    modes = linear.modes(model, n_modes)
+    dist = case.thermal.distribution
+    dT = 0.0
+    KG = None
+    if dist != "none":
+        pre = thermal.prestress(model, dist)
+        crit = {dist: linear.critical_temperature(model, pre.KG)}
+        dT = thermal_load(case, model, crit).amplitude
+        if dT < crit[dist]:
+            KG = dT * pre.KG
+    # the full model's boundary at the case's temperature (flat panel below buckling)
+    full_basis = linear.modes(model, n_modes, KG=KG) if KG is not None else modes
+    lam_full = linear.flutter_boundary(linear.ModalAero.project(model, full_basis.phi, KG)).lambda_cr
+    basis = modal.select_basis(model, modes, spec, KG=KG, full_lambda=lam_full)
+    rom = modal.reduce(model, modes, basis, loads.load_cases(model, dist))
+    aero = rom.aero(dT if KG is not None else 0.0)
+    try:
+        fb = linear.flutter_boundary(aero, case.flow.mu_over_mach)
+        lam_red, lam_red_d = fb.lambda_cr, fb.lambda_cr_damped
+    except linear.AnalysisError:
+        lam_red, lam_red_d = float("nan"), None
+    return ReducedSetup(case, model, modes, rom, basis, lam_full, lam_red, lam_red_d, dT, dist)
+
+
+@dataclass
+class History:
+    """Recorded response: time (s), w/h at the sensors, patch V, Q, I; ``tau = omega0 t``."""
+
+    t: np.ndarray
+    w_over_h: np.ndarray
+    V: np.ndarray
+    Q: np.ndarray
+    I: np.ndarray
+    omega0: float
+    diverged: str | None = None
+
+    @property
+    def tau(self) -> np.ndarray:
+        return self.omega0 * self.t
+
+
+def run(plant: ReducedPlant, t_end: float, controller=None, record_every: int = 1) -> History:
+    """Integrate ``plant`` to ``t_end`` (s); ``controller(outputs) -> u`` each step if given.
+
+    Stops early, recording why in ``History.diverged``, when |w/h| exceeds
+    :data:`DIVERGENCE_W_OVER_H` or a Newmark step fails to converge.
+    """
+    n = int(round(t_end / plant.dt))
+    rec = []
+    out = plant.outputs()
+    diverged = None
+    h = plant.rom.h
+    for k in range(n):
+        u = controller(out) if controller is not None else None
+        try:
+            out = plant.step(u)
+        except NewmarkError as e:
+            diverged = str(e)
+            break
+        if k % record_every == 0:
+            rec.append((out.t, out.w / h, out.V, out.Q, out.I))
+        if not np.all(np.isfinite(out.w)) or np.max(np.abs(out.w)) > DIVERGENCE_W_OVER_H * h:
+            diverged = f"|w/h| exceeded {DIVERGENCE_W_OVER_H:g} at t = {out.t:.4g} s"
+            break
+    if not rec:
+        rec.append((out.t, out.w / h, out.V, out.Q, out.I))
+    t, w, V, Q, I = (np.array(x) for x in zip(*rec))
+    return History(t, w, V, Q, I, plant.rom.omega0, diverged)
+
+
+@dataclass
+class LCOMetrics:
+    """Measures over the last cycles: peak |w/h|, frequency (Hz), state, growth per cycle."""
+
+    peak_w_over_h: float
+    frequency_hz: float | None
+    state: str
+    growth_per_cycle: float | None
+    cycles: int
+    mean_w_over_h: float = 0.0
+    notes: list = field(default_factory=list)
+
+
+def lco_metrics(t: np.ndarray, y: np.ndarray, n_cycles: int = 10, diverged: str | None = None,
+                floor: float = 1e-4, tol: float = 0.01) -> LCOMetrics:
+    """Classify the response ``y`` (w/h at one point) and measure it over the last cycles.
+
+    ``decay``: amplitude shrinking by more than ``tol`` per ... over the last cycles, or
+    below ``floor``; ``lco``: amplitude steady within ``tol`` over the last cycles;
+    ``divergent``: growing, or the run stopped on divergence.
+    """
+    if diverged:
+        return LCOMetrics(float(np.max(np.abs(y))), None, "divergent", None, 0, notes=[diverged])
+    # oscillation about the mean of the final stretch (a buckled panel oscillates about a
+    # static deflection)
+    tail = y[len(y) // 2:]
+    mean = float(np.mean(tail))
+    z = y - mean
+    up = np.flatnonzero((z[:-1] < 0) & (z[1:] >= 0))
+    if len(up) < 3:
+        peak = float(np.max(np.abs(y[len(y) // 2:])))
+        amp = float(np.max(np.abs(z[len(z) // 2:])))
+        state = "decay" if amp < max(floor, 1e-3 * peak) or np.abs(z[-1]) < np.abs(z).max() else "divergent"
+        return LCOMetrics(peak, None, state, None, 0, mean, ["fewer than 3 oscillation cycles"])
+    up = up[-(n_cycles + 1):]
+    # per-cycle half peak-to-peak amplitudes
+    amps = np.array([(z[a:b].max() - z[a:b].min()) / 2 for a, b in zip(up[:-1], up[1:])])
+    # crossing times by linear interpolation -> frequency
+    tc = t[up] - z[up] * (t[up + 1] - t[up]) / (z[up + 1] - z[up])
+    freq = float((len(tc) - 1) / (tc[-1] - tc[0]))
+    k = len(amps)
+    growth = float((amps[-1] / amps[0]) ** (1.0 / max(k - 1, 1))) if amps[0] > 0 else None
+    peak = float(np.max(np.abs(y[up[0]:])))
+    if amps[-1] < floor:
+        state = "decay"
+    elif growth is not None and growth > 1 + tol:
+        state = "divergent"
+    elif growth is not None and growth < 1 - tol:
+        state = "decay"
+    else:
+        state = "lco"
+    return LCOMetrics(peak, freq, state, growth, k, mean)
+
+
+def default_t_end(setup: ReducedSetup) -> float:
+    """A duration long enough for the limit cycle to settle: 120 cycles of mode 1, >= 0.5 s."""
+    f1 = setup.rom.omega[0] / (2 * np.pi)
+    return float(max(0.5, 120.0 / f1))
