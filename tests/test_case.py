@@ -54,30 +54,30 @@ def test_paper_single_patch():
     (p,) = case.patches
     assert p.name == "p1" and p.side == "bottom" and p.thickness == 0.0005
     assert isinstance(p.material, Piezo)
-    assert len(p.elements) == 4
-    assert p.area == pytest.approx(0.0025)
-    assert p.x == pytest.approx((0.125, 0.175)) and p.y == pytest.approx((0.125, 0.175))
+    assert len(p.elements) == 36
+    assert p.area == pytest.approx(0.0081)
+    assert p.x == pytest.approx((0.105, 0.195)) and p.y == pytest.approx((0.105, 0.195))
     assert (case.flow.lambda_, case.flow.mu_over_mach) == (290.0, 0.01)
     assert case.thermal.distribution == "none"
 
 
-def test_paper_single_capacitance_tunes_25H_near_flutter_mode():
+def test_paper_single_capacitance_tunes_25H_near_first_mode():
     p = load_case("paper-single").patches[0]
     cp = p.material.eps33_S * p.area / p.thickness
     f = 1.0 / (2 * math.pi * math.sqrt(25.0 * cp))
-    # paper: optimal L = 25 H; the flutter mode near lambda = 290 sits at ~ 130-140 Hz
-    assert 120.0 < f < 150.0
+    # paper: optimal L = 25 H tuned near the (1,1) mode (64.07 Hz)
+    assert 55.0 < f < 80.0
 
 
 @pytest.mark.parametrize("name", ["paper-dual", "paper-thermal-20", "paper-thermal-30"])
 def test_paper_dual_patches(name):
     case = load_case(name)
-    assert (case.mesh.nx, case.mesh.ny) == (12, 12)
-    assert case.dx == pytest.approx(0.025)
+    assert (case.mesh.nx, case.mesh.ny) == (8, 8)
+    assert case.dx == pytest.approx(0.0375)
     assert [p.name for p in case.patches] == ["p11", "p21"]
     for p in case.patches:
         assert len(p.elements) == 6
-        assert p.area == pytest.approx(6 * 0.025 ** 2)
+        assert p.area == pytest.approx(6 * 0.0375 ** 2)
         assert p.x is None and p.y is None
         assert list(p.elements) == sorted(p.elements)
     assert not set(case.patches[0].elements) & set(case.patches[1].elements)

@@ -1,0 +1,38 @@
+"""Python reference of the discrete active law the firmware implements, step for step.
+
+One call per sample: read sensors, correct, compute the command, saturate, predict (see
+:mod:`design.observer`). A non-finite reading gives a zero command and raises the fault
+flag, the estimate is then restarted from zero — the behaviour the C code must match.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+class ActiveLaw:
+    """Discrete LQR on the Kalman current estimate; commands ``u = V/V_max`` in [-1, 1]."""
+
+    def __init__(self, K, M, Ad, Bd, C, D, u_max: float = 1.0):
+        self.K, self.M, self.Ad, self.Bd = (np.asarray(a, float) for a in (K, M, Ad, Bd))
+        self.C, self.D = np.asarray(C, float), np.asarray(D, float)
+        self.u_max = float(u_max)
+        self.reset()
+
+    def reset(self) -> None:
+        self.xp = np.zeros(self.Ad.shape[0])
+        self.u = np.zeros(self.Bd.shape[1])
+        self.fault = False
+
+    def step(self, y: np.ndarray) -> np.ndarray:
+        """One sample: sensor readings ``y`` -> saturated command ``u`` (held until the next)."""
+        y = np.asarray(y, float)
+        if not np.all(np.isfinite(y)):
+            self.fault = True
+            self.xp[:] = 0.0
+            self.u = np.zeros_like(self.u)
+            return self.u.copy()
+        xh = self.xp + self.M @ (y - self.C @ self.xp - self.D @ self.u)
+        u = np.clip(-self.K @ xh, -self.u_max, self.u_max)
+        self.xp = self.Ad @ xh + self.Bd @ u
+        self.u = u
+        return u.copy()

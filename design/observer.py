@@ -1,0 +1,73 @@
+"""State observer: steady-state discrete Kalman filter in current-estimator form.
+
+With ``x[k+1] = Ad x[k] + Bd u[k] + Gd w[k]`` and ``y[k] = C x[k] + D u[k-1] + v[k]``::
+
+    correct:  xh[k]    = xp[k] + M (y[k] - C xp[k] - D u[k-1])
+    command:  u[k]     = sat(-K xh[k])
+    predict:  xp[k+1]  = Ad xh[k] + Bd u[k]
+
+``M = P C^T (C P C^T + Rn)^-1`` with ``P`` the a-priori covariance of the discrete Riccati
+equation. python-control's ``dlqe`` returns the *predictor* gain ``L = Ad M`` (and P); the
+filter gain is recovered from its P. Process noise ``w`` is a modal force (per unit mass)
+held over the sample, with standard deviation ``sigma_w`` per mode.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+
+from .lqr import DesignError, modal_names
+from .statespace import LinearPlant, discretize
+
+
+@dataclass
+class KalmanDesign:
+    """Current-estimator gain ``M`` (2n, p), predictor gain ``L`` = Ad M, covariance, poles."""
+
+    M: np.ndarray
+    L: np.ndarray
+    P: np.ndarray
+    poles: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    Qn: np.ndarray
+    Rn: np.ndarray
+    Gd: np.ndarray
+
+
+def check_observable(plant: LinearPlant, rom, C: np.ndarray, sensors, tol: float = 1e-7) -> None:
+    """PBH test: every eigenvalue of A must be seen by the sensors (raises :class:`DesignError`)."""
+    lam, V = np.linalg.eig(plant.A)
+    Cn = C / np.linalg.norm(C, axis=1, keepdims=True)
+    score = np.abs(Cn @ V).max(axis=0) / np.linalg.norm(V, axis=0)
+    bad = np.flatnonzero(score < tol)
+    if len(bad):
+        names = sorted({tuple(x) for x in modal_names(rom, V[:, bad])})
+        where = ", ".join(f"{s.kind} {s.name}" + (f" at ({s.x:g}, {s.y:g}) m" if s.x is not None else "")
+                          for s in sensors)
+        raise DesignError("unobservable: the sensors (" + where + ") do not see mode(s) "
+                          + ", ".join(f"({m}, {k})" for m, k in names)
+                          + " (a sensor on a nodal line); move a sensor or add one")
+
+
+def design(plant: LinearPlant, rom, Ts: float, C: np.ndarray, D: np.ndarray, sensors,
+           sigma_w: float) -> KalmanDesign:
+    """Steady-state Kalman current estimator for sensor noise ``sensors[i].sigma``."""
+    check_observable(plant, rom, C, sensors)
+    n = plant.n
+    Ad, Gd = discretize(plant.A, np.vstack([np.zeros((n, n)), np.eye(n)]), Ts)
+    Qn = sigma_w**2 * np.eye(n)
+    sig = np.array([s.sigma for s in sensors], float)
+    if np.any(sig <= 0):
+        raise DesignError("observer: every sensor needs a noise level > 0 (sensor.noise)")
+    Rn = np.diag(sig**2)
+    L, P, E = control.dlqe(Ad, Gd, C, Qn, Rn)
+    L, P = np.asarray(L), np.asarray(P)
+    M = P @ C.T @ np.linalg.inv(C @ P @ C.T + Rn)
+    # estimator error dynamics of the current form: e[k+1] = (I - M C) Ad e[k]
+    poles = np.linalg.eigvals((np.eye(2 * n) - M @ C) @ Ad)
+    if np.max(np.abs(poles)) >= 1.0:
+        raise DesignError("observer error dynamics are unstable")
+    return KalmanDesign(M, L, P, poles, C, D, Qn, Rn, Gd)

@@ -1,0 +1,125 @@
+"""Sensors of the active controller and their output equations ``y = C x + D u_prev``.
+
+Kinds: ``"displacement"`` (m), ``"velocity"`` (m/s), ``"acceleration"`` (m/s^2) of w at a
+point (x, y), and ``"patch"``: the charge (C) a short-circuited patch collects, the patch
+used as a strain sensor (``Q = b_j . q``, the integral of the in-plane strain under it).
+An accelerometer sees the input held over the last interval, hence the ``D u_prev`` term.
+Noise ``sigma`` is the standard deviation of the sensor noise in the sensor's unit.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+KINDS = ("displacement", "velocity", "acceleration", "patch")
+
+
+class SensorError(ValueError):
+    """A sensor specification is invalid (names the sensor and the reason)."""
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """One sensor: ``kind``, position ``x``, ``y`` (m) or the ``patch`` name, noise ``sigma``."""
+
+    name: str
+    kind: str
+    x: float | None = None
+    y: float | None = None
+    patch: str | None = None
+    sigma: float = 0.0
+
+    def to_json(self) -> dict:
+        return {"name": self.name, "kind": self.kind, "x": self.x, "y": self.y, "patch": self.patch,
+                "sigma": self.sigma, "unit": UNITS[self.kind]}
+
+
+UNITS = {"displacement": "m", "velocity": "m/s", "acceleration": "m/s^2", "patch": "C"}
+
+
+def default_sensors(case, h: float, omega1: float) -> list[Sensor]:
+    """Two displacement sensors: the response point (0.75a, 0.5b) and (0.3a, 0.4b).
+
+    x = 0.3a sees every (m, 1) mode up to m = 6 and y = 0.4b every n up to 3, so the pair
+    is off the nodal lines of the paper's basis. Noise 1e-3 h (1 um on a 1 mm panel).
+    """
+    a, b = case.panel.length, case.panel.width
+    return [Sensor("w_response", "displacement", 0.75 * a, 0.5 * b, sigma=1e-3 * h),
+            Sensor("w_aux", "displacement", 0.3 * a, 0.4 * b, sigma=1e-3 * h)]
+
+
+def sensors_from_case(case, h: float, omega1: float) -> list[Sensor]:
+    """``[[sensor]]`` entries of the case file, or :func:`default_sensors`."""
+    raw = case.extra.get("sensor") if getattr(case, "extra", None) else None
+    if raw is None:
+        return default_sensors(case, h, omega1)
+    if isinstance(raw, dict):
+        raw = [raw]
+    out = []
+    a, b = case.panel.length, case.panel.width
+    patch_names = [p.name for p in case.patches]
+    ref_sigma = {"displacement": 1e-3 * h, "velocity": 1e-3 * h * omega1,
+                 "acceleration": 1e-3 * h * omega1**2, "patch": None}
+    for i, s in enumerate(raw):
+        key = f"sensor[{i}]"
+        unknown = set(s) - {"name", "kind", "x", "y", "patch", "noise"}
+        if unknown:
+            raise SensorError(f"{key}.{sorted(unknown)[0]}: unknown key (allowed: name, kind, x, y, patch, noise)")
+        kind = s.get("kind")
+        if kind not in KINDS:
+            raise SensorError(f"{key}.kind: must be one of {KINDS}, got {kind!r}")
+        name = s.get("name", f"s{i + 1}")
+        sigma = s.get("noise", ref_sigma[kind])
+        if kind == "patch":
+            if s.get("patch") not in patch_names:
+                raise SensorError(f"{key}.patch: must name a patch of the case ({patch_names}), got {s.get('patch')!r}")
+            if sigma is None:
+                sigma = 0.0    # filled from the model by the observer (1e-3 of the LCO charge)
+            out.append(Sensor(name, kind, patch=s["patch"], sigma=float(sigma)))
+            continue
+        try:
+            x, y = float(s["x"]), float(s["y"])
+        except (KeyError, TypeError, ValueError):
+            raise SensorError(f"{key}: a {kind} sensor needs numeric x and y (m)") from None
+        if not (0.0 < x < a and 0.0 < y < b):
+            raise SensorError(f"{key}: point ({x:g}, {y:g}) m is not inside the panel (0..{a:g} x 0..{b:g}); "
+                              "a sensor on an edge reads zero")
+        if not np.isfinite(sigma) or sigma < 0:
+            raise SensorError(f"{key}.noise: must be >= 0, got {sigma!r}")
+        out.append(Sensor(name, kind, x, y, sigma=float(sigma)))
+    if not out:
+        raise SensorError("sensor: at least one sensor is needed for the observer")
+    return out
+
+
+def output_matrices(sensors, rom, plant) -> tuple[np.ndarray, np.ndarray]:
+    """``(C, D)`` of the sensors for the linear plant (``x = [q, q']``, input u)."""
+    n = rom.n
+    rows_C, rows_D = [], []
+    for s in sensors:
+        if s.kind == "patch":
+            j = rom.patch_names.index(s.patch)
+            r = rom.b[rom.patch_index[j]]
+            rows_C.append(np.concatenate([r, np.zeros(n)])); rows_D.append(np.zeros(plant.B.shape[1]))
+            continue
+        r = rom.w_row(s.x, s.y)
+        if s.kind == "displacement":
+            rows_C.append(np.concatenate([r, np.zeros(n)])); rows_D.append(np.zeros(plant.B.shape[1]))
+        elif s.kind == "velocity":
+            rows_C.append(np.concatenate([np.zeros(n), r])); rows_D.append(np.zeros(plant.B.shape[1]))
+        else:
+            rows_C.append(r @ plant.A[n:, :]); rows_D.append(r @ plant.B[n:, :])
+    return np.array(rows_C), np.array(rows_D)
+
+
+def measure(sensors, rom, outputs_w, outputs_wd, outputs_wdd, Q_short) -> np.ndarray:
+    """Sensor readings from plant outputs at the sensor points (same order as ``sensors``)."""
+    y, k = [], 0
+    for s in sensors:
+        if s.kind == "patch":
+            y.append(Q_short[rom.patch_names.index(s.patch)])
+            continue
+        y.append({"displacement": outputs_w, "velocity": outputs_wd, "acceleration": outputs_wdd}[s.kind][k])
+        k += 1
+    return np.array(y)
