@@ -82,35 +82,42 @@ class ReducedModel:
 
     # --- forces -----------------------------------------------------------------------
     def _flat(self):
-        """Flattened tensors for fast evaluation (built on first use)."""
-        if getattr(self, "_flat_cache", None) is None:
+        """Flattened tensors for fast evaluation (built on first use, again if one is replaced)."""
+        key = getattr(self, "_flat_key", None)
+        if (getattr(self, "_flat_cache", None) is None or key is None or key[0] is not self.Q2
+                or key[1] is not self.C3 or key[2] is not self.Kg):
             n = self.n
             self._flat_cache = (self.Q2.reshape(n, n * n), self.C3.reshape(n, n ** 3),
                                 self.Q2.reshape(n * n, n), self.C3.reshape(n * n, n * n),
                                 self.Kg.reshape(len(self.load_names), n * n))
+            self._flat_key = (self.Q2, self.C3, self.Kg)
         return self._flat_cache
 
     def force(self, q: np.ndarray, p: np.ndarray) -> np.ndarray:
         """Structural modal force F(q, p) (N/sqrt(kg)), without aerodynamics."""
-        Q2f, C3f, _, _, Kgf = self._flat()
-        qq = np.outer(q, q).ravel()
-        f = self.K @ q + Q2f @ qq + C3f @ np.outer(qq, q).ravel()
+        _, _, Q2t, C3t, Kgf = self._flat()
+        n = self.n
+        # F_r = (K_rs + Q2_rst q_t + C3_rstu q_t q_u + Kg_krs p_k) q_s - b_kr p_k
+        A = Q2t @ q + C3t @ np.multiply.outer(q, q).ravel()
         if len(p):
-            f = f - p @ self.b + (p @ Kgf).reshape(self.n, self.n) @ q
+            A = A + p @ Kgf
+        f = self.K @ q + A.reshape(n, n) @ q
+        if len(p):
+            f = f - p @ self.b
         return f
 
     def tangent(self, q: np.ndarray, p: np.ndarray) -> np.ndarray:
         """dF/dq (n, n)."""
         n = self.n
         _, _, Q2t, C3t, Kgf = self._flat()
-        T = self.K + 2.0 * (Q2t @ q).reshape(n, n) + 3.0 * (C3t @ np.outer(q, q).ravel()).reshape(n, n)
+        A = 2.0 * (Q2t @ q) + 3.0 * (C3t @ np.multiply.outer(q, q).ravel())
         if len(p):
-            T = T + (p @ Kgf).reshape(n, n)
-        return T
+            A = A + p @ Kgf
+        return self.K + A.reshape(n, n)
 
     def dforce_dp(self, q: np.ndarray) -> np.ndarray:
         """dF/dp (n, n_loads)."""
-        return (-self.b + np.einsum("krs,s->kr", self.Kg, q)).T
+        return (self.Kg @ q - self.b).T
 
     # --- electrical -------------------------------------------------------------------
     @property
@@ -122,7 +129,7 @@ class ReducedModel:
     def mechanical_charge(self, q: np.ndarray, dT: float = 0.0) -> np.ndarray:
         """Charge (C) on each patch at zero voltage: b_j.q - 1/2 q^T Kg_j q + S_jT dT."""
         i = self.patch_index
-        Qm = self.b[i] @ q - 0.5 * np.einsum("jrs,r,s->j", self.Kg[i], q, q)
+        Qm = (self.b[i] - 0.5 * (self.Kg[i] @ q)) @ q
         if self.thermal_index is not None and dT:
             Qm = Qm + self.S[i, self.thermal_index] * dT
         return Qm
@@ -134,7 +141,7 @@ class ReducedModel:
     def dvoltage_dq(self, q: np.ndarray) -> np.ndarray:
         """dV/dq (n_patches, n)."""
         i = self.patch_index
-        dQm = self.b[i] - np.einsum("jrs,s->jr", self.Kg[i], q)
+        dQm = self.b[i] - self.Kg[i] @ q
         return -np.linalg.solve(self.Cs, dQm)
 
     def params(self, dT: float, V: np.ndarray) -> np.ndarray:
@@ -298,18 +305,25 @@ def paper_basis(modes: linear.Modes, n_flow: int = 6) -> list:
     return idx
 
 
-def select_basis(model, modes: linear.Modes, spec, KG=None, tol: float = 0.01, full_lambda: float | None = None):
-    """Resolve a basis request: ``"paper"``, ``"auto"``, or a list of [m, n] labels / indices.
+def select_basis(model, modes: linear.Modes, spec, KG=None, tol: float = 0.01, full_lambda: float | None = None,
+                 min_modes: int = 2):
+    """Resolve a basis request: ``"paper"``, ``"auto"``, an integer N (the N lowest modes),
+    or a list of [m, n] labels / mode indices.
 
-    ``"auto"`` takes modes in ascending frequency until the reduced model's undamped
-    flutter boundary is within ``tol`` of ``full_lambda`` (the 40-mode boundary).
+    ``"auto"`` takes modes in ascending frequency (at least ``min_modes``) until the reduced
+    model's undamped flutter boundary is within ``tol`` of ``full_lambda`` (the 40-mode one).
     """
     if spec in (None, "paper"):
         return paper_basis(modes)
+    if isinstance(spec, int) and not isinstance(spec, bool):
+        if not 1 <= spec <= len(modes.omega):
+            raise ReductionError(f"reduction.modes: {spec} modes requested, 1..{len(modes.omega)} available "
+                                 "(raise reduction.n_modes)")
+        return list(range(spec))
     if spec == "auto":
         if full_lambda is None:
             raise ReductionError("reduction.modes = 'auto' needs the full model's flutter boundary")
-        for k in range(2, len(modes.omega) + 1):
+        for k in range(max(2, min_modes), len(modes.omega) + 1):
             aero = linear.ModalAero.project(model, modes.phi[:, :k], KG)
             try:
                 lam = linear.flutter_boundary(aero).lambda_cr

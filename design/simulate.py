@@ -38,23 +38,34 @@ class ReducedSetup:
 
 
 def reduction_spec(case):
-    """The ``[reduction] modes`` entry of a case: "paper" (default), "auto" or a list."""
+    """``[reduction]`` of a case: ``(modes, n_modes, min_modes)``.
+
+    ``modes``: "paper" (default: the six (m, 1) modes), "auto", an integer N (the N lowest
+    modes) or a list of [m, n]; ``n_modes``: modes computed to choose from (default 40);
+    ``min_modes``: the least "auto" may take (default 2).
+    """
     red = case.extra.get("reduction", {}) if getattr(case, "extra", None) else {}
     if not isinstance(red, dict):
         raise modal.ReductionError("reduction: must be a table")
-    unknown = set(red) - {"modes", "n_modes"}
+    unknown = set(red) - {"modes", "n_modes", "min_modes"}
     if unknown:
-        raise modal.ReductionError(f"reduction.{sorted(unknown)[0]}: unknown key (allowed: modes, n_modes)")
+        raise modal.ReductionError(f"reduction.{sorted(unknown)[0]}: unknown key (allowed: modes, n_modes, min_modes)")
     spec = red.get("modes", "paper")
     if isinstance(spec, str) and spec not in ("paper", "auto"):
-        raise modal.ReductionError(f"reduction.modes: {spec!r} is not 'paper', 'auto' or a list of [m, n]")
-    return spec, int(red.get("n_modes", 40))
+        raise modal.ReductionError(f"reduction.modes: {spec!r} is not 'paper', 'auto', a number or a list of [m, n]")
+    if isinstance(spec, bool) or not isinstance(spec, (str, int, list)):
+        raise modal.ReductionError(f"reduction.modes: {spec!r} is not 'paper', 'auto', a number or a list of [m, n]")
+    n_modes, min_modes = red.get("n_modes", 40), red.get("min_modes", 2)
+    for key, v in (("n_modes", n_modes), ("min_modes", min_modes)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise modal.ReductionError(f"reduction.{key}: must be a positive integer, got {v!r}")
+    return spec, int(n_modes), int(min_modes)
 
 
 def reduced_setup(case, spec=None, n_modes: int | None = None) -> ReducedSetup:
     """Build the reduced nonlinear model of ``case`` on the requested basis."""
     model = build(case)
-    cspec, cn = reduction_spec(case)
+    cspec, cn, min_modes = reduction_spec(case)
     spec = cspec if spec is None else spec
     n_modes = cn if n_modes is None else n_modes
     modes = linear.modes(model, n_modes)
@@ -70,7 +81,7 @@ def reduced_setup(case, spec=None, n_modes: int | None = None) -> ReducedSetup:
     # the full model's boundary at the case's temperature (flat panel below buckling)
     full_basis = linear.modes(model, n_modes, KG=KG) if KG is not None else modes
     lam_full = linear.flutter_boundary(linear.ModalAero.project(model, full_basis.phi, KG)).lambda_cr
-    basis = modal.select_basis(model, modes, spec, KG=KG, full_lambda=lam_full)
+    basis = modal.select_basis(model, modes, spec, KG=KG, full_lambda=lam_full, min_modes=min_modes)
     rom = modal.reduce(model, modes, basis, loads.load_cases(model, dist))
     aero = rom.aero(dT if KG is not None else 0.0)
     try:

@@ -1,9 +1,12 @@
 """Thermal prestress: the in-plane thermoelastic solve and its geometric stiffness.
 
-For a temperature rise ``dT(x, y) = amplitude * shape(x, y)`` the linear thermoelastic
-problem ``K q = P_T`` is solved first (with the case's in-plane edge condition), the
-membrane resultants ``N = A eps_m + B kappa - N_T dT`` are evaluated at the Gauss points,
-and the geometric stiffness ``K_G(N)`` is assembled. Everything is linear in the
+For a temperature rise ``dT(x, y) = amplitude * shape(x, y)`` the in-plane thermoelastic
+problem ``K_mm u = P_m,T`` is solved first with the panel held flat (w = 0) and the case's
+in-plane edge condition, the membrane resultants ``N = A eps_m - N_T dT`` are evaluated at
+the Gauss points, and the geometric stiffness ``K_G(N)`` is assembled. (On an unsymmetric
+section — a bonded patch — the thermal moment also bends the panel; that static response
+is the thermal *load* ``load``, carried by the nonlinear model, not part of the prestress.
+The reduced model builds its thermal geometric stiffness the same way.) Everything is linear in the
 amplitude, so one solve at unit amplitude serves every temperature.
 
 Shapes: ``"uniform"`` (dT = amplitude) and ``"sine"``
@@ -40,7 +43,7 @@ class ThermalPrestress:
     """Unit-amplitude thermal state; scale ``KG``, ``load``, ``q_static`` by the amplitude.
 
     ``KG`` (n_free x n_free, N/m/K) geometric stiffness; ``load`` (n_free,) thermal load
-    vector (N/K); ``q_static`` (n_free,) linear thermoelastic displacement (m/K);
+    vector (N/K); ``q_static`` (n_free,) in-plane thermoelastic displacement (m/K, w = 0);
     ``N`` (E, G, 3) membrane resultants at the Gauss points (N/m/K).
     """
 
@@ -60,10 +63,11 @@ def prestress(model, distribution: str) -> ThermalPrestress:
     bd, md = mesh.bending_dofs(), mesh.membrane_dofs()
     Pb, Pm = element.resultant_load(ref, NT, MT)
     load = (assembly.vector(bd, Pb, mesh.ndof) + assembly.vector(md, Pm, mesh.ndof))[mesh.free]
-    if not np.any(load):
-        q = np.zeros(model.n_free)
-    else:
-        q = spla.spsolve(model.K.tocsc(), load)
+    # in-plane problem with the panel held flat (w = 0): K_mm u = P_m
+    q = np.zeros(model.n_free)
+    mem = ~model.bending_mask
+    if np.any(load[mem]):
+        q[mem] = spla.spsolve(model.K[mem][:, mem].tocsc(), load[mem])
     full = mesh.expand(q)
     N = element.membrane_resultants(ref, model.A_e, model.B_e, full[bd], full[md]) - NT
     KG = assembly.matrix(bd, bd, element.geometric_stiffness(ref, N), (mesh.ndof, mesh.ndof))
