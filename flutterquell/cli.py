@@ -12,6 +12,7 @@ import sys
 
 from design.case import CaseError, builtin_cases, load_case
 from design.linear import AnalysisError
+from design.lqr import DesignError
 from design.modal import ReductionError
 from design.newmark import NewmarkError
 
@@ -124,6 +125,48 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
+def _cmd_design(args) -> int:
+    import io
+
+    import numpy as np
+
+    from design import design_file
+    from design.designer import design_case
+    case = load_case(args.case)
+    say = (lambda msg: print(f"  ... {msg}", file=sys.stderr)) if not args.json else None
+    d, hist = design_case(case, verify=not args.no_verify, progress=say)
+    files = {"design.json": design_file.dumps(d)}
+    if hist:
+        buf = io.BytesIO()
+        np.savez(buf, **hist)
+        files["design_verification.npz"] = buf.getvalue()
+    out = design_file.write_folder(args.out, files)
+    if args.json:
+        print(json.dumps({"design": str(out / "design.json"), "shunts": d["shunts"],
+                          "verification": d["verification"], "flutter": d["flutter"]}, indent=2))
+        return 0
+    print(f"case {case.name}: design written to {out / 'design.json'}")
+    print(f"  reduced basis {len(d['model']['modes'])} modes; lambda_cr full {d['flutter']['lambda_cr_full']:.1f}, "
+          f"reduced {d['flutter']['lambda_cr_reduced']:.1f}; design lambda {d['model']['lambda']:g}")
+    a = d["active"]
+    print(f"  active: {len(a['observer']['sensors'])} sensor(s), {a['rate_hz']:.0f} Hz, "
+          f"max |closed-loop z| {max(abs(complex(*p)) for p in design_file._plain(a['lqr']['poles'])):.5f}")
+    for s in d["shunts"]:
+        print(f"  shunt {s['patch']} -> mode {s['mode']}: R = {s['R_ohm']:.4g} ohm, L = {s['L_henry']:.4g} H "
+              f"(area {s['area_m2']:.4g} m^2, Cp {s['Cp_farad']:.4g} F, Cs {s['Cs_farad']:.4g} F, "
+              f"tuned {s['electrical_frequency_hz']:.1f} Hz)")
+    v = d["verification"]
+    for mode in ("active", "passive"):
+        if mode in v:
+            m = v[mode]
+            st = "-" if m["settling_cycles"] is None else f"{m['settling_cycles']:.0f}"
+            print(f"  {mode:7s}: w/h peak {m['uncontrolled_peak_w_over_h']:.4f} -> {m['controlled_peak_w_over_h']:.4f} "
+                  f"(oscillation {m['uncontrolled_amplitude_w_over_h']:.4f} -> {m['controlled_amplitude_w_over_h']:.4f}, "
+                  f"-{m['amplitude_reduction_percent']:.1f} %), settling {st} cycles, "
+                  f"max |V/Vmax| {m['max_command_ratio']:.3f}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="flutterquell", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -142,6 +185,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--out", default=None, help="write the time history to FILE (.csv or .npz)")
     s.set_defaults(func=_cmd_simulate)
+    s = sub.add_parser("design", help="active (LQR + observer) and passive (R-L shunt) suppression design")
+    s.add_argument("case", help="case file (TOML) or built-in case name")
+    s.add_argument("--out", required=True, help="output folder (DIR/design.json)")
+    s.add_argument("--no-verify", action="store_true", help="skip the nonlinear-plant check")
+    s.add_argument("--json", action="store_true", help="print a JSON summary")
+    s.set_defaults(func=_cmd_design)
     return p
 
 
@@ -152,6 +201,9 @@ def main(argv=None) -> int:
     except CaseError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except DesignError as e:
+        print(f"error: design: {e}", file=sys.stderr)
+        return 4
     except ReductionError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -1,0 +1,125 @@
+"""Design a case end to end: reduced plant -> active and passive suppression -> checks.
+
+:func:`design_case` returns the ``design.json`` content (see :mod:`design.design_file`)
+and the verification time histories; it raises :class:`~design.lqr.DesignError` (or a
+case/reduction error) with one clear reason when a design cannot work.
+"""
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from . import design_file, linear, shunt as shunt_mod, simulate, suppression
+from .lqr import DesignError
+
+
+def case_text(case) -> str:
+    """The TOML text of a case (file or built-in), embedded in design.json."""
+    src = Path(case.source)
+    if src.is_file():
+        return src.read_text(encoding="utf-8")
+    res = resources.files("design").joinpath(f"cases/{case.name}.toml")
+    if res.is_file():
+        return res.read_text(encoding="utf-8")
+    raise DesignError(f"cannot find the text of case {case.name!r} to embed in design.json")
+
+
+def _sweeps(passive: suppression.PassiveDesign, points: int = 61) -> dict:
+    """The data of the paper's Figs. 5-7: eigenvalues versus L (fixed R), R (fixed L), L (optimal R)."""
+    sm, tu = passive.model, passive.tuning
+    band = tu.band_rad_s
+    j = 0                                        # sweep the first shunt, the others at their optimum
+    R0, L0 = tu.R.copy(), tu.L.copy()
+    Ls = L0[j] * np.logspace(-0.5, 0.5, points)
+    Rs = R0[j] * np.logspace(-1.5, 1.5, points)
+
+    def path(vary, values, fixed_R, fixed_L):
+        R = np.tile(fixed_R, (len(values), 1)); L = np.tile(fixed_L, (len(values), 1))
+        (L if vary == "L" else R)[:, j] = values
+        F, Z = shunt_mod.sweep(sm, R, L, band)
+        return {"R_ohm": R[:, j], "L_henry": L[:, j], "frequency_hz": F, "damping_ratio": Z}
+
+    R_guess = R0.copy(); R_guess[j] = tu.guess_R[j]
+    return {"patch": passive.patch_names[j],
+            "L_at_fixed_R": path("L", Ls, R_guess, L0),
+            "R_at_optimal_L": path("R", Rs, R0, L0),
+            "L_at_optimal_R": path("L", Ls, R0, L0)}
+
+
+def design_case(case, verify: bool = True, progress=None):
+    """Everything ``flutterquell design`` writes: ``(design dict, {name: array} histories)``."""
+    say = progress or (lambda msg: None)
+    say("reduced model")
+    setup = simulate.reduced_setup(case)
+    rom, model = setup.rom, setup.model
+    if rom.n_patches == 0:
+        raise DesignError("the case has no [[patch]]: there is nothing to design")
+    say("active: LQR and Kalman filter")
+    active = suppression.design_active(setup)
+    say("passive: shunt tuning")
+    passive = suppression.design_passive(setup)
+
+    lam = case.flow.lambda_
+    lams = np.linspace(0.0, max(1.5 * lam, 1.5 * setup.lambda_cr_full), 61)
+    Fl, Zl = linear.sweep(rom.aero(0.0), lams, case.flow.mu_over_mach)   # unheated, short circuit
+
+    text = case_text(case)
+    patches = []
+    for p, Cs in zip(model.patches, np.diag(rom.Cs)):
+        ij = model.mesh.element_ij()[p.elements]
+        patches.append({"name": p.name, "elements": ij.tolist(), "area_m2": p.area, "thickness_m": p.thickness,
+                        "Cp_farad": p.Cp, "Cs_farad": float(Cs), "V_max": p.V_max})
+    tu = passive.tuning
+    shunts = []
+    for j, (R, L) in enumerate(passive.shunts):
+        Cs = float(rom.Cs[j, j])
+        shunts.append({"patch": rom.patch_names[j], "mode": passive.targets[j], "R_ohm": R, "L_henry": L,
+                       "Cp_farad": float(rom.Cp[j]), "Cs_farad": Cs, "area_m2": model.patches[j].area,
+                       "electrical_frequency_hz": 1.0 / (2 * np.pi * np.sqrt(L * Cs)), "K2": float(tu.K2[j])})
+    lq, kf = active.lqr, active.kalman
+    d = {
+        "schema": design_file.SCHEMA,
+        "generator": {"name": "flutterquell", "version": design_file.VERSION},
+        "case": {"name": case.name, "source": str(case.source), "sha256": design_file.sha256_text(text), "toml": text},
+        "model": {"mesh": [model.mesh.nx, model.mesh.ny], "dofs": model.n_free, "modes": rom.labels,
+                  "omega_rad_s": rom.omega, "lambda": lam, "mu_over_mach": case.flow.mu_over_mach,
+                  "thermal": {"distribution": setup.distribution, "amplitude_K": setup.dT},
+                  "h_m": rom.h, "a_m": rom.a, "b_m": rom.b_width, "omega0_rad_s": rom.omega0},
+        "flutter": {"lambda_cr_full": setup.lambda_cr_full, "lambda_cr_reduced": setup.lambda_cr_reduced,
+                    "lambda_cr_reduced_damped": setup.lambda_cr_reduced_damped},
+        "patches": patches,
+        "active": {
+            "sample_period_s": active.Ts, "rate_hz": 1.0 / active.Ts,
+            "state": "[q, dq/dt]: mass-normalised modal coordinates of the basis, physical time",
+            "input": "u = V / V_max per patch, saturated at +-u_max",
+            "u_max": active.u_max, "V_max": rom.V_max,
+            "discrete_model": {"A": lq.Ad, "B": lq.Bd, "C": kf.C, "D": kf.D, "sample_period_s": active.Ts},
+            "lqr": {"K": lq.K, "K_continuous": lq.K_cont, "Q": lq.weights.Q, "R": lq.weights.R,
+                    "q_weight": lq.weights.q_weight, "r_weight": lq.weights.r_weight,
+                    "poles": lq.poles, "poles_continuous": lq.poles_cont},
+            "observer": {"form": "current", "M": kf.M, "L_predictor": kf.L, "poles": kf.poles,
+                         "sensors": [s.to_json() for s in active.sensors],
+                         "process_noise_fraction": active.process_noise, "Qn": kf.Qn, "Rn": kf.Rn},
+        },
+        "shunts": shunts,
+        "passive": {"zeta_min": tu.zeta_min, "zeta_short_circuit": tu.zeta_short, "band_hz": tu.band_rad_s / (2 * np.pi),
+                    "tuned_at": passive.tuned_at,
+                    "closed_form_guess": [{"R_ohm": r, "L_henry": l} for r, l in zip(tu.guess_R, tu.guess_L)]},
+        "sweeps": {"shunt": _sweeps(passive),
+                   "lambda": {"lambda": lams, "frequency_hz": Fl, "damping_ratio": Zl}},
+        "verification": {},
+    }
+    histories = {}
+    if verify:
+        sc = suppression.scenario(setup, active.Ts)
+        say("verification: active law in the nonlinear plant")
+        ra = suppression.verify_active(setup, active, sc)
+        say("verification: shunts in the nonlinear plant")
+        rp = suppression.verify_passive(setup, passive, sc)
+        d["verification"] = {"t_on_s": sc.t_on, "t_end_s": sc.t_end, "dt_s": sc.dt,
+                             "active": ra.metrics, "passive": rp.metrics}
+        histories = {"t_s": ra.t, "active_w_over_h": ra.w_over_h, "active_command": ra.command,
+                     "passive_w_over_h": rp.w_over_h, "passive_current_A": rp.command}
+    return d, histories

@@ -1,0 +1,267 @@
+"""Suppression design of a case (active LQR + observer, passive R–L shunts) and its check in
+the nonlinear plant with the Python reference of the discrete law.
+
+Case-file tables (all optional):
+
+``[control]``: ``rate_hz`` (10000), ``q`` (1.0) and ``r`` (1.0) LQR weights (see
+:mod:`design.lqr`), ``process_noise`` (0.1: modal-force noise as a fraction of
+``omega_1^2 q_ref``), ``u_max`` (1.0: saturation of ``V/V_max``).
+``[shunt]``: ``targets`` (one [m, n] per patch; default (1,1), (2,1), ... in patch order),
+``tune_at`` ("auto": the case's temperature, or the unheated panel when the case is
+within 10 % of buckling or beyond, where the flat-panel linearisation has no meaning;
+"case"; "cold").
+``[simulation]``: ``t_on`` (s, when the suppression is switched on; default 60 cycles of
+mode 1), ``t_end`` (s; default t_on + 60 cycles), ``dt`` (s, plant step; default the
+firmware period).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import control_law, lqr, observer, sensors as sensors_mod, shunt as shunt_mod, statespace
+from .lqr import DesignError
+from .modal import add_sensor_rows
+from .plant import ReducedPlant
+from .simulate import ReducedSetup, lco_metrics
+
+CONTROL_KEYS = {"rate_hz", "q", "r", "process_noise", "u_max"}
+SHUNT_KEYS = {"targets", "tune_at"}
+SIM_KEYS = {"t_on", "t_end", "dt"}
+
+
+def _table(case, name, allowed):
+    t = case.extra.get(name, {}) if getattr(case, "extra", None) else {}
+    if not isinstance(t, dict):
+        raise DesignError(f"{name}: must be a table")
+    bad = set(t) - allowed
+    if bad:
+        raise DesignError(f"{name}.{sorted(bad)[0]}: unknown key (allowed: {', '.join(sorted(allowed))})")
+    for k, v in t.items():
+        if k in ("targets", "tune_at"):
+            continue
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v <= 0:
+            raise DesignError(f"{name}.{k}: must be a positive number, got {v!r}")
+    return t
+
+
+@dataclass
+class ActiveDesign:
+    """Everything the active firmware is made of (discrete, at ``Ts``)."""
+
+    Ts: float
+    plant: statespace.LinearPlant
+    lqr: lqr.LQRDesign
+    kalman: observer.KalmanDesign
+    sensors: list
+    u_max: float
+    process_noise: float
+
+    def law(self) -> control_law.ActiveLaw:
+        return control_law.ActiveLaw(self.lqr.K, self.kalman.M, self.lqr.Ad, self.lqr.Bd,
+                                     self.kalman.C, self.kalman.D, self.u_max)
+
+
+def design_active(setup: ReducedSetup) -> ActiveDesign:
+    """Discrete LQR + Kalman current estimator for the case of ``setup``."""
+    case, rom = setup.case, setup.rom
+    if rom.n_patches == 0:
+        raise DesignError("active design: the case has no patch to actuate")
+    ctl = _table(case, "control", CONTROL_KEYS)
+    Ts = 1.0 / float(ctl.get("rate_hz", 10000.0))
+    plant = statespace.linearize(rom, case.flow.lambda_, case.flow.mu_over_mach, setup.dT)
+    weights = lqr.energy_weights(rom, float(ctl.get("q", 1.0)), float(ctl.get("r", 1.0)))
+    gains = lqr.design(plant, rom, Ts, weights)
+    try:
+        sens = sensors_mod.sensors_from_case(case, rom.h, rom.omega[0])
+    except sensors_mod.SensorError as e:
+        raise DesignError(str(e)) from None
+    add_sensor_rows(rom, setup.model, [(s.x, s.y) for s in sens if s.x is not None])
+    q_ref = rom.h / rom.w_peak[0]
+    sens = [s if s.sigma > 0 or s.kind != "patch" else
+            sensors_mod.Sensor(s.name, s.kind, patch=s.patch,
+                               sigma=1e-3 * abs(rom.b[rom.patch_index[rom.patch_names.index(s.patch)]][0]) * q_ref)
+            for s in sens]
+    C, D = sensors_mod.output_matrices(sens, rom, plant)
+    pn = float(ctl.get("process_noise", 0.1))
+    kf = observer.design(plant, rom, Ts, C, D, sens, pn * rom.omega[0] ** 2 * q_ref)
+    return ActiveDesign(Ts, plant, gains, kf, sens, float(ctl.get("u_max", 1.0)), pn)
+
+
+@dataclass
+class PassiveDesign:
+    """Tuned series R–L shunts: one per patch, aimed at ``targets`` (basis mode labels)."""
+
+    tuning: shunt_mod.ShuntTuning
+    targets: list
+    patch_names: list
+    tuned_at: dict
+    model: shunt_mod.ShuntModel
+
+    @property
+    def shunts(self) -> list:
+        return list(zip(self.tuning.R.tolist(), self.tuning.L.tolist()))
+
+
+def _default_targets(n: int) -> list:
+    return [[m, 1] for m in range(1, n + 1)]
+
+
+def design_passive(setup: ReducedSetup) -> PassiveDesign:
+    """Joint pole-placement tuning of one R–L shunt per patch."""
+    case, rom = setup.case, setup.rom
+    if rom.n_patches == 0:
+        raise DesignError("passive design: the case has no patch to shunt")
+    sh = _table(case, "shunt", SHUNT_KEYS)
+    targets = sh.get("targets", _default_targets(rom.n_patches))
+    if len(targets) != rom.n_patches:
+        raise DesignError(f"shunt.targets: {len(targets)} target(s) for {rom.n_patches} patch(es)")
+    idx = []
+    for t in targets:
+        lab = [int(v) for v in t]
+        if lab not in rom.labels:
+            raise DesignError(f"shunt.targets: mode {lab} is not in the reduced basis {rom.labels}")
+        idx.append(rom.labels.index(lab))
+    mode = sh.get("tune_at", "auto")
+    if mode not in ("auto", "case", "cold"):
+        raise DesignError(f"shunt.tune_at: must be 'auto', 'case' or 'cold', got {mode!r}")
+    dT, reason = setup.dT, "the case's temperature"
+    crit = None
+    if setup.dT and setup.distribution != "none":
+        from . import linear, thermal
+        crit = linear.critical_temperature(setup.model, thermal.prestress(setup.model, setup.distribution).KG)
+    if mode == "cold" or (mode == "auto" and crit is not None and setup.dT >= 0.9 * crit):
+        dT = 0.0
+        reason = ("unheated panel: the case's temperature is within 10 % of buckling or beyond, where "
+                  "the flat-panel linearisation has no meaning" if mode == "auto" else "unheated panel (shunt.tune_at)")
+    sm = shunt_mod.ShuntModel.from_rom(rom, case.flow.lambda_, case.flow.mu_over_mach, dT)
+    tuning = shunt_mod.tune(sm, idx)
+    return PassiveDesign(tuning, [list(t) for t in targets], rom.patch_names,
+                         {"lambda": case.flow.lambda_, "dT": dT, "reason": reason}, sm)
+
+
+# --- verification in the nonlinear plant ---------------------------------------------------
+
+@dataclass
+class Scenario:
+    """Timing of a suppression run: uncontrolled until ``t_on``, suppressed until ``t_end``."""
+
+    t_on: float
+    t_end: float
+    dt: float
+
+
+def scenario(setup: ReducedSetup, Ts: float) -> Scenario:
+    sim = _table(setup.case, "simulation", SIM_KEYS)
+    f1 = setup.rom.omega[0] / (2 * np.pi)
+    t_on = float(sim.get("t_on", max(0.3, 60.0 / f1)))
+    t_end = float(sim.get("t_end", t_on + max(0.3, 60.0 / f1)))
+    if t_end <= t_on:
+        raise DesignError(f"simulation.t_end ({t_end}) must be after simulation.t_on ({t_on})")
+    dt = float(sim.get("dt", Ts))
+    return Scenario(t_on, t_end, dt)
+
+
+@dataclass
+class SuppressionResult:
+    """Uncontrolled versus suppressed response (w/h at (0.75a, 0.5b)) and the effort."""
+
+    mode: str
+    t: np.ndarray
+    w_over_h: np.ndarray
+    command: np.ndarray
+    t_on: float
+    uncontrolled: object
+    controlled: object
+    settling_cycles: float | None
+    max_command_ratio: float
+    metrics: dict = field(default_factory=dict)
+
+
+def oscillation_amplitude(y: np.ndarray) -> float:
+    """Half peak-to-peak of y (w/h) — the limit-cycle amplitude about any static deflection."""
+    return float(0.5 * (np.max(y) - np.min(y))) if len(y) else 0.0
+
+
+def _settling(t, y, t_on, period, level):
+    """Cycles after t_on until the oscillation stays below ``level`` (half peak-to-peak per cycle)."""
+    after = t >= t_on
+    tt, yy = t[after], y[after]
+    n = max(int(round(period / (tt[1] - tt[0]))), 2) if len(tt) > 1 else 2
+    amps = [oscillation_amplitude(yy[i:i + n]) for i in range(0, len(yy) - n, n)]
+    for k in range(len(amps)):
+        if all(a < level for a in amps[k:]):
+            return float(k)
+    return None
+
+
+def _summarise(mode, t, w, cmd, t_on, period, max_cmd):
+    pre = (t > t_on - 10 * period) & (t < t_on)
+    last = t > t[-1] - 10 * period
+    unc = lco_metrics(t[pre], w[pre])
+    con = lco_metrics(t[last], w[last])
+    a_unc = oscillation_amplitude(w[pre]); a_con = oscillation_amplitude(w[last])
+    peak_unc = float(np.max(np.abs(w[pre]))); peak_con = float(np.max(np.abs(w[last])))
+    settle = _settling(t, w, t_on, period, 0.02 * a_unc)
+    metrics = {
+        "uncontrolled_peak_w_over_h": peak_unc, "controlled_peak_w_over_h": peak_con,
+        "uncontrolled_amplitude_w_over_h": a_unc, "controlled_amplitude_w_over_h": a_con,
+        "reduction_percent": 100.0 * (1.0 - peak_con / peak_unc) if peak_unc > 0 else 0.0,
+        "amplitude_reduction_percent": 100.0 * (1.0 - a_con / a_unc) if a_unc > 0 else 0.0,
+        "static_w_over_h": float(np.mean(w[last])), "settling_cycles": settle,
+        "max_command_ratio": max_cmd, "lco_frequency_hz": unc.frequency_hz,
+    }
+    return SuppressionResult(mode, t, w, cmd, t_on, unc, con, settle, max_cmd, metrics)
+
+
+def verify_active(setup: ReducedSetup, active: ActiveDesign, sc: Scenario | None = None) -> SuppressionResult:
+    """Nonlinear plant with the reference discrete law in the loop (ZOH at the firmware rate)."""
+    sc = sc or scenario(setup, active.Ts)
+    rom = setup.rom
+    pts = [(s.x, s.y) for s in active.sensors if s.x is not None]
+    resp = (0.75 * rom.a, 0.5 * rom.b_width)
+    P = ReducedPlant(rom, setup.case.flow.lambda_, setup.case.flow.mu_over_mach, dT=setup.dT,
+                     dt=sc.dt, electrical="voltage", sensors=[resp] + pts)
+    sub = max(int(round(active.Ts / sc.dt)), 1)
+    law = active.law()
+    u = np.zeros(rom.n_patches)
+    t, w, cmd = [], [], []
+    out = P.outputs()
+    n_steps = int(round(sc.t_end / sc.dt))
+    for k in range(n_steps):
+        if k % sub == 0 and P.t >= sc.t_on - 1e-12:
+            Qs = rom.mechanical_charge(P.state.x[:rom.n], setup.dT)
+            y = sensors_mod.measure(active.sensors, rom, out.w[1:], out.wd[1:], out.wdd[1:], Qs)
+            u = law.step(y)
+        out = P.step(u * rom.V_max)
+        t.append(out.t); w.append(out.w[0] / rom.h); cmd.append(u.copy())
+    t, w, cmd = np.array(t), np.array(w), np.array(cmd)
+    period = 1.0 / (lco_metrics(t[t < sc.t_on], w[t < sc.t_on]).frequency_hz or rom.omega[0] / (2 * np.pi))
+    return _summarise("active", t, w, cmd, sc.t_on, period, float(np.max(np.abs(cmd))) if len(cmd) else 0.0)
+
+
+def verify_passive(setup: ReducedSetup, passive: PassiveDesign, sc: Scenario) -> SuppressionResult:
+    """Short circuit until ``t_on``, then the tuned R–L shunts connected (ideal circuits)."""
+    rom = setup.rom
+    lam, mu = setup.case.flow.lambda_, setup.case.flow.mu_over_mach
+    P0 = ReducedPlant(rom, lam, mu, dT=setup.dT, dt=sc.dt)
+    t, w, cmd = [], [], []
+    for _ in range(int(round(sc.t_on / sc.dt))):
+        o = P0.step()
+        t.append(o.t); w.append(o.w[0] / rom.h); cmd.append(np.zeros(rom.n_patches))
+    P = ReducedPlant(rom, lam, mu, dT=setup.dT, dt=sc.dt, electrical="shunt", shunts=passive.shunts)
+    s = P0.get_state()
+    n = rom.n
+    Q0 = rom.mechanical_charge(s["x"][:n], setup.dT)           # short circuit: V = 0
+    I0 = rom.b[rom.patch_index] @ s["v"][:n]
+    P.reset(np.concatenate([s["x"][:n], Q0]), np.concatenate([s["v"][:n], I0]))
+    P.t, P._k = P0.t, P0._k
+    i_max = 0.0
+    for _ in range(int(round((sc.t_end - sc.t_on) / sc.dt))):
+        o = P.step()
+        t.append(o.t); w.append(o.w[0] / rom.h); cmd.append(o.I.copy())
+        i_max = max(i_max, float(np.max(np.abs(o.V) / rom.V_max)))
+    t, w, cmd = np.array(t), np.array(w), np.array(cmd)
+    period = 1.0 / (lco_metrics(t[t < sc.t_on], w[t < sc.t_on]).frequency_hz or rom.omega[0] / (2 * np.pi))
+    return _summarise("passive", t, w, cmd, sc.t_on, period, i_max)
