@@ -1,7 +1,7 @@
 """Python reference of the discrete active law the firmware implements, step for step.
 
-One call per sample: read sensors, correct, compute the command, saturate, predict (see
-:mod:`design.observer`). A non-finite reading gives a zero command and raises the fault
+One call per sample: read sensors (minus their value at the linearisation point), correct,
+compute the command, saturate, predict (see :mod:`design.observer`). A non-finite reading gives a zero command and raises the fault
 flag, the estimate is then restarted from zero — the behaviour the C code must match.
 """
 from __future__ import annotations
@@ -12,10 +12,12 @@ import numpy as np
 class ActiveLaw:
     """Discrete LQR on the Kalman current estimate; commands ``u = V/V_max`` in [-1, 1]."""
 
-    def __init__(self, K, M, Ad, Bd, C, D, u_max: float = 1.0):
+    def __init__(self, K, M, Ad, Bd, C, D, u_max: float = 1.0, y_offset=None):
         self.K, self.M, self.Ad, self.Bd = (np.asarray(a, float) for a in (K, M, Ad, Bd))
         self.C, self.D = np.asarray(C, float), np.asarray(D, float)
         self.u_max = float(u_max)
+        # sensor readings at the linearisation point (the static deflection of a heated panel)
+        self.y_offset = np.zeros(self.C.shape[0]) if y_offset is None else np.asarray(y_offset, float)
         self.reset()
 
     def reset(self) -> None:
@@ -31,7 +33,7 @@ class ActiveLaw:
             self.xp[:] = 0.0
             self.u = np.zeros_like(self.u)
             return self.u.copy()
-        xh = self.xp + self.M @ (y - self.C @ self.xp - self.D @ self.u)
+        xh = self.xp + self.M @ (y - self.y_offset - self.C @ self.xp - self.D @ self.u)
         u = np.clip(-self.K @ xh, -self.u_max, self.u_max)
         self.xp = self.Ad @ xh + self.Bd @ u
         self.u = u

@@ -40,12 +40,14 @@ class ShuntModel:
     m: int
 
     @classmethod
-    def from_rom(cls, rom: ReducedModel, lam: float, mu_over_mach: float, dT: float = 0.0) -> "ShuntModel":
+    def from_rom(cls, rom: ReducedModel, lam: float, mu_over_mach: float, dT: float = 0.0,
+                 q0: np.ndarray | None = None) -> "ShuntModel":
+        """Linearisation at ``lam``, ``dT`` about the static state ``q0`` (default flat)."""
         ka, ca = rom.aero_coefficients(lam, mu_over_mach)
-        Ka = rom.K + ka * rom.A
-        if rom.thermal_index is not None and dT:
-            Ka = Ka + dT * rom.Kg[rom.thermal_index]
-        return cls(Ka, ca * rom.G, rom.b[rom.patch_index].T.copy(), rom.Cs.copy(), rom.n, rom.n_patches)
+        q0 = np.zeros(rom.n) if q0 is None else np.asarray(q0, float)
+        Ka = rom.tangent(q0, rom.params(dT, np.zeros(rom.n_patches))) + ka * rom.A
+        b = -rom.dforce_dp(q0)[:, rom.patch_index]
+        return cls(Ka, ca * rom.G, b, rom.Cs.copy(), rom.n, rom.n_patches)
 
     def eigenvalues(self, R, L) -> np.ndarray:
         """Finite eigenvalues (1/s) of the shunted system with resistances R, inductances L."""

@@ -6,8 +6,12 @@ State ``x = [q, q']`` (mass-normalised modal coordinates, physical time), input
     x' = A x + B u,   A = [[0, I], [-(K + lambda' A_aero + dT K_g,T), -c G]],
                       B = [[0], [b_V V_max]]
 
-The nonlinear stiffness, the thermal load vector and the voltage-dependent geometric
-stiffness are dropped (linearisation about the flat panel, as in the paper).
+The paper linearises about the flat panel. A heated panel with a bonded patch is not
+flat at rest: the patch's thermal moment bends it, and near or beyond buckling the
+limit cycle oscillates about that static deflection. So the linearisation point is the
+static aeroelastic equilibrium ``q_s`` of the nonlinear model (:func:`equilibrium`), zero
+for an unheated panel, where the paper's model is recovered exactly; there the tangent
+stiffness replaces ``K`` and the force per volt becomes ``b - K_g,V q_s``.
 """
 from __future__ import annotations
 
@@ -31,15 +35,51 @@ class LinearPlant:
     dT: float
 
 
-def linearize(rom: ReducedModel, lam: float, mu_over_mach: float, dT: float = 0.0) -> LinearPlant:
-    """The paper's linearised model at flow ``lam`` and temperature amplitude ``dT`` (K)."""
+class EquilibriumError(RuntimeError):
+    """The static aeroelastic equilibrium could not be found."""
+
+
+def equilibrium(rom: ReducedModel, lam: float, dT: float = 0.0, tol: float = 1e-12, max_iter: int = 100) -> np.ndarray:
+    """Static solution ``q_s`` of ``F(q, dT) + lambda' A q = 0`` (patches short-circuited).
+
+    Damped Newton from the flat state; zero when nothing loads the panel statically.
+    """
+    ka, _ = rom.aero_coefficients(lam, 0.0)
+    p = rom.params(dT, np.zeros(rom.n_patches))
+    q = np.zeros(rom.n)
+    G = lambda x: rom.force(x, p) + ka * (rom.A @ x)  # noqa: E731
+    g = G(q)
+    scale = rom.h / rom.w_peak
+    for _ in range(max_iter):
+        if np.max(np.abs(g)) == 0.0:
+            return q
+        dq = np.linalg.solve(rom.tangent(q, p) + ka * rom.A, -g)
+        step = 1.0
+        while step > 1e-6 and np.linalg.norm(G(q + step * dq)) > np.linalg.norm(g):
+            step *= 0.5
+        q = q + step * dq
+        g = G(q)
+        if np.max(np.abs(step * dq) / scale) < tol:
+            return q
+    raise EquilibriumError(f"no static equilibrium found at lambda = {lam:g}, dT = {dT:g} K "
+                           f"(residual {np.linalg.norm(g):.3g})")
+
+
+def linearize(rom: ReducedModel, lam: float, mu_over_mach: float, dT: float = 0.0,
+              q0: np.ndarray | None = None) -> LinearPlant:
+    """Linearised model at flow ``lam``, temperature amplitude ``dT`` (K), about ``q0``.
+
+    ``q0 = None`` is the flat panel (the paper's choice); pass :func:`equilibrium` for the
+    static deflection of a heated panel.
+    """
     n = rom.n
     ka, ca = rom.aero_coefficients(lam, mu_over_mach)
-    K = rom.K + ka * rom.A
-    if rom.thermal_index is not None and dT:
-        K = K + dT * rom.Kg[rom.thermal_index]
+    p = rom.params(dT, np.zeros(rom.n_patches))
+    q0 = np.zeros(n) if q0 is None else np.asarray(q0, float)
+    K = rom.tangent(q0, p) + ka * rom.A
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-K, -ca * rom.G]])
-    B = np.vstack([np.zeros((n, rom.n_patches)), rom.b[rom.patch_index].T * rom.V_max[None, :]])
+    bV = -rom.dforce_dp(q0)[:, rom.patch_index]            # b - Kg_V q0, (n, m)
+    B = np.vstack([np.zeros((n, rom.n_patches)), bV * rom.V_max[None, :]])
     return LinearPlant(A, B, n, lam, mu_over_mach, dT)
 
 

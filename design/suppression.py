@@ -7,9 +7,8 @@ Case-file tables (all optional):
 :mod:`design.lqr`), ``process_noise`` (0.1: modal-force noise as a fraction of
 ``omega_1^2 q_ref``), ``u_max`` (1.0: saturation of ``V/V_max``).
 ``[shunt]``: ``targets`` (one [m, n] per patch; default (1,1), (2,1), ... in patch order),
-``tune_at`` ("auto": the case's temperature, or the unheated panel when the case is
-within 10 % of buckling or beyond, where the flat-panel linearisation has no meaning;
-"case"; "cold").
+``tune_at`` ("case": the case's flow and temperature, linearised about the static
+deflection the heat causes; "cold": the unheated flat panel).
 ``[simulation]``: ``t_on`` (s, when the suppression is switched on; default 60 cycles of
 mode 1), ``t_end`` (s; default t_on + 60 cycles), ``dt`` (s, plant step; default the
 firmware period).
@@ -57,10 +56,12 @@ class ActiveDesign:
     sensors: list
     u_max: float
     process_noise: float
+    q_eq: np.ndarray          # linearisation point (static equilibrium), modal coordinates
+    y_offset: np.ndarray      # sensor readings there
 
     def law(self) -> control_law.ActiveLaw:
         return control_law.ActiveLaw(self.lqr.K, self.kalman.M, self.lqr.Ad, self.lqr.Bd,
-                                     self.kalman.C, self.kalman.D, self.u_max)
+                                     self.kalman.C, self.kalman.D, self.u_max, self.y_offset)
 
 
 def design_active(setup: ReducedSetup) -> ActiveDesign:
@@ -70,7 +71,8 @@ def design_active(setup: ReducedSetup) -> ActiveDesign:
         raise DesignError("active design: the case has no patch to actuate")
     ctl = _table(case, "control", CONTROL_KEYS)
     Ts = 1.0 / float(ctl.get("rate_hz", 10000.0))
-    plant = statespace.linearize(rom, case.flow.lambda_, case.flow.mu_over_mach, setup.dT)
+    q_eq = static_state(setup)
+    plant = statespace.linearize(rom, case.flow.lambda_, case.flow.mu_over_mach, setup.dT, q_eq)
     weights = lqr.energy_weights(rom, float(ctl.get("q", 1.0)), float(ctl.get("r", 1.0)))
     gains = lqr.design(plant, rom, Ts, weights)
     try:
@@ -86,7 +88,16 @@ def design_active(setup: ReducedSetup) -> ActiveDesign:
     C, D = sensors_mod.output_matrices(sens, rom, plant)
     pn = float(ctl.get("process_noise", 0.1))
     kf = observer.design(plant, rom, Ts, C, D, sens, pn * rom.omega[0] ** 2 * q_ref)
-    return ActiveDesign(Ts, plant, gains, kf, sens, float(ctl.get("u_max", 1.0)), pn)
+    y_off = C @ np.concatenate([q_eq, np.zeros(rom.n)])
+    return ActiveDesign(Ts, plant, gains, kf, sens, float(ctl.get("u_max", 1.0)), pn, q_eq, y_off)
+
+
+def static_state(setup: ReducedSetup) -> np.ndarray:
+    """The linearisation point: the static aeroelastic equilibrium at the case's load."""
+    try:
+        return statespace.equilibrium(setup.rom, setup.case.flow.lambda_, setup.dT)
+    except statespace.EquilibriumError as e:
+        raise DesignError(str(e)) from None
 
 
 @dataclass
@@ -123,19 +134,16 @@ def design_passive(setup: ReducedSetup) -> PassiveDesign:
         if lab not in rom.labels:
             raise DesignError(f"shunt.targets: mode {lab} is not in the reduced basis {rom.labels}")
         idx.append(rom.labels.index(lab))
-    mode = sh.get("tune_at", "auto")
-    if mode not in ("auto", "case", "cold"):
-        raise DesignError(f"shunt.tune_at: must be 'auto', 'case' or 'cold', got {mode!r}")
-    dT, reason = setup.dT, "the case's temperature"
-    crit = None
-    if setup.dT and setup.distribution != "none":
-        from . import linear, thermal
-        crit = linear.critical_temperature(setup.model, thermal.prestress(setup.model, setup.distribution).KG)
-    if mode == "cold" or (mode == "auto" and crit is not None and setup.dT >= 0.9 * crit):
-        dT = 0.0
-        reason = ("unheated panel: the case's temperature is within 10 % of buckling or beyond, where "
-                  "the flat-panel linearisation has no meaning" if mode == "auto" else "unheated panel (shunt.tune_at)")
-    sm = shunt_mod.ShuntModel.from_rom(rom, case.flow.lambda_, case.flow.mu_over_mach, dT)
+    mode = sh.get("tune_at", "case")
+    if mode not in ("case", "cold"):
+        raise DesignError(f"shunt.tune_at: must be 'case' or 'cold', got {mode!r}")
+    if mode == "cold":
+        dT, q0, reason = 0.0, None, "unheated flat panel (shunt.tune_at = 'cold')"
+    else:
+        dT, q0 = setup.dT, static_state(setup)
+        reason = ("the case's temperature, about the static deflection it causes" if setup.dT
+                  else "the case's flow, flat panel")
+    sm = shunt_mod.ShuntModel.from_rom(rom, case.flow.lambda_, case.flow.mu_over_mach, dT, q0)
     tuning = shunt_mod.tune(sm, idx)
     return PassiveDesign(tuning, [list(t) for t in targets], rom.patch_names,
                          {"lambda": case.flow.lambda_, "dT": dT, "reason": reason}, sm)
