@@ -322,7 +322,7 @@ class _CaseModel(_Model):
     sensors: Optional[RawSection] = None
     sensor: Optional[RawSection] = None
     simulation: Optional[RawSection] = None
-    placement: Optional[RawSection] = None
+    placement: Optional[Union[RawSection, StrictStr]] = None   # a table, or the short form "ga"
     reduction: Optional[RawSection] = None
 
 

@@ -22,6 +22,7 @@ Top-level keys
 ``sweeps``: L at fixed R, R at fixed L, L at the optimal R (frequency_hz, damping_ratio
     of the flutter-band eigenvalues), and frequency/damping versus lambda
 ``verification``: the nonlinear-plant metrics of the Python reference (active, passive)
+``placement``: the GA result when the case asked for ``[placement]`` (else null)
 
 Complex numbers are ``[re, im]`` pairs; matrices nested lists (row major).
 """

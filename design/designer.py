@@ -51,6 +51,10 @@ def _sweeps(passive: suppression.PassiveDesign, points: int = 61) -> dict:
 def design_case(case, verify: bool = True, progress=None):
     """Everything ``flutterquell design`` writes: ``(design dict, {name: array} histories)``."""
     say = progress or (lambda msg: None)
+    from .patch_layout import apply_placement
+    case, placed = apply_placement(case)
+    if placed:
+        say(f"patch placement: GA fitness {placed['fitness']:.4f}")
     say("reduced model")
     setup = simulate.reduced_setup(case)
     rom, model = setup.rom, setup.model
@@ -114,6 +118,7 @@ def design_case(case, verify: bool = True, progress=None):
         "sweeps": {"shunt": _sweeps(passive),
                    "lambda": {"lambda": lams, "frequency_hz": Fl, "damping_ratio": Zl}},
         "verification": {},
+        "placement": placed,
     }
     histories = {}
     if verify:

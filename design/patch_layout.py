@@ -1,0 +1,81 @@
+"""``[placement]`` of a case: replace the given patch layouts by the GA optimum (eqs. 50-51).
+
+Case-file keys::
+
+    placement = "ga"              # short form with the defaults below, or the table:
+    [placement]
+    method = "ga"                 # the only method; omit it to keep the given patches
+    elements_per_patch = 6        # the paper: six per targeted mode
+    targets = [[1, 1], [2, 1]]    # one mode per patch (default (1,1), (2,1), ... in patch order)
+    scheme = "passive"            # "active" (eq. 50) or "passive" (eq. 51); same ranking here
+    population = 600
+    crossover = 0.6
+    mutation = 0.03
+    generations = 200
+    seed = 0
+
+The modal forces come from the bare panel's modes (the patch's own stiffness and mass are
+not known before it is placed). Each ``[[patch]]`` keeps its material, thickness, side and
+name; only its elements change, and the patches never overlap.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from . import linear, placement
+from .lqr import DesignError
+from .model import build
+
+KEYS = {"method", "elements_per_patch", "targets", "scheme", "population", "crossover", "mutation",
+        "generations", "seed"}
+
+
+def apply_placement(case):
+    """The case with GA-placed patches, and the placement summary (or ``(case, None)``)."""
+    pl = case.extra.get("placement") if getattr(case, "extra", None) else None
+    if pl is None:
+        return case, None
+    if isinstance(pl, str):                       # short form: placement = "ga"
+        pl = {"method": pl}
+    if not isinstance(pl, dict):
+        raise DesignError("placement: must be a table")
+    bad = set(pl) - KEYS
+    if bad:
+        raise DesignError(f"placement.{sorted(bad)[0]}: unknown key (allowed: {', '.join(sorted(KEYS))})")
+    if pl.get("method", "ga") != "ga":
+        raise DesignError(f"placement.method: only 'ga' is available, got {pl.get('method')!r}")
+    if not case.patches:
+        raise DesignError("placement: the case has no [[patch]] to place (give material, thickness, side)")
+    k = pl.get("elements_per_patch", 6)
+    if isinstance(k, bool) or not isinstance(k, int) or k < 1 or k * len(case.patches) > case.mesh.nx * case.mesh.ny:
+        raise DesignError(f"placement.elements_per_patch: must be a whole number of elements that fits the mesh, got {k!r}")
+    targets = pl.get("targets", [[m, 1] for m in range(1, len(case.patches) + 1)])
+    if len(targets) != len(case.patches):
+        raise DesignError(f"placement.targets: {len(targets)} target(s) for {len(case.patches)} patch(es)")
+    scheme = pl.get("scheme", "passive")
+    if scheme not in placement.MODES:
+        raise DesignError(f"placement.scheme: must be one of {placement.MODES}, got {scheme!r}")
+    bare = build(dataclasses.replace(case, patches=()))
+    md = linear.modes(bare, 24)
+    try:
+        cols = placement.mode_columns(md.labels, [tuple(int(v) for v in t) for t in targets])
+    except (ValueError, KeyError) as e:
+        raise DesignError(f"placement.targets: {e}") from None
+    p0 = case.patches[0]
+    F = placement.element_modal_forces(bare, md.phi, p0.material, p0.thickness, p0.side)
+    res = placement.ga_place(F, k, cols, mode=scheme, population=int(pl.get("population", 600)),
+                             crossover=float(pl.get("crossover", 0.6)), mutation=float(pl.get("mutation", 0.03)),
+                             generations=int(pl.get("generations", 200)), seed=int(pl.get("seed", 0)),
+                             n_patches=len(case.patches))
+    dA = case.dx * case.dy
+    new = []
+    for p, ids in zip(case.patches, res.elements):
+        ij = tuple(tuple(e) for e in placement.placement_elements_to_ij(bare, ids))
+        new.append(dataclasses.replace(p, elements=ij, x=None, y=None, area=len(ij) * dA))
+    summary = {"method": "ga", "scheme": scheme, "elements_per_patch": k, "targets": targets,
+               "fitness": res.fitness, "generations": res.generations, "evaluations": res.evaluations,
+               "patches": {p.name: [list(e) for e in p.elements] for p in new},
+               "history": np.asarray(res.history).tolist()}
+    return dataclasses.replace(case, patches=tuple(new)), summary
