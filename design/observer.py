@@ -63,9 +63,13 @@ def design(plant: LinearPlant, rom, Ts: float, C: np.ndarray, D: np.ndarray, sen
     if np.any(sig <= 0):
         raise DesignError("observer: every sensor needs a noise level > 0 (sensor.noise)")
     Rn = np.diag(sig**2)
-    L, P, E = control.dlqe(Ad, Gd, C, Qn, Rn)
-    L, P = np.asarray(L), np.asarray(P)
-    M = P @ C.T @ np.linalg.inv(C @ P @ C.T + Rn)
+    # solve with each sensor scaled by its noise (unit noise): sensors in C, m and m/s^2 differ
+    # by many decades, which would make the Riccati solve ill-conditioned; M = M' diag(1/sigma)
+    Cs = C / sig[:, None]
+    L, P, E = control.dlqe(Ad, Gd, Cs, Qn, np.eye(len(sig)))
+    P = np.asarray(P)
+    M = (P @ Cs.T @ np.linalg.inv(Cs @ P @ Cs.T + np.eye(len(sig)))) / sig[None, :]
+    L = Ad @ M
     # estimator error dynamics of the current form: e[k+1] = (I - M C) Ad e[k]
     poles = np.linalg.eigvals((np.eye(2 * n) - M @ C) @ Ad)
     if np.max(np.abs(poles)) >= 1.0:

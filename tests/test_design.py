@@ -42,8 +42,11 @@ def test_active_design_gains_and_current_estimator(single_setup):
     # closed loops stable, open loop unstable (the panel flutters at lambda = 290)
     assert np.max(np.real(np.linalg.eigvals(a.plant.A))) > 0
     assert np.max(np.abs(a.lqr.poles)) < 1 and np.max(np.abs(a.kalman.poles)) < 1
-    # python-control's dlqe gives the predictor gain: L = Ad M
-    np.testing.assert_allclose(a.kalman.L, a.lqr.Ad @ a.kalman.M, rtol=1e-8, atol=1e-10 * np.abs(a.kalman.L).max())
+    # python-control's dlqe on the unscaled problem gives the predictor gain L = Ad M
+    import control
+    kf = a.kalman
+    Lpc, _, _ = control.dlqe(a.lqr.Ad, kf.Gd, kf.C, kf.Qn, kf.Rn)
+    np.testing.assert_allclose(kf.L, np.asarray(Lpc), rtol=1e-6, atol=1e-8 * np.abs(kf.L).max())
     # Riccati: the discrete gain minimises the cost -> K = (R + B'PB)^-1 B'PA
     import scipy.linalg as la
     P = la.solve_discrete_are(a.lqr.Ad, a.lqr.Bd, a.lqr.weights.Q, a.lqr.weights.R)
@@ -182,3 +185,23 @@ def test_ga_placement_in_a_case_file():
     cx21 = np.mean([ix for ix, _ in p21.elements]) + 0.5
     assert abs(cx11 - 4.0) < 2.0 and abs(cx21 - 4.0) > 1.0
     assert summary["fitness"] > 0.5
+
+
+def test_velocity_acceleration_and_patch_sensors(single_setup):
+    """Every sensor kind designs and runs: the accelerometer's D term and the patch charge."""
+    import dataclasses
+    case = dataclasses.replace(single_setup.case, extra={**single_setup.case.extra, "sensor": [
+        {"kind": "velocity", "x": 0.225, "y": 0.15},
+        {"kind": "acceleration", "x": 0.09, "y": 0.12},
+        {"kind": "patch", "patch": "p1"}]})
+    s = dataclasses.replace(single_setup, case=case)
+    a = suppression.design_active(s)
+    assert [x.kind for x in a.sensors] == ["velocity", "acceleration", "patch"]
+    assert np.abs(a.kalman.D[1]).max() > 0 and np.abs(a.kalman.D[0]).max() == 0
+    assert all(x.sigma > 0 for x in a.sensors)
+    law = a.law()
+    u = law.step(np.array([1e-3, 1.0, 1e-8]))
+    assert np.all(np.abs(u) <= 1.0)
+    assert not law.fault
+    u = law.step(np.array([np.nan, 0.0, 0.0]))
+    assert law.fault and np.all(u == 0.0)
