@@ -49,6 +49,8 @@ class LinearAnalysis:
     n_basis: int
     mu_over_mach: float
     sweep: dict = field(default_factory=dict)
+    mode_shapes: dict = field(default_factory=dict)
+    geometry: dict = field(default_factory=dict)
 
     def to_json(self) -> dict:
         return asdict(self)
@@ -68,9 +70,35 @@ def thermal_load(case, model: PanelModel, critical: dict) -> ThermalLoad:
     return ThermalLoad(dist, float(amp), float(crit), float(amp / crit))
 
 
+def mode_shape_grid(model: PanelModel, phi: np.ndarray, n_shapes: int = 6) -> dict:
+    """Nodal w of the first modes on the mesh grid, each scaled to max |w| = 1 (for plots)."""
+    mesh = model.mesh
+    full = mesh.expand(phi[:, :n_shapes])
+    w = full[4 * np.arange(mesh.n_nodes)].T.reshape(-1, mesh.ny + 1, mesh.nx + 1)
+    w = w / np.abs(w).reshape(len(w), -1).max(axis=1)[:, None, None]
+    return {"x": (np.arange(mesh.nx + 1) * mesh.dx).tolist(), "y": (np.arange(mesh.ny + 1) * mesh.dy).tolist(),
+            "w": w.tolist()}
+
+
+def geometry(case, model: PanelModel) -> dict:
+    """Panel outline, mesh and patch elements (element corner coordinates), for drawings."""
+    mesh = model.mesh
+    ij = mesh.element_ij()
+    return {"a": mesh.a, "b": mesh.b, "nx": mesh.nx, "ny": mesh.ny, "dx": mesh.dx, "dy": mesh.dy,
+            "boundary": case.panel.boundary, "inplane": case.panel.inplane,
+            "laminate": {"material": case.laminate.material.name, "angles_deg": list(case.laminate.angles_deg),
+                         "ply_thickness": case.laminate.ply_thickness},
+            "patches": [{"name": p.name, "side": next(q.side for q in case.patches if q.name == p.name),
+                         "elements": ij[p.elements].tolist()} for p in model.patches]}
+
+
 def analyze(case, n_modes: int = 12, n_basis: int = 40, sweep_points: int = 0,
-            model: PanelModel | None = None) -> LinearAnalysis:
-    """Linear analyses of ``case``: modes (short/open circuit), dTcr, T0cr, flutter boundary."""
+            model: PanelModel | None = None, shapes: bool = False) -> LinearAnalysis:
+    """Linear analyses of ``case``: modes (short/open circuit), dTcr, T0cr, flutter boundary.
+
+    ``sweep_points`` > 0 adds frequency and damping versus lambda (0 .. 1.5 lambda_cr);
+    ``shapes`` adds the nodal mode shapes and the geometry (what the report draws).
+    """
     m = model if model is not None else build(case)
     short = linear.modes(m, n_modes)
     opened = linear.modes(m, n_modes, open_circuit=True) if m.patches else short
@@ -113,4 +141,6 @@ def analyze(case, n_modes: int = 12, n_basis: int = 40, sweep_points: int = 0,
         reference={"D110_Nm": m.D110, "omega0_rad_s": m.omega0, "rho_h_kg_m2": m.rho_h,
                    "thickness_m": m.h},
         n_basis=fb.n_basis, mu_over_mach=mu, sweep=sweep,
+        mode_shapes=mode_shape_grid(m, short.phi) if shapes else {},
+        geometry=geometry(case, m) if shapes else {},
     )

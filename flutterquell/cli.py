@@ -54,10 +54,16 @@ def _format_analysis(r) -> str:
 def _cmd_analyze(args) -> int:
     from design.analysis import analyze
     case = load_case(args.case)
-    result = analyze(case, n_basis=args.basis)
+    result = analyze(case, n_basis=args.basis, sweep_points=61 if args.out else 0, shapes=bool(args.out))
+    if args.out:
+        from design import design_file
+        out = design_file.write_folder(args.out, {"analysis.json": design_file.dumps(result.to_json())})
+        if not args.json:
+            print(f"analysis written to {out / 'analysis.json'}")
     if args.json:
         d = result.to_json()
-        d.pop("sweep", None)
+        for k in ("sweep", "mode_shapes", "geometry"):
+            d.pop(k, None)
         print(json.dumps(d, indent=2))
     else:
         print(_format_analysis(result))
@@ -176,6 +182,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("case", help="case file (TOML) or built-in case name")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--basis", type=int, default=40, help="modal basis size for flutter (default 40)")
+    s.add_argument("--out", default=None, help="also write DIR/analysis.json (with sweeps, mode shapes)")
     s.set_defaults(func=_cmd_analyze)
     s = sub.add_parser("simulate", help="uncontrolled (short-circuit) nonlinear response of a case")
     s.add_argument("case", help="case file (TOML) or built-in case name")
