@@ -80,7 +80,7 @@ from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, StrictInt, S
 from .materials import LIBRARY, Material, MaterialError, Piezo, Ply, material_from_table
 
 __all__ = ["CaseError", "Panel", "Laminate", "Mesh", "Flow", "Thermal", "Patch", "Case",
-           "load_case", "builtin_cases", "case_from_dict", "RESERVED_SECTIONS"]
+           "load_case", "builtin_cases", "case_from_dict", "case_from_text", "RESERVED_SECTIONS"]
 
 BOUNDARIES = ("simply-supported", "clamped")
 INPLANE = ("immovable", "normal-only")
@@ -626,6 +626,11 @@ def _parse(text: str, source: str) -> dict:
         elif "end of document" in msg:
             msg = f"{msg} (line {text.count(chr(10)) + 1})"
         raise CaseError(source, [("", f"not valid TOML: {msg}")]) from None
+
+
+def case_from_text(text: str, source: str = "<text>") -> Case:
+    """A case from TOML text (e.g. the copy a design.json embeds)."""
+    return case_from_dict(_parse(text, source), source=source)
 
 
 def load_case(spec: str | os.PathLike) -> Case:

@@ -16,7 +16,7 @@ Top-level keys
     ``lqr`` {K, K_continuous, Q, R, q_weight, r_weight, poles, poles_continuous},
     ``observer`` {form: "current", M, L_predictor, poles, sensors, process_noise_sigma, Qn, Rn}
 ``shunts``: [{patch, mode [m, n], R_ohm, L_henry, Cp_farad, Cs_farad, area_m2,
-    electrical_frequency_hz, K2, current_limit_A}]; the shunt law is I = -V / (R + s L) with
+    electrical_frequency_hz, K2, current_limit_A, sample_period_s}]; the shunt law is I = -V / (R + s L) with
     V the patch voltage and I the current driven into the patch (I = dQ/dt)
 ``passive``: {zeta_min, zeta_short_circuit, band_hz, tuned_at, closed_form_guess}
 ``sweeps``: L at fixed R, R at fixed L, L at the optimal R (frequency_hz, damping_ratio

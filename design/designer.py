@@ -82,7 +82,9 @@ def design_case(case, verify: bool = True, progress=None):
         shunts.append({"patch": rom.patch_names[j], "mode": passive.targets[j], "R_ohm": R, "L_henry": L,
                        "Cp_farad": float(rom.Cp[j]), "Cs_farad": Cs, "area_m2": model.patches[j].area,
                        "electrical_frequency_hz": 1.0 / (2 * np.pi * np.sqrt(L * Cs)), "K2": float(tu.K2[j]),
-                       "current_limit_A": 0.1})
+                       # the current the R-L branch draws at the patch's full voltage at resonance
+                       "current_limit_A": float(model.patches[j].V_max / abs(R + 1j * L / np.sqrt(L * Cs))),
+                       "sample_period_s": passive.sample_period_s})
     lq, kf = active.lqr, active.kalman
     d = {
         "schema": design_file.SCHEMA,
@@ -129,10 +131,7 @@ def design_case(case, verify: bool = True, progress=None):
         rp = suppression.verify_passive(setup, passive, sc)
         d["verification"] = {"t_on_s": sc.t_on, "t_end_s": sc.t_end, "dt_s": sc.dt,
                              "active": ra.metrics, "passive": rp.metrics}
-        # current limit of the synthetic inductor: 3 x the largest current the ideal shunt drew
-        i_peak = np.max(np.abs(rp.command), axis=0) if len(rp.command) else np.zeros(len(shunts))
-        for s, ip in zip(shunts, i_peak):
-            s["current_limit_A"] = float(max(3.0 * ip, 1e-3))
+
         histories = {"t_s": ra.t, "active_w_over_h": ra.w_over_h, "active_command": ra.command,
                      "passive_w_over_h": rp.w_over_h, "passive_current_A": rp.command}
     return d, histories

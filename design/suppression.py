@@ -8,7 +8,9 @@ Case-file tables (all optional):
 ``omega_1^2 q_ref``), ``u_max`` (1.0: saturation of ``V/V_max``).
 ``[shunt]``: ``targets`` (one [m, n] per patch; default (1,1), (2,1), ... in patch order),
 ``tune_at`` ("case": the case's flow and temperature, linearised about the static
-deflection the heat causes; "cold": the unheated flat panel).
+deflection the heat causes; "cold": the unheated flat panel), ``rate_hz`` (20000: the
+synthetic inductor's sample rate; at 10 kHz the sampled law already loses the damping of
+the lightly damped optima, see the SIL rate sweep).
 ``[simulation]``: ``t_on`` (s, when the suppression is switched on; default 60 cycles of
 mode 1), ``t_end`` (s; default t_on + 60 cycles), ``dt`` (s, plant step; default the
 firmware period).
@@ -26,7 +28,7 @@ from .plant import ReducedPlant
 from .simulate import ReducedSetup, lco_metrics
 
 CONTROL_KEYS = {"rate_hz", "q", "r", "process_noise", "u_max"}
-SHUNT_KEYS = {"targets", "tune_at"}
+SHUNT_KEYS = {"targets", "tune_at", "rate_hz"}
 SIM_KEYS = {"t_on", "t_end", "dt"}
 
 
@@ -109,6 +111,7 @@ class PassiveDesign:
     patch_names: list
     tuned_at: dict
     model: shunt_mod.ShuntModel
+    sample_period_s: float = 5e-5   # synthetic-inductor firmware period, s
 
     @property
     def shunts(self) -> list:
@@ -145,8 +148,9 @@ def design_passive(setup: ReducedSetup) -> PassiveDesign:
                   else "the case's flow, flat panel")
     sm = shunt_mod.ShuntModel.from_rom(rom, case.flow.lambda_, case.flow.mu_over_mach, dT, q0)
     tuning = shunt_mod.tune(sm, idx)
+    rate = float(sh.get("rate_hz", 20000.0))
     return PassiveDesign(tuning, [list(t) for t in targets], rom.patch_names,
-                         {"lambda": case.flow.lambda_, "dT": dT, "reason": reason}, sm)
+                         {"lambda": case.flow.lambda_, "dT": dT, "reason": reason}, sm, 1.0 / rate)
 
 
 # --- verification in the nonlinear plant ---------------------------------------------------
@@ -262,7 +266,7 @@ def verify_passive(setup: ReducedSetup, passive: PassiveDesign, sc: Scenario) ->
     s = P0.get_state()
     n = rom.n
     Q0 = rom.mechanical_charge(s["x"][:n], setup.dT)           # short circuit: V = 0
-    I0 = rom.b[rom.patch_index] @ s["v"][:n]
+    I0 = np.zeros(rom.n_patches)                 # the inductor current starts from zero
     P.reset(np.concatenate([s["x"][:n], Q0]), np.concatenate([s["v"][:n], I0]))
     P.t, P._k = P0.t, P0._k
     i_max = 0.0

@@ -173,6 +173,78 @@ def _cmd_design(args) -> int:
     return 0
 
 
+def _cmd_codegen(args) -> int:
+    from codegen.generate import main_codegen
+    out = main_codegen(args.dir, args.type, args.prefix)
+    print(f"firmware written to {out}")
+    return 0
+
+
+def _cmd_sil(args) -> int:
+    from pathlib import Path
+
+    from flutterquell import workflow
+    out = Path(args.dir)
+    if not (out / "design.json").is_file():
+        raise CaseError(str(out), [("", "no design.json here (run flutterquell design CASE --out DIR)")])
+    say = None if args.json else (lambda msg: print(f"  ... {msg}", file=sys.stderr))
+    res = workflow.sil_step(out, quick=args.quick, progress=say)
+    if args.json:
+        print(json.dumps(res, indent=2))
+    else:
+        print(workflow.verdict_table(res))
+        print(f"results written to {out / 'sil' / 'results.json'}")
+    return 0 if all(s["passed"] for s in res["scenarios"]) else 1
+
+
+def _cmd_report(args) -> int:
+    from flutterquell.report import main_report
+    return main_report(args.dir)
+
+
+def _cmd_run(args) -> int:
+    from pathlib import Path
+
+    from flutterquell import workflow
+    case = load_case(args.case)
+    out = Path(args.out or f"runs/{case.name}")
+    steps = ["analyze", "design", "codegen", "sil", "report"]
+    try:
+        from tqdm import tqdm
+        bar = tqdm(steps, desc=case.name, unit="step", file=sys.stderr)
+    except ImportError:                                   # progress display is optional
+        bar = steps
+    results = {}
+    for step in bar:
+        if hasattr(bar, "set_postfix_str"):
+            bar.set_postfix_str(step)
+        try:
+            if step == "analyze":
+                workflow.analyze_step(case, out)
+            elif step == "design":
+                workflow.design_step(case, out)
+            elif step == "codegen":
+                workflow.codegen_step(out, args.type)
+            elif step == "sil":
+                results = workflow.sil_step(out, quick=args.quick)
+            else:
+                from flutterquell.report import write_report
+                write_report(out)
+        except (CaseError, AnalysisError, DesignError, ReductionError, NewmarkError, ValueError,
+                RuntimeError, OSError) as e:
+            print(f"error: {step} failed: {e}", file=sys.stderr)
+            print(f"completed steps are kept in {out}", file=sys.stderr)
+            return 5
+    print(workflow.verdict_table(results))
+    failed = [s["name"] for s in results.get("scenarios", []) if not s["passed"]]
+    if failed:
+        print(f"{len(failed)} SIL scenario(s) did not meet their criterion: {', '.join(failed)} "
+              "(see the report)")
+    print(f"report:   {out / 'report' / 'report.html'} (and report.pdf)")
+    print(f"firmware: {out / 'firmware'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="flutterquell", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -198,6 +270,25 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--no-verify", action="store_true", help="skip the nonlinear-plant check")
     s.add_argument("--json", action="store_true", help="print a JSON summary")
     s.set_defaults(func=_cmd_design)
+    s = sub.add_parser("codegen", help="generate the C firmware of a design folder into DIR/firmware/")
+    s.add_argument("dir", help="design folder (with design.json)")
+    s.add_argument("--type", choices=("double", "float"), default="double", help="numeric type (default double)")
+    s.add_argument("--prefix", default=None, help="C symbol prefix (default from the case name)")
+    s.set_defaults(func=_cmd_codegen)
+    s = sub.add_parser("sil", help="software-in-the-loop scenarios of DIR (design.json + firmware/)")
+    s.add_argument("dir", help="design folder")
+    s.add_argument("--json", action="store_true", help="print the results as JSON")
+    s.add_argument("--quick", action="store_true", help="only the nominal scenarios")
+    s.set_defaults(func=_cmd_sil)
+    s = sub.add_parser("report", help="write DIR/report/report.html and report.pdf from the results in DIR")
+    s.add_argument("dir", help="run folder")
+    s.set_defaults(func=_cmd_report)
+    s = sub.add_parser("run", help="analyze -> design -> codegen -> sil -> report in one folder")
+    s.add_argument("case", nargs="?", default="paper-single", help="case file or built-in name (default paper-single)")
+    s.add_argument("--out", default=None, help="run folder (default runs/<case>)")
+    s.add_argument("--type", choices=("double", "float"), default="double", help="firmware numeric type")
+    s.add_argument("--quick", action="store_true", help="only the nominal SIL scenarios")
+    s.set_defaults(func=_cmd_run)
     return p
 
 
@@ -220,6 +311,12 @@ def main(argv=None) -> int:
     except OSError as e:
         print(f"error: {e.filename or ''}: {e.strerror}", file=sys.stderr)
         return 2
+    except ValueError as e:                 # codegen / report input errors (one-line reasons)
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except RuntimeError as e:               # build or step failures
+        print(f"error: {e}", file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":

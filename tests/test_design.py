@@ -20,7 +20,7 @@ from design.case import case_from_dict, load_case
 from design.designer import design_case
 from design.lqr import DesignError
 
-from conftest import AL, builtin_dict
+from tests.helpers import AL, builtin_dict
 
 
 @pytest.fixture(scope="module")

@@ -21,7 +21,7 @@ import scipy.linalg as la
 from design import linear, thermal
 from design.model import build
 
-from conftest import AL, isotropic_case, paper_panel
+from tests.helpers import AL, isotropic_case, paper_panel
 
 H, A = 0.001, 0.3
 D_ISO = AL["E"] * H**3 / (12 * (1 - AL["nu"] ** 2))
@@ -183,7 +183,7 @@ def test_force_per_volt_equals_thermal_analogue():
     1 V across the patch: two independent code paths (thermal resultants vs. e31).
     """
     from design.case import case_from_dict
-    from conftest import builtin_dict
+    from tests.helpers import builtin_dict
     d = builtin_dict("paper-single")
     hp = d["patch"][0]["thickness"]
     d31 = -190e-12

@@ -16,7 +16,7 @@ from design.case import load_case
 from design.model import build
 from design.newmark import Newmark, NewmarkError, State
 
-from conftest import AL, isotropic_case, paper_panel
+from tests.helpers import AL, isotropic_case, paper_panel
 
 
 @pytest.fixture(scope="module")

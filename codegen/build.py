@@ -1,0 +1,269 @@
+"""Build a generated firmware folder into an importable Python module (cffi, API mode).
+
+This is what the software-in-the-loop harness uses to call ``<prefix>_step`` from Python::
+
+    from codegen.build import build
+    fw = build("DIR/firmware")                # compiled once, cached by content hash
+    ctl = fw.controller()                     # state, inputs and outputs allocated once
+    u = ctl.step(y)                           # numpy view of the outputs (reused buffer)
+    sh = fw.shunt(); i = sh.step(v)
+
+The module is compiled with ``-fvisibility=hidden`` (only ``PyInit_*`` is exported, so no
+generated symbol can bind to a libc one) and cached under ``cache_dir`` (default
+``$FLUTTERQUELL_CACHE`` or ``~/.cache/flutterquell/cffi``) by the sha256 of the sources,
+the interface, the flags and the Python/cffi versions; a second build is an import.
+
+``sanitize=True`` adds ``-fsanitize=undefined,address -fno-wrapv`` (compile and link;
+Python's own CFLAGS carry ``-fwrapv``, which would hide signed overflow from UBSan). An
+ASan module can only be imported by a Python started with the ASan runtime preloaded:
+run it in a subprocess with :func:`sanitizer_env`.
+"""
+from __future__ import annotations
+
+import hashlib
+import importlib.machinery
+import importlib.util
+import json
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+SOURCES = ("controller.c", "shunt.c")
+HEADERS = ("controller.h", "shunt.h", "fq_util.h")
+BASE_FLAGS = ["-O2", "-fvisibility=hidden"]
+SANITIZE_FLAGS = ["-fsanitize=undefined,address", "-fno-wrapv", "-fno-omit-frame-pointer",
+                  "-fno-sanitize-recover=undefined"]
+SANITIZE_LINK = ["-fsanitize=undefined,address"]
+
+
+class BuildError(RuntimeError):
+    """The firmware folder could not be compiled into a module."""
+
+
+def default_cache_dir() -> Path:
+    env = os.environ.get("FLUTTERQUELL_CACHE")
+    if env:
+        return Path(env) / "cffi"
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "flutterquell" / "cffi"
+
+
+def read_manifest(firmware_dir) -> dict:
+    p = Path(firmware_dir) / "manifest.json"
+    if not p.is_file():
+        raise BuildError(f"{firmware_dir}: no manifest.json (not a generated firmware folder)")
+    return json.loads(p.read_text(encoding="utf-8"))
+
+
+def cdef(man: dict) -> str:
+    """The cffi declarations of the two modules (struct layouts completed by the compiler)."""
+    P, real, s = man["prefix"], man["numeric_type"], man["sizes"]
+    nx, ny, nu, ns = s["nx"], s["ny"], s["nu"], s["n_shunts"]
+    return f"""
+typedef {real} {P}_real;
+typedef struct {{ {P}_real y[{ny}]; ...; }} {P}_inputs;
+typedef struct {{ {P}_real u[{nu}]; {P}_real volts[{nu}]; uint8_t fault; uint8_t input_fault; ...; }} {P}_outputs;
+typedef struct {{ {P}_real xp[{nx}]; {P}_real u_prev[{nu}]; uint8_t fault; ...; }} {P}_state;
+void {P}_init({P}_state *s);
+void {P}_reset({P}_state *s);
+void {P}_step({P}_state *s, const {P}_inputs *in, {P}_outputs *out);
+typedef struct {{ {P}_real v[{ns}]; ...; }} {P}_shunt_inputs;
+typedef struct {{ {P}_real i[{ns}]; uint8_t fault; uint8_t input_fault; ...; }} {P}_shunt_outputs;
+typedef struct {{ {P}_real z1[{ns}]; {P}_real z2[{ns}]; uint8_t fault; ...; }} {P}_shunt_state;
+void {P}_shunt_init({P}_shunt_state *s);
+void {P}_shunt_reset({P}_shunt_state *s);
+void {P}_shunt_step({P}_shunt_state *s, const {P}_shunt_inputs *in, {P}_shunt_outputs *out);
+"""
+
+
+def content_hash(firmware_dir, man: dict, sanitize: bool) -> str:
+    import cffi
+    h = hashlib.sha256()
+    for name in SOURCES + HEADERS:
+        data = (Path(firmware_dir) / name).read_bytes()
+        h.update(name.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
+    h.update(cdef(man).encode())
+    h.update(" ".join(BASE_FLAGS + (SANITIZE_FLAGS + SANITIZE_LINK if sanitize else [])).encode())
+    h.update(f"{sys.implementation.cache_tag} {sysconfig.get_platform()} cffi {cffi.__version__}".encode())
+    return h.hexdigest()
+
+
+def _import_path(name: str, path: Path):
+    loader = importlib.machinery.ExtensionFileLoader(name, str(path))
+    spec = importlib.util.spec_from_file_location(name, str(path), loader=loader)
+    mod = importlib.util.module_from_spec(spec)
+    loader.exec_module(mod)
+    return mod
+
+
+def build(firmware_dir, cache_dir=None, sanitize: bool = False, verbose: bool = False) -> "Firmware":
+    """Compile (or fetch from the cache) and import the firmware of ``firmware_dir``."""
+    import cffi
+    fw = Path(firmware_dir).resolve()
+    man = read_manifest(fw)
+    for name in SOURCES + HEADERS:
+        if not (fw / name).is_file():
+            raise BuildError(f"{fw}: missing {name}")
+    digest = content_hash(fw, man, sanitize)
+    modname = f"_fqfw_{man['prefix']}_{digest[:16]}" + ("_san" if sanitize else "")
+    cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+    cache.mkdir(parents=True, exist_ok=True)
+    suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
+    target = cache / (modname + suffix)
+    if modname in sys.modules:
+        return Firmware(sys.modules[modname], man, fw, target)
+    if not target.is_file():
+        ffi = cffi.FFI()
+        ffi.cdef(cdef(man))
+        ffi.set_source(
+            modname,
+            '#include "controller.h"\n#include "shunt.h"\n',
+            sources=[str(fw / s) for s in SOURCES],
+            include_dirs=[str(fw)],
+            extra_compile_args=BASE_FLAGS + (SANITIZE_FLAGS if sanitize else []),
+            extra_link_args=(SANITIZE_LINK if sanitize else []),
+        )
+        tmp = Path(tempfile.mkdtemp(prefix=f".{modname}.", dir=cache))
+        try:
+            try:
+                built = ffi.compile(tmpdir=str(tmp), verbose=verbose)
+            except Exception as e:              # distutils/setuptools CompileError and friends
+                raise BuildError(f"{fw}: cffi build failed: {e}") from None
+            os.replace(built, target)           # atomic: concurrent builders agree on the content
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+    return Firmware(_import_path(modname, target), man, fw, target)
+
+
+def sanitizer_env(base=None) -> dict:
+    """Environment for a subprocess that imports a ``sanitize=True`` module (ASan preloaded)."""
+    env = dict(os.environ if base is None else base)
+    cc = os.environ.get("CC", "cc")
+    libasan = subprocess.run([cc, "-print-file-name=libasan.so"], capture_output=True, text=True).stdout.strip()
+    libubsan = subprocess.run([cc, "-print-file-name=libubsan.so"], capture_output=True, text=True).stdout.strip()
+    pre = [p for p in (libasan, libubsan) if p and os.path.isabs(p) and os.path.exists(p)]
+    if pre:
+        env["LD_PRELOAD"] = " ".join(pre + ([env["LD_PRELOAD"]] if env.get("LD_PRELOAD") else []))
+    env.setdefault("ASAN_OPTIONS", "detect_leaks=0:abort_on_error=1")
+    env.setdefault("UBSAN_OPTIONS", "print_stacktrace=1:halt_on_error=1")
+    return env
+
+
+@dataclass
+class Firmware:
+    """An imported firmware module: ``ffi``, ``lib`` and helpers with preallocated buffers."""
+
+    module: object
+    manifest: dict
+    firmware_dir: Path
+    path: Path
+
+    @property
+    def ffi(self):
+        return self.module.ffi
+
+    @property
+    def lib(self):
+        return self.module.lib
+
+    @property
+    def prefix(self) -> str:
+        return self.manifest["prefix"]
+
+    @property
+    def dtype(self):
+        return np.float64 if self.manifest["numeric_type"] == "double" else np.float32
+
+    def controller(self) -> "Controller":
+        return Controller(self)
+
+    def shunt(self) -> "Shunt":
+        return Shunt(self)
+
+
+def _view(ffi, arr, dtype) -> np.ndarray:
+    return np.frombuffer(ffi.buffer(arr), dtype=dtype)
+
+
+class Controller:
+    """``<prefix>_step`` with state, inputs and outputs allocated once.
+
+    ``step(y)`` copies ``y`` into the input struct, calls the C step and returns the command
+    buffer ``u`` (a numpy view that the next call overwrites; copy it to keep it); ``volts``,
+    ``fault``, ``input_fault`` and the state views ``xp`` / ``u_prev`` read the structs.
+    """
+
+    def __init__(self, fw: Firmware):
+        ffi, lib, P = fw.ffi, fw.lib, fw.prefix
+        self._ffi = ffi
+        self.state = ffi.new(f"{P}_state *")
+        self.inputs = ffi.new(f"{P}_inputs *")
+        self.outputs = ffi.new(f"{P}_outputs *")
+        self._step = getattr(lib, f"{P}_step")
+        self._reset = getattr(lib, f"{P}_reset")
+        getattr(lib, f"{P}_init")(self.state)
+        dt = fw.dtype
+        self.y = _view(ffi, self.inputs.y, dt)
+        self.u = _view(ffi, self.outputs.u, dt)
+        self.volts = _view(ffi, self.outputs.volts, dt)
+        self.xp = _view(ffi, self.state.xp, dt)
+        self.u_prev = _view(ffi, self.state.u_prev, dt)
+
+    def reset(self) -> None:
+        self._reset(self.state)
+
+    def step(self, y) -> np.ndarray:
+        self.y[:] = y
+        self._step(self.state, self.inputs, self.outputs)
+        return self.u
+
+    @property
+    def fault(self) -> bool:
+        """The latched fault flag (state; cleared by reset)."""
+        return bool(self.state.fault)
+
+    @property
+    def input_fault(self) -> bool:
+        return bool(self.outputs.input_fault)
+
+
+class Shunt:
+    """``<prefix>_shunt_step`` with buffers allocated once; ``step(v)`` returns the currents."""
+
+    def __init__(self, fw: Firmware):
+        ffi, lib, P = fw.ffi, fw.lib, fw.prefix
+        self.state = ffi.new(f"{P}_shunt_state *")
+        self.inputs = ffi.new(f"{P}_shunt_inputs *")
+        self.outputs = ffi.new(f"{P}_shunt_outputs *")
+        self._step = getattr(lib, f"{P}_shunt_step")
+        self._reset = getattr(lib, f"{P}_shunt_reset")
+        getattr(lib, f"{P}_shunt_init")(self.state)
+        dt = fw.dtype
+        self.v = _view(ffi, self.inputs.v, dt)
+        self.i = _view(ffi, self.outputs.i, dt)
+        self.z1 = _view(ffi, self.state.z1, dt)
+        self.z2 = _view(ffi, self.state.z2, dt)
+
+    def reset(self) -> None:
+        self._reset(self.state)
+
+    def step(self, v) -> np.ndarray:
+        self.v[:] = v
+        self._step(self.state, self.inputs, self.outputs)
+        return self.i
+
+    @property
+    def fault(self) -> bool:
+        """The latched fault flag (state; cleared by reset)."""
+        return bool(self.state.fault)
+
+    @property
+    def input_fault(self) -> bool:
+        return bool(self.outputs.input_fault)

@@ -1,0 +1,101 @@
+"""Render the firmware of a design folder and write it atomically.
+
+``generate(design_dir)`` reads ``design_dir/design.json`` and writes ``design_dir/firmware/``
+(or ``out_dir``): controller.[ch], shunt.[ch], fq_util.h, test_vectors.h, test_runner.c,
+Makefile, manifest.json. The folder is built in a temporary sibling and renamed into place,
+so a failure leaves the previous folder (or nothing) — never a partial one. The same design
+gives byte-identical files (no timestamps, no absolute paths, sorted everything).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+from .render import NUMERIC_TYPES, CodegenError, build_context, render_files
+
+FIRMWARE_DIRNAME = "firmware"
+
+
+def load_design(design_dir) -> tuple[dict, str]:
+    """(design dict, sha256 of the design.json bytes) of a design folder or file."""
+    p = Path(design_dir)
+    if p.is_dir():
+        p = p / "design.json"
+    if not p.is_file():
+        raise CodegenError(f"{p}: no design.json (run `flutterquell design CASE --out DIR` first)")
+    raw = p.read_bytes()
+    try:
+        design = json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise CodegenError(f"{p}: not valid JSON ({e})") from None
+    from design.design_file import SCHEMA
+    if not isinstance(design, dict) or design.get("schema") != SCHEMA:
+        got = design.get("schema") if isinstance(design, dict) else None
+        raise CodegenError(f"{p}: not a flutterquell design (schema {got!r}, expected {SCHEMA!r})")
+    return design, hashlib.sha256(raw).hexdigest()
+
+
+def render(design_dir, numeric_type: str = "double", prefix: str | None = None) -> dict:
+    """{file name: text} of the firmware of a design folder (nothing written)."""
+    if numeric_type not in NUMERIC_TYPES:
+        raise CodegenError(f"numeric type must be one of {NUMERIC_TYPES}, got {numeric_type!r}")
+    design, sha = load_design(design_dir)
+    return render_files(build_context(design, sha, numeric_type, prefix))
+
+
+def write_tree(out_dir, files: dict) -> Path:
+    """Replace folder ``out_dir`` by exactly ``files`` {name: text}, atomically.
+
+    The new folder is written in full beside the target, then swapped in with renames; the
+    old folder (if any) is removed only after the new one is in place.
+    """
+    out = Path(out_dir).resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.new.", dir=out.parent))
+    old = None
+    try:
+        for name, text in sorted(files.items()):
+            if "/" in name or "\\" in name or name.startswith("."):
+                raise CodegenError(f"refusing to write {name!r}: not a plain file name")
+            with open(tmp / name, "w", encoding="utf-8", newline="\n") as fh:
+                fh.write(text)
+        os.chmod(tmp, 0o755)
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
+            os.rmdir(old)
+            os.rename(out, old)
+        try:
+            os.rename(tmp, out)
+        except OSError:
+            if old is not None:
+                os.rename(old, out)           # put the previous folder back
+                old = None
+            raise
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    return out
+
+
+def generate(design_dir, numeric_type: str = "double", prefix: str | None = None, out_dir=None) -> Path:
+    """Generate the firmware of ``design_dir`` into ``out_dir`` (default ``design_dir/firmware``)."""
+    files = render(design_dir, numeric_type, prefix)
+    base = Path(design_dir)
+    if base.is_file():
+        base = base.parent
+    return write_tree(out_dir if out_dir is not None else base / FIRMWARE_DIRNAME, files)
+
+
+def main_codegen(design_dir, numeric_type: str = "double", prefix: str | None = None) -> Path:
+    """CLI hook of ``flutterquell codegen DIR [--type float|double] [--prefix NAME]``.
+
+    Writes ``DIR/firmware/`` and returns its path; raises :class:`CodegenError` (a
+    ``ValueError``) with a one-line reason for a bad design, type or prefix.
+    """
+    return generate(design_dir, numeric_type, prefix)

@@ -1,0 +1,1 @@
+../../firmware_c/include/fq_util.h

@@ -1,0 +1,191 @@
+"""The closed loop: firmware (C through cffi, or its Python reference) against the nonlinear plant.
+
+Multi-rate: the firmware runs at its fixed period ``Ts``; the plant is integrated with
+``substeps`` Newmark steps per period; the command is held (zero-order hold) over the period.
+The sensor path can add white noise, ADC quantisation (bits over a full scale, with clipping)
+and a one-sample computational delay (the command computed from sample k is applied from
+k+1 on instead of at once).
+
+Firmware objects need ``reset()`` and ``step(inputs) -> outputs``:
+
+* active: readings ``y`` (sensor units, order of ``design.json`` sensors) -> ``u = V/V_max``;
+* shunt: patch voltages (V) -> currents driven into the patches (A).
+
+Scenario: the panel runs uncontrolled (short circuit) until ``t_on`` so the limit cycle is
+established, then the firmware is switched on until ``t_end``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from design import sensors as sensors_mod
+from design.plant import ReducedPlant
+from design.simulate import lco_metrics
+
+
+@dataclass
+class SensorPath:
+    """Noise (standard deviation per sensor, sensor units), ADC bits and full scale, delay."""
+
+    noise: np.ndarray | None = None
+    adc_bits: int | None = None
+    full_scale: np.ndarray | None = None
+    delay: int = 0
+    seed: int = 0
+    rng: object = field(default=None, repr=False)
+
+    def __post_init__(self):
+        if self.delay not in (0, 1):
+            raise ValueError("delay must be 0 or 1 sample")
+        self.rng = np.random.default_rng(self.seed)
+
+    def sample(self, y: np.ndarray) -> np.ndarray:
+        y = np.asarray(y, float).copy()
+        if self.noise is not None:
+            y = y + self.rng.standard_normal(y.shape) * self.noise
+        if self.adc_bits:
+            fs = np.asarray(self.full_scale, float)
+            lsb = 2.0 * fs / 2 ** self.adc_bits
+            y = np.clip(np.round(y / lsb) * lsb, -fs, fs - lsb)
+        return y
+
+
+@dataclass
+class LoopResult:
+    """Time histories (firmware rate) and the suppression metrics."""
+
+    mode: str
+    t: np.ndarray
+    w_over_h: np.ndarray
+    command: np.ndarray
+    t_on: float
+    metrics: dict
+    plant_time_s: float = 0.0
+    firmware_time_s: float = 0.0
+
+
+def oscillation_amplitude(y):
+    return float(0.5 * (np.max(y) - np.min(y))) if len(y) else 0.0
+
+
+def metrics(t, w, t_on, max_command_ratio) -> dict:
+    """The suppression measures over the last 10 cycles against the 10 cycles before t_on."""
+    pre_mask = t < t_on
+    f = lco_metrics(t[pre_mask], w[pre_mask]).frequency_hz
+    period = 1.0 / f if f else (t[-1] - t[0]) / 20
+    pre = (t > t_on - 10 * period) & pre_mask
+    last = t > t[-1] - 10 * period
+    peak_u, peak_c = float(np.max(np.abs(w[pre]))), float(np.max(np.abs(w[last])))
+    amp_u, amp_c = oscillation_amplitude(w[pre]), oscillation_amplitude(w[last])
+    return {"uncontrolled_peak_w_over_h": peak_u, "controlled_peak_w_over_h": peak_c,
+            "uncontrolled_amplitude_w_over_h": amp_u, "controlled_amplitude_w_over_h": amp_c,
+            "reduction_percent": 100.0 * (1 - peak_c / peak_u) if peak_u else 0.0,
+            "amplitude_reduction_percent": 100.0 * (1 - amp_c / amp_u) if amp_u else 0.0,
+            "static_w_over_h": float(np.mean(w[last])), "max_command_ratio": float(max_command_ratio),
+            "lco_frequency_hz": f}
+
+
+def _uncontrolled(setup, Ts, substeps, t_on, electrical="short", sensors=None):
+    rom, case = setup.rom, setup.case
+    P = ReducedPlant(rom, case.flow.lambda_, case.flow.mu_over_mach, dT=setup.dT, dt=Ts / substeps,
+                     electrical=electrical, sensors=sensors)
+    return P
+
+
+def run_active(setup, sensors, firmware, Ts: float, t_on: float, t_end: float, substeps: int = 1,
+               path: SensorPath | None = None, clock=None) -> LoopResult:
+    """Active loop: plant driven by the patch voltages ``u V_max`` the firmware commands."""
+    import time
+    clock = clock or time.perf_counter
+    rom = setup.rom
+    path = path or SensorPath()
+    pts = [(s.x, s.y) for s in sensors if s.x is not None]
+    resp = (0.75 * rom.a, 0.5 * rom.b_width)
+    P = _uncontrolled(setup, Ts, substeps, t_on, "voltage", [resp] + pts)
+    firmware.reset()
+    u = np.zeros(rom.n_patches); pending = u.copy()
+    t, w, cmd = [], [], []
+    out = P.outputs()
+    tp = tf = 0.0
+    n = int(round(t_end / Ts))
+    k_on = int(round(t_on / Ts))
+    for k in range(n):
+        if k >= k_on:
+            Qs = rom.mechanical_charge(P.state.x[:rom.n], setup.dT)
+            y = path.sample(sensors_mod.measure(sensors, rom, out.w[1:], out.wd[1:], out.wdd[1:], Qs))
+            c0 = clock()
+            new = np.array(firmware.step(y), dtype=float)     # a copy: C views are reused
+            tf += clock() - c0
+            if path.delay:
+                u, pending = pending, new
+            else:
+                u = new
+        c0 = clock()
+        for _ in range(substeps):
+            out = P.step(u * rom.V_max)
+        tp += clock() - c0
+        t.append(out.t); w.append(out.w[0] / rom.h); cmd.append(u.copy())
+    t, w, cmd = np.array(t), np.array(w), np.array(cmd)
+    m = metrics(t, w, t_on, np.max(np.abs(cmd)) if len(cmd) else 0.0)
+    return LoopResult("active", t, w, cmd, t_on, m, tp, tf)
+
+
+def run_shunt(setup, firmware, Ts: float, t_on: float, t_end: float, substeps: int = 1,
+              path: SensorPath | None = None, ideal=None, clock=None) -> LoopResult:
+    """Passive loop: short circuit until ``t_on``, then the patch charges are driven by the
+    currents the firmware (synthetic inductor) commands from the sampled patch voltages.
+
+    ``ideal = [(R, L), ...]`` instead of ``firmware`` runs the ideal R-L circuits in the plant
+    (the reference the synthetic shunt must reproduce).
+    """
+    import time
+    clock = clock or time.perf_counter
+    rom = setup.rom
+    path = path or SensorPath()
+    P0 = _uncontrolled(setup, Ts, substeps, t_on)
+    t, w, cmd = [], [], []
+    k_on = int(round(t_on / Ts))
+    for _ in range(k_on):
+        for _ in range(substeps):
+            o = P0.step()
+        t.append(o.t); w.append(o.w[0] / rom.h); cmd.append(np.zeros(rom.n_patches))
+    case = setup.case
+    s = P0.get_state()
+    n = rom.n
+    Q0 = rom.mechanical_charge(s["x"][:n], setup.dT)
+    electrical = "shunt" if ideal is not None else "current"
+    P = ReducedPlant(rom, case.flow.lambda_, case.flow.mu_over_mach, dT=setup.dT, dt=Ts / substeps,
+                     electrical=electrical, shunts=ideal)
+    if ideal is not None:
+        I0 = np.zeros(rom.n_patches)             # the inductor current starts from zero
+        P.reset(np.concatenate([s["x"][:n], Q0]), np.concatenate([s["v"][:n], I0]))
+    else:
+        P.reset(s["x"][:n], s["v"][:n])
+        P.Q = Q0.copy()
+        firmware.reset()
+    P.t, P._k = P0.t, P0._k
+    out = P.outputs()
+    I = np.zeros(rom.n_patches); pending = I.copy()
+    tp = tf = 0.0
+    vmax = 0.0
+    for _ in range(int(round((t_end - t_on) / Ts))):
+        if ideal is None:
+            v = path.sample(out.V)
+            c0 = clock()
+            new = np.array(firmware.step(v), dtype=float)     # a copy: C views are reused
+            tf += clock() - c0
+            if path.delay:
+                I, pending = pending, new
+            else:
+                I = new
+        c0 = clock()
+        for _ in range(substeps):
+            out = P.step(I if ideal is None else None)
+        tp += clock() - c0
+        vmax = max(vmax, float(np.max(np.abs(out.V) / rom.V_max)))
+        t.append(out.t); w.append(out.w[0] / rom.h); cmd.append(out.I.copy())
+    t, w, cmd = np.array(t), np.array(w), np.array(cmd)
+    m = metrics(t, w, t_on, vmax)
+    return LoopResult("passive", t, w, cmd, t_on, m, tp, tf)

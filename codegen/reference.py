@@ -1,0 +1,493 @@
+"""Python reference of the generated firmware, the test-vector sequences and their tolerances.
+
+* Controller: :class:`design.control_law.ActiveLaw` itself (read sensors minus ``y_offset``,
+  correct, command, saturate, predict; a non-finite reading zeroes the command, raises the
+  fault flag and restarts the estimate), built from the coefficients *as the firmware stores
+  them* (:func:`controller_law`).
+* Shunt: :class:`ShuntLaw`, the synthetic inductor ``I = -V / (R + s L)`` discretised by Tustin
+  with pre-warping at the shunt's electrical frequency and advanced by half a sample against
+  the zero-order hold of the current drive (:func:`shunt_coefficients`), one
+  biquad per shunt in transposed direct form II, the output limited to ``current_limit_A``
+  and the recursion fed with the *limited* output (anti-windup: the state follows the current
+  that is actually driven, as the flux of a real current-limited inductor would).
+* Test sequences (:func:`controller_inputs`, :func:`shunt_inputs`): deterministic (an integer
+  pseudo-random generator, no numpy RNG, so they cannot change with the numpy version),
+  realistic magnitudes, a burst that saturates, one NaN and one Inf step, quantised to a
+  power-of-two ADC step so the values are exact in float and double.
+* Rounding-error bounds (:func:`controller_error_bound`, :func:`shunt_error_bound`): the
+  first-order worst-case bound of the recursion, used as the tolerance of the float firmware.
+
+Error bound (derivation)
+------------------------
+With unit roundoff ``u`` (2^-24 for float, 2^-53 for double), every dot product of length L
+evaluated in any order has ``|fl(a.x) - a.x| <= gamma_L |a|.|x|``, ``gamma_L = L u / (1 - L u)``
+(Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., eq. 3.5). One controller
+step computes, with ``w_k`` the local rounding errors of that step,
+
+    r   = (y - y_off) - C xp - D u_prev      |dr|   <= gamma_{2n+m+2} (|y|+|y_off|+|C||xp|+|D||u_prev|)
+    xh  = xp + M r                           |dxh|  <= gamma_{p+1} (|xp| + |M||r|)
+    v   = -K xh,   u = sat(v)                |dv|   <= gamma_{2n} |K||xh|
+    xp' = A xh + B u                         |dxp'| <= gamma_{2n+m+1} (|A||xh| + |B||u|)
+
+The propagated error of the state E = [xp; u_prev] obeys, to first order,
+``E_{k+1} = J_S E_k + G_S w_k`` and the command error is ``e_u,k = H_S E_k + F_S w_k`` with S
+the diagonal 0/1 saturation pattern (saturation is 1-Lipschitz: a saturated channel passes no
+error), ``Phi = [I - M C, -M D]``, ``T = [M, I, 0, 0]``, ``V = [0, 0, I, 0]``, ``W = [0, 0, 0, I]``::
+
+    J_S = [(A - B S K) Phi; -S K Phi]       G_S = [(A - B S K) T + B S V + W; S (V - K T)]
+    H_S = -S K Phi                          F_S = S (V - K T)
+
+hence ``|e_u,k| <= (|F_S| + sum_{i>=0} |H_S J_S^i G_S|) w_max`` componentwise, w_max the
+componentwise maximum of the local bounds over the sequence. The sum is the noise gain of the
+recursion (its condition: how much a unit rounding error anywhere is amplified at the output);
+it converges because the controller's own dynamics are stable (rho(J_S) < 1, checked). The
+bound is taken as the maximum over all fixed saturation patterns S (first order in u; a
+sequence that switches between patterns is not covered by the derivation itself, which is
+why the check replays sequences that do switch). Volts add ``u |volts|`` for the final
+product. The shunt biquad is the same computation with the 2-state TDF-II recursion.
+"""
+from __future__ import annotations
+
+import inspect
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from design.control_law import ActiveLaw
+
+UNIT_ROUNDOFF = {"double": 2.0 ** -53, "float": 2.0 ** -24}
+
+N_STEPS = 400            # steps of each test sequence
+BURST = (150, 250)       # steps [start, stop) of the saturating burst
+NAN_STEP = 300           # a NaN on the first channel
+INF_STEP = 350           # a +Inf on the last channel
+SEED_CONTROLLER = 0x5EED_C0DE
+SEED_SHUNT = 0x5EED_5A17
+
+
+# --------------------------------------------------------------------------- numbers
+
+
+def stored(x, numeric_type: str):
+    """The value(s) the firmware holds for ``x``: double unchanged, float rounded to float32."""
+    a = np.asarray(x, dtype=float)
+    if numeric_type == "float":
+        with np.errstate(over="ignore"):
+            a = a.astype(np.float32).astype(float)
+    elif numeric_type != "double":
+        raise ValueError(f"numeric type must be 'double' or 'float', got {numeric_type!r}")
+    return a
+
+
+def stored_limit(x, numeric_type: str):
+    """A limit as stored: like :func:`stored`, but a float is rounded toward zero, so the
+    firmware never lets an output exceed the design's limit by the rounding."""
+    a = stored(x, numeric_type)
+    if numeric_type == "float":
+        big = np.abs(a) > np.abs(np.asarray(x, float))
+        a = np.where(big, np.nextafter(a.astype(np.float32), np.float32(0)).astype(float), a)
+    return a
+
+
+def gamma(n: int, u: float) -> float:
+    return n * u / (1.0 - n * u)
+
+
+class SplitMix64:
+    """Deterministic 64-bit generator (Steele, Lea & Flood 2014); plain integers, no numpy RNG."""
+
+    MASK = (1 << 64) - 1
+
+    def __init__(self, seed: int):
+        self.state = seed & self.MASK
+
+    def next(self) -> int:
+        self.state = (self.state + 0x9E3779B97F4A7C15) & self.MASK
+        z = self.state
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & self.MASK
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & self.MASK
+        return z ^ (z >> 31)
+
+    def uniform(self) -> float:
+        """Uniform in [-1, 1)."""
+        return (self.next() >> 11) * 2.0 ** -52 - 1.0
+
+    def noise(self) -> float:
+        """Zero mean, unit variance: the sum of three uniforms on [-1, 1)."""
+        return (self.uniform() + self.uniform() + self.uniform())
+
+
+def _quantise(x: np.ndarray, lsb: np.ndarray) -> np.ndarray:
+    """Round to a power-of-two ADC step (exact in float32 as long as |x / lsb| < 2^24)."""
+    return np.round(x / lsb) * lsb
+
+
+def _pow2_at_most(x: float) -> float:
+    return 2.0 ** math.floor(math.log2(x))
+
+
+# --------------------------------------------------------------------------- controller
+
+
+@dataclass
+class ControllerCoefficients:
+    """The active law's matrices as the firmware stores them (numpy, float64 holding the values)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    K: np.ndarray
+    M: np.ndarray
+    y_offset: np.ndarray
+    u_max: float
+    V_max: np.ndarray
+    sample_period_s: float
+
+    @classmethod
+    def from_design(cls, design: dict, numeric_type: str = "double") -> "ControllerCoefficients":
+        act = design["active"]
+        dm = act["discrete_model"]
+        C = np.asarray(dm["C"], float)
+        yoff = act["observer"].get("y_offset")
+        yoff = np.zeros(C.shape[0]) if yoff is None else np.asarray(yoff, float)
+        vals = dict(A=dm["A"], B=dm["B"], C=C, D=dm["D"], K=act["lqr"]["K"], M=act["observer"]["M"],
+                    y_offset=yoff, V_max=act["V_max"])
+        out = {k: stored(v, numeric_type) for k, v in vals.items()}
+        return cls(u_max=float(stored_limit(act["u_max"], numeric_type)),
+                   sample_period_s=float(dm.get("sample_period_s", act["sample_period_s"])), **out)
+
+    @property
+    def sizes(self):
+        """(2n, p, m): estimator states, sensors, patches."""
+        return self.A.shape[0], self.C.shape[0], self.B.shape[1]
+
+    def multiply_adds(self) -> int:
+        """Multiply-adds of one step: innovation, correction, command, prediction."""
+        nx, p, m = self.sizes
+        return p * (nx + m) + nx * p + m * nx + nx * (nx + m)
+
+
+def controller_law(coef: ControllerCoefficients) -> ActiveLaw:
+    """:class:`design.control_law.ActiveLaw` on the stored coefficients (y_offset included)."""
+    args = (coef.K, coef.M, coef.A, coef.B, coef.C, coef.D, coef.u_max)
+    if "y_offset" in inspect.signature(ActiveLaw).parameters:
+        return ActiveLaw(*args, y_offset=coef.y_offset)
+    return _OffsetLaw(coef.y_offset, *args)           # an ActiveLaw without the y_offset argument
+
+
+class _OffsetLaw(ActiveLaw):
+    def __init__(self, y_offset, *args):
+        super().__init__(*args)
+        self._y_off = np.asarray(y_offset, float)
+
+    def step(self, y):
+        return super().step(np.asarray(y, float) - self._y_off)
+
+
+def controller_inputs(design: dict, coef: ControllerCoefficients, n_steps: int = N_STEPS) -> np.ndarray:
+    """Sensor readings (n_steps x p) for the test vectors, in the sensors' units.
+
+    Two-mode oscillation of the first two basis modes (the flutter pair of the paper's panel),
+    seen through C, scaled so that the largest sensor reads 300 noise sigmas about its
+    linearisation value (0.3 h for the default displacement sensors, sigma = 1e-3 h), plus
+    unit-sigma noise; in steps BURST the oscillation is amplified until the unsaturated
+    command would reach about 3 u_max; a NaN at NAN_STEP (first sensor) and +Inf at INF_STEP
+    (last sensor); everything quantised to a power-of-two ADC step of about sigma / 4.
+    """
+    nx, p, m = coef.sizes
+    n = nx // 2
+    Ts = coef.sample_period_s
+    omega = np.asarray(design["model"]["omega_rad_s"], float)[:n]
+    t = np.arange(n_steps) * Ts
+    x = np.zeros((n_steps, nx))
+    amps, phases = (1.0, 0.5), (0.0, 1.0)
+    for i in range(min(2, n)):
+        x[:, i] = amps[i] * np.sin(omega[i] * t + phases[i])
+        x[:, n + i] = amps[i] * omega[i] * np.cos(omega[i] * t + phases[i])
+    s = x @ coef.C.T                                     # (n_steps, p)
+    sens = design["active"]["observer"]["sensors"]
+    sigma = np.array([float(q.get("sigma") or 0.0) for q in sens])
+    peak = np.max(np.abs(s), axis=0)
+    if not np.any(peak > 0):
+        raise ValueError("the sensors see neither of the first two modes: no test signal")
+    sigma = np.where(sigma > 0, sigma, np.where(peak > 0, peak / 300.0, 1.0))
+    s *= 300.0 / np.max(peak / sigma)
+    rng = SplitMix64(SEED_CONTROLLER)
+    noise = np.array([[rng.noise() for _ in range(p)] for _ in range(n_steps)]) * sigma
+    # burst gain from the unsaturated law's response to the plain sequence (linear in the input)
+    lin = controller_law(coef)
+    lin.u_max = math.inf
+    u_lin = np.array([lin.step(coef.y_offset + row) for row in s + noise])
+    g = max(4.0, 3.0 * coef.u_max / max(float(np.max(np.abs(u_lin))), 1e-300))
+    s[BURST[0]:BURST[1]] *= g
+    lsb = np.array([_pow2_at_most(sg / 4.0) for sg in sigma])
+    y = _quantise(coef.y_offset + s + noise, lsb)
+    y[NAN_STEP, 0] = math.nan
+    y[INF_STEP, p - 1] = math.inf
+    return y
+
+
+def run_controller(coef: ControllerCoefficients, y: np.ndarray) -> dict:
+    """Replay ``y`` through the reference; commands, volts, flags and the local rounding terms."""
+    law = controller_law(coef)
+    nx, p, m = coef.sizes
+    U, fault, bad, sat = [], [], [], []
+    loc = []                                     # per finite step: |.| terms of the local errors
+    for row in y:
+        xp, up = law.xp.copy(), law.u.copy()
+        u = law.step(row)
+        finite = bool(np.all(np.isfinite(row)))
+        U.append(u)
+        fault.append(law.fault)
+        bad.append(not finite)
+        sat.append(bool(np.any(np.abs(u) >= coef.u_max)) if finite else False)
+        if finite:
+            yc = row - coef.y_offset
+            r = yc - coef.C @ xp - coef.D @ up
+            xh = xp + coef.M @ r
+            loc.append(np.concatenate([
+                np.abs(row) + np.abs(coef.y_offset) + np.abs(coef.C) @ np.abs(xp) + np.abs(coef.D) @ np.abs(up),
+                np.abs(xp) + np.abs(coef.M) @ np.abs(r),
+                np.abs(coef.K) @ np.abs(xh),
+                np.abs(coef.A) @ np.abs(xh) + np.abs(coef.B) @ np.abs(u)]))
+    U = np.array(U)
+    return {"u": U, "volts": U * coef.V_max, "fault": np.array(fault), "input_fault": np.array(bad),
+            "saturated": np.array(sat), "local_terms": np.max(np.array(loc), axis=0)}
+
+
+def _noise_gain(J, G, H, F, max_steps: int = 400_000, rel: float = 1e-9) -> np.ndarray:
+    """|F| + sum_i |H J^i G| (elementwise), summed until the terms stop mattering.
+
+    Stops when the last term, times the geometric tail 1 / (1 - rho) of the slowest pole, is
+    below ``rel`` of the running sum, and adds that tail so the result stays an upper bound
+    of the infinite sum (to first order).
+    """
+    rho = float(np.max(np.abs(np.linalg.eigvals(J)))) if J.size else 0.0
+    if not rho < 1.0:
+        raise ValueError(f"the recursion is not stable (spectral radius {rho:.6g} >= 1): no rounding-error bound")
+    total = np.abs(F).astype(float)
+    P = G.astype(float)
+    tail = 1.0 / (1.0 - rho)
+    for i in range(max_steps):
+        term = np.abs(H @ P)
+        total += term
+        if i > 16 and np.max(term) * tail <= rel * max(np.max(total), 1e-300):
+            return total + term * tail
+        P = J @ P
+    raise ValueError("rounding-error noise gain did not converge")
+
+
+def _patterns(m: int):
+    if m <= 4:
+        return [np.diag(bits).astype(float) for bits in itertools.product((0.0, 1.0), repeat=m)]
+    return [np.zeros((m, m)), np.eye(m)]
+
+
+def controller_error_bound(coef: ControllerCoefficients, local_terms: np.ndarray, numeric_type: str) -> dict:
+    """Worst-case first-order bound on |u_firmware - u_exact| (per patch) and on the volts.
+
+    ``local_terms`` from :func:`run_controller` (the |.| sums of the module docstring, maxima
+    over the sequence). Returns {"u": (m,), "volts": (m,), "noise_gain": max entry of the
+    gain, "rho": spectral radius}.
+    """
+    u = UNIT_ROUNDOFF[numeric_type]
+    nx, p, m = coef.sizes
+    A, B, C, D, K, M = coef.A, coef.B, coef.C, coef.D, coef.K, coef.M
+    g = np.concatenate([np.full(p, gamma(nx + m + 2, u)), np.full(nx, gamma(p + 1, u)),
+                        np.full(m, gamma(nx, u)), np.full(nx, gamma(nx + m + 1, u))])
+    w = g * local_terms
+    nw = len(w)
+    Ix = np.eye(nx)
+    Phi = np.hstack([Ix - M @ C, -M @ D])
+    T = np.zeros((nx, nw)); T[:, :p] = M; T[:, p:p + nx] = Ix
+    Vs = np.zeros((m, nw)); Vs[:, p + nx:p + nx + m] = np.eye(m)
+    Ws = np.zeros((nx, nw)); Ws[:, p + nx + m:] = Ix
+    best = np.zeros(m)
+    gain_max, rho_max = 0.0, 0.0
+    for S in _patterns(m):
+        ABK = A - B @ S @ K
+        J = np.vstack([ABK @ Phi, -S @ K @ Phi])
+        G = np.vstack([ABK @ T + B @ S @ Vs + Ws, S @ (Vs - K @ T)])
+        H = -S @ K @ Phi
+        F = S @ (Vs - K @ T)
+        ng = _noise_gain(J, G, H, F)
+        best = np.maximum(best, ng @ w)
+        gain_max = max(gain_max, float(np.max(ng)))
+        rho_max = max(rho_max, float(np.max(np.abs(np.linalg.eigvals(J)))))
+    volts = np.abs(coef.V_max) * best + u * np.abs(coef.V_max) * coef.u_max
+    return {"u": best, "volts": volts, "noise_gain": gain_max, "rho": rho_max}
+
+
+# --------------------------------------------------------------------------- shunt
+
+
+def shunt_coefficients(R: float, L: float, f_hz: float, Ts: float) -> tuple:
+    """Biquad (b0, b1, b2, a1, a2), a0 = 1, of Y(s) = I/V = -1 / (R + s L) for a ZOH current drive.
+
+    Tustin with pre-warping at w0 = 2 pi f_hz: s = c (1 - z^-1) / (1 + z^-1), c = w0 / tan(w0 Ts / 2),
+    so the discrete admittance equals the analogue one exactly at f_hz (the tuned electrical
+    frequency): g = -1 / (R + L c), H(z) = g (1 + z^-1) / (1 + a1 z^-1), a1 = (R - L c) / (R + L c).
+
+    The current is then held over the sample (the DAC and the voltage-controlled current
+    source are a zero-order hold), which delays the charge it delivers by half a sample —
+    a phase lag w T / 2 that detunes a resonant shunt (at 10 kHz the shunted limit cycle's
+    envelope drifts ~8 % from the ideal R-L circuit's). The law is therefore advanced by
+    half a sample with the linear extrapolation x(k + 1/2) ~ 1.5 x(k) - 0.5 x(k-1):
+    ``H(z) (1.5 - 0.5 z^-1)``, which brings the drift to ~2 % and keeps the shunt working
+    down to 2.5 kHz. Hence b0 = 1.5 g, b1 = g, b2 = -0.5 g, a2 = 0.
+    """
+    R, L, f_hz, Ts = float(R), float(L), float(f_hz), float(Ts)
+    if not (R >= 0.0 and L > 0.0 and math.isfinite(R) and math.isfinite(L)):
+        raise ValueError(f"R = {R!r} ohm, L = {L!r} H: need R >= 0 and L > 0")
+    w0 = 2.0 * math.pi * f_hz
+    half = w0 * Ts / 2.0
+    if not (0.0 < half < math.pi / 2.0):
+        raise ValueError(f"electrical frequency {f_hz!r} Hz is not between 0 and the Nyquist "
+                         f"frequency {0.5 / Ts!r} Hz of the sample period {Ts!r} s")
+    c = w0 / math.tan(half)
+    den = R + L * c
+    g = -1.0 / den
+    return (1.5 * g, 1.5 * g - 0.5 * g, -0.5 * g, (R - L * c) / den, 0.0)
+
+
+@dataclass
+class ShuntCoefficients:
+    sos: np.ndarray          # (ns, 5): b0 b1 b2 a1 a2 (stored values)
+    i_max: np.ndarray        # (ns,)
+    V_max: np.ndarray        # (ns,): patch voltage limit (for the test signal only)
+    sample_period_s: float
+    exact: np.ndarray        # (ns, 5) in double, before rounding to the numeric type
+
+    @classmethod
+    def from_design(cls, design: dict, numeric_type: str = "double") -> "ShuntCoefficients":
+        # the shunts' own period (design.json shunts[].sample_period_s), else the controller's
+        T0 = float(design["active"]["sample_period_s"])
+        Ts = float(design["shunts"][0].get("sample_period_s", T0)) if design["shunts"] else T0
+        vmax = {p["name"]: float(p["V_max"]) for p in design.get("patches", [])}
+        sos, imax, vm = [], [], []
+        for s in design["shunts"]:
+            Tj = float(s.get("sample_period_s", T0))
+            if Tj != Ts:
+                raise ValueError("all shunts must share one sample period")
+            sos.append(shunt_coefficients(s["R_ohm"], s["L_henry"], s["electrical_frequency_hz"], Ts))
+            imax.append(float(s["current_limit_A"]))
+            vm.append(vmax.get(s["patch"], 250.0))
+        exact = np.array(sos, float).reshape(-1, 5)
+        return cls(stored(exact, numeric_type), stored_limit(imax, numeric_type), np.array(vm), Ts, exact)
+
+    @property
+    def n(self) -> int:
+        return self.sos.shape[0]
+
+    def multiply_adds(self) -> int:
+        return 5 * self.n
+
+
+class ShuntLaw:
+    """The synthetic inductors, step for step as the C code: TDF-II, limited output fed back."""
+
+    def __init__(self, sos, i_max):
+        sos = np.asarray(sos, float)
+        self.b0, self.b1, self.b2, self.a1, self.a2 = (sos[:, k].copy() for k in range(5))
+        self.i_max = np.asarray(i_max, float)
+        self.reset()
+
+    def reset(self) -> None:
+        self.z1 = np.zeros_like(self.b0)
+        self.z2 = np.zeros_like(self.b0)
+        self.fault = False
+
+    def step(self, v) -> np.ndarray:
+        """Patch voltages ``v`` (V) -> current commands (A), each within +-current_limit_A."""
+        v = np.asarray(v, float)
+        if not np.all(np.isfinite(v)):
+            self.fault = True
+            self.z1[:] = 0.0
+            self.z2[:] = 0.0
+            return np.zeros_like(self.b0)
+        y = self.b0 * v + self.z1
+        ys = np.clip(y, -self.i_max, self.i_max)
+        self.z1 = (self.b1 * v - self.a1 * ys) + self.z2
+        self.z2 = self.b2 * v - self.a2 * ys
+        return ys
+
+
+def shunt_inputs(coef: ShuntCoefficients, design: dict, n_steps: int = N_STEPS) -> np.ndarray:
+    """Patch voltages (n_steps x ns) for the test vectors, in volts.
+
+    A sine at each shunt's electrical frequency, of 0.3 V_max or less so that the unlimited
+    current stays at half of current_limit_A, plus noise (1e-3 of that amplitude); in steps
+    BURST amplified until the unlimited current reaches about 3 x current_limit_A (the
+    limiter and its anti-windup at work); NaN at NAN_STEP (first shunt), +Inf at INF_STEP
+    (last shunt); quantised to a power-of-two step of about V_max / 2^15 (a 16-bit converter).
+    """
+    ns = coef.n
+    Ts = coef.sample_period_s
+    t = np.arange(n_steps) * Ts
+    f = np.array([float(s["electrical_frequency_hz"]) for s in design["shunts"]])
+    rng = SplitMix64(SEED_SHUNT)
+    v = np.sin(2 * np.pi * np.outer(t, f) + 0.7 * np.arange(ns))
+    v += 1e-3 * np.array([[rng.noise() for _ in range(ns)] for _ in range(n_steps)])
+
+    def peak_current(volts):
+        lin = ShuntLaw(coef.sos, np.full(ns, math.inf))
+        return np.max(np.abs(np.array([lin.step(row) for row in volts])), axis=0)
+
+    v *= np.minimum(0.3 * coef.V_max, 0.5 * coef.i_max / np.maximum(peak_current(v), 1e-300))
+    g = np.maximum(4.0, 3.0 * coef.i_max / np.maximum(peak_current(v), 1e-300))
+    v[BURST[0]:BURST[1]] *= g
+    lsb = np.array([_pow2_at_most(vm / 2.0 ** 15) for vm in coef.V_max])
+    v = _quantise(v, lsb)
+    v[NAN_STEP, 0] = math.nan
+    v[INF_STEP, ns - 1] = math.inf
+    return v
+
+
+def run_shunt(coef: ShuntCoefficients, v: np.ndarray) -> dict:
+    law = ShuntLaw(coef.sos, coef.i_max)
+    I, fault, bad, sat, loc = [], [], [], [], []
+    b0, b1, b2, a1, a2 = (coef.sos[:, k] for k in range(5))
+    for row in v:
+        z1, z2 = law.z1.copy(), law.z2.copy()
+        i = law.step(row)
+        finite = bool(np.all(np.isfinite(row)))
+        I.append(i); fault.append(law.fault); bad.append(not finite)
+        sat.append(bool(np.any(np.abs(i) >= coef.i_max)) if finite else False)
+        if finite:
+            loc.append(np.concatenate([np.abs(b0 * row) + np.abs(z1),
+                                       np.abs(b1 * row) + np.abs(a1 * i) + np.abs(z2),
+                                       np.abs(b2 * row) + np.abs(a2 * i)]))
+    return {"i": np.array(I), "fault": np.array(fault), "input_fault": np.array(bad),
+            "saturated": np.array(sat), "local_terms": np.max(np.array(loc), axis=0)}
+
+
+def shunt_error_bound(coef: ShuntCoefficients, local_terms: np.ndarray, numeric_type: str) -> dict:
+    """Worst-case first-order bound on |I_firmware - I_exact| per shunt (see the module docstring).
+
+    Per shunt, state [z1, z2], local errors w = [d(b0 v + z1), d(z1'), d(z2')] bounded by
+    gamma_2, gamma_3, gamma_2 times the |.| sums; with S in {0, 1} (limited or not)
+    J = [[-a1 S, 1], [-a2 S, 0]], G = [[-a1 S, 1, 0], [-a2 S, 0, 1]], H = [S, 0], F = [S, 0, 0].
+    """
+    u = UNIT_ROUNDOFF[numeric_type]
+    ns = coef.n
+    lt = np.asarray(local_terms).reshape(3, ns)
+    g = np.array([gamma(2, u), gamma(3, u), gamma(2, u)])
+    out, gains, rhos = np.zeros(ns), [], []
+    for j in range(ns):
+        a1, a2 = coef.sos[j, 3], coef.sos[j, 4]
+        w = g * lt[:, j]
+        for S in (0.0, 1.0):
+            J = np.array([[-a1 * S, 1.0], [-a2 * S, 0.0]])
+            G = np.array([[-a1 * S, 1.0, 0.0], [-a2 * S, 0.0, 1.0]])
+            H = np.array([[S, 0.0]])
+            F = np.array([[S, 0.0, 0.0]])
+            if S == 0.0:
+                continue                       # limited: the output is the constant limit, no error
+            ng = _noise_gain(J, G, H, F)
+            out[j] = max(out[j], float((ng @ w)[0]))
+            gains.append(float(np.max(ng)))
+            rhos.append(float(np.max(np.abs(np.linalg.eigvals(J)))))
+    return {"i": out, "noise_gain": max(gains) if gains else 0.0, "rho": max(rhos) if rhos else 0.0}

@@ -1,0 +1,63 @@
+"""Regenerate the committed firmware of the built-in cases: ``firmware_c/generated/<case>/``.
+
+Every built-in case with at least one patch (paper-single, paper-dual, paper-thermal-20,
+paper-thermal-30) is designed with ``verify=False`` (the nonlinear verification runs only
+after the design and changes none of its values) into ``firmware_c/generated/<case>/design.json``
+and its double firmware generated into ``firmware_c/generated/<case>/firmware/``; the SIL
+suite runs these folders by default.
+
+    python -m codegen.regenerate_builtin                 # all four cases
+    python -m codegen.regenerate_builtin paper-dual      # one case
+    python -m codegen.regenerate_builtin --out /tmp/gen  # elsewhere (the test does this)
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+GENERATED = REPO / "firmware_c" / "generated"
+
+
+def builtin_cases_with_patches() -> list[str]:
+    from design.case import builtin_cases, load_case
+    return [n for n in sorted(builtin_cases()) if load_case(n).patches]
+
+
+def design_text(case_name: str) -> str:
+    """The design.json text of a built-in case, designed without verification."""
+    from design import design_file
+    from design.case import load_case
+    from design.designer import design_case
+    d, _ = design_case(load_case(case_name), verify=False)
+    return design_file.dumps(d)
+
+
+def regenerate(case_name: str, out_root=GENERATED, numeric_type: str = "double") -> Path:
+    """Design ``case_name`` into ``out_root/<case_name>/design.json`` and generate its firmware
+    into ``out_root/<case_name>/firmware/`` (the layout ``flutterquell codegen``/``sil`` use)."""
+    from codegen.generate import generate
+    from design import design_file
+    text = design_text(case_name)
+    folder = design_file.write_folder(Path(out_root) / case_name, {"design.json": text})
+    generate(folder, numeric_type)
+    return folder
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="Regenerate firmware_c/generated/<case>/ for the built-in cases.")
+    ap.add_argument("cases", nargs="*", help="built-in case names (default: every case with a patch)")
+    ap.add_argument("--out", default=str(GENERATED), help=f"output root (default {GENERATED})")
+    ap.add_argument("--type", default="double", choices=["double", "float"])
+    args = ap.parse_args(argv)
+    cases = args.cases or builtin_cases_with_patches()
+    for name in cases:
+        out = regenerate(name, args.out, args.type)
+        print(f"{name}: {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

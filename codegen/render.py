@@ -1,0 +1,496 @@
+"""Context building, number formatting and identifier checks of the firmware generator.
+
+Everything the templates print is computed here; the templates only place prepared strings
+(loops over prepared lists, no arithmetic, no formatting decisions). Numbers are printed so
+they read back exactly: a double with 17 significant digits (``%.16e``, checked with
+``float(text) == value``), a float with 9 significant digits and the ``f`` suffix (checked
+through ``numpy.float32``). Every identifier that comes from a design (prefix, sensor and
+patch names) is checked to be a C identifier, not a keyword, not reserved, and not to collide
+with another generated name; a bad one raises :class:`CodegenError` naming it and where it
+came from.
+"""
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+from jinja2 import Environment, FileSystemLoader, StrictUndefined
+
+from . import reference as ref
+
+CODEGEN_VERSION = "0.1.0"
+NUMERIC_TYPES = ("double", "float")
+TEMPLATE_DIR = Path(__file__).resolve().parent / "templates"
+# the hand-written firmware_c/include/fq_util.h, shipped in the package through a link
+UTIL_HEADER = Path(__file__).parent / "include" / "fq_util.h"
+
+# the output files, each made by the template of the same name + ".j2"
+TEMPLATED_FILES = ("controller.h", "controller.c", "shunt.h", "shunt.c", "test_vectors.h",
+                   "test_runner.c", "Makefile", "manifest.json")
+COPIED_FILES = ("fq_util.h",)
+
+C_KEYWORDS = frozenset("""
+    auto break case char const continue default do double else enum extern float for goto if
+    inline int long register restrict return short signed sizeof static struct switch typedef
+    union unsigned void volatile while _Alignas _Alignof _Atomic _Bool _Complex _Generic
+    _Imaginary _Noreturn _Static_assert _Thread_local alignas alignof bool constexpr false
+    nullptr static_assert thread_local true typeof typeof_unqual _BitInt _Decimal32 _Decimal64
+    _Decimal128
+""".split())
+# names the C standard library reserves as macro prefixes (C11 7.31); the upper-case prefix
+# becomes the start of every generated macro, so it must not fall in these
+_RESERVED_MACRO_PREFIX = re.compile(r"^(E[0-9A-Z]|LC_[A-Z]|SIG_?[A-Z]|FE_[A-Z]|PRI[a-zX]|SCN[a-zX]|TIME_[A-Z]|ATOMIC_[A-Z])")
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+EXTERNAL_SIGNIFICANT = 31      # C99 5.2.4.1 (and MISRA C:2012 rule 5.1): external names distinct in 31 chars
+INTERNAL_SIGNIFICANT = 63
+
+
+class CodegenError(ValueError):
+    """The design cannot be turned into firmware (names the offending item and why)."""
+
+
+# --------------------------------------------------------------------------- identifiers
+
+
+def check_identifier(name, what: str) -> str:
+    """``name`` if it is a usable C identifier, else :class:`CodegenError` naming ``what``."""
+    if not isinstance(name, str) or not _IDENT.match(name):
+        raise CodegenError(f"{what} {name!r} is not a valid C identifier "
+                           "(ASCII letters, digits and '_', not starting with a digit)")
+    if name in C_KEYWORDS:
+        raise CodegenError(f"{what} {name!r} is a C keyword")
+    if name.startswith("_"):
+        raise CodegenError(f"{what} {name!r} starts with '_': such identifiers are reserved in C")
+    if len(name) > INTERNAL_SIGNIFICANT:
+        raise CodegenError(f"{what} {name!r} is longer than {INTERNAL_SIGNIFICANT} characters")
+    return name
+
+
+def check_prefix(prefix, what: str = "prefix") -> str:
+    check_identifier(prefix, what)
+    if _RESERVED_MACRO_PREFIX.match(prefix.upper()):
+        raise CodegenError(f"{what} {prefix!r}: its upper-case form {prefix.upper()!r} starts a "
+                           "macro name the C standard library reserves")
+    return prefix
+
+
+def default_prefix(case_name: str) -> str:
+    """``fq_<case name>`` with every run of non-alphanumerics turned into one '_', lower case."""
+    body = re.sub(r"[^0-9A-Za-z]+", "_", str(case_name)).strip("_").lower()
+    return f"fq_{body}" if body else "fq"
+
+
+def comment_text(text) -> str:
+    """Printable ASCII safe inside a /* */ comment (no '*/', no control characters)."""
+    s = "".join(ch if 32 <= ord(ch) < 127 else "?" for ch in str(text))
+    while "*/" in s or "/*" in s:
+        s = s.replace("*/", "* /").replace("/*", "/ *")
+    return s
+
+
+def _unique(names) -> None:
+    """``names`` [(identifier, where from)]; raise on two sources giving the same identifier."""
+    seen: dict = {}
+    for ident, where in names:
+        if ident in seen:
+            raise CodegenError(f"{where} gives the C name {ident!r}, which {seen[ident]} already uses")
+        seen[ident] = where
+
+
+# --------------------------------------------------------------------------- numbers
+
+
+def c_double(x) -> str:
+    """17 significant digits; the text reads back to exactly ``x``."""
+    v = float(x)
+    if not math.isfinite(v):
+        raise CodegenError(f"non-finite coefficient {v!r}")
+    s = "%.16e" % v
+    if float(s) != v:                           # pragma: no cover - %.16e always round-trips
+        raise CodegenError(f"{v!r} does not round-trip as {s}")
+    return s
+
+
+def c_float(x) -> str:
+    """9 significant digits and ``f``; ``numpy.float32(text) == numpy.float32(x)``."""
+    with np.errstate(over="ignore"):
+        v = np.float32(float(x))
+    if not np.isfinite(v):
+        raise CodegenError(f"coefficient {float(x)!r} is not finite in float (|x| > 3.4e38 or non-finite)")
+    s = "%.8e" % float(v)
+    if np.float32(s) != v:                      # pragma: no cover - 9 digits always round-trip
+        raise CodegenError(f"{float(x)!r} does not round-trip as {s}f")
+    return s + "f"
+
+
+class Numbers:
+    """Literal formatting for one numeric type."""
+
+    def __init__(self, numeric_type: str):
+        if numeric_type not in NUMERIC_TYPES:
+            raise CodegenError(f"numeric type must be one of {NUMERIC_TYPES}, got {numeric_type!r}")
+        self.type = numeric_type
+        self.fmt = c_double if numeric_type == "double" else c_float
+
+    def lit(self, x) -> str:
+        return self.fmt(x)
+
+    def lit_or_special(self, x) -> str:
+        """As :meth:`lit`, NaN / Inf as the test-vector macros TV_NAN / TV_INF."""
+        v = float(x)
+        if math.isnan(v):
+            return "TV_NAN"
+        if math.isinf(v):
+            return "TV_INF" if v > 0 else "(-TV_INF)"
+        return self.fmt(v)
+
+
+def _lines(values, per_line: int, indent: str = "    ") -> list:
+    """Comma-separated literals wrapped ``per_line`` to a line (no trailing comma)."""
+    out = []
+    for i in range(0, len(values), per_line):
+        chunk = ", ".join(values[i:i + per_line])
+        out.append(indent + chunk + ("," if i + per_line < len(values) else ""))
+    return out
+
+
+def matrix_lines(mat, lit, per_line: int = 4) -> list:
+    """Initialiser lines of a 2-D array, one brace group per row."""
+    mat = np.atleast_2d(np.asarray(mat, float))
+    out = []
+    for r, row in enumerate(mat):
+        body = _lines([lit(v) for v in row], per_line, indent="        ")
+        out.append("    {")
+        out.extend(body)
+        out.append("    }" + ("," if r + 1 < mat.shape[0] else ""))
+    return out
+
+
+def vector_lines(vec, lit, per_line: int = 4) -> list:
+    return _lines([lit(v) for v in np.asarray(vec, float).ravel()], per_line)
+
+
+# --------------------------------------------------------------------------- context
+
+
+def _get(d: dict, path: str):
+    cur = d
+    for key in path.split("."):
+        if not isinstance(cur, dict) or key not in cur:
+            raise CodegenError(f"design.json: missing {path}")
+        cur = cur[key]
+    return cur
+
+
+def _shape(name: str, a, shape) -> np.ndarray:
+    arr = np.asarray(a, dtype=float)
+    if arr.shape != tuple(shape):
+        raise CodegenError(f"design.json {name}: shape {arr.shape}, expected {tuple(shape)}")
+    if not np.all(np.isfinite(arr)):
+        raise CodegenError(f"design.json {name}: non-finite entries")
+    return arr
+
+
+def validate_design(design: dict) -> dict:
+    """Sizes and names of the active law and the shunts; raises CodegenError on inconsistency."""
+    dm = _get(design, "active.discrete_model")
+    A = np.asarray(_get(design, "active.discrete_model.A"), float)
+    if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
+        raise CodegenError(f"design.json active.discrete_model.A: shape {A.shape}, expected square")
+    nx = A.shape[0]
+    B = np.asarray(dm.get("B"), float)
+    if B.ndim != 2 or B.shape[0] != nx:
+        raise CodegenError(f"design.json active.discrete_model.B: shape {B.shape}, expected ({nx}, m)")
+    m = B.shape[1]
+    C = np.asarray(_get(design, "active.discrete_model.C"), float)
+    if C.ndim != 2 or C.shape[1] != nx:
+        raise CodegenError(f"design.json active.discrete_model.C: shape {C.shape}, expected (p, {nx})")
+    p = C.shape[0]
+    _shape("active.discrete_model.A", A, (nx, nx))
+    _shape("active.discrete_model.D", _get(design, "active.discrete_model.D"), (p, m))
+    _shape("active.lqr.K", _get(design, "active.lqr.K"), (m, nx))
+    _shape("active.observer.M", _get(design, "active.observer.M"), (nx, p))
+    yoff = design["active"]["observer"].get("y_offset")
+    if yoff is not None:
+        _shape("active.observer.y_offset", yoff, (p,))
+    vmax = _shape("active.V_max", _get(design, "active.V_max"), (m,))
+    umax = float(_get(design, "active.u_max"))
+    if not (math.isfinite(umax) and umax > 0):
+        raise CodegenError(f"design.json active.u_max: {umax!r}, expected a positive number")
+    if np.any(vmax <= 0):
+        raise CodegenError("design.json active.V_max: every entry must be positive")
+    Ts = float(_get(design, "active.sample_period_s"))
+    if not (math.isfinite(Ts) and Ts > 0):
+        raise CodegenError(f"design.json active.sample_period_s: {Ts!r}, expected a positive number")
+    sensors = _get(design, "active.observer.sensors")
+    if len(sensors) != p:
+        raise CodegenError(f"design.json active.observer.sensors: {len(sensors)} sensors, C has {p} rows")
+    patches = design.get("patches") or []
+    if len(patches) != m:
+        raise CodegenError(f"design.json patches: {len(patches)} patches, B has {m} columns")
+    shunts = design.get("shunts") or []
+    if not shunts:
+        raise CodegenError("design.json shunts: empty (there is no synthetic inductor to generate)")
+    for j, s in enumerate(shunts):
+        for key in ("R_ohm", "L_henry", "electrical_frequency_hz", "current_limit_A", "patch"):
+            if key not in s:
+                raise CodegenError(f"design.json shunts[{j}]: missing {key}")
+        lim = float(s["current_limit_A"])
+        if not (math.isfinite(lim) and lim > 0):
+            raise CodegenError(f"design.json shunts[{j}].current_limit_A: {lim!r}, expected a positive number")
+    return {"nx": nx, "p": p, "m": m, "ns": len(shunts)}
+
+
+def _names(design: dict, prefix: str) -> dict:
+    """Checked identifiers: sensor, patch and shunt index macros, and the API names."""
+    P = prefix.upper()
+    sens = design["active"]["observer"]["sensors"]
+    patches = design["patches"]
+    shunts = design["shunts"]
+    sensor_names = [check_identifier(s.get("name"), f"sensor name (design.json active.observer.sensors[{i}].name)")
+                    for i, s in enumerate(sens)]
+    patch_names = [check_identifier(q.get("name"), f"patch name (design.json patches[{i}].name)")
+                   for i, q in enumerate(patches)]
+    shunt_names = [check_identifier(s.get("patch"), f"shunt patch name (design.json shunts[{j}].patch)")
+                   for j, s in enumerate(shunts)]
+    fixed = {
+        f"{P}_CONTROLLER_H": "the controller.h include guard", f"{P}_SHUNT_H": "the shunt.h include guard",
+        f"{P}_NX": "the state-size macro", f"{P}_NY": "the sensor-count macro", f"{P}_NU": "the patch-count macro",
+        f"{P}_SAMPLE_PERIOD_S": "the sample-period macro", f"{P}_SHUNT_N": "the shunt-count macro",
+        f"{P}_SHUNT_SAMPLE_PERIOD_S": "the shunt sample-period macro",
+    }
+    pairs = [(k, v) for k, v in fixed.items()]
+    pairs += [(f"{P}_Y_{n.upper()}", f"sensor {n!r}") for n in sensor_names]
+    pairs += [(f"{P}_U_{n.upper()}", f"patch {n!r}") for n in patch_names]
+    pairs += [(f"{P}_SHUNT_{n.upper()}", f"shunt of patch {n!r}") for n in shunt_names]
+    for ident, where in pairs:
+        if len(ident) > INTERNAL_SIGNIFICANT:
+            raise CodegenError(f"{where}: the C name {ident!r} is longer than {INTERNAL_SIGNIFICANT} characters")
+    _unique(pairs)
+    external = [f"{prefix}_{f}" for f in ("init", "reset", "step", "shunt_init", "shunt_reset", "shunt_step")]
+    first = {}
+    for e in external:
+        key = e[:EXTERNAL_SIGNIFICANT]
+        if key in first:
+            raise CodegenError(f"prefix {prefix!r} is too long: the functions {first[key]} and {e} are not "
+                               f"distinct in their first {EXTERNAL_SIGNIFICANT} characters (C99 5.2.4.1, MISRA C 5.1)")
+        first[key] = e
+    return {"sensors": sensor_names, "patches": patch_names, "shunts": shunt_names}
+
+
+def build_context(design: dict, design_sha256: str, numeric_type: str = "double", prefix: str | None = None) -> dict:
+    """Everything the templates need, for one design and numeric type."""
+    num = Numbers(numeric_type)
+    sizes = validate_design(design)
+    case_name = str(_get(design, "case.name"))
+    if prefix is None:
+        prefix = check_prefix(default_prefix(case_name), f"default prefix (from case name {case_name!r})")
+    else:
+        prefix = check_prefix(prefix)
+    names = _names(design, prefix)
+    P = prefix.upper()
+    lit = num.lit
+
+    try:
+        cc = ref.ControllerCoefficients.from_design(design, numeric_type)
+        sc = ref.ShuntCoefficients.from_design(design, numeric_type)
+    except ValueError as e:
+        raise CodegenError(f"design.json: {e}") from None
+    for label, arr in (("A", cc.A), ("B", cc.B), ("C", cc.C), ("D", cc.D), ("K", cc.K), ("M", cc.M),
+                       ("y_offset", cc.y_offset), ("V_max", cc.V_max), ("shunt biquads", sc.sos),
+                       ("current limits", sc.i_max)):
+        if not np.all(np.isfinite(arr)):
+            raise CodegenError(f"design.json {label}: not representable in {numeric_type} (overflow)")
+    nx, p, m, ns = sizes["nx"], sizes["p"], sizes["m"], sizes["ns"]
+
+    # test vectors and tolerances
+    try:
+        y = ref.controller_inputs(design, cc)
+        rc = ref.run_controller(cc, y)
+        bc = ref.controller_error_bound(cc, rc["local_terms"], numeric_type)
+        v = ref.shunt_inputs(sc, design)
+        rs = ref.run_shunt(sc, v)
+        bs = ref.shunt_error_bound(sc, rs["local_terms"], numeric_type)
+    except ValueError as e:
+        raise CodegenError(f"reference run: {e}") from None
+    if numeric_type == "double":
+        rtol = 1e-12
+        tol_u = np.full(m, 1e-13 * cc.u_max)
+        tol_volts = 1e-13 * cc.u_max * cc.V_max
+        tol_i = 1e-13 * sc.i_max
+        tol_note = ["double: |got - expected| <= 1e-12 |expected| + 1e-13 x full scale (u_max, u_max V_max,",
+                    "current_limit_A). The expected values are numpy's (another summation order), so the",
+                    "difference is rounding only. The worst-case first-order bound of the recursion",
+                    "(codegen/reference.py) for these vectors is " + ", ".join("%.3g" % b for b in bc["u"])
+                    + " (u, per patch);",
+                    "the 1e-13 floor is an empirical allowance (measured differences ~1e-14), not that bound."]
+    else:
+        rtol = 0.0
+        tol_u, tol_volts, tol_i = bc["u"], bc["volts"], bs["i"]
+        tol_note = ["float: |got - expected| <= a worst-case first-order rounding-error bound, derived in",
+                    "codegen/reference.py: per step every dot product of length L errs by at most",
+                    "gamma_L sum|a_i x_i| (gamma_L = L u/(1 - L u), u = 2^-24); the recursion amplifies",
+                    "these local errors by its noise gain |F| + sum_i |H J^i G| (J: error propagation of",
+                    "the controller's own dynamics, spectral radius %.6f; largest gain entry %.3g)," % (bc["rho"], bc["noise_gain"]),
+                    "maximised over fixed saturation patterns. The expected values are the exact (double)",
+                    "response of the coefficients and inputs as stored in float, so the tolerance covers",
+                    "float arithmetic only. Shunt: the same with the 2-state TDF-II recursion (spectral",
+                    "radius %.6f)." % bs["rho"]]
+
+    sens = design["active"]["observer"]["sensors"]
+    sensors = [{"macro": f"{P}_Y_{n.upper()}", "index": f"{i}u", "name": n,
+                "comment": comment_text(f"{s.get('kind', '?')} [{s.get('unit', '?')}]"
+                                        + (f" at x = {s['x']:.6g} m, y = {s['y']:.6g} m" if s.get("x") is not None else "")
+                                        + (f" of patch {s['patch']}" if s.get("patch") else ""))}
+               for i, (n, s) in enumerate(zip(names["sensors"], sens))]
+    patches = [{"macro": f"{P}_U_{n.upper()}", "index": f"{i}u", "name": n,
+                "comment": comment_text(f"patch {n}: V_max = {cc.V_max[i]:.6g} V")}
+               for i, n in enumerate(names["patches"])]
+    shunt_rows = []
+    for j, (n, s) in enumerate(zip(names["shunts"], design["shunts"])):
+        shunt_rows.append({
+            "macro": f"{P}_SHUNT_{n.upper()}", "index": f"{j}u", "name": n,
+            "comment": comment_text(f"patch {n}: R = {float(s['R_ohm']):.9g} ohm, L = {float(s['L_henry']):.9g} H, "
+                                    f"f_e = {float(s['electrical_frequency_hz']):.9g} Hz, "
+                                    f"limit {float(s['current_limit_A']):.6g} A"),
+            "coefs": ", ".join(lit(c) for c in sc.sos[j]),
+            "sep": "" if j + 1 == ns else ",",
+        })
+
+    ctl_tables = [
+        {"name": f"{prefix}_AB", "dims": f"[{P}_NX][{P}_NX + {P}_NU]", "lines": matrix_lines(np.hstack([cc.A, cc.B]), lit),
+         "comment": ["AB: the prediction matrices side by side, [Ad | Bd], 2n x (2n+m), row-major:",
+                     "Ad discrete state matrix (design.json active.discrete_model.A, 2n x 2n) and Bd input",
+                     "matrix (design.json active.discrete_model.B, 2n x m); ZOH at the sample period;",
+                     "state [q, dq/dt] modal, mass-normalised; input u = V / V_max per patch."]},
+        {"name": f"{prefix}_C", "dims": f"[{P}_NY][{P}_NX]", "lines": matrix_lines(cc.C, lit),
+         "comment": ["C: output matrix (design.json active.discrete_model.C), p x 2n, row-major;",
+                     "y = C x + D u_prev in the sensors' units."]},
+        {"name": f"{prefix}_D", "dims": f"[{P}_NY][{P}_NU]", "lines": matrix_lines(cc.D, lit),
+         "comment": ["D: feed-through of the command held over the last interval",
+                     "(design.json active.discrete_model.D), p x m, row-major."]},
+        {"name": f"{prefix}_K", "dims": f"[{P}_NU][{P}_NX]", "lines": matrix_lines(cc.K, lit),
+         "comment": ["K: discrete LQR gain (design.json active.lqr.K), m x 2n, row-major; u = -K xh."]},
+        {"name": f"{prefix}_MT", "dims": f"[{P}_NY][{P}_NX]", "lines": matrix_lines(cc.M.T, lit),
+         "comment": ["MT: transpose of the Kalman current-estimator (filter) gain M (design.json",
+                     "active.observer.M, 2n x p), p x 2n, row-major (row i is column i of M);",
+                     "xh = xp + M (y - y_offset - C xp - D u_prev)."]},
+        {"name": f"{prefix}_y_offset", "dims": f"[{P}_NY]", "lines": vector_lines(cc.y_offset, lit),
+         "comment": ["y_offset: sensor readings at the linearisation point (design.json",
+                     "active.observer.y_offset, zeros when absent), p; subtracted from every reading."
+                     if design["active"]["observer"].get("y_offset") is not None else
+                     "active.observer.y_offset; absent in this design: zeros), p; subtracted from every reading."]},
+        {"name": f"{prefix}_V_max", "dims": f"[{P}_NU]", "lines": vector_lines(cc.V_max, lit),
+         "comment": ["V_max: full-scale patch voltage, volts per unit command (design.json active.V_max), m."]},
+    ]
+    for t in ctl_tables:
+        t["comment"] = [comment_text(c) for c in t["comment"]]
+
+    tv_y = [", ".join(num.lit_or_special(x) for x in row) for row in y]
+    tv_u = [", ".join(lit(x) for x in row) for row in rc["u"]]
+    tv_volts = [", ".join(lit(x) for x in row) for row in rc["volts"]]
+    tv_v = [", ".join(num.lit_or_special(x) for x in row) for row in v]
+    tv_i = [", ".join(lit(x) for x in row) for row in rs["i"]]
+
+    def rows(strings):
+        return [{"text": s, "sep": "," if k + 1 < len(strings) else ""} for k, s in enumerate(strings)]
+
+    def flags(arr):
+        return _lines([("1u" if b else "0u") for b in np.asarray(arr, bool)], 20)
+
+    # float tolerance lines printed with 9 digits are rounded *up* to stay bounds
+    def tol_lines(tol):
+        up = np.nextafter(np.asarray(tol, float), np.inf) if numeric_type == "double" else \
+            np.nextafter(np.asarray(tol, np.float32), np.float32(np.inf)).astype(float)
+        return vector_lines(up, lit)
+
+    gen_version = design.get("generator", {}).get("version", "?")
+    header = [
+        f"case:              {comment_text(case_name)}",
+        f"design.json:       sha256 {design_sha256}",
+        f"design generator:  flutterquell {comment_text(gen_version)} (design.json generator.version)",
+        f"code generator:    flutterquell codegen {CODEGEN_VERSION}",
+        f"numeric type:      {numeric_type} ({prefix}_real)",
+        "Generated file: do not edit; regenerate with `flutterquell codegen DIR --type "
+        f"{numeric_type} --prefix {prefix}`.",
+    ]
+    model = design.get("model", {})
+    mac_ctl, mac_sh = cc.multiply_adds(), sc.multiply_adds()
+    ctx = {
+        "header": header,
+        "prefix": prefix, "P": P, "real": numeric_type, "sfx": "_d" if numeric_type == "double" else "_f",
+        "case_name": comment_text(case_name), "case_name_json": json.dumps(case_name),
+        "design_sha256": design_sha256, "codegen_version": CODEGEN_VERSION,
+        "nx": f"{nx}u", "ny": f"{p}u", "nu": f"{m}u", "ns": f"{ns}u",
+        "nx_int": nx, "ny_int": p, "nu_int": m, "ns_int": ns, "n_modes": nx // 2,
+        "modes": comment_text(", ".join(f"({a[0]},{a[1]})" for a in model.get("modes", []))),
+        "sample_period": lit(cc.sample_period_s), "sample_period_txt": f"{cc.sample_period_s:.9g}",
+        "rate_txt": f"{1.0 / cc.sample_period_s:.9g}",
+        "shunt_sample_period": lit(sc.sample_period_s),
+        "shunt_sample_period_txt": f"{sc.sample_period_s:.9g}",
+        "u_max": lit(cc.u_max), "u_max_txt": f"{cc.u_max:.9g}",
+        "zero": lit(0.0),
+        "sensors": sensors, "patches": patches, "shunts": shunt_rows,
+        "ctl_tables": ctl_tables,
+        "shunt_limits": vector_lines(sc.i_max, lit),
+        "mac_controller": mac_ctl, "mac_shunt": mac_sh,
+        # test vectors
+        "tv_steps": f"{len(y)}u", "tv_shunt_steps": f"{len(v)}u", "tv_steps_int": len(y),
+        "tv_reset_steps": "50u",
+        "tv_y": rows(tv_y), "tv_u": rows(tv_u), "tv_volts": rows(tv_volts),
+        "tv_v": rows(tv_v), "tv_i": rows(tv_i),
+        "tv_fault": flags(rc["fault"]), "tv_input_fault": flags(rc["input_fault"]),
+        "tv_shunt_fault": flags(rs["fault"]), "tv_shunt_input_fault": flags(rs["input_fault"]),
+        "tv_saturated_steps": int(np.sum(rc["saturated"])), "tv_shunt_saturated_steps": int(np.sum(rs["saturated"])),
+        "tv_rtol": lit(rtol), "tv_u_atol": tol_lines(tol_u), "tv_volts_atol": tol_lines(tol_volts),
+        "tv_i_atol": tol_lines(tol_i), "tv_u_max": lit(cc.u_max), "tv_i_max": vector_lines(sc.i_max, lit),
+        "tol_note": [comment_text(t) for t in tol_note],
+        "tv_description": [comment_text(t) for t in (
+            f"{len(y)} controller steps: two-mode oscillation of the first two basis modes through C",
+            "(largest sensor at 300 noise sigmas), unit-sigma noise (deterministic SplitMix64), a",
+            f"saturating burst in steps {ref.BURST[0]}..{ref.BURST[1] - 1}, NaN at step {ref.NAN_STEP} "
+            f"(sensor 0) and +Inf at step {ref.INF_STEP} (sensor {p - 1}),",
+            "quantised to a power-of-two ADC step; expected values from codegen/reference.py",
+            "(design.control_law.ActiveLaw on the stored coefficients).",
+            f"{len(v)} shunt steps: sine at each electrical frequency, burst to ~3x current limit, NaN at",
+            f"step {ref.NAN_STEP} (shunt 0), +Inf at step {ref.INF_STEP} (shunt {ns - 1}); "
+            "expected values from codegen.reference.ShuntLaw.")],
+        # measured facts for the manifest
+        "tol_u_list": json.dumps([float(t) for t in tol_u]),
+        "tol_i_list": json.dumps([float(t) for t in tol_i]),
+        "bound_u_list": json.dumps([float(t) for t in bc["u"]]),
+        "bound_i_list": json.dumps([float(t) for t in bs["i"]]),
+        "sensor_names_json": json.dumps(names["sensors"]), "patch_names_json": json.dumps(names["patches"]),
+        "shunt_names_json": json.dumps(names["shunts"]),
+        "u_max_json": json.dumps(float(cc.u_max)), "sample_period_json": json.dumps(float(cc.sample_period_s)),
+        "i_max_json": json.dumps([float(x) for x in sc.i_max]),
+        "V_max_json": json.dumps([float(x) for x in cc.V_max]),
+        "files_json": json.dumps(sorted(TEMPLATED_FILES + COPIED_FILES)),
+    }
+    return ctx
+
+
+def environment() -> Environment:
+    return Environment(loader=FileSystemLoader(str(TEMPLATE_DIR)), undefined=StrictUndefined,
+                       keep_trailing_newline=True, trim_blocks=True, lstrip_blocks=True,
+                       autoescape=False)
+
+
+def render_files(ctx: dict) -> dict:
+    """{file name: text} of one firmware folder (templates rendered, helpers copied)."""
+    env = environment()
+    files = {}
+    for name in TEMPLATED_FILES:
+        text = env.get_template(name + ".j2").render(**ctx)
+        files[name] = text
+    for name in COPIED_FILES:
+        files[name] = UTIL_HEADER.read_text(encoding="utf-8")
+    for name, text in files.items():
+        try:
+            text.encode("ascii")
+        except UnicodeEncodeError as e:          # pragma: no cover - every input is sanitised
+            raise CodegenError(f"{name}: non-ASCII output ({e})") from None
+    return files

@@ -1,0 +1,219 @@
+"""Software-in-the-loop scenarios of a design folder, their pass criteria and results.json.
+
+A design folder holds ``design.json`` (with the case text embedded, so the nonlinear plant is
+rebuilt from it alone) and ``firmware/`` (the generated C). Each scenario runs the firmware
+against the nonlinear reduced plant (:mod:`codegen.loop`) and is judged by a criterion from
+the paper's claims:
+
+* ``complete``: the oscillation (half peak-to-peak over the last 10 cycles) below 1 % of the
+  uncontrolled limit cycle's — "completely suppressed" (a heated panel keeps its static
+  thermal deflection, which is not flutter);
+* ``reduction >= X``: the peak |w/h| reduced by at least the paper's figure minus 10 points
+  (60 % at T0 = 20 °C, 30 % at 30 °C: the firmware must do at least what the paper claims);
+* ``robust``: with sensor noise, 12-bit ADC quantisation and a one-sample delay, or with the
+  actuator limited to half its range, the oscillation below 5 % of the uncontrolled one;
+* ``equivalent``: the synthetic inductor reproduces the ideal R–L circuit: the same end
+  state (oscillation within 1 % of the uncontrolled amplitude) and the same settling time to
+  5 % (within 25 % or 3 cycles). (A point-by-point comparison is meaningless for the strongly
+  nonlinear transient out of a large limit cycle, where tiny differences change the path.)
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from design import design_file, simulate, suppression
+from design.case import case_from_text
+
+from . import loop, reference
+
+PAPER_PASSIVE_CLAIMS = {"paper-thermal-20": 60.0, "paper-thermal-30": 30.0}
+"""Peak reductions the paper claims for its shunts (Figs. 15 and 17), percent."""
+
+
+@dataclass
+class Scenario:
+    name: str
+    mode: str
+    criterion: str
+    result: loop.LoopResult
+    passed: bool
+    extra: dict
+
+    def to_json(self) -> dict:
+        m = self.result.metrics
+        d = {"name": self.name, "mode": self.mode,
+             "uncontrolled_peak_w_over_h": m["uncontrolled_peak_w_over_h"],
+             "controlled_peak_w_over_h": m["controlled_peak_w_over_h"],
+             "reduction_percent": m["reduction_percent"],
+             "max_command_ratio": m["max_command_ratio"],
+             "passed": bool(self.passed), "criterion": self.criterion,
+             "uncontrolled_amplitude_w_over_h": m["uncontrolled_amplitude_w_over_h"],
+             "controlled_amplitude_w_over_h": m["controlled_amplitude_w_over_h"],
+             "static_w_over_h": m["static_w_over_h"],
+             "plant_time_s": self.result.plant_time_s, "firmware_time_s": self.result.firmware_time_s}
+        d.update(self.extra)
+        return d
+
+
+def load_setup(design: dict):
+    """Rebuild the reduced plant of a design from the case text it embeds."""
+    case = case_from_text(design["case"]["toml"], source=design["case"]["source"])
+    from design.patch_layout import apply_placement
+    case, _ = apply_placement(case)
+    return case, simulate.reduced_setup(case)
+
+
+def _complete(m, frac=0.01):
+    return m["controlled_amplitude_w_over_h"] < frac * m["uncontrolled_amplitude_w_over_h"]
+
+
+def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False, progress=None) -> list[Scenario]:
+    """All scenarios of one design. ``shunt_fw_factory(Ts)`` builds the shunt firmware at Ts."""
+    say = progress or (lambda msg: None)
+    case, setup = load_setup(design)
+    rom = setup.rom
+    act = suppression.design_active(setup)
+    Ts = float(design["active"]["sample_period_s"])
+    sc = suppression.scenario(setup, Ts)
+    t_on, t_end = sc.t_on, sc.t_end
+    out = []
+
+    say("active")
+    r = loop.run_active(setup, act.sensors, active_fw, Ts, t_on, t_end)
+    out.append(Scenario("active", "active", "complete: oscillation < 1 % of the uncontrolled", r, _complete(r.metrics), {}))
+
+    if not quick:
+        say("active with noise, 12-bit ADC and one-sample delay")
+        amp = r.metrics["uncontrolled_amplitude_w_over_h"] + abs(r.metrics["static_w_over_h"])
+        sig = np.array([s.sigma for s in act.sensors])
+        # full scale: twice the largest reading of the uncontrolled limit cycle, per sensor
+        fs = np.array([2.0 * max(amp, 0.05) * rom.h * (1.0 if s.kind == "displacement" else
+                      (2 * np.pi * 150 if s.kind == "velocity" else (2 * np.pi * 150) ** 2)) for s in act.sensors])
+        path = loop.SensorPath(noise=sig, adc_bits=12, full_scale=fs, delay=1, seed=1)
+        r2 = loop.run_active(setup, act.sensors, active_fw, Ts, t_on, t_end, path=path)
+        out.append(Scenario("active-noise-adc-delay", "active", "robust: oscillation < 5 % of the uncontrolled",
+                            r2, _complete(r2.metrics, 0.05), {"adc_bits": 12, "delay_samples": 1}))
+        say("active with the actuator limited to half range")
+        half = _Limited(active_fw, 0.5)
+        r3 = loop.run_active(setup, act.sensors, half, Ts, t_on, t_end)
+        out.append(Scenario("active-half-saturation", "active", "robust: oscillation < 5 % of the uncontrolled",
+                            r3, _complete(r3.metrics, 0.05), {"u_limit": 0.5}))
+
+    ideal = [(s["R_ohm"], s["L_henry"]) for s in design["shunts"]]
+    t_end_p = t_on + 3.0 * (t_end - t_on)            # light shunt damping: a longer window
+    Tsh = shunt_period(design)
+    say(f"passive: synthetic inductor at {1 / Tsh:.0f} Hz")
+    rp = loop.run_shunt(setup, shunt_fw_factory(Tsh), Tsh, t_on, t_end_p)
+    claim = PAPER_PASSIVE_CLAIMS.get(design["case"]["name"])
+    if claim is None:
+        crit, ok = "complete: oscillation < 1 % of the uncontrolled", _complete(rp.metrics)
+    else:
+        crit = f"reduction >= {claim - 10:.0f} % (paper: about {claim:.0f} %)"
+        ok = rp.metrics["reduction_percent"] >= claim - 10.0
+    out.append(Scenario("passive", "passive", crit, rp, ok, {"paper_reduction_percent": claim}))
+
+    if not quick:
+        say("passive: ideal R-L circuits (reference)")
+        ri = loop.run_shunt(setup, None, Tsh, t_on, t_end_p, ideal=ideal)
+        amp = rp.metrics["uncontrolled_amplitude_w_over_h"]
+        period = 1.0 / (rp.metrics["lco_frequency_hz"] or 100.0)
+        ea, eb = envelope(rp.t, rp.w_over_h, t_on, period), envelope(ri.t, ri.w_over_h, t_on, period)
+        sa, sb = settle_index(ea, 0.05 * amp), settle_index(eb, 0.05 * amp)
+        end_dev = abs(rp.metrics["controlled_amplitude_w_over_h"] - ri.metrics["controlled_amplitude_w_over_h"])
+        same_settle = (sa is None and sb is None) or (sa is not None and sb is not None
+                                                       and abs(sa - sb) <= max(3, 0.25 * sb))
+        out.append(Scenario("passive-synthetic-vs-ideal", "passive",
+                            "equivalent: the same end state as the ideal R-L circuit (oscillation within 1 % of "
+                            "the uncontrolled amplitude) and the same settling to 5 % (within 25 % or 3 cycles)",
+                            rp, bool(end_dev < 0.01 * amp and same_settle),
+                            {"settling_cycles_synthetic": sa, "settling_cycles_ideal": sb,
+                             "end_amplitude_difference_w_over_h": end_dev}))
+    return out
+
+
+def settle_index(env: np.ndarray, level: float):
+    """Cycles until the envelope stays below ``level`` (None if it never does)."""
+    below = env < level
+    for k in range(len(env)):
+        if below[k:].all():
+            return int(k)
+    return None
+
+
+def envelope(t, w, t_on, period) -> np.ndarray:
+    """Half peak-to-peak of w in consecutive windows of one period after t_on."""
+    after = t >= t_on
+    tt, ww = t[after], w[after]
+    n = max(int(round(period / (tt[1] - tt[0]))), 2)
+    return np.array([loop.oscillation_amplitude(ww[i:i + n]) for i in range(0, len(ww) - n + 1, n)])
+
+
+class _Limited:
+    """A firmware wrapper that limits the command further (actuator saturation scenario)."""
+
+    def __init__(self, fw, limit):
+        self.fw, self.limit = fw, limit
+
+    def reset(self):
+        self.fw.reset()
+
+    def step(self, y):
+        return np.clip(self.fw.step(y), -self.limit, self.limit)
+
+
+def shunt_period(design: dict) -> float:
+    """The synthetic inductors' sample period (s): design.json shunts[].sample_period_s."""
+    return float(design["shunts"][0].get("sample_period_s", design["active"]["sample_period_s"]))
+
+
+def rate_sweep(design: dict, shunt_fw_factory, rates=(20000, 10000, 5000, 2500)) -> list[dict]:
+    """Synthetic-shunt suppression versus its rate (plant step 5e-5 s, or the period if longer)."""
+    case, setup = load_setup(design)
+    Ts0 = float(design["active"]["sample_period_s"])
+    sc = suppression.scenario(setup, Ts0)
+    rows = []
+    for rate in rates:
+        Ts = 1.0 / rate
+        sub = max(int(round(Ts / 5e-5)), 1)
+        try:
+            fw = shunt_fw_factory(Ts)
+        except ValueError as e:
+            rows.append({"rate_hz": rate, "error": str(e)})
+            continue
+        r = loop.run_shunt(setup, fw, Ts, sc.t_on, sc.t_on + 3 * (sc.t_end - sc.t_on), substeps=sub)
+        rows.append({"rate_hz": rate, "amplitude_reduction_percent": r.metrics["amplitude_reduction_percent"],
+                     "suppressed": bool(_complete(r.metrics, 0.05))})
+    return rows
+
+
+def reference_firmware(design: dict):
+    """The Python reference laws as firmware objects (active, shunt factory)."""
+    coef = reference.ControllerCoefficients.from_design(design)
+    active = reference.controller_law(coef)
+
+    def shunt(Ts):
+        d = json.loads(json.dumps(design))
+        for s in d["shunts"]:
+            s["sample_period_s"] = Ts
+        c = reference.ShuntCoefficients.from_design(d)
+        return reference.ShuntLaw(c.sos, c.i_max)
+    return active, shunt
+
+
+def write_results(design_dir, scenarios: list[Scenario], extra: dict | None = None) -> Path:
+    """``DIR/sil/results.json`` and ``DIR/sil/histories.npz``, written whole."""
+    import io
+    res = {"scenarios": [s.to_json() for s in scenarios], **(extra or {})}
+    buf = io.BytesIO()
+    arrays = {}
+    for s in scenarios:
+        arrays[f"{s.name}_t"] = s.result.t
+        arrays[f"{s.name}_w_over_h"] = s.result.w_over_h
+        arrays[f"{s.name}_command"] = s.result.command
+    np.savez(buf, **arrays)
+    return design_file.write_folder(Path(design_dir) / "sil", {"results.json": design_file.dumps(res),
+                                                                "histories.npz": buf.getvalue()})

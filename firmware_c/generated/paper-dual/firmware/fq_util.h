@@ -1,0 +1,110 @@
+/*
+ * fq_util.h - portable helpers of the flutterquell generated firmware (hand-written).
+ *
+ * Source: firmware_c/include/fq_util.h of the flutterquell repository; the code generator
+ * copies this file verbatim into every generated firmware folder, so that folder builds on
+ * its own. C99, no dynamic memory, no mutable globals, no recursion. Everything here is
+ * `static inline`, so several generated modules can be linked into one program.
+ *
+ * Both precisions are provided (suffix _d for double, _f for float); a generated module uses
+ * the set that matches its `<prefix>_real`.
+ */
+#ifndef FQ_UTIL_H
+#define FQ_UTIL_H
+
+#include <math.h>   /* isfinite (C99 macro) */
+#include <stdint.h>
+
+/* 1 when x is neither NaN nor +-Inf, else 0. */
+static inline uint8_t fq_isfinite_d(double x)
+{
+    uint8_t r = 0u;
+    if (isfinite(x) != 0) {
+        r = 1u;
+    }
+    return r;
+}
+
+static inline uint8_t fq_isfinite_f(float x)
+{
+    uint8_t r = 0u;
+    if (isfinite(x) != 0) {
+        r = 1u;
+    }
+    return r;
+}
+
+/* x clamped to [-lim, lim] (lim >= 0); a finite x gives a finite result. */
+static inline double fq_sat_d(double x, double lim)
+{
+    double r = x;
+    if (r > lim) {
+        r = lim;
+    } else if (r < -lim) {
+        r = -lim;
+    } else {
+        /* inside the band: unchanged */
+    }
+    return r;
+}
+
+static inline float fq_sat_f(float x, float lim)
+{
+    float r = x;
+    if (r > lim) {
+        r = lim;
+    } else if (r < -lim) {
+        r = -lim;
+    } else {
+        /* inside the band: unchanged */
+    }
+    return r;
+}
+
+/*
+ * Dot product sum_{l < n} a[l] * x[l] with four interleaved partial sums
+ * (s_k accumulates the terms l = k mod 4, the n mod 4 trailing terms go to s_0, the result is
+ * (s_0 + s_2) + (s_1 + s_3)). The fixed order keeps the result reproducible; the four
+ * independent chains let a compiler use packed multiply/add without -ffast-math.
+ * Rounding: |computed - exact| <= gamma_n * sum |a[l] x[l]|, gamma_n = n u / (1 - n u),
+ * as for any summation order (this is the bound the test-vector tolerances use).
+ */
+static inline double fq_dot_d(const double *a, const double *x, uint32_t n)
+{
+    double s0 = 0.0;
+    double s1 = 0.0;
+    double s2 = 0.0;
+    double s3 = 0.0;
+    uint32_t l = 0u;
+    for (; (l + 4u) <= n; l += 4u) {
+        s0 += a[l] * x[l];
+        s1 += a[l + 1u] * x[l + 1u];
+        s2 += a[l + 2u] * x[l + 2u];
+        s3 += a[l + 3u] * x[l + 3u];
+    }
+    for (; l < n; l++) {
+        s0 += a[l] * x[l];
+    }
+    return (s0 + s2) + (s1 + s3);
+}
+
+static inline float fq_dot_f(const float *a, const float *x, uint32_t n)
+{
+    float s0 = 0.0f;
+    float s1 = 0.0f;
+    float s2 = 0.0f;
+    float s3 = 0.0f;
+    uint32_t l = 0u;
+    for (; (l + 4u) <= n; l += 4u) {
+        s0 += a[l] * x[l];
+        s1 += a[l + 1u] * x[l + 1u];
+        s2 += a[l + 2u] * x[l + 2u];
+        s3 += a[l + 3u] * x[l + 3u];
+    }
+    for (; l < n; l++) {
+        s0 += a[l] * x[l];
+    }
+    return (s0 + s2) + (s1 + s3);
+}
+
+#endif /* FQ_UTIL_H */

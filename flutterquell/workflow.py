@@ -1,0 +1,99 @@
+"""The one-command workflow: analyze -> design -> codegen -> sil -> report, on one folder.
+
+Each step reads what the previous one wrote into the run folder and writes its own part
+(``analysis.json``, ``design.json``, ``firmware/``, ``sil/``, ``report/``), so a failure
+leaves every completed step intact and names the step that failed.
+"""
+from __future__ import annotations
+
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+
+
+class StepError(RuntimeError):
+    """A workflow step failed; ``step`` names it, the message says why."""
+
+    def __init__(self, step: str, msg: str):
+        self.step = step
+        super().__init__(f"{step}: {msg}")
+
+
+def analyze_step(case, out: Path) -> dict:
+    from design import design_file
+    from design.analysis import analyze
+    r = analyze(case, sweep_points=61, shapes=True)
+    design_file.write_folder(out, {"analysis.json": design_file.dumps(r.to_json())})
+    return r.to_json()
+
+
+def design_step(case, out: Path, progress=None) -> dict:
+    from design import design_file
+    from design.designer import design_case
+    d, hist = design_case(case, verify=True, progress=progress)
+    files = {"design.json": design_file.dumps(d)}
+    if hist:
+        buf = io.BytesIO()
+        np.savez(buf, **hist)
+        files["design_verification.npz"] = buf.getvalue()
+    design_file.write_folder(out, files)
+    return d
+
+
+def codegen_step(out: Path, numeric_type: str = "double", prefix: str | None = None) -> Path:
+    from codegen.generate import main_codegen
+    return main_codegen(out, numeric_type, prefix)
+
+
+def sil_step(out: Path, quick: bool = False, progress=None) -> dict:
+    """Build the firmware with cffi, run the SIL scenarios, write ``sil/results.json``."""
+    from codegen import build, sil
+    d = json.loads((out / "design.json").read_text(encoding="utf-8"))
+    fw_dir = out / "firmware"
+    if not (fw_dir / "controller.c").is_file():
+        raise StepError("sil", f"{out} has no firmware/ (run flutterquell codegen {out} first)")
+    fw = build.build(fw_dir)
+    Ts = sil.shunt_period(d)
+
+    def shunt_at(ts):
+        if abs(ts - Ts) > 1e-15:
+            raise ValueError("the C shunt runs at the design's rate only")
+        return fw.shunt()
+    scen = sil.run_scenarios(d, fw.controller(), shunt_at, quick=quick, progress=progress)
+    extra = {"firmware": {"type": "float" if fw.dtype == np.float32 else "double", "prefix": fw.prefix}}
+    if not quick:
+        _, ref_shunt = sil.reference_firmware(d)
+        extra["shunt_rate_sweep"] = sil.rate_sweep(d, ref_shunt)
+        extra["shunt_rate_sweep_note"] = ("Python reference of the same synthetic-inductor law (the C "
+                                          "firmware is generated for one rate; it matches the reference "
+                                          "there to round-off)")
+    sil.write_results(out, scen, extra)
+    return {"scenarios": [s.to_json() for s in scen], **extra}
+
+
+def design_and_generate(spec, out) -> Path:
+    """Case -> design.json -> firmware/ in ``out`` (what the SIL suite needs for ``--case``)."""
+    from design.case import load_case
+    out = Path(out)
+    case = load_case(spec)
+    design_step(case, out)
+    codegen_step(out)
+    return out
+
+
+def verdict_table(results: dict) -> str:
+    rows = [f"{'scenario':<28} {'mode':<8} {'uncontrolled':>12} {'controlled':>11} {'reduction':>10} "
+            f"{'max cmd':>8}  verdict  criterion"]
+    for s in results["scenarios"]:
+        rows.append(f"{s['name']:<28} {s['mode']:<8} {s['uncontrolled_peak_w_over_h']:>12.4f} "
+                    f"{s['controlled_peak_w_over_h']:>11.4f} {s['reduction_percent']:>9.1f}% "
+                    f"{s['max_command_ratio']:>8.3f}  {'PASS' if s['passed'] else 'FAIL':<7}  {s['criterion']}")
+    for r in results.get("shunt_rate_sweep", []):
+        if "error" in r:
+            rows.append(f"  shunt at {r['rate_hz']:>6} Hz: {r['error']}")
+        else:
+            rows.append(f"  shunt at {r['rate_hz']:>6} Hz: oscillation -{r['amplitude_reduction_percent']:.1f} % "
+                        f"({'suppressed' if r['suppressed'] else 'NOT suppressed'})")
+    return "\n".join(rows)

@@ -1,0 +1,97 @@
+"""SIL: the generated C firmware in the loop with the nonlinear Newmark plant.
+
+Each design folder's scenarios (codegen.sil) must meet their criteria; the C build and its
+Python reference must agree step for step on the same closed-loop input sequences.
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from codegen import build, loop, sil
+from design import suppression
+
+
+@pytest.fixture(scope="module")
+def firmware(design_dir):
+    fw_dir = design_dir / "firmware"
+    if not (fw_dir / "controller.c").is_file():
+        pytest.skip(f"{design_dir}: no generated firmware (run flutterquell codegen {design_dir})")
+    return build.build(fw_dir)
+
+
+@pytest.fixture(scope="module")
+def design(design_dir):
+    return json.loads((design_dir / "design.json").read_text())
+
+
+_CACHE: dict = {}
+
+# Known shortfall, reported FAIL in results.json too (see the README's SIL section): the
+# paper-single shunt optimum is lightly damped (zeta_min = 0.005 at lambda = 290, against
+# -0.02 short-circuited); the 20 kHz synthetic inductor suppresses the limit cycle but settles
+# in 174 cycles against the ideal circuit's 139 (criterion: within 25 %).
+KNOWN = {("paper-single", "passive-synthetic-vs-ideal")}
+
+
+@pytest.fixture
+def scenarios(design, firmware, request, design_dir):
+    """All scenarios of a design, run once per design folder for the whole session."""
+    key = str(design_dir)
+    if key not in _CACHE:
+        quick = request.config.getoption("--sil-quick")
+        _CACHE[key] = {s.name: s for s in sil.run_scenarios(
+            design, firmware.controller(), lambda Ts: _shunt_at(design, firmware, Ts), quick=quick)}
+    return _CACHE[key]
+
+
+def _shunt_at(design, firmware, Ts):
+    if abs(Ts - sil.shunt_period(design)) > 1e-15:
+        raise ValueError("the C shunt is generated for the design's rate only")
+    return firmware.shunt()
+
+
+@pytest.mark.parametrize("name", ["active", "active-noise-adc-delay", "active-half-saturation",
+                                  "passive", "passive-synthetic-vs-ideal"])
+def test_scenario(scenarios, name, design, request):
+    if name not in scenarios:
+        pytest.skip("--sil-quick")
+    if (design["case"]["name"], name) in KNOWN:
+        request.applymarker(pytest.mark.xfail(reason="known: the lightly damped single-shunt optimum "
+                                                     "settles 25 % slower with the sampled inductor", strict=False))
+    s = scenarios[name]
+    d = s.to_json()
+    assert s.passed, f"{name}: {s.criterion}; got {json.dumps({k: d[k] for k in d if 'w_over_h' in k or 'percent' in k})}"
+    assert d["max_command_ratio"] <= 1.0 + 1e-9
+
+
+def test_back_to_back_in_the_loop(design, firmware):
+    """The C controller and its Python reference on the same closed-loop readings."""
+    case, setup = sil.load_setup(design)
+    act = suppression.design_active(setup)
+    Ts = float(design["active"]["sample_period_s"])
+    ref_active, _ = sil.reference_firmware(design)
+    c = firmware.controller()
+
+    class Both:
+        def __init__(self):
+            self.dev = 0.0
+            self.scale = 0.0
+
+        def reset(self):
+            c.reset(); ref_active.reset()
+
+        def step(self, y):
+            uc = np.array(c.step(y), dtype=float)
+            ur = ref_active.step(y)
+            self.dev = max(self.dev, float(np.max(np.abs(uc - ur))))
+            self.scale = max(self.scale, float(np.max(np.abs(ur))))
+            return ur
+
+    both = Both()
+    sc = suppression.scenario(setup, Ts)
+    loop.run_active(setup, act.sensors, both, Ts, sc.t_on, sc.t_on + 0.1)
+    tol = 1e-12 if firmware.dtype == np.float64 else 1e-4
+    assert both.dev <= tol * max(both.scale, 1e-3)

@@ -1,0 +1,576 @@
+"""Firmware generation (issue 5): templates, numbers, names, C build, test vectors, SIL, MISRA.
+
+Design folders: paper-dual designed in a session fixture (``verify=False``, a few seconds) and
+a small hand-made design (3 modes, 3 sensors of which one sees D u_prev, a non-zero y_offset,
+2 patches, 3 shunts) that exercises the paths the paper cases do not.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from codegen import reference as ref
+from codegen.generate import generate, main_codegen, render, write_tree
+from codegen.render import CodegenError, c_double, c_float, check_identifier, default_prefix
+
+STRICT = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Wdouble-promotion", "-Werror"]
+REPO = Path(__file__).resolve().parent.parent
+HAVE_CC = shutil.which("cc") is not None or shutil.which("gcc") is not None
+CC = "cc" if shutil.which("cc") else "gcc"
+needs_cc = pytest.mark.skipif(not HAVE_CC, reason="no C compiler")
+
+# cppcheck 2.10 --addon=misra findings in the generated firmware (controller.*, shunt.*,
+# fq_util.h; test runner and vectors excluded), by rule, for paper-dual. Both are advisory:
+# 2.5 "unused macro" = the public size / index macros of the API (p + m + n_shunts index
+# macros and the two sample-period macros); 8.9 "define at block scope" = the coefficient
+# tables, kept at file scope where each is documented (AB, C, D, K, MT, y_offset, V_max,
+# u_max, shunt sos, shunt i_max).
+MISRA_CEILING = {"misra-c2012-2.5": 8, "misra-c2012-8.9": 10}
+
+
+# --------------------------------------------------------------------------- fixtures
+
+
+def _write_design(folder: Path, design: dict) -> Path:
+    from design import design_file
+    design_file.write_folder(folder, {"design.json": design_file.dumps(design)})
+    return folder
+
+
+@pytest.fixture(scope="session")
+def dual_dir(tmp_path_factory):
+    from design.case import load_case
+    from design.designer import design_case
+    d, _ = design_case(load_case("paper-dual"), verify=False)
+    return _write_design(tmp_path_factory.mktemp("paper_dual"), d)
+
+
+def tiny_design(QW: float = 1.0) -> dict:
+    """3 modes, sensors: 2 displacements + 1 accelerometer (D != 0), y_offset != 0, 2 patches, 3 shunts."""
+    Ts = 1e-4
+    om = np.array([420.0, 980.0, 1650.0])
+    zeta = np.array([0.01, 0.015, 0.02])
+    n, m = 3, 2
+    bq = np.array([[1.0, 0.4], [-0.6, 0.9], [0.3, -0.5]]) * 30.0
+    Ac = np.block([[np.zeros((n, n)), np.eye(n)], [-np.diag(om ** 2), -np.diag(2 * zeta * om)]])
+    Bc = np.vstack([np.zeros((n, m)), bq])
+    E = sla.expm(np.block([[Ac, Bc], [np.zeros((m, 2 * n + m))]]) * Ts)
+    A, B = E[:2 * n, :2 * n], E[:2 * n, 2 * n:]
+    phi = np.array([[0.9, 0.5, -0.3], [0.4, -0.8, 0.6]]) * 1e-3        # displacement per modal unit
+    C = np.vstack([np.hstack([phi, np.zeros((2, n))]), phi[0] @ Ac[n:, :]])
+    D = np.vstack([np.zeros((2, m)), phi[0] @ bq])
+    X = sla.solve_discrete_are(A, B, np.eye(2 * n) * QW, np.eye(m))
+    K = np.linalg.solve(np.eye(m) + B.T @ X @ B, B.T @ X @ A)
+    sig = np.array([1e-6, 1e-6, 1e-3])
+    P = sla.solve_discrete_are(A.T, C.T, np.eye(2 * n) * 1e-8, np.diag(sig ** 2))
+    M = P @ C.T @ np.linalg.inv(C @ P @ C.T + np.diag(sig ** 2))
+    sensors = [{"name": "w_a", "kind": "displacement", "unit": "m", "sigma": 1e-6, "x": 0.1, "y": 0.1, "patch": None},
+               {"name": "w_b", "kind": "displacement", "unit": "m", "sigma": 1e-6, "x": 0.2, "y": 0.1, "patch": None},
+               {"name": "acc_a", "kind": "acceleration", "unit": "m/s^2", "sigma": 1e-3, "x": 0.1, "y": 0.1, "patch": None}]
+    return {
+        "schema": "flutterquell.design/1",
+        "generator": {"name": "flutterquell", "version": "0.1.0"},
+        "case": {"name": "tiny case #1", "source": "hand-made", "sha256": "0" * 64, "toml": ""},
+        "model": {"modes": [[1, 1], [2, 1], [1, 2]], "omega_rad_s": om.tolist(), "h_m": 1e-3},
+        "patches": [{"name": "pa", "V_max": 200.0}, {"name": "pb", "V_max": 150.0}],
+        "active": {"sample_period_s": Ts, "rate_hz": 1 / Ts, "u_max": 0.8, "V_max": [200.0, 150.0],
+                   "discrete_model": {"A": A.tolist(), "B": B.tolist(), "C": C.tolist(), "D": D.tolist(),
+                                      "sample_period_s": Ts},
+                   "lqr": {"K": K.tolist()},
+                   "observer": {"form": "current", "M": M.tolist(), "sensors": sensors,
+                                "y_offset": [2.0e-5, -1.5e-5, 0.0]}},
+        "shunts": [{"patch": "pa", "R_ohm": 300.0, "L_henry": 5.0, "electrical_frequency_hz": 150.0,
+                    "current_limit_A": 0.01, "Cs_farad": 2.2e-7},
+                   {"patch": "pb", "R_ohm": 5.0e4, "L_henry": 14.0, "electrical_frequency_hz": 90.0,
+                    "current_limit_A": 0.002, "Cs_farad": 2.2e-7},
+                   {"patch": "pa", "R_ohm": 0.0, "L_henry": 1.0, "electrical_frequency_hz": 400.0,
+                    "current_limit_A": 0.05, "Cs_farad": 1.6e-7}],
+    }
+
+
+@pytest.fixture(scope="session")
+def tiny_dir(tmp_path_factory):
+    d = tiny_design()
+    d["shunts"][2]["patch"] = "pc"          # every shunt needs its own name
+    d["shunts"][2]["R_ohm"] = 10.0
+    return _write_design(tmp_path_factory.mktemp("tiny"), d)
+
+
+@pytest.fixture(scope="session")
+def designs(dual_dir, tiny_dir):
+    return {"dual": dual_dir, "tiny": tiny_dir}
+
+
+@pytest.fixture(scope="session")
+def firmware(designs, tmp_path_factory):
+    """Generated folders {(design, type): path}."""
+    root = tmp_path_factory.mktemp("fw")
+    return {(k, t): generate(v, t, out_dir=root / f"{k}_{t}") for k, v in designs.items() for t in ("double", "float")}
+
+
+@pytest.fixture(scope="session")
+def cffi_cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("cffi_cache")
+
+
+def _design(path) -> dict:
+    return json.loads((Path(path) / "design.json").read_text())
+
+
+# --------------------------------------------------------------------------- numbers and names
+
+
+def test_double_literals_round_trip_exactly():
+    rng = np.random.default_rng(1)
+    vals = list(rng.standard_normal(200) * 10.0 ** rng.integers(-300, 300, 200))
+    vals += [0.0, -0.0, 5e-324, 2.2250738585072014e-308, 1.7976931348623157e308, 0.1, 1.0 / 3.0]
+    for v in vals:
+        s = c_double(v)
+        assert float(s) == v and len(s.split("e")[0].replace("-", "").replace(".", "")) == 17
+    with pytest.raises(CodegenError):
+        c_double(math.nan)
+
+
+def test_float_literals_round_trip_through_float32():
+    rng = np.random.default_rng(2)
+    vals = list(rng.standard_normal(200) * 10.0 ** rng.integers(-40, 38, 200)) + [0.0, 1e-45, 3.4028234e38, 0.1]
+    for v in vals:
+        s = c_float(v)
+        assert s.endswith("f")
+        assert np.float32(s[:-1]) == np.float32(v)
+        assert len(s[:-1].split("e")[0].replace("-", "").replace(".", "")) == 9
+    with pytest.raises(CodegenError, match="not finite in float"):
+        c_float(1e39)
+
+
+@pytest.mark.parametrize("name", ["int", "static", "_Bool", "9lives", "w-response", "", "_x", "a b", "naïve", "x" * 64])
+def test_bad_identifiers_are_rejected(name):
+    with pytest.raises(CodegenError) as e:
+        check_identifier(name, "sensor name")
+    assert "sensor name" in str(e.value) and repr(name) in str(e.value)
+
+
+def test_default_prefix_is_sanitised():
+    assert default_prefix("paper-dual") == "fq_paper_dual"
+    assert default_prefix("tiny case #1") == "fq_tiny_case_1"
+    assert default_prefix("Ärger!") == "fq_rger"
+
+
+def _mutated(tiny_dir, tmp_path, mutate) -> Path:
+    d = _design(tiny_dir)
+    mutate(d)
+    return _write_design(tmp_path / "bad", d)
+
+
+@pytest.mark.parametrize("mutate, prefix, message", [
+    (lambda d: d["active"]["observer"]["sensors"][0].update(name="w-a"), None, "'w-a' is not a valid C identifier"),
+    (lambda d: d["active"]["observer"]["sensors"][1].update(name="float"), None, "'float' is a C keyword"),
+    (lambda d: d["patches"][1].update(name="2b"), None, "patch name (design.json patches[1].name) '2b'"),
+    (lambda d: d["shunts"][0].update(patch="pb"), None, "shunt of patch 'pb'"),            # duplicate
+    (lambda d: d["shunts"][2].update(patch="n"), None, "the shunt-count macro"),          # FQ_..._SHUNT_N
+    (lambda d: d["active"]["observer"]["sensors"][1].update(name="W_A"), None, "sensor 'W_A'"),  # upper-case clash
+    (lambda d: None, "3x", "prefix '3x' is not a valid C identifier"),
+    (lambda d: None, "register", "prefix 'register' is a C keyword"),
+    (lambda d: None, "err_ctl", "reserves"),                                               # E... macros (errno.h)
+    (lambda d: None, "a_rather_long_prefix_name", "distinct"),                            # 31-char external names
+    (lambda d: d["case"].update(name="***"), None, None),                                  # sanitised: fine
+])
+def test_identifier_errors_name_the_culprit(tiny_dir, tmp_path, mutate, prefix, message):
+    folder = _mutated(tiny_dir, tmp_path, mutate)
+    if message is None:
+        assert "fq_" in render(folder, "double", prefix)["controller.h"]
+        return
+    with pytest.raises(CodegenError) as e:
+        render(folder, "double", prefix)
+    assert message in str(e.value)
+
+
+def test_inconsistent_design_is_reported(tiny_dir, tmp_path):
+    folder = _mutated(tiny_dir, tmp_path, lambda d: d["active"]["lqr"].update(K=[[1.0, 2.0]]))
+    with pytest.raises(CodegenError, match=r"active.lqr.K: shape \(1, 2\), expected \(2, 6\)"):
+        render(folder)
+    with pytest.raises(CodegenError, match="numeric type"):
+        render(tiny_dir, "half")
+    with pytest.raises(CodegenError, match="no design.json"):
+        render(tmp_path / "nowhere")
+
+
+# --------------------------------------------------------------------------- shunt discretisation
+
+
+def test_shunt_biquad_is_prewarped_tustin_of_the_admittance():
+    """Tustin pre-warped at f (scipy.signal.bilinear) times the half-sample lead 1.5 - 0.5 z^-1."""
+    from scipy import signal
+    R, L, f, Ts = 471.0, 5.73, 142.9, 1e-4
+    b0, b1, b2, a1, a2 = ref.shunt_coefficients(R, L, f, Ts)
+    w0 = 2 * np.pi * f
+    fs_warp = w0 / (2 * np.tan(w0 * Ts / 2))
+    bz, az = signal.bilinear([-1.0], [L, R], fs=fs_warp)
+    np.testing.assert_allclose([b0, b1, b2], np.convolve(bz, [1.5, -0.5]), rtol=1e-12)
+    np.testing.assert_allclose([1.0, a1], az, rtol=1e-12)
+    assert a2 == 0.0
+    z = np.exp(1j * w0 * Ts)
+    tustin = (bz[0] + bz[1] / z) / (1 + a1 / z)
+    assert abs(tustin - (-1.0 / (R + 1j * w0 * L))) < 1e-12 * abs(tustin)   # exact at f
+    # the lead cancels the zero-order hold's half-sample delay: H ~ Y(j w) e^{+j w T/2},
+    # to O((w T)^2) (3/8 (w T)^2 = 0.3 % here)
+    H = (b0 + b1 / z + b2 / z**2) / (1 + a1 / z)
+    lead = -1.0 / (R + 1j * w0 * L) * np.exp(0.5j * w0 * Ts)
+    assert abs(H / lead - 1) < 0.5 * (w0 * Ts) ** 2
+    with pytest.raises(ValueError, match="Nyquist"):
+        ref.shunt_coefficients(R, L, 6000.0, Ts)
+
+
+def test_shunt_reference_limits_and_winds_back():
+    law = ref.ShuntLaw([ref.shunt_coefficients(100.0, 1.0, 150.0, 1e-4)], [0.01])
+    out = np.array([law.step([100.0])[0] for _ in range(200)])
+    assert np.all(np.abs(out) <= 0.01) and np.isclose(out[-1], -0.01)
+    # anti-windup: after the limit the state is that of the limited current, so the current
+    # leaves the limit within a few steps when the voltage reverses
+    rev = np.array([law.step([-100.0])[0] for _ in range(50)])
+    assert rev[5] > -0.01
+    assert np.all(law.step([math.nan]) == 0.0) and law.fault
+
+
+# --------------------------------------------------------------------------- generated C
+
+
+@needs_cc
+@pytest.mark.parametrize("which", ["dual", "tiny"])
+@pytest.mark.parametrize("ntype", ["double", "float"])
+def test_sources_compile_warning_free_and_make_test_passes(firmware, tmp_path, which, ntype):
+    fw = firmware[(which, ntype)]
+    for src in ("controller.c", "shunt.c", "test_runner.c"):
+        r = subprocess.run([CC, *STRICT, "-O2", "-c", src, "-o", str(tmp_path / (src + ".o"))],
+                           cwd=fw, capture_output=True, text=True)
+        assert r.returncode == 0 and r.stderr == "", r.stderr
+    work = tmp_path / "make"
+    shutil.copytree(fw, work)
+    r = subprocess.run(["make", "test"], cwd=work, capture_output=True, text=True)
+    print(r.stdout)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "warning" not in r.stderr
+    assert ", 0 failed," in r.stdout
+
+
+@needs_cc
+def test_no_mutable_globals_no_library_calls_static_stack(firmware, tmp_path):
+    """Objects: only text and read-only data; no undefined symbol (no malloc, no libm); stack static."""
+    fw = firmware[("dual", "float")]
+    for src in ("controller.c", "shunt.c"):
+        obj = tmp_path / (src + ".o")
+        subprocess.run([CC, *STRICT, "-O2", "-fstack-usage", "-c", str(fw / src), "-o", str(obj)],
+                       cwd=tmp_path, check=True)
+        syms = subprocess.run(["nm", str(obj)], capture_output=True, text=True, check=True).stdout.split("\n")
+        kinds = {ln.split()[-2] for ln in syms if len(ln.split()) >= 2}
+        assert kinds <= {"T", "t", "r", "R"}, syms
+        su = next(tmp_path.glob(src + "*.su")).read_text()
+        assert all(ln.split()[-1] == "static" for ln in su.strip().splitlines()), su
+
+
+def test_generation_is_deterministic(designs, tmp_path):
+    for key, folder in designs.items():
+        for t in ("double", "float"):
+            a = generate(folder, t, out_dir=tmp_path / f"{key}{t}a")
+            b = generate(folder, t, out_dir=tmp_path / f"{key}{t}b")
+            names = sorted(p.name for p in a.iterdir())
+            assert names == sorted(p.name for p in b.iterdir())
+            for n in names:
+                assert (a / n).read_bytes() == (b / n).read_bytes(), n
+
+
+def test_header_names_case_design_hash_and_version(firmware, designs):
+    fw = firmware[("dual", "double")]
+    sha = hashlib.sha256((designs["dual"] / "design.json").read_bytes()).hexdigest()
+    for name in ("controller.h", "controller.c", "shunt.h", "shunt.c", "test_vectors.h", "test_runner.c", "Makefile"):
+        text = (fw / name).read_text()
+        head = text[:1500]
+        assert "paper-dual" in head and sha in head and "flutterquell codegen 0.1.0" in head, name
+        assert not re.search(r"\b20\d\d-\d\d-\d\d\b|\d\d:\d\d:\d\d", text), name
+    c = (fw / "controller.c").read_text()
+    assert "K: discrete LQR gain (design.json active.lqr.K), m x 2n, row-major" in c
+    for table in ("_AB[", "_C[", "_D[", "_K[", "_MT[", "_y_offset[", "_V_max["):
+        i = c.index(table)
+        assert "design.json" in c[c.rindex("/*", 0, i):i], table
+    assert "design.json shunts[j]" in (fw / "shunt.c").read_text()
+
+
+def test_float_and_double_share_templates(firmware):
+    d = (firmware[("tiny", "double")] / "controller.c").read_text()
+    f = (firmware[("tiny", "float")] / "controller.c").read_text()
+    assert "typedef double fq_tiny_case_1_real;" in (firmware[("tiny", "double")] / "controller.h").read_text()
+    assert "typedef float fq_tiny_case_1_real;" in (firmware[("tiny", "float")] / "controller.h").read_text()
+    lits_f = re.findall(r"[-+]?\d\.\d+e[-+]\d+f?", f)
+    assert lits_f and all(x.endswith("f") for x in lits_f)
+    assert not any(x.endswith("f") for x in re.findall(r"[-+]?\d\.\d+e[-+]\d+f?", d))
+
+
+def test_write_is_atomic(tiny_dir, tmp_path, monkeypatch):
+    out = generate(tiny_dir, out_dir=tmp_path / "fw")
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    real_rename = os.rename
+
+    def failing_rename(src, dst):
+        if Path(dst) == out and ".new." in Path(src).name:
+            raise OSError("disk full")
+        return real_rename(src, dst)
+
+    monkeypatch.setattr(os, "rename", failing_rename)
+    with pytest.raises(OSError, match="disk full"):
+        generate(tiny_dir, "float", out_dir=out)
+    monkeypatch.undo()
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before          # old folder restored
+    assert [p.name for p in tmp_path.iterdir()] == ["fw"]                    # no temporary left
+    with pytest.raises(CodegenError):
+        write_tree(tmp_path / "x", {"../evil": "x"})
+    assert not (tmp_path / "x").exists()
+
+
+def test_main_codegen_writes_design_firmware(tiny_dir):
+    out = main_codegen(tiny_dir, "float", prefix="ctl_tiny")
+    assert out == (tiny_dir / "firmware").resolve()
+    h = (out / "controller.h").read_text()
+    assert "void ctl_tiny_step(ctl_tiny_state *s, const ctl_tiny_inputs *in, ctl_tiny_outputs *out);" in h
+    assert "#define CTL_TINY_Y_ACC_A (2u)" in h
+    assert "void ctl_tiny_shunt_step(" in (out / "shunt.h").read_text()
+    assert json.loads((out / "manifest.json").read_text())["numeric_type"] == "float"
+
+
+# --------------------------------------------------------------------------- cffi: step by step vs the Python reference
+
+
+def _tolerances(coef, sc, y, v, ntype):
+    """(u tolerance (m,), shunt tolerance (ns,), bounds) for the sequences y, v, as the runner's."""
+    bc = ref.controller_error_bound(coef, ref.run_controller(coef, y)["local_terms"], ntype)
+    bs = ref.shunt_error_bound(sc, ref.run_shunt(sc, v)["local_terms"], ntype)
+    if ntype == "double":
+        return 1e-13 * coef.u_max * np.ones_like(bc["u"]), 1e-13 * sc.i_max, bc, bs
+    return bc["u"], bs["i"], bc, bs
+
+
+@needs_cc
+@pytest.mark.parametrize("which", ["dual", "tiny"])
+@pytest.mark.parametrize("ntype", ["double", "float"])
+def test_cffi_step_matches_active_law(firmware, designs, cffi_cache, which, ntype):
+    from codegen.build import build
+    from design.control_law import ActiveLaw
+    fw = build(firmware[(which, ntype)], cache_dir=cffi_cache)
+    assert build(firmware[(which, ntype)], cache_dir=cffi_cache).path == fw.path          # cached
+    design = _design(designs[which])
+    coef = ref.ControllerCoefficients.from_design(design, ntype)
+    law = ref.controller_law(coef)
+    assert isinstance(law, ActiveLaw)
+    sc = ref.ShuntCoefficients.from_design(design, ntype)
+    # sequences different from the test vectors': reversed, scaled by a random 1 +- 10 %
+    rng = np.random.default_rng(7)
+    y0 = ref.controller_inputs(design, coef)
+    y = y0[::-1].copy() * (1.0 + 0.1 * rng.standard_normal(y0.shape))
+    v = ref.shunt_inputs(sc, design)[::-1] * 1.3
+    if ntype == "float":
+        y = y.astype(np.float32).astype(float)
+        v = v.astype(np.float32).astype(float)
+    tol_u, tol_i, bc, bs = _tolerances(coef, sc, y, v, ntype)
+    rtol = 1e-12 if ntype == "double" else 0.0
+    ctl = fw.controller()
+    worst = 0.0
+    for k, row in enumerate(y):
+        u_c = ctl.step(row).astype(float)
+        u_p = law.step(row)
+        err = np.abs(u_c - u_p)
+        assert np.all(err <= rtol * np.abs(u_p) + tol_u), (k, u_c, u_p)
+        worst = max(worst, float(np.max(err / (rtol * np.abs(u_p) + tol_u))))
+        assert np.all(np.abs(u_c) <= coef.u_max)
+        np.testing.assert_allclose(ctl.volts, u_c * coef.V_max, rtol=2 ** -23)
+        assert ctl.fault == law.fault
+    sh = fw.shunt()
+    slaw = ref.ShuntLaw(sc.sos, sc.i_max)
+    worst_i = 0.0
+    for k, row in enumerate(v):
+        i_c = sh.step(row).astype(float)
+        i_p = slaw.step(row)
+        err = np.abs(i_c - i_p)
+        assert np.all(err <= rtol * np.abs(i_p) + tol_i), (k, i_c, i_p)
+        worst_i = max(worst_i, float(np.max(err / (rtol * np.abs(i_p) + tol_i))))
+        assert np.all(np.abs(i_c) <= sc.i_max) and sh.fault == slaw.fault
+    print(f"{which} {ntype}: worst |error|/tolerance controller {worst:.3g}, shunt {worst_i:.3g}; "
+          f"bound u {bc['u']}, noise gain {bc['noise_gain']:.3g}, rho {bc['rho']:.6f}; bound i {bs['i']}")
+
+
+@needs_cc
+def test_float_firmware_error_against_exact_design(firmware, designs, cffi_cache):
+    """Informational: float firmware vs the *unrounded* double design (arithmetic + coefficient rounding)."""
+    from codegen.build import build
+    design = _design(designs["dual"])
+    ctl = build(firmware[("dual", "float")], cache_dir=cffi_cache).controller()
+    exact = ref.controller_law(ref.ControllerCoefficients.from_design(design, "double"))
+    coef = ref.ControllerCoefficients.from_design(design, "float")
+    y = ref.controller_inputs(design, coef)
+    e = max(float(np.max(np.abs(ctl.step(r).astype(float) - exact.step(r)))) for r in y)
+    print(f"paper-dual float firmware vs double design: max |u error| = {e:.3g} (u_max = 1)")
+    assert e < 0.05
+
+
+@needs_cc
+@pytest.mark.parametrize("ntype", ["double", "float"])
+def test_non_finite_input_zero_command_fault_and_restart(firmware, designs, cffi_cache, ntype):
+    from codegen.build import build
+    fw = build(firmware[("tiny", ntype)], cache_dir=cffi_cache)
+    design = _design(designs["tiny"])
+    coef = ref.ControllerCoefficients.from_design(design, ntype)
+    ctl, law = fw.controller(), ref.controller_law(coef)
+    y = ref.controller_inputs(design, coef)[:40]
+    for row in y:
+        ctl.step(row); law.step(row)
+    assert np.any(ctl.xp != 0) and not ctl.fault
+    for bad in (math.nan, math.inf, -math.inf):
+        u = ctl.step([0.0, bad, 0.0])
+        assert np.all(u == 0.0) and np.all(ctl.volts == 0.0)
+        assert ctl.fault and ctl.input_fault
+        assert np.all(ctl.xp == 0.0) and np.all(ctl.u_prev == 0.0)
+        law.step([0.0, bad, 0.0])
+    u = ctl.step(y[5]).copy()                        # restarted like the reference, fault stays latched
+    assert ctl.fault and not ctl.input_fault
+    np.testing.assert_allclose(u, law.step(y[5]), rtol=1e-5 if ntype == "float" else 1e-12, atol=1e-6)
+    ctl.reset()
+    assert not ctl.fault and np.all(ctl.xp == 0.0)
+    sh = fw.shunt()
+    sh.step([10.0, 20.0, 30.0])
+    assert np.all(sh.step([1.0, math.nan, 1.0]) == 0.0) and sh.fault and sh.input_fault
+    assert np.all(sh.z1 == 0.0) and np.all(sh.z2 == 0.0)
+    sh.reset()
+    assert not sh.fault
+
+
+@needs_cc
+@pytest.mark.parametrize("ntype", ["double", "float"])
+def test_saturation_holds(firmware, designs, cffi_cache, ntype):
+    from codegen.build import build
+    fw = build(firmware[("dual", ntype)], cache_dir=cffi_cache)
+    design = _design(designs["dual"])
+    coef = ref.ControllerCoefficients.from_design(design, ntype)
+    sc = ref.ShuntCoefficients.from_design(design, ntype)
+    ctl, sh = fw.controller(), fw.shunt()
+    hit_u, hit_i = 0, 0
+    for k in range(300):
+        s = np.sin(0.37 * k)
+        u = ctl.step([0.05 * s, -0.03 * s])                       # 50 mm: far beyond the panel's range
+        assert np.all(np.abs(u) <= coef.u_max) and np.all(np.abs(ctl.volts) <= coef.u_max * coef.V_max)
+        hit_u += int(np.any(np.abs(u) == coef.u_max))
+        i = sh.step([1e4 * s, -1e4 * s])
+        assert np.all(np.abs(i) <= sc.i_max)
+        hit_i += int(np.any(np.abs(i) == sc.i_max))
+    assert hit_u > 100 and hit_i > 100
+    assert np.all(sc.i_max <= np.array([s["current_limit_A"] for s in design["shunts"]]))  # float rounds inward
+
+
+@needs_cc
+def test_sanitizer_build_runs_clean(firmware, cffi_cache):
+    from codegen.build import sanitizer_env
+    script = (
+        "import sys, math, numpy as np\n"
+        "from codegen.build import build\n"
+        "fw = build(sys.argv[1], cache_dir=sys.argv[2], sanitize=True)\n"
+        "c = fw.controller(); s = fw.shunt()\n"
+        "for k in range(500):\n"
+        "    c.step([1e-4 * math.sin(0.1 * k), 2e-4, 1e-2]); s.step([100 * math.sin(0.09 * k), 3.0, -50.0])\n"
+        "c.step([math.nan, 0, 0]); s.step([math.inf, 0, 0])\n"
+        "assert c.fault and s.fault\n"
+        "print('sanitized ok')\n")
+    r = subprocess.run([sys.executable, "-c", script, str(firmware[("tiny", "double")]), str(cffi_cache)],
+                       env=sanitizer_env(), capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "sanitized ok" in r.stdout, r.stdout + r.stderr
+    assert "runtime error" not in r.stderr and "AddressSanitizer" not in r.stderr
+
+
+# --------------------------------------------------------------------------- static analysis, cross build
+
+
+def _misra_rule_texts(path: Path) -> Path:
+    """A rule-texts file (one distinct text per rule), so findings on one line do not collapse."""
+    lines = ["Appendix A Summary of guidelines", ""]
+    for a in range(1, 24):
+        for b in range(1, 21):
+            lines += [f"Rule {a}.{b} Required", f"MISRA C:2012 rule {a}.{b}", ""]
+    lines.append("Appendix B")
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.mark.skipif(shutil.which("cppcheck") is None, reason="cppcheck is not installed")
+def test_cppcheck_misra_findings_stay_under_ceiling(firmware, tmp_path):
+    fw = firmware[("dual", "double")]
+    texts = _misra_rule_texts(tmp_path / "rules.txt")
+    addon = tmp_path / "misra.json"
+    addon.write_text(json.dumps({"script": "misra.py", "args": [f"--rule-texts={texts}"]}))
+    # the test runner is analysed too (it is the user of the API), its own findings not counted
+    r = subprocess.run(["cppcheck", f"--addon={addon}", "--std=c99", "--enable=style,warning,performance,portability",
+                        "-q", "--template={file}:{line}:{column}:{id}", "controller.c", "shunt.c", "test_runner.c"],
+                       cwd=fw, capture_output=True, text=True, timeout=120)
+    found = [ln.split(":") for ln in (r.stdout + r.stderr).splitlines() if ln.count(":") >= 3]
+    firmware_findings = [f for f in found if f[0] in ("controller.c", "controller.h", "shunt.c", "shunt.h", "fq_util.h")]
+    counts: dict = {}
+    for f in firmware_findings:
+        counts[f[3]] = counts.get(f[3], 0) + 1
+    print("cppcheck misra findings in the firmware by rule:", dict(sorted(counts.items())))
+    assert "misra-config" not in counts and "syntaxError" not in counts
+    for rule, n in counts.items():
+        assert n <= MISRA_CEILING.get(rule, 0), f"{rule}: {n} findings (ceiling {MISRA_CEILING.get(rule, 0)})"
+
+
+@pytest.mark.skipif(shutil.which("arm-none-eabi-gcc") is None,
+                    reason="arm-none-eabi-gcc is not installed (Debian: gcc-arm-none-eabi libnewlib-arm-none-eabi)")
+def test_cortex_m4f_objects_build(firmware, tmp_path):
+    work = tmp_path / "m4"
+    shutil.copytree(firmware[("dual", "float")], work)
+    r = subprocess.run(["make", "cortex-m4"], cwd=work, capture_output=True, text=True)
+    print(r.stdout)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "text" in r.stdout and "controller.o" in r.stdout
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+def test_instruction_count_benchmark(firmware):
+    sys.path.insert(0, str(REPO / "benchmarks"))
+    try:
+        import firmware_speed
+    finally:
+        sys.path.pop(0)
+    r = firmware_speed.measure(firmware[("dual", "double")])
+    print(json.dumps(r, indent=1))
+    assert r["controller"]["multiply_adds"] == 2 * 30 + 28 * 2 + 2 * 28 + 28 * 30
+    assert r["controller"]["ratio"] < 5.0
+
+
+# --------------------------------------------------------------------------- committed firmware
+
+
+def _compare_committed(case: str, tmp_path):
+    from codegen.regenerate_builtin import GENERATED, regenerate
+    committed = GENERATED / case
+    assert committed.is_dir(), f"{committed} missing: run python -m codegen.regenerate_builtin"
+    fresh = regenerate(case, tmp_path)
+    names = sorted(str(p.relative_to(fresh)) for p in fresh.rglob("*") if p.is_file())
+    assert names == sorted(str(p.relative_to(committed)) for p in committed.rglob("*") if p.is_file())
+    stale = [n for n in names if (fresh / n).read_bytes() != (committed / n).read_bytes()]
+    assert not stale, f"firmware_c/generated/{case}: {stale} differ; run python -m codegen.regenerate_builtin"
+
+
+def test_committed_firmware_is_up_to_date_paper_dual(tmp_path):
+    _compare_committed("paper-dual", tmp_path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["paper-single", "paper-dual", "paper-thermal-20", "paper-thermal-30"])
+def test_committed_firmware_is_up_to_date(case, tmp_path):
+    _compare_committed(case, tmp_path)
