@@ -52,3 +52,11 @@ def test_short_and_open_circuit_limits():
     s = m.eigenvalues(1e12, 1e-12)
     osc = s[(np.abs(s.imag) > 1) & (np.abs(s.imag) < 1e4)]
     assert np.abs(osc.imag).max() == pytest.approx(wE * np.sqrt(1 + K2), rel=1e-6)
+
+
+def test_runaway_tuning_is_an_error():
+    """A model no R-L value can help (a strongly unstable mode far from any tuning) is refused."""
+    from design.lqr import DesignError
+    m = one_mode(400.0, 1e-6, 2e-7, damping=-200.0)   # negative damping ~ -0.25, K^2 = 1e-6
+    with pytest.raises(DesignError, match="ran away|no R-L value"):
+        shunt.tune(m, [0], band=4000.0)
