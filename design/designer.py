@@ -133,5 +133,5 @@ def design_case(case, verify: bool = True, progress=None):
                              "active": ra.metrics, "passive": rp.metrics}
 
         histories = {"t_s": ra.t, "active_w_over_h": ra.w_over_h, "active_command": ra.command,
-                     "passive_w_over_h": rp.w_over_h, "passive_current_A": rp.command}
+                     "passive_t_s": rp.t, "passive_w_over_h": rp.w_over_h, "passive_current_A": rp.command}
     return d, histories

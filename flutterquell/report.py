@@ -965,7 +965,8 @@ def _section_verification(inp: _Inputs, figs: list) -> Section:
         cur = h.get("passive_current_A")
         lims = [x.get("current_limit_A") for x in d.get("shunts", [])]
         shn = [x.get("patch") for x in d.get("shunts", [])] or names
-        f = _fig_history(t, h["passive_w_over_h"], None if cur is None else 1e3 * np.asarray(cur, float), t_on,
+        tp = h.get("passive_t_s", t)             # the passive run has its own time axis
+        f = _fig_history(tp, h["passive_w_over_h"], None if cur is None else 1e3 * np.asarray(cur, float), t_on,
                          "Passive control (R-L shunts)", "shunt current (mA)", shn,
                          limits=[None if x is None else 1e3 * x for x in lims], metrics=v["passive"],
                          cap="Passive R-L shunts on the nonlinear plant: w/h at the response point and the "
