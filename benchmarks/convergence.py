@@ -162,9 +162,9 @@ def paper_patch_table() -> str:
         p = case.patches[0]
         rows.append([f"{n}x{n}", str(m.n_free), f"{f11:.2f}", pct(f11, PAPER_F11),
                      str(len(p.elements)), f"[{p.x[0]:.4f}, {p.x[1]:.4f}]",
-                     f"{p.area * 1e4:.2f}", f"{p.area / 0.0025:.3f}"])
+                     f"{p.area * 1e4:.2f}", f"{p.area / 0.0081:.3f}"])
     header = ["mesh", "DOFs", "f11 (Hz)", f"vs {PAPER_F11}", "patch elements",
-              "snapped x = y (m)", "patch area (cm²)", "area / 25 cm²"]
+              "snapped x = y (m)", "patch area (cm²)", "area / 81 cm²"]
     return table(header, rows)
 
 
@@ -215,10 +215,11 @@ References:
   T0_cr = 19.07 °C are the paper's values for the bare panel; the uniform ΔT_cr has no
   published reference here.  T0_cr is given for both in-plane conditions
   (`immovable`: u = v = 0 on all edges; `normal-only`: only the edge-normal displacement held).
-* **(d) `paper-single` with its centred 0.05 × 0.05 m PZT patch**: f11 = 64.07 Hz is the
+* **(d) `paper-single` with its centred 0.09 × 0.09 m PZT patch**: f11 = 64.07 Hz is the
   paper's (1,1) frequency with the patch.  The patch is given as an x/y rectangle and snaps to
-  the nearest element edges, so its area changes with the mesh; only the 12x12 and 24x24 meshes
-  reproduce the intended 25 cm² and the f11 column is comparable only between those.
+  the nearest element edges, so its area changes with the mesh; only meshes whose edges fall on
+  0.105 and 0.195 m (20x20, the built-in case's) reproduce the intended 81 cm², and the f11
+  column is comparable only between meshes with the same area.
 """
 
 
