@@ -197,6 +197,11 @@ def _cmd_sil(args) -> int:
     return 0 if all(s["passed"] for s in res["scenarios"]) else 1
 
 
+def _cmd_pil(args) -> int:
+    from codegen.pil import main_pil
+    return main_pil(args.dir)
+
+
 def _cmd_report(args) -> int:
     from flutterquell.report import main_report
     return main_report(args.dir)
@@ -280,6 +285,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print the results as JSON")
     s.add_argument("--quick", action="store_true", help="only the nominal scenarios")
     s.set_defaults(func=_cmd_sil)
+    s = sub.add_parser("pil", help="processor-in-the-loop: DIR/firmware on an emulated Cortex-M4F (QEMU)")
+    s.add_argument("dir", help="design folder (with firmware/) or a firmware folder")
+    s.set_defaults(func=_cmd_pil)
     s = sub.add_parser("report", help="write DIR/report/report.html and report.pdf from the results in DIR")
     s.add_argument("dir", help="run folder")
     s.set_defaults(func=_cmd_report)

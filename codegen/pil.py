@@ -1,0 +1,283 @@
+"""Processor-in-the-loop: the generated firmware and its test vectors on an emulated Cortex-M4F.
+
+The firmware folder's ``test_runner.c`` (which replays ``test_vectors.h``, computed by the
+Python reference, through the generated modules and compares every output with the
+runner's own tolerance) is cross-compiled with ``controller.c`` and ``shunt.c`` for a
+Cortex-M4F (``-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard``, newlib with
+semihosting: ``--specs=rdimon.specs -lrdimon``), linked with a small hand-written startup
+(``pil_support/startup.c``: vector table at address 0, a reset handler that enables the FPU
+before newlib's ``_start``, fault handlers that stop QEMU with status 1) and a linker script
+(``pil_support/m4_qemu.ld``), and run under::
+
+    qemu-system-arm -M mps2-an386 -semihosting -nographic -monitor none -kernel prog.elf
+
+The runner's printf goes to stdout by semihosting and main's return value becomes QEMU's
+exit status, so the verdict on the target is the same comparison with the reference as the
+host ``make test`` -- the identical code path, now through the M4's compiler, FPU (float
+builds) or software double arithmetic (double builds) and newlib's libm.
+
+Usage::
+
+    from codegen.pil import run_pil
+    r = run_pil("DIR/firmware")
+    r["passed"], r["summary"]["worst_ratio"], r["footprint"], r["stack_bytes"]
+
+Everything is built in a temporary directory; the firmware folder is only read. The
+footprint (``arm-none-eabi-size`` of ``controller.o`` and ``shunt.o``) and the stack usage
+(``-fstack-usage``) are for the flags of the firmware Makefile's ``cortex-m4`` target
+(``-Os -ffunction-sections -fdata-sections``).
+"""
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+SUPPORT_DIR = Path(__file__).resolve().parent / "pil_support"
+STARTUP = SUPPORT_DIR / "startup.c"
+LINKER_SCRIPT = SUPPORT_DIR / "m4_qemu.ld"
+
+ARM_CC = "arm-none-eabi-gcc"
+ARM_SIZE = "arm-none-eabi-size"
+QEMU = "qemu-system-arm"
+QEMU_MACHINE = "mps2-an386"
+
+CPU_FLAGS = ["-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard"]
+OPT_FLAGS = ["-Os", "-ffunction-sections", "-fdata-sections"]
+"""As ``ARM_CFLAGS`` of the generated Makefile (``make cortex-m4``)."""
+WARN_FLAGS = ["-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Wdouble-promotion", "-Werror"]
+"""As ``WARN`` of the generated Makefile: the sources must also be warning-free for the M4."""
+LINK_FLAGS = ["--specs=rdimon.specs", "-Wl,--gc-sections"]
+LINK_LIBS = ["-lm", "-lrdimon"]
+
+MODULES = ("controller", "shunt")
+SUMMARY_RE = re.compile(
+    r"^(?P<prefix>\S+) \((?P<type>\w+)\): (?P<checks>\d+) checks, (?P<failed>\d+) failed, "
+    r"worst \|error\| / tolerance = (?P<worst>\S+)\s*$", re.MULTILINE)
+
+
+class PILError(RuntimeError):
+    """The PIL run could not be made: toolchain or QEMU missing, bad folder, build failure."""
+
+
+def _run(cmd, cwd, what: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
+    try:
+        p = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout)
+    except FileNotFoundError as e:
+        raise PILError(f"{what}: {cmd[0]} not found ({e})") from None
+    except subprocess.TimeoutExpired:
+        raise PILError(f"{what}: timed out after {timeout:g} s: {' '.join(map(str, cmd))}") from None
+    if p.returncode != 0:
+        msg = (p.stderr or p.stdout).strip()
+        raise PILError(f"{what} failed (exit status {p.returncode}): {' '.join(map(str, cmd))}\n{msg}")
+    return p
+
+
+def _version(tool: str) -> str:
+    try:
+        p = subprocess.run([tool, "--version"], capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired):
+        return "unknown"
+    lines = (p.stdout or p.stderr).strip().splitlines()
+    return lines[0].strip() if lines else "unknown"
+
+
+def check_toolchain() -> dict:
+    """Paths of the cross compiler, ``size`` and QEMU; :class:`PILError` when one is missing."""
+    tools = {}
+    for tool, pkg in ((ARM_CC, "gcc-arm-none-eabi"), (ARM_SIZE, "binutils-arm-none-eabi"),
+                      (QEMU, "qemu-system-arm")):
+        path = shutil.which(tool)
+        if path is None:
+            raise PILError(f"{tool} is not installed (Debian: apt-get install -y "
+                           f"--no-install-recommends {pkg}); PIL needs {ARM_CC}, newlib and {QEMU}")
+        tools[tool] = path
+    specs = subprocess.run([ARM_CC, *CPU_FLAGS, "-print-file-name=rdimon.specs"],
+                           capture_output=True, text=True, timeout=30).stdout.strip()
+    if not Path(specs).is_absolute() or not Path(specs).is_file():
+        raise PILError("newlib's rdimon.specs was not found by arm-none-eabi-gcc (Debian: "
+                       "apt-get install -y --no-install-recommends libnewlib-arm-none-eabi)")
+    return tools
+
+
+def _read_manifest(fw: Path) -> dict:
+    man_path = fw / "manifest.json"
+    if not man_path.is_file():
+        raise PILError(f"{fw} is not a generated firmware folder (no manifest.json)")
+    man = json.loads(man_path.read_text())
+    missing = [f for f in ("controller.c", "shunt.c", "test_runner.c", "test_vectors.h")
+               if not (fw / f).is_file()]
+    if missing:
+        raise PILError(f"{fw}: missing {', '.join(missing)}")
+    return man
+
+
+def _sizes(objs, cwd) -> dict:
+    """``arm-none-eabi-size`` (Berkeley) of object files: {name: {text, data, bss}}."""
+    out = _run([ARM_SIZE, *map(str, objs)], cwd, "arm-none-eabi-size").stdout
+    res = {}
+    for line in out.strip().splitlines()[1:]:
+        f = line.split()
+        res[Path(f[5]).stem] = {"text": int(f[0]), "data": int(f[1]), "bss": int(f[2])}
+    return res
+
+
+def _stack_usage(su_files) -> dict:
+    """{function: (bytes, kind)} from GCC's ``.su`` files (``file:line:col:name<TAB>N<TAB>kind``)."""
+    res = {}
+    for su in su_files:
+        if not Path(su).is_file():
+            continue
+        for line in Path(su).read_text().splitlines():
+            parts = line.split("\t")
+            if len(parts) >= 3:
+                res[parts[0].rsplit(":", 1)[-1]] = (int(parts[1]), parts[2].strip())
+    return res
+
+
+def parse_summary(output: str) -> dict | None:
+    """The runner's last line ``PREFIX (TYPE): N checks, F failed, worst |error| / tolerance = R``."""
+    m = None
+    for m in SUMMARY_RE.finditer(output):
+        pass
+    if m is None:
+        return None
+    return {"line": m.group(0).strip(), "prefix": m.group("prefix"), "numeric_type": m.group("type"),
+            "checks": int(m.group("checks")), "failed": int(m.group("failed")),
+            "worst_ratio": float(m.group("worst"))}
+
+
+def run_pil(firmware_dir, timeout: float = 120, keep_dir=None) -> dict:
+    """Cross-compile ``firmware_dir`` with its test runner for the Cortex-M4F and run it in QEMU.
+
+    Returns a dict with ``passed`` (QEMU exit status 0, the summary line printed and 0 failed
+    checks), ``exit_code`` (QEMU's, i.e. main's; None on a time-out), ``timed_out``,
+    ``output`` (the runner's stdout), ``stderr``, ``summary`` (parsed summary line or None),
+    ``footprint`` ({text, data, bss} summed over controller.o and shunt.o, plus
+    ``per_object``), ``stack_bytes`` ({``<prefix>_step``: N, ``<prefix>_shunt_step``: N}),
+    ``stack_kind`` (GCC's static/dynamic qualifier), ``elf_size`` (whole program),
+    ``prefix``, ``numeric_type``, ``qemu_version``, ``gcc_version``, ``machine``, ``flags``
+    and the timings ``build_s`` and ``run_s``.
+
+    Builds in a temporary directory (``keep_dir``: build there instead and keep the files).
+    Raises :class:`PILError` when the toolchain or QEMU is missing or the build fails.
+    """
+    fw = Path(firmware_dir).resolve()
+    if not fw.is_dir():
+        raise PILError(f"{fw} is not a directory")
+    man = _read_manifest(fw)
+    prefix = man.get("prefix")
+    if not prefix:
+        raise PILError(f"{fw}/manifest.json has no prefix")
+    check_toolchain()
+    if not STARTUP.is_file() or not LINKER_SCRIPT.is_file():
+        raise PILError(f"PIL support files missing under {SUPPORT_DIR}")
+
+    tmp = None
+    if keep_dir is None:
+        tmp = tempfile.mkdtemp(prefix="fq-pil-")
+        bdir = Path(tmp)
+    else:
+        bdir = Path(keep_dir).resolve()
+        bdir.mkdir(parents=True, exist_ok=True)
+        if bdir == fw:
+            raise PILError("keep_dir must not be the firmware folder")
+    try:
+        t0 = time.perf_counter()
+        cflags = ["-std=c99", *CPU_FLAGS, *OPT_FLAGS, *WARN_FLAGS, f"-I{fw}"]
+        objs = []
+        for mod in (*MODULES, "test_runner"):
+            obj = bdir / f"{mod}.o"
+            # -fstack-usage writes <obj stem>.su next to the object (GCC >= 10: -dumpbase)
+            _run([ARM_CC, *cflags, "-fstack-usage", "-c", str(fw / f"{mod}.c"), "-o", str(obj)],
+                 bdir, f"compiling {mod}.c for the Cortex-M4F")
+            objs.append(obj)
+        startup = bdir / "startup.o"
+        _run([ARM_CC, "-std=c99", *CPU_FLAGS, *OPT_FLAGS, "-Wall", "-Wextra", "-c", str(STARTUP),
+              "-o", str(startup)], bdir, "compiling the PIL startup")
+        elf = bdir / "prog.elf"
+        _run([ARM_CC, *CPU_FLAGS, *LINK_FLAGS, "-T", str(LINKER_SCRIPT), f"-Wl,-Map={bdir / 'prog.map'}",
+              "-o", str(elf), str(startup), *map(str, objs), *LINK_LIBS], bdir, "linking the PIL program")
+        build_s = time.perf_counter() - t0
+
+        per_object = _sizes([bdir / f"{m}.o" for m in MODULES], bdir)
+        footprint = {k: sum(per_object[m][k] for m in MODULES) for k in ("text", "data", "bss")}
+        elf_size = _sizes([elf], bdir)["prog"]
+        su = _stack_usage([bdir / f"{m}.su" for m in MODULES])
+        stack_bytes, stack_kind = {}, {}
+        for fn in (f"{prefix}_step", f"{prefix}_shunt_step"):
+            if fn not in su:
+                raise PILError(f"no -fstack-usage entry for {fn} (is the prefix {prefix!r} right?)")
+            stack_bytes[fn], stack_kind[fn] = su[fn]
+
+        cmd = [QEMU, "-M", QEMU_MACHINE, "-semihosting", "-nographic", "-monitor", "none",
+               "-kernel", str(elf)]
+        t1 = time.perf_counter()
+        timed_out = False
+        try:
+            p = subprocess.run(cmd, cwd=bdir, capture_output=True, text=True, timeout=timeout,
+                               stdin=subprocess.DEVNULL)
+            exit_code, out, err = p.returncode, p.stdout, p.stderr
+        except subprocess.TimeoutExpired as e:
+            timed_out, exit_code = True, None
+            out = e.stdout.decode(errors="replace") if isinstance(e.stdout, bytes) else (e.stdout or "")
+            err = e.stderr.decode(errors="replace") if isinstance(e.stderr, bytes) else (e.stderr or "")
+            err += f"\nPIL: QEMU timed out after {timeout:g} s"
+        run_s = time.perf_counter() - t1
+        summary = parse_summary(out)
+        passed = (exit_code == 0 and summary is not None and summary["failed"] == 0)
+        return {
+            "passed": bool(passed), "exit_code": exit_code, "timed_out": timed_out,
+            "output": out, "stderr": err, "summary": summary,
+            "footprint": {**footprint, "per_object": per_object}, "elf_size": elf_size,
+            "stack_bytes": stack_bytes, "stack_kind": stack_kind,
+            "prefix": prefix, "numeric_type": man.get("numeric_type"),
+            "qemu_version": _version(QEMU), "gcc_version": _version(ARM_CC),
+            "machine": QEMU_MACHINE, "flags": [*CPU_FLAGS, *OPT_FLAGS],
+            "build_s": build_s, "run_s": run_s, "firmware_dir": str(fw),
+        }
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def main_pil(design_dir) -> int:
+    """CLI hook of ``flutterquell pil DIR`` (DIR holds ``firmware/``; a firmware folder works too).
+
+    Prints the verdict, the runner's summary line, the footprint and the stack usage.
+    Returns 0 when the target run passes, 1 when it fails, 2 on an error (no toolchain, no
+    QEMU, build failure, not a firmware folder).
+    """
+    base = Path(design_dir)
+    fw = base / "firmware" if (base / "firmware" / "manifest.json").is_file() else base
+    try:
+        r = run_pil(fw)
+    except PILError as e:
+        print(f"pil: error: {e}")
+        return 2
+    except OSError as e:
+        print(f"pil: error: {e}")
+        return 2
+    verdict = "PASS" if r["passed"] else "FAIL"
+    print(f"pil {fw}: {verdict} on {r['machine']} (Cortex-M4F, {' '.join(r['flags'])}), "
+          f"QEMU exit status {r['exit_code'] if not r['timed_out'] else 'timeout'}")
+    if r["summary"] is not None:
+        print(f"  {r['summary']['line']}")
+    else:
+        print("  no summary line from the test runner; its output:")
+        for line in (r["output"] + r["stderr"]).strip().splitlines()[-20:]:
+            print(f"    {line}")
+    if not r["passed"] and r["summary"] is not None:
+        for line in r["output"].splitlines():
+            if line.startswith(("MISMATCH", "FAIL")):
+                print(f"    {line}")
+    fp = r["footprint"]
+    parts = ", ".join(f"{m}.o {v['text']}/{v['data']}/{v['bss']}" for m, v in fp["per_object"].items())
+    print(f"  footprint (text/data/bss bytes): {fp['text']}/{fp['data']}/{fp['bss']} ({parts})")
+    print("  stack: " + ", ".join(f"{fn} {n} B ({r['stack_kind'][fn]})" for fn, n in r["stack_bytes"].items()))
+    print(f"  {r['gcc_version']}; {r['qemu_version']}; build {r['build_s']:.1f} s, run {r['run_s']:.2f} s")
+    return 0 if r["passed"] else 1

@@ -1,0 +1,110 @@
+"""Processor-in-the-loop: the generated firmware's test vectors on an emulated Cortex-M4F (QEMU).
+
+Marker ``pil`` (``pytest -m pil`` runs only these). The tests that build and run need
+arm-none-eabi-gcc (+ newlib) and qemu-system-arm and skip with the reason otherwise; each
+PIL run takes about a second.
+"""
+from __future__ import annotations
+
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+
+from codegen import pil
+from codegen.pil import PILError, main_pil, parse_summary, run_pil
+
+pytestmark = pytest.mark.pil
+
+REPO = Path(__file__).resolve().parents[1]
+DESIGN = REPO / "firmware_c" / "generated" / "paper-dual"
+FIRMWARE = DESIGN / "firmware"
+
+_missing = [t for t in (pil.ARM_CC, pil.ARM_SIZE, pil.QEMU) if shutil.which(t) is None]
+needs_pil = pytest.mark.skipif(
+    bool(_missing),
+    reason=f"PIL needs {', '.join(_missing)} (Debian: apt-get install -y --no-install-recommends "
+           "gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)")
+
+
+def _check_run(r, numeric_type):
+    print(r["summary"]["line"] if r["summary"] else r["output"] + r["stderr"])
+    print("footprint", r["footprint"], "stack", r["stack_bytes"],
+          f"build {r['build_s']:.2f} s run {r['run_s']:.2f} s")
+    assert r["exit_code"] == 0, r["output"] + r["stderr"]
+    assert r["passed"] and not r["timed_out"]
+    s = r["summary"]
+    assert s is not None and s["failed"] == 0 and s["checks"] > 0
+    assert s["numeric_type"] == numeric_type and s["prefix"] == r["prefix"] == "fq_paper_dual"
+    assert 0.0 <= s["worst_ratio"] < 1.0
+    fp = r["footprint"]
+    assert fp["text"] > 0 and fp["data"] >= 0 and fp["bss"] >= 0
+    for m in ("controller", "shunt"):
+        assert fp["per_object"][m]["text"] > 0
+    assert set(r["stack_bytes"]) == {"fq_paper_dual_step", "fq_paper_dual_shunt_step"}
+    assert all(n > 0 for n in r["stack_bytes"].values())
+    assert r["stack_kind"]["fq_paper_dual_step"] == "static"      # bounded: no VLA / alloca
+    assert r["qemu_version"].startswith("QEMU") and "arm-none-eabi-gcc" in r["gcc_version"]
+
+
+@needs_pil
+def test_pil_paper_dual_double_passes_on_cortex_m4f():
+    before = sorted(p.name for p in FIRMWARE.iterdir())
+    r = run_pil(FIRMWARE, timeout=60)
+    _check_run(r, "double")
+    assert sorted(p.name for p in FIRMWARE.iterdir()) == before       # built elsewhere
+
+
+@needs_pil
+def test_pil_paper_dual_float_passes_on_cortex_m4f(tmp_path):
+    from codegen.generate import generate
+    fw = generate(DESIGN, "float", out_dir=tmp_path / "firmware")
+    r = run_pil(fw, timeout=60)
+    _check_run(r, "float")
+    # single precision on the FPU: smaller code and stack than the software-emulated double build
+    assert r["footprint"]["text"] < 9000
+
+
+@needs_pil
+def test_pil_detects_a_wrong_reference_value(tmp_path):
+    """A test vector off by 1e-6 relative must fail on the target (exit status 1)."""
+    fw = tmp_path / "firmware"
+    shutil.copytree(FIRMWARE, fw)
+    tv = (fw / "test_vectors.h").read_text()
+    start = tv.index("tv_u[TV_STEPS]")
+    m = re.compile(r"\{ ([-+0-9.e]+),").search(tv, start)
+    bad = float(m.group(1)) * (1.0 + 1e-6)
+    (fw / "test_vectors.h").write_text(tv[:m.start(1)] + repr(bad) + tv[m.end(1):])
+    r = run_pil(fw, timeout=60)
+    assert not r["passed"] and r["exit_code"] == 1
+    assert r["summary"]["failed"] >= 1 and "MISMATCH u step 0 [0]" in r["output"]
+    assert main_pil(tmp_path) == 1
+
+
+@needs_pil
+def test_main_pil_reports_pass_and_footprint(capsys):
+    assert main_pil(DESIGN) == 0
+    out = capsys.readouterr().out
+    assert "PASS" in out and "6310 checks, 0 failed" in out
+    assert "footprint" in out and "fq_paper_dual_step" in out
+
+
+def test_pil_errors_are_clear(tmp_path, monkeypatch):
+    with pytest.raises(PILError, match="not a generated firmware folder"):
+        run_pil(tmp_path)
+    assert main_pil(tmp_path) == 2
+    monkeypatch.setattr(pil.shutil, "which", lambda tool: None)
+    with pytest.raises(PILError, match="arm-none-eabi-gcc is not installed"):
+        run_pil(FIRMWARE)
+    assert main_pil(DESIGN) == 2
+
+
+def test_parse_summary():
+    out = ("controller: 400 steps, 115 saturated (reference: 115)\n"
+           "fq_x (float): 12 checks, 3 failed, worst |error| / tolerance = 2.5e+03\n")
+    s = parse_summary(out)
+    assert s == {"line": "fq_x (float): 12 checks, 3 failed, worst |error| / tolerance = 2.5e+03",
+                 "prefix": "fq_x", "numeric_type": "float", "checks": 12, "failed": 3,
+                 "worst_ratio": 2500.0}
+    assert parse_summary("PIL: CPU fault\n") is None
