@@ -8,7 +8,6 @@ short-circuited or driven by voltages. Costly — meant for coarse meshes and te
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 
 from . import loads as loads_mod
 from .newmark import Newmark, State
@@ -34,10 +33,8 @@ class FullOrderPlant:
         self.Kaero = (ka * model.A_aero).tocsr()
         C = (ca * model.G_aero).tocsr()
         self.dT = dT
-        n = model.n_free
-        bm = model.bending_mask
-        scale = np.where(bm, model.h / model.mesh.a, model.h * model.h / model.mesh.a)
-        scale[bm] = model.h            # w-type DOFs; slopes scaled by h/a would be tighter
+        # convergence scales: bending DOFs h, in-plane DOFs h^2/a (they are O(w^2 / a))
+        scale = np.where(model.bending_mask, model.h, model.h**2 / model.mesh.a)
         self.integrator = Newmark(model.M, C, dt, scale)
         self.dt = dt
         self.t = 0.0

@@ -19,7 +19,7 @@ import scipy.linalg as la
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from . import element, piston_theory
+from . import piston_theory
 
 
 class AnalysisError(RuntimeError):

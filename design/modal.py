@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from . import assembly, linear, loads as loads_mod, piston_theory
+from . import linear, piston_theory
 
 
 class ReductionError(ValueError):

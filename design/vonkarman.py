@@ -16,7 +16,6 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from . import assembly
 
 
 def slope_operator(s: np.ndarray) -> np.ndarray:

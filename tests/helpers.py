@@ -5,7 +5,6 @@ import copy
 import tomllib
 from importlib import resources
 
-import pytest
 
 from design.case import case_from_dict
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from design import design_file, lqr, observer, simulate, statespace, suppression
+from design import design_file, observer, simulate, statespace, suppression
 from design.case import case_from_dict, load_case
 from design.designer import design_case
 from design.lqr import DesignError
