@@ -54,11 +54,14 @@ def modes(model, n_modes: int = 12, KG: sp.spmatrix | None = None, open_circuit:
     """Lowest ``n_modes`` natural modes of ``K (+ KG)`` (+ open-circuit coupling) against ``M``."""
     K = model.K if KG is None else (model.K + KG).tocsr()
     n = K.shape[0]
-    n_modes = min(n_modes, model.mesh.n_bending - (model.mesh.ndof - n) - 2, n - 2)
+    nb = int(model.bending_mask.sum())                           # finite eigenvalues: free w DOFs
+    U = _open_circuit_update(model) if open_circuit else None
+    if nb <= max(200, 3 * n_modes):
+        return _dense_modes(model, K, U, min(n_modes, nb))
+    n_modes = min(n_modes, nb - 2)
     sigma = -model.omega0**2 if shift is None else shift
     S = (K - sigma * model.M).tocsc()
     lu = spla.splu(S)
-    U = _open_circuit_update(model) if open_circuit else None
     if U is None:
         Kop, solve = K, lu.solve
     else:
@@ -76,6 +79,27 @@ def modes(model, n_modes: int = 12, KG: sp.spmatrix | None = None, open_circuit:
                             v0=rng.standard_normal(n))
     order = np.argsort(vals)
     vals, vecs = vals[order], vecs[:, order]
+    return _finish(model, vals, vecs)
+
+
+def _dense_modes(model, K, U, n_modes: int) -> Modes:
+    """Small models: condense the in-plane DOFs densely and solve with LAPACK."""
+    bm = model.bending_mask
+    Kd = K.toarray()
+    if U is not None:
+        Kd = Kd + U @ U.T
+    Kmm, Kmb = Kd[np.ix_(~bm, ~bm)], Kd[np.ix_(~bm, bm)]
+    T = -np.linalg.solve(Kmm, Kmb) if Kmm.size else np.zeros((0, int(bm.sum())))
+    Kc = Kd[np.ix_(bm, bm)] + Kd[np.ix_(bm, ~bm)] @ T
+    vals, vb = la.eigh(0.5 * (Kc + Kc.T), model.M.toarray()[np.ix_(bm, bm)], subset_by_index=[0, n_modes - 1])
+    vecs = np.zeros((len(bm), n_modes))
+    vecs[bm] = vb
+    vecs[~bm] = T @ vb
+    return _finish(model, vals, vecs)
+
+
+def _finish(model, vals, vecs) -> Modes:
+    """Positive-stiffness check, mass normalisation, sign convention, labels."""
     if np.any(vals <= 0):
         raise AnalysisError(
             "the panel has no positive stiffness in some mode (thermally buckled or unrestrained): "

@@ -153,7 +153,8 @@ def test_paper_single_patch_lowers_first_frequency():
 
 def test_open_circuit_equals_dense_rank_one_update():
     """Open circuit: K + theta theta^T / Cp (dense eig) == Woodbury shift-invert result."""
-    m = build(paper_panel(6, patch=True))
+    m = build(paper_panel(12, patch=True))        # large enough for the sparse (ARPACK) path
+    assert m.bending_mask.sum() > 200
     p = m.patches[0]
     Kd = m.K.toarray() + np.outer(p.theta, p.theta) / p.Cp
     bm = m.bending_mask
