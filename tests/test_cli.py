@@ -56,3 +56,16 @@ def test_bad_case_one_clear_line_no_traceback(tmp_path, body, key):
 def test_missing_case_file(capsys):
     assert main(["analyze", "does-not-exist.toml"]) == 2
     assert "does-not-exist" in capsys.readouterr().err
+
+
+def test_run_stops_at_the_failing_step_and_keeps_the_rest(tmp_path, capsys):
+    """A bare panel (no patch) analyses fine and fails at design: analysis.json stays."""
+    f = tmp_path / "bare.toml"
+    f.write_text('name = "bare"\n[panel]\nlength = 0.3\nwidth = 0.3\n[laminate]\nmaterial = "graphite-epoxy"\n'
+                 'angles_deg = [45, -45, 90, 0, 0, 90, -45, 45]\nply_thickness = 0.000125\n[mesh]\nnx = 8\nny = 8\n'
+                 '[flow]\nlambda = 290.0\n')
+    out = tmp_path / "run"
+    assert main(["run", str(f), "--out", str(out)]) == 5
+    err = capsys.readouterr().err
+    assert "design failed" in err and "Traceback" not in err
+    assert (out / "analysis.json").is_file() and not (out / "design.json").exists()
