@@ -22,7 +22,7 @@ import numpy as np
 
 from design import sensors as sensors_mod
 from design.plant import ReducedPlant
-from design.simulate import lco_metrics
+from design.suppression import suppression_metrics
 
 
 @dataclass
@@ -66,27 +66,6 @@ class LoopResult:
     firmware_time_s: float = 0.0
 
 
-def oscillation_amplitude(y):
-    return float(0.5 * (np.max(y) - np.min(y))) if len(y) else 0.0
-
-
-def metrics(t, w, t_on, max_command_ratio) -> dict:
-    """The suppression measures over the last 10 cycles against the 10 cycles before t_on."""
-    pre_mask = t < t_on
-    f = lco_metrics(t[pre_mask], w[pre_mask]).frequency_hz
-    period = 1.0 / f if f else (t[-1] - t[0]) / 20
-    pre = (t > t_on - 10 * period) & pre_mask
-    last = t > t[-1] - 10 * period
-    peak_u, peak_c = float(np.max(np.abs(w[pre]))), float(np.max(np.abs(w[last])))
-    amp_u, amp_c = oscillation_amplitude(w[pre]), oscillation_amplitude(w[last])
-    return {"uncontrolled_peak_w_over_h": peak_u, "controlled_peak_w_over_h": peak_c,
-            "uncontrolled_amplitude_w_over_h": amp_u, "controlled_amplitude_w_over_h": amp_c,
-            "reduction_percent": 100.0 * (1 - peak_c / peak_u) if peak_u else 0.0,
-            "amplitude_reduction_percent": 100.0 * (1 - amp_c / amp_u) if amp_u else 0.0,
-            "static_w_over_h": float(np.mean(w[last])), "max_command_ratio": float(max_command_ratio),
-            "lco_frequency_hz": f}
-
-
 def _uncontrolled(setup, Ts, substeps, t_on, electrical="short", sensors=None):
     rom, case = setup.rom, setup.case
     P = ReducedPlant(rom, case.flow.lambda_, case.flow.mu_over_mach, dT=setup.dT, dt=Ts / substeps,
@@ -128,7 +107,7 @@ def run_active(setup, sensors, firmware, Ts: float, t_on: float, t_end: float, s
         tp += clock() - c0
         t.append(out.t); w.append(out.w[0] / rom.h); cmd.append(u.copy())
     t, w, cmd = np.array(t), np.array(w), np.array(cmd)
-    m = metrics(t, w, t_on, np.max(np.abs(cmd)) if len(cmd) else 0.0)
+    m = suppression_metrics(t, w, t_on, np.max(np.abs(cmd)) if len(cmd) else 0.0)
     return LoopResult("active", t, w, cmd, t_on, m, tp, tf)
 
 
@@ -187,5 +166,5 @@ def run_shunt(setup, firmware, Ts: float, t_on: float, t_end: float, substeps: i
         vmax = max(vmax, float(np.max(np.abs(out.V) / rom.V_max)))
         t.append(out.t); w.append(out.w[0] / rom.h); cmd.append(out.I.copy())
     t, w, cmd = np.array(t), np.array(w), np.array(cmd)
-    m = metrics(t, w, t_on, vmax)
+    m = suppression_metrics(t, w, t_on, vmax)
     return LoopResult("passive", t, w, cmd, t_on, m, tp, tf)

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from design import design_file, simulate, suppression
+from design.suppression import envelope, settle_index
 from design.case import case_from_text
 
 from . import loop, reference
@@ -133,23 +134,6 @@ def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False
                             {"settling_cycles_synthetic": sa, "settling_cycles_ideal": sb,
                              "end_amplitude_difference_w_over_h": end_dev}))
     return out
-
-
-def settle_index(env: np.ndarray, level: float):
-    """Cycles until the envelope stays below ``level`` (None if it never does)."""
-    below = env < level
-    for k in range(len(env)):
-        if below[k:].all():
-            return int(k)
-    return None
-
-
-def envelope(t, w, t_on, period) -> np.ndarray:
-    """Half peak-to-peak of w in consecutive windows of one period after t_on."""
-    after = t >= t_on
-    tt, ww = t[after], w[after]
-    n = max(int(round(period / (tt[1] - tt[0]))), 2)
-    return np.array([loop.oscillation_amplitude(ww[i:i + n]) for i in range(0, len(ww) - n + 1, n)])
 
 
 class _Limited:

@@ -196,35 +196,50 @@ def oscillation_amplitude(y: np.ndarray) -> float:
     return float(0.5 * (np.max(y) - np.min(y))) if len(y) else 0.0
 
 
-def _settling(t, y, t_on, period, level):
-    """Cycles after t_on until the oscillation stays below ``level`` (half peak-to-peak per cycle)."""
+def envelope(t, w, t_on, period) -> np.ndarray:
+    """Half peak-to-peak of w in consecutive windows of one period after t_on."""
     after = t >= t_on
-    tt, yy = t[after], y[after]
+    tt, ww = t[after], w[after]
     n = max(int(round(period / (tt[1] - tt[0]))), 2) if len(tt) > 1 else 2
-    amps = [oscillation_amplitude(yy[i:i + n]) for i in range(0, len(yy) - n, n)]
-    for k in range(len(amps)):
-        if all(a < level for a in amps[k:]):
-            return float(k)
+    return np.array([oscillation_amplitude(ww[i:i + n]) for i in range(0, len(ww) - n + 1, n)])
+
+
+def settle_index(env: np.ndarray, level: float):
+    """Cycles until the envelope stays below ``level`` (None if it never does)."""
+    for k in range(len(env)):
+        if np.all(env[k:] < level):
+            return int(k)
     return None
 
 
-def _summarise(mode, t, w, cmd, t_on, period, max_cmd):
-    pre = (t > t_on - 10 * period) & (t < t_on)
+def suppression_metrics(t, w, t_on, max_command_ratio) -> dict:
+    """The suppression measures: the last 10 cycles against the 10 cycles before ``t_on``.
+
+    Peaks and oscillation amplitudes (w/h), reductions (%), the static deflection left, the
+    settling time to 2 % of the uncontrolled amplitude (cycles) and the limit-cycle frequency.
+    """
+    pre_mask = t < t_on
+    f = lco_metrics(t[pre_mask], w[pre_mask]).frequency_hz
+    period = 1.0 / f if f else (t[-1] - t[0]) / 20
+    pre = (t > t_on - 10 * period) & pre_mask
     last = t > t[-1] - 10 * period
-    unc = lco_metrics(t[pre], w[pre])
-    con = lco_metrics(t[last], w[last])
-    a_unc = oscillation_amplitude(w[pre]); a_con = oscillation_amplitude(w[last])
-    peak_unc = float(np.max(np.abs(w[pre]))); peak_con = float(np.max(np.abs(w[last])))
-    settle = _settling(t, w, t_on, period, 0.02 * a_unc)
-    metrics = {
-        "uncontrolled_peak_w_over_h": peak_unc, "controlled_peak_w_over_h": peak_con,
-        "uncontrolled_amplitude_w_over_h": a_unc, "controlled_amplitude_w_over_h": a_con,
-        "reduction_percent": 100.0 * (1.0 - peak_con / peak_unc) if peak_unc > 0 else 0.0,
-        "amplitude_reduction_percent": 100.0 * (1.0 - a_con / a_unc) if a_unc > 0 else 0.0,
-        "static_w_over_h": float(np.mean(w[last])), "settling_cycles": settle,
-        "max_command_ratio": max_cmd, "lco_frequency_hz": unc.frequency_hz,
-    }
-    return SuppressionResult(mode, t, w, cmd, t_on, unc, con, settle, max_cmd, metrics)
+    peak_u, peak_c = float(np.max(np.abs(w[pre]))), float(np.max(np.abs(w[last])))
+    amp_u, amp_c = oscillation_amplitude(w[pre]), oscillation_amplitude(w[last])
+    return {"uncontrolled_peak_w_over_h": peak_u, "controlled_peak_w_over_h": peak_c,
+            "uncontrolled_amplitude_w_over_h": amp_u, "controlled_amplitude_w_over_h": amp_c,
+            "reduction_percent": 100.0 * (1 - peak_c / peak_u) if peak_u else 0.0,
+            "amplitude_reduction_percent": 100.0 * (1 - amp_c / amp_u) if amp_u else 0.0,
+            "static_w_over_h": float(np.mean(w[last])),
+            "settling_cycles": settle_index(envelope(t, w, t_on, period), 0.02 * amp_u),
+            "max_command_ratio": float(max_command_ratio), "lco_frequency_hz": f}
+
+
+def _summarise(mode, t, w, cmd, t_on, max_cmd) -> SuppressionResult:
+    m = suppression_metrics(t, w, t_on, max_cmd)
+    period = 1.0 / m["lco_frequency_hz"] if m["lco_frequency_hz"] else (t[-1] - t[0]) / 20
+    unc = lco_metrics(t[(t > t_on - 10 * period) & (t < t_on)], w[(t > t_on - 10 * period) & (t < t_on)])
+    con = lco_metrics(t[t > t[-1] - 10 * period], w[t > t[-1] - 10 * period])
+    return SuppressionResult(mode, t, w, cmd, t_on, unc, con, m["settling_cycles"], max_cmd, m)
 
 
 def verify_active(setup: ReducedSetup, active: ActiveDesign, sc: Scenario | None = None) -> SuppressionResult:
@@ -249,8 +264,7 @@ def verify_active(setup: ReducedSetup, active: ActiveDesign, sc: Scenario | None
         out = P.step(u * rom.V_max)
         t.append(out.t); w.append(out.w[0] / rom.h); cmd.append(u.copy())
     t, w, cmd = np.array(t), np.array(w), np.array(cmd)
-    period = 1.0 / (lco_metrics(t[t < sc.t_on], w[t < sc.t_on]).frequency_hz or rom.omega[0] / (2 * np.pi))
-    return _summarise("active", t, w, cmd, sc.t_on, period, float(np.max(np.abs(cmd))) if len(cmd) else 0.0)
+    return _summarise("active", t, w, cmd, sc.t_on, float(np.max(np.abs(cmd))) if len(cmd) else 0.0)
 
 
 def verify_passive(setup: ReducedSetup, passive: PassiveDesign, sc: Scenario) -> SuppressionResult:
@@ -275,5 +289,4 @@ def verify_passive(setup: ReducedSetup, passive: PassiveDesign, sc: Scenario) ->
         t.append(o.t); w.append(o.w[0] / rom.h); cmd.append(o.I.copy())
         i_max = max(i_max, float(np.max(np.abs(o.V) / rom.V_max)))
     t, w, cmd = np.array(t), np.array(w), np.array(cmd)
-    period = 1.0 / (lco_metrics(t[t < sc.t_on], w[t < sc.t_on]).frequency_hz or rom.omega[0] / (2 * np.pi))
-    return _summarise("passive", t, w, cmd, sc.t_on, period, i_max)
+    return _summarise("passive", t, w, cmd, sc.t_on, i_max)
