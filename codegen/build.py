@@ -66,17 +66,21 @@ def cdef(man: dict) -> str:
     """The cffi declarations of the two modules (struct layouts completed by the compiler)."""
     P, real, s = man["prefix"], man["numeric_type"], man["sizes"]
     nx, ny, nu, ns = s["nx"], s["ny"], s["nu"], s["n_shunts"]
+    if real == "fixed":
+        typedef, T = f"typedef int32_t {P}_q;", f"{P}_q"
+    else:
+        typedef, T = f"typedef {real} {P}_real;", f"{P}_real"
     return f"""
-typedef {real} {P}_real;
-typedef struct {{ {P}_real y[{ny}]; ...; }} {P}_inputs;
-typedef struct {{ {P}_real u[{nu}]; {P}_real volts[{nu}]; uint8_t fault; uint8_t input_fault; ...; }} {P}_outputs;
-typedef struct {{ {P}_real xp[{nx}]; {P}_real u_prev[{nu}]; uint8_t fault; ...; }} {P}_state;
+{typedef}
+typedef struct {{ {T} y[{ny}]; ...; }} {P}_inputs;
+typedef struct {{ {T} u[{nu}]; {T} volts[{nu}]; uint8_t fault; uint8_t input_fault; ...; }} {P}_outputs;
+typedef struct {{ {T} xp[{nx}]; {T} u_prev[{nu}]; uint8_t fault; ...; }} {P}_state;
 void {P}_init({P}_state *s);
 void {P}_reset({P}_state *s);
 void {P}_step({P}_state *s, const {P}_inputs *in, {P}_outputs *out);
-typedef struct {{ {P}_real v[{ns}]; ...; }} {P}_shunt_inputs;
-typedef struct {{ {P}_real i[{ns}]; uint8_t fault; uint8_t input_fault; ...; }} {P}_shunt_outputs;
-typedef struct {{ {P}_real z1[{ns}]; {P}_real z2[{ns}]; uint8_t fault; ...; }} {P}_shunt_state;
+typedef struct {{ {T} v[{ns}]; ...; }} {P}_shunt_inputs;
+typedef struct {{ {T} i[{ns}]; uint8_t fault; uint8_t input_fault; ...; }} {P}_shunt_outputs;
+typedef struct {{ {T} z1[{ns}]; {T} z2[{ns}]; uint8_t fault; ...; }} {P}_shunt_state;
 void {P}_shunt_init({P}_shunt_state *s);
 void {P}_shunt_reset({P}_shunt_state *s);
 void {P}_shunt_step({P}_shunt_state *s, const {P}_shunt_inputs *in, {P}_shunt_outputs *out);
@@ -178,8 +182,16 @@ class Firmware:
         return self.manifest["prefix"]
 
     @property
+    def numeric_type(self) -> str:
+        return self.manifest["numeric_type"]
+
+    @property
     def dtype(self):
-        return np.float64 if self.manifest["numeric_type"] == "double" else np.float32
+        return {"double": np.float64, "float": np.float32, "fixed": np.int32}[self.numeric_type]
+
+    def frac_bits(self, part: str, signal: str) -> np.ndarray:
+        """Fraction bits of a fixed-point signal (manifest.json fixed_point.frac_bits)."""
+        return np.asarray(self.manifest["fixed_point"]["frac_bits"][part][signal], int)
 
     def controller(self) -> "Controller":
         return Controller(self)
@@ -198,6 +210,11 @@ class Controller:
     ``step(y)`` copies ``y`` into the input struct, calls the C step and returns the command
     buffer ``u`` (a numpy view that the next call overwrites; copy it to keep it); ``volts``,
     ``fault``, ``input_fault`` and the state views ``xp`` / ``u_prev`` read the structs.
+
+    Fixed-point firmware: ``step(y)`` takes readings in sensor units, converts them to the
+    input formats (round, saturate; non-finite -> the invalid code, as a converter would
+    flag them) and returns ``u`` in float (a new array); the raw integer views are
+    ``y_raw``, ``u_raw``, ``volts_raw`` and ``xp`` / ``u_prev``, and ``volts`` is converted.
     """
 
     def __init__(self, fw: Firmware):
@@ -210,19 +227,41 @@ class Controller:
         self._reset = getattr(lib, f"{P}_reset")
         getattr(lib, f"{P}_init")(self.state)
         dt = fw.dtype
-        self.y = _view(ffi, self.inputs.y, dt)
-        self.u = _view(ffi, self.outputs.u, dt)
-        self.volts = _view(ffi, self.outputs.volts, dt)
+        self.fixed = fw.numeric_type == "fixed"
+        y = _view(ffi, self.inputs.y, dt)
+        u = _view(ffi, self.outputs.u, dt)
+        volts = _view(ffi, self.outputs.volts, dt)
         self.xp = _view(ffi, self.state.xp, dt)
         self.u_prev = _view(ffi, self.state.u_prev, dt)
+        if self.fixed:
+            from .fixed_point import from_fixed, to_fixed
+            self._to, self._from = to_fixed, from_fixed
+            self.y_raw, self.u_raw, self.volts_raw = y, u, volts
+            self.f_y, self.f_u = fw.frac_bits("controller", "y"), fw.frac_bits("controller", "u")
+            self.f_volts = fw.frac_bits("controller", "volts")
+        else:
+            self.y, self.u, self.volts = y, u, volts
 
     def reset(self) -> None:
         self._reset(self.state)
 
     def step(self, y) -> np.ndarray:
+        if self.fixed:
+            self.y_raw[:] = self._to(y, self.f_y)
+            self._step(self.state, self.inputs, self.outputs)
+            return self._from(self.u_raw, self.f_u)
         self.y[:] = y
         self._step(self.state, self.inputs, self.outputs)
         return self.u
+
+    @property
+    def volts(self) -> np.ndarray:
+        """Patch voltages of the last step, volts (fixed point: converted from volts_raw)."""
+        return self._from(self.volts_raw, self.f_volts) if self.fixed else self._volts
+
+    @volts.setter
+    def volts(self, view) -> None:
+        self._volts = view
 
     @property
     def fault(self) -> bool:
@@ -246,15 +285,28 @@ class Shunt:
         self._reset = getattr(lib, f"{P}_shunt_reset")
         getattr(lib, f"{P}_shunt_init")(self.state)
         dt = fw.dtype
-        self.v = _view(ffi, self.inputs.v, dt)
-        self.i = _view(ffi, self.outputs.i, dt)
+        self.fixed = fw.numeric_type == "fixed"
+        v = _view(ffi, self.inputs.v, dt)
+        i = _view(ffi, self.outputs.i, dt)
         self.z1 = _view(ffi, self.state.z1, dt)
         self.z2 = _view(ffi, self.state.z2, dt)
+        if self.fixed:
+            from .fixed_point import from_fixed, to_fixed
+            self._to, self._from = to_fixed, from_fixed
+            self.v_raw, self.i_raw = v, i
+            self.f_v, self.f_i = fw.frac_bits("shunt", "v"), fw.frac_bits("shunt", "i")
+        else:
+            self.v, self.i = v, i
 
     def reset(self) -> None:
         self._reset(self.state)
 
     def step(self, v) -> np.ndarray:
+        """Patch voltages (V) -> currents (A); fixed point: converted in and out, as Controller.step."""
+        if self.fixed:
+            self.v_raw[:] = self._to(v, self.f_v)
+            self._step(self.state, self.inputs, self.outputs)
+            return self._from(self.i_raw, self.f_i)
         self.v[:] = v
         self._step(self.state, self.inputs, self.outputs)
         return self.i

@@ -39,12 +39,40 @@ def load_design(design_dir) -> tuple[dict, str]:
     return design, hashlib.sha256(raw).hexdigest()
 
 
-def render(design_dir, numeric_type: str = "double", prefix: str | None = None) -> dict:
-    """{file name: text} of the firmware of a design folder (nothing written)."""
+def load_ranges(path) -> dict:
+    """A signal-range file (``signal_ranges.json`` of a fixed-point firmware folder)."""
+    p = Path(path)
+    if p.is_dir():
+        p = p / "signal_ranges.json"
+    try:
+        return json.loads(p.read_text(encoding="utf-8"))
+    except OSError as e:
+        raise CodegenError(f"{p}: cannot read the signal ranges ({e.strerror})") from None
+    except json.JSONDecodeError as e:
+        raise CodegenError(f"{p}: not valid JSON ({e})") from None
+
+
+def render(design_dir, numeric_type: str = "double", prefix: str | None = None, ranges=None,
+           progress=None) -> dict:
+    """{file name: text} of the firmware of a design folder (nothing written).
+
+    ``fixed`` needs the signal ranges: ``ranges`` (a dict or a path to a range file), else
+    they are measured now by running the SIL scenarios with the reference law
+    (:func:`codegen.scaling.signal_ranges`, ~15 s per case).
+    """
     if numeric_type not in NUMERIC_TYPES:
         raise CodegenError(f"numeric type must be one of {NUMERIC_TYPES}, got {numeric_type!r}")
     design, sha = load_design(design_dir)
-    return render_files(build_context(design, sha, numeric_type, prefix))
+    if numeric_type == "fixed":
+        if ranges is None:
+            from .scaling import signal_ranges
+            try:
+                ranges = signal_ranges(design, progress=progress)
+            except ValueError as e:
+                raise CodegenError(f"signal ranges (SIL run with the reference law): {e}") from None
+        elif not isinstance(ranges, dict):
+            ranges = load_ranges(ranges)
+    return render_files(build_context(design, sha, numeric_type, prefix, ranges))
 
 
 def write_tree(out_dir, files: dict) -> Path:
@@ -83,19 +111,22 @@ def write_tree(out_dir, files: dict) -> Path:
     return out
 
 
-def generate(design_dir, numeric_type: str = "double", prefix: str | None = None, out_dir=None) -> Path:
+def generate(design_dir, numeric_type: str = "double", prefix: str | None = None, out_dir=None,
+             ranges=None, progress=None) -> Path:
     """Generate the firmware of ``design_dir`` into ``out_dir`` (default ``design_dir/firmware``)."""
-    files = render(design_dir, numeric_type, prefix)
+    files = render(design_dir, numeric_type, prefix, ranges, progress)
     base = Path(design_dir)
     if base.is_file():
         base = base.parent
     return write_tree(out_dir if out_dir is not None else base / FIRMWARE_DIRNAME, files)
 
 
-def main_codegen(design_dir, numeric_type: str = "double", prefix: str | None = None) -> Path:
-    """CLI hook of ``flutterquell codegen DIR [--type float|double] [--prefix NAME]``.
+def main_codegen(design_dir, numeric_type: str = "double", prefix: str | None = None, ranges=None,
+                 progress=None) -> Path:
+    """CLI hook of ``flutterquell codegen DIR [--type double|float|fixed] [--prefix NAME]
+    [--ranges FILE]``.
 
     Writes ``DIR/firmware/`` and returns its path; raises :class:`CodegenError` (a
-    ``ValueError``) with a one-line reason for a bad design, type or prefix.
+    ``ValueError``) with a one-line reason for a bad design, type, prefix or range file.
     """
-    return generate(design_dir, numeric_type, prefix)
+    return generate(design_dir, numeric_type, prefix, ranges=ranges, progress=progress)

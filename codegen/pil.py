@@ -44,9 +44,21 @@ LINKER_SCRIPT = SUPPORT_DIR / "m4_qemu.ld"
 ARM_CC = "arm-none-eabi-gcc"
 ARM_SIZE = "arm-none-eabi-size"
 QEMU = "qemu-system-arm"
+ARM_NM = "arm-none-eabi-nm"
 QEMU_MACHINE = "mps2-an386"
 
 CPU_FLAGS = ["-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard"]
+MACHINES = {
+    "mps2-an386": {"cpu": "Cortex-M4F", "flags": CPU_FLAGS},
+    "mps2-an385": {"cpu": "Cortex-M3 (no FPU)", "flags": ["-mcpu=cortex-m3", "-mthumb", "-mfloat-abi=soft"]},
+}
+"""The emulated boards: MPS2 AN386 (Cortex-M4 with single-precision FPU) and AN385 (Cortex-M3,
+no FPU: float and double run in libgcc's software emulation, fixed point in integers)."""
+# libgcc's soft-float helpers: an object that references none of them does no floating point
+# (decisive on the soft-float Cortex-M3 build, where every float operation becomes a call)
+FLOAT_HELPER = re.compile(r"^__aeabi_(c?[df][a-z0-9]+|u?[il]2[df]|ul2[df])$|"
+                          r"^__(add|sub|mul|div|neg|cmp|eq|ne|lt|le|gt|ge|unord|fix|fixuns|float|floatun|"
+                          r"extend|trunc)[a-z]*(sf|df)[0-9]?$")
 OPT_FLAGS = ["-Os", "-ffunction-sections", "-fdata-sections"]
 """As ``ARM_CFLAGS`` of the generated Makefile (``make cortex-m4``)."""
 WARN_FLAGS = ["-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Wdouble-promotion", "-Werror"]
@@ -90,7 +102,7 @@ def check_toolchain() -> dict:
     """Paths of the cross compiler, ``size`` and QEMU; :class:`PILError` when one is missing."""
     tools = {}
     for tool, pkg in ((ARM_CC, "gcc-arm-none-eabi"), (ARM_SIZE, "binutils-arm-none-eabi"),
-                      (QEMU, "qemu-system-arm")):
+                      (ARM_NM, "binutils-arm-none-eabi"), (QEMU, "qemu-system-arm")):
         path = shutil.which(tool)
         if path is None:
             raise PILError(f"{tool} is not installed (Debian: apt-get install -y "
@@ -151,8 +163,20 @@ def parse_summary(output: str) -> dict | None:
             "worst_ratio": float(m.group("worst"))}
 
 
-def run_pil(firmware_dir, timeout: float = 120, keep_dir=None) -> dict:
-    """Cross-compile ``firmware_dir`` with its test runner for the Cortex-M4F and run it in QEMU.
+def _undefined_symbols(objs, cwd) -> list:
+    out = _run([ARM_NM, "-u", *map(str, objs)], cwd, "arm-none-eabi-nm").stdout
+    syms = set()
+    for line in out.splitlines():
+        f = line.split()
+        if len(f) == 2 and f[0] == "U":
+            syms.add(f[1])
+    return sorted(syms)
+
+
+def run_pil(firmware_dir, timeout: float = 120, keep_dir=None, machine: str = QEMU_MACHINE) -> dict:
+    """Cross-compile ``firmware_dir`` with its test runner for the board's CPU and run it in QEMU.
+
+    ``machine``: ``mps2-an386`` (Cortex-M4F, default) or ``mps2-an385`` (Cortex-M3, no FPU).
 
     Returns a dict with ``passed`` (QEMU exit status 0, the summary line printed and 0 failed
     checks), ``exit_code`` (QEMU's, i.e. main's; None on a time-out), ``timed_out``,
@@ -160,8 +184,10 @@ def run_pil(firmware_dir, timeout: float = 120, keep_dir=None) -> dict:
     ``footprint`` ({text, data, bss} summed over controller.o and shunt.o, plus
     ``per_object``), ``stack_bytes`` ({``<prefix>_step``: N, ``<prefix>_shunt_step``: N}),
     ``stack_kind`` (GCC's static/dynamic qualifier), ``elf_size`` (whole program),
-    ``prefix``, ``numeric_type``, ``qemu_version``, ``gcc_version``, ``machine``, ``flags``
-    and the timings ``build_s`` and ``run_s``.
+    ``prefix``, ``numeric_type``, ``qemu_version``, ``gcc_version``, ``machine``, ``cpu``,
+    ``flags``, ``undefined_symbols`` (what controller.o and shunt.o call),
+    ``float_helpers`` (those of them that are soft-float routines) and the timings ``build_s``
+    and ``run_s``.
 
     Builds in a temporary directory (``keep_dir``: build there instead and keep the files).
     Raises :class:`PILError` when the toolchain or QEMU is missing or the build fails.
@@ -173,6 +199,9 @@ def run_pil(firmware_dir, timeout: float = 120, keep_dir=None) -> dict:
     prefix = man.get("prefix")
     if not prefix:
         raise PILError(f"{fw}/manifest.json has no prefix")
+    if machine not in MACHINES:
+        raise PILError(f"unknown machine {machine!r}: one of {', '.join(MACHINES)}")
+    cpu_flags = MACHINES[machine]["flags"]
     check_toolchain()
     if not STARTUP.is_file() or not LINKER_SCRIPT.is_file():
         raise PILError(f"PIL support files missing under {SUPPORT_DIR}")
@@ -188,25 +217,26 @@ def run_pil(firmware_dir, timeout: float = 120, keep_dir=None) -> dict:
             raise PILError("keep_dir must not be the firmware folder")
     try:
         t0 = time.perf_counter()
-        cflags = ["-std=c99", *CPU_FLAGS, *OPT_FLAGS, *WARN_FLAGS, f"-I{fw}"]
+        cflags = ["-std=c99", *cpu_flags, *OPT_FLAGS, *WARN_FLAGS, f"-I{fw}"]
         objs = []
         for mod in (*MODULES, "test_runner"):
             obj = bdir / f"{mod}.o"
             # -fstack-usage writes <obj stem>.su next to the object (GCC >= 10: -dumpbase)
             _run([ARM_CC, *cflags, "-fstack-usage", "-c", str(fw / f"{mod}.c"), "-o", str(obj)],
-                 bdir, f"compiling {mod}.c for the Cortex-M4F")
+                 bdir, f"compiling {mod}.c for the {MACHINES[machine]['cpu']}")
             objs.append(obj)
         startup = bdir / "startup.o"
-        _run([ARM_CC, "-std=c99", *CPU_FLAGS, *OPT_FLAGS, "-Wall", "-Wextra", "-c", str(STARTUP),
+        _run([ARM_CC, "-std=c99", *cpu_flags, *OPT_FLAGS, "-Wall", "-Wextra", "-c", str(STARTUP),
               "-o", str(startup)], bdir, "compiling the PIL startup")
         elf = bdir / "prog.elf"
-        _run([ARM_CC, *CPU_FLAGS, *LINK_FLAGS, "-T", str(LINKER_SCRIPT), f"-Wl,-Map={bdir / 'prog.map'}",
+        _run([ARM_CC, *cpu_flags, *LINK_FLAGS, "-T", str(LINKER_SCRIPT), f"-Wl,-Map={bdir / 'prog.map'}",
               "-o", str(elf), str(startup), *map(str, objs), *LINK_LIBS], bdir, "linking the PIL program")
         build_s = time.perf_counter() - t0
 
         per_object = _sizes([bdir / f"{m}.o" for m in MODULES], bdir)
         footprint = {k: sum(per_object[m][k] for m in MODULES) for k in ("text", "data", "bss")}
         elf_size = _sizes([elf], bdir)["prog"]
+        undefined = _undefined_symbols([bdir / f"{m}.o" for m in MODULES], bdir)
         su = _stack_usage([bdir / f"{m}.su" for m in MODULES])
         stack_bytes, stack_kind = {}, {}
         for fn in (f"{prefix}_step", f"{prefix}_shunt_step"):
@@ -214,7 +244,7 @@ def run_pil(firmware_dir, timeout: float = 120, keep_dir=None) -> dict:
                 raise PILError(f"no -fstack-usage entry for {fn} (is the prefix {prefix!r} right?)")
             stack_bytes[fn], stack_kind[fn] = su[fn]
 
-        cmd = [QEMU, "-M", QEMU_MACHINE, "-semihosting", "-nographic", "-monitor", "none",
+        cmd = [QEMU, "-M", machine, "-semihosting", "-nographic", "-monitor", "none",
                "-kernel", str(elf)]
         t1 = time.perf_counter()
         timed_out = False
@@ -237,7 +267,9 @@ def run_pil(firmware_dir, timeout: float = 120, keep_dir=None) -> dict:
             "stack_bytes": stack_bytes, "stack_kind": stack_kind,
             "prefix": prefix, "numeric_type": man.get("numeric_type"),
             "qemu_version": _version(QEMU), "gcc_version": _version(ARM_CC),
-            "machine": QEMU_MACHINE, "flags": [*CPU_FLAGS, *OPT_FLAGS],
+            "machine": machine, "cpu": MACHINES[machine]["cpu"], "flags": [*cpu_flags, *OPT_FLAGS],
+            "undefined_symbols": undefined,
+            "float_helpers": [u for u in undefined if FLOAT_HELPER.match(u)],
             "build_s": build_s, "run_s": run_s, "firmware_dir": str(fw),
         }
     finally:
@@ -245,17 +277,39 @@ def run_pil(firmware_dir, timeout: float = 120, keep_dir=None) -> dict:
             shutil.rmtree(tmp, ignore_errors=True)
 
 
-def main_pil(design_dir) -> int:
-    """CLI hook of ``flutterquell pil DIR`` (DIR holds ``firmware/``; a firmware folder works too).
+def default_machines(numeric_type) -> list:
+    """Boards a firmware type is run on by default: fixed point on both (it is meant for FPU-less
+    cores), floating point on the Cortex-M4F."""
+    return ["mps2-an386", "mps2-an385"] if numeric_type == "fixed" else ["mps2-an386"]
 
-    Prints the verdict, the runner's summary line, the footprint and the stack usage.
-    Returns 0 when the target run passes, 1 when it fails, 2 on an error (no toolchain, no
-    QEMU, build failure, not a firmware folder).
+
+def main_pil(design_dir, machines=None) -> int:
+    """CLI hook of ``flutterquell pil DIR [--machine NAME]`` (DIR holds ``firmware/``; a firmware
+    folder works too).
+
+    Prints, per board, the verdict, the runner's summary line, the footprint and the stack
+    usage. Default boards: :func:`default_machines`. Returns 0 when every run passes, 1 when
+    one fails, 2 on an error (no toolchain, no QEMU, build failure, not a firmware folder).
     """
     base = Path(design_dir)
     fw = base / "firmware" if (base / "firmware" / "manifest.json").is_file() else base
     try:
-        r = run_pil(fw)
+        man = _read_manifest(fw.resolve())
+    except PILError as e:
+        print(f"pil: error: {e}")
+        return 2
+    status = 0
+    for machine in machines or default_machines(man.get("numeric_type")):
+        rc = _main_one(fw, machine)
+        if rc == 2:
+            return 2
+        status = max(status, rc)
+    return status
+
+
+def _main_one(fw: Path, machine: str) -> int:
+    try:
+        r = run_pil(fw, machine=machine)
     except PILError as e:
         print(f"pil: error: {e}")
         return 2
@@ -263,7 +317,7 @@ def main_pil(design_dir) -> int:
         print(f"pil: error: {e}")
         return 2
     verdict = "PASS" if r["passed"] else "FAIL"
-    print(f"pil {fw}: {verdict} on {r['machine']} (Cortex-M4F, {' '.join(r['flags'])}), "
+    print(f"pil {fw}: {verdict} on {r['machine']} ({r['cpu']}, {' '.join(r['flags'])}), "
           f"QEMU exit status {r['exit_code'] if not r['timed_out'] else 'timeout'}")
     if r["summary"] is not None:
         print(f"  {r['summary']['line']}")
@@ -279,5 +333,7 @@ def main_pil(design_dir) -> int:
     parts = ", ".join(f"{m}.o {v['text']}/{v['data']}/{v['bss']}" for m, v in fp["per_object"].items())
     print(f"  footprint (text/data/bss bytes): {fp['text']}/{fp['data']}/{fp['bss']} ({parts})")
     print("  stack: " + ", ".join(f"{fn} {n} B ({r['stack_kind'][fn]})" for fn, n in r["stack_bytes"].items()))
+    print("  calls: " + (", ".join(r["undefined_symbols"]) or "none")
+          + (f" (soft-float: {', '.join(r['float_helpers'])})" if r["float_helpers"] else " (no floating point)"))
     print(f"  {r['gcc_version']}; {r['qemu_version']}; build {r['build_s']:.1f} s, run {r['run_s']:.2f} s")
     return 0 if r["passed"] else 1

@@ -295,10 +295,20 @@ def controller_error_bound(coef: ControllerCoefficients, local_terms: np.ndarray
     """
     u = UNIT_ROUNDOFF[numeric_type]
     nx, p, m = coef.sizes
-    A, B, C, D, K, M = coef.A, coef.B, coef.C, coef.D, coef.K, coef.M
     g = np.concatenate([np.full(p, gamma(nx + m + 2, u)), np.full(nx, gamma(p + 1, u)),
                         np.full(m, gamma(nx, u)), np.full(nx, gamma(nx + m + 1, u))])
-    w = g * local_terms
+    out = propagate_controller_error(coef, g * local_terms)
+    out["volts"] = np.abs(coef.V_max) * out["u"] + u * np.abs(coef.V_max) * coef.u_max
+    return out
+
+
+def propagate_controller_error(coef: ControllerCoefficients, w: np.ndarray) -> dict:
+    """``max_S (|F_S| + sum_i |H_S J_S^i G_S|) w``: the command error bound (m,) for local
+    errors bounded by ``w`` = [innovation (p), correction (2n), command (m), prediction (2n)]
+    per step (module docstring); also the largest noise-gain entry and spectral radius."""
+    nx, p, m = coef.sizes
+    A, B, C, D, K, M = coef.A, coef.B, coef.C, coef.D, coef.K, coef.M
+    w = np.asarray(w, float)
     nw = len(w)
     Ix = np.eye(nx)
     Phi = np.hstack([Ix - M @ C, -M @ D])
@@ -317,8 +327,7 @@ def controller_error_bound(coef: ControllerCoefficients, local_terms: np.ndarray
         best = np.maximum(best, ng @ w)
         gain_max = max(gain_max, float(np.max(ng)))
         rho_max = max(rho_max, float(np.max(np.abs(np.linalg.eigvals(J)))))
-    volts = np.abs(coef.V_max) * best + u * np.abs(coef.V_max) * coef.u_max
-    return {"u": best, "volts": volts, "noise_gain": gain_max, "rho": rho_max}
+    return {"u": best, "noise_gain": gain_max, "rho": rho_max}
 
 
 # --------------------------------------------------------------------------- shunt
@@ -468,26 +477,32 @@ def shunt_error_bound(coef: ShuntCoefficients, local_terms: np.ndarray, numeric_
     """Worst-case first-order bound on |I_firmware - I_exact| per shunt (see the module docstring).
 
     Per shunt, state [z1, z2], local errors w = [d(b0 v + z1), d(z1'), d(z2')] bounded by
-    gamma_2, gamma_3, gamma_2 times the |.| sums; with S in {0, 1} (limited or not)
-    J = [[-a1 S, 1], [-a2 S, 0]], G = [[-a1 S, 1, 0], [-a2 S, 0, 1]], H = [S, 0], F = [S, 0, 0].
+    gamma_2, gamma_3, gamma_2 times the |.| sums (see :func:`propagate_shunt_error`).
     """
     u = UNIT_ROUNDOFF[numeric_type]
-    ns = coef.n
-    lt = np.asarray(local_terms).reshape(3, ns)
+    lt = np.asarray(local_terms).reshape(3, coef.n)
     g = np.array([gamma(2, u), gamma(3, u), gamma(2, u)])
+    return propagate_shunt_error(coef, g[:, None] * lt)
+
+
+def propagate_shunt_error(coef: ShuntCoefficients, w: np.ndarray) -> dict:
+    """Current error bound per shunt for local errors ``w`` (3, ns) of the three TDF-II sums.
+
+    With S in {0, 1} (limited or not) J = [[-a1 S, 1], [-a2 S, 0]], G = [[-a1 S, 1, 0],
+    [-a2 S, 0, 1]], H = [S, 0], F = [S, 0, 0]; a limited output (S = 0) is the constant limit
+    and carries no propagated error (its own quantisation is part of w[0]).
+    """
+    ns = coef.n
+    w = np.asarray(w, float).reshape(3, ns)
     out, gains, rhos = np.zeros(ns), [], []
     for j in range(ns):
         a1, a2 = coef.sos[j, 3], coef.sos[j, 4]
-        w = g * lt[:, j]
-        for S in (0.0, 1.0):
-            J = np.array([[-a1 * S, 1.0], [-a2 * S, 0.0]])
-            G = np.array([[-a1 * S, 1.0, 0.0], [-a2 * S, 0.0, 1.0]])
-            H = np.array([[S, 0.0]])
-            F = np.array([[S, 0.0, 0.0]])
-            if S == 0.0:
-                continue                       # limited: the output is the constant limit, no error
-            ng = _noise_gain(J, G, H, F)
-            out[j] = max(out[j], float((ng @ w)[0]))
-            gains.append(float(np.max(ng)))
-            rhos.append(float(np.max(np.abs(np.linalg.eigvals(J)))))
+        J = np.array([[-a1, 1.0], [-a2, 0.0]])
+        G = np.array([[-a1, 1.0, 0.0], [-a2, 0.0, 1.0]])
+        H = np.array([[1.0, 0.0]])
+        F = np.array([[1.0, 0.0, 0.0]])
+        ng = _noise_gain(J, G, H, F)
+        out[j] = float((ng @ w[:, j])[0])
+        gains.append(float(np.max(ng)))
+        rhos.append(float(np.max(np.abs(np.linalg.eigvals(J)))))
     return {"i": out, "noise_gain": max(gains) if gains else 0.0, "rho": max(rhos) if rhos else 0.0}

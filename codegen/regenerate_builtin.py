@@ -3,12 +3,15 @@
 Every built-in case with at least one patch (paper-single, paper-dual, paper-thermal-20,
 paper-thermal-30) is designed with ``verify=False`` (the nonlinear verification runs only
 after the design and changes none of its values) into ``firmware_c/generated/<case>/design.json``
-and its double firmware generated into ``firmware_c/generated/<case>/firmware/``; the SIL
-suite runs these folders by default.
+and its double firmware generated into ``firmware_c/generated/<case>/firmware/``, the
+fixed-point firmware into ``firmware_c/generated/<case>/firmware-fixed/`` (with the
+``signal_ranges.json`` its formats come from, measured by the SIL scenarios with the
+reference law, ~15 s per case); the SIL suite runs these folders by default.
 
     python -m codegen.regenerate_builtin                 # all four cases
     python -m codegen.regenerate_builtin paper-dual      # one case
     python -m codegen.regenerate_builtin --out /tmp/gen  # elsewhere (the test does this)
+    python -m codegen.regenerate_builtin --ranges-from firmware_c/generated   # reuse ranges
 """
 from __future__ import annotations
 
@@ -34,14 +37,26 @@ def design_text(case_name: str) -> str:
     return design_file.dumps(d)
 
 
-def regenerate(case_name: str, out_root=GENERATED, numeric_type: str = "double") -> Path:
+FIXED_DIRNAME = "firmware-fixed"
+
+
+def regenerate(case_name: str, out_root=GENERATED, numeric_type: str = "double", fixed: bool = True,
+               ranges_from=None) -> Path:
     """Design ``case_name`` into ``out_root/<case_name>/design.json`` and generate its firmware
-    into ``out_root/<case_name>/firmware/`` (the layout ``flutterquell codegen``/``sil`` use)."""
+    into ``out_root/<case_name>/firmware/`` (the layout ``flutterquell codegen``/``sil`` use)
+    and, with ``fixed``, the fixed-point firmware into ``.../firmware-fixed/``: its signal
+    ranges are read from ``ranges_from/<case_name>/firmware-fixed/signal_ranges.json`` when
+    given, else measured."""
     from codegen.generate import generate
     from design import design_file
     text = design_text(case_name)
     folder = design_file.write_folder(Path(out_root) / case_name, {"design.json": text})
     generate(folder, numeric_type)
+    if fixed:
+        ranges = None
+        if ranges_from is not None:
+            ranges = Path(ranges_from) / case_name / FIXED_DIRNAME / "signal_ranges.json"
+        generate(folder, "fixed", out_dir=folder / FIXED_DIRNAME, ranges=ranges)
     return folder
 
 
@@ -50,10 +65,12 @@ def main(argv=None) -> int:
     ap.add_argument("cases", nargs="*", help="built-in case names (default: every case with a patch)")
     ap.add_argument("--out", default=str(GENERATED), help=f"output root (default {GENERATED})")
     ap.add_argument("--type", default="double", choices=["double", "float"])
+    ap.add_argument("--ranges-from", default=None,
+                    help="root holding <case>/firmware-fixed/signal_ranges.json to reuse (default: measure)")
     args = ap.parse_args(argv)
     cases = args.cases or builtin_cases_with_patches()
     for name in cases:
-        out = regenerate(name, args.out, args.type)
+        out = regenerate(name, args.out, args.type, ranges_from=args.ranges_from)
         print(f"{name}: {out}")
     return 0
 

@@ -22,7 +22,8 @@ from jinja2 import Environment, FileSystemLoader, StrictUndefined
 from . import reference as ref
 
 CODEGEN_VERSION = "0.1.0"
-NUMERIC_TYPES = ("double", "float")
+NUMERIC_TYPES = ("double", "float", "fixed")
+FLOAT_TYPES = ("double", "float")
 TEMPLATE_DIR = Path(__file__).resolve().parent / "templates"
 # the hand-written firmware_c/include/fq_util.h, shipped in the package through a link
 UTIL_HEADER = Path(__file__).parent / "include" / "fq_util.h"
@@ -31,6 +32,8 @@ UTIL_HEADER = Path(__file__).parent / "include" / "fq_util.h"
 TEMPLATED_FILES = ("controller.h", "controller.c", "shunt.h", "shunt.c", "test_vectors.h",
                    "test_runner.c", "Makefile", "manifest.json")
 COPIED_FILES = ("fq_util.h",)
+# the files whose fixed-point version has its own template (templates/fixed/<name>.j2)
+TYPE_SPECIFIC_FILES = ("controller.h", "controller.c", "shunt.h", "shunt.c", "test_vectors.h", "test_runner.c")
 
 C_KEYWORDS = frozenset("""
     auto break case char const continue default do double else enum extern float for goto if
@@ -130,8 +133,8 @@ class Numbers:
     """Literal formatting for one numeric type."""
 
     def __init__(self, numeric_type: str):
-        if numeric_type not in NUMERIC_TYPES:
-            raise CodegenError(f"numeric type must be one of {NUMERIC_TYPES}, got {numeric_type!r}")
+        if numeric_type not in FLOAT_TYPES:
+            raise CodegenError(f"floating-point type must be one of {FLOAT_TYPES}, got {numeric_type!r}")
         self.type = numeric_type
         self.fmt = c_double if numeric_type == "double" else c_float
 
@@ -244,7 +247,7 @@ def validate_design(design: dict) -> dict:
     return {"nx": nx, "p": p, "m": m, "ns": len(shunts)}
 
 
-def _names(design: dict, prefix: str) -> dict:
+def _names(design: dict, prefix: str, numeric_type: str = "double") -> dict:
     """Checked identifiers: sensor, patch and shunt index macros, and the API names."""
     P = prefix.upper()
     sens = design["active"]["observer"]["sensors"]
@@ -266,6 +269,13 @@ def _names(design: dict, prefix: str) -> dict:
     pairs += [(f"{P}_Y_{n.upper()}", f"sensor {n!r}") for n in sensor_names]
     pairs += [(f"{P}_U_{n.upper()}", f"patch {n!r}") for n in patch_names]
     pairs += [(f"{P}_SHUNT_{n.upper()}", f"shunt of patch {n!r}") for n in shunt_names]
+    if numeric_type == "fixed":                 # the format macros of the fixed-point API
+        pairs += [(f"{P}_Q_INVALID", "the invalid-reading macro")]
+        pairs += [(f"{P}_Y_{n.upper()}_FRAC", f"the format of sensor {n!r}") for n in sensor_names]
+        pairs += [(f"{P}_U_{n.upper()}_FRAC", f"the command format of patch {n!r}") for n in patch_names]
+        pairs += [(f"{P}_VOLTS_{n.upper()}_FRAC", f"the voltage format of patch {n!r}") for n in patch_names]
+        pairs += [(f"{P}_SHUNT_{n.upper()}_{k}_FRAC", f"the {k} format of the shunt of patch {n!r}")
+                  for n in shunt_names for k in ("V", "I")]
     for ident, where in pairs:
         if len(ident) > INTERNAL_SIGNIFICANT:
             raise CodegenError(f"{where}: the C name {ident!r} is longer than {INTERNAL_SIGNIFICANT} characters")
@@ -281,8 +291,13 @@ def _names(design: dict, prefix: str) -> dict:
     return {"sensors": sensor_names, "patches": patch_names, "shunts": shunt_names}
 
 
-def build_context(design: dict, design_sha256: str, numeric_type: str = "double", prefix: str | None = None) -> dict:
-    """Everything the templates need, for one design and numeric type."""
+def build_context(design: dict, design_sha256: str, numeric_type: str = "double", prefix: str | None = None,
+                  ranges: dict | None = None) -> dict:
+    """Everything the templates need, for one design and numeric type (``ranges``: the signal
+    ranges the fixed-point formats are chosen from, :mod:`codegen.scaling`; fixed only)."""
+    if numeric_type == "fixed":
+        from .render_fixed import build_fixed_context, ranges_or_error
+        return build_fixed_context(design, design_sha256, prefix, ranges_or_error(ranges))
     num = Numbers(numeric_type)
     sizes = validate_design(design)
     case_name = str(_get(design, "case.name"))
@@ -469,6 +484,7 @@ def build_context(design: dict, design_sha256: str, numeric_type: str = "double"
         "i_max_json": json.dumps([float(x) for x in sc.i_max]),
         "V_max_json": json.dumps([float(x) for x in cc.V_max]),
         "files_json": json.dumps(sorted(TEMPLATED_FILES + COPIED_FILES)),
+        "fixed_point_json": "null",
     }
     return ctx
 
@@ -483,11 +499,15 @@ def render_files(ctx: dict) -> dict:
     """{file name: text} of one firmware folder (templates rendered, helpers copied)."""
     env = environment()
     files = {}
+    fixed = ctx["real"] == "fixed"
     for name in TEMPLATED_FILES:
-        text = env.get_template(name + ".j2").render(**ctx)
+        own = fixed and name in TYPE_SPECIFIC_FILES
+        text = env.get_template(("fixed/" if own else "") + name + ".j2").render(**ctx)
         files[name] = text
     for name in COPIED_FILES:
         files[name] = UTIL_HEADER.read_text(encoding="utf-8")
+    if fixed:
+        files["signal_ranges.json"] = ctx["ranges_text"]
     for name, text in files.items():
         try:
             text.encode("ascii")

@@ -175,7 +175,10 @@ def _cmd_design(args) -> int:
 
 def _cmd_codegen(args) -> int:
     from codegen.generate import main_codegen
-    out = main_codegen(args.dir, args.type, args.prefix)
+    say = None
+    if args.type == "fixed" and args.ranges is None:
+        say = (lambda msg: print(f"  ... signal ranges: {msg}", file=sys.stderr))
+    out = main_codegen(args.dir, args.type, args.prefix, ranges=args.ranges, progress=say)
     print(f"firmware written to {out}")
     return 0
 
@@ -199,7 +202,7 @@ def _cmd_sil(args) -> int:
 
 def _cmd_pil(args) -> int:
     from codegen.pil import main_pil
-    return main_pil(args.dir)
+    return main_pil(args.dir, args.machine)
 
 
 def _cmd_report(args) -> int:
@@ -277,16 +280,23 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_design)
     s = sub.add_parser("codegen", help="generate the C firmware of a design folder into DIR/firmware/")
     s.add_argument("dir", help="design folder (with design.json)")
-    s.add_argument("--type", choices=("double", "float"), default="double", help="numeric type (default double)")
+    s.add_argument("--type", choices=("double", "float", "fixed"), default="double",
+                   help="numeric type (default double; fixed: 32-bit Q-format, integer only)")
     s.add_argument("--prefix", default=None, help="C symbol prefix (default from the case name)")
+    s.add_argument("--ranges", default=None, metavar="FILE",
+                   help="fixed: signal ranges to scale from (a signal_ranges.json, or a firmware folder); "
+                        "default: measured now by the SIL scenarios with the reference law")
     s.set_defaults(func=_cmd_codegen)
     s = sub.add_parser("sil", help="software-in-the-loop scenarios of DIR (design.json + firmware/)")
     s.add_argument("dir", help="design folder")
     s.add_argument("--json", action="store_true", help="print the results as JSON")
     s.add_argument("--quick", action="store_true", help="only the nominal scenarios")
     s.set_defaults(func=_cmd_sil)
-    s = sub.add_parser("pil", help="processor-in-the-loop: DIR/firmware on an emulated Cortex-M4F (QEMU)")
+    s = sub.add_parser("pil", help="processor-in-the-loop: DIR/firmware on an emulated Cortex-M (QEMU)")
     s.add_argument("dir", help="design folder (with firmware/) or a firmware folder")
+    s.add_argument("--machine", action="append", choices=("mps2-an386", "mps2-an385"), default=None,
+                   help="QEMU board (repeatable): mps2-an386 = Cortex-M4F, mps2-an385 = Cortex-M3 without FPU "
+                        "(default: both for fixed-point firmware, mps2-an386 otherwise)")
     s.set_defaults(func=_cmd_pil)
     s = sub.add_parser("report", help="write DIR/report/report.html and report.pdf from the results in DIR")
     s.add_argument("dir", help="run folder")
@@ -294,7 +304,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("run", help="analyze -> design -> codegen -> sil -> report in one folder")
     s.add_argument("case", nargs="?", default="paper-single", help="case file or built-in name (default paper-single)")
     s.add_argument("--out", default=None, help="run folder (default runs/<case>)")
-    s.add_argument("--type", choices=("double", "float"), default="double", help="firmware numeric type")
+    s.add_argument("--type", choices=("double", "float", "fixed"), default="double", help="firmware numeric type")
     s.add_argument("--quick", action="store_true", help="only the nominal SIL scenarios")
     s.set_defaults(func=_cmd_run)
     return p

@@ -62,7 +62,7 @@ def sil_step(out: Path, quick: bool = False, progress=None) -> dict:
             raise ValueError("the C shunt runs at the design's rate only")
         return fw.shunt()
     scen = sil.run_scenarios(d, fw.controller(), shunt_at, quick=quick, progress=progress)
-    extra = {"firmware": {"type": "float" if fw.dtype == np.float32 else "double", "prefix": fw.prefix}}
+    extra = {"firmware": {"type": fw.numeric_type, "prefix": fw.prefix}}
     if not quick:
         _, ref_shunt = sil.reference_firmware(d)
         extra["shunt_rate_sweep"] = sil.rate_sweep(d, ref_shunt)

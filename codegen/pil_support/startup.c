@@ -1,12 +1,15 @@
 /*
- * startup.c - minimal Cortex-M4F startup for processor-in-the-loop runs under QEMU
- * (machine mps2-an386) with newlib's semihosting runtime (--specs=rdimon.specs).
+ * startup.c - minimal Cortex-M startup for processor-in-the-loop runs under QEMU
+ * (machines mps2-an386, Cortex-M4F, and mps2-an385, Cortex-M3) with newlib's semihosting
+ * runtime (--specs=rdimon.specs).
  *
  * Part of flutterquell's PIL harness (codegen/pil.py); hand-written, not generated.
  *
- * The vector table sits at address 0 (section .vectors, see m4_qemu.ld). The reset handler
- * enables the FPU (CP10/CP11 full access in CPACR) BEFORE newlib's _start runs: otherwise the
- * first floating-point instruction raises a UsageFault (NOCP). _start (rdimon-crt0) asks the
+ * The vector table sits at address 0 (section .vectors, see m4_qemu.ld). On a core with an
+ * FPU (__ARM_FP defined: the -mfloat-abi=hard build) the reset handler enables it (CP10/CP11
+ * full access in CPACR) BEFORE newlib's _start runs: otherwise the first floating-point
+ * instruction raises a UsageFault (NOCP). The Cortex-M3 has no CPACR and no FPU.
+ * _start (rdimon-crt0) asks the
  * debugger for the heap/stack layout (SYS_HEAPINFO), zeroes .bss, runs the constructors,
  * calls main and passes its return value to exit(), which ends QEMU by semihosting.
  *
@@ -38,8 +41,10 @@ static uint32_t semihost(uint32_t op, const void *arg)
 
 void Reset_Handler(void)
 {
+#if defined(__ARM_FP)
     CPACR |= (0xFu << 20);              /* CP10, CP11: full access (FPU on) */
     __asm__ volatile ("dsb\n\tisb" ::: "memory");
+#endif
     _start();
     for (;;) {
     }

@@ -7,7 +7,9 @@
  * `static inline`, so several generated modules can be linked into one program.
  *
  * Both precisions are provided (suffix _d for double, _f for float); a generated module uses
- * the set that matches its `<prefix>_real`.
+ * the set that matches its `<prefix>_real`. The fixed-point helpers (suffix _q: 32-bit data,
+ * 64-bit accumulators, integer arithmetic only) serve the fixed-point firmware; see
+ * codegen/fixed_point.py for the number format and why the accumulators cannot overflow.
  */
 #ifndef FQ_UTIL_H
 #define FQ_UTIL_H
@@ -105,6 +107,61 @@ static inline float fq_dot_f(const float *a, const float *x, uint32_t n)
         s0 += a[l] * x[l];
     }
     return (s0 + s2) + (s1 + s3);
+}
+
+/*
+ * Exact sum_{l < n} a[l] * x[l] of 32 x 32-bit products in a 64-bit accumulator. The code
+ * generator bounds |a[l]| <= 2^62 / (n_terms 2^31), so the sum stays within +-2^62 for any
+ * inputs: no overflow, and (integer addition being exact) the same bits in any order.
+ */
+static inline int64_t fq_dot_q(const int32_t *a, const int32_t *x, uint32_t n)
+{
+    int64_t s = 0;
+    uint32_t l;
+    for (l = 0u; l < n; l++) {
+        s += (int64_t)a[l] * (int64_t)x[l];
+    }
+    return s;
+}
+
+/*
+ * acc / 2^s rounded half away from zero (symmetric, no bias), for |acc| <= 2^62, s <= 62.
+ * The magnitude is shifted as an unsigned number (a right shift of a negative signed
+ * integer is implementation-defined in C99, and MISRA C:2012 10.1 shifts unsigned only).
+ */
+static inline int64_t fq_rshift_q(int64_t acc, uint32_t s)
+{
+    int64_t r = acc;
+    if (s > 0u) {
+        const uint32_t k = s - 1u;
+        const uint64_t half = ((uint64_t)1u) << k;
+        uint64_t mag;
+        if (acc >= 0) {
+            mag = (uint64_t)acc;
+        } else {
+            mag = (uint64_t)(-acc);
+        }
+        mag = (mag + half) >> s;
+        r = (int64_t)mag;
+        if (acc < 0) {
+            r = -r;
+        }
+    }
+    return r;
+}
+
+/* x clamped to [-lim, lim] (0 <= lim <= INT32_MAX) and narrowed to 32 bits. */
+static inline int32_t fq_sat_q(int64_t x, int32_t lim)
+{
+    int64_t r = x;
+    if (r > (int64_t)lim) {
+        r = (int64_t)lim;
+    } else if (r < -(int64_t)lim) {
+        r = -(int64_t)lim;
+    } else {
+        /* inside the band: unchanged */
+    }
+    return (int32_t)r;
 }
 
 #endif /* FQ_UTIL_H */

@@ -1,0 +1,411 @@
+"""Fixed-point (Q-format) firmware arithmetic: signal formats, coefficient tables, the
+bit-exact integer model and the bound on its error against the floating-point reference.
+
+Number format
+-------------
+Every signal is a 32-bit two's-complement integer ``x_q`` standing for ``x = x_q 2^-f``
+(``f`` fraction bits, chosen per signal entry). ``f`` is the largest integer with
+``headroom * range * 2^f <= 2^31 - 1``, ``range`` the signal's largest magnitude in the SIL
+scenarios and the test vectors (:mod:`codegen.scaling`) and ``headroom`` 4 (12 dB) by
+default; the command ``u`` and the patch voltage use their hard limits (``u_max``,
+``u_max V_max``) with no headroom, the shunt current its ``current_limit_A``. The code
+``-2^31`` (``INT32_MIN``) is never produced by the arithmetic (every result saturates to
+``+-(2^31 - 1)``); as an input it means "invalid reading" (the converter's out-of-range
+code) and takes the place of NaN: zero output, fault latched, estimate restarted.
+
+Row-scaled products
+-------------------
+A linear combination ``y_j = sum_l a_jl x_l`` is evaluated as an exact 64-bit sum of
+32 x 32-bit products: the coefficient ``a_jl`` is stored as the integer
+``q_jl = round(a_jl 2^(F_j - f_l))``, so every product ``q_jl x_l,q`` carries the same
+``F_j`` fraction bits and the sum needs no shifts. ``F_j`` is the largest value that keeps
+every ``|q_jl| <= floor(2^62 / (n 2^31))`` (``n`` terms in the sum), so the accumulator
+never exceeds 2^62 for *any* 32-bit inputs: no overflow by construction, and every term's
+coefficient has the same absolute precision ``2^-(F_j + 1)`` relative to its input's full
+scale. The sum is then rounded to ``y_j``'s format with one shift by ``F_j - f_yj`` bits,
+rounding half away from zero (symmetric: no bias in either sign), and saturated to the
+signal's limit. Integer addition is exact and associative, so the C code and the numpy
+model below produce identical bits in any summation order.
+
+Error bound against the reference
+---------------------------------
+The reference is :class:`design.control_law.ActiveLaw` on the design's double coefficients.
+The fixed-point law differs from it by (a) the coefficient quantisation ``a_eff - a`` with
+``a_eff = q 2^-(F - f)``, (b) one rounding of every stored signal (at most half its LSB),
+(c) the quantisation of the inputs, of ``y_offset`` and of the limits. Per step these are
+local errors ``w`` of the same four stages as the float bound of :mod:`codegen.reference`
+(innovation, correction, command, prediction), ``|w| <= |a_eff - a| |x|_max + lsb / 2 (+ ...)``,
+and propagate through the same recursion, so the same noise gain bounds the command error
+(first order; the maxima of ``|x|`` are those of the reference on the same sequence).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+WORD_BITS = 32
+ACC_BITS = 64
+Q_MAX = 2 ** 31 - 1
+Q_INVALID = -2 ** 31
+ACC_BUDGET = 2 ** 62
+HEADROOM = 4.0
+MAX_FRAC = 60
+MAX_SHIFT = 62
+ROUNDING = "round half away from zero (symmetric) at every narrowing shift; saturation to +-(2^31 - 1)"
+
+
+class FixedPointError(ValueError):
+    """The design cannot be represented in the 32-bit fixed-point format."""
+
+
+def frac_bits(peak: float, headroom: float = HEADROOM, cap: int = MAX_FRAC) -> int:
+    """Largest f with ``headroom * peak * 2^f <= 2^31 - 1`` (``cap`` for a zero signal)."""
+    peak = float(peak)
+    if not math.isfinite(peak) or peak < 0:
+        raise FixedPointError(f"signal range {peak!r} is not a finite non-negative number")
+    if peak == 0.0:
+        return cap
+    f = math.floor(math.log2(Q_MAX / (headroom * peak)))
+    while headroom * peak * 2.0 ** f > Q_MAX:
+        f -= 1
+    while headroom * peak * 2.0 ** (f + 1) <= Q_MAX:
+        f += 1
+    if f < -MAX_FRAC:
+        raise FixedPointError(f"signal range {peak:.6g} is too large for 32-bit fixed point")
+    return min(f, cap)
+
+
+def coefficient_limit(n_terms: int) -> int:
+    """Largest |coefficient integer| that keeps a sum of ``n_terms`` 32-bit products within 2^62."""
+    return min(Q_MAX, ACC_BUDGET // (max(int(n_terms), 1) * 2 ** 31))
+
+
+def to_fixed(x, f) -> np.ndarray:
+    """``round(x 2^f)`` saturated to +-(2^31 - 1); non-finite -> the invalid code -2^31."""
+    x = np.asarray(x, float)
+    f = np.broadcast_to(np.asarray(f, int), x.shape)
+    out = np.full(x.shape, Q_INVALID, dtype=np.int64)
+    ok = np.isfinite(x)
+    v = np.rint(np.ldexp(np.where(ok, x, 0.0), f))
+    out[ok] = np.clip(v, -Q_MAX, Q_MAX)[ok].astype(np.int64)
+    return out
+
+
+def from_fixed(q, f) -> np.ndarray:
+    return np.ldexp(np.asarray(q, np.int64).astype(float), -np.asarray(f, int))
+
+
+def rshift_round(acc, shift) -> np.ndarray:
+    """``acc / 2^shift`` rounded half away from zero (int64, elementwise; as fq_rshift_q)."""
+    acc = np.asarray(acc, np.int64)
+    s = np.asarray(shift, np.int64)
+    half = np.where(s > 0, np.left_shift(np.int64(1), np.maximum(s - 1, 0)), 0)
+    pos = np.right_shift(acc + half, s)
+    neg = -np.right_shift(half - acc, s)
+    return np.where(acc >= 0, pos, neg)
+
+
+def saturate(x, lim=Q_MAX) -> np.ndarray:
+    return np.clip(np.asarray(x, np.int64), -np.asarray(lim, np.int64), np.asarray(lim, np.int64))
+
+
+@dataclass
+class Rows:
+    """Row-scaled coefficient matrix: ``y_j = sat(rshift(sum_l q_jl x_l, shift_j))``."""
+
+    q: np.ndarray            # (rows, n) int64 coefficient integers, |q| <= limit
+    F: np.ndarray            # (rows,) accumulator fraction bits
+    f_out: np.ndarray        # (rows,) output fraction bits (<= F)
+    shift: np.ndarray        # (rows,) F - f_out, in [0, 62]
+    effective: np.ndarray    # (rows, n) the coefficients actually applied, q 2^-(F - f_in)
+    exact: np.ndarray        # (rows, n) the intended coefficients
+    limit: int
+
+    @property
+    def error(self) -> np.ndarray:
+        return self.effective - self.exact
+
+    def apply(self, x, lim=Q_MAX) -> np.ndarray:
+        acc = self.q @ np.asarray(x, np.int64)
+        return saturate(rshift_round(acc, self.shift), lim)
+
+
+def scale_rows(a, f_in, f_out, n_terms: int | None = None) -> Rows:
+    """Quantise ``a`` (rows x n) for inputs with fraction bits ``f_in`` (n,) and outputs
+    wanting ``f_out`` (rows,); an output format finer than its accumulator is coarsened."""
+    a = np.atleast_2d(np.asarray(a, float))
+    rows, n = a.shape
+    f_in = np.asarray(f_in, int).reshape(n)
+    f_out = np.asarray(f_out, int).reshape(rows).copy()
+    if not np.all(np.isfinite(a)):
+        raise FixedPointError("non-finite coefficient")
+    nt = n if n_terms is None else int(n_terms)
+    lim = coefficient_limit(nt)
+    F = np.empty(rows, int)
+    q = np.zeros((rows, n), np.int64)
+    for j in range(rows):
+        nz = a[j] != 0.0
+        if not np.any(nz):
+            F[j] = f_out[j]
+            continue
+        Fj = int(np.min(f_in[nz] + np.floor(np.log2(lim / np.abs(a[j, nz]))).astype(int)))
+        Fj = min(Fj, f_out[j] + MAX_SHIFT)
+        while True:
+            v = np.rint(np.ldexp(a[j], Fj - f_in))
+            if np.max(np.abs(v)) <= lim:
+                break
+            Fj -= 1
+        if Fj < f_out[j]:
+            f_out[j] = Fj
+        F[j] = Fj
+        q[j] = v.astype(np.int64)
+    eff = np.ldexp(q.astype(float), -(F[:, None] - f_in[None, :]))
+    shift = F - f_out
+    if np.any(shift < 0) or np.any(shift > MAX_SHIFT):
+        raise FixedPointError("internal: shift out of range")          # pragma: no cover
+    return Rows(q, F, f_out, shift, eff, a.copy(), lim)
+
+
+# --------------------------------------------------------------------------- controller
+
+
+@dataclass
+class FixedController:
+    """The active law in 32-bit fixed point: tables, formats and the bit-exact step.
+
+    Build with :meth:`from_coefficients` (``coef`` the double
+    :class:`codegen.reference.ControllerCoefficients`, ``ranges`` from
+    :mod:`codegen.scaling`). State ``xp`` and ``u_prev`` are integers; :meth:`step` takes
+    raw readings (``to_fixed(y, f_y)``) and returns raw commands.
+    """
+
+    coef: object
+    f_y: np.ndarray
+    f_r: np.ndarray
+    f_xh: np.ndarray
+    f_u: np.ndarray
+    f_volts: np.ndarray
+    f_xp: np.ndarray
+    R: Rows                  # innovation [-C | -D | I] on [xp; u_prev; d]
+    Z: Rows                  # correction [I | M] on [xp; r]
+    Kr: Rows                 # command -K on xh
+    V: Rows                  # volts diag(V_max) on u
+    AB: Rows                 # prediction [A | B] on [xh; u]
+    yoff_q: np.ndarray
+    umax_q: np.ndarray
+    headroom: float
+    xp: np.ndarray = field(default=None)
+    u_prev: np.ndarray = field(default=None)
+    fault: bool = False
+    clipped: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_coefficients(cls, coef, ranges: dict, headroom: float = HEADROOM) -> "FixedController":
+        nx, p, m = coef.sizes
+        rng = {k: np.asarray(ranges[k], float) for k in ("y", "r", "xh", "xp")}
+        f_y = np.array([frac_bits(max(rng["y"][i], abs(coef.y_offset[i])), headroom) for i in range(p)])
+        f_r = np.array([frac_bits(v, headroom) for v in rng["r"]])
+        f_xh = np.array([frac_bits(v, headroom) for v in rng["xh"]])
+        f_xp = np.array([frac_bits(v, headroom) for v in rng["xp"]])
+        f_u = np.full(m, frac_bits(coef.u_max, 1.0))
+        f_volts = np.array([frac_bits(coef.u_max * abs(v), 1.0) for v in coef.V_max])
+        Rm = np.hstack([-coef.C, -coef.D, np.eye(p)])
+        Zm = np.hstack([np.eye(nx), coef.M])
+        ABm = np.hstack([coef.A, coef.B])
+        for _ in range(64):                    # formats only get coarser: terminates
+            R = scale_rows(Rm, np.concatenate([f_xp, f_u, f_y]), f_r, nx + m + 1)
+            Z = scale_rows(Zm, np.concatenate([f_xp, f_r]), f_xh, p + 1)
+            Kr = scale_rows(-coef.K, f_xh, f_u, nx)
+            V = scale_rows(np.diag(coef.V_max), f_u, f_volts, 1)
+            AB = scale_rows(ABm, np.concatenate([f_xh, f_u]), f_xp, nx + m)
+            new = (R.f_out, Z.f_out, Kr.f_out, V.f_out, AB.f_out)
+            old = (f_r, f_xh, f_u, f_volts, f_xp)
+            if all(np.array_equal(a, b) for a, b in zip(new, old)):
+                break
+            f_r, f_xh, f_u, f_volts, f_xp = (np.minimum(a, b) for a, b in zip(new, old))
+        else:                                   # pragma: no cover
+            raise FixedPointError("fixed-point formats did not settle")
+        yoff_q = to_fixed(coef.y_offset, f_y)
+        # the limit rounded toward zero: |u| never exceeds the design's u_max
+        umax_q = np.floor(np.ldexp(coef.u_max, f_u)).astype(np.int64)
+        umax_q = np.minimum(umax_q, Q_MAX)
+        obj = cls(coef, f_y, f_r, f_xh, f_u, f_volts, f_xp, R, Z, Kr, V, AB, yoff_q, umax_q, float(headroom))
+        obj.reset()
+        return obj
+
+    @property
+    def sizes(self):
+        return self.coef.sizes
+
+    def reset(self) -> None:
+        nx, p, m = self.coef.sizes
+        self.xp = np.zeros(nx, np.int64)
+        self.u_prev = np.zeros(m, np.int64)
+        self.fault = False
+        self.clipped = {k: 0 for k in ("d", "r", "xh", "volts", "xp")}
+
+    def _sat(self, name, x, lim=Q_MAX):
+        s = saturate(x, lim)
+        if name is not None:
+            self.clipped[name] += int(np.count_nonzero(s != x))
+        return s
+
+    def step_raw(self, y_q) -> tuple:
+        """Raw readings -> (raw u, raw volts); as the generated C, bit for bit."""
+        nx, p, m = self.coef.sizes
+        y_q = np.asarray(y_q, np.int64)
+        if np.any(y_q == Q_INVALID):
+            self.fault = True
+            self.xp[:] = 0
+            self.u_prev[:] = 0
+            return np.zeros(m, np.int64), np.zeros(m, np.int64)
+        d = self._sat("d", y_q - self.yoff_q)
+        r = self._sat("r", rshift_round(self.R.q @ np.concatenate([self.xp, self.u_prev, d]), self.R.shift))
+        z = self._sat("xh", rshift_round(self.Z.q @ np.concatenate([self.xp, r]), self.Z.shift))
+        u = saturate(rshift_round(self.Kr.q @ z, self.Kr.shift), self.umax_q)
+        volts = self._sat("volts", rshift_round(self.V.q @ u, self.V.shift))
+        self.xp = self._sat("xp", rshift_round(self.AB.q @ np.concatenate([z, u]), self.AB.shift))
+        self.u_prev = u
+        return u.copy(), volts
+
+    def step(self, y) -> np.ndarray:
+        """Readings in sensor units -> command u (float), through the integer law."""
+        u, _ = self.step_raw(to_fixed(y, self.f_y))
+        return from_fixed(u, self.f_u)
+
+    def formats(self) -> dict:
+        return {"y": self.f_y.tolist(), "r": self.f_r.tolist(), "xh": self.f_xh.tolist(),
+                "u": self.f_u.tolist(), "volts": self.f_volts.tolist(), "xp": self.f_xp.tolist()}
+
+    def local_errors(self, xmax: dict) -> np.ndarray:
+        """Per-step local error bound w (p + nx + m + nx) for :func:`reference.propagate_controller_error`.
+
+        ``xmax``: componentwise maxima of the reference's signals on the sequence
+        (keys ``y``, ``d``, ``r``, ``xh``, ``u``, ``xp``)."""
+        nx, p, m = self.coef.sizes
+        lsb = lambda f: np.ldexp(1.0, -np.asarray(f, int))          # noqa: E731
+        xin_r = np.concatenate([xmax["xp"], xmax["u"], xmax["d"]])
+        w_r = (np.abs(self.R.error) @ xin_r + np.abs(from_fixed(self.yoff_q, self.f_y) - self.coef.y_offset)
+               + 0.5 * lsb(self.f_y) + 0.5 * lsb(self.f_r))
+        w_z = np.abs(self.Z.error) @ np.concatenate([xmax["xp"], xmax["r"]]) + 0.5 * lsb(self.f_xh)
+        umax_err = np.abs(self.coef.u_max - from_fixed(self.umax_q, self.f_u))
+        w_u = np.abs(self.Kr.error) @ xmax["xh"] + 0.5 * lsb(self.f_u) + umax_err
+        w_x = np.abs(self.AB.error) @ np.concatenate([xmax["xh"], xmax["u"]]) + 0.5 * lsb(self.f_xp)
+        return np.concatenate([w_r, w_z, w_u, w_x])
+
+    def volts_error(self, bound_u: np.ndarray) -> np.ndarray:
+        """Bound on the volts from the command bound: V_max e_u + coefficient and rounding terms."""
+        vmax = np.abs(self.coef.V_max)
+        return (vmax * bound_u + np.abs(np.diag(self.V.error)) * self.coef.u_max
+                + 0.5 * np.ldexp(1.0, -self.f_volts))
+
+
+# --------------------------------------------------------------------------- shunt
+
+
+@dataclass
+class FixedShunt:
+    """The synthetic inductors in 32-bit fixed point (one TDF-II biquad per shunt).
+
+    Per shunt j three row-scaled sums: ``i = sat(b0 v + z1, i_max)``,
+    ``z1' = b1 v - a1 i + z2``, ``z2' = b2 v - a2 i``.
+    """
+
+    coef: object
+    f_v: np.ndarray
+    f_i: np.ndarray
+    f_z1: np.ndarray
+    f_z2: np.ndarray
+    rows: list                # per shunt: (Rows 0 on [v, z1], Rows 1 on [v, i, z2], Rows 2 on [v, i])
+    imax_q: np.ndarray
+    headroom: float
+    z1: np.ndarray = field(default=None)
+    z2: np.ndarray = field(default=None)
+    fault: bool = False
+    clipped: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_coefficients(cls, coef, ranges: dict, headroom: float = HEADROOM) -> "FixedShunt":
+        ns = coef.n
+        f_v = np.array([frac_bits(v, headroom) for v in np.asarray(ranges["v"], float)])
+        f_i = np.array([frac_bits(v, 1.0) for v in coef.i_max])
+        f_z1 = np.array([frac_bits(v, headroom) for v in np.asarray(ranges["z1"], float)])
+        f_z2 = np.array([frac_bits(v, headroom) for v in np.asarray(ranges["z2"], float)])
+        for _ in range(64):
+            rows = []
+            for j in range(ns):
+                b0, b1, b2, a1, a2 = coef.sos[j]
+                r0 = scale_rows([[b0, 1.0]], [f_v[j], f_z1[j]], [f_i[j]], 2)
+                r1 = scale_rows([[b1, -a1, 1.0]], [f_v[j], f_i[j], f_z2[j]], [f_z1[j]], 3)
+                r2 = scale_rows([[b2, -a2]], [f_v[j], f_i[j]], [f_z2[j]], 2)
+                rows.append((r0, r1, r2))
+            new_i = np.array([r[0].f_out[0] for r in rows])
+            new_z1 = np.array([r[1].f_out[0] for r in rows])
+            new_z2 = np.array([r[2].f_out[0] for r in rows])
+            if (np.array_equal(new_i, f_i) and np.array_equal(new_z1, f_z1) and np.array_equal(new_z2, f_z2)):
+                break
+            f_i, f_z1, f_z2 = np.minimum(new_i, f_i), np.minimum(new_z1, f_z1), np.minimum(new_z2, f_z2)
+        else:                                   # pragma: no cover
+            raise FixedPointError("fixed-point formats of the shunts did not settle")
+        imax_q = np.minimum(np.floor(np.ldexp(coef.i_max, f_i)), Q_MAX).astype(np.int64)
+        obj = cls(coef, f_v, f_i, f_z1, f_z2, rows, imax_q, float(headroom))
+        obj.reset()
+        return obj
+
+    def reset(self) -> None:
+        self.z1 = np.zeros(self.coef.n, np.int64)
+        self.z2 = np.zeros(self.coef.n, np.int64)
+        self.fault = False
+        self.clipped = {"z1": 0, "z2": 0}
+
+    def step_raw(self, v_q) -> np.ndarray:
+        v_q = np.asarray(v_q, np.int64)
+        ns = self.coef.n
+        if np.any(v_q == Q_INVALID):
+            self.fault = True
+            self.z1[:] = 0
+            self.z2[:] = 0
+            return np.zeros(ns, np.int64)
+        out = np.zeros(ns, np.int64)
+        for j, (r0, r1, r2) in enumerate(self.rows):
+            i = int(r0.apply([v_q[j], self.z1[j]], self.imax_q[j])[0])
+            a1 = int(rshift_round(r1.q @ np.array([v_q[j], i, self.z2[j]], np.int64), r1.shift)[0])
+            a2 = int(rshift_round(r2.q @ np.array([v_q[j], i], np.int64), r2.shift)[0])
+            z1, z2 = int(saturate(a1)), int(saturate(a2))
+            self.clipped["z1"] += int(z1 != a1)
+            self.clipped["z2"] += int(z2 != a2)
+            self.z1[j], self.z2[j] = z1, z2
+            out[j] = i
+        return out
+
+    def step(self, v) -> np.ndarray:
+        return from_fixed(self.step_raw(to_fixed(v, self.f_v)), self.f_i)
+
+    def formats(self) -> dict:
+        return {"v": self.f_v.tolist(), "i": self.f_i.tolist(), "z1": self.f_z1.tolist(), "z2": self.f_z2.tolist()}
+
+    def table(self) -> tuple:
+        """(coefficients (ns, 7): b0, e1, b1, -a1, e2, b2, -a2; shifts (ns, 3))."""
+        q = np.array([[r0.q[0, 0], r0.q[0, 1], r1.q[0, 0], r1.q[0, 1], r1.q[0, 2], r2.q[0, 0], r2.q[0, 1]]
+                      for r0, r1, r2 in self.rows], np.int64)
+        s = np.array([[r0.shift[0], r1.shift[0], r2.shift[0]] for r0, r1, r2 in self.rows], np.int64)
+        return q, s
+
+    def local_errors(self, xmax: dict) -> np.ndarray:
+        """(3, ns) local error bounds of the three sums (coefficients, rounding, input, limit)."""
+        w = np.zeros((3, self.coef.n))
+        lsb = lambda f: math.ldexp(1.0, -int(f))                   # noqa: E731
+        for j, (r0, r1, r2) in enumerate(self.rows):
+            vin = 0.5 * lsb(self.f_v[j])                              # input quantisation
+            b0, b1, b2 = self.coef.sos[j, 0], self.coef.sos[j, 1], self.coef.sos[j, 2]
+            vm, zm1, zm2, im = xmax["v"][j], xmax["z1"][j], xmax["z2"][j], xmax["i"][j]
+            imax_err = abs(self.coef.i_max[j] - math.ldexp(float(self.imax_q[j]), -int(self.f_i[j])))
+            w[0, j] = (abs(r0.error[0, 0]) * vm + abs(r0.error[0, 1]) * zm1 + abs(b0) * vin
+                       + 0.5 * lsb(self.f_i[j]) + imax_err)
+            w[1, j] = (abs(r1.error[0, 0]) * vm + abs(r1.error[0, 1]) * im + abs(r1.error[0, 2]) * zm2
+                       + abs(b1) * vin + 0.5 * lsb(self.f_z1[j]))
+            w[2, j] = (abs(r2.error[0, 0]) * vm + abs(r2.error[0, 1]) * im + abs(b2) * vin
+                       + 0.5 * lsb(self.f_z2[j]))
+        return w

@@ -1,0 +1,163 @@
+"""Signal ranges of a design's firmware: what the fixed-point formats are chosen from.
+
+Every internal signal of the active law (readings ``y``, offset-free readings ``d``,
+innovation ``r``, corrected estimate ``xh``, command ``u``, predicted state ``xp``) and of
+the synthetic inductors (voltage ``v``, current ``i``, TDF-II states ``z1``, ``z2``) is
+recorded, entry by entry, as its largest magnitude over
+
+* the SIL scenarios (:func:`codegen.sil.run_scenarios`: the plain active loop, the one with
+  noise, 12-bit ADC and delay, the half-range actuator, the synthetic-inductor loop), run with
+  the double Python reference of the firmware (the law the fixed-point code approximates), and
+* the firmware's own test-vector sequences (:mod:`codegen.reference`), whose saturating burst
+  drives the estimator harder than the closed loop does.
+
+:func:`signal_ranges` returns the JSON-ready record (``signal_ranges.json`` of a fixed-point
+firmware folder); :mod:`codegen.fixed_point` turns it into formats with its headroom.
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from . import reference as ref
+
+SCHEMA = "flutterquell.signal_ranges/1"
+CONTROLLER_SIGNALS = ("y", "d", "r", "xh", "u", "xp")
+SHUNT_SIGNALS = ("v", "i", "z1", "z2")
+
+
+class RecordingController:
+    """The double reference law (as :class:`design.control_law.ActiveLaw`), keeping the
+    largest magnitude of every internal signal; a firmware object for :mod:`codegen.loop`."""
+
+    def __init__(self, coef: ref.ControllerCoefficients):
+        self.c = coef
+        nx, p, m = coef.sizes
+        self.peak = {"y": np.zeros(p), "d": np.zeros(p), "r": np.zeros(p), "xh": np.zeros(nx),
+                     "u": np.zeros(m), "xp": np.zeros(nx)}
+        self.reset()
+
+    def reset(self) -> None:
+        nx, p, m = self.c.sizes
+        self.xp = np.zeros(nx)
+        self.u = np.zeros(m)
+        self.fault = False
+
+    def _keep(self, name, x):
+        np.maximum(self.peak[name], np.abs(x), out=self.peak[name])
+
+    def step(self, y) -> np.ndarray:
+        c = self.c
+        y = np.asarray(y, float)
+        if not np.all(np.isfinite(y)):
+            self.fault = True
+            self.xp[:] = 0.0
+            self.u = np.zeros_like(self.u)
+            return self.u.copy()
+        d = y - c.y_offset
+        r = d - c.C @ self.xp - c.D @ self.u
+        xh = self.xp + c.M @ r
+        u = np.clip(-c.K @ xh, -c.u_max, c.u_max)
+        for name, x in (("y", y), ("d", d), ("r", r), ("xh", xh), ("u", u), ("xp", self.xp)):
+            self._keep(name, x)
+        self.xp = c.A @ xh + c.B @ u
+        self._keep("xp", self.xp)
+        self.u = u
+        return u.copy()
+
+
+class RecordingShunt(ref.ShuntLaw):
+    """:class:`codegen.reference.ShuntLaw` keeping the largest |v|, |i|, |z1|, |z2| per shunt."""
+
+    def __init__(self, sos, i_max):
+        super().__init__(sos, i_max)
+        n = len(self.b0)
+        self.peak = {k: np.zeros(n) for k in SHUNT_SIGNALS}
+
+    def step(self, v) -> np.ndarray:
+        v = np.asarray(v, float)
+        i = super().step(v)
+        if np.all(np.isfinite(v)):
+            for name, x in (("v", v), ("i", i), ("z1", self.z1), ("z2", self.z2)):
+                np.maximum(self.peak[name], np.abs(x), out=self.peak[name])
+        return i
+
+
+def _merge(into: dict, peaks: dict, source: str, sources: dict) -> None:
+    for k, v in peaks.items():
+        v = np.asarray(v, float)
+        if k not in into:
+            into[k] = v.copy()
+            sources[k] = [source] * len(v)
+            continue
+        bigger = v > into[k]
+        for idx in np.flatnonzero(bigger):
+            sources[k][idx] = source
+        into[k] = np.maximum(into[k], v)
+
+
+def signal_ranges(design: dict, progress=None) -> dict:
+    """Largest magnitude of every firmware signal over the SIL scenarios and the test vectors."""
+    from . import sil
+    coef = ref.ControllerCoefficients.from_design(design, "double")
+    sc = ref.ShuntCoefficients.from_design(design, "double")
+    ctl, sources = {}, {}
+    shunt_peaks, shunt_sources = {}, {}
+
+    rec = RecordingController(coef)
+    made = []
+
+    def shunt_factory(Ts):
+        d = json.loads(json.dumps(design))
+        for s in d["shunts"]:
+            s["sample_period_s"] = Ts
+        c = ref.ShuntCoefficients.from_design(d, "double")
+        law = RecordingShunt(c.sos, c.i_max)
+        made.append(law)
+        return law
+
+    scen = sil.run_scenarios(design, rec, shunt_factory, quick=False, progress=progress)
+    _merge(ctl, rec.peak, "sil", sources)
+    for law in made:
+        _merge(shunt_peaks, law.peak, "sil", shunt_sources)
+
+    rec_tv = RecordingController(coef)
+    for row in ref.controller_inputs(design, coef):
+        rec_tv.step(row)
+    _merge(ctl, rec_tv.peak, "test_vectors", sources)
+    sh_tv = RecordingShunt(sc.sos, sc.i_max)
+    for row in ref.shunt_inputs(sc, design):
+        sh_tv.step(row)
+    _merge(shunt_peaks, sh_tv.peak, "test_vectors", shunt_sources)
+
+    return {
+        "schema": SCHEMA,
+        "case": design["case"]["name"],
+        "controller": {k: [float(x) for x in ctl[k]] for k in CONTROLLER_SIGNALS},
+        "controller_source": {k: sources[k] for k in CONTROLLER_SIGNALS},
+        "shunt": {k: [float(x) for x in shunt_peaks[k]] for k in SHUNT_SIGNALS},
+        "shunt_source": {k: shunt_sources[k] for k in SHUNT_SIGNALS},
+        "scenarios": [s.name for s in scen],
+        "note": ("largest |signal| per entry over the SIL scenarios (double Python reference of the "
+                 "firmware against the nonlinear plant) and the firmware's test-vector sequences"),
+    }
+
+
+def check_ranges(ranges: dict, nx: int, p: int, m: int, ns: int) -> dict:
+    """Validate a signal-range record against the design's sizes; raise ValueError naming the field."""
+    if not isinstance(ranges, dict) or ranges.get("schema") != SCHEMA:
+        raise ValueError(f"signal ranges: schema {ranges.get('schema') if isinstance(ranges, dict) else None!r}, "
+                         f"expected {SCHEMA!r}")
+    want = {"y": p, "d": p, "r": p, "xh": nx, "u": m, "xp": nx}
+    for part, sizes in (("controller", want), ("shunt", {k: ns for k in SHUNT_SIGNALS})):
+        sect = ranges.get(part)
+        if not isinstance(sect, dict):
+            raise ValueError(f"signal ranges: missing {part}")
+        for k, n in sizes.items():
+            v = np.asarray(sect.get(k), float)
+            if v.shape != (n,):
+                raise ValueError(f"signal ranges: {part}.{k} has shape {v.shape}, expected ({n},)")
+            if not np.all(np.isfinite(v)) or np.any(v < 0):
+                raise ValueError(f"signal ranges: {part}.{k} must be finite and non-negative")
+    return ranges

@@ -1,0 +1,176 @@
+/*
+ * test_runner.c - replays test_vectors.h through the generated fixed-point modules (host and PIL).
+ *
+ * case:              paper-dual
+ * design.json:       sha256 6660f051d1170179bb625d36387c243abd884c83f57e1123414ae983fc7b012a
+ * design generator:  flutterquell 0.1.0 (design.json generator.version)
+ * code generator:    flutterquell codegen 0.1.0
+ * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q)
+ * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_dual` (formats from signal_ranges.json).
+ *
+ * Two checks per output: bit for bit against the integer model of codegen/fixed_point.py
+ * (the operations are the same, so the results must be identical), and against the double
+ * reference within the derived back-to-back bound (test_vectors.h). Also: every command
+ * within its limit, zero output on an invalid input, the fault flags. Exit status 0 when
+ * all pass, 1 otherwise. Build and run: make test.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include "controller.h"
+#include "shunt.h"
+#include "test_vectors.h"
+
+typedef struct {
+    unsigned long checked;
+    unsigned long failed;
+    double worst;       /* largest |got - reference| / bound */
+} tally;
+
+static int64_t abs64(int64_t x)
+{
+    return (x < 0) ? -x : x;
+}
+
+static void fail_line(tally *t, const char *what, uint32_t k, uint32_t j, int32_t got, int32_t expected)
+{
+    t->failed++;
+    if (t->failed <= 10u) {
+        printf("MISMATCH %s step %u [%u]: got %ld expected %ld\n", what, (unsigned)k, (unsigned)j,
+               (long)got, (long)expected);
+    }
+}
+
+/* bit-exact comparison with the integer model */
+static void exact(tally *t, const char *what, uint32_t k, uint32_t j, int32_t got, int32_t expected)
+{
+    t->checked++;
+    if (got != expected) {
+        fail_line(t, what, k, j, got, expected);
+    }
+}
+
+/* comparison with the double reference within the bound (LSB) */
+static void bounded(tally *t, const char *what, uint32_t k, uint32_t j, int32_t got, int32_t ref, int32_t tol)
+{
+    const int64_t err = abs64((int64_t)got - (int64_t)ref);
+    const double ratio = (tol > 0) ? ((double)err / (double)tol) : ((err > 0) ? 1.0e300 : 0.0);
+    t->checked++;
+    if (ratio > t->worst) {
+        t->worst = ratio;
+    }
+    if (err > (int64_t)tol) {
+        fail_line(t, what, k, j, got, ref);
+    }
+}
+
+static void expect(tally *t, int ok, const char *what, uint32_t k)
+{
+    t->checked++;
+    if (ok == 0) {
+        t->failed++;
+        if (t->failed <= 10u) {
+            printf("FAIL %s at step %u\n", what, (unsigned)k);
+        }
+    }
+}
+
+static void run_controller(tally *t, fq_paper_dual_state *s, uint32_t steps)
+{
+    fq_paper_dual_inputs in;
+    fq_paper_dual_outputs out;
+    uint32_t k;
+    uint32_t j;
+    unsigned long saturated = 0u;
+
+    for (k = 0u; k < steps; k++) {
+        int sat = 0;
+        for (j = 0u; j < FQ_PAPER_DUAL_NY; j++) {
+            in.y[j] = tv_y[k][j];
+        }
+        fq_paper_dual_step(s, &in, &out);
+        for (j = 0u; j < FQ_PAPER_DUAL_NU; j++) {
+            exact(t, "u (model)", k, j, out.u[j], tv_u[k][j]);
+            exact(t, "volts (model)", k, j, out.volts[j], tv_volts[k][j]);
+            bounded(t, "u (reference)", k, j, out.u[j], tv_u_ref[k][j], tv_u_ref_tol[j]);
+            bounded(t, "volts (reference)", k, j, out.volts[j], tv_volts_ref[k][j], tv_volts_ref_tol[j]);
+            expect(t, (out.u[j] <= tv_u_max[j]) && (out.u[j] >= -tv_u_max[j]), "|u| <= u_max", k);
+            if ((out.u[j] == tv_u_max[j]) || (out.u[j] == -tv_u_max[j])) {
+                sat = 1;
+            }
+            if (tv_input_fault[k] != 0u) {
+                expect(t, (out.u[j] == 0) && (out.volts[j] == 0), "zero command on a fault", k);
+            }
+        }
+        if (sat != 0) {
+            saturated++;
+        }
+        expect(t, out.fault == tv_fault[k], "controller fault flag", k);
+        expect(t, out.input_fault == tv_input_fault[k], "controller input-fault flag", k);
+    }
+    if (steps == TV_STEPS) {
+        printf("controller: %u steps, %lu saturated (model: %u)\n", (unsigned)steps, saturated,
+               (unsigned)TV_SATURATED_STEPS);
+        expect(t, saturated == TV_SATURATED_STEPS, "number of saturated controller steps", steps);
+    } else {
+        printf("controller: first %u steps again after reset\n", (unsigned)steps);
+    }
+}
+
+static void run_shunt(tally *t, fq_paper_dual_shunt_state *s, uint32_t steps)
+{
+    fq_paper_dual_shunt_inputs in;
+    fq_paper_dual_shunt_outputs out;
+    uint32_t k;
+    uint32_t j;
+    unsigned long saturated = 0u;
+
+    for (k = 0u; k < steps; k++) {
+        int sat = 0;
+        for (j = 0u; j < FQ_PAPER_DUAL_SHUNT_N; j++) {
+            in.v[j] = tv_v[k][j];
+        }
+        fq_paper_dual_shunt_step(s, &in, &out);
+        for (j = 0u; j < FQ_PAPER_DUAL_SHUNT_N; j++) {
+            exact(t, "i (model)", k, j, out.i[j], tv_i[k][j]);
+            bounded(t, "i (reference)", k, j, out.i[j], tv_i_ref[k][j], tv_i_ref_tol[j]);
+            expect(t, (out.i[j] <= tv_i_max[j]) && (out.i[j] >= -tv_i_max[j]), "|i| <= current limit", k);
+            if ((out.i[j] == tv_i_max[j]) || (out.i[j] == -tv_i_max[j])) {
+                sat = 1;
+            }
+            if (tv_shunt_input_fault[k] != 0u) {
+                expect(t, out.i[j] == 0, "zero current on a fault", k);
+            }
+        }
+        if (sat != 0) {
+            saturated++;
+        }
+        expect(t, out.fault == tv_shunt_fault[k], "shunt fault flag", k);
+        expect(t, out.input_fault == tv_shunt_input_fault[k], "shunt input-fault flag", k);
+    }
+    if (steps == TV_SHUNT_STEPS) {
+        printf("shunt: %u steps, %lu limited (model: %u)\n", (unsigned)steps, saturated,
+               (unsigned)TV_SHUNT_SATURATED_STEPS);
+        expect(t, saturated == TV_SHUNT_SATURATED_STEPS, "number of current-limited shunt steps", steps);
+    } else {
+        printf("shunt: first %u steps again after reset\n", (unsigned)steps);
+    }
+}
+
+int main(void)
+{
+    tally t = {0u, 0u, 0.0};
+    fq_paper_dual_state cs;
+    fq_paper_dual_shunt_state ss;
+    fq_paper_dual_init(&cs);
+    fq_paper_dual_shunt_init(&ss);
+    run_controller(&t, &cs, TV_STEPS);
+    run_shunt(&t, &ss, TV_SHUNT_STEPS);
+    /* reset after the run (fault latched) and replay the beginning: same outputs, fault cleared */
+    fq_paper_dual_reset(&cs);
+    fq_paper_dual_shunt_reset(&ss);
+    run_controller(&t, &cs, TV_RESET_STEPS);
+    run_shunt(&t, &ss, TV_RESET_STEPS);
+    printf("fq_paper_dual (fixed): %lu checks, %lu failed, worst |error| / tolerance = %.3g\n",
+           t.checked, t.failed, t.worst);
+    return (t.failed == 0u) ? EXIT_SUCCESS : EXIT_FAILURE;
+}

@@ -1,0 +1,167 @@
+/*
+ * fq_util.h - portable helpers of the flutterquell generated firmware (hand-written).
+ *
+ * Source: firmware_c/include/fq_util.h of the flutterquell repository; the code generator
+ * copies this file verbatim into every generated firmware folder, so that folder builds on
+ * its own. C99, no dynamic memory, no mutable globals, no recursion. Everything here is
+ * `static inline`, so several generated modules can be linked into one program.
+ *
+ * Both precisions are provided (suffix _d for double, _f for float); a generated module uses
+ * the set that matches its `<prefix>_real`. The fixed-point helpers (suffix _q: 32-bit data,
+ * 64-bit accumulators, integer arithmetic only) serve the fixed-point firmware; see
+ * codegen/fixed_point.py for the number format and why the accumulators cannot overflow.
+ */
+#ifndef FQ_UTIL_H
+#define FQ_UTIL_H
+
+#include <math.h>   /* isfinite (C99 macro) */
+#include <stdint.h>
+
+/* 1 when x is neither NaN nor +-Inf, else 0. */
+static inline uint8_t fq_isfinite_d(double x)
+{
+    uint8_t r = 0u;
+    if (isfinite(x) != 0) {
+        r = 1u;
+    }
+    return r;
+}
+
+static inline uint8_t fq_isfinite_f(float x)
+{
+    uint8_t r = 0u;
+    if (isfinite(x) != 0) {
+        r = 1u;
+    }
+    return r;
+}
+
+/* x clamped to [-lim, lim] (lim >= 0); a finite x gives a finite result. */
+static inline double fq_sat_d(double x, double lim)
+{
+    double r = x;
+    if (r > lim) {
+        r = lim;
+    } else if (r < -lim) {
+        r = -lim;
+    } else {
+        /* inside the band: unchanged */
+    }
+    return r;
+}
+
+static inline float fq_sat_f(float x, float lim)
+{
+    float r = x;
+    if (r > lim) {
+        r = lim;
+    } else if (r < -lim) {
+        r = -lim;
+    } else {
+        /* inside the band: unchanged */
+    }
+    return r;
+}
+
+/*
+ * Dot product sum_{l < n} a[l] * x[l] with four interleaved partial sums
+ * (s_k accumulates the terms l = k mod 4, the n mod 4 trailing terms go to s_0, the result is
+ * (s_0 + s_2) + (s_1 + s_3)). The fixed order keeps the result reproducible; the four
+ * independent chains let a compiler use packed multiply/add without -ffast-math.
+ * Rounding: |computed - exact| <= gamma_n * sum |a[l] x[l]|, gamma_n = n u / (1 - n u),
+ * as for any summation order (this is the bound the test-vector tolerances use).
+ */
+static inline double fq_dot_d(const double *a, const double *x, uint32_t n)
+{
+    double s0 = 0.0;
+    double s1 = 0.0;
+    double s2 = 0.0;
+    double s3 = 0.0;
+    uint32_t l = 0u;
+    for (; (l + 4u) <= n; l += 4u) {
+        s0 += a[l] * x[l];
+        s1 += a[l + 1u] * x[l + 1u];
+        s2 += a[l + 2u] * x[l + 2u];
+        s3 += a[l + 3u] * x[l + 3u];
+    }
+    for (; l < n; l++) {
+        s0 += a[l] * x[l];
+    }
+    return (s0 + s2) + (s1 + s3);
+}
+
+static inline float fq_dot_f(const float *a, const float *x, uint32_t n)
+{
+    float s0 = 0.0f;
+    float s1 = 0.0f;
+    float s2 = 0.0f;
+    float s3 = 0.0f;
+    uint32_t l = 0u;
+    for (; (l + 4u) <= n; l += 4u) {
+        s0 += a[l] * x[l];
+        s1 += a[l + 1u] * x[l + 1u];
+        s2 += a[l + 2u] * x[l + 2u];
+        s3 += a[l + 3u] * x[l + 3u];
+    }
+    for (; l < n; l++) {
+        s0 += a[l] * x[l];
+    }
+    return (s0 + s2) + (s1 + s3);
+}
+
+/*
+ * Exact sum_{l < n} a[l] * x[l] of 32 x 32-bit products in a 64-bit accumulator. The code
+ * generator bounds |a[l]| <= 2^62 / (n_terms 2^31), so the sum stays within +-2^62 for any
+ * inputs: no overflow, and (integer addition being exact) the same bits in any order.
+ */
+static inline int64_t fq_dot_q(const int32_t *a, const int32_t *x, uint32_t n)
+{
+    int64_t s = 0;
+    uint32_t l;
+    for (l = 0u; l < n; l++) {
+        s += (int64_t)a[l] * (int64_t)x[l];
+    }
+    return s;
+}
+
+/*
+ * acc / 2^s rounded half away from zero (symmetric, no bias), for |acc| <= 2^62, s <= 62.
+ * The magnitude is shifted as an unsigned number (a right shift of a negative signed
+ * integer is implementation-defined in C99, and MISRA C:2012 10.1 shifts unsigned only).
+ */
+static inline int64_t fq_rshift_q(int64_t acc, uint32_t s)
+{
+    int64_t r = acc;
+    if (s > 0u) {
+        const uint32_t k = s - 1u;
+        const uint64_t half = ((uint64_t)1u) << k;
+        uint64_t mag;
+        if (acc >= 0) {
+            mag = (uint64_t)acc;
+        } else {
+            mag = (uint64_t)(-acc);
+        }
+        mag = (mag + half) >> s;
+        r = (int64_t)mag;
+        if (acc < 0) {
+            r = -r;
+        }
+    }
+    return r;
+}
+
+/* x clamped to [-lim, lim] (0 <= lim <= INT32_MAX) and narrowed to 32 bits. */
+static inline int32_t fq_sat_q(int64_t x, int32_t lim)
+{
+    int64_t r = x;
+    if (r > (int64_t)lim) {
+        r = (int64_t)lim;
+    } else if (r < -(int64_t)lim) {
+        r = -(int64_t)lim;
+    } else {
+        /* inside the band: unchanged */
+    }
+    return (int32_t)r;
+}
+
+#endif /* FQ_UTIL_H */
