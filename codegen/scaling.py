@@ -97,8 +97,10 @@ def _merge(into: dict, peaks: dict, source: str, sources: dict) -> None:
         into[k] = np.maximum(into[k], v)
 
 
-def signal_ranges(design: dict, progress=None) -> dict:
-    """Largest magnitude of every firmware signal over the SIL scenarios and the test vectors."""
+def signal_ranges(design: dict, progress=None, include_sil: bool = True) -> dict:
+    """Largest magnitude of every firmware signal over the SIL scenarios and the test vectors
+    (``include_sil=False``: the test vectors only, for a design without a plant, e.g. a
+    hand-made one; the SIL suite then has nothing to check the formats against)."""
     from . import sil
     coef = ref.ControllerCoefficients.from_design(design, "double")
     sc = ref.ShuntCoefficients.from_design(design, "double")
@@ -117,10 +119,15 @@ def signal_ranges(design: dict, progress=None) -> dict:
         made.append(law)
         return law
 
-    scen = sil.run_scenarios(design, rec, shunt_factory, quick=False, progress=progress)
-    _merge(ctl, rec.peak, "sil", sources)
-    for law in made:
-        _merge(shunt_peaks, law.peak, "sil", shunt_sources)
+    scen = []
+    if include_sil:
+        if not str(design.get("case", {}).get("toml") or "").strip():
+            raise ValueError("design.json embeds no case (case.toml): the SIL scenarios cannot be run "
+                             "to measure the signal ranges; pass a range file")
+        scen = sil.run_scenarios(design, rec, shunt_factory, quick=False, progress=progress)
+        _merge(ctl, rec.peak, "sil", sources)
+        for law in made:
+            _merge(shunt_peaks, law.peak, "sil", shunt_sources)
 
     rec_tv = RecordingController(coef)
     for row in ref.controller_inputs(design, coef):

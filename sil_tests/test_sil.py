@@ -1,7 +1,9 @@
 """SIL: the generated C firmware in the loop with the nonlinear Newmark plant.
 
 Each design folder's scenarios (codegen.sil) must meet their criteria; the C build and its
-Python reference must agree step for step on the same closed-loop input sequences.
+Python reference must agree step for step on the same closed-loop input sequences. Both
+firmware folders of a design run: ``firmware/`` (the generated type, double for the built-in
+cases) and ``firmware-fixed/`` (fixed point, when present).
 """
 from __future__ import annotations
 
@@ -14,12 +16,18 @@ from codegen import build, loop, sil
 from design import suppression
 
 
-@pytest.fixture(scope="module")
-def firmware(design_dir):
-    fw_dir = design_dir / "firmware"
+@pytest.fixture(scope="module", params=["firmware", "firmware-fixed"])
+def fw_folder(request, design_dir):
+    fw_dir = design_dir / request.param
     if not (fw_dir / "controller.c").is_file():
-        pytest.skip(f"{design_dir}: no generated firmware (run flutterquell codegen {design_dir})")
-    return build.build(fw_dir)
+        pytest.skip(f"{design_dir}: no {request.param}/ (run flutterquell codegen {design_dir}"
+                    + (" --type fixed" if request.param != "firmware" else "") + ")")
+    return fw_dir
+
+
+@pytest.fixture(scope="module")
+def firmware(fw_folder):
+    return build.build(fw_folder)
 
 
 @pytest.fixture(scope="module")
@@ -37,9 +45,9 @@ KNOWN = {("paper-single", "passive-synthetic-vs-ideal")}
 
 
 @pytest.fixture
-def scenarios(design, firmware, request, design_dir):
-    """All scenarios of a design, run once per design folder for the whole session."""
-    key = str(design_dir)
+def scenarios(design, firmware, request, fw_folder):
+    """All scenarios of a design, run once per firmware folder for the whole session."""
+    key = str(fw_folder)
     if key not in _CACHE:
         quick = request.config.getoption("--sil-quick")
         _CACHE[key] = {s.name: s for s in sil.run_scenarios(
@@ -93,5 +101,11 @@ def test_back_to_back_in_the_loop(design, firmware):
     both = Both()
     sc = suppression.scenario(setup, Ts)
     loop.run_active(setup, act.sensors, both, Ts, sc.t_on, sc.t_on + 0.1)
-    tol = 1e-12 if firmware.dtype == np.float64 else 1e-4
-    assert both.dev <= tol * max(both.scale, 1e-3)
+    if firmware.numeric_type == "fixed":
+        # the back-to-back bound the generator derived (quantisation + rounding, test vectors,
+        # whose burst drives every signal at least as hard as this loop: signal_ranges.json)
+        bound = max(firmware.manifest["fixed_point"]["back_to_back"]["u_bound"])
+        assert both.dev <= bound
+    else:
+        tol = 1e-12 if firmware.dtype == np.float64 else 1e-4
+        assert both.dev <= tol * max(both.scale, 1e-3)

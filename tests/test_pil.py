@@ -108,3 +108,43 @@ def test_parse_summary():
                  "prefix": "fq_x", "numeric_type": "float", "checks": 12, "failed": 3,
                  "worst_ratio": 2500.0}
     assert parse_summary("PIL: CPU fault\n") is None
+
+
+FIXED = DESIGN / "firmware-fixed"
+
+
+@needs_pil
+@pytest.mark.parametrize("machine", ["mps2-an386", "mps2-an385"])
+def test_pil_fixed_point_passes_on_cortex_m4f_and_m3(machine):
+    """Integer-only firmware: bit-exact with the model and within the bound, on both cores."""
+    r = run_pil(FIXED, timeout=60, machine=machine)
+    _check_run(r, "fixed")
+    assert r["machine"] == machine
+    assert r["summary"]["checks"] > 6000
+    # no floating point at all: on the soft-float Cortex-M3 every float operation would be a
+    # libgcc call (__aeabi_dadd, __aeabi_fmul, ...); the fixed build calls none
+    assert r["float_helpers"] == []
+    assert r["footprint"]["data"] == 0 and r["footprint"]["bss"] == 0
+
+
+@needs_pil
+def test_soft_float_check_sees_the_double_build_on_cortex_m3():
+    """The check above can fail: the double firmware on the M3 calls libgcc's soft double."""
+    r = run_pil(FIRMWARE, timeout=60, machine="mps2-an385")
+    _check_run(r, "double")
+    assert "__aeabi_dmul" in r["float_helpers"] and "__aeabi_dadd" in r["float_helpers"]
+
+
+@needs_pil
+def test_main_pil_runs_fixed_point_on_both_boards(capsys, tmp_path):
+    fw = tmp_path / "firmware"
+    shutil.copytree(FIXED, fw)
+    assert main_pil(tmp_path) == 0
+    out = capsys.readouterr().out
+    assert out.count("PASS") == 2 and "mps2-an385" in out and "mps2-an386" in out
+    assert "(no floating point)" in out
+
+
+def test_unknown_machine_is_an_error():
+    with pytest.raises(PILError, match="unknown machine"):
+        run_pil(FIRMWARE, machine="mps2-an999")

@@ -1,0 +1,60 @@
+"""Back-to-back error of a built firmware against the double Python reference.
+
+The firmware's own test-vector input sequences (:func:`codegen.reference.controller_inputs`,
+:func:`codegen.reference.shunt_inputs`) are replayed through the compiled C (cffi, any numeric
+type: fixed-point firmware converts readings and commands at its formats) and through the
+reference laws on the design's *double* coefficients; the largest difference per output is
+set against the bound the generator derived for that type (manifest.json: the rounding
+bound of float / double, the quantisation-and-rounding bound of fixed point).
+
+The float bound is derived for the coefficients *as stored in float* (arithmetic rounding
+only); the measured error here also contains the rounding of the coefficients to float, so
+for float the ratio is indicative, not a proof. The fixed-point bound covers quantisation,
+rounding and arithmetic against the double coefficients.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from . import reference as ref
+from .build import build
+
+
+def measure(firmware_dir, design: dict | None = None, cache_dir=None) -> dict:
+    """{"numeric_type", "u_max_error" (m,), "u_bound" (m,), "i_max_error" (ns,), "i_bound" (ns,),
+    "u_ratio", "i_ratio" (worst error / bound), "steps"}; ``design`` defaults to the
+    ``design.json`` beside the firmware folder."""
+    fw_dir = Path(firmware_dir)
+    if design is None:
+        design = json.loads((fw_dir.parent / "design.json").read_text(encoding="utf-8"))
+    fw = build(fw_dir, cache_dir=cache_dir)
+    man = fw.manifest
+    cc = ref.ControllerCoefficients.from_design(design, "double")
+    sc = ref.ShuntCoefficients.from_design(design, "double")
+    y = ref.controller_inputs(design, cc)
+    v = ref.shunt_inputs(sc, design)
+    ctl, law = fw.controller(), ref.controller_law(cc)
+    du = np.zeros(cc.sizes[2])
+    for row in y:
+        uc = np.array(ctl.step(row), dtype=float)
+        du = np.maximum(du, np.abs(uc - law.step(row)))
+    sh, slaw = fw.shunt(), ref.ShuntLaw(sc.sos, sc.i_max)
+    di = np.zeros(sc.n)
+    for row in v:
+        ic = np.array(sh.step(row), dtype=float)
+        di = np.maximum(di, np.abs(ic - slaw.step(row)))
+    if man["numeric_type"] == "fixed":
+        b = man["fixed_point"]["back_to_back"]
+        bu, bi = np.asarray(b["u_bound"], float), np.asarray(b["i_bound"], float)
+    else:
+        tv = man["test_vectors"]
+        # float: the derived bound; double: the 1e-13 full-scale allowance (the bound is ~1e-16)
+        bu = np.maximum(np.asarray(tv["bound_u"], float), np.asarray(tv["tolerance_u"], float))
+        bi = np.maximum(np.asarray(tv["bound_i"], float), np.asarray(tv["tolerance_i"], float))
+    return {"numeric_type": man["numeric_type"], "steps": int(len(y)),
+            "u_max_error": du.tolist(), "u_bound": bu.tolist(),
+            "i_max_error": di.tolist(), "i_bound": bi.tolist(),
+            "u_ratio": float(np.max(du / bu)), "i_ratio": float(np.max(di / bi))}

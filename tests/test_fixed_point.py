@@ -1,0 +1,310 @@
+"""Fixed-point firmware (issue 8): number format, row scaling, bit-exact model, bound, C build.
+
+The C code and the integer model of codegen/fixed_point.py do the same integer operations,
+so they must agree bit for bit; against the double reference the error must stay within the
+bound derived from coefficient quantisation and signal rounding (and that bound must be small
+enough to mean something).
+"""
+from __future__ import annotations
+
+import json
+import math
+import platform
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from codegen import fixed_point as fx
+from codegen import reference as ref
+from codegen import scaling
+from codegen.build import build
+from codegen.generate import generate
+from codegen.render import CodegenError
+from tests.test_codegen import STRICT, _write_design, tiny_design
+
+REPO = Path(__file__).resolve().parent.parent
+GENERATED = REPO / "firmware_c" / "generated"
+DUAL = GENERATED / "paper-dual"
+CC = "cc" if shutil.which("cc") else "gcc"
+needs_cc = pytest.mark.skipif(shutil.which(CC) is None, reason="no C compiler")
+
+
+# --------------------------------------------------------------------------- arithmetic
+
+
+def test_frac_bits_closed_form():
+    assert fx.frac_bits(1.0, 1.0) == 30                  # 2^30 <= 2^31 - 1 < 2^31
+    assert fx.frac_bits(0.75, 4.0) == 29                 # 3 * 2^29 = 1.61e9 <= 2^31 - 1 < 3 * 2^30
+    assert fx.frac_bits(2.0 ** 31, 1.0) == -1            # 2^31 * 2^-1 = 2^30
+    assert fx.frac_bits(0.0) == fx.MAX_FRAC
+    for peak in (1e-9, 3.3e-3, 0.5, 7.0, 1234.5):
+        f = fx.frac_bits(peak)
+        assert fx.HEADROOM * peak * 2.0 ** f <= fx.Q_MAX < fx.HEADROOM * peak * 2.0 ** (f + 1)
+    with pytest.raises(fx.FixedPointError, match="range"):
+        fx.frac_bits(float("nan"))
+
+
+def test_rounding_shift_is_symmetric_half_away_from_zero():
+    acc = np.array([5, -5, 3, -3, 1, -1, 4, -4, 7, -7, 0], np.int64)
+    assert fx.rshift_round(acc, 1).tolist() == [3, -3, 2, -2, 1, -1, 2, -2, 4, -4, 0]
+    assert fx.rshift_round(acc, 2).tolist() == [1, -1, 1, -1, 0, 0, 1, -1, 2, -2, 0]
+    big = np.array([2 ** 62, -(2 ** 62), 2 ** 62 - 1], np.int64)
+    assert fx.rshift_round(big, 62).tolist() == [1, -1, 1]
+    # against exact rational rounding on random values
+    rng = np.random.default_rng(3)
+    a = rng.integers(-2 ** 62, 2 ** 62, 2000, dtype=np.int64)
+    s = rng.integers(0, 63, 2000)
+    got = fx.rshift_round(a, s)
+    for x, k, g in zip(a.tolist(), s.tolist(), got.tolist()):
+        q, r = divmod(abs(x), 2 ** k)
+        want = q + (1 if 2 * r >= 2 ** k and k > 0 else 0)
+        assert g == (want if x >= 0 else -want)
+
+
+def test_row_scaling_cannot_overflow_and_quantises_to_half_an_lsb():
+    rng = np.random.default_rng(7)
+    a = rng.standard_normal((6, 9)) * 10.0 ** rng.integers(-6, 4, (6, 9))
+    a[2] = 0.0
+    a[3, :4] = 0.0
+    f_in = rng.integers(10, 45, 9)
+    f_out = rng.integers(5, 50, 6)
+    R = fx.scale_rows(a, f_in, f_out)
+    assert np.all(np.abs(R.q) <= fx.coefficient_limit(9))
+    # worst case over every 32-bit input: |sum q x| <= 9 * limit * 2^31 <= 2^62 (Python ints)
+    worst = max(sum(abs(int(q)) * 2 ** 31 for q in row) for row in R.q)
+    assert worst <= 2 ** 62
+    # each coefficient within half a unit of its scaled value
+    step = np.ldexp(1.0, -(R.F[:, None] - f_in[None, :]))
+    assert np.all(np.abs(R.effective - a) <= 0.5 * step * (1 + 1e-12))
+    # the largest coefficient of each non-zero row uses the range: no bit is wasted
+    for j in (0, 1, 4, 5):
+        scaled = np.abs(a[j]) * np.ldexp(1.0, R.F[j] - f_in)
+        assert np.max(scaled) > fx.coefficient_limit(9) / 2.0
+    assert np.all(R.shift >= 0) and np.all(R.f_out <= f_out)
+
+
+def test_to_fixed_saturates_and_flags_non_finite():
+    q = fx.to_fixed([1.0, -1.0, 1e30, -1e30, math.nan, math.inf, 0.3], [30, 30, 0, 0, 4, 4, 20])
+    assert q.tolist()[:4] == [2 ** 30, -2 ** 30, fx.Q_MAX, -fx.Q_MAX]
+    assert q[4] == fx.Q_INVALID and q[5] == fx.Q_INVALID
+    assert q[6] == round(0.3 * 2 ** 20)
+
+
+# --------------------------------------------------------------------------- firmware
+
+
+@pytest.fixture(scope="module")
+def tiny_fixed(tmp_path_factory):
+    d = tiny_design()
+    d["shunts"][2]["patch"] = "pc"
+    d["shunts"][2]["R_ohm"] = 10.0
+    folder = _write_design(tmp_path_factory.mktemp("tiny_fx"), d)
+    ranges = scaling.signal_ranges(d, include_sil=False)
+    return generate(folder, "fixed", out_dir=folder / "firmware", ranges=ranges), d
+
+
+def _make_test(fw: Path, tmp_path: Path, extra=()) -> subprocess.CompletedProcess:
+    work = tmp_path / "w"
+    shutil.copytree(fw, work)
+    exe = work / "test_runner"
+    p = subprocess.run([CC, *STRICT, "-O2", *extra, "-o", str(exe), "test_runner.c", "controller.c", "shunt.c"],
+                       cwd=work, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    return subprocess.run([str(exe)], cwd=work, capture_output=True, text=True)
+
+
+@needs_cc
+@pytest.mark.parametrize("which", ["tiny", "dual"])
+def test_fixed_firmware_warning_free_bit_exact_and_within_bound(tiny_fixed, tmp_path, which):
+    fw = tiny_fixed[0] if which == "tiny" else DUAL / "firmware-fixed"
+    r = _make_test(fw, tmp_path)
+    print(r.stdout)
+    assert r.returncode == 0, r.stdout
+    m = re.search(r"\(fixed\): (\d+) checks, 0 failed, worst \|error\| / tolerance = (\S+)", r.stdout)
+    assert m and int(m.group(1)) > 1000
+    assert float(m.group(2)) <= 1.0
+
+
+@needs_cc
+@pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64"), reason="-mgeneral-regs-only is an x86 option")
+def test_fixed_firmware_uses_no_floating_point(tiny_fixed, tmp_path):
+    """-mgeneral-regs-only rejects any float operation: the fixed build compiles, the float one not."""
+    fw = tiny_fixed[0]
+    p = subprocess.run([CC, *STRICT, "-O2", "-mgeneral-regs-only", "-c", "controller.c", "shunt.c"],
+                       cwd=fw, capture_output=True, text=True)
+    for o in ("controller.o", "shunt.o"):
+        (fw / o).unlink(missing_ok=True)
+    assert p.returncode == 0, p.stderr
+    flt = generate(fw.parent, "float", out_dir=tmp_path / "float")
+    p = subprocess.run([CC, *STRICT, "-O2", "-mgeneral-regs-only", "-c", "controller.c"],
+                       cwd=flt, capture_output=True, text=True)
+    assert p.returncode != 0                                     # the check can fail
+
+
+@needs_cc
+def test_a_wrong_coefficient_fails_the_bit_exact_check(tmp_path):
+    work = tmp_path / "fw"
+    shutil.copytree(DUAL / "firmware-fixed", work)
+    c = (work / "controller.c").read_text()
+    i = c.index("fq_paper_dual_AB[")
+    m = re.compile(r"(-?\d{5,})").search(c, c.index("{", c.index("=", i)))
+    c = c[:m.start()] + str(int(m.group(1)) + 1) + c[m.end():]           # one LSB of one coefficient
+    (work / "controller.c").write_text(c)
+    r = _make_test(work, tmp_path)
+    assert r.returncode == 1 and "MISMATCH u (model)" in r.stdout
+
+
+def _model_and_c(fw_dir, design, cffi_dir, n=600, seed=11):
+    fw = build(fw_dir, cache_dir=cffi_dir)
+    man = fw.manifest
+    rg = json.loads((Path(fw_dir) / "signal_ranges.json").read_text())
+    cc = ref.ControllerCoefficients.from_design(design, "double")
+    F = fx.FixedController.from_coefficients(cc, rg["controller"], man["fixed_point"]["headroom"])
+    sc = ref.ShuntCoefficients.from_design(design, "double")
+    S = fx.FixedShunt.from_coefficients(sc, rg["shunt"], man["fixed_point"]["headroom"])
+    return fw, F, S
+
+
+def test_c_equals_the_integer_model_bit_for_bit(tmp_path):
+    """A fresh random sequence (not the test vectors), with saturation and an invalid reading."""
+    design = json.loads((DUAL / "design.json").read_text())
+    fw, F, S = _model_and_c(DUAL / "firmware-fixed", design, tmp_path)
+    ctl, sh = fw.controller(), fw.shunt()
+    rng = np.random.default_rng(5)
+    nx, p, m = F.sizes
+    full = np.ldexp(1.0, 31 - F.f_y)
+    for k in range(600):
+        y = rng.standard_normal(p) * full / 8 * (4.0 if 200 <= k < 260 else 0.3)
+        raw = fx.to_fixed(y, F.f_y)
+        if k == 400:
+            raw[0] = fx.Q_INVALID
+        ctl.y_raw[:] = raw
+        ctl._step(ctl.state, ctl.inputs, ctl.outputs)
+        u, volts = F.step_raw(raw)
+        assert ctl.u_raw.tolist() == u.tolist(), k
+        assert ctl.volts_raw.tolist() == volts.tolist(), k
+        assert ctl.xp.tolist() == F.xp.tolist(), k
+    full_v = np.ldexp(1.0, 31 - S.f_v)
+    for k in range(600):
+        raw = fx.to_fixed(rng.standard_normal(S.coef.n) * full_v / 16, S.f_v)
+        sh.v_raw[:] = raw
+        sh._step(sh.state, sh.inputs, sh.outputs)
+        assert sh.i_raw.tolist() == S.step_raw(raw).tolist(), k
+        assert sh.z1.tolist() == S.z1.tolist() and sh.z2.tolist() == S.z2.tolist()
+
+
+def test_invalid_reading_zero_command_fault_and_restart(tmp_path):
+    design = json.loads((DUAL / "design.json").read_text())
+    fw = build(DUAL / "firmware-fixed", cache_dir=tmp_path)
+    ctl = fw.controller()
+    cc = ref.ControllerCoefficients.from_design(design, "double")
+    y = ref.controller_inputs(design, cc)
+    for row in y[:20]:
+        ctl.step(row)
+    assert np.any(ctl.xp != 0)
+    u = ctl.step(np.array([math.nan] + list(y[20][1:])))          # NaN -> the invalid code
+    assert np.all(u == 0) and np.all(ctl.volts == 0) and ctl.fault and ctl.input_fault
+    assert np.all(ctl.xp == 0) and np.all(ctl.u_prev == 0)
+    ctl.step(y[21])
+    assert ctl.fault and not ctl.input_fault                       # latched until reset
+    ctl.reset()
+    assert not ctl.fault
+    # full-scale readings saturate at the input conversion, the command at u_max
+    u = ctl.step(np.full(len(y[0]), 1e9))
+    assert np.all(np.abs(u) <= design["active"]["u_max"])
+
+
+@pytest.mark.parametrize("case", ["paper-single", "paper-dual", "paper-thermal-20", "paper-thermal-30"])
+def test_back_to_back_bound_holds_and_is_meaningful(case):
+    man = json.loads((GENERATED / case / "firmware-fixed" / "manifest.json").read_text())
+    b = man["fixed_point"]["back_to_back"]
+    u_max = man["u_max"]
+    assert np.all(np.array(b["u_max_error"]) <= np.array(b["u_bound"]))
+    assert np.all(np.array(b["i_max_error"]) <= np.array(b["i_bound"]))
+    # meaningful: the bound is far below full scale (a 1e-3 u_max error is 0.25 V on a 250 V patch)
+    assert np.max(b["u_bound"]) < 1e-2 * u_max
+    assert np.all(np.array(b["i_bound"]) < 1e-3 * np.array(man["current_limit_A"]))
+    assert all(v == 0 for v in man["fixed_point"]["clipped_signals_in_test_vectors"].values())
+
+
+def test_generation_is_deterministic(tmp_path):
+    rg = DUAL / "firmware-fixed" / "signal_ranges.json"
+    a = generate(DUAL, "fixed", out_dir=tmp_path / "a", ranges=rg)
+    b = generate(DUAL, "fixed", out_dir=tmp_path / "b", ranges=rg)
+    for f in sorted(p.name for p in a.iterdir()):
+        assert (a / f).read_bytes() == (b / f).read_bytes(), f
+
+
+def test_bad_ranges_and_missing_plant_are_reported(tmp_path, tiny_fixed):
+    fw, d = tiny_fixed
+    rg = json.loads((fw / "signal_ranges.json").read_text())
+    bad = json.loads(json.dumps(rg))
+    bad["controller"]["xh"] = bad["controller"]["xh"][:-1]
+    with pytest.raises(CodegenError, match=r"controller\.xh has shape"):
+        generate(fw.parent, "fixed", out_dir=tmp_path / "x", ranges=bad)
+    bad = json.loads(json.dumps(rg))
+    bad["shunt"]["v"][0] = -1.0
+    with pytest.raises(CodegenError, match=r"shunt\.v must be finite and non-negative"):
+        generate(fw.parent, "fixed", out_dir=tmp_path / "x", ranges=bad)
+    with pytest.raises(CodegenError, match="cannot read the signal ranges"):
+        generate(fw.parent, "fixed", out_dir=tmp_path / "x", ranges=tmp_path / "nope.json")
+    # a hand-made design has no case to run the SIL scenarios on
+    with pytest.raises(CodegenError, match="embeds no case"):
+        generate(fw.parent, "fixed", out_dir=tmp_path / "x")
+    assert not (tmp_path / "x").exists()
+
+
+def test_cli_codegen_fixed(tmp_path, capsys):
+    from flutterquell.cli import main
+    run = tmp_path / "d"
+    run.mkdir()
+    shutil.copy(DUAL / "design.json", run / "design.json")
+    rc = main(["codegen", str(run), "--type", "fixed", "--ranges", str(DUAL / "firmware-fixed")])
+    assert rc == 0
+    assert json.loads((run / "firmware" / "manifest.json").read_text())["numeric_type"] == "fixed"
+    assert (run / "firmware" / "signal_ranges.json").read_bytes() == \
+        (DUAL / "firmware-fixed" / "signal_ranges.json").read_bytes()
+    rc = main(["codegen", str(run), "--type", "fixed", "--ranges", str(tmp_path / "missing.json")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "cannot read the signal ranges" in err and "Traceback" not in err
+
+
+# --------------------------------------------------------------------------- committed firmware
+
+
+def _compare_committed_fixed(case, tmp_path):
+    committed = GENERATED / case / "firmware-fixed"
+    assert committed.is_dir(), f"{committed} missing: run python -m codegen.regenerate_builtin"
+    fresh = generate(GENERATED / case, "fixed", out_dir=tmp_path / "fresh", ranges=committed / "signal_ranges.json")
+    names = sorted(p.name for p in fresh.iterdir())
+    assert names == sorted(p.name for p in committed.iterdir())
+    stale = [n for n in names if (fresh / n).read_bytes() != (committed / n).read_bytes()]
+    assert not stale, (f"firmware_c/generated/{case}/firmware-fixed: {stale} differ; run "
+                       "python -m codegen.regenerate_builtin")
+
+
+def test_committed_fixed_firmware_is_up_to_date_paper_dual(tmp_path):
+    _compare_committed_fixed("paper-dual", tmp_path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["paper-single", "paper-thermal-20", "paper-thermal-30"])
+def test_committed_fixed_firmware_is_up_to_date(case, tmp_path):
+    _compare_committed_fixed(case, tmp_path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["paper-single", "paper-dual", "paper-thermal-20", "paper-thermal-30"])
+def test_committed_signal_ranges_are_reproduced(case):
+    """Measured again from the SIL scenarios: the same formats (ranges to round-off)."""
+    committed = json.loads((GENERATED / case / "firmware-fixed" / "signal_ranges.json").read_text())
+    design = json.loads((GENERATED / case / "design.json").read_text())
+    fresh = scaling.signal_ranges(design)
+    for part in ("controller", "shunt"):
+        for k, v in committed[part].items():
+            np.testing.assert_allclose(fresh[part][k], v, rtol=1e-6, atol=0)
+            assert [fx.frac_bits(x) for x in fresh[part][k]] == [fx.frac_bits(x) for x in v]
