@@ -507,9 +507,20 @@ def _misra_rule_texts(path: Path) -> Path:
     return path
 
 
+# The fixed-point firmware of paper-dual: the same two advisory rules; 2.5 counts its format
+# macros too (p + 2m + 2 n_shunts _FRAC macros: 10 more for paper-dual), 8.9 its
+# row-scaled tables and their shift tables (RC, RD, RY, R_SHIFT, ZX, M, Z_SHIFT, NK, K_SHIFT,
+# VQ, V_SHIFT, AB, AB_SHIFT, y_offset, u_max, shunt q, shift, i_max).
+MISRA_CEILING_FIXED = {"misra-c2012-2.5": 18, "misra-c2012-8.9": 18}
+
+
 @pytest.mark.skipif(shutil.which("cppcheck") is None, reason="cppcheck is not installed")
-def test_cppcheck_misra_findings_stay_under_ceiling(firmware, tmp_path):
-    fw = firmware[("dual", "double")]
+@pytest.mark.parametrize("ntype", ["double", "fixed"])
+def test_cppcheck_misra_findings_stay_under_ceiling(firmware, tmp_path, ntype):
+    if ntype == "fixed":
+        fw, ceiling = REPO / "firmware_c" / "generated" / "paper-dual" / "firmware-fixed", MISRA_CEILING_FIXED
+    else:
+        fw, ceiling = firmware[("dual", "double")], MISRA_CEILING
     texts = _misra_rule_texts(tmp_path / "rules.txt")
     addon = tmp_path / "misra.json"
     addon.write_text(json.dumps({"script": "misra.py", "args": [f"--rule-texts={texts}"]}))
@@ -525,7 +536,7 @@ def test_cppcheck_misra_findings_stay_under_ceiling(firmware, tmp_path):
     print("cppcheck misra findings in the firmware by rule:", dict(sorted(counts.items())))
     assert "misra-config" not in counts and "syntaxError" not in counts
     for rule, n in counts.items():
-        assert n <= MISRA_CEILING.get(rule, 0), f"{rule}: {n} findings (ceiling {MISRA_CEILING.get(rule, 0)})"
+        assert n <= ceiling.get(rule, 0), f"{rule}: {n} findings (ceiling {ceiling.get(rule, 0)})"
 
 
 @pytest.mark.skipif(shutil.which("arm-none-eabi-gcc") is None,
