@@ -205,6 +205,26 @@ def _cmd_pil(args) -> int:
     return main_pil(args.dir, args.machine)
 
 
+def _cmd_firmware(args) -> int:
+    from pathlib import Path
+
+    from flutterquell import firmware_eval, workflow
+    out = Path(args.dir)
+    if not (out / "design.json").is_file():
+        raise CaseError(str(out), [("", "no design.json here (run flutterquell design CASE --out DIR)")])
+    say = None if args.json else (lambda msg: print(f"  ... {msg}", file=sys.stderr))
+    res = workflow.firmware_step(out, progress=say, types=args.types, ranges=args.ranges)
+    bad = firmware_eval.failures(res)
+    if args.json:
+        print(json.dumps(res, indent=2))
+    else:
+        print(firmware_eval.format_table(res))
+        for b in bad:
+            print(f"not passed: {b.splitlines()[0]}")
+        print(f"results written to {out / firmware_eval.FILENAME} (firmware in {out / firmware_eval.TYPES_DIRNAME})")
+    return 1 if bad else 0
+
+
 def _cmd_report(args) -> int:
     from flutterquell.report import main_report
     return main_report(args.dir)
@@ -216,13 +236,14 @@ def _cmd_run(args) -> int:
     from flutterquell import workflow
     case = load_case(args.case)
     out = Path(args.out or f"runs/{case.name}")
-    steps = ["analyze", "design", "codegen", "sil", "report"]
+    steps = ["analyze", "design", "codegen", "sil", "firmware", "report"]
     try:
         from tqdm import tqdm
         bar = tqdm(steps, desc=case.name, unit="step", file=sys.stderr)
     except ImportError:                                   # progress display is optional
         bar = steps
     results = {}
+    fw_eval = None
     for step in bar:
         if hasattr(bar, "set_postfix_str"):
             bar.set_postfix_str(step)
@@ -235,6 +256,8 @@ def _cmd_run(args) -> int:
                 workflow.codegen_step(out, args.type)
             elif step == "sil":
                 results = workflow.sil_step(out, quick=args.quick)
+            elif step == "firmware":
+                fw_eval = workflow.firmware_step(out)
             else:
                 from flutterquell.report import write_report
                 write_report(out)
@@ -248,6 +271,14 @@ def _cmd_run(args) -> int:
     if failed:
         print(f"{len(failed)} SIL scenario(s) did not meet their criterion: {', '.join(failed)} "
               "(see the report)")
+    if fw_eval is not None:
+        from flutterquell.firmware_eval import failures
+        bad = failures(fw_eval)
+        if bad:
+            print(f"firmware per numeric type: {len(bad)} check(s) did not pass: "
+                  + "; ".join(b.splitlines()[0] for b in bad) + " (see the report)")
+        else:
+            print(f"firmware per numeric type ({', '.join(fw_eval['types'])}): host tests and PIL runs passed")
     print(f"report:   {out / 'report' / 'report.html'} (and report.pdf)")
     print(f"firmware: {out / 'firmware'}")
     return 0
@@ -298,10 +329,20 @@ def build_parser() -> argparse.ArgumentParser:
                    help="QEMU board (repeatable): mps2-an386 = Cortex-M4F, mps2-an385 = Cortex-M3 without FPU "
                         "(default: both for fixed-point firmware, mps2-an386 otherwise)")
     s.set_defaults(func=_cmd_pil)
+    s = sub.add_parser("firmware", help="the firmware of DIR in every numeric type: host test, back-to-back "
+                                        "error, instruction counts, PIL (DIR/firmware_eval.json)")
+    s.add_argument("dir", help="run folder (with design.json)")
+    s.add_argument("--type", dest="types", action="append", choices=("double", "float", "fixed"), default=None,
+                   help="numeric type (repeatable; default all three)")
+    s.add_argument("--ranges", default=None, metavar="FILE",
+                   help="fixed: signal ranges to scale from (default: DIR/firmware/signal_ranges.json when "
+                        "firmware/ is fixed point, else measured by the SIL scenarios)")
+    s.add_argument("--json", action="store_true", help="print the results as JSON")
+    s.set_defaults(func=_cmd_firmware)
     s = sub.add_parser("report", help="write DIR/report/report.html and report.pdf from the results in DIR")
     s.add_argument("dir", help="run folder")
     s.set_defaults(func=_cmd_report)
-    s = sub.add_parser("run", help="analyze -> design -> codegen -> sil -> report in one folder")
+    s = sub.add_parser("run", help="analyze -> design -> codegen -> sil -> firmware -> report in one folder")
     s.add_argument("case", nargs="?", default="paper-single", help="case file or built-in name (default paper-single)")
     s.add_argument("--out", default=None, help="run folder (default runs/<case>)")
     s.add_argument("--type", choices=("double", "float", "fixed"), default="double", help="firmware numeric type")

@@ -19,7 +19,9 @@ short "not run" note when they are not:
   max_command_ratio, passed, criterion}``) and ``sil/histories.npz`` (arrays
   ``<scenario>_t``, ``<scenario>_w_over_h``, ``<scenario>_command``);
 * ``firmware/`` (its files with their sizes, and ``firmware/footprint.json`` if present);
-* ``pil/`` (its files; ``pil/results.json`` and ``pil/histories.npz`` as for SIL).
+* ``pil/`` (its files; ``pil/results.json`` and ``pil/histories.npz`` as for SIL);
+* ``firmware_eval.json`` (``flutterquell firmware DIR``: the firmware in each numeric type
+  with its host test, back-to-back error, instruction counts and PIL per board).
 
 Both files are written to temporary names in ``run_dir/report`` and moved into place with
 ``os.replace``; on failure no partial file (and no new empty ``report`` folder) is left.
@@ -230,6 +232,7 @@ class _Inputs:
     pil_files: list | None = None
     pil: list | None = None
     pil_histories: dict | None = None
+    firmware_eval: dict | None = None            # firmware_eval.json
     case_toml: dict | None = None
 
 
@@ -313,6 +316,17 @@ def _load(run_dir: Path) -> _Inputs:
         if p is not None:
             inp.pil = _scenarios(p, pp)
         inp.pil_histories = _read_npz(pil / "histories.npz")
+
+    ep = run_dir / "firmware_eval.json"
+    ev = _read_json(ep, False, run_dir)
+    if ev is not None:
+        if (not isinstance(ev, dict) or not str(ev.get("schema", "")).startswith("flutterquell.firmware_eval/")
+                or not isinstance(ev.get("types"), dict)
+                or not all(isinstance(v, dict) for v in ev["types"].values())):
+            raise ReportError(f"{ep}: not a flutterquell firmware evaluation "
+                              f"(schema {ev.get('schema') if isinstance(ev, dict) else None!r})")
+        inp.firmware_eval = ev
+        read.append((ep.name, ep.stat().st_size))
 
     text = (design.get("case") or {}).get("toml")
     if isinstance(text, str):
@@ -631,6 +645,8 @@ def _section_summary(inp: _Inputs) -> Section:
         rows.append(["PIL scenarios passed", f"{npass} of {len(inp.pil)}"])
     if inp.firmware is not None:
         rows.append(["firmware", f"{len(inp.firmware)} files, {_size(sum(b for _, b in inp.firmware))}"])
+    if inp.firmware_eval is not None:
+        rows.append(["firmware per numeric type", _eval_summary(inp.firmware_eval)])
     s.blocks.append(Table("Key numbers", ["quantity", "value"], rows))
     s.blocks.append(_paper_table(inp))
     s.blocks.append(Table("Inputs read", ["file", "size"],
@@ -981,21 +997,163 @@ def _section_firmware(inp: _Inputs) -> Section:
     s = Section("firmware", "Firmware")
     if inp.firmware is None:
         s.blocks.append(Para("Firmware: not generated (no firmware/ folder).", "note"))
-        return s
-    rows = [[n, str(b), _size(b)] for n, b in inp.firmware]
-    total = sum(b for _, b in inp.firmware)
-    s.blocks.append(Table("Files in firmware/", ["file", "bytes", "size"], rows,
-                          note=f"{len(rows)} files, {_size(total)} in all."))
-    fp = inp.footprint
-    if fp is None:
-        s.blocks.append(Para("No firmware/footprint.json.", "note"))
-    elif isinstance(fp, list) and fp and all(isinstance(x, dict) for x in fp):
-        keys = list(dict.fromkeys(k for x in fp for k in x))
-        s.blocks.append(Table("Footprint (firmware/footprint.json)", keys, [[_g(x.get(k)) for k in keys] for x in fp]))
     else:
-        s.blocks.append(Table("Footprint (firmware/footprint.json)", ["item", "value"],
-                              [list(r) for r in _flatten(fp)]))
+        rows = [[n, str(b), _size(b)] for n, b in inp.firmware]
+        total = sum(b for _, b in inp.firmware)
+        s.blocks.append(Table("Files in firmware/", ["file", "bytes", "size"], rows,
+                              note=f"{len(rows)} files, {_size(total)} in all."))
+        fp = inp.footprint
+        if fp is None:
+            s.blocks.append(Para("No firmware/footprint.json.", "note"))
+        elif isinstance(fp, list) and fp and all(isinstance(x, dict) for x in fp):
+            keys = list(dict.fromkeys(k for x in fp for k in x))
+            s.blocks.append(Table("Footprint (firmware/footprint.json)", keys,
+                                  [[_g(x.get(k)) for k in keys] for x in fp]))
+        else:
+            s.blocks.append(Table("Footprint (firmware/footprint.json)", ["item", "value"],
+                                  [list(r) for r in _flatten(fp)]))
+    s.blocks.extend(_firmware_types_blocks(inp.firmware_eval))
     return s
+
+
+# Firmware per numeric type (firmware_eval.json) ---------------------------------------
+
+_EVAL_NOTE = (
+    "One row per numeric type and PIL board. Footprint: arm-none-eabi-size of controller.o + shunt.o "
+    "built for the board's CPU at -Os (as the Makefile's cortex-m4 / cortex-m3 targets), bytes. Stack: "
+    "GCC -fstack-usage of <prefix>_step and <prefix>_shunt_step, bytes. Instructions: host x86-64 "
+    "instructions per controller step and per shunt step, counted by valgrind callgrind (-O2) over the "
+    "test-vector steps; they compare the types, they are not a Cortex-M cycle count. Back-to-back: the "
+    "worst |u - u_ref| over the test vectors of the compiled C against the double Python reference, "
+    "and its bound from manifest.json: double, the 1e-13 full-scale allowance; float, the arithmetic "
+    "rounding bound for float-stored coefficients (the measured error also holds the rounding of the "
+    "coefficients to float, so the float ratio is indicative, not a proof); fixed, the quantisation, "
+    "rounding and arithmetic bound against the double coefficients. Host test: the firmware's "
+    "test_runner (make test); PIL: the same runner cross-compiled and run in QEMU on the board. "
+    "Soft-float calls: libgcc floating-point routines controller.o and shunt.o call; fixed point is "
+    "integer only, so the list must be empty on the FPU-less Cortex-M3 (mps2-an385); double on the "
+    "Cortex-M4F is emulated in software (its FPU is single precision).")
+
+
+def _d(x) -> dict:
+    return x if isinstance(x, dict) else {}
+
+
+def _maxf(x):
+    try:
+        v = [float(a) for a in (x if isinstance(x, (list, tuple)) else [x])]
+        return max(v) if v else None
+    except (TypeError, ValueError):
+        return None
+
+
+def _verdict(item: dict) -> str:
+    if "not_run" in item:
+        return "not run"
+    if "error" in item:
+        return "error"
+    return "PASS" if item.get("passed") is True else "FAIL" if item.get("passed") is False else "–"
+
+
+def _first(text) -> str:
+    lines = str(text).strip().splitlines()
+    return lines[0] if lines else ""
+
+
+_TYPE_ORDER = ("double", "float", "fixed")
+_BOARD_ORDER = ("mps2-an386", "mps2-an385")
+
+
+def _ordered(d: dict, order) -> list:
+    """Items of ``d`` in ``order`` first (firmware_eval.json is written with sorted keys)."""
+    rank = {k: i for i, k in enumerate(order)}
+    return sorted(d.items(), key=lambda kv: (rank.get(kv[0], len(rank)), str(kv[0])))
+
+
+def _eval_summary(ev: dict) -> str:
+    types = dict(_ordered(_d(ev.get("types")), _TYPE_ORDER))
+    host = [_verdict(_d(r.get("host_test"))) for r in types.values() if "error" not in r]
+    pil = [_verdict(_d(p)) for r in types.values() if "error" not in r for p in _d(r.get("pil")).values()]
+    ran = [v for v in pil if v != "not run"]
+    gen_err = [t for t, r in types.items() if "error" in r]
+    parts = [", ".join(types) or "none",
+             f"host tests {host.count('PASS')} of {len(host)} passed"]
+    parts.append(f"PIL {ran.count('PASS')} of {len(ran)} passed" if ran else "PIL not run")
+    if gen_err:
+        parts.append(f"generation failed: {', '.join(gen_err)}")
+    return "; ".join(parts)
+
+
+def _firmware_types_blocks(ev: dict | None) -> list:
+    if ev is None:
+        return [Para("Firmware per numeric type: not run (no firmware_eval.json; "
+                     "`flutterquell firmware DIR` writes it).", "note")]
+    types = dict(_ordered(_d(ev.get("types")), _TYPE_ORDER))
+    rows, b2b, notes, not_run = [], [], [], {}
+    for t, r in types.items():
+        if "error" in r:
+            rows.append([t, "–"] + ["–"] * 9 + ["error", "–", "–"])
+            notes.append(f"{t}: generation failed: {_first(r['error'])}")
+            continue
+        b = _d(r.get("back_to_back"))
+        ins = _d(r.get("instructions"))
+        h = _d(r.get("host_test"))
+        if "error" in b:
+            notes.append(f"{t}: back-to-back: {_first(b['error'])}")
+        else:
+            b2b.append([t, _g(b.get("steps")), _g(_maxf(b.get("u_max_error")), 3), _g(_maxf(b.get("u_bound")), 3),
+                        _g(b.get("u_ratio"), 3), _g(_maxf(b.get("i_max_error")), 3), _g(_maxf(b.get("i_bound")), 3),
+                        _g(b.get("i_ratio"), 3)])
+        if "not_run" in ins:
+            not_run.setdefault(("instruction counts", _first(ins["not_run"])), []).append(t)
+        elif "error" in ins:
+            notes.append(f"{t}: instruction counts: {_first(ins['error'])}")
+        if "error" in h:
+            notes.append(f"{t}: host test: {_first(h['error'])}")
+        elif h.get("passed") is False:
+            notes.append(f"{t}: host test: {_first(h.get('summary', ''))}")
+        ctl, sh = _d(ins.get("controller")), _d(ins.get("shunt"))
+        instr_na = "not run" if "not_run" in ins else "error" if "error" in ins else "–"
+        common = [_g(ctl.get("instructions_per_step"), 4) if ctl else instr_na,
+                  _g(sh.get("instructions_per_step"), 3) if sh else instr_na,
+                  _g(_maxf(b.get("u_max_error")), 3), _g(_maxf(b.get("u_bound")), 3),
+                  _verdict(h) if h else "–"]
+        pil = _d(r.get("pil")) or {"–": {"not_run": "no board"}}
+        for m, p in _ordered(pil, _BOARD_ORDER):
+            p = _d(p)
+            fp, st = _d(p.get("footprint")), _d(p.get("stack_bytes"))
+            fh = p.get("float_helpers")
+            board = str(m) + (f": {p['cpu']}" if p.get("cpu") else "")
+            if "not_run" in p:
+                not_run.setdefault(("PIL", _first(p["not_run"])), []).append(f"{t} on {m}")
+            elif "error" in p:
+                notes.append(f"{t} on {m}: PIL: {_first(p['error'])}")
+            elif p.get("passed") is False:
+                notes.append(f"{t} on {m}: PIL: {_first(p.get('summary') or 'no summary line')}")
+            if isinstance(fh, list) and fh:
+                notes.append((f"{t} on {m}: soft-float calls: {', '.join(map(str, fh))}.",
+                              "note" if t == "fixed" else "p"))
+            elif isinstance(fh, list) and t == "fixed":
+                notes.append((f"{t} on {m}: no soft-float call (integer only).", "p"))
+            rows.append([t, board, _g(fp.get("text")), _g(fp.get("data")), _g(fp.get("bss")),
+                         _g(st.get("step")), _g(st.get("shunt_step"))] + common[:4]
+                        + [common[4], _verdict(p), _g(len(fh)) if isinstance(fh, list) else "–"])
+    blocks = [Table("Firmware per numeric type",
+                    ["type", "board", "text (B)", "data (B)", "bss (B)", "stack _step (B)",
+                     "stack _shunt_step (B)", "instr / controller step", "instr / shunt step",
+                     "max |u − u_ref|", "bound", "host test", "PIL", "soft-float calls"],
+                    rows, note=_EVAL_NOTE)]
+    if b2b:
+        blocks.append(Table("Back-to-back against the double reference (test-vector inputs)",
+                            ["type", "steps", "max |u − u_ref|", "bound u", "ratio u", "max |i − i_ref| (A)",
+                             "bound i (A)", "ratio i"], b2b,
+                            note="Worst over the outputs (u normalised V / V_max, i the shunt current); "
+                                 "ratio: the largest error / bound over the outputs."))
+    for (what, reason), items in not_run.items():
+        blocks.append(Para(f"{what} not run ({', '.join(items)}): {reason}", "note"))
+    for n in notes:
+        blocks.append(Para(*n) if isinstance(n, tuple) else Para(n, "note"))
+    return blocks
 
 
 def _verdict_rows(scen: list) -> list:

@@ -1,7 +1,8 @@
-"""The one-command workflow: analyze -> design -> codegen -> sil -> report, on one folder.
+"""The one-command workflow: analyze -> design -> codegen -> sil -> firmware -> report, on one folder.
 
 Each step reads what the previous one wrote into the run folder and writes its own part
-(``analysis.json``, ``design.json``, ``firmware/``, ``sil/``, ``report/``), so a failure
+(``analysis.json``, ``design.json``, ``firmware/``, ``sil/``, ``firmware-types/`` with
+``firmware_eval.json``, ``report/``), so a failure
 leaves every completed step intact and names the step that failed.
 """
 from __future__ import annotations
@@ -71,6 +72,18 @@ def sil_step(out: Path, quick: bool = False, progress=None) -> dict:
                                           "there to round-off)")
     sil.write_results(out, scen, extra)
     return {"scenarios": [s.to_json() for s in scen], **extra}
+
+
+def firmware_step(out: Path, progress=None, types=None, ranges=None) -> dict:
+    """The firmware in every numeric type: ``firmware-types/<type>/`` and ``firmware_eval.json``
+    (host test, back-to-back error, instruction counts, PIL per board;
+    :func:`flutterquell.firmware_eval.evaluate`)."""
+    from flutterquell import firmware_eval
+    out = Path(out)
+    if not (out / "design.json").is_file():
+        raise StepError("firmware", f"{out} has no design.json (run flutterquell design CASE --out {out} first)")
+    return firmware_eval.evaluate(out, types=types or firmware_eval.NUMERIC_TYPES, progress=progress,
+                                  ranges=ranges)
 
 
 def design_and_generate(spec, out) -> Path:

@@ -113,7 +113,8 @@ def test_html_tables_content(report):
     text = " ".join(_parse(report.html).text)
     for want in ("paper-dual", "The paper's numbers beside ours", "27.49", "4.93", "205",
                  "64.07", "19.07", "bare panel", "Shunts", "max |K|", "Slowest observer poles",
-                 "Observer sensors", "w_response", "Firmware: not generated", "SIL: not run", "PIL: not run"):
+                 "Observer sensors", "w_response", "Firmware: not generated", "SIL: not run", "PIL: not run",
+                 "Firmware per numeric type: not run"):
         assert want in text, want
 
 

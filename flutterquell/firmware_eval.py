@@ -1,0 +1,359 @@
+"""The firmware of a run folder in every numeric type, side by side.
+
+``evaluate(run_dir)`` generates the firmware of ``run_dir/design.json`` once per numeric type
+into ``run_dir/firmware-types/<type>/`` (atomically, :func:`codegen.generate.generate`) and
+measures each one:
+
+* host test: ``make test`` (the firmware's test runner against its test vectors) in a
+  temporary copy of the folder; its summary line, checks and failures;
+* back-to-back: the worst |error| of the compiled C against the *double* Python reference
+  on the test-vector inputs, and the bound the generator derived
+  (:func:`codegen.backtoback.measure`);
+* instructions per controller step and per shunt step on the host (x86-64, valgrind's
+  callgrind, ``-O2``; :func:`codegen.instructions.measure`);
+* PIL on each default board of the type (:func:`codegen.pil.default_machines`): verdict,
+  summary line, footprint text/data/bss of controller.o + shunt.o, the stack of
+  ``<prefix>_step`` / ``<prefix>_shunt_step`` and the soft-float helpers the objects call.
+
+Everything is written to ``run_dir/firmware_eval.json`` (schema
+``flutterquell.firmware_eval/1``)::
+
+    {"schema": ..., "types": {"double": {...}, "float": {...}, "fixed": {...}}}
+
+Each item of a type is either its result, ``{"not_run": reason}`` (tool not installed) or
+``{"error": message}`` (the tool ran and failed); one failing item never stops the others.
+A type whose generation fails has only ``"error"``. The report reads this file.
+
+Fixed point needs signal ranges: ``ranges`` when given; else the run folder's main firmware
+``firmware/signal_ranges.json`` when ``firmware/`` is a fixed-point build; else they are
+measured by the SIL scenarios with the reference law (about 15-25 s).
+"""
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+SCHEMA = "flutterquell.firmware_eval/1"
+FILENAME = "firmware_eval.json"
+TYPES_DIRNAME = "firmware-types"
+NUMERIC_TYPES = ("double", "float", "fixed")
+HOST_TEST_TIMEOUT_S = 300.0
+
+
+def _say(progress, msg: str) -> None:
+    if progress is not None:
+        progress(msg)
+
+
+def _err(e: BaseException) -> dict:
+    msg = str(e).strip() or type(e).__name__
+    return {"error": f"{type(e).__name__}: {msg}" if not isinstance(e, (RuntimeError, ValueError)) else msg}
+
+
+def _fixed_ranges(run_dir: Path, ranges):
+    """(ranges argument for generate, where they came from)."""
+    if ranges is not None:
+        return ranges, str(ranges) if not isinstance(ranges, dict) else "given"
+    main = run_dir / "firmware"
+    try:
+        man = json.loads((main / "manifest.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        man = None
+    if isinstance(man, dict) and man.get("numeric_type") == "fixed" and (main / "signal_ranges.json").is_file():
+        return main / "signal_ranges.json", "firmware/signal_ranges.json"
+    return None, "measured (SIL scenarios with the reference law)"
+
+
+def host_test(fw_dir, timeout: float = HOST_TEST_TIMEOUT_S) -> dict:
+    """``make test`` of a firmware folder in a temporary copy (the folder stays clean).
+
+    Without ``make`` the runner is compiled directly (``cc -std=c99 -O2 ... -lm``). Returns
+    ``{"passed", "exit_code", "summary" (line), "checks", "failed", "worst_ratio", "command"}``;
+    raises RuntimeError when it cannot be built or prints no summary line.
+    """
+    from codegen.pil import parse_summary
+    fw = Path(fw_dir)
+    with tempfile.TemporaryDirectory(prefix="fq-host-") as tmp:
+        tmp = Path(tmp)
+        for f in fw.iterdir():
+            if f.is_file():
+                shutil.copy(f, tmp / f.name)
+        if shutil.which("make") and (tmp / "Makefile").is_file():
+            cmds = [["make", "--no-print-directory", "test"]]
+        else:
+            cmds = [["cc", "-std=c99", "-O2", "-o", "test_runner", "test_runner.c", "controller.c", "shunt.c", "-lm"],
+                    ["./test_runner"]]
+        out, code = "", None
+        for cmd in cmds:
+            try:
+                p = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, timeout=timeout, check=False)
+            except FileNotFoundError:
+                raise RuntimeError(f"{cmd[0]} not installed") from None
+            except subprocess.TimeoutExpired:
+                raise RuntimeError(f"{' '.join(cmd)} timed out after {timeout:g} s") from None
+            out, code = p.stdout + p.stderr, p.returncode
+            if code != 0 and cmd[0] == "cc":
+                raise RuntimeError(f"host build failed (exit status {code}): {out.strip()[-2000:]}")
+    s = parse_summary(out)
+    if s is None:
+        raise RuntimeError(f"no summary line from the test runner (exit status {code}): {out.strip()[-2000:]}")
+    return {"passed": bool(code == 0 and s["failed"] == 0), "exit_code": code, "summary": s["line"],
+            "checks": s["checks"], "failed": s["failed"], "worst_ratio": s["worst_ratio"],
+            "command": " ".join(cmds[0])}
+
+
+def _instructions(fw: Path) -> dict:
+    from codegen import instructions
+    reason = instructions.available()
+    if reason is not None:
+        return {"not_run": reason}
+    r = instructions.measure(fw)
+    return {"isa": "host x86-64" if _host_is_x86_64() else "host", "opt": r["opt"], "tool": "valgrind callgrind",
+            "controller": r["controller"], "shunt": r["shunt"]}
+
+
+def _host_is_x86_64() -> bool:
+    import platform
+    return platform.machine().lower() in ("x86_64", "amd64")
+
+
+def _pil(fw: Path, machine: str, prefix: str) -> dict:
+    from codegen.pil import run_pil
+    r = run_pil(fw, machine=machine)
+    s = r["summary"]
+    fp = r["footprint"]
+    return {"passed": r["passed"], "machine": r["machine"], "cpu": r["cpu"], "exit_code": r["exit_code"],
+            "timed_out": r["timed_out"], "summary": s["line"] if s else None,
+            "checks": s["checks"] if s else None, "failed": s["failed"] if s else None,
+            "worst_ratio": s["worst_ratio"] if s else None,
+            "footprint": {"text": fp["text"], "data": fp["data"], "bss": fp["bss"], "per_object": fp["per_object"]},
+            "stack_bytes": {"step": r["stack_bytes"].get(f"{prefix}_step"),
+                            "shunt_step": r["stack_bytes"].get(f"{prefix}_shunt_step"),
+                            "by_function": r["stack_bytes"]},
+            "float_helpers": r["float_helpers"], "flags": r["flags"],
+            "gcc_version": r["gcc_version"], "qemu_version": r["qemu_version"],
+            "build_s": r["build_s"], "run_s": r["run_s"]}
+
+
+def _timed(timings: dict, key: str, fn, *args):
+    t0 = time.perf_counter()
+    try:
+        return fn(*args)
+    except Exception as e:  # noqa: BLE001  (one failing tool must not stop the others)
+        return _err(e)
+    finally:
+        timings[key] = round(time.perf_counter() - t0, 3)
+
+
+def evaluate_type(run_dir, numeric_type: str, design: dict, ranges=None, progress=None,
+                  pil_unavailable: str | None = None) -> dict:
+    """Generate and measure one numeric type (see the module docstring); never raises for a
+    failing tool or generation, the failure is recorded."""
+    from codegen.backtoback import measure as back_to_back
+    from codegen.generate import generate
+    from codegen.pil import default_machines
+    run_dir = Path(run_dir)
+    out_dir = run_dir / TYPES_DIRNAME / numeric_type
+    rec: dict = {"numeric_type": numeric_type, "firmware_dir": f"{TYPES_DIRNAME}/{numeric_type}"}
+    timings: dict = {}
+    rec["seconds"] = timings
+    t0 = time.perf_counter()
+    try:
+        if numeric_type == "fixed":
+            rg, src = _fixed_ranges(run_dir, ranges)
+            rec["ranges"] = src
+            _say(progress, f"{numeric_type}: generating (signal ranges {src})")
+            fw = generate(run_dir, numeric_type, out_dir=out_dir, ranges=rg,
+                          progress=(lambda m: _say(progress, f"fixed: signal ranges: {m}")))
+        else:
+            _say(progress, f"{numeric_type}: generating")
+            fw = generate(run_dir, numeric_type, out_dir=out_dir)
+        man = json.loads((fw / "manifest.json").read_text(encoding="utf-8"))
+    except Exception as e:  # noqa: BLE001  (a failed generation is recorded for its type)
+        timings["generate"] = round(time.perf_counter() - t0, 3)
+        rec.update(_err(e))
+        return rec
+    timings["generate"] = round(time.perf_counter() - t0, 3)
+    prefix = man["prefix"]
+    rec["prefix"] = prefix
+    rec["multiply_adds"] = man.get("multiply_adds")
+    rec["design_sha256"] = man.get("design_sha256")
+
+    _say(progress, f"{numeric_type}: host test")
+    rec["host_test"] = _timed(timings, "host_test", host_test, fw)
+    _say(progress, f"{numeric_type}: back-to-back against the double reference")
+    rec["back_to_back"] = _timed(timings, "back_to_back", back_to_back, fw, design)
+    _say(progress, f"{numeric_type}: instruction counts (callgrind)")
+    rec["instructions"] = _timed(timings, "instructions", _instructions, fw)
+    rec["pil"] = {}
+    for machine in default_machines(numeric_type):
+        if pil_unavailable is not None:
+            rec["pil"][machine] = {"not_run": pil_unavailable}
+            continue
+        _say(progress, f"{numeric_type}: PIL on {machine}")
+        rec["pil"][machine] = _timed(timings, f"pil {machine}", _pil, fw, machine, prefix)
+    return rec
+
+
+def _pil_unavailable() -> str | None:
+    from codegen.pil import PILError, check_toolchain
+    try:
+        check_toolchain()
+    except PILError as e:
+        return str(e)
+    except (OSError, subprocess.SubprocessError) as e:
+        return f"{type(e).__name__}: {e}"
+    return None
+
+
+def evaluate(run_dir, types=NUMERIC_TYPES, progress=None, ranges=None) -> dict:
+    """Generate and measure the firmware of ``run_dir`` in each of ``types``; writes and
+    returns ``run_dir/firmware_eval.json``'s content.
+
+    ``ranges`` (fixed point only): a ``signal_ranges.json`` path or dict to scale from
+    (default: see the module docstring). ``progress``: optional callable taking one line.
+    Raises ValueError for an unknown type or a run folder without design.json.
+    """
+    from design import design_file
+    run_dir = Path(run_dir)
+    types = tuple(types)
+    bad = [t for t in types if t not in NUMERIC_TYPES]
+    if bad:
+        raise ValueError(f"numeric types must be among {NUMERIC_TYPES}, got {bad}")
+    dp = run_dir / "design.json"
+    if not dp.is_file():
+        raise ValueError(f"{run_dir}: no design.json (run flutterquell design CASE --out {run_dir} first)")
+    design = json.loads(dp.read_text(encoding="utf-8"))
+    pil_reason = _pil_unavailable()
+    if pil_reason is not None:
+        _say(progress, f"PIL not run: {pil_reason}")
+    res = {t: evaluate_type(run_dir, t, design, ranges=ranges, progress=progress, pil_unavailable=pil_reason)
+           for t in types}
+    obj = {"schema": SCHEMA, "types": res}
+    design_file.write_folder(run_dir, {FILENAME: design_file.dumps(obj)})
+    return obj
+
+
+# --------------------------------------------------------------------------------------
+# Verdict and table (the CLI)
+# --------------------------------------------------------------------------------------
+
+
+def failures(obj: dict) -> list:
+    """What did not pass: generation errors, host tests not passed (or not built), PIL runs
+    that ran and failed. Tools that were not installed ("not_run") do not count."""
+    out = []
+    for t, r in _ordered(obj.get("types", {}), NUMERIC_TYPES):
+        if "error" in r:
+            out.append(f"{t}: generation: {r['error']}")
+            continue
+        h = r.get("host_test") or {}
+        if "error" in h:
+            out.append(f"{t}: host test: {h['error']}")
+        elif not h.get("passed"):
+            out.append(f"{t}: host test failed: {h.get('summary')}")
+        for m, p in (r.get("pil") or {}).items():
+            if "not_run" in p:
+                continue
+            if "error" in p:
+                out.append(f"{t}: PIL on {m}: {p['error']}")
+            elif not p.get("passed"):
+                out.append(f"{t}: PIL on {m} failed: {p.get('summary')}")
+    return out
+
+
+BOARD_ORDER = ("mps2-an386", "mps2-an385")
+
+
+def _ordered(d: dict, order) -> list:
+    """Items of ``d`` in ``order`` first (the JSON file is written with sorted keys)."""
+    rank = {k: i for i, k in enumerate(order)}
+    return sorted(d.items(), key=lambda kv: (rank.get(kv[0], len(rank)), str(kv[0])))
+
+
+def _first_line(s) -> str:
+    s = str(s).strip().splitlines()
+    return s[0] if s else ""
+
+
+def _num(x, fmt: str) -> str:
+    return "-" if x is None else format(x, fmt)
+
+
+def rows(obj: dict) -> list:
+    """One row per type and board: the plain values the CLI table and the report show.
+
+    Keys: type, board, cpu, text, data, bss, stack_step, stack_shunt_step, instr_step,
+    instr_shunt_step, instr_note, u_err, u_bound, i_err, i_bound, b2b_note, host, pil,
+    float_helpers, pil_note.
+    """
+    out = []
+    for t, r in _ordered(obj.get("types", {}), NUMERIC_TYPES):
+        if "error" in r:
+            out.append({"type": t, "board": "-", "error": r["error"]})
+            continue
+        b = r.get("back_to_back") or {}
+        ins = r.get("instructions") or {}
+        h = r.get("host_test") or {}
+        base = {"type": t,
+                "u_err": max(b["u_max_error"]) if "u_max_error" in b else None,
+                "u_bound": max(b["u_bound"]) if "u_bound" in b else None,
+                "u_ratio": b.get("u_ratio"), "i_ratio": b.get("i_ratio"),
+                "i_err": max(b["i_max_error"]) if "i_max_error" in b else None,
+                "i_bound": max(b["i_bound"]) if "i_bound" in b else None,
+                "b2b_note": b.get("error"),
+                "instr_step": (ins.get("controller") or {}).get("instructions_per_step"),
+                "instr_shunt_step": (ins.get("shunt") or {}).get("instructions_per_step"),
+                "instr_note": ins.get("not_run") and f"not run: {ins['not_run']}" or ins.get("error"),
+                "host": ("error" if "error" in h else "PASS" if h.get("passed") else "FAIL"),
+                "host_note": h.get("error") or h.get("summary")}
+        pil = r.get("pil") or {}
+        for m, p in (_ordered(pil, BOARD_ORDER) if pil else [("-", {"not_run": "no board"})]):
+            row = dict(base, board=m)
+            if "not_run" in p:
+                row.update(pil="not run", pil_note=f"not run: {p['not_run']}")
+            elif "error" in p:
+                row.update(pil="error", pil_note=p["error"])
+            else:
+                fp, st = p.get("footprint") or {}, p.get("stack_bytes") or {}
+                row.update(cpu=p.get("cpu"), text=fp.get("text"), data=fp.get("data"), bss=fp.get("bss"),
+                           stack_step=st.get("step"), stack_shunt_step=st.get("shunt_step"),
+                           float_helpers=list(p.get("float_helpers") or []),
+                           pil="PASS" if p.get("passed") else "FAIL", pil_note=p.get("summary"))
+            out.append(row)
+    return out
+
+
+def format_table(obj: dict) -> str:
+    """The compact text table of ``flutterquell firmware DIR`` (one row per type and board)."""
+    hdr = (f"{'type':<7}{'board':<12}{'text':>7}{'data':>6}{'bss':>6}{'stk step':>9}{'stk shunt':>10}"
+           f"{'instr/ctl':>11}{'instr/sh':>10}{'|u-uref|':>11}{'bound':>10}  host  pil   soft-float")
+    lines = [hdr]
+    notes = []
+    for r in rows(obj):
+        if "error" in r:
+            lines.append(f"{r['type']:<7}{'-':<12}generation failed: {_first_line(r['error'])}")
+            continue
+        fh = r.get("float_helpers")
+        fh_s = "-" if fh is None else (f"{len(fh)} ({', '.join(fh[:3])}{', ...' if len(fh) > 3 else ''})"
+                                       if fh else "none")
+        lines.append(f"{r['type']:<7}{r['board']:<12}{_num(r.get('text'), 'd'):>7}{_num(r.get('data'), 'd'):>6}"
+                     f"{_num(r.get('bss'), 'd'):>6}{_num(r.get('stack_step'), 'd'):>9}"
+                     f"{_num(r.get('stack_shunt_step'), 'd'):>10}{_num(r.get('instr_step'), '.0f'):>11}"
+                     f"{_num(r.get('instr_shunt_step'), '.0f'):>10}{_num(r.get('u_err'), '.3g'):>11}"
+                     f"{_num(r.get('u_bound'), '.3g'):>10}  {r['host']:<5} {r['pil']:<5} {fh_s}")
+        cand = []
+        if r.get("b2b_note"):
+            cand.append(f"  {r['type']}: back-to-back: {_first_line(r['b2b_note'])}")
+        if r.get("instr_note"):
+            cand.append(f"  {r['type']}: instruction counts: {_first_line(r['instr_note'])}")
+        if r["host"] != "PASS" and r.get("host_note"):
+            cand.append(f"  {r['type']}: host test: {_first_line(r['host_note'])}")
+        if r["pil"] in ("error", "not run", "FAIL") and r.get("pil_note"):
+            cand.append(f"  {r['type']} on {r['board']}: PIL: {_first_line(r['pil_note'])}")
+        notes.extend(n for n in cand if n not in notes)
+    return "\n".join(lines + notes)
