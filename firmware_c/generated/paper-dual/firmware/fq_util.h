@@ -110,18 +110,28 @@ static inline float fq_dot_f(const float *a, const float *x, uint32_t n)
 }
 
 /*
- * Exact sum_{l < n} a[l] * x[l] of 32 x 32-bit products in a 64-bit accumulator. The code
- * generator bounds |a[l]| <= 2^62 / (n_terms 2^31), so the sum stays within +-2^62 for any
- * inputs: no overflow, and (integer addition being exact) the same bits in any order.
+ * Exact sum_{l < n} a[l] * x[l] of 32 x 32-bit products in 64-bit accumulators (four
+ * interleaved partial sums, as fq_dot_d). The code generator bounds
+ * |a[l]| <= 2^62 / (n_terms 2^31), so every partial sum and the total stay within +-2^62 for
+ * any inputs: no overflow, and (integer addition being exact) the same bits in any order.
  */
 static inline int64_t fq_dot_q(const int32_t *a, const int32_t *x, uint32_t n)
 {
-    int64_t s = 0;
-    uint32_t l;
-    for (l = 0u; l < n; l++) {
-        s += (int64_t)a[l] * (int64_t)x[l];
+    int64_t s0 = 0;
+    int64_t s1 = 0;
+    int64_t s2 = 0;
+    int64_t s3 = 0;
+    uint32_t l = 0u;
+    for (; (l + 4u) <= n; l += 4u) {
+        s0 += (int64_t)a[l] * (int64_t)x[l];
+        s1 += (int64_t)a[l + 1u] * (int64_t)x[l + 1u];
+        s2 += (int64_t)a[l + 2u] * (int64_t)x[l + 2u];
+        s3 += (int64_t)a[l + 3u] * (int64_t)x[l + 3u];
     }
-    return s;
+    for (; l < n; l++) {
+        s0 += (int64_t)a[l] * (int64_t)x[l];
+    }
+    return (s0 + s2) + (s1 + s3);
 }
 
 /*
