@@ -1,6 +1,7 @@
 """The command line: contract keys, readable errors, no tracebacks."""
 from __future__ import annotations
 
+from pathlib import Path
 import json
 import subprocess
 import sys
@@ -69,3 +70,19 @@ def test_run_stops_at_the_failing_step_and_keeps_the_rest(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "design failed" in err and "Traceback" not in err
     assert (out / "analysis.json").is_file() and not (out / "design.json").exists()
+
+
+def test_package_data_ships_every_template_and_support_file():
+    """A non-editable install (the README's main command) must carry every file codegen reads."""
+    import fnmatch
+    import tomllib
+    repo = Path(__file__).resolve().parent.parent
+    patterns = tomllib.loads((repo / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
+    for pkg, subdirs in (("codegen", ("templates", "include", "pil_support")), ("design", ("cases",))):
+        root = repo / pkg
+        for sub in subdirs:
+            for f in (root / sub).rglob("*"):
+                if f.is_file() and "__pycache__" not in f.parts:
+                    rel = f.relative_to(root).as_posix()
+                    assert any(fnmatch.fnmatchcase(rel, p) and rel.count("/") == p.count("/")
+                               for p in patterns[pkg]), f"{pkg}/{rel} is not in package-data"
