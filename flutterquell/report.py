@@ -1061,13 +1061,11 @@ def _first(text) -> str:
 
 
 _TYPE_ORDER = ("double", "float", "fixed")
-_BOARD_ORDER = ("mps2-an386", "mps2-an385")
 
 
 def _ordered(d: dict, order) -> list:
-    """Items of ``d`` in ``order`` first (firmware_eval.json is written with sorted keys)."""
-    rank = {k: i for i, k in enumerate(order)}
-    return sorted(d.items(), key=lambda kv: (rank.get(kv[0], len(rank)), str(kv[0])))
+    from flutterquell.firmware_eval import _ordered as ordered
+    return ordered(d, order)
 
 
 def _eval_summary(ev: dict) -> str:
@@ -1085,19 +1083,42 @@ def _eval_summary(ev: dict) -> str:
 
 
 def _firmware_types_blocks(ev: dict | None) -> list:
+    """The per-type table from :func:`flutterquell.firmware_eval.rows` (the one flattening of
+    firmware_eval.json into type x board rows; it reads the file's values, computes nothing)."""
     if ev is None:
         return [Para("Firmware per numeric type: not run (no firmware_eval.json; "
                      "`flutterquell firmware DIR` writes it).", "note")]
+    from flutterquell.firmware_eval import rows as eval_rows
     types = dict(_ordered(_d(ev.get("types")), _TYPE_ORDER))
     rows, b2b, notes, not_run = [], [], [], {}
-    for t, r in types.items():
+    for r in eval_rows({"types": types}):
+        t, m = r["type"], r["board"]
         if "error" in r:
             rows.append([t, "–"] + ["–"] * 9 + ["error", "–", "–"])
             notes.append(f"{t}: generation failed: {_first(r['error'])}")
             continue
-        b = _d(r.get("back_to_back"))
-        ins = _d(r.get("instructions"))
-        h = _d(r.get("host_test"))
+        pil_note = r.get("pil_note") or ""
+        if r["pil"] == "not run":
+            not_run.setdefault(("PIL", _first(pil_note[len("not run: "):])), []).append(f"{t} on {m}")
+        elif r["pil"] in ("error", "FAIL"):
+            notes.append(f"{t} on {m}: PIL: {_first(pil_note or 'no summary line')}")
+        fh = r.get("float_helpers")
+        if fh:
+            notes.append((f"{t} on {m}: soft-float calls: {', '.join(map(str, fh))}.", "note" if t == "fixed" else "p"))
+        elif fh is not None and t == "fixed":
+            notes.append((f"{t} on {m}: no soft-float call (integer only).", "p"))
+        instr_na = "not run" if str(r.get("instr_note") or "").startswith("not run") else \
+            "error" if r.get("instr_note") else "–"
+        rows.append([t, m + (f": {r['cpu']}" if r.get("cpu") else ""), _g(r.get("text")), _g(r.get("data")),
+                     _g(r.get("bss")), _g(r.get("stack_step")), _g(r.get("stack_shunt_step")),
+                     _g(r["instr_step"], 4) if r.get("instr_step") is not None else instr_na,
+                     _g(r["instr_shunt_step"], 3) if r.get("instr_shunt_step") is not None else instr_na,
+                     _g(r.get("u_err"), 3), _g(r.get("u_bound"), 3), r["host"], r["pil"],
+                     _g(len(fh)) if fh is not None else "–"])
+    for t, r in types.items():                     # per type (not per board): back-to-back, tools
+        if "error" in r:
+            continue
+        b, ins, h = _d(r.get("back_to_back")), _d(r.get("instructions")), _d(r.get("host_test"))
         if "error" in b:
             notes.append(f"{t}: back-to-back: {_first(b['error'])}")
         else:
@@ -1112,32 +1133,6 @@ def _firmware_types_blocks(ev: dict | None) -> list:
             notes.append(f"{t}: host test: {_first(h['error'])}")
         elif h.get("passed") is False:
             notes.append(f"{t}: host test: {_first(h.get('summary', ''))}")
-        ctl, sh = _d(ins.get("controller")), _d(ins.get("shunt"))
-        instr_na = "not run" if "not_run" in ins else "error" if "error" in ins else "–"
-        common = [_g(ctl.get("instructions_per_step"), 4) if ctl else instr_na,
-                  _g(sh.get("instructions_per_step"), 3) if sh else instr_na,
-                  _g(_maxf(b.get("u_max_error")), 3), _g(_maxf(b.get("u_bound")), 3),
-                  _verdict(h) if h else "–"]
-        pil = _d(r.get("pil")) or {"–": {"not_run": "no board"}}
-        for m, p in _ordered(pil, _BOARD_ORDER):
-            p = _d(p)
-            fp, st = _d(p.get("footprint")), _d(p.get("stack_bytes"))
-            fh = p.get("float_helpers")
-            board = str(m) + (f": {p['cpu']}" if p.get("cpu") else "")
-            if "not_run" in p:
-                not_run.setdefault(("PIL", _first(p["not_run"])), []).append(f"{t} on {m}")
-            elif "error" in p:
-                notes.append(f"{t} on {m}: PIL: {_first(p['error'])}")
-            elif p.get("passed") is False:
-                notes.append(f"{t} on {m}: PIL: {_first(p.get('summary') or 'no summary line')}")
-            if isinstance(fh, list) and fh:
-                notes.append((f"{t} on {m}: soft-float calls: {', '.join(map(str, fh))}.",
-                              "note" if t == "fixed" else "p"))
-            elif isinstance(fh, list) and t == "fixed":
-                notes.append((f"{t} on {m}: no soft-float call (integer only).", "p"))
-            rows.append([t, board, _g(fp.get("text")), _g(fp.get("data")), _g(fp.get("bss")),
-                         _g(st.get("step")), _g(st.get("shunt_step"))] + common[:4]
-                        + [common[4], _verdict(p), _g(len(fh)) if isinstance(fh, list) else "–"])
     blocks = [Table("Firmware per numeric type",
                     ["type", "board", "text (B)", "data (B)", "bss (B)", "stack _step (B)",
                      "stack _shunt_step (B)", "instr / controller step", "instr / shunt step",
