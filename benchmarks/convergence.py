@@ -31,9 +31,9 @@ from pathlib import Path
 import numpy as np
 import scipy
 
-from design import linear, thermal
-from design.case import case_from_dict
-from design.model import build
+from flutterquell.design import linear, thermal
+from flutterquell.design.case import case_from_dict
+from flutterquell.design.model import build
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER_TOML = ROOT / "design" / "cases" / "paper-single.toml"

@@ -34,10 +34,10 @@ from pathlib import Path
 import numpy as np
 import scipy
 
-from design import linear, thermal
-from design.analysis import analyze
-from design.case import builtin_cases, case_from_dict, load_case
-from design.model import build
+from flutterquell.design import linear, thermal
+from flutterquell.design.analysis import analyze
+from flutterquell.design.case import builtin_cases, case_from_dict, load_case
+from flutterquell.design.model import build
 
 CASE_TOML = Path(__file__).resolve().parents[1] / "design" / "cases" / "paper-single.toml"
 MESHES = (8, 12, 16, 24, 32)

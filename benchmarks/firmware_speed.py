@@ -12,7 +12,7 @@ on x86-64.
     python benchmarks/firmware_speed.py /tmp/fq/d1 --type fixed --ranges /tmp/fq/d1/firmware/signal_ranges.json
     python benchmarks/firmware_speed.py --case paper-dual --json
 
-The measuring itself lives in :mod:`codegen.instructions` (also used by ``flutterquell firmware``).
+The measuring itself lives in :mod:`harness.instructions` (also used by ``flutterquell firmware``).
 """
 from __future__ import annotations
 
@@ -23,27 +23,27 @@ import sys
 import tempfile
 from pathlib import Path
 
-from codegen.instructions import BENCH_MAIN, InstructionCountError, available  # noqa: F401  (re-exported)
-from codegen.instructions import measure as _measure
+from flutterquell.harness.instructions import BENCH_MAIN, InstructionCountError, available  # noqa: F401  (re-exported)
+from flutterquell.harness.instructions import measure as _measure
 
 
 def measure(firmware_dir, opt: str = "-O2", cc: str = "cc", reps: int = 1) -> dict:
     """Instructions per call of the two step functions of a generated firmware folder
-    (:func:`codegen.instructions.measure`; double, float and fixed)."""
+    (:func:`harness.instructions.measure`; double, float and fixed)."""
     return _measure(firmware_dir, opt=opt, cc=cc, reps=reps)
 
 
 def _firmware_for(source: str, numeric_type: str, workdir: Path, ranges=None) -> Path:
     """A firmware folder for a design folder, a design.json, or a built-in case name
     (fixed: scaled from ``ranges``, else from signal ranges measured now by the SIL scenarios)."""
-    from codegen.generate import generate
+    from flutterquell.codegen.generate import generate
     p = Path(source)
     out = workdir / f"fw_{re.sub(r'[^A-Za-z0-9]+', '_', source)}_{numeric_type}"
     if p.exists():
         return generate(p, numeric_type, out_dir=out, ranges=ranges)
-    from design import design_file
-    from design.case import load_case
-    from design.designer import design_case
+    from flutterquell.design import design_file
+    from flutterquell.design.case import load_case
+    from flutterquell.design.designer import design_case
     d, _ = design_case(load_case(source), verify=False)
     ddir = workdir / f"design_{re.sub(r'[^A-Za-z0-9]+', '_', source)}"
     design_file.write_folder(ddir, {"design.json": design_file.dumps(d)})

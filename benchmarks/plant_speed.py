@@ -41,9 +41,9 @@ import numpy as np
 import scipy
 from scipy.integrate import solve_ivp
 
-from design import fullorder, linear, modal, plant, simulate
-from design.case import case_from_dict, load_case
-from design.model import build
+from flutterquell.design import fullorder, linear, modal, plant, simulate
+from flutterquell.design.case import case_from_dict, load_case
+from flutterquell.design.model import build
 
 CASE_TOML = Path(__file__).resolve().parents[1] / "design" / "cases" / "paper-single.toml"
 LAM, MU, DT = 290.0, 0.01, 1e-4

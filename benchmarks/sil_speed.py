@@ -16,8 +16,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from codegen import build, loop, sil  # noqa: E402
-from design import suppression  # noqa: E402
+from flutterquell.harness import build, loop, sil  # noqa: E402
+from flutterquell.design import suppression  # noqa: E402
 
 
 def measure(design_dir: Path):

@@ -1,9 +1,11 @@
-"""Firmware generation from a design folder (``design.json``): C sources, test vectors, build.
+"""Firmware generation: a pure function ``design.json`` (+ signal ranges for fixed point) -> C.
+
+It runs nothing: no plant, no simulator, no suppression design, no cffi, no harness.
+
 
 * :func:`codegen.generate.generate` / :func:`codegen.generate.main_codegen`: write ``DIR/firmware/``.
 * :mod:`codegen.render`: context, number formatting, identifier checks (:class:`CodegenError`).
 * :mod:`codegen.reference`: the Python reference of the generated code and its test vectors.
-* :mod:`codegen.build`: cffi build of a firmware folder into an importable module (SIL).
 """
 from .render import CODEGEN_VERSION, CodegenError
 

@@ -6,7 +6,7 @@ Number format
 Every signal is a 32-bit two's-complement integer ``x_q`` standing for ``x = x_q 2^-f``
 (``f`` fraction bits, chosen per signal entry). ``f`` is the largest integer with
 ``headroom * range * 2^f <= 2^31 - 1``, ``range`` the signal's largest magnitude in the SIL
-scenarios and the test vectors (:mod:`codegen.scaling`) and ``headroom`` 4 (12 dB) by
+scenarios and the test vectors (:mod:`harness.scaling`) and ``headroom`` 4 (12 dB) by
 default; the command ``u`` and the patch voltage use their hard limits (``u_max``,
 ``u_max V_max``) with no headroom, the shunt current its ``current_limit_A``. The code
 ``-2^31`` (``INT32_MIN``) is never produced by the arithmetic (every result saturates to
@@ -177,7 +177,7 @@ class FixedController:
 
     Build with :meth:`from_coefficients` (``coef`` the double
     :class:`codegen.reference.ControllerCoefficients`, ``ranges`` from
-    :mod:`codegen.scaling`). State ``xp`` and ``u_prev`` are integers; :meth:`step` takes
+    :mod:`harness.scaling`). State ``xp`` and ``u_prev`` are integers; :meth:`step` takes
     raw readings (``to_fixed(y, f_y)``) and returns raw commands.
     """
 

@@ -32,7 +32,7 @@ def load_design(design_dir) -> tuple[dict, str]:
         design = json.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as e:
         raise CodegenError(f"{p}: not valid JSON ({e})") from None
-    from design.design_file import SCHEMA
+    from flutterquell.design.design_file import SCHEMA
     if not isinstance(design, dict) or design.get("schema") != SCHEMA:
         got = design.get("schema") if isinstance(design, dict) else None
         raise CodegenError(f"{p}: not a flutterquell design (schema {got!r}, expected {SCHEMA!r})")
@@ -52,25 +52,21 @@ def load_ranges(path) -> dict:
         raise CodegenError(f"{p}: not valid JSON ({e})") from None
 
 
-def render(design_dir, numeric_type: str = "double", prefix: str | None = None, ranges=None,
-           progress=None) -> dict:
+def render(design_dir, numeric_type: str = "double", prefix: str | None = None, ranges=None) -> dict:
     """{file name: text} of the firmware of a design folder (nothing written).
 
-    ``fixed`` needs the signal ranges: ``ranges`` (a dict or a path to a range file), else
-    they are measured now by running the SIL scenarios with the reference law
-    (:func:`codegen.scaling.signal_ranges`, ~15 s per case).
+    ``fixed`` needs the signal ranges: ``ranges`` (a dict or a path to a range file), as the
+    harness measures them (:func:`flutterquell.harness.scaling.signal_ranges`); code generation
+    itself runs nothing.
     """
     if numeric_type not in NUMERIC_TYPES:
         raise CodegenError(f"numeric type must be one of {NUMERIC_TYPES}, got {numeric_type!r}")
     design, sha = load_design(design_dir)
     if numeric_type == "fixed":
         if ranges is None:
-            from .scaling import signal_ranges
-            try:
-                ranges = signal_ranges(design, progress=progress)
-            except ValueError as e:
-                raise CodegenError(f"signal ranges (SIL run with the reference law): {e}") from None
-        elif not isinstance(ranges, dict):
+            raise CodegenError("the fixed-point type needs a signal-range file (--ranges FILE; "
+                               "`flutterquell codegen DIR --type fixed` measures one when none is given)")
+        if not isinstance(ranges, dict):
             ranges = load_ranges(ranges)
     return render_files(build_context(design, sha, numeric_type, prefix, ranges))
 
@@ -112,21 +108,20 @@ def write_tree(out_dir, files: dict) -> Path:
 
 
 def generate(design_dir, numeric_type: str = "double", prefix: str | None = None, out_dir=None,
-             ranges=None, progress=None) -> Path:
+             ranges=None) -> Path:
     """Generate the firmware of ``design_dir`` into ``out_dir`` (default ``design_dir/firmware``)."""
-    files = render(design_dir, numeric_type, prefix, ranges, progress)
+    files = render(design_dir, numeric_type, prefix, ranges)
     base = Path(design_dir)
     if base.is_file():
         base = base.parent
     return write_tree(out_dir if out_dir is not None else base / FIRMWARE_DIRNAME, files)
 
 
-def main_codegen(design_dir, numeric_type: str = "double", prefix: str | None = None, ranges=None,
-                 progress=None) -> Path:
+def main_codegen(design_dir, numeric_type: str = "double", prefix: str | None = None, ranges=None) -> Path:
     """CLI hook of ``flutterquell codegen DIR [--type double|float|fixed] [--prefix NAME]
     [--ranges FILE]``.
 
     Writes ``DIR/firmware/`` and returns its path; raises :class:`CodegenError` (a
     ``ValueError``) with a one-line reason for a bad design, type, prefix or range file.
     """
-    return generate(design_dir, numeric_type, prefix, ranges=ranges, progress=progress)
+    return generate(design_dir, numeric_type, prefix, ranges=ranges)

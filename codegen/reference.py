@@ -55,7 +55,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from design.control_law import ActiveLaw
+from flutterquell.design.control_law import ActiveLaw
 
 UNIT_ROUNDOFF = {"double": 2.0 ** -53, "float": 2.0 ** -24}
 

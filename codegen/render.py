@@ -294,7 +294,7 @@ def _names(design: dict, prefix: str, numeric_type: str = "double") -> dict:
 def build_context(design: dict, design_sha256: str, numeric_type: str = "double", prefix: str | None = None,
                   ranges: dict | None = None) -> dict:
     """Everything the templates need, for one design and numeric type (``ranges``: the signal
-    ranges the fixed-point formats are chosen from, :mod:`codegen.scaling`; fixed only)."""
+    ranges the fixed-point formats are chosen from, :mod:`harness.scaling`; fixed only)."""
     if numeric_type == "fixed":
         from .render_fixed import build_fixed_context, ranges_or_error
         return build_fixed_context(design, design_sha256, prefix, ranges_or_error(ranges))
@@ -472,7 +472,7 @@ def build_context(design: dict, design_sha256: str, numeric_type: str = "double"
             "(design.control_law.ActiveLaw on the stored coefficients).",
             f"{len(v)} shunt steps: sine at each electrical frequency, burst to ~3x current limit, NaN at",
             f"step {ref.NAN_STEP} (shunt 0), +Inf at step {ref.INF_STEP} (shunt {ns - 1}); "
-            "expected values from codegen.reference.ShuntLaw.")],
+            "expected values from flutterquell.codegen.reference.ShuntLaw.")],
         # measured facts for the manifest
         "tol_u_list": json.dumps([float(t) for t in tol_u]),
         "tol_i_list": json.dumps([float(t) for t in tol_i]),

@@ -1,7 +1,7 @@
 """Template context of the fixed-point firmware (numeric type ``fixed``).
 
 The integer tables, formats and the bit-exact model come from :mod:`codegen.fixed_point`,
-the signal ranges from :mod:`codegen.scaling`; names, comments and checks are shared with
+the signal ranges from :mod:`harness.scaling`; names, comments and checks are shared with
 the floating-point context (:mod:`codegen.render`). The templates are ``templates/fixed/``
 (same file names as the floating-point ones) plus the shared Makefile and manifest.
 """
@@ -14,7 +14,7 @@ import numpy as np
 
 from . import fixed_point as fx
 from . import reference as ref
-from . import scaling
+from . import ranges as scaling
 from .render import (CODEGEN_VERSION, COPIED_FILES, TEMPLATED_FILES, CodegenError, _get, _lines, _names,
                      c_double, check_prefix, comment_text, default_prefix, validate_design)
 
@@ -293,7 +293,7 @@ def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ra
 
 def ranges_or_error(ranges) -> dict:
     if ranges is None:
-        raise CodegenError("the fixed-point type needs signal ranges (codegen.scaling.signal_ranges)")
+        raise CodegenError("the fixed-point type needs signal ranges (harness.scaling.signal_ranges)")
     if not all(math.isfinite(float(x)) for part in ("controller", "shunt")
                for vals in ranges.get(part, {}).values() for x in vals):
         raise CodegenError("signal ranges: non-finite entries")

@@ -20,7 +20,7 @@ def case_text(case) -> str:
     src = Path(case.source)
     if src.is_file():
         return src.read_text(encoding="utf-8")
-    res = resources.files("design").joinpath(f"cases/{case.name}.toml")
+    res = resources.files(__package__).joinpath(f"cases/{case.name}.toml")
     if res.is_file():
         return res.read_text(encoding="utf-8")
     raise DesignError(f"cannot find the text of case {case.name!r} to embed in design.json")

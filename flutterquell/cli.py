@@ -9,12 +9,13 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
-from design.case import CaseError, builtin_cases, load_case
-from design.linear import AnalysisError
-from design.lqr import DesignError
-from design.modal import ReductionError
-from design.newmark import NewmarkError
+from flutterquell.design.case import CaseError, builtin_cases, load_case
+from flutterquell.design.linear import AnalysisError
+from flutterquell.design.lqr import DesignError
+from flutterquell.design.modal import ReductionError
+from flutterquell.design.newmark import NewmarkError
 
 
 def _cmd_cases(args) -> int:
@@ -52,11 +53,11 @@ def _format_analysis(r) -> str:
 
 
 def _cmd_analyze(args) -> int:
-    from design.analysis import analyze
+    from flutterquell.design.analysis import analyze
     case = load_case(args.case)
     result = analyze(case, n_basis=args.basis, sweep_points=61 if args.out else 0, shapes=bool(args.out))
     if args.out:
-        from design import design_file
+        from flutterquell.design import design_file
         out = design_file.write_folder(args.out, {"analysis.json": design_file.dumps(result.to_json())})
         if not args.json:
             print(f"analysis written to {out / 'analysis.json'}")
@@ -94,8 +95,8 @@ def _write_history(path: str, hist) -> None:
 
 
 def _cmd_simulate(args) -> int:
-    from design import plant as plant_mod
-    from design import simulate
+    from flutterquell.design import plant as plant_mod
+    from flutterquell.design import simulate
     case = load_case(args.case)
     if args.out and not (args.out.endswith(".csv") or args.out.endswith(".npz")):
         raise CaseError("--out", [("", f"{args.out}: the time history must be a .csv or .npz file")])
@@ -136,8 +137,8 @@ def _cmd_design(args) -> int:
 
     import numpy as np
 
-    from design import design_file
-    from design.designer import design_case
+    from flutterquell.design import design_file
+    from flutterquell.design.designer import design_case
     case = load_case(args.case)
     say = (lambda msg: print(f"  ... {msg}", file=sys.stderr)) if not args.json else None
     d, hist = design_case(case, verify=not args.no_verify, progress=say)
@@ -174,11 +175,11 @@ def _cmd_design(args) -> int:
 
 
 def _cmd_codegen(args) -> int:
-    from codegen.generate import main_codegen
+    from flutterquell import workflow
     say = None
     if args.type == "fixed" and args.ranges is None:
         say = (lambda msg: print(f"  ... signal ranges: {msg}", file=sys.stderr))
-    out = main_codegen(args.dir, args.type, args.prefix, ranges=args.ranges, progress=say)
+    out = workflow.codegen_step(Path(args.dir), args.type, args.prefix, ranges=args.ranges, progress=say)
     print(f"firmware written to {out}")
     return 0
 
@@ -201,14 +202,15 @@ def _cmd_sil(args) -> int:
 
 
 def _cmd_pil(args) -> int:
-    from codegen.pil import main_pil
+    from flutterquell.harness.pil import main_pil
     return main_pil(args.dir, args.machine)
 
 
 def _cmd_firmware(args) -> int:
     from pathlib import Path
 
-    from flutterquell import firmware_eval, workflow
+    from flutterquell import workflow
+    from flutterquell.harness import firmware_eval
     out = Path(args.dir)
     if not (out / "design.json").is_file():
         raise CaseError(str(out), [("", "no design.json here (run flutterquell design CASE --out DIR)")])
@@ -272,7 +274,7 @@ def _cmd_run(args) -> int:
         print(f"{len(failed)} SIL scenario(s) did not meet their criterion: {', '.join(failed)} "
               "(see the report)")
     if fw_eval is not None:
-        from flutterquell.firmware_eval import failures
+        from flutterquell.harness.firmware_eval import failures
         bad = failures(fw_eval)
         if bad:
             print(f"firmware per numeric type: {len(bad)} check(s) did not pass: "

@@ -1064,7 +1064,7 @@ _TYPE_ORDER = ("double", "float", "fixed")
 
 
 def _ordered(d: dict, order) -> list:
-    from flutterquell.firmware_eval import _ordered as ordered
+    from flutterquell.harness.firmware_eval import _ordered as ordered
     return ordered(d, order)
 
 
@@ -1083,12 +1083,12 @@ def _eval_summary(ev: dict) -> str:
 
 
 def _firmware_types_blocks(ev: dict | None) -> list:
-    """The per-type table from :func:`flutterquell.firmware_eval.rows` (the one flattening of
+    """The per-type table from :func:`harness.firmware_eval.rows` (the one flattening of
     firmware_eval.json into type x board rows; it reads the file's values, computes nothing)."""
     if ev is None:
         return [Para("Firmware per numeric type: not run (no firmware_eval.json; "
                      "`flutterquell firmware DIR` writes it).", "note")]
-    from flutterquell.firmware_eval import rows as eval_rows
+    from flutterquell.harness.firmware_eval import rows as eval_rows
     types = dict(_ordered(_d(ev.get("types")), _TYPE_ORDER))
     rows, b2b, notes, not_run = [], [], [], {}
     for r in eval_rows({"types": types}):

@@ -23,16 +23,16 @@ class StepError(RuntimeError):
 
 
 def analyze_step(case, out: Path) -> dict:
-    from design import design_file
-    from design.analysis import analyze
+    from flutterquell.design import design_file
+    from flutterquell.design.analysis import analyze
     r = analyze(case, sweep_points=61, shapes=True)
     design_file.write_folder(out, {"analysis.json": design_file.dumps(r.to_json())})
     return r.to_json()
 
 
 def design_step(case, out: Path, progress=None) -> dict:
-    from design import design_file
-    from design.designer import design_case
+    from flutterquell.design import design_file
+    from flutterquell.design.designer import design_case
     d, hist = design_case(case, verify=True, progress=progress)
     files = {"design.json": design_file.dumps(d)}
     if hist:
@@ -43,14 +43,31 @@ def design_step(case, out: Path, progress=None) -> dict:
     return d
 
 
-def codegen_step(out: Path, numeric_type: str = "double", prefix: str | None = None) -> Path:
-    from codegen.generate import main_codegen
-    return main_codegen(out, numeric_type, prefix)
+def measure_ranges(out: Path, progress=None) -> dict:
+    """Signal ranges of the design in ``out`` for fixed-point firmware, measured by the harness
+    (SIL scenarios with the double reference law, ~15 s per case)."""
+    from flutterquell.codegen.generate import load_design
+    from flutterquell.harness.scaling import signal_ranges
+    design, _ = load_design(out)
+    try:
+        return signal_ranges(design, progress=progress)
+    except ValueError as e:
+        from flutterquell.codegen.render import CodegenError
+        raise CodegenError(f"signal ranges (SIL run with the reference law): {e}") from None
+
+
+def codegen_step(out: Path, numeric_type: str = "double", prefix: str | None = None, ranges=None,
+                 progress=None) -> Path:
+    """Generate ``out/firmware``; fixed point without ``ranges`` measures them first."""
+    from flutterquell.codegen.generate import main_codegen
+    if numeric_type == "fixed" and ranges is None:
+        ranges = measure_ranges(out, progress)
+    return main_codegen(out, numeric_type, prefix, ranges=ranges)
 
 
 def sil_step(out: Path, quick: bool = False, progress=None) -> dict:
     """Build the firmware with cffi, run the SIL scenarios, write ``sil/results.json``."""
-    from codegen import build, sil
+    from flutterquell.harness import build, sil
     d = json.loads((out / "design.json").read_text(encoding="utf-8"))
     fw_dir = out / "firmware"
     if not (fw_dir / "controller.c").is_file():
@@ -77,8 +94,8 @@ def sil_step(out: Path, quick: bool = False, progress=None) -> dict:
 def firmware_step(out: Path, progress=None, types=None, ranges=None) -> dict:
     """The firmware in every numeric type: ``firmware-types/<type>/`` and ``firmware_eval.json``
     (host test, back-to-back error, instruction counts, PIL per board;
-    :func:`flutterquell.firmware_eval.evaluate`)."""
-    from flutterquell import firmware_eval
+    :func:`harness.firmware_eval.evaluate`)."""
+    from flutterquell.harness import firmware_eval
     out = Path(out)
     if not (out / "design.json").is_file():
         raise StepError("firmware", f"{out} has no design.json (run flutterquell design CASE --out {out} first)")
@@ -88,7 +105,7 @@ def firmware_step(out: Path, progress=None, types=None, ranges=None) -> dict:
 
 def design_and_generate(spec, out) -> Path:
     """Case -> design.json -> firmware/ in ``out`` (what the SIL suite needs for ``--case``)."""
-    from design.case import load_case
+    from flutterquell.design.case import load_case
     out = Path(out)
     case = load_case(spec)
     design_step(case, out)

@@ -1,6 +1,6 @@
 """SIL: the generated C firmware in the loop with the nonlinear Newmark plant.
 
-Each design folder's scenarios (codegen.sil) must meet their criteria; the C build and its
+Each design folder's scenarios (harness.sil) must meet their criteria; the C build and its
 Python reference must agree step for step on the same closed-loop input sequences. Both
 firmware folders of a design run: ``firmware/`` (the generated type, double for the built-in
 cases) and ``firmware-fixed/`` (fixed point, when present).
@@ -12,8 +12,8 @@ import json
 import numpy as np
 import pytest
 
-from codegen import build, loop, sil
-from design import suppression
+from flutterquell.harness import build, loop, sil
+from flutterquell.design import suppression
 
 
 @pytest.fixture(scope="module", params=["firmware", "firmware-fixed"])

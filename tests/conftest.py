@@ -8,5 +8,5 @@ from tests.helpers import isotropic_case
 
 @pytest.fixture(scope="session")
 def iso_ss_model():
-    from design.model import build
+    from flutterquell.design.model import build
     return build(isotropic_case(12))

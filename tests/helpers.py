@@ -6,7 +6,7 @@ import tomllib
 from importlib import resources
 
 
-from design.case import case_from_dict
+from flutterquell.design.case import case_from_dict
 
 AL = {"E": 70e9, "nu": 0.3, "rho": 2700.0, "alpha": 22.5e-6}
 
@@ -23,7 +23,7 @@ def isotropic_case(nx=12, boundary="simply-supported", inplane="immovable", a=0.
 
 
 def builtin_dict(name: str) -> dict:
-    return tomllib.loads(resources.files("design").joinpath(f"cases/{name}.toml").read_text())
+    return tomllib.loads(resources.files("flutterquell.design").joinpath(f"cases/{name}.toml").read_text())
 
 
 def paper_panel(nx=12, inplane="immovable", patch=False):

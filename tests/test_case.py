@@ -5,8 +5,8 @@ import tomllib
 
 import pytest
 
-from design.case import CaseError, Case, builtin_cases, case_from_dict, load_case
-from design.materials import EPS0, LIBRARY, Piezo, Ply, isotropic, material_from_table
+from flutterquell.design.case import CaseError, Case, builtin_cases, case_from_dict, load_case
+from flutterquell.design.materials import EPS0, LIBRARY, Piezo, Ply, isotropic, material_from_table
 
 BUILTINS = ["paper-fig2", "paper-single", "paper-dual", "paper-thermal-20", "paper-thermal-30"]
 

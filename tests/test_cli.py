@@ -78,11 +78,12 @@ def test_package_data_ships_every_template_and_support_file():
     import tomllib
     repo = Path(__file__).resolve().parent.parent
     patterns = tomllib.loads((repo / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
-    for pkg, subdirs in (("codegen", ("templates", "include", "pil_support")), ("design", ("cases",))):
+    for pkg, subdirs in (("codegen", ("templates", "include")), ("harness", ("pil_support",)),
+                         ("design", ("cases",))):
         root = repo / pkg
         for sub in subdirs:
             for f in (root / sub).rglob("*"):
                 if f.is_file() and "__pycache__" not in f.parts:
                     rel = f.relative_to(root).as_posix()
                     assert any(fnmatch.fnmatchcase(rel, p) and rel.count("/") == p.count("/")
-                               for p in patterns[pkg]), f"{pkg}/{rel} is not in package-data"
+                               for p in patterns[f"flutterquell.{pkg}"]), f"{pkg}/{rel} is not in package-data"

@@ -20,9 +20,9 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from codegen import reference as ref
-from codegen.generate import generate, main_codegen, render, write_tree
-from codegen.render import CodegenError, c_double, c_float, check_identifier, default_prefix
+from flutterquell.codegen import reference as ref
+from flutterquell.codegen.generate import generate, main_codegen, render, write_tree
+from flutterquell.codegen.render import CodegenError, c_double, c_float, check_identifier, default_prefix
 
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Wdouble-promotion", "-Werror"]
 REPO = Path(__file__).resolve().parent.parent
@@ -43,15 +43,15 @@ MISRA_CEILING = {"misra-c2012-2.5": 8, "misra-c2012-8.9": 10}
 
 
 def _write_design(folder: Path, design: dict) -> Path:
-    from design import design_file
+    from flutterquell.design import design_file
     design_file.write_folder(folder, {"design.json": design_file.dumps(design)})
     return folder
 
 
 @pytest.fixture(scope="session")
 def dual_dir(tmp_path_factory):
-    from design.case import load_case
-    from design.designer import design_case
+    from flutterquell.design.case import load_case
+    from flutterquell.design.designer import design_case
     d, _ = design_case(load_case("paper-dual"), verify=False)
     return _write_design(tmp_path_factory.mktemp("paper_dual"), d)
 
@@ -363,8 +363,8 @@ def _tolerances(coef, sc, y, v, ntype):
 @pytest.mark.parametrize("which", ["dual", "tiny"])
 @pytest.mark.parametrize("ntype", ["double", "float"])
 def test_cffi_step_matches_active_law(firmware, designs, cffi_cache, which, ntype):
-    from codegen.build import build
-    from design.control_law import ActiveLaw
+    from flutterquell.harness.build import build
+    from flutterquell.design.control_law import ActiveLaw
     fw = build(firmware[(which, ntype)], cache_dir=cffi_cache)
     assert build(firmware[(which, ntype)], cache_dir=cffi_cache).path == fw.path          # cached
     design = _design(designs[which])
@@ -410,7 +410,7 @@ def test_cffi_step_matches_active_law(firmware, designs, cffi_cache, which, ntyp
 @needs_cc
 def test_float_firmware_error_against_exact_design(firmware, designs, cffi_cache):
     """Informational: float firmware vs the *unrounded* double design (arithmetic + coefficient rounding)."""
-    from codegen.build import build
+    from flutterquell.harness.build import build
     design = _design(designs["dual"])
     ctl = build(firmware[("dual", "float")], cache_dir=cffi_cache).controller()
     exact = ref.controller_law(ref.ControllerCoefficients.from_design(design, "double"))
@@ -424,7 +424,7 @@ def test_float_firmware_error_against_exact_design(firmware, designs, cffi_cache
 @needs_cc
 @pytest.mark.parametrize("ntype", ["double", "float"])
 def test_non_finite_input_zero_command_fault_and_restart(firmware, designs, cffi_cache, ntype):
-    from codegen.build import build
+    from flutterquell.harness.build import build
     fw = build(firmware[("tiny", ntype)], cache_dir=cffi_cache)
     design = _design(designs["tiny"])
     coef = ref.ControllerCoefficients.from_design(design, ntype)
@@ -455,7 +455,7 @@ def test_non_finite_input_zero_command_fault_and_restart(firmware, designs, cffi
 @needs_cc
 @pytest.mark.parametrize("ntype", ["double", "float"])
 def test_saturation_holds(firmware, designs, cffi_cache, ntype):
-    from codegen.build import build
+    from flutterquell.harness.build import build
     fw = build(firmware[("dual", ntype)], cache_dir=cffi_cache)
     design = _design(designs["dual"])
     coef = ref.ControllerCoefficients.from_design(design, ntype)
@@ -476,10 +476,10 @@ def test_saturation_holds(firmware, designs, cffi_cache, ntype):
 
 @needs_cc
 def test_sanitizer_build_runs_clean(firmware, cffi_cache):
-    from codegen.build import sanitizer_env
+    from flutterquell.harness.build import sanitizer_env
     script = (
         "import sys, math, numpy as np\n"
-        "from codegen.build import build\n"
+        "from flutterquell.harness.build import build\n"
         "fw = build(sys.argv[1], cache_dir=sys.argv[2], sanitize=True)\n"
         "c = fw.controller(); s = fw.shunt()\n"
         "for k in range(500):\n"
@@ -567,14 +567,14 @@ def test_instruction_count_benchmark(firmware):
 
 
 def _compare_committed(case: str, tmp_path):
-    from codegen.regenerate_builtin import GENERATED, regenerate
+    from flutterquell.regenerate_builtin import GENERATED, regenerate
     committed = GENERATED / case
-    assert committed.is_dir(), f"{committed} missing: run python -m codegen.regenerate_builtin"
+    assert committed.is_dir(), f"{committed} missing: run python -m flutterquell.regenerate_builtin"
     fresh = regenerate(case, tmp_path)
     names = sorted(str(p.relative_to(fresh)) for p in fresh.rglob("*") if p.is_file())
     assert names == sorted(str(p.relative_to(committed)) for p in committed.rglob("*") if p.is_file())
     stale = [n for n in names if (fresh / n).read_bytes() != (committed / n).read_bytes()]
-    assert not stale, f"firmware_c/generated/{case}: {stale} differ; run python -m codegen.regenerate_builtin"
+    assert not stale, f"firmware_c/generated/{case}: {stale} differ; run python -m flutterquell.regenerate_builtin"
 
 
 def test_committed_firmware_is_up_to_date_paper_dual(tmp_path):

@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from design import design_file, observer, simulate, statespace, suppression
-from design.case import case_from_dict, load_case
-from design.designer import design_case
-from design.lqr import DesignError
+from flutterquell.design import design_file, observer, simulate, statespace, suppression
+from flutterquell.design.case import case_from_dict, load_case
+from flutterquell.design.designer import design_case
+from flutterquell.design.lqr import DesignError
 
 from tests.helpers import AL, builtin_dict
 
@@ -75,8 +75,8 @@ def test_sensor_on_a_nodal_line_is_named():
     Checked on the bare plate, whose modes keep their symmetry exactly (a patch that could
     drive the (1, 2) mode would also shift its nodal line).
     """
-    from design import sensors as S
-    from design.modal import add_sensor_rows
+    from flutterquell.design import sensors as S
+    from flutterquell.design.modal import add_sensor_rows
     import dataclasses
     case = _iso_case(0.15)
     bare = dataclasses.replace(case, patches=())
@@ -173,7 +173,7 @@ def test_failed_design_leaves_no_folder(tmp_path):
 
 def test_ga_placement_in_a_case_file():
     """placement = "ga" replaces the given layout: six elements per patch, no overlap, on target."""
-    from design.patch_layout import apply_placement
+    from flutterquell.design.patch_layout import apply_placement
     d = copy.deepcopy(builtin_dict("paper-dual"))
     d["placement"] = "ga"
     case, summary = apply_placement(case_from_dict(d))

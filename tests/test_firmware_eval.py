@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from flutterquell import firmware_eval
+from flutterquell.harness import firmware_eval
 from flutterquell.cli import main
 
 REPO = Path(__file__).resolve().parents[1]
@@ -130,14 +130,13 @@ def test_pil_results(evaluated):
 
 
 def test_failures_are_recorded_not_raised(tmp_path, monkeypatch):
-    import codegen.backtoback
-    import codegen.instructions
+    from flutterquell.harness import backtoback, instructions
 
     def boom(*a, **k):
         raise RuntimeError("tool broke")
-    monkeypatch.setattr(codegen.backtoback, "measure", boom)
-    monkeypatch.setattr(codegen.instructions, "measure", boom)
-    monkeypatch.setattr(codegen.instructions, "available", lambda: None)
+    monkeypatch.setattr(backtoback, "measure", boom)
+    monkeypatch.setattr(instructions, "measure", boom)
+    monkeypatch.setattr(instructions, "available", lambda: None)
     d = _design_folder(tmp_path / "run")
     obj = firmware_eval.evaluate(d, types=("float", "fixed"), ranges=tmp_path / "no_such_ranges.json")
     fl = obj["types"]["float"]

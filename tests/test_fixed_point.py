@@ -18,12 +18,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from codegen import fixed_point as fx
-from codegen import reference as ref
-from codegen import scaling
-from codegen.build import build
-from codegen.generate import generate
-from codegen.render import CodegenError
+from flutterquell.codegen import fixed_point as fx
+from flutterquell.codegen import reference as ref
+from flutterquell.harness import scaling
+from flutterquell.harness.build import build
+from flutterquell.codegen.generate import generate
+from flutterquell.codegen.render import CodegenError
 from tests.test_codegen import STRICT, _write_design, tiny_design
 
 REPO = Path(__file__).resolve().parent.parent
@@ -252,9 +252,13 @@ def test_bad_ranges_and_missing_plant_are_reported(tmp_path, tiny_fixed):
         generate(fw.parent, "fixed", out_dir=tmp_path / "x", ranges=bad)
     with pytest.raises(CodegenError, match="cannot read the signal ranges"):
         generate(fw.parent, "fixed", out_dir=tmp_path / "x", ranges=tmp_path / "nope.json")
-    # a hand-made design has no case to run the SIL scenarios on
-    with pytest.raises(CodegenError, match="embeds no case"):
+    # code generation runs nothing: fixed point without a range file is refused
+    with pytest.raises(CodegenError, match="needs a signal-range file"):
         generate(fw.parent, "fixed", out_dir=tmp_path / "x")
+    # a hand-made design has no case to run the SIL scenarios on
+    from flutterquell.workflow import measure_ranges
+    with pytest.raises(CodegenError, match="embeds no case"):
+        measure_ranges(fw.parent)
     assert not (tmp_path / "x").exists()
 
 
@@ -278,13 +282,13 @@ def test_cli_codegen_fixed(tmp_path, capsys):
 
 def _compare_committed_fixed(case, tmp_path):
     committed = GENERATED / case / "firmware-fixed"
-    assert committed.is_dir(), f"{committed} missing: run python -m codegen.regenerate_builtin"
+    assert committed.is_dir(), f"{committed} missing: run python -m flutterquell.regenerate_builtin"
     fresh = generate(GENERATED / case, "fixed", out_dir=tmp_path / "fresh", ranges=committed / "signal_ranges.json")
     names = sorted(p.name for p in fresh.iterdir())
     assert names == sorted(p.name for p in committed.iterdir())
     stale = [n for n in names if (fresh / n).read_bytes() != (committed / n).read_bytes()]
     assert not stale, (f"firmware_c/generated/{case}/firmware-fixed: {stale} differ; run "
-                       "python -m codegen.regenerate_builtin")
+                       "python -m flutterquell.regenerate_builtin")
 
 
 def test_committed_fixed_firmware_is_up_to_date_paper_dual(tmp_path):

@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 import scipy.linalg as la
 
-from design import linear, thermal
-from design.model import build
+from flutterquell.design import linear, thermal
+from flutterquell.design.model import build
 
 from tests.helpers import AL, isotropic_case, paper_panel
 
@@ -141,7 +141,7 @@ def test_paper_single_patch_lowers_first_frequency():
     f11 by 1/sqrt(1 + 2.5 * 0.09 * 0.81 / 0.25) = 0.74; its stiffness raises it again, so
     0.74 < f_patch / f_bare < 1. The paper's number is kept within 10 %.
     """
-    from design.case import load_case
+    from flutterquell.design.case import load_case
     case = load_case("paper-single")
     bare = linear.modes(build(paper_panel(20, patch=False)), 4)
     m = build(case)
@@ -183,7 +183,7 @@ def test_force_per_volt_equals_thermal_analogue():
     Heating only the PZT layer (host alpha = 0) by 1 K must load the panel exactly like
     1 V across the patch: two independent code paths (thermal resultants vs. e31).
     """
-    from design.case import case_from_dict
+    from flutterquell.design.case import case_from_dict
     from tests.helpers import builtin_dict
     d = builtin_dict("paper-single")
     hp = d["patch"][0]["thickness"]

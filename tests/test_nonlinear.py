@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from design import fullorder, linear, loads, modal, plant, simulate
-from design.case import load_case
-from design.model import build
-from design.newmark import Newmark, NewmarkError, State
+from flutterquell.design import fullorder, linear, loads, modal, plant, simulate
+from flutterquell.design.case import load_case
+from flutterquell.design.model import build
+from flutterquell.design.newmark import Newmark, NewmarkError, State
 
 from tests.helpers import AL, isotropic_case, paper_panel
 
@@ -206,11 +206,11 @@ def test_modal_force_equals_projected_full_order_force():
     full-order von Kármán force (an independent code path, design.vonkarman) projected on
     the basis, with the in-plane DOFs in equilibrium: patch (B != 0), heat and voltage on.
     """
-    from design.vonkarman import FullOrderForces
+    from flutterquell.design.vonkarman import FullOrderForces
     import tomllib
     from importlib import resources
-    from design.case import case_from_dict
-    d = tomllib.loads(resources.files("design").joinpath("cases/paper-single.toml").read_text())
+    from flutterquell.design.case import case_from_dict
+    d = tomllib.loads(resources.files("flutterquell.design").joinpath("cases/paper-single.toml").read_text())
     d["mesh"] = {"nx": 8, "ny": 8}
     m = build(case_from_dict(d))
     md = linear.modes(m, 10)

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from codegen import pil
-from codegen.pil import PILError, main_pil, parse_summary, run_pil
+from flutterquell.harness import pil
+from flutterquell.harness.pil import PILError, main_pil, parse_summary, run_pil
 
 pytestmark = pytest.mark.pil
 
@@ -58,7 +58,7 @@ def test_pil_paper_dual_double_passes_on_cortex_m4f():
 
 @needs_pil
 def test_pil_paper_dual_float_passes_on_cortex_m4f(tmp_path):
-    from codegen.generate import generate
+    from flutterquell.codegen.generate import generate
     fw = generate(DESIGN, "float", out_dir=tmp_path / "firmware")
     r = run_pil(fw, timeout=60)
     _check_run(r, "float")

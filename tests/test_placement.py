@@ -16,17 +16,17 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from design import linear
-from design import placement as pl
-from design.case import case_from_dict
-from design.model import build
+from flutterquell.design import linear
+from flutterquell.design import placement as pl
+from flutterquell.design.case import case_from_dict
+from flutterquell.design.model import build
 
 K = 3                      # elements per patch on the small meshes
 GA = dict(population=600, crossover=0.6, mutation=0.03)   # the paper's settings
 
 
 def _paper_dict(nx: int, patch: dict | None = None) -> dict:
-    d = tomllib.loads(resources.files("design").joinpath("cases/paper-single.toml").read_text())
+    d = tomllib.loads(resources.files("flutterquell.design").joinpath("cases/paper-single.toml").read_text())
     d = copy.deepcopy(d)
     d["mesh"] = {"nx": nx, "ny": nx}
     if patch is None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from design import shunt
+from flutterquell.design import shunt
 
 
 def one_mode(wE=400.0, K2=0.05, Cs=2e-7, damping=0.0):
@@ -56,7 +56,7 @@ def test_short_and_open_circuit_limits():
 
 def test_runaway_tuning_is_an_error():
     """A model no R-L value can help (a strongly unstable mode far from any tuning) is refused."""
-    from design.lqr import DesignError
+    from flutterquell.design.lqr import DesignError
     m = one_mode(400.0, 1e-6, 2e-7, damping=-200.0)   # negative damping ~ -0.25, K^2 = 1e-6
     with pytest.raises(DesignError, match="ran away|no R-L value"):
         shunt.tune(m, [0], band=4000.0)

@@ -14,7 +14,7 @@
  * quantised to a power-of-two ADC step; expected values from codegen/reference.py
  * (design.control_law.ActiveLaw on the stored coefficients).
  * 400 shunt steps: sine at each electrical frequency, burst to ~3x current limit, NaN at
- * step 300 (shunt 0), +Inf at step 350 (shunt 1); expected values from codegen.reference.ShuntLaw.
+ * step 300 (shunt 0), +Inf at step 350 (shunt 1); expected values from flutterquell.codegen.reference.ShuntLaw.
  *
  * Tolerance:
  * double: |got - expected| <= 1e-12 |expected| + 1e-13 x full scale (u_max, u_max V_max,

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import reference as ref
+from flutterquell.codegen import reference as ref
 from .build import build
 
 

@@ -8,10 +8,10 @@ fixed-point firmware into ``firmware_c/generated/<case>/firmware-fixed/`` (with 
 ``signal_ranges.json`` its formats come from, measured by the SIL scenarios with the
 reference law, ~15 s per case); the SIL suite runs these folders by default.
 
-    python -m codegen.regenerate_builtin                 # all four cases
-    python -m codegen.regenerate_builtin paper-dual      # one case
-    python -m codegen.regenerate_builtin --out /tmp/gen  # elsewhere (the test does this)
-    python -m codegen.regenerate_builtin --ranges-from firmware_c/generated   # reuse ranges
+    python -m flutterquell.regenerate_builtin                 # all four cases
+    python -m flutterquell.regenerate_builtin paper-dual      # one case
+    python -m flutterquell.regenerate_builtin --out /tmp/gen  # elsewhere (the test does this)
+    python -m flutterquell.regenerate_builtin --ranges-from firmware_c/generated   # reuse ranges
 """
 from __future__ import annotations
 
@@ -24,15 +24,15 @@ GENERATED = REPO / "firmware_c" / "generated"
 
 
 def builtin_cases_with_patches() -> list[str]:
-    from design.case import builtin_cases, load_case
+    from flutterquell.design.case import builtin_cases, load_case
     return [n for n in sorted(builtin_cases()) if load_case(n).patches]
 
 
 def design_text(case_name: str) -> str:
     """The design.json text of a built-in case, designed without verification."""
-    from design import design_file
-    from design.case import load_case
-    from design.designer import design_case
+    from flutterquell.design import design_file
+    from flutterquell.design.case import load_case
+    from flutterquell.design.designer import design_case
     d, _ = design_case(load_case(case_name), verify=False)
     return design_file.dumps(d)
 
@@ -47,8 +47,8 @@ def regenerate(case_name: str, out_root=GENERATED, numeric_type: str = "double",
     and, with ``fixed``, the fixed-point firmware into ``.../firmware-fixed/``: its signal
     ranges are read from ``ranges_from/<case_name>/firmware-fixed/signal_ranges.json`` when
     given, else measured."""
-    from codegen.generate import generate
-    from design import design_file
+    from flutterquell.codegen.generate import generate
+    from flutterquell.design import design_file
     text = design_text(case_name)
     folder = design_file.write_folder(Path(out_root) / case_name, {"design.json": text})
     generate(folder, numeric_type)
@@ -56,6 +56,9 @@ def regenerate(case_name: str, out_root=GENERATED, numeric_type: str = "double",
         ranges = None
         if ranges_from is not None:
             ranges = Path(ranges_from) / case_name / FIXED_DIRNAME / "signal_ranges.json"
+        else:
+            from flutterquell.workflow import measure_ranges
+            ranges = measure_ranges(folder)
         generate(folder, "fixed", out_dir=folder / FIXED_DIRNAME, ranges=ranges)
     return folder
 

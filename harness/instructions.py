@@ -8,7 +8,7 @@ compare the numeric types and the code shape, not a Cortex-M cycle count.
 
 Usage::
 
-    from codegen.instructions import measure
+    from flutterquell.harness.instructions import measure
     r = measure("DIR/firmware")          # double, float or fixed
     r["controller"]["instructions_per_step"], r["shunt"]["instructions_per_step"]
 

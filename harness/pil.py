@@ -18,7 +18,7 @@ builds) or software double arithmetic (double builds) and newlib's libm.
 
 Usage::
 
-    from codegen.pil import run_pil
+    from flutterquell.harness.pil import run_pil
     r = run_pil("DIR/firmware")
     r["passed"], r["summary"]["worst_ratio"], r["footprint"], r["stack_bytes"]
 

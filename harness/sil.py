@@ -2,7 +2,7 @@
 
 A design folder holds ``design.json`` (with the case text embedded, so the nonlinear plant is
 rebuilt from it alone) and ``firmware/`` (the generated C). Each scenario runs the firmware
-against the nonlinear reduced plant (:mod:`codegen.loop`) and is judged by a criterion from
+against the nonlinear reduced plant (:mod:`harness.loop`) and is judged by a criterion from
 the paper's claims:
 
 * ``complete``: the oscillation (half peak-to-peak over the last 10 cycles) below 1 % of the
@@ -25,11 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
-from design import design_file, simulate, suppression
-from design.suppression import envelope, settle_index
-from design.case import case_from_text
+from flutterquell.design import design_file, simulate, suppression
+from flutterquell.design.suppression import envelope, settle_index
+from flutterquell.design.case import case_from_text
 
-from . import loop, reference
+from flutterquell.codegen import reference
+from . import loop
 
 PAPER_PASSIVE_CLAIMS = {"paper-thermal-20": 60.0, "paper-thermal-30": 30.0}
 """Peak reductions the paper claims for its shunts (Figs. 15 and 17), percent."""
@@ -63,7 +64,7 @@ class Scenario:
 def load_setup(design: dict):
     """Rebuild the reduced plant of a design from the case text it embeds."""
     case = case_from_text(design["case"]["toml"], source=design["case"]["source"])
-    from design.patch_layout import apply_placement
+    from flutterquell.design.patch_layout import apply_placement
     case, _ = apply_placement(case)
     return case, simulate.reduced_setup(case)
 

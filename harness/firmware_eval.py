@@ -8,15 +8,15 @@ measures each one:
   temporary copy of the folder; its summary line, checks and failures;
 * back-to-back: the worst |error| of the compiled C against the *double* Python reference
   on the test-vector inputs, and the bound the generator derived
-  (:func:`codegen.backtoback.measure`);
+  (:func:`harness.backtoback.measure`);
 * instructions per controller step and per shunt step on the host (x86-64, valgrind's
-  callgrind, ``-O2``; :func:`codegen.instructions.measure`);
-* PIL on each default board of the type (:func:`codegen.pil.default_machines`): verdict,
+  callgrind, ``-O2``; :func:`harness.instructions.measure`);
+* PIL on each default board of the type (:func:`harness.pil.default_machines`): verdict,
   summary line, footprint text/data/bss of controller.o + shunt.o, the stack of
   ``<prefix>_step`` / ``<prefix>_shunt_step`` and the soft-float helpers the objects call.
 
 Everything is written to ``run_dir/firmware_eval.json`` (schema
-``flutterquell.firmware_eval/1``)::
+``harness.firmware_eval/1``)::
 
     {"schema": ..., "types": {"double": {...}, "float": {...}, "fixed": {...}}}
 
@@ -65,7 +65,13 @@ def _fixed_ranges(run_dir: Path, ranges):
         man = None
     if isinstance(man, dict) and man.get("numeric_type") == "fixed" and (main / "signal_ranges.json").is_file():
         return main / "signal_ranges.json", "firmware/signal_ranges.json"
-    return None, "measured (SIL scenarios with the reference law)"
+    from flutterquell.codegen.generate import load_design
+    from flutterquell.codegen.render import CodegenError
+    from .scaling import signal_ranges
+    try:
+        return signal_ranges(load_design(run_dir)[0]), "measured (SIL scenarios with the reference law)"
+    except ValueError as e:
+        raise CodegenError(f"signal ranges (SIL run with the reference law): {e}") from None
 
 
 def host_test(fw_dir, timeout: float = HOST_TEST_TIMEOUT_S) -> dict:
@@ -75,7 +81,7 @@ def host_test(fw_dir, timeout: float = HOST_TEST_TIMEOUT_S) -> dict:
     ``{"passed", "exit_code", "summary" (line), "checks", "failed", "worst_ratio", "command"}``;
     raises RuntimeError when it cannot be built or prints no summary line.
     """
-    from codegen.pil import parse_summary
+    from flutterquell.harness.pil import parse_summary
     fw = Path(fw_dir)
     with tempfile.TemporaryDirectory(prefix="fq-host-") as tmp:
         tmp = Path(tmp)
@@ -107,7 +113,7 @@ def host_test(fw_dir, timeout: float = HOST_TEST_TIMEOUT_S) -> dict:
 
 
 def _instructions(fw: Path) -> dict:
-    from codegen import instructions
+    from flutterquell.harness import instructions
     reason = instructions.available()
     if reason is not None:
         return {"not_run": reason}
@@ -122,7 +128,7 @@ def _host_is_x86_64() -> bool:
 
 
 def _pil(fw: Path, machine: str, prefix: str) -> dict:
-    from codegen.pil import run_pil
+    from flutterquell.harness.pil import run_pil
     r = run_pil(fw, machine=machine)
     s = r["summary"]
     fp = r["footprint"]
@@ -153,9 +159,9 @@ def evaluate_type(run_dir, numeric_type: str, design: dict, ranges=None, progres
                   pil_unavailable: str | None = None) -> dict:
     """Generate and measure one numeric type (see the module docstring); never raises for a
     failing tool or generation, the failure is recorded."""
-    from codegen.backtoback import measure as back_to_back
-    from codegen.generate import generate
-    from codegen.pil import default_machines
+    from flutterquell.harness.backtoback import measure as back_to_back
+    from flutterquell.codegen.generate import generate
+    from flutterquell.harness.pil import default_machines
     run_dir = Path(run_dir)
     out_dir = run_dir / TYPES_DIRNAME / numeric_type
     rec: dict = {"numeric_type": numeric_type, "firmware_dir": f"{TYPES_DIRNAME}/{numeric_type}"}
@@ -167,8 +173,7 @@ def evaluate_type(run_dir, numeric_type: str, design: dict, ranges=None, progres
             rg, src = _fixed_ranges(run_dir, ranges)
             rec["ranges"] = src
             _say(progress, f"{numeric_type}: generating (signal ranges {src})")
-            fw = generate(run_dir, numeric_type, out_dir=out_dir, ranges=rg,
-                          progress=(lambda m: _say(progress, f"fixed: signal ranges: {m}")))
+            fw = generate(run_dir, numeric_type, out_dir=out_dir, ranges=rg)
         else:
             _say(progress, f"{numeric_type}: generating")
             fw = generate(run_dir, numeric_type, out_dir=out_dir)
@@ -200,7 +205,7 @@ def evaluate_type(run_dir, numeric_type: str, design: dict, ranges=None, progres
 
 
 def _pil_unavailable() -> str | None:
-    from codegen.pil import PILError, check_toolchain
+    from flutterquell.harness.pil import PILError, check_toolchain
     try:
         check_toolchain()
     except PILError as e:
@@ -218,7 +223,7 @@ def evaluate(run_dir, types=NUMERIC_TYPES, progress=None, ranges=None) -> dict:
     (default: see the module docstring). ``progress``: optional callable taking one line.
     Raises ValueError for an unknown type or a run folder without design.json.
     """
-    from design import design_file
+    from flutterquell.design import design_file
     run_dir = Path(run_dir)
     types = tuple(types)
     bad = [t for t in types if t not in NUMERIC_TYPES]

@@ -20,9 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from design import sensors as sensors_mod
-from design.plant import ReducedPlant
-from design.suppression import suppression_metrics
+from flutterquell.design import sensors as sensors_mod
+from flutterquell.design.plant import ReducedPlant
+from flutterquell.design.suppression import suppression_metrics
 
 
 @dataclass

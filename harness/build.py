@@ -2,7 +2,7 @@
 
 This is what the software-in-the-loop harness uses to call ``<prefix>_step`` from Python::
 
-    from codegen.build import build
+    from flutterquell.harness.build import build
     fw = build("DIR/firmware")                # compiled once, cached by content hash
     ctl = fw.controller()                     # state, inputs and outputs allocated once
     u = ctl.step(y)                           # numpy view of the outputs (reused buffer)
@@ -234,7 +234,7 @@ class Controller:
         self.xp = _view(ffi, self.state.xp, dt)
         self.u_prev = _view(ffi, self.state.u_prev, dt)
         if self.fixed:
-            from .fixed_point import from_fixed, to_fixed
+            from flutterquell.codegen.fixed_point import from_fixed, to_fixed
             self._to, self._from = to_fixed, from_fixed
             self.y_raw, self.u_raw, self.volts_raw = y, u, volts
             self.f_y, self.f_u = fw.frac_bits("controller", "y"), fw.frac_bits("controller", "u")
@@ -291,7 +291,7 @@ class Shunt:
         self.z1 = _view(ffi, self.state.z1, dt)
         self.z2 = _view(ffi, self.state.z2, dt)
         if self.fixed:
-            from .fixed_point import from_fixed, to_fixed
+            from flutterquell.codegen.fixed_point import from_fixed, to_fixed
             self._to, self._from = to_fixed, from_fixed
             self.v_raw, self.i_raw = v, i
             self.f_v, self.f_i = fw.frac_bits("shunt", "v"), fw.frac_bits("shunt", "i")
