@@ -1,0 +1,46 @@
+"""The distribution installs one namespace: flutterquell.design, .codegen and .harness, and
+nothing named design, codegen or harness at the top of site-packages."""
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("wheel")
+    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q",
+                        "-w", str(out), str(REPO)], capture_output=True, text=True, timeout=300)
+    if r.returncode != 0:
+        pytest.skip(f"cannot build a wheel here: {r.stderr.strip()[-300:]}")
+    return next(out.glob("flutterquell-*.whl"))
+
+
+def test_wheel_holds_only_the_flutterquell_namespace(wheel):
+    names = zipfile.ZipFile(wheel).namelist()
+    tops = {n.split("/", 1)[0] for n in names}
+    assert tops == {"flutterquell", next(t for t in tops if t.endswith(".dist-info"))}, tops
+    for sub in ("design", "codegen", "harness"):
+        assert f"flutterquell/{sub}/__init__.py" in names
+    # the data files each room reads at run time travel with it
+    assert "flutterquell/design/cases/paper-single.toml" in names
+    assert "flutterquell/codegen/templates/controller.c.j2" in names
+    assert "flutterquell/harness/pil_support/startup.c" in names
+
+
+def test_installed_wheel_imports_by_namespace_only(wheel, tmp_path):
+    target = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(target), str(wheel)],
+                   check=True, capture_output=True, timeout=300)
+    code = ("import sys; sys.path.insert(0, sys.argv[1]); import flutterquell.design.case as c, "
+            "flutterquell.codegen.render, flutterquell.harness.sil; "
+            "assert c.__file__.startswith(sys.argv[1]), c.__file__; "
+            "import importlib.util as u; print(u.find_spec('design'), u.find_spec('codegen'))")
+    r = subprocess.run([sys.executable, "-c", code, str(target)], capture_output=True, text=True, cwd=tmp_path,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["None", "None"]
