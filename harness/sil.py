@@ -28,12 +28,10 @@ import numpy as np
 from flutterquell.design import design_file, simulate, suppression
 from flutterquell.design.suppression import envelope, settle_index
 from flutterquell.design.case import case_from_text
+from flutterquell.design.paper import PASSIVE_REDUCTION_PERCENT
 
 from flutterquell.codegen import reference
 from . import loop
-
-PAPER_PASSIVE_CLAIMS = {"paper-thermal-20": 60.0, "paper-thermal-30": 30.0}
-"""Peak reductions the paper claims for its shunts (Figs. 15 and 17), percent."""
 
 
 @dataclass
@@ -110,7 +108,7 @@ def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False
     Tsh = shunt_period(design)
     say(f"passive: synthetic inductor at {1 / Tsh:.0f} Hz")
     rp = loop.run_shunt(setup, shunt_fw_factory(Tsh), Tsh, t_on, t_end_p)
-    claim = PAPER_PASSIVE_CLAIMS.get(design["case"]["name"])
+    claim = PASSIVE_REDUCTION_PERCENT.get(design["case"]["name"])
     if claim is None:
         crit, ok = "complete: oscillation < 1 % of the uncontrolled", _complete(rp.metrics)
     else:

@@ -73,17 +73,21 @@ def test_run_stops_at_the_failing_step_and_keeps_the_rest(tmp_path, capsys):
 
 
 def test_package_data_ships_every_template_and_support_file():
-    """A non-editable install (the README's main command) must carry every file codegen reads."""
+    """A non-editable install (the README's main command) must carry every file codegen, the
+    harness, the built-in cases and the report (its Jinja2 template and CSS) read."""
     import fnmatch
     import tomllib
     repo = Path(__file__).resolve().parent.parent
     patterns = tomllib.loads((repo / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
-    for pkg, subdirs in (("codegen", ("templates", "include")), ("harness", ("pil_support",)),
-                         ("design", ("cases",))):
-        root = repo / pkg
-        for sub in subdirs:
-            for f in (root / sub).rglob("*"):
-                if f.is_file() and "__pycache__" not in f.parts:
-                    rel = f.relative_to(root).as_posix()
-                    assert any(fnmatch.fnmatchcase(rel, p) and rel.count("/") == p.count("/")
-                               for p in patterns[f"flutterquell.{pkg}"]), f"{pkg}/{rel} is not in package-data"
+    for folder, pkg, subdirs in (("codegen", "flutterquell.codegen", ("templates", "include")),
+                                 ("harness", "flutterquell.harness", ("pil_support",)),
+                                 ("design", "flutterquell.design", ("cases",)),
+                                 ("flutterquell", "flutterquell", ("report/templates",))):
+        root = repo / folder
+        files = [f for sub in subdirs for f in (root / sub).rglob("*")
+                 if f.is_file() and "__pycache__" not in f.parts]
+        assert files, f"{folder}: no data files under {subdirs}"
+        for f in files:
+            rel = f.relative_to(root).as_posix()
+            assert any(fnmatch.fnmatchcase(rel, p) and rel.count("/") == p.count("/")
+                       for p in patterns[pkg]), f"{folder}/{rel} is not in package-data"

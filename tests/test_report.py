@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import base64
 import io
+import itertools
 import re
 import shutil
 import subprocess
@@ -23,6 +24,7 @@ from flutterquell.report import ReportError, main_report, write_report  # noqa: 
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 PAGE_OBJECT = re.compile(rb"/Type\s*/Page(?![A-Za-z])")
+IMAGE_OBJECT = re.compile(rb"/Subtype\s*/Image")
 
 
 @pytest.fixture(scope="session")
@@ -72,6 +74,15 @@ def _not_one_colour(png: bytes) -> bool:
     return bool(np.any(flat.max(axis=0) - flat.min(axis=0) > 0.1))
 
 
+def _pdf_pages(data: bytes) -> int:
+    """Page objects in a PDF, also inside compressed object streams (PDF 1.5, as WeasyPrint writes)."""
+    import zlib
+    found = len(PAGE_OBJECT.findall(data))
+    for m in re.finditer(rb"/Type\s*/ObjStm.*?stream\r?\n", data, re.DOTALL):
+        found += len(PAGE_OBJECT.findall(zlib.decompressobj().decompress(data[m.end():])))
+    return found
+
+
 def _files_in(folder: Path) -> set:
     return {p.name for p in folder.iterdir()}
 
@@ -119,11 +130,59 @@ def test_html_tables_content(report):
 
 
 def test_pdf_page_count(report):
+    """The PDF is the HTML printed by WeasyPrint: the page count it reports is the file's, the
+    summary comes first, each section starts a page and every figure is on a page, in order."""
     data = report.pdf.read_bytes()
     assert data.startswith(b"%PDF-") and data.rstrip().endswith(b"%%EOF")
-    pages = len(PAGE_OBJECT.findall(data))
+    pages = _pdf_pages(data)
+    assert pages == report.pdf_pages
     assert report.summary_pages >= 1
-    assert pages == report.pdf_pages == report.summary_pages + len(report.figures)
+    fp = report.figure_pages
+    assert len(fp) == len(report.figures)
+    assert all(report.summary_pages < p <= pages for p in fp), fp      # no figure lost or in the summary
+    assert fp == sorted(fp)
+    # every section starts a new page (the print CSS), the summary on page 1
+    starts = list(report.section_pages.values())
+    assert len(starts) == 11 and starts[0] == 1 and report.summary_pages == starts[1] - 1
+    assert all(a < b for a, b in itertools.pairwise(starts)), report.section_pages
+    assert len(IMAGE_OBJECT.findall(data)) >= len(report.figures)
+
+
+def test_report_is_deterministic(report, run_dir, tmp_path):
+    """A second render of the same inputs gives the same bytes (no time stamp, no random id)."""
+    d = tmp_path / run_dir.name                        # the folder's name is printed in the report
+    shutil.copytree(run_dir, d, ignore=shutil.ignore_patterns("report"))
+    again = write_report(d)
+    assert again.html.read_bytes() == report.html.read_bytes()
+    assert again.pdf.read_bytes() == report.pdf.read_bytes()
+
+
+def test_html_from_the_template_with_its_css(report):
+    """The page comes from templates/report.html.j2 with templates/report.css inlined verbatim
+    (the CSS's quotes not HTML-escaped, which would silently drop the print rules)."""
+    from importlib import resources
+    css = (resources.files("flutterquell.report") / "templates" / "report.css").read_text(encoding="utf-8")
+    raw = report.html.read_text(encoding="utf-8")
+    assert css in raw
+    assert "@page" in css and "break-before: page" in css and "break-inside: avoid" in css
+
+
+def test_html_escapes_what_it_shows(run_dir, tmp_path):
+    """Text from the inputs is escaped (the template is autoescaped): markup in the case's
+    description and name shows as text, it adds no element."""
+    import json
+    d = tmp_path / "run"
+    d.mkdir()
+    shutil.copy(run_dir / "analysis.json", d / "analysis.json")
+    design = json.loads((run_dir / "design.json").read_text(encoding="utf-8"))
+    design["case"]["name"] = "<b>bold</b>"
+    design["case"]["toml"] = 'description = "<script>alert(1)</script> & <i>x</i>"\n'
+    (d / "design.json").write_text(json.dumps(design), encoding="utf-8")
+    r = write_report(d)
+    p = _parse(r.html)
+    assert "script" not in p.tags and "b" not in p.tags and "i" not in p.tags
+    text = " ".join(p.text)
+    assert "<script>alert(1)</script> & <i>x</i>" in text and "<b>bold</b>" in text
 
 
 def test_pdf_first_page_not_blank(report, tmp_path):
@@ -167,15 +226,16 @@ def test_unreadable_required_input(run_dir, tmp_path):
 def test_failure_while_writing_leaves_no_partial_report(run_dir, tmp_path, monkeypatch):
     """A failure after rendering (here: the PDF's temp write) removes the temp files and the
     new report folder; an existing report folder keeps its old files untouched."""
-    from flutterquell import report as rep
+    from flutterquell.report import write as rep
+    from flutterquell.report.render import PdfResult
 
     d = tmp_path / "run"
     d.mkdir()
     for name in ("design.json", "analysis.json"):          # no npz: fewer figures, faster
         shutil.copy(run_dir / name, d / name)
     # rendering is covered above: stub it here, this test is about the write stage
-    monkeypatch.setattr(rep, "_render_png", lambda fig: PNG_SIGNATURE)
-    monkeypatch.setattr(rep, "_pdf", lambda inp, sections, figs: (b"%PDF-1.4 stub", 1, 1))
+    monkeypatch.setattr(rep, "render_png", lambda fig: PNG_SIGNATURE)
+    monkeypatch.setattr(rep, "render_pdf", lambda html, figs, sections, title: PdfResult(b"%PDF-1.4 stub", 1, 1, []))
     real = rep._atomic_write
 
     def failing(folder, name, data):
@@ -233,5 +293,5 @@ def test_optional_sections_and_main_report(run_dir, tmp_path, capsys):
     assert "SIL: not run" not in text and "Firmware: not generated" not in text
     # mesh, modes, 2 x lambda, 3 x shunt, one SIL history (no verification npz here)
     assert len(p.imgs) == 8
-    pages = len(PAGE_OBJECT.findall((d / "report" / "report.pdf").read_bytes()))
+    pages = _pdf_pages((d / "report" / "report.pdf").read_bytes())
     assert pages >= 1 + 8

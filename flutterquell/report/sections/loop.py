@@ -1,0 +1,79 @@
+"""Software and processor in the loop: verdicts and the firmware's time histories."""
+from __future__ import annotations
+
+from ..content import Para, Section, Table, fmt, size_text
+from ..figures import history_figure
+from ..inputs import RunInputs
+
+
+def _verdict_rows(scen: list) -> list:
+    rows = []
+    for x in scen:
+        p = x.get("passed")
+        rows.append([str(x.get("name", "–")), str(x.get("mode", "–")), fmt(x.get("uncontrolled_peak_w_over_h")),
+                     fmt(x.get("controlled_peak_w_over_h")), fmt(x.get("reduction_percent"), 3),
+                     fmt(x.get("max_command_ratio"), 3), str(x.get("criterion", "–")),
+                     "PASS" if p is True else "FAIL" if p is False else "–"])
+    return rows
+
+
+def _scenario_figs(scen: list, hist: dict | None, label: str, d: dict) -> list:
+    out = []
+    if not hist:
+        return out
+    names = [p.get("name") for p in d.get("patches", [])]
+    for x in scen:
+        nm = str(x.get("name", ""))
+        t, w = hist.get(f"{nm}_t"), hist.get(f"{nm}_w_over_h")
+        if t is None or w is None:
+            continue
+        mode = x.get("mode", "")
+        cl = "command V/V_max" if mode == "active" else "command (shunt current)" if mode == "passive" else "command"
+        verdict = "PASS" if x.get("passed") is True else "FAIL" if x.get("passed") is False else ""
+        f = history_figure(t, w, hist.get(f"{nm}_command"), x.get("t_on_s"), f"{label} {nm} ({mode}) {verdict}".strip(),
+                         cl, names, metrics=x,
+                         cap=f"{label} scenario '{nm}': w/h and the command of the generated firmware in the loop"
+                             + (f" (criterion: {x.get('criterion')})." if x.get("criterion") else "."))
+        out.append(f)
+    return out
+
+
+def build(inp: RunInputs, which: str) -> Section:
+    """The SIL (``which="sil"``) or PIL (``"pil"``) section: verdicts and time histories."""
+    label = which.upper()
+    if which == "sil":
+        s = Section("sil", "Software in the loop (SIL)")
+        scen, hist = inp.sil, inp.sil_histories
+        if scen is None:
+            s.blocks.append(Para("SIL: not run (no sil/results.json).", "note"))
+            return s
+    else:
+        s = Section("pil", "Processor in the loop (PIL)")
+        scen, hist = inp.pil, inp.pil_histories
+        if inp.pil_files is None:
+            s.blocks.append(Para("PIL: not run (no pil/ folder).", "note"))
+            return s
+        s.blocks.append(Table("Files in pil/", ["file", "size"], [[n, size_text(b)] for n, b in inp.pil_files]))
+        if scen is None:
+            s.blocks.append(Para("No pil/results.json: no verdicts.", "note"))
+            return s
+    npass = sum(1 for x in scen if x.get("passed") is True)
+    s.blocks.append(Table(f"{label} verdicts: {npass} of {len(scen)} passed",
+                          ["scenario", "mode", "peak w/h uncontrolled", "peak w/h controlled", "reduction (%)",
+                           "max command ratio", "criterion", "verdict"], _verdict_rows(scen)))
+    fl = _scenario_figs(scen, hist, label, inp.design)
+    if hist is None:
+        s.blocks.append(Para(f"No {which}/histories.npz: no time histories.", "note"))
+    for f in fl:
+        s.blocks.append(f)
+    return s
+
+
+def build_sil(inp: RunInputs) -> Section:
+    """The Software in the loop (SIL) section."""
+    return build(inp, "sil")
+
+
+def build_pil(inp: RunInputs) -> Section:
+    """The Processor in the loop (PIL) section."""
+    return build(inp, "pil")
