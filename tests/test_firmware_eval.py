@@ -207,23 +207,32 @@ def _text(html_path: Path) -> str:
 
 def test_report_shows_the_table(evaluated, report_run, monkeypatch):
     from flutterquell import report
+    from flutterquell.report import write as report_write
+    from flutterquell.report.content import Table
     src, obj = evaluated
     d = report_run
     shutil.copy(src / "firmware_eval.json", d / "firmware_eval.json")
-    pdf_tables = []
-    orig = report._TextPages.table
+    seen = {}
+    build, pdf = report_write.build_sections, report_write.render_pdf
 
-    def spy(self, t):
-        pdf_tables.append(t)
-        return orig(self, t)
-    monkeypatch.setattr(report._TextPages, "table", spy)
+    def spy_build(inp):
+        seen["sections"], figs = build(inp)
+        return seen["sections"], figs
+
+    def spy_pdf(html_text, *args):
+        seen["pdf_html"] = html_text
+        return pdf(html_text, *args)
+    monkeypatch.setattr(report_write, "build_sections", spy_build)
+    monkeypatch.setattr(report_write, "render_pdf", spy_pdf)
     r = report.write_report(d)
+    assert seen["pdf_html"] == r.html.read_text(encoding="utf-8")       # the PDF prints the same page
+    pdf_tables = [b for s in seen["sections"] for b in s.blocks if isinstance(b, Table)]
     text = _text(r.html)
     assert "Firmware per numeric type" in text and "Firmware per numeric type: not run" not in text
     for want in ("instr / controller step", "max |u − u_ref|", "stack _shunt_step (B)",
                  "Back-to-back against the double reference", "integer only", "firmware_eval.json"):
         assert want in text, want
-    tab = next(t for t in pdf_tables if t.title == "Firmware per numeric type")   # in the PDF too
+    tab = next(t for t in pdf_tables if t.title == "Firmware per numeric type")
     rows = [row[:2] for row in tab.rows]
     if PIL_TOOLS:
         assert [(t, b.split(":")[0]) for t, b in rows] == [("double", "mps2-an386"), ("float", "mps2-an386"),
@@ -236,12 +245,15 @@ def test_report_shows_the_table(evaluated, report_run, monkeypatch):
 
 
 def test_report_not_run_note_and_tool_notes(report_run, tmp_path):
-    from flutterquell import report
+    from flutterquell.report import ReportError
+    from flutterquell.report.content import Para, Table
+    from flutterquell.report.inputs import load
+    from flutterquell.report.sections import build_sections
     d = tmp_path / "run"
     d.mkdir()
     for n in ("design.json", "analysis.json"):
         shutil.copy(report_run / n, d / n)
-    paras = [b.text for s in report._build(report._load(d))[0] for b in s.blocks if isinstance(b, report.Para)]
+    paras = [b.text for s in build_sections(load(d))[0] for b in s.blocks if isinstance(b, Para)]
     assert any(p.startswith("Firmware per numeric type: not run") for p in paras), paras
     # a file with items that did not run or failed: still a table, with notes
     ev = {"schema": firmware_eval.SCHEMA, "types": {
@@ -251,12 +263,12 @@ def test_report_not_run_note_and_tool_notes(report_run, tmp_path):
                   "instructions": {"not_run": "valgrind not installed"},
                   "pil": {"mps2-an386": {"not_run": "arm-none-eabi-gcc is not installed"}}}}}
     (d / "firmware_eval.json").write_text(json.dumps(ev))
-    sections, _ = report._build(report._load(d))
+    sections, _ = build_sections(load(d))
     blocks = [b for s in sections for b in s.blocks]
-    tab = next(b for b in blocks if isinstance(b, report.Table) and b.title == "Firmware per numeric type")
+    tab = next(b for b in blocks if isinstance(b, Table) and b.title == "Firmware per numeric type")
     assert [r[0] for r in tab.rows] == ["float", "fixed"]
     assert tab.rows[0][7] == "not run" and tab.rows[0][11] == "error" and tab.rows[0][12] == "not run"
-    paras = " | ".join(b.text for b in blocks if isinstance(b, report.Para))
+    paras = " | ".join(b.text for b in blocks if isinstance(b, Para))
     for want in ("PIL not run (float on mps2-an386): arm-none-eabi-gcc is not installed",
                  "instruction counts not run (float): valgrind not installed",
                  "fixed: generation failed: signal ranges", "float: host test: cc not installed",
@@ -264,5 +276,5 @@ def test_report_not_run_note_and_tool_notes(report_run, tmp_path):
         assert want in paras, want
     # a broken file names itself
     (d / "firmware_eval.json").write_text(json.dumps({"schema": "something/1"}))
-    with pytest.raises(report.ReportError, match="firmware_eval.json"):
-        report._load(d)
+    with pytest.raises(ReportError, match="firmware_eval.json"):
+        load(d)

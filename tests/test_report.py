@@ -18,6 +18,10 @@ import numpy as np
 import pytest
 
 pytest.importorskip("matplotlib")
+try:
+    import weasyprint  # noqa: F401
+except (ImportError, OSError) as e:          # OSError: pango missing (.ci/run installs it)
+    pytest.skip(f"WeasyPrint is not usable here: {e}", allow_module_level=True)
 
 from flutterquell.cli import main  # noqa: E402
 from flutterquell.report import ReportError, main_report, write_report  # noqa: E402
