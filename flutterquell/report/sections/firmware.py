@@ -92,15 +92,11 @@ def eval_summary(ev: dict) -> str:
     return "; ".join(parts)
 
 
-def _firmware_types_blocks(ev: dict | None) -> list:
-    """The per-type table from :func:`harness.firmware_eval.rows` (the one flattening of
-    firmware_eval.json into type x board rows; it reads the file's values, computes nothing)."""
-    if ev is None:
-        return [Para("Firmware per numeric type: not run (no firmware_eval.json; "
-                     "`flutterquell firmware DIR` writes it).", "note")]
+def _board_rows(types: dict, notes: list, not_run: dict) -> list:
+    """One table row per type and board (from :func:`harness.firmware_eval.rows`); notes and
+    "not run" reasons go to ``notes`` and ``not_run``."""
     from flutterquell.harness.firmware_eval import rows as eval_rows
-    types = dict(_ordered(as_dict(ev.get("types")), _TYPE_ORDER))
-    rows, b2b, notes, not_run = [], [], [], {}
+    rows = []
     for r in eval_rows({"types": types}):
         t, m = r["type"], r["board"]
         if "error" in r:
@@ -125,6 +121,13 @@ def _firmware_types_blocks(ev: dict | None) -> list:
                      fmt(r["instr_shunt_step"], 3) if r.get("instr_shunt_step") is not None else instr_na,
                      fmt(r.get("u_err"), 3), fmt(r.get("u_bound"), 3), r["host"], r["pil"],
                      fmt(len(fh)) if fh is not None else "–"])
+    return rows
+
+
+def _type_rows(types: dict, notes: list, not_run: dict) -> list:
+    """One back-to-back row per type; the per-type notes (back-to-back, instruction counts,
+    host test) go to ``notes`` and ``not_run``."""
+    b2b = []
     for t, r in types.items():                     # per type (not per board): back-to-back, tools
         if "error" in r:
             continue
@@ -143,6 +146,19 @@ def _firmware_types_blocks(ev: dict | None) -> list:
             notes.append(f"{t}: host test: {_first(h['error'])}")
         elif h.get("passed") is False:
             notes.append(f"{t}: host test: {_first(h.get('summary', ''))}")
+    return b2b
+
+
+def _firmware_types_blocks(ev: dict | None) -> list:
+    """The per-type table from :func:`harness.firmware_eval.rows` (the one flattening of
+    firmware_eval.json into type x board rows; it reads the file's values, computes nothing)."""
+    if ev is None:
+        return [Para("Firmware per numeric type: not run (no firmware_eval.json; "
+                     "`flutterquell firmware DIR` writes it).", "note")]
+    types = dict(_ordered(as_dict(ev.get("types")), _TYPE_ORDER))
+    notes, not_run = [], {}
+    rows = _board_rows(types, notes, not_run)
+    b2b = _type_rows(types, notes, not_run)
     blocks = [Table("Firmware per numeric type",
                     ["type", "board", "text (B)", "data (B)", "bss (B)", "stack _step (B)",
                      "stack _shunt_step (B)", "instr / controller step", "instr / shunt step",
