@@ -99,7 +99,7 @@ def flatten(obj, prefix: str = "", out=None, limit: int = 400) -> list:
     return out
 
 
-_NUM = re.compile(r"^[+\-−]?(\d+\.?\d*|\.\d+)([eE][+\-]?\d+)?( ?%| [A-Za-zΩ]+)?$")
+_NUM = re.compile(r"^[+\-−]?(\d+\.?\d*|\.\d+)([eE][+\-]?\d+)?( ?%| [°A-Za-zΩ]+)?$")
 
 
 def _is_num(s: str) -> bool:
