@@ -44,6 +44,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from flutterquell.design.errors import BadInputError
 
 WORD_BITS = 32
 ACC_BITS = 64
@@ -56,7 +57,7 @@ MAX_SHIFT = 62
 ROUNDING = "round half away from zero (symmetric) at every narrowing shift; saturation to +-(2^31 - 1)"
 
 
-class FixedPointError(ValueError):
+class FixedPointError(BadInputError):
     """The design cannot be represented in the 32-bit fixed-point format."""
 
 

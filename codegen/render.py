@@ -20,6 +20,7 @@ import numpy as np
 from jinja2 import Environment, FileSystemLoader, StrictUndefined
 
 from . import reference as ref
+from flutterquell.design.errors import BadInputError
 
 CODEGEN_VERSION = "0.1.0"
 NUMERIC_TYPES = ("double", "float", "fixed")
@@ -51,7 +52,7 @@ EXTERNAL_SIGNIFICANT = 31      # C99 5.2.4.1 (and MISRA C:2012 rule 5.1): extern
 INTERNAL_SIGNIFICANT = 63
 
 
-class CodegenError(ValueError):
+class CodegenError(BadInputError):
     """The design cannot be turned into firmware (names the offending item and why)."""
 
 

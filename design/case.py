@@ -78,6 +78,7 @@ from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, StrictInt, S
                       ValidationError)
 
 from .materials import LIBRARY, Material, MaterialError, Piezo, Ply, material_from_table
+from .errors import BadInputError
 
 __all__ = ["CaseError", "Panel", "Laminate", "Mesh", "Flow", "Thermal", "Patch", "Case",
            "load_case", "builtin_cases", "case_from_dict", "case_from_text", "RESERVED_SECTIONS"]
@@ -96,7 +97,7 @@ _CASE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 _C_IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
-class CaseError(ValueError):
+class CaseError(BadInputError):
     """Invalid case; the message lists ``"<source>: <key path>: <reason>"`` per line."""
 
     def __init__(self, source: str, problems: list[tuple[str, str]]):

@@ -20,10 +20,13 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import piston_theory
+from .errors import AnalysisFailedError
 
 
-class AnalysisError(RuntimeError):
+class AnalysisError(AnalysisFailedError):
     """A linear analysis could not produce a trustworthy answer (named reason)."""
+
+    label = "analysis failed: "
 
 
 # --- natural modes -------------------------------------------------------------------------

@@ -14,9 +14,10 @@ import control
 import numpy as np
 
 from .statespace import LinearPlant, discretize
+from .errors import DesignImpossibleError
 
 
-class DesignError(ValueError):
+class DesignError(DesignImpossibleError):
     """A design that cannot work (names what and why): uncontrollable, unstable, ..."""
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from typing import Any, Union
+from .errors import BadInputError
 
 EPS0 = 8.85e-12
 """Vacuum permittivity as rounded in the paper's Table 1, F/m."""
@@ -109,7 +110,7 @@ class Piezo:
 Material = Union[Ply, Piezo]
 
 
-class MaterialError(ValueError):
+class MaterialError(BadInputError):
     """Invalid material table; ``problems`` is a list of ``(key, reason)`` pairs."""
 
     def __init__(self, problems: list[tuple[str, str]]):

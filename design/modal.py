@@ -28,9 +28,10 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from . import linear, piston_theory
+from .errors import BadInputError
 
 
-class ReductionError(ValueError):
+class ReductionError(BadInputError):
     """A modal basis request cannot be met (names the request and the reason)."""
 
 

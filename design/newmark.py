@@ -26,6 +26,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.linalg import lapack as _lapack
+from .errors import AnalysisFailedError
 
 
 DENSE_LIMIT = 1500
@@ -45,8 +46,10 @@ def _dense(A) -> np.ndarray:
     return A.toarray() if sp.issparse(A) else np.asarray(A, float)
 
 
-class NewmarkError(RuntimeError):
+class NewmarkError(AnalysisFailedError):
     """A Newmark step did not converge (the message says when, and by how much)."""
+
+    label = "analysis failed: "
 
 
 @dataclass

@@ -11,11 +11,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from .errors import BadInputError
 
 KINDS = ("displacement", "velocity", "acceleration", "patch")
 
 
-class SensorError(ValueError):
+class SensorError(BadInputError):
     """A sensor specification is invalid (names the sensor and the reason)."""
 
 

@@ -21,6 +21,7 @@ import numpy as np
 import scipy.linalg as la
 
 from .modal import ReducedModel
+from .errors import AnalysisFailedError
 
 
 @dataclass
@@ -35,8 +36,10 @@ class LinearPlant:
     dT: float
 
 
-class EquilibriumError(RuntimeError):
+class EquilibriumError(AnalysisFailedError):
     """The static aeroelastic equilibrium could not be found."""
+
+    label = "analysis failed: "
 
 
 def equilibrium(rom: ReducedModel, lam: float, dT: float = 0.0, tol: float = 1e-12, max_iter: int = 100) -> np.ndarray:

@@ -12,10 +12,7 @@ import sys
 from pathlib import Path
 
 from flutterquell.design.case import CaseError, builtin_cases, load_case
-from flutterquell.design.linear import AnalysisError
-from flutterquell.design.lqr import DesignError
-from flutterquell.design.modal import ReductionError
-from flutterquell.design.newmark import NewmarkError
+from flutterquell.design.errors import EXIT_CHECK_FAILED, FlutterquellError, exit_code_of, message_of
 
 
 def _cmd_cases(args) -> int:
@@ -263,16 +260,17 @@ def _cmd_run(args) -> int:
             else:
                 from flutterquell.report import write_report
                 write_report(out)
-        except (CaseError, AnalysisError, DesignError, ReductionError, NewmarkError, ValueError,
-                RuntimeError, OSError) as e:
-            print(f"error: {step} failed: {e}", file=sys.stderr)
+        except (FlutterquellError, ValueError, RuntimeError, OSError) as e:
             print(f"completed steps are kept in {out}", file=sys.stderr)
-            return 5
+            err = workflow.StepError(step, message_of(e), exit_code=exit_code_of(e))
+            err.args = (f"{step} failed: {message_of(e)}",)
+            raise err from None
     print(workflow.verdict_table(results))
     failed = [s["name"] for s in results.get("scenarios", []) if not s["passed"]]
     if failed:
         print(f"{len(failed)} SIL scenario(s) did not meet their criterion: {', '.join(failed)} "
               "(see the report)")
+    bad = []
     if fw_eval is not None:
         from flutterquell.harness.firmware_eval import failures
         bad = failures(fw_eval)
@@ -283,7 +281,7 @@ def _cmd_run(args) -> int:
             print(f"firmware per numeric type ({', '.join(fw_eval['types'])}): host tests and PIL runs passed")
     print(f"report:   {out / 'report' / 'report.html'} (and report.pdf)")
     print(f"firmware: {out / 'firmware'}")
-    return 0
+    return EXIT_CHECK_FAILED if failed or (fw_eval is not None and bad) else 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -354,31 +352,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """Run one command; every error becomes one ``error:`` line and its exit status.
+
+    The exit statuses are those of :mod:`flutterquell.design.errors` (0 ok, 1 a check failed,
+    2 bad input, 3 analysis failed, 4 design impossible); this is the only place they are mapped.
+    """
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except CaseError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except DesignError as e:
-        print(f"error: design: {e}", file=sys.stderr)
-        return 4
-    except ReductionError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except (AnalysisError, NewmarkError) as e:
-        print(f"error: analysis failed: {e}", file=sys.stderr)
-        return 3
-    except OSError as e:
-        print(f"error: {e.filename or ''}: {e.strerror}", file=sys.stderr)
-        return 2
-    except ValueError as e:                 # codegen / report input errors (one-line reasons)
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except RuntimeError as e:               # build or step failures
-        print(f"error: {e}", file=sys.stderr)
-        return 3
-
+    except (FlutterquellError, ValueError, RuntimeError, OSError) as e:
+        print(f"error: {message_of(e)}", file=sys.stderr)
+        return exit_code_of(e)
 
 if __name__ == "__main__":
     sys.exit(main())

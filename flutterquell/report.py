@@ -42,11 +42,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from flutterquell.design.errors import BadInputError
 
 __all__ = ["ReportError", "ReportFiles", "write_report", "main_report", "PAPER_VALUES"]
 
 
-class ReportError(Exception):
+class ReportError(BadInputError):
     """A required input is missing or unreadable (the message names the file)."""
 
 

@@ -12,13 +12,16 @@ import json
 from pathlib import Path
 
 import numpy as np
+from flutterquell.design.errors import AnalysisFailedError
 
 
-class StepError(RuntimeError):
+class StepError(AnalysisFailedError):
     """A workflow step failed; ``step`` names it, the message says why."""
 
-    def __init__(self, step: str, msg: str):
+    def __init__(self, step: str, msg: str, exit_code: int | None = None):
         self.step = step
+        if exit_code is not None:
+            self.exit_code = exit_code
         super().__init__(f"{step}: {msg}")
 
 

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from flutterquell.design.errors import AnalysisFailedError
 
 SOURCES = ("controller.c", "shunt.c")
 HEADERS = ("controller.h", "shunt.h", "fq_util.h")
@@ -43,7 +44,7 @@ SANITIZE_FLAGS = ["-fsanitize=undefined,address", "-fno-wrapv", "-fno-omit-frame
 SANITIZE_LINK = ["-fsanitize=undefined,address"]
 
 
-class BuildError(RuntimeError):
+class BuildError(AnalysisFailedError):
     """The firmware folder could not be compiled into a module."""
 
 

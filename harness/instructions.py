@@ -23,6 +23,7 @@ import shutil
 import subprocess
 import tempfile
 from pathlib import Path
+from flutterquell.design.errors import AnalysisFailedError
 
 BENCH_MAIN = r"""
 #include <stdio.h>
@@ -79,7 +80,7 @@ of the firmware's inputs and outputs (``<prefix>_real``, or ``<prefix>_q`` for f
 VALGRIND = "valgrind"
 
 
-class InstructionCountError(RuntimeError):
+class InstructionCountError(AnalysisFailedError):
     """The counts could not be taken: valgrind or the compiler missing, a build or run failure."""
 
 

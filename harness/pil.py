@@ -36,6 +36,7 @@ import subprocess
 import tempfile
 import time
 from pathlib import Path
+from flutterquell.design.errors import AnalysisFailedError
 
 SUPPORT_DIR = Path(__file__).resolve().parent / "pil_support"
 STARTUP = SUPPORT_DIR / "startup.c"
@@ -72,7 +73,7 @@ SUMMARY_RE = re.compile(
     r"worst \|error\| / tolerance = (?P<worst>\S+)\s*$", re.MULTILINE)
 
 
-class PILError(RuntimeError):
+class PILError(AnalysisFailedError):
     """The PIL run could not be made: toolchain or QEMU missing, bad folder, build failure."""
 
 

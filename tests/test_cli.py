@@ -66,7 +66,7 @@ def test_run_stops_at_the_failing_step_and_keeps_the_rest(tmp_path, capsys):
                  'angles_deg = [45, -45, 90, 0, 0, 90, -45, 45]\nply_thickness = 0.000125\n[mesh]\nnx = 8\nny = 8\n'
                  '[flow]\nlambda = 290.0\n')
     out = tmp_path / "run"
-    assert main(["run", str(f), "--out", str(out)]) == 5
+    assert main(["run", str(f), "--out", str(out)]) == 4   # design impossible (no patch)
     err = capsys.readouterr().err
     assert "design failed" in err and "Traceback" not in err
     assert (out / "analysis.json").is_file() and not (out / "design.json").exists()
@@ -87,3 +87,27 @@ def test_package_data_ships_every_template_and_support_file():
                     rel = f.relative_to(root).as_posix()
                     assert any(fnmatch.fnmatchcase(rel, p) and rel.count("/") == p.count("/")
                                for p in patterns[f"flutterquell.{pkg}"]), f"{pkg}/{rel} is not in package-data"
+
+
+def _stub_run(monkeypatch, scenarios, fw_failures):
+    from flutterquell import workflow
+    from flutterquell.harness import firmware_eval
+    import flutterquell.report as report
+    monkeypatch.setattr(workflow, "analyze_step", lambda case, out: {})
+    monkeypatch.setattr(workflow, "design_step", lambda case, out: {})
+    monkeypatch.setattr(workflow, "codegen_step", lambda out, t: out)
+    monkeypatch.setattr(workflow, "sil_step", lambda out, quick=False: {"scenarios": scenarios})
+    monkeypatch.setattr(workflow, "firmware_step", lambda out: {"types": ["double"]})
+    monkeypatch.setattr(firmware_eval, "failures", lambda res: list(fw_failures))
+    monkeypatch.setattr(report, "write_report", lambda out: None)
+
+
+_SCEN = {"name": "nominal", "mode": "active", "uncontrolled_peak_w_over_h": 1.0, "controlled_peak_w_over_h": 0.1,
+         "reduction_percent": 90.0, "max_command_ratio": 0.5, "criterion": "x"}
+
+
+@pytest.mark.parametrize("passed, fw_bad, code", [(True, [], 0), (False, [], 1), (True, ["double: host test"], 1)])
+def test_run_exits_1_when_a_scenario_or_firmware_check_fails(tmp_path, monkeypatch, capsys, passed, fw_bad, code):
+    """Issue 12 part 5: `run` exits 1 (a check failed) after writing everything, like `sil`."""
+    _stub_run(monkeypatch, [dict(_SCEN, passed=passed)], fw_bad)
+    assert main(["run", "paper-single", "--out", str(tmp_path / "r")]) == code
