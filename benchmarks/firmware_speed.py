@@ -77,7 +77,8 @@ def main(argv=None) -> int:
     if args.json:
         print(json.dumps(results, indent=2))
         return 0
-    print(f"{'case':<18} {'type':<6} {'opt':<4} {'module':<11} {'instr/step':>11} {'MACs':>6} {'instr/MAC':>10}  target <= 3")
+    print(f"{'case':<18} {'type':<6} {'opt':<4} {'module':<11} {'instr/step':>11} {'MACs':>6} "
+          f"{'instr/MAC':>10}  target <= 3")
     for r in results:
         for mod in ("controller", "shunt"):
             m = r[mod]

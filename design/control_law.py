@@ -1,7 +1,8 @@
 """Python reference of the discrete active law the firmware implements, step for step.
 
 One call per sample: read sensors (minus their value at the linearisation point), correct,
-compute the command, saturate, predict (see :mod:`design.observer`). A non-finite reading gives a zero command and raises the fault
+compute the command, saturate, predict (see :mod:`design.observer`). A non-finite reading gives a zero command and
+raises the fault
 flag, the estimate is then restarted from zero — the behaviour the C code must match.
 """
 from __future__ import annotations

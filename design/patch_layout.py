@@ -50,7 +50,8 @@ def apply_placement(case):
         raise DesignError("placement: the case has no [[patch]] to place (give material, thickness, side)")
     k = pl.get("elements_per_patch", 6)
     if isinstance(k, bool) or not isinstance(k, int) or k < 1 or k * len(case.patches) > case.mesh.nx * case.mesh.ny:
-        raise DesignError(f"placement.elements_per_patch: must be a whole number of elements that fits the mesh, got {k!r}")
+        raise DesignError(f"placement.elements_per_patch: must be a whole number of elements that fits the mesh, "
+                          f"got {k!r}")
     targets = pl.get("targets", [[m, 1] for m in range(1, len(case.patches) + 1)])
     if len(targets) != len(case.patches):
         raise DesignError(f"placement.targets: {len(targets)} target(s) for {len(case.patches)} patch(es)")

@@ -165,7 +165,8 @@ def _cmd_design(args) -> int:
             m = v[mode]
             st = "-" if m["settling_cycles"] is None else f"{m['settling_cycles']:.0f}"
             print(f"  {mode:7s}: w/h peak {m['uncontrolled_peak_w_over_h']:.4f} -> {m['controlled_peak_w_over_h']:.4f} "
-                  f"(oscillation {m['uncontrolled_amplitude_w_over_h']:.4f} -> {m['controlled_amplitude_w_over_h']:.4f}, "
+                  f"(oscillation {m['uncontrolled_amplitude_w_over_h']:.4f} -> "
+                  f"{m['controlled_amplitude_w_over_h']:.4f}, "
                   f"-{m['amplitude_reduction_percent']:.1f} %), settling {st} cycles, "
                   f"max |V/Vmax| {m['max_command_ratio']:.3f}")
     return 0

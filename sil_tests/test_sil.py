@@ -71,7 +71,8 @@ def test_scenario(scenarios, name, design, request):
                                                      "settles 25 % slower with the sampled inductor", strict=False))
     s = scenarios[name]
     d = s.to_json()
-    assert s.passed, f"{name}: {s.criterion}; got {json.dumps({k: d[k] for k in d if 'w_over_h' in k or 'percent' in k})}"
+    got = {k: d[k] for k in d if 'w_over_h' in k or 'percent' in k}
+    assert s.passed, f"{name}: {s.criterion}; got {json.dumps(got)}"
     assert d["max_command_ratio"] <= 1.0 + 1e-9
 
 

@@ -77,7 +77,8 @@ def tiny_design(QW: float = 1.0) -> dict:
     M = P @ C.T @ np.linalg.inv(C @ P @ C.T + np.diag(sig ** 2))
     sensors = [{"name": "w_a", "kind": "displacement", "unit": "m", "sigma": 1e-6, "x": 0.1, "y": 0.1, "patch": None},
                {"name": "w_b", "kind": "displacement", "unit": "m", "sigma": 1e-6, "x": 0.2, "y": 0.1, "patch": None},
-               {"name": "acc_a", "kind": "acceleration", "unit": "m/s^2", "sigma": 1e-3, "x": 0.1, "y": 0.1, "patch": None}]
+               {"name": "acc_a", "kind": "acceleration", "unit": "m/s^2", "sigma": 1e-3, "x": 0.1, "y": 0.1,
+                "patch": None}]
     return {
         "schema": "flutterquell.design/1",
         "generator": {"name": "flutterquell", "version": "0.1.0"},
@@ -529,7 +530,8 @@ def test_cppcheck_misra_findings_stay_under_ceiling(firmware, tmp_path, ntype):
                         "-q", "--template={file}:{line}:{column}:{id}", "controller.c", "shunt.c", "test_runner.c"],
                        cwd=fw, capture_output=True, text=True, timeout=120)
     found = [ln.split(":") for ln in (r.stdout + r.stderr).splitlines() if ln.count(":") >= 3]
-    firmware_findings = [f for f in found if f[0] in ("controller.c", "controller.h", "shunt.c", "shunt.h", "fq_util.h")]
+    firmware_files = ("controller.c", "controller.h", "shunt.c", "shunt.h", "fq_util.h")
+    firmware_findings = [f for f in found if f[0] in firmware_files]
     counts: dict = {}
     for f in firmware_findings:
         counts[f[3]] = counts.get(f[3], 0) + 1
