@@ -56,9 +56,13 @@ Snapping: edge index ``i = floor(x/dx + 1/2)`` (round half up); a rectangle
 ``[x0, x1]`` covers elements ``ix in [i(x0), i(x1))``, likewise in y.  Element ``(ix, iy)``
 spans ``[ix*dx, (ix+1)*dx] x [iy*dy, (iy+1)*dy]``.  Patches may not share elements.
 
-Reserved sections ``[control]``, ``[shunt]``, ``[sensors]``, ``[simulation]``,
-``[placement]``, ``[reduction]`` (tables or arrays of tables, also ``[[sensor]]``) are
-not interpreted here; their raw contents are kept in :attr:`Case.extra`.
+The design sections ``[control]``, ``[shunt]``, ``[[sensor]]``, ``[simulation]``,
+``[placement]``, ``[reduction]`` and ``[report]`` are typed in :mod:`design.case_sections`
+and checked here like every other key (a typo is a keyed error); their raw contents are kept
+in :attr:`Case.extra` and read with :func:`design.case_sections.section`.
+
+Sizes are bounded physically: panel sides 1 mm..100 m, ply and patch thicknesses
+1 um..0.1 m; names that become C identifiers (patches, sensors) are checked here.
 """
 from __future__ import annotations
 
@@ -77,6 +81,7 @@ from typing import Annotated, Any, Optional, Union
 from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, StrictInt, StrictStr,
                       ValidationError)
 
+from . import case_sections as sections
 from .materials import LIBRARY, Material, MaterialError, Piezo, Ply, material_from_table
 from .errors import BadInputError
 
@@ -87,14 +92,12 @@ BOUNDARIES = ("simply-supported", "clamped")
 INPLANE = ("immovable", "normal-only")
 DISTRIBUTIONS = ("none", "uniform", "sine")
 SIDES = ("bottom", "top")
-RESERVED_SECTIONS = ("control", "shunt", "sensors", "sensor", "simulation", "placement",
-                     "reduction")
+RESERVED_SECTIONS = ("control", "shunt", "sensor", "simulation", "placement", "reduction", "report")
 MESH_MIN, MESH_MAX = 2, 200
 COORD_TOL = 1e-9
 """Tolerance on patch coordinates outside the panel, m."""
 
 _CASE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
-_C_IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
 class CaseError(BadInputError):
@@ -253,12 +256,14 @@ def _interval(v: list[float]) -> list[float]:
     return v
 
 
-Pos = Annotated[float, Field(gt=0)]
+Side = Annotated[float, Field(ge=1e-3, le=100.0)]
+"""A panel side, m."""
+Thickness = Annotated[float, Field(ge=1e-6, le=0.1)]
+"""A ply or patch thickness, m."""
 NonNeg = Annotated[float, Field(ge=0)]
 MeshN = Annotated[StrictInt, Field(ge=MESH_MIN, le=MESH_MAX)]
 Interval = Annotated[list[float], AfterValidator(_interval)]
 ElementIndex = Annotated[list[StrictInt], Field(min_length=2, max_length=2)]
-RawSection = Union[dict[str, Any], list[dict[str, Any]]]
 
 
 class _Model(BaseModel):
@@ -267,16 +272,16 @@ class _Model(BaseModel):
 
 
 class _PanelModel(_Model):
-    length: Pos
-    width: Pos
+    length: Side
+    width: Side
     boundary: Annotated[StrictStr, _choice(BOUNDARIES)] = "simply-supported"
     inplane: Annotated[StrictStr, _choice(INPLANE)] = "immovable"
 
 
 class _LaminateModel(_Model):
     material: StrictStr
-    angles_deg: Annotated[list[float], Field(min_length=1)]
-    ply_thickness: Pos
+    angles_deg: Annotated[list[Annotated[float, Field(ge=-360, le=360)]], Field(min_length=1, max_length=1000)]
+    ply_thickness: Thickness
 
 
 class _MeshModel(_Model):
@@ -297,10 +302,9 @@ class _ThermalModel(_Model):
 
 
 class _PatchModel(_Model):
-    name: Annotated[StrictStr, _pattern(_C_IDENT, "must be a C identifier "
-                                                  "^[A-Za-z_][A-Za-z0-9_]*$")]
+    name: sections.CName
     material: StrictStr = "pzt-5a4e"
-    thickness: Pos
+    thickness: Thickness
     side: Annotated[StrictStr, _choice(SIDES)] = "bottom"
     x: Optional[Interval] = None
     y: Optional[Interval] = None
@@ -308,9 +312,9 @@ class _PatchModel(_Model):
 
 
 class _CaseModel(_Model):
-    name: Annotated[StrictStr, _pattern(_CASE_NAME, "must be non-empty and match "
-                                                    "^[A-Za-z0-9][A-Za-z0-9_.-]*$")]
-    description: StrictStr = ""
+    name: Annotated[StrictStr, Field(max_length=64), _pattern(_CASE_NAME, "must be non-empty and match "
+                                                                          "^[A-Za-z0-9][A-Za-z0-9_.-]*$")]
+    description: Annotated[StrictStr, Field(max_length=1000)] = ""
     panel: _PanelModel
     laminate: _LaminateModel
     mesh: _MeshModel = Field(default_factory=_MeshModel)
@@ -318,13 +322,14 @@ class _CaseModel(_Model):
     thermal: _ThermalModel = Field(default_factory=_ThermalModel)
     patch: list[_PatchModel] = Field(default_factory=list)
     materials: dict[str, dict[str, Any]] = Field(default_factory=dict)
-    control: Optional[RawSection] = None
-    shunt: Optional[RawSection] = None
-    sensors: Optional[RawSection] = None
-    sensor: Optional[RawSection] = None
-    simulation: Optional[RawSection] = None
-    placement: Optional[Union[RawSection, StrictStr]] = None   # a table, or the short form "ga"
-    reduction: Optional[RawSection] = None
+    # the design sections (design/case_sections.py): typed here, kept raw in Case.extra
+    control: Optional[sections.ControlSection] = None
+    shunt: Optional[sections.ShuntSection] = None
+    sensor: Optional[sections.SensorList] = None
+    simulation: Optional[sections.SimulationSection] = None
+    placement: Optional[sections.Placement] = None    # a table, or the short form "ga"
+    reduction: Optional[sections.ReductionSection] = None
+    report: Optional[sections.ReportSection] = None
 
 
 # =========================================================================== error text
@@ -386,11 +391,15 @@ def _reason(err: dict) -> str:
         return "unknown key" + (f" (allowed: {', '.join(allowed)})" if allowed else "")
     if kind == "value_error":
         return str(ctx.get("error", err["msg"]))
+    if kind == "literal_error":
+        return f"unknown value {_got(value)} (allowed: {ctx.get('expected')})"
+    if kind == "bool_type":
+        return f"must be true or false (got {_got(value)})"
     simple = {"float_type": "must be a number", "int_type": "must be an integer",
               "string_type": "must be a string", "list_type": "must be an array",
               "dict_type": "must be a table", "model_type": "must be a table",
               "finite_number": "must be a finite number"}
-    if kind in ("dict_type", "list_type") and err["loc"][0] in RESERVED_SECTIONS:
+    if kind in ("dict_type", "list_type", "model_type") and err["loc"] == ("sensor",):
         return f"must be a table or an array of tables (got {_got(value)})"
     if kind in simple:
         return f"{simple[kind]} (got {_got(value)})"
@@ -567,6 +576,47 @@ class _Checker:
             seen.add((ix, iy))
         return sorted(seen) if ok else None
 
+    def sensors(self, panel: Panel, patches: tuple[Patch, ...]) -> None:
+        """``[[sensor]]``: unique names, patch sensors on a patch, points inside the panel."""
+        names: dict[str, int] = {}
+        patch_names = [p.name for p in patches] or [p.name for p in self.m.patch]
+        for i, s in enumerate(self.m.sensor or []):
+            key = f"sensor[{i}]"
+            name = s.name or f"s{i + 1}"
+            if name in names:
+                self.fail(f"{key}.name", f"duplicate sensor name {name!r} (also sensor[{names[name]}])")
+            names.setdefault(name, i)
+            if s.kind == "patch":
+                if s.patch not in patch_names:
+                    self.fail(f"{key}.patch", f"must name a patch of the case ({', '.join(patch_names) or 'none'}), "
+                                              f"got {s.patch!r}")
+            elif not (0.0 < s.x < panel.length and 0.0 < s.y < panel.width):
+                self.fail(key, f"point ({s.x:g}, {s.y:g}) m is not inside the panel (0..{panel.length:g} x "
+                               f"0..{panel.width:g}); a sensor on an edge reads zero")
+
+    def design_sections(self, patches: tuple[Patch, ...], mesh: Mesh) -> None:
+        """Cross-section checks: target counts, placement size, the simulation's step count."""
+        m, n = self.m, len(self.m.patch)
+        for name, sec in (("shunt", m.shunt), ("placement", m.placement)):
+            if sec is not None and sec.targets is not None and n and len(sec.targets) != n:
+                self.fail(f"{name}.targets", f"{len(sec.targets)} target(s) for {n} patch(es): give one "
+                                             "[m, n] per patch")
+        if m.placement is not None:
+            if not n:
+                self.fail("placement", "the case has no [[patch]] to place (give material, thickness, side)")
+            elif m.placement.elements_per_patch * n > mesh.nx * mesh.ny:
+                self.fail("placement.elements_per_patch", f"{m.placement.elements_per_patch} elements x {n} "
+                                                          f"patch(es) do not fit the {mesh.nx} x {mesh.ny} mesh")
+        sim = m.simulation
+        if sim is not None and (sim.t_on is not None or sim.t_end is not None):
+            dt = sim.dt or 1.0 / (m.control.rate_hz if m.control else sections.ControlSection().rate_hz)
+            t_on = sim.t_on or 0.0
+            t_end = sim.t_end if sim.t_end is not None else t_on
+            longest = t_on + 3.0 * (t_end - t_on)          # the SIL shunt scenarios run 3 windows
+            if longest / dt > sections.MAX_STEPS:
+                self.fail("simulation", f"{longest:g} s at dt = {dt:g} s is {longest / dt:.3g} plant steps "
+                                        f"(at most {sections.MAX_STEPS:g}): shorten t_on/t_end or raise dt")
+
     def case(self, source: str, extra: dict) -> Case:
         m = self.m
         panel = Panel(length=m.panel.length, width=m.panel.width, boundary=m.panel.boundary,
@@ -578,6 +628,8 @@ class _Checker:
         flow = Flow(lambda_=m.flow.lambda_, mu_over_mach=m.flow.mu_over_mach)
         thermal = self.thermal()
         patches = self.patches(panel, mesh)
+        self.sensors(panel, patches)
+        self.design_sections(patches, mesh)
         if self.problems:
             raise CaseError(source, self.problems)
         return Case(name=m.name, panel=panel, laminate=laminate, mesh=mesh, flow=flow,
@@ -616,9 +668,16 @@ def _builtin_files() -> dict[str, Any]:
             if f.is_file() and f.name.endswith(".toml")}
 
 
+MAX_CASE_BYTES = 1_000_000
+"""Largest case file read, bytes."""
+
+
 def _parse(text: str, source: str) -> dict:
+    text = text.removeprefix("\ufeff")                # a UTF-8 byte-order mark is not content
     try:
         return tomllib.loads(text)
+    except RecursionError:
+        raise CaseError(source, [("", "not valid TOML: arrays or tables nested too deeply")]) from None
     except tomllib.TOMLDecodeError as exc:
         msg = str(exc)
         m = re.search(r"\s*\(at line (\d+), column (\d+)\)$", msg)
@@ -655,7 +714,11 @@ def load_case(spec: str | os.PathLike) -> Case:
         raise CaseError(text, [("", f"no such case file and not a built-in case "
                                     f"(built-ins: {', '.join(sorted(builtins))})")])
     try:
-        content = path.read_text(encoding="utf-8")
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_CASE_BYTES + 1)
+        if len(raw) > MAX_CASE_BYTES:
+            raise CaseError(text, [("", f"the case file is larger than {MAX_CASE_BYTES} bytes")])
+        content = raw.decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         reason = getattr(exc, "strerror", None) or exc
         raise CaseError(text, [("", f"cannot read case file: {reason}")]) from None

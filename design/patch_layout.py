@@ -25,50 +25,40 @@ import dataclasses
 import numpy as np
 
 from . import linear, placement
+from .case import CaseError
+from .case_sections import section
 from .lqr import DesignError
 from .model import build
 
-KEYS = {"method", "elements_per_patch", "targets", "scheme", "population", "crossover", "mutation",
-        "generations", "seed"}
-
 
 def apply_placement(case):
-    """The case with GA-placed patches, and the placement summary (or ``(case, None)``)."""
-    pl = case.extra.get("placement") if getattr(case, "extra", None) else None
+    """The case with GA-placed patches, and the placement summary (or ``(case, None)``).
+
+    The ``[placement]`` keys are typed and bounded when the case is read
+    (:class:`design.case_sections.PlacementSection`).
+    """
+    pl = section(case, "placement")
     if pl is None:
         return case, None
-    if isinstance(pl, str):                       # short form: placement = "ga"
-        pl = {"method": pl}
-    if not isinstance(pl, dict):
-        raise DesignError("placement: must be a table")
-    bad = set(pl) - KEYS
-    if bad:
-        raise DesignError(f"placement.{sorted(bad)[0]}: unknown key (allowed: {', '.join(sorted(KEYS))})")
-    if pl.get("method", "ga") != "ga":
-        raise DesignError(f"placement.method: only 'ga' is available, got {pl.get('method')!r}")
     if not case.patches:
         raise DesignError("placement: the case has no [[patch]] to place (give material, thickness, side)")
-    k = pl.get("elements_per_patch", 6)
-    if isinstance(k, bool) or not isinstance(k, int) or k < 1 or k * len(case.patches) > case.mesh.nx * case.mesh.ny:
-        raise DesignError(f"placement.elements_per_patch: must be a whole number of elements that fits the mesh, "
-                          f"got {k!r}")
-    targets = pl.get("targets", [[m, 1] for m in range(1, len(case.patches) + 1)])
+    k = pl.elements_per_patch
+    if k * len(case.patches) > case.mesh.nx * case.mesh.ny:
+        raise DesignError(f"placement.elements_per_patch: {k} elements per patch do not fit the mesh")
+    targets = pl.targets or [[m, 1] for m in range(1, len(case.patches) + 1)]
     if len(targets) != len(case.patches):
         raise DesignError(f"placement.targets: {len(targets)} target(s) for {len(case.patches)} patch(es)")
-    scheme = pl.get("scheme", "passive")
-    if scheme not in placement.MODES:
-        raise DesignError(f"placement.scheme: must be one of {placement.MODES}, got {scheme!r}")
+    scheme = pl.scheme
     bare = build(dataclasses.replace(case, patches=()))
     md = linear.modes(bare, 24)
     try:
         cols = placement.mode_columns(md.labels, [tuple(int(v) for v in t) for t in targets])
     except (ValueError, KeyError) as e:
-        raise DesignError(f"placement.targets: {e}") from None
+        raise CaseError(case.source, [("placement.targets", str(e))]) from None
     p0 = case.patches[0]
     F = placement.element_modal_forces(bare, md.phi, p0.material, p0.thickness, p0.side)
-    res = placement.ga_place(F, k, cols, mode=scheme, population=int(pl.get("population", 600)),
-                             crossover=float(pl.get("crossover", 0.6)), mutation=float(pl.get("mutation", 0.03)),
-                             generations=int(pl.get("generations", 200)), seed=int(pl.get("seed", 0)),
+    res = placement.ga_place(F, k, cols, mode=scheme, population=pl.population, crossover=pl.crossover,
+                             mutation=pl.mutation, generations=pl.generations, seed=pl.seed,
                              n_patches=len(case.patches))
     dA = case.dx * case.dy
     new = []

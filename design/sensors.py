@@ -11,6 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from .case_sections import section
 from .errors import BadInputError
 
 KINDS = ("displacement", "velocity", "acceleration", "patch")
@@ -51,46 +53,24 @@ def default_sensors(case, h: float, omega1: float) -> list[Sensor]:
 
 
 def sensors_from_case(case, h: float, omega1: float) -> list[Sensor]:
-    """``[[sensor]]`` entries of the case file, or :func:`default_sensors`."""
-    raw = case.extra.get("sensor") if getattr(case, "extra", None) else None
-    if raw is None:
+    """``[[sensor]]`` entries of the case file, or :func:`default_sensors`.
+
+    The entries are typed and checked when the case is read (kind, point inside the panel, patch
+    named, unique names: :class:`design.case_sections.SensorEntry`)."""
+    entries = section(case, "sensor")
+    if entries is None:
         return default_sensors(case, h, omega1)
-    if isinstance(raw, dict):
-        raw = [raw]
     out = []
-    a, b = case.panel.length, case.panel.width
-    patch_names = [p.name for p in case.patches]
     ref_sigma = {"displacement": 1e-3 * h, "velocity": 1e-3 * h * omega1,
-                 "acceleration": 1e-3 * h * omega1**2, "patch": None}
-    for i, s in enumerate(raw):
-        key = f"sensor[{i}]"
-        unknown = set(s) - {"name", "kind", "x", "y", "patch", "noise"}
-        if unknown:
-            raise SensorError(f"{key}.{sorted(unknown)[0]}: unknown key (allowed: name, kind, x, y, patch, noise)")
-        kind = s.get("kind")
-        if kind not in KINDS:
-            raise SensorError(f"{key}.kind: must be one of {KINDS}, got {kind!r}")
-        name = s.get("name", f"s{i + 1}")
-        sigma = s.get("noise", ref_sigma[kind])
-        if kind == "patch":
-            if s.get("patch") not in patch_names:
-                raise SensorError(f"{key}.patch: must name a patch of the case ({patch_names}), got {s.get('patch')!r}")
-            if sigma is None:
-                sigma = 0.0    # filled from the model by the observer (1e-3 of the LCO charge)
-            out.append(Sensor(name, kind, patch=s["patch"], sigma=float(sigma)))
-            continue
-        try:
-            x, y = float(s["x"]), float(s["y"])
-        except (KeyError, TypeError, ValueError):
-            raise SensorError(f"{key}: a {kind} sensor needs numeric x and y (m)") from None
-        if not (0.0 < x < a and 0.0 < y < b):
-            raise SensorError(f"{key}: point ({x:g}, {y:g}) m is not inside the panel (0..{a:g} x 0..{b:g}); "
-                              "a sensor on an edge reads zero")
-        if not np.isfinite(sigma) or sigma < 0:
-            raise SensorError(f"{key}.noise: must be >= 0, got {sigma!r}")
-        out.append(Sensor(name, kind, x, y, sigma=float(sigma)))
-    if not out:
-        raise SensorError("sensor: at least one sensor is needed for the observer")
+                 "acceleration": 1e-3 * h * omega1**2, "patch": 0.0}
+    for i, s in enumerate(entries):
+        name = s.name or f"s{i + 1}"
+        # a patch sensor's 0 is filled from the model by the observer (1e-3 of the LCO charge)
+        sigma = float(ref_sigma[s.kind] if s.noise is None else s.noise)
+        if s.kind == "patch":
+            out.append(Sensor(name, s.kind, patch=s.patch, sigma=sigma))
+        else:
+            out.append(Sensor(name, s.kind, float(s.x), float(s.y), sigma=sigma))
     return out
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import linear, loads, modal, thermal
+from .case_sections import section
 from .analysis import thermal_load
 from .model import PanelModel, build
 from .newmark import NewmarkError
@@ -44,22 +45,8 @@ def reduction_spec(case):
     modes) or a list of [m, n]; ``n_modes``: modes computed to choose from (default 40);
     ``min_modes``: the least "auto" may take (default 2).
     """
-    red = case.extra.get("reduction", {}) if getattr(case, "extra", None) else {}
-    if not isinstance(red, dict):
-        raise modal.ReductionError("reduction: must be a table")
-    unknown = set(red) - {"modes", "n_modes", "min_modes"}
-    if unknown:
-        raise modal.ReductionError(f"reduction.{sorted(unknown)[0]}: unknown key (allowed: modes, n_modes, min_modes)")
-    spec = red.get("modes", "paper")
-    if isinstance(spec, str) and spec not in ("paper", "auto"):
-        raise modal.ReductionError(f"reduction.modes: {spec!r} is not 'paper', 'auto', a number or a list of [m, n]")
-    if isinstance(spec, bool) or not isinstance(spec, (str, int, list)):
-        raise modal.ReductionError(f"reduction.modes: {spec!r} is not 'paper', 'auto', a number or a list of [m, n]")
-    n_modes, min_modes = red.get("n_modes", 40), red.get("min_modes", 2)
-    for key, v in (("n_modes", n_modes), ("min_modes", min_modes)):
-        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-            raise modal.ReductionError(f"reduction.{key}: must be a positive integer, got {v!r}")
-    return spec, int(n_modes), int(min_modes)
+    red = section(case, "reduction")          # typed and bounded when the case was read
+    return red.modes, red.n_modes, red.min_modes
 
 
 def reduced_setup(case, spec=None, n_modes: int | None = None) -> ReducedSetup:

@@ -22,29 +22,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import control_law, lqr, observer, sensors as sensors_mod, shunt as shunt_mod, statespace
+from .case import CaseError
+from .case_sections import section
 from .lqr import DesignError
 from .modal import add_sensor_rows
 from .plant import ReducedPlant
 from .simulate import ReducedSetup, lco_metrics
 
-CONTROL_KEYS = {"rate_hz", "q", "r", "process_noise", "u_max"}
-SHUNT_KEYS = {"targets", "tune_at", "rate_hz"}
-SIM_KEYS = {"t_on", "t_end", "dt"}
-
-
-def _table(case, name, allowed):
-    t = case.extra.get(name, {}) if getattr(case, "extra", None) else {}
-    if not isinstance(t, dict):
-        raise DesignError(f"{name}: must be a table")
-    bad = set(t) - allowed
-    if bad:
-        raise DesignError(f"{name}.{sorted(bad)[0]}: unknown key (allowed: {', '.join(sorted(allowed))})")
-    for k, v in t.items():
-        if k in ("targets", "tune_at"):
-            continue
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v <= 0:
-            raise DesignError(f"{name}.{k}: must be a positive number, got {v!r}")
-    return t
+def _table(case, name):
+    """The case's ``[name]`` section as a dict with its defaults (typed and checked when the case
+    was read: :mod:`design.case_sections`); keys left unset (None) are omitted."""
+    return section(case, name).model_dump(exclude_none=True)
 
 
 @dataclass
@@ -71,16 +59,13 @@ def design_active(setup: ReducedSetup) -> ActiveDesign:
     case, rom = setup.case, setup.rom
     if rom.n_patches == 0:
         raise DesignError("active design: the case has no patch to actuate")
-    ctl = _table(case, "control", CONTROL_KEYS)
+    ctl = _table(case, "control")
     Ts = 1.0 / float(ctl.get("rate_hz", 10000.0))
     q_eq = static_state(setup)
     plant = statespace.linearize(rom, case.flow.lambda_, case.flow.mu_over_mach, setup.dT, q_eq)
     weights = lqr.energy_weights(rom, float(ctl.get("q", 1.0)), float(ctl.get("r", 1.0)))
     gains = lqr.design(plant, rom, Ts, weights)
-    try:
-        sens = sensors_mod.sensors_from_case(case, rom.h, rom.omega[0])
-    except sensors_mod.SensorError as e:
-        raise DesignError(str(e)) from None
+    sens = sensors_mod.sensors_from_case(case, rom.h, rom.omega[0])
     add_sensor_rows(rom, setup.model, [(s.x, s.y) for s in sens if s.x is not None])
     q_ref = rom.h / rom.w_peak[0]
     sens = [s if s.sigma > 0 or s.kind != "patch" else
@@ -127,7 +112,7 @@ def design_passive(setup: ReducedSetup) -> PassiveDesign:
     case, rom = setup.case, setup.rom
     if rom.n_patches == 0:
         raise DesignError("passive design: the case has no patch to shunt")
-    sh = _table(case, "shunt", SHUNT_KEYS)
+    sh = _table(case, "shunt")
     targets = sh.get("targets", _default_targets(rom.n_patches))
     if len(targets) != rom.n_patches:
         raise DesignError(f"shunt.targets: {len(targets)} target(s) for {rom.n_patches} patch(es)")
@@ -135,7 +120,7 @@ def design_passive(setup: ReducedSetup) -> PassiveDesign:
     for t in targets:
         lab = [int(v) for v in t]
         if lab not in rom.labels:
-            raise DesignError(f"shunt.targets: mode {lab} is not in the reduced basis {rom.labels}")
+            raise CaseError(case.source, [("shunt.targets", f"mode {lab} is not in the reduced basis {rom.labels}")])
         idx.append(rom.labels.index(lab))
     mode = sh.get("tune_at", "case")
     if mode not in ("case", "cold"):
@@ -165,7 +150,7 @@ class Scenario:
 
 
 def scenario(setup: ReducedSetup, Ts: float) -> Scenario:
-    sim = _table(setup.case, "simulation", SIM_KEYS)
+    sim = _table(setup.case, "simulation")
     f1 = setup.rom.omega[0] / (2 * np.pi)
     t_on = float(sim.get("t_on", max(0.3, 60.0 / f1)))
     t_end = float(sim.get("t_end", t_on + max(0.3, 60.0 / f1)))

@@ -135,16 +135,20 @@ def test_explicit_elements_sorted():
     assert p.area == pytest.approx(2 * 0.025 ** 2)
 
 
-def test_reserved_sections_go_to_extra():
+def test_design_sections_are_kept_raw_in_extra():
     case = load_case_text(BASE + """
         [control]
-        kind = "lqr"
+        rate_hz = 5000
         [[sensor]]
+        kind = "displacement"
         x = 0.225
+        y = 0.15
         [[sensor]]
+        kind = "velocity"
         x = 0.1
+        y = 0.1
         """)
-    assert case.extra["control"] == {"kind": "lqr"}
+    assert case.extra["control"] == {"rate_hz": 5000}
     assert [s["x"] for s in case.extra["sensor"]] == [0.225, 0.1]
 
 
@@ -279,9 +283,9 @@ BAD = {
     "wrong-type": (BASE.replace("length = 0.3", 'length = "abc"'), "panel.length",
                    "must be a number"),
     "negative-length": (BASE.replace("length = 0.3", "length = -0.3"), "panel.length",
-                        "must be > 0 (got -0.3)"),
+                        "must be >= 0.001 (got -0.3)"),
     "negative-ply-thickness": (BASE.replace("0.000125", "-0.000125"),
-                               "laminate.ply_thickness", "must be > 0"),
+                               "laminate.ply_thickness", "must be >= 1e-06"),
     "missing-angles": (BASE.replace("angles_deg = [45, -45, 90, 0, 0, 90, -45, 45]\n", ""),
                        "laminate.angles_deg", "missing"),
     "empty-angles": (BASE.replace("[45, -45, 90, 0, 0, 90, -45, 45]", "[]"),

@@ -1,0 +1,210 @@
+"""Typed schema of the case file's design sections: ``[control]``, ``[shunt]``, ``[[sensor]]``,
+``[simulation]``, ``[placement]``, ``[reduction]``, ``[report]``.
+
+Every key is checked when the case is read (:func:`design.case.load_case`), so a typo or a
+bad value is a keyed input error (exit 2), never a design failure. Adding a key is one line
+in the model of its section (name, type with bounds, default). The design code reads a
+section with :func:`section`, which returns the model with its defaults filled in.
+
+Bounds are physical or practical (see each field): a sample rate between 100 Hz and 1 MHz, a
+plant step between 0.1 us and 10 ms, at most :data:`MAX_STEPS` plant steps per run, a
+saturation ``u_max`` that never exceeds the patch voltage limit.
+"""
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal, Optional
+
+from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, StrictBool,
+                      StrictInt, StrictStr, model_validator)
+
+from .identifiers import check_c_name
+
+MAX_STEPS = 2_000_000
+"""Most plant steps one simulated run may take ((t_end)/dt)."""
+T_MAX_S = 100.0
+"""Longest simulated time, s."""
+RATE_MIN_HZ, RATE_MAX_HZ = 100.0, 1.0e6
+"""Firmware sample rates, Hz."""
+DT_MIN_S, DT_MAX_S = 1.0e-7, 1.0e-2
+"""Plant step, s."""
+MODE_INDEX_MAX = 50
+"""Largest half-wave number m or n of a mode label."""
+GA_MAX = 10_000
+"""Largest GA population and number of generations."""
+BASIS_MAX = 200
+"""Largest number of modes computed or kept."""
+
+
+class SectionModel(BaseModel):
+    """Strict table: unknown keys, wrong types and non-finite numbers are errors."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True)
+
+
+Positive = Annotated[float, Field(gt=0)]
+Fraction = Annotated[float, Field(ge=0, lt=1)]
+Rate = Annotated[float, Field(ge=RATE_MIN_HZ, le=RATE_MAX_HZ)]
+Weight = Annotated[float, Field(ge=1e-12, le=1e12)]
+SimTime = Annotated[float, Field(gt=0, le=T_MAX_S)]
+ModeIndex = Annotated[StrictInt, Field(ge=1, le=MODE_INDEX_MAX)]
+ModeLabel = Annotated[list[ModeIndex], Field(min_length=2, max_length=2)]
+CName = Annotated[StrictStr, AfterValidator(check_c_name)]
+
+
+def _as_list(v: Any) -> Any:
+    """A single table where an array of tables is expected: one entry."""
+    return [v] if isinstance(v, dict) else v
+
+
+def _short_form(v: Any) -> Any:
+    """``placement = "ga"``: the short form of ``[placement] method = "ga"``."""
+    return {"method": v} if isinstance(v, str) else v
+
+
+class ControlSection(SectionModel):
+    """``[control]``: the active law (LQR weights, rate, saturation, fault handling)."""
+
+    rate_hz: Rate = 10000.0
+    q: Weight = 1.0
+    r: Weight = 1.0
+    process_noise: Annotated[float, Field(ge=1e-6, le=1e3)] = 0.1
+    u_max: Annotated[float, Field(gt=0, le=1.0)] = 1.0
+    fault_after: Annotated[StrictInt, Field(ge=1, le=1_000_000)] = 10
+
+
+class ShuntTolerance(SectionModel):
+    """``[shunt.tolerance]``: component tolerances as fractions of the nominal value."""
+
+    R: Fraction = 0.05
+    L: Fraction = 0.05
+    C_p: Fraction = 0.10
+
+
+class ShuntSection(SectionModel):
+    """``[shunt]``: the passive R-L shunts (targets, tuning point, synthetic-inductor rate)."""
+
+    targets: Optional[Annotated[list[ModeLabel], Field(min_length=1)]] = None
+    tune_at: Literal["case", "cold"] = "case"
+    rate_hz: Rate = 20000.0
+    tolerance: ShuntTolerance = Field(default_factory=ShuntTolerance)
+    allow_fragile: StrictBool = False
+
+
+SensorKind = Literal["displacement", "velocity", "acceleration", "patch"]
+
+
+class SensorEntry(SectionModel):
+    """One ``[[sensor]]``: a point sensor (x, y in m) or a patch charge sensor."""
+
+    name: Optional[CName] = None
+    kind: SensorKind
+    x: Optional[float] = None
+    y: Optional[float] = None
+    patch: Optional[StrictStr] = None
+    noise: Optional[Annotated[float, Field(ge=0, le=1e6)]] = None
+    range: Optional[Positive] = None
+
+    @model_validator(mode="after")
+    def _where(self):
+        if self.kind == "patch":
+            if self.patch is None:
+                raise ValueError("a patch sensor needs patch = \"<patch name>\"")
+            if self.x is not None or self.y is not None:
+                raise ValueError("a patch sensor takes patch, not x and y")
+        else:
+            if self.x is None or self.y is None:
+                raise ValueError(f"a {self.kind} sensor needs numeric x and y (m)")
+            if self.patch is not None:
+                raise ValueError(f"a {self.kind} sensor takes x and y, not patch")
+        return self
+
+
+class SimulationSection(SectionModel):
+    """``[simulation]``: timing of the verification runs (s)."""
+
+    t_on: Optional[SimTime] = None
+    t_end: Optional[SimTime] = None
+    dt: Optional[Annotated[float, Field(ge=DT_MIN_S, le=DT_MAX_S)]] = None
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.t_on is not None and self.t_end is not None and self.t_end <= self.t_on:
+            raise ValueError(f"t_end ({self.t_end:g} s) must be after t_on ({self.t_on:g} s)")
+        return self
+
+
+class PlacementSection(SectionModel):
+    """``[placement]`` (or ``placement = "ga"``): genetic-algorithm patch placement."""
+
+    method: Literal["ga"] = "ga"
+    elements_per_patch: Annotated[StrictInt, Field(ge=1)] = 6
+    targets: Optional[Annotated[list[ModeLabel], Field(min_length=1)]] = None
+    scheme: Literal["active", "passive"] = "passive"
+    population: Annotated[StrictInt, Field(ge=2, le=GA_MAX)] = 600
+    crossover: Annotated[float, Field(ge=0, le=1)] = 0.6
+    mutation: Annotated[float, Field(ge=0, le=1)] = 0.03
+    generations: Annotated[StrictInt, Field(ge=1, le=GA_MAX)] = 200
+    seed: Annotated[StrictInt, Field(ge=0, le=2**32 - 1)] = 0
+
+
+BasisSize = Annotated[StrictInt, Field(ge=1, le=BASIS_MAX)]
+
+
+def _basis_spec(v: Any) -> Any:
+    """``modes``: "paper", "auto", a number of modes or a non-empty list of [m, n] labels."""
+    def label(x):
+        return (isinstance(x, list) and len(x) == 2 and all(
+            isinstance(i, int) and not isinstance(i, bool) and 1 <= i <= MODE_INDEX_MAX for i in x))
+    if v in ("paper", "auto") and isinstance(v, str):
+        return v
+    if isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= BASIS_MAX:
+        return v
+    if isinstance(v, list) and v and all(label(x) for x in v):
+        return v
+    raise ValueError(f"must be 'paper', 'auto', a number of modes in 1..{BASIS_MAX} or a list of [m, n] "
+                     f"half-wave numbers in 1..{MODE_INDEX_MAX} (got {v!r})")
+
+
+class ReductionSection(SectionModel):
+    """``[reduction]``: the modal basis ("paper", "auto", N lowest modes, or [m, n] labels)."""
+
+    modes: Annotated[Any, AfterValidator(_basis_spec)] = "paper"
+    n_modes: BasisSize = 40
+    min_modes: BasisSize = 2
+
+
+class ReportSection(SectionModel):
+    """``[report]``: presentation of the report (time axis in seconds or in tau)."""
+
+    time: Literal["s", "tau"] = "s"
+
+
+SensorList = Annotated[list[SensorEntry], BeforeValidator(_as_list), Field(min_length=1)]
+Placement = Annotated[PlacementSection, BeforeValidator(_short_form)]
+
+SECTIONS: dict[str, Any] = {
+    "control": ControlSection, "shunt": ShuntSection, "sensor": SensorList,
+    "simulation": SimulationSection, "placement": Placement, "reduction": ReductionSection,
+    "report": ReportSection,
+}
+"""Section name -> its type (as used in the case schema)."""
+
+
+def section(case, name: str):
+    """The typed ``[name]`` section of ``case`` with defaults (``None`` for an absent
+    ``sensor`` / ``placement``, which mean "default sensors" / "no placement").
+
+    Raises :class:`design.case.CaseError` (exit 2) naming the key if the raw table in
+    ``case.extra`` (e.g. edited in a test) does not fit the schema.
+    """
+    from pydantic import TypeAdapter, ValidationError
+
+    from .case import CaseError, _pydantic_problems
+    raw = (getattr(case, "extra", None) or {}).get(name)
+    if raw is None and name in ("sensor", "placement"):
+        return None
+    try:
+        return TypeAdapter(SECTIONS[name]).validate_python({} if raw is None else raw)
+    except ValidationError as exc:
+        probs = [(f"{name}{'.' if k and not k.startswith('[') else ''}{k}", r) for k, r in _pydantic_problems(exc)]
+        raise CaseError(getattr(case, "source", "<case>"), probs) from None
