@@ -21,21 +21,24 @@ FIRMWARE_DIRNAME = "firmware"
 
 
 def load_design(design_dir) -> tuple[dict, str]:
-    """(design dict, sha256 of the design.json bytes) of a design folder or file."""
+    """(design dict, sha256 of the design.json bytes) of a design folder or file, validated
+    against the typed contract :class:`flutterquell.design.files.DesignFile` (types, bounds,
+    sizes, names): :class:`CodegenError` naming the key otherwise."""
+    from flutterquell.design.files import MAX_FILE_BYTES, check_design
     p = Path(design_dir)
     if p.is_dir():
         p = p / "design.json"
     if not p.is_file():
         raise CodegenError(f"{p}: no design.json (run `flutterquell design CASE --out DIR` first)")
-    raw = p.read_bytes()
+    with open(p, "rb") as fh:
+        raw = fh.read(MAX_FILE_BYTES + 1)
+    if len(raw) > MAX_FILE_BYTES:
+        raise CodegenError(f"{p}: larger than {MAX_FILE_BYTES} bytes, not a design.json")
     try:
         design = json.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as e:
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as e:
         raise CodegenError(f"{p}: not valid JSON ({e})") from None
-    from flutterquell.design.design_file import SCHEMA
-    if not isinstance(design, dict) or design.get("schema") != SCHEMA:
-        got = design.get("schema") if isinstance(design, dict) else None
-        raise CodegenError(f"{p}: not a flutterquell design (schema {got!r}, expected {SCHEMA!r})")
+    check_design(design, str(p), error=CodegenError)
     return design, hashlib.sha256(raw).hexdigest()
 
 

@@ -30,9 +30,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -72,38 +69,29 @@ def sha256_text(text: str) -> str:
 
 
 def write_folder(out_dir, files: dict) -> Path:
-    """Write ``files`` {relative name: str | bytes} into ``out_dir`` all at once.
+    """Write ``files`` {relative name: str | bytes} into ``out_dir`` as one unit.
 
-    Everything goes to a temporary folder beside ``out_dir`` first and is moved into place at
-    the end, so a failure leaves neither a partial folder nor partial files.
+    Staged, journalled and swapped in with ``design.json`` last, under the folder's lock
+    (:func:`design.run_folder.write_files`): a kill at any moment leaves the old files or a
+    write the next run completes, never a new ``design.json`` beside an old
+    ``design_verification.npz``; a second concurrent writer gets "folder in use".
     """
-    out = Path(out_dir).resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        for name, data in files.items():
-            p = tmp / name
-            p.parent.mkdir(parents=True, exist_ok=True)
-            if isinstance(data, bytes):
-                p.write_bytes(data)
-            else:
-                p.write_text(data, encoding="utf-8")
-        out.mkdir(exist_ok=True)
-        for name in files:
-            dst = out / name
-            dst.parent.mkdir(parents=True, exist_ok=True)
-            os.replace(tmp / name, dst)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return out
+    from .run_folder import write_files
+    return write_files(out_dir, files, primary="design.json")
 
 
 def read(path) -> dict:
-    """Load ``design.json`` (a file or the folder holding it) and check its schema."""
-    p = Path(path)
-    if p.is_dir():
-        p = p / "design.json"
-    d = json.loads(p.read_text(encoding="utf-8"))
-    if d.get("schema") != SCHEMA:
-        raise ValueError(f"{p}: not a flutterquell design (schema {d.get('schema')!r}, expected {SCHEMA!r})")
-    return d
+    """Load ``design.json`` (a file or the folder holding it), checked against its typed
+    contract (:class:`design.files.DesignFile`); :class:`design.files.FileError` (exit 2)
+    names the key otherwise."""
+    from .files import read_design
+    return read_design(path)[0]
+
+
+def design_text(design: dict) -> str:
+    """:func:`dumps` of a design, checked against its contract before anything is written."""
+    from .errors import AnalysisFailedError
+    from .files import check_design
+    text = dumps(design)
+    check_design(json.loads(text), "design.json (as designed)", error=AnalysisFailedError)
+    return text

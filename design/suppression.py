@@ -275,3 +275,32 @@ def verify_passive(setup: ReducedSetup, passive: PassiveDesign, sc: Scenario) ->
         i_max = max(i_max, float(np.max(np.abs(o.V) / rom.V_max)))
     t, w, cmd = np.array(t), np.array(w), np.array(cmd)
     return _summarise("passive", t, w, cmd, sc.t_on, i_max)
+
+
+def verification_problems(verification: dict, u_max: float) -> list[str]:
+    """Why a design's own nonlinear-plant verification fails its criterion (empty: it passes).
+
+    The criterion: each law reduces the oscillation amplitude (a suppression that makes the
+    limit cycle larger is no design); the active command stays within the firmware's
+    saturation ``u_max`` (the verification runs the saturated law, so a larger ratio means
+    the saturation was not applied); the shunted patch voltages stay within V_max.
+    """
+    out = []
+    for mode in ("active", "passive"):
+        m = verification.get(mode)
+        if not m:
+            continue
+        red = m["amplitude_reduction_percent"]
+        if not red > 0.0:
+            out.append(f"the {mode} law does not reduce the oscillation: amplitude "
+                       f"{m['uncontrolled_amplitude_w_over_h']:.4g} -> {m['controlled_amplitude_w_over_h']:.4g} w/h "
+                       f"({-red:+.1f} %), max |V/V_max| {m['max_command_ratio']:.3g}")
+    p = verification.get("passive")
+    if p and p["max_command_ratio"] > 1.0:
+        out.append(f"the shunts drive the patches to |V/V_max| = {p['max_command_ratio']:.3g}, over their "
+                   "voltage limit 1")
+    a = verification.get("active")
+    if a and a["max_command_ratio"] > u_max * (1 + 1e-9):
+        out.append(f"the active command reaches |V/V_max| = {a['max_command_ratio']:.3g}, over the saturation "
+                   f"u_max = {u_max:g}")
+    return out

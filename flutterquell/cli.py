@@ -52,10 +52,15 @@ def _format_analysis(r) -> str:
 def _cmd_analyze(args) -> int:
     from flutterquell.design.analysis import analyze
     case = load_case(args.case)
+    if args.out is not None:
+        from flutterquell.design.run_folder import check_output_path
+        check_output_path(args.out)            # before the analysis, not after
     result = analyze(case, n_basis=args.basis, sweep_points=61 if args.out else 0, shapes=bool(args.out))
     if args.out:
         from flutterquell.design import design_file
-        out = design_file.write_folder(args.out, {"analysis.json": design_file.dumps(result.to_json())})
+        from flutterquell.design.run_folder import check_output_path
+        out = design_file.write_folder(check_output_path(args.out),
+                                       {"analysis.json": design_file.dumps(result.to_json())})
         if not args.json:
             print(f"analysis written to {out / 'analysis.json'}")
     if args.json:
@@ -130,21 +135,14 @@ def _cmd_simulate(args) -> int:
 
 
 def _cmd_design(args) -> int:
-    import io
-
-    import numpy as np
-
+    from flutterquell import workflow
     from flutterquell.design import design_file
-    from flutterquell.design.designer import design_case
+    from flutterquell.design.run_folder import check_output_path, folder_lock
     case = load_case(args.case)
+    out = check_output_path(args.out)
     say = (lambda msg: print(f"  ... {msg}", file=sys.stderr)) if not args.json else None
-    d, hist = design_case(case, verify=not args.no_verify, progress=say)
-    files = {"design.json": design_file.dumps(d)}
-    if hist:
-        buf = io.BytesIO()
-        np.savez(buf, **hist)
-        files["design_verification.npz"] = buf.getvalue()
-    out = design_file.write_folder(args.out, files)
+    with folder_lock(out):
+        d = workflow.design_step(case, out, progress=say, verify=not args.no_verify)
     if args.json:
         print(json.dumps({"design": str(out / "design.json"), "shunts": d["shunts"],
                           "verification": d["verification"], "flutter": d["flutter"]}, indent=2))
@@ -167,9 +165,17 @@ def _cmd_design(args) -> int:
             print(f"  {mode:7s}: w/h peak {m['uncontrolled_peak_w_over_h']:.4f} -> {m['controlled_peak_w_over_h']:.4f} "
                   f"(oscillation {m['uncontrolled_amplitude_w_over_h']:.4f} -> "
                   f"{m['controlled_amplitude_w_over_h']:.4f}, "
-                  f"-{m['amplitude_reduction_percent']:.1f} %), settling {st} cycles, "
+                  f"{-m['amplitude_reduction_percent']:+.1f} %), settling {st} cycles, "
                   f"max |V/Vmax| {m['max_command_ratio']:.3f}")
     return 0
+
+
+def _run_dir(path) -> Path:
+    """A run folder argument: it exists and holds design.json (exit 2 otherwise)."""
+    out = Path(path)
+    if not (out / "design.json").is_file():
+        raise CaseError(str(out), [("", "no design.json here (run flutterquell design CASE --out DIR)")])
+    return out
 
 
 def _cmd_codegen(args) -> int:
@@ -177,20 +183,21 @@ def _cmd_codegen(args) -> int:
     say = None
     if args.type == "fixed" and args.ranges is None:
         say = (lambda msg: print(f"  ... signal ranges: {msg}", file=sys.stderr))
-    out = workflow.codegen_step(Path(args.dir), args.type, args.prefix, ranges=args.ranges, progress=say)
+    from flutterquell.design.run_folder import folder_lock
+    with folder_lock(_run_dir(args.dir)) as run:
+        out = workflow.codegen_step(run, args.type, args.prefix, ranges=args.ranges, progress=say)
     print(f"firmware written to {out}")
     return 0
 
 
 def _cmd_sil(args) -> int:
-    from pathlib import Path
 
     from flutterquell import workflow
-    out = Path(args.dir)
-    if not (out / "design.json").is_file():
-        raise CaseError(str(out), [("", "no design.json here (run flutterquell design CASE --out DIR)")])
+    from flutterquell.design.run_folder import folder_lock
+    out = _run_dir(args.dir)
     say = None if args.json else (lambda msg: print(f"  ... {msg}", file=sys.stderr))
-    res = workflow.sil_step(out, quick=args.quick, progress=say)
+    with folder_lock(out):
+        res = workflow.sil_step(out, quick=args.quick, progress=say)
     if args.json:
         print(json.dumps(res, indent=2))
     else:
@@ -200,20 +207,25 @@ def _cmd_sil(args) -> int:
 
 
 def _cmd_pil(args) -> int:
+    from flutterquell.harness import consistency
     from flutterquell.harness.pil import main_pil
+    base = Path(args.dir)
+    if (base / "design.json").is_file() and (base / "firmware").is_dir():
+        consistency.check_firmware(base / "firmware", base)     # a run folder: its firmware is its design's
+    elif (base / "manifest.json").is_file():
+        consistency.read_manifest(base)                          # a firmware folder: a valid manifest
     return main_pil(args.dir, args.machine)
 
 
 def _cmd_firmware(args) -> int:
-    from pathlib import Path
 
     from flutterquell import workflow
     from flutterquell.harness import firmware_eval
-    out = Path(args.dir)
-    if not (out / "design.json").is_file():
-        raise CaseError(str(out), [("", "no design.json here (run flutterquell design CASE --out DIR)")])
+    from flutterquell.design.run_folder import folder_lock
+    out = _run_dir(args.dir)
     say = None if args.json else (lambda msg: print(f"  ... {msg}", file=sys.stderr))
-    res = workflow.firmware_step(out, progress=say, types=args.types, ranges=args.ranges)
+    with folder_lock(out):
+        res = workflow.firmware_step(out, progress=say, types=args.types, ranges=args.ranges)
     bad = firmware_eval.failures(res)
     if args.json:
         print(json.dumps(res, indent=2))
@@ -226,28 +238,29 @@ def _cmd_firmware(args) -> int:
 
 
 def _cmd_report(args) -> int:
+    from flutterquell.design.run_folder import folder_lock
+    from flutterquell.harness.consistency import check_run_folder
     from flutterquell.report import main_report
-    return main_report(args.dir)
+    out = _run_dir(args.dir)
+    with folder_lock(out):
+        check_run_folder(out)                 # refuse results that are not this design's
+        return main_report(out)
 
 
-def _cmd_run(args) -> int:
-    from pathlib import Path
-
+def _run_steps(case, out: Path, args) -> tuple[dict, dict | None]:
+    """The six steps in ``out`` (each one's stale outputs, and those after it, removed first)."""
     from flutterquell import workflow
-    case = load_case(args.case)
-    out = Path(args.out or f"runs/{case.name}")
-    steps = ["analyze", "design", "codegen", "sil", "firmware", "report"]
     try:
         from tqdm import tqdm
-        bar = tqdm(steps, desc=case.name, unit="step", file=sys.stderr)
+        bar = tqdm(workflow.STEPS, desc=case.name, unit="step", file=sys.stderr)
     except ImportError:                                   # progress display is optional
-        bar = steps
-    results = {}
-    fw_eval = None
+        bar = workflow.STEPS
+    results, fw_eval = {}, None
     for step in bar:
         if hasattr(bar, "set_postfix_str"):
             bar.set_postfix_str(step)
         try:
+            workflow.clear_from(out, step)
             if step == "analyze":
                 workflow.analyze_step(case, out)
             elif step == "design":
@@ -259,13 +272,22 @@ def _cmd_run(args) -> int:
             elif step == "firmware":
                 fw_eval = workflow.firmware_step(out)
             else:
-                from flutterquell.report import write_report
-                write_report(out)
+                workflow.report_step(out)
         except (FlutterquellError, ValueError, RuntimeError, OSError) as e:
             print(f"completed steps are kept in {out}", file=sys.stderr)
             err = workflow.StepError(step, message_of(e), exit_code=exit_code_of(e))
             err.args = (f"{step} failed: {message_of(e)}",)
             raise err from None
+    return results, fw_eval
+
+
+def _cmd_run(args) -> int:
+    from flutterquell import workflow
+    from flutterquell.design.run_folder import check_output_path, folder_lock
+    case = load_case(args.case)
+    out = check_output_path(args.out or f"runs/{case.name}")
+    with folder_lock(out):
+        results, fw_eval = _run_steps(case, out, args)
     print(workflow.verdict_table(results))
     failed = [s["name"] for s in results.get("scenarios", []) if not s["passed"]]
     if failed:
@@ -282,7 +304,7 @@ def _cmd_run(args) -> int:
             print(f"firmware per numeric type ({', '.join(fw_eval['types'])}): host tests and PIL runs passed")
     print(f"report:   {out / 'report' / 'report.html'} (and report.pdf)")
     print(f"firmware: {out / 'firmware'}")
-    return EXIT_CHECK_FAILED if failed or (fw_eval is not None and bad) else 0
+    return EXIT_CHECK_FAILED if failed or bad else 0
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -8,7 +8,6 @@ leaves every completed step intact and names the step that failed.
 from __future__ import annotations
 
 import io
-import json
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +24,35 @@ class StepError(AnalysisFailedError):
         super().__init__(f"{step}: {msg}")
 
 
+STEPS = ("analyze", "design", "codegen", "sil", "firmware", "report")
+STEP_OUTPUTS = {"analyze": ("analysis.json",), "design": ("design.json", "design_verification.npz"),
+                "codegen": ("firmware",), "sil": ("sil",), "firmware": ("firmware-types", "firmware_eval.json"),
+                "report": ("report",)}
+"""What each step writes into the run folder."""
+
+
+def clear_from(out: Path, step: str) -> None:
+    """Remove the outputs of ``step`` and of every later step (latest first), so a run over an
+    earlier run's folder never leaves one design's results beside another's."""
+    import shutil
+    out = Path(out)
+    for s in reversed(STEPS[STEPS.index(step):]):
+        for name in STEP_OUTPUTS[s]:
+            p = out / name
+            if p.is_dir() and not p.is_symlink():
+                shutil.rmtree(p)
+            elif p.exists() or p.is_symlink():
+                p.unlink()
+
+
+def report_step(out: Path):
+    """The report of ``out``, after checking that its results belong to its design."""
+    from flutterquell.harness.consistency import check_run_folder
+    from flutterquell.report import write_report
+    check_run_folder(out)
+    return write_report(out)
+
+
 def analyze_step(case, out: Path) -> dict:
     from flutterquell.design import design_file
     from flutterquell.design.analysis import analyze
@@ -33,11 +61,23 @@ def analyze_step(case, out: Path) -> dict:
     return r.to_json()
 
 
-def design_step(case, out: Path, progress=None) -> dict:
+def design_step(case, out: Path, progress=None, verify: bool = True) -> dict:
+    """Design the case, check the design's own verification, write ``design.json`` (and the
+    verification histories) as one unit.
+
+    Raises :class:`~flutterquell.design.lqr.DesignError` (exit 4) with the measured numbers,
+    and writes nothing, when the verification fails its criterion
+    (:func:`flutterquell.design.suppression.verification_problems`).
+    """
     from flutterquell.design import design_file
     from flutterquell.design.designer import design_case
-    d, hist = design_case(case, verify=True, progress=progress)
-    files = {"design.json": design_file.dumps(d)}
+    from flutterquell.design.lqr import DesignError
+    from flutterquell.design.suppression import verification_problems
+    d, hist = design_case(case, verify=verify, progress=progress)
+    bad = verification_problems(d["verification"], d["active"]["u_max"]) if verify else []
+    if bad:
+        raise DesignError("verification failed (use --no-verify to write it anyway): " + "; ".join(bad))
+    files = {"design.json": design_file.design_text(d)}
     if hist:
         buf = io.BytesIO()
         np.savez(buf, **hist)
@@ -69,12 +109,20 @@ def codegen_step(out: Path, numeric_type: str = "double", prefix: str | None = N
 
 
 def sil_step(out: Path, quick: bool = False, progress=None) -> dict:
-    """Build the firmware with cffi, run the SIL scenarios, write ``sil/results.json``."""
-    from flutterquell.harness import build, sil
-    d = json.loads((out / "design.json").read_text(encoding="utf-8"))
+    """Build the firmware with cffi, run the SIL scenarios, write ``sil/results.json``.
+
+    Refuses (exit 2) firmware that is not the design's (manifest hash) and an unwritable
+    folder before running anything."""
+    from flutterquell.design import design_file
+    from flutterquell.design.run_folder import check_output_path
+    from flutterquell.harness import build, consistency, sil
+    out = Path(out)
+    d = design_file.read(out)
     fw_dir = out / "firmware"
     if not (fw_dir / "controller.c").is_file():
-        raise StepError("sil", f"{out} has no firmware/ (run flutterquell codegen {out} first)")
+        raise StepError("sil", f"{out} has no firmware/ (run flutterquell codegen {out} first)", exit_code=2)
+    man = consistency.check_firmware(fw_dir, out)
+    check_output_path(out / "sil")
     fw = build.build(fw_dir)
     Ts = sil.shunt_period(d)
 
@@ -83,7 +131,7 @@ def sil_step(out: Path, quick: bool = False, progress=None) -> dict:
             raise ValueError("the C shunt runs at the design's rate only")
         return fw.shunt()
     scen = sil.run_scenarios(d, fw.controller(), shunt_at, quick=quick, progress=progress)
-    extra = {"firmware": {"type": fw.numeric_type, "prefix": fw.prefix}}
+    extra = {"firmware": {"type": fw.numeric_type, "prefix": fw.prefix}, "design_sha256": man.design_sha256}
     if not quick:
         _, ref_shunt = sil.reference_firmware(d)
         extra["shunt_rate_sweep"] = sil.rate_sweep(d, ref_shunt)
@@ -98,10 +146,15 @@ def firmware_step(out: Path, progress=None, types=None, ranges=None) -> dict:
     """The firmware in every numeric type: ``firmware-types/<type>/`` and ``firmware_eval.json``
     (host test, back-to-back error, instruction counts, PIL per board;
     :func:`harness.firmware_eval.evaluate`)."""
+    from flutterquell.design import design_file
+    from flutterquell.design.run_folder import check_output_path
     from flutterquell.harness import firmware_eval
     out = Path(out)
     if not (out / "design.json").is_file():
-        raise StepError("firmware", f"{out} has no design.json (run flutterquell design CASE --out {out} first)")
+        raise StepError("firmware", f"{out} has no design.json (run flutterquell design CASE --out {out} first)",
+                        exit_code=2)
+    design_file.read(out)                       # the typed contract, before anything runs
+    check_output_path(out / firmware_eval.TYPES_DIRNAME)
     return firmware_eval.evaluate(out, types=types or firmware_eval.NUMERIC_TYPES, progress=progress,
                                   ranges=ranges)
 

@@ -92,14 +92,13 @@ def test_package_data_ships_every_template_and_support_file():
 def _stub_run(monkeypatch, scenarios, fw_failures):
     from flutterquell import workflow
     from flutterquell.harness import firmware_eval
-    import flutterquell.report as report
     monkeypatch.setattr(workflow, "analyze_step", lambda case, out: {})
     monkeypatch.setattr(workflow, "design_step", lambda case, out: {})
     monkeypatch.setattr(workflow, "codegen_step", lambda out, t: out)
     monkeypatch.setattr(workflow, "sil_step", lambda out, quick=False: {"scenarios": scenarios})
     monkeypatch.setattr(workflow, "firmware_step", lambda out: {"types": ["double"]})
     monkeypatch.setattr(firmware_eval, "failures", lambda res: list(fw_failures))
-    monkeypatch.setattr(report, "write_report", lambda out: None)
+    monkeypatch.setattr(workflow, "report_step", lambda out: None)
 
 
 _SCEN = {"name": "nominal", "mode": "active", "uncontrolled_peak_w_over_h": 1.0, "controlled_peak_w_over_h": 0.1,

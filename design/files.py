@@ -1,0 +1,300 @@
+"""Typed contracts of the files the design room writes: ``design.json`` and ``analysis.json``.
+
+One pydantic model per file, shared by the writer (checked before it is written) and every
+reader (:func:`read_design`, :func:`flutterquell.codegen.generate.load_design`, the harness).
+The models type and bound every key the firmware and the harness use (numbers are numbers,
+never numeric strings; rates, limits and periods inside physical ranges; matrix sizes
+consistent); the other keys (sweeps, verification, notes) are kept as they are
+(``extra="allow"``), so adding a key to a file does not break its readers.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated, Any, Literal, Optional
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, ValidationError, model_validator
+
+from .case_sections import ModeLabel
+from .errors import BadInputError
+from .identifiers import check_c_name
+
+DESIGN_SCHEMA = "flutterquell.design/1"
+MAX_FILE_BYTES = 200_000_000
+"""Largest JSON file read, bytes."""
+
+PERIOD_MIN_S, PERIOD_MAX_S = 1.0e-6, 1.0e-2
+"""Firmware sample periods (1 MHz .. 100 Hz), s."""
+
+
+class FileModel(BaseModel):
+    """A JSON file record: strict numbers, no NaN/Inf; unlisted keys are kept."""
+
+    model_config = ConfigDict(extra="allow", strict=True, allow_inf_nan=False)
+
+
+Finite = float
+PositiveNum = Annotated[float, Field(gt=0)]
+Period = Annotated[float, Field(ge=PERIOD_MIN_S, le=PERIOD_MAX_S)]
+Vector = list[float]
+Matrix = list[list[float]]
+Sha256 = Annotated[StrictStr, Field(pattern=r"^[0-9a-f]{64}$")]
+CName = Annotated[StrictStr, Field(max_length=64)]
+
+
+class FileError(BadInputError):
+    """A file does not fit its contract; the message names the file, the key and why."""
+
+
+def _shape(name: str, a: Any, shape: tuple) -> None:
+    arr = np.asarray(a, float)
+    if arr.shape != tuple(shape):
+        raise ValueError(f"{name}: shape {arr.shape}, expected {tuple(shape)}")
+
+
+# --------------------------------------------------------------------------- design.json
+class Generator(FileModel):
+    """Who wrote the file."""
+
+    name: StrictStr
+    version: StrictStr
+
+
+class CaseRecord(FileModel):
+    """The case a design comes from, with its full TOML text (the plant is rebuilt from it)."""
+
+    name: StrictStr
+    source: StrictStr
+    sha256: Sha256
+    toml: StrictStr
+
+
+class ThermalRecord(FileModel):
+    """The case's temperature field."""
+
+    distribution: Literal["none", "uniform", "sine"]
+    amplitude_K: Finite
+
+
+class ModelRecord(FileModel):
+    """The reduced model: mesh, basis, flow, sizes (SI)."""
+
+    mesh: Annotated[list[StrictInt], Field(min_length=2, max_length=2)]
+    dofs: Annotated[StrictInt, Field(ge=1)]
+    modes: Annotated[list[ModeLabel], Field(min_length=1)]
+    omega_rad_s: Annotated[list[PositiveNum], Field(min_length=1)]
+    lambda_: Annotated[float, Field(ge=0, alias="lambda")]
+    mu_over_mach: Annotated[float, Field(ge=0)]
+    thermal: ThermalRecord
+    h_m: PositiveNum
+    a_m: PositiveNum
+    b_m: PositiveNum
+    omega0_rad_s: PositiveNum
+
+
+class PatchRecord(FileModel):
+    """One piezoceramic patch: elements, size, capacitances, voltage limit."""
+
+    name: Annotated[StrictStr, Field(max_length=64)]
+    elements: Annotated[list[Annotated[list[StrictInt], Field(min_length=2, max_length=2)]], Field(min_length=1)]
+    area_m2: PositiveNum
+    thickness_m: PositiveNum
+    Cp_farad: PositiveNum
+    Cs_farad: PositiveNum
+    V_max: PositiveNum
+
+    @model_validator(mode="after")
+    def _c_name(self):
+        check_c_name(self.name)
+        return self
+
+
+class DiscreteModel(FileModel):
+    """The ZOH model of the plant at the firmware rate (y = C x + D u_prev)."""
+
+    A: Matrix
+    B: Matrix
+    C: Matrix
+    D: Matrix
+    sample_period_s: Period
+
+
+class LQRRecord(FileModel):
+    """The state-feedback gain (u = -K x_hat) and its weights."""
+
+    K: Matrix
+
+
+class SensorRecord(FileModel):
+    """One sensor of the observer."""
+
+    name: Annotated[StrictStr, Field(max_length=64)]
+    kind: Literal["displacement", "velocity", "acceleration", "patch"]
+    sigma: Annotated[float, Field(ge=0)]
+    x: Optional[float] = None
+    y: Optional[float] = None
+    patch: Optional[StrictStr] = None
+
+    @model_validator(mode="after")
+    def _c_name(self):
+        check_c_name(self.name)
+        return self
+
+
+class ObserverRecord(FileModel):
+    """The Kalman current estimator: gain M, sensors, reading offsets."""
+
+    form: Literal["current"] = "current"
+    M: Matrix
+    sensors: Annotated[list[SensorRecord], Field(min_length=1)]
+    y_offset: Optional[Vector] = None
+
+
+class ActiveRecord(FileModel):
+    """The discrete active law the controller firmware implements."""
+
+    sample_period_s: Period
+    rate_hz: PositiveNum
+    u_max: Annotated[float, Field(gt=0, le=1.0)]
+    V_max: Annotated[list[PositiveNum], Field(min_length=1)]
+    discrete_model: DiscreteModel
+    lqr: LQRRecord
+    observer: ObserverRecord
+
+    @model_validator(mode="after")
+    def _sizes(self):
+        dm = self.discrete_model
+        nx = len(dm.A)
+        if nx == 0:
+            raise ValueError("discrete_model.A: empty")
+        m, p = len(self.V_max), len(self.observer.sensors)
+        for name, a, shape in (("discrete_model.A", dm.A, (nx, nx)), ("discrete_model.B", dm.B, (nx, m)),
+                               ("discrete_model.C", dm.C, (p, nx)), ("discrete_model.D", dm.D, (p, m)),
+                               ("lqr.K", self.lqr.K, (m, nx)), ("observer.M", self.observer.M, (nx, p))):
+            _shape(name, a, shape)
+        if self.observer.y_offset is not None:
+            _shape("observer.y_offset", self.observer.y_offset, (p,))
+        if abs(self.sample_period_s - dm.sample_period_s) > 1e-12 * self.sample_period_s:
+            raise ValueError("sample_period_s differs from discrete_model.sample_period_s")
+        return self
+
+
+class ShuntRecord(FileModel):
+    """One series R-L shunt and its synthetic-inductor firmware parameters."""
+
+    patch: StrictStr
+    mode: ModeLabel
+    R_ohm: PositiveNum
+    L_henry: PositiveNum
+    Cp_farad: PositiveNum
+    Cs_farad: PositiveNum
+    electrical_frequency_hz: PositiveNum
+    current_limit_A: PositiveNum
+    sample_period_s: Period
+
+
+class FlutterRecord(FileModel):
+    """Flutter boundaries of the full and the reduced model (null where none was found)."""
+
+    lambda_cr_full: Optional[float] = None
+    lambda_cr_reduced: Optional[float] = None
+    lambda_cr_reduced_damped: Optional[float] = None
+
+
+class DesignFile(FileModel):
+    """``design.json`` (schema ``flutterquell.design/1``; see :mod:`design.design_file`)."""
+
+    schema_: Literal["flutterquell.design/1"] = Field(alias="schema")
+    generator: Generator
+    case: CaseRecord
+    model: ModelRecord
+    flutter: FlutterRecord
+    patches: Annotated[list[PatchRecord], Field(min_length=1)]
+    active: ActiveRecord
+    shunts: Annotated[list[ShuntRecord], Field(min_length=1)]
+    passive: dict[str, Any] = Field(default_factory=dict)
+    sweeps: dict[str, Any] = Field(default_factory=dict)
+    verification: dict[str, Any] = Field(default_factory=dict)
+    placement: Optional[dict[str, Any]] = None
+
+    @model_validator(mode="after")
+    def _cross(self):
+        names = [p.name for p in self.patches]
+        if len(set(names)) != len(names):
+            raise ValueError(f"patches: duplicate names {names}")
+        if len(self.active.V_max) != len(self.patches):
+            raise ValueError(f"active.V_max: {len(self.active.V_max)} entries for {len(self.patches)} patches")
+        for j, s in enumerate(self.shunts):
+            if s.patch not in names:
+                raise ValueError(f"shunts[{j}].patch: {s.patch!r} names no patch ({', '.join(names)})")
+        for j, s in enumerate(self.active.observer.sensors):
+            if s.kind == "patch" and s.patch not in names:
+                raise ValueError(f"active.observer.sensors[{j}].patch: {s.patch!r} names no patch")
+        return self
+
+
+# --------------------------------------------------------------------------- analysis.json
+class AnalysisFile(FileModel):
+    """``analysis.json`` (``flutterquell analyze --out``): modes, buckling, flutter boundary."""
+
+    case: StrictStr
+    mesh: Annotated[list[StrictInt], Field(min_length=2, max_length=2)]
+    dofs: Annotated[StrictInt, Field(ge=1)]
+    frequencies_hz: Annotated[list[float], Field(min_length=1)]
+    mode_labels: list[ModeLabel]
+    lambda_cr: Optional[float] = None
+    lambda_cr_damped: Optional[float] = None
+    flutter_frequency_hz: Optional[float] = None
+    dT_cr_uniform: Optional[float] = None
+    T0_cr_sine: Optional[float] = None
+
+
+# --------------------------------------------------------------------------- reading
+def problems(exc: ValidationError) -> list[str]:
+    """``"<key path>: <reason>"`` per error of a file model."""
+    from .case import _pydantic_problems
+    return [f"{k}: {r}" if k else r for k, r in _pydantic_problems(exc)]
+
+
+def read_json(path, what: str, error=FileError) -> Any:
+    """The JSON value of ``path`` (bounded size); ``error`` naming the file if unreadable."""
+    p = Path(path)
+    try:
+        with open(p, "rb") as fh:
+            raw = fh.read(MAX_FILE_BYTES + 1)
+    except FileNotFoundError:
+        raise error(f"{p}: no {what} here") from None
+    except OSError as e:
+        raise error(f"{p}: cannot read the {what} ({e.strerror or e})") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise error(f"{p}: larger than {MAX_FILE_BYTES} bytes, not a {what}")
+    try:
+        return json.loads(raw.decode("utf-8-sig"))
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as e:
+        raise error(f"{p}: not valid JSON ({e})") from None
+
+
+def validate(model: type[FileModel], data: Any, source: str, error=FileError):
+    """``model`` of ``data`` or ``error`` listing ``"<source>: <key>: <reason>"`` lines."""
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise error("\n".join(f"{source}: {p}" for p in problems(exc))) from None
+
+
+def check_design(design: Any, source: str = "design.json", error=FileError) -> DesignFile:
+    """The typed ``design.json`` (a schema mismatch is named first, as one line)."""
+    if not isinstance(design, dict) or design.get("schema") != DESIGN_SCHEMA:
+        got = design.get("schema") if isinstance(design, dict) else None
+        raise error(f"{source}: not a flutterquell design (schema {got!r}, expected {DESIGN_SCHEMA!r})")
+    return validate(DesignFile, design, source, error)
+
+
+def read_design(path, error=FileError) -> tuple[dict, DesignFile]:
+    """``(dict, typed model)`` of a ``design.json`` (the file, or the folder holding it)."""
+    p = Path(path)
+    if p.is_dir():
+        p = p / "design.json"
+    d = read_json(p, "design.json (run flutterquell design CASE --out DIR)", error)
+    return d, check_design(d, str(p), error)
