@@ -22,9 +22,9 @@ FIRMWARE_DIRNAME = "firmware"
 
 def load_design(design_dir) -> tuple[dict, str]:
     """(design dict, sha256 of the design.json bytes) of a design folder or file, validated
-    against the typed contract :class:`flutterquell.design.files.DesignFile` (types, bounds,
-    sizes, names): :class:`CodegenError` naming the key otherwise."""
-    from flutterquell.design.files import MAX_FILE_BYTES, check_design
+    against the typed view :class:`flutterquell.design.files.FirmwareDesign` of what code
+    generation reads (types, bounds, sizes): :class:`CodegenError` naming the key otherwise."""
+    from flutterquell.design.files import MAX_FILE_BYTES, FirmwareDesign, check_design
     p = Path(design_dir)
     if p.is_dir():
         p = p / "design.json"
@@ -38,7 +38,7 @@ def load_design(design_dir) -> tuple[dict, str]:
         design = json.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as e:
         raise CodegenError(f"{p}: not valid JSON ({e})") from None
-    check_design(design, str(p), error=CodegenError)
+    check_design(design, str(p), error=CodegenError, model=FirmwareDesign)
     return design, hashlib.sha256(raw).hexdigest()
 
 

@@ -8,7 +8,12 @@ same code serves the fixed-point test-vector bound here and the closed-loop meas
 """
 from __future__ import annotations
 
+from typing import Annotated, Literal
+
 import numpy as np
+from pydantic import Field
+
+from flutterquell.design.files import FileModel, validate
 
 from . import reference as ref
 
@@ -74,20 +79,48 @@ class RecordingShunt(ref.ShuntLaw):
         return i
 
 
+NonNegVector = Annotated[list[Annotated[float, Field(ge=0)]], Field(min_length=1)]
+
+
+class ControllerRanges(FileModel):
+    """Largest |value| of each controller signal, per element."""
+
+    y: NonNegVector
+    d: NonNegVector
+    r: NonNegVector
+    xh: NonNegVector
+    u: NonNegVector
+    xp: NonNegVector
+
+
+class ShuntRanges(FileModel):
+    """Largest |value| of each shunt signal, per shunt."""
+
+    v: NonNegVector
+    i: NonNegVector
+    z1: NonNegVector
+    z2: NonNegVector
+
+
+class SignalRanges(FileModel):
+    """``signal_ranges.json``: written by :mod:`flutterquell.harness.scaling`, read here."""
+
+    schema_: Literal["flutterquell.signal_ranges/1"] = Field(alias="schema")
+    controller: ControllerRanges
+    shunt: ShuntRanges
+
+
 def check_ranges(ranges: dict, nx: int, p: int, m: int, ns: int) -> dict:
-    """Validate a signal-range record against the design's sizes; raise ValueError naming the field."""
+    """Validate a signal-range record (:class:`SignalRanges`) against the design's sizes;
+    raise ValueError naming the field."""
     if not isinstance(ranges, dict) or ranges.get("schema") != SCHEMA:
         raise ValueError(f"signal ranges: schema {ranges.get('schema') if isinstance(ranges, dict) else None!r}, "
                          f"expected {SCHEMA!r}")
+    rec = validate(SignalRanges, ranges, "signal ranges", error=ValueError)
     want = {"y": p, "d": p, "r": p, "xh": nx, "u": m, "xp": nx}
     for part, sizes in (("controller", want), ("shunt", {k: ns for k in SHUNT_SIGNALS})):
-        sect = ranges.get(part)
-        if not isinstance(sect, dict):
-            raise ValueError(f"signal ranges: missing {part}")
         for k, n in sizes.items():
-            v = np.asarray(sect.get(k), float)
-            if v.shape != (n,):
-                raise ValueError(f"signal ranges: {part}.{k} has shape {v.shape}, expected ({n},)")
-            if not np.all(np.isfinite(v)) or np.any(v < 0):
-                raise ValueError(f"signal ranges: {part}.{k} must be finite and non-negative")
+            v = getattr(getattr(rec, part), k)
+            if len(v) != n:
+                raise ValueError(f"signal ranges: {part}.{k} has shape ({len(v)},), expected ({n},)")
     return ranges

@@ -18,7 +18,6 @@ from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, Validat
 
 from .case_sections import ModeLabel
 from .errors import BadInputError
-from .identifiers import check_c_name
 
 DESIGN_SCHEMA = "flutterquell.design/1"
 MAX_FILE_BYTES = 200_000_000
@@ -93,21 +92,24 @@ class ModelRecord(FileModel):
     omega0_rad_s: PositiveNum
 
 
-class PatchRecord(FileModel):
-    """One piezoceramic patch: elements, size, capacitances, voltage limit."""
+class PatchRef(FileModel):
+    """A patch as the firmware sees it: its name and voltage limit (V).
+
+    (Names are checked as C identifiers when the case is read, and again by code generation
+    with the generated identifiers.)"""
 
     name: Annotated[StrictStr, Field(max_length=64)]
+    V_max: PositiveNum
+
+
+class PatchRecord(PatchRef):
+    """One piezoceramic patch: elements, size, capacitances, voltage limit."""
+
     elements: Annotated[list[Annotated[list[StrictInt], Field(min_length=2, max_length=2)]], Field(min_length=1)]
     area_m2: PositiveNum
     thickness_m: PositiveNum
     Cp_farad: PositiveNum
     Cs_farad: PositiveNum
-    V_max: PositiveNum
-
-    @model_validator(mode="after")
-    def _c_name(self):
-        check_c_name(self.name)
-        return self
 
 
 class DiscreteModel(FileModel):
@@ -136,11 +138,6 @@ class SensorRecord(FileModel):
     y: Optional[float] = None
     patch: Optional[StrictStr] = None
 
-    @model_validator(mode="after")
-    def _c_name(self):
-        check_c_name(self.name)
-        return self
-
 
 class ObserverRecord(FileModel):
     """The Kalman current estimator: gain M, sensors, reading offsets."""
@@ -162,35 +159,42 @@ class ActiveRecord(FileModel):
     lqr: LQRRecord
     observer: ObserverRecord
 
-    @model_validator(mode="after")
-    def _sizes(self):
-        dm = self.discrete_model
-        nx = len(dm.A)
-        if nx == 0:
-            raise ValueError("discrete_model.A: empty")
-        m, p = len(self.V_max), len(self.observer.sensors)
-        for name, a, shape in (("discrete_model.A", dm.A, (nx, nx)), ("discrete_model.B", dm.B, (nx, m)),
-                               ("discrete_model.C", dm.C, (p, nx)), ("discrete_model.D", dm.D, (p, m)),
-                               ("lqr.K", self.lqr.K, (m, nx)), ("observer.M", self.observer.M, (nx, p))):
-            _shape(name, a, shape)
-        if self.observer.y_offset is not None:
-            _shape("observer.y_offset", self.observer.y_offset, (p,))
-        if abs(self.sample_period_s - dm.sample_period_s) > 1e-12 * self.sample_period_s:
-            raise ValueError("sample_period_s differs from discrete_model.sample_period_s")
-        return self
+
+def _active_sizes(a: ActiveRecord) -> None:
+    """The matrices of the active law have consistent sizes (x: nx, u: m, y: p)."""
+    dm = a.discrete_model
+    nx = len(dm.A)
+    if nx == 0:
+        raise ValueError("active.discrete_model.A: empty")
+    m, p = len(a.V_max), len(a.observer.sensors)
+    for name, arr, shape in (("discrete_model.A", dm.A, (nx, nx)), ("discrete_model.B", dm.B, (nx, m)),
+                             ("discrete_model.C", dm.C, (p, nx)), ("discrete_model.D", dm.D, (p, m)),
+                             ("lqr.K", a.lqr.K, (m, nx)), ("observer.M", a.observer.M, (nx, p))):
+        _shape(f"active.{name}", arr, shape)
+    if a.observer.y_offset is not None:
+        _shape("active.observer.y_offset", a.observer.y_offset, (p,))
+    if abs(a.sample_period_s - dm.sample_period_s) > 1e-12 * a.sample_period_s:
+        raise ValueError("active.sample_period_s differs from active.discrete_model.sample_period_s")
 
 
-class ShuntRecord(FileModel):
-    """One series R-L shunt and its synthetic-inductor firmware parameters."""
+class ShuntLaw(FileModel):
+    """A shunt as the firmware sees it: the R-L branch and the synthetic inductor's limits."""
 
     patch: StrictStr
-    mode: ModeLabel
-    R_ohm: PositiveNum
+    R_ohm: Annotated[float, Field(ge=0)]
     L_henry: PositiveNum
-    Cp_farad: PositiveNum
-    Cs_farad: PositiveNum
     electrical_frequency_hz: PositiveNum
     current_limit_A: PositiveNum
+    sample_period_s: Optional[Period] = None
+
+
+class ShuntRecord(ShuntLaw):
+    """One series R-L shunt and its synthetic-inductor firmware parameters."""
+
+    mode: ModeLabel
+    R_ohm: PositiveNum
+    Cp_farad: PositiveNum
+    Cs_farad: PositiveNum
     sample_period_s: Period
 
 
@@ -200,6 +204,35 @@ class FlutterRecord(FileModel):
     lambda_cr_full: Optional[float] = None
     lambda_cr_reduced: Optional[float] = None
     lambda_cr_reduced_damped: Optional[float] = None
+
+
+class CaseName(FileModel):
+    """The case a design comes from (its name makes the default C prefix)."""
+
+    name: StrictStr
+
+
+class ModelModes(FileModel):
+    """The basis frequencies (rad/s) the test signals are built from."""
+
+    omega_rad_s: Annotated[list[PositiveNum], Field(min_length=1)]
+
+
+class FirmwareDesign(FileModel):
+    """What code generation reads of ``design.json``: the active law, the patches' limits
+    and the shunts (:func:`flutterquell.codegen.generate.load_design`)."""
+
+    schema_: Literal["flutterquell.design/1"] = Field(alias="schema")
+    case: CaseName
+    model: ModelModes
+    patches: Annotated[list[PatchRef], Field(min_length=1)]
+    active: ActiveRecord
+    shunts: Annotated[list[ShuntLaw], Field(min_length=1)]
+
+    @model_validator(mode="after")
+    def _sizes(self):
+        _active_sizes(self.active)
+        return self
 
 
 class DesignFile(FileModel):
@@ -220,6 +253,7 @@ class DesignFile(FileModel):
 
     @model_validator(mode="after")
     def _cross(self):
+        _active_sizes(self.active)
         names = [p.name for p in self.patches]
         if len(set(names)) != len(names):
             raise ValueError(f"patches: duplicate names {names}")
@@ -283,12 +317,13 @@ def validate(model: type[FileModel], data: Any, source: str, error=FileError):
         raise error("\n".join(f"{source}: {p}" for p in problems(exc))) from None
 
 
-def check_design(design: Any, source: str = "design.json", error=FileError) -> DesignFile:
-    """The typed ``design.json`` (a schema mismatch is named first, as one line)."""
+def check_design(design: Any, source: str = "design.json", error=FileError, model=None):
+    """The typed ``design.json`` (``model``: :class:`DesignFile` by default, or a reader's view
+    such as :class:`FirmwareDesign`); a schema mismatch is named first, as one line."""
     if not isinstance(design, dict) or design.get("schema") != DESIGN_SCHEMA:
         got = design.get("schema") if isinstance(design, dict) else None
         raise error(f"{source}: not a flutterquell design (schema {got!r}, expected {DESIGN_SCHEMA!r})")
-    return validate(DesignFile, design, source, error)
+    return validate(model or DesignFile, design, source, error)
 
 
 def read_design(path, error=FileError) -> tuple[dict, DesignFile]:

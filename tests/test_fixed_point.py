@@ -248,7 +248,7 @@ def test_bad_ranges_and_missing_plant_are_reported(tmp_path, tiny_fixed):
         generate(fw.parent, "fixed", out_dir=tmp_path / "x", ranges=bad)
     bad = json.loads(json.dumps(rg))
     bad["shunt"]["v"][0] = -1.0
-    with pytest.raises(CodegenError, match=r"shunt\.v must be finite and non-negative"):
+    with pytest.raises(CodegenError, match=r"shunt\.v\[0\]: must be >= 0"):
         generate(fw.parent, "fixed", out_dir=tmp_path / "x", ranges=bad)
     with pytest.raises(CodegenError, match="cannot read the signal ranges"):
         generate(fw.parent, "fixed", out_dir=tmp_path / "x", ranges=tmp_path / "nope.json")
