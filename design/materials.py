@@ -182,7 +182,27 @@ def _numbers(table: dict, required: set[str], optional: set[str], kind: str,
             problems.append((k, f"must be a finite number (got {v})"))
         else:
             out[k] = float(v)
+    _in_range(out, problems)
     return out
+
+
+_MODULUS = (1e6, 1e13)          # Pa: soft rubber .. diamond
+_RANGE = {"E": _MODULUS, "E1": _MODULUS, "E2": _MODULUS, "G12": _MODULUS, "G": _MODULUS,
+          "rho": (1.0, 1e5),                    # kg/m^3: aerogel .. osmium x 4
+          "alpha": (0.0, 1e-3), "alpha1": (0.0, 1e-3), "alpha2": (0.0, 1e-3),   # 1/K, magnitude
+          "d31": (0.0, 1e-8),                   # m/V, magnitude
+          "h31": (0.0, 1e12), "eps33_S": (1e-13, 1e-6), "eps33_T": (1e-13, 1e-6),
+          "E_max": (1e2, 1e9)}                  # V/m
+"""Physical bounds of material constants (SI): a value outside is a typo, not a material."""
+
+
+def _in_range(v: dict[str, float], problems) -> None:
+    for k, x in v.items():
+        lo, hi = _RANGE.get(k, (0.0, math.inf))
+        if abs(x) > hi:
+            problems.append((k, f"must be at most {hi:g} in magnitude (got {x:g})"))
+        elif 0 < abs(x) < lo:
+            problems.append((k, f"must be at least {lo:g} in magnitude (got {x:g})"))
 
 
 def _positive(v: dict[str, float], keys: tuple[str, ...], problems) -> None:

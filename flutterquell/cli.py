@@ -51,7 +51,10 @@ def _format_analysis(r) -> str:
 
 def _cmd_analyze(args) -> int:
     from flutterquell.design.analysis import analyze
+    from flutterquell.design.case_sections import BASIS_MAX
     case = load_case(args.case)
+    if not 2 <= args.basis <= BASIS_MAX:
+        raise _option_error("--basis", f"the modal basis must have 2..{BASIS_MAX} modes (got {args.basis})")
     if args.out is not None:
         from flutterquell.design.run_folder import check_output_path
         check_output_path(args.out)            # before the analysis, not after
@@ -96,16 +99,41 @@ def _write_history(path: str, hist) -> None:
     os.replace(tmp, path)
 
 
+def _option_error(option: str, reason: str) -> CaseError:
+    return CaseError(option, [("", reason)])
+
+
+def _check_simulate_options(args) -> None:
+    """``--dt``, ``--tend``, ``--lambda``: finite and inside the bounds of a case's [simulation]."""
+    from flutterquell.design.case_sections import DT_MAX_S, DT_MIN_S, T_MAX_S
+    import math
+    if not (math.isfinite(args.dt) and DT_MIN_S <= args.dt <= DT_MAX_S):
+        raise _option_error("--dt", f"the plant step must be in [{DT_MIN_S:g}, {DT_MAX_S:g}] s (got {args.dt:g})")
+    if args.tend is not None and not (math.isfinite(args.tend) and 0 < args.tend <= T_MAX_S):
+        raise _option_error("--tend", f"the simulated time must be in (0, {T_MAX_S:g}] s (got {args.tend:g})")
+    if args.lam is not None and not (math.isfinite(args.lam) and args.lam >= 0):
+        raise _option_error("--lambda", f"must be a finite number >= 0 (got {args.lam:g})")
+
+
+def _check_steps(t_end: float, dt: float) -> None:
+    from flutterquell.design.case_sections import MAX_STEPS
+    if t_end / dt > MAX_STEPS:
+        raise _option_error("--tend", f"{t_end:g} s at dt = {dt:g} s is {t_end / dt:.3g} steps "
+                                      f"(at most {MAX_STEPS:g}): shorten --tend or raise --dt")
+
+
 def _cmd_simulate(args) -> int:
     from flutterquell.design import plant as plant_mod
     from flutterquell.design import simulate
     case = load_case(args.case)
     if args.out and not (args.out.endswith(".csv") or args.out.endswith(".npz")):
         raise CaseError("--out", [("", f"{args.out}: the time history must be a .csv or .npz file")])
+    _check_simulate_options(args)
     setup = simulate.reduced_setup(case)
     lam = case.flow.lambda_ if args.lam is None else args.lam
     p = plant_mod.ReducedPlant(setup.rom, lam, case.flow.mu_over_mach, dT=setup.dT, dt=args.dt)
     t_end = args.tend if args.tend is not None else simulate.default_t_end(setup)
+    _check_steps(t_end, args.dt)
     hist = simulate.run(p, t_end)
     m = simulate.lco_metrics(hist.t, hist.w_over_h[:, 0], diverged=hist.diverged)
     result = {

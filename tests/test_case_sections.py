@@ -126,3 +126,34 @@ def test_oversized_case_file_is_refused(tmp_path):
     f.write_text(BASE_TEXT + "#" * (MAX_CASE_BYTES + 1))
     with pytest.raises(CaseError, match="larger than"):
         load_case(f)
+
+
+@pytest.mark.parametrize("argv, key", [
+    (["simulate", "paper-single", "--dt", "0"], "--dt"),
+    (["simulate", "paper-single", "--dt=-1e-4"], "--dt"),
+    (["simulate", "paper-single", "--dt", "1e-9"], "--dt"),
+    (["simulate", "paper-single", "--tend", "inf"], "--tend"),
+    (["simulate", "paper-single", "--tend", "-1"], "--tend"),
+    (["simulate", "paper-single", "--tend", "0"], "--tend"),
+    (["simulate", "paper-single", "--tend", "1e6"], "--tend"),
+    (["simulate", "paper-single", "--tend", "99", "--dt", "1e-5"], "steps"),
+    (["simulate", "paper-single", "--lambda", "nan"], "--lambda"),
+    (["analyze", "paper-single", "--basis", "0"], "--basis"),
+    (["analyze", "/dev/zero"], "larger than"),
+])
+def test_unbounded_or_silent_options_are_keyed_errors(argv, key, capsys):
+    """Issue 19 defects 1-3: these ran for ever, raised, or reported "decay" for zero steps."""
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert key in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("table, key", [
+    ({"E": 1e300, "nu": 0.3, "rho": 2700.0, "alpha": 2e-5}, "materials.m.E: must be at most"),
+    ({"E": 70e9, "nu": 0.3, "rho": 1e-300, "alpha": 2e-5}, "materials.m.rho: must be at least"),
+])
+def test_unphysical_materials_are_keyed(table, key):
+    d = copy.deepcopy(BASE)
+    d["materials"] = {"m": table}
+    d["laminate"]["material"] = "m"
+    assert key in _problem(d)
