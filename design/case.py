@@ -71,19 +71,17 @@ import math
 import os
 import re
 import tomllib
-import types
-import typing
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any, Optional, Union
+from typing import Annotated, Any, Optional
 
 from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, StrictInt, StrictStr,
                       ValidationError)
 
 from . import case_sections as sections
+from .validation import CaseError, pydantic_problems
 from .materials import LIBRARY, Material, MaterialError, Piezo, Ply, material_from_table
-from .errors import BadInputError
 
 __all__ = ["CaseError", "Panel", "Laminate", "Mesh", "Flow", "Thermal", "Patch", "Case",
            "load_case", "builtin_cases", "case_from_dict", "case_from_text", "RESERVED_SECTIONS"]
@@ -98,16 +96,6 @@ COORD_TOL = 1e-9
 """Tolerance on patch coordinates outside the panel, m."""
 
 _CASE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
-
-
-class CaseError(BadInputError):
-    """Invalid case; the message lists ``"<source>: <key path>: <reason>"`` per line."""
-
-    def __init__(self, source: str, problems: list[tuple[str, str]]):
-        self.source = source
-        self.problems = list(problems)
-        super().__init__("\n".join(f"{source}: {k}: {r}" if k else f"{source}: {r}"
-                                   for k, r in self.problems))
 
 
 # =========================================================================== dataclasses
@@ -330,105 +318,6 @@ class _CaseModel(_Model):
     placement: Optional[sections.Placement] = None    # a table, or the short form "ga"
     reduction: Optional[sections.ReductionSection] = None
     report: Optional[sections.ReportSection] = None
-
-
-# =========================================================================== error text
-def _path(loc: tuple) -> str:
-    out = ""
-    for part in loc:
-        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
-    return out
-
-
-def _strip(t: Any) -> Any:
-    """Remove Annotated/Optional wrappers from a type annotation."""
-    while True:
-        origin = typing.get_origin(t)
-        if origin is Annotated:
-            t = typing.get_args(t)[0]
-        elif origin in (Union, types.UnionType):
-            args = [a for a in typing.get_args(t) if a is not type(None)]
-            if len(args) != 1:
-                return t
-            t = args[0]
-        else:
-            return t
-
-
-def _allowed_keys(loc: tuple) -> Optional[list[str]]:
-    """Allowed keys of the table at ``loc`` (None if not a schema table)."""
-    t: Any = _CaseModel
-    for part in loc:
-        t = _strip(t)
-        if isinstance(part, int):
-            if typing.get_origin(t) is not list:
-                return None
-            t = typing.get_args(t)[0]
-        elif isinstance(t, type) and issubclass(t, BaseModel):
-            fields = {(f.alias or n): f for n, f in t.model_fields.items()}
-            if part not in fields:
-                return None
-            t = fields[part].annotation
-        else:
-            return None
-    t = _strip(t)
-    if isinstance(t, type) and issubclass(t, BaseModel):
-        return [f.alias or n for n, f in t.model_fields.items()]
-    return None
-
-
-def _got(v: Any) -> str:
-    return repr(v) if isinstance(v, str) else f"{v}"
-
-
-def _reason(err: dict) -> str:
-    """Short reason for one pydantic error."""
-    kind, ctx, value = err["type"], err.get("ctx", {}), err.get("input")
-    if kind == "missing":
-        return "required key is missing"
-    if kind == "extra_forbidden":
-        allowed = _allowed_keys(err["loc"][:-1])
-        return "unknown key" + (f" (allowed: {', '.join(allowed)})" if allowed else "")
-    if kind == "value_error":
-        return str(ctx.get("error", err["msg"]))
-    if kind == "literal_error":
-        return f"unknown value {_got(value)} (allowed: {ctx.get('expected')})"
-    if kind == "bool_type":
-        return f"must be true or false (got {_got(value)})"
-    simple = {"float_type": "must be a number", "int_type": "must be an integer",
-              "string_type": "must be a string", "list_type": "must be an array",
-              "dict_type": "must be a table", "model_type": "must be a table",
-              "finite_number": "must be a finite number"}
-    if kind in ("dict_type", "list_type", "model_type") and err["loc"] == ("sensor",):
-        return f"must be a table or an array of tables (got {_got(value)})"
-    if kind in simple:
-        return f"{simple[kind]} (got {_got(value)})"
-    ops = {"greater_than": (">", "gt"), "greater_than_equal": (">=", "ge"),
-           "less_than": ("<", "lt"), "less_than_equal": ("<=", "le")}
-    if kind in ops:
-        op, key = ops[kind]
-        return f"must be {op} {ctx[key]:g} (got {_got(value)})"
-    if kind == "too_short" and ctx.get("min_length") == 1:
-        return "must not be empty"
-    if kind in ("too_short", "too_long"):
-        n = ctx.get("min_length") if kind == "too_short" else ctx.get("max_length")
-        return f"must have {n} items (got {ctx.get('actual_length')})"
-    return err["msg"][0].lower() + err["msg"][1:]
-
-
-def _pydantic_problems(exc: ValidationError) -> list[tuple[str, str]]:
-    problems, seen = [], set()
-    for err in exc.errors():
-        loc = err["loc"]
-        # a union of table/array reports one error per branch; keep the first per path
-        loc = tuple(p for p in loc if not (isinstance(p, str) and p.startswith(
-            ("dict[", "list["))))
-        key = _path(loc)
-        if key in seen and err["type"] in ("dict_type", "list_type"):
-            continue
-        seen.add(key)
-        problems.append((key, _reason(err)))
-    return problems
 
 
 # =========================================================================== semantic checks
@@ -654,7 +543,7 @@ def case_from_dict(d: dict, source: str = "<dict>") -> Case:
     try:
         model = _CaseModel.model_validate(data)
     except ValidationError as exc:
-        raise CaseError(source, _pydantic_problems(exc)) from None
+        raise CaseError(source, pydantic_problems(exc, _CaseModel)) from None
     extra = {k: data[k] for k in RESERVED_SECTIONS if k in data}
     return _Checker(model).case(source, extra)
 

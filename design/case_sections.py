@@ -15,9 +15,10 @@ from __future__ import annotations
 from typing import Annotated, Any, Literal, Optional
 
 from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, StrictBool,
-                      StrictInt, StrictStr, model_validator)
+                      StrictInt, StrictStr, TypeAdapter, ValidationError, model_validator)
 
 from .identifiers import check_c_name
+from .validation import CaseError, pydantic_problems
 
 MAX_STEPS = 2_000_000
 """Most plant steps one simulated run may take ((t_end)/dt)."""
@@ -194,17 +195,14 @@ def section(case, name: str):
     """The typed ``[name]`` section of ``case`` with defaults (``None`` for an absent
     ``sensor`` / ``placement``, which mean "default sensors" / "no placement").
 
-    Raises :class:`design.case.CaseError` (exit 2) naming the key if the raw table in
+    Raises :class:`design.validation.CaseError` (exit 2) naming the key if the raw table in
     ``case.extra`` (e.g. edited in a test) does not fit the schema.
     """
-    from pydantic import TypeAdapter, ValidationError
-
-    from .case import CaseError, _pydantic_problems
     raw = (getattr(case, "extra", None) or {}).get(name)
     if raw is None and name in ("sensor", "placement"):
         return None
     try:
         return TypeAdapter(SECTIONS[name]).validate_python({} if raw is None else raw)
     except ValidationError as exc:
-        probs = [(f"{name}{'.' if k and not k.startswith('[') else ''}{k}", r) for k, r in _pydantic_problems(exc)]
+        probs = [(f"{name}{'.' if k and not k.startswith('[') else ''}{k}", r) for k, r in pydantic_problems(exc)]
         raise CaseError(getattr(case, "source", "<case>"), probs) from None

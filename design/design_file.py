@@ -65,6 +65,7 @@ def dumps(design: dict) -> str:
 
 
 def sha256_text(text: str) -> str:
+    """sha256 (hex) of ``text`` encoded as UTF-8."""
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 

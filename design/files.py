@@ -18,6 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, Validat
 
 from .case_sections import ModeLabel
 from .errors import BadInputError
+from .validation import pydantic_problems
 
 DESIGN_SCHEMA = "flutterquell.design/1"
 MAX_FILE_BYTES = 200_000_000
@@ -287,8 +288,7 @@ class AnalysisFile(FileModel):
 # --------------------------------------------------------------------------- reading
 def problems(exc: ValidationError) -> list[str]:
     """``"<key path>: <reason>"`` per error of a file model."""
-    from .case import _pydantic_problems
-    return [f"{k}: {r}" if k else r for k, r in _pydantic_problems(exc)]
+    return [f"{k}: {r}" if k else r for k, r in pydantic_problems(exc)]
 
 
 def read_json(path, what: str, error=FileError) -> Any:

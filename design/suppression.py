@@ -150,6 +150,7 @@ class Scenario:
 
 
 def scenario(setup: ReducedSetup, Ts: float) -> Scenario:
+    """The verification timing of ``[simulation]`` (defaults: 60 cycles of mode 1 each side)."""
     sim = _table(setup.case, "simulation")
     f1 = setup.rom.omega[0] / (2 * np.pi)
     t_on = float(sim.get("t_on", max(0.3, 60.0 / f1)))

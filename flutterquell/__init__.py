@@ -1,0 +1,1 @@
+"""flutterquell: flutter suppression of composite panels with PZT patches (design, firmware, verification)."""

@@ -336,6 +336,7 @@ def _cmd_run(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser: one subcommand per step (others add theirs here)."""
     p = argparse.ArgumentParser(prog="flutterquell", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("cases", help="list the built-in cases")

@@ -24,6 +24,7 @@ GENERATED = REPO / "firmware_c" / "generated"
 
 
 def builtin_cases_with_patches() -> list[str]:
+    """Names of the built-in cases that have a patch (so a firmware to commit)."""
     from flutterquell.design.case import builtin_cases, load_case
     return [n for n in sorted(builtin_cases()) if load_case(n).patches]
 
@@ -64,6 +65,7 @@ def regenerate(case_name: str, out_root=GENERATED, numeric_type: str = "double",
 
 
 def main(argv=None) -> int:
+    """Regenerate the committed firmware of the given (default: all) built-in cases."""
     ap = argparse.ArgumentParser(description="Regenerate firmware_c/generated/<case>/ for the built-in cases.")
     ap.add_argument("cases", nargs="*", help="built-in case names (default: every case with a patch)")
     ap.add_argument("--out", default=str(GENERATED), help=f"output root (default {GENERATED})")

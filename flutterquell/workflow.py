@@ -54,6 +54,7 @@ def report_step(out: Path):
 
 
 def analyze_step(case, out: Path) -> dict:
+    """Analyse the case (modes, buckling, flutter) and write ``analysis.json``."""
     from flutterquell.design import design_file
     from flutterquell.design.analysis import analyze
     r = analyze(case, sweep_points=61, shapes=True)
@@ -170,6 +171,7 @@ def design_and_generate(spec, out) -> Path:
 
 
 def verdict_table(results: dict) -> str:
+    """The SIL verdicts as a text table (one row per scenario, then the shunt rate sweep)."""
     rows = [f"{'scenario':<28} {'mode':<8} {'uncontrolled':>12} {'controlled':>11} {'reduction':>10} "
             f"{'max cmd':>8}  verdict  criterion"]
     for s in results["scenarios"]:

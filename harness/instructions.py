@@ -96,6 +96,7 @@ def sample_type(manifest: dict) -> str:
 
 
 def bench_source(manifest: dict, reps: int = 1) -> str:
+    """C source of the instruction-count benchmark of a firmware (``reps`` steps per module)."""
     P = manifest["prefix"]
     return BENCH_MAIN % {"P": P, "PU": P.upper(), "T": sample_type(manifest), "reps": int(reps)}
 

@@ -218,64 +218,74 @@ def run_pil(firmware_dir, timeout: float = 120, keep_dir=None, machine: str = QE
             raise PILError("keep_dir must not be the firmware folder")
     try:
         t0 = time.perf_counter()
-        cflags = ["-std=c99", *cpu_flags, *OPT_FLAGS, *WARN_FLAGS, f"-I{fw}"]
-        objs = []
-        for mod in (*MODULES, "test_runner"):
-            obj = bdir / f"{mod}.o"
-            # -fstack-usage writes <obj stem>.su next to the object (GCC >= 10: -dumpbase)
-            _run([ARM_CC, *cflags, "-fstack-usage", "-c", str(fw / f"{mod}.c"), "-o", str(obj)],
-                 bdir, f"compiling {mod}.c for the {MACHINES[machine]['cpu']}")
-            objs.append(obj)
-        startup = bdir / "startup.o"
-        _run([ARM_CC, "-std=c99", *cpu_flags, *OPT_FLAGS, "-Wall", "-Wextra", "-c", str(STARTUP),
-              "-o", str(startup)], bdir, "compiling the PIL startup")
-        elf = bdir / "prog.elf"
-        _run([ARM_CC, *cpu_flags, *LINK_FLAGS, "-T", str(LINKER_SCRIPT), f"-Wl,-Map={bdir / 'prog.map'}",
-              "-o", str(elf), str(startup), *map(str, objs), *LINK_LIBS], bdir, "linking the PIL program")
+        elf = _build_program(fw, bdir, machine)
         build_s = time.perf_counter() - t0
-
-        per_object = _sizes([bdir / f"{m}.o" for m in MODULES], bdir)
-        footprint = {k: sum(per_object[m][k] for m in MODULES) for k in ("text", "data", "bss")}
-        elf_size = _sizes([elf], bdir)["prog"]
-        undefined = _undefined_symbols([bdir / f"{m}.o" for m in MODULES], bdir)
-        su = _stack_usage([bdir / f"{m}.su" for m in MODULES])
-        stack_bytes, stack_kind = {}, {}
-        for fn in (f"{prefix}_step", f"{prefix}_shunt_step"):
-            if fn not in su:
-                raise PILError(f"no -fstack-usage entry for {fn} (is the prefix {prefix!r} right?)")
-            stack_bytes[fn], stack_kind[fn] = su[fn]
-
-        cmd = [QEMU, "-M", machine, "-semihosting", "-nographic", "-monitor", "none",
-               "-kernel", str(elf)]
+        measured = _measure_objects(bdir, elf, prefix)
         t1 = time.perf_counter()
-        timed_out = False
-        try:
-            p = subprocess.run(cmd, cwd=bdir, capture_output=True, text=True, timeout=timeout,
-                               stdin=subprocess.DEVNULL)
-            exit_code, out, err = p.returncode, p.stdout, p.stderr
-        except subprocess.TimeoutExpired as e:
-            timed_out, exit_code = True, None
-            out = e.stdout.decode(errors="replace") if isinstance(e.stdout, bytes) else (e.stdout or "")
-            err = e.stderr.decode(errors="replace") if isinstance(e.stderr, bytes) else (e.stderr or "")
-            err += f"\nPIL: QEMU timed out after {timeout:g} s"
+        exit_code, timed_out, out, err = _run_qemu(elf, bdir, machine, timeout)
         run_s = time.perf_counter() - t1
         summary = parse_summary(out)
         passed = (exit_code == 0 and summary is not None and summary["failed"] == 0)
         return {
             "passed": bool(passed), "exit_code": exit_code, "timed_out": timed_out,
-            "output": out, "stderr": err, "summary": summary,
-            "footprint": {**footprint, "per_object": per_object}, "elf_size": elf_size,
-            "stack_bytes": stack_bytes, "stack_kind": stack_kind,
+            "output": out, "stderr": err, "summary": summary, **measured,
             "prefix": prefix, "numeric_type": man.get("numeric_type"),
             "qemu_version": _version(QEMU), "gcc_version": _version(ARM_CC),
             "machine": machine, "cpu": MACHINES[machine]["cpu"], "flags": [*cpu_flags, *OPT_FLAGS],
-            "undefined_symbols": undefined,
-            "float_helpers": [u for u in undefined if FLOAT_HELPER.match(u)],
             "build_s": build_s, "run_s": run_s, "firmware_dir": str(fw),
         }
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _build_program(fw: Path, bdir: Path, machine: str) -> Path:
+    """Cross-compile the firmware, its test runner and the startup code in ``bdir``; the ELF."""
+    cpu_flags = MACHINES[machine]["flags"]
+    cflags = ["-std=c99", *cpu_flags, *OPT_FLAGS, *WARN_FLAGS, f"-I{fw}"]
+    objs = []
+    for mod in (*MODULES, "test_runner"):
+        obj = bdir / f"{mod}.o"
+        # -fstack-usage writes <obj stem>.su next to the object (GCC >= 10: -dumpbase)
+        _run([ARM_CC, *cflags, "-fstack-usage", "-c", str(fw / f"{mod}.c"), "-o", str(obj)],
+             bdir, f"compiling {mod}.c for the {MACHINES[machine]['cpu']}")
+        objs.append(obj)
+    startup = bdir / "startup.o"
+    _run([ARM_CC, "-std=c99", *cpu_flags, *OPT_FLAGS, "-Wall", "-Wextra", "-c", str(STARTUP),
+          "-o", str(startup)], bdir, "compiling the PIL startup")
+    elf = bdir / "prog.elf"
+    _run([ARM_CC, *cpu_flags, *LINK_FLAGS, "-T", str(LINKER_SCRIPT), f"-Wl,-Map={bdir / 'prog.map'}",
+          "-o", str(elf), str(startup), *map(str, objs), *LINK_LIBS], bdir, "linking the PIL program")
+    return elf
+
+
+def _measure_objects(bdir: Path, elf: Path, prefix: str) -> dict:
+    """Footprint, stack of the two step functions and library calls of the built objects."""
+    per_object = _sizes([bdir / f"{m}.o" for m in MODULES], bdir)
+    footprint = {k: sum(per_object[m][k] for m in MODULES) for k in ("text", "data", "bss")}
+    undefined = _undefined_symbols([bdir / f"{m}.o" for m in MODULES], bdir)
+    su = _stack_usage([bdir / f"{m}.su" for m in MODULES])
+    stack_bytes, stack_kind = {}, {}
+    for fn in (f"{prefix}_step", f"{prefix}_shunt_step"):
+        if fn not in su:
+            raise PILError(f"no -fstack-usage entry for {fn} (is the prefix {prefix!r} right?)")
+        stack_bytes[fn], stack_kind[fn] = su[fn]
+    return {"footprint": {**footprint, "per_object": per_object}, "elf_size": _sizes([elf], bdir)["prog"],
+            "stack_bytes": stack_bytes, "stack_kind": stack_kind, "undefined_symbols": undefined,
+            "float_helpers": [u for u in undefined if FLOAT_HELPER.match(u)]}
+
+
+def _run_qemu(elf: Path, bdir: Path, machine: str, timeout: float) -> tuple:
+    """Run the ELF under QEMU with semihosting: (exit code or None, timed out, stdout, stderr)."""
+    cmd = [QEMU, "-M", machine, "-semihosting", "-nographic", "-monitor", "none", "-kernel", str(elf)]
+    try:
+        p = subprocess.run(cmd, cwd=bdir, capture_output=True, text=True, timeout=timeout,
+                           stdin=subprocess.DEVNULL)
+        return p.returncode, False, p.stdout, p.stderr
+    except subprocess.TimeoutExpired as e:
+        out = e.stdout.decode(errors="replace") if isinstance(e.stdout, bytes) else (e.stdout or "")
+        err = e.stderr.decode(errors="replace") if isinstance(e.stderr, bytes) else (e.stderr or "")
+        return None, True, out, err + f"\nPIL: QEMU timed out after {timeout:g} s"
 
 
 def default_machines(numeric_type) -> list:
