@@ -159,6 +159,10 @@ def write_files(out_dir, files: dict, primary: str | None = None) -> Path:
             tmp = stage / JOURNAL_NAME
             tmp.write_text(json.dumps(journal), encoding="utf-8")
             os.replace(tmp, out / JOURNAL_NAME)     # the commit point
+        except OSError as e:                         # disk full, read-only: name the target
+            shutil.rmtree(stage, ignore_errors=True)
+            raise BadInputError(f"{out}: cannot write {', '.join(sorted(files))} "
+                                f"({e.strerror or e}); nothing was changed") from None
         except BaseException:
             shutil.rmtree(stage, ignore_errors=True)
             raise
