@@ -155,6 +155,9 @@ def firmware_step(out: Path, progress=None, types=None, ranges=None) -> dict:
         raise StepError("firmware", f"{out} has no design.json (run flutterquell design CASE --out {out} first)",
                         exit_code=2)
     design_file.read(out)                       # the typed contract, before anything runs
+    if (out / "firmware" / "manifest.json").is_file():   # its ranges may be read: it must be this design's
+        from flutterquell.harness.consistency import check_firmware
+        check_firmware(out / "firmware", out)
     check_output_path(out / firmware_eval.TYPES_DIRNAME)
     return firmware_eval.evaluate(out, types=types or firmware_eval.NUMERIC_TYPES, progress=progress,
                                   ranges=ranges)

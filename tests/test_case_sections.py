@@ -157,3 +157,12 @@ def test_unphysical_materials_are_keyed(table, key):
     d["materials"] = {"m": table}
     d["laminate"]["material"] = "m"
     assert key in _problem(d)
+
+
+def test_deeply_nested_toml_is_a_keyed_error(tmp_path):
+    """Issue 19 defect 2: bound the nesting depth (a RecursionError was a traceback)."""
+    from flutterquell.design.case import load_case
+    f = tmp_path / "deep.toml"
+    f.write_text("a = " + "[" * 100000 + "]" * 100000 + "\n")
+    with pytest.raises(CaseError, match="nested too deeply"):
+        load_case(f)
