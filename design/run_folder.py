@@ -2,9 +2,10 @@
 
 * :func:`folder_lock`: an exclusive lock file (``.flutterquell.lock``, ``flock``) per output
   folder; a second writer gets :class:`~design.errors.FolderInUseError` ("folder in use")
-  at once instead of racing. The lock is released when the holder exits, even by SIGKILL.
-  It is re-entrant within one process (a command that locks its folder may call writers
-  that lock it again).
+  at once instead of racing. The lock is released when the holder exits, even by SIGKILL
+  (then the empty lock file stays until the next writer); the holder removes the file when
+  it is done. It is re-entrant within one process (a command that locks its folder may call
+  writers that lock it again).
 * :func:`write_files`: stage every file in a hidden folder inside the target, record the
   list in a commit journal (written atomically), then move the files in, the ``primary``
   file (e.g. ``design.json``) last. A kill at any moment leaves either the old files or a
@@ -76,32 +77,56 @@ def folder_lock(folder):
         finally:
             _held[out][1] -= 1
         return
-    fh = open(out / LOCK_NAME, "a+")
+    fh = _acquire(out)
+    _held[out] = [fh, 1]
     try:
-        if fcntl is not None:
-            try:
-                fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                fh.seek(0)
-                who = fh.read().strip() or "another process"
-                raise FolderInUseError(f"{out}: folder in use by another flutterquell run ({who}); "
-                                       "wait for it to finish or use another folder") from None
-        fh.seek(0)
-        fh.truncate()
-        fh.write(f"pid {os.getpid()}\n")
-        fh.flush()
-        _held[out] = [fh, 1]
-        try:
-            yield out
-        except BaseException:
-            if not existed and [p.name for p in out.iterdir()] == [LOCK_NAME]:
-                (out / LOCK_NAME).unlink(missing_ok=True)
-                out.rmdir()
-            raise
-        finally:
-            del _held[out]
+        yield out
+    except BaseException:
+        if not existed and [p.name for p in out.iterdir()] == [LOCK_NAME]:
+            _release(out, fh)
+            out.rmdir()
+            fh = None
+        raise
     finally:
-        fh.close()                        # closing releases the flock
+        del _held[out]
+        if fh is not None:
+            _release(out, fh)
+
+
+def _acquire(out: Path):
+    """The open, flock-ed lock file of ``out`` (the file at the path, not an unlinked one)."""
+    for _ in range(10):
+        fh = open(out / LOCK_NAME, "a+")
+        if fcntl is None:
+            return fh
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            fh.seek(0)
+            who = fh.read().strip() or "another process"
+            fh.close()
+            raise FolderInUseError(f"{out}: folder in use by another flutterquell run ({who}); "
+                                   "wait for it to finish or use another folder") from None
+        try:
+            same = os.fstat(fh.fileno()).st_ino == os.stat(out / LOCK_NAME).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:                          # not a file the previous holder just removed
+            fh.seek(0)
+            fh.truncate()
+            fh.write(f"pid {os.getpid()}\n")
+            fh.flush()
+            return fh
+        fh.close()
+    raise FolderInUseError(f"{out}: could not take the folder lock (it keeps changing hands)")
+
+
+def _release(out: Path, fh) -> None:
+    """Remove the lock file, then release the lock (a waiter re-checks the inode)."""
+    try:
+        (out / LOCK_NAME).unlink(missing_ok=True)
+    finally:
+        fh.close()
 
 
 def _commit(out: Path, journal: dict) -> None:

@@ -117,8 +117,7 @@ def test_a_kill_between_two_replaces_is_completed_by_the_next_reader(tmp_path, m
     consistency.design_sha256(out)                     # any reader completes the write first
     assert (out / "design.json").read_text() == "new\n"
     assert (out / "design_verification.npz").read_bytes() == b"new"
-    assert sorted(p.name for p in out.iterdir()) == [run_folder.LOCK_NAME, "design.json",
-                                                     "design_verification.npz"]
+    assert sorted(p.name for p in out.iterdir()) == ["design.json", "design_verification.npz"]
 
 
 def test_stale_staging_folders_are_cleaned(tmp_path):
@@ -140,6 +139,7 @@ def test_a_second_writer_gets_folder_in_use(tmp_path):
     with run_folder.folder_lock(out):                   # re-entrant in one process
         with run_folder.folder_lock(out):
             pass
+    assert not (out / run_folder.LOCK_NAME).exists()    # the holder removes its lock file
 
 
 def test_lock_is_released_when_the_holder_is_killed(tmp_path):
