@@ -56,9 +56,13 @@ Snapping: edge index ``i = floor(x/dx + 1/2)`` (round half up); a rectangle
 ``[x0, x1]`` covers elements ``ix in [i(x0), i(x1))``, likewise in y.  Element ``(ix, iy)``
 spans ``[ix*dx, (ix+1)*dx] x [iy*dy, (iy+1)*dy]``.  Patches may not share elements.
 
-Reserved sections ``[control]``, ``[shunt]``, ``[sensors]``, ``[simulation]``,
-``[placement]``, ``[reduction]`` (tables or arrays of tables, also ``[[sensor]]``) are
-not interpreted here; their raw contents are kept in :attr:`Case.extra`.
+The design sections ``[control]``, ``[shunt]``, ``[[sensor]]``, ``[simulation]``,
+``[placement]``, ``[reduction]`` and ``[report]`` are typed in :mod:`design.case_sections`
+and checked here like every other key (a typo is a keyed error); their raw contents are kept
+in :attr:`Case.extra` and read with :func:`design.case_sections.section`.
+
+Sizes are bounded physically: panel sides 1 mm..100 m, ply and patch thicknesses
+1 um..0.1 m; names that become C identifiers (patches, sensors) are checked here.
 """
 from __future__ import annotations
 
@@ -67,16 +71,16 @@ import math
 import os
 import re
 import tomllib
-import types
-import typing
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any, Optional, Union
+from typing import Annotated, Any, Optional
 
 from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, StrictInt, StrictStr,
                       ValidationError)
 
+from . import case_sections as sections
+from .validation import CaseError, pydantic_problems
 from .materials import LIBRARY, Material, MaterialError, Piezo, Ply, material_from_table
 
 __all__ = ["CaseError", "Panel", "Laminate", "Mesh", "Flow", "Thermal", "Patch", "Case",
@@ -86,24 +90,12 @@ BOUNDARIES = ("simply-supported", "clamped")
 INPLANE = ("immovable", "normal-only")
 DISTRIBUTIONS = ("none", "uniform", "sine")
 SIDES = ("bottom", "top")
-RESERVED_SECTIONS = ("control", "shunt", "sensors", "sensor", "simulation", "placement",
-                     "reduction")
+RESERVED_SECTIONS = ("control", "shunt", "sensor", "simulation", "placement", "reduction", "report")
 MESH_MIN, MESH_MAX = 2, 200
 COORD_TOL = 1e-9
 """Tolerance on patch coordinates outside the panel, m."""
 
 _CASE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
-_C_IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-
-
-class CaseError(ValueError):
-    """Invalid case; the message lists ``"<source>: <key path>: <reason>"`` per line."""
-
-    def __init__(self, source: str, problems: list[tuple[str, str]]):
-        self.source = source
-        self.problems = list(problems)
-        super().__init__("\n".join(f"{source}: {k}: {r}" if k else f"{source}: {r}"
-                                   for k, r in self.problems))
 
 
 # =========================================================================== dataclasses
@@ -252,12 +244,14 @@ def _interval(v: list[float]) -> list[float]:
     return v
 
 
-Pos = Annotated[float, Field(gt=0)]
+Side = Annotated[float, Field(ge=1e-3, le=100.0)]
+"""A panel side, m."""
+Thickness = Annotated[float, Field(ge=1e-6, le=0.1)]
+"""A ply or patch thickness, m."""
 NonNeg = Annotated[float, Field(ge=0)]
 MeshN = Annotated[StrictInt, Field(ge=MESH_MIN, le=MESH_MAX)]
 Interval = Annotated[list[float], AfterValidator(_interval)]
 ElementIndex = Annotated[list[StrictInt], Field(min_length=2, max_length=2)]
-RawSection = Union[dict[str, Any], list[dict[str, Any]]]
 
 
 class _Model(BaseModel):
@@ -266,16 +260,16 @@ class _Model(BaseModel):
 
 
 class _PanelModel(_Model):
-    length: Pos
-    width: Pos
+    length: Side
+    width: Side
     boundary: Annotated[StrictStr, _choice(BOUNDARIES)] = "simply-supported"
     inplane: Annotated[StrictStr, _choice(INPLANE)] = "immovable"
 
 
 class _LaminateModel(_Model):
     material: StrictStr
-    angles_deg: Annotated[list[float], Field(min_length=1)]
-    ply_thickness: Pos
+    angles_deg: Annotated[list[Annotated[float, Field(ge=-360, le=360)]], Field(min_length=1, max_length=1000)]
+    ply_thickness: Thickness
 
 
 class _MeshModel(_Model):
@@ -296,10 +290,9 @@ class _ThermalModel(_Model):
 
 
 class _PatchModel(_Model):
-    name: Annotated[StrictStr, _pattern(_C_IDENT, "must be a C identifier "
-                                                  "^[A-Za-z_][A-Za-z0-9_]*$")]
+    name: sections.CName
     material: StrictStr = "pzt-5a4e"
-    thickness: Pos
+    thickness: Thickness
     side: Annotated[StrictStr, _choice(SIDES)] = "bottom"
     x: Optional[Interval] = None
     y: Optional[Interval] = None
@@ -307,9 +300,9 @@ class _PatchModel(_Model):
 
 
 class _CaseModel(_Model):
-    name: Annotated[StrictStr, _pattern(_CASE_NAME, "must be non-empty and match "
-                                                    "^[A-Za-z0-9][A-Za-z0-9_.-]*$")]
-    description: StrictStr = ""
+    name: Annotated[StrictStr, Field(max_length=64), _pattern(_CASE_NAME, "must be non-empty and match "
+                                                                          "^[A-Za-z0-9][A-Za-z0-9_.-]*$")]
+    description: Annotated[StrictStr, Field(max_length=1000)] = ""
     panel: _PanelModel
     laminate: _LaminateModel
     mesh: _MeshModel = Field(default_factory=_MeshModel)
@@ -317,108 +310,14 @@ class _CaseModel(_Model):
     thermal: _ThermalModel = Field(default_factory=_ThermalModel)
     patch: list[_PatchModel] = Field(default_factory=list)
     materials: dict[str, dict[str, Any]] = Field(default_factory=dict)
-    control: Optional[RawSection] = None
-    shunt: Optional[RawSection] = None
-    sensors: Optional[RawSection] = None
-    sensor: Optional[RawSection] = None
-    simulation: Optional[RawSection] = None
-    placement: Optional[Union[RawSection, StrictStr]] = None   # a table, or the short form "ga"
-    reduction: Optional[RawSection] = None
-
-
-# =========================================================================== error text
-def _path(loc: tuple) -> str:
-    out = ""
-    for part in loc:
-        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
-    return out
-
-
-def _strip(t: Any) -> Any:
-    """Remove Annotated/Optional wrappers from a type annotation."""
-    while True:
-        origin = typing.get_origin(t)
-        if origin is Annotated:
-            t = typing.get_args(t)[0]
-        elif origin in (Union, types.UnionType):
-            args = [a for a in typing.get_args(t) if a is not type(None)]
-            if len(args) != 1:
-                return t
-            t = args[0]
-        else:
-            return t
-
-
-def _allowed_keys(loc: tuple) -> Optional[list[str]]:
-    """Allowed keys of the table at ``loc`` (None if not a schema table)."""
-    t: Any = _CaseModel
-    for part in loc:
-        t = _strip(t)
-        if isinstance(part, int):
-            if typing.get_origin(t) is not list:
-                return None
-            t = typing.get_args(t)[0]
-        elif isinstance(t, type) and issubclass(t, BaseModel):
-            fields = {(f.alias or n): f for n, f in t.model_fields.items()}
-            if part not in fields:
-                return None
-            t = fields[part].annotation
-        else:
-            return None
-    t = _strip(t)
-    if isinstance(t, type) and issubclass(t, BaseModel):
-        return [f.alias or n for n, f in t.model_fields.items()]
-    return None
-
-
-def _got(v: Any) -> str:
-    return repr(v) if isinstance(v, str) else f"{v}"
-
-
-def _reason(err: dict) -> str:
-    """Short reason for one pydantic error."""
-    kind, ctx, value = err["type"], err.get("ctx", {}), err.get("input")
-    if kind == "missing":
-        return "required key is missing"
-    if kind == "extra_forbidden":
-        allowed = _allowed_keys(err["loc"][:-1])
-        return "unknown key" + (f" (allowed: {', '.join(allowed)})" if allowed else "")
-    if kind == "value_error":
-        return str(ctx.get("error", err["msg"]))
-    simple = {"float_type": "must be a number", "int_type": "must be an integer",
-              "string_type": "must be a string", "list_type": "must be an array",
-              "dict_type": "must be a table", "model_type": "must be a table",
-              "finite_number": "must be a finite number"}
-    if kind in ("dict_type", "list_type") and err["loc"][0] in RESERVED_SECTIONS:
-        return f"must be a table or an array of tables (got {_got(value)})"
-    if kind in simple:
-        return f"{simple[kind]} (got {_got(value)})"
-    ops = {"greater_than": (">", "gt"), "greater_than_equal": (">=", "ge"),
-           "less_than": ("<", "lt"), "less_than_equal": ("<=", "le")}
-    if kind in ops:
-        op, key = ops[kind]
-        return f"must be {op} {ctx[key]:g} (got {_got(value)})"
-    if kind == "too_short" and ctx.get("min_length") == 1:
-        return "must not be empty"
-    if kind in ("too_short", "too_long"):
-        n = ctx.get("min_length") if kind == "too_short" else ctx.get("max_length")
-        return f"must have {n} items (got {ctx.get('actual_length')})"
-    return err["msg"][0].lower() + err["msg"][1:]
-
-
-def _pydantic_problems(exc: ValidationError) -> list[tuple[str, str]]:
-    problems, seen = [], set()
-    for err in exc.errors():
-        loc = err["loc"]
-        # a union of table/array reports one error per branch; keep the first per path
-        loc = tuple(p for p in loc if not (isinstance(p, str) and p.startswith(
-            ("dict[", "list["))))
-        key = _path(loc)
-        if key in seen and err["type"] in ("dict_type", "list_type"):
-            continue
-        seen.add(key)
-        problems.append((key, _reason(err)))
-    return problems
+    # the design sections (design/case_sections.py): typed here, kept raw in Case.extra
+    control: Optional[sections.ControlSection] = None
+    shunt: Optional[sections.ShuntSection] = None
+    sensor: Optional[sections.SensorList] = None
+    simulation: Optional[sections.SimulationSection] = None
+    placement: Optional[sections.Placement] = None    # a table, or the short form "ga"
+    reduction: Optional[sections.ReductionSection] = None
+    report: Optional[sections.ReportSection] = None
 
 
 # =========================================================================== semantic checks
@@ -566,6 +465,47 @@ class _Checker:
             seen.add((ix, iy))
         return sorted(seen) if ok else None
 
+    def sensors(self, panel: Panel, patches: tuple[Patch, ...]) -> None:
+        """``[[sensor]]``: unique names, patch sensors on a patch, points inside the panel."""
+        names: dict[str, int] = {}
+        patch_names = [p.name for p in patches] or [p.name for p in self.m.patch]
+        for i, s in enumerate(self.m.sensor or []):
+            key = f"sensor[{i}]"
+            name = s.name or f"s{i + 1}"
+            if name in names:
+                self.fail(f"{key}.name", f"duplicate sensor name {name!r} (also sensor[{names[name]}])")
+            names.setdefault(name, i)
+            if s.kind == "patch":
+                if s.patch not in patch_names:
+                    self.fail(f"{key}.patch", f"must name a patch of the case ({', '.join(patch_names) or 'none'}), "
+                                              f"got {s.patch!r}")
+            elif not (0.0 < s.x < panel.length and 0.0 < s.y < panel.width):
+                self.fail(key, f"point ({s.x:g}, {s.y:g}) m is not inside the panel (0..{panel.length:g} x "
+                               f"0..{panel.width:g}); a sensor on an edge reads zero")
+
+    def design_sections(self, patches: tuple[Patch, ...], mesh: Mesh) -> None:
+        """Cross-section checks: target counts, placement size, the simulation's step count."""
+        m, n = self.m, len(self.m.patch)
+        for name, sec in (("shunt", m.shunt), ("placement", m.placement)):
+            if sec is not None and sec.targets is not None and n and len(sec.targets) != n:
+                self.fail(f"{name}.targets", f"{len(sec.targets)} target(s) for {n} patch(es): give one "
+                                             "[m, n] per patch")
+        if m.placement is not None:
+            if not n:
+                self.fail("placement", "the case has no [[patch]] to place (give material, thickness, side)")
+            elif m.placement.elements_per_patch * n > mesh.nx * mesh.ny:
+                self.fail("placement.elements_per_patch", f"{m.placement.elements_per_patch} elements x {n} "
+                                                          f"patch(es) do not fit the {mesh.nx} x {mesh.ny} mesh")
+        sim = m.simulation
+        if sim is not None and (sim.t_on is not None or sim.t_end is not None):
+            dt = sim.dt or 1.0 / (m.control.rate_hz if m.control else sections.ControlSection().rate_hz)
+            t_on = sim.t_on or 0.0
+            t_end = sim.t_end if sim.t_end is not None else t_on
+            longest = t_on + 3.0 * (t_end - t_on)          # the SIL shunt scenarios run 3 windows
+            if longest / dt > sections.MAX_STEPS:
+                self.fail("simulation", f"{longest:g} s at dt = {dt:g} s is {longest / dt:.3g} plant steps "
+                                        f"(at most {sections.MAX_STEPS:g}): shorten t_on/t_end or raise dt")
+
     def case(self, source: str, extra: dict) -> Case:
         m = self.m
         panel = Panel(length=m.panel.length, width=m.panel.width, boundary=m.panel.boundary,
@@ -577,6 +517,8 @@ class _Checker:
         flow = Flow(lambda_=m.flow.lambda_, mu_over_mach=m.flow.mu_over_mach)
         thermal = self.thermal()
         patches = self.patches(panel, mesh)
+        self.sensors(panel, patches)
+        self.design_sections(patches, mesh)
         if self.problems:
             raise CaseError(source, self.problems)
         return Case(name=m.name, panel=panel, laminate=laminate, mesh=mesh, flow=flow,
@@ -601,7 +543,7 @@ def case_from_dict(d: dict, source: str = "<dict>") -> Case:
     try:
         model = _CaseModel.model_validate(data)
     except ValidationError as exc:
-        raise CaseError(source, _pydantic_problems(exc)) from None
+        raise CaseError(source, pydantic_problems(exc, _CaseModel)) from None
     extra = {k: data[k] for k in RESERVED_SECTIONS if k in data}
     return _Checker(model).case(source, extra)
 
@@ -615,9 +557,16 @@ def _builtin_files() -> dict[str, Any]:
             if f.is_file() and f.name.endswith(".toml")}
 
 
+MAX_CASE_BYTES = 1_000_000
+"""Largest case file read, bytes."""
+
+
 def _parse(text: str, source: str) -> dict:
+    text = text.removeprefix("\ufeff")                # a UTF-8 byte-order mark is not content
     try:
         return tomllib.loads(text)
+    except RecursionError:
+        raise CaseError(source, [("", "not valid TOML: arrays or tables nested too deeply")]) from None
     except tomllib.TOMLDecodeError as exc:
         msg = str(exc)
         m = re.search(r"\s*\(at line (\d+), column (\d+)\)$", msg)
@@ -654,7 +603,11 @@ def load_case(spec: str | os.PathLike) -> Case:
         raise CaseError(text, [("", f"no such case file and not a built-in case "
                                     f"(built-ins: {', '.join(sorted(builtins))})")])
     try:
-        content = path.read_text(encoding="utf-8")
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_CASE_BYTES + 1)
+        if len(raw) > MAX_CASE_BYTES:
+            raise CaseError(text, [("", f"the case file is larger than {MAX_CASE_BYTES} bytes")])
+        content = raw.decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         reason = getattr(exc, "strerror", None) or exc
         raise CaseError(text, [("", f"cannot read case file: {reason}")]) from None

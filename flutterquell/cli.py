@@ -12,10 +12,7 @@ import sys
 from pathlib import Path
 
 from flutterquell.design.case import CaseError, builtin_cases, load_case
-from flutterquell.design.linear import AnalysisError
-from flutterquell.design.lqr import DesignError
-from flutterquell.design.modal import ReductionError
-from flutterquell.design.newmark import NewmarkError
+from flutterquell.design.errors import EXIT_CHECK_FAILED, FlutterquellError, exit_code_of, message_of
 
 
 def _cmd_cases(args) -> int:
@@ -54,11 +51,19 @@ def _format_analysis(r) -> str:
 
 def _cmd_analyze(args) -> int:
     from flutterquell.design.analysis import analyze
+    from flutterquell.design.case_sections import BASIS_MAX
     case = load_case(args.case)
+    if not 2 <= args.basis <= BASIS_MAX:
+        raise _option_error("--basis", f"the modal basis must have 2..{BASIS_MAX} modes (got {args.basis})")
+    if args.out is not None:
+        from flutterquell.design.run_folder import check_output_path
+        check_output_path(args.out)            # before the analysis, not after
     result = analyze(case, n_basis=args.basis, sweep_points=61 if args.out else 0, shapes=bool(args.out))
     if args.out:
         from flutterquell.design import design_file
-        out = design_file.write_folder(args.out, {"analysis.json": design_file.dumps(result.to_json())})
+        from flutterquell.design.run_folder import check_output_path
+        out = design_file.write_folder(check_output_path(args.out),
+                                       {"analysis.json": design_file.dumps(result.to_json())})
         if not args.json:
             print(f"analysis written to {out / 'analysis.json'}")
     if args.json:
@@ -94,16 +99,41 @@ def _write_history(path: str, hist) -> None:
     os.replace(tmp, path)
 
 
+def _option_error(option: str, reason: str) -> CaseError:
+    return CaseError(option, [("", reason)])
+
+
+def _check_simulate_options(args) -> None:
+    """``--dt``, ``--tend``, ``--lambda``: finite and inside the bounds of a case's [simulation]."""
+    from flutterquell.design.case_sections import DT_MAX_S, DT_MIN_S, T_MAX_S
+    import math
+    if not (math.isfinite(args.dt) and DT_MIN_S <= args.dt <= DT_MAX_S):
+        raise _option_error("--dt", f"the plant step must be in [{DT_MIN_S:g}, {DT_MAX_S:g}] s (got {args.dt:g})")
+    if args.tend is not None and not (math.isfinite(args.tend) and 0 < args.tend <= T_MAX_S):
+        raise _option_error("--tend", f"the simulated time must be in (0, {T_MAX_S:g}] s (got {args.tend:g})")
+    if args.lam is not None and not (math.isfinite(args.lam) and args.lam >= 0):
+        raise _option_error("--lambda", f"must be a finite number >= 0 (got {args.lam:g})")
+
+
+def _check_steps(t_end: float, dt: float) -> None:
+    from flutterquell.design.case_sections import MAX_STEPS
+    if t_end / dt > MAX_STEPS:
+        raise _option_error("--tend", f"{t_end:g} s at dt = {dt:g} s is {t_end / dt:.3g} steps "
+                                      f"(at most {MAX_STEPS:g}): shorten --tend or raise --dt")
+
+
 def _cmd_simulate(args) -> int:
     from flutterquell.design import plant as plant_mod
     from flutterquell.design import simulate
     case = load_case(args.case)
     if args.out and not (args.out.endswith(".csv") or args.out.endswith(".npz")):
         raise CaseError("--out", [("", f"{args.out}: the time history must be a .csv or .npz file")])
+    _check_simulate_options(args)
     setup = simulate.reduced_setup(case)
     lam = case.flow.lambda_ if args.lam is None else args.lam
     p = plant_mod.ReducedPlant(setup.rom, lam, case.flow.mu_over_mach, dT=setup.dT, dt=args.dt)
     t_end = args.tend if args.tend is not None else simulate.default_t_end(setup)
+    _check_steps(t_end, args.dt)
     hist = simulate.run(p, t_end)
     m = simulate.lco_metrics(hist.t, hist.w_over_h[:, 0], diverged=hist.diverged)
     result = {
@@ -133,21 +163,14 @@ def _cmd_simulate(args) -> int:
 
 
 def _cmd_design(args) -> int:
-    import io
-
-    import numpy as np
-
+    from flutterquell import workflow
     from flutterquell.design import design_file
-    from flutterquell.design.designer import design_case
+    from flutterquell.design.run_folder import check_output_path, folder_lock
     case = load_case(args.case)
+    out = check_output_path(args.out)
     say = (lambda msg: print(f"  ... {msg}", file=sys.stderr)) if not args.json else None
-    d, hist = design_case(case, verify=not args.no_verify, progress=say)
-    files = {"design.json": design_file.dumps(d)}
-    if hist:
-        buf = io.BytesIO()
-        np.savez(buf, **hist)
-        files["design_verification.npz"] = buf.getvalue()
-    out = design_file.write_folder(args.out, files)
+    with folder_lock(out):
+        d = workflow.design_step(case, out, progress=say, verify=not args.no_verify)
     if args.json:
         print(json.dumps({"design": str(out / "design.json"), "shunts": d["shunts"],
                           "verification": d["verification"], "flutter": d["flutter"]}, indent=2))
@@ -168,10 +191,19 @@ def _cmd_design(args) -> int:
             m = v[mode]
             st = "-" if m["settling_cycles"] is None else f"{m['settling_cycles']:.0f}"
             print(f"  {mode:7s}: w/h peak {m['uncontrolled_peak_w_over_h']:.4f} -> {m['controlled_peak_w_over_h']:.4f} "
-                  f"(oscillation {m['uncontrolled_amplitude_w_over_h']:.4f} -> {m['controlled_amplitude_w_over_h']:.4f}, "
-                  f"-{m['amplitude_reduction_percent']:.1f} %), settling {st} cycles, "
+                  f"(oscillation {m['uncontrolled_amplitude_w_over_h']:.4f} -> "
+                  f"{m['controlled_amplitude_w_over_h']:.4f}, "
+                  f"{-m['amplitude_reduction_percent']:+.1f} %), settling {st} cycles, "
                   f"max |V/Vmax| {m['max_command_ratio']:.3f}")
     return 0
+
+
+def _run_dir(path) -> Path:
+    """A run folder argument: it exists and holds design.json (exit 2 otherwise)."""
+    out = Path(path)
+    if not (out / "design.json").is_file():
+        raise CaseError(str(out), [("", "no design.json here (run flutterquell design CASE --out DIR)")])
+    return out
 
 
 def _cmd_codegen(args) -> int:
@@ -179,20 +211,21 @@ def _cmd_codegen(args) -> int:
     say = None
     if args.type == "fixed" and args.ranges is None:
         say = (lambda msg: print(f"  ... signal ranges: {msg}", file=sys.stderr))
-    out = workflow.codegen_step(Path(args.dir), args.type, args.prefix, ranges=args.ranges, progress=say)
+    from flutterquell.design.run_folder import folder_lock
+    with folder_lock(_run_dir(args.dir)) as run:
+        out = workflow.codegen_step(run, args.type, args.prefix, ranges=args.ranges, progress=say)
     print(f"firmware written to {out}")
     return 0
 
 
 def _cmd_sil(args) -> int:
-    from pathlib import Path
 
     from flutterquell import workflow
-    out = Path(args.dir)
-    if not (out / "design.json").is_file():
-        raise CaseError(str(out), [("", "no design.json here (run flutterquell design CASE --out DIR)")])
+    from flutterquell.design.run_folder import folder_lock
+    out = _run_dir(args.dir)
     say = None if args.json else (lambda msg: print(f"  ... {msg}", file=sys.stderr))
-    res = workflow.sil_step(out, quick=args.quick, progress=say)
+    with folder_lock(out):
+        res = workflow.sil_step(out, quick=args.quick, progress=say)
     if args.json:
         print(json.dumps(res, indent=2))
     else:
@@ -202,20 +235,25 @@ def _cmd_sil(args) -> int:
 
 
 def _cmd_pil(args) -> int:
+    from flutterquell.harness import consistency
     from flutterquell.harness.pil import main_pil
+    base = Path(args.dir)
+    if (base / "design.json").is_file() and (base / "firmware").is_dir():
+        consistency.check_firmware(base / "firmware", base)     # a run folder: its firmware is its design's
+    elif (base / "manifest.json").is_file():
+        consistency.read_manifest(base)                          # a firmware folder: a valid manifest
     return main_pil(args.dir, args.machine)
 
 
 def _cmd_firmware(args) -> int:
-    from pathlib import Path
 
     from flutterquell import workflow
     from flutterquell.harness import firmware_eval
-    out = Path(args.dir)
-    if not (out / "design.json").is_file():
-        raise CaseError(str(out), [("", "no design.json here (run flutterquell design CASE --out DIR)")])
+    from flutterquell.design.run_folder import folder_lock
+    out = _run_dir(args.dir)
     say = None if args.json else (lambda msg: print(f"  ... {msg}", file=sys.stderr))
-    res = workflow.firmware_step(out, progress=say, types=args.types, ranges=args.ranges)
+    with folder_lock(out):
+        res = workflow.firmware_step(out, progress=say, types=args.types, ranges=args.ranges)
     bad = firmware_eval.failures(res)
     if args.json:
         print(json.dumps(res, indent=2))
@@ -228,28 +266,29 @@ def _cmd_firmware(args) -> int:
 
 
 def _cmd_report(args) -> int:
+    from flutterquell.design.run_folder import folder_lock
+    from flutterquell.harness.consistency import check_run_folder
     from flutterquell.report import main_report
-    return main_report(args.dir)
+    out = _run_dir(args.dir)
+    with folder_lock(out):
+        check_run_folder(out)                 # refuse results that are not this design's
+        return main_report(out)
 
 
-def _cmd_run(args) -> int:
-    from pathlib import Path
-
+def _run_steps(case, out: Path, args) -> tuple[dict, dict | None]:
+    """The six steps in ``out`` (each one's stale outputs, and those after it, removed first)."""
     from flutterquell import workflow
-    case = load_case(args.case)
-    out = Path(args.out or f"runs/{case.name}")
-    steps = ["analyze", "design", "codegen", "sil", "firmware", "report"]
     try:
         from tqdm import tqdm
-        bar = tqdm(steps, desc=case.name, unit="step", file=sys.stderr)
+        bar = tqdm(workflow.STEPS, desc=case.name, unit="step", file=sys.stderr)
     except ImportError:                                   # progress display is optional
-        bar = steps
-    results = {}
-    fw_eval = None
+        bar = workflow.STEPS
+    results, fw_eval = {}, None
     for step in bar:
         if hasattr(bar, "set_postfix_str"):
             bar.set_postfix_str(step)
         try:
+            workflow.clear_from(out, step)
             if step == "analyze":
                 workflow.analyze_step(case, out)
             elif step == "design":
@@ -261,18 +300,28 @@ def _cmd_run(args) -> int:
             elif step == "firmware":
                 fw_eval = workflow.firmware_step(out)
             else:
-                from flutterquell.report import write_report
-                write_report(out)
-        except (CaseError, AnalysisError, DesignError, ReductionError, NewmarkError, ValueError,
-                RuntimeError, OSError) as e:
-            print(f"error: {step} failed: {e}", file=sys.stderr)
+                workflow.report_step(out)
+        except (FlutterquellError, ValueError, RuntimeError, OSError) as e:
             print(f"completed steps are kept in {out}", file=sys.stderr)
-            return 5
+            err = workflow.StepError(step, message_of(e), exit_code=exit_code_of(e))
+            err.args = (f"{step} failed: {message_of(e)}",)
+            raise err from None
+    return results, fw_eval
+
+
+def _cmd_run(args) -> int:
+    from flutterquell import workflow
+    from flutterquell.design.run_folder import check_output_path, folder_lock
+    case = load_case(args.case)
+    out = check_output_path(args.out or f"runs/{case.name}")
+    with folder_lock(out):
+        results, fw_eval = _run_steps(case, out, args)
     print(workflow.verdict_table(results))
     failed = [s["name"] for s in results.get("scenarios", []) if not s["passed"]]
     if failed:
         print(f"{len(failed)} SIL scenario(s) did not meet their criterion: {', '.join(failed)} "
               "(see the report)")
+    bad = []
     if fw_eval is not None:
         from flutterquell.harness.firmware_eval import failures
         bad = failures(fw_eval)
@@ -283,10 +332,11 @@ def _cmd_run(args) -> int:
             print(f"firmware per numeric type ({', '.join(fw_eval['types'])}): host tests and PIL runs passed")
     print(f"report:   {out / 'report' / 'report.html'} (and report.pdf)")
     print(f"firmware: {out / 'firmware'}")
-    return 0
+    return EXIT_CHECK_FAILED if failed or bad else 0
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser: one subcommand per step (others add theirs here)."""
     p = argparse.ArgumentParser(prog="flutterquell", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("cases", help="list the built-in cases")
@@ -354,31 +404,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """Run one command; every error becomes one ``error:`` line and its exit status.
+
+    The exit statuses are those of :mod:`flutterquell.design.errors` (0 ok, 1 a check failed,
+    2 bad input, 3 analysis failed, 4 design impossible); this is the only place they are mapped.
+    """
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except CaseError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except DesignError as e:
-        print(f"error: design: {e}", file=sys.stderr)
-        return 4
-    except ReductionError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except (AnalysisError, NewmarkError) as e:
-        print(f"error: analysis failed: {e}", file=sys.stderr)
-        return 3
-    except OSError as e:
-        print(f"error: {e.filename or ''}: {e.strerror}", file=sys.stderr)
-        return 2
-    except ValueError as e:                 # codegen / report input errors (one-line reasons)
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except RuntimeError as e:               # build or step failures
-        print(f"error: {e}", file=sys.stderr)
-        return 3
-
+    except (FlutterquellError, ValueError, RuntimeError, OSError) as e:
+        print(f"error: {message_of(e)}", file=sys.stderr)
+        return exit_code_of(e)
 
 if __name__ == "__main__":
     sys.exit(main())

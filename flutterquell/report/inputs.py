@@ -13,10 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
+from flutterquell.design.errors import BadInputError
+
 __all__ = ["ReportError", "RunInputs", "geometry", "load", "sensors"]
 
 
-class ReportError(Exception):
+class ReportError(BadInputError):
     """A required input is missing or unreadable (the message names the file)."""
 
 
