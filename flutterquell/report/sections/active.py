@@ -54,7 +54,8 @@ def build(inp: RunInputs) -> Section:
     ]
     for i in range(K.shape[0] if K.ndim > 1 else 0):
         nm = names[i] if i < len(names) else f"input {i + 1}"
-        rows.append([f"  row {nm}", f"max |K| = {fmt(np.nanmax(np.abs(K[i])))}, ‖K‖₂ = {fmt(float(np.linalg.norm(K[i])))}"])
+        norms = f"max |K| = {fmt(np.nanmax(np.abs(K[i])))}, ‖K‖₂ = {fmt(float(np.linalg.norm(K[i])))}"
+        rows.append([f"  row {nm}", norms])
     rows += [
         ["closed loop: max |z|", fmt(float(np.max(np.abs(pz))) if pz.size else None, 6)],
         ["closed loop (continuous design): max Re s", fmt(float(np.max(pc.real)) if pc.size else None, 5)],

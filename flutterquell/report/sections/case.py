@@ -38,7 +38,8 @@ def build(inp: RunInputs) -> Section:
     if isinstance(mats, dict) and mats:
         mrows = [[k, ", ".join(f"{p} = {fmt(v)}" for p, v in (props or {}).items())] for k, props in mats.items()]
         s.blocks.append(Table("Materials defined in the case", ["material", "properties"], mrows))
-    names = {str(lam.get("material", ""))} | {str(p.get("material")) for p in toml.get("patch", []) if p.get("material")}
+    names = {str(lam.get("material", ""))}
+    names |= {str(p.get("material")) for p in toml.get("patch", []) if p.get("material")}
     names.discard("")
     if names and not (isinstance(mats, dict) and mats):
         s.blocks.append(Para("Materials (built-in library): " + ", ".join(sorted(names)) + ".", "note"))

@@ -13,8 +13,8 @@ def build(inp: RunInputs) -> Section:
     d = inp.design
     s = Section("passive", "Passive design (R-L shunts)")
     shunts = d.get("shunts") or []
-    rows = [[x.get("patch"), mode_label(x.get("mode")), fmt(x.get("R_ohm")), fmt(x.get("L_henry")), fmt(x.get("Cp_farad")),
-             fmt(x.get("Cs_farad")), fmt(x.get("area_m2")), fmt(x.get("electrical_frequency_hz")), fmt(x.get("K2")),
+    rows = [[x.get("patch"), mode_label(x.get("mode")), fmt(x.get("R_ohm")), fmt(x.get("L_henry")),
+             fmt(x.get("Cp_farad")), fmt(x.get("Cs_farad")), fmt(x.get("area_m2")), fmt(x.get("electrical_frequency_hz")), fmt(x.get("K2")),
              fmt(x.get("current_limit_A"))] for x in shunts]
     s.blocks.append(Table("Shunts", ["patch", "mode", "R (Ω)", "L (H)", "Cp (F)", "Cs (F)", "area (m²)",
                                      "f_e (Hz)", "K²", "I limit (A)"], rows))
@@ -24,7 +24,8 @@ def build(inp: RunInputs) -> Section:
         prow = [["ζ_min in the flutter band (shunted)", fmt(pa.get("zeta_min"))],
                 ["ζ_min short circuit", fmt(pa.get("zeta_short_circuit"))],
                 ["flutter band (Hz)", fmt(pa.get("band_hz"))],
-                ["tuned at", f"λ = {fmt(tuned.get('lambda'))}, ΔT = {fmt(tuned.get('dT'))} K ({tuned.get('reason', '')})"]]
+                ["tuned at", f"λ = {fmt(tuned.get('lambda'))}, ΔT = {fmt(tuned.get('dT'))} K "
+                             f"({tuned.get('reason', '')})"]]
         for i, gss in enumerate(pa.get("closed_form_guess") or []):
             nm = shunts[i].get("patch") if i < len(shunts) else f"shunt {i + 1}"
             prow.append([f"closed-form guess, {nm}", f"R = {fmt(gss.get('R_ohm'))} Ω, L = {fmt(gss.get('L_henry'))} H"])
