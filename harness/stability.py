@@ -1,0 +1,227 @@
+"""Linear stability of the fixed firmware at any flight condition: boundaries and margins.
+
+Open loop: the full model's undamped coalescence boundary (what ``analyze`` reports) at a
+temperature amplitude ``T`` below buckling. Active: the discrete closed loop of the plant
+linearised at (lambda, T) about its static equilibrium and sampled at the firmware rate
+(ZOH), with the firmware's own law from ``design.json`` (Kalman current estimator + LQR,
+:mod:`design.control_law`), stable when every eigenvalue is inside the unit circle.
+Passive: the designed series R–L circuits on the patches (:class:`design.shunt.ShuntModel`),
+stable when every eigenvalue has a negative real part.
+
+Loop broken at the actuator (for the margins): the command ``u`` of the firmware reaches the
+plant as ``g e^{j phi} u`` delayed by ``d`` extra samples, on every patch at once.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from flutterquell.design import linear, statespace, thermal
+from flutterquell.design.modal import add_sensor_rows
+from flutterquell.design.sensors import output_matrices
+from flutterquell.design.shunt import ShuntModel
+
+LAMBDA_MAX_FACTOR = 4.0
+"""Boundaries are searched up to this multiple of the design lambda (None beyond)."""
+
+
+@dataclass
+class Law:
+    """The firmware's discrete law (design.json active): K, M, Ad, Bd, C, D."""
+
+    K: np.ndarray
+    M: np.ndarray
+    Ad: np.ndarray
+    Bd: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+
+    @classmethod
+    def from_design(cls, design: dict) -> "Law":
+        a = design["active"]
+        dm = a["discrete_model"]
+        return cls(*(np.asarray(x, float) for x in (a["lqr"]["K"], a["observer"]["M"], dm["A"], dm["B"],
+                                                     dm["C"], dm["D"])))
+
+    def controller(self):
+        """(Ac, Bc, Cc, Dc) from readings y to command u; state [x_pred, u_prev]."""
+        n, m = self.Ad.shape[0], self.Bd.shape[1]
+        Fx = np.eye(n) - self.M @ self.C           # xh = Fx xp + Fu u_prev + M y
+        Fu = -self.M @ self.D
+        H = np.hstack([Fx, Fu])
+        Cc, Dc = -self.K @ H, -self.K @ self.M
+        G = self.Ad - self.Bd @ self.K             # xp+ = Ad xh + Bd u, u = -K xh
+        Ac = np.vstack([G @ H, Cc])
+        Bc = np.vstack([G @ self.M, Dc])
+        return Ac, Bc, Cc, Dc
+
+
+def plant_discrete(setup, sensors, Ts: float, lam: float, T: float):
+    """(Ap, Bp, Cp) from the applied command to the readings; state [x, u_applied_prev]."""
+    rom = setup.rom
+    add_sensor_rows(rom, setup.model, [(s.x, s.y) for s in sensors if s.x is not None])
+    q0 = statespace.equilibrium(rom, lam, T)
+    lp = statespace.linearize(rom, lam, setup.case.flow.mu_over_mach, T, q0)
+    Ad, Bd = statespace.discretize(lp.A, lp.B, Ts)
+    C, D = output_matrices(sensors, rom, lp)
+    nx, m = Ad.shape[0], Bd.shape[1]
+    Ap = np.block([[Ad, np.zeros((nx, m))], [np.zeros((m, nx + m))]])
+    Bp = np.vstack([Bd, np.eye(m)])
+    Cp = np.hstack([C, D])
+    return Ap, Bp, Cp
+
+
+def closed_loop(plant, ctrl, gain: complex = 1.0, delay: int = 0) -> np.ndarray:
+    """The closed-loop matrix with ``v = gain * u`` delayed ``delay`` samples at the actuator."""
+    Ap, Bp, Cp = plant
+    Ac, Bc, Cc, Dc = ctrl
+    npl, nc, m = Ap.shape[0], Ac.shape[0], Bp.shape[1]
+    N = npl + nc + delay * m
+    A = np.zeros((N, N), dtype=complex if np.iscomplexobj(gain) else float)
+    A[:npl, :npl] = Ap
+    A[npl:npl + nc, :npl] = Bc @ Cp
+    A[npl:npl + nc, npl:npl + nc] = Ac
+    # u = Cc c + Dc Cp x ; the plant receives gain * u (delay 0) or the oldest delay state
+    U = np.hstack([Dc @ Cp, Cc])
+    if delay == 0:
+        A[:npl, :npl + nc] += gain * Bp @ U
+        return A
+    o = npl + nc
+    A[o:o + m, :npl + nc] = gain * U                 # newest delayed command
+    for k in range(1, delay):
+        A[o + k * m:o + (k + 1) * m, o + (k - 1) * m:o + k * m] = np.eye(m)
+    A[:npl, o + (delay - 1) * m:o + delay * m] = Bp
+    return A
+
+
+def spectral_radius(A) -> float:
+    return float(np.max(np.abs(np.linalg.eigvals(A))))
+
+
+def _first_crossing(unstable, lo: float, hi: float, n: int = 40, tol: float = 1e-3):
+    """Smallest x in [lo, hi] where ``unstable(x)`` turns true (scan then bisect); None if never."""
+    xs = np.linspace(lo, hi, n)
+    if unstable(xs[0]):
+        return float(xs[0])
+    for a, b in zip(xs[:-1], xs[1:]):
+        if unstable(b):
+            while b - a > tol * max(abs(b), 1.0):
+                c = 0.5 * (a + b)
+                a, b = (a, c) if unstable(c) else (c, b)
+            return float(0.5 * (a + b))
+    return None
+
+
+def stable_interval(unstable, lo: float, hi: float, x0: float, n: int = 81, tol: float = 1e-3):
+    """The stable interval [lower, upper] of ``x`` nearest ``x0`` on [lo, hi], edges bisected.
+
+    ``lower`` is ``lo`` when stable from there, ``upper`` None when stable up to ``hi``;
+    (None, None) when nothing on the grid is stable.
+    """
+    xs = np.linspace(lo, hi, n)
+    bad = np.array([unstable(x) for x in xs])
+    good = np.flatnonzero(~bad)
+    if len(good) == 0:
+        return None, None
+    i = good[np.argmin(np.abs(xs[good] - x0))]
+    j = i
+    while j + 1 < n and not bad[j + 1]:
+        j += 1
+    k = i
+    while k - 1 >= 0 and not bad[k - 1]:
+        k -= 1
+    upper = None if j == n - 1 else _bisect(unstable, xs[j], xs[j + 1], tol)
+    lower = float(lo) if k == 0 else _bisect(unstable, xs[k], xs[k - 1], tol)
+    return lower, upper
+
+
+def _bisect(unstable, good: float, bad: float, tol: float) -> float:
+    while abs(bad - good) > tol * max(abs(bad), 1.0):
+        c = 0.5 * (good + bad)
+        good, bad = (good, c) if unstable(c) else (c, bad)
+    return float(0.5 * (good + bad))
+
+
+def lambda_cr_open(setup, T: float, T_buckling: float):
+    """The full model's undamped coalescence boundary at amplitude ``T`` (None at/over buckling)."""
+    if T >= T_buckling:
+        return None
+    model = setup.model
+    KG = T * thermal.prestress(model, setup.distribution).KG if T > 0 else None
+    basis = linear.modes(model, 40, KG=KG)
+    return float(linear.flutter_boundary(linear.ModalAero.project(model, basis.phi, KG)).lambda_cr)
+
+
+def active_unstable(setup, sensors, law: Law, Ts: float, T: float):
+    ctrl = law.controller()
+
+    def f(lam: float) -> bool:
+        try:
+            return spectral_radius(closed_loop(plant_discrete(setup, sensors, Ts, lam, T), ctrl)) > 1.0 + 1e-9
+        except statespace.EquilibriumError:
+            return True
+    return f
+
+
+def passive_unstable(setup, shunts, T: float):
+    R = np.array([r for r, _ in shunts]); L = np.array([x for _, x in shunts])
+
+    def f(lam: float) -> bool:
+        try:
+            q0 = statespace.equilibrium(setup.rom, lam, T)
+        except statespace.EquilibriumError:
+            return True
+        sm = ShuntModel.from_rom(setup.rom, lam, setup.case.flow.mu_over_mach, T, q0)
+        return bool(np.max(sm.eigenvalues(R, L).real) > 0.0)
+    return f
+
+
+def boundaries(nominal, T: float) -> dict:
+    """``lambda_cr_open``, ``lambda_cr_active``, ``lambda_cr_passive`` at amplitude ``T`` (K).
+
+    The closed-loop boundaries are the upper edges of the stable lambda interval nearest the
+    design lambda (``lambda_stable_from_*`` its lower edge: a loop designed at lambda_d can be
+    unstable with no flow, where the aerodynamic damping it relies on is gone); None when
+    stable up to :data:`LAMBDA_MAX_FACTOR` x the design lambda.
+    """
+    s, hi = nominal.setup, LAMBDA_MAX_FACTOR * nominal.lam
+    law = Law.from_design(nominal.design)
+    a_lo, a_hi = stable_interval(active_unstable(s, nominal.sensors, law, nominal.Ts, T), 0.0, hi, nominal.lam)
+    p_lo, p_hi = stable_interval(passive_unstable(s, nominal.shunts, T), 0.0, hi, nominal.lam)
+    return {"lambda_cr_open": lambda_cr_open(s, T, nominal.T_buckling),
+            "lambda_cr_active": a_hi, "lambda_cr_passive": p_hi,
+            "lambda_stable_from_active": a_lo, "lambda_stable_from_passive": p_lo}
+
+
+def margins(nominal, bounds: dict) -> dict:
+    """λ margins, gain and phase margins at the actuator and the delay margin at the design point."""
+    s, lam, T = nominal.setup, nominal.lam, nominal.T_case
+    plant = plant_discrete(s, nominal.sensors, nominal.Ts, lam, T)
+    ctrl = Law.from_design(nominal.design).controller()
+    unstable = lambda g=1.0, d=0: spectral_radius(closed_loop(plant, ctrl, g, d)) > 1.0 + 1e-9  # noqa: E731
+    out = {"lambda_design": lam, "temperature": T,
+           "stable_at_design_point": not unstable(),
+           "lambda_margin_active": _ratio(bounds["lambda_cr_active"], lam),
+           "lambda_margin_passive": _ratio(bounds["lambda_cr_passive"], lam),
+           "lambda_margin_open": _ratio(bounds["lambda_cr_open"], lam)}
+    if not out["stable_at_design_point"]:
+        return {**out, "gain_margin_upper_db": None, "gain_margin_lower_db": None,
+                "phase_margin_deg": None, "delay_margin_samples": 0}
+    g_hi = _first_crossing(lambda g: unstable(g), 1.0, 100.0, n=200)
+    g_lo = _first_crossing(lambda x: unstable(1.0 - x), 0.0, 1.0, n=100)
+    ph = _first_crossing(lambda p: unstable(np.exp(1j * np.radians(p))) or unstable(np.exp(-1j * np.radians(p))),
+                         0.0, 180.0, n=181)
+    d = next((k for k in range(1, 21) if unstable(1.0, k)), None)
+    return {**out,
+            "gain_margin_upper_db": None if g_hi is None else float(20 * np.log10(g_hi)),
+            "gain_margin_lower_db": None if g_lo is None else float(20 * np.log10(1.0 - g_lo)),
+            "phase_margin_deg": ph,
+            "delay_margin_samples": None if d is None else d - 1,
+            "note": "simultaneous on every patch; gain and phase scale the command at the actuator; "
+                    "delay margin = extra whole samples tolerated (None: more than 19); "
+                    "None for a gain margin: beyond 40 dB / down to zero gain"}
+
+
+def _ratio(x, lam):
+    return None if x is None else float(x / lam)
