@@ -7,11 +7,10 @@ the envelope and campaign code call nothing else.
 from __future__ import annotations
 
 import numpy as np
-
 from flutterquell.design.newmark import NewmarkError
-from flutterquell.design.simulate import DIVERGENCE_W_OVER_H, lco_metrics
+from flutterquell.design.simulate import DIVERGENCE_W_OVER_H
 
-from . import loop as engine      # <- the engine switch (numpy loop today)
+from . import loop as engine  # <- the engine switch (numpy loop today)
 
 MODES = ("uncontrolled", "active", "passive", "passive-rl")
 
@@ -46,6 +45,29 @@ class _Off:
         return self.u
 
 
+DECAYED_W_OVER_H = 1e-3
+"""Residual oscillation (w/h) below which a response has decayed (1 um on a 1 mm panel)."""
+SHRINKING = 0.98
+"""Last-quarter over previous-quarter amplitude below which a response is still decaying."""
+
+
+def classify(t: np.ndarray, w: np.ndarray) -> str:
+    """``decay`` | ``lco`` | ``divergent`` of a stretch of response ``w`` (w/h).
+
+    ``divergent``: non-finite or beyond :data:`DIVERGENCE_W_OVER_H` (outside plate theory);
+    ``decay``: the oscillation (half peak-to-peak) of the last quarter below
+    :data:`DECAYED_W_OVER_H` or shrinking against the quarter before; else ``lco`` (a steady,
+    growing-to-bounded or irregular sustained oscillation: von Karman stiffening bounds it).
+    """
+    if len(w) == 0 or not np.all(np.isfinite(w)) or np.max(np.abs(w)) > DIVERGENCE_W_OVER_H:
+        return "divergent"
+    n = len(w) // 4
+    if n < 2:
+        return "decay" if np.ptp(w) / 2 < DECAYED_W_OVER_H else "lco"
+    a1, a0 = np.ptp(w[-n:]) / 2, np.ptp(w[-2 * n:-n]) / 2
+    return "decay" if a1 < DECAYED_W_OVER_H or a1 < SHRINKING * a0 else "lco"
+
+
 def outcome(result, diverged: str | None = None) -> dict:
     """State, residual oscillation (w/h, last 10 cycles), peak command ratio and settling cycles
     of a run after its switch-on (the whole run for ``uncontrolled``)."""
@@ -53,12 +75,11 @@ def outcome(result, diverged: str | None = None) -> dict:
         return {"state": "divergent", "amplitude_w_over_h": None, "max_command_ratio": None,
                 "settling_cycles": None, "note": diverged}
     t, w = result.t, result.w_over_h
-    if not np.all(np.isfinite(w)):
-        return outcome(None, "non-finite response")
     unc = result.mode == "uncontrolled"
     after = np.ones_like(t, bool) if unc else t >= result.t_on - 1e-12
-    m = lco_metrics(t[after], w[after])
-    state = "divergent" if np.max(np.abs(w)) > DIVERGENCE_W_OVER_H else m.state
+    state = classify(t[after], w[after])
+    if state == "divergent":
+        return outcome(None, f"|w/h| beyond {DIVERGENCE_W_OVER_H:g} or not finite")
     return {"state": state, "amplitude_w_over_h": float(result.metrics["controlled_amplitude_w_over_h"]),
             "max_command_ratio": float(result.metrics["max_command_ratio"]),
             "settling_cycles": None if unc else result.metrics.get("settling_cycles")}

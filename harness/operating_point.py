@@ -17,9 +17,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-
 from flutterquell.design import design_file, linear, simulate, thermal
 from flutterquell.design.case import case_from_text
+from flutterquell.design.modal import add_sensor_rows
 from flutterquell.design.sensors import Sensor
 
 
@@ -83,10 +83,12 @@ def load_nominal(folder, design: dict | None = None) -> Nominal:
         raise OperatingPointError(f"{folder}: the rebuilt reduced basis {setup.rom.labels} is not the design's "
                                   f"{design['model']['modes']}")
     from flutterquell.harness.sil import shunt_period
+    sensors = sensors_of(design)
+    add_sensor_rows(setup.rom, setup.model, [(s.x, s.y) for s in sensors if s.x is not None])
     dist = setup.distribution
     pre = thermal.prestress(setup.model, dist)
     T_buck = float(linear.critical_temperature(setup.model, pre.KG))
-    return Nominal(folder, design, setup.case, setup, sensors_of(design),
+    return Nominal(folder, design, setup.case, setup, sensors,
                    [(float(s["R_ohm"]), float(s["L_henry"])) for s in design["shunts"]],
                    float(design["active"]["sample_period_s"]), shunt_period(design), dist,
                    float(setup.dT), T_buck)

@@ -13,10 +13,10 @@ plant as ``g e^{j phi} u`` delayed by ``d`` extra samples, on every patch at onc
 """
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
-
 from flutterquell.design import linear, statespace, thermal
 from flutterquell.design.modal import add_sensor_rows
 from flutterquell.design.sensors import output_matrices
@@ -38,7 +38,7 @@ class Law:
     D: np.ndarray
 
     @classmethod
-    def from_design(cls, design: dict) -> "Law":
+    def from_design(cls, design: dict) -> Law:
         a = design["active"]
         dm = a["discrete_model"]
         return cls(*(np.asarray(x, float) for x in (a["lqr"]["K"], a["observer"]["M"], dm["A"], dm["B"],
@@ -46,7 +46,7 @@ class Law:
 
     def controller(self):
         """(Ac, Bc, Cc, Dc) from readings y to command u; state [x_pred, u_prev]."""
-        n, m = self.Ad.shape[0], self.Bd.shape[1]
+        n = self.Ad.shape[0]
         Fx = np.eye(n) - self.M @ self.C           # xh = Fx xp + Fu u_prev + M y
         Fu = -self.M @ self.D
         H = np.hstack([Fx, Fu])
@@ -104,7 +104,7 @@ def _first_crossing(unstable, lo: float, hi: float, n: int = 40, tol: float = 1e
     xs = np.linspace(lo, hi, n)
     if unstable(xs[0]):
         return float(xs[0])
-    for a, b in zip(xs[:-1], xs[1:]):
+    for a, b in itertools.pairwise(xs):
         if unstable(b):
             while b - a > tol * max(abs(b), 1.0):
                 c = 0.5 * (a + b)
@@ -199,7 +199,7 @@ def margins(nominal, bounds: dict) -> dict:
     s, lam, T = nominal.setup, nominal.lam, nominal.T_case
     plant = plant_discrete(s, nominal.sensors, nominal.Ts, lam, T)
     ctrl = Law.from_design(nominal.design).controller()
-    unstable = lambda g=1.0, d=0: spectral_radius(closed_loop(plant, ctrl, g, d)) > 1.0 + 1e-9  # noqa: E731
+    unstable = lambda g=1.0, d=0: spectral_radius(closed_loop(plant, ctrl, g, d)) > 1.0 + 1e-9
     out = {"lambda_design": lam, "temperature": T,
            "stable_at_design_point": not unstable(),
            "lambda_margin_active": _ratio(bounds["lambda_cr_active"], lam),

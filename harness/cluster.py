@@ -1,0 +1,109 @@
+"""Dask execution for envelopes and campaigns: the client, and the design shipped to the workers.
+
+Without an address, a local cluster on this machine's cores (processes, one thread each, no
+configuration, no dashboard). With ``tcp://host:8786``, an existing cluster (any started with
+``dask scheduler`` / ``dask worker`` or dask-jobqueue); an unreachable address is a
+:class:`ClusterError` within :data:`CONNECT_TIMEOUT_S`.
+
+The design and the firmware sources travel to the workers as a payload (a dict of texts,
+hashed): a worker writes them to its cache and builds the firmware there once
+(:func:`harness.build.build` caches by content), so remote workers need no shared disk.
+"""
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+CONNECT_TIMEOUT_S = 8.0
+"""Seconds to reach a scheduler before giving up (the contract is an error within 10 s)."""
+
+FIRMWARE_FILES = ("controller.c", "controller.h", "shunt.c", "shunt.h", "fq_util.h", "manifest.json")
+SINGLE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+class ClusterError(ValueError):
+    """The Dask scheduler cannot be reached (bad input: the address)."""
+
+
+@contextlib.contextmanager
+def client(scheduler: str | None = None, n_workers: int | None = None):
+    """A ``distributed.Client``: to ``scheduler`` or to a new local cluster (closed on exit)."""
+    import logging
+
+    import dask
+    from distributed import Client, LocalCluster
+    for name in ("distributed", "distributed.nanny", "distributed.scheduler", "distributed.worker"):
+        logging.getLogger(name).setLevel(logging.ERROR)
+    if scheduler:
+        try:
+            c = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
+        except (OSError, TimeoutError, ValueError) as e:
+            raise ClusterError(f"--scheduler {scheduler}: unreachable within {CONNECT_TIMEOUT_S:g} s "
+                               f"({type(e).__name__}: {e})") from None
+        try:
+            yield c
+        finally:
+            c.close()
+        return
+    n = n_workers or os.cpu_count() or 1
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": SINGLE_THREAD,
+                          "distributed.worker.daemon": False}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=logging.ERROR)
+    c = Client(cluster)
+    try:
+        yield c
+    finally:
+        c.close()
+        cluster.close()
+
+
+def payload(folder) -> dict:
+    """design.json and the firmware sources of ``folder`` as texts, with their sha256."""
+    folder = Path(folder)
+    fw = folder / "firmware"
+    missing = [n for n in FIRMWARE_FILES if not (fw / n).is_file()]
+    if missing:
+        raise FileNotFoundError(2, f"no firmware (missing {missing[0]}; run flutterquell codegen {folder})",
+                                str(fw))
+    files = {n: (fw / n).read_text(encoding="utf-8") for n in FIRMWARE_FILES}
+    design = (folder / "design.json").read_text(encoding="utf-8")
+    h = hashlib.sha256(design.encode())
+    for n in FIRMWARE_FILES:
+        h.update(n.encode() + b"\0" + files[n].encode())
+    return {"design": design, "firmware": files, "sha256": h.hexdigest()}
+
+
+_WORKER_CACHE: dict = {}
+
+
+def materialise(p: dict):
+    """On a worker: (nominal, firmware module) of a payload, built once per process."""
+    key = p["sha256"]
+    if key not in _WORKER_CACHE:
+        from . import build, operating_point
+        root = Path(tempfile.gettempdir()) / f"flutterquell-payload-{key[:16]}"
+        fw = root / "firmware"
+        fw.mkdir(parents=True, exist_ok=True)
+        for n, text in p["firmware"].items():
+            if not (fw / n).is_file() or (fw / n).read_text(encoding="utf-8") != text:
+                tmp = fw / f".{n}.{os.getpid()}"
+                tmp.write_text(text, encoding="utf-8")
+                os.replace(tmp, fw / n)
+        design = json.loads(p["design"])
+        nominal = operating_point.load_nominal(root, design)
+        _WORKER_CACHE[key] = (nominal, build.build(fw))
+    return _WORKER_CACHE[key]
+
+
+def worker_name() -> str:
+    """The name of the Dask worker running this task ("local" outside Dask)."""
+    try:
+        from distributed import get_worker
+        return str(get_worker().name)
+    except (ImportError, ValueError):
+        return "local"

@@ -1,0 +1,144 @@
+"""The flight envelope of a design folder: where, in lambda x temperature, the fixed firmware works.
+
+``DIR/envelope/envelope.json`` (written whole)::
+
+    lambda        [..] grid of dynamic pressures (the case's lambda definition)
+    temperature   [..] grid of temperature amplitudes (K) of ``distribution``
+    distribution  the case's thermal distribution, or "sine" when the case is unheated
+    linear        {lambda_cr_open, lambda_cr_active, lambda_cr_passive,
+                   lambda_stable_from_active, lambda_stable_from_passive}: one per temperature
+    points        [{lambda, temperature, mode, state, amplitude_w_over_h, max_command_ratio,
+                    settling_cycles}], mode "uncontrolled" | "active" | "passive"
+    margins       at the design point (:func:`harness.stability.margins`)
+    design        {lambda, temperature, T_buckling, lambda_cr_analyze}
+
+Per point the firmware runs in the loop (:mod:`harness.engine`): the panel uncontrolled
+(short circuit) until ``t_on`` — the uncontrolled outcome is read over that stretch — then
+the active firmware until ``t_end``; the synthetic-inductor firmware from the same start
+over three times the window (its damping is light), as the SIL scenarios do.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+from flutterquell.design import design_file, suppression
+
+from . import cluster, engine, operating_point, stability
+
+FILENAME = "envelope.json"
+DIRNAME = "envelope"
+DEFAULT_N = (9, 4)
+"""Default grid sizes (lambda, temperature)."""
+PASSIVE_WINDOW = 3.0
+
+
+def default_grids(nominal, n=DEFAULT_N) -> tuple[tuple, tuple]:
+    """lambda: 0.5..2 x the design's; T: 0..1.5 x the case's (1.5 x buckling when unheated)."""
+    T_hi = 1.5 * (nominal.T_case if nominal.T_case > 0 else nominal.T_buckling)
+    return (0.5 * nominal.lam, 2.0 * nominal.lam, n[0]), (0.0, T_hi, n[1])
+
+
+def point_outcomes(p: dict, lam: float, T: float, time_scale: float = 1.0) -> list[dict]:
+    """Uncontrolled, active and passive outcomes at (lam, T) (a Dask task)."""
+    nominal, fw = cluster.materialise(p)
+    s = operating_point.setup_at(nominal.setup, lam, T)
+    sc = suppression.scenario(s, nominal.Ts)
+    t_on, t_end = sc.t_on * time_scale, sc.t_end * time_scale
+    act, ra = engine.run_outcome("active", s, nominal.Ts, t_on, t_end, firmware=fw.controller(),
+                                 sensors=nominal.sensors)
+    unc = _uncontrolled(ra) if ra is not None else dict(act)
+    pas, _ = engine.run_outcome("passive", s, nominal.Tsh, t_on, t_on + PASSIVE_WINDOW * (t_end - t_on),
+                                firmware=fw.shunt())
+    base = {"lambda": float(lam), "temperature": float(T)}
+    return [{**base, "mode": m, **o} for m, o in (("uncontrolled", unc), ("active", act), ("passive", pas))]
+
+
+def _uncontrolled(r) -> dict:
+    """The outcome of the uncontrolled stretch of a run (before the switch-on)."""
+    pre = r.t < r.t_on
+    return {"state": engine.classify(r.t[pre], r.w_over_h[pre]), "amplitude_w_over_h": float(r.metrics["uncontrolled_amplitude_w_over_h"]),
+            "max_command_ratio": 0.0, "settling_cycles": None}
+
+
+def linear_task(p: dict, T: float) -> dict:
+    nominal, _ = cluster.materialise(p)
+    return stability.boundaries(nominal, T)
+
+
+def run(folder, lam_spec=None, T_spec=None, scheduler=None, n_workers=None, progress=True,
+        time_scale: float = 1.0, write: bool = True) -> dict:
+    """Compute the envelope of ``folder`` on Dask and write ``folder/envelope/envelope.json``."""
+    from distributed import as_completed
+    folder = Path(folder)
+    nominal = operating_point.load_nominal(folder)
+    dl, dt = default_grids(nominal)
+    lams = operating_point.grid(lam_spec, dl, "lambda")
+    temps = operating_point.grid(T_spec, dt, "temperature")
+    p = cluster.payload(folder)
+    with cluster.client(scheduler, n_workers) as c:
+        pf = c.scatter(p, broadcast=True)
+        lin = [c.submit(linear_task, pf, float(T), pure=False) for T in temps]
+        pts = {c.submit(point_outcomes, pf, float(lam), float(T), time_scale, pure=False): (i, j)
+               for j, T in enumerate(temps) for i, lam in enumerate(lams)}
+        rows = {}
+        for fut in _bar(as_completed(list(pts)), len(pts), progress, "envelope"):
+            rows[pts[fut]] = fut.result()
+        lin = [f.result() for f in lin]
+    points = [r for j in range(len(temps)) for i in range(len(lams)) for r in rows[(i, j)]]
+    design_T = nominal.T_case
+    at_design = stability.boundaries(nominal, design_T)
+    res = {"lambda": lams.tolist(), "temperature": temps.tolist(), "distribution": nominal.distribution,
+           "linear": {k: [b[k] for b in lin] for k in lin[0]},
+           "points": points,
+           "margins": stability.margins(nominal, at_design),
+           "design": {"lambda": nominal.lam, "temperature": design_T, "T_buckling": nominal.T_buckling,
+                      "lambda_cr_analyze": nominal.design["flutter"]["lambda_cr_full"],
+                      "boundaries": at_design}}
+    if write:
+        design_file.write_folder(folder / DIRNAME, {FILENAME: design_file.dumps(res)})
+    return res
+
+
+def _bar(it, total, progress, desc):
+    if not progress:
+        return it
+    from tqdm import tqdm
+    return tqdm(it, total=total, desc=desc, unit="pt", file=sys.stderr)
+
+
+def format_table(res: dict) -> str:
+    """Per temperature: the three linear boundaries, then a state map (rows lambda)."""
+    L = res["linear"]
+    lines = [f"{'T (K)':>8} {'open':>9} {'active':>9} {'passive':>9}"]
+    for k, T in enumerate(res["temperature"]):
+        lines.append(f"{T:8.3g} " + " ".join(_f(L[n][k]) for n in ("lambda_cr_open", "lambda_cr_active",
+                                                                    "lambda_cr_passive")))
+    code = {"decay": ".", "lco": "o", "divergent": "X"}
+    lines.append("")
+    lines.append("states (uncontrolled/active/passive; . decay, o lco, X divergent)")
+    by = {(r["lambda"], r["temperature"], r["mode"]): r["state"] for r in res["points"]}
+    lines.append(f"{'lambda':>8}  " + "  ".join(f"{T:>6.3g}" for T in res["temperature"]))
+    for lam in res["lambda"]:
+        cells = ["".join(code[by[(lam, T, m)]] for m in ("uncontrolled", "active", "passive"))
+                 for T in res["temperature"]]
+        lines.append(f"{lam:8.4g}  " + "  ".join(f"{c:>6}" for c in cells))
+    m = res["margins"]
+    lines.append("")
+    lines.append(f"margins at lambda = {m['lambda_design']:g}, T = {m['temperature']:g} K: "
+                 f"lambda_cr,active/lambda = {_f(m['lambda_margin_active'], 3)}, "
+                 f"lambda_cr,passive/lambda = {_f(m['lambda_margin_passive'], 3)}, "
+                 f"gain {_f(m.get('gain_margin_lower_db'), 3)}/+{_f(m.get('gain_margin_upper_db'), 3)} dB, "
+                 f"phase {_f(m.get('phase_margin_deg'), 3)} deg, delay {m.get('delay_margin_samples')} samples")
+    return "\n".join(lines)
+
+
+def _f(x, w=9):
+    return f"{'-':>{w}}" if x is None else f"{x:{w}.4g}"
+
+
+def states(res: dict, mode: str) -> np.ndarray:
+    """(n_lambda, n_T) array of the states of ``mode``."""
+    by = {(r["lambda"], r["temperature"]): r["state"] for r in res["points"] if r["mode"] == mode}
+    return np.array([[by[(lam, T)] for T in res["temperature"]] for lam in res["lambda"]])
