@@ -11,6 +11,7 @@ import json
 import sys
 from pathlib import Path
 
+from flutterquell.cli_campaign import add_parsers
 from flutterquell.design.case import CaseError, builtin_cases, load_case
 from flutterquell.design.linear import AnalysisError
 from flutterquell.design.lqr import DesignError
@@ -238,7 +239,8 @@ def _cmd_run(args) -> int:
     from flutterquell import workflow
     case = load_case(args.case)
     out = Path(args.out or f"runs/{case.name}")
-    steps = ["analyze", "design", "codegen", "sil", "firmware", "report"]
+    steps = ["analyze", "design", "codegen", "sil", "firmware", "envelope"] + (["campaign"] if args.campaign else []) \
+        + ["report"]
     try:
         from tqdm import tqdm
         bar = tqdm(steps, desc=case.name, unit="step", file=sys.stderr)
@@ -260,6 +262,8 @@ def _cmd_run(args) -> int:
                 results = workflow.sil_step(out, quick=args.quick)
             elif step == "firmware":
                 fw_eval = workflow.firmware_step(out)
+            elif step in ("envelope", "campaign"):
+                workflow.robustness_step(step, out, args.campaign)
             else:
                 from flutterquell.report import write_report
                 write_report(out)
@@ -349,7 +353,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default=None, help="run folder (default runs/<case>)")
     s.add_argument("--type", choices=("double", "float", "fixed"), default="double", help="firmware numeric type")
     s.add_argument("--quick", action="store_true", help="only the nominal SIL scenarios")
+    s.add_argument("--campaign", type=int, default=0, metavar="N", help="also a Monte-Carlo campaign of N samples")
     s.set_defaults(func=_cmd_run)
+    add_parsers(sub)                                      # envelope, campaign
     return p
 
 

@@ -103,6 +103,18 @@ def firmware_step(out: Path, progress=None, types=None, ranges=None) -> dict:
                                   ranges=ranges)
 
 
+def robustness_step(step: str, out: Path, samples: int = 0) -> dict:
+    """``envelope``: a small envelope (5 x 2 points, DIR/envelope/); ``campaign``: ``samples``
+    Monte-Carlo samples with seed 0 (DIR/campaign/), both on a local Dask cluster."""
+    if step == "envelope":
+        from flutterquell.harness import envelope, operating_point
+        nom = operating_point.load_nominal(out)
+        (l0, l1, _), (t0, t1, _) = envelope.default_grids(nom)
+        return envelope.run(out, f"{l0}:{l1}:5", f"{t0}:{t1}:2", progress=False)
+    from flutterquell.harness import campaign
+    return campaign.run(out, samples, 0, progress=False)
+
+
 def design_and_generate(spec, out) -> Path:
     """Case -> design.json -> firmware/ in ``out`` (what the SIL suite needs for ``--case``)."""
     from flutterquell.design.case import load_case

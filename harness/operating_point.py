@@ -17,8 +17,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import tomllib
 from flutterquell.design import design_file, linear, simulate, thermal
-from flutterquell.design.case import case_from_text
+from flutterquell.design.case import case_from_dict
 from flutterquell.design.modal import add_sensor_rows
 from flutterquell.design.sensors import Sensor
 
@@ -42,6 +43,7 @@ class Nominal:
     distribution: str         # thermal distribution of the envelope ("uniform" | "sine")
     T_case: float             # the case's temperature amplitude, K
     T_buckling: float         # buckling amplitude of ``distribution``, K
+    design_case: dict         # the case as a dict (:func:`case_dict`), for perturbed rebuilds
 
     @property
     def lam(self) -> float:
@@ -62,11 +64,22 @@ def sensors_of(design: dict) -> list:
             for s in design["active"]["observer"]["sensors"]]
 
 
-def build_setup(case, basis: list) -> simulate.ReducedSetup:
-    """Reduced setup of ``case`` on the given basis labels ([m, n] list)."""
-    from flutterquell.design.patch_layout import apply_placement
-    case, _ = apply_placement(case)
-    return simulate.reduced_setup(_thermal_case(case), spec=[list(b) for b in basis])
+def case_dict(design: dict) -> dict:
+    """The case text of ``design.json`` as a dict, with the design's own patch elements (a GA
+    placement is a design result: it is not run again) and no ``[placement]`` table."""
+    d = tomllib.loads(design["case"]["toml"])
+    d.pop("placement", None)
+    by_name = {p["name"]: p for p in design.get("patches", [])}
+    for p in d.get("patch", []):
+        if p.get("name") in by_name and by_name[p["name"]].get("elements"):
+            p.pop("x", None), p.pop("y", None)
+            p["elements"] = [list(e) for e in by_name[p["name"]]["elements"]]
+    return d
+
+
+def build_setup(d: dict, basis: list, source: str = "<design>") -> simulate.ReducedSetup:
+    """Reduced setup of the case dict ``d`` on the given basis labels ([m, n] list)."""
+    return simulate.reduced_setup(_thermal_case(case_from_dict(d, source)), spec=[list(b) for b in basis])
 
 
 def load_nominal(folder, design: dict | None = None) -> Nominal:
@@ -77,8 +90,8 @@ def load_nominal(folder, design: dict | None = None) -> Nominal:
         if not p.is_file():
             raise OperatingPointError(f"{folder}: no design.json (run flutterquell design CASE --out {folder})")
         design = design_file.read(p)
-    case = case_from_text(design["case"]["toml"], source=design["case"]["source"])
-    setup = build_setup(case, design["model"]["modes"])
+    cd = case_dict(design)
+    setup = build_setup(cd, design["model"]["modes"], design["case"]["source"])
     if setup.rom.labels != [list(m) for m in design["model"]["modes"]]:
         raise OperatingPointError(f"{folder}: the rebuilt reduced basis {setup.rom.labels} is not the design's "
                                   f"{design['model']['modes']}")
@@ -91,7 +104,7 @@ def load_nominal(folder, design: dict | None = None) -> Nominal:
     return Nominal(folder, design, setup.case, setup, sensors,
                    [(float(s["R_ohm"]), float(s["L_henry"])) for s in design["shunts"]],
                    float(design["active"]["sample_period_s"]), shunt_period(design), dist,
-                   float(setup.dT), T_buck)
+                   float(setup.dT), T_buck, cd)
 
 
 def setup_at(setup: simulate.ReducedSetup, lam: float, T: float) -> simulate.ReducedSetup:

@@ -1,0 +1,86 @@
+"""The ``envelope`` and ``campaign`` subcommands (added to the main parser by :func:`add_parsers`).
+
+Exit codes as the rest of the command line: 0 done, 1 a campaign sample failed its
+criterion, 2 bad input (grid, spec, folder, unreachable scheduler), 3 analysis failed,
+130 interrupted (the finished samples are kept; rerun the same command to resume).
+"""
+from __future__ import annotations
+
+import json
+import sys
+
+
+def _cmd_envelope(args) -> int:
+    from flutterquell.harness import envelope
+    try:
+        res = envelope.run(args.dir, args.lam, args.temperature, scheduler=args.scheduler,
+                           progress=not args.json)
+    except KeyboardInterrupt:
+        print("interrupted: nothing written", file=sys.stderr)
+        return 130
+    if args.json:
+        print(json.dumps(res, indent=1))
+    else:
+        print(envelope.format_table(res))
+        print(f"written to {args.dir}/{envelope.DIRNAME}/{envelope.FILENAME}")
+    return 0
+
+
+def _cmd_campaign(args) -> int:
+    from flutterquell.harness import campaign
+    if args.replay is not None:
+        row = campaign.replay(args.dir, args.replay, args.seed, args.spec)
+        print(json.dumps({k: row[k] for k in ("id", "passed", "verdicts", "score", "error")}
+                         | ({"matches_stored": row["matches_stored"]} if "matches_stored" in row else {})))
+        print(f"histories written to {args.dir}/{campaign.DIRNAME}/replay-{args.replay}/histories.npz")
+        return 0 if row["passed"] else 1
+    if args.samples is None:
+        raise campaign.CampaignError("--samples: required (give N, or --replay ID)")
+    try:
+        s = campaign.run(args.dir, args.samples, 0 if args.seed is None else args.seed, args.spec,
+                         scheduler=args.scheduler)
+    except KeyboardInterrupt:
+        print(f"interrupted: finished samples are kept in {args.dir}/{campaign.DIRNAME}/{campaign.SAMPLES}; "
+              "rerun the same command to resume", file=sys.stderr)
+        return 130
+    print(campaign.format_summary(s))
+    print(f"written to {args.dir}/{campaign.DIRNAME}/{campaign.SUMMARY}")
+    return 1 if s["failures"] else 0
+
+
+def _positive_int(text: str) -> int:
+    import argparse
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
+    return v
+
+
+def add_parsers(sub) -> None:
+    """Add ``envelope`` and ``campaign`` to the subparsers ``sub`` of the main parser."""
+    s = sub.add_parser("envelope", help="flight envelope of DIR's firmware over lambda x temperature "
+                                        "(DIR/envelope/envelope.json)")
+    s.add_argument("dir", help="design folder (design.json + firmware/)")
+    s.add_argument("--lambda", dest="lam", default=None, metavar="LO:HI:N",
+                   help="lambda grid (default 0.5..2 x the design lambda, 9 points)")
+    s.add_argument("--temperature", default=None, metavar="LO:HI:N",
+                   help="temperature amplitude grid, K (default 0..1.5 x the case's, or x buckling "
+                        "when unheated, 4 points)")
+    s.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="Dask scheduler (tcp://host:8786); default a local cluster on this machine's cores")
+    s.add_argument("--json", action="store_true", help="print envelope.json")
+    s.set_defaults(func=_cmd_envelope)
+    s = sub.add_parser("campaign", help="Monte-Carlo robustness campaign of DIR's fixed firmware on Dask "
+                                        "(DIR/campaign/)")
+    s.add_argument("dir", help="design folder (design.json + firmware/)")
+    s.add_argument("--samples", type=_positive_int, default=None, metavar="N", help="number of samples")
+    s.add_argument("--seed", type=int, default=None, help="campaign seed (default 0)")
+    s.add_argument("--spec", default=None, metavar="FILE", help="TOML spec of the tolerances and the operating box")
+    s.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="Dask scheduler (tcp://host:8786); default a local cluster on this machine's cores")
+    s.add_argument("--replay", type=int, default=None, metavar="ID",
+                   help="rerun sample ID here and write its histories (DIR/campaign/replay-ID/)")
+    s.set_defaults(func=_cmd_campaign)

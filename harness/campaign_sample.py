@@ -1,0 +1,183 @@
+"""One Monte-Carlo sample: draw its parameters from its own seed, rebuild the perturbed plant,
+run the fixed firmware's scenarios and judge them.
+
+The seed of sample ``id`` of a campaign with seed ``S`` is ``SeedSequence(S, spawn_key=(id,))``
+(the ``id``-th child of ``SeedSequence(S)``): a sample's draws do not depend on which worker
+runs it, in which order, or how many samples there are.
+"""
+from __future__ import annotations
+
+import copy
+import time
+
+import numpy as np
+from flutterquell.design import suppression
+from flutterquell.design.materials import LIBRARY, Ply
+from flutterquell.design.modal import add_sensor_rows
+
+from . import cluster, engine, loop, operating_point
+
+PASSIVE_WINDOW = 3.0
+
+
+def seed_sequence(seed: int, sample_id: int) -> np.random.SeedSequence:
+    return np.random.SeedSequence(int(seed), spawn_key=(int(sample_id),))
+
+
+def operating_box(nominal, spec: dict) -> tuple[list, list]:
+    """The [lo, hi] boxes of lambda and T (spec, else around the design point)."""
+    op = spec["operating"]
+    lam = op["lambda"] or [0.9 * nominal.lam, 1.1 * nominal.lam]
+    T = op["temperature"] or ([0.9 * nominal.T_case, 1.1 * nominal.T_case] if nominal.T_case > 0
+                              else [0.0, 0.1 * nominal.T_buckling])
+    return [float(x) for x in lam], [float(x) for x in T]
+
+
+def draw(nominal, spec: dict, seed: int, sample_id: int) -> dict:
+    """The drawn parameters of one sample (fixed order of draws: never reorder)."""
+    rng = np.random.default_rng(seed_sequence(seed, sample_id))
+    st, el, se = spec["structure"], spec["electrical"], spec["sensors"]
+    u = lambda tol, n=None: 1.0 + tol * rng.uniform(-1.0, 1.0, n)
+    n_ply = len(nominal.design_case["laminate"]["angles_deg"])
+    n_p, n_s = len(nominal.shunts), len(nominal.sensors)
+    lam_box, T_box = operating_box(nominal, spec)
+    sc = suppression.scenario(nominal.setup, nominal.Ts)
+    window = (sc.t_end - sc.t_on) * spec["run"]["time_scale"]
+    p = {"E_scale": float(u(st["E"])), "rho_scale": float(u(st["rho"])),
+         "ply_angle_offset_deg": (st["ply_angle_deg"] * rng.uniform(-1, 1, n_ply)).tolist(),
+         "capacitance_scale": u(el["capacitance"], n_p).tolist(),
+         "R_scale": u(el["R"], n_p).tolist(), "L_scale": u(el["L"], n_p).tolist(),
+         "noise_scale": float(rng.uniform(*se["noise_scale"])),
+         "extra_delay_samples": int(rng.uniform() < se["delay_probability"])}
+    drop = rng.uniform() < se["dropout_probability"]
+    sensor, start, dur = int(rng.integers(n_s)), float(rng.uniform(0.0, window)), \
+        float(rng.uniform(0.0, se["dropout_max_fraction"] * window))
+    p.update({"dropout_sensor": sensor if drop else None, "dropout_start_s": start if drop else None,
+              "dropout_duration_s": dur if drop else None,
+              "lambda": float(rng.uniform(*lam_box)), "temperature": float(rng.uniform(*T_box)),
+              "noise_seed": int(rng.integers(2 ** 31 - 1))})
+    return p
+
+
+def perturbed_case(case: dict, p: dict) -> dict:
+    """The case dict with the host laminate's moduli, density and ply angles perturbed."""
+    d = copy.deepcopy(case)
+    lam = d["laminate"]
+    name = lam["material"]
+    table = dict(d.get("materials", {}).get(name) or _library_table(name))
+    for k in ("E", "E1", "E2", "G12"):
+        if k in table:
+            table[k] = float(table[k]) * p["E_scale"]
+    table["rho"] = float(table["rho"]) * p["rho_scale"]
+    new = f"{name}-sample"
+    d.setdefault("materials", {})[new] = table
+    lam["material"] = new
+    lam["angles_deg"] = [float(a) + o for a, o in zip(lam["angles_deg"], p["ply_angle_offset_deg"], strict=True)]
+    return d
+
+
+def _library_table(name: str) -> dict:
+    m = LIBRARY[name]
+    if not isinstance(m, Ply):
+        raise TypeError(f"laminate.material: {name!r} is not a ply material")
+    if m.isotropic:
+        return {"E": m.E1, "nu": m.nu12, "rho": m.rho, "alpha": m.alpha1}
+    return {"E1": m.E1, "E2": m.E2, "G12": m.G12, "nu12": m.nu12, "rho": m.rho, "alpha1": m.alpha1,
+            "alpha2": m.alpha2}
+
+
+class _Dropout:
+    """Firmware wrapper: reading ``sensor`` is 0 (a disconnected sensor) for steps [k0, k1)."""
+
+    def __init__(self, fw, sensor, k0, k1):
+        self.fw, self.sensor, self.k0, self.k1, self.k = fw, sensor, k0, k1, 0
+
+    def reset(self):
+        self.fw.reset()
+        self.k = 0
+
+    def step(self, y):
+        if self.sensor is not None and self.k0 <= self.k < self.k1:
+            y = np.array(y, float)
+            y[self.sensor] = 0.0
+        self.k += 1
+        return self.fw.step(y)
+
+
+def plant_of(nominal, p: dict):
+    """The perturbed reduced setup at the sample's flight condition (capacitance drift applied)."""
+    setup = operating_point.build_setup(perturbed_case(nominal.design_case, p), nominal.design["model"]["modes"])
+    rom = setup.rom
+    rom.Cp = rom.Cp * np.asarray(p["capacitance_scale"])
+    add_sensor_rows(rom, setup.model, [(s.x, s.y) for s in nominal.sensors if s.x is not None])
+    return operating_point.setup_at(setup, p["lambda"], p["temperature"])
+
+
+def run_scenarios(nominal, fw, setup, p: dict, spec: dict, keep=False) -> dict:
+    """Each scenario's outcome and verdict ({name: {...}}); ``keep``: also the LoopResults."""
+    run = spec["run"]
+    sc = suppression.scenario(setup, nominal.Ts)
+    t_on, t_end = sc.t_on * run["time_scale"], sc.t_end * run["time_scale"]
+    out, results = {}, {}
+    for name in run["scenarios"]:
+        if name == "active":
+            sig = np.array([s.sigma for s in nominal.sensors]) * p["noise_scale"]
+            path = loop.SensorPath(noise=sig, delay=p["extra_delay_samples"], seed=p["noise_seed"])
+            k0 = round((p["dropout_start_s"] or 0.0) / nominal.Ts)
+            k1 = k0 + round((p["dropout_duration_s"] or 0.0) / nominal.Ts)
+            fwa = _Dropout(fw.controller(), p["dropout_sensor"], k0, k1)
+            o, r = engine.run_outcome("active", setup, nominal.Ts, t_on, t_end, firmware=fwa,
+                                      sensors=nominal.sensors, path=path)
+        else:
+            t_p = t_on + PASSIVE_WINDOW * (t_end - t_on)
+            if name == "passive":
+                o, r = engine.run_outcome("passive", setup, nominal.Tsh, t_on, t_p, firmware=fw.shunt())
+            else:
+                ideal = [(R * a, L * b) for (R, L), a, b in zip(nominal.shunts, p["R_scale"], p["L_scale"],
+                                                                strict=True)]
+                o, r = engine.run_outcome("passive-rl", setup, nominal.Tsh, t_on, t_p, ideal=ideal)
+        ref = None if r is None else float(r.metrics["uncontrolled_amplitude_w_over_h"])
+        amp = o["amplitude_w_over_h"]
+        passed = o["state"] == "decay" or (o["state"] == "lco" and ref is not None and amp is not None
+                                           and amp <= run["pass_fraction"] * ref)
+        residual = None if amp is None or not ref else amp / ref
+        out[name] = {**o, "uncontrolled_amplitude_w_over_h": ref, "residual_ratio": residual,
+                     "passed": bool(passed)}
+        results[name] = r
+    return (out, results) if keep else out
+
+
+def run_sample(payload: dict, spec: dict, seed: int, sample_id: int, keep: bool = False):
+    """One sample's row (a Dask task): id, seed, parameters, metrics, verdicts, wall_s, worker."""
+    t0 = time.perf_counter()
+    nominal, fw = cluster.materialise(payload)
+    p = draw(nominal, spec, seed, sample_id)
+    results = {}
+    try:
+        setup = plant_of(nominal, p)
+        got = run_scenarios(nominal, fw, setup, p, spec, keep)
+        metrics, results = got if keep else (got, {})
+        error = None
+    except (ValueError, RuntimeError) as e:            # a perturbed structure the model rejects
+        metrics, error = {}, f"{type(e).__name__}: {e}"
+    failed = error is not None or not all(m["passed"] for m in metrics.values())
+    row = {"id": int(sample_id), "seed": {"campaign": int(seed), "spawn_key": [int(sample_id)]},
+           "parameters": p, "metrics": metrics, "error": error,
+           "verdicts": {k: m["passed"] for k, m in metrics.items()}, "passed": not failed,
+           "score": score(metrics, error),
+           "wall_s": time.perf_counter() - t0, "worker": cluster.worker_name()}
+    return (row, results) if keep else row
+
+
+def score(metrics: dict, error) -> float:
+    """The sample's worst residual ratio (controlled / uncontrolled oscillation; divergence or an
+    error count as infinity, reported as 1e9)."""
+    if error is not None:
+        return 1e9
+    vals = []
+    for m in metrics.values():
+        if m["state"] == "divergent":
+            vals.append(1e9)
+        elif m["residual_ratio"] is not None:
+            vals.append(m["residual_ratio"])
+    return float(max(vals)) if vals else 0.0
