@@ -72,6 +72,9 @@ def run(folder, lam_spec=None, T_spec=None, scheduler=None, n_workers=None, prog
     """Compute the envelope of ``folder`` on Dask and write ``folder/envelope/envelope.json``."""
     from distributed import as_completed
     folder = Path(folder)
+    for spec, key in ((lam_spec, "lambda"), (T_spec, "temperature")):
+        if spec is not None:
+            operating_point.grid(spec, None, key)          # bad grids fail before any work
     nominal = operating_point.load_nominal(folder)
     dl, dt = default_grids(nominal)
     lams = operating_point.grid(lam_spec, dl, "lambda")

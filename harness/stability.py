@@ -144,11 +144,11 @@ def _bisect(unstable, good: float, bad: float, tol: float) -> float:
 
 
 def lambda_cr_open(setup, T: float, T_buckling: float):
-    """The full model's undamped coalescence boundary at amplitude ``T`` (None at/over buckling)."""
-    if T >= T_buckling:
-        return None
+    """The full model's undamped coalescence boundary at amplitude ``T`` — ``analyze``'s
+    convention: the heated flat panel below buckling, the unheated one at or beyond it
+    (``lambda_cr_open_reduced``, about the static deflection, is the boundary there)."""
     model = setup.model
-    KG = T * thermal.prestress(model, setup.distribution).KG if T > 0 else None
+    KG = T * thermal.prestress(model, setup.distribution).KG if 0 < T < T_buckling else None
     basis = linear.modes(model, 40, KG=KG)
     return float(linear.flutter_boundary(linear.ModalAero.project(model, basis.phi, KG)).lambda_cr)
 
@@ -161,6 +161,19 @@ def active_unstable(setup, sensors, law: Law, Ts: float, T: float):
             return spectral_radius(closed_loop(plant_discrete(setup, sensors, Ts, lam, T), ctrl)) > 1.0 + 1e-9
         except statespace.EquilibriumError:
             return True
+    return f
+
+
+def open_unstable(setup, T: float):
+    """The reduced model, short-circuited, linearised about its static equilibrium (what the
+    nonlinear uncontrolled runs see; aerodynamic damping included)."""
+    def f(lam: float) -> bool:
+        try:
+            q0 = statespace.equilibrium(setup.rom, lam, T)
+        except statespace.EquilibriumError:
+            return True
+        A = statespace.linearize(setup.rom, lam, setup.case.flow.mu_over_mach, T, q0).A
+        return bool(np.max(np.linalg.eigvals(A).real) > 0.0)
     return f
 
 
@@ -180,7 +193,9 @@ def passive_unstable(setup, shunts, T: float):
 def boundaries(nominal, T: float) -> dict:
     """``lambda_cr_open``, ``lambda_cr_active``, ``lambda_cr_passive`` at amplitude ``T`` (K).
 
-    The closed-loop boundaries are the upper edges of the stable lambda interval nearest the
+    ``lambda_cr_open`` is the full model's (``analyze``'s); ``lambda_cr_open_reduced`` the
+    reduced model's with aerodynamic damping, the boundary the nonlinear uncontrolled runs
+    cross. The closed-loop boundaries are the upper edges of the stable lambda interval nearest the
     design lambda (``lambda_stable_from_*`` its lower edge: a loop designed at lambda_d can be
     unstable with no flow, where the aerodynamic damping it relies on is gone); None when
     stable up to :data:`LAMBDA_MAX_FACTOR` x the design lambda.
@@ -189,7 +204,9 @@ def boundaries(nominal, T: float) -> dict:
     law = Law.from_design(nominal.design)
     a_lo, a_hi = stable_interval(active_unstable(s, nominal.sensors, law, nominal.Ts, T), 0.0, hi, nominal.lam)
     p_lo, p_hi = stable_interval(passive_unstable(s, nominal.shunts, T), 0.0, hi, nominal.lam)
-    return {"lambda_cr_open": lambda_cr_open(s, T, nominal.T_buckling),
+    _, o_hi = stable_interval(open_unstable(s, T), 0.0, hi, 0.0)
+    return {"lambda_cr_open": lambda_cr_open(s, T, nominal.T_buckling), "lambda_cr_open_reduced": o_hi,
+            "open_thermal_load": "case" if T < nominal.T_buckling else "none (beyond buckling, as analyze)",
             "lambda_cr_active": a_hi, "lambda_cr_passive": p_hi,
             "lambda_stable_from_active": a_lo, "lambda_stable_from_passive": p_lo}
 

@@ -1,0 +1,125 @@
+"""Flight envelope: linear boundaries of the fixed firmware, its margins, nonlinear outcomes.
+
+Expected values come from outside the envelope code: ``analyze`` (the open-loop boundary),
+the separation principle (closed-loop eigenvalues of a matched plant = the LQR poles and the
+estimator poles the designer reported), the linear boundary of the reduced model (where the
+nonlinear uncontrolled panel starts a limit cycle).
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.envelope_helpers import tiny_dir  # noqa: F401  (session fixture)
+
+REPO = Path(__file__).resolve().parent.parent
+DUAL = REPO / "firmware_c" / "generated" / "paper-dual"
+THERMAL = REPO / "firmware_c" / "generated" / "paper-thermal-20"
+
+
+@pytest.fixture(scope="module")
+def dual():
+    from flutterquell.harness import operating_point
+    return operating_point.load_nominal(DUAL)
+
+
+def test_open_boundary_equals_analyze_at_the_case_temperature(tiny_dir):
+    """lambda_cr_open at the case's temperature is analyze's lambda_cr (heated: paper-thermal-20,
+    sine 20 C, beyond buckling as analyze reports it; unheated: the tiny case)."""
+    from flutterquell.design.analysis import analyze
+    from flutterquell.design.case import load_case
+    from flutterquell.harness import operating_point, stability
+    nom = operating_point.load_nominal(THERMAL)
+    ref = analyze(load_case("paper-thermal-20")).lambda_cr
+    got = stability.lambda_cr_open(nom.setup, nom.T_case, nom.T_buckling)
+    assert nom.T_case == pytest.approx(20.0)
+    assert got == pytest.approx(ref, rel=1e-9)
+    tiny = operating_point.load_nominal(tiny_dir)
+    from tests.envelope_helpers import TINY_CASE
+    from flutterquell.design.case import case_from_text
+    assert stability.lambda_cr_open(tiny.setup, 0.0, tiny.T_buckling) == pytest.approx(
+        analyze(case_from_text(TINY_CASE)).lambda_cr, rel=1e-9)
+
+
+def test_rebuilt_plant_is_the_designs_discrete_model(dual):
+    """At the design point the harness's own rebuild reproduces design.json's discrete model."""
+    from flutterquell.harness import stability
+    Ap, Bp, Cp = stability.plant_discrete(dual.setup, dual.sensors, dual.Ts, dual.lam, dual.T_case)
+    dm = dual.design["active"]["discrete_model"]
+    n = len(dm["A"])
+    for got, ref in ((Ap[:n, :n], dm["A"]), (Bp[:n], dm["B"]), (Cp[:, :n], dm["C"])):
+        ref = np.asarray(ref)
+        assert np.max(np.abs(got - ref)) <= 1e-9 * np.max(np.abs(ref))
+
+
+def test_closed_loop_at_design_point_has_the_designed_poles(dual):
+    """Separation principle: plant + current estimator + LQR on the design's own model has the
+    LQR poles, the estimator poles (both from design.json) and one zero per patch and input memory."""
+    from flutterquell.harness import stability
+    law = stability.Law.from_design(dual.design)
+    plant = (np.block([[law.Ad, np.zeros((len(law.Ad), law.Bd.shape[1]))],
+                       [np.zeros((law.Bd.shape[1], len(law.Ad) + law.Bd.shape[1]))]]),
+             np.vstack([law.Bd, np.eye(law.Bd.shape[1])]), np.hstack([law.C, law.D]))
+    eig = np.linalg.eigvals(stability.closed_loop(plant, law.controller()))
+    a = dual.design["active"]
+    designed = [complex(*p) for p in a["lqr"]["poles"]] + [complex(*p) for p in a["observer"]["poles"]]
+    designed += [0.0] * (2 * law.Bd.shape[1])
+    assert len(eig) == len(designed)
+    left = list(eig)
+    for p in designed:                        # match every designed pole to a distinct eigenvalue
+        k = int(np.argmin([abs(e - p) for e in left]))
+        assert abs(left[k] - p) < 1e-6, (p, left[k])
+        left.pop(k)
+
+
+def test_margins_at_the_design_point(dual):
+    """Margins are consistent with the boundaries and with instability just past them."""
+    from flutterquell.harness import stability
+    b = stability.boundaries(dual, dual.T_case)
+    m = stability.margins(dual, b)
+    assert m["stable_at_design_point"]
+    assert m["lambda_margin_active"] == pytest.approx(b["lambda_cr_active"] / 400.0)
+    assert m["lambda_margin_active"] > 1.0            # the active loop holds the design point
+    assert m["gain_margin_upper_db"] > 0 > m["gain_margin_lower_db"]
+    assert 0 < m["phase_margin_deg"] < 180
+    plant = stability.plant_discrete(dual.setup, dual.sensors, dual.Ts, dual.lam, dual.T_case)
+    ctrl = stability.Law.from_design(dual.design).controller()
+    d = m["delay_margin_samples"]
+    rho = lambda g=1.0, k=0: stability.spectral_radius(stability.closed_loop(plant, ctrl, g, k))  # noqa: E731
+    assert rho(1.0, d) < 1.0 < rho(1.0, d + 1)
+    g = 10 ** (m["gain_margin_upper_db"] / 20)
+    assert rho(0.99 * g) < 1.0 < rho(1.01 * g)
+
+
+def test_uncontrolled_state_changes_at_the_linear_boundary(tiny_dir):
+    """decay below, lco above the reduced model's boundary, to within the grid spacing; and
+    the envelope.json contract keys."""
+    from flutterquell.harness import envelope
+    res = envelope.run(tiny_dir, "150:300:6", "0:4:2", n_workers=2, progress=False)
+    doc = json.loads((Path(tiny_dir) / "envelope" / "envelope.json").read_text())
+    assert {"lambda", "temperature", "linear", "points", "margins"} <= set(doc)
+    assert {"lambda_cr_open", "lambda_cr_active", "lambda_cr_passive"} <= set(doc["linear"])
+    assert set(doc["points"][0]) >= {"lambda", "temperature", "mode", "state", "amplitude_w_over_h",
+                                     "max_command_ratio", "settling_cycles"}
+    assert len(doc["points"]) == 6 * 2 * 3
+    lams = np.array(res["lambda"])
+    spacing = lams[1] - lams[0]
+    st = envelope.states(res, "uncontrolled")
+    for j, bound in enumerate(res["linear"]["lambda_cr_open_reduced"]):
+        lco = lams[st[:, j] == "lco"]
+        assert len(lco) and np.all(st[lams < lco.min(), j] == "decay")
+        assert abs(lco.min() - bound) <= spacing, (lco.min(), bound)
+
+
+@pytest.mark.parametrize("grid, message", [("300:200:5", "LO (300) must be below HI (200)"),
+                                           ("100:200:1", "N must be at least 2"),
+                                           ("100:200", "expected LO:HI:N")])
+def test_bad_grid_is_a_keyed_error_before_any_work(tmp_path, capsys, grid, message):
+    from flutterquell.cli import main
+    assert main(["envelope", str(tmp_path), "--lambda", grid]) == 2     # no design.json needed to fail
+    err = capsys.readouterr().err
+    assert "--lambda" in err and message in err
+    assert not (tmp_path / "envelope").exists()
