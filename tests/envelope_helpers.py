@@ -125,7 +125,7 @@ class ExternalCluster:
                 os.killpg(p.pid, signal.SIGKILL)
 
 
-import pytest  # noqa: E402  (fixtures shared by test_envelope.py and test_campaign.py)
+import pytest
 
 
 @pytest.fixture(scope="session")

@@ -26,7 +26,7 @@ def dual():
     return operating_point.load_nominal(DUAL)
 
 
-def test_open_boundary_equals_analyze_at_the_case_temperature(tiny_dir):
+def test_open_boundary_equals_analyze_at_the_case_temperature(tiny_dir):  # noqa: F811
     """lambda_cr_open at the case's temperature is analyze's lambda_cr (heated: paper-thermal-20,
     sine 20 C, beyond buckling as analyze reports it; unheated: the tiny case)."""
     from flutterquell.design.analysis import analyze
@@ -38,8 +38,9 @@ def test_open_boundary_equals_analyze_at_the_case_temperature(tiny_dir):
     assert nom.T_case == pytest.approx(20.0)
     assert got == pytest.approx(ref, rel=1e-9)
     tiny = operating_point.load_nominal(tiny_dir)
-    from tests.envelope_helpers import TINY_CASE
     from flutterquell.design.case import case_from_text
+
+    from tests.envelope_helpers import TINY_CASE
     assert stability.lambda_cr_open(tiny.setup, 0.0, tiny.T_buckling) == pytest.approx(
         analyze(case_from_text(TINY_CASE)).lambda_cr, rel=1e-9)
 
@@ -88,13 +89,13 @@ def test_margins_at_the_design_point(dual):
     plant = stability.plant_discrete(dual.setup, dual.sensors, dual.Ts, dual.lam, dual.T_case)
     ctrl = stability.Law.from_design(dual.design).controller()
     d = m["delay_margin_samples"]
-    rho = lambda g=1.0, k=0: stability.spectral_radius(stability.closed_loop(plant, ctrl, g, k))  # noqa: E731
+    rho = lambda g=1.0, k=0: stability.spectral_radius(stability.closed_loop(plant, ctrl, g, k))
     assert rho(1.0, d) < 1.0 < rho(1.0, d + 1)
     g = 10 ** (m["gain_margin_upper_db"] / 20)
     assert rho(0.99 * g) < 1.0 < rho(1.01 * g)
 
 
-def test_uncontrolled_state_changes_at_the_linear_boundary(tiny_dir):
+def test_uncontrolled_state_changes_at_the_linear_boundary(tiny_dir):  # noqa: F811
     """decay below, lco above the reduced model's boundary, to within the grid spacing; and
     the envelope.json contract keys."""
     from flutterquell.harness import envelope
