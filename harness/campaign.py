@@ -187,7 +187,7 @@ def summarise(rows: list[dict]) -> dict:
 
 
 def replay(folder, sample_id: int, seed: int | None = None, spec_path=None) -> dict:
-    """Rerun one sample here (no Dask) and write ``replay-<id>/sample.json`` and ``histories.npz``."""
+    """Rerun one sample (on a one-worker local cluster) and write ``replay-<id>/sample.json`` and ``histories.npz``."""
     folder = Path(folder)
     out = folder / DIRNAME
     meta_p = out / META
@@ -201,7 +201,9 @@ def replay(folder, sample_id: int, seed: int | None = None, spec_path=None) -> d
     if sample_id < 0:
         raise CampaignError(f"--replay: a sample id is >= 0, got {sample_id}")
     p = cluster.payload(folder)
-    row, results = campaign_sample.run_sample(p, spec, int(seed), int(sample_id), keep=True)
+    with cluster.client(None, 1) as c:     # a worker like the campaign's: single-threaded BLAS, same round-off
+        row, results = c.submit(campaign_sample.run_sample, p, spec, int(seed), int(sample_id), True,
+                                pure=False).result()
     buf = io.BytesIO()
     arrays = {}
     for name, r in results.items():

@@ -18,7 +18,7 @@ import os
 import tempfile
 from pathlib import Path
 
-CONNECT_TIMEOUT_S = 8.0
+CONNECT_TIMEOUT_S = 5.0
 """Seconds to reach a scheduler before giving up (the contract is an error within 10 s)."""
 
 FIRMWARE_FILES = ("controller.c", "controller.h", "shunt.c", "shunt.h", "fq_util.h", "manifest.json")

@@ -1,0 +1,185 @@
+"""Monte-Carlo campaigns on a real Dask cluster: reproducible, resumable, nothing lost or twice.
+
+Every cluster here is real: ``distributed.LocalCluster`` processes or ``dask scheduler`` and
+``dask worker`` subprocesses on localhost. Samples of the tiny case with the active scenario
+only and shortened runs (a few seconds each).
+"""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.envelope_helpers import FAST_SPEC, ExternalCluster, env, tiny_dir  # noqa: F401
+
+
+def _spec(tmp_path) -> Path:
+    p = tmp_path / "spec.toml"
+    p.write_text(FAST_SPEC, encoding="utf-8")
+    return p
+
+
+def _lines(folder) -> list[str]:
+    p = Path(folder) / "campaign" / "samples.jsonl"
+    return p.read_text(encoding="utf-8").splitlines() if p.is_file() else []
+
+
+def _ids(folder) -> list[int]:
+    return [json.loads(x)["id"] for x in _lines(folder)]
+
+
+def _copy_design(src, dst) -> Path:
+    import shutil
+    shutil.copytree(src, dst, ignore=shutil.ignore_patterns("campaign", "envelope"))
+    return dst
+
+
+# --------------------------------------------------------------------------- no cluster needed
+
+def test_clopper_pearson_closed_forms():
+    """k = 0 and k = n have closed forms ((alpha/2)^(1/n)); k = 5 of 10 the textbook interval."""
+    from flutterquell.harness.campaign import clopper_pearson
+    assert clopper_pearson(0, 10) == pytest.approx((0.0, 1 - 0.025 ** 0.1), rel=1e-9)
+    assert clopper_pearson(10, 10) == pytest.approx((0.025 ** 0.1, 1.0), rel=1e-9)
+    assert clopper_pearson(5, 10) == pytest.approx((0.187086, 0.812914), abs=1e-6)
+
+
+def test_sample_seeds_are_seedsequence_children():
+    from flutterquell.harness.campaign_sample import seed_sequence
+    kids = np.random.SeedSequence(42).spawn(5)
+    for i, k in enumerate(kids):
+        assert seed_sequence(42, i).generate_state(4).tolist() == k.generate_state(4).tolist()
+
+
+@pytest.mark.parametrize("text, key, reason", [
+    ("[structure]\nE = 1.0\n", "structure.E", "negative stiffness"),
+    ("[electrical]\nR = 1.5\n", "electrical.R", "100 % or more"),
+    ("[structure]\nstiffness = 0.1\n", "structure.stiffness", "unknown key"),
+    ("[sensor]\nnoise_scale = [1, 2]\n", "sensor", "unknown key"),
+    ("[operating]\nlambda = [500.0, 100.0]\n", "operating.lambda", "lo <= hi"),
+])
+def test_bad_spec_is_a_keyed_error_before_any_sample(tiny_dir, tmp_path, capsys, text, key, reason):  # noqa: F811
+    from flutterquell.cli import main
+    spec = tmp_path / "bad.toml"
+    spec.write_text(text, encoding="utf-8")
+    assert main(["campaign", str(tiny_dir), "--samples", "3", "--spec", str(spec)]) == 2
+    err = capsys.readouterr().err
+    assert f"{key}:" in err and reason in err
+    assert not (Path(tiny_dir) / "campaign" / "samples.jsonl").exists()
+
+
+def test_unreachable_scheduler_is_a_clear_error_within_10_s(tiny_dir, tmp_path, capsys):  # noqa: F811
+    from flutterquell.cli import main
+    t0 = time.perf_counter()
+    code = main(["campaign", str(tiny_dir), "--samples", "2", "--scheduler", "tcp://127.0.0.1:9",
+                 "--spec", str(_spec(tmp_path))])
+    assert time.perf_counter() - t0 < 10.0
+    assert code == 2
+    assert "--scheduler tcp://127.0.0.1:9: unreachable" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- real clusters
+
+def test_local_campaign_summary_and_replay(tiny_dir, tmp_path):  # noqa: F811
+    """A local 2-worker cluster: N rows, a summary consistent with them, a replay equal to its row."""
+    from flutterquell.harness import campaign
+    d = _copy_design(tiny_dir, tmp_path / "d")
+    s = campaign.run(d, 2, seed=5, spec_path=_spec(tmp_path), n_workers=2, progress=False)
+    rows = [json.loads(x) for x in _lines(d)]
+    assert sorted(r["id"] for r in rows) == [0, 1]
+    assert s["samples"] == 2 and s["failures"] == sum(not r["passed"] for r in rows)
+    lo, hi = s["failure_probability"]["ci95"]
+    assert lo <= s["failure_probability"]["estimate"] <= hi
+    assert {w["id"] for w in s["worst"]} <= {0, 1}
+    assert "lambda" in s["sensitivity"] and "E_scale" in s["sensitivity"]
+    r = campaign.replay(d, 1)
+    assert r["matches_stored"] is True
+    assert (d / "campaign" / "replay-1" / "histories.npz").is_file()
+
+
+@pytest.mark.slow
+def test_same_seed_same_results_on_an_external_cluster(tiny_dir, tmp_path):  # noqa: F811
+    """dask scheduler + two dask workers (subprocesses) give the rows of a one-worker local run."""
+    from flutterquell.harness import campaign
+    spec = _spec(tmp_path)
+    a = _copy_design(tiny_dir, tmp_path / "a")
+    b = _copy_design(tiny_dir, tmp_path / "b")
+    campaign.run(a, 4, seed=11, spec_path=spec, n_workers=1, progress=False)
+    cl = ExternalCluster(tmp_path, 2)
+    try:
+        campaign.run(b, 4, seed=11, spec_path=spec, scheduler=cl.address, progress=False)
+    finally:
+        cl.close()
+    ra = {json.loads(x)["id"]: campaign.comparable(json.loads(x)) for x in _lines(a)}
+    rb = {json.loads(x)["id"]: campaign.comparable(json.loads(x)) for x in _lines(b)}
+    assert ra == rb
+    assert {json.loads(x)["worker"] for x in _lines(b)} <= {"w0", "w1"}
+
+
+def _start_cli(folder, n, spec, extra=()):
+    cmd = [sys.executable, "-m", "flutterquell.cli", "campaign", str(folder), "--samples", str(n),
+           "--seed", "3", "--spec", str(spec), *extra]
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env(),
+                            start_new_session=True)
+
+
+def _wait_lines(folder, k, proc, timeout=240):
+    t0 = time.time()
+    while len(_lines(folder)) < k:
+        if proc.poll() is not None:
+            raise AssertionError(f"campaign ended early: {proc.stderr.read().decode()[-2000:]}")
+        if time.time() - t0 > timeout:
+            raise AssertionError("no samples in time")
+        time.sleep(0.2)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("how", ["SIGINT", "SIGKILL"])
+def test_interrupted_run_resumes_without_recomputing(tiny_dir, tmp_path, how):  # noqa: F811
+    """Kill the command mid-way, rerun it: exactly N unique samples, the first ones untouched."""
+    from flutterquell.harness import campaign
+    d = _copy_design(tiny_dir, tmp_path / "d")
+    spec = _spec(tmp_path)
+    n = 6
+    p = _start_cli(d, n, spec)
+    _wait_lines(d, 2, p)
+    if how == "SIGINT":
+        p.send_signal(signal.SIGINT)
+        assert p.wait(timeout=60) == 130
+    else:
+        os.killpg(p.pid, signal.SIGKILL)
+        p.wait(timeout=60)
+    before = _lines(d)
+    assert 2 <= len(before) < n
+    campaign.run(d, n, seed=3, spec_path=spec, n_workers=2, progress=False)
+    after = _lines(d)
+    ids = _ids(d)
+    assert sorted(ids) == list(range(n)) and len(ids) == n
+    kept = [x for x in before if x.endswith("}")]
+    assert after[:len(kept)] == kept                 # not recomputed, not rewritten
+
+
+@pytest.mark.slow
+def test_killed_worker_loses_nothing_and_duplicates_nothing(tiny_dir, tmp_path):  # noqa: F811
+    d = _copy_design(tiny_dir, tmp_path / "d")
+    spec = _spec(tmp_path)
+    n = 6
+    cl = ExternalCluster(tmp_path, 2)
+    try:
+        p = _start_cli(d, n, spec, ("--scheduler", cl.address))
+        _wait_lines(d, 1, p)
+        cl.kill_worker(0)
+        out, err = p.communicate(timeout=300)
+        assert p.returncode in (0, 1), err.decode()[-2000:]
+    finally:
+        cl.close()
+    ids = _ids(d)
+    assert sorted(ids) == list(range(n))
+    assert len(_lines(d)) == n
