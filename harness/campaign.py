@@ -96,7 +96,7 @@ def run(folder, n: int, seed: int = 0, spec_path=None, scheduler=None, n_workers
     todo = [i for i in range(int(n)) if i not in rows]
     if todo:
         _compute(p, spec, int(seed), todo, rows, path, scheduler, n_workers, progress)
-    summary = summarise([rows[i] for i in range(int(n))])
+    summary = summarise([rows[i] for i in range(int(n))], spec)
     design_file.write_folder(out, {SUMMARY: design_file.dumps(summary)})
     return summary
 
@@ -150,8 +150,8 @@ def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
     return lo, hi
 
 
-def summarise(rows: list[dict]) -> dict:
-    """summary.json from the rows of samples 0..N-1."""
+def summarise(rows: list[dict], spec: dict | None = None) -> dict:
+    """summary.json from the rows of samples 0..N-1 (and the spec's pass criterion)."""
     from scipy.stats import spearmanr
     n = len(rows)
     k = sum(not r["passed"] for r in rows)
@@ -175,7 +175,9 @@ def summarise(rows: list[dict]) -> dict:
                 entry[label] = float(spearmanr(x[ok], y[ok]).statistic)
         sens[name] = entry
     walls = [r["wall_s"] for r in rows]
-    return {"samples": n, "failures": k,
+    run = (spec or {}).get("run", {})
+    return {"samples": n, "failures": k, "pass_fraction": run.get("pass_fraction"),
+            "scenarios": run.get("scenarios"),
             "failure_probability": {"estimate": k / n if n else None, "ci95": [lo, hi],
                                     "method": "Clopper-Pearson (exact binomial), 95 %"},
             "worst": worst, "sensitivity": sens,

@@ -176,7 +176,7 @@ def test_killed_worker_loses_nothing_and_duplicates_nothing(tiny_dir, tmp_path):
         p = _start_cli(d, n, spec, ("--scheduler", cl.address))
         _wait_lines(d, 1, p)
         cl.kill_worker(0)
-        out, err = p.communicate(timeout=300)
+        _out, err = p.communicate(timeout=300)
         assert p.returncode in (0, 1), err.decode()[-2000:]
     finally:
         cl.close()

@@ -124,3 +124,29 @@ def test_bad_grid_is_a_keyed_error_before_any_work(tmp_path, capsys, grid, messa
     err = capsys.readouterr().err
     assert "--lambda" in err and message in err
     assert not (tmp_path / "envelope").exists()
+
+
+def test_maps_draw_the_linear_boundaries_over_the_outcomes():
+    """The figure draws each boundary at its envelope.json values, and colours every grid cell."""
+    from flutterquell.envelope_figures import envelope_maps
+    env = {"lambda": [100.0, 200.0, 300.0], "temperature": [0.0, 5.0], "distribution": "sine",
+           "linear": {"lambda_cr_open": [250.0, 210.0], "lambda_cr_active": [None, 280.0],
+                      "lambda_cr_passive": [260.0, 220.0]},
+           "points": [{"lambda": a, "temperature": t, "mode": m, "state": "decay" if a < 250 else "lco"}
+                      for a in (100.0, 200.0, 300.0) for t in (0.0, 5.0) for m in ("uncontrolled", "active", "passive")],
+           "design": {"lambda": 200.0, "temperature": 0.0}}
+    fig = envelope_maps(env)
+    ax = fig.axes[0]
+    lines = {ln.get_label(): ln for ln in ax.get_lines()}
+    assert np.allclose(lines["open loop (full model)"].get_xdata(), [250.0, 210.0])
+    assert np.isnan(lines["active (linear)"].get_xdata()[0])
+    mesh = ax.collections[0].get_array()
+    assert mesh.size == 6 and sorted(set(np.asarray(mesh).ravel())) == [0.0, 1.0]
+
+
+def test_campaign_histogram_counts_every_sample():
+    from flutterquell.envelope_figures import campaign_histogram
+    s = {"samples": 4, "failures": 1, "scores": [1e-3, 2e-2, 0.5, 1e9], "pass_fraction": 0.05,
+         "failure_probability": {"estimate": 0.25, "ci95": [0.006, 0.806]}}
+    ax = campaign_histogram(s).axes[0]
+    assert sum(p.get_height() for p in ax.patches) == 4

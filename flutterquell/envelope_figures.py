@@ -1,0 +1,88 @@
+"""Figures of the envelope and the campaign (matplotlib figures; the report embeds them).
+
+Reads only what the harness wrote: ``DIR/envelope/envelope.json`` (:func:`envelope_maps`) and
+``DIR/campaign/summary.json`` (:func:`campaign_histogram`); :func:`load` returns both (None
+when absent).
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+STATE_CODE = {"decay": 0, "lco": 1, "divergent": 2}
+STATE_COLOURS = ("#cfe8cf", "#f6c86b", "#d9534f")
+BOUNDARY_STYLE = {"lambda_cr_open": ("k", "-", "open loop (full model)"),
+                  "lambda_cr_open_reduced": ("0.45", ":", "open loop (reduced, damped)"),
+                  "lambda_cr_active": ("tab:blue", "--", "active (linear)"),
+                  "lambda_cr_passive": ("tab:purple", "-.", "passive R-L (linear)")}
+
+
+def load(run_dir) -> tuple[dict | None, dict | None]:
+    """(envelope.json, campaign summary.json) of a run folder, None for what is missing."""
+    d = Path(run_dir)
+    out = []
+    for p in (d / "envelope" / "envelope.json", d / "campaign" / "summary.json"):
+        out.append(json.loads(p.read_text(encoding="utf-8")) if p.is_file() else None)
+    return out[0], out[1]
+
+
+def _edges(x: np.ndarray) -> np.ndarray:
+    mid = 0.5 * (x[1:] + x[:-1])
+    return np.concatenate([[x[0] - (mid[0] - x[0])], mid, [x[-1] + (x[-1] - mid[-1])]])
+
+
+def envelope_maps(env: dict):
+    """One panel per mode (uncontrolled, active, passive): the nonlinear state of every grid point
+    (decay / lco / divergent) in lambda x T, with the linear boundaries drawn over them."""
+    from matplotlib.colors import ListedColormap
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Patch
+    lam, T = np.asarray(env["lambda"], float), np.asarray(env["temperature"], float)
+    fig = Figure(figsize=(13.0, 4.2), layout="constrained")
+    axes = fig.subplots(1, 3, sharey=True)
+    cmap = ListedColormap(STATE_COLOURS)
+    for ax, mode in zip(axes, ("uncontrolled", "active", "passive"), strict=True):
+        by = {(p["lambda"], p["temperature"]): STATE_CODE[p["state"]] for p in env["points"] if p["mode"] == mode}
+        Z = np.array([[by[(a, t)] for a in env["lambda"]] for t in env["temperature"]], float)
+        ax.pcolormesh(_edges(lam), _edges(T), Z, cmap=cmap, vmin=-0.5, vmax=2.5, shading="flat")
+        for key, (c, ls, label) in BOUNDARY_STYLE.items():
+            vals = env["linear"].get(key)
+            if vals is None:
+                continue
+            x = np.array([np.nan if v is None else v for v in vals], float)
+            ax.plot(x, T, color=c, ls=ls, lw=1.8, marker="o", ms=3, label=label)
+        d = env.get("design") or {}
+        if d:
+            ax.plot([d["lambda"]], [d["temperature"]], marker="*", ms=12, color="k", ls="none", label="design point")
+        ax.set_xlim(_edges(lam)[0], _edges(lam)[-1])
+        ax.set_title(mode)
+        ax.set_xlabel("λ")
+    axes[0].set_ylabel(f"temperature amplitude ({env.get('distribution', '')}), K")
+    handles, _labels = axes[0].get_legend_handles_labels()
+    handles += [Patch(color=c, label=s) for s, c in zip(STATE_CODE, STATE_COLOURS, strict=True)]
+    fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=8)
+    return fig
+
+
+def campaign_histogram(summary: dict):
+    """Histogram of the samples' scores (worst controlled / uncontrolled oscillation ratio, log
+    scale) with the pass threshold and the failure probability with its 95 % interval."""
+    from matplotlib.figure import Figure
+    s = np.asarray(summary["scores"], float)
+    fig = Figure(figsize=(7.0, 4.0), layout="constrained")
+    ax = fig.subplots()
+    x = np.log10(np.clip(s, 1e-16, 1e9))
+    ax.hist(x, bins=min(40, max(5, len(s) // 5)), color="tab:blue", alpha=0.8)
+    thr = summary.get("pass_fraction")
+    if thr:
+        ax.axvline(np.log10(thr), color="tab:red", ls="--", label=f"pass threshold {thr:g}")
+    fp = summary["failure_probability"]
+    ax.set_title(f"{summary['samples']} samples, {summary['failures']} failed: p_fail = {fp['estimate']:.3g} "
+                 f"(95 % CI {fp['ci95'][0]:.3g}–{fp['ci95'][1]:.3g})", fontsize=9)
+    ax.set_xlabel("log10 score (residual oscillation / uncontrolled; 9 = divergent or error)")
+    ax.set_ylabel("samples")
+    if thr:
+        ax.legend(fontsize=8)
+    return fig
