@@ -1,0 +1,89 @@
+"""Campaign and envelope throughput of paper-dual on this machine (Dask, local cluster).
+
+Measures, in one process run:
+
+* samples per second of a Monte-Carlo campaign (default spec: all three scenarios) with one
+  local worker and with two (the baseline is the one-worker run: the ratio is 2 vs 1);
+* the wall time of a small envelope (lambda x T grid) with two workers;
+
+and projects them to the issue's targets: a 1,000-sample campaign (<= 10 min), a 20 x 10
+envelope (<= 5 min), 2 workers vs 1 (>= 1.8x). ``--full`` runs the full-size campaign and
+envelope instead of projecting. The design is the committed ``firmware_c/generated/paper-dual``
+(copied to a temporary folder: nothing in the repository is written).
+
+Usage: ``python benchmarks/campaign_speed.py [--samples 6] [--grid 4x2] [--full]``
+"""
+from __future__ import annotations
+
+import argparse
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+from flutterquell.harness import campaign, envelope
+
+ROOT = Path(__file__).resolve().parents[1]
+DUAL = ROOT / "firmware_c" / "generated" / "paper-dual"
+
+
+def _copy(tmp: Path, name: str) -> Path:
+    dst = tmp / name
+    shutil.copytree(DUAL, dst, ignore=shutil.ignore_patterns("firmware-fixed"))
+    return dst
+
+
+def campaign_rate(tmp: Path, n: int, workers: int) -> tuple[float, float, float]:
+    """(samples/s over the whole run incl. cluster start, samples/s once started, mean s/sample)."""
+    d = _copy(tmp, f"c{workers}")
+    t0 = time.perf_counter()
+    s = campaign.run(d, n, seed=1, n_workers=workers, progress=False)
+    wall = time.perf_counter() - t0
+    per = s["wall_s"]["mean"]
+    return n / wall, workers / per, per
+
+
+def envelope_time(tmp: Path, nl: int, nt: int, workers: int = 2) -> float:
+    d = _copy(tmp, f"e{nl}x{nt}")
+    nom_lam = 400.0
+    t0 = time.perf_counter()
+    envelope.run(d, f"{0.5 * nom_lam}:{2 * nom_lam}:{nl}", f"0:30:{nt}", n_workers=workers, progress=False)
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--samples", type=int, default=6, help="samples per campaign measurement")
+    ap.add_argument("--grid", default="4x2", help="envelope grid measured (lambda x T)")
+    ap.add_argument("--full", action="store_true", help="run 1,000 samples and 20 x 10 points")
+    a = ap.parse_args()
+    nl, nt = (int(x) for x in a.grid.split("x"))
+    with tempfile.TemporaryDirectory() as t:
+        tmp = Path(t)
+        n = 1000 if a.full else a.samples
+        r1, r1_run, per1 = campaign_rate(tmp, n if not a.full else a.samples, 1)
+        r2, r2_run, per2 = campaign_rate(tmp, n, 2)
+        if a.full:
+            nl, nt = 20, 10
+        te = envelope_time(tmp, nl, nt)
+    pts = nl * nt
+    proj_campaign = 1000 / r2_run
+    proj_env = te / pts * 200
+    print(f"paper-dual, default spec (active + passive firmware + passive R-L), {a.samples if not a.full else n} "
+          f"samples per run, envelope {nl} x {nt}")
+    print()
+    print("| measure | measured | ratio to baseline | projected | target |")
+    print("|---|---|---|---|---|")
+    print(f"| campaign, 1 worker (baseline) | {r1:.3f} samples/s ({per1:.1f} s/sample) | 1.00 | "
+          f"1,000 samples: {1000 / r1_run / 60:.1f} min | - |")
+    print(f"| campaign, 2 workers | {r2:.3f} samples/s ({per2:.1f} s/sample) | {r2 / r1:.2f} "
+          f"(started: {r2_run / r1_run:.2f}) | 1,000 samples: {proj_campaign / 60:.1f} min | <= 10 min; >= 1.8x |")
+    print(f"| envelope {nl} x {nt}, 2 workers | {te:.1f} s ({te / pts:.1f} s/point) | - | "
+          f"20 x 10: {proj_env / 60:.1f} min | <= 5 min |")
+    print()
+    print("ratio 'started' = samples/s from the per-sample wall times (cluster start-up excluded);"
+          " the engine is the numpy loop (harness/engine.py): the compiled plant changes only the loop part")
+
+
+if __name__ == "__main__":
+    main()
