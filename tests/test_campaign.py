@@ -183,3 +183,17 @@ def test_killed_worker_loses_nothing_and_duplicates_nothing(tiny_dir, tmp_path):
     ids = _ids(d)
     assert sorted(ids) == list(range(n))
     assert len(_lines(d)) == n
+
+
+def test_cli_contract(tiny_dir, capsys):  # noqa: F811
+    """The subcommands and options of the issue exist; --samples is required without --replay."""
+    from flutterquell.cli import build_parser, main
+    p = build_parser()
+    a = p.parse_args(["campaign", "D", "--samples", "5", "--seed", "2", "--spec", "s.toml",
+                      "--scheduler", "tcp://h:8786"])
+    assert (a.samples, a.seed, a.spec, a.scheduler, a.replay) == (5, 2, "s.toml", "tcp://h:8786", None)
+    a = p.parse_args(["envelope", "D", "--lambda", "1:2:3", "--temperature", "0:1:2", "--json"])
+    assert (a.lam, a.temperature, a.json) == ("1:2:3", "0:1:2", True)
+    assert p.parse_args(["run", "paper-dual", "--campaign", "7"]).campaign == 7
+    assert main(["campaign", str(tiny_dir)]) == 2
+    assert "--samples: required" in capsys.readouterr().err
