@@ -7,5 +7,8 @@ It reads ``design.json`` and the generated firmware and never re-designs:
 * :mod:`.sil`: the SIL scenarios and their criteria;
 * :mod:`.scaling`: signal-range measurement for fixed-point firmware;
 * :mod:`.backtoback`, :mod:`.instructions`, :mod:`.pil`, :mod:`.firmware_eval`: back-to-back
-  error, instruction counts, processor-in-the-loop, the per-type firmware evaluation.
+  error, instruction counts, processor-in-the-loop, the per-type firmware evaluation;
+* :mod:`.envelope` (with :mod:`.operating_point`, :mod:`.stability`, :mod:`.engine`): the
+  flight envelope of the fixed firmware; :mod:`.campaign` (with :mod:`.campaign_spec`,
+  :mod:`.campaign_sample`, :mod:`.cluster`): Monte-Carlo campaigns on Dask.
 """
