@@ -73,7 +73,7 @@ def campaign_histogram(summary: dict):
     s = np.asarray(summary["scores"], float)
     fig = Figure(figsize=(7.0, 4.0), layout="constrained")
     ax = fig.subplots()
-    x = np.log10(np.clip(s, 1e-16, 1e9))
+    x = np.log10(np.clip(s, 1e-6, 1e9))
     ax.hist(x, bins=min(40, max(5, len(s) // 5)), color="tab:blue", alpha=0.8)
     thr = summary.get("pass_fraction")
     if thr:
@@ -81,7 +81,7 @@ def campaign_histogram(summary: dict):
     fp = summary["failure_probability"]
     ax.set_title(f"{summary['samples']} samples, {summary['failures']} failed: p_fail = {fp['estimate']:.3g} "
                  f"(95 % CI {fp['ci95'][0]:.3g}–{fp['ci95'][1]:.3g})", fontsize=9)
-    ax.set_xlabel("log10 score (residual oscillation / uncontrolled; 9 = divergent or error)")
+    ax.set_xlabel("log10 score (residual oscillation / uncontrolled; -6 = decayed, 9 = divergent or error)")
     ax.set_ylabel("samples")
     if thr:
         ax.legend(fontsize=8)

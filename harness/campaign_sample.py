@@ -170,14 +170,15 @@ def run_sample(payload: dict, spec: dict, seed: int, sample_id: int, keep: bool 
 
 
 def score(metrics: dict, error) -> float:
-    """The sample's worst residual ratio (controlled / uncontrolled oscillation; divergence or an
-    error count as infinity, reported as 1e9)."""
+    """The sample's worst residual ratio (controlled / uncontrolled oscillation) over the
+    scenarios that did not decay (a decayed one counts 0: the ratio means nothing when the
+    uncontrolled panel itself is below its boundary); divergence or an error count 1e9."""
     if error is not None:
         return 1e9
-    vals = []
+    vals = [0.0]
     for m in metrics.values():
         if m["state"] == "divergent":
             vals.append(1e9)
-        elif m["residual_ratio"] is not None:
+        elif m["state"] == "lco" and m["residual_ratio"] is not None:
             vals.append(m["residual_ratio"])
-    return float(max(vals)) if vals else 0.0
+    return float(max(vals))
