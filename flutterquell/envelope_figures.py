@@ -52,6 +52,8 @@ def envelope_maps(env: dict):
             if vals is None:
                 continue
             x = np.array([np.nan if v is None else v for v in vals], float)
+            if key == "lambda_cr_open" and "open_thermal_load" in env["linear"]:   # beyond buckling: the
+                x[[tl != "case" for tl in env["linear"]["open_thermal_load"]]] = np.nan   # flat panel's, not drawn
             ax.plot(x, T, color=c, ls=ls, lw=1.8, marker="o", ms=3, label=label)
         d = env.get("design") or {}
         if d:
