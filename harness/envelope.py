@@ -32,6 +32,7 @@ DIRNAME = "envelope"
 DEFAULT_N = (9, 4)
 """Default grid sizes (lambda, temperature)."""
 PASSIVE_WINDOW = 3.0
+MODES = ("uncontrolled", "active", "passive")
 
 
 def default_grids(nominal, n=DEFAULT_N) -> tuple[tuple, tuple]:
@@ -40,19 +41,28 @@ def default_grids(nominal, n=DEFAULT_N) -> tuple[tuple, tuple]:
     return (0.5 * nominal.lam, 2.0 * nominal.lam, n[0]), (0.0, T_hi, n[1])
 
 
-def point_outcomes(p: dict, lam: float, T: float, time_scale: float = 1.0) -> list[dict]:
-    """Uncontrolled, active and passive outcomes at (lam, T) (a Dask task)."""
+def point_outcomes(p: dict, lam: float, T: float, time_scale: float = 1.0, modes=MODES) -> list[dict]:
+    """The outcomes of ``modes`` (uncontrolled, active, passive) at (lam, T) (a Dask task)."""
     nominal, fw = cluster.materialise(p)
     s = operating_point.setup_at(nominal.setup, lam, T)
     sc = suppression.scenario(s, nominal.Ts)
     t_on, t_end = sc.t_on * time_scale, sc.t_end * time_scale
-    act, ra = engine.run_outcome("active", s, nominal.Ts, t_on, t_end, firmware=fw.controller(),
-                                 sensors=nominal.sensors)
-    unc = _uncontrolled(ra) if ra is not None else dict(act)
-    pas, _ = engine.run_outcome("passive", s, nominal.Tsh, t_on, t_on + PASSIVE_WINDOW * (t_end - t_on),
-                                firmware=fw.shunt())
+    out = {}
+    if "active" in modes:
+        out["active"], ra = engine.run_outcome("active", s, nominal.Ts, t_on, t_end, firmware=fw.controller(),
+                                               sensors=nominal.sensors)
+    else:                                       # the uncontrolled stretch alone
+        out["uncontrolled"], ra = engine.run_outcome("uncontrolled", s, nominal.Ts, t_on, t_on,
+                                                     sensors=nominal.sensors)
+    if ra is not None:
+        out["uncontrolled"] = _uncontrolled(ra)
+    elif "uncontrolled" not in out:
+        out["uncontrolled"] = dict(out["active"])
+    if "passive" in modes:
+        out["passive"], _ = engine.run_outcome("passive", s, nominal.Tsh, t_on,
+                                               t_on + PASSIVE_WINDOW * (t_end - t_on), firmware=fw.shunt())
     base = {"lambda": float(lam), "temperature": float(T)}
-    return [{**base, "mode": m, **o} for m, o in (("uncontrolled", unc), ("active", act), ("passive", pas))]
+    return [{**base, "mode": m, **out[m]} for m in MODES if m in modes]
 
 
 def _uncontrolled(r) -> dict:
@@ -68,8 +78,9 @@ def linear_task(p: dict, T: float) -> dict:
 
 
 def run(folder, lam_spec=None, T_spec=None, scheduler=None, n_workers=None, progress=True,
-        time_scale: float = 1.0, write: bool = True) -> dict:
-    """Compute the envelope of ``folder`` on Dask and write ``folder/envelope/envelope.json``."""
+        time_scale: float = 1.0, write: bool = True, modes=MODES) -> dict:
+    """Compute the envelope of ``folder`` on Dask and write ``folder/envelope/envelope.json``
+    (``modes``: a subset of :data:`MODES` for a quicker look, e.g. the uncontrolled panel only)."""
     from distributed import as_completed
     folder = Path(folder)
     for spec, key in ((lam_spec, "lambda"), (T_spec, "temperature")):
@@ -83,7 +94,7 @@ def run(folder, lam_spec=None, T_spec=None, scheduler=None, n_workers=None, prog
     with cluster.client(scheduler, n_workers) as c:
         pf = c.scatter(p, broadcast=True)
         lin = [c.submit(linear_task, pf, float(T), pure=False) for T in temps]
-        pts = {c.submit(point_outcomes, pf, float(lam), float(T), time_scale, pure=False): (i, j)
+        pts = {c.submit(point_outcomes, pf, float(lam), float(T), time_scale, tuple(modes), pure=False): (i, j)
                for j, T in enumerate(temps) for i, lam in enumerate(lams)}
         rows = {}
         for fut in _bar(as_completed(list(pts)), len(pts), progress, "envelope"):

@@ -95,17 +95,36 @@ def test_margins_at_the_design_point(dual):
     assert rho(0.99 * g) < 1.0 < rho(1.01 * g)
 
 
-def test_uncontrolled_state_changes_at_the_linear_boundary(tiny_dir):  # noqa: F811
-    """decay below, lco above the reduced model's boundary, to within the grid spacing; and
-    the envelope.json contract keys."""
+@pytest.mark.slow
+def test_envelope_json_contract(tiny_dir, tmp_path):  # noqa: F811
+    """envelope.json carries the issue's keys, every mode at every point, the linear boundaries
+    per temperature; an active point above the active boundary does not decay, one below does."""
+    import shutil
+
     from flutterquell.harness import envelope
-    res = envelope.run(tiny_dir, "150:300:6", "0:4:2", n_workers=2, progress=False)
-    doc = json.loads((Path(tiny_dir) / "envelope" / "envelope.json").read_text())
+    d = shutil.copytree(tiny_dir, tmp_path / "d")
+    res = envelope.run(d, "200:300:2", "0:4:2", n_workers=2, progress=False)
+    doc = json.loads((d / "envelope" / "envelope.json").read_text())
     assert {"lambda", "temperature", "linear", "points", "margins"} <= set(doc)
-    assert {"lambda_cr_open", "lambda_cr_active", "lambda_cr_passive"} <= set(doc["linear"])
+    for k in ("lambda_cr_open", "lambda_cr_active", "lambda_cr_passive"):
+        assert len(doc["linear"][k]) == 2
     assert set(doc["points"][0]) >= {"lambda", "temperature", "mode", "state", "amplitude_w_over_h",
                                      "max_command_ratio", "settling_cycles"}
-    assert len(doc["points"]) == 6 * 2 * 3
+    assert sorted({(p["lambda"], p["temperature"], p["mode"]) for p in doc["points"]}) == sorted(
+        (a, t, m) for a in (200.0, 300.0) for t in (0.0, 4.0) for m in ("uncontrolled", "active", "passive"))
+    act = envelope.states(res, "active")
+    assert res["linear"]["lambda_cr_active"][0] < 300.0 and act[1, 0] != "decay"
+    assert {"gain_margin_upper_db", "phase_margin_deg", "delay_margin_samples", "lambda_margin_active",
+            "lambda_margin_passive"} <= set(doc["margins"])
+
+
+def test_uncontrolled_state_changes_at_the_linear_boundary(tiny_dir, tmp_path):  # noqa: F811
+    """decay below, lco above the reduced model's boundary, to within the grid spacing."""
+    import shutil
+
+    from flutterquell.harness import envelope
+    d = shutil.copytree(tiny_dir, tmp_path / "d")
+    res = envelope.run(d, "150:300:6", "0:4:2", n_workers=2, progress=False, modes=("uncontrolled",))
     lams = np.array(res["lambda"])
     spacing = lams[1] - lams[0]
     st = envelope.states(res, "uncontrolled")
