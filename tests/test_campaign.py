@@ -175,6 +175,13 @@ def test_killed_worker_loses_nothing_and_duplicates_nothing(tiny_dir, tmp_path):
     try:
         p = _start_cli(d, n, spec, ("--scheduler", cl.address))
         _wait_lines(d, 1, p)
+        from distributed import Client
+        with Client(cl.address, timeout="10s") as c:   # kill w0 while it holds a sample
+            t0 = time.time()
+            while not any(info["name"] == "w0" and c.processing().get(addr)
+                          for addr, info in c.scheduler_info()["workers"].items()):
+                assert time.time() - t0 < 120, "w0 never got a sample"
+                time.sleep(0.1)
         cl.kill_worker(0)
         _out, err = p.communicate(timeout=300)
         assert p.returncode in (0, 1), err.decode()[-2000:]
@@ -183,6 +190,7 @@ def test_killed_worker_loses_nothing_and_duplicates_nothing(tiny_dir, tmp_path):
     ids = _ids(d)
     assert sorted(ids) == list(range(n))
     assert len(_lines(d)) == n
+    assert "w1" in {json.loads(x)["worker"] for x in _lines(d)}
 
 
 def test_cli_contract(tiny_dir, capsys):  # noqa: F811
