@@ -125,10 +125,11 @@ def _bar(it, total, progress, desc):
 def format_table(res: dict) -> str:
     """Per temperature: the three linear boundaries, then a state map (rows lambda)."""
     L = res["linear"]
-    lines = [f"{'T (K)':>8} {'open':>9} {'active':>9} {'passive':>9}"]
+    lines = ["linear boundaries (lambda_cr): open = full model (analyze), open red. = reduced model, damped",
+             f"{'T (K)':>8} {'open':>9} {'open red.':>9} {'active':>9} {'passive':>9}"]
     for k, T in enumerate(res["temperature"]):
-        lines.append(f"{T:8.3g} " + " ".join(_f(L[n][k]) for n in ("lambda_cr_open", "lambda_cr_active",
-                                                                    "lambda_cr_passive")))
+        lines.append(f"{T:8.3g} " + " ".join(_f(L[n][k]) for n in ("lambda_cr_open", "lambda_cr_open_reduced",
+                                                                    "lambda_cr_active", "lambda_cr_passive")))
     code = {"decay": ".", "lco": "o", "divergent": "X"}
     lines.append("")
     lines.append("states (uncontrolled/active/passive; . decay, o lco, X divergent)")
