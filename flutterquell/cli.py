@@ -11,6 +11,7 @@ import json
 import sys
 from pathlib import Path
 
+from flutterquell.cli_campaign import add_parsers
 from flutterquell.design.case import CaseError, builtin_cases, load_case
 from flutterquell.design.errors import EXIT_CHECK_FAILED, FlutterquellError, exit_code_of, message_of
 
@@ -278,11 +279,12 @@ def _cmd_report(args) -> int:
 def _run_steps(case, out: Path, args) -> tuple[dict, dict | None]:
     """The six steps in ``out`` (each one's stale outputs, and those after it, removed first)."""
     from flutterquell import workflow
+    steps = [s for s in workflow.STEPS if s != "campaign" or getattr(args, "campaign", 0)]
     try:
         from tqdm import tqdm
-        bar = tqdm(workflow.STEPS, desc=case.name, unit="step", file=sys.stderr)
+        bar = tqdm(steps, desc=case.name, unit="step", file=sys.stderr)
     except ImportError:                                   # progress display is optional
-        bar = workflow.STEPS
+        bar = steps
     results, fw_eval = {}, None
     for step in bar:
         if hasattr(bar, "set_postfix_str"):
@@ -299,6 +301,8 @@ def _run_steps(case, out: Path, args) -> tuple[dict, dict | None]:
                 results = workflow.sil_step(out, quick=args.quick)
             elif step == "firmware":
                 fw_eval = workflow.firmware_step(out)
+            elif step in ("envelope", "campaign"):
+                workflow.robustness_step(step, out, args.campaign)
             else:
                 workflow.report_step(out)
         except (FlutterquellError, ValueError, RuntimeError, OSError) as e:
@@ -399,7 +403,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default=None, help="run folder (default runs/<case>)")
     s.add_argument("--type", choices=("double", "float", "fixed"), default="double", help="firmware numeric type")
     s.add_argument("--quick", action="store_true", help="only the nominal SIL scenarios")
+    s.add_argument("--campaign", type=int, default=0, metavar="N", help="also a Monte-Carlo campaign of N samples")
     s.set_defaults(func=_cmd_run)
+    add_parsers(sub)                                      # envelope, campaign
     return p
 
 

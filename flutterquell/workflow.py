@@ -24,10 +24,10 @@ class StepError(AnalysisFailedError):
         super().__init__(f"{step}: {msg}")
 
 
-STEPS = ("analyze", "design", "codegen", "sil", "firmware", "report")
+STEPS = ("analyze", "design", "codegen", "sil", "firmware", "envelope", "campaign", "report")
 STEP_OUTPUTS = {"analyze": ("analysis.json",), "design": ("design.json", "design_verification.npz"),
                 "codegen": ("firmware",), "sil": ("sil",), "firmware": ("firmware-types", "firmware_eval.json"),
-                "report": ("report",)}
+                "envelope": ("envelope",), "campaign": ("campaign",), "report": ("report",)}
 """What each step writes into the run folder."""
 
 
@@ -161,6 +161,18 @@ def firmware_step(out: Path, progress=None, types=None, ranges=None) -> dict:
     check_output_path(out / firmware_eval.TYPES_DIRNAME)
     return firmware_eval.evaluate(out, types=types or firmware_eval.NUMERIC_TYPES, progress=progress,
                                   ranges=ranges)
+
+
+def robustness_step(step: str, out: Path, samples: int = 0) -> dict:
+    """``envelope``: a small envelope (5 x 2 points, DIR/envelope/); ``campaign``: ``samples``
+    Monte-Carlo samples with seed 0 (DIR/campaign/), both on a local Dask cluster."""
+    if step == "envelope":
+        from flutterquell.harness import envelope, operating_point
+        nom = operating_point.load_nominal(out)
+        (l0, l1, _), (t0, t1, _) = envelope.default_grids(nom)
+        return envelope.run(out, f"{l0}:{l1}:5", f"{t0}:{t1}:2", progress=False)
+    from flutterquell.harness import campaign
+    return campaign.run(out, samples, 0, progress=False)
 
 
 def design_and_generate(spec, out) -> Path:
