@@ -102,6 +102,7 @@ def _stub_run(monkeypatch, scenarios, fw_failures):
     monkeypatch.setattr(workflow, "sil_step", lambda out, quick=False: {"scenarios": scenarios})
     monkeypatch.setattr(workflow, "firmware_step", lambda out: {"types": ["double"]})
     monkeypatch.setattr(firmware_eval, "failures", lambda res: list(fw_failures))
+    monkeypatch.setattr(workflow, "robustness_step", lambda step, out, samples=0: {})
     monkeypatch.setattr(workflow, "report_step", lambda out: None)
 
 
