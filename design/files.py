@@ -34,13 +34,11 @@ class FileModel(BaseModel):
     model_config = ConfigDict(extra="allow", strict=True, allow_inf_nan=False)
 
 
-Finite = float
 PositiveNum = Annotated[float, Field(gt=0)]
 Period = Annotated[float, Field(ge=PERIOD_MIN_S, le=PERIOD_MAX_S)]
 Vector = list[float]
 Matrix = list[list[float]]
 Sha256 = Annotated[StrictStr, Field(pattern=r"^[0-9a-f]{64}$")]
-CName = Annotated[StrictStr, Field(max_length=64)]
 
 
 class FileError(BadInputError):
@@ -74,7 +72,7 @@ class ThermalRecord(FileModel):
     """The case's temperature field."""
 
     distribution: Literal["none", "uniform", "sine"]
-    amplitude_K: Finite
+    amplitude_K: float
 
 
 class ModelRecord(FileModel):
