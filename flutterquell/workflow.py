@@ -139,8 +139,20 @@ def sil_step(out: Path, quick: bool = False, progress=None) -> dict:
         extra["shunt_rate_sweep_note"] = ("Python reference of the same synthetic-inductor law (the C "
                                           "firmware is generated for one rate; it matches the reference "
                                           "there to round-off)")
+    res = {"scenarios": [s.to_json() for s in scen], **extra}
+    _check_written(res, "sil/results.json")
     sil.write_results(out, scen, extra)
-    return {"scenarios": [s.to_json() for s in scen], **extra}
+    return res
+
+
+def _check_written(obj: dict, name: str) -> None:
+    """A results file fits its contract (harness/results.py) before it is written."""
+    import json
+
+    from flutterquell.design import design_file
+    from flutterquell.design.files import validate
+    from flutterquell.harness.results import SilResults
+    validate(SilResults, json.loads(design_file.dumps(obj)), f"{name} (as measured)", error=AnalysisFailedError)
 
 
 def firmware_step(out: Path, progress=None, types=None, ranges=None) -> dict:

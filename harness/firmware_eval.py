@@ -239,7 +239,12 @@ def evaluate(run_dir, types=NUMERIC_TYPES, progress=None, ranges=None) -> dict:
     res = {t: evaluate_type(run_dir, t, design, ranges=ranges, progress=progress, pil_unavailable=pil_reason)
            for t in types}
     obj = {"schema": SCHEMA, "types": res}
-    design_file.write_folder(run_dir, {FILENAME: design_file.dumps(obj)})
+    text = design_file.dumps(obj)
+    from flutterquell.design.errors import AnalysisFailedError
+    from flutterquell.design.files import validate
+    from flutterquell.harness.results import FirmwareEvalFile
+    validate(FirmwareEvalFile, json.loads(text), f"{FILENAME} (as measured)", error=AnalysisFailedError)
+    design_file.write_folder(run_dir, {FILENAME: text})
     return obj
 
 
