@@ -299,3 +299,12 @@ def test_optional_sections_and_main_report(run_dir, tmp_path, capsys):
     assert len(p.imgs) == 8
     pages = _pdf_pages((d / "report" / "report.pdf").read_bytes())
     assert pages >= 1 + 8
+
+
+def test_peak_change_is_signed_once():
+    """Issue 19 defect 6: a growing oscillation read "−-176 %"; one sign, a real minus."""
+    from flutterquell.report.content import change_percent
+    assert change_percent(92.7) == "−92.7 %"
+    assert change_percent(-176.0) == "+176 %"
+    assert change_percent(0.0) == "0 %"
+    assert change_percent(float("nan")) == "–"

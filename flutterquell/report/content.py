@@ -32,6 +32,15 @@ __all__ = [
 
 # --- formatting -----------------------------------------------------------------------------
 
+def change_percent(reduction) -> str:
+    """A peak change in percent from a reduction in percent, signed with a real minus sign:
+    a 92.7 % reduction reads "−92.7 %", a 176 % increase "+176 %"."""
+    if reduction is None or not math.isfinite(float(reduction)):
+        return "–"
+    change = -float(reduction)
+    return f"{'+' if change > 0 else '−' if change < 0 else ''}{abs(change):.3g} %"
+
+
 def fmt(x, digits: int = 4) -> str:
     """Compact text of a number (``digits`` significant); None/NaN as an en dash, bools yes/no."""
     if x is None:

@@ -1,7 +1,7 @@
 """The summary: key numbers, the paper's numbers beside ours, the inputs read."""
 from __future__ import annotations
 
-from ..content import Para, Section, Table, fmt, size_text
+from ..content import Para, Section, Table, change_percent, fmt, size_text
 from ..inputs import RunInputs
 from .firmware import eval_summary
 from .paper import paper_table
@@ -33,7 +33,7 @@ def build(inp: RunInputs) -> Section:
         if m:
             rows.append([f"{mode}: peak w/h uncontrolled → controlled",
                          (f"{fmt(m.get('uncontrolled_peak_w_over_h'))} → {fmt(m.get('controlled_peak_w_over_h'))}"
-                         f" (−{fmt(m.get('reduction_percent'), 3)} %)")])
+                         f" ({change_percent(m.get('reduction_percent'))})")])
     if inp.sil is not None:
         npass = sum(1 for x in inp.sil if x.get("passed"))
         rows.append(["SIL scenarios passed", f"{npass} of {len(inp.sil)}"])
