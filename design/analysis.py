@@ -48,6 +48,7 @@ class LinearAnalysis:
     reference: dict
     n_basis: int
     mu_over_mach: float
+    lambda_over_lambda_cr: float = float("nan")   # the case's lambda over the full lambda_cr (> 1: flutters)
     sweep: dict = field(default_factory=dict)
     mode_shapes: dict = field(default_factory=dict)
     geometry: dict = field(default_factory=dict)
@@ -141,6 +142,7 @@ def analyze(case, n_modes: int = 12, n_basis: int = 40, sweep_points: int = 0,
         reference={"D110_Nm": m.D110, "omega0_rad_s": m.omega0, "rho_h_kg_m2": m.rho_h,
                    "thickness_m": m.h},
         n_basis=fb.n_basis, mu_over_mach=mu, sweep=sweep,
+        lambda_over_lambda_cr=float(case.flow.lambda_ / fb.lambda_cr),
         mode_shapes=mode_shape_grid(m, short.phi) if shapes else {},
         geometry=geometry(case, m) if shapes else {},
     )

@@ -284,11 +284,17 @@ def add_sensor_rows(rom: ReducedModel, model, points) -> None:
 
 # --- basis selection -----------------------------------------------------------------------
 
-def paper_basis(modes: linear.Modes, n_flow: int = 6) -> list:
+def paper_basis(modes: linear.Modes, n_flow: int = 6, cluster_rtol: float = 0.05,
+                cluster_projection: float = 0.2) -> list:
     """The paper's basis: for m = 1..n_flow, the mode most like sin(m pi x/a) sin(pi y/b).
 
     On an anisotropic or patched panel the modes mix several sine pairs, so a mode is chosen
     by its largest projection on the target pair (each mode used once), not by its label.
+    On a square isotropic or specially orthotropic panel (m, 1) and (1, m) are degenerate or
+    nearly so and the eigensolver returns an arbitrary mix of each pair: then the whole
+    cluster is taken (every mode within ``cluster_rtol`` in frequency of the chosen one that
+    still projects on the target by at least ``cluster_projection``), so the basis spans the
+    pure sine shape whatever mix the solver returned. The indices are in ascending order.
     """
     c = np.abs(modes.projection)
     if n_flow > c.shape[1]:
@@ -302,25 +308,27 @@ def paper_basis(modes: linear.Modes, n_flow: int = 6) -> list:
             raise ReductionError(f"reduction.modes: no computed mode resembles ({m + 1}, 1) "
                                  f"(best projection {score[best]:.2f}); compute more modes or list the basis")
         idx.append(best)
-    return idx
+        near = np.abs(modes.omega - modes.omega[best]) <= cluster_rtol * modes.omega[best]
+        idx.extend(int(i) for i in np.flatnonzero(near & (c[:, m, 0] >= cluster_projection)) if i not in idx)
+    return sorted(idx)
 
 
-def select_basis(model, modes: linear.Modes, spec, KG=None, tol: float = 0.01, full_lambda: float | None = None,
+def select_basis(model, modes: linear.Modes, spec="auto", KG=None, tol: float = 0.01, full_lambda: float | None = None,
                  min_modes: int = 2):
-    """Resolve a basis request: ``"paper"``, ``"auto"``, an integer N (the N lowest modes),
+    """Resolve a basis request: ``"auto"`` (``None`` too), ``"paper"``, an integer N (the N lowest modes),
     or a list of [m, n] labels / mode indices.
 
     ``"auto"`` takes modes in ascending frequency (at least ``min_modes``) until the reduced
     model's undamped flutter boundary is within ``tol`` of ``full_lambda`` (the 40-mode one).
     """
-    if spec in (None, "paper"):
+    if spec == "paper":
         return paper_basis(modes)
     if isinstance(spec, int) and not isinstance(spec, bool):
         if not 1 <= spec <= len(modes.omega):
             raise ReductionError(f"reduction.modes: {spec} modes requested, 1..{len(modes.omega)} available "
                                  "(raise reduction.n_modes)")
         return list(range(spec))
-    if spec == "auto":
+    if spec in (None, "auto"):
         if full_lambda is None:
             raise ReductionError("reduction.modes = 'auto' needs the full model's flutter boundary")
         for k in range(max(2, min_modes), len(modes.omega) + 1):

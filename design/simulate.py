@@ -35,13 +35,31 @@ class ReducedSetup:
     lambda_cr_reduced_damped: float | None
     dT: float
     distribution: str
+    basis_warning: str | None = None
+
+
+BASIS_WARNING_RTOL = 0.02
+"""Relative difference of the reduced and full lambda_cr beyond which the basis is flagged."""
+
+
+def basis_warning(lam_reduced: float, lam_full: float, labels: list) -> str | None:
+    """A one-line warning when the reduced basis misplaces the flutter boundary by > 2 %."""
+    if np.isfinite(lam_reduced) and abs(lam_reduced - lam_full) <= BASIS_WARNING_RTOL * lam_full:
+        return None
+    diff = (f"{100 * (lam_reduced - lam_full) / lam_full:+.1f} %" if np.isfinite(lam_reduced)
+            else "no flutter in the reduced model")
+    return (f"the reduced basis ({len(labels)} modes) gives lambda_cr = {lam_reduced:.4g} against the full "
+            f"model's {lam_full:.4g} ({diff}, more than {100 * BASIS_WARNING_RTOL:g} %): its limit cycle is "
+            "not the full model's; use [reduction] modes = \"auto\" (the default)")
 
 
 def reduction_spec(case):
     """``[reduction]`` of a case: ``(modes, n_modes, min_modes)``.
 
-    ``modes``: "paper" (default: the six (m, 1) modes), "auto", an integer N (the N lowest
-    modes) or a list of [m, n]; ``n_modes``: modes computed to choose from (default 40);
+    ``modes``: "auto" (default: the lowest modes until the reduced lambda_cr is within 1 %
+    of the full model's), "paper" (the six (m, 1) modes, the paper's choice, which misses
+    the bending-twisting coupling of general laminates), an integer N (the N lowest modes)
+    or a list of [m, n]; ``n_modes``: modes computed to choose from (default 40);
     ``min_modes``: the least "auto" may take (default 2).
     """
     red = case.extra.get("reduction", {}) if getattr(case, "extra", None) else {}
@@ -50,7 +68,7 @@ def reduction_spec(case):
     unknown = set(red) - {"modes", "n_modes", "min_modes"}
     if unknown:
         raise modal.ReductionError(f"reduction.{sorted(unknown)[0]}: unknown key (allowed: modes, n_modes, min_modes)")
-    spec = red.get("modes", "paper")
+    spec = red.get("modes", "auto")
     if isinstance(spec, str) and spec not in ("paper", "auto"):
         raise modal.ReductionError(f"reduction.modes: {spec!r} is not 'paper', 'auto', a number or a list of [m, n]")
     if isinstance(spec, bool) or not isinstance(spec, (str, int, list)):
@@ -89,7 +107,8 @@ def reduced_setup(case, spec=None, n_modes: int | None = None) -> ReducedSetup:
         lam_red, lam_red_d = fb.lambda_cr, fb.lambda_cr_damped
     except linear.AnalysisError:
         lam_red, lam_red_d = float("nan"), None
-    return ReducedSetup(case, model, modes, rom, basis, lam_full, lam_red, lam_red_d, dT, dist)
+    return ReducedSetup(case, model, modes, rom, basis, lam_full, lam_red, lam_red_d, dT, dist,
+                        basis_warning(lam_red, lam_full, rom.labels))
 
 
 @dataclass

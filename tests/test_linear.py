@@ -200,3 +200,48 @@ def test_force_per_volt_equals_thermal_analogue():
     theta = m.patches[0].theta
     np.testing.assert_allclose(load, theta, rtol=1e-12, atol=1e-12 * np.abs(theta).max())
     assert np.abs(theta).max() > 0
+
+
+def _sine_galerkin_lambda_cr(n_terms: int = 6) -> float:
+    """Undamped lambda_cr of the SS isotropic square on w = sum_m q_m sin(m pi x/a) sin(pi y/b).
+
+    Closed-form integrals (nondimensional x/a, weight 4): stiffness pi^4 (m^2 + 1)^2, unit
+    mass, aerodynamic coupling int phi_m d(phi_n)/dx = 2 m n (1 - (-1)^(m+n)) / (m^2 - n^2);
+    bisection on the first complex eigenvalue of K + lambda A.
+    """
+    m = np.arange(1, n_terms + 1)
+    K = np.diag(np.pi**4 * (m**2 + 1.0) ** 2)
+    mi, ni = np.meshgrid(m, m, indexing="ij")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        A = np.where(mi != ni, 2.0 * mi * ni * (1.0 - (-1.0) ** (mi + ni)) / (mi**2 - ni**2), 0.0)
+
+    def flutters(lam):
+        return np.any(np.abs(np.linalg.eigvals(K + lam * A).imag) > 1e-9)
+    lo, hi = 0.0, 2000.0
+    while hi - lo > 1e-7 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if flutters(mid) else (mid, hi)
+    return hi
+
+
+def test_paper_basis_on_degenerate_square_matches_sine_galerkin(iso_ss_model):
+    """Square isotropic panel: (m,1) and (1,m) are degenerate and the eigensolver mixes them;
+    the paper basis (whole clusters) must still give the six-term sine Galerkin lambda_cr
+    (511.8) within 0.5 % (taking only the best-projecting mode of each pair gives 486)."""
+    from flutterquell.design import modal
+    md = linear.modes(iso_ss_model, 40)
+    idx = modal.paper_basis(md)
+    lam = linear.flutter_boundary(linear.ModalAero.project(iso_ss_model, md.phi[:, idx])).lambda_cr
+    assert lam == pytest.approx(_sine_galerkin_lambda_cr(6), rel=0.005)
+    assert _sine_galerkin_lambda_cr(12) == pytest.approx(512.6, rel=1e-3)   # the published converged value
+
+
+def test_lambda_over_lambda_cr_in_analysis():
+    """analyze reports the case's lambda over the full-model lambda_cr."""
+    from flutterquell.design.analysis import analyze
+    from flutterquell.design.case import case_from_dict
+    from tests.helpers import builtin_dict
+    d = builtin_dict("paper-dual")
+    r = analyze(case_from_dict(d), n_modes=4)
+    assert r.lambda_over_lambda_cr == pytest.approx(d["flow"]["lambda"] / r.lambda_cr, rel=1e-12)
+    assert r.to_json()["lambda_over_lambda_cr"] > 1.0          # paper-dual flutters at lambda = 400

@@ -229,3 +229,43 @@ def test_modal_force_equals_projected_full_order_force():
     assert np.abs(f[~bm]).max() < 1e-9 * np.abs(f[bm]).max()
     np.testing.assert_allclose(rom.force(q, p), rom.phi[bm].T @ f[bm], rtol=1e-8,
                                atol=1e-9 * np.abs(rom.force(q, p)).max())
+
+
+def _default_basis_cases():
+    from tests.helpers import builtin_dict, isotropic_case, paper_panel
+    from flutterquell.design.case import builtin_cases, case_from_dict
+    out = [("iso-square", isotropic_case(12)), ("iso-rect", isotropic_case(12, a=0.45, b=0.3)),
+           ("paper-bare", paper_panel(8))]
+    for name in sorted(builtin_cases()):
+        d = builtin_dict(name)
+        d.pop("reduction", None)                   # the default basis
+        out.append((name, case_from_dict(d)))
+    return out
+
+
+@pytest.mark.parametrize("name", ["iso-square", "iso-rect", "paper-bare"])
+def test_default_basis_converged_on_test_cases(name):
+    """No [reduction]: the reduced lambda_cr is within 1 % of the full model's, no warning."""
+    from flutterquell.design import simulate
+    case = dict(_default_basis_cases())[name]
+    s = simulate.reduced_setup(case)
+    assert s.lambda_cr_reduced == pytest.approx(s.lambda_cr_full, rel=0.01)
+    assert s.basis_warning is None
+
+
+@pytest.mark.slow
+def test_default_basis_converged_on_builtin_cases():
+    """Every built-in case with its [reduction] removed: reduced within 1 % of full."""
+    from flutterquell.design import simulate
+    for name, case in _default_basis_cases()[3:]:
+        s = simulate.reduced_setup(case)
+        assert s.lambda_cr_reduced == pytest.approx(s.lambda_cr_full, rel=0.01), name
+
+
+def test_basis_warning_when_reduced_differs():
+    """The paper basis on the [45/-45/90/0]s panel misses the bending-twisting coupling: warned."""
+    from flutterquell.design import simulate
+    from tests.helpers import paper_panel
+    s = simulate.reduced_setup(paper_panel(8), spec="paper")
+    assert abs(s.lambda_cr_reduced / s.lambda_cr_full - 1) > 0.02
+    assert "reduced basis" in s.basis_warning and "lambda_cr" in s.basis_warning
