@@ -46,6 +46,7 @@ def _format_analysis(r) -> str:
     lines.append(f"  flutter (thermal load: {r.flutter_thermal_load}):")
     lines.append(f"    lambda_cr = {r.lambda_cr:.2f} (undamped coalescence of modes "
                  f"{r.flutter_pair[0]} and {r.flutter_pair[1]}), f = {r.flutter_frequency_hz:.2f} Hz")
+    lines.append(f"    lambda / lambda_cr = {r.lambda_over_lambda_cr:.3f}")
     if r.lambda_cr_damped is not None:
         lines.append(f"    lambda_cr_damped = {r.lambda_cr_damped:.2f} (mu/M = {r.mu_over_mach:g}), "
                      f"f = {r.flutter_frequency_damped_hz:.2f} Hz")
@@ -101,6 +102,8 @@ def _cmd_simulate(args) -> int:
     if args.out and not (args.out.endswith(".csv") or args.out.endswith(".npz")):
         raise CaseError("--out", [("", f"{args.out}: the time history must be a .csv or .npz file")])
     setup = simulate.reduced_setup(case)
+    if setup.basis_warning:
+        print(f"warning: {case.name}: {setup.basis_warning}", file=sys.stderr)
     lam = case.flow.lambda_ if args.lam is None else args.lam
     p = plant_mod.ReducedPlant(setup.rom, lam, case.flow.mu_over_mach, dT=setup.dT, dt=args.dt)
     t_end = args.tend if args.tend is not None else simulate.default_t_end(setup)
@@ -114,6 +117,7 @@ def _cmd_simulate(args) -> int:
         "mean_w_over_h": m.mean_w_over_h, "growth_per_cycle": m.growth_per_cycle,
         "cycles_measured": m.cycles, "t_end_s": float(hist.t[-1]), "dt_s": args.dt,
         "tau_end": float(hist.tau[-1]), "thermal_amplitude": setup.dT, "notes": m.notes,
+        "basis_warning": setup.basis_warning,
     }
     if args.out:
         _write_history(args.out, hist)
@@ -142,6 +146,8 @@ def _cmd_design(args) -> int:
     case = load_case(args.case)
     say = (lambda msg: print(f"  ... {msg}", file=sys.stderr)) if not args.json else None
     d, hist = design_case(case, verify=not args.no_verify, progress=say)
+    if d.get("basis_warning"):
+        print(f"warning: {case.name}: {d['basis_warning']}", file=sys.stderr)
     files = {"design.json": design_file.dumps(d)}
     if hist:
         buf = io.BytesIO()
