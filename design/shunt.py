@@ -18,7 +18,8 @@ optimal resistance off by the factor ``delta^2``.)
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import itertools
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg as la
@@ -38,6 +39,14 @@ class ShuntModel:
     Cs: np.ndarray          # (m, m) capacitance at fixed q
     n: int
     m: int
+    Cp: np.ndarray | None = None   # (m,) clamped patch capacitance (the part a tolerance scales)
+
+    def with_capacitance_factor(self, c: float) -> "ShuntModel":
+        """The same model with every clamped patch capacitance scaled by ``c`` (drift, tolerance)."""
+        if c == 1.0:
+            return self
+        Cp = np.diag(self.Cs) if self.Cp is None else self.Cp
+        return replace(self, Cs=self.Cs + (c - 1.0) * np.diag(Cp))
 
     @classmethod
     def from_rom(cls, rom: ReducedModel, lam: float, mu_over_mach: float, dT: float = 0.0,
@@ -47,7 +56,7 @@ class ShuntModel:
         q0 = np.zeros(rom.n) if q0 is None else np.asarray(q0, float)
         Ka = rom.tangent(q0, rom.params(dT, np.zeros(rom.n_patches))) + ka * rom.A
         b = -rom.dforce_dp(q0)[:, rom.patch_index]
-        return cls(Ka, ca * rom.G, b, rom.Cs.copy(), rom.n, rom.n_patches)
+        return cls(Ka, ca * rom.G, b, rom.Cs.copy(), rom.n, rom.n_patches, np.asarray(rom.Cp, float).copy())
 
     def eigenvalues(self, R, L) -> np.ndarray:
         """Finite eigenvalues (1/s) of the shunted system with resistances R, inductances L."""
@@ -105,6 +114,49 @@ def hagood_guess(model: ShuntModel, target: int, patch: int):
     return r / (Cs * wE), 1.0 / (Cs * (delta * wE) ** 2), K2
 
 
+@dataclass(frozen=True)
+class Tolerance:
+    """Relative component tolerances (fractions): each R and L, and the patch capacitance C_p.
+
+    R and L vary independently per shunt; C_p (a material property drifting with
+    temperature) varies by one common factor for every patch.
+    """
+
+    R: float = 0.05
+    L: float = 0.05
+    Cp: float = 0.10
+
+    def corners(self, m: int) -> list:
+        """``(fR (m,), fL (m,), fC)`` factors: the centre of the box, then all its corners."""
+        out = [(np.ones(m), np.ones(m), 1.0)]
+        signs = [(-1.0, 1.0) if t > 0 else (0.0,) for t in (self.R,) * m + (self.L,) * m + (self.Cp,)]
+        for sg in itertools.product(*signs):
+            if not any(sg):
+                continue
+            sg = np.array(sg)
+            out.append((1.0 + self.R * sg[:m], 1.0 + self.L * sg[m:2 * m], 1.0 + self.Cp * sg[-1]))
+        return out
+
+    def to_json(self) -> dict:
+        return {"R": self.R, "L": self.L, "Cp": self.Cp}
+
+    def describe(self) -> str:
+        return f"R +-{100 * self.R:g} %, L +-{100 * self.L:g} %, C_p +-{100 * self.Cp:g} %"
+
+
+def worst_case(model: ShuntModel, R, L, band: float, tol: Tolerance):
+    """Smallest :func:`objective` over the tolerance box: ``(zeta_worst, (fR, fL, fC))``."""
+    R = np.broadcast_to(np.asarray(R, float), (model.m,)); L = np.broadcast_to(np.asarray(L, float), (model.m,))
+    models = {}
+    worst, where = np.inf, None
+    for fR, fL, fC in tol.corners(model.m):
+        mc = models.setdefault(fC, model.with_capacitance_factor(fC))
+        z = objective(mc, R * fR, L * fL, band)
+        if z < worst:
+            worst, where = z, (fR, fL, fC)
+    return float(worst), where
+
+
 @dataclass
 class ShuntTuning:
     """Optimal series R–L values per patch, the damping reached and the initial guess."""
@@ -118,6 +170,14 @@ class ShuntTuning:
     guess_L: np.ndarray
     K2: np.ndarray
     zeta_short: float
+    tolerance: Tolerance | None = None
+    zeta_min_nominal: float | None = None    # the tuned R, L with exact components
+    zeta_min_worst: float | None = None      # the worst corner of the tolerance box
+    worst_corner: tuple | None = None        # (fR, fL, fC) factors of that corner
+    nominal_R: np.ndarray | None = None      # the optimum for exact components
+    nominal_L: np.ndarray | None = None
+    zeta_nominal_optimum: float | None = None
+    zeta_worst_of_nominal_optimum: float | None = None
 
 
 def tune(model: ShuntModel, targets, band: float | None = None) -> ShuntTuning:
@@ -177,3 +237,66 @@ def sweep(model: ShuntModel, R, L, band: float, n_track: int | None = None):
     for i, (fr, z) in enumerate(zip(rows_f, rows_z)):
         F[i, :min(k, len(fr))] = fr[:k]; Z[i, :min(k, len(z))] = z[:k]
     return F, Z
+
+
+ADDED_DAMPING_MIN = 1e-4
+"""Least rise of the worst-case smallest damping ratio over the short circuit that counts as
+added damping."""
+
+
+def tune_robust(model: ShuntModel, targets, tol: Tolerance, band: float | None = None,
+                allow_fragile: bool = False) -> ShuntTuning:
+    """Tune for the worst case over the tolerance box ``tol`` (max-min of :func:`objective`).
+
+    Starts from the exact-component optimum of :func:`tune` (and detuned copies of it) and
+    maximises the smallest damping ratio over the box's centre and corners
+    (:func:`worst_case`), within a decade in R and a factor 3 in L of that optimum. Raises
+    :class:`DesignError` when no R-L value adds damping over the box, or when the worst
+    corner is unstable (``zeta_min_worst <= 0``) unless ``allow_fragile``; an allowed fragile
+    design keeps the exact-component optimum (the max-min of an unstable box is no design).
+    """
+    nom = tune(model, targets, band)
+    band, m = nom.band_rad_s, model.m
+    zw_nom, _ = worst_case(model, nom.R, nom.L, band, tol)
+
+    x_nom = np.concatenate([np.log(nom.R), np.log(nom.L)])
+    # stay within a decade in R and a factor 3 in L of the exact-component optimum: beyond,
+    # a shunt is in effect disconnected (the search would otherwise open a circuit)
+    lim = np.concatenate([np.full(m, np.log(10.0)), np.full(m, np.log(3.0))])
+
+    def clip(p):
+        return np.clip(p, x_nom - lim, x_nom + lim)
+
+    def f(p):
+        return -worst_case(model, np.exp(clip(p)[:m]), np.exp(clip(p)[m:]), band, tol)[0]
+
+    best = None
+    for sR in (1.0, 2.0, 0.5):
+        x0 = x_nom + np.concatenate([np.full(m, np.log(sR)), np.zeros(m)])
+        res = minimize(f, x0, method="Nelder-Mead",
+                       options={"xatol": 1e-3, "fatol": 1e-6, "maxiter": 400 * m, "maxfev": 400 * m})
+        if best is None or res.fun < best.fun:
+            best = res
+    best.x = clip(best.x)
+    R, L = np.exp(best.x[:m]), np.exp(best.x[m:])
+    zw, corner = worst_case(model, R, L, band, tol)
+    if zw < nom.zeta_short + ADDED_DAMPING_MIN:
+        raise DesignError(f"shunt: with the tolerance {tol.describe()} ([shunt.tolerance]) no R-L value adds damping "
+                          f"to the flutter band (best worst-case smallest damping ratio {zw:.3g}, short circuit "
+                          f"{nom.zeta_short:.3g})")
+    if zw <= 0.0 and not allow_fragile:
+        fr, fl, fc = corner
+        raise DesignError(f"shunt: fragile design: with the tolerance {tol.describe()} ([shunt.tolerance]) the worst "
+                          f"corner (R x{', '.join(f'{x:g}' for x in fr)}, L x{', '.join(f'{x:g}' for x in fl)}, "
+                          f"C_p x{fc:g}) is unstable (smallest damping ratio {zw:.3g}; exact components {nom.zeta_min:.3g}); "
+                          "set [shunt] allow_fragile = true to accept it, or narrow the tolerance")
+    if zw <= 0.0 or zw <= zw_nom:
+        # allowed fragile (no R-L value is stable over the whole box) or no better than the
+        # exact-component optimum: keep that optimum, the best damping with exact components
+        R, L, zw = nom.R, nom.L, zw_nom
+        corner = worst_case(model, R, L, band, tol)[1]
+    return replace(nom, R=R, L=L, zeta_min=objective(model, R, L, band), tolerance=tol,
+                   zeta_min_nominal=objective(model, R, L, band), zeta_min_worst=zw,
+                   worst_corner=(corner[0].tolist(), corner[1].tolist(), float(corner[2])),
+                   nominal_R=nom.R, nominal_L=nom.L, zeta_nominal_optimum=nom.zeta_min,
+                   zeta_worst_of_nominal_optimum=zw_nom)
