@@ -603,7 +603,33 @@ def case_from_dict(d: dict, source: str = "<dict>") -> Case:
     except ValidationError as exc:
         raise CaseError(source, _pydantic_problems(exc)) from None
     extra = {k: data[k] for k in RESERVED_SECTIONS if k in data}
+    problems = shunt_tolerance_problems(extra.get("shunt"))
+    if problems:
+        raise CaseError(source, problems)
     return _Checker(model).case(source, extra)
+
+
+SHUNT_TOLERANCE_PERCENT = {"R": 5.0, "L": 5.0, "Cp": 10.0}
+"""``[shunt.tolerance]`` keys and defaults, percent; ``[shunt] allow_fragile`` is a bool."""
+
+
+def shunt_tolerance_problems(shunt: Any) -> list[tuple[str, str]]:
+    """Problems of ``[shunt.tolerance]`` / ``[shunt] allow_fragile`` as ``(key, reason)``."""
+    if not isinstance(shunt, dict):
+        return []
+    out = []
+    if "allow_fragile" in shunt and not isinstance(shunt["allow_fragile"], bool):
+        out.append(("shunt.allow_fragile", f"must be true or false, got {_got(shunt['allow_fragile'])}"))
+    tol = shunt.get("tolerance", {})
+    if not isinstance(tol, dict):
+        return out + [("shunt.tolerance", "must be a table of R, L, Cp in percent")]
+    for k in sorted(set(tol) - set(SHUNT_TOLERANCE_PERCENT)):
+        out.append((f"shunt.tolerance.{k}", "unknown key (allowed: Cp, L, R; percent)"))
+    for k, v in tol.items():
+        if k in SHUNT_TOLERANCE_PERCENT and (isinstance(v, bool) or not isinstance(v, (int, float))
+                                             or not math.isfinite(v) or not 0 <= v < 100):
+            out.append((f"shunt.tolerance.{k}", f"must be a percentage in [0, 100), got {_got(v)}"))
+    return out
 
 
 def _builtin_dir():

@@ -26,14 +26,39 @@ def case_text(case) -> str:
     raise DesignError(f"cannot find the text of case {case.name!r} to embed in design.json")
 
 
-def _sweeps(passive: suppression.PassiveDesign, points: int = 61) -> dict:
-    """The data of the paper's Figs. 5-7: eigenvalues versus L (fixed R), R (fixed L), L (optimal R)."""
+PAPER_SHUNTS = {
+    "paper-single": [{"label": "paper (L = 25 H, R = 2.8 kOhm)", "R_ohm": [2800.0], "L_henry": [25.0]}],
+    "paper-dual": [
+        {"label": "paper, R1, R2 in Ohm", "R_ohm": [1653.0, 787.0], "L_henry": [27.49, 4.93]},
+        {"label": "paper, R1, R2 in kOhm (as the OCR prints)", "R_ohm": [1653.0e3, 787.0e3],
+         "L_henry": [27.49, 4.93]},
+    ],
+}
+"""The paper's own shunt values (Moon & Kim 2001; R1, R2 of the dual shunts are printed "kOhm")."""
+
+
+def paper_shunts(case_name: str, n_patches: int) -> list:
+    """The paper's shunt sets that fit a case (by name, with as many shunts as patches)."""
+    return [p for p in PAPER_SHUNTS.get(case_name, []) if len(p["R_ohm"]) == n_patches]
+
+
+def _span(values, pad: float, points: int) -> np.ndarray:
+    """Log-spaced points from min(values)/pad to max(values)*pad."""
+    return np.geomspace(min(values) / pad, max(values) * pad, points)
+
+
+def _sweeps(passive: suppression.PassiveDesign, paper: list, points: int = 81) -> dict:
+    """The data of the paper's Figs. 5-7: eigenvalues versus L (fixed R), R (fixed L), L (optimal R).
+
+    The ranges span both our optimum and the paper's values of the swept (first) shunt;
+    ``marks`` gives both points (and the exact-component optimum) for the plots.
+    """
     sm, tu = passive.model, passive.tuning
     band = tu.band_rad_s
     j = 0                                        # sweep the first shunt, the others at their optimum
     R0, L0 = tu.R.copy(), tu.L.copy()
-    Ls = L0[j] * np.logspace(-0.5, 0.5, points)
-    Rs = R0[j] * np.logspace(-1.5, 1.5, points)
+    Ls = _span([L0[j]] + [p["L_henry"][j] for p in paper], 10 ** 0.5, points)
+    Rs = _span([R0[j]] + [p["R_ohm"][j] for p in paper], 10 ** 1.5, points)
 
     def path(vary, values, fixed_R, fixed_L):
         R = np.tile(fixed_R, (len(values), 1)); L = np.tile(fixed_L, (len(values), 1))
@@ -42,10 +67,46 @@ def _sweeps(passive: suppression.PassiveDesign, points: int = 61) -> dict:
         return {"R_ohm": R[:, j], "L_henry": L[:, j], "frequency_hz": F, "damping_ratio": Z}
 
     R_guess = R0.copy(); R_guess[j] = tu.guess_R[j]
+    marks = {"ours": {"label": "ours (worst case over the tolerance box)", "R_ohm": float(R0[j]),
+                      "L_henry": float(L0[j])},
+             "paper": [{"label": p["label"], "R_ohm": p["R_ohm"][j], "L_henry": p["L_henry"][j]} for p in paper]}
+    if tu.nominal_R is not None:
+        marks["nominal_optimum"] = {"label": "optimum for exact components", "R_ohm": float(tu.nominal_R[j]),
+                                    "L_henry": float(tu.nominal_L[j])}
     return {"patch": passive.patch_names[j],
             "L_at_fixed_R": path("L", Ls, R_guess, L0),
             "R_at_optimal_L": path("R", Rs, R0, L0),
-            "L_at_optimal_R": path("L", Ls, R0, L0)}
+            "L_at_optimal_R": path("L", Ls, R0, L0),
+            "marks": marks}
+
+
+def paper_shunt_check(setup, passive: suppression.PassiveDesign, paper: list, sc=None) -> list:
+    """The paper's shunt values in our model: smallest damping in the flutter band (exact and
+    worst over the tolerance box) and, given a scenario ``sc``, the ideal-circuit nonlinear run."""
+    sm, tu = passive.model, passive.tuning
+    out = []
+    for p in paper:
+        R, L = np.array(p["R_ohm"]), np.array(p["L_henry"])
+        row = {"label": p["label"], "R_ohm": R, "L_henry": L,
+               "zeta_min": shunt_mod.objective(sm, R, L, tu.band_rad_s),
+               "zeta_short_circuit": tu.zeta_short}
+        if tu.tolerance is not None:
+            row["zeta_min_worst"] = shunt_mod.worst_case(sm, R, L, tu.band_rad_s, tu.tolerance)[0]
+        if sc is not None:
+            trial = suppression.PassiveDesign(tu, passive.targets, passive.patch_names, passive.tuned_at, sm)
+            trial.tuning = shunt_mod.replace(tu, R=R, L=L)
+            r = suppression.verify_passive(setup, trial, sc)
+            row["nonlinear_ideal_circuit"] = {k: r.metrics[k] for k in (
+                "reduction_percent", "amplitude_reduction_percent", "uncontrolled_amplitude_w_over_h",
+                "controlled_amplitude_w_over_h")}
+        out.append(row)
+    return out
+
+
+def _tolerance_json(tu) -> dict | None:
+    """The tolerance box of a tuning in percent (``{"R_percent", "L_percent", "Cp_percent"}``)."""
+    t = tu.tolerance
+    return None if t is None else {"R_percent": 100 * t.R, "L_percent": 100 * t.L, "Cp_percent": 100 * t.Cp}
 
 
 def design_case(case, verify: bool = True, progress=None):
@@ -64,6 +125,7 @@ def design_case(case, verify: bool = True, progress=None):
     active = suppression.design_active(setup)
     say("passive: shunt tuning")
     passive = suppression.design_passive(setup)
+    paper = paper_shunts(case.name, rom.n_patches)
 
     lam = case.flow.lambda_
     lams = np.linspace(0.0, max(1.5 * lam, 1.5 * setup.lambda_cr_full), 61)
@@ -84,7 +146,9 @@ def design_case(case, verify: bool = True, progress=None):
                        "electrical_frequency_hz": 1.0 / (2 * np.pi * np.sqrt(L * Cs)), "K2": float(tu.K2[j]),
                        # the current the R-L branch draws at the patch's full voltage at resonance
                        "current_limit_A": float(model.patches[j].V_max / abs(R + 1j * L / np.sqrt(L * Cs))),
-                       "sample_period_s": passive.sample_period_s})
+                       "sample_period_s": passive.sample_period_s,
+                       "zeta_min_nominal": tu.zeta_min_nominal, "zeta_min_worst": tu.zeta_min_worst,
+                       "tolerance": _tolerance_json(tu)})
     lq, kf = active.lqr, active.kalman
     d = {
         "schema": design_file.SCHEMA,
@@ -95,7 +159,8 @@ def design_case(case, verify: bool = True, progress=None):
                   "thermal": {"distribution": setup.distribution, "amplitude_K": setup.dT},
                   "h_m": rom.h, "a_m": rom.a, "b_m": rom.b_width, "omega0_rad_s": rom.omega0},
         "flutter": {"lambda_cr_full": setup.lambda_cr_full, "lambda_cr_reduced": setup.lambda_cr_reduced,
-                    "lambda_cr_reduced_damped": setup.lambda_cr_reduced_damped},
+                    "lambda_cr_reduced_damped": setup.lambda_cr_reduced_damped,
+                    "lambda_over_lambda_cr": lam / setup.lambda_cr_full},
         "patches": patches,
         "active": {
             "sample_period_s": active.Ts, "rate_hz": 1.0 / active.Ts,
@@ -116,8 +181,15 @@ def design_case(case, verify: bool = True, progress=None):
         "shunts": shunts,
         "passive": {"zeta_min": tu.zeta_min, "zeta_short_circuit": tu.zeta_short, "band_hz": tu.band_rad_s / (2 * np.pi),
                     "tuned_at": passive.tuned_at,
-                    "closed_form_guess": [{"R_ohm": r, "L_henry": l} for r, l in zip(tu.guess_R, tu.guess_L)]},
-        "sweeps": {"shunt": _sweeps(passive),
+                    "closed_form_guess": [{"R_ohm": r, "L_henry": l} for r, l in zip(tu.guess_R, tu.guess_L)],
+                    "zeta_min_nominal": tu.zeta_min_nominal, "zeta_min_worst": tu.zeta_min_worst,
+                    "tolerance": _tolerance_json(tu), "worst_corner": tu.worst_corner,
+                    "exact_component_optimum": {"R_ohm": tu.nominal_R, "L_henry": tu.nominal_L,
+                                                "zeta_min": tu.zeta_nominal_optimum,
+                                                "zeta_min_worst": tu.zeta_worst_of_nominal_optimum}},
+        "paper_shunt_check": paper_shunt_check(setup, passive, paper),
+        "basis_warning": setup.basis_warning,
+        "sweeps": {"shunt": _sweeps(passive, paper),
                    "lambda": {"lambda": lams, "frequency_hz": Fl, "damping_ratio": Zl}},
         "verification": {},
         "placement": placed,
@@ -129,6 +201,9 @@ def design_case(case, verify: bool = True, progress=None):
         ra = suppression.verify_active(setup, active, sc)
         say("verification: shunts in the nonlinear plant")
         rp = suppression.verify_passive(setup, passive, sc)
+        if paper:
+            say("verification: the paper's shunt values in the nonlinear plant")
+            d["paper_shunt_check"] = paper_shunt_check(setup, passive, paper, sc)
         d["verification"] = {"t_on_s": sc.t_on, "t_end_s": sc.t_end, "dt_s": sc.dt,
                              "active": ra.metrics, "passive": rp.metrics}
 

@@ -41,7 +41,7 @@ class ShuntModel:
     m: int
     Cp: np.ndarray | None = None   # (m,) clamped patch capacitance (the part a tolerance scales)
 
-    def with_capacitance_factor(self, c: float) -> "ShuntModel":
+    def with_capacitance_factor(self, c: float) -> ShuntModel:
         """The same model with every clamped patch capacitance scaled by ``c`` (drift, tolerance)."""
         if c == 1.0:
             return self

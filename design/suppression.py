@@ -10,7 +10,10 @@ Case-file tables (all optional):
 ``tune_at`` ("case": the case's flow and temperature, linearised about the static
 deflection the heat causes; "cold": the unheated flat panel), ``rate_hz`` (20000: the
 synthetic inductor's sample rate; at 10 kHz the sampled law already loses the damping of
-the lightly damped optima, see the SIL rate sweep).
+the lightly damped optima, see the SIL rate sweep), ``allow_fragile`` (false: refuse a
+design whose worst tolerance corner is unstable).
+``[shunt.tolerance]``: ``R`` (5), ``L`` (5), ``Cp`` (10), percent, each in [0, 100): the
+shunts are tuned for the worst case over this box (:func:`design.shunt.tune_robust`).
 ``[simulation]``: ``t_on`` (s, when the suppression is switched on; default 60 cycles of
 mode 1), ``t_end`` (s; default t_on + 60 cycles), ``dt`` (s, plant step; default the
 firmware period).
@@ -28,7 +31,7 @@ from .plant import ReducedPlant
 from .simulate import ReducedSetup, lco_metrics
 
 CONTROL_KEYS = {"rate_hz", "q", "r", "process_noise", "u_max"}
-SHUNT_KEYS = {"targets", "tune_at", "rate_hz"}
+SHUNT_KEYS = {"targets", "tune_at", "rate_hz", "tolerance", "allow_fragile"}
 SIM_KEYS = {"t_on", "t_end", "dt"}
 
 
@@ -40,7 +43,7 @@ def _table(case, name, allowed):
     if bad:
         raise DesignError(f"{name}.{sorted(bad)[0]}: unknown key (allowed: {', '.join(sorted(allowed))})")
     for k, v in t.items():
-        if k in ("targets", "tune_at"):
+        if k in ("targets", "tune_at", "tolerance", "allow_fragile"):
             continue
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v <= 0:
             raise DesignError(f"{name}.{k}: must be a positive number, got {v!r}")
@@ -118,6 +121,16 @@ class PassiveDesign:
         return list(zip(self.tuning.R.tolist(), self.tuning.L.tolist()))
 
 
+def shunt_tolerance(case, sh: dict) -> tuple:
+    """``(Tolerance, allow_fragile)`` from a ``[shunt]`` table (bad values: CaseError, exit 2)."""
+    from .case import SHUNT_TOLERANCE_PERCENT, CaseError, shunt_tolerance_problems
+    problems = shunt_tolerance_problems(sh)
+    if problems:
+        raise CaseError(str(case.source), problems)
+    tol = {k: float(sh.get("tolerance", {}).get(k, v)) / 100.0 for k, v in SHUNT_TOLERANCE_PERCENT.items()}
+    return shunt_mod.Tolerance(tol["R"], tol["L"], tol["Cp"]), bool(sh.get("allow_fragile", False))
+
+
 def _default_targets(n: int) -> list:
     return [[m, 1] for m in range(1, n + 1)]
 
@@ -147,7 +160,8 @@ def design_passive(setup: ReducedSetup) -> PassiveDesign:
         reason = ("the case's temperature, about the static deflection it causes" if setup.dT
                   else "the case's flow, flat panel")
     sm = shunt_mod.ShuntModel.from_rom(rom, case.flow.lambda_, case.flow.mu_over_mach, dT, q0)
-    tuning = shunt_mod.tune(sm, idx)
+    tol, fragile = shunt_tolerance(case, sh)
+    tuning = shunt_mod.tune_robust(sm, idx, tol, allow_fragile=fragile)
     rate = float(sh.get("rate_hz", 20000.0))
     return PassiveDesign(tuning, [list(t) for t in targets], rom.patch_names,
                          {"lambda": case.flow.lambda_, "dT": dT, "reason": reason}, sm, 1.0 / rate)

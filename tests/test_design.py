@@ -158,6 +158,22 @@ def test_design_json_contract(designs, tmp_path):
     assert set(j["shunts"][0]) >= {"mode", "R_ohm", "L_henry", "Cp_farad", "area_m2"}
     sw = j["sweeps"]["shunt"]
     assert len(sw["L_at_fixed_R"]["L_henry"]) == len(sw["L_at_fixed_R"]["frequency_hz"])
+    # issue 15: tolerance-robust shunts, the paper's values beside ours, the sweeps span both
+    for s in j["shunts"]:
+        assert s["tolerance"] == {"R_percent": 5.0, "L_percent": 5.0, "Cp_percent": 10.0}
+        assert s["zeta_min_nominal"] >= s["zeta_min_worst"] > 0.0
+    assert j["passive"]["zeta_min_worst"] >= j["passive"]["exact_component_optimum"]["zeta_min_worst"]
+    for path in ("L_at_fixed_R", "L_at_optimal_R"):
+        Ls = sw[path]["L_henry"]
+        for mark in [sw["marks"]["ours"], *sw["marks"]["paper"]]:
+            assert min(Ls) < mark["L_henry"] < max(Ls)
+    Rs = sw["R_at_optimal_L"]["R_ohm"]
+    assert all(min(Rs) < mark["R_ohm"] < max(Rs) for mark in [sw["marks"]["ours"], *sw["marks"]["paper"]])
+    check = j["paper_shunt_check"]
+    assert [c["R_ohm"] for c in check] == [[1653.0, 787.0], [1653.0e3, 787.0e3]]
+    assert all("nonlinear_ideal_circuit" in c and "zeta_min" in c for c in check)
+    assert j["flutter"]["lambda_over_lambda_cr"] == pytest.approx(400.0 / j["flutter"]["lambda_cr_full"])
+    assert j["basis_warning"] is None
     out = design_file.write_folder(tmp_path / "d", {"design.json": text})
     assert design_file.read(out)["case"]["name"] == "paper-dual"
 

@@ -145,3 +145,42 @@ def test_allow_fragile_must_be_bool(tmp_path, capsys):
                  'angles_deg = [0.0]\nply_thickness = 0.001\n[shunt]\nallow_fragile = "yes"\n')
     assert main(["analyze", str(f)]) == 2
     assert "shunt.allow_fragile" in capsys.readouterr().err
+
+
+CORNERS = [(1.05, 1.05), (1.05, 0.95), (0.95, 1.05), (0.95, 0.95)]
+
+
+def _corner_run(case_name, fR, fL):
+    """The committed design's synthetic inductor (Python reference of the generated law, at the
+    design's rate) in the nonlinear plant, every R and L scaled by (fR, fL)."""
+    import json
+    from pathlib import Path
+
+    from flutterquell.codegen import reference
+    from flutterquell.design import suppression
+    from flutterquell.harness import loop, sil
+    path = Path(__file__).resolve().parent.parent / "firmware_c" / "generated" / case_name / "design.json"
+    design = json.loads(path.read_text())
+    for s in design["shunts"]:
+        s["R_ohm"] *= fR
+        s["L_henry"] *= fL
+    _, setup = sil.load_setup(design)
+    c = reference.ShuntCoefficients.from_design(design)
+    Ts = sil.shunt_period(design)
+    sc = suppression.scenario(setup, float(design["active"]["sample_period_s"]))
+    return loop.run_shunt(setup, reference.ShuntLaw(c.sos, c.i_max), Ts, sc.t_on,
+                          sc.t_on + 3.0 * (sc.t_end - sc.t_on)).metrics
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("fR, fL", CORNERS)
+@pytest.mark.parametrize("case_name", ["paper-dual", "paper-single"])
+def test_committed_shunts_survive_5_percent_corners(case_name, fR, fL, request):
+    """Every R and L moved 5 % (four corners): the synthetic shunts still remove the limit
+    cycle (oscillation below 5 % of the uncontrolled one, as the SIL rate sweep counts it).
+    paper-single's shunt is fragile in this model (paper-single.toml, allow_fragile)."""
+    if case_name == "paper-single":
+        request.applymarker(pytest.mark.xfail(reason="fragile single shunt (no R-L value is stable over "
+                                                     "+-5 % L in this model; see paper-single.toml)", strict=False))
+    m = _corner_run(case_name, fR, fL)
+    assert m["controlled_amplitude_w_over_h"] < 0.05 * m["uncontrolled_amplitude_w_over_h"], m
