@@ -241,6 +241,7 @@ def test_lambda_over_lambda_cr_in_analysis():
     from flutterquell.design.analysis import analyze
     from flutterquell.design.case import case_from_dict
     from tests.helpers import builtin_dict
+
     d = builtin_dict("paper-dual")
     r = analyze(case_from_dict(d), n_modes=4)
     assert r.lambda_over_lambda_cr == pytest.approx(d["flow"]["lambda"] / r.lambda_cr, rel=1e-12)

@@ -232,8 +232,9 @@ def test_modal_force_equals_projected_full_order_force():
 
 
 def _default_basis_cases():
-    from tests.helpers import builtin_dict, isotropic_case, paper_panel
     from flutterquell.design.case import builtin_cases, case_from_dict
+    from tests.helpers import builtin_dict, isotropic_case, paper_panel
+
     out = [("iso-square", isotropic_case(12)), ("iso-rect", isotropic_case(12, a=0.45, b=0.3)),
            ("paper-bare", paper_panel(8))]
     for name in sorted(builtin_cases()):
