@@ -37,11 +37,9 @@ def design(design_dir):
 
 _CACHE: dict = {}
 
-# Known shortfall, reported FAIL in results.json too (see the README's SIL section): the
-# paper-single shunt optimum is lightly damped (zeta_min = 0.005 at lambda = 290, against
-# -0.02 short-circuited); the 20 kHz synthetic inductor suppresses the limit cycle but settles
-# in 174 cycles against the ideal circuit's 139 (criterion: within 25 %).
-KNOWN = {("paper-single", "passive-synthetic-vs-ideal")}
+# Known shortfalls (scenario, case) that are reported FAIL in results.json too; none today
+# (paper-single's shunt runs at 40 kHz, where the synthetic inductor settles like the ideal one).
+KNOWN: set = set()
 
 
 @pytest.fixture

@@ -2,7 +2,7 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-dual
- * design.json:       sha256 6660f051d1170179bb625d36387c243abd884c83f57e1123414ae983fc7b012a
+ * design.json:       sha256 e3da200df8042878e2fb6ade0b1c7d92d379541443d7ad75426927ebcbb66752
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_dual_real)
@@ -22,15 +22,15 @@
  * g = -1 / (R + L c), b0 = 1.5 g, b1 = g, b2 = -0.5 g, a1 = (R - L c) / (R + L c), a2 = 0.
  */
 static const fq_paper_dual_real fq_paper_dual_shunt_sos[FQ_PAPER_DUAL_SHUNT_N][5] = {
-    /* patch p11: R = 471.01904 ohm, L = 5.73174252 H, f_e = 142.885336 Hz, limit 0.0483809 A */
-    { -6.5301937331326248e-06, -4.3534624887550826e-06, 2.1767312443775417e-06, -9.9589887255709697e-01, 0.0000000000000000e+00 },
-    /* patch p21: R = 52813.8724 ohm, L = 14.1318239 H, f_e = 91.7773666 Hz, limit 0.00467824 A */
-    { -2.4269972633145742e-06, -1.6179981755430494e-06, 8.0899908777152481e-07, -8.2909450166274135e-01, 0.0000000000000000e+00 }
+    /* patch p11: R = 465.329254 ohm, L = 5.22262478 H, f_e = 149.687861 Hz, limit 0.0506693 A */
+    { -7.1656568742990678e-06, -4.7771045828660457e-06, 2.3885522914330224e-06, -9.9555414697833267e-01, 0.0000000000000000e+00 },
+    /* patch p21: R = 528138.724 ohm, L = 42.3954718 H, f_e = 52.9876873 Hz, limit 0.000473192 A */
+    { -6.7448516847401345e-07, -4.4965677898267567e-07, 2.2482838949133781e-07, -5.2503768511995974e-01, 0.0000000000000000e+00 }
 };
 
 /* i_max: current limit of each shunt, amperes (design.json shunts[j].current_limit_A). */
 static const fq_paper_dual_real fq_paper_dual_shunt_i_max[FQ_PAPER_DUAL_SHUNT_N] = {
-    4.8380907445926075e-02, 4.6782415264275592e-03
+    5.0669268817283834e-02, 4.7319152102286881e-04
 };
 
 void fq_paper_dual_shunt_init(fq_paper_dual_shunt_state *s)

@@ -2,7 +2,7 @@
  * shunt.h - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-dual
- * design.json:       sha256 6660f051d1170179bb625d36387c243abd884c83f57e1123414ae983fc7b012a
+ * design.json:       sha256 e3da200df8042878e2fb6ade0b1c7d92d379541443d7ad75426927ebcbb66752
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_dual_real)
@@ -32,8 +32,8 @@
 #define FQ_PAPER_DUAL_SHUNT_SAMPLE_PERIOD_S (5.0000000000000002e-05)
 
 /* Index of each shunt in the v / i arrays. */
-#define FQ_PAPER_DUAL_SHUNT_P11 (0u) /* patch p11: R = 471.01904 ohm, L = 5.73174252 H, f_e = 142.885336 Hz, limit 0.0483809 A */
-#define FQ_PAPER_DUAL_SHUNT_P21 (1u) /* patch p21: R = 52813.8724 ohm, L = 14.1318239 H, f_e = 91.7773666 Hz, limit 0.00467824 A */
+#define FQ_PAPER_DUAL_SHUNT_P11 (0u) /* patch p11: R = 465.329254 ohm, L = 5.22262478 H, f_e = 149.687861 Hz, limit 0.0506693 A */
+#define FQ_PAPER_DUAL_SHUNT_P21 (1u) /* patch p21: R = 528138.724 ohm, L = 42.3954718 H, f_e = 52.9876873 Hz, limit 0.000473192 A */
 
 typedef struct {
     fq_paper_dual_real v[FQ_PAPER_DUAL_SHUNT_N]; /* patch voltages, volts */

@@ -3,7 +3,7 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-single
- * design.json:       sha256 dcea71a21ca7cff86ad7de7e9e060c70d89538ae95e6faacfac02a1e2fdc9669
+ * design.json:       sha256 af199fc50378abf9354de088fa89e5ae1cb630b402be85b5a155ac3d52f06e70
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_single_q)
@@ -24,7 +24,7 @@
  */
 static const int32_t fq_paper_single_shunt_q[FQ_PAPER_SINGLE_SHUNT_N][7] = {
     /* patch p1: R = 292.578559 ohm, L = 6.01670698 H, f_e = 141.8159 Hz, limit 0.0465619 A */
-    { -54765408, 1073741824, -73020545, 535566942, 33554432, 584164357, 0 }
+    { -27395944, 1073741824, -36527925, 536218612, 16777216, 584446805, 0 }
 };
 
 /* shunt_shift: right shift (rounding) of each of the three sums to its output format. */

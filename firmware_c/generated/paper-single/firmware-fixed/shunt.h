@@ -3,13 +3,13 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-single
- * design.json:       sha256 dcea71a21ca7cff86ad7de7e9e060c70d89538ae95e6faacfac02a1e2fdc9669
+ * design.json:       sha256 af199fc50378abf9354de088fa89e5ae1cb630b402be85b5a155ac3d52f06e70
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_single_q)
  * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_single` (formats from signal_ranges.json).
  *
- * Input: the patch voltage V sampled every 5e-05 s; output: the current
+ * Input: the patch voltage V sampled every 2.5e-05 s; output: the current
  * command I into the patch (I = dQ/dt) for a voltage-controlled current source; both as
  * raw = round(value * 2^f) with the per-shunt fraction bits below (full scale +-2^(31 - f)).
  * Discretisation: Tustin with pre-warping at each shunt's electrical frequency, one biquad
@@ -30,7 +30,7 @@
 #define FQ_PAPER_SINGLE_SHUNT_N (1u) /* shunts */
 
 /* Sample period of the shunt law, seconds (compile-time constant). */
-#define FQ_PAPER_SINGLE_SHUNT_SAMPLE_PERIOD_S (5.0000000000000002e-05)
+#define FQ_PAPER_SINGLE_SHUNT_SAMPLE_PERIOD_S (2.5000000000000001e-05)
 
 /* Index of each shunt in the v / i arrays, and the fraction bits of its voltage and current. */
 #define FQ_PAPER_SINGLE_SHUNT_P1 (0u) /* patch p1: R = 292.578559 ohm, L = 6.01670698 H, f_e = 141.8159 Hz, limit 0.0465619 A */

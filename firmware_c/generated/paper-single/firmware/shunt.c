@@ -2,7 +2,7 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-single
- * design.json:       sha256 dcea71a21ca7cff86ad7de7e9e060c70d89538ae95e6faacfac02a1e2fdc9669
+ * design.json:       sha256 af199fc50378abf9354de088fa89e5ae1cb630b402be85b5a155ac3d52f06e70
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_single_real)
@@ -23,7 +23,7 @@
  */
 static const fq_paper_single_real fq_paper_single_shunt_sos[FQ_PAPER_SINGLE_SHUNT_N][5] = {
     /* patch p1: R = 292.578559 ohm, L = 6.01670698 H, f_e = 141.8159 Hz, limit 0.0465619 A */
-    { -6.2261061005778841e-06, -4.1507374003852561e-06, 2.0753687001926280e-06, -9.9757116646341126e-01, 0.0000000000000000e+00 }
+    { -3.1145582354196176e-06, -2.0763721569464114e-06, 1.0381860784732059e-06, -9.9878499605184323e-01, 0.0000000000000000e+00 }
 };
 
 /* i_max: current limit of each shunt, amperes (design.json shunts[j].current_limit_A). */

@@ -2,13 +2,13 @@
  * shunt.h - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-single
- * design.json:       sha256 dcea71a21ca7cff86ad7de7e9e060c70d89538ae95e6faacfac02a1e2fdc9669
+ * design.json:       sha256 af199fc50378abf9354de088fa89e5ae1cb630b402be85b5a155ac3d52f06e70
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_single_real)
  * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_single`.
  *
- * Input: the patch voltage V (volts) sampled every 5e-05 s; output: the current
+ * Input: the patch voltage V (volts) sampled every 2.5e-05 s; output: the current
  * command I (amperes) into the patch (I = dQ/dt) for a voltage-controlled current source.
  * Discretisation: Tustin with pre-warping at each shunt's electrical frequency
  * (design.json shunts[j].electrical_frequency_hz), one biquad per shunt in transposed direct
@@ -29,7 +29,7 @@
 #define FQ_PAPER_SINGLE_SHUNT_N (1u) /* shunts */
 
 /* Sample period of the shunt law, seconds. */
-#define FQ_PAPER_SINGLE_SHUNT_SAMPLE_PERIOD_S (5.0000000000000002e-05)
+#define FQ_PAPER_SINGLE_SHUNT_SAMPLE_PERIOD_S (2.5000000000000001e-05)
 
 /* Index of each shunt in the v / i arrays. */
 #define FQ_PAPER_SINGLE_SHUNT_P1 (0u) /* patch p1: R = 292.578559 ohm, L = 6.01670698 H, f_e = 141.8159 Hz, limit 0.0465619 A */

@@ -3,7 +3,7 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-thermal-20
- * design.json:       sha256 ac701213bd2a3d8c2f0a4e6ce150384bb3cd5aac94855e746a2ed6a7cccc3f98
+ * design.json:       sha256 e11274122d945521258fc8d7ad2a13f106b4e8e66c9f531499a3ec5dcc0da436
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q)
@@ -23,10 +23,10 @@
  * electrical_frequency_hz) at the shunt sample period; each sum's scaling in shunt_shift.
  */
 static const int32_t fq_paper_thermal_20_shunt_q[FQ_PAPER_THERMAL_20_SHUNT_N][7] = {
-    /* patch p11: R = 1718.82164 ohm, L = 5.39580317 H, f_e = 147.266154 Hz, limit 0.0473456 A */
-    { -121318477, 1073741824, -161757970, 528386015, 67108864, 647031878, 0 },
-    /* patch p21: R = 465.796764 ohm, L = 22.7013834 H, f_e = 72.411666 Hz, limit 0.0241801 A */
-    { -29046563, 1073741824, -38728751, 536320383, 33554432, 619660017, 0 }
+    /* patch p11: R = 2142.46674 ohm, L = 5.39016156 H, f_e = 147.343202 Hz, limit 0.0460353 A */
+    { -121208153, 1073741824, -161610871, 526304325, 67108864, 646443483, 0 },
+    /* patch p21: R = 582.157782 ohm, L = 17.6320855 H, f_e = 82.1642432 Hz, limit 0.0274086 A */
+    { -37386358, 1073741824, -49848477, 535985302, 33554432, 797575637, 0 }
 };
 
 /* shunt_shift: right shift (rounding) of each of the three sums to its output format. */
@@ -37,7 +37,7 @@ static const uint8_t fq_paper_thermal_20_shunt_shift[FQ_PAPER_THERMAL_20_SHUNT_N
 
 /* i_max: current limit of each shunt in its current format (design.json shunts[j].current_limit_A, rounded toward zero). */
 static const int32_t fq_paper_thermal_20_shunt_i_max[FQ_PAPER_THERMAL_20_SHUNT_N] = {
-    1626782461, 1661643806
+    1581761729, 1883506267
 };
 
 void fq_paper_thermal_20_shunt_init(fq_paper_thermal_20_shunt_state *s)

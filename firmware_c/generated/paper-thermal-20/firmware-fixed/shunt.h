@@ -3,7 +3,7 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-thermal-20
- * design.json:       sha256 ac701213bd2a3d8c2f0a4e6ce150384bb3cd5aac94855e746a2ed6a7cccc3f98
+ * design.json:       sha256 e11274122d945521258fc8d7ad2a13f106b4e8e66c9f531499a3ec5dcc0da436
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q)
@@ -33,10 +33,10 @@
 #define FQ_PAPER_THERMAL_20_SHUNT_SAMPLE_PERIOD_S (5.0000000000000002e-05)
 
 /* Index of each shunt in the v / i arrays, and the fraction bits of its voltage and current. */
-#define FQ_PAPER_THERMAL_20_SHUNT_P11 (0u) /* patch p11: R = 1718.82164 ohm, L = 5.39580317 H, f_e = 147.266154 Hz, limit 0.0473456 A */
+#define FQ_PAPER_THERMAL_20_SHUNT_P11 (0u) /* patch p11: R = 2142.46674 ohm, L = 5.39016156 H, f_e = 147.343202 Hz, limit 0.0460353 A */
 #define FQ_PAPER_THERMAL_20_SHUNT_P11_V_FRAC (19) /* voltage fraction bits: full scale +-4096 V */
 #define FQ_PAPER_THERMAL_20_SHUNT_P11_I_FRAC (35) /* current fraction bits: LSB 2.91e-11 A */
-#define FQ_PAPER_THERMAL_20_SHUNT_P21 (1u) /* patch p21: R = 465.796764 ohm, L = 22.7013834 H, f_e = 72.411666 Hz, limit 0.0241801 A */
+#define FQ_PAPER_THERMAL_20_SHUNT_P21 (1u) /* patch p21: R = 582.157782 ohm, L = 17.6320855 H, f_e = 82.1642432 Hz, limit 0.0274086 A */
 #define FQ_PAPER_THERMAL_20_SHUNT_P21_V_FRAC (20) /* voltage fraction bits: full scale +-2048 V */
 #define FQ_PAPER_THERMAL_20_SHUNT_P21_I_FRAC (36) /* current fraction bits: LSB 1.46e-11 A */
 

@@ -2,7 +2,7 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-thermal-20
- * design.json:       sha256 ac701213bd2a3d8c2f0a4e6ce150384bb3cd5aac94855e746a2ed6a7cccc3f98
+ * design.json:       sha256 e11274122d945521258fc8d7ad2a13f106b4e8e66c9f531499a3ec5dcc0da436
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_thermal_20_real)
@@ -22,15 +22,15 @@
  * g = -1 / (R + L c), b0 = 1.5 g, b1 = g, b2 = -0.5 g, a1 = (R - L c) / (R + L c), a2 = 0.
  */
 static const fq_paper_thermal_20_real fq_paper_thermal_20_shunt_sos[FQ_PAPER_THERMAL_20_SHUNT_N][5] = {
-    /* patch p11: R = 1718.82164 ohm, L = 5.39580317 H, f_e = 147.266154 Hz, limit 0.0473456 A */
-    { -6.8961570123360362e-06, -4.5974380082240242e-06, 2.2987190041120121e-06, -9.8419564813995208e-01, 0.0000000000000000e+00 },
-    /* patch p21: R = 465.796764 ohm, L = 22.7013834 H, f_e = 72.411666 Hz, limit 0.0241801 A */
-    { -1.6511059635381809e-06, -1.1007373090254538e-06, 5.5036865451272700e-07, -9.9897456024703379e-01, 0.0000000000000000e+00 }
+    /* patch p11: R = 2142.46674 ohm, L = 5.39016156 H, f_e = 147.343202 Hz, limit 0.0460353 A */
+    { -6.8898858119720001e-06, -4.5932572079813334e-06, 2.2966286039906667e-06, -9.8031819842024026e-01, 0.0000000000000000e+00 },
+    /* patch p21: R = 582.157782 ohm, L = 17.6320855 H, f_e = 82.1642432 Hz, limit 0.0274086 A */
+    { -2.1251684068716625e-06, -1.4167789379144416e-06, 7.0838946895722090e-07, -9.9835042223204262e-01, 0.0000000000000000e+00 }
 };
 
 /* i_max: current limit of each shunt, amperes (design.json shunts[j].current_limit_A). */
 static const fq_paper_thermal_20_real fq_paper_thermal_20_shunt_i_max[FQ_PAPER_THERMAL_20_SHUNT_N] = {
-    4.7345600962022234e-02, 2.4180099804654062e-02
+    4.6035325185192197e-02, 2.7408623533841985e-02
 };
 
 void fq_paper_thermal_20_shunt_init(fq_paper_thermal_20_shunt_state *s)
