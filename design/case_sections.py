@@ -44,6 +44,7 @@ class SectionModel(BaseModel):
 
 Positive = Annotated[float, Field(gt=0)]
 Fraction = Annotated[float, Field(ge=0, lt=1)]
+Percent = Annotated[float, Field(ge=0, lt=100)]
 Rate = Annotated[float, Field(ge=RATE_MIN_HZ, le=RATE_MAX_HZ)]
 Weight = Annotated[float, Field(ge=1e-12, le=1e12)]
 SimTime = Annotated[float, Field(gt=0, le=T_MAX_S)]
@@ -74,11 +75,12 @@ class ControlSection(SectionModel):
 
 
 class ShuntTolerance(SectionModel):
-    """``[shunt.tolerance]``: component tolerances as fractions of the nominal value."""
+    """``[shunt.tolerance]``: component tolerances in percent of the nominal value, each in
+    [0, 100): every R and L, and the clamped patch capacitance C_p (drift with temperature)."""
 
-    R: Fraction = 0.05
-    L: Fraction = 0.05
-    C_p: Fraction = 0.10
+    R: Percent = 5.0
+    L: Percent = 5.0
+    Cp: Percent = 10.0
 
 
 class ShuntSection(SectionModel):
@@ -169,7 +171,7 @@ def _basis_spec(v: Any) -> Any:
 class ReductionSection(SectionModel):
     """``[reduction]``: the modal basis ("paper", "auto", N lowest modes, or [m, n] labels)."""
 
-    modes: Annotated[Any, AfterValidator(_basis_spec)] = "paper"
+    modes: Annotated[Any, AfterValidator(_basis_spec)] = "auto"   # the converged basis (issue 15)
     n_modes: BasisSize = 40
     min_modes: BasisSize = 2
 

@@ -40,7 +40,7 @@ def _problem(d) -> str:
     ({"shunt": {"targets": "all"}}, "shunt.targets: must be an array"),
     ({"shunt": {"targets": [[1, 1], [2, 1]]}}, "shunt.targets: 2 target(s) for 1 patch(es)"),
     ({"shunt": {"tune_at": "hot"}}, "shunt.tune_at: unknown value 'hot'"),
-    ({"shunt": {"tolerance": {"R": 1.0}}}, "shunt.tolerance.R: must be < 1"),
+    ({"shunt": {"tolerance": {"R": 100.0}}}, "shunt.tolerance.R: must be < 100"),
     ({"shunt": {"allow_fragile": 1}}, "shunt.allow_fragile: must be true or false"),
     ({"sensor": [{"kind": "displacement", "x": 0.1, "y": 0.1, "noise": "loud"}]}, "sensor[0].noise: must be a number"),
     ({"sensor": [{"kind": "laser", "x": 0.1, "y": 0.1}]}, "sensor[0].kind: unknown value 'laser'"),
@@ -92,7 +92,7 @@ def test_section_defaults_and_documented_new_keys():
     case = case_from_dict(_with(shunt={"rate_hz": 10000}, control={"rate_hz": 5000}))
     sh, ctl = section(case, "shunt"), section(case, "control")
     assert (sh.rate_hz, sh.tune_at, sh.allow_fragile) == (10000, "case", False)
-    assert (sh.tolerance.R, sh.tolerance.L, sh.tolerance.C_p) == (0.05, 0.05, 0.10)
+    assert (sh.tolerance.R, sh.tolerance.L, sh.tolerance.Cp) == (5.0, 5.0, 10.0)   # percent
     assert (ctl.rate_hz, ctl.u_max, ctl.fault_after) == (5000, 1.0, 10)
     assert section(case, "report").time == "s" and section(case, "placement") is None
 
