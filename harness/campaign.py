@@ -230,6 +230,7 @@ def _same(a: dict, b: dict) -> bool:
 
 
 def format_summary(s: dict) -> str:
+    """The campaign summary as a few lines of text (samples, failures, failure probability with its interval, worst samples)."""
     fp = s["failure_probability"]
     lines = [(f"{s['samples']} samples, {s['failures']} failed: failure probability "
               f"{fp['estimate']:.3g} (95 % CI {fp['ci95'][0]:.3g} .. {fp['ci95'][1]:.3g}, Clopper-Pearson)"),

@@ -21,6 +21,7 @@ PASSIVE_WINDOW = 3.0
 
 
 def seed_sequence(seed: int, sample_id: int) -> np.random.SeedSequence:
+    """The independent random stream of sample ``sample_id`` of a campaign seeded ``seed`` (the same whatever the worker count)."""
     return np.random.SeedSequence(int(seed), spawn_key=(int(sample_id),))
 
 

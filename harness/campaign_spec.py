@@ -60,6 +60,8 @@ def _tolerance(what: str, v: float) -> float:
 
 
 class Structure(_M):
+    """Host-laminate perturbations: relative E and rho tolerances, ply-angle error (degrees)."""
+
     E: float = 0.05
     rho: float = 0.05
     ply_angle_deg: float = Field(2.0, ge=0.0, le=45.0)
@@ -76,6 +78,8 @@ class Structure(_M):
 
 
 class Electrical(_M):
+    """Component tolerances: patch capacitance, shunt R and L (relative)."""
+
     capacitance: float = 0.10
     R: float = 0.05
     L: float = 0.05
@@ -87,6 +91,8 @@ class Electrical(_M):
 
 
 class Sensors(_M):
+    """Sensor faults: noise scale range, extra-delay probability, dropout of one sensor."""
+
     noise_scale: tuple[float, float] = (0.5, 2.0)
     delay_probability: float = Field(0.2, ge=0.0, le=1.0)
     dropout_probability: float = Field(1.0, ge=0.0, le=1.0)
@@ -107,6 +113,8 @@ def _box(v, what):
 
 
 class Operating(_M):
+    """The operating box: lambda and temperature amplitude ranges (uniform)."""
+
     lambda_: tuple[float, float] | None = Field(None, alias="lambda")
     temperature: tuple[float, float] | None = None
 
@@ -125,6 +133,8 @@ Scenario = Literal["active", "passive", "passive-rl"]
 
 
 class Run(_M):
+    """Run settings of one sample (scenario length and the like)."""
+
     scenarios: list[Scenario] = ["active", "passive", "passive-rl"]
     time_scale: float = Field(1.0, gt=0.0, le=10.0)
     pass_fraction: float = Field(0.05, gt=0.0, lt=1.0)
@@ -137,6 +147,8 @@ class Run(_M):
 
 
 class CampaignSpec(_M):
+    """A campaign spec (TOML): every section and key checked, defaults as documented."""
+
     structure: Structure = Structure()
     electrical: Electrical = Electrical()
     sensors: Sensors = Sensors()

@@ -73,6 +73,7 @@ def _uncontrolled(r) -> dict:
 
 
 def linear_task(p: dict, T: float) -> dict:
+    """The linear boundaries at temperature amplitude ``T`` (one Dask task; ``p`` the packed design)."""
     nominal, _ = cluster.materialise(p)
     return stability.boundaries(nominal, T)
 

@@ -96,6 +96,7 @@ def closed_loop(plant, ctrl, gain: complex = 1.0, delay: int = 0) -> np.ndarray:
 
 
 def spectral_radius(A) -> float:
+    """Largest |eigenvalue| of ``A`` (a discrete loop is stable below 1)."""
     return float(np.max(np.abs(np.linalg.eigvals(A))))
 
 
@@ -154,6 +155,8 @@ def lambda_cr_open(setup, T: float, T_buckling: float):
 
 
 def active_unstable(setup, sensors, law: Law, Ts: float, T: float):
+    """A test ``f(lambda) -> bool``: is the sampled loop (plant + Kalman estimator + LQR of the fixed
+    law) unstable at temperature amplitude ``T`` and that lambda?"""
     ctrl = law.controller()
 
     def f(lam: float) -> bool:
@@ -178,6 +181,8 @@ def open_unstable(setup, T: float):
 
 
 def passive_unstable(setup, shunts, T: float):
+    """A test ``f(lambda) -> bool``: is the plant with the designed R-L circuits ``shunts``
+    [(R ohm, L H)] unstable at temperature amplitude ``T`` and that lambda?"""
     R = np.array([r for r, _ in shunts]); L = np.array([x for _, x in shunts])
 
     def f(lam: float) -> bool:
