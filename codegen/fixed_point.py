@@ -8,10 +8,13 @@ Every signal is a 32-bit two's-complement integer ``x_q`` standing for ``x = x_q
 ``headroom * range * 2^f <= 2^31 - 1``, ``range`` the signal's largest magnitude in the SIL
 scenarios and the test vectors (:mod:`harness.scaling`) and ``headroom`` 4 (12 dB) by
 default; the command ``u`` and the patch voltage use their hard limits (``u_max``,
-``u_max V_max``) with no headroom, the shunt current its ``current_limit_A``. The code
-``-2^31`` (``INT32_MIN``) is never produced by the arithmetic (every result saturates to
-``+-(2^31 - 1)``); as an input it means "invalid reading" (the converter's out-of-range
-code) and takes the place of NaN: zero output, fault latched, estimate restarted.
+``u_max V_max``) with no headroom, the shunt current its ``current_limit_A``. Every result
+saturates to ``+-(2^31 - 1)``. Validity travels out of band: bit i of ``in.valid`` says
+that reading i is a valid conversion (any code, ``INT32_MIN`` included, is an ordinary
+reading); a reading is also invalid when beyond its sensor's range (the range in the
+reading's format, rounded to the nearest code). An invalid reading is dropped as in the
+floating-point firmware (:mod:`codegen.fault_policy`); a saturated internal signal sets
+the STATE_SAT bit of the fault word.
 
 Row-scaled products
 -------------------
@@ -44,6 +47,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from . import fault_policy as fp
 
 WORD_BITS = 32
 ACC_BITS = 64
@@ -83,14 +88,33 @@ def coefficient_limit(n_terms: int) -> int:
 
 
 def to_fixed(x, f) -> np.ndarray:
-    """``round(x 2^f)`` saturated to +-(2^31 - 1); non-finite -> the invalid code -2^31."""
+    """``round(x 2^f)`` saturated to +-(2^31 - 1); non-finite -> 0 (flag it with :func:`valid_mask`)."""
     x = np.asarray(x, float)
     f = np.broadcast_to(np.asarray(f, int), x.shape)
-    out = np.full(x.shape, Q_INVALID, dtype=np.int64)
+    out = np.zeros(x.shape, dtype=np.int64)
     ok = np.isfinite(x)
     v = np.rint(np.ldexp(np.where(ok, x, 0.0), f))
     out[ok] = np.clip(v, -Q_MAX, Q_MAX)[ok].astype(np.int64)
     return out
+
+
+def valid_mask(x, full_scale=None) -> int:
+    """``in.valid`` of one sample: bit i set when x[i] is finite (and within +-full_scale[i])."""
+    x = np.asarray(x, float)
+    with np.errstate(invalid="ignore"):
+        ok = np.isfinite(x) if full_scale is None else np.isfinite(x) & (np.abs(x) <= np.asarray(full_scale, float))
+    return int(sum(1 << i for i in np.flatnonzero(ok)))
+
+
+def range_code(full_scale, f) -> np.ndarray:
+    """A sensor range in a reading's format: the nearest code, at most 2^31 (a range beyond
+    the format's full scale accepts every code, INT32_MIN included); stored as int64."""
+    r = np.ldexp(np.minimum(np.asarray(full_scale, float), 2.0 ** 62), np.asarray(f, int))
+    return np.minimum(np.rint(r), 2.0 ** 31).astype(np.int64)
+
+
+def mask_bits(mask: int, n: int) -> np.ndarray:
+    return np.array([(int(mask) >> i) & 1 == 1 for i in range(n)], bool)
 
 
 def from_fixed(q, f) -> np.ndarray:
@@ -198,8 +222,18 @@ class FixedController:
     headroom: float
     xp: np.ndarray = field(default=None)
     u_prev: np.ndarray = field(default=None)
-    fault: bool = False
     clipped: dict = field(default_factory=dict)
+    yrange_q: np.ndarray = field(default=None)
+    channels: object = field(default=None)
+
+    @property
+    def fault(self) -> bool:
+        """A fault latched since reset."""
+        return self.channels.fault
+
+    @property
+    def word(self) -> int:
+        return self.channels.word
 
     @classmethod
     def from_coefficients(cls, coef, ranges: dict, headroom: float = HEADROOM) -> "FixedController":
@@ -232,6 +266,9 @@ class FixedController:
         umax_q = np.floor(np.ldexp(coef.u_max, f_u)).astype(np.int64)
         umax_q = np.minimum(umax_q, Q_MAX)
         obj = cls(coef, f_y, f_r, f_xh, f_u, f_volts, f_xp, R, Z, Kr, V, AB, yoff_q, umax_q, float(headroom))
+        yr = coef.y_range if coef.y_range is not None else np.full(p, np.inf)
+        obj.yrange_q = range_code(yr, f_y)
+        obj.channels = fp.ChannelFaults(p, coef.fault_after)
         obj.reset()
         return obj
 
@@ -243,36 +280,58 @@ class FixedController:
         nx, p, m = self.coef.sizes
         self.xp = np.zeros(nx, np.int64)
         self.u_prev = np.zeros(m, np.int64)
-        self.fault = False
+        self.channels.reset()
+        self.corrected = False
         self.clipped = {k: 0 for k in ("d", "r", "xh", "volts", "xp")}
 
     def _sat(self, name, x, lim=Q_MAX):
         s = saturate(x, lim)
+        n = int(np.count_nonzero(s != x))
         if name is not None:
-            self.clipped[name] += int(np.count_nonzero(s != x))
+            self.clipped[name] += n
+        self._clip_now |= n > 0
         return s
 
-    def step_raw(self, y_q) -> tuple:
-        """Raw readings -> (raw u, raw volts); as the generated C, bit for bit."""
+    def step_raw(self, y_q, valid: int | None = None) -> tuple:
+        """Raw readings and the ``in.valid`` mask (default: all valid) -> (raw u, raw volts);
+        as the generated C, bit for bit (fault word in :attr:`word`)."""
         nx, p, m = self.coef.sizes
         y_q = np.asarray(y_q, np.int64)
-        if np.any(y_q == Q_INVALID):
-            self.fault = True
+        ok = mask_bits((1 << p) - 1 if valid is None else valid, p) & (np.abs(y_q) <= self.yrange_q)
+        w = self.channels.check(ok)
+        self._clip_now = False
+        self.corrected = w == 0 and bool(np.all(ok))
+        r = np.zeros(p, np.int64)
+        if self.corrected:
+            d = self._sat("d", y_q - self.yoff_q)
+            r = self._sat("r", rshift_round(self.R.q @ np.concatenate([self.xp, self.u_prev, d]), self.R.shift))
+        z = self._sat("xh", rshift_round(self.Z.q @ np.concatenate([self.xp, r]), self.Z.shift))
+        v = rshift_round(self.Kr.q @ z, self.Kr.shift)
+        u = saturate(v, self.umax_q)
+        if np.any(u != v):
+            w |= fp.STATUS_CMD_SAT
+        if w & fp.FAULT_MASK:
             self.xp[:] = 0
             self.u_prev[:] = 0
+            self.channels.finish(w)
             return np.zeros(m, np.int64), np.zeros(m, np.int64)
-        d = self._sat("d", y_q - self.yoff_q)
-        r = self._sat("r", rshift_round(self.R.q @ np.concatenate([self.xp, self.u_prev, d]), self.R.shift))
-        z = self._sat("xh", rshift_round(self.Z.q @ np.concatenate([self.xp, r]), self.Z.shift))
-        u = saturate(rshift_round(self.Kr.q @ z, self.Kr.shift), self.umax_q)
         volts = self._sat("volts", rshift_round(self.V.q @ u, self.V.shift))
+        if self._clip_now:
+            w |= fp.FAULT_STATE_SAT
         self.xp = self._sat("xp", rshift_round(self.AB.q @ np.concatenate([z, u]), self.AB.shift))
+        if self._clip_now:
+            w |= fp.FAULT_STATE_SAT
         self.u_prev = u
+        self.channels.finish(w)
         return u.copy(), volts
+
+    def inputs(self, y) -> tuple:
+        """(raw readings, in.valid) of readings in sensor units, as a converter gives them."""
+        return to_fixed(y, self.f_y), valid_mask(y, self.coef.y_range)
 
     def step(self, y) -> np.ndarray:
         """Readings in sensor units -> command u (float), through the integer law."""
-        u, _ = self.step_raw(to_fixed(y, self.f_y))
+        u, _ = self.step_raw(*self.inputs(y))
         return from_fixed(u, self.f_u)
 
     def formats(self) -> dict:
@@ -323,8 +382,18 @@ class FixedShunt:
     headroom: float
     z1: np.ndarray = field(default=None)
     z2: np.ndarray = field(default=None)
-    fault: bool = False
     clipped: dict = field(default_factory=dict)
+    vrange_q: np.ndarray = field(default=None)
+    channels: object = field(default=None)
+
+    @property
+    def fault(self) -> bool:
+        """A fault latched since reset."""
+        return self.channels.fault
+
+    @property
+    def word(self) -> int:
+        return self.channels.word
 
     @classmethod
     def from_coefficients(cls, coef, ranges: dict, headroom: float = HEADROOM) -> "FixedShunt":
@@ -351,37 +420,47 @@ class FixedShunt:
             raise FixedPointError("fixed-point formats of the shunts did not settle")
         imax_q = np.minimum(np.floor(np.ldexp(coef.i_max, f_i)), Q_MAX).astype(np.int64)
         obj = cls(coef, f_v, f_i, f_z1, f_z2, rows, imax_q, float(headroom))
+        obj.vrange_q = range_code(coef.v_range if coef.v_range is not None else np.full(ns, np.inf), f_v)
+        obj.channels = fp.ChannelFaults(ns, coef.fault_after)
         obj.reset()
         return obj
 
     def reset(self) -> None:
         self.z1 = np.zeros(self.coef.n, np.int64)
         self.z2 = np.zeros(self.coef.n, np.int64)
-        self.fault = False
+        self.channels.reset()
         self.clipped = {"z1": 0, "z2": 0}
 
-    def step_raw(self, v_q) -> np.ndarray:
+    def step_raw(self, v_q, valid: int | None = None) -> np.ndarray:
+        """Raw voltages and ``in.valid`` (default: all valid) -> raw currents, as the C code."""
         v_q = np.asarray(v_q, np.int64)
         ns = self.coef.n
-        if np.any(v_q == Q_INVALID):
-            self.fault = True
-            self.z1[:] = 0
-            self.z2[:] = 0
-            return np.zeros(ns, np.int64)
+        ok = mask_bits((1 << ns) - 1 if valid is None else valid, ns) & (np.abs(v_q) <= self.vrange_q)
+        w = self.channels.check(ok)
         out = np.zeros(ns, np.int64)
         for j, (r0, r1, r2) in enumerate(self.rows):
-            i = int(r0.apply([v_q[j], self.z1[j]], self.imax_q[j])[0])
+            if not ok[j]:
+                self.z1[j] = self.z2[j] = 0
+                continue
+            a0 = int(rshift_round(r0.q @ np.array([v_q[j], self.z1[j]], np.int64), r0.shift)[0])
+            i = int(saturate(a0, self.imax_q[j]))
             a1 = int(rshift_round(r1.q @ np.array([v_q[j], i, self.z2[j]], np.int64), r1.shift)[0])
             a2 = int(rshift_round(r2.q @ np.array([v_q[j], i], np.int64), r2.shift)[0])
             z1, z2 = int(saturate(a1)), int(saturate(a2))
+            w |= fp.STATUS_CMD_SAT if i != a0 else 0
+            w |= fp.FAULT_STATE_SAT if (z1 != a1 or z2 != a2) else 0
             self.clipped["z1"] += int(z1 != a1)
             self.clipped["z2"] += int(z2 != a2)
             self.z1[j], self.z2[j] = z1, z2
             out[j] = i
+        self.channels.finish(w)
         return out
 
+    def inputs(self, v) -> tuple:
+        return to_fixed(v, self.f_v), valid_mask(v, self.coef.v_range)
+
     def step(self, v) -> np.ndarray:
-        return from_fixed(self.step_raw(to_fixed(v, self.f_v)), self.f_i)
+        return from_fixed(self.step_raw(*self.inputs(v)), self.f_i)
 
     def formats(self) -> dict:
         return {"v": self.f_v.tolist(), "i": self.f_i.tolist(), "z1": self.f_z1.tolist(), "z2": self.f_z2.tolist()}

@@ -15,7 +15,8 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from .render import NUMERIC_TYPES, CodegenError, build_context, render_files
+from .render import NUMERIC_TYPES, CodegenError, build_float_context, render_files
+from .render_fixed import build_fixed_context, ranges_or_error
 
 FIRMWARE_DIRNAME = "firmware"
 
@@ -50,6 +51,15 @@ def load_ranges(path) -> dict:
         raise CodegenError(f"{p}: cannot read the signal ranges ({e.strerror})") from None
     except json.JSONDecodeError as e:
         raise CodegenError(f"{p}: not valid JSON ({e})") from None
+
+
+def build_context(design: dict, design_sha256: str, numeric_type: str = "double", prefix: str | None = None,
+                  ranges: dict | None = None) -> dict:
+    """The template context of one design and numeric type (``ranges``: the signal ranges the
+    fixed-point formats are chosen from, :mod:`harness.scaling`; fixed only)."""
+    if numeric_type == "fixed":
+        return build_fixed_context(design, design_sha256, prefix, ranges_or_error(ranges))
+    return build_float_context(design, design_sha256, numeric_type, prefix)
 
 
 def render(design_dir, numeric_type: str = "double", prefix: str | None = None, ranges=None) -> dict:

@@ -17,61 +17,59 @@ CONTROLLER_SIGNALS = ("y", "d", "r", "xh", "u", "xp")
 SHUNT_SIGNALS = ("v", "i", "z1", "z2")
 
 
-class RecordingController:
-    """The double reference law (as :class:`design.control_law.ActiveLaw`), keeping the
-    largest magnitude of every internal signal; a firmware object for :mod:`harness.loop`."""
+class RecordingController(ref.FirmwareController):
+    """The double reference law (:class:`codegen.reference.FirmwareController`), keeping the
+    largest magnitude of every internal signal of the corrected steps (and of the estimate and
+    command on every step the law runs); a firmware object for :mod:`harness.loop`."""
 
     def __init__(self, coef: ref.ControllerCoefficients):
-        self.c = coef
         nx, p, m = coef.sizes
         self.peak = {"y": np.zeros(p), "d": np.zeros(p), "r": np.zeros(p), "xh": np.zeros(nx),
                      "u": np.zeros(m), "xp": np.zeros(nx)}
-        self.reset()
+        super().__init__(coef)
 
-    def reset(self) -> None:
-        nx, p, m = self.c.sizes
-        self.xp = np.zeros(nx)
-        self.u = np.zeros(m)
-        self.fault = False
+    @property
+    def c(self):
+        return self.coef
 
     def _keep(self, name, x):
         np.maximum(self.peak[name], np.abs(x), out=self.peak[name])
 
     def step(self, y) -> np.ndarray:
-        c = self.c
-        y = np.asarray(y, float)
-        if not np.all(np.isfinite(y)):
-            self.fault = True
-            self.xp[:] = 0.0
-            self.u = np.zeros_like(self.u)
-            return self.u.copy()
-        d = y - c.y_offset
-        r = d - c.C @ self.xp - c.D @ self.u
-        xh = self.xp + c.M @ r
-        u = np.clip(-c.K @ xh, -c.u_max, c.u_max)
-        for name, x in (("y", y), ("d", d), ("r", r), ("xh", xh), ("u", u), ("xp", self.xp)):
+        xp = self.xp.copy()
+        u = super().step(y)
+        if self.word & ref.fp.FAULT_MASK:
+            return u
+        if self.corrected:
+            yy = np.asarray(y, float)
+            self._keep("y", yy)
+            self._keep("d", yy - self.coef.y_offset)
+            self._keep("r", self.r)
+        for name, x in (("xh", self.xh), ("u", u), ("xp", xp), ("xp", self.xp)):
             self._keep(name, x)
-        self.xp = c.A @ xh + c.B @ u
-        self._keep("xp", self.xp)
-        self.u = u
-        return u.copy()
+        return u
 
 
 class RecordingShunt(ref.ShuntLaw):
-    """:class:`codegen.reference.ShuntLaw` keeping the largest |v|, |i|, |z1|, |z2| per shunt."""
+    """:class:`codegen.reference.ShuntLaw` keeping the largest |v|, |i|, |z1|, |z2| per shunt
+    (valid channels only)."""
 
-    def __init__(self, sos, i_max):
-        super().__init__(sos, i_max)
+    def __init__(self, sos, i_max, v_range=None, fault_after: int = ref.fp.FAULT_AFTER_DEFAULT):
+        super().__init__(sos, i_max, v_range, fault_after)
         n = len(self.b0)
         self.peak = {k: np.zeros(n) for k in SHUNT_SIGNALS}
 
     def step(self, v) -> np.ndarray:
         v = np.asarray(v, float)
         i = super().step(v)
-        if np.all(np.isfinite(v)):
-            for name, x in (("v", v), ("i", i), ("z1", self.z1), ("z2", self.z2)):
-                np.maximum(self.peak[name], np.abs(x), out=self.peak[name])
+        ok = ~fx_bits(self.channels.invalid, len(self.b0))
+        for name, x in (("v", v), ("i", i), ("z1", self.z1), ("z2", self.z2)):
+            np.maximum(self.peak[name], np.where(ok, np.abs(np.where(ok, x, 0.0)), 0.0), out=self.peak[name])
         return i
+
+
+def fx_bits(mask: int, n: int) -> np.ndarray:
+    return np.array([(int(mask) >> i) & 1 == 1 for i in range(n)], bool)
 
 
 def check_ranges(ranges: dict, nx: int, p: int, m: int, ns: int) -> dict:

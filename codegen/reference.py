@@ -54,15 +54,20 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
 from flutterquell.design.control_law import ActiveLaw
+
+from . import fault_policy as fp
 
 UNIT_ROUNDOFF = {"double": 2.0 ** -53, "float": 2.0 ** -24}
 
 N_STEPS = 400            # steps of each test sequence
 BURST = (150, 250)       # steps [start, stop) of the saturating burst
 NAN_STEP = 300           # a NaN on the first channel
+NEG_INF_STEP = 310       # a -Inf on the first channel
+HUGE_STEP = 320          # 2^100 (finite, beyond any range) on the last channel
 INF_STEP = 350           # a +Inf on the last channel
+NAN_RUN = (360, 375)     # NaN on the first channel in steps [start, stop): longer than fault_after
+HUGE = 2.0 ** 100
 SEED_CONTROLLER = 0x5EED_C0DE
 SEED_SHUNT = 0x5EED_5A17
 
@@ -145,6 +150,8 @@ class ControllerCoefficients:
     u_max: float
     V_max: np.ndarray
     sample_period_s: float
+    y_range: np.ndarray = None        # (p,) full-scale range of each sensor (stored), |y| <= range valid
+    fault_after: int = fp.FAULT_AFTER_DEFAULT
 
     @classmethod
     def from_design(cls, design: dict, numeric_type: str = "double") -> "ControllerCoefficients":
@@ -157,7 +164,9 @@ class ControllerCoefficients:
                     y_offset=yoff, V_max=act["V_max"])
         out = {k: stored(v, numeric_type) for k, v in vals.items()}
         return cls(u_max=float(stored_limit(act["u_max"], numeric_type)),
-                   sample_period_s=float(dm.get("sample_period_s", act["sample_period_s"])), **out)
+                   sample_period_s=float(dm.get("sample_period_s", act["sample_period_s"])),
+                   y_range=stored_limit(sensor_ranges(act["observer"]["sensors"], numeric_type), numeric_type),
+                   fault_after=fp.fault_after(design), **out)
 
     @property
     def sizes(self):
@@ -168,6 +177,94 @@ class ControllerCoefficients:
         """Multiply-adds of one step: innovation, correction, command, prediction."""
         nx, p, m = self.sizes
         return p * (nx + m) + nx * p + m * nx + nx * (nx + m)
+
+
+RANGE_PER_SIGMA = 1.0e4      # default full scale: 1e4 noise sigmas (10 h for a 1e-3 h displacement noise)
+V_RANGE_PER_VMAX = 10.0      # default shunt voltage range: 10 x the patch's V_max
+
+
+def largest_finite(numeric_type: str) -> float:
+    return float(np.finfo(np.float32 if numeric_type == "float" else np.float64).max)
+
+
+def sensor_ranges(sensors, numeric_type: str = "double") -> np.ndarray:
+    """Full-scale range of each sensor: ``sensors[i].range`` of design.json (set from the
+    case's ``[[sensor]] range`` or derived from the panel by design.sensors), else
+    RANGE_PER_SIGMA noise sigmas, else (no noise given) the largest finite value, which makes
+    the range check a finiteness check."""
+    out = []
+    for i, q in enumerate(sensors):
+        r = q.get("range")
+        if r is None:
+            sg = float(q.get("sigma") or 0.0)
+            r = RANGE_PER_SIGMA * sg if sg > 0 else largest_finite(numeric_type)
+        r = float(r)
+        if not (math.isfinite(r) and r > 0):
+            raise ValueError(f"active.observer.sensors[{i}].range: {r!r}, expected a positive number")
+        out.append(min(r, largest_finite(numeric_type)))
+    return np.array(out, float)
+
+
+class FirmwareController:
+    """The generated controller step for step (double / float): :class:`ActiveLaw`'s
+    equations on the stored coefficients plus the firmware's fault policy
+    (:mod:`codegen.fault_policy`): an invalid reading (non-finite or beyond its range) drops
+    the sample (prediction-only step), ``fault_after`` consecutive ones on a sensor fault the
+    law (zero command, zero estimate), a non-finite command or state resets the estimate."""
+
+    def __init__(self, coef: ControllerCoefficients):
+        self.coef = coef
+        nx, p, m = coef.sizes
+        self.channels = fp.ChannelFaults(p, coef.fault_after)
+        self.reset()
+
+    def reset(self) -> None:
+        nx, p, m = self.coef.sizes
+        self.xp, self.u = np.zeros(nx), np.zeros(m)
+        self.channels.reset()
+        self.xh, self.r, self.corrected = np.zeros(nx), np.zeros(p), False
+
+    @property
+    def fault(self) -> bool:
+        return self.channels.fault
+
+    @property
+    def word(self) -> int:
+        return self.channels.word
+
+    def step(self, y) -> np.ndarray:
+        c = self.coef
+        y = np.asarray(y, float)
+        with np.errstate(invalid="ignore"):
+            valid = np.isfinite(y) & (np.abs(y) <= c.y_range)
+        w = self.channels.check(valid)
+        xh = self.xp.copy()
+        self.corrected = w == 0 and bool(np.all(valid))
+        if self.corrected:
+            self.r = (y - c.y_offset) - c.C @ self.xp - c.D @ self.u
+            xh = xh + c.M @ self.r
+        with np.errstate(all="ignore"):
+            v = -c.K @ xh
+        if not np.all(np.isfinite(v)):
+            w |= fp.FAULT_NONFINITE
+        elif np.any(np.abs(v) > c.u_max):
+            w |= fp.STATUS_CMD_SAT
+        u = np.clip(v, -c.u_max, c.u_max)
+        self.xh = xh
+        if w & fp.FAULT_MASK:
+            self.xp[:] = 0.0
+            self.u = np.zeros_like(self.u)
+        else:
+            with np.errstate(all="ignore"):
+                xp = c.A @ xh + c.B @ u
+            if np.all(np.isfinite(xp)):
+                self.xp, self.u = xp, u
+            else:
+                w |= fp.FAULT_NONFINITE
+                self.xp[:] = 0.0
+                self.u = np.zeros_like(self.u)
+        self.channels.finish(w)
+        return np.zeros_like(u) if w & fp.FAULT_MASK else u
 
 
 def controller_law(coef: ControllerCoefficients) -> ActiveLaw:
@@ -223,31 +320,43 @@ def controller_inputs(design: dict, coef: ControllerCoefficients, n_steps: int =
     u_lin = np.array([lin.step(coef.y_offset + row) for row in s + noise])
     g = max(4.0, 3.0 * coef.u_max / max(float(np.max(np.abs(u_lin))), 1e-300))
     s[BURST[0]:BURST[1]] *= g
+    # keep the plain signal inside 0.9 of each sensor's range (only the events go beyond)
+    rng_y = np.asarray(coef.y_range, float) if coef.y_range is not None else np.full(p, math.inf)
+    lim = np.maximum(0.9 * rng_y - np.abs(coef.y_offset), 0.0)
+    s = np.clip(s, -lim, lim)
     lsb = np.array([_pow2_at_most(sg / 4.0) for sg in sigma])
     y = _quantise(coef.y_offset + s + noise, lsb)
-    y[NAN_STEP, 0] = math.nan
-    y[INF_STEP, p - 1] = math.inf
+    add_events(y, rng_y)
     return y
+
+
+def add_events(x: np.ndarray, full_scale) -> None:
+    """The adversarial samples of a test sequence, in place: NaN, -Inf, a huge finite value
+    (beyond every range), +Inf, and a NaN run longer than fault_after on the first channel."""
+    n = x.shape[1] - 1
+    x[NAN_STEP, 0] = math.nan
+    x[NEG_INF_STEP, 0] = -math.inf
+    x[HUGE_STEP, n] = HUGE
+    x[INF_STEP, n] = math.inf
+    x[NAN_RUN[0]:NAN_RUN[1], 0] = math.nan
+    del full_scale                 # rails at full scale: tests/test_codegen.py (fixed point saturates there)
 
 
 def run_controller(coef: ControllerCoefficients, y: np.ndarray) -> dict:
     """Replay ``y`` through the reference; commands, volts, flags and the local rounding terms."""
-    law = controller_law(coef)
+    law = FirmwareController(coef)
     nx, p, m = coef.sizes
     U, fault, bad, sat = [], [], [], []
-    loc = []                                     # per finite step: |.| terms of the local errors
+    loc = []                                     # per corrected step: |.| terms of the local errors
     for row in y:
         xp, up = law.xp.copy(), law.u.copy()
         u = law.step(row)
-        finite = bool(np.all(np.isfinite(row)))
         U.append(u)
-        fault.append(law.fault)
-        bad.append(not finite)
-        sat.append(bool(np.any(np.abs(u) >= coef.u_max)) if finite else False)
-        if finite:
-            yc = row - coef.y_offset
-            r = yc - coef.C @ xp - coef.D @ up
-            xh = xp + coef.M @ r
+        fault.append(law.word)
+        bad.append(law.channels.invalid)
+        sat.append(bool(np.any(np.abs(u) >= coef.u_max)))
+        if law.corrected and not law.word & fp.FAULT_MASK:
+            r, xh = law.r, law.xh
             loc.append(np.concatenate([
                 np.abs(row) + np.abs(coef.y_offset) + np.abs(coef.C) @ np.abs(xp) + np.abs(coef.D) @ np.abs(up),
                 np.abs(xp) + np.abs(coef.M) @ np.abs(r),
@@ -369,6 +478,8 @@ class ShuntCoefficients:
     V_max: np.ndarray        # (ns,): patch voltage limit (for the test signal only)
     sample_period_s: float
     exact: np.ndarray        # (ns, 5) in double, before rounding to the numeric type
+    v_range: np.ndarray = None   # (ns,) a voltage is valid when finite and |v| <= v_range
+    fault_after: int = fp.FAULT_AFTER_DEFAULT
 
     @classmethod
     def from_design(cls, design: dict, numeric_type: str = "double") -> "ShuntCoefficients":
@@ -385,7 +496,11 @@ class ShuntCoefficients:
             imax.append(float(s["current_limit_A"]))
             vm.append(vmax.get(s["patch"], 250.0))
         exact = np.array(sos, float).reshape(-1, 5)
-        return cls(stored(exact, numeric_type), stored_limit(imax, numeric_type), np.array(vm), Ts, exact)
+        big = largest_finite(numeric_type)
+        vr = np.array([min(float(s.get("range") or V_RANGE_PER_VMAX * v), big) for s, v in zip(design["shunts"], vm)],
+                      float)
+        return cls(stored(exact, numeric_type), stored_limit(imax, numeric_type), np.array(vm), Ts, exact,
+                   stored_limit(vr, numeric_type), fp.fault_after(design))
 
     @property
     def n(self) -> int:
@@ -396,32 +511,51 @@ class ShuntCoefficients:
 
 
 class ShuntLaw:
-    """The synthetic inductors, step for step as the C code: TDF-II, limited output fed back."""
+    """The synthetic inductors, step for step as the C code: TDF-II, limited output fed back;
+    each shunt on its own (an invalid voltage zeroes that shunt's current and restarts its
+    recursion; ``fault_after`` consecutive ones set its fault bit, :mod:`codegen.fault_policy`)."""
 
-    def __init__(self, sos, i_max):
+    def __init__(self, sos, i_max, v_range=None, fault_after: int = fp.FAULT_AFTER_DEFAULT):
         sos = np.asarray(sos, float)
         self.b0, self.b1, self.b2, self.a1, self.a2 = (sos[:, k].copy() for k in range(5))
         self.i_max = np.asarray(i_max, float)
+        self.v_range = np.full(len(self.b0), math.inf) if v_range is None else np.asarray(v_range, float)
+        self.channels = fp.ChannelFaults(len(self.b0), fault_after)
         self.reset()
 
     def reset(self) -> None:
         self.z1 = np.zeros_like(self.b0)
         self.z2 = np.zeros_like(self.b0)
-        self.fault = False
+        self.channels.reset()
+
+    @property
+    def fault(self) -> bool:
+        return self.channels.fault
+
+    @property
+    def word(self) -> int:
+        return self.channels.word
 
     def step(self, v) -> np.ndarray:
         """Patch voltages ``v`` (V) -> current commands (A), each within +-current_limit_A."""
         v = np.asarray(v, float)
-        if not np.all(np.isfinite(v)):
-            self.fault = True
-            self.z1[:] = 0.0
-            self.z2[:] = 0.0
-            return np.zeros_like(self.b0)
-        y = self.b0 * v + self.z1
-        ys = np.clip(y, -self.i_max, self.i_max)
-        self.z1 = (self.b1 * v - self.a1 * ys) + self.z2
-        self.z2 = self.b2 * v - self.a2 * ys
-        return ys
+        with np.errstate(invalid="ignore"):
+            valid = np.isfinite(v) & (np.abs(v) <= self.v_range)
+        w = self.channels.check(valid)
+        vv = np.where(valid, v, 0.0)
+        with np.errstate(all="ignore"):
+            y = self.b0 * vv + self.z1
+            ys = np.clip(y, -self.i_max, self.i_max)
+            z1 = (self.b1 * vv - self.a1 * ys) + self.z2
+            z2 = self.b2 * vv - self.a2 * ys
+        if np.any(valid & ~(np.abs(y) <= self.i_max)):
+            w |= fp.STATUS_CMD_SAT
+        bad = ~valid | ~(np.isfinite(y) & np.isfinite(z1) & np.isfinite(z2))
+        if np.any(valid & bad):
+            w |= fp.FAULT_NONFINITE
+        self.z1, self.z2 = np.where(bad, 0.0, z1), np.where(bad, 0.0, z2)
+        self.channels.finish(w)
+        return np.where(bad, 0.0, ys)
 
 
 def shunt_inputs(coef: ShuntCoefficients, design: dict, n_steps: int = N_STEPS) -> np.ndarray:
@@ -450,21 +584,20 @@ def shunt_inputs(coef: ShuntCoefficients, design: dict, n_steps: int = N_STEPS) 
     v[BURST[0]:BURST[1]] *= g
     lsb = np.array([_pow2_at_most(vm / 2.0 ** 15) for vm in coef.V_max])
     v = _quantise(v, lsb)
-    v[NAN_STEP, 0] = math.nan
-    v[INF_STEP, ns - 1] = math.inf
+    add_events(v, coef.v_range)
     return v
 
 
 def run_shunt(coef: ShuntCoefficients, v: np.ndarray) -> dict:
-    law = ShuntLaw(coef.sos, coef.i_max)
+    law = ShuntLaw(coef.sos, coef.i_max, coef.v_range, coef.fault_after)
     I, fault, bad, sat, loc = [], [], [], [], []
     b0, b1, b2, a1, a2 = (coef.sos[:, k] for k in range(5))
     for row in v:
         z1, z2 = law.z1.copy(), law.z2.copy()
         i = law.step(row)
-        finite = bool(np.all(np.isfinite(row)))
-        I.append(i); fault.append(law.fault); bad.append(not finite)
-        sat.append(bool(np.any(np.abs(i) >= coef.i_max)) if finite else False)
+        finite = law.channels.invalid == 0 and not law.word & fp.FAULT_MASK and bool(np.all(np.abs(row) < 2.0 ** 64))
+        I.append(i); fault.append(law.word); bad.append(law.channels.invalid)
+        sat.append(bool(np.any(np.abs(i) >= coef.i_max)))
         if finite:
             loc.append(np.concatenate([np.abs(b0 * row) + np.abs(z1),
                                        np.abs(b1 * row) + np.abs(a1 * i) + np.abs(z2),

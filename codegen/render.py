@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 from jinja2 import Environment, FileSystemLoader, StrictUndefined
 
+from . import fault_policy as fp
 from . import reference as ref
 
 CODEGEN_VERSION = "0.1.0"
@@ -33,7 +34,7 @@ TEMPLATED_FILES = ("controller.h", "controller.c", "shunt.h", "shunt.c", "test_v
                    "test_runner.c", "Makefile", "manifest.json")
 COPIED_FILES = ("fq_util.h",)
 # the files whose fixed-point version has its own template (templates/fixed/<name>.j2)
-TYPE_SPECIFIC_FILES = ("controller.h", "controller.c", "shunt.h", "shunt.c", "test_vectors.h", "test_runner.c")
+TYPE_SPECIFIC_FILES = ("controller.h", "controller.c", "shunt.c", "test_vectors.h", "test_runner.c")
 
 C_KEYWORDS = frozenset("""
     auto break case char const continue default do double else enum extern float for goto if
@@ -80,10 +81,16 @@ def check_prefix(prefix, what: str = "prefix") -> str:
     return prefix
 
 
-def default_prefix(case_name: str) -> str:
-    """``fq_<case name>`` with every run of non-alphanumerics turned into one '_', lower case."""
+TYPE_SUFFIX = {"double": "d", "float": "f", "fixed": "q"}
+
+
+def default_prefix(case_name: str, numeric_type: str | None = None) -> str:
+    """``fq_<case name>_<d|f|q>``: every run of non-alphanumerics turned into one '_', lower
+    case, and the numeric type's letter, so the builds of one case can link into one image
+    (without ``numeric_type``: no type letter)."""
     body = re.sub(r"[^0-9A-Za-z]+", "_", str(case_name)).strip("_").lower()
-    return f"fq_{body}" if body else "fq"
+    base = f"fq_{body}" if body else "fq"
+    return f"{base}_{TYPE_SUFFIX[numeric_type]}" if numeric_type else base
 
 
 def comment_text(text) -> str:
@@ -253,6 +260,9 @@ def _names(design: dict, prefix: str, numeric_type: str = "double") -> dict:
     sens = design["active"]["observer"]["sensors"]
     patches = design["patches"]
     shunts = design["shunts"]
+    for what, n in (("sensors (design.json active.observer.sensors)", len(sens)), ("shunts (design.json shunts)", len(shunts))):
+        if n > fp.MAX_CHANNELS:
+            raise CodegenError(f"{n} {what}: the fault word has one bit per channel, at most {fp.MAX_CHANNELS}")
     sensor_names = [check_identifier(s.get("name"), f"sensor name (design.json active.observer.sensors[{i}].name)")
                     for i, s in enumerate(sens)]
     patch_names = [check_identifier(q.get("name"), f"patch name (design.json patches[{i}].name)")
@@ -264,13 +274,17 @@ def _names(design: dict, prefix: str, numeric_type: str = "double") -> dict:
         f"{P}_NX": "the state-size macro", f"{P}_NY": "the sensor-count macro", f"{P}_NU": "the patch-count macro",
         f"{P}_SAMPLE_PERIOD_S": "the sample-period macro", f"{P}_SHUNT_N": "the shunt-count macro",
         f"{P}_SHUNT_SAMPLE_PERIOD_S": "the shunt sample-period macro",
+        f"{P}_FAULT_AFTER": "the fault-after macro", f"{P}_FAULT_MASK": "the fault-mask macro",
+        f"{P}_FAULT_NONFINITE": "the fault-bit macro", f"{P}_FAULT_STATE_SAT": "the fault-bit macro",
+        f"{P}_STATUS_CMD_SAT": "the status-bit macro", f"{P}_FAULT_SENSOR": "the fault-bit macro",
+        f"{P}_CODE_SECTION": "a section macro", f"{P}_DATA_SECTION": "a section macro",
+        f"{P}_RAMFUNC": "a section macro",
     }
     pairs = [(k, v) for k, v in fixed.items()]
     pairs += [(f"{P}_Y_{n.upper()}", f"sensor {n!r}") for n in sensor_names]
     pairs += [(f"{P}_U_{n.upper()}", f"patch {n!r}") for n in patch_names]
     pairs += [(f"{P}_SHUNT_{n.upper()}", f"shunt of patch {n!r}") for n in shunt_names]
     if numeric_type == "fixed":                 # the format macros of the fixed-point API
-        pairs += [(f"{P}_Q_INVALID", "the invalid-reading macro")]
         pairs += [(f"{P}_Y_{n.upper()}_FRAC", f"the format of sensor {n!r}") for n in sensor_names]
         pairs += [(f"{P}_U_{n.upper()}_FRAC", f"the command format of patch {n!r}") for n in patch_names]
         pairs += [(f"{P}_VOLTS_{n.upper()}_FRAC", f"the voltage format of patch {n!r}") for n in patch_names]
@@ -280,7 +294,8 @@ def _names(design: dict, prefix: str, numeric_type: str = "double") -> dict:
         if len(ident) > INTERNAL_SIGNIFICANT:
             raise CodegenError(f"{where}: the C name {ident!r} is longer than {INTERNAL_SIGNIFICANT} characters")
     _unique(pairs)
-    external = [f"{prefix}_{f}" for f in ("init", "reset", "step", "shunt_init", "shunt_reset", "shunt_step")]
+    external = [f"{prefix}_{f}" for f in ("init", "reset", "step", "output", "update", "shunt_init", "shunt_reset",
+                                          "shunt_step", "design_sha256", "generator_version")]
     first = {}
     for e in external:
         key = e[:EXTERNAL_SIGNIFICANT]
@@ -291,24 +306,236 @@ def _names(design: dict, prefix: str, numeric_type: str = "double") -> dict:
     return {"sensors": sensor_names, "patches": patch_names, "shunts": shunt_names}
 
 
-def build_context(design: dict, design_sha256: str, numeric_type: str = "double", prefix: str | None = None,
-                  ranges: dict | None = None) -> dict:
-    """Everything the templates need, for one design and numeric type (``ranges``: the signal
-    ranges the fixed-point formats are chosen from, :mod:`harness.scaling`; fixed only)."""
-    if numeric_type == "fixed":
-        from .render_fixed import build_fixed_context, ranges_or_error
-        return build_fixed_context(design, design_sha256, prefix, ranges_or_error(ranges))
-    num = Numbers(numeric_type)
-    sizes = validate_design(design)
+def resolve_prefix(design: dict, numeric_type: str, prefix: str | None) -> str:
+    """The checked C prefix: ``prefix`` or :func:`default_prefix` of the case name and type."""
     case_name = str(_get(design, "case.name"))
     if prefix is None:
-        prefix = check_prefix(default_prefix(case_name), f"default prefix (from case name {case_name!r})")
-    else:
-        prefix = check_prefix(prefix)
-    names = _names(design, prefix)
-    P = prefix.upper()
-    lit = num.lit
+        return check_prefix(default_prefix(case_name, numeric_type), f"default prefix (from case name {case_name!r})")
+    return check_prefix(prefix)
 
+
+def header_lines(case_name: str, design: dict, design_sha256: str, numeric_type: str, prefix: str,
+                 real_name: str) -> list:
+    """The identification block at the top of every generated file."""
+    gen_version = design.get("generator", {}).get("version", "?")
+    return [
+        f"case:              {comment_text(case_name)}",
+        f"design.json:       sha256 {design_sha256}",
+        f"design generator:  flutterquell {comment_text(gen_version)} (design.json generator.version)",
+        f"code generator:    flutterquell codegen {CODEGEN_VERSION}",
+        f"numeric type:      {numeric_type} ({real_name})",
+        "Generated file: do not edit; regenerate with `flutterquell codegen DIR --type "
+        f"{numeric_type} --prefix {prefix}`.",
+    ]
+
+
+def file_names(prefix: str) -> dict:
+    """The generated C file names (fixed: controller.[ch], shunt.[ch]; the symbols carry the prefix)."""
+    return {"ctl_header_name": "controller.h", "ctl_source_name": "controller.c",
+            "sh_header_name": "shunt.h", "sh_source_name": "shunt.c"}
+
+
+def sensor_rows(design: dict, names: dict, P: str, y_range) -> list:
+    sens = design["active"]["observer"]["sensors"]
+    return [{"macro": f"{P}_Y_{n.upper()}", "index": f"{i}u", "name": n,
+             "comment": comment_text(f"{s.get('kind', '?')} [{s.get('unit', '?')}]"
+                                     + (f" at x = {s['x']:.6g} m, y = {s['y']:.6g} m" if s.get("x") is not None else "")
+                                     + (f" of patch {s['patch']}" if s.get("patch") else "")
+                                     + f", range +-{float(y_range[i]):.6g}")}
+            for i, (n, s) in enumerate(zip(names["sensors"], sens))]
+
+
+def patch_rows(names: dict, P: str, V_max) -> list:
+    return [{"macro": f"{P}_U_{n.upper()}", "index": f"{i}u", "name": n,
+             "comment": comment_text(f"patch {n}: V_max = {V_max[i]:.6g} V")}
+            for i, n in enumerate(names["patches"])]
+
+
+def shunt_rows(design: dict, names: dict, P: str, sos, lit) -> list:
+    out = []
+    ns = len(names["shunts"])
+    for j, (n, s) in enumerate(zip(names["shunts"], design["shunts"])):
+        out.append({
+            "macro": f"{P}_SHUNT_{n.upper()}", "index": f"{j}u", "name": n,
+            "comment": comment_text(f"patch {n}: R = {float(s['R_ohm']):.9g} ohm, L = {float(s['L_henry']):.9g} H, "
+                                    f"f_e = {float(s['electrical_frequency_hz']):.9g} Hz, "
+                                    f"limit {float(s['current_limit_A']):.6g} A"),
+            "coefs": ", ".join(lit(c) for c in sos[j]) if lit is not None else "",
+            "sep": "" if j + 1 == ns else ",",
+        })
+    return out
+
+
+def structure(cc) -> dict:
+    """Structural zeros skipped at generation time: the trailing all-zero columns of C (the
+    velocity half for displacement sensors), an all-zero D and y_offset."""
+    nz = np.flatnonzero(np.any(cc.C != 0.0, axis=0))
+    ncx = int(nz[-1]) + 1 if nz.size else 1
+    return {"ncx": ncx, "has_D": bool(np.any(cc.D != 0.0)), "has_yoff": bool(np.any(cc.y_offset != 0.0))}
+
+
+def float_tables(design: dict, cc, lit, P: str, prefix: str, st: dict) -> list:
+    """The controller's coefficient tables (double / float) with their comments."""
+    yoff_src = ("active.observer.y_offset, zeros when absent), p; subtracted from every reading."
+                if design["active"]["observer"].get("y_offset") is not None else
+                "active.observer.y_offset; absent in this design: zeros), p; subtracted from every reading.")
+    ncx = st["ncx"]
+    t = [
+        {"name": f"{prefix}_AB", "dims": f"[{P}_NX][{P}_NX + {P}_NU]", "lines": matrix_lines(np.hstack([cc.A, cc.B]), lit),
+         "comment": ["AB: the prediction matrices side by side, [Ad | Bd], 2n x (2n+m), row-major:",
+                     "Ad discrete state matrix (design.json active.discrete_model.A, 2n x 2n) and Bd input",
+                     "matrix (design.json active.discrete_model.B, 2n x m); ZOH at the sample period;",
+                     "state [q, dq/dt] modal, mass-normalised; input u = V / V_max per patch."]},
+        {"name": f"{prefix}_C", "dims": f"[{P}_NY][{ncx}u]", "lines": matrix_lines(cc.C[:, :ncx], lit),
+         "comment": ["C: output matrix (design.json active.discrete_model.C), p x 2n, row-major;",
+                     "y = C x + D u_prev in the sensors' units."
+                     + (f" Only the first {ncx} columns are stored: the rest are zero in every row."
+                        if ncx < cc.C.shape[1] else "")]},
+    ]
+    if st["has_D"]:
+        t.append({"name": f"{prefix}_D", "dims": f"[{P}_NY][{P}_NU]", "lines": matrix_lines(cc.D, lit),
+                  "comment": ["D: feed-through of the command held over the last interval",
+                              "(design.json active.discrete_model.D), p x m, row-major."]})
+    t += [
+        {"name": f"{prefix}_K", "dims": f"[{P}_NU][{P}_NX]", "lines": matrix_lines(cc.K, lit),
+         "comment": ["K: discrete LQR gain (design.json active.lqr.K), m x 2n, row-major; u = -K xh."]},
+        {"name": f"{prefix}_MT", "dims": f"[{P}_NY][{P}_NX]", "lines": matrix_lines(cc.M.T, lit),
+         "comment": ["MT: transpose of the Kalman current-estimator (filter) gain M (design.json",
+                     "active.observer.M, 2n x p), p x 2n, row-major (row i is column i of M);",
+                     "xh = xp + M (y - y_offset - C xp - D u_prev)."]},
+    ]
+    if st["has_yoff"]:
+        t.append({"name": f"{prefix}_y_offset", "dims": f"[{P}_NY]", "lines": vector_lines(cc.y_offset, lit),
+                  "comment": ["y_offset: sensor readings at the linearisation point (design.json", yoff_src]})
+    t += [
+        {"name": f"{prefix}_y_range", "dims": f"[{P}_NY]", "lines": vector_lines(cc.y_range, lit),
+         "comment": ["y_range: full-scale range of each sensor (design.json active.observer.sensors[i].range);",
+                     "a reading is valid when finite and within +-y_range."]},
+        {"name": f"{prefix}_V_max", "dims": f"[{P}_NU]", "lines": vector_lines(cc.V_max, lit),
+         "comment": ["V_max: full-scale patch voltage, volts per unit command (design.json active.V_max), m."]},
+    ]
+    for tb in t:
+        tb["comment"] = [comment_text(c) for c in tb["comment"]]
+    return t
+
+
+def float_expressions(prefix: str, P: str, sfx: str, st: dict) -> dict:
+    """The innovation and prediction expressions, without the structural-zero terms."""
+    y = f"(in->y[i] - {prefix}_y_offset[i])" if st["has_yoff"] else "in->y[i]"
+    e = f"{y} - fq_dot{sfx}({prefix}_C[i], s->xp, {st['ncx']}u)"
+    if st["has_D"]:
+        e = f"({e}) - fq_dot{sfx}({prefix}_D[i], s->u_prev, {P}_NU)"
+    return {"innovation_expr": e,
+            "prediction_expr": f"fq_dot{sfx}({prefix}_AB[j], s->z, {P}_NX + {P}_NU)"}
+
+
+def macs(cc, st: dict) -> dict:
+    """Multiply-adds of the controller's output and update halves (structural zeros skipped)."""
+    nx, p, m = cc.sizes
+    out = p * (st["ncx"] + (m if st["has_D"] else 0)) + nx * p + m * nx
+    upd = nx * (nx + m)
+    return {"mac_output": out, "mac_update": upd, "mac_controller": out + upd}
+
+
+def float_tolerances(numeric_type: str, cc, sc, bc, bs) -> tuple:
+    """(rtol, tol_u, tol_volts, tol_i, note lines) of the test vectors."""
+    m = cc.sizes[2]
+    if numeric_type == "double":
+        note = ["double: |got - expected| <= 1e-12 |expected| + 1e-13 x full scale (u_max, u_max V_max,",
+                "current_limit_A). The expected values are numpy's (another summation order), so the",
+                "difference is rounding only. The worst-case first-order bound of the recursion",
+                "(codegen/reference.py) for these vectors is " + ", ".join("%.3g" % b for b in bc["u"])
+                + " (u, per patch);",
+                "the 1e-13 floor is an empirical allowance (measured differences ~1e-14), not that bound."]
+        return 1e-12, np.full(m, 1e-13 * cc.u_max), 1e-13 * cc.u_max * cc.V_max, 1e-13 * sc.i_max, note
+    note = ["float: |got - expected| <= a worst-case first-order rounding-error bound, derived in",
+            "codegen/reference.py: per step every dot product of length L errs by at most",
+            "gamma_L sum|a_i x_i| (gamma_L = L u/(1 - L u), u = 2^-24); the recursion amplifies",
+            "these local errors by its noise gain |F| + sum_i |H J^i G| (J: error propagation of",
+            "the controller's own dynamics, spectral radius %.6f; largest gain entry %.3g)," % (bc["rho"], bc["noise_gain"]),
+            "maximised over fixed saturation patterns. The expected values are the exact (double)",
+            "response of the coefficients and inputs as stored in float, so the tolerance covers",
+            "float arithmetic only. Shunt: the same with the 2-state TDF-II recursion (spectral",
+            "radius %.6f)." % bs["rho"]]
+    return 0.0, bc["u"], bc["volts"], bs["i"], note
+
+
+def vector_description(n_y: int, n_v: int, p: int, ns: int) -> list:
+    return [comment_text(t) for t in (
+        f"{n_y} controller steps: two-mode oscillation of the first two basis modes through C",
+        "(largest sensor at 300 noise sigmas), unit-sigma noise (deterministic SplitMix64), a",
+        f"saturating burst in steps {ref.BURST[0]}..{ref.BURST[1] - 1} (within 0.9 of each range);",
+        f"adversarial samples: NaN at step {ref.NAN_STEP} and -Inf at {ref.NEG_INF_STEP} (channel 0), 2^100 at "
+        f"{ref.HUGE_STEP} and +Inf at {ref.INF_STEP} (channel {p - 1}),",
+        f"NaN on channel 0 in steps {ref.NAN_RUN[0]}..{ref.NAN_RUN[1] - 1} (longer than FAULT_AFTER: a fault);",
+        "quantised to a power-of-two ADC step; expected values from codegen/reference.py",
+        "(FirmwareController: design.control_law.ActiveLaw's equations and the fault policy).",
+        f"{n_v} shunt steps: sine at each electrical frequency, burst to ~3x current limit, the same",
+        f"adversarial samples (channel 0 and {ns - 1}); expected values from codegen.reference.ShuntLaw.")]
+
+
+def test_vector_rows(num, y, v, rc, rs, lit) -> dict:
+    def rows(strings):
+        return [{"text": t, "sep": "," if k + 1 < len(strings) else ""} for k, t in enumerate(strings)]
+
+    def words(arr):
+        return _lines([f"{int(b)}u" for b in np.asarray(arr, int)], 16)
+
+    return {"tv_y": rows([", ".join(num.lit_or_special(x) for x in row) for row in y]),
+            "tv_u": rows([", ".join(lit(x) for x in row) for row in rc["u"]]),
+            "tv_volts": rows([", ".join(lit(x) for x in row) for row in rc["volts"]]),
+            "tv_v": rows([", ".join(num.lit_or_special(x) for x in row) for row in v]),
+            "tv_i": rows([", ".join(lit(x) for x in row) for row in rs["i"]]),
+            "tv_fault": words(rc["fault"]), "tv_input_fault": words(rc["input_fault"]),
+            "tv_shunt_fault": words(rs["fault"]), "tv_shunt_input_fault": words(rs["input_fault"])}
+
+
+def common_context(design: dict, design_sha256: str, numeric_type: str, prefix: str, cc, sc, names: dict,
+                   real_name: str, lit) -> dict:
+    """The context entries shared by every numeric type (names, sizes, rows, manifest facts)."""
+    P = prefix.upper()
+    nx, p, m = cc.sizes
+    ns = sc.n
+    case_name = str(_get(design, "case.name"))
+    model = design.get("model", {})
+    st = structure(cc)
+    ctx = {
+        "header": header_lines(case_name, design, design_sha256, numeric_type, prefix, real_name),
+        "prefix": prefix, "P": P, "real": numeric_type,
+        "case_name": comment_text(case_name), "case_name_json": json.dumps(case_name),
+        "design_sha256": design_sha256, "codegen_version": CODEGEN_VERSION,
+        "nx": f"{nx}u", "ny": f"{p}u", "nu": f"{m}u", "ns": f"{ns}u",
+        "nx_int": nx, "ny_int": p, "nu_int": m, "ns_int": ns, "n_modes": nx // 2,
+        "modes": comment_text(", ".join(f"({a[0]},{a[1]})" for a in model.get("modes", []))),
+        "sample_period_txt": f"{cc.sample_period_s:.9g}", "rate_txt": f"{1.0 / cc.sample_period_s:.9g}",
+        "shunt_sample_period_txt": f"{sc.sample_period_s:.9g}",
+        "u_max_txt": f"{cc.u_max:.9g}", "fault_after": cc.fault_after,
+        "sensors": sensor_rows(design, names, P, cc.y_range), "patches": patch_rows(names, P, cc.V_max),
+        "shunts": shunt_rows(design, names, P, sc.sos, lit),
+        "a2_zero": bool(np.all(sc.sos[:, 4] == 0.0)),
+        "mac_shunt": (4 if np.all(sc.sos[:, 4] == 0.0) else 5) * ns,
+        "tv_reset_steps": "50u",
+        "sensor_names_json": json.dumps(names["sensors"]), "patch_names_json": json.dumps(names["patches"]),
+        "shunt_names_json": json.dumps(names["shunts"]),
+        "u_max_json": json.dumps(float(cc.u_max)), "sample_period_json": json.dumps(float(cc.sample_period_s)),
+        "i_max_json": json.dumps([float(x) for x in sc.i_max]),
+        "V_max_json": json.dumps([float(x) for x in cc.V_max]),
+        "fault_after_json": json.dumps(cc.fault_after),
+        "y_range_json": json.dumps([float(x) for x in cc.y_range]),
+        "v_range_json": json.dumps([float(x) for x in sc.v_range]),
+        "files_json": json.dumps(sorted(TEMPLATED_FILES + COPIED_FILES)),
+        "fixed_point_json": "null",
+        "sha_size": len(design_sha256) + 1, "generator_version": f"flutterquell codegen {CODEGEN_VERSION}",
+        "version_size": len(f"flutterquell codegen {CODEGEN_VERSION}") + 1,
+    }
+    ctx.update(file_names(prefix))
+    ctx.update(macs(cc, st))
+    ctx["structure"] = st
+    return ctx
+
+
+def coefficients(design: dict, numeric_type: str):
+    """(controller, shunt) coefficients as a firmware of ``numeric_type`` stores them."""
     try:
         cc = ref.ControllerCoefficients.from_design(design, numeric_type)
         sc = ref.ShuntCoefficients.from_design(design, numeric_type)
@@ -319,9 +546,20 @@ def build_context(design: dict, design_sha256: str, numeric_type: str = "double"
                        ("current limits", sc.i_max)):
         if not np.all(np.isfinite(arr)):
             raise CodegenError(f"design.json {label}: not representable in {numeric_type} (overflow)")
-    nx, p, m, ns = sizes["nx"], sizes["p"], sizes["m"], sizes["ns"]
+    return cc, sc
 
-    # test vectors and tolerances
+
+def build_float_context(design: dict, design_sha256: str, numeric_type: str = "double",
+                        prefix: str | None = None) -> dict:
+    """Everything the templates need, for one design and a floating-point type (double, float);
+    the fixed-point context is :func:`codegen.render_fixed.build_fixed_context`."""
+    num = Numbers(numeric_type)
+    validate_design(design)
+    prefix = resolve_prefix(design, numeric_type, prefix)
+    names = _names(design, prefix)
+    P = prefix.upper()
+    lit = num.lit
+    cc, sc = coefficients(design, numeric_type)
     try:
         y = ref.controller_inputs(design, cc)
         rc = ref.run_controller(cc, y)
@@ -331,90 +569,7 @@ def build_context(design: dict, design_sha256: str, numeric_type: str = "double"
         bs = ref.shunt_error_bound(sc, rs["local_terms"], numeric_type)
     except ValueError as e:
         raise CodegenError(f"reference run: {e}") from None
-    if numeric_type == "double":
-        rtol = 1e-12
-        tol_u = np.full(m, 1e-13 * cc.u_max)
-        tol_volts = 1e-13 * cc.u_max * cc.V_max
-        tol_i = 1e-13 * sc.i_max
-        tol_note = ["double: |got - expected| <= 1e-12 |expected| + 1e-13 x full scale (u_max, u_max V_max,",
-                    "current_limit_A). The expected values are numpy's (another summation order), so the",
-                    "difference is rounding only. The worst-case first-order bound of the recursion",
-                    "(codegen/reference.py) for these vectors is " + ", ".join("%.3g" % b for b in bc["u"])
-                    + " (u, per patch);",
-                    "the 1e-13 floor is an empirical allowance (measured differences ~1e-14), not that bound."]
-    else:
-        rtol = 0.0
-        tol_u, tol_volts, tol_i = bc["u"], bc["volts"], bs["i"]
-        tol_note = ["float: |got - expected| <= a worst-case first-order rounding-error bound, derived in",
-                    "codegen/reference.py: per step every dot product of length L errs by at most",
-                    "gamma_L sum|a_i x_i| (gamma_L = L u/(1 - L u), u = 2^-24); the recursion amplifies",
-                    "these local errors by its noise gain |F| + sum_i |H J^i G| (J: error propagation of",
-                    "the controller's own dynamics, spectral radius %.6f; largest gain entry %.3g)," % (bc["rho"], bc["noise_gain"]),
-                    "maximised over fixed saturation patterns. The expected values are the exact (double)",
-                    "response of the coefficients and inputs as stored in float, so the tolerance covers",
-                    "float arithmetic only. Shunt: the same with the 2-state TDF-II recursion (spectral",
-                    "radius %.6f)." % bs["rho"]]
-
-    sens = design["active"]["observer"]["sensors"]
-    sensors = [{"macro": f"{P}_Y_{n.upper()}", "index": f"{i}u", "name": n,
-                "comment": comment_text(f"{s.get('kind', '?')} [{s.get('unit', '?')}]"
-                                        + (f" at x = {s['x']:.6g} m, y = {s['y']:.6g} m" if s.get("x") is not None else "")
-                                        + (f" of patch {s['patch']}" if s.get("patch") else ""))}
-               for i, (n, s) in enumerate(zip(names["sensors"], sens))]
-    patches = [{"macro": f"{P}_U_{n.upper()}", "index": f"{i}u", "name": n,
-                "comment": comment_text(f"patch {n}: V_max = {cc.V_max[i]:.6g} V")}
-               for i, n in enumerate(names["patches"])]
-    shunt_rows = []
-    for j, (n, s) in enumerate(zip(names["shunts"], design["shunts"])):
-        shunt_rows.append({
-            "macro": f"{P}_SHUNT_{n.upper()}", "index": f"{j}u", "name": n,
-            "comment": comment_text(f"patch {n}: R = {float(s['R_ohm']):.9g} ohm, L = {float(s['L_henry']):.9g} H, "
-                                    f"f_e = {float(s['electrical_frequency_hz']):.9g} Hz, "
-                                    f"limit {float(s['current_limit_A']):.6g} A"),
-            "coefs": ", ".join(lit(c) for c in sc.sos[j]),
-            "sep": "" if j + 1 == ns else ",",
-        })
-
-    ctl_tables = [
-        {"name": f"{prefix}_AB", "dims": f"[{P}_NX][{P}_NX + {P}_NU]", "lines": matrix_lines(np.hstack([cc.A, cc.B]), lit),
-         "comment": ["AB: the prediction matrices side by side, [Ad | Bd], 2n x (2n+m), row-major:",
-                     "Ad discrete state matrix (design.json active.discrete_model.A, 2n x 2n) and Bd input",
-                     "matrix (design.json active.discrete_model.B, 2n x m); ZOH at the sample period;",
-                     "state [q, dq/dt] modal, mass-normalised; input u = V / V_max per patch."]},
-        {"name": f"{prefix}_C", "dims": f"[{P}_NY][{P}_NX]", "lines": matrix_lines(cc.C, lit),
-         "comment": ["C: output matrix (design.json active.discrete_model.C), p x 2n, row-major;",
-                     "y = C x + D u_prev in the sensors' units."]},
-        {"name": f"{prefix}_D", "dims": f"[{P}_NY][{P}_NU]", "lines": matrix_lines(cc.D, lit),
-         "comment": ["D: feed-through of the command held over the last interval",
-                     "(design.json active.discrete_model.D), p x m, row-major."]},
-        {"name": f"{prefix}_K", "dims": f"[{P}_NU][{P}_NX]", "lines": matrix_lines(cc.K, lit),
-         "comment": ["K: discrete LQR gain (design.json active.lqr.K), m x 2n, row-major; u = -K xh."]},
-        {"name": f"{prefix}_MT", "dims": f"[{P}_NY][{P}_NX]", "lines": matrix_lines(cc.M.T, lit),
-         "comment": ["MT: transpose of the Kalman current-estimator (filter) gain M (design.json",
-                     "active.observer.M, 2n x p), p x 2n, row-major (row i is column i of M);",
-                     "xh = xp + M (y - y_offset - C xp - D u_prev)."]},
-        {"name": f"{prefix}_y_offset", "dims": f"[{P}_NY]", "lines": vector_lines(cc.y_offset, lit),
-         "comment": ["y_offset: sensor readings at the linearisation point (design.json",
-                     "active.observer.y_offset, zeros when absent), p; subtracted from every reading."
-                     if design["active"]["observer"].get("y_offset") is not None else
-                     "active.observer.y_offset; absent in this design: zeros), p; subtracted from every reading."]},
-        {"name": f"{prefix}_V_max", "dims": f"[{P}_NU]", "lines": vector_lines(cc.V_max, lit),
-         "comment": ["V_max: full-scale patch voltage, volts per unit command (design.json active.V_max), m."]},
-    ]
-    for t in ctl_tables:
-        t["comment"] = [comment_text(c) for c in t["comment"]]
-
-    tv_y = [", ".join(num.lit_or_special(x) for x in row) for row in y]
-    tv_u = [", ".join(lit(x) for x in row) for row in rc["u"]]
-    tv_volts = [", ".join(lit(x) for x in row) for row in rc["volts"]]
-    tv_v = [", ".join(num.lit_or_special(x) for x in row) for row in v]
-    tv_i = [", ".join(lit(x) for x in row) for row in rs["i"]]
-
-    def rows(strings):
-        return [{"text": s, "sep": "," if k + 1 < len(strings) else ""} for k, s in enumerate(strings)]
-
-    def flags(arr):
-        return _lines([("1u" if b else "0u") for b in np.asarray(arr, bool)], 20)
+    rtol, tol_u, tol_volts, tol_i, tol_note = float_tolerances(numeric_type, cc, sc, bc, bs)
 
     # float tolerance lines printed with 9 digits are rounded *up* to stay bounds
     def tol_lines(tol):
@@ -422,70 +577,29 @@ def build_context(design: dict, design_sha256: str, numeric_type: str = "double"
             np.nextafter(np.asarray(tol, np.float32), np.float32(np.inf)).astype(float)
         return vector_lines(up, lit)
 
-    gen_version = design.get("generator", {}).get("version", "?")
-    header = [
-        f"case:              {comment_text(case_name)}",
-        f"design.json:       sha256 {design_sha256}",
-        f"design generator:  flutterquell {comment_text(gen_version)} (design.json generator.version)",
-        f"code generator:    flutterquell codegen {CODEGEN_VERSION}",
-        f"numeric type:      {numeric_type} ({prefix}_real)",
-        "Generated file: do not edit; regenerate with `flutterquell codegen DIR --type "
-        f"{numeric_type} --prefix {prefix}`.",
-    ]
-    model = design.get("model", {})
-    mac_ctl, mac_sh = cc.multiply_adds(), sc.multiply_adds()
-    ctx = {
-        "header": header,
-        "prefix": prefix, "P": P, "real": numeric_type, "sfx": "_d" if numeric_type == "double" else "_f",
-        "case_name": comment_text(case_name), "case_name_json": json.dumps(case_name),
-        "design_sha256": design_sha256, "codegen_version": CODEGEN_VERSION,
-        "nx": f"{nx}u", "ny": f"{p}u", "nu": f"{m}u", "ns": f"{ns}u",
-        "nx_int": nx, "ny_int": p, "nu_int": m, "ns_int": ns, "n_modes": nx // 2,
-        "modes": comment_text(", ".join(f"({a[0]},{a[1]})" for a in model.get("modes", []))),
-        "sample_period": lit(cc.sample_period_s), "sample_period_txt": f"{cc.sample_period_s:.9g}",
-        "rate_txt": f"{1.0 / cc.sample_period_s:.9g}",
-        "shunt_sample_period": lit(sc.sample_period_s),
-        "shunt_sample_period_txt": f"{sc.sample_period_s:.9g}",
-        "u_max": lit(cc.u_max), "u_max_txt": f"{cc.u_max:.9g}",
-        "zero": lit(0.0),
-        "sensors": sensors, "patches": patches, "shunts": shunt_rows,
-        "ctl_tables": ctl_tables,
+    ctx = common_context(design, design_sha256, numeric_type, prefix, cc, sc, names, f"{prefix}_real", lit)
+    sfx = "_d" if numeric_type == "double" else "_f"
+    st = ctx["structure"]
+    ctx.update(float_expressions(prefix, P, sfx, st))
+    ctx.update(test_vector_rows(num, y, v, rc, rs, lit))
+    ctx.update({
+        "sfx": sfx, "T": f"{prefix}_real",
+        "sample_period": lit(cc.sample_period_s), "shunt_sample_period": lit(sc.sample_period_s),
+        "u_max": lit(cc.u_max), "zero": lit(0.0),
+        "ctl_tables": float_tables(design, cc, lit, P, prefix, st),
         "shunt_limits": vector_lines(sc.i_max, lit),
-        "mac_controller": mac_ctl, "mac_shunt": mac_sh,
-        # test vectors
+        "shunt_ranges": vector_lines(sc.v_range, lit),
         "tv_steps": f"{len(y)}u", "tv_shunt_steps": f"{len(v)}u", "tv_steps_int": len(y),
-        "tv_reset_steps": "50u",
-        "tv_y": rows(tv_y), "tv_u": rows(tv_u), "tv_volts": rows(tv_volts),
-        "tv_v": rows(tv_v), "tv_i": rows(tv_i),
-        "tv_fault": flags(rc["fault"]), "tv_input_fault": flags(rc["input_fault"]),
-        "tv_shunt_fault": flags(rs["fault"]), "tv_shunt_input_fault": flags(rs["input_fault"]),
         "tv_saturated_steps": int(np.sum(rc["saturated"])), "tv_shunt_saturated_steps": int(np.sum(rs["saturated"])),
         "tv_rtol": lit(rtol), "tv_u_atol": tol_lines(tol_u), "tv_volts_atol": tol_lines(tol_volts),
         "tv_i_atol": tol_lines(tol_i), "tv_u_max": lit(cc.u_max), "tv_i_max": vector_lines(sc.i_max, lit),
         "tol_note": [comment_text(t) for t in tol_note],
-        "tv_description": [comment_text(t) for t in (
-            f"{len(y)} controller steps: two-mode oscillation of the first two basis modes through C",
-            "(largest sensor at 300 noise sigmas), unit-sigma noise (deterministic SplitMix64), a",
-            f"saturating burst in steps {ref.BURST[0]}..{ref.BURST[1] - 1}, NaN at step {ref.NAN_STEP} "
-            f"(sensor 0) and +Inf at step {ref.INF_STEP} (sensor {p - 1}),",
-            "quantised to a power-of-two ADC step; expected values from codegen/reference.py",
-            "(design.control_law.ActiveLaw on the stored coefficients).",
-            f"{len(v)} shunt steps: sine at each electrical frequency, burst to ~3x current limit, NaN at",
-            f"step {ref.NAN_STEP} (shunt 0), +Inf at step {ref.INF_STEP} (shunt {ns - 1}); "
-            "expected values from flutterquell.codegen.reference.ShuntLaw.")],
-        # measured facts for the manifest
+        "tv_description": vector_description(len(y), len(v), cc.sizes[1], sc.n),
         "tol_u_list": json.dumps([float(t) for t in tol_u]),
         "tol_i_list": json.dumps([float(t) for t in tol_i]),
         "bound_u_list": json.dumps([float(t) for t in bc["u"]]),
         "bound_i_list": json.dumps([float(t) for t in bs["i"]]),
-        "sensor_names_json": json.dumps(names["sensors"]), "patch_names_json": json.dumps(names["patches"]),
-        "shunt_names_json": json.dumps(names["shunts"]),
-        "u_max_json": json.dumps(float(cc.u_max)), "sample_period_json": json.dumps(float(cc.sample_period_s)),
-        "i_max_json": json.dumps([float(x) for x in sc.i_max]),
-        "V_max_json": json.dumps([float(x) for x in cc.V_max]),
-        "files_json": json.dumps(sorted(TEMPLATED_FILES + COPIED_FILES)),
-        "fixed_point_json": "null",
-    }
+    })
     return ctx
 
 

@@ -13,10 +13,21 @@ import math
 import numpy as np
 
 from . import fixed_point as fx
-from . import reference as ref
 from . import ranges as scaling
-from .render import (CODEGEN_VERSION, COPIED_FILES, TEMPLATED_FILES, CodegenError, _get, _lines, _names,
-                     c_double, check_prefix, comment_text, default_prefix, validate_design)
+from . import reference as ref
+from .render import (
+    COPIED_FILES,
+    TEMPLATED_FILES,
+    CodegenError,
+    _lines,
+    _names,
+    c_double,
+    comment_text,
+    common_context,
+    resolve_prefix,
+    validate_design,
+    vector_description,
+)
 
 RANGES_FILE = "signal_ranges.json"
 
@@ -25,7 +36,7 @@ def _ints(values) -> list:
     out = []
     for v in np.asarray(values).ravel():
         v = int(v)
-        out.append("TV_INVALID" if v == fx.Q_INVALID else str(v))
+        out.append(str(v) if v != -2 ** 31 else "INT32_MIN")
     return out
 
 
@@ -48,17 +59,9 @@ def _ceil_lsb(bound, f) -> np.ndarray:
     return np.ceil(np.ldexp(np.asarray(bound, float), np.asarray(f, int)) + 0.5).astype(np.int64)
 
 
-def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ranges: dict,
-                        headroom: float = fx.HEADROOM) -> dict:
-    sizes = validate_design(design)
-    nx, p, m, ns = sizes["nx"], sizes["p"], sizes["m"], sizes["ns"]
-    case_name = str(_get(design, "case.name"))
-    prefix = check_prefix(prefix) if prefix is not None else \
-        check_prefix(default_prefix(case_name), f"default prefix (from case name {case_name!r})")
-    names = _names(design, prefix, "fixed")
-    P = prefix.upper()
+def _fixed_models(design: dict, ranges: dict, headroom: float, sizes: dict):
     try:
-        scaling.check_ranges(ranges, nx, p, m, ns)
+        scaling.check_ranges(ranges, sizes["nx"], sizes["p"], sizes["m"], sizes["ns"])
     except ValueError as e:
         raise CodegenError(str(e)) from None
     try:
@@ -68,25 +71,23 @@ def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ra
         S = fx.FixedShunt.from_coefficients(sc, ranges["shunt"], headroom)
     except ValueError as e:
         raise CodegenError(f"design.json: {e}") from None
+    return cc, sc, F, S
 
-    # ---- test vectors: bit-exact model, double reference, bound
-    try:
-        y = ref.controller_inputs(design, cc)
-        v = ref.shunt_inputs(sc, design)
-    except ValueError as e:
-        raise CodegenError(f"reference run: {e}") from None
-    y_raw = fx.to_fixed(y, F.f_y)
-    law = ref.controller_law(cc)
+
+def _controller_vectors(cc, F, y) -> dict:
+    """Bit-exact model and double reference on the controller sequence, and the bound."""
+    law = ref.FirmwareController(cc)
     rec = scaling.RecordingController(cc)
+    raw, valid = zip(*(F.inputs(row) for row in y))
     U, VO, UR, fault, bad, sat = [], [], [], [], [], []
-    for row, raw in zip(y, y_raw):
-        u, vo = F.step_raw(raw)
+    for row, yq, vm in zip(y, raw, valid):
+        u, vo = F.step_raw(yq, vm)
         U.append(u); VO.append(vo)
         UR.append(law.step(row)); rec.step(row)
-        fault.append(F.fault); bad.append(bool(np.any(raw == fx.Q_INVALID)))
+        fault.append(F.word); bad.append(F.channels.invalid)
         sat.append(bool(np.any(np.abs(u) == F.umax_q)))
     U, VO, UR = np.array(U), np.array(VO), np.array(UR)
-    clipped_ctl = dict(F.clipped)
+    clipped = dict(F.clipped)
     b = ref.propagate_controller_error(cc, F.local_errors(rec.peak))
     bound_u = b["u"]
     bound_volts = F.volts_error(bound_u)
@@ -94,67 +95,60 @@ def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ra
     err_volts = np.max(np.abs(fx.from_fixed(VO, F.f_volts) - UR * cc.V_max), axis=0)
     if np.any(err_u > bound_u) or np.any(err_volts > bound_volts):
         raise CodegenError(f"fixed point: the test-vector error {err_u.tolist()} exceeds the derived bound "
-                           f"{bound_u.tolist()} (signals beyond their ranges: {clipped_ctl})")
-    UR_raw = fx.to_fixed(UR, F.f_u)
-    VR_raw = fx.to_fixed(UR * cc.V_max, F.f_volts)
+                           f"{bound_u.tolist()} (signals beyond their ranges: {clipped})")
+    return {"y_raw": np.array(raw), "valid": valid, "U": U, "VO": VO, "UR": UR, "fault": fault, "bad": bad,
+            "sat": sat, "clipped": clipped, "b": b, "bound_u": bound_u, "bound_volts": bound_volts,
+            "err_u": err_u, "err_volts": err_volts}
 
-    v_raw = fx.to_fixed(v, S.f_v)
-    slaw = ref.ShuntLaw(sc.sos, sc.i_max)
-    srec = scaling.RecordingShunt(sc.sos, sc.i_max)
+
+def _shunt_vectors(sc, S, v) -> dict:
+    slaw = ref.ShuntLaw(sc.sos, sc.i_max, sc.v_range, sc.fault_after)
+    srec = scaling.RecordingShunt(sc.sos, sc.i_max, sc.v_range, sc.fault_after)
+    raw, valid = zip(*(S.inputs(row) for row in v))
     I, IR, sfault, sbad, ssat = [], [], [], [], []
-    for row, raw in zip(v, v_raw):
-        i = S.step_raw(raw)
+    for row, vq, vm in zip(v, raw, valid):
+        i = S.step_raw(vq, vm)
         I.append(i); IR.append(slaw.step(row)); srec.step(row)
-        sfault.append(S.fault); sbad.append(bool(np.any(raw == fx.Q_INVALID)))
+        sfault.append(S.word); sbad.append(S.channels.invalid)
         ssat.append(bool(np.any(np.abs(i) == S.imax_q)))
     I, IR = np.array(I), np.array(IR)
     bs = ref.propagate_shunt_error(sc, S.local_errors(srec.peak))
-    bound_i = bs["i"]
     err_i = np.max(np.abs(fx.from_fixed(I, S.f_i) - IR), axis=0)
-    if np.any(err_i > bound_i):
+    if np.any(err_i > bs["i"]):
         raise CodegenError(f"fixed point: the shunt test-vector error {err_i.tolist()} exceeds the derived "
-                           f"bound {bound_i.tolist()}")
-    IR_raw = fx.to_fixed(IR, S.f_i)
-    tol_u, tol_volts, tol_i = _ceil_lsb(bound_u, F.f_u), _ceil_lsb(bound_volts, F.f_volts), _ceil_lsb(bound_i, S.f_i)
-    if np.any(np.concatenate([tol_u, tol_volts, tol_i]) > fx.Q_MAX):
-        raise CodegenError("fixed point: the back-to-back bound exceeds the full scale of an output")
+                           f"bound {bs['i'].tolist()}")
+    return {"v_raw": np.array(raw), "valid": valid, "I": I, "IR": IR, "fault": sfault, "bad": sbad, "sat": ssat,
+            "bound_i": bs["i"], "err_i": err_i}
 
-    # ---- names and comments
+
+def _fixed_rows(ctx: dict, design: dict, cc, F, S, names: dict, P: str) -> None:
+    """The format macros of the sensors, patches and shunts (in place on the shared rows)."""
     sens = design["active"]["observer"]["sensors"]
-    sensors = []
-    for i, (n, s) in enumerate(zip(names["sensors"], sens)):
-        unit = s.get("unit", "?")
-        sensors.append({
-            "macro": f"{P}_Y_{n.upper()}", "index": f"{i}u", "name": n,
-            "comment": comment_text(f"{s.get('kind', '?')} [{unit}]"
-                                    + (f" at x = {s['x']:.6g} m, y = {s['y']:.6g} m" if s.get("x") is not None else "")
-                                    + (f" of patch {s['patch']}" if s.get("patch") else "")),
-            "frac_macro": f"{P}_Y_{n.upper()}_FRAC", "frac": f"{int(F.f_y[i])}",
-            "frac_comment": comment_text(f"fraction bits: full scale +-{2.0 ** (31 - int(F.f_y[i])):.6g} {unit}, "
-                                         f"LSB {2.0 ** -int(F.f_y[i]):.3g} {unit}")})
-    patches = []
-    for i, n in enumerate(names["patches"]):
-        patches.append({
-            "macro": f"{P}_U_{n.upper()}", "index": f"{i}u", "name": n,
-            "comment": comment_text(f"patch {n}: V_max = {cc.V_max[i]:.6g} V"),
-            "frac_macro": f"{P}_U_{n.upper()}_FRAC", "frac": f"{int(F.f_u[i])}",
-            "frac_comment": comment_text(f"fraction bits of u: LSB {2.0 ** -int(F.f_u[i]):.3g}"),
-            "volts_frac_macro": f"{P}_VOLTS_{n.upper()}_FRAC", "volts_frac": f"{int(F.f_volts[i])}",
-            "volts_frac_comment": comment_text(f"fraction bits of volts: LSB {2.0 ** -int(F.f_volts[i]):.3g} V")})
+    for i, row in enumerate(ctx["sensors"]):
+        unit = sens[i].get("unit", "?")
+        n = names["sensors"][i]
+        row.update({"frac_macro": f"{P}_Y_{n.upper()}_FRAC", "frac": f"{int(F.f_y[i])}",
+                    "frac_comment": comment_text(f"fraction bits: full scale +-{2.0 ** (31 - int(F.f_y[i])):.6g} {unit}, "
+                                                 f"LSB {2.0 ** -int(F.f_y[i]):.3g} {unit}")})
+    for i, row in enumerate(ctx["patches"]):
+        n = names["patches"][i]
+        row.update({"frac_macro": f"{P}_U_{n.upper()}_FRAC", "frac": f"{int(F.f_u[i])}",
+                    "frac_comment": comment_text(f"fraction bits of u: LSB {2.0 ** -int(F.f_u[i]):.3g}"),
+                    "volts_frac_macro": f"{P}_VOLTS_{n.upper()}_FRAC", "volts_frac": f"{int(F.f_volts[i])}",
+                    "volts_frac_comment": comment_text(f"fraction bits of volts: LSB {2.0 ** -int(F.f_volts[i]):.3g} V")})
     q, shifts = S.table()
-    shunt_rows = []
-    for j, (n, s) in enumerate(zip(names["shunts"], design["shunts"])):
-        shunt_rows.append({
-            "macro": f"{P}_SHUNT_{n.upper()}", "index": f"{j}u", "name": n,
-            "comment": comment_text(f"patch {n}: R = {float(s['R_ohm']):.9g} ohm, L = {float(s['L_henry']):.9g} H, "
-                                    f"f_e = {float(s['electrical_frequency_hz']):.9g} Hz, "
-                                    f"limit {float(s['current_limit_A']):.6g} A"),
+    for j, row in enumerate(ctx["shunts"]):
+        n = names["shunts"][j]
+        row.update({
             "coefs": ", ".join(_ints(q[j])), "shifts": ", ".join(f"{int(x)}u" for x in shifts[j]),
-            "sep": "" if j + 1 == ns else ",",
             "v_frac_macro": f"{P}_SHUNT_{n.upper()}_V_FRAC", "v_frac": f"{int(S.f_v[j])}",
             "v_frac_comment": comment_text(f"voltage fraction bits: full scale +-{2.0 ** (31 - int(S.f_v[j])):.6g} V"),
             "i_frac_macro": f"{P}_SHUNT_{n.upper()}_I_FRAC", "i_frac": f"{int(S.f_i[j])}",
             "i_frac_comment": comment_text(f"current fraction bits: LSB {2.0 ** -int(S.f_i[j]):.3g} A")})
+
+
+def _fixed_tables(F, prefix: str, P: str) -> list:
+    nx, p, m = F.sizes
 
     def tab(name, ctype, dims, lines, comment):
         return {"name": f"{prefix}_{name}", "ctype": ctype, "dims": dims, "lines": lines,
@@ -162,7 +156,8 @@ def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ra
 
     diag = lambda rows, off: np.array([rows.q[k, off + k] for k in range(rows.q.shape[0])])  # noqa: E731
     u8 = lambda vals: _lines([f"{int(x)}u" for x in vals], 16)                                # noqa: E731
-    ctl_tables = [
+    sh = "uint_least8_t"
+    return [
         tab("RC", "int32_t", f"[{P}_NY][{P}_NX]", int_matrix_lines(F.R.q[:, :nx]),
             ["RC: -C (design.json active.discrete_model.C), p x 2n, row-scaled for the innovation sum",
              "r = RY (y - y_offset) + RC xp + RD u_prev."]),
@@ -170,125 +165,134 @@ def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ra
             ["RD: -D (design.json active.discrete_model.D), p x m, in the innovation rows' scaling."]),
         tab("RY", "int32_t", f"[{P}_NY]", int_vector_lines(diag(F.R, nx + m)),
             ["RY: the unit coefficient of (y - y_offset) in each innovation row's scaling (a power of two)."]),
-        tab("R_SHIFT", "uint8_t", f"[{P}_NY]", u8(F.R.shift),
+        tab("R_SHIFT", sh, f"[{P}_NY]", u8(F.R.shift),
             ["R_SHIFT: rounding shift of each innovation sum to the format of r."]),
         tab("ZX", "int32_t", f"[{P}_NX]", int_vector_lines(diag(F.Z, 0)),
             ["ZX: the unit coefficient of xp in each correction row's scaling (a power of two)."]),
         tab("M", "int32_t", f"[{P}_NX][{P}_NY]", int_matrix_lines(F.Z.q[:, nx:]),
             ["M: Kalman current-estimator gain (design.json active.observer.M), 2n x p, row-scaled;",
              "xh = ZX xp + M r."]),
-        tab("Z_SHIFT", "uint8_t", f"[{P}_NX]", u8(F.Z.shift),
+        tab("Z_SHIFT", sh, f"[{P}_NX]", u8(F.Z.shift),
             ["Z_SHIFT: rounding shift of each correction sum to the format of xh."]),
         tab("NK", "int32_t", f"[{P}_NU][{P}_NX]", int_matrix_lines(F.Kr.q),
             ["NK: -K, the discrete LQR gain (design.json active.lqr.K), m x 2n, row-scaled; u = NK xh."]),
-        tab("K_SHIFT", "uint8_t", f"[{P}_NU]", u8(F.Kr.shift),
+        tab("K_SHIFT", sh, f"[{P}_NU]", u8(F.Kr.shift),
             ["K_SHIFT: rounding shift of each command sum to the format of u."]),
         tab("VQ", "int32_t", f"[{P}_NU]", int_vector_lines(np.diag(F.V.q)),
             ["VQ: V_max per patch (design.json active.V_max) scaled for volts = VQ u."]),
-        tab("V_SHIFT", "uint8_t", f"[{P}_NU]", u8(F.V.shift),
+        tab("V_SHIFT", sh, f"[{P}_NU]", u8(F.V.shift),
             ["V_SHIFT: rounding shift of each volts product to the format of volts."]),
         tab("AB", "int32_t", f"[{P}_NX][{P}_NX + {P}_NU]", int_matrix_lines(F.AB.q),
             ["AB: [Ad | Bd] (design.json active.discrete_model.A, B), 2n x (2n+m), row-scaled;",
              "xp = AB [xh; u]; state [q, dq/dt] modal, mass-normalised."]),
-        tab("AB_SHIFT", "uint8_t", f"[{P}_NX]", u8(F.AB.shift),
+        tab("AB_SHIFT", sh, f"[{P}_NX]", u8(F.AB.shift),
             ["AB_SHIFT: rounding shift of each prediction sum to the format of xp."]),
         tab("y_offset", "int32_t", f"[{P}_NY]", int_vector_lines(F.yoff_q),
             ["y_offset: sensor readings at the linearisation point (design.json active.observer.y_offset,",
              "zeros when absent), in the readings' formats; subtracted from every reading."]),
+        tab("y_range", "int64_t", f"[{P}_NY]", _lines([f"INT64_C({int(x)})" for x in F.yrange_q], 4),
+            ["y_range: full-scale range of each sensor (design.json active.observer.sensors[i].range) in",
+             "the reading's format (nearest code, at most 2^31: then every code is in range); |y| beyond",
+             "it is invalid."]),
         tab("u_max", "int32_t", f"[{P}_NU]", int_vector_lines(F.umax_q),
             ["u_max: command limit (design.json active.u_max) in each command's format, rounded toward zero."]),
     ]
 
-    def rows(arr):
-        strings = [", ".join(_ints(r)) for r in np.asarray(arr, np.int64)]
-        return [{"text": s, "sep": "," if k + 1 < len(strings) else ""} for k, s in enumerate(strings)]
 
-    def flags(arr):
-        return _lines([("1u" if x else "0u") for x in np.asarray(arr, bool)], 20)
-
-    header = [
-        f"case:              {comment_text(case_name)}",
-        f"design.json:       sha256 {design_sha256}",
-        f"design generator:  flutterquell {comment_text(design.get('generator', {}).get('version', '?'))} "
-        "(design.json generator.version)",
-        f"code generator:    flutterquell codegen {CODEGEN_VERSION}",
-        f"numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; {prefix}_q)",
-        "Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed "
-        f"--prefix {prefix}` (formats from {RANGES_FILE}).",
-    ]
-    mac_ctl = p * (nx + m + 1) + nx * (p + 1) + m * nx + m + nx * (nx + m)
-    mac_sh = 7 * ns
-    model = design.get("model", {})
+def _fixed_notes(cv: dict, sv: dict, n_y: int, n_v: int, p: int, ns: int) -> tuple:
     tol_note = [
         "tv_u, tv_volts, tv_i: the integer model of codegen/fixed_point.py (same operations: compared",
-        "bit for bit). tv_u_ref, tv_volts_ref, tv_i_ref: the double reference (design.control_law.ActiveLaw,",
-        "codegen.reference.ShuntLaw on the design's double coefficients) rounded to the output format,",
+        "bit for bit). tv_u_ref, tv_volts_ref, tv_i_ref: the double reference (codegen.reference.",
+        "FirmwareController / ShuntLaw on the design's double coefficients) rounded to the output format,",
         "compared within tv_*_ref_tol LSB: the derived first-order bound of coefficient quantisation,",
         "signal rounding (half an LSB per stored signal per step) and input / limit quantisation,",
         "propagated through the law's noise gain (codegen/reference.py, propagate_controller_error),",
         "plus half an LSB for rounding the reference. Bound / measured error on these vectors: u "
-        + ", ".join("%.3g / %.3g" % (bb, ee) for bb, ee in zip(bound_u, err_u)) + ";",
-        "i " + ", ".join("%.3g / %.3g" % (bb, ee) for bb, ee in zip(bound_i, err_i)) + " A.",
+        + ", ".join(f"{bb:.3g} / {ee:.3g}" for bb, ee in zip(cv["bound_u"], cv["err_u"])) + ";",
+        "i " + ", ".join(f"{bb:.3g} / {ee:.3g}" for bb, ee in zip(sv["bound_i"], sv["err_i"])) + " A.",
     ]
-    tv_description = [
-        f"{len(y)} controller steps: two-mode oscillation of the first two basis modes through C",
-        "(largest sensor at 300 noise sigmas), unit-sigma noise (deterministic SplitMix64), a",
-        f"saturating burst in steps {ref.BURST[0]}..{ref.BURST[1] - 1}, an invalid reading at step {ref.NAN_STEP} "
-        f"(sensor 0) and at step {ref.INF_STEP} (sensor {p - 1}) (NaN / +Inf in the floating-point vectors),",
-        "converted to the readings' formats.",
-        f"{len(v)} shunt steps: sine at each electrical frequency, burst to ~3x current limit, invalid at",
-        f"step {ref.NAN_STEP} (shunt 0) and {ref.INF_STEP} (shunt {ns - 1}).",
-    ]
+    desc = vector_description(n_y, n_v, p, ns) + [
+        "Fixed point: converted to the readings' formats (saturated; non-finite -> 0) with in.valid",
+        "cleared for non-finite and out-of-range readings, as a converter flags them."]
+    return [comment_text(t) for t in tol_note], [comment_text(t) for t in desc]
+
+
+def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ranges: dict,
+                        headroom: float = fx.HEADROOM) -> dict:
+    """Everything the fixed-point templates need (shared entries from :func:`common_context`)."""
+    sizes = validate_design(design)
+    prefix = resolve_prefix(design, "fixed", prefix)
+    names = _names(design, prefix, "fixed")
+    P = prefix.upper()
+    cc, sc, F, S = _fixed_models(design, ranges, headroom, sizes)
+    try:
+        y = ref.controller_inputs(design, cc)
+        v = ref.shunt_inputs(sc, design)
+    except ValueError as e:
+        raise CodegenError(f"reference run: {e}") from None
+    cv, sv = _controller_vectors(cc, F, y), _shunt_vectors(sc, S, v)
+    tol_u = _ceil_lsb(cv["bound_u"], F.f_u)
+    tol_volts, tol_i = _ceil_lsb(cv["bound_volts"], F.f_volts), _ceil_lsb(sv["bound_i"], S.f_i)
+    if np.any(np.concatenate([tol_u, tol_volts, tol_i]) > fx.Q_MAX):
+        raise CodegenError("fixed point: the back-to-back bound exceeds the full scale of an output")
+    ctx = common_context(design, design_sha256, "fixed", prefix, cc, sc, names,
+                         f"32-bit Q-format data, 64-bit accumulators; {prefix}_q", None)
+    _fixed_rows(ctx, design, cc, F, S, names, P)
+    nx, p, m, ns = sizes["nx"], sizes["p"], sizes["m"], sizes["ns"]
+    mac_out = p * (nx + m + 1) + nx * (p + 1) + m * nx + m
+    mac_upd = nx * (nx + m)
+    tol_note, tv_description = _fixed_notes(cv, sv, len(y), len(v), p, ns)
+    b = cv["b"]
     fixed_info = {
         "word_bits": fx.WORD_BITS, "accumulator_bits": fx.ACC_BITS, "rounding": fx.ROUNDING,
-        "invalid_code": fx.Q_INVALID, "headroom": float(headroom), "ranges_file": RANGES_FILE,
+        "validity": "in.valid bit mask (out of band); every code is an ordinary reading",
+        "headroom": float(headroom), "ranges_file": RANGES_FILE,
         "frac_bits": {"controller": F.formats(), "shunt": S.formats()},
         "back_to_back": {
             "reference": "double Python reference on the design's coefficients, the firmware's test vectors",
-            "u_max_error": err_u.tolist(), "u_bound": bound_u.tolist(),
-            "volts_max_error": err_volts.tolist(), "volts_bound": bound_volts.tolist(),
-            "i_max_error": err_i.tolist(), "i_bound": bound_i.tolist(),
+            "u_max_error": cv["err_u"].tolist(), "u_bound": cv["bound_u"].tolist(),
+            "volts_max_error": cv["err_volts"].tolist(), "volts_bound": cv["bound_volts"].tolist(),
+            "i_max_error": sv["err_i"].tolist(), "i_bound": sv["bound_i"].tolist(),
             "noise_gain": b["noise_gain"], "spectral_radius": b["rho"]},
-        "clipped_signals_in_test_vectors": {**clipped_ctl, **{f"shunt_{k}": c for k, c in S.clipped.items()}},
+        "clipped_signals_in_test_vectors": {**cv["clipped"], **{f"shunt_{k}": c for k, c in S.clipped.items()}},
     }
-    files = sorted(TEMPLATED_FILES + COPIED_FILES + (RANGES_FILE,))
-    return {
-        "header": header, "prefix": prefix, "P": P, "real": "fixed", "headroom_txt": f"{headroom:g}",
-        "case_name": comment_text(case_name), "case_name_json": json.dumps(case_name),
-        "design_sha256": design_sha256, "codegen_version": CODEGEN_VERSION,
-        "nx": f"{nx}u", "ny": f"{p}u", "nu": f"{m}u", "ns": f"{ns}u",
-        "nx_int": nx, "ny_int": p, "nu_int": m, "ns_int": ns, "n_modes": nx // 2,
-        "modes": comment_text(", ".join(f"({a[0]},{a[1]})" for a in model.get("modes", []))),
-        "sample_period": c_double(cc.sample_period_s), "sample_period_txt": f"{cc.sample_period_s:.9g}",
-        "rate_txt": f"{1.0 / cc.sample_period_s:.9g}",
-        "shunt_sample_period": c_double(sc.sample_period_s), "shunt_sample_period_txt": f"{sc.sample_period_s:.9g}",
-        "u_max_txt": f"{cc.u_max:.9g}",
-        "sensors": sensors, "patches": patches, "shunts": shunt_rows, "ctl_tables": ctl_tables,
-        "shunt_limits": int_vector_lines(S.imax_q),
-        "mac_controller": mac_ctl, "mac_shunt": mac_sh,
-        "tv_steps": f"{len(y)}u", "tv_shunt_steps": f"{len(v)}u", "tv_steps_int": len(y), "tv_reset_steps": "50u",
-        "tv_y": rows(y_raw), "tv_u": rows(U), "tv_volts": rows(VO), "tv_u_ref": rows(UR_raw),
-        "tv_volts_ref": rows(VR_raw), "tv_v": rows(v_raw), "tv_i": rows(I), "tv_i_ref": rows(IR_raw),
-        "tv_fault": flags(fault), "tv_input_fault": flags(bad),
-        "tv_shunt_fault": flags(sfault), "tv_shunt_input_fault": flags(sbad),
-        "tv_saturated_steps": int(np.sum(sat)), "tv_shunt_saturated_steps": int(np.sum(ssat)),
+
+    def rows(arr):
+        strings = [", ".join(_ints(r)) for r in np.asarray(arr, np.int64)]
+        return [{"text": t, "sep": "," if k + 1 < len(strings) else ""} for k, t in enumerate(strings)]
+
+    def words(arr):
+        return _lines([f"{int(x)}u" for x in arr], 16)
+
+    ctx["header"][-1] = ("Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed "
+                         f"--prefix {prefix}` (formats from {RANGES_FILE}).")
+    ctx.update({
+        "T": f"{prefix}_q", "headroom_txt": f"{headroom:g}",
+        "sample_period": c_double(cc.sample_period_s), "shunt_sample_period": c_double(sc.sample_period_s),
+        "ctl_tables": _fixed_tables(F, prefix, P),
+        "shunt_limits": int_vector_lines(S.imax_q), "shunt_ranges": _lines([f"INT64_C({int(x)})" for x in S.vrange_q], 4),
+        "mac_output": mac_out, "mac_update": mac_upd, "mac_controller": mac_out + mac_upd, "mac_shunt": 7 * ns,
+        "tv_steps": f"{len(y)}u", "tv_shunt_steps": f"{len(v)}u", "tv_steps_int": len(y),
+        "tv_y": rows(cv["y_raw"]), "tv_u": rows(cv["U"]), "tv_volts": rows(cv["VO"]),
+        "tv_u_ref": rows(fx.to_fixed(cv["UR"], F.f_u)), "tv_volts_ref": rows(fx.to_fixed(cv["UR"] * cc.V_max, F.f_volts)),
+        "tv_v": rows(sv["v_raw"]), "tv_i": rows(sv["I"]), "tv_i_ref": rows(fx.to_fixed(sv["IR"], S.f_i)),
+        "tv_valid": words(cv["valid"]), "tv_shunt_valid": words(sv["valid"]),
+        "tv_fault": words(cv["fault"]), "tv_input_fault": words(cv["bad"]),
+        "tv_shunt_fault": words(sv["fault"]), "tv_shunt_input_fault": words(sv["bad"]),
+        "tv_saturated_steps": int(np.sum(cv["sat"])), "tv_shunt_saturated_steps": int(np.sum(sv["sat"])),
         "tv_u_atol": int_vector_lines(tol_u), "tv_volts_atol": int_vector_lines(tol_volts),
         "tv_i_atol": int_vector_lines(tol_i), "tv_u_max": int_vector_lines(F.umax_q),
         "tv_i_max": int_vector_lines(S.imax_q),
-        "tol_note": [comment_text(t) for t in tol_note], "tv_description": [comment_text(t) for t in tv_description],
+        "tol_note": tol_note, "tv_description": tv_description,
         "tol_u_list": json.dumps([float(t) for t in np.ldexp(tol_u.astype(float), -F.f_u)]),
         "tol_i_list": json.dumps([float(t) for t in np.ldexp(tol_i.astype(float), -S.f_i)]),
-        "bound_u_list": json.dumps([float(t) for t in bound_u]),
-        "bound_i_list": json.dumps([float(t) for t in bound_i]),
-        "sensor_names_json": json.dumps(names["sensors"]), "patch_names_json": json.dumps(names["patches"]),
-        "shunt_names_json": json.dumps(names["shunts"]),
-        "u_max_json": json.dumps(float(cc.u_max)), "sample_period_json": json.dumps(float(cc.sample_period_s)),
-        "i_max_json": json.dumps([float(x) for x in sc.i_max]),
-        "V_max_json": json.dumps([float(x) for x in cc.V_max]),
-        "files_json": json.dumps(files),
+        "bound_u_list": json.dumps([float(t) for t in cv["bound_u"]]),
+        "bound_i_list": json.dumps([float(t) for t in sv["bound_i"]]),
+        "files_json": json.dumps(sorted(TEMPLATED_FILES + COPIED_FILES + (RANGES_FILE,))),
         "fixed_point_json": json.dumps(fixed_info, sort_keys=True),
         "ranges_text": json.dumps(ranges, indent=1, sort_keys=True) + "\n",
-    }
+    })
+    return ctx
 
 
 def ranges_or_error(ranges) -> dict:

@@ -101,7 +101,7 @@ def design_case(case, verify: bool = True, progress=None):
             "sample_period_s": active.Ts, "rate_hz": 1.0 / active.Ts,
             "state": "[q, dq/dt]: mass-normalised modal coordinates of the basis, physical time",
             "input": "u = V / V_max per patch, saturated at +-u_max",
-            "u_max": active.u_max, "V_max": rom.V_max,
+            "u_max": active.u_max, "V_max": rom.V_max, "fault_after": active.fault_after,
             "discrete_model": {"A": lq.Ad, "B": lq.Bd, "C": kf.C, "D": kf.D, "sample_period_s": active.Ts},
             "lqr": {"K": lq.K, "K_continuous": lq.K_cont, "Q": lq.weights.Q, "R": lq.weights.R,
                     "q_weight": lq.weights.q_weight, "r_weight": lq.weights.r_weight,

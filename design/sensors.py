@@ -29,13 +29,22 @@ class Sensor:
     y: float | None = None
     patch: str | None = None
     sigma: float = 0.0
+    range: float | None = None    # full scale, sensor unit: |reading| beyond it is invalid (firmware)
 
     def to_json(self) -> dict:
         return {"name": self.name, "kind": self.kind, "x": self.x, "y": self.y, "patch": self.patch,
-                "sigma": self.sigma, "unit": UNITS[self.kind]}
+                "sigma": self.sigma, "unit": UNITS[self.kind], "range": self.range}
 
 
 UNITS = {"displacement": "m", "velocity": "m/s", "acceleration": "m/s^2", "patch": "C"}
+
+
+def default_range(kind: str, h: float, omega1: float) -> float | None:
+    """Full-scale range per sensor kind, from the panel: 10 h of displacement and the matching
+    velocity (10 h omega_1) and acceleration (10 h omega_1^2); a patch's charge range is left to
+    the firmware generator (1e4 noise sigmas, i.e. 10x the charge at 1 h of mode 1)."""
+    return {"displacement": 10.0 * h, "velocity": 10.0 * h * omega1,
+            "acceleration": 10.0 * h * omega1 ** 2}.get(kind)
 
 
 def default_sensors(case, h: float, omega1: float) -> list[Sensor]:
@@ -45,8 +54,9 @@ def default_sensors(case, h: float, omega1: float) -> list[Sensor]:
     is off the nodal lines of the paper's basis. Noise 1e-3 h (1 um on a 1 mm panel).
     """
     a, b = case.panel.length, case.panel.width
-    return [Sensor("w_response", "displacement", 0.75 * a, 0.5 * b, sigma=1e-3 * h),
-            Sensor("w_aux", "displacement", 0.3 * a, 0.4 * b, sigma=1e-3 * h)]
+    r = default_range("displacement", h, omega1)
+    return [Sensor("w_response", "displacement", 0.75 * a, 0.5 * b, sigma=1e-3 * h, range=r),
+            Sensor("w_aux", "displacement", 0.3 * a, 0.4 * b, sigma=1e-3 * h, range=r)]
 
 
 def sensors_from_case(case, h: float, omega1: float) -> list[Sensor]:
@@ -63,12 +73,17 @@ def sensors_from_case(case, h: float, omega1: float) -> list[Sensor]:
                  "acceleration": 1e-3 * h * omega1**2, "patch": None}
     for i, s in enumerate(raw):
         key = f"sensor[{i}]"
-        unknown = set(s) - {"name", "kind", "x", "y", "patch", "noise"}
+        unknown = set(s) - {"name", "kind", "x", "y", "patch", "noise", "range"}
         if unknown:
-            raise SensorError(f"{key}.{sorted(unknown)[0]}: unknown key (allowed: name, kind, x, y, patch, noise)")
+            raise SensorError(f"{key}.{sorted(unknown)[0]}: unknown key (allowed: name, kind, x, y, patch, noise, range)")
         kind = s.get("kind")
         if kind not in KINDS:
             raise SensorError(f"{key}.kind: must be one of {KINDS}, got {kind!r}")
+        rng = s.get("range", default_range(kind, h, omega1))
+        if rng is not None and (isinstance(rng, bool) or not isinstance(rng, (int, float))
+                                or not np.isfinite(rng) or rng <= 0):
+            raise SensorError(f"{key}.range: must be a positive number (full scale, sensor unit), got {rng!r}")
+        rng = None if rng is None else float(rng)
         name = s.get("name", f"s{i + 1}")
         sigma = s.get("noise", ref_sigma[kind])
         if kind == "patch":
@@ -76,7 +91,7 @@ def sensors_from_case(case, h: float, omega1: float) -> list[Sensor]:
                 raise SensorError(f"{key}.patch: must name a patch of the case ({patch_names}), got {s.get('patch')!r}")
             if sigma is None:
                 sigma = 0.0    # filled from the model by the observer (1e-3 of the LCO charge)
-            out.append(Sensor(name, kind, patch=s["patch"], sigma=float(sigma)))
+            out.append(Sensor(name, kind, patch=s["patch"], sigma=float(sigma), range=rng))
             continue
         try:
             x, y = float(s["x"]), float(s["y"])
@@ -87,7 +102,7 @@ def sensors_from_case(case, h: float, omega1: float) -> list[Sensor]:
                               "a sensor on an edge reads zero")
         if not np.isfinite(sigma) or sigma < 0:
             raise SensorError(f"{key}.noise: must be >= 0, got {sigma!r}")
-        out.append(Sensor(name, kind, x, y, sigma=float(sigma)))
+        out.append(Sensor(name, kind, x, y, sigma=float(sigma), range=rng))
     if not out:
         raise SensorError("sensor: at least one sensor is needed for the observer")
     return out

@@ -27,7 +27,7 @@ from .modal import add_sensor_rows
 from .plant import ReducedPlant
 from .simulate import ReducedSetup, lco_metrics
 
-CONTROL_KEYS = {"rate_hz", "q", "r", "process_noise", "u_max"}
+CONTROL_KEYS = {"rate_hz", "q", "r", "process_noise", "u_max", "fault_after"}
 SHUNT_KEYS = {"targets", "tune_at", "rate_hz"}
 SIM_KEYS = {"t_on", "t_end", "dt"}
 
@@ -60,6 +60,7 @@ class ActiveDesign:
     process_noise: float
     q_eq: np.ndarray          # linearisation point (static equilibrium), modal coordinates
     y_offset: np.ndarray      # sensor readings there
+    fault_after: int = 10     # consecutive invalid samples of a sensor before the firmware faults
 
     def law(self) -> control_law.ActiveLaw:
         return control_law.ActiveLaw(self.lqr.K, self.kalman.M, self.lqr.Ad, self.lqr.Bd,
@@ -85,13 +86,17 @@ def design_active(setup: ReducedSetup) -> ActiveDesign:
     q_ref = rom.h / rom.w_peak[0]
     sens = [s if s.sigma > 0 or s.kind != "patch" else
             sensors_mod.Sensor(s.name, s.kind, patch=s.patch,
-                               sigma=1e-3 * abs(rom.b[rom.patch_index[rom.patch_names.index(s.patch)]][0]) * q_ref)
+                               sigma=1e-3 * abs(rom.b[rom.patch_index[rom.patch_names.index(s.patch)]][0]) * q_ref,
+                               range=s.range)
             for s in sens]
     C, D = sensors_mod.output_matrices(sens, rom, plant)
     pn = float(ctl.get("process_noise", 0.1))
     kf = observer.design(plant, rom, Ts, C, D, sens, pn * rom.omega[0] ** 2 * q_ref)
     y_off = C @ np.concatenate([q_eq, np.zeros(rom.n)])
-    return ActiveDesign(Ts, plant, gains, kf, sens, float(ctl.get("u_max", 1.0)), pn, q_eq, y_off)
+    fault_after = ctl.get("fault_after", 10)
+    if not (isinstance(fault_after, int) and 1 <= fault_after <= 1000):
+        raise DesignError(f"control.fault_after: must be an integer 1..1000, got {fault_after!r}")
+    return ActiveDesign(Ts, plant, gains, kf, sens, float(ctl.get("u_max", 1.0)), pn, q_eq, y_off, fault_after)
 
 
 def static_state(setup: ReducedSetup) -> np.ndarray:

@@ -63,24 +63,33 @@ def read_manifest(firmware_dir) -> dict:
 
 
 def cdef(man: dict) -> str:
-    """The cffi declarations of the two modules (struct layouts completed by the compiler)."""
+    """The cffi declarations of the two modules (struct layouts completed by the compiler).
+
+    The public structs of the generated headers, member for member (``...;`` lets the
+    compiler fix the layout); fixed point adds ``valid`` to the inputs."""
     P, real, s = man["prefix"], man["numeric_type"], man["sizes"]
     nx, ny, nu, ns = s["nx"], s["ny"], s["nu"], s["n_shunts"]
     if real == "fixed":
-        typedef, T = f"typedef int32_t {P}_q;", f"{P}_q"
+        typedef, T, valid = f"typedef int32_t {P}_q;", f"{P}_q", " uint_least16_t valid;"
     else:
-        typedef, T = f"typedef {real} {P}_real;", f"{P}_real"
+        typedef, T, valid = f"typedef {real} {P}_real;", f"{P}_real", ""
+    status = "uint_least16_t fault; uint_least16_t invalid; uint32_t n_invalid;"
+    keep = "uint_least16_t fault; uint_least16_t latched; uint32_t n_invalid;"
+    fns = "\n".join(f"void {P}_{f}({P}_state *s, const {P}_inputs *in, {P}_outputs *out);"
+                     for f in ("output", "update", "step"))
     return f"""
 {typedef}
-typedef struct {{ {T} y[{ny}]; ...; }} {P}_inputs;
-typedef struct {{ {T} u[{nu}]; {T} volts[{nu}]; uint8_t fault; uint8_t input_fault; ...; }} {P}_outputs;
-typedef struct {{ {T} xp[{nx}]; {T} u_prev[{nu}]; uint8_t fault; ...; }} {P}_state;
+typedef struct {{ {T} y[{ny}];{valid} ...; }} {P}_inputs;
+typedef struct {{ {T} u[{nu}]; {T} volts[{nu}]; {status} ...; }} {P}_outputs;
+typedef struct {{ {T} xp[{nx}]; {T} u_prev[{nu}]; {T} z[{nx + nu}]; uint_least16_t run[{ny}]; {keep} ...; }} {P}_state;
+extern const char {P}_design_sha256[...];
+extern const char {P}_generator_version[...];
 void {P}_init({P}_state *s);
 void {P}_reset({P}_state *s);
-void {P}_step({P}_state *s, const {P}_inputs *in, {P}_outputs *out);
-typedef struct {{ {T} v[{ns}]; ...; }} {P}_shunt_inputs;
-typedef struct {{ {T} i[{ns}]; uint8_t fault; uint8_t input_fault; ...; }} {P}_shunt_outputs;
-typedef struct {{ {T} z1[{ns}]; {T} z2[{ns}]; uint8_t fault; ...; }} {P}_shunt_state;
+{fns}
+typedef struct {{ {T} v[{ns}];{valid} ...; }} {P}_shunt_inputs;
+typedef struct {{ {T} i[{ns}]; {status} ...; }} {P}_shunt_outputs;
+typedef struct {{ {T} z1[{ns}]; {T} z2[{ns}]; uint_least16_t run[{ns}]; {keep} ...; }} {P}_shunt_state;
 void {P}_shunt_init({P}_shunt_state *s);
 void {P}_shunt_reset({P}_shunt_state *s);
 void {P}_shunt_step({P}_shunt_state *s, const {P}_shunt_inputs *in, {P}_shunt_outputs *out);
@@ -204,17 +213,67 @@ def _view(ffi, arr, dtype) -> np.ndarray:
     return np.frombuffer(ffi.buffer(arr), dtype=dtype)
 
 
-class Controller:
+def checked_signal(x, n: int, what: str) -> np.ndarray:
+    """``x`` as float64 of shape exactly (n,): a real-valued numeric array (bool, complex,
+    strings and objects refused), else ValueError naming ``what`` and the reason."""
+    a = np.asarray(x)
+    if a.dtype.kind not in "iuf":
+        raise ValueError(f"{what}: expected real numbers (int or float), got dtype {a.dtype}")
+    if a.shape != (n,):
+        raise ValueError(f"{what}: expected shape ({n},), got {a.shape}")
+    return a.astype(np.float64, copy=False)
+
+
+def _bits(mask: int, n: int) -> np.ndarray:
+    return np.array([(int(mask) >> i) & 1 == 1 for i in range(n)], bool)
+
+
+class _Law:
+    """Shared parts of the controller and shunt wrappers: the status fields."""
+
+    @property
+    def fault(self) -> bool:
+        """A fault latched since reset (state.latched != 0)."""
+        return bool(self.state.latched)
+
+    @property
+    def fault_word(self) -> int:
+        """The fault status word of the last step (out.fault)."""
+        return int(self.outputs.fault)
+
+    @property
+    def invalid(self) -> np.ndarray:
+        """Per channel: invalid in the last step (out.invalid)."""
+        return _bits(self.outputs.invalid, self.n_in)
+
+    @property
+    def input_fault(self) -> bool:
+        """Some input of the last step was invalid (dropped)."""
+        return bool(self.outputs.invalid)
+
+    @property
+    def n_invalid(self) -> int:
+        """Invalid inputs since reset (state.n_invalid)."""
+        return int(self.state.n_invalid)
+
+    def reset(self) -> None:
+        self._reset(self.state)
+
+
+class Controller(_Law):
     """``<prefix>_step`` with state, inputs and outputs allocated once.
 
-    ``step(y)`` copies ``y`` into the input struct, calls the C step and returns the command
-    buffer ``u`` (a numpy view that the next call overwrites; copy it to keep it); ``volts``,
-    ``fault``, ``input_fault`` and the state views ``xp`` / ``u_prev`` read the structs.
+    ``step(y)`` takes exactly NY real readings (ValueError otherwise), copies them into the
+    input struct, calls the C step and returns the command buffer ``u`` (a numpy view that the
+    next call overwrites; copy it to keep it); ``volts``, ``fault`` (latched), ``fault_word``,
+    ``invalid``, ``n_invalid`` and the state views ``xp`` / ``u_prev`` read the structs.
+    ``output(y)`` / ``update()`` call the two halves of the step.
 
     Fixed-point firmware: ``step(y)`` takes readings in sensor units, converts them to the
-    input formats (round, saturate; non-finite -> the invalid code, as a converter would
-    flag them) and returns ``u`` in float (a new array); the raw integer views are
-    ``y_raw``, ``u_raw``, ``volts_raw`` and ``xp`` / ``u_prev``, and ``volts`` is converted.
+    input formats (round, saturate) and sets ``in.valid`` (bit i: reading i finite and within
+    its sensor range, as a converter would flag it); it returns ``u`` in float (a new array);
+    the raw integer views are ``y_raw``, ``u_raw``, ``volts_raw`` and ``xp`` / ``u_prev``, and
+    ``volts`` is converted.
     """
 
     def __init__(self, fw: Firmware):
@@ -224,35 +283,57 @@ class Controller:
         self.inputs = ffi.new(f"{P}_inputs *")
         self.outputs = ffi.new(f"{P}_outputs *")
         self._step = getattr(lib, f"{P}_step")
+        self._output = getattr(lib, f"{P}_output")
+        self._update = getattr(lib, f"{P}_update")
         self._reset = getattr(lib, f"{P}_reset")
         getattr(lib, f"{P}_init")(self.state)
         dt = fw.dtype
         self.fixed = fw.numeric_type == "fixed"
+        self.n_in = fw.manifest["sizes"]["ny"]
         y = _view(ffi, self.inputs.y, dt)
         u = _view(ffi, self.outputs.u, dt)
         volts = _view(ffi, self.outputs.volts, dt)
         self.xp = _view(ffi, self.state.xp, dt)
         self.u_prev = _view(ffi, self.state.u_prev, dt)
         if self.fixed:
-            from flutterquell.codegen.fixed_point import from_fixed, to_fixed
-            self._to, self._from = to_fixed, from_fixed
+            from flutterquell.codegen.fixed_point import (
+                from_fixed,
+                to_fixed,
+                valid_mask,
+            )
+            self._to, self._from, self._valid = to_fixed, from_fixed, valid_mask
             self.y_raw, self.u_raw, self.volts_raw = y, u, volts
             self.f_y, self.f_u = fw.frac_bits("controller", "y"), fw.frac_bits("controller", "u")
             self.f_volts = fw.frac_bits("controller", "volts")
+            self.y_range = np.asarray(fw.manifest.get("sensor_range") or np.full(self.n_in, np.inf), float)
         else:
             self.y, self.u, self.volts = y, u, volts
 
-    def reset(self) -> None:
-        self._reset(self.state)
-
-    def step(self, y) -> np.ndarray:
+    def _load(self, y) -> None:
+        y = checked_signal(y, self.n_in, "controller readings y")
         if self.fixed:
             self.y_raw[:] = self._to(y, self.f_y)
-            self._step(self.state, self.inputs, self.outputs)
-            return self._from(self.u_raw, self.f_u)
-        self.y[:] = y
+            self.inputs.valid = self._valid(y, self.y_range)
+        else:
+            self.y[:] = y
+
+    def _result(self) -> np.ndarray:
+        return self._from(self.u_raw, self.f_u) if self.fixed else self.u
+
+    def step(self, y) -> np.ndarray:
+        self._load(y)
         self._step(self.state, self.inputs, self.outputs)
-        return self.u
+        return self._result()
+
+    def output(self, y) -> np.ndarray:
+        """The first half of the step (readings -> command); call :meth:`update` after it."""
+        self._load(y)
+        self._output(self.state, self.inputs, self.outputs)
+        return self._result()
+
+    def update(self) -> None:
+        """The second half of the step (prediction), for the readings of the last output."""
+        self._update(self.state, self.inputs, self.outputs)
 
     @property
     def volts(self) -> np.ndarray:
@@ -263,18 +344,10 @@ class Controller:
     def volts(self, view) -> None:
         self._volts = view
 
-    @property
-    def fault(self) -> bool:
-        """The latched fault flag (state; cleared by reset)."""
-        return bool(self.state.fault)
 
-    @property
-    def input_fault(self) -> bool:
-        return bool(self.outputs.input_fault)
-
-
-class Shunt:
-    """``<prefix>_shunt_step`` with buffers allocated once; ``step(v)`` returns the currents."""
+class Shunt(_Law):
+    """``<prefix>_shunt_step`` with buffers allocated once; ``step(v)`` (exactly N_SHUNT real
+    voltages) returns the currents; status fields as :class:`Controller`."""
 
     def __init__(self, fw: Firmware):
         ffi, lib, P = fw.ffi, fw.lib, fw.prefix
@@ -286,36 +359,32 @@ class Shunt:
         getattr(lib, f"{P}_shunt_init")(self.state)
         dt = fw.dtype
         self.fixed = fw.numeric_type == "fixed"
+        self.n_in = fw.manifest["sizes"]["n_shunts"]
         v = _view(ffi, self.inputs.v, dt)
         i = _view(ffi, self.outputs.i, dt)
         self.z1 = _view(ffi, self.state.z1, dt)
         self.z2 = _view(ffi, self.state.z2, dt)
         if self.fixed:
-            from flutterquell.codegen.fixed_point import from_fixed, to_fixed
-            self._to, self._from = to_fixed, from_fixed
+            from flutterquell.codegen.fixed_point import (
+                from_fixed,
+                to_fixed,
+                valid_mask,
+            )
+            self._to, self._from, self._valid = to_fixed, from_fixed, valid_mask
             self.v_raw, self.i_raw = v, i
             self.f_v, self.f_i = fw.frac_bits("shunt", "v"), fw.frac_bits("shunt", "i")
+            self.v_range = np.asarray(fw.manifest.get("shunt_range") or np.full(self.n_in, np.inf), float)
         else:
             self.v, self.i = v, i
 
-    def reset(self) -> None:
-        self._reset(self.state)
-
     def step(self, v) -> np.ndarray:
         """Patch voltages (V) -> currents (A); fixed point: converted in and out, as Controller.step."""
+        v = checked_signal(v, self.n_in, "shunt voltages v")
         if self.fixed:
             self.v_raw[:] = self._to(v, self.f_v)
+            self.inputs.valid = self._valid(v, self.v_range)
             self._step(self.state, self.inputs, self.outputs)
             return self._from(self.i_raw, self.f_i)
         self.v[:] = v
         self._step(self.state, self.inputs, self.outputs)
         return self.i
-
-    @property
-    def fault(self) -> bool:
-        """The latched fault flag (state; cleared by reset)."""
-        return bool(self.state.fault)
-
-    @property
-    def input_fault(self) -> bool:
-        return bool(self.outputs.input_fault)

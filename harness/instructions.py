@@ -53,6 +53,7 @@ int main(void)
                 for (j = 0u; j < %(PU)s_NY; j++) {
                     ci.y[j] = tv_y[k][j];
                 }
+                %(valid_c)s
                 %(P)s_step(&cs, &ci, &co);
                 fq_bench_sink = co.u[0];
                 n_ctl++;
@@ -63,6 +64,7 @@ int main(void)
                 for (j = 0u; j < %(PU)s_SHUNT_N; j++) {
                     si.v[j] = tv_v[k][j];
                 }
+                %(valid_s)s
                 %(P)s_shunt_step(&ss, &si, &so);
                 fq_bench_sink = so.i[0];
                 n_sh++;
@@ -96,7 +98,10 @@ def sample_type(manifest: dict) -> str:
 
 def bench_source(manifest: dict, reps: int = 1) -> str:
     P = manifest["prefix"]
-    return BENCH_MAIN % {"P": P, "PU": P.upper(), "T": sample_type(manifest), "reps": int(reps)}
+    fixed = manifest.get("numeric_type") == "fixed"
+    return BENCH_MAIN % {"P": P, "PU": P.upper(), "T": sample_type(manifest), "reps": int(reps),
+                         "valid_c": "ci.valid = tv_valid[k];" if fixed else "",
+                         "valid_s": "si.valid = tv_shunt_valid[k];" if fixed else ""}
 
 
 def _run(cmd, cwd, what: str, timeout: float) -> subprocess.CompletedProcess:

@@ -55,7 +55,7 @@ def signal_ranges(design: dict, progress=None, include_sil: bool = True) -> dict
         for s in d["shunts"]:
             s["sample_period_s"] = Ts
         c = ref.ShuntCoefficients.from_design(d, "double")
-        law = RecordingShunt(c.sos, c.i_max)
+        law = RecordingShunt(c.sos, c.i_max, c.v_range, c.fault_after)
         made.append(law)
         return law
 
@@ -73,7 +73,7 @@ def signal_ranges(design: dict, progress=None, include_sil: bool = True) -> dict
     for row in ref.controller_inputs(design, coef):
         rec_tv.step(row)
     _merge(ctl, rec_tv.peak, "test_vectors", sources)
-    sh_tv = RecordingShunt(sc.sos, sc.i_max)
+    sh_tv = RecordingShunt(sc.sos, sc.i_max, sc.v_range, sc.fault_after)
     for row in ref.shunt_inputs(sc, design):
         sh_tv.step(row)
     _merge(shunt_peaks, sh_tv.peak, "test_vectors", shunt_sources)

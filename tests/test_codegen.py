@@ -19,10 +19,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.linalg as sla
-
+from flutterquell.codegen import fault_policy as fp
 from flutterquell.codegen import reference as ref
 from flutterquell.codegen.generate import generate, main_codegen, render, write_tree
-from flutterquell.codegen.render import CodegenError, c_double, c_float, check_identifier, default_prefix
+from flutterquell.codegen.render import (
+    CodegenError,
+    c_double,
+    c_float,
+    check_identifier,
+    default_prefix,
+)
 
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Wdouble-promotion", "-Werror"]
 REPO = Path(__file__).resolve().parent.parent
@@ -33,10 +39,12 @@ needs_cc = pytest.mark.skipif(not HAVE_CC, reason="no C compiler")
 # cppcheck 2.10 --addon=misra findings in the generated firmware (controller.*, shunt.*,
 # fq_util.h; test runner and vectors excluded), by rule, for paper-dual. Both are advisory:
 # 2.5 "unused macro" = the public size / index macros of the API (p + m + n_shunts index
-# macros and the two sample-period macros); 8.9 "define at block scope" = the coefficient
-# tables, kept at file scope where each is documented (AB, C, D, K, MT, y_offset, V_max,
-# u_max, shunt sos, shunt i_max).
-MISRA_CEILING = {"misra-c2012-2.5": 8, "misra-c2012-8.9": 10}
+# macros and the two sample-period macros, plus the fault-word macros a caller tests:
+# FAULT_SENSOR, FAULT_STATE_SAT and the shunt's CHANNEL, NONFINITE, STATE_SAT, MASK);
+# 8.9 "define at block scope" = the coefficient tables, kept at file scope where each is
+# documented (AB, C, K, MT, y_range, V_max, u_max, shunt sos, i_max, v_range; D and y_offset
+# are structural zeros in paper-dual and not generated).
+MISRA_CEILING = {"misra-c2012-2.5": 12, "misra-c2012-8.9": 10}
 
 
 # --------------------------------------------------------------------------- fixtures
@@ -163,6 +171,8 @@ def test_bad_identifiers_are_rejected(name):
 
 def test_default_prefix_is_sanitised():
     assert default_prefix("paper-dual") == "fq_paper_dual"
+    assert [default_prefix("paper-dual", t) for t in ("double", "float", "fixed")] == \
+        ["fq_paper_dual_d", "fq_paper_dual_f", "fq_paper_dual_q"]
     assert default_prefix("tiny case #1") == "fq_tiny_case_1"
     assert default_prefix("Ärger!") == "fq_rger"
 
@@ -240,7 +250,14 @@ def test_shunt_reference_limits_and_winds_back():
     # leaves the limit within a few steps when the voltage reverses
     rev = np.array([law.step([-100.0])[0] for _ in range(50)])
     assert rev[5] > -0.01
-    assert np.all(law.step([math.nan]) == 0.0) and law.fault
+    # an invalid voltage zeroes that shunt and restarts it; FAULT_AFTER in a row fault it
+    assert np.all(law.step([math.nan]) == 0.0) and not law.fault and law.channels.invalid == 1
+    assert np.all(law.z1 == 0.0) and np.all(law.z2 == 0.0)
+    for _ in range(9):
+        law.step([math.inf])
+    assert law.fault and law.word & 1
+    law.step([1.0])
+    assert law.word & fp.FAULT_MASK == 0 and law.fault          # latched
 
 
 # --------------------------------------------------------------------------- generated C
@@ -300,7 +317,7 @@ def test_header_names_case_design_hash_and_version(firmware, designs):
         assert not re.search(r"\b20\d\d-\d\d-\d\d\b|\d\d:\d\d:\d\d", text), name
     c = (fw / "controller.c").read_text()
     assert "K: discrete LQR gain (design.json active.lqr.K), m x 2n, row-major" in c
-    for table in ("_AB[", "_C[", "_D[", "_K[", "_MT[", "_y_offset[", "_V_max["):
+    for table in ("_AB[", "_C[", "_K[", "_MT[", "_y_range[", "_V_max["):
         i = c.index(table)
         assert "design.json" in c[c.rindex("/*", 0, i):i], table
     assert "design.json shunts[j]" in (fw / "shunt.c").read_text()
@@ -309,8 +326,8 @@ def test_header_names_case_design_hash_and_version(firmware, designs):
 def test_float_and_double_share_templates(firmware):
     d = (firmware[("tiny", "double")] / "controller.c").read_text()
     f = (firmware[("tiny", "float")] / "controller.c").read_text()
-    assert "typedef double fq_tiny_case_1_real;" in (firmware[("tiny", "double")] / "controller.h").read_text()
-    assert "typedef float fq_tiny_case_1_real;" in (firmware[("tiny", "float")] / "controller.h").read_text()
+    assert "typedef double fq_tiny_case_1_d_real;" in (firmware[("tiny", "double")] / "controller.h").read_text()
+    assert "typedef float fq_tiny_case_1_f_real;" in (firmware[("tiny", "float")] / "controller.h").read_text()
     lits_f = re.findall(r"[-+]?\d\.\d+e[-+]\d+f?", f)
     assert lits_f and all(x.endswith("f") for x in lits_f)
     assert not any(x.endswith("f") for x in re.findall(r"[-+]?\d\.\d+e[-+]\d+f?", d))
@@ -363,14 +380,14 @@ def _tolerances(coef, sc, y, v, ntype):
 @pytest.mark.parametrize("which", ["dual", "tiny"])
 @pytest.mark.parametrize("ntype", ["double", "float"])
 def test_cffi_step_matches_active_law(firmware, designs, cffi_cache, which, ntype):
-    from flutterquell.harness.build import build
     from flutterquell.design.control_law import ActiveLaw
+    from flutterquell.harness.build import build
     fw = build(firmware[(which, ntype)], cache_dir=cffi_cache)
     assert build(firmware[(which, ntype)], cache_dir=cffi_cache).path == fw.path          # cached
     design = _design(designs[which])
     coef = ref.ControllerCoefficients.from_design(design, ntype)
-    law = ref.controller_law(coef)
-    assert isinstance(law, ActiveLaw)
+    assert isinstance(ref.controller_law(coef), ActiveLaw)
+    law = ref.FirmwareController(coef)
     sc = ref.ShuntCoefficients.from_design(design, ntype)
     # sequences different from the test vectors': reversed, scaled by a random 1 +- 10 %
     rng = np.random.default_rng(7)
@@ -392,9 +409,9 @@ def test_cffi_step_matches_active_law(firmware, designs, cffi_cache, which, ntyp
         worst = max(worst, float(np.max(err / (rtol * np.abs(u_p) + tol_u))))
         assert np.all(np.abs(u_c) <= coef.u_max)
         np.testing.assert_allclose(ctl.volts, u_c * coef.V_max, rtol=2 ** -23)
-        assert ctl.fault == law.fault
+        assert ctl.fault == law.fault and ctl.fault_word == law.word
     sh = fw.shunt()
-    slaw = ref.ShuntLaw(sc.sos, sc.i_max)
+    slaw = ref.ShuntLaw(sc.sos, sc.i_max, sc.v_range, sc.fault_after)
     worst_i = 0.0
     for k, row in enumerate(v):
         i_c = sh.step(row).astype(float)
@@ -402,7 +419,7 @@ def test_cffi_step_matches_active_law(firmware, designs, cffi_cache, which, ntyp
         err = np.abs(i_c - i_p)
         assert np.all(err <= rtol * np.abs(i_p) + tol_i), (k, i_c, i_p)
         worst_i = max(worst_i, float(np.max(err / (rtol * np.abs(i_p) + tol_i))))
-        assert np.all(np.abs(i_c) <= sc.i_max) and sh.fault == slaw.fault
+        assert np.all(np.abs(i_c) <= sc.i_max) and sh.fault == slaw.fault and sh.fault_word == slaw.word
     print(f"{which} {ntype}: worst |error|/tolerance controller {worst:.3g}, shunt {worst_i:.3g}; "
           f"bound u {bc['u']}, noise gain {bc['noise_gain']:.3g}, rho {bc['rho']:.6f}; bound i {bs['i']}")
 
@@ -413,7 +430,7 @@ def test_float_firmware_error_against_exact_design(firmware, designs, cffi_cache
     from flutterquell.harness.build import build
     design = _design(designs["dual"])
     ctl = build(firmware[("dual", "float")], cache_dir=cffi_cache).controller()
-    exact = ref.controller_law(ref.ControllerCoefficients.from_design(design, "double"))
+    exact = ref.FirmwareController(ref.ControllerCoefficients.from_design(design, "double"))
     coef = ref.ControllerCoefficients.from_design(design, "float")
     y = ref.controller_inputs(design, coef)
     e = max(float(np.max(np.abs(ctl.step(r).astype(float) - exact.step(r)))) for r in y)
@@ -423,31 +440,45 @@ def test_float_firmware_error_against_exact_design(firmware, designs, cffi_cache
 
 @needs_cc
 @pytest.mark.parametrize("ntype", ["double", "float"])
-def test_non_finite_input_zero_command_fault_and_restart(firmware, designs, cffi_cache, ntype):
+def test_invalid_reading_dropped_then_fault_and_restart(firmware, designs, cffi_cache, ntype):
+    """One invalid reading (NaN, +-Inf, beyond the range) is a prediction-only step with no
+    fault; FAULT_AFTER in a row give a zero command, the sensor's fault bit and a zero
+    estimate; valid data restarts the law from zero (as the reference); reset clears."""
     from flutterquell.harness.build import build
     fw = build(firmware[("tiny", ntype)], cache_dir=cffi_cache)
     design = _design(designs["tiny"])
     coef = ref.ControllerCoefficients.from_design(design, ntype)
-    ctl, law = fw.controller(), ref.controller_law(coef)
+    ctl, law = fw.controller(), ref.FirmwareController(coef)
     y = ref.controller_inputs(design, coef)[:40]
     for row in y:
         ctl.step(row); law.step(row)
     assert np.any(ctl.xp != 0) and not ctl.fault
-    for bad in (math.nan, math.inf, -math.inf):
-        u = ctl.step([0.0, bad, 0.0])
-        assert np.all(u == 0.0) and np.all(ctl.volts == 0.0)
-        assert ctl.fault and ctl.input_fault
-        assert np.all(ctl.xp == 0.0) and np.all(ctl.u_prev == 0.0)
-        law.step([0.0, bad, 0.0])
-    u = ctl.step(y[5]).copy()                        # restarted like the reference, fault stays latched
-    assert ctl.fault and not ctl.input_fault
-    np.testing.assert_allclose(u, law.step(y[5]), rtol=1e-5 if ntype == "float" else 1e-12, atol=1e-6)
+    tol = 1e-5 if ntype == "float" else 1e-12
+    for bad in (math.nan, math.inf, -math.inf, 2.0 * coef.y_range[1]):
+        xp = ctl.xp.copy()
+        u = ctl.step([0.0, bad, 0.0]).copy()
+        assert not ctl.fault and ctl.input_fault and ctl.invalid.tolist() == [False, True, False]
+        np.testing.assert_allclose(u, law.step([0.0, bad, 0.0]), rtol=tol, atol=1e-7)
+        np.testing.assert_allclose(ctl.xp, law.xp, rtol=1e-4 if ntype == "float" else 1e-10, atol=1e-9)
+        assert np.any(ctl.xp != xp)                              # predicted, not frozen or zeroed
+    for k in range(coef.fault_after):
+        u = ctl.step([0.0, math.nan, 0.0])
+        law.step([0.0, math.nan, 0.0])
+    assert ctl.fault and ctl.fault_word & 2 and np.all(u == 0.0) and np.all(ctl.volts == 0.0)
+    assert np.all(ctl.xp == 0.0) and np.all(ctl.u_prev == 0.0) and ctl.n_invalid == 4 + coef.fault_after
+    u = ctl.step(y[5]).copy()                    # valid again: restarted from zero, fault stays latched
+    assert ctl.fault and not ctl.input_fault and ctl.fault_word & fp.FAULT_MASK == 0
+    np.testing.assert_allclose(u, law.step(y[5]), rtol=tol, atol=1e-6)
     ctl.reset()
-    assert not ctl.fault and np.all(ctl.xp == 0.0)
+    assert not ctl.fault and np.all(ctl.xp == 0.0) and ctl.n_invalid == 0
     sh = fw.shunt()
-    sh.step([10.0, 20.0, 30.0])
-    assert np.all(sh.step([1.0, math.nan, 1.0]) == 0.0) and sh.fault and sh.input_fault
-    assert np.all(sh.z1 == 0.0) and np.all(sh.z2 == 0.0)
+    i0 = sh.step([10.0, 20.0, 30.0]).copy()
+    i = sh.step([10.0, math.nan, 30.0])           # each shunt on its own
+    assert i[1] == 0.0 and np.all(i[[0, 2]] != 0.0) and not sh.fault and sh.invalid.tolist() == [False, True, False]
+    assert sh.z1[1] == 0.0 and sh.z2[1] == 0.0 and i0[1] != 0.0
+    for _ in range(coef.fault_after):
+        sh.step([10.0, math.nan, 30.0])
+    assert sh.fault and sh.fault_word & 2 and not sh.fault_word & 5
     sh.reset()
     assert not sh.fault
 
@@ -464,10 +495,10 @@ def test_saturation_holds(firmware, designs, cffi_cache, ntype):
     hit_u, hit_i = 0, 0
     for k in range(300):
         s = np.sin(0.37 * k)
-        u = ctl.step([0.05 * s, -0.03 * s])                       # 50 mm: far beyond the panel's range
+        u = ctl.step(0.9 * coef.y_range * np.array([s, -s]))       # 0.9 of each sensor's range
         assert np.all(np.abs(u) <= coef.u_max) and np.all(np.abs(ctl.volts) <= coef.u_max * coef.V_max)
         hit_u += int(np.any(np.abs(u) == coef.u_max))
-        i = sh.step([1e4 * s, -1e4 * s])
+        i = sh.step(0.9 * sc.v_range * np.array([s, -s]))          # 0.9 of each voltage range
         assert np.all(np.abs(i) <= sc.i_max)
         hit_i += int(np.any(np.abs(i) == sc.i_max))
     assert hit_u > 100 and hit_i > 100
@@ -484,7 +515,8 @@ def test_sanitizer_build_runs_clean(firmware, cffi_cache):
         "c = fw.controller(); s = fw.shunt()\n"
         "for k in range(500):\n"
         "    c.step([1e-4 * math.sin(0.1 * k), 2e-4, 1e-2]); s.step([100 * math.sin(0.09 * k), 3.0, -50.0])\n"
-        "c.step([math.nan, 0, 0]); s.step([math.inf, 0, 0])\n"
+        "for k in range(12):\n"
+        "    c.step([math.nan, 0, 0]); s.step([math.inf, 0, 0]); c.step([1e300, -1e300, math.inf])\n"
         "assert c.fault and s.fault\n"
         "print('sanitized ok')\n")
     r = subprocess.run([sys.executable, "-c", script, str(firmware[("tiny", "double")]), str(cffi_cache)],
@@ -510,8 +542,8 @@ def _misra_rule_texts(path: Path) -> Path:
 # The fixed-point firmware of paper-dual: the same two advisory rules; 2.5 counts its format
 # macros too (p + 2m + 2 n_shunts _FRAC macros: 10 more for paper-dual), 8.9 its
 # row-scaled tables and their shift tables (RC, RD, RY, R_SHIFT, ZX, M, Z_SHIFT, NK, K_SHIFT,
-# VQ, V_SHIFT, AB, AB_SHIFT, y_offset, u_max, shunt q, shift, i_max).
-MISRA_CEILING_FIXED = {"misra-c2012-2.5": 18, "misra-c2012-8.9": 18}
+# VQ, V_SHIFT, AB, AB_SHIFT, y_offset, y_range, u_max, shunt q, shift, i_max, v_range).
+MISRA_CEILING_FIXED = {"misra-c2012-2.5": 22, "misra-c2012-8.9": 20}   # 2.5: + the 4 fault-word macros
 
 
 @pytest.mark.skipif(shutil.which("cppcheck") is None, reason="cppcheck is not installed")
@@ -559,7 +591,8 @@ def test_instruction_count_benchmark(firmware):
         sys.path.pop(0)
     r = firmware_speed.measure(firmware[("dual", "double")])
     print(json.dumps(r, indent=1))
-    assert r["controller"]["multiply_adds"] == 2 * 30 + 28 * 2 + 2 * 28 + 28 * 30
+    # structural zeros skipped: displacement sensors see only q (14 of 28 columns of C), D = 0
+    assert r["controller"]["multiply_adds"] == 2 * 14 + 28 * 2 + 2 * 28 + 28 * 30
     assert r["controller"]["ratio"] < 5.0
 
 
@@ -585,3 +618,252 @@ def test_committed_firmware_is_up_to_date_paper_dual(tmp_path):
 @pytest.mark.parametrize("case", ["paper-single", "paper-dual", "paper-thermal-20", "paper-thermal-30"])
 def test_committed_firmware_is_up_to_date(case, tmp_path):
     _compare_committed(case, tmp_path)
+
+
+# --------------------------------------------------------------------------- issue 17: a firmware a board team can merge
+
+
+ARM_CC = shutil.which("arm-none-eabi-gcc")
+CXX = shutil.which("g++") or shutil.which("clang++")
+ARM_M4 = ["-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard"]
+
+
+@pytest.fixture(scope="session")
+def firmware_all(designs, tmp_path_factory):
+    """paper-dual firmware of every numeric type (fixed from the committed signal ranges)."""
+    root = tmp_path_factory.mktemp("fw_all")
+    ranges = REPO / "firmware_c" / "generated" / "paper-dual" / "firmware-fixed" / "signal_ranges.json"
+    return {t: generate(designs["dual"], t, out_dir=root / t, ranges=ranges if t == "fixed" else None)
+            for t in ("double", "float", "fixed")}
+
+
+def _design_without_ranges(tiny_dir, tmp_path, big: float) -> Path:
+    """The tiny design with every sensor range at ``big`` (the range check then only tests finiteness)."""
+    d = _design(tiny_dir)
+    for s in d["active"]["observer"]["sensors"]:
+        s["range"] = big
+    return _write_design(tmp_path / "norange", d)
+
+
+@needs_cc
+@pytest.mark.parametrize("ntype, huge", [("double", 3.4e304), ("float", 6.4e34)])
+def test_a_huge_finite_reading_does_not_poison_the_law(tiny_dir, tmp_path, cffi_cache, ntype, huge):
+    """Defect 1: with no range to reject it, one huge finite sample drove u and the state to
+    NaN for good with fault = 0. Now a non-finite state is detected (NONFINITE bit, zero
+    command, estimator reset) and 10,000 normal samples later the law is back on the
+    trajectory of a law that never saw the sample."""
+    from flutterquell.harness.build import build
+    big = float(np.finfo(np.float64 if ntype == "double" else np.float32).max)
+    fw = build(generate(_design_without_ranges(tiny_dir, tmp_path, big), ntype, out_dir=tmp_path / "fw"),
+               cache_dir=cffi_cache)
+    design = _design(tiny_dir)
+    coef = ref.ControllerCoefficients.from_design(design, ntype)
+    y = ref.controller_inputs(design, coef)[:200]
+    y = y[np.all(np.isfinite(y) & (np.abs(y) < 1.0), axis=1)]
+    hit, clean = fw.controller(), fw.controller()
+    words = []
+    for k in range(10_000):
+        row = y[k % len(y)]
+        bad = row.copy()
+        if k == 50:
+            bad[0] = huge
+        u = hit.step(bad)
+        words.append(hit.fault_word)
+        assert np.all(np.isfinite(u)) and np.all(np.isfinite(hit.xp)), k
+        clean.step(row)
+    assert any(w & fp.FAULT_NONFINITE for w in words) and hit.fault
+    np.testing.assert_allclose(hit.step(y[3]), clean.step(y[3]), rtol=0, atol=1e-6)
+
+
+@needs_cc
+@pytest.mark.parametrize("flag", ["-ffast-math", "-ffinite-math-only"])
+def test_fast_math_build_is_refused(firmware_all, tmp_path, flag):
+    """Defect 2: -ffast-math deleted the NaN guard; the build now stops with #error."""
+    for t in ("double", "float"):
+        r = subprocess.run([CC, "-std=c99", "-O2", flag, "-c", "controller.c", "-o", str(tmp_path / "c.o")],
+                           cwd=firmware_all[t], capture_output=True, text=True)
+        assert r.returncode != 0 and "fast-math" in r.stderr, (t, r.stderr)
+
+
+@needs_cc
+def test_no_exact_width_8bit_types(firmware_all, tmp_path):
+    """Defect 3: TI C2000 / SHARC have no 8-bit type; every file compiles with them poisoned."""
+    poison = tmp_path / "poison.h"
+    poison.write_text("#include <stdint.h>\n#pragma GCC poison uint8_t int8_t\n")
+    for t, fw in firmware_all.items():
+        for name in ("controller.h", "controller.c", "shunt.h", "shunt.c", "fq_util.h", "test_vectors.h"):
+            assert not re.search(r"\bu?int8_t\b", (fw / name).read_text()), (t, name)
+        for src in ("controller.c", "shunt.c", "test_runner.c"):
+            r = subprocess.run([CC, *STRICT, "-O2", "-include", str(poison), "-c", src, "-o", str(tmp_path / "x.o")],
+                               cwd=fw, capture_output=True, text=True)
+            assert r.returncode == 0, (t, src, r.stderr)
+
+
+@needs_cc
+@pytest.mark.parametrize("ntype", ["double", "float", "fixed"])
+def test_output_plus_update_equals_step_bit_for_bit(firmware_all, cffi_cache, ntype):
+    """Defect 4: the split API; output + update reproduce step exactly (including the faults)."""
+    from flutterquell.harness.build import build
+    fw = build(firmware_all[ntype], cache_dir=cffi_cache)
+    a, b = fw.controller(), fw.controller()
+    design = json.loads((REPO / "firmware_c" / "generated" / "paper-dual" / "design.json").read_text())
+    y = ref.controller_inputs(design, ref.ControllerCoefficients.from_design(design, "double"))
+    for k, row in enumerate(y):
+        ua = np.array(a.step(row), copy=True)
+        ub = np.array(b.output(row), copy=True)
+        b.update()
+        assert ua.tobytes() == ub.tobytes() and a.fault_word == b.fault_word, k
+        assert a.xp.tobytes() == b.xp.tobytes(), k
+    man = fw.manifest["multiply_adds"]
+    assert man["controller_output"] + man["controller_update"] == man["controller_step"]
+    assert man["controller_update"] == 28 * 30 and man["controller_output"] < man["controller_update"] / 3
+    h = (firmware_all[ntype] / "controller.h").read_text()
+    assert f"({man['controller_output']} multiply-adds)" in h
+
+
+def _linear_closed_loop(ctl, design, n_steps: int, nan_every: int, sensor: int = 0):
+    """The design's discrete plant (x' = A x + B u, y = C x + D u_prev + y_offset) closed by the
+    firmware, from a small modal perturbation; a NaN on one sensor every ``nan_every`` samples.
+    Returns |x| at the start and at the end."""
+    dm = design["active"]["discrete_model"]
+    A, B, C, D = (np.asarray(dm[k], float) for k in "ABCD")
+    yoff = np.asarray(design["active"]["observer"].get("y_offset") or np.zeros(C.shape[0]), float)
+    x = np.zeros(A.shape[0])
+    x[0], x[1] = 1.0, 0.5                                  # the first two modes
+    x *= 1e-4 / float(np.max(np.abs(C @ x)))             # largest reading 0.1 mm (0.1 h)
+    u = np.zeros(B.shape[1])
+    x0 = float(np.linalg.norm(x))
+    peak = x0
+    for k in range(n_steps):
+        y = C @ x + D @ u + yoff
+        if k % nan_every == nan_every - 1:
+            y[sensor] = math.nan
+        u = np.array(ctl.step(y), float)
+        x = A @ x + B @ u
+        peak = max(peak, float(np.linalg.norm(x)))
+        assert np.isfinite(peak), k
+    return x0, float(np.linalg.norm(x)), peak
+
+
+@needs_cc
+def test_a_nan_every_20_samples_on_one_sensor_keeps_the_loop_stable(firmware_all, cffi_cache):
+    """Defect 5: resetting the whole estimate on every invalid sample made paper-dual's loop
+    diverge in the linear plant; dropping the sample (prediction only) keeps it stable over
+    10^5 steps (the open-loop plant at the design point is unstable: the loop does the work)."""
+    from flutterquell.harness.build import build
+    design = json.loads((REPO / "firmware_c" / "generated" / "paper-dual" / "design.json").read_text())
+    A = np.asarray(design["active"]["discrete_model"]["A"], float)
+    rho_open = float(np.max(np.abs(np.linalg.eigvals(A))))
+    ctl = build(firmware_all["double"], cache_dir=cffi_cache).controller()
+    x0, x_end, peak = _linear_closed_loop(ctl, design, 100_000, 20)
+    print(f"open-loop spectral radius {rho_open:.6f}; |x| {x0:.3g} -> {x_end:.3g} (peak {peak:.3g})")
+    assert x_end < 1e-3 * x0 and not ctl.fault and ctl.n_invalid == 5000
+    # the old policy (design.control_law.ActiveLaw: every NaN resets the estimate) on the same
+    # loop does not decay: it grows to the saturated oscillation
+    old = ref.controller_law(ref.ControllerCoefficients.from_design(design, "double"))
+    _, x_old, _ = _linear_closed_loop(old, design, 20_000, 20)
+    assert x_old > 100 * x0
+
+
+@needs_cc
+@pytest.mark.skipif(CXX is None, reason="no C++ compiler")
+def test_cpp_caller_links_double_and_fixed_in_one_image(firmware_all, tmp_path):
+    """Defect 8: extern "C", prefixed (type-encoding) names, the design SHA-256 and the
+    generator version readable at run time; the double and fixed builds of one case link
+    together into one C++ program; the section macros reach the object file."""
+    d, q = firmware_all["double"], firmware_all["fixed"]
+    sha = hashlib.sha256((REPO / "firmware_c" / "generated" / "paper-dual" / "design.json").read_bytes()).hexdigest()
+    main = tmp_path / "main.cpp"
+    main.write_text(
+        '#include <cstdio>\n#include <cstring>\n'
+        f'#include "{d}/controller.h"\n#include "{d}/shunt.h"\n'
+        f'#include "{q}/controller.h"\n#include "{q}/shunt.h"\n'
+        "int main() {\n"
+        "  fq_paper_dual_d_state sd; fq_paper_dual_d_inputs id; fq_paper_dual_d_outputs od;\n"
+        "  fq_paper_dual_q_state sq; fq_paper_dual_q_inputs iq; fq_paper_dual_q_outputs oq;\n"
+        "  std::memset(&id, 0, sizeof id); std::memset(&iq, 0, sizeof iq); iq.valid = 3u;\n"
+        "  fq_paper_dual_d_init(&sd); fq_paper_dual_q_init(&sq);\n"
+        "  fq_paper_dual_d_step(&sd, &id, &od); fq_paper_dual_q_output(&sq, &iq, &oq); fq_paper_dual_q_update(&sq, &iq, &oq);\n"
+        "  fq_paper_dual_d_shunt_state hs; fq_paper_dual_d_shunt_init(&hs);\n"
+        '  std::printf("%s %s %s %u %u\\n", fq_paper_dual_d_design_sha256, fq_paper_dual_q_design_sha256,\n'
+        "              fq_paper_dual_d_generator_version, (unsigned)od.fault, (unsigned)oq.fault);\n"
+        "  return 0;\n}\n")
+    objs = []
+    for tag, fw in (("d", d), ("q", q)):
+        for src in ("controller.c", "shunt.c"):
+            o = tmp_path / f"{tag}_{src}.o"
+            subprocess.run([CC, *STRICT, "-O2", "-c", str(fw / src), "-o", str(o)], check=True)
+            objs.append(str(o))
+    exe = tmp_path / "both"
+    r = subprocess.run([CXX, "-std=c++11", "-Wall", "-Wextra", "-Werror", str(main), *objs, "-o", str(exe)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split()
+    assert out[:2] == [sha, sha] and out[2:5] == ["flutterquell", "codegen", "0.1.0"] and out[5:] == ["0", "0"]
+    # section hooks: -D<PREFIX>_RAMFUNC puts the step functions where a linker script wants them
+    o = tmp_path / "sect.o"
+    subprocess.run([CC, *STRICT, "-O2", '-DFQ_PAPER_DUAL_D_RAMFUNC=__attribute__((section(".ramfunc")))',
+                    '-DFQ_PAPER_DUAL_D_DATA_SECTION=__attribute__((section(".fq_tables")))',
+                    "-c", str(d / "controller.c"), "-o", str(o)], check=True)
+    heads = subprocess.run(["objdump", "-h", str(o)], capture_output=True, text=True, check=True).stdout
+    assert ".ramfunc" in heads and ".fq_tables" in heads
+
+
+@pytest.mark.skipif(ARM_CC is None, reason="arm-none-eabi-gcc is not installed")
+@pytest.mark.parametrize("opt", ["-O2", "-Os"])
+def test_arm_build_matrix_every_type(firmware_all, tmp_path, opt):
+    """Defect 9: arm-none-eabi-gcc -O2 -Werror failed with -Waggressive-loop-optimizations in
+    the fq_dot tail loops; every type now builds at -O2 and -Os (Cortex-M4F)."""
+    for t, fw in firmware_all.items():
+        for src in ("controller.c", "shunt.c"):
+            r = subprocess.run([ARM_CC, *STRICT, *ARM_M4, opt, "-c", src, "-o", str(tmp_path / f"{t}{src}.o")],
+                               cwd=fw, capture_output=True, text=True)
+            assert r.returncode == 0, (t, src, opt, r.stderr)
+
+
+def test_structural_zeros_skipped_and_integer_build_without_math_h(firmware_all):
+    """Defect 10: the velocity half of C (displacement sensors), an all-zero D and y_offset and
+    the shunt's a2 = 0 are not multiplied; the integer-only build does not include <math.h>."""
+    c = (firmware_all["double"] / "controller.c").read_text()
+    assert "fq_dot_d(fq_paper_dual_d_C[i], s->xp, 14u)" in c and "_D[" not in c and "u_prev, FQ_PAPER" not in c
+    assert "- (c[4] * i)" not in (firmware_all["double"] / "shunt.c").read_text()
+    for name in ("controller.c", "shunt.c"):
+        text = (firmware_all["fixed"] / name).read_text()
+        assert "#define FQ_INTEGER_ONLY\n#include \"fq_util.h\"" in text
+    util = (firmware_all["fixed"] / "fq_util.h").read_text()
+    assert "#ifndef FQ_INTEGER_ONLY\n#include <math.h>" in util
+
+
+@needs_cc
+def test_wrappers_refuse_wrong_shapes_and_dtypes(firmware_all, cffi_cache):
+    """Issue 19 defect 8: a scalar, a broadcastable length-1 list, a (1, 2) array and strings
+    were accepted; now exactly the documented shape of real numbers, else a clear ValueError."""
+    from flutterquell.harness.build import build
+    for t in ("double", "fixed"):
+        fw = build(firmware_all[t], cache_dir=cffi_cache)
+        ctl, sh = fw.controller(), fw.shunt()
+        for bad, why in ((0.5, "shape"), ([0.5], "shape"), (np.zeros((1, 2)), "shape"),
+                         (["1e-3", "1e-3"], "dtype"), ([1 + 0j, 0], "dtype"), ([True, False], "dtype"),
+                         ([None, 1.0], "dtype")):
+            with pytest.raises(ValueError, match=f"controller readings y: expected .*{why}|{why}"):
+                ctl.step(bad)
+        with pytest.raises(ValueError, match=r"shunt voltages v: expected shape \(2,\)"):
+            sh.step([1.0, 2.0, 3.0])
+        ctl.step([1e-4, -2e-4])
+        ctl.step(np.array([1, 2], dtype=np.int64) * 0)             # integers are real numbers
+
+
+@pytest.mark.skipif(ARM_CC is None, reason="arm-none-eabi-gcc is not installed")
+def test_interrupt_example_cross_compiles(tmp_path):
+    """firmware_c/examples/cortex_m4_isr.c (10 kHz controller ISR: ADC -> output -> DAC ->
+    update; 20 kHz shunt ISR; overrun counters) against the committed paper-dual fixed firmware."""
+    fw = REPO / "firmware_c" / "generated" / "paper-dual" / "firmware-fixed"
+    ex = REPO / "firmware_c" / "examples" / "cortex_m4_isr.c"
+    for opt in ("-O2", "-Os"):
+        for src in (ex, fw / "controller.c", fw / "shunt.c"):
+            r = subprocess.run([ARM_CC, *STRICT, *ARM_M4, opt, "-I", str(fw), "-c", str(src),
+                                "-o", str(tmp_path / (src.stem + opt + ".o"))], capture_output=True, text=True)
+            assert r.returncode == 0, (src.name, opt, r.stderr)
+    syms = subprocess.run(["arm-none-eabi-nm", str(tmp_path / "cortex_m4_isr-O2.o")], capture_output=True,
+                          text=True, check=True).stdout
+    assert "T CTL_IRQHandler" in syms and "T SHUNT_IRQHandler" in syms and "U fq_paper_dual_q_output" in syms

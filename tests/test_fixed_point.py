@@ -88,10 +88,13 @@ def test_row_scaling_cannot_overflow_and_quantises_to_half_an_lsb():
 
 
 def test_to_fixed_saturates_and_flags_non_finite():
-    q = fx.to_fixed([1.0, -1.0, 1e30, -1e30, math.nan, math.inf, 0.3], [30, 30, 0, 0, 4, 4, 20])
+    x = [1.0, -1.0, 1e30, -1e30, math.nan, math.inf, 0.3]
+    q = fx.to_fixed(x, [30, 30, 0, 0, 4, 4, 20])
     assert q.tolist()[:4] == [2 ** 30, -2 ** 30, fx.Q_MAX, -fx.Q_MAX]
-    assert q[4] == fx.Q_INVALID and q[5] == fx.Q_INVALID
+    assert q[4] == 0 and q[5] == 0                      # validity travels out of band
     assert q[6] == round(0.3 * 2 ** 20)
+    assert fx.valid_mask(x) == 0b1001111
+    assert fx.valid_mask(x, [2.0, 2.0, 1e31, 1e29, 1.0, 1.0, 1.0]) == 0b1000111
 
 
 # --------------------------------------------------------------------------- firmware
@@ -150,7 +153,7 @@ def test_a_wrong_coefficient_fails_the_bit_exact_check(tmp_path):
     work = tmp_path / "fw"
     shutil.copytree(DUAL / "firmware-fixed", work)
     c = (work / "controller.c").read_text()
-    i = c.index("fq_paper_dual_AB[")
+    i = c.index("fq_paper_dual_q_AB[")
     m = re.compile(r"(-?\d{5,})").search(c, c.index("{", c.index("=", i)))
     c = c[:m.start()] + str(int(m.group(1)) + 1) + c[m.end():]           # one LSB of one coefficient
     (work / "controller.c").write_text(c)
@@ -177,27 +180,41 @@ def test_c_equals_the_integer_model_bit_for_bit(tmp_path):
     rng = np.random.default_rng(5)
     nx, p, m = F.sizes
     full = np.ldexp(1.0, 31 - F.f_y)
+    words = set()
     for k in range(600):
         y = rng.standard_normal(p) * full / 8 * (4.0 if 200 <= k < 260 else 0.3)
         raw = fx.to_fixed(y, F.f_y)
-        if k == 400:
-            raw[0] = fx.Q_INVALID
+        valid = (1 << p) - 1
+        if k == 400 or 450 <= k < 465:                 # a dropped sample, then a sensor fault
+            valid &= ~1
+        if k == 500:
+            raw[0] = -2 ** 31                           # INT32_MIN: an ordinary (negative rail) reading
         ctl.y_raw[:] = raw
+        ctl.inputs.valid = valid
         ctl._step(ctl.state, ctl.inputs, ctl.outputs)
-        u, volts = F.step_raw(raw)
+        u, volts = F.step_raw(raw, valid)
         assert ctl.u_raw.tolist() == u.tolist(), k
         assert ctl.volts_raw.tolist() == volts.tolist(), k
         assert ctl.xp.tolist() == F.xp.tolist(), k
+        assert ctl.fault_word == F.word and ctl.n_invalid == F.channels.n_invalid, k
+        words.add(F.word)
+    assert any(w & 1 for w in words) and any(w & fx.fp.FAULT_STATE_SAT for w in words)
     full_v = np.ldexp(1.0, 31 - S.f_v)
     for k in range(600):
         raw = fx.to_fixed(rng.standard_normal(S.coef.n) * full_v / 16, S.f_v)
+        valid = (1 << S.coef.n) - 1 if k % 50 else 2
         sh.v_raw[:] = raw
+        sh.inputs.valid = valid
         sh._step(sh.state, sh.inputs, sh.outputs)
-        assert sh.i_raw.tolist() == S.step_raw(raw).tolist(), k
+        assert sh.i_raw.tolist() == S.step_raw(raw, valid).tolist(), k
         assert sh.z1.tolist() == S.z1.tolist() and sh.z2.tolist() == S.z2.tolist()
+        assert sh.fault_word == S.word, k
 
 
-def test_invalid_reading_zero_command_fault_and_restart(tmp_path):
+def test_invalid_reading_dropped_int32_min_ordinary_and_fault(tmp_path):
+    """NaN clears in.valid: that sample is dropped (prediction only), no fault; FAULT_AFTER in a
+    row zero the command and the estimate; INT32_MIN with its valid bit set is an ordinary
+    (negative full-scale) reading, treated like its positive mirror; a rail sets STATE_SAT."""
     design = json.loads((DUAL / "design.json").read_text())
     fw = build(DUAL / "firmware-fixed", cache_dir=tmp_path)
     ctl = fw.controller()
@@ -206,16 +223,28 @@ def test_invalid_reading_zero_command_fault_and_restart(tmp_path):
     for row in y[:20]:
         ctl.step(row)
     assert np.any(ctl.xp != 0)
-    u = ctl.step(np.array([math.nan] + list(y[20][1:])))          # NaN -> the invalid code
-    assert np.all(u == 0) and np.all(ctl.volts == 0) and ctl.fault and ctl.input_fault
+    ctl.step(np.array([math.nan] + list(y[20][1:])))
+    assert ctl.input_fault and not ctl.fault and np.any(ctl.xp != 0)
+    for _ in range(cc.fault_after):
+        u = ctl.step(np.array([math.nan] + list(y[20][1:])))
+    assert ctl.fault and ctl.fault_word & 1 and np.all(u == 0) and np.all(ctl.volts == 0)
     assert np.all(ctl.xp == 0) and np.all(ctl.u_prev == 0)
-    ctl.step(y[21])
-    assert ctl.fault and not ctl.input_fault                       # latched until reset
     ctl.reset()
     assert not ctl.fault
-    # full-scale readings saturate at the input conversion, the command at u_max
-    u = ctl.step(np.full(len(y[0]), 1e9))
-    assert np.all(np.abs(u) <= design["active"]["u_max"])
+    # the two rails: INT32_MIN is not an invalid code; both are readings (state saturation flagged)
+    p = len(y[0])
+    out = []
+    for code in (-2 ** 31, 2 ** 31 - 1):
+        ctl.reset()
+        for _ in range(30):
+            ctl.y_raw[:] = code
+            ctl.inputs.valid = (1 << p) - 1
+            ctl._step(ctl.state, ctl.inputs, ctl.outputs)
+            assert not ctl.input_fault and ctl.fault_word & fx.fp.FAULT_HALT == 0
+        out.append(ctl.u_raw.copy())
+        assert ctl.fault_word & fx.fp.FAULT_STATE_SAT and ctl.fault
+    assert np.all(np.abs(out[0]) <= fw.manifest["u_max"] * 2.0 ** fw.frac_bits("controller", "u"))
+    assert np.all(np.sign(out[0]) == -np.sign(out[1]))                      # mirror images
 
 
 @pytest.mark.parametrize("case", ["paper-single", "paper-dual", "paper-thermal-20", "paper-thermal-30"])

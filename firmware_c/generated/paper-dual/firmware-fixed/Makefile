@@ -1,11 +1,11 @@
 # Makefile - build the generated firmware of paper-dual (fixed).
 #
 # case:              paper-dual
-# design.json:       sha256 6660f051d1170179bb625d36387c243abd884c83f57e1123414ae983fc7b012a
+# design.json:       sha256 5d9d265a73b4f98f02fc1bf46b1bebedf6a1ba9238dd963150d1e158256f6e6e
 # design generator:  flutterquell 0.1.0 (design.json generator.version)
 # code generator:    flutterquell codegen 0.1.0
-# numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q)
-# Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_dual` (formats from signal_ranges.json).
+# numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q_q)
+# Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_dual_q` (formats from signal_ranges.json).
 #
 #   make test        host build with $(CC) and run the test vectors (exit status 0 = pass)
 #   make cortex-m4   object files for a Cortex-M4F with arm-none-eabi-gcc, and their size

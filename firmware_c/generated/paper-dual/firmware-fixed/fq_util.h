@@ -10,39 +10,94 @@
  * the set that matches its `<prefix>_real`. The fixed-point helpers (suffix _q: 32-bit data,
  * 64-bit accumulators, integer arithmetic only) serve the fixed-point firmware; see
  * codegen/fixed_point.py for the number format and why the accumulators cannot overflow.
+ * Define FQ_INTEGER_ONLY before the include (the fixed-point modules do) to leave out
+ * <math.h> and the floating-point helpers.
+ *
+ * Portability: no exact-width 8-bit type is used (TI C2000 and SHARC have none); flags are
+ * `unsigned int`. Every comparison that guards a limit is written so that NaN fails it
+ * (`!(x <= hi)`), hence the floating-point build refuses -ffast-math / -ffinite-math-only,
+ * which would let the compiler delete those guards.
+ *
+ * Memory sections: FQ_CODE_SECTION, FQ_DATA_SECTION and FQ_RAMFUNC are empty unless defined
+ * on the compiler line; the generated modules use their own <PREFIX>_CODE_SECTION etc.,
+ * which default to these.
  */
 #ifndef FQ_UTIL_H
 #define FQ_UTIL_H
 
-#include <math.h>   /* isfinite (C99 macro) */
+#if defined(__FAST_MATH__) || (defined(__FINITE_MATH_ONLY__) && (__FINITE_MATH_ONLY__ != 0))
+#error "flutterquell firmware: do not build with -ffast-math / -ffinite-math-only (the NaN guards would be removed)"
+#endif
+
 #include <stdint.h>
+#ifndef FQ_INTEGER_ONLY
+#include <math.h>   /* isfinite (C99 macro) */
+#endif
 
-/* 1 when x is neither NaN nor +-Inf, else 0. */
-static inline uint8_t fq_isfinite_d(double x)
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef FQ_CODE_SECTION
+#define FQ_CODE_SECTION
+#endif
+#ifndef FQ_DATA_SECTION
+#define FQ_DATA_SECTION
+#endif
+#ifndef FQ_RAMFUNC
+#define FQ_RAMFUNC
+#endif
+
+#ifndef FQ_INTEGER_ONLY
+/* 1u when x is neither NaN nor +-Inf, else 0u. */
+static inline unsigned int fq_isfinite_d(double x)
 {
-    uint8_t r = 0u;
+    unsigned int r = 0u;
     if (isfinite(x) != 0) {
         r = 1u;
     }
     return r;
 }
 
-static inline uint8_t fq_isfinite_f(float x)
+static inline unsigned int fq_isfinite_f(float x)
 {
-    uint8_t r = 0u;
+    unsigned int r = 0u;
     if (isfinite(x) != 0) {
         r = 1u;
     }
     return r;
 }
 
-/* x clamped to [-lim, lim] (lim >= 0); a finite x gives a finite result. */
+/* 1u when x is finite and -lim <= x <= lim (NaN fails both comparisons), else 0u. */
+static inline unsigned int fq_inrange_d(double x, double lim)
+{
+    unsigned int r = 0u;
+    if ((x <= lim) && (x >= -lim)) {
+        r = fq_isfinite_d(x);
+    }
+    return r;
+}
+
+static inline unsigned int fq_inrange_f(float x, float lim)
+{
+    unsigned int r = 0u;
+    if ((x <= lim) && (x >= -lim)) {
+        r = fq_isfinite_f(x);
+    }
+    return r;
+}
+
+/*
+ * x clamped to [-lim, lim] (lim >= 0). NaN-safe: every comparison fails for NaN, so NaN gives
+ * +lim (never NaN): the result is always a number inside the band (a DAC code is defined).
+ * The generated steps check finiteness before saturating, so NaN never reaches this in use.
+ */
 static inline double fq_sat_d(double x, double lim)
 {
     double r = x;
-    if (r > lim) {
+    if (!(r <= lim)) {
         r = lim;
-    } else if (r < -lim) {
+    } else if (!(r >= -lim)) {
         r = -lim;
     } else {
         /* inside the band: unchanged */
@@ -53,9 +108,9 @@ static inline double fq_sat_d(double x, double lim)
 static inline float fq_sat_f(float x, float lim)
 {
     float r = x;
-    if (r > lim) {
+    if (!(r <= lim)) {
         r = lim;
-    } else if (r < -lim) {
+    } else if (!(r >= -lim)) {
         r = -lim;
     } else {
         /* inside the band: unchanged */
@@ -70,6 +125,9 @@ static inline float fq_sat_f(float x, float lim)
  * independent chains let a compiler use packed multiply/add without -ffast-math.
  * Rounding: |computed - exact| <= gamma_n * sum |a[l] x[l]|, gamma_n = n u / (1 - n u),
  * as for any summation order (this is the bound the test-vector tolerances use).
+ * The tail is a counted loop over r = n mod 4 < 4 terms from base n - r (not a loop running l
+ * on to n), so gcc -O2 cannot derive an out-of-bounds iteration count from it
+ * (-Waggressive-loop-optimizations).
  */
 static inline double fq_dot_d(const double *a, const double *x, uint32_t n)
 {
@@ -77,15 +135,18 @@ static inline double fq_dot_d(const double *a, const double *x, uint32_t n)
     double s1 = 0.0;
     double s2 = 0.0;
     double s3 = 0.0;
-    uint32_t l = 0u;
-    for (; (l + 4u) <= n; l += 4u) {
+    const uint32_t n4 = n / 4u;
+    const uint32_t base = n4 * 4u;
+    uint32_t k;
+    for (k = 0u; k < n4; k++) {
+        const uint32_t l = 4u * k;
         s0 += a[l] * x[l];
         s1 += a[l + 1u] * x[l + 1u];
         s2 += a[l + 2u] * x[l + 2u];
         s3 += a[l + 3u] * x[l + 3u];
     }
-    for (; l < n; l++) {
-        s0 += a[l] * x[l];
+    for (k = 0u; k < (n - base); k++) {
+        s0 += a[base + k] * x[base + k];
     }
     return (s0 + s2) + (s1 + s3);
 }
@@ -96,18 +157,22 @@ static inline float fq_dot_f(const float *a, const float *x, uint32_t n)
     float s1 = 0.0f;
     float s2 = 0.0f;
     float s3 = 0.0f;
-    uint32_t l = 0u;
-    for (; (l + 4u) <= n; l += 4u) {
+    const uint32_t n4 = n / 4u;
+    const uint32_t base = n4 * 4u;
+    uint32_t k;
+    for (k = 0u; k < n4; k++) {
+        const uint32_t l = 4u * k;
         s0 += a[l] * x[l];
         s1 += a[l + 1u] * x[l + 1u];
         s2 += a[l + 2u] * x[l + 2u];
         s3 += a[l + 3u] * x[l + 3u];
     }
-    for (; l < n; l++) {
-        s0 += a[l] * x[l];
+    for (k = 0u; k < (n - base); k++) {
+        s0 += a[base + k] * x[base + k];
     }
     return (s0 + s2) + (s1 + s3);
 }
+#endif /* FQ_INTEGER_ONLY */
 
 /*
  * Exact sum_{l < n} a[l] * x[l] of 32 x 32-bit products in 64-bit accumulators (four
@@ -121,15 +186,18 @@ static inline int64_t fq_dot_q(const int32_t *a, const int32_t *x, uint32_t n)
     int64_t s1 = 0;
     int64_t s2 = 0;
     int64_t s3 = 0;
-    uint32_t l = 0u;
-    for (; (l + 4u) <= n; l += 4u) {
+    const uint32_t n4 = n / 4u;
+    const uint32_t base = n4 * 4u;
+    uint32_t k;
+    for (k = 0u; k < n4; k++) {
+        const uint32_t l = 4u * k;
         s0 += (int64_t)a[l] * (int64_t)x[l];
         s1 += (int64_t)a[l + 1u] * (int64_t)x[l + 1u];
         s2 += (int64_t)a[l + 2u] * (int64_t)x[l + 2u];
         s3 += (int64_t)a[l + 3u] * (int64_t)x[l + 3u];
     }
-    for (; l < n; l++) {
-        s0 += (int64_t)a[l] * (int64_t)x[l];
+    for (k = 0u; k < (n - base); k++) {
+        s0 += (int64_t)a[base + k] * (int64_t)x[base + k];
     }
     return (s0 + s2) + (s1 + s3);
 }
@@ -173,5 +241,25 @@ static inline int32_t fq_sat_q(int64_t x, int32_t lim)
     }
     return (int32_t)r;
 }
+
+/* As fq_sat_q; *clipped is set to 1u when x was outside [-lim, lim] (left unchanged otherwise). */
+static inline int32_t fq_satf_q(int64_t x, int32_t lim, unsigned int *clipped)
+{
+    int64_t r = x;
+    if (r > (int64_t)lim) {
+        r = (int64_t)lim;
+        *clipped = 1u;
+    } else if (r < -(int64_t)lim) {
+        r = -(int64_t)lim;
+        *clipped = 1u;
+    } else {
+        /* inside the band: unchanged */
+    }
+    return (int32_t)r;
+}
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* FQ_UTIL_H */

@@ -1,11 +1,11 @@
 # Makefile - build the generated firmware of paper-single (double).
 #
 # case:              paper-single
-# design.json:       sha256 dcea71a21ca7cff86ad7de7e9e060c70d89538ae95e6faacfac02a1e2fdc9669
+# design.json:       sha256 59a552941cb6a2461f19a302cbe05c210f0031614fd017e7a93470e00adfba81
 # design generator:  flutterquell 0.1.0 (design.json generator.version)
 # code generator:    flutterquell codegen 0.1.0
-# numeric type:      double (fq_paper_single_real)
-# Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_single`.
+# numeric type:      double (fq_paper_single_d_real)
+# Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_single_d`.
 #
 #   make test        host build with $(CC) and run the test vectors (exit status 0 = pass)
 #   make cortex-m4   object files for a Cortex-M4F with arm-none-eabi-gcc, and their size

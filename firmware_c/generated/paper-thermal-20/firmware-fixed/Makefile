@@ -1,11 +1,11 @@
 # Makefile - build the generated firmware of paper-thermal-20 (fixed).
 #
 # case:              paper-thermal-20
-# design.json:       sha256 ac701213bd2a3d8c2f0a4e6ce150384bb3cd5aac94855e746a2ed6a7cccc3f98
+# design.json:       sha256 b51dcc83335d9b985d698d9d7f93219599e147b2700b00b8a263462b64c5eb47
 # design generator:  flutterquell 0.1.0 (design.json generator.version)
 # code generator:    flutterquell codegen 0.1.0
-# numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q)
-# Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_thermal_20` (formats from signal_ranges.json).
+# numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q_q)
+# Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_thermal_20_q` (formats from signal_ranges.json).
 #
 #   make test        host build with $(CC) and run the test vectors (exit status 0 = pass)
 #   make cortex-m4   object files for a Cortex-M4F with arm-none-eabi-gcc, and their size

@@ -3,14 +3,14 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-thermal-20
- * design.json:       sha256 ac701213bd2a3d8c2f0a4e6ce150384bb3cd5aac94855e746a2ed6a7cccc3f98
+ * design.json:       sha256 b51dcc83335d9b985d698d9d7f93219599e147b2700b00b8a263462b64c5eb47
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
- * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q)
- * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_thermal_20` (formats from signal_ranges.json).
+ * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q_q)
+ * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_thermal_20_q` (formats from signal_ranges.json).
  *
- * Multiply-adds per step: 1044 (innovation p(2n+m+1), correction 2n(p+1), command m 2n,
- * volts m, prediction 2n(2n+m)). See controller.h for the algorithm, the API and the format.
+ * Multiply-adds per step: 1044 (204 in fq_paper_thermal_20_q_output: innovation p(2n+m+1), correction
+ * 2n(p+1), command m 2n, volts m; 840 in fq_paper_thermal_20_q_update: prediction 2n(2n+m)). See controller.h for the algorithm, the API and the format.
  *
  * Coefficient tables are row-scaled: row j of a table multiplies inputs of fraction bits f_l
  * by integers q_jl = round(a_jl 2^(F_j - f_l)), so every product of the row carries F_j
@@ -19,13 +19,17 @@
  * the output format (codegen/fixed_point.py).
  */
 #include "controller.h"
+#define FQ_INTEGER_ONLY
 #include "fq_util.h"
+
+const char fq_paper_thermal_20_q_design_sha256[65] = "b51dcc83335d9b985d698d9d7f93219599e147b2700b00b8a263462b64c5eb47";
+const char fq_paper_thermal_20_q_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*
  * RC: -C (design.json active.discrete_model.C), p x 2n, row-scaled for the innovation sum
  * r = RY (y - y_offset) + RC xp + RD u_prev.
  */
-static const int32_t fq_paper_thermal_20_RC[FQ_PAPER_THERMAL_20_NY][FQ_PAPER_THERMAL_20_NX] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_RC[FQ_PAPER_THERMAL_20_Q_NY][FQ_PAPER_THERMAL_20_Q_NX] = {
     {
         -47188702, -35754657, -8303045, 11758561, -25408731, 9935740,
         11320202, -4091636, -1019840, -1282414, 5568621, 1320716,
@@ -45,7 +49,7 @@ static const int32_t fq_paper_thermal_20_RC[FQ_PAPER_THERMAL_20_NY][FQ_PAPER_THE
 /*
  * RD: -D (design.json active.discrete_model.D), p x m, in the innovation rows' scaling.
  */
-static const int32_t fq_paper_thermal_20_RD[FQ_PAPER_THERMAL_20_NY][FQ_PAPER_THERMAL_20_NU] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_RD[FQ_PAPER_THERMAL_20_Q_NY][FQ_PAPER_THERMAL_20_Q_NU] = {
     {
         0, 0
     },
@@ -57,21 +61,21 @@ static const int32_t fq_paper_thermal_20_RD[FQ_PAPER_THERMAL_20_NY][FQ_PAPER_THE
 /*
  * RY: the unit coefficient of (y - y_offset) in each innovation row's scaling (a power of two).
  */
-static const int32_t fq_paper_thermal_20_RY[FQ_PAPER_THERMAL_20_NY] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_RY[FQ_PAPER_THERMAL_20_Q_NY] = {
     67108864, 67108864
 };
 
 /*
  * R_SHIFT: rounding shift of each innovation sum to the format of r.
  */
-static const uint8_t fq_paper_thermal_20_R_SHIFT[FQ_PAPER_THERMAL_20_NY] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_20_q_R_SHIFT[FQ_PAPER_THERMAL_20_Q_NY] = {
     25u, 25u
 };
 
 /*
  * ZX: the unit coefficient of xp in each correction row's scaling (a power of two).
  */
-static const int32_t fq_paper_thermal_20_ZX[FQ_PAPER_THERMAL_20_NX] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_ZX[FQ_PAPER_THERMAL_20_Q_NX] = {
     536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912,
     536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912,
     536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912,
@@ -82,7 +86,7 @@ static const int32_t fq_paper_thermal_20_ZX[FQ_PAPER_THERMAL_20_NX] = {
  * M: Kalman current-estimator gain (design.json active.observer.M), 2n x p, row-scaled;
  * xh = ZX xp + M r.
  */
-static const int32_t fq_paper_thermal_20_M[FQ_PAPER_THERMAL_20_NX][FQ_PAPER_THERMAL_20_NY] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_M[FQ_PAPER_THERMAL_20_Q_NX][FQ_PAPER_THERMAL_20_Q_NY] = {
     {
         253580444, 202097268
     },
@@ -172,7 +176,7 @@ static const int32_t fq_paper_thermal_20_M[FQ_PAPER_THERMAL_20_NX][FQ_PAPER_THER
 /*
  * Z_SHIFT: rounding shift of each correction sum to the format of xh.
  */
-static const uint8_t fq_paper_thermal_20_Z_SHIFT[FQ_PAPER_THERMAL_20_NX] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_20_q_Z_SHIFT[FQ_PAPER_THERMAL_20_Q_NX] = {
     29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 30u, 28u, 29u, 29u, 29u,
     29u, 29u, 29u, 29u, 29u, 28u, 29u, 29u, 29u, 29u, 29u, 29u
 };
@@ -180,7 +184,7 @@ static const uint8_t fq_paper_thermal_20_Z_SHIFT[FQ_PAPER_THERMAL_20_NX] = {
 /*
  * NK: -K, the discrete LQR gain (design.json active.lqr.K), m x 2n, row-scaled; u = NK xh.
  */
-static const int32_t fq_paper_thermal_20_NK[FQ_PAPER_THERMAL_20_NU][FQ_PAPER_THERMAL_20_NX] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_NK[FQ_PAPER_THERMAL_20_Q_NU][FQ_PAPER_THERMAL_20_Q_NX] = {
     {
         -41365639, 50076775, -7358104, 44572255, 17607736, 5881724,
         1266032, -4223532, -2244371, 4600062, -6986739, -13558139,
@@ -200,21 +204,21 @@ static const int32_t fq_paper_thermal_20_NK[FQ_PAPER_THERMAL_20_NU][FQ_PAPER_THE
 /*
  * K_SHIFT: rounding shift of each command sum to the format of u.
  */
-static const uint8_t fq_paper_thermal_20_K_SHIFT[FQ_PAPER_THERMAL_20_NU] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_20_q_K_SHIFT[FQ_PAPER_THERMAL_20_Q_NU] = {
     24u, 23u
 };
 
 /*
  * VQ: V_max per patch (design.json active.V_max) scaled for volts = VQ u.
  */
-static const int32_t fq_paper_thermal_20_VQ[FQ_PAPER_THERMAL_20_NU] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_VQ[FQ_PAPER_THERMAL_20_Q_NU] = {
     2097152000, 2097152000
 };
 
 /*
  * V_SHIFT: rounding shift of each volts product to the format of volts.
  */
-static const uint8_t fq_paper_thermal_20_V_SHIFT[FQ_PAPER_THERMAL_20_NU] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_20_q_V_SHIFT[FQ_PAPER_THERMAL_20_Q_NU] = {
     30u, 30u
 };
 
@@ -222,7 +226,7 @@ static const uint8_t fq_paper_thermal_20_V_SHIFT[FQ_PAPER_THERMAL_20_NU] = {
  * AB: [Ad | Bd] (design.json active.discrete_model.A, B), 2n x (2n+m), row-scaled;
  * xp = AB [xh; u]; state [q, dq/dt] modal, mass-normalised.
  */
-static const int32_t fq_paper_thermal_20_AB[FQ_PAPER_THERMAL_20_NX][FQ_PAPER_THERMAL_20_NX + FQ_PAPER_THERMAL_20_NU] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_AB[FQ_PAPER_THERMAL_20_Q_NX][FQ_PAPER_THERMAL_20_Q_NX + FQ_PAPER_THERMAL_20_Q_NU] = {
     {
         67090505, -61688, -13898, 7248, -13208, 7811,
         -12957, 2485, 984, -7613, 254, 435,
@@ -424,7 +428,7 @@ static const int32_t fq_paper_thermal_20_AB[FQ_PAPER_THERMAL_20_NX][FQ_PAPER_THE
 /*
  * AB_SHIFT: rounding shift of each prediction sum to the format of xp.
  */
-static const uint8_t fq_paper_thermal_20_AB_SHIFT[FQ_PAPER_THERMAL_20_NX] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_20_q_AB_SHIFT[FQ_PAPER_THERMAL_20_Q_NX] = {
     26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 25u, 27u, 26u, 26u, 26u,
     26u, 26u, 26u, 26u, 26u, 27u, 26u, 26u, 26u, 26u, 26u, 26u
 };
@@ -433,88 +437,171 @@ static const uint8_t fq_paper_thermal_20_AB_SHIFT[FQ_PAPER_THERMAL_20_NX] = {
  * y_offset: sensor readings at the linearisation point (design.json active.observer.y_offset,
  * zeros when absent), in the readings' formats; subtracted from every reading.
  */
-static const int32_t fq_paper_thermal_20_y_offset[FQ_PAPER_THERMAL_20_NY] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_y_offset[FQ_PAPER_THERMAL_20_Q_NY] = {
     -162477179, -77359205
+};
+
+/*
+ * y_range: full-scale range of each sensor (design.json active.observer.sensors[i].range) in
+ * the reading's format (nearest code, at most 2^31: then every code is in range); |y| beyond
+ * it is invalid.
+ */
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int64_t fq_paper_thermal_20_q_y_range[FQ_PAPER_THERMAL_20_Q_NY] = {
+    INT64_C(2147483648), INT64_C(2147483648)
 };
 
 /*
  * u_max: command limit (design.json active.u_max) in each command's format, rounded toward zero.
  */
-static const int32_t fq_paper_thermal_20_u_max[FQ_PAPER_THERMAL_20_NU] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_u_max[FQ_PAPER_THERMAL_20_Q_NU] = {
     1073741824, 1073741824
 };
 
-void fq_paper_thermal_20_init(fq_paper_thermal_20_state *s)
+FQ_PAPER_THERMAL_20_Q_CODE_SECTION void fq_paper_thermal_20_q_init(fq_paper_thermal_20_q_state *s)
 {
-    fq_paper_thermal_20_reset(s);
+    fq_paper_thermal_20_q_reset(s);
 }
 
-void fq_paper_thermal_20_reset(fq_paper_thermal_20_state *s)
+/* zero estimate and held command (the faults and counters are kept) */
+static void fq_paper_thermal_20_q_zero_estimate(fq_paper_thermal_20_q_state *s)
 {
     uint32_t j;
-    for (j = 0u; j < FQ_PAPER_THERMAL_20_NX; j++) {
+    for (j = 0u; j < (FQ_PAPER_THERMAL_20_Q_NX + FQ_PAPER_THERMAL_20_Q_NU); j++) {
+        s->z[j] = 0;
+    }
+    for (j = 0u; j < FQ_PAPER_THERMAL_20_Q_NX; j++) {
         s->xp[j] = 0;
     }
-    for (j = 0u; j < FQ_PAPER_THERMAL_20_NU; j++) {
+    for (j = 0u; j < FQ_PAPER_THERMAL_20_Q_NU; j++) {
         s->u_prev[j] = 0;
     }
-    s->fault = 0u;
 }
 
-void fq_paper_thermal_20_step(fq_paper_thermal_20_state *s, const fq_paper_thermal_20_inputs *in, fq_paper_thermal_20_outputs *out)
+FQ_PAPER_THERMAL_20_Q_CODE_SECTION void fq_paper_thermal_20_q_reset(fq_paper_thermal_20_q_state *s)
 {
-    uint8_t bad = 0u;
     uint32_t i;
-    uint32_t j;
+    fq_paper_thermal_20_q_zero_estimate(s);
+    for (i = 0u; i < FQ_PAPER_THERMAL_20_Q_NY; i++) {
+        s->run[i] = 0u;
+    }
+    s->fault = 0u;
+    s->latched = 0u;
+    s->n_invalid = 0u;
+}
 
-    for (i = 0u; i < FQ_PAPER_THERMAL_20_NY; i++) {
-        if (in->y[i] == FQ_PAPER_THERMAL_20_Q_INVALID) {
-            bad = 1u;
+/* validity of the readings (in.valid and the range): .invalid, the run counters, sensor fault bits */
+static unsigned int fq_paper_thermal_20_q_check_inputs(fq_paper_thermal_20_q_state *s, const fq_paper_thermal_20_q_inputs *in, fq_paper_thermal_20_q_outputs *out)
+{
+    unsigned int invalid = 0u;
+    unsigned int w = 0u;
+    uint32_t i;
+    for (i = 0u; i < FQ_PAPER_THERMAL_20_Q_NY; i++) {
+        const int64_t y = (int64_t)in->y[i];
+        const unsigned int flagged = ((unsigned int)in->valid >> i) & 1u;
+        if ((flagged == 0u) || (y > fq_paper_thermal_20_q_y_range[i]) || (y < -fq_paper_thermal_20_q_y_range[i])) {
+            invalid |= (1u << i);
+            if (s->run[i] < FQ_PAPER_THERMAL_20_Q_FAULT_AFTER) {
+                s->run[i]++;
+            }
+            if (s->n_invalid < UINT32_MAX) {
+                s->n_invalid++;
+            }
+        } else {
+            s->run[i] = 0u;
+        }
+        if (s->run[i] >= FQ_PAPER_THERMAL_20_Q_FAULT_AFTER) {
+            w |= (1u << i);
         }
     }
-    out->input_fault = bad;
-    if (bad != 0u) {
-        /* invalid reading: zero command, latch the fault, restart the estimate */
-        s->fault = 1u;
-        for (j = 0u; j < FQ_PAPER_THERMAL_20_NX; j++) {
-            s->xp[j] = 0;
+    out->invalid = (uint_least16_t)invalid;
+    out->n_invalid = s->n_invalid;
+    return w;
+}
+
+FQ_PAPER_THERMAL_20_Q_RAMFUNC void fq_paper_thermal_20_q_output(fq_paper_thermal_20_q_state *s, const fq_paper_thermal_20_q_inputs *in, fq_paper_thermal_20_q_outputs *out)
+{
+    unsigned int w = fq_paper_thermal_20_q_check_inputs(s, in, out);
+    unsigned int clip = 0u;
+    uint32_t i;
+    uint32_t j;
+    fq_paper_thermal_20_q_q r[FQ_PAPER_THERMAL_20_Q_NY];            /* innovation (zero when the sample is dropped) */
+    fq_paper_thermal_20_q_q *z = s->z;                /* [xh; u]: corrected estimate, then the command */
+
+    for (i = 0u; i < FQ_PAPER_THERMAL_20_Q_NY; i++) {
+        r[i] = 0;
+    }
+    if ((w == 0u) && (out->invalid == 0u)) {
+        /* r = (y - y_offset) - C xp - D u_prev (RC = -C, RD = -D) */
+        for (i = 0u; i < FQ_PAPER_THERMAL_20_Q_NY; i++) {
+            const fq_paper_thermal_20_q_q d = fq_satf_q((int64_t)in->y[i] - (int64_t)fq_paper_thermal_20_q_y_offset[i], INT32_MAX, &clip);
+            const int64_t acc = (fq_dot_q(fq_paper_thermal_20_q_RC[i], s->xp, FQ_PAPER_THERMAL_20_Q_NX)
+                                 + fq_dot_q(fq_paper_thermal_20_q_RD[i], s->u_prev, FQ_PAPER_THERMAL_20_Q_NU))
+                                + ((int64_t)fq_paper_thermal_20_q_RY[i] * (int64_t)d);
+            r[i] = fq_satf_q(fq_rshift_q(acc, fq_paper_thermal_20_q_R_SHIFT[i]), INT32_MAX, &clip);
         }
-        for (i = 0u; i < FQ_PAPER_THERMAL_20_NU; i++) {
-            s->u_prev[i] = 0;
+    }
+    /* correct: xh = xp + M r (a prediction-only step when r = 0) */
+    for (j = 0u; j < FQ_PAPER_THERMAL_20_Q_NX; j++) {
+        const int64_t acc = ((int64_t)fq_paper_thermal_20_q_ZX[j] * (int64_t)s->xp[j])
+                            + fq_dot_q(fq_paper_thermal_20_q_M[j], r, FQ_PAPER_THERMAL_20_Q_NY);
+        z[j] = fq_satf_q(fq_rshift_q(acc, fq_paper_thermal_20_q_Z_SHIFT[j]), INT32_MAX, &clip);
+    }
+    /* command: u = sat(-K xh) (NK = -K) */
+    for (i = 0u; i < FQ_PAPER_THERMAL_20_Q_NU; i++) {
+        unsigned int at_limit = 0u;
+        z[FQ_PAPER_THERMAL_20_Q_NX + i] = fq_satf_q(fq_rshift_q(fq_dot_q(fq_paper_thermal_20_q_NK[i], z, FQ_PAPER_THERMAL_20_Q_NX), fq_paper_thermal_20_q_K_SHIFT[i]),
+                                   fq_paper_thermal_20_q_u_max[i], &at_limit);
+        if (at_limit != 0u) {
+            w |= FQ_PAPER_THERMAL_20_Q_STATUS_CMD_SAT;
+        }
+    }
+    if ((w & FQ_PAPER_THERMAL_20_Q_FAULT_HALT) != 0u) {
+        /* fault: zero command, zero estimate (restarts from zero when the fault clears) */
+        fq_paper_thermal_20_q_zero_estimate(s);
+        for (i = 0u; i < FQ_PAPER_THERMAL_20_Q_NU; i++) {
             out->u[i] = 0;
             out->volts[i] = 0;
         }
     } else {
-        fq_paper_thermal_20_q r[FQ_PAPER_THERMAL_20_NY];            /* innovation */
-        fq_paper_thermal_20_q z[FQ_PAPER_THERMAL_20_NX + FQ_PAPER_THERMAL_20_NU]; /* [xh; u]: corrected estimate, then the command */
-        /* correct: r = (y - y_offset) - C xp - D u_prev (RC = -C, RD = -D);  xh = xp + M r */
-        for (i = 0u; i < FQ_PAPER_THERMAL_20_NY; i++) {
-            const fq_paper_thermal_20_q d = fq_sat_q((int64_t)in->y[i] - (int64_t)fq_paper_thermal_20_y_offset[i], INT32_MAX);
-            const int64_t acc = (fq_dot_q(fq_paper_thermal_20_RC[i], s->xp, FQ_PAPER_THERMAL_20_NX)
-                                 + fq_dot_q(fq_paper_thermal_20_RD[i], s->u_prev, FQ_PAPER_THERMAL_20_NU))
-                                + ((int64_t)fq_paper_thermal_20_RY[i] * (int64_t)d);
-            r[i] = fq_sat_q(fq_rshift_q(acc, fq_paper_thermal_20_R_SHIFT[i]), INT32_MAX);
-        }
-        for (j = 0u; j < FQ_PAPER_THERMAL_20_NX; j++) {
-            const int64_t acc = ((int64_t)fq_paper_thermal_20_ZX[j] * (int64_t)s->xp[j])
-                                + fq_dot_q(fq_paper_thermal_20_M[j], r, FQ_PAPER_THERMAL_20_NY);
-            z[j] = fq_sat_q(fq_rshift_q(acc, fq_paper_thermal_20_Z_SHIFT[j]), INT32_MAX);
-        }
-        /* command: u = sat(-K xh) (NK = -K); the new u is also the held command of the next sample */
-        for (i = 0u; i < FQ_PAPER_THERMAL_20_NU; i++) {
-            const fq_paper_thermal_20_q u = fq_sat_q(fq_rshift_q(fq_dot_q(fq_paper_thermal_20_NK[i], z, FQ_PAPER_THERMAL_20_NX),
-                                                   fq_paper_thermal_20_K_SHIFT[i]), fq_paper_thermal_20_u_max[i]);
-            z[FQ_PAPER_THERMAL_20_NX + i] = u;
-            s->u_prev[i] = u;
+        for (i = 0u; i < FQ_PAPER_THERMAL_20_Q_NU; i++) {
+            const fq_paper_thermal_20_q_q u = z[FQ_PAPER_THERMAL_20_Q_NX + i];
             out->u[i] = u;
-            out->volts[i] = fq_sat_q(fq_rshift_q((int64_t)fq_paper_thermal_20_VQ[i] * (int64_t)u, fq_paper_thermal_20_V_SHIFT[i]),
-                                     INT32_MAX);
+            out->volts[i] = fq_satf_q(fq_rshift_q((int64_t)fq_paper_thermal_20_q_VQ[i] * (int64_t)u, fq_paper_thermal_20_q_V_SHIFT[i]),
+                                      INT32_MAX, &clip);
         }
-        /* predict: xp = A xh + B u = [A B] [xh; u] */
-        for (j = 0u; j < FQ_PAPER_THERMAL_20_NX; j++) {
-            s->xp[j] = fq_sat_q(fq_rshift_q(fq_dot_q(fq_paper_thermal_20_AB[j], z, FQ_PAPER_THERMAL_20_NX + FQ_PAPER_THERMAL_20_NU),
-                                            fq_paper_thermal_20_AB_SHIFT[j]), INT32_MAX);
+        if (clip != 0u) {
+            w |= FQ_PAPER_THERMAL_20_Q_FAULT_STATE_SAT;
         }
     }
+    s->fault = (uint_least16_t)w;
+    s->latched = (uint_least16_t)(s->latched | (w & FQ_PAPER_THERMAL_20_Q_FAULT_MASK));
     out->fault = s->fault;
+}
+
+FQ_PAPER_THERMAL_20_Q_RAMFUNC void fq_paper_thermal_20_q_update(fq_paper_thermal_20_q_state *s, const fq_paper_thermal_20_q_inputs *in, fq_paper_thermal_20_q_outputs *out)
+{
+    (void)in;
+    if ((s->fault & FQ_PAPER_THERMAL_20_Q_FAULT_HALT) == 0u) {
+        unsigned int clip = 0u;
+        uint32_t j;
+        /* predict: xp = A xh + B u = [A B] [xh; u]; the command is held for D */
+        for (j = 0u; j < FQ_PAPER_THERMAL_20_Q_NX; j++) {
+            s->xp[j] = fq_satf_q(fq_rshift_q(fq_dot_q(fq_paper_thermal_20_q_AB[j], s->z, FQ_PAPER_THERMAL_20_Q_NX + FQ_PAPER_THERMAL_20_Q_NU),
+                                             fq_paper_thermal_20_q_AB_SHIFT[j]), INT32_MAX, &clip);
+        }
+        for (j = 0u; j < FQ_PAPER_THERMAL_20_Q_NU; j++) {
+            s->u_prev[j] = s->z[FQ_PAPER_THERMAL_20_Q_NX + j];
+        }
+        if (clip != 0u) {
+            s->fault = (uint_least16_t)(s->fault | FQ_PAPER_THERMAL_20_Q_FAULT_STATE_SAT);
+            s->latched = (uint_least16_t)(s->latched | FQ_PAPER_THERMAL_20_Q_FAULT_STATE_SAT);
+            out->fault = s->fault;
+        }
+    }
+}
+
+FQ_PAPER_THERMAL_20_Q_RAMFUNC void fq_paper_thermal_20_q_step(fq_paper_thermal_20_q_state *s, const fq_paper_thermal_20_q_inputs *in, fq_paper_thermal_20_q_outputs *out)
+{
+    fq_paper_thermal_20_q_output(s, in, out);
+    fq_paper_thermal_20_q_update(s, in, out);
 }

@@ -1,11 +1,11 @@
 # Makefile - build the generated firmware of paper-thermal-30 (fixed).
 #
 # case:              paper-thermal-30
-# design.json:       sha256 619a365e79e1a4a1abdd684a34d0710ee0201cbd486551b4f870138697e7e35b
+# design.json:       sha256 566d1aaccb121f56e719b49ac242185d28800960cdea1591ed9390022ec95efd
 # design generator:  flutterquell 0.1.0 (design.json generator.version)
 # code generator:    flutterquell codegen 0.1.0
-# numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_30_q)
-# Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_thermal_30` (formats from signal_ranges.json).
+# numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_30_q_q)
+# Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_thermal_30_q` (formats from signal_ranges.json).
 #
 #   make test        host build with $(CC) and run the test vectors (exit status 0 = pass)
 #   make cortex-m4   object files for a Cortex-M4F with arm-none-eabi-gcc, and their size

@@ -1,11 +1,11 @@
 # Makefile - build the generated firmware of paper-thermal-30 (double).
 #
 # case:              paper-thermal-30
-# design.json:       sha256 619a365e79e1a4a1abdd684a34d0710ee0201cbd486551b4f870138697e7e35b
+# design.json:       sha256 566d1aaccb121f56e719b49ac242185d28800960cdea1591ed9390022ec95efd
 # design generator:  flutterquell 0.1.0 (design.json generator.version)
 # code generator:    flutterquell codegen 0.1.0
-# numeric type:      double (fq_paper_thermal_30_real)
-# Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_thermal_30`.
+# numeric type:      double (fq_paper_thermal_30_d_real)
+# Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_thermal_30_d`.
 #
 #   make test        host build with $(CC) and run the test vectors (exit status 0 = pass)
 #   make cortex-m4   object files for a Cortex-M4F with arm-none-eabi-gcc, and their size
