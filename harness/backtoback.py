@@ -36,12 +36,12 @@ def measure(firmware_dir, design: dict | None = None, cache_dir=None) -> dict:
     sc = ref.ShuntCoefficients.from_design(design, "double")
     y = ref.controller_inputs(design, cc)
     v = ref.shunt_inputs(sc, design)
-    ctl, law = fw.controller(), ref.controller_law(cc)
+    ctl, law = fw.controller(), ref.FirmwareController(cc)
     du = np.zeros(cc.sizes[2])
     for row in y:
         uc = np.array(ctl.step(row), dtype=float)
         du = np.maximum(du, np.abs(uc - law.step(row)))
-    sh, slaw = fw.shunt(), ref.ShuntLaw(sc.sos, sc.i_max)
+    sh, slaw = fw.shunt(), ref.ShuntLaw(sc.sos, sc.i_max, sc.v_range, sc.fault_after)
     di = np.zeros(sc.n)
     for row in v:
         ic = np.array(sh.step(row), dtype=float)

@@ -17,13 +17,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from flutterquell.codegen import fixed_point as fx
 from flutterquell.codegen import reference as ref
-from flutterquell.harness import scaling
-from flutterquell.harness.build import build
 from flutterquell.codegen.generate import generate
 from flutterquell.codegen.render import CodegenError
+from flutterquell.harness import scaling
+from flutterquell.harness.build import build
+
 from tests.test_codegen import STRICT, _write_design, tiny_design
 
 REPO = Path(__file__).resolve().parent.parent

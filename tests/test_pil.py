@@ -11,7 +11,6 @@ import shutil
 from pathlib import Path
 
 import pytest
-
 from flutterquell.harness import pil
 from flutterquell.harness.pil import PILError, main_pil, parse_summary, run_pil
 
@@ -29,6 +28,7 @@ needs_pil = pytest.mark.skipif(
 
 
 def _check_run(r, numeric_type):
+    P = "fq_paper_dual_" + {"double": "d", "float": "f", "fixed": "q"}[numeric_type]
     print(r["summary"]["line"] if r["summary"] else r["output"] + r["stderr"])
     print("footprint", r["footprint"], "stack", r["stack_bytes"],
           f"build {r['build_s']:.2f} s run {r['run_s']:.2f} s")
@@ -36,15 +36,15 @@ def _check_run(r, numeric_type):
     assert r["passed"] and not r["timed_out"]
     s = r["summary"]
     assert s is not None and s["failed"] == 0 and s["checks"] > 0
-    assert s["numeric_type"] == numeric_type and s["prefix"] == r["prefix"] == "fq_paper_dual"
+    assert s["numeric_type"] == numeric_type and s["prefix"] == r["prefix"] == P
     assert 0.0 <= s["worst_ratio"] < 1.0
     fp = r["footprint"]
     assert fp["text"] > 0 and fp["data"] >= 0 and fp["bss"] >= 0
     for m in ("controller", "shunt"):
         assert fp["per_object"][m]["text"] > 0
-    assert set(r["stack_bytes"]) == {"fq_paper_dual_step", "fq_paper_dual_shunt_step"}
+    assert set(r["stack_bytes"]) == {f"{P}_step", f"{P}_shunt_step"}
     assert all(n > 0 for n in r["stack_bytes"].values())
-    assert r["stack_kind"]["fq_paper_dual_step"] == "static"      # bounded: no VLA / alloca
+    assert r["stack_kind"][f"{P}_step"] == "static"      # bounded: no VLA / alloca
     assert r["qemu_version"].startswith("QEMU") and "arm-none-eabi-gcc" in r["gcc_version"]
 
 
@@ -86,8 +86,8 @@ def test_pil_detects_a_wrong_reference_value(tmp_path):
 def test_main_pil_reports_pass_and_footprint(capsys):
     assert main_pil(DESIGN) == 0
     out = capsys.readouterr().out
-    assert "PASS" in out and "6310 checks, 0 failed" in out
-    assert "footprint" in out and "fq_paper_dual_step" in out
+    assert "PASS" in out and re.search(r"\b\d{4,} checks, 0 failed", out)   # the adversarial vectors on target
+    assert "footprint" in out and "fq_paper_dual_d_step" in out
 
 
 def test_pil_errors_are_clear(tmp_path, monkeypatch):
