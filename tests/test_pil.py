@@ -148,3 +148,21 @@ def test_main_pil_runs_fixed_point_on_both_boards(capsys, tmp_path):
 def test_unknown_machine_is_an_error():
     with pytest.raises(PILError, match="unknown machine"):
         run_pil(FIRMWARE, machine="mps2-an999")
+
+
+@needs_pil
+def test_target_instructions_per_step_fit_the_sample_periods(tmp_path):
+    """Instructions per step on the Cortex-M4F from the QEMU execution trace: at least one per
+    multiply-add (they are all executed) and, at 168 MHz and one cycle per instruction, the
+    controller step fits its 100 us period and the shunt step its 50 us period."""
+    from flutterquell.codegen.generate import generate
+    from flutterquell.harness.target_instructions import measure_target
+    fw = generate(FIRMWARE.parent, "float", out_dir=tmp_path / "fw")
+    r = measure_target(fw)
+    mac = __import__("json").loads((fw / "manifest.json").read_text())["multiply_adds"]
+    c, s = r["controller"], r["shunt"]
+    print(r)
+    assert c["calls"] > 300 and s["calls"] > 300 and not r["lower_bound"]
+    assert mac["controller_step"] <= c["instructions_per_step"] <= 20 * mac["controller_step"]
+    assert mac["shunt_step"] <= s["instructions_per_step"] <= 100 * mac["shunt_step"]
+    assert c["us_at_clock"] < 100.0 and s["us_at_clock"] < 50.0

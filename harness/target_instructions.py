@@ -1,0 +1,104 @@
+"""Instructions per controller and shunt step on the Cortex-M4F target (QEMU, no plugin).
+
+Debian's QEMU 7.2 ships no TCG plugins (no ``libinsn.so``), so the count comes from QEMU's
+execution trace: the bench program of :mod:`harness.instructions` (``P_step`` on every valid
+test-vector sample, then ``P_shunt_step`` likewise) is cross-compiled with the PIL startup and
+flags (:mod:`harness.pil`: ``-Os``, Cortex-M4F hard-float), and run under
+``qemu-system-arm -M mps2-an386 -singlestep -d exec,nochain``: one translation block per
+instruction, one trace line per executed instruction. Every executed address inside the
+code of ``controller.o`` (``shunt.o``), located from the link map, counts for the controller
+(shunt); divided by the calls the bench reports, that is the instructions per step, inlined
+helpers included. Calls into the C library (the software double arithmetic of a ``double``
+build on the single-precision FPU) are *not* counted: for ``double`` the count is a lower
+bound and the result says so. Time at ``clock_hz`` (168 MHz, an STM32F4) assumes one cycle
+per instruction (the M4's integer and single-precision FPU instructions are mostly
+single-cycle; loads, multiply-accumulate chains and branches add some), so it is an estimate.
+"""
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import tempfile
+from pathlib import Path
+
+from . import pil
+from .instructions import bench_source
+
+CLOCK_HZ = 168e6
+_MAP_ENTRY = re.compile(r"^\s*(?:\.text\S*)?\s+0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S+\.o)\s*$", re.MULTILINE)
+_TRACE_PC = re.compile(rb"Trace \d+: 0x[0-9a-f]+ \[[0-9a-f]+/([0-9a-f]+)/")
+
+
+def _code_ranges(map_text: str, obj: str) -> list:
+    """(start, end) of every code section the link map places from object ``obj``."""
+    out = []
+    for m in _MAP_ENTRY.finditer(map_text):
+        start, size, path = int(m.group(1), 16), int(m.group(2), 16), m.group(3)
+        if Path(path).name == obj and size > 0 and start > 0:
+            out.append((start, start + size))
+    return out
+
+
+def _count(trace: Path, ranges: dict) -> dict:
+    counts = {k: 0 for k in ranges}
+    bounds = {k: sorted(v) for k, v in ranges.items()}
+    with open(trace, "rb") as fh:
+        for line in fh:
+            m = _TRACE_PC.search(line)
+            if not m:
+                continue
+            pc = int(m.group(1), 16)
+            for k, rs in bounds.items():
+                if any(a <= pc < b for a, b in rs):
+                    counts[k] += 1
+                    break
+    return counts
+
+
+def measure_target(firmware_dir, machine: str = "mps2-an386", clock_hz: float = CLOCK_HZ,
+                   timeout: float = 600.0) -> dict:
+    """Instructions per ``P_step`` and ``P_shunt_step`` on the target; see the module docstring.
+
+    Returns {"machine", "cpu", "flags", "numeric_type", "method", "controller": {"instructions_per_step",
+    "us_at_clock", "calls"}, "shunt": {...}, "clock_hz", "lower_bound"}.
+    """
+    fw = Path(firmware_dir).resolve()
+    man = json.loads((fw / "manifest.json").read_text(encoding="utf-8"))
+    pil.check_toolchain()
+    flags = ["-std=c99", *pil.MACHINES[machine]["flags"], *pil.OPT_FLAGS, f"-I{fw}"]
+    with tempfile.TemporaryDirectory(prefix="fq-target-") as tmp:
+        b = Path(tmp)
+        (b / "bench_main.c").write_text(bench_source(man, 1))
+        objs = []
+        for src in (fw / "controller.c", fw / "shunt.c", b / "bench_main.c", pil.STARTUP):
+            o = b / (src.stem + ".o")
+            pil._run([pil.ARM_CC, *flags, "-c", str(src), "-o", str(o)], b, f"compiling {src.name}")
+            objs.append(str(o))
+        elf = b / "bench.elf"
+        pil._run([pil.ARM_CC, *pil.MACHINES[machine]["flags"], *pil.LINK_FLAGS, "-T", str(pil.LINKER_SCRIPT),
+                  f"-Wl,-Map={b / 'bench.map'}", "-o", str(elf), *objs, *pil.LINK_LIBS], b, "linking the bench")
+        trace = b / "trace.log"
+        p = subprocess.run([pil.QEMU, "-M", machine, "-semihosting", "-nographic", "-monitor", "none",
+                            "-singlestep", "-d", "exec,nochain", "-D", str(trace), "-kernel", str(elf)],
+                           cwd=b, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL,
+                           check=False)
+        if p.returncode != 0:
+            raise pil.PILError(f"target bench failed (exit status {p.returncode}): {(p.stderr or p.stdout)[-500:]}")
+        n_ctl, n_sh = (int(x) for x in p.stdout.split()[-2:])
+        map_text = (b / "bench.map").read_text()
+        counts = _count(trace, {"controller": _code_ranges(map_text, "controller.o"),
+                                "shunt": _code_ranges(map_text, "shunt.o")})
+    res = {"machine": machine, "cpu": pil.MACHINES[machine]["cpu"], "flags": flags[1:-1],
+           "numeric_type": man["numeric_type"], "clock_hz": clock_hz,
+           "method": "qemu -singlestep -d exec trace, addresses of controller.o / shunt.o",
+           "lower_bound": man["numeric_type"] == "double"}
+    for k, n in (("controller", n_ctl), ("shunt", n_sh)):
+        per = counts[k] / n if n else float("nan")
+        res[k] = {"instructions_per_step": per, "us_at_clock": per / clock_hz * 1e6, "calls": n}
+    return res
+
+
+if __name__ == "__main__":                         # pragma: no cover - manual use
+    import sys
+    print(json.dumps(measure_target(sys.argv[1]), indent=1))
