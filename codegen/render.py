@@ -31,7 +31,7 @@ UTIL_HEADER = Path(__file__).parent / "include" / "fq_util.h"
 
 # the output files, each made by the template of the same name + ".j2"
 TEMPLATED_FILES = ("controller.h", "controller.c", "shunt.h", "shunt.c", "test_vectors.h",
-                   "test_runner.c", "Makefile", "manifest.json")
+                   "test_runner.c", "Makefile", "manifest.json", "api.cdef")
 COPIED_FILES = ("fq_util.h",)
 # the files whose fixed-point version has its own template (templates/fixed/<name>.j2)
 TYPE_SPECIFIC_FILES = ("controller.h", "controller.c", "shunt.c", "test_vectors.h", "test_runner.c")

@@ -62,38 +62,17 @@ def read_manifest(firmware_dir) -> dict:
     return json.loads(p.read_text(encoding="utf-8"))
 
 
-def cdef(man: dict) -> str:
-    """The cffi declarations of the two modules (struct layouts completed by the compiler).
+CDEF_FILE = "api.cdef"
 
-    The public structs of the generated headers, member for member (``...;`` lets the
-    compiler fix the layout); fixed point adds ``valid`` to the inputs."""
-    P, real, s = man["prefix"], man["numeric_type"], man["sizes"]
-    nx, ny, nu, ns = s["nx"], s["ny"], s["nu"], s["n_shunts"]
-    if real == "fixed":
-        typedef, T, valid = f"typedef int32_t {P}_q;", f"{P}_q", " uint_least16_t valid;"
-    else:
-        typedef, T, valid = f"typedef {real} {P}_real;", f"{P}_real", ""
-    status = "uint_least16_t fault; uint_least16_t invalid; uint32_t n_invalid;"
-    keep = "uint_least16_t fault; uint_least16_t latched; uint32_t n_invalid;"
-    fns = "\n".join(f"void {P}_{f}({P}_state *s, const {P}_inputs *in, {P}_outputs *out);"
-                     for f in ("output", "update", "step"))
-    return f"""
-{typedef}
-typedef struct {{ {T} y[{ny}];{valid} ...; }} {P}_inputs;
-typedef struct {{ {T} u[{nu}]; {T} volts[{nu}]; {status} ...; }} {P}_outputs;
-typedef struct {{ {T} xp[{nx}]; {T} u_prev[{nu}]; {T} z[{nx + nu}]; uint_least16_t run[{ny}]; {keep} ...; }} {P}_state;
-extern const char {P}_design_sha256[...];
-extern const char {P}_generator_version[...];
-void {P}_init({P}_state *s);
-void {P}_reset({P}_state *s);
-{fns}
-typedef struct {{ {T} v[{ns}];{valid} ...; }} {P}_shunt_inputs;
-typedef struct {{ {T} i[{ns}]; {status} ...; }} {P}_shunt_outputs;
-typedef struct {{ {T} z1[{ns}]; {T} z2[{ns}]; uint_least16_t run[{ns}]; {keep} ...; }} {P}_shunt_state;
-void {P}_shunt_init({P}_shunt_state *s);
-void {P}_shunt_reset({P}_shunt_state *s);
-void {P}_shunt_step({P}_shunt_state *s, const {P}_shunt_inputs *in, {P}_shunt_outputs *out);
-"""
+
+def firmware_cdef(firmware_dir, man: dict | None = None) -> str:
+    """The cffi declarations of a firmware folder: its ``api.cdef``, rendered by the code
+    generator from the same macros (templates/api.j2) as the headers' structs and prototypes."""
+    p = Path(firmware_dir) / CDEF_FILE
+    if not p.is_file():
+        raise BuildError(f"{firmware_dir}: no {CDEF_FILE} (generated before the firmware API of codegen "
+                         "0.1.0 with out.fault words; regenerate it with `flutterquell codegen`)")
+    return p.read_text(encoding="utf-8")
 
 
 def content_hash(firmware_dir, man: dict, sanitize: bool) -> str:
@@ -102,7 +81,7 @@ def content_hash(firmware_dir, man: dict, sanitize: bool) -> str:
     for name in SOURCES + HEADERS:
         data = (Path(firmware_dir) / name).read_bytes()
         h.update(name.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
-    h.update(cdef(man).encode())
+    h.update(firmware_cdef(firmware_dir, man).encode())
     h.update(" ".join(BASE_FLAGS + (SANITIZE_FLAGS + SANITIZE_LINK if sanitize else [])).encode())
     h.update(f"{sys.implementation.cache_tag} {sysconfig.get_platform()} cffi {cffi.__version__}".encode())
     return h.hexdigest()
@@ -134,7 +113,7 @@ def build(firmware_dir, cache_dir=None, sanitize: bool = False, verbose: bool = 
         return Firmware(sys.modules[modname], man, fw, target)
     if not target.is_file():
         ffi = cffi.FFI()
-        ffi.cdef(cdef(man))
+        ffi.cdef(firmware_cdef(fw, man))
         ffi.set_source(
             modname,
             '#include "controller.h"\n#include "shunt.h"\n',

@@ -119,7 +119,7 @@ typedef struct {
     uint32_t n_invalid;      /* invalid readings since reset (saturates at UINT32_MAX) */
 } fq_paper_single_q_outputs;
 
-/* Everything the law remembers between samples (fixed point, formats in signal_ranges.json / manifest.json). */
+/* Everything the law remembers between samples. */
 typedef struct {
     fq_paper_single_q_q xp[FQ_PAPER_SINGLE_Q_NX];     /* predicted state for the next sample */
     fq_paper_single_q_q u_prev[FQ_PAPER_SINGLE_Q_NU]; /* command of the last sample (held, seen through D) */
@@ -134,7 +134,7 @@ typedef struct {
 extern const char fq_paper_single_q_design_sha256[65];
 extern const char fq_paper_single_q_generator_version[27];
 
-/* Start-up: zero estimate, zero held command, fault cleared. Call once before the first step. */
+/* Start-up: zero estimate, zero held command, faults cleared. Call once before the first step. */
 void fq_paper_single_q_init(fq_paper_single_q_state *s);
 
 /* Restart at run time (same effect as init). */

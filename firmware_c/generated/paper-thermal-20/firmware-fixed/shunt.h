@@ -65,7 +65,7 @@ typedef struct {
 } fq_paper_thermal_20_q_shunt_inputs;
 
 typedef struct {
-    fq_paper_thermal_20_q_q i[FQ_PAPER_THERMAL_20_Q_SHUNT_N]; /* current commands, FQ_PAPER_THERMAL_20_Q_SHUNT_<name>_I_FRAC fraction bits, within +-limit */
+    fq_paper_thermal_20_q_q i[FQ_PAPER_THERMAL_20_Q_SHUNT_N]; /* current commands into the patches, FQ_PAPER_THERMAL_20_Q_SHUNT_<name>_I_FRAC fraction bits, within +-limit */
     uint_least16_t fault;    /* fault status word of this sample, 0 = nominal */
     uint_least16_t invalid;  /* bit j: voltage j invalid this sample */
     uint32_t n_invalid;      /* invalid voltages since reset (saturates) */

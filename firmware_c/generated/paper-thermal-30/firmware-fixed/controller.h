@@ -122,7 +122,7 @@ typedef struct {
     uint32_t n_invalid;      /* invalid readings since reset (saturates at UINT32_MAX) */
 } fq_paper_thermal_30_q_outputs;
 
-/* Everything the law remembers between samples (fixed point, formats in signal_ranges.json / manifest.json). */
+/* Everything the law remembers between samples. */
 typedef struct {
     fq_paper_thermal_30_q_q xp[FQ_PAPER_THERMAL_30_Q_NX];     /* predicted state for the next sample */
     fq_paper_thermal_30_q_q u_prev[FQ_PAPER_THERMAL_30_Q_NU]; /* command of the last sample (held, seen through D) */
@@ -137,7 +137,7 @@ typedef struct {
 extern const char fq_paper_thermal_30_q_design_sha256[65];
 extern const char fq_paper_thermal_30_q_generator_version[27];
 
-/* Start-up: zero estimate, zero held command, fault cleared. Call once before the first step. */
+/* Start-up: zero estimate, zero held command, faults cleared. Call once before the first step. */
 void fq_paper_thermal_30_q_init(fq_paper_thermal_30_q_state *s);
 
 /* Restart at run time (same effect as init). */
