@@ -11,6 +11,9 @@ measures each one:
   (:func:`harness.backtoback.measure`);
 * instructions per controller step and per shunt step on the host (x86-64, valgrind's
   callgrind, ``-O2``; :func:`harness.instructions.measure`);
+* instructions per controller / shunt step on the Cortex-M4F and the µs at 168 MHz (float and
+  fixed; :func:`harness.target_instructions.measure_target`), rows keys ``target_instr_step``,
+  ``target_us_step``, ``target_instr_shunt_step``, ``target_us_shunt_step``;
 * PIL on each default board of the type (:func:`harness.pil.default_machines`): verdict,
   summary line, footprint text/data/bss of controller.o + shunt.o, the stack of
   ``<prefix>_step`` / ``<prefix>_shunt_step`` and the soft-float helpers the objects call.
@@ -145,6 +148,14 @@ def _pil(fw: Path, machine: str, prefix: str) -> dict:
             "build_s": r["build_s"], "run_s": r["run_s"]}
 
 
+def _target(fw: Path) -> dict:
+    """Instructions per step on the Cortex-M4F and the implied µs at 168 MHz
+    (:func:`harness.target_instructions.measure_target`; double is skipped: its soft-float
+    library calls are not counted and tracing them takes minutes)."""
+    from flutterquell.harness.target_instructions import measure_target
+    return measure_target(fw)
+
+
 def _timed(timings: dict, key: str, fn, *args):
     t0 = time.perf_counter()
     try:
@@ -194,6 +205,9 @@ def evaluate_type(run_dir, numeric_type: str, design: dict, ranges=None, progres
     rec["back_to_back"] = _timed(timings, "back_to_back", back_to_back, fw, design)
     _say(progress, f"{numeric_type}: instruction counts (callgrind)")
     rec["instructions"] = _timed(timings, "instructions", _instructions, fw)
+    if numeric_type != "double" and pil_unavailable is None:
+        _say(progress, f"{numeric_type}: instructions per step on the Cortex-M4F (QEMU trace)")
+        rec["target_instructions"] = _timed(timings, "target_instructions", _target, fw)
     rec["pil"] = {}
     for machine in default_machines(numeric_type):
         if pil_unavailable is not None:
@@ -304,7 +318,12 @@ def rows(obj: dict) -> list:
         b = r.get("back_to_back") or {}
         ins = r.get("instructions") or {}
         h = r.get("host_test") or {}
+        tg = r.get("target_instructions") or {}
         base = {"type": t,
+                "target_instr_step": (tg.get("controller") or {}).get("instructions_per_step"),
+                "target_us_step": (tg.get("controller") or {}).get("us_at_clock"),
+                "target_instr_shunt_step": (tg.get("shunt") or {}).get("instructions_per_step"),
+                "target_us_shunt_step": (tg.get("shunt") or {}).get("us_at_clock"),
                 "u_err": max(b["u_max_error"]) if "u_max_error" in b else None,
                 "u_bound": max(b["u_bound"]) if "u_bound" in b else None,
                 "u_ratio": b.get("u_ratio"), "i_ratio": b.get("i_ratio"),

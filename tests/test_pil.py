@@ -166,3 +166,27 @@ def test_target_instructions_per_step_fit_the_sample_periods(tmp_path):
     assert mac["controller_step"] <= c["instructions_per_step"] <= 20 * mac["controller_step"]
     assert mac["shunt_step"] <= s["instructions_per_step"] <= 100 * mac["shunt_step"]
     assert c["us_at_clock"] < 100.0 and s["us_at_clock"] < 50.0
+
+
+@needs_pil
+def test_interrupt_example_runs_under_qemu_with_systick(tmp_path):
+    """firmware_c/examples/cortex_m4_isr.c built with FQ_EXAMPLE_QEMU: SysTick at 10 kHz runs the
+    controller ISR (output -> DAC -> update) on the test vectors of the committed paper-dual
+    fixed firmware; every command, voltage and fault word matches the vectors bit for bit."""
+    import subprocess
+    fw = DESIGN / "firmware-fixed"
+    ex = REPO / "firmware_c" / "examples" / "cortex_m4_isr.c"
+    flags = ["-std=c99", *pil.CPU_FLAGS, *pil.OPT_FLAGS, f"-I{fw}"]
+    objs = []
+    for src, extra in ((ex, ["-DFQ_EXAMPLE_QEMU", *pil.WARN_FLAGS]), (fw / "controller.c", []),
+                       (fw / "shunt.c", []), (pil.STARTUP, [])):
+        o = tmp_path / (src.stem + ".o")
+        subprocess.run([pil.ARM_CC, *flags, *extra, "-c", str(src), "-o", str(o)], check=True)
+        objs.append(str(o))
+    elf = tmp_path / "isr.elf"
+    subprocess.run([pil.ARM_CC, *pil.CPU_FLAGS, *pil.LINK_FLAGS, "-T", str(pil.LINKER_SCRIPT), "-o", str(elf),
+                    *objs, *pil.LINK_LIBS], check=True)
+    r = subprocess.run([pil.QEMU, "-M", "mps2-an386", "-semihosting", "-nographic", "-monitor", "none",
+                        "-kernel", str(elf)], capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+    print(r.stdout)
+    assert r.returncode == 0 and "400 samples by SysTick, 0 mismatches" in r.stdout, r.stdout + r.stderr

@@ -25,6 +25,11 @@
  * the 17 extra stacked words (S0-S15, FPSCR) on every pre-emption. Do not build with
  * -ffast-math (the firmware refuses it).
  *
+ * FQ_EXAMPLE_QEMU: a PIL build for QEMU's mps2-an386 (harness/pil_support startup): SysTick
+ * fires at 10 kHz and its handler runs CTL_IRQHandler with the firmware's test vectors as the
+ * "ADC" (raw codes and valid flags) and checks every command against the expected one; main
+ * waits for all the samples and exits with the result (tests/test_pil.py runs it).
+ *
  * The peripherals are placeholders (ADC/DAC data registers and timer status at made-up
  * addresses): map them to the board's. Conversion: a 16-bit ADC code c in [-32768, 32767]
  * reading +-full_scale becomes raw = c * 2^(FRAC - 15) * full_scale (a shift when full_scale
@@ -38,6 +43,21 @@
 #define FW(name) fq_paper_dual_q_##name
 #define FWM(name) FQ_PAPER_DUAL_Q_##name
 
+#ifdef FQ_EXAMPLE_QEMU
+#include <stdio.h>
+#include "test_vectors.h"
+static volatile uint32_t sim_adc[16];
+static volatile uint32_t sim_dac[16];
+static volatile uint32_t sim_sr[4];
+#define ADC_CTL_DATA(i) sim_adc[(i)]
+#define ADC_CTL_STATUS sim_adc[8]
+#define ADC_SHUNT_DATA(j) sim_adc[9u + (j)]
+#define ADC_SHUNT_STATUS sim_adc[15]
+#define DAC_PATCH(i) sim_dac[(i)]
+#define DAC_CURRENT(j) sim_dac[8u + (j)]
+#define TIM_CTL_SR sim_sr[0]
+#define TIM_SHUNT_SR sim_sr[1]
+#else
 /* placeholder peripherals (volatile: every access is a bus access) */
 #define REG32(addr) (*(volatile uint32_t *)(addr))
 #define ADC_CTL_DATA(i) REG32(0x40012040u + 4u * (uint32_t)(i))   /* sensor i, signed 16-bit code */
@@ -48,6 +68,7 @@
 #define DAC_CURRENT(j) REG32(0x40007508u + 4u * (uint32_t)(j))     /* current source, signed code */
 #define TIM_CTL_SR REG32(0x40000010u)                              /* bit 0: update (period) flag */
 #define TIM_SHUNT_SR REG32(0x40000410u)
+#endif
 
 static FW(state) ctl_state;
 static FW(inputs) ctl_in;
@@ -64,8 +85,12 @@ volatile uint_least16_t shunt_fault;
 /* signed 16-bit ADC code (low half-word) -> a Q reading at the format's full scale */
 static int32_t adc_to_q(uint32_t word)
 {
+#ifdef FQ_EXAMPLE_QEMU
+    return (int32_t)word;                               /* the test vectors are raw Q codes already */
+#else
     const int32_t code = (int32_t)(int16_t)(uint16_t)(word & 0xFFFFu);
     return code * 65536;
+#endif
 }
 
 /* a Q value at the format's full scale -> a signed 16-bit DAC code (rounded toward zero) */
@@ -118,3 +143,53 @@ void SHUNT_IRQHandler(void)
         shunt_overruns++;
     }
 }
+
+#ifdef FQ_EXAMPLE_QEMU
+#define SYST_CSR (*(volatile uint32_t *)0xE000E010u)
+#define SYST_RVR (*(volatile uint32_t *)0xE000E014u)
+#define SYST_CVR (*(volatile uint32_t *)0xE000E018u)
+#define SYSCLK_HZ 25000000u                              /* mps2-an386 */
+
+static volatile uint32_t sample;
+static volatile uint32_t mismatches;
+
+void SysTick_Handler(void)
+{
+    uint32_t i;
+    const uint32_t k = sample;
+    if (k >= TV_STEPS) {
+        return;
+    }
+    for (i = 0u; i < FWM(NY); i++) {
+        sim_adc[i] = (uint32_t)tv_y[k][i];
+    }
+    sim_adc[8] = tv_valid[k];
+    CTL_IRQHandler();
+    for (i = 0u; i < FWM(NU); i++) {
+        if ((ctl_out.u[i] != tv_u[k][i]) || (ctl_out.volts[i] != tv_volts[k][i])) {
+            mismatches++;
+        }
+    }
+    if (ctl_out.fault != tv_fault[k]) {
+        mismatches++;
+    }
+    sample = k + 1u;
+}
+
+int main(void)
+{
+    fq_example_init();
+    sample = 0u;
+    mismatches = 0u;
+    SYST_RVR = (SYSCLK_HZ / 10000u) - 1u;               /* 10 kHz */
+    SYST_CVR = 0u;
+    SYST_CSR = 7u;                                      /* processor clock, interrupt, enable */
+    while (sample < TV_STEPS) {
+        __asm__ volatile ("wfi");
+    }
+    SYST_CSR = 0u;
+    printf("isr example: %u samples by SysTick, %u mismatches, %u overruns\n", (unsigned)sample,
+           (unsigned)mismatches, (unsigned)ctl_overruns);
+    return (mismatches == 0u) ? 0 : 1;
+}
+#endif

@@ -23,6 +23,8 @@ extern uint32_t __stack_top;
 
 void Reset_Handler(void);
 void Fault_Handler(void);
+/* a program may define SysTick_Handler (firmware_c/examples/cortex_m4_isr.c does); else a fault */
+void SysTick_Handler(void) __attribute__((weak, alias("Fault_Handler")));
 
 #define CPACR (*(volatile uint32_t *)0xE000ED88u)
 #define CFSR  (*(volatile uint32_t *)0xE000ED28u)
@@ -89,5 +91,5 @@ const vector vector_table[16] = {
     Fault_Handler,                      /* DebugMonitor */
     0,                                  /* reserved */
     Fault_Handler,                      /* PendSV */
-    Fault_Handler,                      /* SysTick */
+    SysTick_Handler,                    /* SysTick */
 };
