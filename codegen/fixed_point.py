@@ -53,7 +53,6 @@ from . import fault_policy as fp
 WORD_BITS = 32
 ACC_BITS = 64
 Q_MAX = 2 ** 31 - 1
-Q_INVALID = -2 ** 31
 ACC_BUDGET = 2 ** 62
 HEADROOM = 4.0
 MAX_FRAC = 60
