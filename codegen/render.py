@@ -271,6 +271,7 @@ def _names(design: dict, prefix: str, numeric_type: str = "double") -> dict:
                    for j, s in enumerate(shunts)]
     fixed = {
         f"{P}_CONTROLLER_H": "the controller.h include guard", f"{P}_SHUNT_H": "the shunt.h include guard",
+        f"{P}_CONTROLLER_H_FORWARD": "the controller.h forward guard", f"{P}_SHUNT_H_FORWARD": "the shunt.h forward guard",
         f"{P}_NX": "the state-size macro", f"{P}_NY": "the sensor-count macro", f"{P}_NU": "the patch-count macro",
         f"{P}_SAMPLE_PERIOD_S": "the sample-period macro", f"{P}_SHUNT_N": "the shunt-count macro",
         f"{P}_SHUNT_SAMPLE_PERIOD_S": "the shunt sample-period macro",
@@ -330,9 +331,11 @@ def header_lines(case_name: str, design: dict, design_sha256: str, numeric_type:
 
 
 def file_names(prefix: str) -> dict:
-    """The generated C file names (fixed: controller.[ch], shunt.[ch]; the symbols carry the prefix)."""
-    return {"ctl_header_name": "controller.h", "ctl_source_name": "controller.c",
-            "sh_header_name": "shunt.h", "sh_source_name": "shunt.c"}
+    """The generated C file names: the headers carry the prefix (``<prefix>_controller.h``,
+    ``<prefix>_shunt.h``; ``controller.h`` / ``shunt.h`` only forward to them, for existing
+    build files), the sources are controller.c and shunt.c."""
+    return {"ctl_header_name": f"{prefix}_controller.h", "ctl_source_name": "controller.c",
+            "sh_header_name": f"{prefix}_shunt.h", "sh_source_name": "shunt.c"}
 
 
 def sensor_rows(design: dict, names: dict, P: str, y_range) -> list:
@@ -523,7 +526,8 @@ def common_context(design: dict, design_sha256: str, numeric_type: str, prefix: 
         "fault_after_json": json.dumps(cc.fault_after),
         "y_range_json": json.dumps([float(x) for x in cc.y_range]),
         "v_range_json": json.dumps([float(x) for x in sc.v_range]),
-        "files_json": json.dumps(sorted(TEMPLATED_FILES + COPIED_FILES)),
+        "files_json": json.dumps(sorted(TEMPLATED_FILES + COPIED_FILES
+                                        + (f"{prefix}_controller.h", f"{prefix}_shunt.h"))),
         "fixed_point_json": "null",
         "sha_size": len(design_sha256) + 1, "generator_version": f"flutterquell codegen {CODEGEN_VERSION}",
         "version_size": len(f"flutterquell codegen {CODEGEN_VERSION}") + 1,
@@ -614,10 +618,13 @@ def render_files(ctx: dict) -> dict:
     env = environment()
     files = {}
     fixed = ctx["real"] == "fixed"
+    renamed = {"controller.h": ctx["ctl_header_name"], "shunt.h": ctx["sh_header_name"]}
     for name in TEMPLATED_FILES:
         own = fixed and name in TYPE_SPECIFIC_FILES
         text = env.get_template(("fixed/" if own else "") + name + ".j2").render(**ctx)
-        files[name] = text
+        files[renamed.get(name, name)] = text
+    for short, full in renamed.items():           # the short names forward to the prefixed headers
+        files[short] = env.get_template("forward.h.j2").render(short=short, full=full, **ctx)
     for name in COPIED_FILES:
         files[name] = UTIL_HEADER.read_text(encoding="utf-8")
     if fixed:

@@ -288,7 +288,8 @@ def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ra
         "tol_i_list": json.dumps([float(t) for t in np.ldexp(tol_i.astype(float), -S.f_i)]),
         "bound_u_list": json.dumps([float(t) for t in cv["bound_u"]]),
         "bound_i_list": json.dumps([float(t) for t in sv["bound_i"]]),
-        "files_json": json.dumps(sorted(TEMPLATED_FILES + COPIED_FILES + (RANGES_FILE,))),
+        "files_json": json.dumps(sorted(TEMPLATED_FILES + COPIED_FILES + (RANGES_FILE,)
+                                        + (f"{prefix}_controller.h", f"{prefix}_shunt.h"))),
         "fixed_point_json": json.dumps(fixed_info, sort_keys=True),
         "ranges_text": json.dumps(ranges, indent=1, sort_keys=True) + "\n",
     })

@@ -78,7 +78,8 @@ def firmware_cdef(firmware_dir, man: dict | None = None) -> str:
 def content_hash(firmware_dir, man: dict, sanitize: bool) -> str:
     import cffi
     h = hashlib.sha256()
-    for name in SOURCES + HEADERS:
+    prefixed = tuple(f for f in man.get("files", []) if f.endswith(".h") and f not in HEADERS)
+    for name in SOURCES + HEADERS + prefixed:
         data = (Path(firmware_dir) / name).read_bytes()
         h.update(name.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
     h.update(firmware_cdef(firmware_dir, man).encode())

@@ -199,7 +199,8 @@ def _mutated(tiny_dir, tmp_path, mutate) -> Path:
 def test_identifier_errors_name_the_culprit(tiny_dir, tmp_path, mutate, prefix, message):
     folder = _mutated(tiny_dir, tmp_path, mutate)
     if message is None:
-        assert "fq_" in render(folder, "double", prefix)["controller.h"]
+        files = render(folder, "double", prefix)
+        assert "fq_" in files[next(n for n in files if n.endswith("_controller.h"))]
         return
     with pytest.raises(CodegenError) as e:
         render(folder, "double", prefix)
@@ -326,8 +327,8 @@ def test_header_names_case_design_hash_and_version(firmware, designs):
 def test_float_and_double_share_templates(firmware):
     d = (firmware[("tiny", "double")] / "controller.c").read_text()
     f = (firmware[("tiny", "float")] / "controller.c").read_text()
-    assert "typedef double fq_tiny_case_1_d_real;" in (firmware[("tiny", "double")] / "controller.h").read_text()
-    assert "typedef float fq_tiny_case_1_f_real;" in (firmware[("tiny", "float")] / "controller.h").read_text()
+    assert "typedef double fq_tiny_case_1_d_real;" in (firmware[("tiny", "double")] / "fq_tiny_case_1_d_controller.h").read_text()
+    assert "typedef float fq_tiny_case_1_f_real;" in (firmware[("tiny", "float")] / "fq_tiny_case_1_f_controller.h").read_text()
     lits_f = re.findall(r"[-+]?\d\.\d+e[-+]\d+f?", f)
     assert lits_f and all(x.endswith("f") for x in lits_f)
     assert not any(x.endswith("f") for x in re.findall(r"[-+]?\d\.\d+e[-+]\d+f?", d))
@@ -357,10 +358,11 @@ def test_write_is_atomic(tiny_dir, tmp_path, monkeypatch):
 def test_main_codegen_writes_design_firmware(tiny_dir):
     out = main_codegen(tiny_dir, "float", prefix="ctl_tiny")
     assert out == (tiny_dir / "firmware").resolve()
-    h = (out / "controller.h").read_text()
+    h = (out / "ctl_tiny_controller.h").read_text()
+    assert '#include "ctl_tiny_controller.h"' in (out / "controller.h").read_text()      # forwarder
     assert "void ctl_tiny_step(ctl_tiny_state *s, const ctl_tiny_inputs *in, ctl_tiny_outputs *out);" in h
     assert "#define CTL_TINY_Y_ACC_A (2u)" in h
-    assert "void ctl_tiny_shunt_step(" in (out / "shunt.h").read_text()
+    assert "void ctl_tiny_shunt_step(" in (out / "ctl_tiny_shunt.h").read_text()
     assert json.loads((out / "manifest.json").read_text())["numeric_type"] == "float"
 
 
@@ -561,7 +563,8 @@ def test_cppcheck_misra_findings_stay_under_ceiling(firmware, tmp_path, ntype):
                         "-q", "--template={file}:{line}:{column}:{id}", "controller.c", "shunt.c", "test_runner.c"],
                        cwd=fw, capture_output=True, text=True, timeout=120)
     found = [ln.split(":") for ln in (r.stdout + r.stderr).splitlines() if ln.count(":") >= 3]
-    firmware_findings = [f for f in found if f[0] in ("controller.c", "controller.h", "shunt.c", "shunt.h", "fq_util.h")]
+    firmware_findings = [f for f in found if f[0] in ("controller.c", "controller.h", "shunt.c", "shunt.h", "fq_util.h")
+                         or f[0].endswith(("_controller.h", "_shunt.h"))]
     counts: dict = {}
     for f in firmware_findings:
         counts[f[3]] = counts.get(f[3], 0) + 1
@@ -691,7 +694,9 @@ def test_no_exact_width_8bit_types(firmware_all, tmp_path):
     poison = tmp_path / "poison.h"
     poison.write_text("#include <stdint.h>\n#pragma GCC poison uint8_t int8_t\n")
     for t, fw in firmware_all.items():
-        for name in ("controller.h", "controller.c", "shunt.h", "shunt.c", "fq_util.h", "test_vectors.h"):
+        P = json.loads((fw / "manifest.json").read_text())["prefix"]
+        for name in ("controller.h", f"{P}_controller.h", "controller.c", "shunt.h", f"{P}_shunt.h", "shunt.c",
+                     "fq_util.h", "test_vectors.h"):
             assert not re.search(r"\bu?int8_t\b", (fw / name).read_text()), (t, name)
         for src in ("controller.c", "shunt.c", "test_runner.c"):
             r = subprocess.run([CC, *STRICT, "-O2", "-include", str(poison), "-c", src, "-o", str(tmp_path / "x.o")],
@@ -717,7 +722,7 @@ def test_output_plus_update_equals_step_bit_for_bit(firmware_all, cffi_cache, nt
     man = fw.manifest["multiply_adds"]
     assert man["controller_output"] + man["controller_update"] == man["controller_step"]
     assert man["controller_update"] == 28 * 30 and man["controller_output"] < man["controller_update"] / 3
-    h = (firmware_all[ntype] / "controller.h").read_text()
+    h = (firmware_all[ntype] / f"{fw.prefix}_controller.h").read_text()
     assert f"({man['controller_output']} multiply-adds)" in h
 
 
@@ -776,8 +781,8 @@ def test_cpp_caller_links_double_and_fixed_in_one_image(firmware_all, tmp_path):
     main = tmp_path / "main.cpp"
     main.write_text(
         '#include <cstdio>\n#include <cstring>\n'
-        f'#include "{d}/controller.h"\n#include "{d}/shunt.h"\n'
-        f'#include "{q}/controller.h"\n#include "{q}/shunt.h"\n'
+        f'#include "{d}/fq_paper_dual_d_controller.h"\n#include "{d}/fq_paper_dual_d_shunt.h"\n'
+        f'#include "{q}/fq_paper_dual_q_controller.h"\n#include "{q}/fq_paper_dual_q_shunt.h"\n'
         "int main() {\n"
         "  fq_paper_dual_d_state sd; fq_paper_dual_d_inputs id; fq_paper_dual_d_outputs od;\n"
         "  fq_paper_dual_q_state sq; fq_paper_dual_q_inputs iq; fq_paper_dual_q_outputs oq;\n"

@@ -1,5 +1,6 @@
 /*
- * shunt.h - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
+ * shunt.h - forwards to fq_paper_dual_q_shunt.h (the prefixed header of this module; include that one
+ * when several generated modules share an include path).
  *
  * case:              paper-dual
  * design.json:       sha256 5d9d265a73b4f98f02fc1bf46b1bebedf6a1ba9238dd963150d1e158256f6e6e
@@ -7,91 +8,8 @@
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q_q)
  * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_dual_q` (formats from signal_ranges.json).
- *
- * Input: the patch voltage V (volts) sampled every 5e-05 s; output: the current
- * command I (amperes) into the patch (I = dQ/dt) for a voltage-controlled current source.
- * Discretisation: Tustin with pre-warping at each shunt's electrical frequency
- * (design.json shunts[j].electrical_frequency_hz), one biquad per shunt in transposed direct
- * form II (first-order admittance times a half-sample lead: a2 = 0). Each output is limited to
- * +-current_limit_A; anti-windup: the recursion is updated with the limited current, so the
- * state follows the current actually driven (a current-limited inductor).
- * Fixed point: voltage and current as raw = round(value * 2^f) with the per-shunt fraction bits
- * below (full scale +-2^(31 - f)); rounding half away from zero, saturation to +-(2^31 - 1).
- * Validity is out of band (in.valid); every code, INT32_MIN included, is an ordinary reading.
- * Each shunt is on its own: an invalid voltage (NaN, +-Inf, or beyond the shunt's range) gives
- * zero current on that shunt and restarts its recursion; FQ_PAPER_DUAL_Q_FAULT_AFTER consecutive invalid
- * samples set its fault bit; a non-finite current or state does the same and sets
- * FQ_PAPER_DUAL_Q_SHUNT_FAULT_NONFINITE.
- *
- * Fault status word (fq_paper_dual_q_shunt_outputs.fault, uint_least16_t; 0 = nominal):
- *   bit j   FQ_PAPER_DUAL_Q_SHUNT_FAULT_CHANNEL(j): shunt j invalid for FQ_PAPER_DUAL_Q_FAULT_AFTER consecutive samples
- *   0x1000u FQ_PAPER_DUAL_Q_SHUNT_FAULT_NONFINITE   0x2000u FQ_PAPER_DUAL_Q_SHUNT_FAULT_STATE_SAT (fixed point)
- *   0x4000u FQ_PAPER_DUAL_Q_SHUNT_STATUS_LIMIT: a current at its limit (status, not in the fault mask)
- *
- * All state is in fq_paper_dual_q_shunt_state (no dynamic memory, no mutable globals, no recursion).
  */
-#ifndef FQ_PAPER_DUAL_Q_SHUNT_H
-#define FQ_PAPER_DUAL_Q_SHUNT_H
-
-#include <stdint.h>
-#include "controller.h" /* fq_paper_dual_q_q, FQ_PAPER_DUAL_Q_FAULT_AFTER, section macros */
-
-#ifdef __cplusplus
-extern "C" {
-#endif
-
-#define FQ_PAPER_DUAL_Q_SHUNT_N (2u) /* shunts */
-
-/* Sample period of the shunt law, seconds. */
-#define FQ_PAPER_DUAL_Q_SHUNT_SAMPLE_PERIOD_S (5.0000000000000002e-05)
-
-/* Index of each shunt in the v / i arrays. */
-#define FQ_PAPER_DUAL_Q_SHUNT_P11 (0u) /* patch p11: R = 471.01904 ohm, L = 5.73174252 H, f_e = 142.885336 Hz, limit 0.0483809 A */
-#define FQ_PAPER_DUAL_Q_SHUNT_P11_V_FRAC (20) /* voltage fraction bits: full scale +-2048 V */
-#define FQ_PAPER_DUAL_Q_SHUNT_P11_I_FRAC (35) /* current fraction bits: LSB 2.91e-11 A */
-#define FQ_PAPER_DUAL_Q_SHUNT_P21 (1u) /* patch p21: R = 52813.8724 ohm, L = 14.1318239 H, f_e = 91.7773666 Hz, limit 0.00467824 A */
-#define FQ_PAPER_DUAL_Q_SHUNT_P21_V_FRAC (19) /* voltage fraction bits: full scale +-4096 V */
-#define FQ_PAPER_DUAL_Q_SHUNT_P21_I_FRAC (38) /* current fraction bits: LSB 3.64e-12 A */
-
-#define FQ_PAPER_DUAL_Q_SHUNT_FAULT_CHANNEL(j) ((uint_least16_t)(1u << (j)))
-#define FQ_PAPER_DUAL_Q_SHUNT_FAULT_NONFINITE (0x1000u)
-#define FQ_PAPER_DUAL_Q_SHUNT_FAULT_STATE_SAT (0x2000u)
-#define FQ_PAPER_DUAL_Q_SHUNT_STATUS_LIMIT (0x4000u)
-#define FQ_PAPER_DUAL_Q_SHUNT_FAULT_MASK (0x3FFFu)
-
-typedef struct {
-    fq_paper_dual_q_q v[FQ_PAPER_DUAL_Q_SHUNT_N]; /* patch voltages, FQ_PAPER_DUAL_Q_SHUNT_<name>_V_FRAC fraction bits */
-    uint_least16_t valid;    /* bit j: v[j] is a valid conversion (any code, INT32_MIN included) */
-} fq_paper_dual_q_shunt_inputs;
-
-typedef struct {
-    fq_paper_dual_q_q i[FQ_PAPER_DUAL_Q_SHUNT_N]; /* current commands into the patches, FQ_PAPER_DUAL_Q_SHUNT_<name>_I_FRAC fraction bits, within +-limit */
-    uint_least16_t fault;    /* fault status word of this sample, 0 = nominal */
-    uint_least16_t invalid;  /* bit j: voltage j invalid this sample */
-    uint32_t n_invalid;      /* invalid voltages since reset (saturates) */
-} fq_paper_dual_q_shunt_outputs;
-
-typedef struct {
-    fq_paper_dual_q_q z1[FQ_PAPER_DUAL_Q_SHUNT_N]; /* TDF-II state 1 of each biquad */
-    fq_paper_dual_q_q z2[FQ_PAPER_DUAL_Q_SHUNT_N]; /* TDF-II state 2 of each biquad */
-    uint_least16_t run[FQ_PAPER_DUAL_Q_SHUNT_N]; /* consecutive invalid samples per shunt (<= FAULT_AFTER) */
-    uint_least16_t fault;    /* fault word of the last step */
-    uint_least16_t latched;  /* OR of the fault bits since reset */
-    uint32_t n_invalid;      /* invalid voltages since reset */
-} fq_paper_dual_q_shunt_state;
-
-/* Start-up: zero recursions, faults cleared. Call once before the first step. */
-void fq_paper_dual_q_shunt_init(fq_paper_dual_q_shunt_state *s);
-
-/* Restart at run time (same effect as init). */
-void fq_paper_dual_q_shunt_reset(fq_paper_dual_q_shunt_state *s);
-
-/* One sample: patch voltages in, current commands out (all pointers valid and distinct). */
-void fq_paper_dual_q_shunt_step(fq_paper_dual_q_shunt_state *s, const fq_paper_dual_q_shunt_inputs *in,
-                             fq_paper_dual_q_shunt_outputs *out);
-
-#ifdef __cplusplus
-}
-#endif
-
-#endif /* FQ_PAPER_DUAL_Q_SHUNT_H */
+#ifndef FQ_PAPER_DUAL_Q_SHUNT_H_FORWARD
+#define FQ_PAPER_DUAL_Q_SHUNT_H_FORWARD
+#include "fq_paper_dual_q_shunt.h"
+#endif /* FQ_PAPER_DUAL_Q_SHUNT_H_FORWARD */

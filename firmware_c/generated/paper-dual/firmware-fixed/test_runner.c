@@ -17,8 +17,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "controller.h"
-#include "shunt.h"
+#include "fq_paper_dual_q_controller.h"
+#include "fq_paper_dual_q_shunt.h"
 #include "test_vectors.h"
 
 typedef struct {

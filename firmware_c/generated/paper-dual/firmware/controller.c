@@ -10,9 +10,9 @@
  *
  * Multiply-adds per step: 980 (140 in fq_paper_dual_d_output: innovation, correction,
  * command; 840 in fq_paper_dual_d_update: prediction); structural zeros of the tables are skipped
- * at generation time. See controller.h for the algorithm and the API.
+ * at generation time. See fq_paper_dual_d_controller.h for the algorithm and the API.
  */
-#include "controller.h"
+#include "fq_paper_dual_d_controller.h"
 #include "fq_util.h"
 
 const char fq_paper_dual_d_design_sha256[65] = "5d9d265a73b4f98f02fc1bf46b1bebedf6a1ba9238dd963150d1e158256f6e6e";

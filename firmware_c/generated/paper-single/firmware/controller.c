@@ -10,9 +10,9 @@
  *
  * Multiply-adds per step: 1634 (152 in fq_paper_single_d_output: innovation, correction,
  * command; 1482 in fq_paper_single_d_update: prediction); structural zeros of the tables are skipped
- * at generation time. See controller.h for the algorithm and the API.
+ * at generation time. See fq_paper_single_d_controller.h for the algorithm and the API.
  */
-#include "controller.h"
+#include "fq_paper_single_d_controller.h"
 #include "fq_util.h"
 
 const char fq_paper_single_d_design_sha256[65] = "59a552941cb6a2461f19a302cbe05c210f0031614fd017e7a93470e00adfba81";

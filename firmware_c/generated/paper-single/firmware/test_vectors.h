@@ -30,8 +30,8 @@
 
 #include <math.h>
 #include <stdint.h>
-#include "controller.h"
-#include "shunt.h"
+#include "fq_paper_single_d_controller.h"
+#include "fq_paper_single_d_shunt.h"
 
 #define TV_NAN ((fq_paper_single_d_real)NAN)
 #define TV_INF ((fq_paper_single_d_real)INFINITY)

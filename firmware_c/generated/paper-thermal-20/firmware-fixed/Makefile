@@ -25,7 +25,7 @@ ARM_CFLAGS ?= -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os -ff
 ARM_M3_CFLAGS ?= -mcpu=cortex-m3 -mthumb -mfloat-abi=soft -Os -ffunction-sections -fdata-sections
 
 SRCS = controller.c shunt.c
-HDRS = controller.h shunt.h fq_util.h
+HDRS = controller.h shunt.h fq_paper_thermal_20_q_controller.h fq_paper_thermal_20_q_shunt.h fq_util.h
 ARM_OBJS = build-m4/controller.o build-m4/shunt.o
 ARM_M3_OBJS = build-m3/controller.o build-m3/shunt.o
 

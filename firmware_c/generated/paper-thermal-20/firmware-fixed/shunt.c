@@ -9,9 +9,9 @@
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q_q)
  * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_thermal_20_q` (formats from signal_ranges.json).
  *
- * Multiply-adds per step: 14 (7 per shunt). See shunt.h for the law and the API.
+ * Multiply-adds per step: 14 (7 per shunt). See fq_paper_thermal_20_q_shunt.h for the law and the API.
  */
-#include "shunt.h"
+#include "fq_paper_thermal_20_q_shunt.h"
 #define FQ_INTEGER_ONLY
 #include "fq_util.h"
 

@@ -34,8 +34,8 @@
 #define FQ_PAPER_THERMAL_20_Q_TEST_VECTORS_H
 
 #include <stdint.h>
-#include "controller.h"
-#include "shunt.h"
+#include "fq_paper_thermal_20_q_controller.h"
+#include "fq_paper_thermal_20_q_shunt.h"
 
 #define TV_STEPS (400u)
 #define TV_SHUNT_STEPS (400u)

@@ -10,9 +10,9 @@
  *
  * Multiply-adds per step: 980 (140 in fq_paper_thermal_20_d_output: innovation, correction,
  * command; 840 in fq_paper_thermal_20_d_update: prediction); structural zeros of the tables are skipped
- * at generation time. See controller.h for the algorithm and the API.
+ * at generation time. See fq_paper_thermal_20_d_controller.h for the algorithm and the API.
  */
-#include "controller.h"
+#include "fq_paper_thermal_20_d_controller.h"
 #include "fq_util.h"
 
 const char fq_paper_thermal_20_d_design_sha256[65] = "b51dcc83335d9b985d698d9d7f93219599e147b2700b00b8a263462b64c5eb47";

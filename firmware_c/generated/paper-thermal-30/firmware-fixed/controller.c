@@ -18,7 +18,7 @@
  * n terms), and the row's _SHIFT entry (F_j minus the output's fraction bits) rounds it to
  * the output format (codegen/fixed_point.py).
  */
-#include "controller.h"
+#include "fq_paper_thermal_30_q_controller.h"
 #define FQ_INTEGER_ONLY
 #include "fq_util.h"
 

@@ -10,9 +10,9 @@
  *
  * Multiply-adds per step: 980 (140 in fq_paper_thermal_30_d_output: innovation, correction,
  * command; 840 in fq_paper_thermal_30_d_update: prediction); structural zeros of the tables are skipped
- * at generation time. See controller.h for the algorithm and the API.
+ * at generation time. See fq_paper_thermal_30_d_controller.h for the algorithm and the API.
  */
-#include "controller.h"
+#include "fq_paper_thermal_30_d_controller.h"
 #include "fq_util.h"
 
 const char fq_paper_thermal_30_d_design_sha256[65] = "566d1aaccb121f56e719b49ac242185d28800960cdea1591ed9390022ec95efd";

@@ -8,9 +8,9 @@
  * numeric type:      double (fq_paper_thermal_30_d_real)
  * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_thermal_30_d`.
  *
- * Multiply-adds per step: 8 (a2 = 0: 4 per shunt). See shunt.h for the law and the API.
+ * Multiply-adds per step: 8 (a2 = 0: 4 per shunt). See fq_paper_thermal_30_d_shunt.h for the law and the API.
  */
-#include "shunt.h"
+#include "fq_paper_thermal_30_d_shunt.h"
 #include "fq_util.h"
 
 /*

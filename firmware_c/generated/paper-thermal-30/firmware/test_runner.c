@@ -16,8 +16,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "controller.h"
-#include "shunt.h"
+#include "fq_paper_thermal_30_d_controller.h"
+#include "fq_paper_thermal_30_d_shunt.h"
 #include "test_vectors.h"
 
 typedef struct {

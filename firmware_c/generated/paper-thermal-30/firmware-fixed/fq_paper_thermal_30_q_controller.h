@@ -1,0 +1,159 @@
+/*
+ * fq_paper_thermal_30_q_controller.h - active flutter suppression: discrete LQR on the Kalman current estimate,
+ * 32-bit fixed point (integer arithmetic only: for processors without a floating-point unit).
+ *
+ * case:              paper-thermal-30
+ * design.json:       sha256 566d1aaccb121f56e719b49ac242185d28800960cdea1591ed9390022ec95efd
+ * design generator:  flutterquell 0.1.0 (design.json generator.version)
+ * code generator:    flutterquell codegen 0.1.0
+ * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_30_q_q)
+ * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_thermal_30_q` (formats from signal_ranges.json).
+ *
+ * One call of fq_paper_thermal_30_q_step per sample period (0.0001 s, 10000 Hz):
+ *   1. read the sensors: reading i is valid when bit i of in.valid is set and |y[i]| is within
+ *      its sensor's range (fq_paper_thermal_30_q_y_range, design.json active.observer.sensors[i].range);
+ *      subtract their linearisation values (y_offset),
+ *   2. correct:  xh = xp + M (y - C xp - D u_prev)   (all readings valid; otherwise the sample
+ *      is dropped: xh = xp, a prediction-only step),
+ *   3. command:  u = -K xh, each entry saturated to +-u_max (1),
+ *   4. predict:  xp = A xh + B u;
+ * outputs u (normalised, V / V_max per patch) and the patch voltages u * V_max (volts).
+ * Basis: 14 modes (1,1), (2,1), (1,2), (2,2), (3,1), (1,3), (2,3), (3,2), (1,4), (4,1), (3,3), (2,4), (4,2), (5,1); state [q, dq/dt], 28 entries.
+ *
+ * Number format: every input, output and state entry is a fq_paper_thermal_30_q_q holding
+ * value = raw * 2^-f, with f the entry's fraction bits (the _FRAC macros below; full scale
+ * +-2^(31 - f) in the signal's unit). Products are summed exactly in 64 bits; each result is
+ * rounded half away from zero and saturated to +-(2^31 - 1) (the command to +-u_max).
+ * Fraction bits were chosen from the signal ranges of the SIL scenarios and the test
+ * vectors (signal_ranges.json) with headroom 4.
+ * Validity is out of band (in.valid): every code, INT32_MIN included, is an ordinary reading.
+ * Fault policy: a sensor invalid for FQ_PAPER_THERMAL_30_Q_FAULT_AFTER consecutive samples faults the law (zero
+ * command, zero estimate while it lasts, so the estimate restarts from zero when valid data
+ * returns); a saturated internal signal (d, r, xh, volts, xp) sets FQ_PAPER_THERMAL_30_Q_FAULT_STATE_SAT.
+ *
+ * Timing contract: fq_paper_thermal_30_q_step = fq_paper_thermal_30_q_output + fq_paper_thermal_30_q_update (bit for bit).
+ * fq_paper_thermal_30_q_output does the work between the ADC sample and the DAC write: validity, innovation,
+ * correction, command and volts (204 multiply-adds); fq_paper_thermal_30_q_update does the prediction
+ * (840 multiply-adds) and must finish before the next fq_paper_thermal_30_q_output. Call them in pairs.
+ * Memory sections: FQ_PAPER_THERMAL_30_Q_CODE_SECTION (init/reset), FQ_PAPER_THERMAL_30_Q_RAMFUNC (output/update/step),
+ * FQ_PAPER_THERMAL_30_Q_DATA_SECTION (tables); empty unless defined on the compiler line.
+ *
+ * All state is in fq_paper_thermal_30_q_state (no dynamic memory, no mutable globals, no recursion).
+ * Not re-entrant for one state object; independent state objects may be stepped concurrently.
+ */
+#ifndef FQ_PAPER_THERMAL_30_Q_CONTROLLER_H
+#define FQ_PAPER_THERMAL_30_Q_CONTROLLER_H
+
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* A fixed-point sample: value = raw * 2^-f (f: the signal's fraction bits). */
+typedef int32_t fq_paper_thermal_30_q_q;
+
+/* Sizes. */
+#define FQ_PAPER_THERMAL_30_Q_NX (28u) /* estimator states (2 x 14 modes) */
+#define FQ_PAPER_THERMAL_30_Q_NY (2u) /* sensors */
+#define FQ_PAPER_THERMAL_30_Q_NU (2u) /* patches (commands) */
+
+/* Sample period of the law, seconds (a compile-time constant; the law itself uses no floats). */
+#define FQ_PAPER_THERMAL_30_Q_SAMPLE_PERIOD_S (1.0000000000000000e-04)
+
+/* Index of each sensor in fq_paper_thermal_30_q_inputs.y, and its fraction bits. */
+#define FQ_PAPER_THERMAL_30_Q_Y_W_RESPONSE (0u) /* displacement [m] at x = 0.225 m, y = 0.15 m, range +-0.01 */
+#define FQ_PAPER_THERMAL_30_Q_Y_W_RESPONSE_FRAC (38) /* fraction bits: full scale +-0.0078125 m, LSB 3.64e-12 m */
+#define FQ_PAPER_THERMAL_30_Q_Y_W_AUX (1u) /* displacement [m] at x = 0.09 m, y = 0.12 m, range +-0.01 */
+#define FQ_PAPER_THERMAL_30_Q_Y_W_AUX_FRAC (39) /* fraction bits: full scale +-0.00390625 m, LSB 1.82e-12 m */
+
+/* Index of each patch in fq_paper_thermal_30_q_outputs.u and .volts, and their fraction bits. */
+#define FQ_PAPER_THERMAL_30_Q_U_P11 (0u) /* patch p11: V_max = 250 V */
+#define FQ_PAPER_THERMAL_30_Q_U_P11_FRAC (30) /* fraction bits of u: LSB 9.31e-10 */
+#define FQ_PAPER_THERMAL_30_Q_VOLTS_P11_FRAC (23) /* fraction bits of volts: LSB 1.19e-07 V */
+#define FQ_PAPER_THERMAL_30_Q_U_P21 (1u) /* patch p21: V_max = 250 V */
+#define FQ_PAPER_THERMAL_30_Q_U_P21_FRAC (30) /* fraction bits of u: LSB 9.31e-10 */
+#define FQ_PAPER_THERMAL_30_Q_VOLTS_P21_FRAC (23) /* fraction bits of volts: LSB 1.19e-07 V */
+
+/*
+ * Fault status word (fq_paper_thermal_30_q_outputs.fault, uint_least16_t; 0 = nominal, no fault):
+ *   bit i (i < FQ_PAPER_THERMAL_30_Q_NY)   FQ_PAPER_THERMAL_30_Q_FAULT_SENSOR(i): sensor i invalid for FQ_PAPER_THERMAL_30_Q_FAULT_AFTER or more
+ *                       consecutive samples: zero command, estimate held at zero
+ *   bit 12 0x1000u      FQ_PAPER_THERMAL_30_Q_FAULT_NONFINITE: the command or the state was not finite: zero
+ *                       command, estimator reset
+ *   bit 13 0x2000u      FQ_PAPER_THERMAL_30_Q_FAULT_STATE_SAT: an internal signal was saturated (fixed point)
+ *   bit 14 0x4000u      FQ_PAPER_THERMAL_30_Q_STATUS_CMD_SAT: a command is at its limit +-u_max (status, the law
+ *                       runs on; not in FQ_PAPER_THERMAL_30_Q_FAULT_MASK)
+ * A single invalid reading (NaN, +-Inf or outside its range) only drops that sample (bit i of
+ * .invalid, counted in .n_invalid); fq_paper_thermal_30_q_state.latched keeps the OR of the fault bits
+ * since reset.
+ */
+#define FQ_PAPER_THERMAL_30_Q_FAULT_AFTER (10u)
+#define FQ_PAPER_THERMAL_30_Q_FAULT_SENSOR(i) ((uint_least16_t)(1u << (i)))
+#define FQ_PAPER_THERMAL_30_Q_FAULT_NONFINITE (0x1000u)
+#define FQ_PAPER_THERMAL_30_Q_FAULT_STATE_SAT (0x2000u)
+#define FQ_PAPER_THERMAL_30_Q_STATUS_CMD_SAT (0x4000u)
+#define FQ_PAPER_THERMAL_30_Q_FAULT_MASK (0x3FFFu)
+#define FQ_PAPER_THERMAL_30_Q_FAULT_HALT (0x1FFFu) /* the bits that stop the law (sensor faults, non-finite) */
+
+/* Memory-section hooks (empty by default; e.g. -DFQ_PAPER_THERMAL_30_Q_RAMFUNC='__attribute__((section(".ramfunc")))'). */
+#ifndef FQ_PAPER_THERMAL_30_Q_CODE_SECTION
+#define FQ_PAPER_THERMAL_30_Q_CODE_SECTION FQ_CODE_SECTION
+#endif
+#ifndef FQ_PAPER_THERMAL_30_Q_RAMFUNC
+#define FQ_PAPER_THERMAL_30_Q_RAMFUNC FQ_RAMFUNC
+#endif
+#ifndef FQ_PAPER_THERMAL_30_Q_DATA_SECTION
+#define FQ_PAPER_THERMAL_30_Q_DATA_SECTION FQ_DATA_SECTION
+#endif
+
+/* Sensor readings of one sample: y[i] = round(reading * 2^FQ_PAPER_THERMAL_30_Q_Y_<NAME>_FRAC), raw (y_offset is subtracted inside). */
+typedef struct {
+    fq_paper_thermal_30_q_q y[FQ_PAPER_THERMAL_30_Q_NY];
+    uint_least16_t valid;    /* bit i: y[i] is a valid conversion (the converter's flag) */
+} fq_paper_thermal_30_q_inputs;
+
+/* Commands of one sample. */
+typedef struct {
+    fq_paper_thermal_30_q_q u[FQ_PAPER_THERMAL_30_Q_NU];     /* normalised command V / V_max, * 2^FQ_PAPER_THERMAL_30_Q_U_<NAME>_FRAC, within +-u_max */
+    fq_paper_thermal_30_q_q volts[FQ_PAPER_THERMAL_30_Q_NU]; /* patch voltage u * V_max, volts * 2^FQ_PAPER_THERMAL_30_Q_VOLTS_<NAME>_FRAC */
+    uint_least16_t fault;    /* fault status word of this sample (FQ_PAPER_THERMAL_30_Q_FAULT_*), 0 = nominal */
+    uint_least16_t invalid;  /* bit i: reading i invalid this sample (dropped) */
+    uint32_t n_invalid;      /* invalid readings since reset (saturates at UINT32_MAX) */
+} fq_paper_thermal_30_q_outputs;
+
+/* Everything the law remembers between samples. */
+typedef struct {
+    fq_paper_thermal_30_q_q xp[FQ_PAPER_THERMAL_30_Q_NX];     /* predicted state for the next sample */
+    fq_paper_thermal_30_q_q u_prev[FQ_PAPER_THERMAL_30_Q_NU]; /* command of the last sample (held, seen through D) */
+    fq_paper_thermal_30_q_q z[FQ_PAPER_THERMAL_30_Q_NX + FQ_PAPER_THERMAL_30_Q_NU]; /* [xh; u] of the last output, for the update */
+    uint_least16_t run[FQ_PAPER_THERMAL_30_Q_NY];       /* consecutive invalid samples per sensor (<= FAULT_AFTER) */
+    uint_least16_t fault;                 /* fault word of the last output */
+    uint_least16_t latched;               /* OR of the fault bits (FAULT_MASK) since reset */
+    uint32_t n_invalid;                   /* invalid readings since reset */
+} fq_paper_thermal_30_q_state;
+
+/* SHA-256 of the design.json this module was generated from, and the generator version. */
+extern const char fq_paper_thermal_30_q_design_sha256[65];
+extern const char fq_paper_thermal_30_q_generator_version[27];
+
+/* Start-up: zero estimate, zero held command, faults cleared. Call once before the first step. */
+void fq_paper_thermal_30_q_init(fq_paper_thermal_30_q_state *s);
+
+/* Restart at run time (same effect as init). */
+void fq_paper_thermal_30_q_reset(fq_paper_thermal_30_q_state *s);
+
+/* Between sample and command: readings in, commands out (all pointers valid and distinct). */
+void fq_paper_thermal_30_q_output(fq_paper_thermal_30_q_state *s, const fq_paper_thermal_30_q_inputs *in, fq_paper_thermal_30_q_outputs *out);
+
+/* After the command is written, before the next sample: predict. */
+void fq_paper_thermal_30_q_update(fq_paper_thermal_30_q_state *s, const fq_paper_thermal_30_q_inputs *in, fq_paper_thermal_30_q_outputs *out);
+
+/* One sample: fq_paper_thermal_30_q_output then fq_paper_thermal_30_q_update. */
+void fq_paper_thermal_30_q_step(fq_paper_thermal_30_q_state *s, const fq_paper_thermal_30_q_inputs *in, fq_paper_thermal_30_q_outputs *out);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* FQ_PAPER_THERMAL_30_Q_CONTROLLER_H */
