@@ -32,13 +32,22 @@ class Sensor:
     y: float | None = None
     patch: str | None = None
     sigma: float = 0.0
+    range: float | None = None    # full scale, sensor unit: |reading| beyond it is invalid (firmware)
 
     def to_json(self) -> dict:
         return {"name": self.name, "kind": self.kind, "x": self.x, "y": self.y, "patch": self.patch,
-                "sigma": self.sigma, "unit": UNITS[self.kind]}
+                "sigma": self.sigma, "unit": UNITS[self.kind], "range": self.range}
 
 
 UNITS = {"displacement": "m", "velocity": "m/s", "acceleration": "m/s^2", "patch": "C"}
+
+
+def default_range(kind: str, h: float, omega1: float) -> float | None:
+    """Full-scale range per sensor kind, from the panel: 10 h of displacement and the matching
+    velocity (10 h omega_1) and acceleration (10 h omega_1^2); a patch's charge range is left to
+    the firmware generator (1e4 noise sigmas, i.e. 10x the charge at 1 h of mode 1)."""
+    return {"displacement": 10.0 * h, "velocity": 10.0 * h * omega1,
+            "acceleration": 10.0 * h * omega1 ** 2}.get(kind)
 
 
 def default_sensors(case, h: float, omega1: float) -> list[Sensor]:
@@ -48,8 +57,9 @@ def default_sensors(case, h: float, omega1: float) -> list[Sensor]:
     is off the nodal lines of the paper's basis. Noise 1e-3 h (1 um on a 1 mm panel).
     """
     a, b = case.panel.length, case.panel.width
-    return [Sensor("w_response", "displacement", 0.75 * a, 0.5 * b, sigma=1e-3 * h),
-            Sensor("w_aux", "displacement", 0.3 * a, 0.4 * b, sigma=1e-3 * h)]
+    r = default_range("displacement", h, omega1)
+    return [Sensor("w_response", "displacement", 0.75 * a, 0.5 * b, sigma=1e-3 * h, range=r),
+            Sensor("w_aux", "displacement", 0.3 * a, 0.4 * b, sigma=1e-3 * h, range=r)]
 
 
 def sensors_from_case(case, h: float, omega1: float) -> list[Sensor]:
@@ -67,10 +77,11 @@ def sensors_from_case(case, h: float, omega1: float) -> list[Sensor]:
         name = s.name or f"s{i + 1}"
         # a patch sensor's 0 is filled from the model by the observer (1e-3 of the LCO charge)
         sigma = float(ref_sigma[s.kind] if s.noise is None else s.noise)
+        rng = default_range(s.kind, h, omega1) if s.range is None else float(s.range)
         if s.kind == "patch":
-            out.append(Sensor(name, s.kind, patch=s.patch, sigma=sigma))
+            out.append(Sensor(name, s.kind, patch=s.patch, sigma=sigma, range=rng))
         else:
-            out.append(Sensor(name, s.kind, float(s.x), float(s.y), sigma=sigma))
+            out.append(Sensor(name, s.kind, float(s.x), float(s.y), sigma=sigma, range=rng))
     return out
 
 

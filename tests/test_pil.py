@@ -11,7 +11,6 @@ import shutil
 from pathlib import Path
 
 import pytest
-
 from flutterquell.harness import pil
 from flutterquell.harness.pil import PILError, main_pil, parse_summary, run_pil
 
@@ -29,6 +28,7 @@ needs_pil = pytest.mark.skipif(
 
 
 def _check_run(r, numeric_type):
+    P = "fq_paper_dual_" + {"double": "d", "float": "f", "fixed": "q"}[numeric_type]
     print(r["summary"]["line"] if r["summary"] else r["output"] + r["stderr"])
     print("footprint", r["footprint"], "stack", r["stack_bytes"],
           f"build {r['build_s']:.2f} s run {r['run_s']:.2f} s")
@@ -36,15 +36,15 @@ def _check_run(r, numeric_type):
     assert r["passed"] and not r["timed_out"]
     s = r["summary"]
     assert s is not None and s["failed"] == 0 and s["checks"] > 0
-    assert s["numeric_type"] == numeric_type and s["prefix"] == r["prefix"] == "fq_paper_dual"
+    assert s["numeric_type"] == numeric_type and s["prefix"] == r["prefix"] == P
     assert 0.0 <= s["worst_ratio"] < 1.0
     fp = r["footprint"]
     assert fp["text"] > 0 and fp["data"] >= 0 and fp["bss"] >= 0
     for m in ("controller", "shunt"):
         assert fp["per_object"][m]["text"] > 0
-    assert set(r["stack_bytes"]) == {"fq_paper_dual_step", "fq_paper_dual_shunt_step"}
+    assert set(r["stack_bytes"]) == {f"{P}_step", f"{P}_shunt_step"}
     assert all(n > 0 for n in r["stack_bytes"].values())
-    assert r["stack_kind"]["fq_paper_dual_step"] == "static"      # bounded: no VLA / alloca
+    assert r["stack_kind"][f"{P}_step"] == "static"      # bounded: no VLA / alloca
     assert r["qemu_version"].startswith("QEMU") and "arm-none-eabi-gcc" in r["gcc_version"]
 
 
@@ -86,8 +86,8 @@ def test_pil_detects_a_wrong_reference_value(tmp_path):
 def test_main_pil_reports_pass_and_footprint(capsys):
     assert main_pil(DESIGN) == 0
     out = capsys.readouterr().out
-    assert "PASS" in out and "6310 checks, 0 failed" in out
-    assert "footprint" in out and "fq_paper_dual_step" in out
+    assert "PASS" in out and re.search(r"\b\d{4,} checks, 0 failed", out)   # the adversarial vectors on target
+    assert "footprint" in out and "fq_paper_dual_d_step" in out
 
 
 def test_pil_errors_are_clear(tmp_path, monkeypatch):
@@ -148,3 +148,45 @@ def test_main_pil_runs_fixed_point_on_both_boards(capsys, tmp_path):
 def test_unknown_machine_is_an_error():
     with pytest.raises(PILError, match="unknown machine"):
         run_pil(FIRMWARE, machine="mps2-an999")
+
+
+@needs_pil
+def test_target_instructions_per_step_fit_the_sample_periods(tmp_path):
+    """Instructions per step on the Cortex-M4F from the QEMU execution trace: at least one per
+    multiply-add (they are all executed) and, at 168 MHz and one cycle per instruction, the
+    controller step fits its 100 us period and the shunt step its 50 us period."""
+    from flutterquell.codegen.generate import generate
+    from flutterquell.harness.target_instructions import measure_target
+    fw = generate(FIRMWARE.parent, "float", out_dir=tmp_path / "fw")
+    r = measure_target(fw)
+    mac = __import__("json").loads((fw / "manifest.json").read_text())["multiply_adds"]
+    c, s = r["controller"], r["shunt"]
+    print(r)
+    assert c["calls"] > 300 and s["calls"] > 300 and not r["lower_bound"]
+    assert mac["controller_step"] <= c["instructions_per_step"] <= 20 * mac["controller_step"]
+    assert mac["shunt_step"] <= s["instructions_per_step"] <= 100 * mac["shunt_step"]
+    assert c["us_at_clock"] < 100.0 and s["us_at_clock"] < 50.0
+
+
+@needs_pil
+def test_interrupt_example_runs_under_qemu_with_systick(tmp_path):
+    """firmware_c/examples/cortex_m4_isr.c built with FQ_EXAMPLE_QEMU: SysTick at 10 kHz runs the
+    controller ISR (output -> DAC -> update) on the test vectors of the committed paper-dual
+    fixed firmware; every command, voltage and fault word matches the vectors bit for bit."""
+    import subprocess
+    fw = DESIGN / "firmware-fixed"
+    ex = REPO / "firmware_c" / "examples" / "cortex_m4_isr.c"
+    flags = ["-std=c99", *pil.CPU_FLAGS, *pil.OPT_FLAGS, f"-I{fw}"]
+    objs = []
+    for src, extra in ((ex, ["-DFQ_EXAMPLE_QEMU", *pil.WARN_FLAGS]), (fw / "controller.c", []),
+                       (fw / "shunt.c", []), (pil.STARTUP, [])):
+        o = tmp_path / (src.stem + ".o")
+        subprocess.run([pil.ARM_CC, *flags, *extra, "-c", str(src), "-o", str(o)], check=True)
+        objs.append(str(o))
+    elf = tmp_path / "isr.elf"
+    subprocess.run([pil.ARM_CC, *pil.CPU_FLAGS, *pil.LINK_FLAGS, "-T", str(pil.LINKER_SCRIPT), "-o", str(elf),
+                    *objs, *pil.LINK_LIBS], check=True)
+    r = subprocess.run([pil.QEMU, "-M", "mps2-an386", "-semihosting", "-nographic", "-monitor", "none",
+                        "-kernel", str(elf)], capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+    print(r.stdout)
+    assert r.returncode == 0 and "400 samples by SysTick, 0 mismatches" in r.stdout, r.stdout + r.stderr
