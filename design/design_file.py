@@ -5,7 +5,8 @@ Top-level keys
 ``schema``, ``generator`` {name, version}
 ``case``: {name, source, sha256 of the case text, ``toml`` (the case text itself, so the
     plant can be rebuilt from the design folder alone)}
-``model``: mesh, dofs, basis ``modes`` ([m, n]), ``omega_rad_s``, ``lambda``,
+``model``: mesh, dofs, basis ``modes`` ([m, n]), ``basis_indices`` (into the computed modes,
+    lowest first; labels can repeat), ``omega_rad_s``, ``lambda``,
     ``mu_over_mach``, ``thermal`` {distribution, amplitude_K}, ``h_m``, ``a_m``, ``b_m``,
     ``omega0_rad_s``
 ``flutter``: ``lambda_cr_full``, ``lambda_cr_reduced``, ``lambda_cr_reduced_damped``
@@ -21,6 +22,8 @@ Top-level keys
 ``passive``: {zeta_min, zeta_short_circuit, band_hz, tuned_at, closed_form_guess}
 ``sweeps``: L at fixed R, R at fixed L, L at the optimal R (frequency_hz, damping_ratio
     of the flutter-band eigenvalues), and frequency/damping versus lambda
+``scenario``: {t_on_s, t_end_s, dt_s}: the suppression scenario the harness runs (uncontrolled
+    until t_on, suppressed until t_end)
 ``verification``: the nonlinear-plant metrics of the Python reference (active, passive)
 ``placement``: the GA result when the case asked for ``[placement]`` (else null)
 

@@ -91,6 +91,7 @@ def design_case(case, verify: bool = True, progress=None):
         "generator": {"name": "flutterquell", "version": design_file.VERSION},
         "case": {"name": case.name, "source": str(case.source), "sha256": design_file.sha256_text(text), "toml": text},
         "model": {"mesh": [model.mesh.nx, model.mesh.ny], "dofs": model.n_free, "modes": rom.labels,
+                  "basis_indices": [int(i) for i in setup.basis],
                   "omega_rad_s": rom.omega, "lambda": lam, "mu_over_mach": case.flow.mu_over_mach,
                   "thermal": {"distribution": setup.distribution, "amplitude_K": setup.dT},
                   "h_m": rom.h, "a_m": rom.a, "b_m": rom.b_width, "omega0_rad_s": rom.omega0},
@@ -122,9 +123,10 @@ def design_case(case, verify: bool = True, progress=None):
         "verification": {},
         "placement": placed,
     }
+    sc = suppression.scenario(setup, active.Ts)
+    d["scenario"] = {"t_on_s": sc.t_on, "t_end_s": sc.t_end, "dt_s": sc.dt}
     histories = {}
     if verify:
-        sc = suppression.scenario(setup, active.Ts)
         say("verification: active law in the nonlinear plant")
         ra = suppression.verify_active(setup, active, sc)
         say("verification: shunts in the nonlinear plant")

@@ -1,7 +1,8 @@
 """Software-in-the-loop scenarios of a design folder, their pass criteria and results.json.
 
-A design folder holds ``design.json`` (with the case text embedded, so the nonlinear plant is
-rebuilt from it alone) and ``firmware/`` (the generated C). Each scenario runs the firmware
+A design folder holds ``design.json`` (with the case text, patch elements, basis, sensors,
+shunts and scenario times, so the nonlinear plant is rebuilt from it alone and nothing is
+re-designed: :mod:`harness.plant_setup`) and ``firmware/`` (the generated C). Each scenario runs the firmware
 against the nonlinear reduced plant (:mod:`harness.loop`) and is judged by a criterion from
 the paper's claims:
 
@@ -24,13 +25,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-
-from flutterquell.design import design_file, simulate, suppression
-from flutterquell.design.suppression import envelope, settle_index
-from flutterquell.design.case import case_from_text
-
 from flutterquell.codegen import reference
-from . import loop
+from flutterquell.design import design_file
+from flutterquell.design.suppression import envelope, settle_index
+
+from . import loop, plant_setup
 
 PAPER_PASSIVE_CLAIMS = {"paper-thermal-20": 60.0, "paper-thermal-30": 30.0}
 """Peak reductions the paper claims for its shunts (Figs. 15 and 17), percent."""
@@ -62,11 +61,9 @@ class Scenario:
 
 
 def load_setup(design: dict):
-    """Rebuild the reduced plant of a design from the case text it embeds."""
-    case = case_from_text(design["case"]["toml"], source=design["case"]["source"])
-    from flutterquell.design.patch_layout import apply_placement
-    case, _ = apply_placement(case)
-    return case, simulate.reduced_setup(case)
+    """``(case, reduced setup)`` of a design, rebuilt from design.json (:mod:`harness.plant_setup`)."""
+    dp = plant_setup.load(design)
+    return dp.case, dp.setup
 
 
 def _complete(m, frac=0.01):
@@ -76,38 +73,35 @@ def _complete(m, frac=0.01):
 def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False, progress=None) -> list[Scenario]:
     """All scenarios of one design. ``shunt_fw_factory(Ts)`` builds the shunt firmware at Ts."""
     say = progress or (lambda msg: None)
-    case, setup = load_setup(design)
-    rom = setup.rom
-    act = suppression.design_active(setup)
-    Ts = float(design["active"]["sample_period_s"])
-    sc = suppression.scenario(setup, Ts)
-    t_on, t_end = sc.t_on, sc.t_end
+    dp = plant_setup.load(design)
+    setup, rom, sensors = dp.setup, dp.setup.rom, dp.sensors
+    Ts, t_on, t_end = dp.Ts, dp.t_on, dp.t_end
     out = []
 
     say("active")
-    r = loop.run_active(setup, act.sensors, active_fw, Ts, t_on, t_end)
+    r = loop.run_active(setup, sensors, active_fw, Ts, t_on, t_end)
     out.append(Scenario("active", "active", "complete: oscillation < 1 % of the uncontrolled", r, _complete(r.metrics), {}))
 
     if not quick:
         say("active with noise, 12-bit ADC and one-sample delay")
         amp = r.metrics["uncontrolled_amplitude_w_over_h"] + abs(r.metrics["static_w_over_h"])
-        sig = np.array([s.sigma for s in act.sensors])
+        sig = np.array([s.sigma for s in sensors])
         # full scale: twice the largest reading of the uncontrolled limit cycle, per sensor
         fs = np.array([2.0 * max(amp, 0.05) * rom.h * (1.0 if s.kind == "displacement" else
-                      (2 * np.pi * 150 if s.kind == "velocity" else (2 * np.pi * 150) ** 2)) for s in act.sensors])
+                      (2 * np.pi * 150 if s.kind == "velocity" else (2 * np.pi * 150) ** 2)) for s in sensors])
         path = loop.SensorPath(noise=sig, adc_bits=12, full_scale=fs, delay=1, seed=1)
-        r2 = loop.run_active(setup, act.sensors, active_fw, Ts, t_on, t_end, path=path)
+        r2 = loop.run_active(setup, sensors, active_fw, Ts, t_on, t_end, path=path)
         out.append(Scenario("active-noise-adc-delay", "active", "robust: oscillation < 5 % of the uncontrolled",
                             r2, _complete(r2.metrics, 0.05), {"adc_bits": 12, "delay_samples": 1}))
         say("active with the actuator limited to half range")
         half = _Limited(active_fw, 0.5)
-        r3 = loop.run_active(setup, act.sensors, half, Ts, t_on, t_end)
+        r3 = loop.run_active(setup, sensors, half, Ts, t_on, t_end)
         out.append(Scenario("active-half-saturation", "active", "robust: oscillation < 5 % of the uncontrolled",
                             r3, _complete(r3.metrics, 0.05), {"u_limit": 0.5}))
 
-    ideal = [(s["R_ohm"], s["L_henry"]) for s in design["shunts"]]
+    ideal = dp.shunts
     t_end_p = t_on + 3.0 * (t_end - t_on)            # light shunt damping: a longer window
-    Tsh = shunt_period(design)
+    Tsh = dp.Ts_shunt
     say(f"passive: synthetic inductor at {1 / Tsh:.0f} Hz")
     rp = loop.run_shunt(setup, shunt_fw_factory(Tsh), Tsh, t_on, t_end_p)
     claim = PAPER_PASSIVE_CLAIMS.get(design["case"]["name"])
@@ -157,9 +151,8 @@ def shunt_period(design: dict) -> float:
 
 def rate_sweep(design: dict, shunt_fw_factory, rates=(20000, 10000, 5000, 2500)) -> list[dict]:
     """Synthetic-shunt suppression versus its rate (plant step 5e-5 s, or the period if longer)."""
-    case, setup = load_setup(design)
-    Ts0 = float(design["active"]["sample_period_s"])
-    sc = suppression.scenario(setup, Ts0)
+    dp = plant_setup.load(design)
+    setup, t_on, t_end = dp.setup, dp.t_on, dp.t_end
     rows = []
     for rate in rates:
         Ts = 1.0 / rate
@@ -169,7 +162,7 @@ def rate_sweep(design: dict, shunt_fw_factory, rates=(20000, 10000, 5000, 2500))
         except ValueError as e:
             rows.append({"rate_hz": rate, "error": str(e)})
             continue
-        r = loop.run_shunt(setup, fw, Ts, sc.t_on, sc.t_on + 3 * (sc.t_end - sc.t_on), substeps=sub)
+        r = loop.run_shunt(setup, fw, Ts, t_on, t_on + 3 * (t_end - t_on), substeps=sub)
         rows.append({"rate_hz": rate, "amplitude_reduction_percent": r.metrics["amplitude_reduction_percent"],
                      "suppressed": bool(_complete(r.metrics, 0.05))})
     return rows

@@ -11,9 +11,7 @@ import json
 
 import numpy as np
 import pytest
-
-from flutterquell.harness import build, loop, sil
-from flutterquell.design import suppression
+from flutterquell.harness import build, loop, plant_setup, sil
 
 
 @pytest.fixture(scope="module", params=["firmware", "firmware-fixed"])
@@ -77,9 +75,8 @@ def test_scenario(scenarios, name, design, request):
 
 def test_back_to_back_in_the_loop(design, firmware):
     """The C controller and its Python reference on the same closed-loop readings."""
-    case, setup = sil.load_setup(design)
-    act = suppression.design_active(setup)
-    Ts = float(design["active"]["sample_period_s"])
+    dp = plant_setup.load(design)
+    Ts = dp.Ts
     ref_active, _ = sil.reference_firmware(design)
     c = firmware.controller()
 
@@ -99,8 +96,7 @@ def test_back_to_back_in_the_loop(design, firmware):
             return ur
 
     both = Both()
-    sc = suppression.scenario(setup, Ts)
-    loop.run_active(setup, act.sensors, both, Ts, sc.t_on, sc.t_on + 0.1)
+    loop.run_active(dp.setup, dp.sensors, both, Ts, dp.t_on, dp.t_on + 0.1)
     if firmware.numeric_type == "fixed":
         # the back-to-back bound the generator derived (quantisation + rounding, test vectors,
         # whose burst drives every signal at least as hard as this loop: signal_ranges.json)

@@ -1,0 +1,89 @@
+"""The harness verifies what design.json says: it rebuilds the plant from the file, never re-designs.
+
+An edited shunt resistance in design.json must reach both the ideal R-L circuit the SIL run
+simulates and the synthetic-shunt law regenerated from the file, with patch placement and
+the active/passive design functions made to fail if anything calls them.
+"""
+from __future__ import annotations
+
+import copy
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from flutterquell.codegen import reference
+from flutterquell.harness import loop, plant_setup, sil
+
+ROOT = Path(__file__).resolve().parent.parent
+DUAL = ROOT / "firmware_c" / "generated" / "paper-dual" / "design.json"
+
+
+@pytest.fixture
+def no_design(monkeypatch):
+    """Every design entry point raises: the harness may only read design.json."""
+    from flutterquell.design import designer, patch_layout, suppression
+
+    def boom(*a, **k):
+        raise AssertionError("the harness re-ran a design step")
+    for mod, name in ((patch_layout, "apply_placement"), (suppression, "design_active"),
+                      (suppression, "design_passive"), (designer, "design_case"),
+                      (suppression, "scenario")):
+        monkeypatch.setattr(mod, name, boom)
+
+
+def _short(design: dict, t_on=0.02, t_end=0.03) -> dict:
+    """A copy of ``design`` with a short scenario (the timing design.json records)."""
+    d = copy.deepcopy(design)
+    d["scenario"] = {"t_on_s": t_on, "t_end_s": t_end, "dt_s": 1e-4}
+    return d
+
+
+def test_edited_shunt_R_reaches_the_ideal_circuit_and_the_synthetic_shunt(no_design, monkeypatch):
+    base = _short(json.loads(DUAL.read_text()))
+    edited = copy.deepcopy(base)
+    edited["shunts"][0]["R_ohm"] *= 3.0
+    seen = []
+    real = loop.run_shunt
+
+    def spy(setup, firmware, Ts, t_on, t_end, **kw):
+        seen.append({"ideal": kw.get("ideal"), "fw": firmware, "t_on": t_on, "t_end": t_end})
+        return real(setup, firmware, Ts, t_on, t_end, **kw)
+    monkeypatch.setattr(loop, "run_shunt", spy)
+
+    results, sos = {}, {}
+    for key, d in (("base", base), ("edited", edited)):
+        seen.clear()
+        ref_active, ref_shunt = sil.reference_firmware(d)
+        results[key] = {s.name: s for s in sil.run_scenarios(d, ref_active, ref_shunt)}
+        ideal = next(c["ideal"] for c in seen if c["ideal"] is not None)
+        assert ideal[0][0] == d["shunts"][0]["R_ohm"]                  # the ideal R-L scenario
+        assert ideal[1][0] == d["shunts"][1]["R_ohm"]
+        fw = next(c["fw"] for c in seen if c["fw"] is not None)
+        want = reference.ShuntCoefficients.from_design(d).sos         # the law regenerated from the file
+        np.testing.assert_array_equal(np.stack([fw.b0, fw.b1, fw.b2, fw.a1, fw.a2], axis=1), want[:, :5])
+        sos[key] = want
+        assert seen[0]["t_on"] == pytest.approx(0.02)                  # design.json's scenario times
+    assert not np.allclose(sos["base"][0], sos["edited"][0])           # R is in the synthetic law
+    assert np.allclose(sos["base"][1], sos["edited"][1])
+    # the edited R changes the circuit, so the charge path (and w) differ after t_on
+    a = results["base"]["passive"].result
+    b = results["edited"]["passive"].result
+    after = a.t > 0.02 + 1e-9
+    assert np.max(np.abs(a.w_over_h[after] - b.w_over_h[after])) > 0
+    np.testing.assert_array_equal(a.w_over_h[~after], b.w_over_h[~after])
+
+
+def test_plant_rebuilt_from_design_matches_its_recorded_basis(no_design):
+    d = _short(json.loads(DUAL.read_text()))
+    dp = plant_setup.load(d)
+    np.testing.assert_allclose(dp.setup.rom.omega, d["model"]["omega_rad_s"], rtol=1e-12)
+    assert [s.name for s in dp.sensors] == [s["name"] for s in d["active"]["observer"]["sensors"]]
+    assert (dp.t_on, dp.t_end) == (0.02, 0.03)
+
+
+def test_design_json_with_a_foreign_basis_is_refused(no_design):
+    d = _short(json.loads(DUAL.read_text()))
+    d["model"]["omega_rad_s"] = [w * 1.01 for w in d["model"]["omega_rad_s"]]
+    with pytest.raises(plant_setup.DesignFileError, match="omega_rad_s"):
+        plant_setup.load(d)
