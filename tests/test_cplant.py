@@ -1,0 +1,93 @@
+"""The compiled plant (harness/csrc/fq_plant.c) against the numpy reference (design/plant.py).
+
+Both integrate the same equations with the same Newmark/Newton algorithm and the same
+tolerance (scaled increment 1e-10), so trajectories agree to round-off: 1e-9 relative to the
+signal's range is a thousand times the observed difference (~1e-13) and a million times
+smaller than any modelling change (a 1 % change of one coefficient moves them by ~1e-3).
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from flutterquell.design.plant import ELECTRICAL, ReducedPlant
+from flutterquell.harness import plant_setup
+from flutterquell.harness.cplant import CPlant, PlantDivergence
+
+ROOT = Path(__file__).resolve().parent.parent
+GEN = ROOT / "firmware_c" / "generated"
+REL = 1e-9
+
+
+def _setup(case: str):
+    return plant_setup.load(json.loads((GEN / case / "design.json").read_text()))
+
+
+@pytest.fixture(scope="module")
+def heated():
+    """paper-thermal-30: heated panel (thermal load, geometric stiffness), two patches."""
+    return _setup("paper-thermal-30")
+
+
+@pytest.fixture(scope="module")
+def dual():
+    return _setup("paper-dual")
+
+
+def _input(el, k, npch, dt):
+    s = np.sin(2 * np.pi * 60 * k * dt + np.arange(npch))
+    return {"voltage": 60.0 * s, "current": 2e-4 * s}.get(el)
+
+
+def compare(dp, el, steps, dt=1e-4):
+    """Max relative deviation of every output over ``steps`` steps (relative to its range)."""
+    s, rom = dp.setup, dp.setup.rom
+    pts = [(x.x, x.y) for x in dp.sensors if x.x is not None]
+    kw = {"dT": s.dT, "dt": dt, "electrical": el, "shunts": dp.shunts if el == "shunt" else None,
+              "sensors": [(0.75 * rom.a, 0.5 * rom.b_width)] + pts}
+    lam, mu = s.case.flow.lambda_, s.case.flow.mu_over_mach
+    P, C = ReducedPlant(rom, lam, mu, **kw), CPlant(rom, lam, mu, **kw)
+    ref, got = [], []
+    for k in range(steps):
+        u = _input(el, k, rom.n_patches, dt)
+        o, oc = P.step(u), C.step(u)
+        ref.append(np.concatenate([o.w, o.wd, o.wdd, o.V, o.Q, o.I]))
+        got.append(np.concatenate([oc.w, oc.wd, oc.wdd, oc.V, oc.Q, oc.I]))
+    ref, got = np.array(ref), np.array(got)
+    fin = np.isfinite(ref[0])                   # I is NaN in voltage mode in both
+    assert np.array_equal(np.isfinite(got), np.isfinite(ref))
+    span = np.maximum(np.max(np.abs(ref[:, fin]), axis=0), 1e-300)
+    return float(np.max(np.max(np.abs(got[:, fin] - ref[:, fin]), axis=0) / span)), P.iterations, C.iterations
+
+
+@pytest.mark.parametrize("el", ELECTRICAL)
+def test_heated_case_every_mode_fast(heated, el):
+    """2000 steps on the heated case, each electrical mode (the fast representative)."""
+    err, it_ref, it_c = compare(heated, el, 2000)
+    assert err < REL
+    assert it_c == it_ref                       # the same Newton path
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["paper-thermal-30", "paper-dual"])
+@pytest.mark.parametrize("el", ELECTRICAL)
+def test_trajectories_1e4_steps(case, el):
+    """>= 1e4 steps, every mode, the heated case and the patched unsymmetric (dual) case."""
+    err, _, _ = compare(_setup(case), el, 10000)
+    assert err < REL
+
+
+def test_divergence_stops_with_the_step_and_time(dual):
+    """Far beyond flutter (lambda = 3e4) the limit cycle outgrows |w| <= 3 h (x_limit): the run
+    stops with an error naming the step and the time, and the state stays the last finite one."""
+    s, rom = dual.setup, dual.setup.rom
+    C = CPlant(rom, 3e4, s.case.flow.mu_over_mach, dt=1e-4, electrical="short", x_limit=3.0)
+    with pytest.raises(PlantDivergence) as e:
+        for _ in range(5000):
+            C.step()
+    assert 1 <= e.value.step < 5000 and e.value.t == pytest.approx(e.value.step * 1e-4)
+    assert "divergent" in str(e.value)
+    x = C.get_state()["x"]
+    assert np.all(np.isfinite(x)) and np.max(np.abs(x / C.ref.integrator.scale)) <= 3.0
