@@ -48,8 +48,12 @@ def _sweeps(passive: suppression.PassiveDesign, points: int = 61) -> dict:
             "L_at_optimal_R": path("L", Ls, R0, L0)}
 
 
-def design_case(case, verify: bool = True, progress=None):
-    """Everything ``flutterquell design`` writes: ``(design dict, {name: array} histories)``."""
+def design_case(case, verify: bool = True, progress=None, plant_factory=None):
+    """Everything ``flutterquell design`` writes: ``(design dict, {name: array} histories)``.
+
+    ``plant_factory``: the nonlinear plant class of the verification (default the numpy
+    :class:`~design.plant.ReducedPlant`; the workflow passes the compiled one).
+    """
     say = progress or (lambda msg: None)
     from .patch_layout import apply_placement
     case, placed = apply_placement(case)
@@ -128,9 +132,10 @@ def design_case(case, verify: bool = True, progress=None):
     histories = {}
     if verify:
         say("verification: active law in the nonlinear plant")
-        ra = suppression.verify_active(setup, active, sc)
+        pf = {"plant_factory": plant_factory} if plant_factory is not None else {}
+        ra = suppression.verify_active(setup, active, sc, **pf)
         say("verification: shunts in the nonlinear plant")
-        rp = suppression.verify_passive(setup, passive, sc)
+        rp = suppression.verify_passive(setup, passive, sc, **pf)
         d["verification"] = {"t_on_s": sc.t_on, "t_end_s": sc.t_end, "dt_s": sc.dt,
                              "active": ra.metrics, "passive": rp.metrics}
 

@@ -242,13 +242,18 @@ def _summarise(mode, t, w, cmd, t_on, max_cmd) -> SuppressionResult:
     return SuppressionResult(mode, t, w, cmd, t_on, unc, con, m["settling_cycles"], max_cmd, m)
 
 
-def verify_active(setup: ReducedSetup, active: ActiveDesign, sc: Scenario | None = None) -> SuppressionResult:
-    """Nonlinear plant with the reference discrete law in the loop (ZOH at the firmware rate)."""
+def verify_active(setup: ReducedSetup, active: ActiveDesign, sc: Scenario | None = None,
+                  plant_factory=ReducedPlant) -> SuppressionResult:
+    """Nonlinear plant with the reference discrete law in the loop (ZOH at the firmware rate).
+
+    ``plant_factory``: a class with :class:`ReducedPlant`'s constructor and interface (the
+    workflow injects the compiled plant; the numpy plant is the default and the reference).
+    """
     sc = sc or scenario(setup, active.Ts)
     rom = setup.rom
     pts = [(s.x, s.y) for s in active.sensors if s.x is not None]
     resp = (0.75 * rom.a, 0.5 * rom.b_width)
-    P = ReducedPlant(rom, setup.case.flow.lambda_, setup.case.flow.mu_over_mach, dT=setup.dT,
+    P = plant_factory(rom, setup.case.flow.lambda_, setup.case.flow.mu_over_mach, dT=setup.dT,
                      dt=sc.dt, electrical="voltage", sensors=[resp] + pts)
     sub = max(int(round(active.Ts / sc.dt)), 1)
     law = active.law()
@@ -267,16 +272,17 @@ def verify_active(setup: ReducedSetup, active: ActiveDesign, sc: Scenario | None
     return _summarise("active", t, w, cmd, sc.t_on, float(np.max(np.abs(cmd))) if len(cmd) else 0.0)
 
 
-def verify_passive(setup: ReducedSetup, passive: PassiveDesign, sc: Scenario) -> SuppressionResult:
+def verify_passive(setup: ReducedSetup, passive: PassiveDesign, sc: Scenario,
+                   plant_factory=ReducedPlant) -> SuppressionResult:
     """Short circuit until ``t_on``, then the tuned R–L shunts connected (ideal circuits)."""
     rom = setup.rom
     lam, mu = setup.case.flow.lambda_, setup.case.flow.mu_over_mach
-    P0 = ReducedPlant(rom, lam, mu, dT=setup.dT, dt=sc.dt)
+    P0 = plant_factory(rom, lam, mu, dT=setup.dT, dt=sc.dt)
     t, w, cmd = [], [], []
     for _ in range(int(round(sc.t_on / sc.dt))):
         o = P0.step()
         t.append(o.t); w.append(o.w[0] / rom.h); cmd.append(np.zeros(rom.n_patches))
-    P = ReducedPlant(rom, lam, mu, dT=setup.dT, dt=sc.dt, electrical="shunt", shunts=passive.shunts)
+    P = plant_factory(rom, lam, mu, dT=setup.dT, dt=sc.dt, electrical="shunt", shunts=passive.shunts)
     s = P0.get_state()
     n = rom.n
     Q0 = rom.mechanical_charge(s["x"][:n], setup.dT)           # short circuit: V = 0

@@ -94,15 +94,22 @@ def _write_history(path: str, hist) -> None:
     os.replace(tmp, path)
 
 
+def _engine_option(s) -> None:
+    s.add_argument("--engine", choices=("c", "python"), default="c",
+                   help="plant engine: c = the compiled plant and loop (default), python = the numpy reference")
+
+
 def _cmd_simulate(args) -> int:
     from flutterquell.design import plant as plant_mod
     from flutterquell.design import simulate
+    from flutterquell.workflow import plant_class as workflow_plant_class
     case = load_case(args.case)
     if args.out and not (args.out.endswith(".csv") or args.out.endswith(".npz")):
         raise CaseError("--out", [("", f"{args.out}: the time history must be a .csv or .npz file")])
     setup = simulate.reduced_setup(case)
     lam = case.flow.lambda_ if args.lam is None else args.lam
-    p = plant_mod.ReducedPlant(setup.rom, lam, case.flow.mu_over_mach, dT=setup.dT, dt=args.dt)
+    plant_cls = plant_mod.ReducedPlant if args.engine == "python" else workflow_plant_class("c")
+    p = plant_cls(setup.rom, lam, case.flow.mu_over_mach, dT=setup.dT, dt=args.dt)
     t_end = args.tend if args.tend is not None else simulate.default_t_end(setup)
     hist = simulate.run(p, t_end)
     m = simulate.lco_metrics(hist.t, hist.w_over_h[:, 0], diverged=hist.diverged)
@@ -114,6 +121,7 @@ def _cmd_simulate(args) -> int:
         "mean_w_over_h": m.mean_w_over_h, "growth_per_cycle": m.growth_per_cycle,
         "cycles_measured": m.cycles, "t_end_s": float(hist.t[-1]), "dt_s": args.dt,
         "tau_end": float(hist.tau[-1]), "thermal_amplitude": setup.dT, "notes": m.notes,
+        "engine": args.engine,
     }
     if args.out:
         _write_history(args.out, hist)
@@ -141,7 +149,8 @@ def _cmd_design(args) -> int:
     from flutterquell.design.designer import design_case
     case = load_case(args.case)
     say = (lambda msg: print(f"  ... {msg}", file=sys.stderr)) if not args.json else None
-    d, hist = design_case(case, verify=not args.no_verify, progress=say)
+    from flutterquell.workflow import plant_class
+    d, hist = design_case(case, verify=not args.no_verify, progress=say, plant_factory=plant_class(args.engine))
     files = {"design.json": design_file.dumps(d)}
     if hist:
         buf = io.BytesIO()
@@ -192,7 +201,7 @@ def _cmd_sil(args) -> int:
     if not (out / "design.json").is_file():
         raise CaseError(str(out), [("", "no design.json here (run flutterquell design CASE --out DIR)")])
     say = None if args.json else (lambda msg: print(f"  ... {msg}", file=sys.stderr))
-    res = workflow.sil_step(out, quick=args.quick, progress=say)
+    res = workflow.sil_step(out, quick=args.quick, progress=say, engine=args.engine)
     if args.json:
         print(json.dumps(res, indent=2))
     else:
@@ -304,11 +313,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--lambda", dest="lam", type=float, default=None, help="override the case's lambda")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--out", default=None, help="write the time history to FILE (.csv or .npz)")
+    _engine_option(s)
     s.set_defaults(func=_cmd_simulate)
     s = sub.add_parser("design", help="active (LQR + observer) and passive (R-L shunt) suppression design")
     s.add_argument("case", help="case file (TOML) or built-in case name")
     s.add_argument("--out", required=True, help="output folder (DIR/design.json)")
     s.add_argument("--no-verify", action="store_true", help="skip the nonlinear-plant check")
+    _engine_option(s)
     s.add_argument("--json", action="store_true", help="print a JSON summary")
     s.set_defaults(func=_cmd_design)
     s = sub.add_parser("codegen", help="generate the C firmware of a design folder into DIR/firmware/")
@@ -324,6 +335,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("dir", help="design folder")
     s.add_argument("--json", action="store_true", help="print the results as JSON")
     s.add_argument("--quick", action="store_true", help="only the nominal scenarios")
+    _engine_option(s)
     s.set_defaults(func=_cmd_sil)
     s = sub.add_parser("pil", help="processor-in-the-loop: DIR/firmware on an emulated Cortex-M (QEMU)")
     s.add_argument("dir", help="design folder (with firmware/) or a firmware folder")

@@ -30,10 +30,21 @@ def analyze_step(case, out: Path) -> dict:
     return r.to_json()
 
 
-def design_step(case, out: Path, progress=None) -> dict:
+def plant_class(engine: str = "c"):
+    """The nonlinear plant class of an engine: ``"c"`` the compiled plant, ``"python"`` numpy."""
+    if engine == "python":
+        from flutterquell.design.plant import ReducedPlant
+        return ReducedPlant
+    if engine != "c":
+        raise ValueError(f"engine must be 'c' or 'python', got {engine!r}")
+    from flutterquell.harness.cplant import CPlant
+    return CPlant
+
+
+def design_step(case, out: Path, progress=None, engine: str = "c") -> dict:
     from flutterquell.design import design_file
     from flutterquell.design.designer import design_case
-    d, hist = design_case(case, verify=True, progress=progress)
+    d, hist = design_case(case, verify=True, progress=progress, plant_factory=plant_class(engine))
     files = {"design.json": design_file.dumps(d)}
     if hist:
         buf = io.BytesIO()
@@ -65,8 +76,11 @@ def codegen_step(out: Path, numeric_type: str = "double", prefix: str | None = N
     return main_codegen(out, numeric_type, prefix, ranges=ranges)
 
 
-def sil_step(out: Path, quick: bool = False, progress=None) -> dict:
-    """Build the firmware with cffi, run the SIL scenarios, write ``sil/results.json``."""
+def sil_step(out: Path, quick: bool = False, progress=None, engine: str = "c") -> dict:
+    """Build the firmware with cffi, run the SIL scenarios, write ``sil/results.json``.
+
+    ``engine="c"``: the compiled plant and loop with the firmware linked in (default);
+    ``"python"``: the numpy plant calling the firmware through cffi."""
     from flutterquell.harness import build, sil
     d = json.loads((out / "design.json").read_text(encoding="utf-8"))
     fw_dir = out / "firmware"
@@ -79,8 +93,9 @@ def sil_step(out: Path, quick: bool = False, progress=None) -> dict:
         if abs(ts - Ts) > 1e-15:
             raise ValueError("the C shunt runs at the design's rate only")
         return fw.shunt()
-    scen = sil.run_scenarios(d, fw.controller(), shunt_at, quick=quick, progress=progress)
-    extra = {"firmware": {"type": fw.numeric_type, "prefix": fw.prefix}}
+    scen = sil.run_scenarios(d, fw.controller(), shunt_at, quick=quick, progress=progress, firmware=fw,
+                             engine=engine)
+    extra = {"firmware": {"type": fw.numeric_type, "prefix": fw.prefix}, "engine": engine}
     if not quick:
         _, ref_shunt = sil.reference_firmware(d)
         extra["shunt_rate_sweep"] = sil.rate_sweep(d, ref_shunt)

@@ -27,13 +27,14 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from flutterquell.design.newmark import THETA_REFRESH
+from flutterquell.design.newmark import THETA_REFRESH, NewmarkError, State
 from flutterquell.design.plant import ELECTRICAL, Outputs, ReducedPlant
 
 from . import build as fwbuild
 
 CSRC = Path(str(resources.files(__package__).joinpath("csrc")))
-FAST_FLAGS = ["-O3", "-march=native", "-fvisibility=hidden", "-std=c99"]
+FAST_FLAGS = ["-O3", "-march=native", "-ffp-contract=off", "-fvisibility=hidden", "-std=c99"]
+"""No FMA contraction: the firmware linked into the loop computes as its own -O2 build does."""
 MODES = {name: i for i, name in enumerate(ELECTRICAL)}
 STATUS = {1: "Newton did not converge", 2: "the state diverged (non-finite or beyond the limit)",
           3: "inconsistent model", 4: "out of memory", 5: "singular effective tangent"}
@@ -64,7 +65,7 @@ void fq_plant_update_outputs(fq_plant *p);
 """
 
 
-class PlantDivergence(RuntimeError):
+class PlantDivergence(NewmarkError):
     """The compiled plant stopped: Newton failed or the state diverged (``step``, ``t``)."""
 
     def __init__(self, status: int, step: int, t: float, err: float = float("nan")):
@@ -198,6 +199,25 @@ class CPlant:
     @property
     def t(self) -> float:
         return float(self._p.t)
+
+    @t.setter
+    def t(self, value: float) -> None:
+        self._p.t = float(value)
+        self._p.out.t = float(value)
+
+    @property
+    def _k(self) -> int:
+        """Steps since reset (``t = k dt``), as :class:`ReducedPlant`'s."""
+        return int(self._p.k)
+
+    @_k.setter
+    def _k(self, value: int) -> None:
+        self._p.k = int(value)
+
+    @property
+    def state(self) -> State:
+        """Displacement, velocity, acceleration (views of the C state)."""
+        return State(self._x, self._v, self._a)
 
     @property
     def iterations(self) -> int:

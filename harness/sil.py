@@ -31,6 +31,9 @@ from flutterquell.design.suppression import envelope, settle_index
 
 from . import loop, plant_setup
 
+ENGINES = ("c", "python")
+"""Loop engines: the compiled plant and loop (default) or the numpy reference plant."""
+
 PAPER_PASSIVE_CLAIMS = {"paper-thermal-20": 60.0, "paper-thermal-30": 30.0}
 """Peak reductions the paper claims for its shunts (Figs. 15 and 17), percent."""
 
@@ -57,6 +60,9 @@ class Scenario:
              "static_w_over_h": m["static_w_over_h"],
              "plant_time_s": self.result.plant_time_s, "firmware_time_s": self.result.firmware_time_s}
         d.update(self.extra)
+        if getattr(self.result, "state", "ok") != "ok":
+            d.update({"state": self.result.state, "divergent_step": self.result.fail_step,
+                      "divergent_t_s": self.result.fail_t, "divergent_reason": self.result.reason})
         return d
 
 
@@ -70,16 +76,26 @@ def _complete(m, frac=0.01):
     return m["controlled_amplitude_w_over_h"] < frac * m["uncontrolled_amplitude_w_over_h"]
 
 
-def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False, progress=None) -> list[Scenario]:
-    """All scenarios of one design. ``shunt_fw_factory(Ts)`` builds the shunt firmware at Ts."""
+def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False, progress=None,
+                  firmware=None, engine: str = "c") -> list[Scenario]:
+    """All scenarios of one design. ``shunt_fw_factory(Ts)`` builds the shunt firmware at Ts.
+
+    ``firmware`` (a :class:`harness.build.Firmware`) with ``engine="c"`` (the default) runs
+    every scenario in C (:mod:`harness.cloop`: the compiled plant with that firmware linked
+    in; ``active_fw`` and ``shunt_fw_factory`` are then unused); ``engine="python"`` or no
+    ``firmware`` runs the numpy plant with the firmware objects (:mod:`harness.loop`).
+    """
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
     say = progress or (lambda msg: None)
     dp = plant_setup.load(design)
-    setup, rom, sensors = dp.setup, dp.setup.rom, dp.sensors
-    Ts, t_on, t_end = dp.Ts, dp.t_on, dp.t_end
+    rom, sensors = dp.setup.rom, dp.sensors
+    t_on, t_end = dp.t_on, dp.t_end
+    run = _Runner(dp, active_fw, shunt_fw_factory, firmware if engine == "c" else None, engine)
     out = []
 
     say("active")
-    r = loop.run_active(setup, sensors, active_fw, Ts, t_on, t_end)
+    r = run.active()
     out.append(Scenario("active", "active", "complete: oscillation < 1 % of the uncontrolled", r, _complete(r.metrics), {}))
 
     if not quick:
@@ -90,12 +106,11 @@ def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False
         fs = np.array([2.0 * max(amp, 0.05) * rom.h * (1.0 if s.kind == "displacement" else
                       (2 * np.pi * 150 if s.kind == "velocity" else (2 * np.pi * 150) ** 2)) for s in sensors])
         path = loop.SensorPath(noise=sig, adc_bits=12, full_scale=fs, delay=1, seed=1)
-        r2 = loop.run_active(setup, sensors, active_fw, Ts, t_on, t_end, path=path)
+        r2 = run.active(path=path)
         out.append(Scenario("active-noise-adc-delay", "active", "robust: oscillation < 5 % of the uncontrolled",
                             r2, _complete(r2.metrics, 0.05), {"adc_bits": 12, "delay_samples": 1}))
         say("active with the actuator limited to half range")
-        half = _Limited(active_fw, 0.5)
-        r3 = loop.run_active(setup, sensors, half, Ts, t_on, t_end)
+        r3 = run.active(u_limit=0.5)
         out.append(Scenario("active-half-saturation", "active", "robust: oscillation < 5 % of the uncontrolled",
                             r3, _complete(r3.metrics, 0.05), {"u_limit": 0.5}))
 
@@ -103,7 +118,7 @@ def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False
     t_end_p = t_on + 3.0 * (t_end - t_on)            # light shunt damping: a longer window
     Tsh = dp.Ts_shunt
     say(f"passive: synthetic inductor at {1 / Tsh:.0f} Hz")
-    rp = loop.run_shunt(setup, shunt_fw_factory(Tsh), Tsh, t_on, t_end_p)
+    rp = run.shunt(Tsh, t_on, t_end_p)
     claim = PAPER_PASSIVE_CLAIMS.get(design["case"]["name"])
     if claim is None:
         crit, ok = "complete: oscillation < 1 % of the uncontrolled", _complete(rp.metrics)
@@ -114,7 +129,7 @@ def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False
 
     if not quick:
         say("passive: ideal R-L circuits (reference)")
-        ri = loop.run_shunt(setup, None, Tsh, t_on, t_end_p, ideal=ideal)
+        ri = run.shunt(Tsh, t_on, t_end_p, ideal=ideal)
         amp = rp.metrics["uncontrolled_amplitude_w_over_h"]
         period = 1.0 / (rp.metrics["lco_frequency_hz"] or 100.0)
         ea, eb = envelope(rp.t, rp.w_over_h, t_on, period), envelope(ri.t, ri.w_over_h, t_on, period)
@@ -129,6 +144,38 @@ def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False
                             {"settling_cycles_synthetic": sa, "settling_cycles_ideal": sb,
                              "end_amplitude_difference_w_over_h": end_dev}))
     return out
+
+
+class _Runner:
+    """The scenario loops of one design: compiled (``firmware`` given) or numpy."""
+
+    def __init__(self, dp, active_fw, shunt_fw_factory, firmware, engine):
+        self.dp, self.active_fw, self.shunt_fw_factory = dp, active_fw, shunt_fw_factory
+        self.firmware, self.engine = firmware, engine
+        self._mod = None
+
+    def _compiled(self, sc):
+        from . import cloop
+        if self._mod is None:
+            self._mod = cloop.loop_module(self.firmware) if self.firmware is not None else cloop._ideal_module()
+        return cloop.run_scenario(self.dp, self.firmware, sc, module=self._mod)
+
+    def active(self, path=None, u_limit=None):
+        dp = self.dp
+        if self.firmware is not None:
+            from .cloop import ScenarioConfig
+            return self._compiled(ScenarioConfig("active", dp.Ts, dp.t_on, dp.t_end, path=path, u_limit=u_limit))
+        fw = _Limited(self.active_fw, u_limit) if u_limit else self.active_fw
+        return loop.run_active(dp.setup, dp.sensors, fw, dp.Ts, dp.t_on, dp.t_end, path=path)
+
+    def shunt(self, Ts, t_on, t_end, ideal=None):
+        compiled = self.firmware is not None or (ideal is not None and self.engine == "c")
+        if compiled:
+            from .cloop import ScenarioConfig
+            kind = "ideal" if ideal is not None else "shunt"
+            return self._compiled(ScenarioConfig(kind, Ts, t_on, t_end, shunts=ideal))
+        fw = None if ideal is not None else self.shunt_fw_factory(Ts)
+        return loop.run_shunt(self.dp.setup, fw, Ts, t_on, t_end, ideal=ideal)
 
 
 class _Limited:

@@ -21,6 +21,8 @@ def pytest_addoption(parser):
     g.addoption("--case", action="append", default=[], help="case file or built-in name to design and test")
     g.addoption("--design", action="append", default=[], help="design folder (design.json, firmware/)")
     g.addoption("--sil-quick", action="store_true", help="only the nominal scenarios")
+    g.addoption("--engine", choices=("c", "python"), default="c",
+                help="plant engine of the scenarios: c = compiled plant and loop (default), python = numpy")
 
 
 def _design_dirs(config, tmp_factory):

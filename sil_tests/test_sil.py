@@ -49,7 +49,8 @@ def scenarios(design, firmware, request, fw_folder):
     if key not in _CACHE:
         quick = request.config.getoption("--sil-quick")
         _CACHE[key] = {s.name: s for s in sil.run_scenarios(
-            design, firmware.controller(), lambda Ts: _shunt_at(design, firmware, Ts), quick=quick)}
+            design, firmware.controller(), lambda Ts: _shunt_at(design, firmware, Ts), quick=quick,
+            firmware=firmware, engine=request.config.getoption("--engine"))}
     return _CACHE[key]
 
 

@@ -1,0 +1,284 @@
+"""The whole SIL scenario loop in C: the compiled plant and the generated firmware in one module.
+
+One cffi module per firmware folder links ``csrc/fq_plant.c``, ``csrc/fq_loop.c`` and the
+firmware's ``controller.c`` / ``shunt.c``; a small glue (rendered from the firmware's
+``manifest.json``: prefix, numeric type, sizes, header names, fixed-point fraction bits)
+wraps ``<prefix>_step`` and ``<prefix>_shunt_step`` as :c:type:`fq_law` (physical units in
+and out; fixed point converts to and from the Q formats as :class:`harness.build.Controller`
+does). Python configures a scenario and makes one call::
+
+    fw = build.build("DIR/firmware")
+    r = run_scenario(plant_setup.load(design), fw, ScenarioConfig("active", Ts, t_on, t_end))
+    r.t, r.w_over_h, r.command, r.metrics       # numpy histories and the suppression metrics
+
+A Newton failure or a divergence ends the run early with ``r.state == "divergent"`` and
+``r.fail_step`` / ``r.fail_t``; the histories stop at the last good period (never NaN).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from flutterquell.design.suppression import suppression_metrics
+
+from . import build as fwbuild
+from .cplant import CSRC, FAST_FLAGS, PLANT_CDEF, STATUS, CPlant, compile_module
+from .loop import LoopResult, SensorPath
+
+METRIC_KEYS = ("uncontrolled_peak_w_over_h", "controlled_peak_w_over_h", "uncontrolled_amplitude_w_over_h",
+               "controlled_amplitude_w_over_h", "reduction_percent", "amplitude_reduction_percent",
+               "static_w_over_h", "settling_cycles", "max_command_ratio", "lco_frequency_hz")
+KINDS = {"active": 0, "shunt": 1, "ideal": 2}
+SENSE = {"displacement": 0, "velocity": 1, "acceleration": 2, "patch": 3}
+
+LOOP_CDEF = """
+typedef struct { void *ctx; void (*reset)(void *ctx); void (*step)(void *ctx, const double *in, double *out); } fq_law;
+typedef struct {
+    int kind; int substeps; long k_on, n_periods; double h; double u_limit; int n_in;
+    const int *sense_kind; const int *sense_index; const double *noise; int adc_bits;
+    const double *full_scale; int delay; const double *V_max;
+} fq_loop_config;
+typedef struct {
+    int status; long periods_done; long fail_step; double fail_t; double max_command_ratio; double law_seconds;
+} fq_loop_result;
+void fq_loop_run(fq_plant *pre, fq_plant *post, const fq_law *law, const fq_loop_config *cfg,
+                 const double *x0, double *work, double *t, double *w_over_h, double *command,
+                 fq_loop_result *res);
+typedef struct { ...; } fqg_controller;
+typedef struct { ...; } fqg_shunt;
+void fqg_bind_controller(fq_law *law, fqg_controller *g);
+void fqg_bind_shunt(fq_law *law, fqg_shunt *g);
+"""
+
+
+def _header(man: dict, suffix: str) -> str:
+    """The firmware header ending in ``suffix`` (``controller.h``; later ``<prefix>_controller.h``)."""
+    names = [f for f in man.get("files", []) if f.endswith(suffix)]
+    return names[0] if names else suffix
+
+
+def _conv(man: dict, part: str, inp: str, out: str):
+    """C expressions converting a law's input ``x`` (double) and its output ``q`` (firmware type)."""
+    if man["numeric_type"] != "fixed":
+        real = f"{man['prefix']}_real"
+        return f"({real})x", "(double)q", ""
+    fb = man["fixed_point"]["frac_bits"][part]
+    tabs = (f"static const int fqg_{part}_fin[] = {{{', '.join(str(int(v)) for v in fb[inp])}}};\n"
+            f"static const int fqg_{part}_fout[] = {{{', '.join(str(int(v)) for v in fb[out])}}};\n")
+    return f"fqg_to_q(x, fqg_{part}_fin[j])", f"ldexp((double)q, -fqg_{part}_fout[j])", tabs
+
+
+GLUE = """
+#include <math.h>
+#include <stdint.h>
+#include "{ctl_h}"
+#include "{sh_h}"
+#include "fq_loop.h"
+
+/* round half to even (numpy.rint), saturate to +-(2^31 - 1), non-finite -> the invalid code */
+static int32_t fqg_to_q(double x, int f) __attribute__((unused));
+static int32_t fqg_to_q(double x, int f)
+{{
+    double v;
+    if (!isfinite(x)) {{
+        return INT32_MIN;
+    }}
+    v = nearbyint(ldexp(x, f));
+    if (v > 2147483647.0) {{ v = 2147483647.0; }}
+    if (v < -2147483647.0) {{ v = -2147483647.0; }}
+    return (int32_t)v;
+}}
+{tabs}
+typedef struct {{ {P}_state s; {P}_inputs in; {P}_outputs out; }} fqg_controller;
+typedef struct {{ {P}_shunt_state s; {P}_shunt_inputs in; {P}_shunt_outputs out; }} fqg_shunt;
+
+static void fqg_ctl_reset(void *c) {{ {P}_reset(&((fqg_controller *)c)->s); }}
+static void fqg_ctl_step(void *c, const double *in, double *out)
+{{
+    fqg_controller *g = (fqg_controller *)c;
+    int j;
+    for (j = 0; j < {ny}; ++j) {{ double x = in[j]; g->in.y[j] = {cin}; }}
+    {P}_step(&g->s, &g->in, &g->out);
+    for (j = 0; j < {nu}; ++j) {{ double r; {T} q = g->out.u[j]; r = {cout}; out[j] = r; }}
+}}
+static void fqg_sh_reset(void *c) {{ {P}_shunt_reset(&((fqg_shunt *)c)->s); }}
+static void fqg_sh_step(void *c, const double *in, double *out)
+{{
+    fqg_shunt *g = (fqg_shunt *)c;
+    int j;
+    for (j = 0; j < {ns}; ++j) {{ double x = in[j]; g->in.v[j] = {sin}; }}
+    {P}_shunt_step(&g->s, &g->in, &g->out);
+    for (j = 0; j < {ns}; ++j) {{ double r; {T} q = g->out.i[j]; r = {sout}; out[j] = r; }}
+}}
+void fqg_bind_controller(fq_law *law, fqg_controller *g)
+{{
+    {P}_init(&g->s);
+    law->ctx = g; law->reset = fqg_ctl_reset; law->step = fqg_ctl_step;
+}}
+void fqg_bind_shunt(fq_law *law, fqg_shunt *g)
+{{
+    {P}_shunt_init(&g->s);
+    law->ctx = g; law->reset = fqg_sh_reset; law->step = fqg_sh_step;
+}}
+"""
+
+
+def glue_source(man: dict) -> str:
+    """The C glue between fq_loop and one firmware, from its manifest (the only firmware-API code)."""
+    P, s = man["prefix"], man["sizes"]
+    cin, cout, t1 = _conv(man, "controller", "y", "u")
+    sin, sout, t2 = _conv(man, "shunt", "v", "i")
+    T = f"{P}_q" if man["numeric_type"] == "fixed" else f"{P}_real"
+    return GLUE.format(ctl_h=_header(man, "controller.h"), sh_h=_header(man, "shunt.h"), tabs=t1 + t2, P=P,
+                       T=T, ny=s["ny"], nu=s["nu"], ns=s["n_shunts"], cin=cin, cout=cout, sin=sin, sout=sout)
+
+
+def loop_module(fw: fwbuild.Firmware, flags=None, link=()):
+    """The cffi module of plant + loop + this firmware (compiled once, cached by content)."""
+    man = fw.manifest
+    srcs = [CSRC / "fq_plant.c", CSRC / "fq_loop.c"] + [fw.firmware_dir / _header(man, h).replace(".h", ".c")
+                                                       for h in ("controller.h", "shunt.h")]
+    return compile_module(f"_fqloop_{man['prefix']}_{man['numeric_type']}", PLANT_CDEF + LOOP_CDEF,
+                          glue_source(man), srcs, [CSRC, fw.firmware_dir],
+                          FAST_FLAGS if flags is None else flags, link)
+
+
+@dataclass
+class ScenarioConfig:
+    """One closed-loop scenario: ``kind`` "active", "shunt" (synthetic inductor) or "ideal" (R-L).
+
+    ``Ts``: law period (s); ``t_on``, ``t_end`` (s); ``substeps``: plant steps per period;
+    ``path``: sensor noise / ADC / delay; ``u_limit``: extra command limit; ``lam``,
+    ``mu_over_mach``, ``dT``: flow and temperature overrides (default: the design's case);
+    ``shunts``: ideal (R, L) per patch (default: design.json's).
+    """
+
+    kind: str
+    Ts: float
+    t_on: float
+    t_end: float
+    substeps: int = 1
+    path: SensorPath | None = None
+    u_limit: float | None = None
+    lam: float | None = None
+    mu_over_mach: float | None = None
+    dT: float | None = None
+    shunts: list | None = None
+
+
+@dataclass
+class CompiledResult(LoopResult):
+    """:class:`harness.loop.LoopResult` plus the run's state (``"ok"`` or ``"divergent"``)."""
+
+    state: str = "ok"
+    fail_step: int = 0
+    fail_t: float = 0.0
+    reason: str = ""
+
+
+def _plants(dp, sc: ScenarioConfig, mod):
+    setup, rom = dp.setup, dp.setup.rom
+    case = setup.case
+    lam = case.flow.lambda_ if sc.lam is None else sc.lam
+    mu = case.flow.mu_over_mach if sc.mu_over_mach is None else sc.mu_over_mach
+    dT = setup.dT if sc.dT is None else sc.dT
+    dt = sc.Ts / sc.substeps
+    resp = (0.75 * rom.a, 0.5 * rom.b_width)
+    if sc.kind == "active":
+        pts = [(s.x, s.y) for s in dp.sensors if s.x is not None]
+        return CPlant(rom, lam, mu, dT, dt, "voltage", sensors=[resp] + pts, module=mod), None
+    post = ("shunt", sc.shunts or dp.shunts) if sc.kind == "ideal" else ("current", None)
+    return (CPlant(rom, lam, mu, dT, dt, "short", module=mod),
+            CPlant(rom, lam, mu, dT, dt, post[0], shunts=post[1], module=mod))
+
+
+def _config(ffi, dp, sc: ScenarioConfig, n_periods: int, k_on: int, keep: list):
+    rom = dp.setup.rom
+    cfg = ffi.new("fq_loop_config *")
+    cfg.kind, cfg.substeps, cfg.k_on, cfg.n_periods = KINDS[sc.kind], sc.substeps, k_on, n_periods
+    cfg.h, cfg.u_limit = rom.h, float(sc.u_limit or 0.0)
+    if sc.kind == "active":
+        kinds, idx, k = [], [], 1
+        for s in dp.sensors:
+            kinds.append(SENSE[s.kind])
+            if s.kind == "patch":
+                idx.append(rom.patch_names.index(s.patch))
+            else:
+                idx.append(k)
+                k += 1
+    else:
+        kinds, idx = [0] * rom.n_patches, list(range(rom.n_patches))
+    cfg.n_in = n_in = len(kinds)
+    path = sc.path or SensorPath()
+
+    def arr(a, ctype="double"):
+        a = np.ascontiguousarray(a, dtype=np.int32 if ctype == "int" else np.float64)
+        keep.append(a)
+        return ffi.cast(f"const {ctype} *", ffi.from_buffer(a)) if a.size else ffi.NULL
+    cfg.sense_kind, cfg.sense_index = arr(kinds, "int"), arr(idx, "int")
+    n_samples = n_periods - k_on
+    if path.noise is not None:
+        rng = np.random.default_rng(path.seed)         # the same draws as SensorPath.sample
+        z = np.array([rng.standard_normal(n_in) * path.noise for _ in range(n_samples)])
+        cfg.noise = arr(z.reshape(n_samples, n_in))
+    else:
+        cfg.noise = ffi.NULL
+    cfg.adc_bits = int(path.adc_bits or 0)
+    cfg.full_scale = arr(path.full_scale if path.adc_bits else np.zeros(n_in))
+    cfg.delay = int(path.delay)
+    cfg.V_max = arr(rom.V_max)
+    return cfg
+
+
+def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=None) -> CompiledResult:
+    """Run one scenario in C (``dp``: :class:`harness.plant_setup.DesignPlant`; ``fw`` may be None
+    for "ideal"); the histories at the law's rate and the suppression metrics."""
+    if sc.kind not in KINDS:
+        raise ValueError(f"scenario kind must be one of {sorted(KINDS)}, got {sc.kind!r}")
+    if fw is None and sc.kind != "ideal":
+        raise ValueError(f"a {sc.kind!r} scenario needs a built firmware")
+    mod = module or (loop_module(fw) if fw is not None else _ideal_module())
+    ffi, lib = mod.ffi, mod.lib
+    rom = dp.setup.rom
+    pre, post = _plants(dp, sc, mod)
+    k_on = int(round(sc.t_on / sc.Ts))
+    n_periods = int(round(sc.t_end / sc.Ts)) if sc.kind == "active" else \
+        k_on + int(round((sc.t_end - sc.t_on) / sc.Ts))
+    keep: list = []
+    cfg = _config(ffi, dp, sc, n_periods, k_on, keep)
+    law = ffi.new("fq_law *")
+    if sc.kind != "ideal":
+        g = ffi.new("fqg_controller *" if sc.kind == "active" else "fqg_shunt *")
+        (lib.fqg_bind_controller if sc.kind == "active" else lib.fqg_bind_shunt)(law, g)
+    npch = rom.n_patches
+    t, w = np.zeros(n_periods), np.zeros(n_periods)
+    cmd = np.zeros((n_periods, npch))
+    work = np.zeros(cfg.n_in + 6 * npch + 2 * rom.n + 8)
+    x0 = np.ascontiguousarray(pre.ref.initial_condition(), float)
+    res = ffi.new("fq_loop_result *")
+    dptr = lambda a: ffi.cast("double *", ffi.from_buffer(a))
+    import time
+    w0 = time.perf_counter()
+    lib.fq_loop_run(pre._p, post._p if post is not None else ffi.NULL, law if sc.kind != "ideal" else ffi.NULL,
+                    cfg, dptr(x0), dptr(work), dptr(t), dptr(w), dptr(cmd), res)
+    wall = time.perf_counter() - w0
+    done = int(res.periods_done)
+    t, w, cmd = t[:done], w[:done], cmd[:done]
+    state = "ok" if res.status == 0 else "divergent"
+    if state == "ok":
+        m = suppression_metrics(t, w, sc.t_on, float(res.max_command_ratio))
+    else:                                    # every measure undefined: criteria fail, JSON null
+        m = dict.fromkeys(METRIC_KEYS, float("nan"))
+    return CompiledResult("active" if sc.kind == "active" else "passive", t, w, cmd, sc.t_on, m,
+                          wall - float(res.law_seconds), float(res.law_seconds), state=state,
+                          fail_step=int(res.fail_step), fail_t=float(res.fail_t),
+                          reason=STATUS.get(int(res.status), "") if res.status else "")
+
+
+def _ideal_module():
+    """Plant + loop without firmware (the ideal R-L scenario): a glue with no firmware calls."""
+    src = '#include "fq_loop.h"\ntypedef struct { int unused; } fqg_controller;\ntypedef struct { int unused; } fqg_shunt;\n' \
+          "void fqg_bind_controller(fq_law *law, fqg_controller *g) { (void)law; (void)g; }\n" \
+          "void fqg_bind_shunt(fq_law *law, fqg_shunt *g) { (void)law; (void)g; }\n"
+    return compile_module("_fqloop_ideal", PLANT_CDEF + LOOP_CDEF, src, [CSRC / "fq_plant.c", CSRC / "fq_loop.c"],
+                          [CSRC], FAST_FLAGS)
