@@ -22,7 +22,7 @@ import numpy as np
 from flutterquell.design.suppression import suppression_metrics
 
 from . import build as fwbuild
-from .cplant import CSRC, FAST_FLAGS, PLANT_CDEF, STATUS, CPlant, compile_module
+from .cplant import CSRC, KERNEL_FLAGS, PLANT_CDEF, STATUS, CPlant, compile_module
 from .loop import LoopResult, SensorPath
 
 METRIC_KEYS = ("uncontrolled_peak_w_over_h", "controlled_peak_w_over_h", "uncontrolled_amplitude_w_over_h",
@@ -133,14 +133,15 @@ def glue_source(man: dict) -> str:
                        T=T, ny=s["ny"], nu=s["nu"], ns=s["n_shunts"], cin=cin, cout=cout, sin=sin, sout=sout)
 
 
-def loop_module(fw: fwbuild.Firmware, flags=None, link=()):
+def loop_module(fw: fwbuild.Firmware, sanitize: bool = False):
     """The cffi module of plant + loop + this firmware (compiled once, cached by content)."""
     man = fw.manifest
-    srcs = [CSRC / "fq_plant.c", CSRC / "fq_loop.c"] + [fw.firmware_dir / _header(man, h).replace(".h", ".c")
-                                                       for h in ("controller.h", "shunt.h")]
-    return compile_module(f"_fqloop_{man['prefix']}_{man['numeric_type']}", PLANT_CDEF + LOOP_CDEF,
-                          glue_source(man), srcs, [CSRC, fw.firmware_dir],
-                          FAST_FLAGS if flags is None else flags, link)
+    srcs = [fw.firmware_dir / _header(man, h).replace(".h", ".c") for h in ("controller.h", "shunt.h")]
+    san = fwbuild.SANITIZE_FLAGS if sanitize else []
+    return compile_module(f"_fqloop_{man['prefix']}_{man['numeric_type']}" + ("_san" if sanitize else ""),
+                          PLANT_CDEF + LOOP_CDEF, glue_source(man), srcs, [CSRC, fw.firmware_dir],
+                          fwbuild.BASE_FLAGS + san, fwbuild.SANITIZE_LINK if sanitize else [],
+                          [CSRC / "fq_plant.c", CSRC / "fq_loop.c"], KERNEL_FLAGS + san)
 
 
 @dataclass
@@ -275,10 +276,13 @@ def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=Non
                           reason=STATUS.get(int(res.status), "") if res.status else "")
 
 
-def _ideal_module():
+def _ideal_module(sanitize: bool = False):
     """Plant + loop without firmware (the ideal R-L scenario): a glue with no firmware calls."""
-    src = '#include "fq_loop.h"\ntypedef struct { int unused; } fqg_controller;\ntypedef struct { int unused; } fqg_shunt;\n' \
-          "void fqg_bind_controller(fq_law *law, fqg_controller *g) { (void)law; (void)g; }\n" \
-          "void fqg_bind_shunt(fq_law *law, fqg_shunt *g) { (void)law; (void)g; }\n"
-    return compile_module("_fqloop_ideal", PLANT_CDEF + LOOP_CDEF, src, [CSRC / "fq_plant.c", CSRC / "fq_loop.c"],
-                          [CSRC], FAST_FLAGS)
+    src = ('#include "fq_loop.h"\ntypedef struct { int unused; } fqg_controller;\n'
+           "typedef struct { int unused; } fqg_shunt;\n"
+           "void fqg_bind_controller(fq_law *law, fqg_controller *g) { (void)law; (void)g; }\n"
+           "void fqg_bind_shunt(fq_law *law, fqg_shunt *g) { (void)law; (void)g; }\n")
+    san = fwbuild.SANITIZE_FLAGS if sanitize else []
+    return compile_module("_fqloop_ideal" + ("_san" if sanitize else ""), PLANT_CDEF + LOOP_CDEF, src, [], [CSRC],
+                          fwbuild.BASE_FLAGS + san, fwbuild.SANITIZE_LINK if sanitize else [],
+                          [CSRC / "fq_plant.c", CSRC / "fq_loop.c"], KERNEL_FLAGS + san)

@@ -33,8 +33,11 @@ from flutterquell.design.plant import ELECTRICAL, Outputs, ReducedPlant
 from . import build as fwbuild
 
 CSRC = Path(str(resources.files(__package__).joinpath("csrc")))
-FAST_FLAGS = ["-O3", "-march=native", "-ffp-contract=off", "-fvisibility=hidden", "-std=c99"]
-"""No FMA contraction: the firmware linked into the loop computes as its own -O2 build does."""
+KERNEL_FLAGS = ["-std=c99", "-O3", "-march=native", "-mprefer-vector-width=512", "-fvisibility=hidden",
+                "-fassociative-math", "-fno-signed-zeros", "-fno-trapping-math", "-ffp-contract=fast"]
+"""The plant and loop kernels: vectorised reductions and FMA (results within round-off of the
+numpy plant, not bit-equal); NaN and infinity keep their meaning (no -ffinite-math-only).
+The firmware linked beside them is compiled with harness.build.BASE_FLAGS, as its own build."""
 MODES = {name: i for i, name in enumerate(ELECTRICAL)}
 STATUS = {1: "Newton did not converge", 2: "the state diverged (non-finite or beyond the limit)",
           3: "inconsistent model", 4: "out of memory", 5: "singular effective tangent"}
@@ -43,13 +46,13 @@ PLANT_CDEF = """
 typedef struct {
     int mode; int n; int n_patches; int n_sensors;
     double dt; double beta, gamma; double rtol; double theta_refresh; int max_iter; double x_limit;
-    const double *c0; const double *c1; const double *c2t; const double *c3p; const double *c2f;
+    const double *c0; const double *c1; const double *c2t; const double *c3s; const double *c2f;
     const double *c3f; const double *Kgi; const double *bi; const double *Mdiag; const double *C;
     const double *scale; const double *rows; const double *Wq; const double *Cs; const double *Csinv;
 } fq_plant_model;
 typedef struct { double t; double *w, *wd, *wdd; double *V, *Q, *I; } fq_plant_outputs;
 typedef struct {
-    int mode, n, np, ns, N, m, npair, ntri, nqp;
+    int mode, n, np, ns, N, m, npair, nqt, nqp;
     long k; double t; long iterations; int status; double last_err;
     double *x, *v, *a, *Qh, *Ih;
     fq_plant_outputs out;
@@ -84,18 +87,36 @@ def _cpu_tag() -> str:
     return sysconfig.get_platform()
 
 
+def _compile_objects(sources, include_dirs, flags, tmp: Path) -> list[str]:
+    """Compile C sources to position-independent objects with their own flags (the plant kernels)."""
+    import subprocess
+    cc = os.environ.get("CC", "cc")
+    objs = []
+    for src in sources:
+        obj = tmp / (Path(src).stem + ".o")
+        cmd = [cc, "-c", "-fPIC", *flags, *[f"-I{d}" for d in include_dirs], str(src), "-o", str(obj)]
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        if r.returncode:
+            raise fwbuild.BuildError(f"compiling {Path(src).name} failed:\n{r.stderr.strip()}")
+        objs.append(str(obj))
+    return objs
+
+
 def compile_module(stem: str, cdef: str, source: str, sources: list, include_dirs: list,
-                   flags: list, link: list = (), extra_hash: bytes = b""):
-    """Compile (or fetch from the cache) a cffi API-mode module; returns the imported module."""
+                   flags: list, link: list = (), kernels: list = (), kernel_flags: list = ()):
+    """Compile (or fetch from the cache) a cffi API-mode module; returns the imported module.
+
+    ``sources`` are compiled by cffi with ``flags`` (the firmware: as its own build);
+    ``kernels`` (the plant and loop) separately with ``kernel_flags`` and linked in.
+    """
     import cffi
     h = hashlib.sha256()
-    for f in sources:
-        data = Path(f).read_bytes()
-        h.update(str(Path(f).name).encode() + b"\0" + data)
+    for f in list(sources) + list(kernels):
+        h.update(str(Path(f).name).encode() + b"\0" + Path(f).read_bytes())
     for d in include_dirs:
         for hdr in sorted(Path(d).glob("*.h")):
             h.update(hdr.name.encode() + b"\0" + hdr.read_bytes())
-    h.update(cdef.encode() + source.encode() + " ".join(list(flags) + list(link)).encode() + extra_hash)
+    h.update((cdef + source + " ".join([*flags, "|", *link, "|", *kernel_flags])).encode())
     h.update(f"{sys.implementation.cache_tag} {sysconfig.get_platform()} cffi {cffi.__version__} "
              f"{_cpu_tag()}".encode())
     modname = f"{stem}_{h.hexdigest()[:16]}"
@@ -106,13 +127,14 @@ def compile_module(stem: str, cdef: str, source: str, sources: list, include_dir
     import importlib.machinery
     target = cache / (modname + importlib.machinery.EXTENSION_SUFFIXES[0])
     if not target.is_file():
-        ffi = cffi.FFI()
-        ffi.cdef(cdef)
-        ffi.set_source(modname, source, sources=[str(s) for s in sources],
-                       include_dirs=[str(d) for d in include_dirs], extra_compile_args=list(flags),
-                       extra_link_args=list(link))
         tmp = Path(tempfile.mkdtemp(prefix=f".{modname}.", dir=cache))
         try:
+            objs = _compile_objects(kernels, include_dirs, kernel_flags, tmp)
+            ffi = cffi.FFI()
+            ffi.cdef(cdef)
+            ffi.set_source(modname, source, sources=[str(s) for s in sources],
+                           include_dirs=[str(d) for d in include_dirs], extra_compile_args=list(flags),
+                           extra_link_args=list(link), extra_objects=objs)
             try:
                 built = ffi.compile(tmpdir=str(tmp))
             except Exception as e:  # noqa: BLE001 -- setuptools CompileError and friends
@@ -125,10 +147,39 @@ def compile_module(stem: str, cdef: str, source: str, sources: list, include_dir
     return mod
 
 
-def plant_module(flags=None, link=()):
+def plant_module(sanitize: bool = False):
     """The cffi module holding fq_plant.c alone."""
-    return compile_module("_fqplant", PLANT_CDEF, '#include "fq_plant.h"\n', [CSRC / "fq_plant.c"], [CSRC],
-                          FAST_FLAGS if flags is None else flags, link)
+    k_flags = KERNEL_FLAGS + (fwbuild.SANITIZE_FLAGS if sanitize else [])
+    link = fwbuild.SANITIZE_LINK if sanitize else []
+    return compile_module("_fqplant" + ("_san" if sanitize else ""), PLANT_CDEF, '#include "fq_plant.h"\n', [],
+                          [CSRC], fwbuild.BASE_FLAGS, link, [CSRC / "fq_plant.c"], k_flags)
+
+
+def _q_block_cubic(ref: ReducedPlant, c3p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The cubic operators on the modal block: the symmetric tangent form and the force triples.
+
+    Checks what the C kernel relies on: the cubic terms involve the modal coordinates alone
+    and their tangent is symmetric (they derive from a potential).
+    """
+    n, N, m = ref.rom.n, ref._N, ref._m
+    iN, jN = np.triu_indices(N)
+    pN = np.full((N, N), -1)
+    pN[iN, jN] = np.arange(len(iN))
+    iq, jq = np.triu_indices(n)
+    c3 = c3p.reshape(m, N, -1)
+    cq = c3[:n, :n][:, :, pN[iq, jq]]                                    # (n, n, nqp)
+    rest = np.abs(c3).sum() - np.abs(cq).sum()
+    big = np.abs(cq).max() if cq.size else 0.0
+    if rest > 1e-13 * max(big, 1e-300) * c3.size:
+        raise ValueError("the compiled plant needs cubic terms on the modal coordinates only")
+    if np.abs(cq - cq.transpose(1, 0, 2)).max(initial=0.0) > 1e-10 * max(big, 1e-300):
+        raise ValueError("the compiled plant needs a symmetric cubic tangent (a potential)")
+    c3s = cq[iq, jq]                                                     # ((r,s), (t,u))
+    Wf3 = ref._Wf[:, N + len(iN):]                                       # (m, triples of y)
+    triN = [(s_, t_, u_) for s_ in range(N) for t_ in range(s_, N) for u_ in range(t_, N)]
+    where = {tr: k for k, tr in enumerate(triN)}
+    tq = [where[(s_, t_, u_)] for s_ in range(n) for t_ in range(s_, n) for u_ in range(t_, n)]
+    return c3s, Wf3[:n, tq]
 
 
 def model_arrays(ref: ReducedPlant) -> dict:
@@ -147,8 +198,8 @@ def model_arrays(ref: ReducedPlant) -> dict:
     M = ref.integrator.M
     if np.any(M - np.diag(np.diag(M))):
         raise ValueError("the compiled plant takes a diagonal mass matrix")
-    arr = {"c0": c0, "c1": c1, "c2t": c2t.T, "c3p": c3p.T,
-           "c2f": ref._Wf[:, N:N + npair], "c3f": ref._Wf[:, N + npair:],
+    c3s, c3f = _q_block_cubic(ref, c3p)
+    arr = {"c0": c0, "c1": c1, "c2t": c2t.T, "c3s": c3s, "c2f": ref._Wf[:, N:N + npair], "c3f": c3f,
            "Kgi": ref._Kgi.reshape(npch, n, n), "bi": ref._bi, "Mdiag": np.diag(M),
            "C": np.asarray(ref.integrator.C, float), "scale": ref.integrator.scale, "rows": ref.rows,
            "Wq": ref._Wq, "Cs": ref._Cs, "Csinv": ref._Csinv}

@@ -28,21 +28,40 @@ static void axpy(double *out, const double *col, double alpha, int len)
     }
 }
 
-/* sum_i a[i] b[i] with four partial sums (instruction-level parallelism) */
+/* sum_i a[i] b[i] (compiled with reassociation allowed, this loop vectorises) */
 static double dot(const double *a, const double *b, int len)
 {
-    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-    int i = 0;
-    for (; i + 3 < len; i += 4) {
-        s0 += a[i] * b[i];
-        s1 += a[i + 1] * b[i + 1];
-        s2 += a[i + 2] * b[i + 2];
-        s3 += a[i + 3] * b[i + 3];
+    double acc = 0.0;
+    int i;
+    for (i = 0; i < len; ++i) {
+        acc += a[i] * b[i];
     }
-    for (; i < len; ++i) {
-        s0 += a[i] * b[i];
+    return acc;
+}
+
+/* out[i] = sum_k a[i lda + k] b[k] for i < rows: four rows at a time (four independent
+   accumulation chains sharing the loads of b) */
+static void gemv(const double *a, long lda, const double *b, int len, int rows, double *out)
+{
+    int r = 0, i;
+    for (; r + 3 < rows; r += 4) {
+        const double *a0 = a + r * lda, *a1 = a0 + lda, *a2 = a1 + lda, *a3 = a2 + lda;
+        double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+        for (i = 0; i < len; ++i) {
+            double bi = b[i];
+            s0 += a0[i] * bi;
+            s1 += a1[i] * bi;
+            s2 += a2[i] * bi;
+            s3 += a3[i] * bi;
+        }
+        out[r] = s0;
+        out[r + 1] = s1;
+        out[r + 2] = s2;
+        out[r + 3] = s3;
     }
-    return (s0 + s1) + (s2 + s3);
+    for (; r < rows; ++r) {
+        out[r] = dot(a + r * lda, b, len);
+    }
 }
 
 /* LU with partial pivoting of the (m, m) row-major A in place; 0 or FQ_PLANT_SINGULAR */
@@ -108,10 +127,11 @@ static void lu_solve(const double *LU, const int *piv, double *b, int m)
 
 /* --- the polynomial force ----------------------------------------------------------------- */
 
-/* y from the state x (charges held for current/open), its pairs (t <= u) */
+/* y from the state x (charges held for current/open), its pairs (t <= u), the pairs of q
+   and (when asked) the triples of q (s <= t <= u) */
 static void monomials(fq_plant *p, const double *x, int triples)
 {
-    int N = p->N, s, t, u, k = 0, kt = 0;
+    int N = p->N, n = p->n, s, t, u, k = 0, kt = 0;
     double *y = p->y;
     memcpy(y, x, (size_t)p->m * sizeof(double));
     if (N > p->m) {
@@ -122,14 +142,20 @@ static void monomials(fq_plant *p, const double *x, int triples)
             p->zp[k++] = y[t] * y[u];
         }
     }
+    k = 0;
+    for (t = 0; t < n; ++t) {
+        for (u = t; u < n; ++u) {
+            p->zq2[k++] = y[t] * y[u];
+        }
+    }
     if (!triples) {
         return;
     }
     k = 0;
-    for (s = 0; s < N; ++s) {
-        for (t = s; t < N; ++t, ++k) {
-            for (u = t; u < N; ++u) {
-                p->zt[kt++] = p->zp[k] * y[u];
+    for (s = 0; s < n; ++s) {
+        for (t = s; t < n; ++t, ++k) {
+            for (u = t; u < n; ++u) {
+                p->zt[kt++] = p->zq2[k] * y[u];
             }
         }
     }
@@ -138,38 +164,40 @@ static void monomials(fq_plant *p, const double *x, int triples)
 /* f (m) and the effective tangent Keff = dF/dx + Mc (m, m) at x */
 static void system_eval(fq_plant *p, const double *x)
 {
-    int m = p->m, N = p->N, mN = p->m * p->N, r, s, k;
+    int m = p->m, N = p->N, n = p->n, mN = p->m * p->N, r, s, k;
     double *A2 = p->A2, *A3 = p->A3;
     monomials(p, x, 0);
     memset(A2, 0, (size_t)mN * sizeof(double));
-    memset(A3, 0, (size_t)mN * sizeof(double));
     for (k = 0; k < N; ++k) {
         axpy(A2, p->c2t + (long)k * mN, p->y[k], mN);
     }
-    for (k = 0; k < p->npair; ++k) {
-        axpy(A3, p->c3p + (long)k * mN, p->zp[k], mN);
-    }
+    gemv(p->c3s, p->nqp, p->zq2, p->nqp, p->nqp, A3);
     for (r = 0; r < m; ++r) {
         double fr = p->c0e[r];
-        const double *c1 = p->c1e + r * N, *a2 = A2 + r * N, *a3 = A3 + r * N;
+        const double *c1 = p->c1e + r * N, *a2 = A2 + r * N;
+        const int *pi = p->pidx + r * n;
         for (s = 0; s < N; ++s) {
-            fr += (c1[s] + a2[s] + a3[s]) * p->y[s];
+            double a3 = (r < n && s < n) ? A3[pi[s]] : 0.0;
+            fr += (c1[s] + a2[s] + a3) * p->y[s];
+            if (s < m) {
+                p->Keff[r * m + s] = (c1[s] + 2.0 * a2[s] + 3.0 * a3) + p->Mc[r * m + s];
+            }
         }
         p->f[r] = fr;
-        for (s = 0; s < m; ++s) {
-            p->Keff[r * m + s] = (c1[s] + 2.0 * a2[s] + 3.0 * a3[s]) + p->Mc[r * m + s];
-        }
     }
 }
 
-/* f (m) alone at x, from the monomials [y, pairs, triples] */
+/* f (m) alone at x, from the monomials [y, pairs of y, triples of q] */
 static void force_eval(fq_plant *p, const double *x)
 {
-    int m = p->m, N = p->N, r;
+    int m = p->m, N = p->N, n = p->n, r;
+    double *f = p->f;
     monomials(p, x, 1);
+    double *t2 = p->A2, *t3 = p->A2 + m;       /* A2 is free between system evaluations */
+    gemv(p->c2f, p->npair, p->zp, p->npair, m, t2);
+    gemv(p->c3f, p->nqt, p->zt, p->nqt, n, t3);
     for (r = 0; r < m; ++r) {
-        p->f[r] = p->c0e[r] + dot(p->c1e + r * N, p->y, N) + dot(p->c2f + (long)r * p->npair, p->zp, p->npair)
-                  + dot(p->c3f + (long)r * p->ntri, p->zt, p->ntri);
+        f[r] = p->c0e[r] + dot(p->c1e + r * N, p->y, N) + t2[r] + (r < n ? t3[r] : 0.0);
     }
 }
 
@@ -216,8 +244,8 @@ static double *take(double *B, long *off, long count, const double *src)
 
 int fq_plant_init(fq_plant *p, const fq_plant_model *md)
 {
-    int n = md->n, np = md->n_patches, ns = md->n_sensors, N, m, npair, ntri, nqp, joint;
-    long total, off = 0, sz_c2t, sz_c3p;
+    int n = md->n, np = md->n_patches, ns = md->n_sensors, N, m, npair, nqt, nqp, joint, r, s;
+    long total, off = 0, sz_c2t, sz_c3s;
     double *B;
     memset(p, 0, sizeof(*p));
     if (md->mode < FQ_PLANT_SHORT || md->mode > FQ_PLANT_OPEN || n < 1 || np < 0 || ns < 0
@@ -229,24 +257,24 @@ int fq_plant_init(fq_plant *p, const fq_plant_model *md)
     N = joint ? n + np : n;
     m = md->mode == FQ_PLANT_SHUNT ? N : n;
     npair = N * (N + 1) / 2;
-    ntri = N * (N + 1) * (N + 2) / 6;
+    nqt = n * (n + 1) * (n + 2) / 6;
     nqp = n * (n + 1) / 2;
     p->mode = md->mode; p->n = n; p->np = np; p->ns = ns; p->N = N; p->m = m;
-    p->npair = npair; p->ntri = ntri; p->nqp = nqp;
+    p->npair = npair; p->nqt = nqt; p->nqp = nqp;
     p->dt = md->dt; p->beta = md->beta; p->gamma = md->gamma; p->rtol = md->rtol;
     p->theta_refresh = md->theta_refresh; p->max_iter = md->max_iter; p->x_limit = md->x_limit;
     sz_c2t = (long)N * (long)m * (long)N;
-    sz_c3p = (long)npair * (long)m * (long)N;
-    total = (long)m + (long)m * N + sz_c2t + sz_c3p + (long)m * npair + (long)m * ntri
+    sz_c3s = (long)nqp * (long)nqp;
+    total = (long)m + (long)m * N + sz_c2t + sz_c3s + (long)m * npair + (long)n * nqt
             + (long)np * n * n + (long)np * n + (long)m + (long)m * m + (long)m
             + (long)ns * n + (long)np * (1 + n + nqp) + 2 * (long)np * np
             /* held inputs, state, workspace */
             + (long)np + (long)m + (long)m * N + 3 * (long)m + 2 * (long)np
-            + (long)m + N + npair + ntri + 2 * (long)m * N + m + 2 * (long)m * m + 6 * (long)m
+            + (long)m + N + npair + nqp + nqt + (long)m * N + 2 * (long)m + nqp + m + 2 * (long)m * m + 6 * (long)m
             + (1 + n + nqp) + 2 * (long)np + (long)m
             + 3 * (long)ns + 3 * (long)np;
     B = (double *)calloc((size_t)total, sizeof(double));
-    p->piv = (int *)calloc((size_t)m, sizeof(int));
+    p->piv = (int *)calloc((size_t)(m + n * n), sizeof(int));
     if (B == NULL || p->piv == NULL) {
         free(B);
         free(p->piv);
@@ -257,9 +285,9 @@ int fq_plant_init(fq_plant *p, const fq_plant_model *md)
     p->c0 = take(B, &off, m, md->c0);
     p->c1 = take(B, &off, (long)m * N, md->c1);
     p->c2t = take(B, &off, sz_c2t, md->c2t);
-    p->c3p = take(B, &off, sz_c3p, md->c3p);
+    p->c3s = take(B, &off, sz_c3s, md->c3s);
     p->c2f = take(B, &off, (long)m * npair, md->c2f);
-    p->c3f = take(B, &off, (long)m * ntri, md->c3f);
+    p->c3f = take(B, &off, (long)n * nqt, md->c3f);
     p->Kgi = take(B, &off, (long)np * n * n, md->Kgi);
     p->bi = take(B, &off, (long)np * n, md->bi);
     p->Mdiag = take(B, &off, m, md->Mdiag);
@@ -280,9 +308,10 @@ int fq_plant_init(fq_plant *p, const fq_plant_model *md)
     p->isc = take(B, &off, m, NULL);
     p->y = take(B, &off, N, NULL);
     p->zp = take(B, &off, npair, NULL);
-    p->zt = take(B, &off, ntri, NULL);
-    p->A2 = take(B, &off, (long)m * N, NULL);
-    p->A3 = take(B, &off, (long)m * N, NULL);
+    p->zq2 = take(B, &off, nqp, NULL);
+    p->zt = take(B, &off, nqt, NULL);
+    p->A2 = take(B, &off, (long)m * N + 2 * (long)m, NULL);
+    p->A3 = take(B, &off, nqp, NULL);
     p->f = take(B, &off, m, NULL);
     p->Keff = take(B, &off, (long)m * m, NULL);
     p->Mc = take(B, &off, (long)m * m, NULL);
@@ -301,13 +330,19 @@ int fq_plant_init(fq_plant *p, const fq_plant_model *md)
     p->out.V = take(B, &off, np, NULL);
     p->out.Q = take(B, &off, np, NULL);
     p->out.I = take(B, &off, np, NULL);
+    p->pidx = p->piv + m;
+    for (r = 0; r < n; ++r) {
+        for (s = 0; s < n; ++s) {
+            int lo = r < s ? r : s, hi = r < s ? s : r;
+            p->pidx[r * n + s] = lo * n - lo * (lo - 1) / 2 + (hi - lo);
+        }
+    }
     if (off > total) {              /* cannot happen: the count above lists every array */
         fq_plant_free(p);
         return FQ_PLANT_NO_MEMORY;
     }
     {
         double a0 = 1.0 / (p->beta * p->dt * p->dt), a1 = p->gamma / (p->beta * p->dt);
-        int r, s;
         for (r = 0; r < m; ++r) {
             if (!(p->scale[r] > 0.0)) {
                 fq_plant_free(p);

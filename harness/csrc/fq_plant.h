@@ -43,7 +43,10 @@ extern "C" {
  * The model handed over at init (all arrays row-major, copied by fq_plant_init).
  *   N = n + n_patches for shunt/current/open, n otherwise   (polynomial variable y)
  *   m = N for shunt, n otherwise                            (force rows, state size)
- *   npair = N (N + 1) / 2,  ntri = N (N + 1) (N + 2) / 6,  nqp = n (n + 1) / 2
+ *   npair = N (N + 1) / 2,  nqp = n (n + 1) / 2,  nqt = n (n + 1) (n + 2) / 6
+ * The cubic terms act on the modal coordinates alone (the electrical terms of the condensed
+ * enthalpy are at most quadratic in the charges), and they derive from a potential, so their
+ * tangent is symmetric: each (r, s) pair is computed once.
  */
 typedef struct {
     int mode;            /* FQ_PLANT_SHORT ... FQ_PLANT_OPEN */
@@ -59,9 +62,10 @@ typedef struct {
     const double *c0;    /* (m) constant force at zero patch voltage */
     const double *c1;    /* (m, N) linear term at zero patch voltage */
     const double *c2t;   /* (N, m N) tangent quadratic: S_rs += c2t[t][r N + s] y_t */
-    const double *c3p;   /* (npair, m N) tangent cubic: S_rs += c3p[p][r N + s] y_t y_u */
-    const double *c2f;   /* (m, npair) force quadratic on the pairs */
-    const double *c3f;   /* (m, ntri) force cubic on the triples */
+    const double *c3s;   /* (nqp, nqp) cubic on the modal block, symmetric in r, s:
+                            S_rs = S_sr += c3s[(r,s)][(t,u)] q_t q_u  (r <= s, t <= u < n) */
+    const double *c2f;   /* (m, npair) force quadratic: f_r += c2f[r][(t,u)] y_t y_u */
+    const double *c3f;   /* (n, nqt) force cubic: f_r += c3f[r][(s,t,u)] q_s q_t q_u (s <= t <= u < n) */
     const double *Kgi;   /* (n_patches, n, n) voltage mode: c1 += V_j Kgi_j */
     const double *bi;    /* (n_patches, n)    voltage mode: c0 -= V_j bi_j; short: I = bi q' */
     const double *Mdiag; /* (m) mass matrix diagonal (1 for q, L for a shunt charge) */
@@ -81,7 +85,7 @@ typedef struct {
 } fq_plant_outputs;
 
 typedef struct {
-    int mode, n, np, ns, N, m, npair, ntri, nqp;
+    int mode, n, np, ns, N, m, npair, nqt, nqp;
     double dt, beta, gamma, rtol, theta_refresh, x_limit;
     int max_iter;
     long k;              /* steps taken since reset */
@@ -90,14 +94,15 @@ typedef struct {
     int status;          /* last step's status */
     double last_err;     /* last scaled increment of a failed step */
     /* the model (one block) */
-    double *c0, *c1, *c2t, *c3p, *c2f, *c3f, *Kgi, *bi, *Mdiag, *C, *scale, *rows, *Wq, *Cs, *Csinv;
+    double *c0, *c1, *c2t, *c3s, *c2f, *c3f, *Kgi, *bi, *Mdiag, *C, *scale, *rows, *Wq, *Cs, *Csinv;
     /* held inputs and their effect on the polynomial */
     double *u_held, *c0e, *c1e;
     /* state */
     double *x, *v, *a, *Qh, *Ih;
     /* workspace */
-    double *isc, *y, *zp, *zt, *A2, *A3, *f, *Keff, *Mc, *xp, *vp, *rc, *d, *dx, *xn, *zq, *Qm, *tmp;
-    int *piv;
+    double *isc, *y, *zp, *zq2, *zt, *A2, *A3, *f, *Keff, *Mc, *xp, *vp, *rc, *d, *dx, *xn, *zq, *Qm, *tmp;
+    int *piv;            /* LU pivots (m), then the pair index of (r, s) < n (n n) */
+    int *pidx;
     fq_plant_outputs out;
     void *block;         /* the one allocation of doubles */
 } fq_plant;
