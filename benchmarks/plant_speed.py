@@ -21,8 +21,18 @@
 (c) Full-order FE plant (6x6 mesh, bare panel, as in the tests) vs the reduced plant of
     the same mesh on the paper's 6-mode basis: steps per second and their ratio.
 
+(d) The compiled plant (``harness/csrc/fq_plant.c``, :class:`harness.cplant.CPlant`) against
+    the numpy plant on the paper cases' own bases (19 and 14 modes) and the 6-mode basis:
+    steps per second of each (the C plant stepping in one C call, ``CPlant.run``), their
+    ratio, FLOPs per step counted from the model sizes (``CPlant.flops_per_step``), the
+    achieved GFLOP/s and its ratio to this core's measured scalar peak: a C loop of eight
+    independent scalar FMA chains (``-O2 -fno-tree-vectorize -march=native``: 16 flops per
+    iteration, no vector instructions), the best of five 0.2 s runs.
+
 Every ratio is between timings of this run (same process, same machine state).  Timings
-are the best of ``--repeats`` runs with the garbage collector disabled while timing.
+are the best of ``--repeats`` runs with the garbage collector disabled while timing, in CPU
+time of this process (``time.process_time``: the machine is shared, and wall time would
+count other users' work); BLAS runs single-threaded (``OPENBLAS_NUM_THREADS=1``).
 
 Usage: ``python benchmarks/plant_speed.py [--quick] [--repeats N]``
 """
@@ -31,13 +41,16 @@ from __future__ import annotations
 import argparse
 import copy
 import gc
+import os
 import platform
 import sys
 import time
 import tomllib
 from pathlib import Path
 
-import numpy as np
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
 import scipy
 from scipy.integrate import solve_ivp
 
@@ -66,9 +79,9 @@ def best_of(fn, repeats: int) -> tuple[float, object]:
         gc.collect()
         gc.disable()
         try:
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             out = fn()
-            best = min(best, time.perf_counter() - t0)
+            best = min(best, time.process_time() - t0)
         finally:
             gc.enable()
     return best, out
@@ -179,6 +192,16 @@ def part_b(rom, t_end: float, rep: int) -> float:
     print(f"  reference peak w/h (DOP853 rtol {REF_RTOL:g}): {ref:.8f}")
     print(f"  Newmark dt = {DT:g}: peak {peak_nm:.8f}, relative error {err_nm:.3e}, "
           f"wall {tnm:.4f} s")
+    from flutterquell.harness.cplant import CPlant
+    Pc = CPlant(rom, LAM, MU, dt=DT)
+
+    def c_run():
+        Pc.reset()
+        return Pc.run(n)
+    tc, wc = best_of(c_run, rep)
+    peak_c = simulate.lco_metrics(tt, wc / rom.h).peak_w_over_h
+    print(f"  C Newmark dt = {DT:g}: peak {peak_c:.8f}, relative error {abs(peak_c / ref - 1.0):.3e}, "
+          f"wall {tc:.4f} s (numpy Newmark / C = {tnm / tc:.1f}x)")
     hdr = f"  {'method':>7} {'rtol':>7} {'rel. error':>11} {'<= Newmark':>11} {'nfev':>7} {'wall s':>8}"
     print(hdr)
     print("  " + "-" * (len(hdr) - 2))
@@ -187,9 +210,9 @@ def part_b(rom, t_end: float, rep: int) -> float:
     for method in ("DOP853", "Radau"):
         rows = []
         for rtol in RTOLS:
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             sol = ode.solve(method, rtol, tt)
-            wall = time.perf_counter() - t0
+            wall = time.process_time() - t0
             err = abs(ode.peak(sol, tt) / ref - 1.0)
             rows.append((rtol, err, sol.nfev, wall))
         # loosest rtol from which on every tighter rtol is at least as accurate as Newmark
@@ -209,10 +232,10 @@ def part_b(rom, t_end: float, rep: int) -> float:
             continue
         rtol = rows[pick][0]
         tivp, _ = best_of(lambda: ode.solve(method, rtol, tt), rep)
-        ratio = tivp / tnm
+        ratio = tivp / tc
         worst_ratio = min(worst_ratio, ratio)
-        summary.append(f"  {method} rtol {rtol:g}: {tivp:.4f} s vs Newmark {tnm:.4f} s -> "
-                       f"solve_ivp/Newmark = {ratio:.1f}x  "
+        summary.append(f"  {method} rtol {rtol:g}: {tivp:.4f} s vs numpy Newmark {tnm:.4f} s "
+                       f"({tivp / tnm:.2f}x) and C Newmark {tc:.4f} s -> solve_ivp/C Newmark = {ratio:.1f}x  "
                        f"(target >= {TARGET_IVP_RATIO:g}x: {verdict(ratio >= TARGET_IVP_RATIO)})")
     print("\n".join(summary))
     return worst_ratio
@@ -254,6 +277,77 @@ def part_c(nsteps_full: int, rep: int) -> float:
     return red / full
 
 
+# --- (d) ----------------------------------------------------------------------------------
+PEAK_SRC = """
+double fq_scalar_fma(long n)
+{
+    double a0 = 1.0, a1 = 1.1, a2 = 1.2, a3 = 1.3, a4 = 1.4, a5 = 1.5, a6 = 1.6, a7 = 1.7;
+    const double m = 0.9999999, c = 1e-9;
+    long i;
+    for (i = 0; i < n; ++i) {
+        a0 = a0 * m + c; a1 = a1 * m + c; a2 = a2 * m + c; a3 = a3 * m + c;
+        a4 = a4 * m + c; a5 = a5 * m + c; a6 = a6 * m + c; a7 = a7 * m + c;
+    }
+    return a0 + a1 + a2 + a3 + a4 + a5 + a6 + a7;
+}
+"""
+
+
+def scalar_peak_gflops() -> float:
+    """This core's scalar FMA peak (GFLOP/s): eight independent chains, best of five runs."""
+    import tempfile
+
+    from flutterquell.harness.cplant import compile_module
+    with tempfile.TemporaryDirectory() as d:
+        src = Path(d) / "fq_peak.c"
+        src.write_text(PEAK_SRC)
+        mod = compile_module("_fqpeak", "double fq_scalar_fma(long n);", "double fq_scalar_fma(long n);", [],
+                             [d], ["-O2"], [], [src], ["-O2", "-fno-tree-vectorize", "-march=native",
+                                                       "-ffp-contract=fast"])
+    n = 20_000_000
+    best = min(_timed(lambda: mod.lib.fq_scalar_fma(n)) for _ in range(5))
+    return 16.0 * n / best / 1e9
+
+
+def _timed(fn) -> float:
+    t0 = time.process_time()
+    fn()
+    return time.process_time() - t0
+
+
+def part_d(t_end: float, rep: int) -> None:
+    from flutterquell.harness.cplant import CPlant
+    peak = scalar_peak_gflops()
+    n = int(round(t_end / DT))
+    print(f"(d) compiled plant vs numpy, short circuit, dt = {DT:g} s, {n} steps; scalar FMA peak of this "
+          f"core (8 chains, no SIMD): {peak:.2f} GFLOP/s")
+    hdr = (f"{'case, basis':<28} {'modes':>5} {'numpy /s':>9} {'C /s':>9} {'C/numpy':>8} {'it/step':>7} "
+           f"{'kFLOP/step':>10} {'GFLOP/s':>8} {'/peak':>6} {'RTF@10kHz':>9}")
+    print(hdr)
+    print("-" * len(hdr))
+    for name, spec in (("paper-single", None), ("paper-dual", None), ("paper-single", "paper")):
+        setup = simulate.reduced_setup(load_case(name), spec=spec)
+        rom, case = setup.rom, setup.case
+        kw = {"dT": setup.dT, "dt": DT}
+        P = plant.ReducedPlant(rom, case.flow.lambda_, case.flow.mu_over_mach, **kw)
+        C = CPlant(rom, case.flow.lambda_, case.flow.mu_over_mach, **kw)
+        n_np = max(n // 5, 200)
+        step_loop(P, 50)
+        tp, _ = best_of(lambda: step_loop(P, n_np), rep)
+
+        def c_run():
+            C.reset()
+            i0 = C.iterations
+            C.run(n)
+            return C.iterations - i0
+        tc, its = best_of(c_run, rep)
+        fl = C.flops_per_step(its / n)
+        gf = fl * n / tc / 1e9
+        label = f"{name}, {'paper 6-mode' if spec else 'own'}"
+        print(f"{label:<28} {rom.n:>5} {n_np / tp:>9.0f} {n / tc:>9.0f} {(n / tc) / (n_np / tp):>8.1f} "
+              f"{its / n:>7.2f} {fl / 1e3:>10.1f} {gf:>8.2f} {gf / peak:>6.2f} {n * DT / tc:>9.1f}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true",
@@ -281,6 +375,8 @@ def main(argv=None) -> int:
     part_b(setup.rom, t_end, rep)
     print()
     part_c(FULL_STEPS_QUICK if args.quick else FULL_STEPS, rep)
+    print()
+    part_d(t_end, rep)
     return 0
 
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from flutterquell.design.simulate import DIVERGENCE_W_OVER_H
 from flutterquell.design.suppression import suppression_metrics
 
 from . import build as fwbuild
@@ -151,7 +152,9 @@ class ScenarioConfig:
     ``Ts``: law period (s); ``t_on``, ``t_end`` (s); ``substeps``: plant steps per period;
     ``path``: sensor noise / ADC / delay; ``u_limit``: extra command limit; ``lam``,
     ``mu_over_mach``, ``dT``: flow and temperature overrides (default: the design's case);
-    ``shunts``: ideal (R, L) per patch (default: design.json's).
+    ``shunts``: ideal (R, L) per patch (default: design.json's); ``x_limit``: the run is
+    divergent when a state exceeds this many reference magnitudes (a mode's |w| over 20 h, as
+    :data:`flutterquell.design.simulate.DIVERGENCE_W_OVER_H`).
     """
 
     kind: str
@@ -165,6 +168,7 @@ class ScenarioConfig:
     mu_over_mach: float | None = None
     dT: float | None = None
     shunts: list | None = None
+    x_limit: float = DIVERGENCE_W_OVER_H
 
 
 @dataclass
@@ -187,10 +191,10 @@ def _plants(dp, sc: ScenarioConfig, mod):
     resp = (0.75 * rom.a, 0.5 * rom.b_width)
     if sc.kind == "active":
         pts = [(s.x, s.y) for s in dp.sensors if s.x is not None]
-        return CPlant(rom, lam, mu, dT, dt, "voltage", sensors=[resp] + pts, module=mod), None
+        return CPlant(rom, lam, mu, dT, dt, "voltage", sensors=[resp] + pts, x_limit=sc.x_limit, module=mod), None
     post = ("shunt", sc.shunts or dp.shunts) if sc.kind == "ideal" else ("current", None)
-    return (CPlant(rom, lam, mu, dT, dt, "short", module=mod),
-            CPlant(rom, lam, mu, dT, dt, post[0], shunts=post[1], module=mod))
+    return (CPlant(rom, lam, mu, dT, dt, "short", x_limit=sc.x_limit, module=mod),
+            CPlant(rom, lam, mu, dT, dt, post[0], shunts=post[1], x_limit=sc.x_limit, module=mod))
 
 
 def _config(ffi, dp, sc: ScenarioConfig, n_periods: int, k_on: int, keep: list):

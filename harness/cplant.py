@@ -6,7 +6,7 @@ reference), builds that reference once to read its polynomial operators (the sam
 charge operator) and hands them to ``fq_plant_init``; ``step(u)`` then runs in C::
 
     P = CPlant(rom, lam, mu, dT=dT, dt=1e-4, electrical="voltage", sensors=pts)
-    out = P.step(u)          # Outputs with numpy views (reused buffers; copy to keep)
+    out = P.step(u)          # Outputs (w, w', w'' at the sensors; V, Q, I per patch)
 
 A Newton failure or a divergence raises :class:`PlantDivergence` naming the step and the
 time (the C state stays at the last good step). :func:`model_arrays` gives the arrays of
@@ -64,6 +64,7 @@ int fq_plant_reset(fq_plant *p, const double *x0, const double *v0, const double
 void fq_plant_set_state(fq_plant *p, double t, long k, const double *x, const double *v,
                         const double *a, const double *Q, const double *I);
 int fq_plant_step(fq_plant *p, const double *u);
+int fq_plant_run(fq_plant *p, long nsteps, const double *u, double *w0);
 void fq_plant_update_outputs(fq_plant *p);
 """
 
@@ -316,6 +317,31 @@ class CPlant:
             raise PlantDivergence(st, int(self._p.k) + 1, (int(self._p.k) + 1) * self.dt, float(self._p.last_err))
         return self.outputs()
 
+    def run(self, nsteps: int, u=None) -> np.ndarray:
+        """``nsteps`` steps in one C call with ``u`` held; w (m) at the first sensor after each."""
+        self._u[:] = 0.0 if u is None else u
+        w = np.zeros(int(nsteps))
+        st = self._lib.fq_plant_run(self._p, int(nsteps), self._uptr, self._ffi.cast("double *", self._ffi.from_buffer(w)))
+        if st:
+            k = int(self._p.k) + 1
+            raise PlantDivergence(st, k, k * self.dt, float(self._p.last_err))
+        return w
+
+    def flops_per_step(self, iterations_per_step: float) -> float:
+        """Floating-point operations of one step of the C kernel (from the model sizes).
+
+        One tangent evaluation (quadratic 2 N^2 m, symmetric cubic 2 nqp^2, assembly 7 m N),
+        one LU (2/3 m^3) and, per further iteration, one force evaluation (2 m N + 2 m npair
+        + 2 n nqt plus the monomials) and a residual with two triangular solves (6 m^2).
+        """
+        p = self._p
+        n, m, N, npair, nqp, nqt = p.n, p.m, p.N, p.npair, p.nqp, p.nqt
+        system = 2 * N * N * m + 2 * nqp * nqp + 7 * m * N + npair + nqp
+        force = 2 * (m * N + m * npair + n * nqt) + npair + nqp + nqt
+        return (system + 2 / 3 * m ** 3 + 4 * m * m + 8 * m
+                + max(iterations_per_step - 1.0, 0.0) * (force + 6 * m * m + 4 * m))
+
     def outputs(self) -> Outputs:
-        w, wd, wdd, V, Q, I = self._out
+        """The outputs of the last step (copies, as :meth:`ReducedPlant.outputs` gives)."""
+        w, wd, wdd, V, Q, I = (a.copy() for a in self._out)
         return Outputs(self.t, w, wd, wdd, V, Q, I)

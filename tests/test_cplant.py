@@ -91,3 +91,15 @@ def test_divergence_stops_with_the_step_and_time(dual):
     assert "divergent" in str(e.value)
     x = C.get_state()["x"]
     assert np.all(np.isfinite(x)) and np.max(np.abs(x / C.ref.integrator.scale)) <= 3.0
+
+
+def test_simulate_command_engines_agree(capsys):
+    """``flutterquell simulate`` runs the compiled plant by default; --engine python the numpy one."""
+    from flutterquell.cli import main
+    out = {}
+    for engine in ("c", "python"):
+        assert main(["simulate", "paper-dual", "--tend", "0.05", "--json", "--engine", engine]) == 0
+        out[engine] = json.loads(capsys.readouterr().out)
+    assert out["c"]["engine"] == "c" and out["python"]["engine"] == "python"
+    assert out["c"]["peak_w_over_h"] == pytest.approx(out["python"]["peak_w_over_h"], rel=REL)
+    assert out["c"]["state"] == out["python"]["state"]

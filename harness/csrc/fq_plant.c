@@ -599,3 +599,18 @@ int fq_plant_step(fq_plant *p, const double *u)
     fq_plant_update_outputs(p);
     return FQ_PLANT_OK;
 }
+
+int fq_plant_run(fq_plant *p, long nsteps, const double *u, double *w0)
+{
+    long k;
+    for (k = 0; k < nsteps; ++k) {
+        int st = fq_plant_step(p, u);
+        if (st != FQ_PLANT_OK) {
+            return st;
+        }
+        if (w0 != NULL && p->ns > 0) {
+            w0[k] = p->out.w[0];
+        }
+    }
+    return FQ_PLANT_OK;
+}

@@ -126,6 +126,11 @@ void fq_plant_set_state(fq_plant *p, double t, long k, const double *x, const do
  * a failure the state is that of the previous step.
  */
 int fq_plant_step(fq_plant *p, const double *u);
+/*
+ * nsteps steps with u held (as fq_plant_step); w at sensor 0 after each step into w0 (nsteps
+ * values, may be NULL).  Returns FQ_PLANT_OK or the first failure (p->k says where).
+ */
+int fq_plant_run(fq_plant *p, long nsteps, const double *u, double *w0);
 /* Recompute p->out from the current state (done by every successful step and by reset). */
 void fq_plant_update_outputs(fq_plant *p);
 
