@@ -98,7 +98,7 @@ def sil_step(out: Path, quick: bool = False, progress=None, engine: str = "c") -
     extra = {"firmware": {"type": fw.numeric_type, "prefix": fw.prefix}, "engine": engine}
     if not quick:
         _, ref_shunt = sil.reference_firmware(d)
-        extra["shunt_rate_sweep"] = sil.rate_sweep(d, ref_shunt)
+        extra["shunt_rate_sweep"] = sil.rate_sweep(d, ref_shunt, engine=engine)
         extra["shunt_rate_sweep_note"] = ("Python reference of the same synthetic-inductor law (the C "
                                           "firmware is generated for one rate; it matches the reference "
                                           "there to round-off)")

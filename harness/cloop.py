@@ -235,27 +235,52 @@ def _config(ffi, dp, sc: ScenarioConfig, n_periods: int, k_on: int, keep: list):
     return cfg
 
 
-def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=None) -> CompiledResult:
-    """Run one scenario in C (``dp``: :class:`harness.plant_setup.DesignPlant`; ``fw`` may be None
-    for "ideal"); the histories at the law's rate and the suppression metrics."""
+def _python_law(ffi, law_obj, n_in: int, n_out: int, keep: list):
+    """A Python law (``reset()``, ``step(in) -> out``) behind an fq_law (a cffi callback per call)."""
+    law = ffi.new("fq_law *")
+
+    @ffi.callback("void(void *)")
+    def reset(ctx):
+        law_obj.reset()
+
+    @ffi.callback("void(void *, const double *, double *)")
+    def step(ctx, inp, out):
+        x = np.frombuffer(ffi.buffer(inp, 8 * n_in), np.float64).copy()
+        np.frombuffer(ffi.buffer(out, 8 * n_out), np.float64)[:] = law_obj.step(x)
+    keep += [reset, step]
+    law.ctx, law.reset, law.step = ffi.NULL, reset, step
+    return law
+
+
+def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=None, law=None) -> CompiledResult:
+    """Run one scenario in C (``dp``: :class:`harness.plant_setup.DesignPlant`); the histories at
+    the law's rate and the suppression metrics.
+
+    The law is the firmware ``fw`` linked into the loop, or (``fw=None``) a Python object
+    ``law`` with ``reset()`` and ``step(in) -> out`` called back from C (the reference laws,
+    e.g. the shunt-rate sweep), or nothing for "ideal".
+    """
     if sc.kind not in KINDS:
         raise ValueError(f"scenario kind must be one of {sorted(KINDS)}, got {sc.kind!r}")
-    if fw is None and sc.kind != "ideal":
-        raise ValueError(f"a {sc.kind!r} scenario needs a built firmware")
+    if fw is None and law is None and sc.kind != "ideal":
+        raise ValueError(f"a {sc.kind!r} scenario needs a built firmware or a Python law")
     mod = module or (loop_module(fw) if fw is not None else _ideal_module())
     ffi, lib = mod.ffi, mod.lib
     rom = dp.setup.rom
     pre, post = _plants(dp, sc, mod)
-    k_on = int(round(sc.t_on / sc.Ts))
-    n_periods = int(round(sc.t_end / sc.Ts)) if sc.kind == "active" else \
-        k_on + int(round((sc.t_end - sc.t_on) / sc.Ts))
+    k_on = round(sc.t_on / sc.Ts)
+    n_periods = round(sc.t_end / sc.Ts) if sc.kind == "active" else \
+        k_on + round((sc.t_end - sc.t_on) / sc.Ts)
     keep: list = []
     cfg = _config(ffi, dp, sc, n_periods, k_on, keep)
-    law = ffi.new("fq_law *")
-    if sc.kind != "ideal":
-        g = ffi.new("fqg_controller *" if sc.kind == "active" else "fqg_shunt *")
-        (lib.fqg_bind_controller if sc.kind == "active" else lib.fqg_bind_shunt)(law, g)
     npch = rom.n_patches
+    if sc.kind != "ideal" and fw is None:
+        law = _python_law(ffi, law, cfg.n_in, npch, keep)
+    else:
+        law = ffi.new("fq_law *")
+        if sc.kind != "ideal":
+            g = ffi.new("fqg_controller *" if sc.kind == "active" else "fqg_shunt *")
+            (lib.fqg_bind_controller if sc.kind == "active" else lib.fqg_bind_shunt)(law, g)
     t, w = np.zeros(n_periods), np.zeros(n_periods)
     cmd = np.zeros((n_periods, npch))
     work = np.zeros(cfg.n_in + 6 * npch + 2 * rom.n + 8)

@@ -96,7 +96,7 @@ def _compile_objects(sources, include_dirs, flags, tmp: Path) -> list[str]:
     for src in sources:
         obj = tmp / (Path(src).stem + ".o")
         cmd = [cc, "-c", "-fPIC", *flags, *[f"-I{d}" for d in include_dirs], str(src), "-o", str(obj)]
-        r = subprocess.run(cmd, capture_output=True, text=True)
+        r = subprocess.run(cmd, capture_output=True, text=True, check=False)
         if r.returncode:
             raise fwbuild.BuildError(f"compiling {Path(src).name} failed:\n{r.stderr.strip()}")
         objs.append(str(obj))

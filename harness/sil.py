@@ -196,20 +196,27 @@ def shunt_period(design: dict) -> float:
     return float(design["shunts"][0].get("sample_period_s", design["active"]["sample_period_s"]))
 
 
-def rate_sweep(design: dict, shunt_fw_factory, rates=(20000, 10000, 5000, 2500)) -> list[dict]:
-    """Synthetic-shunt suppression versus its rate (plant step 5e-5 s, or the period if longer)."""
+def rate_sweep(design: dict, shunt_fw_factory, rates=(20000, 10000, 5000, 2500), engine: str = "c") -> list[dict]:
+    """Synthetic-shunt suppression versus its rate (plant step 5e-5 s, or the period if longer).
+
+    ``engine="c"``: the compiled plant and loop calling the (Python) law back each period."""
     dp = plant_setup.load(design)
     setup, t_on, t_end = dp.setup, dp.t_on, dp.t_end
     rows = []
     for rate in rates:
         Ts = 1.0 / rate
-        sub = max(int(round(Ts / 5e-5)), 1)
+        sub = max(round(Ts / 5e-5), 1)
         try:
             fw = shunt_fw_factory(Ts)
         except ValueError as e:
             rows.append({"rate_hz": rate, "error": str(e)})
             continue
-        r = loop.run_shunt(setup, fw, Ts, t_on, t_on + 3 * (t_end - t_on), substeps=sub)
+        if engine == "c":
+            from . import cloop
+            r = cloop.run_scenario(dp, None, cloop.ScenarioConfig("shunt", Ts, t_on, t_on + 3 * (t_end - t_on),
+                                                                  substeps=sub), law=fw)
+        else:
+            r = loop.run_shunt(setup, fw, Ts, t_on, t_on + 3 * (t_end - t_on), substeps=sub)
         rows.append({"rate_hz": rate, "amplitude_reduction_percent": r.metrics["amplitude_reduction_percent"],
                      "suppressed": bool(_complete(r.metrics, 0.05))})
     return rows

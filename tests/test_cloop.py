@@ -144,6 +144,6 @@ def test_loop_runs_clean_under_address_and_undefined_sanitizers(tmp_path):
     script = tmp_path / "san.py"
     script.write_text(SAN_SCRIPT)
     r = subprocess.run([sys.executable, str(script), str(GEN / "paper-dual" / "design.json"), str(GEN / "paper-dual")],
-                       env=build.sanitizer_env(), capture_output=True, text=True, timeout=900)
+                       env=build.sanitizer_env(), capture_output=True, text=True, timeout=900, check=False)
     assert r.returncode == 0, r.stderr[-4000:]
     assert "sanitized loop ok" in r.stdout

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from flutterquell.codegen import reference
-from flutterquell.harness import loop, plant_setup, sil
+from flutterquell.harness import cloop, loop, plant_setup, sil
 
 ROOT = Path(__file__).resolve().parent.parent
 DUAL = ROOT / "firmware_c" / "generated" / "paper-dual" / "design.json"
@@ -39,39 +39,50 @@ def _short(design: dict, t_on=0.02, t_end=0.03) -> dict:
     return d
 
 
-def test_edited_shunt_R_reaches_the_ideal_circuit_and_the_synthetic_shunt(no_design, monkeypatch):
+@pytest.mark.parametrize("engine", ["c", "python"])
+def test_edited_shunt_R_reaches_the_ideal_circuit_and_the_synthetic_shunt(no_design, monkeypatch, engine):
     base = _short(json.loads(DUAL.read_text()))
     edited = copy.deepcopy(base)
     edited["shunts"][0]["R_ohm"] *= 3.0
     seen = []
-    real = loop.run_shunt
+    real_np, real_c = loop.run_shunt, cloop.run_scenario
 
-    def spy(setup, firmware, Ts, t_on, t_end, **kw):
-        seen.append({"ideal": kw.get("ideal"), "fw": firmware, "t_on": t_on, "t_end": t_end})
-        return real(setup, firmware, Ts, t_on, t_end, **kw)
-    monkeypatch.setattr(loop, "run_shunt", spy)
+    def spy_np(setup, firmware, Ts, t_on, t_end, **kw):
+        seen.append({"ideal": kw.get("ideal"), "fw": firmware, "t_on": t_on})
+        return real_np(setup, firmware, Ts, t_on, t_end, **kw)
+
+    def spy_c(dp, fw, sc, module=None, law=None):
+        if sc.kind != "active":
+            seen.append({"ideal": (sc.shunts or dp.shunts) if sc.kind == "ideal" else None, "fw": law,
+                         "t_on": sc.t_on})
+        return real_c(dp, fw, sc, module=module, law=law)
+    monkeypatch.setattr(loop, "run_shunt", spy_np)
+    monkeypatch.setattr(cloop, "run_scenario", spy_c)
 
     results, sos = {}, {}
     for key, d in (("base", base), ("edited", edited)):
         seen.clear()
         ref_active, ref_shunt = sil.reference_firmware(d)
-        results[key] = {s.name: s for s in sil.run_scenarios(d, ref_active, ref_shunt)}
+        results[key] = {s.name: s for s in sil.run_scenarios(d, ref_active, ref_shunt, engine=engine)}
         ideal = next(c["ideal"] for c in seen if c["ideal"] is not None)
         assert ideal[0][0] == d["shunts"][0]["R_ohm"]                  # the ideal R-L scenario
         assert ideal[1][0] == d["shunts"][1]["R_ohm"]
-        fw = next(c["fw"] for c in seen if c["fw"] is not None)
-        want = reference.ShuntCoefficients.from_design(d).sos         # the law regenerated from the file
-        np.testing.assert_array_equal(np.stack([fw.b0, fw.b1, fw.b2, fw.a1, fw.a2], axis=1), want[:, :5])
-        sos[key] = want
+        if engine == "python":                                         # the law regenerated from the file
+            fw = next(c["fw"] for c in seen if c["fw"] is not None)
+            want = reference.ShuntCoefficients.from_design(d).sos
+            np.testing.assert_array_equal(np.stack([fw.b0, fw.b1, fw.b2, fw.a1, fw.a2], axis=1), want[:, :5])
+            sos[key] = want
         assert seen[0]["t_on"] == pytest.approx(0.02)                  # design.json's scenario times
-    assert not np.allclose(sos["base"][0], sos["edited"][0])           # R is in the synthetic law
-    assert np.allclose(sos["base"][1], sos["edited"][1])
+    if engine == "python":
+        assert not np.allclose(sos["base"][0], sos["edited"][0])       # R is in the synthetic law
+        assert np.allclose(sos["base"][1], sos["edited"][1])
     # the edited R changes the circuit, so the charge path (and w) differ after t_on
-    a = results["base"]["passive"].result
-    b = results["edited"]["passive"].result
-    after = a.t > 0.02 + 1e-9
-    assert np.max(np.abs(a.w_over_h[after] - b.w_over_h[after])) > 0
-    np.testing.assert_array_equal(a.w_over_h[~after], b.w_over_h[~after])
+    for name in ("passive", "passive-synthetic-vs-ideal"):
+        a = results["base"][name].result
+        b = results["edited"][name].result
+        after = a.t > 0.02 + 1e-9
+        assert np.max(np.abs(a.w_over_h[after] - b.w_over_h[after])) > 0
+        np.testing.assert_array_equal(a.w_over_h[~after], b.w_over_h[~after])
 
 
 def test_plant_rebuilt_from_design_matches_its_recorded_basis(no_design):

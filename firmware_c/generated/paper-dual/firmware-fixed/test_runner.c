@@ -2,7 +2,7 @@
  * test_runner.c - replays test_vectors.h through the generated fixed-point modules (host and PIL).
  *
  * case:              paper-dual
- * design.json:       sha256 6660f051d1170179bb625d36387c243abd884c83f57e1123414ae983fc7b012a
+ * design.json:       sha256 ec5d54f79cf350237ba53915d64aa659652256c247d808d9dd3f0e3665b464b7
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q)

@@ -3,7 +3,7 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-thermal-30
- * design.json:       sha256 619a365e79e1a4a1abdd684a34d0710ee0201cbd486551b4f870138697e7e35b
+ * design.json:       sha256 1dca2a2c3477b406ceadbe434aaccd3b048dd1e985d8ae07bdd0390ce6a5de17
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_30_q)
