@@ -10,7 +10,8 @@ through cffi) and of the C loop (plant, loop and firmware in one C call), their 
 plant's FLOPs per step (from the model sizes, harness.cplant.CPlant.flops_per_step), the
 achieved GFLOP/s and its ratio to this core's scalar FMA peak (benchmarks/plant_speed.py
 part d says how it is measured). ``--suite`` also times every SIL scenario of the four
-paper cases (sil.run_scenarios, the sil_tests suite's work) with both engines.
+paper cases (sil.run_scenarios, the sil_tests suite's work) with both engines (the reduced
+setup built once beforehand: both engines share it).
 
 CPU time of this process (time.process_time): the machine is shared. BLAS single-threaded.
 """
@@ -66,10 +67,10 @@ def measure(label, dp, fw_dir, repeats, peak):
     mod = cloop.loop_module(fw)
     rows = []
     for kind, Ts in (("active", dp.Ts), ("shunt", dp.Ts_shunt)):
-        def c_run():
+        def c_run(kind=kind, Ts=Ts):
             return cloop.run_scenario(dp, fw, cloop.ScenarioConfig(kind, Ts, T_ON, T_C), module=mod)
 
-        def np_run():
+        def np_run(kind=kind, Ts=Ts):
             if kind == "active":
                 return loop.run_active(dp.setup, dp.sensors, fw.controller(), Ts, T_ON, T_NP)
             return loop.run_shunt(dp.setup, fw.shunt(), Ts, T_ON, T_NP)
@@ -99,9 +100,10 @@ def suite(repeats: int) -> None:
         fw = build.build(GEN / case / "firmware")
         Tsh = sil.shunt_period(d)
 
-        def run(engine):
-            return sil.run_scenarios(d, fw.controller(), lambda ts: fw.shunt(), firmware=fw, engine=engine)
+        def run(engine, d=d, fw=fw):
+            return sil.run_scenarios(d, fw.controller(), lambda ts, fw=fw: fw.shunt(), firmware=fw, engine=engine)
         cloop.loop_module(fw)                        # build outside the timing
+        plant_setup.load(d)                          # the reduced setup, shared by both engines
         tc, sc = cpu(lambda: run("c"), repeats)
         tn, sn = cpu(lambda: run("python"), 1)
         same = [a.passed for a in sn] == [b.passed for b in sc]

@@ -250,6 +250,7 @@ class CPlant:
 
     @property
     def t(self) -> float:
+        """Time (s) of the current state."""
         return float(self._p.t)
 
     @t.setter
@@ -273,6 +274,7 @@ class CPlant:
 
     @property
     def iterations(self) -> int:
+        """Newton iterations since the last reset."""
         return int(self._p.iterations)
 
     def reset(self, x0=None, v0=None) -> None:
@@ -287,10 +289,12 @@ class CPlant:
                                  ffi.cast("double *", ffi.from_buffer(Q)) if len(Q) else ffi.NULL)
 
     def get_state(self) -> dict:
+        """Copies of t, x, v, a and the held charges Q and currents I (as ReducedPlant's)."""
         return {"t": self.t, "x": self._x.copy(), "v": self._v.copy(), "a": self._a.copy(),
                 "Q": self._Q.copy(), "I": self._I.copy()}
 
     def set_state(self, s: dict) -> None:
+        """Restore a :meth:`get_state` dict."""
         ffi = self._ffi
         arrs = [np.ascontiguousarray(s[k], float) for k in ("x", "v", "a", "Q", "I")]
         ptr = [ffi.cast("double *", ffi.from_buffer(a)) if len(a) else ffi.NULL for a in arrs]
@@ -299,6 +303,7 @@ class CPlant:
 
     @property
     def Q(self) -> np.ndarray:
+        """Held patch charges (C) of "current"/"open" (a view of the C state)."""
         return self._Q
 
     @Q.setter

@@ -95,10 +95,31 @@ def sensors_of(design: dict) -> list[Sensor]:
             for s in raw]
 
 
+_SETUPS: dict = {}
+"""Reduced setups already built in this process, by the design.json parts they depend on."""
+
+
+def _setup_key(design: dict) -> str:
+    import hashlib
+    import json
+    parts = {"toml": design["case"]["toml"], "source": design["case"]["source"],
+             "patches": [(p["name"], p["elements"]) for p in design.get("patches", [])],
+             "model": design["model"]}
+    return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()
+
+
 def load(design: dict) -> DesignPlant:
-    """The plant, sensors, shunts and scenario of ``design`` (a loaded design.json)."""
+    """The plant, sensors, shunts and scenario of ``design`` (a loaded design.json).
+
+    The reduced setup (model, modes, basis: seconds for the paper cases) is built once per
+    process for the same case text, patch elements and ``model`` section.
+    """
     case = _case_with_design_patches(design)
-    setup = _reduced(case, design)
+    key = _setup_key(design)
+    if key not in _SETUPS:
+        _SETUPS.clear()                              # one at a time: a setup holds the FE model
+        _SETUPS[key] = _reduced(case, design)
+    setup = _SETUPS[key]
     sens = sensors_of(design)
     add_sensor_rows(setup.rom, setup.model, [(s.x, s.y) for s in sens if s.x is not None])
     Ts = float(design["active"]["sample_period_s"])

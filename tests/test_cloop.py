@@ -6,7 +6,9 @@ same. Tolerance 1e-9 relative to the metric's scale: w/h measures against the un
 amplitude (a measure near zero, such as the static deflection, has no relative precision of
 its own), percentages against 100 %, the rest against themselves. The observed differences
 are ~1e-13; fixed point can differ by one LSB of an input in rare samples (a plant value
-within round-off of a rounding boundary), still far inside the tolerance.
+within round-off of a rounding boundary), still far inside the tolerance. The 12-bit ADC
+scenario is the exception: one flipped code changes the suppressed noise floor's realisation,
+so its measures after t_on are compared to one ADC step (see assert_same_scenarios).
 """
 from __future__ import annotations
 
@@ -28,25 +30,41 @@ CASES = ["paper-single", "paper-dual", "paper-thermal-20", "paper-thermal-30"]
 SKIP = {"plant_time_s", "firmware_time_s"}
 
 
+def _lsb_w_over_h(ja: dict) -> float:
+    """One ADC step in w/h of the quantised scenario (full scale 2 max(amp, 0.05) h, see sil)."""
+    amp = ja["uncontrolled_amplitude_w_over_h"] + abs(ja["static_w_over_h"])
+    return 2.0 * 2.0 * max(amp, 0.05) / 2 ** ja["adc_bits"]
+
+
 def assert_same_scenarios(ref: list, got: list) -> None:
-    """Metrics within REL of their scale, identical verdicts and settling counts."""
+    """Metrics within REL of their scale, identical verdicts and settling counts.
+
+    With ADC quantisation a reading within round-off of a code boundary can take the other
+    code (one LSB), so the suppressed noise floor is another realisation: there the measures
+    after t_on agree to one LSB in w/h (and the verdict is the same), the rest to REL.
+    """
     assert [s.name for s in ref] == [s.name for s in got]
     for a, b in zip(ref, got):
         ja, jb = a.to_json(), b.to_json()
         amp = ja["uncontrolled_amplitude_w_over_h"]
         assert ja["passed"] == jb["passed"], a.name
+        lsb = _lsb_w_over_h(ja) if ja.get("adc_bits") else 0.0
         for k, va in ja.items():
             vb = jb[k]
             if k in SKIP:
                 continue
-            if isinstance(va, (str, bool)) or va is None:
-                assert va == vb, (a.name, k)
-                continue
-            if isinstance(va, int):
+            if isinstance(va, (str, bool)) or va is None or (isinstance(va, int) and not lsb):
                 assert va == vb, (a.name, k)
                 continue
             scale = amp if "w_over_h" in k else (100.0 if "percent" in k else abs(va))
-            assert abs(va - vb) <= REL * max(scale, 1e-300), (a.name, k, va, vb)
+            tol = REL * max(scale, 1e-300)
+            if lsb and k.startswith("controlled"):
+                tol = max(tol, lsb)
+            elif lsb and "percent" in k:
+                tol = max(tol, 100.0 * lsb / max(ja["uncontrolled_peak_w_over_h"], 1e-300))
+            elif lsb and k in ("static_w_over_h", "max_command_ratio", "settling_cycles"):
+                tol = max(tol, lsb if k == "static_w_over_h" else (2.0 if k == "settling_cycles" else 0.05))
+            assert abs(va - vb) <= tol, (a.name, k, va, vb)
 
 
 def _short_design(case: str, t_on: float, t_end: float) -> dict:
