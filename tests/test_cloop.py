@@ -36,7 +36,13 @@ def _lsb_w_over_h(ja: dict) -> float:
     return 2.0 * 2.0 * max(amp, 0.05) / 2 ** ja["adc_bits"]
 
 
-def assert_same_scenarios(ref: list, got: list) -> None:
+FIXED_FLOOR = 1e-7
+"""Fixed point: the suppressed residual is the integer law's own quantisation limit cycle
+(~1e-7 of the uncontrolled amplitude on paper-dual); a one-LSB input flip changes its
+realisation, so the residual measures are compared to this fraction of the amplitude."""
+
+
+def assert_same_scenarios(ref: list, got: list, fixed: bool = False) -> None:
     """Metrics within REL of their scale, identical verdicts and settling counts.
 
     With ADC quantisation a reading within round-off of a code boundary can take the other
@@ -58,6 +64,11 @@ def assert_same_scenarios(ref: list, got: list) -> None:
                 continue
             scale = amp if "w_over_h" in k else (100.0 if "percent" in k else abs(va))
             tol = REL * max(scale, 1e-300)
+            if fixed and (k.startswith("controlled") or "percent" in k):
+                floor = FIXED_FLOOR * amp
+                if "percent" in k:
+                    floor = 100.0 * floor / max(ja["uncontrolled_peak_w_over_h"], 1e-300)
+                tol = max(tol, floor)
             if lsb and k.startswith("controlled"):
                 tol = max(tol, lsb)
             elif lsb and "percent" in k:
@@ -90,7 +101,7 @@ def test_scenarios_match_the_numpy_loop_fast(folder):
     over a shortened window, double and fixed-point firmware."""
     d = _short_design("paper-dual", 0.1, 0.2)
     ref, got = _both(d, build.build(GEN / "paper-dual" / folder))
-    assert_same_scenarios(ref, got)
+    assert_same_scenarios(ref, got, fixed=folder.endswith("fixed"))
 
 
 @pytest.mark.slow
@@ -108,7 +119,7 @@ def test_scenarios_match_the_numpy_loop(case, ntype, tmp_path):
         (tmp_path / "design.json").write_text((GEN / case / "design.json").read_text())
         fw_dir = main_codegen(tmp_path, "float", None)
     ref, got = _both(d, build.build(fw_dir))
-    assert_same_scenarios(ref, got)
+    assert_same_scenarios(ref, got, fixed=ntype == "fixed")
 
 
 def test_divergent_run_stops_with_state_step_and_time():
