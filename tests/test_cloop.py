@@ -64,7 +64,7 @@ def assert_same_scenarios(ref: list, got: list, fixed: bool = False) -> None:
                 continue
             scale = amp if "w_over_h" in k else (100.0 if "percent" in k else abs(va))
             tol = REL * max(scale, 1e-300)
-            if fixed and (k.startswith("controlled") or "percent" in k):
+            if fixed and (k.startswith(("controlled", "static")) or "percent" in k):
                 floor = FIXED_FLOOR * amp
                 if "percent" in k:
                     floor = 100.0 * floor / max(ja["uncontrolled_peak_w_over_h"], 1e-300)
