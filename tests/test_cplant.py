@@ -103,3 +103,23 @@ def test_simulate_command_engines_agree(capsys):
     assert out["c"]["engine"] == "c" and out["python"]["engine"] == "python"
     assert out["c"]["peak_w_over_h"] == pytest.approx(out["python"]["peak_w_over_h"], rel=REL)
     assert out["c"]["state"] == out["python"]["state"]
+
+
+@pytest.mark.slow
+def test_design_verification_with_the_compiled_plant_matches_numpy():
+    """The workflow injects the compiled plant into the design's verification (design/ imports
+    no harness): the verification metrics equal the numpy plant's to round-off."""
+    from flutterquell.design.case import load_case
+    from flutterquell.design.designer import design_case
+    from flutterquell.workflow import plant_class
+    got = {e: design_case(load_case("paper-dual"), verify=True, plant_factory=plant_class(e))[0]["verification"]
+           for e in ("c", "python")}
+    for mode in ("active", "passive"):
+        a, b = got["c"][mode], got["python"][mode]
+        amp = b["uncontrolled_amplitude_w_over_h"]
+        for k, vb in b.items():
+            if isinstance(vb, float):
+                scale = amp if "w_over_h" in k else (100.0 if "percent" in k else abs(vb))
+                assert abs(a[k] - vb) <= REL * max(scale, 1e-300), (mode, k)
+            else:
+                assert a[k] == vb, (mode, k)
