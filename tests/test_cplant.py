@@ -111,6 +111,7 @@ def test_design_verification_with_the_compiled_plant_matches_numpy():
     no harness): the verification metrics equal the numpy plant's to round-off."""
     from flutterquell.design.case import load_case
     from flutterquell.design.designer import design_case
+
     from flutterquell.workflow import plant_class
     got = {e: design_case(load_case("paper-dual"), verify=True, plant_factory=plant_class(e))[0]["verification"]
            for e in ("c", "python")}
