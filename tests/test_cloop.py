@@ -6,7 +6,8 @@ same. Tolerance 1e-9 relative to the metric's scale: w/h measures against the un
 amplitude (a measure near zero, such as the static deflection, has no relative precision of
 its own), percentages against 100 %, the rest against themselves. The observed differences
 are ~1e-13; fixed point can differ by one LSB of an input in rare samples (a plant value
-within round-off of a rounding boundary), still far inside the tolerance. The 12-bit ADC
+within round-off of a rounding boundary), and so can float: their residual measures are
+compared at the firmware's precision floor (LOW_PRECISION_FLOOR). The 12-bit ADC
 scenario is the exception: one flipped code changes the suppressed noise floor's realisation,
 so its measures after t_on are compared to one ADC step (see assert_same_scenarios).
 """
@@ -36,13 +37,17 @@ def _lsb_w_over_h(ja: dict) -> float:
     return 2.0 * 2.0 * max(amp, 0.05) / 2 ** ja["adc_bits"]
 
 
-FIXED_FLOOR = 1e-7
-"""Fixed point: the suppressed residual is the integer law's own quantisation limit cycle
-(~1e-7 of the uncontrolled amplitude on paper-dual); a one-LSB input flip changes its
-realisation, so the residual measures are compared to this fraction of the amplitude."""
+LOW_PRECISION_FLOOR = 1e-6
+"""Float and fixed-point firmware round their inputs and every operation to 24 bits or to
+their Q formats: a plant difference of round-off (1e-14) occasionally crosses a rounding
+boundary, and the closed loop carries that one-ulp (one-LSB) change on. The measures of the
+suppressed residual (at the law's own precision floor, observed up to 3e-7 of the
+uncontrolled amplitude) and the command peak are then compared to 1e-6 of the amplitude
+(of the peak for the command): four orders below the strictest criterion (1 %), so no
+verdict can depend on it. Everything measured before the law acts stays at 1e-9."""
 
 
-def assert_same_scenarios(ref: list, got: list, fixed: bool = False) -> None:
+def assert_same_scenarios(ref: list, got: list, low_precision: bool = False) -> None:
     """Metrics within REL of their scale, identical verdicts and settling counts.
 
     With ADC quantisation a reading within round-off of a code boundary can take the other
@@ -64,11 +69,13 @@ def assert_same_scenarios(ref: list, got: list, fixed: bool = False) -> None:
                 continue
             scale = amp if "w_over_h" in k else (100.0 if "percent" in k else abs(va))
             tol = REL * max(scale, 1e-300)
-            if fixed and (k.startswith(("controlled", "static")) or "percent" in k):
-                floor = FIXED_FLOOR * amp
+            if low_precision and (k.startswith(("controlled", "static")) or "percent" in k):
+                floor = LOW_PRECISION_FLOOR * amp
                 if "percent" in k:
                     floor = 100.0 * floor / max(ja["uncontrolled_peak_w_over_h"], 1e-300)
                 tol = max(tol, floor)
+            if low_precision and k == "max_command_ratio":
+                tol = max(tol, LOW_PRECISION_FLOOR * abs(va))
             if lsb and k.startswith("controlled"):
                 tol = max(tol, lsb)
             elif lsb and "percent" in k:
@@ -101,7 +108,7 @@ def test_scenarios_match_the_numpy_loop_fast(folder):
     over a shortened window, double and fixed-point firmware."""
     d = _short_design("paper-dual", 0.1, 0.2)
     ref, got = _both(d, build.build(GEN / "paper-dual" / folder))
-    assert_same_scenarios(ref, got, fixed=folder.endswith("fixed"))
+    assert_same_scenarios(ref, got, low_precision=folder.endswith("fixed"))
 
 
 @pytest.mark.slow
@@ -119,7 +126,7 @@ def test_scenarios_match_the_numpy_loop(case, ntype, tmp_path):
         (tmp_path / "design.json").write_text((GEN / case / "design.json").read_text())
         fw_dir = main_codegen(tmp_path, "float", None)
     ref, got = _both(d, build.build(fw_dir))
-    assert_same_scenarios(ref, got, fixed=ntype == "fixed")
+    assert_same_scenarios(ref, got, low_precision=ntype != "double")
 
 
 def test_divergent_run_stops_with_state_step_and_time():
