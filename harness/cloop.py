@@ -315,3 +315,34 @@ def _ideal_module(sanitize: bool = False):
     return compile_module("_fqloop_ideal" + ("_san" if sanitize else ""), PLANT_CDEF + LOOP_CDEF, src, [], [CSRC],
                           fwbuild.BASE_FLAGS + san, fwbuild.SANITIZE_LINK if sanitize else [],
                           [CSRC / "fq_plant.c", CSRC / "fq_loop.c"], KERNEL_FLAGS + san)
+
+
+# --- the interface of harness.loop (a drop-in engine: ``from . import cloop as engine``) -----
+
+def _as_design_plant(setup, sensors, Ts, t_on, t_end, ideal=None):
+    from .plant_setup import DesignPlant
+    return DesignPlant(setup.case, setup, list(sensors or []), Ts, Ts, list(ideal or []), t_on, t_end)
+
+
+def _law_args(firmware):
+    """(linked firmware, Python law): a :class:`harness.build.Firmware` is linked into the loop,
+    any other object (a cffi-built Controller/Shunt, a reference law, a wrapper) is called back."""
+    return (firmware, None) if isinstance(firmware, fwbuild.Firmware) else (None, firmware)
+
+
+def run_active(setup, sensors, firmware, Ts: float, t_on: float, t_end: float, substeps: int = 1,
+               path: SensorPath | None = None, clock=None) -> CompiledResult:
+    """:func:`harness.loop.run_active` in C (``clock`` is ignored: C times itself)."""
+    fw, law = _law_args(firmware)
+    dp = _as_design_plant(setup, sensors, Ts, t_on, t_end)
+    return run_scenario(dp, fw, ScenarioConfig("active", Ts, t_on, t_end, substeps=substeps, path=path), law=law)
+
+
+def run_shunt(setup, firmware, Ts: float, t_on: float, t_end: float, substeps: int = 1,
+              path: SensorPath | None = None, ideal=None, clock=None) -> CompiledResult:
+    """:func:`harness.loop.run_shunt` in C (``ideal = [(R, L), ...]`` instead of a firmware)."""
+    dp = _as_design_plant(setup, [], Ts, t_on, t_end, ideal)
+    if ideal is not None:
+        return run_scenario(dp, None, ScenarioConfig("ideal", Ts, t_on, t_end, substeps=substeps, shunts=list(ideal)))
+    fw, law = _law_args(firmware)
+    return run_scenario(dp, fw, ScenarioConfig("shunt", Ts, t_on, t_end, substeps=substeps, path=path), law=law)

@@ -183,3 +183,23 @@ def test_loop_runs_clean_under_address_and_undefined_sanitizers(tmp_path):
                        env=build.sanitizer_env(), capture_output=True, text=True, timeout=900, check=False)
     assert r.returncode == 0, r.stderr[-4000:]
     assert "sanitized loop ok" in r.stdout
+
+
+def test_drop_in_interface_of_harness_loop():
+    """cloop.run_active / run_shunt take harness.loop's arguments (any firmware object, called
+    back from C; a build.Firmware is linked in) and give the same results."""
+    d = _short_design("paper-dual", 0.05, 0.1)
+    dp = plant_setup.load(d)
+    fw = build.build(GEN / "paper-dual" / "firmware")
+    ref_active, ref_shunt = sil.reference_firmware(d)
+    a = loop.run_active(dp.setup, dp.sensors, ref_active, dp.Ts, 0.05, 0.1)
+    for firmware in (ref_active, fw):
+        b = cloop.run_active(dp.setup, dp.sensors, firmware, dp.Ts, 0.05, 0.1)
+        assert abs(a.metrics["controlled_peak_w_over_h"] - b.metrics["controlled_peak_w_over_h"]) \
+            <= REL * a.metrics["uncontrolled_amplitude_w_over_h"]
+    a = loop.run_shunt(dp.setup, ref_shunt(dp.Ts_shunt), dp.Ts_shunt, 0.05, 0.1)
+    b = cloop.run_shunt(dp.setup, ref_shunt(dp.Ts_shunt), dp.Ts_shunt, 0.05, 0.1)
+    np.testing.assert_allclose(b.w_over_h, a.w_over_h, rtol=0, atol=REL * np.max(np.abs(a.w_over_h)))
+    a = loop.run_shunt(dp.setup, None, dp.Ts_shunt, 0.05, 0.1, ideal=dp.shunts)
+    b = cloop.run_shunt(dp.setup, None, dp.Ts_shunt, 0.05, 0.1, ideal=dp.shunts)
+    np.testing.assert_allclose(b.w_over_h, a.w_over_h, rtol=0, atol=REL * np.max(np.abs(a.w_over_h)))
