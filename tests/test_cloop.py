@@ -37,14 +37,15 @@ def _lsb_w_over_h(ja: dict) -> float:
     return 2.0 * 2.0 * max(amp, 0.05) / 2 ** ja["adc_bits"]
 
 
-LOW_PRECISION_FLOOR = 1e-6
+LOW_PRECISION_FLOOR = 1e-5
 """Float and fixed-point firmware round their inputs and every operation to 24 bits or to
 their Q formats: a plant difference of round-off (1e-14) occasionally crosses a rounding
 boundary, and the closed loop carries that one-ulp (one-LSB) change on. The measures of the
-suppressed residual (at the law's own precision floor, observed up to 3e-7 of the
-uncontrolled amplitude) and the command peak are then compared to 1e-6 of the amplitude
-(of the peak for the command): four orders below the strictest criterion (1 %), so no
-verdict can depend on it. Everything measured before the law acts stays at 1e-9."""
+suppressed or slowly decaying residual (observed up to 3.5e-6 of the uncontrolled amplitude,
+paper-single's lightly damped shunt in fixed point) and the command peak are then compared
+to 1e-5 of the amplitude (of the peak for the command): three orders below the strictest
+criterion (1 %), so no verdict can depend on it. Everything measured before the law acts
+stays at 1e-9."""
 
 
 def assert_same_scenarios(ref: list, got: list, low_precision: bool = False) -> None:
@@ -69,7 +70,8 @@ def assert_same_scenarios(ref: list, got: list, low_precision: bool = False) -> 
                 continue
             scale = amp if "w_over_h" in k else (100.0 if "percent" in k else abs(va))
             tol = REL * max(scale, 1e-300)
-            if low_precision and (k.startswith(("controlled", "static")) or "percent" in k):
+            if low_precision and (k.startswith(("controlled", "static")) or "percent" in k
+                                  or "amplitude_difference" in k):
                 floor = LOW_PRECISION_FLOOR * amp
                 if "percent" in k:
                     floor = 100.0 * floor / max(ja["uncontrolled_peak_w_over_h"], 1e-300)
