@@ -109,8 +109,12 @@ def _tolerance_json(tu) -> dict | None:
     return None if t is None else {"R_percent": 100 * t.R, "L_percent": 100 * t.L, "Cp_percent": 100 * t.Cp}
 
 
-def design_case(case, verify: bool = True, progress=None):
-    """Everything ``flutterquell design`` writes: ``(design dict, {name: array} histories)``."""
+def design_case(case, verify: bool = True, progress=None, plant_factory=None):
+    """Everything ``flutterquell design`` writes: ``(design dict, {name: array} histories)``.
+
+    ``plant_factory``: the nonlinear plant class of the verification (default the numpy
+    :class:`~design.plant.ReducedPlant`; the workflow passes the compiled one).
+    """
     say = progress or (lambda msg: None)
     from .patch_layout import apply_placement
     case, placed = apply_placement(case)
@@ -155,6 +159,7 @@ def design_case(case, verify: bool = True, progress=None):
         "generator": {"name": "flutterquell", "version": design_file.VERSION},
         "case": {"name": case.name, "source": str(case.source), "sha256": design_file.sha256_text(text), "toml": text},
         "model": {"mesh": [model.mesh.nx, model.mesh.ny], "dofs": model.n_free, "modes": rom.labels,
+                  "basis_indices": [int(i) for i in setup.basis],
                   "omega_rad_s": rom.omega, "lambda": lam, "mu_over_mach": case.flow.mu_over_mach,
                   "thermal": {"distribution": setup.distribution, "amplitude_K": setup.dT},
                   "h_m": rom.h, "a_m": rom.a, "b_m": rom.b_width, "omega0_rad_s": rom.omega0},
@@ -194,13 +199,15 @@ def design_case(case, verify: bool = True, progress=None):
         "verification": {},
         "placement": placed,
     }
+    sc = suppression.scenario(setup, active.Ts)
+    d["scenario"] = {"t_on_s": sc.t_on, "t_end_s": sc.t_end, "dt_s": sc.dt}
     histories = {}
     if verify:
-        sc = suppression.scenario(setup, active.Ts)
         say("verification: active law in the nonlinear plant")
-        ra = suppression.verify_active(setup, active, sc)
+        pf = {"plant_factory": plant_factory} if plant_factory is not None else {}
+        ra = suppression.verify_active(setup, active, sc, **pf)
         say("verification: shunts in the nonlinear plant")
-        rp = suppression.verify_passive(setup, passive, sc)
+        rp = suppression.verify_passive(setup, passive, sc, **pf)
         if paper:
             say("verification: the paper's shunt values in the nonlinear plant")
             d["paper_shunt_check"] = paper_shunt_check(setup, passive, paper, sc)

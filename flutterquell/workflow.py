@@ -62,7 +62,18 @@ def analyze_step(case, out: Path) -> dict:
     return r.to_json()
 
 
-def design_step(case, out: Path, progress=None, verify: bool = True) -> dict:
+def plant_class(engine: str = "c"):
+    """The nonlinear plant class of an engine: ``"c"`` the compiled plant, ``"python"`` numpy."""
+    if engine == "python":
+        from flutterquell.design.plant import ReducedPlant
+        return ReducedPlant
+    if engine != "c":
+        raise ValueError(f"engine must be 'c' or 'python', got {engine!r}")
+    from flutterquell.harness.cplant import CPlant
+    return CPlant
+
+
+def design_step(case, out: Path, progress=None, verify: bool = True, engine: str = "c") -> dict:
     """Design the case, check the design's own verification, write ``design.json`` (and the
     verification histories) as one unit.
 
@@ -74,7 +85,7 @@ def design_step(case, out: Path, progress=None, verify: bool = True) -> dict:
     from flutterquell.design.designer import design_case
     from flutterquell.design.lqr import DesignError
     from flutterquell.design.suppression import verification_problems
-    d, hist = design_case(case, verify=verify, progress=progress)
+    d, hist = design_case(case, verify=verify, progress=progress, plant_factory=plant_class(engine))
     bad = verification_problems(d["verification"], d["active"]["u_max"]) if verify else []
     if bad:
         raise DesignError("verification failed (use --no-verify to write it anyway): " + "; ".join(bad))
@@ -109,11 +120,12 @@ def codegen_step(out: Path, numeric_type: str = "double", prefix: str | None = N
     return main_codegen(out, numeric_type, prefix, ranges=ranges)
 
 
-def sil_step(out: Path, quick: bool = False, progress=None) -> dict:
+def sil_step(out: Path, quick: bool = False, progress=None, engine: str = "c") -> dict:
     """Build the firmware with cffi, run the SIL scenarios, write ``sil/results.json``.
 
     Refuses (exit 2) firmware that is not the design's (manifest hash) and an unwritable
-    folder before running anything."""
+    folder before running anything. ``engine="c"``: the compiled plant and loop with the firmware
+    linked in (default); ``"python"``: the numpy plant calling the firmware through cffi."""
     from flutterquell.design import design_file
     from flutterquell.design.run_folder import check_output_path
     from flutterquell.harness import build, consistency, sil
@@ -131,11 +143,13 @@ def sil_step(out: Path, quick: bool = False, progress=None) -> dict:
         if abs(ts - Ts) > 1e-15:
             raise ValueError("the C shunt runs at the design's rate only")
         return fw.shunt()
-    scen = sil.run_scenarios(d, fw.controller(), shunt_at, quick=quick, progress=progress)
-    extra = {"firmware": {"type": fw.numeric_type, "prefix": fw.prefix}, "design_sha256": man.design_sha256}
+    scen = sil.run_scenarios(d, fw.controller(), shunt_at, quick=quick, progress=progress, firmware=fw,
+                             engine=engine)
+    extra = {"firmware": {"type": fw.numeric_type, "prefix": fw.prefix}, "engine": engine,
+             "design_sha256": man.design_sha256}
     if not quick:
         _, ref_shunt = sil.reference_firmware(d)
-        extra["shunt_rate_sweep"] = sil.rate_sweep(d, ref_shunt)
+        extra["shunt_rate_sweep"] = sil.rate_sweep(d, ref_shunt, engine=engine)
         extra["shunt_rate_sweep_note"] = ("Python reference of the same synthetic-inductor law (the C "
                                           "firmware is generated for one rate; it matches the reference "
                                           "there to round-off)")
