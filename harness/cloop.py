@@ -76,13 +76,14 @@ GLUE = """
 #include "{sh_h}"
 #include "fq_loop.h"
 
-/* round half to even (numpy.rint), saturate to +-(2^31 - 1), non-finite -> the invalid code */
+/* round half to even (numpy.rint), saturate to +-(2^31 - 1); a non-finite reading gives 0 here
+   and travels as a cleared bit of in.valid (fixed point: validity is out of band) */
 static int32_t fqg_to_q(double x, int f) __attribute__((unused));
 static int32_t fqg_to_q(double x, int f)
 {{
     double v;
     if (!isfinite(x)) {{
-        return INT32_MIN;
+        return 0;
     }}
     v = nearbyint(ldexp(x, f));
     if (v > 2147483647.0) {{ v = 2147483647.0; }}
@@ -99,6 +100,7 @@ static void fqg_ctl_step(void *c, const double *in, double *out)
     fqg_controller *g = (fqg_controller *)c;
     int j;
     for (j = 0; j < {ny}; ++j) {{ double x = in[j]; g->in.y[j] = {cin}; }}
+    {cvalid}
     {P}_step(&g->s, &g->in, &g->out);
     for (j = 0; j < {nu}; ++j) {{ double r; {T} q = g->out.u[j]; r = {cout}; out[j] = r; }}
 }}
@@ -108,6 +110,7 @@ static void fqg_sh_step(void *c, const double *in, double *out)
     fqg_shunt *g = (fqg_shunt *)c;
     int j;
     for (j = 0; j < {ns}; ++j) {{ double x = in[j]; g->in.v[j] = {sin}; }}
+    {svalid}
     {P}_shunt_step(&g->s, &g->in, &g->out);
     for (j = 0; j < {ns}; ++j) {{ double r; {T} q = g->out.i[j]; r = {sout}; out[j] = r; }}
 }}
@@ -129,9 +132,17 @@ def glue_source(man: dict) -> str:
     P, s = man["prefix"], man["sizes"]
     cin, cout, t1 = _conv(man, "controller", "y", "u")
     sin, sout, t2 = _conv(man, "shunt", "v", "i")
-    T = f"{P}_q" if man["numeric_type"] == "fixed" else f"{P}_real"
+    fixed = man["numeric_type"] == "fixed"
+    T = f"{P}_q" if fixed else f"{P}_real"
     return GLUE.format(ctl_h=_header(man, "controller.h"), sh_h=_header(man, "shunt.h"), tabs=t1 + t2, P=P,
-                       T=T, ny=s["ny"], nu=s["nu"], ns=s["n_shunts"], cin=cin, cout=cout, sin=sin, sout=sout)
+                       T=T, ny=s["ny"], nu=s["nu"], ns=s["n_shunts"], cin=cin, cout=cout, sin=sin, sout=sout,
+                       cvalid=_valid_mask(s["ny"]) if fixed else "", svalid=_valid_mask(s["n_shunts"]) if fixed else "")
+
+
+def _valid_mask(n: int) -> str:
+    """C statement setting ``g->in.valid`` (fixed point): bit j set when input j is finite."""
+    return ("g->in.valid = 0u; for (j = 0; j < " + str(n) + "; ++j) { if (isfinite(in[j])) "
+            "{ g->in.valid = (uint_least16_t)(g->in.valid | (1u << j)); } }")
 
 
 def loop_module(fw: fwbuild.Firmware, sanitize: bool = False):

@@ -221,16 +221,17 @@ def rate_sweep(design: dict, shunt_fw_factory, rates=(20000, 10000, 5000, 2500),
 
 
 def reference_firmware(design: dict):
-    """The Python reference laws as firmware objects (active, shunt factory)."""
+    """The Python reference laws as firmware objects (active, shunt factory), with the
+    firmware's input ranges and per-channel fault policy."""
     coef = reference.ControllerCoefficients.from_design(design)
-    active = reference.controller_law(coef)
+    active = reference.FirmwareController(coef)
 
     def shunt(Ts):
         d = json.loads(json.dumps(design))
         for s in d["shunts"]:
             s["sample_period_s"] = Ts
         c = reference.ShuntCoefficients.from_design(d)
-        return reference.ShuntLaw(c.sos, c.i_max)
+        return reference.ShuntLaw(c.sos, c.i_max, c.v_range, c.fault_after)
     return active, shunt
 
 
