@@ -350,6 +350,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--type", choices=("double", "float", "fixed"), default="double", help="firmware numeric type")
     s.add_argument("--quick", action="store_true", help="only the nominal SIL scenarios")
     s.set_defaults(func=_cmd_run)
+    from flutterquell.harness.fmu import add_parser as add_fmu_parser
+    add_fmu_parser(sub)
     return p
 
 

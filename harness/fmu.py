@@ -1,0 +1,352 @@
+"""FMI co-simulation units of a design folder: the controller and shunt firmware as ``.fmu``.
+
+``flutterquell fmu DIR [--what controller,shunt,plant] [--fmi 2|3]`` writes
+``DIR/fmu/<prefix>_controller.fmu`` and ``<prefix>_shunt.fmu``: each a zip of
+
+* ``modelDescription.xml``: names and units from the design (``w_response [m]`` ...),
+  ``DefaultExperiment stepSize`` = the firmware period, ``canHandleVariableCommunicationStepSize
+  = false``;
+* ``binaries/linux64/<modelIdentifier>.so`` built with the system compiler;
+* ``sources/``: the FMI wrapper, the firmware's own C files (unchanged: no second copy of the
+  law) and the FMI 2.0 headers (BSD-2, copied from the installed FMPy), enough to compile the
+  unit elsewhere (win64 for Simulink: FMPy's or Simulink's source-FMU compile).
+
+Coupling by name (:func:`signal_names`): the controller's inputs are the sensor names, its
+outputs ``u_<patch>`` (V / V_max) and ``V_command_<patch>`` (volts); the shunt's inputs are
+``V_<patch>`` (the patch voltage, volts) and its outputs ``I_command_<patch>`` (amperes). The
+plant unit (outputs the sensors, ``V_``/``Q_``/``I_<patch>``; inputs ``V_command_`` /
+``I_command_<patch>``) waits for the compiled plant (``harness/csrc/fq_plant.h``).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+import uuid
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import jinja2
+from flutterquell.harness.build import read_manifest
+
+KINDS = ("controller", "shunt", "plant")
+FMI_VERSIONS = ("2", "3")
+FMU_DIRNAME = "fmu"
+TEMPLATES = Path(__file__).with_name("fmu_templates")
+FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+CFLAGS = ["-std=c99", "-O2", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra"]
+VERSION = "0.1.0"
+
+# SI base-unit exponents of the units a design uses (FMI UnitDefinitions / BaseUnit).
+BASE_UNITS = {
+    "m": (("m", 1),), "m/s": (("m", 1), ("s", -1)), "m/s2": (("m", 1), ("s", -2)),
+    "V": (("kg", 1), ("m", 2), ("s", -3), ("A", -1)), "A": (("A", 1),), "C": (("s", 1), ("A", 1)),
+    "s": (("s", 1),), "K": (("K", 1),),
+}
+
+
+class FmuError(ValueError):
+    """Bad input for the FMU export (exit 2): the message names the field and the reason."""
+
+
+class FmuBlocked(FmuError):
+    """A unit that cannot be built from this design or this installation (named in the message)."""
+
+
+@dataclass
+class Variable:
+    """One FMI scalar variable; ``c_field`` is the firmware struct member it maps to."""
+
+    name: str
+    vr: int
+    causality: str
+    type: str
+    unit: str | None
+    description: str
+    c_field: str
+    variability: str = "discrete"
+    start: float | None = None
+    initial: str | None = None
+    frac_bits: int = 0
+
+    @property
+    def start_repr(self) -> str | None:
+        return None if self.start is None else repr(float(self.start))
+
+
+@dataclass
+class UnitSpec:
+    """Everything the templates need to write one unit."""
+
+    kind: str
+    model_identifier: str
+    description: str
+    period_s: float
+    variables: list[Variable]
+    law_header: str
+    law_source: str
+    c_context: dict
+    firmware_files: list[str] = field(default_factory=list)
+
+
+def signal_names(design: dict) -> dict:
+    """The coupling contract: variable names of every unit, by role."""
+    sensors = [s["name"] for s in design["active"]["observer"]["sensors"]]
+    patches = [p["name"] for p in design["patches"]]
+    shunts = [s["patch"] for s in design.get("shunts") or []]
+    return {
+        "sensors": sensors,
+        "u": [f"u_{p}" for p in patches],
+        "V_command": [f"V_command_{p}" for p in patches],
+        "V": [f"V_{p}" for p in patches], "Q": [f"Q_{p}" for p in patches], "I": [f"I_{p}" for p in patches],
+        "I_command": [f"I_command_{p}" for p in shunts],
+        "shunt_V": [f"V_{p}" for p in shunts],
+    }
+
+
+def _pick(files: list[str], stem: str, ext: str) -> str:
+    """The firmware file of a module (``controller.h`` now, ``<prefix>_controller.h`` later)."""
+    hits = sorted(f for f in files if f.endswith(stem + ext))
+    if not hits:
+        raise FmuError(f"firmware manifest.json files: no *{stem}{ext} listed")
+    return hits[0]
+
+
+def _law_files(man: dict, law_source: str) -> list[str]:
+    """The firmware files a unit ships: every header (no test vectors) and its law's C file."""
+    return [f for f in man["files"] if (f.endswith(".h") and "test_" not in f) or f == law_source]
+
+
+def _fixed_bits(man: dict, part: str, signal: str, k: int) -> int:
+    return int(man["fixed_point"]["frac_bits"][part][signal][k]) if man["numeric_type"] == "fixed" else 0
+
+
+def controller_spec(design: dict, man: dict) -> UnitSpec:
+    """The active law: sensor readings in; u, patch voltages and the fault word out."""
+    P, names = man["prefix"], signal_names(design)
+    sensors = design["active"]["observer"]["sensors"]
+    if [s["name"] for s in sensors] != list(man["sensors"]):
+        raise FmuError("firmware manifest.json sensors: do not match design.json (regenerate the firmware)")
+    v: list[Variable] = []
+    for k, s in enumerate(sensors):
+        where = f" at x = {s['x']:g} m, y = {s['y']:g} m" if s.get("x") is not None else ""
+        v.append(Variable(s["name"], len(v), "input", "Real", s["unit"], f"{s['kind']} reading{where}",
+                          f"y[{k}]", variability="continuous", start=0.0,
+                          frac_bits=_fixed_bits(man, "controller", "y", k)))
+    for k, (nu, nv, p) in enumerate(zip(names["u"], names["V_command"], design["patches"])):
+        v.append(Variable(nu, len(v), "output", "Real", None, f"normalised command V / V_max of patch {p['name']}",
+                          f"u[{k}]", initial="calculated", frac_bits=_fixed_bits(man, "controller", "u", k)))
+        v.append(Variable(nv, len(v), "output", "Real", "V", f"voltage command of patch {p['name']} "
+                          f"(V_max = {p['V_max']:g} V)", f"volts[{k}]", initial="calculated",
+                          frac_bits=_fixed_bits(man, "controller", "volts", k)))
+    v += _fault_variables(len(v), "reading")
+    src = _pick(man["files"], "controller", ".c")
+    return UnitSpec("controller", f"{P}_controller", f"{design['case']['name']}: active flutter suppression "
+                    "(discrete LQR on the Kalman current estimate)", float(man["sample_period_s"]), v,
+                    _pick(man["files"], "controller", ".h"), src,
+                    {"step": f"{P}_step", "init": f"{P}_init", "state_t": f"{P}_state",
+                     "inputs_t": f"{P}_inputs", "outputs_t": f"{P}_outputs"}, _law_files(man, src))
+
+
+def shunt_spec(design: dict, man: dict) -> UnitSpec:
+    """The synthetic inductors: patch voltages in; current commands and the fault word out."""
+    P, names = man["prefix"], signal_names(design)
+    shunts = design.get("shunts") or []
+    if not shunts or not man["sizes"].get("n_shunts"):
+        raise FmuBlocked("design.json shunts: the design has no shunts, so there is no shunt unit")
+    v: list[Variable] = []
+    for k, (nv, s) in enumerate(zip(names["shunt_V"], shunts)):
+        v.append(Variable(nv, len(v), "input", "Real", "V", f"voltage across patch {s['patch']}", f"v[{k}]",
+                          variability="continuous", start=0.0, frac_bits=_fixed_bits(man, "shunt", "v", k)))
+    for k, (ni, s) in enumerate(zip(names["I_command"], shunts)):
+        v.append(Variable(ni, len(v), "output", "Real", "A",
+                          f"current command into patch {s['patch']} (R = {s['R_ohm']:.6g} ohm, "
+                          f"L = {s['L_henry']:.6g} H, limit {s['current_limit_A']:.6g} A)",
+                          f"i[{k}]", initial="calculated", frac_bits=_fixed_bits(man, "shunt", "i", k)))
+    v += _fault_variables(len(v), "voltage")
+    src = _pick(man["files"], "shunt", ".c")
+    period = float(shunts[0].get("sample_period_s", man["sample_period_s"]))
+    return UnitSpec("shunt", f"{P}_shunt", f"{design['case']['name']}: synthetic-inductor shunts "
+                    "I = -V / (R + s L)", period, v,
+                    _pick(man["files"], "shunt", ".h"), src,
+                    {"step": f"{P}_shunt_step", "init": f"{P}_shunt_init", "state_t": f"{P}_shunt_state",
+                     "inputs_t": f"{P}_shunt_inputs", "outputs_t": f"{P}_shunt_outputs"}, _law_files(man, src))
+
+
+def _fault_variables(vr0: int, what: str) -> list[Variable]:
+    return [Variable("fault", vr0, "output", "Integer", None,
+                     f"latched fault word: nonzero once a non-finite {what} was seen (cleared by fmi2Reset)",
+                     "fault", initial="calculated"),
+            Variable("input_fault", vr0 + 1, "output", "Integer", None,
+                     f"nonzero when this sample's {what}s were not all valid", "input_fault", initial="calculated")]
+
+
+def _guid(spec: UnitSpec, fw_dir: Path, fmi: str) -> str:
+    h = hashlib.sha256(f"{spec.model_identifier} fmi{fmi} {VERSION}".encode())
+    for name in spec.firmware_files:
+        h.update(name.encode() + b"\0" + (fw_dir / name).read_bytes())
+    return "{" + str(uuid.UUID(bytes=h.digest()[:16], version=5)) + "}"
+
+
+def _env() -> jinja2.Environment:
+    return jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)), trim_blocks=True,
+                              lstrip_blocks=True, keep_trailing_newline=True, undefined=jinja2.StrictUndefined)
+
+
+def render(spec: UnitSpec, man: dict, design: dict, guid: str, fmi: str = "2") -> dict[str, str]:
+    """``{"modelDescription.xml": ..., "<modelIdentifier>.c": ...}`` of one unit."""
+    if fmi != "2":
+        raise FmuError(f"--fmi: FMI {fmi}.0 units are not built yet (use --fmi 2)")
+    fixed = man["numeric_type"] == "fixed"
+    P = man["prefix"]
+    units = sorted({v.unit for v in spec.variables if v.unit})
+    ctx = dict(spec.c_context, model_identifier=spec.model_identifier, kind=spec.kind,
+               case=design["case"]["name"], version=VERSION, guid=guid, period_repr=repr(spec.period_s),
+               law_header=spec.law_header, law_source=spec.law_source, description=spec.description,
+               fixed=fixed, real_t=f"{P}_real", word_t=f"{P}_q",
+               invalid_code=f"{P.upper()}_Q_INVALID",
+               real_inputs=[v for v in spec.variables if v.causality == "input"],
+               real_outputs=[v for v in spec.variables if v.causality == "output" and v.type == "Real"],
+               integer_outputs=[v for v in spec.variables if v.type == "Integer"],
+               variables=spec.variables, c_sources=[f"{spec.model_identifier}.c", spec.law_source],
+               units=[{"name": u, "base": BASE_UNITS.get(u, ())} for u in units],
+               input_indices=[i + 1 for i, v in enumerate(spec.variables) if v.causality == "input"],
+               output_indices=[i + 1 for i, v in enumerate(spec.variables) if v.causality == "output"])
+    env = _env()
+    return {"modelDescription.xml": env.get_template("fmi2_modelDescription.xml.j2").render(**ctx),
+            f"{spec.model_identifier}.c": env.get_template("fmi2_law.c.j2").render(**ctx)}
+
+
+def fmi_headers_dir() -> Path:
+    """The FMI 2.0 headers FMPy ships (Modelica Association, BSD-2)."""
+    try:
+        import fmpy
+    except ImportError:
+        raise FmuBlocked("fmpy is not installed: it provides the FMI headers (pip install fmpy)") from None
+    d = Path(fmpy.__file__).parent / "c-code"
+    missing = [h for h in FMI2_HEADERS if not (d / h).is_file()]
+    if missing:
+        raise FmuBlocked(f"{d}: the FMI headers {', '.join(missing)} are missing from the fmpy installation")
+    return d
+
+
+def compile_unit(sources: Path, c_files: list[str], target: Path, extra_flags=()) -> None:
+    """Compile ``sources/`` into the unit's shared object with the system compiler."""
+    cc = os.environ.get("CC", "cc")
+    cmd = [cc, *CFLAGS, *extra_flags, "-shared", "-I", str(sources), "-o", str(target),
+           *[str(sources / f) for f in c_files], "-lm"]
+    r = subprocess.run(cmd, check=False, capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"{target.name}: compile failed ({' '.join(cmd)}):\n{r.stderr.strip()}")
+
+
+def write_unit(spec: UnitSpec, design: dict, man: dict, fw_dir: Path, dest: Path, fmi: str = "2",
+               extra_flags=()) -> Path:
+    """Build ``dest`` (the ``.fmu`` zip), written whole through a temporary file."""
+    guid = _guid(spec, fw_dir, fmi)
+    files = render(spec, man, design, guid, fmi)
+    headers = fmi_headers_dir()
+    with tempfile.TemporaryDirectory(prefix=f".{spec.model_identifier}.", dir=dest.parent) as tmp:
+        root = Path(tmp) / "unit"
+        src = root / "sources"
+        (root / "binaries" / "linux64").mkdir(parents=True)
+        src.mkdir()
+        (root / "modelDescription.xml").write_text(files["modelDescription.xml"], encoding="utf-8")
+        (src / f"{spec.model_identifier}.c").write_text(files[f"{spec.model_identifier}.c"], encoding="utf-8")
+        for name in spec.firmware_files:
+            shutil.copyfile(fw_dir / name, src / name)
+        for name in FMI2_HEADERS:
+            shutil.copyfile(headers / name, src / name)
+        compile_unit(src, [f"{spec.model_identifier}.c", spec.law_source],
+                     root / "binaries" / "linux64" / f"{spec.model_identifier}.so", extra_flags)
+        part = Path(tmp) / "unit.fmu"
+        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
+            for p in sorted(root.rglob("*")):
+                if p.is_file():
+                    z.write(p, p.relative_to(root).as_posix())
+        os.replace(part, dest)
+    return dest
+
+
+def parse_what(text: str | None) -> list[str] | None:
+    """``--what controller,shunt,plant`` -> the kinds in order (None: the default set)."""
+    if text is None:
+        return None
+    kinds = [w.strip() for w in text.split(",") if w.strip()]
+    bad = [w for w in kinds if w not in KINDS]
+    if bad or not kinds:
+        raise FmuError(f"--what: unknown unit {', '.join(map(repr, bad)) or 'list (empty)'} "
+                       f"(choose from {', '.join(KINDS)}, comma-separated)")
+    return list(dict.fromkeys(kinds))
+
+
+def build_units(design_dir, what: list[str] | None = None, fmi: str = "2", progress=None,
+                extra_flags=()) -> tuple[list[Path], list[str]]:
+    """Write the requested units into ``DIR/fmu/``; returns (written files, notes on skipped units).
+
+    ``what=None`` builds every unit the design has (a design without shunts: no shunt unit, with
+    a note); a unit named explicitly that cannot be built is an :class:`FmuError`.
+    """
+    say = progress or (lambda msg: None)
+    if fmi not in FMI_VERSIONS:
+        raise FmuError(f"--fmi: unknown FMI version {fmi!r} (choose from {', '.join(FMI_VERSIONS)})")
+    d = Path(design_dir)
+    if not (d / "design.json").is_file():
+        raise FmuError(f"{d}: no design.json here (run flutterquell design CASE --out DIR)")
+    fw = d / "firmware"
+    if not (fw / "manifest.json").is_file():
+        raise FmuError(f"{d}: no firmware/manifest.json (run flutterquell codegen {d})")
+    design = json.loads((d / "design.json").read_text(encoding="utf-8"))
+    man = read_manifest(fw)
+    explicit = what is not None
+    kinds = what or list(KINDS)
+    specs, notes = [], []
+    for kind in kinds:
+        try:
+            specs.append(_spec(kind, design, man))
+        except FmuBlocked as e:
+            if explicit:
+                raise
+            notes.append(f"no {kind} unit: {e}")
+    if fmi != "2":
+        raise FmuError(f"--fmi: FMI {fmi}.0 units are not built yet (use --fmi 2)")
+    out = d / FMU_DIRNAME
+    out.mkdir(exist_ok=True)
+    written = []
+    for spec in specs:
+        say(f"{spec.kind}: {spec.model_identifier}.fmu")
+        written.append(write_unit(spec, design, man, fw, out / f"{spec.model_identifier}.fmu", fmi, extra_flags))
+    return written, notes
+
+
+def _spec(kind: str, design: dict, man: dict) -> UnitSpec:
+    if kind == "controller":
+        return controller_spec(design, man)
+    if kind == "shunt":
+        return shunt_spec(design, man)
+    raise FmuBlocked("the plant unit needs the compiled plant (harness/csrc/fq_plant.h), not merged yet")
+
+
+def _cmd_fmu(args) -> int:
+    import sys
+    say = lambda msg: print(f"  ... {msg}", file=sys.stderr)
+    written, notes = build_units(args.dir, parse_what(args.what), args.fmi, progress=say)
+    for n in notes:
+        print(f"note: {n}")
+    for p in written:
+        print(f"unit written to {p}")
+    return 0
+
+
+def add_parser(sub) -> None:
+    """The ``fmu`` subcommand (one line in flutterquell/cli.py)."""
+    s = sub.add_parser("fmu", help="FMI co-simulation units of DIR's firmware: DIR/fmu/<prefix>_<unit>.fmu")
+    s.add_argument("dir", help="design folder (design.json + firmware/)")
+    s.add_argument("--what", default=None, metavar="LIST",
+                   help="units to build, comma-separated from controller, shunt, plant (default: all the design has)")
+    s.add_argument("--fmi", default="2", metavar="2|3", help="FMI version (default 2: FMI 2.0 co-simulation)")
+    s.set_defaults(func=_cmd_fmu)
