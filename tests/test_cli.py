@@ -78,7 +78,7 @@ def test_package_data_ships_every_template_and_support_file():
     import tomllib
     repo = Path(__file__).resolve().parent.parent
     patterns = tomllib.loads((repo / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
-    for pkg, subdirs in (("codegen", ("templates", "include")), ("harness", ("pil_support",)),
+    for pkg, subdirs in (("codegen", ("templates", "include")), ("harness", ("pil_support", "fmu_templates")),
                          ("design", ("cases",))):
         root = repo / pkg
         for sub in subdirs:

@@ -1,0 +1,232 @@
+"""FMI 2.0 co-simulation units (issue 18): validity, equivalence with the compiled SIL loop,
+memory discipline under ASan, and the refusals (bad options, bad step, no shunts).
+
+The units wrap the committed paper-single firmware. The co-simulation tests run the SIL
+scenarios of :mod:`harness.loop` with FMPy as the master of the unit instead of the cffi
+module: the unit compiles the very same C, so every amplitude must agree with the compiled
+loop to round-off (1e-9 relative: a different compiler invocation may contract or reorder
+floating-point operations; the law itself is not re-derived).
+"""
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+
+from flutterquell.harness import build, cosim, fmu, loop, sil
+from fmpy.validation import validate_fmu
+
+from flutterquell.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+SINGLE = ROOT / "firmware_c" / "generated" / "paper-single"
+REL = 1e-9
+METRICS = ("uncontrolled_peak_w_over_h", "controlled_peak_w_over_h", "uncontrolled_amplitude_w_over_h",
+           "controlled_amplitude_w_over_h", "max_command_ratio")
+
+
+def _copy_design(src: Path, dst: Path, firmware: str = "firmware") -> Path:
+    dst.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(src / "design.json", dst / "design.json")
+    shutil.copytree(src / firmware, dst / "firmware")
+    return dst
+
+
+@pytest.fixture(scope="module")
+def units(tmp_path_factory):
+    d = _copy_design(SINGLE, tmp_path_factory.mktemp("fmu") / "paper-single")
+    written, notes = fmu.build_units(d)
+    return d, {p.stem.rsplit("_", 1)[1]: p for p in written}, notes
+
+
+@pytest.fixture(scope="module")
+def setup_single():
+    design = json.loads((SINGLE / "design.json").read_text())
+    _case, setup = sil.load_setup(design)
+    from flutterquell.design import suppression
+    act = suppression.design_active(setup)
+    Ts = float(design["active"]["sample_period_s"])
+    return design, setup, act, Ts, suppression.scenario(setup, Ts)
+
+
+def _xml(path: Path) -> ET.Element:
+    with zipfile.ZipFile(path) as z:
+        return ET.fromstring(z.read("modelDescription.xml"))
+
+
+def test_units_written_and_valid(units):
+    _d, paths, notes = units
+    assert set(paths) == {"controller", "shunt"}
+    assert any("plant" in n for n in notes)          # blocked on the compiled plant, said so
+    for p in paths.values():
+        assert validate_fmu(str(p)) == [], p.name
+
+
+def test_model_description_from_design(units):
+    """Names, units, step size and the fixed-step flag come from design.json and the manifest."""
+    d, paths, _ = units
+    design = json.loads((d / "design.json").read_text())
+    man = json.loads((d / "firmware" / "manifest.json").read_text())
+    root = _xml(paths["controller"])
+    cs = root.find("CoSimulation")
+    assert cs.get("canHandleVariableCommunicationStepSize") == "false"
+    assert float(root.find("DefaultExperiment").get("stepSize")) == man["sample_period_s"]
+    var = {v.get("name"): v for v in root.iter("ScalarVariable")}
+    for s in design["active"]["observer"]["sensors"]:
+        assert var[s["name"]].get("causality") == "input"
+        assert var[s["name"]].find("Real").get("unit") == s["unit"]
+    for p in design["patches"]:
+        assert var[f"V_command_{p['name']}"].find("Real").get("unit") == "V"
+        assert var[f"u_{p['name']}"].get("causality") == "output"
+    sh = _xml(paths["shunt"])
+    assert float(sh.find("DefaultExperiment").get("stepSize")) == design["shunts"][0]["sample_period_s"]
+    names = {v.get("name") for v in sh.iter("ScalarVariable")}
+    assert {f"V_{s['patch']}" for s in design["shunts"]} <= names
+    assert {f"I_command_{s['patch']}" for s in design["shunts"]} <= names
+
+
+def test_firmware_compiled_unchanged(units):
+    """The unit ships the firmware's own C files byte for byte (no second copy of the law)."""
+    d, paths, _ = units
+    for kind, law in (("controller", "controller.c"), ("shunt", "shunt.c")):
+        with zipfile.ZipFile(paths[kind]) as z:
+            assert z.read(f"sources/{law}") == (d / "firmware" / law).read_bytes()
+            assert f"binaries/linux64/{paths[kind].stem}.so" in z.namelist()
+
+
+def _same(r_ref, r_fmu):
+    for k in METRICS:
+        a, b = r_ref.metrics[k], r_fmu.metrics[k]
+        assert abs(a - b) <= REL * abs(a) + 1e-300, (k, a, b)
+    scale = np.max(np.abs(r_ref.w_over_h))
+    assert np.max(np.abs(r_ref.w_over_h - r_fmu.w_over_h)) <= REL * scale
+
+
+def test_controller_unit_reproduces_sil_active(units, setup_single):
+    """FMPy + controller unit against the plant == `flutterquell sil`'s compiled active scenario."""
+    d, paths, _ = units
+    design, setup, act, Ts, sc = setup_single
+    fw = build.build(d / "firmware").controller()
+    ref = loop.run_active(setup, act.sensors, fw, Ts, sc.t_on, sc.t_end)
+    with cosim.CosimUnit(paths["controller"], fmu.signal_names(design)["u"]) as unit:
+        assert unit.step_size == Ts
+        got = loop.run_active(setup, act.sensors, unit, Ts, sc.t_on, sc.t_end)
+        assert unit.messages == []
+    assert sil._complete(got.metrics) == sil._complete(ref.metrics) is True
+    _same(ref, got)
+
+
+@pytest.mark.slow
+def test_shunt_unit_reproduces_sil_passive(units, setup_single):
+    """FMPy + shunt unit against the plant == the compiled `passive` scenario (about 25 s)."""
+    d, paths, _ = units
+    design, setup, _act, _Ts, sc = setup_single
+    Tsh = sil.shunt_period(design)
+    t_end = sc.t_on + 3.0 * (sc.t_end - sc.t_on)
+    ref = loop.run_shunt(setup, build.build(d / "firmware").shunt(), Tsh, sc.t_on, t_end)
+    with cosim.CosimUnit(paths["shunt"], fmu.signal_names(design)["I_command"]) as unit:
+        got = loop.run_shunt(setup, unit, Tsh, sc.t_on, t_end)
+    assert sil._complete(got.metrics) == sil._complete(ref.metrics) is True
+    _same(ref, got)
+
+
+def test_feedthrough_and_reset(units):
+    """Outputs at t_k are the firmware's sample of t_k's inputs; fmi2Reset restarts the law."""
+    d, paths, _ = units
+    fw = build.build(d / "firmware").controller()
+    y = 1e-4 * np.sin(np.outer(np.arange(1, 41), [1.0, 0.7]))
+    with cosim.CosimUnit(paths["controller"], ["u_p1", "V_command_p1"]) as unit:
+        for rerun in range(2):
+            unit.reset(); fw.reset()
+            for yk in y:
+                got = unit.step(yk)
+                want = fw.step(yk).copy()
+                assert got[0] == pytest.approx(want[0], rel=REL, abs=1e-300)
+                assert got[1] == pytest.approx(fw.volts[0], rel=REL, abs=1e-300)
+            assert unit.integer("fault") == 0
+
+
+def test_bad_communication_step_is_refused_and_logged(units):
+    _d, paths, _ = units
+    from fmpy.fmi1 import FMICallException
+    with cosim.CosimUnit(paths["controller"], ["u_p1"]) as unit:
+        unit.reset()
+        with pytest.raises(FMICallException):
+            unit.slave.doStep(0.0, 2.5 * unit.step_size)
+        status, msg = unit.messages[-1]
+        assert status == 3                                     # fmi2Error
+        assert "not the firmware period" in msg and "0.00025" in msg
+
+
+def _cc_ok() -> bool:
+    return shutil.which("cc") is not None
+
+
+@pytest.mark.skipif(not _cc_ok(), reason="no C compiler")
+@pytest.mark.parametrize("kind", ["controller", "shunt"])
+def test_reset_cycles_leak_nothing_under_asan(units, kind, tmp_path):
+    """50 instantiate -> step -> reset -> step -> terminate -> free cycles from the unit's sources/
+    under ASan/UBSan (LeakSanitizer on), and every callback allocation freed."""
+    _d, paths, _ = units
+    with zipfile.ZipFile(paths[kind]) as z:
+        z.extractall(tmp_path / "unit")
+    src = tmp_path / "unit" / "sources"
+    root = _xml(paths[kind])
+    var = list(root.iter("ScalarVariable"))
+    vr = {c: [int(v.get("valueReference")) for v in var if v.get("causality") == c and v.find("Real") is not None]
+          for c in ("input", "output")}
+    ints = [int(v.get("valueReference")) for v in var if v.find("Integer") is not None]
+    c_files = [f.get("name") for f in root.iter("File")]
+    exe = tmp_path / "cycles"
+    subprocess.run(["cc", "-std=c99", "-g", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Werror",
+                    "-fsanitize=address,undefined", "-fno-sanitize-recover=undefined", "-fno-omit-frame-pointer",
+                    "-I", str(src), *[str(src / f) for f in c_files],
+                    str(ROOT / "tests" / "data" / "fmu_cycles.c"), "-o", str(exe), "-lm"], check=True)
+    period = root.find("DefaultExperiment").get("stepSize")
+    r = subprocess.run([str(exe), root.get("guid"), period, str(len(vr["input"])), str(min(vr["output"])),
+                        str(len(vr["output"])), str(min(ints)), str(len(ints))],
+                       check=False, capture_output=True, text=True, env={"ASAN_OPTIONS": "detect_leaks=1",
+                                                            "PATH": "/usr/bin:/bin"})
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "live_blocks 0 errors_logged 50" in r.stdout
+
+
+def test_design_without_shunts_gives_no_shunt_unit(tmp_path, capsys):
+    d = _copy_design(SINGLE, tmp_path / "noshunt")
+    design = json.loads((d / "design.json").read_text())
+    design["shunts"] = []
+    (d / "design.json").write_text(json.dumps(design))
+    written, _notes = fmu.build_units(d, ["controller"])
+    assert [p.name for p in written] == ["fq_paper_single_controller.fmu"]
+    assert main(["fmu", str(d)]) == 0
+    out = capsys.readouterr().out
+    assert "no shunt unit" in out and "has no shunts" in out
+    assert not list((d / "fmu").glob("*shunt*"))
+    assert main(["fmu", str(d), "--what", "shunt"]) == 2
+    assert "design.json shunts" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, option", [(["--what", "controller,bogus"], "--what"), (["--fmi", "4"], "--fmi"),
+                                          (["--what", ""], "--what")])
+def test_bad_options_exit_2_naming_the_option(units, argv, option, capsys):
+    d, _, _ = units
+    assert main(["fmu", str(d), *argv]) == 2
+    err = capsys.readouterr().err
+    assert re.match(rf"error: {re.escape(option)}: ", err), err
+    assert "Traceback" not in err
+
+
+def test_missing_firmware_is_exit_2(tmp_path, capsys):
+    shutil.copyfile(SINGLE / "design.json", tmp_path / "design.json")
+    assert main(["fmu", str(tmp_path)]) == 2
+    assert "firmware/manifest.json" in capsys.readouterr().err
+    assert not (tmp_path / "fmu").exists()
