@@ -16,7 +16,8 @@ import numpy as np
 class CosimUnit:
     """One unit (``.fmu``), inputs in modelDescription order, ``outputs`` chosen by name."""
 
-    def __init__(self, fmu_path, outputs: list[str], instance_name: str = "unit", logging: bool = False):
+    def __init__(self, fmu_path, outputs: list[str] = (), instance_name: str = "unit", logging: bool = False,
+                 parameters: dict | None = None):
         from ctypes import byref
 
         from fmpy import calloc, extract, free, read_model_description
@@ -39,6 +40,9 @@ class CosimUnit:
         self._in = [by_name[n].valueReference for n in self.input_names]
         self._out = [by_name[n].valueReference for n in outputs]
         self._int_vr = {v.name: v.valueReference for v in md.modelVariables if v.type == "Integer"}
+        self._vr = {v.name: v.valueReference for v in md.modelVariables}
+        self._type = {v.name: v.type for v in md.modelVariables}
+        self.parameters = dict(parameters or {})
         self.messages: list[tuple[int, str]] = []
         self._unzip = extract(str(fmu_path))
 
@@ -59,6 +63,11 @@ class CosimUnit:
 
     def _initialise(self) -> None:
         self.slave.setupExperiment(startTime=0.0)
+        for name, value in self.parameters.items():
+            if self._type[name] == "Integer":
+                self.slave.setInteger([self._vr[name]], [int(value)])
+            else:
+                self.slave.setReal([self._vr[name]], [float(value)])
         self.slave.enterInitializationMode()
         self.slave.exitInitializationMode()
         self._initialised, self._k = True, 0
@@ -78,6 +87,23 @@ class CosimUnit:
         self.slave.doStep(self._k * self.step_size, self.step_size)
         self._k += 1
         return out
+
+    def set(self, names: list[str], values) -> None:
+        """Set Real inputs by name."""
+        self.slave.setReal([self._vr[n] for n in names], [float(v) for v in np.atleast_1d(values)])
+
+    def get(self, names: list[str]) -> np.ndarray:
+        """Real variables by name."""
+        return np.array(self.slave.getReal([self._vr[n] for n in names]), dtype=float)
+
+    def advance(self, h: float | None = None) -> None:
+        """fmi2DoStep from the current communication point by ``h`` (default the stepSize)."""
+        if not self._initialised:
+            self._initialise()
+        h = self.step_size if h is None else h
+        n = round(h / self.step_size)
+        self.slave.doStep(self._k * self.step_size, h)
+        self._k += n
 
     def integer(self, name: str) -> int:
         return int(self.slave.getInteger([self._int_vr[name]])[0])
@@ -103,3 +129,51 @@ def unit_path(design_dir, kind: str) -> Path:
     from flutterquell.harness.build import read_manifest
     d = Path(design_dir)
     return d / "fmu" / f"{read_manifest(d / 'firmware')['prefix']}_{kind}.fmu"
+
+
+def active_cosim(controller: CosimUnit, plant: CosimUnit, names: dict, t_on: float, t_end: float):
+    """The SIL active scenario with both units: the plant alone until t_on, then the controller.
+
+    Per firmware period: sensor outputs of the plant -> controller inputs (same names), the
+    controller's ``V_command_*`` -> the plant's inputs (same names), both advanced by one
+    period. Returns a :class:`harness.loop.LoopResult`.
+    """
+    from flutterquell.design.suppression import suppression_metrics
+    from flutterquell.harness.loop import LoopResult
+    Ts = controller.step_size
+    k_on, n = round(t_on / Ts), round(t_end / Ts)
+    controller.reset(); plant.reset()
+    t, w, cmd = [], [], []
+    u = np.zeros(len(names["u"]))
+    for k in range(n):
+        if k >= k_on:
+            out = controller.step(plant.get(names["sensors"]))
+            u = out[:len(names["u"])]
+            plant.set(names["V_command"], out[len(names["u"]):])
+        plant.advance(Ts)
+        t.append((k + 1) * Ts); w.append(plant.get(["w_over_h"])[0]); cmd.append(u.copy())
+    t, w, cmd = np.array(t), np.array(w), np.array(cmd)
+    return LoopResult("active", t, w, cmd, t_on, suppression_metrics(t, w, t_on, float(np.max(np.abs(cmd)))))
+
+
+def shunt_cosim(shunt: CosimUnit, plant: CosimUnit, names: dict, V_max, t_on: float, t_end: float):
+    """The SIL passive scenario with both units (plant with ``drive = 2``, ``dt_s`` = the shunt
+    period, ``t_switch_s = t_on``): patch voltages ``V_*`` -> shunt, ``I_command_*`` -> plant."""
+    from flutterquell.design.suppression import suppression_metrics
+    from flutterquell.harness.loop import LoopResult
+    Ts = shunt.step_size
+    k_on, n2 = round(t_on / Ts), round((t_end - t_on) / Ts)
+    shunt.reset(); plant.reset()
+    I_names = [f"I_{n[len('V_'):]}" for n in names["shunt_V"]]
+    t, w, cmd = [], [], []
+    vmax = 0.0
+    for k in range(k_on + n2):
+        if k >= k_on:
+            plant.set(names["I_command"], shunt.step(plant.get(names["shunt_V"])))
+        plant.advance(Ts)
+        t.append((k + 1) * Ts); w.append(plant.get(["w_over_h"])[0])
+        cmd.append(plant.get(I_names) if k >= k_on else np.zeros(len(I_names)))
+        if k >= k_on:
+            vmax = max(vmax, float(np.max(np.abs(plant.get(names["shunt_V"])) / np.asarray(V_max))))
+    t, w, cmd = np.array(t), np.array(w), np.array(cmd)
+    return LoopResult("passive", t, w, cmd, t_on, suppression_metrics(t, w, t_on, vmax))

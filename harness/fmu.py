@@ -75,7 +75,9 @@ class Variable:
 
     @property
     def start_repr(self) -> str | None:
-        return None if self.start is None else repr(float(self.start))
+        if self.start is None:
+            return None
+        return str(int(self.start)) if self.type == "Integer" else repr(float(self.start))
 
 
 @dataclass
@@ -90,7 +92,9 @@ class UnitSpec:
     law_header: str
     law_source: str
     c_context: dict
-    firmware_files: list[str] = field(default_factory=list)
+    files: dict[str, Path] = field(default_factory=dict)
+    template: str = "fmi2_law.c.j2"
+    feedthrough: bool = True
 
 
 def signal_names(design: dict) -> dict:
@@ -116,16 +120,16 @@ def _pick(files: list[str], stem: str, ext: str) -> str:
     return hits[0]
 
 
-def _law_files(man: dict, law_source: str) -> list[str]:
+def _law_files(man: dict, fw_dir: Path, law_source: str) -> dict[str, Path]:
     """The firmware files a unit ships: every header (no test vectors) and its law's C file."""
-    return [f for f in man["files"] if (f.endswith(".h") and "test_" not in f) or f == law_source]
+    return {f: fw_dir / f for f in man["files"] if (f.endswith(".h") and "test_" not in f) or f == law_source}
 
 
 def _fixed_bits(man: dict, part: str, signal: str, k: int) -> int:
     return int(man["fixed_point"]["frac_bits"][part][signal][k]) if man["numeric_type"] == "fixed" else 0
 
 
-def controller_spec(design: dict, man: dict) -> UnitSpec:
+def controller_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
     """The active law: sensor readings in; u, patch voltages and the fault word out."""
     P, names = man["prefix"], signal_names(design)
     sensors = design["active"]["observer"]["sensors"]
@@ -149,10 +153,10 @@ def controller_spec(design: dict, man: dict) -> UnitSpec:
                     "(discrete LQR on the Kalman current estimate)", float(man["sample_period_s"]), v,
                     _pick(man["files"], "controller", ".h"), src,
                     {"step": f"{P}_step", "init": f"{P}_init", "state_t": f"{P}_state",
-                     "inputs_t": f"{P}_inputs", "outputs_t": f"{P}_outputs"}, _law_files(man, src))
+                     "inputs_t": f"{P}_inputs", "outputs_t": f"{P}_outputs"}, _law_files(man, fw_dir, src))
 
 
-def shunt_spec(design: dict, man: dict) -> UnitSpec:
+def shunt_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
     """The synthetic inductors: patch voltages in; current commands and the fault word out."""
     P, names = man["prefix"], signal_names(design)
     shunts = design.get("shunts") or []
@@ -174,7 +178,7 @@ def shunt_spec(design: dict, man: dict) -> UnitSpec:
                     "I = -V / (R + s L)", period, v,
                     _pick(man["files"], "shunt", ".h"), src,
                     {"step": f"{P}_shunt_step", "init": f"{P}_shunt_init", "state_t": f"{P}_shunt_state",
-                     "inputs_t": f"{P}_shunt_inputs", "outputs_t": f"{P}_shunt_outputs"}, _law_files(man, src))
+                     "inputs_t": f"{P}_shunt_inputs", "outputs_t": f"{P}_shunt_outputs"}, _law_files(man, fw_dir, src))
 
 
 def _fault_variables(vr0: int, what: str) -> list[Variable]:
@@ -185,10 +189,10 @@ def _fault_variables(vr0: int, what: str) -> list[Variable]:
                      f"nonzero when this sample's {what}s were not all valid", "input_fault", initial="calculated")]
 
 
-def _guid(spec: UnitSpec, fw_dir: Path, fmi: str) -> str:
-    h = hashlib.sha256(f"{spec.model_identifier} fmi{fmi} {VERSION}".encode())
-    for name in spec.firmware_files:
-        h.update(name.encode() + b"\0" + (fw_dir / name).read_bytes())
+def _guid(spec: UnitSpec, fmi: str, extra: str = "") -> str:
+    h = hashlib.sha256(f"{spec.model_identifier} fmi{fmi} {VERSION}".encode() + extra.encode())
+    for name, path in sorted(spec.files.items()):
+        h.update(name.encode() + b"\0" + path.read_bytes())
     return "{" + str(uuid.UUID(bytes=h.digest()[:16], version=5)) + "}"
 
 
@@ -211,14 +215,15 @@ def render(spec: UnitSpec, man: dict, design: dict, guid: str, fmi: str = "2") -
                invalid_code=f"{P.upper()}_Q_INVALID",
                real_inputs=[v for v in spec.variables if v.causality == "input"],
                real_outputs=[v for v in spec.variables if v.causality == "output" and v.type == "Real"],
-               integer_outputs=[v for v in spec.variables if v.type == "Integer"],
+               integer_outputs=[v for v in spec.variables if v.type == "Integer" and v.causality == "output"],
                variables=spec.variables, c_sources=[f"{spec.model_identifier}.c", spec.law_source],
+               feedthrough=spec.feedthrough,
                units=[{"name": u, "base": BASE_UNITS.get(u, ())} for u in units],
                input_indices=[i + 1 for i, v in enumerate(spec.variables) if v.causality == "input"],
                output_indices=[i + 1 for i, v in enumerate(spec.variables) if v.causality == "output"])
     env = _env()
     return {"modelDescription.xml": env.get_template("fmi2_modelDescription.xml.j2").render(**ctx),
-            f"{spec.model_identifier}.c": env.get_template("fmi2_law.c.j2").render(**ctx)}
+            f"{spec.model_identifier}.c": env.get_template(spec.template).render(**ctx)}
 
 
 def fmi_headers_dir() -> Path:
@@ -244,10 +249,9 @@ def compile_unit(sources: Path, c_files: list[str], target: Path, extra_flags=()
         raise RuntimeError(f"{target.name}: compile failed ({' '.join(cmd)}):\n{r.stderr.strip()}")
 
 
-def write_unit(spec: UnitSpec, design: dict, man: dict, fw_dir: Path, dest: Path, fmi: str = "2",
-               extra_flags=()) -> Path:
+def write_unit(spec: UnitSpec, design: dict, man: dict, dest: Path, fmi: str = "2", extra_flags=()) -> Path:
     """Build ``dest`` (the ``.fmu`` zip), written whole through a temporary file."""
-    guid = _guid(spec, fw_dir, fmi)
+    guid = _guid(spec, fmi, json.dumps(spec.c_context, sort_keys=True, default=str))
     files = render(spec, man, design, guid, fmi)
     headers = fmi_headers_dir()
     with tempfile.TemporaryDirectory(prefix=f".{spec.model_identifier}.", dir=dest.parent) as tmp:
@@ -257,8 +261,8 @@ def write_unit(spec: UnitSpec, design: dict, man: dict, fw_dir: Path, dest: Path
         src.mkdir()
         (root / "modelDescription.xml").write_text(files["modelDescription.xml"], encoding="utf-8")
         (src / f"{spec.model_identifier}.c").write_text(files[f"{spec.model_identifier}.c"], encoding="utf-8")
-        for name in spec.firmware_files:
-            shutil.copyfile(fw_dir / name, src / name)
+        for name, path in spec.files.items():
+            shutil.copyfile(path, src / name)
         for name in FMI2_HEADERS:
             shutil.copyfile(headers / name, src / name)
         compile_unit(src, [f"{spec.model_identifier}.c", spec.law_source],
@@ -307,7 +311,7 @@ def build_units(design_dir, what: list[str] | None = None, fmi: str = "2", progr
     specs, notes = [], []
     for kind in kinds:
         try:
-            specs.append(_spec(kind, design, man))
+            specs.append(_spec(kind, design, man, fw))
         except FmuBlocked as e:
             if explicit:
                 raise
@@ -319,16 +323,17 @@ def build_units(design_dir, what: list[str] | None = None, fmi: str = "2", progr
     written = []
     for spec in specs:
         say(f"{spec.kind}: {spec.model_identifier}.fmu")
-        written.append(write_unit(spec, design, man, fw, out / f"{spec.model_identifier}.fmu", fmi, extra_flags))
+        written.append(write_unit(spec, design, man, out / f"{spec.model_identifier}.fmu", fmi, extra_flags))
     return written, notes
 
 
-def _spec(kind: str, design: dict, man: dict) -> UnitSpec:
+def _spec(kind: str, design: dict, man: dict, fw_dir: Path) -> UnitSpec:
     if kind == "controller":
-        return controller_spec(design, man)
+        return controller_spec(design, man, fw_dir)
     if kind == "shunt":
-        return shunt_spec(design, man)
-    raise FmuBlocked("the plant unit needs the compiled plant (harness/csrc/fq_plant.h), not merged yet")
+        return shunt_spec(design, man, fw_dir)
+    from flutterquell.harness.fmu_plant import plant_spec
+    return plant_spec(design, man)
 
 
 def _cmd_fmu(args) -> int:

@@ -1,0 +1,160 @@
+"""The plant unit: the compiled reduced plant (``harness/csrc/fq_plant.c``, unchanged) as an FMU.
+
+The model handed to ``fq_plant_init`` (the ``fq_plant_model`` arrays of the reference plant
+:class:`flutterquell.design.plant.ReducedPlant`, via :func:`harness.cplant.model_arrays`) is
+written into the wrapper as constant arrays (exact: ``repr`` of each double), for the three
+configurations a master needs: ``voltage`` (drive 1, active control), ``short`` and
+``current`` (drive 2, synthetic shunts: short-circuited until ``t_switch_s``, then driven by
+the currents, as the SIL passive scenario). The plant is rebuilt from design.json
+(:mod:`harness.plant_setup`), never re-designed.
+
+Variables (names by :func:`harness.fmu.signal_names`): inputs ``V_command_<patch>`` [V] and
+``I_command_<patch>`` [A]; parameters ``lambda``, ``mu_over_mach``, ``dT`` [K] (the design
+point the arrays were computed at: another value is refused with fmi2Error), ``w0_over_h``
+(initial mode-1 amplitude, default the SIL scenarios' 0.01), ``dt_s`` [s] (internal step,
+default the firmware period), ``t_switch_s`` [s] (default the scenario's t_on) and the
+Integer ``drive``; outputs the sensor readings by their design names, ``w_over_h`` at
+(0.75 a, 0.5 b) and ``V_``, ``Q_``, ``I_<patch>`` (I is NaN under drive 1: not modelled).
+"""
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from flutterquell.harness import plant_setup
+from flutterquell.harness.fmu import FmuBlocked, UnitSpec, Variable, signal_names
+
+CONFIGS = {"voltage": 1, "short": 0, "current": 3}   # fq_plant.h FQ_PLANT_* modes
+BUILT_AT = ("lambda", "mu_over_mach", "dT")
+W0_OVER_H = 0.01
+"""The SIL scenarios' initial amplitude: ReducedPlant.initial_condition's default."""
+
+
+def _csrc() -> Path:
+    return Path(str(resources.files("flutterquell.harness").joinpath("csrc")))
+
+
+def _c_array(name: str, a: np.ndarray) -> str:
+    flat = np.ascontiguousarray(a, dtype=np.float64).ravel()
+    if not np.all(np.isfinite(flat)):
+        raise FmuBlocked(f"plant model array {name}: non-finite coefficients")
+    body = ",\n".join("    " + ", ".join(repr(float(v)) for v in flat[i:i + 6]) for i in range(0, len(flat), 6))
+    return f"static const double {name}[{len(flat)}] = {{\n{body}\n}};\n"
+
+
+def _model_c(tag: str, ref) -> str:
+    """C arrays and ``fq_model_<tag>(fq_plant_model *)`` for one reference plant."""
+    from flutterquell.design.newmark import THETA_REFRESH
+    from flutterquell.harness.cplant import model_arrays
+    integ = ref.integrator
+    out, fields = [], []
+    for k, v in model_arrays(ref).items():
+        if v.size:
+            out.append(_c_array(f"fq_{tag}_{k}", v))
+            fields.append(f"    m->{k} = fq_{tag}_{k};")
+        else:
+            fields.append(f"    m->{k} = NULL;")
+    out.append(f"""static void fq_model_{tag}(fq_plant_model *m)
+{{
+    memset(m, 0, sizeof *m);
+    m->mode = {CONFIGS[tag]};
+    m->n = {ref.rom.n};
+    m->n_patches = {ref.rom.n_patches};
+    m->n_sensors = {len(ref.rows)};
+    m->dt = {float(integ.dt)!r};
+    m->beta = {float(integ.beta)!r};
+    m->gamma = {float(integ.gamma)!r};
+    m->rtol = {float(integ.rtol)!r};
+    m->theta_refresh = {float(THETA_REFRESH)!r};
+    m->max_iter = {int(integ.max_iter)};
+    m->x_limit = 0.0;
+{chr(10).join(fields)}
+}}
+""")
+    return "\n".join(out)
+
+
+def _sensor_fields(sensors) -> list[str]:
+    """The C expression of each sensor reading (rows: response point first, then the points)."""
+    exprs = []
+    for k, s in enumerate(sensors):
+        if s.kind == "patch" or s.x is None:
+            raise FmuBlocked(f"design.json active.observer.sensors: sensor {s.name!r} ({s.kind}) is not a "
+                             "point sensor; the plant unit outputs displacement, velocity and acceleration only")
+        arr = {"displacement": "w", "velocity": "wd", "acceleration": "wdd"}[s.kind]
+        exprs.append(f"p->out.{arr}[{1 + k}]")
+    return exprs
+
+
+def _variables(design: dict, dp, names: dict) -> tuple[list[Variable], list[Variable]]:
+    """(all variables in value-reference order, the Real parameters)."""
+    case, rom = dp.case, dp.setup.rom
+    patches = [p["name"] for p in design["patches"]]
+    v: list[Variable] = []
+    for nm, p in zip(names["V_command"], patches):
+        v.append(Variable(nm, len(v), "input", "Real", "V", f"voltage applied to patch {p} (drive 1)", "",
+                          variability="continuous", start=0.0))
+    for p in patches:
+        v.append(Variable(f"I_command_{p}", len(v), "input", "Real", "A",
+                          f"current driven into patch {p} (drive 2, after t_switch_s)", "",
+                          variability="continuous", start=0.0))
+    pars = [("lambda", None, float(case.flow.lambda_), "nondimensional dynamic pressure (design point)"),
+            ("mu_over_mach", None, float(case.flow.mu_over_mach), "mass ratio over Mach number (design point)"),
+            ("dT", "K", float(dp.setup.dT), "temperature amplitude of the case's field (design point)"),
+            ("w0_over_h", None, W0_OVER_H, "initial mode-1 amplitude, peak |w| / h, at rest"),
+            ("dt_s", "s", float(dp.Ts), "internal Newmark step (communication steps are multiples)"),
+            ("t_switch_s", "s", float(dp.t_on), "drive 2: short-circuited until this time, then current-driven")]
+    par_vars = []
+    for nm, unit, start, desc in pars:
+        var = Variable(nm, len(v), "parameter", "Real", unit, desc, nm, variability="fixed", start=start)
+        v.append(var)
+        par_vars.append(var)
+    for nm, s, expr in zip(names["sensors"], dp.sensors, _sensor_fields(dp.sensors)):
+        unit = {"displacement": "m", "velocity": "m/s", "acceleration": "m/s2"}[s.kind]
+        v.append(Variable(nm, len(v), "output", "Real", unit, f"{s.kind} at x = {s.x:g} m, y = {s.y:g} m", expr,
+                          initial="calculated"))
+    v.append(Variable("w_over_h", len(v), "output", "Real", None,
+                      f"w / h at (0.75 a, 0.5 b) = ({0.75 * rom.a:g} m, {0.5 * rom.b_width:g} m)",
+                      f"p->out.w[0] / {float(rom.h)!r}", initial="calculated"))
+    for j, p in enumerate(patches):
+        for sym, unit, what in (("V", "V", "voltage across"), ("Q", "C", "charge of"), ("I", "A", "current into")):
+            v.append(Variable(f"{sym}_{p}", len(v), "output", "Real", unit, f"{what} patch {p}",
+                              f"p->out.{sym}[{j}]", initial="calculated"))
+    return v, par_vars
+
+
+def plant_spec(design: dict, man: dict) -> UnitSpec:
+    """The plant unit of a design (its model at the design point, three configurations)."""
+    from flutterquell.design.plant import ReducedPlant
+    csrc = _csrc()
+    if not (csrc / "fq_plant.h").is_file():
+        raise FmuBlocked(f"{csrc}: no fq_plant.h (the compiled plant is not installed)")
+    dp = plant_setup.load(design)
+    rom, case = dp.setup.rom, dp.case
+    if rom.n_patches == 0:
+        raise FmuBlocked("design.json patches: the plant unit needs at least one patch")
+    names = signal_names(design)
+    variables, par_vars = _variables(design, dp, names)
+    pts = [(0.75 * rom.a, 0.5 * rom.b_width)] + [(s.x, s.y) for s in dp.sensors]
+    arrays = []
+    for tag in CONFIGS:
+        ref = ReducedPlant(rom, case.flow.lambda_, case.flow.mu_over_mach, dT=dp.setup.dT, dt=dp.Ts,
+                           electrical=tag, sensors=pts)
+        arrays.append(_model_c(tag, ref))
+    P = man["prefix"]
+    drive = Variable("drive", len(variables), "parameter", "Integer", None,
+                     "1: patches driven by V_command_* (active); 2: short-circuited until t_switch_s, then "
+                     "driven by I_command_* (synthetic shunts)", "", variability="fixed", start=1)
+    variables.append(drive)
+    ctx = {"model_arrays": "\n".join(arrays), "real_parameters": par_vars, "built_at": BUILT_AT,
+           "n_patches": rom.n_patches, "n_in": 2 * rom.n_patches, "n_modes": rom.n,
+           "x0_per_w_over_h": repr(float(rom.h / rom.w_peak[0])), "drive_start": 1, "drive_vr": drive.vr,
+           "lam_repr": repr(float(case.flow.lambda_)), "mu_repr": repr(float(case.flow.mu_over_mach)),
+           "dT_repr": repr(float(dp.setup.dT)), "model_source": "constant arrays below",
+           "step": "fq_plant_step", "init": "fq_plant_init", "state_t": "fq_plant", "inputs_t": "", "outputs_t": ""}
+    return UnitSpec("plant", f"{P}_plant", f"{design['case']['name']}: nonlinear reduced panel plant "
+                    "(von Karman plate, piston theory, thermal load, piezoelectric patches)", float(dp.Ts),
+                    variables, "fq_plant.h", "fq_plant.c", ctx,
+                    {"fq_plant.c": csrc / "fq_plant.c", "fq_plant.h": csrc / "fq_plant.h"},
+                    template="fmi2_plant.c.j2", feedthrough=False)
