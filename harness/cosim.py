@@ -7,10 +7,22 @@ that reruns scenarios reuses one instance. Log messages of the unit land in ``me
 """
 from __future__ import annotations
 
+import itertools
 import shutil
 from pathlib import Path
 
 import numpy as np
+
+_MESSAGES: dict[str, list] = {}
+_SERIAL = itertools.count(1)
+_LOGGER: list = [None]
+
+
+def _log(env, name, status, category, message) -> None:
+    """The one logger of every unit: FMPy's native proxy (which formats the printf-style
+    arguments) keeps a single Python logger per process, so messages are routed by instance."""
+    key = name.decode("utf-8", "replace") if name else ""
+    _MESSAGES.get(key, []).append((int(status), message.decode("utf-8", "replace")))
 
 
 class CosimUnit:
@@ -45,16 +57,17 @@ class CosimUnit:
         self.parameters = dict(parameters or {})
         self.messages: list[tuple[int, str]] = []
         self._unzip = extract(str(fmu_path))
-
-        def logger(env, name, status, category, message):
-            self.messages.append((int(status), message.decode("utf-8", "replace")))
-
+        instance_name = f"{instance_name}-{next(_SERIAL)}"      # log messages are routed by name
+        _MESSAGES[instance_name] = self.messages
         cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        if _LOGGER[0] is None:                 # one ctypes callback for the process, kept alive
+            _LOGGER[0] = fmi2CallbackLoggerTYPE(_log)
+        cb.logger = _LOGGER[0]
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         addLoggerProxy(byref(cb))              # formats the unit's printf-style messages
         self._callbacks = cb
+        self._name = instance_name
         self.slave = FMU2Slave(guid=md.guid, unzipDirectory=self._unzip,
                                modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
         self.slave.instantiate(callbacks=cb, loggingOn=logging)
@@ -115,6 +128,7 @@ class CosimUnit:
                 self.slave.terminate()
             self.slave.freeInstance()
             self.slave = None
+            _MESSAGES.pop(self._name, None)
         shutil.rmtree(self._unzip, ignore_errors=True)
 
     def __enter__(self):

@@ -292,8 +292,8 @@ def build_units(design_dir, what: list[str] | None = None, fmi: str = "2", progr
                 extra_flags=()) -> tuple[list[Path], list[str]]:
     """Write the requested units into ``DIR/fmu/``; returns (written files, notes on skipped units).
 
-    ``what=None`` builds every unit the design has (a design without shunts: no shunt unit, with
-    a note); a unit named explicitly that cannot be built is an :class:`FmuError`.
+    ``what=None`` builds every unit the design has. A unit the design cannot have (no shunts: no
+    shunt unit) is skipped with a note; when no requested unit can be built, :class:`FmuError`.
     """
     say = progress or (lambda msg: None)
     if fmi not in FMI_VERSIONS:
@@ -306,16 +306,14 @@ def build_units(design_dir, what: list[str] | None = None, fmi: str = "2", progr
         raise FmuError(f"{d}: no firmware/manifest.json (run flutterquell codegen {d})")
     design = json.loads((d / "design.json").read_text(encoding="utf-8"))
     man = read_manifest(fw)
-    explicit = what is not None
-    kinds = what or list(KINDS)
     specs, notes = [], []
-    for kind in kinds:
+    for kind in what or list(KINDS):
         try:
             specs.append(_spec(kind, design, man, fw))
         except FmuBlocked as e:
-            if explicit:
-                raise
             notes.append(f"no {kind} unit: {e}")
+    if not specs:
+        raise FmuError("; ".join(notes))
     if fmi != "2":
         raise FmuError(f"--fmi: FMI {fmi}.0 units are not built yet (use --fmi 2)")
     out = d / FMU_DIRNAME

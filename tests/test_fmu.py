@@ -12,8 +12,6 @@ from __future__ import annotations
 import json
 import re
 import shutil
-import subprocess
-import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
@@ -22,10 +20,11 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy")
 
-from flutterquell.harness import build, cosim, fmu, loop, sil
+from flutterquell.harness import build, cosim, fmu, loop, plant_setup, sil
 from fmpy.validation import validate_fmu
 
 from flutterquell.cli import main
+from tests.fmu_helpers import asan_cycles, have_cc, model_description
 
 ROOT = Path(__file__).resolve().parent.parent
 SINGLE = ROOT / "firmware_c" / "generated" / "paper-single"
@@ -44,29 +43,19 @@ def _copy_design(src: Path, dst: Path, firmware: str = "firmware") -> Path:
 @pytest.fixture(scope="module")
 def units(tmp_path_factory):
     d = _copy_design(SINGLE, tmp_path_factory.mktemp("fmu") / "paper-single")
-    written, notes = fmu.build_units(d)
+    written, notes = fmu.build_units(d, ["controller", "shunt"])
     return d, {p.stem.rsplit("_", 1)[1]: p for p in written}, notes
 
 
 @pytest.fixture(scope="module")
-def setup_single():
-    design = json.loads((SINGLE / "design.json").read_text())
-    _case, setup = sil.load_setup(design)
-    from flutterquell.design import suppression
-    act = suppression.design_active(setup)
-    Ts = float(design["active"]["sample_period_s"])
-    return design, setup, act, Ts, suppression.scenario(setup, Ts)
-
-
-def _xml(path: Path) -> ET.Element:
-    with zipfile.ZipFile(path) as z:
-        return ET.fromstring(z.read("modelDescription.xml"))
+def plant_single():
+    """The plant, sensors and scenario of paper-single, from its design.json (harness.plant_setup)."""
+    return plant_setup.load(json.loads((SINGLE / "design.json").read_text()))
 
 
 def test_units_written_and_valid(units):
     _d, paths, notes = units
-    assert set(paths) == {"controller", "shunt"}
-    assert any("plant" in n for n in notes)          # blocked on the compiled plant, said so
+    assert set(paths) == {"controller", "shunt"} and notes == []
     for p in paths.values():
         assert validate_fmu(str(p)) == [], p.name
 
@@ -76,7 +65,7 @@ def test_model_description_from_design(units):
     d, paths, _ = units
     design = json.loads((d / "design.json").read_text())
     man = json.loads((d / "firmware" / "manifest.json").read_text())
-    root = _xml(paths["controller"])
+    root = model_description(paths["controller"])
     cs = root.find("CoSimulation")
     assert cs.get("canHandleVariableCommunicationStepSize") == "false"
     assert float(root.find("DefaultExperiment").get("stepSize")) == man["sample_period_s"]
@@ -87,7 +76,7 @@ def test_model_description_from_design(units):
     for p in design["patches"]:
         assert var[f"V_command_{p['name']}"].find("Real").get("unit") == "V"
         assert var[f"u_{p['name']}"].get("causality") == "output"
-    sh = _xml(paths["shunt"])
+    sh = model_description(paths["shunt"])
     assert float(sh.find("DefaultExperiment").get("stepSize")) == design["shunts"][0]["sample_period_s"]
     names = {v.get("name") for v in sh.iter("ScalarVariable")}
     assert {f"V_{s['patch']}" for s in design["shunts"]} <= names
@@ -111,30 +100,29 @@ def _same(r_ref, r_fmu):
     assert np.max(np.abs(r_ref.w_over_h - r_fmu.w_over_h)) <= REL * scale
 
 
-def test_controller_unit_reproduces_sil_active(units, setup_single):
+def test_controller_unit_reproduces_sil_active(units, plant_single):
     """FMPy + controller unit against the plant == `flutterquell sil`'s compiled active scenario."""
     d, paths, _ = units
-    design, setup, act, Ts, sc = setup_single
+    dp, design = plant_single, json.loads((d / "design.json").read_text())
     fw = build.build(d / "firmware").controller()
-    ref = loop.run_active(setup, act.sensors, fw, Ts, sc.t_on, sc.t_end)
+    ref = loop.run_active(dp.setup, dp.sensors, fw, dp.Ts, dp.t_on, dp.t_end)
     with cosim.CosimUnit(paths["controller"], fmu.signal_names(design)["u"]) as unit:
-        assert unit.step_size == Ts
-        got = loop.run_active(setup, act.sensors, unit, Ts, sc.t_on, sc.t_end)
+        assert unit.step_size == dp.Ts
+        got = loop.run_active(dp.setup, dp.sensors, unit, dp.Ts, dp.t_on, dp.t_end)
         assert unit.messages == []
     assert sil._complete(got.metrics) == sil._complete(ref.metrics) is True
     _same(ref, got)
 
 
 @pytest.mark.slow
-def test_shunt_unit_reproduces_sil_passive(units, setup_single):
+def test_shunt_unit_reproduces_sil_passive(units, plant_single):
     """FMPy + shunt unit against the plant == the compiled `passive` scenario (about 25 s)."""
     d, paths, _ = units
-    design, setup, _act, _Ts, sc = setup_single
-    Tsh = sil.shunt_period(design)
-    t_end = sc.t_on + 3.0 * (sc.t_end - sc.t_on)
-    ref = loop.run_shunt(setup, build.build(d / "firmware").shunt(), Tsh, sc.t_on, t_end)
+    dp, design = plant_single, json.loads((d / "design.json").read_text())
+    t_end = dp.t_on + 3.0 * (dp.t_end - dp.t_on)
+    ref = loop.run_shunt(dp.setup, build.build(d / "firmware").shunt(), dp.Ts_shunt, dp.t_on, t_end)
     with cosim.CosimUnit(paths["shunt"], fmu.signal_names(design)["I_command"]) as unit:
-        got = loop.run_shunt(setup, unit, Tsh, sc.t_on, t_end)
+        got = loop.run_shunt(dp.setup, unit, dp.Ts_shunt, dp.t_on, t_end)
     assert sil._complete(got.metrics) == sil._complete(ref.metrics) is True
     _same(ref, got)
 
@@ -167,35 +155,14 @@ def test_bad_communication_step_is_refused_and_logged(units):
         assert "not the firmware period" in msg and "0.00025" in msg
 
 
-def _cc_ok() -> bool:
-    return shutil.which("cc") is not None
-
-
-@pytest.mark.skipif(not _cc_ok(), reason="no C compiler")
+@pytest.mark.skipif(not have_cc(), reason="no C compiler")
 @pytest.mark.parametrize("kind", ["controller", "shunt"])
 def test_reset_cycles_leak_nothing_under_asan(units, kind, tmp_path):
-    """50 instantiate -> step -> reset -> step -> terminate -> free cycles from the unit's sources/
-    under ASan/UBSan (LeakSanitizer on), and every callback allocation freed."""
+    """50 instantiate -> step (a NaN reading mid-run) -> bad step -> reset -> step -> terminate ->
+    free cycles from the unit's sources/ under ASan/UBSan (LeakSanitizer on); every callback
+    allocation freed and every refused step logged."""
     _d, paths, _ = units
-    with zipfile.ZipFile(paths[kind]) as z:
-        z.extractall(tmp_path / "unit")
-    src = tmp_path / "unit" / "sources"
-    root = _xml(paths[kind])
-    var = list(root.iter("ScalarVariable"))
-    vr = {c: [int(v.get("valueReference")) for v in var if v.get("causality") == c and v.find("Real") is not None]
-          for c in ("input", "output")}
-    ints = [int(v.get("valueReference")) for v in var if v.find("Integer") is not None]
-    c_files = [f.get("name") for f in root.iter("File")]
-    exe = tmp_path / "cycles"
-    subprocess.run(["cc", "-std=c99", "-g", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Werror",
-                    "-fsanitize=address,undefined", "-fno-sanitize-recover=undefined", "-fno-omit-frame-pointer",
-                    "-I", str(src), *[str(src / f) for f in c_files],
-                    str(ROOT / "tests" / "data" / "fmu_cycles.c"), "-o", str(exe), "-lm"], check=True)
-    period = root.find("DefaultExperiment").get("stepSize")
-    r = subprocess.run([str(exe), root.get("guid"), period, str(len(vr["input"])), str(min(vr["output"])),
-                        str(len(vr["output"])), str(min(ints)), str(len(ints))],
-                       check=False, capture_output=True, text=True, env={"ASAN_OPTIONS": "detect_leaks=1",
-                                                            "PATH": "/usr/bin:/bin"})
+    r = asan_cycles(paths[kind], tmp_path)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "live_blocks 0 errors_logged 50" in r.stdout
 
@@ -205,9 +172,9 @@ def test_design_without_shunts_gives_no_shunt_unit(tmp_path, capsys):
     design = json.loads((d / "design.json").read_text())
     design["shunts"] = []
     (d / "design.json").write_text(json.dumps(design))
-    written, _notes = fmu.build_units(d, ["controller"])
-    assert [p.name for p in written] == ["fq_paper_single_controller.fmu"]
-    assert main(["fmu", str(d)]) == 0
+    written, notes = fmu.build_units(d, ["controller"])
+    assert [p.name for p in written] == ["fq_paper_single_controller.fmu"] and notes == []
+    assert main(["fmu", str(d), "--what", "controller,shunt"]) == 0
     out = capsys.readouterr().out
     assert "no shunt unit" in out and "has no shunts" in out
     assert not list((d / "fmu").glob("*shunt*"))

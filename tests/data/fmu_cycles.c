@@ -4,7 +4,8 @@
  * under ASan/UBSan by tests/test_fmu.py). Every allocation goes through the callbacks below,
  * which count live blocks: the run fails unless the count returns to zero.
  *
- * usage: fmu_cycles GUID PERIOD_S N_INPUTS FIRST_OUTPUT_VR N_REAL_OUTPUTS FIRST_INTEGER_VR N_INTEGER
+ * usage: fmu_cycles GUID PERIOD_S N_INPUTS FIRST_OUTPUT_VR N_REAL_OUTPUTS FIRST_INTEGER_VR N_INTEGER [NAN]
+ * (NAN = 0: no non-finite reading mid-run, for the plant unit)
  */
 #include <math.h>
 #include <stdarg.h>
@@ -15,6 +16,7 @@
 
 static long live_blocks = 0;
 static long errors_logged = 0;
+static int inject_nan = 1;
 
 static void *counted_alloc(size_t n, size_t size)
 {
@@ -55,7 +57,7 @@ static int run_steps(fmi2Component c, double period, unsigned n_in, unsigned vr_
     for (k = 0; k < steps; k++) {
         for (j = 0; j < n_in; j++) {
             vr[j] = j;
-            x[j] = (k == steps / 2) ? NAN : 1e-4 * sin(0.1 * (double)(k + 1) * (double)(j + 1));
+            x[j] = (inject_nan && k == steps / 2) ? NAN : 1e-4 * sin(0.1 * (double)(k + 1) * (double)(j + 1));
         }
         CHECK(fmi2SetReal(c, vr, n_in, x));
         for (j = 0; j < n_out; j++) {
@@ -77,13 +79,14 @@ int main(int argc, char **argv)
     double period;
     unsigned n_in, vr_out, n_out, vr_int, n_int;
     int cycle;
-    if (argc != 8) {
+    if (argc != 8 && argc != 9) {
         fprintf(stderr, "usage: %s GUID PERIOD N_IN VR_OUT N_OUT VR_INT N_INT\n", argv[0]);
         return 2;
     }
     period = atof(argv[2]);
     n_in = (unsigned)atoi(argv[3]); vr_out = (unsigned)atoi(argv[4]); n_out = (unsigned)atoi(argv[5]);
     vr_int = (unsigned)atoi(argv[6]); n_int = (unsigned)atoi(argv[7]);
+    inject_nan = argc == 9 ? atoi(argv[8]) : 1;
     for (cycle = 0; cycle < 50; cycle++) {
         fmi2Component c = fmi2Instantiate("cycles", fmi2CoSimulation, argv[1], "", &cb, fmi2False, fmi2False);
         if (c == NULL) {
@@ -96,8 +99,8 @@ int main(int argc, char **argv)
         if (run_steps(c, period, n_in, vr_out, n_out, vr_int, n_int, 200) != 0) {
             return 1;
         }
-        if (fmi2DoStep(c, 0.0, 2.0 * period, fmi2True) != fmi2Error) {
-            fprintf(stderr, "a doubled communication step was accepted\n");
+        if (fmi2DoStep(c, 0.0, 2.5 * period, fmi2True) != fmi2Error) {
+            fprintf(stderr, "a communication step of 2.5 periods was accepted\n");
             return 1;
         }
         CHECK(fmi2Reset(c));

@@ -1,0 +1,44 @@
+"""Helpers of the FMU tests: the modelDescription of a unit, and its reset cycles under ASan."""
+from __future__ import annotations
+
+import shutil
+import subprocess
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+CYCLES_C = ROOT / "tests" / "data" / "fmu_cycles.c"
+
+
+def model_description(path: Path) -> ET.Element:
+    with zipfile.ZipFile(path) as z:
+        return ET.fromstring(z.read("modelDescription.xml"))
+
+
+def have_cc() -> bool:
+    return shutil.which("cc") is not None
+
+
+def asan_cycles(fmu_path: Path, tmp_path: Path, nan: bool = True) -> subprocess.CompletedProcess:
+    """Compile the unit's sources/ with tests/data/fmu_cycles.c under ASan/UBSan (strict warnings
+    as errors) and run 50 instantiate -> step -> reset -> step -> terminate -> free cycles."""
+    with zipfile.ZipFile(fmu_path) as z:
+        z.extractall(tmp_path / "unit")
+    src = tmp_path / "unit" / "sources"
+    root = model_description(fmu_path)
+    var = list(root.iter("ScalarVariable"))
+    vr = {c: [int(v.get("valueReference")) for v in var if v.get("causality") == c and v.find("Real") is not None]
+          for c in ("input", "output")}
+    ints = [int(v.get("valueReference")) for v in var if v.find("Integer") is not None]
+    c_files = [f.get("name") for f in root.iter("File")]
+    exe = tmp_path / "cycles"
+    subprocess.run(["cc", "-std=c99", "-g", "-O1", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Werror",
+                    "-fsanitize=address,undefined", "-fno-sanitize-recover=undefined", "-fno-omit-frame-pointer",
+                    "-I", str(src), *[str(src / f) for f in c_files], str(CYCLES_C), "-o", str(exe), "-lm"],
+                   check=True)
+    period = root.find("DefaultExperiment").get("stepSize")
+    return subprocess.run([str(exe), root.get("guid"), period, str(len(vr["input"])), str(min(vr["output"])),
+                           str(len(vr["output"])), str(min(ints)), str(len(ints)), "1" if nan else "0"],
+                          check=False, capture_output=True, text=True,
+                          env={"ASAN_OPTIONS": "detect_leaks=1", "PATH": "/usr/bin:/bin"})
