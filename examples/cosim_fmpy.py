@@ -1,18 +1,18 @@
-"""Co-simulation with FMPy as the master: the controller unit (FMI 2.0) suppresses flutter.
+"""Co-simulation with FMPy as the master: the controller unit and the plant unit (FMI 2.0).
 
     flutterquell design paper-single --out runs/ps && flutterquell codegen runs/ps
-    flutterquell fmu runs/ps --what controller
+    flutterquell fmu runs/ps
     python examples/cosim_fmpy.py runs/ps [--out cosim.png] [--shunt]
 
-Each firmware period the master reads the plant's sensor outputs, sets them as the unit's
-inputs (the names match: ``w_response``, ``w_aux`` ...), reads the unit's command ``u_p1`` at
-the same communication point (direct feedthrough), applies it to the plant (zero-order hold)
-and calls ``fmi2DoStep`` on the unit, exactly as ``flutterquell sil`` steps the cffi module.
-The panel runs uncontrolled until t_on (the limit cycle), then the unit is switched on.
+Each firmware period the master reads the plant unit's sensor outputs, sets them as the
+controller unit's inputs (the names match: ``w_response``, ``w_aux`` ...), reads the
+controller's ``V_command_p1`` at the same communication point (direct feedthrough), sets it
+as the plant's input of the same name and advances both units by one period. The panel runs
+uncontrolled until t_on (the limit cycle), then the controller is switched on, as in
+``flutterquell sil``'s ``active`` scenario.
 
-The plant side is the numpy reference plant of the design (``harness.loop``) until the plant
-unit (the compiled plant as an FMU) is available. ``--shunt`` runs the shunt unit instead
-(patch voltages ``V_p1`` in, current commands ``I_command_p1`` out; the passive scenario).
+``--shunt`` couples the shunt unit instead (plant parameter ``drive = 2``: short-circuited
+until ``t_switch_s``, then driven by ``I_command_p1``; the plant's ``V_p1`` feeds the shunt).
 """
 from __future__ import annotations
 
@@ -25,27 +25,27 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
-from flutterquell.design import suppression
-from flutterquell.harness import cosim, fmu, loop, sil
+from flutterquell.harness import cosim, fmu, plant_setup
 
 
 def run(design_dir: Path, shunt: bool):
+    """The scenario with FMPy coupling the units by name; returns (LoopResult, label, channels)."""
     design = json.loads((design_dir / "design.json").read_text())
     kind = "shunt" if shunt else "controller"
-    path = cosim.unit_path(design_dir, kind)
-    if not path.is_file():
-        fmu.build_units(design_dir, [kind])
-    _case, setup = sil.load_setup(design)
-    Ts = float(design["active"]["sample_period_s"])
-    sc = suppression.scenario(setup, Ts)
+    if not (cosim.unit_path(design_dir, kind).is_file() and cosim.unit_path(design_dir, "plant").is_file()):
+        fmu.build_units(design_dir, [kind, "plant"])
+    dp = plant_setup.load(design)
     names = fmu.signal_names(design)
     if shunt:
-        with cosim.CosimUnit(path, names["I_command"]) as unit:
-            r = loop.run_shunt(setup, unit, unit.step_size, sc.t_on, sc.t_on + 3 * (sc.t_end - sc.t_on))
-        return r, "patch current (A)", names["I_command"]
-    act = suppression.design_active(setup)
-    with cosim.CosimUnit(path, names["u"]) as unit:
-        r = loop.run_active(setup, act.sensors, unit, unit.step_size, sc.t_on, sc.t_end)
+        with cosim.CosimUnit(cosim.unit_path(design_dir, "shunt"), names["I_command"]) as law, \
+                cosim.CosimUnit(cosim.unit_path(design_dir, "plant"),
+                                parameters={"drive": 2, "dt_s": dp.Ts_shunt}) as plant:
+            r = cosim.shunt_cosim(law, plant, names, dp.setup.rom.V_max, dp.t_on,
+                                  dp.t_on + 3 * (dp.t_end - dp.t_on))
+        return r, "patch current (A)", names["I"]
+    with cosim.CosimUnit(cosim.unit_path(design_dir, "controller"), names["u"] + names["V_command"]) as law, \
+            cosim.CosimUnit(cosim.unit_path(design_dir, "plant")) as plant:
+        r = cosim.active_cosim(law, plant, names, dp.t_on, dp.t_end)
     return r, "command u = V / V_max", names["u"]
 
 
