@@ -9,8 +9,9 @@ the currents, as the SIL passive scenario). The plant is rebuilt from design.jso
 (:mod:`harness.plant_setup`), never re-designed.
 
 Variables (names by :func:`harness.fmu.signal_names`): inputs ``V_command_<patch>`` [V] and
-``I_command_<patch>`` [A]; parameters ``lambda``, ``mu_over_mach``, ``dT`` [K] (the design
-point the arrays were computed at: another value is refused with fmi2Error), ``w0_over_h``
+``I_command_<patch>`` [A]; parameters ``lambda`` and ``mu_over_mach`` (default the design point;
+the wrapper rescales the stiffness and damping arrays, :func:`_aero_part`), ``dT`` [K] (the
+design point the arrays were computed at: another value is refused with fmi2Error), ``w0_over_h``
 (initial mode-1 amplitude, default the SIL scenarios' 0.01), ``dt_s`` [s] (internal step,
 default the firmware period), ``t_switch_s`` [s] (default the scenario's t_on) and the
 Integer ``drive``; outputs the sensor readings by their design names, ``w_over_h`` at
@@ -43,13 +44,30 @@ def _c_array(name: str, a: np.ndarray) -> str:
     return f"static const double {name}[{len(flat)}] = {{\n{body}\n}};\n"
 
 
-def _model_c(tag: str, ref) -> str:
-    """C arrays and ``fq_model_<tag>(fq_plant_model *)`` for one reference plant."""
+def _aero_part(make, lam0: float, mu0: float) -> np.ndarray | None:
+    """``c1(lam0) - c1(0)``, the piston-theory stiffness in the model's linear term, if the
+    arrays follow ``c1(lam) = c1(0) + lam / lam0 (c1(lam0) - c1(0))`` and
+    ``C(lam, mu) = sqrt(lam mu / (lam0 mu0)) C(lam0, mu0)`` with every other array unchanged
+    (checked at a third point to round-off); None if not (lambda, mu/M then stay fixed)."""
+    a0, az, a1 = make(lam0, mu0), make(0.0, mu0), make(1.37 * lam0, 0.61 * mu0)
+    aero = a0["c1"] - az["c1"]
+    others = all(np.array_equal(a0[k], a1[k]) for k in a0 if k not in ("c1", "C"))
+    tol = lambda ref: 1e-12 * max(float(np.max(np.abs(ref))), 1e-300)
+    ok = (others and float(np.max(np.abs(az["C"]), initial=0.0)) == 0.0
+          and float(np.max(np.abs(a1["c1"] - (a0["c1"] + 0.37 * aero)), initial=0.0)) <= tol(a0["c1"])
+          and float(np.max(np.abs(a1["C"] - np.sqrt(1.37 * 0.61) * a0["C"]), initial=0.0)) <= tol(a0["C"]))
+    return aero if ok else None
+
+
+def _model_c(tag: str, ref, aero: np.ndarray | None) -> str:
+    """C arrays, ``fq_model_<tag>(fq_plant_model *)`` and ``fq_model_<tag>_at`` (the model at
+    lambda = rl lambda_0 and the damping scaled by rc) for one reference plant."""
     from flutterquell.design.newmark import THETA_REFRESH
     from flutterquell.harness.cplant import model_arrays
     integ = ref.integrator
+    arrays = model_arrays(ref)
     out, fields = [], []
-    for k, v in model_arrays(ref).items():
+    for k, v in arrays.items():
         if v.size:
             out.append(_c_array(f"fq_{tag}_{k}", v))
             fields.append(f"    m->{k} = fq_{tag}_{k};")
@@ -71,6 +89,28 @@ def _model_c(tag: str, ref) -> str:
     m->x_limit = 0.0;
 {chr(10).join(fields)}
 }}
+""")
+    n1, nC = arrays["c1"].size, arrays["C"].size
+    if aero is not None:
+        out.append(_c_array(f"fq_{tag}_c1_aero", aero))
+    scale = (f"""    if (rl != 1.0) {{
+        for (i = 0; i < {n1}u; i++) {{
+            c1[i] = fq_{tag}_c1[i] + (rl - 1.0) * fq_{tag}_c1_aero[i];
+        }}
+        m->c1 = c1;
+    }}
+    if (rc != 1.0) {{
+        for (i = 0; i < {nC}u; i++) {{
+            C[i] = rc * fq_{tag}_C[i];
+        }}
+        m->C = C;
+    }}
+""" if aero is not None else "    (void)rl; (void)rc; (void)c1; (void)C; (void)i;\n")
+    out.append(f"""static void fq_model_{tag}_at(fq_plant_model *m, double rl, double rc, double *c1, double *C)
+{{
+    size_t i;
+    fq_model_{tag}(m);
+{scale}}}
 """)
     return "\n".join(out)
 
@@ -137,17 +177,25 @@ def plant_spec(design: dict, man: dict) -> UnitSpec:
     names = signal_names(design)
     variables, par_vars = _variables(design, dp, names)
     pts = [(0.75 * rom.a, 0.5 * rom.b_width)] + [(s.x, s.y) for s in dp.sensors]
-    arrays = []
+    arrays, tunable, sizes = [], True, [1]
     for tag in CONFIGS:
+        def make(lam, mu, tag=tag):
+            from flutterquell.harness.cplant import model_arrays
+            return model_arrays(ReducedPlant(rom, lam, mu, dT=dp.setup.dT, dt=dp.Ts, electrical=tag, sensors=pts))
         ref = ReducedPlant(rom, case.flow.lambda_, case.flow.mu_over_mach, dT=dp.setup.dT, dt=dp.Ts,
                            electrical=tag, sensors=pts)
-        arrays.append(_model_c(tag, ref))
+        aero = _aero_part(make, float(case.flow.lambda_), float(case.flow.mu_over_mach))
+        tunable = tunable and aero is not None
+        arrays.append((tag, ref, aero))
+        sizes += [ref.integrator.C.size, (ref._m * ref._N)]
+    arrays = [_model_c(tag, ref, aero if tunable else None) for tag, ref, aero in arrays]
     P = man["prefix"]
     drive = Variable("drive", len(variables), "parameter", "Integer", None,
                      "1: patches driven by V_command_* (active); 2: short-circuited until t_switch_s, then "
                      "driven by I_command_* (synthetic shunts)", "", variability="fixed", start=1)
     variables.append(drive)
-    ctx = {"model_arrays": "\n".join(arrays), "real_parameters": par_vars, "built_at": BUILT_AT,
+    ctx = {"model_arrays": "\n".join(arrays), "real_parameters": par_vars,
+           "built_at": ("dT",) if tunable else BUILT_AT, "scaled_size": max(sizes),
            "n_patches": rom.n_patches, "n_in": 2 * rom.n_patches, "n_modes": rom.n,
            "x0_per_w_over_h": repr(float(rom.h / rom.w_peak[0])), "drive_start": 1, "drive_vr": drive.vr,
            "lam_repr": repr(float(case.flow.lambda_)), "mu_repr": repr(float(case.flow.mu_over_mach)),

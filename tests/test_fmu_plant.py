@@ -49,7 +49,7 @@ def _vars(path, causality):
 
 
 def test_plant_unit_valid_and_coupled_by_name(built):
-    d, paths, design, dp = built
+    _d, paths, _design, dp = built
     assert validate_fmu(str(paths["plant"])) == []
     plant_in, plant_out = _vars(paths["plant"], "input"), _vars(paths["plant"], "output")
     assert _vars(paths["controller"], "input") <= plant_out                 # sensors by name
@@ -67,8 +67,8 @@ def test_plant_unit_valid_and_coupled_by_name(built):
 
 def test_plant_unit_steps_multiples_and_refuses_the_rest(built):
     """Communication step 3 dt_s accepted (= three internal steps, same state as 3 x dt_s);
-    1.5 dt_s refused with fmi2Error and a logged message; lambda is fixed at the design point."""
-    d, paths, design, dp = built
+    1.5 dt_s refused with fmi2Error and a logged message; dT is fixed at the design point."""
+    _d, paths, design, dp = built
     with cosim.CosimUnit(paths["plant"]) as a, cosim.CosimUnit(paths["plant"]) as b:
         a.reset(); b.reset()
         a.advance(3 * dp.Ts)
@@ -79,10 +79,30 @@ def test_plant_unit_steps_multiples_and_refuses_the_rest(built):
         with pytest.raises(FMICallException):
             a.slave.doStep(3 * dp.Ts, 1.5 * dp.Ts)
         assert a.messages[-1][0] == 3 and "not a multiple of the plant's internal step" in a.messages[-1][1]
-    with cosim.CosimUnit(paths["plant"], parameters={"lambda": 300.0}) as c:
+    with cosim.CosimUnit(paths["plant"], parameters={"dT": dp.setup.dT + 5.0}) as c:
         with pytest.raises(FMICallException):
             c.reset()
-        assert "was built at lambda" in c.messages[-1][1]
+        assert "was built at dT" in c.messages[-1][1]
+
+
+def test_plant_unit_at_another_flow_matches_the_reference_plant(built):
+    """lambda and mu/M away from the design point: the unit rescales its model (stiffness
+    proportional to lambda, damping to sqrt(lambda mu/M)) and follows the numpy ReducedPlant
+    built at that point (uncontrolled, 3000 steps: growth into the limit cycle)."""
+    from flutterquell.design.plant import ReducedPlant
+    _d, paths, _design, dp = built
+    rom, lam, mu = dp.setup.rom, 1.1 * dp.case.flow.lambda_, 2.0 * dp.case.flow.mu_over_mach
+    ref = ReducedPlant(rom, lam, mu, dT=dp.setup.dT, dt=dp.Ts, electrical="voltage",
+                       sensors=[(0.75 * rom.a, 0.5 * rom.b_width)] + [(s.x, s.y) for s in dp.sensors])
+    want = np.array([ref.step(np.zeros(rom.n_patches)).w[0] / rom.h for _ in range(3000)])
+    with cosim.CosimUnit(paths["plant"], parameters={"lambda": lam, "mu_over_mach": mu}) as p:
+        p.reset()
+        got = []
+        for _ in range(3000):
+            p.advance(dp.Ts)
+            got.append(p.get(["w_over_h"])[0])
+    assert np.max(np.abs(want)) > 0.05                      # a real limit-cycle growth, not a decay
+    assert np.max(np.abs(np.array(got) - want)) <= REL * np.max(np.abs(want))
 
 
 def _same(ref, got):
