@@ -318,10 +318,15 @@ def build_units(design_dir, what: list[str] | None = None, fmi: str = "2", progr
         raise FmuError(f"--fmi: FMI {fmi}.0 units are not built yet (use --fmi 2)")
     out = d / FMU_DIRNAME
     out.mkdir(exist_ok=True)
-    written = []
-    for spec in specs:
-        say(f"{spec.kind}: {spec.model_identifier}.fmu")
-        written.append(write_unit(spec, design, man, out / f"{spec.model_identifier}.fmu", fmi, extra_flags))
+    with tempfile.TemporaryDirectory(prefix=".build.", dir=out) as tmp:   # all units, or none
+        parts = []
+        for spec in specs:
+            say(f"{spec.kind}: {spec.model_identifier}.fmu")
+            parts.append(write_unit(spec, design, man, Path(tmp) / f"{spec.model_identifier}.fmu", fmi,
+                                    extra_flags))
+        written = [out / p.name for p in parts]
+        for p, dest in zip(parts, written):
+            os.replace(p, dest)
     return written, notes
 
 

@@ -197,3 +197,14 @@ def test_missing_firmware_is_exit_2(tmp_path, capsys):
     assert main(["fmu", str(tmp_path)]) == 2
     assert "firmware/manifest.json" in capsys.readouterr().err
     assert not (tmp_path / "fmu").exists()
+
+
+def test_compile_failure_is_exit_3_and_writes_no_unit(tmp_path, monkeypatch, capsys):
+    """A unit that does not compile: one error line, exit 3, and no .fmu left behind (not even
+    the units built before it)."""
+    d = _copy_design(SINGLE, tmp_path / "cc")
+    monkeypatch.setenv("CC", "false")
+    assert main(["fmu", str(d), "--what", "controller,shunt"]) == 3
+    err = capsys.readouterr().err
+    assert "compile failed" in err and "Traceback" not in err
+    assert list((d / "fmu").rglob("*.fmu")) == [] and list((d / "fmu").iterdir()) == []
