@@ -208,3 +208,22 @@ def test_compile_failure_is_exit_3_and_writes_no_unit(tmp_path, monkeypatch, cap
     err = capsys.readouterr().err
     assert "compile failed" in err and "Traceback" not in err
     assert list((d / "fmu").rglob("*.fmu")) == [] and list((d / "fmu").iterdir()) == []
+
+
+def test_fixed_point_controller_unit_matches_its_firmware(tmp_path):
+    """Fixed-point firmware: the wrapper converts sensor units to the input Q formats (round,
+    saturate, non-finite -> the invalid code) as harness.build does; same commands bit for bit,
+    and a NaN reading raises the fault word."""
+    d = _copy_design(SINGLE, tmp_path / "fixed", firmware="firmware-fixed")
+    (unit_path,), _ = fmu.build_units(d, ["controller"])
+    assert validate_fmu(str(unit_path)) == []
+    fw = build.build(d / "firmware").controller()
+    y = 2e-4 * np.sin(np.outer(np.arange(1, 61), [1.0, 0.37]))
+    with cosim.CosimUnit(unit_path, ["u_p1", "V_command_p1"]) as unit:
+        unit.reset(); fw.reset()
+        for yk in y:
+            got = unit.step(yk)
+            assert got[0] == fw.step(yk)[0] and got[1] == fw.volts[0]
+        assert unit.integer("fault") == 0
+        unit.step([np.nan, 0.0])
+        assert unit.integer("fault") != 0
