@@ -1,4 +1,4 @@
-"""An FMI 2.0 co-simulation unit driven by FMPy, usable as a firmware object of :mod:`harness.loop`.
+"""An FMI 2.0 (or 3.0) co-simulation unit driven by FMPy, usable as a firmware object of :mod:`harness.loop`.
 
 FMPy is the master: each ``step(inputs)`` sets the unit's inputs at the communication point
 t_k, reads the outputs (the unit has direct feedthrough: the law's sample of t_k) and calls
@@ -30,19 +30,10 @@ class CosimUnit:
 
     def __init__(self, fmu_path, outputs: list[str] = (), instance_name: str = "unit", logging: bool = False,
                  parameters: dict | None = None):
-        from ctypes import byref
-
-        from fmpy import calloc, extract, free, read_model_description
-        from fmpy.fmi2 import (
-            FMU2Slave,
-            fmi2CallbackAllocateMemoryTYPE,
-            fmi2CallbackFreeMemoryTYPE,
-            fmi2CallbackFunctions,
-            fmi2CallbackLoggerTYPE,
-        )
-        from fmpy.logging import addLoggerProxy
+        from fmpy import extract, read_model_description
         md = read_model_description(str(fmu_path))
         self.model_description = md
+        self.fmi3 = md.fmiVersion.startswith("3")
         self.step_size = float(md.defaultExperiment.stepSize)
         by_name = {v.name: v for v in md.modelVariables}
         missing = [n for n in outputs if n not in by_name]
@@ -51,14 +42,34 @@ class CosimUnit:
         self.input_names = [v.name for v in md.modelVariables if v.causality == "input"]
         self._in = [by_name[n].valueReference for n in self.input_names]
         self._out = [by_name[n].valueReference for n in outputs]
-        self._int_vr = {v.name: v.valueReference for v in md.modelVariables if v.type == "Integer"}
         self._vr = {v.name: v.valueReference for v in md.modelVariables}
-        self._type = {v.name: v.type for v in md.modelVariables}
+        self._type = {v.name: "Integer" if v.type in ("Integer", "Int32") else v.type for v in md.modelVariables}
         self.parameters = dict(parameters or {})
         self.messages: list[tuple[int, str]] = []
         self._unzip = extract(str(fmu_path))
-        instance_name = f"{instance_name}-{next(_SERIAL)}"      # log messages are routed by name
-        _MESSAGES[instance_name] = self.messages
+        self._name = f"{instance_name}-{next(_SERIAL)}"          # log messages are routed by name
+        _MESSAGES[self._name] = self.messages
+        (self._instantiate3 if self.fmi3 else self._instantiate2)(md, logging)
+        s = self.slave
+        self._set_real = s.setFloat64 if self.fmi3 else s.setReal
+        self._get_real = s.getFloat64 if self.fmi3 else s.getReal
+        self._set_int = s.setInt32 if self.fmi3 else s.setInteger
+        self._get_int = s.getInt32 if self.fmi3 else s.getInteger
+        self._initialised = False
+        self._k = 0
+
+    def _instantiate2(self, md, logging: bool) -> None:
+        from ctypes import byref
+
+        from fmpy import calloc, free
+        from fmpy.fmi2 import (
+            FMU2Slave,
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
+        from fmpy.logging import addLoggerProxy
         cb = fmi2CallbackFunctions()
         if _LOGGER[0] is None:                 # one ctypes callback for the process, kept alive
             _LOGGER[0] = fmi2CallbackLoggerTYPE(_log)
@@ -67,21 +78,32 @@ class CosimUnit:
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         addLoggerProxy(byref(cb))              # formats the unit's printf-style messages
         self._callbacks = cb
-        self._name = instance_name
         self.slave = FMU2Slave(guid=md.guid, unzipDirectory=self._unzip,
-                               modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
+                               modelIdentifier=md.coSimulation.modelIdentifier, instanceName=self._name)
         self.slave.instantiate(callbacks=cb, loggingOn=logging)
-        self._initialised = False
-        self._k = 0
+
+    def _instantiate3(self, md, logging: bool) -> None:
+        from fmpy.fmi3 import FMU3Slave
+        messages = self.messages
+
+        def log3(env, status, category, message):
+            messages.append((int(status), message.decode("utf-8", "replace")))
+        self.slave = FMU3Slave(guid=md.guid, unzipDirectory=self._unzip,
+                               modelIdentifier=md.coSimulation.modelIdentifier, instanceName=self._name)
+        self.slave.instantiate(loggingOn=logging, logMessage=log3)
 
     def _initialise(self) -> None:
-        self.slave.setupExperiment(startTime=0.0)
+        if not self.fmi3:
+            self.slave.setupExperiment(startTime=0.0)
         for name, value in self.parameters.items():
             if self._type[name] == "Integer":
-                self.slave.setInteger([self._vr[name]], [int(value)])
+                self._set_int([self._vr[name]], [int(value)])
             else:
-                self.slave.setReal([self._vr[name]], [float(value)])
-        self.slave.enterInitializationMode()
+                self._set_real([self._vr[name]], [float(value)])
+        if self.fmi3:
+            self.slave.enterInitializationMode(startTime=0.0)
+        else:
+            self.slave.enterInitializationMode()
         self.slave.exitInitializationMode()
         self._initialised, self._k = True, 0
 
@@ -95,19 +117,19 @@ class CosimUnit:
         """Inputs at t_k -> the chosen outputs at t_k; then fmi2DoStep(t_k, stepSize)."""
         if not self._initialised:
             self._initialise()
-        self.slave.setReal(self._in, [float(v) for v in np.atleast_1d(x)])
-        out = np.array(self.slave.getReal(self._out), dtype=float)
+        self._set_real(self._in, [float(v) for v in np.atleast_1d(x)])
+        out = np.array(self._get_real(self._out), dtype=float)
         self.slave.doStep(self._k * self.step_size, self.step_size)
         self._k += 1
         return out
 
     def set(self, names: list[str], values) -> None:
         """Set Real inputs by name."""
-        self.slave.setReal([self._vr[n] for n in names], [float(v) for v in np.atleast_1d(values)])
+        self._set_real([self._vr[n] for n in names], [float(v) for v in np.atleast_1d(values)])
 
     def get(self, names: list[str]) -> np.ndarray:
         """Real variables by name."""
-        return np.array(self.slave.getReal([self._vr[n] for n in names]), dtype=float)
+        return np.array(self._get_real([self._vr[n] for n in names]), dtype=float)
 
     def advance(self, h: float | None = None) -> None:
         """fmi2DoStep from the current communication point by ``h`` (default the stepSize)."""
@@ -119,7 +141,7 @@ class CosimUnit:
         self._k += n
 
     def integer(self, name: str) -> int:
-        return int(self.slave.getInteger([self._int_vr[name]])[0])
+        return int(self._get_int([self._vr[name]])[0])
 
     def close(self) -> None:
         """fmi2Terminate, fmi2FreeInstance, and the extracted folder removed."""

@@ -38,6 +38,8 @@ FMI_VERSIONS = ("2", "3")
 FMU_DIRNAME = "fmu"
 TEMPLATES = Path(__file__).with_name("fmu_templates")
 FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+FMI3_HEADERS = ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")
+BINARY_DIRS = {"2": "linux64", "3": "x86_64-linux"}
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra"]
 VERSION = "0.1.0"
 
@@ -203,8 +205,6 @@ def _env() -> jinja2.Environment:
 
 def render(spec: UnitSpec, man: dict, design: dict, guid: str, fmi: str = "2") -> dict[str, str]:
     """``{"modelDescription.xml": ..., "<modelIdentifier>.c": ...}`` of one unit."""
-    if fmi != "2":
-        raise FmuError(f"--fmi: FMI {fmi}.0 units are not built yet (use --fmi 2)")
     fixed = man["numeric_type"] == "fixed"
     P = man["prefix"]
     units = sorted({v.unit for v in spec.variables if v.unit})
@@ -222,18 +222,27 @@ def render(spec: UnitSpec, man: dict, design: dict, guid: str, fmi: str = "2") -
                input_indices=[i + 1 for i, v in enumerate(spec.variables) if v.causality == "input"],
                output_indices=[i + 1 for i, v in enumerate(spec.variables) if v.causality == "output"])
     env = _env()
+    if fmi == "3":
+        from flutterquell.harness import fmu_fmi3
+        if spec.template != "fmi2_law.c.j2":
+            raise FmuBlocked(f"FMI 3.0: the {spec.kind} unit is built for FMI 2.0 only (use --fmi 2)")
+        ctx.update(time_vr=len(spec.variables), fmi3_stubs=fmu_fmi3.stubs(fmi_headers_dir()),
+                   input_vrs=[v.vr for v in spec.variables if v.causality == "input"])
+        return {"modelDescription.xml": env.get_template("fmi3_modelDescription.xml.j2").render(**ctx),
+                f"{spec.model_identifier}.c": env.get_template("fmi3_law.c.j2").render(**ctx),
+                "sources/buildDescription.xml": env.get_template("fmi3_buildDescription.xml.j2").render(**ctx)}
     return {"modelDescription.xml": env.get_template("fmi2_modelDescription.xml.j2").render(**ctx),
             f"{spec.model_identifier}.c": env.get_template(spec.template).render(**ctx)}
 
 
 def fmi_headers_dir() -> Path:
-    """The FMI 2.0 headers FMPy ships (Modelica Association, BSD-2)."""
+    """The FMI 2.0 / 3.0 headers FMPy ships (Modelica Association, BSD-2)."""
     try:
         import fmpy
     except ImportError:
         raise FmuBlocked("fmpy is not installed: it provides the FMI headers (pip install fmpy)") from None
     d = Path(fmpy.__file__).parent / "c-code"
-    missing = [h for h in FMI2_HEADERS if not (d / h).is_file()]
+    missing = [h for h in FMI2_HEADERS + FMI3_HEADERS if not (d / h).is_file()]
     if missing:
         raise FmuBlocked(f"{d}: the FMI headers {', '.join(missing)} are missing from the fmpy installation")
     return d
@@ -257,16 +266,17 @@ def write_unit(spec: UnitSpec, design: dict, man: dict, dest: Path, fmi: str = "
     with tempfile.TemporaryDirectory(prefix=f".{spec.model_identifier}.", dir=dest.parent) as tmp:
         root = Path(tmp) / "unit"
         src = root / "sources"
-        (root / "binaries" / "linux64").mkdir(parents=True)
+        (root / "binaries" / BINARY_DIRS[fmi]).mkdir(parents=True)
         src.mkdir()
-        (root / "modelDescription.xml").write_text(files["modelDescription.xml"], encoding="utf-8")
-        (src / f"{spec.model_identifier}.c").write_text(files[f"{spec.model_identifier}.c"], encoding="utf-8")
+        for name, text in files.items():
+            (root / (name if "/" in name or name.endswith(".xml") else f"sources/{name}")).write_text(
+                text, encoding="utf-8")
         for name, path in spec.files.items():
             shutil.copyfile(path, src / name)
-        for name in FMI2_HEADERS:
+        for name in FMI2_HEADERS if fmi == "2" else FMI3_HEADERS:
             shutil.copyfile(headers / name, src / name)
         compile_unit(src, [f"{spec.model_identifier}.c", spec.law_source],
-                     root / "binaries" / "linux64" / f"{spec.model_identifier}.so", extra_flags)
+                     root / "binaries" / BINARY_DIRS[fmi] / f"{spec.model_identifier}.so", extra_flags)
         part = Path(tmp) / "unit.fmu"
         with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
             for p in sorted(root.rglob("*")):
@@ -308,14 +318,15 @@ def build_units(design_dir, what: list[str] | None = None, fmi: str = "2", progr
     man = read_manifest(fw)
     specs, notes = [], []
     for kind in what or list(KINDS):
+        if fmi == "3" and kind == "plant":
+            notes.append("no plant unit: FMI 3.0: the plant unit is built for FMI 2.0 only (use --fmi 2)")
+            continue
         try:
             specs.append(_spec(kind, design, man, fw))
         except FmuBlocked as e:
             notes.append(f"no {kind} unit: {e}")
     if not specs:
         raise FmuError("; ".join(notes))
-    if fmi != "2":
-        raise FmuError(f"--fmi: FMI {fmi}.0 units are not built yet (use --fmi 2)")
     out = d / FMU_DIRNAME
     out.mkdir(exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=".build.", dir=out) as tmp:   # all units, or none

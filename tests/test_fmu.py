@@ -9,6 +9,7 @@ floating-point operations; the law itself is not re-derived).
 """
 from __future__ import annotations
 
+import ctypes
 import json
 import re
 import shutil
@@ -180,6 +181,38 @@ def test_design_without_shunts_gives_no_shunt_unit(tmp_path, capsys):
     assert not list((d / "fmu").glob("*shunt*"))
     assert main(["fmu", str(d), "--what", "shunt"]) == 2
     assert "design.json shunts" in capsys.readouterr().err
+
+
+def test_fmi3_units_valid_and_equal_to_the_fmi2_units(units, tmp_path, capsys):
+    """--fmi 3: the controller and shunt units validate (FMI 3.0 schema), ship a buildDescription,
+    export every fmi3Functions.h function, give the FMI 2.0 unit's outputs bit for bit and refuse
+    a bad step with fmi3Error and a message; the plant unit is FMI 2.0 only (a note)."""
+    from fmpy.fmi1 import FMICallException
+    _d, paths2, _ = units
+    d3 = _copy_design(SINGLE, tmp_path / "fmi3")
+    assert main(["fmu", str(d3), "--fmi", "3"]) == 0
+    assert "no plant unit: FMI 3.0" in capsys.readouterr().out
+    y = 1e-4 * np.sin(np.outer(np.arange(1, 31), [1.0, 0.7]))
+    for kind, outs in (("controller", ["u_p1", "V_command_p1"]), ("shunt", ["I_command_p1"])):
+        p3 = cosim.unit_path(d3, kind)
+        assert validate_fmu(str(p3)) == [], kind
+        with zipfile.ZipFile(p3) as z:
+            assert "sources/buildDescription.xml" in z.namelist()
+            z.extractall(tmp_path / kind)
+        lib = ctypes.CDLL(str(tmp_path / kind / "binaries" / "x86_64-linux" / f"{p3.stem}.so"))
+        header = (tmp_path / kind / "sources" / "fmi3Functions.h").read_text()
+        exported = re.findall(r"FMI3_Export\s+\w+TYPE\s+(fmi3\w+);", header)
+        assert len(exported) > 60 and all(hasattr(lib, f) for f in exported)
+        with cosim.CosimUnit(p3, outs) as u3, cosim.CosimUnit(paths2[kind], outs) as u2:
+            assert u3.fmi3 and not u2.fmi3
+            u3.reset(); u2.reset()
+            for yk in y:
+                x = yk if kind == "controller" else 100.0 * yk[:1]
+                assert np.array_equal(u3.step(x), u2.step(x))
+            assert u3.integer("fault") == 0
+            with pytest.raises(FMICallException):
+                u3.slave.doStep(0.0, 0.5 * u3.step_size)
+            assert u3.messages[-1][0] == 3 and "not the firmware period" in u3.messages[-1][1]
 
 
 @pytest.mark.parametrize("argv, option", [(["--what", "controller,bogus"], "--what"), (["--fmi", "4"], "--fmi"),
