@@ -1,21 +1,24 @@
-"""FMI co-simulation units of a design folder: the controller and shunt firmware as ``.fmu``.
+"""FMI co-simulation units of a design folder: controller, shunts and plant as ``.fmu``.
 
 ``flutterquell fmu DIR [--what controller,shunt,plant] [--fmi 2|3]`` writes
-``DIR/fmu/<prefix>_controller.fmu`` and ``<prefix>_shunt.fmu``: each a zip of
+``DIR/fmu/<prefix>_controller.fmu``, ``<prefix>_shunt.fmu`` and ``<prefix>_plant.fmu``: each a
+zip of
 
 * ``modelDescription.xml``: names and units from the design (``w_response [m]`` ...),
   ``DefaultExperiment stepSize`` = the firmware period, ``canHandleVariableCommunicationStepSize
   = false``;
-* ``binaries/linux64/<modelIdentifier>.so`` built with the system compiler;
-* ``sources/``: the FMI wrapper, the firmware's own C files (unchanged: no second copy of the
-  law) and the FMI 2.0 headers (BSD-2, copied from the installed FMPy), enough to compile the
-  unit elsewhere (win64 for Simulink: FMPy's or Simulink's source-FMU compile).
+* ``binaries/linux64/<modelIdentifier>.so`` (FMI 3.0: ``binaries/x86_64-linux/``) built with the
+  system compiler, exporting the fmi functions only;
+* ``sources/``: the FMI wrapper (rendered from ``fmu_templates/``), the firmware's own C files
+  (unchanged: no second copy of the law) or the compiled plant's, and the FMI headers (BSD-2,
+  copied from the installed FMPy), enough to compile the unit elsewhere (win64 for Simulink:
+  FMPy's or Simulink's source-FMU compile).
 
 Coupling by name (:func:`signal_names`): the controller's inputs are the sensor names, its
 outputs ``u_<patch>`` (V / V_max) and ``V_command_<patch>`` (volts); the shunt's inputs are
-``V_<patch>`` (the patch voltage, volts) and its outputs ``I_command_<patch>`` (amperes). The
-plant unit (outputs the sensors, ``V_``/``Q_``/``I_<patch>``; inputs ``V_command_`` /
-``I_command_<patch>``) waits for the compiled plant (``harness/csrc/fq_plant.h``).
+``V_<patch>`` (the patch voltage, volts) and its outputs ``I_command_<patch>`` (amperes); the
+plant unit (:mod:`harness.fmu_plant`) has the ``V_command_`` / ``I_command_<patch>`` inputs and
+the sensor and ``V_`` / ``Q_`` / ``I_<patch>`` outputs. FMI 3.0 specifics: :mod:`harness.fmu_fmi3`.
 """
 from __future__ import annotations
 
