@@ -105,6 +105,24 @@ def test_plant_unit_at_another_flow_matches_the_reference_plant(built):
     assert np.max(np.abs(np.array(got) - want)) <= REL * np.max(np.abs(want))
 
 
+def test_plant_failure_is_fmi2_error_naming_the_step(built):
+    """A non-finite drive stops the plant with fmi2Error and a message naming the step and the
+    input, and further steps are refused (no silent NaN). (A huge but finite voltage is not a
+    failure: the membrane stiffening holds the panel near w/h = 0.3 even at 1e12 V.)"""
+    _d, paths, design, dp = built
+    names = fmu.signal_names(design)
+    with cosim.CosimUnit(paths["plant"]) as p:
+        p.reset()
+        p.advance(dp.Ts)
+        p.set(names["V_command"], [float("nan")] * len(names["V_command"]))
+        with pytest.raises(FMICallException):
+            p.advance(dp.Ts)
+        status, msg = p.messages[-1]
+        assert status == 3 and f"plant step 2 (t = {2 * dp.Ts:.9g} s): input {names['V_command'][0]} is not finite" in msg
+        with pytest.raises(FMICallException):
+            p.advance(dp.Ts)
+
+
 def _same(ref, got):
     for k in METRICS:
         a, b = ref.metrics[k], got.metrics[k]
