@@ -9,6 +9,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 CYCLES_C = ROOT / "tests" / "data" / "fmu_cycles.c"
+CYCLES3_C = ROOT / "tests" / "data" / "fmu3_cycles.c"
 
 
 def model_description(path: Path) -> ET.Element:
@@ -28,17 +29,27 @@ def asan_cycles(fmu_path: Path, tmp_path: Path, nan: bool = True) -> subprocess.
     src = tmp_path / "unit" / "sources"
     root = model_description(fmu_path)
     var = list(root.iter("ScalarVariable"))
-    vr = {c: [int(v.get("valueReference")) for v in var if v.get("causality") == c and v.find("Real") is not None]
-          for c in ("input", "output")}
-    ints = [int(v.get("valueReference")) for v in var if v.find("Integer") is not None]
-    c_files = [f.get("name") for f in root.iter("File")]
+    fmi3 = root.get("fmiVersion").startswith("3")
+    if fmi3:                                        # <Float64 .../> and <Int32 .../> elements
+        var = [v for v in root.find("ModelVariables") if v.get("causality") != "independent"]
+        real = [v for v in var if v.tag == "Float64"]
+        ints = [int(v.get("valueReference")) for v in var if v.tag == "Int32"]
+        c_files = [f.get("name") for f in ET.parse(src / "buildDescription.xml").getroot().iter("SourceFile")]
+    else:
+        real = [v for v in var if v.find("Real") is not None]
+        ints = [int(v.get("valueReference")) for v in var if v.find("Integer") is not None]
+        c_files = [f.get("name") for f in root.iter("File")]
+    vr = {c: [int(v.get("valueReference")) for v in real if v.get("causality") == c] for c in ("input", "output")}
     exe = tmp_path / "cycles"
     subprocess.run(["cc", "-std=c99", "-g", "-O1", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Werror",
                     "-fsanitize=address,undefined", "-fno-sanitize-recover=undefined", "-fno-omit-frame-pointer",
-                    "-I", str(src), *[str(src / f) for f in c_files], str(CYCLES_C), "-o", str(exe), "-lm"],
+                    "-I", str(src), *[str(src / f) for f in c_files], str(CYCLES3_C if fmi3 else CYCLES_C),
+                    "-o", str(exe), "-lm"],
                    check=True)
     period = root.find("DefaultExperiment").get("stepSize")
-    return subprocess.run([str(exe), root.get("guid"), period, str(len(vr["input"])), str(min(vr["output"])),
-                           str(len(vr["output"])), str(min(ints)), str(len(ints)), "1" if nan else "0"],
+    token = root.get("instantiationToken") if fmi3 else root.get("guid")
+    return subprocess.run([str(exe), token, period, str(len(vr["input"])), str(min(vr["output"])),
+                           str(len(vr["output"])), str(min(ints)), str(len(ints)),
+                           *([] if fmi3 else ["1" if nan else "0"])],
                           check=False, capture_output=True, text=True,
                           env={"ASAN_OPTIONS": "detect_leaks=1", "PATH": "/usr/bin:/bin"})

@@ -215,6 +215,17 @@ def test_fmi3_units_valid_and_equal_to_the_fmi2_units(units, tmp_path, capsys):
             assert u3.messages[-1][0] == 3 and "not the firmware period" in u3.messages[-1][1]
 
 
+@pytest.mark.skipif(not have_cc(), reason="no C compiler")
+def test_fmi3_reset_cycles_leak_nothing_under_asan(tmp_path):
+    """The FMI 3.0 controller unit's 50 reset cycles under ASan/UBSan/LSan (it allocates with
+    calloc/free: FMI 3.0 has no memory callbacks)."""
+    d3 = _copy_design(SINGLE, tmp_path / "fmi3")
+    (p3,), _ = fmu.build_units(d3, ["controller"], fmi="3")
+    r = asan_cycles(p3, tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "errors_logged 50" in r.stdout
+
+
 @pytest.mark.parametrize("argv, option", [(["--what", "controller,bogus"], "--what"), (["--fmi", "4"], "--fmi"),
                                           (["--what", ""], "--what")])
 def test_bad_options_exit_2_naming_the_option(units, argv, option, capsys):
