@@ -215,6 +215,30 @@ def test_fmi3_units_valid_and_equal_to_the_fmi2_units(units, tmp_path, capsys):
             assert u3.messages[-1][0] == 3 and "not the firmware period" in u3.messages[-1][1]
 
 
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("cmake") is None, reason="no cmake (FMPy's source-FMU build uses it)")
+def test_source_fmu_route_rebuilds_the_binary_from_sources_alone(units, tmp_path):
+    """The README's route to other platforms: FMPy's CMake build of sources/ (binaries removed)
+    gives a unit whose outputs equal the shipped binary's."""
+    from fmpy.build import build_platform_binary
+    _d, paths, _ = units
+    with zipfile.ZipFile(paths["controller"]) as z:
+        z.extractall(tmp_path / "unz")
+    shutil.rmtree(tmp_path / "unz" / "binaries")
+    (tmp_path / "build").mkdir()
+    build_platform_binary(tmp_path / "unz", build_dir=tmp_path / "build")
+    rebuilt = tmp_path / "rebuilt.fmu"
+    with zipfile.ZipFile(rebuilt, "w") as z:
+        for f in sorted((tmp_path / "unz").rglob("*")):
+            if f.is_file():
+                z.write(f, f.relative_to(tmp_path / "unz").as_posix())
+    y = 1e-4 * np.sin(np.outer(np.arange(1, 21), [1.0, 0.7]))
+    with cosim.CosimUnit(rebuilt, ["u_p1"]) as a, cosim.CosimUnit(paths["controller"], ["u_p1"]) as b:
+        a.reset(); b.reset()
+        for yk in y:
+            assert a.step(yk)[0] == pytest.approx(b.step(yk)[0], rel=REL, abs=1e-300)
+
+
 @pytest.mark.skipif(not have_cc(), reason="no C compiler")
 def test_fmi3_reset_cycles_leak_nothing_under_asan(tmp_path):
     """The FMI 3.0 controller unit's 50 reset cycles under ASan/UBSan/LSan (it allocates with
