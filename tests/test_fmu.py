@@ -2,10 +2,11 @@
 memory discipline under ASan, and the refusals (bad options, bad step, no shunts).
 
 The units wrap the committed paper-single firmware. The co-simulation tests run the SIL
-scenarios of :mod:`harness.loop` with FMPy as the master of the unit instead of the cffi
-module: the unit compiles the very same C, so every amplitude must agree with the compiled
-loop to round-off (1e-9 relative: a different compiler invocation may contract or reorder
-floating-point operations; the law itself is not re-derived).
+scenarios of :mod:`harness.loop` (`flutterquell sil --engine python`: the numpy plant) with
+FMPy as the master of the unit in place of the cffi module of the same firmware: the unit
+compiles the very same C, so every amplitude must agree to round-off (1e-9 relative: another
+compiler invocation may contract or reorder floating-point operations; observed: identical).
+The units against the compiled loop (plant unit + law unit): tests/test_fmu_plant.py.
 """
 from __future__ import annotations
 

@@ -1,11 +1,12 @@
 """The plant unit (compiled plant as an FMU) coupled by name to the controller and shunt units.
 
-Reference: `flutterquell sil`'s loop as merged here, i.e. the generated firmware (cffi) against
-the numpy reference plant (:mod:`harness.loop`); the compiled-plant loop is not merged yet.
-The plant unit integrates the same equations with the same Newmark/Newton algorithm and
-tolerance as the numpy plant (the plant branch's equivalence: round-off, ~1e-13 of the
-signal's range), and the controller/shunt units run the very same firmware C, so the
-closed-loop amplitudes agree to 1e-9 relative (observed ~1e-14) and the verdict is the same.
+Reference: `flutterquell sil`'s compiled loop (:func:`harness.cloop.run_scenario`: plant and
+firmware in C, what `sil` runs by default) and, independently, the numpy loop
+(:mod:`harness.loop`: the reference plant). The plant unit integrates the same equations with
+the same Newmark/Newton algorithm and tolerance, compiled with other flags (no FMA), so the
+trajectories agree to round-off (~1e-13 of the signal's range, the plant equivalence); the
+controller and shunt units run the very same firmware C. Hence the closed-loop amplitudes
+must agree to 1e-9 relative (observed ~1e-14) with the same verdict.
 """
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy")
 
-from flutterquell.harness import build, cosim, fmu, loop, plant_setup, sil
+from flutterquell.harness import build, cloop, cosim, fmu, loop, plant_setup, sil
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
@@ -135,14 +136,17 @@ def test_controller_and_plant_units_reproduce_sil_active(built):
     """FMPy master, controller unit + plant unit == the SIL `active` scenario (same verdict; ~15 s
     on top of the fixture; the controller unit alone against the plant runs in the default suite)."""
     d, paths, design, dp = built
-    ref = loop.run_active(dp.setup, dp.sensors, build.build(d / "firmware").controller(), dp.Ts, dp.t_on, dp.t_end)
+    fw = build.build(d / "firmware")
+    compiled = cloop.run_scenario(dp, fw, cloop.ScenarioConfig("active", dp.Ts, dp.t_on, dp.t_end))
+    numpy_loop = loop.run_active(dp.setup, dp.sensors, fw.controller(), dp.Ts, dp.t_on, dp.t_end)
     names = fmu.signal_names(design)
     with cosim.CosimUnit(paths["controller"], names["u"] + names["V_command"]) as c, \
             cosim.CosimUnit(paths["plant"]) as p:
         got = cosim.active_cosim(c, p, names, dp.t_on, dp.t_end)
         assert c.messages == [] and p.messages == []
-    assert sil._complete(got.metrics) == sil._complete(ref.metrics) is True
-    _same(ref, got)
+    for ref in (compiled, numpy_loop):
+        assert sil._complete(got.metrics) == sil._complete(ref.metrics) is True
+        _same(ref, got)
 
 
 @pytest.mark.slow
@@ -150,13 +154,16 @@ def test_shunt_and_plant_units_reproduce_sil_passive(built):
     """Shunt unit + plant unit (drive 2, dt_s = shunt period) == the SIL `passive` scenario (~50 s)."""
     d, paths, design, dp = built
     t_end = dp.t_on + 3.0 * (dp.t_end - dp.t_on)
-    ref = loop.run_shunt(dp.setup, build.build(d / "firmware").shunt(), dp.Ts_shunt, dp.t_on, t_end)
+    fw = build.build(d / "firmware")
+    compiled = cloop.run_scenario(dp, fw, cloop.ScenarioConfig("shunt", dp.Ts_shunt, dp.t_on, t_end))
+    numpy_loop = loop.run_shunt(dp.setup, fw.shunt(), dp.Ts_shunt, dp.t_on, t_end)
     names = fmu.signal_names(design)
     with cosim.CosimUnit(paths["shunt"], names["I_command"]) as s, \
             cosim.CosimUnit(paths["plant"], parameters={"drive": 2, "dt_s": dp.Ts_shunt}) as p:
         got = cosim.shunt_cosim(s, p, names, dp.setup.rom.V_max, dp.t_on, t_end)
-    assert sil._complete(got.metrics) == sil._complete(ref.metrics) is True
-    _same(ref, got)
+    for ref in (compiled, numpy_loop):
+        assert sil._complete(got.metrics) == sil._complete(ref.metrics) is True
+        _same(ref, got)
 
 
 @pytest.mark.slow
