@@ -80,7 +80,7 @@ def test_package_data_ships_every_template_and_support_file():
     repo = Path(__file__).resolve().parent.parent
     patterns = tomllib.loads((repo / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
     for folder, pkg, subdirs in (("codegen", "flutterquell.codegen", ("templates", "include")),
-                                 ("harness", "flutterquell.harness", ("pil_support", "csrc")),
+                                 ("harness", "flutterquell.harness", ("pil_support", "csrc", "fmu_templates")),
                                  ("design", "flutterquell.design", ("cases",)),
                                  ("flutterquell", "flutterquell", ("report/templates",))):
         root = repo / folder

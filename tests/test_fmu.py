@@ -1,0 +1,298 @@
+"""FMI 2.0 co-simulation units (issue 18): validity, equivalence with the compiled SIL loop,
+memory discipline under ASan, and the refusals (bad options, bad step, no shunts).
+
+The units wrap the committed paper-single firmware. The co-simulation tests run the SIL
+scenarios of :mod:`harness.loop` (`flutterquell sil --engine python`: the numpy plant) with
+FMPy as the master of the unit in place of the cffi module of the same firmware: the unit
+compiles the very same C, so every amplitude must agree to round-off (1e-9 relative: another
+compiler invocation may contract or reorder floating-point operations; observed: identical).
+The units against the compiled loop (plant unit + law unit): tests/test_fmu_plant.py.
+"""
+from __future__ import annotations
+
+import ctypes
+import json
+import re
+import shutil
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+
+from flutterquell.harness import build, cosim, fmu, loop, plant_setup, sil
+from fmpy.validation import validate_fmu
+
+from flutterquell.cli import main
+from tests.fmu_helpers import asan_cycles, have_cc, model_description
+
+ROOT = Path(__file__).resolve().parent.parent
+SINGLE = ROOT / "firmware_c" / "generated" / "paper-single"
+REL = 1e-9
+METRICS = ("uncontrolled_peak_w_over_h", "controlled_peak_w_over_h", "uncontrolled_amplitude_w_over_h",
+           "controlled_amplitude_w_over_h", "max_command_ratio")
+
+
+def _copy_design(src: Path, dst: Path, firmware: str = "firmware") -> Path:
+    dst.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(src / "design.json", dst / "design.json")
+    shutil.copytree(src / firmware, dst / "firmware")
+    return dst
+
+
+@pytest.fixture(scope="module")
+def units(tmp_path_factory):
+    d = _copy_design(SINGLE, tmp_path_factory.mktemp("fmu") / "paper-single")
+    written, notes = fmu.build_units(d, ["controller", "shunt"])
+    return d, {p.stem.rsplit("_", 1)[1]: p for p in written}, notes
+
+
+@pytest.fixture(scope="module")
+def plant_single():
+    """The plant, sensors and scenario of paper-single, from its design.json (harness.plant_setup)."""
+    return plant_setup.load(json.loads((SINGLE / "design.json").read_text()))
+
+
+def test_units_written_and_valid(units):
+    _d, paths, notes = units
+    assert set(paths) == {"controller", "shunt"} and notes == []
+    for p in paths.values():
+        assert validate_fmu(str(p)) == [], p.name
+
+
+def test_model_description_from_design(units):
+    """Names, units, step size and the fixed-step flag come from design.json and the manifest."""
+    d, paths, _ = units
+    design = json.loads((d / "design.json").read_text())
+    man = json.loads((d / "firmware" / "manifest.json").read_text())
+    root = model_description(paths["controller"])
+    cs = root.find("CoSimulation")
+    assert cs.get("canHandleVariableCommunicationStepSize") == "false"
+    assert float(root.find("DefaultExperiment").get("stepSize")) == man["sample_period_s"]
+    var = {v.get("name"): v for v in root.iter("ScalarVariable")}
+    for s in design["active"]["observer"]["sensors"]:
+        assert var[s["name"]].get("causality") == "input"
+        assert var[s["name"]].find("Real").get("unit") == s["unit"]
+    for p in design["patches"]:
+        assert var[f"V_command_{p['name']}"].find("Real").get("unit") == "V"
+        assert var[f"u_{p['name']}"].get("causality") == "output"
+    sh = model_description(paths["shunt"])
+    assert float(sh.find("DefaultExperiment").get("stepSize")) == design["shunts"][0]["sample_period_s"]
+    names = {v.get("name") for v in sh.iter("ScalarVariable")}
+    assert {f"V_{s['patch']}" for s in design["shunts"]} <= names
+    assert {f"I_command_{s['patch']}" for s in design["shunts"]} <= names
+
+
+def test_firmware_compiled_unchanged(units):
+    """The unit ships the firmware's own C files byte for byte (no second copy of the law)."""
+    d, paths, _ = units
+    for kind, law in (("controller", "controller.c"), ("shunt", "shunt.c")):
+        with zipfile.ZipFile(paths[kind]) as z:
+            assert z.read(f"sources/{law}") == (d / "firmware" / law).read_bytes()
+            assert f"binaries/linux64/{paths[kind].stem}.so" in z.namelist()
+
+
+def _same(r_ref, r_fmu):
+    for k in METRICS:
+        a, b = r_ref.metrics[k], r_fmu.metrics[k]
+        assert abs(a - b) <= REL * abs(a) + 1e-300, (k, a, b)
+    scale = np.max(np.abs(r_ref.w_over_h))
+    assert np.max(np.abs(r_ref.w_over_h - r_fmu.w_over_h)) <= REL * scale
+
+
+def test_controller_unit_reproduces_sil_active(units, plant_single):
+    """FMPy + controller unit against the plant == `flutterquell sil`'s compiled active scenario."""
+    d, paths, _ = units
+    dp, design = plant_single, json.loads((d / "design.json").read_text())
+    fw = build.build(d / "firmware").controller()
+    ref = loop.run_active(dp.setup, dp.sensors, fw, dp.Ts, dp.t_on, dp.t_end)
+    with cosim.CosimUnit(paths["controller"], fmu.signal_names(design)["u"]) as unit:
+        assert unit.step_size == dp.Ts
+        got = loop.run_active(dp.setup, dp.sensors, unit, dp.Ts, dp.t_on, dp.t_end)
+        assert unit.messages == []
+    assert sil._complete(got.metrics) == sil._complete(ref.metrics) is True
+    _same(ref, got)
+
+
+@pytest.mark.slow
+def test_shunt_unit_reproduces_sil_passive(units, plant_single):
+    """FMPy + shunt unit against the plant == the compiled `passive` scenario (about 25 s)."""
+    d, paths, _ = units
+    dp, design = plant_single, json.loads((d / "design.json").read_text())
+    t_end = dp.t_on + 3.0 * (dp.t_end - dp.t_on)
+    ref = loop.run_shunt(dp.setup, build.build(d / "firmware").shunt(), dp.Ts_shunt, dp.t_on, t_end)
+    with cosim.CosimUnit(paths["shunt"], fmu.signal_names(design)["I_command"]) as unit:
+        got = loop.run_shunt(dp.setup, unit, dp.Ts_shunt, dp.t_on, t_end)
+    assert sil._complete(got.metrics) == sil._complete(ref.metrics) is True
+    _same(ref, got)
+
+
+def test_feedthrough_and_reset(units):
+    """Outputs at t_k are the firmware's sample of t_k's inputs; fmi2Reset restarts the law."""
+    d, paths, _ = units
+    fw = build.build(d / "firmware").controller()
+    y = 1e-4 * np.sin(np.outer(np.arange(1, 41), [1.0, 0.7]))
+    with cosim.CosimUnit(paths["controller"], ["u_p1", "V_command_p1"]) as unit:
+        for rerun in range(2):
+            unit.reset(); fw.reset()
+            for yk in y:
+                got = unit.step(yk)
+                want = fw.step(yk).copy()
+                assert got[0] == pytest.approx(want[0], rel=REL, abs=1e-300)
+                assert got[1] == pytest.approx(fw.volts[0], rel=REL, abs=1e-300)
+            assert unit.integer("fault") == 0
+
+
+def test_bad_communication_step_is_refused_and_logged(units):
+    _d, paths, _ = units
+    from fmpy.fmi1 import FMICallException
+    with cosim.CosimUnit(paths["controller"], ["u_p1"]) as unit:
+        unit.reset()
+        with pytest.raises(FMICallException):
+            unit.slave.doStep(0.0, 2.5 * unit.step_size)
+        status, msg = unit.messages[-1]
+        assert status == 3                                     # fmi2Error
+        assert "not the firmware period" in msg and "0.00025" in msg
+
+
+@pytest.mark.skipif(not have_cc(), reason="no C compiler")
+@pytest.mark.parametrize("kind", ["controller", "shunt"])
+def test_reset_cycles_leak_nothing_under_asan(units, kind, tmp_path):
+    """50 instantiate -> step (a NaN reading mid-run) -> bad step -> reset -> step -> terminate ->
+    free cycles from the unit's sources/ under ASan/UBSan (LeakSanitizer on); every callback
+    allocation freed and every refused step logged."""
+    _d, paths, _ = units
+    r = asan_cycles(paths[kind], tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "live_blocks 0 errors_logged 50" in r.stdout
+
+
+def test_design_without_shunts_gives_no_shunt_unit(tmp_path, capsys):
+    d = _copy_design(SINGLE, tmp_path / "noshunt")
+    design = json.loads((d / "design.json").read_text())
+    design["shunts"] = []
+    (d / "design.json").write_text(json.dumps(design))
+    written, notes = fmu.build_units(d, ["controller"])
+    assert [p.name for p in written] == ["fq_paper_single_controller.fmu"] and notes == []
+    assert main(["fmu", str(d), "--what", "controller,shunt"]) == 0
+    out = capsys.readouterr().out
+    assert "no shunt unit" in out and "has no shunts" in out
+    assert not list((d / "fmu").glob("*shunt*"))
+    assert main(["fmu", str(d), "--what", "shunt"]) == 2
+    assert "design.json shunts" in capsys.readouterr().err
+
+
+def test_fmi3_units_valid_and_equal_to_the_fmi2_units(units, tmp_path, capsys):
+    """--fmi 3: the controller and shunt units validate (FMI 3.0 schema), ship a buildDescription,
+    export every fmi3Functions.h function, give the FMI 2.0 unit's outputs bit for bit and refuse
+    a bad step with fmi3Error and a message; the plant unit is FMI 2.0 only (a note)."""
+    from fmpy.fmi1 import FMICallException
+    _d, paths2, _ = units
+    d3 = _copy_design(SINGLE, tmp_path / "fmi3")
+    assert main(["fmu", str(d3), "--fmi", "3"]) == 0
+    assert "no plant unit: FMI 3.0" in capsys.readouterr().out
+    y = 1e-4 * np.sin(np.outer(np.arange(1, 31), [1.0, 0.7]))
+    for kind, outs in (("controller", ["u_p1", "V_command_p1"]), ("shunt", ["I_command_p1"])):
+        p3 = cosim.unit_path(d3, kind)
+        assert validate_fmu(str(p3)) == [], kind
+        with zipfile.ZipFile(p3) as z:
+            assert "sources/buildDescription.xml" in z.namelist()
+            z.extractall(tmp_path / kind)
+        lib = ctypes.CDLL(str(tmp_path / kind / "binaries" / "x86_64-linux" / f"{p3.stem}.so"))
+        header = (tmp_path / kind / "sources" / "fmi3Functions.h").read_text()
+        exported = re.findall(r"FMI3_Export\s+\w+TYPE\s+(fmi3\w+);", header)
+        assert len(exported) > 60 and all(hasattr(lib, f) for f in exported)
+        with cosim.CosimUnit(p3, outs) as u3, cosim.CosimUnit(paths2[kind], outs) as u2:
+            assert u3.fmi3 and not u2.fmi3
+            u3.reset(); u2.reset()
+            for yk in y:
+                x = yk if kind == "controller" else 100.0 * yk[:1]
+                assert np.array_equal(u3.step(x), u2.step(x))
+            assert u3.integer("fault") == 0
+            with pytest.raises(FMICallException):
+                u3.slave.doStep(0.0, 0.5 * u3.step_size)
+            assert u3.messages[-1][0] == 3 and "not the firmware period" in u3.messages[-1][1]
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("cmake") is None, reason="no cmake (FMPy's source-FMU build uses it)")
+def test_source_fmu_route_rebuilds_the_binary_from_sources_alone(units, tmp_path):
+    """The README's route to other platforms: FMPy's CMake build of sources/ (binaries removed)
+    gives a unit whose outputs equal the shipped binary's."""
+    from fmpy.build import build_platform_binary
+    _d, paths, _ = units
+    with zipfile.ZipFile(paths["controller"]) as z:
+        z.extractall(tmp_path / "unz")
+    shutil.rmtree(tmp_path / "unz" / "binaries")
+    (tmp_path / "build").mkdir()
+    build_platform_binary(tmp_path / "unz", build_dir=tmp_path / "build")
+    rebuilt = tmp_path / "rebuilt.fmu"
+    with zipfile.ZipFile(rebuilt, "w") as z:
+        for f in sorted((tmp_path / "unz").rglob("*")):
+            if f.is_file():
+                z.write(f, f.relative_to(tmp_path / "unz").as_posix())
+    y = 1e-4 * np.sin(np.outer(np.arange(1, 21), [1.0, 0.7]))
+    with cosim.CosimUnit(rebuilt, ["u_p1"]) as a, cosim.CosimUnit(paths["controller"], ["u_p1"]) as b:
+        a.reset(); b.reset()
+        for yk in y:
+            assert a.step(yk)[0] == pytest.approx(b.step(yk)[0], rel=REL, abs=1e-300)
+
+
+@pytest.mark.skipif(not have_cc(), reason="no C compiler")
+def test_fmi3_reset_cycles_leak_nothing_under_asan(tmp_path):
+    """The FMI 3.0 controller unit's 50 reset cycles under ASan/UBSan/LSan (it allocates with
+    calloc/free: FMI 3.0 has no memory callbacks)."""
+    d3 = _copy_design(SINGLE, tmp_path / "fmi3")
+    (p3,), _ = fmu.build_units(d3, ["controller"], fmi="3")
+    r = asan_cycles(p3, tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "errors_logged 50" in r.stdout
+
+
+@pytest.mark.parametrize("argv, option", [(["--what", "controller,bogus"], "--what"), (["--fmi", "4"], "--fmi"),
+                                          (["--what", ""], "--what")])
+def test_bad_options_exit_2_naming_the_option(units, argv, option, capsys):
+    d, _, _ = units
+    assert main(["fmu", str(d), *argv]) == 2
+    err = capsys.readouterr().err
+    assert re.match(rf"error: {re.escape(option)}: ", err), err
+    assert "Traceback" not in err
+
+
+def test_missing_firmware_is_exit_2(tmp_path, capsys):
+    shutil.copyfile(SINGLE / "design.json", tmp_path / "design.json")
+    assert main(["fmu", str(tmp_path)]) == 2
+    assert "firmware/manifest.json" in capsys.readouterr().err
+    assert not (tmp_path / "fmu").exists()
+
+
+def test_compile_failure_is_exit_3_and_writes_no_unit(tmp_path, monkeypatch, capsys):
+    """A unit that does not compile: one error line, exit 3, and no .fmu left behind (not even
+    the units built before it)."""
+    d = _copy_design(SINGLE, tmp_path / "cc")
+    monkeypatch.setenv("CC", "false")
+    assert main(["fmu", str(d), "--what", "controller,shunt"]) == 3
+    err = capsys.readouterr().err
+    assert "compile failed" in err and "Traceback" not in err
+    assert list((d / "fmu").rglob("*.fmu")) == [] and list((d / "fmu").iterdir()) == []
+
+
+def test_fixed_point_controller_unit_matches_its_firmware(tmp_path):
+    """Fixed-point firmware: the wrapper converts sensor units to the input Q formats (round,
+    saturate, non-finite -> the invalid code) as harness.build does; same commands bit for bit,
+    and a NaN reading raises the fault word."""
+    d = _copy_design(SINGLE, tmp_path / "fixed", firmware="firmware-fixed")
+    (unit_path,), _ = fmu.build_units(d, ["controller"])
+    assert validate_fmu(str(unit_path)) == []
+    fw = build.build(d / "firmware").controller()
+    y = 2e-4 * np.sin(np.outer(np.arange(1, 61), [1.0, 0.37]))
+    with cosim.CosimUnit(unit_path, ["u_p1", "V_command_p1"]) as unit:
+        unit.reset(); fw.reset()
+        for yk in y:
+            got = unit.step(yk)
+            assert got[0] == fw.step(yk)[0] and got[1] == fw.volts[0]
+        assert unit.integer("fault") == 0
+        unit.step([np.nan, 0.0])
+        assert unit.integer("fault") != 0
