@@ -105,6 +105,7 @@ class SignalRanges(FileModel):
 
 
 def fx_bits(mask: int, n: int) -> np.ndarray:
+    """The ``n`` low bits of a validity mask as booleans (bit i: input i valid)."""
     return np.array([(int(mask) >> i) & 1 == 1 for i in range(n)], bool)
 
 

@@ -181,7 +181,7 @@ def test_design_exits_4_when_its_verification_fails_and_writes_nothing(tmp_path,
     from flutterquell.design import designer
     d = json.loads((GEN / "paper-single" / "design.json").read_text())
     d["verification"] = _verification(-11.0, 50.0, passive_cmd=4.26)
-    monkeypatch.setattr(designer, "design_case", lambda case, verify=True, progress=None: (d, {}))
+    monkeypatch.setattr(designer, "design_case", lambda case, verify=True, progress=None, **k: (d, {}))
     out = tmp_path / "o"
     assert main(["design", "paper-single", "--out", str(out), "--json"]) == 4
     err = capsys.readouterr().err
