@@ -77,5 +77,8 @@ def apply_placement(case):
     summary = {"method": "ga", "scheme": scheme, "elements_per_patch": k, "targets": targets,
                "fitness": res.fitness, "generations": res.generations, "evaluations": res.evaluations,
                "patches": {p.name: [list(e) for e in p.elements] for p in new},
-               "history": np.asarray(res.history).tolist()}
+               "seed": int(pl.get("seed", 0)), "population": int(pl.get("population", 600)),
+               "crossover": float(pl.get("crossover", 0.6)), "mutation": float(pl.get("mutation", 0.03)),
+               "history": np.asarray(res.history).tolist(),
+               "mean_history": np.asarray(res.mean_history).tolist()}
     return dataclasses.replace(case, patches=tuple(new)), summary

@@ -136,6 +136,8 @@ class PlacementResult:
     history : ndarray
         Best fitness after each generation (generation 0 = initial population); empty
         for the exhaustive search.
+    mean_history : ndarray
+        Mean fitness of the population after each generation (same indexing as ``history``).
     generations : int
         Generations run (0 for the exhaustive search).
     evaluations : int
@@ -150,6 +152,7 @@ class PlacementResult:
     values: np.ndarray = None
     history: np.ndarray = field(default_factory=lambda: np.zeros(0))
     generations: int = 0
+    mean_history: np.ndarray = field(default_factory=lambda: np.zeros(0))
     evaluations: int = 0
 
     def assignment(self, n_elements: int) -> np.ndarray:
@@ -297,6 +300,7 @@ class GeneticPlacement:
         rank = _rank(V)
         b = int(np.argmax(rank))
         history = [float(V[b].min())]
+        mean_history = [float(V.min(axis=1).mean())]
         best, stall, gen = _key(V[b]), 0, 0
         for gen in range(1, int(self.generations) + 1):
             elite_idx = np.argsort(-rank, kind="stable")[:n_elite]
@@ -323,6 +327,7 @@ class GeneticPlacement:
             rank = _rank(V)
             b = int(np.argmax(rank))
             history.append(float(V[b].min()))
+            mean_history.append(float(V.min(axis=1).mean()))
             cur = _key(V[b])
             if _better(cur, best):
                 best, stall = cur, 0
@@ -332,7 +337,7 @@ class GeneticPlacement:
                     break
         ids = [np.flatnonzero(X[b] == j + 1) for j in range(J)]
         return _result(ids, F, Fn, targets, self.mode, J, history=np.array(history),
-                       generations=gen, evaluations=evals)
+                       generations=gen, evaluations=evals, mean_history=np.array(mean_history))
 
     def _repair(self, X: np.ndarray, allowed: np.ndarray, rng, blocked=None) -> np.ndarray:
         """Exactly ``k`` elements per patch: drop random extras, add random bare allowed elements.

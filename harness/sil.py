@@ -8,8 +8,11 @@ the paper's claims:
 * ``complete``: the oscillation (half peak-to-peak over the last 10 cycles) below 1 % of the
   uncontrolled limit cycle's — "completely suppressed" (a heated panel keeps its static
   thermal deflection, which is not flutter);
-* ``reduction >= X``: the peak |w/h| reduced by at least the paper's figure minus 10 points
-  (60 % at T0 = 20 °C, 30 % at 30 °C: the firmware must do at least what the paper claims);
+* ``oscillation reduction >= X``: the oscillation (half peak-to-peak over the last 10 cycles,
+  about the mean) reduced by at least the paper's figure minus 10 points (60 % at T0 = 20 °C,
+  30 % at 30 °C: the firmware must do at least what the paper claims). A heated panel's peak
+  includes its static thermal deflection, which no shunt removes; it is reported separately
+  as ``static_w_over_h`` (the mean of the last 10 cycles);
 * ``robust``: with sensor noise, 12-bit ADC quantisation and a one-sample delay, or with the
   actuator limited to half its range, the oscillation below 5 % of the uncontrolled one;
 * ``equivalent``: the synthetic inductor reproduces the ideal R–L circuit: the same end
@@ -56,6 +59,7 @@ class Scenario:
              "uncontrolled_amplitude_w_over_h": m["uncontrolled_amplitude_w_over_h"],
              "controlled_amplitude_w_over_h": m["controlled_amplitude_w_over_h"],
              "static_w_over_h": m["static_w_over_h"],
+             "amplitude_reduction_percent": m["amplitude_reduction_percent"],
              "plant_time_s": self.result.plant_time_s, "firmware_time_s": self.result.firmware_time_s}
         d.update(self.extra)
         return d
@@ -71,6 +75,19 @@ def load_setup(design: dict):
 
 def _complete(m, frac=0.01):
     return m["controlled_amplitude_w_over_h"] < frac * m["uncontrolled_amplitude_w_over_h"]
+
+
+def passive_criterion(claim: float | None, m: dict) -> tuple[str, bool]:
+    """The passive scenario's criterion and verdict: complete, or the paper's claim on the oscillation.
+
+    ``claim`` is the paper's peak reduction (percent) or None where it claims complete
+    suppression. The oscillation (not the peak, which holds the static thermal deflection)
+    must drop by at least ``claim - 10`` percent.
+    """
+    if claim is None:
+        return "complete: oscillation < 1 % of the uncontrolled", bool(_complete(m))
+    crit = f"oscillation reduction >= {claim - 10:.0f} % (paper: about {claim:.0f} %)"
+    return crit, bool(m["amplitude_reduction_percent"] >= claim - 10.0)
 
 
 def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False, progress=None) -> list[Scenario]:
@@ -111,11 +128,7 @@ def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False
     say(f"passive: synthetic inductor at {1 / Tsh:.0f} Hz")
     rp = loop.run_shunt(setup, shunt_fw_factory(Tsh), Tsh, t_on, t_end_p)
     claim = PAPER_PASSIVE_CLAIMS.get(design["case"]["name"])
-    if claim is None:
-        crit, ok = "complete: oscillation < 1 % of the uncontrolled", _complete(rp.metrics)
-    else:
-        crit = f"reduction >= {claim - 10:.0f} % (paper: about {claim:.0f} %)"
-        ok = rp.metrics["reduction_percent"] >= claim - 10.0
+    crit, ok = passive_criterion(claim, rp.metrics)
     out.append(Scenario("passive", "passive", crit, rp, ok, {"paper_reduction_percent": claim}))
 
     if not quick:
