@@ -35,6 +35,7 @@ class ActiveLaw:
             return self.u.copy()
         xh = self.xp + self.M @ (y - self.y_offset - self.C @ self.xp - self.D @ self.u)
         u = np.clip(-self.K @ xh, -self.u_max, self.u_max)
+        self.xh = xh                                   # the current estimate (for diagnostics)
         self.xp = self.Ad @ xh + self.Bd @ u
         self.u = u
         return u.copy()

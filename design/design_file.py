@@ -23,6 +23,9 @@ Top-level keys
     of the flutter-band eigenvalues), and frequency/damping versus lambda
 ``verification``: the nonlinear-plant metrics of the Python reference (active, passive)
 ``placement``: the GA result when the case asked for ``[placement]`` (else null)
+``lqr_sweep``: {rows: [{r, settling_cycles, peak_command_ratio, suppressed,
+    estimator_error_peak_w_over_h, lambda_cr_active, lambda_margin, ...}], default: {r, rule,
+    met, source ("case" | "sweep")}, peak_limit, q_weight, t_on_s, t_end_s} (see design.effort)
 
 Complex numbers are ``[re, im]`` pairs; matrices nested lists (row major).
 """

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import design_file, linear, shunt as shunt_mod, simulate, suppression
+from . import design_file, effort, linear, shunt as shunt_mod, simulate, suppression
 from .lqr import DesignError
 
 
@@ -48,6 +48,23 @@ def _sweeps(passive: suppression.PassiveDesign, points: int = 61) -> dict:
             "L_at_optimal_R": path("L", Ls, R0, L0)}
 
 
+def _lqr_sweep(setup, active) -> dict:
+    """design.json ``lqr_sweep``: the rows of :func:`design.effort.sweep` and the weight used.
+
+    ``default.source`` is "case" when ``[control] r`` is set (kept), else "sweep" (the rule
+    of :func:`design.effort.choose_weight`).
+    """
+    sc = suppression.scenario(setup, active.Ts)
+    rows = effort.sweep(setup, active, sc)
+    ctl = setup.case.extra.get("control", {}) if getattr(setup.case, "extra", None) else {}
+    if "r" in ctl:
+        chosen = {"r": float(ctl["r"]), "rule": "[control] r of the case", "met": None, "source": "case"}
+    else:
+        chosen = {**effort.choose_weight(rows), "source": "sweep"}
+    return {"rows": rows, "default": chosen, "peak_limit": effort.PEAK_LIMIT,
+            "q_weight": active.lqr.weights.q_weight, "t_on_s": sc.t_on, "t_end_s": sc.t_end}
+
+
 def design_case(case, verify: bool = True, progress=None):
     """Everything ``flutterquell design`` writes: ``(design dict, {name: array} histories)``."""
     say = progress or (lambda msg: None)
@@ -62,6 +79,10 @@ def design_case(case, verify: bool = True, progress=None):
         raise DesignError("the case has no [[patch]]: there is nothing to design")
     say("active: LQR and Kalman filter")
     active = suppression.design_active(setup)
+    say("active: LQR weight sweep")
+    lqr_sweep = _lqr_sweep(setup, active)
+    if lqr_sweep["default"]["source"] == "sweep":
+        active = suppression.design_active(setup, r_weight=lqr_sweep["default"]["r"])
     say("passive: shunt tuning")
     passive = suppression.design_passive(setup)
 
@@ -121,6 +142,7 @@ def design_case(case, verify: bool = True, progress=None):
                    "lambda": {"lambda": lams, "frequency_hz": Fl, "damping_ratio": Zl}},
         "verification": {},
         "placement": placed,
+        "lqr_sweep": lqr_sweep,
     }
     histories = {}
     if verify:

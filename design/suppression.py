@@ -66,8 +66,12 @@ class ActiveDesign:
                                      self.kalman.C, self.kalman.D, self.u_max, self.y_offset)
 
 
-def design_active(setup: ReducedSetup) -> ActiveDesign:
-    """Discrete LQR + Kalman current estimator for the case of ``setup``."""
+def design_active(setup: ReducedSetup, r_weight: float | None = None) -> ActiveDesign:
+    """Discrete LQR + Kalman current estimator for the case of ``setup``.
+
+    ``r_weight`` overrides the weight on u (the designer passes the default it chose from
+    the ``lqr_sweep``, see :mod:`design.effort`); otherwise ``[control] r`` or 1.0.
+    """
     case, rom = setup.case, setup.rom
     if rom.n_patches == 0:
         raise DesignError("active design: the case has no patch to actuate")
@@ -75,7 +79,7 @@ def design_active(setup: ReducedSetup) -> ActiveDesign:
     Ts = 1.0 / float(ctl.get("rate_hz", 10000.0))
     q_eq = static_state(setup)
     plant = statespace.linearize(rom, case.flow.lambda_, case.flow.mu_over_mach, setup.dT, q_eq)
-    weights = lqr.energy_weights(rom, float(ctl.get("q", 1.0)), float(ctl.get("r", 1.0)))
+    weights = lqr.energy_weights(rom, float(ctl.get("q", 1.0)), float(r_weight if r_weight is not None else ctl.get("r", 1.0)))
     gains = lqr.design(plant, rom, Ts, weights)
     try:
         sens = sensors_mod.sensors_from_case(case, rom.h, rom.omega[0])
