@@ -57,7 +57,7 @@ Snapping: edge index ``i = floor(x/dx + 1/2)`` (round half up); a rectangle
 spans ``[ix*dx, (ix+1)*dx] x [iy*dy, (iy+1)*dy]``.  Patches may not share elements.
 
 Reserved sections ``[control]``, ``[shunt]``, ``[sensors]``, ``[simulation]``,
-``[placement]``, ``[reduction]`` (tables or arrays of tables, also ``[[sensor]]``) are
+``[placement]``, ``[reduction]``, ``[report]`` (tables or arrays of tables, also ``[[sensor]]``) are
 not interpreted here; their raw contents are kept in :attr:`Case.extra`.
 """
 from __future__ import annotations
@@ -87,7 +87,7 @@ INPLANE = ("immovable", "normal-only")
 DISTRIBUTIONS = ("none", "uniform", "sine")
 SIDES = ("bottom", "top")
 RESERVED_SECTIONS = ("control", "shunt", "sensors", "sensor", "simulation", "placement",
-                     "reduction")
+                     "reduction", "report")
 MESH_MIN, MESH_MAX = 2, 200
 COORD_TOL = 1e-9
 """Tolerance on patch coordinates outside the panel, m."""
@@ -324,6 +324,7 @@ class _CaseModel(_Model):
     simulation: Optional[RawSection] = None
     placement: Optional[Union[RawSection, StrictStr]] = None   # a table, or the short form "ga"
     reduction: Optional[RawSection] = None
+    report: Optional[RawSection] = None       # [report] time = "s" | "tau" (flutterquell.paper_figures)
 
 
 # =========================================================================== error text

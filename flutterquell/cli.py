@@ -228,8 +228,16 @@ def _cmd_firmware(args) -> int:
 
 
 def _cmd_report(args) -> int:
+    import inspect
+
     from flutterquell.report import main_report
-    return main_report(args.dir)
+    if args.time is None:
+        return main_report(args.dir)
+    if "time" not in inspect.signature(main_report).parameters:   # until the report package draws it
+        print("error: --time: this report does not draw the τ axis yet (see flutterquell.paper_figures)",
+              file=sys.stderr)
+        return 2
+    return main_report(args.dir, time=args.time)
 
 
 def _cmd_run(args) -> int:
@@ -343,6 +351,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_firmware)
     s = sub.add_parser("report", help="write DIR/report/report.html and report.pdf from the results in DIR")
     s.add_argument("dir", help="run folder")
+    s.add_argument("--time", choices=("s", "tau"), default=None,
+                   help="time axis of the time histories: seconds or the paper's tau = omega0 t "
+                        "(default: the case's [report] time, else s)")
     s.set_defaults(func=_cmd_report)
     s = sub.add_parser("run", help="analyze -> design -> codegen -> sil -> firmware -> report in one folder")
     s.add_argument("case", nargs="?", default="paper-single", help="case file or built-in name (default paper-single)")

@@ -1,7 +1,6 @@
 """The LQR weight sweep (design.effort): closed-loop flutter margin, effort and the default weight."""
 import numpy as np
 import pytest
-
 from flutterquell.design import effort, simulate, suppression
 from flutterquell.design.case import load_case
 

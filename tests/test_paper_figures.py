@@ -1,0 +1,65 @@
+"""Paper-comparison figures: they draw the data they are given, on the axis asked for."""
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from flutterquell.design.case import case_from_text
+
+from flutterquell import paper_figures as pf
+
+SEED = Path("/work/shared/seed/moon-kim-panel-flutter-suppression.txt")
+
+
+def test_tau_axis_is_omega0_t():
+    """tau = omega0 t (REFERENCE.md): 1 s at omega0 = 32.1 rad/s is tau = 32.1."""
+    x, label = pf.time_axis([0.0, 0.5, 1.0], "tau", 32.1)
+    assert np.allclose(x, [0.0, 16.05, 32.1]) and "τ" in label
+    with pytest.raises(ValueError, match="omega0"):
+        pf.time_axis([0.0], "tau", None)
+    with pytest.raises(ValueError, match="time"):
+        pf.time_axis([0.0], "minutes", 1.0)
+
+
+def test_limit_cycle_figure_plots_w_over_h_against_tau():
+    t = np.linspace(0, 0.1, 1001)
+    w = 1.48 * np.sin(2 * np.pi * 201.5 * t)
+    fig = pf.limit_cycle(t, w, "Fig. 2", time="tau", omega0=100.0)
+    line = fig.axes[0].lines[0]
+    assert np.allclose(line.get_xdata(), 100.0 * t) and np.allclose(line.get_ydata(), w)
+
+
+def test_report_time_key_and_override():
+    text = ('name = "x"\n[panel]\nlength = 0.3\nwidth = 0.3\n[laminate]\nmaterial = "aluminium"\n'
+            'angles_deg = [0]\nply_thickness = 0.001\n[report]\ntime = "tau"\n')
+    case = case_from_text(text, source="x.toml")
+    assert pf.report_time(case.extra) == "tau"
+    assert pf.report_time(case.extra, "s") == "s"
+    assert pf.report_time({}) == "s"
+    with pytest.raises(ValueError, match="report.time"):
+        pf.report_time({"report": {"time": "ms"}})
+
+
+def test_figure_index_spells_every_paper_figure():
+    """'Fig. 1' ... 'Fig. 17', as the paper spells them; each has ours or a reason."""
+    names = [e["paper"] for e in pf.FIGURE_INDEX]
+    assert names == [f"Fig. {k}" for k in range(1, 18)]
+    assert all(e["ours"] or e["reason"] for e in pf.FIGURE_INDEX)
+    if SEED.is_file():
+        text = SEED.read_text(encoding="utf-8", errors="replace")
+        in_paper = {int(m) for m in re.findall(r"Fig\.\s?(\d+)", text)}
+        assert in_paper == set(range(1, 18))
+
+
+def test_data_figures_draw():
+    sweep = {"rows": [{"r": r, "peak_command_ratio": p, "settling_cycles": s, "lambda_margin": m,
+                       "estimator_error_peak_w_over_h": 0.01} for r, p, s, m in
+                      [(0.1, 1.0, 6, 1.5), (1.0, 1.0, 8, 1.3), (10.0, 0.77, 11, 1.1)]],
+             "default": {"r": 10.0, "source": "sweep"}, "peak_limit": 0.8}
+    assert len(pf.lqr_sweep(sweep).axes) == 4
+    lay = {"GA": {"p11": [[2, 3], [3, 3]], "p21": [[5, 1]]}, "stand-in": {"p11": [[3, 3]], "p21": [[0, 3]]}}
+    assert len(pf.ga_layout(lay, 8, 8, 0.3, 0.3).axes) == 2
+    assert len(pf.ga_convergence([0.5, 0.8], [0.1, 0.3]).axes[0].lines) == 2
+    rows = [{"case": "c", "uncontrolled": 0.3, "active": 0.0, "passive": 1e-4, "active_command": 0.77,
+             "passive_command": 0.1}]
+    assert len(pf.comparison(rows).axes) == 2
