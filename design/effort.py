@@ -34,6 +34,8 @@ from .suppression import envelope, oscillation_amplitude, settle_index
 
 R_SWEEP = tuple(float(r) for r in np.logspace(-1.0, 2.0, 13))
 """The swept weights on u (0.1 ... 100, four points per decade; includes the old default 1)."""
+FALLBACK_R = 1.0
+"""The weight kept when no swept r meets the peak-command limit (the paper's q = r = 1)."""
 PEAK_LIMIT = 0.8
 """The default weight keeps the peak command at or below this fraction of u_max."""
 
@@ -142,17 +144,16 @@ def sweep(setup, active, sc, r_values=R_SWEEP) -> list[dict]:
 def choose_weight(rows: list[dict], limit: float = PEAK_LIMIT) -> dict:
     """The default r: the smallest swept r with peak command <= ``limit`` that still suppresses.
 
-    If no swept r meets the limit, the suppressing r with the lowest peak command (``met``
-    False says so).
+    If no swept r meets the limit (a limit cycle so large that the switch-on transient
+    saturates the actuator for every r), ``FALLBACK_R`` — the paper's q = r = 1 — and
+    ``met`` False says so.
     """
     ok = [x for x in rows if x["suppressed"] and x["peak_command_ratio"] <= limit + 1e-12]
     rule = f"smallest swept r with peak |u| <= {limit:g} u_max that suppresses the limit cycle"
     if ok:
         best = min(ok, key=lambda x: x["r"])
         return {"r": best["r"], "rule": rule, "met": True}
-    sup = [x for x in rows if x["suppressed"]] or rows
-    best = min(sup, key=lambda x: (x["peak_command_ratio"], x["r"]))
-    return {"r": best["r"], "rule": rule + " (none met it: the lowest peak command)", "met": False}
+    return {"r": FALLBACK_R, "rule": rule + f" (none met it: r = {FALLBACK_R:g}, the paper's weight)", "met": False}
 
 
 def with_weight(active, setup, r: float):

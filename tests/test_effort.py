@@ -51,4 +51,4 @@ def test_default_weight_rule():
     assert effort.choose_weight(rows)["r"] == 100.0
     hot = [{"r": r, "suppressed": True, "peak_command_ratio": 1.0} for r in (0.1, 1.0)]
     c = effort.choose_weight(hot)
-    assert c["met"] is False and c["r"] == 0.1
+    assert c["met"] is False and c["r"] == effort.FALLBACK_R == 1.0

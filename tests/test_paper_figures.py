@@ -63,3 +63,17 @@ def test_data_figures_draw():
     rows = [{"case": "c", "uncontrolled": 0.3, "active": 0.0, "passive": 1e-4, "active_command": 0.77,
              "passive_command": 0.1}]
     assert len(pf.comparison(rows).axes) == 2
+
+
+def test_trend_figure_and_no_thermal_case():
+    from flutterquell.design import trend
+    from flutterquell.design.case import load_case
+    from flutterquell.design.lqr import DesignError
+    p = {"oscillation_w_over_h": 0.1, "electrical_frequency_hz": [70.0, 150.0]}
+    rows = [{"T0": T, "uncontrolled_oscillation_w_over_h": 0.4, "active": {"oscillation_w_over_h": 0.0},
+             "flutter_frequency_hz": 100.0 + T, "lco_frequency_hz": 95.0, "passive_case": p, "passive_fixed": p,
+             "passive_cold": p, "passive_paper": p} for T in (0.0, 20.0)]
+    fig = pf.trend({"case": "c", "lambda": 250.0, "distribution": "sine", "rows": rows + [{"T0": 40.0, "error": "x"}]})
+    assert list(fig.axes[1].lines[0].get_ydata()) == [100.0, 120.0]
+    with pytest.raises(DesignError, match="thermal"):
+        trend.temperature_trend(load_case("paper-dual"))
