@@ -3,7 +3,7 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-dual
- * design.json:       sha256 6660f051d1170179bb625d36387c243abd884c83f57e1123414ae983fc7b012a
+ * design.json:       sha256 72b739eb66f1112ed65138d8587e6809696ca974cc72145b266b1ba3dffc6364
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q)
@@ -23,21 +23,21 @@
  * electrical_frequency_hz) at the shunt sample period; each sum's scaling in shunt_shift.
  */
 static const int32_t fq_paper_dual_shunt_q[FQ_PAPER_DUAL_SHUNT_N][7] = {
-    /* patch p11: R = 471.01904 ohm, L = 5.73174252 H, f_e = 142.885336 Hz, limit 0.0483809 A */
-    { -57440192, 1073741824, -76586922, 534669136, 33554432, 612695376, 0 },
-    /* patch p21: R = 52813.8724 ohm, L = 14.1318239 H, f_e = 91.7773666 Hz, limit 0.00467824 A */
-    { -341569499, 1073741824, -455425999, 445116721, 268435456, 910851998, 0 }
+    /* patch p11: R = 370.591021 ohm, L = 6.688672 H, f_e = 132.630119 Hz, limit 0.0447528 A */
+    { -49254146, 1073741824, -65672194, 535385467, 33554432, 1050755106, 0 },
+    /* patch p21: R = 965.982924 ohm, L = 10.089959 H, f_e = 108.223779 Hz, limit 0.0360816 A */
+    { -32616339, 1073741824, -43488451, 534306880, 33554432, 695815224, 0 }
 };
 
 /* shunt_shift: right shift (rounding) of each of the three sums to its output format. */
 static const uint8_t fq_paper_dual_shunt_shift[FQ_PAPER_DUAL_SHUNT_N][3] = {
-    { 28u, 31u, 29u },
+    { 28u, 31u, 30u },
     { 28u, 31u, 30u }
 };
 
 /* i_max: current limit of each shunt in its current format (design.json shunts[j].current_limit_A, rounded toward zero). */
 static const int32_t fq_paper_dual_shunt_i_max[FQ_PAPER_DUAL_SHUNT_N] = {
-    1662355321, 1285945238
+    1537694837, 1239754317
 };
 
 void fq_paper_dual_shunt_init(fq_paper_dual_shunt_state *s)

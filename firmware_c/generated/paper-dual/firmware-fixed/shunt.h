@@ -3,7 +3,7 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-dual
- * design.json:       sha256 6660f051d1170179bb625d36387c243abd884c83f57e1123414ae983fc7b012a
+ * design.json:       sha256 72b739eb66f1112ed65138d8587e6809696ca974cc72145b266b1ba3dffc6364
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q)
@@ -33,12 +33,12 @@
 #define FQ_PAPER_DUAL_SHUNT_SAMPLE_PERIOD_S (5.0000000000000002e-05)
 
 /* Index of each shunt in the v / i arrays, and the fraction bits of its voltage and current. */
-#define FQ_PAPER_DUAL_SHUNT_P11 (0u) /* patch p11: R = 471.01904 ohm, L = 5.73174252 H, f_e = 142.885336 Hz, limit 0.0483809 A */
+#define FQ_PAPER_DUAL_SHUNT_P11 (0u) /* patch p11: R = 370.591021 ohm, L = 6.688672 H, f_e = 132.630119 Hz, limit 0.0447528 A */
 #define FQ_PAPER_DUAL_SHUNT_P11_V_FRAC (20) /* voltage fraction bits: full scale +-2048 V */
 #define FQ_PAPER_DUAL_SHUNT_P11_I_FRAC (35) /* current fraction bits: LSB 2.91e-11 A */
-#define FQ_PAPER_DUAL_SHUNT_P21 (1u) /* patch p21: R = 52813.8724 ohm, L = 14.1318239 H, f_e = 91.7773666 Hz, limit 0.00467824 A */
-#define FQ_PAPER_DUAL_SHUNT_P21_V_FRAC (19) /* voltage fraction bits: full scale +-4096 V */
-#define FQ_PAPER_DUAL_SHUNT_P21_I_FRAC (38) /* current fraction bits: LSB 3.64e-12 A */
+#define FQ_PAPER_DUAL_SHUNT_P21 (1u) /* patch p21: R = 965.982924 ohm, L = 10.089959 H, f_e = 108.223779 Hz, limit 0.0360816 A */
+#define FQ_PAPER_DUAL_SHUNT_P21_V_FRAC (20) /* voltage fraction bits: full scale +-2048 V */
+#define FQ_PAPER_DUAL_SHUNT_P21_I_FRAC (35) /* current fraction bits: LSB 2.91e-11 A */
 
 typedef struct {
     fq_paper_dual_q v[FQ_PAPER_DUAL_SHUNT_N]; /* patch voltages, volts * 2^FQ_PAPER_DUAL_SHUNT_<NAME>_V_FRAC */

@@ -2,7 +2,7 @@
  * controller.h - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-dual
- * design.json:       sha256 6660f051d1170179bb625d36387c243abd884c83f57e1123414ae983fc7b012a
+ * design.json:       sha256 72b739eb66f1112ed65138d8587e6809696ca974cc72145b266b1ba3dffc6364
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_dual_real)
@@ -16,7 +16,7 @@
  * outputs u (normalised, V / V_max per patch) and the patch voltages u * V_max (volts).
  * A non-finite reading gives u = 0, sets the fault flag (latched until reset) and restarts
  * the estimate from zero, as design.control_law.ActiveLaw does.
- * Basis: 14 modes (1,1), (2,1), (1,2), (2,2), (3,1), (1,3), (2,3), (3,2), (1,4), (4,1), (3,3), (2,4), (4,2), (5,1); state [q, dq/dt], 28 entries.
+ * Basis: 14 modes (1,1), (2,1), (1,2), (2,2), (3,1), (1,3), (2,3), (3,2), (4,1), (1,4), (3,3), (2,4), (4,2), (5,1); state [q, dq/dt], 28 entries.
  *
  * All state is in fq_paper_dual_state (no dynamic memory, no mutable globals, no recursion).
  * Not re-entrant for one state object; independent state objects may be stepped concurrently.

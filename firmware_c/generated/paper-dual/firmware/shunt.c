@@ -2,7 +2,7 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-dual
- * design.json:       sha256 6660f051d1170179bb625d36387c243abd884c83f57e1123414ae983fc7b012a
+ * design.json:       sha256 72b739eb66f1112ed65138d8587e6809696ca974cc72145b266b1ba3dffc6364
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_dual_real)
@@ -22,15 +22,15 @@
  * g = -1 / (R + L c), b0 = 1.5 g, b1 = g, b2 = -0.5 g, a1 = (R - L c) / (R + L c), a2 = 0.
  */
 static const fq_paper_dual_real fq_paper_dual_shunt_sos[FQ_PAPER_DUAL_SHUNT_N][5] = {
-    /* patch p11: R = 471.01904 ohm, L = 5.73174252 H, f_e = 142.885336 Hz, limit 0.0483809 A */
-    { -6.5301937331326248e-06, -4.3534624887550826e-06, 2.1767312443775417e-06, -9.9589887255709697e-01, 0.0000000000000000e+00 },
-    /* patch p21: R = 52813.8724 ohm, L = 14.1318239 H, f_e = 91.7773666 Hz, limit 0.00467824 A */
-    { -2.4269972633145742e-06, -1.6179981755430494e-06, 8.0899908777152481e-07, -8.2909450166274135e-01, 0.0000000000000000e+00 }
+    /* patch p11: R = 370.591021 ohm, L = 6.688672 H, f_e = 132.630119 Hz, limit 0.0447528 A */
+    { -5.5995480592376108e-06, -3.7330320394917407e-06, 1.8665160197458701e-06, -9.9723314369221405e-01, 0.0000000000000000e+00 },
+    /* patch p21: R = 965.982924 ohm, L = 10.089959 H, f_e = 108.223779 Hz, limit 0.0360816 A */
+    { -3.7080483963166511e-06, -2.4720322642111005e-06, 1.2360161321055504e-06, -9.9522411808967481e-01, 0.0000000000000000e+00 }
 };
 
 /* i_max: current limit of each shunt, amperes (design.json shunts[j].current_limit_A). */
 static const fq_paper_dual_real fq_paper_dual_shunt_i_max[FQ_PAPER_DUAL_SHUNT_N] = {
-    4.8380907445926075e-02, 4.6782415264275592e-03
+    4.4752809858030068e-02, 3.6081599469643760e-02
 };
 
 void fq_paper_dual_shunt_init(fq_paper_dual_shunt_state *s)

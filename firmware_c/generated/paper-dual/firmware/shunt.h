@@ -2,7 +2,7 @@
  * shunt.h - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-dual
- * design.json:       sha256 6660f051d1170179bb625d36387c243abd884c83f57e1123414ae983fc7b012a
+ * design.json:       sha256 72b739eb66f1112ed65138d8587e6809696ca974cc72145b266b1ba3dffc6364
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_dual_real)
@@ -32,8 +32,8 @@
 #define FQ_PAPER_DUAL_SHUNT_SAMPLE_PERIOD_S (5.0000000000000002e-05)
 
 /* Index of each shunt in the v / i arrays. */
-#define FQ_PAPER_DUAL_SHUNT_P11 (0u) /* patch p11: R = 471.01904 ohm, L = 5.73174252 H, f_e = 142.885336 Hz, limit 0.0483809 A */
-#define FQ_PAPER_DUAL_SHUNT_P21 (1u) /* patch p21: R = 52813.8724 ohm, L = 14.1318239 H, f_e = 91.7773666 Hz, limit 0.00467824 A */
+#define FQ_PAPER_DUAL_SHUNT_P11 (0u) /* patch p11: R = 370.591021 ohm, L = 6.688672 H, f_e = 132.630119 Hz, limit 0.0447528 A */
+#define FQ_PAPER_DUAL_SHUNT_P21 (1u) /* patch p21: R = 965.982924 ohm, L = 10.089959 H, f_e = 108.223779 Hz, limit 0.0360816 A */
 
 typedef struct {
     fq_paper_dual_real v[FQ_PAPER_DUAL_SHUNT_N]; /* patch voltages, volts */

@@ -1,7 +1,7 @@
 # Makefile - build the generated firmware of paper-single (fixed).
 #
 # case:              paper-single
-# design.json:       sha256 dcea71a21ca7cff86ad7de7e9e060c70d89538ae95e6faacfac02a1e2fdc9669
+# design.json:       sha256 4b7f845ecee05e8223b0ee191007ae6b4f6969306b6aa7394a1128ceb5773515
 # design generator:  flutterquell 0.1.0 (design.json generator.version)
 # code generator:    flutterquell codegen 0.1.0
 # numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_single_q)

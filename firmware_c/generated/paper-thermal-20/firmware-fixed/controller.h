@@ -3,7 +3,7 @@
  * 32-bit fixed point (integer arithmetic only: for processors without a floating-point unit).
  *
  * case:              paper-thermal-20
- * design.json:       sha256 ac701213bd2a3d8c2f0a4e6ce150384bb3cd5aac94855e746a2ed6a7cccc3f98
+ * design.json:       sha256 6470bbf01ab2999557ef618d487e318fea72ce247be08cddad1b5d75901c6886
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q)
@@ -51,7 +51,7 @@ typedef int32_t fq_paper_thermal_20_q;
 
 /* Index of each sensor in fq_paper_thermal_20_inputs.y, and its fraction bits. */
 #define FQ_PAPER_THERMAL_20_Y_W_RESPONSE (0u) /* displacement [m] at x = 0.225 m, y = 0.15 m */
-#define FQ_PAPER_THERMAL_20_Y_W_RESPONSE_FRAC (39) /* fraction bits: full scale +-0.00390625 m, LSB 1.82e-12 m */
+#define FQ_PAPER_THERMAL_20_Y_W_RESPONSE_FRAC (38) /* fraction bits: full scale +-0.0078125 m, LSB 3.64e-12 m */
 #define FQ_PAPER_THERMAL_20_Y_W_AUX (1u) /* displacement [m] at x = 0.09 m, y = 0.12 m */
 #define FQ_PAPER_THERMAL_20_Y_W_AUX_FRAC (39) /* fraction bits: full scale +-0.00390625 m, LSB 1.82e-12 m */
 

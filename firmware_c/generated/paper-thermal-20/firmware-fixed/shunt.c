@@ -3,7 +3,7 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-thermal-20
- * design.json:       sha256 ac701213bd2a3d8c2f0a4e6ce150384bb3cd5aac94855e746a2ed6a7cccc3f98
+ * design.json:       sha256 6470bbf01ab2999557ef618d487e318fea72ce247be08cddad1b5d75901c6886
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q)
