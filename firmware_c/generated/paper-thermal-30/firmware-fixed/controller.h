@@ -3,7 +3,7 @@
  * 32-bit fixed point (integer arithmetic only: for processors without a floating-point unit).
  *
  * case:              paper-thermal-30
- * design.json:       sha256 619a365e79e1a4a1abdd684a34d0710ee0201cbd486551b4f870138697e7e35b
+ * design.json:       sha256 a085cbeea325910afd1c32693d63586e8048a54649bbe778a13e6741d3413d10
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_30_q)
@@ -53,7 +53,7 @@ typedef int32_t fq_paper_thermal_30_q;
 #define FQ_PAPER_THERMAL_30_Y_W_RESPONSE (0u) /* displacement [m] at x = 0.225 m, y = 0.15 m */
 #define FQ_PAPER_THERMAL_30_Y_W_RESPONSE_FRAC (38) /* fraction bits: full scale +-0.0078125 m, LSB 3.64e-12 m */
 #define FQ_PAPER_THERMAL_30_Y_W_AUX (1u) /* displacement [m] at x = 0.09 m, y = 0.12 m */
-#define FQ_PAPER_THERMAL_30_Y_W_AUX_FRAC (39) /* fraction bits: full scale +-0.00390625 m, LSB 1.82e-12 m */
+#define FQ_PAPER_THERMAL_30_Y_W_AUX_FRAC (38) /* fraction bits: full scale +-0.0078125 m, LSB 3.64e-12 m */
 
 /* Index of each patch in fq_paper_thermal_30_outputs.u and .volts, and their fraction bits. */
 #define FQ_PAPER_THERMAL_30_U_P11 (0u) /* patch p11: V_max = 250 V */

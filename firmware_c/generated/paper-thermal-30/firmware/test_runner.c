@@ -2,7 +2,7 @@
  * test_runner.c - replays test_vectors.h through the generated modules (host test).
  *
  * case:              paper-thermal-30
- * design.json:       sha256 619a365e79e1a4a1abdd684a34d0710ee0201cbd486551b4f870138697e7e35b
+ * design.json:       sha256 a085cbeea325910afd1c32693d63586e8048a54649bbe778a13e6741d3413d10
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_thermal_30_real)
