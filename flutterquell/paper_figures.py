@@ -198,6 +198,9 @@ def trend(tr: dict):
             for j in range(fe.shape[1]):
                 ax2.plot(T, fe[:, j], "--" if j else "-", color=_C[[1, 2, 4][k]], lw=1,
                          label=f"{label}: shunt {j + 1}" if k < 3 else None)
+    ff = [r["flutter_frequency_hz"] for r in rows]
+    if ff:                               # degenerate tunings (no flutter to aim at) lie far above
+        ax2.set_ylim(0.0, 2.0 * max(ff))
     ax2.set_ylabel("frequency (Hz)")
     ax2.set_xlabel("T0 (°C)")
     ax2.legend(fontsize=7, ncol=2)
