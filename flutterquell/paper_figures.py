@@ -257,3 +257,17 @@ def lqr_sweep(sweep: dict, title: str = "LQR weight r: effort against settling a
                       fontsize=10)
     axes[-1].set_xlabel("r (weight on u = V/V_max)")
     return fig
+
+
+def lqr_cost(sweep: dict, reference_r: float = 1.0) -> dict:
+    """What the chosen weight costs against ``reference_r`` (the paper's r = 1), from ``lqr_sweep``.
+
+    {r, reference_r, settling_cycles: (reference, chosen), peak_command_ratio: (...),
+    lambda_margin: (...)}; a pair entry is None where the sweep has no such row.
+    """
+    rows = {round(x["r"], 12): x for x in sweep["rows"]}
+    chosen = rows.get(round(sweep["default"]["r"], 12))
+    ref = min(sweep["rows"], key=lambda x: abs(np.log(x["r"] / reference_r)))
+    keys = ("settling_cycles", "peak_command_ratio", "lambda_margin")
+    return {"r": sweep["default"]["r"], "reference_r": ref["r"],
+            **{k: (ref.get(k), chosen.get(k) if chosen else None) for k in keys}}

@@ -77,3 +77,11 @@ def test_trend_figure_and_no_thermal_case():
     assert list(fig.axes[1].lines[0].get_ydata()) == [100.0, 120.0]
     with pytest.raises(DesignError, match="thermal"):
         trend.temperature_trend(load_case("paper-dual"))
+
+
+def test_lqr_cost_pairs_reference_and_chosen_rows():
+    sweep = {"rows": [{"r": r, "settling_cycles": s, "peak_command_ratio": p, "lambda_margin": m}
+                      for r, s, p, m in [(0.1, 6, 1.0, 1.5), (1.0, 8, 1.0, 1.3), (10.0, 11, 0.77, 1.1)]],
+             "default": {"r": 10.0}}
+    c = pf.lqr_cost(sweep)
+    assert c["reference_r"] == 1.0 and c["settling_cycles"] == (8, 11) and c["peak_command_ratio"] == (1.0, 0.77)
