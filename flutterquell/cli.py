@@ -158,6 +158,9 @@ def _cmd_design(args) -> int:
     a = d["active"]
     print(f"  active: {len(a['observer']['sensors'])} sensor(s), {a['rate_hz']:.0f} Hz, "
           f"max |closed-loop z| {max(abs(complex(*p)) for p in design_file._plain(a['lqr']['poles'])):.5f}")
+    dflt = (d.get("lqr_sweep") or {}).get("default")
+    if dflt:
+        print(f"  LQR weight r = {dflt['r']:.4g} ({dflt['rule']})")
     for s in d["shunts"]:
         print(f"  shunt {s['patch']} -> mode {s['mode']}: R = {s['R_ohm']:.4g} ohm, L = {s['L_henry']:.4g} H "
               f"(area {s['area_m2']:.4g} m^2, Cp {s['Cp_farad']:.4g} F, Cs {s['Cs_farad']:.4g} F, "
