@@ -85,10 +85,12 @@ def row(setup0, T0: float, r_weight: float | None, cold_setup, paper_setup) -> d
                     "uncontrolled_peak_w_over_h": m["uncontrolled_peak_w_over_h"],
                     "lco_frequency_hz": m["lco_frequency_hz"], "active": _measures(ra)})
         scp = dataclasses.replace(sc, t_end=sc.t_on + 3.0 * (sc.t_end - sc.t_on))
-        out["passive_case"] = _passive(setup, setup, scp)
-        out["passive_fixed"] = _passive(setup, setup0, scp)
-        out["passive_cold"] = _passive(setup, cold_setup, scp)
-        out["passive_paper"] = _passive(setup, paper_setup, scp)
+        for key, tuned in (("passive_case", setup), ("passive_fixed", setup0), ("passive_cold", cold_setup),
+                           ("passive_paper", paper_setup)):
+            try:                  # a tuning that cannot add damping is recorded, not fatal
+                out[key] = _passive(setup, tuned, scp)
+            except DesignError as e:
+                out[key] = {"error": str(e)}
     except (DesignError, ArithmeticError, np.linalg.LinAlgError, RuntimeError) as e:
         out["error"] = str(e)
     return out

@@ -186,7 +186,8 @@ def trend(tr: dict):
     ax1.plot(T, [r["active"]["oscillation_w_over_h"] for r in rows], "-s", color=_C[0], label="active")
     for k, (key, label) in enumerate(_TREND):
         if rows and key in rows[0]:
-            ax1.plot(T, [r[key]["oscillation_w_over_h"] for r in rows], "-^", color=_C[k + 1], label=label)
+            ax1.plot(T, [r[key].get("oscillation_w_over_h", np.nan) for r in rows], "-^", color=_C[k + 1],
+                     label=label)
     ax1.set_ylabel("oscillation w/h")
     ax1.legend(fontsize=7)
     ax1.set_title(f"{tr['case']}: λ = {tr['lambda']:g}, {tr['distribution']} field", fontsize=10)
@@ -194,7 +195,8 @@ def trend(tr: dict):
     ax2.plot(T, [r["lco_frequency_hz"] or np.nan for r in rows], "k:", label="limit cycle")
     for k, (key, label) in enumerate(_TREND[:2] + _TREND[3:]):
         if rows and key in rows[0]:
-            fe = np.array([r[key]["electrical_frequency_hz"] for r in rows])
+            n_sh = max(len(r[key].get("electrical_frequency_hz", [])) for r in rows)
+            fe = np.array([r[key].get("electrical_frequency_hz", [np.nan] * n_sh) for r in rows], float)
             for j in range(fe.shape[1]):
                 ax2.plot(T, fe[:, j], "--" if j else "-", color=_C[[1, 2, 4][k]], lw=1,
                          label=f"{label}: shunt {j + 1}" if k < 3 else None)
