@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import design_file, linear, shunt as shunt_mod, simulate, suppression
+from . import design_file, effort, linear, shunt as shunt_mod, simulate, suppression
 from .lqr import DesignError
 
 
@@ -109,6 +109,23 @@ def _tolerance_json(tu) -> dict | None:
     return None if t is None else {"R_percent": 100 * t.R, "L_percent": 100 * t.L, "Cp_percent": 100 * t.Cp}
 
 
+def _lqr_sweep(setup, active, plant_factory=None) -> dict:
+    """design.json ``lqr_sweep``: the rows of :func:`design.effort.sweep` and the weight used.
+
+    ``default.source`` is "case" when ``[control] r`` is set (kept), else "sweep" (the rule
+    of :func:`design.effort.choose_weight`).
+    """
+    sc = suppression.scenario(setup, active.Ts)
+    rows = effort.sweep(setup, active, sc, **({"plant_factory": plant_factory} if plant_factory else {}))
+    ctl = setup.case.extra.get("control", {}) if getattr(setup.case, "extra", None) else {}
+    if "r" in ctl:
+        chosen = {"r": float(ctl["r"]), "rule": "[control] r of the case", "met": None, "source": "case"}
+    else:
+        chosen = {**effort.choose_weight(rows), "source": "sweep"}
+    return {"rows": rows, "default": chosen, "peak_limit": effort.PEAK_LIMIT,
+            "q_weight": active.lqr.weights.q_weight, "t_on_s": sc.t_on, "t_end_s": sc.t_end}
+
+
 def design_case(case, verify: bool = True, progress=None, plant_factory=None):
     """Everything ``flutterquell design`` writes: ``(design dict, {name: array} histories)``.
 
@@ -127,6 +144,10 @@ def design_case(case, verify: bool = True, progress=None, plant_factory=None):
         raise DesignError("the case has no [[patch]]: there is nothing to design")
     say("active: LQR and Kalman filter")
     active = suppression.design_active(setup)
+    say("active: LQR weight sweep")
+    lqr_sweep = _lqr_sweep(setup, active, plant_factory)
+    if lqr_sweep["default"]["source"] == "sweep":
+        active = suppression.design_active(setup, r_weight=lqr_sweep["default"]["r"])
     say("passive: shunt tuning")
     passive = suppression.design_passive(setup)
     paper = paper_shunts(case.name, rom.n_patches)
@@ -198,6 +219,7 @@ def design_case(case, verify: bool = True, progress=None, plant_factory=None):
                    "lambda": {"lambda": lams, "frequency_hz": Fl, "damping_ratio": Zl}},
         "verification": {},
         "placement": placed,
+        "lqr_sweep": lqr_sweep,
     }
     sc = suppression.scenario(setup, active.Ts)
     d["scenario"] = {"t_on_s": sc.t_on, "t_end_s": sc.t_end, "dt_s": sc.dt}

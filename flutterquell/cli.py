@@ -196,6 +196,9 @@ def _cmd_design(args) -> int:
     a = d["active"]
     print(f"  active: {len(a['observer']['sensors'])} sensor(s), {a['rate_hz']:.0f} Hz, "
           f"max |closed-loop z| {max(abs(complex(*p)) for p in design_file._plain(a['lqr']['poles'])):.5f}")
+    dflt = (d.get("lqr_sweep") or {}).get("default")
+    if dflt:
+        print(f"  LQR weight r = {dflt['r']:.4g} ({dflt['rule']})")
     for s in d["shunts"]:
         print(f"  shunt {s['patch']} -> mode {s['mode']}: R = {s['R_ohm']:.4g} ohm, L = {s['L_henry']:.4g} H "
               f"(area {s['area_m2']:.4g} m^2, Cp {s['Cp_farad']:.4g} F, Cs {s['Cs_farad']:.4g} F, "
@@ -287,7 +290,7 @@ def _cmd_report(args) -> int:
     out = _run_dir(args.dir)
     with folder_lock(out):
         check_run_folder(out)                 # refuse results that are not this design's
-        return main_report(out)
+        return main_report(out) if args.time is None else main_report(out, time=args.time)
 
 
 def _run_steps(case, out: Path, args) -> tuple[dict, dict | None]:
@@ -414,6 +417,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_firmware)
     s = sub.add_parser("report", help="write DIR/report/report.html and report.pdf from the results in DIR")
     s.add_argument("dir", help="run folder")
+    s.add_argument("--time", choices=("s", "tau"), default=None,
+                   help="time axis of the time histories: seconds or the paper's tau = omega0 t "
+                        "(default: the case's [report] time, else s)")
     s.set_defaults(func=_cmd_report)
     s = sub.add_parser("run", help="analyze -> design -> codegen -> sil -> firmware -> report in one folder")
     s.add_argument("case", nargs="?", default="paper-single", help="case file or built-in name (default paper-single)")
