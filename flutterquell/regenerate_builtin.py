@@ -30,11 +30,13 @@ def builtin_cases_with_patches() -> list[str]:
 
 
 def design_text(case_name: str) -> str:
-    """The design.json text of a built-in case, designed without verification."""
+    """The design.json text of a built-in case, designed without verification (the LQR weight
+    sweep runs on the compiled plant, as ``flutterquell design`` does)."""
     from flutterquell.design import design_file
     from flutterquell.design.case import load_case
     from flutterquell.design.designer import design_case
-    d, _ = design_case(load_case(case_name), verify=False)
+    from flutterquell.workflow import plant_class
+    d, _ = design_case(load_case(case_name), verify=False, plant_factory=plant_class("c"))
     return design_file.dumps(d)
 
 
