@@ -126,21 +126,92 @@ def _lqr_sweep(setup, active, plant_factory=None) -> dict:
             "q_weight": active.lqr.weights.q_weight, "t_on_s": sc.t_on, "t_end_s": sc.t_end}
 
 
-def design_case(case, verify: bool = True, progress=None, plant_factory=None):
-    """Everything ``flutterquell design`` writes: ``(design dict, {name: array} histories)``.
+def _patch_rows(model, rom) -> list:
+    """design.json ``patches``: each patch's elements (ix, iy), area, thickness, C_p, C_s, V_max."""
+    rows = []
+    for p, Cs in zip(model.patches, np.diag(rom.Cs)):
+        ij = model.mesh.element_ij()[p.elements]
+        rows.append({"name": p.name, "elements": ij.tolist(), "area_m2": p.area, "thickness_m": p.thickness,
+                     "Cp_farad": p.Cp, "Cs_farad": float(Cs), "V_max": p.V_max})
+    return rows
 
-    ``plant_factory``: the nonlinear plant class of the verification (default the numpy
-    :class:`~design.plant.ReducedPlant`; the workflow passes the compiled one).
-    """
-    say = progress or (lambda msg: None)
+
+def _shunt_rows(model, rom, passive) -> list:
+    """design.json ``shunts``: one series R-L circuit per patch with its tuning record."""
+    tu = passive.tuning
+    rows = []
+    for j, (R, L) in enumerate(passive.shunts):
+        Cs = float(rom.Cs[j, j])
+        rows.append({"patch": rom.patch_names[j], "mode": passive.targets[j], "R_ohm": R, "L_henry": L,
+                     "Cp_farad": float(rom.Cp[j]), "Cs_farad": Cs, "area_m2": model.patches[j].area,
+                     "electrical_frequency_hz": 1.0 / (2 * np.pi * np.sqrt(L * Cs)), "K2": float(tu.K2[j]),
+                     # the current the R-L branch draws at the patch's full voltage at resonance
+                     "current_limit_A": float(model.patches[j].V_max / abs(R + 1j * L / np.sqrt(L * Cs))),
+                     "sample_period_s": passive.sample_period_s,
+                     "zeta_min_nominal": tu.zeta_min_nominal, "zeta_min_worst": tu.zeta_min_worst,
+                     "tolerance": _tolerance_json(tu)})
+    return rows
+
+
+def _active_json(active, rom) -> dict:
+    """design.json ``active``: the discrete model at the firmware rate, LQR and observer."""
+    lq, kf = active.lqr, active.kalman
+    return {
+        "sample_period_s": active.Ts, "rate_hz": 1.0 / active.Ts,
+        "state": "[q, dq/dt]: mass-normalised modal coordinates of the basis, physical time",
+        "input": "u = V / V_max per patch, saturated at +-u_max",
+        "u_max": active.u_max, "V_max": rom.V_max, "fault_after": active.fault_after,
+        "discrete_model": {"A": lq.Ad, "B": lq.Bd, "C": kf.C, "D": kf.D, "sample_period_s": active.Ts},
+        "lqr": {"K": lq.K, "K_continuous": lq.K_cont, "Q": lq.weights.Q, "R": lq.weights.R,
+                "q_weight": lq.weights.q_weight, "r_weight": lq.weights.r_weight,
+                "poles": lq.poles, "poles_continuous": lq.poles_cont},
+        "linearisation": {"q_modal": active.q_eq,
+                          "w_over_h": float(rom.response_row @ active.q_eq / rom.h)},
+        "observer": {"form": "current", "M": kf.M, "L_predictor": kf.L, "poles": kf.poles,
+                     "y_offset": active.y_offset,
+                     "sensors": [s.to_json() for s in active.sensors],
+                     "process_noise_fraction": active.process_noise, "Qn": kf.Qn, "Rn": kf.Rn},
+    }
+
+
+def _passive_json(passive) -> dict:
+    """design.json ``passive``: the flutter-band damping of the tuning, nominal and worst case."""
+    tu = passive.tuning
+    return {"zeta_min": tu.zeta_min, "zeta_short_circuit": tu.zeta_short, "band_hz": tu.band_rad_s / (2 * np.pi),
+            "tuned_at": passive.tuned_at,
+            "closed_form_guess": [{"R_ohm": r, "L_henry": l} for r, l in zip(tu.guess_R, tu.guess_L)],
+            "zeta_min_nominal": tu.zeta_min_nominal, "zeta_min_worst": tu.zeta_min_worst,
+            "tolerance": _tolerance_json(tu), "worst_corner": tu.worst_corner,
+            "exact_component_optimum": {"R_ohm": tu.nominal_R, "L_henry": tu.nominal_L,
+                                        "zeta_min": tu.zeta_nominal_optimum,
+                                        "zeta_min_worst": tu.zeta_worst_of_nominal_optimum}}
+
+
+def _verify(d: dict, setup, active, passive, paper, sc, plant_factory, say) -> dict:
+    """Run the designs in the nonlinear plant; fill ``d["verification"]``; return the histories."""
+    say("verification: active law in the nonlinear plant")
+    pf = {"plant_factory": plant_factory} if plant_factory is not None else {}
+    ra = suppression.verify_active(setup, active, sc, **pf)
+    say("verification: shunts in the nonlinear plant")
+    rp = suppression.verify_passive(setup, passive, sc, **pf)
+    if paper:
+        say("verification: the paper's shunt values in the nonlinear plant")
+        d["paper_shunt_check"] = paper_shunt_check(setup, passive, paper, sc)
+    d["verification"] = {"t_on_s": sc.t_on, "t_end_s": sc.t_end, "dt_s": sc.dt,
+                         "active": ra.metrics, "passive": rp.metrics}
+    return {"t_s": ra.t, "active_w_over_h": ra.w_over_h, "active_command": ra.command,
+            "passive_t_s": rp.t, "passive_w_over_h": rp.w_over_h, "passive_current_A": rp.command}
+
+
+def _designs(case, plant_factory, say):
+    """(setup, active, passive, lqr_sweep, placement record) of a case."""
     from .patch_layout import apply_placement
     case, placed = apply_placement(case)
     if placed:
         say(f"patch placement: GA fitness {placed['fitness']:.4f}")
     say("reduced model")
     setup = simulate.reduced_setup(case)
-    rom, model = setup.rom, setup.model
-    if rom.n_patches == 0:
+    if setup.rom.n_patches == 0:
         raise DesignError("the case has no [[patch]]: there is nothing to design")
     say("active: LQR and Kalman filter")
     active = suppression.design_active(setup)
@@ -150,31 +221,23 @@ def design_case(case, verify: bool = True, progress=None, plant_factory=None):
         active = suppression.design_active(setup, r_weight=lqr_sweep["default"]["r"])
     say("passive: shunt tuning")
     passive = suppression.design_passive(setup)
-    paper = paper_shunts(case.name, rom.n_patches)
+    return setup, active, passive, lqr_sweep, placed
 
+
+def design_case(case, verify: bool = True, progress=None, plant_factory=None):
+    """Everything ``flutterquell design`` writes: ``(design dict, {name: array} histories)``.
+
+    ``plant_factory``: the nonlinear plant class of the verification (default the numpy
+    :class:`~design.plant.ReducedPlant`; the workflow passes the compiled one).
+    """
+    say = progress or (lambda msg: None)
+    setup, active, passive, lqr_sweep, placed = _designs(case, plant_factory, say)
+    case, rom, model = setup.case, setup.rom, setup.model
+    paper = paper_shunts(case.name, rom.n_patches)
     lam = case.flow.lambda_
     lams = np.linspace(0.0, max(1.5 * lam, 1.5 * setup.lambda_cr_full), 61)
     Fl, Zl = linear.sweep(rom.aero(0.0), lams, case.flow.mu_over_mach)   # unheated, short circuit
-
     text = case_text(case)
-    patches = []
-    for p, Cs in zip(model.patches, np.diag(rom.Cs)):
-        ij = model.mesh.element_ij()[p.elements]
-        patches.append({"name": p.name, "elements": ij.tolist(), "area_m2": p.area, "thickness_m": p.thickness,
-                        "Cp_farad": p.Cp, "Cs_farad": float(Cs), "V_max": p.V_max})
-    tu = passive.tuning
-    shunts = []
-    for j, (R, L) in enumerate(passive.shunts):
-        Cs = float(rom.Cs[j, j])
-        shunts.append({"patch": rom.patch_names[j], "mode": passive.targets[j], "R_ohm": R, "L_henry": L,
-                       "Cp_farad": float(rom.Cp[j]), "Cs_farad": Cs, "area_m2": model.patches[j].area,
-                       "electrical_frequency_hz": 1.0 / (2 * np.pi * np.sqrt(L * Cs)), "K2": float(tu.K2[j]),
-                       # the current the R-L branch draws at the patch's full voltage at resonance
-                       "current_limit_A": float(model.patches[j].V_max / abs(R + 1j * L / np.sqrt(L * Cs))),
-                       "sample_period_s": passive.sample_period_s,
-                       "zeta_min_nominal": tu.zeta_min_nominal, "zeta_min_worst": tu.zeta_min_worst,
-                       "tolerance": _tolerance_json(tu)})
-    lq, kf = active.lqr, active.kalman
     d = {
         "schema": design_file.SCHEMA,
         "generator": {"name": "flutterquell", "version": design_file.VERSION},
@@ -187,32 +250,10 @@ def design_case(case, verify: bool = True, progress=None, plant_factory=None):
         "flutter": {"lambda_cr_full": setup.lambda_cr_full, "lambda_cr_reduced": setup.lambda_cr_reduced,
                     "lambda_cr_reduced_damped": setup.lambda_cr_reduced_damped,
                     "lambda_over_lambda_cr": lam / setup.lambda_cr_full},
-        "patches": patches,
-        "active": {
-            "sample_period_s": active.Ts, "rate_hz": 1.0 / active.Ts,
-            "state": "[q, dq/dt]: mass-normalised modal coordinates of the basis, physical time",
-            "input": "u = V / V_max per patch, saturated at +-u_max",
-            "u_max": active.u_max, "V_max": rom.V_max, "fault_after": active.fault_after,
-            "discrete_model": {"A": lq.Ad, "B": lq.Bd, "C": kf.C, "D": kf.D, "sample_period_s": active.Ts},
-            "lqr": {"K": lq.K, "K_continuous": lq.K_cont, "Q": lq.weights.Q, "R": lq.weights.R,
-                    "q_weight": lq.weights.q_weight, "r_weight": lq.weights.r_weight,
-                    "poles": lq.poles, "poles_continuous": lq.poles_cont},
-            "linearisation": {"q_modal": active.q_eq,
-                              "w_over_h": float(rom.response_row @ active.q_eq / rom.h)},
-            "observer": {"form": "current", "M": kf.M, "L_predictor": kf.L, "poles": kf.poles,
-                         "y_offset": active.y_offset,
-                         "sensors": [s.to_json() for s in active.sensors],
-                         "process_noise_fraction": active.process_noise, "Qn": kf.Qn, "Rn": kf.Rn},
-        },
-        "shunts": shunts,
-        "passive": {"zeta_min": tu.zeta_min, "zeta_short_circuit": tu.zeta_short, "band_hz": tu.band_rad_s / (2 * np.pi),
-                    "tuned_at": passive.tuned_at,
-                    "closed_form_guess": [{"R_ohm": r, "L_henry": l} for r, l in zip(tu.guess_R, tu.guess_L)],
-                    "zeta_min_nominal": tu.zeta_min_nominal, "zeta_min_worst": tu.zeta_min_worst,
-                    "tolerance": _tolerance_json(tu), "worst_corner": tu.worst_corner,
-                    "exact_component_optimum": {"R_ohm": tu.nominal_R, "L_henry": tu.nominal_L,
-                                                "zeta_min": tu.zeta_nominal_optimum,
-                                                "zeta_min_worst": tu.zeta_worst_of_nominal_optimum}},
+        "patches": _patch_rows(model, rom),
+        "active": _active_json(active, rom),
+        "shunts": _shunt_rows(model, rom, passive),
+        "passive": _passive_json(passive),
         "paper_shunt_check": paper_shunt_check(setup, passive, paper),
         "basis_warning": setup.basis_warning,
         "sweeps": {"shunt": _sweeps(passive, paper),
@@ -223,19 +264,5 @@ def design_case(case, verify: bool = True, progress=None, plant_factory=None):
     }
     sc = suppression.scenario(setup, active.Ts)
     d["scenario"] = {"t_on_s": sc.t_on, "t_end_s": sc.t_end, "dt_s": sc.dt}
-    histories = {}
-    if verify:
-        say("verification: active law in the nonlinear plant")
-        pf = {"plant_factory": plant_factory} if plant_factory is not None else {}
-        ra = suppression.verify_active(setup, active, sc, **pf)
-        say("verification: shunts in the nonlinear plant")
-        rp = suppression.verify_passive(setup, passive, sc, **pf)
-        if paper:
-            say("verification: the paper's shunt values in the nonlinear plant")
-            d["paper_shunt_check"] = paper_shunt_check(setup, passive, paper, sc)
-        d["verification"] = {"t_on_s": sc.t_on, "t_end_s": sc.t_end, "dt_s": sc.dt,
-                             "active": ra.metrics, "passive": rp.metrics}
-
-        histories = {"t_s": ra.t, "active_w_over_h": ra.w_over_h, "active_command": ra.command,
-                     "passive_t_s": rp.t, "passive_w_over_h": rp.w_over_h, "passive_current_A": rp.command}
+    histories = _verify(d, setup, active, passive, paper, sc, plant_factory, say) if verify else {}
     return d, histories

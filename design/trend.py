@@ -130,6 +130,7 @@ def write(trend: dict, out_dir) -> Path:
 
 
 def main(argv=None) -> int:
+    """``python -m flutterquell.design.trend CASE --out DIR``: write ``DIR/trend.json``."""
     ap = argparse.ArgumentParser(description="Residual oscillation over temperature (DIR/trend.json).")
     ap.add_argument("case", help="case file or built-in name (with a [thermal] distribution)")
     ap.add_argument("--out", required=True, help="folder to write trend.json into")

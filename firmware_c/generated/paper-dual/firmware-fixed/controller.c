@@ -3,14 +3,14 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-dual
- * design.json:       sha256 ec5d54f79cf350237ba53915d64aa659652256c247d808d9dd3f0e3665b464b7
+ * design.json:       sha256 4d8f7be66f38fdc1e45357a1fe9b9ca9b6e9dcbfe553190ac8306ec5afa0f57c
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
- * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q)
- * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_dual` (formats from signal_ranges.json).
+ * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q_q)
+ * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_dual_q` (formats from signal_ranges.json).
  *
- * Multiply-adds per step: 1044 (innovation p(2n+m+1), correction 2n(p+1), command m 2n,
- * volts m, prediction 2n(2n+m)). See controller.h for the algorithm, the API and the format.
+ * Multiply-adds per step: 1044 (204 in fq_paper_dual_q_output: innovation p(2n+m+1), correction
+ * 2n(p+1), command m 2n, volts m; 840 in fq_paper_dual_q_update: prediction 2n(2n+m)). See controller.h for the algorithm, the API and the format.
  *
  * Coefficient tables are row-scaled: row j of a table multiplies inputs of fraction bits f_l
  * by integers q_jl = round(a_jl 2^(F_j - f_l)), so every product of the row carries F_j
@@ -18,25 +18,29 @@
  * n terms), and the row's _SHIFT entry (F_j minus the output's fraction bits) rounds it to
  * the output format (codegen/fixed_point.py).
  */
-#include "controller.h"
+#include "fq_paper_dual_q_controller.h"
+#define FQ_INTEGER_ONLY
 #include "fq_util.h"
+
+const char fq_paper_dual_q_design_sha256[65] = "4d8f7be66f38fdc1e45357a1fe9b9ca9b6e9dcbfe553190ac8306ec5afa0f57c";
+const char fq_paper_dual_q_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*
  * RC: -C (design.json active.discrete_model.C), p x 2n, row-scaled for the innovation sum
  * r = RY (y - y_offset) + RC xp + RD u_prev.
  */
-static const int32_t fq_paper_dual_RC[FQ_PAPER_DUAL_NY][FQ_PAPER_DUAL_NX] = {
+FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_RC[FQ_PAPER_DUAL_Q_NY][FQ_PAPER_DUAL_Q_NX] = {
     {
-        -23594351, -17877329, -4151523, 5879281, -12704366, 4967870,
-        5660101, -4091636, -509920, -641207, 2784310, 660358,
-        1139001, 3216246, 0, 0, 0, 0,
+        -40815694, 23899987, -5997880, -905416, -10073484, 3516843,
+        3895977, 2836862, -465580, 226210, 3827198, -174751,
+        953842, 1896279, 0, 0, 0, 0,
         0, 0, 0, 0, 0, 0,
         0, 0, 0, 0
     },
     {
-        -46358667, 22606832, 23176004, -13030416, -19749999, 1967833,
-        -5399915, -2174620, 5861754, -3125129, -1967169, 3013947,
-        2726143, 7186131, 0, 0, 0, 0,
+        -50299977, -26124221, 14067683, -6617152, -11136815, 1173945,
+        -4035358, -300098, 2137641, -2450621, -26668, -4807143,
+        3253924, 3217849, 0, 0, 0, 0,
         0, 0, 0, 0, 0, 0,
         0, 0, 0, 0
     }
@@ -45,7 +49,7 @@ static const int32_t fq_paper_dual_RC[FQ_PAPER_DUAL_NY][FQ_PAPER_DUAL_NX] = {
 /*
  * RD: -D (design.json active.discrete_model.D), p x m, in the innovation rows' scaling.
  */
-static const int32_t fq_paper_dual_RD[FQ_PAPER_DUAL_NY][FQ_PAPER_DUAL_NU] = {
+FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_RD[FQ_PAPER_DUAL_Q_NY][FQ_PAPER_DUAL_Q_NU] = {
     {
         0, 0
     },
@@ -57,24 +61,24 @@ static const int32_t fq_paper_dual_RD[FQ_PAPER_DUAL_NY][FQ_PAPER_DUAL_NU] = {
 /*
  * RY: the unit coefficient of (y - y_offset) in each innovation row's scaling (a power of two).
  */
-static const int32_t fq_paper_dual_RY[FQ_PAPER_DUAL_NY] = {
-    67108864, 67108864
+FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_RY[FQ_PAPER_DUAL_Q_NY] = {
+    33554432, 67108864
 };
 
 /*
  * R_SHIFT: rounding shift of each innovation sum to the format of r.
  */
-static const uint8_t fq_paper_dual_R_SHIFT[FQ_PAPER_DUAL_NY] = {
-    24u, 25u
+FQ_PAPER_DUAL_Q_DATA_SECTION static const uint_least8_t fq_paper_dual_q_R_SHIFT[FQ_PAPER_DUAL_Q_NY] = {
+    25u, 24u
 };
 
 /*
  * ZX: the unit coefficient of xp in each correction row's scaling (a power of two).
  */
-static const int32_t fq_paper_dual_ZX[FQ_PAPER_DUAL_NX] = {
-    536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912,
-    536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912,
-    536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912,
+FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_ZX[FQ_PAPER_DUAL_Q_NX] = {
+    536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 268435456,
+    536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 268435456,
+    536870912, 536870912, 268435456, 536870912, 268435456, 536870912, 268435456, 536870912,
     536870912, 536870912, 536870912, 536870912
 };
 
@@ -82,139 +86,139 @@ static const int32_t fq_paper_dual_ZX[FQ_PAPER_DUAL_NX] = {
  * M: Kalman current-estimator gain (design.json active.observer.M), 2n x p, row-scaled;
  * xh = ZX xp + M r.
  */
-static const int32_t fq_paper_dual_M[FQ_PAPER_DUAL_NX][FQ_PAPER_DUAL_NY] = {
+FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_M[FQ_PAPER_DUAL_Q_NX][FQ_PAPER_DUAL_Q_NY] = {
     {
-        229905599, 159054986
+        241745428, 76260847
     },
     {
-        375332290, -239917034
+        -313455940, 111799431
     },
     {
-        159562742, 7315846
+        550215310, 12976741
     },
     {
-        46352967, -9071344
+        518731008, 37272662
     },
     {
-        96144133, 6202442
+        77343102, 46039521
     },
     {
-        203179930, -2293909
+        547571585, 127145583
     },
     {
-        259345627, 61478616
+        286201564, 72463724
     },
     {
-        -340835118, 181946283
+        559322826, -35964217
     },
     {
-        -259292020, 80781790
+        -156615146, -312703277
     },
     {
-        -291302197, 141539945
+        177439306, -354893339
     },
     {
-        711018000, -217333282
+        587981358, -121965801
     },
     {
-        86837794, 198011547
+        437614782, -2873074
     },
     {
-        415137097, -185924489
+        635092107, 124665561
     },
     {
-        198207514, 198465871
+        545811901, 291823000
     },
     {
-        226972143, 392468411
+        221105455, 196332152
     },
     {
-        349850261, -77599894
+        -374634003, 30093398
     },
     {
-        -108314354, -82759632
+        1059438, -113279622
     },
     {
-        -451695462, 376458331
+        -162235714, 296603083
     },
     {
-        566303343, 187860100
+        368226010, 32691116
     },
     {
-        -498047822, 140265753
+        -483837733, 16350771
     },
     {
-        -373856971, 199726940
+        -451163396, 99067400
     },
     {
-        315265034, -33104012
+        -236632144, -6033021
     },
     {
-        40921077, -305755606
+        -369691045, -487580872
     },
     {
-        373137067, 257057819
+        -263097172, 225321583
     },
     {
-        -4153006, 66318144
+        -520675822, -116521202
     },
     {
-        -233461196, -304645434
+        341637256, 299046273
     },
     {
-        28911929, -263396260
+        -320859320, -346611856
     },
     {
-        30651829, -230031165
+        -121587739, -105353456
     }
 };
 
 /*
  * Z_SHIFT: rounding shift of each correction sum to the format of xh.
  */
-static const uint8_t fq_paper_dual_Z_SHIFT[FQ_PAPER_DUAL_NX] = {
-    29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 30u, 29u, 29u, 29u, 29u,
-    29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u
+FQ_PAPER_DUAL_Q_DATA_SECTION static const uint_least8_t fq_paper_dual_q_Z_SHIFT[FQ_PAPER_DUAL_Q_NX] = {
+    29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 28u, 29u, 29u, 29u, 28u,
+    29u, 29u, 28u, 29u, 28u, 28u, 29u, 28u, 29u, 29u, 29u, 29u
 };
 
 /*
  * NK: -K, the discrete LQR gain (design.json active.lqr.K), m x 2n, row-scaled; u = NK xh.
  */
-static const int32_t fq_paper_dual_NK[FQ_PAPER_DUAL_NU][FQ_PAPER_DUAL_NX] = {
+FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_NK[FQ_PAPER_DUAL_Q_NU][FQ_PAPER_DUAL_Q_NX] = {
     {
-        -41770069, 60157118, -12264177, 54032290, 11722443, 4677518,
-        -3435298, -9666988, -999690, 4913619, -4254406, -11329821,
-        -17797264, -7584025, -52096895, 31861163, 6653845, -26057617,
-        26270684, 34692004, 33010211, -533690, -19999605, 17624222,
-        -45058839, -21704018, -694452, -39697571
+        -40695880, -18981710, 2419379, 4663131, -3595469, 1135226,
+        42276, -1772941, -595831, -458333, 566258, -392937,
+        221363, -473138, 990811, 9813364, -4652602, -2920256,
+        14116131, 5674369, 1957532, 1221640, 4047897, 28138,
+        -3575876, -2345236, 523615, 150449
     },
     {
-        25049127, -3602046, 4714644, 1023658, -14877141, 1493449,
-        -6799572, 11781842, 2504398, 9486871, 7470890, 5511188,
-        9916489, -6126769, -14766424, 62022691, 18195870, 10592901,
-        -22220284, 14080050, -12611071, 11835447, 2544867, 13304722,
-        3771943, 4721610, 2501087, -6885569
+        -37731771, -5617000, 2271331, -397130, -752950, 429301,
+        612864, -2279166, 409910, 470008, -979131, 667368,
+        403604, 12181, 51753858, 49008458, -14384485, -5028269,
+        13095771, -3529767, -2436024, 4491084, 1533108, -669672,
+        3958572, -1767332, -3443318, 4720588
     }
 };
 
 /*
  * K_SHIFT: rounding shift of each command sum to the format of u.
  */
-static const uint8_t fq_paper_dual_K_SHIFT[FQ_PAPER_DUAL_NU] = {
-    24u, 22u
+FQ_PAPER_DUAL_Q_DATA_SECTION static const uint_least8_t fq_paper_dual_q_K_SHIFT[FQ_PAPER_DUAL_Q_NU] = {
+    22u, 22u
 };
 
 /*
  * VQ: V_max per patch (design.json active.V_max) scaled for volts = VQ u.
  */
-static const int32_t fq_paper_dual_VQ[FQ_PAPER_DUAL_NU] = {
+FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_VQ[FQ_PAPER_DUAL_Q_NU] = {
     2097152000, 2097152000
 };
 
 /*
  * V_SHIFT: rounding shift of each volts product to the format of volts.
  */
-static const uint8_t fq_paper_dual_V_SHIFT[FQ_PAPER_DUAL_NU] = {
+FQ_PAPER_DUAL_Q_DATA_SECTION static const uint_least8_t fq_paper_dual_q_V_SHIFT[FQ_PAPER_DUAL_Q_NU] = {
     30u, 30u
 };
 
@@ -222,299 +226,382 @@ static const uint8_t fq_paper_dual_V_SHIFT[FQ_PAPER_DUAL_NU] = {
  * AB: [Ad | Bd] (design.json active.discrete_model.A, B), 2n x (2n+m), row-scaled;
  * xp = AB [xh; u]; state [q, dq/dt] modal, mass-normalised.
  */
-static const int32_t fq_paper_dual_AB[FQ_PAPER_DUAL_NX][FQ_PAPER_DUAL_NX + FQ_PAPER_DUAL_NU] = {
+FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_AB[FQ_PAPER_DUAL_Q_NX][FQ_PAPER_DUAL_Q_NX + FQ_PAPER_DUAL_Q_NU] = {
     {
-        67061931, -95249, -21425, 10513, -15409, 1891,
-        -20327, 7309, 1836, -13581, 3178, 882,
-        2538, -5189, 3429582, -7617, -1678, 1107,
-        -911, -2459, -1214, 313, 239, -2298,
-        797, 164, 468, -1013, 6866, 4073
+        67061331, 90519, -18094, -13150, 8693, -1178,
+        -7089, 1213, 7537, 1309, -1757, -1373,
+        -463, 973, 3429584, 1756, -1411, -122,
+        -25, -2298, -436, -30, 1066, 153,
+        107, 88, 5, 47, 3403, 2380
     },
     {
-        380553, 66813553, 5967, 242298, -260744, 61647,
-        -4500, -21385, -522, -26790, -32959, -11555,
-        1865, -48188, 5376, 13697462, 3167, 9699,
-        -10932, 4549, -4503, 965, -224, -5176,
-        -3540, -1342, 917, -7540, 4741, -32916
+        -362092, 66825775, -8098, -104115, 134528, -31214,
+        -10085, 37945, 11060, 3099, 25595, -1278,
+        841, 23984, -8841, 6849339, -1031, -1738,
+        7330, -4358, 216, 1901, 347, 0,
+        2505, 91, -250, 3743, -1963, -17569
     },
     {
-        85585, -6250, 66720485, -205579, -247538, -8549,
-        11391, 10577, -1341, -7867, 9790, -2763,
-        -34575, -18678, 1245, 2333, 13680553, -7034,
-        -9227, -566, 591, 1393, 3901, -1512,
-        1541, 30, -4780, -2823, 2334, -7034
+        289287, 33133, 66735920, -159614, -245699, -23310,
+        -23176, -38438, -12646, -3827, 10064, -13798,
+        -31050, -29609, 4231, 172, 13684791, -3348,
+        -14056, -4815, -3424, -2754, 203, -1848,
+        688, -2385, -5126, -3595, 602, -7995
     },
     {
-        -42292, -242106, 205508, 65992488, -4352, 5459,
-        141632, 227123, -17339, 45617, -6255, 7588,
-        -10370, 20285, 769, -13702, 14008, 6815914,
-        -2657, 247, 9940, 16677, -2914, 7811,
-        2359, -701, -1279, 3343, 38501, -24141
+        209688, 416384, 159309, 66155789, -22758, 12612,
+        184544, -329015, 861, 8027, -39443, 18438,
+        12579, -28052, 6188, 21475, 15075, 6823105,
+        -3451, -1587, 9874, -10882, 176, 517,
+        -1781, 3507, 361, -3123, 37842, -29453
     },
     {
-        61725, 260514, 247457, 5089, 65824449, 727,
-        105106, 43666, -16339, -134329, 11930, 7451,
-        8192, -30023, 287, 13767, 15368, -2332,
-        6812499, 198, 7464, 2562, -2619, -21389,
-        -410, -1632, -931, -5441, -40579, 46777
+        -138302, -538080, 245752, 23179, 65912066, 11698,
+        63062, 164206, 121678, 53785, 18416, -3122,
+        -14397, 38009, -4822, -22093, 19510, -156,
+        13631925, 1052, 3876, 3658, 14420, 3452,
+        -1078, -824, -4777, 3411, -36764, 19506
     },
     {
-        -27873, -246482, 34153, -22913, -2444, 65575306,
-        -189600, 280925, 15241, 215, -6527, 3610,
-        -2586, 1217, -10779, -15487, 2410, -1036,
-        214, 13600723, -12833, 19802, 1907, 1517,
-        -656, -372, -733, 1012, -118664, -72239
+        79134, 499329, 93278, -50914, -46640, 65597121,
+        -44136, -629563, 65219, 6881, 3423, 33859,
+        -1591, 7854, -15664, 16684, 3133, -5042,
+        -4289, 27207032, -1840, -18048, 10685, -340,
+        -672, 6973, -1270, 603, -106771, -47183
     },
     {
-        325100, 19167, -46106, -566610, -420422, 189540,
-        64577835, 6822, -11662, -9617, -253513, -143559,
-        99077, -29393, 6249, -15345, -3900, -18913,
-        -13847, 13128, 13532757, -14, -588, 1990,
-        -34908, -21262, 14079, -3898, -39429, 77065
+        452711, 161053, 93028, -737329, -251250, 43663,
+        64847064, -64514, -451, -16151, -543682, 84779,
+        42630, -22399, 8501, 12685, -959, -30713,
+        -18933, 8342, 13555207, -1838, -2834, -2538,
+        -33869, 11664, 5558, -3217, -14549, -16589
     },
     {
-        -116604, 85177, -42853, -908748, -174543, -280992,
-        -8017, 64125183, -7679, -113, 41288, -112730,
-        370690, 25671, -2730, 15451, -279, -28881,
-        -6834, -18697, -1031, 13499995, -590, -81,
-        6649, -17678, 52439, 2126, 17077, -81813
+        -18263, -151297, 38574, 329101, -164142, 157149,
+        16624, 64325279, 9165, 18211, -13272, -133340,
+        -116225, 31521, -883, -2778, -214, 11642,
+        -15145, 25024, 1323, 6758175, 2293, 1049,
+        -1325, -15535, -16232, 3616, 1755, -26281
     },
     {
-        -117503, 8972, 16080, 277906, 261603, -60898,
-        47068, 30744, 63582858, -7447, -19768, 284750,
-        92483, 19204, -2108, -593, 33431, 7376,
-        7445, -4539, 5246, 3036, 26937063, -2757,
-        -3136, 41532, 11859, 2347, 22609, -22869
+        -1928086, -702432, 199037, -12674, -1945295, -262015,
+        2126, -151097, 63774663, -208, -332618, 15091,
+        81755, 703912, -31892, -42495, 28946, -198,
+        -151241, -28972, -5384, -1052, 26967919, -790,
+        -22434, 3763, 14235, 88631, 4867, 56023
     },
     {
-        871292, 431563, 127266, -731065, 2151917, -1222,
-        37907, -292, 7474, 63426303, 221846, 132959,
-        114973, -725929, 11451, 17622, 5273, -18889,
-        61975, 2865, 9192, -147, -705, 26922962,
-        32590, 19719, 19739, -112492, -120052, -198072
+        -337749, -195163, 64999, -128450, -860332, -27120,
+        65473, -292825, -873, 63450329, -190573, 125955,
+        -263977, 240848, -1770, -13384, -20653, -4652,
+        -62666, -10159, -1198, -11653, -1667, 13459924,
+        -14010, 11853, -31196, 27931, 34183, 128639
     },
     {
-        -204340, 524775, -157584, 92028, -190964, 27329,
-        1014440, -165261, 19767, -221893, 62306303, 32197,
-        -38144, 14126, -656, 43661, -9231, 15864,
-        -14643, 2351, 69561, -9417, 2308, -28451,
-        26753909, 368, -6905, 8063, 225626, -168591
+        109636, -412205, -39703, 155273, -73005, -3101,
+        542739, 52407, 82791, 47558, 62351534, 8456,
+        -31032, 56402, 5470, -8209, -2739, 7144,
+        -14269, -2219, 40731, 979, 11598, 3044,
+        13382398, 394, -5188, 10399, 121336, -98183
     },
     {
-        -56143, 184254, 42888, -120104, -115595, -13765,
-        574851, 451996, -285320, -133033, -31919, 61350372,
-        38672, 15708, -621, 14552, 6136, -10982,
-        -14427, -2656, 36528, 26804, -36986, -16912,
-        -8457, 26625351, 9271, 5882, 40835, -68581
+        341115, 77901, 221848, -292934, 50784, -135405,
+        -339443, 2126277, -15158, -124332, -31792, 61702920,
+        76380, -73824, 14528, 6874, 11350, -6200,
+        355, -9414, -23313, 84228, -400, -11286,
+        -3736, 26672647, 4484, -12780, 119430, -40809
     },
     {
-        -163652, -32443, 553750, 173196, -124955, 12375,
-        -396484, -1484006, -92172, -115415, 38678, -38993,
-        61018556, 50516, -1869, 2944, 37741, 6513,
-        -12383, 106, -26399, -99358, -13569, -12031,
-        3697, -1452, 26572540, 6894, 74137, -135087
+        116333, -52230, 499281, -194330, 235972, 8585,
+        -169831, 1859910, -82169, 263077, 125543, -75988,
+        61091892, -69363, 4155, -7527, 27477, -12047,
+        -5829, -2957, -12293, 63055, -8377, 20683,
+        6842, -16524, 26589299, -6387, -33496, 131106
     },
     {
-        341548, 776744, 300363, -328782, 491918, -5240,
-        117649, -101164, -19080, 729085, -15559, -16594,
-        -50366, 59034943, 3535, 46327, 18684, -9161,
-        11811, 1295, 8426, -9757, -2935, 88601,
-        3886, 1382, -7071, 26317554, 63744, 52177
+        -233344, -1535157, 471389, 445482, -595221, -30142,
+        89123, -500561, -702399, -239631, -227844, 74884,
+        68792, 59277113, -6702, -45849, 36143, 18208,
+        -55181, -6036, 5895, -20135, -105294, -19157,
+        -10583, 7803, 12709, 26345861, 59223, -265792
     },
     {
-        -1838832, -3716664, -835884, 407685, -598452, 76201,
-        -788002, 283288, 71009, -524400, 122170, 33979,
-        97099, -195335, 66843709, -424058, -94012, 50136,
-        -45735, -93314, -74270, 21889, 14169, -125501,
-        39426, 8735, 24887, -52903, 268806, 159302
+        -1860460, 3529987, -705709, -512508, 338920, -44686,
+        -275291, 48494, 291714, 50441, -68585, -53624,
+        -17959, 38375, 66843561, 128787, -79143, -13483,
+        10595, -92673, -26419, -333, 61528, 7698,
+        1839, -246, -1016, 4449, 132953, 92966
     },
     {
-        3708746, -2886436, 57015, 2357056, -2535648, 598575,
-        -42466, -207077, -4854, -257780, -318061, -111179,
-        17169, -458412, 84130, 66557346, 32830, 134838,
-        -149916, 64780, -45318, 2308, -2515, -68068,
-        -56266, -20701, 10127, -104969, 46560, -321462
+        -7064140, -5532244, -155927, -2025315, 2615462, -606171,
+        -195534, 735668, 214508, 60297, 491393, -25239,
+        16353, 458297, -232756, 66573238, -25435, -68529,
+        232362, -126349, -2489, 49610, 21445, 2061,
+        65646, 40, -3754, 104394, -38247, -343006
     },
     {
-        833836, -61937, -3789094, -1998316, -2405541, -83118,
-        109598, 101666, -14397, -75505, 93968, -26849,
-        -331563, -177850, 19266, 20619, 66361646, -102714,
-        -131064, -8362, 9514, 17048, 37005, -19899,
-        21459, -1532, -69313, -39726, 22856, -68672
+        2819620, 325955, -3638700, -1553170, -2387378, -226401,
+        -224246, -371520, -123111, -35901, 97690, -132331,
+        -297223, -283532, 65377, 7230, 66408042, -59189,
+        -218673, -62407, -41017, -33184, -6444, -19227,
+        10055, -32307, -70315, -54494, 6023, -77859
     },
     {
-        -822621, -4705746, 3994055, -21746427, -80200, 103292,
-        2738820, 4385684, -334024, 879348, -124284, 145707,
-        -194013, 384010, 7886, -428299, 409633, 65644500,
-        -53071, 8392, 287552, 475149, -79621, 212471,
-        37323, -3574, -38290, 91504, 749005, -470501
+        4079130, 8107842, 3097029, -18572554, -438089, 242389,
+        3573132, -6358405, 17164, 154582, -763889, 355289,
+        245025, -537036, 155386, 557031, 399584, 65838867,
+        -82169, -14247, 314936, -320987, 4552, 15354,
+        -60857, 92613, 23849, -97767, 736608, -573179
     },
     {
-        1200484, 5060789, 4807285, 102667, -25012002, 15075,
-        2030475, 843314, -314680, -2588081, 228516, 144131,
-        159966, -564891, 15928, 441867, 464128, -43591,
-        65521964, 4333, 214897, 78887, -72524, -594170,
-        7808, -21763, -7074, -144791, -788848, 911244
+        -1343359, -5234527, 2389633, 226204, -11655596, 113587,
+        610647, 1585170, 1174044, 518259, 177127, -29740,
+        -136480, 365913, -58402, -304842, 271835, 2352,
+        65618483, 18064, 58644, 62843, 221093, 51401,
+        -4359, -10062, -55827, 58359, -357617, 189908
     },
     {
-        -274586, -2392100, 331617, -227511, -21103, -14908084,
-        -1830992, 2709369, 146889, 1843, -61126, 35211,
-        -22282, 11243, -107064, -232731, 34856, -13970,
-        1715, 65203276, -187756, 285757, 28660, 14847,
-        -10621, -1185, -8683, 10595, -1153181, -702876
+        381129, 2424516, 452723, -248886, -225785, -7348679,
+        -214249, -3039021, 313729, 33210, 17138, 162418,
+        -6328, 38153, -72806, 122780, 30845, -28750,
+        -28604, 65237644, -16320, -140048, 73537, -507,
+        -2666, 45046, -6614, 5559, -518902, -229218
     },
     {
-        3150717, 180998, -449802, -5478167, -4060520, 1829961,
-        -24551260, 59500, -111242, -92004, -2427129, -1370552,
-        945420, -279116, 87777, -142395, -53357, -278184,
-        -204426, 190584, 64210693, 1972, -13444, 12886,
-        -506753, -301139, 202097, -57236, -384347, 747711
+        4386454, 1564003, 898353, -7138696, -2425286, 420647,
+        -21956970, -610505, -4574, -154950, -5213447, 810666,
+        408124, -213721, 120281, 149827, 21690, -421265,
+        -267403, 110078, 64518156, -28380, -27749, -29962,
+        -509124, 169310, 82228, -46053, -143201, -159270
     },
     {
-        -1128026, 829514, -415393, -8772439, -1685701, -2710186,
-        -83346, -28914045, -73525, -2051, 394800, -1074492,
-        3532019, 244734, -36170, 178296, -17121, -431828,
-        -95435, -275080, -12833, 63742064, -10839, -919,
-        91763, -245817, 753485, 37633, 166397, -792826
+        -350628, -2916415, 745058, 6363785, -3175126, 3032981,
+        324923, -53976021, 174034, 348366, -255779, -2550179,
+        -2217044, 600367, -20280, -104294, 21799, 335848,
+        -403369, 694993, 36817, 63967227, 56512, 32415,
+        -34467, -478190, -468558, 111858, 33563, -510945
     },
     {
-        -567925, 44399, 78279, 1338623, 1259068, -293305,
-        227894, 147857, -17051375, -35959, -94541, 1355397,
-        440724, 91213, -15125, -1314, 164226, 58930,
-        57870, -32158, 33266, 19812, 63256893, -15818,
-        -21761, 295385, 88099, 17736, 109603, -110777
+        -9320415, -3395270, 959871, -57747, -9387361, -1263829,
+        8573, -733276, -16141526, -4111, -1591968, 71972,
+        389403, 3338605, -235210, -264402, 173319, -1947,
+        -1058060, -228003, -25735, -17834, 63469620, -3951,
+        -163877, 23169, 96084, 661906, 24747, 269173
     },
     {
-        4210863, 2086233, 616443, -3521797, 10364286, -5836,
-        183345, -3113, 35506, -17813731, 1058615, 632759,
-        546428, -3430417, 92028, 157820, 46941, -152706,
-        480180, 13594, 50751, -786, -910, 63135719,
-        231259, 139400, 133497, -783710, -581376, -957572
+        -3262249, -1879664, 624097, -1238292, -8293572, -261686,
+        628519, -2819322, -14479, -35375073, -1821389, 1206288,
+        -2514071, 2284849, -45477, -161990, -177698, -66486,
+        -894556, -116301, 10399, -161671, -17034, 63129281,
+        -198891, 198815, -477152, 429860, 331513, 1241924
     },
     {
-        -980232, 2524108, -759844, 437137, -926550, 134470,
-        4857286, -789317, 94323, -1058696, -23148618, 152283,
-        -180033, 65020, -11756, 298721, -71078, 84073,
-        -86721, 16012, 505553, -73075, 17757, -211444,
-        61946190, 12509, -45921, 43438, 1087436, -811301
+        1062069, -3969235, -380431, 1483588, -709782, -29077,
+        5200754, 496530, 789463, 453244, -45870568, 82463,
+        -293141, 531168, 62063, -148621, -39827, 94807,
+        -162361, -23398, 574963, 18185, 167197, 45240,
+        62013682, 9579, -70597, 137575, 1170063, -947126
     },
     {
-        -268145, 884730, 204056, -581864, -559303, -65417,
-        2744399, 2155543, -1359683, -633080, -152232, -27686169,
-        183563, 73048, -5351, 101105, 36598, -62965,
-        -79119, -15063, 272382, 204913, -273783, -125996,
-        -51358, 61007601, 57507, 33437, 196272, -329339
+        1638830, 370504, 1066379, -1395293, 242853, -645460,
+        -1624505, 10154052, -71689, -590371, -147374, -26016717,
+        360677, -346181, 84279, 39605, 92101, -54392,
+        10186, -90724, -169334, 583943, -6937, -75104,
+        -23219, 61353066, 47078, -85963, 574593, -196771
     },
     {
-        -785768, -158778, 2657470, 847610, -594797, 63595,
-        -1891584, -7073002, -438167, -548855, 184142, -183590,
-        -29258306, 238063, -15903, 8498, 274983, 46135,
-        -69942, 2712, -193651, -727192, -96155, -96659,
-        30795, -19980, 60642689, 50042, 356409, -647712
+        559080, -255265, 2396112, -921679, 1127409, 45200,
+        -809985, 8869191, -391144, 1251488, 597519, -360927,
+        -28910407, -326752, 24876, -40633, 216408, -74130,
+        11870, -11031, -87684, 459560, -67890, 143590,
+        53978, -104816, 60747783, -53900, -160882, 629920
     },
     {
-        1644285, 3714771, 1435174, -1571473, 2359138, -24002,
-        559075, -478391, -90172, 3452017, -73943, -78436,
-        -236282, -38591010, 31502, 353848, 140473, -71766,
-        98419, 5333, 60259, -63698, -20476, 670448,
-        13241, 964, -50699, 58755565, 303227, 247989
+        -1084971, -7319073, 2249103, 2121488, -2816810, -141612,
+        422326, -2372365, -3329286, -1134230, -1076216, 354231,
+        323635, -37457387, -41710, -349590, 252955, 124868,
+        -364205, -39062, 43292, -138636, -741219, -132104,
+        -89091, 62621, 83866, 58972431, 283433, -1271466
     }
 };
 
 /*
  * AB_SHIFT: rounding shift of each prediction sum to the format of xp.
  */
-static const uint8_t fq_paper_dual_AB_SHIFT[FQ_PAPER_DUAL_NX] = {
-    26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 25u, 26u, 26u, 26u, 26u,
-    26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u
+FQ_PAPER_DUAL_Q_DATA_SECTION static const uint_least8_t fq_paper_dual_q_AB_SHIFT[FQ_PAPER_DUAL_Q_NX] = {
+    26u, 26u, 26u, 26u, 26u, 26u, 26u, 25u, 26u, 26u, 26u, 27u, 26u, 26u, 26u, 26u,
+    26u, 26u, 26u, 26u, 26u, 27u, 25u, 27u, 26u, 26u, 26u, 26u
 };
 
 /*
  * y_offset: sensor readings at the linearisation point (design.json active.observer.y_offset,
  * zeros when absent), in the readings' formats; subtracted from every reading.
  */
-static const int32_t fq_paper_dual_y_offset[FQ_PAPER_DUAL_NY] = {
+FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_y_offset[FQ_PAPER_DUAL_Q_NY] = {
     0, 0
+};
+
+/*
+ * y_range: full-scale range of each sensor (design.json active.observer.sensors[i].range) in
+ * the reading's format (nearest code, at most 2^31: then every code is in range); |y| beyond
+ * it is invalid.
+ */
+FQ_PAPER_DUAL_Q_DATA_SECTION static const int64_t fq_paper_dual_q_y_range[FQ_PAPER_DUAL_Q_NY] = {
+    INT64_C(2147483648), INT64_C(2147483648)
 };
 
 /*
  * u_max: command limit (design.json active.u_max) in each command's format, rounded toward zero.
  */
-static const int32_t fq_paper_dual_u_max[FQ_PAPER_DUAL_NU] = {
+FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_u_max[FQ_PAPER_DUAL_Q_NU] = {
     1073741824, 1073741824
 };
 
-void fq_paper_dual_init(fq_paper_dual_state *s)
+FQ_PAPER_DUAL_Q_CODE_SECTION void fq_paper_dual_q_init(fq_paper_dual_q_state *s)
 {
-    fq_paper_dual_reset(s);
+    fq_paper_dual_q_reset(s);
 }
 
-void fq_paper_dual_reset(fq_paper_dual_state *s)
+/* zero estimate and held command (the faults and counters are kept) */
+static void fq_paper_dual_q_zero_estimate(fq_paper_dual_q_state *s)
 {
     uint32_t j;
-    for (j = 0u; j < FQ_PAPER_DUAL_NX; j++) {
+    for (j = 0u; j < (FQ_PAPER_DUAL_Q_NX + FQ_PAPER_DUAL_Q_NU); j++) {
+        s->z[j] = 0;
+    }
+    for (j = 0u; j < FQ_PAPER_DUAL_Q_NX; j++) {
         s->xp[j] = 0;
     }
-    for (j = 0u; j < FQ_PAPER_DUAL_NU; j++) {
+    for (j = 0u; j < FQ_PAPER_DUAL_Q_NU; j++) {
         s->u_prev[j] = 0;
     }
-    s->fault = 0u;
 }
 
-void fq_paper_dual_step(fq_paper_dual_state *s, const fq_paper_dual_inputs *in, fq_paper_dual_outputs *out)
+FQ_PAPER_DUAL_Q_CODE_SECTION void fq_paper_dual_q_reset(fq_paper_dual_q_state *s)
 {
-    uint8_t bad = 0u;
     uint32_t i;
-    uint32_t j;
+    fq_paper_dual_q_zero_estimate(s);
+    for (i = 0u; i < FQ_PAPER_DUAL_Q_NY; i++) {
+        s->run[i] = 0u;
+    }
+    s->fault = 0u;
+    s->latched = 0u;
+    s->n_invalid = 0u;
+}
 
-    for (i = 0u; i < FQ_PAPER_DUAL_NY; i++) {
-        if (in->y[i] == FQ_PAPER_DUAL_Q_INVALID) {
-            bad = 1u;
+/* validity of the readings (in.valid and the range): .invalid, the run counters, sensor fault bits */
+static unsigned int fq_paper_dual_q_check_inputs(fq_paper_dual_q_state *s, const fq_paper_dual_q_inputs *in, fq_paper_dual_q_outputs *out)
+{
+    unsigned int invalid = 0u;
+    unsigned int w = 0u;
+    uint32_t i;
+    for (i = 0u; i < FQ_PAPER_DUAL_Q_NY; i++) {
+        const int64_t y = (int64_t)in->y[i];
+        const unsigned int flagged = ((unsigned int)in->valid >> i) & 1u;
+        if ((flagged == 0u) || (y > fq_paper_dual_q_y_range[i]) || (y < -fq_paper_dual_q_y_range[i])) {
+            invalid |= (1u << i);
+            if (s->run[i] < FQ_PAPER_DUAL_Q_FAULT_AFTER) {
+                s->run[i]++;
+            }
+            if (s->n_invalid < UINT32_MAX) {
+                s->n_invalid++;
+            }
+        } else {
+            s->run[i] = 0u;
+        }
+        if (s->run[i] >= FQ_PAPER_DUAL_Q_FAULT_AFTER) {
+            w |= (1u << i);
         }
     }
-    out->input_fault = bad;
-    if (bad != 0u) {
-        /* invalid reading: zero command, latch the fault, restart the estimate */
-        s->fault = 1u;
-        for (j = 0u; j < FQ_PAPER_DUAL_NX; j++) {
-            s->xp[j] = 0;
+    out->invalid = (uint_least16_t)invalid;
+    out->n_invalid = s->n_invalid;
+    return w;
+}
+
+FQ_PAPER_DUAL_Q_RAMFUNC void fq_paper_dual_q_output(fq_paper_dual_q_state *s, const fq_paper_dual_q_inputs *in, fq_paper_dual_q_outputs *out)
+{
+    unsigned int w = fq_paper_dual_q_check_inputs(s, in, out);
+    unsigned int clip = 0u;
+    uint32_t i;
+    uint32_t j;
+    fq_paper_dual_q_q r[FQ_PAPER_DUAL_Q_NY];            /* innovation (zero when the sample is dropped) */
+    fq_paper_dual_q_q *z = s->z;                /* [xh; u]: corrected estimate, then the command */
+
+    for (i = 0u; i < FQ_PAPER_DUAL_Q_NY; i++) {
+        r[i] = 0;
+    }
+    if ((w == 0u) && (out->invalid == 0u)) {
+        /* r = (y - y_offset) - C xp - D u_prev (RC = -C, RD = -D) */
+        for (i = 0u; i < FQ_PAPER_DUAL_Q_NY; i++) {
+            const fq_paper_dual_q_q d = fq_satf_q((int64_t)in->y[i] - (int64_t)fq_paper_dual_q_y_offset[i], INT32_MAX, &clip);
+            const int64_t acc = (fq_dot_q(fq_paper_dual_q_RC[i], s->xp, FQ_PAPER_DUAL_Q_NX)
+                                 + fq_dot_q(fq_paper_dual_q_RD[i], s->u_prev, FQ_PAPER_DUAL_Q_NU))
+                                + ((int64_t)fq_paper_dual_q_RY[i] * (int64_t)d);
+            r[i] = fq_satf_q(fq_rshift_q(acc, fq_paper_dual_q_R_SHIFT[i]), INT32_MAX, &clip);
         }
-        for (i = 0u; i < FQ_PAPER_DUAL_NU; i++) {
-            s->u_prev[i] = 0;
+    }
+    /* correct: xh = xp + M r (a prediction-only step when r = 0) */
+    for (j = 0u; j < FQ_PAPER_DUAL_Q_NX; j++) {
+        const int64_t acc = ((int64_t)fq_paper_dual_q_ZX[j] * (int64_t)s->xp[j])
+                            + fq_dot_q(fq_paper_dual_q_M[j], r, FQ_PAPER_DUAL_Q_NY);
+        z[j] = fq_satf_q(fq_rshift_q(acc, fq_paper_dual_q_Z_SHIFT[j]), INT32_MAX, &clip);
+    }
+    /* command: u = sat(-K xh) (NK = -K) */
+    for (i = 0u; i < FQ_PAPER_DUAL_Q_NU; i++) {
+        unsigned int at_limit = 0u;
+        z[FQ_PAPER_DUAL_Q_NX + i] = fq_satf_q(fq_rshift_q(fq_dot_q(fq_paper_dual_q_NK[i], z, FQ_PAPER_DUAL_Q_NX), fq_paper_dual_q_K_SHIFT[i]),
+                                   fq_paper_dual_q_u_max[i], &at_limit);
+        if (at_limit != 0u) {
+            w |= FQ_PAPER_DUAL_Q_STATUS_CMD_SAT;
+        }
+    }
+    if ((w & FQ_PAPER_DUAL_Q_FAULT_HALT) != 0u) {
+        /* fault: zero command, zero estimate (restarts from zero when the fault clears) */
+        fq_paper_dual_q_zero_estimate(s);
+        for (i = 0u; i < FQ_PAPER_DUAL_Q_NU; i++) {
             out->u[i] = 0;
             out->volts[i] = 0;
         }
     } else {
-        fq_paper_dual_q r[FQ_PAPER_DUAL_NY];            /* innovation */
-        fq_paper_dual_q z[FQ_PAPER_DUAL_NX + FQ_PAPER_DUAL_NU]; /* [xh; u]: corrected estimate, then the command */
-        /* correct: r = (y - y_offset) - C xp - D u_prev (RC = -C, RD = -D);  xh = xp + M r */
-        for (i = 0u; i < FQ_PAPER_DUAL_NY; i++) {
-            const fq_paper_dual_q d = fq_sat_q((int64_t)in->y[i] - (int64_t)fq_paper_dual_y_offset[i], INT32_MAX);
-            const int64_t acc = (fq_dot_q(fq_paper_dual_RC[i], s->xp, FQ_PAPER_DUAL_NX)
-                                 + fq_dot_q(fq_paper_dual_RD[i], s->u_prev, FQ_PAPER_DUAL_NU))
-                                + ((int64_t)fq_paper_dual_RY[i] * (int64_t)d);
-            r[i] = fq_sat_q(fq_rshift_q(acc, fq_paper_dual_R_SHIFT[i]), INT32_MAX);
-        }
-        for (j = 0u; j < FQ_PAPER_DUAL_NX; j++) {
-            const int64_t acc = ((int64_t)fq_paper_dual_ZX[j] * (int64_t)s->xp[j])
-                                + fq_dot_q(fq_paper_dual_M[j], r, FQ_PAPER_DUAL_NY);
-            z[j] = fq_sat_q(fq_rshift_q(acc, fq_paper_dual_Z_SHIFT[j]), INT32_MAX);
-        }
-        /* command: u = sat(-K xh) (NK = -K); the new u is also the held command of the next sample */
-        for (i = 0u; i < FQ_PAPER_DUAL_NU; i++) {
-            const fq_paper_dual_q u = fq_sat_q(fq_rshift_q(fq_dot_q(fq_paper_dual_NK[i], z, FQ_PAPER_DUAL_NX),
-                                                   fq_paper_dual_K_SHIFT[i]), fq_paper_dual_u_max[i]);
-            z[FQ_PAPER_DUAL_NX + i] = u;
-            s->u_prev[i] = u;
+        for (i = 0u; i < FQ_PAPER_DUAL_Q_NU; i++) {
+            const fq_paper_dual_q_q u = z[FQ_PAPER_DUAL_Q_NX + i];
             out->u[i] = u;
-            out->volts[i] = fq_sat_q(fq_rshift_q((int64_t)fq_paper_dual_VQ[i] * (int64_t)u, fq_paper_dual_V_SHIFT[i]),
-                                     INT32_MAX);
+            out->volts[i] = fq_satf_q(fq_rshift_q((int64_t)fq_paper_dual_q_VQ[i] * (int64_t)u, fq_paper_dual_q_V_SHIFT[i]),
+                                      INT32_MAX, &clip);
         }
-        /* predict: xp = A xh + B u = [A B] [xh; u] */
-        for (j = 0u; j < FQ_PAPER_DUAL_NX; j++) {
-            s->xp[j] = fq_sat_q(fq_rshift_q(fq_dot_q(fq_paper_dual_AB[j], z, FQ_PAPER_DUAL_NX + FQ_PAPER_DUAL_NU),
-                                            fq_paper_dual_AB_SHIFT[j]), INT32_MAX);
+        if (clip != 0u) {
+            w |= FQ_PAPER_DUAL_Q_FAULT_STATE_SAT;
         }
     }
+    s->fault = (uint_least16_t)w;
+    s->latched = (uint_least16_t)(s->latched | (w & FQ_PAPER_DUAL_Q_FAULT_MASK));
     out->fault = s->fault;
+}
+
+FQ_PAPER_DUAL_Q_RAMFUNC void fq_paper_dual_q_update(fq_paper_dual_q_state *s, const fq_paper_dual_q_inputs *in, fq_paper_dual_q_outputs *out)
+{
+    (void)in;
+    if ((s->fault & FQ_PAPER_DUAL_Q_FAULT_HALT) == 0u) {
+        unsigned int clip = 0u;
+        uint32_t j;
+        /* predict: xp = A xh + B u = [A B] [xh; u]; the command is held for D */
+        for (j = 0u; j < FQ_PAPER_DUAL_Q_NX; j++) {
+            s->xp[j] = fq_satf_q(fq_rshift_q(fq_dot_q(fq_paper_dual_q_AB[j], s->z, FQ_PAPER_DUAL_Q_NX + FQ_PAPER_DUAL_Q_NU),
+                                             fq_paper_dual_q_AB_SHIFT[j]), INT32_MAX, &clip);
+        }
+        for (j = 0u; j < FQ_PAPER_DUAL_Q_NU; j++) {
+            s->u_prev[j] = s->z[FQ_PAPER_DUAL_Q_NX + j];
+        }
+        if (clip != 0u) {
+            s->fault = (uint_least16_t)(s->fault | FQ_PAPER_DUAL_Q_FAULT_STATE_SAT);
+            s->latched = (uint_least16_t)(s->latched | FQ_PAPER_DUAL_Q_FAULT_STATE_SAT);
+            out->fault = s->fault;
+        }
+    }
+}
+
+FQ_PAPER_DUAL_Q_RAMFUNC void fq_paper_dual_q_step(fq_paper_dual_q_state *s, const fq_paper_dual_q_inputs *in, fq_paper_dual_q_outputs *out)
+{
+    fq_paper_dual_q_output(s, in, out);
+    fq_paper_dual_q_update(s, in, out);
 }

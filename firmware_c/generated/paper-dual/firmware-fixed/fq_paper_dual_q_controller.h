@@ -3,7 +3,7 @@
  * 32-bit fixed point (integer arithmetic only: for processors without a floating-point unit).
  *
  * case:              paper-dual
- * design.json:       sha256 5d9d265a73b4f98f02fc1bf46b1bebedf6a1ba9238dd963150d1e158256f6e6e
+ * design.json:       sha256 4d8f7be66f38fdc1e45357a1fe9b9ca9b6e9dcbfe553190ac8306ec5afa0f57c
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q_q)
@@ -18,7 +18,7 @@
  *   3. command:  u = -K xh, each entry saturated to +-u_max (1),
  *   4. predict:  xp = A xh + B u;
  * outputs u (normalised, V / V_max per patch) and the patch voltages u * V_max (volts).
- * Basis: 14 modes (1,1), (2,1), (1,2), (2,2), (3,1), (1,3), (2,3), (3,2), (1,4), (4,1), (3,3), (2,4), (4,2), (5,1); state [q, dq/dt], 28 entries.
+ * Basis: 14 modes (1,1), (2,1), (1,2), (2,2), (3,1), (1,3), (2,3), (3,2), (4,1), (1,4), (3,3), (2,4), (4,2), (5,1); state [q, dq/dt], 28 entries.
  *
  * Number format: every input, output and state entry is a fq_paper_dual_q_q holding
  * value = raw * 2^-f, with f the entry's fraction bits (the _FRAC macros below; full scale
@@ -63,9 +63,9 @@ typedef int32_t fq_paper_dual_q_q;
 
 /* Index of each sensor in fq_paper_dual_q_inputs.y, and its fraction bits. */
 #define FQ_PAPER_DUAL_Q_Y_W_RESPONSE (0u) /* displacement [m] at x = 0.225 m, y = 0.15 m, range +-0.01 */
-#define FQ_PAPER_DUAL_Q_Y_W_RESPONSE_FRAC (38) /* fraction bits: full scale +-0.0078125 m, LSB 3.64e-12 m */
+#define FQ_PAPER_DUAL_Q_Y_W_RESPONSE_FRAC (39) /* fraction bits: full scale +-0.00390625 m, LSB 1.82e-12 m */
 #define FQ_PAPER_DUAL_Q_Y_W_AUX (1u) /* displacement [m] at x = 0.09 m, y = 0.12 m, range +-0.01 */
-#define FQ_PAPER_DUAL_Q_Y_W_AUX_FRAC (39) /* fraction bits: full scale +-0.00390625 m, LSB 1.82e-12 m */
+#define FQ_PAPER_DUAL_Q_Y_W_AUX_FRAC (38) /* fraction bits: full scale +-0.0078125 m, LSB 3.64e-12 m */
 
 /* Index of each patch in fq_paper_dual_q_outputs.u and .volts, and their fraction bits. */
 #define FQ_PAPER_DUAL_Q_U_P11 (0u) /* patch p11: V_max = 250 V */

@@ -2,7 +2,7 @@
  * fq_paper_dual_q_shunt.h - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-dual
- * design.json:       sha256 5d9d265a73b4f98f02fc1bf46b1bebedf6a1ba9238dd963150d1e158256f6e6e
+ * design.json:       sha256 4d8f7be66f38fdc1e45357a1fe9b9ca9b6e9dcbfe553190ac8306ec5afa0f57c
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q_q)
@@ -46,12 +46,12 @@ extern "C" {
 #define FQ_PAPER_DUAL_Q_SHUNT_SAMPLE_PERIOD_S (5.0000000000000002e-05)
 
 /* Index of each shunt in the v / i arrays. */
-#define FQ_PAPER_DUAL_Q_SHUNT_P11 (0u) /* patch p11: R = 471.01904 ohm, L = 5.73174252 H, f_e = 142.885336 Hz, limit 0.0483809 A */
+#define FQ_PAPER_DUAL_Q_SHUNT_P11 (0u) /* patch p11: R = 882.305462 ohm, L = 6.15332509 H, f_e = 138.279303 Hz, limit 0.0461379 A */
 #define FQ_PAPER_DUAL_Q_SHUNT_P11_V_FRAC (20) /* voltage fraction bits: full scale +-2048 V */
 #define FQ_PAPER_DUAL_Q_SHUNT_P11_I_FRAC (35) /* current fraction bits: LSB 2.91e-11 A */
-#define FQ_PAPER_DUAL_Q_SHUNT_P21 (1u) /* patch p21: R = 52813.8724 ohm, L = 14.1318239 H, f_e = 91.7773666 Hz, limit 0.00467824 A */
-#define FQ_PAPER_DUAL_Q_SHUNT_P21_V_FRAC (19) /* voltage fraction bits: full scale +-4096 V */
-#define FQ_PAPER_DUAL_Q_SHUNT_P21_I_FRAC (38) /* current fraction bits: LSB 3.64e-12 A */
+#define FQ_PAPER_DUAL_Q_SHUNT_P21 (1u) /* patch p21: R = 304.489825 ohm, L = 9.76830277 H, f_e = 109.991175 Hz, limit 0.0369949 A */
+#define FQ_PAPER_DUAL_Q_SHUNT_P21_V_FRAC (20) /* voltage fraction bits: full scale +-2048 V */
+#define FQ_PAPER_DUAL_Q_SHUNT_P21_I_FRAC (35) /* current fraction bits: LSB 2.91e-11 A */
 
 #define FQ_PAPER_DUAL_Q_SHUNT_FAULT_CHANNEL(j) ((uint_least16_t)(1u << (j)))
 #define FQ_PAPER_DUAL_Q_SHUNT_FAULT_NONFINITE (0x1000u)

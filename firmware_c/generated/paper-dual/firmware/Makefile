@@ -1,11 +1,11 @@
 # Makefile - build the generated firmware of paper-dual (double).
 #
 # case:              paper-dual
-# design.json:       sha256 ec5d54f79cf350237ba53915d64aa659652256c247d808d9dd3f0e3665b464b7
+# design.json:       sha256 4d8f7be66f38fdc1e45357a1fe9b9ca9b6e9dcbfe553190ac8306ec5afa0f57c
 # design generator:  flutterquell 0.1.0 (design.json generator.version)
 # code generator:    flutterquell codegen 0.1.0
-# numeric type:      double (fq_paper_dual_real)
-# Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_dual`.
+# numeric type:      double (fq_paper_dual_d_real)
+# Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_dual_d`.
 #
 #   make test        host build with $(CC) and run the test vectors (exit status 0 = pass)
 #   make cortex-m4   object files for a Cortex-M4F with arm-none-eabi-gcc, and their size
@@ -25,7 +25,7 @@ ARM_CFLAGS ?= -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os -ff
 ARM_M3_CFLAGS ?= -mcpu=cortex-m3 -mthumb -mfloat-abi=soft -Os -ffunction-sections -fdata-sections
 
 SRCS = controller.c shunt.c
-HDRS = controller.h shunt.h fq_util.h
+HDRS = controller.h shunt.h fq_paper_dual_d_controller.h fq_paper_dual_d_shunt.h fq_util.h
 ARM_OBJS = build-m4/controller.o build-m4/shunt.o
 ARM_M3_OBJS = build-m3/controller.o build-m3/shunt.o
 

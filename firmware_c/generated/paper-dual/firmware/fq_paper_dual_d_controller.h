@@ -2,7 +2,7 @@
  * fq_paper_dual_d_controller.h - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-dual
- * design.json:       sha256 5d9d265a73b4f98f02fc1bf46b1bebedf6a1ba9238dd963150d1e158256f6e6e
+ * design.json:       sha256 4d8f7be66f38fdc1e45357a1fe9b9ca9b6e9dcbfe553190ac8306ec5afa0f57c
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_dual_d_real)
@@ -20,7 +20,7 @@
  * command and a zero estimate for as long as it lasts, so the estimate restarts from zero
  * when valid data returns. A non-finite command or state (which a finite, in-range reading
  * cannot produce in exact arithmetic) gives a zero command, a fault bit and an estimator reset.
- * Basis: 14 modes (1,1), (2,1), (1,2), (2,2), (3,1), (1,3), (2,3), (3,2), (1,4), (4,1), (3,3), (2,4), (4,2), (5,1); state [q, dq/dt], 28 entries.
+ * Basis: 14 modes (1,1), (2,1), (1,2), (2,2), (3,1), (1,3), (2,3), (3,2), (4,1), (1,4), (3,3), (2,4), (4,2), (5,1); state [q, dq/dt], 28 entries.
  *
  * Timing contract: fq_paper_dual_d_step = fq_paper_dual_d_output + fq_paper_dual_d_update (bit for bit).
  * fq_paper_dual_d_output does the work between the ADC sample and the DAC write: validity, innovation,

@@ -2,15 +2,15 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-dual
- * design.json:       sha256 ec5d54f79cf350237ba53915d64aa659652256c247d808d9dd3f0e3665b464b7
+ * design.json:       sha256 4d8f7be66f38fdc1e45357a1fe9b9ca9b6e9dcbfe553190ac8306ec5afa0f57c
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
- * numeric type:      double (fq_paper_dual_real)
- * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_dual`.
+ * numeric type:      double (fq_paper_dual_d_real)
+ * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_dual_d`.
  *
- * Multiply-adds per step: 10 (5 per shunt). See shunt.h for the law and the API.
+ * Multiply-adds per step: 8 (a2 = 0: 4 per shunt). See fq_paper_dual_d_shunt.h for the law and the API.
  */
-#include "shunt.h"
+#include "fq_paper_dual_d_shunt.h"
 #include "fq_util.h"
 
 /*
@@ -21,63 +21,89 @@
  * lead (1.5 - 0.5 z^-1) that cancels the delay of the zero-order-hold current drive:
  * g = -1 / (R + L c), b0 = 1.5 g, b1 = g, b2 = -0.5 g, a1 = (R - L c) / (R + L c), a2 = 0.
  */
-static const fq_paper_dual_real fq_paper_dual_shunt_sos[FQ_PAPER_DUAL_SHUNT_N][5] = {
-    /* patch p11: R = 471.01904 ohm, L = 5.73174252 H, f_e = 142.885336 Hz, limit 0.0483809 A */
-    { -6.5301937331326248e-06, -4.3534624887550826e-06, 2.1767312443775417e-06, -9.9589887255709697e-01, 0.0000000000000000e+00 },
-    /* patch p21: R = 52813.8724 ohm, L = 14.1318239 H, f_e = 91.7773666 Hz, limit 0.00467824 A */
-    { -2.4269972633145742e-06, -1.6179981755430494e-06, 8.0899908777152481e-07, -8.2909450166274135e-01, 0.0000000000000000e+00 }
+FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_shunt_sos[FQ_PAPER_DUAL_D_SHUNT_N][5] = {
+    /* patch p11: R = 882.305462 ohm, L = 6.15332509 H, f_e = 138.279303 Hz, limit 0.0461379 A */
+    { -6.0734498805127995e-06, -4.0489665870085336e-06, 2.0244832935042664e-06, -9.9285514932606111e-01, 0.0000000000000000e+00 },
+    /* patch p21: R = 304.489825 ohm, L = 9.76830277 H, f_e = 109.991175 Hz, limit 0.0369949 A */
+    { -3.8363394943119245e-06, -2.5575596628746160e-06, 1.2787798314373082e-06, -9.9844249821412745e-01, 0.0000000000000000e+00 }
 };
 
 /* i_max: current limit of each shunt, amperes (design.json shunts[j].current_limit_A). */
-static const fq_paper_dual_real fq_paper_dual_shunt_i_max[FQ_PAPER_DUAL_SHUNT_N] = {
-    4.8380907445926075e-02, 4.6782415264275592e-03
+FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_shunt_i_max[FQ_PAPER_DUAL_D_SHUNT_N] = {
+    4.6137915966631061e-02, 3.6994901592807758e-02
 };
 
-void fq_paper_dual_shunt_init(fq_paper_dual_shunt_state *s)
+/* v_range: a voltage is valid when finite and within +-v_range (design.json shunts[j].range,
+   else the largest finite value: finiteness only). */
+FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_shunt_v_range[FQ_PAPER_DUAL_D_SHUNT_N] = {
+    2.5000000000000000e+03, 2.5000000000000000e+03
+};
+
+FQ_PAPER_DUAL_D_CODE_SECTION void fq_paper_dual_d_shunt_init(fq_paper_dual_d_shunt_state *s)
 {
-    fq_paper_dual_shunt_reset(s);
+    fq_paper_dual_d_shunt_reset(s);
 }
 
-void fq_paper_dual_shunt_reset(fq_paper_dual_shunt_state *s)
+FQ_PAPER_DUAL_D_CODE_SECTION void fq_paper_dual_d_shunt_reset(fq_paper_dual_d_shunt_state *s)
 {
     uint32_t j;
-    for (j = 0u; j < FQ_PAPER_DUAL_SHUNT_N; j++) {
+    for (j = 0u; j < FQ_PAPER_DUAL_D_SHUNT_N; j++) {
         s->z1[j] = 0.0000000000000000e+00;
         s->z2[j] = 0.0000000000000000e+00;
+        s->run[j] = 0u;
     }
     s->fault = 0u;
+    s->latched = 0u;
+    s->n_invalid = 0u;
 }
 
-void fq_paper_dual_shunt_step(fq_paper_dual_shunt_state *s, const fq_paper_dual_shunt_inputs *in,
-                             fq_paper_dual_shunt_outputs *out)
+FQ_PAPER_DUAL_D_RAMFUNC void fq_paper_dual_d_shunt_step(fq_paper_dual_d_shunt_state *s, const fq_paper_dual_d_shunt_inputs *in,
+                             fq_paper_dual_d_shunt_outputs *out)
 {
-    uint8_t bad = 0u;
+    unsigned int w = 0u;
+    unsigned int invalid = 0u;
     uint32_t j;
 
-    for (j = 0u; j < FQ_PAPER_DUAL_SHUNT_N; j++) {
-        if (fq_isfinite_d(in->v[j]) == 0u) {
-            bad = 1u;
-        }
-    }
-    out->input_fault = bad;
-    if (bad != 0u) {
-        /* non-finite voltage: zero current, latch the fault, restart every recursion */
-        s->fault = 1u;
-        for (j = 0u; j < FQ_PAPER_DUAL_SHUNT_N; j++) {
+    for (j = 0u; j < FQ_PAPER_DUAL_D_SHUNT_N; j++) {
+        const fq_paper_dual_d_real *c = fq_paper_dual_d_shunt_sos[j];
+        const fq_paper_dual_d_real x = in->v[j];
+        fq_paper_dual_d_real i = 0.0000000000000000e+00;
+        if (fq_inrange_d(x, fq_paper_dual_d_shunt_v_range[j]) == 0u) {
+            /* invalid voltage: zero current on this shunt, its recursion restarted */
+            invalid |= (1u << j);
+            if (s->run[j] < FQ_PAPER_DUAL_D_FAULT_AFTER) {
+                s->run[j]++;
+            }
+            if (s->n_invalid < UINT32_MAX) {
+                s->n_invalid++;
+            }
             s->z1[j] = 0.0000000000000000e+00;
             s->z2[j] = 0.0000000000000000e+00;
-            out->i[j] = 0.0000000000000000e+00;
-        }
-    } else {
-        for (j = 0u; j < FQ_PAPER_DUAL_SHUNT_N; j++) {
-            const fq_paper_dual_real *c = fq_paper_dual_shunt_sos[j];
-            const fq_paper_dual_real x = in->v[j];
+        } else {
             /* TDF-II; the limited output drives the recursion (anti-windup) */
-            const fq_paper_dual_real y = fq_sat_d((c[0] * x) + s->z1[j], fq_paper_dual_shunt_i_max[j]);
-            s->z1[j] = ((c[1] * x) - (c[3] * y)) + s->z2[j];
-            s->z2[j] = (c[2] * x) - (c[4] * y);
-            out->i[j] = y;
+            const fq_paper_dual_d_real y = (c[0] * x) + s->z1[j];
+            s->run[j] = 0u;
+            i = fq_sat_d(y, fq_paper_dual_d_shunt_i_max[j]);
+            if (fq_inrange_d(y, fq_paper_dual_d_shunt_i_max[j]) == 0u) {
+                w |= FQ_PAPER_DUAL_D_SHUNT_STATUS_LIMIT;
+            }
+            s->z1[j] = ((c[1] * x) - (c[3] * i)) + s->z2[j];
+            s->z2[j] = c[2] * x;             /* a2 = 0 in every shunt: - a2 i skipped */
+            if ((fq_isfinite_d(y) & fq_isfinite_d(s->z1[j]) & fq_isfinite_d(s->z2[j])) == 0u) {
+                w |= FQ_PAPER_DUAL_D_SHUNT_FAULT_NONFINITE;
+                i = 0.0000000000000000e+00;
+                s->z1[j] = 0.0000000000000000e+00;
+                s->z2[j] = 0.0000000000000000e+00;
+            }
         }
+        if (s->run[j] >= FQ_PAPER_DUAL_D_FAULT_AFTER) {
+            w |= (1u << j);
+        }
+        out->i[j] = i;
     }
+    s->fault = (uint_least16_t)w;
+    s->latched = (uint_least16_t)(s->latched | (w & FQ_PAPER_DUAL_D_SHUNT_FAULT_MASK));
     out->fault = s->fault;
+    out->invalid = (uint_least16_t)invalid;
+    out->n_invalid = s->n_invalid;
 }
