@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -35,6 +36,7 @@ from pathlib import Path
 
 import jinja2
 from flutterquell.harness.build import read_manifest
+from flutterquell.harness.consistency import check_firmware
 
 KINDS = ("controller", "shunt", "plant")
 FMI_VERSIONS = ("2", "3")
@@ -42,6 +44,8 @@ FMU_DIRNAME = "fmu"
 TEMPLATES = Path(__file__).with_name("fmu_templates")
 FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 FMI3_HEADERS = ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")
+# The fault-word firmware API (codegen since issue 17): out.fault / out.invalid, in.valid (fixed).
+API_KEYS = ("fault_after", "sensor_range", "shunt_range")
 BINARY_DIRS = {"2": "linux64", "3": "x86_64-linux"}
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra"]
 VERSION = "0.1.0"
@@ -77,6 +81,7 @@ class Variable:
     start: float | None = None
     initial: str | None = None
     frac_bits: int = 0
+    valid_range: float | None = None   # fixed point: |x| above it clears the reading's in.valid bit
 
     @property
     def start_repr(self) -> str | None:
@@ -117,12 +122,20 @@ def signal_names(design: dict) -> dict:
     }
 
 
-def _pick(files: list[str], stem: str, ext: str) -> str:
-    """The firmware file of a module (``controller.h`` now, ``<prefix>_controller.h`` later)."""
-    hits = sorted(f for f in files if f.endswith(stem + ext))
-    if not hits:
-        raise FmuError(f"firmware manifest.json files: no *{stem}{ext} listed")
-    return hits[0]
+def _pick(man: dict, stem: str, ext: str) -> str:
+    """The firmware file of a module: the prefixed header ``<prefix>_controller.h`` (the bare
+    ``controller.h`` is a forwarder), the source ``controller.c``."""
+    files = man["files"]
+    for name in (f"{man['prefix']}_{stem}{ext}", f"{stem}{ext}"):
+        if name in files:
+            return name
+    raise FmuError(f"firmware manifest.json files: neither {man['prefix']}_{stem}{ext} nor {stem}{ext} listed")
+
+
+def _range(man: dict, key: str, k: int) -> float | None:
+    """The validity range of input ``k`` (manifest ``sensor_range`` / ``shunt_range``), None if unbounded."""
+    r = (man.get(key) or [None] * (k + 1))[k]
+    return float(r) if r is not None and math.isfinite(float(r)) else None
 
 
 def _law_files(man: dict, fw_dir: Path, law_source: str) -> dict[str, Path]:
@@ -145,18 +158,18 @@ def controller_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
         where = f" at x = {s['x']:g} m, y = {s['y']:g} m" if s.get("x") is not None else ""
         v.append(Variable(s["name"], len(v), "input", "Real", s["unit"], f"{s['kind']} reading{where}",
                           f"y[{k}]", variability="continuous", start=0.0,
-                          frac_bits=_fixed_bits(man, "controller", "y", k)))
+                          frac_bits=_fixed_bits(man, "controller", "y", k), valid_range=_range(man, "sensor_range", k)))
     for k, (nu, nv, p) in enumerate(zip(names["u"], names["V_command"], design["patches"])):
         v.append(Variable(nu, len(v), "output", "Real", None, f"normalised command V / V_max of patch {p['name']}",
                           f"u[{k}]", initial="calculated", frac_bits=_fixed_bits(man, "controller", "u", k)))
         v.append(Variable(nv, len(v), "output", "Real", "V", f"voltage command of patch {p['name']} "
                           f"(V_max = {p['V_max']:g} V)", f"volts[{k}]", initial="calculated",
                           frac_bits=_fixed_bits(man, "controller", "volts", k)))
-    v += _fault_variables(len(v), "reading")
-    src = _pick(man["files"], "controller", ".c")
+    v += _fault_variables(len(v), man, "sensor", len(sensors))
+    src = _pick(man, "controller", ".c")
     return UnitSpec("controller", f"{P}_controller", f"{design['case']['name']}: active flutter suppression "
                     "(discrete LQR on the Kalman current estimate)", float(man["sample_period_s"]), v,
-                    _pick(man["files"], "controller", ".h"), src,
+                    _pick(man, "controller", ".h"), src,
                     {"step": f"{P}_step", "init": f"{P}_init", "state_t": f"{P}_state",
                      "inputs_t": f"{P}_inputs", "outputs_t": f"{P}_outputs"}, _law_files(man, fw_dir, src))
 
@@ -170,28 +183,35 @@ def shunt_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
     v: list[Variable] = []
     for k, (nv, s) in enumerate(zip(names["shunt_V"], shunts)):
         v.append(Variable(nv, len(v), "input", "Real", "V", f"voltage across patch {s['patch']}", f"v[{k}]",
-                          variability="continuous", start=0.0, frac_bits=_fixed_bits(man, "shunt", "v", k)))
+                          variability="continuous", start=0.0, frac_bits=_fixed_bits(man, "shunt", "v", k),
+                          valid_range=_range(man, "shunt_range", k)))
     for k, (ni, s) in enumerate(zip(names["I_command"], shunts)):
         v.append(Variable(ni, len(v), "output", "Real", "A",
                           f"current command into patch {s['patch']} (R = {s['R_ohm']:.6g} ohm, "
                           f"L = {s['L_henry']:.6g} H, limit {s['current_limit_A']:.6g} A)",
                           f"i[{k}]", initial="calculated", frac_bits=_fixed_bits(man, "shunt", "i", k)))
-    v += _fault_variables(len(v), "voltage")
-    src = _pick(man["files"], "shunt", ".c")
+    v += _fault_variables(len(v), man, "shunt voltage", len(shunts))
+    src = _pick(man, "shunt", ".c")
     period = float(shunts[0].get("sample_period_s", man["sample_period_s"]))
     return UnitSpec("shunt", f"{P}_shunt", f"{design['case']['name']}: synthetic-inductor shunts "
                     "I = -V / (R + s L)", period, v,
-                    _pick(man["files"], "shunt", ".h"), src,
+                    _pick(man, "shunt", ".h"), src,
                     {"step": f"{P}_shunt_step", "init": f"{P}_shunt_init", "state_t": f"{P}_shunt_state",
                      "inputs_t": f"{P}_shunt_inputs", "outputs_t": f"{P}_shunt_outputs"}, _law_files(man, fw_dir, src))
 
 
-def _fault_variables(vr0: int, what: str) -> list[Variable]:
-    return [Variable("fault", vr0, "output", "Integer", None,
-                     f"latched fault word: nonzero once a non-finite {what} was seen (cleared by fmi2Reset)",
-                     "fault", initial="calculated"),
-            Variable("input_fault", vr0 + 1, "output", "Integer", None,
-                     f"nonzero when this sample's {what}s were not all valid", "input_fault", initial="calculated")]
+def _fault_variables(vr0: int, man: dict, what: str, n: int) -> list[Variable]:
+    """``fault`` (the firmware's out.fault word, 16 bits) and ``invalid`` (out.invalid, bit i per input)."""
+    after = man.get("fault_after")
+    word = (f"fault status word of this sample (firmware out.fault, 0 = nominal): bit i (i < {n}) "
+            f"{what} i invalid for {after} or more consecutive samples; 0x1000 non-finite command or "
+            "state (law reset); 0x2000 internal signal saturated (fixed point); 0x4000 an output at its "
+            "limit (status only, the law runs on); cleared by a reset")
+    return [Variable("fault", vr0, "output", "Integer", None, word, "fault", initial="calculated"),
+            Variable("invalid", vr0 + 1, "output", "Integer", None,
+                     f"invalid mask of this sample (firmware out.invalid): bit i set when {what} i was "
+                     "invalid (NaN, +-Inf or outside its range) and the sample dropped",
+                     "invalid", initial="calculated")]
 
 
 def _guid(spec: UnitSpec, fmi: str, extra: str = "") -> str:
@@ -201,9 +221,16 @@ def _guid(spec: UnitSpec, fmi: str, extra: str = "") -> str:
     return "{" + str(uuid.UUID(bytes=h.digest()[:16], version=5)) + "}"
 
 
+def _range_literal(r: float | None) -> str:
+    """A validity range as a C double literal (0.0: unbounded)."""
+    return "0.0" if r is None else repr(float(r))
+
+
 def _env() -> jinja2.Environment:
-    return jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)), trim_blocks=True,
-                              lstrip_blocks=True, keep_trailing_newline=True, undefined=jinja2.StrictUndefined)
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)), trim_blocks=True,
+                             lstrip_blocks=True, keep_trailing_newline=True, undefined=jinja2.StrictUndefined)
+    env.filters["float_repr"] = _range_literal
+    return env
 
 
 def render(spec: UnitSpec, man: dict, design: dict, guid: str, fmi: str = "2") -> dict[str, str]:
@@ -215,7 +242,6 @@ def render(spec: UnitSpec, man: dict, design: dict, guid: str, fmi: str = "2") -
                case=design["case"]["name"], version=VERSION, guid=guid, period_repr=repr(spec.period_s),
                law_header=spec.law_header, law_source=spec.law_source, description=spec.description,
                fixed=fixed, real_t=f"{P}_real", word_t=f"{P}_q",
-               invalid_code=f"{P.upper()}_Q_INVALID",
                real_inputs=[v for v in spec.variables if v.causality == "input"],
                real_outputs=[v for v in spec.variables if v.causality == "output" and v.type == "Real"],
                integer_outputs=[v for v in spec.variables if v.type == "Integer" and v.causality == "output"],
@@ -317,8 +343,13 @@ def build_units(design_dir, what: list[str] | None = None, fmi: str = "2", progr
     fw = d / "firmware"
     if not (fw / "manifest.json").is_file():
         raise FmuError(f"{d}: no firmware/manifest.json (run flutterquell codegen {d})")
+    check_firmware(fw, d)          # firmware of another design.json: exit 2 (issue 19)
     design = json.loads((d / "design.json").read_text(encoding="utf-8"))
     man = read_manifest(fw)
+    missing = [k for k in API_KEYS if k not in man]
+    if missing:
+        raise FmuError(f"{fw / 'manifest.json'} {missing[0]}: missing, the firmware predates the fault-word "
+                       f"API (regenerate it: flutterquell codegen {d})")
     specs, notes = [], []
     for kind in what or list(KINDS):
         if fmi == "3" and kind == "plant":

@@ -1,6 +1,7 @@
 """Helpers of the FMU tests: the modelDescription of a unit, and its reset cycles under ASan."""
 from __future__ import annotations
 
+import json
 import shutil
 import subprocess
 import xml.etree.ElementTree as ET
@@ -8,8 +9,24 @@ import zipfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+SINGLE = ROOT / "firmware_c" / "generated" / "paper-single"
 CYCLES_C = ROOT / "tests" / "data" / "fmu_cycles.c"
 CYCLES3_C = ROOT / "tests" / "data" / "fmu3_cycles.c"
+
+
+def fresh_design(dst: Path, numeric_type: str = "double", design: dict | None = None) -> Path:
+    """A design folder ``dst`` with paper-single's design.json (or ``design``) and its firmware
+    generated now by the current codegen (the committed firmware may lag the codegen). Fixed
+    point takes its formats from the committed signal_ranges.json (measured SIL ranges)."""
+    from flutterquell.codegen.generate import generate
+    dst.mkdir(parents=True, exist_ok=True)
+    if design is None:
+        shutil.copyfile(SINGLE / "design.json", dst / "design.json")
+    else:
+        (dst / "design.json").write_text(json.dumps(design, indent=1), encoding="utf-8")
+    ranges = SINGLE / "firmware-fixed" / "signal_ranges.json" if numeric_type == "fixed" else None
+    generate(dst, numeric_type, ranges=ranges)
+    return dst
 
 
 def model_description(path: Path) -> ET.Element:

@@ -1,7 +1,8 @@
 """FMI 2.0 co-simulation units (issue 18): validity, equivalence with the compiled SIL loop,
 memory discipline under ASan, and the refusals (bad options, bad step, no shunts).
 
-The units wrap the committed paper-single firmware. The co-simulation tests run the SIL
+The units wrap paper-single's firmware, generated afresh by the current codegen into each
+test folder (tests.fmu_helpers.fresh_design). The co-simulation tests run the SIL
 scenarios of :mod:`harness.loop` (`flutterquell sil --engine python`: the numpy plant) with
 FMPy as the master of the unit in place of the cffi module of the same firmware: the unit
 compiles the very same C, so every amplitude must agree to round-off (1e-9 relative: another
@@ -11,11 +12,11 @@ The units against the compiled loop (plant unit + law unit): tests/test_fmu_plan
 from __future__ import annotations
 
 import ctypes
+import hashlib
 import json
 import re
 import shutil
 import zipfile
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,25 +27,18 @@ from flutterquell.harness import build, cosim, fmu, loop, plant_setup, sil
 from fmpy.validation import validate_fmu
 
 from flutterquell.cli import main
-from tests.fmu_helpers import asan_cycles, have_cc, model_description
+from tests.fmu_helpers import SINGLE, asan_cycles, fresh_design, have_cc, model_description
 
-ROOT = Path(__file__).resolve().parent.parent
-SINGLE = ROOT / "firmware_c" / "generated" / "paper-single"
 REL = 1e-9
+SENSORS = ["w_response", "w_aux"]
+FAULT_MASK = 0x3FFF   # the fault bits of out.fault (0x4000 is the command-at-limit status)
 METRICS = ("uncontrolled_peak_w_over_h", "controlled_peak_w_over_h", "uncontrolled_amplitude_w_over_h",
            "controlled_amplitude_w_over_h", "max_command_ratio")
 
 
-def _copy_design(src: Path, dst: Path, firmware: str = "firmware") -> Path:
-    dst.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(src / "design.json", dst / "design.json")
-    shutil.copytree(src / firmware, dst / "firmware")
-    return dst
-
-
 @pytest.fixture(scope="module")
 def units(tmp_path_factory):
-    d = _copy_design(SINGLE, tmp_path_factory.mktemp("fmu") / "paper-single")
+    d = fresh_design(tmp_path_factory.mktemp("fmu") / "paper-single")
     written, notes = fmu.build_units(d, ["controller", "shunt"])
     return d, {p.stem.rsplit("_", 1)[1]: p for p in written}, notes
 
@@ -92,6 +86,16 @@ def test_firmware_compiled_unchanged(units):
         with zipfile.ZipFile(paths[kind]) as z:
             assert z.read(f"sources/{law}") == (d / "firmware" / law).read_bytes()
             assert f"binaries/linux64/{paths[kind].stem}.so" in z.namelist()
+
+
+def _sample(unit, inputs, x, outputs):
+    """One communication step read at t_k: (outputs, fault, invalid) of this sample, then doStep
+    (CosimUnit.step reads the integers after doStep, i.e. of the next sample)."""
+    unit.set(inputs, x)
+    got = unit.get(outputs)
+    fault, invalid = unit.integer("fault"), unit.integer("invalid")
+    unit.advance()
+    return got, fault, invalid
 
 
 def _same(r_ref, r_fmu):
@@ -142,7 +146,7 @@ def test_feedthrough_and_reset(units):
                 want = fw.step(yk).copy()
                 assert got[0] == pytest.approx(want[0], rel=REL, abs=1e-300)
                 assert got[1] == pytest.approx(fw.volts[0], rel=REL, abs=1e-300)
-            assert unit.integer("fault") == 0
+            assert unit.integer("fault") & FAULT_MASK == 0
 
 
 def test_bad_communication_step_is_refused_and_logged(units):
@@ -170,12 +174,18 @@ def test_reset_cycles_leak_nothing_under_asan(units, kind, tmp_path):
 
 
 def test_design_without_shunts_gives_no_shunt_unit(tmp_path, capsys):
-    d = _copy_design(SINGLE, tmp_path / "noshunt")
+    """The codegen now requires shunts, so the shunt-less folder is forged: design.json edited
+    and the manifest's design_sha256 set to the edited file's (the consistency check passes)."""
+    d = fresh_design(tmp_path / "noshunt")
     design = json.loads((d / "design.json").read_text())
     design["shunts"] = []
     (d / "design.json").write_text(json.dumps(design))
+    mp = d / "firmware" / "manifest.json"
+    mp.write_text(mp.read_text().replace(json.loads(mp.read_text())["design_sha256"],
+                                         hashlib.sha256((d / "design.json").read_bytes()).hexdigest()))
     written, notes = fmu.build_units(d, ["controller"])
-    assert [p.name for p in written] == ["fq_paper_single_controller.fmu"] and notes == []
+    prefix = json.loads((d / "firmware" / "manifest.json").read_text())["prefix"]
+    assert [p.name for p in written] == [f"{prefix}_controller.fmu"] and notes == []
     assert main(["fmu", str(d), "--what", "controller,shunt"]) == 0
     out = capsys.readouterr().out
     assert "no shunt unit" in out and "has no shunts" in out
@@ -190,7 +200,7 @@ def test_fmi3_units_valid_and_equal_to_the_fmi2_units(units, tmp_path, capsys):
     a bad step with fmi3Error and a message; the plant unit is FMI 2.0 only (a note)."""
     from fmpy.fmi1 import FMICallException
     _d, paths2, _ = units
-    d3 = _copy_design(SINGLE, tmp_path / "fmi3")
+    d3 = fresh_design(tmp_path / "fmi3")
     assert main(["fmu", str(d3), "--fmi", "3"]) == 0
     assert "no plant unit: FMI 3.0" in capsys.readouterr().out
     y = 1e-4 * np.sin(np.outer(np.arange(1, 31), [1.0, 0.7]))
@@ -210,7 +220,7 @@ def test_fmi3_units_valid_and_equal_to_the_fmi2_units(units, tmp_path, capsys):
             for yk in y:
                 x = yk if kind == "controller" else 100.0 * yk[:1]
                 assert np.array_equal(u3.step(x), u2.step(x))
-            assert u3.integer("fault") == 0
+            assert u3.integer("fault") == u2.integer("fault") and u3.integer("fault") & FAULT_MASK == 0
             with pytest.raises(FMICallException):
                 u3.slave.doStep(0.0, 0.5 * u3.step_size)
             assert u3.messages[-1][0] == 3 and "not the firmware period" in u3.messages[-1][1]
@@ -244,7 +254,7 @@ def test_source_fmu_route_rebuilds_the_binary_from_sources_alone(units, tmp_path
 def test_fmi3_reset_cycles_leak_nothing_under_asan(tmp_path):
     """The FMI 3.0 controller unit's 50 reset cycles under ASan/UBSan/LSan (it allocates with
     calloc/free: FMI 3.0 has no memory callbacks)."""
-    d3 = _copy_design(SINGLE, tmp_path / "fmi3")
+    d3 = fresh_design(tmp_path / "fmi3")
     (p3,), _ = fmu.build_units(d3, ["controller"], fmi="3")
     r = asan_cycles(p3, tmp_path)
     assert r.returncode == 0, r.stdout + r.stderr
@@ -271,7 +281,7 @@ def test_missing_firmware_is_exit_2(tmp_path, capsys):
 def test_compile_failure_is_exit_3_and_writes_no_unit(tmp_path, monkeypatch, capsys):
     """A unit that does not compile: one error line, exit 3, and no .fmu left behind (not even
     the units built before it)."""
-    d = _copy_design(SINGLE, tmp_path / "cc")
+    d = fresh_design(tmp_path / "cc")
     monkeypatch.setenv("CC", "false")
     assert main(["fmu", str(d), "--what", "controller,shunt"]) == 3
     err = capsys.readouterr().err
@@ -279,11 +289,82 @@ def test_compile_failure_is_exit_3_and_writes_no_unit(tmp_path, monkeypatch, cap
     assert list((d / "fmu").rglob("*.fmu")) == [] and list((d / "fmu").iterdir()) == []
 
 
+def test_fault_and_invalid_variables_follow_the_firmware_api(units):
+    """``fault`` is the firmware's 16-bit out.fault word (its bits in the description) and
+    ``invalid`` the out.invalid mask (no ``input_fault`` any more); one NaN reading drops that
+    sample (invalid bit 0, no fault), FAULT_AFTER consecutive ones set fault bit 0 (sensor 0),
+    exactly as the cffi build of the same firmware reports."""
+    d, paths, _ = units
+    man = json.loads((d / "firmware" / "manifest.json").read_text())
+    for kind in ("controller", "shunt"):
+        var = {v.get("name"): v for v in model_description(paths[kind]).iter("ScalarVariable")}
+        assert "input_fault" not in var
+        for name in ("fault", "invalid"):
+            assert var[name].get("causality") == "output" and var[name].find("Integer") is not None
+        desc = var["fault"].get("description")
+        assert all(b in desc for b in ("0x1000", "0x2000", "0x4000", str(man["fault_after"])))
+    fw = build.build(d / "firmware").controller()
+    after = man["fault_after"]
+    with cosim.CosimUnit(paths["controller"], ["u_p1"]) as unit:
+        unit.reset(); fw.reset()
+        for k in range(after + 2):
+            yk = [np.nan, 1e-4] if k >= 2 else [1e-4, 1e-4]
+            got, fault, invalid = _sample(unit, SENSORS, yk, ["u_p1"])
+            assert got[0] == fw.step(yk)[0]
+            assert invalid == int(fw.outputs.invalid) == (1 if k >= 2 else 0)
+            assert fault == fw.fault_word
+            assert fault & FAULT_MASK == (1 if k - 1 >= after else 0), k
+        unit.reset()
+        _got, fault, invalid = _sample(unit, SENSORS, [1e-4, 1e-4], ["u_p1"])
+        assert fault & FAULT_MASK == 0 and invalid == 0
+
+
+def test_firmware_of_another_design_is_refused_with_exit_2(tmp_path, capsys):
+    """Issue 19 defect 4: a firmware/ whose manifest records another design.json's sha256 is
+    refused (exit 2, both hashes named) and no unit (no fmu/ folder) is written."""
+    d = fresh_design(tmp_path / "other")
+    design = json.loads((d / "design.json").read_text())
+    design["case"]["name"] = design["case"]["name"] + "-edited"
+    (d / "design.json").write_text(json.dumps(design))
+    assert main(["fmu", str(d)]) == 2
+    err = capsys.readouterr().err
+    assert "another design" in err and "sha256" in err and "Traceback" not in err
+    assert not (d / "fmu").exists()
+
+
+def test_firmware_before_the_fault_word_api_is_refused(tmp_path, capsys):
+    d = fresh_design(tmp_path / "old")
+    mp = d / "firmware" / "manifest.json"
+    man = json.loads(mp.read_text())
+    del man["fault_after"]
+    mp.write_text(json.dumps(man))
+    assert main(["fmu", str(d)]) == 2
+    err = capsys.readouterr().err
+    assert "fault_after" in err and "regenerate" in err
+    assert not (d / "fmu").exists()
+
+
+def test_float_controller_unit_matches_its_firmware(tmp_path):
+    """Single-precision firmware: the unit's commands equal the cffi build's bit for bit."""
+    d = fresh_design(tmp_path / "float", "float")
+    (unit_path,), _ = fmu.build_units(d, ["controller"])
+    assert validate_fmu(str(unit_path)) == []
+    fw = build.build(d / "firmware").controller()
+    y = 2e-4 * np.sin(np.outer(np.arange(1, 41), [1.0, 0.37]))
+    with cosim.CosimUnit(unit_path, ["u_p1", "V_command_p1"]) as unit:
+        unit.reset(); fw.reset()
+        for yk in y:
+            got = unit.step(yk)
+            assert got[0] == float(fw.step(yk)[0]) and got[1] == float(fw.volts[0])
+        assert unit.integer("fault") & FAULT_MASK == 0
+
+
 def test_fixed_point_controller_unit_matches_its_firmware(tmp_path):
     """Fixed-point firmware: the wrapper converts sensor units to the input Q formats (round,
-    saturate, non-finite -> the invalid code) as harness.build does; same commands bit for bit,
-    and a NaN reading raises the fault word."""
-    d = _copy_design(SINGLE, tmp_path / "fixed", firmware="firmware-fixed")
+    saturate) and sets in.valid (bit i: reading i finite and within its sensor range) as
+    harness.build does; same commands bit for bit; a NaN or an out-of-range reading is flagged
+    invalid by the firmware (an ordinary code otherwise)."""
+    d = fresh_design(tmp_path / "fixed", "fixed")
     (unit_path,), _ = fmu.build_units(d, ["controller"])
     assert validate_fmu(str(unit_path)) == []
     fw = build.build(d / "firmware").controller()
@@ -293,6 +374,10 @@ def test_fixed_point_controller_unit_matches_its_firmware(tmp_path):
         for yk in y:
             got = unit.step(yk)
             assert got[0] == fw.step(yk)[0] and got[1] == fw.volts[0]
-        assert unit.integer("fault") == 0
-        unit.step([np.nan, 0.0])
-        assert unit.integer("fault") != 0
+        assert unit.integer("fault") & FAULT_MASK == 0
+        y_range = json.loads((d / "firmware" / "manifest.json").read_text())["sensor_range"]
+        for bad, mask in (([np.nan, 0.0], 1), ([0.0, 1.5 * y_range[1]], 2), ([np.inf, -np.inf], 3)):
+            got, fault, invalid = _sample(unit, SENSORS, bad, ["u_p1"])
+            assert got[0] == fw.step(bad)[0]
+            assert invalid == int(fw.outputs.invalid) == mask, bad
+            assert fault == fw.fault_word
