@@ -32,7 +32,9 @@ def run(design_dir: Path, shunt: bool):
     """The scenario with FMPy coupling the units by name; returns (LoopResult, label, channels)."""
     design = json.loads((design_dir / "design.json").read_text())
     kind = "shunt" if shunt else "controller"
-    if not (cosim.unit_path(design_dir, kind).is_file() and cosim.unit_path(design_dir, "plant").is_file()):
+    units = [cosim.unit_path(design_dir, k) for k in (kind, "plant")]
+    made = (design_dir / "firmware" / "manifest.json").stat().st_mtime
+    if not all(u.is_file() and u.stat().st_mtime >= made for u in units):   # missing or older than the firmware
         fmu.build_units(design_dir, [kind, "plant"])
     dp = plant_setup.load(design)
     names = fmu.signal_names(design)
