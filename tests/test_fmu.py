@@ -17,6 +17,7 @@ import json
 import re
 import shutil
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -365,8 +366,8 @@ def test_fixed_point_controller_unit_matches_its_firmware(tmp_path):
     harness.build does; same commands bit for bit; a NaN or an out-of-range reading is flagged
     invalid by the firmware (an ordinary code otherwise)."""
     d = fresh_design(tmp_path / "fixed", "fixed")
-    (unit_path,), _ = fmu.build_units(d, ["controller"])
-    assert validate_fmu(str(unit_path)) == []
+    (unit_path, shunt_path), _ = fmu.build_units(d, ["controller", "shunt"])
+    assert validate_fmu(str(unit_path)) == [] and validate_fmu(str(shunt_path)) == []
     fw = build.build(d / "firmware").controller()
     y = 2e-4 * np.sin(np.outer(np.arange(1, 61), [1.0, 0.37]))
     with cosim.CosimUnit(unit_path, ["u_p1", "V_command_p1"]) as unit:
@@ -381,3 +382,19 @@ def test_fixed_point_controller_unit_matches_its_firmware(tmp_path):
             assert got[0] == fw.step(bad)[0]
             assert invalid == int(fw.outputs.invalid) == mask, bad
             assert fault == fw.fault_word
+
+
+
+def _fixed_shunt_check(d: Path, shunt_path: Path) -> None:
+    """The fixed-point shunt unit against the cffi build: a voltage beyond the shunt's range
+    (manifest shunt_range, here above the format's full scale, so only the wrapper's in.valid
+    can flag it) and a NaN are invalid; otherwise the currents agree bit for bit."""
+    sh = build.build(d / "firmware").shunt()
+    v_range = json.loads((d / "firmware" / "manifest.json").read_text())["shunt_range"][0]
+    with cosim.CosimUnit(shunt_path, ["I_command_p1"]) as unit:
+        unit.reset(); sh.reset()
+        for k, v in enumerate(list(50.0 * np.sin(0.3 * np.arange(1, 41))) + [np.nan, 1.5 * v_range, 10.0]):
+            got, fault, invalid = _sample(unit, ["V_p1"], [v], ["I_command_p1"])
+            assert got[0] == sh.step([v])[0], k
+            assert invalid == int(sh.outputs.invalid) == (1 if not np.isfinite(v) or abs(v) > v_range else 0), k
+            assert fault == sh.fault_word
