@@ -18,6 +18,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from pathlib import Path
+
 import numpy as np
 from flutterquell.design.simulate import DIVERGENCE_W_OVER_H
 from flutterquell.design.suppression import suppression_metrics
@@ -56,6 +58,16 @@ def _header(man: dict, suffix: str) -> str:
     """The firmware header ending in ``suffix`` (``controller.h``; later ``<prefix>_controller.h``)."""
     names = [f for f in man.get("files", []) if f.endswith(suffix)]
     return names[0] if names else suffix
+
+
+def _source(man: dict, folder, part: str) -> str:
+    """The C source of ``part`` ("controller" or "shunt"): ``<part>.c``, or a prefixed
+    ``<prefix>_<part>.c`` when a firmware names its sources so."""
+    names = sorted({*man.get("files", []), *(f.name for f in Path(folder).glob("*.c"))})
+    for name in (f"{part}.c", *[n for n in names if n.endswith(f"_{part}.c")]):
+        if name in names:
+            return name
+    raise FileNotFoundError(f"{folder}: no {part}.c (regenerate the firmware)")
 
 
 def _conv(man: dict, part: str, inp: str, out: str):
@@ -148,7 +160,7 @@ def _valid_mask(n: int) -> str:
 def loop_module(fw: fwbuild.Firmware, sanitize: bool = False):
     """The cffi module of plant + loop + this firmware (compiled once, cached by content)."""
     man = fw.manifest
-    srcs = [fw.firmware_dir / _header(man, h).replace(".h", ".c") for h in ("controller.h", "shunt.h")]
+    srcs = [fw.firmware_dir / _source(man, fw.firmware_dir, part) for part in ("controller", "shunt")]
     san = fwbuild.SANITIZE_FLAGS if sanitize else []
     return compile_module(f"_fqloop_{man['prefix']}_{man['numeric_type']}" + ("_san" if sanitize else ""),
                           PLANT_CDEF + LOOP_CDEF, glue_source(man), srcs, [CSRC, fw.firmware_dir],

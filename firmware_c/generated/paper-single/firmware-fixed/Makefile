@@ -1,11 +1,11 @@
 # Makefile - build the generated firmware of paper-single (fixed).
 #
 # case:              paper-single
-# design.json:       sha256 6540c8fe5d4638b8b279edc4c0009dc216ef9d03c47e58ccc8bceef219b57266
+# design.json:       sha256 fe42dca4dd24568788b97043ecfadc4ffebd254415937133c59757c731d127b1
 # design generator:  flutterquell 0.1.0 (design.json generator.version)
 # code generator:    flutterquell codegen 0.1.0
-# numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_single_q)
-# Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_single` (formats from signal_ranges.json).
+# numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_single_q_q)
+# Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_single_q` (formats from signal_ranges.json).
 #
 #   make test        host build with $(CC) and run the test vectors (exit status 0 = pass)
 #   make cortex-m4   object files for a Cortex-M4F with arm-none-eabi-gcc, and their size
@@ -25,7 +25,7 @@ ARM_CFLAGS ?= -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os -ff
 ARM_M3_CFLAGS ?= -mcpu=cortex-m3 -mthumb -mfloat-abi=soft -Os -ffunction-sections -fdata-sections
 
 SRCS = controller.c shunt.c
-HDRS = controller.h shunt.h fq_util.h
+HDRS = controller.h shunt.h fq_paper_single_q_controller.h fq_paper_single_q_shunt.h fq_util.h
 ARM_OBJS = build-m4/controller.o build-m4/shunt.o
 ARM_M3_OBJS = build-m3/controller.o build-m3/shunt.o
 

@@ -2,17 +2,21 @@
  * controller.c - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-single
- * design.json:       sha256 6540c8fe5d4638b8b279edc4c0009dc216ef9d03c47e58ccc8bceef219b57266
+ * design.json:       sha256 fe42dca4dd24568788b97043ecfadc4ffebd254415937133c59757c731d127b1
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
- * numeric type:      double (fq_paper_single_real)
- * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_single`.
+ * numeric type:      double (fq_paper_single_d_real)
+ * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_single_d`.
  *
- * Multiply-adds per step: 1674 (innovation p(2n+m), correction 2n p, command m 2n,
- * prediction 2n(2n+m)). See controller.h for the algorithm and the API.
+ * Multiply-adds per step: 1634 (152 in fq_paper_single_d_output: innovation, correction,
+ * command; 1482 in fq_paper_single_d_update: prediction); structural zeros of the tables are skipped
+ * at generation time. See fq_paper_single_d_controller.h for the algorithm and the API.
  */
-#include "controller.h"
+#include "fq_paper_single_d_controller.h"
 #include "fq_util.h"
+
+const char fq_paper_single_d_design_sha256[65] = "fe42dca4dd24568788b97043ecfadc4ffebd254415937133c59757c731d127b1";
+const char fq_paper_single_d_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*
  * AB: the prediction matrices side by side, [Ad | Bd], 2n x (2n+m), row-major:
@@ -20,7 +24,7 @@
  * matrix (design.json active.discrete_model.B, 2n x m); ZOH at the sample period;
  * state [q, dq/dt] modal, mass-normalised; input u = V / V_max per patch.
  */
-static const fq_paper_single_real fq_paper_single_AB[FQ_PAPER_SINGLE_NX][FQ_PAPER_SINGLE_NX + FQ_PAPER_SINGLE_NU] = {
+FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_AB[FQ_PAPER_SINGLE_D_NX][FQ_PAPER_SINGLE_D_NX + FQ_PAPER_SINGLE_D_NU] = {
     {
         9.9929566504505618e-01, -2.4333933082515730e-03, 1.1494914594297324e-03, -4.3403857766584115e-06,
         7.1323060498904363e-06, 3.6022954208087578e-06, -9.1902086091697496e-04, 7.8580593640107570e-04,
@@ -481,63 +485,40 @@ static const fq_paper_single_real fq_paper_single_AB[FQ_PAPER_SINGLE_NX][FQ_PAPE
 
 /*
  * C: output matrix (design.json active.discrete_model.C), p x 2n, row-major;
- * y = C x + D u_prev in the sensors' units.
+ * y = C x + D u_prev in the sensors' units. Only the first 19 columns are stored: the rest are zero in every row.
  */
-static const fq_paper_single_real fq_paper_single_C[FQ_PAPER_SINGLE_NY][FQ_PAPER_SINGLE_NX] = {
+FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_C[FQ_PAPER_SINGLE_D_NY][19u] = {
     {
         2.9733462223962186e+00, 4.4749885041060296e+00, -2.1609068197321726e+00, -1.2593802310507303e+00,
         2.3937942993510943e+00, -4.2461499551987307e+00, -2.0991990273515206e+00, 2.7994829287739229e+00,
         2.8098408151078753e+00, 6.4158204147083109e-01, 3.1268633305272928e+00, -1.0478869920429781e+00,
         -1.7453330268079690e+00, -4.1298643813285976e+00, -5.2603467488840938e-01, 3.1429663537878456e+00,
-        1.8975899976473842e+00, -7.3628207919721300e-01, 3.9530367120300358e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00
+        1.8975899976473842e+00, -7.3628207919721300e-01, 3.9530367120300358e+00
     },
     {
         3.2306909912997921e+00, -2.9642408058275995e+00, 4.0704225564678724e+00, 1.7136283740193061e+00,
         2.5937133837572977e+00, -1.9811610983680967e+00, 2.1645886303358357e+00, -1.8164004445588731e+00,
         1.2995999801852609e+00, -3.1681754646443911e+00, -1.0487403082377580e+00, 5.8388010218153008e-01,
         -4.1081222227479612e+00, -5.3601930384136285e+00, -2.4003965197796648e+00, -8.0955188498438091e-01,
-        1.3009710547463840e-01, 1.8285486678000586e+00, 1.7591586711038583e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00
-    }
-};
-
-/*
- * D: feed-through of the command held over the last interval
- * (design.json active.discrete_model.D), p x m, row-major.
- */
-static const fq_paper_single_real fq_paper_single_D[FQ_PAPER_SINGLE_NY][FQ_PAPER_SINGLE_NU] = {
-    {
-        0.0000000000000000e+00
-    },
-    {
-        0.0000000000000000e+00
+        1.3009710547463840e-01, 1.8285486678000586e+00, 1.7591586711038583e+00
     }
 };
 
 /*
  * K: discrete LQR gain (design.json active.lqr.K), m x 2n, row-major; u = -K xh.
  */
-static const fq_paper_single_real fq_paper_single_K[FQ_PAPER_SINGLE_NU][FQ_PAPER_SINGLE_NX] = {
+FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_K[FQ_PAPER_SINGLE_D_NU][FQ_PAPER_SINGLE_D_NX] = {
     {
-        2.3581396206594040e+04, -3.7843773282602211e+04, 9.6699936205226168e+03, -2.1070996435717756e+04,
-        7.9783057919038929e+03, -1.9969976053439794e+04, 1.3810587266986315e+03, -6.7703016558891450e+03,
-        -9.1210186883363131e+03, -1.0639372830466937e+04, 1.7144875778544530e+04, -4.1035275071988890e+03,
-        -8.5725041757825802e+03, 7.0513020672309412e+03, 5.8356174055915308e+03, 4.4045190164085972e+04,
-        3.0999275517478613e+03, 1.3108221452693302e+04, -2.8729985378535039e+04, 4.4939899249200451e+01,
-        -3.1412666509961909e+01, 9.9947127804390412e+00, 3.6763862217638416e-01, -7.2792224771775231e+00,
-        -1.0470594109991671e+01, -5.7128889098581501e+00, -5.1930593940659941e-01, 1.6795325179889984e+00,
-        3.0335930181480038e+00, -1.2769168987839651e+01, 7.2487073649894738e+00, 6.3603379074289652e+00,
-        1.1341900940783241e+01, -3.9999712770998479e+00, 7.7613766763222554e+00, 3.2832680304389808e-02,
-        1.8699130815848361e-01, -3.5793346810789743e+00
+        1.9471691733395710e+04, -2.6896614248445592e+04, 7.0441198686757225e+03, -1.2255127413183223e+04,
+        5.5756788956761229e+03, -1.0834858229772748e+04, 5.6044354598325640e+02, -3.2016654687780242e+03,
+        -4.7791591586503946e+03, -4.5308118029573607e+03, 9.6018809290605113e+03, -3.5073975511194808e+03,
+        -5.5557044477833724e+03, -7.1334272497260019e+02, 4.9200325952967041e+03, 1.6960535773395142e+04,
+        2.0249128244497876e+03, 4.8053148505742274e+03, -7.9419134638576261e+03, 3.7063586470728573e+01,
+        -2.8180575637345047e+01, 9.1907012708221210e+00, -1.0744793906477490e+00, -2.4103726945475707e+00,
+        -8.0892819450969498e+00, -3.0577092059000557e+00, -2.7585793182953431e-02, -2.2986030389324402e-01,
+        1.5701980455501083e+00, -7.5293340194897622e+00, 3.8629902416969704e+00, 3.4183791319017911e+00,
+        7.1969381908700942e+00, -2.1787659408299840e+00, 5.9684128220481449e+00, 2.7283723436427298e-01,
+        5.0422282595910983e-01, -2.3713297001021307e+00
     }
 };
 
@@ -546,7 +527,7 @@ static const fq_paper_single_real fq_paper_single_K[FQ_PAPER_SINGLE_NU][FQ_PAPER
  * active.observer.M, 2n x p), p x 2n, row-major (row i is column i of M);
  * xh = xp + M (y - y_offset - C xp - D u_prev).
  */
-static const fq_paper_single_real fq_paper_single_MT[FQ_PAPER_SINGLE_NY][FQ_PAPER_SINGLE_NX] = {
+FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_MT[FQ_PAPER_SINGLE_D_NY][FQ_PAPER_SINGLE_D_NX] = {
     {
         1.9240285774668842e-01, 1.2363134677089468e-01, -1.0266869076869313e-01, 2.4440186264816231e-02,
         6.1767986006597150e-02, 1.3814212594011463e-02, 2.0959497429622392e-03, -4.1431190836273321e-02,
@@ -574,93 +555,160 @@ static const fq_paper_single_real fq_paper_single_MT[FQ_PAPER_SINGLE_NY][FQ_PAPE
 };
 
 /*
- * y_offset: sensor readings at the linearisation point (design.json
- * active.observer.y_offset, zeros when absent), p; subtracted from every reading.
+ * y_range: full-scale range of each sensor (design.json active.observer.sensors[i].range);
+ * a reading is valid when finite and within +-y_range.
  */
-static const fq_paper_single_real fq_paper_single_y_offset[FQ_PAPER_SINGLE_NY] = {
-    0.0000000000000000e+00, 0.0000000000000000e+00
+FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_y_range[FQ_PAPER_SINGLE_D_NY] = {
+    1.0000000000000000e-02, 1.0000000000000000e-02
 };
 
 /*
  * V_max: full-scale patch voltage, volts per unit command (design.json active.V_max), m.
  */
-static const fq_paper_single_real fq_paper_single_V_max[FQ_PAPER_SINGLE_NU] = {
+FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_V_max[FQ_PAPER_SINGLE_D_NU] = {
     2.5000000000000000e+02
 };
 
 /* u_max: command limit, |u| <= u_max (design.json active.u_max). */
-static const fq_paper_single_real fq_paper_single_u_max = 1.0000000000000000e+00;
+static const fq_paper_single_d_real fq_paper_single_d_u_max = 1.0000000000000000e+00;
 
-void fq_paper_single_init(fq_paper_single_state *s)
+FQ_PAPER_SINGLE_D_CODE_SECTION void fq_paper_single_d_init(fq_paper_single_d_state *s)
 {
-    fq_paper_single_reset(s);
+    fq_paper_single_d_reset(s);
 }
 
-void fq_paper_single_reset(fq_paper_single_state *s)
+/* zero estimate and held command (the faults and counters are kept) */
+static void fq_paper_single_d_zero_estimate(fq_paper_single_d_state *s)
 {
     uint32_t j;
-    for (j = 0u; j < FQ_PAPER_SINGLE_NX; j++) {
+    for (j = 0u; j < (FQ_PAPER_SINGLE_D_NX + FQ_PAPER_SINGLE_D_NU); j++) {
+        s->z[j] = 0.0000000000000000e+00;
+    }
+    for (j = 0u; j < FQ_PAPER_SINGLE_D_NX; j++) {
         s->xp[j] = 0.0000000000000000e+00;
     }
-    for (j = 0u; j < FQ_PAPER_SINGLE_NU; j++) {
+    for (j = 0u; j < FQ_PAPER_SINGLE_D_NU; j++) {
         s->u_prev[j] = 0.0000000000000000e+00;
     }
-    s->fault = 0u;
 }
 
-void fq_paper_single_step(fq_paper_single_state *s, const fq_paper_single_inputs *in, fq_paper_single_outputs *out)
+FQ_PAPER_SINGLE_D_CODE_SECTION void fq_paper_single_d_reset(fq_paper_single_d_state *s)
 {
-    uint8_t bad = 0u;
+    uint32_t i;
+    fq_paper_single_d_zero_estimate(s);
+    for (i = 0u; i < FQ_PAPER_SINGLE_D_NY; i++) {
+        s->run[i] = 0u;
+    }
+    s->fault = 0u;
+    s->latched = 0u;
+    s->n_invalid = 0u;
+}
+
+/* validity of the readings: .invalid, the run counters and the sensor fault bits */
+static unsigned int fq_paper_single_d_check_inputs(fq_paper_single_d_state *s, const fq_paper_single_d_inputs *in, fq_paper_single_d_outputs *out)
+{
+    unsigned int invalid = 0u;
+    unsigned int w = 0u;
+    uint32_t i;
+    for (i = 0u; i < FQ_PAPER_SINGLE_D_NY; i++) {
+        if (fq_inrange_d(in->y[i], fq_paper_single_d_y_range[i]) == 0u) {
+            invalid |= (1u << i);
+            if (s->run[i] < FQ_PAPER_SINGLE_D_FAULT_AFTER) {
+                s->run[i]++;
+            }
+            if (s->n_invalid < UINT32_MAX) {
+                s->n_invalid++;
+            }
+        } else {
+            s->run[i] = 0u;
+        }
+        if (s->run[i] >= FQ_PAPER_SINGLE_D_FAULT_AFTER) {
+            w |= (1u << i);
+        }
+    }
+    out->invalid = (uint_least16_t)invalid;
+    out->n_invalid = s->n_invalid;
+    return w;
+}
+
+FQ_PAPER_SINGLE_D_RAMFUNC void fq_paper_single_d_output(fq_paper_single_d_state *s, const fq_paper_single_d_inputs *in, fq_paper_single_d_outputs *out)
+{
+    unsigned int w = fq_paper_single_d_check_inputs(s, in, out);
+    unsigned int finite = 1u;
     uint32_t i;
     uint32_t j;
+    fq_paper_single_d_real *z = s->z;           /* [xh; u]: corrected estimate, then the command */
 
-    for (i = 0u; i < FQ_PAPER_SINGLE_NY; i++) {
-        if (fq_isfinite_d(in->y[i]) == 0u) {
-            bad = 1u;
-        }
+    for (j = 0u; j < FQ_PAPER_SINGLE_D_NX; j++) {
+        z[j] = s->xp[j];
     }
-    out->input_fault = bad;
-    if (bad != 0u) {
-        /* non-finite reading: zero command, latch the fault, restart the estimate */
-        s->fault = 1u;
-        for (j = 0u; j < FQ_PAPER_SINGLE_NX; j++) {
-            s->xp[j] = 0.0000000000000000e+00;
-        }
-        for (i = 0u; i < FQ_PAPER_SINGLE_NU; i++) {
-            s->u_prev[i] = 0.0000000000000000e+00;
-            out->u[i] = 0.0000000000000000e+00;
-            out->volts[i] = 0.0000000000000000e+00;
-        }
-    } else {
-        fq_paper_single_real r[FQ_PAPER_SINGLE_NY];            /* innovation */
-        fq_paper_single_real z[FQ_PAPER_SINGLE_NX + FQ_PAPER_SINGLE_NU]; /* [xh; u]: corrected estimate, then the command */
+    if ((w == 0u) && (out->invalid == 0u)) {
         /* correct: r = (y - y_offset) - C xp - D u_prev;  xh = xp + M r (M^T row by row) */
-        for (i = 0u; i < FQ_PAPER_SINGLE_NY; i++) {
-            r[i] = ((in->y[i] - fq_paper_single_y_offset[i])
-                    - fq_dot_d(fq_paper_single_C[i], s->xp, FQ_PAPER_SINGLE_NX))
-                   - fq_dot_d(fq_paper_single_D[i], s->u_prev, FQ_PAPER_SINGLE_NU);
+        fq_paper_single_d_real r[FQ_PAPER_SINGLE_D_NY];
+        for (i = 0u; i < FQ_PAPER_SINGLE_D_NY; i++) {
+            r[i] = in->y[i] - fq_dot_d(fq_paper_single_d_C[i], s->xp, 19u);
         }
-        for (j = 0u; j < FQ_PAPER_SINGLE_NX; j++) {
-            z[j] = s->xp[j];
-        }
-        for (i = 0u; i < FQ_PAPER_SINGLE_NY; i++) {
-            const fq_paper_single_real ri = r[i];
-            for (j = 0u; j < FQ_PAPER_SINGLE_NX; j++) {
-                z[j] += fq_paper_single_MT[i][j] * ri;
+        for (i = 0u; i < FQ_PAPER_SINGLE_D_NY; i++) {
+            const fq_paper_single_d_real ri = r[i];
+            for (j = 0u; j < FQ_PAPER_SINGLE_D_NX; j++) {
+                z[j] += fq_paper_single_d_MT[i][j] * ri;
             }
         }
-        /* command: u = sat(-K xh); the new u is also the held command of the next sample */
-        for (i = 0u; i < FQ_PAPER_SINGLE_NU; i++) {
-            const fq_paper_single_real u = fq_sat_d(-fq_dot_d(fq_paper_single_K[i], z, FQ_PAPER_SINGLE_NX), fq_paper_single_u_max);
-            z[FQ_PAPER_SINGLE_NX + i] = u;
-            s->u_prev[i] = u;
-            out->u[i] = u;
-            out->volts[i] = u * fq_paper_single_V_max[i];
+    }
+    /* command: u = sat(-K xh); a non-finite v fails both comparisons of fq_inrange */
+    for (i = 0u; i < FQ_PAPER_SINGLE_D_NU; i++) {
+        const fq_paper_single_d_real v = -fq_dot_d(fq_paper_single_d_K[i], z, FQ_PAPER_SINGLE_D_NX);
+        if (fq_isfinite_d(v) == 0u) {
+            finite = 0u;
+        } else if (fq_inrange_d(v, fq_paper_single_d_u_max) == 0u) {
+            w |= FQ_PAPER_SINGLE_D_STATUS_CMD_SAT;
+        } else {
+            /* inside the limit */
         }
-        /* predict: xp = A xh + B u = [A B] [xh; u] */
-        for (j = 0u; j < FQ_PAPER_SINGLE_NX; j++) {
-            s->xp[j] = fq_dot_d(fq_paper_single_AB[j], z, FQ_PAPER_SINGLE_NX + FQ_PAPER_SINGLE_NU);
+        z[FQ_PAPER_SINGLE_D_NX + i] = fq_sat_d(v, fq_paper_single_d_u_max);
+    }
+    if (finite == 0u) {
+        w |= FQ_PAPER_SINGLE_D_FAULT_NONFINITE;
+    }
+    if ((w & FQ_PAPER_SINGLE_D_FAULT_HALT) != 0u) {
+        /* fault: zero command, zero estimate (restarts from zero when the fault clears) */
+        fq_paper_single_d_zero_estimate(s);
+    }
+    for (i = 0u; i < FQ_PAPER_SINGLE_D_NU; i++) {
+        out->u[i] = z[FQ_PAPER_SINGLE_D_NX + i];
+        out->volts[i] = z[FQ_PAPER_SINGLE_D_NX + i] * fq_paper_single_d_V_max[i];
+    }
+    s->fault = (uint_least16_t)w;
+    s->latched = (uint_least16_t)(s->latched | (w & FQ_PAPER_SINGLE_D_FAULT_MASK));
+    out->fault = s->fault;
+}
+
+FQ_PAPER_SINGLE_D_RAMFUNC void fq_paper_single_d_update(fq_paper_single_d_state *s, const fq_paper_single_d_inputs *in, fq_paper_single_d_outputs *out)
+{
+    (void)in;
+    if ((s->fault & FQ_PAPER_SINGLE_D_FAULT_HALT) == 0u) {
+        unsigned int finite = 1u;
+        uint32_t j;
+        /* predict: xp = A xh + B u = [A B] [xh; u]; the command is held for D */
+        for (j = 0u; j < FQ_PAPER_SINGLE_D_NX; j++) {
+            s->xp[j] = fq_dot_d(fq_paper_single_d_AB[j], s->z, FQ_PAPER_SINGLE_D_NX + FQ_PAPER_SINGLE_D_NU);
+            finite &= fq_isfinite_d(s->xp[j]);
+        }
+        for (j = 0u; j < FQ_PAPER_SINGLE_D_NU; j++) {
+            s->u_prev[j] = s->z[FQ_PAPER_SINGLE_D_NX + j];
+        }
+        if (finite == 0u) {
+            /* the command already went out; the next sample starts from a zero estimate */
+            fq_paper_single_d_zero_estimate(s);
+            s->fault = (uint_least16_t)(s->fault | FQ_PAPER_SINGLE_D_FAULT_NONFINITE);
+            s->latched = (uint_least16_t)(s->latched | FQ_PAPER_SINGLE_D_FAULT_NONFINITE);
+            out->fault = s->fault;
         }
     }
-    out->fault = s->fault;
+}
+
+FQ_PAPER_SINGLE_D_RAMFUNC void fq_paper_single_d_step(fq_paper_single_d_state *s, const fq_paper_single_d_inputs *in, fq_paper_single_d_outputs *out)
+{
+    fq_paper_single_d_output(s, in, out);
+    fq_paper_single_d_update(s, in, out);
 }

@@ -2,7 +2,7 @@
  * fq_paper_single_d_controller.h - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-single
- * design.json:       sha256 59a552941cb6a2461f19a302cbe05c210f0031614fd017e7a93470e00adfba81
+ * design.json:       sha256 fe42dca4dd24568788b97043ecfadc4ffebd254415937133c59757c731d127b1
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_single_d_real)

@@ -2,15 +2,15 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-single
- * design.json:       sha256 6540c8fe5d4638b8b279edc4c0009dc216ef9d03c47e58ccc8bceef219b57266
+ * design.json:       sha256 fe42dca4dd24568788b97043ecfadc4ffebd254415937133c59757c731d127b1
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
- * numeric type:      double (fq_paper_single_real)
- * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_single`.
+ * numeric type:      double (fq_paper_single_d_real)
+ * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_single_d`.
  *
- * Multiply-adds per step: 5 (5 per shunt). See shunt.h for the law and the API.
+ * Multiply-adds per step: 4 (a2 = 0: 4 per shunt). See fq_paper_single_d_shunt.h for the law and the API.
  */
-#include "shunt.h"
+#include "fq_paper_single_d_shunt.h"
 #include "fq_util.h"
 
 /*
@@ -21,61 +21,87 @@
  * lead (1.5 - 0.5 z^-1) that cancels the delay of the zero-order-hold current drive:
  * g = -1 / (R + L c), b0 = 1.5 g, b1 = g, b2 = -0.5 g, a1 = (R - L c) / (R + L c), a2 = 0.
  */
-static const fq_paper_single_real fq_paper_single_shunt_sos[FQ_PAPER_SINGLE_SHUNT_N][5] = {
+FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_shunt_sos[FQ_PAPER_SINGLE_D_SHUNT_N][5] = {
     /* patch p1: R = 292.578559 ohm, L = 6.01670698 H, f_e = 141.8159 Hz, limit 0.0465619 A */
-    { -6.2261061005778841e-06, -4.1507374003852561e-06, 2.0753687001926280e-06, -9.9757116646341126e-01, 0.0000000000000000e+00 }
+    { -3.1145582354196176e-06, -2.0763721569464114e-06, 1.0381860784732059e-06, -9.9878499605184323e-01, 0.0000000000000000e+00 }
 };
 
 /* i_max: current limit of each shunt, amperes (design.json shunts[j].current_limit_A). */
-static const fq_paper_single_real fq_paper_single_shunt_i_max[FQ_PAPER_SINGLE_SHUNT_N] = {
+FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_shunt_i_max[FQ_PAPER_SINGLE_D_SHUNT_N] = {
     4.6561890039382062e-02
 };
 
-void fq_paper_single_shunt_init(fq_paper_single_shunt_state *s)
+/* v_range: a voltage is valid when finite and within +-v_range (design.json shunts[j].range,
+   else the largest finite value: finiteness only). */
+FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_shunt_v_range[FQ_PAPER_SINGLE_D_SHUNT_N] = {
+    2.5000000000000000e+03
+};
+
+FQ_PAPER_SINGLE_D_CODE_SECTION void fq_paper_single_d_shunt_init(fq_paper_single_d_shunt_state *s)
 {
-    fq_paper_single_shunt_reset(s);
+    fq_paper_single_d_shunt_reset(s);
 }
 
-void fq_paper_single_shunt_reset(fq_paper_single_shunt_state *s)
+FQ_PAPER_SINGLE_D_CODE_SECTION void fq_paper_single_d_shunt_reset(fq_paper_single_d_shunt_state *s)
 {
     uint32_t j;
-    for (j = 0u; j < FQ_PAPER_SINGLE_SHUNT_N; j++) {
+    for (j = 0u; j < FQ_PAPER_SINGLE_D_SHUNT_N; j++) {
         s->z1[j] = 0.0000000000000000e+00;
         s->z2[j] = 0.0000000000000000e+00;
+        s->run[j] = 0u;
     }
     s->fault = 0u;
+    s->latched = 0u;
+    s->n_invalid = 0u;
 }
 
-void fq_paper_single_shunt_step(fq_paper_single_shunt_state *s, const fq_paper_single_shunt_inputs *in,
-                             fq_paper_single_shunt_outputs *out)
+FQ_PAPER_SINGLE_D_RAMFUNC void fq_paper_single_d_shunt_step(fq_paper_single_d_shunt_state *s, const fq_paper_single_d_shunt_inputs *in,
+                             fq_paper_single_d_shunt_outputs *out)
 {
-    uint8_t bad = 0u;
+    unsigned int w = 0u;
+    unsigned int invalid = 0u;
     uint32_t j;
 
-    for (j = 0u; j < FQ_PAPER_SINGLE_SHUNT_N; j++) {
-        if (fq_isfinite_d(in->v[j]) == 0u) {
-            bad = 1u;
-        }
-    }
-    out->input_fault = bad;
-    if (bad != 0u) {
-        /* non-finite voltage: zero current, latch the fault, restart every recursion */
-        s->fault = 1u;
-        for (j = 0u; j < FQ_PAPER_SINGLE_SHUNT_N; j++) {
+    for (j = 0u; j < FQ_PAPER_SINGLE_D_SHUNT_N; j++) {
+        const fq_paper_single_d_real *c = fq_paper_single_d_shunt_sos[j];
+        const fq_paper_single_d_real x = in->v[j];
+        fq_paper_single_d_real i = 0.0000000000000000e+00;
+        if (fq_inrange_d(x, fq_paper_single_d_shunt_v_range[j]) == 0u) {
+            /* invalid voltage: zero current on this shunt, its recursion restarted */
+            invalid |= (1u << j);
+            if (s->run[j] < FQ_PAPER_SINGLE_D_FAULT_AFTER) {
+                s->run[j]++;
+            }
+            if (s->n_invalid < UINT32_MAX) {
+                s->n_invalid++;
+            }
             s->z1[j] = 0.0000000000000000e+00;
             s->z2[j] = 0.0000000000000000e+00;
-            out->i[j] = 0.0000000000000000e+00;
-        }
-    } else {
-        for (j = 0u; j < FQ_PAPER_SINGLE_SHUNT_N; j++) {
-            const fq_paper_single_real *c = fq_paper_single_shunt_sos[j];
-            const fq_paper_single_real x = in->v[j];
+        } else {
             /* TDF-II; the limited output drives the recursion (anti-windup) */
-            const fq_paper_single_real y = fq_sat_d((c[0] * x) + s->z1[j], fq_paper_single_shunt_i_max[j]);
-            s->z1[j] = ((c[1] * x) - (c[3] * y)) + s->z2[j];
-            s->z2[j] = (c[2] * x) - (c[4] * y);
-            out->i[j] = y;
+            const fq_paper_single_d_real y = (c[0] * x) + s->z1[j];
+            s->run[j] = 0u;
+            i = fq_sat_d(y, fq_paper_single_d_shunt_i_max[j]);
+            if (fq_inrange_d(y, fq_paper_single_d_shunt_i_max[j]) == 0u) {
+                w |= FQ_PAPER_SINGLE_D_SHUNT_STATUS_LIMIT;
+            }
+            s->z1[j] = ((c[1] * x) - (c[3] * i)) + s->z2[j];
+            s->z2[j] = c[2] * x;             /* a2 = 0 in every shunt: - a2 i skipped */
+            if ((fq_isfinite_d(y) & fq_isfinite_d(s->z1[j]) & fq_isfinite_d(s->z2[j])) == 0u) {
+                w |= FQ_PAPER_SINGLE_D_SHUNT_FAULT_NONFINITE;
+                i = 0.0000000000000000e+00;
+                s->z1[j] = 0.0000000000000000e+00;
+                s->z2[j] = 0.0000000000000000e+00;
+            }
         }
+        if (s->run[j] >= FQ_PAPER_SINGLE_D_FAULT_AFTER) {
+            w |= (1u << j);
+        }
+        out->i[j] = i;
     }
+    s->fault = (uint_least16_t)w;
+    s->latched = (uint_least16_t)(s->latched | (w & FQ_PAPER_SINGLE_D_SHUNT_FAULT_MASK));
     out->fault = s->fault;
+    out->invalid = (uint_least16_t)invalid;
+    out->n_invalid = s->n_invalid;
 }

@@ -3,14 +3,14 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-thermal-20
- * design.json:       sha256 aafec4ea14ed028e4a4924aa0fc8a76e76da74881ca9779d0dc6e639914fbac8
+ * design.json:       sha256 5347e02e67e5266bd3d55a167a67483f5580b384879c7dae085bd9f6bae10e89
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
- * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q)
- * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_thermal_20` (formats from signal_ranges.json).
+ * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q_q)
+ * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_thermal_20_q` (formats from signal_ranges.json).
  *
- * Multiply-adds per step: 1044 (innovation p(2n+m+1), correction 2n(p+1), command m 2n,
- * volts m, prediction 2n(2n+m)). See controller.h for the algorithm, the API and the format.
+ * Multiply-adds per step: 1044 (204 in fq_paper_thermal_20_q_output: innovation p(2n+m+1), correction
+ * 2n(p+1), command m 2n, volts m; 840 in fq_paper_thermal_20_q_update: prediction 2n(2n+m)). See controller.h for the algorithm, the API and the format.
  *
  * Coefficient tables are row-scaled: row j of a table multiplies inputs of fraction bits f_l
  * by integers q_jl = round(a_jl 2^(F_j - f_l)), so every product of the row carries F_j
@@ -18,25 +18,29 @@
  * n terms), and the row's _SHIFT entry (F_j minus the output's fraction bits) rounds it to
  * the output format (codegen/fixed_point.py).
  */
-#include "controller.h"
+#include "fq_paper_thermal_20_q_controller.h"
+#define FQ_INTEGER_ONLY
 #include "fq_util.h"
+
+const char fq_paper_thermal_20_q_design_sha256[65] = "5347e02e67e5266bd3d55a167a67483f5580b384879c7dae085bd9f6bae10e89";
+const char fq_paper_thermal_20_q_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*
  * RC: -C (design.json active.discrete_model.C), p x 2n, row-scaled for the innovation sum
  * r = RY (y - y_offset) + RC xp + RD u_prev.
  */
-static const int32_t fq_paper_thermal_20_RC[FQ_PAPER_THERMAL_20_NY][FQ_PAPER_THERMAL_20_NX] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_RC[FQ_PAPER_THERMAL_20_Q_NY][FQ_PAPER_THERMAL_20_Q_NX] = {
     {
-        -47188702, -35754657, -8303045, 11758561, -25408731, 9935740,
-        11320202, -4091636, -1019840, -1282414, 5568621, 1320716,
-        2278002, 6432492, 0, 0, 0, 0,
+        -47188702, -17877329, -8303045, 5879281, -12704366, 4967870,
+        5660101, -4091636, -509920, -641207, 2784310, 1320716,
+        1139001, 3216246, 0, 0, 0, 0,
         0, 0, 0, 0, 0, 0,
         0, 0, 0, 0
     },
     {
-        -46358667, 22606832, 23176004, -13030416, -19749999, 1967833,
-        -5399915, -1087310, 5861754, -3125129, -1967169, 3013947,
-        2726143, 7186131, 0, 0, 0, 0,
+        -46358667, 11303416, 23176004, -6515208, -9874999, 983917,
+        -2699958, -1087310, 2930877, -1562564, -983584, 3013947,
+        1363071, 3593065, 0, 0, 0, 0,
         0, 0, 0, 0, 0, 0,
         0, 0, 0, 0
     }
@@ -45,7 +49,7 @@ static const int32_t fq_paper_thermal_20_RC[FQ_PAPER_THERMAL_20_NY][FQ_PAPER_THE
 /*
  * RD: -D (design.json active.discrete_model.D), p x m, in the innovation rows' scaling.
  */
-static const int32_t fq_paper_thermal_20_RD[FQ_PAPER_THERMAL_20_NY][FQ_PAPER_THERMAL_20_NU] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_RD[FQ_PAPER_THERMAL_20_Q_NY][FQ_PAPER_THERMAL_20_Q_NU] = {
     {
         0, 0
     },
@@ -57,21 +61,21 @@ static const int32_t fq_paper_thermal_20_RD[FQ_PAPER_THERMAL_20_NY][FQ_PAPER_THE
 /*
  * RY: the unit coefficient of (y - y_offset) in each innovation row's scaling (a power of two).
  */
-static const int32_t fq_paper_thermal_20_RY[FQ_PAPER_THERMAL_20_NY] = {
-    67108864, 67108864
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_RY[FQ_PAPER_THERMAL_20_Q_NY] = {
+    67108864, 33554432
 };
 
 /*
  * R_SHIFT: rounding shift of each innovation sum to the format of r.
  */
-static const uint8_t fq_paper_thermal_20_R_SHIFT[FQ_PAPER_THERMAL_20_NY] = {
-    25u, 25u
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_20_q_R_SHIFT[FQ_PAPER_THERMAL_20_Q_NY] = {
+    24u, 25u
 };
 
 /*
  * ZX: the unit coefficient of xp in each correction row's scaling (a power of two).
  */
-static const int32_t fq_paper_thermal_20_ZX[FQ_PAPER_THERMAL_20_NX] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_ZX[FQ_PAPER_THERMAL_20_Q_NX] = {
     536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912,
     536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912,
     536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912, 536870912,
@@ -82,139 +86,139 @@ static const int32_t fq_paper_thermal_20_ZX[FQ_PAPER_THERMAL_20_NX] = {
  * M: Kalman current-estimator gain (design.json active.observer.M), 2n x p, row-scaled;
  * xh = ZX xp + M r.
  */
-static const int32_t fq_paper_thermal_20_M[FQ_PAPER_THERMAL_20_NX][FQ_PAPER_THERMAL_20_NY] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_M[FQ_PAPER_THERMAL_20_Q_NX][FQ_PAPER_THERMAL_20_Q_NY] = {
     {
-        253580444, 202097268
+        126790222, 202097268
     },
     {
-        318500701, -269986144
+        318500701, -539972288
     },
     {
-        249770239, 53452757
+        124885119, 53452757
     },
     {
-        70366117, -5013550
+        70366117, -10027100
     },
     {
-        79112825, -19236170
+        79112825, -38472340
     },
     {
-        268611067, 13390159
+        268611067, 26780317
     },
     {
-        224805397, 48878515
+        224805397, 97757029
     },
     {
-        -621663845, 298273341
+        -310831923, 298273341
     },
     {
-        -261900357, 86198377
+        -261900357, 172396753
     },
     {
-        -330326961, 10709097
+        -330326961, 21418193
     },
     {
-        612155723, -245124569
+        612155723, -490249139
     },
     {
-        -45199700, 241155545
+        -22599850, 241155545
     },
     {
-        395607792, -91487630
+        395607792, -182975260
     },
     {
-        209593113, 198046905
+        209593113, 396093811
     },
     {
-        263517314, 397923472
+        131758657, 397923472
     },
     {
-        611008196, -133359154
+        305504098, -133359154
     },
     {
-        -162825079, -220091078
+        -81412539, -220091078
     },
     {
-        -398546757, 336221405
+        -199273379, 336221405
     },
     {
-        463593183, 222435304
+        463593183, 444870608
     },
     {
-        -418395322, 125329626
+        -418395322, 250659251
     },
     {
-        -365363567, 224905242
+        -365363567, 449810484
     },
     {
-        287780979, 25212939
+        287780979, 50425878
     },
     {
-        14762281, -327598312
+        14762281, -655196624
     },
     {
-        292374530, 263282317
+        292374530, 526564635
     },
     {
-        -195679794, 137887313
+        -97839897, 137887313
     },
     {
-        -229217034, -314996787
+        -229217034, -629993574
     },
     {
-        -43025572, -463878287
+        -21512786, -463878287
     },
     {
-        -21723618, -208394081
+        -21723618, -416788163
     }
 };
 
 /*
  * Z_SHIFT: rounding shift of each correction sum to the format of xh.
  */
-static const uint8_t fq_paper_thermal_20_Z_SHIFT[FQ_PAPER_THERMAL_20_NX] = {
-    29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 30u, 28u, 29u, 29u, 29u,
-    29u, 29u, 29u, 29u, 29u, 28u, 29u, 29u, 29u, 29u, 29u, 29u
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_20_q_Z_SHIFT[FQ_PAPER_THERMAL_20_Q_NX] = {
+    29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 30u, 29u, 29u, 29u, 29u, 29u,
+    29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u, 29u
 };
 
 /*
  * NK: -K, the discrete LQR gain (design.json active.lqr.K), m x 2n, row-scaled; u = NK xh.
  */
-static const int32_t fq_paper_thermal_20_NK[FQ_PAPER_THERMAL_20_NU][FQ_PAPER_THERMAL_20_NX] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_NK[FQ_PAPER_THERMAL_20_Q_NU][FQ_PAPER_THERMAL_20_Q_NX] = {
     {
-        -41365639, 50076775, -7358104, 44572255, 17607736, 5881724,
-        1266032, -4223532, -2244371, 4600062, -6986739, -13558139,
-        -8605833, -8631812, -60492555, 12691274, -1970658, -29359886,
-        26899634, 36037592, 32082006, -2354943, -23663052, 22523617,
-        -21535669, -20289868, -276571, -39723964
+        -39614548, 17265864, -3744482, 13357080, 5188135, 567689,
+        -2081421, -2042942, 70141, 350821, 1751117, -1278852,
+        -4459665, 1525453, -39069552, 2760271, -1918163, -25828084,
+        12481292, 15049412, 10099516, -3377336, -8279270, 6062546,
+        -16351508, -8806046, -4970701, -14841765
     },
     {
-        24694665, 4820832, 10878015, 1538072, -22454350, 3276687,
-        -5850963, 8350463, 5522288, 14721932, 10658153, 8909419,
-        8872898, -9559050, -35157500, 60605551, 15168388, 15444865,
-        -35083843, 23916681, -23012703, 9976439, 4924677, 21335507,
-        4820702, 11093459, 2913162, -12750779
+        19557790, 5793342, 9196125, -265810, -9202111, 998240,
+        -989533, 3982334, 1024532, 3952804, 6928804, 1697968,
+        5104395, -1597233, -55003502, 76640670, 15397695, 19331453,
+        -18100966, 11208899, -10872071, 9746362, 2383450, 12797818,
+        7074406, 6288090, 5944790, -6247505
     }
 };
 
 /*
  * K_SHIFT: rounding shift of each command sum to the format of u.
  */
-static const uint8_t fq_paper_thermal_20_K_SHIFT[FQ_PAPER_THERMAL_20_NU] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_20_q_K_SHIFT[FQ_PAPER_THERMAL_20_Q_NU] = {
     24u, 23u
 };
 
 /*
  * VQ: V_max per patch (design.json active.V_max) scaled for volts = VQ u.
  */
-static const int32_t fq_paper_thermal_20_VQ[FQ_PAPER_THERMAL_20_NU] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_VQ[FQ_PAPER_THERMAL_20_Q_NU] = {
     2097152000, 2097152000
 };
 
 /*
  * V_SHIFT: rounding shift of each volts product to the format of volts.
  */
-static const uint8_t fq_paper_thermal_20_V_SHIFT[FQ_PAPER_THERMAL_20_NU] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_20_q_V_SHIFT[FQ_PAPER_THERMAL_20_Q_NU] = {
     30u, 30u
 };
 
@@ -222,299 +226,382 @@ static const uint8_t fq_paper_thermal_20_V_SHIFT[FQ_PAPER_THERMAL_20_NU] = {
  * AB: [Ad | Bd] (design.json active.discrete_model.A, B), 2n x (2n+m), row-scaled;
  * xp = AB [xh; u]; state [q, dq/dt] modal, mass-normalised.
  */
-static const int32_t fq_paper_thermal_20_AB[FQ_PAPER_THERMAL_20_NX][FQ_PAPER_THERMAL_20_NX + FQ_PAPER_THERMAL_20_NU] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_AB[FQ_PAPER_THERMAL_20_Q_NX][FQ_PAPER_THERMAL_20_Q_NX + FQ_PAPER_THERMAL_20_Q_NU] = {
     {
-        67090505, -61688, -13898, 7248, -13208, 7811,
-        -12957, 2485, 984, -7613, 254, 435,
-        703, -4369, 3431239, -2547, -560, 839,
-        -755, -1514, -747, 96, 125, -1389,
-        160, 94, 144, -836, 8735, 5230
+        67090505, -30844, -13898, 3624, -6604, 3905,
+        -6478, 2485, 492, -3806, 254, 217,
+        703, -2185, 3431239, -2547, -560, 839,
+        -378, -757, -373, 96, 62, -694,
+        160, 47, 144, -418, 4367, 2615
     },
     {
-        229597, 66914079, -8234, 136659, -149641, 45435,
-        2189, -10656, -43, -14104, -24697, -8283,
-        263, -30568, 3033, 6854905, 810, 5794,
-        -6714, 3371, -3170, 232, -126, -3122,
-        -1306, -944, 297, -4922, 9019, -32196
+        459194, 66914079, -16467, 136659, -149641, 45435,
+        2189, -21313, -43, -14104, -49393, -8283,
+        525, -30568, 6065, 13709810, 1621, 11587,
+        -6714, 3371, -3170, 464, -126, -3122,
+        -2612, -944, 594, -4922, 9019, -32196
     },
     {
-        51531, -15873, 66861852, -129640, -150859, -5361,
-        15864, 6459, -3597, -6348, 6645, -2602,
-        -11308, -12405, 708, 549, 6848949, -4438,
-        -5763, -352, 935, 706, 2739, -1212,
-        534, -34, -1565, -1906, 2996, -7098
+        51531, -7937, 66861852, -64820, -75429, -2681,
+        7932, 6459, -1799, -3174, 6645, -1301,
+        -11308, -6202, 708, 549, 6848949, -4438,
+        -2882, -176, 468, 706, 1370, -606,
+        534, -17, -1565, -953, 1498, -3549
     },
     {
-        -23797, -166437, 127648, 66197314, -14245, 1454,
-        83866, 68904, -13105, 24097, -1987, 9111,
-        -5486, 13361, 774, -4560, 4347, 6826648,
-        -2471, -2, 5932, 5162, -2222, 4534,
-        1136, -130, -693, 2272, 39137, -25085
+        -47594, -166437, 255296, 66197314, -14245, 1454,
+        83866, 137808, -13105, 24097, -3974, 9111,
+        -10972, 13361, 1549, -9120, 8694, 13653296,
+        -2471, -2, 5932, 10323, -2222, 4534,
+        2272, -130, -1386, 2272, 39137, -25085
     },
     {
-        24353, 176477, 158912, -8366, 66037016, -3358,
-        65771, 16066, -12586, -74102, 10873, 5975,
-        3088, -22807, -191, 4430, 4818, -2268,
-        6823011, -112, 4714, 930, -2026, -12508,
-        -66, -1283, -390, -4167, -39997, 48797
+        48707, 176477, 317823, -8366, 66037016, -3358,
+        65771, 32132, -12586, -74102, 21747, 5975,
+        6177, -22807, -383, 8860, 9636, -4537,
+        6823011, -112, 4714, 1861, -2026, -12508,
+        -132, -1283, -779, -4167, -39997, 48797
     },
     {
-        88386, -126962, 21282, -22109, -16878, 65802967,
-        -123410, 84555, 11732, -10732, -12144, -326,
-        -5431, -921, -6645, -3800, 757, -960,
-        -339, 13624306, -8329, 6011, 1463, -294,
-        -736, -731, -893, 542, -127254, -73953
+        176771, -126962, 42564, -22109, -16878, 65802967,
+        -123410, 169109, 11732, -10732, -24288, -326,
+        -10862, -921, -13291, -7600, 1515, -1919,
+        -339, 13624306, -8329, 12022, 1463, -294,
+        -1472, -731, -1786, 542, -127254, -73953
     },
     {
-        199930, 31931, 6016, -373978, -263488, 113977,
-        64871449, 13495, 8641, -6338, -154058, -87688,
-        30182, -23746, 3965, -5504, -90, -12414,
-        -8586, 7920, 13560795, 731, 1989, 1755,
-        -10607, -13257, 4327, -3147, -41347, 78086
+        399861, 31931, 12033, -373978, -263488, 113977,
+        64871449, 26990, 8641, -6338, -308116, -87688,
+        60365, -23746, 7930, -11007, -180, -24828,
+        -8586, 7920, 13560795, 1462, 1989, 1755,
+        -21213, -13257, 8653, -3147, -41347, 78086
     },
     {
-        -133619, 43682, -3243, -1173299, -179932, -365464,
-        35455, 64428389, -19381, 20488, 57166, -137321,
-        223043, 43060, -3450, 9114, 1989, -36618,
-        -7518, -24151, 1655, 13529051, -1924, 2705,
-        4701, -22318, 31801, 3699, 36955, -164008
+        -133619, 21841, -3243, -586650, -89966, -182732,
+        17727, 64428389, -9691, 10244, 57166, -68661,
+        223043, 21530, -3450, 9114, 1989, -36618,
+        -3759, -12075, 827, 13529051, -962, 1352,
+        4701, -11159, 31801, 1849, 18477, -82004
     },
     {
-        -84164, 10124, -33589, 138120, 126149, -29354,
-        93228, -151, 63986936, -9102, -25444, 186064,
-        33585, 13481, -1518, -132, 11653, 3031,
-        3119, -2301, 7997, 357, 27006700, -2625,
-        -1913, 27442, 4275, 1619, 24173, -23344
+        -168327, 10124, -67179, 138120, 126149, -29354,
+        93228, -303, 63986936, -9102, -50889, 186064,
+        67171, 13481, -3035, -263, 23306, 6061,
+        3119, -2301, 7997, 715, 27006700, -2625,
+        -3826, 27442, 8550, 1619, 24173, -23344
     },
     {
-        602003, 313091, 56997, -529177, 1507503, -44254,
-        22665, 20545, 232, 63810746, 125909, 81102,
-        25014, -412053, 7558, 5992, 589, -13239,
-        42308, -693, 6779, 1356, -1342, 26988318,
-        9479, 12284, 4990, -66552, -117989, -194397
+        1204005, 313091, 113995, -529177, 1507503, -44254,
+        22665, 41091, 232, 63810746, 251818, 81102,
+        50028, -412053, 15116, 11984, 1178, -26478,
+        42308, -693, 6779, 2713, -1342, 26988318,
+        18958, 12284, 9979, -66552, -117989, -194397
     },
     {
-        -238803, 263969, -90309, 88966, -65763, -15085,
-        654440, -46238, -606, -152127, 62722409, 5107,
-        -29483, 7112, -1835, 12086, -2475, 13111,
-        -8672, -651, 44834, -2407, -413, -19269,
-        13413436, -2529, -4714, 5823, 225553, -174115
+        -238803, 131985, -90309, 44483, -32882, -7543,
+        327220, -46238, -303, -76063, 62722409, 2554,
+        -29483, 3556, -1835, 12086, -2475, 13111,
+        -4336, -326, 22417, -2407, -206, -9634,
+        13413436, -1265, -4714, 2912, 112776, -87057
     },
     {
-        -42644, 98613, 13253, -5960, -52060, -19027,
-        369009, 145549, -171070, -85504, -35089, 61771071,
-        1986, 18129, -460, 4138, 1719, -5645,
-        -10078, -2660, 22981, 8305, -21719, -10652,
-        -4027, 26698369, 1835, 5446, 41138, -70740
+        -85289, 98613, 26505, -5960, -52060, -19027,
+        369009, 291098, -171070, -85504, -70179, 61771071,
+        3973, 18129, -919, 8276, 3437, -11290,
+        -10078, -2660, 22981, 16610, -21719, -10652,
+        -8055, 26698369, 3669, 5446, 41138, -70740
     },
     {
-        -228491, -60664, 662314, 74654, -124682, -58324,
-        -510849, -966459, -97056, -188736, -21684, -89413,
-        61467009, 29473, -2432, 2009, 22516, 3493,
-        -17087, -5169, -33724, -64275, -14741, -19842,
-        -2790, -6095, 26650855, 3918, 146466, -274986
+        -228491, -30332, 662314, 37327, -62341, -29162,
+        -255424, -966459, -48528, -94368, -21684, -44707,
+        61467009, 14737, -2432, 2009, 22516, 3493,
+        -8543, -2585, -16862, -64275, -7371, -9921,
+        -2790, -3048, 26650855, 1959, 73233, -137493
     },
     {
-        142069, 480065, 176640, -195725, 244611, -10081,
-        52394, -20759, -10519, 499658, -11407, -2076,
-        -24259, 59569428, 598, 13698, 5292, -5031,
-        4373, 621, 3860, -2533, -1689, 59374,
-        1605, 2629, -3393, 26403937, 68443, 53767
+        284137, 480065, 353281, -195725, 244611, -10081,
+        52394, -41518, -10519, 499658, -22814, -2076,
+        -48517, 59569428, 1196, 27396, 10584, -10061,
+        4373, 621, 3860, -5066, -1689, 59374,
+        3211, 2629, -6787, 26403937, 68443, 53767
     },
     {
-        -719599, -2408207, -542397, 281456, -513714, 306053,
-        -503165, 96519, 38082, -294231, 9440, 16730,
-        26915, -165733, 66917867, -140501, -31105, 37548,
-        -38241, -48622, -46319, 7047, 7468, -74304,
-        6578, 4815, 7445, -43992, 341451, 204360
+        -719599, -1204103, -542397, 140728, -256857, 153026,
+        -251583, 96519, 19041, -147115, 9440, 8365,
+        26915, -82867, 66917867, -140501, -31105, 37548,
+        -19120, -24311, -23160, 7047, 3734, -37152,
+        6578, 2407, 7445, -21996, 170726, 102180
     },
     {
-        4478685, -3805850, -161531, 2660831, -2912132, 883521,
-        44715, -207218, -629, -271903, -477361, -159625,
-        4602, -582992, 97425, 66711292, 13046, 158464,
-        -180718, 95916, -60270, -2563, -2509, -79465,
-        -41797, -29344, 6112, -135983, 176245, -628779
+        4478685, -1902925, -161531, 1330416, -1456066, 441760,
+        22358, -207218, -314, -135952, -477361, -79813,
+        4602, -291496, 97425, 66711292, 13046, 158464,
+        -90359, 47958, -30135, -2563, -1255, -39733,
+        -41797, -14672, 6112, -67991, 88122, -314389
     },
     {
-        1004836, -310381, -4820749, -2523161, -2934933, -104241,
-        307348, 124747, -71771, -122384, 127813, -50569,
-        -217252, -236701, 22407, 5404, 66577786, -129649,
-        -162549, -10428, 28753, 18039, 48481, -32009,
-        14789, -4105, -45407, -53409, 58554, -138552
+        1004836, -155190, -4820749, -1261580, -1467466, -52120,
+        153674, 124747, -35885, -61192, 127813, -25284,
+        -217252, -118350, 22407, 5404, 66577786, -129649,
+        -81274, -5214, 14377, 18039, 24240, -16005,
+        14789, -2053, -45407, -26705, 29277, -69276
     },
     {
-        -463428, -3239072, 2483883, -17759552, -273969, 27059,
-        1624292, 1332562, -252902, 465018, -41005, 175948,
-        -104545, 253992, 11098, -144362, 127220, 65921744,
-        -52809, 907, 171270, 146233, -60604, 120241,
-        20703, 9574, -20688, 61714, 762103, -488955
+        -463428, -1619536, 2483883, -8879776, -136985, 13530,
+        812146, 1332562, -126451, 232509, -41005, 87974,
+        -104545, 126996, 11098, -144362, 127220, 65921744,
+        -26404, 454, 85635, 146233, -30302, 60120,
+        20703, 4787, -20688, 30857, 381052, -244477
     },
     {
-        474016, 3432623, 3090979, -160380, -20875943, -64612,
-        1272724, 310659, -242796, -1429588, 209942, 116483,
-        60459, -432186, 355, 145193, 146832, -46893,
-        65797459, -4405, 135429, 28795, -56083, -341736,
-        5943, -16930, -3417, -110881, -778330, 950642
+        948033, 3432623, 6181958, -160380, -20875943, -64612,
+        1272724, 621319, -242796, -1429588, 419884, 116483,
+        120917, -432186, 709, 290387, 293665, -93785,
+        65797459, -4405, 135429, 57590, -56083, -341736,
+        11886, -16930, -6833, -110881, -778330, 950642
     },
     {
-        858309, -1234045, 206733, -216290, -163099, -12703219,
-        -1193685, 816793, 113232, -103721, -116261, -2652,
-        -51571, -9078, -57224, -58140, 10926, -13046,
-        -6098, 65508315, -122066, 86559, 22028, -10014,
-        -11169, -7294, -12242, 4634, -1237692, -719718
+        1716618, -1234045, 413466, -216290, -163099, -12703219,
+        -1193685, 1633585, 113232, -103721, -232522, -2652,
+        -103143, -9078, -114448, -116279, 21852, -26092,
+        -6098, 65508315, -122066, 173119, 22028, -10014,
+        -22339, -7294, -24483, 4634, -1237692, -719718
     },
     {
-        1940539, 308518, 56964, -3621655, -2549410, 1102201,
-        -21716780, 128845, 83447, -61466, -1478107, -838657,
-        288751, -226096, 55206, -48043, 116, -183045,
-        -127324, 114931, 64580579, 11560, 25068, 12761,
-        -154093, -186694, 61985, -46253, -402546, 758051
+        3881078, 308518, 113929, -3621655, -2549410, 1102201,
+        -21716780, 257691, 83447, -61466, -2956213, -838657,
+        577503, -226096, 110411, -96086, 232, -366091,
+        -127324, 114931, 64580579, 23121, 25068, 12761,
+        -308185, -186694, 123969, -46253, -402546, 758051
     },
     {
-        -1295093, 427720, -32329, -11347002, -1738725, -3530900,
-        337394, -25989564, -186227, 196134, 546999, -1311469,
-        2129882, 410777, -44606, 95684, 18703, -551421,
-        -102999, -356397, 27767, 64124835, -31572, 39829,
-        64518, -307279, 456142, 64420, 359448, -1590325
+        -1295093, 213860, -32329, -5673501, -869363, -1765450,
+        168697, -25989564, -93113, 98067, 546999, -655735,
+        2129882, 205389, -44606, 95684, 18703, -551421,
+        -51499, -178199, 13884, 64124835, -15786, 19914,
+        64518, -153639, 456142, 32210, 179724, -795162
     },
     {
-        -407291, 49278, -162552, 666668, 608205, -141541,
-        449128, -760, -15114922, -43653, -122008, 887676,
-        160381, 64166, -10879, 216, 53551, 26233,
-        25641, -16054, 54303, 1699, 63728558, -15734,
-        -13506, 194645, 31865, 12318, 117143, -113063
+        -814582, 49278, -325104, 666668, 608205, -141541,
+        449128, -1520, -15114922, -43653, -244016, 887676,
+        320762, 64166, -21758, 431, 107101, 52466,
+        25641, -16054, 54303, 3398, 63728558, -15734,
+        -27012, 194645, 63730, 12318, 117143, -113063
     },
     {
-        2913255, 1515909, 276670, -2555226, 7275794, -213716,
-        109233, 98446, 1076, -15966148, 602067, 386623,
-        119024, -1951269, 61897, 55329, 7654, -108509,
-        331246, -10809, 36565, 9994, -6410, 63580409,
-        66796, 86333, 32420, -458230, -571707, -940661
+        5826510, 1515909, 553341, -2555226, 7275794, -213716,
+        109233, 196892, 1076, -15966148, 1204133, 386623,
+        238048, -1951269, 123795, 110657, 15308, -217017,
+        331246, -10809, 36565, 19988, -6410, 63580409,
+        133592, 86333, 64839, -458230, -571707, -940661
     },
     {
-        -2301587, 2543957, -871441, 850267, -639770, -142435,
-        6280149, -442484, -5439, -1455416, -42335312, 49141,
-        -279783, 63871, -37829, 161032, -39113, 141343,
-        -94782, -11285, 652395, -38727, -4354, -287897,
-        62436925, -20941, -65111, 60693, 2176898, -1678559
+        -2301587, 1271979, -871441, 425134, -319885, -71217,
+        3140075, -442484, -2719, -727708, -42335312, 24570,
+        -279783, 31936, -37829, 161032, -39113, 141343,
+        -47391, -5643, 326197, -38727, -2177, -143949,
+        62436925, -10471, -65111, 30347, 1088449, -839279
     },
     {
-        -204590, 474134, 63306, -30641, -251070, -90994,
-        1765806, 696071, -817118, -407837, -166833, -25694990,
-        9289, 84534, -4010, 28243, 9361, -27673,
-        -52875, -15999, 172745, 64474, -162083, -79998,
-        -25251, 61499346, 9478, 32179, 197987, -340215
+        -409180, 474134, 126612, -30641, -251070, -90994,
+        1765806, 1392141, -817118, -407837, -333666, -25694990,
+        18579, 84534, -8020, 56486, 18722, -55345,
+        -52875, -15999, 172745, 128949, -162083, -79998,
+        -50501, 61499346, 18957, 32179, 197987, -340215
     },
     {
-        -1099175, -294060, 3182779, 373928, -595160, -275663,
-        -2444132, -4616830, -462441, -900718, -102313, -424333,
-        -27137096, 139473, -21357, 4455, 164285, 23272,
-        -92591, -34608, -248347, -471890, -103511, -159024,
-        -17031, -59278, 61168997, 28750, 704685, -1320784
+        -1099175, -147030, 3182779, 186964, -297580, -137831,
+        -1222066, -4616830, -231220, -450359, -102313, -212166,
+        -27137096, 69737, -21357, 4455, 164285, 23272,
+        -46296, -17304, -124174, -471890, -51755, -79512,
+        -17031, -29639, 61168997, 14375, 352342, -660392
     },
     {
-        685050, 2299221, 845107, -937360, 1175994, -48081,
-        249655, -98006, -49878, 2372532, -54747, -10346,
-        -114304, -36089402, 8928, 106448, 40361, -40727,
-        41792, 1268, 27378, -15612, -11639, 453423,
-        5722, 11837, -24397, 59347897, 326767, 256386
+        1370101, 2299221, 1690215, -937360, 1175994, -48081,
+        249655, -196012, -49878, 2372532, -109494, -10346,
+        -228609, -36089402, 17856, 212896, 80722, -81453,
+        41792, 1268, 27378, -31225, -11639, 453423,
+        11445, 11837, -48794, 59347897, 326767, 256386
     }
 };
 
 /*
  * AB_SHIFT: rounding shift of each prediction sum to the format of xp.
  */
-static const uint8_t fq_paper_thermal_20_AB_SHIFT[FQ_PAPER_THERMAL_20_NX] = {
-    26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 25u, 27u, 26u, 26u, 26u,
-    26u, 26u, 26u, 26u, 26u, 27u, 26u, 26u, 26u, 26u, 26u, 26u
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_20_q_AB_SHIFT[FQ_PAPER_THERMAL_20_Q_NX] = {
+    26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 25u, 26u, 26u, 26u, 26u, 26u,
+    26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u, 26u
 };
 
 /*
  * y_offset: sensor readings at the linearisation point (design.json active.observer.y_offset,
  * zeros when absent), in the readings' formats; subtracted from every reading.
  */
-static const int32_t fq_paper_thermal_20_y_offset[FQ_PAPER_THERMAL_20_NY] = {
-    -162477179, -77359205
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_y_offset[FQ_PAPER_THERMAL_20_Q_NY] = {
+    -81238589, -77359205
+};
+
+/*
+ * y_range: full-scale range of each sensor (design.json active.observer.sensors[i].range) in
+ * the reading's format (nearest code, at most 2^31: then every code is in range); |y| beyond
+ * it is invalid.
+ */
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int64_t fq_paper_thermal_20_q_y_range[FQ_PAPER_THERMAL_20_Q_NY] = {
+    INT64_C(2147483648), INT64_C(2147483648)
 };
 
 /*
  * u_max: command limit (design.json active.u_max) in each command's format, rounded toward zero.
  */
-static const int32_t fq_paper_thermal_20_u_max[FQ_PAPER_THERMAL_20_NU] = {
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_u_max[FQ_PAPER_THERMAL_20_Q_NU] = {
     1073741824, 1073741824
 };
 
-void fq_paper_thermal_20_init(fq_paper_thermal_20_state *s)
+FQ_PAPER_THERMAL_20_Q_CODE_SECTION void fq_paper_thermal_20_q_init(fq_paper_thermal_20_q_state *s)
 {
-    fq_paper_thermal_20_reset(s);
+    fq_paper_thermal_20_q_reset(s);
 }
 
-void fq_paper_thermal_20_reset(fq_paper_thermal_20_state *s)
+/* zero estimate and held command (the faults and counters are kept) */
+static void fq_paper_thermal_20_q_zero_estimate(fq_paper_thermal_20_q_state *s)
 {
     uint32_t j;
-    for (j = 0u; j < FQ_PAPER_THERMAL_20_NX; j++) {
+    for (j = 0u; j < (FQ_PAPER_THERMAL_20_Q_NX + FQ_PAPER_THERMAL_20_Q_NU); j++) {
+        s->z[j] = 0;
+    }
+    for (j = 0u; j < FQ_PAPER_THERMAL_20_Q_NX; j++) {
         s->xp[j] = 0;
     }
-    for (j = 0u; j < FQ_PAPER_THERMAL_20_NU; j++) {
+    for (j = 0u; j < FQ_PAPER_THERMAL_20_Q_NU; j++) {
         s->u_prev[j] = 0;
     }
-    s->fault = 0u;
 }
 
-void fq_paper_thermal_20_step(fq_paper_thermal_20_state *s, const fq_paper_thermal_20_inputs *in, fq_paper_thermal_20_outputs *out)
+FQ_PAPER_THERMAL_20_Q_CODE_SECTION void fq_paper_thermal_20_q_reset(fq_paper_thermal_20_q_state *s)
 {
-    uint8_t bad = 0u;
     uint32_t i;
-    uint32_t j;
+    fq_paper_thermal_20_q_zero_estimate(s);
+    for (i = 0u; i < FQ_PAPER_THERMAL_20_Q_NY; i++) {
+        s->run[i] = 0u;
+    }
+    s->fault = 0u;
+    s->latched = 0u;
+    s->n_invalid = 0u;
+}
 
-    for (i = 0u; i < FQ_PAPER_THERMAL_20_NY; i++) {
-        if (in->y[i] == FQ_PAPER_THERMAL_20_Q_INVALID) {
-            bad = 1u;
+/* validity of the readings (in.valid and the range): .invalid, the run counters, sensor fault bits */
+static unsigned int fq_paper_thermal_20_q_check_inputs(fq_paper_thermal_20_q_state *s, const fq_paper_thermal_20_q_inputs *in, fq_paper_thermal_20_q_outputs *out)
+{
+    unsigned int invalid = 0u;
+    unsigned int w = 0u;
+    uint32_t i;
+    for (i = 0u; i < FQ_PAPER_THERMAL_20_Q_NY; i++) {
+        const int64_t y = (int64_t)in->y[i];
+        const unsigned int flagged = ((unsigned int)in->valid >> i) & 1u;
+        if ((flagged == 0u) || (y > fq_paper_thermal_20_q_y_range[i]) || (y < -fq_paper_thermal_20_q_y_range[i])) {
+            invalid |= (1u << i);
+            if (s->run[i] < FQ_PAPER_THERMAL_20_Q_FAULT_AFTER) {
+                s->run[i]++;
+            }
+            if (s->n_invalid < UINT32_MAX) {
+                s->n_invalid++;
+            }
+        } else {
+            s->run[i] = 0u;
+        }
+        if (s->run[i] >= FQ_PAPER_THERMAL_20_Q_FAULT_AFTER) {
+            w |= (1u << i);
         }
     }
-    out->input_fault = bad;
-    if (bad != 0u) {
-        /* invalid reading: zero command, latch the fault, restart the estimate */
-        s->fault = 1u;
-        for (j = 0u; j < FQ_PAPER_THERMAL_20_NX; j++) {
-            s->xp[j] = 0;
+    out->invalid = (uint_least16_t)invalid;
+    out->n_invalid = s->n_invalid;
+    return w;
+}
+
+FQ_PAPER_THERMAL_20_Q_RAMFUNC void fq_paper_thermal_20_q_output(fq_paper_thermal_20_q_state *s, const fq_paper_thermal_20_q_inputs *in, fq_paper_thermal_20_q_outputs *out)
+{
+    unsigned int w = fq_paper_thermal_20_q_check_inputs(s, in, out);
+    unsigned int clip = 0u;
+    uint32_t i;
+    uint32_t j;
+    fq_paper_thermal_20_q_q r[FQ_PAPER_THERMAL_20_Q_NY];            /* innovation (zero when the sample is dropped) */
+    fq_paper_thermal_20_q_q *z = s->z;                /* [xh; u]: corrected estimate, then the command */
+
+    for (i = 0u; i < FQ_PAPER_THERMAL_20_Q_NY; i++) {
+        r[i] = 0;
+    }
+    if ((w == 0u) && (out->invalid == 0u)) {
+        /* r = (y - y_offset) - C xp - D u_prev (RC = -C, RD = -D) */
+        for (i = 0u; i < FQ_PAPER_THERMAL_20_Q_NY; i++) {
+            const fq_paper_thermal_20_q_q d = fq_satf_q((int64_t)in->y[i] - (int64_t)fq_paper_thermal_20_q_y_offset[i], INT32_MAX, &clip);
+            const int64_t acc = (fq_dot_q(fq_paper_thermal_20_q_RC[i], s->xp, FQ_PAPER_THERMAL_20_Q_NX)
+                                 + fq_dot_q(fq_paper_thermal_20_q_RD[i], s->u_prev, FQ_PAPER_THERMAL_20_Q_NU))
+                                + ((int64_t)fq_paper_thermal_20_q_RY[i] * (int64_t)d);
+            r[i] = fq_satf_q(fq_rshift_q(acc, fq_paper_thermal_20_q_R_SHIFT[i]), INT32_MAX, &clip);
         }
-        for (i = 0u; i < FQ_PAPER_THERMAL_20_NU; i++) {
-            s->u_prev[i] = 0;
+    }
+    /* correct: xh = xp + M r (a prediction-only step when r = 0) */
+    for (j = 0u; j < FQ_PAPER_THERMAL_20_Q_NX; j++) {
+        const int64_t acc = ((int64_t)fq_paper_thermal_20_q_ZX[j] * (int64_t)s->xp[j])
+                            + fq_dot_q(fq_paper_thermal_20_q_M[j], r, FQ_PAPER_THERMAL_20_Q_NY);
+        z[j] = fq_satf_q(fq_rshift_q(acc, fq_paper_thermal_20_q_Z_SHIFT[j]), INT32_MAX, &clip);
+    }
+    /* command: u = sat(-K xh) (NK = -K) */
+    for (i = 0u; i < FQ_PAPER_THERMAL_20_Q_NU; i++) {
+        unsigned int at_limit = 0u;
+        z[FQ_PAPER_THERMAL_20_Q_NX + i] = fq_satf_q(fq_rshift_q(fq_dot_q(fq_paper_thermal_20_q_NK[i], z, FQ_PAPER_THERMAL_20_Q_NX), fq_paper_thermal_20_q_K_SHIFT[i]),
+                                   fq_paper_thermal_20_q_u_max[i], &at_limit);
+        if (at_limit != 0u) {
+            w |= FQ_PAPER_THERMAL_20_Q_STATUS_CMD_SAT;
+        }
+    }
+    if ((w & FQ_PAPER_THERMAL_20_Q_FAULT_HALT) != 0u) {
+        /* fault: zero command, zero estimate (restarts from zero when the fault clears) */
+        fq_paper_thermal_20_q_zero_estimate(s);
+        for (i = 0u; i < FQ_PAPER_THERMAL_20_Q_NU; i++) {
             out->u[i] = 0;
             out->volts[i] = 0;
         }
     } else {
-        fq_paper_thermal_20_q r[FQ_PAPER_THERMAL_20_NY];            /* innovation */
-        fq_paper_thermal_20_q z[FQ_PAPER_THERMAL_20_NX + FQ_PAPER_THERMAL_20_NU]; /* [xh; u]: corrected estimate, then the command */
-        /* correct: r = (y - y_offset) - C xp - D u_prev (RC = -C, RD = -D);  xh = xp + M r */
-        for (i = 0u; i < FQ_PAPER_THERMAL_20_NY; i++) {
-            const fq_paper_thermal_20_q d = fq_sat_q((int64_t)in->y[i] - (int64_t)fq_paper_thermal_20_y_offset[i], INT32_MAX);
-            const int64_t acc = (fq_dot_q(fq_paper_thermal_20_RC[i], s->xp, FQ_PAPER_THERMAL_20_NX)
-                                 + fq_dot_q(fq_paper_thermal_20_RD[i], s->u_prev, FQ_PAPER_THERMAL_20_NU))
-                                + ((int64_t)fq_paper_thermal_20_RY[i] * (int64_t)d);
-            r[i] = fq_sat_q(fq_rshift_q(acc, fq_paper_thermal_20_R_SHIFT[i]), INT32_MAX);
-        }
-        for (j = 0u; j < FQ_PAPER_THERMAL_20_NX; j++) {
-            const int64_t acc = ((int64_t)fq_paper_thermal_20_ZX[j] * (int64_t)s->xp[j])
-                                + fq_dot_q(fq_paper_thermal_20_M[j], r, FQ_PAPER_THERMAL_20_NY);
-            z[j] = fq_sat_q(fq_rshift_q(acc, fq_paper_thermal_20_Z_SHIFT[j]), INT32_MAX);
-        }
-        /* command: u = sat(-K xh) (NK = -K); the new u is also the held command of the next sample */
-        for (i = 0u; i < FQ_PAPER_THERMAL_20_NU; i++) {
-            const fq_paper_thermal_20_q u = fq_sat_q(fq_rshift_q(fq_dot_q(fq_paper_thermal_20_NK[i], z, FQ_PAPER_THERMAL_20_NX),
-                                                   fq_paper_thermal_20_K_SHIFT[i]), fq_paper_thermal_20_u_max[i]);
-            z[FQ_PAPER_THERMAL_20_NX + i] = u;
-            s->u_prev[i] = u;
+        for (i = 0u; i < FQ_PAPER_THERMAL_20_Q_NU; i++) {
+            const fq_paper_thermal_20_q_q u = z[FQ_PAPER_THERMAL_20_Q_NX + i];
             out->u[i] = u;
-            out->volts[i] = fq_sat_q(fq_rshift_q((int64_t)fq_paper_thermal_20_VQ[i] * (int64_t)u, fq_paper_thermal_20_V_SHIFT[i]),
-                                     INT32_MAX);
+            out->volts[i] = fq_satf_q(fq_rshift_q((int64_t)fq_paper_thermal_20_q_VQ[i] * (int64_t)u, fq_paper_thermal_20_q_V_SHIFT[i]),
+                                      INT32_MAX, &clip);
         }
-        /* predict: xp = A xh + B u = [A B] [xh; u] */
-        for (j = 0u; j < FQ_PAPER_THERMAL_20_NX; j++) {
-            s->xp[j] = fq_sat_q(fq_rshift_q(fq_dot_q(fq_paper_thermal_20_AB[j], z, FQ_PAPER_THERMAL_20_NX + FQ_PAPER_THERMAL_20_NU),
-                                            fq_paper_thermal_20_AB_SHIFT[j]), INT32_MAX);
+        if (clip != 0u) {
+            w |= FQ_PAPER_THERMAL_20_Q_FAULT_STATE_SAT;
         }
     }
+    s->fault = (uint_least16_t)w;
+    s->latched = (uint_least16_t)(s->latched | (w & FQ_PAPER_THERMAL_20_Q_FAULT_MASK));
     out->fault = s->fault;
+}
+
+FQ_PAPER_THERMAL_20_Q_RAMFUNC void fq_paper_thermal_20_q_update(fq_paper_thermal_20_q_state *s, const fq_paper_thermal_20_q_inputs *in, fq_paper_thermal_20_q_outputs *out)
+{
+    (void)in;
+    if ((s->fault & FQ_PAPER_THERMAL_20_Q_FAULT_HALT) == 0u) {
+        unsigned int clip = 0u;
+        uint32_t j;
+        /* predict: xp = A xh + B u = [A B] [xh; u]; the command is held for D */
+        for (j = 0u; j < FQ_PAPER_THERMAL_20_Q_NX; j++) {
+            s->xp[j] = fq_satf_q(fq_rshift_q(fq_dot_q(fq_paper_thermal_20_q_AB[j], s->z, FQ_PAPER_THERMAL_20_Q_NX + FQ_PAPER_THERMAL_20_Q_NU),
+                                             fq_paper_thermal_20_q_AB_SHIFT[j]), INT32_MAX, &clip);
+        }
+        for (j = 0u; j < FQ_PAPER_THERMAL_20_Q_NU; j++) {
+            s->u_prev[j] = s->z[FQ_PAPER_THERMAL_20_Q_NX + j];
+        }
+        if (clip != 0u) {
+            s->fault = (uint_least16_t)(s->fault | FQ_PAPER_THERMAL_20_Q_FAULT_STATE_SAT);
+            s->latched = (uint_least16_t)(s->latched | FQ_PAPER_THERMAL_20_Q_FAULT_STATE_SAT);
+            out->fault = s->fault;
+        }
+    }
+}
+
+FQ_PAPER_THERMAL_20_Q_RAMFUNC void fq_paper_thermal_20_q_step(fq_paper_thermal_20_q_state *s, const fq_paper_thermal_20_q_inputs *in, fq_paper_thermal_20_q_outputs *out)
+{
+    fq_paper_thermal_20_q_output(s, in, out);
+    fq_paper_thermal_20_q_update(s, in, out);
 }

@@ -3,7 +3,7 @@
  * 32-bit fixed point (integer arithmetic only: for processors without a floating-point unit).
  *
  * case:              paper-thermal-20
- * design.json:       sha256 b51dcc83335d9b985d698d9d7f93219599e147b2700b00b8a263462b64c5eb47
+ * design.json:       sha256 5347e02e67e5266bd3d55a167a67483f5580b384879c7dae085bd9f6bae10e89
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q_q)
@@ -63,7 +63,7 @@ typedef int32_t fq_paper_thermal_20_q_q;
 
 /* Index of each sensor in fq_paper_thermal_20_q_inputs.y, and its fraction bits. */
 #define FQ_PAPER_THERMAL_20_Q_Y_W_RESPONSE (0u) /* displacement [m] at x = 0.225 m, y = 0.15 m, range +-0.01 */
-#define FQ_PAPER_THERMAL_20_Q_Y_W_RESPONSE_FRAC (39) /* fraction bits: full scale +-0.00390625 m, LSB 1.82e-12 m */
+#define FQ_PAPER_THERMAL_20_Q_Y_W_RESPONSE_FRAC (38) /* fraction bits: full scale +-0.0078125 m, LSB 3.64e-12 m */
 #define FQ_PAPER_THERMAL_20_Q_Y_W_AUX (1u) /* displacement [m] at x = 0.09 m, y = 0.12 m, range +-0.01 */
 #define FQ_PAPER_THERMAL_20_Q_Y_W_AUX_FRAC (39) /* fraction bits: full scale +-0.00390625 m, LSB 1.82e-12 m */
 

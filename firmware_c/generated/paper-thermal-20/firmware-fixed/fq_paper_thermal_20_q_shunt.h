@@ -2,7 +2,7 @@
  * fq_paper_thermal_20_q_shunt.h - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-thermal-20
- * design.json:       sha256 b51dcc83335d9b985d698d9d7f93219599e147b2700b00b8a263462b64c5eb47
+ * design.json:       sha256 5347e02e67e5266bd3d55a167a67483f5580b384879c7dae085bd9f6bae10e89
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q_q)
@@ -46,10 +46,10 @@ extern "C" {
 #define FQ_PAPER_THERMAL_20_Q_SHUNT_SAMPLE_PERIOD_S (5.0000000000000002e-05)
 
 /* Index of each shunt in the v / i arrays. */
-#define FQ_PAPER_THERMAL_20_Q_SHUNT_P11 (0u) /* patch p11: R = 1718.82164 ohm, L = 5.39580317 H, f_e = 147.266154 Hz, limit 0.0473456 A */
+#define FQ_PAPER_THERMAL_20_Q_SHUNT_P11 (0u) /* patch p11: R = 2142.46674 ohm, L = 5.39016156 H, f_e = 147.343202 Hz, limit 0.0460353 A */
 #define FQ_PAPER_THERMAL_20_Q_SHUNT_P11_V_FRAC (19) /* voltage fraction bits: full scale +-4096 V */
 #define FQ_PAPER_THERMAL_20_Q_SHUNT_P11_I_FRAC (35) /* current fraction bits: LSB 2.91e-11 A */
-#define FQ_PAPER_THERMAL_20_Q_SHUNT_P21 (1u) /* patch p21: R = 465.796764 ohm, L = 22.7013834 H, f_e = 72.411666 Hz, limit 0.0241801 A */
+#define FQ_PAPER_THERMAL_20_Q_SHUNT_P21 (1u) /* patch p21: R = 582.157782 ohm, L = 17.6320855 H, f_e = 82.1642432 Hz, limit 0.0274086 A */
 #define FQ_PAPER_THERMAL_20_Q_SHUNT_P21_V_FRAC (20) /* voltage fraction bits: full scale +-2048 V */
 #define FQ_PAPER_THERMAL_20_Q_SHUNT_P21_I_FRAC (36) /* current fraction bits: LSB 1.46e-11 A */
 

@@ -1,11 +1,11 @@
 # Makefile - build the generated firmware of paper-thermal-20 (double).
 #
 # case:              paper-thermal-20
-# design.json:       sha256 aafec4ea14ed028e4a4924aa0fc8a76e76da74881ca9779d0dc6e639914fbac8
+# design.json:       sha256 5347e02e67e5266bd3d55a167a67483f5580b384879c7dae085bd9f6bae10e89
 # design generator:  flutterquell 0.1.0 (design.json generator.version)
 # code generator:    flutterquell codegen 0.1.0
-# numeric type:      double (fq_paper_thermal_20_real)
-# Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_thermal_20`.
+# numeric type:      double (fq_paper_thermal_20_d_real)
+# Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_thermal_20_d`.
 #
 #   make test        host build with $(CC) and run the test vectors (exit status 0 = pass)
 #   make cortex-m4   object files for a Cortex-M4F with arm-none-eabi-gcc, and their size
@@ -25,7 +25,7 @@ ARM_CFLAGS ?= -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os -ff
 ARM_M3_CFLAGS ?= -mcpu=cortex-m3 -mthumb -mfloat-abi=soft -Os -ffunction-sections -fdata-sections
 
 SRCS = controller.c shunt.c
-HDRS = controller.h shunt.h fq_util.h
+HDRS = controller.h shunt.h fq_paper_thermal_20_d_controller.h fq_paper_thermal_20_d_shunt.h fq_util.h
 ARM_OBJS = build-m4/controller.o build-m4/shunt.o
 ARM_M3_OBJS = build-m3/controller.o build-m3/shunt.o
 

@@ -2,17 +2,21 @@
  * controller.c - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-thermal-20
- * design.json:       sha256 aafec4ea14ed028e4a4924aa0fc8a76e76da74881ca9779d0dc6e639914fbac8
+ * design.json:       sha256 5347e02e67e5266bd3d55a167a67483f5580b384879c7dae085bd9f6bae10e89
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
- * numeric type:      double (fq_paper_thermal_20_real)
- * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_thermal_20`.
+ * numeric type:      double (fq_paper_thermal_20_d_real)
+ * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_thermal_20_d`.
  *
- * Multiply-adds per step: 1012 (innovation p(2n+m), correction 2n p, command m 2n,
- * prediction 2n(2n+m)). See controller.h for the algorithm and the API.
+ * Multiply-adds per step: 980 (140 in fq_paper_thermal_20_d_output: innovation, correction,
+ * command; 840 in fq_paper_thermal_20_d_update: prediction); structural zeros of the tables are skipped
+ * at generation time. See fq_paper_thermal_20_d_controller.h for the algorithm and the API.
  */
-#include "controller.h"
+#include "fq_paper_thermal_20_d_controller.h"
 #include "fq_util.h"
+
+const char fq_paper_thermal_20_d_design_sha256[65] = "5347e02e67e5266bd3d55a167a67483f5580b384879c7dae085bd9f6bae10e89";
+const char fq_paper_thermal_20_d_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*
  * AB: the prediction matrices side by side, [Ad | Bd], 2n x (2n+m), row-major:
@@ -20,7 +24,7 @@
  * matrix (design.json active.discrete_model.B, 2n x m); ZOH at the sample period;
  * state [q, dq/dt] modal, mass-normalised; input u = V / V_max per patch.
  */
-static const fq_paper_thermal_20_real fq_paper_thermal_20_AB[FQ_PAPER_THERMAL_20_NX][FQ_PAPER_THERMAL_20_NX + FQ_PAPER_THERMAL_20_NU] = {
+FQ_PAPER_THERMAL_20_D_DATA_SECTION static const fq_paper_thermal_20_d_real fq_paper_thermal_20_d_AB[FQ_PAPER_THERMAL_20_D_NX][FQ_PAPER_THERMAL_20_D_NX + FQ_PAPER_THERMAL_20_D_NU] = {
     {
         9.9972642810412271e-01, -1.8384452300715375e-03, -4.1418800283538960e-04, 2.1599520602302136e-04,
         -3.9363671715881909e-04, 4.6554752765620033e-04, -7.7229124762917306e-04, 2.9626790922289328e-04,
@@ -305,63 +309,44 @@ static const fq_paper_thermal_20_real fq_paper_thermal_20_AB[FQ_PAPER_THERMAL_20
 
 /*
  * C: output matrix (design.json active.discrete_model.C), p x 2n, row-major;
- * y = C x + D u_prev in the sensors' units.
+ * y = C x + D u_prev in the sensors' units. Only the first 14 columns are stored: the rest are zero in every row.
  */
-static const fq_paper_thermal_20_real fq_paper_thermal_20_C[FQ_PAPER_THERMAL_20_NY][FQ_PAPER_THERMAL_20_NX] = {
+FQ_PAPER_THERMAL_20_D_DATA_SECTION static const fq_paper_thermal_20_d_real fq_paper_thermal_20_d_C[FQ_PAPER_THERMAL_20_D_NY][14u] = {
     {
         2.8126658189656171e+00, 4.2622872999845338e+00, 9.8980015211046457e-01, -1.4017297153990653e+00,
         3.0289568036493759e+00, -2.3688650092235619e+00, -2.6989465059890252e+00, 1.9510438517548971e+00,
         4.8629751384015374e-01, 6.1150286635286732e-01, -2.6553252471124047e+00, -1.2595329772547565e+00,
-        -1.0862358551375375e+00, -3.0672510109070070e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00
+        -1.0862358551375375e+00, -3.0672510109070070e+00
     },
     {
         2.7631918543124292e+00, -2.6949443465777829e+00, -2.7627950253439635e+00, 1.5533466262391682e+00,
         2.3543833055174033e+00, -4.6916798455777653e-01, 1.2874400641645560e+00, 5.1846987789936361e-01,
         -2.7951023293280137e+00, 1.4901776012717254e+00, 9.3801906316390260e-01, -2.8743241784833944e+00,
-        -1.2999261998843115e+00, -3.4266141837759521e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00
-    }
-};
-
-/*
- * D: feed-through of the command held over the last interval
- * (design.json active.discrete_model.D), p x m, row-major.
- */
-static const fq_paper_thermal_20_real fq_paper_thermal_20_D[FQ_PAPER_THERMAL_20_NY][FQ_PAPER_THERMAL_20_NU] = {
-    {
-        0.0000000000000000e+00, 0.0000000000000000e+00
-    },
-    {
-        0.0000000000000000e+00, 0.0000000000000000e+00
+        -1.2999261998843115e+00, -3.4266141837759521e+00
     }
 };
 
 /*
  * K: discrete LQR gain (design.json active.lqr.K), m x 2n, row-major; u = -K xh.
  */
-static const fq_paper_thermal_20_real fq_paper_thermal_20_K[FQ_PAPER_THERMAL_20_NU][FQ_PAPER_THERMAL_20_NX] = {
+FQ_PAPER_THERMAL_20_D_DATA_SECTION static const fq_paper_thermal_20_d_real fq_paper_thermal_20_d_K[FQ_PAPER_THERMAL_20_D_NU][FQ_PAPER_THERMAL_20_D_NX] = {
     {
-        5.0495164635041547e+03, -1.2225775030688330e+04, 1.7964121576771292e+03, -1.0881898084075940e+04,
-        -4.2987637011499264e+03, -2.8719353176950740e+03, -6.1817951966079966e+02, 4.1245429247779666e+03,
-        2.1917685784065175e+03, -4.4922480821650106e+03, 6.8229877177941580e+03, 1.3240370111637518e+04,
-        1.6808267548449625e+04, 8.4295039644368462e+03, 1.4422548922583106e+01, -3.0258355913944630e+00,
-        4.6984157333644744e-01, 6.9999423969858121e+00, -6.4133724097092442e+00, -8.5920313934970700e+00,
-        -7.6489463342107706e+00, 1.1229244344868610e+00, 5.6417113357683633e+00, -5.3700486434126269e+00,
-        1.0269007319834667e+01, 4.8374814934446295e+00, 1.3187940439329138e-01, 9.4709310163643572e+00
+        2.4178801201063038e+03, -4.2152987227705244e+03, 4.5709009502951949e+02, -3.2610058483385010e+03,
+        -1.2666345526874168e+03, -2.7719191305362443e+02, 1.0163189569197901e+03, 9.9753027603507849e+02,
+        -6.8496732717264720e+01, -3.4259873590124738e+02, -8.5503753982126693e+02, 1.2488788437923210e+03,
+        4.3551412974725372e+03, -1.4896997950464181e+03, 4.6574535057721800e+00, -3.2904999109189020e-01,
+        2.2866283258979203e-01, 3.0789474963375061e+00, -2.9757718641606963e+00, -3.5880593766300213e+00,
+        -2.4079123470951558e+00, 8.0521976394362715e-01, 1.9739316928744133e+00, -1.4454236061420067e+00,
+        3.8985032755904596e+00, 2.0995248988165454e+00, 1.1851074885033410e+00, 3.5385526188409724e+00
     },
     {
-        -6.0289708450397611e+03, -2.3539220355059601e+03, -5.3115307441443892e+03, -7.5101149835581828e+02,
-        1.0964037997325004e+04, -3.1998896583649630e+03, 5.7138314972565768e+03, -1.6309497415435266e+04,
-        -1.0785718660063125e+04, -2.8753773551955092e+04, -2.0816704602581209e+04, -1.7401208557782182e+04,
-        -3.4659759751123645e+04, 1.8670018946591070e+04, 1.6764402517963500e+01, -2.8898978939889314e+01,
-        -7.2328511726113751e+00, -7.3646857161834109e+00, 1.6729279964511790e+01, -1.1404361983467112e+01,
-        1.0973311678515977e+01, -9.5142738026983977e+00, -2.3482690443807868e+00, -1.0173562675159372e+01,
-        -4.5973799974726521e+00, -5.2897733589346165e+00, -2.7782076351632110e+00, 6.0800451144049878e+00
+        -2.3874255059257621e+03, -2.8287800454259477e+03, -2.2451475830968598e+03, 1.2979002983523509e+02,
+        4.4932184280970105e+03, -9.7484414104486484e+02, 9.6634038905172554e+02, -3.8889977534100649e+03,
+        -2.0010393035166373e+03, -7.7203203060178794e+03, -6.7664104792131548e+03, -3.3163446473568852e+03,
+        -9.9695218660748469e+03, 3.1195956125084990e+03, 1.3113856707821624e+01, -1.8272559730880864e+01,
+        -3.6710966036198167e+00, -4.6089775463604417e+00, 8.6312130635355775e+00, -5.3448193228179095e+00,
+        5.1842076408104685e+00, -4.6474274793617489e+00, -1.1365174224459080e+00, -6.1024752381055043e+00,
+        -3.3733396356438101e+00, -2.9983950262027803e+00, -2.8346968014266527e+00, 2.9790426036231268e+00
     }
 };
 
@@ -370,7 +355,7 @@ static const fq_paper_thermal_20_real fq_paper_thermal_20_K[FQ_PAPER_THERMAL_20_
  * active.observer.M, 2n x p), p x 2n, row-major (row i is column i of M);
  * xh = xp + M (y - y_offset - C xp - D u_prev).
  */
-static const fq_paper_thermal_20_real fq_paper_thermal_20_MT[FQ_PAPER_THERMAL_20_NY][FQ_PAPER_THERMAL_20_NX] = {
+FQ_PAPER_THERMAL_20_D_DATA_SECTION static const fq_paper_thermal_20_d_real fq_paper_thermal_20_d_MT[FQ_PAPER_THERMAL_20_D_NY][FQ_PAPER_THERMAL_20_D_NX] = {
     {
         2.3616519164733510e-01, 1.4831344630630652e-01, 1.1630833100791894e-01, 3.2766776397180085e-02,
         3.6839779894617820e-02, 6.2540887629577532e-02, 5.2341585283506853e-02, -7.2371196632096374e-02,
@@ -395,90 +380,165 @@ static const fq_paper_thermal_20_real fq_paper_thermal_20_MT[FQ_PAPER_THERMAL_20
  * y_offset: sensor readings at the linearisation point (design.json
  * active.observer.y_offset, zeros when absent), p; subtracted from every reading.
  */
-static const fq_paper_thermal_20_real fq_paper_thermal_20_y_offset[FQ_PAPER_THERMAL_20_NY] = {
+FQ_PAPER_THERMAL_20_D_DATA_SECTION static const fq_paper_thermal_20_d_real fq_paper_thermal_20_d_y_offset[FQ_PAPER_THERMAL_20_D_NY] = {
     -2.9554426662423789e-04, -1.4071557408026976e-04
+};
+
+/*
+ * y_range: full-scale range of each sensor (design.json active.observer.sensors[i].range);
+ * a reading is valid when finite and within +-y_range.
+ */
+FQ_PAPER_THERMAL_20_D_DATA_SECTION static const fq_paper_thermal_20_d_real fq_paper_thermal_20_d_y_range[FQ_PAPER_THERMAL_20_D_NY] = {
+    1.0000000000000000e-02, 1.0000000000000000e-02
 };
 
 /*
  * V_max: full-scale patch voltage, volts per unit command (design.json active.V_max), m.
  */
-static const fq_paper_thermal_20_real fq_paper_thermal_20_V_max[FQ_PAPER_THERMAL_20_NU] = {
+FQ_PAPER_THERMAL_20_D_DATA_SECTION static const fq_paper_thermal_20_d_real fq_paper_thermal_20_d_V_max[FQ_PAPER_THERMAL_20_D_NU] = {
     2.5000000000000000e+02, 2.5000000000000000e+02
 };
 
 /* u_max: command limit, |u| <= u_max (design.json active.u_max). */
-static const fq_paper_thermal_20_real fq_paper_thermal_20_u_max = 1.0000000000000000e+00;
+static const fq_paper_thermal_20_d_real fq_paper_thermal_20_d_u_max = 1.0000000000000000e+00;
 
-void fq_paper_thermal_20_init(fq_paper_thermal_20_state *s)
+FQ_PAPER_THERMAL_20_D_CODE_SECTION void fq_paper_thermal_20_d_init(fq_paper_thermal_20_d_state *s)
 {
-    fq_paper_thermal_20_reset(s);
+    fq_paper_thermal_20_d_reset(s);
 }
 
-void fq_paper_thermal_20_reset(fq_paper_thermal_20_state *s)
+/* zero estimate and held command (the faults and counters are kept) */
+static void fq_paper_thermal_20_d_zero_estimate(fq_paper_thermal_20_d_state *s)
 {
     uint32_t j;
-    for (j = 0u; j < FQ_PAPER_THERMAL_20_NX; j++) {
+    for (j = 0u; j < (FQ_PAPER_THERMAL_20_D_NX + FQ_PAPER_THERMAL_20_D_NU); j++) {
+        s->z[j] = 0.0000000000000000e+00;
+    }
+    for (j = 0u; j < FQ_PAPER_THERMAL_20_D_NX; j++) {
         s->xp[j] = 0.0000000000000000e+00;
     }
-    for (j = 0u; j < FQ_PAPER_THERMAL_20_NU; j++) {
+    for (j = 0u; j < FQ_PAPER_THERMAL_20_D_NU; j++) {
         s->u_prev[j] = 0.0000000000000000e+00;
     }
-    s->fault = 0u;
 }
 
-void fq_paper_thermal_20_step(fq_paper_thermal_20_state *s, const fq_paper_thermal_20_inputs *in, fq_paper_thermal_20_outputs *out)
+FQ_PAPER_THERMAL_20_D_CODE_SECTION void fq_paper_thermal_20_d_reset(fq_paper_thermal_20_d_state *s)
 {
-    uint8_t bad = 0u;
+    uint32_t i;
+    fq_paper_thermal_20_d_zero_estimate(s);
+    for (i = 0u; i < FQ_PAPER_THERMAL_20_D_NY; i++) {
+        s->run[i] = 0u;
+    }
+    s->fault = 0u;
+    s->latched = 0u;
+    s->n_invalid = 0u;
+}
+
+/* validity of the readings: .invalid, the run counters and the sensor fault bits */
+static unsigned int fq_paper_thermal_20_d_check_inputs(fq_paper_thermal_20_d_state *s, const fq_paper_thermal_20_d_inputs *in, fq_paper_thermal_20_d_outputs *out)
+{
+    unsigned int invalid = 0u;
+    unsigned int w = 0u;
+    uint32_t i;
+    for (i = 0u; i < FQ_PAPER_THERMAL_20_D_NY; i++) {
+        if (fq_inrange_d(in->y[i], fq_paper_thermal_20_d_y_range[i]) == 0u) {
+            invalid |= (1u << i);
+            if (s->run[i] < FQ_PAPER_THERMAL_20_D_FAULT_AFTER) {
+                s->run[i]++;
+            }
+            if (s->n_invalid < UINT32_MAX) {
+                s->n_invalid++;
+            }
+        } else {
+            s->run[i] = 0u;
+        }
+        if (s->run[i] >= FQ_PAPER_THERMAL_20_D_FAULT_AFTER) {
+            w |= (1u << i);
+        }
+    }
+    out->invalid = (uint_least16_t)invalid;
+    out->n_invalid = s->n_invalid;
+    return w;
+}
+
+FQ_PAPER_THERMAL_20_D_RAMFUNC void fq_paper_thermal_20_d_output(fq_paper_thermal_20_d_state *s, const fq_paper_thermal_20_d_inputs *in, fq_paper_thermal_20_d_outputs *out)
+{
+    unsigned int w = fq_paper_thermal_20_d_check_inputs(s, in, out);
+    unsigned int finite = 1u;
     uint32_t i;
     uint32_t j;
+    fq_paper_thermal_20_d_real *z = s->z;           /* [xh; u]: corrected estimate, then the command */
 
-    for (i = 0u; i < FQ_PAPER_THERMAL_20_NY; i++) {
-        if (fq_isfinite_d(in->y[i]) == 0u) {
-            bad = 1u;
-        }
+    for (j = 0u; j < FQ_PAPER_THERMAL_20_D_NX; j++) {
+        z[j] = s->xp[j];
     }
-    out->input_fault = bad;
-    if (bad != 0u) {
-        /* non-finite reading: zero command, latch the fault, restart the estimate */
-        s->fault = 1u;
-        for (j = 0u; j < FQ_PAPER_THERMAL_20_NX; j++) {
-            s->xp[j] = 0.0000000000000000e+00;
-        }
-        for (i = 0u; i < FQ_PAPER_THERMAL_20_NU; i++) {
-            s->u_prev[i] = 0.0000000000000000e+00;
-            out->u[i] = 0.0000000000000000e+00;
-            out->volts[i] = 0.0000000000000000e+00;
-        }
-    } else {
-        fq_paper_thermal_20_real r[FQ_PAPER_THERMAL_20_NY];            /* innovation */
-        fq_paper_thermal_20_real z[FQ_PAPER_THERMAL_20_NX + FQ_PAPER_THERMAL_20_NU]; /* [xh; u]: corrected estimate, then the command */
+    if ((w == 0u) && (out->invalid == 0u)) {
         /* correct: r = (y - y_offset) - C xp - D u_prev;  xh = xp + M r (M^T row by row) */
-        for (i = 0u; i < FQ_PAPER_THERMAL_20_NY; i++) {
-            r[i] = ((in->y[i] - fq_paper_thermal_20_y_offset[i])
-                    - fq_dot_d(fq_paper_thermal_20_C[i], s->xp, FQ_PAPER_THERMAL_20_NX))
-                   - fq_dot_d(fq_paper_thermal_20_D[i], s->u_prev, FQ_PAPER_THERMAL_20_NU);
+        fq_paper_thermal_20_d_real r[FQ_PAPER_THERMAL_20_D_NY];
+        for (i = 0u; i < FQ_PAPER_THERMAL_20_D_NY; i++) {
+            r[i] = (in->y[i] - fq_paper_thermal_20_d_y_offset[i]) - fq_dot_d(fq_paper_thermal_20_d_C[i], s->xp, 14u);
         }
-        for (j = 0u; j < FQ_PAPER_THERMAL_20_NX; j++) {
-            z[j] = s->xp[j];
-        }
-        for (i = 0u; i < FQ_PAPER_THERMAL_20_NY; i++) {
-            const fq_paper_thermal_20_real ri = r[i];
-            for (j = 0u; j < FQ_PAPER_THERMAL_20_NX; j++) {
-                z[j] += fq_paper_thermal_20_MT[i][j] * ri;
+        for (i = 0u; i < FQ_PAPER_THERMAL_20_D_NY; i++) {
+            const fq_paper_thermal_20_d_real ri = r[i];
+            for (j = 0u; j < FQ_PAPER_THERMAL_20_D_NX; j++) {
+                z[j] += fq_paper_thermal_20_d_MT[i][j] * ri;
             }
         }
-        /* command: u = sat(-K xh); the new u is also the held command of the next sample */
-        for (i = 0u; i < FQ_PAPER_THERMAL_20_NU; i++) {
-            const fq_paper_thermal_20_real u = fq_sat_d(-fq_dot_d(fq_paper_thermal_20_K[i], z, FQ_PAPER_THERMAL_20_NX), fq_paper_thermal_20_u_max);
-            z[FQ_PAPER_THERMAL_20_NX + i] = u;
-            s->u_prev[i] = u;
-            out->u[i] = u;
-            out->volts[i] = u * fq_paper_thermal_20_V_max[i];
+    }
+    /* command: u = sat(-K xh); a non-finite v fails both comparisons of fq_inrange */
+    for (i = 0u; i < FQ_PAPER_THERMAL_20_D_NU; i++) {
+        const fq_paper_thermal_20_d_real v = -fq_dot_d(fq_paper_thermal_20_d_K[i], z, FQ_PAPER_THERMAL_20_D_NX);
+        if (fq_isfinite_d(v) == 0u) {
+            finite = 0u;
+        } else if (fq_inrange_d(v, fq_paper_thermal_20_d_u_max) == 0u) {
+            w |= FQ_PAPER_THERMAL_20_D_STATUS_CMD_SAT;
+        } else {
+            /* inside the limit */
         }
-        /* predict: xp = A xh + B u = [A B] [xh; u] */
-        for (j = 0u; j < FQ_PAPER_THERMAL_20_NX; j++) {
-            s->xp[j] = fq_dot_d(fq_paper_thermal_20_AB[j], z, FQ_PAPER_THERMAL_20_NX + FQ_PAPER_THERMAL_20_NU);
+        z[FQ_PAPER_THERMAL_20_D_NX + i] = fq_sat_d(v, fq_paper_thermal_20_d_u_max);
+    }
+    if (finite == 0u) {
+        w |= FQ_PAPER_THERMAL_20_D_FAULT_NONFINITE;
+    }
+    if ((w & FQ_PAPER_THERMAL_20_D_FAULT_HALT) != 0u) {
+        /* fault: zero command, zero estimate (restarts from zero when the fault clears) */
+        fq_paper_thermal_20_d_zero_estimate(s);
+    }
+    for (i = 0u; i < FQ_PAPER_THERMAL_20_D_NU; i++) {
+        out->u[i] = z[FQ_PAPER_THERMAL_20_D_NX + i];
+        out->volts[i] = z[FQ_PAPER_THERMAL_20_D_NX + i] * fq_paper_thermal_20_d_V_max[i];
+    }
+    s->fault = (uint_least16_t)w;
+    s->latched = (uint_least16_t)(s->latched | (w & FQ_PAPER_THERMAL_20_D_FAULT_MASK));
+    out->fault = s->fault;
+}
+
+FQ_PAPER_THERMAL_20_D_RAMFUNC void fq_paper_thermal_20_d_update(fq_paper_thermal_20_d_state *s, const fq_paper_thermal_20_d_inputs *in, fq_paper_thermal_20_d_outputs *out)
+{
+    (void)in;
+    if ((s->fault & FQ_PAPER_THERMAL_20_D_FAULT_HALT) == 0u) {
+        unsigned int finite = 1u;
+        uint32_t j;
+        /* predict: xp = A xh + B u = [A B] [xh; u]; the command is held for D */
+        for (j = 0u; j < FQ_PAPER_THERMAL_20_D_NX; j++) {
+            s->xp[j] = fq_dot_d(fq_paper_thermal_20_d_AB[j], s->z, FQ_PAPER_THERMAL_20_D_NX + FQ_PAPER_THERMAL_20_D_NU);
+            finite &= fq_isfinite_d(s->xp[j]);
+        }
+        for (j = 0u; j < FQ_PAPER_THERMAL_20_D_NU; j++) {
+            s->u_prev[j] = s->z[FQ_PAPER_THERMAL_20_D_NX + j];
+        }
+        if (finite == 0u) {
+            /* the command already went out; the next sample starts from a zero estimate */
+            fq_paper_thermal_20_d_zero_estimate(s);
+            s->fault = (uint_least16_t)(s->fault | FQ_PAPER_THERMAL_20_D_FAULT_NONFINITE);
+            s->latched = (uint_least16_t)(s->latched | FQ_PAPER_THERMAL_20_D_FAULT_NONFINITE);
+            out->fault = s->fault;
         }
     }
-    out->fault = s->fault;
+}
+
+FQ_PAPER_THERMAL_20_D_RAMFUNC void fq_paper_thermal_20_d_step(fq_paper_thermal_20_d_state *s, const fq_paper_thermal_20_d_inputs *in, fq_paper_thermal_20_d_outputs *out)
+{
+    fq_paper_thermal_20_d_output(s, in, out);
+    fq_paper_thermal_20_d_update(s, in, out);
 }

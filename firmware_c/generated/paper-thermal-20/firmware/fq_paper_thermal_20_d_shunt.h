@@ -2,7 +2,7 @@
  * fq_paper_thermal_20_d_shunt.h - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-thermal-20
- * design.json:       sha256 b51dcc83335d9b985d698d9d7f93219599e147b2700b00b8a263462b64c5eb47
+ * design.json:       sha256 5347e02e67e5266bd3d55a167a67483f5580b384879c7dae085bd9f6bae10e89
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_thermal_20_d_real)
@@ -43,8 +43,8 @@ extern "C" {
 #define FQ_PAPER_THERMAL_20_D_SHUNT_SAMPLE_PERIOD_S (5.0000000000000002e-05)
 
 /* Index of each shunt in the v / i arrays. */
-#define FQ_PAPER_THERMAL_20_D_SHUNT_P11 (0u) /* patch p11: R = 1718.82164 ohm, L = 5.39580317 H, f_e = 147.266154 Hz, limit 0.0473456 A */
-#define FQ_PAPER_THERMAL_20_D_SHUNT_P21 (1u) /* patch p21: R = 465.796764 ohm, L = 22.7013834 H, f_e = 72.411666 Hz, limit 0.0241801 A */
+#define FQ_PAPER_THERMAL_20_D_SHUNT_P11 (0u) /* patch p11: R = 2142.46674 ohm, L = 5.39016156 H, f_e = 147.343202 Hz, limit 0.0460353 A */
+#define FQ_PAPER_THERMAL_20_D_SHUNT_P21 (1u) /* patch p21: R = 582.157782 ohm, L = 17.6320855 H, f_e = 82.1642432 Hz, limit 0.0274086 A */
 
 #define FQ_PAPER_THERMAL_20_D_SHUNT_FAULT_CHANNEL(j) ((uint_least16_t)(1u << (j)))
 #define FQ_PAPER_THERMAL_20_D_SHUNT_FAULT_NONFINITE (0x1000u)

@@ -2,15 +2,15 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-thermal-20
- * design.json:       sha256 aafec4ea14ed028e4a4924aa0fc8a76e76da74881ca9779d0dc6e639914fbac8
+ * design.json:       sha256 5347e02e67e5266bd3d55a167a67483f5580b384879c7dae085bd9f6bae10e89
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
- * numeric type:      double (fq_paper_thermal_20_real)
- * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_thermal_20`.
+ * numeric type:      double (fq_paper_thermal_20_d_real)
+ * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_thermal_20_d`.
  *
- * Multiply-adds per step: 10 (5 per shunt). See shunt.h for the law and the API.
+ * Multiply-adds per step: 8 (a2 = 0: 4 per shunt). See fq_paper_thermal_20_d_shunt.h for the law and the API.
  */
-#include "shunt.h"
+#include "fq_paper_thermal_20_d_shunt.h"
 #include "fq_util.h"
 
 /*
@@ -21,63 +21,89 @@
  * lead (1.5 - 0.5 z^-1) that cancels the delay of the zero-order-hold current drive:
  * g = -1 / (R + L c), b0 = 1.5 g, b1 = g, b2 = -0.5 g, a1 = (R - L c) / (R + L c), a2 = 0.
  */
-static const fq_paper_thermal_20_real fq_paper_thermal_20_shunt_sos[FQ_PAPER_THERMAL_20_SHUNT_N][5] = {
-    /* patch p11: R = 1718.82164 ohm, L = 5.39580317 H, f_e = 147.266154 Hz, limit 0.0473456 A */
-    { -6.8961570123360362e-06, -4.5974380082240242e-06, 2.2987190041120121e-06, -9.8419564813995208e-01, 0.0000000000000000e+00 },
-    /* patch p21: R = 465.796764 ohm, L = 22.7013834 H, f_e = 72.411666 Hz, limit 0.0241801 A */
-    { -1.6511059635381809e-06, -1.1007373090254538e-06, 5.5036865451272700e-07, -9.9897456024703379e-01, 0.0000000000000000e+00 }
+FQ_PAPER_THERMAL_20_D_DATA_SECTION static const fq_paper_thermal_20_d_real fq_paper_thermal_20_d_shunt_sos[FQ_PAPER_THERMAL_20_D_SHUNT_N][5] = {
+    /* patch p11: R = 2142.46674 ohm, L = 5.39016156 H, f_e = 147.343202 Hz, limit 0.0460353 A */
+    { -6.8898858119720001e-06, -4.5932572079813334e-06, 2.2966286039906667e-06, -9.8031819842024026e-01, 0.0000000000000000e+00 },
+    /* patch p21: R = 582.157782 ohm, L = 17.6320855 H, f_e = 82.1642432 Hz, limit 0.0274086 A */
+    { -2.1251684068716625e-06, -1.4167789379144416e-06, 7.0838946895722090e-07, -9.9835042223204262e-01, 0.0000000000000000e+00 }
 };
 
 /* i_max: current limit of each shunt, amperes (design.json shunts[j].current_limit_A). */
-static const fq_paper_thermal_20_real fq_paper_thermal_20_shunt_i_max[FQ_PAPER_THERMAL_20_SHUNT_N] = {
-    4.7345600962022234e-02, 2.4180099804654062e-02
+FQ_PAPER_THERMAL_20_D_DATA_SECTION static const fq_paper_thermal_20_d_real fq_paper_thermal_20_d_shunt_i_max[FQ_PAPER_THERMAL_20_D_SHUNT_N] = {
+    4.6035325185192197e-02, 2.7408623533841985e-02
 };
 
-void fq_paper_thermal_20_shunt_init(fq_paper_thermal_20_shunt_state *s)
+/* v_range: a voltage is valid when finite and within +-v_range (design.json shunts[j].range,
+   else the largest finite value: finiteness only). */
+FQ_PAPER_THERMAL_20_D_DATA_SECTION static const fq_paper_thermal_20_d_real fq_paper_thermal_20_d_shunt_v_range[FQ_PAPER_THERMAL_20_D_SHUNT_N] = {
+    2.5000000000000000e+03, 2.5000000000000000e+03
+};
+
+FQ_PAPER_THERMAL_20_D_CODE_SECTION void fq_paper_thermal_20_d_shunt_init(fq_paper_thermal_20_d_shunt_state *s)
 {
-    fq_paper_thermal_20_shunt_reset(s);
+    fq_paper_thermal_20_d_shunt_reset(s);
 }
 
-void fq_paper_thermal_20_shunt_reset(fq_paper_thermal_20_shunt_state *s)
+FQ_PAPER_THERMAL_20_D_CODE_SECTION void fq_paper_thermal_20_d_shunt_reset(fq_paper_thermal_20_d_shunt_state *s)
 {
     uint32_t j;
-    for (j = 0u; j < FQ_PAPER_THERMAL_20_SHUNT_N; j++) {
+    for (j = 0u; j < FQ_PAPER_THERMAL_20_D_SHUNT_N; j++) {
         s->z1[j] = 0.0000000000000000e+00;
         s->z2[j] = 0.0000000000000000e+00;
+        s->run[j] = 0u;
     }
     s->fault = 0u;
+    s->latched = 0u;
+    s->n_invalid = 0u;
 }
 
-void fq_paper_thermal_20_shunt_step(fq_paper_thermal_20_shunt_state *s, const fq_paper_thermal_20_shunt_inputs *in,
-                             fq_paper_thermal_20_shunt_outputs *out)
+FQ_PAPER_THERMAL_20_D_RAMFUNC void fq_paper_thermal_20_d_shunt_step(fq_paper_thermal_20_d_shunt_state *s, const fq_paper_thermal_20_d_shunt_inputs *in,
+                             fq_paper_thermal_20_d_shunt_outputs *out)
 {
-    uint8_t bad = 0u;
+    unsigned int w = 0u;
+    unsigned int invalid = 0u;
     uint32_t j;
 
-    for (j = 0u; j < FQ_PAPER_THERMAL_20_SHUNT_N; j++) {
-        if (fq_isfinite_d(in->v[j]) == 0u) {
-            bad = 1u;
-        }
-    }
-    out->input_fault = bad;
-    if (bad != 0u) {
-        /* non-finite voltage: zero current, latch the fault, restart every recursion */
-        s->fault = 1u;
-        for (j = 0u; j < FQ_PAPER_THERMAL_20_SHUNT_N; j++) {
+    for (j = 0u; j < FQ_PAPER_THERMAL_20_D_SHUNT_N; j++) {
+        const fq_paper_thermal_20_d_real *c = fq_paper_thermal_20_d_shunt_sos[j];
+        const fq_paper_thermal_20_d_real x = in->v[j];
+        fq_paper_thermal_20_d_real i = 0.0000000000000000e+00;
+        if (fq_inrange_d(x, fq_paper_thermal_20_d_shunt_v_range[j]) == 0u) {
+            /* invalid voltage: zero current on this shunt, its recursion restarted */
+            invalid |= (1u << j);
+            if (s->run[j] < FQ_PAPER_THERMAL_20_D_FAULT_AFTER) {
+                s->run[j]++;
+            }
+            if (s->n_invalid < UINT32_MAX) {
+                s->n_invalid++;
+            }
             s->z1[j] = 0.0000000000000000e+00;
             s->z2[j] = 0.0000000000000000e+00;
-            out->i[j] = 0.0000000000000000e+00;
-        }
-    } else {
-        for (j = 0u; j < FQ_PAPER_THERMAL_20_SHUNT_N; j++) {
-            const fq_paper_thermal_20_real *c = fq_paper_thermal_20_shunt_sos[j];
-            const fq_paper_thermal_20_real x = in->v[j];
+        } else {
             /* TDF-II; the limited output drives the recursion (anti-windup) */
-            const fq_paper_thermal_20_real y = fq_sat_d((c[0] * x) + s->z1[j], fq_paper_thermal_20_shunt_i_max[j]);
-            s->z1[j] = ((c[1] * x) - (c[3] * y)) + s->z2[j];
-            s->z2[j] = (c[2] * x) - (c[4] * y);
-            out->i[j] = y;
+            const fq_paper_thermal_20_d_real y = (c[0] * x) + s->z1[j];
+            s->run[j] = 0u;
+            i = fq_sat_d(y, fq_paper_thermal_20_d_shunt_i_max[j]);
+            if (fq_inrange_d(y, fq_paper_thermal_20_d_shunt_i_max[j]) == 0u) {
+                w |= FQ_PAPER_THERMAL_20_D_SHUNT_STATUS_LIMIT;
+            }
+            s->z1[j] = ((c[1] * x) - (c[3] * i)) + s->z2[j];
+            s->z2[j] = c[2] * x;             /* a2 = 0 in every shunt: - a2 i skipped */
+            if ((fq_isfinite_d(y) & fq_isfinite_d(s->z1[j]) & fq_isfinite_d(s->z2[j])) == 0u) {
+                w |= FQ_PAPER_THERMAL_20_D_SHUNT_FAULT_NONFINITE;
+                i = 0.0000000000000000e+00;
+                s->z1[j] = 0.0000000000000000e+00;
+                s->z2[j] = 0.0000000000000000e+00;
+            }
         }
+        if (s->run[j] >= FQ_PAPER_THERMAL_20_D_FAULT_AFTER) {
+            w |= (1u << j);
+        }
+        out->i[j] = i;
     }
+    s->fault = (uint_least16_t)w;
+    s->latched = (uint_least16_t)(s->latched | (w & FQ_PAPER_THERMAL_20_D_SHUNT_FAULT_MASK));
     out->fault = s->fault;
+    out->invalid = (uint_least16_t)invalid;
+    out->n_invalid = s->n_invalid;
 }
