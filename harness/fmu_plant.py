@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 from flutterquell.harness import plant_setup
-from flutterquell.harness.fmu import FmuBlocked, UnitSpec, Variable, signal_names
+from flutterquell.harness.fmu_spec import FmuBlocked, UnitSpec, Variable, signal_names
 
 CONFIGS = {"voltage": 1, "short": 0, "current": 3}   # fq_plant.h FQ_PLANT_* modes
 BUILT_AT = ("lambda", "mu_over_mach", "dT")

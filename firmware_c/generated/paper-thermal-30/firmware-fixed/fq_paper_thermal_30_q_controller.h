@@ -3,7 +3,7 @@
  * 32-bit fixed point (integer arithmetic only: for processors without a floating-point unit).
  *
  * case:              paper-thermal-30
- * design.json:       sha256 566d1aaccb121f56e719b49ac242185d28800960cdea1591ed9390022ec95efd
+ * design.json:       sha256 0b6cda0161ccd8e680b0d436662b812bebbcf23e2134232ab3a221e2d782c50d
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_30_q_q)
@@ -65,7 +65,7 @@ typedef int32_t fq_paper_thermal_30_q_q;
 #define FQ_PAPER_THERMAL_30_Q_Y_W_RESPONSE (0u) /* displacement [m] at x = 0.225 m, y = 0.15 m, range +-0.01 */
 #define FQ_PAPER_THERMAL_30_Q_Y_W_RESPONSE_FRAC (38) /* fraction bits: full scale +-0.0078125 m, LSB 3.64e-12 m */
 #define FQ_PAPER_THERMAL_30_Q_Y_W_AUX (1u) /* displacement [m] at x = 0.09 m, y = 0.12 m, range +-0.01 */
-#define FQ_PAPER_THERMAL_30_Q_Y_W_AUX_FRAC (39) /* fraction bits: full scale +-0.00390625 m, LSB 1.82e-12 m */
+#define FQ_PAPER_THERMAL_30_Q_Y_W_AUX_FRAC (38) /* fraction bits: full scale +-0.0078125 m, LSB 3.64e-12 m */
 
 /* Index of each patch in fq_paper_thermal_30_q_outputs.u and .volts, and their fraction bits. */
 #define FQ_PAPER_THERMAL_30_Q_U_P11 (0u) /* patch p11: V_max = 250 V */

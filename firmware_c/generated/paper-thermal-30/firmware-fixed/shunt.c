@@ -3,15 +3,16 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-thermal-30
- * design.json:       sha256 1dca2a2c3477b406ceadbe434aaccd3b048dd1e985d8ae07bdd0390ce6a5de17
+ * design.json:       sha256 0b6cda0161ccd8e680b0d436662b812bebbcf23e2134232ab3a221e2d782c50d
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
- * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_30_q)
- * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_thermal_30` (formats from signal_ranges.json).
+ * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_30_q_q)
+ * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_thermal_30_q` (formats from signal_ranges.json).
  *
- * Multiply-adds per step: 14 (7 per shunt). See shunt.h for the law and the API.
+ * Multiply-adds per step: 14 (7 per shunt). See fq_paper_thermal_30_q_shunt.h for the law and the API.
  */
-#include "shunt.h"
+#include "fq_paper_thermal_30_q_shunt.h"
+#define FQ_INTEGER_ONLY
 #include "fq_util.h"
 
 /*
@@ -22,7 +23,7 @@
  * codegen/reference.py (shunt_coefficients), from design.json shunts[j] (R_ohm, L_henry,
  * electrical_frequency_hz) at the shunt sample period; each sum's scaling in shunt_shift.
  */
-static const int32_t fq_paper_thermal_30_shunt_q[FQ_PAPER_THERMAL_30_SHUNT_N][7] = {
+FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_shunt_q[FQ_PAPER_THERMAL_30_Q_SHUNT_N][7] = {
     /* patch p11: R = 6703.64579 ohm, L = 5.97370505 H, f_e = 139.961668 Hz, limit 0.0293537 A */
     { -214876587, 1073741824, -286502117, 507564749, 134217728, 573004233, 0 },
     /* patch p21: R = 608.655255 ohm, L = 12.9163564 H, f_e = 95.9985537 Hz, limit 0.0319915 A */
@@ -30,64 +31,89 @@ static const int32_t fq_paper_thermal_30_shunt_q[FQ_PAPER_THERMAL_30_SHUNT_N][7]
 };
 
 /* shunt_shift: right shift (rounding) of each of the three sums to its output format. */
-static const uint8_t fq_paper_thermal_30_shunt_shift[FQ_PAPER_THERMAL_30_SHUNT_N][3] = {
+FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_30_q_shunt_shift[FQ_PAPER_THERMAL_30_Q_SHUNT_N][3] = {
     { 28u, 31u, 29u },
     { 28u, 31u, 29u }
 };
 
 /* i_max: current limit of each shunt in its current format (design.json shunts[j].current_limit_A, rounded toward zero). */
-static const int32_t fq_paper_thermal_30_shunt_i_max[FQ_PAPER_THERMAL_30_SHUNT_N] = {
+FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_shunt_i_max[FQ_PAPER_THERMAL_30_Q_SHUNT_N] = {
     2017171201, 1099218334
 };
 
-void fq_paper_thermal_30_shunt_init(fq_paper_thermal_30_shunt_state *s)
+/* v_range: a voltage is valid when flagged valid and |v| <= v_range (design.json shunts[j].range
+   in the voltage format, at most 2^31: then every code is in range). */
+FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int64_t fq_paper_thermal_30_q_shunt_v_range[FQ_PAPER_THERMAL_30_Q_SHUNT_N] = {
+    INT64_C(1310720000), INT64_C(2147483648)
+};
+
+FQ_PAPER_THERMAL_30_Q_CODE_SECTION void fq_paper_thermal_30_q_shunt_init(fq_paper_thermal_30_q_shunt_state *s)
 {
-    fq_paper_thermal_30_shunt_reset(s);
+    fq_paper_thermal_30_q_shunt_reset(s);
 }
 
-void fq_paper_thermal_30_shunt_reset(fq_paper_thermal_30_shunt_state *s)
+FQ_PAPER_THERMAL_30_Q_CODE_SECTION void fq_paper_thermal_30_q_shunt_reset(fq_paper_thermal_30_q_shunt_state *s)
 {
     uint32_t j;
-    for (j = 0u; j < FQ_PAPER_THERMAL_30_SHUNT_N; j++) {
+    for (j = 0u; j < FQ_PAPER_THERMAL_30_Q_SHUNT_N; j++) {
         s->z1[j] = 0;
         s->z2[j] = 0;
+        s->run[j] = 0u;
     }
     s->fault = 0u;
+    s->latched = 0u;
+    s->n_invalid = 0u;
 }
 
-void fq_paper_thermal_30_shunt_step(fq_paper_thermal_30_shunt_state *s, const fq_paper_thermal_30_shunt_inputs *in,
-                             fq_paper_thermal_30_shunt_outputs *out)
+FQ_PAPER_THERMAL_30_Q_RAMFUNC void fq_paper_thermal_30_q_shunt_step(fq_paper_thermal_30_q_shunt_state *s, const fq_paper_thermal_30_q_shunt_inputs *in,
+                             fq_paper_thermal_30_q_shunt_outputs *out)
 {
-    uint8_t bad = 0u;
+    unsigned int w = 0u;
+    unsigned int invalid = 0u;
     uint32_t j;
 
-    for (j = 0u; j < FQ_PAPER_THERMAL_30_SHUNT_N; j++) {
-        if (in->v[j] == FQ_PAPER_THERMAL_30_Q_INVALID) {
-            bad = 1u;
-        }
-    }
-    out->input_fault = bad;
-    if (bad != 0u) {
-        /* invalid voltage: zero current, latch the fault, restart every recursion */
-        s->fault = 1u;
-        for (j = 0u; j < FQ_PAPER_THERMAL_30_SHUNT_N; j++) {
+    for (j = 0u; j < FQ_PAPER_THERMAL_30_Q_SHUNT_N; j++) {
+        const int64_t x = (int64_t)in->v[j];
+        const unsigned int flagged = ((unsigned int)in->valid >> j) & 1u;
+        fq_paper_thermal_30_q_q i = 0;
+        if ((flagged == 0u) || (x > fq_paper_thermal_30_q_shunt_v_range[j]) || (x < -fq_paper_thermal_30_q_shunt_v_range[j])) {
+            /* invalid voltage: zero current on this shunt, its recursion restarted */
+            invalid |= (1u << j);
+            if (s->run[j] < FQ_PAPER_THERMAL_30_Q_FAULT_AFTER) {
+                s->run[j]++;
+            }
+            if (s->n_invalid < UINT32_MAX) {
+                s->n_invalid++;
+            }
             s->z1[j] = 0;
             s->z2[j] = 0;
-            out->i[j] = 0;
-        }
-    } else {
-        for (j = 0u; j < FQ_PAPER_THERMAL_30_SHUNT_N; j++) {
-            const int32_t *c = fq_paper_thermal_30_shunt_q[j];
-            const uint8_t *sh = fq_paper_thermal_30_shunt_shift[j];
-            const int64_t x = (int64_t)in->v[j];
+        } else {
+            const int32_t *c = fq_paper_thermal_30_q_shunt_q[j];
+            const uint_least8_t *sh = fq_paper_thermal_30_q_shunt_shift[j];
+            unsigned int at_limit = 0u;
+            unsigned int clip = 0u;
+            s->run[j] = 0u;
             /* TDF-II; the limited output drives the recursion (anti-windup) */
-            const fq_paper_thermal_30_q y = fq_sat_q(fq_rshift_q(((int64_t)c[0] * x) + ((int64_t)c[1] * (int64_t)s->z1[j]),
-                                                   sh[0]), fq_paper_thermal_30_shunt_i_max[j]);
-            s->z1[j] = fq_sat_q(fq_rshift_q((((int64_t)c[2] * x) + ((int64_t)c[3] * (int64_t)y))
-                                            + ((int64_t)c[4] * (int64_t)s->z2[j]), sh[1]), INT32_MAX);
-            s->z2[j] = fq_sat_q(fq_rshift_q(((int64_t)c[5] * x) + ((int64_t)c[6] * (int64_t)y), sh[2]), INT32_MAX);
-            out->i[j] = y;
+            i = fq_satf_q(fq_rshift_q(((int64_t)c[0] * x) + ((int64_t)c[1] * (int64_t)s->z1[j]), sh[0]),
+                          fq_paper_thermal_30_q_shunt_i_max[j], &at_limit);
+            s->z1[j] = fq_satf_q(fq_rshift_q((((int64_t)c[2] * x) + ((int64_t)c[3] * (int64_t)i))
+                                             + ((int64_t)c[4] * (int64_t)s->z2[j]), sh[1]), INT32_MAX, &clip);
+            s->z2[j] = fq_satf_q(fq_rshift_q(((int64_t)c[5] * x) + ((int64_t)c[6] * (int64_t)i), sh[2]), INT32_MAX, &clip);
+            if (at_limit != 0u) {
+                w |= FQ_PAPER_THERMAL_30_Q_SHUNT_STATUS_LIMIT;
+            }
+            if (clip != 0u) {
+                w |= FQ_PAPER_THERMAL_30_Q_SHUNT_FAULT_STATE_SAT;
+            }
         }
+        if (s->run[j] >= FQ_PAPER_THERMAL_30_Q_FAULT_AFTER) {
+            w |= (1u << j);
+        }
+        out->i[j] = i;
     }
+    s->fault = (uint_least16_t)w;
+    s->latched = (uint_least16_t)(s->latched | (w & FQ_PAPER_THERMAL_30_Q_SHUNT_FAULT_MASK));
     out->fault = s->fault;
+    out->invalid = (uint_least16_t)invalid;
+    out->n_invalid = s->n_invalid;
 }

@@ -2,11 +2,11 @@
  * test_runner.c - replays test_vectors.h through the generated fixed-point modules (host and PIL).
  *
  * case:              paper-thermal-30
- * design.json:       sha256 1dca2a2c3477b406ceadbe434aaccd3b048dd1e985d8ae07bdd0390ce6a5de17
+ * design.json:       sha256 0b6cda0161ccd8e680b0d436662b812bebbcf23e2134232ab3a221e2d782c50d
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
- * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_30_q)
- * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_thermal_30` (formats from signal_ranges.json).
+ * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_30_q_q)
+ * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_thermal_30_q` (formats from signal_ranges.json).
  *
  * Two checks per output: bit for bit against the integer model of codegen/fixed_point.py
  * (the operations are the same, so the results must be identical), and against the double
@@ -16,8 +16,9 @@
  */
 #include <stdio.h>
 #include <stdlib.h>
-#include "controller.h"
-#include "shunt.h"
+#include <string.h>
+#include "fq_paper_thermal_30_q_controller.h"
+#include "fq_paper_thermal_30_q_shunt.h"
 #include "test_vectors.h"
 
 typedef struct {
@@ -74,21 +75,31 @@ static void expect(tally *t, int ok, const char *what, uint32_t k)
     }
 }
 
-static void run_controller(tally *t, fq_paper_thermal_30_state *s, uint32_t steps)
+static void run_controller(tally *t, fq_paper_thermal_30_q_state *s, uint32_t steps)
 {
-    fq_paper_thermal_30_inputs in;
-    fq_paper_thermal_30_outputs out;
+    fq_paper_thermal_30_q_inputs in;
+    fq_paper_thermal_30_q_outputs out;
+    fq_paper_thermal_30_q_outputs out2;
+    fq_paper_thermal_30_q_state split;
     uint32_t k;
     uint32_t j;
     unsigned long saturated = 0u;
 
+    memcpy(&split, s, sizeof split);
     for (k = 0u; k < steps; k++) {
         int sat = 0;
-        for (j = 0u; j < FQ_PAPER_THERMAL_30_NY; j++) {
+        for (j = 0u; j < FQ_PAPER_THERMAL_30_Q_NY; j++) {
             in.y[j] = tv_y[k][j];
         }
-        fq_paper_thermal_30_step(s, &in, &out);
-        for (j = 0u; j < FQ_PAPER_THERMAL_30_NU; j++) {
+        in.valid = tv_valid[k];
+        fq_paper_thermal_30_q_step(s, &in, &out);
+        /* the same sample through output + update on a twin state: identical bits */
+        fq_paper_thermal_30_q_output(&split, &in, &out2);
+        fq_paper_thermal_30_q_update(&split, &in, &out2);
+        expect(t, (memcmp(out.u, out2.u, sizeof out.u) == 0) && (memcmp(out.volts, out2.volts, sizeof out.volts) == 0)
+                  && (out.fault == out2.fault) && (memcmp(s->xp, split.xp, sizeof s->xp) == 0),
+               "output + update == step (bit for bit)", k);
+        for (j = 0u; j < FQ_PAPER_THERMAL_30_Q_NU; j++) {
             exact(t, "u (model)", k, j, out.u[j], tv_u[k][j]);
             exact(t, "volts (model)", k, j, out.volts[j], tv_volts[k][j]);
             bounded(t, "u (reference)", k, j, out.u[j], tv_u_ref[k][j], tv_u_ref_tol[j]);
@@ -97,15 +108,15 @@ static void run_controller(tally *t, fq_paper_thermal_30_state *s, uint32_t step
             if ((out.u[j] == tv_u_max[j]) || (out.u[j] == -tv_u_max[j])) {
                 sat = 1;
             }
-            if (tv_input_fault[k] != 0u) {
+            if ((tv_fault[k] & FQ_PAPER_THERMAL_30_Q_FAULT_HALT) != 0u) {
                 expect(t, (out.u[j] == 0) && (out.volts[j] == 0), "zero command on a fault", k);
             }
         }
         if (sat != 0) {
             saturated++;
         }
-        expect(t, out.fault == tv_fault[k], "controller fault flag", k);
-        expect(t, out.input_fault == tv_input_fault[k], "controller input-fault flag", k);
+        expect(t, out.fault == tv_fault[k], "controller fault word", k);
+        expect(t, out.invalid == tv_input_fault[k], "controller invalid-reading mask", k);
     }
     if (steps == TV_STEPS) {
         printf("controller: %u steps, %lu saturated (model: %u)\n", (unsigned)steps, saturated,
@@ -116,36 +127,37 @@ static void run_controller(tally *t, fq_paper_thermal_30_state *s, uint32_t step
     }
 }
 
-static void run_shunt(tally *t, fq_paper_thermal_30_shunt_state *s, uint32_t steps)
+static void run_shunt(tally *t, fq_paper_thermal_30_q_shunt_state *s, uint32_t steps)
 {
-    fq_paper_thermal_30_shunt_inputs in;
-    fq_paper_thermal_30_shunt_outputs out;
+    fq_paper_thermal_30_q_shunt_inputs in;
+    fq_paper_thermal_30_q_shunt_outputs out;
     uint32_t k;
     uint32_t j;
     unsigned long saturated = 0u;
 
     for (k = 0u; k < steps; k++) {
         int sat = 0;
-        for (j = 0u; j < FQ_PAPER_THERMAL_30_SHUNT_N; j++) {
+        for (j = 0u; j < FQ_PAPER_THERMAL_30_Q_SHUNT_N; j++) {
             in.v[j] = tv_v[k][j];
         }
-        fq_paper_thermal_30_shunt_step(s, &in, &out);
-        for (j = 0u; j < FQ_PAPER_THERMAL_30_SHUNT_N; j++) {
+        in.valid = tv_shunt_valid[k];
+        fq_paper_thermal_30_q_shunt_step(s, &in, &out);
+        for (j = 0u; j < FQ_PAPER_THERMAL_30_Q_SHUNT_N; j++) {
             exact(t, "i (model)", k, j, out.i[j], tv_i[k][j]);
             bounded(t, "i (reference)", k, j, out.i[j], tv_i_ref[k][j], tv_i_ref_tol[j]);
             expect(t, (out.i[j] <= tv_i_max[j]) && (out.i[j] >= -tv_i_max[j]), "|i| <= current limit", k);
             if ((out.i[j] == tv_i_max[j]) || (out.i[j] == -tv_i_max[j])) {
                 sat = 1;
             }
-            if (tv_shunt_input_fault[k] != 0u) {
-                expect(t, out.i[j] == 0, "zero current on a fault", k);
+            if ((tv_shunt_input_fault[k] & (1u << j)) != 0u) {
+                expect(t, out.i[j] == 0, "zero current on an invalid voltage", k);
             }
         }
         if (sat != 0) {
             saturated++;
         }
-        expect(t, out.fault == tv_shunt_fault[k], "shunt fault flag", k);
-        expect(t, out.input_fault == tv_shunt_input_fault[k], "shunt input-fault flag", k);
+        expect(t, out.fault == tv_shunt_fault[k], "shunt fault word", k);
+        expect(t, out.invalid == tv_shunt_input_fault[k], "shunt invalid-voltage mask", k);
     }
     if (steps == TV_SHUNT_STEPS) {
         printf("shunt: %u steps, %lu limited (model: %u)\n", (unsigned)steps, saturated,
@@ -159,18 +171,18 @@ static void run_shunt(tally *t, fq_paper_thermal_30_shunt_state *s, uint32_t ste
 int main(void)
 {
     tally t = {0u, 0u, 0.0};
-    fq_paper_thermal_30_state cs;
-    fq_paper_thermal_30_shunt_state ss;
-    fq_paper_thermal_30_init(&cs);
-    fq_paper_thermal_30_shunt_init(&ss);
+    fq_paper_thermal_30_q_state cs;
+    fq_paper_thermal_30_q_shunt_state ss;
+    fq_paper_thermal_30_q_init(&cs);
+    fq_paper_thermal_30_q_shunt_init(&ss);
     run_controller(&t, &cs, TV_STEPS);
     run_shunt(&t, &ss, TV_SHUNT_STEPS);
     /* reset after the run (fault latched) and replay the beginning: same outputs, fault cleared */
-    fq_paper_thermal_30_reset(&cs);
-    fq_paper_thermal_30_shunt_reset(&ss);
+    fq_paper_thermal_30_q_reset(&cs);
+    fq_paper_thermal_30_q_shunt_reset(&ss);
     run_controller(&t, &cs, TV_RESET_STEPS);
     run_shunt(&t, &ss, TV_RESET_STEPS);
-    printf("fq_paper_thermal_30 (fixed): %lu checks, %lu failed, worst |error| / tolerance = %.3g\n",
+    printf("fq_paper_thermal_30_q (fixed): %lu checks, %lu failed, worst |error| / tolerance = %.3g\n",
            t.checked, t.failed, t.worst);
     return (t.failed == 0u) ? EXIT_SUCCESS : EXIT_FAILURE;
 }

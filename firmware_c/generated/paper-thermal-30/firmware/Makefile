@@ -1,11 +1,11 @@
 # Makefile - build the generated firmware of paper-thermal-30 (double).
 #
 # case:              paper-thermal-30
-# design.json:       sha256 1dca2a2c3477b406ceadbe434aaccd3b048dd1e985d8ae07bdd0390ce6a5de17
+# design.json:       sha256 0b6cda0161ccd8e680b0d436662b812bebbcf23e2134232ab3a221e2d782c50d
 # design generator:  flutterquell 0.1.0 (design.json generator.version)
 # code generator:    flutterquell codegen 0.1.0
-# numeric type:      double (fq_paper_thermal_30_real)
-# Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_thermal_30`.
+# numeric type:      double (fq_paper_thermal_30_d_real)
+# Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_thermal_30_d`.
 #
 #   make test        host build with $(CC) and run the test vectors (exit status 0 = pass)
 #   make cortex-m4   object files for a Cortex-M4F with arm-none-eabi-gcc, and their size
@@ -25,7 +25,7 @@ ARM_CFLAGS ?= -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os -ff
 ARM_M3_CFLAGS ?= -mcpu=cortex-m3 -mthumb -mfloat-abi=soft -Os -ffunction-sections -fdata-sections
 
 SRCS = controller.c shunt.c
-HDRS = controller.h shunt.h fq_util.h
+HDRS = controller.h shunt.h fq_paper_thermal_30_d_controller.h fq_paper_thermal_30_d_shunt.h fq_util.h
 ARM_OBJS = build-m4/controller.o build-m4/shunt.o
 ARM_M3_OBJS = build-m3/controller.o build-m3/shunt.o
 

@@ -2,17 +2,21 @@
  * controller.c - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-thermal-30
- * design.json:       sha256 1dca2a2c3477b406ceadbe434aaccd3b048dd1e985d8ae07bdd0390ce6a5de17
+ * design.json:       sha256 0b6cda0161ccd8e680b0d436662b812bebbcf23e2134232ab3a221e2d782c50d
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
- * numeric type:      double (fq_paper_thermal_30_real)
- * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_thermal_30`.
+ * numeric type:      double (fq_paper_thermal_30_d_real)
+ * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_thermal_30_d`.
  *
- * Multiply-adds per step: 1012 (innovation p(2n+m), correction 2n p, command m 2n,
- * prediction 2n(2n+m)). See controller.h for the algorithm and the API.
+ * Multiply-adds per step: 980 (140 in fq_paper_thermal_30_d_output: innovation, correction,
+ * command; 840 in fq_paper_thermal_30_d_update: prediction); structural zeros of the tables are skipped
+ * at generation time. See fq_paper_thermal_30_d_controller.h for the algorithm and the API.
  */
-#include "controller.h"
+#include "fq_paper_thermal_30_d_controller.h"
 #include "fq_util.h"
+
+const char fq_paper_thermal_30_d_design_sha256[65] = "0b6cda0161ccd8e680b0d436662b812bebbcf23e2134232ab3a221e2d782c50d";
+const char fq_paper_thermal_30_d_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*
  * AB: the prediction matrices side by side, [Ad | Bd], 2n x (2n+m), row-major:
@@ -20,7 +24,7 @@
  * matrix (design.json active.discrete_model.B, 2n x m); ZOH at the sample period;
  * state [q, dq/dt] modal, mass-normalised; input u = V / V_max per patch.
  */
-static const fq_paper_thermal_30_real fq_paper_thermal_30_AB[FQ_PAPER_THERMAL_30_NX][FQ_PAPER_THERMAL_30_NX + FQ_PAPER_THERMAL_30_NU] = {
+FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_AB[FQ_PAPER_THERMAL_30_D_NX][FQ_PAPER_THERMAL_30_D_NX + FQ_PAPER_THERMAL_30_D_NU] = {
     {
         9.9972722946495185e-01, -2.1404348499493076e-03, -4.5896571912101153e-04, 3.2448000964488400e-04,
         -6.2755191721690568e-04, 7.5934747753537079e-04, -7.8660490652450053e-04, 2.7826930285469682e-04,
@@ -305,63 +309,44 @@ static const fq_paper_thermal_30_real fq_paper_thermal_30_AB[FQ_PAPER_THERMAL_30
 
 /*
  * C: output matrix (design.json active.discrete_model.C), p x 2n, row-major;
- * y = C x + D u_prev in the sensors' units.
+ * y = C x + D u_prev in the sensors' units. Only the first 14 columns are stored: the rest are zero in every row.
  */
-static const fq_paper_thermal_30_real fq_paper_thermal_30_C[FQ_PAPER_THERMAL_30_NY][FQ_PAPER_THERMAL_30_NX] = {
+FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_C[FQ_PAPER_THERMAL_30_D_NY][14u] = {
     {
         2.8126658189656171e+00, 4.2622872999845338e+00, 9.8980015211046457e-01, -1.4017297153990653e+00,
         3.0289568036493759e+00, -2.3688650092235619e+00, -2.6989465059890252e+00, 1.9510438517548971e+00,
         4.8629751384015374e-01, 6.1150286635286732e-01, -2.6553252471124047e+00, -1.2595329772547565e+00,
-        -1.0862358551375375e+00, -3.0672510109070070e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00
+        -1.0862358551375375e+00, -3.0672510109070070e+00
     },
     {
         2.7631918543124292e+00, -2.6949443465777829e+00, -2.7627950253439635e+00, 1.5533466262391682e+00,
         2.3543833055174033e+00, -4.6916798455777653e-01, 1.2874400641645560e+00, 5.1846987789936361e-01,
         -2.7951023293280137e+00, 1.4901776012717254e+00, 9.3801906316390260e-01, -2.8743241784833944e+00,
-        -1.2999261998843115e+00, -3.4266141837759521e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00,
-        0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00, 0.0000000000000000e+00
-    }
-};
-
-/*
- * D: feed-through of the command held over the last interval
- * (design.json active.discrete_model.D), p x m, row-major.
- */
-static const fq_paper_thermal_30_real fq_paper_thermal_30_D[FQ_PAPER_THERMAL_30_NY][FQ_PAPER_THERMAL_30_NU] = {
-    {
-        0.0000000000000000e+00, 0.0000000000000000e+00
-    },
-    {
-        0.0000000000000000e+00, 0.0000000000000000e+00
+        -1.2999261998843115e+00, -3.4266141837759521e+00
     }
 };
 
 /*
  * K: discrete LQR gain (design.json active.lqr.K), m x 2n, row-major; u = -K xh.
  */
-static const fq_paper_thermal_30_real fq_paper_thermal_30_K[FQ_PAPER_THERMAL_30_NU][FQ_PAPER_THERMAL_30_NX] = {
+FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_K[FQ_PAPER_THERMAL_30_D_NU][FQ_PAPER_THERMAL_30_D_NX] = {
     {
-        4.6379524293421782e+03, -1.1561416742487399e+04, 2.5874082375821686e+03, -1.0640710325071246e+04,
-        -5.3951517517545344e+03, -2.4281087399804765e+03, -1.8971594416286666e+03, 4.5680717536891671e+03,
-        2.1731194058628557e+03, -4.2842603108351668e+03, 8.1199916401491337e+03, 1.3702680641191911e+04,
-        1.7023505627649836e+04, 8.1332027514396195e+03, 1.2054106216334613e+01, -1.3233653184413956e+00,
-        -5.2831549575333847e-01, 7.7278600320052924e+00, -6.3781522107543553e+00, -8.6307969003678320e+00,
-        -7.8573905983800421e+00, 7.8437707960867986e-01, 5.5646543354628095e+00, -5.2385844614414863e+00,
-        1.0202254742492132e+01, 5.1104446249265143e+00, -4.4840667436035697e-01, 9.6294246148303078e+00
+        1.3466460267637271e+03, -1.9268532645464404e+03, 1.9765981640740918e+02, -1.1701396434515457e+03,
+        -6.1213223074296025e+02, 1.4626048366291485e+02, 4.2475756499405219e+02, 3.1987955169436339e+02,
+        -1.6180139544469489e+02, 1.1700812078803710e+02, -7.2430842277203681e+02, -1.1423358375012921e+02,
+        1.2375143294915638e+03, -1.2956949321489603e+03, 1.2413417851858743e+00, 9.4145563299331803e-01,
+        4.4859730862242396e-02, 1.8668417057978206e+00, -1.7974885935327822e+00, -1.7732488464215705e+00,
+        -1.1287175291825398e+00, 4.5761246587004295e-01, 7.7219360996193176e-01, -4.2250886585773012e-01,
+        1.9521533084284413e+00, 1.0189050638253709e+00, 7.0837144905700444e-01, 1.6088392375654732e+00
     },
     {
-        -5.5898970204045499e+03, -3.1630483563821058e+03, -4.7681248882407926e+03, -2.0626615511714986e+03,
-        1.2245848952124972e+04, -4.0183335729397518e+03, 7.4342148290592168e+03, -1.6671123229646135e+04,
-        -1.1236222282082588e+04, -2.8398199473085642e+04, -2.2265191521156699e+04, -1.7573145780203882e+04,
-        -3.4879763309935901e+04, 1.8875111652039664e+04, 1.5918170146582460e+01, -3.0018554468037085e+01,
-        -5.9114834060736463e+00, -8.6584314762893531e+00, 1.7221174514023481e+01, -1.1882597556231152e+01,
-        1.0877575731349644e+01, -9.2157176442925746e+00, -1.6573746534066656e+00, -1.0111944615003097e+01,
-        -4.5580007623424637e+00, -5.1500386036942931e+00, -2.5096808659165855e+00, 6.1925816415133452e+00
+        -1.2019622320737849e+03, -2.6576428551737868e+03, -7.3372165574690291e+02, -4.6258943347490680e+02,
+        2.4602067247689879e+03, -7.8483195731809940e+02, 5.0607121876767940e+02, -1.2686005450900620e+03,
+        -5.4084383443325862e+02, -2.4045572290542455e+03, -2.4094011716169493e+03, -4.7787755218683810e+02,
+        -3.1177469749827492e+03, 4.7031650152386254e+02, 9.7785983349886809e+00, -1.4257906454527648e+01,
+        -1.9932779638617766e+00, -3.6986751081005127e+00, 5.7912208253873114e+00, -3.3719320356421822e+00,
+        2.8033107289594668e+00, -2.5038765699422845e+00, -4.7223682402998685e-01, -3.6672935164228724e+00,
+        -2.0958821692397036e+00, -1.6146278588412770e+00, -1.7604782942466093e+00, 1.5762493640165438e+00
     }
 };
 
@@ -370,7 +355,7 @@ static const fq_paper_thermal_30_real fq_paper_thermal_30_K[FQ_PAPER_THERMAL_30_
  * active.observer.M, 2n x p), p x 2n, row-major (row i is column i of M);
  * xh = xp + M (y - y_offset - C xp - D u_prev).
  */
-static const fq_paper_thermal_30_real fq_paper_thermal_30_MT[FQ_PAPER_THERMAL_30_NY][FQ_PAPER_THERMAL_30_NX] = {
+FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_MT[FQ_PAPER_THERMAL_30_D_NY][FQ_PAPER_THERMAL_30_D_NX] = {
     {
         2.5698552156092003e-01, 1.4326994282483027e-01, 1.4352877869598654e-01, 4.3115587466458036e-02,
         3.3776693869823453e-02, 7.2321179898720750e-02, 5.5411934662044374e-02, -7.6152130299904211e-02,
@@ -395,90 +380,165 @@ static const fq_paper_thermal_30_real fq_paper_thermal_30_MT[FQ_PAPER_THERMAL_30
  * y_offset: sensor readings at the linearisation point (design.json
  * active.observer.y_offset, zeros when absent), p; subtracted from every reading.
  */
-static const fq_paper_thermal_30_real fq_paper_thermal_30_y_offset[FQ_PAPER_THERMAL_30_NY] = {
+FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_y_offset[FQ_PAPER_THERMAL_30_D_NY] = {
     -5.0730640843566551e-04, -2.1311567924720809e-04
+};
+
+/*
+ * y_range: full-scale range of each sensor (design.json active.observer.sensors[i].range);
+ * a reading is valid when finite and within +-y_range.
+ */
+FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_y_range[FQ_PAPER_THERMAL_30_D_NY] = {
+    1.0000000000000000e-02, 1.0000000000000000e-02
 };
 
 /*
  * V_max: full-scale patch voltage, volts per unit command (design.json active.V_max), m.
  */
-static const fq_paper_thermal_30_real fq_paper_thermal_30_V_max[FQ_PAPER_THERMAL_30_NU] = {
+FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_V_max[FQ_PAPER_THERMAL_30_D_NU] = {
     2.5000000000000000e+02, 2.5000000000000000e+02
 };
 
 /* u_max: command limit, |u| <= u_max (design.json active.u_max). */
-static const fq_paper_thermal_30_real fq_paper_thermal_30_u_max = 1.0000000000000000e+00;
+static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_u_max = 1.0000000000000000e+00;
 
-void fq_paper_thermal_30_init(fq_paper_thermal_30_state *s)
+FQ_PAPER_THERMAL_30_D_CODE_SECTION void fq_paper_thermal_30_d_init(fq_paper_thermal_30_d_state *s)
 {
-    fq_paper_thermal_30_reset(s);
+    fq_paper_thermal_30_d_reset(s);
 }
 
-void fq_paper_thermal_30_reset(fq_paper_thermal_30_state *s)
+/* zero estimate and held command (the faults and counters are kept) */
+static void fq_paper_thermal_30_d_zero_estimate(fq_paper_thermal_30_d_state *s)
 {
     uint32_t j;
-    for (j = 0u; j < FQ_PAPER_THERMAL_30_NX; j++) {
+    for (j = 0u; j < (FQ_PAPER_THERMAL_30_D_NX + FQ_PAPER_THERMAL_30_D_NU); j++) {
+        s->z[j] = 0.0000000000000000e+00;
+    }
+    for (j = 0u; j < FQ_PAPER_THERMAL_30_D_NX; j++) {
         s->xp[j] = 0.0000000000000000e+00;
     }
-    for (j = 0u; j < FQ_PAPER_THERMAL_30_NU; j++) {
+    for (j = 0u; j < FQ_PAPER_THERMAL_30_D_NU; j++) {
         s->u_prev[j] = 0.0000000000000000e+00;
     }
-    s->fault = 0u;
 }
 
-void fq_paper_thermal_30_step(fq_paper_thermal_30_state *s, const fq_paper_thermal_30_inputs *in, fq_paper_thermal_30_outputs *out)
+FQ_PAPER_THERMAL_30_D_CODE_SECTION void fq_paper_thermal_30_d_reset(fq_paper_thermal_30_d_state *s)
 {
-    uint8_t bad = 0u;
+    uint32_t i;
+    fq_paper_thermal_30_d_zero_estimate(s);
+    for (i = 0u; i < FQ_PAPER_THERMAL_30_D_NY; i++) {
+        s->run[i] = 0u;
+    }
+    s->fault = 0u;
+    s->latched = 0u;
+    s->n_invalid = 0u;
+}
+
+/* validity of the readings: .invalid, the run counters and the sensor fault bits */
+static unsigned int fq_paper_thermal_30_d_check_inputs(fq_paper_thermal_30_d_state *s, const fq_paper_thermal_30_d_inputs *in, fq_paper_thermal_30_d_outputs *out)
+{
+    unsigned int invalid = 0u;
+    unsigned int w = 0u;
+    uint32_t i;
+    for (i = 0u; i < FQ_PAPER_THERMAL_30_D_NY; i++) {
+        if (fq_inrange_d(in->y[i], fq_paper_thermal_30_d_y_range[i]) == 0u) {
+            invalid |= (1u << i);
+            if (s->run[i] < FQ_PAPER_THERMAL_30_D_FAULT_AFTER) {
+                s->run[i]++;
+            }
+            if (s->n_invalid < UINT32_MAX) {
+                s->n_invalid++;
+            }
+        } else {
+            s->run[i] = 0u;
+        }
+        if (s->run[i] >= FQ_PAPER_THERMAL_30_D_FAULT_AFTER) {
+            w |= (1u << i);
+        }
+    }
+    out->invalid = (uint_least16_t)invalid;
+    out->n_invalid = s->n_invalid;
+    return w;
+}
+
+FQ_PAPER_THERMAL_30_D_RAMFUNC void fq_paper_thermal_30_d_output(fq_paper_thermal_30_d_state *s, const fq_paper_thermal_30_d_inputs *in, fq_paper_thermal_30_d_outputs *out)
+{
+    unsigned int w = fq_paper_thermal_30_d_check_inputs(s, in, out);
+    unsigned int finite = 1u;
     uint32_t i;
     uint32_t j;
+    fq_paper_thermal_30_d_real *z = s->z;           /* [xh; u]: corrected estimate, then the command */
 
-    for (i = 0u; i < FQ_PAPER_THERMAL_30_NY; i++) {
-        if (fq_isfinite_d(in->y[i]) == 0u) {
-            bad = 1u;
-        }
+    for (j = 0u; j < FQ_PAPER_THERMAL_30_D_NX; j++) {
+        z[j] = s->xp[j];
     }
-    out->input_fault = bad;
-    if (bad != 0u) {
-        /* non-finite reading: zero command, latch the fault, restart the estimate */
-        s->fault = 1u;
-        for (j = 0u; j < FQ_PAPER_THERMAL_30_NX; j++) {
-            s->xp[j] = 0.0000000000000000e+00;
-        }
-        for (i = 0u; i < FQ_PAPER_THERMAL_30_NU; i++) {
-            s->u_prev[i] = 0.0000000000000000e+00;
-            out->u[i] = 0.0000000000000000e+00;
-            out->volts[i] = 0.0000000000000000e+00;
-        }
-    } else {
-        fq_paper_thermal_30_real r[FQ_PAPER_THERMAL_30_NY];            /* innovation */
-        fq_paper_thermal_30_real z[FQ_PAPER_THERMAL_30_NX + FQ_PAPER_THERMAL_30_NU]; /* [xh; u]: corrected estimate, then the command */
+    if ((w == 0u) && (out->invalid == 0u)) {
         /* correct: r = (y - y_offset) - C xp - D u_prev;  xh = xp + M r (M^T row by row) */
-        for (i = 0u; i < FQ_PAPER_THERMAL_30_NY; i++) {
-            r[i] = ((in->y[i] - fq_paper_thermal_30_y_offset[i])
-                    - fq_dot_d(fq_paper_thermal_30_C[i], s->xp, FQ_PAPER_THERMAL_30_NX))
-                   - fq_dot_d(fq_paper_thermal_30_D[i], s->u_prev, FQ_PAPER_THERMAL_30_NU);
+        fq_paper_thermal_30_d_real r[FQ_PAPER_THERMAL_30_D_NY];
+        for (i = 0u; i < FQ_PAPER_THERMAL_30_D_NY; i++) {
+            r[i] = (in->y[i] - fq_paper_thermal_30_d_y_offset[i]) - fq_dot_d(fq_paper_thermal_30_d_C[i], s->xp, 14u);
         }
-        for (j = 0u; j < FQ_PAPER_THERMAL_30_NX; j++) {
-            z[j] = s->xp[j];
-        }
-        for (i = 0u; i < FQ_PAPER_THERMAL_30_NY; i++) {
-            const fq_paper_thermal_30_real ri = r[i];
-            for (j = 0u; j < FQ_PAPER_THERMAL_30_NX; j++) {
-                z[j] += fq_paper_thermal_30_MT[i][j] * ri;
+        for (i = 0u; i < FQ_PAPER_THERMAL_30_D_NY; i++) {
+            const fq_paper_thermal_30_d_real ri = r[i];
+            for (j = 0u; j < FQ_PAPER_THERMAL_30_D_NX; j++) {
+                z[j] += fq_paper_thermal_30_d_MT[i][j] * ri;
             }
         }
-        /* command: u = sat(-K xh); the new u is also the held command of the next sample */
-        for (i = 0u; i < FQ_PAPER_THERMAL_30_NU; i++) {
-            const fq_paper_thermal_30_real u = fq_sat_d(-fq_dot_d(fq_paper_thermal_30_K[i], z, FQ_PAPER_THERMAL_30_NX), fq_paper_thermal_30_u_max);
-            z[FQ_PAPER_THERMAL_30_NX + i] = u;
-            s->u_prev[i] = u;
-            out->u[i] = u;
-            out->volts[i] = u * fq_paper_thermal_30_V_max[i];
+    }
+    /* command: u = sat(-K xh); a non-finite v fails both comparisons of fq_inrange */
+    for (i = 0u; i < FQ_PAPER_THERMAL_30_D_NU; i++) {
+        const fq_paper_thermal_30_d_real v = -fq_dot_d(fq_paper_thermal_30_d_K[i], z, FQ_PAPER_THERMAL_30_D_NX);
+        if (fq_isfinite_d(v) == 0u) {
+            finite = 0u;
+        } else if (fq_inrange_d(v, fq_paper_thermal_30_d_u_max) == 0u) {
+            w |= FQ_PAPER_THERMAL_30_D_STATUS_CMD_SAT;
+        } else {
+            /* inside the limit */
         }
-        /* predict: xp = A xh + B u = [A B] [xh; u] */
-        for (j = 0u; j < FQ_PAPER_THERMAL_30_NX; j++) {
-            s->xp[j] = fq_dot_d(fq_paper_thermal_30_AB[j], z, FQ_PAPER_THERMAL_30_NX + FQ_PAPER_THERMAL_30_NU);
+        z[FQ_PAPER_THERMAL_30_D_NX + i] = fq_sat_d(v, fq_paper_thermal_30_d_u_max);
+    }
+    if (finite == 0u) {
+        w |= FQ_PAPER_THERMAL_30_D_FAULT_NONFINITE;
+    }
+    if ((w & FQ_PAPER_THERMAL_30_D_FAULT_HALT) != 0u) {
+        /* fault: zero command, zero estimate (restarts from zero when the fault clears) */
+        fq_paper_thermal_30_d_zero_estimate(s);
+    }
+    for (i = 0u; i < FQ_PAPER_THERMAL_30_D_NU; i++) {
+        out->u[i] = z[FQ_PAPER_THERMAL_30_D_NX + i];
+        out->volts[i] = z[FQ_PAPER_THERMAL_30_D_NX + i] * fq_paper_thermal_30_d_V_max[i];
+    }
+    s->fault = (uint_least16_t)w;
+    s->latched = (uint_least16_t)(s->latched | (w & FQ_PAPER_THERMAL_30_D_FAULT_MASK));
+    out->fault = s->fault;
+}
+
+FQ_PAPER_THERMAL_30_D_RAMFUNC void fq_paper_thermal_30_d_update(fq_paper_thermal_30_d_state *s, const fq_paper_thermal_30_d_inputs *in, fq_paper_thermal_30_d_outputs *out)
+{
+    (void)in;
+    if ((s->fault & FQ_PAPER_THERMAL_30_D_FAULT_HALT) == 0u) {
+        unsigned int finite = 1u;
+        uint32_t j;
+        /* predict: xp = A xh + B u = [A B] [xh; u]; the command is held for D */
+        for (j = 0u; j < FQ_PAPER_THERMAL_30_D_NX; j++) {
+            s->xp[j] = fq_dot_d(fq_paper_thermal_30_d_AB[j], s->z, FQ_PAPER_THERMAL_30_D_NX + FQ_PAPER_THERMAL_30_D_NU);
+            finite &= fq_isfinite_d(s->xp[j]);
+        }
+        for (j = 0u; j < FQ_PAPER_THERMAL_30_D_NU; j++) {
+            s->u_prev[j] = s->z[FQ_PAPER_THERMAL_30_D_NX + j];
+        }
+        if (finite == 0u) {
+            /* the command already went out; the next sample starts from a zero estimate */
+            fq_paper_thermal_30_d_zero_estimate(s);
+            s->fault = (uint_least16_t)(s->fault | FQ_PAPER_THERMAL_30_D_FAULT_NONFINITE);
+            s->latched = (uint_least16_t)(s->latched | FQ_PAPER_THERMAL_30_D_FAULT_NONFINITE);
+            out->fault = s->fault;
         }
     }
-    out->fault = s->fault;
+}
+
+FQ_PAPER_THERMAL_30_D_RAMFUNC void fq_paper_thermal_30_d_step(fq_paper_thermal_30_d_state *s, const fq_paper_thermal_30_d_inputs *in, fq_paper_thermal_30_d_outputs *out)
+{
+    fq_paper_thermal_30_d_output(s, in, out);
+    fq_paper_thermal_30_d_update(s, in, out);
 }

@@ -2,15 +2,15 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-thermal-30
- * design.json:       sha256 1dca2a2c3477b406ceadbe434aaccd3b048dd1e985d8ae07bdd0390ce6a5de17
+ * design.json:       sha256 0b6cda0161ccd8e680b0d436662b812bebbcf23e2134232ab3a221e2d782c50d
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
- * numeric type:      double (fq_paper_thermal_30_real)
- * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_thermal_30`.
+ * numeric type:      double (fq_paper_thermal_30_d_real)
+ * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_thermal_30_d`.
  *
- * Multiply-adds per step: 10 (5 per shunt). See shunt.h for the law and the API.
+ * Multiply-adds per step: 8 (a2 = 0: 4 per shunt). See fq_paper_thermal_30_d_shunt.h for the law and the API.
  */
-#include "shunt.h"
+#include "fq_paper_thermal_30_d_shunt.h"
 #include "fq_util.h"
 
 /*
@@ -21,7 +21,7 @@
  * lead (1.5 - 0.5 z^-1) that cancels the delay of the zero-order-hold current drive:
  * g = -1 / (R + L c), b0 = 1.5 g, b1 = g, b2 = -0.5 g, a1 = (R - L c) / (R + L c), a2 = 0.
  */
-static const fq_paper_thermal_30_real fq_paper_thermal_30_shunt_sos[FQ_PAPER_THERMAL_30_SHUNT_N][5] = {
+FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_shunt_sos[FQ_PAPER_THERMAL_30_D_SHUNT_N][5] = {
     /* patch p11: R = 6703.64579 ohm, L = 5.97370505 H, f_e = 139.961668 Hz, limit 0.0293537 A */
     { -6.1071599321112007e-06, -4.0714399547408010e-06, 2.0357199773704001e-06, -9.4541301740784900e-01, 0.0000000000000000e+00 },
     /* patch p21: R = 608.655255 ohm, L = 12.9163564 H, f_e = 95.9985537 Hz, limit 0.0319915 A */
@@ -29,55 +29,81 @@ static const fq_paper_thermal_30_real fq_paper_thermal_30_shunt_sos[FQ_PAPER_THE
 };
 
 /* i_max: current limit of each shunt, amperes (design.json shunts[j].current_limit_A). */
-static const fq_paper_thermal_30_real fq_paper_thermal_30_shunt_i_max[FQ_PAPER_THERMAL_30_SHUNT_N] = {
+FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_shunt_i_max[FQ_PAPER_THERMAL_30_D_SHUNT_N] = {
     2.9353704322736398e-02, 3.1991464027797192e-02
 };
 
-void fq_paper_thermal_30_shunt_init(fq_paper_thermal_30_shunt_state *s)
+/* v_range: a voltage is valid when finite and within +-v_range (design.json shunts[j].range,
+   else the largest finite value: finiteness only). */
+FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_shunt_v_range[FQ_PAPER_THERMAL_30_D_SHUNT_N] = {
+    2.5000000000000000e+03, 2.5000000000000000e+03
+};
+
+FQ_PAPER_THERMAL_30_D_CODE_SECTION void fq_paper_thermal_30_d_shunt_init(fq_paper_thermal_30_d_shunt_state *s)
 {
-    fq_paper_thermal_30_shunt_reset(s);
+    fq_paper_thermal_30_d_shunt_reset(s);
 }
 
-void fq_paper_thermal_30_shunt_reset(fq_paper_thermal_30_shunt_state *s)
+FQ_PAPER_THERMAL_30_D_CODE_SECTION void fq_paper_thermal_30_d_shunt_reset(fq_paper_thermal_30_d_shunt_state *s)
 {
     uint32_t j;
-    for (j = 0u; j < FQ_PAPER_THERMAL_30_SHUNT_N; j++) {
+    for (j = 0u; j < FQ_PAPER_THERMAL_30_D_SHUNT_N; j++) {
         s->z1[j] = 0.0000000000000000e+00;
         s->z2[j] = 0.0000000000000000e+00;
+        s->run[j] = 0u;
     }
     s->fault = 0u;
+    s->latched = 0u;
+    s->n_invalid = 0u;
 }
 
-void fq_paper_thermal_30_shunt_step(fq_paper_thermal_30_shunt_state *s, const fq_paper_thermal_30_shunt_inputs *in,
-                             fq_paper_thermal_30_shunt_outputs *out)
+FQ_PAPER_THERMAL_30_D_RAMFUNC void fq_paper_thermal_30_d_shunt_step(fq_paper_thermal_30_d_shunt_state *s, const fq_paper_thermal_30_d_shunt_inputs *in,
+                             fq_paper_thermal_30_d_shunt_outputs *out)
 {
-    uint8_t bad = 0u;
+    unsigned int w = 0u;
+    unsigned int invalid = 0u;
     uint32_t j;
 
-    for (j = 0u; j < FQ_PAPER_THERMAL_30_SHUNT_N; j++) {
-        if (fq_isfinite_d(in->v[j]) == 0u) {
-            bad = 1u;
-        }
-    }
-    out->input_fault = bad;
-    if (bad != 0u) {
-        /* non-finite voltage: zero current, latch the fault, restart every recursion */
-        s->fault = 1u;
-        for (j = 0u; j < FQ_PAPER_THERMAL_30_SHUNT_N; j++) {
+    for (j = 0u; j < FQ_PAPER_THERMAL_30_D_SHUNT_N; j++) {
+        const fq_paper_thermal_30_d_real *c = fq_paper_thermal_30_d_shunt_sos[j];
+        const fq_paper_thermal_30_d_real x = in->v[j];
+        fq_paper_thermal_30_d_real i = 0.0000000000000000e+00;
+        if (fq_inrange_d(x, fq_paper_thermal_30_d_shunt_v_range[j]) == 0u) {
+            /* invalid voltage: zero current on this shunt, its recursion restarted */
+            invalid |= (1u << j);
+            if (s->run[j] < FQ_PAPER_THERMAL_30_D_FAULT_AFTER) {
+                s->run[j]++;
+            }
+            if (s->n_invalid < UINT32_MAX) {
+                s->n_invalid++;
+            }
             s->z1[j] = 0.0000000000000000e+00;
             s->z2[j] = 0.0000000000000000e+00;
-            out->i[j] = 0.0000000000000000e+00;
-        }
-    } else {
-        for (j = 0u; j < FQ_PAPER_THERMAL_30_SHUNT_N; j++) {
-            const fq_paper_thermal_30_real *c = fq_paper_thermal_30_shunt_sos[j];
-            const fq_paper_thermal_30_real x = in->v[j];
+        } else {
             /* TDF-II; the limited output drives the recursion (anti-windup) */
-            const fq_paper_thermal_30_real y = fq_sat_d((c[0] * x) + s->z1[j], fq_paper_thermal_30_shunt_i_max[j]);
-            s->z1[j] = ((c[1] * x) - (c[3] * y)) + s->z2[j];
-            s->z2[j] = (c[2] * x) - (c[4] * y);
-            out->i[j] = y;
+            const fq_paper_thermal_30_d_real y = (c[0] * x) + s->z1[j];
+            s->run[j] = 0u;
+            i = fq_sat_d(y, fq_paper_thermal_30_d_shunt_i_max[j]);
+            if (fq_inrange_d(y, fq_paper_thermal_30_d_shunt_i_max[j]) == 0u) {
+                w |= FQ_PAPER_THERMAL_30_D_SHUNT_STATUS_LIMIT;
+            }
+            s->z1[j] = ((c[1] * x) - (c[3] * i)) + s->z2[j];
+            s->z2[j] = c[2] * x;             /* a2 = 0 in every shunt: - a2 i skipped */
+            if ((fq_isfinite_d(y) & fq_isfinite_d(s->z1[j]) & fq_isfinite_d(s->z2[j])) == 0u) {
+                w |= FQ_PAPER_THERMAL_30_D_SHUNT_FAULT_NONFINITE;
+                i = 0.0000000000000000e+00;
+                s->z1[j] = 0.0000000000000000e+00;
+                s->z2[j] = 0.0000000000000000e+00;
+            }
         }
+        if (s->run[j] >= FQ_PAPER_THERMAL_30_D_FAULT_AFTER) {
+            w |= (1u << j);
+        }
+        out->i[j] = i;
     }
+    s->fault = (uint_least16_t)w;
+    s->latched = (uint_least16_t)(s->latched | (w & FQ_PAPER_THERMAL_30_D_SHUNT_FAULT_MASK));
     out->fault = s->fault;
+    out->invalid = (uint_least16_t)invalid;
+    out->n_invalid = s->n_invalid;
 }

@@ -2,20 +2,22 @@
  * test_runner.c - replays test_vectors.h through the generated modules (host test).
  *
  * case:              paper-thermal-30
- * design.json:       sha256 1dca2a2c3477b406ceadbe434aaccd3b048dd1e985d8ae07bdd0390ce6a5de17
+ * design.json:       sha256 0b6cda0161ccd8e680b0d436662b812bebbcf23e2134232ab3a221e2d782c50d
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
- * numeric type:      double (fq_paper_thermal_30_real)
- * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_thermal_30`.
+ * numeric type:      double (fq_paper_thermal_30_d_real)
+ * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_thermal_30_d`.
  *
  * Exit status 0 when every output matches within the tolerance of test_vectors.h, every
- * command respects its limit, a non-finite input gives exactly zero output and the fault
- * flags match; 1 otherwise. Build and run: make test.
+ * command respects its limit, a fault gives exactly zero output, the fault words and invalid
+ * masks match, and fq_paper_thermal_30_d_output + fq_paper_thermal_30_d_update equals fq_paper_thermal_30_d_step bit for bit; 1 otherwise.
+ * Build and run: make test.
  */
 #include <stdio.h>
 #include <stdlib.h>
-#include "controller.h"
-#include "shunt.h"
+#include <string.h>
+#include "fq_paper_thermal_30_d_controller.h"
+#include "fq_paper_thermal_30_d_shunt.h"
 #include "test_vectors.h"
 
 typedef struct {
@@ -35,8 +37,8 @@ static int same(double a, double b)
     return ((!(a < b)) && (!(a > b))) ? 1 : 0;
 }
 
-static void compare(tally *t, const char *what, uint32_t k, uint32_t j, fq_paper_thermal_30_real got,
-                    fq_paper_thermal_30_real expected, fq_paper_thermal_30_real atol)
+static void compare(tally *t, const char *what, uint32_t k, uint32_t j, fq_paper_thermal_30_d_real got,
+                    fq_paper_thermal_30_d_real expected, fq_paper_thermal_30_d_real atol)
 {
     const double err = absd((double)got - (double)expected);
     const double tol = (double)tv_rtol * absd((double)expected) + (double)atol;
@@ -65,28 +67,37 @@ static void expect(tally *t, int ok, const char *what, uint32_t k)
     }
 }
 
-static void run_controller(tally *t, fq_paper_thermal_30_state *s, uint32_t steps)
+static void run_controller(tally *t, fq_paper_thermal_30_d_state *s, uint32_t steps)
 {
-    fq_paper_thermal_30_inputs in;
-    fq_paper_thermal_30_outputs out;
+    fq_paper_thermal_30_d_inputs in;
+    fq_paper_thermal_30_d_outputs out;
+    fq_paper_thermal_30_d_outputs out2;
+    fq_paper_thermal_30_d_state split;
     uint32_t k;
     uint32_t j;
     unsigned long saturated = 0u;
 
+    memcpy(&split, s, sizeof split);
     for (k = 0u; k < steps; k++) {
         int sat = 0;
-        for (j = 0u; j < FQ_PAPER_THERMAL_30_NY; j++) {
+        for (j = 0u; j < FQ_PAPER_THERMAL_30_D_NY; j++) {
             in.y[j] = tv_y[k][j];
         }
-        fq_paper_thermal_30_step(s, &in, &out);
-        for (j = 0u; j < FQ_PAPER_THERMAL_30_NU; j++) {
+        fq_paper_thermal_30_d_step(s, &in, &out);
+        /* the same sample through output + update on a twin state: identical bits */
+        fq_paper_thermal_30_d_output(&split, &in, &out2);
+        fq_paper_thermal_30_d_update(&split, &in, &out2);
+        expect(t, (memcmp(out.u, out2.u, sizeof out.u) == 0) && (memcmp(out.volts, out2.volts, sizeof out.volts) == 0)
+                  && (out.fault == out2.fault) && (memcmp(s->xp, split.xp, sizeof s->xp) == 0),
+               "output + update == step (bit for bit)", k);
+        for (j = 0u; j < FQ_PAPER_THERMAL_30_D_NU; j++) {
             compare(t, "u", k, j, out.u[j], tv_u[k][j], tv_u_atol[j]);
             compare(t, "volts", k, j, out.volts[j], tv_volts[k][j], tv_volts_atol[j]);
             expect(t, (out.u[j] <= tv_u_max) && (out.u[j] >= -tv_u_max), "|u| <= u_max", k);
             if ((same((double)out.u[j], (double)tv_u_max) != 0) || (same((double)out.u[j], -(double)tv_u_max) != 0)) {
                 sat = 1;
             }
-            if (tv_input_fault[k] != 0u) {
+            if ((tv_fault[k] & FQ_PAPER_THERMAL_30_D_FAULT_MASK) != 0u) {
                 expect(t, (same((double)out.u[j], 0.0) != 0) && (same((double)out.volts[j], 0.0) != 0),
                        "zero command on a fault", k);
             }
@@ -94,8 +105,8 @@ static void run_controller(tally *t, fq_paper_thermal_30_state *s, uint32_t step
         if (sat != 0) {
             saturated++;
         }
-        expect(t, out.fault == tv_fault[k], "controller fault flag", k);
-        expect(t, out.input_fault == tv_input_fault[k], "controller input-fault flag", k);
+        expect(t, out.fault == tv_fault[k], "controller fault word", k);
+        expect(t, out.invalid == tv_input_fault[k], "controller invalid-reading mask", k);
     }
     if (steps == TV_STEPS) {
         printf("controller: %u steps, %lu saturated (reference: %u)\n", (unsigned)steps, saturated,
@@ -106,35 +117,35 @@ static void run_controller(tally *t, fq_paper_thermal_30_state *s, uint32_t step
     }
 }
 
-static void run_shunt(tally *t, fq_paper_thermal_30_shunt_state *s, uint32_t steps)
+static void run_shunt(tally *t, fq_paper_thermal_30_d_shunt_state *s, uint32_t steps)
 {
-    fq_paper_thermal_30_shunt_inputs in;
-    fq_paper_thermal_30_shunt_outputs out;
+    fq_paper_thermal_30_d_shunt_inputs in;
+    fq_paper_thermal_30_d_shunt_outputs out;
     uint32_t k;
     uint32_t j;
     unsigned long saturated = 0u;
 
     for (k = 0u; k < steps; k++) {
         int sat = 0;
-        for (j = 0u; j < FQ_PAPER_THERMAL_30_SHUNT_N; j++) {
+        for (j = 0u; j < FQ_PAPER_THERMAL_30_D_SHUNT_N; j++) {
             in.v[j] = tv_v[k][j];
         }
-        fq_paper_thermal_30_shunt_step(s, &in, &out);
-        for (j = 0u; j < FQ_PAPER_THERMAL_30_SHUNT_N; j++) {
+        fq_paper_thermal_30_d_shunt_step(s, &in, &out);
+        for (j = 0u; j < FQ_PAPER_THERMAL_30_D_SHUNT_N; j++) {
             compare(t, "i", k, j, out.i[j], tv_i[k][j], tv_i_atol[j]);
             expect(t, (out.i[j] <= tv_i_max[j]) && (out.i[j] >= -tv_i_max[j]), "|i| <= current limit", k);
             if ((same((double)out.i[j], (double)tv_i_max[j]) != 0) || (same((double)out.i[j], -(double)tv_i_max[j]) != 0)) {
                 sat = 1;
             }
-            if (tv_shunt_input_fault[k] != 0u) {
-                expect(t, same((double)out.i[j], 0.0), "zero current on a fault", k);
+            if ((tv_shunt_input_fault[k] & (1u << j)) != 0u) {
+                expect(t, same((double)out.i[j], 0.0), "zero current on an invalid voltage", k);
             }
         }
         if (sat != 0) {
             saturated++;
         }
-        expect(t, out.fault == tv_shunt_fault[k], "shunt fault flag", k);
-        expect(t, out.input_fault == tv_shunt_input_fault[k], "shunt input-fault flag", k);
+        expect(t, out.fault == tv_shunt_fault[k], "shunt fault word", k);
+        expect(t, out.invalid == tv_shunt_input_fault[k], "shunt invalid-voltage mask", k);
     }
     if (steps == TV_SHUNT_STEPS) {
         printf("shunt: %u steps, %lu limited (reference: %u)\n", (unsigned)steps, saturated,
@@ -148,18 +159,18 @@ static void run_shunt(tally *t, fq_paper_thermal_30_shunt_state *s, uint32_t ste
 int main(void)
 {
     tally t = {0u, 0u, 0.0};
-    fq_paper_thermal_30_state cs;
-    fq_paper_thermal_30_shunt_state ss;
-    fq_paper_thermal_30_init(&cs);
-    fq_paper_thermal_30_shunt_init(&ss);
+    fq_paper_thermal_30_d_state cs;
+    fq_paper_thermal_30_d_shunt_state ss;
+    fq_paper_thermal_30_d_init(&cs);
+    fq_paper_thermal_30_d_shunt_init(&ss);
     run_controller(&t, &cs, TV_STEPS);
     run_shunt(&t, &ss, TV_SHUNT_STEPS);
     /* reset after the run (fault latched) and replay the beginning: same outputs, fault cleared */
-    fq_paper_thermal_30_reset(&cs);
-    fq_paper_thermal_30_shunt_reset(&ss);
+    fq_paper_thermal_30_d_reset(&cs);
+    fq_paper_thermal_30_d_shunt_reset(&ss);
     run_controller(&t, &cs, TV_RESET_STEPS);
     run_shunt(&t, &ss, TV_RESET_STEPS);
-    printf("fq_paper_thermal_30 (double): %lu checks, %lu failed, worst |error| / tolerance = %.3g\n",
+    printf("fq_paper_thermal_30_d (double): %lu checks, %lu failed, worst |error| / tolerance = %.3g\n",
            t.checked, t.failed, t.worst);
     return (t.failed == 0u) ? EXIT_SUCCESS : EXIT_FAILURE;
 }
