@@ -21,7 +21,8 @@ PASSIVE_WINDOW = 3.0
 
 
 def seed_sequence(seed: int, sample_id: int) -> np.random.SeedSequence:
-    """The independent random stream of sample ``sample_id`` of a campaign seeded ``seed`` (the same whatever the worker count)."""
+    """The independent random stream of sample ``sample_id`` of a campaign seeded ``seed``
+    (the same whatever the worker count)."""
     return np.random.SeedSequence(int(seed), spawn_key=(int(sample_id),))
 
 
@@ -87,24 +88,6 @@ def _library_table(name: str) -> dict:
             "alpha2": m.alpha2}
 
 
-class _Dropout:
-    """Firmware wrapper: reading ``sensor`` is 0 (a disconnected sensor) for steps [k0, k1)."""
-
-    def __init__(self, fw, sensor, k0, k1):
-        self.fw, self.sensor, self.k0, self.k1, self.k = fw, sensor, k0, k1, 0
-
-    def reset(self):
-        self.fw.reset()
-        self.k = 0
-
-    def step(self, y):
-        if self.sensor is not None and self.k0 <= self.k < self.k1:
-            y = np.array(y, float)
-            y[self.sensor] = 0.0
-        self.k += 1
-        return self.fw.step(y)
-
-
 def plant_of(nominal, p: dict):
     """The perturbed reduced setup at the sample's flight condition (capacitance drift applied)."""
     setup = operating_point.build_setup(perturbed_case(nominal.design_case, p), nominal.design["model"]["modes"])
@@ -114,8 +97,9 @@ def plant_of(nominal, p: dict):
     return operating_point.setup_at(setup, p["lambda"], p["temperature"])
 
 
-def run_scenarios(nominal, fw, setup, p: dict, spec: dict, keep=False) -> dict:
-    """Each scenario's outcome and verdict ({name: {...}}); ``keep``: also the LoopResults."""
+def run_scenarios(nominal, fw, setup, p: dict, spec: dict, keep=False, loop_engine=engine.DEFAULT_ENGINE) -> dict:
+    """Each scenario's outcome and verdict ({name: {...}}); ``keep``: also the LoopResults
+    (``fw``: the built firmware; ``loop_engine``: "c" compiled loop, "python" numpy loop)."""
     run = spec["run"]
     sc = suppression.scenario(setup, nominal.Ts)
     t_on, t_end = sc.t_on * run["time_scale"], sc.t_end * run["time_scale"]
@@ -126,17 +110,19 @@ def run_scenarios(nominal, fw, setup, p: dict, spec: dict, keep=False) -> dict:
             path = loop.SensorPath(noise=sig, delay=p["extra_delay_samples"], seed=p["noise_seed"])
             k0 = round((p["dropout_start_s"] or 0.0) / nominal.Ts)
             k1 = k0 + round((p["dropout_duration_s"] or 0.0) / nominal.Ts)
-            fwa = _Dropout(fw.controller(), p["dropout_sensor"], k0, k1)
-            o, r = engine.run_outcome("active", setup, nominal.Ts, t_on, t_end, firmware=fwa,
-                                      sensors=nominal.sensors, path=path)
+            o, r = engine.run_outcome("active", setup, nominal.Ts, t_on, t_end, firmware=fw,
+                                      sensors=nominal.sensors, path=path, engine=loop_engine,
+                                      dropout=(p["dropout_sensor"], k0, k1))
         else:
             t_p = t_on + PASSIVE_WINDOW * (t_end - t_on)
             if name == "passive":
-                o, r = engine.run_outcome("passive", setup, nominal.Tsh, t_on, t_p, firmware=fw.shunt())
+                o, r = engine.run_outcome("passive", setup, nominal.Tsh, t_on, t_p, firmware=fw,
+                                          engine=loop_engine)
             else:
                 ideal = [(R * a, L * b) for (R, L), a, b in zip(nominal.shunts, p["R_scale"], p["L_scale"],
                                                                 strict=True)]
-                o, r = engine.run_outcome("passive-rl", setup, nominal.Tsh, t_on, t_p, ideal=ideal)
+                o, r = engine.run_outcome("passive-rl", setup, nominal.Tsh, t_on, t_p, ideal=ideal,
+                                          engine=loop_engine)
         ref = None if r is None else float(r.metrics["uncontrolled_amplitude_w_over_h"])
         amp = o["amplitude_w_over_h"]
         passed = o["state"] == "decay" or (o["state"] == "lco" and ref is not None and amp is not None
@@ -148,7 +134,8 @@ def run_scenarios(nominal, fw, setup, p: dict, spec: dict, keep=False) -> dict:
     return (out, results) if keep else out
 
 
-def run_sample(payload: dict, spec: dict, seed: int, sample_id: int, keep: bool = False):
+def run_sample(payload: dict, spec: dict, seed: int, sample_id: int, keep: bool = False,
+               loop_engine: str = engine.DEFAULT_ENGINE):
     """One sample's row (a Dask task): id, seed, parameters, metrics, verdicts, wall_s, worker."""
     t0 = time.perf_counter()
     nominal, fw = cluster.materialise(payload)
@@ -156,7 +143,7 @@ def run_sample(payload: dict, spec: dict, seed: int, sample_id: int, keep: bool 
     results = {}
     try:
         setup = plant_of(nominal, p)
-        got = run_scenarios(nominal, fw, setup, p, spec, keep)
+        got = run_scenarios(nominal, fw, setup, p, spec, keep, loop_engine)
         metrics, results = got if keep else (got, {})
         error = None
     except (ValueError, RuntimeError) as e:            # a perturbed structure the model rejects

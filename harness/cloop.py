@@ -38,6 +38,7 @@ typedef struct {
     int kind; int substeps; long k_on, n_periods; double h; double u_limit; int n_in;
     const int *sense_kind; const int *sense_index; const double *noise; int adc_bits;
     const double *full_scale; int delay; const double *V_max;
+    int dropout_sensor; long dropout_k0, dropout_k1;
 } fq_loop_config;
 typedef struct {
     int status; long periods_done; long fail_step; double fail_t; double max_command_ratio; double law_seconds;
@@ -148,7 +149,7 @@ def _valid_mask(n: int) -> str:
 def loop_module(fw: fwbuild.Firmware, sanitize: bool = False):
     """The cffi module of plant + loop + this firmware (compiled once, cached by content)."""
     man = fw.manifest
-    srcs = [fw.firmware_dir / _header(man, h).replace(".h", ".c") for h in ("controller.h", "shunt.h")]
+    srcs = [fw.firmware_dir / _header(man, c) for c in ("controller.c", "shunt.c")]  # the .c files listed
     san = fwbuild.SANITIZE_FLAGS if sanitize else []
     return compile_module(f"_fqloop_{man['prefix']}_{man['numeric_type']}" + ("_san" if sanitize else ""),
                           PLANT_CDEF + LOOP_CDEF, glue_source(man), srcs, [CSRC, fw.firmware_dir],
@@ -180,6 +181,9 @@ class ScenarioConfig:
     dT: float | None = None
     shunts: list | None = None
     x_limit: float = DIVERGENCE_W_OVER_H
+    dropout: tuple | None = None
+    """Active: ``(input j, k0, k1)``, input j reads 0 (a disconnected sensor) for the law's
+    samples [k0, k1) counted from the switch-on (after noise and ADC, as a campaign's dropout)."""
 
 
 @dataclass
@@ -243,6 +247,11 @@ def _config(ffi, dp, sc: ScenarioConfig, n_periods: int, k_on: int, keep: list):
     cfg.full_scale = arr(path.full_scale if path.adc_bits else np.zeros(n_in))
     cfg.delay = int(path.delay)
     cfg.V_max = arr(rom.V_max)
+    if sc.dropout is not None:
+        j, k0, k1 = (int(v) for v in sc.dropout)
+        if not 0 <= j < n_in:
+            raise ValueError(f"dropout: input {j} out of range (the law has {n_in} inputs)")
+        cfg.dropout_sensor, cfg.dropout_k0, cfg.dropout_k1 = j, k0, k1
     return cfg
 
 

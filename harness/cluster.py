@@ -70,10 +70,16 @@ def payload(folder) -> dict:
     if missing:
         raise FileNotFoundError(2, f"no firmware (missing {missing[0]}; run flutterquell codegen {folder})",
                                 str(fw))
-    files = {n: (fw / n).read_text(encoding="utf-8") for n in FIRMWARE_FILES}
+    names = list(FIRMWARE_FILES)
+    try:                                       # the prefixed headers and whatever else it lists
+        listed = json.loads((fw / "manifest.json").read_text(encoding="utf-8")).get("files", [])
+    except (OSError, ValueError):
+        listed = []
+    names += [n for n in listed if n not in names and "/" not in n and (fw / n).is_file()]
+    files = {n: (fw / n).read_text(encoding="utf-8") for n in names}
     design = (folder / "design.json").read_text(encoding="utf-8")
     h = hashlib.sha256(design.encode())
-    for n in FIRMWARE_FILES:
+    for n in names:
         h.update(n.encode() + b"\0" + files[n].encode())
     return {"design": design, "firmware": files, "sha256": h.hexdigest()}
 

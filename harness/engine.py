@@ -1,8 +1,15 @@
 """The one place the envelope and the campaigns choose the closed-loop engine.
 
-Today this is the numpy loop of :mod:`harness.loop`. When the compiled plant + loop lands,
-switch :func:`run_loop` to it (one line: the ``from . import loop as engine`` import below);
-the envelope and campaign code call nothing else.
+``engine="c"`` (default): the compiled plant + loop of :mod:`harness.cloop` with the firmware
+linked in (pass the :class:`harness.build.Firmware`); a divergence or a Newton failure is a
+result with ``state == "divergent"``, mapped to the ``divergent`` outcome here.
+``engine="python"``: the numpy loop of :mod:`harness.loop` (the reference; the firmware is
+called through its cffi wrappers), a :class:`NewmarkError` being the divergent outcome.
+
+A campaign's sensor dropout (``dropout = (input j, k0, k1)``: input j reads exactly 0 for the
+law's samples [k0, k1) after the switch-on, after noise and ADC) is a field of the C loop's
+configuration (no Python callback per sample); the numpy loop wraps the firmware
+(:class:`Dropout`). The envelope and campaign code call nothing else.
 """
 from __future__ import annotations
 
@@ -10,26 +17,72 @@ import numpy as np
 from flutterquell.design.newmark import NewmarkError
 from flutterquell.design.simulate import DIVERGENCE_W_OVER_H
 
-from . import loop as engine  # <- the engine switch (numpy loop today)
+from . import build as fwbuild
+from . import cloop
+from . import loop as pyloop
 
 MODES = ("uncontrolled", "active", "passive", "passive-rl")
+ENGINES = ("c", "python")
+DEFAULT_ENGINE = "c"
 
 
 def run_loop(mode: str, setup, Ts: float, t_on: float, t_end: float, firmware=None, sensors=None,
-             path=None, ideal=None):
-    """One closed-loop run: ``engine.LoopResult`` (firmware in the loop; ``passive-rl`` = ideal
-    circuits ``ideal = [(R, L)]``; ``uncontrolled`` = the short-circuited panel for ``t_end``)."""
-    if mode == "active":
-        return engine.run_active(setup, sensors, firmware, Ts, t_on, t_end, path=path)
-    if mode == "passive":
-        return engine.run_shunt(setup, firmware, Ts, t_on, t_end, path=path)
+             path=None, ideal=None, dropout=None, engine: str = DEFAULT_ENGINE):
+    """One closed-loop run: a ``LoopResult`` (firmware in the loop; ``passive-rl`` = ideal
+    circuits ``ideal = [(R, L)]``; ``uncontrolled`` = the short-circuited panel for ``t_end``).
+
+    ``firmware``: a :class:`harness.build.Firmware` (linked into the C loop; its cffi
+    Controller / Shunt for the numpy loop) or any law with ``reset()`` / ``step(y)``.
+    The C engine returns a :class:`harness.cloop.CompiledResult` (``state``, ``fail_t``).
+    """
+    if mode not in MODES:
+        raise ValueError(f"mode: must be one of {MODES}, got {mode!r}")
+    if engine not in ENGINES:
+        raise ValueError(f"engine: must be one of {ENGINES}, got {engine!r}")
+    if engine == "c":
+        return _run_c(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout)
+    return _run_python(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout)
+
+
+def _run_c(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout):
+    from .plant_setup import DesignPlant
+    dp = DesignPlant(setup.case, setup, list(sensors or []), Ts, Ts, list(ideal or []), t_on, t_end)
+    fw, law = (firmware, None) if isinstance(firmware, fwbuild.Firmware) else (None, firmware)
     if mode == "passive-rl":
-        return engine.run_shunt(setup, None, Ts, t_on, t_end, ideal=ideal)
-    if mode == "uncontrolled":
-        r = engine.run_active(setup, sensors, _Off(setup.rom.n_patches), Ts, t_end, t_end)
+        return cloop.run_scenario(dp, None, cloop.ScenarioConfig("ideal", Ts, t_on, t_end, shunts=list(ideal)))
+    if mode == "passive":
+        return cloop.run_scenario(dp, fw, cloop.ScenarioConfig("shunt", Ts, t_on, t_end, path=path), law=law)
+    if mode == "uncontrolled":                    # the law is never stepped (switch-on at t_end)
+        if fw is None and law is None:
+            law = _Off(setup.rom.n_patches)
+        r = cloop.run_scenario(dp, fw, cloop.ScenarioConfig("active", Ts, t_end, t_end), law=law)
         r.mode = "uncontrolled"
         return r
-    raise ValueError(f"mode: must be one of {MODES}, got {mode!r}")
+    sc = cloop.ScenarioConfig("active", Ts, t_on, t_end, path=path, dropout=_dropout(dropout))
+    return cloop.run_scenario(dp, fw, sc, law=law)
+
+
+def _dropout(d):
+    """``(j, k0, k1)`` or None (no sensor, or an empty interval)."""
+    if d is None or d[0] is None or d[2] <= d[1]:
+        return None
+    return tuple(int(v) for v in d)
+
+
+def _run_python(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout):
+    if isinstance(firmware, fwbuild.Firmware):
+        firmware = firmware.controller() if mode in ("active", "uncontrolled") else firmware.shunt()
+    if mode == "active":
+        d = _dropout(dropout)
+        law = firmware if d is None else Dropout(firmware, *d)
+        return pyloop.run_active(setup, sensors, law, Ts, t_on, t_end, path=path)
+    if mode == "passive":
+        return pyloop.run_shunt(setup, firmware, Ts, t_on, t_end, path=path)
+    if mode == "passive-rl":
+        return pyloop.run_shunt(setup, None, Ts, t_on, t_end, ideal=ideal)
+    r = pyloop.run_active(setup, sensors, _Off(setup.rom.n_patches), Ts, t_end, t_end)
+    r.mode = "uncontrolled"
+    return r
 
 
 class _Off:
@@ -43,6 +96,24 @@ class _Off:
 
     def step(self, y):
         return self.u
+
+
+class Dropout:
+    """Firmware wrapper (numpy loop): reading ``sensor`` is 0 for the law's steps [k0, k1)."""
+
+    def __init__(self, fw, sensor, k0, k1):
+        self.fw, self.sensor, self.k0, self.k1, self.k = fw, sensor, k0, k1, 0
+
+    def reset(self):
+        self.fw.reset()
+        self.k = 0
+
+    def step(self, y):
+        if self.sensor is not None and self.k0 <= self.k < self.k1:
+            y = np.array(y, float)
+            y[self.sensor] = 0.0
+        self.k += 1
+        return self.fw.step(y)
 
 
 DECAYED_W_OVER_H = 1e-3
@@ -70,7 +141,10 @@ def classify(t: np.ndarray, w: np.ndarray) -> str:
 
 def outcome(result, diverged: str | None = None) -> dict:
     """State, residual oscillation (w/h, last 10 cycles), peak command ratio and settling cycles
-    of a run after its switch-on (the whole run for ``uncontrolled``)."""
+    of a run after its switch-on (the whole run for ``uncontrolled``); a compiled run that
+    stopped divergent (``state == "divergent"``) is the ``divergent`` outcome."""
+    if diverged is None and result is not None and getattr(result, "state", "ok") == "divergent":
+        diverged = f"{result.reason or 'divergent'} at t = {result.fail_t:.6g} s"
     if diverged is not None or result is None:
         return {"state": "divergent", "amplitude_w_over_h": None, "max_command_ratio": None,
                 "settling_cycles": None, "note": diverged}
@@ -86,9 +160,11 @@ def outcome(result, diverged: str | None = None) -> dict:
 
 
 def run_outcome(mode, setup, Ts, t_on, t_end, **kw) -> tuple[dict, object]:
-    """:func:`run_loop` and its :func:`outcome`; a Newmark failure is a ``divergent`` outcome."""
+    """:func:`run_loop` and its :func:`outcome`; a divergent run (a Newmark failure, a compiled
+    run stopped divergent) is a ``divergent`` outcome and no result."""
     try:
         r = run_loop(mode, setup, Ts, t_on, t_end, **kw)
     except (NewmarkError, FloatingPointError, np.linalg.LinAlgError) as e:
         return outcome(None, f"{type(e).__name__}: {e}"), None
-    return outcome(r), r
+    o = outcome(r)
+    return o, (None if o["state"] == "divergent" else r)

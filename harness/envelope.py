@@ -41,26 +41,29 @@ def default_grids(nominal, n=DEFAULT_N) -> tuple[tuple, tuple]:
     return (0.5 * nominal.lam, 2.0 * nominal.lam, n[0]), (0.0, T_hi, n[1])
 
 
-def point_outcomes(p: dict, lam: float, T: float, time_scale: float = 1.0, modes=MODES) -> list[dict]:
-    """The outcomes of ``modes`` (uncontrolled, active, passive) at (lam, T) (a Dask task)."""
+def point_outcomes(p: dict, lam: float, T: float, time_scale: float = 1.0, modes=MODES,
+                   loop_engine: str = engine.DEFAULT_ENGINE) -> list[dict]:
+    """The outcomes of ``modes`` (uncontrolled, active, passive) at (lam, T) (a Dask task;
+    ``loop_engine``: "c" the compiled loop, "python" the numpy one)."""
     nominal, fw = cluster.materialise(p)
     s = operating_point.setup_at(nominal.setup, lam, T)
     sc = suppression.scenario(s, nominal.Ts)
     t_on, t_end = sc.t_on * time_scale, sc.t_end * time_scale
     out = {}
     if "active" in modes:
-        out["active"], ra = engine.run_outcome("active", s, nominal.Ts, t_on, t_end, firmware=fw.controller(),
-                                               sensors=nominal.sensors)
+        out["active"], ra = engine.run_outcome("active", s, nominal.Ts, t_on, t_end, firmware=fw,
+                                               sensors=nominal.sensors, engine=loop_engine)
     else:                                       # the uncontrolled stretch alone
-        out["uncontrolled"], ra = engine.run_outcome("uncontrolled", s, nominal.Ts, t_on, t_on,
-                                                     sensors=nominal.sensors)
+        out["uncontrolled"], ra = engine.run_outcome("uncontrolled", s, nominal.Ts, t_on, t_on, firmware=fw,
+                                                     sensors=nominal.sensors, engine=loop_engine)
     if ra is not None:
         out["uncontrolled"] = _uncontrolled(ra)
     elif "uncontrolled" not in out:
         out["uncontrolled"] = dict(out["active"])
     if "passive" in modes:
         out["passive"], _ = engine.run_outcome("passive", s, nominal.Tsh, t_on,
-                                               t_on + PASSIVE_WINDOW * (t_end - t_on), firmware=fw.shunt())
+                                               t_on + PASSIVE_WINDOW * (t_end - t_on), firmware=fw,
+                                               engine=loop_engine)
     base = {"lambda": float(lam), "temperature": float(T)}
     return [{**base, "mode": m, **out[m]} for m in MODES if m in modes]
 
@@ -68,7 +71,8 @@ def point_outcomes(p: dict, lam: float, T: float, time_scale: float = 1.0, modes
 def _uncontrolled(r) -> dict:
     """The outcome of the uncontrolled stretch of a run (before the switch-on)."""
     pre = r.t < r.t_on
-    return {"state": engine.classify(r.t[pre], r.w_over_h[pre]), "amplitude_w_over_h": float(r.metrics["uncontrolled_amplitude_w_over_h"]),
+    return {"state": engine.classify(r.t[pre], r.w_over_h[pre]),
+            "amplitude_w_over_h": float(r.metrics["uncontrolled_amplitude_w_over_h"]),
             "max_command_ratio": 0.0, "settling_cycles": None}
 
 
@@ -79,7 +83,7 @@ def linear_task(p: dict, T: float) -> dict:
 
 
 def run(folder, lam_spec=None, T_spec=None, scheduler=None, n_workers=None, progress=True,
-        time_scale: float = 1.0, write: bool = True, modes=MODES) -> dict:
+        time_scale: float = 1.0, write: bool = True, modes=MODES, loop_engine: str = engine.DEFAULT_ENGINE) -> dict:
     """Compute the envelope of ``folder`` on Dask and write ``folder/envelope/envelope.json``
     (``modes``: a subset of :data:`MODES` for a quicker look, e.g. the uncontrolled panel only)."""
     from distributed import as_completed
@@ -95,7 +99,8 @@ def run(folder, lam_spec=None, T_spec=None, scheduler=None, n_workers=None, prog
     with cluster.client(scheduler, n_workers) as c:
         pf = c.scatter(p, broadcast=True)
         lin = [c.submit(linear_task, pf, float(T), pure=False) for T in temps]
-        pts = {c.submit(point_outcomes, pf, float(lam), float(T), time_scale, tuple(modes), pure=False): (i, j)
+        pts = {c.submit(point_outcomes, pf, float(lam), float(T), time_scale, tuple(modes),
+                         loop_engine, pure=False): (i, j)
                for j, T in enumerate(temps) for i, lam in enumerate(lams)}
         rows = {}
         for fut in _bar(as_completed(list(pts)), len(pts), progress, "envelope"):

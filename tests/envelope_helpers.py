@@ -12,6 +12,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 TINY_CASE = """
 name = "tiny-envelope"
 description = "test case: paper laminate, 6 x 6 mesh, one patch, 4 modes, short scenarios"
@@ -43,6 +45,8 @@ modes = 4
 [simulation]
 t_on = 0.25
 t_end = 0.4
+[shunt]
+allow_fragile = true        # the single patch's shunt is fragile at the tolerance corners
 """
 
 FAST_SPEC = """
@@ -124,8 +128,6 @@ class ExternalCluster:
             except subprocess.TimeoutExpired:
                 os.killpg(p.pid, signal.SIGKILL)
 
-
-import pytest
 
 
 @pytest.fixture(scope="session")

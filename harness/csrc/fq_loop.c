@@ -113,6 +113,10 @@ static void run_active(fq_plant *p, const fq_law *law, const fq_loop_config *c, 
                 }
             }
             sample(c, k - c->k_on, y);
+            if (k - c->k_on >= c->dropout_k0 && k - c->k_on < c->dropout_k1 && c->dropout_sensor >= 0
+                && c->dropout_sensor < c->n_in) {
+                y[c->dropout_sensor] = 0.0;   /* after noise and ADC: the wire reads exactly 0 */
+            }
             law_step(law, c, y, fresh, np, res);
             apply(c, u, pending, fresh, np);
         }

@@ -52,6 +52,8 @@ typedef struct {
     const double *full_scale; /* (n_in) ADC full scale (sensor units) */
     int delay;                /* 0 or 1 sample */
     const double *V_max;      /* (n_patches) V */
+    int dropout_sensor;       /* active: input that reads 0 (a disconnected sensor) ... */
+    long dropout_k0, dropout_k1; /* ... for samples [k0, k1) after k_on (k1 <= k0: none) */
 } fq_loop_config;
 
 typedef struct {
