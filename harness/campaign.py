@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 from flutterquell.design import design_file
 
-from . import campaign_sample, campaign_spec, cluster
+from . import campaign_sample, campaign_spec, cluster, consistency
 
 DIRNAME = "campaign"
 SAMPLES = "samples.jsonl"
@@ -88,6 +88,7 @@ def run(folder, n: int, seed: int = 0, spec_path=None, scheduler=None, n_workers
     spec = campaign_spec.load(spec_path).resolved()
     if not (folder / "design.json").is_file():
         raise CampaignError(f"{folder}: no design.json (run flutterquell design CASE --out {folder})")
+    consistency.check_run_folder(folder)                   # firmware / results of another design: exit 2
     p = cluster.payload(folder)
     out = folder / DIRNAME
     _check_meta(out, {"seed": int(seed), "spec": spec, "design_sha256": p["sha256"]})
@@ -202,6 +203,7 @@ def replay(folder, sample_id: int, seed: int | None = None, spec_path=None) -> d
         spec = campaign_spec.load(spec_path).resolved()
     if sample_id < 0:
         raise CampaignError(f"--replay: a sample id is >= 0, got {sample_id}")
+    consistency.check_run_folder(folder)
     p = cluster.payload(folder)
     with cluster.client(None, 1) as c:     # a worker like the campaign's: single-threaded BLAS, same round-off
         row, results = c.submit(campaign_sample.run_sample, p, spec, int(seed), int(sample_id), True,
@@ -230,7 +232,8 @@ def _same(a: dict, b: dict) -> bool:
 
 
 def format_summary(s: dict) -> str:
-    """The campaign summary as a few lines of text (samples, failures, failure probability with its interval, worst samples)."""
+    """The campaign summary as a few lines of text (samples, failures, failure probability with
+    its interval, worst samples)."""
     fp = s["failure_probability"]
     lines = [(f"{s['samples']} samples, {s['failures']} failed: failure probability "
               f"{fp['estimate']:.3g} (95 % CI {fp['ci95'][0]:.3g} .. {fp['ci95'][1]:.3g}, Clopper-Pearson)"),

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 from flutterquell.design import design_file, suppression
 
-from . import cluster, engine, operating_point, stability
+from . import cluster, consistency, engine, operating_point, stability
 
 FILENAME = "envelope.json"
 DIRNAME = "envelope"
@@ -91,6 +91,8 @@ def run(folder, lam_spec=None, T_spec=None, scheduler=None, n_workers=None, prog
     for spec, key in ((lam_spec, "lambda"), (T_spec, "temperature")):
         if spec is not None:
             operating_point.grid(spec, None, key)          # bad grids fail before any work
+    if (folder / "design.json").is_file():
+        consistency.check_run_folder(folder)               # firmware / results of another design: exit 2
     nominal = operating_point.load_nominal(folder)
     dl, dt = default_grids(nominal)
     lams = operating_point.grid(lam_spec, dl, "lambda")

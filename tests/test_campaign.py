@@ -205,3 +205,81 @@ def test_cli_contract(tiny_dir, capsys):  # noqa: F811
     assert p.parse_args(["run", "paper-dual", "--campaign", "7"]).campaign == 7
     assert main(["campaign", str(tiny_dir)]) == 2
     assert "--samples: required" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- the compiled loop
+
+@pytest.fixture(scope="module")
+def tiny_loop(tiny_dir):  # noqa: F811
+    """(nominal, firmware, setup above the boundary, scenario) of the tiny case."""
+    from flutterquell.design import suppression
+    from flutterquell.harness import cluster, operating_point
+    nominal, fw = cluster.materialise(cluster.payload(tiny_dir))
+    s = operating_point.setup_at(nominal.setup, 1.1 * nominal.lam, 0.0)
+    return nominal, fw, s, suppression.scenario(s, nominal.Ts)
+
+
+@pytest.mark.parametrize("dropout", [None, (0, 20, 60)])
+def test_compiled_loop_with_dropout_is_the_numpy_loop(tiny_loop, dropout):
+    """The C loop (firmware linked, dropout in fq_loop_config) and the numpy loop (firmware
+    wrapped by engine.Dropout) are independent implementations of one scenario: same
+    Newmark/Newton plant, same seeded noise and delay, so they agree to round-off
+    (1e-9 of the response, far below any physical effect); the dropout itself changes the run."""
+    from flutterquell.harness import engine, loop
+    nominal, fw, s, sc = tiny_loop
+    sig = np.array([x.sigma for x in nominal.sensors])
+    run = {}
+    for eng in ("python", "c"):
+        path = loop.SensorPath(noise=sig, delay=1, seed=3)
+        run[eng] = engine.run_loop("active", s, nominal.Ts, sc.t_on, sc.t_end, firmware=fw,
+                                   sensors=nominal.sensors, path=path, engine=eng, dropout=dropout)
+    a, b = run["python"], run["c"]
+    assert b.state == "ok" and len(a.t) == len(b.t)
+    scale = np.max(np.abs(a.w_over_h))
+    assert np.max(np.abs(a.w_over_h - b.w_over_h)) < 1e-9 * scale
+    assert np.max(np.abs(a.command - b.command)) < 1e-9
+    if dropout is not None:                     # the sensor really went quiet: the commands differ
+        clean = engine.run_loop("active", s, nominal.Ts, sc.t_on, sc.t_end, firmware=fw, sensors=nominal.sensors,
+                                path=loop.SensorPath(noise=sig, delay=1, seed=3))
+        k_on = round(sc.t_on / nominal.Ts)
+        assert np.array_equal(clean.command[:k_on + 20], b.command[:k_on + 20])
+        assert np.max(np.abs(clean.command[k_on + 21:k_on + 61] - b.command[k_on + 21:k_on + 61])) > 1e-6
+
+
+@pytest.mark.parametrize("mode", ["uncontrolled", "passive", "passive-rl"])
+def test_compiled_engine_outcomes_are_the_numpy_engines(tiny_loop, mode):
+    """Each envelope/campaign mode: the same outcome (state, oscillation to 1e-9) in both engines."""
+    from flutterquell.harness import engine
+    nominal, fw, s, sc = tiny_loop
+    Ts = nominal.Ts if mode == "uncontrolled" else nominal.Tsh
+    o = {eng: engine.run_outcome(mode, s, Ts, sc.t_on, sc.t_end, firmware=fw, sensors=nominal.sensors,
+                                 ideal=nominal.shunts, engine=eng)[0] for eng in ("python", "c")}
+    assert o["c"]["state"] == o["python"]["state"]
+    assert o["c"]["amplitude_w_over_h"] == pytest.approx(o["python"]["amplitude_w_over_h"], rel=1e-9)
+
+
+def test_compiled_divergence_is_the_divergent_outcome():
+    """A compiled run that stopped divergent maps to the envelope's divergent outcome (no metrics)."""
+    from flutterquell.harness import cloop, engine
+    r = cloop.CompiledResult("active", np.zeros(3), np.zeros(3), np.zeros((3, 1)), 0.0, {}, state="divergent",
+                             fail_t=0.125, reason="state beyond x_limit")
+    o = engine.outcome(r)
+    assert o["state"] == "divergent" and o["amplitude_w_over_h"] is None
+    assert "0.125" in o["note"] and "x_limit" in o["note"]
+
+
+@pytest.mark.parametrize("cmd", [["campaign", "{d}", "--samples", "1"],
+                                 ["envelope", "{d}", "--lambda", "200:260:2", "--temperature", "0:1:2"]])
+def test_firmware_of_another_design_is_refused_before_any_work(tiny_dir, tmp_path, capsys, cmd):  # noqa: F811
+    """design.json edited after codegen: exit 2 naming both hashes, nothing written."""
+    import hashlib
+
+    from flutterquell.cli import main
+    d = _copy_design(tiny_dir, tmp_path / "d")
+    recorded = hashlib.sha256((d / "design.json").read_bytes()).hexdigest()
+    (d / "design.json").write_text((d / "design.json").read_text(encoding="utf-8") + "\n", encoding="utf-8")
+    actual = hashlib.sha256((d / "design.json").read_bytes()).hexdigest()
+    assert main([c.format(d=d) for c in cmd]) == 2
+    err = capsys.readouterr().err
+    assert recorded in err and actual in err and "manifest.json" in err
+    assert not (d / "campaign").exists() and not (d / "envelope").exists()
