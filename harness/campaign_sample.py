@@ -15,7 +15,7 @@ from flutterquell.design import suppression
 from flutterquell.design.materials import LIBRARY, Ply
 from flutterquell.design.modal import add_sensor_rows
 
-from . import cluster, engine, loop, operating_point
+from . import cluster, engine, loop, operating_point, plant_setup
 
 PASSIVE_WINDOW = 3.0
 
@@ -90,7 +90,8 @@ def _library_table(name: str) -> dict:
 
 def plant_of(nominal, p: dict):
     """The perturbed reduced setup at the sample's flight condition (capacitance drift applied)."""
-    setup = operating_point.build_setup(perturbed_case(nominal.design_case, p), nominal.design["model"]["modes"])
+    basis = plant_setup.basis_spec(nominal.design, labels_first=True)     # mode order may change
+    setup = operating_point.build_setup(perturbed_case(nominal.design_case, p), basis)
     rom = setup.rom
     rom.Cp = rom.Cp * np.asarray(p["capacitance_scale"])
     add_sensor_rows(rom, setup.model, [(s.x, s.y) for s in nominal.sensors if s.x is not None])

@@ -1,7 +1,10 @@
 """The fixed design of a folder and its plant at other flight conditions (the harness never re-designs).
 
 :func:`load_nominal` reads ``DIR/design.json`` once: the case it embeds, the reduced model on
-the design's own basis, the firmware law's matrices, the sensors and the designed shunts.
+the design's own basis, the firmware law's matrices, the sensors and the designed shunts —
+the part shared with the SIL harness comes from :mod:`harness.plant_setup` (the case with the
+design's patch elements, the recorded basis checked against ``model.omega_rad_s``, sensors,
+shunts, periods); only the thermal load case and the λ/T variation are added here.
 :func:`setup_at` gives the same reduced model at another dynamic pressure ``lambda`` and
 temperature amplitude ``T`` (K) — only the flow and the thermal load change, the firmware
 gains stay those of ``design.json``.
@@ -17,11 +20,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import tomllib
 from flutterquell.design import design_file, linear, simulate, thermal
 from flutterquell.design.case import case_from_dict
 from flutterquell.design.modal import add_sensor_rows
-from flutterquell.design.sensors import Sensor
+
+from . import plant_setup
 
 
 class OperatingPointError(ValueError):
@@ -58,28 +61,14 @@ def _thermal_case(case):
     return dataclasses.replace(case, thermal=th)
 
 
-def sensors_of(design: dict) -> list:
-    """The firmware's sensors, in input order, from ``design.json`` (active.observer.sensors)."""
-    return [Sensor(s["name"], s["kind"], s.get("x"), s.get("y"), s.get("patch"), float(s.get("sigma", 0.0)))
-            for s in design["active"]["observer"]["sensors"]]
+sensors_of = plant_setup.sensors_of
+case_dict = plant_setup.case_dict
 
 
-def case_dict(design: dict) -> dict:
-    """The case text of ``design.json`` as a dict, with the design's own patch elements (a GA
-    placement is a design result: it is not run again) and no ``[placement]`` table."""
-    d = tomllib.loads(design["case"]["toml"])
-    d.pop("placement", None)
-    by_name = {p["name"]: p for p in design.get("patches", [])}
-    for p in d.get("patch", []):
-        if p.get("name") in by_name and by_name[p["name"]].get("elements"):
-            p.pop("x", None), p.pop("y", None)
-            p["elements"] = [list(e) for e in by_name[p["name"]]["elements"]]
-    return d
-
-
-def build_setup(d: dict, basis: list, source: str = "<design>") -> simulate.ReducedSetup:
-    """Reduced setup of the case dict ``d`` on the given basis labels ([m, n] list)."""
-    return simulate.reduced_setup(_thermal_case(case_from_dict(d, source)), spec=[list(b) for b in basis])
+def build_setup(d: dict, basis, source: str = "<design>") -> simulate.ReducedSetup:
+    """Reduced setup of the case dict ``d`` on ``basis`` (indices or [m, n] labels,
+    :func:`harness.plant_setup.basis_spec`), the sine field at zero amplitude if unheated."""
+    return simulate.reduced_setup(_thermal_case(case_from_dict(d, source)), spec=basis)
 
 
 def load_nominal(folder, design: dict | None = None) -> Nominal:
@@ -90,21 +79,20 @@ def load_nominal(folder, design: dict | None = None) -> Nominal:
         if not p.is_file():
             raise OperatingPointError(f"{folder}: no design.json (run flutterquell design CASE --out {folder})")
         design = design_file.read(p)
-    cd = case_dict(design)
-    setup = build_setup(cd, design["model"]["modes"], design["case"]["source"])
+    try:                        # the shared part: the design's case, basis, sensors, shunts, periods
+        cd = plant_setup.case_dict(design)
+        sensors, Ts, Tsh, shunts = plant_setup.loop_data(design)
+        setup = plant_setup.reduced(_thermal_case(case_from_dict(cd, design["case"]["source"])), design)
+    except plant_setup.DesignFileError as e:
+        raise OperatingPointError(f"{folder}: {e}") from None
     if setup.rom.labels != [list(m) for m in design["model"]["modes"]]:
         raise OperatingPointError(f"{folder}: the rebuilt reduced basis {setup.rom.labels} is not the design's "
                                   f"{design['model']['modes']}")
-    from flutterquell.harness.sil import shunt_period
-    sensors = sensors_of(design)
     add_sensor_rows(setup.rom, setup.model, [(s.x, s.y) for s in sensors if s.x is not None])
     dist = setup.distribution
     pre = thermal.prestress(setup.model, dist)
     T_buck = float(linear.critical_temperature(setup.model, pre.KG))
-    return Nominal(folder, design, setup.case, setup, sensors,
-                   [(float(s["R_ohm"]), float(s["L_henry"])) for s in design["shunts"]],
-                   float(design["active"]["sample_period_s"]), shunt_period(design), dist,
-                   float(setup.dT), T_buck, cd)
+    return Nominal(folder, design, setup.case, setup, sensors, shunts, Ts, Tsh, dist, float(setup.dT), T_buck, cd)
 
 
 def setup_at(setup: simulate.ReducedSetup, lam: float, T: float) -> simulate.ReducedSetup:

@@ -18,6 +18,7 @@ import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
+import tomllib
 from flutterquell.design import simulate, suppression
 from flutterquell.design.case import case_from_text
 from flutterquell.design.modal import add_sensor_rows
@@ -47,7 +48,7 @@ class DesignPlant:
     t_end: float
 
 
-def _case_with_design_patches(design: dict):
+def case_of(design: dict):
     """The embedded case with the patches at the elements design.json records, placement off."""
     case = case_from_text(design["case"]["toml"], source=design["case"]["source"])
     recorded = {p["name"]: p for p in design.get("patches", [])}
@@ -62,22 +63,27 @@ def _case_with_design_patches(design: dict):
     return dataclasses.replace(case, patches=tuple(patches), extra=extra)
 
 
-def _basis_spec(design: dict):
-    """The basis design.json records: ``model.basis_indices``, else the labels if unique, else None."""
+def basis_spec(design: dict, labels_first: bool = False):
+    """The basis design.json records: ``model.basis_indices``, else the mode labels if unique,
+    else None (the case's own rule). ``labels_first``: the labels when unique (a perturbed
+    structure whose mode order may change), else the indices."""
     m = design["model"]
+    labels = [tuple(int(v) for v in lab) for lab in m["modes"]]
+    unique = [list(lab) for lab in labels] if len(set(labels)) == len(labels) else None
+    if labels_first and unique is not None:
+        return unique
     if m.get("basis_indices") is not None:
         return [int(i) for i in m["basis_indices"]]
-    labels = [tuple(int(v) for v in lab) for lab in m["modes"]]
-    return [list(lab) for lab in labels] if len(set(labels)) == len(labels) else None
+    return unique
 
 
-def _reduced(case, design: dict) -> simulate.ReducedSetup:
+def reduced(case, design: dict) -> simulate.ReducedSetup:
     """The reduced setup on the basis design.json records, checked against ``model.omega_rad_s``.
 
     Older files with repeated mode labels and no ``basis_indices`` use the case's own basis
     rule (deterministic; it selects modes, it designs nothing).
     """
-    setup = simulate.reduced_setup(case, spec=_basis_spec(design))
+    setup = simulate.reduced_setup(case, spec=basis_spec(design))
     want = np.asarray(design["model"].get("omega_rad_s", setup.rom.omega), float)
     if want.shape != setup.rom.omega.shape or not np.allclose(setup.rom.omega, want, rtol=1e-9):
         raise DesignFileError("design.json model.omega_rad_s: the recorded basis does not match the "
@@ -93,6 +99,35 @@ def sensors_of(design: dict) -> list[Sensor]:
         raise DesignFileError("design.json active.observer.sensors: missing") from None
     return [Sensor(s["name"], s["kind"], s.get("x"), s.get("y"), s.get("patch"), float(s.get("sigma", 0.0)))
             for s in raw]
+
+
+def case_dict(design: dict) -> dict:
+    """The case of design.json as a TOML-like dict with the design's own patch elements and no
+    ``[placement]`` table: the same case as :func:`case_of` (up to the order of a patch's
+    elements), in the form a campaign perturbs (materials, ply angles)."""
+    d = tomllib.loads(design["case"]["toml"])
+    d.pop("placement", None)
+    by_name = {p["name"]: p for p in design.get("patches", [])}
+    for p in d.get("patch", []):
+        if p.get("name") not in by_name or not by_name[p["name"]].get("elements"):
+            raise DesignFileError(f"design.json patches: no elements for the case's patch {p.get('name')!r}")
+        p.pop("x", None), p.pop("y", None)
+        p["elements"] = [[int(v) for v in e] for e in by_name[p["name"]]["elements"]]
+    return d
+
+
+def loop_data(design: dict) -> tuple[list, float, float, list]:
+    """(sensors, Ts, Ts_shunt, shunts) of design.json: the active sensors, the controller and
+    synthetic-inductor periods (s) and the ideal ``(R_ohm, L_henry)`` per patch."""
+    sens = sensors_of(design)
+    try:
+        Ts = float(design["active"]["sample_period_s"])
+        shunts = [(float(s["R_ohm"]), float(s["L_henry"])) for s in design["shunts"]]
+        Tsh = float(design["shunts"][0].get("sample_period_s", Ts)) if design["shunts"] else Ts
+    except KeyError as e:
+        raise DesignFileError(f"design.json: missing {e.args[0]!r} (active.sample_period_s, "
+                              "shunts[].R_ohm / L_henry)") from None
+    return sens, Ts, Tsh, shunts
 
 
 _SETUPS: dict = {}
@@ -114,17 +149,14 @@ def load(design: dict) -> DesignPlant:
     The reduced setup (model, modes, basis: seconds for the paper cases) is built once per
     process for the same case text, patch elements and ``model`` section.
     """
-    case = _case_with_design_patches(design)
+    case = case_of(design)
     key = _setup_key(design)
     if key not in _SETUPS:
         _SETUPS.clear()                              # one at a time: a setup holds the FE model
-        _SETUPS[key] = _reduced(case, design)
+        _SETUPS[key] = reduced(case, design)
     setup = _SETUPS[key]
-    sens = sensors_of(design)
+    sens, Ts, Tsh, shunts = loop_data(design)
     add_sensor_rows(setup.rom, setup.model, [(s.x, s.y) for s in sens if s.x is not None])
-    Ts = float(design["active"]["sample_period_s"])
-    shunts = [(float(s["R_ohm"]), float(s["L_henry"])) for s in design["shunts"]]
-    Tsh = float(design["shunts"][0].get("sample_period_s", Ts)) if design["shunts"] else Ts
     ver = design.get("scenario") or design.get("verification") or {}
     if "t_on_s" in ver and "t_end_s" in ver:
         t_on, t_end = float(ver["t_on_s"]), float(ver["t_end_s"])

@@ -152,7 +152,8 @@ def test_maps_draw_the_linear_boundaries_over_the_outcomes():
            "linear": {"lambda_cr_open": [250.0, 210.0], "lambda_cr_active": [None, 280.0],
                       "lambda_cr_passive": [260.0, 220.0]},
            "points": [{"lambda": a, "temperature": t, "mode": m, "state": "decay" if a < 250 else "lco"}
-                      for a in (100.0, 200.0, 300.0) for t in (0.0, 5.0) for m in ("uncontrolled", "active", "passive")],
+                      for a in (100.0, 200.0, 300.0) for t in (0.0, 5.0)
+                      for m in ("uncontrolled", "active", "passive")],
            "design": {"lambda": 200.0, "temperature": 0.0}}
     fig = envelope_maps(env)
     ax = fig.axes[0]
@@ -169,3 +170,38 @@ def test_campaign_histogram_counts_every_sample():
          "failure_probability": {"estimate": 0.25, "ci95": [0.006, 0.806]}}
     ax = campaign_histogram(s).axes[0]
     assert sum(p.get_height() for p in ax.patches) == 4
+
+
+def test_nominal_plant_is_the_sil_plant_even_with_repeated_mode_labels():
+    """operating_point and the SIL harness rebuild one plant from design.json (plant_setup):
+    paper-single's basis lists the label (3, 2) twice (two distinct FE modes) — the recorded
+    basis indices, not the labels, select it — so the frequencies, sensors, shunts and periods
+    are those of plant_setup.load, and of the design (model.omega_rad_s, to 1e-9)."""
+    from flutterquell.design import design_file
+    from flutterquell.harness import operating_point, plant_setup
+    folder = REPO / "firmware_c" / "generated" / "paper-single"
+    design = design_file.read(folder / "design.json")
+    labels = [tuple(m) for m in design["model"]["modes"]]
+    assert len(set(labels)) < len(labels)                         # the case this guards
+    nom = operating_point.load_nominal(folder, design)
+    dp = plant_setup.load(design)
+    np.testing.assert_allclose(nom.setup.rom.omega, design["model"]["omega_rad_s"], rtol=1e-9)
+    np.testing.assert_allclose(nom.setup.rom.omega, dp.setup.rom.omega, rtol=1e-12)
+    assert (nom.Ts, nom.Tsh, nom.shunts) == (dp.Ts, dp.Ts_shunt, dp.shunts)
+    assert [s.name for s in nom.sensors] == [s.name for s in dp.sensors]
+
+
+def test_perturbable_case_dict_is_the_sil_case():
+    """The case dict a campaign perturbs is the case the SIL plant is built from (the design's
+    patch elements, placement off), up to the order of each patch's elements."""
+    from flutterquell.design import design_file
+    from flutterquell.design.case import case_from_dict
+    from flutterquell.harness import plant_setup
+    design = design_file.read(DUAL / "design.json")
+    a = plant_setup.case_of(design)
+    b = case_from_dict(plant_setup.case_dict(design), design["case"]["source"])
+    assert [p.name for p in a.patches] == [p.name for p in b.patches]
+    for pa, pb in zip(a.patches, b.patches, strict=True):
+        assert sorted(pa.elements) == sorted(pb.elements) and pa.area == pytest.approx(pb.area, rel=1e-12)
+    assert (a.laminate, a.flow, a.thermal, a.mesh) == (b.laminate, b.flow, b.thermal, b.mesh)
+    assert "placement" not in (b.extra or {})
