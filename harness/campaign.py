@@ -80,8 +80,10 @@ def _check_meta(out: Path, meta: dict) -> None:
         p.write_text(design_file.dumps(meta), encoding="utf-8")
 
 
-def run(folder, n: int, seed: int = 0, spec_path=None, scheduler=None, n_workers=None, progress=True) -> dict:
-    """Run (or resume) the campaign; returns the summary (also written to summary.json)."""
+def run(folder, n: int, seed: int = 0, spec_path=None, scheduler=None, n_workers=None, progress=True,
+        loop_engine: str = campaign_sample.engine.DEFAULT_ENGINE) -> dict:
+    """Run (or resume) the campaign; returns the summary (also written to summary.json).
+    ``loop_engine``: "c" the compiled loop (default), "python" the numpy loop (the reference)."""
     folder = Path(folder)
     if isinstance(n, bool) or int(n) != n or n < 1:
         raise CampaignError(f"--samples: must be a positive integer, got {n!r}")
@@ -96,18 +98,19 @@ def run(folder, n: int, seed: int = 0, spec_path=None, scheduler=None, n_workers
     rows = read_samples(path)
     todo = [i for i in range(int(n)) if i not in rows]
     if todo:
-        _compute(p, spec, int(seed), todo, rows, path, scheduler, n_workers, progress)
+        _compute(p, spec, int(seed), todo, rows, path, scheduler, n_workers, progress, loop_engine)
     summary = summarise([rows[i] for i in range(int(n))], spec)
     design_file.write_folder(out, {SUMMARY: design_file.dumps(summary)})
     return summary
 
 
-def _compute(p, spec, seed, todo, rows, path, scheduler, n_workers, progress) -> None:
+def _compute(p, spec, seed, todo, rows, path, scheduler, n_workers, progress, loop_engine) -> None:
     from distributed import as_completed
     with cluster.client(scheduler, n_workers) as c:
         pf = c.scatter(p, broadcast=True)
         tag = f"fq-sample-{p['sha256'][:12]}-{seed}"
-        futs = [c.submit(campaign_sample.run_sample, pf, spec, seed, i, key=f"{tag}-{i}") for i in todo]
+        futs = [c.submit(campaign_sample.run_sample, pf, spec, seed, i, False, loop_engine, key=f"{tag}-{i}")
+                for i in todo]
         bar = None
         if progress:
             from tqdm import tqdm
