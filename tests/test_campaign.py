@@ -170,7 +170,7 @@ def test_interrupted_run_resumes_without_recomputing(tiny_dir, tmp_path, how):  
 def test_killed_worker_loses_nothing_and_duplicates_nothing(tiny_dir, tmp_path):  # noqa: F811
     d = _copy_design(tiny_dir, tmp_path / "d")
     spec = _spec(tmp_path)
-    n = 6
+    n = 40                   # the compiled loop runs a tiny sample in well under a second: keep w0 busy
     cl = ExternalCluster(tmp_path, 2)
     try:
         p = _start_cli(d, n, spec, ("--scheduler", cl.address))
@@ -181,6 +181,7 @@ def test_killed_worker_loses_nothing_and_duplicates_nothing(tiny_dir, tmp_path):
             while not any(info["name"] == "w0" and c.processing().get(addr)
                           for addr, info in c.scheduler_info()["workers"].items()):
                 assert time.time() - t0 < 120, "w0 never got a sample"
+                assert p.poll() is None, "the campaign finished before w0 could be killed (raise n)"
                 time.sleep(0.1)
         cl.kill_worker(0)
         _out, err = p.communicate(timeout=300)
