@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 from flutterquell.design import design_file
 
-from . import campaign_sample, campaign_spec, cluster
+from . import campaign_sample, campaign_spec, cluster, consistency
 
 DIRNAME = "campaign"
 SAMPLES = "samples.jsonl"
@@ -80,14 +80,17 @@ def _check_meta(out: Path, meta: dict) -> None:
         p.write_text(design_file.dumps(meta), encoding="utf-8")
 
 
-def run(folder, n: int, seed: int = 0, spec_path=None, scheduler=None, n_workers=None, progress=True) -> dict:
-    """Run (or resume) the campaign; returns the summary (also written to summary.json)."""
+def run(folder, n: int, seed: int = 0, spec_path=None, scheduler=None, n_workers=None, progress=True,
+        loop_engine: str = campaign_sample.engine.DEFAULT_ENGINE) -> dict:
+    """Run (or resume) the campaign; returns the summary (also written to summary.json).
+    ``loop_engine``: "c" the compiled loop (default), "python" the numpy loop (the reference)."""
     folder = Path(folder)
     if isinstance(n, bool) or int(n) != n or n < 1:
         raise CampaignError(f"--samples: must be a positive integer, got {n!r}")
     spec = campaign_spec.load(spec_path).resolved()
     if not (folder / "design.json").is_file():
         raise CampaignError(f"{folder}: no design.json (run flutterquell design CASE --out {folder})")
+    consistency.check_run_folder(folder)                   # firmware / results of another design: exit 2
     p = cluster.payload(folder)
     out = folder / DIRNAME
     _check_meta(out, {"seed": int(seed), "spec": spec, "design_sha256": p["sha256"]})
@@ -95,18 +98,19 @@ def run(folder, n: int, seed: int = 0, spec_path=None, scheduler=None, n_workers
     rows = read_samples(path)
     todo = [i for i in range(int(n)) if i not in rows]
     if todo:
-        _compute(p, spec, int(seed), todo, rows, path, scheduler, n_workers, progress)
+        _compute(p, spec, int(seed), todo, rows, path, scheduler, n_workers, progress, loop_engine)
     summary = summarise([rows[i] for i in range(int(n))], spec)
     design_file.write_folder(out, {SUMMARY: design_file.dumps(summary)})
     return summary
 
 
-def _compute(p, spec, seed, todo, rows, path, scheduler, n_workers, progress) -> None:
+def _compute(p, spec, seed, todo, rows, path, scheduler, n_workers, progress, loop_engine) -> None:
     from distributed import as_completed
     with cluster.client(scheduler, n_workers) as c:
         pf = c.scatter(p, broadcast=True)
         tag = f"fq-sample-{p['sha256'][:12]}-{seed}"
-        futs = [c.submit(campaign_sample.run_sample, pf, spec, seed, i, key=f"{tag}-{i}") for i in todo]
+        futs = [c.submit(campaign_sample.run_sample, pf, spec, seed, i, False, loop_engine, key=f"{tag}-{i}")
+                for i in todo]
         bar = None
         if progress:
             from tqdm import tqdm
@@ -202,6 +206,7 @@ def replay(folder, sample_id: int, seed: int | None = None, spec_path=None) -> d
         spec = campaign_spec.load(spec_path).resolved()
     if sample_id < 0:
         raise CampaignError(f"--replay: a sample id is >= 0, got {sample_id}")
+    consistency.check_run_folder(folder)
     p = cluster.payload(folder)
     with cluster.client(None, 1) as c:     # a worker like the campaign's: single-threaded BLAS, same round-off
         row, results = c.submit(campaign_sample.run_sample, p, spec, int(seed), int(sample_id), True,
@@ -230,7 +235,8 @@ def _same(a: dict, b: dict) -> bool:
 
 
 def format_summary(s: dict) -> str:
-    """The campaign summary as a few lines of text (samples, failures, failure probability with its interval, worst samples)."""
+    """The campaign summary as a few lines of text (samples, failures, failure probability with
+    its interval, worst samples)."""
     fp = s["failure_probability"]
     lines = [(f"{s['samples']} samples, {s['failures']} failed: failure probability "
               f"{fp['estimate']:.3g} (95 % CI {fp['ci95'][0]:.3g} .. {fp['ci95'][1]:.3g}, Clopper-Pearson)"),
