@@ -139,14 +139,15 @@ def comparison(rows: list[dict]):
     x = np.arange(len(rows))
     for k, (key, label) in enumerate((("uncontrolled", "uncontrolled (short circuit)"),
                                       ("active", "active (LQR)"), ("passive", "passive (shunts)"))):
-        vals = [r.get(key) or 0.0 for r in rows]
+        vals = [np.nan if r.get(key) is None else r[key] for r in rows]     # not recorded: no bar
         ax1.bar(x + (k - 1) * 0.27, vals, 0.27, color=_C[k], label=label)
     ax1.set_yscale("symlog", linthresh=1e-3)
     ax1.set_ylabel("oscillation w/h\n(half peak-to-peak, last 10 cycles)")
     ax1.legend(fontsize=8)
     for k, (key, label) in enumerate((("active_command", "active: max |V|/V_max"),
                                       ("passive_command", "passive: max |V|/V_max"))):
-        ax2.bar(x + (k - 0.5) * 0.35, [r.get(key) or 0.0 for r in rows], 0.35, color=_C[k + 1], label=label)
+        vals = [np.nan if r.get(key) is None else r[key] for r in rows]
+        ax2.bar(x + (k - 0.5) * 0.35, vals, 0.35, color=_C[k + 1], label=label)
     ax2.axhline(0.8, color="k", ls="--", lw=0.8)
     ax2.set_ylabel("peak command")
     ax2.set_xticks(x, [r["case"] for r in rows], fontsize=8)
@@ -173,7 +174,8 @@ def comparison_rows(run_dirs) -> list[dict]:
 
 
 _TREND = (("passive_case", "passive, tuned at each T0"), ("passive_fixed", "passive, tuned at the case's T0"),
-          ("passive_cold", "passive, tuned cold (case flow)"), ("passive_paper", "passive, the paper's circuit (cold, λ = 400)"))
+          ("passive_cold", "passive, tuned cold (case flow)"),
+          ("passive_paper", "passive, the paper's circuit (cold, λ = 400)"))
 
 
 def trend(tr: dict):

@@ -172,8 +172,9 @@ def lambda_sweep_figure(sweep: dict, marks: list, labels: list, title: str, mode
 
 
 def shunt_sweep_figure(sw: dict, xkey: str, title: str, cap: str, chosen: float | None,
-               fixed_text: str, guess: float | None) -> Fig | None:
-    """Frequency and damping of the flutter-band eigenvalues versus L or R (``xkey``), design value and guess marked."""
+               fixed_text: str, guess: float | None, extra_marks=()) -> Fig | None:
+    """Frequency and damping of the flutter-band eigenvalues versus L or R (``xkey``), design value and guess
+    marked, plus ``extra_marks`` [(value, label, line style, colour)] (the paper's values, the exact optimum)."""
     if not sw or not sw.get(xkey):
         return None
     x = np.asarray(sw[xkey], float)
@@ -190,12 +191,13 @@ def shunt_sweep_figure(sw: dict, xkey: str, title: str, cap: str, chosen: float 
     unit = "H" if xkey == "L_henry" else "Ω"
     lo, hi = float(np.nanmin(x)), float(np.nanmax(x))
     handles = []
-    for v, txt, ls in ((chosen, "design", "--"), (guess, "closed-form guess", ":")):
+    styles = ((chosen, "design", "--", "k"), (guess, "closed-form guess", ":", "k"), *(extra_marks or ()))
+    for v, txt, ls, col in styles:
         if v is None or not math.isfinite(v):
             continue
         if lo <= v <= hi:
-            ax1.axvline(v, color="k", ls=ls, lw=1.0)
-            handles.append(ax2.axvline(v, color="k", ls=ls, lw=1.0, label=f"{txt}: {v:.4g} {unit}"))
+            ax1.axvline(v, color=col, ls=ls, lw=1.0)
+            handles.append(ax2.axvline(v, color=col, ls=ls, lw=1.0, label=f"{txt}: {v:.4g} {unit}"))
         else:
             handles.append(ax2.plot([], [], ls="none", label=f"{txt}: {v:.4g} {unit} (outside the sweep)")[0])
     ax1.set_xscale("log")
@@ -215,12 +217,15 @@ def shunt_sweep_figure(sw: dict, xkey: str, title: str, cap: str, chosen: float 
 
 
 def history_figure(t, w, cmd, t_on, title: str, cmd_label: str, cmd_names: list,
-                 limits=None, cap: str = "", metrics: dict | None = None) -> Fig:
-    """w/h and the command(s) versus time, control switched on at ``t_on`` (limits dashed)."""
-    t = np.asarray(t, float).ravel()
+                 limits=None, cap: str = "", metrics: dict | None = None, time: str = "s",
+                 omega0: float | None = None) -> Fig:
+    """w/h and the command(s) versus time (s, or tau = omega0 t with ``time="tau"``, omega0 in
+    rad/s), control switched on at ``t_on`` (s; limits dashed)."""
+    from flutterquell.paper_figures import time_axis
+    t, xlabel = time_axis(np.asarray(t, float).ravel(), time, omega0)
     w = np.asarray(w, float)
     try:
-        t_on = None if t_on is None else float(t_on)
+        t_on = None if t_on is None else float(time_axis(float(t_on), time, omega0)[0])
     except (TypeError, ValueError):
         t_on = None
     if w.ndim > 1:
@@ -249,7 +254,7 @@ def history_figure(t, w, cmd, t_on, title: str, cmd_label: str, cmd_names: list,
     else:
         ax2.text(0.5, 0.5, "no command history recorded", transform=ax2.transAxes, ha="center")
     ax2.set_ylabel(cmd_label)
-    ax2.set_xlabel("time (s)")
+    ax2.set_xlabel(xlabel)
     if t_on is not None and math.isfinite(t_on):
         for ax in (ax1, ax2):
             ax.axvspan(float(t[0]) if len(t) else 0.0, t_on, color="0.5", alpha=0.15, lw=0)

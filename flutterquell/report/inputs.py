@@ -2,7 +2,8 @@
 
 Required: ``design.json`` and ``analysis.json``. Optional: ``design_verification.npz``,
 ``sil/results.json`` (+ ``sil/histories.npz``), ``firmware/`` (+ ``footprint.json``),
-``pil/`` (+ ``results.json``, ``histories.npz``) and ``firmware_eval.json``. A missing
+``pil/`` (+ ``results.json``, ``histories.npz``), ``firmware_eval.json``,
+``envelope/envelope.json`` and ``campaign/summary.json``. A missing
 required file, or any present file that cannot be read, raises :class:`ReportError` naming it.
 """
 from __future__ import annotations
@@ -33,6 +34,7 @@ class RunInputs:
     verification: dict | None = None
     sil: list | None = None
     sil_histories: dict | None = None
+    sil_meta: dict | None = None                 # sil/results.json beside its scenarios (engine, firmware)
     firmware: list | None = None                 # [(relative path, bytes)]
     footprint: object = None
     pil_files: list | None = None
@@ -40,6 +42,15 @@ class RunInputs:
     pil_histories: dict | None = None
     firmware_eval: dict | None = None            # firmware_eval.json
     case_toml: dict | None = None
+    envelope: dict | None = None                 # envelope/envelope.json
+    campaign: dict | None = None                 # campaign/summary.json
+    time: str = "s"                              # time axis of the histories: "s" or "tau"
+
+    @property
+    def omega0(self) -> float | None:
+        """The reference frequency of tau = omega0 t (rad/s, design.json model), None if absent."""
+        w = (self.design.get("model") or {}).get("omega0_rad_s")
+        return float(w) if isinstance(w, (int, float)) and w > 0 else None
 
     @property
     def case_name(self) -> str:
@@ -103,6 +114,7 @@ def _load_sil(inp: RunInputs) -> None:
     if s is None:
         return
     inp.sil = _scenarios(s, sp)
+    inp.sil_meta = {k: v for k, v in s.items() if k != "scenarios"} if isinstance(s, dict) else {}
     inp.read.append(("sil/results.json", sp.stat().st_size))
     hp = inp.run_dir / "sil" / "histories.npz"
     inp.sil_histories = _read_npz(hp)
@@ -152,8 +164,34 @@ def _parse_case_echo(design: dict) -> dict | None:
         return None
 
 
-def load(run_dir) -> RunInputs:
-    """Read everything the report shows from ``run_dir``; raise :class:`ReportError` naming a bad file."""
+def _load_envelope_and_campaign(inp: RunInputs) -> None:
+    for attr, rel in (("envelope", "envelope/envelope.json"), ("campaign", "campaign/summary.json")):
+        p = inp.run_dir / rel
+        obj = _read_json(p, False)
+        if obj is None:
+            continue
+        if not isinstance(obj, dict):
+            raise ReportError(f"{p}: expected a JSON object")
+        setattr(inp, attr, obj)
+        inp.read.append((rel, p.stat().st_size))
+
+
+def _time_axis(inp: RunInputs, time: str | None) -> str:
+    from flutterquell.paper_figures import report_time
+    try:
+        choice = report_time(inp.case_toml, time)
+    except ValueError as e:
+        raise ReportError(str(e)) from None
+    if choice == "tau" and inp.omega0 is None:
+        raise ReportError(f"{inp.run_dir / 'design.json'}: time = 'tau' needs model.omega0_rad_s")
+    return choice
+
+
+def load(run_dir, time: str | None = None) -> RunInputs:
+    """Read everything the report shows from ``run_dir``; raise :class:`ReportError` naming a bad file.
+
+    ``time`` ("s" or "tau") overrides the case's ``[report] time`` (default seconds).
+    """
     run_dir = Path(run_dir)
     inp = _required(run_dir)
     vp = run_dir / "design_verification.npz"
@@ -163,7 +201,9 @@ def load(run_dir) -> RunInputs:
     _load_sil(inp)
     _load_firmware_and_pil(inp)
     _load_firmware_eval(inp)
+    _load_envelope_and_campaign(inp)
     inp.case_toml = _parse_case_echo(inp.design)
+    inp.time = _time_axis(inp, time)
     return inp
 
 

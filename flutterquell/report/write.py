@@ -92,20 +92,21 @@ def _install(out: Path, files: dict) -> None:
         raise
 
 
-def write_report(run_dir) -> ReportFiles:
+def write_report(run_dir, time: str | None = None) -> ReportFiles:
     """Write ``run_dir/report/report.html`` and ``report.pdf``; return ``(html_path, pdf_path)``.
 
     The result is a :class:`ReportFiles` (a 2-tuple with ``.figures``, ``.pdf_pages``,
     ``.summary_pages`` and ``.figure_pages``). Raises :class:`ReportError` naming the file when
     ``design.json`` or ``analysis.json`` is missing or unreadable (or an optional input is
-    present but broken), or when matplotlib or WeasyPrint is missing.
+    present but broken), or when matplotlib or WeasyPrint is missing. ``time`` ("s" or "tau")
+    is the time axis of the histories (default: the case's ``[report] time``, else seconds).
     """
     run_dir = Path(run_dir)
     try:
         import matplotlib  # noqa: F401
     except ImportError:
         raise ReportError("the report needs matplotlib: pip install matplotlib") from None
-    inp = load(run_dir)
+    inp = load(run_dir, time)
     sections, figs = build_sections(inp)
     for f in figs:
         f.png = render_png(f)
@@ -117,10 +118,10 @@ def write_report(run_dir) -> ReportFiles:
                        pdf.summary_pages, pdf.figure_pages, pdf.section_pages)
 
 
-def main_report(run_dir) -> int:
+def main_report(run_dir, time: str | None = None) -> int:
     """CLI entry: write the report, print where it is; ``error: ...`` and 2 on a ReportError."""
     try:
-        r = write_report(run_dir)
+        r = write_report(run_dir, time)
     except ReportError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -45,7 +45,10 @@ _EVAL_NOTE = (
     "test_runner (make test); PIL: the same runner cross-compiled and run in QEMU on the board. "
     "Soft-float calls: libgcc floating-point routines controller.o and shunt.o call; fixed point is "
     "integer only, so the list must be empty on the FPU-less Cortex-M3 (mps2-an385); double on the "
-    "Cortex-M4F is emulated in software (its FPU is single precision).")
+    "Cortex-M4F is emulated in software (its FPU is single precision). M4F instr / µs: instructions per "
+    "controller and per shunt step on the Cortex-M4F target (harness.target_instructions: QEMU's "
+    "instruction-count plugin, else the disassembly of the straight-line step) and the implied time at "
+    "168 MHz; – where not measured (double: soft-float, skipped).")
 
 
 def _maxf(x):
@@ -92,6 +95,9 @@ def eval_summary(ev: dict) -> str:
     return "; ".join(parts)
 
 
+_TARGET_KEYS = ("target_instr_step", "target_us_step", "target_instr_shunt_step", "target_us_shunt_step")
+
+
 def _board_rows(types: dict, notes: list, not_run: dict) -> list:
     """One table row per type and board (from :func:`harness.firmware_eval.rows`); notes and
     "not run" reasons go to ``notes`` and ``not_run``."""
@@ -100,7 +106,7 @@ def _board_rows(types: dict, notes: list, not_run: dict) -> list:
     for r in eval_rows({"types": types}):
         t, m = r["type"], r["board"]
         if "error" in r:
-            rows.append([t, "–"] + ["–"] * 9 + ["error", "–", "–"])
+            rows.append([t, "–"] + ["–"] * 13 + ["error", "–", "–"])
             notes.append(f"{t}: generation failed: {_first(r['error'])}")
             continue
         pil_note = r.get("pil_note") or ""
@@ -119,6 +125,7 @@ def _board_rows(types: dict, notes: list, not_run: dict) -> list:
                      fmt(r.get("bss")), fmt(r.get("stack_step")), fmt(r.get("stack_shunt_step")),
                      fmt(r["instr_step"], 4) if r.get("instr_step") is not None else instr_na,
                      fmt(r["instr_shunt_step"], 3) if r.get("instr_shunt_step") is not None else instr_na,
+                     *[fmt(r.get(k), 4) for k in _TARGET_KEYS],
                      fmt(r.get("u_err"), 3), fmt(r.get("u_bound"), 3), r["host"], r["pil"],
                      fmt(len(fh)) if fh is not None else "–"])
     return rows
@@ -162,6 +169,8 @@ def _firmware_types_blocks(ev: dict | None) -> list:
     blocks = [Table("Firmware per numeric type",
                     ["type", "board", "text (B)", "data (B)", "bss (B)", "stack _step (B)",
                      "stack _shunt_step (B)", "instr / controller step", "instr / shunt step",
+                     "M4F instr / controller step", "M4F µs / controller step", "M4F instr / shunt step",
+                     "M4F µs / shunt step",
                      "max |u − u_ref|", "bound", "host test", "PIL", "soft-float calls"],
                     rows, note=_EVAL_NOTE)]
     if b2b:

@@ -48,7 +48,7 @@ def build(inp: RunInputs) -> Section:
         ncmd = h["active_command"].shape[1] if "active_command" in h and h["active_command"].ndim > 1 else 1
         f = history_figure(t, h["active_w_over_h"], h.get("active_command"), t_on, "Active control",
                          "command V/V_max", names, limits=[u] * ncmd if u is not None else None,
-                         metrics=v["active"],
+                         metrics=v["active"], time=inp.time, omega0=inp.omega0,
                          cap="Active control (LQR + observer) on the nonlinear plant: w/h at the response "
                              "point and the commanded voltage ratio per patch (dashed: saturation). Shaded: "
                              "uncontrolled limit-cycle flutter before t_on.")
@@ -61,6 +61,7 @@ def build(inp: RunInputs) -> Section:
         f = history_figure(tp, h["passive_w_over_h"], None if cur is None else 1e3 * np.asarray(cur, float), t_on,
                          "Passive control (R-L shunts)", "shunt current (mA)", shn,
                          limits=[None if x is None else 1e3 * x for x in lims], metrics=v["passive"],
+                         time=inp.time, omega0=inp.omega0,
                          cap="Passive R-L shunts on the nonlinear plant: w/h at the response point and the "
                              "shunt current per patch (dashed: current limit). Shaded: short circuit "
                              "(uncontrolled) before t_on.")

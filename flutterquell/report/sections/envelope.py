@@ -1,0 +1,106 @@
+"""Envelope and robustness: the λ x T maps of the fixed firmware, its margins at the design point
+and the Monte-Carlo campaign (``envelope/envelope.json``, ``campaign/summary.json``).
+
+The campaign text is formatted here (not with ``harness.campaign.format_summary``, whose module
+pulls in the Dask cluster code): the report reads the files, it never imports the harness's runners.
+"""
+from __future__ import annotations
+
+from flutterquell import envelope_figures
+
+from ..content import Fig, Para, Section, Table, as_dict, fmt
+from ..inputs import RunInputs
+
+_MARGINS = [
+    ("lambda_design", "design λ"), ("temperature", "design temperature (K)"),
+    ("lambda_margin_open", "λ margin, open loop (λcr / λ)"),
+    ("lambda_margin_active", "λ margin, active (λcr,active / λ)"),
+    ("lambda_margin_passive", "λ margin, passive (λcr,passive / λ)"),
+    ("gain_margin_lower_db", "gain margin, lower (dB)"), ("gain_margin_upper_db", "gain margin, upper (dB)"),
+    ("phase_margin_deg", "phase margin (°)"), ("delay_margin_samples", "delay margin (samples)"),
+    ("stable_at_design_point", "active loop stable at the design point"),
+]
+_LINEAR = [("lambda_cr_open", "λcr open loop"), ("lambda_cr_active", "λcr active"),
+           ("lambda_cr_passive", "λcr passive")]
+
+
+def _margins_table(env: dict) -> Table:
+    m = as_dict(env.get("margins"))
+    rows = [[label, fmt(m.get(k))] for k, label in _MARGINS if k in m]
+    rows += [[k, fmt(v)] for k, v in m.items() if k not in dict(_MARGINS) and k != "note"]
+    return Table("Margins at the design point", ["margin", "value"], rows, note=str(m.get("note", "")))
+
+
+def _linear_table(env: dict) -> Table:
+    lin = as_dict(env.get("linear"))
+    keys = [(k, label) for k, label in _LINEAR if isinstance(lin.get(k), list)]
+    rows = []
+    for i, t in enumerate(env.get("temperature") or []):
+        rows.append([fmt(t)] + [fmt(lin[k][i] if i < len(lin[k]) else None) for k, _ in keys])
+    return Table("Linear flutter boundaries per temperature", ["temperature (K)"] + [lb for _, lb in keys], rows,
+                 note="Open loop: the panel's own boundary; active: plant + Kalman estimator + LQR at the "
+                      "firmware rate (discrete eigenvalues); passive: with the designed R-L circuits. "
+                      "– : no boundary inside the searched range.")
+
+
+def _state_counts(env: dict) -> Table:
+    counts: dict = {}
+    for p in env.get("points") or []:
+        c = counts.setdefault(p.get("mode"), {})
+        c[p.get("state")] = c.get(p.get("state"), 0) + 1
+    states = list(envelope_figures.STATE_CODE)
+    rows = [[str(mode)] + [str(c.get(s, 0)) for s in states] for mode, c in counts.items()]
+    return Table("Nonlinear outcomes over the grid (points)", ["mode"] + states, rows)
+
+
+def _envelope_blocks(env: dict | None) -> list:
+    if env is None:
+        return [Para("Envelope: not run (no envelope/envelope.json; `flutterquell envelope DIR` writes it).", "note")]
+    cap = ("Nonlinear state of every λ × T grid point with the firmware in the loop (decay / limit cycle / "
+           "divergent), uncontrolled, active and passive, with the linear boundaries drawn over them; "
+           "star: the design point.")
+    return [Fig("Flight envelope: λ × temperature maps", cap, envelope_figures.envelope_maps(env)),
+            _margins_table(env), _linear_table(env), _state_counts(env)]
+
+
+def campaign_rows(summary: dict) -> list:
+    """[item, value] rows of a campaign summary: samples, failures, p_fail with its interval, worst, sensitivity."""
+    fp = as_dict(summary.get("failure_probability"))
+    ci = fp.get("ci95") or [None, None]
+    rows = [["samples", fmt(summary.get("samples"))], ["failures", fmt(summary.get("failures"))],
+            ["failure probability", f"{fmt(fp.get('estimate'), 3)} (95 % CI {fmt(ci[0], 3)} – {fmt(ci[1], 3)}, "
+                                    f"{fp.get('method', 'Clopper-Pearson')})"],
+            ["scenarios", ", ".join(map(str, summary.get("scenarios") or [])) or "–"],
+            ["pass threshold (score)", fmt(summary.get("pass_fraction"))],
+            ["worst samples", ", ".join(f"#{w.get('id')} (score {fmt(w.get('score'), 3)})"
+                                        for w in summary.get("worst") or []) or "–"]]
+    sens = as_dict(summary.get("sensitivity"))
+    top = sorted(((abs(v["score"]), k, v["score"]) for k, v in sens.items()
+                  if isinstance(v, dict) and isinstance(v.get("score"), (int, float))), reverse=True)[:6]
+    if top:
+        rows.append([f"most influential ({summary.get('sensitivity_method', 'rank correlation')})",
+                     ", ".join(f"{k} {r:+.2f}" for _, k, r in top)])
+    return rows
+
+
+def _campaign_blocks(summary: dict | None) -> list:
+    if summary is None:
+        return [Para("Robustness campaign: not run (no campaign/summary.json; "
+                     "`flutterquell campaign DIR --samples N` writes it).", "note")]
+    blocks = [Table("Monte-Carlo robustness campaign", ["item", "value"], campaign_rows(summary),
+                    note="Each sample perturbs the structure, the components, the sensors and the flight point; "
+                         "the nominal firmware is kept (no sample re-designs it).")]
+    if summary.get("scores"):
+        cap = ("Scores of the campaign's samples (worst controlled / uncontrolled oscillation ratio, log "
+               "scale) with the pass threshold and the failure probability with its 95 % interval.")
+        blocks.append(Fig("Campaign: distribution of the sample scores", cap,
+                          envelope_figures.campaign_histogram(summary)))
+    return blocks
+
+
+def build(inp: RunInputs) -> Section:
+    """The Envelope and robustness section (maps, margins, boundaries, campaign), or "not run" notes."""
+    s = Section("envelope", "Envelope and robustness")
+    s.blocks.extend(_envelope_blocks(inp.envelope))
+    s.blocks.extend(_campaign_blocks(inp.campaign))
+    return s

@@ -1,0 +1,196 @@
+"""The paper side by side: the figure index, Fig. 8's limit cycle, the LQR weight sweep and its
+cost, the GA layout and convergence (Fig. 11), the temperature trend and the four-case comparison.
+
+Everything is read, nothing recomputed: the run folder's ``design.json`` (``lqr_sweep``,
+``placement``), ``design_verification.npz`` or ``sil/histories.npz``, and the repository's
+``docs/`` data (``ga_paper_dual.json``, ``trend_*.json``) and committed designs
+(``firmware_c/generated/*/design.json``) when the package runs from a checkout.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from flutterquell import paper_figures as pf
+
+from ..content import Fig, Para, Section, Table, as_dict, fmt
+from ..inputs import RunInputs
+
+PAPER_CASES = ("paper-single", "paper-dual", "paper-thermal-20", "paper-thermal-30")
+REPO = Path(pf.__file__).resolve().parents[1]
+"""The checkout the package runs from (``docs/`` and ``firmware_c/generated/`` live there)."""
+
+
+def _repo_json(*parts) -> dict | None:
+    p = REPO.joinpath(*parts)
+    if not p.is_file():
+        return None
+    try:
+        return json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def index_table() -> Table:
+    """Each paper figure ("Fig. 1" ... "Fig. 17") and ours, or why we have none."""
+    rows = [[e["paper"], e["caption"], e["ours"] or "none", e["reason"] or ""] for e in pf.FIGURE_INDEX]
+    return Table("Figure index: the paper's figures and ours", ["paper", "paper's caption", "ours", "why none"],
+                 rows)
+
+
+def _uncontrolled(inp: RunInputs) -> tuple | None:
+    """(t, w/h, source) of the short-circuit limit cycle: the verification run before t_on, else a SIL run."""
+    t_on = (inp.design.get("verification") or {}).get("t_on_s")
+    h = inp.verification
+    if h is not None and "t_s" in h and "active_w_over_h" in h and t_on is not None:
+        t, w = np.asarray(h["t_s"], float), np.asarray(h["active_w_over_h"], float)
+        w = w[:, 0] if w.ndim > 1 else w
+        keep = t < float(t_on)
+        if keep.sum() > 10:
+            return t[keep], w[keep], "design_verification.npz, before t_on"
+    for x in inp.sil or []:
+        nm, ton = str(x.get("name", "")), x.get("t_on_s")
+        hs = inp.sil_histories or {}
+        if f"{nm}_t" in hs and ton is not None:
+            t, w = np.asarray(hs[f"{nm}_t"], float), np.asarray(hs[f"{nm}_w_over_h"], float)
+            w = w[:, 0] if w.ndim > 1 else w
+            keep = t < float(ton)
+            if keep.sum() > 10:
+                return t[keep], w[keep], f"sil/histories.npz '{nm}', before t_on"
+    return None
+
+
+def limit_cycle_block(inp: RunInputs):
+    """Fig. 8 (and Fig. 2's style): the short-circuit limit cycle at (0.75a, 0.5b)."""
+    got = _uncontrolled(inp)
+    if got is None:
+        return Para("Short-circuit limit cycle (cf. paper Fig. 8): no uncontrolled history in the run folder "
+                    "(design_verification.npz or sil/histories.npz).", "note")
+    t, w, src = got
+    lam = (inp.design.get("model") or {}).get("lambda")
+    fig = pf.limit_cycle(t, w, f"{inp.case_name}: short circuit, λ = {fmt(lam)}", inp.time, inp.omega0)
+    return Fig("Limit cycle at short circuit (cf. paper Fig. 8)",
+               f"w/h at the response point against time, uncontrolled (short-circuited patches); from {src}.", fig)
+
+
+def lqr_blocks(d: dict) -> list:
+    """The LQR weight sweep figure and what the chosen weight costs against the paper's r = 1."""
+    sw = d.get("lqr_sweep")
+    if not isinstance(sw, dict) or not sw.get("rows"):
+        return [Para("LQR weight sweep: not in design.json (no active design, or an older design).", "note")]
+    fig = pf.lqr_sweep(sw)
+    cost = pf.lqr_cost(sw)
+    dflt = as_dict(sw.get("default"))
+    rows = [[label, fmt(cost[k][0], 3), fmt(cost[k][1], 3)] for k, label in
+            (("settling_cycles", "settling (cycles)"), ("peak_command_ratio", "peak |u|/u_max"),
+             ("lambda_margin", "λcr,active / λ"))]
+    cap = (f"Control weight r swept over {len(sw['rows'])} points: peak command, settling, closed-loop λ margin "
+           f"and estimator-error peak; dotted: the chosen r ({dflt.get('rule', dflt.get('source', ''))}); "
+           f"dashed: the {fmt(sw.get('peak_limit', 0.8))} u_max limit.")
+    return [Fig("LQR weight sweep (control effort against settling and margin)", cap, fig),
+            Table(f"What the chosen weight r = {fmt(cost['r'], 3)} costs against r = {fmt(cost['reference_r'], 3)}",
+                  ["quantity", f"r = {fmt(cost['reference_r'], 3)}", f"r = {fmt(cost['r'], 3)} (chosen)"], rows)]
+
+
+def _ga_source(inp: RunInputs) -> tuple | None:
+    """(GA record, layouts, where from): design.json ``placement``, else docs/ga_paper_dual.json when the
+    design's patches are that GA layout."""
+    pl = inp.design.get("placement")
+    if isinstance(pl, dict) and pl.get("history"):
+        return pl, {"GA layout (this design)": pl.get("patches") or {}}, "design.json placement"
+    doc = _repo_json("docs", "ga_paper_dual.json")
+    if not doc:
+        return None
+    ours = {p.get("name"): sorted(map(tuple, p.get("elements") or [])) for p in inp.design.get("patches") or []}
+    ga = {k: sorted(map(tuple, v)) for k, v in (doc.get("layouts") or {}).get("ga", {}).items()}
+    if not ga or ours != ga:
+        return None
+    lay = {("GA layout (used)" if k == "ga" else "hand-placed stand-in" if k == "stand_in" else k): v
+           for k, v in doc["layouts"].items()}
+    return doc["ga"], lay, "docs/ga_paper_dual.json (the committed GA run of this layout)"
+
+
+def ga_blocks(inp: RunInputs) -> list:
+    """Fig. 11: the GA layout beside the stand-in, and the GA convergence, when the design uses a GA layout."""
+    got = _ga_source(inp)
+    if got is None:
+        return [Para("GA placement: not used by this design (hand-placed patches).", "note")]
+    ga, layouts, src = got
+    g = (inp.analysis.get("geometry") or {})
+    m = inp.design.get("model") or {}
+    nx, ny = (m.get("mesh") or [g.get("nx"), g.get("ny")])[:2]
+    fig = pf.ga_layout(layouts, int(nx), int(ny), float(m.get("a_m", g.get("a"))), float(m.get("b_m", g.get("b"))))
+    cap = (f"Patch layouts on the element grid (cf. paper Fig. 11); from {src}: "
+           f"population {fmt(ga.get('population'))}, "
+           f"crossover {fmt(ga.get('crossover'))}, mutation {fmt(ga.get('mutation'))}, "
+           f"{fmt(ga.get('elements_per_patch'))} elements per patch, seed {fmt(ga.get('seed'))}.")
+    out = [Fig("GA patch layout (cf. paper Fig. 11)", cap, fig)]
+    if ga.get("history"):
+        out.append(Fig("GA convergence", f"Best and mean fitness per generation ({fmt(ga.get('generations'))} "
+                                         f"generations, {fmt(ga.get('evaluations'))} evaluations).",
+                       pf.ga_convergence(ga["history"], ga.get("mean_history") or [])))
+    return out
+
+
+def trend_block(inp: RunInputs):
+    """The residual oscillation over temperature (docs/trend_<case>.json, or the thermal-20 one for the dual cases)."""
+    name = inp.case_name
+    if name not in PAPER_CASES[1:]:
+        return Para("Temperature trend: drawn for the dual-patch and thermal cases only.", "note")
+    for fn in (f"trend_{name}.json", "trend_paper-thermal-20.json"):
+        tr = _repo_json("docs", fn)
+        if tr and tr.get("rows"):
+            cap = (f"Residual oscillation over T0 for the dual-patch design (docs/{fn}), active and passive, "
+                   "shunts tuned at each T0, at the case's T0 and cold; below, the heated panel's flutter "
+                   "frequency against the shunts' electrical frequencies (the drift behind the trend). The "
+                   "paper reports about 60 % passive reduction at 20 °C and 30 % at 30 °C.")
+            return Fig("Temperature trend of the suppression (cf. paper Figs. 14-17)", cap, pf.trend(tr))
+    return Para("Temperature trend: no docs/trend_*.json beside the package.", "note")
+
+
+def _committed_row(case: str) -> dict | None:
+    d = _repo_json("firmware_c", "generated", case, "design.json")
+    sw = (d or {}).get("lqr_sweep")
+    if not sw:
+        return None
+    r = next((x for x in sw["rows"] if abs(x["r"] - sw["default"]["r"]) < 1e-12 * sw["default"]["r"]), None)
+    if r is None:
+        return None
+    return {"case": f"{case}\n(committed)", "uncontrolled": r.get("uncontrolled_amplitude_w_over_h"),
+            "active": r.get("controlled_amplitude_w_over_h"), "passive": None,
+            "active_command": r.get("peak_command_ratio"), "passive_command": None}
+
+
+def _this_row(inp: RunInputs) -> dict:
+    sc = {str(x.get("name")): x for x in inp.sil or []}
+    v = inp.design.get("verification") or {}
+    a, p = (sc.get("active"), sc.get("passive")) if "active" in sc else (v.get("active"), v.get("passive"))
+    a, p = a or {}, p or {}
+    return {"case": f"{inp.case_name}\n(this run)", "uncontrolled": a.get("uncontrolled_amplitude_w_over_h"),
+            "active": a.get("controlled_amplitude_w_over_h"), "passive": p.get("controlled_amplitude_w_over_h"),
+            "active_command": a.get("max_command_ratio"), "passive_command": p.get("max_command_ratio")}
+
+
+def comparison_block(inp: RunInputs):
+    """The four paper cases at a glance: this run's results and the committed designs' recorded ones."""
+    rows = [_this_row(inp) if c == inp.case_name else _committed_row(c) for c in PAPER_CASES]
+    rows = [r for r in rows if r is not None]
+    if len(rows) < 2:
+        return Para("Comparison across the paper cases: fewer than two cases with results available.", "note")
+    cap = ("Residual oscillation (half peak-to-peak) uncontrolled, active and passive, and the peak command. "
+           "This run: its SIL results, else its design verification. The other paper cases: the committed "
+           "firmware_c/generated/<case>/design.json, whose LQR sweep row at the chosen weight records the "
+           "uncontrolled and active outcome; it records no passive run, so those bars are missing.")
+    return Fig("The paper cases at a glance: active against passive", cap, pf.comparison(rows))
+
+
+def build(inp: RunInputs) -> Section:
+    """The Paper side by side section."""
+    s = Section("paper_side", "The paper side by side")
+    s.add(index_table(), limit_cycle_block(inp))
+    s.blocks.extend(lqr_blocks(inp.design))
+    s.blocks.extend(ga_blocks(inp))
+    s.add(trend_block(inp), comparison_block(inp))
+    return s
