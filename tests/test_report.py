@@ -100,9 +100,13 @@ def test_paths_and_no_leftovers(report, run_dir):
 
 def test_figure_list(report):
     titles = report.figures
-    assert len(titles) == 9, titles
+    # 9 of the design + the paper side by side (Fig. 8 limit cycle, LQR sweep, GA layout and convergence,
+    # temperature trend, four-case comparison); no envelope or campaign in this folder
+    assert len(titles) == 15, titles
     for want in ("mesh", "Mode shapes", "versus λ, full model", "versus λ, reduced model",
-                 "versus L", "versus R", "at the optimal R", "Active control", "Passive control"):
+                 "versus L", "versus R", "at the optimal R", "Active control", "Passive control",
+                 "Limit cycle at short circuit", "LQR weight sweep", "GA patch layout", "GA convergence",
+                 "Temperature trend", "The paper cases at a glance"):
         assert any(want in t for t in titles), (want, titles)
 
 
@@ -147,7 +151,7 @@ def test_pdf_page_count(report):
     assert fp == sorted(fp)
     # every section starts a new page (the print CSS), the summary on page 1
     starts = list(report.section_pages.values())
-    assert len(starts) == 11 and starts[0] == 1 and report.summary_pages == starts[1] - 1
+    assert len(starts) == 13 and starts[0] == 1 and report.summary_pages == starts[1] - 1
     assert all(a < b for a, b in itertools.pairwise(starts)), report.section_pages
     assert len(IMAGE_OBJECT.findall(data)) >= len(report.figures)
 
@@ -295,10 +299,11 @@ def test_optional_sections_and_main_report(run_dir, tmp_path, capsys):
                  "log.txt", "No pil/results.json"):
         assert want in text, want
     assert "SIL: not run" not in text and "Firmware: not generated" not in text
-    # mesh, modes, 2 x lambda, 3 x shunt, one SIL history (no verification npz here)
-    assert len(p.imgs) == 8
+    # mesh, modes, 2 x lambda, 3 x shunt, one SIL history (no verification npz here), and the paper side by
+    # side without Fig. 8 (no uncontrolled history): LQR sweep, GA layout and convergence, trend, comparison
+    assert len(p.imgs) == 13
     pages = _pdf_pages((d / "report" / "report.pdf").read_bytes())
-    assert pages >= 1 + 8
+    assert pages >= 1 + 13
 
 
 def test_peak_change_is_signed_once():
@@ -308,3 +313,199 @@ def test_peak_change_is_signed_once():
     assert change_percent(-176.0) == "+176 %"
     assert change_percent(0.0) == "0 %"
     assert change_percent(float("nan")) == "–"
+
+
+# --- this round's sections: envelope, the paper side by side, shunt tolerance, SIL, target, time ----------
+
+def _copy_run(run_dir: Path, d: Path, names=("design.json", "analysis.json")) -> Path:
+    d.mkdir(parents=True)
+    for n in names:
+        shutil.copy(run_dir / n, d / n)
+    return d
+
+
+def _blocks(d: Path, time=None):
+    from flutterquell.report.inputs import load
+    from flutterquell.report.sections import build_sections
+    sections, figs = build_sections(load(d, time))
+    return {s.key: s for s in sections}, figs
+
+
+def _tables(section) -> dict:
+    from flutterquell.report.content import Table
+    return {b.title: b for b in section.blocks if isinstance(b, Table)}
+
+
+def _notes(section) -> str:
+    from flutterquell.report.content import Para
+    return " | ".join(b.text for b in section.blocks if isinstance(b, Para))
+
+
+def _envelope_json() -> dict:
+    """A 3 x 2 grid: decay below lambda = 300, a limit cycle above (uncontrolled); active decays everywhere."""
+    lam, T = [200.0, 400.0, 600.0], [0.0, 10.0]
+    pts = []
+    for t in T:
+        for a in lam:
+            for mode, st in (("uncontrolled", "decay" if a < 300 else "lco"), ("active", "decay"),
+                             ("passive", "decay" if a < 500 else "divergent")):
+                pts.append({"lambda": a, "temperature": t, "mode": mode, "state": st, "amplitude_w_over_h": 0.1,
+                            "max_command_ratio": 0.5, "settling_cycles": 10})
+    return {"lambda": lam, "temperature": T, "distribution": "sine", "points": pts,
+            "design": {"lambda": 400.0, "temperature": 0.0},
+            "linear": {"lambda_cr_open": [300.0, 280.0], "lambda_cr_active": [550.0, 530.0],
+                       "lambda_cr_passive": [500.0, None]},
+            "margins": {"lambda_design": 400.0, "lambda_margin_active": 1.375, "phase_margin_deg": 29.5,
+                        "delay_margin_samples": 3, "note": "simultaneous on every patch"}}
+
+
+def _campaign_json() -> dict:
+    return {"samples": 20, "failures": 1, "pass_fraction": 0.05, "scenarios": ["active", "passive"],
+            "failure_probability": {"estimate": 0.05, "ci95": [0.00127, 0.249], "method": "Clopper-Pearson"},
+            "scores": [1e-6] * 15 + [1e-3] * 4 + [0.5], "worst": [{"id": 7, "score": 0.5}],
+            "sensitivity": {"lambda": {"score": 0.61, "failure": 0.3}, "R_scale[0]": {"score": -0.2, "failure": 0}}}
+
+
+def test_envelope_section_not_run_notes(run_dir, tmp_path):
+    d = _copy_run(run_dir, tmp_path / "run")
+    secs, _ = _blocks(d)
+    notes = _notes(secs["envelope"])
+    assert "Envelope: not run" in notes and "Robustness campaign: not run" in notes
+    assert not secs["envelope"].figures()
+
+
+def test_envelope_section_shows_maps_margins_and_campaign(run_dir, tmp_path):
+    import json
+    d = _copy_run(run_dir, tmp_path / "run")
+    (d / "envelope").mkdir()
+    (d / "envelope" / "envelope.json").write_text(json.dumps(_envelope_json()))
+    (d / "campaign").mkdir()
+    (d / "campaign" / "summary.json").write_text(json.dumps(_campaign_json()))
+    secs, _ = _blocks(d)
+    env = secs["envelope"]
+    assert [f.title for f in env.figures()] == ["Flight envelope: λ × temperature maps",
+                                                "Campaign: distribution of the sample scores"]
+    tabs = _tables(env)
+    margins = dict(tuple(r) for r in tabs["Margins at the design point"].rows)
+    assert margins["λ margin, active (λcr,active / λ)"] == "1.375" and margins["delay margin (samples)"] == "3"
+    lin = tabs["Linear flutter boundaries per temperature"]
+    assert lin.rows == [["0", "300", "550", "500"], ["10", "280", "530", "–"]]
+    counts = {r[0]: r[1:] for r in tabs["Nonlinear outcomes over the grid (points)"].rows}
+    assert counts["uncontrolled"] == ["2", "4", "0"] and counts["passive"] == ["4", "0", "2"]   # 3 x 2 points
+    camp = dict(tuple(r) for r in tabs["Monte-Carlo robustness campaign"].rows)
+    assert camp["samples"] == "20" and camp["failures"] == "1" and "0.00127 – 0.249" in camp["failure probability"]
+    assert "#7" in camp["worst samples"] and camp[next(k for k in camp if k.startswith("most influential"))] \
+        .startswith("lambda +0.61")
+    # a broken envelope names its file (exit 2), never a traceback
+    (d / "envelope" / "envelope.json").write_text(json.dumps({"lambda": [1, 2], "temperature": [0], "points": []}))
+    with pytest.raises(ReportError, match="envelope.json"):
+        _blocks(d)
+
+
+def test_paper_side_by_side(run_dir):
+    """Figure index (Fig. 1 .. Fig. 17), Fig. 8 from the verification run, LQR sweep and its cost, GA, trend."""
+    import json
+    secs, _ = _blocks(run_dir)
+    ps = secs["paper_side"]
+    tabs = _tables(ps)
+    idx = tabs["Figure index: the paper's figures and ours"]
+    assert [r[0] for r in idx.rows] == [f"Fig. {i}" for i in range(1, 18)]
+    assert all(r[2] != "none" or r[3] for r in idx.rows)            # ours, or the reason we have none
+    titles = [f.title for f in ps.figures()]
+    for want in ("Limit cycle at short circuit (cf. paper Fig. 8)", "LQR weight sweep", "GA patch layout",
+                 "GA convergence", "Temperature trend", "The paper cases at a glance"):
+        assert any(t.startswith(want) for t in titles), (want, titles)
+    # the cost table reads the sweep's own rows: chosen r and the row nearest r = 1
+    sw = json.loads((run_dir / "design.json").read_text())["lqr_sweep"]
+    chosen = next(x for x in sw["rows"] if x["r"] == sw["default"]["r"])
+    ref = min(sw["rows"], key=lambda x: abs(np.log(x["r"])))
+    cost = next(t for k, t in tabs.items() if k.startswith("What the chosen weight"))
+    settle = next(r for r in cost.rows if r[0] == "settling (cycles)")
+    assert settle[1:] == [str(ref["settling_cycles"]), str(chosen["settling_cycles"])]
+    # Fig. 8 is the uncontrolled part only: it ends before the control is switched on
+    fig8 = next(f for f in ps.figures() if f.title.startswith("Limit cycle"))
+    t_on = json.loads((run_dir / "design.json").read_text())["verification"]["t_on_s"]
+    x = fig8.figure.axes[0].get_lines()[0].get_xdata()
+    assert 0.9 * t_on < x.max() < t_on
+
+
+def test_time_axis_tau(run_dir, tmp_path):
+    """--time tau: tau = omega0 t (omega0 from design.json); the case's [report] time is the default."""
+    import json
+    d = _copy_run(run_dir, tmp_path / "run", ("design.json", "analysis.json", "design_verification.npz"))
+    w0 = json.loads((d / "design.json").read_text())["model"]["omega0_rad_s"]
+
+    def fig8_xmax(time=None):
+        secs, _ = _blocks(d, time)
+        f = next(f for f in secs["paper_side"].figures() if f.title.startswith("Limit cycle"))
+        ax = f.figure.axes[0]
+        return ax.get_lines()[0].get_xdata().max(), ax.get_xlabel()
+
+    xs, lab_s = fig8_xmax()
+    xt, lab_t = fig8_xmax("tau")
+    assert lab_s == "time (s)" and "τ" in lab_t
+    assert xt == pytest.approx(w0 * xs, rel=1e-12)
+    design = json.loads((d / "design.json").read_text())
+    design["case"]["toml"] += '\n[report]\ntime = "tau"\n'
+    (d / "design.json").write_text(json.dumps(design))
+    assert "τ" in fig8_xmax()[1] and fig8_xmax("s")[1] == "time (s)"   # the option overrides the case
+    with pytest.raises(ReportError, match="--time"):
+        _blocks(d, "minutes")
+
+
+def test_shunt_tolerance_and_paper_circuits(run_dir):
+    import json
+    design = json.loads((run_dir / "design.json").read_text())
+    secs, _ = _blocks(run_dir)
+    pas = secs["passive"]
+    tabs = _tables(pas)
+    sh = tabs["Shunts"]
+    assert "ζ_min worst" in sh.header and "tolerance" in sh.header
+    for row, x in zip(sh.rows, design["shunts"]):
+        assert float(row[sh.header.index("ζ_min worst")]) == pytest.approx(x["zeta_min_worst"], rel=1e-3)
+        assert row[-1].startswith(f"R ±{x['tolerance']['R_percent']:g} %")
+    paper = tabs["The paper's circuits in our model"]
+    assert [r[0] for r in paper.rows] == ["ours"] + [c["label"] for c in design["paper_shunt_check"]]
+    # the sweeps mark the paper's L (27.49 H for paper-dual's p11) besides ours
+    fig5 = next(f for f in pas.figures() if f.title.endswith("versus L"))
+    xs = {round(float(ln.get_xdata()[0]), 6) for ln in fig5.figure.axes[1].get_lines() if len(ln.get_xdata()) == 2}
+    marks = design["sweeps"]["shunt"]["marks"]
+    swept = design["sweeps"]["shunt"]["L_at_fixed_R"]["L_henry"]
+    lo, hi = min(swept), max(swept)
+    for m in [marks["ours"], marks["nominal_optimum"], *marks["paper"]]:
+        if lo <= m["L_henry"] <= hi:
+            assert round(m["L_henry"], 6) in xs, m
+    assert "λ / λcr = " in _notes(secs["flutter"])
+
+
+def test_sil_columns_state_and_engine(run_dir, tmp_path):
+    import json
+    d = _copy_run(run_dir, tmp_path / "run")
+    (d / "sil").mkdir()
+    scen = [{"name": "hot", "mode": "passive", "uncontrolled_peak_w_over_h": 0.5, "controlled_peak_w_over_h": 0.4,
+             "reduction_percent": 20.0, "amplitude_reduction_percent": 61.5, "static_w_over_h": 0.32,
+             "max_command_ratio": 0.4, "passed": False, "criterion": "x", "state": "divergent",
+             "divergent_step": 1234, "divergent_t_s": 0.0617}]
+    (d / "sil" / "results.json").write_text(json.dumps({"scenarios": scen, "engine": "c"}))
+    secs, _ = _blocks(d)
+    tab = next(iter(_tables(secs["sil"]).values()))
+    row = dict(zip(tab.header, tab.rows[0]))
+    assert row["amplitude reduction (%)"] == "61.5" and row["static w/h"] == "0.32"
+    assert row["state"] == "divergent at step 1234 (t = 0.0617 s)"
+    assert "plant engine: c" in tab.note
+
+
+def test_firmware_target_columns(run_dir, tmp_path):
+    import json
+    d = _copy_run(run_dir, tmp_path / "run")
+    tg = {"controller": {"instructions_per_step": 2345, "us_at_clock": 2345 / 168.0},
+          "shunt": {"instructions_per_step": 120, "us_at_clock": 120 / 168.0}}
+    ev = {"schema": "flutterquell.firmware_eval/1", "types": {
+        "float": {"numeric_type": "float", "host_test": {"passed": True}, "target_instructions": tg}}}
+    (d / "firmware_eval.json").write_text(json.dumps(ev))
+    secs, _ = _blocks(d)
+    tab = _tables(secs["firmware"])["Instructions per step on the Cortex-M4F (168 MHz)"]
+    assert tab.rows == [["float", "2345", "13.96", "120", "0.7143"]]
+    ev["types"]["float"].pop("target_instructions")
+    (d / "firmware_eval.json").write_text(json.dumps(ev))
+    assert "Cortex-M4F: not measured" in _notes(_blocks(d)[0]["firmware"])

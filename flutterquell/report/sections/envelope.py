@@ -9,7 +9,7 @@ from __future__ import annotations
 from flutterquell import envelope_figures
 
 from ..content import Fig, Para, Section, Table, as_dict, fmt
-from ..inputs import RunInputs
+from ..inputs import ReportError, RunInputs
 
 _MARGINS = [
     ("lambda_design", "design λ"), ("temperature", "design temperature (K)"),
@@ -53,13 +53,17 @@ def _state_counts(env: dict) -> Table:
     return Table("Nonlinear outcomes over the grid (points)", ["mode"] + states, rows)
 
 
-def _envelope_blocks(env: dict | None) -> list:
+def _envelope_blocks(env: dict | None, where) -> list:
     if env is None:
         return [Para("Envelope: not run (no envelope/envelope.json; `flutterquell envelope DIR` writes it).", "note")]
     cap = ("Nonlinear state of every λ × T grid point with the firmware in the loop (decay / limit cycle / "
            "divergent), uncontrolled, active and passive, with the linear boundaries drawn over them; "
            "star: the design point.")
-    return [Fig("Flight envelope: λ × temperature maps", cap, envelope_figures.envelope_maps(env)),
+    try:
+        fig = envelope_figures.envelope_maps(env)
+    except (KeyError, TypeError, ValueError, IndexError) as e:
+        raise ReportError(f"{where}: not a complete flutterquell envelope ({type(e).__name__}: {e})") from None
+    return [Fig("Flight envelope: λ × temperature maps", cap, fig),
             _margins_table(env), _linear_table(env), _state_counts(env)]
 
 
@@ -83,7 +87,7 @@ def campaign_rows(summary: dict) -> list:
     return rows
 
 
-def _campaign_blocks(summary: dict | None) -> list:
+def _campaign_blocks(summary: dict | None, where) -> list:
     if summary is None:
         return [Para("Robustness campaign: not run (no campaign/summary.json; "
                      "`flutterquell campaign DIR --samples N` writes it).", "note")]
@@ -93,14 +97,17 @@ def _campaign_blocks(summary: dict | None) -> list:
     if summary.get("scores"):
         cap = ("Scores of the campaign's samples (worst controlled / uncontrolled oscillation ratio, log "
                "scale) with the pass threshold and the failure probability with its 95 % interval.")
-        blocks.append(Fig("Campaign: distribution of the sample scores", cap,
-                          envelope_figures.campaign_histogram(summary)))
+        try:
+            fig = envelope_figures.campaign_histogram(summary)
+        except (KeyError, TypeError, ValueError, IndexError) as e:
+            raise ReportError(f"{where}: not a complete campaign summary ({type(e).__name__}: {e})") from None
+        blocks.append(Fig("Campaign: distribution of the sample scores", cap, fig))
     return blocks
 
 
 def build(inp: RunInputs) -> Section:
     """The Envelope and robustness section (maps, margins, boundaries, campaign), or "not run" notes."""
     s = Section("envelope", "Envelope and robustness")
-    s.blocks.extend(_envelope_blocks(inp.envelope))
-    s.blocks.extend(_campaign_blocks(inp.campaign))
+    s.blocks.extend(_envelope_blocks(inp.envelope, inp.run_dir / "envelope" / "envelope.json"))
+    s.blocks.extend(_campaign_blocks(inp.campaign, inp.run_dir / "campaign" / "summary.json"))
     return s

@@ -45,10 +45,13 @@ _EVAL_NOTE = (
     "test_runner (make test); PIL: the same runner cross-compiled and run in QEMU on the board. "
     "Soft-float calls: libgcc floating-point routines controller.o and shunt.o call; fixed point is "
     "integer only, so the list must be empty on the FPU-less Cortex-M3 (mps2-an385); double on the "
-    "Cortex-M4F is emulated in software (its FPU is single precision). M4F instr / µs: instructions per "
-    "controller and per shunt step on the Cortex-M4F target (harness.target_instructions: QEMU's "
-    "instruction-count plugin, else the disassembly of the straight-line step) and the implied time at "
-    "168 MHz; – where not measured (double: soft-float, skipped).")
+    "Cortex-M4F is emulated in software (its FPU is single precision).")
+
+_TARGET_NOTE = (
+    "Instructions per controller and per shunt step on the Cortex-M4F target (firmware_eval.json "
+    "target_instructions: QEMU's instruction-count plugin if the distribution ships it, else the "
+    "disassembly of the straight-line step) and the implied time at 168 MHz; – where not measured "
+    "(double is skipped: it is soft-float on this FPU).")
 
 
 def _maxf(x):
@@ -98,6 +101,20 @@ def eval_summary(ev: dict) -> str:
 _TARGET_KEYS = ("target_instr_step", "target_us_step", "target_instr_shunt_step", "target_us_shunt_step")
 
 
+def target_table(types: dict) -> Table | None:
+    """Instructions and µs per step on the Cortex-M4F (one row per type), None when none was measured."""
+    from flutterquell.harness.firmware_eval import rows as eval_rows
+    out: dict = {}
+    for r in eval_rows({"types": types}):
+        if "error" not in r and r["type"] not in out:
+            out[r["type"]] = [r["type"]] + [fmt(r.get(k), 4) for k in _TARGET_KEYS]
+    if not any(c != "–" for row in out.values() for c in row[1:]):
+        return None
+    return Table("Instructions per step on the Cortex-M4F (168 MHz)",
+                 ["type", "instr / controller step", "µs / controller step", "instr / shunt step",
+                  "µs / shunt step"], list(out.values()), note=_TARGET_NOTE)
+
+
 def _board_rows(types: dict, notes: list, not_run: dict) -> list:
     """One table row per type and board (from :func:`harness.firmware_eval.rows`); notes and
     "not run" reasons go to ``notes`` and ``not_run``."""
@@ -106,7 +123,7 @@ def _board_rows(types: dict, notes: list, not_run: dict) -> list:
     for r in eval_rows({"types": types}):
         t, m = r["type"], r["board"]
         if "error" in r:
-            rows.append([t, "–"] + ["–"] * 13 + ["error", "–", "–"])
+            rows.append([t, "–"] + ["–"] * 9 + ["error", "–", "–"])
             notes.append(f"{t}: generation failed: {_first(r['error'])}")
             continue
         pil_note = r.get("pil_note") or ""
@@ -125,7 +142,6 @@ def _board_rows(types: dict, notes: list, not_run: dict) -> list:
                      fmt(r.get("bss")), fmt(r.get("stack_step")), fmt(r.get("stack_shunt_step")),
                      fmt(r["instr_step"], 4) if r.get("instr_step") is not None else instr_na,
                      fmt(r["instr_shunt_step"], 3) if r.get("instr_shunt_step") is not None else instr_na,
-                     *[fmt(r.get(k), 4) for k in _TARGET_KEYS],
                      fmt(r.get("u_err"), 3), fmt(r.get("u_bound"), 3), r["host"], r["pil"],
                      fmt(len(fh)) if fh is not None else "–"])
     return rows
@@ -169,10 +185,11 @@ def _firmware_types_blocks(ev: dict | None) -> list:
     blocks = [Table("Firmware per numeric type",
                     ["type", "board", "text (B)", "data (B)", "bss (B)", "stack _step (B)",
                      "stack _shunt_step (B)", "instr / controller step", "instr / shunt step",
-                     "M4F instr / controller step", "M4F µs / controller step", "M4F instr / shunt step",
-                     "M4F µs / shunt step",
                      "max |u − u_ref|", "bound", "host test", "PIL", "soft-float calls"],
                     rows, note=_EVAL_NOTE)]
+    tt = target_table(types)
+    blocks.append(tt if tt is not None else Para("Instructions per step on the Cortex-M4F: not measured "
+                                                 "(no target_instructions in firmware_eval.json).", "note"))
     if b2b:
         blocks.append(Table("Back-to-back against the double reference (test-vector inputs)",
                             ["type", "steps", "max |u − u_ref|", "bound u", "ratio u", "max |i − i_ref| (A)",
