@@ -85,3 +85,17 @@ def test_lqr_cost_pairs_reference_and_chosen_rows():
              "default": {"r": 10.0}}
     c = pf.lqr_cost(sweep)
     assert c["reference_r"] == 1.0 and c["settling_cycles"] == (8, 11) and c["peak_command_ratio"] == (1.0, 0.77)
+
+
+def test_comparison_draws_no_bar_for_an_unrecorded_result():
+    """A passive result that is not recorded (None) is a missing bar, never a zero (a perfect suppression)."""
+    rows = [{"case": "a", "uncontrolled": 0.2, "active": 1e-6, "passive": None, "active_command": 0.7,
+             "passive_command": None},
+            {"case": "b", "uncontrolled": 0.3, "active": 1e-5, "passive": 0.01, "active_command": 0.8,
+             "passive_command": 0.4}]
+    fig = pf.comparison(rows)
+    ax1, ax2 = fig.axes
+    heights = [p.get_height() for p in ax1.patches]          # uncontrolled a, b; active a, b; passive a, b
+    assert heights[:5] == [0.2, 0.3, 1e-6, 1e-5, heights[4]] and np.isnan(heights[4]) and heights[5] == 0.01
+    cmd = [p.get_height() for p in ax2.patches]
+    assert cmd[:3] == [0.7, 0.8, cmd[2]] and np.isnan(cmd[2]) and cmd[3] == 0.4
