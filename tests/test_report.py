@@ -464,7 +464,7 @@ def test_shunt_tolerance_and_paper_circuits(run_dir):
     for row, x in zip(sh.rows, design["shunts"]):
         assert float(row[sh.header.index("ζ_min worst")]) == pytest.approx(x["zeta_min_worst"], rel=1e-3)
         assert row[-1].startswith(f"R ±{x['tolerance']['R_percent']:g} %")
-    paper = tabs["The paper's circuits in our model"]
+    paper = _tables(secs["summary"])["The paper's circuits in our model"]     # beside the paper's numbers
     assert [r[0] for r in paper.rows] == ["ours"] + [c["label"] for c in design["paper_shunt_check"]]
     # the sweeps mark the paper's L (27.49 H for paper-dual's p11) besides ours
     fig5 = next(f for f in pas.figures() if f.title.endswith("versus L"))

@@ -119,7 +119,8 @@ def _sweep_blocks(d: dict, shunts: list, pa: dict) -> list:
 
 
 def build(inp: RunInputs) -> Section:
-    """The Passive design section: shunts, tuning, the paper's circuits and the L and R sweeps."""
+    """The Passive design section: shunts, tuning and the L and R sweeps (the paper's circuits in our model
+    are in the Summary, beside the paper's numbers)."""
     d = inp.design
     s = Section("passive", "Passive design (R-L shunts)")
     shunts = d.get("shunts") or []
@@ -127,6 +128,5 @@ def build(inp: RunInputs) -> Section:
     pa = d.get("passive") or {}
     if pa:
         s.blocks.append(Table("Tuning", ["item", "value"], _tuning_rows(pa, shunts)))
-    s.add(paper_shunt_table(d))
     s.blocks.extend(_sweep_blocks(d, shunts, pa))
     return s

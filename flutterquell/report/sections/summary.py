@@ -5,6 +5,7 @@ from ..content import Para, Section, Table, change_percent, fmt, size_text
 from ..inputs import RunInputs
 from .firmware import eval_summary
 from .paper import paper_table
+from .passive import paper_shunt_table
 
 
 def build(inp: RunInputs) -> Section:
@@ -46,6 +47,7 @@ def build(inp: RunInputs) -> Section:
         rows.append(["firmware per numeric type", eval_summary(inp.firmware_eval)])
     s.blocks.append(Table("Key numbers", ["quantity", "value"], rows))
     s.blocks.append(paper_table(inp))
+    s.add(paper_shunt_table(inp.design))          # the paper's R-L circuits run in our model, beside ours
     s.blocks.append(Table("Inputs read", ["file", "size"],
                           [[n, size_text(b)] for n, b in inp.read]))
     return s
