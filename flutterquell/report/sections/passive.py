@@ -57,12 +57,13 @@ def paper_shunt_table(d: dict) -> Table | None:
     pa = d.get("passive") or {}
     ours = {"label": "ours", "R_ohm": [x.get("R_ohm") for x in d.get("shunts") or []],
             "L_henry": [x.get("L_henry") for x in d.get("shunts") or []], "zeta_min": pa.get("zeta_min"),
-            "zeta_min_worst": pa.get("zeta_min_worst"), "zeta_short_circuit": pa.get("zeta_short_circuit")}
+            "zeta_min_worst": pa.get("zeta_min_worst"), "zeta_short_circuit": pa.get("zeta_short_circuit"),
+            "nonlinear_ideal_circuit": (d.get("verification") or {}).get("passive")}   # the design's own R-L run
     rows = []
     for c in [ours, *check]:
         nl = as_dict(c.get("nonlinear_ideal_circuit"))
-        nl_text = (f"{fmt(nl.get('amplitude_reduction_percent', nl.get('reduction_percent')), 3)} % "
-                   f"({nl.get('state', '')})".strip() if nl else "–")
+        red = fmt(nl.get("amplitude_reduction_percent", nl.get("reduction_percent")), 3)
+        nl_text = "–" if not nl else f"{red} %" + (f" ({nl['state']})" if nl.get("state") else "")
         rows.append([str(c.get("label", "")), fmt(c.get("R_ohm")), fmt(c.get("L_henry")), fmt(c.get("zeta_min")),
                      fmt(c.get("zeta_min_worst")), fmt(c.get("zeta_short_circuit")), nl_text])
     return Table("The paper's circuits in our model", ["circuit", "R (Ω)", "L (H)", "ζ_min", "ζ_min worst",
