@@ -424,6 +424,9 @@ def test_paper_side_by_side(run_dir):
     assert settle[1:] == [str(ref["settling_cycles"]), str(chosen["settling_cycles"])]
     # Fig. 8 is the uncontrolled part only: it ends before the control is switched on
     fig8 = next(f for f in ps.figures() if f.title.startswith("Limit cycle"))
+    ga = tabs["GA layout against the hand-placed stand-in"]
+    doc = json.loads((Path(__file__).resolve().parents[1] / "docs" / "ga_paper_dual.json").read_text())
+    assert ga.rows[0][1:] == [f"{doc['designs'][k]['flutter']['lambda_cr_full']:.4g}" for k in ("ga", "stand_in")]
     t_on = json.loads((run_dir / "design.json").read_text())["verification"]["t_on_s"]
     x = fig8.figure.axes[0].get_lines()[0].get_xdata()
     assert 0.9 * t_on < x.max() < t_on

@@ -71,7 +71,8 @@ def limit_cycle_block(inp: RunInputs):
     t, w, src = got
     lam = (inp.design.get("model") or {}).get("lambda")
     fig = pf.limit_cycle(t, w, f"{inp.case_name}: short circuit, λ = {fmt(lam)}", inp.time, inp.omega0)
-    return Fig("Limit cycle at short circuit (cf. paper Fig. 8)",
+    paper_fig = "Fig. 2" if inp.case_name == "paper-fig2" else "Fig. 8"
+    return Fig(f"Limit cycle at short circuit (cf. paper {paper_fig})",
                f"w/h at the response point against time, uncontrolled (short-circuited patches); from {src}.", fig)
 
 
@@ -112,6 +113,29 @@ def _ga_source(inp: RunInputs) -> tuple | None:
     return doc["ga"], lay, "docs/ga_paper_dual.json (the committed GA run of this layout)"
 
 
+def ga_compare_table(designs: dict) -> Table | None:
+    """The GA layout against the hand-placed stand-in (docs/ga_paper_dual.json ``designs``): λcr, ζ_min,
+    both designs' suppression and the shunt values."""
+    cols = [k for k in ("ga", "stand_in") if isinstance(designs.get(k), dict)]
+    if not cols:
+        return None
+    dd = [designs[k] for k in cols]
+
+    def sh(x, key):
+        return fmt([y.get(key) for y in x.get("shunts") or []])
+    rows = [["λcr, full model", *[fmt(as_dict(x.get("flutter")).get("lambda_cr_full")) for x in dd]],
+            ["ζ_min in the flutter band (shunted)", *[fmt(x.get("zeta_min")) for x in dd]],
+            ["shunt L (H)", *[sh(x, "L_henry") for x in dd]], ["shunt R (Ω)", *[sh(x, "R_ohm") for x in dd]]]
+    for mode in ("active", "passive"):
+        rows.append([f"{mode}: amplitude reduction (%)",
+                     *[fmt(as_dict(x.get(mode)).get("amplitude_reduction_percent"), 4) for x in dd]])
+        rows.append([f"{mode}: settling (cycles), max command ratio",
+                     *[f"{fmt(as_dict(x.get(mode)).get('settling_cycles'))}, "
+                       f"{fmt(as_dict(x.get(mode)).get('max_command_ratio'), 3)}" for x in dd]])
+    names = {"ga": "GA layout", "stand_in": "hand-placed stand-in"}
+    return Table("GA layout against the hand-placed stand-in", ["quantity", *[names[k] for k in cols]], rows)
+
+
 def ga_blocks(inp: RunInputs) -> list:
     """Fig. 11: the GA layout beside the stand-in, and the GA convergence, when the design uses a GA layout."""
     got = _ga_source(inp)
@@ -127,6 +151,9 @@ def ga_blocks(inp: RunInputs) -> list:
            f"crossover {fmt(ga.get('crossover'))}, mutation {fmt(ga.get('mutation'))}, "
            f"{fmt(ga.get('elements_per_patch'))} elements per patch, seed {fmt(ga.get('seed'))}.")
     out = [Fig("GA patch layout (cf. paper Fig. 11)", cap, fig)]
+    doc = _repo_json("docs", "ga_paper_dual.json") if src.startswith("docs/") else None
+    if doc and isinstance(doc.get("designs"), dict):
+        out.append(ga_compare_table(doc["designs"]))
     if ga.get("history"):
         out.append(Fig("GA convergence", f"Best and mean fitness per generation ({fmt(ga.get('generations'))} "
                                          f"generations, {fmt(ga.get('evaluations'))} evaluations).",
