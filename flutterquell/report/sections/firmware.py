@@ -47,6 +47,12 @@ _EVAL_NOTE = (
     "integer only, so the list must be empty on the FPU-less Cortex-M3 (mps2-an385); double on the "
     "Cortex-M4F is emulated in software (its FPU is single precision).")
 
+_TARGET_NOTE = (
+    "Instructions per controller and per shunt step on the Cortex-M4F target (firmware_eval.json "
+    "target_instructions: QEMU's instruction-count plugin if the distribution ships it, else the "
+    "disassembly of the straight-line step) and the implied time at 168 MHz; – where not measured "
+    "(double is skipped: it is soft-float on this FPU).")
+
 
 def _maxf(x):
     try:
@@ -90,6 +96,23 @@ def eval_summary(ev: dict) -> str:
     if gen_err:
         parts.append(f"generation failed: {', '.join(gen_err)}")
     return "; ".join(parts)
+
+
+_TARGET_KEYS = ("target_instr_step", "target_us_step", "target_instr_shunt_step", "target_us_shunt_step")
+
+
+def target_table(types: dict) -> Table | None:
+    """Instructions and µs per step on the Cortex-M4F (one row per type), None when none was measured."""
+    from flutterquell.harness.firmware_eval import rows as eval_rows
+    out: dict = {}
+    for r in eval_rows({"types": types}):
+        if "error" not in r and r["type"] not in out:
+            out[r["type"]] = [r["type"]] + [fmt(r.get(k), 4) for k in _TARGET_KEYS]
+    if not any(c != "–" for row in out.values() for c in row[1:]):
+        return None
+    return Table("Instructions per step on the Cortex-M4F (168 MHz)",
+                 ["type", "instr / controller step", "µs / controller step", "instr / shunt step",
+                  "µs / shunt step"], list(out.values()), note=_TARGET_NOTE)
 
 
 def _board_rows(types: dict, notes: list, not_run: dict) -> list:
@@ -164,6 +187,9 @@ def _firmware_types_blocks(ev: dict | None) -> list:
                      "stack _shunt_step (B)", "instr / controller step", "instr / shunt step",
                      "max |u − u_ref|", "bound", "host test", "PIL", "soft-float calls"],
                     rows, note=_EVAL_NOTE)]
+    tt = target_table(types)
+    blocks.append(tt if tt is not None else Para("Instructions per step on the Cortex-M4F: not measured "
+                                                 "(no target_instructions in firmware_eval.json).", "note"))
     if b2b:
         blocks.append(Table("Back-to-back against the double reference (test-vector inputs)",
                             ["type", "steps", "max |u − u_ref|", "bound u", "ratio u", "max |i − i_ref| (A)",
