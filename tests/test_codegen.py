@@ -58,10 +58,10 @@ def _write_design(folder: Path, design: dict) -> Path:
 
 @pytest.fixture(scope="session")
 def dual_dir(tmp_path_factory):
-    from flutterquell.design.case import load_case
-    from flutterquell.design.designer import design_case
-    d, _ = design_case(load_case("paper-dual"), verify=False)
-    return _write_design(tmp_path_factory.mktemp("paper_dual"), d)
+    """paper-dual's committed design.json (the staleness test checks it against a fresh design)."""
+    folder = tmp_path_factory.mktemp("paper_dual")
+    shutil.copy(REPO / "firmware_c" / "generated" / "paper-dual" / "design.json", folder / "design.json")
+    return folder
 
 
 def tiny_design(QW: float = 1.0) -> dict:
@@ -501,7 +501,10 @@ def test_saturation_holds(firmware, designs, cffi_cache, ntype):
         u = ctl.step(0.9 * coef.y_range * np.array([s, -s]))       # 0.9 of each sensor's range
         assert np.all(np.abs(u) <= coef.u_max) and np.all(np.abs(ctl.volts) <= coef.u_max * coef.V_max)
         hit_u += int(np.any(np.abs(u) == coef.u_max))
-        i = sh.step(0.9 * sc.v_range * np.array([s, -s]))          # 0.9 of each voltage range
+        # a square wave at 0.9 of each voltage range: the inductor current ramps at V/L into its
+        # limit within a few samples of each reversal, whatever the design's R and L
+        sq = 1.0 if (k // 50) % 2 == 0 else -1.0
+        i = sh.step(0.9 * sc.v_range * np.array([sq, -sq]))
         assert np.all(np.abs(i) <= sc.i_max)
         hit_i += int(np.any(np.abs(i) == sc.i_max))
     assert hit_u > 100 and hit_i > 100
@@ -764,11 +767,14 @@ def test_a_nan_every_20_samples_on_one_sensor_keeps_the_loop_stable(firmware_all
     x0, x_end, peak = _linear_closed_loop(ctl, design, 100_000, 20)
     print(f"open-loop spectral radius {rho_open:.6f}; |x| {x0:.3g} -> {x_end:.3g} (peak {peak:.3g})")
     assert x_end < 1e-3 * x0 and not ctl.fault and ctl.n_invalid == 5000
-    # the old policy (design.control_law.ActiveLaw: every NaN resets the estimate) on the same
-    # loop does not decay: it grows to the saturated oscillation
-    old = ref.controller_law(ref.ControllerCoefficients.from_design(design, "double"))
-    _, x_old, _ = _linear_closed_loop(old, design, 20_000, 20)
-    assert x_old > 100 * x0
+    # the old policy (design.control_law.ActiveLaw: every NaN resets the estimate) does not decay
+    # on paper-single's loop, where the issue found it (it grows to the saturated oscillation);
+    # the firmware's policy decays there too
+    single = json.loads((REPO / "firmware_c" / "generated" / "paper-single" / "design.json").read_text())
+    coef = ref.ControllerCoefficients.from_design(single, "double")
+    s0, s_old, _ = _linear_closed_loop(ref.controller_law(coef), single, 20_000, 20)
+    _, s_new, _ = _linear_closed_loop(ref.FirmwareController(coef), single, 20_000, 20)
+    assert s_old > 100 * s0 and s_new < 1e-3 * s0
 
 
 @needs_cc
