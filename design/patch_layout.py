@@ -68,8 +68,8 @@ def apply_placement(case):
     summary = {"method": "ga", "scheme": scheme, "elements_per_patch": k, "targets": targets,
                "fitness": res.fitness, "generations": res.generations, "evaluations": res.evaluations,
                "patches": {p.name: [list(e) for e in p.elements] for p in new},
-               "seed": int(pl.get("seed", 0)), "population": int(pl.get("population", 600)),
-               "crossover": float(pl.get("crossover", 0.6)), "mutation": float(pl.get("mutation", 0.03)),
+               "seed": int(pl.seed), "population": int(pl.population),
+               "crossover": float(pl.crossover), "mutation": float(pl.mutation),
                "history": np.asarray(res.history).tolist(),
                "mean_history": np.asarray(res.mean_history).tolist()}
     return dataclasses.replace(case, patches=tuple(new)), summary

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from flutterquell.design.paper import L1_DUAL, L2_DUAL
+
 TIME_AXES = ("s", "tau")
 
 FIGURE_INDEX = [
@@ -44,7 +46,8 @@ FIGURE_INDEX = [
      "ours": "ga_layout and ga_convergence (docs/ga_paper_dual.json)", "reason": None},
     {"paper": "Fig. 12", "caption": "Active control; dT = 0, lambda = 400",
      "ours": "the report's active time history (paper-dual)", "reason": None},
-    {"paper": "Fig. 13", "caption": "Shunted circuits L1 = 27.49 H, L2 = 4.93 H; dT = 0, lambda = 400",
+    {"paper": "Fig. 13", "caption": f"Shunted circuits L1 = {L1_DUAL.value:g} H, L2 = {L2_DUAL.value:g} H; "
+                                    "dT = 0, lambda = 400",
      "ours": "the report's passive time history (paper-dual)", "reason": None},
     {"paper": "Fig. 14", "caption": "Active control; T0 = 20 C, lambda = 250",
      "ours": "the report's active time history (paper-thermal-20); trend", "reason": None},
