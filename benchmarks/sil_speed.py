@@ -29,8 +29,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from flutterquell.design import simulate
-from flutterquell.harness import build, cloop, loop, plant_setup, sil
+from flutterquell.design import simulate  # noqa: E402 (after the importorskip / path set-up above)
+from flutterquell.harness import build, cloop, loop, plant_setup, sil  # noqa: E402 (after the importorskip / path set-up above)
 
 GEN = ROOT / "firmware_c" / "generated"
 TARGETS = {"paper-single": 10.0, "paper-dual": 20.0, "paper-single, 6 modes": 200.0}

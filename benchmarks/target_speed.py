@@ -40,7 +40,8 @@ def main(argv=None) -> int:
                 c, s = r["controller"], r["shunt"]
                 ref = ref or c["instructions_per_step"]
                 rows.append({"case": case, "type": t, "ctl_instr": c["instructions_per_step"],
-                             "ctl_us": c["us_at_clock"], "ctl_per_mac": c["instructions_per_step"] / mac["controller_step"],
+                             "ctl_us": c["us_at_clock"],
+                             "ctl_per_mac": c["instructions_per_step"] / mac["controller_step"],
                              "ratio_to_float": c["instructions_per_step"] / ref,
                              "shunt_instr": s["instructions_per_step"], "shunt_us": s["us_at_clock"]})
     if args.json:

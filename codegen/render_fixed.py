@@ -128,14 +128,16 @@ def _fixed_rows(ctx: dict, design: dict, cc, F, S, names: dict, P: str) -> None:
         unit = sens[i].get("unit", "?")
         n = names["sensors"][i]
         row.update({"frac_macro": f"{P}_Y_{n.upper()}_FRAC", "frac": f"{int(F.f_y[i])}",
-                    "frac_comment": comment_text(f"fraction bits: full scale +-{2.0 ** (31 - int(F.f_y[i])):.6g} {unit}, "
+                    "frac_comment": comment_text(f"fraction bits: full scale "
+                                                 f"+-{2.0 ** (31 - int(F.f_y[i])):.6g} {unit}, "
                                                  f"LSB {2.0 ** -int(F.f_y[i]):.3g} {unit}")})
     for i, row in enumerate(ctx["patches"]):
         n = names["patches"][i]
         row.update({"frac_macro": f"{P}_U_{n.upper()}_FRAC", "frac": f"{int(F.f_u[i])}",
                     "frac_comment": comment_text(f"fraction bits of u: LSB {2.0 ** -int(F.f_u[i]):.3g}"),
                     "volts_frac_macro": f"{P}_VOLTS_{n.upper()}_FRAC", "volts_frac": f"{int(F.f_volts[i])}",
-                    "volts_frac_comment": comment_text(f"fraction bits of volts: LSB {2.0 ** -int(F.f_volts[i]):.3g} V")})
+                    "volts_frac_comment": comment_text(
+                        f"fraction bits of volts: LSB {2.0 ** -int(F.f_volts[i]):.3g} V")})
     q, shifts = S.table()
     for j, row in enumerate(ctx["shunts"]):
         n = names["shunts"][j]
@@ -270,11 +272,13 @@ def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ra
         "T": f"{prefix}_q", "headroom_txt": f"{headroom:g}",
         "sample_period": c_double(cc.sample_period_s), "shunt_sample_period": c_double(sc.sample_period_s),
         "ctl_tables": _fixed_tables(F, prefix, P),
-        "shunt_limits": int_vector_lines(S.imax_q), "shunt_ranges": _lines([f"INT64_C({int(x)})" for x in S.vrange_q], 4),
+        "shunt_limits": int_vector_lines(S.imax_q),
+        "shunt_ranges": _lines([f"INT64_C({int(x)})" for x in S.vrange_q], 4),
         "mac_output": mac_out, "mac_update": mac_upd, "mac_controller": mac_out + mac_upd, "mac_shunt": 7 * ns,
         "tv_steps": f"{len(y)}u", "tv_shunt_steps": f"{len(v)}u", "tv_steps_int": len(y),
         "tv_y": rows(cv["y_raw"]), "tv_u": rows(cv["U"]), "tv_volts": rows(cv["VO"]),
-        "tv_u_ref": rows(fx.to_fixed(cv["UR"], F.f_u)), "tv_volts_ref": rows(fx.to_fixed(cv["UR"] * cc.V_max, F.f_volts)),
+        "tv_u_ref": rows(fx.to_fixed(cv["UR"], F.f_u)),
+        "tv_volts_ref": rows(fx.to_fixed(cv["UR"] * cc.V_max, F.f_volts)),
         "tv_v": rows(sv["v_raw"]), "tv_i": rows(sv["I"]), "tv_i_ref": rows(fx.to_fixed(sv["IR"], S.f_i)),
         "tv_valid": words(cv["valid"]), "tv_shunt_valid": words(sv["valid"]),
         "tv_fault": words(cv["fault"]), "tv_input_fault": words(cv["bad"]),

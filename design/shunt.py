@@ -288,7 +288,8 @@ def tune_robust(model: ShuntModel, targets, tol: Tolerance, band: float | None =
         fr, fl, fc = corner
         raise DesignError(f"shunt: fragile design: with the tolerance {tol.describe()} ([shunt.tolerance]) the worst "
                           f"corner (R x{', '.join(f'{x:g}' for x in fr)}, L x{', '.join(f'{x:g}' for x in fl)}, "
-                          f"C_p x{fc:g}) is unstable (smallest damping ratio {zw:.3g}; exact components {nom.zeta_min:.3g}); "
+                          f"C_p x{fc:g}) is unstable (smallest damping ratio {zw:.3g}; "
+                          f"exact components {nom.zeta_min:.3g}); "
                           "set [shunt] allow_fragile = true to accept it, or narrow the tolerance")
     if zw <= 0.0 or zw <= zw_nom:
         # allowed fragile (no R-L value is stable over the whole box) or no better than the

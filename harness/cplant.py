@@ -326,7 +326,8 @@ class CPlant:
         """``nsteps`` steps in one C call with ``u`` held; w (m) at the first sensor after each."""
         self._u[:] = 0.0 if u is None else u
         w = np.zeros(int(nsteps))
-        st = self._lib.fq_plant_run(self._p, int(nsteps), self._uptr, self._ffi.cast("double *", self._ffi.from_buffer(w)))
+        wptr = self._ffi.cast("double *", self._ffi.from_buffer(w))
+        st = self._lib.fq_plant_run(self._p, int(nsteps), self._uptr, wptr)
         if st:
             k = int(self._p.k) + 1
             raise PlantDivergence(st, k, k * self.dt, float(self._p.last_err))

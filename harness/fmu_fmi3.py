@@ -47,5 +47,6 @@ def stubs(headers_dir: Path) -> str:
         if ret == "void":
             out.append(f"void fmi3{name}({', '.join(d for d, _ in ps)})\n{{\n{body}}}\n")
         else:
-            out.append(f"{ret} fmi3{name}({', '.join(d for d, _ in ps) or 'void'})\n{{\n{body}    return {value};\n}}\n")
+            args = ", ".join(d for d, _ in ps) or "void"
+            out.append(f"{ret} fmi3{name}({args})\n{{\n{body}    return {value};\n}}\n")
     return "\n".join(out)

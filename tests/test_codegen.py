@@ -328,8 +328,10 @@ def test_header_names_case_design_hash_and_version(firmware, designs):
 def test_float_and_double_share_templates(firmware):
     d = (firmware[("tiny", "double")] / "controller.c").read_text()
     f = (firmware[("tiny", "float")] / "controller.c").read_text()
-    assert "typedef double fq_tiny_case_1_d_real;" in (firmware[("tiny", "double")] / "fq_tiny_case_1_d_controller.h").read_text()
-    assert "typedef float fq_tiny_case_1_f_real;" in (firmware[("tiny", "float")] / "fq_tiny_case_1_f_controller.h").read_text()
+    hd = (firmware[("tiny", "double")] / "fq_tiny_case_1_d_controller.h").read_text()
+    hf = (firmware[("tiny", "float")] / "fq_tiny_case_1_f_controller.h").read_text()
+    assert "typedef double fq_tiny_case_1_d_real;" in hd
+    assert "typedef float fq_tiny_case_1_f_real;" in hf
     lits_f = re.findall(r"[-+]?\d\.\d+e[-+]\d+f?", f)
     assert lits_f and all(x.endswith("f") for x in lits_f)
     assert not any(x.endswith("f") for x in re.findall(r"[-+]?\d\.\d+e[-+]\d+f?", d))
@@ -627,7 +629,7 @@ def test_committed_firmware_is_up_to_date(case, tmp_path):
     _compare_committed(case, tmp_path)
 
 
-# --------------------------------------------------------------------------- issue 17: a firmware a board team can merge
+# ------------------------------------------------------------------- issue 17: a firmware a board team can merge
 
 
 ARM_CC = shutil.which("arm-none-eabi-gcc")
@@ -795,7 +797,8 @@ def test_cpp_caller_links_double_and_fixed_in_one_image(firmware_all, tmp_path):
         "  fq_paper_dual_q_state sq; fq_paper_dual_q_inputs iq; fq_paper_dual_q_outputs oq;\n"
         "  std::memset(&id, 0, sizeof id); std::memset(&iq, 0, sizeof iq); iq.valid = 3u;\n"
         "  fq_paper_dual_d_init(&sd); fq_paper_dual_q_init(&sq);\n"
-        "  fq_paper_dual_d_step(&sd, &id, &od); fq_paper_dual_q_output(&sq, &iq, &oq); fq_paper_dual_q_update(&sq, &iq, &oq);\n"
+        "  fq_paper_dual_d_step(&sd, &id, &od);\n"
+        "  fq_paper_dual_q_output(&sq, &iq, &oq); fq_paper_dual_q_update(&sq, &iq, &oq);\n"
         "  fq_paper_dual_d_shunt_state hs; fq_paper_dual_d_shunt_init(&hs);\n"
         '  std::printf("%s %s %s %u %u\\n", fq_paper_dual_d_design_sha256, fq_paper_dual_q_design_sha256,\n'
         "              fq_paper_dual_d_generator_version, (unsigned)od.fault, (unsigned)oq.fault);\n"

@@ -24,11 +24,11 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy")
 
-from flutterquell.harness import build, cosim, fmu, loop, plant_setup, sil
-from fmpy.validation import validate_fmu
+from flutterquell.harness import build, cosim, fmu, loop, plant_setup, sil  # noqa: E402 (after the importorskip / path set-up above)
+from fmpy.validation import validate_fmu  # noqa: E402 (after the importorskip / path set-up above)
 
-from flutterquell.cli import main
-from tests.fmu_helpers import SINGLE, asan_cycles, fresh_design, have_cc, model_description
+from flutterquell.cli import main  # noqa: E402 (after the importorskip / path set-up above)
+from tests.fmu_helpers import SINGLE, asan_cycles, fresh_design, have_cc, model_description  # noqa: E402 (after the importorskip / path set-up above)
 
 REL = 1e-9
 SENSORS = ["w_response", "w_aux"]

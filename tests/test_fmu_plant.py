@@ -17,11 +17,11 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy")
 
-from flutterquell.harness import build, cloop, cosim, fmu, loop, plant_setup, sil
-from fmpy.fmi1 import FMICallException
-from fmpy.validation import validate_fmu
+from flutterquell.harness import build, cloop, cosim, fmu, loop, plant_setup, sil  # noqa: E402 (after the importorskip / path set-up above)
+from fmpy.fmi1 import FMICallException  # noqa: E402 (after the importorskip / path set-up above)
+from fmpy.validation import validate_fmu  # noqa: E402 (after the importorskip / path set-up above)
 
-from tests.fmu_helpers import asan_cycles, fresh_design, have_cc, model_description
+from tests.fmu_helpers import asan_cycles, fresh_design, have_cc, model_description  # noqa: E402 (after the importorskip / path set-up above)
 
 REL = 1e-9
 METRICS = ("uncontrolled_peak_w_over_h", "controlled_peak_w_over_h", "uncontrolled_amplitude_w_over_h",
@@ -113,7 +113,8 @@ def test_plant_failure_is_fmi2_error_naming_the_step(built):
         with pytest.raises(FMICallException):
             p.advance(dp.Ts)
         status, msg = p.messages[-1]
-        assert status == 3 and f"plant step 2 (t = {2 * dp.Ts:.9g} s): input {names['V_command'][0]} is not finite" in msg
+        want = f"plant step 2 (t = {2 * dp.Ts:.9g} s): input {names['V_command'][0]} is not finite"
+        assert status == 3 and want in msg
         with pytest.raises(FMICallException):
             p.advance(dp.Ts)
 
