@@ -114,10 +114,12 @@ def range_code(full_scale, f) -> np.ndarray:
 
 
 def mask_bits(mask: int, n: int) -> np.ndarray:
+    """The ``n`` low bits of a validity mask as booleans (bit i: input i valid)."""
     return np.array([(int(mask) >> i) & 1 == 1 for i in range(n)], bool)
 
 
 def from_fixed(q, f) -> np.ndarray:
+    """Real values of Q-format integers ``q`` with ``f`` fraction bits: q 2^-f."""
     return np.ldexp(np.asarray(q, np.int64).astype(float), -np.asarray(f, int))
 
 
@@ -132,6 +134,7 @@ def rshift_round(acc, shift) -> np.ndarray:
 
 
 def saturate(x, lim=Q_MAX) -> np.ndarray:
+    """``x`` clipped to +-``lim`` (the 32-bit saturation of every stored result)."""
     return np.clip(np.asarray(x, np.int64), -np.asarray(lim, np.int64), np.asarray(lim, np.int64))
 
 

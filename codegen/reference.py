@@ -97,6 +97,7 @@ def stored_limit(x, numeric_type: str):
 
 
 def gamma(n: int, u: float) -> float:
+    """The rounding-error constant gamma_n = n u / (1 - n u) (Higham) of an n-term sum, unit roundoff ``u``."""
     return n * u / (1.0 - n * u)
 
 
@@ -184,6 +185,7 @@ V_RANGE_PER_VMAX = 10.0      # default shunt voltage range: 10 x the patch's V_m
 
 
 def largest_finite(numeric_type: str) -> float:
+    """The largest finite number of the firmware's real type (``double`` or ``float``)."""
     return float(np.finfo(np.float32 if numeric_type == "float" else np.float64).max)
 
 
@@ -473,6 +475,8 @@ def shunt_coefficients(R: float, L: float, f_hz: float, Ts: float) -> tuple:
 
 @dataclass
 class ShuntCoefficients:
+    """The synthetic inductors' biquads, current limits, voltage ranges and fault policy as the firmware stores them."""
+
     sos: np.ndarray          # (ns, 5): b0 b1 b2 a1 a2 (stored values)
     i_max: np.ndarray        # (ns,)
     V_max: np.ndarray        # (ns,): patch voltage limit (for the test signal only)
@@ -589,6 +593,8 @@ def shunt_inputs(coef: ShuntCoefficients, design: dict, n_steps: int = N_STEPS) 
 
 
 def run_shunt(coef: ShuntCoefficients, v: np.ndarray) -> dict:
+    """The reference shunt law over the voltage rows ``v`` (V): currents ``i`` (A), fault words, invalid
+    flags, saturation flags and the local error terms (the test-vector expectations)."""
     law = ShuntLaw(coef.sos, coef.i_max, coef.v_range, coef.fault_after)
     I, fault, bad, sat, loc = [], [], [], [], []
     b0, b1, b2, a1, a2 = (coef.sos[:, k] for k in range(5))

@@ -47,7 +47,8 @@ C_KEYWORDS = frozenset("""
 """.split())
 # names the C standard library reserves as macro prefixes (C11 7.31); the upper-case prefix
 # becomes the start of every generated macro, so it must not fall in these
-_RESERVED_MACRO_PREFIX = re.compile(r"^(E[0-9A-Z]|LC_[A-Z]|SIG_?[A-Z]|FE_[A-Z]|PRI[a-zX]|SCN[a-zX]|TIME_[A-Z]|ATOMIC_[A-Z])")
+_RESERVED_MACRO_PREFIX = re.compile(
+    r"^(E[0-9A-Z]|LC_[A-Z]|SIG_?[A-Z]|FE_[A-Z]|PRI[a-zX]|SCN[a-zX]|TIME_[A-Z]|ATOMIC_[A-Z])")
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 EXTERNAL_SIGNIFICANT = 31      # C99 5.2.4.1 (and MISRA C:2012 rule 5.1): external names distinct in 31 chars
 INTERNAL_SIGNIFICANT = 63
@@ -75,6 +76,7 @@ def check_identifier(name, what: str) -> str:
 
 
 def check_prefix(prefix, what: str = "prefix") -> str:
+    """``prefix`` if it is a valid lower-case C identifier prefix (else CodegenError naming ``what``)."""
     check_identifier(prefix, what)
     if _RESERVED_MACRO_PREFIX.match(prefix.upper()):
         raise CodegenError(f"{what} {prefix!r}: its upper-case form {prefix.upper()!r} starts a "
@@ -181,6 +183,7 @@ def matrix_lines(mat, lit, per_line: int = 4) -> list:
 
 
 def vector_lines(vec, lit, per_line: int = 4) -> list:
+    """C initialiser lines of ``vec`` written with the literal formatter ``lit``, ``per_line`` per line."""
     return _lines([lit(v) for v in np.asarray(vec, float).ravel()], per_line)
 
 
@@ -261,7 +264,8 @@ def _names(design: dict, prefix: str, numeric_type: str = "double") -> dict:
     sens = design["active"]["observer"]["sensors"]
     patches = design["patches"]
     shunts = design["shunts"]
-    for what, n in (("sensors (design.json active.observer.sensors)", len(sens)), ("shunts (design.json shunts)", len(shunts))):
+    for what, n in (("sensors (design.json active.observer.sensors)", len(sens)),
+                    ("shunts (design.json shunts)", len(shunts))):
         if n > fp.MAX_CHANNELS:
             raise CodegenError(f"{n} {what}: the fault word has one bit per channel, at most {fp.MAX_CHANNELS}")
     sensor_names = [check_identifier(s.get("name"), f"sensor name (design.json active.observer.sensors[{i}].name)")
@@ -272,7 +276,8 @@ def _names(design: dict, prefix: str, numeric_type: str = "double") -> dict:
                    for j, s in enumerate(shunts)]
     fixed = {
         f"{P}_CONTROLLER_H": "the controller.h include guard", f"{P}_SHUNT_H": "the shunt.h include guard",
-        f"{P}_CONTROLLER_H_FORWARD": "the controller.h forward guard", f"{P}_SHUNT_H_FORWARD": "the shunt.h forward guard",
+        f"{P}_CONTROLLER_H_FORWARD": "the controller.h forward guard",
+        f"{P}_SHUNT_H_FORWARD": "the shunt.h forward guard",
         f"{P}_NX": "the state-size macro", f"{P}_NY": "the sensor-count macro", f"{P}_NU": "the patch-count macro",
         f"{P}_SAMPLE_PERIOD_S": "the sample-period macro", f"{P}_SHUNT_N": "the shunt-count macro",
         f"{P}_SHUNT_SAMPLE_PERIOD_S": "the shunt sample-period macro",
@@ -340,6 +345,7 @@ def file_names(prefix: str) -> dict:
 
 
 def sensor_rows(design: dict, names: dict, P: str, y_range) -> list:
+    """Template rows of the sensors: index macro, name, kind, unit, full-scale range."""
     sens = design["active"]["observer"]["sensors"]
     return [{"macro": f"{P}_Y_{n.upper()}", "index": f"{i}u", "name": n,
              "comment": comment_text(f"{s.get('kind', '?')} [{s.get('unit', '?')}]"
@@ -350,12 +356,14 @@ def sensor_rows(design: dict, names: dict, P: str, y_range) -> list:
 
 
 def patch_rows(names: dict, P: str, V_max) -> list:
+    """Template rows of the patches: index macro, name and V_max (V)."""
     return [{"macro": f"{P}_U_{n.upper()}", "index": f"{i}u", "name": n,
              "comment": comment_text(f"patch {n}: V_max = {V_max[i]:.6g} V")}
             for i, n in enumerate(names["patches"])]
 
 
 def shunt_rows(design: dict, names: dict, P: str, sos, lit) -> list:
+    """Template rows of the shunts: patch, mode, R, L and the biquad of the synthetic inductor."""
     out = []
     ns = len(names["shunts"])
     for j, (n, s) in enumerate(zip(names["shunts"], design["shunts"])):
@@ -385,7 +393,8 @@ def float_tables(design: dict, cc, lit, P: str, prefix: str, st: dict) -> list:
                 "active.observer.y_offset; absent in this design: zeros), p; subtracted from every reading.")
     ncx = st["ncx"]
     t = [
-        {"name": f"{prefix}_AB", "dims": f"[{P}_NX][{P}_NX + {P}_NU]", "lines": matrix_lines(np.hstack([cc.A, cc.B]), lit),
+        {"name": f"{prefix}_AB", "dims": f"[{P}_NX][{P}_NX + {P}_NU]",
+         "lines": matrix_lines(np.hstack([cc.A, cc.B]), lit),
          "comment": ["AB: the prediction matrices side by side, [Ad | Bd], 2n x (2n+m), row-major:",
                      "Ad discrete state matrix (design.json active.discrete_model.A, 2n x 2n) and Bd input",
                      "matrix (design.json active.discrete_model.B, 2n x m); ZOH at the sample period;",
@@ -456,7 +465,8 @@ def float_tolerances(numeric_type: str, cc, sc, bc, bs) -> tuple:
             "codegen/reference.py: per step every dot product of length L errs by at most",
             "gamma_L sum|a_i x_i| (gamma_L = L u/(1 - L u), u = 2^-24); the recursion amplifies",
             "these local errors by its noise gain |F| + sum_i |H J^i G| (J: error propagation of",
-            "the controller's own dynamics, spectral radius %.6f; largest gain entry %.3g)," % (bc["rho"], bc["noise_gain"]),
+            "the controller's own dynamics, spectral radius %.6f; largest gain entry %.3g),"
+            % (bc["rho"], bc["noise_gain"]),
             "maximised over fixed saturation patterns. The expected values are the exact (double)",
             "response of the coefficients and inputs as stored in float, so the tolerance covers",
             "float arithmetic only. Shunt: the same with the 2-state TDF-II recursion (spectral",
@@ -465,6 +475,7 @@ def float_tolerances(numeric_type: str, cc, sc, bc, bs) -> tuple:
 
 
 def vector_description(n_y: int, n_v: int, p: int, ns: int) -> list:
+    """The comment lines of test_vectors.h that say what the sequences hold."""
     return [comment_text(t) for t in (
         f"{n_y} controller steps: two-mode oscillation of the first two basis modes through C",
         "(largest sensor at 300 noise sigmas), unit-sigma noise (deterministic SplitMix64), a",
@@ -479,6 +490,7 @@ def vector_description(n_y: int, n_v: int, p: int, ns: int) -> list:
 
 
 def test_vector_rows(num, y, v, rc, rs, lit) -> dict:
+    """The test-vector tables (inputs and expected outputs) as C initialiser rows."""
     def rows(strings):
         return [{"text": t, "sep": "," if k + 1 < len(strings) else ""} for k, t in enumerate(strings)]
 
@@ -609,6 +621,7 @@ def build_float_context(design: dict, design_sha256: str, numeric_type: str = "d
 
 
 def environment() -> Environment:
+    """The Jinja2 environment of the firmware templates (strict undefined, no autoescape: C text)."""
     return Environment(loader=FileSystemLoader(str(TEMPLATE_DIR)), undefined=StrictUndefined,
                        keep_trailing_newline=True, trim_blocks=True, lstrip_blocks=True,
                        autoescape=False)

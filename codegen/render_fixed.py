@@ -41,6 +41,7 @@ def _ints(values) -> list:
 
 
 def int_matrix_lines(mat, per_line: int = 6) -> list:
+    """C initialiser lines of an integer matrix, ``per_line`` entries a line."""
     mat = np.atleast_2d(np.asarray(mat, np.int64))
     out = []
     for r, row in enumerate(mat):
@@ -51,6 +52,7 @@ def int_matrix_lines(mat, per_line: int = 6) -> list:
 
 
 def int_vector_lines(vec, per_line: int = 8) -> list:
+    """C initialiser lines of an integer vector, ``per_line`` entries a line."""
     return _lines(_ints(vec), per_line)
 
 
@@ -301,6 +303,7 @@ def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ra
 
 
 def ranges_or_error(ranges) -> dict:
+    """The signal-range record for fixed point, or CodegenError when none is given."""
     if ranges is None:
         raise CodegenError("the fixed-point type needs signal ranges (harness.scaling.signal_ranges)")
     if not all(math.isfinite(float(x)) for part in ("controller", "shunt")

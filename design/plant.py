@@ -179,6 +179,16 @@ class ReducedPlant:
         self._c1 = c1
         self._stacked = N <= STACK_LIMIT
 
+        self._build_monomial_operators(c1, c2, c3, N, m)
+        self._build_output_operators(n, npch, QmT, bi, Kgi, el)
+        self._Klin, self._fc = Klin, fc
+        self._uV = None
+        self._kernel_key = dT
+
+    def _build_monomial_operators(self, c1, c2, c3, N: int, m: int) -> None:
+        """The fixed matrices that give the tangent and ``S`` (``W``, or ``c2t``/``c3p`` beyond
+        STACK_LIMIT) and the force alone (``Wf``) from the monomials of ``y`` (see
+        :meth:`_build_kernel`)."""
         # monomial index sets of y
         iu, ju = np.triu_indices(N)
         npair = len(iu)
@@ -220,6 +230,9 @@ class ReducedPlant:
         self._zfp = self._zf[N:N + npair]
         self._zft = self._zf[N + npair:]
 
+    def _build_output_operators(self, n: int, npch: int, QmT, bi, Kgi, el: str) -> None:
+        """The matrices of the outputs: the patch charges Q_mech(q) and [w; w'; w''] at the sensors
+        (with the "short" current b_j . q')."""
         # outputs: Q_mech = QmT + b_j q - 1/2 q^T Kg_j q on [1, q, (q_t q_u)_{t<=u}]
         iq, jq = np.triu_indices(n)
         self._iq, self._jq = iq, jq
@@ -240,9 +253,6 @@ class ReducedPlant:
         if el == "short":
             Wout[3 * ns:, Nx:Nx + n] = bi
         self._Wout = Wout
-        self._Klin, self._fc = Klin, fc
-        self._uV = None
-        self._kernel_key = dT
 
     def _set_held_voltage(self, V) -> None:
         """``"voltage"`` mode: fold the held patch voltages into the constant and linear terms."""

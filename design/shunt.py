@@ -79,6 +79,7 @@ class ShuntModel:
 
 
 def damping_ratio(s: np.ndarray) -> np.ndarray:
+    """Damping ratios -Re(s)/|s| of the eigenvalues ``s`` (rad/s)."""
     return -s.real / np.maximum(np.abs(s), 1e-300)
 
 

@@ -49,6 +49,8 @@ class BuildError(AnalysisFailedError):
 
 
 def default_cache_dir() -> Path:
+    """The cffi build cache: ``$FLUTTERQUELL_CACHE``, else ``$XDG_CACHE_HOME/flutterquell/cffi`` or
+    ``~/.cache/flutterquell/cffi``."""
     env = os.environ.get("FLUTTERQUELL_CACHE")
     if env:
         return Path(env) / "cffi"
@@ -57,6 +59,7 @@ def default_cache_dir() -> Path:
 
 
 def read_manifest(firmware_dir) -> dict:
+    """The firmware folder's ``manifest.json``, checked against its typed model (BuildError naming the field)."""
     p = Path(firmware_dir) / "manifest.json"
     if not p.is_file():
         raise BuildError(f"{firmware_dir}: no manifest.json (not a generated firmware folder)")
@@ -77,6 +80,7 @@ def firmware_cdef(firmware_dir, man: dict | None = None) -> str:
 
 
 def content_hash(firmware_dir, man: dict, sanitize: bool) -> str:
+    """sha256 of everything that makes the compiled module (sources, flags, Python/cffi versions): the cache key."""
     import cffi
     h = hashlib.sha256()
     prefixed = tuple(f for f in man.get("files", []) if f.endswith(".h") and f not in HEADERS)

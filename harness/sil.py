@@ -41,6 +41,8 @@ ENGINES = ("c", "python")
 
 @dataclass
 class Scenario:
+    """One SIL scenario's result: its name, mode, criterion, loop result, verdict and extra fields."""
+
     name: str
     mode: str
     criterion: str
@@ -111,7 +113,8 @@ def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False
 
     say("active")
     r = run.active()
-    out.append(Scenario("active", "active", "complete: oscillation < 1 % of the uncontrolled", r, _complete(r.metrics), {}))
+    out.append(Scenario("active", "active", "complete: oscillation < 1 % of the uncontrolled", r,
+                        _complete(r.metrics), {}))
 
     if not quick:
         say("active with noise, 12-bit ADC and one-sample delay")

@@ -25,18 +25,8 @@ CODEGEN_FORBIDDEN = {f"flutterquell.design.{m}" for m in (
     "vonkarman", "thermal", "loads", "fullorder", "piston_theory")}
 
 MAX_LINES = 100
-LONG_ALLOWED = {
-    # being rewritten this round by the "firmware" engineer (typed render context)
-    ("codegen/render.py", "build_context"), ("codegen/render_fixed.py", "build_fixed_context"),
-    # the compiled plant kernel: split at merge by the lead (its file is edited on another branch)
-    ("design/plant.py", "_build_kernel"),
-}
-DOCSTRING_ALLOWED = {
-    # files rewritten on other branches this round (firmware: codegen templates and the cffi
-    # build; compiled loop: sil; report package; shunt tolerance); their docstrings land there
-    "codegen/fixed_point.py", "codegen/reference.py", "codegen/render.py", "codegen/render_fixed.py",
-    "harness/build.py", "harness/sil.py", "flutterquell/report.py", "design/shunt.py",
-}
+LONG_ALLOWED: set = set()
+DOCSTRING_ALLOWED: set = set()
 
 
 def _modules() -> dict[str, Path]:
@@ -111,11 +101,7 @@ def test_codegen_never_reaches_the_harness_cffi_or_the_plant():
     assert not bad
 
 
-CYCLES_ALLOWED = {
-    # render <-> render_fixed: removed by the "firmware" engineer's typed render context this
-    # round; the lead drops this entry at merge
-    "flutterquell.codegen.render", "flutterquell.codegen.render_fixed",
-}
+CYCLES_ALLOWED: set = set()
 
 
 def test_no_import_cycles():
