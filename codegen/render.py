@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 from jinja2 import Environment, FileSystemLoader, StrictUndefined
 
+from flutterquell.design.identifiers import C_KEYWORDS  # one list of C keywords (case names are checked with it)
+
 from . import fault_policy as fp
 from . import reference as ref
 from flutterquell.design.errors import BadInputError
@@ -37,14 +39,6 @@ COPIED_FILES = ("fq_util.h",)
 # the files whose fixed-point version has its own template (templates/fixed/<name>.j2)
 TYPE_SPECIFIC_FILES = ("controller.h", "controller.c", "shunt.c", "test_vectors.h", "test_runner.c")
 
-C_KEYWORDS = frozenset("""
-    auto break case char const continue default do double else enum extern float for goto if
-    inline int long register restrict return short signed sizeof static struct switch typedef
-    union unsigned void volatile while _Alignas _Alignof _Atomic _Bool _Complex _Generic
-    _Imaginary _Noreturn _Static_assert _Thread_local alignas alignof bool constexpr false
-    nullptr static_assert thread_local true typeof typeof_unqual _BitInt _Decimal32 _Decimal64
-    _Decimal128
-""".split())
 # names the C standard library reserves as macro prefixes (C11 7.31); the upper-case prefix
 # becomes the start of every generated macro, so it must not fall in these
 _RESERVED_MACRO_PREFIX = re.compile(
