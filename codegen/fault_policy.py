@@ -25,6 +25,21 @@ FAULT_AFTER_DEFAULT = 10
 U32_MAX = 2 ** 32 - 1
 
 
+class ChannelStatus:
+    """``fault`` and ``word`` of a reference law that keeps its :class:`ChannelFaults` in
+    ``self.channels`` (the firmware's ``s.latched != 0`` and ``out.fault``)."""
+
+    @property
+    def fault(self) -> bool:
+        """A fault latched since reset."""
+        return self.channels.fault
+
+    @property
+    def word(self) -> int:
+        """The fault status word of the last step."""
+        return self.channels.word
+
+
 class ChannelFaults:
     """Run counters, the invalid mask and the counters of ``n`` channels (as the C code)."""
 

@@ -199,7 +199,7 @@ def scale_rows(a, f_in, f_out, n_terms: int | None = None) -> Rows:
 
 
 @dataclass
-class FixedController:
+class FixedController(fp.ChannelStatus):
     """The active law in 32-bit fixed point: tables, formats and the bit-exact step.
 
     Build with :meth:`from_coefficients` (``coef`` the double
@@ -228,15 +228,6 @@ class FixedController:
     clipped: dict = field(default_factory=dict)
     yrange_q: np.ndarray = field(default=None)
     channels: object = field(default=None)
-
-    @property
-    def fault(self) -> bool:
-        """A fault latched since reset."""
-        return self.channels.fault
-
-    @property
-    def word(self) -> int:
-        return self.channels.word
 
     @classmethod
     def from_coefficients(cls, coef, ranges: dict, headroom: float = HEADROOM) -> "FixedController":
@@ -368,7 +359,7 @@ class FixedController:
 
 
 @dataclass
-class FixedShunt:
+class FixedShunt(fp.ChannelStatus):
     """The synthetic inductors in 32-bit fixed point (one TDF-II biquad per shunt).
 
     Per shunt j three row-scaled sums: ``i = sat(b0 v + z1, i_max)``,
@@ -388,15 +379,6 @@ class FixedShunt:
     clipped: dict = field(default_factory=dict)
     vrange_q: np.ndarray = field(default=None)
     channels: object = field(default=None)
-
-    @property
-    def fault(self) -> bool:
-        """A fault latched since reset."""
-        return self.channels.fault
-
-    @property
-    def word(self) -> int:
-        return self.channels.word
 
     @classmethod
     def from_coefficients(cls, coef, ranges: dict, headroom: float = HEADROOM) -> "FixedShunt":

@@ -207,7 +207,7 @@ def sensor_ranges(sensors, numeric_type: str = "double") -> np.ndarray:
     return np.array(out, float)
 
 
-class FirmwareController:
+class FirmwareController(fp.ChannelStatus):
     """The generated controller step for step (double / float): :class:`ActiveLaw`'s
     equations on the stored coefficients plus the firmware's fault policy
     (:mod:`codegen.fault_policy`): an invalid reading (non-finite or beyond its range) drops
@@ -225,14 +225,6 @@ class FirmwareController:
         self.xp, self.u = np.zeros(nx), np.zeros(m)
         self.channels.reset()
         self.xh, self.r, self.corrected = np.zeros(nx), np.zeros(p), False
-
-    @property
-    def fault(self) -> bool:
-        return self.channels.fault
-
-    @property
-    def word(self) -> int:
-        return self.channels.word
 
     def step(self, y) -> np.ndarray:
         c = self.coef
@@ -514,7 +506,7 @@ class ShuntCoefficients:
         return 5 * self.n
 
 
-class ShuntLaw:
+class ShuntLaw(fp.ChannelStatus):
     """The synthetic inductors, step for step as the C code: TDF-II, limited output fed back;
     each shunt on its own (an invalid voltage zeroes that shunt's current and restarts its
     recursion; ``fault_after`` consecutive ones set its fault bit, :mod:`codegen.fault_policy`)."""
@@ -531,14 +523,6 @@ class ShuntLaw:
         self.z1 = np.zeros_like(self.b0)
         self.z2 = np.zeros_like(self.b0)
         self.channels.reset()
-
-    @property
-    def fault(self) -> bool:
-        return self.channels.fault
-
-    @property
-    def word(self) -> int:
-        return self.channels.word
 
     def step(self, v) -> np.ndarray:
         """Patch voltages ``v`` (V) -> current commands (A), each within +-current_limit_A."""
