@@ -217,6 +217,31 @@ class ModelModes(FileModel):
     omega_rad_s: Annotated[list[PositiveNum], Field(min_length=1)]
 
 
+def _patch_refs(patches: list, active: ActiveRecord, shunts: list) -> None:
+    """Every name that refers to a patch names one: patch names unique, one ``active.V_max``
+    per patch, each shunt on a patch of the list and at most one shunt per patch (the design
+    tunes one series R-L circuit per patch, :func:`design.shunt.tune`), each patch sensor on
+    a patch of the list."""
+    names = [p.name for p in patches]
+    if len(set(names)) != len(names):
+        raise ValueError(f"patches: duplicate names {names}")
+    if len(active.V_max) != len(patches):
+        raise ValueError(f"active.V_max: {len(active.V_max)} entries for {len(patches)} patches")
+    known = ", ".join(repr(n) for n in names)
+    first: dict = {}
+    for j, s in enumerate(shunts):
+        if s.patch not in names:
+            raise ValueError(f"shunts[{j}].patch: {s.patch!r} names no patch (the patches are {known})")
+        if s.patch in first:
+            raise ValueError(f"shunts[{j}].patch: patch {s.patch!r} already has a shunt (shunts[{first[s.patch]}]); "
+                             "one series R-L shunt per patch")
+        first[s.patch] = j
+    for j, s in enumerate(active.observer.sensors):
+        if s.kind == "patch" and s.patch not in names:
+            raise ValueError(f"active.observer.sensors[{j}].patch: {s.patch!r} names no patch "
+                             f"(the patches are {known})")
+
+
 class FirmwareDesign(FileModel):
     """What code generation reads of ``design.json``: the active law, the patches' limits
     and the shunts (:func:`flutterquell.codegen.generate.load_design`)."""
@@ -231,6 +256,7 @@ class FirmwareDesign(FileModel):
     @model_validator(mode="after")
     def _sizes(self):
         _active_sizes(self.active)
+        _patch_refs(self.patches, self.active, self.shunts)
         return self
 
 
@@ -253,17 +279,7 @@ class DesignFile(FileModel):
     @model_validator(mode="after")
     def _cross(self):
         _active_sizes(self.active)
-        names = [p.name for p in self.patches]
-        if len(set(names)) != len(names):
-            raise ValueError(f"patches: duplicate names {names}")
-        if len(self.active.V_max) != len(self.patches):
-            raise ValueError(f"active.V_max: {len(self.active.V_max)} entries for {len(self.patches)} patches")
-        for j, s in enumerate(self.shunts):
-            if s.patch not in names:
-                raise ValueError(f"shunts[{j}].patch: {s.patch!r} names no patch ({', '.join(names)})")
-        for j, s in enumerate(self.active.observer.sensors):
-            if s.kind == "patch" and s.patch not in names:
-                raise ValueError(f"active.observer.sensors[{j}].patch: {s.patch!r} names no patch")
+        _patch_refs(self.patches, self.active, self.shunts)
         return self
 
 

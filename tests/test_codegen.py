@@ -65,12 +65,12 @@ def dual_dir(tmp_path_factory):
 
 
 def tiny_design(QW: float = 1.0) -> dict:
-    """3 modes, sensors: 2 displacements + 1 accelerometer (D != 0), y_offset != 0, 2 patches, 3 shunts."""
+    """3 modes, sensors: 2 displacements + 1 accelerometer (D != 0), y_offset != 0, 3 patches, one shunt each."""
     Ts = 1e-4
     om = np.array([420.0, 980.0, 1650.0])
     zeta = np.array([0.01, 0.015, 0.02])
-    n, m = 3, 2
-    bq = np.array([[1.0, 0.4], [-0.6, 0.9], [0.3, -0.5]]) * 30.0
+    n, m = 3, 3
+    bq = np.array([[1.0, 0.4, -0.2], [-0.6, 0.9, 0.5], [0.3, -0.5, 0.8]]) * 30.0
     Ac = np.block([[np.zeros((n, n)), np.eye(n)], [-np.diag(om ** 2), -np.diag(2 * zeta * om)]])
     Bc = np.vstack([np.zeros((n, m)), bq])
     E = sla.expm(np.block([[Ac, Bc], [np.zeros((m, 2 * n + m))]]) * Ts)
@@ -92,8 +92,8 @@ def tiny_design(QW: float = 1.0) -> dict:
         "generator": {"name": "flutterquell", "version": "0.1.0"},
         "case": {"name": "tiny case #1", "source": "hand-made", "sha256": "0" * 64, "toml": ""},
         "model": {"modes": [[1, 1], [2, 1], [1, 2]], "omega_rad_s": om.tolist(), "h_m": 1e-3},
-        "patches": [{"name": "pa", "V_max": 200.0}, {"name": "pb", "V_max": 150.0}],
-        "active": {"sample_period_s": Ts, "rate_hz": 1 / Ts, "u_max": 0.8, "V_max": [200.0, 150.0],
+        "patches": [{"name": "pa", "V_max": 200.0}, {"name": "pb", "V_max": 150.0}, {"name": "pc", "V_max": 100.0}],
+        "active": {"sample_period_s": Ts, "rate_hz": 1 / Ts, "u_max": 0.8, "V_max": [200.0, 150.0, 100.0],
                    "discrete_model": {"A": A.tolist(), "B": B.tolist(), "C": C.tolist(), "D": D.tolist(),
                                       "sample_period_s": Ts},
                    "lqr": {"K": K.tolist()},
@@ -103,17 +103,14 @@ def tiny_design(QW: float = 1.0) -> dict:
                     "current_limit_A": 0.01, "Cs_farad": 2.2e-7},
                    {"patch": "pb", "R_ohm": 5.0e4, "L_henry": 14.0, "electrical_frequency_hz": 90.0,
                     "current_limit_A": 0.002, "Cs_farad": 2.2e-7},
-                   {"patch": "pa", "R_ohm": 0.0, "L_henry": 1.0, "electrical_frequency_hz": 400.0,
+                   {"patch": "pc", "R_ohm": 10.0, "L_henry": 1.0, "electrical_frequency_hz": 400.0,
                     "current_limit_A": 0.05, "Cs_farad": 1.6e-7}],
     }
 
 
 @pytest.fixture(scope="session")
 def tiny_dir(tmp_path_factory):
-    d = tiny_design()
-    d["shunts"][2]["patch"] = "pc"          # every shunt needs its own name
-    d["shunts"][2]["R_ohm"] = 10.0
-    return _write_design(tmp_path_factory.mktemp("tiny"), d)
+    return _write_design(tmp_path_factory.mktemp("tiny"), tiny_design())
 
 
 @pytest.fixture(scope="session")
@@ -187,9 +184,11 @@ def _mutated(tiny_dir, tmp_path, mutate) -> Path:
 @pytest.mark.parametrize("mutate, prefix, message", [
     (lambda d: d["active"]["observer"]["sensors"][0].update(name="w-a"), None, "'w-a' is not a valid C identifier"),
     (lambda d: d["active"]["observer"]["sensors"][1].update(name="float"), None, "'float' is a C keyword"),
-    (lambda d: d["patches"][1].update(name="2b"), None, "patch name (design.json patches[1].name) '2b'"),
-    (lambda d: d["shunts"][0].update(patch="pb"), None, "shunt of patch 'pb'"),            # duplicate
-    (lambda d: d["shunts"][2].update(patch="n"), None, "the shunt-count macro"),          # FQ_..._SHUNT_N
+    (lambda d: (d["patches"][1].update(name="2b"), d["shunts"][1].update(patch="2b")), None,
+     "patch name (design.json patches[1].name) '2b'"),
+    (lambda d: d["shunts"][0].update(patch="pb"), None, "patch 'pb' already has a shunt (shunts[0])"),  # twice
+    (lambda d: (d["patches"][2].update(name="n"), d["shunts"][2].update(patch="n")), None,
+     "the shunt-count macro"),                                                             # FQ_..._SHUNT_N
     (lambda d: d["active"]["observer"]["sensors"][1].update(name="W_A"), None, "sensor 'W_A'"),  # upper-case clash
     (lambda d: None, "3x", "prefix '3x' is not a valid C identifier"),
     (lambda d: None, "register", "prefix 'register' is a C keyword"),
@@ -210,12 +209,30 @@ def test_identifier_errors_name_the_culprit(tiny_dir, tmp_path, mutate, prefix, 
 
 def test_inconsistent_design_is_reported(tiny_dir, tmp_path):
     folder = _mutated(tiny_dir, tmp_path, lambda d: d["active"]["lqr"].update(K=[[1.0, 2.0]]))
-    with pytest.raises(CodegenError, match=r"active.lqr.K: shape \(1, 2\), expected \(2, 6\)"):
+    with pytest.raises(CodegenError, match=r"active.lqr.K: shape \(1, 2\), expected \(3, 6\)"):
         render(folder)
     with pytest.raises(CodegenError, match="numeric type"):
         render(tiny_dir, "half")
     with pytest.raises(CodegenError, match="no design.json"):
         render(tmp_path / "nowhere")
+
+
+@pytest.mark.parametrize("mutate, needles", [
+    (lambda d: d["shunts"][1].update(patch="pz"),
+     ["shunts[1].patch", "'pz' names no patch", "'pa', 'pb', 'pc'"]),
+    (lambda d: d["shunts"][2].update(patch="pa"),
+     ["shunts[2].patch", "patch 'pa' already has a shunt (shunts[0])"]),
+])
+def test_shunt_on_no_patch_or_twice_is_refused_by_the_cli(tiny_dir, tmp_path, capsys, mutate, needles):
+    """A shunt must name a patch of ``patches``, and one patch carries at most one shunt (the
+    design tunes one series R-L circuit per patch): exit 2, one keyed message, nothing written."""
+    from flutterquell.cli import main
+    folder = _mutated(tiny_dir, tmp_path, mutate)
+    assert main(["codegen", str(folder)]) == 2
+    err = capsys.readouterr().err
+    for needle in needles:
+        assert needle in err, err
+    assert "Traceback" not in err and not (folder / "firmware").exists()
 
 
 # --------------------------------------------------------------------------- shunt discretisation

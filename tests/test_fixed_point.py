@@ -103,8 +103,6 @@ def test_to_fixed_saturates_and_flags_non_finite():
 @pytest.fixture(scope="module")
 def tiny_fixed(tmp_path_factory):
     d = tiny_design()
-    d["shunts"][2]["patch"] = "pc"
-    d["shunts"][2]["R_ohm"] = 10.0
     folder = _write_design(tmp_path_factory.mktemp("tiny_fx"), d)
     ranges = scaling.signal_ranges(d, include_sil=False)
     return generate(folder, "fixed", out_dir=folder / "firmware", ranges=ranges), d
