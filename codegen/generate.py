@@ -88,36 +88,52 @@ def write_tree(out_dir, files: dict) -> Path:
     """Replace folder ``out_dir`` by exactly ``files`` {name: text}, atomically.
 
     The new folder is written in full beside the target, then swapped in with renames; the
-    old folder (if any) is removed only after the new one is in place.
+    old folder (if any) is removed only after the new one is in place. Any ``OSError`` (disk
+    full, read-only or missing permission) is one :class:`CodegenError` naming ``out_dir`` and
+    the reason, with the previous folder (or none) in place and no staging folder left behind.
     """
     out = Path(out_dir).resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.new.", dir=out.parent))
-    old = None
+    for name in files:
+        if "/" in name or "\\" in name or name.startswith("."):
+            raise CodegenError(f"refusing to write {name!r}: not a plain file name")
+    tmp = old = None
     try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.new.", dir=out.parent))
         for name, text in sorted(files.items()):
-            if "/" in name or "\\" in name or name.startswith("."):
-                raise CodegenError(f"refusing to write {name!r}: not a plain file name")
             with open(tmp / name, "w", encoding="utf-8", newline="\n") as fh:
                 fh.write(text)
         os.chmod(tmp, 0o755)
-        if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
-            os.rmdir(old)
-            os.rename(out, old)
-        try:
-            os.rename(tmp, out)
-        except OSError:
-            if old is not None:
-                os.rename(old, out)           # put the previous folder back
-                old = None
-            raise
+        old = _swap_in(tmp, out)
+    except OSError as e:
+        kept = "the previous folder is unchanged" if out.exists() else "nothing was written"
+        raise CodegenError(f"{out}: cannot write the firmware ({e.strerror or type(e).__name__}); {kept}") from None
     finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
+        for d in (tmp, old):
+            if d is not None and d.exists():
+                shutil.rmtree(d, ignore_errors=True)
     return out
+
+
+def _swap_in(tmp: Path, out: Path) -> Path | None:
+    """Rename the finished ``tmp`` to ``out``; the previous ``out`` is moved aside first and
+    returned (for removal), or put back if the swap fails."""
+    if not out.exists():
+        os.rename(tmp, out)
+        return None
+    old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
+    os.rmdir(old)
+    os.rename(out, old)
+    try:
+        os.rename(tmp, out)
+    except OSError as e:
+        try:
+            os.rename(old, out)               # put the previous folder back
+        except OSError:
+            raise CodegenError(f"{out}: cannot write the firmware ({e.strerror or type(e).__name__}), and the "
+                               f"previous folder could not be put back: it is kept as {old}") from None
+        raise
+    return old
 
 
 def generate(design_dir, numeric_type: str = "double", prefix: str | None = None, out_dir=None,

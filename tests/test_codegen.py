@@ -6,6 +6,7 @@ a small hand-made design (3 modes, 3 sensors of which one sees D u_prev, a non-z
 """
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import math
@@ -361,18 +362,73 @@ def test_write_is_atomic(tiny_dir, tmp_path, monkeypatch):
 
     def failing_rename(src, dst):
         if Path(dst) == out and ".new." in Path(src).name:
-            raise OSError("disk full")
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(src))
         return real_rename(src, dst)
 
     monkeypatch.setattr(os, "rename", failing_rename)
-    with pytest.raises(OSError, match="disk full"):
+    with pytest.raises(CodegenError, match="cannot write the firmware") as e:
         generate(tiny_dir, "float", out_dir=out)
+    assert str(e.value).startswith(f"{out}: ") and ".new." not in str(e.value)
     monkeypatch.undo()
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before          # old folder restored
     assert [p.name for p in tmp_path.iterdir()] == ["fw"]                    # no temporary left
     with pytest.raises(CodegenError):
         write_tree(tmp_path / "x", {"../evil": "x"})
     assert not (tmp_path / "x").exists()
+
+
+def _fail_in_staging(monkeypatch, where: str, err: int):
+    """Make one step of write_tree fail with ``OSError(err)`` naming the staging (temp) path."""
+    import flutterquell.codegen.generate as gen
+
+    def boom(path):
+        raise OSError(err, os.strerror(err), str(path))
+    if where == "write":
+        real_open = open
+        monkeypatch.setattr(gen, "open", lambda f, *a, **k: boom(f) if ".new." in str(f) else real_open(f, *a, **k),
+                            raising=False)
+    elif where == "mkdtemp":                      # a read-only or full output parent
+        monkeypatch.setattr(gen.tempfile, "mkdtemp", lambda prefix, dir: boom(Path(dir) / (prefix + "x1y2z3")))
+    elif where == "chmod":
+        monkeypatch.setattr(gen.os, "chmod", lambda p, mode: boom(p))
+    elif where == "rename":
+        monkeypatch.setattr(gen.os, "rename", lambda src, dst: boom(src))
+
+
+@pytest.mark.parametrize("existing", [False, True])
+@pytest.mark.parametrize("where, err", [("write", errno.ENOSPC), ("mkdtemp", errno.EROFS),
+                                        ("chmod", errno.EPERM), ("rename", errno.ENOSPC)])
+def test_write_failure_names_the_output_folder_and_leaves_no_temp(tiny_dir, tmp_path, monkeypatch, where, err,
+                                                                  existing):
+    """Disk full / read-only while staging or swapping: one CodegenError naming the final folder
+    and the OS reason (never the staging path), the previous folder intact, nothing left over.
+    (Monkeypatched: the tests run as root, for whom a chmod-ed read-only folder is writable.)"""
+    files = render(tiny_dir, "double")
+    out = (tmp_path / "fw").resolve()
+    if existing:
+        write_tree(out, files)
+    before = {p.name: p.read_bytes() for p in out.iterdir()} if existing else None
+    _fail_in_staging(monkeypatch, where, err)
+    with pytest.raises(CodegenError) as e:
+        write_tree(out, files)
+    monkeypatch.undo()
+    msg = str(e.value)
+    assert msg.startswith(f"{out}: cannot write the firmware ({os.strerror(err)})"), msg
+    assert ".new." not in msg and ".old." not in msg and "x1y2z3" not in msg
+    assert [p.name for p in tmp_path.iterdir()] == (["fw"] if existing else [])     # no temp folder left
+    if existing:
+        assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+def test_cli_codegen_disk_full_is_exit_2_naming_the_firmware_folder(tiny_dir, tmp_path, monkeypatch, capsys):
+    from flutterquell.cli import main
+    d = _write_design(tmp_path / "d", _design(tiny_dir))
+    _fail_in_staging(monkeypatch, "write", errno.ENOSPC)
+    assert main(["codegen", str(d)]) == 2
+    err = capsys.readouterr().err
+    assert f"{(d / 'firmware').resolve()}: cannot write the firmware (No space left on device)" in err, err
+    assert "Traceback" not in err and ".new." not in err
+    assert not any(p.name.startswith(".firmware") for p in d.iterdir())
 
 
 def test_main_codegen_writes_design_firmware(tiny_dir):
