@@ -146,7 +146,7 @@ def _shunt_rows(model, rom, passive) -> list:
                      "Cp_farad": float(rom.Cp[j]), "Cs_farad": Cs, "area_m2": model.patches[j].area,
                      "electrical_frequency_hz": 1.0 / (2 * np.pi * np.sqrt(L * Cs)), "K2": float(tu.K2[j]),
                      # the current the R-L branch draws at the patch's full voltage at resonance
-                     "current_limit_A": float(model.patches[j].V_max / abs(R + 1j * L / np.sqrt(L * Cs))),
+                     "current_limit_A": shunt_mod.current_limit(R, L, Cs, model.patches[j].V_max),
                      "sample_period_s": passive.sample_period_s,
                      "zeta_min_nominal": tu.zeta_min_nominal, "zeta_min_worst": tu.zeta_min_worst,
                      "tolerance": _tolerance_json(tu)})

@@ -105,6 +105,46 @@ def objective(model: ShuntModel, R, L, band: float) -> float:
     return float(damping_ratio(s).min())
 
 
+def current_limit(R: float, L: float, Cs: float, V_max: float) -> float:
+    """The synthetic inductor's current limit (A): the current the series R-L branch draws at
+    the patch's full voltage ``V_max`` at its electrical resonance ``omega_e = 1/sqrt(L Cs)``,
+    ``V_max / |R + j omega_e L|`` (design.json ``shunts[].current_limit_A``; the firmware
+    saturates its current command there)."""
+    return float(V_max / abs(R + 1j * L / np.sqrt(L * Cs)))
+
+
+class LimitedShunts:
+    """Series R-L circuits whose current is limited to ``+-i_max``, as the firmware's synthetic
+    inductor: the inductor current is the state, each step's new current is clipped and the
+    recursion continues from the clipped value (anti-windup, :class:`codegen.reference.ShuntLaw`).
+
+    One step of ``h`` s: the exact response of ``L I' + R I = -V`` with ``V`` held at the
+    mid-step value extrapolated from the last two voltages (second order), clipped; the plant
+    is driven with the mean of the currents at both ends of the step (trapezoidal charge), so
+    the driven current never exceeds the limit either."""
+
+    def __init__(self, R, L, i_max, h: float, I0, V0):
+        R, L = np.asarray(R, float), np.asarray(L, float)
+        self.i_max = np.asarray(i_max, float)
+        self.phi = np.exp(-R * h / L)
+        safe = np.where(R > 0, R, 1.0)
+        self.gain = np.where(R > 0, np.expm1(-R * h / L) / safe, -h / L)     # I response per volt
+        self.I = np.clip(np.asarray(I0, float), -self.i_max, self.i_max)
+        self.V, self.V_prev = np.asarray(V0, float).copy(), np.asarray(V0, float).copy()
+
+    def drive(self) -> np.ndarray:
+        """Advance the currents one step from the last voltage; the current to hold over it (A)."""
+        V_mid = 1.5 * self.V - 0.5 * self.V_prev
+        I_new = np.clip(self.phi * self.I + self.gain * V_mid, -self.i_max, self.i_max)
+        held = 0.5 * (self.I + I_new)
+        self.I = I_new
+        return held
+
+    def observe(self, V) -> None:
+        """The patch voltages (V) at the end of the step."""
+        self.V_prev, self.V = self.V, np.asarray(V, float).copy()
+
+
 def hagood_guess(model: ShuntModel, target: int, patch: int):
     """Closed-form (R, L) of one patch for one mode, from its generalised coupling K^2."""
     wE = np.sqrt(model.Ka[target, target]) if model.Ka[target, target] > 0 else 1.0

@@ -280,30 +280,96 @@ def verify_active(setup: ReducedSetup, active: ActiveDesign, sc: Scenario | None
     return _summarise("active", t, w, cmd, sc.t_on, float(np.max(np.abs(cmd))) if len(cmd) else 0.0)
 
 
+def passive_current_limits(rom, passive: PassiveDesign) -> np.ndarray:
+    """The firmware's current limit of each shunt (A), as design.json ``shunts[].current_limit_A``."""
+    Cs = np.diag(rom.Cs)
+    return np.array([shunt_mod.current_limit(R, L, Cs[j], rom.V_max[j]) for j, (R, L) in enumerate(passive.shunts)])
+
+
+def limit_substeps(passive: PassiveDesign, Cs, dt: float, max_phase: float = 0.02) -> int:
+    """Plant steps per verification step in the current-limited phase: enough that each shunt's
+    electrical resonance advances at most ``max_phase`` rad per step."""
+    w_e = max(1.0 / np.sqrt(L * c) for (_, L), c in zip(passive.shunts, Cs))
+    return max(1, int(np.ceil(w_e * dt / max_phase)))
+
+
 def verify_passive(setup: ReducedSetup, passive: PassiveDesign, sc: Scenario,
-                   plant_factory=ReducedPlant) -> SuppressionResult:
-    """Short circuit until ``t_on``, then the tuned R–L shunts connected (ideal circuits)."""
+                   plant_factory=ReducedPlant, current_limits=None) -> SuppressionResult:
+    """Short circuit until ``t_on``, then the tuned R–L shunts connected, each current limited to
+    the firmware's ``current_limit_A`` (``current_limits``, A per patch, overrides it).
+
+    While every current is inside its limit the circuits are the ideal ones, integrated with the
+    structure. The first step that would take a current past its limit is run again, and the
+    rest of the window too, with the shunts as the firmware's current-limited synthetic inductor
+    (:class:`design.shunt.LimitedShunts`) driving the patches' currents, on a step fine enough
+    for the electrical resonance (:func:`limit_substeps`). ``metrics["max_current_ratio"]`` is
+    the peak of ``|I| / current_limit_A`` (at most 1); ``metrics["current_limited"]`` whether
+    the limit was reached."""
     rom = setup.rom
     lam, mu = setup.case.flow.lambda_, setup.case.flow.mu_over_mach
+    i_lim = passive_current_limits(rom, passive) if current_limits is None else np.asarray(current_limits, float)
     P0 = plant_factory(rom, lam, mu, dT=setup.dT, dt=sc.dt)
     t, w, cmd = [], [], []
     for _ in range(int(round(sc.t_on / sc.dt))):
         o = P0.step()
         t.append(o.t); w.append(o.w[0] / rom.h); cmd.append(np.zeros(rom.n_patches))
-    P = plant_factory(rom, lam, mu, dT=setup.dT, dt=sc.dt, electrical="shunt", shunts=passive.shunts)
+    P = connect_shunts(setup, passive, sc, plant_factory, P0)
+    n_steps = int(round((sc.t_end - sc.t_on) / sc.dt))
+    v_ratio, V, limited = 0.0, np.zeros(rom.n_patches), False
+    for k in range(n_steps):
+        before = P.get_state()
+        o = P.step()
+        if np.any(np.abs(o.I) > i_lim):           # past a limit: this step again, current-limited
+            lt, lw, lc, lv = limited_run(setup, passive, sc, plant_factory, before, V, i_lim, n_steps - k)
+            t += lt; w += lw; cmd += lc
+            v_ratio, limited = max(v_ratio, lv), True
+            break
+        t.append(o.t); w.append(o.w[0] / rom.h); cmd.append(o.I.copy())
+        v_ratio = max(v_ratio, float(np.max(np.abs(o.V) / rom.V_max)))
+        V = o.V.copy()
+    t, w, cmd = np.array(t), np.array(w), np.array(cmd)
+    after = t > sc.t_on
+    i_ratio = float(np.max(np.abs(cmd[after]) / i_lim)) if np.any(after) else 0.0
+    res = _summarise("passive", t, w, cmd, sc.t_on, v_ratio)
+    res.metrics["max_current_ratio"] = i_ratio
+    res.metrics["current_limited"] = bool(limited)
+    return res
+
+
+def connect_shunts(setup, passive: PassiveDesign, sc: Scenario, plant_factory, P0):
+    """The plant with the ideal R-L shunts connected, in the state of the short-circuited ``P0``
+    (charges as they were, inductor currents zero)."""
+    rom, n = setup.rom, setup.rom.n
+    P = plant_factory(rom, setup.case.flow.lambda_, setup.case.flow.mu_over_mach, dT=setup.dT, dt=sc.dt,
+                      electrical="shunt", shunts=passive.shunts)
     s = P0.get_state()
-    n = rom.n
     Q0 = rom.mechanical_charge(s["x"][:n], setup.dT)           # short circuit: V = 0
     I0 = np.zeros(rom.n_patches)                 # the inductor current starts from zero
     P.reset(np.concatenate([s["x"][:n], Q0]), np.concatenate([s["v"][:n], I0]))
     P.t, P._k = P0.t, P0._k
-    i_max = 0.0
-    for _ in range(int(round((sc.t_end - sc.t_on) / sc.dt))):
-        o = P.step()
-        t.append(o.t); w.append(o.w[0] / rom.h); cmd.append(o.I.copy())
-        i_max = max(i_max, float(np.max(np.abs(o.V) / rom.V_max)))
-    t, w, cmd = np.array(t), np.array(w), np.array(cmd)
-    return _summarise("passive", t, w, cmd, sc.t_on, i_max)
+    return P
+
+
+def limited_run(setup, passive, sc, plant_factory, state: dict, V0, i_lim, n_steps: int):
+    """The rest of :func:`verify_passive`'s window from the shunt-mode ``state`` (voltages ``V0``):
+    the patches driven by the current-limited shunts. (t, w/h, current per step, max |V|/V_max)."""
+    rom, n = setup.rom, setup.rom.n
+    sub = limit_substeps(passive, np.diag(rom.Cs), sc.dt)
+    h = sc.dt / sub
+    P = plant_factory(rom, setup.case.flow.lambda_, setup.case.flow.mu_over_mach, dT=setup.dT, dt=h,
+                      electrical="current")
+    x, v, a = state["x"], state["v"], state["a"]
+    P.set_state({"t": state["t"], "x": x[:n], "v": v[:n], "a": a[:n], "Q": x[n:], "I": v[n:]})
+    R = np.array([r for r, _ in passive.shunts]); L = np.array([ell for _, ell in passive.shunts])
+    law = shunt_mod.LimitedShunts(R, L, i_lim, h, v[n:], V0)
+    t, w, cmd, v_ratio = [], [], [], 0.0
+    for _ in range(n_steps):
+        for _ in range(sub):
+            o = P.step(law.drive())
+            law.observe(o.V)
+            v_ratio = max(v_ratio, float(np.max(np.abs(o.V) / rom.V_max)))
+        t.append(o.t); w.append(o.w[0] / rom.h); cmd.append(law.I.copy())
+    return t, w, cmd, v_ratio
 
 
 def verification_problems(verification: dict, u_max: float) -> list[str]:
@@ -312,7 +378,9 @@ def verification_problems(verification: dict, u_max: float) -> list[str]:
     The criterion: each law reduces the oscillation amplitude (a suppression that makes the
     limit cycle larger is no design); the active command stays within the firmware's
     saturation ``u_max`` (the verification runs the saturated law, so a larger ratio means
-    the saturation was not applied); the shunted patch voltages stay within V_max.
+    the saturation was not applied); the shunted patch voltages stay within V_max and the shunt
+    currents within the firmware's ``current_limit_A`` (the verification runs the limited
+    circuits, :func:`verify_passive`, so a ratio over 1 means the limit was not applied).
     """
     out = []
     for mode in ("active", "passive"):
@@ -328,6 +396,9 @@ def verification_problems(verification: dict, u_max: float) -> list[str]:
     if p and p["max_command_ratio"] > 1.0:
         out.append(f"the shunts drive the patches to |V/V_max| = {p['max_command_ratio']:.3g}, over their "
                    "voltage limit 1")
+    if p and p.get("max_current_ratio", 0.0) > 1.0 + 1e-9:
+        out.append(f"the shunt currents reach |I|/current_limit_A = {p['max_current_ratio']:.3g}, over the "
+                   "firmware's current limit 1")
     a = verification.get("active")
     if a and a["max_command_ratio"] > u_max * (1 + 1e-9):
         out.append(f"the active command reaches |V/V_max| = {a['max_command_ratio']:.3g}, over the saturation "

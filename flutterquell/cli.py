@@ -208,11 +208,13 @@ def _cmd_design(args) -> int:
         if mode in v:
             m = v[mode]
             st = "-" if m["settling_cycles"] is None else f"{m['settling_cycles']:.0f}"
+            cur = "" if "max_current_ratio" not in m else (
+                f", max |I/I_limit| {m['max_current_ratio']:.3f}" + (" (limited)" if m.get("current_limited") else ""))
             print(f"  {mode:7s}: w/h peak {m['uncontrolled_peak_w_over_h']:.4f} -> {m['controlled_peak_w_over_h']:.4f} "
                   f"(oscillation {m['uncontrolled_amplitude_w_over_h']:.4f} -> "
                   f"{m['controlled_amplitude_w_over_h']:.4f}, "
                   f"{-m['amplitude_reduction_percent']:+.1f} %), settling {st} cycles, "
-                  f"max |V/Vmax| {m['max_command_ratio']:.3f}")
+                  f"max |V/Vmax| {m['max_command_ratio']:.3f}{cur}")
     return 0
 
 

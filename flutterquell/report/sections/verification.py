@@ -17,6 +17,8 @@ _METRICS = [
     ("static_w_over_h", "static w/h"),
     ("settling_cycles", "settling (cycles)"),
     ("max_command_ratio", "max command ratio"),
+    ("max_current_ratio", "max current ratio"),
+    ("current_limited", "current limit reached"),
     ("lco_frequency_hz", "LCO frequency (Hz)"),
 ]
 
@@ -33,7 +35,9 @@ def build(inp: RunInputs) -> Section:
     rows = [[label] + [fmt(v[m].get(k)) for m in modes] for k, label in _METRICS]
     s.blocks.append(Table(f"Metrics (control switched on at t_on = {fmt(v.get('t_on_s'))} s, "
                           f"end {fmt(v.get('t_end_s'))} s)", ["metric"] + modes, rows,
-                          note="max command ratio: |V|/V_max (active), |I|/I_limit (passive)."))
+                          note="max command ratio: |V|/V_max (the active command; the shunted patch voltage); "
+                               "max current ratio: |I|/current_limit_A of the shunts, which the "
+                               "verification limits as the firmware does."))
     h = inp.verification
     if h is None:
         s.blocks.append(Para("design_verification.npz: not present, so no time histories.", "note"))
