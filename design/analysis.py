@@ -48,7 +48,8 @@ class LinearAnalysis:
     reference: dict
     n_basis: int
     mu_over_mach: float
-    lambda_over_lambda_cr: float = float("nan")   # the case's lambda over the full lambda_cr (> 1: flutters)
+    lambda_over_lambda_cr: float = float("nan")   # the case's lambda over the full lambda_cr (undamped coalescence)
+    lambda_over_lambda_cr_damped: float | None = None  # over the boundary with aerodynamic damping (> 1: flutters)
     sweep: dict = field(default_factory=dict)
     mode_shapes: dict = field(default_factory=dict)
     geometry: dict = field(default_factory=dict)
@@ -143,6 +144,8 @@ def analyze(case, n_modes: int = 12, n_basis: int = 40, sweep_points: int = 0,
                    "thickness_m": m.h},
         n_basis=fb.n_basis, mu_over_mach=mu, sweep=sweep,
         lambda_over_lambda_cr=float(case.flow.lambda_ / fb.lambda_cr),
+        lambda_over_lambda_cr_damped=(float(case.flow.lambda_ / fb.lambda_cr_damped)
+                                      if fb.lambda_cr_damped else None),
         mode_shapes=mode_shape_grid(m, short.phi) if shapes else {},
         geometry=geometry(case, m) if shapes else {},
     )

@@ -98,3 +98,17 @@ PASSIVE_REDUCTION_PERCENT: dict[str, float] = {
     "paper-thermal-30": PASSIVE_REDUCTION_T30.value,
 }
 """Peak reductions the paper claims for its shunts on the heated panel (Figs. 15, 17), percent."""
+
+STAND_IN_PATCHES: dict[str, str] = {
+    "paper-single": (
+        "The paper's Fig. 3 (the patch) is missing from the OCR, so the patch is a stand-in. Its two "
+        "constraints cannot both be met by one 0.5 mm patch in this model: f(1,1) = 64.07 Hz needs a small "
+        "patch (about 0.0036 m^2 centred: 63.4 Hz, but its closed-form (1,1) tuning is 65 H and no R-L value "
+        "adds damping at λ = 290), the closed-form 25 H a large one (about 0.011 m^2, which stiffens the panel "
+        "so that nothing flutters at 290). One shunt adds only 0.01-0.02 of damping to the coalescence flutter "
+        "mode here, so it removes a limit cycle robustly (R ±5 %, L ±5 %, C_p ±10 %) only within about 1 % of "
+        "the patched panel's own flutter boundary: the stand-in (0.0875 × 0.1 m next to the centre) was chosen "
+        "so that λ = 290 lies in that window (λ / λcr,damped about 1.01). The case file lists the layouts tried."
+    ),
+}
+"""Why a built-in case's stand-in patch layout was chosen where the paper's figure is missing."""

@@ -48,6 +48,7 @@ def _format_analysis(r) -> str:
     if r.lambda_cr_damped is not None:
         lines.append(f"    lambda_cr_damped = {r.lambda_cr_damped:.2f} (mu/M = {r.mu_over_mach:g}), "
                      f"f = {r.flutter_frequency_damped_hz:.2f} Hz")
+        lines.append(f"    lambda / lambda_cr_damped = {r.lambda_over_lambda_cr_damped:.3f} (> 1: the panel flutters)")
     return "\n".join(lines)
 
 

@@ -36,7 +36,7 @@ def design(design_dir):
 _CACHE: dict = {}
 
 # Known shortfalls (scenario, case) that are reported FAIL in results.json too; none today
-# (paper-single's shunt runs at 40 kHz, where the synthetic inductor settles like the ideal one).
+# (paper-single's shunt is tuned for the worst tolerance corner and settles in about 60 cycles).
 KNOWN: set = set()
 
 

@@ -54,9 +54,9 @@ def test_paper_single_patch():
     (p,) = case.patches
     assert p.name == "p1" and p.side == "bottom" and p.thickness == 0.0005
     assert isinstance(p.material, Piezo)
-    assert len(p.elements) == 36
-    assert p.area == pytest.approx(0.0081)
-    assert p.x == pytest.approx((0.105, 0.195)) and p.y == pytest.approx((0.105, 0.195))
+    assert len(p.elements) == 56                      # 7 x 8 elements of the 24 x 24 mesh
+    assert p.area == pytest.approx(0.0875 * 0.1)
+    assert p.x == pytest.approx((0.1, 0.1875)) and p.y == pytest.approx((0.0875, 0.1875))
     assert (case.flow.lambda_, case.flow.mu_over_mach) == (290.0, 0.01)
     assert case.thermal.distribution == "none"
 

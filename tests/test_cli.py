@@ -28,9 +28,11 @@ def test_analyze_json_contract(capsys):
     f = d["frequencies_hz"]
     assert len(f) >= 8 and f == sorted(f)
     assert len(d["mode_labels"]) == len(f) and d["mode_labels"][0] == [1, 1]
-    assert d["mesh"] == [20, 20] and d["dofs"] > 0
+    assert d["mesh"] == [24, 24] and d["dofs"] > 0
     assert 0 < d["lambda_cr"] < 1000 and d["flutter_frequency_hz"] > f[0]
-    assert d["patches"][0]["area_m2"] == pytest.approx(0.0081)
+    assert d["patches"][0]["area_m2"] == pytest.approx(0.0875 * 0.1)
+    assert d["lambda_over_lambda_cr"] == pytest.approx(290.0 / d["lambda_cr"])
+    assert d["lambda_over_lambda_cr_damped"] == pytest.approx(290.0 / d["lambda_cr_damped"])
 
 
 def test_analyze_table(capsys):

@@ -132,22 +132,32 @@ def test_paper_bare_panel_flutter_and_sine_buckling():
 
 
 def test_paper_single_patch_lowers_first_frequency():
-    """The 0.09 x 0.09 m patch (3.9 kg/m^2 where bonded, 2.5 x the laminate) lowers f11.
+    """The 0.0875 x 0.1 m patch (3.9 kg/m^2 where bonded, 2.5 x the laminate) lowers f11.
 
-    The paper quotes 64.07 Hz with its (unpublished) patch; ours, on the 20 x 20 mesh of the
-    built-in case, gives 59.7 Hz: the bare panel's 70.2 Hz minus the patch's mass, partly
-    offset by its stiffness. Rayleigh bound: the patch's mass alone (2.5 x the laminate on 9 %
-    of the area, where sin^2 sin^2 averages 0.81 against 0.25 over the panel) would lower
-    f11 by 1/sqrt(1 + 2.5 * 0.09 * 0.81 / 0.25) = 0.74; its stiffness raises it again, so
-    0.74 < f_patch / f_bare < 1. The paper's number is kept within 10 %.
+    The paper quotes 64.07 Hz with its (unpublished) patch; ours, on the 24 x 24 mesh of the
+    built-in case, gives 59.5 Hz: the bare panel's 70.2 Hz minus the patch's mass, partly
+    offset by its stiffness. Rayleigh bound: the patch's mass alone (2.5 x the laminate over
+    the patch, weighted by the (1,1) shape sin^2 sin^2 averaged over the patch against 1/4
+    over the panel, computed here in closed form) would lower f11 by
+    1/sqrt(1 + 2.5 * A_p/A * avg_patch / 0.25); its stiffness raises it again, so that bound
+    < f_patch / f_bare < 1. The paper's number is kept within 10 %.
     """
     from flutterquell.design.case import load_case
     case = load_case("paper-single")
     bare = linear.modes(build(paper_panel(20, patch=False)), 4)
     m = build(case)
     withp = linear.modes(m, 4)
-    assert m.patches[0].area == pytest.approx(0.0081)
-    assert 0.74 < withp.frequencies_hz[0] / bare.frequencies_hz[0] < 1.0
+    (p,) = case.patches
+    a, b = case.panel.length, case.panel.width
+
+    def mean_sin2(lo, hi, span):            # mean of sin^2(pi s / span) over [lo, hi]
+        return 0.5 - span / (4 * np.pi * (hi - lo)) * (np.sin(2 * np.pi * hi / span) - np.sin(2 * np.pi * lo / span))
+
+    share = m.patches[0].area / (a * b)
+    avg = mean_sin2(*p.x, a) * mean_sin2(*p.y, b)
+    mass_only = 1.0 / np.sqrt(1.0 + 2.5 * share * avg / 0.25)
+    assert m.patches[0].area == pytest.approx((p.x[1] - p.x[0]) * (p.y[1] - p.y[0]))
+    assert mass_only < withp.frequencies_hz[0] / bare.frequencies_hz[0] < 1.0
     assert withp.frequencies_hz[0] == pytest.approx(64.07, rel=0.10)
 
 

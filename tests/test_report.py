@@ -512,3 +512,20 @@ def test_firmware_target_columns(run_dir, tmp_path):
     ev["types"]["float"].pop("target_instructions")
     (d / "firmware_eval.json").write_text(json.dumps(ev))
     assert "Cortex-M4F: not measured" in _notes(_blocks(d)[0]["firmware"])
+
+
+def test_stand_in_patch_note_names_both_constraints():
+    """paper-single's stand-in patch: the report says why f(1,1) = 64.07 Hz and the closed-form 25 H
+    cannot both be met and gives our numbers from the run's files; cases without a note get none."""
+    from types import SimpleNamespace
+
+    from flutterquell.report.sections.paper import stand_in_note
+    design = {"case": {"name": "paper-single"}, "patches": [{"area_m2": 0.00875}],
+              "passive": {"closed_form_guess": [{"L_henry": 29.15, "R_ohm": 4557.0}]}}
+    analysis = {"mode_labels": [[1, 1], [2, 1]], "frequencies_hz": [59.52, 148.0],
+                "lambda_over_lambda_cr_damped": 1.0075}
+    note = stand_in_note(SimpleNamespace(design=design, analysis=analysis))
+    for want in ("64.07 Hz", "25 H", "f(1,1) = 59.52 Hz", "closed-form L = 29.15 H", "0.00875 m^2", "1.008"):
+        assert want in note.text, want
+    design["case"]["name"] = "paper-dual"
+    assert stand_in_note(SimpleNamespace(design=design, analysis=analysis)) is None

@@ -175,12 +175,8 @@ def _corner_run(case_name, fR, fL):
 @pytest.mark.slow
 @pytest.mark.parametrize("fR, fL", CORNERS)
 @pytest.mark.parametrize("case_name", ["paper-dual", "paper-single"])
-def test_committed_shunts_survive_5_percent_corners(case_name, fR, fL, request):
+def test_committed_shunts_survive_5_percent_corners(case_name, fR, fL):
     """Every R and L moved 5 % (four corners): the synthetic shunts still remove the limit
-    cycle (oscillation below 5 % of the uncontrolled one, as the SIL rate sweep counts it).
-    paper-single's shunt is fragile in this model (paper-single.toml, allow_fragile)."""
-    if case_name == "paper-single":
-        request.applymarker(pytest.mark.xfail(reason="fragile single shunt (no R-L value is stable over "
-                                                     "+-5 % L in this model; see paper-single.toml)", strict=False))
+    cycle (oscillation below 5 % of the uncontrolled one, as the SIL rate sweep counts it)."""
     m = _corner_run(case_name, fR, fL)
     assert m["controlled_amplitude_w_over_h"] < 0.05 * m["uncontrolled_amplitude_w_over_h"], m

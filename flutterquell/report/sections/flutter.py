@@ -22,9 +22,12 @@ def build(inp: RunInputs) -> Section:
     s.blocks.append(Table("λcr", ["model", "λcr (undamped)", f"λcr (μ/M = {fmt(a.get('mu_over_mach'))})",
                                   "flutter frequency (Hz)", "note"], rows))
     ratio = fl.get("lambda_over_lambda_cr", a.get("lambda_over_lambda_cr"))
-    s.blocks.append(Para(f"Flutter margin of the design point: λ / λcr = {fmt(ratio)} "
-                         f"(λ = {fmt(d.get('model', {}).get('lambda'))}; the paper's single-patch case flies at "
-                         f"290 against a bare 205, about 1.4)."))
+    damped = a.get("lambda_over_lambda_cr_damped") or fl.get("lambda_over_lambda_cr_damped")
+    lam = fmt(d.get('model', {}).get('lambda'))
+    s.blocks.append(Para(f"Flutter margin of the design point: λ / λcr = {fmt(ratio)} against the undamped "
+                         f"coalescence and {fmt(damped)} against the boundary with aerodynamic damping (the one the "
+                         f"nonlinear plant sees: above 1 the panel flutters; λ = {lam}; "
+                         "the paper's single-patch case flies at 290 against a bare 205, about 1.4)."))
     warn = d.get("basis_warning") or fl.get("basis_warning")
     if warn:
         s.blocks.append(Para(f"Basis warning: {warn}", "note"))

@@ -3,10 +3,10 @@ from __future__ import annotations
 
 from flutterquell.design import paper
 
-from ..content import Table
+from ..content import Para, Table, fmt
 from ..inputs import RunInputs
 
-__all__ = ["OURS", "PAPER_VALUES", "paper_table"]
+__all__ = ["OURS", "PAPER_VALUES", "paper_table", "stand_in_note"]
 
 OURS = {
     "lambda_cr": ("analysis", "lambda_cr"),
@@ -80,3 +80,19 @@ def paper_table(inp: RunInputs) -> Table:
         rows.append([r["quantity"], f"{r['paper']:g}{u}", ours_t, diff, r.get("source", ""), note])
     return Table("The paper's numbers beside ours", header, rows,
                  note="difference = (ours − paper) / paper.")
+
+
+def stand_in_note(inp: RunInputs) -> Para | None:
+    """Why the case's stand-in patch was chosen (:data:`flutterquell.design.paper.STAND_IN_PATCHES`),
+    with our f(1,1), closed-form (Hagood) L and patch areas against the paper's 64.07 Hz and 25 H."""
+    d = inp.design
+    text = paper.STAND_IN_PATCHES.get(d.get("case", {}).get("name", ""))
+    if not text:
+        return None
+    f11 = _ours(inp, OURS["f11_hz"])
+    guess = [g.get("L_henry") for g in (d.get("passive") or {}).get("closed_form_guess") or []]
+    areas = [p.get("area_m2") for p in d.get("patches") or []]
+    ours = (f" Ours: f(1,1) = {fmt(f11)} Hz, closed-form L = {', '.join(fmt(x) for x in guess) or '–'} H, "
+            f"patch area {', '.join(fmt(a) for a in areas) or '–'} m^2, "
+            f"λ / λcr,damped = {fmt(inp.analysis.get('lambda_over_lambda_cr_damped'))}.")
+    return Para(text + ours, "note")

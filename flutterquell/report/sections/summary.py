@@ -4,7 +4,7 @@ from __future__ import annotations
 from ..content import Para, Section, Table, change_percent, fmt, size_text
 from ..inputs import RunInputs
 from .firmware import eval_summary
-from .paper import paper_table
+from .paper import paper_table, stand_in_note
 from .passive import paper_shunt_table
 
 
@@ -47,6 +47,9 @@ def build(inp: RunInputs) -> Section:
         rows.append(["firmware per numeric type", eval_summary(inp.firmware_eval)])
     s.blocks.append(Table("Key numbers", ["quantity", "value"], rows))
     s.blocks.append(paper_table(inp))
+    note = stand_in_note(inp)
+    if note:
+        s.blocks.append(note)
     s.add(paper_shunt_table(inp.design))          # the paper's R-L circuits run in our model, beside ours
     s.blocks.append(Table("Inputs read", ["file", "size"],
                           [[n, size_text(b)] for n, b in inp.read]))

@@ -3,7 +3,7 @@
  * 32-bit fixed point (integer arithmetic only: for processors without a floating-point unit).
  *
  * case:              paper-single
- * design.json:       sha256 fe42dca4dd24568788b97043ecfadc4ffebd254415937133c59757c731d127b1
+ * design.json:       sha256 91632cbf3aa916f93769bc6e196e05f859dcba9fab78458f268fb2a39c4a9582
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_single_q_q)
@@ -18,7 +18,7 @@
  *   3. command:  u = -K xh, each entry saturated to +-u_max (1),
  *   4. predict:  xp = A xh + B u;
  * outputs u (normalised, V / V_max per patch) and the patch voltages u * V_max (volts).
- * Basis: 19 modes (1,1), (2,1), (1,2), (2,2), (3,1), (1,3), (3,2), (3,2), (4,1), (1,4), (3,3), (4,2), (2,4), (5,1), (4,3), (1,5), (3,4), (5,2), (2,5); state [q, dq/dt], 38 entries.
+ * Basis: 21 modes (1,1), (2,1), (1,2), (2,2), (3,1), (1,3), (3,2), (2,3), (4,1), (1,4), (3,3), (4,2), (2,4), (5,1), (4,3), (1,5), (3,4), (5,2), (2,5), (4,4), (6,1); state [q, dq/dt], 42 entries.
  *
  * Number format: every input, output and state entry is a fq_paper_single_q_q holding
  * value = raw * 2^-f, with f the entry's fraction bits (the _FRAC macros below; full scale
@@ -33,8 +33,8 @@
  *
  * Timing contract: fq_paper_single_q_step = fq_paper_single_q_output + fq_paper_single_q_update (bit for bit).
  * fq_paper_single_q_output does the work between the ADC sample and the DAC write: validity, innovation,
- * correction, command and volts (233 multiply-adds); fq_paper_single_q_update does the prediction
- * (1482 multiply-adds) and must finish before the next fq_paper_single_q_output. Call them in pairs.
+ * correction, command and volts (257 multiply-adds); fq_paper_single_q_update does the prediction
+ * (1806 multiply-adds) and must finish before the next fq_paper_single_q_output. Call them in pairs.
  * Memory sections: FQ_PAPER_SINGLE_Q_CODE_SECTION (init/reset), FQ_PAPER_SINGLE_Q_RAMFUNC (output/update/step),
  * FQ_PAPER_SINGLE_Q_DATA_SECTION (tables); empty unless defined on the compiler line.
  *
@@ -54,7 +54,7 @@ extern "C" {
 typedef int32_t fq_paper_single_q_q;
 
 /* Sizes. */
-#define FQ_PAPER_SINGLE_Q_NX (38u) /* estimator states (2 x 19 modes) */
+#define FQ_PAPER_SINGLE_Q_NX (42u) /* estimator states (2 x 21 modes) */
 #define FQ_PAPER_SINGLE_Q_NY (2u) /* sensors */
 #define FQ_PAPER_SINGLE_Q_NU (1u) /* patches (commands) */
 

@@ -2,13 +2,13 @@
  * fq_paper_single_q_shunt.h - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-single
- * design.json:       sha256 fe42dca4dd24568788b97043ecfadc4ffebd254415937133c59757c731d127b1
+ * design.json:       sha256 91632cbf3aa916f93769bc6e196e05f859dcba9fab78458f268fb2a39c4a9582
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_single_q_q)
  * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_single_q` (formats from signal_ranges.json).
  *
- * Input: the patch voltage V (volts) sampled every 2.5e-05 s; output: the current
+ * Input: the patch voltage V (volts) sampled every 5e-05 s; output: the current
  * command I (amperes) into the patch (I = dQ/dt) for a voltage-controlled current source.
  * Discretisation: Tustin with pre-warping at each shunt's electrical frequency
  * (design.json shunts[j].electrical_frequency_hz), one biquad per shunt in transposed direct
@@ -43,10 +43,10 @@ extern "C" {
 #define FQ_PAPER_SINGLE_Q_SHUNT_N (1u) /* shunts */
 
 /* Sample period of the shunt law, seconds. */
-#define FQ_PAPER_SINGLE_Q_SHUNT_SAMPLE_PERIOD_S (2.5000000000000001e-05)
+#define FQ_PAPER_SINGLE_Q_SHUNT_SAMPLE_PERIOD_S (5.0000000000000002e-05)
 
 /* Index of each shunt in the v / i arrays. */
-#define FQ_PAPER_SINGLE_Q_SHUNT_P1 (0u) /* patch p1: R = 292.578559 ohm, L = 6.01670698 H, f_e = 141.8159 Hz, limit 0.0465619 A */
+#define FQ_PAPER_SINGLE_Q_SHUNT_P1 (0u) /* patch p1: R = 746.071277 ohm, L = 5.64295885 H, f_e = 140.94457 Hz, limit 0.0494787 A */
 #define FQ_PAPER_SINGLE_Q_SHUNT_P1_V_FRAC (20) /* voltage fraction bits: full scale +-2048 V */
 #define FQ_PAPER_SINGLE_Q_SHUNT_P1_I_FRAC (35) /* current fraction bits: LSB 2.91e-11 A */
 

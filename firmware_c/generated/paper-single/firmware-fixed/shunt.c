@@ -3,7 +3,7 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-single
- * design.json:       sha256 fe42dca4dd24568788b97043ecfadc4ffebd254415937133c59757c731d127b1
+ * design.json:       sha256 91632cbf3aa916f93769bc6e196e05f859dcba9fab78458f268fb2a39c4a9582
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_single_q_q)
@@ -24,18 +24,18 @@
  * electrical_frequency_hz) at the shunt sample period; each sum's scaling in shunt_shift.
  */
 FQ_PAPER_SINGLE_Q_DATA_SECTION static const int32_t fq_paper_single_q_shunt_q[FQ_PAPER_SINGLE_Q_SHUNT_N][7] = {
-    /* patch p1: R = 292.578559 ohm, L = 6.01670698 H, f_e = 141.8159 Hz, limit 0.0465619 A */
-    { -27395944, 1073741824, -36527925, 536218612, 16777216, 584446805, 0 }
+    /* patch p1: R = 746.071277 ohm, L = 5.64295885 H, f_e = 140.94457 Hz, limit 0.0494787 A */
+    { -58270912, 1073741824, -77694549, 533332968, 67108864, 621556395, 0 }
 };
 
 /* shunt_shift: right shift (rounding) of each of the three sums to its output format. */
 FQ_PAPER_SINGLE_Q_DATA_SECTION static const uint_least8_t fq_paper_single_q_shunt_shift[FQ_PAPER_SINGLE_Q_SHUNT_N][3] = {
-    { 28u, 31u, 29u }
+    { 28u, 31u, 30u }
 };
 
 /* i_max: current limit of each shunt in its current format (design.json shunts[j].current_limit_A, rounded toward zero). */
 FQ_PAPER_SINGLE_Q_DATA_SECTION static const int32_t fq_paper_single_q_shunt_i_max[FQ_PAPER_SINGLE_Q_SHUNT_N] = {
-    1599854359
+    1700074351
 };
 
 /* v_range: a voltage is valid when flagged valid and |v| <= v_range (design.json shunts[j].range

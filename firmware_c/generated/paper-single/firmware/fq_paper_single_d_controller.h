@@ -2,7 +2,7 @@
  * fq_paper_single_d_controller.h - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-single
- * design.json:       sha256 fe42dca4dd24568788b97043ecfadc4ffebd254415937133c59757c731d127b1
+ * design.json:       sha256 91632cbf3aa916f93769bc6e196e05f859dcba9fab78458f268fb2a39c4a9582
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_single_d_real)
@@ -20,12 +20,12 @@
  * command and a zero estimate for as long as it lasts, so the estimate restarts from zero
  * when valid data returns. A non-finite command or state (which a finite, in-range reading
  * cannot produce in exact arithmetic) gives a zero command, a fault bit and an estimator reset.
- * Basis: 19 modes (1,1), (2,1), (1,2), (2,2), (3,1), (1,3), (3,2), (3,2), (4,1), (1,4), (3,3), (4,2), (2,4), (5,1), (4,3), (1,5), (3,4), (5,2), (2,5); state [q, dq/dt], 38 entries.
+ * Basis: 21 modes (1,1), (2,1), (1,2), (2,2), (3,1), (1,3), (3,2), (2,3), (4,1), (1,4), (3,3), (4,2), (2,4), (5,1), (4,3), (1,5), (3,4), (5,2), (2,5), (4,4), (6,1); state [q, dq/dt], 42 entries.
  *
  * Timing contract: fq_paper_single_d_step = fq_paper_single_d_output + fq_paper_single_d_update (bit for bit).
  * fq_paper_single_d_output does the work between the ADC sample and the DAC write: validity, innovation,
- * correction and command (152 multiply-adds); fq_paper_single_d_update does the prediction and the
- * state checks (1482 multiply-adds) and must finish before the next fq_paper_single_d_output.
+ * correction and command (168 multiply-adds); fq_paper_single_d_update does the prediction and the
+ * state checks (1806 multiply-adds) and must finish before the next fq_paper_single_d_output.
  * Call them in pairs, output first, with the same in / out.
  *
  * All state is in fq_paper_single_d_state (no dynamic memory, no mutable globals, no recursion).
@@ -49,7 +49,7 @@ extern "C" {
 typedef double fq_paper_single_d_real;
 
 /* Sizes. */
-#define FQ_PAPER_SINGLE_D_NX (38u) /* estimator states (2 x 19 modes) */
+#define FQ_PAPER_SINGLE_D_NX (42u) /* estimator states (2 x 21 modes) */
 #define FQ_PAPER_SINGLE_D_NY (2u) /* sensors */
 #define FQ_PAPER_SINGLE_D_NU (1u) /* patches (commands) */
 

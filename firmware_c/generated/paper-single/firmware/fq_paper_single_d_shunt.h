@@ -2,13 +2,13 @@
  * fq_paper_single_d_shunt.h - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-single
- * design.json:       sha256 fe42dca4dd24568788b97043ecfadc4ffebd254415937133c59757c731d127b1
+ * design.json:       sha256 91632cbf3aa916f93769bc6e196e05f859dcba9fab78458f268fb2a39c4a9582
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_single_d_real)
  * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_single_d`.
  *
- * Input: the patch voltage V (volts) sampled every 2.5e-05 s; output: the current
+ * Input: the patch voltage V (volts) sampled every 5e-05 s; output: the current
  * command I (amperes) into the patch (I = dQ/dt) for a voltage-controlled current source.
  * Discretisation: Tustin with pre-warping at each shunt's electrical frequency
  * (design.json shunts[j].electrical_frequency_hz), one biquad per shunt in transposed direct
@@ -40,10 +40,10 @@ extern "C" {
 #define FQ_PAPER_SINGLE_D_SHUNT_N (1u) /* shunts */
 
 /* Sample period of the shunt law, seconds. */
-#define FQ_PAPER_SINGLE_D_SHUNT_SAMPLE_PERIOD_S (2.5000000000000001e-05)
+#define FQ_PAPER_SINGLE_D_SHUNT_SAMPLE_PERIOD_S (5.0000000000000002e-05)
 
 /* Index of each shunt in the v / i arrays. */
-#define FQ_PAPER_SINGLE_D_SHUNT_P1 (0u) /* patch p1: R = 292.578559 ohm, L = 6.01670698 H, f_e = 141.8159 Hz, limit 0.0465619 A */
+#define FQ_PAPER_SINGLE_D_SHUNT_P1 (0u) /* patch p1: R = 746.071277 ohm, L = 5.64295885 H, f_e = 140.94457 Hz, limit 0.0494787 A */
 
 #define FQ_PAPER_SINGLE_D_SHUNT_FAULT_CHANNEL(j) ((uint_least16_t)(1u << (j)))
 #define FQ_PAPER_SINGLE_D_SHUNT_FAULT_NONFINITE (0x1000u)

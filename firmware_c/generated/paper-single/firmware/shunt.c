@@ -2,7 +2,7 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-single
- * design.json:       sha256 fe42dca4dd24568788b97043ecfadc4ffebd254415937133c59757c731d127b1
+ * design.json:       sha256 91632cbf3aa916f93769bc6e196e05f859dcba9fab78458f268fb2a39c4a9582
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_single_d_real)
@@ -22,13 +22,13 @@
  * g = -1 / (R + L c), b0 = 1.5 g, b1 = g, b2 = -0.5 g, a1 = (R - L c) / (R + L c), a2 = 0.
  */
 FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_shunt_sos[FQ_PAPER_SINGLE_D_SHUNT_N][5] = {
-    /* patch p1: R = 292.578559 ohm, L = 6.01670698 H, f_e = 141.8159 Hz, limit 0.0465619 A */
-    { -3.1145582354196176e-06, -2.0763721569464114e-06, 1.0381860784732059e-06, -9.9878499605184323e-01, 0.0000000000000000e+00 }
+    /* patch p1: R = 746.071277 ohm, L = 5.64295885 H, f_e = 140.94457 Hz, limit 0.0494787 A */
+    { -6.6246357184002775e-06, -4.4164238122668511e-06, 2.2082119061334260e-06, -9.9341006609022608e-01, 0.0000000000000000e+00 }
 };
 
 /* i_max: current limit of each shunt, amperes (design.json shunts[j].current_limit_A). */
 FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_shunt_i_max[FQ_PAPER_SINGLE_D_SHUNT_N] = {
-    4.6561890039382062e-02
+    4.9478675697800525e-02
 };
 
 /* v_range: a voltage is valid when finite and within +-v_range (design.json shunts[j].range,
