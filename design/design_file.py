@@ -10,8 +10,11 @@ Top-level keys
     ``mu_over_mach``, ``thermal`` {distribution, amplitude_K}, ``h_m``, ``a_m``, ``b_m``,
     ``omega0_rad_s``
 ``flutter``: ``lambda_cr_full``, ``lambda_cr_reduced``, ``lambda_cr_reduced_damped``,
-    ``lambda_over_lambda_cr`` (the case's lambda over the full model's lambda_cr)
-``basis_warning``: null, or the warning when the reduced and full lambda_cr differ by > 2 %
+    ``lambda_cr_full_damped`` (with the case's mu/M), ``lambda_over_lambda_cr`` (the case's
+    lambda over the full model's undamped lambda_cr) and ``lambda_over_lambda_cr_damped``
+    (over the full model's damped one: > 1, the panel flutters)
+``basis_warning``: null, or the warning when the reduced and full lambda_cr (undamped, or
+    with aerodynamic damping) differ by > 2 %
 ``patches``: [{name, elements [[ix, iy]], area_m2, thickness_m, Cp_farad, Cs_farad, V_max}]
 ``active``: ``sample_period_s``, ``rate_hz``, ``state`` ("[q, q'] modal, mass-normalised"),
     ``input`` ("V/V_max per patch"), ``u_max``, ``V_max``,

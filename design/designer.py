@@ -249,9 +249,10 @@ def design_case(case, verify: bool = True, progress=None, plant_factory=None):
                   "h_m": rom.h, "a_m": rom.a, "b_m": rom.b_width, "omega0_rad_s": rom.omega0},
         "flutter": {"lambda_cr_full": setup.lambda_cr_full, "lambda_cr_reduced": setup.lambda_cr_reduced,
                     "lambda_cr_reduced_damped": setup.lambda_cr_reduced_damped,
+                    "lambda_cr_full_damped": setup.lambda_cr_full_damped,
                     "lambda_over_lambda_cr": lam / setup.lambda_cr_full,
-                    "lambda_over_lambda_cr_damped": (lam / setup.lambda_cr_reduced_damped
-                                                     if setup.lambda_cr_reduced_damped else None)},
+                    "lambda_over_lambda_cr_damped": (lam / setup.lambda_cr_full_damped
+                                                     if setup.lambda_cr_full_damped else None)},
         "patches": _patch_rows(model, rom),
         "active": _active_json(active, rom),
         "shunts": _shunt_rows(model, rom, passive),

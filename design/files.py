@@ -204,7 +204,8 @@ class FlutterRecord(FileModel):
     lambda_cr_reduced: Optional[float] = None
     lambda_cr_reduced_damped: Optional[float] = None
     lambda_over_lambda_cr: Optional[float] = None          # lambda / lambda_cr_full (undamped)
-    lambda_over_lambda_cr_damped: Optional[float] = None   # lambda / lambda_cr_reduced_damped (> 1: flutters)
+    lambda_cr_full_damped: Optional[float] = None          # the full model with the case's mu/M
+    lambda_over_lambda_cr_damped: Optional[float] = None   # lambda / lambda_cr_full_damped (> 1: flutters)
 
 
 class CaseName(FileModel):

@@ -37,21 +37,32 @@ class ReducedSetup:
     dT: float
     distribution: str
     basis_warning: str | None = None
+    lambda_cr_full_damped: float | None = None   # the full basis with the case's mu/M
 
 
 BASIS_WARNING_RTOL = 0.02
 """Relative difference of the reduced and full lambda_cr beyond which the basis is flagged."""
 
 
-def basis_warning(lam_reduced: float, lam_full: float, labels: list) -> str | None:
-    """A one-line warning when the reduced basis misplaces the flutter boundary by > 2 %."""
-    if np.isfinite(lam_reduced) and abs(lam_reduced - lam_full) <= BASIS_WARNING_RTOL * lam_full:
+def basis_warning(lam_reduced: float, lam_full: float, labels: list, lam_reduced_damped: float | None = None,
+                  lam_full_damped: float | None = None) -> str | None:
+    """A one-line warning when the reduced basis misplaces the flutter boundary by > 2 %: the
+    undamped coalescence, or the boundary with aerodynamic damping (the one the nonlinear
+    plant sees) when both models have one."""
+    if not (np.isfinite(lam_reduced) and abs(lam_reduced - lam_full) <= BASIS_WARNING_RTOL * lam_full):
+        diff = (f"{100 * (lam_reduced - lam_full) / lam_full:+.1f} %" if np.isfinite(lam_reduced)
+                else "no flutter in the reduced model")
+        what = f"lambda_cr = {lam_reduced:.4g} against the full model's {lam_full:.4g} ({diff}"
+    elif lam_full_damped and not (lam_reduced_damped and abs(lam_reduced_damped - lam_full_damped)
+                                  <= BASIS_WARNING_RTOL * lam_full_damped):
+        diff = (f"{100 * (lam_reduced_damped - lam_full_damped) / lam_full_damped:+.1f} %" if lam_reduced_damped
+                else "no damped flutter in the reduced model")
+        what = (f"lambda_cr with aerodynamic damping = {lam_reduced_damped or float('nan'):.4g} against the full "
+                f"model's {lam_full_damped:.4g} ({diff}")
+    else:
         return None
-    diff = (f"{100 * (lam_reduced - lam_full) / lam_full:+.1f} %" if np.isfinite(lam_reduced)
-            else "no flutter in the reduced model")
-    return (f"the reduced basis ({len(labels)} modes) gives lambda_cr = {lam_reduced:.4g} against the full "
-            f"model's {lam_full:.4g} ({diff}, more than {100 * BASIS_WARNING_RTOL:g} %): its limit cycle is "
-            "not the full model's; use [reduction] modes = \"auto\" (the default)")
+    return (f"the reduced basis ({len(labels)} modes) gives {what}, more than {100 * BASIS_WARNING_RTOL:g} %): its "
+            "limit cycle is not the full model's; use [reduction] modes = \"auto\" (the default)")
 
 
 def reduction_spec(case):
@@ -85,7 +96,8 @@ def reduced_setup(case, spec=None, n_modes: int | None = None) -> ReducedSetup:
             KG = dT * pre.KG
     # the full model's boundary at the case's temperature (flat panel below buckling)
     full_basis = linear.modes(model, n_modes, KG=KG) if KG is not None else modes
-    lam_full = linear.flutter_boundary(linear.ModalAero.project(model, full_basis.phi, KG)).lambda_cr
+    fb_full = linear.flutter_boundary(linear.ModalAero.project(model, full_basis.phi, KG), case.flow.mu_over_mach)
+    lam_full, lam_full_d = fb_full.lambda_cr, fb_full.lambda_cr_damped
     basis = modal.select_basis(model, modes, spec, KG=KG, full_lambda=lam_full, min_modes=min_modes)
     rom = modal.reduce(model, modes, basis, loads.load_cases(model, dist))
     aero = rom.aero(dT if KG is not None else 0.0)
@@ -95,7 +107,7 @@ def reduced_setup(case, spec=None, n_modes: int | None = None) -> ReducedSetup:
     except linear.AnalysisError:
         lam_red, lam_red_d = float("nan"), None
     return ReducedSetup(case, model, modes, rom, basis, lam_full, lam_red, lam_red_d, dT, dist,
-                        basis_warning(lam_red, lam_full, rom.labels))
+                        basis_warning(lam_red, lam_full, rom.labels, lam_red_d, lam_full_d), lam_full_d)
 
 
 @dataclass

@@ -2,8 +2,9 @@
 
 ``DIR/campaign/``:
 
-* ``campaign.json``: the seed, the resolved spec and the design+firmware hash the samples
-  belong to (a rerun with another seed, spec or firmware is refused: use another folder);
+* ``campaign.json``: the seed, the resolved spec, the design+firmware hash the samples
+  belong to and the loop ``engine`` ("c" or "python") that ran them (a rerun with another
+  seed, spec, firmware or engine is refused: use another folder);
 * ``samples.jsonl``: one JSON object per finished sample, appended as it arrives (``id``,
   ``seed`` {campaign, spawn_key}, ``parameters``, ``metrics`` per scenario, ``verdicts``,
   ``passed``, ``score``, ``error``, ``wall_s``, ``worker``); only ``wall_s`` and ``worker`` differ
@@ -71,7 +72,9 @@ def _check_meta(out: Path, meta: dict) -> None:
     p = out / META
     if p.is_file():
         old = json.loads(p.read_text(encoding="utf-8"))
-        for k in ("seed", "spec", "design_sha256"):
+        for k in ("seed", "spec", "design_sha256", "engine"):
+            if k == "engine" and k not in old:      # a folder from before the engine was recorded
+                continue
             if old.get(k) != meta[k]:
                 raise CampaignError(f"{out}: the samples there were made with another {k.replace('_', ' ')} "
                                     f"({old.get(k)!r}); rerun with the same one or use another folder")
@@ -93,7 +96,7 @@ def run(folder, n: int, seed: int = 0, spec_path=None, scheduler=None, n_workers
     consistency.check_run_folder(folder)                   # firmware / results of another design: exit 2
     p = cluster.payload(folder)
     out = folder / DIRNAME
-    _check_meta(out, {"seed": int(seed), "spec": spec, "design_sha256": p["sha256"]})
+    _check_meta(out, {"seed": int(seed), "spec": spec, "design_sha256": p["sha256"], "engine": loop_engine})
     path = out / SAMPLES
     rows = read_samples(path)
     todo = [i for i in range(int(n)) if i not in rows]

@@ -284,3 +284,19 @@ def test_firmware_of_another_design_is_refused_before_any_work(tiny_dir, tmp_pat
     err = capsys.readouterr().err
     assert recorded in err and actual in err and "manifest.json" in err
     assert not (d / "campaign").exists() and not (d / "envelope").exists()
+
+
+def test_campaign_records_the_loop_engine_and_refuses_mixing(tmp_path):
+    """campaign.json names the engine that ran the samples; a resume with the other engine is refused
+    (its samples would mix two plants), a folder written before the engine was recorded resumes."""
+    from flutterquell.harness import campaign
+    meta = {"seed": 1, "spec": {"a": 1}, "design_sha256": "ab" * 32, "engine": "c"}
+    out = tmp_path / "campaign"
+    campaign._check_meta(out, meta)
+    assert json.loads((out / campaign.META).read_text())["engine"] == "c"
+    campaign._check_meta(out, dict(meta))                               # same engine: resumes
+    with pytest.raises(campaign.CampaignError, match="another engine.*'c'"):
+        campaign._check_meta(out, dict(meta, engine="python"))
+    old = {k: v for k, v in meta.items() if k != "engine"}
+    (out / campaign.META).write_text(json.dumps(old))
+    campaign._check_meta(out, dict(meta, engine="python"))

@@ -172,23 +172,43 @@ def test_campaign_histogram_counts_every_sample():
     assert sum(p.get_height() for p in ax.patches) == 4
 
 
-def test_nominal_plant_is_the_sil_plant_even_with_repeated_mode_labels():
-    """operating_point and the SIL harness rebuild one plant from design.json (plant_setup):
-    paper-single's basis lists the label (3, 2) twice (two distinct FE modes) — the recorded
-    basis indices, not the labels, select it — so the frequencies, sensors, shunts and periods
-    are those of plant_setup.load, and of the design (model.omega_rad_s, to 1e-9)."""
+def _nominal_is_sil_plant(folder) -> None:
+    """operating_point and the SIL harness rebuild one plant from ``folder/design.json``."""
     from flutterquell.design import design_file
     from flutterquell.harness import operating_point, plant_setup
-    folder = REPO / "firmware_c" / "generated" / "paper-single"
     design = design_file.read(folder / "design.json")
-    labels = [tuple(m) for m in design["model"]["modes"]]
-    assert len(set(labels)) < len(labels)                         # the case this guards
     nom = operating_point.load_nominal(folder, design)
     dp = plant_setup.load(design)
     np.testing.assert_allclose(nom.setup.rom.omega, design["model"]["omega_rad_s"], rtol=1e-9)
     np.testing.assert_allclose(nom.setup.rom.omega, dp.setup.rom.omega, rtol=1e-12)
     assert (nom.Ts, nom.Tsh, nom.shunts) == (dp.Ts, dp.Ts_shunt, dp.shunts)
     assert [s.name for s in nom.sensors] == [s.name for s in dp.sensors]
+
+
+def test_nominal_plant_is_the_sil_plant():
+    """operating_point and the SIL harness rebuild one plant from design.json (plant_setup): the
+    frequencies, sensors, shunts and periods are those of plant_setup.load, and of the design
+    (model.omega_rad_s, to 1e-9)."""
+    _nominal_is_sil_plant(REPO / "firmware_c" / "generated" / "paper-single")
+
+
+@pytest.mark.slow
+def test_nominal_plant_is_the_sil_plant_even_with_repeated_mode_labels(tmp_path):
+    """A basis that lists one label twice (two distinct FE modes: the former centred 0.09 m patch
+    of paper-single on its 20 x 20 mesh lists (3, 2) twice): the recorded basis indices, not the
+    labels, select the modes, so the nominal plant is still the SIL plant."""
+    from flutterquell.cli import main
+    from flutterquell.design import design_file
+    text = (REPO / "design" / "cases" / "paper-single.toml").read_text()
+    text = (text.replace("nx = 24", "nx = 20").replace("ny = 24", "ny = 20")
+            .replace("x = [0.1, 0.1875]", "x = [0.105, 0.195]").replace("y = [0.0875, 0.1875]", "y = [0.105, 0.195]")
+            .replace("[shunt]\n", "[shunt]\nallow_fragile = true\n") + "\n[control]\nr = 3.16\n")
+    case = tmp_path / "centred.toml"
+    case.write_text(text)
+    assert main(["design", str(case), "--out", str(tmp_path / "d"), "--no-verify"]) == 0
+    labels = [tuple(m) for m in design_file.read(tmp_path / "d" / "design.json")["model"]["modes"]]
+    assert len(set(labels)) < len(labels)                         # the case this guards
+    _nominal_is_sil_plant(tmp_path / "d")
 
 
 def test_perturbable_case_dict_is_the_sil_case():

@@ -270,3 +270,25 @@ def test_basis_warning_when_reduced_differs():
     s = simulate.reduced_setup(paper_panel(8), spec="paper")
     assert abs(s.lambda_cr_reduced / s.lambda_cr_full - 1) > 0.02
     assert "reduced basis" in s.basis_warning and "lambda_cr" in s.basis_warning
+
+
+def test_basis_warning_names_the_damped_boundary():
+    """Undamped boundaries agree but the boundaries with aerodynamic damping differ by 3 %: warned,
+    naming the damped boundary; within 2 % on both: no warning."""
+    from flutterquell.design.simulate import basis_warning
+    w = basis_warning(300.0, 301.0, [[1, 1]] * 12, 280.0, 288.7)
+    assert w and "aerodynamic damping" in w and "-3.0 %" in w
+    assert basis_warning(300.0, 301.0, [[1, 1]] * 12, 285.0, 287.8) is None
+    assert basis_warning(300.0, 301.0, [[1, 1]] * 12, None, None) is None
+
+
+def test_paper_single_flutters_in_the_full_damped_model():
+    """paper-single's stand-in patch puts lambda = 290 just past the panel's own boundary with
+    mu/M = 0.01 (where one shunt can still suppress robustly): the full 40-mode model flutters
+    (lambda / lambda_cr_damped > 1) and the reduced basis places that boundary within 1 %."""
+    from flutterquell.design import simulate
+    from flutterquell.design.case import load_case
+    s = simulate.reduced_setup(load_case("paper-single"))
+    assert s.lambda_cr_full_damped < 290.0 < s.lambda_cr_full
+    assert s.lambda_cr_reduced_damped == pytest.approx(s.lambda_cr_full_damped, rel=0.01)
+    assert s.basis_warning is None

@@ -15,7 +15,7 @@ def build(inp: RunInputs) -> Section:
         ["full model (analysis)", fmt(a.get("lambda_cr")), fmt(a.get("lambda_cr_damped")),
          fmt(a.get("flutter_frequency_hz")), f"{a.get('n_basis', '–')} modes; coalescence "
          + " & ".join(mode_label(p) for p in a.get("flutter_pair", []))],
-        ["full model (design)", fmt(fl.get("lambda_cr_full")), "–", "–", ""],
+        ["full model (design)", fmt(fl.get("lambda_cr_full")), fmt(fl.get("lambda_cr_full_damped")), "–", ""],
         ["reduced model (design)", fmt(fl.get("lambda_cr_reduced")), fmt(fl.get("lambda_cr_reduced_damped")), "–",
          f"{len(d.get('model', {}).get('modes', []))} modes"],
     ]

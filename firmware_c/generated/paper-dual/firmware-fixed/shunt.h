@@ -3,7 +3,7 @@
  * when several generated modules share an include path).
  *
  * case:              paper-dual
- * design.json:       sha256 4d8f7be66f38fdc1e45357a1fe9b9ca9b6e9dcbfe553190ac8306ec5afa0f57c
+ * design.json:       sha256 b05d2540810fcd2f42276e6d3d5ddc61e274b0529d1d592efab8ecd32d3940d4
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q_q)

@@ -2,7 +2,7 @@
  * controller.c - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-dual
- * design.json:       sha256 4d8f7be66f38fdc1e45357a1fe9b9ca9b6e9dcbfe553190ac8306ec5afa0f57c
+ * design.json:       sha256 b05d2540810fcd2f42276e6d3d5ddc61e274b0529d1d592efab8ecd32d3940d4
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_dual_d_real)
@@ -15,7 +15,7 @@
 #include "fq_paper_dual_d_controller.h"
 #include "fq_util.h"
 
-const char fq_paper_dual_d_design_sha256[65] = "4d8f7be66f38fdc1e45357a1fe9b9ca9b6e9dcbfe553190ac8306ec5afa0f57c";
+const char fq_paper_dual_d_design_sha256[65] = "b05d2540810fcd2f42276e6d3d5ddc61e274b0529d1d592efab8ecd32d3940d4";
 const char fq_paper_dual_d_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*

@@ -3,7 +3,7 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-single
- * design.json:       sha256 91632cbf3aa916f93769bc6e196e05f859dcba9fab78458f268fb2a39c4a9582
+ * design.json:       sha256 804384f5704b5aaecf517fb525d024175fcc025755debef8f8bb08808e0bc0b0
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_single_q_q)
@@ -22,7 +22,7 @@
 #define FQ_INTEGER_ONLY
 #include "fq_util.h"
 
-const char fq_paper_single_q_design_sha256[65] = "91632cbf3aa916f93769bc6e196e05f859dcba9fab78458f268fb2a39c4a9582";
+const char fq_paper_single_q_design_sha256[65] = "804384f5704b5aaecf517fb525d024175fcc025755debef8f8bb08808e0bc0b0";
 const char fq_paper_single_q_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*

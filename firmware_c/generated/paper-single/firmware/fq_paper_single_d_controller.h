@@ -2,7 +2,7 @@
  * fq_paper_single_d_controller.h - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-single
- * design.json:       sha256 91632cbf3aa916f93769bc6e196e05f859dcba9fab78458f268fb2a39c4a9582
+ * design.json:       sha256 804384f5704b5aaecf517fb525d024175fcc025755debef8f8bb08808e0bc0b0
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_single_d_real)

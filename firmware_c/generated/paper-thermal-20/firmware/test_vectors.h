@@ -2,7 +2,7 @@
  * test_vectors.h - inputs and expected outputs for test_runner.c (host test only).
  *
  * case:              paper-thermal-20
- * design.json:       sha256 5347e02e67e5266bd3d55a167a67483f5580b384879c7dae085bd9f6bae10e89
+ * design.json:       sha256 e729b2fb9329d3557f11750968c5fee3d03daad10b885524a1910a14ed87f227
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_thermal_20_d_real)

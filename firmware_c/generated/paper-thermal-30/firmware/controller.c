@@ -2,7 +2,7 @@
  * controller.c - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-thermal-30
- * design.json:       sha256 0b6cda0161ccd8e680b0d436662b812bebbcf23e2134232ab3a221e2d782c50d
+ * design.json:       sha256 8bda8e474f035035697139f987c82b8ef26fabcd7c5b1f65ad2742947942c159
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_thermal_30_d_real)
@@ -15,7 +15,7 @@
 #include "fq_paper_thermal_30_d_controller.h"
 #include "fq_util.h"
 
-const char fq_paper_thermal_30_d_design_sha256[65] = "0b6cda0161ccd8e680b0d436662b812bebbcf23e2134232ab3a221e2d782c50d";
+const char fq_paper_thermal_30_d_design_sha256[65] = "8bda8e474f035035697139f987c82b8ef26fabcd7c5b1f65ad2742947942c159";
 const char fq_paper_thermal_30_d_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*

@@ -3,7 +3,7 @@
  * when several generated modules share an include path).
  *
  * case:              paper-thermal-30
- * design.json:       sha256 0b6cda0161ccd8e680b0d436662b812bebbcf23e2134232ab3a221e2d782c50d
+ * design.json:       sha256 8bda8e474f035035697139f987c82b8ef26fabcd7c5b1f65ad2742947942c159
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_thermal_30_d_real)
