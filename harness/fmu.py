@@ -179,17 +179,16 @@ def render(spec: UnitSpec, man: dict, design: dict, guid: str, fmi: str = "2") -
                input_indices=[i + 1 for i, v in enumerate(spec.variables) if v.causality == "input"],
                output_indices=[i + 1 for i, v in enumerate(spec.variables) if v.causality == "output"])
     env = _env()
+    template = f"fmi{fmi}_{spec.wrapper}.c.j2"
+    out = {"modelDescription.xml": env.get_template(f"fmi{fmi}_modelDescription.xml.j2")}
     if fmi == "3":
         from flutterquell.harness import fmu_fmi3
-        if spec.template != "fmi2_law.c.j2":
-            raise FmuBlocked(f"FMI 3.0: the {spec.kind} unit is built for FMI 2.0 only (use --fmi 2)")
-        ctx.update(time_vr=len(spec.variables), fmi3_stubs=fmu_fmi3.stubs(fmi_headers_dir()),
+        done = fmu_fmi3.PLANT_IMPLEMENTED if spec.wrapper == "plant" else fmu_fmi3.IMPLEMENTED
+        ctx.update(time_vr=len(spec.variables), fmi3_stubs=fmu_fmi3.stubs(fmi_headers_dir(), done),
                    input_vrs=[v.vr for v in spec.variables if v.causality == "input"])
-        return {"modelDescription.xml": env.get_template("fmi3_modelDescription.xml.j2").render(**ctx),
-                f"{spec.model_identifier}.c": env.get_template("fmi3_law.c.j2").render(**ctx),
-                "sources/buildDescription.xml": env.get_template("fmi3_buildDescription.xml.j2").render(**ctx)}
-    return {"modelDescription.xml": env.get_template("fmi2_modelDescription.xml.j2").render(**ctx),
-            f"{spec.model_identifier}.c": env.get_template(spec.template).render(**ctx)}
+        out["sources/buildDescription.xml"] = env.get_template("fmi3_buildDescription.xml.j2")
+    out[f"{spec.model_identifier}.c"] = env.get_template(template)
+    return {name: t.render(**ctx) for name, t in out.items()}
 
 
 def fmi_headers_dir() -> Path:
@@ -280,9 +279,6 @@ def build_units(design_dir, what: list[str] | None = None, fmi: str = "2", progr
                        f"API (regenerate it: flutterquell codegen {d})")
     specs, notes = [], []
     for kind in what or list(KINDS):
-        if fmi == "3" and kind == "plant":
-            notes.append("no plant unit: FMI 3.0: the plant unit is built for FMI 2.0 only (use --fmi 2)")
-            continue
         try:
             specs.append(_spec(kind, design, man, fw))
         except FmuBlocked as e:

@@ -15,6 +15,7 @@ BINARY_DIR = "x86_64-linux"
 IMPLEMENTED = {"GetVersion", "SetDebugLogging", "InstantiateCoSimulation", "FreeInstance",
                "EnterInitializationMode", "ExitInitializationMode", "EnterStepMode", "Terminate", "Reset",
                "GetFloat64", "SetFloat64", "GetInt32", "DoStep"}
+PLANT_IMPLEMENTED = IMPLEMENTED | {"SetInt32"}   # the plant's Int32 parameter drive
 
 _TYPEDEF = re.compile(r"typedef\s+(fmi3Status|fmi3Instance|void|const\s+char\s*\*)\s*fmi3(\w+)TYPE\s*\(([^;]*)\)\s*;")
 
@@ -31,13 +32,14 @@ def _params(text: str) -> list[tuple[str, str]]:
     return out
 
 
-def stubs(headers_dir: Path) -> str:
-    """C definitions of every declared FMI 3.0 function the unit does not implement."""
+def stubs(headers_dir: Path, implemented=IMPLEMENTED) -> str:
+    """C definitions of every declared FMI 3.0 function the unit does not implement (not in
+    ``implemented``, the names without the ``fmi3`` prefix)."""
     text = (Path(headers_dir) / "fmi3FunctionTypes.h").read_text(encoding="utf-8")
     text = re.sub(r"/\*.*?\*/", "", text, flags=re.DOTALL)
     out = []
     for ret, name, params in _TYPEDEF.findall(text):
-        if name in IMPLEMENTED:
+        if name in implemented:
             continue
         ps = _params(params)
         voids = " ".join(f"(void){n};" for _, n in ps)

@@ -205,4 +205,4 @@ def plant_spec(design: dict, man: dict) -> UnitSpec:
                     "(von Karman plate, piston theory, thermal load, piezoelectric patches)", float(dp.Ts),
                     variables, "fq_plant.h", "fq_plant.c", ctx,
                     {"fq_plant.c": csrc / "fq_plant.c", "fq_plant.h": csrc / "fq_plant.h"},
-                    template="fmi2_plant.c.j2", feedthrough=False)
+                    wrapper="plant", feedthrough=False)

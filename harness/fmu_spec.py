@@ -59,7 +59,7 @@ class UnitSpec:
     law_source: str
     c_context: dict
     files: dict[str, Path] = field(default_factory=dict)
-    template: str = "fmi2_law.c.j2"
+    wrapper: str = "law"          # fmu_templates/fmi<2|3>_<wrapper>.c.j2
     feedthrough: bool = True
 
 

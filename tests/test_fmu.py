@@ -198,12 +198,12 @@ def test_design_without_shunts_gives_no_shunt_unit(tmp_path, capsys):
 def test_fmi3_units_valid_and_equal_to_the_fmi2_units(units, tmp_path, capsys):
     """--fmi 3: the controller and shunt units validate (FMI 3.0 schema), ship a buildDescription,
     export every fmi3Functions.h function, give the FMI 2.0 unit's outputs bit for bit and refuse
-    a bad step with fmi3Error and a message; the plant unit is FMI 2.0 only (a note)."""
+    a bad step with fmi3Error and a message (the FMI 3.0 plant unit: tests/test_fmu_plant.py)."""
     from fmpy.fmi1 import FMICallException
     _d, paths2, _ = units
     d3 = fresh_design(tmp_path / "fmi3")
-    assert main(["fmu", str(d3), "--fmi", "3"]) == 0
-    assert "no plant unit: FMI 3.0" in capsys.readouterr().out
+    assert main(["fmu", str(d3), "--fmi", "3", "--what", "controller,shunt"]) == 0
+    assert "note:" not in capsys.readouterr().out
     y = 1e-4 * np.sin(np.outer(np.arange(1, 31), [1.0, 0.7]))
     for kind, outs in (("controller", ["u_p1", "V_command_p1"]), ("shunt", ["I_command_p1"])):
         p3 = cosim.unit_path(d3, kind)
