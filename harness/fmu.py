@@ -18,7 +18,9 @@ Coupling by name (:func:`signal_names`): the controller's inputs are the sensor 
 outputs ``u_<patch>`` (V / V_max) and ``V_command_<patch>`` (volts); the shunt's inputs are
 ``V_<patch>`` (the patch voltage, volts) and its outputs ``I_command_<patch>`` (amperes); the
 plant unit (:mod:`harness.fmu_plant`) has the ``V_command_`` / ``I_command_<patch>`` inputs and
-the sensor and ``V_`` / ``Q_`` / ``I_<patch>`` outputs. FMI 3.0 specifics: :mod:`harness.fmu_fmi3`.
+the sensor and ``V_`` / ``Q_`` / ``I_<patch>`` outputs. Every unit exists in FMI 2.0 and FMI 3.0
+(``--fmi 3``, the plant included); FMI 3.0 specifics: :mod:`harness.fmu_fmi3`. The zip entries
+carry a fixed time stamp (:data:`ZIP_STAMP`): the same design gives the same ``.fmu`` bytes.
 """
 from __future__ import annotations
 
@@ -49,6 +51,7 @@ API_KEYS = ("fault_after", "sensor_range", "shunt_range")
 BINARY_DIRS = {"2": "linux64", "3": "x86_64-linux"}
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra"]
 VERSION = "0.1.0"
+ZIP_STAMP = (1980, 1, 1, 0, 0, 0)
 
 def _pick(man: dict, stem: str, ext: str) -> str:
     """The firmware file of a module: the prefixed header ``<prefix>_controller.h`` (the bare
@@ -236,8 +239,10 @@ def write_unit(spec: UnitSpec, design: dict, man: dict, dest: Path, fmi: str = "
         part = Path(tmp) / "unit.fmu"
         with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
             for p in sorted(root.rglob("*")):
-                if p.is_file():
-                    z.write(p, p.relative_to(root).as_posix())
+                if p.is_file():      # fixed stamp: the same design gives the same bytes
+                    info = zipfile.ZipInfo(p.relative_to(root).as_posix(), date_time=ZIP_STAMP)
+                    info.external_attr = 0o644 << 16
+                    z.writestr(info, p.read_bytes(), zipfile.ZIP_DEFLATED)
         os.replace(part, dest)
     return dest
 
@@ -325,5 +330,7 @@ def add_parser(sub) -> None:
     s.add_argument("dir", help="design folder (design.json + firmware/)")
     s.add_argument("--what", default=None, metavar="LIST",
                    help="units to build, comma-separated from controller, shunt, plant (default: all the design has)")
-    s.add_argument("--fmi", default="2", metavar="2|3", help="FMI version (default 2: FMI 2.0 co-simulation)")
+    s.add_argument("--fmi", default="2", metavar="2|3",
+                   help="FMI version of every unit, plant included (default 2: FMI 2.0 co-simulation; "
+                        "3: FMI 3.0 co-simulation, binaries/x86_64-linux/)")
     s.set_defaults(func=_cmd_fmu)

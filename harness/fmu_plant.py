@@ -11,11 +11,17 @@ the currents, as the SIL passive scenario). The plant is rebuilt from design.jso
 Variables (names by :func:`harness.fmu.signal_names`): inputs ``V_command_<patch>`` [V] and
 ``I_command_<patch>`` [A]; parameters ``lambda`` and ``mu_over_mach`` (default the design point;
 the wrapper rescales the stiffness and damping arrays, :func:`_aero_part`), ``dT`` [K] (the
-design point the arrays were computed at: another value is refused with fmi2Error), ``w0_over_h``
+design point the arrays were computed at: another value is refused with fmi2Error / fmi3Error), ``w0_over_h``
 (initial mode-1 amplitude, default the SIL scenarios' 0.01), ``dt_s`` [s] (internal step,
 default the firmware period), ``t_switch_s`` [s] (default the scenario's t_on) and the
 Integer ``drive``; outputs the sensor readings by their design names, ``w_over_h`` at
 (0.75 a, 0.5 b) and ``V_``, ``Q_``, ``I_<patch>`` (I is NaN under drive 1: not modelled).
+
+FMI 2.0 and FMI 3.0 units share one C core (``fmu_templates/plant_core.c.j2``: the model, the
+build, the internal steps, the checks of every value); ``fmi2_plant.c.j2`` / ``fmi3_plant.c.j2``
+only map their API's calls onto it (FMI 3.0: ``Float64`` / ``Int32``, the ``time`` variable,
+``fmi3SetInt32`` for ``drive``; the fixed internal step ``dt_s`` is the modelDescription's
+``fixedInternalStepSize`` at its default).
 """
 from __future__ import annotations
 

@@ -66,7 +66,6 @@ def asan_cycles(fmu_path: Path, tmp_path: Path, nan: bool = True) -> subprocess.
     period = root.find("DefaultExperiment").get("stepSize")
     token = root.get("instantiationToken") if fmi3 else root.get("guid")
     return subprocess.run([str(exe), token, period, str(len(vr["input"])), str(min(vr["output"])),
-                           str(len(vr["output"])), str(min(ints)), str(len(ints)),
-                           *([] if fmi3 else ["1" if nan else "0"])],
+                           str(len(vr["output"])), str(min(ints)), str(len(ints)), "1" if nan else "0"],
                           check=False, capture_output=True, text=True,
                           env={"ASAN_OPTIONS": "detect_leaks=1", "PATH": "/usr/bin:/bin"})

@@ -11,13 +11,14 @@ must agree to 1e-9 relative (observed ~1e-14) with the same verdict.
 from __future__ import annotations
 
 import json
+import zipfile
 
 import numpy as np
 import pytest
 
 fmpy = pytest.importorskip("fmpy")
 
-from flutterquell.harness import build, cloop, cosim, fmu, loop, plant_setup, sil  # noqa: E402 (after the importorskip / path set-up above)
+from flutterquell.harness import build, cloop, cosim, fmu, fmu_plant, loop, plant_setup, sil  # noqa: E402 (after the importorskip / path set-up above)
 from fmpy.fmi1 import FMICallException  # noqa: E402 (after the importorskip / path set-up above)
 from fmpy.validation import validate_fmu  # noqa: E402 (after the importorskip / path set-up above)
 
@@ -168,3 +169,200 @@ def test_plant_reset_cycles_leak_nothing_under_asan(built, tmp_path):
     r = asan_cycles(built[1]["plant"], tmp_path, nan=False)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "live_blocks 0 errors_logged 50" in r.stdout
+
+
+# ---- the FMI 3.0 plant unit: the same C core as the FMI 2.0 unit behind an FMI 3.0 wrapper ----
+# Tolerance: both units compile the very same plant core and fq_plant.c with the same flags, and
+# the FMI 3.0 controller runs the same firmware C as the FMI 2.0 one (bit for bit, test_fmu.py),
+# so the trajectories must agree to round-off; 1e-12 of the signal's peak is asserted (observed:
+# identical). Any wrapper slip (a held input, a step too many, a wrong drive) is >= 1e-6.
+REL3 = 1e-12
+
+
+@pytest.fixture(scope="module")
+def built3(built, tmp_path_factory):
+    """The same design folder (design.json + firmware) with its FMI 3.0 controller and plant units
+    (a few seconds: the plant model is cached from ``built``)."""
+    import shutil
+    d2 = built[0]
+    d3 = tmp_path_factory.mktemp("fmu3-plant") / d2.name
+    shutil.copytree(d2, d3, ignore=shutil.ignore_patterns("fmu"))
+    written, notes = fmu.build_units(d3, ["controller", "plant"], fmi="3")
+    assert notes == []
+    return d3, {p.stem.rsplit("_", 1)[1]: p for p in written}
+
+
+def _md_vars(path):
+    from fmpy import read_model_description
+    md = read_model_description(str(path))
+    kinds = {"Real": "Float64", "Integer": "Int32"}
+    return md, [(v.name, v.valueReference, v.causality, v.variability, v.unit, v.start, kinds.get(v.type, v.type))
+                for v in md.modelVariables if v.causality != "independent"]
+
+
+def test_fmi3_plant_unit_valid_with_the_fmi2_variables(built, built3):
+    """FMPy validates the FMI 3.0 plant unit; its variables are the FMI 2.0 unit's (name, value
+    reference, causality, variability, unit, start; Real -> Float64, Integer -> Int32) plus the
+    independent time; the binary sits in binaries/x86_64-linux/; dt_s is documented as the fixed
+    internal step; the controller couples to it by name as to the FMI 2.0 unit."""
+    _d, paths2, _design, dp = built
+    _d3, paths3 = built3
+    assert validate_fmu(str(paths3["plant"])) == []
+    md3, v3 = _md_vars(paths3["plant"])
+    md2, v2 = _md_vars(paths2["plant"])
+    assert md3.fmiVersion == "3.0" and v3 == v2
+    assert [v.name for v in md3.modelVariables if v.causality == "independent"] == ["time"]
+    cs = md3.coSimulation
+    assert float(cs.fixedInternalStepSize) == float(md3.defaultExperiment.stepSize) == dp.Ts
+    assert cs.canHandleVariableCommunicationStepSize is False
+    ident = cs.modelIdentifier
+    with zipfile.ZipFile(paths3["plant"]) as z:
+        names = z.namelist()
+        assert f"binaries/x86_64-linux/{ident}.so" in names and "sources/buildDescription.xml" in names
+        assert z.read("sources/fq_plant.c") == (fmu_plant._csrc() / "fq_plant.c").read_bytes()
+    outs = {v.name for v in md3.modelVariables if v.causality == "output"}
+    ins = {v.name for v in md3.modelVariables if v.causality == "input"}
+    md_c, _ = _md_vars(paths3["controller"])
+    assert {v.name for v in md_c.modelVariables if v.causality == "input"} <= outs
+    assert {v.name for v in md_c.modelVariables if v.name.startswith("V_command_")} <= ins
+
+
+def test_fmi3_plant_unit_is_deterministic(built3, tmp_path):
+    """Built twice from the same design: the same .fmu, byte for byte (sources, modelDescription,
+    binary and the zip itself)."""
+    import shutil
+    d3, paths3 = built3
+    again = tmp_path / d3.name
+    shutil.copytree(d3, again, ignore=shutil.ignore_patterns("fmu"))
+    (p,), _ = fmu.build_units(again, ["plant"], fmi="3")
+    assert p.read_bytes() == paths3["plant"].read_bytes()
+
+
+def _run(controller, plant, names, t_on, t_end):
+    got = cosim.active_cosim(controller, plant, names, t_on, t_end)
+    every = np.array(plant.get(names["sensors"] + ["w_over_h"] + names["V"] + names["Q"]))
+    return got, every
+
+
+def test_fmi3_units_reproduce_the_fmi2_active_cosim(built, built3):
+    """FMPy FMI 3.0 co-simulation, controller + plant units, = the same scenario with the FMI 2.0
+    units (plant alone 0.05 s, then 0.2 s under control: 2500 steps, the command well away from
+    zero), to REL3 on w/h, the commands and every plant output at the end."""
+    _d, paths2, design, dp = built
+    _d3, paths3 = built3
+    names = fmu.signal_names(design)
+    runs = []
+    for paths in (paths2, paths3):
+        with cosim.CosimUnit(paths["controller"], names["u"] + names["V_command"]) as c, \
+                cosim.CosimUnit(paths["plant"]) as p:
+            runs.append(_run(c, p, names, 0.05, 0.25))
+            assert c.messages == [] and p.messages == []
+            assert p.fmi3 == (paths is paths3)
+    (r2, e2), (r3, e3) = runs
+    assert np.max(np.abs(r2.w_over_h)) > 1e-3 and np.max(np.abs(r2.command)) > 1e-3
+    assert np.max(np.abs(r3.w_over_h - r2.w_over_h)) <= REL3 * np.max(np.abs(r2.w_over_h))
+    assert np.max(np.abs(r3.command - r2.command)) <= REL3 * np.max(np.abs(r2.command))
+    assert np.all(np.abs(e3 - e2) <= REL3 * np.abs(e2) + 1e-300)
+
+
+def test_fmi3_plant_drive_2_matches_the_fmi2_plant(built, built3):
+    """drive = 2 (Int32 parameter, fmi3SetInt32), dt_s = the shunt period, t_switch_s = 0.01 s: a
+    sinusoidal current after the switch gives the FMI 2.0 unit's V, Q, I and w/h to REL3."""
+    _d, paths2, design, dp = built
+    _d3, paths3 = built3
+    names = fmu.signal_names(design)
+    outs = ["w_over_h"] + names["V"] + names["Q"] + names["I"]
+    pars = {"drive": 2, "dt_s": dp.Ts_shunt, "t_switch_s": 0.01}
+    traces = []
+    for paths in (paths2, paths3):
+        with cosim.CosimUnit(paths["plant"], parameters=pars) as p:
+            p.reset()
+            assert p.integer("drive") == 2
+            rows = []
+            for k in range(600):
+                p.set(names["I_command"], [1e-4 * np.sin(0.02 * k)] * len(names["I_command"]))
+                p.advance(dp.Ts)                         # = 2 internal steps of dt_s
+                rows.append(p.get(outs))
+            traces.append(np.array(rows))
+    a, b = traces
+    assert np.all(np.isfinite(a[:, :1 + 2 * len(names["V"])]))
+    scale = np.max(np.abs(a), axis=0, where=np.isfinite(a), initial=0.0)
+    assert np.all(scale[:1] > 0.0)
+    assert np.array_equal(np.isnan(a), np.isnan(b))
+    assert np.all(np.abs(np.nan_to_num(b - a)) <= REL3 * scale + 1e-300)
+
+
+def test_fmi3_plant_bad_calls_are_fmi3_error(built, built3):
+    """Wrong step size, value references that name no variable (or the wrong kind), a bad drive,
+    mismatched nValues, a parameter at another dT and stepping before initialisation: fmi3Error
+    with a logged message, never a crash; the unit steps on after a refused call."""
+    from fmpy.fmi3 import fmi3Float64, fmi3ValueReference
+    _d, _paths2, design, dp = built
+    _d3, paths3 = built3
+    md, _ = _md_vars(paths3["plant"])
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    out0 = vr[fmu.signal_names(design)["sensors"][0]]
+    with cosim.CosimUnit(paths3["plant"]) as p:
+        s = p.slave
+        with pytest.raises(FMICallException):
+            s.doStep(0.0, dp.Ts)                                # not initialised
+        assert "fmi3DoStep: call fmi3ExitInitializationMode first" in p.messages[-1][1]
+        p.reset()
+        bad = [(lambda: s.doStep(0.0, 1.5 * dp.Ts), "not a multiple of the plant's internal step"),
+               (lambda: s.doStep(0.0, 0.0), "not a multiple of the plant's internal step"),
+               (lambda: s.getFloat64([9999]), "no Float64 variable with value reference 9999"),
+               (lambda: s.setFloat64([out0], [1.0]), f"value reference {out0} is not an input or parameter"),
+               (lambda: s.getInt32([vr["lambda"]]), "fmi3GetInt32: no such Int32 variable"),
+               (lambda: s.setInt32([vr["drive"]], [2]), "drive can only be set before initialization ends"),
+               (lambda: s.setFloat64([vr["dt_s"]], [2 * dp.Ts]), "dt_s can only be set before initialization")]
+        for call, why in bad:
+            n = len(p.messages)
+            with pytest.raises(FMICallException):
+                call()
+            assert len(p.messages) == n + 1 and p.messages[-1][0] == 3 and why in p.messages[-1][1], why
+        refs, vals = (fmi3ValueReference * 1)(out0), (fmi3Float64 * 2)()
+        with pytest.raises(FMICallException):
+            s.fmi3GetFloat64(s.component, refs, 1, vals, 2)
+        assert "nValues must equal nValueReferences" in p.messages[-1][1]
+        p.advance(dp.Ts)                                          # still stepping
+        assert s.getFloat64([vr["time"]]) == [pytest.approx(dp.Ts, rel=1e-12)]
+        assert np.isfinite(p.get(["w_over_h"])[0])
+    with cosim.CosimUnit(paths3["plant"], parameters={"drive": 3}) as p:
+        with pytest.raises(FMICallException):
+            p.reset()
+        assert "drive must be 1 (voltage) or 2 (current)" in p.messages[-1][1]
+    with cosim.CosimUnit(paths3["plant"], parameters={"dT": dp.setup.dT + 5.0}) as p:
+        with pytest.raises(FMICallException):
+            p.reset()
+        assert "fmi3SetFloat64: parameter dT" in p.messages[-1][1] and "was built at dT" in p.messages[-1][1]
+
+
+@pytest.mark.slow
+def test_fmi3_units_reproduce_sil_active(built, built3):
+    """The full SIL `active` scenario with the FMI 3.0 controller and plant units == the FMI 2.0
+    units' run to REL3 and the compiled SIL loop to REL (same verdict; ~30 s)."""
+    d, paths2, design, dp = built
+    _d3, paths3 = built3
+    fw = build.build(d / "firmware")
+    compiled = cloop.run_scenario(dp, fw, cloop.ScenarioConfig("active", dp.Ts, dp.t_on, dp.t_end))
+    names = fmu.signal_names(design)
+    runs = []
+    for paths in (paths2, paths3):
+        with cosim.CosimUnit(paths["controller"], names["u"] + names["V_command"]) as c, \
+                cosim.CosimUnit(paths["plant"]) as p:
+            runs.append(cosim.active_cosim(c, p, names, dp.t_on, dp.t_end))
+    r2, r3 = runs
+    assert sil._complete(r3.metrics) == sil._complete(compiled.metrics) is True
+    _same(compiled, r3)
+    assert np.max(np.abs(r3.w_over_h - r2.w_over_h)) <= REL3 * np.max(np.abs(r2.w_over_h))
+    for k in METRICS:
+        assert abs(r3.metrics[k] - r2.metrics[k]) <= REL3 * abs(r2.metrics[k]) + 1e-300, k
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not have_cc(), reason="no C compiler")
+def test_fmi3_plant_reset_cycles_leak_nothing_under_asan(built3, tmp_path):
+    """The FMI 3.0 plant unit's 50 reset cycles (fq_plant_init/free, calloc/free) under ASan/LSan."""
+    r = asan_cycles(built3[1]["plant"], tmp_path, nan=False)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "cycles 50 errors_logged 50" in r.stdout

@@ -3,7 +3,8 @@
  * calloc/free, checked by LeakSanitizer): 50 instantiate -> initialise -> step -> bad step ->
  * reset -> step -> terminate -> free cycles.
  *
- * usage: fmu3_cycles TOKEN PERIOD_S N_INPUTS FIRST_OUTPUT_VR N_REAL_OUTPUTS FIRST_INT32_VR N_INT32
+ * usage: fmu3_cycles TOKEN PERIOD_S N_INPUTS FIRST_OUTPUT_VR N_REAL_OUTPUTS FIRST_INT32_VR N_INT32 [NAN]
+ * (NAN = 0: no NaN reading mid-run, for the plant unit, which refuses a non-finite drive)
  */
 #include <math.h>
 #include <stdio.h>
@@ -12,6 +13,7 @@
 #include "fmi3Functions.h"
 
 static long errors_logged = 0;
+static int inject_nan = 1;
 
 static void logger(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category, fmi3String message)
 {
@@ -36,7 +38,7 @@ static int run_steps(fmi3Instance c, double period, unsigned n_in, unsigned vr_o
     for (k = 0; k < steps; k++) {
         for (j = 0; j < n_in; j++) {
             vr[j] = j;
-            x[j] = (k == steps / 2) ? NAN : 1e-4 * sin(0.1 * (double)(k + 1) * (double)(j + 1));
+            x[j] = (inject_nan && k == steps / 2) ? NAN : 1e-4 * sin(0.1 * (double)(k + 1) * (double)(j + 1));
         }
         CHECK(fmi3SetFloat64(c, vr, n_in, x, n_in));
         for (j = 0; j < n_out; j++) {
@@ -66,13 +68,14 @@ int main(int argc, char **argv)
     int cycle;
     fmi3Boolean event, term, early;
     fmi3Float64 last;
-    if (argc != 8) {
-        fprintf(stderr, "usage: %s TOKEN PERIOD N_IN VR_OUT N_OUT VR_INT N_INT\n", argv[0]);
+    if (argc != 8 && argc != 9) {
+        fprintf(stderr, "usage: %s TOKEN PERIOD N_IN VR_OUT N_OUT VR_INT N_INT [NAN]\n", argv[0]);
         return 2;
     }
     period = atof(argv[2]);
     n_in = (unsigned)atoi(argv[3]); vr_out = (unsigned)atoi(argv[4]); n_out = (unsigned)atoi(argv[5]);
     vr_int = (unsigned)atoi(argv[6]); n_int = (unsigned)atoi(argv[7]);
+    inject_nan = argc == 9 ? atoi(argv[8]) : 1;
     for (cycle = 0; cycle < 50; cycle++) {
         fmi3Instance c = fmi3InstantiateCoSimulation("cycles", argv[1], NULL, fmi3False, fmi3False, fmi3False,
                                                      fmi3False, NULL, 0, NULL, logger, NULL);
