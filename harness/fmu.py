@@ -18,7 +18,9 @@ Coupling by name (:func:`signal_names`): the controller's inputs are the sensor 
 outputs ``u_<patch>`` (V / V_max) and ``V_command_<patch>`` (volts); the shunt's inputs are
 ``V_<patch>`` (the patch voltage, volts) and its outputs ``I_command_<patch>`` (amperes); the
 plant unit (:mod:`harness.fmu_plant`) has the ``V_command_`` / ``I_command_<patch>`` inputs and
-the sensor and ``V_`` / ``Q_`` / ``I_<patch>`` outputs. FMI 3.0 specifics: :mod:`harness.fmu_fmi3`.
+the sensor and ``V_`` / ``Q_`` / ``I_<patch>`` outputs. Every unit exists in FMI 2.0 and FMI 3.0
+(``--fmi 3``, the plant included); FMI 3.0 specifics: :mod:`harness.fmu_fmi3`. The zip entries
+carry a fixed time stamp (:data:`ZIP_STAMP`): the same design gives the same ``.fmu`` bytes.
 """
 from __future__ import annotations
 
@@ -49,6 +51,7 @@ API_KEYS = ("fault_after", "sensor_range", "shunt_range")
 BINARY_DIRS = {"2": "linux64", "3": "x86_64-linux"}
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra"]
 VERSION = "0.1.0"
+ZIP_STAMP = (1980, 1, 1, 0, 0, 0)
 
 def _pick(man: dict, stem: str, ext: str) -> str:
     """The firmware file of a module: the prefixed header ``<prefix>_controller.h`` (the bare
@@ -179,17 +182,16 @@ def render(spec: UnitSpec, man: dict, design: dict, guid: str, fmi: str = "2") -
                input_indices=[i + 1 for i, v in enumerate(spec.variables) if v.causality == "input"],
                output_indices=[i + 1 for i, v in enumerate(spec.variables) if v.causality == "output"])
     env = _env()
+    template = f"fmi{fmi}_{spec.wrapper}.c.j2"
+    out = {"modelDescription.xml": env.get_template(f"fmi{fmi}_modelDescription.xml.j2")}
     if fmi == "3":
         from flutterquell.harness import fmu_fmi3
-        if spec.template != "fmi2_law.c.j2":
-            raise FmuBlocked(f"FMI 3.0: the {spec.kind} unit is built for FMI 2.0 only (use --fmi 2)")
-        ctx.update(time_vr=len(spec.variables), fmi3_stubs=fmu_fmi3.stubs(fmi_headers_dir()),
+        done = fmu_fmi3.PLANT_IMPLEMENTED if spec.wrapper == "plant" else fmu_fmi3.IMPLEMENTED
+        ctx.update(time_vr=len(spec.variables), fmi3_stubs=fmu_fmi3.stubs(fmi_headers_dir(), done),
                    input_vrs=[v.vr for v in spec.variables if v.causality == "input"])
-        return {"modelDescription.xml": env.get_template("fmi3_modelDescription.xml.j2").render(**ctx),
-                f"{spec.model_identifier}.c": env.get_template("fmi3_law.c.j2").render(**ctx),
-                "sources/buildDescription.xml": env.get_template("fmi3_buildDescription.xml.j2").render(**ctx)}
-    return {"modelDescription.xml": env.get_template("fmi2_modelDescription.xml.j2").render(**ctx),
-            f"{spec.model_identifier}.c": env.get_template(spec.template).render(**ctx)}
+        out["sources/buildDescription.xml"] = env.get_template("fmi3_buildDescription.xml.j2")
+    out[f"{spec.model_identifier}.c"] = env.get_template(template)
+    return {name: t.render(**ctx) for name, t in out.items()}
 
 
 def fmi_headers_dir() -> Path:
@@ -237,8 +239,10 @@ def write_unit(spec: UnitSpec, design: dict, man: dict, dest: Path, fmi: str = "
         part = Path(tmp) / "unit.fmu"
         with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
             for p in sorted(root.rglob("*")):
-                if p.is_file():
-                    z.write(p, p.relative_to(root).as_posix())
+                if p.is_file():      # fixed stamp: the same design gives the same bytes
+                    info = zipfile.ZipInfo(p.relative_to(root).as_posix(), date_time=ZIP_STAMP)
+                    info.external_attr = 0o644 << 16
+                    z.writestr(info, p.read_bytes(), zipfile.ZIP_DEFLATED)
         os.replace(part, dest)
     return dest
 
@@ -280,9 +284,6 @@ def build_units(design_dir, what: list[str] | None = None, fmi: str = "2", progr
                        f"API (regenerate it: flutterquell codegen {d})")
     specs, notes = [], []
     for kind in what or list(KINDS):
-        if fmi == "3" and kind == "plant":
-            notes.append("no plant unit: FMI 3.0: the plant unit is built for FMI 2.0 only (use --fmi 2)")
-            continue
         try:
             specs.append(_spec(kind, design, man, fw))
         except FmuBlocked as e:
@@ -329,5 +330,7 @@ def add_parser(sub) -> None:
     s.add_argument("dir", help="design folder (design.json + firmware/)")
     s.add_argument("--what", default=None, metavar="LIST",
                    help="units to build, comma-separated from controller, shunt, plant (default: all the design has)")
-    s.add_argument("--fmi", default="2", metavar="2|3", help="FMI version (default 2: FMI 2.0 co-simulation)")
+    s.add_argument("--fmi", default="2", metavar="2|3",
+                   help="FMI version of every unit, plant included (default 2: FMI 2.0 co-simulation; "
+                        "3: FMI 3.0 co-simulation, binaries/x86_64-linux/)")
     s.set_defaults(func=_cmd_fmu)
