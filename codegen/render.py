@@ -23,6 +23,16 @@ from flutterquell.design.identifiers import C_KEYWORDS  # one list of C keywords
 
 from . import fault_policy as fp
 from . import reference as ref
+from .context import (
+    CoefficientTable,
+    FixedContext,
+    FloatContext,
+    PatchRow,
+    RenderContext,
+    SensorRow,
+    ShuntRow,
+    VectorRow,
+)
 from flutterquell.design.errors import BadInputError
 
 CODEGEN_VERSION = "0.1.0"
@@ -38,6 +48,10 @@ TEMPLATED_FILES = ("controller.h", "controller.c", "shunt.h", "shunt.c", "test_v
 COPIED_FILES = ("fq_util.h",)
 # the files whose fixed-point version has its own template (templates/fixed/<name>.j2)
 TYPE_SPECIFIC_FILES = ("controller.h", "controller.c", "shunt.c", "test_vectors.h", "test_runner.c")
+# the forwarding headers controller.h / shunt.h: one template, its own two variables besides the context
+FORWARD_TEMPLATE = "forward.h.j2"
+FORWARD_VARS = ("short", "full")
+RANGES_FILE = "signal_ranges.json"         # the fixed-point firmware's signal ranges (written beside it)
 
 # names the C standard library reserves as macro prefixes (C11 7.31); the upper-case prefix
 # becomes the start of every generated macro, so it must not fall in these
@@ -341,18 +355,19 @@ def file_names(prefix: str) -> dict:
 def sensor_rows(design: dict, names: dict, P: str, y_range) -> list:
     """Template rows of the sensors: index macro, name, kind, unit, full-scale range."""
     sens = design["active"]["observer"]["sensors"]
-    return [{"macro": f"{P}_Y_{n.upper()}", "index": f"{i}u", "name": n,
-             "comment": comment_text(f"{s.get('kind', '?')} [{s.get('unit', '?')}]"
-                                     + (f" at x = {s['x']:.6g} m, y = {s['y']:.6g} m" if s.get("x") is not None else "")
-                                     + (f" of patch {s['patch']}" if s.get("patch") else "")
-                                     + f", range +-{float(y_range[i]):.6g}")}
+    return [SensorRow(macro=f"{P}_Y_{n.upper()}", index=f"{i}u",
+                      comment=comment_text(f"{s.get('kind', '?')} [{s.get('unit', '?')}]"
+                                           + (f" at x = {s['x']:.6g} m, y = {s['y']:.6g} m"
+                                              if s.get("x") is not None else "")
+                                           + (f" of patch {s['patch']}" if s.get("patch") else "")
+                                           + f", range +-{float(y_range[i]):.6g}"))
             for i, (n, s) in enumerate(zip(names["sensors"], sens))]
 
 
 def patch_rows(names: dict, P: str, V_max) -> list:
     """Template rows of the patches: index macro, name and V_max (V)."""
-    return [{"macro": f"{P}_U_{n.upper()}", "index": f"{i}u", "name": n,
-             "comment": comment_text(f"patch {n}: V_max = {V_max[i]:.6g} V")}
+    return [PatchRow(macro=f"{P}_U_{n.upper()}", index=f"{i}u",
+                     comment=comment_text(f"patch {n}: V_max = {V_max[i]:.6g} V"))
             for i, n in enumerate(names["patches"])]
 
 
@@ -361,14 +376,14 @@ def shunt_rows(design: dict, names: dict, P: str, sos, lit) -> list:
     out = []
     ns = len(names["shunts"])
     for j, (n, s) in enumerate(zip(names["shunts"], design["shunts"])):
-        out.append({
-            "macro": f"{P}_SHUNT_{n.upper()}", "index": f"{j}u", "name": n,
-            "comment": comment_text(f"patch {n}: R = {float(s['R_ohm']):.9g} ohm, L = {float(s['L_henry']):.9g} H, "
-                                    f"f_e = {float(s['electrical_frequency_hz']):.9g} Hz, "
-                                    f"limit {float(s['current_limit_A']):.6g} A"),
-            "coefs": ", ".join(lit(c) for c in sos[j]) if lit is not None else "",
-            "sep": "" if j + 1 == ns else ",",
-        })
+        out.append(ShuntRow(
+            macro=f"{P}_SHUNT_{n.upper()}", index=f"{j}u",
+            comment=comment_text(f"patch {n}: R = {float(s['R_ohm']):.9g} ohm, L = {float(s['L_henry']):.9g} H, "
+                                 f"f_e = {float(s['electrical_frequency_hz']):.9g} Hz, "
+                                 f"limit {float(s['current_limit_A']):.6g} A"),
+            coefs=", ".join(lit(c) for c in sos[j]) if lit is not None else "",
+            sep="" if j + 1 == ns else ",",
+        ))
     return out
 
 
@@ -421,9 +436,8 @@ def float_tables(design: dict, cc, lit, P: str, prefix: str, st: dict) -> list:
         {"name": f"{prefix}_V_max", "dims": f"[{P}_NU]", "lines": vector_lines(cc.V_max, lit),
          "comment": ["V_max: full-scale patch voltage, volts per unit command (design.json active.V_max), m."]},
     ]
-    for tb in t:
-        tb["comment"] = [comment_text(c) for c in tb["comment"]]
-    return t
+    return [CoefficientTable(name=tb["name"], dims=tb["dims"], lines=tb["lines"],
+                             comment=[comment_text(c) for c in tb["comment"]]) for tb in t]
 
 
 def float_expressions(prefix: str, P: str, sfx: str, st: dict) -> dict:
@@ -483,10 +497,14 @@ def vector_description(n_y: int, n_v: int, p: int, ns: int) -> list:
         f"adversarial samples (channel 0 and {ns - 1}); expected values from codegen.reference.ShuntLaw.")]
 
 
+def vector_rows(strings) -> list:
+    """:class:`VectorRow` s of the row texts ``strings``, each but the last followed by ','."""
+    return [VectorRow(text=t, sep="," if k + 1 < len(strings) else "") for k, t in enumerate(strings)]
+
+
 def test_vector_rows(num, y, v, rc, rs, lit) -> dict:
     """The test-vector tables (inputs and expected outputs) as C initialiser rows."""
-    def rows(strings):
-        return [{"text": t, "sep": "," if k + 1 < len(strings) else ""} for k, t in enumerate(strings)]
+    rows = vector_rows
 
     def words(arr):
         return _lines([f"{int(b)}u" for b in np.asarray(arr, int)], 16)
@@ -502,7 +520,8 @@ def test_vector_rows(num, y, v, rc, rs, lit) -> dict:
 
 def common_context(design: dict, design_sha256: str, numeric_type: str, prefix: str, cc, sc, names: dict,
                    real_name: str, lit) -> dict:
-    """The context entries shared by every numeric type (names, sizes, rows, manifest facts)."""
+    """The fields of :class:`~codegen.context.RenderContext` (shared by every numeric type: names,
+    sizes, rows, manifest facts) as keyword arguments, for a builder to complete or override."""
     P = prefix.upper()
     nx, p, m = cc.sizes
     ns = sc.n
@@ -522,7 +541,6 @@ def common_context(design: dict, design_sha256: str, numeric_type: str, prefix: 
         "u_max_txt": f"{cc.u_max:.9g}", "fault_after": cc.fault_after,
         "sensors": sensor_rows(design, names, P, cc.y_range), "patches": patch_rows(names, P, cc.V_max),
         "shunts": shunt_rows(design, names, P, sc.sos, lit),
-        "a2_zero": bool(np.all(sc.sos[:, 4] == 0.0)),
         "mac_shunt": (4 if np.all(sc.sos[:, 4] == 0.0) else 5) * ns,
         "tv_reset_steps": "50u",
         "sensor_names_json": json.dumps(names["sensors"]), "patch_names_json": json.dumps(names["patches"]),
@@ -541,7 +559,6 @@ def common_context(design: dict, design_sha256: str, numeric_type: str, prefix: 
     }
     ctx.update(file_names(prefix))
     ctx.update(macs(cc, st))
-    ctx["structure"] = st
     return ctx
 
 
@@ -561,7 +578,7 @@ def coefficients(design: dict, numeric_type: str):
 
 
 def build_float_context(design: dict, design_sha256: str, numeric_type: str = "double",
-                        prefix: str | None = None) -> dict:
+                        prefix: str | None = None) -> FloatContext:
     """Everything the templates need, for one design and a floating-point type (double, float);
     the fixed-point context is :func:`codegen.render_fixed.build_fixed_context`."""
     num = Numbers(numeric_type)
@@ -590,11 +607,11 @@ def build_float_context(design: dict, design_sha256: str, numeric_type: str = "d
 
     ctx = common_context(design, design_sha256, numeric_type, prefix, cc, sc, names, f"{prefix}_real", lit)
     sfx = "_d" if numeric_type == "double" else "_f"
-    st = ctx["structure"]
+    st = structure(cc)
     ctx.update(float_expressions(prefix, P, sfx, st))
     ctx.update(test_vector_rows(num, y, v, rc, rs, lit))
     ctx.update({
-        "sfx": sfx, "T": f"{prefix}_real",
+        "sfx": sfx, "a2_zero": bool(np.all(sc.sos[:, 4] == 0.0)),
         "sample_period": lit(cc.sample_period_s), "shunt_sample_period": lit(sc.sample_period_s),
         "u_max": lit(cc.u_max), "zero": lit(0.0),
         "ctl_tables": float_tables(design, cc, lit, P, prefix, st),
@@ -611,7 +628,7 @@ def build_float_context(design: dict, design_sha256: str, numeric_type: str = "d
         "bound_u_list": json.dumps([float(t) for t in bc["u"]]),
         "bound_i_list": json.dumps([float(t) for t in bs["i"]]),
     })
-    return ctx
+    return FloatContext(**ctx)
 
 
 def environment() -> Environment:
@@ -621,22 +638,30 @@ def environment() -> Environment:
                        autoescape=False)
 
 
-def render_files(ctx: dict) -> dict:
-    """{file name: text} of one firmware folder (templates rendered, helpers copied)."""
+def template_paths(numeric_type: str) -> dict:
+    """{output file (before the headers get their prefix): template path under TEMPLATE_DIR} of
+    ``numeric_type``; the forwarding headers are rendered from :data:`FORWARD_TEMPLATE` besides."""
+    own = TYPE_SPECIFIC_FILES if numeric_type == "fixed" else ()
+    return {name: ("fixed/" if name in own else "") + name + ".j2" for name in TEMPLATED_FILES}
+
+
+def render_files(ctx: RenderContext) -> dict:
+    """{file name: text} of one firmware folder (templates rendered, helpers copied) from a
+    :class:`~codegen.context.FloatContext` or :class:`~codegen.context.FixedContext`."""
+    if not isinstance(ctx, (FloatContext, FixedContext)):
+        raise TypeError(f"render_files needs a FloatContext or FixedContext, got {type(ctx).__name__}")
     env = environment()
     files = {}
-    fixed = ctx["real"] == "fixed"
-    renamed = {"controller.h": ctx["ctl_header_name"], "shunt.h": ctx["sh_header_name"]}
-    for name in TEMPLATED_FILES:
-        own = fixed and name in TYPE_SPECIFIC_FILES
-        text = env.get_template(("fixed/" if own else "") + name + ".j2").render(**ctx)
-        files[renamed.get(name, name)] = text
+    tv = ctx.template_vars()
+    renamed = {"controller.h": ctx.ctl_header_name, "shunt.h": ctx.sh_header_name}
+    for name, path in template_paths(ctx.real).items():
+        files[renamed.get(name, name)] = env.get_template(path).render(tv)
     for short, full in renamed.items():           # the short names forward to the prefixed headers
-        files[short] = env.get_template("forward.h.j2").render(short=short, full=full, **ctx)
+        files[short] = env.get_template(FORWARD_TEMPLATE).render(tv, **dict(zip(FORWARD_VARS, (short, full))))
     for name in COPIED_FILES:
         files[name] = UTIL_HEADER.read_text(encoding="utf-8")
-    if fixed:
-        files["signal_ranges.json"] = ctx["ranges_text"]
+    if isinstance(ctx, FixedContext):
+        files[RANGES_FILE] = ctx.ranges_text
     for name, text in files.items():
         try:
             text.encode("ascii")

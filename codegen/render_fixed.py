@@ -15,8 +15,10 @@ import numpy as np
 from . import fixed_point as fx
 from . import ranges as scaling
 from . import reference as ref
+from .context import FixedCoefficientTable, FixedContext, FixedPatchRow, FixedSensorRow, FixedShuntRow
 from .render import (
     COPIED_FILES,
+    RANGES_FILE,
     TEMPLATED_FILES,
     CodegenError,
     _lines,
@@ -27,9 +29,8 @@ from .render import (
     resolve_prefix,
     validate_design,
     vector_description,
+    vector_rows,
 )
-
-RANGES_FILE = "signal_ranges.json"
 
 
 def _ints(values) -> list:
@@ -124,39 +125,48 @@ def _shunt_vectors(sc, S, v) -> dict:
 
 
 def _fixed_rows(ctx: dict, design: dict, cc, F, S, names: dict, P: str) -> None:
-    """The format macros of the sensors, patches and shunts (in place on the shared rows)."""
+    """The shared sensor, patch and shunt rows of ``ctx`` extended by their format macros
+    (:class:`FixedSensorRow`, ...; the shunts' coefficients replaced by the integer ones)."""
     sens = design["active"]["observer"]["sensors"]
+    rows = []
     for i, row in enumerate(ctx["sensors"]):
         unit = sens[i].get("unit", "?")
         n = names["sensors"][i]
-        row.update({"frac_macro": f"{P}_Y_{n.upper()}_FRAC", "frac": f"{int(F.f_y[i])}",
-                    "frac_comment": comment_text(f"fraction bits: full scale "
-                                                 f"+-{2.0 ** (31 - int(F.f_y[i])):.6g} {unit}, "
-                                                 f"LSB {2.0 ** -int(F.f_y[i]):.3g} {unit}")})
+        rows.append(FixedSensorRow(**vars(row), frac_macro=f"{P}_Y_{n.upper()}_FRAC", frac=f"{int(F.f_y[i])}",
+                                   frac_comment=comment_text(f"fraction bits: full scale "
+                                                             f"+-{2.0 ** (31 - int(F.f_y[i])):.6g} {unit}, "
+                                                             f"LSB {2.0 ** -int(F.f_y[i]):.3g} {unit}")))
+    ctx["sensors"] = rows
+    rows = []
     for i, row in enumerate(ctx["patches"]):
         n = names["patches"][i]
-        row.update({"frac_macro": f"{P}_U_{n.upper()}_FRAC", "frac": f"{int(F.f_u[i])}",
-                    "frac_comment": comment_text(f"fraction bits of u: LSB {2.0 ** -int(F.f_u[i]):.3g}"),
-                    "volts_frac_macro": f"{P}_VOLTS_{n.upper()}_FRAC", "volts_frac": f"{int(F.f_volts[i])}",
-                    "volts_frac_comment": comment_text(
-                        f"fraction bits of volts: LSB {2.0 ** -int(F.f_volts[i]):.3g} V")})
+        rows.append(FixedPatchRow(
+            **vars(row), frac_macro=f"{P}_U_{n.upper()}_FRAC", frac=f"{int(F.f_u[i])}",
+            frac_comment=comment_text(f"fraction bits of u: LSB {2.0 ** -int(F.f_u[i]):.3g}"),
+            volts_frac_macro=f"{P}_VOLTS_{n.upper()}_FRAC", volts_frac=f"{int(F.f_volts[i])}",
+            volts_frac_comment=comment_text(f"fraction bits of volts: LSB {2.0 ** -int(F.f_volts[i]):.3g} V")))
+    ctx["patches"] = rows
     q, shifts = S.table()
+    rows = []
     for j, row in enumerate(ctx["shunts"]):
         n = names["shunts"][j]
-        row.update({
-            "coefs": ", ".join(_ints(q[j])), "shifts": ", ".join(f"{int(x)}u" for x in shifts[j]),
-            "v_frac_macro": f"{P}_SHUNT_{n.upper()}_V_FRAC", "v_frac": f"{int(S.f_v[j])}",
-            "v_frac_comment": comment_text(f"voltage fraction bits: full scale +-{2.0 ** (31 - int(S.f_v[j])):.6g} V"),
-            "i_frac_macro": f"{P}_SHUNT_{n.upper()}_I_FRAC", "i_frac": f"{int(S.f_i[j])}",
-            "i_frac_comment": comment_text(f"current fraction bits: LSB {2.0 ** -int(S.f_i[j]):.3g} A")})
+        shared = {k: v for k, v in vars(row).items() if k != "coefs"}
+        rows.append(FixedShuntRow(
+            **shared, coefs=", ".join(_ints(q[j])), shifts=", ".join(f"{int(x)}u" for x in shifts[j]),
+            v_frac_macro=f"{P}_SHUNT_{n.upper()}_V_FRAC", v_frac=f"{int(S.f_v[j])}",
+            v_frac_comment=comment_text(f"voltage fraction bits: full scale +-{2.0 ** (31 - int(S.f_v[j])):.6g} V"),
+            i_frac_macro=f"{P}_SHUNT_{n.upper()}_I_FRAC", i_frac=f"{int(S.f_i[j])}",
+            i_frac_comment=comment_text(f"current fraction bits: LSB {2.0 ** -int(S.f_i[j]):.3g} A")))
+    ctx["shunts"] = rows
 
 
 def _fixed_tables(F, prefix: str, P: str) -> list:
+    """The integer coefficient tables and rounding shifts of the fixed-point controller."""
     nx, p, m = F.sizes
 
     def tab(name, ctype, dims, lines, comment):
-        return {"name": f"{prefix}_{name}", "ctype": ctype, "dims": dims, "lines": lines,
-                "comment": [comment_text(c) for c in comment]}
+        return FixedCoefficientTable(name=f"{prefix}_{name}", ctype=ctype, dims=dims, lines=lines,
+                                     comment=[comment_text(c) for c in comment])
 
     diag = lambda rows, off: np.array([rows.q[k, off + k] for k in range(rows.q.shape[0])])  # noqa: E731
     u8 = lambda vals: _lines([f"{int(x)}u" for x in vals], 16)                                # noqa: E731
@@ -222,7 +232,7 @@ def _fixed_notes(cv: dict, sv: dict, n_y: int, n_v: int, p: int, ns: int) -> tup
 
 
 def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ranges: dict,
-                        headroom: float = fx.HEADROOM) -> dict:
+                        headroom: float = fx.HEADROOM) -> FixedContext:
     """Everything the fixed-point templates need (shared entries from :func:`common_context`)."""
     sizes = validate_design(design)
     prefix = resolve_prefix(design, "fixed", prefix)
@@ -262,8 +272,7 @@ def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ra
     }
 
     def rows(arr):
-        strings = [", ".join(_ints(r)) for r in np.asarray(arr, np.int64)]
-        return [{"text": t, "sep": "," if k + 1 < len(strings) else ""} for k, t in enumerate(strings)]
+        return vector_rows([", ".join(_ints(r)) for r in np.asarray(arr, np.int64)])
 
     def words(arr):
         return _lines([f"{int(x)}u" for x in arr], 16)
@@ -271,7 +280,7 @@ def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ra
     ctx["header"][-1] = ("Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed "
                          f"--prefix {prefix}` (formats from {RANGES_FILE}).")
     ctx.update({
-        "T": f"{prefix}_q", "headroom_txt": f"{headroom:g}",
+        "headroom_txt": f"{headroom:g}",
         "sample_period": c_double(cc.sample_period_s), "shunt_sample_period": c_double(sc.sample_period_s),
         "ctl_tables": _fixed_tables(F, prefix, P),
         "shunt_limits": int_vector_lines(S.imax_q),
@@ -299,7 +308,7 @@ def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ra
         "fixed_point_json": json.dumps(fixed_info, sort_keys=True),
         "ranges_text": json.dumps(ranges, indent=1, sort_keys=True) + "\n",
     })
-    return ctx
+    return FixedContext(**ctx)
 
 
 def ranges_or_error(ranges) -> dict:
