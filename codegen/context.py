@@ -14,7 +14,7 @@ no logic beyond the type check of the fields. Constructing a context with a miss
 unknown field is a ``TypeError``; a field of the wrong type is a :class:`TypeError` naming it
 (a list given for a ``tuple[...]`` field is stored as a tuple, so no context is mutable). The
 templates are rendered with ``jinja2.StrictUndefined``, so a template reading a name or an
-attribute that is not a field fails at render time; ``tests/test_codegen.py`` checks that the
+attribute that is not a field fails at render time; ``tests/test_render_context.py`` checks that the
 fields are exactly the names the templates read.
 """
 from __future__ import annotations
