@@ -4,7 +4,8 @@ It runs nothing: no plant, no simulator, no suppression design, no cffi, no harn
 
 
 * :func:`codegen.generate.generate` / :func:`codegen.generate.main_codegen`: write ``DIR/firmware/``.
-* :mod:`codegen.render`: context, number formatting, identifier checks (:class:`CodegenError`).
+* :mod:`codegen.render`: context building, number formatting, identifier checks (:class:`CodegenError`).
+* :mod:`codegen.context`: the typed render context the templates read (frozen dataclasses).
 * :mod:`codegen.reference`: the Python reference of the generated code and its test vectors.
 """
 from .render import CODEGEN_VERSION, CodegenError

@@ -15,6 +15,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from .context import RenderContext
 from .render import NUMERIC_TYPES, CodegenError, build_float_context, render_files
 from .render_fixed import build_fixed_context, ranges_or_error
 
@@ -57,9 +58,11 @@ def load_ranges(path) -> dict:
 
 
 def build_context(design: dict, design_sha256: str, numeric_type: str = "double", prefix: str | None = None,
-                  ranges: dict | None = None) -> dict:
-    """The template context of one design and numeric type (``ranges``: the signal ranges the
-    fixed-point formats are chosen from, :mod:`harness.scaling`; fixed only)."""
+                  ranges: dict | None = None) -> RenderContext:
+    """The typed template context of one design and numeric type, a
+    :class:`~codegen.context.FloatContext` or :class:`~codegen.context.FixedContext`
+    (``ranges``: the signal ranges the fixed-point formats are chosen from,
+    :mod:`harness.scaling`; fixed only)."""
     if numeric_type == "fixed":
         return build_fixed_context(design, design_sha256, prefix, ranges_or_error(ranges))
     return build_float_context(design, design_sha256, numeric_type, prefix)

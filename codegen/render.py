@@ -1,7 +1,10 @@
 """Context building, number formatting and identifier checks of the firmware generator.
 
 Everything the templates print is computed here; the templates only place prepared strings
-(loops over prepared lists, no arithmetic, no formatting decisions). Numbers are printed so
+(loops over prepared lists, no arithmetic, no formatting decisions). The builders return the
+typed context of :mod:`codegen.context` (:class:`~codegen.context.FloatContext`; the
+fixed-point one is built in :mod:`codegen.render_fixed`), whose fields are the only names a
+template can read (``StrictUndefined``: anything else fails at render time). Numbers are printed so
 they read back exactly: a double with 17 significant digits (``%.16e``, checked with
 ``float(text) == value``), a float with 9 significant digits and the ``f`` suffix (checked
 through ``numpy.float32``). Every identifier that comes from a design (prefix, sensor and
