@@ -84,7 +84,7 @@ def paper_table(inp: RunInputs) -> Table:
 
 def stand_in_note(inp: RunInputs) -> Para | None:
     """Why the case's stand-in patch was chosen (:data:`flutterquell.design.paper.STAND_IN_PATCHES`),
-    with our f(1,1), closed-form (Hagood) L and patch areas against the paper's 64.07 Hz and 25 H."""
+    with our f(1,1), closed-form (Hagood) L and patch areas beside the paper's f(1,1) and L."""
     d = inp.design
     text = paper.STAND_IN_PATCHES.get(d.get("case", {}).get("name", ""))
     if not text:
