@@ -314,13 +314,30 @@ def paper_basis(modes: linear.Modes, n_flow: int = 6, cluster_rtol: float = 0.05
     return sorted(idx)
 
 
+def _converged(aero, tol: float, full_lambda: float, full_lambda_damped: float | None, mu_over_mach: float) -> bool:
+    """Whether a candidate basis places the undamped flutter boundary (and, given
+    ``full_lambda_damped``, the damped one) within ``tol`` of the full model's."""
+    try:
+        lam = linear.flutter_boundary(aero).lambda_cr
+    except linear.AnalysisError:
+        return False
+    if abs(lam - full_lambda) > tol * full_lambda:
+        return False
+    if not full_lambda_damped:
+        return True
+    lam_d = linear.flutter_boundary(aero, mu_over_mach).lambda_cr_damped
+    return lam_d is not None and abs(lam_d - full_lambda_damped) <= tol * full_lambda_damped
+
+
 def select_basis(model, modes: linear.Modes, spec="auto", KG=None, tol: float = 0.01, full_lambda: float | None = None,
-                 min_modes: int = 2):
+                 min_modes: int = 2, full_lambda_damped: float | None = None, mu_over_mach: float = 0.0):
     """Resolve a basis request: ``"auto"`` (``None`` too), ``"paper"``, an integer N (the N lowest modes),
     or a list of [m, n] labels / mode indices.
 
     ``"auto"`` takes modes in ascending frequency (at least ``min_modes``) until the reduced
-    model's undamped flutter boundary is within ``tol`` of ``full_lambda`` (the 40-mode one).
+    model's undamped flutter boundary is within ``tol`` of ``full_lambda`` (the 40-mode one)
+    and, given ``full_lambda_damped`` (the full model's boundary with ``mu_over_mach``), its
+    boundary with aerodynamic damping too (the one the nonlinear plant sees).
     """
     if spec == "paper":
         return paper_basis(modes)
@@ -333,15 +350,13 @@ def select_basis(model, modes: linear.Modes, spec="auto", KG=None, tol: float = 
         if full_lambda is None:
             raise ReductionError("reduction.modes = 'auto' needs the full model's flutter boundary")
         for k in range(max(2, min_modes), len(modes.omega) + 1):
-            aero = linear.ModalAero.project(model, modes.phi[:, :k], KG)
-            try:
-                lam = linear.flutter_boundary(aero).lambda_cr
-            except linear.AnalysisError:
-                continue
-            if abs(lam - full_lambda) <= tol * full_lambda:
+            if _converged(linear.ModalAero.project(model, modes.phi[:, :k], KG), tol, full_lambda,
+                          full_lambda_damped, mu_over_mach):
                 return list(range(k))
-        raise ReductionError(f"reduction.modes = 'auto': no basis of up to {len(modes.omega)} modes "
-                             f"reaches lambda_cr within {tol:.0%} of {full_lambda:.4g}")
+        what = f"lambda_cr within {tol:.0%} of {full_lambda:.4g}"
+        if full_lambda_damped:
+            what += f" (and {full_lambda_damped:.4g} with aerodynamic damping)"
+        raise ReductionError(f"reduction.modes = 'auto': no basis of up to {len(modes.omega)} modes reaches {what}")
     idx = []
     for item in spec:
         if isinstance(item, int):

@@ -68,8 +68,8 @@ def basis_warning(lam_reduced: float, lam_full: float, labels: list, lam_reduced
 def reduction_spec(case):
     """``[reduction]`` of a case: ``(modes, n_modes, min_modes)``.
 
-    ``modes``: "auto" (default: the lowest modes until the reduced lambda_cr is within 1 %
-    of the full model's), "paper" (the six (m, 1) modes, the paper's choice, which misses
+    ``modes``: "auto" (default: the lowest modes until the reduced lambda_cr, undamped and
+    with the case's mu/M, is within 1 % of the full model's), "paper" (the six (m, 1) modes, the paper's choice, which misses
     the bending-twisting coupling of general laminates), an integer N (the N lowest modes)
     or a list of [m, n]; ``n_modes``: modes computed to choose from (default 40);
     ``min_modes``: the least "auto" may take (default 2).
@@ -98,7 +98,8 @@ def reduced_setup(case, spec=None, n_modes: int | None = None) -> ReducedSetup:
     full_basis = linear.modes(model, n_modes, KG=KG) if KG is not None else modes
     fb_full = linear.flutter_boundary(linear.ModalAero.project(model, full_basis.phi, KG), case.flow.mu_over_mach)
     lam_full, lam_full_d = fb_full.lambda_cr, fb_full.lambda_cr_damped
-    basis = modal.select_basis(model, modes, spec, KG=KG, full_lambda=lam_full, min_modes=min_modes)
+    basis = modal.select_basis(model, modes, spec, KG=KG, full_lambda=lam_full, min_modes=min_modes,
+                               full_lambda_damped=lam_full_d, mu_over_mach=case.flow.mu_over_mach)
     rom = modal.reduce(model, modes, basis, loads.load_cases(model, dist))
     aero = rom.aero(dT if KG is not None else 0.0)
     try:

@@ -292,3 +292,23 @@ def test_paper_single_flutters_in_the_full_damped_model():
     assert s.lambda_cr_full_damped < 290.0 < s.lambda_cr_full
     assert s.lambda_cr_reduced_damped == pytest.approx(s.lambda_cr_full_damped, rel=0.01)
     assert s.basis_warning is None
+
+
+def test_auto_basis_needs_the_damped_boundary_converged_too(monkeypatch):
+    """"auto" stops at the first basis whose undamped AND damped flutter boundaries are both
+    within 1 % of the full model's (scripted boundaries per basis size: the undamped one
+    converges at 3 modes, the damped one only at 5)."""
+    from types import SimpleNamespace
+
+    from flutterquell.design import linear, modal
+    undamped = {2: 250.0, 3: 299.0, 4: 300.5, 5: 300.2, 6: 300.0}
+    damped = {2: 240.0, 3: 270.0, 4: 284.0, 5: 289.5, 6: 290.0}
+    monkeypatch.setattr(linear.ModalAero, "project", classmethod(lambda cls, model, phi, KG=None: phi.shape[1]))
+    monkeypatch.setattr(linear, "flutter_boundary", lambda k, mu=0.0: SimpleNamespace(
+        lambda_cr=undamped[k], lambda_cr_damped=damped[k] if mu > 0 else None))
+    modes = SimpleNamespace(omega=np.ones(6), phi=np.zeros((4, 6)))
+    assert modal.select_basis(None, modes, "auto", full_lambda=300.0) == [0, 1, 2]
+    assert modal.select_basis(None, modes, "auto", full_lambda=300.0, full_lambda_damped=290.0,
+                              mu_over_mach=0.01) == [0, 1, 2, 3, 4]
+    with pytest.raises(modal.ReductionError, match="with aerodynamic damping"):
+        modal.select_basis(None, modes, "auto", full_lambda=300.0, full_lambda_damped=200.0, mu_over_mach=0.01)
