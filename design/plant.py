@@ -58,6 +58,10 @@ def _pairs(X: np.ndarray, iu: np.ndarray, ju: np.ndarray) -> np.ndarray:
     return Xp
 
 
+INITIAL_W_OVER_H = 0.01
+"""The initial disturbance of every verification and SIL run: mode 1 at w/h = 0.01."""
+
+
 class ReducedPlant:
     """Nonlinear reduced plant at flow ``lam``, ``mu_over_mach`` and temperature ``dT`` (K).
 
@@ -315,7 +319,7 @@ class ReducedPlant:
             self._set_held_voltage(self._u)
 
     # --- state ------------------------------------------------------------------------
-    def initial_condition(self, w_over_h: float = 0.01) -> np.ndarray:
+    def initial_condition(self, w_over_h: float = INITIAL_W_OVER_H) -> np.ndarray:
         """Modal coordinates of a mode-1 disturbance with peak |w| = w_over_h * h (default start)."""
         x = np.zeros(self.rom.n)
         x[0] = w_over_h * self.rom.h / self.rom.w_peak[0]

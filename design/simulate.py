@@ -69,8 +69,9 @@ def reduction_spec(case):
     """``[reduction]`` of a case: ``(modes, n_modes, min_modes)``.
 
     ``modes``: "auto" (default: the lowest modes until the reduced lambda_cr, undamped and
-    with the case's mu/M, is within 1 % of the full model's), "paper" (the six (m, 1) modes, the paper's choice, which misses
-    the bending-twisting coupling of general laminates), an integer N (the N lowest modes)
+    with the case's mu/M, is within 1 % of the full model's), "paper" (the six (m, 1) modes,
+    the paper's choice, which misses the bending-twisting coupling of general laminates), an
+    integer N (the N lowest modes)
     or a list of [m, n]; ``n_modes``: modes computed to choose from (default 40);
     ``min_modes``: the least "auto" may take (default 2).
     """

@@ -29,7 +29,7 @@ from .case import CaseError
 from .case_sections import section
 from .lqr import DesignError
 from .modal import add_sensor_rows
-from .plant import ReducedPlant
+from .plant import INITIAL_W_OVER_H, ReducedPlant
 from .simulate import ReducedSetup, lco_metrics
 
 def _table(case, name):
@@ -227,7 +227,8 @@ def suppression_metrics(t, w, t_on, max_command_ratio) -> dict:
     settling time to 2 % of the uncontrolled amplitude (cycles) and the limit-cycle frequency.
     """
     pre_mask = t < t_on
-    f = lco_metrics(t[pre_mask], w[pre_mask]).frequency_hz
+    before = lco_metrics(t[pre_mask], w[pre_mask])
+    f = before.frequency_hz
     period = 1.0 / f if f else (t[-1] - t[0]) / 20
     pre = (t > t_on - 10 * period) & pre_mask
     last = t > t[-1] - 10 * period
@@ -239,7 +240,8 @@ def suppression_metrics(t, w, t_on, max_command_ratio) -> dict:
             "amplitude_reduction_percent": 100.0 * (1 - amp_c / amp_u) if amp_u else 0.0,
             "static_w_over_h": float(np.mean(w[last])),
             "settling_cycles": settle_index(envelope(t, w, t_on, period), 0.02 * amp_u),
-            "max_command_ratio": float(max_command_ratio), "lco_frequency_hz": f}
+            "max_command_ratio": float(max_command_ratio), "lco_frequency_hz": f,
+            "uncontrolled_state": before.state}
 
 
 def _summarise(mode, t, w, cmd, t_on, max_cmd) -> SuppressionResult:
@@ -372,7 +374,21 @@ def limited_run(setup, passive, sc, plant_factory, state: dict, V0, i_lim, n_ste
     return t, w, cmd, v_ratio
 
 
-def verification_problems(verification: dict, u_max: float) -> list[str]:
+LIMIT_CYCLE_MIN_W_OVER_H = 0.1 * INITIAL_W_OVER_H
+"""Below this uncontrolled oscillation at switch-on (w/h: a tenth of the initial disturbance,
+so the response decayed) the panel has no limit cycle, and a suppression has nothing to show."""
+
+
+def has_limit_cycle(metrics: dict) -> bool:
+    """Whether the uncontrolled run of a suppression result reached a limit cycle (or grew):
+    an oscillation of at least :data:`LIMIT_CYCLE_MIN_W_OVER_H` at switch-on that was not
+    decaying (``uncontrolled_state``, :func:`design.simulate.lco_metrics` of the uncontrolled
+    phase, where recorded)."""
+    return bool(metrics["uncontrolled_amplitude_w_over_h"] >= LIMIT_CYCLE_MIN_W_OVER_H
+                and metrics.get("uncontrolled_state") != "decay")
+
+
+def verification_problems(verification: dict, u_max: float, flutter: dict | None = None) -> list[str]:
     """Why a design's own nonlinear-plant verification fails its criterion (empty: it passes).
 
     The criterion: each law reduces the oscillation amplitude (a suppression that makes the
@@ -383,6 +399,15 @@ def verification_problems(verification: dict, u_max: float) -> list[str]:
     circuits, :func:`verify_passive`, so a ratio over 1 means the limit was not applied).
     """
     out = []
+    first = next((verification[k] for k in ("active", "passive") if verification.get(k)), None)
+    if first is not None and not has_limit_cycle(first):
+        ratio = (flutter or {}).get("lambda_over_lambda_cr_damped")
+        where = f" (lambda / lambda_cr,damped = {ratio:.3g})" if ratio else ""
+        out.append(f"the uncontrolled panel has no limit cycle at the case's flow{where}: its oscillation "
+                   f"decays from the initial {INITIAL_W_OVER_H:g} w/h ({first['uncontrolled_amplitude_w_over_h']:.3g} "
+                   "at switch-on), so there is nothing to suppress; raise [flow] lambda past the flutter boundary "
+                   "(flutterquell analyze CASE)")
+        return out
     for mode in ("active", "passive"):
         m = verification.get(mode)
         if not m:

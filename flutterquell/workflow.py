@@ -86,7 +86,7 @@ def design_step(case, out: Path, progress=None, verify: bool = True, engine: str
     from flutterquell.design.lqr import DesignError
     from flutterquell.design.suppression import verification_problems
     d, hist = design_case(case, verify=verify, progress=progress, plant_factory=plant_class(engine))
-    bad = verification_problems(d["verification"], d["active"]["u_max"]) if verify else []
+    bad = verification_problems(d["verification"], d["active"]["u_max"], d.get("flutter")) if verify else []
     if bad:
         raise DesignError("verification failed (use --no-verify to write it anyway): " + "; ".join(bad))
     files = {"design.json": design_file.design_text(d)}

@@ -31,7 +31,7 @@ import numpy as np
 from flutterquell.codegen import reference
 from flutterquell.design import design_file
 from flutterquell.design.paper import PASSIVE_REDUCTION_PERCENT
-from flutterquell.design.suppression import envelope, settle_index
+from flutterquell.design.suppression import envelope, has_limit_cycle, settle_index
 
 from . import loop, plant_setup
 
@@ -64,6 +64,9 @@ class Scenario:
              "amplitude_reduction_percent": m["amplitude_reduction_percent"],
              "plant_time_s": self.result.plant_time_s, "firmware_time_s": self.result.firmware_time_s}
         d.update(self.extra)
+        if not has_limit_cycle(m):
+            d["note"] = ("no limit cycle to suppress: the uncontrolled panel decays at this design's flow, "
+                         "so no suppression is shown")
         if getattr(self.result, "state", "ok") != "ok":
             d.update({"state": self.result.state, "divergent_step": self.result.fail_step,
                       "divergent_t_s": self.result.fail_t, "divergent_reason": self.result.reason})
@@ -77,7 +80,8 @@ def load_setup(design: dict):
 
 
 def _complete(m, frac=0.01):
-    return m["controlled_amplitude_w_over_h"] < frac * m["uncontrolled_amplitude_w_over_h"]
+    """Suppressed: a limit cycle to suppress, and the oscillation after below ``frac`` of it."""
+    return has_limit_cycle(m) and m["controlled_amplitude_w_over_h"] < frac * m["uncontrolled_amplitude_w_over_h"]
 
 
 def passive_criterion(claim: float | None, m: dict) -> tuple[str, bool]:
@@ -90,7 +94,7 @@ def passive_criterion(claim: float | None, m: dict) -> tuple[str, bool]:
     if claim is None:
         return "complete: oscillation < 1 % of the uncontrolled", bool(_complete(m))
     crit = f"oscillation reduction >= {claim - 10:.0f} % (paper: about {claim:.0f} %)"
-    return crit, bool(m["amplitude_reduction_percent"] >= claim - 10.0)
+    return crit, bool(has_limit_cycle(m) and m["amplitude_reduction_percent"] >= claim - 10.0)
 
 
 def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False, progress=None,

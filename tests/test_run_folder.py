@@ -208,3 +208,39 @@ def test_read_only_folder_is_refused_before_the_work(tmp_path, capsys):
     finally:
         out.chmod(0o755)
     assert "not writable" in capsys.readouterr().err
+
+
+def test_no_limit_cycle_is_no_verified_suppression():
+    """A decayed uncontrolled response (below a tenth of the initial 0.01 h disturbance) is not a
+    limit cycle: the verification says there is nothing to suppress (one problem, with the flow's
+    margin), instead of reporting a 100 % reduction of nothing."""
+    from flutterquell.design.suppression import verification_problems
+    v = _verification(99.9, 99.9)
+    for m in v.values():
+        m["uncontrolled_amplitude_w_over_h"], m["controlled_amplitude_w_over_h"] = 9.2e-8, 1e-17
+    bad = verification_problems(v, 1.0, {"lambda_over_lambda_cr_damped": 0.968})
+    assert len(bad) == 1 and "no limit cycle" in bad[0] and "0.968" in bad[0] and "[flow] lambda" in bad[0]
+    v["active"]["uncontrolled_amplitude_w_over_h"] = v["passive"]["uncontrolled_amplitude_w_over_h"] = 0.002
+    assert verification_problems(v, 1.0) == []            # a small but living limit cycle
+
+
+def test_sil_does_not_pass_a_scenario_without_a_limit_cycle():
+    from flutterquell.harness import sil
+    lco = {"uncontrolled_amplitude_w_over_h": 0.1, "controlled_amplitude_w_over_h": 1e-6,
+           "amplitude_reduction_percent": 99.999}
+    none = dict(lco, uncontrolled_amplitude_w_over_h=1e-7, controlled_amplitude_w_over_h=1e-17)
+    assert sil._complete(lco) and not sil._complete(none)
+    assert sil.passive_criterion(None, lco)[1] and not sil.passive_criterion(None, none)[1]
+    assert sil.passive_criterion(60.0, lco)[1] and not sil.passive_criterion(60.0, none)[1]
+
+
+def test_design_below_the_flutter_boundary_exits_4(tmp_path, capsys):
+    """The tiny case at lambda = 150, below its boundary (221; the response decays over its short
+    0.25 s uncontrolled phase): exit 4, the reason, nothing written."""
+    from tests.envelope_helpers import TINY_CASE
+    case = tmp_path / "below.toml"
+    case.write_text(TINY_CASE.replace("lambda = 230.0", "lambda = 150.0"))
+    out = tmp_path / "o"
+    assert main(["design", str(case), "--out", str(out)]) == 4
+    assert "no limit cycle" in capsys.readouterr().err
+    assert not out.exists()
