@@ -35,7 +35,11 @@ Error bound against the reference
 The reference is :class:`design.control_law.ActiveLaw` on the design's double coefficients.
 The fixed-point law differs from it by (a) the coefficient quantisation ``a_eff - a`` with
 ``a_eff = q 2^-(F - f)``, (b) one rounding of every stored signal (at most half its LSB),
-(c) the quantisation of the inputs, of ``y_offset`` and of the limits. Per step these are
+(c) the quantisation of the inputs, of ``y_offset`` and of the limits. The firmware's split
+precomputes the predicted reading ``yp = C xp + D u`` and command ``up = -K xp`` in the
+update (their formats from the measured xp and u ranges, :meth:`FixedController.derived_ranges`)
+and the output forms ``r = d - yp`` and ``u = sat(up - KM r)``; the errors of yp and up join
+the innovation and command stages. Per step these are
 local errors ``w`` of the same four stages as the float bound of :mod:`codegen.reference`
 (innovation, correction, command, prediction), ``|w| <= |a_eff - a| |x|_max + lsb / 2 (+ ...)``,
 and propagate through the same recursion, so the same noise gain bounds the command error
@@ -215,51 +219,72 @@ class FixedController(fp.ChannelStatus):
     f_u: np.ndarray
     f_volts: np.ndarray
     f_xp: np.ndarray
-    R: Rows                  # innovation [-C | -D | I] on [xp; u_prev; d]
+    f_yp: np.ndarray
+    f_up: np.ndarray
+    R: Rows                  # innovation [I | -I] on [d; yp]
     Z: Rows                  # correction [I | M] on [xp; r]
-    Kr: Rows                 # command -K on xh
+    U: Rows                  # command [I | -KM] on [up; r] (KM = K M)
     V: Rows                  # volts diag(V_max) on u
     AB: Rows                 # prediction [A | B] on [xh; u]
+    Y: Rows                  # predicted reading [C | D] on [xp; u]
+    Kp: Rows                 # predicted command -K on xp
     yoff_q: np.ndarray
     umax_q: np.ndarray
     headroom: float
     xp: np.ndarray = field(default=None)
     u_prev: np.ndarray = field(default=None)
+    yp: np.ndarray = field(default=None)
+    up: np.ndarray = field(default=None)
     clipped: dict = field(default_factory=dict)
     yrange_q: np.ndarray = field(default=None)
     channels: object = field(default=None)
 
+    @staticmethod
+    def derived_ranges(coef, rng: dict) -> tuple:
+        """(yp, up) ranges from the measured ones: |yp| <= |C| |xp| + |D| |u| (a reading less
+        its offset), |up| <= |K| |xp| (the unsaturated command), componentwise upper bounds."""
+        xp, u = np.asarray(rng["xp"], float), np.asarray(rng["u"], float)
+        return np.abs(coef.C) @ xp + np.abs(coef.D) @ u, np.abs(coef.K) @ xp
+
     @classmethod
     def from_coefficients(cls, coef, ranges: dict, headroom: float = HEADROOM) -> "FixedController":
         nx, p, m = coef.sizes
-        rng = {k: np.asarray(ranges[k], float) for k in ("y", "r", "xh", "xp")}
+        rng = {k: np.asarray(ranges[k], float) for k in ("y", "r", "xh", "xp", "u")}
         f_y = np.array([frac_bits(max(rng["y"][i], abs(coef.y_offset[i])), headroom) for i in range(p)])
         f_r = np.array([frac_bits(v, headroom) for v in rng["r"]])
         f_xh = np.array([frac_bits(v, headroom) for v in rng["xh"]])
         f_xp = np.array([frac_bits(v, headroom) for v in rng["xp"]])
+        r_yp, r_up = cls.derived_ranges(coef, rng)
+        f_yp = np.array([frac_bits(v, headroom) for v in r_yp])
+        f_up = np.array([frac_bits(v, headroom) for v in r_up])
         f_u = np.full(m, frac_bits(coef.u_max, 1.0))
         f_volts = np.array([frac_bits(coef.u_max * abs(v), 1.0) for v in coef.V_max])
-        Rm = np.hstack([-coef.C, -coef.D, np.eye(p)])
+        Rm = np.hstack([np.eye(p), -np.eye(p)])
         Zm = np.hstack([np.eye(nx), coef.M])
+        Um = np.hstack([np.eye(m), -coef.KM])
         ABm = np.hstack([coef.A, coef.B])
+        Ym = np.hstack([coef.C, coef.D])
         for _ in range(64):                    # formats only get coarser: terminates
-            R = scale_rows(Rm, np.concatenate([f_xp, f_u, f_y]), f_r, nx + m + 1)
+            R = scale_rows(Rm, np.concatenate([f_y, f_yp]), f_r, 2)
             Z = scale_rows(Zm, np.concatenate([f_xp, f_r]), f_xh, p + 1)
-            Kr = scale_rows(-coef.K, f_xh, f_u, nx)
+            U = scale_rows(Um, np.concatenate([f_up, f_r]), f_u, p + 1)
             V = scale_rows(np.diag(coef.V_max), f_u, f_volts, 1)
             AB = scale_rows(ABm, np.concatenate([f_xh, f_u]), f_xp, nx + m)
-            new = (R.f_out, Z.f_out, Kr.f_out, V.f_out, AB.f_out)
-            old = (f_r, f_xh, f_u, f_volts, f_xp)
+            Y = scale_rows(Ym, np.concatenate([f_xp, f_u]), f_yp, nx + m)
+            Kp = scale_rows(-coef.K, f_xp, f_up, nx)
+            new = (R.f_out, Z.f_out, U.f_out, V.f_out, AB.f_out, Y.f_out, Kp.f_out)
+            old = (f_r, f_xh, f_u, f_volts, f_xp, f_yp, f_up)
             if all(np.array_equal(a, b) for a, b in zip(new, old)):
                 break
-            f_r, f_xh, f_u, f_volts, f_xp = (np.minimum(a, b) for a, b in zip(new, old))
+            f_r, f_xh, f_u, f_volts, f_xp, f_yp, f_up = (np.minimum(a, b) for a, b in zip(new, old))
         else:                                   # pragma: no cover
             raise FixedPointError("fixed-point formats did not settle")
         yoff_q = to_fixed(coef.y_offset, f_y)
         # the limit rounded toward zero: |u| never exceeds the design's u_max
         umax_q = np.floor(np.ldexp(coef.u_max, f_u)).astype(np.int64)
         umax_q = np.minimum(umax_q, Q_MAX)
-        obj = cls(coef, f_y, f_r, f_xh, f_u, f_volts, f_xp, R, Z, Kr, V, AB, yoff_q, umax_q, float(headroom))
+        obj = cls(coef, f_y, f_r, f_xh, f_u, f_volts, f_xp, f_yp, f_up, R, Z, U, V, AB, Y, Kp, yoff_q, umax_q,
+                  float(headroom))
         yr = coef.y_range if coef.y_range is not None else np.full(p, np.inf)
         obj.yrange_q = range_code(yr, f_y)
         obj.channels = fp.ChannelFaults(p, coef.fault_after)
@@ -271,12 +296,18 @@ class FixedController(fp.ChannelStatus):
         return self.coef.sizes
 
     def reset(self) -> None:
+        self._zero()
+        self.channels.reset()
+        self.corrected = False
+        self.clipped = {k: 0 for k in ("d", "r", "xh", "volts", "xp", "yp", "up")}
+
+    def _zero(self) -> None:
+        """Zero estimate and held command (so yp = 0 and up = 0 too), as the C zero_estimate."""
         nx, p, m = self.coef.sizes
         self.xp = np.zeros(nx, np.int64)
         self.u_prev = np.zeros(m, np.int64)
-        self.channels.reset()
-        self.corrected = False
-        self.clipped = {k: 0 for k in ("d", "r", "xh", "volts", "xp")}
+        self.yp = np.zeros(p, np.int64)
+        self.up = np.zeros(m, np.int64)
 
     def _sat(self, name, x, lim=Q_MAX):
         s = saturate(x, lim)
@@ -288,31 +319,34 @@ class FixedController(fp.ChannelStatus):
 
     def step_raw(self, y_q, valid: int | None = None) -> tuple:
         """Raw readings and the ``in.valid`` mask (default: all valid) -> (raw u, raw volts);
-        as the generated C, bit for bit (fault word in :attr:`word`)."""
+        as the generated C (output, then update), bit for bit (fault word in :attr:`word`)."""
         nx, p, m = self.coef.sizes
         y_q = np.asarray(y_q, np.int64)
         ok = mask_bits((1 << p) - 1 if valid is None else valid, p) & (np.abs(y_q) <= self.yrange_q)
         w = self.channels.check(ok)
         self._clip_now = False
         self.corrected = w == 0 and bool(np.all(ok))
+        # output: r = (y - y_offset) - yp, u = sat(up - KM r) (r = 0 for a dropped sample)
         r = np.zeros(p, np.int64)
         if self.corrected:
             d = self._sat("d", y_q - self.yoff_q)
-            r = self._sat("r", rshift_round(self.R.q @ np.concatenate([self.xp, self.u_prev, d]), self.R.shift))
-        z = self._sat("xh", rshift_round(self.Z.q @ np.concatenate([self.xp, r]), self.Z.shift))
-        v = rshift_round(self.Kr.q @ z, self.Kr.shift)
+            r = self._sat("r", rshift_round(self.R.q @ np.concatenate([d, self.yp]), self.R.shift))
+        v = rshift_round(self.U.q @ np.concatenate([self.up, r]), self.U.shift)
         u = saturate(v, self.umax_q)
         if np.any(u != v):
             w |= fp.STATUS_CMD_SAT
         if w & fp.FAULT_MASK:
-            self.xp[:] = 0
-            self.u_prev[:] = 0
+            self._zero()
             self.channels.finish(w)
             return np.zeros(m, np.int64), np.zeros(m, np.int64)
         volts = self._sat("volts", rshift_round(self.V.q @ u, self.V.shift))
         if self._clip_now:
             w |= fp.FAULT_STATE_SAT
-        self.xp = self._sat("xp", rshift_round(self.AB.q @ np.concatenate([z, u]), self.AB.shift))
+        # update: xh = xp + M r, xp = A xh + B u, yp = C xp + D u, up = -K xp
+        xh = self._sat("xh", rshift_round(self.Z.q @ np.concatenate([self.xp, r]), self.Z.shift))
+        self.xp = self._sat("xp", rshift_round(self.AB.q @ np.concatenate([xh, u]), self.AB.shift))
+        self.yp = self._sat("yp", rshift_round(self.Y.q @ np.concatenate([self.xp, u]), self.Y.shift))
+        self.up = self._sat("up", rshift_round(self.Kp.q @ self.xp, self.Kp.shift))
         if self._clip_now:
             w |= fp.FAULT_STATE_SAT
         self.u_prev = u
@@ -330,21 +364,27 @@ class FixedController(fp.ChannelStatus):
 
     def formats(self) -> dict:
         return {"y": self.f_y.tolist(), "r": self.f_r.tolist(), "xh": self.f_xh.tolist(),
-                "u": self.f_u.tolist(), "volts": self.f_volts.tolist(), "xp": self.f_xp.tolist()}
+                "u": self.f_u.tolist(), "volts": self.f_volts.tolist(), "xp": self.f_xp.tolist(),
+                "yp": self.f_yp.tolist(), "up": self.f_up.tolist()}
 
     def local_errors(self, xmax: dict) -> np.ndarray:
         """Per-step local error bound w (p + nx + m + nx) for :func:`reference.propagate_controller_error`.
 
         ``xmax``: componentwise maxima of the reference's signals on the sequence
-        (keys ``y``, ``d``, ``r``, ``xh``, ``u``, ``xp``)."""
-        nx, p, m = self.coef.sizes
+        (keys ``y``, ``d``, ``r``, ``xh``, ``u``, ``xp``; yp and up bounded from xp and u).
+        The innovation carries the error of yp (coefficients and rounding), the command that
+        of up and of the command row [I | -KM]."""
         lsb = lambda f: np.ldexp(1.0, -np.asarray(f, int))          # noqa: E731
-        xin_r = np.concatenate([xmax["xp"], xmax["u"], xmax["d"]])
-        w_r = (np.abs(self.R.error) @ xin_r + np.abs(from_fixed(self.yoff_q, self.f_y) - self.coef.y_offset)
+        yp_max, up_max = self.derived_ranges(self.coef, xmax)
+        w_yp = np.abs(self.Y.error) @ np.concatenate([xmax["xp"], xmax["u"]]) + 0.5 * lsb(self.f_yp)
+        w_r = (w_yp + np.abs(self.R.error) @ np.concatenate([xmax["d"], yp_max])
+               + np.abs(from_fixed(self.yoff_q, self.f_y) - self.coef.y_offset)
                + 0.5 * lsb(self.f_y) + 0.5 * lsb(self.f_r))
         w_z = np.abs(self.Z.error) @ np.concatenate([xmax["xp"], xmax["r"]]) + 0.5 * lsb(self.f_xh)
         umax_err = np.abs(self.coef.u_max - from_fixed(self.umax_q, self.f_u))
-        w_u = np.abs(self.Kr.error) @ xmax["xh"] + 0.5 * lsb(self.f_u) + umax_err
+        w_up = np.abs(self.Kp.error) @ xmax["xp"] + 0.5 * lsb(self.f_up)
+        w_u = (np.abs(np.diag(self.U.effective[:, :len(w_up)])) * w_up
+               + np.abs(self.U.error) @ np.concatenate([up_max, xmax["r"]]) + 0.5 * lsb(self.f_u) + umax_err)
         w_x = np.abs(self.AB.error) @ np.concatenate([xmax["xh"], xmax["u"]]) + 0.5 * lsb(self.f_xp)
         return np.concatenate([w_r, w_z, w_u, w_x])
 

@@ -24,10 +24,16 @@ evaluated in any order has ``|fl(a.x) - a.x| <= gamma_L |a|.|x|``, ``gamma_L = L
 (Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., eq. 3.5). One controller
 step computes, with ``w_k`` the local rounding errors of that step,
 
-    r   = (y - y_off) - C xp - D u_prev      |dr|   <= gamma_{2n+m+2} (|y|+|y_off|+|C||xp|+|D||u_prev|)
-    xh  = xp + M r                           |dxh|  <= gamma_{p+1} (|xp| + |M||r|)
-    v   = -K xh,   u = sat(v)                |dv|   <= gamma_{2n} |K||xh|
-    xp' = A xh + B u                         |dxp'| <= gamma_{2n+m+1} (|A||xh| + |B||u|)
+    r   = (y - y_off) - yp,  yp = C xp + D u_prev      |dr|  <= gamma_{2n+m+2} (|y|+|y_off|+|C||xp|+|D||u_prev|)
+    xh  = xp + M r                                     |dxh| <= gamma_{p+1} (|xp| + |M||r|)
+    v   = up - KM r,  up = -K xp,  u = sat(v)          |dv|  <= gamma_{2n+p+1} (|K||xp| + |KM||r|)
+    xp' = A xh + B u                                   |dxp'| <= gamma_{2n+m+1} (|A||xh| + |B||u|)
+
+(the firmware's output / update split: yp and up are computed in the previous update, right
+after the prediction, so the output half between sample and command is r and v only; KM =
+K M is a stored table). In exact arithmetic v = -K xh; the command error does not see the
+correction's rounding of this step (xh only feeds the prediction), so the propagation below,
+which lets it through, is an upper bound of the split law's.
 
 The propagated error of the state E = [xp; u_prev] obeys, to first order,
 ``E_{k+1} = J_S E_k + G_S w_k`` and the command error is ``e_u,k = H_S E_k + F_S w_k`` with S
@@ -153,6 +159,11 @@ class ControllerCoefficients:
     sample_period_s: float
     y_range: np.ndarray = None        # (p,) full-scale range of each sensor (stored), |y| <= range valid
     fault_after: int = fp.FAULT_AFTER_DEFAULT
+    KM: np.ndarray = None             # (m, p) K M as stored (the output half's table); default K @ M
+
+    def __post_init__(self):
+        if self.KM is None:
+            self.KM = np.asarray(self.K, float) @ np.asarray(self.M, float)
 
     @classmethod
     def from_design(cls, design: dict, numeric_type: str = "double") -> "ControllerCoefficients":
@@ -164,6 +175,7 @@ class ControllerCoefficients:
         vals = dict(A=dm["A"], B=dm["B"], C=C, D=dm["D"], K=act["lqr"]["K"], M=act["observer"]["M"],
                     y_offset=yoff, V_max=act["V_max"])
         out = {k: stored(v, numeric_type) for k, v in vals.items()}
+        out["KM"] = stored(out["K"] @ out["M"], numeric_type)
         return cls(u_max=float(stored_limit(act["u_max"], numeric_type)),
                    sample_period_s=float(dm.get("sample_period_s", act["sample_period_s"])),
                    y_range=stored_limit(sensor_ranges(act["observer"]["sensors"], numeric_type), numeric_type),
@@ -175,9 +187,9 @@ class ControllerCoefficients:
         return self.A.shape[0], self.C.shape[0], self.B.shape[1]
 
     def multiply_adds(self) -> int:
-        """Multiply-adds of one step: innovation, correction, command, prediction."""
+        """Multiply-adds of one step: KM r (output), correction, prediction, yp and up (update)."""
         nx, p, m = self.sizes
-        return p * (nx + m) + nx * p + m * nx + nx * (nx + m)
+        return m * p + nx * p + nx * (nx + m) + p * (nx + m) + m * nx
 
 
 RANGE_PER_SIGMA = 1.0e4      # default full scale: 1e4 noise sigmas (10 h for a 1e-3 h displacement noise)
@@ -222,41 +234,46 @@ class FirmwareController(fp.ChannelStatus):
 
     def reset(self) -> None:
         nx, p, m = self.coef.sizes
-        self.xp, self.u = np.zeros(nx), np.zeros(m)
+        self._zero()
         self.channels.reset()
         self.xh, self.r, self.corrected = np.zeros(nx), np.zeros(p), False
 
+    def _zero(self) -> None:
+        """Zero estimate and held command; yp = C 0 + D 0 and up = -K 0 follow (zero)."""
+        nx, p, m = self.coef.sizes
+        self.xp, self.u = np.zeros(nx), np.zeros(m)
+        self.yp, self.up = np.zeros(p), np.zeros(m)
+
     def step(self, y) -> np.ndarray:
+        """One sample as the firmware's output (r, u = sat(up - KM r)) then update (xh, xp, yp, up)."""
         c = self.coef
         y = np.asarray(y, float)
         with np.errstate(invalid="ignore"):
             valid = np.isfinite(y) & (np.abs(y) <= c.y_range)
         w = self.channels.check(valid)
-        xh = self.xp.copy()
         self.corrected = w == 0 and bool(np.all(valid))
-        if self.corrected:
-            self.r = (y - c.y_offset) - c.C @ self.xp - c.D @ self.u
-            xh = xh + c.M @ self.r
+        r = (y - c.y_offset) - self.yp if self.corrected else np.zeros_like(self.yp)
+        self.r = r
         with np.errstate(all="ignore"):
-            v = -c.K @ xh
+            v = self.up - c.KM @ r
         if not np.all(np.isfinite(v)):
             w |= fp.FAULT_NONFINITE
         elif np.any(np.abs(v) > c.u_max):
             w |= fp.STATUS_CMD_SAT
         u = np.clip(v, -c.u_max, c.u_max)
-        self.xh = xh
         if w & fp.FAULT_MASK:
-            self.xp[:] = 0.0
-            self.u = np.zeros_like(self.u)
+            self.xh = np.zeros_like(self.xp)
+            self._zero()
         else:
             with np.errstate(all="ignore"):
-                xp = c.A @ xh + c.B @ u
-            if np.all(np.isfinite(xp)):
-                self.xp, self.u = xp, u
+                self.xh = self.xp + c.M @ r
+                xp = c.A @ self.xh + c.B @ u
+                yp, up = c.C @ xp + c.D @ u, -c.K @ xp
+            if all(np.all(np.isfinite(a)) for a in (xp, yp, up)):
+                self.xp, self.u, self.yp, self.up = xp, u, yp, up
             else:
                 w |= fp.FAULT_NONFINITE
-                self.xp[:] = 0.0
-                self.u = np.zeros_like(self.u)
+                self._zero()
         self.channels.finish(w)
         return np.zeros_like(u) if w & fp.FAULT_MASK else u
 
@@ -354,7 +371,7 @@ def run_controller(coef: ControllerCoefficients, y: np.ndarray) -> dict:
             loc.append(np.concatenate([
                 np.abs(row) + np.abs(coef.y_offset) + np.abs(coef.C) @ np.abs(xp) + np.abs(coef.D) @ np.abs(up),
                 np.abs(xp) + np.abs(coef.M) @ np.abs(r),
-                np.abs(coef.K) @ np.abs(xh),
+                np.abs(coef.K) @ np.abs(xp) + np.abs(coef.KM) @ np.abs(r),
                 np.abs(coef.A) @ np.abs(xh) + np.abs(coef.B) @ np.abs(u)]))
     U = np.array(U)
     return {"u": U, "volts": U * coef.V_max, "fault": np.array(fault), "input_fault": np.array(bad),
@@ -399,7 +416,7 @@ def controller_error_bound(coef: ControllerCoefficients, local_terms: np.ndarray
     u = UNIT_ROUNDOFF[numeric_type]
     nx, p, m = coef.sizes
     g = np.concatenate([np.full(p, gamma(nx + m + 2, u)), np.full(nx, gamma(p + 1, u)),
-                        np.full(m, gamma(nx, u)), np.full(nx, gamma(nx + m + 1, u))])
+                        np.full(m, gamma(nx + p + 1, u)), np.full(nx, gamma(nx + m + 1, u))])
     out = propagate_controller_error(coef, g * local_terms)
     out["volts"] = np.abs(coef.V_max) * out["u"] + u * np.abs(coef.V_max) * coef.u_max
     return out

@@ -423,11 +423,15 @@ def float_tables(design: dict, cc, lit, P: str, prefix: str, st: dict) -> list:
                               "(design.json active.discrete_model.D), p x m, row-major."]})
     t += [
         {"name": f"{prefix}_K", "dims": f"[{P}_NU][{P}_NX]", "lines": matrix_lines(cc.K, lit),
-         "comment": ["K: discrete LQR gain (design.json active.lqr.K), m x 2n, row-major; u = -K xh."]},
+         "comment": ["K: discrete LQR gain (design.json active.lqr.K), m x 2n, row-major; u = -K xh;",
+                     "the update precomputes up = -K xp for the next output."]},
         {"name": f"{prefix}_MT", "dims": f"[{P}_NY][{P}_NX]", "lines": matrix_lines(cc.M.T, lit),
          "comment": ["MT: transpose of the Kalman current-estimator (filter) gain M (design.json",
                      "active.observer.M, 2n x p), p x 2n, row-major (row i is column i of M);",
                      "xh = xp + M (y - y_offset - C xp - D u_prev)."]},
+        {"name": f"{prefix}_KM", "dims": f"[{P}_NU][{P}_NY]", "lines": matrix_lines(cc.KM, lit),
+         "comment": ["KM: K M (the LQR gain times the estimator gain, computed in double from the stored",
+                     "K and M), m x p, row-major; the output's command u = sat(up - KM r) = sat(-K xh)."]},
     ]
     if st["has_yoff"]:
         t.append({"name": f"{prefix}_y_offset", "dims": f"[{P}_NY]", "lines": vector_lines(cc.y_offset, lit),
@@ -444,20 +448,21 @@ def float_tables(design: dict, cc, lit, P: str, prefix: str, st: dict) -> list:
 
 
 def float_expressions(prefix: str, P: str, sfx: str, st: dict) -> dict:
-    """The innovation and prediction expressions, without the structural-zero terms."""
+    """The innovation, prediction and predicted-reading expressions, without the structural-zero terms."""
     y = f"(in->y[i] - {prefix}_y_offset[i])" if st["has_yoff"] else "in->y[i]"
-    e = f"{y} - fq_dot{sfx}({prefix}_C[i], s->xp, {st['ncx']}u)"
+    yp = f"fq_dot{sfx}({prefix}_C[i], s->xp, {st['ncx']}u)"
     if st["has_D"]:
-        e = f"({e}) - fq_dot{sfx}({prefix}_D[i], s->u_prev, {P}_NU)"
-    return {"innovation_expr": e,
+        yp = f"{yp} + fq_dot{sfx}({prefix}_D[i], s->u_prev, {P}_NU)"
+    return {"innovation_expr": f"{y} - s->yp[i]", "yp_expr": yp,
             "prediction_expr": f"fq_dot{sfx}({prefix}_AB[j], s->z, {P}_NX + {P}_NU)"}
 
 
 def macs(cc, st: dict) -> dict:
-    """Multiply-adds of the controller's output and update halves (structural zeros skipped)."""
+    """Multiply-adds of the controller's output half (the command up - KM r) and update half
+    (correction, prediction, the precomputed yp = C xp + D u and up = -K xp; structural zeros skipped)."""
     nx, p, m = cc.sizes
-    out = p * (st["ncx"] + (m if st["has_D"] else 0)) + nx * p + m * nx
-    upd = nx * (nx + m)
+    out = m * p
+    upd = nx * p + nx * (nx + m) + p * (st["ncx"] + (m if st["has_D"] else 0)) + m * nx
     return {"mac_output": out, "mac_update": upd, "mac_controller": out + upd}
 
 
