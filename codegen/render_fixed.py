@@ -172,15 +172,20 @@ def _fixed_tables(F, prefix: str, P: str) -> list:
     u8 = lambda vals: _lines([f"{int(x)}u" for x in vals], 16)                                # noqa: E731
     sh = "uint_least8_t"
     return [
-        tab("RC", "int32_t", f"[{P}_NY][{P}_NX]", int_matrix_lines(F.R.q[:, :nx]),
-            ["RC: -C (design.json active.discrete_model.C), p x 2n, row-scaled for the innovation sum",
-             "r = RY (y - y_offset) + RC xp + RD u_prev."]),
-        tab("RD", "int32_t", f"[{P}_NY][{P}_NU]", int_matrix_lines(F.R.q[:, nx:nx + m]),
-            ["RD: -D (design.json active.discrete_model.D), p x m, in the innovation rows' scaling."]),
-        tab("RY", "int32_t", f"[{P}_NY]", int_vector_lines(diag(F.R, nx + m)),
-            ["RY: the unit coefficient of (y - y_offset) in each innovation row's scaling (a power of two)."]),
+        tab("RY", "int32_t", f"[{P}_NY]", int_vector_lines(diag(F.R, 0)),
+            ["RY: the unit coefficient of d = y - y_offset in each innovation row's scaling (a power of two);",
+             "r = RY d + RYP yp."]),
+        tab("RYP", "int32_t", f"[{P}_NY]", int_vector_lines(diag(F.R, p)),
+            ["RYP: minus the unit coefficient of the predicted reading yp in each innovation row's scaling."]),
         tab("R_SHIFT", sh, f"[{P}_NY]", u8(F.R.shift),
             ["R_SHIFT: rounding shift of each innovation sum to the format of r."]),
+        tab("UP", "int32_t", f"[{P}_NU]", int_vector_lines(diag(F.U, 0)),
+            ["UP: the unit coefficient of the predicted command up in each command row's scaling (a power of two)."]),
+        tab("NKM", "int32_t", f"[{P}_NU][{P}_NY]", int_matrix_lines(F.U.q[:, m:]),
+            ["NKM: -K M (the LQR gain times the estimator gain, design.json active.lqr.K and",
+             "active.observer.M, product in double), m x p, row-scaled; u = sat(UP up + NKM r) = sat(-K xh)."]),
+        tab("U_SHIFT", sh, f"[{P}_NU]", u8(F.U.shift),
+            ["U_SHIFT: rounding shift of each command sum to the format of u."]),
         tab("ZX", "int32_t", f"[{P}_NX]", int_vector_lines(diag(F.Z, 0)),
             ["ZX: the unit coefficient of xp in each correction row's scaling (a power of two)."]),
         tab("M", "int32_t", f"[{P}_NX][{P}_NY]", int_matrix_lines(F.Z.q[:, nx:]),
@@ -188,10 +193,17 @@ def _fixed_tables(F, prefix: str, P: str) -> list:
              "xh = ZX xp + M r."]),
         tab("Z_SHIFT", sh, f"[{P}_NX]", u8(F.Z.shift),
             ["Z_SHIFT: rounding shift of each correction sum to the format of xh."]),
-        tab("NK", "int32_t", f"[{P}_NU][{P}_NX]", int_matrix_lines(F.Kr.q),
-            ["NK: -K, the discrete LQR gain (design.json active.lqr.K), m x 2n, row-scaled; u = NK xh."]),
-        tab("K_SHIFT", sh, f"[{P}_NU]", u8(F.Kr.shift),
-            ["K_SHIFT: rounding shift of each command sum to the format of u."]),
+        tab("YC", "int32_t", f"[{P}_NY][{P}_NX]", int_matrix_lines(F.Y.q[:, :nx]),
+            ["YC: C (design.json active.discrete_model.C), p x 2n, row-scaled for the predicted reading",
+             "yp = YC xp + YD u (computed by the update for the next output)."]),
+        tab("YD", "int32_t", f"[{P}_NY][{P}_NU]", int_matrix_lines(F.Y.q[:, nx:]),
+            ["YD: D (design.json active.discrete_model.D), p x m, in the predicted-reading rows' scaling."]),
+        tab("YP_SHIFT", sh, f"[{P}_NY]", u8(F.Y.shift),
+            ["YP_SHIFT: rounding shift of each predicted-reading sum to the format of yp."]),
+        tab("NK", "int32_t", f"[{P}_NU][{P}_NX]", int_matrix_lines(F.Kp.q),
+            ["NK: -K, the discrete LQR gain (design.json active.lqr.K), m x 2n, row-scaled; up = NK xp."]),
+        tab("K_SHIFT", sh, f"[{P}_NU]", u8(F.Kp.shift),
+            ["K_SHIFT: rounding shift of each predicted-command sum to the format of up."]),
         tab("VQ", "int32_t", f"[{P}_NU]", int_vector_lines(np.diag(F.V.q)),
             ["VQ: V_max per patch (design.json active.V_max) scaled for volts = VQ u."]),
         tab("V_SHIFT", sh, f"[{P}_NU]", u8(F.V.shift),
@@ -253,8 +265,8 @@ def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ra
                          f"32-bit Q-format data, 64-bit accumulators; {prefix}_q", None)
     _fixed_rows(ctx, design, cc, F, S, names, P)
     nx, p, m, ns = sizes["nx"], sizes["p"], sizes["m"], sizes["ns"]
-    mac_out = p * (nx + m + 1) + nx * (p + 1) + m * nx + m
-    mac_upd = nx * (nx + m)
+    mac_out = 2 * p + m * (p + 1) + m                            # r, u = sat(up - KM r), volts
+    mac_upd = nx * (p + 1) + nx * (nx + m) + p * (nx + m) + m * nx   # xh, xp, yp, up
     tol_note, tv_description = _fixed_notes(cv, sv, len(y), len(v), p, ns)
     b = cv["b"]
     fixed_info = {
