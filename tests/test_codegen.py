@@ -454,6 +454,38 @@ def _tolerances(coef, sc, y, v, ntype):
     return bc["u"], bs["i"], bc, bs
 
 
+@pytest.mark.parametrize("which", ["dual", "tiny"])
+def test_split_reference_is_the_unsplit_law_with_consistent_precomputes(designs, which):
+    """Issue #17: the output / update split (r = (y - y_off) - yp, u = sat(up - KM r), with yp and
+    up precomputed by the update) is the same law as u = sat(-K (xp + M (y - y_off - C xp - D u_prev)))
+    in exact arithmetic, so in double the two agree to rounding (1e-12 of full scale: a few hundred
+    ulps of sums of ~30 terms); after every step, reset and fault, yp = C xp + D u_prev and
+    up = -K xp hold (zero after a zeroing). The tiny design has D != 0 and a y_offset."""
+    design = _design(designs[which])
+    c = ref.ControllerCoefficients.from_design(design, "double")
+    law = ref.FirmwareController(c)
+    y = ref.controller_inputs(design, c)
+    zeroed = 0
+    for k, row in enumerate(y):
+        xp, u_prev = law.xp.copy(), law.u.copy()
+        u = law.step(row)
+        if law.word & fp.FAULT_MASK:
+            assert np.all(u == 0.0), k
+        else:
+            r = (row - c.y_offset) - c.C @ xp - c.D @ u_prev if law.corrected else np.zeros(len(row))
+            direct = np.clip(-c.K @ (xp + c.M @ r), -c.u_max, c.u_max)
+            assert np.allclose(u, direct, rtol=0.0, atol=1e-12 * c.u_max), k
+        scale = 1.0 + np.abs(c.C) @ np.abs(law.xp) + np.abs(c.D) @ np.abs(law.u)
+        assert np.all(np.abs(law.yp - (c.C @ law.xp + c.D @ law.u)) <= 1e-14 * scale), k
+        assert np.all(np.abs(law.up + c.K @ law.xp) <= 1e-14 * (1.0 + np.abs(c.K) @ np.abs(law.xp))), k
+        if not np.any(law.xp):
+            zeroed += 1
+            assert not np.any(law.yp) and not np.any(law.up) and not np.any(law.u), k
+    assert zeroed > 0                                 # the fault run of the sequence zeroed the estimate
+    law.reset()
+    assert not np.any(law.yp) and not np.any(law.up)
+
+
 @needs_cc
 @pytest.mark.parametrize("which", ["dual", "tiny"])
 @pytest.mark.parametrize("ntype", ["double", "float"])
@@ -673,8 +705,9 @@ def test_instruction_count_benchmark(firmware):
         sys.path.pop(0)
     r = firmware_speed.measure(firmware[("dual", "double")])
     print(json.dumps(r, indent=1))
-    # structural zeros skipped: displacement sensors see only q (14 of 28 columns of C), D = 0
-    assert r["controller"]["multiply_adds"] == 2 * 14 + 28 * 2 + 2 * 28 + 28 * 30
+    # structural zeros skipped: displacement sensors see only q (14 of 28 columns of C), D = 0;
+    # KM r (m p), correction, prediction, yp = C xp, up = -K xp
+    assert r["controller"]["multiply_adds"] == 2 * 2 + 28 * 2 + 28 * 30 + 2 * 14 + 2 * 28
     assert r["controller"]["ratio"] < 5.0
 
 
@@ -798,9 +831,22 @@ def test_output_plus_update_equals_step_bit_for_bit(firmware_all, cffi_cache, nt
         b.update()
         assert ua.tobytes() == ub.tobytes() and a.fault_word == b.fault_word, k
         assert a.xp.tobytes() == b.xp.tobytes(), k
+        for name in ("yp", "up", "r", "u_prev"):             # the precomputes of the split agree too
+            assert bytes(fw.ffi.buffer(getattr(a.state, name))) == bytes(fw.ffi.buffer(getattr(b.state, name))), k
     man = fw.manifest["multiply_adds"]
     assert man["controller_output"] + man["controller_update"] == man["controller_step"]
-    assert man["controller_update"] == 28 * 30 and man["controller_output"] < man["controller_update"] / 3
+    # paper-dual: 2n = 28 states (14 modes), p = 2 displacement sensors (C sees q only: 14 columns),
+    # m = 2 patches, D = 0. Between sample and command only u = sat(up - KM r): m p multiply-adds
+    # (fixed point: also r = RY d + RYP yp, 2p, the unit coefficient of up, m, and the volts, m);
+    # the update has the correction 2n p (fixed 2n (p + 1)), the prediction 2n (2n + m), the
+    # precomputed yp = C xp (+ D u) and up = -K xp.
+    nx, p, m = 28, 2, 2
+    if ntype == "fixed":
+        assert man["controller_output"] == 2 * p + m * (p + 1) + m
+        assert man["controller_update"] == nx * (p + 1) + nx * (nx + m) + p * (nx + m) + m * nx
+    else:
+        assert man["controller_output"] == m * p
+        assert man["controller_update"] == nx * p + nx * (nx + m) + p * 14 + m * nx
     h = (firmware_all[ntype] / f"{fw.prefix}_controller.h").read_text()
     assert f"({man['controller_output']} multiply-adds)" in h
 
