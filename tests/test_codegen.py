@@ -43,9 +43,9 @@ needs_cc = pytest.mark.skipif(not HAVE_CC, reason="no C compiler")
 # macros and the two sample-period macros, plus the fault-word macros a caller tests:
 # FAULT_SENSOR, FAULT_STATE_SAT and the shunt's CHANNEL, NONFINITE, STATE_SAT, MASK);
 # 8.9 "define at block scope" = the coefficient tables, kept at file scope where each is
-# documented (AB, C, K, MT, y_range, V_max, u_max, shunt sos, i_max, v_range; D and y_offset
+# documented (AB, C, K, MT, KM, y_range, V_max, u_max, shunt sos, i_max, v_range; D and y_offset
 # are structural zeros in paper-dual and not generated).
-MISRA_CEILING = {"misra-c2012-2.5": 12, "misra-c2012-8.9": 10}
+MISRA_CEILING = {"misra-c2012-2.5": 12, "misra-c2012-8.9": 11}
 
 
 # --------------------------------------------------------------------------- fixtures
@@ -654,9 +654,10 @@ def _misra_rule_texts(path: Path) -> Path:
 
 # The fixed-point firmware of paper-dual: the same two advisory rules; 2.5 counts its format
 # macros too (p + 2m + 2 n_shunts _FRAC macros: 10 more for paper-dual), 8.9 its
-# row-scaled tables and their shift tables (RC, RD, RY, R_SHIFT, ZX, M, Z_SHIFT, NK, K_SHIFT,
-# VQ, V_SHIFT, AB, AB_SHIFT, y_offset, y_range, u_max, shunt q, shift, i_max, v_range).
-MISRA_CEILING_FIXED = {"misra-c2012-2.5": 22, "misra-c2012-8.9": 20}   # 2.5: + the 4 fault-word macros
+# row-scaled tables and their shift tables (RY, RYP, R_SHIFT, UP, NKM, U_SHIFT, ZX, M, Z_SHIFT,
+# YC, YD, YP_SHIFT, NK, K_SHIFT, VQ, V_SHIFT, AB, AB_SHIFT, y_offset, y_range, u_max, shunt q,
+# shift, i_max, v_range).
+MISRA_CEILING_FIXED = {"misra-c2012-2.5": 22, "misra-c2012-8.9": 25}   # 2.5: + the 4 fault-word macros
 
 
 @pytest.mark.skipif(shutil.which("cppcheck") is None, reason="cppcheck is not installed")

@@ -170,10 +170,19 @@ def _model_and_c(fw_dir, design, cffi_dir, n=600, seed=11):
     return fw, F, S
 
 
+def _view(ctl, name) -> list:
+    """A state array of the C controller (int32) as a list."""
+    return np.frombuffer(ctl._ffi.buffer(getattr(ctl.state, name)), np.int32).tolist()
+
+
 def test_c_equals_the_integer_model_bit_for_bit(tmp_path):
     """A fresh random sequence (not the test vectors), with saturation and an invalid reading."""
     design = json.loads((DUAL / "design.json").read_text())
-    fw, F, S = _model_and_c(DUAL / "firmware-fixed", design, tmp_path)
+    # freshly generated from the committed design and ranges (the committed copy is compared
+    # with a fresh one by test_committed_fixed_firmware_is_up_to_date_paper_dual)
+    fresh = generate(DUAL / "design.json", "fixed", out_dir=tmp_path / "fw",
+                     ranges=DUAL / "firmware-fixed" / "signal_ranges.json")
+    fw, F, S = _model_and_c(fresh, design, tmp_path / "cffi")
     ctl, sh = fw.controller(), fw.shunt()
     rng = np.random.default_rng(5)
     nx, p, m = F.sizes
@@ -194,6 +203,7 @@ def test_c_equals_the_integer_model_bit_for_bit(tmp_path):
         assert ctl.u_raw.tolist() == u.tolist(), k
         assert ctl.volts_raw.tolist() == volts.tolist(), k
         assert ctl.xp.tolist() == F.xp.tolist(), k
+        assert _view(ctl, "yp") == F.yp.tolist() and _view(ctl, "up") == F.up.tolist(), k
         assert ctl.fault_word == F.word and ctl.n_invalid == F.channels.n_invalid, k
         words.add(F.word)
     assert any(w & 1 for w in words) and any(w & fx.fp.FAULT_STATE_SAT for w in words)
