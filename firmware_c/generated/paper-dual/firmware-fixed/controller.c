@@ -9,8 +9,9 @@
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q_q)
  * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_dual_q` (formats from signal_ranges.json).
  *
- * Multiply-adds per step: 1044 (204 in fq_paper_dual_q_output: innovation p(2n+m+1), correction
- * 2n(p+1), command m 2n, volts m; 840 in fq_paper_dual_q_update: prediction 2n(2n+m)). See controller.h for the algorithm, the API and the format.
+ * Multiply-adds per step: 1052 (12 in fq_paper_dual_q_output: innovation 2p, command
+ * m(p+1), volts m; 1040 in fq_paper_dual_q_update: correction 2n(p+1), prediction 2n(2n+m), predicted
+ * reading p(2n+m), predicted command m 2n). See controller.h for the algorithm, the API and the format.
  *
  * Coefficient tables are row-scaled: row j of a table multiplies inputs of fraction bits f_l
  * by integers q_jl = round(a_jl 2^(F_j - f_l)), so every product of the row carries F_j
@@ -26,50 +27,52 @@ const char fq_paper_dual_q_design_sha256[65] = "b05d2540810fcd2f42276e6d3d5ddc61
 const char fq_paper_dual_q_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*
- * RC: -C (design.json active.discrete_model.C), p x 2n, row-scaled for the innovation sum
- * r = RY (y - y_offset) + RC xp + RD u_prev.
- */
-FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_RC[FQ_PAPER_DUAL_Q_NY][FQ_PAPER_DUAL_Q_NX] = {
-    {
-        -40815694, 23899987, -5997880, -905416, -10073484, 3516843,
-        3895977, 2836862, -465580, 226210, 3827198, -174751,
-        953842, 1896279, 0, 0, 0, 0,
-        0, 0, 0, 0, 0, 0,
-        0, 0, 0, 0
-    },
-    {
-        -50299977, -26124221, 14067683, -6617152, -11136815, 1173945,
-        -4035358, -300098, 2137641, -2450621, -26668, -4807143,
-        3253924, 3217849, 0, 0, 0, 0,
-        0, 0, 0, 0, 0, 0,
-        0, 0, 0, 0
-    }
-};
-
-/*
- * RD: -D (design.json active.discrete_model.D), p x m, in the innovation rows' scaling.
- */
-FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_RD[FQ_PAPER_DUAL_Q_NY][FQ_PAPER_DUAL_Q_NU] = {
-    {
-        0, 0
-    },
-    {
-        0, 0
-    }
-};
-
-/*
- * RY: the unit coefficient of (y - y_offset) in each innovation row's scaling (a power of two).
+ * RY: the unit coefficient of d = y - y_offset in each innovation row's scaling (a power of two);
+ * r = RY d + RYP yp.
  */
 FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_RY[FQ_PAPER_DUAL_Q_NY] = {
-    33554432, 67108864
+    536870912, 536870912
+};
+
+/*
+ * RYP: minus the unit coefficient of the predicted reading yp in each innovation row's scaling.
+ */
+FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_RYP[FQ_PAPER_DUAL_Q_NY] = {
+    -1073741824, -1073741824
 };
 
 /*
  * R_SHIFT: rounding shift of each innovation sum to the format of r.
  */
 FQ_PAPER_DUAL_Q_DATA_SECTION static const uint_least8_t fq_paper_dual_q_R_SHIFT[FQ_PAPER_DUAL_Q_NY] = {
-    25u, 24u
+    29u, 27u
+};
+
+/*
+ * UP: the unit coefficient of the predicted command up in each command row's scaling (a power of two).
+ */
+FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_UP[FQ_PAPER_DUAL_Q_NU] = {
+    536870912, 536870912
+};
+
+/*
+ * NKM: -K M (the LQR gain times the estimator gain, design.json active.lqr.K and
+ * active.observer.M, product in double), m x p, row-scaled; u = sat(UP up + NKM r) = sat(-K xh).
+ */
+FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_NKM[FQ_PAPER_DUAL_Q_NU][FQ_PAPER_DUAL_Q_NY] = {
+    {
+        -21507069, -40316836
+    },
+    {
+        -83258574, 32400516
+    }
+};
+
+/*
+ * U_SHIFT: rounding shift of each command sum to the format of u.
+ */
+FQ_PAPER_DUAL_Q_DATA_SECTION static const uint_least8_t fq_paper_dual_q_U_SHIFT[FQ_PAPER_DUAL_Q_NU] = {
+    24u, 23u
 };
 
 /*
@@ -182,30 +185,70 @@ FQ_PAPER_DUAL_Q_DATA_SECTION static const uint_least8_t fq_paper_dual_q_Z_SHIFT[
 };
 
 /*
- * NK: -K, the discrete LQR gain (design.json active.lqr.K), m x 2n, row-scaled; u = NK xh.
+ * YC: C (design.json active.discrete_model.C), p x 2n, row-scaled for the predicted reading
+ * yp = YC xp + YD u (computed by the update for the next output).
+ */
+FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_YC[FQ_PAPER_DUAL_Q_NY][FQ_PAPER_DUAL_Q_NX] = {
+    {
+        40815694, -23899987, 5997880, 905416, 10073484, -3516843,
+        -3895977, -2836862, 465580, -226210, -3827198, 174751,
+        -953842, -1896279, 0, 0, 0, 0,
+        0, 0, 0, 0, 0, 0,
+        0, 0, 0, 0
+    },
+    {
+        50299977, 26124221, -14067683, 6617152, 11136815, -1173945,
+        4035358, 300098, -2137641, 2450621, 26668, 4807143,
+        -3253924, -3217849, 0, 0, 0, 0,
+        0, 0, 0, 0, 0, 0,
+        0, 0, 0, 0
+    }
+};
+
+/*
+ * YD: D (design.json active.discrete_model.D), p x m, in the predicted-reading rows' scaling.
+ */
+FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_YD[FQ_PAPER_DUAL_Q_NY][FQ_PAPER_DUAL_Q_NU] = {
+    {
+        0, 0
+    },
+    {
+        0, 0
+    }
+};
+
+/*
+ * YP_SHIFT: rounding shift of each predicted-reading sum to the format of yp.
+ */
+FQ_PAPER_DUAL_Q_DATA_SECTION static const uint_least8_t fq_paper_dual_q_YP_SHIFT[FQ_PAPER_DUAL_Q_NY] = {
+    26u, 27u
+};
+
+/*
+ * NK: -K, the discrete LQR gain (design.json active.lqr.K), m x 2n, row-scaled; up = NK xp.
  */
 FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_NK[FQ_PAPER_DUAL_Q_NU][FQ_PAPER_DUAL_Q_NX] = {
     {
         -40695880, -18981710, 2419379, 4663131, -3595469, 1135226,
-        42276, -1772941, -595831, -458333, 566258, -392937,
+        42276, -886470, -595831, -458333, 566258, -785874,
         221363, -473138, 990811, 9813364, -4652602, -2920256,
-        14116131, 5674369, 1957532, 1221640, 4047897, 28138,
+        14116131, 5674369, 1957532, 2443281, 2023948, 56276,
         -3575876, -2345236, 523615, 150449
     },
     {
         -37731771, -5617000, 2271331, -397130, -752950, 429301,
-        612864, -2279166, 409910, 470008, -979131, 667368,
+        612864, -1139583, 409910, 470008, -979131, 1334737,
         403604, 12181, 51753858, 49008458, -14384485, -5028269,
-        13095771, -3529767, -2436024, 4491084, 1533108, -669672,
+        13095771, -3529767, -2436024, 8982168, 766554, -1339345,
         3958572, -1767332, -3443318, 4720588
     }
 };
 
 /*
- * K_SHIFT: rounding shift of each command sum to the format of u.
+ * K_SHIFT: rounding shift of each predicted-command sum to the format of up.
  */
 FQ_PAPER_DUAL_Q_DATA_SECTION static const uint_least8_t fq_paper_dual_q_K_SHIFT[FQ_PAPER_DUAL_Q_NU] = {
-    22u, 22u
+    27u, 28u
 };
 
 /*
@@ -462,7 +505,7 @@ FQ_PAPER_DUAL_Q_CODE_SECTION void fq_paper_dual_q_init(fq_paper_dual_q_state *s)
     fq_paper_dual_q_reset(s);
 }
 
-/* zero estimate and held command (the faults and counters are kept) */
+/* zero estimate and held command, so yp = 0 and up = 0 (the faults and counters are kept) */
 static void fq_paper_dual_q_zero_estimate(fq_paper_dual_q_state *s)
 {
     uint32_t j;
@@ -474,6 +517,11 @@ static void fq_paper_dual_q_zero_estimate(fq_paper_dual_q_state *s)
     }
     for (j = 0u; j < FQ_PAPER_DUAL_Q_NU; j++) {
         s->u_prev[j] = 0;
+        s->up[j] = 0;
+    }
+    for (j = 0u; j < FQ_PAPER_DUAL_Q_NY; j++) {
+        s->yp[j] = 0;
+        s->r[j] = 0;
     }
 }
 
@@ -523,34 +571,26 @@ FQ_PAPER_DUAL_Q_RAMFUNC void fq_paper_dual_q_output(fq_paper_dual_q_state *s, co
     unsigned int w = fq_paper_dual_q_check_inputs(s, in, out);
     unsigned int clip = 0u;
     uint32_t i;
-    uint32_t j;
-    fq_paper_dual_q_q r[FQ_PAPER_DUAL_Q_NY];            /* innovation (zero when the sample is dropped) */
-    fq_paper_dual_q_q *z = s->z;                /* [xh; u]: corrected estimate, then the command */
+    fq_paper_dual_q_q *r = s->r;                /* innovation (zero when the sample is dropped) */
+    fq_paper_dual_q_q *z = s->z;                /* [xh; u]: the command here, the corrected estimate in the update */
 
     for (i = 0u; i < FQ_PAPER_DUAL_Q_NY; i++) {
         r[i] = 0;
     }
     if ((w == 0u) && (out->invalid == 0u)) {
-        /* r = (y - y_offset) - C xp - D u_prev (RC = -C, RD = -D) */
+        /* r = (y - y_offset) - yp, yp = C xp + D u_prev precomputed by the update (RYP = -1 scaled) */
         for (i = 0u; i < FQ_PAPER_DUAL_Q_NY; i++) {
             const fq_paper_dual_q_q d = fq_satf_q((int64_t)in->y[i] - (int64_t)fq_paper_dual_q_y_offset[i], INT32_MAX, &clip);
-            const int64_t acc = (fq_dot_q(fq_paper_dual_q_RC[i], s->xp, FQ_PAPER_DUAL_Q_NX)
-                                 + fq_dot_q(fq_paper_dual_q_RD[i], s->u_prev, FQ_PAPER_DUAL_Q_NU))
-                                + ((int64_t)fq_paper_dual_q_RY[i] * (int64_t)d);
+            const int64_t acc = ((int64_t)fq_paper_dual_q_RY[i] * (int64_t)d) + ((int64_t)fq_paper_dual_q_RYP[i] * (int64_t)s->yp[i]);
             r[i] = fq_satf_q(fq_rshift_q(acc, fq_paper_dual_q_R_SHIFT[i]), INT32_MAX, &clip);
         }
     }
-    /* correct: xh = xp + M r (a prediction-only step when r = 0) */
-    for (j = 0u; j < FQ_PAPER_DUAL_Q_NX; j++) {
-        const int64_t acc = ((int64_t)fq_paper_dual_q_ZX[j] * (int64_t)s->xp[j])
-                            + fq_dot_q(fq_paper_dual_q_M[j], r, FQ_PAPER_DUAL_Q_NY);
-        z[j] = fq_satf_q(fq_rshift_q(acc, fq_paper_dual_q_Z_SHIFT[j]), INT32_MAX, &clip);
-    }
-    /* command: u = sat(-K xh) (NK = -K) */
+    /* command: u = sat(up - KM r) = sat(-K (xp + M r)), up = -K xp precomputed by the update
+       (NKM = -K M; r = 0: u = sat(up)) */
     for (i = 0u; i < FQ_PAPER_DUAL_Q_NU; i++) {
         unsigned int at_limit = 0u;
-        z[FQ_PAPER_DUAL_Q_NX + i] = fq_satf_q(fq_rshift_q(fq_dot_q(fq_paper_dual_q_NK[i], z, FQ_PAPER_DUAL_Q_NX), fq_paper_dual_q_K_SHIFT[i]),
-                                   fq_paper_dual_q_u_max[i], &at_limit);
+        const int64_t acc = ((int64_t)fq_paper_dual_q_UP[i] * (int64_t)s->up[i]) + fq_dot_q(fq_paper_dual_q_NKM[i], r, FQ_PAPER_DUAL_Q_NY);
+        z[FQ_PAPER_DUAL_Q_NX + i] = fq_satf_q(fq_rshift_q(acc, fq_paper_dual_q_U_SHIFT[i]), fq_paper_dual_q_u_max[i], &at_limit);
         if (at_limit != 0u) {
             w |= FQ_PAPER_DUAL_Q_STATUS_CMD_SAT;
         }
@@ -583,14 +623,32 @@ FQ_PAPER_DUAL_Q_RAMFUNC void fq_paper_dual_q_update(fq_paper_dual_q_state *s, co
     (void)in;
     if ((s->fault & FQ_PAPER_DUAL_Q_FAULT_HALT) == 0u) {
         unsigned int clip = 0u;
+        uint32_t i;
         uint32_t j;
+        fq_paper_dual_q_q *z = s->z;            /* [xh; u] */
+        /* correct: xh = xp + M r (a prediction-only step when r = 0) */
+        for (j = 0u; j < FQ_PAPER_DUAL_Q_NX; j++) {
+            const int64_t acc = ((int64_t)fq_paper_dual_q_ZX[j] * (int64_t)s->xp[j])
+                                + fq_dot_q(fq_paper_dual_q_M[j], s->r, FQ_PAPER_DUAL_Q_NY);
+            z[j] = fq_satf_q(fq_rshift_q(acc, fq_paper_dual_q_Z_SHIFT[j]), INT32_MAX, &clip);
+        }
         /* predict: xp = A xh + B u = [A B] [xh; u]; the command is held for D */
         for (j = 0u; j < FQ_PAPER_DUAL_Q_NX; j++) {
-            s->xp[j] = fq_satf_q(fq_rshift_q(fq_dot_q(fq_paper_dual_q_AB[j], s->z, FQ_PAPER_DUAL_Q_NX + FQ_PAPER_DUAL_Q_NU),
+            s->xp[j] = fq_satf_q(fq_rshift_q(fq_dot_q(fq_paper_dual_q_AB[j], z, FQ_PAPER_DUAL_Q_NX + FQ_PAPER_DUAL_Q_NU),
                                              fq_paper_dual_q_AB_SHIFT[j]), INT32_MAX, &clip);
         }
         for (j = 0u; j < FQ_PAPER_DUAL_Q_NU; j++) {
-            s->u_prev[j] = s->z[FQ_PAPER_DUAL_Q_NX + j];
+            s->u_prev[j] = z[FQ_PAPER_DUAL_Q_NX + j];
+        }
+        /* precompute for the next output: yp = C xp + D u (the command just held), up = -K xp */
+        for (i = 0u; i < FQ_PAPER_DUAL_Q_NY; i++) {
+            const int64_t acc = fq_dot_q(fq_paper_dual_q_YC[i], s->xp, FQ_PAPER_DUAL_Q_NX)
+                                + fq_dot_q(fq_paper_dual_q_YD[i], s->u_prev, FQ_PAPER_DUAL_Q_NU);
+            s->yp[i] = fq_satf_q(fq_rshift_q(acc, fq_paper_dual_q_YP_SHIFT[i]), INT32_MAX, &clip);
+        }
+        for (i = 0u; i < FQ_PAPER_DUAL_Q_NU; i++) {
+            s->up[i] = fq_satf_q(fq_rshift_q(fq_dot_q(fq_paper_dual_q_NK[i], s->xp, FQ_PAPER_DUAL_Q_NX), fq_paper_dual_q_K_SHIFT[i]),
+                                 INT32_MAX, &clip);
         }
         if (clip != 0u) {
             s->fault = (uint_least16_t)(s->fault | FQ_PAPER_DUAL_Q_FAULT_STATE_SAT);

@@ -9,8 +9,9 @@
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_single_q_q)
  * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_single_q` (formats from signal_ranges.json).
  *
- * Multiply-adds per step: 2063 (257 in fq_paper_single_q_output: innovation p(2n+m+1), correction
- * 2n(p+1), command m 2n, volts m; 1806 in fq_paper_single_q_update: prediction 2n(2n+m)). See controller.h for the algorithm, the API and the format.
+ * Multiply-adds per step: 2068 (8 in fq_paper_single_q_output: innovation 2p, command
+ * m(p+1), volts m; 2060 in fq_paper_single_q_update: correction 2n(p+1), prediction 2n(2n+m), predicted
+ * reading p(2n+m), predicted command m 2n). See controller.h for the algorithm, the API and the format.
  *
  * Coefficient tables are row-scaled: row j of a table multiplies inputs of fraction bits f_l
  * by integers q_jl = round(a_jl 2^(F_j - f_l)), so every product of the row carries F_j
@@ -26,54 +27,49 @@ const char fq_paper_single_q_design_sha256[65] = "804384f5704b5aaecf517fb525d024
 const char fq_paper_single_q_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*
- * RC: -C (design.json active.discrete_model.C), p x 2n, row-scaled for the innovation sum
- * r = RY (y - y_offset) + RC xp + RD u_prev.
- */
-FQ_PAPER_SINGLE_Q_DATA_SECTION static const int32_t fq_paper_single_q_RC[FQ_PAPER_SINGLE_Q_NY][FQ_PAPER_SINGLE_Q_NX] = {
-    {
-        -12349042, -9042206, -5436623, 2339112, -2770091, 2274800,
-        2516815, -1803567, 1357524, 150, -1604880, 753637,
-        481523, 1177933, 236633, -393593, -247357, 178751,
-        -971672, 858715, -1867795, 0, 0, 0,
-        0, 0, 0, 0, 0, 0,
-        0, 0, 0, 0, 0, 0,
-        0, 0, 0, 0, 0, 0
-    },
-    {
-        -26488342, 12143393, 15630688, -6871066, -5234098, 2141671,
-        -4002220, 1514170, 1370573, 3372077, 1320410, -658939,
-        1898104, 2596710, 925684, 208690, -52336, -992118,
-        -455830, 399094, 1904383, 0, 0, 0,
-        0, 0, 0, 0, 0, 0,
-        0, 0, 0, 0, 0, 0,
-        0, 0, 0, 0, 0, 0
-    }
-};
-
-/*
- * RD: -D (design.json active.discrete_model.D), p x m, in the innovation rows' scaling.
- */
-FQ_PAPER_SINGLE_Q_DATA_SECTION static const int32_t fq_paper_single_q_RD[FQ_PAPER_SINGLE_Q_NY][FQ_PAPER_SINGLE_Q_NU] = {
-    {
-        0
-    },
-    {
-        0
-    }
-};
-
-/*
- * RY: the unit coefficient of (y - y_offset) in each innovation row's scaling (a power of two).
+ * RY: the unit coefficient of d = y - y_offset in each innovation row's scaling (a power of two);
+ * r = RY d + RYP yp.
  */
 FQ_PAPER_SINGLE_Q_DATA_SECTION static const int32_t fq_paper_single_q_RY[FQ_PAPER_SINGLE_Q_NY] = {
-    33554432, 33554432
+    536870912, 268435456
+};
+
+/*
+ * RYP: minus the unit coefficient of the predicted reading yp in each innovation row's scaling.
+ */
+FQ_PAPER_SINGLE_Q_DATA_SECTION static const int32_t fq_paper_single_q_RYP[FQ_PAPER_SINGLE_Q_NY] = {
+    -1073741824, -1073741824
 };
 
 /*
  * R_SHIFT: rounding shift of each innovation sum to the format of r.
  */
 FQ_PAPER_SINGLE_Q_DATA_SECTION static const uint_least8_t fq_paper_single_q_R_SHIFT[FQ_PAPER_SINGLE_Q_NY] = {
-    22u, 25u
+    26u, 28u
+};
+
+/*
+ * UP: the unit coefficient of the predicted command up in each command row's scaling (a power of two).
+ */
+FQ_PAPER_SINGLE_Q_DATA_SECTION static const int32_t fq_paper_single_q_UP[FQ_PAPER_SINGLE_Q_NU] = {
+    536870912
+};
+
+/*
+ * NKM: -K M (the LQR gain times the estimator gain, design.json active.lqr.K and
+ * active.observer.M, product in double), m x p, row-scaled; u = sat(UP up + NKM r) = sat(-K xh).
+ */
+FQ_PAPER_SINGLE_Q_DATA_SECTION static const int32_t fq_paper_single_q_NKM[FQ_PAPER_SINGLE_Q_NU][FQ_PAPER_SINGLE_Q_NY] = {
+    {
+        21028036, -155343562
+    }
+};
+
+/*
+ * U_SHIFT: rounding shift of each command sum to the format of u.
+ */
+FQ_PAPER_SINGLE_Q_DATA_SECTION static const uint_least8_t fq_paper_single_q_U_SHIFT[FQ_PAPER_SINGLE_Q_NU] = {
+    23u
 };
 
 /*
@@ -231,25 +227,69 @@ FQ_PAPER_SINGLE_Q_DATA_SECTION static const uint_least8_t fq_paper_single_q_Z_SH
 };
 
 /*
- * NK: -K, the discrete LQR gain (design.json active.lqr.K), m x 2n, row-scaled; u = NK xh.
+ * YC: C (design.json active.discrete_model.C), p x 2n, row-scaled for the predicted reading
+ * yp = YC xp + YD u (computed by the update for the next output).
+ */
+FQ_PAPER_SINGLE_Q_DATA_SECTION static const int32_t fq_paper_single_q_YC[FQ_PAPER_SINGLE_Q_NY][FQ_PAPER_SINGLE_Q_NX] = {
+    {
+        49396167, 36168824, 21746491, -9356449, 11080363, -9099199,
+        -10067260, 7214267, -5430098, -599, 6419518, -3014548,
+        -1926090, -4711730, -946534, 1574370, 989429, -715003,
+        3886689, -3434861, 7471181, 0, 0, 0,
+        0, 0, 0, 0, 0, 0,
+        0, 0, 0, 0, 0, 0,
+        0, 0, 0, 0, 0, 0
+    },
+    {
+        26488342, -12143393, -15630688, 6871066, 5234098, -2141671,
+        4002220, -1514170, -1370573, -3372077, -1320410, 658939,
+        -1898104, -2596710, -925684, -208690, 52336, 992118,
+        455830, -399094, -1904383, 0, 0, 0,
+        0, 0, 0, 0, 0, 0,
+        0, 0, 0, 0, 0, 0,
+        0, 0, 0, 0, 0, 0
+    }
+};
+
+/*
+ * YD: D (design.json active.discrete_model.D), p x m, in the predicted-reading rows' scaling.
+ */
+FQ_PAPER_SINGLE_Q_DATA_SECTION static const int32_t fq_paper_single_q_YD[FQ_PAPER_SINGLE_Q_NY][FQ_PAPER_SINGLE_Q_NU] = {
+    {
+        0
+    },
+    {
+        0
+    }
+};
+
+/*
+ * YP_SHIFT: rounding shift of each predicted-reading sum to the format of yp.
+ */
+FQ_PAPER_SINGLE_Q_DATA_SECTION static const uint_least8_t fq_paper_single_q_YP_SHIFT[FQ_PAPER_SINGLE_Q_NY] = {
+    28u, 27u
+};
+
+/*
+ * NK: -K, the discrete LQR gain (design.json active.lqr.K), m x 2n, row-scaled; up = NK xp.
  */
 FQ_PAPER_SINGLE_Q_DATA_SECTION static const int32_t fq_paper_single_q_NK[FQ_PAPER_SINGLE_Q_NU][FQ_PAPER_SINGLE_Q_NX] = {
     {
         -7756887, 9686230, 2187563, 7945855, -2005690, 1452498,
         -205443, -395315, -755390, -789828, -568013, 55878,
-        205861, -140592, -185674, -647079, -1340975, 1021765,
+        205861, -140592, -185674, -647079, -670488, 1021765,
         363748, -1443587, -2065241, -19695235, 30474610, 18233438,
         496822, 2087200, 2232765, 3432756, 2463233, 2492260,
-        2797234, 2511875, -1210888, -2409405, -2149351, 1306538,
-        -1768292, -641948, 2901327, 1254861, -3523777, -1556388
+        2797234, 2511875, -1210888, -2409405, -4298701, 1306538,
+        -1768292, -1283896, 2901327, 1254861, -3523777, -1556388
     }
 };
 
 /*
- * K_SHIFT: rounding shift of each command sum to the format of u.
+ * K_SHIFT: rounding shift of each predicted-command sum to the format of up.
  */
 FQ_PAPER_SINGLE_Q_DATA_SECTION static const uint_least8_t fq_paper_single_q_K_SHIFT[FQ_PAPER_SINGLE_Q_NU] = {
-    21u
+    27u
 };
 
 /*
@@ -731,7 +771,7 @@ FQ_PAPER_SINGLE_Q_CODE_SECTION void fq_paper_single_q_init(fq_paper_single_q_sta
     fq_paper_single_q_reset(s);
 }
 
-/* zero estimate and held command (the faults and counters are kept) */
+/* zero estimate and held command, so yp = 0 and up = 0 (the faults and counters are kept) */
 static void fq_paper_single_q_zero_estimate(fq_paper_single_q_state *s)
 {
     uint32_t j;
@@ -743,6 +783,11 @@ static void fq_paper_single_q_zero_estimate(fq_paper_single_q_state *s)
     }
     for (j = 0u; j < FQ_PAPER_SINGLE_Q_NU; j++) {
         s->u_prev[j] = 0;
+        s->up[j] = 0;
+    }
+    for (j = 0u; j < FQ_PAPER_SINGLE_Q_NY; j++) {
+        s->yp[j] = 0;
+        s->r[j] = 0;
     }
 }
 
@@ -792,34 +837,26 @@ FQ_PAPER_SINGLE_Q_RAMFUNC void fq_paper_single_q_output(fq_paper_single_q_state 
     unsigned int w = fq_paper_single_q_check_inputs(s, in, out);
     unsigned int clip = 0u;
     uint32_t i;
-    uint32_t j;
-    fq_paper_single_q_q r[FQ_PAPER_SINGLE_Q_NY];            /* innovation (zero when the sample is dropped) */
-    fq_paper_single_q_q *z = s->z;                /* [xh; u]: corrected estimate, then the command */
+    fq_paper_single_q_q *r = s->r;                /* innovation (zero when the sample is dropped) */
+    fq_paper_single_q_q *z = s->z;                /* [xh; u]: the command here, the corrected estimate in the update */
 
     for (i = 0u; i < FQ_PAPER_SINGLE_Q_NY; i++) {
         r[i] = 0;
     }
     if ((w == 0u) && (out->invalid == 0u)) {
-        /* r = (y - y_offset) - C xp - D u_prev (RC = -C, RD = -D) */
+        /* r = (y - y_offset) - yp, yp = C xp + D u_prev precomputed by the update (RYP = -1 scaled) */
         for (i = 0u; i < FQ_PAPER_SINGLE_Q_NY; i++) {
             const fq_paper_single_q_q d = fq_satf_q((int64_t)in->y[i] - (int64_t)fq_paper_single_q_y_offset[i], INT32_MAX, &clip);
-            const int64_t acc = (fq_dot_q(fq_paper_single_q_RC[i], s->xp, FQ_PAPER_SINGLE_Q_NX)
-                                 + fq_dot_q(fq_paper_single_q_RD[i], s->u_prev, FQ_PAPER_SINGLE_Q_NU))
-                                + ((int64_t)fq_paper_single_q_RY[i] * (int64_t)d);
+            const int64_t acc = ((int64_t)fq_paper_single_q_RY[i] * (int64_t)d) + ((int64_t)fq_paper_single_q_RYP[i] * (int64_t)s->yp[i]);
             r[i] = fq_satf_q(fq_rshift_q(acc, fq_paper_single_q_R_SHIFT[i]), INT32_MAX, &clip);
         }
     }
-    /* correct: xh = xp + M r (a prediction-only step when r = 0) */
-    for (j = 0u; j < FQ_PAPER_SINGLE_Q_NX; j++) {
-        const int64_t acc = ((int64_t)fq_paper_single_q_ZX[j] * (int64_t)s->xp[j])
-                            + fq_dot_q(fq_paper_single_q_M[j], r, FQ_PAPER_SINGLE_Q_NY);
-        z[j] = fq_satf_q(fq_rshift_q(acc, fq_paper_single_q_Z_SHIFT[j]), INT32_MAX, &clip);
-    }
-    /* command: u = sat(-K xh) (NK = -K) */
+    /* command: u = sat(up - KM r) = sat(-K (xp + M r)), up = -K xp precomputed by the update
+       (NKM = -K M; r = 0: u = sat(up)) */
     for (i = 0u; i < FQ_PAPER_SINGLE_Q_NU; i++) {
         unsigned int at_limit = 0u;
-        z[FQ_PAPER_SINGLE_Q_NX + i] = fq_satf_q(fq_rshift_q(fq_dot_q(fq_paper_single_q_NK[i], z, FQ_PAPER_SINGLE_Q_NX), fq_paper_single_q_K_SHIFT[i]),
-                                   fq_paper_single_q_u_max[i], &at_limit);
+        const int64_t acc = ((int64_t)fq_paper_single_q_UP[i] * (int64_t)s->up[i]) + fq_dot_q(fq_paper_single_q_NKM[i], r, FQ_PAPER_SINGLE_Q_NY);
+        z[FQ_PAPER_SINGLE_Q_NX + i] = fq_satf_q(fq_rshift_q(acc, fq_paper_single_q_U_SHIFT[i]), fq_paper_single_q_u_max[i], &at_limit);
         if (at_limit != 0u) {
             w |= FQ_PAPER_SINGLE_Q_STATUS_CMD_SAT;
         }
@@ -852,14 +889,32 @@ FQ_PAPER_SINGLE_Q_RAMFUNC void fq_paper_single_q_update(fq_paper_single_q_state 
     (void)in;
     if ((s->fault & FQ_PAPER_SINGLE_Q_FAULT_HALT) == 0u) {
         unsigned int clip = 0u;
+        uint32_t i;
         uint32_t j;
+        fq_paper_single_q_q *z = s->z;            /* [xh; u] */
+        /* correct: xh = xp + M r (a prediction-only step when r = 0) */
+        for (j = 0u; j < FQ_PAPER_SINGLE_Q_NX; j++) {
+            const int64_t acc = ((int64_t)fq_paper_single_q_ZX[j] * (int64_t)s->xp[j])
+                                + fq_dot_q(fq_paper_single_q_M[j], s->r, FQ_PAPER_SINGLE_Q_NY);
+            z[j] = fq_satf_q(fq_rshift_q(acc, fq_paper_single_q_Z_SHIFT[j]), INT32_MAX, &clip);
+        }
         /* predict: xp = A xh + B u = [A B] [xh; u]; the command is held for D */
         for (j = 0u; j < FQ_PAPER_SINGLE_Q_NX; j++) {
-            s->xp[j] = fq_satf_q(fq_rshift_q(fq_dot_q(fq_paper_single_q_AB[j], s->z, FQ_PAPER_SINGLE_Q_NX + FQ_PAPER_SINGLE_Q_NU),
+            s->xp[j] = fq_satf_q(fq_rshift_q(fq_dot_q(fq_paper_single_q_AB[j], z, FQ_PAPER_SINGLE_Q_NX + FQ_PAPER_SINGLE_Q_NU),
                                              fq_paper_single_q_AB_SHIFT[j]), INT32_MAX, &clip);
         }
         for (j = 0u; j < FQ_PAPER_SINGLE_Q_NU; j++) {
-            s->u_prev[j] = s->z[FQ_PAPER_SINGLE_Q_NX + j];
+            s->u_prev[j] = z[FQ_PAPER_SINGLE_Q_NX + j];
+        }
+        /* precompute for the next output: yp = C xp + D u (the command just held), up = -K xp */
+        for (i = 0u; i < FQ_PAPER_SINGLE_Q_NY; i++) {
+            const int64_t acc = fq_dot_q(fq_paper_single_q_YC[i], s->xp, FQ_PAPER_SINGLE_Q_NX)
+                                + fq_dot_q(fq_paper_single_q_YD[i], s->u_prev, FQ_PAPER_SINGLE_Q_NU);
+            s->yp[i] = fq_satf_q(fq_rshift_q(acc, fq_paper_single_q_YP_SHIFT[i]), INT32_MAX, &clip);
+        }
+        for (i = 0u; i < FQ_PAPER_SINGLE_Q_NU; i++) {
+            s->up[i] = fq_satf_q(fq_rshift_q(fq_dot_q(fq_paper_single_q_NK[i], s->xp, FQ_PAPER_SINGLE_Q_NX), fq_paper_single_q_K_SHIFT[i]),
+                                 INT32_MAX, &clip);
         }
         if (clip != 0u) {
             s->fault = (uint_least16_t)(s->fault | FQ_PAPER_SINGLE_Q_FAULT_STATE_SAT);

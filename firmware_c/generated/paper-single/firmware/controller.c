@@ -8,9 +8,10 @@
  * numeric type:      double (fq_paper_single_d_real)
  * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type double --prefix fq_paper_single_d`.
  *
- * Multiply-adds per step: 1974 (168 in fq_paper_single_d_output: innovation, correction,
- * command; 1806 in fq_paper_single_d_update: prediction); structural zeros of the tables are skipped
- * at generation time. See fq_paper_single_d_controller.h for the algorithm and the API.
+ * Multiply-adds per step: 1976 (2 in fq_paper_single_d_output: the command up - KM r;
+ * 1974 in fq_paper_single_d_update: correction, prediction and the precomputed yp = C xp + D u,
+ * up = -K xp); structural zeros of the tables are skipped at generation time. See
+ * fq_paper_single_d_controller.h for the algorithm and the API.
  */
 #include "fq_paper_single_d_controller.h"
 #include "fq_util.h"
@@ -597,7 +598,8 @@ FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_sing
 };
 
 /*
- * K: discrete LQR gain (design.json active.lqr.K), m x 2n, row-major; u = -K xh.
+ * K: discrete LQR gain (design.json active.lqr.K), m x 2n, row-major; u = -K xh;
+ * the update precomputes up = -K xp for the next output.
  */
 FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_K[FQ_PAPER_SINGLE_D_NU][FQ_PAPER_SINGLE_D_NX] = {
     {
@@ -650,6 +652,16 @@ FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_sing
 };
 
 /*
+ * KM: K M (the LQR gain times the estimator gain, computed in double from the stored
+ * K and M), m x p, row-major; the output's command u = sat(up - KM r) = sat(-K xh).
+ */
+FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_KM[FQ_PAPER_SINGLE_D_NU][FQ_PAPER_SINGLE_D_NY] = {
+    {
+        -5.1337977972172675e+03, 9.4814185872029775e+03
+    }
+};
+
+/*
  * y_range: full-scale range of each sensor (design.json active.observer.sensors[i].range);
  * a reading is valid when finite and within +-y_range.
  */
@@ -672,7 +684,7 @@ FQ_PAPER_SINGLE_D_CODE_SECTION void fq_paper_single_d_init(fq_paper_single_d_sta
     fq_paper_single_d_reset(s);
 }
 
-/* zero estimate and held command (the faults and counters are kept) */
+/* zero estimate and held command, so yp = C 0 + D 0 = 0 and up = -K 0 = 0 (the faults and counters are kept) */
 static void fq_paper_single_d_zero_estimate(fq_paper_single_d_state *s)
 {
     uint32_t j;
@@ -684,6 +696,11 @@ static void fq_paper_single_d_zero_estimate(fq_paper_single_d_state *s)
     }
     for (j = 0u; j < FQ_PAPER_SINGLE_D_NU; j++) {
         s->u_prev[j] = 0.0000000000000000e+00;
+        s->up[j] = 0.0000000000000000e+00;
+    }
+    for (j = 0u; j < FQ_PAPER_SINGLE_D_NY; j++) {
+        s->yp[j] = 0.0000000000000000e+00;
+        s->r[j] = 0.0000000000000000e+00;
     }
 }
 
@@ -731,28 +748,23 @@ FQ_PAPER_SINGLE_D_RAMFUNC void fq_paper_single_d_output(fq_paper_single_d_state 
     unsigned int w = fq_paper_single_d_check_inputs(s, in, out);
     unsigned int finite = 1u;
     uint32_t i;
-    uint32_t j;
-    fq_paper_single_d_real *z = s->z;           /* [xh; u]: corrected estimate, then the command */
+    fq_paper_single_d_real *z = s->z;           /* [xh; u]: the command here, the corrected estimate in the update */
 
-    for (j = 0u; j < FQ_PAPER_SINGLE_D_NX; j++) {
-        z[j] = s->xp[j];
-    }
     if ((w == 0u) && (out->invalid == 0u)) {
-        /* correct: r = (y - y_offset) - C xp - D u_prev;  xh = xp + M r (M^T row by row) */
-        fq_paper_single_d_real r[FQ_PAPER_SINGLE_D_NY];
+        /* innovation: r = (y - y_offset) - yp, yp = C xp + D u_prev precomputed by the update */
         for (i = 0u; i < FQ_PAPER_SINGLE_D_NY; i++) {
-            r[i] = in->y[i] - fq_dot_d(fq_paper_single_d_C[i], s->xp, 21u);
+            s->r[i] = in->y[i] - s->yp[i];
         }
+    } else {
+        /* the sample is dropped: r = 0, a prediction-only step */
         for (i = 0u; i < FQ_PAPER_SINGLE_D_NY; i++) {
-            const fq_paper_single_d_real ri = r[i];
-            for (j = 0u; j < FQ_PAPER_SINGLE_D_NX; j++) {
-                z[j] += fq_paper_single_d_MT[i][j] * ri;
-            }
+            s->r[i] = 0.0000000000000000e+00;
         }
     }
-    /* command: u = sat(-K xh); a non-finite v fails both comparisons of fq_inrange */
+    /* command: u = sat(up - KM r) = sat(-K (xp + M r)), up = -K xp precomputed by the update
+       (r = 0: u = sat(up) exactly); a non-finite v fails both comparisons of fq_inrange */
     for (i = 0u; i < FQ_PAPER_SINGLE_D_NU; i++) {
-        const fq_paper_single_d_real v = -fq_dot_d(fq_paper_single_d_K[i], z, FQ_PAPER_SINGLE_D_NX);
+        const fq_paper_single_d_real v = s->up[i] - fq_dot_d(fq_paper_single_d_KM[i], s->r, FQ_PAPER_SINGLE_D_NY);
         if (fq_isfinite_d(v) == 0u) {
             finite = 0u;
         } else if (fq_inrange_d(v, fq_paper_single_d_u_max) == 0u) {
@@ -783,14 +795,35 @@ FQ_PAPER_SINGLE_D_RAMFUNC void fq_paper_single_d_update(fq_paper_single_d_state 
     (void)in;
     if ((s->fault & FQ_PAPER_SINGLE_D_FAULT_HALT) == 0u) {
         unsigned int finite = 1u;
+        uint32_t i;
         uint32_t j;
+        fq_paper_single_d_real *z = s->z;       /* [xh; u] */
+        /* correct: xh = xp + M r (M^T row by row; r = 0 for a dropped sample) */
+        for (j = 0u; j < FQ_PAPER_SINGLE_D_NX; j++) {
+            z[j] = s->xp[j];
+        }
+        for (i = 0u; i < FQ_PAPER_SINGLE_D_NY; i++) {
+            const fq_paper_single_d_real ri = s->r[i];
+            for (j = 0u; j < FQ_PAPER_SINGLE_D_NX; j++) {
+                z[j] += fq_paper_single_d_MT[i][j] * ri;
+            }
+        }
         /* predict: xp = A xh + B u = [A B] [xh; u]; the command is held for D */
         for (j = 0u; j < FQ_PAPER_SINGLE_D_NX; j++) {
             s->xp[j] = fq_dot_d(fq_paper_single_d_AB[j], s->z, FQ_PAPER_SINGLE_D_NX + FQ_PAPER_SINGLE_D_NU);
             finite &= fq_isfinite_d(s->xp[j]);
         }
         for (j = 0u; j < FQ_PAPER_SINGLE_D_NU; j++) {
-            s->u_prev[j] = s->z[FQ_PAPER_SINGLE_D_NX + j];
+            s->u_prev[j] = z[FQ_PAPER_SINGLE_D_NX + j];
+        }
+        /* precompute for the next output: yp = C xp + D u (the command just held), up = -K xp */
+        for (i = 0u; i < FQ_PAPER_SINGLE_D_NY; i++) {
+            s->yp[i] = fq_dot_d(fq_paper_single_d_C[i], s->xp, 21u);
+            finite &= fq_isfinite_d(s->yp[i]);
+        }
+        for (i = 0u; i < FQ_PAPER_SINGLE_D_NU; i++) {
+            s->up[i] = -fq_dot_d(fq_paper_single_d_K[i], s->xp, FQ_PAPER_SINGLE_D_NX);
+            finite &= fq_isfinite_d(s->up[i]);
         }
         if (finite == 0u) {
             /* the command already went out; the next sample starts from a zero estimate */

@@ -11,8 +11,8 @@
  * One call of fq_paper_thermal_20_d_step per sample period (0.0001 s, 10000 Hz):
  *   1. read the sensors; a reading is valid when finite and within +-FQ_PAPER_THERMAL_20_D_Y_RANGE of its sensor
  *      (design.json active.observer.sensors[i].range), and y_offset is subtracted,
- *   2. correct:  xh = xp + M (y - C xp - D u_prev)   (all readings valid; otherwise the sample
- *      is dropped: xh = xp, a prediction-only step),
+ *   2. correct:  xh = xp + M r, r = y - C xp - D u_prev   (all readings valid; otherwise the
+ *      sample is dropped: r = 0, xh = xp, a prediction-only step),
  *   3. command:  u = -K xh, each entry saturated to +-u_max (1),
  *   4. predict:  xp = A xh + B u;
  * outputs u (normalised, V / V_max per patch) and the patch voltages u * V_max (volts).
@@ -23,10 +23,12 @@
  * Basis: 14 modes (1,1), (2,1), (1,2), (2,2), (3,1), (1,3), (2,3), (3,2), (1,4), (4,1), (3,3), (2,4), (4,2), (5,1); state [q, dq/dt], 28 entries.
  *
  * Timing contract: fq_paper_thermal_20_d_step = fq_paper_thermal_20_d_output + fq_paper_thermal_20_d_update (bit for bit).
- * fq_paper_thermal_20_d_output does the work between the ADC sample and the DAC write: validity, innovation,
- * correction and command (140 multiply-adds); fq_paper_thermal_20_d_update does the prediction and the
- * state checks (840 multiply-adds) and must finish before the next fq_paper_thermal_20_d_output.
- * Call them in pairs, output first, with the same in / out.
+ * fq_paper_thermal_20_d_output does the minimum between the ADC sample and the DAC write: validity, the
+ * innovation r = (y - y_offset) - yp and the command u = sat(up - KM r) = sat(-K xh) with
+ * KM = K M, m x p (4 multiply-adds); the predicted reading yp = C xp + D u and command
+ * up = -K xp were precomputed by the previous fq_paper_thermal_20_d_update, which does the correction
+ * xh = xp + M r, the prediction, yp, up and the state checks (980 multiply-adds) and must
+ * finish before the next fq_paper_thermal_20_d_output. Call them in pairs, output first, with the same in / out.
  *
  * All state is in fq_paper_thermal_20_d_state (no dynamic memory, no mutable globals, no recursion).
  * Not re-entrant for one state object; independent state objects may be stepped concurrently.
@@ -114,7 +116,10 @@ typedef struct {
 typedef struct {
     fq_paper_thermal_20_d_real xp[FQ_PAPER_THERMAL_20_D_NX];     /* predicted state for the next sample */
     fq_paper_thermal_20_d_real u_prev[FQ_PAPER_THERMAL_20_D_NU]; /* command of the last sample (held, seen through D) */
-    fq_paper_thermal_20_d_real z[FQ_PAPER_THERMAL_20_D_NX + FQ_PAPER_THERMAL_20_D_NU]; /* [xh; u] of the last output, for the update */
+    fq_paper_thermal_20_d_real yp[FQ_PAPER_THERMAL_20_D_NY];     /* predicted readings C xp + D u_prev (less y_offset), for the next output */
+    fq_paper_thermal_20_d_real up[FQ_PAPER_THERMAL_20_D_NU];     /* predicted command -K xp (unsaturated), for the next output */
+    fq_paper_thermal_20_d_real r[FQ_PAPER_THERMAL_20_D_NY];      /* innovation of the last output (0 for a dropped sample), for the update */
+    fq_paper_thermal_20_d_real z[FQ_PAPER_THERMAL_20_D_NX + FQ_PAPER_THERMAL_20_D_NU]; /* [xh; u]: the command of the last output, then the update's estimate */
     uint_least16_t run[FQ_PAPER_THERMAL_20_D_NY];       /* consecutive invalid samples per sensor (<= FAULT_AFTER) */
     uint_least16_t fault;                 /* fault word of the last output */
     uint_least16_t latched;               /* OR of the fault bits (FAULT_MASK) since reset */
@@ -134,7 +139,7 @@ void fq_paper_thermal_20_d_reset(fq_paper_thermal_20_d_state *s);
 /* Between sample and command: readings in, commands out (all pointers valid and distinct). */
 void fq_paper_thermal_20_d_output(fq_paper_thermal_20_d_state *s, const fq_paper_thermal_20_d_inputs *in, fq_paper_thermal_20_d_outputs *out);
 
-/* After the command is written, before the next sample: predict, check the state. */
+/* After the command is written, before the next sample: correct, predict, precompute yp and up, check the state. */
 void fq_paper_thermal_20_d_update(fq_paper_thermal_20_d_state *s, const fq_paper_thermal_20_d_inputs *in, fq_paper_thermal_20_d_outputs *out);
 
 /* One sample: fq_paper_thermal_20_d_output then fq_paper_thermal_20_d_update. */

@@ -88,7 +88,8 @@ static void run_controller(tally *t, fq_paper_thermal_20_d_state *s, uint32_t st
         fq_paper_thermal_20_d_output(&split, &in, &out2);
         fq_paper_thermal_20_d_update(&split, &in, &out2);
         expect(t, (memcmp(out.u, out2.u, sizeof out.u) == 0) && (memcmp(out.volts, out2.volts, sizeof out.volts) == 0)
-                  && (out.fault == out2.fault) && (memcmp(s->xp, split.xp, sizeof s->xp) == 0),
+                  && (out.fault == out2.fault) && (memcmp(s->xp, split.xp, sizeof s->xp) == 0)
+                  && (memcmp(s->yp, split.yp, sizeof s->yp) == 0) && (memcmp(s->up, split.up, sizeof s->up) == 0),
                "output + update == step (bit for bit)", k);
         for (j = 0u; j < FQ_PAPER_THERMAL_20_D_NU; j++) {
             compare(t, "u", k, j, out.u[j], tv_u[k][j], tv_u_atol[j]);

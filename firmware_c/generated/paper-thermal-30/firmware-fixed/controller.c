@@ -9,8 +9,9 @@
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_30_q_q)
  * Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed --prefix fq_paper_thermal_30_q` (formats from signal_ranges.json).
  *
- * Multiply-adds per step: 1044 (204 in fq_paper_thermal_30_q_output: innovation p(2n+m+1), correction
- * 2n(p+1), command m 2n, volts m; 840 in fq_paper_thermal_30_q_update: prediction 2n(2n+m)). See controller.h for the algorithm, the API and the format.
+ * Multiply-adds per step: 1052 (12 in fq_paper_thermal_30_q_output: innovation 2p, command
+ * m(p+1), volts m; 1040 in fq_paper_thermal_30_q_update: correction 2n(p+1), prediction 2n(2n+m), predicted
+ * reading p(2n+m), predicted command m 2n). See controller.h for the algorithm, the API and the format.
  *
  * Coefficient tables are row-scaled: row j of a table multiplies inputs of fraction bits f_l
  * by integers q_jl = round(a_jl 2^(F_j - f_l)), so every product of the row carries F_j
@@ -26,50 +27,52 @@ const char fq_paper_thermal_30_q_design_sha256[65] = "8bda8e474f035035697139f987
 const char fq_paper_thermal_30_q_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*
- * RC: -C (design.json active.discrete_model.C), p x 2n, row-scaled for the innovation sum
- * r = RY (y - y_offset) + RC xp + RD u_prev.
- */
-FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_RC[FQ_PAPER_THERMAL_30_Q_NY][FQ_PAPER_THERMAL_30_Q_NX] = {
-    {
-        -47188702, -35754657, -8303045, 11758561, -12704366, 9935740,
-        11320202, -4091636, -1019840, -1282414, 5568621, 1320716,
-        1139001, 6432492, 0, 0, 0, 0,
-        0, 0, 0, 0, 0, 0,
-        0, 0, 0, 0
-    },
-    {
-        -46358667, 22606832, 23176004, -13030416, -9874999, 1967833,
-        -5399915, -1087310, 5861754, -3125129, -1967169, 3013947,
-        1363071, 7186131, 0, 0, 0, 0,
-        0, 0, 0, 0, 0, 0,
-        0, 0, 0, 0
-    }
-};
-
-/*
- * RD: -D (design.json active.discrete_model.D), p x m, in the innovation rows' scaling.
- */
-FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_RD[FQ_PAPER_THERMAL_30_Q_NY][FQ_PAPER_THERMAL_30_Q_NU] = {
-    {
-        0, 0
-    },
-    {
-        0, 0
-    }
-};
-
-/*
- * RY: the unit coefficient of (y - y_offset) in each innovation row's scaling (a power of two).
+ * RY: the unit coefficient of d = y - y_offset in each innovation row's scaling (a power of two);
+ * r = RY d + RYP yp.
  */
 FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_RY[FQ_PAPER_THERMAL_30_Q_NY] = {
-    67108864, 67108864
+    536870912, 536870912
+};
+
+/*
+ * RYP: minus the unit coefficient of the predicted reading yp in each innovation row's scaling.
+ */
+FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_RYP[FQ_PAPER_THERMAL_30_Q_NY] = {
+    -1073741824, -1073741824
 };
 
 /*
  * R_SHIFT: rounding shift of each innovation sum to the format of r.
  */
 FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_30_q_R_SHIFT[FQ_PAPER_THERMAL_30_Q_NY] = {
-    24u, 25u
+    27u, 28u
+};
+
+/*
+ * UP: the unit coefficient of the predicted command up in each command row's scaling (a power of two).
+ */
+FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_UP[FQ_PAPER_THERMAL_30_Q_NU] = {
+    536870912, 536870912
+};
+
+/*
+ * NKM: -K M (the LQR gain times the estimator gain, design.json active.lqr.K and
+ * active.observer.M, product in double), m x p, row-scaled; u = sat(UP up + NKM r) = sat(-K xh).
+ */
+FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_NKM[FQ_PAPER_THERMAL_30_Q_NU][FQ_PAPER_THERMAL_30_Q_NY] = {
+    {
+        -4080066, -10813974
+    },
+    {
+        35861940, -101716959
+    }
+};
+
+/*
+ * U_SHIFT: rounding shift of each command sum to the format of u.
+ */
+FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_30_q_U_SHIFT[FQ_PAPER_THERMAL_30_Q_NU] = {
+    26u, 24u
 };
 
 /*
@@ -182,30 +185,70 @@ FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_3
 };
 
 /*
- * NK: -K, the discrete LQR gain (design.json active.lqr.K), m x 2n, row-scaled; u = NK xh.
+ * YC: C (design.json active.discrete_model.C), p x 2n, row-scaled for the predicted reading
+ * yp = YC xp + YD u (computed by the update for the next output).
+ */
+FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_YC[FQ_PAPER_THERMAL_30_Q_NY][FQ_PAPER_THERMAL_30_Q_NX] = {
+    {
+        47188702, 35754657, 8303045, -11758561, 12704366, -9935740,
+        -11320202, 4091636, 1019840, 1282414, -5568621, -1320716,
+        -1139001, -6432492, 0, 0, 0, 0,
+        0, 0, 0, 0, 0, 0,
+        0, 0, 0, 0
+    },
+    {
+        46358667, -22606832, -23176004, 13030416, 9874999, -1967833,
+        5399915, 1087310, -5861754, 3125129, 1967169, -3013947,
+        -1363071, -7186131, 0, 0, 0, 0,
+        0, 0, 0, 0, 0, 0,
+        0, 0, 0, 0
+    }
+};
+
+/*
+ * YD: D (design.json active.discrete_model.D), p x m, in the predicted-reading rows' scaling.
+ */
+FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_YD[FQ_PAPER_THERMAL_30_Q_NY][FQ_PAPER_THERMAL_30_Q_NU] = {
+    {
+        0, 0
+    },
+    {
+        0, 0
+    }
+};
+
+/*
+ * YP_SHIFT: rounding shift of each predicted-reading sum to the format of yp.
+ */
+FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_30_q_YP_SHIFT[FQ_PAPER_THERMAL_30_Q_NY] = {
+    27u, 27u
+};
+
+/*
+ * NK: -K, the discrete LQR gain (design.json active.lqr.K), m x 2n, row-scaled; up = NK xp.
  */
 FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_NK[FQ_PAPER_THERMAL_30_Q_NU][FQ_PAPER_THERMAL_30_Q_NX] = {
     {
         -44126897, 31569564, -3238458, 19171568, 5014587, -1198166,
-        -1739807, -1310227, 331369, -479265, 2966767, 233950,
+        -3479614, -1310227, 662739, -479265, 2966767, 233950,
         -2534429, 5307166, -20826259, -15795005, -752621, -31320407,
-        30156854, 14875089, 18936738, -3838732, -12955259, 7088523,
+        30156854, 29750179, 18936738, -7677463, -12955259, 7088523,
         -16375849, -17094390, -5942250, -26991843
     },
     {
         9846475, 10885705, 3005324, 1894766, -5038503, 1607336,
-        -518217, 1299047, 276912, 2462267, 2467227, 244673,
+        -1036434, 1299047, 553824, 2462267, 2467227, 244673,
         1596286, -481604, -41014414, 59801994, 8360414, 15513368,
-        -24290141, 7071454, -11757937, 5251010, 1980705, 15381744,
+        -24290141, 14142908, -11757937, 10502020, 1980705, 15381744,
         4395383, 6772240, 3691991, -6611269
     }
 };
 
 /*
- * K_SHIFT: rounding shift of each command sum to the format of u.
+ * K_SHIFT: rounding shift of each predicted-command sum to the format of up.
  */
 FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_30_q_K_SHIFT[FQ_PAPER_THERMAL_30_Q_NU] = {
-    25u, 23u
+    28u, 28u
 };
 
 /*
@@ -462,7 +505,7 @@ FQ_PAPER_THERMAL_30_Q_CODE_SECTION void fq_paper_thermal_30_q_init(fq_paper_ther
     fq_paper_thermal_30_q_reset(s);
 }
 
-/* zero estimate and held command (the faults and counters are kept) */
+/* zero estimate and held command, so yp = 0 and up = 0 (the faults and counters are kept) */
 static void fq_paper_thermal_30_q_zero_estimate(fq_paper_thermal_30_q_state *s)
 {
     uint32_t j;
@@ -474,6 +517,11 @@ static void fq_paper_thermal_30_q_zero_estimate(fq_paper_thermal_30_q_state *s)
     }
     for (j = 0u; j < FQ_PAPER_THERMAL_30_Q_NU; j++) {
         s->u_prev[j] = 0;
+        s->up[j] = 0;
+    }
+    for (j = 0u; j < FQ_PAPER_THERMAL_30_Q_NY; j++) {
+        s->yp[j] = 0;
+        s->r[j] = 0;
     }
 }
 
@@ -523,34 +571,26 @@ FQ_PAPER_THERMAL_30_Q_RAMFUNC void fq_paper_thermal_30_q_output(fq_paper_thermal
     unsigned int w = fq_paper_thermal_30_q_check_inputs(s, in, out);
     unsigned int clip = 0u;
     uint32_t i;
-    uint32_t j;
-    fq_paper_thermal_30_q_q r[FQ_PAPER_THERMAL_30_Q_NY];            /* innovation (zero when the sample is dropped) */
-    fq_paper_thermal_30_q_q *z = s->z;                /* [xh; u]: corrected estimate, then the command */
+    fq_paper_thermal_30_q_q *r = s->r;                /* innovation (zero when the sample is dropped) */
+    fq_paper_thermal_30_q_q *z = s->z;                /* [xh; u]: the command here, the corrected estimate in the update */
 
     for (i = 0u; i < FQ_PAPER_THERMAL_30_Q_NY; i++) {
         r[i] = 0;
     }
     if ((w == 0u) && (out->invalid == 0u)) {
-        /* r = (y - y_offset) - C xp - D u_prev (RC = -C, RD = -D) */
+        /* r = (y - y_offset) - yp, yp = C xp + D u_prev precomputed by the update (RYP = -1 scaled) */
         for (i = 0u; i < FQ_PAPER_THERMAL_30_Q_NY; i++) {
             const fq_paper_thermal_30_q_q d = fq_satf_q((int64_t)in->y[i] - (int64_t)fq_paper_thermal_30_q_y_offset[i], INT32_MAX, &clip);
-            const int64_t acc = (fq_dot_q(fq_paper_thermal_30_q_RC[i], s->xp, FQ_PAPER_THERMAL_30_Q_NX)
-                                 + fq_dot_q(fq_paper_thermal_30_q_RD[i], s->u_prev, FQ_PAPER_THERMAL_30_Q_NU))
-                                + ((int64_t)fq_paper_thermal_30_q_RY[i] * (int64_t)d);
+            const int64_t acc = ((int64_t)fq_paper_thermal_30_q_RY[i] * (int64_t)d) + ((int64_t)fq_paper_thermal_30_q_RYP[i] * (int64_t)s->yp[i]);
             r[i] = fq_satf_q(fq_rshift_q(acc, fq_paper_thermal_30_q_R_SHIFT[i]), INT32_MAX, &clip);
         }
     }
-    /* correct: xh = xp + M r (a prediction-only step when r = 0) */
-    for (j = 0u; j < FQ_PAPER_THERMAL_30_Q_NX; j++) {
-        const int64_t acc = ((int64_t)fq_paper_thermal_30_q_ZX[j] * (int64_t)s->xp[j])
-                            + fq_dot_q(fq_paper_thermal_30_q_M[j], r, FQ_PAPER_THERMAL_30_Q_NY);
-        z[j] = fq_satf_q(fq_rshift_q(acc, fq_paper_thermal_30_q_Z_SHIFT[j]), INT32_MAX, &clip);
-    }
-    /* command: u = sat(-K xh) (NK = -K) */
+    /* command: u = sat(up - KM r) = sat(-K (xp + M r)), up = -K xp precomputed by the update
+       (NKM = -K M; r = 0: u = sat(up)) */
     for (i = 0u; i < FQ_PAPER_THERMAL_30_Q_NU; i++) {
         unsigned int at_limit = 0u;
-        z[FQ_PAPER_THERMAL_30_Q_NX + i] = fq_satf_q(fq_rshift_q(fq_dot_q(fq_paper_thermal_30_q_NK[i], z, FQ_PAPER_THERMAL_30_Q_NX), fq_paper_thermal_30_q_K_SHIFT[i]),
-                                   fq_paper_thermal_30_q_u_max[i], &at_limit);
+        const int64_t acc = ((int64_t)fq_paper_thermal_30_q_UP[i] * (int64_t)s->up[i]) + fq_dot_q(fq_paper_thermal_30_q_NKM[i], r, FQ_PAPER_THERMAL_30_Q_NY);
+        z[FQ_PAPER_THERMAL_30_Q_NX + i] = fq_satf_q(fq_rshift_q(acc, fq_paper_thermal_30_q_U_SHIFT[i]), fq_paper_thermal_30_q_u_max[i], &at_limit);
         if (at_limit != 0u) {
             w |= FQ_PAPER_THERMAL_30_Q_STATUS_CMD_SAT;
         }
@@ -583,14 +623,32 @@ FQ_PAPER_THERMAL_30_Q_RAMFUNC void fq_paper_thermal_30_q_update(fq_paper_thermal
     (void)in;
     if ((s->fault & FQ_PAPER_THERMAL_30_Q_FAULT_HALT) == 0u) {
         unsigned int clip = 0u;
+        uint32_t i;
         uint32_t j;
+        fq_paper_thermal_30_q_q *z = s->z;            /* [xh; u] */
+        /* correct: xh = xp + M r (a prediction-only step when r = 0) */
+        for (j = 0u; j < FQ_PAPER_THERMAL_30_Q_NX; j++) {
+            const int64_t acc = ((int64_t)fq_paper_thermal_30_q_ZX[j] * (int64_t)s->xp[j])
+                                + fq_dot_q(fq_paper_thermal_30_q_M[j], s->r, FQ_PAPER_THERMAL_30_Q_NY);
+            z[j] = fq_satf_q(fq_rshift_q(acc, fq_paper_thermal_30_q_Z_SHIFT[j]), INT32_MAX, &clip);
+        }
         /* predict: xp = A xh + B u = [A B] [xh; u]; the command is held for D */
         for (j = 0u; j < FQ_PAPER_THERMAL_30_Q_NX; j++) {
-            s->xp[j] = fq_satf_q(fq_rshift_q(fq_dot_q(fq_paper_thermal_30_q_AB[j], s->z, FQ_PAPER_THERMAL_30_Q_NX + FQ_PAPER_THERMAL_30_Q_NU),
+            s->xp[j] = fq_satf_q(fq_rshift_q(fq_dot_q(fq_paper_thermal_30_q_AB[j], z, FQ_PAPER_THERMAL_30_Q_NX + FQ_PAPER_THERMAL_30_Q_NU),
                                              fq_paper_thermal_30_q_AB_SHIFT[j]), INT32_MAX, &clip);
         }
         for (j = 0u; j < FQ_PAPER_THERMAL_30_Q_NU; j++) {
-            s->u_prev[j] = s->z[FQ_PAPER_THERMAL_30_Q_NX + j];
+            s->u_prev[j] = z[FQ_PAPER_THERMAL_30_Q_NX + j];
+        }
+        /* precompute for the next output: yp = C xp + D u (the command just held), up = -K xp */
+        for (i = 0u; i < FQ_PAPER_THERMAL_30_Q_NY; i++) {
+            const int64_t acc = fq_dot_q(fq_paper_thermal_30_q_YC[i], s->xp, FQ_PAPER_THERMAL_30_Q_NX)
+                                + fq_dot_q(fq_paper_thermal_30_q_YD[i], s->u_prev, FQ_PAPER_THERMAL_30_Q_NU);
+            s->yp[i] = fq_satf_q(fq_rshift_q(acc, fq_paper_thermal_30_q_YP_SHIFT[i]), INT32_MAX, &clip);
+        }
+        for (i = 0u; i < FQ_PAPER_THERMAL_30_Q_NU; i++) {
+            s->up[i] = fq_satf_q(fq_rshift_q(fq_dot_q(fq_paper_thermal_30_q_NK[i], s->xp, FQ_PAPER_THERMAL_30_Q_NX), fq_paper_thermal_30_q_K_SHIFT[i]),
+                                 INT32_MAX, &clip);
         }
         if (clip != 0u) {
             s->fault = (uint_least16_t)(s->fault | FQ_PAPER_THERMAL_30_Q_FAULT_STATE_SAT);

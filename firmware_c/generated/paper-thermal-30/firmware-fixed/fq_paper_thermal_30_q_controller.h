@@ -13,8 +13,8 @@
  *   1. read the sensors: reading i is valid when bit i of in.valid is set and |y[i]| is within
  *      its sensor's range (fq_paper_thermal_30_q_y_range, design.json active.observer.sensors[i].range);
  *      subtract their linearisation values (y_offset),
- *   2. correct:  xh = xp + M (y - C xp - D u_prev)   (all readings valid; otherwise the sample
- *      is dropped: xh = xp, a prediction-only step),
+ *   2. correct:  xh = xp + M r, r = y - C xp - D u_prev   (all readings valid; otherwise the
+ *      sample is dropped: r = 0, xh = xp, a prediction-only step),
  *   3. command:  u = -K xh, each entry saturated to +-u_max (1),
  *   4. predict:  xp = A xh + B u;
  * outputs u (normalised, V / V_max per patch) and the patch voltages u * V_max (volts).
@@ -29,12 +29,15 @@
  * Validity is out of band (in.valid): every code, INT32_MIN included, is an ordinary reading.
  * Fault policy: a sensor invalid for FQ_PAPER_THERMAL_30_Q_FAULT_AFTER consecutive samples faults the law (zero
  * command, zero estimate while it lasts, so the estimate restarts from zero when valid data
- * returns); a saturated internal signal (d, r, xh, volts, xp) sets FQ_PAPER_THERMAL_30_Q_FAULT_STATE_SAT.
+ * returns); a saturated internal signal (d, r, volts; xh, xp, yp, up) sets FQ_PAPER_THERMAL_30_Q_FAULT_STATE_SAT.
  *
  * Timing contract: fq_paper_thermal_30_q_step = fq_paper_thermal_30_q_output + fq_paper_thermal_30_q_update (bit for bit).
- * fq_paper_thermal_30_q_output does the work between the ADC sample and the DAC write: validity, innovation,
- * correction, command and volts (204 multiply-adds); fq_paper_thermal_30_q_update does the prediction
- * (840 multiply-adds) and must finish before the next fq_paper_thermal_30_q_output. Call them in pairs.
+ * fq_paper_thermal_30_q_output does the minimum between the ADC sample and the DAC write: validity, the
+ * innovation r = (y - y_offset) - yp, the command u = sat(up - KM r) = sat(-K xh) with KM = K M, and
+ * volts (12 multiply-adds); the predicted reading yp = C xp + D u and command up = -K xp
+ * were precomputed by the previous fq_paper_thermal_30_q_update, which does the correction xh = xp + M r, the
+ * prediction, yp and up (1040 multiply-adds) and must finish before the next fq_paper_thermal_30_q_output.
+ * Call them in pairs.
  * Memory sections: FQ_PAPER_THERMAL_30_Q_CODE_SECTION (init/reset), FQ_PAPER_THERMAL_30_Q_RAMFUNC (output/update/step),
  * FQ_PAPER_THERMAL_30_Q_DATA_SECTION (tables); empty unless defined on the compiler line.
  *
@@ -126,7 +129,10 @@ typedef struct {
 typedef struct {
     fq_paper_thermal_30_q_q xp[FQ_PAPER_THERMAL_30_Q_NX];     /* predicted state for the next sample */
     fq_paper_thermal_30_q_q u_prev[FQ_PAPER_THERMAL_30_Q_NU]; /* command of the last sample (held, seen through D) */
-    fq_paper_thermal_30_q_q z[FQ_PAPER_THERMAL_30_Q_NX + FQ_PAPER_THERMAL_30_Q_NU]; /* [xh; u] of the last output, for the update */
+    fq_paper_thermal_30_q_q yp[FQ_PAPER_THERMAL_30_Q_NY];     /* predicted readings C xp + D u_prev (less y_offset), for the next output */
+    fq_paper_thermal_30_q_q up[FQ_PAPER_THERMAL_30_Q_NU];     /* predicted command -K xp (unsaturated), for the next output */
+    fq_paper_thermal_30_q_q r[FQ_PAPER_THERMAL_30_Q_NY];      /* innovation of the last output (0 for a dropped sample), for the update */
+    fq_paper_thermal_30_q_q z[FQ_PAPER_THERMAL_30_Q_NX + FQ_PAPER_THERMAL_30_Q_NU]; /* [xh; u]: the command of the last output, then the update's estimate */
     uint_least16_t run[FQ_PAPER_THERMAL_30_Q_NY];       /* consecutive invalid samples per sensor (<= FAULT_AFTER) */
     uint_least16_t fault;                 /* fault word of the last output */
     uint_least16_t latched;               /* OR of the fault bits (FAULT_MASK) since reset */
@@ -146,7 +152,7 @@ void fq_paper_thermal_30_q_reset(fq_paper_thermal_30_q_state *s);
 /* Between sample and command: readings in, commands out (all pointers valid and distinct). */
 void fq_paper_thermal_30_q_output(fq_paper_thermal_30_q_state *s, const fq_paper_thermal_30_q_inputs *in, fq_paper_thermal_30_q_outputs *out);
 
-/* After the command is written, before the next sample: predict. */
+/* After the command is written, before the next sample: correct, predict, precompute yp and up. */
 void fq_paper_thermal_30_q_update(fq_paper_thermal_30_q_state *s, const fq_paper_thermal_30_q_inputs *in, fq_paper_thermal_30_q_outputs *out);
 
 /* One sample: fq_paper_thermal_30_q_output then fq_paper_thermal_30_q_update. */
