@@ -114,8 +114,11 @@ def designs():
 
 
 def _design(designs, name):
+    """The verified design of a built-in case, on the compiled plant as ``flutterquell design``
+    runs it (the numpy plant is the compiled one's reference: tests/test_cplant.py)."""
+    from flutterquell.workflow import plant_class
     if name not in designs:
-        designs[name] = design_case(load_case(name), verify=True)
+        designs[name] = design_case(load_case(name), verify=True, plant_factory=plant_class("c"))
     return designs[name]
 
 
