@@ -153,6 +153,8 @@ def paper_bare_table() -> str:
 
 
 def paper_patch_table() -> str:
+    patch = tomllib.loads(PAPER_TOML.read_text(encoding="utf-8"))["patch"][0]
+    intended = (patch["x"][1] - patch["x"][0]) * (patch["y"][1] - patch["y"][0])
     rows = []
     for n in MESHES:
         case = case_from_dict(paper_dict(n, patch=True))
@@ -161,10 +163,10 @@ def paper_patch_table() -> str:
         f11 = md.frequencies_hz[0]
         p = case.patches[0]
         rows.append([f"{n}x{n}", str(m.n_free), f"{f11:.2f}", pct(f11, PAPER_F11),
-                     str(len(p.elements)), f"[{p.x[0]:.4f}, {p.x[1]:.4f}]",
-                     f"{p.area * 1e4:.2f}", f"{p.area / 0.0081:.3f}"])
+                     str(len(p.elements)), f"[{p.x[0]:.4f}, {p.x[1]:.4f}]", f"[{p.y[0]:.4f}, {p.y[1]:.4f}]",
+                     f"{p.area * 1e4:.2f}", f"{p.area / intended:.3f}"])
     header = ["mesh", "DOFs", "f11 (Hz)", f"vs {PAPER_F11}", "patch elements",
-              "snapped x = y (m)", "patch area (cm²)", "area / 81 cm²"]
+              "snapped x (m)", "snapped y (m)", "patch area (cm²)", f"area / {intended * 1e4:.4g} cm²"]
     return table(header, rows)
 
 
@@ -216,10 +218,11 @@ References:
   T0_cr = 19.07 °C are the paper's values for the bare panel; the uniform ΔT_cr has no
   published reference here.  T0_cr is given for both in-plane conditions
   (`immovable`: u = v = 0 on all edges; `normal-only`: only the edge-normal displacement held).
-* **(d) `paper-single` with its centred 0.09 × 0.09 m PZT patch**: f11 = 64.07 Hz is the
-  paper's (1,1) frequency with the patch.  The patch is given as an x/y rectangle and snaps to
-  the nearest element edges, so its area changes with the mesh; only meshes whose edges fall on
-  0.105 and 0.195 m (20x20, the built-in case's) reproduce the intended 81 cm², and the f11
+* **(d) `paper-single` with its stand-in PZT patch** (0.0875 × 0.1 m, x = 0.1–0.1875 m,
+  y = 0.0875–0.1875 m): f11 = 64.07 Hz is the paper's (1,1) frequency with its (unpublished)
+  patch.  The patch is given as an x/y rectangle and snaps to the nearest element edges, so its
+  area changes with the mesh; only meshes whose edges fall on its edges (24x24, the built-in
+  case's) reproduce the intended area, and the f11
   column is comparable only between meshes with the same area.
 """
 

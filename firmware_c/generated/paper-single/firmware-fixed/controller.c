@@ -3,7 +3,7 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-single
- * design.json:       sha256 804384f5704b5aaecf517fb525d024175fcc025755debef8f8bb08808e0bc0b0
+ * design.json:       sha256 535c93667bd665e3512ef8a46bfae35e017dc355370b41d69f6365a386f3a52c
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_single_q_q)
@@ -23,7 +23,7 @@
 #define FQ_INTEGER_ONLY
 #include "fq_util.h"
 
-const char fq_paper_single_q_design_sha256[65] = "804384f5704b5aaecf517fb525d024175fcc025755debef8f8bb08808e0bc0b0";
+const char fq_paper_single_q_design_sha256[65] = "535c93667bd665e3512ef8a46bfae35e017dc355370b41d69f6365a386f3a52c";
 const char fq_paper_single_q_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*

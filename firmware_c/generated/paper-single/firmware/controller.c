@@ -2,7 +2,7 @@
  * controller.c - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-single
- * design.json:       sha256 804384f5704b5aaecf517fb525d024175fcc025755debef8f8bb08808e0bc0b0
+ * design.json:       sha256 535c93667bd665e3512ef8a46bfae35e017dc355370b41d69f6365a386f3a52c
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_single_d_real)
@@ -16,7 +16,7 @@
 #include "fq_paper_single_d_controller.h"
 #include "fq_util.h"
 
-const char fq_paper_single_d_design_sha256[65] = "804384f5704b5aaecf517fb525d024175fcc025755debef8f8bb08808e0bc0b0";
+const char fq_paper_single_d_design_sha256[65] = "535c93667bd665e3512ef8a46bfae35e017dc355370b41d69f6365a386f3a52c";
 const char fq_paper_single_d_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*

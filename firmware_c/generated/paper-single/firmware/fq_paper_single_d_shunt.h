@@ -2,7 +2,7 @@
  * fq_paper_single_d_shunt.h - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-single
- * design.json:       sha256 804384f5704b5aaecf517fb525d024175fcc025755debef8f8bb08808e0bc0b0
+ * design.json:       sha256 535c93667bd665e3512ef8a46bfae35e017dc355370b41d69f6365a386f3a52c
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_single_d_real)
