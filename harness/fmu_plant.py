@@ -29,13 +29,14 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
+from flutterquell.design.plant import INITIAL_W_OVER_H
 from flutterquell.harness import plant_setup
 from flutterquell.harness.fmu_spec import FmuBlocked, UnitSpec, Variable, signal_names
 
 CONFIGS = {"voltage": 1, "short": 0, "current": 3}   # fq_plant.h FQ_PLANT_* modes
 BUILT_AT = ("lambda", "mu_over_mach", "dT")
-W0_OVER_H = 0.01
-"""The SIL scenarios' initial amplitude: ReducedPlant.initial_condition's default."""
+W0_OVER_H = INITIAL_W_OVER_H
+"""The SIL scenarios' initial amplitude (design.plant.INITIAL_W_OVER_H, ReducedPlant.initial_condition's default)."""
 
 
 def _csrc() -> Path:

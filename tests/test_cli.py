@@ -117,3 +117,12 @@ def test_run_exits_1_when_a_scenario_or_firmware_check_fails(tmp_path, monkeypat
     """Issue 12 part 5: `run` exits 1 (a check failed) after writing everything, like `sil`."""
     _stub_run(monkeypatch, [dict(_SCEN, passed=passed)], fw_bad)
     assert main(["run", "paper-single", "--out", str(tmp_path / "r")]) == code
+
+
+def test_simulate_json_gives_the_damped_boundaries(capsys):
+    """simulate --json: the full and reduced boundaries with the case's mu/M; the default basis
+    "auto" places the damped one within 1 % of the full model's."""
+    assert main(["simulate", "paper-dual", "--tend", "0.02", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["lambda_cr_full_damped"] is not None
+    assert d["lambda_cr_reduced_damped"] == pytest.approx(d["lambda_cr_full_damped"], rel=0.01)

@@ -162,6 +162,9 @@ def test_design_json_contract(designs, tmp_path):
     assert A.shape[0] == A.shape[1] == K.shape[1] and K.shape[0] == 2
     assert [s["mode"] for s in j["shunts"]] == [[1, 1], [2, 1]]
     assert set(j["shunts"][0]) >= {"mode", "R_ohm", "L_henry", "Cp_farad", "area_m2"}
+    fl = j["flutter"]
+    assert fl["lambda_over_lambda_cr_damped"] == pytest.approx(j["model"]["lambda"] / fl["lambda_cr_full_damped"])
+    assert fl["lambda_over_lambda_cr_damped"] > 1.0                  # paper-dual flutters at lambda = 400
     sw = j["sweeps"]["shunt"]
     assert len(sw["L_at_fixed_R"]["L_henry"]) == len(sw["L_at_fixed_R"]["frequency_hz"])
     # issue 15: tolerance-robust shunts, the paper's values beside ours, the sweeps span both
