@@ -40,11 +40,7 @@ def load_design(design_dir) -> tuple[dict, str]:
         design = json.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as e:
         raise CodegenError(f"{p}: not valid JSON ({e})") from None
-    fd = check_design(design, str(p), error=CodegenError, model=FirmwareDesign)
-    if fd.schedule is not None:
-        raise CodegenError(f"{p}: schedule: the design is gain-scheduled ({fd.schedule.lambda_.n} x "
-                           f"{fd.schedule.temperature.n} grid points); scheduled firmware is not generated yet, "
-                           "in any numeric type: design with [envelope] schedule = \"none\" for the single-point law")
+    check_design(design, str(p), error=CodegenError, model=FirmwareDesign)
     return design, hashlib.sha256(raw).hexdigest()
 
 

@@ -377,8 +377,9 @@ def structure(cc) -> dict:
     return {"ncx": ncx, "has_D": bool(np.any(cc.D != 0.0)), "has_yoff": bool(np.any(cc.y_offset != 0.0))}
 
 
-def float_tables(design: dict, cc, lit, P: str, prefix: str, st: dict) -> list:
-    """The controller's coefficient tables (double / float) with their comments."""
+def float_tables(design: dict, cc, lit, P: str, prefix: str, st: dict, scheduled: bool = False) -> list:
+    """The controller's coefficient tables (double / float) with their comments (``scheduled``:
+    only the limits and ranges; the law's tables are working tables in the state)."""
     yoff_src = ("active.observer.y_offset, zeros when absent), p; subtracted from every reading."
                 if design["active"]["observer"].get("y_offset") is not None else
                 "active.observer.y_offset; absent in this design: zeros), p; subtracted from every reading.")
@@ -422,18 +423,22 @@ def float_tables(design: dict, cc, lit, P: str, prefix: str, st: dict) -> list:
         {"name": f"{prefix}_V_max", "dims": f"[{P}_NU]", "lines": vector_lines(cc.V_max, lit),
          "comment": ["V_max: full-scale patch voltage, volts per unit command (design.json active.V_max), m."]},
     ]
+    if scheduled:
+        t = [tb for tb in t if tb["name"] in (f"{prefix}_y_range", f"{prefix}_V_max")]
     return [CoefficientTable(name=tb["name"], dims=tb["dims"], lines=tb["lines"],
                              comment=[comment_text(c) for c in tb["comment"]]) for tb in t]
 
 
-def float_expressions(prefix: str, P: str, sfx: str, st: dict) -> dict:
-    """The innovation, prediction and predicted-reading expressions, without the structural-zero terms."""
-    y = f"(in->y[i] - {prefix}_y_offset[i])" if st["has_yoff"] else "in->y[i]"
-    yp = f"fq_dot{sfx}({prefix}_C[i], s->xp, {st['ncx']}u)"
+def float_expressions(prefix: str, P: str, sfx: str, st: dict, tab: str | None = None) -> dict:
+    """The innovation, prediction and predicted-reading expressions, without the structural-zero
+    terms (``tab``: what precedes a table's name, ``<prefix>_`` or ``s->`` for working tables)."""
+    tab = f"{prefix}_" if tab is None else tab
+    y = f"(in->y[i] - {tab}y_offset[i])" if st["has_yoff"] else "in->y[i]"
+    yp = f"fq_dot{sfx}({tab}C[i], s->xp, {st['ncx']}u)"
     if st["has_D"]:
-        yp = f"{yp} + fq_dot{sfx}({prefix}_D[i], s->u_prev, {P}_NU)"
+        yp = f"{yp} + fq_dot{sfx}({tab}D[i], s->u_prev, {P}_NU)"
     return {"innovation_expr": f"{y} - s->yp[i]", "yp_expr": yp,
-            "prediction_expr": f"fq_dot{sfx}({prefix}_AB[j], s->z, {P}_NX + {P}_NU)"}
+            "prediction_expr": f"fq_dot{sfx}({tab}AB[j], s->z, {P}_NX + {P}_NU)"}
 
 
 def macs(cc, st: dict) -> dict:
@@ -555,6 +560,8 @@ def common_context(design: dict, design_sha256: str, numeric_type: str, prefix: 
     }
     ctx.update(file_names(prefix))
     ctx.update(macs(cc, st))
+    from .render_schedule import NO_SCHEDULE
+    ctx.update(NO_SCHEDULE, tab=f"{prefix}_")
     return ctx
 
 
@@ -600,6 +607,10 @@ def build_float_context(design: dict, design_sha256: str, numeric_type: str = "d
     P = prefix.upper()
     lit = num.lit
     cc, sc = coefficients(design, numeric_type)
+    sched = None
+    if design.get("schedule") is not None:
+        from .render_schedule import float_schedule
+        cc, st_s, g_tables, sched = float_schedule(design, numeric_type, cc, lit, P, prefix)
     try:
         y = ref.controller_inputs(design, cc)
         rc = ref.run_controller(cc, y)
@@ -619,14 +630,17 @@ def build_float_context(design: dict, design_sha256: str, numeric_type: str = "d
 
     ctx = common_context(design, design_sha256, numeric_type, prefix, cc, sc, names, f"{prefix}_real", lit)
     sfx = "_d" if numeric_type == "double" else "_f"
-    st = structure(cc)
-    ctx.update(float_expressions(prefix, P, sfx, st))
+    st = structure(cc) if sched is None else st_s
+    if sched is not None:
+        ctx.update(sched, tab="s->", sched_tables=g_tables)
+        ctx.update(macs(cc, st))
+    ctx.update(float_expressions(prefix, P, sfx, st, ctx["tab"]))
     ctx.update(test_vector_rows(num, y, v, rc, rs, lit))
     ctx.update({
         "sfx": sfx, "a2_zero": bool(np.all(sc.sos[:, 4] == 0.0)),
         "sample_period": lit(cc.sample_period_s), "shunt_sample_period": lit(sc.sample_period_s),
-        "u_max": lit(cc.u_max), "zero": lit(0.0),
-        "ctl_tables": float_tables(design, cc, lit, P, prefix, st),
+        "u_max": lit(cc.u_max), "zero": lit(0.0), "one": lit(1.0),
+        "ctl_tables": float_tables(design, cc, lit, P, prefix, st, sched is not None),
         "shunt_limits": vector_lines(sc.i_max, lit),
         "shunt_ranges": vector_lines(sc.v_range, lit),
         "tv_steps": f"{len(y)}u", "tv_shunt_steps": f"{len(v)}u", "tv_steps_int": len(y),

@@ -1,0 +1,222 @@
+"""Gain-scheduled firmware: the grid tables and the firmware's interpolation, replayed exactly.
+
+A scheduled design (design.json ``schedule``, :mod:`design.schedule`) has one law per point of
+a lambda x temperature grid (lambda-major, ``points[i * n_T + j]``), all in the same state
+coordinates. The firmware stores every point's tables ``const`` (in the numeric type) and
+``<prefix>_update`` blends them bilinearly into the law's working tables (in the state) when
+``<prefix>_set_schedule`` gave new scheduling inputs; ``<prefix>_output`` is the fixed-gain
+output on those working tables, so its multiply-adds do not change.
+
+The rule (that of :mod:`design.scheduled_law`): each input is clipped to its grid range (never
+extrapolated) with a status bit; an invalid or non-finite input selects the most robust gain
+set (``schedule.robust_index``) with a status bit. Floating point, per axis::
+
+    x_c = min(max(x, lo), hi);   s = (x_c - lo) * scale,  scale = (n - 1) / (hi - lo) (stored)
+    i   = min(floor(s), n - 2);  f = min(s - i, 1)
+
+and the weights ``(1 - f_l)(1 - f_T)``, ``f_l (1 - f_T)``, ``(1 - f_l) f_T``, ``f_l f_T`` of the
+points (i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1); every entry
+``t = ((w0 t0 + w1 t1) + w2 t2) + w3 t3``; then ``KM = K M`` (fq_dot order). Every operation is
+one IEEE operation of the numeric type, replayed here in numpy of the same width
+(:class:`ScheduledCoefficients`), so the reference holds the firmware's working tables bit for
+bit and the fixed-gain error bound of :mod:`codegen.reference` applies to a held operating point.
+
+Fixed point: the inputs are 32-bit integers with ``<P>_LAMBDA_FRAC`` / ``<P>_TEMPERATURE_FRAC``
+fraction bits; the weights are Q(:data:`WEIGHT_FRAC`) integers (:func:`fixed_weights`) and the
+blend is exact in 64 bits, rounded once (:mod:`codegen.fixed_point`).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from flutterquell.design import exact
+
+from . import reference as ref
+
+STATUS_LAMBDA_CLIPPED = 1 << 0
+STATUS_T_CLIPPED = 1 << 1
+STATUS_INPUT_INVALID = 1 << 2
+"""Scheduling status bits (``out.schedule``), the values of :mod:`design.scheduled_law`."""
+STATUS_SCHEDULE = 0x8000
+"""Bit 15 of the fault word: some scheduling status bit is set (status: the law runs on)."""
+NAMES = ("A", "B", "C", "D", "K", "M", "y_offset")
+TEST_POINT = (0.37, 0.61)
+"""Where the test vectors hold the operating point: these fractions of the lambda and T ranges
+(inside a cell, all four weights non-zero on a 3 x 3 grid, a 3 x 2 grid too)."""
+WEIGHT_FRAC = 15
+"""Fraction bits of the fixed-point cell fractions (Q15, 0 .. 2^15); the four weights are Q30."""
+
+
+def status_cases(lo_l, hi_l, lo_t, hi_t) -> list:
+    """(lambda, lambda_valid, T, T_valid, label) cases of the test runner's schedule check."""
+    mid_l, mid_t = lo_l + TEST_POINT[0] * (hi_l - lo_l), lo_t + TEST_POINT[1] * (hi_t - lo_t)
+    return [(mid_l, 1, mid_t, 1, "inside"), (lo_l, 1, lo_t, 1, "lower corner"), (hi_l, 1, hi_t, 1, "upper corner"),
+            (lo_l - 0.5 * (hi_l - lo_l), 1, mid_t, 1, "lambda below"), (hi_l * 2.0, 1, mid_t, 1, "lambda above"),
+            (mid_l, 1, hi_t + 0.5 * (hi_t - lo_t) + 1.0, 1, "T above"),
+            (hi_l * 2.0, 1, lo_t - 1.0, 1, "both clipped"), (mid_l, 0, mid_t, 1, "lambda invalid"),
+            (mid_l, 1, mid_t, 0, "T invalid"), (math.nan, 1, mid_t, 1, "lambda NaN"),
+            (mid_l, 1, math.inf, 1, "T infinite")]
+
+
+@dataclass
+class Axis:
+    """One scheduling input's grid as the firmware stores it (values in the numeric type)."""
+
+    lo: float
+    hi: float
+    n: int
+    scale: float            # (n - 1) / (hi - lo), stored
+
+
+@dataclass
+class ScheduledCoefficients:
+    """The grid tables as stored (``tables[name]``: (points, ...) arrays), the axes, the robust
+    index, and the firmware's blend (:meth:`at`) in the numeric type."""
+
+    numeric_type: str
+    lam: Axis
+    temp: Axis
+    tables: dict
+    robust: int
+    base: ref.ControllerCoefficients      # the single-point law's limits, ranges, period
+
+    @classmethod
+    def from_design(cls, design: dict, numeric_type: str, base: ref.ControllerCoefficients):
+        s = design["schedule"]
+        pts = s["points"]
+        tables = {k: np.array([ref.stored(np.asarray(p[k], float), numeric_type) for p in pts]) for k in NAMES}
+        axes = []
+        for key in ("lambda", "temperature"):
+            lo, hi, n = float(s[key]["lo"]), float(s[key]["hi"]), int(s[key]["n"])
+            axes.append(Axis(float(ref.stored(lo, numeric_type)), float(ref.stored(hi, numeric_type)), n,
+                             float(ref.stored((n - 1) / (hi - lo), numeric_type))))
+        return cls(numeric_type, axes[0], axes[1], tables, int(s["robust_index"]), base)
+
+    @property
+    def n_points(self) -> int:
+        return self.lam.n * self.temp.n
+
+    def _t(self, x):
+        """A number as the firmware's type (numpy scalar)."""
+        return np.float32(x) if self.numeric_type == "float" else np.float64(x)
+
+    def _axis(self, x, ax: Axis) -> tuple:
+        """(cell, fraction, clipped) as the C code computes them, in the numeric type."""
+        t = self._t
+        x = t(x)
+        lo, hi = t(ax.lo), t(ax.hi)
+        clipped = 0
+        if x < lo:
+            x, clipped = lo, 1
+        elif x > hi:
+            x, clipped = hi, 1
+        s = (x - lo) * t(ax.scale)
+        i = min(int(s), ax.n - 2)
+        f = s - t(i)
+        if f > t(1.0):
+            f = t(1.0)
+        return i, f, clipped
+
+    def weights(self, lam, lam_valid, T, T_valid) -> tuple:
+        """(four point indices, four weights in the numeric type, status bits)."""
+        t = self._t
+        ok = bool(lam_valid) and bool(T_valid) and math.isfinite(float(lam)) and math.isfinite(float(T))
+        if not ok:
+            r = self.robust
+            return (r, r, r, r), (t(1.0), t(0.0), t(0.0), t(0.0)), STATUS_INPUT_INVALID
+        i, fl, cl = self._axis(lam, self.lam)
+        j, ft, ct = self._axis(T, self.temp)
+        nt = self.temp.n
+        one = t(1.0)
+        gl, gt = one - fl, one - ft
+        idx = (i * nt + j, (i + 1) * nt + j, i * nt + j + 1, (i + 1) * nt + j + 1)
+        w = (gl * gt, fl * gt, gl * ft, fl * ft)
+        return idx, w, (STATUS_LAMBDA_CLIPPED if cl else 0) | (STATUS_T_CLIPPED if ct else 0)
+
+    def blend(self, name: str, idx, w) -> np.ndarray:
+        """``((w0 t0 + w1 t1) + w2 t2) + w3 t3`` entrywise, in the numeric type."""
+        dt = np.float32 if self.numeric_type == "float" else np.float64
+        T = self.tables[name].astype(dt)
+        acc = np.asarray(w[0], dt) * T[idx[0]]
+        for k in (1, 2, 3):
+            acc = acc + np.asarray(w[k], dt) * T[idx[k]]
+        return acc.astype(float)
+
+    def km(self, K, M) -> np.ndarray:
+        """K M as the firmware computes it: fq_dot of each row of K with each column of M."""
+        m, nx = K.shape
+        p = M.shape[1]
+        out = np.zeros((m, p))
+        for i in range(m):
+            for k in range(p):
+                out[i, k] = float(fq_dot(K[i], M[:, k], self.numeric_type))
+        return out
+
+    def at(self, lam, lam_valid, T, T_valid) -> tuple:
+        """(the working tables as :class:`codegen.reference.ControllerCoefficients`, status bits)
+        after ``set_schedule(lam, lam_valid, T, T_valid)`` and the next update (or reset)."""
+        idx, w, st = self.weights(lam, lam_valid, T, T_valid)
+        t = {k: self.blend(k, idx, w) for k in NAMES}
+        km = self.km(t["K"], t["M"])
+        import dataclasses
+        cc = dataclasses.replace(self.base, A=t["A"], B=t["B"], C=t["C"], D=t["D"], K=t["K"], M=t["M"],
+                                 y_offset=t["y_offset"], KM=km)
+        return cc, st
+
+    def point(self, k: int) -> ref.ControllerCoefficients:
+        """Grid point ``k``'s own law (its stored tables, KM in double as the fixed-gain law)."""
+        import dataclasses
+        t = {n: self.tables[n][k] for n in NAMES}
+        return dataclasses.replace(self.base, KM=ref.stored(exact.table(t["K"], t["M"]), self.numeric_type), **t)
+
+    def test_point(self) -> tuple:
+        """(lambda, T) of the test vectors (:data:`TEST_POINT`), rounded to the numeric type."""
+        lam = self.lam.lo + TEST_POINT[0] * (self.lam.hi - self.lam.lo)
+        T = self.temp.lo + TEST_POINT[1] * (self.temp.hi - self.temp.lo)
+        return float(self._t(lam)), float(self._t(T))
+
+    def union_structure(self) -> dict:
+        """The structural zeros of every grid point (what no point needs is not stored)."""
+        C, D, yo = (self.tables[k] for k in ("C", "D", "y_offset"))
+        nz = np.flatnonzero(np.any(C != 0.0, axis=(0, 1)))
+        ncx = int(nz[-1]) + 1 if nz.size else 1
+        return {"ncx": ncx, "has_D": bool(np.any(D != 0.0)), "has_yoff": bool(np.any(yo != 0.0))}
+
+
+def fq_dot(a, x, numeric_type: str):
+    """fq_util.h's fq_dot_d / fq_dot_f: four interleaved partial sums, (s0 + s2) + (s1 + s3)."""
+    dt = np.float32 if numeric_type == "float" else np.float64
+    a, x = np.asarray(a, dt), np.asarray(x, dt)
+    n = len(a)
+    s = [dt(0.0)] * 4
+    n4 = n // 4
+    for k in range(n4):
+        for c in range(4):
+            s[c] = dt(s[c] + dt(a[4 * k + c] * x[4 * k + c]))
+    for k in range(4 * n4, n):
+        s[0] = dt(s[0] + dt(a[k] * x[k]))
+    return dt(dt(s[0] + s[2]) + dt(s[1] + s[3]))
+
+
+def multiply_adds(nx: int, p: int, m: int, st: dict) -> int:
+    """Multiply-adds of one table load: 4 per stored working-table entry, and K M."""
+    entries = nx * (nx + m) + p * st["ncx"] + (p * m if st["has_D"] else 0) + m * nx + p * nx \
+        + (p if st["has_yoff"] else 0)
+    return 4 * entries + m * p * nx
+
+
+def grid_json(design: dict) -> dict:
+    """The manifest's ``schedule`` entry: the grid, the robust index, the status bits."""
+    s = design["schedule"]
+    return {"lambda": {k: s["lambda"][k] for k in ("lo", "hi", "n", "breakpoints")},
+            "temperature_K": {k: s["temperature"][k] for k in ("lo", "hi", "n", "breakpoints")},
+            "distribution": s["distribution"], "order": "lambda-major: points[i * n_temperature + j]",
+            "robust_index": int(s["robust_index"]),
+            "within_authority": [bool(p["within_authority"]) for p in s["points"]],
+            "status_bits": {"lambda_clipped": STATUS_LAMBDA_CLIPPED, "temperature_clipped": STATUS_T_CLIPPED,
+                            "input_invalid_robust_set": STATUS_INPUT_INVALID},
+            "fault_word_bit": STATUS_SCHEDULE, "interpolation": "bilinear, clipped to the grid, in <prefix>_update",
+            "latency": "inputs given before <prefix>_update of sample k are used from <prefix>_output of sample k+1"}
