@@ -231,6 +231,8 @@ class RenderContext(_Checked):
     tv_sched_n: str = doc("number of schedule cases, unsigned C literal")
     tv_sched_point: Lines = doc("(lambda, temperature) of the test vectors' operating point, C literals")
     tv_sched_tol: str = doc("absolute tolerance of the schedule cases' K entries, C literal")
+    sched_frac: int = doc("fixed point: fraction bits of the cell fractions (the weights have twice as many)")
+    sched_weight_bits: int = doc("fixed point: fraction bits of the four bilinear weights (they sum to 2^this)")
     # operation counts
     mac_output: int = doc("multiply-adds of the controller's output half per step")
     mac_update: int = doc("multiply-adds of the controller's update half per step")

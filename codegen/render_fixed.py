@@ -162,8 +162,9 @@ def _fixed_rows(ctx: dict, design: dict, cc, F, S, names: dict, P: str) -> None:
     ctx["shunts"] = rows
 
 
-def _fixed_tables(F, prefix: str, P: str) -> list:
-    """The integer coefficient tables and rounding shifts of the fixed-point controller."""
+def _fixed_tables(F, prefix: str, P: str, scheduled: bool = False) -> list:
+    """The integer coefficient tables and rounding shifts of the fixed-point controller
+    (``scheduled``: without the working tables M, NKM, AB, YC, YD, NK, y_offset, in the state)."""
     nx, p, m = F.sizes
 
     def tab(name, ctype, dims, lines, comment):
@@ -173,7 +174,7 @@ def _fixed_tables(F, prefix: str, P: str) -> list:
     diag = lambda rows, off: np.array([rows.q[k, off + k] for k in range(rows.q.shape[0])])  # noqa: E731
     u8 = lambda vals: _lines([f"{int(x)}u" for x in vals], 16)                                # noqa: E731
     sh = "uint_least8_t"
-    return [
+    out = [
         tab("RY", "int32_t", f"[{P}_NY]", int_vector_lines(diag(F.R, 0)),
             ["RY: the unit coefficient of d = y - y_offset in each innovation row's scaling (a power of two);",
              "r = RY d + RYP yp."]),
@@ -227,6 +228,10 @@ def _fixed_tables(F, prefix: str, P: str) -> list:
         tab("u_max", "int32_t", f"[{P}_NU]", int_vector_lines(F.umax_q),
             ["u_max: command limit (design.json active.u_max) in each command's format, rounded toward zero."]),
     ]
+    if scheduled:
+        work = {f"{prefix}_{k}" for k in ("M", "NKM", "AB", "YC", "YD", "NK", "y_offset")}
+        out = [t for t in out if t.name not in work]
+    return out
 
 
 def _fixed_notes(cv: dict, sv: dict, n_y: int, n_v: int, p: int, ns: int) -> tuple:
@@ -257,6 +262,10 @@ def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ra
     names = _names(design, prefix, "fixed", laws_of=original)
     P = prefix.upper()
     cc, sc, F, S = _fixed_models(design, ranges, headroom, sizes)
+    sched = None
+    if design.get("schedule") is not None:
+        from .render_schedule import fixed_schedule
+        _, F, cc, sched = fixed_schedule(design, cc, ranges, headroom, P, prefix)
     try:
         y = ref.controller_inputs(design, cc)
         v = ref.shunt_inputs(sc, design)
@@ -305,7 +314,7 @@ def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ra
     ctx.update({
         "headroom_txt": f"{headroom:g}", "input_headroom_txt": f"{fx.INPUT_RANGE_HEADROOM:g}",
         "sample_period": c_double(cc.sample_period_s), "shunt_sample_period": c_double(sc.sample_period_s),
-        "ctl_tables": _fixed_tables(F, prefix, P),
+        "ctl_tables": _fixed_tables(F, prefix, P, sched is not None),
         "shunt_limits": int_vector_lines(S.imax_q),
         "shunt_ranges": _lines([f"INT64_C({int(x)})" for x in S.vrange_q], 4),
         "mac_output": mac_out, "mac_update": mac_upd, "mac_controller": mac_out + mac_upd, "mac_shunt": 7 * ns,
@@ -329,6 +338,8 @@ def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ra
         "fixed_point_json": json.dumps(fixed_info, sort_keys=True),
         "ranges_text": json.dumps(ranges, indent=1, sort_keys=True) + "\n",
     })
+    if sched is not None:
+        ctx.update(sched)
     ctx.update(one_law_fields(original, prefix, (RANGES_FILE,)))
     return FixedContext(**ctx)
 

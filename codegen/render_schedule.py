@@ -18,7 +18,8 @@ from .render import CodegenError, CodegenImpossibleError, check_implementable, c
 
 NO_SCHEDULE = {"scheduled": False, "sched_tables": (), "sched_ncx": 0, "sched_has_D": False, "sched_has_yoff": False,
                "sched_header": (), "sched_consts": (), "schedule_json": "null", "mac_schedule": 0,
-               "tv_sched": (), "tv_sched_n": "0u", "tv_sched_point": ("0", "0"), "tv_sched_tol": "0"}
+               "tv_sched": (), "tv_sched_n": "0u", "tv_sched_point": ("0", "0"), "tv_sched_tol": "0",
+               "sched_frac": sch.WEIGHT_FRAC, "sched_weight_bits": 2 * sch.WEIGHT_FRAC}
 """The schedule fields of a fixed-gain firmware (nothing printed)."""
 
 
@@ -171,3 +172,85 @@ def float_schedule(design: dict, numeric_type: str, base, lit, P: str, prefix: s
     if status != 0:
         raise CodegenError("internal: the test point is outside the grid")      # pragma: no cover
     return cc, st, grid_tables(S, lit, P, prefix, st), fields
+
+
+def fixed_grid_tables(FS: "sch.FixedSchedule", prefix: str, P: str) -> list:
+    """The ``const`` integer grid tables of the fixed-point firmware (row scalings shared by every point)."""
+    from .context import FixedCoefficientTable
+    from .render_fixed import int_matrix_lines, int_vector_lines
+    G = f"[{P}_SCHED_POINTS]"
+    dims = {"M": f"[{P}_NX][{P}_NY]", "NKM": f"[{P}_NU][{P}_NY]", "AB": f"[{P}_NX][{P}_NX + {P}_NU]",
+            "YC": f"[{P}_NY][{P}_NX]", "YD": f"[{P}_NY][{P}_NU]", "NK": f"[{P}_NU][{P}_NX]", "y_offset": f"[{P}_NY]"}
+    what = {"M": "Kalman gain M (schedule.points[k].M), in the correction rows' scaling (Z_SHIFT)",
+            "NKM": "-K M (product in double per point), in the command rows' scaling (U_SHIFT)",
+            "AB": "[Ad | Bd] (schedule.points[k].A, B), in the prediction rows' scaling (AB_SHIFT)",
+            "YC": "C (schedule.points[k].C), in the predicted-reading rows' scaling (YP_SHIFT)",
+            "YD": "D (schedule.points[k].D), in the predicted-reading rows' scaling (YP_SHIFT)",
+            "NK": "-K (schedule.points[k].K), in the predicted-command rows' scaling (K_SHIFT)",
+            "y_offset": "readings at each point's equilibrium (schedule.points[k].y_offset), readings' formats"}
+    out = []
+    for name in sch.FIXED_TABLES:
+        arrs = FS.grid[name]
+        lines = []
+        for k, a in enumerate(arrs):
+            body = int_vector_lines(a) if name == "y_offset" else int_matrix_lines(a)
+            lines.append(f"  {{ /* grid point {k} */")
+            lines.extend("  " + x for x in body)
+            lines.append("  }" + ("," if k + 1 < len(arrs) else ""))
+        out.append(FixedCoefficientTable(
+            name=f"{prefix}_G_{name}", ctype="int32_t", dims=G + dims[name], lines=lines,
+            comment=[comment_text(f"G_{name}: {what[name]};"),
+                     comment_text("one row scaling for every grid point (from the largest |entry| over the grid);"),
+                     comment_text("points lambda-major: [i * n_temperature + j] is (lambda[i], temperature[j]).")]))
+    return out
+
+
+def fixed_schedule(design: dict, base, ranges: dict, headroom: float, P: str, prefix: str) -> tuple:
+    """(FixedSchedule, the bit-exact controller at the test point, its double reference
+    coefficients, the context fields) of a scheduled fixed-point firmware."""
+    try:
+        FS = sch.FixedSchedule(design, base, ranges["controller"], headroom)
+    except (KeyError, ValueError) as e:
+        raise CodegenError(f"design.json schedule (fixed point): {e}") from None
+    check_points(FS.S)
+    lam_q, T_q = FS.test_point()
+    F, cc, status, _ = FS.controller_at(lam_q, 1, T_q, 1)
+    nx, p, m = cc.sizes
+    rows = []
+    Q = 2 ** 31 - 1
+    for (cl, lv, ct, tv, label) in sch.status_cases(FS.S.lam.lo, FS.S.lam.hi, FS.S.temp.lo, FS.S.temp.hi):
+        # a fixed-point input has no NaN / Inf: a non-finite one is a cleared flag (a converter
+        # would flag it), an infinite one the full-scale code
+        import math
+        lq = 0 if math.isnan(cl) else (Q if cl == math.inf else FS.inputs(cl, 0.0)[0])
+        tq = 0 if math.isnan(ct) else (Q if ct == math.inf else FS.inputs(0.0, ct)[1])
+        lv = lv if not math.isnan(cl) else 0
+        tv = tv if not math.isnan(ct) else 0
+        _, _, stc, q = FS.controller_at(lq, lv, tq, tv)
+        rows.append(f"{{ {lq}, {lv}u, {tq}, {tv}u, {stc}u, {{ " + ", ".join(str(int(v)) for v in q["NK"].ravel())
+                    + " } }" + f" /* {comment_text(label)} */")
+    rows = [r.replace(" } } /*", " } }, /*") if k + 1 < len(rows) else r for k, r in enumerate(rows)]
+    S = FS.S
+    hdr = header_lines(design, S, P, lambda v: f"{v:.9g}", fixed_fracs=True)
+    hdr += [f"#define {P}_SCHED_LAMBDA_FRAC ({FS.lam.frac}) /* lambda input: round(lambda * 2^FRAC) */",
+            f"#define {P}_SCHED_T_FRAC ({FS.temp.frac}) /* temperature input: round(T_K * 2^FRAC) */"]
+    st = {"ncx": nx, "has_D": True, "has_yoff": True}
+    fields = {
+        "scheduled": True, "sched_ncx": nx, "sched_has_D": True, "sched_has_yoff": True,
+        "sched_header": hdr,
+        "sched_consts": [f"static const int32_t {prefix}_sched_lo[2] = {{ {FS.lam.lo_q}, {FS.temp.lo_q} }};",
+                         f"static const int32_t {prefix}_sched_hi[2] = {{ {FS.lam.hi_q}, {FS.temp.hi_q} }};"],
+        "schedule_json": json.dumps({**sch.grid_json(design), "test_point_codes": [lam_q, T_q],
+                                     "input_frac_bits": {"lambda": FS.lam.frac, "temperature": FS.temp.frac},
+                                     "weights": f"Q{2 * sch.WEIGHT_FRAC} (cell fractions Q{sch.WEIGHT_FRAC})",
+                                     "multiply_adds_per_load": 4 * (nx * p + m * p + nx * (nx + m) + p * nx + p * m
+                                                                    + m * nx + p)}, sort_keys=True),
+        "mac_schedule": 4 * (nx * p + m * p + nx * (nx + m) + p * nx + p * m + m * nx + p),
+        "tv_sched": rows, "tv_sched_n": f"{len(rows)}u", "tv_sched_point": (str(lam_q), str(T_q)),
+        "tv_sched_tol": "0", "sched_tables": fixed_grid_tables(FS, prefix, P),
+        "sched_frac": sch.WEIGHT_FRAC, "sched_weight_bits": 2 * sch.WEIGHT_FRAC, "tab": "s->",
+    }
+    if status != 0:
+        raise CodegenError("internal: the test point is outside the grid")      # pragma: no cover
+    del st
+    return FS, F, cc, fields

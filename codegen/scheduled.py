@@ -220,3 +220,153 @@ def grid_json(design: dict) -> dict:
                             "input_invalid_robust_set": STATUS_INPUT_INVALID},
             "fault_word_bit": STATUS_SCHEDULE, "interpolation": "bilinear, clipped to the grid, in <prefix>_update",
             "latency": "inputs given before <prefix>_update of sample k are used from <prefix>_output of sample k+1"}
+
+
+# --------------------------------------------------------------------------- fixed point
+
+FIXED_TABLES = ("M", "NKM", "AB", "YC", "YD", "NK", "y_offset")
+"""The fixed-point working tables (names of the C state members and of the ``<prefix>_G_*`` grids)."""
+INPUT_HEADROOM = 2.0
+"""Full scale of a fixed-point scheduling input over the largest grid magnitude: an input up to
+twice the grid's top is represented (anything beyond is clipped to the grid anyway)."""
+
+
+@dataclass
+class FixedAxis:
+    """One scheduling input in fixed point: fraction bits, grid ends as codes, breakpoints."""
+
+    frac: int
+    lo_q: int
+    hi_q: int
+    n: int
+
+    @classmethod
+    def of(cls, ax: Axis) -> "FixedAxis":
+        from . import fixed_point as fx
+        f = fx.frac_bits(max(abs(ax.lo), abs(ax.hi)), INPUT_HEADROOM)
+        return cls(f, int(fx.to_fixed(ax.lo, f)), int(fx.to_fixed(ax.hi, f)), ax.n)
+
+    def cell(self, x_q: int) -> tuple:
+        """(cell, Q15 fraction, clipped) of the input code ``x_q``, as the C code (integers)."""
+        clipped = 0
+        x = int(x_q)
+        if x < self.lo_q:
+            x, clipped = self.lo_q, 1
+        elif x > self.hi_q:
+            x, clipped = self.hi_q, 1
+        span = self.hi_q - self.lo_q
+        s = (x - self.lo_q) * (self.n - 1)
+        i = s // span
+        if i >= self.n - 1:
+            return self.n - 2, 1 << WEIGHT_FRAC, clipped
+        return i, ((s - i * span) << WEIGHT_FRAC) // span, clipped
+
+
+def fixed_weights(lam: FixedAxis, temp: FixedAxis, robust: int, lam_q: int, lam_valid, T_q: int, T_valid) -> tuple:
+    """(four point indices, four Q30 weights summing to exactly 2^30, status bits)."""
+    if not (lam_valid and T_valid):
+        return (robust,) * 4, (1 << (2 * WEIGHT_FRAC), 0, 0, 0), STATUS_INPUT_INVALID
+    one = 1 << WEIGHT_FRAC
+    i, fl, cl = lam.cell(lam_q)
+    j, ft, ct = temp.cell(T_q)
+    nt = temp.n
+    idx = (i * nt + j, (i + 1) * nt + j, i * nt + j + 1, (i + 1) * nt + j + 1)
+    w = ((one - fl) * (one - ft), fl * (one - ft), (one - fl) * ft, fl * ft)
+    return idx, w, (STATUS_LAMBDA_CLIPPED if cl else 0) | (STATUS_T_CLIPPED if ct else 0)
+
+
+def fixed_blend(grid: np.ndarray, idx, w) -> np.ndarray:
+    """``rshift_round(sum_k w_k q_k, 30)`` entrywise (exact in 64 bits: |sum| <= 2^30 max|q|)."""
+    from . import fixed_point as fx
+    acc = sum(np.int64(wk) * grid[k].astype(np.int64) for k, wk in zip(idx, w))
+    return fx.rshift_round(acc, 2 * WEIGHT_FRAC)
+
+
+def _requantised(rows, a, f_in) -> np.ndarray:
+    """The integers of ``a`` in the scaling of ``rows`` (its accumulator formats F_j, inputs f_in)."""
+    e = rows.F[:, None] - np.asarray(f_in, int)[None, :]
+    q = np.rint(np.ldexp(np.atleast_2d(np.asarray(a, float)), e)).astype(np.int64)
+    if np.any(np.abs(q) > rows.limit):
+        raise ValueError("internal: a grid point exceeds its row scaling")      # pragma: no cover
+    return q
+
+
+class FixedSchedule:
+    """The fixed-point gain schedule: one row scaling for every grid point (chosen from the
+    entrywise largest |coefficient| over the grid, so every point's integers fit), each point's
+    integer tables, the axes, and :meth:`controller_at` -- the bit-exact
+    :class:`codegen.fixed_point.FixedController` on the blended tables at an operating point."""
+
+    def __init__(self, design: dict, base, ranges: dict, headroom: float):
+        import dataclasses
+
+        from . import fixed_point as fx
+        S = ScheduledCoefficients.from_design(design, "double", base)
+        self.S = S
+        pts = [S.point(k) for k in range(S.n_points)]
+        env = {k: np.max(np.array([np.abs(getattr(p, k)) for p in pts]), axis=0)
+               for k in ("A", "B", "C", "D", "K", "M", "y_offset", "KM")}
+        self.envelope = dataclasses.replace(base, **env)
+        F = fx.FixedController.from_coefficients(self.envelope, ranges, headroom)
+        self.F = F
+        nx, p, m = base.sizes
+        f_z, f_u_in = np.concatenate([F.f_xp, F.f_r]), np.concatenate([F.f_up, F.f_r])
+        f_ab, f_y = np.concatenate([F.f_xh, F.f_u]), np.concatenate([F.f_xp, F.f_u])
+        self.grid = {k: [] for k in FIXED_TABLES}
+        for c in pts:
+            self.grid["M"].append(_requantised(F.Z, np.hstack([np.eye(nx), c.M]), f_z)[:, nx:])
+            self.grid["NKM"].append(_requantised(F.U, np.hstack([np.eye(m), -c.KM]), f_u_in)[:, m:])
+            ab = _requantised(F.AB, np.hstack([c.A, c.B]), f_ab)
+            self.grid["AB"].append(ab)
+            yy = _requantised(F.Y, np.hstack([c.C, c.D]), f_y)
+            self.grid["YC"].append(yy[:, :nx])
+            self.grid["YD"].append(yy[:, nx:])
+            self.grid["NK"].append(_requantised(F.Kp, -c.K, F.f_xp))
+            self.grid["y_offset"].append(fx.to_fixed(c.y_offset, F.f_y))
+        self.grid = {k: np.array(v, np.int64) for k, v in self.grid.items()}
+        self.pts = pts
+        self.lam, self.temp = FixedAxis.of(S.lam), FixedAxis.of(S.temp)
+
+    def inputs(self, lam: float, T: float) -> tuple:
+        """(lambda code, temperature code) of physical inputs (round, saturate)."""
+        from . import fixed_point as fx
+        return int(fx.to_fixed(lam, self.lam.frac)), int(fx.to_fixed(T, self.temp.frac))
+
+    def weights(self, lam_q, lam_valid, T_q, T_valid) -> tuple:
+        return fixed_weights(self.lam, self.temp, self.S.robust, lam_q, lam_valid, T_q, T_valid)
+
+    def controller_at(self, lam_q: int, lam_valid, T_q: int, T_valid) -> tuple:
+        """(bit-exact FixedController on the blended integer tables, the double reference
+        coefficients it approximates: every table, K M included, blended with the same weights
+        as reals, status bits)."""
+        import copy
+        import dataclasses
+
+        idx, w, st = self.weights(lam_q, lam_valid, T_q, T_valid)
+        q = {k: fixed_blend(self.grid[k], idx, w) for k in FIXED_TABLES}
+        wr = [float(x) * 2.0 ** (-2 * WEIGHT_FRAC) for x in w]
+        real = {k: sum(wk * getattr(self.pts[i], k) for i, wk in zip(idx, wr))
+                for k in ("A", "B", "C", "D", "K", "M", "y_offset", "KM")}
+        cc = dataclasses.replace(self.S.base, **real)
+        F = copy.deepcopy(self.F)
+        F.coef = cc
+        nx, p, m = cc.sizes
+
+        def rows(r, qn, exact_m, f_in):
+            eff = np.ldexp(qn.astype(float), -(r.F[:, None] - np.asarray(f_in, int)[None, :]))
+            return dataclasses.replace(r, q=qn, effective=eff, exact=np.atleast_2d(exact_m))
+        F.Z = rows(F.Z, np.hstack([F.Z.q[:, :nx], q["M"]]), np.hstack([np.eye(nx), cc.M]),
+                   np.concatenate([F.f_xp, F.f_r]))
+        F.U = rows(F.U, np.hstack([F.U.q[:, :m], q["NKM"]]), np.hstack([np.eye(m), -cc.KM]),
+                   np.concatenate([F.f_up, F.f_r]))
+        F.AB = rows(F.AB, q["AB"], np.hstack([cc.A, cc.B]), np.concatenate([F.f_xh, F.f_u]))
+        F.Y = rows(F.Y, np.hstack([q["YC"], q["YD"]]), np.hstack([cc.C, cc.D]), np.concatenate([F.f_xp, F.f_u]))
+        F.Kp = rows(F.Kp, q["NK"], -cc.K, F.f_xp)
+        F.yoff_q = q["y_offset"]
+        F.reset()
+        return F, cc, st, q
+
+    def test_point(self) -> tuple:
+        """The test vectors' operating point as codes (:data:`TEST_POINT` of the ranges)."""
+        lam, T = self.S.test_point()
+        return self.inputs(lam, T)

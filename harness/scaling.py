@@ -76,6 +76,11 @@ def signal_ranges(design: dict, progress=None, include_sil: bool = True) -> dict
     for row in ref.controller_inputs(full, coef):
         rec_tv.step(row)
     _merge(ctl, rec_tv.peak, "test_vectors", sources)
+    for label, c in _schedule_laws(full, coef):
+        rec_s = RecordingController(c)
+        for row in ref.controller_inputs(full, c):
+            rec_s.step(row)
+        _merge(ctl, rec_s.peak, label, sources)
     sh_tv = RecordingShunt(sc.sos, sc.i_max, sc.v_range, sc.fault_after)
     for row in ref.shunt_inputs(sc, full):
         sh_tv.step(row)
@@ -94,6 +99,16 @@ def signal_ranges(design: dict, progress=None, include_sil: bool = True) -> dict
     }
 
 
+def _schedule_laws(design: dict, coef) -> list:
+    """(source label, coefficients) of a gain-scheduled design's laws whose test vectors also set the
+    ranges: every grid point's and the test vectors' operating point's (:mod:`codegen.scheduled`)."""
+    if design.get("schedule") is None:
+        return []
+    from flutterquell.codegen import scheduled
+    S = scheduled.ScheduledCoefficients.from_design(design, "double", coef)
+    lam, T = S.test_point()
+    return [(f"test_vectors_grid_point_{k}", S.point(k)) for k in range(S.n_points)] + \
+        [("test_vectors_test_point", S.at(lam, 1, T, 1)[0])]
 
 
 __all__ = ["CONTROLLER_SIGNALS", "SCHEMA", "SHUNT_SIGNALS", "RecordingController", "RecordingShunt",
