@@ -239,7 +239,10 @@ def fixed_schedule(design: dict, base, ranges: dict, headroom: float, P: str, pr
         "scheduled": True, "sched_ncx": nx, "sched_has_D": True, "sched_has_yoff": True,
         "sched_header": hdr,
         "sched_consts": [f"static const int32_t {prefix}_sched_lo[2] = {{ {FS.lam.lo_q}, {FS.temp.lo_q} }};",
-                         f"static const int32_t {prefix}_sched_hi[2] = {{ {FS.lam.hi_q}, {FS.temp.hi_q} }};"],
+                         f"static const int32_t {prefix}_sched_hi[2] = {{ {FS.lam.hi_q}, {FS.temp.hi_q} }};",
+                         f"static const uint32_t {prefix}_sched_inv[2] = {{ {FS.lam.inv}u, {FS.temp.inv}u }}; "
+                         "/* ceil(2^shift (n - 1) / (hi - lo)) */",
+                         f"static const uint32_t {prefix}_sched_shift[2] = {{ {FS.lam.shift}u, {FS.temp.shift}u }};"],
         "schedule_json": json.dumps({**sch.grid_json(design), "test_point_codes": [lam_q, T_q],
                                      "input_frac_bits": {"lambda": FS.lam.frac, "temperature": FS.temp.frac},
                                      "weights": f"Q{2 * sch.WEIGHT_FRAC} (cell fractions Q{sch.WEIGHT_FRAC})",

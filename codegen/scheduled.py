@@ -233,18 +233,30 @@ twice the grid's top is represented (anything beyond is clipped to the grid anyw
 
 @dataclass
 class FixedAxis:
-    """One scheduling input in fixed point: fraction bits, grid ends as codes, breakpoints."""
+    """One scheduling input in fixed point: fraction bits, grid ends as codes, and the reciprocal
+    ``inv = ceil(2^shift (n - 1) / (hi_q - lo_q)) < 2^32`` that turns the offset into the cell
+    coordinate ``s = (x - lo) inv / 2^shift`` (no division in the firmware: a 32 x 32-bit product)."""
 
     frac: int
     lo_q: int
     hi_q: int
     n: int
+    inv: int
+    shift: int
 
     @classmethod
     def of(cls, ax: Axis) -> "FixedAxis":
         from . import fixed_point as fx
         f = fx.frac_bits(max(abs(ax.lo), abs(ax.hi)), INPUT_HEADROOM)
-        return cls(f, int(fx.to_fixed(ax.lo, f)), int(fx.to_fixed(ax.hi, f)), ax.n)
+        lo_q, hi_q = int(fx.to_fixed(ax.lo, f)), int(fx.to_fixed(ax.hi, f))
+        span = hi_q - lo_q
+        if span <= 0:
+            raise ValueError(f"the grid range {ax.lo:g} .. {ax.hi:g} is empty in its fixed-point format")
+        shift = 63
+        while shift > WEIGHT_FRAC and -(-((ax.n - 1) << shift) // span) >= 2 ** 32:
+            shift -= 1
+        inv = -(-((ax.n - 1) << shift) // span)
+        return cls(f, lo_q, hi_q, ax.n, inv, shift)
 
     def cell(self, x_q: int) -> tuple:
         """(cell, Q15 fraction, clipped) of the input code ``x_q``, as the C code (integers)."""
@@ -254,12 +266,11 @@ class FixedAxis:
             x, clipped = self.lo_q, 1
         elif x > self.hi_q:
             x, clipped = self.hi_q, 1
-        span = self.hi_q - self.lo_q
-        s = (x - self.lo_q) * (self.n - 1)
-        i = s // span
+        prod = (x - self.lo_q) * self.inv              # < 2^31 * 2^32: a uint64 product
+        i = prod >> self.shift
         if i >= self.n - 1:
             return self.n - 2, 1 << WEIGHT_FRAC, clipped
-        return i, ((s - i * span) << WEIGHT_FRAC) // span, clipped
+        return i, (prod >> (self.shift - WEIGHT_FRAC)) & ((1 << WEIGHT_FRAC) - 1), clipped
 
 
 def fixed_weights(lam: FixedAxis, temp: FixedAxis, robust: int, lam_q: int, lam_valid, T_q: int, T_valid) -> tuple:
