@@ -341,9 +341,12 @@ class FixedController(fp.ChannelStatus):
         self._clip_now |= n > 0
         return s
 
-    def step_raw(self, y_q, valid: int | None = None) -> tuple:
+    def step_raw(self, y_q, valid: int | None = None, load=None, status_bits: int = 0) -> tuple:
         """Raw readings and the ``in.valid`` mask (default: all valid) -> (raw u, raw volts);
-        as the generated C (output, then update), bit for bit (fault word in :attr:`word`)."""
+        as the generated C (output, then update), bit for bit (fault word in :attr:`word`).
+        A gain-scheduled firmware (:class:`codegen.scheduled.ScheduledFixedModel`): ``load()``
+        is called where its update loads new tables (after the prediction, before yp and up;
+        or instead of the update when faulted), ``status_bits`` OR-ed into the word."""
         nx, p, m = self.coef.sizes
         y_q = np.asarray(y_q, np.int64)
         ok = mask_bits((1 << p) - 1 if valid is None else valid, p) & (np.abs(y_q) <= self.yrange_q)
@@ -359,8 +362,11 @@ class FixedController(fp.ChannelStatus):
         u = saturate(v, self.umax_q)
         if np.any(u != v):
             w |= fp.STATUS_CMD_SAT
+        w |= status_bits
         if w & fp.FAULT_MASK:
             self._zero()
+            if load is not None:
+                load()
             self.channels.finish(w)
             return np.zeros(m, np.int64), np.zeros(m, np.int64)
         volts = self._sat("volts", rshift_round(self.V.q @ u, self.V.shift))
@@ -369,6 +375,8 @@ class FixedController(fp.ChannelStatus):
         # update: xh = xp + M r, xp = A xh + B u, yp = C xp + D u, up = -K xp
         xh = self._sat("xh", rshift_round(self.Z.q @ np.concatenate([self.xp, r]), self.Z.shift))
         self.xp = self._sat("xp", rshift_round(self.AB.q @ np.concatenate([xh, u]), self.AB.shift))
+        if load is not None:
+            load()
         self.yp = self._sat("yp", rshift_round(self.Y.q @ np.concatenate([self.xp, u]), self.Y.shift))
         self.up = self._sat("up", rshift_round(self.Kp.q @ self.xp, self.Kp.shift))
         if self._clip_now:

@@ -381,3 +381,49 @@ class FixedSchedule:
         """The test vectors' operating point as codes (:data:`TEST_POINT` of the ranges)."""
         lam, T = self.S.test_point()
         return self.inputs(lam, T)
+
+
+class ScheduledFixedModel:
+    """The scheduled fixed-point controller step for step, bit for bit: the integer model of
+    :class:`codegen.fixed_point.FixedController` whose tables :meth:`set_operating_point` changes
+    where the firmware does (the next update, after the prediction; init and reset: the tables
+    of the stored inputs, the robust set before any)."""
+
+    def __init__(self, FS: FixedSchedule):
+        self.FS = FS
+        self.inputs = (0, 0, 0, 0)
+        self.pending = True
+        self.F, _, self.status, _ = FS.controller_at(*self.inputs)
+        self.pending = False
+
+    def set_operating_point(self, lam: float, T: float, lam_valid: bool = True, T_valid: bool = True) -> None:
+        """As the cffi wrapper: a non-finite value clears its flag; codes rounded and saturated."""
+        ok_l, ok_t = bool(lam_valid) and math.isfinite(lam), bool(T_valid) and math.isfinite(T)
+        lq = self.FS.inputs(lam if ok_l else 0.0, 0.0)[0]
+        tq = self.FS.inputs(0.0, T if ok_t else 0.0)[1]
+        self.inputs = (lq if ok_l else 0, int(ok_l), tq if ok_t else 0, int(ok_t))
+        self.pending = True
+
+    def _load(self) -> None:
+        if not self.pending:
+            return
+        new, _, self.status, _ = self.FS.controller_at(*self.inputs)
+        for k in ("Z", "U", "AB", "Y", "Kp", "yoff_q", "coef"):
+            setattr(self.F, k, getattr(new, k))
+        self.pending = False
+
+    def reset(self) -> None:
+        self.F.reset()
+        self.pending = True
+        self._load()
+
+    @property
+    def word(self) -> int:
+        return self.F.word
+
+    def step(self, y) -> np.ndarray:
+        """Readings in sensor units -> raw command (the firmware's out.u)."""
+        yq, valid = self.F.inputs(y)
+        u, _ = self.F.step_raw(yq, valid, load=self._load,
+                               status_bits=STATUS_SCHEDULE if self.status else 0)
+        return u

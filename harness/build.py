@@ -309,6 +309,33 @@ class Controller(_Law):
             self.y_range = np.asarray(fw.manifest.get("sensor_range") or np.full(self.n_in, np.inf), float)
         else:
             self.y, self.u, self.volts = y, u, volts
+        sched = fw.manifest.get("schedule")
+        self.scheduled = sched is not None
+        if self.scheduled:
+            self._set_schedule = getattr(lib, f"{P}_set_schedule")
+            fr = sched.get("input_frac_bits") or {}
+            self._sched_frac = (fr.get("lambda"), fr.get("temperature"))
+
+    def set_operating_point(self, lam: float, T: float, lam_valid: bool = True, T_valid: bool = True) -> None:
+        """The scheduling inputs of a gain-scheduled firmware (``<prefix>_set_schedule``): lambda
+        and the temperature amplitude (K), each with its validity flag; the next update loads
+        the tables. Fixed point: converted to the inputs' formats (round, saturate; a non-finite
+        value clears its flag). A fixed-gain firmware ignores the call (it has no schedule)."""
+        if not self.scheduled:
+            return
+        if self.fixed:
+            from flutterquell.codegen.fixed_point import to_fixed
+            ok_l, ok_t = bool(lam_valid) and np.isfinite(lam), bool(T_valid) and np.isfinite(T)
+            lq = int(to_fixed(lam, self._sched_frac[0])) if ok_l else 0
+            tq = int(to_fixed(T, self._sched_frac[1])) if ok_t else 0
+            self._set_schedule(self.state, lq, int(ok_l), tq, int(ok_t))
+        else:
+            self._set_schedule(self.state, float(lam), int(bool(lam_valid)), float(T), int(bool(T_valid)))
+
+    @property
+    def schedule_status(self) -> int:
+        """The scheduling status bits of the tables in use (0: inside the grid, inputs valid)."""
+        return int(self.state.sched_status) if self.scheduled else 0
 
     def _load(self, y) -> None:
         y = checked_signal(y, self.n_in, "controller readings y")

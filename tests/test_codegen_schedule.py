@@ -1,0 +1,254 @@
+"""Gain-scheduled firmware (issue 26): the grid tables, set_schedule, the table load in the
+update, the status bits, in double, float and fixed point, against design.scheduled_law (the
+Python reference of the interpolated law) and codegen.scheduled (the firmware's own arithmetic).
+
+The design is the hand-made one of test_codegen.py on a 3 x 3 grid (tests/schedule_helpers.py).
+"""
+from __future__ import annotations
+
+import json
+import math
+import re
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from flutterquell.codegen import fault_policy as fp
+from flutterquell.codegen import reference as ref
+from flutterquell.codegen import scheduled as sch
+from flutterquell.codegen.generate import generate
+from flutterquell.design import scheduled_law as sl
+from tests.schedule_helpers import LAMBDAS, ROBUST, TEMPS, scheduled_design
+from tests.test_codegen import CC, STRICT, _write_design, needs_cc, tiny_design
+
+TYPES = ("double", "float", "fixed")
+ARM_CC = shutil.which("arm-none-eabi-gcc")
+ARM_M4 = ["-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard"]
+
+
+@pytest.fixture(scope="module")
+def sched_dir(tmp_path_factory):
+    return _write_design(tmp_path_factory.mktemp("sched"), scheduled_design(tiny_design()))
+
+
+@pytest.fixture(scope="module")
+def fixed_gain_dir(tmp_path_factory, sched_dir):
+    """The same design without its schedule: the fixed-gain law of the same size (the centre point)."""
+    d = json.loads((sched_dir / "design.json").read_text())
+    d.pop("schedule")
+    return _write_design(tmp_path_factory.mktemp("fixedgain"), d)
+
+
+def _ranges(folder):
+    from flutterquell.codegen.generate import load_design
+    from flutterquell.harness import scaling
+    return scaling.signal_ranges(load_design(folder)[0], include_sil=False)
+
+
+@pytest.fixture(scope="module")
+def sched_fw(sched_dir, tmp_path_factory):
+    root = tmp_path_factory.mktemp("sched_fw")
+    r = _ranges(sched_dir)
+    return {t: generate(sched_dir, t, out_dir=root / t, ranges=r if t == "fixed" else None) for t in TYPES}
+
+
+@pytest.fixture(scope="module")
+def fixed_gain_fw(fixed_gain_dir, tmp_path_factory):
+    root = tmp_path_factory.mktemp("fg_fw")
+    r = _ranges(fixed_gain_dir)
+    return {t: generate(fixed_gain_dir, t, out_dir=root / t, ranges=r if t == "fixed" else None) for t in TYPES}
+
+
+@pytest.fixture(scope="module")
+def cffi_cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("cffi_sched")
+
+
+def _law(sched_dir):
+    d = json.loads((sched_dir / "design.json").read_text())
+    return sl.ScheduledLaw(d["schedule"], d["active"]["u_max"]), d
+
+
+# --------------------------------------------------------------------------- C build and test vectors
+
+
+@needs_cc
+@pytest.mark.parametrize("ntype", TYPES)
+def test_scheduled_sources_compile_warning_free_and_make_test_passes(sched_fw, tmp_path, ntype):
+    """The test runner: the test vectors at a held operating point inside a cell (float and double
+    within the stated first-order bound of the fixed-gain law on the loaded tables, fixed point bit
+    for bit and within its bound), init on the robust set, then the schedule cases: status bits
+    (clipped lambda, clipped T, invalid -> robust set), out.schedule, the fault-word bit and the
+    loaded gain (codegen.scheduled's replay of the blend; fixed point bit for bit)."""
+    fw = sched_fw[ntype]
+    for src in ("controller.c", "shunt.c", "test_runner.c"):
+        r = subprocess.run([CC, *STRICT, "-O2", "-c", src, "-o", str(tmp_path / (src + ".o"))],
+                           cwd=fw, capture_output=True, text=True)
+        assert r.returncode == 0 and r.stderr == "", r.stderr
+    work = tmp_path / "make"
+    shutil.copytree(fw, work)
+    r = subprocess.run(["make", "test"], cwd=work, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert ", 0 failed," in r.stdout and "schedule: 11 cases" in r.stdout
+
+
+@pytest.mark.skipif(ARM_CC is None, reason="arm-none-eabi-gcc is not installed")
+@pytest.mark.parametrize("opt", ["-O2", "-Os"])
+def test_scheduled_arm_build_every_type(sched_fw, tmp_path, opt):
+    for t, fw in sched_fw.items():
+        r = subprocess.run([ARM_CC, *STRICT, *ARM_M4, opt, "-c", "controller.c", "-o", str(tmp_path / f"{t}.o")],
+                           cwd=fw, capture_output=True, text=True)
+        assert r.returncode == 0 and r.stderr == "", (t, opt, r.stderr)
+
+
+def test_manifest_lists_the_grid_and_output_macs_are_unchanged(sched_fw, fixed_gain_fw):
+    """mac_output of the scheduled law = the fixed-gain law of the same size; the grid is listed."""
+    for t in TYPES:
+        ms = json.loads((sched_fw[t] / "manifest.json").read_text())
+        mf = json.loads((fixed_gain_fw[t] / "manifest.json").read_text())
+        assert ms["multiply_adds"]["controller_output"] == mf["multiply_adds"]["controller_output"]
+        assert ms["multiply_adds"]["controller_schedule_load"] > 0 and "schedule" not in mf
+        g = ms["schedule"]
+        assert g["lambda"]["breakpoints"] == list(LAMBDAS) and g["temperature_K"]["breakpoints"] == list(TEMPS)
+        assert g["robust_index"] == ROBUST and g["status_bits"]["input_invalid_robust_set"] == sl.STATUS_INPUT_INVALID
+
+
+def _function(text: str, name: str) -> str:
+    i = text.index(f"void {name}(")
+    j = text.index("\n}\n", i)
+    return text[i:j]
+
+
+@pytest.mark.parametrize("ntype", TYPES)
+def test_output_half_is_the_fixed_gain_output_on_the_working_tables(sched_fw, fixed_gain_fw, ntype):
+    """P_output of the scheduled law is the fixed-gain one with the tables read from the state
+    (s->KM instead of the static table) plus the status copy: the same multiply-adds, no blend."""
+    p = json.loads((sched_fw[ntype] / "manifest.json").read_text())["prefix"]
+    out_s = _function((sched_fw[ntype] / "controller.c").read_text(), f"{p}_output")
+    out_f = _function((fixed_gain_fw[ntype] / "controller.c").read_text(), f"{p}_output")
+    status = re.compile(r"\n    if \(s->sched_status != 0u\) \{\n.*\n    \}\n    out->schedule = s->sched_status;")
+    assert "blend" not in out_s and "load_tables" not in out_s
+    assert status.sub("", out_s).replace("s->", f"{p}_") == out_f.replace("s->", f"{p}_")
+
+
+def test_grid_tables_are_const_and_working_tables_in_the_state(sched_fw):
+    for t in TYPES:
+        c = (sched_fw[t] / "controller.c").read_text()
+        p = json.loads((sched_fw[t] / "manifest.json").read_text())["prefix"]
+        grids = re.findall(rf"static (const )?\S+ ({p}_G_\w+)\[", c)
+        assert grids and all(const for const, _ in grids), grids
+        assert f"static const {p}_real {p}_K[" not in c and f"{p}_NK[" not in c.replace(f"{p}_G_NK[", "")
+
+
+# --------------------------------------------------------------------------- against the Python law
+
+
+@needs_cc
+@pytest.mark.parametrize("ntype", ["double", "float"])
+def test_loaded_tables_match_the_scheduled_law(sched_dir, sched_fw, cffi_cache, ntype):
+    """At random operating points (inside, outside, on breakpoints) the firmware's working tables are
+    design.scheduled_law.ScheduledLaw's within a rounding bound: per entry 16 u max_k |T_k| (u the unit
+    roundoff; the blend is 7 roundings of weights and products, the stored grid one more, and the cell
+    fraction (x - lo) * scale vs the law's (x - lo) / (hi - lo) * (n - 1) differs by a few u), and
+    the status bits are the law's."""
+    from flutterquell.harness.build import build
+    law, d = _law(sched_dir)
+    ctl = build(sched_fw[ntype], cache_dir=cffi_cache).controller()
+    u = ref.UNIT_ROUNDOFF[ntype]
+    rng = np.random.default_rng(3)
+    pts = [(lam, T) for lam in LAMBDAS for T in TEMPS] + [(float(a), float(b)) for a, b in
+                                                          zip(rng.uniform(40, 460, 40), rng.uniform(-5, 36, 40))]
+    nx = len(d["active"]["discrete_model"]["A"])
+    for lam, T in pts:
+        st = law.set_operating_point(lam, T)
+        ctl.set_operating_point(lam, T)
+        ctl.update()
+        assert ctl.schedule_status == st, (lam, T)
+        K = np.frombuffer(ctl._ffi.buffer(ctl.state.K), dtype=ctl_dtype(ntype)).reshape(law.K.shape)
+        AB = np.frombuffer(ctl._ffi.buffer(ctl.state.AB), dtype=ctl_dtype(ntype)).reshape(nx, -1)
+        for got, want, name in ((K, law.K, "K"), (AB, np.hstack([law.Ad, law.Bd]), "AB")):
+            tab = law.tables[name] if name == "K" else np.concatenate([law.tables["A"], law.tables["B"]], axis=2)
+            tol = 16 * u * np.max(np.abs(tab), axis=0)
+            assert np.all(np.abs(got - want) <= tol), (name, lam, T, float(np.max(np.abs(got - want) - tol)))
+
+
+def ctl_dtype(ntype):
+    return np.float64 if ntype == "double" else np.float32
+
+
+@needs_cc
+@pytest.mark.parametrize("ntype", TYPES)
+def test_invalid_or_nonfinite_input_selects_the_robust_set_and_flags_it(sched_dir, sched_fw, cffi_cache, ntype):
+    from flutterquell.harness.build import build
+    law, d = _law(sched_dir)
+    ctl = build(sched_fw[ntype], cache_dir=cffi_cache).controller()
+    assert ctl.schedule_status == sl.STATUS_INPUT_INVALID                # init: no operating point yet
+    gain = "NK" if ntype == "fixed" else "K"
+    robust = np.array(ctl._ffi.unpack(ctl.state.__getattribute__(gain)[0], len(d["active"]["lqr"]["K"][0])))
+    for args in ((210.0, 12.0, False, True), (210.0, 12.0, True, False), (math.nan, 12.0, True, True),
+                 (210.0, math.inf, True, True)):
+        ctl.set_operating_point(210.0, 12.0)
+        ctl.update()
+        assert ctl.schedule_status == 0
+        ctl.set_operating_point(*args)
+        ctl.update()
+        assert ctl.schedule_status == sl.STATUS_INPUT_INVALID, args
+        got = np.array(ctl._ffi.unpack(getattr(ctl.state, gain)[0], len(robust)))
+        # exact: weights (1, 0, 0, 0) on the robust point copy its stored entries
+        assert np.array_equal(got, robust), args
+        out = ctl.step(np.zeros(len(d["active"]["observer"]["sensors"])))
+        assert out is not None and ctl.outputs.schedule == sl.STATUS_INPUT_INVALID
+        assert ctl.outputs.fault & sch.STATUS_SCHEDULE and not ctl.outputs.fault & fp.FAULT_HALT   # status only
+
+
+@needs_cc
+@pytest.mark.parametrize("ntype", TYPES)
+def test_clipping_bits_and_no_extrapolation(sched_dir, sched_fw, cffi_cache, ntype):
+    """Beyond the grid the tables are the edge's (the law's at the clipped point), the bit is set."""
+    from flutterquell.harness.build import build
+    ctl = build(sched_fw[ntype], cache_dir=cffi_cache).controller()
+    gain = "NK" if ntype == "fixed" else "K"
+
+    def loaded(lam, T):
+        ctl.set_operating_point(lam, T)
+        ctl.update()
+        return ctl.schedule_status, np.array(ctl._ffi.unpack(getattr(ctl.state, gain)[0], 6), float)
+    for (lam, T), (lc, Tc), bits in (((20.0, 12.0), (100.0, 12.0), sl.STATUS_LAMBDA_CLIPPED),
+                                     ((900.0, 12.0), (400.0, 12.0), sl.STATUS_LAMBDA_CLIPPED),
+                                     ((210.0, -4.0), (210.0, 0.0), sl.STATUS_T_CLIPPED),
+                                     ((900.0, 50.0), (400.0, 30.0), sl.STATUS_LAMBDA_CLIPPED | sl.STATUS_T_CLIPPED)):
+        st, K = loaded(lam, T)
+        st_c, K_c = loaded(lc, Tc)
+        assert st == bits and st_c == 0
+        # exact: the clipped input is the edge value itself, so the same cell and weights
+        assert np.array_equal(K, K_c), (lam, T)
+
+
+@needs_cc
+def test_fixed_point_follows_a_moving_operating_point_bit_for_bit(sched_dir, sched_fw, cffi_cache):
+    """A ramp of the scheduling inputs across cells and beyond the grid, a new point every 7 samples:
+    the fixed-point firmware against the integer model (codegen.scheduled.FixedSchedule with the
+    table switch where the update does it), command and fault word bit for bit."""
+    from flutterquell.codegen.generate import load_design
+    from flutterquell.harness.build import build
+    fw = build(sched_fw["fixed"], cache_dir=cffi_cache)
+    ctl = fw.controller()
+    design = load_design(sched_dir)[0]
+    ranges = json.loads((sched_fw["fixed"] / "signal_ranges.json").read_text())
+    base = ref.ControllerCoefficients.from_design(design, "double")
+    FS = sch.FixedSchedule(design, base, ranges["controller"], 4.0)
+    model = sch.ScheduledFixedModel(FS)
+    y = ref.controller_inputs(design, base)[:300]
+    for k, row in enumerate(y):
+        if k % 7 == 0:
+            lam, T = 60.0 + 1.4 * k, 33.0 - 0.13 * k
+            ctl.set_operating_point(lam, T)
+            model.set_operating_point(lam, T)
+        u_c = ctl.step(row)
+        u_m = model.step(row)
+        # exact: integer arithmetic, the same operations
+        assert np.array_equal(ctl.u_raw, u_m), (k, ctl.u_raw, u_m)
+        assert ctl.fault_word == model.word and ctl.schedule_status == model.status, k
+        del u_c
