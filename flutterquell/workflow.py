@@ -180,6 +180,8 @@ def sil_step(out: Path, quick: bool = False, progress=None, engine: str = "c") -
     scen = sil.run_scenarios(d, ctl, shunt_at, quick=quick, progress=progress, firmware=fw, engine=engine)
     extra = {"firmware": {"type": fw.numeric_type, "prefix": fw.prefix}, "engine": engine,
              "design_sha256": man.design_sha256}
+    if not quick and d.get("active") is not None and d.get("schedule") is None:
+        extra["ramp_scenarios_skipped"] = sil.RAMP_SKIPPED
     if not quick and d["shunts"]:
         _, ref_shunt = sil.reference_firmware(d)
         extra["shunt_rate_sweep"] = sil.rate_sweep(d, ref_shunt, engine=engine)

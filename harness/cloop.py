@@ -52,6 +52,7 @@ typedef struct { ...; } fqg_controller;
 typedef struct { ...; } fqg_shunt;
 void fqg_bind_controller(fq_law *law, fqg_controller *g);
 void fqg_bind_shunt(fq_law *law, fqg_shunt *g);
+void fqg_schedule(fqg_controller *g, double lam, double temperature_K);
 """
 
 
@@ -122,7 +123,21 @@ void fqg_bind_controller(fq_law *law, fqg_controller *g)
     {P}_init(&g->s);
     law->ctx = g; law->reset = fqg_ctl_reset; law->step = fqg_ctl_step;
 }}
+{schedule}
 """
+
+GLUE_SCHEDULE = """
+/* the scenario's operating point as the scheduling inputs (loaded by the loop's reset) */
+void fqg_schedule(fqg_controller *g, double lam, double temperature_K)
+{{
+    {P}_set_schedule(&g->s, {lam}, isfinite(lam) ? 1u : 0u, {tk}, isfinite(temperature_K) ? 1u : 0u);
+}}
+"""
+GLUE_NO_SCHEDULE = """
+void fqg_schedule(fqg_controller *g, double lam, double temperature_K) {{ (void)g; (void)lam; (void)temperature_K; }}
+"""
+"""The glue's scheduling hook: a gain-scheduled firmware gets the scenario's (lambda, T); a
+fixed-gain one ignores it."""
 
 GLUE_SHUNT = """
 typedef struct {{ {P}_shunt_state s; {P}_shunt_inputs in; {P}_shunt_outputs out; }} fqg_shunt;
@@ -147,6 +162,9 @@ GLUE_ABSENT = """
 typedef struct {{ int unused; }} fqg_{part};
 void fqg_bind_{part}(fq_law *law, fqg_{part} *g) {{ (void)law; (void)g; }}
 """
+GLUE_ABSENT_SCHEDULE = """
+void fqg_schedule(fqg_controller *g, double lam, double temperature_K) { (void)g; (void)lam; (void)temperature_K; }
+"""
 """The glue of a law the firmware does not have (a one-law design): binding it does nothing."""
 
 
@@ -163,12 +181,28 @@ def glue_source(man: dict) -> str:
     includes = [f'#include "{_header(man, h)}"' for h, keep in (("controller.h", ctl), ("shunt.h", sh)) if keep]
     text = GLUE_HEAD.format(includes="\n".join(includes), tabs=t1 + t2)
     text += GLUE_CONTROLLER.format(P=P, T=T, ny=s["ny"], nu=s["nu"], cin=cin, cout=cout,
-                                   cvalid=_valid_mask(s["ny"]) if fixed else "") if ctl else \
-        GLUE_ABSENT.format(part="controller")
+                                   cvalid=_valid_mask(s["ny"]) if fixed else "",
+                                   schedule=_schedule_glue(man)) if ctl else \
+        GLUE_ABSENT.format(part="controller") + GLUE_ABSENT_SCHEDULE
     text += GLUE_SHUNT.format(P=P, T=T, ns=s["n_shunts"], sin=sin, sout=sout,
                               svalid=_valid_mask(s["n_shunts"]) if fixed else "") if sh else \
         GLUE_ABSENT.format(part="shunt")
     return text
+
+
+def _schedule_glue(man: dict) -> str:
+    """``fqg_schedule`` of a firmware: ``<prefix>_set_schedule`` for a gain-scheduled one
+    (fixed point: the inputs rounded to their formats), a no-op otherwise."""
+    sch = man.get("schedule")
+    P = man["prefix"]
+    if sch is None:
+        return GLUE_NO_SCHEDULE.format()
+    if man["numeric_type"] == "fixed":
+        fb = sch["input_frac_bits"]
+        lam, tk = f"fqg_to_q(lam, {int(fb['lambda'])})", f"fqg_to_q(temperature_K, {int(fb['temperature'])})"
+    else:
+        lam, tk = f"({P}_real)lam", f"({P}_real)temperature_K"
+    return GLUE_SCHEDULE.format(P=P, lam=lam, tk=tk)
 
 
 def _valid_mask(n: int) -> str:
@@ -226,6 +260,12 @@ class CompiledResult(LoopResult):
     fail_step: int = 0
     fail_t: float = 0.0
     reason: str = ""
+
+
+def operating_point(dp, sc: ScenarioConfig) -> tuple:
+    """(lambda, temperature amplitude K) of a scenario: its overrides, else the design's case."""
+    lam = dp.setup.case.flow.lambda_ if sc.lam is None else sc.lam
+    return float(lam), float(dp.setup.dT if sc.dT is None else sc.dT)
 
 
 def _plants(dp, sc: ScenarioConfig, mod):
@@ -334,6 +374,8 @@ def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=Non
         if sc.kind != "ideal":
             g = ffi.new("fqg_controller *" if sc.kind == "active" else "fqg_shunt *")
             (lib.fqg_bind_controller if sc.kind == "active" else lib.fqg_bind_shunt)(law, g)
+            if sc.kind == "active":            # the scenario's operating point (a scheduled firmware)
+                lib.fqg_schedule(g, *operating_point(dp, sc))
     t, w = np.zeros(n_periods), np.zeros(n_periods)
     cmd = np.zeros((n_periods, npch))
     work = np.zeros(cfg.n_in + 6 * npch + 2 * rom.n + 8)

@@ -111,6 +111,10 @@ class Dropout:
         self.fw.reset()
         self.k = 0
 
+    def set_operating_point(self, *args, **kw):
+        if hasattr(self.fw, "set_operating_point"):
+            self.fw.set_operating_point(*args, **kw)
+
     def step(self, y):
         if self.sensor is not None and self.k0 <= self.k < self.k1:
             y = np.array(y, float)

@@ -101,6 +101,8 @@ def run_active(setup, sensors, firmware, Ts: float, t_on: float, t_end: float, s
     pts = [(s.x, s.y) for s in sensors if s.x is not None]
     resp = (0.75 * rom.a, 0.5 * rom.b_width)
     P = _uncontrolled(setup, Ts, substeps, t_on, "voltage", [resp] + pts)
+    if hasattr(firmware, "set_operating_point"):      # a gain-scheduled law: the run's operating point
+        firmware.set_operating_point(float(setup.case.flow.lambda_), float(setup.dT))
     firmware.reset()
     u = np.zeros(rom.n_patches); pending = u.copy()
     t, w, cmd = [], [], []

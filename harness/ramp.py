@@ -42,16 +42,20 @@ def schedule_of(name: str, lam0: float, T_ref: float, T_case: float):
     raise ValueError(f"ramp scenario: one of {SCENARIOS}, got {name!r}")
 
 
-def run(setup, sensors, law, Ts: float, name: str, T_ref: float) -> dict:
-    """One ramp run of ``law`` (``reset()``, ``step(y)``); returns the outcome dict."""
+def run(setup, sensors, law, Ts: float, name: str, T_ref: float, keep: bool = False) -> dict:
+    """One ramp run of ``law`` (``reset()``, ``step(y)``); returns the outcome dict (``keep``:
+    with ``history`` = (t, w/h, command) at the law's rate, for the SIL results)."""
     rom, mu = setup.rom, setup.case.flow.mu_over_mach
     lam_t, T_t = schedule_of(name, float(setup.case.flow.lambda_), T_ref, float(setup.dT))
     pts = [(s.x, s.y) for s in sensors if s.x is not None]
     resp = (0.75 * rom.a, 0.5 * rom.b_width)
+    if hasattr(law, "set_operating_point"):       # the ramp's start point from the first sample
+        law.set_operating_point(lam_t(0.0), T_t(0.0))
     law.reset()
     per_seg = max(int(round(SEGMENT_S / Ts)), 1)
     n = int(round((RAMP_S + HOLD_S) / Ts))
     t, w, state, P, u = [], [], None, None, np.zeros(rom.n_patches)
+    cmd = []
     try:
         for k in range(n):
             if k % per_seg == 0:
@@ -64,23 +68,31 @@ def run(setup, sensors, law, Ts: float, name: str, T_ref: float) -> dict:
                 out = P.outputs()
             Qs = rom.mechanical_charge(P.state.x[:rom.n], T)
             u = np.array(law.step(sensors_mod.measure(sensors, rom, out.w[1:], out.wd[1:], out.wdd[1:], Qs)))
+            cmd.append(u)
             out = P.step(u * rom.V_max)
             state = P.get_state()
             t.append(out.t); w.append(out.w[0] / rom.h)
             if not np.isfinite(w[-1]) or abs(w[-1]) > 20.0:
                 raise FloatingPointError("divergent")
     except (NewmarkError, FloatingPointError, np.linalg.LinAlgError) as e:
-        return {"name": name, "state": "divergent", "passed": False, "note": str(e), "t_fail": len(t) * Ts}
+        out = {"name": name, "state": "divergent", "passed": False, "note": str(e), "t_fail": len(t) * Ts}
+        if keep:
+            out["history"] = (np.array(t), np.array(w), np.array(cmd[:len(t)]).reshape(len(t), -1))
+        return out
     t, w = np.array(t), np.array(w)
     last = w[t > t[-1] - JUDGE_S]
     amp = float(0.5 * (np.max(last) - np.min(last)))
-    return {"name": name, "state": "decay" if amp < PASS_W_OVER_H else "lco", "passed": bool(amp < PASS_W_OVER_H),
-            "final_amplitude_w_over_h": amp, "peak_w_over_h": float(np.max(np.abs(w))),
-            "lambda_end": lam_t(t[-1]), "temperature_end": T_t(t[-1])}
+    out = {"name": name, "state": "decay" if amp < PASS_W_OVER_H else "lco", "passed": bool(amp < PASS_W_OVER_H),
+           "final_amplitude_w_over_h": amp, "peak_w_over_h": float(np.max(np.abs(w))),
+           "max_command_ratio": float(np.max(np.abs(cmd))) if cmd else 0.0,
+           "lambda_end": lam_t(t[-1]), "temperature_end": T_t(t[-1])}
+    if keep:
+        out["history"] = (t, w, np.array(cmd))
+    return out
 
 
-def run_nominal(nominal, law, name: str) -> dict:
+def run_nominal(nominal, law, name: str, keep: bool = False) -> dict:
     """:func:`run` on a design folder's nominal plant (:func:`harness.operating_point.load_nominal`)."""
     T_ref = nominal.T_case if nominal.T_case > 0 else nominal.T_buckling
     s = operating_point.setup_at(nominal.setup, nominal.lam, nominal.T_case)
-    return run(s, nominal.sensors, law, nominal.Ts, name, T_ref)
+    return run(s, nominal.sensors, law, nominal.Ts, name, T_ref, keep)

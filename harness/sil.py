@@ -33,7 +33,7 @@ from flutterquell.design import design_file
 from flutterquell.design.paper import PASSIVE_REDUCTION_PERCENT
 from flutterquell.design.suppression import PASSIVE_WINDOW, envelope, has_limit_cycle, settle_index, settled_within
 
-from . import loop, plant_setup
+from . import loop, plant_setup, ramp
 
 UNITS = {"time": "s (t_on_s, t_end_s, duration_s, controlled_window_s, sample_period_s, *_time_s)",
          "rate": "Hz (sample_rate_hz: the firmware's rate in the scenario)",
@@ -134,6 +134,8 @@ def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False
 
     if design.get("active") is not None:
         out += _active_scenarios(run, dp, quick, say)
+        if not quick:
+            out += ramp_scenarios(design, active_fw, say)
     if design.get("shunts"):
         out += _passive_scenarios(run, dp, design["case"]["name"], quick, say)
     return out
@@ -165,6 +167,60 @@ def _active_scenarios(run, dp, quick: bool, say) -> list:
         out.append(Scenario("active-half-saturation", "active", "robust: oscillation < 5 % of the uncontrolled",
                             r3, _complete(r3.metrics, 0.05), {**t_act, "u_limit": 0.5}))
 
+    return out
+
+
+RAMP_CRITERION = ("holds: the operating point ramps 0.6 -> 1.6 x the design's over 2 s with the scheduling "
+                  "input following it; no divergence and the oscillation over the last 0.2 s below 0.01 h")
+RAMP_SKIPPED = ("fixed-gain design (no design.json schedule): ramp-lambda and ramp-temperature are the "
+                "scheduled law's scenarios (its input follows the ramp); a fixed-gain law has no input to follow")
+
+
+class RampScenario(Scenario):
+    """A ramp scenario (:mod:`harness.ramp`): the law runs from t = 0 against the standard 0.01 h
+    disturbance; "uncontrolled" peak is that start, "controlled" the last 0.2 s."""
+
+    def to_json(self) -> dict:
+        e = self.extra
+        fin = e.get("final_amplitude_w_over_h")
+        start = ramp.PASS_W_OVER_H
+        last = self.result.w_over_h[self.result.t > self.result.t[-1] - ramp.JUDGE_S] if len(self.result.t) else []
+        last = np.abs(np.asarray(last, float))
+        # a divergent run stops at |w| > 20 h (or a non-finite w): its peak is reported as that limit
+        peak = float(np.max(last)) if len(last) and np.all(np.isfinite(last)) else 20.0
+        fin = fin if fin is not None else peak
+        d = {"name": self.name, "mode": "active", "criterion": self.criterion, "passed": bool(self.passed),
+             "state": e.get("state"), "uncontrolled_peak_w_over_h": start,
+             "controlled_peak_w_over_h": peak, "reduction_percent": 100.0 * (1.0 - fin / start),
+             "max_command_ratio": float(e.get("max_command_ratio", 0.0)),
+             "final_amplitude_w_over_h": fin, "peak_w_over_h": e.get("peak_w_over_h"),
+             "lambda_end": e.get("lambda_end"), "temperature_end_K": e.get("temperature_end"),
+             "t_on_s": 0.0, "t_end_s": float(self.result.t[-1]) if len(self.result.t) else None,
+             "plant": "numpy reference plant, piecewise constant over 10 ms segments (the compiled plant holds "
+                      "one operating point), with the firmware through cffi",
+             "note": "the law runs from t = 0 against the standard 0.01 h mode-1 disturbance (the "
+                     "'uncontrolled' peak); the scheduling input follows the ramp segment by segment"}
+        if e.get("note"):
+            d["divergent_reason"] = e["note"]
+        return d
+
+
+def ramp_scenarios(design: dict, law, say=None) -> list:
+    """``ramp-lambda`` and ``ramp-temperature`` of a gain-scheduled design, the law (the firmware
+    through cffi, or a Python law) getting the ramp's operating point; a fixed-gain design has
+    none (:data:`RAMP_SKIPPED`)."""
+    if design.get("schedule") is None or law is None:
+        return []
+    from . import operating_point
+    say = say or (lambda msg: None)
+    nominal = operating_point.load_nominal(Path("."), design)
+    out = []
+    for name in ramp.SCENARIOS:
+        say(name)
+        o = ramp.run_nominal(nominal, law, name, keep=True)
+        t, w, u = o.pop("history")
+        res = loop.LoopResult("active", t, w, u, 0.0, {})
+        out.append(RampScenario(name, "active", RAMP_CRITERION, res, bool(o["passed"]), o))
     return out
 
 
@@ -241,6 +297,10 @@ class _Limited:
 
     def reset(self):
         self.fw.reset()
+
+    def set_operating_point(self, *args, **kw):
+        if hasattr(self.fw, "set_operating_point"):
+            self.fw.set_operating_point(*args, **kw)
 
     def step(self, y):
         return np.clip(self.fw.step(y), -self.limit, self.limit)
