@@ -405,7 +405,9 @@ def _ideal_module(sanitize: bool = False):
     src = ('#include "fq_loop.h"\ntypedef struct { int unused; } fqg_controller;\n'
            "typedef struct { int unused; } fqg_shunt;\n"
            "void fqg_bind_controller(fq_law *law, fqg_controller *g) { (void)law; (void)g; }\n"
-           "void fqg_bind_shunt(fq_law *law, fqg_shunt *g) { (void)law; (void)g; }\n")
+           "void fqg_bind_shunt(fq_law *law, fqg_shunt *g) { (void)law; (void)g; }\n"
+           "void fqg_schedule(fqg_controller *g, double lam, double temperature_K) "
+           "{ (void)g; (void)lam; (void)temperature_K; }\n")
     san = fwbuild.SANITIZE_FLAGS if sanitize else []
     return compile_module("_fqloop_ideal" + ("_san" if sanitize else ""), PLANT_CDEF + LOOP_CDEF, src, [], [CSRC],
                           fwbuild.BASE_FLAGS + san, fwbuild.SANITIZE_LINK if sanitize else [],

@@ -203,14 +203,21 @@ def test_scheduled_design_holds_where_the_fixed_gain_law_fails(tiny_scheduled, t
 
 
 @pytest.mark.slow
-def test_codegen_refuses_a_scheduled_design_with_one_line(tiny_scheduled, tmp_path, capsys):
+def test_codegen_generates_a_scheduled_design(tiny_scheduled, tmp_path, capsys):
+    """A scheduled design is generated (it was refused before issue 26's firmware side): the
+    manifest lists the grid, and make test passes (tests/test_codegen_schedule.py has the rest)."""
+    import json
+    import subprocess
+
     from flutterquell.cli import main
     from flutterquell.design import design_file
     d, _ = tiny_scheduled
     (tmp_path / "design.json").write_text(design_file.dumps(d))
-    assert main(["codegen", str(tmp_path)]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "schedule: the design is gain-scheduled (3 x 2 grid points)" in err[0]
+    assert main(["codegen", str(tmp_path)]) == 0
+    man = json.loads((tmp_path / "firmware" / "manifest.json").read_text())
+    assert man["schedule"]["lambda"]["n"] == 3 and man["schedule"]["temperature_K"]["n"] == 2
+    r = subprocess.run(["make", "test"], cwd=tmp_path / "firmware", capture_output=True, text=True)
+    assert r.returncode == 0 and ", 0 failed," in r.stdout, r.stdout + r.stderr
 
 
 @pytest.mark.slow
