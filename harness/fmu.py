@@ -92,6 +92,7 @@ def controller_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
         v.append(Variable(s["name"], len(v), "input", "Real", s["unit"], f"{s['kind']} reading{where}",
                           f"y[{k}]", variability="continuous", start=0.0,
                           frac_bits=_fixed_bits(man, "controller", "y", k), valid_range=_range(man, "sensor_range", k)))
+    sched_call = _schedule_inputs(design, man, v)
     for k, (nu, nv, p) in enumerate(zip(names["u"], names["V_command"], design["patches"])):
         v.append(Variable(nu, len(v), "output", "Real", None, f"normalised command V / V_max of patch {p['name']}",
                           f"u[{k}]", initial="calculated", frac_bits=_fixed_bits(man, "controller", "u", k)))
@@ -99,12 +100,57 @@ def controller_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
                           f"(V_max = {p['V_max']:g} V)", f"volts[{k}]", initial="calculated",
                           frac_bits=_fixed_bits(man, "controller", "volts", k)))
     v += _fault_variables(len(v), man, "sensor", len(sensors))
+    if sched_call:
+        v.append(Variable("schedule_status", len(v), "output", "Integer", None,
+                          "scheduling status (firmware out.schedule): 1 lambda clipped to the grid, 2 temperature "
+                          "clipped, 4 an input invalid (the robust gain set in use); 0 inside the grid",
+                          "schedule", initial="calculated"))
     src = _pick(man, "controller", ".c")
     return UnitSpec("controller", f"{P}_controller", f"{design['case']['name']}: active flutter suppression "
                     "(discrete LQR on the Kalman current estimate)", float(man["sample_period_s"]), v,
                     _pick(man, "controller", ".h"), src,
                     {"step": f"{P}_step", "init": f"{P}_init", "state_t": f"{P}_state",
-                     "inputs_t": f"{P}_inputs", "outputs_t": f"{P}_outputs"}, _law_files(man, fw_dir, src))
+                     "inputs_t": f"{P}_inputs", "outputs_t": f"{P}_outputs", "schedule_call": sched_call},
+                    _law_files(man, fw_dir, src))
+
+
+SCHEDULE_INPUTS = ("lambda", "lambda_valid", "temperature_K", "temperature_valid")
+"""The controller unit's scheduling inputs (a gain-scheduled firmware), after the sensors."""
+
+
+def _schedule_inputs(design: dict, man: dict, v: list) -> str:
+    """Append the scheduling inputs of a gain-scheduled firmware to ``v`` (Real: lambda, its flag,
+    the temperature amplitude in K, its flag; a flag is valid when non-zero) and return the C call
+    that hands them to the firmware before each sample (empty for a fixed-gain firmware). The
+    start values are the design's operating point, valid: a master that leaves them unconnected
+    runs the design point's tables."""
+    sch = man.get("schedule")
+    if sch is None:
+        return ""
+    P = man["prefix"]
+    lam0 = float(design["model"].get("lambda", sch["lambda"]["lo"]))
+    T0 = float((design["model"].get("thermal") or {}).get("amplitude_K", 0.0))
+    rng = (f"grid {sch['lambda']['lo']:g} .. {sch['lambda']['hi']:g}, clipped outside",
+           f"grid {sch['temperature_K']['lo']:g} .. {sch['temperature_K']['hi']:g} K, clipped outside")
+    base = len(v)
+    v.append(Variable("lambda", base, "input", "Real", None, "scheduling input: non-dimensional dynamic pressure "
+                      f"lambda = 2 q a^3 / (beta D110) ({rng[0]})", "sched:lambda", variability="continuous",
+                      start=lam0))
+    v.append(Variable("lambda_valid", base + 1, "input", "Real", None, "validity of lambda: non-zero = valid (0: the "
+                      "robust gain set)", "sched:lambda_valid", variability="discrete", start=1.0))
+    v.append(Variable("temperature_K", base + 2, "input", "Real", "K", "scheduling input: temperature amplitude of "
+                      f"the panel's {sch['distribution']} field ({rng[1]})", "sched:temperature",
+                      variability="continuous", start=T0))
+    v.append(Variable("temperature_valid", base + 3, "input", "Real", None, "validity of temperature_K: non-zero = "
+                      "valid", "sched:temperature_valid", variability="discrete", start=1.0))
+    i = [f"u->in_real[{base + k}]" for k in range(4)]
+    if man["numeric_type"] == "fixed":
+        fb = sch["input_frac_bits"]
+        lam, tk = f"fq_to_q({i[0]}, {int(fb['lambda'])})", f"fq_to_q({i[2]}, {int(fb['temperature'])})"
+    else:
+        lam, tk = f"({P}_real){i[0]}", f"({P}_real){i[2]}"
+    ok = lambda x, f: f"((isfinite({x}) && ({f} != 0.0)) ? 1u : 0u)"          # noqa: E731
+    return f"{P}_set_schedule(&u->next, {lam}, {ok(i[0], i[1])}, {tk}, {ok(i[2], i[3])});"
 
 
 def shunt_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
@@ -130,7 +176,8 @@ def shunt_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
                     "I = -V / (R + s L)", period, v,
                     _pick(man, "shunt", ".h"), src,
                     {"step": f"{P}_shunt_step", "init": f"{P}_shunt_init", "state_t": f"{P}_shunt_state",
-                     "inputs_t": f"{P}_shunt_inputs", "outputs_t": f"{P}_shunt_outputs"}, _law_files(man, fw_dir, src))
+                     "inputs_t": f"{P}_shunt_inputs", "outputs_t": f"{P}_shunt_outputs", "schedule_call": ""},
+                    _law_files(man, fw_dir, src))
 
 
 def _fault_variables(vr0: int, man: dict, what: str, n: int) -> list[Variable]:

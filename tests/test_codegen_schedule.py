@@ -252,3 +252,51 @@ def test_fixed_point_follows_a_moving_operating_point_bit_for_bit(sched_dir, sch
         assert np.array_equal(ctl.u_raw, u_m), (k, ctl.u_raw, u_m)
         assert ctl.fault_word == model.word and ctl.schedule_status == model.status, k
         del u_c
+
+
+# --------------------------------------------------------------------------- FMU controller
+
+
+@needs_cc
+@pytest.mark.parametrize("ntype, fmi", [("double", "2"), pytest.param("double", "3", marks=pytest.mark.slow),
+                                        pytest.param("fixed", "2", marks=pytest.mark.slow)])
+def test_fmu_controller_takes_the_scheduling_inputs(sched_dir, tmp_path, ntype, fmi):
+    """The controller unit has the inputs lambda, lambda_valid, temperature_K, temperature_valid
+    (after the sensors) and the output schedule_status: inside the grid 0, lambda beyond it 1,
+    a cleared flag 4 (the robust set), T below it 2 -- the firmware's bits, through FMPy. The
+    output held over a step is that sample's, whose tables are the previous point's (the inputs
+    load in the sample's update): one step of latency, the robust set (4) after init."""
+    pytest.importorskip("fmpy")
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy.fmi3 import FMU3Slave
+
+    from flutterquell.harness import fmu
+    folder = tmp_path / "d"
+    folder.mkdir()
+    shutil.copyfile(sched_dir / "design.json", folder / "design.json")
+    generate(folder, ntype, ranges=_ranges(folder) if ntype == "fixed" else None)
+    (path,), _ = fmu.build_units(folder, ["controller"], fmi=fmi)
+    md = read_model_description(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    names = [v.name for v in md.modelVariables if v.causality == "input"]
+    assert names[-4:] == list(fmu.SCHEDULE_INPUTS) and "schedule_status" in vr
+    unit = (FMU2Slave if fmi == "2" else FMU3Slave)(guid=md.guid, unzipDirectory=extract(str(path)),
+                                                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="c")
+    unit.instantiate()
+    if fmi == "2":
+        unit.setupExperiment(startTime=0.0)
+    unit.enterInitializationMode()
+    unit.exitInitializationMode()
+    setr, geti = (unit.setReal, unit.getInteger) if fmi == "2" else (unit.setFloat64, unit.getInt32)
+    h, t, got = float(md.defaultExperiment.stepSize), 0.0, []
+    for lam, lv, T, tv in ((200.0, 1.0, 5.0, 1.0), (900.0, 1.0, 5.0, 1.0), (200.0, 0.0, 5.0, 1.0),
+                           (200.0, 1.0, -3.0, 1.0), (200.0, 1.0, math.nan, 1.0)):
+        setr([vr[k] for k in fmu.SCHEDULE_INPUTS], [lam, lv, T, tv])
+        unit.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        t += h
+        got.append(geti([vr["schedule_status"]])[0])
+    unit.terminate()
+    unit.freeInstance()
+    assert got == [sl.STATUS_INPUT_INVALID, 0, sl.STATUS_LAMBDA_CLIPPED, sl.STATUS_INPUT_INVALID,
+                   sl.STATUS_T_CLIPPED]
