@@ -21,6 +21,10 @@ LOWER_STYLE = {"lambda_stable_from_open": ("0.45", ":", "open loop, lower edge")
                "lambda_stable_from_active": ("tab:blue", "--", "active, lower edge"),
                "lambda_stable_from_passive": ("tab:purple", "-.", "passive R-L, lower edge")}
 """Lower edges of the stable intervals (drawn with triangles where they are above lambda = 0)."""
+MAP_MODES = ("uncontrolled", "fixed-gain", "active", "passive")
+"""The panels, in order: a gain-scheduled design's fixed-gain (single-point) law beside its scheduled one."""
+SCHEDULED_TITLES = {"fixed-gain": "active, fixed gain (single point)", "active": "active, gain-scheduled"}
+"""Panel titles of the two active laws of a gain-scheduled design's envelope."""
 
 
 def load(run_dir) -> tuple[dict | None, dict | None]:
@@ -38,14 +42,18 @@ def _edges(x: np.ndarray) -> np.ndarray:
 
 
 def envelope_maps(env: dict):
-    """One panel per mode (uncontrolled, active, passive; those the design has): the nonlinear state of every grid point
-    (decay / lco / divergent) in lambda x T, with the linear boundaries drawn over them."""
+    """One panel per mode (uncontrolled, fixed-gain, active, passive; those the envelope has): the
+    nonlinear state of every grid point (decay / lco / divergent) in lambda x T, with the linear
+    boundaries drawn over them. A gain-scheduled design has the fixed-gain law's map beside the
+    scheduled one's (its points with a scheduling status bit set are marked: x clipped to the
+    grid, ! an invalid input)."""
     from matplotlib.colors import ListedColormap
     from matplotlib.figure import Figure
     from matplotlib.patches import Patch
     lam, T = np.asarray(env["lambda"], float), np.asarray(env["temperature"], float)
     present = {p["mode"] for p in env["points"]}      # a one-law design has no active or no passive runs
-    modes = [m for m in ("uncontrolled", "active", "passive") if m in present]
+    modes = [m for m in MAP_MODES if m in present]
+    scheduled = "fixed-gain" in present
     fig = Figure(figsize=(4.4 * len(modes), 4.2), layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(modes), sharey=True))
     cmap = ListedColormap(STATE_COLOURS)
@@ -65,14 +73,29 @@ def envelope_maps(env: dict):
         d = env.get("design") or {}
         if d:
             ax.plot([d["lambda"]], [d["temperature"]], marker="*", ms=12, color="k", ls="none", label="design point")
+        _status_marks(ax, [p for p in env["points"] if p["mode"] == mode])
         ax.set_xlim(_edges(lam)[0], _edges(lam)[-1])
-        ax.set_title(mode)
+        ax.set_title(SCHEDULED_TITLES.get(mode, mode) if scheduled else mode)
         ax.set_xlabel("λ")
     axes[0].set_ylabel(f"temperature amplitude ({env.get('distribution', '')}), K")
-    handles, _labels = axes[0].get_legend_handles_labels()
+    handles, seen = [], set()
+    for ax in axes:                                     # the status marks may be on one panel only
+        for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            if label not in seen:
+                seen.add(label)
+                handles.append(h)
     handles += [Patch(color=c, label=s) for s, c in zip(STATE_CODE, STATE_COLOURS, strict=True)]
     fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=8)
     return fig
+
+
+def _status_marks(ax, points: list) -> None:
+    """Mark the points where a gain-scheduled firmware set a scheduling status bit."""
+    for bits, mk, label in ((("lambda_clipped", "temperature_clipped"), "x", "input clipped to the grid"),
+                            (("input_invalid",), "$!$", "input invalid: robust set")):
+        xy = [(p["lambda"], p["temperature"]) for p in points if set(p.get("schedule_status_bits") or ()) & set(bits)]
+        if xy:
+            ax.plot(*zip(*xy, strict=True), marker=mk, ms=7, color="k", ls="none", label=label)
 
 
 def _lower_edges(ax, linear: dict, T: np.ndarray) -> None:

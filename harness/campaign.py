@@ -13,7 +13,9 @@
   ``error`` is in samples.jsonl; ``error_ids``), ``evaluated``, ``failures``,
   ``failure_probability`` {estimate, ci95 [lo, hi] (Clopper-Pearson)} over the evaluated
   samples, ``worst`` (the highest scores, with ids), ``sensitivity`` (Spearman rank
-  correlation of every drawn parameter with the score and with failure);
+  correlation of every drawn parameter with the score and with failure), ``schedule_status``
+  (a gain-scheduled firmware: per status bit, the samples and failures with it set; null for a
+  fixed-gain one);
 * ``replay-<id>/``: ``sample.json`` and ``histories.npz`` of ``--replay ID``.
 
 Nothing lost, nothing twice: the client is the only writer; a sample is written once, when its
@@ -175,7 +177,25 @@ def summarise(rows: list[dict], spec: dict | None = None) -> dict:
     bad = [r["id"] for r in rows if unevaluated(r)]
     rows = [r for r in rows if not unevaluated(r)]
     out = _summarise_evaluated(rows, spec)
-    return {"samples": n_all, "errors": len(bad), "error_ids": sorted(bad), **out}
+    return {"samples": n_all, "errors": len(bad), "error_ids": sorted(bad), **out,
+            "schedule_status": schedule_status_counts(rows)}
+
+
+def schedule_status_counts(rows: list[dict]) -> dict | None:
+    """Per scheduling status bit of a gain-scheduled firmware (``metrics.active.schedule_status_bits``,
+    :mod:`harness.schedule_inputs`; "none": inside the grid, inputs valid) the evaluated samples
+    that ended with it set and the failures among them; None for a fixed-gain firmware."""
+    from .schedule_inputs import STATUS_BITS
+    act = [(r, (r.get("metrics") or {}).get("active") or {}) for r in rows]
+    act = [(r, a) for r, a in act if "schedule_status_bits" in a]
+    if not act:
+        return None
+    out = {}
+    for name in ("none", *STATUS_BITS.values()):
+        hit = [r for r, a in act
+               if name in a["schedule_status_bits"] or (name == "none" and not a["schedule_status_bits"])]
+        out[name] = {"samples": len(hit), "failures": sum(not r["passed"] for r in hit)}
+    return out
 
 
 def _summarise_evaluated(rows: list[dict], spec: dict | None) -> dict:

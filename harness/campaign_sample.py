@@ -15,7 +15,7 @@ from flutterquell.design import suppression
 from flutterquell.design.materials import LIBRARY, Ply
 from flutterquell.design.modal import add_sensor_rows
 
-from . import cluster, engine, loop, operating_point
+from . import cluster, engine, loop, operating_point, schedule_inputs
 
 PASSIVE_WINDOW = suppression.PASSIVE_WINDOW   # the one window rule (design/suppression.py)
 
@@ -58,7 +58,15 @@ def draw(nominal, spec: dict, seed: int, sample_id: int) -> dict:
               "dropout_duration_s": dur if drop else None,
               "lambda": float(rng.uniform(*lam_box)), "temperature": float(rng.uniform(*T_box)),
               "noise_seed": int(rng.integers(2 ** 31 - 1))})
+    p.update(schedule_inputs.draw(rng, _scheduling(spec)))    # after every earlier draw
     return p
+
+
+def _scheduling(spec: dict) -> dict:
+    """A resolved spec with its ``scheduling`` section (a spec stored before the section: none)."""
+    if "scheduling" in spec:
+        return spec
+    return {**spec, "scheduling": {"lambda_bias": 0.0, "temperature_bias_K": 0.0, "invalid_probability": 0.0}}
 
 
 def perturbed_case(case: dict, p: dict) -> dict:
@@ -114,7 +122,8 @@ def run_scenarios(nominal, fw, setup, p: dict, spec: dict, keep=False, loop_engi
             k1 = k0 + round((p["dropout_duration_s"] or 0.0) / nominal.Ts)
             o, r = engine.run_outcome("active", setup, nominal.Ts, t_on, t_end, firmware=fw,
                                       sensors=nominal.sensors, path=path, engine=loop_engine,
-                                      dropout=(p["dropout_sensor"], k0, k1))
+                                      dropout=(p["dropout_sensor"], k0, k1),
+                                      schedule=schedule_inputs.reading(p["lambda"], p["temperature"], p))
         else:
             t_p = t_on + PASSIVE_WINDOW * (t_end - t_on)
             if name == "passive":

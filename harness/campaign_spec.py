@@ -18,6 +18,11 @@
     dropout_probability = 1.0    # one sensor reads 0 for a random interval ...
     dropout_max_fraction = 0.2   # ... of up to 20 % of the suppression window
 
+    [scheduling]                 # the scheduling inputs of a gain-scheduled firmware (a fixed-gain
+    lambda_bias = 0.02           # one ignores them): lambda read as lambda x (1 + U(-2 %, 2 %)),
+    temperature_bias_K = 1.0     # the temperature amplitude as T + U(-1, 1) K,
+    invalid_probability = 0.0    # each reading flagged invalid with this probability (robust set)
+
     [operating]                  # uniform box (default: lambda 0.9..1.1 x design; T 0.9..1.1 x the
     lambda = [360.0, 440.0]      # case's amplitude, or 0..0.1 x buckling when the case is unheated)
     temperature = [0.0, 2.0]     # K, amplitude of the case's distribution (sine when unheated)
@@ -107,6 +112,23 @@ class Sensors(_M):
         return v
 
 
+class Scheduling(_M):
+    """Sensor errors on a gain-scheduled firmware's scheduling inputs (:mod:`harness.schedule_inputs`):
+    run-constant biases, uniform in +- the half-width, and the probability that each reading is
+    flagged invalid. Defaults: 2 % on lambda (a pitot-static dynamic pressure, about 1-2 %, and
+    the Mach number in beta), 1 K on the temperature amplitude (a thermocouple's standard
+    tolerance, about 1 K), no invalid readings (a fault, set it to stress the robust gain set)."""
+
+    lambda_bias: float = 0.02
+    temperature_bias_K: float = Field(1.0, ge=0.0)
+    invalid_probability: float = Field(0.0, ge=0.0, le=1.0)
+
+    @field_validator("lambda_bias")
+    @classmethod
+    def _lam(cls, v):
+        return _tolerance("the lambda reading", v)
+
+
 def _box(v, what):
     if v is not None and not 0 <= v[0] <= v[1]:
         raise ValueError(f"must be [lo, hi] with 0 <= lo <= hi ({what}), got {list(v)}")
@@ -153,6 +175,7 @@ class CampaignSpec(_M):
     structure: Structure = Structure()
     electrical: Electrical = Electrical()
     sensors: Sensors = Sensors()
+    scheduling: Scheduling = Scheduling()
     operating: Operating = Operating()
     run: Run = Run()
 

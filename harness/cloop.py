@@ -53,6 +53,7 @@ typedef struct { ...; } fqg_shunt;
 void fqg_bind_controller(fq_law *law, fqg_controller *g);
 void fqg_bind_shunt(fq_law *law, fqg_shunt *g);
 void fqg_schedule(fqg_controller *g, double lam, double temperature_K);
+unsigned int fqg_schedule_status(const fqg_controller *g);
 """
 
 
@@ -132,9 +133,12 @@ void fqg_schedule(fqg_controller *g, double lam, double temperature_K)
 {{
     {P}_set_schedule(&g->s, {lam}, isfinite(lam) ? 1u : 0u, {tk}, isfinite(temperature_K) ? 1u : 0u);
 }}
+/* the scheduling status bits ({P}_SCHED_*) of the tables in use */
+unsigned int fqg_schedule_status(const fqg_controller *g) {{ return (unsigned int)g->s.sched_status; }}
 """
 GLUE_NO_SCHEDULE = """
 void fqg_schedule(fqg_controller *g, double lam, double temperature_K) {{ (void)g; (void)lam; (void)temperature_K; }}
+unsigned int fqg_schedule_status(const fqg_controller *g) {{ (void)g; return 0u; }}
 """
 """The glue's scheduling hook: a gain-scheduled firmware gets the scenario's (lambda, T); a
 fixed-gain one ignores it."""
@@ -164,6 +168,7 @@ void fqg_bind_{part}(fq_law *law, fqg_{part} *g) {{ (void)law; (void)g; }}
 """
 GLUE_ABSENT_SCHEDULE = """
 void fqg_schedule(fqg_controller *g, double lam, double temperature_K) { (void)g; (void)lam; (void)temperature_K; }
+unsigned int fqg_schedule_status(const fqg_controller *g) { (void)g; return 0u; }
 """
 """The glue of a law the firmware does not have (a one-law design): binding it does nothing."""
 
@@ -247,6 +252,9 @@ class ScenarioConfig:
     dT: float | None = None
     shunts: list | None = None
     x_limit: float = DIVERGENCE_W_OVER_H
+    schedule: tuple | None = None
+    """Active, gain-scheduled firmware: the scheduling inputs ``(lambda, temperature K)`` it reads
+    (a reading with a sensor error; NaN: flagged invalid); None: the scenario's operating point."""
     dropout: tuple | None = None
     """Active: ``(input j, k0, k1)``, input j reads 0 (a disconnected sensor) for the law's
     samples [k0, k1) counted from the switch-on (after noise and ADC, as a campaign's dropout)."""
@@ -260,6 +268,9 @@ class CompiledResult(LoopResult):
     fail_step: int = 0
     fail_t: float = 0.0
     reason: str = ""
+    schedule_status: int | None = None
+    """The scheduling status bits of the tables the run ended on (``<prefix>_SCHED_*``,
+    :mod:`harness.schedule_inputs`); None: a fixed-gain law (no scheduling inputs)."""
 
 
 def operating_point(dp, sc: ScenarioConfig) -> tuple:
@@ -374,8 +385,9 @@ def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=Non
         if sc.kind != "ideal":
             g = ffi.new("fqg_controller *" if sc.kind == "active" else "fqg_shunt *")
             (lib.fqg_bind_controller if sc.kind == "active" else lib.fqg_bind_shunt)(law, g)
-            if sc.kind == "active":            # the scenario's operating point (a scheduled firmware)
-                lib.fqg_schedule(g, *operating_point(dp, sc))
+            if sc.kind == "active":            # the scheduling inputs (a scheduled firmware)
+                lib.fqg_schedule(g, *(operating_point(dp, sc) if sc.schedule is None else
+                                      (float(sc.schedule[0]), float(sc.schedule[1]))))
     t, w = np.zeros(n_periods), np.zeros(n_periods)
     cmd = np.zeros((n_periods, npch))
     work = np.zeros(cfg.n_in + 6 * npch + 2 * rom.n + 8)
@@ -394,10 +406,14 @@ def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=Non
         m = suppression_metrics(t, w, sc.t_on, float(res.max_command_ratio))
     else:                                    # every measure undefined: criteria fail, JSON null
         m = dict.fromkeys(METRIC_KEYS, float("nan"))
+    sched = None
+    if sc.kind == "active" and fw is not None and fw.manifest.get("schedule") is not None:
+        sched = int(lib.fqg_schedule_status(g))
     return CompiledResult("active" if sc.kind == "active" else "passive", t, w, cmd, sc.t_on, m,
                           wall - float(res.law_seconds), float(res.law_seconds), state=state,
                           fail_step=int(res.fail_step), fail_t=float(res.fail_t),
-                          reason=STATUS.get(int(res.status), "") if res.status else "")
+                          reason=STATUS.get(int(res.status), "") if res.status else "",
+                          schedule_status=sched)
 
 
 def _ideal_module(sanitize: bool = False):
@@ -407,7 +423,8 @@ def _ideal_module(sanitize: bool = False):
            "void fqg_bind_controller(fq_law *law, fqg_controller *g) { (void)law; (void)g; }\n"
            "void fqg_bind_shunt(fq_law *law, fqg_shunt *g) { (void)law; (void)g; }\n"
            "void fqg_schedule(fqg_controller *g, double lam, double temperature_K) "
-           "{ (void)g; (void)lam; (void)temperature_K; }\n")
+           "{ (void)g; (void)lam; (void)temperature_K; }\n"
+           "unsigned int fqg_schedule_status(const fqg_controller *g) { (void)g; return 0u; }\n")
     san = fwbuild.SANITIZE_FLAGS if sanitize else []
     return compile_module("_fqloop_ideal" + ("_san" if sanitize else ""), PLANT_CDEF + LOOP_CDEF, src, [], [CSRC],
                           fwbuild.BASE_FLAGS + san, fwbuild.SANITIZE_LINK if sanitize else [],

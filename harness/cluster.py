@@ -97,19 +97,35 @@ def materialise(p: dict):
     """On a worker: (nominal, firmware module) of a payload, built once per process."""
     key = p["sha256"]
     if key not in _WORKER_CACHE:
-        from . import build, operating_point
+        from . import operating_point
         root = Path(tempfile.gettempdir()) / f"flutterquell-payload-{key[:16]}"
-        fw = root / "firmware"
-        fw.mkdir(parents=True, exist_ok=True)
-        for n, text in p["firmware"].items():
-            if not (fw / n).is_file() or (fw / n).read_text(encoding="utf-8") != text:
-                tmp = fw / f".{n}.{os.getpid()}"
-                tmp.write_text(text, encoding="utf-8")
-                os.replace(tmp, fw / n)
+        fw = _built(root / "firmware", p["firmware"])
         design = json.loads(p["design"])
         nominal = operating_point.load_nominal(root, design)
-        _WORKER_CACHE[key] = (nominal, build.build(fw))
+        _WORKER_CACHE[key] = (nominal, fw)
     return _WORKER_CACHE[key]
+
+
+def materialise_firmware(p: dict):
+    """On a worker: the built firmware of a firmware payload ({"firmware": {name: text},
+    "sha256"}, e.g. :func:`harness.fixed_gain.payload`), built once per process."""
+    key = "firmware-" + p["sha256"]
+    if key not in _WORKER_CACHE:
+        root = Path(tempfile.gettempdir()) / f"flutterquell-payload-{p['sha256'][:16]}"
+        _WORKER_CACHE[key] = _built(root / "firmware", p["firmware"])
+    return _WORKER_CACHE[key]
+
+
+def _built(fw: Path, files: dict):
+    """Write ``files`` into ``fw`` (each file atomically, unchanged ones kept) and build it."""
+    from . import build
+    fw.mkdir(parents=True, exist_ok=True)
+    for n, text in files.items():
+        if not (fw / n).is_file() or (fw / n).read_text(encoding="utf-8") != text:
+            tmp = fw / f".{n}.{os.getpid()}"
+            tmp.write_text(text, encoding="utf-8")
+            os.replace(tmp, fw / n)
+    return build.build(fw)
 
 
 def worker_name() -> str:

@@ -28,24 +28,27 @@ DEFAULT_ENGINE = "c"
 
 
 def run_loop(mode: str, setup, Ts: float, t_on: float, t_end: float, firmware=None, sensors=None,
-             path=None, ideal=None, dropout=None, engine: str = DEFAULT_ENGINE):
+             path=None, ideal=None, dropout=None, engine: str = DEFAULT_ENGINE, schedule=None):
     """One closed-loop run: a ``LoopResult`` (firmware in the loop; ``passive-rl`` = ideal
     circuits ``ideal = [(R, L)]``; ``uncontrolled`` = the short-circuited panel for ``t_end``).
 
     ``firmware``: a :class:`harness.build.Firmware` (linked into the C loop; its cffi
     Controller / Shunt for the numpy loop) or any law with ``reset()`` / ``step(y)``.
     The C engine returns a :class:`harness.cloop.CompiledResult` (``state``, ``fail_t``).
+    ``schedule``: active, a gain-scheduled firmware's scheduling inputs ``(lambda, T)`` (readings,
+    NaN = flagged invalid; :mod:`harness.schedule_inputs`); None: the setup's operating point. A
+    fixed-gain firmware ignores them; the result's ``schedule_status`` holds the status bits.
     """
     if mode not in MODES:
         raise ValueError(f"mode: must be one of {MODES}, got {mode!r}")
     if engine not in ENGINES:
         raise ValueError(f"engine: must be one of {ENGINES}, got {engine!r}")
     if engine == "c":
-        return _run_c(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout)
-    return _run_python(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout)
+        return _run_c(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout, schedule)
+    return _run_python(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout, schedule)
 
 
-def _run_c(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout):
+def _run_c(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout, schedule=None):
     from .plant_setup import DesignPlant
     dp = DesignPlant(setup.case, setup, list(sensors or []), Ts, Ts, list(ideal or []), t_on, t_end)
     fw, law = (firmware, None) if isinstance(firmware, fwbuild.Firmware) else (None, firmware)
@@ -61,7 +64,7 @@ def _run_c(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout
         r = cloop.run_scenario(dp, fw, cloop.ScenarioConfig("active", Ts, t_end, t_end), law=law)
         r.mode = "uncontrolled"
         return r
-    sc = cloop.ScenarioConfig("active", Ts, t_on, t_end, path=path, dropout=_dropout(dropout))
+    sc = cloop.ScenarioConfig("active", Ts, t_on, t_end, path=path, dropout=_dropout(dropout), schedule=schedule)
     return cloop.run_scenario(dp, fw, sc, law=law)
 
 
@@ -72,13 +75,13 @@ def _dropout(d):
     return tuple(int(v) for v in d)
 
 
-def _run_python(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout):
+def _run_python(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout, schedule=None):
     if isinstance(firmware, fwbuild.Firmware):
         firmware = firmware.controller() if mode in ("active", "uncontrolled") else firmware.shunt()
     if mode == "active":
         d = _dropout(dropout)
         law = firmware if d is None else Dropout(firmware, *d)
-        return pyloop.run_active(setup, sensors, law, Ts, t_on, t_end, path=path)
+        return pyloop.run_active(setup, sensors, law, Ts, t_on, t_end, path=path, schedule=schedule)
     if mode == "passive":
         return pyloop.run_shunt(setup, firmware, Ts, t_on, t_end, path=path)
     if mode == "passive-rl":
@@ -159,4 +162,8 @@ def run_outcome(mode, setup, Ts, t_on, t_end, **kw) -> tuple[dict, object]:
     except (NewmarkError, FloatingPointError, np.linalg.LinAlgError) as e:
         return outcome(None, f"{type(e).__name__}: {e}"), None
     o = outcome(r)
+    if mode == "active" and getattr(r, "schedule_status", None) is not None:   # a gain-scheduled firmware
+        from .schedule_inputs import status_names
+        o["schedule_status"] = int(r.schedule_status)
+        o["schedule_status_bits"] = status_names(r.schedule_status)
     return o, (None if o["state"] == "divergent" else r)

@@ -12,14 +12,23 @@
                   lambda_stable_from_{open,active,passive} (upper and lower edge of the interval
                   holding the design lambda), lambda_cr_open (analyze's undamped full model, reference)
     points        [{lambda, temperature, mode, state, amplitude_w_over_h, max_command_ratio,
-                    settling_cycles}], mode "uncontrolled" | "active" | "passive"; the active
+                    settling_cycles}], mode "uncontrolled" | "fixed-gain" | "active" | "passive"
+                  ("fixed-gain": a gain-scheduled design's single-point law, beside its scheduled
+                  "active" law, :mod:`harness.fixed_gain`); the active and fixed-gain
                   points also carry ``within_authority`` (bool: some law within u_max stabilises
                   the point, :func:`design.schedule.authority`), so "beyond authority" is told
                   apart from "the firmware fails", and ``authority_peak_command_ratio`` (the
                   smallest peak |u| of a stabilising law for the standard 0.01 h disturbance;
                   linear: x A / 0.01 for a limit cycle of amplitude A)
+                  The active points of a gain-scheduled firmware also carry ``schedule_status``
+                  and ``schedule_status_bits`` (its status bits at the point's exact operating
+                  point given as its scheduling inputs, :mod:`harness.schedule_inputs`)
     margins       at the design point (:func:`harness.stability.margins`)
     design        {lambda, temperature, T_buckling, lambda_cr_analyze}
+    coverage      per active law (fixed-gain, active): {mode, fluttering, within_authority,
+                  suppressed, suppressed_within_authority, schedule_status} (:func:`coverage`)
+    schedule      null for a fixed-gain design; else {lambda, temperature (the grid ranges),
+                  fixed_gain (where the "fixed-gain" law comes from, :data:`harness.fixed_gain.SOURCE`)}
 
 Per point the firmware runs in the loop (:mod:`harness.engine`): the panel uncontrolled
 (short circuit) until ``t_on`` — the uncontrolled outcome is read over that stretch — then
@@ -34,14 +43,16 @@ from pathlib import Path
 import numpy as np
 from flutterquell.design import design_file, response, schedule, suppression
 
-from . import cluster, consistency, engine, operating_point, stability
+from . import cluster, consistency, engine, fixed_gain, operating_point, stability
 
 FILENAME = "envelope.json"
 DIRNAME = "envelope"
 DEFAULT_N = (9, 4)
 """Default grid sizes (lambda, temperature)."""
 PASSIVE_WINDOW = suppression.PASSIVE_WINDOW   # the one window rule (design/suppression.py)
-MODES = ("uncontrolled", "active", "passive")
+MODES = ("uncontrolled", fixed_gain.MODE, "active", "passive")
+"""The modes of a point; ``fixed-gain`` only for a gain-scheduled design (:mod:`harness.fixed_gain`)."""
+ACTIVE_MODES = (fixed_gain.MODE, "active")
 
 
 def default_grids(nominal, n=DEFAULT_N) -> tuple[tuple, tuple]:
@@ -52,14 +63,17 @@ def default_grids(nominal, n=DEFAULT_N) -> tuple[tuple, tuple]:
 
 def design_modes(design: dict, modes=MODES) -> tuple:
     """The modes of ``modes`` the design has laws for (a one-law design: no active or no passive runs)."""
-    have = {"uncontrolled": True, "active": design.get("active") is not None, "passive": bool(design.get("shunts"))}
+    have = {"uncontrolled": True, "active": design.get("active") is not None, "passive": bool(design.get("shunts")),
+            fixed_gain.MODE: fixed_gain.single_point_design(design) is not None}
     return tuple(m for m in modes if have[m])
 
 
 def point_outcomes(p: dict, lam: float, T: float, time_scale: float = 1.0, modes=MODES,
-                   loop_engine: str = engine.DEFAULT_ENGINE) -> list[dict]:
-    """The outcomes of ``modes`` (uncontrolled, active, passive) at (lam, T) (a Dask task;
-    ``loop_engine``: "c" the compiled loop, "python" the numpy one)."""
+                   loop_engine: str = engine.DEFAULT_ENGINE, fixed: dict | None = None) -> list[dict]:
+    """The outcomes of ``modes`` (uncontrolled, fixed-gain, active, passive) at (lam, T) (a Dask
+    task; ``loop_engine``: "c" the compiled loop, "python" the numpy one; ``fixed``: the
+    fixed-gain firmware payload of a scheduled design, :func:`harness.fixed_gain.payload`). A
+    gain-scheduled firmware reads (lam, T) exactly as its scheduling inputs."""
     nominal, fw = cluster.materialise(p)
     s = operating_point.setup_at(nominal.setup, lam, T)
     sc = suppression.scenario(s, nominal.Ts)
@@ -67,7 +81,8 @@ def point_outcomes(p: dict, lam: float, T: float, time_scale: float = 1.0, modes
     out = {}
     if "active" in modes:
         out["active"], ra = engine.run_outcome("active", s, nominal.Ts, t_on, t_end, firmware=fw,
-                                               sensors=nominal.sensors, engine=loop_engine)
+                                               sensors=nominal.sensors, engine=loop_engine,
+                                               schedule=(float(lam), float(T)))
     else:                                       # the uncontrolled stretch alone
         out["uncontrolled"], ra = engine.run_outcome("uncontrolled", s, nominal.Ts, t_on, t_on, firmware=fw,
                                                      sensors=nominal.sensors, engine=loop_engine)
@@ -79,12 +94,18 @@ def point_outcomes(p: dict, lam: float, T: float, time_scale: float = 1.0, modes
         out["passive"], _ = engine.run_outcome("passive", s, nominal.Tsh, t_on,
                                                t_on + PASSIVE_WINDOW * (t_end - t_on), firmware=fw,
                                                engine=loop_engine)
+    if fixed_gain.MODE in modes and fixed is not None:
+        out[fixed_gain.MODE], _ = engine.run_outcome("active", s, nominal.Ts, t_on, t_end,
+                                                     firmware=cluster.materialise_firmware(fixed),
+                                                     sensors=nominal.sensors, engine=loop_engine)
     if "active" in modes:
         peak = authority_peak(nominal, s, lam, T)
-        out["active"]["within_authority"] = bool(peak <= float(nominal.design["active"]["u_max"]))
-        out["active"]["authority_peak_command_ratio"] = peak if np.isfinite(peak) else None
+        for m in ACTIVE_MODES:
+            if m in out:
+                out[m]["within_authority"] = bool(peak <= float(nominal.design["active"]["u_max"]))
+                out[m]["authority_peak_command_ratio"] = peak if np.isfinite(peak) else None
     base = {"lambda": float(lam), "temperature": float(T)}
-    return [{**base, "mode": m, **out[m]} for m in MODES if m in modes]
+    return [{**base, "mode": m, **out[m]} for m in MODES if m in modes and m in out]
 
 
 def authority_peak(nominal, s, lam: float, T: float) -> float:
@@ -131,11 +152,13 @@ def run(folder, lam_spec=None, T_spec=None, scheduler=None, n_workers=None, prog
     lams = operating_point.grid(lam_spec, dl, "lambda")
     temps = operating_point.grid(T_spec, dt, "temperature")
     p = cluster.payload(folder)
+    fg = fixed_gain.payload(folder) if fixed_gain.MODE in modes else None
     with cluster.client(scheduler, n_workers) as c:
         pf = c.scatter(p, broadcast=True)
+        fgf = c.scatter(fg, broadcast=True) if fg is not None else None
         lin = [c.submit(linear_task, pf, float(T), pure=False) for T in temps]
         pts = {c.submit(point_outcomes, pf, float(lam), float(T), time_scale, tuple(modes),
-                         loop_engine, pure=False): (i, j)
+                         loop_engine, fgf, pure=False): (i, j)
                for j, T in enumerate(temps) for i, lam in enumerate(lams)}
         rows = {}
         for fut in _bar(as_completed(list(pts)), len(pts), progress, "envelope"):
@@ -151,10 +174,47 @@ def run(folder, lam_spec=None, T_spec=None, scheduler=None, n_workers=None, prog
            "margins": stability.margins(nominal, at_design),
            "design": {"lambda": nominal.lam, "temperature": design_T, "T_buckling": nominal.T_buckling,
                       "lambda_cr_analyze": nominal.design["flutter"]["lambda_cr_full"],
-                      "boundaries": at_design}}
+                      "boundaries": at_design},
+           "schedule": _schedule_record(nominal.design, fg)}
+    res["coverage"] = coverage(res)
     if write:
         design_file.write_folder(folder / DIRNAME, {FILENAME: design_file.dumps(res)})
     return res
+
+
+def _schedule_record(design: dict, fg: dict | None) -> dict | None:
+    """envelope.json ``schedule``: the grid ranges of a gain-scheduled design and where its
+    fixed-gain comparison comes from; None for a fixed-gain design."""
+    sch = design.get("schedule")
+    if sch is None:
+        return None
+    return {"lambda": [sch["lambda"]["lo"], sch["lambda"]["hi"]],
+            "temperature": [sch["temperature"]["lo"], sch["temperature"]["hi"]],
+            "distribution": sch.get("distribution"),
+            "fixed_gain": None if fg is None else {"mode": fixed_gain.MODE, "source": fg["source"],
+                                                   "numeric_type": fg["numeric_type"]}}
+
+
+def coverage(res: dict) -> list[dict]:
+    """Per active law (fixed-gain, active): the points where the uncontrolled panel flutters (not
+    decaying), those within authority, and how many of them the law suppresses (its run decays),
+    with the scheduling status counts of a gain-scheduled law (issue 26's coverage measure)."""
+    pts = res["points"]
+    unc = {(r["lambda"], r["temperature"]): r["state"] for r in pts if r["mode"] == "uncontrolled"}
+    out = []
+    for m in ACTIVE_MODES:
+        rows = [r for r in pts if r["mode"] == m and unc.get((r["lambda"], r["temperature"])) != "decay"]
+        if not any(r["mode"] == m for r in pts):
+            continue
+        auth = [r for r in rows if r.get("within_authority")]
+        st = [r["schedule_status_bits"] for r in pts if r["mode"] == m and "schedule_status_bits" in r]
+        out.append({"mode": m, "fluttering": len(rows), "within_authority": len(auth),
+                    "suppressed": sum(r["state"] == "decay" for r in rows),
+                    "suppressed_within_authority": sum(r["state"] == "decay" for r in auth),
+                    "schedule_status": None if not st else
+                    {name: sum(name in b for b in st) for name in ("lambda_clipped", "temperature_clipped",
+                                                                    "input_invalid")}})
+    return out
 
 
 def _bar(it, total, progress, desc):
@@ -174,13 +234,19 @@ def format_table(res: dict) -> str:
         lines.append(f"{T:8.3g} {iv[0]:>22} {iv[1]:>22} {iv[2]:>30} {_f(L['lambda_cr_open'][k], 20)}")
     code = {"decay": ".", "lco": "o", "divergent": "X"}
     lines.append("")
-    lines.append("states (uncontrolled/active/passive; . decay, o lco, X divergent, - no such law)")
+    shown = [m for m in MODES if m != fixed_gain.MODE or any(r["mode"] == m for r in res["points"])]
+    lines.append(f"states ({'/'.join(shown)}; . decay, o lco, X divergent, - no such law)")
     by = {(r["lambda"], r["temperature"], r["mode"]): r["state"] for r in res["points"]}
     lines.append(f"{'lambda':>8}  " + "  ".join(f"{T:>6.3g}" for T in res["temperature"]))
     for lam in res["lambda"]:
-        cells = ["".join(code[by[(lam, T, m)]] if (lam, T, m) in by else "-" for m in MODES)
+        cells = ["".join(code[by[(lam, T, m)]] if (lam, T, m) in by else "-" for m in shown)
                  for T in res["temperature"]]
         lines.append(f"{lam:8.4g}  " + "  ".join(f"{c:>6}" for c in cells))
+    for c in res.get("coverage") or []:
+        sst = c["schedule_status"]
+        lines.append(f"{c['mode']:>10}: suppresses {c['suppressed_within_authority']} of the {c['within_authority']} "
+                     f"fluttering points within authority ({c['suppressed']} of {c['fluttering']} fluttering)"
+                     + ("" if not sst else "; scheduling status " + ", ".join(f"{k} {v}" for k, v in sst.items())))
     m = res["margins"]
     lines.append("")
     lines.append(f"margins at lambda = {m['lambda_design']:g}, T = {m['temperature']:g} K (edge / lambda, "

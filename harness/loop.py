@@ -81,6 +81,16 @@ class LoopResult:
     metrics: dict
     plant_time_s: float = 0.0
     firmware_time_s: float = 0.0
+    schedule_status: int | None = None
+    """A gain-scheduled law's scheduling status bits at the end of the run (None: fixed gain)."""
+
+
+def schedule_status(law) -> int | None:
+    """The scheduling status bits of a gain-scheduled firmware (:class:`harness.build.Controller`,
+    through wrappers that keep it as ``.fw``); None for a fixed-gain law."""
+    while not hasattr(law, "scheduled") and hasattr(law, "fw"):
+        law = law.fw
+    return int(law.schedule_status) if getattr(law, "scheduled", False) else None
 
 
 def _uncontrolled(setup, Ts, substeps, t_on, electrical="short", sensors=None):
@@ -91,8 +101,11 @@ def _uncontrolled(setup, Ts, substeps, t_on, electrical="short", sensors=None):
 
 
 def run_active(setup, sensors, firmware, Ts: float, t_on: float, t_end: float, substeps: int = 1,
-               path: SensorPath | None = None, clock=None) -> LoopResult:
-    """Active loop: plant driven by the patch voltages ``u V_max`` the firmware commands."""
+               path: SensorPath | None = None, clock=None, schedule: tuple | None = None) -> LoopResult:
+    """Active loop: plant driven by the patch voltages ``u V_max`` the firmware commands.
+
+    ``schedule``: the scheduling inputs ``(lambda, T)`` a gain-scheduled law reads (NaN: flagged
+    invalid); None: the setup's operating point."""
     import time
     clock = clock or time.perf_counter
     rom = setup.rom
@@ -101,8 +114,9 @@ def run_active(setup, sensors, firmware, Ts: float, t_on: float, t_end: float, s
     pts = [(s.x, s.y) for s in sensors if s.x is not None]
     resp = (0.75 * rom.a, 0.5 * rom.b_width)
     P = _uncontrolled(setup, Ts, substeps, t_on, "voltage", [resp] + pts)
-    if hasattr(firmware, "set_operating_point"):      # a gain-scheduled law: the run's operating point
-        firmware.set_operating_point(float(setup.case.flow.lambda_), float(setup.dT))
+    if hasattr(firmware, "set_operating_point"):      # a gain-scheduled law: its scheduling inputs
+        reading = (setup.case.flow.lambda_, setup.dT) if schedule is None else schedule
+        firmware.set_operating_point(float(reading[0]), float(reading[1]))
     firmware.reset()
     u = np.zeros(rom.n_patches); pending = u.copy()
     t, w, cmd = [], [], []
@@ -128,7 +142,7 @@ def run_active(setup, sensors, firmware, Ts: float, t_on: float, t_end: float, s
         t.append(out.t); w.append(out.w[0] / rom.h); cmd.append(u.copy())
     t, w, cmd = np.array(t), np.array(w), np.array(cmd)
     m = suppression_metrics(t, w, t_on, np.max(np.abs(cmd)) if len(cmd) else 0.0)
-    return LoopResult("active", t, w, cmd, t_on, m, tp, tf)
+    return LoopResult("active", t, w, cmd, t_on, m, tp, tf, schedule_status=schedule_status(firmware))
 
 
 def run_shunt(setup, firmware, Ts: float, t_on: float, t_end: float, substeps: int = 1,

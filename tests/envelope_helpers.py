@@ -71,6 +71,27 @@ def make_tiny(folder: Path) -> Path:
     return folder
 
 
+TINY_SCHEDULED = '\n[envelope]\nlambda = [115.0, 460.0]\ngrid = [3, 2]\nschedule = "scheduled"\n'
+"""The tiny case scheduled on a 3 x 2 grid over lambda 115..460 (0.5..2 x its 230) and T 0..1.5 x
+buckling (tests/test_schedule.py's ``tiny_scheduled``)."""
+
+
+def make_tiny_scheduled(folder: Path, numeric_type: str = "double") -> Path:
+    """Design the tiny case gain-scheduled (:data:`TINY_SCHEDULED`, no verification; about two
+    minutes) and generate its firmware in ``folder``."""
+    from flutterquell.codegen.generate import main_codegen
+    from flutterquell.design import design_file
+    from flutterquell.design.case import load_case
+    from flutterquell.design.designer import design_case
+    folder.mkdir(parents=True, exist_ok=True)
+    src = folder.parent / f"{folder.name}-tiny-scheduled.toml"
+    src.write_text(TINY_CASE + TINY_SCHEDULED, encoding="utf-8")
+    d, _ = design_case(load_case(src), verify=False)
+    design_file.write_folder(folder, {"design.json": design_file.dumps(d)})
+    main_codegen(folder, numeric_type, None)
+    return folder
+
+
 def env() -> dict:
     e = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
     e["PYTHONPATH"] = os.pathsep.join([str(Path(__file__).resolve().parent.parent), e.get("PYTHONPATH", "")])

@@ -81,6 +81,37 @@ def _state_counts(env: dict) -> Table:
     return Table("Nonlinear outcomes over the grid (points)", ["mode"] + states, rows)
 
 
+def _coverage_table(env: dict) -> Table | None:
+    """The coverage of each active law (envelope.json ``coverage``): the fixed-gain and the
+    gain-scheduled law side by side for a scheduled design."""
+    cov = [c for c in env.get("coverage") or [] if isinstance(c, dict)]
+    if not cov:
+        return None
+    sch = as_dict(env.get("schedule"))
+    names = {"fixed-gain": "fixed gain (single point)", "active": "gain-scheduled" if sch else "active"}
+    rows = []
+    for c in cov:
+        n, k = c.get("within_authority"), c.get("suppressed_within_authority")
+        share = f"{k} of {n} ({100.0 * k / n:.0f} %)" if isinstance(n, int) and n and isinstance(k, int) else \
+            f"{fmt(k)} of {fmt(n)}"
+        st = c.get("schedule_status")
+        rows.append([names.get(c.get("mode"), str(c.get("mode"))), fmt(c.get("fluttering")), share,
+                     f"{fmt(c.get('suppressed'))} of {fmt(c.get('fluttering'))}",
+                     "–" if not isinstance(st, dict) else ", ".join(f"{a} {fmt(b)}" for a, b in st.items())])
+    fg = as_dict(sch.get("fixed_gain"))
+    note = ("Fluttering: the uncontrolled panel does not decay at the point; within authority: some law within "
+            "u_max stabilises it; suppressed: the law's run with the firmware in the loop decays. Scheduling "
+            "status: grid points where the gain-scheduled firmware, given the exact operating point, clipped an "
+            "input to its grid or ran its robust set.")
+    if fg:
+        note += f" The fixed-gain law: {fg.get('source')}."
+    elif sch:
+        note += " No fixed-gain comparison in this envelope (rerun `flutterquell envelope DIR`)."
+    return Table("Coverage of the active laws: fluttering points suppressed",
+                 ["law", "fluttering points", "suppressed, within authority", "suppressed, all", "scheduling status"],
+                 rows, note=note)
+
+
 def _envelope_blocks(env: dict | None, where) -> list:
     if env is None:
         return [Para("Envelope: not run (no envelope/envelope.json; `flutterquell envelope DIR` writes it).", "note")]
@@ -88,11 +119,17 @@ def _envelope_blocks(env: dict | None, where) -> list:
            "divergent), uncontrolled, active and passive, with the linear stability edges drawn over "
            "them: upper edges (λcr) as lines, lower edges (stable from) as lines with triangles; "
            "star: the design point.")
+    if any(isinstance(p, dict) and p.get("mode") == "fixed-gain" for p in env.get("points") or []):
+        cap += (" Gain-scheduled design: the single-point (fixed-gain) law's map beside the scheduled law's, "
+                "both firmware of the same design.json in the same numeric type (x: a scheduling input "
+                "clipped to the grid; !: an invalid input, the robust gain set). The linear active edges "
+                "are the single-point law's.")
     try:
         fig = envelope_figures.envelope_maps(env)
     except (KeyError, TypeError, ValueError, IndexError) as e:
         raise ReportError(f"{where}: not a complete flutterquell envelope ({type(e).__name__}: {e})") from None
-    return [Fig("Flight envelope: λ × temperature maps", cap, fig),
+    cov = _coverage_table(env)
+    return [Fig("Flight envelope: λ × temperature maps", cap, fig), *([cov] if cov else []),
             _margins_table(env), _linear_table(env), _state_counts(env)]
 
 
