@@ -81,7 +81,8 @@ def _env_record():
     return {"lambda": [200.0, 500.0], "temperature": [0.0, 10.0], "distribution": "sine", "linear": {},
             "points": pts, "margins": {}, "design": {"lambda": 230.0, "temperature": 0.0},
             "schedule": {"lambda": [115.0, 460.0], "temperature": [0.0, 29.5], "distribution": "sine",
-                         "fixed_gain": {"mode": "fixed-gain", "source": "design.json active", "numeric_type": "double"}}}
+                         "fixed_gain": {"mode": "fixed-gain", "source": "design.json active",
+                                        "numeric_type": "double"}}}
 
 
 def test_coverage_counts_each_active_law():
