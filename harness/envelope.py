@@ -155,7 +155,9 @@ def run(folder, lam_spec=None, T_spec=None, scheduler=None, n_workers=None, prog
     fg = fixed_gain.payload(folder) if fixed_gain.MODE in modes else None
     with cluster.client(scheduler, n_workers) as c:
         pf = c.scatter(p, broadcast=True)
-        fgf = c.scatter(fg, broadcast=True) if fg is not None else None
+        # as a list: a scattered dict's keys become Dask keys, and this payload's ("firmware",
+        # "sha256") would then be the folder payload's own
+        fgf = c.scatter([fg], broadcast=True)[0] if fg is not None else None
         lin = [c.submit(linear_task, pf, float(T), pure=False) for T in temps]
         pts = {c.submit(point_outcomes, pf, float(lam), float(T), time_scale, tuple(modes),
                          loop_engine, fgf, pure=False): (i, j)

@@ -193,13 +193,13 @@ def test_envelope_point_drives_the_inputs_and_runs_the_fixed_gain_law_beside(sch
     p, fg = cluster.payload(sched_dir), fixed_gain.payload(sched_dir)
     modes = envelope.design_modes(json.loads((sched_dir / "design.json").read_text()))
     assert modes == ("uncontrolled", "fixed-gain", "active", "passive")
-    rows = {r["mode"]: r for r in envelope.point_outcomes(p, 500.0, 0.0, 0.5, modes, "c", fg)}
+    rows = {r["mode"]: r for r in envelope.point_outcomes(p, 500.0, 0.0, 1.0, modes, "c", fg)}
     assert rows["active"]["schedule_status_bits"] == ["lambda_clipped"]
     assert "schedule_status" not in rows["fixed-gain"] and rows["fixed-gain"]["within_authority"] is not None
     fw = cluster.materialise_firmware(fg)
     assert isinstance(fw, build.Firmware) and fw.manifest.get("schedule") is None
     assert fw.manifest["numeric_type"] == "double"
-    inside = {r["mode"]: r for r in envelope.point_outcomes(p, 200.0, 0.0, 0.5, ("uncontrolled", "active"), "c")}
+    inside = {r["mode"]: r for r in envelope.point_outcomes(p, 200.0, 0.0, 1.0, ("uncontrolled", "active"), "c")}
     assert inside["active"]["schedule_status"] == 0
 
 
@@ -212,7 +212,7 @@ def test_campaign_sample_reads_the_spec_errors_and_records_the_bits(sched_dir, t
     from flutterquell.harness import campaign_sample, campaign_spec, cluster, fixed_gain
     from flutterquell.design import design_file
     _, (lo, hi), (tlo, thi) = _grid(sched_dir)
-    base = {"run": {"scenarios": ["active"], "time_scale": 0.4},
+    base = {"run": {"scenarios": ["active"], "time_scale": 1.0},
             "operating": {"lambda": [400.0, 450.0], "temperature": [1.0, 2.0]},
             "sensors": {"dropout_probability": 0.0, "delay_probability": 0.0}}
     spec = campaign_spec.parse({**base, "scheduling": {"lambda_bias": 0.5, "temperature_bias_K": 0.5}}).resolved()
@@ -250,3 +250,33 @@ def test_campaign_sample_reads_the_spec_errors_and_records_the_bits(sched_dir, t
     a0 = campaign_sample.run_sample(pf, none, 7, over)["metrics"]["active"]
     assert "schedule_status" not in a1
     assert a1["amplitude_w_over_h"] == a0["amplitude_w_over_h"]  # exact: the readings are not read
+
+
+@pytest.mark.slow
+def test_envelope_run_maps_both_laws_and_the_report_shows_them(sched_dir, tmp_path):
+    """``envelope.run`` on Dask (one worker) over lambda 270, 500 x T 0, 4: every point has both
+    active laws, the fixed-gain one without scheduling status (its own firmware reached the
+    worker, not the folder's), the scheduled one clipped at 500 only; the report section draws
+    both maps and the coverage table."""
+    import shutil
+
+    from flutterquell.harness import envelope
+    from flutterquell.report.content import Fig, Table
+    from flutterquell.report.inputs import RunInputs
+    from flutterquell.report.sections import envelope as sec
+    d = shutil.copytree(sched_dir, tmp_path / "d")
+    envelope.run(d, "270:500:2", "0:4:2", n_workers=1, progress=False)
+    doc = json.loads((d / "envelope" / "envelope.json").read_text())
+    by = {(p["lambda"], p["temperature"], p["mode"]): p for p in doc["points"]}
+    for lam in (270.0, 500.0):
+        for T in (0.0, 4.0):
+            assert "schedule_status" not in by[(lam, T, "fixed-gain")]
+            assert by[(lam, T, "active")]["schedule_status_bits"] == (["lambda_clipped"] if lam > 460 else [])
+    assert doc["schedule"]["fixed_gain"]["mode"] == "fixed-gain"
+    assert [c["mode"] for c in doc["coverage"]] == ["fixed-gain", "active"]
+    assert doc["coverage"][0]["schedule_status"] is None
+    s = sec.build(RunInputs(d, {}, {}, [], envelope=doc))
+    fig = next(b for b in s.blocks if isinstance(b, Fig))
+    assert [ax.get_title() for ax in fig.figure.axes][1:3] == ["active, fixed gain (single point)",
+                                                               "active, gain-scheduled"]
+    assert any(isinstance(b, Table) and b.title.startswith("Coverage") and len(b.rows) == 2 for b in s.blocks)
