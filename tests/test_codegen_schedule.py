@@ -186,7 +186,16 @@ def test_invalid_or_nonfinite_input_selects_the_robust_set_and_flags_it(sched_di
     ctl = build(sched_fw[ntype], cache_dir=cffi_cache).controller()
     assert ctl.schedule_status == sl.STATUS_INPUT_INVALID                # init: no operating point yet
     gain = "NK" if ntype == "fixed" else "K"
-    robust = np.array(ctl._ffi.unpack(ctl.state.__getattribute__(gain)[0], len(d["active"]["lqr"]["K"][0])))
+    nx = len(d["active"]["lqr"]["K"][0])
+    if ntype == "fixed":                  # the robust point's own integers (the grid table's entry)
+        ranges = json.loads((sched_fw["fixed"] / "signal_ranges.json").read_text())
+        FS = sch.FixedSchedule(d, ref.ControllerCoefficients.from_design(d, "double"), ranges["controller"], 4.0)
+        robust = FS.grid["NK"][ROBUST][0]
+    else:                                 # the robust point's K as the firmware stores it
+        robust = ref.stored(d["schedule"]["points"][ROBUST]["K"], ntype)[0]
+    got0 = np.array(ctl._ffi.unpack(getattr(ctl.state, gain)[0], nx))
+    # exact: init selects the robust set with weights (1, 0, 0, 0), a copy of its stored entries
+    assert np.array_equal(got0, robust)
     for args in ((210.0, 12.0, False, True), (210.0, 12.0, True, False), (math.nan, 12.0, True, True),
                  (210.0, math.inf, True, True)):
         ctl.set_operating_point(210.0, 12.0)

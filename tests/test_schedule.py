@@ -259,3 +259,28 @@ def test_auto_grid_stops_when_the_finer_frozen_check_is_clean(tmp_path):
     assert v["auto"] and (len(sch.lambdas), len(sch.temps)) == schedule.AUTO_START
     assert v["grid"] == [9, 9] and v["stable"] == 81 and not v["unstable_within_authority"]
     assert sch.lambdas[0] == pytest.approx(115.0) and sch.lambdas[-1] == pytest.approx(460.0)
+
+
+@pytest.mark.slow
+def test_sil_ramps_run_the_generated_firmware(tiny_scheduled, tmp_path):
+    """The SIL suite's ramp-lambda / ramp-temperature on the scheduled firmware (double, cffi):
+    the scheduling input follows the ramp, and each verdict is the Python reference law's
+    (design.scheduled_law) on the same ramp; ramp-lambda holds. (ramp-temperature ends at 1.6 x
+    buckling, beyond this 3 x 2 grid's 1.5 x: both laws let the heated panel oscillate.)"""
+    from flutterquell.codegen.generate import generate
+    from flutterquell.design import design_file
+    from flutterquell.design.scheduled_law import ScheduledLaw
+    from flutterquell.harness import build, operating_point, ramp, sil
+    d, _ = tiny_scheduled
+    (tmp_path / "design.json").write_text(design_file.dumps(d))
+    fw = build.build(generate(tmp_path, "double"), cache_dir=tmp_path / "cache")
+    scen = {s.name: s for s in sil.ramp_scenarios(d, fw.controller())}
+    assert set(scen) == set(ramp.SCENARIOS)
+    nominal = operating_point.load_nominal(tmp_path)
+    for name, s in scen.items():
+        ref = ramp.run_nominal(nominal, ScheduledLaw(d["schedule"], d["active"]["u_max"]), name)
+        assert s.passed == ref["passed"], (name, s.extra, ref)
+        rec = s.to_json()
+        assert rec["criterion"] == sil.RAMP_CRITERION and rec["mode"] == "active"
+    assert scen["ramp-lambda"].passed
+    assert sil.ramp_scenarios({**d, "schedule": None}, fw.controller()) == []
