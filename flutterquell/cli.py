@@ -136,9 +136,8 @@ def _check_steps(t_end: float, dt: float) -> None:
                                       f"(at most {MAX_STEPS:g}): shorten --tend or raise --dt")
 
 
-def _engine_option(s) -> None:
-    s.add_argument("--engine", choices=("c", "python"), default="c",
-                   help="plant engine: c = the compiled plant and loop (default), python = the numpy reference")
+def _engine_option(s, help_text="plant engine: c = the compiled plant (default), python = the numpy reference") -> None:
+    s.add_argument("--engine", choices=("c", "python"), default="c", help=help_text)
 
 
 def _cmd_simulate(args) -> int:
@@ -442,7 +441,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("dir", help="design folder")
     s.add_argument("--json", action="store_true", help="print the results as JSON")
     s.add_argument("--quick", action="store_true", help="only the nominal scenarios")
-    _engine_option(s)
+    _engine_option(s, "loop engine: c = the compiled loop with the firmware linked in (default), python = the "
+                      "numpy loop calling the firmware's cffi build; both step the compiled plant, so they agree "
+                      "bit for bit (docs/explanation/sil-engine-agreement.md)")
     s.set_defaults(func=_cmd_sil)
     s = sub.add_parser("pil", help="processor-in-the-loop: DIR/firmware on an emulated Cortex-M (QEMU)")
     s.add_argument("dir", help="design folder (with firmware/) or a firmware folder")

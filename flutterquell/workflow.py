@@ -158,7 +158,8 @@ def sil_step(out: Path, quick: bool = False, progress=None, engine: str = "c") -
 
     Refuses (exit 2) firmware that is not the design's (manifest hash) and an unwritable
     folder before running anything. ``engine="c"``: the compiled plant and loop with the firmware
-    linked in (default); ``"python"``: the numpy plant calling the firmware through cffi."""
+    linked in (default); ``"python"``: the numpy loop calling the firmware through cffi, stepping
+    the same compiled plant (so both engines agree bit for bit)."""
     from flutterquell.design import design_file
     from flutterquell.design.run_folder import check_output_path
     from flutterquell.harness import build, consistency, sil

@@ -82,6 +82,7 @@ typedef struct {
     long k; double t; long iterations; int status; double last_err;
     double *x, *v, *a, *Qh, *Ih;
     fq_plant_outputs out;
+    double *Qm;
     ...;
 } fq_plant;
 int fq_plant_init(fq_plant *p, const fq_plant_model *model);
@@ -288,7 +289,7 @@ class CPlant:
         m, npch, ns = p.m, p.np, p.ns
         v = lambda ptr, k: np.frombuffer(ffi.buffer(ptr, 8 * k), np.float64)
         self._x, self._v, self._a = v(p.x, m), v(p.v, m), v(p.a, m)
-        self._Q, self._I = v(p.Qh, npch), v(p.Ih, npch)
+        self._Q, self._I, self._Qm = v(p.Qh, npch), v(p.Ih, npch), v(p.Qm, npch)
         o = p.out
         self._out = (v(o.w, ns), v(o.wd, ns), v(o.wdd, ns), v(o.V, npch), v(o.Q, npch), v(o.I, npch))
         self._u = np.zeros(npch)
@@ -330,10 +331,9 @@ class CPlant:
         s = self.ref.state
         ffi = self._ffi
         x, v = np.ascontiguousarray(s.x, float), np.ascontiguousarray(s.v, float)
-        Q = np.ascontiguousarray(self.ref.Q, float)
+        # the held charges start at the C kernel's own Q_mech(x0), as fq_loop's hand-over does
         self._lib.fq_plant_reset(self._p, ffi.cast("double *", ffi.from_buffer(x)),
-                                 ffi.cast("double *", ffi.from_buffer(v)),
-                                 ffi.cast("double *", ffi.from_buffer(Q)) if len(Q) else ffi.NULL)
+                                 ffi.cast("double *", ffi.from_buffer(v)), ffi.NULL)
 
     def get_state(self) -> dict:
         """Copies of t, x, v, a and the held charges Q and currents I (as ReducedPlant's)."""
@@ -347,6 +347,11 @@ class CPlant:
         ptr = [ffi.cast("double *", ffi.from_buffer(a)) if len(a) else ffi.NULL for a in arrs]
         t = float(s["t"])
         self._lib.fq_plant_set_state(self._p, t, round(t / self.dt), *ptr)
+
+    def mechanical_charge(self) -> np.ndarray:
+        """Q_mech (C) per patch at the current modal coordinates: the charge at zero voltage, as
+        the C kernel computes it (what fq_loop's patch sensors read and its hand-over holds)."""
+        return self._Qm.copy()
 
     @property
     def Q(self) -> np.ndarray:

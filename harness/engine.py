@@ -3,8 +3,11 @@
 ``engine="c"`` (default): the compiled plant + loop of :mod:`harness.cloop` with the firmware
 linked in (pass the :class:`harness.build.Firmware`); a divergence or a Newton failure is a
 result with ``state == "divergent"``, mapped to the ``divergent`` outcome here.
-``engine="python"``: the numpy loop of :mod:`harness.loop` (the reference; the firmware is
-called through its cffi wrappers), a :class:`NewmarkError` being the divergent outcome.
+``engine="python"``: the numpy loop of :mod:`harness.loop` (the firmware is called through its
+cffi wrappers) stepping the same compiled plant (``plant="c"``, the default: both engines then
+do the same floating-point operations and agree bit for bit, the ADC scenarios included), or
+the numpy reference plant (``plant="numpy"``: equal to round-off; see
+docs/explanation/sil-engine-agreement.md); a :class:`NewmarkError` is the divergent outcome.
 
 A campaign's sensor dropout (``dropout = (input j, k0, k1)``: input j reads exactly 0 for the
 law's samples [k0, k1) after the switch-on, after noise and ADC) is a field of the C loop's
@@ -28,21 +31,26 @@ DEFAULT_ENGINE = "c"
 
 
 def run_loop(mode: str, setup, Ts: float, t_on: float, t_end: float, firmware=None, sensors=None,
-             path=None, ideal=None, dropout=None, engine: str = DEFAULT_ENGINE):
+             path=None, ideal=None, dropout=None, engine: str = DEFAULT_ENGINE, plant: str = "c"):
     """One closed-loop run: a ``LoopResult`` (firmware in the loop; ``passive-rl`` = ideal
     circuits ``ideal = [(R, L)]``; ``uncontrolled`` = the short-circuited panel for ``t_end``).
 
     ``firmware``: a :class:`harness.build.Firmware` (linked into the C loop; its cffi
     Controller / Shunt for the numpy loop) or any law with ``reset()`` / ``step(y)``.
     The C engine returns a :class:`harness.cloop.CompiledResult` (``state``, ``fail_t``).
+    ``plant``: the python engine's plant, one of :data:`harness.loop.PLANTS` (the C engine's is "c").
     """
     if mode not in MODES:
         raise ValueError(f"mode: must be one of {MODES}, got {mode!r}")
     if engine not in ENGINES:
         raise ValueError(f"engine: must be one of {ENGINES}, got {engine!r}")
+    if plant not in pyloop.PLANTS:
+        raise ValueError(f"plant: must be one of {pyloop.PLANTS}, got {plant!r}")
     if engine == "c":
+        if plant != "c":
+            raise ValueError(f"plant: the c engine steps the compiled plant, got {plant!r}")
         return _run_c(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout)
-    return _run_python(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout)
+    return _run_python(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout, plant)
 
 
 def _run_c(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout):
@@ -72,18 +80,18 @@ def _dropout(d):
     return tuple(int(v) for v in d)
 
 
-def _run_python(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout):
+def _run_python(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout, plant):
     if isinstance(firmware, fwbuild.Firmware):
         firmware = firmware.controller() if mode in ("active", "uncontrolled") else firmware.shunt()
     if mode == "active":
         d = _dropout(dropout)
         law = firmware if d is None else Dropout(firmware, *d)
-        return pyloop.run_active(setup, sensors, law, Ts, t_on, t_end, path=path)
+        return pyloop.run_active(setup, sensors, law, Ts, t_on, t_end, path=path, plant=plant)
     if mode == "passive":
-        return pyloop.run_shunt(setup, firmware, Ts, t_on, t_end, path=path)
+        return pyloop.run_shunt(setup, firmware, Ts, t_on, t_end, path=path, plant=plant)
     if mode == "passive-rl":
-        return pyloop.run_shunt(setup, None, Ts, t_on, t_end, ideal=ideal)
-    r = pyloop.run_active(setup, sensors, _Off(setup.rom.n_patches), Ts, t_end, t_end)
+        return pyloop.run_shunt(setup, None, Ts, t_on, t_end, ideal=ideal, plant=plant)
+    r = pyloop.run_active(setup, sensors, _Off(setup.rom.n_patches), Ts, t_end, t_end, plant=plant)
     r.mode = "uncontrolled"
     return r
 

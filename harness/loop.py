@@ -83,16 +83,38 @@ class LoopResult:
     firmware_time_s: float = 0.0
 
 
-def _uncontrolled(setup, Ts, substeps, t_on, electrical="short", sensors=None):
+PLANTS = ("c", "numpy")
+"""The plant the numpy loop steps: ``"c"`` the compiled kernel (:class:`harness.cplant.CPlant`, the
+C loop's own plant, so both engines do the same floating-point operations), ``"numpy"`` the
+reference :class:`flutterquell.design.plant.ReducedPlant` (BLAS and LAPACK: equal to round-off,
+not bit for bit; see docs/explanation/sil-engine-agreement.md)."""
+
+
+def _plant(setup, dt, electrical="short", sensors=None, shunts=None, plant="numpy"):
+    """A plant of the setup's flow and temperature at step ``dt`` (s), ``plant`` one of :data:`PLANTS`."""
+    if plant not in PLANTS:
+        raise ValueError(f"plant: must be one of {PLANTS}, got {plant!r}")
     rom, case = setup.rom, setup.case
-    P = ReducedPlant(rom, case.flow.lambda_, case.flow.mu_over_mach, dT=setup.dT, dt=Ts / substeps,
-                     electrical=electrical, sensors=sensors)
-    return P
+    if plant == "c":
+        from .cplant import CPlant
+        cls = CPlant
+    else:
+        cls = ReducedPlant
+    return cls(rom, case.flow.lambda_, case.flow.mu_over_mach, dT=setup.dT, dt=dt, electrical=electrical,
+               shunts=shunts, sensors=sensors)
+
+
+def _zero_voltage_charge(P, setup) -> np.ndarray:
+    """Q_mech (C) per patch at the plant's modal coordinates, computed by the plant's own code."""
+    if hasattr(P, "mechanical_charge"):
+        return P.mechanical_charge()
+    return setup.rom.mechanical_charge(P.state.x[:setup.rom.n], setup.dT)
 
 
 def run_active(setup, sensors, firmware, Ts: float, t_on: float, t_end: float, substeps: int = 1,
-               path: SensorPath | None = None, clock=None) -> LoopResult:
-    """Active loop: plant driven by the patch voltages ``u V_max`` the firmware commands."""
+               path: SensorPath | None = None, clock=None, plant: str = "numpy") -> LoopResult:
+    """Active loop: plant driven by the patch voltages ``u V_max`` the firmware commands
+    (``plant``: one of :data:`PLANTS`)."""
     import time
     clock = clock or time.perf_counter
     rom = setup.rom
@@ -100,7 +122,7 @@ def run_active(setup, sensors, firmware, Ts: float, t_on: float, t_end: float, s
     path.restart()
     pts = [(s.x, s.y) for s in sensors if s.x is not None]
     resp = (0.75 * rom.a, 0.5 * rom.b_width)
-    P = _uncontrolled(setup, Ts, substeps, t_on, "voltage", [resp] + pts)
+    P = _plant(setup, Ts / substeps, "voltage", [resp] + pts, plant=plant)
     firmware.reset()
     u = np.zeros(rom.n_patches); pending = u.copy()
     t, w, cmd = [], [], []
@@ -110,7 +132,7 @@ def run_active(setup, sensors, firmware, Ts: float, t_on: float, t_end: float, s
     k_on = int(round(t_on / Ts))
     for k in range(n):
         if k >= k_on:
-            Qs = rom.mechanical_charge(P.state.x[:rom.n], setup.dT)
+            Qs = _zero_voltage_charge(P, setup)
             y = path.sample(sensors_mod.measure(sensors, rom, out.w[1:], out.wd[1:], out.wdd[1:], Qs))
             c0 = clock()
             new = np.array(firmware.step(y), dtype=float)     # a copy: C views are reused
@@ -130,9 +152,10 @@ def run_active(setup, sensors, firmware, Ts: float, t_on: float, t_end: float, s
 
 
 def run_shunt(setup, firmware, Ts: float, t_on: float, t_end: float, substeps: int = 1,
-              path: SensorPath | None = None, ideal=None, clock=None) -> LoopResult:
+              path: SensorPath | None = None, ideal=None, clock=None, plant: str = "numpy") -> LoopResult:
     """Passive loop: short circuit until ``t_on``, then the patch charges are driven by the
-    currents the firmware (synthetic inductor) commands from the sampled patch voltages.
+    currents the firmware (synthetic inductor) commands from the sampled patch voltages
+    (``plant``: one of :data:`PLANTS`).
 
     ``ideal = [(R, L), ...]`` instead of ``firmware`` runs the ideal R-L circuits in the plant
     (the reference the synthetic shunt must reproduce).
@@ -142,20 +165,18 @@ def run_shunt(setup, firmware, Ts: float, t_on: float, t_end: float, substeps: i
     rom = setup.rom
     path = path or SensorPath()
     path.restart()
-    P0 = _uncontrolled(setup, Ts, substeps, t_on)
+    P0 = _plant(setup, Ts / substeps, plant=plant)
     t, w, cmd = [], [], []
     k_on = int(round(t_on / Ts))
     for _ in range(k_on):
         for _ in range(substeps):
             o = P0.step()
         t.append(o.t); w.append(o.w[0] / rom.h); cmd.append(np.zeros(rom.n_patches))
-    case = setup.case
     s = P0.get_state()
     n = rom.n
-    Q0 = rom.mechanical_charge(s["x"][:n], setup.dT)
+    Q0 = _zero_voltage_charge(P0, setup)
     electrical = "shunt" if ideal is not None else "current"
-    P = ReducedPlant(rom, case.flow.lambda_, case.flow.mu_over_mach, dT=setup.dT, dt=Ts / substeps,
-                     electrical=electrical, shunts=ideal)
+    P = _plant(setup, Ts / substeps, electrical, shunts=ideal, plant=plant)
     if ideal is not None:
         I0 = np.zeros(rom.n_patches)             # the inductor current starts from zero
         P.reset(np.concatenate([s["x"][:n], Q0]), np.concatenate([s["v"][:n], I0]))

@@ -42,7 +42,9 @@ UNITS = {"time": "s (t_on_s, t_end_s, duration_s, controlled_window_s, sample_pe
          "temperature": "K (temperature amplitudes and differences)"}
 """The units of results.json, stated once (its ``units`` key)."""
 ENGINES = ("c", "python")
-"""Loop engines: the compiled plant and loop (default) or the numpy reference plant."""
+"""Loop engines: the compiled plant and loop (default), or the numpy loop with the firmware's cffi
+wrappers stepping the same compiled plant (``plant="numpy"`` in :func:`run_scenarios`: the numpy
+reference plant instead, equal to round-off only; see docs/explanation/sil-engine-agreement.md)."""
 
 
 @dataclass
@@ -117,19 +119,22 @@ def passive_criterion(claim: float | None, m: dict) -> tuple[str, bool]:
 
 
 def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False, progress=None,
-                  firmware=None, engine: str = "c") -> list[Scenario]:
+                  firmware=None, engine: str = "c", plant: str = "c") -> list[Scenario]:
     """All scenarios of one design. ``shunt_fw_factory(Ts)`` builds the shunt firmware at Ts.
 
     ``firmware`` (a :class:`harness.build.Firmware`) with ``engine="c"`` (the default) runs
     every scenario in C (:mod:`harness.cloop`: the compiled plant with that firmware linked
     in; ``active_fw`` and ``shunt_fw_factory`` are then unused); ``engine="python"`` or no
-    ``firmware`` runs the numpy plant with the firmware objects (:mod:`harness.loop`).
+    ``firmware`` runs the numpy loop (:mod:`harness.loop`) with the firmware objects, stepping
+    ``plant`` (:data:`harness.loop.PLANTS`: "c" the compiled plant, "numpy" the reference).
     """
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    if plant not in loop.PLANTS:
+        raise ValueError(f"plant must be one of {loop.PLANTS}, got {plant!r}")
     say = progress or (lambda msg: None)
     dp = plant_setup.load(design)
-    run = _Runner(dp, active_fw, shunt_fw_factory, firmware if engine == "c" else None, engine)
+    run = _Runner(dp, active_fw, shunt_fw_factory, firmware if engine == "c" else None, engine, plant)
     out = []
 
     if design.get("active") is not None:
@@ -204,9 +209,9 @@ def _passive_scenarios(run, dp, case_name: str, quick: bool, say) -> list:
 class _Runner:
     """The scenario loops of one design: compiled (``firmware`` given) or numpy."""
 
-    def __init__(self, dp, active_fw, shunt_fw_factory, firmware, engine):
+    def __init__(self, dp, active_fw, shunt_fw_factory, firmware, engine, plant="c"):
         self.dp, self.active_fw, self.shunt_fw_factory = dp, active_fw, shunt_fw_factory
-        self.firmware, self.engine = firmware, engine
+        self.firmware, self.engine, self.plant = firmware, engine, plant
         self._mod = None
 
     def _compiled(self, sc):
@@ -221,7 +226,7 @@ class _Runner:
             from .cloop import ScenarioConfig
             return self._compiled(ScenarioConfig("active", dp.Ts, dp.t_on, dp.t_end, path=path, u_limit=u_limit))
         fw = _Limited(self.active_fw, u_limit) if u_limit else self.active_fw
-        return loop.run_active(dp.setup, dp.sensors, fw, dp.Ts, dp.t_on, dp.t_end, path=path)
+        return loop.run_active(dp.setup, dp.sensors, fw, dp.Ts, dp.t_on, dp.t_end, path=path, plant=self.plant)
 
     def shunt(self, Ts, t_on, t_end, ideal=None):
         compiled = self.firmware is not None or (ideal is not None and self.engine == "c")
@@ -230,7 +235,7 @@ class _Runner:
             kind = "ideal" if ideal is not None else "shunt"
             return self._compiled(ScenarioConfig(kind, Ts, t_on, t_end, shunts=ideal))
         fw = None if ideal is not None else self.shunt_fw_factory(Ts)
-        return loop.run_shunt(self.dp.setup, fw, Ts, t_on, t_end, ideal=ideal)
+        return loop.run_shunt(self.dp.setup, fw, Ts, t_on, t_end, ideal=ideal, plant=self.plant)
 
 
 class _Limited:
@@ -255,10 +260,12 @@ def shunt_period(design: dict) -> float:
     return float(s0["sample_period_s"] if "sample_period_s" in s0 else design["active"]["sample_period_s"])
 
 
-def rate_sweep(design: dict, shunt_fw_factory, rates=(20000, 10000, 5000, 2500), engine: str = "c") -> list[dict]:
+def rate_sweep(design: dict, shunt_fw_factory, rates=(20000, 10000, 5000, 2500), engine: str = "c",
+               plant: str = "c") -> list[dict]:
     """Synthetic-shunt suppression versus its rate (plant step 5e-5 s, or the period if longer).
 
-    ``engine="c"``: the compiled plant and loop calling the (Python) law back each period."""
+    ``engine="c"``: the compiled plant and loop calling the (Python) law back each period;
+    ``"python"``: the numpy loop stepping ``plant`` (as :func:`run_scenarios`)."""
     dp = plant_setup.load(design)
     setup, t_on, t_end = dp.setup, dp.t_on, dp.t_end
     rows = []
@@ -275,7 +282,8 @@ def rate_sweep(design: dict, shunt_fw_factory, rates=(20000, 10000, 5000, 2500),
             t_p = t_on + PASSIVE_WINDOW * (t_end - t_on)
             r = cloop.run_scenario(dp, None, cloop.ScenarioConfig("shunt", Ts, t_on, t_p, substeps=sub), law=fw)
         else:
-            r = loop.run_shunt(setup, fw, Ts, t_on, t_on + PASSIVE_WINDOW * (t_end - t_on), substeps=sub)
+            r = loop.run_shunt(setup, fw, Ts, t_on, t_on + PASSIVE_WINDOW * (t_end - t_on), substeps=sub,
+                               plant=plant)
         rows.append({"rate_hz": rate, "amplitude_reduction_percent": r.metrics["amplitude_reduction_percent"],
                      "suppressed": bool(_complete(r.metrics, 0.05))})
     return rows

@@ -22,7 +22,8 @@ def pytest_addoption(parser):
     g.addoption("--design", action="append", default=[], help="design folder (design.json, firmware/)")
     g.addoption("--sil-quick", action="store_true", help="only the nominal scenarios")
     g.addoption("--engine", choices=("c", "python"), default="c",
-                help="plant engine of the scenarios: c = compiled plant and loop (default), python = numpy")
+                help="loop engine of the scenarios: c = compiled loop (default), python = numpy loop "
+                     "(both step the compiled plant)")
 
 
 def _design_dirs(config, tmp_factory):

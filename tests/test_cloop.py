@@ -1,4 +1,6 @@
-"""The SIL scenario loop in C (harness/cloop.py) against the numpy loop (harness/loop.py).
+"""The SIL scenario loop in C (harness/cloop.py) against the numpy loop (harness/loop.py) on the
+numpy reference plant (``plant="numpy"``: an independent plant implementation; the python
+engine's default, the compiled plant, is bit-identical instead: tests/test_sil_engines.py).
 
 Both run the same firmware (the C loop links it, the numpy loop calls its cffi build) against
 the same equations, so every scenario metric agrees to round-off and every verdict is the
@@ -99,7 +101,7 @@ def _both(design: dict, fw: build.Firmware) -> tuple[list, list]:
     def shunt_at(ts):
         assert abs(ts - Ts) < 1e-15
         return fw.shunt()
-    ref = sil.run_scenarios(design, fw.controller(), shunt_at, firmware=fw, engine="python")
+    ref = sil.run_scenarios(design, fw.controller(), shunt_at, firmware=fw, engine="python", plant="numpy")
     got = sil.run_scenarios(design, fw.controller(), shunt_at, firmware=fw, engine="c")
     return ref, got
 

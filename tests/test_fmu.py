@@ -3,7 +3,7 @@ memory discipline under ASan, and the refusals (bad options, bad step, no shunts
 
 The units wrap paper-single's firmware, generated afresh by the current codegen into each
 test folder (tests.fmu_helpers.fresh_design). The co-simulation tests run the SIL
-scenarios of :mod:`harness.loop` (`flutterquell sil --engine python`: the numpy plant) with
+scenarios of :mod:`harness.loop` (the numpy loop, with its default numpy plant) with
 FMPy as the master of the unit in place of the cffi module of the same firmware: the unit
 compiles the very same C, so every amplitude must agree to round-off (1e-9 relative: another
 compiler invocation may contract or reorder floating-point operations; observed: identical).
