@@ -1,7 +1,9 @@
-"""Where the two SIL engines part on paper-dual's robust scenario (noise, 12-bit ADC, delay).
+"""Where the C loop and the numpy reference plant part on paper-dual's robust scenario (noise,
+12-bit ADC, delay): why ``--engine python`` steps the compiled plant.
 
-Runs the scenario in the C loop and in the numpy loop with a recording law that applies the
-ADC itself, so the readings before quantisation are seen. Prints:
+Runs the scenario in the C loop and in the numpy loop on the numpy reference plant
+(``plant="numpy"``) with a recording law that applies the ADC itself, so the readings before
+quantisation are seen. Prints:
 
 - the first sample whose ADC code differs between the engines;
 - the growth rate of the engines' reading difference (1/s), fitted over samples 200 to 5200;
@@ -52,7 +54,8 @@ def main(argv) -> int:
     for engine in ("c", "python"):
         rec = QuantisingRecorder(fw.controller(), fs)
         run_loop("active", dp.setup, dp.Ts, dp.t_on, dp.t_on + window, firmware=rec, sensors=dp.sensors,
-                 path=loop.SensorPath(noise=sig, delay=1, seed=1), engine=engine)
+                 path=loop.SensorPath(noise=sig, delay=1, seed=1), engine=engine,
+                 plant="c" if engine == "c" else "numpy")
         raw[engine] = np.array(rec.raw)
     a, b = raw["c"], raw["python"]
     lsb = 2.0 * fs / 2 ** 12

@@ -101,7 +101,8 @@ def suite(repeats: int) -> None:
         Tsh = sil.shunt_period(d)
 
         def run(engine, d=d, fw=fw):
-            return sil.run_scenarios(d, fw.controller(), lambda ts, fw=fw: fw.shunt(), firmware=fw, engine=engine)
+            return sil.run_scenarios(d, fw.controller(), lambda ts, fw=fw: fw.shunt(), firmware=fw, engine=engine,
+                                     plant="numpy")           # the numpy loop on the numpy plant
         cloop.loop_module(fw)                        # build outside the timing
         plant_setup.load(d)                          # the reduced setup, shared by both engines
         tc, sc = cpu(lambda: run("c"), repeats)

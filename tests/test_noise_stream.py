@@ -3,8 +3,9 @@
 The numpy loop reads the stream row by row, and the C loop gets it whole. With the same seed, both
 engines hand the law the same readings. paper-dual's robust scenario (noise, 12-bit ADC,
 one-sample delay) gives the law identical ADC codes in both engines. Its metrics then agree to
-1e-9 (the noise-free tolerance of test_cloop) over a window shorter than the divergence horizon
-described in docs/explanation/sil-engine-agreement.md.
+1e-9 (the noise-free tolerance of test_cloop). Both engines step the compiled plant, so this
+holds over the full window too (tests/test_sil_engines.py); the numpy reference plant would
+flip a code after about 0.5 s (docs/explanation/sil-engine-agreement.md).
 """
 from __future__ import annotations
 
