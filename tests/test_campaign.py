@@ -223,8 +223,8 @@ def tiny_loop(tiny_dir):  # noqa: F811
 @pytest.mark.parametrize("dropout", [None, (0, 20, 60)])
 def test_compiled_loop_with_dropout_is_the_numpy_loop(tiny_loop, dropout):
     """The C loop (firmware linked, dropout in fq_loop_config) and the numpy loop (firmware
-    wrapped by engine.Dropout) are independent implementations of one scenario: same
-    Newmark/Newton plant, same seeded noise and delay, so they agree to round-off
+    wrapped by engine.Dropout, on the numpy reference plant) are independent implementations of
+    one scenario: same Newmark/Newton equations, same seeded noise and delay, so they agree to round-off
     (1e-9 of the response, far below any physical effect); the dropout itself changes the run."""
     from flutterquell.harness import engine, loop
     nominal, fw, s, sc = tiny_loop
@@ -233,7 +233,8 @@ def test_compiled_loop_with_dropout_is_the_numpy_loop(tiny_loop, dropout):
     for eng in ("python", "c"):
         path = loop.SensorPath(noise=sig, delay=1, seed=3)
         run[eng] = engine.run_loop("active", s, nominal.Ts, sc.t_on, sc.t_end, firmware=fw,
-                                   sensors=nominal.sensors, path=path, engine=eng, dropout=dropout)
+                                   sensors=nominal.sensors, path=path, engine=eng, dropout=dropout,
+                                   plant="numpy" if eng == "python" else "c")
     a, b = run["python"], run["c"]
     assert b.state == "ok" and len(a.t) == len(b.t)
     scale = np.max(np.abs(a.w_over_h))
@@ -249,12 +250,14 @@ def test_compiled_loop_with_dropout_is_the_numpy_loop(tiny_loop, dropout):
 
 @pytest.mark.parametrize("mode", ["uncontrolled", "passive", "passive-rl"])
 def test_compiled_engine_outcomes_are_the_numpy_engines(tiny_loop, mode):
-    """Each envelope/campaign mode: the same outcome (state, oscillation to 1e-9) in both engines."""
+    """Each envelope/campaign mode: the same outcome (state, oscillation to 1e-9) in the C engine
+    and in the numpy loop on the numpy reference plant."""
     from flutterquell.harness import engine
     nominal, fw, s, sc = tiny_loop
     Ts = nominal.Ts if mode == "uncontrolled" else nominal.Tsh
     o = {eng: engine.run_outcome(mode, s, Ts, sc.t_on, sc.t_end, firmware=fw, sensors=nominal.sensors,
-                                 ideal=nominal.shunts, engine=eng)[0] for eng in ("python", "c")}
+                                 ideal=nominal.shunts, engine=eng, plant="numpy" if eng == "python" else "c")[0]
+         for eng in ("python", "c")}
     assert o["c"]["state"] == o["python"]["state"]
     assert o["c"]["amplitude_w_over_h"] == pytest.approx(o["python"]["amplitude_w_over_h"], rel=1e-9)
 
