@@ -143,7 +143,10 @@ def _design(designs, name):
     return designs[name]
 
 
-@pytest.mark.parametrize("name", ["paper-single", "paper-dual", "paper-thermal-20", "paper-thermal-30"])
+@pytest.mark.parametrize("name", ["paper-single", "paper-dual",
+                                  # the heated cases design in ~1 min each: in the slow set
+                                  pytest.param("paper-thermal-20", marks=pytest.mark.slow),
+                                  pytest.param("paper-thermal-30", marks=pytest.mark.slow)])
 def test_active_suppresses_the_paper_limit_cycles(designs, name):
     """Figs. 9, 12, 14, 16: complete suppression, the voltage inside saturation or saturating gracefully."""
     d, hist = _design(designs, name)
@@ -156,7 +159,7 @@ def test_active_suppresses_the_paper_limit_cycles(designs, name):
 
 
 @pytest.mark.parametrize("name, claim", [("paper-single", "complete"), ("paper-dual", "complete"),
-                                         ("paper-thermal-20", 60.0)])
+                                         pytest.param("paper-thermal-20", 60.0, marks=pytest.mark.slow)])
 def test_shunts_in_the_nonlinear_plant(designs, name, claim):
     """Figs. 10, 13, 15: one shunt / two shunts suppress; at T0 = 20 °C the paper's ~60 % (its
     peak reduction) is judged on the oscillation, as the SIL criterion: at least claim - 10 %
