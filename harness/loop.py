@@ -13,6 +13,10 @@ Firmware objects need ``reset()`` and ``step(inputs) -> outputs``:
 
 Scenario: the panel runs uncontrolled (short circuit) until ``t_on`` so the limit cycle is
 established, then the firmware is switched on until ``t_end``.
+
+The plant (``plant=``, :data:`PLANTS`): the numpy reference by default here; the SIL python
+engine (:mod:`harness.engine`, :mod:`harness.sil`) passes the compiled one, so that it does
+the C loop's floating-point operations exactly.
 """
 from __future__ import annotations
 
