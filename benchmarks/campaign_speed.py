@@ -26,7 +26,8 @@ import time
 from pathlib import Path
 
 from flutterquell.codegen.generate import main_codegen
-from flutterquell.harness import campaign, campaign_sample, campaign_spec, cluster, envelope
+from flutterquell.harness import cluster, envelope
+from flutterquell.harness.campaign import runner as campaign, sample as campaign_sample, spec as campaign_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 DUAL = ROOT / "firmware_c" / "generated" / "paper-dual"

@@ -12,7 +12,7 @@ on x86-64.
     python benchmarks/firmware_speed.py /tmp/fq/d1 --type fixed --ranges /tmp/fq/d1/firmware/signal_ranges.json
     python benchmarks/firmware_speed.py --case paper-dual --json
 
-The measuring itself lives in :mod:`harness.instructions` (also used by ``flutterquell firmware``).
+The measuring itself lives in :mod:`harness.pil.instructions` (also used by ``flutterquell firmware``).
 """
 from __future__ import annotations
 
@@ -23,13 +23,13 @@ import sys
 import tempfile
 from pathlib import Path
 
-from flutterquell.harness.instructions import BENCH_MAIN, InstructionCountError, available  # noqa: F401  (re-exported)
-from flutterquell.harness.instructions import measure as _measure
+from flutterquell.harness.pil.instructions import BENCH_MAIN, InstructionCountError, available  # noqa: F401  (re-exported)
+from flutterquell.harness.pil.instructions import measure as _measure
 
 
 def measure(firmware_dir, opt: str = "-O2", cc: str = "cc", reps: int = 1) -> dict:
     """Instructions per call of the two step functions of a generated firmware folder
-    (:func:`harness.instructions.measure`; double, float and fixed)."""
+    (:func:`harness.pil.instructions.measure`; double, float and fixed)."""
     return _measure(firmware_dir, opt=opt, cc=cc, reps=reps)
 
 

@@ -25,7 +25,9 @@ import numpy as np
 from flutterquell.design import simulate
 from flutterquell.design.case import case_from_dict
 from flutterquell.design.modal import ReductionError
-from flutterquell.harness import campaign_sample, campaign_spec, operating_point, plant_setup
+from flutterquell.harness import operating_point
+from flutterquell.harness.campaign import sample as campaign_sample, spec as campaign_spec
+from flutterquell.harness.plant import setup as plant_setup
 
 
 def _label_lookup_fails(nominal, d: dict) -> bool:

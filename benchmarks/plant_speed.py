@@ -21,7 +21,7 @@
 (c) Full-order FE plant (6x6 mesh, bare panel, as in the tests) vs the reduced plant of
     the same mesh on the paper's 6-mode basis: steps per second and their ratio.
 
-(d) The compiled plant (``harness/csrc/fq_plant.c``, :class:`harness.cplant.CPlant`) against
+(d) The compiled plant (``harness/plant/csrc/fq_plant.c``, :class:`harness.plant.cplant.CPlant`) against
     the numpy plant on the paper cases' own bases (19 and 14 modes) and the 6-mode basis:
     steps per second of each (the C plant stepping in one C call, ``CPlant.run``), their
     ratio, FLOPs per step counted from the model sizes (``CPlant.flops_per_step``), the
@@ -192,7 +192,7 @@ def part_b(rom, t_end: float, rep: int) -> float:
     print(f"  reference peak w/h (DOP853 rtol {REF_RTOL:g}): {ref:.8f}")
     print(f"  Newmark dt = {DT:g}: peak {peak_nm:.8f}, relative error {err_nm:.3e}, "
           f"wall {tnm:.4f} s")
-    from flutterquell.harness.cplant import CPlant
+    from flutterquell.harness.plant.cplant import CPlant
     Pc = CPlant(rom, LAM, MU, dt=DT)
 
     def c_run():
@@ -297,7 +297,7 @@ def scalar_peak_gflops() -> float:
     """This core's scalar FMA peak (GFLOP/s): eight independent chains, best of five runs."""
     import tempfile
 
-    from flutterquell.harness.cplant import compile_module
+    from flutterquell.harness.plant.cplant import compile_module
     with tempfile.TemporaryDirectory() as d:
         src = Path(d) / "fq_peak.c"
         src.write_text(PEAK_SRC)
@@ -316,7 +316,7 @@ def _timed(fn) -> float:
 
 
 def part_d(t_end: float, rep: int) -> None:
-    from flutterquell.harness.cplant import CPlant
+    from flutterquell.harness.plant.cplant import CPlant
     peak = scalar_peak_gflops()
     n = int(round(t_end / DT))
     print(f"(d) compiled plant vs numpy, short circuit, dt = {DT:g} s, {n} steps; scalar FMA peak of this "

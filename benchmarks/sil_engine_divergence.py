@@ -19,7 +19,8 @@ from pathlib import Path
 
 import numpy as np
 from flutterquell.design import statespace
-from flutterquell.harness import build, loop, plant_setup
+from flutterquell.harness import build, loop
+from flutterquell.harness.plant import setup as plant_setup
 from flutterquell.harness.engine import run_loop
 
 GEN = Path(__file__).resolve().parents[1] / "firmware_c" / "generated" / "paper-dual"

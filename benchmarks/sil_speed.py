@@ -1,4 +1,4 @@
-"""SIL real-time factor: the compiled loop (harness.cloop) against the numpy loop (harness.loop).
+"""SIL real-time factor: the compiled loop (harness.plant.cloop) against the numpy loop (harness.loop).
 
     python benchmarks/sil_speed.py [--suite] [--repeats N]
 
@@ -7,7 +7,7 @@ Per plant (paper-single: 19 modes, paper-dual: 14, and paper-single's plant on t
 10 kHz and the synthetic inductors at 20 kHz (plant step = law period). For each: the
 real-time factor (simulated s per CPU s) of the numpy loop (the plant in numpy, the firmware
 through cffi) and of the C loop (plant, loop and firmware in one C call), their ratio, the
-plant's FLOPs per step (from the model sizes, harness.cplant.CPlant.flops_per_step), the
+plant's FLOPs per step (from the model sizes, harness.plant.cplant.CPlant.flops_per_step), the
 achieved GFLOP/s and its ratio to this core's scalar FMA peak (benchmarks/plant_speed.py
 part d says how it is measured). ``--suite`` also times every SIL scenario of the four
 paper cases (sil.run_scenarios, the sil_tests suite's work) with both engines (the reduced
@@ -30,7 +30,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from flutterquell.design import simulate  # noqa: E402 (after the importorskip / path set-up above)
-from flutterquell.harness import build, cloop, loop, plant_setup, sil  # noqa: E402 (after the importorskip / path set-up above)
+from flutterquell.harness import build, loop, sil  # noqa: E402 (after the importorskip / path set-up above)
+from flutterquell.harness.plant import cloop, setup as plant_setup  # noqa: E402
 
 GEN = ROOT / "firmware_c" / "generated"
 TARGETS = {"paper-single": 10.0, "paper-dual": 20.0, "paper-single, 6 modes": 200.0}
@@ -62,7 +63,7 @@ def plants():
 
 
 def measure(label, dp, fw_dir, repeats, peak):
-    from flutterquell.harness.cplant import CPlant
+    from flutterquell.harness.plant.cplant import CPlant
     fw = build.build(fw_dir)
     mod = cloop.loop_module(fw)
     rows = []

@@ -1,9 +1,9 @@
 """The timing targets of issue 27: utilisation of the controller period on the target cores, from
-the cycle model (harness/cycle_model.py: ARM's documented cycle counts, worst-case branches)
+the cycle model (harness/pil/cycle_model.py: ARM's documented cycle counts, worst-case branches)
 beside the one-cycle-per-instruction figure, for paper-single (fixed and float on the Cortex-M4F
 at 168 MHz, fixed on the Cortex-M3 at 72 MHz) and paper-dual.
 
-Counted from QEMU's one-instruction-per-block execution trace (:mod:`harness.target_instructions`)
+Counted from QEMU's one-instruction-per-block execution trace (:mod:`harness.pil.target_instructions`)
 of the committed firmware (the float build generated from the committed design.json).
 
     python benchmarks/target_speed.py                 # a few minutes (three to six QEMU traces)
@@ -19,7 +19,7 @@ import tempfile
 from pathlib import Path
 
 from flutterquell.codegen.generate import generate
-from flutterquell.harness.target_instructions import measure_target
+from flutterquell.harness.pil.target_instructions import measure_target
 
 REPO = Path(__file__).resolve().parent.parent
 CLOCK = {"mps2-an386": 168.0e6, "mps2-an385": 72.0e6}

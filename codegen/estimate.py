@@ -5,7 +5,7 @@ From ARM's cycle tables (Cortex-M4 TRM DDI 0439, Table 3-1 and Table 7-1; Cortex
 Table 3-1): two loads take 2 + 1 cycles (the second pipelined after the first), SMLAL takes 1
 cycle on the M4 and up to 7 on the M3, VMLA.F32 3 cycles on the M4F. The estimate is a lower
 bound (loop control, saturation and the fault logic come on top); the harness measures the cycles
-(``flutterquell firmware``: QEMU trace weighted with the same tables, harness/cycle_model.py).
+(``flutterquell firmware``: QEMU trace weighted with the same tables, harness/pil/cycle_model.py).
 """
 from __future__ import annotations
 

@@ -27,7 +27,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
-from flutterquell.harness import cosim, fmu, plant_setup
+from flutterquell.harness.fmu import cosim, units as fmu
+from flutterquell.harness.plant import setup as plant_setup
 
 
 def run(design_dir: Path, shunt: bool, order: str = "set-get-step"):

@@ -287,7 +287,7 @@ def _cmd_sil(args) -> int:
 
 def _cmd_pil(args) -> int:
     from flutterquell.harness import consistency
-    from flutterquell.harness.pil import main_pil
+    from flutterquell.harness.pil.qemu import main_pil
     base = Path(args.dir)
     if (base / "design.json").is_file() and (base / "firmware").is_dir():
         consistency.check_firmware(base / "firmware", base)     # a run folder: its firmware is its design's
@@ -476,7 +476,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_parsers(sub)                                      # envelope, campaign
     from flutterquell.cli_map import add_parser as add_map_parser
     add_map_parser(sub)
-    from flutterquell.harness.fmu import add_parser as add_fmu_parser
+    from flutterquell.harness.fmu.units import add_parser as add_fmu_parser
     add_fmu_parser(sub)
     return p
 

@@ -28,7 +28,7 @@ def _cmd_envelope(args) -> int:
 
 
 def _cmd_campaign(args) -> int:
-    from flutterquell.harness import campaign
+    from flutterquell.harness.campaign import runner as campaign
     if args.replay is not None:
         row = campaign.replay(args.dir, args.replay, args.seed, args.spec)
         print(json.dumps({k: row[k] for k in ("id", "passed", "verdicts", "score", "error")}

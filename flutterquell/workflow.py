@@ -77,7 +77,7 @@ def plant_class(engine: str = "c"):
         return ReducedPlant
     if engine != "c":
         raise ValueError(f"engine must be 'c' or 'python', got {engine!r}")
-    from flutterquell.harness.cplant import CPlant
+    from flutterquell.harness.plant.cplant import CPlant
     return CPlant
 
 
@@ -230,7 +230,7 @@ def robustness_step(step: str, out: Path, samples: int = 0) -> dict:
         nom = operating_point.load_nominal(out)
         (l0, l1, _), (t0, t1, _) = envelope.default_grids(nom)
         return envelope.run(out, f"{l0}:{l1}:5", f"{t0}:{t1}:2", progress=False)
-    from flutterquell.harness import campaign
+    from flutterquell.harness.campaign import runner as campaign
     return campaign.run(out, samples, 0, progress=False)
 
 

@@ -1,6 +1,6 @@
 """The one place the envelope and the campaigns choose the closed-loop engine.
 
-``engine="c"`` (default): the compiled plant + loop of :mod:`harness.cloop` with the firmware
+``engine="c"`` (default): the compiled plant + loop of :mod:`harness.plant.cloop` with the firmware
 linked in (pass the :class:`harness.build.Firmware`); a divergence or a Newton failure is a
 result with ``state == "divergent"``, mapped to the ``divergent`` outcome here.
 ``engine="python"``: the numpy loop of :mod:`harness.loop` (the reference; the firmware is
@@ -19,7 +19,7 @@ from flutterquell.design.newmark import NewmarkError
 from flutterquell.design.simulate import DIVERGENCE_W_OVER_H
 
 from . import build as fwbuild
-from . import cloop
+from .plant import cloop
 from . import loop as pyloop
 
 MODES = ("uncontrolled", "active", "passive", "passive-rl")
@@ -34,7 +34,7 @@ def run_loop(mode: str, setup, Ts: float, t_on: float, t_end: float, firmware=No
 
     ``firmware``: a :class:`harness.build.Firmware` (linked into the C loop; its cffi
     Controller / Shunt for the numpy loop) or any law with ``reset()`` / ``step(y)``.
-    The C engine returns a :class:`harness.cloop.CompiledResult` (``state``, ``fail_t``).
+    The C engine returns a :class:`harness.plant.cloop.CompiledResult` (``state``, ``fail_t``).
     """
     if mode not in MODES:
         raise ValueError(f"mode: must be one of {MODES}, got {mode!r}")
@@ -46,7 +46,7 @@ def run_loop(mode: str, setup, Ts: float, t_on: float, t_end: float, firmware=No
 
 
 def _run_c(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout):
-    from .plant_setup import DesignPlant
+    from .plant.setup import DesignPlant
     dp = DesignPlant(setup.case, setup, list(sensors or []), Ts, Ts, list(ideal or []), t_on, t_end)
     fw, law = (firmware, None) if isinstance(firmware, fwbuild.Firmware) else (None, firmware)
     if mode == "passive-rl":

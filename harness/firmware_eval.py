@@ -10,19 +10,19 @@ measures each one:
   on the test-vector inputs, and the bound the generator derived
   (:func:`harness.backtoback.measure`);
 * instructions per controller step and per shunt step on the host (x86-64, valgrind's
-  callgrind, ``-O2``; :func:`harness.instructions.measure`);
+  callgrind, ``-O2``; :func:`harness.pil.instructions.measure`);
 * instructions per controller / shunt step on the Cortex-M4F and the µs at 168 MHz (float and
-  fixed; :func:`harness.target_instructions.measure_target`), rows keys ``target_instr_step``,
+  fixed; :func:`harness.pil.target_instructions.measure_target`), rows keys ``target_instr_step``,
   ``target_us_step``, ``target_instr_shunt_step``, ``target_us_shunt_step``;
-* PIL on each default board of the type (:func:`harness.pil.default_machines`): verdict,
+* PIL on each default board of the type (:func:`harness.pil.qemu.default_machines`): verdict,
   summary line, footprint text/data/bss of controller.o + shunt.o, the worst-case stack of the
   whole call tree of every public function (``stack_bytes``: ``step`` / ``shunt_step`` and
   ``by_function``; the own frames in ``frame_by_function``, the deepest path and the external
-  callees in ``call_tree``; :mod:`harness.stack_depth`) and the soft-float helpers the objects call;
+  callees in ``call_tree``; :mod:`harness.pil.stack_depth`) and the soft-float helpers the objects call;
   for float and fixed, the QEMU trace on that board (``target_instructions_by_board``) and its
   ``timing``: {core, clock_hz, budget, period_s, cycles_per_step: {controller, shunt},
   utilisation: {controller, shunt}, lower_bound, target, passed} against the design's
-  ``[target]`` (:mod:`harness.timing`, cycles from :mod:`harness.cycle_model`).
+  ``[target]`` (:mod:`harness.timing`, cycles from :mod:`harness.pil.cycle_model`).
 
 A one-law design (active-only or passive-only) has only its law's entries (the other is null).
 
@@ -92,7 +92,7 @@ def host_test(fw_dir, timeout: float = HOST_TEST_TIMEOUT_S) -> dict:
     ``{"passed", "exit_code", "summary" (line), "checks", "failed", "worst_ratio", "command"}``;
     raises RuntimeError when it cannot be built or prints no summary line.
     """
-    from flutterquell.harness.pil import parse_summary
+    from flutterquell.harness.pil.qemu import parse_summary
     fw = Path(fw_dir)
     with tempfile.TemporaryDirectory(prefix="fq-host-") as tmp:
         tmp = Path(tmp)
@@ -124,7 +124,7 @@ def host_test(fw_dir, timeout: float = HOST_TEST_TIMEOUT_S) -> dict:
 
 
 def _instructions(fw: Path) -> dict:
-    from flutterquell.harness import instructions
+    from flutterquell.harness.pil import instructions
     reason = instructions.available()
     if reason is not None:
         return {"not_run": reason}
@@ -139,7 +139,7 @@ def _host_is_x86_64() -> bool:
 
 
 def _pil(fw: Path, machine: str, prefix: str) -> dict:
-    from flutterquell.harness.pil import run_pil
+    from flutterquell.harness.pil.qemu import run_pil
     r = run_pil(fw, machine=machine)
     s = r["summary"]
     fp = r["footprint"]
@@ -160,9 +160,9 @@ def _pil(fw: Path, machine: str, prefix: str) -> dict:
 
 def _target(fw: Path, machine: str = "mps2-an386") -> dict:
     """Instructions and cycles per step on a board and the implied µs at 168 MHz
-    (:func:`harness.target_instructions.measure_target`; double is skipped: its soft-float
+    (:func:`harness.pil.target_instructions.measure_target`; double is skipped: its soft-float
     library calls are not counted and tracing them takes minutes)."""
-    from flutterquell.harness.target_instructions import measure_target
+    from flutterquell.harness.pil.target_instructions import measure_target
     return measure_target(fw, machine=machine)
 
 
@@ -182,7 +182,7 @@ def evaluate_type(run_dir, numeric_type: str, design: dict, ranges=None, progres
     failing tool or generation, the failure is recorded."""
     from flutterquell.harness.backtoback import measure as back_to_back
     from flutterquell.codegen.generate import generate
-    from flutterquell.harness.pil import default_machines
+    from flutterquell.harness.pil.qemu import default_machines
     run_dir = Path(run_dir)
     out_dir = run_dir / TYPES_DIRNAME / numeric_type
     rec: dict = {"numeric_type": numeric_type, "firmware_dir": f"{TYPES_DIRNAME}/{numeric_type}"}
@@ -244,7 +244,7 @@ def _timing(design: dict, machine: str, numeric_type: str, trace: dict | None) -
 
 
 def _pil_unavailable() -> str | None:
-    from flutterquell.harness.pil import PILError, check_toolchain
+    from flutterquell.harness.pil.qemu import PILError, check_toolchain
     try:
         check_toolchain()
     except PILError as e:

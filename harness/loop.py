@@ -46,7 +46,7 @@ class SensorPath:
     def noise_rows(self, n_rows: int) -> np.ndarray:
         """The noise stream of this path's seed, ``(n_rows, n_in)`` (sensor units): row k is added to
         the law's k-th sample after the switch-on. The one stream of both engines: the numpy loop
-        reads it row by row (:meth:`sample`), the C loop gets it whole (:mod:`harness.cloop`)."""
+        reads it row by row (:meth:`sample`), the C loop gets it whole (:mod:`harness.plant.cloop`)."""
         sigma = np.atleast_1d(np.asarray(self.noise, float))
         z = np.random.default_rng(self.seed).standard_normal((int(n_rows), sigma.size))
         return z * sigma

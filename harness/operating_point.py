@@ -2,7 +2,7 @@
 
 :func:`load_nominal` reads ``DIR/design.json`` once: the case it embeds, the reduced model on
 the design's own basis, the firmware law's matrices, the sensors and the designed shunts —
-the part shared with the SIL harness comes from :mod:`harness.plant_setup` (the case with the
+the part shared with the SIL harness comes from :mod:`harness.plant.setup` (the case with the
 design's patch elements, the recorded basis checked against ``model.omega_rad_s``, sensors,
 shunts, periods); only the thermal load case and the λ/T variation are added here.
 :func:`setup_at` gives the same reduced model at another dynamic pressure ``lambda`` and
@@ -24,7 +24,7 @@ from flutterquell.design import design_file, linear, simulate, thermal
 from flutterquell.design.case import case_from_dict
 from flutterquell.design.modal import add_sensor_rows
 
-from . import plant_setup
+from .plant import setup as plant_setup
 
 
 class OperatingPointError(ValueError):
@@ -67,7 +67,7 @@ case_dict = plant_setup.case_dict
 
 def build_setup(d: dict, basis, source: str = "<design>") -> simulate.ReducedSetup:
     """Reduced setup of the case dict ``d`` on ``basis`` (indices or [m, n] labels,
-    :func:`harness.plant_setup.basis_spec`), the sine field at zero amplitude if unheated."""
+    :func:`harness.plant.setup.basis_spec`), the sine field at zero amplitude if unheated."""
     return simulate.reduced_setup(_thermal_case(case_from_dict(d, source)), spec=basis)
 
 

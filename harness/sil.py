@@ -2,7 +2,7 @@
 
 A design folder holds ``design.json`` (with the case text, patch elements, basis, sensors,
 shunts and scenario times, so the nonlinear plant is rebuilt from it alone and nothing is
-re-designed: :mod:`harness.plant_setup`) and ``firmware/`` (the generated C). Each scenario runs the firmware
+re-designed: :mod:`harness.plant.setup`) and ``firmware/`` (the generated C). Each scenario runs the firmware
 against the nonlinear reduced plant (:mod:`harness.loop`) and is judged by a criterion from
 the paper's claims:
 
@@ -33,7 +33,8 @@ from flutterquell.design import design_file
 from flutterquell.design.paper import PASSIVE_REDUCTION_PERCENT
 from flutterquell.design.suppression import PASSIVE_WINDOW, envelope, has_limit_cycle, settle_index, settled_within
 
-from . import loop, plant_setup
+from . import loop
+from .plant import setup as plant_setup
 
 UNITS = {"time": "s (t_on_s, t_end_s, duration_s, controlled_window_s, sample_period_s, *_time_s)",
          "rate": "Hz (sample_rate_hz: the firmware's rate in the scenario)",
@@ -93,7 +94,7 @@ def timing(Ts: float, t_on: float, t_end: float) -> dict:
 
 
 def load_setup(design: dict):
-    """``(case, reduced setup)`` of a design, rebuilt from design.json (:mod:`harness.plant_setup`)."""
+    """``(case, reduced setup)`` of a design, rebuilt from design.json (:mod:`harness.plant.setup`)."""
     dp = plant_setup.load(design)
     return dp.case, dp.setup
 
@@ -121,7 +122,7 @@ def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False
     """All scenarios of one design. ``shunt_fw_factory(Ts)`` builds the shunt firmware at Ts.
 
     ``firmware`` (a :class:`harness.build.Firmware`) with ``engine="c"`` (the default) runs
-    every scenario in C (:mod:`harness.cloop`: the compiled plant with that firmware linked
+    every scenario in C (:mod:`harness.plant.cloop`: the compiled plant with that firmware linked
     in; ``active_fw`` and ``shunt_fw_factory`` are then unused); ``engine="python"`` or no
     ``firmware`` runs the numpy plant with the firmware objects (:mod:`harness.loop`).
     """
@@ -210,7 +211,7 @@ class _Runner:
         self._mod = None
 
     def _compiled(self, sc):
-        from . import cloop
+        from .plant import cloop
         if self._mod is None:
             self._mod = cloop.loop_module(self.firmware) if self.firmware is not None else cloop._ideal_module()
         return cloop.run_scenario(self.dp, self.firmware, sc, module=self._mod)
@@ -218,7 +219,7 @@ class _Runner:
     def active(self, path=None, u_limit=None):
         dp = self.dp
         if self.firmware is not None:
-            from .cloop import ScenarioConfig
+            from .plant.cloop import ScenarioConfig
             return self._compiled(ScenarioConfig("active", dp.Ts, dp.t_on, dp.t_end, path=path, u_limit=u_limit))
         fw = _Limited(self.active_fw, u_limit) if u_limit else self.active_fw
         return loop.run_active(dp.setup, dp.sensors, fw, dp.Ts, dp.t_on, dp.t_end, path=path)
@@ -226,7 +227,7 @@ class _Runner:
     def shunt(self, Ts, t_on, t_end, ideal=None):
         compiled = self.firmware is not None or (ideal is not None and self.engine == "c")
         if compiled:
-            from .cloop import ScenarioConfig
+            from .plant.cloop import ScenarioConfig
             kind = "ideal" if ideal is not None else "shunt"
             return self._compiled(ScenarioConfig(kind, Ts, t_on, t_end, shunts=ideal))
         fw = None if ideal is not None else self.shunt_fw_factory(Ts)
@@ -271,7 +272,7 @@ def rate_sweep(design: dict, shunt_fw_factory, rates=(20000, 10000, 5000, 2500),
             rows.append({"rate_hz": rate, "error": str(e)})
             continue
         if engine == "c":
-            from . import cloop
+            from .plant import cloop
             t_p = t_on + PASSIVE_WINDOW * (t_end - t_on)
             r = cloop.run_scenario(dp, None, cloop.ScenarioConfig("shunt", Ts, t_on, t_p, substeps=sub), law=fw)
         else:

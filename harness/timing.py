@@ -3,8 +3,8 @@
 The design's ``target`` (``[target]`` of the case: core, clock_hz, budget) gives the budget, the
 fraction of each law's period the law may use (default 0.7, Embedded Coder's CPU-utilisation
 threshold); the active law and the shunts each have their own period. Cycles per step come
-from the cycle model on the board's core (:mod:`harness.cycle_model`, through
-:func:`harness.target_instructions.measure_target`). A board of another core than the design's
+from the cycle model on the board's core (:mod:`harness.pil.cycle_model`, through
+:func:`harness.pil.target_instructions.measure_target`). A board of another core than the design's
 target is timed at that core's default clock (168 MHz Cortex-M4F, 72 MHz Cortex-M3).
 
 ``passed`` is True when every law fits its budget, False when one does not, None when the count
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from flutterquell.design.case_sections import BUDGET_DEFAULT, TARGET_CLOCK_HZ
 
-from .target_instructions import CORE_OF_MACHINE
+from .pil.target_instructions import CORE_OF_MACHINE
 
 
 def periods(design: dict) -> dict:

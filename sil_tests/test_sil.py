@@ -11,7 +11,8 @@ import json
 
 import numpy as np
 import pytest
-from flutterquell.harness import build, loop, plant_setup, sil
+from flutterquell.harness import build, loop, sil
+from flutterquell.harness.plant import setup as plant_setup
 
 
 @pytest.fixture(scope="module", params=["firmware", "firmware-fixed"])

@@ -13,7 +13,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from flutterquell.harness import avr
+from flutterquell.harness.pil import avr
 
 pytestmark = pytest.mark.avr
 

@@ -45,14 +45,14 @@ def _copy_design(src, dst) -> Path:
 
 def test_clopper_pearson_closed_forms():
     """k = 0 and k = n have closed forms ((alpha/2)^(1/n)); k = 5 of 10 the textbook interval."""
-    from flutterquell.harness.campaign import clopper_pearson
+    from flutterquell.harness.campaign.runner import clopper_pearson
     assert clopper_pearson(0, 10) == pytest.approx((0.0, 1 - 0.025 ** 0.1), rel=1e-9)
     assert clopper_pearson(10, 10) == pytest.approx((0.025 ** 0.1, 1.0), rel=1e-9)
     assert clopper_pearson(5, 10) == pytest.approx((0.187086, 0.812914), abs=1e-6)
 
 
 def test_sample_seeds_are_seedsequence_children():
-    from flutterquell.harness.campaign_sample import seed_sequence
+    from flutterquell.harness.campaign.sample import seed_sequence
     kids = np.random.SeedSequence(42).spawn(5)
     for i, k in enumerate(kids):
         assert seed_sequence(42, i).generate_state(4).tolist() == k.generate_state(4).tolist()
@@ -89,7 +89,7 @@ def test_unreachable_scheduler_is_a_clear_error_within_10_s(tiny_dir, tmp_path, 
 
 def test_local_campaign_summary_and_replay(tiny_dir, tmp_path):  # noqa: F811
     """A local 2-worker cluster: N rows, a summary consistent with them, a replay equal to its row."""
-    from flutterquell.harness import campaign
+    from flutterquell.harness.campaign import runner as campaign
     d = _copy_design(tiny_dir, tmp_path / "d")
     s = campaign.run(d, 2, seed=5, spec_path=_spec(tmp_path), n_workers=2, progress=False)
     rows = [json.loads(x) for x in _lines(d)]
@@ -107,7 +107,7 @@ def test_local_campaign_summary_and_replay(tiny_dir, tmp_path):  # noqa: F811
 @pytest.mark.slow
 def test_same_seed_same_results_on_an_external_cluster(tiny_dir, tmp_path):  # noqa: F811
     """dask scheduler + two dask workers (subprocesses) give the rows of a one-worker local run."""
-    from flutterquell.harness import campaign
+    from flutterquell.harness.campaign import runner as campaign
     spec = _spec(tmp_path)
     a = _copy_design(tiny_dir, tmp_path / "a")
     b = _copy_design(tiny_dir, tmp_path / "b")
@@ -144,7 +144,7 @@ def _wait_lines(folder, k, proc, timeout=240):
 @pytest.mark.parametrize("how", ["SIGINT", "SIGKILL"])
 def test_interrupted_run_resumes_without_recomputing(tiny_dir, tmp_path, how):  # noqa: F811
     """Kill the command mid-way, rerun it: exactly N unique samples, the first ones untouched."""
-    from flutterquell.harness import campaign
+    from flutterquell.harness.campaign import runner as campaign
     d = _copy_design(tiny_dir, tmp_path / "d")
     spec = _spec(tmp_path)
     n = 6
@@ -261,7 +261,8 @@ def test_compiled_engine_outcomes_are_the_numpy_engines(tiny_loop, mode):
 
 def test_compiled_divergence_is_the_divergent_outcome():
     """A compiled run that stopped divergent maps to the envelope's divergent outcome (no metrics)."""
-    from flutterquell.harness import cloop, engine
+    from flutterquell.harness import engine
+    from flutterquell.harness.plant import cloop
     r = cloop.CompiledResult("active", np.zeros(3), np.zeros(3), np.zeros((3, 1)), 0.0, {}, state="divergent",
                              fail_t=0.125, reason="state beyond x_limit")
     o = engine.outcome(r)
@@ -289,7 +290,7 @@ def test_firmware_of_another_design_is_refused_before_any_work(tiny_dir, tmp_pat
 def test_campaign_records_the_loop_engine_and_refuses_mixing(tmp_path):
     """campaign.json names the engine that ran the samples; a resume with the other engine is refused
     (its samples would mix two plants), a folder written before the engine was recorded resumes."""
-    from flutterquell.harness import campaign
+    from flutterquell.harness.campaign import runner as campaign
     meta = {"seed": 1, "spec": {"a": 1}, "design_sha256": "ab" * 32, "engine": "c"}
     out = tmp_path / "campaign"
     campaign._check_meta(out, meta)

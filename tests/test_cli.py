@@ -76,23 +76,31 @@ def test_run_stops_at_the_failing_step_and_keeps_the_rest(tmp_path, capsys):
 
 def test_package_data_ships_every_template_and_support_file():
     """A non-editable install (the README's main command) must carry every file codegen, the
-    harness, the built-in cases and the report (its Jinja2 template and CSS) read."""
+    harness (and its subpackages), the built-in cases and the report (its Jinja2 template and
+    CSS) read: every non-Python file of a room is package-data of the package folder it sits in."""
     import fnmatch
     import tomllib
     repo = Path(__file__).resolve().parent.parent
-    patterns = tomllib.loads((repo / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
-    for folder, pkg, subdirs in (("codegen", "flutterquell.codegen", ("templates", "include")),
-                                 ("harness", "flutterquell.harness", ("pil_support", "csrc", "fmu_templates")),
-                                 ("design", "flutterquell.design", ("cases",)),
-                                 ("flutterquell", "flutterquell", ("report/templates",))):
+    setup = tomllib.loads((repo / "pyproject.toml").read_text())["tool"]["setuptools"]
+    patterns, packages = setup["package-data"], set(setup["packages"])
+    checked = 0
+    for folder, room in (("codegen", "flutterquell.codegen"), ("harness", "flutterquell.harness"),
+                         ("design", "flutterquell.design"), ("flutterquell", "flutterquell")):
         root = repo / folder
-        files = [f for sub in subdirs for f in (root / sub).rglob("*")
-                 if f.is_file() and "__pycache__" not in f.parts]
-        assert files, f"{folder}: no data files under {subdirs}"
-        for f in files:
-            rel = f.relative_to(root).as_posix()
+        for d in [root, *(p for p in root.rglob("*") if (p / "__init__.py").is_file())]:
+            if "__pycache__" not in d.parts:
+                assert ".".join([room, *d.relative_to(root).parts]) in packages, f"{d} is not in packages"
+        for f in root.rglob("*"):
+            if not f.is_file() or f.suffix in (".py", ".pyc") or "__pycache__" in f.parts:
+                continue
+            # the pattern may sit with the package folder the file is in or with one above it
+            owners = [a for a in f.parents if (a / "__init__.py").is_file() and a.is_relative_to(root)]
             assert any(fnmatch.fnmatchcase(rel, p) and rel.count("/") == p.count("/")
-                       for p in patterns[pkg]), f"{folder}/{rel} is not in package-data"
+                       for a in owners for rel in [f.relative_to(a).as_posix()]
+                       for p in patterns.get(".".join([room, *a.relative_to(root).parts]), ())), \
+                f"{folder}/{f.relative_to(root)} is not in package-data"
+            checked += 1
+    assert checked > 20, checked
 
 
 def _stub_run(monkeypatch, scenarios, fw_failures):

@@ -1,4 +1,4 @@
-"""The SIL scenario loop in C (harness/cloop.py) against the numpy loop (harness/loop.py).
+"""The SIL scenario loop in C (harness/plant/cloop.py) against the numpy loop (harness/loop.py).
 
 Both run the same firmware (the C loop links it, the numpy loop calls its cffi build) against
 the same equations, so every scenario metric agrees to round-off and every verdict is the
@@ -22,7 +22,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from flutterquell.harness import build, cloop, loop, plant_setup, sil
+from flutterquell.harness import build, loop, sil
+from flutterquell.harness.plant import cloop, setup as plant_setup
 
 ROOT = Path(__file__).resolve().parent.parent
 GEN = ROOT / "firmware_c" / "generated"
@@ -159,7 +160,8 @@ def test_noise_is_seeded_and_reproducible():
 SAN_SCRIPT = """
 import json, sys
 import numpy as np
-from flutterquell.harness import build, cloop, plant_setup
+from flutterquell.harness import build
+from flutterquell.harness.plant import cloop, setup as plant_setup
 d = json.loads(open(sys.argv[1]).read())
 d["scenario"] = {"t_on_s": 0.01, "t_end_s": 0.02, "dt_s": 1e-4}
 dp = plant_setup.load(d)

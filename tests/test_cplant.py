@@ -1,4 +1,4 @@
-"""The compiled plant (harness/csrc/fq_plant.c) against the numpy reference (design/plant.py).
+"""The compiled plant (harness/plant/csrc/fq_plant.c) against the numpy reference (design/plant.py).
 
 Both integrate the same equations with the same Newmark/Newton algorithm and the same
 tolerance (scaled increment 1e-10), so trajectories agree to round-off: 1e-9 relative to the
@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from flutterquell.design.plant import ELECTRICAL, ReducedPlant
-from flutterquell.harness import plant_setup
-from flutterquell.harness.cplant import CPlant, PlantDivergence
+from flutterquell.harness.plant import setup as plant_setup
+from flutterquell.harness.plant.cplant import CPlant, PlantDivergence
 
 ROOT = Path(__file__).resolve().parent.parent
 GEN = ROOT / "firmware_c" / "generated"
@@ -139,7 +139,7 @@ def test_kernel_builds_with_other_flags_agree(heated, monkeypatch):
     """The portable baseline build and an x86-64-v3 build (FMA, wider vectors) of the plant
     kernels give the same trajectory to 1e-9 of each output's range (reassociated sums and
     FMA differ in the last bits only), and are cached apart."""
-    from flutterquell.harness import cplant
+    from flutterquell.harness.plant import cplant
     base = _c_outputs(heated)
     monkeypatch.setenv(cplant.ISA_ENV, "x86-64-v3")
     assert "-march=x86-64-v3" in cplant.kernel_flags()

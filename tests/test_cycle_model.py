@@ -7,7 +7,7 @@ import subprocess
 
 import pytest
 
-from flutterquell.harness import cycle_model as cm
+from flutterquell.harness.pil import cycle_model as cm
 from flutterquell.harness import timing
 
 AS = shutil.which("arm-none-eabi-as")
@@ -112,6 +112,6 @@ MAP = """\
 def test_code_ranges_are_text_sections_only():
     """Only .text input sections count (a wrapped name's address is on the next line); attribute
     offsets and read-only tables are not code."""
-    from flutterquell.harness.target_instructions import _code_ranges
+    from flutterquell.harness.pil.target_instructions import _code_ranges
     assert _code_ranges(MAP, "controller.o") == [(0x30c, 0x30c + 0x290)]
     assert _code_ranges(MAP, "shunt.o") == [(0x84c, 0x84c + 0x154)]

@@ -185,7 +185,8 @@ def test_campaign_histogram_counts_every_sample():
 def _nominal_is_sil_plant(folder) -> None:
     """operating_point and the SIL harness rebuild one plant from ``folder/design.json``."""
     from flutterquell.design import design_file
-    from flutterquell.harness import operating_point, plant_setup
+    from flutterquell.harness import operating_point
+    from flutterquell.harness.plant import setup as plant_setup
     design = design_file.read(folder / "design.json")
     nom = operating_point.load_nominal(folder, design)
     dp = plant_setup.load(design)
@@ -226,7 +227,7 @@ def test_perturbable_case_dict_is_the_sil_case():
     patch elements, placement off), up to the order of each patch's elements."""
     from flutterquell.design import design_file
     from flutterquell.design.case import case_from_dict
-    from flutterquell.harness import plant_setup
+    from flutterquell.harness.plant import setup as plant_setup
     design = design_file.read(DUAL / "design.json")
     a = plant_setup.case_of(design)
     b = case_from_dict(plant_setup.case_dict(design), design["case"]["source"])

@@ -130,7 +130,8 @@ def test_pil_results(evaluated):
 
 
 def test_failures_are_recorded_not_raised(tmp_path, monkeypatch):
-    from flutterquell.harness import backtoback, instructions
+    from flutterquell.harness import backtoback
+    from flutterquell.harness.pil import instructions
 
     def boom(*a, **k):
         raise RuntimeError("tool broke")

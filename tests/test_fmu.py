@@ -24,7 +24,9 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy")
 
-from flutterquell.harness import build, cosim, fmu, loop, plant_setup, sil  # noqa: E402 (after the importorskip / path set-up above)
+from flutterquell.harness import build, loop, sil  # noqa: E402 (after the importorskip / path set-up above)
+from flutterquell.harness.fmu import cosim, units as fmu  # noqa: E402
+from flutterquell.harness.plant import setup as plant_setup  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402 (after the importorskip / path set-up above)
 
 from flutterquell.cli import main  # noqa: E402 (after the importorskip / path set-up above)
@@ -46,7 +48,7 @@ def units(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def plant_single():
-    """The plant, sensors and scenario of paper-single, from its design.json (harness.plant_setup)."""
+    """The plant, sensors and scenario of paper-single, from its design.json (harness.plant.setup)."""
     return plant_setup.load(json.loads((SINGLE / "design.json").read_text()))
 
 

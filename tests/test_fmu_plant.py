@@ -1,6 +1,6 @@
 """The plant unit (compiled plant as an FMU) coupled by name to the controller and shunt units.
 
-Reference: `flutterquell sil`'s compiled loop (:func:`harness.cloop.run_scenario`: plant and
+Reference: `flutterquell sil`'s compiled loop (:func:`harness.plant.cloop.run_scenario`: plant and
 firmware in C, what `sil` runs by default) and, independently, the numpy loop
 (:mod:`harness.loop`: the reference plant). The plant unit integrates the same equations with
 the same Newmark/Newton algorithm and tolerance, compiled with other flags (no FMA), so the
@@ -18,7 +18,9 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy")
 
-from flutterquell.harness import build, cloop, cosim, fmu, fmu_plant, loop, plant_setup, sil  # noqa: E402 (after the importorskip / path set-up above)
+from flutterquell.harness import build, loop, sil  # noqa: E402 (after the importorskip / path set-up above)
+from flutterquell.harness.fmu import cosim, plant as fmu_plant, units as fmu  # noqa: E402
+from flutterquell.harness.plant import cloop, setup as plant_setup  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402 (after the importorskip / path set-up above)
 from fmpy.validation import validate_fmu  # noqa: E402 (after the importorskip / path set-up above)
 
@@ -145,7 +147,7 @@ SHORT_ON, SHORT_END = 0.05, 0.25
 
 @pytest.fixture(scope="module")
 def short_sil(built):
-    """The compiled SIL loop (harness.cloop, `flutterquell sil`'s default engine) on the short windows."""
+    """The compiled SIL loop (harness.plant.cloop, `flutterquell sil`'s default engine) on the short windows."""
     d, _paths, _design, dp = built
     fw = build.build(d / "firmware")
     return {"active": cloop.run_scenario(dp, fw, cloop.ScenarioConfig("active", dp.Ts, SHORT_ON, SHORT_END)),

@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from flutterquell.codegen import reference
-from flutterquell.harness import cloop, loop, plant_setup, sil
+from flutterquell.harness import loop, sil
+from flutterquell.harness.plant import cloop, setup as plant_setup
 
 ROOT = Path(__file__).resolve().parent.parent
 DUAL = ROOT / "firmware_c" / "generated" / "paper-dual" / "design.json"

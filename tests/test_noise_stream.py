@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from flutterquell.harness import build, loop, plant_setup
+from flutterquell.harness import build, loop
+from flutterquell.harness.plant import setup as plant_setup
 from flutterquell.harness.engine import run_loop
 
 GEN = Path(__file__).resolve().parents[1] / "firmware_c" / "generated" / "paper-dual"

@@ -86,7 +86,9 @@ def test_a_sample_that_relabels_the_modes_now_evaluates(tmp_path):
     from flutterquell.design import simulate
     from flutterquell.design.case import case_from_dict
     from flutterquell.design.modal import ReductionError
-    from flutterquell.harness import build, campaign_sample, campaign_spec, operating_point, plant_setup
+    from flutterquell.harness import build, operating_point
+    from flutterquell.harness.campaign import sample as campaign_sample, spec as campaign_spec
+    from flutterquell.harness.plant import setup as plant_setup
     d = shutil.copytree(ROOT / "firmware_c" / "generated" / "paper-single", tmp_path / "d")
     nominal = operating_point.load_nominal(d)
     p = copy.deepcopy(PAPER_SINGLE_SAMPLE)
@@ -117,7 +119,7 @@ def _row(rid: int, passed, score, error=None) -> dict:
 def test_errors_are_counted_apart_from_failures():
     """Two evaluated samples (one failed) and two errors (one in the format written before
     the errors key: passed false, score 1e9): 2 errors, 1 failure of 2, errors in no statistic."""
-    from flutterquell.harness.campaign import clopper_pearson, summarise
+    from flutterquell.harness.campaign.runner import clopper_pearson, summarise
     rows = [_row(0, True, 0.01), _row(1, False, 0.5), _row(2, None, None, "ValueError: x"),
             _row(3, False, 1e9, "ReductionError: reduction.modes: no mode labelled [2, 3]")]
     s = summarise(rows, {"run": {"pass_fraction": 0.05}})
@@ -132,7 +134,8 @@ def test_an_unevaluable_sample_keeps_its_error_and_the_command_exits_3(tiny_dir,
     """A sample whose plant raises (injected) is written with its error, no score and no
     verdict; the campaign command counts it under errors, not failures, and exits 3."""
     from flutterquell.cli import main
-    from flutterquell.harness import campaign, campaign_sample, campaign_spec, cluster
+    from flutterquell.harness import cluster
+    from flutterquell.harness.campaign import runner as campaign, sample as campaign_sample, spec as campaign_spec
     d = shutil.copytree(tiny_dir, tmp_path / "d", ignore=shutil.ignore_patterns("campaign", "envelope"))
     spec_p = tmp_path / "spec.toml"
     spec_p.write_text(FAST_SPEC, encoding="utf-8")

@@ -11,8 +11,8 @@ import shutil
 from pathlib import Path
 
 import pytest
-from flutterquell.harness import pil
-from flutterquell.harness.pil import PILError, main_pil, parse_summary, run_pil
+from flutterquell.harness.pil import qemu as pil
+from flutterquell.harness.pil.qemu import PILError, main_pil, parse_summary, run_pil
 
 pytestmark = pytest.mark.pil
 
@@ -161,7 +161,7 @@ def test_target_instructions_per_step_fit_the_sample_periods(tmp_path):
     multiply-add (they are all executed) and, at 168 MHz and one cycle per instruction, the
     controller step fits its 100 us period and the shunt step its 50 us period."""
     from flutterquell.codegen.generate import generate
-    from flutterquell.harness.target_instructions import measure_target
+    from flutterquell.harness.pil.target_instructions import measure_target
     fw = generate(FIRMWARE.parent, "float", out_dir=tmp_path / "fw")
     r = measure_target(fw)
     mac = __import__("json").loads((fw / "manifest.json").read_text())["multiply_adds"]

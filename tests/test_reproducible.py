@@ -128,7 +128,7 @@ def test_exact_products_are_order_fixed():
 def test_plant_kernels_are_not_built_for_the_building_cpu(monkeypatch):
     """No -march=native in anything recorded; the ISA opt-in refuses native by name."""
     from flutterquell.harness import build as fwbuild
-    from flutterquell.harness import cplant
+    from flutterquell.harness.plant import cplant
     assert not any("native" in f for f in cplant.kernel_flags())
     monkeypatch.setenv(cplant.ISA_ENV, "native")
     with pytest.raises(fwbuild.BuildError, match=cplant.ISA_ENV):
@@ -179,7 +179,7 @@ def test_campaign_rows_agree_on_workers_in_different_numeric_environments(tiny_d
     the CPU has AVX2) plant kernels built for x86-64-v3: every row as a one-worker local run, to 1e-9."""
     import shutil
 
-    from flutterquell.harness import campaign
+    from flutterquell.harness.campaign import runner as campaign
     from tests.envelope_helpers import FAST_SPEC, ExternalCluster
     spec = tmp_path / "spec.toml"
     spec.write_text(FAST_SPEC, encoding="utf-8")

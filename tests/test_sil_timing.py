@@ -29,7 +29,8 @@ def test_results_json_records_durations_and_rates(tmp_path):
     rate over [0, t_end], the passive at the shunt's over three times the controlled window; the
     histories end at t_end_s."""
     from flutterquell.design import design_file
-    from flutterquell.harness import plant_setup, sil
+    from flutterquell.harness import sil
+    from flutterquell.harness.plant import setup as plant_setup
     from flutterquell.harness.build import build
     d = tmp_path / "run"
     d.mkdir()

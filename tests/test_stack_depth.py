@@ -1,4 +1,4 @@
-"""Worst-case stack of the whole call tree (harness.stack_depth) against hand-counted examples.
+"""Worst-case stack of the whole call tree (harness.pil.stack_depth) against hand-counted examples.
 
 1. A hand-written disassembly: a relocated call, a tail call (b.w), an unrelocated direct bl
    to another function, an in-function branch (not a call), a libc callee, an indirect call.
@@ -11,7 +11,7 @@ import shutil
 import subprocess
 
 import pytest
-from flutterquell.harness import stack_depth as sd
+from flutterquell.harness.pil import stack_depth as sd
 
 DISASM = """
 controller.o:     file format elf32-littlearm

@@ -25,7 +25,7 @@
  * the 17 extra stacked words (S0-S15, FPSCR) on every pre-emption. Do not build with
  * -ffast-math (the firmware refuses it).
  *
- * FQ_EXAMPLE_QEMU: a PIL build for QEMU's mps2-an386 (harness/pil_support startup): SysTick
+ * FQ_EXAMPLE_QEMU: a PIL build for QEMU's mps2-an386 (harness/pil/qemu_support startup): SysTick
  * fires at 10 kHz and its handler runs CTL_IRQHandler with the firmware's test vectors as the
  * "ADC" (raw codes and valid flags) and checks every command against the expected one; main
  * waits for all the samples and exits with the result (tests/test_pil.py runs it).

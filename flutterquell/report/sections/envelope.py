@@ -1,7 +1,7 @@
 """Envelope and robustness: the λ x T maps of the fixed firmware, its margins at the design point
 and the Monte-Carlo campaign (``envelope/envelope.json``, ``campaign/summary.json``).
 
-The campaign text is formatted here (not with ``harness.campaign.format_summary``, whose module
+The campaign text is formatted here (not with ``harness.campaign.runner.format_summary``, whose module
 pulls in the Dask cluster code): the report reads the files, it never imports the harness's runners.
 """
 from __future__ import annotations

@@ -35,7 +35,7 @@ _EVAL_NOTE = (
     "One row per numeric type and PIL board. Footprint: arm-none-eabi-size of controller.o + shunt.o "
     "built for the board's CPU at -Os (as the Makefile's cortex-m4 / cortex-m3 targets), bytes. Stack: "
     "worst case of the whole call tree of <prefix>_step and <prefix>_shunt_step, bytes: GCC -fstack-usage "
-    "frames summed along the deepest call path of the object code (harness/stack_depth.py; the table "
+    "frames summed along the deepest call path of the object code (harness/pil/stack_depth.py; the table "
     "below lists every public function). Instructions: host x86-64 "
     "instructions per controller step and per shunt step, counted by valgrind callgrind (-O2) over the "
     "test-vector steps; they compare the types, they are not a Cortex-M cycle count. Back-to-back: the "
@@ -162,7 +162,7 @@ def timing_table(types: dict) -> Table | None:
                   "cycles / step", "utilisation (%)", "budget (%)", "verdict"], rows,
                  note="Cycles: the executed instructions of the QEMU trace weighted with ARM's documented "
                       "cycle counts (Cortex-M4 TRM DDI 0439, Cortex-M3 TRM DDI 0337; worst-case branches, "
-                      "zero wait states; harness/cycle_model.py). Utilisation = cycles / (clock x period); "
+                      "zero wait states; harness/pil/cycle_model.py). Utilisation = cycles / (clock x period); "
                       "the budget is [target] budget of the case (default 0.7). flutterquell firmware and run "
                       "exit 1 when the run folder's own firmware type is over budget on the target core.")
 

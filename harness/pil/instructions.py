@@ -8,7 +8,7 @@ compare the numeric types and the code shape, not a Cortex-M cycle count.
 
 Usage::
 
-    from flutterquell.harness.instructions import measure
+    from flutterquell.harness.pil.instructions import measure
     r = measure("DIR/firmware")          # double, float or fixed
     r["controller"]["instructions_per_step"], r["shunt"]["instructions_per_step"]
 
@@ -118,7 +118,7 @@ def bench_source(manifest: dict, reps: int = 1) -> str:
     """C source of the instruction-count benchmark of a firmware (``reps`` steps per module)."""
     P = manifest["prefix"]
     fixed = manifest.get("numeric_type") == "fixed"
-    from .build import laws
+    from ..build import laws
     ctl, sh = laws(manifest)
     return BENCH_MAIN % {"P": P, "PU": P.upper(), "T": sample_type(manifest), "reps": int(reps),
                          "ctl": int(ctl), "sh": int(sh),
@@ -179,7 +179,7 @@ def measure(firmware_dir, opt: str = "-O2", cc: str = "cc", reps: int = 1, timeo
                 shutil.copy(f, tmp / f.name)
         (tmp / "bench_main.c").write_text(bench_source(man, reps))
         exe = tmp / "bench"
-        from .build import law_files, laws
+        from ..build import law_files, laws
         has_ctl, has_sh = laws(man)
         _run([cc, "-std=c99", opt, "-o", str(exe), "bench_main.c", *law_files(man)[0], "-lm"],
              tmp, "compiling the bench program", timeout)

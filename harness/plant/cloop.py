@@ -24,9 +24,9 @@ import numpy as np
 from flutterquell.design.simulate import DIVERGENCE_W_OVER_H
 from flutterquell.design.suppression import suppression_metrics
 
-from . import build as fwbuild
+from .. import build as fwbuild
 from .cplant import CSRC, PLANT_CDEF, STATUS, CPlant, compile_module, kernel_flags
-from .loop import LoopResult, SensorPath
+from ..loop import LoopResult, SensorPath
 
 METRIC_KEYS = ("uncontrolled_peak_w_over_h", "controlled_peak_w_over_h", "uncontrolled_amplitude_w_over_h",
                "controlled_amplitude_w_over_h", "reduction_percent", "amplitude_reduction_percent",
@@ -153,7 +153,7 @@ void fqg_bind_{part}(fq_law *law, fqg_{part} *g) {{ (void)law; (void)g; }}
 def glue_source(man: dict) -> str:
     """The C glue between fq_loop and one firmware, from its manifest (the only firmware-API code);
     a one-law firmware gets a do-nothing binding for the law it lacks."""
-    from .build import laws
+    from ..build import laws
     P, s = man["prefix"], man["sizes"]
     ctl, sh = laws(man)
     fixed = man["numeric_type"] == "fixed"
@@ -306,7 +306,7 @@ def _python_law(ffi, law_obj, n_in: int, n_out: int, keep: list):
 
 
 def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=None, law=None) -> CompiledResult:
-    """Run one scenario in C (``dp``: :class:`harness.plant_setup.DesignPlant`); the histories at
+    """Run one scenario in C (``dp``: :class:`harness.plant.setup.DesignPlant`); the histories at
     the law's rate and the suppression metrics.
 
     The law is the firmware ``fw`` linked into the loop, or (``fw=None``) a Python object
@@ -373,7 +373,7 @@ def _ideal_module(sanitize: bool = False):
 # --- the interface of harness.loop (a drop-in engine: ``from . import cloop as engine``) -----
 
 def _as_design_plant(setup, sensors, Ts, t_on, t_end, ideal=None):
-    from .plant_setup import DesignPlant
+    from .setup import DesignPlant
     return DesignPlant(setup.case, setup, list(sensors or []), Ts, Ts, list(ideal or []), t_on, t_end)
 
 

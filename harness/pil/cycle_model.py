@@ -3,7 +3,7 @@ documented cycle counts.
 
 QEMU counts instructions, not cycles ("icount is not cycle accurate"). This model takes the
 sequence of instructions a step executed (from QEMU's execution trace, decoded with the
-disassembly of the program, :mod:`harness.target_instructions`) and adds up the cycles the
+disassembly of the program, :mod:`harness.pil.target_instructions`) and adds up the cycles the
 processor's Technical Reference Manual gives each instruction class, at zero wait states:
 
 * Cortex-M4: ARM DDI 0439 (Cortex-M4 TRM r0p1), Table 3-1 "Cortex-M4 instruction set

@@ -9,7 +9,7 @@ zip of
   = false``;
 * ``binaries/linux64/<modelIdentifier>.so`` (FMI 3.0: ``binaries/x86_64-linux/``) built with the
   system compiler, exporting the fmi functions only;
-* ``sources/``: the FMI wrapper (rendered from ``fmu_templates/``), the firmware's own C files
+* ``sources/``: the FMI wrapper (rendered from ``templates/``), the firmware's own C files
   (unchanged: no second copy of the law) or the compiled plant's, and the FMI headers (BSD-2,
   copied from the installed FMPy), enough to compile the unit elsewhere (win64 for Simulink:
   FMPy's or Simulink's source-FMU compile).
@@ -17,9 +17,9 @@ zip of
 Coupling by name (:func:`signal_names`): the controller's inputs are the sensor names, its
 outputs ``u_<patch>`` (V / V_max) and ``V_command_<patch>`` (volts); the shunt's inputs are
 ``V_<patch>`` (the patch voltage, volts) and its outputs ``I_command_<patch>`` (amperes); the
-plant unit (:mod:`harness.fmu_plant`) has the ``V_command_`` / ``I_command_<patch>`` inputs and
+plant unit (:mod:`harness.fmu.plant`) has the ``V_command_`` / ``I_command_<patch>`` inputs and
 the sensor and ``V_`` / ``Q_`` / ``I_<patch>`` outputs. Every unit exists in FMI 2.0 and FMI 3.0
-(``--fmi 3``, the plant included); FMI 3.0 specifics: :mod:`harness.fmu_fmi3`. The zip entries
+(``--fmi 3``, the plant included); FMI 3.0 specifics: :mod:`harness.fmu.fmi3`. The zip entries
 carry a fixed time stamp (:data:`ZIP_STAMP`): the same design gives the same ``.fmu`` bytes.
 """
 from __future__ import annotations
@@ -38,12 +38,12 @@ from pathlib import Path
 import jinja2
 from flutterquell.harness.build import read_manifest
 from flutterquell.harness.consistency import check_firmware
-from flutterquell.harness.fmu_spec import BASE_UNITS, FmuBlocked, FmuError, UnitSpec, Variable, signal_names
+from flutterquell.harness.fmu.spec import BASE_UNITS, FmuBlocked, FmuError, UnitSpec, Variable, signal_names
 
 KINDS = ("controller", "shunt", "plant")
 FMI_VERSIONS = ("2", "3")
 FMU_DIRNAME = "fmu"
-TEMPLATES = Path(__file__).with_name("fmu_templates")
+TEMPLATES = Path(__file__).with_name("templates")
 FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 FMI3_HEADERS = ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")
 # The fault-word firmware API (codegen since issue 17): out.fault / out.invalid, in.valid (fixed).
@@ -191,7 +191,7 @@ def render(spec: UnitSpec, man: dict, design: dict, guid: str, fmi: str = "2") -
     template = f"fmi{fmi}_{spec.wrapper}.c.j2"
     out = {"modelDescription.xml": env.get_template(f"fmi{fmi}_modelDescription.xml.j2")}
     if fmi == "3":
-        from flutterquell.harness import fmu_fmi3
+        from flutterquell.harness.fmu import fmi3 as fmu_fmi3
         done = fmu_fmi3.PLANT_IMPLEMENTED if spec.wrapper == "plant" else fmu_fmi3.IMPLEMENTED
         ctx.update(time_vr=len(spec.variables), fmi3_stubs=fmu_fmi3.stubs(fmi_headers_dir(), done),
                    input_vrs=[v.vr for v in spec.variables if v.causality == "input"])
@@ -315,7 +315,7 @@ def _spec(kind: str, design: dict, man: dict, fw_dir: Path) -> UnitSpec:
         return controller_spec(design, man, fw_dir)
     if kind == "shunt":
         return shunt_spec(design, man, fw_dir)
-    from flutterquell.harness.fmu_plant import plant_spec
+    from flutterquell.harness.fmu.plant import plant_spec
     return plant_spec(design, man)
 
 

@@ -1,14 +1,14 @@
-"""The plant unit: the compiled reduced plant (``harness/csrc/fq_plant.c``, unchanged) as an FMU.
+"""The plant unit: the compiled reduced plant (``harness/plant/csrc/fq_plant.c``, unchanged) as an FMU.
 
 The model handed to ``fq_plant_init`` (the ``fq_plant_model`` arrays of the reference plant
-:class:`flutterquell.design.plant.ReducedPlant`, via :func:`harness.cplant.model_arrays`) is
+:class:`flutterquell.design.plant.ReducedPlant`, via :func:`harness.plant.cplant.model_arrays`) is
 written into the wrapper as constant arrays (exact: ``repr`` of each double), for the three
 configurations a master needs: ``voltage`` (drive 1, active control), ``short`` and
 ``current`` (drive 2, synthetic shunts: short-circuited until ``t_switch_s``, then driven by
 the currents, as the SIL passive scenario). The plant is rebuilt from design.json
-(:mod:`harness.plant_setup`), never re-designed.
+(:mod:`harness.plant.setup`), never re-designed.
 
-Variables (names by :func:`harness.fmu.signal_names`): inputs ``V_command_<patch>`` [V] and
+Variables (names by :func:`harness.fmu.units.signal_names`): inputs ``V_command_<patch>`` [V] and
 ``I_command_<patch>`` [A]; parameters ``lambda`` and ``mu_over_mach`` (default the design point;
 the wrapper rescales the stiffness and damping arrays, :func:`_aero_part`), ``dT`` [K] (the
 design point the arrays were computed at: another value is refused with fmi2Error / fmi3Error), ``w0_over_h``
@@ -17,7 +17,7 @@ default the firmware period), ``t_switch_s`` [s] (default the scenario's t_on) a
 Integer ``drive``; outputs the sensor readings by their design names, ``w_over_h`` at
 (0.75 a, 0.5 b) and ``V_``, ``Q_``, ``I_<patch>`` (I is NaN under drive 1: not modelled).
 
-FMI 2.0 and FMI 3.0 units share one C core (``fmu_templates/plant_core.c.j2``: the model, the
+FMI 2.0 and FMI 3.0 units share one C core (``templates/plant_core.c.j2``: the model, the
 build, the internal steps, the checks of every value); ``fmi2_plant.c.j2`` / ``fmi3_plant.c.j2``
 only map their API's calls onto it (FMI 3.0: ``Float64`` / ``Int32``, the ``time`` variable,
 ``fmi3SetInt32`` for ``drive``; the fixed internal step ``dt_s`` is the modelDescription's
@@ -30,8 +30,8 @@ from pathlib import Path
 
 import numpy as np
 from flutterquell.design.plant import INITIAL_W_OVER_H
-from flutterquell.harness import plant_setup
-from flutterquell.harness.fmu_spec import FmuBlocked, UnitSpec, Variable, signal_names
+from flutterquell.harness.plant import setup as plant_setup
+from flutterquell.harness.fmu.spec import FmuBlocked, UnitSpec, Variable, signal_names
 
 CONFIGS = {"voltage": 1, "short": 0, "current": 3}   # fq_plant.h FQ_PLANT_* modes
 BUILT_AT = ("lambda", "mu_over_mach", "dT")
@@ -40,7 +40,7 @@ W0_OVER_H = INITIAL_W_OVER_H
 
 
 def _csrc() -> Path:
-    return Path(str(resources.files("flutterquell.harness").joinpath("csrc")))
+    return Path(str(resources.files("flutterquell.harness.plant").joinpath("csrc")))
 
 
 def _c_array(name: str, a: np.ndarray) -> str:
@@ -70,7 +70,7 @@ def _model_c(tag: str, ref, aero: np.ndarray | None) -> str:
     """C arrays, ``fq_model_<tag>(fq_plant_model *)`` and ``fq_model_<tag>_at`` (the model at
     lambda = rl lambda_0 and the damping scaled by rc) for one reference plant."""
     from flutterquell.design.newmark import THETA_REFRESH
-    from flutterquell.harness.cplant import model_arrays
+    from flutterquell.harness.plant.cplant import model_arrays
     integ = ref.integrator
     arrays = model_arrays(ref)
     out, fields = [], []
@@ -187,7 +187,7 @@ def plant_spec(design: dict, man: dict) -> UnitSpec:
     arrays, tunable, sizes = [], True, [1]
     for tag in CONFIGS:
         def make(lam, mu, tag=tag):
-            from flutterquell.harness.cplant import model_arrays
+            from flutterquell.harness.plant.cplant import model_arrays
             return model_arrays(ReducedPlant(rom, lam, mu, dT=dp.setup.dT, dt=dp.Ts, electrical=tag, sensors=pts))
         ref = ReducedPlant(rom, case.flow.lambda_, case.flow.mu_over_mach, dT=dp.setup.dT, dt=dp.Ts,
                            electrical=tag, sensors=pts)

@@ -1,7 +1,7 @@
 /*
  * m4_qemu.ld - link map of a PIL program for QEMU's mps2-an386 (Cortex-M4F) and mps2-an385
  * (Cortex-M3): both boards have SSRAM1 at address 0.
- * Part of flutterquell's PIL harness (codegen/pil.py); hand-written, not generated.
+ * Part of flutterquell's PIL harness (harness/pil/qemu.py); hand-written, not generated.
  *
  * Everything lives in SSRAM1 (4 MiB at address 0, where the core fetches its vector table);
  * QEMU's ELF loader writes every section at its address, so .data needs no copy. newlib's

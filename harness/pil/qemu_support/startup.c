@@ -3,7 +3,7 @@
  * (machines mps2-an386, Cortex-M4F, and mps2-an385, Cortex-M3) with newlib's semihosting
  * runtime (--specs=rdimon.specs).
  *
- * Part of flutterquell's PIL harness (codegen/pil.py); hand-written, not generated.
+ * Part of flutterquell's PIL harness (harness/pil/qemu.py); hand-written, not generated.
  *
  * The vector table sits at address 0 (section .vectors, see m4_qemu.ld). On a core with an
  * FPU (__ARM_FP defined: the -mfloat-abi=hard build) the reset handler enables it (CP10/CP11

@@ -1,5 +1,5 @@
-"""The description of an FMI unit, shared by the unit builders (:mod:`harness.fmu` for the
-controller and shunt units, :mod:`harness.fmu_plant` for the plant): variables, the unit spec,
+"""The description of an FMI unit, shared by the unit builders (:mod:`harness.fmu.units` for the
+controller and shunt units, :mod:`harness.fmu.plant` for the plant): variables, the unit spec,
 the errors, and the coupling contract of names between units."""
 from __future__ import annotations
 
@@ -59,7 +59,7 @@ class UnitSpec:
     law_source: str
     c_context: dict
     files: dict[str, Path] = field(default_factory=dict)
-    wrapper: str = "law"          # fmu_templates/fmi<2|3>_<wrapper>.c.j2
+    wrapper: str = "law"          # templates/fmi<2|3>_<wrapper>.c.j2
     feedthrough: bool = True
 
 

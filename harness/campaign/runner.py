@@ -31,7 +31,8 @@ from pathlib import Path
 import numpy as np
 from flutterquell.design import design_file
 
-from . import campaign_sample, campaign_spec, cluster, consistency
+from .. import cluster, consistency
+from . import sample as campaign_sample, spec as campaign_spec
 
 DIRNAME = "campaign"
 SAMPLES = "samples.jsonl"

@@ -5,9 +5,9 @@ Python reference, through the generated modules and compares every output with t
 runner's own tolerance) is cross-compiled with ``controller.c`` and ``shunt.c`` for a
 Cortex-M4F (``-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard``, newlib with
 semihosting: ``--specs=rdimon.specs -lrdimon``), linked with a small hand-written startup
-(``pil_support/startup.c``: vector table at address 0, a reset handler that enables the FPU
+(``qemu_support/startup.c``: vector table at address 0, a reset handler that enables the FPU
 before newlib's ``_start``, fault handlers that stop QEMU with status 1) and a linker script
-(``pil_support/m4_qemu.ld``), and run under::
+(``qemu_support/m4_qemu.ld``), and run under::
 
     qemu-system-arm -M mps2-an386 -semihosting -nographic -monitor none -kernel prog.elf
 
@@ -18,14 +18,14 @@ builds) or software double arithmetic (double builds) and newlib's libm.
 
 Usage::
 
-    from flutterquell.harness.pil import run_pil
+    from flutterquell.harness.pil.qemu import run_pil
     r = run_pil("DIR/firmware")
     r["passed"], r["summary"]["worst_ratio"], r["footprint"], r["stack_bytes"]
 
 Everything is built in a temporary directory; the firmware folder is only read. The
 footprint (``arm-none-eabi-size`` of ``controller.o`` and ``shunt.o``) and the worst-case stack
 of each public function's call tree (``-fstack-usage`` frames plus the calls of the object code,
-:mod:`harness.stack_depth`) are for the flags of the firmware Makefile's ``cortex-m4`` target
+:mod:`harness.pil.stack_depth`) are for the flags of the firmware Makefile's ``cortex-m4`` target
 (``-Os -ffunction-sections -fdata-sections``).
 """
 from __future__ import annotations
@@ -41,7 +41,7 @@ from flutterquell.design.errors import AnalysisFailedError
 
 from . import stack_depth
 
-SUPPORT_DIR = Path(__file__).resolve().parent / "pil_support"
+SUPPORT_DIR = Path(__file__).resolve().parent / "qemu_support"
 STARTUP = SUPPORT_DIR / "startup.c"
 LINKER_SCRIPT = SUPPORT_DIR / "m4_qemu.ld"
 
@@ -106,7 +106,7 @@ def _version(tool: str) -> str:
 
 def modules_of(man: dict) -> tuple:
     """The law modules of a firmware (``controller``, ``shunt``; a one-law design has one)."""
-    from .build import laws
+    from ..build import laws
     return tuple(m for m, keep in zip(MODULES, laws(man)) if keep)
 
 
@@ -152,7 +152,7 @@ def _sizes(objs, cwd) -> dict:
 
 
 def _stack_usage(su_files) -> dict:
-    """{function: (bytes, kind)} from GCC's ``.su`` files (:func:`harness.stack_depth.stack_usage`)."""
+    """{function: (bytes, kind)} from GCC's ``.su`` files (:func:`harness.pil.stack_depth.stack_usage`)."""
     return stack_depth.stack_usage(su_files)
 
 
@@ -188,7 +188,7 @@ def run_pil(firmware_dir, timeout: float = 120, keep_dir=None, machine: str = QE
     ``output`` (the runner's stdout), ``stderr``, ``summary`` (parsed summary line or None),
     ``footprint`` ({text, data, bss} summed over controller.o and shunt.o, plus
     ``per_object``), ``stack_bytes`` ({``<prefix>_step``: N, ``<prefix>_shunt_step``: N}: the
-    worst case of the whole call tree, :mod:`harness.stack_depth`), ``stack_frame_bytes`` (the
+    worst case of the whole call tree, :mod:`harness.pil.stack_depth`), ``stack_frame_bytes`` (the
     own frame of every public function), ``stack_call_tree`` ({every public function: {bytes,
     path, external, unbounded}}), ``stack_method``, ``stack_kind`` (GCC's static/dynamic
     qualifier), ``elf_size`` (whole program),

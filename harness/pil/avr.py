@@ -14,7 +14,7 @@ defines the generated header's hooks ``FQ_TV_STORAGE`` (``PROGMEM``), ``FQ_TV_I3
 stdout to USART0 (simavr prints each line on its standard error), prints the runner's return
 value as ``avr exit status N`` and ends the simulation by sleeping with interrupts off.
 
-Usage: ``run_avr("DIR/firmware-fixed")`` or ``python -m flutterquell.harness.avr DIR``.
+Usage: ``run_avr("DIR/firmware-fixed")`` or ``python -m flutterquell.harness.pil.avr DIR``.
 """
 from __future__ import annotations
 
@@ -29,8 +29,8 @@ from pathlib import Path
 
 from flutterquell.design.errors import AnalysisFailedError
 
-from .pil import _run as pil_run
-from .pil import parse_summary
+from .qemu import _run as pil_run
+from .qemu import parse_summary
 
 SUPPORT_DIR = Path(__file__).resolve().parent / "avr_support"
 TV_HEADER = SUPPORT_DIR / "fq_tv_progmem.h"
@@ -73,7 +73,7 @@ def missing_tools() -> list[str]:
 
 
 def _run(cmd, cwd, what: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
-    """:func:`harness.pil._run` (the one runner of cross-build tools), failing as :class:`AVRError`."""
+    """:func:`harness.pil.qemu._run` (the one runner of cross-build tools), failing as :class:`AVRError`."""
     return pil_run(cmd, cwd, what, timeout, error=AVRError)
 
 
@@ -194,11 +194,11 @@ def _version(tool: str) -> str:
 
 
 def main(argv=None) -> int:
-    """``python -m flutterquell.harness.avr DIR`` (DIR: a fixed firmware, or a design folder with
+    """``python -m flutterquell.harness.pil.avr DIR`` (DIR: a fixed firmware, or a design folder with
     ``firmware-fixed/`` or ``firmware/``): 0 pass, 1 fail, 2 error."""
     args = sys.argv[1:] if argv is None else argv
     if len(args) != 1:
-        print("usage: python -m flutterquell.harness.avr DIR", file=sys.stderr)
+        print("usage: python -m flutterquell.harness.pil.avr DIR", file=sys.stderr)
         return 2
     base = Path(args[0])
     fw = next((d for d in (base / "firmware-fixed", base / "firmware") if (d / "manifest.json").is_file()), base)

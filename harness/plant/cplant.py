@@ -1,4 +1,4 @@
-"""The compiled reduced plant (``harness/csrc/fq_plant.c``) behind the numpy plant's interface.
+"""The compiled reduced plant (``harness/plant/csrc/fq_plant.c``) behind the numpy plant's interface.
 
 :class:`CPlant` takes the arguments of :class:`flutterquell.design.plant.ReducedPlant` (the
 reference), builds that reference once to read its polynomial operators (the same numbers:
@@ -32,7 +32,7 @@ import numpy as np
 from flutterquell.design.newmark import THETA_REFRESH, NewmarkError, State
 from flutterquell.design.plant import ELECTRICAL, Outputs, ReducedPlant
 
-from . import build as fwbuild
+from .. import build as fwbuild
 
 CSRC = Path(str(resources.files(__package__).joinpath("csrc")))
 ISA_ENV = "FLUTTERQUELL_KERNEL_ISA"

@@ -1,7 +1,7 @@
 /*
  * avr_main.c - start-up of the generated test runner on an ATmega2560 under simavr.
  *
- * harness/avr.py compiles test_runner.c with -Dmain=fq_avr_runner_main and links this file:
+ * harness/pil/avr.py compiles test_runner.c with -Dmain=fq_avr_runner_main and links this file:
  * stdout goes to USART0 (avr-libc stdio; simavr prints each transmitted line on its standard
  * error), the runner's return value is printed as "avr exit status N", and the core then sleeps
  * with interrupts disabled, which ends the simulation (simavr: "sleeping with interrupts off").

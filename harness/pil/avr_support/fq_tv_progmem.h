@@ -1,11 +1,11 @@
 /*
  * fq_tv_progmem.h - the test vector tables of a generated fixed-point firmware in AVR flash.
  *
- * Force-included (avr-gcc -include) before test_runner.c by harness/avr.py: the tables of
+ * Force-included (avr-gcc -include) before test_runner.c by harness/pil/avr.py: the tables of
  * test_vectors.h are placed in program memory (PROGMEM: an ATmega2560's 8 KiB of RAM cannot
  * hold them) and every element is read back with pgm_read_dword / pgm_read_word. These read
  * through the 16-bit Z pointer (LPM), so the tables must lie in the first 64 KiB of flash;
- * avr-gcc places .progmem data right after the vector table, and harness/avr.py checks the
+ * avr-gcc places .progmem data right after the vector table, and harness/pil/avr.py checks the
  * linked addresses.
  */
 #ifndef FQ_TV_PROGMEM_H

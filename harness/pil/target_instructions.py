@@ -1,9 +1,9 @@
 """Instructions per controller and shunt step on the Cortex-M4F target (QEMU, no plugin).
 
 Debian's QEMU 7.2 ships no TCG plugins (no ``libinsn.so``), so the count comes from QEMU's
-execution trace: the bench program of :mod:`harness.instructions` (``P_step`` on every valid
+execution trace: the bench program of :mod:`harness.pil.instructions` (``P_step`` on every valid
 test-vector sample, then ``P_shunt_step`` likewise) is cross-compiled with the PIL startup and
-flags (:mod:`harness.pil`: ``-Os``, Cortex-M4F hard-float), and run under
+flags (:mod:`harness.pil.qemu`: ``-Os``, Cortex-M4F hard-float), and run under
 ``qemu-system-arm -M mps2-an386 -singlestep -d exec,nochain``: one translation block per
 instruction, one trace line per executed instruction. Every executed address inside the
 code of ``controller.o`` (``shunt.o``), located from the link map, counts for the controller
@@ -12,7 +12,7 @@ helpers included. Calls into the C library (the software double arithmetic of a 
 build on the single-precision FPU) are *not* counted: for ``double`` the count is a lower
 bound and the result says so. ``us_at_clock`` is the time at ``clock_hz`` (168 MHz, an STM32F4)
 at one cycle per instruction; ``cycles_per_step`` weights each executed instruction with the
-core's documented cycle count (:mod:`harness.cycle_model`: ARM's Cortex-M4 / M3 TRM tables,
+core's documented cycle count (:mod:`harness.pil.cycle_model`: ARM's Cortex-M4 / M3 TRM tables,
 worst-case branches, load pipelining), the figure the timing budget is checked with.
 """
 from __future__ import annotations
@@ -23,7 +23,8 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from . import cycle_model, pil
+from . import cycle_model
+from . import qemu as pil
 from .instructions import bench_source
 
 CLOCK_HZ = 168e6
@@ -52,7 +53,7 @@ def _code_ranges(map_text: str, obj: str) -> list:
 
 def _count(trace: Path, ranges: dict, disasm: dict | None = None, core: str | None = None) -> tuple:
     """(instructions, cycles) executed inside each law's code ranges; cycles from the cycle model
-    (:mod:`harness.cycle_model`) on ``core`` with the disassembly ``disasm`` (else None)."""
+    (:mod:`harness.pil.cycle_model`) on ``core`` with the disassembly ``disasm`` (else None)."""
     counts = {k: 0 for k in ranges}
     cycles = {k: 0 for k in ranges} if disasm is not None else None
     bounds = {k: sorted(v) for k, v in ranges.items()}
@@ -96,7 +97,7 @@ def measure_target(firmware_dir, machine: str = "mps2-an386", clock_hz: float = 
         b = Path(tmp)
         (b / "bench_main.c").write_text(bench_source(man, 1))
         objs = []
-        from .build import law_files
+        from ..build import law_files
         for src in (*(fw / f for f in law_files(man)[0]), b / "bench_main.c", pil.STARTUP):
             o = b / (src.stem + ".o")
             pil._run([pil.ARM_CC, *flags, "-c", str(src), "-o", str(o)], b, f"compiling {src.name}")
@@ -120,7 +121,7 @@ def measure_target(firmware_dir, machine: str = "mps2-an386", clock_hz: float = 
     res = {"machine": machine, "cpu": pil.MACHINES[machine]["cpu"], "flags": flags[1:-1],
            "numeric_type": man["numeric_type"], "clock_hz": clock_hz,
            "method": "qemu -singlestep -d exec trace, addresses of controller.o / shunt.o; cycles: "
-                     "harness.cycle_model (TRM cycle counts, worst-case branches)", "core": core,
+                     "harness.pil.cycle_model (TRM cycle counts, worst-case branches)", "core": core,
            "lower_bound": man["numeric_type"] == "double"}
     for k, n in (("controller", n_ctl), ("shunt", n_sh)):
         if not n:

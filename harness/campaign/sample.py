@@ -15,7 +15,7 @@ from flutterquell.design import suppression
 from flutterquell.design.materials import LIBRARY, Ply
 from flutterquell.design.modal import add_sensor_rows
 
-from . import cluster, engine, loop, operating_point
+from .. import cluster, engine, loop, operating_point
 
 PASSIVE_WINDOW = suppression.PASSIVE_WINDOW   # the one window rule (design/suppression.py)
 
