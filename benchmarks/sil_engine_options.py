@@ -29,7 +29,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402 (after the thread setting)
 from flutterquell.design.plant import ReducedPlant  # noqa: E402
-from flutterquell.harness import build, cplant, loop, plant_setup  # noqa: E402
+from flutterquell.harness import build, loop  # noqa: E402
+from flutterquell.harness.plant import cplant, setup as plant_setup  # noqa: E402
 from flutterquell.harness.engine import run_loop  # noqa: E402
 
 GEN = Path(__file__).resolve().parents[1] / "firmware_c" / "generated" / "paper-dual"

@@ -50,7 +50,7 @@ class SensorPath:
     def noise_rows(self, n_rows: int) -> np.ndarray:
         """The noise stream of this path's seed, ``(n_rows, n_in)`` (sensor units): row k is added to
         the law's k-th sample after the switch-on. The one stream of both engines: the numpy loop
-        reads it row by row (:meth:`sample`), the C loop gets it whole (:mod:`harness.cloop`)."""
+        reads it row by row (:meth:`sample`), the C loop gets it whole (:mod:`harness.plant.cloop`)."""
         sigma = np.atleast_1d(np.asarray(self.noise, float))
         z = np.random.default_rng(self.seed).standard_normal((int(n_rows), sigma.size))
         return z * sigma
@@ -88,7 +88,7 @@ class LoopResult:
 
 
 PLANTS = ("c", "numpy")
-"""The plant the numpy loop steps: ``"c"`` the compiled kernel (:class:`harness.cplant.CPlant`, the
+"""The plant the numpy loop steps: ``"c"`` the compiled kernel (:class:`harness.plant.cplant.CPlant`, the
 C loop's own plant, so both engines do the same floating-point operations), ``"numpy"`` the
 reference :class:`flutterquell.design.plant.ReducedPlant` (BLAS and LAPACK: equal to round-off,
 not bit for bit; see docs/explanation/sil-engine-agreement.md)."""
@@ -100,7 +100,7 @@ def _plant(setup, dt, electrical="short", sensors=None, shunts=None, plant="nump
         raise ValueError(f"plant: must be one of {PLANTS}, got {plant!r}")
     rom, case = setup.rom, setup.case
     if plant == "c":
-        from .cplant import CPlant
+        from .plant.cplant import CPlant
         cls = CPlant
     else:
         cls = ReducedPlant

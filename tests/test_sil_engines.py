@@ -2,7 +2,7 @@
 
 ``--engine c`` runs the whole loop in C with the firmware linked in; ``--engine python`` runs the
 numpy loop (harness/loop.py: noise, ADC, delay, hold, switch-on, hand-over) calling the
-firmware's cffi build, stepping the same compiled plant (harness/cplant.py). The two do the
+firmware's cffi build, stepping the same compiled plant (harness/plant/cplant.py). The two do the
 same floating-point operations in the same order, so every history is identical and every
 metric agrees to 1e-9 (the issue's criterion) in every scenario, the quantised one included.
 
@@ -21,7 +21,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from flutterquell.harness import build, loop, plant_setup, sil
+from flutterquell.harness import build, loop, sil
+from flutterquell.harness.plant import setup as plant_setup
 
 GEN = Path(__file__).resolve().parents[1] / "firmware_c" / "generated"
 REL = 1e-9
