@@ -35,7 +35,7 @@ def status_names(bits: int) -> list[str]:
 def draw(rng, spec: dict) -> dict:
     """The scheduling-input errors of one sample, drawn from ``rng`` in a fixed order (never
     reorder): the relative lambda bias, the temperature bias (K), and whether each reading is
-    flagged invalid (``spec["scheduling"]``, :class:`harness.campaign_spec.Scheduling`)."""
+    flagged invalid (``spec["scheduling"]``, :class:`harness.campaign.spec.Scheduling`)."""
     s = spec["scheduling"]
     return {"schedule_lambda_bias": float(s["lambda_bias"] * rng.uniform(-1.0, 1.0)),
             "schedule_temperature_bias_K": float(s["temperature_bias_K"] * rng.uniform(-1.0, 1.0)),

@@ -2,7 +2,7 @@
 
 A design folder holds ``design.json`` (with the case text, patch elements, basis, sensors,
 shunts and scenario times, so the nonlinear plant is rebuilt from it alone and nothing is
-re-designed: :mod:`harness.plant_setup`) and ``firmware/`` (the generated C). Each scenario runs the firmware
+re-designed: :mod:`harness.plant.setup`) and ``firmware/`` (the generated C). Each scenario runs the firmware
 against the nonlinear reduced plant (:mod:`harness.loop`) and is judged by a criterion from
 the paper's claims:
 
@@ -33,7 +33,8 @@ from flutterquell.design import design_file
 from flutterquell.design.paper import PASSIVE_REDUCTION_PERCENT
 from flutterquell.design.suppression import PASSIVE_WINDOW, envelope, has_limit_cycle, settle_index, settled_within
 
-from . import loop, plant_setup, ramp
+from . import loop, ramp
+from .plant import setup as plant_setup
 
 UNITS = {"time": "s (t_on_s, t_end_s, duration_s, controlled_window_s, sample_period_s, *_time_s)",
          "rate": "Hz (sample_rate_hz: the firmware's rate in the scenario)",
@@ -42,7 +43,9 @@ UNITS = {"time": "s (t_on_s, t_end_s, duration_s, controlled_window_s, sample_pe
          "temperature": "K (temperature amplitudes and differences)"}
 """The units of results.json, stated once (its ``units`` key)."""
 ENGINES = ("c", "python")
-"""Loop engines: the compiled plant and loop (default) or the numpy reference plant."""
+"""Loop engines: the compiled plant and loop (default), or the numpy loop with the firmware's cffi
+wrappers stepping the same compiled plant (``plant="numpy"`` in :func:`run_scenarios`: the numpy
+reference plant instead, equal to round-off only; see docs/explanation/sil-engine-agreement.md)."""
 
 
 @dataclass
@@ -93,7 +96,7 @@ def timing(Ts: float, t_on: float, t_end: float) -> dict:
 
 
 def load_setup(design: dict):
-    """``(case, reduced setup)`` of a design, rebuilt from design.json (:mod:`harness.plant_setup`)."""
+    """``(case, reduced setup)`` of a design, rebuilt from design.json (:mod:`harness.plant.setup`)."""
     dp = plant_setup.load(design)
     return dp.case, dp.setup
 
@@ -117,19 +120,22 @@ def passive_criterion(claim: float | None, m: dict) -> tuple[str, bool]:
 
 
 def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False, progress=None,
-                  firmware=None, engine: str = "c") -> list[Scenario]:
+                  firmware=None, engine: str = "c", plant: str = "c") -> list[Scenario]:
     """All scenarios of one design. ``shunt_fw_factory(Ts)`` builds the shunt firmware at Ts.
 
     ``firmware`` (a :class:`harness.build.Firmware`) with ``engine="c"`` (the default) runs
-    every scenario in C (:mod:`harness.cloop`: the compiled plant with that firmware linked
+    every scenario in C (:mod:`harness.plant.cloop`: the compiled plant with that firmware linked
     in; ``active_fw`` and ``shunt_fw_factory`` are then unused); ``engine="python"`` or no
-    ``firmware`` runs the numpy plant with the firmware objects (:mod:`harness.loop`).
+    ``firmware`` runs the numpy loop (:mod:`harness.loop`) with the firmware objects, stepping
+    ``plant`` (:data:`harness.loop.PLANTS`: "c" the compiled plant, "numpy" the reference).
     """
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    if plant not in loop.PLANTS:
+        raise ValueError(f"plant must be one of {loop.PLANTS}, got {plant!r}")
     say = progress or (lambda msg: None)
     dp = plant_setup.load(design)
-    run = _Runner(dp, active_fw, shunt_fw_factory, firmware if engine == "c" else None, engine)
+    run = _Runner(dp, active_fw, shunt_fw_factory, firmware if engine == "c" else None, engine, plant)
     out = []
 
     if design.get("active") is not None:
@@ -260,13 +266,13 @@ def _passive_scenarios(run, dp, case_name: str, quick: bool, say) -> list:
 class _Runner:
     """The scenario loops of one design: compiled (``firmware`` given) or numpy."""
 
-    def __init__(self, dp, active_fw, shunt_fw_factory, firmware, engine):
+    def __init__(self, dp, active_fw, shunt_fw_factory, firmware, engine, plant="c"):
         self.dp, self.active_fw, self.shunt_fw_factory = dp, active_fw, shunt_fw_factory
-        self.firmware, self.engine = firmware, engine
+        self.firmware, self.engine, self.plant = firmware, engine, plant
         self._mod = None
 
     def _compiled(self, sc):
-        from . import cloop
+        from .plant import cloop
         if self._mod is None:
             self._mod = cloop.loop_module(self.firmware) if self.firmware is not None else cloop._ideal_module()
         return cloop.run_scenario(self.dp, self.firmware, sc, module=self._mod)
@@ -274,19 +280,19 @@ class _Runner:
     def active(self, path=None, u_limit=None):
         dp = self.dp
         if self.firmware is not None:
-            from .cloop import ScenarioConfig
+            from .plant.cloop import ScenarioConfig
             return self._compiled(ScenarioConfig("active", dp.Ts, dp.t_on, dp.t_end, path=path, u_limit=u_limit))
         fw = _Limited(self.active_fw, u_limit) if u_limit else self.active_fw
-        return loop.run_active(dp.setup, dp.sensors, fw, dp.Ts, dp.t_on, dp.t_end, path=path)
+        return loop.run_active(dp.setup, dp.sensors, fw, dp.Ts, dp.t_on, dp.t_end, path=path, plant=self.plant)
 
     def shunt(self, Ts, t_on, t_end, ideal=None):
         compiled = self.firmware is not None or (ideal is not None and self.engine == "c")
         if compiled:
-            from .cloop import ScenarioConfig
+            from .plant.cloop import ScenarioConfig
             kind = "ideal" if ideal is not None else "shunt"
             return self._compiled(ScenarioConfig(kind, Ts, t_on, t_end, shunts=ideal))
         fw = None if ideal is not None else self.shunt_fw_factory(Ts)
-        return loop.run_shunt(self.dp.setup, fw, Ts, t_on, t_end, ideal=ideal)
+        return loop.run_shunt(self.dp.setup, fw, Ts, t_on, t_end, ideal=ideal, plant=self.plant)
 
 
 class _Limited:
@@ -315,10 +321,12 @@ def shunt_period(design: dict) -> float:
     return float(s0["sample_period_s"] if "sample_period_s" in s0 else design["active"]["sample_period_s"])
 
 
-def rate_sweep(design: dict, shunt_fw_factory, rates=(20000, 10000, 5000, 2500), engine: str = "c") -> list[dict]:
+def rate_sweep(design: dict, shunt_fw_factory, rates=(20000, 10000, 5000, 2500), engine: str = "c",
+               plant: str = "c") -> list[dict]:
     """Synthetic-shunt suppression versus its rate (plant step 5e-5 s, or the period if longer).
 
-    ``engine="c"``: the compiled plant and loop calling the (Python) law back each period."""
+    ``engine="c"``: the compiled plant and loop calling the (Python) law back each period;
+    ``"python"``: the numpy loop stepping ``plant`` (as :func:`run_scenarios`)."""
     dp = plant_setup.load(design)
     setup, t_on, t_end = dp.setup, dp.t_on, dp.t_end
     rows = []
@@ -331,11 +339,12 @@ def rate_sweep(design: dict, shunt_fw_factory, rates=(20000, 10000, 5000, 2500),
             rows.append({"rate_hz": rate, "error": str(e)})
             continue
         if engine == "c":
-            from . import cloop
+            from .plant import cloop
             t_p = t_on + PASSIVE_WINDOW * (t_end - t_on)
             r = cloop.run_scenario(dp, None, cloop.ScenarioConfig("shunt", Ts, t_on, t_p, substeps=sub), law=fw)
         else:
-            r = loop.run_shunt(setup, fw, Ts, t_on, t_on + PASSIVE_WINDOW * (t_end - t_on), substeps=sub)
+            r = loop.run_shunt(setup, fw, Ts, t_on, t_on + PASSIVE_WINDOW * (t_end - t_on), substeps=sub,
+                               plant=plant)
         rows.append({"rate_hz": rate, "amplitude_reduction_percent": r.metrics["amplitude_reduction_percent"],
                      "suppressed": bool(_complete(r.metrics, 0.05))})
     return rows

@@ -19,7 +19,7 @@ from tests.envelope_helpers import make_tiny_scheduled
 
 
 def test_scheduling_spec_defaults_and_keyed_refusals():
-    from flutterquell.harness import campaign_spec as cs
+    from flutterquell.harness.campaign import spec as cs
     d = cs.CampaignSpec().resolved()["scheduling"]
     assert d == {"lambda_bias": 0.02, "temperature_bias_K": 1.0, "invalid_probability": 0.0}
     for data, msg in (({"scheduling": {"noise": 0.1}}, "scheduling.noise: unknown key"),
@@ -124,7 +124,7 @@ def test_report_shows_both_maps_and_their_coverage(tmp_path):
 
 
 def test_campaign_summary_counts_the_status_bits():
-    from flutterquell.harness.campaign import schedule_status_counts
+    from flutterquell.harness.campaign.runner import schedule_status_counts
     def row(i, bits, passed):
         return {"id": i, "passed": passed, "metrics": {"active": {"schedule_status_bits": bits}}}
     rows = [row(0, [], True), row(1, ["lambda_clipped"], False), row(2, ["lambda_clipped", "input_invalid"], True)]
@@ -209,7 +209,9 @@ def test_campaign_sample_reads_the_spec_errors_and_records_the_bits(sched_dir, t
     clipped bit is set exactly when that reading is beyond the grid's 460 (the firmware's rule,
     from design.json's grid); invalid_probability 1 sets input_invalid; the fixed-gain firmware of
     the same design ignores the errors (the same run with and without them)."""
-    from flutterquell.harness import campaign_sample, campaign_spec, cluster, fixed_gain
+    from flutterquell.harness import cluster, fixed_gain
+    from flutterquell.harness.campaign import sample as campaign_sample
+    from flutterquell.harness.campaign import spec as campaign_spec
     from flutterquell.design import design_file
     _, (lo, hi), (tlo, thi) = _grid(sched_dir)
     base = {"run": {"scenarios": ["active"], "time_scale": 1.0},
