@@ -13,6 +13,7 @@ It reads ``design.json`` and the generated firmware and never re-designs:
 * :mod:`.fmu` (units, plant, spec, fmi3, cosim): FMI co-simulation units;
 * :mod:`.envelope` (with :mod:`.operating_point`, :mod:`.stability`, :mod:`.engine`): the
   flight envelope of the fixed firmware (:mod:`.fixed_gain`: a gain-scheduled design's
-  single-point law beside it; :mod:`.schedule_inputs`: the scheduling inputs and status bits); :mod:`.campaign` (runner, spec, sample, with
-  :mod:`.cluster`): Monte-Carlo campaigns on Dask.
+  single-point law beside it; :mod:`.schedule_inputs`: the scheduling inputs and status
+  bits); :mod:`.campaign` (runner, spec, sample, with :mod:`.cluster`): Monte-Carlo campaigns
+  on Dask.
 """

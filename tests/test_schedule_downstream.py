@@ -134,6 +134,10 @@ def test_campaign_summary_counts_the_status_bits():
     assert got["input_invalid"] == {"samples": 1, "failures": 0}
     assert got["temperature_clipped"] == {"samples": 0, "failures": 0}
     assert schedule_status_counts([{"id": 0, "passed": True, "metrics": {"active": {}}}]) is None
+    from flutterquell.report.sections.envelope import campaign_rows
+    rows = dict(campaign_rows({"samples": 3, "failures": 1, "schedule_status": got}))
+    assert [v for k, v in rows.items() if k.startswith("gain-scheduled")] == [
+        "none 1 (0), lambda_clipped 2 (1), temperature_clipped 0 (0), input_invalid 1 (0)"]
 
 
 # ---------------------------------------------------------------------------------- slow

@@ -186,7 +186,7 @@ def schedule_status_counts(rows: list[dict]) -> dict | None:
     """Per scheduling status bit of a gain-scheduled firmware (``metrics.active.schedule_status_bits``,
     :mod:`harness.schedule_inputs`; "none": inside the grid, inputs valid) the evaluated samples
     that ended with it set and the failures among them; None for a fixed-gain firmware."""
-    from .schedule_inputs import STATUS_BITS
+    from ..schedule_inputs import STATUS_BITS
     act = [(r, (r.get("metrics") or {}).get("active") or {}) for r in rows]
     act = [(r, a) for r, a in act if "schedule_status_bits" in a]
     if not act:
@@ -292,6 +292,9 @@ def format_summary(s: dict) -> str:
         lines.insert(1, f"{s['errors']} samples could not be evaluated (not counted as failures; ids "
                         f"{', '.join(map(str, ids[:10]))}{' ...' if len(ids) > 10 else ''}): see their "
                         f"'error' in {DIRNAME}/{SAMPLES}")
+    if s.get("schedule_status"):
+        lines.append("scheduling status (samples, failed): " + ", ".join(
+            f"{k} {v['samples']} ({v['failures']})" for k, v in s["schedule_status"].items()))
     top = sorted(((abs(v["score"]), k, v["score"]) for k, v in s["sensitivity"].items() if v["score"] is not None),
                  reverse=True)[:5]
     if top:

@@ -145,6 +145,11 @@ def campaign_rows(summary: dict) -> list:
             ["pass threshold (score)", fmt(summary.get("pass_fraction"))],
             ["worst samples", ", ".join(f"#{w.get('id')} (score {fmt(w.get('score'), 3)})"
                                         for w in summary.get("worst") or []) or "–"]]
+    st = summary.get("schedule_status")
+    if isinstance(st, dict) and st:
+        rows.append(["gain-scheduled firmware: status bits at the end of a sample (samples, of them failed)",
+                     ", ".join(f"{k} {fmt(as_dict(v).get('samples'))} ({fmt(as_dict(v).get('failures'))})"
+                               for k, v in st.items())])
     sens = as_dict(summary.get("sensitivity"))
     top = sorted(((abs(v["score"]), k, v["score"]) for k, v in sens.items()
                   if isinstance(v, dict) and isinstance(v.get("score"), (int, float))), reverse=True)[:6]
