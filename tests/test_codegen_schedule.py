@@ -280,7 +280,7 @@ def test_fmu_controller_takes_the_scheduling_inputs(sched_dir, tmp_path, ntype, 
     from fmpy.fmi2 import FMU2Slave
     from fmpy.fmi3 import FMU3Slave
 
-    from flutterquell.harness import fmu
+    from flutterquell.harness.fmu import units as fmu
     folder = tmp_path / "d"
     folder.mkdir()
     shutil.copyfile(sched_dir / "design.json", folder / "design.json")
