@@ -3,7 +3,7 @@ memory discipline under ASan, and the refusals (bad options, bad step, no shunts
 
 The units wrap paper-single's firmware, generated afresh by the current codegen into each
 test folder (tests.fmu_helpers.fresh_design). The co-simulation tests run the SIL
-scenarios of :mod:`harness.loop` (`flutterquell sil --engine python`: the numpy plant) with
+scenarios of :mod:`harness.loop` (the numpy loop, with its default numpy plant) with
 FMPy as the master of the unit in place of the cffi module of the same firmware: the unit
 compiles the very same C, so every amplitude must agree to round-off (1e-9 relative: another
 compiler invocation may contract or reorder floating-point operations; observed: identical).
@@ -24,7 +24,9 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy")
 
-from flutterquell.harness import build, cosim, fmu, loop, plant_setup, sil  # noqa: E402 (after the importorskip / path set-up above)
+from flutterquell.harness import build, loop, sil  # noqa: E402 (after the importorskip / path set-up above)
+from flutterquell.harness.fmu import cosim, units as fmu  # noqa: E402
+from flutterquell.harness.plant import setup as plant_setup  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402 (after the importorskip / path set-up above)
 
 from flutterquell.cli import main  # noqa: E402 (after the importorskip / path set-up above)
@@ -46,7 +48,7 @@ def units(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def plant_single():
-    """The plant, sensors and scenario of paper-single, from its design.json (harness.plant_setup)."""
+    """The plant, sensors and scenario of paper-single, from its design.json (harness.plant.setup)."""
     return plant_setup.load(json.loads((SINGLE / "design.json").read_text()))
 
 
