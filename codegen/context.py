@@ -230,9 +230,6 @@ class RenderContext(_Checked):
     tv_sched: Lines = doc("test_vectors.h rows of the schedule cases: inputs, expected status and K")
     tv_sched_n: str = doc("number of schedule cases, unsigned C literal")
     tv_sched_point: Lines = doc("(lambda, temperature) of the test vectors' operating point, C literals")
-    tv_sched_tol: str = doc("absolute tolerance of the schedule cases' K entries, C literal")
-    sched_frac: int = doc("fixed point: fraction bits of the cell fractions (the weights have twice as many)")
-    sched_weight_bits: int = doc("fixed point: fraction bits of the four bilinear weights (they sum to 2^this)")
     # operation counts
     mac_output: int = doc("multiply-adds of the controller's output half per step")
     mac_update: int = doc("multiply-adds of the controller's update half per step")
@@ -302,6 +299,7 @@ class FloatContext(RenderContext):
     a2_zero: bool = doc("every shunt biquad has a2 = 0 (the a2 term is left out)")
     tv_rtol: str = doc("relative tolerance of the test vectors, C literal")
     tv_u_max: str = doc("the command limit u_max (dimensionless), C literal, for the test runner")
+    tv_sched_tol: str = doc("absolute tolerance of the schedule cases' K entries, C literal")
 
     def __post_init__(self):
         super().__post_init__()
@@ -317,6 +315,7 @@ class FixedContext(RenderContext):
     patches: tuple[FixedPatchRow, ...] = doc("the patches, in command order, with their formats")
     shunts: tuple[FixedShuntRow, ...] = doc("the shunts, with integer coefficients and formats")
     ctl_tables: tuple[FixedCoefficientTable, ...] = doc("the controller's integer tables and shifts")
+    sched_tables: tuple[FixedCoefficientTable, ...] = doc("the const integer grid tables <prefix>_G_* (scheduled)")
     headroom_txt: str = doc("headroom factor of the formats over the measured signal ranges")
     input_headroom_txt: str = doc("least full scale of an input's format over its declared range")
     tv_u_ref: tuple[VectorRow, ...] = doc("double reference commands rounded to u's format [codes]")
@@ -325,6 +324,8 @@ class FixedContext(RenderContext):
     tv_u_max: Lines = doc("initialiser lines of the command limit per patch, in u's format [codes]")
     tv_valid: Lines = doc("initialiser lines of the in.valid sensor mask per step")
     tv_shunt_valid: Lines = doc("initialiser lines of the in.valid shunt-voltage mask per step")
+    sched_frac: int = doc("fixed point: fraction bits of the cell fractions (the weights have twice as many)")
+    sched_weight_bits: int = doc("fixed point: fraction bits of the four bilinear weights (they sum to 2^this)")
     ranges_text: str = doc("the signal_ranges.json text written beside the firmware", template=False)
 
     def __post_init__(self):

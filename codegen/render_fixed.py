@@ -338,6 +338,8 @@ def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ra
         "fixed_point_json": json.dumps(fixed_info, sort_keys=True),
         "ranges_text": json.dumps(ranges, indent=1, sort_keys=True) + "\n",
     })
+    from .scheduled import WEIGHT_FRAC
+    ctx.update(sched_frac=WEIGHT_FRAC, sched_weight_bits=2 * WEIGHT_FRAC)
     if sched is not None:
         ctx.update(sched)
     ctx.update(one_law_fields(original, prefix, (RANGES_FILE,)))

@@ -18,8 +18,7 @@ from .render import CodegenError, CodegenImpossibleError, check_implementable, c
 
 NO_SCHEDULE = {"scheduled": False, "sched_tables": (), "sched_ncx": 0, "sched_has_D": False, "sched_has_yoff": False,
                "sched_header": (), "sched_consts": (), "schedule_json": "null", "mac_schedule": 0,
-               "tv_sched": (), "tv_sched_n": "0u", "tv_sched_point": ("0", "0"), "tv_sched_tol": "0",
-               "sched_frac": sch.WEIGHT_FRAC, "sched_weight_bits": 2 * sch.WEIGHT_FRAC}
+               "tv_sched": (), "tv_sched_n": "0u", "tv_sched_point": ("0", "0")}
 """The schedule fields of a fixed-gain firmware (nothing printed)."""
 
 
@@ -250,8 +249,7 @@ def fixed_schedule(design: dict, base, ranges: dict, headroom: float, P: str, pr
                                                                     + m * nx + p)}, sort_keys=True),
         "mac_schedule": 4 * (nx * p + m * p + nx * (nx + m) + p * nx + p * m + m * nx + p),
         "tv_sched": rows, "tv_sched_n": f"{len(rows)}u", "tv_sched_point": (str(lam_q), str(T_q)),
-        "tv_sched_tol": "0", "sched_tables": fixed_grid_tables(FS, prefix, P),
-        "sched_frac": sch.WEIGHT_FRAC, "sched_weight_bits": 2 * sch.WEIGHT_FRAC, "tab": "s->",
+        "sched_tables": fixed_grid_tables(FS, prefix, P), "tab": "s->",
     }
     if status != 0:
         raise CodegenError("internal: the test point is outside the grid")      # pragma: no cover

@@ -97,8 +97,9 @@ def test_row_fields_are_exactly_the_attributes_the_templates_read(numeric_type):
     for name in _templates(numeric_type):
         _walk(_parse(name), numeric_type, read, {})
     row_fields = {f.name for f in dataclasses.fields(ctx_type) if cx.row_type(ctx_type, f.name)}
-    assert row_fields == {"sensors", "patches", "shunts", "ctl_tables", "tv_y", "tv_u", "tv_volts", "tv_v",
-                          "tv_i"} | ({"tv_u_ref", "tv_volts_ref", "tv_i_ref"} if numeric_type == "fixed" else set())
+    fixed_rows = {"tv_u_ref", "tv_volts_ref", "tv_i_ref"} if numeric_type == "fixed" else set()
+    assert row_fields == {"sensors", "patches", "shunts", "ctl_tables", "sched_tables", "tv_y", "tv_u", "tv_volts",
+                          "tv_v", "tv_i"} | fixed_rows
     for field in row_fields:
         row = cx.row_type(ctx_type, field)
         assert read.get(field) == {f.name for f in dataclasses.fields(row)}, (field, row.__name__)
