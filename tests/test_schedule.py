@@ -284,3 +284,39 @@ def test_sil_ramps_run_the_generated_firmware(tiny_scheduled, tmp_path):
         assert rec["criterion"] == sil.RAMP_CRITERION and rec["mode"] == "active"
     assert scen["ramp-lambda"].passed
     assert sil.ramp_scenarios({**d, "schedule": None}, fw.controller()) == []
+
+
+@pytest.mark.slow
+def test_both_engines_give_the_scheduled_firmware_the_operating_point(tiny_scheduled, tmp_path):
+    """At an off-design point (lambda 1.5 x the design's, T 0.6 x buckling) the compiled loop (the
+    glue's fqg_schedule) and the numpy loop (Controller.set_operating_point) run the scheduled
+    firmware identically, bit for bit (the python engine steps the same compiled plant), and not
+    as the robust set would: the scheduling input reached the firmware in both."""
+    import numpy as np
+
+    from flutterquell.codegen.generate import generate
+    from flutterquell.design import design_file
+    from flutterquell.harness import build, engine, operating_point
+    d, _ = tiny_scheduled
+    (tmp_path / "design.json").write_text(design_file.dumps(d))
+    fw = build.build(generate(tmp_path, "double"), cache_dir=tmp_path / "cache")
+    nominal = operating_point.load_nominal(tmp_path)
+    setup = operating_point.setup_at(nominal.setup, 1.5 * nominal.lam, 0.6 * nominal.T_buckling)
+    runs = {e: engine.run_loop("active", setup, nominal.Ts, 0.05, 0.1, firmware=fw, sensors=nominal.sensors,
+                               engine=e) for e in engine.ENGINES}
+    # exact: both engines do the same floating-point operations in the same order
+    np.testing.assert_array_equal(runs["c"].command, runs["python"].command)
+
+    class Robust:                       # the same firmware held on its robust set (invalid inputs)
+        def __init__(self):
+            self.c = fw.controller()
+
+        def reset(self):
+            self.c.set_operating_point(float("nan"), 0.0)
+            self.c.reset()
+
+        def step(self, y):
+            return self.c.step(y)
+    rob = engine.run_loop("active", setup, nominal.Ts, 0.05, 0.1, firmware=Robust(), sensors=nominal.sensors,
+                          engine="python")
+    assert not np.array_equal(rob.command, runs["python"].command)
