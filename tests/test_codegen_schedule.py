@@ -54,11 +54,15 @@ def sched_fw(sched_dir, tmp_path_factory):
     return {t: generate(sched_dir, t, out_dir=root / t, ranges=r if t == "fixed" else None) for t in TYPES}
 
 
+FG_TYPES = ("float", "fixed")
+"""The fixed-gain comparisons: float stands for double too (one template for both)."""
+
+
 @pytest.fixture(scope="module")
 def fixed_gain_fw(fixed_gain_dir, tmp_path_factory):
     root = tmp_path_factory.mktemp("fg_fw")
     r = _ranges(fixed_gain_dir)
-    return {t: generate(fixed_gain_dir, t, out_dir=root / t, ranges=r if t == "fixed" else None) for t in TYPES}
+    return {t: generate(fixed_gain_dir, t, out_dir=root / t, ranges=r if t == "fixed" else None) for t in FG_TYPES}
 
 
 @pytest.fixture(scope="module")
@@ -105,7 +109,7 @@ def test_scheduled_arm_build_every_type(sched_fw, tmp_path, opt):
 
 def test_manifest_lists_the_grid_and_output_macs_are_unchanged(sched_fw, fixed_gain_fw):
     """mac_output of the scheduled law = the fixed-gain law of the same size; the grid is listed."""
-    for t in TYPES:
+    for t in FG_TYPES:
         ms = json.loads((sched_fw[t] / "manifest.json").read_text())
         mf = json.loads((fixed_gain_fw[t] / "manifest.json").read_text())
         assert ms["multiply_adds"]["controller_output"] == mf["multiply_adds"]["controller_output"]
@@ -121,7 +125,7 @@ def _function(text: str, name: str) -> str:
     return text[i:j]
 
 
-@pytest.mark.parametrize("ntype", TYPES)
+@pytest.mark.parametrize("ntype", FG_TYPES)
 def test_output_half_is_the_fixed_gain_output_on_the_working_tables(sched_fw, fixed_gain_fw, ntype):
     """P_output of the scheduled law is the fixed-gain one with the tables read from the state
     (s->KM instead of the static table) plus the status copy: the same multiply-adds, no blend."""
