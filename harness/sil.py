@@ -214,8 +214,9 @@ class RampScenario(Scenario):
 def ramp_scenarios(design: dict, law, say=None) -> list:
     """``ramp-lambda`` and ``ramp-temperature`` of a gain-scheduled design, the law (the firmware
     through cffi, or a Python law) getting the ramp's operating point; a fixed-gain design has
-    none (:data:`RAMP_SKIPPED`)."""
-    if design.get("schedule") is None or law is None:
+    none (:data:`RAMP_SKIPPED`), and a law without ``set_operating_point`` (e.g. the fixed-gain
+    reference the signal-range measurement records) has no input to follow: none either."""
+    if design.get("schedule") is None or law is None or not hasattr(law, "set_operating_point"):
         return []
     from . import operating_point
     say = say or (lambda msg: None)

@@ -3,6 +3,7 @@ schedule is judged with, the bilinear interpolation with clipping, and the toler
 from __future__ import annotations
 
 import copy
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -320,3 +321,31 @@ def test_both_engines_give_the_scheduled_firmware_the_operating_point(tiny_sched
     rob = engine.run_loop("active", setup, nominal.Ts, 0.05, 0.1, firmware=Robust(), sensors=nominal.sensors,
                           engine="python")
     assert not np.array_equal(rob.command, runs["python"].command)
+
+
+@pytest.fixture(scope="module")
+def single_scheduled(tmp_path_factory):
+    """paper-single scheduled on a 3 x 3 grid over its default envelope (about 15 min to design)."""
+    import json
+
+    from flutterquell.design import design_file
+    from flutterquell.design.case import load_case
+    from flutterquell.design.designer import design_case
+    src = (Path(__file__).resolve().parent.parent / "design" / "cases" / "paper-single.toml").read_text()
+    p = tmp_path_factory.mktemp("single") / "paper-single-sched.toml"
+    p.write_text(src + '\n[envelope]\ngrid = [3, 3]\nschedule = "scheduled"\n')
+    d, _ = design_case(load_case(str(p)), verify=False)
+    return json.loads(design_file.dumps(d))
+
+
+@pytest.mark.slow
+def test_paper_single_scheduled_firmware_passes_both_ramps(single_scheduled, tmp_path):
+    """paper-single, 3 x 3 grid, the float firmware (the M4F's type) in the SIL ramps: both hold."""
+    from flutterquell.codegen.generate import generate
+    from flutterquell.design import design_file
+    from flutterquell.harness import build, sil
+    (tmp_path / "design.json").write_text(design_file.dumps(single_scheduled))
+    fw = build.build(generate(tmp_path, "float"), cache_dir=tmp_path / "cache")
+    scen = sil.ramp_scenarios(single_scheduled, fw.controller())
+    assert [s.name for s in scen] == ["ramp-lambda", "ramp-temperature"]
+    assert all(s.passed for s in scen), [s.to_json() for s in scen]
