@@ -313,3 +313,29 @@ def test_fmu_controller_takes_the_scheduling_inputs(sched_dir, tmp_path, ntype, 
     unit.freeInstance()
     assert got == [sl.STATUS_INPUT_INVALID, 0, sl.STATUS_LAMBDA_CLIPPED, sl.STATUS_INPUT_INVALID,
                    sl.STATUS_T_CLIPPED]
+
+
+@needs_cc
+@pytest.mark.skipif(__import__("platform").machine() not in ("x86_64", "AMD64"),
+                    reason="bit-exact replay assumes no fused multiply-add (x86-64 without -march: SSE2, no FMA)")
+@pytest.mark.parametrize("ntype", ["double", "float"])
+def test_reference_replays_the_loaded_tables_bit_for_bit(sched_dir, sched_fw, cffi_cache, ntype):
+    """codegen.scheduled.ScheduledCoefficients.at replays the firmware's blend and K M operation by
+    operation in the numeric type: the working tables K, AB and KM are the reference's, bit for bit,
+    at random operating points inside and outside the grid (so the test vectors' bound, derived on
+    the reference's tables, is derived on the firmware's own)."""
+    from flutterquell.harness.build import build
+    d = json.loads((sched_dir / "design.json").read_text())
+    ctl = build(sched_fw[ntype], cache_dir=cffi_cache).controller()
+    dt = ctl_dtype(ntype)
+    S = sch.ScheduledCoefficients.from_design(d, ntype, ref.ControllerCoefficients.from_design(d, ntype))
+    rng = np.random.default_rng(11)
+    for lam, T in zip(rng.uniform(40.0, 460.0, 60), rng.uniform(-5.0, 36.0, 60)):
+        lam, T = float(dt(lam)), float(dt(T))
+        ctl.set_operating_point(lam, T)
+        ctl.update()
+        cc, st = S.at(lam, 1, T, 1)
+        got = {k: np.frombuffer(ctl._ffi.buffer(getattr(ctl.state, k)), dtype=dt) for k in ("K", "AB", "KM")}
+        # exact: the same IEEE operations in the same order (no contraction on this host)
+        assert np.array_equal(got["K"], cc.K.ravel()) and np.array_equal(got["KM"], cc.KM.ravel())
+        assert np.array_equal(got["AB"], np.hstack([cc.A, cc.B]).ravel()) and ctl.schedule_status == st
