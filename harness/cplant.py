@@ -75,10 +75,12 @@ typedef struct {
     const double *c0; const double *c1; const double *c2t; const double *c3s; const double *c2f;
     const double *c3f; const double *Kgi; const double *bi; const double *Mdiag; const double *C;
     const double *scale; const double *rows; const double *Wq; const double *Cs; const double *Csinv;
+    int reuse_steps;
 } fq_plant_model;
 typedef struct { double t; double *w, *wd, *wdd; double *V, *Q, *I; } fq_plant_outputs;
 typedef struct {
     int mode, n, np, ns, N, m, npair, nqt, nqp;
+    int max_iter, reuse_steps; int age; long tangents;
     long k; double t; long iterations; int status; double last_err;
     double *x, *v, *a, *Qh, *Ih;
     fq_plant_outputs out;
@@ -92,6 +94,31 @@ void fq_plant_set_state(fq_plant *p, double t, long k, const double *x, const do
 int fq_plant_step(fq_plant *p, const double *u);
 int fq_plant_run(fq_plant *p, long nsteps, const double *u, double *w0);
 void fq_plant_update_outputs(fq_plant *p);
+"""
+
+BATCH_CDEF = """
+typedef struct {
+    int mode, n, np, ns, N, m, npair, nqt, nqp;
+    int B, tiles, level;
+    double dt;
+    int max_iter, reuse_steps;
+    long *k, *iterations, *tangents;
+    int *status, *age;
+    double *last_err;
+    double *w, *wd, *wdd, *V, *Q, *I, *Qm;
+    ...;
+} fq_batch;
+int fq_batch_init(fq_batch *b, const fq_plant_model *models, int B, int level_cap);
+int fq_batch_init_shared(fq_batch *b, const fq_plant_model *models, int B, int level_cap,
+                         const fq_plant_model *cubic, const double *cubic_scale);
+void fq_batch_free(fq_batch *b);
+int fq_batch_cpu_level(void);
+void fq_batch_reset(fq_batch *b, const unsigned char *mask, const double *x0, const double *v0, const double *Q0);
+int fq_batch_step(fq_batch *b, const double *u, const unsigned char *mask);
+void fq_batch_set_k(fq_batch *b, int lane, long k);
+void fq_batch_get_state(const fq_batch *b, int lane, double *x, double *v, double *a, double *Q, double *I);
+void fq_batch_get_outputs(const fq_batch *b, int lane, double *w, double *wd, double *wdd, double *V,
+                          double *Q, double *I, double *Qm);
 """
 
 
@@ -136,18 +163,55 @@ def build_key(flags) -> str:
 
 
 def _compile_objects(sources, include_dirs, flags, tmp: Path) -> list[str]:
-    """Compile C sources to position-independent objects with their own flags (the plant kernels)."""
+    """Compile C sources to position-independent objects with their own flags (the plant kernels);
+    an entry ``(source, flags, stem)`` is compiled with its own flags (one level of a kernel
+    compiled once per instruction set) instead of ``flags``."""
     import subprocess
     cc = os.environ.get("CC", "cc")
     objs = []
-    for src in sources:
-        obj = tmp / (Path(src).stem + ".o")
-        cmd = [cc, "-c", "-fPIC", *flags, *[f"-I{d}" for d in include_dirs], str(src), "-o", str(obj)]
+    for entry in sources:
+        src, fl, stem = entry if isinstance(entry, tuple) else (entry, flags, Path(entry).stem)
+        obj = tmp / (stem + ".o")
+        cmd = [cc, "-c", "-fPIC", *fl, *[f"-I{d}" for d in include_dirs], str(src), "-o", str(obj)]
         r = subprocess.run(cmd, capture_output=True, text=True, check=False)
         if r.returncode:
             raise fwbuild.BuildError(f"compiling {Path(src).name} failed:\n{r.stderr.strip()}")
         objs.append(str(obj))
     return objs
+
+
+BATCH_FLAGS = ["-std=gnu99", "-O3", "-fvisibility=hidden", "-fno-trapping-math", "-ffp-contract=off",
+               "-fno-strict-aliasing"]
+"""The batched kernel: no reassociation and no FMA contraction (its loops vectorise across lanes
+without either), so every instruction-set level gives the same bits."""
+BATCH_LEVELS = {"portable": 0, "x86-64-v3": 1, "x86-64-v4": 2}
+DISPATCH_ENV = "FLUTTERQUELL_KERNEL_DISPATCH"
+"""The highest level the batched kernel may use (``portable``, ``x86-64-v3``, ``x86-64-v4``;
+default: the highest this CPU runs): set ``portable`` to simulate a CPU without AVX2."""
+
+
+def batch_level_cap() -> int:
+    """The level cap of ``$FLUTTERQUELL_KERNEL_DISPATCH`` (default: no cap)."""
+    v = os.environ.get(DISPATCH_ENV, "").strip()
+    if not v or v == "auto":
+        return max(BATCH_LEVELS.values())
+    if v == "native":
+        raise fwbuild.BuildError(f"{DISPATCH_ENV}=native: name a level ({', '.join(BATCH_LEVELS)})")
+    if v not in BATCH_LEVELS:
+        raise fwbuild.BuildError(f"{DISPATCH_ENV}={v!r}: must be one of {', '.join(BATCH_LEVELS)} or auto")
+    return BATCH_LEVELS[v]
+
+
+def batch_kernels(extra=()) -> list:
+    """fq_batch.c (portable) and fq_batch_kernel.c once per level (portable, x86-64-v3, x86-64-v4)."""
+    x86 = platform.machine() in ("x86_64", "AMD64")
+    march = {"portable": ["-march=x86-64", "-mtune=generic"], "v3": ["-march=x86-64-v3"],
+             "v4": ["-march=x86-64-v4", "-mprefer-vector-width=512"]}
+    out = [(CSRC / "fq_batch.c", [*BATCH_FLAGS, *(march["portable"] if x86 else []), *extra], "fq_batch")]
+    for lv, fl in march.items():
+        out.append((CSRC / "fq_batch_kernel.c", [*BATCH_FLAGS, *(fl if x86 else []), f"-DFQ_BATCH_SUFFIX={lv}",
+                                                 *extra], f"fq_batch_kernel_{lv}"))
+    return out
 
 
 def compile_module(stem: str, cdef: str, source: str, sources: list, include_dirs: list,
@@ -160,7 +224,8 @@ def compile_module(stem: str, cdef: str, source: str, sources: list, include_dir
     import cffi
     h = hashlib.sha256()
     for f in list(sources) + list(kernels):
-        h.update(str(Path(f).name).encode() + b"\0" + Path(f).read_bytes())
+        f, fl, stem = f if isinstance(f, tuple) else (f, (), "")
+        h.update(str(Path(f).name).encode() + b"\0" + Path(f).read_bytes() + " ".join([stem, *fl]).encode())
     for d in include_dirs:
         for hdr in sorted(Path(d).glob("*.h")):
             h.update(hdr.name.encode() + b"\0" + hdr.read_bytes())
@@ -199,8 +264,10 @@ def plant_module(sanitize: bool = False):
     """The cffi module holding fq_plant.c alone."""
     k_flags = kernel_flags() + (fwbuild.SANITIZE_FLAGS if sanitize else [])
     link = fwbuild.SANITIZE_LINK if sanitize else []
-    return compile_module("_fqplant" + ("_san" if sanitize else ""), PLANT_CDEF, '#include "fq_plant.h"\n', [],
-                          [CSRC], fwbuild.BASE_FLAGS, link, [CSRC / "fq_plant.c"], k_flags)
+    san = fwbuild.SANITIZE_FLAGS if sanitize else []
+    return compile_module("_fqplant" + ("_san" if sanitize else ""), PLANT_CDEF + BATCH_CDEF,
+                          '#include "fq_plant.h"\n#include "fq_batch.h"\n', [],
+                          [CSRC], fwbuild.BASE_FLAGS, link, [CSRC / "fq_plant.c", *batch_kernels(san)], k_flags)
 
 
 def _q_block_cubic(ref: ReducedPlant, c3p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -254,23 +321,28 @@ def model_arrays(ref: ReducedPlant) -> dict:
     return {k: np.ascontiguousarray(v, dtype=np.float64) for k, v in arr.items()}
 
 
-def fill_model(ffi, md, ref: ReducedPlant, keep: list, x_limit: float = 0.0) -> None:
-    """Fill the cffi ``fq_plant_model *md`` from ``ref``; ``keep`` holds the buffers alive."""
+def fill_model(ffi, md, ref: ReducedPlant, keep: list, x_limit: float = 0.0, reuse_steps: int = 0) -> dict:
+    """Fill the cffi ``fq_plant_model *md`` from ``ref``; ``keep`` holds the buffers alive;
+    returns the arrays (:func:`model_arrays`)."""
     integ = ref.integrator
     md.mode = MODES[ref.electrical]
     md.n, md.n_patches, md.n_sensors = ref.rom.n, ref.rom.n_patches, len(ref.rows)
     md.dt, md.beta, md.gamma, md.rtol = integ.dt, integ.beta, integ.gamma, integ.rtol
     md.theta_refresh, md.max_iter, md.x_limit = THETA_REFRESH, integ.max_iter, x_limit
-    for k, v in model_arrays(ref).items():
+    md.reuse_steps = int(reuse_steps)
+    arrays = model_arrays(ref)
+    for k, v in arrays.items():
         keep.append(v)
         setattr(md, k, ffi.cast("const double *", ffi.from_buffer(v)))
+    return arrays
 
 
 class CPlant:
     """``ReducedPlant``'s constructor, ``reset``, ``step``, ``outputs``, ``get_state``/``set_state``."""
 
     def __init__(self, rom, lam: float, mu_over_mach: float = 0.01, dT: float = 0.0, dt: float = 1e-4,
-                 electrical: str = "short", shunts=None, sensors=None, x_limit: float = 0.0, module=None):
+                 electrical: str = "short", shunts=None, sensors=None, x_limit: float = 0.0, module=None,
+                 reuse_steps: int = 0):
         self.ref = ReducedPlant(rom, lam, mu_over_mach, dT, dt, electrical, shunts, sensors)
         self.rom, self.dt, self.dT, self.electrical = rom, dt, dT, electrical
         self._mod = module or plant_module()
@@ -278,7 +350,7 @@ class CPlant:
         self._ffi, self._lib = ffi, lib
         md = ffi.new("fq_plant_model *")
         keep: list = []
-        fill_model(ffi, md, self.ref, keep, x_limit)
+        fill_model(ffi, md, self.ref, keep, x_limit, reuse_steps)
         self._p = ffi.new("fq_plant *")
         st = lib.fq_plant_init(self._p, md)
         if st:
@@ -323,6 +395,11 @@ class CPlant:
     def iterations(self) -> int:
         """Newton iterations since the last reset."""
         return int(self._p.iterations)
+
+    @property
+    def tangents(self) -> int:
+        """Tangent evaluations (each with an LU factorisation) since the last reset."""
+        return int(self._p.tangents)
 
     def reset(self, x0=None, v0=None) -> None:
         """As :meth:`ReducedPlant.reset` (default: the mode-1 disturbance at rest)."""
@@ -398,3 +475,157 @@ class CPlant:
         """The outputs of the last step (copies, as :meth:`ReducedPlant.outputs` gives)."""
         w, wd, wdd, V, Q, I = (a.copy() for a in self._out)
         return Outputs(self.t, w, wd, wdd, V, Q, I)
+
+
+CUBIC_SHARE_RTOL = 1e-13
+"""A lane shares the reference cubic when its own differs from the scaled reference by at most
+this much relative to its largest coefficient (a few units of round-off of the FE projection;
+the trajectories then differ from the lane's own by round-off, far below the 1e-12 check)."""
+
+
+def cubic_scales(lanes: list[dict], ref: dict) -> np.ndarray | None:
+    """Per lane the factor s with lane cubic = s * reference cubic (``c3s`` and ``c3f`` of
+    :func:`model_arrays`), or None when some lane's cubic is not a multiple of the reference's.
+
+    s is the ratio at the reference's largest coefficient (one division: the same bits on every
+    machine, no BLAS reduction)."""
+    out = []
+    for a in lanes:
+        s = None
+        for key in ("c3f", "c3s"):
+            r, x = ref[key].ravel(), a[key].ravel()
+            if r.shape != x.shape:
+                return None
+            if not r.size:
+                continue
+            i = int(np.argmax(np.abs(r)))
+            if r[i] == 0.0:
+                if np.any(x):
+                    return None
+                continue
+            s = float(x[i] / r[i]) if s is None else s
+            if np.max(np.abs(x - s * r)) > CUBIC_SHARE_RTOL * max(float(np.max(np.abs(x))), 1e-300):
+                return None
+        out.append(1.0 if s is None else s)
+    return np.array(out)
+
+
+class CPlantBatch:
+    """B compiled plants stepped together (``harness/csrc/fq_batch.c``): each lane its own model.
+
+    ``refs``: the lanes' :class:`ReducedPlant` references (one electrical mode, sizes, dt and
+    Newton settings; every coefficient may differ, e.g. perturbed plants). Lanes are stepped
+    under a mask; a lane's numbers do not depend on B, on its position or on the kernel level
+    (``level``: 0 portable, 1 x86-64-v3, 2 x86-64-v4, chosen at init within
+    ``$FLUTTERQUELL_KERNEL_DISPATCH``) and equal :class:`CPlant`'s to round-off::
+
+        Bt = CPlantBatch([CPlant(...).ref for ...])
+        Bt.reset(); Bt.step(U)          # U: (B, n_patches); raises nothing: see Bt.status
+    """
+
+    def __init__(self, refs, x_limit: float = 0.0, reuse_steps: int = 0, module=None, level_cap=None,
+                 cubic_ref: ReducedPlant | None = None):
+        refs = list(refs)
+        if not refs:
+            raise ValueError("CPlantBatch: no plants")
+        self.refs, self.B = refs, len(refs)
+        self._mod = module or plant_module()
+        ffi, lib = self._mod.ffi, self._mod.lib
+        self._ffi, self._lib = ffi, lib
+        mds = ffi.new("fq_plant_model[]", self.B)
+        self._keep: list = []
+        arrs = [fill_model(ffi, mds[i], ref, self._keep, x_limit, reuse_steps) for i, ref in enumerate(refs)]
+        self._b = ffi.new("fq_batch *")
+        cap = batch_level_cap() if level_cap is None else int(level_cap)
+        self.cubic_scale = None
+        if cubic_ref is not None:
+            cub = ffi.new("fq_plant_model *")
+            ref_arr = fill_model(ffi, cub, cubic_ref, self._keep, x_limit, reuse_steps)
+            self.cubic_scale = cubic_scales(arrs, ref_arr)
+        if self.cubic_scale is not None:
+            sc = np.ascontiguousarray(self.cubic_scale, float)
+            self._keep.append(sc)
+            st = lib.fq_batch_init_shared(self._b, mds, self.B, cap, cub, self._ptr(sc))
+        else:
+            st = lib.fq_batch_init(self._b, mds, self.B, cap)
+        if st:
+            raise ValueError(f"fq_batch_init: {STATUS.get(st, st)} (one mode, size, dt and Newton setting per batch)")
+        self._owner = ffi.gc(self._b, lib.fq_batch_free)
+        b = self._b
+        self.m, self.np, self.ns, self.dt = b.m, b.np, b.ns, float(b.dt)
+        L = b.tiles * 8
+        self._status = np.frombuffer(ffi.buffer(b.status, 4 * L), np.int32)[:self.B]
+        self._k = np.frombuffer(ffi.buffer(b.k, 8 * L), np.int64)[:self.B]
+        self._it = np.frombuffer(ffi.buffer(b.iterations, 8 * L), np.int64)[:self.B]
+        self._tan = np.frombuffer(ffi.buffer(b.tangents, 8 * L), np.int64)[:self.B]
+        self._u = np.zeros((self.B, max(self.np, 1)))
+        self._mask = np.ones(self.B, np.uint8)
+
+    @property
+    def level(self) -> int:
+        """The kernel level in use (0 portable, 1 x86-64-v3, 2 x86-64-v4)."""
+        return int(self._b.level)
+
+    @property
+    def status(self) -> np.ndarray:
+        """Per lane: 0 or the last step's failure code (:data:`STATUS`)."""
+        return self._status.copy()
+
+    @property
+    def k(self) -> np.ndarray:
+        """Steps per lane since its reset."""
+        return self._k.copy()
+
+    @property
+    def iterations(self) -> np.ndarray:
+        return self._it.copy()
+
+    @property
+    def tangents(self) -> np.ndarray:
+        return self._tan.copy()
+
+    def _ptr(self, a, ctype="double *"):
+        return self._ffi.cast(ctype, self._ffi.from_buffer(a)) if a is not None else self._ffi.NULL
+
+    def _maskp(self, mask):
+        if mask is None:
+            return self._ffi.NULL
+        self._mask[:] = np.asarray(mask, bool)
+        return self._ptr(self._mask, "unsigned char *")
+
+    def reset(self, x0=None, v0=None, Q0=None, mask=None) -> None:
+        """Reset the masked lanes (default: each reference's mode-1 disturbance at rest)."""
+        if x0 is None and v0 is None:
+            x0 = np.zeros((self.B, self.m))
+            for i, ref in enumerate(self.refs):
+                ref.reset()
+                x0[i] = ref.state.x
+        x0 = None if x0 is None else np.ascontiguousarray(x0, float).reshape(self.B, self.m)
+        v0 = None if v0 is None else np.ascontiguousarray(v0, float).reshape(self.B, self.m)
+        Q0 = None if Q0 is None or not self.np else np.ascontiguousarray(Q0, float).reshape(self.B, self.np)
+        self._lib.fq_batch_reset(self._b, self._maskp(mask), self._ptr(x0), self._ptr(v0), self._ptr(Q0))
+
+    def step(self, u=None, mask=None) -> int:
+        """One step of the masked lanes with ``u`` (B, n_patches) held; the number that failed."""
+        if u is None:
+            self._u[:] = 0.0
+        else:
+            self._u[:, :self.np] = np.asarray(u, float).reshape(self.B, self.np)
+        return int(self._lib.fq_batch_step(self._b, self._ptr(self._u), self._maskp(mask)))
+
+    def state(self, lane: int) -> dict:
+        """Copies of a lane's t, x, v, a, Q, I."""
+        x, v, a = (np.zeros(self.m) for _ in range(3))
+        Q, I = np.zeros(self.np), np.zeros(self.np)
+        self._lib.fq_batch_get_state(self._b, int(lane), self._ptr(x), self._ptr(v), self._ptr(a),
+                                     self._ptr(Q) if self.np else self._ffi.NULL,
+                                     self._ptr(I) if self.np else self._ffi.NULL)
+        return {"t": float(self._k[lane]) * self.dt, "x": x, "v": v, "a": a, "Q": Q, "I": I}
+
+    def outputs(self, lane: int) -> Outputs:
+        """A lane's outputs of its last step (as :meth:`CPlant.outputs`)."""
+        w, wd, wdd = (np.zeros(self.ns) for _ in range(3))
+        V, Q, I, Qm = (np.zeros(self.np) for _ in range(4))
+        p = (lambda a: self._ptr(a) if a.size else self._ffi.NULL)
+        self._lib.fq_batch_get_outputs(self._b, int(lane), p(w), p(wd), p(wdd), p(V), p(Q), p(I), p(Qm))
+        return Outputs(float(self._k[lane]) * self.dt, w, wd, wdd, V, Q, I)

@@ -263,6 +263,7 @@ int fq_plant_init(fq_plant *p, const fq_plant_model *md)
     p->npair = npair; p->nqt = nqt; p->nqp = nqp;
     p->dt = md->dt; p->beta = md->beta; p->gamma = md->gamma; p->rtol = md->rtol;
     p->theta_refresh = md->theta_refresh; p->max_iter = md->max_iter; p->x_limit = md->x_limit;
+    p->reuse_steps = md->reuse_steps > 0 ? md->reuse_steps : 0;
     sz_c2t = (long)N * (long)m * (long)N;
     sz_c3s = (long)nqp * (long)nqp;
     total = (long)m + (long)m * N + sz_c2t + sz_c3s + (long)m * npair + (long)n * nqt
@@ -442,6 +443,8 @@ int fq_plant_reset(fq_plant *p, const double *x0, const double *v0, const double
     p->k = 0;
     p->t = 0.0;
     p->iterations = 0;
+    p->tangents = 0;
+    p->age = p->reuse_steps;        /* no factors yet */
     p->status = FQ_PLANT_OK;
     memset(p->u_held, 0, (size_t)p->np * sizeof(double));
     memcpy(p->c1e, p->c1, (size_t)m * (size_t)p->N * sizeof(double));
@@ -462,6 +465,7 @@ void fq_plant_set_state(fq_plant *p, double t, long k, const double *x, const do
     size_t bm = (size_t)p->m * sizeof(double), bp = (size_t)p->np * sizeof(double);
     p->t = t;
     p->k = k;
+    p->age = p->reuse_steps;        /* a restored state starts from a fresh tangent */
     memcpy(p->x, x, bm);
     memcpy(p->v, v, bm);
     memcpy(p->a, a, bm);
@@ -494,10 +498,17 @@ static int newton(fq_plant *p, int *iters)
 {
     int m = p->m, it = 1, fresh = 0, ok, i, st;
     double err, err_prev;
-    system_eval(p, p->xp);
-    st = lu_factor(p->Keff, p->piv, m);
-    if (st != FQ_PLANT_OK) {
-        return st;
+    if (p->age < p->reuse_steps) {  /* the last factors are young enough: force alone */
+        force_eval(p, p->xp);
+    } else {
+        system_eval(p, p->xp);
+        p->tangents += 1;
+        p->age = 0;
+        st = lu_factor(p->Keff, p->piv, m);
+        if (st != FQ_PLANT_OK) {
+            p->age = p->reuse_steps;
+            return st;
+        }
     }
     for (i = 0; i < m; ++i) {
         p->d[i] = p->rc[i] - p->f[i];
@@ -517,8 +528,11 @@ static int newton(fq_plant *p, int *iters)
         err_prev = err;
         if (fresh) {
             system_eval(p, p->xn);
+            p->tangents += 1;
+            p->age = 0;
             st = lu_factor(p->Keff, p->piv, m);
             if (st != FQ_PLANT_OK) {
+                p->age = p->reuse_steps;
                 return st;
             }
         } else {
@@ -570,6 +584,9 @@ int fq_plant_step(fq_plant *p, const double *u)
     }
     st = newton(p, &iters);
     p->iterations += iters;
+    if (p->age < p->reuse_steps) {
+        p->age += 1;
+    }
     if (st == FQ_PLANT_OK) {
         for (i = 0; i < m; ++i) {
             double ai = a0 * p->d[i];

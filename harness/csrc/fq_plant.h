@@ -3,7 +3,8 @@
  *
  * The modal equations of flutterquell.design.plant.ReducedPlant, integrated with Newmark-beta
  * (average acceleration by default) and Newton iterations (modified Newton: the step's first
- * tangent is reused while the iteration contracts by THETA_REFRESH or better):
+ * tangent is reused while the iteration contracts by THETA_REFRESH or better; with
+ * reuse_steps > 0 also across steps, see fq_plant_model.reuse_steps):
  *
  *     M a + C v + f(y) = 0,   f(y) = c0 + c1 y + c2 (y, y) + c3 (y, y, y)
  *
@@ -75,6 +76,9 @@ typedef struct {
     const double *Wq;    /* (n_patches, 1 + n + nqp) Q at zero voltage on [1, q, (q_t q_u)_{t<=u}] */
     const double *Cs;    /* (n_patches, n_patches) capacitance at fixed q, F */
     const double *Csinv; /* (n_patches, n_patches) its inverse */
+    int reuse_steps;     /* modified Newton across steps: a step starts from the factors of the
+                            last fresh tangent while they are younger than this many steps
+                            (0: a fresh tangent at every step's predictor, the reference) */
 } fq_plant_model;
 
 /* Outputs of the last step (arrays owned by the plant, overwritten by each step). */
@@ -87,7 +91,9 @@ typedef struct {
 typedef struct {
     int mode, n, np, ns, N, m, npair, nqt, nqp;
     double dt, beta, gamma, rtol, theta_refresh, x_limit;
-    int max_iter;
+    int max_iter, reuse_steps;
+    int age;             /* steps since the factors in Keff were made (>= reuse_steps: none) */
+    long tangents;       /* tangent evaluations (and LU factorisations) since reset */
     long k;              /* steps taken since reset */
     double t;            /* s */
     long iterations;     /* Newton iterations since reset */
