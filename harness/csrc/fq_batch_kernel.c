@@ -43,70 +43,101 @@ typedef double vd __attribute__((vector_size(VW * sizeof(double)), aligned(8)));
 
 /* --- per-tile dense kernels (every array [element][lane]) -------------------------------- */
 
-/* out[r] = sum_k a[r][k] z[k] for r < rows (a: rows x len per lane), four rows at a time */
+#define NSL (W / VW)
+
+/* out[r] = sum_k a[r][k] z[k] for r < rows (a: rows x len per lane), four rows and all W lanes
+   at a time (4 W / VW independent accumulation chains) */
 static void gemv(const double *restrict a, const double *restrict z, int len, int rows,
                  double *restrict out)
 {
-    int r, k, h;
-    SLICES {
+    int r, k, q, h;
     for (r = 0; r + 3 < rows; r += 4) {
         const double *a0 = a + (long)r * len * W, *a1 = a0 + (long)len * W;
         const double *a2 = a1 + (long)len * W, *a3 = a2 + (long)len * W;
-        vd s0 = {0.0}, s1 = {0.0}, s2 = {0.0}, s3 = {0.0};
-        for (k = 0; k < len; ++k) {
-            vd zk = VC(z, k);
-            s0 += VC(a0, k) * zk;
-            s1 += VC(a1, k) * zk;
-            s2 += VC(a2, k) * zk;
-            s3 += VC(a3, k) * zk;
+        vd s0[NSL], s1[NSL], s2[NSL], s3[NSL];
+        for (q = 0; q < NSL; ++q) {
+            vd zero = {0.0};
+            s0[q] = zero;
+            s1[q] = zero;
+            s2[q] = zero;
+            s3[q] = zero;
         }
-        V(out, r) = s0;
-        V(out, r + 1) = s1;
-        V(out, r + 2) = s2;
-        V(out, r + 3) = s3;
+        for (k = 0; k < len; ++k) {
+            long o = (long)k * W;
+            for (q = 0; q < NSL; ++q) {
+                long e = o + q * VW;
+                vd zq = *(const vd *)(z + e);
+                s0[q] += *(const vd *)(a0 + e) * zq;
+                s1[q] += *(const vd *)(a1 + e) * zq;
+                s2[q] += *(const vd *)(a2 + e) * zq;
+                s3[q] += *(const vd *)(a3 + e) * zq;
+            }
+        }
+        for (q = 0; q < NSL; ++q) {
+            h = q * VW;
+            V(out, r) = s0[q];
+            V(out, r + 1) = s1[q];
+            V(out, r + 2) = s2[q];
+            V(out, r + 3) = s3[q];
+        }
     }
     for (; r < rows; ++r) {
         const double *a0 = a + (long)r * len * W;
-        vd s0 = {0.0};
-        for (k = 0; k < len; ++k) {
-            s0 += VC(a0, k) * VC(z, k);
+        SLICES {
+            vd s0 = {0.0};
+            for (k = 0; k < len; ++k) {
+                s0 += VC(a0, k) * VC(z, k);
+            }
+            V(out, r) = s0;
         }
-        V(out, r) = s0;
-    }
     }
 }
 
 /* out[r] = alpha sum_k c[r][k] z[k]: one coefficient set c (rows x len, not per lane) shared
-   by the lanes, scaled per lane by alpha (W lanes); four rows at a time */
+   by the lanes, scaled per lane by alpha (W lanes); four rows and all W lanes at a time (eight
+   independent accumulation chains on AVX2: one broadcast of c feeds W / VW vector products) */
 static void gemv_shared(const double *restrict c, const double *restrict z, int len, int rows,
                         const double *restrict alpha, double *restrict out)
 {
-    int r, k, h;
-    SLICES {
-    vd al = VC(alpha, 0);
+    int r, k, q, h = 0;
     for (r = 0; r + 3 < rows; r += 4) {
         const double *c0 = c + (long)r * len, *c1 = c0 + len, *c2 = c1 + len, *c3 = c2 + len;
-        vd s0 = {0.0}, s1 = {0.0}, s2 = {0.0}, s3 = {0.0};
-        for (k = 0; k < len; ++k) {
-            vd zk = VC(z, k);
-            s0 += c0[k] * zk;
-            s1 += c1[k] * zk;
-            s2 += c2[k] * zk;
-            s3 += c3[k] * zk;
+        vd s0[NSL], s1[NSL], s2[NSL], s3[NSL];
+        for (q = 0; q < NSL; ++q) {
+            vd zero = {0.0};
+            s0[q] = zero;
+            s1[q] = zero;
+            s2[q] = zero;
+            s3[q] = zero;
         }
-        V(out, r) = al * s0;
-        V(out, r + 1) = al * s1;
-        V(out, r + 2) = al * s2;
-        V(out, r + 3) = al * s3;
+        for (k = 0; k < len; ++k) {
+            const double *zk = z + (long)k * W;
+            double b0 = c0[k], b1 = c1[k], b2 = c2[k], b3 = c3[k];
+            for (q = 0; q < NSL; ++q) {
+                vd zq = *(const vd *)(zk + q * VW);
+                s0[q] += b0 * zq;
+                s1[q] += b1 * zq;
+                s2[q] += b2 * zq;
+                s3[q] += b3 * zq;
+            }
+        }
+        for (q = 0; q < NSL; ++q) {
+            h = q * VW;
+            V(out, r) = VC(alpha, 0) * s0[q];
+            V(out, r + 1) = VC(alpha, 0) * s1[q];
+            V(out, r + 2) = VC(alpha, 0) * s2[q];
+            V(out, r + 3) = VC(alpha, 0) * s3[q];
+        }
     }
     for (; r < rows; ++r) {
         const double *c0 = c + (long)r * len;
-        vd s0 = {0.0};
-        for (k = 0; k < len; ++k) {
-            s0 += c0[k] * VC(z, k);
+        SLICES {
+            vd s0 = {0.0};
+            for (k = 0; k < len; ++k) {
+                s0 += c0[k] * VC(z, k);
+            }
+            V(out, r) = VC(alpha, 0) * s0;
         }
-        V(out, r) = al * s0;
-    }
     }
 }
 
