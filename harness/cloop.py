@@ -21,11 +21,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from flutterquell.design.plant import ReducedPlant
 from flutterquell.design.simulate import DIVERGENCE_W_OVER_H
 from flutterquell.design.suppression import suppression_metrics
 
 from . import build as fwbuild
-from .cplant import CSRC, PLANT_CDEF, STATUS, CPlant, compile_module, kernel_flags
+from .cplant import BATCH_CDEF, CSRC, PLANT_CDEF, STATUS, CPlant, CPlantBatch, batch_kernels, compile_module, \
+    kernel_flags
 from .loop import LoopResult, SensorPath
 
 METRIC_KEYS = ("uncontrolled_peak_w_over_h", "controlled_peak_w_over_h", "uncontrolled_amplitude_w_over_h",
@@ -52,7 +54,18 @@ typedef struct { ...; } fqg_controller;
 typedef struct { ...; } fqg_shunt;
 void fqg_bind_controller(fq_law *law, fqg_controller *g);
 void fqg_bind_shunt(fq_law *law, fqg_shunt *g);
+typedef struct {
+    double *t; double *w_over_h; double *command; long stride; int n_in_max; double *work; unsigned char *mask;
+} fq_loop_batch_io;
+void fq_loop_batch_run(fq_batch *pre, fq_batch *post, const fq_law *laws, const fq_loop_config *cfgs,
+                       const double *x0, const fq_loop_batch_io *io, fq_loop_result *res);
 """
+REUSE_STEPS = 32
+"""Modified Newton across steps in the compiled loop: a step starts from the LU factors of the
+last fresh effective tangent while they are at most this many steps old; any iteration that
+contracts by less than THETA_REFRESH (0.01) refreshes them at once (the convergence test, and so
+the accuracy, is the reference's). The effective tangent is dominated by the Newmark mass term
+(4 M / dt^2), so the factors stay good for many steps: about 2 iterations per step either way."""
 
 
 def _header(man: dict, suffix: str) -> str:
@@ -87,6 +100,7 @@ GLUE_HEAD = """
 #include <stdint.h>
 {includes}
 #include "fq_loop.h"
+#include "fq_loop_batch.h"
 
 /* round half to even (numpy.rint), saturate to +-(2^31 - 1); a non-finite reading gives 0 here
    and travels as a cleared bit of in.valid (fixed point: validity is out of band) */
@@ -184,9 +198,14 @@ def loop_module(fw: fwbuild.Firmware, sanitize: bool = False):
     srcs = [fw.firmware_dir / _source(man, fw.firmware_dir, part) for part in ("controller", "shunt") if have[part]]
     san = fwbuild.SANITIZE_FLAGS if sanitize else []
     return compile_module(f"_fqloop_{man['prefix']}_{man['numeric_type']}" + ("_san" if sanitize else ""),
-                          PLANT_CDEF + LOOP_CDEF, glue_source(man), srcs, [CSRC, fw.firmware_dir],
+                          PLANT_CDEF + BATCH_CDEF + LOOP_CDEF, glue_source(man), srcs, [CSRC, fw.firmware_dir],
                           fwbuild.BASE_FLAGS + san, fwbuild.SANITIZE_LINK if sanitize else [],
-                          [CSRC / "fq_plant.c", CSRC / "fq_loop.c"], kernel_flags() + san)
+                          _kernels(san), kernel_flags() + san)
+
+
+def _kernels(san) -> list:
+    """The plant, the loop, the batched loop (kernel flags) and the batched plant (one object per level)."""
+    return [CSRC / "fq_plant.c", CSRC / "fq_loop.c", CSRC / "fq_loop_batch.c", *batch_kernels(san)]
 
 
 @dataclass
@@ -228,7 +247,7 @@ class CompiledResult(LoopResult):
     reason: str = ""
 
 
-def _plants(dp, sc: ScenarioConfig, mod):
+def _plants(dp, sc: ScenarioConfig, mod, reuse_steps: int = 0):
     setup, rom = dp.setup, dp.setup.rom
     case = setup.case
     lam = case.flow.lambda_ if sc.lam is None else sc.lam
@@ -238,15 +257,41 @@ def _plants(dp, sc: ScenarioConfig, mod):
     resp = (0.75 * rom.a, 0.5 * rom.b_width)
     if sc.kind == "active":
         pts = [(s.x, s.y) for s in dp.sensors if s.x is not None]
-        return CPlant(rom, lam, mu, dT, dt, "voltage", sensors=[resp] + pts, x_limit=sc.x_limit, module=mod), None
+        return CPlant(rom, lam, mu, dT, dt, "voltage", sensors=[resp] + pts, x_limit=sc.x_limit, module=mod,
+                      reuse_steps=reuse_steps), None
     post = ("shunt", sc.shunts or dp.shunts) if sc.kind == "ideal" else ("current", None)
-    return (CPlant(rom, lam, mu, dT, dt, "short", x_limit=sc.x_limit, module=mod),
-            CPlant(rom, lam, mu, dT, dt, post[0], shunts=post[1], x_limit=sc.x_limit, module=mod))
+    return (CPlant(rom, lam, mu, dT, dt, "short", x_limit=sc.x_limit, module=mod, reuse_steps=reuse_steps),
+            CPlant(rom, lam, mu, dT, dt, post[0], shunts=post[1], x_limit=sc.x_limit, module=mod,
+                   reuse_steps=reuse_steps))
 
 
-def _config(ffi, dp, sc: ScenarioConfig, n_periods: int, k_on: int, keep: list):
+def _refs(dp, sc: ScenarioConfig):
+    """The (pre, post) reference plants of a scenario (post None for active), as :func:`_plants`."""
+    setup, rom = dp.setup, dp.setup.rom
+    case = setup.case
+    lam = case.flow.lambda_ if sc.lam is None else sc.lam
+    mu = case.flow.mu_over_mach if sc.mu_over_mach is None else sc.mu_over_mach
+    dT = setup.dT if sc.dT is None else sc.dT
+    dt = sc.Ts / sc.substeps
+    resp = (0.75 * rom.a, 0.5 * rom.b_width)
+    if sc.kind == "active":
+        pts = [(s.x, s.y) for s in dp.sensors if s.x is not None]
+        return ReducedPlant(rom, lam, mu, dT, dt, "voltage", sensors=[resp] + pts), None
+    post = ("shunt", sc.shunts or dp.shunts) if sc.kind == "ideal" else ("current", None)
+    return (ReducedPlant(rom, lam, mu, dT, dt, "short"),
+            ReducedPlant(rom, lam, mu, dT, dt, post[0], shunts=post[1]))
+
+
+def _periods(sc: ScenarioConfig) -> tuple[int, int]:
+    """(k_on, n_periods) of a scenario (as :func:`run_scenario`)."""
+    k_on = round(sc.t_on / sc.Ts)
+    n_periods = round(sc.t_end / sc.Ts) if sc.kind == "active" else k_on + round((sc.t_end - sc.t_on) / sc.Ts)
+    return k_on, n_periods
+
+
+def _config(ffi, dp, sc: ScenarioConfig, n_periods: int, k_on: int, keep: list, cfg=None):
     rom = dp.setup.rom
-    cfg = ffi.new("fq_loop_config *")
+    cfg = ffi.new("fq_loop_config *") if cfg is None else cfg
     cfg.kind, cfg.substeps, cfg.k_on, cfg.n_periods = KINDS[sc.kind], sc.substeps, k_on, n_periods
     cfg.h, cfg.u_limit = rom.h, float(sc.u_limit or 0.0)
     if sc.kind == "active":
@@ -305,7 +350,8 @@ def _python_law(ffi, law_obj, n_in: int, n_out: int, keep: list):
     return law
 
 
-def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=None, law=None) -> CompiledResult:
+def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=None, law=None,
+                 reuse_steps: int = REUSE_STEPS) -> CompiledResult:
     """Run one scenario in C (``dp``: :class:`harness.plant_setup.DesignPlant`); the histories at
     the law's rate and the suppression metrics.
 
@@ -320,7 +366,7 @@ def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=Non
     mod = module or (loop_module(fw) if fw is not None else _ideal_module())
     ffi, lib = mod.ffi, mod.lib
     rom = dp.setup.rom
-    pre, post = _plants(dp, sc, mod)
+    pre, post = _plants(dp, sc, mod, reuse_steps)
     k_on = round(sc.t_on / sc.Ts)
     n_periods = round(sc.t_end / sc.Ts) if sc.kind == "active" else \
         k_on + round((sc.t_end - sc.t_on) / sc.Ts)
@@ -360,14 +406,14 @@ def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=Non
 
 def _ideal_module(sanitize: bool = False):
     """Plant + loop without firmware (the ideal R-L scenario): a glue with no firmware calls."""
-    src = ('#include "fq_loop.h"\ntypedef struct { int unused; } fqg_controller;\n'
+    src = ('#include "fq_loop.h"\n#include "fq_loop_batch.h"\ntypedef struct { int unused; } fqg_controller;\n'
            "typedef struct { int unused; } fqg_shunt;\n"
            "void fqg_bind_controller(fq_law *law, fqg_controller *g) { (void)law; (void)g; }\n"
            "void fqg_bind_shunt(fq_law *law, fqg_shunt *g) { (void)law; (void)g; }\n")
     san = fwbuild.SANITIZE_FLAGS if sanitize else []
-    return compile_module("_fqloop_ideal" + ("_san" if sanitize else ""), PLANT_CDEF + LOOP_CDEF, src, [], [CSRC],
-                          fwbuild.BASE_FLAGS + san, fwbuild.SANITIZE_LINK if sanitize else [],
-                          [CSRC / "fq_plant.c", CSRC / "fq_loop.c"], kernel_flags() + san)
+    return compile_module("_fqloop_ideal" + ("_san" if sanitize else ""), PLANT_CDEF + BATCH_CDEF + LOOP_CDEF, src,
+                          [], [CSRC], fwbuild.BASE_FLAGS + san, fwbuild.SANITIZE_LINK if sanitize else [],
+                          _kernels(san), kernel_flags() + san)
 
 
 # --- the interface of harness.loop (a drop-in engine: ``from . import cloop as engine``) -----
@@ -399,3 +445,84 @@ def run_shunt(setup, firmware, Ts: float, t_on: float, t_end: float, substeps: i
         return run_scenario(dp, None, ScenarioConfig("ideal", Ts, t_on, t_end, substeps=substeps, shunts=list(ideal)))
     fw, law = _law_args(firmware)
     return run_scenario(dp, fw, ScenarioConfig("shunt", Ts, t_on, t_end, substeps=substeps, path=path), law=law)
+
+
+def run_scenarios(dps, fw: fwbuild.Firmware | None, scs, module=None, laws=None,
+                  reuse_steps: int = REUSE_STEPS) -> list[CompiledResult]:
+    """Run B scenarios together (:func:`run_scenario` per lane, the plants batched: one
+    :class:`harness.cplant.CPlantBatch` per plant phase, B firmware states).
+
+    ``dps``, ``scs``: per lane the :class:`harness.plant_setup.DesignPlant` (each its own,
+    e.g. perturbed, reduced model) and :class:`ScenarioConfig`; the lanes share the kind, the law
+    period and the substeps (one plant step). ``fw``: the firmware linked in (one state per
+    lane), or ``None`` with ``laws`` (B Python laws) or the kind "ideal". A lane's results do not
+    depend on the other lanes, on B or on the kernel level (see fq_batch.h).
+    """
+    dps, scs = list(dps), list(scs)
+    B = len(scs)
+    if B == 0 or len(dps) != B:
+        raise ValueError("run_scenarios: one DesignPlant per ScenarioConfig, at least one")
+    kind = scs[0].kind
+    if kind not in KINDS:
+        raise ValueError(f"scenario kind must be one of {sorted(KINDS)}, got {kind!r}")
+    for sc in scs:
+        if (sc.kind, sc.Ts, sc.substeps, sc.x_limit) != (kind, scs[0].Ts, scs[0].substeps, scs[0].x_limit):
+            raise ValueError("run_scenarios: the lanes of a batch share kind, Ts, substeps and x_limit")
+    if fw is None and laws is None and kind != "ideal":
+        raise ValueError(f"a {kind!r} scenario needs a built firmware or Python laws")
+    mod = module or (loop_module(fw) if fw is not None else _ideal_module())
+    ffi, lib = mod.ffi, mod.lib
+    refs = [_refs(dp, sc) for dp, sc in zip(dps, scs)]
+    pre = CPlantBatch([r[0] for r in refs], x_limit=scs[0].x_limit, reuse_steps=reuse_steps, module=mod)
+    post = None if kind == "active" else \
+        CPlantBatch([r[1] for r in refs], x_limit=scs[0].x_limit, reuse_steps=reuse_steps, module=mod)
+    keep: list = []
+    cfgs = ffi.new("fq_loop_config[]", B)
+    periods = [_periods(sc) for sc in scs]
+    for i, (dp, sc) in enumerate(zip(dps, scs)):
+        _config(ffi, dp, sc, periods[i][1], periods[i][0], keep, cfg=cfgs + i)
+    npch, n = pre.np, dps[0].setup.rom.n
+    c_laws = ffi.new("fq_law[]", B)
+    if kind != "ideal":
+        if fw is None:
+            for i, lw in enumerate(laws):
+                one = _python_law(ffi, lw, cfgs[i].n_in, npch, keep)
+                c_laws[i] = one[0]
+        else:
+            g = ffi.new(("fqg_controller[]" if kind == "active" else "fqg_shunt[]"), B)
+            keep.append(g)
+            bind = lib.fqg_bind_controller if kind == "active" else lib.fqg_bind_shunt
+            for i in range(B):
+                bind(c_laws + i, g + i)
+    stride = max(max(p[1] for p in periods), 1)
+    t, w = np.zeros((B, stride)), np.zeros((B, stride))
+    cmd = np.zeros((B, stride, npch))
+    n_in_max = max(int(cfgs[i].n_in) for i in range(B))
+    m_post = post.m if post is not None else pre.m
+    work = np.zeros(B * (n_in_max + 4 * npch + 2 * m_post) + 2 * n + 2 * npch + 8)
+    mask = np.zeros(4 * B, np.uint8)
+    x0 = np.ascontiguousarray([r[0].initial_condition() for r in refs], float)
+    dptr = lambda a: ffi.cast("double *", ffi.from_buffer(a))
+    io = ffi.new("fq_loop_batch_io *")
+    io.t, io.w_over_h, io.command, io.stride, io.n_in_max = dptr(t), dptr(w), dptr(cmd), stride, n_in_max
+    io.work, io.mask = dptr(work), ffi.cast("unsigned char *", ffi.from_buffer(mask))
+    res = ffi.new("fq_loop_result[]", B)
+    import time
+    w0 = time.perf_counter()
+    lib.fq_loop_batch_run(pre._b, post._b if post is not None else ffi.NULL, c_laws, cfgs, dptr(x0), io, res)
+    wall = (time.perf_counter() - w0) / B
+    out = []
+    for i, sc in enumerate(scs):
+        r = res[i]
+        done = int(r.periods_done)
+        ti, wi, ci = t[i, :done].copy(), w[i, :done].copy(), cmd[i, :done].copy()
+        state = "ok" if r.status == 0 else "divergent"
+        if state == "ok":
+            m = suppression_metrics(ti, wi, sc.t_on, float(r.max_command_ratio))
+        else:
+            m = dict.fromkeys(METRIC_KEYS, float("nan"))
+        out.append(CompiledResult("active" if kind == "active" else "passive", ti, wi, ci, sc.t_on, m,
+                                  wall - float(r.law_seconds), float(r.law_seconds), state=state,
+                                  fail_step=int(r.fail_step), fail_t=float(r.fail_t),
+                                  reason=STATUS.get(int(r.status), "") if r.status else ""))
+    return out

@@ -517,14 +517,19 @@ class CPlantBatch:
     Newton settings; every coefficient may differ, e.g. perturbed plants). Lanes are stepped
     under a mask; a lane's numbers do not depend on B, on its position or on the kernel level
     (``level``: 0 portable, 1 x86-64-v3, 2 x86-64-v4, chosen at init within
-    ``$FLUTTERQUELL_KERNEL_DISPATCH``) and equal :class:`CPlant`'s to round-off::
+    ``$FLUTTERQUELL_KERNEL_DISPATCH``) and equal :class:`CPlant`'s to round-off.
+
+    ``cubic_ref``: "auto" (default) stores the cubic operators once when every lane's are lane 0's
+    bit for bit (lanes differing in flight condition only: the same numbers as per-lane storage,
+    since the sums run in the same order); a :class:`ReducedPlant` shares its cubic, scaled per
+    lane (:func:`cubic_scales`; lanes' numbers then change at round-off); None: per lane::
 
         Bt = CPlantBatch([CPlant(...).ref for ...])
         Bt.reset(); Bt.step(U)          # U: (B, n_patches); raises nothing: see Bt.status
     """
 
     def __init__(self, refs, x_limit: float = 0.0, reuse_steps: int = 0, module=None, level_cap=None,
-                 cubic_ref: ReducedPlant | None = None):
+                 cubic_ref="auto"):
         refs = list(refs)
         if not refs:
             raise ValueError("CPlantBatch: no plants")
@@ -538,7 +543,12 @@ class CPlantBatch:
         self._b = ffi.new("fq_batch *")
         cap = batch_level_cap() if level_cap is None else int(level_cap)
         self.cubic_scale = None
-        if cubic_ref is not None:
+        if isinstance(cubic_ref, str):          # "auto": share when every lane's cubic is lane 0's, bit for bit
+            same = cubic_ref == "auto" and all(np.array_equal(a[k], arrs[0][k]) for a in arrs[1:] for k in ("c3s", "c3f"))
+            if same and self.B > 1:
+                self.cubic_scale = np.ones(self.B)
+                cub = mds[0]
+        elif cubic_ref is not None:
             cub = ffi.new("fq_plant_model *")
             ref_arr = fill_model(ffi, cub, cubic_ref, self._keep, x_limit, reuse_steps)
             self.cubic_scale = cubic_scales(arrs, ref_arr)
