@@ -109,13 +109,26 @@ def run(folder, n: int, seed: int = 0, spec_path=None, scheduler=None, n_workers
     return summary
 
 
+GROUP = 8
+"""Samples per Dask task: stepped together by the batched plant kernel (one tile of
+harness/csrc/fq_batch.h); a sample's row does not depend on its group."""
+
+
+def groups(todo: list, n_workers: int | None, size: int = GROUP) -> list[list]:
+    """The ids of ``todo`` in consecutive groups of at most ``size``, smaller when there are too
+    few samples to give every worker (default 2) two groups (load balance at the end)."""
+    w = max(int(n_workers or 2), 1)
+    size = max(1, min(int(size), -(-len(todo) // (2 * w))))
+    return [todo[i:i + size] for i in range(0, len(todo), size)]
+
+
 def _compute(p, spec, seed, todo, rows, path, scheduler, n_workers, progress, loop_engine) -> None:
     from distributed import as_completed
     with cluster.client(scheduler, n_workers) as c:
         pf = c.scatter(p, broadcast=True)
-        tag = f"fq-sample-{p['sha256'][:12]}-{seed}"
-        futs = [c.submit(campaign_sample.run_sample, pf, spec, seed, i, False, loop_engine, key=f"{tag}-{i}")
-                for i in todo]
+        tag = f"fq-samples-{p['sha256'][:12]}-{seed}"
+        futs = [c.submit(campaign_sample.run_samples, pf, spec, seed, g, False, loop_engine,
+                         key=f"{tag}-{g[0]}-{g[-1]}") for g in groups(todo, n_workers)]
         bar = None
         if progress:
             from tqdm import tqdm
@@ -123,16 +136,17 @@ def _compute(p, spec, seed, todo, rows, path, scheduler, n_workers, progress, lo
                        file=sys.stderr)
         with open(path, "a", encoding="utf-8") as f:
             for fut in as_completed(futs):
-                row = fut.result()
+                got = fut.result()
                 fut.release()
-                if row["id"] in rows:              # a late duplicate (never written twice)
-                    continue
-                f.write(_dumps(row) + "\n")
+                for row in got:
+                    if row["id"] in rows:              # a late duplicate (never written twice)
+                        continue
+                    f.write(_dumps(row) + "\n")
+                    rows[row["id"]] = row
+                    if bar is not None:
+                        bar.update(1)
                 f.flush()
                 os.fsync(f.fileno())
-                rows[row["id"]] = row
-                if bar is not None:
-                    bar.update(1)
         if bar is not None:
             bar.close()
 

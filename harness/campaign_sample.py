@@ -99,41 +99,111 @@ def plant_of(nominal, p: dict):
     return operating_point.setup_at(setup, p["lambda"], p["temperature"])
 
 
-def run_scenarios(nominal, fw, setup, p: dict, spec: dict, keep=False, loop_engine=engine.DEFAULT_ENGINE) -> dict:
-    """Each scenario's outcome and verdict ({name: {...}}); ``keep``: also the LoopResults
-    (``fw``: the built firmware; ``loop_engine``: "c" compiled loop, "python" numpy loop)."""
+def _runs(nominal, setup, p: dict, spec: dict) -> dict:
+    """Per scenario of the spec: (mode, run) of one sample (the run dict of
+    :func:`harness.engine.run_outcomes`)."""
     run = spec["run"]
     sc = suppression.scenario(setup, nominal.Ts)
     t_on, t_end = sc.t_on * run["time_scale"], sc.t_end * run["time_scale"]
-    out, results = {}, {}
+    out = {}
     for name in run["scenarios"]:
         if name == "active":
             sig = np.array([s.sigma for s in nominal.sensors]) * p["noise_scale"]
             path = loop.SensorPath(noise=sig, delay=p["extra_delay_samples"], seed=p["noise_seed"])
             k0 = round((p["dropout_start_s"] or 0.0) / nominal.Ts)
             k1 = k0 + round((p["dropout_duration_s"] or 0.0) / nominal.Ts)
-            o, r = engine.run_outcome("active", setup, nominal.Ts, t_on, t_end, firmware=fw,
-                                      sensors=nominal.sensors, path=path, engine=loop_engine,
-                                      dropout=(p["dropout_sensor"], k0, k1))
+            out[name] = ("active", {"setup": setup, "Ts": nominal.Ts, "t_on": t_on, "t_end": t_end, "path": path,
+                                    "dropout": (p["dropout_sensor"], k0, k1)})
         else:
             t_p = t_on + PASSIVE_WINDOW * (t_end - t_on)
             if name == "passive":
-                o, r = engine.run_outcome("passive", setup, nominal.Tsh, t_on, t_p, firmware=fw,
-                                          engine=loop_engine)
+                out[name] = ("passive", {"setup": setup, "Ts": nominal.Tsh, "t_on": t_on, "t_end": t_p})
             else:
                 ideal = [(R * a, L * b) for (R, L), a, b in zip(nominal.shunts, p["R_scale"], p["L_scale"],
                                                                 strict=True)]
-                o, r = engine.run_outcome("passive-rl", setup, nominal.Tsh, t_on, t_p, ideal=ideal,
-                                          engine=loop_engine)
-        ref = None if r is None else float(r.metrics["uncontrolled_amplitude_w_over_h"])
-        amp = o["amplitude_w_over_h"]
-        passed = o["state"] == "decay" or (o["state"] == "lco" and not o.get("growing") and ref is not None
-                                           and amp is not None and amp <= run["pass_fraction"] * ref)
-        residual = None if amp is None or not ref else amp / ref
-        out[name] = {**o, "uncontrolled_amplitude_w_over_h": ref, "residual_ratio": residual,
-                     "passed": bool(passed)}
-        results[name] = r
-    return (out, results) if keep else out
+                out[name] = ("passive-rl", {"setup": setup, "Ts": nominal.Tsh, "t_on": t_on, "t_end": t_p,
+                                            "ideal": ideal})
+    return out
+
+
+def _judged(o: dict, r, run: dict) -> dict:
+    """A scenario's outcome with its verdict (pass when decayed, or a non-growing limit cycle
+    within ``pass_fraction`` of the uncontrolled amplitude)."""
+    ref = None if r is None else float(r.metrics["uncontrolled_amplitude_w_over_h"])
+    amp = o["amplitude_w_over_h"]
+    passed = o["state"] == "decay" or (o["state"] == "lco" and not o.get("growing") and ref is not None
+                                       and amp is not None and amp <= run["pass_fraction"] * ref)
+    residual = None if amp is None or not ref else amp / ref
+    return {**o, "uncontrolled_amplitude_w_over_h": ref, "residual_ratio": residual, "passed": bool(passed)}
+
+
+def run_scenarios(nominal, fw, setup, p: dict, spec: dict, keep=False, loop_engine=engine.DEFAULT_ENGINE) -> dict:
+    """Each scenario's outcome and verdict ({name: {...}}); ``keep``: also the LoopResults
+    (``fw``: the built firmware; ``loop_engine``: "c" compiled loop, "python" numpy loop)."""
+    return run_scenarios_batch(nominal, fw, [setup], [p], spec, keep, loop_engine)[0]
+
+
+def run_scenarios_batch(nominal, fw, setups: list, ps: list, spec: dict, keep=False,
+                        loop_engine=engine.DEFAULT_ENGINE) -> list:
+    """:func:`run_scenarios` of several samples, each scenario of all of them in one batch
+    (:func:`harness.engine.run_outcomes`: B firmware states and B perturbed plants stepped
+    together). A sample's numbers do not depend on the batch (see harness/csrc/fq_batch.h)."""
+    runs = [_runs(nominal, s, p, spec) for s, p in zip(setups, ps)]
+    outs: list = [({}, {}) for _ in runs]
+    for name in spec["run"]["scenarios"]:
+        mode = runs[0][name][0]
+        got = engine.run_outcomes(mode, [r[name][1] for r in runs], firmware=fw, sensors=nominal.sensors,
+                                  engine=loop_engine)
+        for (metrics, results), (o, r) in zip(outs, got):
+            metrics[name] = _judged(o, r, spec["run"])
+            results[name] = r
+    return outs if keep else [m for m, _ in outs]
+
+
+def run_samples(payload: dict, spec: dict, seed: int, sample_ids, keep: bool = False,
+                loop_engine: str = engine.DEFAULT_ENGINE) -> list:
+    """The rows of several samples (one Dask task): each sample's plant, then every scenario of
+    all of them batched; the rows equal :func:`run_sample`'s one by one (``wall_s``: the group's
+    time shared equally)."""
+    t0 = time.perf_counter()
+    nominal, fw = cluster.materialise(payload)
+    ids = [int(i) for i in sample_ids]
+    ps = [draw(nominal, spec, seed, i) for i in ids]
+    setups, errors = [], {}
+    for i, p in zip(ids, ps):
+        try:
+            setups.append(plant_of(nominal, p))
+        except (ValueError, RuntimeError) as e:            # a perturbed structure the model rejects
+            setups.append(None)
+            errors[i] = f"{type(e).__name__}: {e}"
+    ok = [k for k, s in enumerate(setups) if s is not None]
+    got = {}
+    if ok:
+        try:
+            res = run_scenarios_batch(nominal, fw, [setups[k] for k in ok], [ps[k] for k in ok], spec, True,
+                                      loop_engine)
+            got = dict(zip(ok, res))
+        except (ValueError, RuntimeError):                 # fall back to one by one: whose run failed
+            for k in ok:
+                try:
+                    got[k] = run_scenarios_batch(nominal, fw, [setups[k]], [ps[k]], spec, True, loop_engine)[0]
+                except (ValueError, RuntimeError) as e:
+                    errors[ids[k]] = f"{type(e).__name__}: {e}"
+    wall = (time.perf_counter() - t0) / len(ids)
+    rows = []
+    for k, (i, p) in enumerate(zip(ids, ps)):
+        metrics, results = got.get(k, ({}, {}))
+        error = errors.get(i)
+        if error is not None:
+            metrics, results = {}, {}
+        row = {"id": i, "seed": {"campaign": int(seed), "spawn_key": [i]},
+               "parameters": p, "metrics": metrics, "error": error,
+               "verdicts": {n: m["passed"] for n, m in metrics.items()},
+               "passed": None if error is not None else all(m["passed"] for m in metrics.values()),
+               "score": None if error is not None else score(metrics),
+               "wall_s": wall, "worker": cluster.worker_name()}
+        rows.append((row, results) if keep else row)
+    return rows
 
 
 def run_sample(payload: dict, spec: dict, seed: int, sample_id: int, keep: bool = False,
@@ -141,24 +211,7 @@ def run_sample(payload: dict, spec: dict, seed: int, sample_id: int, keep: bool 
     """One sample's row (a Dask task): id, seed, parameters, metrics, verdicts, passed, score,
     error, wall_s, worker. A sample whose plant or run raised keeps the message in ``error``
     with ``passed`` and ``score`` None (unevaluated, counted apart from the failures)."""
-    t0 = time.perf_counter()
-    nominal, fw = cluster.materialise(payload)
-    p = draw(nominal, spec, seed, sample_id)
-    results = {}
-    try:
-        setup = plant_of(nominal, p)
-        got = run_scenarios(nominal, fw, setup, p, spec, keep, loop_engine)
-        metrics, results = got if keep else (got, {})
-        error = None
-    except (ValueError, RuntimeError) as e:            # a perturbed structure the model rejects
-        metrics, error = {}, f"{type(e).__name__}: {e}"
-    row = {"id": int(sample_id), "seed": {"campaign": int(seed), "spawn_key": [int(sample_id)]},
-           "parameters": p, "metrics": metrics, "error": error,
-           "verdicts": {k: m["passed"] for k, m in metrics.items()},
-           "passed": None if error is not None else all(m["passed"] for m in metrics.values()),
-           "score": None if error is not None else score(metrics),
-           "wall_s": time.perf_counter() - t0, "worker": cluster.worker_name()}
-    return (row, results) if keep else row
+    return run_samples(payload, spec, seed, [sample_id], keep, loop_engine)[0]
 
 
 def score(metrics: dict) -> float:

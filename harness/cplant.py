@@ -544,10 +544,11 @@ class CPlantBatch:
         cap = batch_level_cap() if level_cap is None else int(level_cap)
         self.cubic_scale = None
         if isinstance(cubic_ref, str):          # "auto": share when every lane's cubic is lane 0's, bit for bit
-            same = cubic_ref == "auto" and all(np.array_equal(a[k], arrs[0][k]) for a in arrs[1:] for k in ("c3s", "c3f"))
+            same = cubic_ref == "auto" and all(np.array_equal(a[k], arrs[0][k])
+                                               for a in arrs[1:] for k in ("c3s", "c3f"))
             if same and self.B > 1:
                 self.cubic_scale = np.ones(self.B)
-                cub = mds[0]
+                cub = mds + 0
         elif cubic_ref is not None:
             cub = ffi.new("fq_plant_model *")
             ref_arr = fill_model(ffi, cub, cubic_ref, self._keep, x_limit, reuse_steps)

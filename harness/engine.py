@@ -156,3 +156,66 @@ def run_outcome(mode, setup, Ts, t_on, t_end, **kw) -> tuple[dict, object]:
         return outcome(None, f"{type(e).__name__}: {e}"), None
     o = outcome(r)
     return o, (None if o["state"] == "divergent" else r)
+
+
+def run_outcomes(mode: str, runs: list, firmware=None, sensors=None, engine: str = DEFAULT_ENGINE) -> list:
+    """:func:`run_outcome` for several runs of one ``mode`` at once: ``runs`` is a list of dicts
+    with ``setup``, ``Ts``, ``t_on``, ``t_end`` and optionally ``path``, ``ideal``, ``dropout``.
+
+    The compiled engine steps them together (:func:`harness.cloop.run_scenarios`: B firmware
+    states and B plants, each run its own reduced model, flight condition and timing; runs with
+    another law period go to another batch); a run's numbers are those it has alone, to the last
+    bit. The numpy engine runs them one after another. Returns [(outcome, result)] in order.
+    """
+    if mode not in MODES:
+        raise ValueError(f"mode: must be one of {MODES}, got {mode!r}")
+    if engine != "c" or not runs:
+        return [run_outcome(mode, r["setup"], r["Ts"], r["t_on"], r["t_end"], firmware=firmware, sensors=sensors,
+                            path=r.get("path"), ideal=r.get("ideal"), dropout=r.get("dropout"), engine=engine)
+                for r in runs]
+    out: list = [None] * len(runs)
+    groups: dict = {}
+    for i, r in enumerate(runs):
+        groups.setdefault(float(r["Ts"]), []).append(i)
+    for Ts, idx in groups.items():
+        for i, res in zip(idx, _run_c_batch(mode, [runs[i] for i in idx], Ts, firmware, sensors)):
+            if isinstance(res, Exception):
+                out[i] = (outcome(None, f"{type(res).__name__}: {res}"), None)
+            else:
+                o = outcome(res)
+                out[i] = (o, None if o["state"] == "divergent" else res)
+    return out
+
+
+def _run_c_batch(mode, runs, Ts, firmware, sensors):
+    from .plant_setup import DesignPlant
+    fw, law = (firmware, None) if isinstance(firmware, fwbuild.Firmware) else (None, firmware)
+    dps, scs = [], []
+    for r in runs:
+        s = r["setup"]
+        dps.append(DesignPlant(s.case, s, list(sensors or []), Ts, Ts, list(r.get("ideal") or []),
+                               r["t_on"], r["t_end"]))
+        if mode == "passive-rl":
+            scs.append(cloop.ScenarioConfig("ideal", Ts, r["t_on"], r["t_end"], shunts=list(r["ideal"])))
+        elif mode == "passive":
+            scs.append(cloop.ScenarioConfig("shunt", Ts, r["t_on"], r["t_end"], path=r.get("path")))
+        elif mode == "uncontrolled":
+            scs.append(cloop.ScenarioConfig("active", Ts, r["t_end"], r["t_end"]))
+        else:
+            scs.append(cloop.ScenarioConfig("active", Ts, r["t_on"], r["t_end"], path=r.get("path"),
+                                            dropout=_dropout(r.get("dropout"))))
+    if mode == "passive-rl":
+        res = cloop.run_scenarios(dps, None, scs)
+    else:
+        if mode == "uncontrolled" and fw is not None and not fwbuild.laws(fw.manifest)[0]:
+            fw = None
+        laws = None
+        if fw is None and law is not None and len(runs) > 1:
+            raise ValueError("run_outcomes: one Python law cannot serve several runs (its state); pass a Firmware")
+        if fw is None:
+            laws = [law if law is not None else _Off(r["setup"].rom.n_patches) for r in runs]
+        res = cloop.run_scenarios(dps, fw, scs, laws=laws)
+    if mode == "uncontrolled":
+        for r in res:
+            r.mode = "uncontrolled"
+    return res

@@ -627,6 +627,57 @@ static double scaled(double d, double isc)
     return fabs(d * isc);
 }
 
+/* f at x for the lanes of live[], and for those of need[] also fresh LU factors of the
+   effective tangent there (into the tile's factors; sing[] for a singular one).  A lane's f
+   comes from the tangent evaluation when it refreshes and from the force alone otherwise,
+   whatever the other lanes do (as fq_plant.c, lane by lane). */
+static void evaluate(const tile *T, const double *x, const int *live, const int *need, int *sing)
+{
+    fq_batch *b = (fq_batch *)T->b;
+    int m = b->m, i, j, any_need = 0, any_other = 0;
+    long lane0 = T->t * W;
+    LANES(j) {
+        any_need |= need[j];
+        any_other |= live[j] && !need[j];
+        sing[j] = 0;
+    }
+    if (!any_need) {
+        force_eval(T, x);
+        return;
+    }
+    system_eval(T, x);
+    lu_factor(b->K, b->kpiv, m, sing);
+    if (any_other) {
+        memcpy(b->dx, b->f, (size_t)m * W * sizeof(double));
+        force_eval(T, x);
+        LANES(j) {
+            if (need[j]) {
+                for (i = 0; i < m; ++i) {
+                    b->f[i * W + j] = b->dx[i * W + j];
+                }
+            }
+        }
+    }
+    LANES(j) {
+        long lane = lane0 + j;
+        if (!need[j]) {
+            continue;
+        }
+        b->tangents[lane] += 1;
+        b->age[lane] = 0;
+        if (sing[j]) {
+            b->age[lane] = b->reuse_steps;
+            continue;
+        }
+        for (i = 0; i < m * m; ++i) {
+            T->LU[(long)i * W + j] = b->K[(long)i * W + j];
+        }
+        for (i = 0; i < m; ++i) {
+            T->piv[i * W + j] = b->kpiv[i * W + j];
+        }
+    }
+}
+
 /* Newton / modified Newton of the tile's lanes live[] from the predictor; st[], it[] per lane */
 static void newton(const tile *T, const int *live_in, int *st, int *it)
 {
@@ -647,35 +698,12 @@ static void newton(const tile *T, const int *live_in, int *st, int *it)
         err[j] = 0.0;
     }
     /* first iteration at the predictor */
-    any = 0;
+    evaluate(T, b->xp, live, need, sing);
     LANES(j) {
-        any |= need[j];
-    }
-    if (any) {
-        system_eval(T, b->xp);
-        lu_factor(b->K, b->kpiv, m, sing);
-        LANES(j) {
-            long lane = lane0 + j;
-            if (!need[j]) {
-                continue;
-            }
-            b->tangents[lane] += 1;
-            b->age[lane] = 0;
-            if (sing[j]) {
-                st[j] = FQ_PLANT_SINGULAR;
-                live[j] = 0;
-                b->age[lane] = b->reuse_steps;
-                continue;
-            }
-            for (i = 0; i < m * m; ++i) {
-                T->LU[(long)i * W + j] = b->K[(long)i * W + j];
-            }
-            for (i = 0; i < m; ++i) {
-                T->piv[i * W + j] = b->kpiv[i * W + j];
-            }
+        if (need[j] && sing[j]) {
+            st[j] = FQ_PLANT_SINGULAR;
+            live[j] = 0;
         }
-    } else {
-        force_eval(T, b->xp);
     }
     for (i = 0; i < m; ++i) {
         LANES(j) {
@@ -707,42 +735,20 @@ static void newton(const tile *T, const int *live_in, int *st, int *it)
         if (!any) {
             break;
         }
-        any = 0;
         LANES(j) {
             if (run[j]) {
                 it[j] += 1;
                 errp[j] = err[j];
             }
             need[j] = run[j] && fresh[j];
-            any |= need[j];
-            sing[j] = 0;
         }
-        if (any) {
-            system_eval(T, b->xn);
-            lu_factor(b->K, b->kpiv, m, sing);
-            LANES(j) {
-                long lane = lane0 + j;
-                if (!need[j]) {
-                    continue;
-                }
-                b->tangents[lane] += 1;
-                b->age[lane] = 0;
-                if (sing[j]) {
-                    st[j] = FQ_PLANT_SINGULAR;
-                    live[j] = 0;
-                    run[j] = 0;
-                    b->age[lane] = b->reuse_steps;
-                    continue;
-                }
-                for (i = 0; i < m * m; ++i) {
-                    T->LU[(long)i * W + j] = b->K[(long)i * W + j];
-                }
-                for (i = 0; i < m; ++i) {
-                    T->piv[i * W + j] = b->kpiv[i * W + j];
-                }
+        evaluate(T, b->xn, run, need, sing);
+        LANES(j) {
+            if (need[j] && sing[j]) {
+                st[j] = FQ_PLANT_SINGULAR;
+                live[j] = 0;
+                run[j] = 0;
             }
-        } else {
-            force_eval(T, b->xn);
         }
         for (i = 0; i < m; ++i) {
             lanes_t md;
