@@ -351,13 +351,14 @@ def _python_law(ffi, law_obj, n_in: int, n_out: int, keep: list):
 
 
 def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=None, law=None,
-                 reuse_steps: int = REUSE_STEPS) -> CompiledResult:
+                 reuse_steps: int = 0) -> CompiledResult:
     """Run one scenario in C (``dp``: :class:`harness.plant_setup.DesignPlant`); the histories at
     the law's rate and the suppression metrics.
 
     The law is the firmware ``fw`` linked into the loop, or (``fw=None``) a Python object
     ``law`` with ``reset()`` and ``step(in) -> out`` called back from C (the reference laws,
-    e.g. the shunt-rate sweep), or nothing for "ideal".
+    e.g. the shunt-rate sweep), or nothing for "ideal". ``reuse_steps``: modified Newton across
+    steps (:data:`REUSE_STEPS`; default 0: the numpy loop's Newton path, step for step).
     """
     if sc.kind not in KINDS:
         raise ValueError(f"scenario kind must be one of {sorted(KINDS)}, got {sc.kind!r}")

@@ -60,31 +60,58 @@ def point_outcomes(p: dict, lam: float, T: float, time_scale: float = 1.0, modes
                    loop_engine: str = engine.DEFAULT_ENGINE) -> list[dict]:
     """The outcomes of ``modes`` (uncontrolled, active, passive) at (lam, T) (a Dask task;
     ``loop_engine``: "c" the compiled loop, "python" the numpy one)."""
+    return points_outcomes(p, [(lam, T)], time_scale, modes, loop_engine)[0]
+
+
+def points_outcomes(p: dict, points, time_scale: float = 1.0, modes=MODES,
+                    loop_engine: str = engine.DEFAULT_ENGINE) -> list[list[dict]]:
+    """:func:`point_outcomes` of several (lam, T) points (one Dask task): each mode's runs of all
+    the points stepped together (:func:`harness.engine.run_outcomes`; the points share the
+    structure, so the batched plant stores its cubic operators once). A point's outcomes are
+    those it has alone."""
     nominal, fw = cluster.materialise(p)
-    s = operating_point.setup_at(nominal.setup, lam, T)
-    sc = suppression.scenario(s, nominal.Ts)
-    t_on, t_end = sc.t_on * time_scale, sc.t_end * time_scale
-    out = {}
+    pts = [(float(lam), float(T)) for lam, T in points]
+    setups = [operating_point.setup_at(nominal.setup, lam, T) for lam, T in pts]
+    scs = [suppression.scenario(s, nominal.Ts) for s in setups]
+    win = [(sc.t_on * time_scale, sc.t_end * time_scale) for sc in scs]
+    outs: list[dict] = [{} for _ in pts]
     if "active" in modes:
-        out["active"], ra = engine.run_outcome("active", s, nominal.Ts, t_on, t_end, firmware=fw,
-                                               sensors=nominal.sensors, engine=loop_engine)
+        got = engine.run_outcomes("active", [{"setup": s, "Ts": nominal.Ts, "t_on": a, "t_end": e}
+                                             for s, (a, e) in zip(setups, win)],
+                                  firmware=fw, sensors=nominal.sensors, engine=loop_engine)
+        for o, (oa, _) in zip(outs, got):
+            o["active"] = oa
     else:                                       # the uncontrolled stretch alone
-        out["uncontrolled"], ra = engine.run_outcome("uncontrolled", s, nominal.Ts, t_on, t_on, firmware=fw,
-                                                     sensors=nominal.sensors, engine=loop_engine)
-    if ra is not None:
-        out["uncontrolled"] = _uncontrolled(ra)
-    elif "uncontrolled" not in out:
-        out["uncontrolled"] = dict(out["active"])
+        got = engine.run_outcomes("uncontrolled", [{"setup": s, "Ts": nominal.Ts, "t_on": a, "t_end": a}
+                                                   for s, (a, e) in zip(setups, win)],
+                                  firmware=fw, sensors=nominal.sensors, engine=loop_engine)
+        for o, (ou, _) in zip(outs, got):
+            o["uncontrolled"] = ou
+    for o, (_, ra) in zip(outs, got):
+        if ra is not None:
+            o["uncontrolled"] = _uncontrolled(ra)
+        elif "uncontrolled" not in o:
+            o["uncontrolled"] = dict(o["active"])
     if "passive" in modes:
-        out["passive"], _ = engine.run_outcome("passive", s, nominal.Tsh, t_on,
-                                               t_on + PASSIVE_WINDOW * (t_end - t_on), firmware=fw,
-                                               engine=loop_engine)
-    if "active" in modes:
-        peak = authority_peak(nominal, s, lam, T)
-        out["active"]["within_authority"] = bool(peak <= float(nominal.design["active"]["u_max"]))
-        out["active"]["authority_peak_command_ratio"] = peak if np.isfinite(peak) else None
-    base = {"lambda": float(lam), "temperature": float(T)}
-    return [{**base, "mode": m, **out[m]} for m in MODES if m in modes]
+        gp = engine.run_outcomes("passive", [{"setup": s, "Ts": nominal.Tsh, "t_on": a,
+                                              "t_end": a + PASSIVE_WINDOW * (e - a)}
+                                             for s, (a, e) in zip(setups, win)],
+                                 firmware=fw, engine=loop_engine)
+        for o, (op, _) in zip(outs, gp):
+            o["passive"] = op
+    rows = []
+    for o, s, (lam, T) in zip(outs, setups, pts):
+        if "active" in modes:
+            peak = authority_peak(nominal, s, lam, T)
+            o["active"]["within_authority"] = bool(peak <= float(nominal.design["active"]["u_max"]))
+            o["active"]["authority_peak_command_ratio"] = peak if np.isfinite(peak) else None
+        base = {"lambda": lam, "temperature": T}
+        rows.append([{**base, "mode": m, **o[m]} for m in MODES if m in modes])
+    return rows
+
+
+GROUP = 8
+"""Grid points per Dask task (stepped together by the batched plant kernel)."""
 
 
 def authority_peak(nominal, s, lam: float, T: float) -> float:
@@ -134,12 +161,16 @@ def run(folder, lam_spec=None, T_spec=None, scheduler=None, n_workers=None, prog
     with cluster.client(scheduler, n_workers) as c:
         pf = c.scatter(p, broadcast=True)
         lin = [c.submit(linear_task, pf, float(T), pure=False) for T in temps]
-        pts = {c.submit(point_outcomes, pf, float(lam), float(T), time_scale, tuple(modes),
-                         loop_engine, pure=False): (i, j)
-               for j, T in enumerate(temps) for i, lam in enumerate(lams)}
+        cells = [(i, j) for j in range(len(temps)) for i in range(len(lams))]
+        w = max(int(n_workers or 2), 1)
+        size = max(1, min(GROUP, -(-len(cells) // (2 * w))))
+        chunks = [cells[k:k + size] for k in range(0, len(cells), size)]
+        pts = {c.submit(points_outcomes, pf, [(float(lams[i]), float(temps[j])) for i, j in ch], time_scale,
+                        tuple(modes), loop_engine, pure=False): ch for ch in chunks}
         rows = {}
         for fut in _bar(as_completed(list(pts)), len(pts), progress, "envelope"):
-            rows[pts[fut]] = fut.result()
+            for cell, r in zip(pts[fut], fut.result()):
+                rows[cell] = r
         lin = [f.result() for f in lin]
     points = [r for j in range(len(temps)) for i in range(len(lams)) for r in rows[(i, j)]]
     design_T = nominal.T_case

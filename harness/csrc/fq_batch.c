@@ -123,7 +123,7 @@ int fq_batch_init_shared(fq_batch *b, const fq_plant_model *models, int B, int l
                         + 6L * m + (1 + n + nqp) + (np + m) + np + 1L);
     blk = (double *)calloc((size_t)total, sizeof(double));
     b->k = (long *)calloc((size_t)L * 3, sizeof(long));
-    b->status = (int *)calloc((size_t)L * 2 + (size_t)L * m + (size_t)n * n + (size_t)W * m, sizeof(int));
+    b->status = (int *)calloc((size_t)L * 3 + (size_t)L * m + (size_t)n * n + (size_t)W * m, sizeof(int));
     b->last_err = (double *)calloc((size_t)L, sizeof(double));
     if (blk == NULL || b->k == NULL || b->status == NULL || b->last_err == NULL) {
         free(blk);
@@ -134,7 +134,8 @@ int fq_batch_init_shared(fq_batch *b, const fq_plant_model *models, int B, int l
     b->iterations = b->k + L;
     b->tangents = b->k + 2 * L;
     b->age = b->status + L;
-    b->piv = b->status + 2 * L;
+    b->hold = b->status + 2 * L;
+    b->piv = b->status + 3 * L;
     b->pidx = b->piv + L * m;
     b->kpiv = b->pidx + n * n;
 #define FIELD(name, count)                                                                  \

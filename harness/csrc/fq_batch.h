@@ -41,7 +41,7 @@ typedef struct {
     int max_iter, reuse_steps;
     /* per lane (tiles * FQ_BATCH_W entries) */
     long *k, *iterations, *tangents;
-    int *status, *age;
+    int *status, *age, *hold;
     double *last_err;
     /* the models, tile-major [tile][element][lane] */
     double *c0, *c1, *c2t, *c3s, *c2f, *c3f, *Kgi, *bi, *Mdiag, *C, *isc, *rows, *Wq, *Cs, *Csinv, *Mc;

@@ -593,6 +593,7 @@ void FQ_K(fq_batch_reset)(fq_batch *b, const unsigned char *mask, const double *
             b->tangents[lane] = 0;
             b->status[lane] = FQ_PLANT_OK;
             b->age[lane] = b->reuse_steps;
+            b->hold[lane] = 0;
         }
         if (np) {
             mechanical_charge(&T, T.x);
@@ -679,7 +680,7 @@ static void evaluate(const tile *T, const double *x, const int *live, const int 
 }
 
 /* Newton / modified Newton of the tile's lanes live[] from the predictor; st[], it[] per lane */
-static void newton(const tile *T, const int *live_in, int *st, int *it)
+static void newton(const tile *T, const int *live_in, int *st, int *it, int *reused)
 {
     fq_batch *b = (fq_batch *)T->b;
     int m = b->m, i, j, any;
@@ -694,7 +695,8 @@ static void newton(const tile *T, const int *live_in, int *st, int *it)
         ok[j] = 0;
         fresh[j] = 0;
         sing[j] = 0;
-        need[j] = live[j] && !(b->age[lane] < b->reuse_steps);
+        need[j] = live[j] && !(b->age[lane] < b->reuse_steps && b->hold[lane] == 0);
+        reused[j] = live[j] && !need[j];
         err[j] = 0.0;
     }
     /* first iteration at the predictor */
@@ -797,7 +799,7 @@ int FQ_K(fq_batch_step)(fq_batch *b, const double *u, const unsigned char *mask)
     double a0 = 1.0 / (b->beta * dt * dt);
     for (t = 0; t < b->tiles; ++t) {
         tile T = tile_of(b, t);
-        int on[W], st[W], it[W], any = 0;
+        int on[W], st[W], it[W], reused[W], any = 0;
         double *Qold = b->Qold;
         LANES(j) {
             on[j] = lane_on(b, t * W + j, mask);
@@ -833,7 +835,7 @@ int FQ_K(fq_batch_step)(fq_batch *b, const double *u, const unsigned char *mask)
                 b->rc[i * W + j] = -cvp[j];
             }
         }
-        newton(&T, on, st, it);
+        newton(&T, on, st, it, reused);
         LANES(j) {
             long lane = t * W + j;
             if (!on[j]) {
@@ -842,6 +844,12 @@ int FQ_K(fq_batch_step)(fq_batch *b, const double *u, const unsigned char *mask)
             b->iterations[lane] += it[j];
             if (b->age[lane] < b->reuse_steps) {
                 b->age[lane] += 1;
+            }
+            if (b->hold[lane] > 0) {
+                b->hold[lane] -= 1;
+            }
+            if (reused[j] && it[j] > FQ_PLANT_REUSE_ITERS) {
+                b->hold[lane] = b->reuse_steps;
             }
             if (st[j] == FQ_PLANT_OK) {
                 for (i = 0; i < m; ++i) {

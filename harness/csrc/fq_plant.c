@@ -445,6 +445,7 @@ int fq_plant_reset(fq_plant *p, const double *x0, const double *v0, const double
     p->iterations = 0;
     p->tangents = 0;
     p->age = p->reuse_steps;        /* no factors yet */
+    p->hold = 0;
     p->status = FQ_PLANT_OK;
     memset(p->u_held, 0, (size_t)p->np * sizeof(double));
     memcpy(p->c1e, p->c1, (size_t)m * (size_t)p->N * sizeof(double));
@@ -498,7 +499,8 @@ static int newton(fq_plant *p, int *iters)
 {
     int m = p->m, it = 1, fresh = 0, ok, i, st;
     double err, err_prev;
-    if (p->age < p->reuse_steps) {  /* the last factors are young enough: force alone */
+    p->reused = p->age < p->reuse_steps && p->hold == 0;
+    if (p->reused) {                /* the last factors are young enough: force alone */
         force_eval(p, p->xp);
     } else {
         system_eval(p, p->xp);
@@ -586,6 +588,12 @@ int fq_plant_step(fq_plant *p, const double *u)
     p->iterations += iters;
     if (p->age < p->reuse_steps) {
         p->age += 1;
+    }
+    if (p->hold > 0) {
+        p->hold -= 1;
+    }
+    if (p->reused && iters > FQ_PLANT_REUSE_ITERS) {
+        p->hold = p->reuse_steps;   /* reuse cost iterations: a fresh tangent per step for a while */
     }
     if (st == FQ_PLANT_OK) {
         for (i = 0; i < m; ++i) {

@@ -32,6 +32,10 @@ extern "C" {
 #define FQ_PLANT_CURRENT 3
 #define FQ_PLANT_OPEN 4
 
+/* modified Newton across steps: reused factors that needed more iterations than this are
+   replaced at the next step's predictor */
+#define FQ_PLANT_REUSE_ITERS 3
+
 /* status codes */
 #define FQ_PLANT_OK 0
 #define FQ_PLANT_NO_CONVERGENCE 1   /* Newton did not converge within max_iter */
@@ -77,8 +81,11 @@ typedef struct {
     const double *Cs;    /* (n_patches, n_patches) capacitance at fixed q, F */
     const double *Csinv; /* (n_patches, n_patches) its inverse */
     int reuse_steps;     /* modified Newton across steps: a step starts from the factors of the
-                            last fresh tangent while they are younger than this many steps
-                            (0: a fresh tangent at every step's predictor, the reference) */
+                            last fresh tangent while they are younger than this many steps and
+                            no step that started from earlier factors needed more than
+                            FQ_PLANT_REUSE_ITERS iterations in the last reuse_steps steps (0: a
+                            fresh tangent at every step's predictor, the reference).  Within a step, an iteration contracting
+                            by less than theta_refresh refreshes the tangent (as before). */
 } fq_plant_model;
 
 /* Outputs of the last step (arrays owned by the plant, overwritten by each step). */
@@ -93,6 +100,8 @@ typedef struct {
     double dt, beta, gamma, rtol, theta_refresh, x_limit;
     int max_iter, reuse_steps;
     int age;             /* steps since the factors in Keff were made (>= reuse_steps: none) */
+    int reused;          /* the last step started from earlier factors */
+    int hold;            /* steps left with a fresh tangent per step (reuse did not pay) */
     long tangents;       /* tangent evaluations (and LU factorisations) since reset */
     long k;              /* steps taken since reset */
     double t;            /* s */
