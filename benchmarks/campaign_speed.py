@@ -1,4 +1,4 @@
-"""Campaign and envelope throughput of paper-dual on this machine (Dask, local cluster).
+"""Campaign and envelope throughput of a paper case on this machine (Dask, local cluster).
 
 Measures, in one process run:
 
@@ -8,13 +8,18 @@ Measures, in one process run:
   loop) with one local worker and with two (the baseline is the one-worker run: 2 vs 1);
 * the wall time of a small envelope (lambda x T grid) with two workers (compiled loop);
 
-and projects them to the issue's targets: a 1,000-sample campaign (<= 10 min), a 20 x 10
+and projects them to the issue's targets: 2 workers >= 1.7 samples/s (1,000 samples <= 10 min), a 20 x 10
 envelope (<= 5 min), 2 workers vs 1 (>= 1.8x). ``--full`` runs the full-size campaign and
-envelope instead of projecting. The design is the committed ``firmware_c/generated/paper-dual``
-``design.json``, its firmware generated fresh into a temporary folder (the committed firmware
-may be stale against it; nothing in the repository is written).
+envelope instead of projecting. The campaign groups its samples (``harness.campaign.GROUP``
+per Dask task, every scenario of a group in one batched closed loop), the envelope its points
+(``harness.envelope.GROUP``). The design is the committed ``firmware_c/generated/<case>``
+``design.json`` (``--case``, default paper-single), its firmware generated fresh into a temporary
+folder (the committed firmware may be stale against it; nothing in the repository is written).
+The in-process rows also split one sample's time into the perturbed plant (FE rebuild and
+projection) and the scenarios, to show where a miss comes from.
 
-Usage: ``python benchmarks/campaign_speed.py [--samples 6] [--grid 4x2] [--baseline-samples 2] [--full]``
+Usage: ``python benchmarks/campaign_speed.py [--case paper-single] [--samples 16] [--grid 4x2]
+[--baseline-samples 2] [--full]``
 """
 from __future__ import annotations
 
@@ -29,7 +34,9 @@ from flutterquell.codegen.generate import main_codegen
 from flutterquell.harness import campaign, campaign_sample, campaign_spec, cluster, envelope
 
 ROOT = Path(__file__).resolve().parents[1]
-DUAL = ROOT / "firmware_c" / "generated" / "paper-dual"
+GEN = ROOT / "firmware_c" / "generated"
+CASE = {"name": "paper-single"}
+TARGET_RATE = 1.7
 
 
 def _copy(tmp: Path, name: str) -> Path:
@@ -37,7 +44,7 @@ def _copy(tmp: Path, name: str) -> Path:
     dst = tmp / name
     if not (tmp / "_base" / "firmware").is_dir():
         (tmp / "_base").mkdir()
-        shutil.copy(DUAL / "design.json", tmp / "_base" / "design.json")
+        shutil.copy(GEN / CASE["name"] / "design.json", tmp / "_base" / "design.json")
         main_codegen(tmp / "_base", "double", None)
     shutil.copytree(tmp / "_base", dst)
     return dst
@@ -56,6 +63,14 @@ def per_sample(tmp: Path, k: int) -> dict:
         for i in range(k):
             campaign_sample.run_sample(p, spec, 1, i, loop_engine=eng)
         out[eng] = (time.perf_counter() - t0) / k
+    nominal, _ = cluster.materialise(p)
+    t0 = time.perf_counter()
+    for i in range(k):
+        campaign_sample.plant_of(nominal, campaign_sample.draw(nominal, spec, 1, i))
+    out["plant"] = (time.perf_counter() - t0) / k
+    t0 = time.perf_counter()
+    campaign_sample.run_samples(p, spec, 1, list(range(8)))
+    out["batch8"] = (time.perf_counter() - t0) / 8
     return out
 
 
@@ -79,12 +94,14 @@ def envelope_time(tmp: Path, nl: int, nt: int, workers: int = 2) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--samples", type=int, default=6, help="samples per campaign measurement")
+    ap.add_argument("--case", default="paper-single", help="the committed design (firmware_c/generated/<case>)")
+    ap.add_argument("--samples", type=int, default=16, help="samples per campaign measurement")
     ap.add_argument("--grid", default="4x2", help="envelope grid measured (lambda x T)")
     ap.add_argument("--baseline-samples", type=int, default=2, help="in-process samples per engine")
     ap.add_argument("--full", action="store_true", help="run 1,000 samples and 20 x 10 points")
     a = ap.parse_args()
     nl, nt = (int(x) for x in a.grid.split("x"))
+    CASE["name"] = a.case
     with tempfile.TemporaryDirectory() as t:
         tmp = Path(t)
         eng = per_sample(tmp, a.baseline_samples)
@@ -97,7 +114,7 @@ def main() -> None:
     pts = nl * nt
     proj_campaign = 1000 / r2_run
     proj_env = te / pts * 200
-    print(f"paper-dual, default spec (active + passive firmware + passive R-L), {n} samples per run, "
+    print(f"{a.case}, default spec (active + passive firmware + passive R-L), {n} samples per run, "
           f"envelope {nl} x {nt}; load average at the end {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     print()
     print("| measure | measured | ratio to baseline | projected | target |")
@@ -105,10 +122,15 @@ def main() -> None:
     print(f"| one sample in-process, numpy loop (baseline) | {eng['python']:.2f} s | 1.00 | - | - |")
     print(f"| one sample in-process, compiled loop | {eng['c']:.2f} s | {eng['python'] / eng['c']:.1f}x faster | "
           "- | - |")
+    print(f"| of which the perturbed plant (FE rebuild + projection) | {eng['plant']:.2f} s | "
+          f"{eng['plant'] / eng['c']:.2f} of the sample | - | - |")
+    print(f"| 8 samples in-process, batched (per sample) | {eng['batch8']:.2f} s | "
+          f"{eng['c'] / eng['batch8']:.2f}x faster than one by one | - | - |")
     print(f"| campaign, 1 worker (baseline of 2 vs 1) | {r1:.3f} samples/s ({per1:.2f} s/sample) | 1.00 | "
           f"1,000 samples: {1000 / r1_run / 60:.1f} min | - |")
     print(f"| campaign, 2 workers | {r2:.3f} samples/s ({per2:.2f} s/sample) | {r2 / r1:.2f} "
-          f"(started: {r2_run / r1_run:.2f}) | 1,000 samples: {proj_campaign / 60:.1f} min | <= 10 min; >= 1.8x |")
+          f"(started: {r2_run / r1_run:.2f}) | 1,000 samples: {proj_campaign / 60:.1f} min | "
+          f">= {TARGET_RATE} samples/s ({'PASS' if r2_run >= TARGET_RATE else 'MISS'}); >= 1.8x |")
     print(f"| envelope {nl} x {nt}, 2 workers | {te:.1f} s ({te / pts:.2f} s/point) | - | "
           f"20 x 10: {proj_env / 60:.1f} min | <= 5 min |")
     print()

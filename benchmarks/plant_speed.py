@@ -27,7 +27,20 @@
     ratio, FLOPs per step counted from the model sizes (``CPlant.flops_per_step``), the
     achieved GFLOP/s and its ratio to this core's measured scalar peak: a C loop of eight
     independent scalar FMA chains (``-O2 -fno-tree-vectorize -march=native``: 16 flops per
-    iteration, no vector instructions), the best of five 0.2 s runs.
+    iteration, no vector instructions), the best of five 0.2 s runs. Each case also with
+    modified Newton across steps (``reuse_steps = harness.cloop.REUSE_STEPS``: the LU factors
+    kept while they serve; "it/step", "tan/step" say how many iterations and tangents a step
+    takes) and its real-time factor at 10 kHz (target >= 10 for paper-single's own basis).
+
+(e) The batched kernel (``harness/csrc/fq_batch.c``, :class:`harness.cplant.CPlantBatch`) on the
+    paper cases' own bases, B = 8 and 16 lanes (one / two tiles), lanes at different dynamic
+    pressures (lambda x 1 ... 1.07), modified Newton across steps: lane-steps per second, the
+    ratio to the single C plant with the same Newton rule, GFLOP/s (``flops_per_step``) and its
+    ratio to this core's vector FMA peak, measured here: a C loop of twelve independent 4-wide
+    double FMA chains (GCC vector extension, ``-O2 -march=x86-64-v3``, 8 flops per FMA), best of
+    five runs; on a CPU without AVX2 the peak row says so. Rows: the cubic operators stored once
+    (lanes sharing the structure, as the envelope's points) and per lane (perturbed plants, as
+    a campaign's samples: every coefficient streams once per lane). Target: >= 50 % of the peak.
 
 Every ratio is between timings of this run (same process, same machine state).  Timings
 are the best of ``--repeats`` runs with the garbage collector disabled while timing, in CPU
@@ -202,6 +215,14 @@ def part_b(rom, t_end: float, rep: int) -> float:
     peak_c = simulate.lco_metrics(tt, wc / rom.h).peak_w_over_h
     print(f"  C Newmark dt = {DT:g}: peak {peak_c:.8f}, relative error {abs(peak_c / ref - 1.0):.3e}, "
           f"wall {tc:.4f} s (numpy Newmark / C = {tnm / tc:.1f}x)")
+    from flutterquell.harness.cloop import REUSE_STEPS
+    Pr = CPlant(rom, LAM, MU, dt=DT, reuse_steps=REUSE_STEPS)
+    Pr.reset()
+    peak_r = simulate.lco_metrics(tt, Pr.run(n) / rom.h).peak_w_over_h
+    err_r = abs(peak_r / ref - 1.0)
+    print(f"  C Newmark, modified Newton across steps (reuse {REUSE_STEPS}): peak {peak_r:.8f}, relative error "
+          f"{err_r:.3e} (vs full Newton per step: {abs(peak_r / peak_c - 1.0):.1e}; accuracy unchanged: "
+          f"{verdict(abs(err_r - abs(peak_c / ref - 1.0)) <= 1e-3 * abs(peak_c / ref - 1.0) + 1e-9)})")
     hdr = f"  {'method':>7} {'rtol':>7} {'rel. error':>11} {'<= Newmark':>11} {'nfev':>7} {'wall s':>8}"
     print(hdr)
     print("  " + "-" * (len(hdr) - 2))
@@ -309,6 +330,96 @@ def scalar_peak_gflops() -> float:
     return 16.0 * n / best / 1e9
 
 
+VECTOR_PEAK_SRC = """
+typedef double v4 __attribute__((vector_size(32)));
+double fq_vector_fma(long n)
+{
+    v4 a[12], m = {0.9999999, 0.9999999, 0.9999999, 0.9999999}, c = {1e-9, 1e-9, 1e-9, 1e-9};
+    double s = 0.0;
+    long i;
+    int k;
+    for (k = 0; k < 12; ++k) {
+        v4 x = {1.0 + k, 1.1 + k, 1.2 + k, 1.3 + k};
+        a[k] = x;
+    }
+    for (i = 0; i < n; ++i) {
+        a[0] = a[0] * m + c; a[1] = a[1] * m + c; a[2] = a[2] * m + c; a[3] = a[3] * m + c;
+        a[4] = a[4] * m + c; a[5] = a[5] * m + c; a[6] = a[6] * m + c; a[7] = a[7] * m + c;
+        a[8] = a[8] * m + c; a[9] = a[9] * m + c; a[10] = a[10] * m + c; a[11] = a[11] * m + c;
+    }
+    for (k = 0; k < 12; ++k) {
+        s += a[k][0] + a[k][1] + a[k][2] + a[k][3];
+    }
+    return s;
+}
+"""
+
+
+def vector_peak_gflops() -> float | None:
+    """This core's 4-wide double FMA peak (GFLOP/s): twelve independent AVX2 FMA chains (enough to
+    cover FMA latency x ports on current x86 cores), best of five runs; None without AVX2/FMA."""
+    import tempfile
+
+    from flutterquell.harness.cplant import compile_module, plant_module
+    if plant_module().lib.fq_batch_cpu_level() < 1:
+        return None
+    with tempfile.TemporaryDirectory() as d:
+        src = Path(d) / "fq_vpeak.c"
+        src.write_text(VECTOR_PEAK_SRC)
+        mod = compile_module("_fqvpeak", "double fq_vector_fma(long n);", "double fq_vector_fma(long n);", [],
+                             [d], ["-O2"], [], [src], ["-O2", "-march=x86-64-v3", "-ffp-contract=fast"])
+    n = 10_000_000
+    best = min(_timed(lambda: mod.lib.fq_vector_fma(n)) for _ in range(5))
+    return 12 * 8.0 * n / best / 1e9
+
+
+def part_e(t_end: float, rep: int) -> None:
+    from flutterquell.harness.cloop import REUSE_STEPS
+    from flutterquell.harness.cplant import CPlant, CPlantBatch
+    peak = vector_peak_gflops()
+    n = int(round(t_end / DT))
+    peak_txt = f"{peak:.2f} GFLOP/s" if peak else "not measured (no AVX2/FMA on this CPU)"
+    print(f"(e) batched kernel, voltage mode, dt = {DT:g} s, {n} steps, modified Newton across steps "
+          f"(reuse {REUSE_STEPS}); vector FMA peak of this core (12 AVX2 FMA chains): {peak_txt}")
+    hdr = (f"{'case':<14} {'modes':>5} {'cubic':>8} {'B':>3} {'level':>5} {'lane-steps/s':>12} {'single /s':>10} "
+           f"{'ratio':>6} {'it/step':>7} {'GFLOP/s':>8} {'/vpeak':>6}")
+    print(hdr)
+    print("-" * len(hdr))
+    best_share = 0.0
+    for name in ("paper-single", "paper-dual"):
+        setup = simulate.reduced_setup(load_case(name))
+        rom, case = setup.rom, setup.case
+        lam, mu = case.flow.lambda_, case.flow.mu_over_mach
+        C = CPlant(rom, lam, mu, dT=setup.dT, dt=DT, electrical="voltage", reuse_steps=REUSE_STEPS)
+
+        def c_run():
+            C.reset()
+            C.run(n)
+        ts, _ = best_of(c_run, rep)
+        for B in (8, 16):
+            refs = [plant.ReducedPlant(rom, lam * (1 + 0.01 * (i % 8)), mu, setup.dT, DT, "voltage")
+                    for i in range(B)]
+            for cubic in ("shared", "per lane"):
+                Bt = CPlantBatch(refs, reuse_steps=REUSE_STEPS, cubic_ref="auto" if cubic == "shared" else None)
+
+                def b_run():
+                    Bt.reset()
+                    Bt.run(n)
+                    return Bt.iterations.sum() / B, Bt.tangents.sum() / B
+                tb, (its, tans) = best_of(b_run, rep)
+                fl = Bt.flops_per_step(its / n, tans / n)
+                gf = fl * n * B / tb / 1e9
+                share = gf / peak if peak else float("nan")
+                if cubic == "shared":
+                    best_share = max(best_share, share)
+                print(f"{name:<14} {rom.n:>5} {cubic:>8} {B:>3} {Bt.level:>5} {n * B / tb:>12.0f} {n / ts:>10.0f} "
+                      f"{(n * B / tb) / (n / ts):>6.2f} {its / n:>7.2f} {gf:>8.2f} {share:>6.2f}")
+    if peak:
+        print(f"target: batched kernel >= 50 % of the vector FMA peak: best {100 * best_share:.0f} % "
+              f"({verdict(best_share >= 0.5)}); per-lane operators are bounded by the memory traffic "
+              "(each coefficient is read once per lane-step and used once)")
+
+
 def _timed(fn) -> float:
     t0 = time.process_time()
     fn()
@@ -321,8 +432,10 @@ def part_d(t_end: float, rep: int) -> None:
     n = int(round(t_end / DT))
     print(f"(d) compiled plant vs numpy, short circuit, dt = {DT:g} s, {n} steps; scalar FMA peak of this "
           f"core (8 chains, no SIMD): {peak:.2f} GFLOP/s")
+    from flutterquell.harness.cloop import REUSE_STEPS
     hdr = (f"{'case, basis':<28} {'modes':>5} {'numpy /s':>9} {'C /s':>9} {'C/numpy':>8} {'it/step':>7} "
-           f"{'kFLOP/step':>10} {'GFLOP/s':>8} {'/peak':>6} {'RTF@10kHz':>9}")
+           f"{'kFLOP/step':>10} {'GFLOP/s':>8} {'/peak':>6} {'RTF@10kHz':>9} | {'reuse /s':>9} {'it/step':>7} "
+           f"{'tan/step':>8} {'RTF@10kHz':>9}")
     print(hdr)
     print("-" * len(hdr))
     for name, spec in (("paper-single", None), ("paper-dual", None), ("paper-single", "paper")):
@@ -344,8 +457,20 @@ def part_d(t_end: float, rep: int) -> None:
         fl = C.flops_per_step(its / n)
         gf = fl * n / tc / 1e9
         label = f"{name}, {'paper 6-mode' if spec else 'own'}"
+        R = CPlant(rom, case.flow.lambda_, case.flow.mu_over_mach, reuse_steps=REUSE_STEPS, **kw)
+
+        def r_run():
+            R.reset()
+            R.run(n)
+            return R.iterations, R.tangents
+        tr, (itr, tnr) = best_of(r_run, rep)
         print(f"{label:<28} {rom.n:>5} {n_np / tp:>9.0f} {n / tc:>9.0f} {(n / tc) / (n_np / tp):>8.1f} "
-              f"{its / n:>7.2f} {fl / 1e3:>10.1f} {gf:>8.2f} {gf / peak:>6.2f} {n * DT / tc:>9.1f}")
+              f"{its / n:>7.2f} {fl / 1e3:>10.1f} {gf:>8.2f} {gf / peak:>6.2f} {n * DT / tc:>9.1f} | "
+              f"{n / tr:>9.0f} {itr / n:>7.2f} {tnr / n:>8.3f} {n * DT / tr:>9.1f}")
+        if name == "paper-single" and spec is None:
+            rtf = n * DT / tr
+    print(f"target: single run, paper-single (own basis) at 10 kHz, real-time factor >= 10: {rtf:.1f} "
+          f"({verdict(rtf >= 10)}; modified Newton across steps, reuse {REUSE_STEPS})")
 
 
 def main(argv=None) -> int:
@@ -354,6 +479,7 @@ def main(argv=None) -> int:
                     help=f"{T_END_QUICK:g} s instead of {T_END:g} s, {FULL_STEPS_QUICK} full-order steps, 1 repeat")
     ap.add_argument("--repeats", type=int, default=None,
                     help=f"timing repeats, the best is shown (default {REPEATS}, --quick 1)")
+    ap.add_argument("--parts", default="abcde", help="which parts to run (letters a-e, default all)")
     args = ap.parse_args(argv)
     rep = args.repeats if args.repeats is not None else (1 if args.quick else REPEATS)
     if rep < 1:
@@ -363,20 +489,22 @@ def main(argv=None) -> int:
           f"NumPy {np.__version__}, SciPy {scipy.__version__}, {platform.machine()})")
     # the paper's six-mode basis, whatever the case file's [reduction] asks for
     setup = simulate.reduced_setup(load_case("paper-single"), spec="paper")
-    print()
-    part_a(setup.rom, t_end, rep)
-    if not args.quick:
+    parts = set(args.parts)
+    if "a" in parts:
+        print()
+        part_a(setup.rom, t_end, rep)
+    if "a" in parts and not args.quick:
         # for reference: the basis the case file itself selects, if it is another one
         own = simulate.reduced_setup(load_case("paper-single"))
         if own.basis != setup.basis:
             print()
             part_a(own.rom, t_end, rep, label="the case's own [reduction] basis", modes=MODES[:2])
-    print()
-    part_b(setup.rom, t_end, rep)
-    print()
-    part_c(FULL_STEPS_QUICK if args.quick else FULL_STEPS, rep)
-    print()
-    part_d(t_end, rep)
+    for key, fn in (("b", lambda: part_b(setup.rom, t_end, rep)),
+                    ("c", lambda: part_c(FULL_STEPS_QUICK if args.quick else FULL_STEPS, rep)),
+                    ("d", lambda: part_d(t_end, rep)), ("e", lambda: part_e(t_end, rep))):
+        if key in parts:
+            print()
+            fn()
     return 0
 
 

@@ -115,6 +115,7 @@ void fq_batch_free(fq_batch *b);
 int fq_batch_cpu_level(void);
 void fq_batch_reset(fq_batch *b, const unsigned char *mask, const double *x0, const double *v0, const double *Q0);
 int fq_batch_step(fq_batch *b, const double *u, const unsigned char *mask);
+int fq_batch_run(fq_batch *b, long nsteps, const double *u, const unsigned char *mask);
 void fq_batch_set_k(fq_batch *b, int lane, long k);
 void fq_batch_get_state(const fq_batch *b, int lane, double *x, double *v, double *a, double *Q, double *I);
 void fq_batch_get_outputs(const fq_batch *b, int lane, double *w, double *wd, double *wdd, double *V,
@@ -337,6 +338,21 @@ def fill_model(ffi, md, ref: ReducedPlant, keep: list, x_limit: float = 0.0, reu
     return arrays
 
 
+def flops_per_step(n: int, m: int, N: int, iterations_per_step: float, tangents_per_step: float = 1.0) -> float:
+    """Floating-point operations of one plant step (from the model sizes).
+
+    Per tangent evaluation: quadratic 2 N^2 m, symmetric cubic 2 nqp^2, assembly 7 m N and one
+    LU (2/3 m^3); per iteration without one: a force evaluation (2 m N + 2 m npair + 2 n nqt plus
+    the monomials); per iteration: a residual and two triangular solves (6 m^2 + 4 m). The first
+    iteration of a step with a fresh tangent takes its force from the tangent evaluation.
+    """
+    npair, nqp, nqt = N * (N + 1) // 2, n * (n + 1) // 2, n * (n + 1) * (n + 2) // 6
+    system = 2 * N * N * m + 2 * nqp * nqp + 7 * m * N + npair + nqp + 2 / 3 * m ** 3
+    force = 2 * (m * N + m * npair + n * nqt) + npair + nqp + nqt
+    t, it = tangents_per_step, iterations_per_step
+    return t * system + max(it - t, 0.0) * force + it * (6 * m * m + 4 * m) + 8 * m
+
+
 class CPlant:
     """``ReducedPlant``'s constructor, ``reset``, ``step``, ``outputs``, ``get_state``/``set_state``."""
 
@@ -457,19 +473,10 @@ class CPlant:
             raise PlantDivergence(st, k, k * self.dt, float(self._p.last_err))
         return w
 
-    def flops_per_step(self, iterations_per_step: float) -> float:
-        """Floating-point operations of one step of the C kernel (from the model sizes).
-
-        One tangent evaluation (quadratic 2 N^2 m, symmetric cubic 2 nqp^2, assembly 7 m N),
-        one LU (2/3 m^3) and, per further iteration, one force evaluation (2 m N + 2 m npair
-        + 2 n nqt plus the monomials) and a residual with two triangular solves (6 m^2).
-        """
+    def flops_per_step(self, iterations_per_step: float, tangents_per_step: float = 1.0) -> float:
+        """Floating-point operations of one step of the C kernel (:func:`flops_per_step`)."""
         p = self._p
-        n, m, N, npair, nqp, nqt = p.n, p.m, p.N, p.npair, p.nqp, p.nqt
-        system = 2 * N * N * m + 2 * nqp * nqp + 7 * m * N + npair + nqp
-        force = 2 * (m * N + m * npair + n * nqt) + npair + nqp + nqt
-        return (system + 2 / 3 * m ** 3 + 4 * m * m + 8 * m
-                + max(iterations_per_step - 1.0, 0.0) * (force + 6 * m * m + 4 * m))
+        return flops_per_step(p.n, p.m, p.N, iterations_per_step, tangents_per_step)
 
     def outputs(self) -> Outputs:
         """The outputs of the last step (copies, as :meth:`ReducedPlant.outputs` gives)."""
@@ -623,6 +630,18 @@ class CPlantBatch:
         else:
             self._u[:, :self.np] = np.asarray(u, float).reshape(self.B, self.np)
         return int(self._lib.fq_batch_step(self._b, self._ptr(self._u), self._maskp(mask)))
+
+    def run(self, nsteps: int, u=None) -> int:
+        """``nsteps`` steps of every lane in one C call with ``u`` (B, n_patches) held; the number
+        of lanes that failed (the run stops after that step)."""
+        self._u[:] = 0.0
+        if u is not None:
+            self._u[:, :self.np] = np.asarray(u, float).reshape(self.B, self.np)
+        return int(self._lib.fq_batch_run(self._b, int(nsteps), self._ptr(self._u), self._ffi.NULL))
+
+    def flops_per_step(self, iterations_per_step: float, tangents_per_step: float) -> float:
+        """Floating-point operations of one lane-step (as :meth:`CPlant.flops_per_step`)."""
+        return flops_per_step(self._b.n, self._b.m, self._b.N, iterations_per_step, tangents_per_step)
 
     def state(self, lane: int) -> dict:
         """Copies of a lane's t, x, v, a, Q, I."""

@@ -281,6 +281,16 @@ int fq_batch_step(fq_batch *b, const double *u, const unsigned char *mask)
     }
 }
 
+int fq_batch_run(fq_batch *b, long nsteps, const double *u, const unsigned char *mask)
+{
+    long k;
+    int failed = 0;
+    for (k = 0; k < nsteps && failed == 0; ++k) {
+        failed = fq_batch_step(b, u, mask);
+    }
+    return failed;
+}
+
 /* the (tile, element, lane) address of lane's element e of an array of count per lane */
 static long at(int lane, long count, long e)
 {

@@ -83,6 +83,8 @@ void fq_batch_reset(fq_batch *b, const unsigned char *mask, const double *x0, co
  * Returns the number of masked lanes that failed.
  */
 int fq_batch_step(fq_batch *b, const double *u, const unsigned char *mask);
+/* nsteps steps with u held; stops after the first step in which a lane failed (its count). */
+int fq_batch_run(fq_batch *b, long nsteps, const double *u, const unsigned char *mask);
 /* Steps done by a lane (t = k dt) */
 void fq_batch_set_k(fq_batch *b, int lane, long k);
 /* Copies of a lane's state (x, v, a: m; Q, I: n_patches; any may be NULL). */
