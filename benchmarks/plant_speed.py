@@ -21,18 +21,18 @@
 (c) Full-order FE plant (6x6 mesh, bare panel, as in the tests) vs the reduced plant of
     the same mesh on the paper's 6-mode basis: steps per second and their ratio.
 
-(d) The compiled plant (``harness/csrc/fq_plant.c``, :class:`harness.cplant.CPlant`) against
+(d) The compiled plant (``harness/plant/csrc/fq_plant.c``, :class:`harness.plant.cplant.CPlant`) against
     the numpy plant on the paper cases' own bases (19 and 14 modes) and the 6-mode basis:
     steps per second of each (the C plant stepping in one C call, ``CPlant.run``), their
     ratio, FLOPs per step counted from the model sizes (``CPlant.flops_per_step``), the
     achieved GFLOP/s and its ratio to this core's measured scalar peak: a C loop of eight
     independent scalar FMA chains (``-O2 -fno-tree-vectorize -march=native``: 16 flops per
     iteration, no vector instructions), the best of five 0.2 s runs. Each case also with
-    modified Newton across steps (``reuse_steps = harness.cloop.REUSE_STEPS``: the LU factors
+    modified Newton across steps (``reuse_steps = harness.plant.cloop.REUSE_STEPS``: the LU factors
     kept while they serve; "it/step", "tan/step" say how many iterations and tangents a step
     takes) and its real-time factor at 10 kHz (target >= 10 for paper-single's own basis).
 
-(e) The batched kernel (``harness/csrc/fq_batch.c``, :class:`harness.cplant.CPlantBatch`) on the
+(e) The batched kernel (``harness/plant/csrc/fq_batch.c``, :class:`harness.plant.cplant.CPlantBatch`) on the
     paper cases' own bases, B = 8 and 16 lanes (one / two tiles), lanes at different dynamic
     pressures (lambda x 1 ... 1.07), modified Newton across steps: lane-steps per second, the
     ratio to the single C plant with the same Newton rule, GFLOP/s (``flops_per_step``) and its
@@ -205,7 +205,7 @@ def part_b(rom, t_end: float, rep: int) -> float:
     print(f"  reference peak w/h (DOP853 rtol {REF_RTOL:g}): {ref:.8f}")
     print(f"  Newmark dt = {DT:g}: peak {peak_nm:.8f}, relative error {err_nm:.3e}, "
           f"wall {tnm:.4f} s")
-    from flutterquell.harness.cplant import CPlant
+    from flutterquell.harness.plant.cplant import CPlant
     Pc = CPlant(rom, LAM, MU, dt=DT)
 
     def c_run():
@@ -215,7 +215,7 @@ def part_b(rom, t_end: float, rep: int) -> float:
     peak_c = simulate.lco_metrics(tt, wc / rom.h).peak_w_over_h
     print(f"  C Newmark dt = {DT:g}: peak {peak_c:.8f}, relative error {abs(peak_c / ref - 1.0):.3e}, "
           f"wall {tc:.4f} s (numpy Newmark / C = {tnm / tc:.1f}x)")
-    from flutterquell.harness.cloop import REUSE_STEPS
+    from flutterquell.harness.plant.cloop import REUSE_STEPS
     Pr = CPlant(rom, LAM, MU, dt=DT, reuse_steps=REUSE_STEPS)
     Pr.reset()
     peak_r = simulate.lco_metrics(tt, Pr.run(n) / rom.h).peak_w_over_h
@@ -318,7 +318,7 @@ def scalar_peak_gflops() -> float:
     """This core's scalar FMA peak (GFLOP/s): eight independent chains, best of five runs."""
     import tempfile
 
-    from flutterquell.harness.cplant import compile_module
+    from flutterquell.harness.plant.cplant import compile_module
     with tempfile.TemporaryDirectory() as d:
         src = Path(d) / "fq_peak.c"
         src.write_text(PEAK_SRC)
@@ -360,7 +360,7 @@ def vector_peak_gflops() -> float | None:
     cover FMA latency x ports on current x86 cores), best of five runs; None without AVX2/FMA."""
     import tempfile
 
-    from flutterquell.harness.cplant import compile_module, plant_module
+    from flutterquell.harness.plant.cplant import compile_module, plant_module
     if plant_module().lib.fq_batch_cpu_level() < 1:
         return None
     with tempfile.TemporaryDirectory() as d:
@@ -374,8 +374,8 @@ def vector_peak_gflops() -> float | None:
 
 
 def part_e(t_end: float, rep: int) -> None:
-    from flutterquell.harness.cloop import REUSE_STEPS
-    from flutterquell.harness.cplant import CPlant, CPlantBatch
+    from flutterquell.harness.plant.cloop import REUSE_STEPS
+    from flutterquell.harness.plant.cplant import CPlant, CPlantBatch
     peak = vector_peak_gflops()
     n = int(round(t_end / DT))
     peak_txt = f"{peak:.2f} GFLOP/s" if peak else "not measured (no AVX2/FMA on this CPU)"
@@ -427,12 +427,12 @@ def _timed(fn) -> float:
 
 
 def part_d(t_end: float, rep: int) -> None:
-    from flutterquell.harness.cplant import CPlant
+    from flutterquell.harness.plant.cplant import CPlant
     peak = scalar_peak_gflops()
     n = int(round(t_end / DT))
     print(f"(d) compiled plant vs numpy, short circuit, dt = {DT:g} s, {n} steps; scalar FMA peak of this "
           f"core (8 chains, no SIMD): {peak:.2f} GFLOP/s")
-    from flutterquell.harness.cloop import REUSE_STEPS
+    from flutterquell.harness.plant.cloop import REUSE_STEPS
     hdr = (f"{'case, basis':<28} {'modes':>5} {'numpy /s':>9} {'C /s':>9} {'C/numpy':>8} {'it/step':>7} "
            f"{'kFLOP/step':>10} {'GFLOP/s':>8} {'/peak':>6} {'RTF@10kHz':>9} | {'reuse /s':>9} {'it/step':>7} "
            f"{'tan/step':>8} {'RTF@10kHz':>9}")

@@ -1,4 +1,4 @@
-"""The batched plant kernel (harness/csrc/fq_batch.c) and the batched closed loop.
+"""The batched plant kernel (harness/plant/csrc/fq_batch.c) and the batched closed loop.
 
 * Batched == unbatched: each lane integrates the same equations with the same Newmark/Newton
   rule as the single compiled plant (fq_plant.c); only the order of the floating-point sums
@@ -22,8 +22,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 from flutterquell.design.plant import ReducedPlant
-from flutterquell.harness import build, cloop, loop, plant_setup
-from flutterquell.harness.cplant import CPlant, CPlantBatch, batch_level_cap, plant_module
+from flutterquell.harness import build, loop
+from flutterquell.harness.plant import cloop
+from flutterquell.harness.plant import setup as plant_setup
+from flutterquell.harness.plant.cplant import CPlant, CPlantBatch, batch_level_cap, plant_module
 
 ROOT = Path(__file__).resolve().parent.parent
 GEN = ROOT / "firmware_c" / "generated"

@@ -31,7 +31,8 @@ from pathlib import Path
 import numpy as np
 from flutterquell.design import design_file
 
-from . import campaign_sample, campaign_spec, cluster, consistency
+from .. import cluster, consistency
+from . import sample as campaign_sample, spec as campaign_spec
 
 DIRNAME = "campaign"
 SAMPLES = "samples.jsonl"
@@ -111,7 +112,7 @@ def run(folder, n: int, seed: int = 0, spec_path=None, scheduler=None, n_workers
 
 GROUP = 8
 """Samples per Dask task: stepped together by the batched plant kernel (one tile of
-harness/csrc/fq_batch.h); a sample's row does not depend on its group."""
+harness/plant/csrc/fq_batch.h); a sample's row does not depend on its group."""
 
 
 def groups(todo: list, n_workers: int | None, size: int = GROUP) -> list[list]:

@@ -15,7 +15,7 @@ from flutterquell.design import suppression
 from flutterquell.design.materials import LIBRARY, Ply
 from flutterquell.design.modal import add_sensor_rows
 
-from . import cluster, engine, loop, operating_point
+from .. import cluster, engine, loop, operating_point
 
 PASSIVE_WINDOW = suppression.PASSIVE_WINDOW   # the one window rule (design/suppression.py)
 
@@ -147,7 +147,7 @@ def run_scenarios_batch(nominal, fw, setups: list, ps: list, spec: dict, keep=Fa
                         loop_engine=engine.DEFAULT_ENGINE) -> list:
     """:func:`run_scenarios` of several samples, each scenario of all of them in one batch
     (:func:`harness.engine.run_outcomes`: B firmware states and B perturbed plants stepped
-    together). A sample's numbers do not depend on the batch (see harness/csrc/fq_batch.h)."""
+    together). A sample's numbers do not depend on the batch (see harness/plant/csrc/fq_batch.h)."""
     runs = [_runs(nominal, s, p, spec) for s, p in zip(setups, ps)]
     outs: list = [({}, {}) for _ in runs]
     for name in spec["run"]["scenarios"]:

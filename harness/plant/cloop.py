@@ -25,10 +25,10 @@ from flutterquell.design.plant import ReducedPlant
 from flutterquell.design.simulate import DIVERGENCE_W_OVER_H
 from flutterquell.design.suppression import suppression_metrics
 
-from . import build as fwbuild
+from .. import build as fwbuild
+from ..loop import LoopResult, SensorPath
 from .cplant import BATCH_CDEF, CSRC, PLANT_CDEF, STATUS, CPlant, CPlantBatch, batch_kernels, compile_module, \
     kernel_flags
-from .loop import LoopResult, SensorPath
 
 METRIC_KEYS = ("uncontrolled_peak_w_over_h", "controlled_peak_w_over_h", "uncontrolled_amplitude_w_over_h",
                "controlled_amplitude_w_over_h", "reduction_percent", "amplitude_reduction_percent",
@@ -167,7 +167,7 @@ void fqg_bind_{part}(fq_law *law, fqg_{part} *g) {{ (void)law; (void)g; }}
 def glue_source(man: dict) -> str:
     """The C glue between fq_loop and one firmware, from its manifest (the only firmware-API code);
     a one-law firmware gets a do-nothing binding for the law it lacks."""
-    from .build import laws
+    from ..build import laws
     P, s = man["prefix"], man["sizes"]
     ctl, sh = laws(man)
     fixed = man["numeric_type"] == "fixed"
@@ -352,7 +352,7 @@ def _python_law(ffi, law_obj, n_in: int, n_out: int, keep: list):
 
 def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=None, law=None,
                  reuse_steps: int = 0) -> CompiledResult:
-    """Run one scenario in C (``dp``: :class:`harness.plant_setup.DesignPlant`); the histories at
+    """Run one scenario in C (``dp``: :class:`harness.plant.setup.DesignPlant`); the histories at
     the law's rate and the suppression metrics.
 
     The law is the firmware ``fw`` linked into the loop, or (``fw=None``) a Python object
@@ -420,7 +420,7 @@ def _ideal_module(sanitize: bool = False):
 # --- the interface of harness.loop (a drop-in engine: ``from . import cloop as engine``) -----
 
 def _as_design_plant(setup, sensors, Ts, t_on, t_end, ideal=None):
-    from .plant_setup import DesignPlant
+    from .setup import DesignPlant
     return DesignPlant(setup.case, setup, list(sensors or []), Ts, Ts, list(ideal or []), t_on, t_end)
 
 
@@ -453,7 +453,7 @@ def run_scenarios(dps, fw: fwbuild.Firmware | None, scs, module=None, laws=None,
     """Run B scenarios together (:func:`run_scenario` per lane, the plants batched: one
     :class:`harness.cplant.CPlantBatch` per plant phase, B firmware states).
 
-    ``dps``, ``scs``: per lane the :class:`harness.plant_setup.DesignPlant` (each its own,
+    ``dps``, ``scs``: per lane the :class:`harness.plant.setup.DesignPlant` (each its own,
     e.g. perturbed, reduced model) and :class:`ScenarioConfig`; the lanes share the kind, the law
     period and the substeps (one plant step). ``fw``: the firmware linked in (one state per
     lane), or ``None`` with ``laws`` (B Python laws) or the kind "ideal". A lane's results do not
