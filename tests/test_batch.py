@@ -201,7 +201,7 @@ def test_batched_closed_loop_equals_one_by_one():
             scs.append(cloop.ScenarioConfig(kind, Ts, 0.02 + 0.003 * i, 0.06 + 0.01 * i, path=path,
                                             lam=lam0 * (1 + 0.02 * i),
                                             dropout=(0, 10, 60) if (kind == "active" and i == 1) else None))
-        ref = [cloop.run_scenario(dp, fw, sc) for sc in scs]
+        ref = [cloop.run_scenario(dp, fw, sc, reuse_steps=cloop.REUSE_STEPS) for sc in scs]
         got = cloop.run_scenarios([dp] * 3, fw, scs)
         for a, b in zip(ref, got):
             assert a.state == b.state and len(a.t) == len(b.t)
