@@ -64,9 +64,25 @@ def _short_form(v: Any) -> Any:
     return {"method": v} if isinstance(v, str) else v
 
 
+ORDER_MAX = 2 * BASIS_MAX
+"""Largest state count an active law can have (two states per basis mode)."""
+
+
+def _order_spec(v: Any) -> Any:
+    """``order``: "full", "auto" or a number of states (checked against the law's state count
+    when the law is designed, :mod:`design.reduced_order`)."""
+    if isinstance(v, str) and v in ("full", "auto"):
+        return v
+    if isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= ORDER_MAX:
+        return v
+    raise ValueError(f"must be 'full', 'auto' or a number of states of the active law in 1..{ORDER_MAX} "
+                     f"(got {v!r})")
+
+
 class ControlSection(SectionModel):
-    """``[control]``: the active law (LQR weights, rate, saturation, fault handling);
-    ``enabled = false`` makes a passive-only (shunts only) design."""
+    """``[control]``: the active law (LQR weights, rate, saturation, fault handling, ``order``:
+    "full", N states or "auto", see :mod:`design.reduced_order`); ``enabled = false`` makes a
+    passive-only (shunts only) design."""
 
     enabled: StrictBool = True
     rate_hz: Rate = 10000.0
@@ -75,6 +91,7 @@ class ControlSection(SectionModel):
     process_noise: Annotated[float, Field(ge=1e-6, le=1e3)] = 0.1
     u_max: Annotated[float, Field(gt=0, le=1.0)] = 1.0
     fault_after: Annotated[StrictInt, Field(ge=1, le=1_000_000)] = 10
+    order: Annotated[Any, AfterValidator(_order_spec)] = "full"
 
 
 class ShuntTolerance(SectionModel):

@@ -11,9 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import design_file, effort, linear, schedule, shunt as shunt_mod, simulate, suppression
+from . import design_file, effort, linear, reduced_order, schedule, shunt as shunt_mod, simulate, suppression
 from .case_sections import section
 from .lqr import DesignError, NoPassiveDampingError
+from .validation import CaseError
 
 
 def case_text(case) -> str:
@@ -157,15 +158,19 @@ def _shunt_rows(model, rom, passive) -> list:
 def _active_json(active, rom) -> dict:
     """design.json ``active``: the discrete model at the firmware rate, LQR and observer."""
     lq, kf = active.lqr, active.kalman
+    reduced = active.reduction is not None and active.reduction["order"] != active.reduction["full_order"]
     return {
         "sample_period_s": active.Ts, "rate_hz": 1.0 / active.Ts,
-        "state": "[q, dq/dt]: mass-normalised modal coordinates of the basis, physical time",
+        "state": ("[q, dq/dt]: mass-normalised modal coordinates of the basis, physical time" if not reduced else
+                  f"{lq.Ad.shape[0]} balanced states of the reduced plant (active.reduction), physical time"),
         "input": "u = V / V_max per patch, saturated at +-u_max",
         "u_max": active.u_max, "V_max": rom.V_max, "fault_after": active.fault_after,
         "discrete_model": {"A": lq.Ad, "B": lq.Bd, "C": kf.C, "D": kf.D, "sample_period_s": active.Ts},
         "lqr": {"K": lq.K, "K_continuous": lq.K_cont, "Q": lq.weights.Q, "R": lq.weights.R,
                 "q_weight": lq.weights.q_weight, "r_weight": lq.weights.r_weight,
-                "poles": lq.poles, "poles_continuous": lq.poles_cont},
+                "poles": lq.poles, "poles_continuous": lq.poles_cont,
+                **({"continuous_note": "K_continuous and poles_continuous: the full-order law's (paper eq. 55)"}
+                   if reduced else {})},
         "stabilisability": {
             "rule": "modes the patches cannot move (uncontrollable) or the sensors cannot see (undetectable) "
                     "are accepted when stable at the case's lambda and temperature",
@@ -229,7 +234,67 @@ def _active_part(setup, plant_factory, say):
     lqr_sweep = _lqr_sweep(setup, active, plant_factory)
     if lqr_sweep["default"]["source"] == "sweep":
         active = suppression.design_active(setup, r_weight=lqr_sweep["default"]["r"])
-    return active, lqr_sweep
+    return _fixed_order(setup, active, say), lqr_sweep
+
+
+def _fixed_order(setup, active, say):
+    """The law at ``[control] order`` = "full" or N (the Hankel singular values recorded);
+    "auto" returns the full-order law, reduced later by :func:`_auto_order`."""
+    order = section(setup.case, "control").order
+    bal = reduced_order.balance_plant(active)
+    n = int(active.lqr.Ad.shape[0])
+    if order in ("full", "auto") or order == n:
+        active.reduction = reduced_order.full_record(active, bal)
+        active.reduction_json = reduced_order.to_json(active.reduction, str(order))
+        return active
+    if not bal.n_unstable <= order < n:
+        raise CaseError(setup.case.source, [("control.order", f"{order} states: the law has {n} (full order); a "
+                                             f"reduced law keeps at least the {bal.n_unstable} unstable or marginal "
+                                             "states")])
+    say(f"active: reduced to {order} of {n} states (balanced truncation)")
+    red = reduced_order.reduce_active(active, order, bal)
+    lam_f = effort.lambda_cr_active(setup, active, active.lqr.K)
+    lam_r = effort.lambda_cr_active(setup, red, red.lqr.K)
+    red.reduction_json = reduced_order.to_json(red.reduction, str(order), [
+        {"order": n, "lambda_cr_active": lam_f, "full_order": True},
+        {"order": order, "lambda_cr_active": lam_r, "budget": reduced_order.budget_check(setup.case, red)}])
+    return red
+
+
+def sil_passes(d: dict) -> tuple[bool, list]:
+    """The active SIL scenarios (harness.sil, the Python reference law in the numpy plant) of a
+    design dict: (all passed, [{name, passed}])."""
+    import json
+    from flutterquell.harness import sil
+    dd = json.loads(design_file.dumps(d))
+    dd["shunts"], dd["passive"] = [], None
+    dd.setdefault("parts", {})["passive"] = False
+    fw, shunt = sil.reference_firmware(dd)
+    rows = sil.run_scenarios(dd, fw, shunt, engine="python")
+    out = [{"name": r.name, "passed": bool(r.passed)} for r in rows]
+    return all(r["passed"] for r in out), out
+
+
+def _auto_order(d: dict, setup, active, say, sil_check=sil_passes):
+    """``order = "auto"``: the smallest order whose cheap criteria pass
+    (:func:`design.reduced_order.auto_candidates`) and then every active SIL scenario; the
+    full-order law when none does. Sets ``d["active"]``; returns the law chosen."""
+    checks: list = []
+    for cand, checks in reduced_order.auto_candidates(setup, active, say):
+        cand.reduction_json = reduced_order.to_json(cand.reduction, "auto", checks)
+        d["active"] = _active_json(cand, setup.rom)
+        say(f"order auto: SIL scenarios with {cand.reduction['order']} states")
+        ok, rows = sil_check(d)
+        checks[-1].update({"sil": rows, "passed": ok,
+                           "why": "every criterion met" if ok else "an active SIL scenario failed"})
+        if ok:
+            cand.reduction_json = reduced_order.to_json(cand.reduction, "auto", checks)
+            d["active"] = _active_json(cand, setup.rom)
+            return cand
+    active.reduction_json = reduced_order.to_json(active.reduction, "auto", checks)
+    d["active"] = _active_json(active, setup.rom)
+    say("order auto: no reduced order meets every criterion: full order")
+    return active
 
 
 def _passive_part(setup, with_active: bool, say):
@@ -257,6 +322,10 @@ def _designs(case, plant_factory, say):
         how = f"committed GA layout (seed {placed['seed']})" if placed["committed"] else "GA"
         say(f"patch placement: {how}, fitness {placed['fitness']:.4f}")
     want_active, want_passive = section(case, "control").enabled, section(case, "shunt").enabled
+    if want_active and section(case, "control").order != "full" and section(case, "envelope").schedule == "scheduled":
+        raise CaseError(case.source, [("control.order", "a scheduled law (envelope.schedule = 'scheduled') is full "
+                                       "order: reduced laws at the grid points would each have their own state "
+                                       "coordinates, which the firmware cannot interpolate; use order = 'full'")])
     if not (want_active or want_passive):
         raise DesignError("[control] and [shunt] are both disabled (enabled = false): there is nothing to design")
     say("reduced model")
@@ -277,12 +346,14 @@ def _target_json(case, active, passive) -> dict:
             "shunt_rate_hz": None if passive is None else 1.0 / passive.sample_period_s}
 
 
-def design_case(case, verify: bool = True, progress=None, plant_factory=None):
+def design_case(case, verify: bool = True, progress=None, plant_factory=None, sil_check=None):
     """Everything ``flutterquell design`` writes: ``(design dict, {name: array} histories)``.
 
     ``plant_factory``: the nonlinear plant class of the verification (default the numpy
     :class:`~design.plant.ReducedPlant`; the workflow passes the compiled one). An active-only
     design has ``shunts: []`` and ``passive: null``; a passive-only one ``active: null``.
+    ``sil_check(design dict) -> (passed, rows)``: the SIL step of ``[control] order = "auto"``
+    (default :func:`sil_passes`).
     """
     say = progress or (lambda msg: None)
     setup, active, passive, lqr_sweep, placed, parts = _designs(case, plant_factory, say)
@@ -327,5 +398,7 @@ def design_case(case, verify: bool = True, progress=None, plant_factory=None):
     # the plant step of the verification: the active law's period (as a full design has it)
     sc = suppression.scenario(setup, 1.0 / section(case, "control").rate_hz)
     d["scenario"] = {"t_on_s": sc.t_on, "t_end_s": sc.t_end, "dt_s": sc.dt}
+    if active is not None and section(case, "control").order == "auto":
+        active = _auto_order(d, setup, active, say, **({"sil_check": sil_check} if sil_check else {}))
     histories = _verify(d, setup, active, passive, paper, sc, plant_factory, say) if verify else {}
     return d, histories

@@ -85,16 +85,20 @@ def _closed_loop_run(setup, active, law, state0, sc, period: float, plant_factor
 
 
 def closed_loop_radius(setup, active, K, lam: float) -> float:
-    """Spectral radius of the sampled closed loop (plant at ``lam``, estimator and ``K`` fixed)."""
+    """Spectral radius of the sampled closed loop (plant at ``lam``, estimator and ``K`` fixed).
+
+    The law may be of reduced order: its model (``active.lqr.Ad``, ``Bd``, ``kalman.C``) then has
+    fewer states than the plant, whose sensor matrix is ``active.C_plant``."""
     rom = setup.rom
     pl = statespace.linearize(rom, lam, setup.case.flow.mu_over_mach, setup.dT, active.q_eq)
     Ad, Bd = statespace.discretize(pl.A, pl.B, active.Ts)
     Ad0, Bd0 = active.lqr.Ad, active.lqr.Bd
-    MC = active.kalman.M @ active.kalman.C
-    eye = np.eye(MC.shape[0])
-    # current estimate xh = MC x + (I - MC) xp (the feedthrough D u_prev cancels exactly)
+    Cp = active.kalman.C if active.C_plant is None else active.C_plant
+    MC, MCr = active.kalman.M @ Cp, active.kalman.M @ active.kalman.C
+    eye = np.eye(MCr.shape[0])
+    # current estimate xh = M C x + (I - M C_law) xp (the feedthrough D u_prev cancels exactly)
     F = Ad0 - Bd0 @ K
-    Acl = np.block([[Ad - Bd @ K @ MC, -Bd @ K @ (eye - MC)], [F @ MC, F @ (eye - MC)]])
+    Acl = np.block([[Ad - Bd @ K @ MC, -Bd @ K @ (eye - MCr)], [F @ MC, F @ (eye - MCr)]])
     return float(np.max(np.abs(np.linalg.eigvals(Acl))))
 
 

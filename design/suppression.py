@@ -52,6 +52,9 @@ class ActiveDesign:
     q_eq: np.ndarray          # linearisation point (static equilibrium), modal coordinates
     y_offset: np.ndarray      # sensor readings there
     fault_after: int = 10     # consecutive invalid samples of a sensor before the firmware faults
+    C_plant: np.ndarray | None = None   # the full-order sensor matrix (a reduced law's C is its own)
+    reduction: dict | None = None       # the order record (design.reduced_order.reduce_active / full_record)
+    reduction_json: dict | None = None  # design.json active.reduction (design.reduced_order.to_json)
 
     def law(self) -> control_law.ActiveLaw:
         return control_law.ActiveLaw(self.lqr.K, self.kalman.M, self.lqr.Ad, self.lqr.Bd,

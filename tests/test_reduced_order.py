@@ -1,0 +1,117 @@
+"""Reduced-order active laws: discrete balanced truncation (design/balanced.py) and ``[control] order``."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg as la
+
+from flutterquell.design import balanced
+from flutterquell.design.case_sections import section
+from flutterquell.design.validation import CaseError
+
+
+def _system(seed: int = 3, n: int = 6, unstable: bool = False):
+    """A random stable discrete system (poles inside |z| < 0.9), optionally with one pole at 1.2."""
+    rng = np.random.default_rng(seed)
+    Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    poles = np.linspace(-0.85, 0.85, n)
+    if unstable:
+        poles[0] = 1.2
+    A = Q @ np.diag(poles) @ Q.T
+    return A, rng.standard_normal((n, 2)), rng.standard_normal((2, n)), rng.standard_normal((2, 2))
+
+
+def _response(A, B, C, D, w):
+    return C @ np.linalg.solve(np.exp(1j * w) * np.eye(A.shape[0]) - A, B) + D
+
+
+def test_first_order_hsv_closed_form():
+    # x+ = a x + b u, y = c x: P = b^2 / (1 - a^2), Q = c^2 / (1 - a^2), sigma = |b c| / (1 - a^2)
+    a, b, c = 0.7, 2.0, -0.5
+    s = balanced.hankel_singular_values(np.array([[a]]), np.array([[b]]), np.array([[c]]))
+    assert s[0] == pytest.approx(abs(b * c) / (1 - a * a), rel=1e-12)
+
+
+def test_hsv_against_direct_hankel_matrix():
+    """The HSVs are the singular values of the (infinite) Hankel matrix of Markov parameters
+    C A^(i+j) B: a 200 x 200 block truncation is exact to rounding for poles |z| <= 0.85."""
+    A, B, C, D = _system()
+    N = 200
+    mk = [C @ np.linalg.matrix_power(A, k) @ B for k in range(2 * N)]
+    H = np.block([[mk[i + j] for j in range(N)] for i in range(N)])
+    direct = la.svdvals(H)[:A.shape[0]]
+    b = balanced.balance(A, B, C, D)
+    assert np.allclose(b.hsv, direct, rtol=1e-8)
+    assert np.allclose(balanced.hankel_singular_values(A, B, C), direct, rtol=1e-8)
+
+
+@pytest.mark.parametrize("r", [1, 2, 3, 4, 5])
+def test_truncation_error_within_twice_the_discarded_sum(r):
+    A, B, C, D = _system()
+    red = balanced.balance(A, B, C, D).truncate(r)
+    err = max(la.svdvals(_response(A, B, C, D, w) - _response(red.A, red.B, red.C, red.D, w))[0]
+              for w in np.linspace(0, np.pi, 2001))
+    assert err <= red.error_bound * (1 + 1e-9)
+    # and the bound is not vacuous: the error is at least the first discarded HSV (lower bound)
+    assert err >= red.hsv_discarded[0] * (1 - 1e-6)
+    assert np.max(np.abs(np.linalg.eigvals(red.A))) < 1.0          # balanced truncation keeps stability
+
+
+def test_full_order_is_exact_and_unstable_part_kept():
+    A, B, C, D = _system(unstable=True)
+    b = balanced.balance(A, B, C, D)
+    assert b.n_unstable == 1
+    full = b.truncate(b.n)
+    for w in (0.1, 1.0, 3.0):
+        assert np.allclose(_response(full.A, full.B, full.C, full.D, w), _response(A, B, C, D, w), rtol=1e-9)
+    red = b.truncate(3)
+    ev = np.linalg.eigvals(red.A)
+    assert np.any(np.isclose(ev, 1.2, rtol=1e-10))                 # the unstable pole is kept exactly
+    # the stable part's error obeys the bound (the unstable part is identical)
+    err = max(la.svdvals(_response(A, B, C, D, w) - _response(red.A, red.B, red.C, red.D, w))[0]
+              for w in np.linspace(0, np.pi, 2001))
+    assert err <= red.error_bound * (1 + 1e-9)
+    with pytest.raises(balanced.ReductionError, match="order 0"):
+        b.truncate(0)
+
+
+def test_projections_are_biorthogonal():
+    A, B, C, D = _system(unstable=True)
+    red = balanced.balance(A, B, C, D).truncate(4)
+    assert np.allclose(red.W @ red.V, np.eye(4), atol=1e-10)
+    assert np.allclose(red.W @ A @ red.V, red.A, atol=1e-10)
+
+
+class _Case:
+    source = "test.toml"
+
+    def __init__(self, order):
+        self.extra = {"control": {"order": order}}
+
+
+@pytest.mark.parametrize("bad", [0, -2, 1.5, "half", True, [12], 10 ** 6, "FULL"])
+def test_bad_order_refused(bad):
+    with pytest.raises(CaseError, match=r"control\.order: must be 'full', 'auto' or a number of states"):
+        section(_Case(bad), "control")
+
+
+@pytest.mark.parametrize("good", ["full", "auto", 12])
+def test_good_order_accepted(good):
+    assert section(_Case(good), "control").order == good
+
+
+def test_default_order_is_full():
+    assert section(_Case("full"), "control").order == "full"
+    c = _Case("full")
+    c.extra = {}
+    assert section(c, "control").order == "full"
+
+
+def test_margins_kept_rule():
+    from flutterquell.design.reduced_order import margins_kept
+    full = {"stable": True, "gain_up_db": 6.0, "gain_down_db": 20.0, "phase_deg": 40.0, "delay_samples": 3}
+    assert margins_kept(full, dict(full))[0]
+    assert not margins_kept(full, {**full, "phase_deg": 30.0})[0]
+    assert not margins_kept(full, {**full, "delay_samples": 2})[0]
+    assert margins_kept(full, {**full, "gain_up_db": None})[0]          # beyond the search: kept
+    assert not margins_kept(full, {**full, "stable": False})[0]
