@@ -197,7 +197,9 @@ class RenderContext(_Checked):
     ny_int: int = doc("number of sensors p")
     nu_int: int = doc("number of patches m")
     ns_int: int = doc("number of shunts")
-    n_modes: int = doc("number of structural modes n of the reduced model (nx / 2)")
+    n_modes: int = doc("number of structural modes n of the reduced model (nx / 2 for a full-order law)")
+    state_txt: str = doc("comment text: the law's state ('[q, dq/dt]', or balanced for a reduced-order law)")
+    nx_note: str = doc("comment text: where nx comes from ('2 x n modes' or the reduced order)")
     modes: str = doc("comment text: the (m, n) half-wave numbers of the modes")
     # timing and limits
     sample_period: str = doc("controller sample period [s], C literal of the numeric type (fixed: double)")

@@ -302,6 +302,15 @@ class _OffsetLaw(ActiveLaw):
         return super().step(np.asarray(y, float) - self._y_off)
 
 
+def modal_sensor_matrix(design: dict, coef: ControllerCoefficients) -> np.ndarray:
+    """The sensors' matrix of the modal state [q, dq/dt]: the law's own C when it is full order,
+    ``active.reduction.C_modal`` for a reduced law (whose states are not modal)."""
+    red = (design.get("active") or {}).get("reduction") or {}
+    if red.get("C_modal") is not None and red.get("order") != red.get("full_order"):
+        return np.asarray(red["C_modal"], float)
+    return coef.C
+
+
 def controller_inputs(design: dict, coef: ControllerCoefficients, n_steps: int = N_STEPS) -> np.ndarray:
     """Sensor readings (n_steps x p) for the test vectors, in the sensors' units.
 
@@ -313,16 +322,17 @@ def controller_inputs(design: dict, coef: ControllerCoefficients, n_steps: int =
     (last sensor); everything quantised to a power-of-two ADC step of about sigma / 4.
     """
     nx, p, m = coef.sizes
-    n = nx // 2
+    C_modal = modal_sensor_matrix(design, coef)
+    n = C_modal.shape[1] // 2
     Ts = coef.sample_period_s
     omega = np.asarray(design["model"]["omega_rad_s"], float)[:n]
     t = np.arange(n_steps) * Ts
-    x = np.zeros((n_steps, nx))
+    x = np.zeros((n_steps, 2 * n))
     amps, phases = (1.0, 0.5), (0.0, 1.0)
     for i in range(min(2, n)):
         x[:, i] = amps[i] * exact.sin(omega[i] * t + phases[i])
         x[:, n + i] = amps[i] * omega[i] * exact.cos(omega[i] * t + phases[i])
-    s = mm(x, coef.C.T)                                    # (n_steps, p)
+    s = mm(x, C_modal.T)                                   # (n_steps, p)
     sens = design["active"]["observer"]["sensors"]
     sigma = np.array([float(q.get("sigma") or 0.0) for q in sens])
     peak = np.max(np.abs(s), axis=0)

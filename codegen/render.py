@@ -389,7 +389,7 @@ def float_tables(design: dict, cc, lit, P: str, prefix: str, st: dict) -> list:
          "comment": ["AB: the prediction matrices side by side, [Ad | Bd], 2n x (2n+m), row-major:",
                      "Ad discrete state matrix (design.json active.discrete_model.A, 2n x 2n) and Bd input",
                      "matrix (design.json active.discrete_model.B, 2n x m); ZOH at the sample period;",
-                     "state [q, dq/dt] modal, mass-normalised; input u = V / V_max per patch."]},
+                     f"state {state_text(design)}; input u = V / V_max per patch."]},
         {"name": f"{prefix}_C", "dims": f"[{P}_NY][{ncx}u]", "lines": matrix_lines(cc.C[:, :ncx], lit),
          "comment": ["C: output matrix (design.json active.discrete_model.C), p x 2n, row-major;",
                      "y = C x + D u_prev in the sensors' units."
@@ -513,6 +513,19 @@ def test_vector_rows(num, y, v, rc, rs, lit) -> dict:
             "tv_shunt_fault": words(rs["fault"]), "tv_shunt_input_fault": words(rs["input_fault"])}
 
 
+def is_reduced(design: dict) -> bool:
+    """Whether the active law is of reduced order (its states are then not modal)."""
+    red = (design.get("active") or {}).get("reduction") or {}
+    return bool(red) and red.get("order") != red.get("full_order")
+
+
+def state_text(design: dict) -> str:
+    """The comment text of the law's state: modal, or the balanced states of a reduced law."""
+    if not is_reduced(design):
+        return "[q, dq/dt] modal, mass-normalised"
+    return f"{design['active']['reduction']['order']} balanced states of the reduced plant (active.reduction)"
+
+
 def common_context(design: dict, design_sha256: str, numeric_type: str, prefix: str, cc, sc, names: dict,
                    real_name: str, lit) -> dict:
     """The fields of :class:`~codegen.context.RenderContext` (shared by every numeric type: names,
@@ -529,7 +542,10 @@ def common_context(design: dict, design_sha256: str, numeric_type: str, prefix: 
         "case_name": comment_text(case_name), "case_name_json": json.dumps(case_name),
         "design_sha256": design_sha256, "codegen_version": CODEGEN_VERSION,
         "nx": f"{nx}u", "ny": f"{p}u", "nu": f"{m}u", "ns": f"{ns}u",
-        "nx_int": nx, "ny_int": p, "nu_int": m, "ns_int": ns, "n_modes": nx // 2,
+        "nx_int": nx, "ny_int": p, "nu_int": m, "ns_int": ns, "n_modes": len(model.get("modes") or []) or nx // 2,
+        "state_txt": "[q, dq/dt]" if not is_reduced(design) else "balanced (a reduced-order law, active.reduction)",
+        "nx_note": (f"2 x {len(model.get('modes') or []) or nx // 2} modes" if not is_reduced(design) else
+                    f"reduced order {nx} of 2 x {len(model.get('modes') or [])} modes"),
         "modes": comment_text(", ".join(f"({a[0]},{a[1]})" for a in model.get("modes", []))),
         "sample_period_txt": f"{cc.sample_period_s:.9g}", "rate_txt": f"{1.0 / cc.sample_period_s:.9g}",
         "shunt_sample_period_txt": f"{sc.sample_period_s:.9g}",

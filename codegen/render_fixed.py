@@ -28,6 +28,7 @@ from .render import (
     common_context,
     one_law_fields,
     resolve_prefix,
+    state_text,
     validate_design,
     vector_description,
     vector_rows,
@@ -162,7 +163,7 @@ def _fixed_rows(ctx: dict, design: dict, cc, F, S, names: dict, P: str) -> None:
     ctx["shunts"] = rows
 
 
-def _fixed_tables(F, prefix: str, P: str) -> list:
+def _fixed_tables(F, prefix: str, P: str, state: str = "[q, dq/dt] modal, mass-normalised") -> list:
     """The integer coefficient tables and rounding shifts of the fixed-point controller."""
     nx, p, m = F.sizes
 
@@ -212,7 +213,7 @@ def _fixed_tables(F, prefix: str, P: str) -> list:
             ["V_SHIFT: rounding shift of each volts product to the format of volts."]),
         tab("AB", "int32_t", f"[{P}_NX][{P}_NX + {P}_NU]", int_matrix_lines(F.AB.q),
             ["AB: [Ad | Bd] (design.json active.discrete_model.A, B), 2n x (2n+m), row-scaled;",
-             "xp = AB [xh; u]; state [q, dq/dt] modal, mass-normalised."]),
+             f"xp = AB [xh; u]; state {state}."]),
         tab("AB_SHIFT", sh, f"[{P}_NX]", u8(F.AB.shift),
             ["AB_SHIFT: rounding shift of each prediction sum to the format of xp."]),
         tab("y_offset", "int32_t", f"[{P}_NY]", int_vector_lines(F.yoff_q),
@@ -305,7 +306,7 @@ def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ra
     ctx.update({
         "headroom_txt": f"{headroom:g}", "input_headroom_txt": f"{fx.INPUT_RANGE_HEADROOM:g}",
         "sample_period": c_double(cc.sample_period_s), "shunt_sample_period": c_double(sc.sample_period_s),
-        "ctl_tables": _fixed_tables(F, prefix, P),
+        "ctl_tables": _fixed_tables(F, prefix, P, state_text(design)),
         "shunt_limits": int_vector_lines(S.imax_q),
         "shunt_ranges": _lines([f"INT64_C({int(x)})" for x in S.vrange_q], 4),
         "mac_output": mac_out, "mac_update": mac_upd, "mac_controller": mac_out + mac_upd, "mac_shunt": 7 * ns,

@@ -28,6 +28,8 @@ Top-level keys::
         ``discrete_model`` {A, B, C, D, sample_period_s} (ZOH; y = C x + D u_prev),
         ``lqr`` {K, K_continuous, Q, R, q_weight, r_weight, poles, poles_continuous},
         ``observer`` {form: "current", M, L_predictor, poles, sensors, process_noise_sigma, Qn, Rn},
+        ``reduction`` {order_setting, order, full_order, n_unstable_kept, hankel_singular_values_kept,
+        hankel_singular_values_discarded, error_bound, auto_checks, C_modal (a reduced law only)},
         ``stabilisability`` {rule, uncontrollable_stable_modes, undetectable_stable_modes}: each
         [{mode [m, n], eigenvalue [re, im] (1/s, continuous, at the case's lambda and temperature),
         stable: true}] (the modes the patches cannot move / the sensors cannot see: accepted

@@ -181,6 +181,7 @@ def _active_json(active, rom) -> dict:
                      "y_offset": active.y_offset,
                      "sensors": [s.to_json() for s in active.sensors],
                      "process_noise_fraction": active.process_noise, "Qn": kf.Qn, "Rn": kf.Rn},
+        **({} if active.reduction_json is None else {"reduction": active.reduction_json}),
     }
 
 
@@ -280,7 +281,7 @@ def _auto_order(d: dict, setup, active, say, sil_check=sil_passes):
     (:func:`design.reduced_order.auto_candidates`) and then every active SIL scenario; the
     full-order law when none does. Sets ``d["active"]``; returns the law chosen."""
     checks: list = []
-    for cand, checks in reduced_order.auto_candidates(setup, active, say):
+    for cand in reduced_order.auto_candidates(setup, active, checks, say):
         cand.reduction_json = reduced_order.to_json(cand.reduction, "auto", checks)
         d["active"] = _active_json(cand, setup.rom)
         say(f"order auto: SIL scenarios with {cand.reduction['order']} states")

@@ -147,6 +147,30 @@ class ObserverRecord(FileModel):
     y_offset: Optional[Vector] = None
 
 
+class ReductionRecord(FileModel):
+    """``active.reduction``: the order of the law (``[control] order``) and the Hankel singular
+    values of the sampled plant's stable part (:mod:`design.reduced_order`)."""
+
+    order_setting: StrictStr
+    order: Annotated[StrictInt, Field(ge=1)]
+    full_order: Annotated[StrictInt, Field(ge=1)]
+    n_unstable_kept: Annotated[StrictInt, Field(ge=0)]
+    hankel_singular_values_kept: list[Annotated[float, Field(ge=0)]]
+    hankel_singular_values_discarded: list[Annotated[float, Field(ge=0)]]
+    error_bound: Annotated[float, Field(ge=0)]
+    C_modal: Optional[Matrix] = None
+
+    @model_validator(mode="after")
+    def _counts(self):
+        if self.order > self.full_order:
+            raise ValueError(f"order {self.order} exceeds full_order {self.full_order}")
+        if self.order < self.full_order and (
+                self.n_unstable_kept + len(self.hankel_singular_values_kept) != self.order):
+            raise ValueError(f"order {self.order}: n_unstable_kept + kept Hankel singular values = "
+                             f"{self.n_unstable_kept + len(self.hankel_singular_values_kept)}")
+        return self
+
+
 class ActiveRecord(FileModel):
     """The discrete active law the controller firmware implements."""
 
@@ -157,6 +181,7 @@ class ActiveRecord(FileModel):
     discrete_model: DiscreteModel
     lqr: LQRRecord
     observer: ObserverRecord
+    reduction: Optional[ReductionRecord] = None
 
 
 def _active_sizes(a: ActiveRecord) -> None:
@@ -172,6 +197,12 @@ def _active_sizes(a: ActiveRecord) -> None:
         _shape(f"active.{name}", arr, shape)
     if a.observer.y_offset is not None:
         _shape("active.observer.y_offset", a.observer.y_offset, (p,))
+    red = a.reduction
+    if red is not None:
+        if red.order != nx:
+            raise ValueError(f"active.reduction.order: {red.order}, the law has {nx} states")
+        if red.C_modal is not None:
+            _shape("active.reduction.C_modal", red.C_modal, (p, red.full_order))
     if abs(a.sample_period_s - dm.sample_period_s) > 1e-12 * a.sample_period_s:
         raise ValueError("active.sample_period_s differs from active.discrete_model.sample_period_s")
 

@@ -15,6 +15,7 @@ cheap ones for each order in turn, the SIL scenarios on the candidate only: :fun
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import control
 import numpy as np
@@ -26,8 +27,8 @@ from .lqr import DesignError
 LAMBDA_TOLERANCE = 0.05
 """lambda_cr,active of a reduced law within this fraction of the full-order law's."""
 MARGIN_KEEP = 0.95
-"""A reduced law keeps at least this fraction of each full-order gain and phase margin (dB, deg)
-and at least the full-order delay margin (whole samples)."""
+"""A reduced law keeps at least this fraction of each full-order margin: gain up and down (dB),
+phase (deg) and delay (whole samples, rounded down)."""
 
 
 def noise_scale(active) -> np.ndarray:
@@ -77,7 +78,7 @@ def reduce_active(active, order: int, bal: balanced.Balanced | None = None):
     kf = dataclasses.replace(kf0, M=M, L=Ad @ M, P=P, poles=poles, C=C, D=D, Gd=Gd)
     rec = {"order": int(order), "full_order": int(active.lqr.Ad.shape[0]),
                      "n_unstable_kept": red.n_unstable, "hsv_kept": red.hsv_kept, "hsv_discarded": red.hsv_discarded,
-                     "error_bound": red.error_bound, "V": red.V}
+                     "error_bound": red.error_bound, "V": red.V, "C_modal": kf0.C}
     return dataclasses.replace(active, lqr=gains, kalman=kf, C_plant=kf0.C, reduction_json=None, reduction=rec)
 
 
@@ -100,9 +101,12 @@ def to_json(rec: dict, chosen: str, checks: list | None = None) -> dict:
             "error_bound": rec["error_bound"],
             "error_bound_meaning": "2 x sum of the discarded Hankel singular values: bound on the H-inf norm of the "
                                    "plant error from u (V/V_max) to y (in noise sigmas) over the unit circle",
+            "C_modal_meaning": "a reduced law's sensor matrix of the full modal state [q, dq/dt] (the test "
+                               "vectors' sensor signal: codegen.reference.controller_inputs)",
             "state": ("[q, dq/dt]: mass-normalised modal coordinates" if rec["order"] == rec["full_order"] else
                       "balanced coordinates of the reduced plant (unstable modes first); x ~= V z"),
-            "auto_checks": checks or []}
+            "auto_checks": checks or [],
+            **({"C_modal": rec["C_modal"]} if "C_modal" in rec else {})}
 
 
 # --------------------------------------------------------------------------- criteria
@@ -145,8 +149,8 @@ def margins_kept(full: dict, red: dict) -> tuple[bool, str]:
         if not ok:
             bad.append(f"{k} {r} < {MARGIN_KEEP:g} x {f}")
     f, r = full["delay_samples"], red["delay_samples"]
-    if not (r is None or (f is not None and r >= f)):
-        bad.append(f"delay_samples {r} < {f}")
+    if not (r is None or (f is not None and r >= math.floor(MARGIN_KEEP * f))):
+        bad.append(f"delay_samples {r} < floor({MARGIN_KEEP:g} x {f})")
     return (not bad), "; ".join(bad) or "kept"
 
 
@@ -194,18 +198,19 @@ def _check(setup, active, lam_full, m_full, case) -> dict:
     return {**row, "passed": True, "why": "budget, lambda_cr,active and margins met (SIL next)"}
 
 
-def auto_candidates(setup, active, say=lambda m: None, start: int | None = None):
-    """Yield ``(reduced active, checks so far)`` for each order, smallest first, that meets
+def auto_candidates(setup, active, checks: list, say=lambda m: None, start: int | None = None):
+    """Yield the reduced active design of each order, smallest first, that meets
     the cheap criteria (lambda_cr,active within 5 %, margins kept, budget); the caller runs the
     SIL scenarios on each candidate and stops at the first that passes. Orders step by 2 (the
-    modes come in complex pairs) from the unstable states kept whole (at least 2) to full - 1."""
+    modes come in complex pairs) from the unstable states kept whole (at least 2) to full - 1.
+    ``checks`` receives one row per order tried (the full-order law's first)."""
     from .effort import lambda_cr_active
     bal = balance_plant(active)
     n = int(active.lqr.Ad.shape[0])
     lam_full = lambda_cr_active(setup, active, active.lqr.K)
     say("order auto: margins of the full-order law")
     m_full = margins(setup, active)
-    checks = [{"order": n, "lambda_cr_active": lam_full, "margins": m_full, "full_order": True}]
+    checks.append({"order": n, "lambda_cr_active": lam_full, "margins": m_full, "full_order": True})
     lo = max(bal.n_unstable, 2) if start is None else start
     for r in range(lo, min(bal.n, n - 1) + 1, 2):
         try:
@@ -219,5 +224,5 @@ def auto_candidates(setup, active, say=lambda m: None, start: int | None = None)
         if row.get("stop"):              # the budget only grows with the order
             return
         if row["passed"]:
-            yield red, checks
+            yield red
     return

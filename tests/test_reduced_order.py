@@ -112,6 +112,97 @@ def test_margins_kept_rule():
     full = {"stable": True, "gain_up_db": 6.0, "gain_down_db": 20.0, "phase_deg": 40.0, "delay_samples": 3}
     assert margins_kept(full, dict(full))[0]
     assert not margins_kept(full, {**full, "phase_deg": 30.0})[0]
-    assert not margins_kept(full, {**full, "delay_samples": 2})[0]
+    assert margins_kept(full, {**full, "delay_samples": 2})[0]           # floor(0.95 x 3) = 2
+    assert not margins_kept(full, {**full, "delay_samples": 1})[0]
     assert margins_kept(full, {**full, "gain_up_db": None})[0]          # beyond the search: kept
     assert not margins_kept(full, {**full, "stable": False})[0]
+
+
+# --------------------------------------------------------------------------- codegen of a reduced law
+
+
+def _reduced_tiny(order: int = 4) -> dict:
+    """tests.test_codegen's hand-made 6-state design with its law reduced to ``order`` states:
+    the plant balanced and truncated (outputs in noise sigmas), LQR and current estimator
+    redesigned on the reduced plant (as design.reduced_order does), the record beside it."""
+    from tests.test_codegen import tiny_design
+    d = tiny_design()
+    a = d["active"]
+    dm = a["discrete_model"]
+    A, B, C, D = (np.asarray(dm[k], float) for k in "ABCD")
+    sig = np.array([s["sigma"] for s in a["observer"]["sensors"]])
+    red = balanced.balance(A, B, C / sig[:, None], D / sig[:, None]).truncate(order)
+    Cr, Dr = red.C * sig[:, None], red.D * sig[:, None]
+    Q = red.V.T @ red.V
+    X = la.solve_discrete_are(red.A, red.B, 0.5 * (Q + Q.T), np.eye(B.shape[1]))
+    K = np.linalg.solve(np.eye(B.shape[1]) + red.B.T @ X @ red.B, red.B.T @ X @ red.A)
+    W = red.W @ red.W.T * 1e-8
+    Cs = Cr / sig[:, None]
+    P = la.solve_discrete_are(red.A.T, Cs.T, 0.5 * (W + W.T), np.eye(len(sig)))
+    M = (P @ Cs.T @ np.linalg.inv(Cs @ P @ Cs.T + np.eye(len(sig)))) / sig[None, :]
+    dm.update({"A": red.A.tolist(), "B": red.B.tolist(), "C": Cr.tolist(), "D": Dr.tolist()})
+    a["lqr"]["K"] = K.tolist()
+    a["observer"]["M"] = M.tolist()
+    a["reduction"] = {"order_setting": str(order), "order": order, "full_order": 6, "n_unstable_kept": 0,
+                      "hankel_singular_values_kept": red.hsv_kept.tolist(),
+                      "hankel_singular_values_discarded": red.hsv_discarded.tolist(),
+                      "error_bound": red.error_bound, "C_modal": C.tolist()}
+    return d
+
+
+def test_design_file_checks_the_reduction_record():
+    from flutterquell.design.files import FirmwareDesign
+    d = _reduced_tiny()
+    FirmwareDesign.model_validate(d)
+    rec = d["active"]["reduction"]
+    rec["order"] = 5
+    with pytest.raises(Exception, match="order 5: n_unstable_kept . kept Hankel singular values = 4"):
+        FirmwareDesign.model_validate(d)
+    rec["hankel_singular_values_kept"].append(0.0)
+    with pytest.raises(Exception, match="active.reduction.order: 5, the law has 4 states"):
+        FirmwareDesign.model_validate(d)
+
+
+@pytest.mark.slow
+def test_reduced_law_firmware_bit_exact_and_within_bound(tmp_path):
+    """The generated C of a 4-state law (of a 6-state plant): NX and its comment, the modal
+    test signal through C_modal, and the C against the reference (double) and the integer model
+    (fixed) over the test vectors."""
+    import re
+    import shutil
+    import subprocess
+
+    from flutterquell.codegen.generate import generate
+    from flutterquell.harness import scaling
+    from tests.test_codegen import STRICT, _write_design
+    cc = "cc" if shutil.which("cc") else "gcc"
+    if shutil.which(cc) is None:
+        pytest.skip("no C compiler")
+    d = _reduced_tiny()
+    folder = _write_design(tmp_path / "design", d)
+    for t in ("double", "fixed"):
+        kw = {"ranges": scaling.signal_ranges(d, include_sil=False)} if t == "fixed" else {}
+        fw = generate(folder, t, out_dir=tmp_path / t, **kw)
+        h = next(p for p in fw.glob("fq_*_controller.h")).read_text()
+        assert re.search(r"_NX \(4u\) /\* estimator states \(reduced order 4 of 2 x 3 modes\) \*/", h)
+        exe = tmp_path / f"run_{t}"
+        p = subprocess.run([cc, *STRICT, "-O2", "-o", str(exe), "test_runner.c", "controller.c", "shunt.c"],
+                           cwd=fw, capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+        r = subprocess.run([str(exe)], cwd=fw, capture_output=True, text=True)
+        assert r.returncode == 0, r.stdout
+        m = re.search(r"\((double|fixed)\): (\d+) checks, 0 failed", r.stdout)
+        assert m and int(m.group(2)) > 100, r.stdout
+
+
+def test_test_signal_of_a_reduced_law_is_the_modal_one():
+    """controller_inputs drives a reduced law with the same physical sensor signal as the full
+    law (the two-mode oscillation seen through the full sensor matrix), not a signal made in its
+    balanced coordinates."""
+    from flutterquell.codegen import reference as ref
+    from tests.test_codegen import tiny_design
+    full, red = tiny_design(), _reduced_tiny()
+    cf = ref.ControllerCoefficients.from_design(full, "double")
+    cr = ref.ControllerCoefficients.from_design(red, "double")
+    assert np.array_equal(ref.modal_sensor_matrix(red, cr), np.asarray(full["active"]["discrete_model"]["C"]))
+    assert ref.modal_sensor_matrix(full, cf) is cf.C
