@@ -206,3 +206,83 @@ def test_test_signal_of_a_reduced_law_is_the_modal_one():
     cr = ref.ControllerCoefficients.from_design(red, "double")
     assert np.array_equal(ref.modal_sensor_matrix(red, cr), np.asarray(full["active"]["discrete_model"]["C"]))
     assert ref.modal_sensor_matrix(full, cf) is cf.C
+
+
+# --------------------------------------------------------------------------- order in a design
+
+
+def _tiny_case(tmp_path, control: str):
+    """The envelope tests' tiny case (4 modes, 8 states, fluttering at its lambda 230), active-only."""
+    from flutterquell.design.case import load_case
+    from tests.envelope_helpers import TINY_CASE
+    p = tmp_path / "tiny-order.toml"
+    p.write_text(TINY_CASE.replace("[shunt]\n", "[shunt]\nenabled = false\n") + "\n[control]\n" + control + "\n")
+    return load_case(str(p))
+
+
+@pytest.mark.slow
+def test_order_n_in_a_design(tmp_path):
+    """order = 6 of 8: the law has 6 states, the record its Hankel singular values and the bound
+    recomputed from them; lambda_cr,active of both laws is recorded."""
+    from flutterquell.design.designer import design_case
+    d, _ = design_case(_tiny_case(tmp_path, "order = 6"), verify=False)
+    a = d["active"]
+    rec = a["reduction"]
+    assert np.asarray(a["discrete_model"]["A"]).shape == (6, 6) and np.asarray(a["lqr"]["K"]).shape[1] == 6
+    assert rec["order"] == 6 and rec["full_order"] == 8 and rec["n_unstable_kept"] == 2
+    assert len(rec["hankel_singular_values_kept"]) == 4 and len(rec["hankel_singular_values_discarded"]) == 2
+    assert rec["error_bound"] == pytest.approx(2 * sum(rec["hankel_singular_values_discarded"]), rel=1e-12)
+    assert "balanced" in a["state"]
+    assert [c["order"] for c in rec["auto_checks"]] == [8, 6]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("order", [9, 1])
+def test_order_beyond_the_law_refused(tmp_path, order):
+    from flutterquell.design.designer import design_case
+    with pytest.raises(CaseError, match=r"control\.order: .*the law has 8"):
+        design_case(_tiny_case(tmp_path, f"order = {order}"), verify=False)
+
+
+@pytest.mark.slow
+def test_order_auto_on_a_small_case(tmp_path, monkeypatch):
+    """order = "auto" on the 8-state tiny case: every order tried is recorded with the criterion
+    it failed. 2 and 4 states lose lambda_cr,active (the closed loop with the full plant), and
+    are refused before the margins; with the margin rule relaxed to 0.8 x the full law's, 6
+    states meets the cheap criteria, so its SIL scenarios run: the nominal one does not suppress
+    the limit cycle to 1 % (the noisy and half-range ones, judged at 5 %, pass), so the law stays
+    full order — the SIL step is what refuses it."""
+    from flutterquell.design import reduced_order
+    from flutterquell.design.designer import design_case
+    monkeypatch.setattr(reduced_order, "MARGIN_KEEP", 0.8)
+    d, _ = design_case(_tiny_case(tmp_path, "order = \"auto\"\nprocess_noise = 0.001"), verify=False)
+    rec = d["active"]["reduction"]
+    checks = {c["order"]: c for c in rec["auto_checks"]}
+    assert checks[8]["full_order"] and sorted(checks) == [2, 4, 6, 8]
+    for r in (2, 4):
+        assert not checks[r]["passed"] and "lambda_cr,active" in checks[r]["why"] and "sil" not in checks[r]
+    assert abs(checks[6]["lambda_ratio"] - 1.0) <= 0.05 and checks[6]["margins_ok"]
+    assert {s["name"]: s["passed"] for s in checks[6]["sil"]} == {
+        "active": False, "active-noise-adc-delay": True, "active-half-saturation": True}
+    assert not checks[6]["passed"] and "SIL" in checks[6]["why"]
+    assert rec["order"] == 8 and rec["order_setting"] == "auto" and len(d["active"]["discrete_model"]["A"]) == 8
+
+
+@pytest.mark.slow
+def test_order_auto_paper_single_slow_estimator(tmp_path):
+    """paper-single with process_noise = 0.001 (the default 0.1 leaves no stable law below 34
+    states): "auto" finds a reduced law, smaller than full, whose lambda_cr,active is within 5 %
+    of the full-order law's and which passes every active SIL scenario (about 15 min)."""
+    from flutterquell.design.case import load_case
+    from flutterquell.design.designer import case_text, design_case
+    base = load_case("paper-single")
+    p = tmp_path / "ps-auto.toml"
+    p.write_text(case_text(base).replace('name = "paper-single"', 'name = "paper-single-auto"')
+                 + '\n[control]\norder = "auto"\nprocess_noise = 0.001\n')
+    d, _ = design_case(load_case(str(p)), verify=False)
+    rec = d["active"]["reduction"]
+    assert rec["order"] < rec["full_order"] == 42
+    last = rec["auto_checks"][-1]
+    assert last["order"] == rec["order"] and last["passed"]
+    assert abs(last["lambda_ratio"] - 1.0) <= 0.05
+    assert all(s["passed"] for s in last["sil"]) and len(last["sil"]) == 3
