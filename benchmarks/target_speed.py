@@ -14,7 +14,7 @@ of the committed firmware (the float build generated from the committed design.j
                                                                           # committed full-order law
 
 ``--design DIR``: a ``flutterquell design`` folder of paper-single with ``[control] order``; its
-fixed and float firmware are generated here (fixed point scaled from its own SIL ranges) and
+fixed and float firmware (``DIR/firmware`` when it is of that type, else generated here) are
 measured on the same boards; the rows name the law's order, and the ratio column gives its
 cycles over the committed full-order law's (same process, same boards).
 """
@@ -66,10 +66,15 @@ def measure(cases, design_dir=None) -> list:
             key = (str(base), t)
             if key not in fws:
                 out = Path(tmp) / f"{case}-{len(fws)}"
-                rng = base / "firmware" / "signal_ranges.json"     # a fixed firmware's ranges, reused
-                fws[key] = (base / "firmware-fixed" if (t == "fixed" and committed)
-                            else generate(base, t, out_dir=out, ranges=rng if (t == "fixed" and rng.is_file())
-                                          else None))
+                own = base / "firmware"                               # a design folder's own firmware
+                own_type = (json.loads((own / "manifest.json").read_text())["numeric_type"]
+                            if (own / "manifest.json").is_file() else None)
+                if t == "fixed" and committed:
+                    fws[key] = base / "firmware-fixed"
+                elif own_type == t and not committed:
+                    fws[key] = own
+                else:
+                    fws[key] = generate(base, t, out_dir=out)
             fw = fws[key]
             r = measure_target(fw, machine=board, clock_hz=CLOCK[board])
             period = json.loads((Path(fw) / "manifest.json").read_text())["sample_period_s"]

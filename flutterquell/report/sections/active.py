@@ -30,6 +30,18 @@ def _pole_rows(z: np.ndarray, ts: float | None, k: int = 4) -> list:
     return rows
 
 
+def _order_text(red) -> str:
+    """The law's order ([control] order; design.json active.reduction)."""
+    red = as_dict(red)
+    if not red:
+        return "full (no reduction record)"
+    full = red.get("full_order")
+    if red.get("order") == full:
+        return f"full, {full} states ([control] order = {red.get('order_setting')})"
+    return (f"{red.get('order')} of {full} states ([control] order = {red.get('order_setting')}; balanced "
+            f"truncation, error bound {fmt(red.get('error_bound'), 3)} noise sigmas per unit u)")
+
+
 def build(inp: RunInputs) -> Section:
     """The Active design section: gains, poles and the patch placement."""
     d = inp.design
@@ -52,6 +64,7 @@ def build(inp: RunInputs) -> Section:
         ["V_max (V) / u_max", f"{fmt(act.get('V_max'))} / {fmt(act.get('u_max'))}"],
         ["LQR weights q / r", f"{fmt(lqr.get('q_weight'))} / {fmt(lqr.get('r_weight'))}"],
         ["gain K", f"{K.shape[0]} × {K.shape[1] if K.ndim > 1 else 1}, max |K| = {fmt(np.nanmax(np.abs(K)))}"],
+        ["law order", _order_text(act.get("reduction"))],
     ]
     for i in range(K.shape[0] if K.ndim > 1 else 0):
         nm = names[i] if i < len(names) else f"input {i + 1}"
