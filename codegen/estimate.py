@@ -9,16 +9,7 @@ bound (loop control, saturation and the fault logic come on top); the harness me
 """
 from __future__ import annotations
 
-LOADS_PER_MAC = 3
-"""Cycles of the two operand loads of a multiply-add (2, then 1 pipelined)."""
-MAC_CYCLES = {("cortex-m4f", "fixed"): 1, ("cortex-m4f", "float"): 3, ("cortex-m3", "fixed"): 7}
-"""Cycles of the multiply-accumulate itself: SMLAL (M4 1, M3 worst 7), VMLA.F32 (M4F 3)."""
-
-
-def cycles_per_mac(core: str, numeric_type: str) -> int | None:
-    """Lower bound on the cycles of one multiply-add (None: soft-float on that core, or the host)."""
-    mac = MAC_CYCLES.get((core, numeric_type))
-    return None if mac is None else LOADS_PER_MAC + mac
+from flutterquell.design.cycle_bound import LOADS_PER_MAC, MAC_CYCLES, cycles_per_mac  # noqa: F401
 
 
 def estimate_lines(manifest: dict, target: dict | None, periods: dict) -> list[str]:

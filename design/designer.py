@@ -262,21 +262,7 @@ def _fixed_order(setup, active, say):
     return red
 
 
-def sil_passes(d: dict) -> tuple[bool, list]:
-    """The active SIL scenarios (harness.sil, the Python reference law in the numpy plant) of a
-    design dict: (all passed, [{name, passed}])."""
-    import json
-    from flutterquell.harness import sil
-    dd = json.loads(design_file.dumps(d))
-    dd["shunts"], dd["passive"] = [], None
-    dd.setdefault("parts", {})["passive"] = False
-    fw, shunt = sil.reference_firmware(dd)
-    rows = sil.run_scenarios(dd, fw, shunt, engine="python")
-    out = [{"name": r.name, "passed": bool(r.passed)} for r in rows]
-    return all(r["passed"] for r in out), out
-
-
-def _auto_order(d: dict, setup, active, say, sil_check=sil_passes):
+def _auto_order(d: dict, setup, active, say, sil_check):
     """``order = "auto"``: the smallest order whose cheap criteria pass
     (:func:`design.reduced_order.auto_candidates`) and then every active SIL scenario; the
     full-order law when none does. Sets ``d["active"]``; returns the law chosen."""
@@ -354,7 +340,8 @@ def design_case(case, verify: bool = True, progress=None, plant_factory=None, si
     :class:`~design.plant.ReducedPlant`; the workflow passes the compiled one). An active-only
     design has ``shunts: []`` and ``passive: null``; a passive-only one ``active: null``.
     ``sil_check(design dict) -> (passed, rows)``: the SIL step of ``[control] order = "auto"``
-    (default :func:`sil_passes`).
+    (the workflow passes :func:`flutterquell.workflow.sil_check`; design does not import the
+    harness).
     """
     say = progress or (lambda msg: None)
     setup, active, passive, lqr_sweep, placed, parts = _designs(case, plant_factory, say)
@@ -400,6 +387,9 @@ def design_case(case, verify: bool = True, progress=None, plant_factory=None, si
     sc = suppression.scenario(setup, 1.0 / section(case, "control").rate_hz)
     d["scenario"] = {"t_on_s": sc.t_on, "t_end_s": sc.t_end, "dt_s": sc.dt}
     if active is not None and section(case, "control").order == "auto":
-        active = _auto_order(d, setup, active, say, **({"sil_check": sil_check} if sil_check else {}))
+        if sil_check is None:
+            raise DesignError("[control] order = \"auto\" needs the SIL scenarios of each candidate order: design "
+                              "with flutterquell design / run, or pass sil_check (flutterquell.workflow.sil_check)")
+        active = _auto_order(d, setup, active, say, sil_check)
     histories = _verify(d, setup, active, passive, paper, sc, plant_factory, say) if verify else {}
     return d, histories

@@ -21,7 +21,8 @@ import control
 import numpy as np
 import scipy.linalg as la
 
-from . import balanced
+from . import balanced, statespace
+from .cycle_bound import cycles_per_mac
 from .lqr import DesignError
 
 LAMBDA_TOLERANCE = 0.05
@@ -112,23 +113,78 @@ def to_json(rec: dict, chosen: str, checks: list | None = None) -> dict:
 # --------------------------------------------------------------------------- criteria
 
 
+def _controller(active):
+    """(Ac, Bc, Cc, Dc) of the law from readings y to command u; state [x_pred, u_prev]
+    (the firmware's current estimator, unsaturated)."""
+    K, M, A, B = active.lqr.K, active.kalman.M, active.lqr.Ad, active.lqr.Bd
+    C, D = active.kalman.C, active.kalman.D
+    H = np.hstack([np.eye(A.shape[0]) - M @ C, -M @ D])      # xh = H [xp; u_prev] + M y
+    Cc, Dc = -K @ H, -K @ M
+    G = A - B @ K
+    return np.vstack([G @ H, Cc]), np.vstack([G @ M, Dc]), Cc, Dc
+
+
+def _plant(active):
+    """(Ap, Bp, Cp) of the full-order sampled plant at the design point, from the applied command
+    to the readings; state [x, u_applied_prev] (the feedthrough D acts on the previous command)."""
+    Ad, Bd = statespace.discretize(active.plant.A, active.plant.B, active.Ts)
+    C = active.kalman.C if active.C_plant is None else active.C_plant
+    nx, m = Bd.shape
+    Ap = np.block([[Ad, np.zeros((nx, m))], [np.zeros((m, nx + m))]])
+    return Ap, np.vstack([Bd, np.eye(m)]), np.hstack([C, active.kalman.D])
+
+
+def _loop_radius(plant, ctrl, gain: complex = 1.0, delay: int = 0) -> float:
+    """Spectral radius of the loop with the command scaled by ``gain`` and delayed ``delay``
+    extra samples at the actuator (every patch at once)."""
+    Ap, Bp, Cp = plant
+    Ac, Bc, Cc, Dc = ctrl
+    npl, nc, m = Ap.shape[0], Ac.shape[0], Bp.shape[1]
+    N = npl + nc + delay * m
+    A = np.zeros((N, N), dtype=complex if np.iscomplexobj(gain) else float)
+    A[:npl, :npl] = Ap
+    A[npl:npl + nc, :npl] = Bc @ Cp
+    A[npl:npl + nc, npl:npl + nc] = Ac
+    U = np.hstack([Dc @ Cp, Cc])
+    if delay == 0:
+        A[:npl, :npl + nc] += gain * Bp @ U
+    else:
+        o = npl + nc
+        A[o:o + m, :npl + nc] = gain * U
+        for k in range(1, delay):
+            A[o + k * m:o + (k + 1) * m, o + (k - 1) * m:o + k * m] = np.eye(m)
+        A[:npl, o + (delay - 1) * m:o + delay * m] = Bp
+    return float(np.max(np.abs(np.linalg.eigvals(A))))
+
+
+def _first_crossing(unstable, lo: float, hi: float, n: int, tol: float = 1e-3):
+    """Smallest x in [lo, hi] where ``unstable(x)`` turns true (scan, then bisect); None if never."""
+    xs = np.linspace(lo, hi, n)
+    if unstable(xs[0]):
+        return float(xs[0])
+    for a, b in zip(xs[:-1], xs[1:]):
+        if unstable(b):
+            while b - a > tol * max(abs(b), 1.0):
+                c = 0.5 * (a + b)
+                a, b = (a, c) if unstable(c) else (c, b)
+            return float(0.5 * (a + b))
+    return None
+
+
 def margins(setup, active) -> dict:
     """Gain (dB, up and down), phase (deg) and delay (whole extra samples) margins at the
     actuator of the law of ``active`` with the full-order sampled plant at the design point
-    (:mod:`harness.stability`'s convention: every patch at once)."""
-    from flutterquell.harness import stability
-    law = stability.Law(active.lqr.K, active.kalman.M, active.lqr.Ad, active.lqr.Bd, active.kalman.C,
-                        active.kalman.D)
-    plant = stability.plant_discrete(setup, active.sensors, active.Ts, setup.case.flow.lambda_, setup.dT)
-    ctrl = law.controller()
+    (the convention of ``harness.stability.margins``: every patch at once; None beyond the
+    search: 40 dB up, zero gain down, 19 samples)."""
+    plant, ctrl = _plant(active), _controller(active)
 
     def unstable(g=1.0, d=0):
-        return stability.spectral_radius(stability.closed_loop(plant, ctrl, g, d)) > 1.0 + 1e-9
+        return _loop_radius(plant, ctrl, g, d) > 1.0 + 1e-9
     if unstable():
         return {"stable": False, "gain_up_db": None, "gain_down_db": None, "phase_deg": None, "delay_samples": 0}
-    g_hi = stability._first_crossing(lambda g: unstable(g), 1.0, 100.0, n=200)
-    g_lo = stability._first_crossing(lambda x: unstable(1.0 - x), 0.0, 1.0, n=100)
-    ph = stability._first_crossing(lambda p: unstable(np.exp(1j * np.radians(p))), 0.0, 180.0, n=181)
+    g_hi = _first_crossing(lambda g: unstable(g), 1.0, 100.0, n=200)
+    g_lo = _first_crossing(lambda x: unstable(1.0 - x), 0.0, 1.0, n=100)
+    ph = _first_crossing(lambda p: unstable(np.exp(1j * np.radians(p))), 0.0, 180.0, n=181)
     d = next((k for k in range(1, 21) if unstable(1.0, k)), None)
     return {"stable": True, "gain_up_db": None if g_hi is None else float(20 * np.log10(g_hi)),
             "gain_down_db": None if g_lo is None else float(-20 * np.log10(1.0 - g_lo)),
@@ -161,8 +217,7 @@ def controller_multiply_adds(nx: int, p: int, m: int) -> int:
 
 def budget_check(case, active, numeric_type: str = "fixed") -> dict:
     """The cycle lower bound of the law on the case's ``[target]`` (multiply-adds x
-    :func:`codegen.estimate.cycles_per_mac`) against its budget; ``met`` None on the host."""
-    from flutterquell.codegen.estimate import cycles_per_mac
+    :func:`design.cycle_bound.cycles_per_mac`) against its budget; ``met`` None on the host."""
     from .case_sections import section
     t = section(case, "target")
     nx, m = active.lqr.Bd.shape

@@ -95,7 +95,8 @@ def design_step(case, out: Path, progress=None, verify: bool = True, engine: str
     from flutterquell.design.designer import design_case
     from flutterquell.design.lqr import DesignError
     from flutterquell.design.suppression import verification_problems
-    d, hist = design_case(case, verify=verify, progress=progress, plant_factory=plant_class(engine))
+    d, hist = design_case(case, verify=verify, progress=progress, plant_factory=plant_class(engine),
+                          sil_check=sil_check)
     u_max = d["active"]["u_max"] if d.get("active") else 1.0
     bad = verification_problems(d["verification"], u_max, d.get("flutter")) if verify else []
     if bad:
@@ -135,6 +136,22 @@ def codegen_step(out: Path, numeric_type: str = "double", prefix: str | None = N
     if numeric_type == "fixed" and ranges is None:
         ranges = measure_ranges(out, progress)
     return main_codegen(out, numeric_type, prefix, ranges=ranges)
+
+
+def sil_check(design: dict) -> tuple[bool, list]:
+    """The active SIL scenarios of a design dict (``[control] order = "auto"``'s last criterion):
+    the Python reference law (:func:`harness.sil.reference_firmware`) in the compiled plant;
+    ``(all passed, [{name, passed}])``."""
+    import json
+
+    from flutterquell.design import design_file
+    from flutterquell.harness import sil
+    dd = json.loads(design_file.dumps(design))
+    dd["shunts"], dd["passive"] = [], None
+    dd.setdefault("parts", {})["passive"] = False
+    fw, shunt = sil.reference_firmware(dd)
+    rows = [{"name": r.name, "passed": bool(r.passed)} for r in sil.run_scenarios(dd, fw, shunt, engine="python")]
+    return all(r["passed"] for r in rows), rows
 
 
 def codegen_estimate(out: Path, fw_dir: Path) -> list[str]:

@@ -255,7 +255,9 @@ def test_order_auto_on_a_small_case(tmp_path, monkeypatch):
     from flutterquell.design import reduced_order
     from flutterquell.design.designer import design_case
     monkeypatch.setattr(reduced_order, "MARGIN_KEEP", 0.8)
-    d, _ = design_case(_tiny_case(tmp_path, "order = \"auto\"\nprocess_noise = 0.001"), verify=False)
+    from flutterquell.workflow import sil_check
+    d, _ = design_case(_tiny_case(tmp_path, "order = \"auto\"\nprocess_noise = 0.001"), verify=False,
+                       sil_check=sil_check)
     rec = d["active"]["reduction"]
     checks = {c["order"]: c for c in rec["auto_checks"]}
     assert checks[8]["full_order"] and sorted(checks) == [2, 4, 6, 8]
@@ -279,7 +281,8 @@ def test_order_auto_paper_single_slow_estimator(tmp_path):
     p = tmp_path / "ps-auto.toml"
     p.write_text(case_text(base).replace('name = "paper-single"', 'name = "paper-single-auto"')
                  + '\n[control]\norder = "auto"\nprocess_noise = 0.001\n')
-    d, _ = design_case(load_case(str(p)), verify=False)
+    from flutterquell.workflow import sil_check
+    d, _ = design_case(load_case(str(p)), verify=False, sil_check=sil_check)
     rec = d["active"]["reduction"]
     assert rec["order"] < rec["full_order"] == 42
     last = rec["auto_checks"][-1]
