@@ -11,7 +11,8 @@ import copy
 import time
 
 import numpy as np
-from flutterquell.design import suppression
+from flutterquell.design import parametric, suppression
+from flutterquell.design.case import case_from_dict
 from flutterquell.design.materials import LIBRARY, Ply
 from flutterquell.design.modal import add_sensor_rows
 
@@ -88,15 +89,37 @@ def _library_table(name: str) -> dict:
             "alpha2": m.alpha2}
 
 
-def plant_of(nominal, p: dict):
+def plant_of(nominal, p: dict, plant: str = "parametric"):
     """The perturbed reduced setup at the sample's flight condition (capacitance drift applied):
-    the perturbed structure projected on the design's nominal mode shapes (Galerkin; the basis
-    is tracked by shape, never looked up by label or order again)."""
-    setup = operating_point.projected_setup(perturbed_case(nominal.design_case, p), nominal.setup.rom.phi)
+    the perturbed structure on the design's nominal mode shapes (Galerkin; the basis is tracked
+    by shape, never looked up by label or order again).
+
+    ``plant = "parametric"`` (the default): the nominal panel's parametric reduced model
+    (:mod:`flutterquell.design.parametric`, built once per process), no FE assembly and no
+    reduction per sample; ``"rebuild"`` (the check mode, spec ``structure.plant``): the
+    perturbed FE model assembled and reduced on the nominal shapes."""
+    d = perturbed_case(nominal.design_case, p)
+    if plant == "rebuild":
+        setup = operating_point.projected_setup(d, nominal.setup.rom.phi)
+        add_sensor_rows(setup.rom, setup.model, [(s.x, s.y) for s in nominal.sensors if s.x is not None])
+    elif plant == "parametric":
+        setup = parametric_plant(nominal).setup_of(operating_point._thermal_case(case_from_dict(d)))
+    else:
+        raise ValueError(f"structure.plant: {plant!r} is not 'parametric' or 'rebuild'")
     rom = setup.rom
     rom.Cp = rom.Cp * np.asarray(p["capacitance_scale"])
-    add_sensor_rows(rom, setup.model, [(s.x, s.y) for s in nominal.sensors if s.x is not None])
     return operating_point.setup_at(setup, p["lambda"], p["temperature"])
+
+
+_PARAMETRIC: dict = {}
+
+
+def parametric_plant(nominal) -> parametric.ParametricPlant:
+    """The parametric reduced model of ``nominal``'s panel (built on first use in a process)."""
+    hit = _PARAMETRIC.get(id(nominal))
+    if hit is None or hit[0] is not nominal:
+        hit = _PARAMETRIC[id(nominal)] = (nominal, parametric.ParametricPlant(nominal.setup))
+    return hit[1]
 
 
 def run_scenarios(nominal, fw, setup, p: dict, spec: dict, keep=False, loop_engine=engine.DEFAULT_ENGINE) -> dict:
@@ -146,7 +169,7 @@ def run_sample(payload: dict, spec: dict, seed: int, sample_id: int, keep: bool 
     p = draw(nominal, spec, seed, sample_id)
     results = {}
     try:
-        setup = plant_of(nominal, p)
+        setup = plant_of(nominal, p, spec["structure"].get("plant", "parametric"))
         got = run_scenarios(nominal, fw, setup, p, spec, keep, loop_engine)
         metrics, results = got if keep else (got, {})
         error = None

@@ -6,6 +6,8 @@
     E = 0.05                     # every ply modulus (E1, E2, G12 or E) scaled by one factor 1 +- 5 %
     rho = 0.05                   # density 1 +- 5 %
     ply_angle_deg = 2.0          # each ply angle +- 2 degrees (independent)
+    plant = "parametric"         # the perturbed plant: parametric reduced model, or "rebuild"
+                                 # (FE assembly + reduction per sample: the check mode)
 
     [electrical]
     capacitance = 0.10           # each patch's clamped capacitance 1 +- 10 % (drift)
@@ -61,11 +63,13 @@ def _tolerance(what: str, v: float) -> float:
 
 
 class Structure(_M):
-    """Host-laminate perturbations: relative E and rho tolerances, ply-angle error (degrees)."""
+    """Host-laminate perturbations: relative E and rho tolerances, ply-angle error (degrees),
+    and how the perturbed plant is made (``plant``: :func:`harness.campaign_sample.plant_of`)."""
 
     E: float = 0.05
     rho: float = 0.05
     ply_angle_deg: float = Field(2.0, ge=0.0, le=45.0)
+    plant: Literal["parametric", "rebuild"] = "parametric"
 
     @field_validator("E")
     @classmethod
