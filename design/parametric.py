@@ -78,6 +78,21 @@ def _sym_of(M: np.ndarray) -> np.ndarray:
     return np.array([M[i, j] for i, j in _SYM])
 
 
+def _embed(X: np.ndarray, idx: np.ndarray, n: int) -> np.ndarray:
+    out = np.zeros((n, X.shape[1])); out[idx] = X
+    return out
+
+
+def _inplane_force(model, N: np.ndarray, mfree: np.ndarray) -> np.ndarray:
+    """``int Bm^T N`` (len(mfree), k) on the free in-plane DOFs of resultant fields N (E, G, 3, k)."""
+    mesh, ref = model.mesh, model.ref
+    k = N.shape[-1]
+    fe = np.einsum("g,gia,egik->eak", ref.weight, ref.Bm, N, optimize=True)
+    full = np.zeros((mesh.ndof, k))
+    np.add.at(full, mesh.membrane_dofs().ravel(), fe.reshape(-1, k))
+    return full[mesh.free][mfree]
+
+
 @dataclass
 class _Affine:
     """A quantity ``host . blocks + const`` (blocks (k, ...), host coefficients (k,))."""
@@ -119,7 +134,27 @@ class ParametricPlant:
         np.add.at(full_rhs, mesh.membrane_dofs().ravel(), rhs_e.reshape(-1, len(pr)))
         self.load_cases = loads.load_cases(model, setup.distribution)
         Pm = np.array([lc.P[mfree] for lc in self.load_cases]).T.reshape(len(mfree), -1)
-        cols = np.hstack([phi[mfree], lu.solve(full_rhs[mesh.free][mfree]), lu.solve(Pm) if Pm.size else Pm])
+        uL, uk = phi[mfree], (lu.solve(Pm) if Pm.size else Pm)
+        # first-order sensitivities of the linear in-plane fields (the modes' static part and
+        # the load responses, which set the frequencies, the flutter boundary and the thermal
+        # geometric stiffness) to the host A and B entries and to N_T: d u = K_mm^-1 (d f - d K_mm u)
+        kap_, _, _ = modal._gauss_fields(model, phi)
+        emL = modal._gauss_fields(model, _embed(uL, mfree, len(bm)))[2]
+        emk = modal._gauss_fields(model, _embed(uk, mfree, len(bm)))[2]
+        sens = []
+        for i, j in _SYM:
+            S = np.zeros((3, 3)); S[i, j] = S[j, i] = 1.0
+            sens.append(-_inplane_force(model, np.einsum("ij,egjk->egik", S, emL), mfree))   # d A on u_L
+            sens.append(-_inplane_force(model, np.einsum("ij,egjk->egik", S, kap_), mfree))  # d B on u_L
+            if uk.size:
+                sens.append(-_inplane_force(model, np.einsum("ij,egjk->egik", S, emk), mfree))
+        if setup.distribution != "none":
+            shape = thermal.shape_at_gauss(model, setup.distribution)
+            Nt = np.zeros(shape.shape + (3, 3))
+            for i in range(3):
+                Nt[..., i, i] = shape
+            sens.append(_inplane_force(model, Nt, mfree))
+        cols = np.hstack([uL, lu.solve(full_rhs[mesh.free][mfree]), uk, lu.solve(np.hstack(sens))])
         cols = cols[:, np.linalg.norm(cols, axis=0) > 0]
         Uc, sv, _ = la.svd(cols / np.linalg.norm(cols, axis=0), full_matrices=False)
         Vm = Uc[:, sv > 1e-10 * sv[0]]
