@@ -138,14 +138,13 @@ class ParametricPlant:
         # first-order sensitivities of the linear in-plane fields (the modes' static part and
         # the load responses, which set the frequencies, the flutter boundary and the thermal
         # geometric stiffness) to the host A and B entries and to N_T: d u = K_mm^-1 (d f - d K_mm u)
-        kap_, _, _ = modal._gauss_fields(model, phi)
         emL = modal._gauss_fields(model, _embed(uL, mfree, len(bm)))[2]
         emk = modal._gauss_fields(model, _embed(uk, mfree, len(bm)))[2]
         sens = []
         for i, j in _SYM:
             S = np.zeros((3, 3)); S[i, j] = S[j, i] = 1.0
             sens.append(-_inplane_force(model, np.einsum("ij,egjk->egik", S, emL), mfree))   # d A on u_L
-            sens.append(-_inplane_force(model, np.einsum("ij,egjk->egik", S, kap_), mfree))  # d B on u_L
+            sens.append(-_inplane_force(model, np.einsum("ij,egjk->egik", S, kap), mfree))  # d B on u_L
             if uk.size:
                 sens.append(-_inplane_force(model, np.einsum("ij,egjk->egik", S, emk), mfree))
         if setup.distribution != "none":
@@ -239,7 +238,7 @@ class ParametricPlant:
                                   "(rebuild for another stacking)")
         f = host_features(laminate)
         n, m = self.n, self.m
-        pr, ps, pair = self._pr, self._ps, self._pair_of
+        pr, pair = self._pr, self._pair_of
         Kww, Kwy, Kyy = self.Kww.at(f["D"]), self.Kwy.at(f["B"]), self.Kyy.at(f["A"])
         Hy, Ew, Eq = self.Hy.at(f["A"]), self.Ew.at(f["B"]), self.Eq.at(f["A"])
         Py, Ne, Pw = [], [], []

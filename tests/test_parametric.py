@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import tomllib
 
-from tests.envelope_helpers import TINY_CASE
+from tests.envelope_helpers import FAST_SPEC, TINY_CASE, tiny_dir  # noqa: F401
 
 PLY_PATTERN = np.array([1.0, -1.0, 0.5, 0.0, -0.5, 1.0, 0.0, -1.0])      # degrees per unit offset
 
@@ -148,3 +148,22 @@ def test_spec_plant_key():
     assert campaign_spec.parse({}).resolved()["structure"]["plant"] == "parametric"
     with pytest.raises(campaign_spec.SpecError, match="structure.plant"):
         campaign_spec.parse({"structure": {"plant": "fast"}})
+
+
+@pytest.mark.slow          # designs the tiny case (about 25 s of CPU)
+def test_a_campaign_sample_is_the_same_with_either_plant(tiny_dir):  # noqa: F811
+    """One sample of the tiny design with structure.plant = "parametric" and "rebuild": the
+    same draws and the same outcome (the tiny mesh's in-plane space is inside the Galerkin
+    basis, so the two plants agree to round-off: amplitudes within 1e-6)."""
+    from flutterquell.harness import campaign_sample, campaign_spec, cluster
+    payload = cluster.payload(tiny_dir)
+    rows = {}
+    for plant in ("parametric", "rebuild"):
+        spec = campaign_spec.parse({**tomllib.loads(FAST_SPEC), "structure": {"plant": plant}}).resolved()
+        rows[plant] = campaign_sample.run_sample(payload, spec, 3, 0)
+    a, b = rows["parametric"], rows["rebuild"]
+    assert a["error"] is None and b["error"] is None
+    assert a["parameters"] == b["parameters"]
+    for k, m in b["metrics"].items():
+        assert a["metrics"][k]["state"] == m["state"]
+        assert a["metrics"][k]["amplitude_w_over_h"] == pytest.approx(m["amplitude_w_over_h"], rel=1e-6)

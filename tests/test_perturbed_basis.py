@@ -93,7 +93,7 @@ def test_a_sample_that_relabels_the_modes_now_evaluates(tmp_path):
     case_d = campaign_sample.perturbed_case(nominal.design_case, p)
     with pytest.raises(ReductionError, match="no mode labelled"):
         operating_point.build_setup(case_d, plant_setup.basis_spec(nominal.design, labels_first=True))
-    setup = campaign_sample.plant_of(nominal, p)
+    setup = campaign_sample.plant_of(nominal, p, "rebuild")
     rb = simulate.reduced_setup(operating_point._thermal_case(case_from_dict(case_d, "<s>")),
                                 spec=list(range(nominal.setup.rom.n)))
     gap = setup.rom.omega / rb.rom.omega - 1.0
@@ -140,7 +140,7 @@ def test_an_unevaluable_sample_keeps_its_error_and_the_command_exits_3(tiny_dir,
     payload = cluster.payload(d)
     good = campaign_sample.run_sample(payload, spec, 7, 0)
 
-    def unbuildable(nominal, p):
+    def unbuildable(nominal, p, plant="parametric"):
         raise ValueError("injected: this perturbed structure cannot be built")
     monkeypatch.setattr(campaign_sample, "plant_of", unbuildable)
     bad = campaign_sample.run_sample(payload, spec, 7, 1)
