@@ -6,6 +6,8 @@ Measures, in one process run:
   numpy loop (baseline) and the compiled loop (the default), same samples;
 * samples per second of a Monte-Carlo campaign (default spec: all three scenarios, compiled
   loop) with one local worker and with two (the baseline is the one-worker run: 2 vs 1);
+* the per-sample cost parts (perturbed plant by a rebuild and by the parametric model,
+  firmware, scenarios' loop) and the one-off costs of a worker process;
 * the wall time of a small envelope (lambda x T grid) with two workers (compiled loop);
 
 and projects them to the issue's targets: a 1,000-sample campaign (<= 10 min), a 20 x 10
@@ -59,6 +61,32 @@ def per_sample(tmp: Path, k: int) -> dict:
     return out
 
 
+def breakdown(tmp: Path, k: int) -> dict:
+    """Per-sample cost parts in this process (s, means over samples 0..k-1, compiled loop):
+    the perturbed plant by a full rebuild (before, ``structure.plant = "rebuild"``) and by the
+    parametric model (after), the scenarios' loop; and the one-off costs of a process (the
+    nominal model and the firmware build, the parametric model)."""
+    p = cluster.payload(_copy(tmp, "parts"))
+    spec = campaign_spec.load(None).resolved()
+    t0 = time.perf_counter()
+    nominal, fw = cluster.materialise(p)
+    out = {"materialise": time.perf_counter() - t0}
+    t0 = time.perf_counter()
+    campaign_sample.parametric_plant(nominal)
+    out["parametric_build"] = time.perf_counter() - t0
+    acc = {"rebuild": 0.0, "parametric": 0.0, "loop": 0.0}
+    for i in range(k):
+        par = campaign_sample.draw(nominal, spec, 1, i)
+        for mode in ("rebuild", "parametric"):
+            t0 = time.perf_counter()
+            setup = campaign_sample.plant_of(nominal, par, mode)
+            acc[mode] += time.perf_counter() - t0
+        t0 = time.perf_counter()
+        campaign_sample.run_scenarios(nominal, fw, setup, par, spec)
+        acc["loop"] += time.perf_counter() - t0
+    return {**out, **{n: v / k for n, v in acc.items()}}
+
+
 def campaign_rate(tmp: Path, n: int, workers: int) -> tuple[float, float, float]:
     """(samples/s over the whole run incl. cluster start, samples/s once started, mean s/sample)."""
     d = _copy(tmp, f"c{workers}")
@@ -87,6 +115,7 @@ def main() -> None:
     nl, nt = (int(x) for x in a.grid.split("x"))
     with tempfile.TemporaryDirectory() as t:
         tmp = Path(t)
+        parts = breakdown(tmp, a.baseline_samples)
         eng = per_sample(tmp, a.baseline_samples)
         n = 1000 if a.full else a.samples
         r1, r1_run, per1 = campaign_rate(tmp, a.samples, 1)
@@ -111,6 +140,20 @@ def main() -> None:
           f"(started: {r2_run / r1_run:.2f}) | 1,000 samples: {proj_campaign / 60:.1f} min | <= 10 min; >= 1.8x |")
     print(f"| envelope {nl} x {nt}, 2 workers | {te:.1f} s ({te / pts:.2f} s/point) | - | "
           f"20 x 10: {proj_env / 60:.1f} min | <= 5 min |")
+    print()
+    print()
+    print("Per-sample cost breakdown in this process (compiled loop; the firmware is built once per process, "
+          "so a sample costs none):")
+    print()
+    before, after = parts["rebuild"] + parts["loop"], parts["parametric"] + parts["loop"]
+    print("| part | before (rebuild) | after (parametric) | ratio |")
+    print("|---|---|---|---|")
+    print(f"| perturbed plant | {parts['rebuild']:.3f} s | {parts['parametric']:.3f} s | "
+          f"{parts['rebuild'] / parts['parametric']:.0f}x |")
+    print(f"| firmware | 0 (built once: {parts['materialise']:.1f} s with the nominal model) | 0 | - |")
+    print(f"| scenarios loop | {parts['loop']:.3f} s | {parts['loop']:.3f} s | 1.00 |")
+    print(f"| sample | {before:.3f} s | {after:.3f} s | {before / after:.2f}x |")
+    print(f"| one-off per process: parametric model | - | {parts['parametric_build']:.1f} s | - |")
     print()
     print("ratio 'started' = samples/s from the per-sample wall times (cluster start-up excluded); the campaign "
           "and envelope rows run the compiled loop (harness/engine.py)")
