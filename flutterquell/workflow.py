@@ -183,9 +183,12 @@ def sil_step(out: Path, quick: bool = False, progress=None, engine: str = "c") -
     if not quick and d["shunts"]:
         _, ref_shunt = sil.reference_firmware(d)
         extra["shunt_rate_sweep"] = sil.rate_sweep(d, ref_shunt, engine=engine)
-        extra["shunt_rate_sweep_note"] = ("Python reference of the same synthetic-inductor law (the C "
-                                          "firmware is generated for one rate; it matches the reference "
-                                          "there to round-off)")
+        extra["shunt_rate_sweep_note"] = (("double C firmware of the same synthetic-inductor law generated "
+                                           "for each rate (it matches the Python reference to round-off)")
+                                          if engine == "c" else
+                                          ("Python reference of the same synthetic-inductor law (the C "
+                                           "firmware is generated for one rate; it matches the reference "
+                                           "there to round-off)"))
     res = {"scenarios": [s.to_json() for s in scen], **extra}
     _check_written(res, "sil/results.json")
     sil.write_results(out, scen, extra)

@@ -128,7 +128,7 @@ def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
     say = progress or (lambda msg: None)
-    dp = plant_setup.load(design)
+    dp = design_plant(design)
     run = _Runner(dp, active_fw, shunt_fw_factory, firmware if engine == "c" else None, engine)
     out = []
 
@@ -255,27 +255,92 @@ def shunt_period(design: dict) -> float:
     return float(s0["sample_period_s"] if "sample_period_s" in s0 else design["active"]["sample_period_s"])
 
 
+_PLANT: list = []
+
+
+def design_plant(design: dict):
+    """The design's plant (:func:`harness.plant_setup.load`), built once per process for the
+    last design asked (keyed by its content): the scenarios and the rate sweep share it."""
+    key = design_file.sha256_text(design_file.dumps(design))
+    if not _PLANT or _PLANT[0] != key:
+        _PLANT[:] = [key, plant_setup.load(design)]
+    return _PLANT[1]
+
+
+def _codegen_sources() -> str:
+    """sha256 of the code generator's and the design package's sources and templates (what
+    derives a firmware's bytes from a design.json; part of a generated-firmware key)."""
+    import hashlib
+
+    from flutterquell import codegen, design
+    h = hashlib.sha256()
+    for pkg in (codegen, design):
+        root = Path(pkg.__file__).parent
+        for f in sorted(p for p in root.rglob("*") if p.is_file() and p.suffix in (".py", ".j2", ".h", ".c")):
+            h.update(f"{pkg.__name__}/{f.relative_to(root).as_posix()}".encode() + b"\0" + f.read_bytes())
+    return h.hexdigest()
+
+
+def shunt_firmware_at(design: dict, Ts: float, cache_dir=None):
+    """The double C synthetic inductors of ``design`` discretised for the period ``Ts`` (s):
+    the same law as the reference :func:`reference_firmware` shunt at ``Ts``, in C. Generated
+    for a passive-only copy of the design (the controller is not needed) and kept, with its
+    cffi build, in a cache keyed by that design's content and the generator's sources
+    (``cache_dir``, default ``<harness.build cache>/../rate-firmware``)."""
+    import os
+    import shutil
+    import tempfile
+
+    from flutterquell.codegen.generate import generate
+
+    from . import build
+    d = json.loads(json.dumps(design))
+    d["active"] = None
+    for s in d["shunts"]:
+        s["sample_period_s"] = Ts
+    text = design_file.dumps(d)
+    key = design_file.sha256_text(text + _codegen_sources())[:32]
+    base = Path(cache_dir) if cache_dir is not None else build.default_cache_dir().parent / "rate-firmware"
+    root = base / key
+    if not (root / "firmware" / "manifest.json").is_file():
+        base.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{key}.", dir=base))
+        try:
+            design_file.write_folder(tmp, {"design.json": text})
+            generate(tmp, "double", out_dir=tmp / "firmware")
+            try:
+                os.replace(tmp, root)
+            except OSError:                       # another process put it there first
+                pass
+        finally:
+            if tmp.exists():
+                shutil.rmtree(tmp, ignore_errors=True)
+    return build.build(root / "firmware")
+
+
 def rate_sweep(design: dict, shunt_fw_factory, rates=(20000, 10000, 5000, 2500), engine: str = "c") -> list[dict]:
     """Synthetic-shunt suppression versus its rate (plant step 5e-5 s, or the period if longer).
 
-    ``engine="c"``: the compiled plant and loop calling the (Python) law back each period."""
-    dp = plant_setup.load(design)
+    ``engine="c"``: the compiled plant and loop with the double C firmware generated for each
+    rate (:func:`shunt_firmware_at`; ``shunt_fw_factory`` unused); ``"python"``: the numpy
+    plant with ``shunt_fw_factory(Ts)`` (the Python reference law)."""
+    dp = design_plant(design)
     setup, t_on, t_end = dp.setup, dp.t_on, dp.t_end
+    t_p = t_on + PASSIVE_WINDOW * (t_end - t_on)
     rows = []
     for rate in rates:
         Ts = 1.0 / rate
         sub = max(round(Ts / 5e-5), 1)
         try:
-            fw = shunt_fw_factory(Ts)
+            if engine == "c":
+                from . import cloop
+                fw = shunt_firmware_at(design, Ts)
+                r = cloop.run_scenario(dp, fw, cloop.ScenarioConfig("shunt", Ts, t_on, t_p, substeps=sub))
+            else:
+                r = loop.run_shunt(setup, shunt_fw_factory(Ts), Ts, t_on, t_p, substeps=sub)
         except ValueError as e:
             rows.append({"rate_hz": rate, "error": str(e)})
             continue
-        if engine == "c":
-            from . import cloop
-            t_p = t_on + PASSIVE_WINDOW * (t_end - t_on)
-            r = cloop.run_scenario(dp, None, cloop.ScenarioConfig("shunt", Ts, t_on, t_p, substeps=sub), law=fw)
-        else:
-            r = loop.run_shunt(setup, fw, Ts, t_on, t_on + PASSIVE_WINDOW * (t_end - t_on), substeps=sub)
         rows.append({"rate_hz": rate, "amplitude_reduction_percent": r.metrics["amplitude_reduction_percent"],
                      "suppressed": bool(_complete(r.metrics, 0.05))})
     return rows
