@@ -1,6 +1,7 @@
 """SIL real-time factor: the compiled loop (harness.cloop) against the numpy loop (harness.loop).
 
     python benchmarks/sil_speed.py [--suite] [--repeats N]
+    python benchmarks/sil_speed.py --commands [CASE ...]
 
 Per plant (paper-single: 19 modes, paper-dual: 14, and paper-single's plant on the paper's
 6-mode basis with the same firmware), the generated double firmware runs the active law at
@@ -12,6 +13,9 @@ achieved GFLOP/s and its ratio to this core's scalar FMA peak (benchmarks/plant_
 part d says how it is measured). ``--suite`` also times every SIL scenario of the four
 paper cases (sil.run_scenarios, the sil_tests suite's work) with both engines (the reduced
 setup built once beforehand: both engines share it).
+
+``--commands`` times ``flutterquell sil DIR`` as whole commands instead (CPU of the command's
+process and its children, so compiler runs count), the compiled engine against ``--engine python``.
 
 CPU time of this process (time.process_time): the machine is shared. BLAS single-threaded.
 """
@@ -113,11 +117,54 @@ def suite(repeats: int) -> None:
     print(f"{'all four':<18} {tot_n:>13.1f} {tot_c:>9.2f} {tot_n / tot_c:>7.1f}   target >= 5x")
 
 
+def _command_cpu(args: list, cwd: Path) -> tuple[float, float, int]:
+    """(CPU s of the child process and its children, wall s, exit status) of one command."""
+    import resource
+    import subprocess
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    p = subprocess.run([sys.executable, "-m", "flutterquell.cli", *args], cwd=cwd, env=env,
+                       capture_output=True, text=True, check=False)
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime), wall, p.returncode
+
+
+def commands(cases) -> None:
+    """``flutterquell sil DIR`` as a whole command (fresh process: imports, plant setup, builds,
+    scenarios, rate sweep, results), compiled engine (first: caches as found; again: warm)
+    against ``--engine python``, on copies of the committed design folders."""
+    import shutil
+    import tempfile
+    print("\n`flutterquell sil DIR` as whole commands (CPU s of the process and its children; wall s on a "
+          f"shared machine, load {os.getloadavg()[0]:.1f})")
+    hdr = f"{'case':<14} {'C first':>14} {'C again':>14} {'python':>14} {'python / C again':>17}  target >= 5x"
+    print(hdr)
+    print("-" * len(hdr))
+    with tempfile.TemporaryDirectory() as t:
+        for case in cases:
+            d = Path(t) / case
+            shutil.copytree(GEN / case, d)
+            c1 = _command_cpu(["sil", str(d)], d)
+            c2 = _command_cpu(["sil", str(d)], d)
+            py = _command_cpu(["sil", str(d), "--engine", "python"], d)
+            fmt = lambda r: f"{r[0]:6.1f} ({r[1]:5.0f})"  # noqa: E731
+            print(f"{case:<14} {fmt(c1):>14} {fmt(c2):>14} {fmt(py):>14} {py[0] / c2[0]:>17.1f}  "
+                  f"{'PASS' if py[0] / c2[0] >= 5 else 'MISS'}")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--suite", action="store_true", help="also time the SIL scenarios of the four paper cases")
     ap.add_argument("--repeats", type=int, default=2, help="timing repeats of the C runs (best shown)")
+    ap.add_argument("--commands", nargs="*", default=None, metavar="CASE",
+                    help="only time `flutterquell sil` as whole commands, C vs python engine "
+                         "(default cases: paper-single paper-dual)")
     args = ap.parse_args(argv)
+    if args.commands is not None:
+        commands(args.commands or ["paper-single", "paper-dual"])
+        return
     from plant_speed import scalar_peak_gflops
     peak = scalar_peak_gflops()
     print(f"SIL speed: C loop ({T_C - T_ON:g} s after {T_ON:g} s uncontrolled) vs numpy loop ({T_NP - T_ON:g} s); "

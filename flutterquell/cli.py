@@ -330,7 +330,8 @@ def _cmd_report(args) -> int:
 def _run_steps(case, out: Path, args) -> tuple[dict, dict | None]:
     """The six steps in ``out`` (each one's stale outputs, and those after it, removed first)."""
     from flutterquell import workflow
-    steps = [s for s in workflow.STEPS if s != "campaign" or getattr(args, "campaign", 0)]
+    steps = [s for s in workflow.STEPS if (s != "campaign" or getattr(args, "campaign", 0))
+             and (s != "envelope" or getattr(args, "envelope", False))]
     try:
         from tqdm import tqdm
         bar = tqdm(steps, desc=case.name, unit="step", file=sys.stderr)
@@ -394,6 +395,9 @@ def _cmd_run(args) -> int:
                   + "; ".join(other))
     print(f"report:   {out / 'report' / 'report.html'} (and report.pdf)")
     print(f"firmware: {out / 'firmware'}")
+    for line in workflow.next_steps(out, envelope=getattr(args, "envelope", False),
+                                    campaign=bool(getattr(args, "campaign", 0))):
+        print(line)
     if results.get("campaign_errors"):          # as `flutterquell campaign`: unevaluable samples are exit 3
         print(f"error: campaign: {results['campaign_errors']} sample(s) could not be evaluated (their 'error' is "
               f"in {out / 'campaign' / 'samples.jsonl'}; not counted as failures)", file=sys.stderr)
@@ -472,6 +476,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--type", choices=("double", "float", "fixed"), default="double", help="firmware numeric type")
     s.add_argument("--quick", action="store_true", help="only the nominal SIL scenarios")
     s.add_argument("--campaign", type=int, default=0, metavar="N", help="also a Monte-Carlo campaign of N samples")
+    s.add_argument("--envelope", action="store_true", help="also a small flight envelope (5 x 2 points, Dask)")
     s.set_defaults(func=_cmd_run)
     add_parsers(sub)                                      # envelope, campaign
     from flutterquell.cli_map import add_parser as add_map_parser

@@ -1,4 +1,5 @@
-"""The one-command workflow: analyze -> design -> codegen -> sil -> firmware -> report, on one folder.
+"""The one-command workflow: analyze -> design -> codegen -> sil -> firmware -> report, on one folder
+(the envelope and a campaign only when asked: ``run --envelope``, ``--campaign N``).
 
 Each step reads what the previous one wrote into the run folder and writes its own part
 (``analysis.json``, ``design.json``, ``firmware/``, ``sil/``, ``firmware-types/`` with
@@ -235,6 +236,19 @@ def robustness_step(step: str, out: Path, samples: int = 0) -> dict:
         return envelope.run(out, f"{l0}:{l1}:5", f"{t0}:{t1}:2", progress=False)
     from flutterquell.harness import campaign
     return campaign.run(out, samples, 0, progress=False)
+
+
+def next_steps(out: Path, envelope: bool = False, campaign: bool = False) -> list[str]:
+    """What ``run`` leaves to other commands (printed after it): the robustness studies and the
+    co-simulation units, which a first report does not need."""
+    lines = ["next:"]
+    if not envelope:
+        lines.append(f"  flutterquell envelope {out}              flight envelope (lambda x temperature, Dask)")
+    if not campaign:
+        lines.append(f"  flutterquell campaign {out} --samples N  Monte-Carlo robustness of the firmware (Dask)")
+    lines += [f"  flutterquell fmu {out}                   FMI co-simulation units",
+              f"  flutterquell report {out}                the report again, with what those add"]
+    return lines
 
 
 def design_and_generate(spec, out) -> Path:

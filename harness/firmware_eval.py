@@ -26,6 +26,11 @@ measures each one:
 
 A one-law design (active-only or passive-only) has only its law's entries (the other is null).
 
+The types are evaluated in parallel (one process each) and each type's record and firmware
+are kept in a cache keyed by content (:func:`cache_key`: design.json, type, ranges, tools'
+versions, the generating and measuring sources): a second evaluation of the same design with
+the same tools copies them (``"cache": {"hit": true}`` in its record).
+
 Everything is written to ``run_dir/firmware_eval.json`` (schema
 ``harness.firmware_eval/1``)::
 
@@ -254,6 +259,137 @@ def _pil_unavailable() -> str | None:
     return None
 
 
+def _tool_versions() -> str:
+    """The first line of ``--version`` of every external tool an evaluation runs (part of the
+    cache key: another compiler, emulator or valgrind measures anew)."""
+    out = []
+    for tool in ("cc", "make", "valgrind", "arm-none-eabi-gcc", "qemu-system-arm"):
+        path = shutil.which(tool)
+        line = "absent"
+        if path:
+            try:
+                p = subprocess.run([path, "--version"], capture_output=True, text=True, timeout=30, check=False)
+                line = (p.stdout or p.stderr).strip().splitlines()[0] if (p.stdout or p.stderr).strip() else "?"
+            except (OSError, subprocess.SubprocessError):
+                line = "unrunnable"
+        out.append(f"{tool}: {path} {line}")
+    return "\n".join(out)
+
+
+def _sources_hash() -> str:
+    """sha256 of the sources that generate and measure a firmware (codegen, design, harness)."""
+    import hashlib
+
+    from flutterquell import codegen
+    from flutterquell import design as design_pkg
+    from flutterquell import harness
+    h = hashlib.sha256()
+    for pkg in (codegen, design_pkg, harness):
+        root = Path(pkg.__file__).parent
+        files = (p for p in root.rglob("*") if p.is_file() and p.suffix in (".py", ".j2", ".h", ".c", ".ld", ".S"))
+        for f in sorted(files):
+            h.update(f"{pkg.__name__}/{f.relative_to(root).as_posix()}".encode() + b"\0" + f.read_bytes())
+    return h.hexdigest()
+
+
+def cache_dir() -> Path:
+    """Where evaluations are kept by content: ``<harness.build cache>/../firmware-eval``
+    (``$FLUTTERQUELL_CACHE/firmware-eval`` when set). ``FLUTTERQUELL_FIRMWARE_CACHE=0``
+    turns the cache off (every type measured anew)."""
+    from .build import default_cache_dir
+    return default_cache_dir().parent / "firmware-eval"
+
+
+def cache_key(run_dir: Path, numeric_type: str, design_text: str, ranges, pil_unavailable, context: str) -> str:
+    """The content key of one type's evaluation: the design.json text, the type, the fixed-point
+    ranges' source (a given file's or dict's content, or the main firmware's measured ranges),
+    whether PIL can run, the tools' versions and the sources (``context``)."""
+    import hashlib
+    h = hashlib.sha256()
+    h.update(f"{numeric_type}\0{pil_unavailable}\0{context}\0".encode())
+    h.update(design_text.encode())
+    if numeric_type == "fixed":
+        if isinstance(ranges, dict):
+            h.update(json.dumps(ranges, sort_keys=True).encode())
+        elif ranges is not None:
+            h.update(Path(ranges).read_bytes())
+        else:
+            main = run_dir / "firmware"
+            for n in ("manifest.json", "signal_ranges.json"):
+                if (main / n).is_file():
+                    h.update(n.encode() + (main / n).read_bytes())
+    return h.hexdigest()[:40]
+
+
+def _cached_type(run_dir: Path, numeric_type: str, design: dict, ranges, pil_unavailable, key: str | None):
+    """One type's record: from the cache when ``key`` is there (its firmware copied into the run
+    folder), else measured (:func:`evaluate_type`) and stored under ``key``."""
+    import os
+    out_dir = run_dir / TYPES_DIRNAME / numeric_type
+    root = cache_dir() / key if key else None
+    if root is not None and (root / "record.json").is_file() and (root / "firmware").is_dir():
+        rec = json.loads((root / "record.json").read_text(encoding="utf-8"))
+        tmp = Path(tempfile.mkdtemp(prefix=f".{numeric_type}.", dir=out_dir.parent))
+        shutil.copytree(root / "firmware", tmp / "fw")
+        if out_dir.exists():
+            shutil.rmtree(out_dir)
+        os.replace(tmp / "fw", out_dir)
+        shutil.rmtree(tmp, ignore_errors=True)
+        rec["cache"] = {"hit": True, "key": key}
+        return rec
+    rec = evaluate_type(run_dir, numeric_type, design, ranges=ranges, pil_unavailable=pil_unavailable)
+    if root is not None and not _has_error(rec) and out_dir.is_dir():   # a failed tool is measured again
+        root.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{key}.", dir=root.parent))
+        shutil.copytree(out_dir, tmp / "firmware")
+        (tmp / "record.json").write_text(json.dumps(rec), encoding="utf-8")
+        try:
+            os.replace(tmp, root)
+        except OSError:                             # another process stored it first
+            shutil.rmtree(tmp, ignore_errors=True)
+    rec["cache"] = {"hit": False, "key": key}
+    return rec
+
+
+def _has_error(x) -> bool:
+    """Whether a record holds an ``error`` anywhere (such a record is not cached)."""
+    if isinstance(x, dict):
+        return "error" in x or any(_has_error(v) for v in x.values())
+    if isinstance(x, list):
+        return any(_has_error(v) for v in x)
+    return False
+
+
+def _evaluate_types(run_dir: Path, types, design: dict, ranges, progress, pil_unavailable) -> dict:
+    """Every type's record, the types evaluated in parallel (one process each, up to the CPU
+    count: the tools are subprocesses and cffi builds change the working directory, so no
+    threads) and cached by content (:func:`cache_key`)."""
+    import concurrent.futures as cf
+    import multiprocessing as mp
+    import os
+    use_cache = os.environ.get("FLUTTERQUELL_FIRMWARE_CACHE", "1") != "0"
+    context = _tool_versions() + "\n" + _sources_hash() if use_cache else ""
+    text = (run_dir / "design.json").read_text(encoding="utf-8")
+    keys = {t: cache_key(run_dir, t, text, ranges, pil_unavailable, context) if use_cache else None for t in types}
+    (run_dir / TYPES_DIRNAME).mkdir(parents=True, exist_ok=True)
+    workers = max(1, min(len(types), os.cpu_count() or 1))
+    out = {}
+    if workers == 1:
+        for t in types:
+            _say(progress, f"{t}: generating and measuring")
+            out[t] = _cached_type(run_dir, t, design, ranges, pil_unavailable, keys[t])
+        return out
+    ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+    _say(progress, f"{', '.join(types)}: generating and measuring, {workers} at a time")
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
+        futs = {t: ex.submit(_cached_type, run_dir, t, design, ranges, pil_unavailable, keys[t]) for t in types}
+        for t in types:
+            out[t] = futs[t].result()
+            hit = out[t].get("cache", {}).get("hit")
+            _say(progress, f"{t}: {'from the cache' if hit else 'measured'}")
+    return out
+
+
 def evaluate(run_dir, types=NUMERIC_TYPES, progress=None, ranges=None) -> dict:
     """Generate and measure the firmware of ``run_dir`` in each of ``types``; writes and
     returns ``run_dir/firmware_eval.json``'s content.
@@ -275,8 +411,7 @@ def evaluate(run_dir, types=NUMERIC_TYPES, progress=None, ranges=None) -> dict:
     pil_reason = _pil_unavailable()
     if pil_reason is not None:
         _say(progress, f"PIL not run: {pil_reason}")
-    res = {t: evaluate_type(run_dir, t, design, ranges=ranges, progress=progress, pil_unavailable=pil_reason)
-           for t in types}
+    res = _evaluate_types(run_dir, types, design, ranges, progress, pil_reason)
     obj = {"schema": SCHEMA, "types": res}
     text = design_file.dumps(obj)
     from flutterquell.design.errors import AnalysisFailedError

@@ -281,3 +281,27 @@ def test_report_not_run_note_and_tool_notes(report_run, tmp_path):
     (d / "firmware_eval.json").write_text(json.dumps({"schema": "something/1"}))
     with pytest.raises(ReportError, match="firmware_eval.json"):
         load(d)
+
+
+@pytest.mark.slow          # two evaluations of one type (host test, back-to-back, callgrind, PIL)
+def test_evaluations_are_cached_by_content(tmp_path, monkeypatch):
+    """The same design and tools: the second evaluation copies the first's record and firmware
+    (cache hit); another design.json text (a trailing newline) misses. Types run in
+    parallel processes: the records are the same as measured."""
+    monkeypatch.setenv("FLUTTERQUELL_FIRMWARE_CACHE", "1")
+    monkeypatch.setenv("FLUTTERQUELL_CACHE", str(tmp_path / "cache"))
+    a = _design_folder(tmp_path / "a")
+    first = firmware_eval.evaluate(a, types=("double", "float"))["types"]
+    b = _design_folder(tmp_path / "b")
+    second = firmware_eval.evaluate(b, types=("double", "float"))["types"]
+    for t in ("double", "float"):
+        assert first[t]["cache"]["hit"] is False and second[t]["cache"]["hit"] is True
+        strip = lambda r: {k: v for k, v in r.items() if k != "cache"}  # noqa: E731
+        assert strip(first[t]) == strip(second[t])
+        fa, fb = a / "firmware-types" / t, b / "firmware-types" / t
+        assert {p.name: p.read_bytes() for p in fa.iterdir()} == {p.name: p.read_bytes() for p in fb.iterdir()}
+    c = _design_folder(tmp_path / "c")
+    with open(c / "design.json", "a", encoding="utf-8") as f:
+        f.write("\n")                          # the same design, another text: the key is the text
+    third = firmware_eval.evaluate(c, types=("double",))["types"]
+    assert third["double"]["cache"]["hit"] is False
