@@ -36,7 +36,7 @@ def hot():
 
 
 def _perturbed(d: dict, E=1.0, rho=1.0, offsets=None) -> dict:
-    from flutterquell.harness.campaign_sample import perturbed_case
+    from flutterquell.harness.campaign.sample import perturbed_case
     offsets = np.zeros(len(d["laminate"]["angles_deg"])) if offsets is None else offsets
     return perturbed_case(d, {"E_scale": E, "rho_scale": rho, "ply_angle_offset_deg": list(offsets)})
 
@@ -144,7 +144,7 @@ def test_another_stacking_is_refused(hot):
 
 
 def test_spec_plant_key():
-    from flutterquell.harness import campaign_spec
+    from flutterquell.harness.campaign import spec as campaign_spec
     assert campaign_spec.parse({}).resolved()["structure"]["plant"] == "parametric"
     with pytest.raises(campaign_spec.SpecError, match="structure.plant"):
         campaign_spec.parse({"structure": {"plant": "fast"}})
@@ -155,7 +155,8 @@ def test_a_campaign_sample_is_the_same_with_either_plant(tiny_dir):  # noqa: F81
     """One sample of the tiny design with structure.plant = "parametric" and "rebuild": the
     same draws and the same outcome (the tiny mesh's in-plane space is inside the Galerkin
     basis, so the two plants agree to round-off: amplitudes within 1e-6)."""
-    from flutterquell.harness import campaign_sample, campaign_spec, cluster
+    from flutterquell.harness import cluster
+    from flutterquell.harness.campaign import sample as campaign_sample, spec as campaign_spec
     payload = cluster.payload(tiny_dir)
     rows = {}
     for plant in ("parametric", "rebuild"):

@@ -64,7 +64,7 @@ def _tolerance(what: str, v: float) -> float:
 
 class Structure(_M):
     """Host-laminate perturbations: relative E and rho tolerances, ply-angle error (degrees),
-    and how the perturbed plant is made (``plant``: :func:`harness.campaign_sample.plant_of`)."""
+    and how the perturbed plant is made (``plant``: :func:`harness.campaign.sample.plant_of`)."""
 
     E: float = 0.05
     rho: float = 0.05

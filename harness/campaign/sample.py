@@ -16,7 +16,7 @@ from flutterquell.design.case import case_from_dict
 from flutterquell.design.materials import LIBRARY, Ply
 from flutterquell.design.modal import add_sensor_rows
 
-from . import cluster, engine, loop, operating_point
+from .. import cluster, engine, loop, operating_point
 
 PASSIVE_WINDOW = suppression.PASSIVE_WINDOW   # the one window rule (design/suppression.py)
 
