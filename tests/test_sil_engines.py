@@ -83,7 +83,8 @@ def _assert_same_json(ja: dict, jb: dict, name: str) -> None:
 def test_sil_command_engines_agree_on_the_committed_design(case, tmp_path, capsys):
     """``flutterquell sil`` on the committed design and firmware, full windows: the same
     controlled peak (and every other measure, the shunt-rate sweep included) in every scenario
-    to 1e-9 relative with --engine c and --engine python; the same exit code."""
+    to 1e-9 relative with --engine c and --engine python (the sweep's C firmware is generated
+    for each rate, the python engine's is the reference law); the same exit code."""
     from flutterquell.cli import main
     res, rc = {}, {}
     for engine in ("c", "python"):
@@ -102,4 +103,9 @@ def test_sil_command_engines_agree_on_the_committed_design(case, tmp_path, capsy
         pa, pb = sa["controlled_peak_w_over_h"], sb["controlled_peak_w_over_h"]
         assert abs(pa - pb) <= REL * abs(pa), (sa["name"], pa, pb)
         _assert_same_json(sa, sb, sa["name"])
-    assert res["c"].get("shunt_rate_sweep") == res["python"].get("shunt_rate_sweep")
+    # the sweep: C firmware generated per rate (c) against the Python reference law (python),
+    # the same law to round-off
+    ra, rb = res["c"].get("shunt_rate_sweep") or [], res["python"].get("shunt_rate_sweep") or []
+    assert len(ra) == len(rb)
+    for x, y in zip(ra, rb):
+        _assert_same_json(x, y, f"shunt_rate_sweep {x.get('rate_hz')}")
