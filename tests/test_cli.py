@@ -146,3 +146,18 @@ def test_simulate_json_gives_the_damped_boundaries(capsys):
     d = json.loads(capsys.readouterr().out)
     assert d["lambda_cr_full_damped"] is not None
     assert d["lambda_cr_reduced_damped"] == pytest.approx(d["lambda_cr_full_damped"], rel=0.01)
+
+
+def test_run_leaves_the_envelope_to_its_command(tmp_path, monkeypatch, capsys):
+    """`run` does analyze .. firmware and the report, not the envelope (a robustness study a
+    first report does not need) unless `--envelope`, and says how to run what it left out."""
+    from flutterquell import workflow
+    _stub_run(monkeypatch, [dict(_SCEN, passed=True)], [])
+    ran = []
+    monkeypatch.setattr(workflow, "robustness_step", lambda step, out, samples=0: ran.append(step) or {})
+    out = tmp_path / "r"
+    assert main(["run", "paper-single", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert ran == [] and f"flutterquell envelope {out}" in text and f"flutterquell campaign {out}" in text
+    assert main(["run", "paper-single", "--out", str(out), "--envelope"]) == 0
+    assert ran == ["envelope"] and f"flutterquell envelope {out}" not in capsys.readouterr().out
