@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import control
 import numpy as np
 
 from .statespace import LinearPlant, discretize
@@ -121,6 +120,7 @@ class LQRDesign:
 
 def design(plant: LinearPlant, rom, Ts: float, weights: Weights) -> LQRDesign:
     """Continuous LQR (paper) and discrete LQR of the ZOH model at period ``Ts`` (s)."""
+    import control          # here, not at import: python-control loads matplotlib and scipy.signal
     unreached = check_controllable(plant, rom)
     Kc, _, pc = control.lqr(plant.A, plant.B, weights.Q, weights.R)
     Ad, Bd = discretize(plant.A, plant.B, Ts)

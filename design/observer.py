@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import control
 import numpy as np
 
 from .lqr import DesignError, modes_text, unreached_modes
@@ -67,6 +66,7 @@ def design(plant: LinearPlant, rom, Ts: float, C: np.ndarray, D: np.ndarray, sen
     # solve with each sensor scaled by its noise (unit noise): sensors in C, m and m/s^2 differ
     # by many decades, which would make the Riccati solve ill-conditioned; M = M' diag(1/sigma)
     Cs = C / sig[:, None]
+    import control          # here, not at import: python-control loads matplotlib and scipy.signal
     L, P, E = control.dlqe(Ad, Gd, Cs, Qn, np.eye(len(sig)))
     P = np.asarray(P)
     M = (P @ Cs.T @ np.linalg.inv(Cs @ P @ Cs.T + np.eye(len(sig)))) / sig[None, :]
