@@ -17,7 +17,8 @@ def test_rate_sweep_firmware_is_the_reference_law(tmp_path, monkeypatch):
     (the C firmware matches the reference to round-off: 1e-6 relative on the metric); a second
     call reuses the cached firmware folder."""
     from flutterquell.design.suppression import PASSIVE_WINDOW
-    from flutterquell.harness import cloop, sil
+    from flutterquell.harness import sil
+    from flutterquell.harness.plant import cloop
     monkeypatch.setenv("FLUTTERQUELL_CACHE", str(tmp_path / "cache"))
     d = json.loads((DUAL / "design.json").read_text(encoding="utf-8"))
     _, ref = sil.reference_firmware(d)
