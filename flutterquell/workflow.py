@@ -1,4 +1,5 @@
-"""The one-command workflow: analyze -> design -> codegen -> sil -> firmware -> report, on one folder.
+"""The one-command workflow: analyze -> design -> codegen -> sil -> firmware -> report, on one folder
+(the envelope and a campaign only when asked: ``run --envelope``, ``--campaign N``).
 
 Each step reads what the previous one wrote into the run folder and writes its own part
 (``analysis.json``, ``design.json``, ``firmware/``, ``sil/``, ``firmware-types/`` with
@@ -203,9 +204,12 @@ def sil_step(out: Path, quick: bool = False, progress=None, engine: str = "c") -
     if not quick and d["shunts"]:
         _, ref_shunt = sil.reference_firmware(d)
         extra["shunt_rate_sweep"] = sil.rate_sweep(d, ref_shunt, engine=engine)
-        extra["shunt_rate_sweep_note"] = ("Python reference of the same synthetic-inductor law (the C "
-                                          "firmware is generated for one rate; it matches the reference "
-                                          "there to round-off)")
+        extra["shunt_rate_sweep_note"] = (("double C firmware of the same synthetic-inductor law generated "
+                                           "for each rate (it matches the Python reference to round-off)")
+                                          if engine == "c" else
+                                          ("Python reference of the same synthetic-inductor law (the C "
+                                           "firmware is generated for one rate; it matches the reference "
+                                           "there to round-off)"))
     res = {"scenarios": [s.to_json() for s in scen], **extra}
     _check_written(res, "sil/results.json")
     sil.write_results(out, scen, extra)
@@ -252,6 +256,19 @@ def robustness_step(step: str, out: Path, samples: int = 0) -> dict:
         return envelope.run(out, f"{l0}:{l1}:5", f"{t0}:{t1}:2", progress=False)
     from flutterquell.harness.campaign import runner as campaign
     return campaign.run(out, samples, 0, progress=False)
+
+
+def next_steps(out: Path, envelope: bool = False, campaign: bool = False) -> list[str]:
+    """What ``run`` leaves to other commands (printed after it): the robustness studies and the
+    co-simulation units, which a first report does not need."""
+    lines = ["next:"]
+    if not envelope:
+        lines.append(f"  flutterquell envelope {out}              flight envelope (lambda x temperature, Dask)")
+    if not campaign:
+        lines.append(f"  flutterquell campaign {out} --samples N  Monte-Carlo robustness of the firmware (Dask)")
+    lines += [f"  flutterquell fmu {out}                   FMI co-simulation units",
+              f"  flutterquell report {out}                the report again, with what those add"]
+    return lines
 
 
 def design_and_generate(spec, out) -> Path:
