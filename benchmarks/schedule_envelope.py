@@ -55,7 +55,6 @@ def main(argv=None) -> int:
     from flutterquell.design import schedule
     schedule.CHOICE = args.choice
     from flutterquell.design import suppression
-    from flutterquell.design.plant import INITIAL_W_OVER_H
     from flutterquell.harness import engine, envelope, operating_point
     t0 = time.time()
     nominal = operating_point.load_nominal(Path(args.design))
@@ -76,25 +75,35 @@ def main(argv=None) -> int:
                 if r is not None and "uncontrolled" not in row:
                     row["uncontrolled"] = envelope._uncontrolled(r)
             row.setdefault("uncontrolled", {"state": "divergent"})
-            peak = envelope.authority_peak(nominal, s, lam, T)
-            row["within_authority"] = bool(peak <= float(nominal.design["active"]["u_max"]))
-            a0 = row["uncontrolled"].get("amplitude_w_over_h") or 0.0
-            # the same verdict for the limit cycle the law is switched on into (linear scaling)
-            row["within_authority_at_lco"] = bool(peak * max(a0, INITIAL_W_OVER_H) / INITIAL_W_OVER_H
-                                                  <= float(nominal.design["active"]["u_max"]))
+            best = row["scheduled"] if row["scheduled"]["state"] == "decay" else row["fixed"]
+            v = envelope.authority_verdict(nominal, s, lam, T, row["uncontrolled"], best, sc.t_on, sc.t_end)
+            row.update(v)
+            row["within_authority_standard"] = bool((v["authority_peak_command_ratio"] or float("inf"))
+                                                    <= float(nominal.design["active"]["u_max"]))
             rows.append(row)
             print(f"{lam:7.1f} {T:6.2f} unc={row['uncontrolled']['state']:9s} fixed={row['fixed']['state']:9s} "
-                  f"sched={row['scheduled']['state']:9s} auth={row['within_authority']} "
+                  f"sched={row['scheduled']['state']:9s} auth={row['within_authority']} ({row['authority_basis']}) "
                   f"({time.time() - t0:.0f} s)", flush=True)
     flutter = [r for r in rows if r["uncontrolled"]["state"] != "decay"]
+    calm = [r for r in rows if r["uncontrolled"]["state"] == "decay"]
     summary = {k: sum(r[k]["state"] == "decay" for r in flutter) for k in ("fixed", "scheduled")}
-    summary["scheduled_within_authority_at_lco"] = sum(
-        r["scheduled"]["state"] == "decay" for r in flutter if r["within_authority_at_lco"])
-    summary.update({"fluttering": len(flutter),
-                    "fluttering_within_authority_at_lco": sum(r["within_authority_at_lco"] for r in flutter),
+
+    def worse(r, k):
+        a, a0 = r[k].get("amplitude_w_over_h"), r["uncontrolled"].get("amplitude_w_over_h")
+        return r[k]["state"] == "divergent" or (a is not None and a0 is not None and a > a0)
+    for k in ("fixed", "scheduled"):
+        summary[f"{k}_within_authority"] = sum(r[k]["state"] == "decay" for r in flutter if r["within_authority"])
+        summary[f"{k}_harm_calm"] = sum(r[k]["state"] != "decay" for r in calm)
+        summary[f"{k}_worse_fluttering"] = sum(worse(r, k) for r in flutter)
+    summary.update({"fluttering": len(flutter), "calm": len(calm),
                     "fluttering_within_authority": sum(r["within_authority"] for r in flutter),
+                    "authority_basis": {b: sum(r["authority_basis"] == b for r in flutter)
+                                        for b in ("linear", "firmware", "nonlinear-run", None)},
+                    "fluttering_within_standard_authority": sum(r["within_authority_standard"] for r in flutter),
                     "grid": list(args.grid), "envelope_points": list(args.n),
-                    "schedule_verification": rec["verification"]})
+                    "schedule_verification": rec["verification"],
+                    "schedule_laws": [p.get("law") for p in rec["points"]],
+                    "schedule_worst_radius": [p.get("spectral_radius_worst") for p in rec["points"]]})
     if args.ramps:
         from flutterquell.harness import ramp
         summary["ramps"] = {f"{name}/{lname}": ramp.run_nominal(nominal, law, name)

@@ -211,6 +211,9 @@ class TargetSection(SectionModel):
 
 GRID_MAX = 16
 """Most breakpoints of a schedule grid along one axis."""
+DEFAULT_SCHEDULE = "none"
+"""``[envelope] schedule`` when the case does not say: the ONE place the default law is chosen
+("scheduled" makes the robust gain-scheduled law every case's default; issue 26)."""
 Range = Annotated[list[Annotated[float, Field(ge=0)]], Field(min_length=2, max_length=2)]
 GridSize = Annotated[StrictInt, Field(ge=2, le=GRID_MAX)]
 
@@ -229,7 +232,7 @@ class EnvelopeSection(SectionModel):
     lambda_: Optional[Range] = Field(None, alias="lambda")
     temperature: Optional[Range] = None
     grid: Union[Annotated[list[GridSize], Field(min_length=2, max_length=2)], Literal["auto"]] = "auto"
-    schedule: Literal["scheduled", "none"] = "none"
+    schedule: Literal["scheduled", "none"] = DEFAULT_SCHEDULE
 
     @model_validator(mode="after")
     def _ordered(self):

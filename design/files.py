@@ -209,6 +209,10 @@ class SchedulePoint(FileModel):
     q_s: Vector
     within_authority: bool
     r_weight: PositiveNum
+    process_noise_fraction: PositiveNum = 0.1
+    """Kalman process noise of this point's observer (fraction, ``control.process_noise`` scale)."""
+    law: Literal["lqg", "off"] = "lqg"
+    """"off": K = 0 here (do no harm: the uncontrolled panel is stable and no active law is robust)."""
 
 
 class ScheduleRecord(FileModel):

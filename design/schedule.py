@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import linear, loads, modal, statespace, suppression, thermal
+from . import linear, loads, lqr, modal, observer, robustness, statespace, suppression, thermal
 from .case_sections import section
 from .errors import DesignImpossibleError
 from .lqr import DesignError
@@ -34,8 +34,12 @@ from .simulate import ReducedSetup
 
 R_FACTORS = (1.0, 0.3, 0.1, 0.03, 0.01)
 """LQR input weights tried at each grid point, as multiples of the design's r (most aggressive last)."""
-TOLERANCE_E = 0.05
-TOLERANCE_RHO = 0.05
+NOISE_FACTORS = (1.0, 0.1, 0.01, 0.003, 0.001, 0.0003)
+"""Kalman process-noise levels tried at each grid point, as multiples of the design's
+``control.process_noise`` (a smaller one: a lower-bandwidth observer, less spillover of the
+lightly damped high modes whose frequencies the tolerances move)."""
+TOLERANCE_E = robustness.TOLERANCE_E
+TOLERANCE_RHO = robustness.TOLERANCE_RHO
 """Relative half-widths of the modulus and density box (the campaign spec's defaults)."""
 CHOICE = "min-worst"
 """When no candidate is robust over the tolerance corners: "design-weight" keeps the one closest to
@@ -76,6 +80,9 @@ class PointLaw:
     rho_nominal: float
     rho_worst: float
     peak_command_ratio: float
+    process_noise_fraction: float = 0.1
+    law: str = "lqg"
+    rho_open: float = float("nan")
 
 
 @dataclass
@@ -186,19 +193,6 @@ def _candidate(setup_pt, r: float):
         return None
 
 
-def _score(act, setup_pt):
-    """(nominal radius, worst radius over the tolerance plants, peak command) of a candidate."""
-    rom, law = setup_pt.rom, _law_view(act)
-    Phi = closed_loop(act.lqr.Ad, act.lqr.Bd, act.kalman.C, act.kalman.D, law)
-    rho_n = spectral_radius(Phi)
-    peak = peak_command(Phi, rom, act.lqr.Ad.shape[0], act.lqr.Bd.shape[1]) if rho_n < 1 else float("inf")
-    worst = rho_n
-    for Ad, Bd, pl in tolerance_plants(rom, act.plant, act.q_eq, act.Ts):
-        C, D = output_matrices(act.sensors, rom, pl)
-        worst = max(worst, spectral_radius(closed_loop(Ad, Bd, C, D, law)))
-    return rho_n, worst, peak
-
-
 def _law_view(act):
     """The firmware's tables of an :class:`design.suppression.ActiveDesign`."""
     return _Tables(act.lqr.Ad, act.lqr.Bd, act.kalman.C, act.kalman.D, act.lqr.K, act.kalman.M)
@@ -214,38 +208,98 @@ class _Tables:
     M: np.ndarray
 
 
-def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: float) -> PointLaw:
-    """The robust law of one grid point (module docstring); raises :class:`DesignError` when no
-    candidate can even be designed there (no equilibrium, unobservable, ...)."""
-    sp = at_point(setup, lam, T)
-    best = None
+def _point_candidates(sp, r0: float):
+    """The candidate laws of one point: the LQR of every input weight r0 x :data:`R_FACTORS`
+    with the Kalman filter of every process noise x :data:`NOISE_FACTORS` (one LQR and one
+    filter solve each); [(ActiveDesign, r, process-noise fraction)]."""
+    act0 = _candidate(sp, r0)
+    if act0 is None:
+        return None, []
+    rom, Ts = sp.rom, act0.Ts
+    q_ref = rom.h / rom.w_peak[0]
+    gains = []
     for f in R_FACTORS:
-        act = _candidate(sp, r0 * f)
-        if act is None:
+        try:
+            gains.append((lqr.design(act0.plant, rom, Ts, lqr.energy_weights(rom, act0.lqr.weights.q_weight,
+                                                                             r0 * f)), r0 * f))
+        except DesignImpossibleError:
             continue
-        rho_n, worst, peak = _score(act, sp)
-        ok = rho_n < 1.0 and peak <= u_max
-        robust = worst < 1.0 or CHOICE == "min-worst"
-        # admissible first, then robustly stable (the most robust of those); when no candidate
-        # is robust, the weight closest to the design's (its LQR sweep suppressed the limit cycle)
-        key = (not ok, not robust, worst if robust else -f)
-        if best is None or key < best[0]:
-            best = (key, act, rho_n, worst, peak, ok, r0 * f)
-    if best is None:
+    filters = []
+    for g in NOISE_FACTORS:
+        pn = act0.process_noise * g
+        try:
+            filters.append((observer.design(act0.plant, rom, Ts, act0.kalman.C, act0.kalman.D, act0.sensors,
+                                            pn * rom.omega[0] ** 2 * q_ref), pn))
+        except DesignImpossibleError:
+            continue
+    out = [(dataclasses.replace(act0, lqr=lg, kalman=kf, process_noise=pn), r, pn)
+           for lg, r in gains for kf, pn in filters]
+    return act0, out
+
+
+def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: float,
+                 tset: robustness.ToleranceSet | None = None) -> PointLaw:
+    """The robust law of one grid point; raises :class:`DesignError` when no candidate can even
+    be designed there (no equilibrium, unobservable, ...).
+
+    Candidates (:func:`_point_candidates`), and -- where the uncontrolled panel is stable -- the
+    law switched off (K = 0, the estimator kept). Each is judged on the nominal plant (stable;
+    peak command for the standard disturbance within ``u_max``: admissible) and on the tolerance
+    plants ``tset`` at (lam, T) with :data:`robustness.DELAYS` (worst spectral radius < 1:
+    robust). Kept: admissible first, then robust, then an active law before "off", then the
+    smallest worst radius (:data:`CHOICE` "design-weight": the weight closest to the design's
+    when none is robust). Do no harm: at a stable point an active law is only kept if it is
+    robust, or less unstable over the tolerance plants than the uncontrolled panel."""
+    sp = at_point(setup, lam, T)
+    act0, cands = _point_candidates(sp, r0)
+    if not cands:
         raise DesignError(f"schedule: no active law can be designed at lambda = {lam:g}, T = {T:g} K")
-    _, act, rho_n, worst, peak, ok, r = best
+    rom = sp.rom
+    tp = robustness.plants(tset, lam, act0.plant.mu_over_mach, T, act0.Ts, act0.sensors) if tset else []
+    rho_open = spectral_radius(act0.lqr.Ad)
+    best = None
+    for act, r, pn in cands:
+        law = _law_view(act)
+        Phi = closed_loop(act.lqr.Ad, act.lqr.Bd, act.kalman.C, act.kalman.D, law)
+        rho_n = spectral_radius(Phi)
+        peak = peak_command(Phi, rom, act.lqr.Ad.shape[0], act.lqr.Bd.shape[1]) if rho_n < 1 else float("inf")
+        ok = rho_n < 1.0 and peak <= u_max
+        bound = best[3] if best is not None and best[5] else float("inf")
+        worst = max(rho_n, robustness.worst_radius(tp, law, robustness.DELAYS, bound)) if ok else float("inf")
+        robust = worst < 1.0 or CHOICE == "min-worst"
+        key = (not ok, not worst < 1.0, False, worst if robust else -r / r0)
+        if best is None or key < best[0]:
+            best = (key, act, rho_n, worst, peak, ok, r, pn, "lqg")
+    robust_active = best[5] and best[3] < 1.0
+    if rho_open < 1.0 and not robust_active:
+        # do no harm: where the panel is stable and no active law is robust, the law is off
+        # (K = 0, the estimator kept) unless the active one is less unstable over the tolerances
+        off = dataclasses.replace(act0, lqr=dataclasses.replace(act0.lqr, K=np.zeros_like(act0.lqr.K)))
+        worst_off = max(rho_open, robustness.worst_radius(tp, _law_view(off), (0,)))
+        if not best[5] or worst_off <= best[3]:
+            best = (None, off, rho_open, worst_off, 0.0, True, float(best[6]), float(best[7]), "off")
+    _, act, rho_n, worst, peak, ok, r, pn, kind = best
     return PointLaw(float(lam), float(T), act.lqr.Ad, act.lqr.Bd, act.kalman.C, act.kalman.D, act.lqr.K,
-                    act.kalman.M, act.y_offset, act.q_eq, float(r), bool(ok), rho_n, worst, float(peak))
+                    act.kalman.M, act.y_offset, act.q_eq, float(r), bool(ok), rho_n, worst, float(peak),
+                    float(pn), kind, rho_open)
 
 
-def grid_laws(setup: ReducedSetup, lambdas, temps, r0: float, u_max: float, say=None) -> list:
-    """The laws of every breakpoint pair, lambda-major."""
+def grid_laws(setup: ReducedSetup, lambdas, temps, r0: float, u_max: float, say=None,
+              tset: robustness.ToleranceSet | None = None, done: dict | None = None) -> list:
+    """The laws of every breakpoint pair, lambda-major (``done``: laws already designed, by
+    (lam, T), reused when the auto grid is refined)."""
     out = []
     for lam in lambdas:
         for T in temps:
+            key = (float(lam), float(T))
+            if done is not None and key in done:
+                out.append(done[key])
+                continue
             if say:
                 say(f"schedule: lambda = {lam:.4g}, T = {T:.4g} K")
-            out.append(design_point(setup, float(lam), float(T), r0, u_max))
+            out.append(design_point(setup, float(lam), float(T), r0, u_max, tset))
+            if done is not None:
+                done[key] = out[-1]
     return out
 
 
@@ -291,11 +345,12 @@ def nominal_plant(setup: ReducedSetup, act, lam: float, T: float):
 def verify(setup: ReducedSetup, act, sch: Schedule, factor: int = 4) -> dict:
     """Frozen-point check on a grid ``factor`` times finer (cell midpoints and corners included):
     the nominal plant at each point with the interpolated law in the loop. Counts the points
-    stable, and the unstable ones inside a cell whose four corners are all within authority."""
+    stable, lists the unstable ones inside a cell whose four corners are all within authority,
+    and those where the uncontrolled panel is stable (do no harm: the law made them unstable)."""
     nl, nt = len(sch.lambdas), len(sch.temps)
     lams = np.linspace(sch.lambdas[0], sch.lambdas[-1], factor * (nl - 1) + 1)
     temps = np.linspace(sch.temps[0], sch.temps[-1], factor * (nt - 1) + 1)
-    stable, bad_in_authority, worst = 0, [], 0.0
+    stable, bad_in_authority, worst, harm = 0, [], 0.0, []
     for lam in lams:
         for T in temps:
             try:
@@ -307,12 +362,15 @@ def verify(setup: ReducedSetup, act, sch: Schedule, factor: int = 4) -> dict:
             if rho < 1.0:
                 stable += 1
                 continue
+            if spectral_radius(Ad) < 1.0:          # the panel alone is stable there: harm
+                harm.append([float(lam), float(T)])
             i, _, _ = cell(float(lam), lams[0], lams[-1], nl)
             j, _, _ = cell(float(T), temps[0], temps[-1], nt)
             if all(sch.at(a, b).within_authority for a in (i, i + 1) for b in (j, j + 1)):
                 bad_in_authority.append([float(lam), float(T)])
     return {"grid": [len(lams), len(temps)], "points": len(lams) * len(temps), "stable": stable,
-            "unstable_within_authority": bad_in_authority, "worst_spectral_radius": worst}
+            "unstable_within_authority": bad_in_authority, "worst_spectral_radius": worst,
+            "unstable_where_uncontrolled_stable": harm}
 
 
 def _sizes(env_grid) -> tuple:
@@ -323,21 +381,34 @@ def design(setup: ReducedSetup, act, say=None) -> Schedule:
     """The schedule of the case's ``[envelope]`` around the single-point design ``act`` (its
     weights, sensors and period). ``grid = "auto"``: from :data:`AUTO_START`, the breakpoints
     of both axes doubled (n -> 2n - 1, at most :data:`AUTO_MAX`) while the frozen-point check
-    on the grid four times finer finds an unstable point in a cell within authority."""
+    on the grid four times finer finds an unstable point in a cell within authority, or one
+    where the uncontrolled panel is stable. Every point's law is robust over the tolerance set
+    (:func:`design.robustness.tolerance_set`, built once: :data:`robustness.PLY_DRAWS` FE
+    projections)."""
+    import time
+    t0 = time.perf_counter()
     env = section(setup.case, "envelope")
     ts = thermal_setup(setup)
     bx = box(ts)
     r0, u_max = float(act.lqr.weights.r_weight), float(act.u_max)
+    if say:
+        say(f"schedule: tolerance set ({robustness.PLY_DRAWS} ply-angle projections)")
+    tset = robustness.tolerance_set(ts, act.sensors)
     n = _sizes(env.grid)
+    done = {}
     while True:
         lams = np.linspace(bx.lam[0], bx.lam[1], n[0])
         temps = np.linspace(bx.temperature[0], bx.temperature[1], n[1])
-        pts = grid_laws(ts, lams, temps, r0, u_max, say)
+        pts = grid_laws(ts, lams, temps, r0, u_max, say, tset, done)
         sch = Schedule(lams, temps, bx.distribution, pts, most_robust(ts, pts, act.Ts))
         sch.verification = verify(ts, act, sch)
         grow = tuple(min(2 * k - 1, m) for k, m in zip(n, AUTO_MAX))
-        if env.grid != "auto" or not sch.verification["unstable_within_authority"] or grow == n:
-            sch.verification["auto"] = env.grid == "auto"
+        v = sch.verification
+        if env.grid != "auto" or not (v["unstable_within_authority"] or v["unstable_where_uncontrolled_stable"]) \
+                or grow == n:
+            v["auto"] = env.grid == "auto"
+            v["design_seconds"] = time.perf_counter() - t0
+            v["tolerance_plants"] = len(tset)
             return sch
         n = grow
 
@@ -349,34 +420,54 @@ def to_json(sch: Schedule) -> dict:
     pts = [{"lambda": p.lam, "temperature": p.T, "A": p.A, "B": p.B, "C": p.C, "D": p.D, "K": p.K,
             "M": p.M, "y_offset": p.y_offset, "q_s": p.q_s, "r_weight": p.r_weight,
             "within_authority": p.within_authority, "spectral_radius_nominal": p.rho_nominal,
-            "spectral_radius_worst": p.rho_worst,
+            "spectral_radius_worst": p.rho_worst if np.isfinite(p.rho_worst) else None,
+            "spectral_radius_open": p.rho_open, "process_noise_fraction": p.process_noise_fraction,
+            "law": p.law,
             "peak_command_ratio": p.peak_command_ratio if np.isfinite(p.peak_command_ratio) else None}
            for p in sch.points]
     return {"kind": "scheduled", "order": "lambda-major: points[i * n_temperature + j]",
             "lambda": axis(sch.lambdas), "temperature": axis(sch.temps), "distribution": sch.distribution,
             "robust_index": sch.robust_index, "points": pts, "verification": sch.verification,
-            "robustness": {"method": "scenario choice of the LQR input weight over the E x rho corners",
-                           "r_factors": list(R_FACTORS), "E": TOLERANCE_E, "rho": TOLERANCE_RHO}}
+            "robustness": {"method": "scenario choice of the LQR input weight and the Kalman process noise "
+                                     "(observer bandwidth) over the tolerance plants: E x rho corners and "
+                                     "ply-angle draws projected on the fixed basis, 0 and 1 extra sample of delay",
+                           "r_factors": list(R_FACTORS), "noise_factors": list(NOISE_FACTORS),
+                           "E": TOLERANCE_E, "rho": TOLERANCE_RHO, "ply_angle_deg": robustness.PLY_ANGLE_DEG,
+                           "ply_draws": robustness.PLY_DRAWS, "delays": list(robustness.DELAYS),
+                           "do_no_harm": "where the uncontrolled panel is stable and no active law is robust, "
+                                         "the point's law is off (K = 0)"}}
 
 
-def authority_peak(setup: ReducedSetup, lam: float, T: float, r0: float) -> float:
-    """The smallest peak |u| over the candidates (:data:`R_FACTORS`) that stabilise the nominal
-    linear plant at (lam, T), for the standard disturbance (inf: none stabilises). The loop is
-    linear, so for a disturbance of amplitude A (w/h) the peak is this x A / INITIAL_W_OVER_H."""
+def authority_law(setup: ReducedSetup, lam: float, T: float, r0: float):
+    """``(peak, design)``: the candidate of :data:`R_FACTORS` (the case's process noise) that
+    stabilises the nominal linear plant at (lam, T) with the smallest peak |u| for the standard
+    disturbance, and that peak (``(inf, None)``: none stabilises). The loop is linear, so for a
+    disturbance of amplitude A (w/h) the peak is this x A / INITIAL_W_OVER_H."""
     sp = at_point(setup, lam, T)
-    best = float("inf")
+    best = (float("inf"), None)
     for f in R_FACTORS:
         act = _candidate(sp, r0 * f)
         if act is None:
             continue
         Phi = closed_loop(act.lqr.Ad, act.lqr.Bd, act.kalman.C, act.kalman.D, _law_view(act))
         if spectral_radius(Phi) < 1.0:
-            best = min(best, peak_command(Phi, sp.rom, Phi.shape[0], act.lqr.Bd.shape[1]))
+            peak = peak_command(Phi, sp.rom, Phi.shape[0], act.lqr.Bd.shape[1])
+            if peak < best[0]:
+                best = (peak, act)
     return best
 
 
-def authority(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: float) -> bool:
-    """Whether any law within ``u_max`` stabilises (lam, T): some candidate of :data:`R_FACTORS`
-    stabilises the nominal linear plant with a peak command, for the standard disturbance,
-    within ``u_max`` (:func:`authority_peak`; a verdict: the candidates are judged, not written)."""
-    return authority_peak(setup, lam, T, r0) <= u_max
+def authority_peak(setup: ReducedSetup, lam: float, T: float, r0: float) -> float:
+    """The smallest peak |u| over the candidates (:data:`R_FACTORS`) that stabilise the nominal
+    linear plant at (lam, T), for the standard disturbance (inf: none stabilises); see
+    :func:`authority_law`."""
+    return authority_law(setup, lam, T, r0)[0]
+
+
+def authority(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: float,
+              amplitude: float = INITIAL_W_OVER_H) -> bool:
+    """Linear authority at (lam, T) for a disturbance of ``amplitude`` (w/h; the standard 0.01 h
+    by default, the uncontrolled limit cycle's for the envelope): some candidate stabilises the
+    nominal linear plant with a peak command, scaled to ``amplitude``, within ``u_max``. A
+    sufficient condition; the envelope adds the nonlinear run (harness/envelope.py)."""
+    return authority_peak(setup, lam, T, r0) * max(amplitude, INITIAL_W_OVER_H) / INITIAL_W_OVER_H <= u_max

@@ -13,11 +13,13 @@
                   holding the design lambda), lambda_cr_open (analyze's undamped full model, reference)
     points        [{lambda, temperature, mode, state, amplitude_w_over_h, max_command_ratio,
                     settling_cycles}], mode "uncontrolled" | "active" | "passive"; the active
-                  points also carry ``within_authority`` (bool: some law within u_max stabilises
-                  the point, :func:`design.schedule.authority`), so "beyond authority" is told
-                  apart from "the firmware fails", and ``authority_peak_command_ratio`` (the
-                  smallest peak |u| of a stabilising law for the standard 0.01 h disturbance;
-                  linear: x A / 0.01 for a limit cycle of amplitude A)
+                  points also carry ``within_authority`` (bool: some law within u_max recovers
+                  the point from the limit cycle the envelope switches on into,
+                  :func:`authority_verdict`), so "beyond authority" is told apart from "the
+                  firmware fails"; ``authority_basis`` (linear | firmware | nonlinear-run | null),
+                  ``authority_peak_command_ratio`` (the smallest peak |u| of a stabilising law
+                  for the standard 0.01 h disturbance) and ``authority_peak_at_lco`` (the same
+                  scaled to the uncontrolled amplitude)
     margins       at the design point (:func:`harness.stability.margins`)
     design        {lambda, temperature, T_buckling, lambda_cr_analyze}
 
@@ -33,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 from flutterquell.design import design_file, response, schedule, suppression
+from flutterquell.design.plant import INITIAL_W_OVER_H
 
 from . import cluster, consistency, engine, operating_point, stability
 
@@ -80,9 +83,8 @@ def point_outcomes(p: dict, lam: float, T: float, time_scale: float = 1.0, modes
                                                t_on + PASSIVE_WINDOW * (t_end - t_on), firmware=fw,
                                                engine=loop_engine)
     if "active" in modes:
-        peak = authority_peak(nominal, s, lam, T)
-        out["active"]["within_authority"] = bool(peak <= float(nominal.design["active"]["u_max"]))
-        out["active"]["authority_peak_command_ratio"] = peak if np.isfinite(peak) else None
+        out["active"].update(authority_verdict(nominal, s, lam, T, out["uncontrolled"], out["active"],
+                                               t_on, t_end, loop_engine))
     base = {"lambda": float(lam), "temperature": float(T)}
     return [{**base, "mode": m, **out[m]} for m in MODES if m in modes]
 
@@ -90,12 +92,49 @@ def point_outcomes(p: dict, lam: float, T: float, time_scale: float = 1.0, modes
 def authority_peak(nominal, s, lam: float, T: float) -> float:
     """The smallest peak |u| of a stabilising candidate law at (lam, T) for the standard 0.01 h
     disturbance (:func:`design.schedule.authority_peak`, the design's LQR weight as the scale of
-    the candidates); ``within_authority`` is this <= u_max."""
+    the candidates)."""
     return schedule.authority_peak(s, lam, T, float(nominal.design["active"]["lqr"]["r_weight"]))
 
 
+def authority_verdict(nominal, s, lam: float, T: float, unc: dict, active: dict, t_on: float, t_end: float,
+                      loop_engine: str = engine.DEFAULT_ENGINE) -> dict:
+    """``within_authority`` for the disturbance the envelope applies: the law is switched on into
+    the uncontrolled panel's established limit cycle (amplitude A, w/h; 0.01 h when it decays).
+    Within authority when some candidate law (:func:`design.schedule.authority_law`, the
+    design's weights x R_FACTORS) stabilises the nominal linear plant and
+
+    * ``linear``: its linear peak command from A (the 0.01 h peak x A / 0.01) is within u_max
+      (the loop never saturates), or
+    * ``firmware``: the firmware under test itself decays from the limit cycle (a law within
+      u_max does), or
+    * ``nonlinear-run``: that candidate, saturated at u_max, run in the same plant from the same
+      limit cycle, decays.
+
+    Otherwise beyond authority (``authority_basis`` null): no law of the family is shown to
+    recover the limit cycle within u_max -- a stated criterion, not a proof that none can."""
+    u_max = float(nominal.design["active"]["u_max"])
+    peak, act = schedule.authority_law(s, lam, T, float(nominal.design["active"]["lqr"]["r_weight"]))
+    A = max(float(unc.get("amplitude_w_over_h") or 0.0), INITIAL_W_OVER_H)
+    at_lco = peak * A / INITIAL_W_OVER_H
+    basis = None
+    if act is not None and at_lco <= u_max:
+        basis = "linear"
+    elif act is not None and active.get("state") == "decay":
+        basis = "firmware"
+    elif act is not None:
+        law = act.law()
+        law.u_max = u_max
+        o, _ = engine.run_outcome("active", s, nominal.Ts, t_on, t_end, firmware=law, sensors=nominal.sensors,
+                                  engine=loop_engine)
+        basis = "nonlinear-run" if o["state"] == "decay" else None
+    return {"within_authority": basis is not None, "authority_basis": basis,
+            "authority_peak_command_ratio": peak if np.isfinite(peak) else None,
+            "authority_peak_at_lco": at_lco if np.isfinite(at_lco) else None}
+
+
 def within_authority(nominal, s, lam: float, T: float) -> bool:
-    """Whether any law within the design's u_max stabilises (lam, T) (:func:`authority_peak`)."""
+    """Linear authority for the standard 0.01 h disturbance (:func:`authority_peak` <= u_max);
+    the envelope's verdict is :func:`authority_verdict`."""
     return bool(authority_peak(nominal, s, lam, T) <= float(nominal.design["active"]["u_max"]))
 
 
