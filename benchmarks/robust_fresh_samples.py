@@ -19,7 +19,6 @@ import dataclasses
 import json
 import pickle
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -35,13 +34,13 @@ def main(argv=None) -> int:
     ap.add_argument("--grid", type=int, nargs=2, default=(3, 3))
     ap.add_argument("--cache", default=None, help="pickle of projected samples (read and extended)")
     ap.add_argument("--out", default="robust_fresh_samples.json")
+    ap.add_argument("--schedule", default=None, help="JSON of a design.json schedule record: reuse, do not design")
     args = ap.parse_args(argv)
     from flutterquell.design import design_file, robustness, schedule, statespace, suppression
     from flutterquell.design.control_law import ActiveLaw
     from flutterquell.design.scheduled_law import ScheduledLaw
     from flutterquell.design.sensors import output_matrices
     from flutterquell.harness import campaign_sample, campaign_spec, operating_point
-    t0 = time.time()
     nominal = operating_point.load_nominal(Path(args.design))
     a = nominal.design["active"]
     fixed = ActiveLaw(a["lqr"]["K"], a["observer"]["M"], a["discrete_model"]["A"], a["discrete_model"]["B"],
@@ -51,9 +50,14 @@ def main(argv=None) -> int:
     env = {"grid": list(args.grid), "schedule": "scheduled"}
     setup_env = dataclasses.replace(nominal.setup,
                                     case=dataclasses.replace(case, extra={**case.extra, "envelope": env}))
-    sch = schedule.design(setup_env, act, say=lambda m: print(m, file=sys.stderr, flush=True))
-    t_design = time.time() - t0
-    rec = json.loads(design_file.dumps(schedule.to_json(sch)))
+    if args.schedule and Path(args.schedule).is_file():
+        rec = json.loads(Path(args.schedule).read_text())
+    else:
+        sch = schedule.design(setup_env, act, say=lambda m: print(m, file=sys.stderr, flush=True))
+        rec = json.loads(design_file.dumps(schedule.to_json(sch)))
+        if args.schedule:
+            Path(args.schedule).write_text(json.dumps(rec))
+    t_design = rec["verification"].get("design_seconds")
     sched = ScheduledLaw(rec, float(a["u_max"]))
     spec = campaign_spec.CampaignSpec().resolved()
     cache = {}
@@ -82,7 +86,8 @@ def main(argv=None) -> int:
         row = {"id": i, "lambda": lam, "temperature": T, "delay": d, "E": p["E_scale"], "rho": p["rho_scale"],
                "open": robustness.spectral_radius(Ad)}
         for name, law in (("fixed", fixed), ("scheduled", sched)):
-            row[name] = robustness.spectral_radius(robustness.closed_loop(Ad, Bd, C, D, law, d))
+            tab = schedule._Tables(law.Ad, law.Bd, law.C, law.D, law.K, law.M)
+            row[name] = robustness.spectral_radius(robustness.closed_loop(Ad, Bd, C, D, tab, d))
         rows.append(row)
         print(f"{i:4d} lambda {lam:6.1f} T {T:5.2f} delay {d} sqrt(E/rho) {np.sqrt(p['E_scale'] / p['rho_scale']):.4f} "
               f"open {row['open']:.5f} fixed {row['fixed']:.5f} scheduled {row['scheduled']:.5f}", flush=True)

@@ -88,3 +88,42 @@ def test_do_no_harm_switches_the_law_off_where_the_panel_is_stable_and_no_law_is
     pt = schedule.design_point(tiny_setup, 115.0, 0.0, r0, u_max, bad)
     assert pt.law == "off" and not np.any(pt.K) and pt.rho_worst < 1.0
     assert pt.rho_nominal == pytest.approx(pt.rho_open)     # the panel alone
+
+
+def test_envelope_authority_is_judged_from_the_limit_cycle_the_law_is_switched_on_into(monkeypatch):
+    """The verdict scales the linear peak command to the uncontrolled amplitude (linear), else
+    takes the firmware's own decay, else runs the candidate law saturated from the same limit
+    cycle (nonlinear-run); beyond authority when none of these recovers it, or no candidate
+    stabilises the linear plant."""
+    from types import SimpleNamespace
+
+    from flutterquell.harness import envelope
+    nominal = SimpleNamespace(design={"active": {"u_max": 1.0, "lqr": {"r_weight": 1.0}}}, Ts=1e-4, sensors=[])
+    law = SimpleNamespace(u_max=1.0)
+    cand = SimpleNamespace(law=lambda: law)
+    runs = []
+
+    def run_outcome(mode, s, Ts, t_on, t_end, **kw):
+        runs.append(kw["firmware"])
+        return {"state": run_state[0]}, None
+    monkeypatch.setattr(envelope.engine, "run_outcome", run_outcome)
+    monkeypatch.setattr(envelope.schedule, "authority_law", lambda *a: (0.05, cand))   # 0.05 per 0.01 h
+    run_state = ["lco"]
+
+    def verdict(A, fw_state):
+        return envelope.authority_verdict(nominal, None, 300.0, 0.0, {"amplitude_w_over_h": A},
+                                          {"state": fw_state}, 0.1, 0.2)
+    v = verdict(0.19, "lco")            # 0.05 x 0.19 / 0.01 = 0.95 <= u_max: never saturates
+    assert v["within_authority"] and v["authority_basis"] == "linear"
+    assert v["authority_peak_at_lco"] == pytest.approx(0.95)
+    assert not runs
+    v = verdict(0.5, "decay")           # 2.5 > u_max, but the firmware itself recovered
+    assert v["authority_basis"] == "firmware" and not runs
+    v = verdict(0.5, "lco")             # the candidate, run saturated, does not recover
+    assert runs == [law] and not v["within_authority"] and v["authority_basis"] is None
+    run_state[0] = "decay"
+    v = verdict(0.5, "lco")
+    assert v["within_authority"] and v["authority_basis"] == "nonlinear-run"
+    monkeypatch.setattr(envelope.schedule, "authority_law", lambda *a: (float("inf"), None))
+    v = verdict(0.001, "decay")         # no candidate stabilises the linear plant
+    assert not v["within_authority"] and v["authority_peak_command_ratio"] is None
