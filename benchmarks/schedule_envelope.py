@@ -51,14 +51,20 @@ def main(argv=None) -> int:
     ap.add_argument("--choice", default="min-worst", choices=("design-weight", "min-worst"),
                     help="design.schedule.CHOICE: the candidate kept when none is robust")
     ap.add_argument("--ramps", action="store_true", help="also run ramp-lambda and ramp-temperature")
+    ap.add_argument("--observer", default="fastest", choices=("fastest", "min-worst"),
+                    help="design.schedule.OBSERVER: the candidate kept among equally robust ones")
+    ap.add_argument("--save-schedule", default=None, help="write the schedule record (JSON) here")
     args = ap.parse_args(argv)
     from flutterquell.design import schedule
     schedule.CHOICE = args.choice
+    schedule.OBSERVER = args.observer
     from flutterquell.design import suppression
     from flutterquell.harness import engine, envelope, operating_point
     t0 = time.time()
     nominal = operating_point.load_nominal(Path(args.design))
     fixed, sched, rec = _laws(nominal, args.grid)
+    if args.save_schedule:
+        Path(args.save_schedule).write_text(json.dumps(rec))
     (l0, l1, nl), (T0, T1, nt) = envelope.default_grids(nominal, tuple(args.n))
     rows = []
     for lam in np.linspace(l0, l1, nl):

@@ -44,6 +44,11 @@ TOLERANCE_RHO = robustness.TOLERANCE_RHO
 CHOICE = "min-worst"
 """When no candidate is robust over the tolerance corners: "design-weight" keeps the one closest to
 the design's r, "min-worst" the smallest worst-case spectral radius anyway."""
+OBSERVER = "fastest"
+"""Among the admissible candidates of equal robustness: "fastest" keeps the largest Kalman process
+noise (the fastest estimator: on paper-single the smallest-worst-radius choice, "min-worst",
+picks the slowest robust observer and suppresses 9 of 38 fluttering envelope points from
+their limit cycles against 16 with the design's observer); "min-worst" the smallest worst radius."""
 AUTO_START = (3, 3)
 AUTO_MAX = (9, 5)
 """Grid sizes of ``grid = "auto"``: first, and largest (lambda, T) breakpoints."""
@@ -247,7 +252,8 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
     peak command for the standard disturbance within ``u_max``: admissible) and on the tolerance
     plants ``tset`` at (lam, T) with :data:`robustness.DELAYS` (worst spectral radius < 1:
     robust). Kept: admissible first, then robust, then an active law before "off", then the
-    smallest worst radius (:data:`CHOICE` "design-weight": the weight closest to the design's
+    fastest observer (:data:`OBSERVER`), then the smallest worst radius
+    (:data:`CHOICE` "design-weight": the weight closest to the design's
     when none is robust). Do no harm: at a stable point an active law is only kept if it is
     robust, or less unstable over the tolerance plants than the uncontrolled panel."""
     sp = at_point(setup, lam, T)
@@ -264,10 +270,13 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
         rho_n = spectral_radius(Phi)
         peak = peak_command(Phi, rom, act.lqr.Ad.shape[0], act.lqr.Bd.shape[1]) if rho_n < 1 else float("inf")
         ok = rho_n < 1.0 and peak <= u_max
-        bound = best[3] if best is not None and best[5] else float("inf")
+        # a robust best so far: a candidate above 1 on some plant cannot win (stop early there)
+        bound = 1.0 if best is not None and best[5] and best[3] < 1.0 else float("inf")
         worst = max(rho_n, robustness.worst_radius(tp, law, robustness.DELAYS, bound)) if ok else float("inf")
         robust = worst < 1.0 or CHOICE == "min-worst"
-        key = (not ok, not worst < 1.0, False, worst if robust else -r / r0)
+        # the fastest observer first (largest process noise): it recovers the estimate from a
+        # limit cycle soonest; among equals the smallest worst radius
+        key = (not ok, not worst < 1.0, False, -pn if OBSERVER == "fastest" else 0.0, worst if robust else -r / r0)
         if best is None or key < best[0]:
             best = (key, act, rho_n, worst, peak, ok, r, pn, "lqg")
     robust_active = best[5] and best[3] < 1.0
