@@ -44,11 +44,13 @@ TOLERANCE_RHO = robustness.TOLERANCE_RHO
 CHOICE = "min-worst"
 """When no candidate is robust over the tolerance corners: "design-weight" keeps the one closest to
 the design's r, "min-worst" the smallest worst-case spectral radius anyway."""
-OBSERVER = "fastest"
-"""Among the admissible candidates of equal robustness: "fastest" keeps the largest Kalman process
-noise (the fastest estimator: on paper-single the smallest-worst-radius choice, "min-worst",
-picks the slowest robust observer and suppresses 9 of 38 fluttering envelope points from
-their limit cycles against 16 with the design's observer); "min-worst" the smallest worst radius."""
+OBSERVER = "min-worst"
+"""Among the admissible candidates of equal robustness: "min-worst" keeps the smallest worst
+radius; "fastest" the largest Kalman process noise (the fastest estimator). Measured on
+paper-single (docs/explanation/robust-scheduling.md): "fastest" leaves the non-robust points at
+the design's observer, and interpolating those with the low-bandwidth robust ones breaks the
+frozen check (67 of 81 stable, 5 points made unstable where the panel is stable) and the fresh
+samples (23 of 54 unstable); "min-worst" 81 of 81 and 0 of 54."""
 AUTO_START = (3, 3)
 AUTO_MAX = (9, 5)
 """Grid sizes of ``grid = "auto"``: first, and largest (lambda, T) breakpoints."""
@@ -274,8 +276,7 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
         bound = 1.0 if best is not None and best[5] and best[3] < 1.0 else float("inf")
         worst = max(rho_n, robustness.worst_radius(tp, law, robustness.DELAYS, bound)) if ok else float("inf")
         robust = worst < 1.0 or CHOICE == "min-worst"
-        # the fastest observer first (largest process noise): it recovers the estimate from a
-        # limit cycle soonest; among equals the smallest worst radius
+        # OBSERVER "fastest": the largest process noise first (the estimate recovers soonest)
         key = (not ok, not worst < 1.0, False, -pn if OBSERVER == "fastest" else 0.0, worst if robust else -r / r0)
         if best is None or key < best[0]:
             best = (key, act, rho_n, worst, peak, ok, r, pn, "lqg")
