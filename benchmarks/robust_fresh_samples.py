@@ -5,7 +5,7 @@
 The schedule is designed here (as ``[envelope] schedule = "scheduled"`` writes it) over its own
 tolerance set (E x rho corners and ``design.robustness.PLY_DRAWS`` ply-angle draws of seed
 ``robustness.DESIGN_SEED``). The check samples are drawn like the campaign's
-(``harness.campaign_sample.draw``, default spec, seed ``--seed``: another stream): each sample's
+(``harness.campaign.sample.draw``, default spec, seed ``--seed``: another stream): each sample's
 perturbed structure (E, rho, ply angles, C_p) is projected on the design's basis, linearised at
 the sample's (lambda, T) about its own equilibrium, and closed with each law (the scheduled one
 interpolated at the sample's operating point) with the sample's extra delay. Prints, per law,
@@ -40,7 +40,8 @@ def main(argv=None) -> int:
     from flutterquell.design.control_law import ActiveLaw
     from flutterquell.design.scheduled_law import ScheduledLaw
     from flutterquell.design.sensors import output_matrices
-    from flutterquell.harness import campaign_sample, campaign_spec, operating_point
+    from flutterquell.harness import operating_point
+    from flutterquell.harness.campaign import sample as campaign_sample, spec as campaign_spec
     nominal = operating_point.load_nominal(Path(args.design))
     a = nominal.design["active"]
     fixed = ActiveLaw(a["lqr"]["K"], a["observer"]["M"], a["discrete_model"]["A"], a["discrete_model"]["B"],

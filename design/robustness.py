@@ -1,6 +1,6 @@
 """The tolerance plants an active law is designed and checked against, in the fixed modal coordinates.
 
-The campaign spec (``harness/campaign_spec.py``) perturbs the structure (every ply modulus by one
+The campaign spec (``harness/campaign/spec.py``) perturbs the structure (every ply modulus by one
 factor E, the density rho, each ply angle) and the electrics (patch capacitance, shunt R and L),
 and the sensor path (noise, one extra sample of delay, dropout). What of it reaches the linear
 active loop, in the design's fixed basis ``[q, q']``:
