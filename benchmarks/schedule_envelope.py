@@ -51,7 +51,7 @@ def main(argv=None) -> int:
     ap.add_argument("--choice", default="min-worst", choices=("design-weight", "min-worst"),
                     help="design.schedule.CHOICE: the candidate kept when none is robust")
     ap.add_argument("--ramps", action="store_true", help="also run ramp-lambda and ramp-temperature")
-    ap.add_argument("--observer", default="min-worst", choices=("fastest", "min-worst"),
+    ap.add_argument("--observer", default="design-first", choices=("design-first", "fastest", "min-worst"),
                     help="design.schedule.OBSERVER: the candidate kept among equally robust ones")
     ap.add_argument("--save-schedule", default=None, help="write the schedule record (JSON) here")
     args = ap.parse_args(argv)

@@ -44,13 +44,16 @@ TOLERANCE_RHO = robustness.TOLERANCE_RHO
 CHOICE = "min-worst"
 """When no candidate is robust over the tolerance corners: "design-weight" keeps the one closest to
 the design's r, "min-worst" the smallest worst-case spectral radius anyway."""
-OBSERVER = "min-worst"
-"""Among the admissible candidates of equal robustness: "min-worst" keeps the smallest worst
-radius; "fastest" the largest Kalman process noise (the fastest estimator). Measured on
-paper-single (docs/explanation/robust-scheduling.md): "fastest" leaves the non-robust points at
-the design's observer, and interpolating those with the low-bandwidth robust ones breaks the
-frozen check (67 of 81 stable, 5 points made unstable where the panel is stable) and the fresh
-samples (23 of 54 unstable); "min-worst" 81 of 81 and 0 of 54."""
+OBSERVER = "design-first"
+"""Among the admissible candidates of equal robustness: "design-first" keeps, among robust ones,
+the observer closest to the design's (the largest process noise; where the design's own observer
+is robust the law is the design's), and among non-robust ones the smallest worst radius;
+"min-worst" always the smallest worst radius (measured on paper-single: 0 of 54 fresh samples
+unstable, but 38 of 45 frozen points stable on the tiny test case); "fastest" the largest process
+noise always (frozen check 67 of 81 on paper-single; docs/explanation/robust-scheduling.md)."""
+COMMON_OBSERVER = False
+"""True: one Kalman process noise for every grid point (the robust choice at the case's own lambda
+and T; measured worse on the tiny test case, 34 of 45 frozen points stable); False: each point's."""
 AUTO_START = (3, 3)
 AUTO_MAX = (9, 5)
 """Grid sizes of ``grid = "auto"``: first, and largest (lambda, T) breakpoints."""
@@ -215,7 +218,7 @@ class _Tables:
     M: np.ndarray
 
 
-def _point_candidates(sp, r0: float):
+def _point_candidates(sp, r0: float, noise_factors=None):
     """The candidate laws of one point: the LQR of every input weight r0 x :data:`R_FACTORS`
     with the Kalman filter of every process noise x :data:`NOISE_FACTORS` (one LQR and one
     filter solve each); [(ActiveDesign, r, process-noise fraction)]."""
@@ -232,7 +235,7 @@ def _point_candidates(sp, r0: float):
         except DesignImpossibleError:
             continue
     filters = []
-    for g in NOISE_FACTORS:
+    for g in (NOISE_FACTORS if noise_factors is None else noise_factors):
         pn = act0.process_noise * g
         try:
             filters.append((observer.design(act0.plant, rom, Ts, act0.kalman.C, act0.kalman.D, act0.sensors,
@@ -245,7 +248,7 @@ def _point_candidates(sp, r0: float):
 
 
 def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: float,
-                 tset: robustness.ToleranceSet | None = None) -> PointLaw:
+                 tset: robustness.ToleranceSet | None = None, noise_factors=None) -> PointLaw:
     """The robust law of one grid point; raises :class:`DesignError` when no candidate can even
     be designed there (no equilibrium, unobservable, ...).
 
@@ -259,7 +262,7 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
     when none is robust). Do no harm: at a stable point an active law is only kept if it is
     robust, or less unstable over the tolerance plants than the uncontrolled panel."""
     sp = at_point(setup, lam, T)
-    act0, cands = _point_candidates(sp, r0)
+    act0, cands = _point_candidates(sp, r0, noise_factors)
     if not cands:
         raise DesignError(f"schedule: no active law can be designed at lambda = {lam:g}, T = {T:g} K")
     rom = sp.rom
@@ -277,7 +280,8 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
         worst = max(rho_n, robustness.worst_radius(tp, law, robustness.DELAYS, bound)) if ok else float("inf")
         robust = worst < 1.0 or CHOICE == "min-worst"
         # OBSERVER "fastest": the largest process noise first (the estimate recovers soonest)
-        key = (not ok, not worst < 1.0, False, -pn if OBSERVER == "fastest" else 0.0, worst if robust else -r / r0)
+        pref = {"fastest": -pn, "design-first": -pn if worst < 1.0 else 0.0}.get(OBSERVER, 0.0)
+        key = (not ok, not worst < 1.0, False, pref, worst if robust else -r / r0)
         if best is None or key < best[0]:
             best = (key, act, rho_n, worst, peak, ok, r, pn, "lqg")
     robust_active = best[5] and best[3] < 1.0
@@ -295,7 +299,7 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
 
 
 def grid_laws(setup: ReducedSetup, lambdas, temps, r0: float, u_max: float, say=None,
-              tset: robustness.ToleranceSet | None = None, done: dict | None = None) -> list:
+              tset: robustness.ToleranceSet | None = None, done: dict | None = None, noise_factors=None) -> list:
     """The laws of every breakpoint pair, lambda-major (``done``: laws already designed, by
     (lam, T), reused when the auto grid is refined)."""
     out = []
@@ -307,7 +311,7 @@ def grid_laws(setup: ReducedSetup, lambdas, temps, r0: float, u_max: float, say=
                 continue
             if say:
                 say(f"schedule: lambda = {lam:.4g}, T = {T:.4g} K")
-            out.append(design_point(setup, float(lam), float(T), r0, u_max, tset))
+            out.append(design_point(setup, float(lam), float(T), r0, u_max, tset, noise_factors))
             if done is not None:
                 done[key] = out[-1]
     return out
@@ -404,12 +408,18 @@ def design(setup: ReducedSetup, act, say=None) -> Schedule:
     if say:
         say(f"schedule: tolerance set ({robustness.PLY_DRAWS} ply-angle projections)")
     tset = robustness.tolerance_set(ts, act.sensors)
+    noise = None
+    if COMMON_OBSERVER:
+        # one observer bandwidth for the whole grid: the robust choice at the case's own point
+        # (blending observers of different bandwidths between neighbours is not a stable law)
+        own = design_point(ts, float(setup.case.flow.lambda_), float(setup.dT), r0, u_max, tset)
+        noise = (own.process_noise_fraction / float(act.process_noise),)
     n = _sizes(env.grid)
     done = {}
     while True:
         lams = np.linspace(bx.lam[0], bx.lam[1], n[0])
         temps = np.linspace(bx.temperature[0], bx.temperature[1], n[1])
-        pts = grid_laws(ts, lams, temps, r0, u_max, say, tset, done)
+        pts = grid_laws(ts, lams, temps, r0, u_max, say, tset, done, noise)
         sch = Schedule(lams, temps, bx.distribution, pts, most_robust(ts, pts, act.Ts))
         sch.verification = verify(ts, act, sch)
         grow = tuple(min(2 * k - 1, m) for k, m in zip(n, AUTO_MAX))
@@ -444,6 +454,7 @@ def to_json(sch: Schedule) -> dict:
                            "r_factors": list(R_FACTORS), "noise_factors": list(NOISE_FACTORS),
                            "E": TOLERANCE_E, "rho": TOLERANCE_RHO, "ply_angle_deg": robustness.PLY_ANGLE_DEG,
                            "ply_draws": robustness.PLY_DRAWS, "delays": list(robustness.DELAYS),
+                           "common_observer": COMMON_OBSERVER,
                            "do_no_harm": "where the uncontrolled panel is stable and no active law is robust, "
                                          "the point's law is off (K = 0)"}}
 
