@@ -31,7 +31,8 @@ DEFAULT_ENGINE = "c"
 
 
 def run_loop(mode: str, setup, Ts: float, t_on: float, t_end: float, firmware=None, sensors=None,
-             path=None, ideal=None, dropout=None, engine: str = DEFAULT_ENGINE, plant: str = "c"):
+             path=None, ideal=None, dropout=None, engine: str = DEFAULT_ENGINE, plant: str = "c",
+             schedule=None):
     """One closed-loop run: a ``LoopResult`` (firmware in the loop; ``passive-rl`` = ideal
     circuits ``ideal = [(R, L)]``; ``uncontrolled`` = the short-circuited panel for ``t_end``).
 
@@ -39,6 +40,9 @@ def run_loop(mode: str, setup, Ts: float, t_on: float, t_end: float, firmware=No
     Controller / Shunt for the numpy loop) or any law with ``reset()`` / ``step(y)``.
     The C engine returns a :class:`harness.plant.cloop.CompiledResult` (``state``, ``fail_t``).
     ``plant``: the python engine's plant, one of :data:`harness.loop.PLANTS` (the C engine's is "c").
+    ``schedule``: active, a gain-scheduled firmware's scheduling inputs ``(lambda, T)`` (readings,
+    NaN = flagged invalid; :mod:`harness.schedule_inputs`); None: the setup's operating point. A
+    fixed-gain firmware ignores them; the result's ``schedule_status`` holds the status bits.
     """
     if mode not in MODES:
         raise ValueError(f"mode: must be one of {MODES}, got {mode!r}")
@@ -49,11 +53,11 @@ def run_loop(mode: str, setup, Ts: float, t_on: float, t_end: float, firmware=No
     if engine == "c":
         if plant != "c":
             raise ValueError(f"plant: the c engine steps the compiled plant, got {plant!r}")
-        return _run_c(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout)
-    return _run_python(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout, plant)
+        return _run_c(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout, schedule)
+    return _run_python(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout, plant, schedule)
 
 
-def _run_c(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout):
+def _run_c(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout, schedule=None):
     from .plant.setup import DesignPlant
     dp = DesignPlant(setup.case, setup, list(sensors or []), Ts, Ts, list(ideal or []), t_on, t_end)
     fw, law = (firmware, None) if isinstance(firmware, fwbuild.Firmware) else (None, firmware)
@@ -69,7 +73,7 @@ def _run_c(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout
         r = cloop.run_scenario(dp, fw, cloop.ScenarioConfig("active", Ts, t_end, t_end), law=law)
         r.mode = "uncontrolled"
         return r
-    sc = cloop.ScenarioConfig("active", Ts, t_on, t_end, path=path, dropout=_dropout(dropout))
+    sc = cloop.ScenarioConfig("active", Ts, t_on, t_end, path=path, dropout=_dropout(dropout), schedule=schedule)
     return cloop.run_scenario(dp, fw, sc, law=law)
 
 
@@ -80,13 +84,13 @@ def _dropout(d):
     return tuple(int(v) for v in d)
 
 
-def _run_python(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout, plant):
+def _run_python(mode, setup, Ts, t_on, t_end, firmware, sensors, path, ideal, dropout, plant, schedule=None):
     if isinstance(firmware, fwbuild.Firmware):
         firmware = firmware.controller() if mode in ("active", "uncontrolled") else firmware.shunt()
     if mode == "active":
         d = _dropout(dropout)
         law = firmware if d is None else Dropout(firmware, *d)
-        return pyloop.run_active(setup, sensors, law, Ts, t_on, t_end, path=path, plant=plant)
+        return pyloop.run_active(setup, sensors, law, Ts, t_on, t_end, path=path, plant=plant, schedule=schedule)
     if mode == "passive":
         return pyloop.run_shunt(setup, firmware, Ts, t_on, t_end, path=path, plant=plant)
     if mode == "passive-rl":
@@ -118,6 +122,10 @@ class Dropout:
     def reset(self):
         self.fw.reset()
         self.k = 0
+
+    def set_operating_point(self, *args, **kw):
+        if hasattr(self.fw, "set_operating_point"):
+            self.fw.set_operating_point(*args, **kw)
 
     def step(self, y):
         if self.sensor is not None and self.k0 <= self.k < self.k1:
@@ -163,4 +171,8 @@ def run_outcome(mode, setup, Ts, t_on, t_end, **kw) -> tuple[dict, object]:
     except (NewmarkError, FloatingPointError, np.linalg.LinAlgError) as e:
         return outcome(None, f"{type(e).__name__}: {e}"), None
     o = outcome(r)
+    if mode == "active" and getattr(r, "schedule_status", None) is not None:   # a gain-scheduled firmware
+        from .schedule_inputs import status_names
+        o["schedule_status"] = int(r.schedule_status)
+        o["schedule_status_bits"] = status_names(r.schedule_status)
     return o, (None if o["state"] == "divergent" else r)

@@ -85,6 +85,16 @@ class LoopResult:
     metrics: dict
     plant_time_s: float = 0.0
     firmware_time_s: float = 0.0
+    schedule_status: int | None = None
+    """A gain-scheduled law's scheduling status bits at the end of the run (None: fixed gain)."""
+
+
+def schedule_status(law) -> int | None:
+    """The scheduling status bits of a gain-scheduled firmware (:class:`harness.build.Controller`,
+    through wrappers that keep it as ``.fw``); None for a fixed-gain law."""
+    while not hasattr(law, "scheduled") and hasattr(law, "fw"):
+        law = law.fw
+    return int(law.schedule_status) if getattr(law, "scheduled", False) else None
 
 
 PLANTS = ("c", "numpy")
@@ -116,9 +126,13 @@ def _zero_voltage_charge(P, setup) -> np.ndarray:
 
 
 def run_active(setup, sensors, firmware, Ts: float, t_on: float, t_end: float, substeps: int = 1,
-               path: SensorPath | None = None, clock=None, plant: str = "numpy") -> LoopResult:
+               path: SensorPath | None = None, clock=None, plant: str = "numpy",
+               schedule: tuple | None = None) -> LoopResult:
     """Active loop: plant driven by the patch voltages ``u V_max`` the firmware commands
-    (``plant``: one of :data:`PLANTS`)."""
+    (``plant``: one of :data:`PLANTS`).
+
+    ``schedule``: the scheduling inputs ``(lambda, T)`` a gain-scheduled law reads (NaN: flagged
+    invalid); None: the setup's operating point."""
     import time
     clock = clock or time.perf_counter
     rom = setup.rom
@@ -127,6 +141,9 @@ def run_active(setup, sensors, firmware, Ts: float, t_on: float, t_end: float, s
     pts = [(s.x, s.y) for s in sensors if s.x is not None]
     resp = (0.75 * rom.a, 0.5 * rom.b_width)
     P = _plant(setup, Ts / substeps, "voltage", [resp] + pts, plant=plant)
+    if hasattr(firmware, "set_operating_point"):      # a gain-scheduled law: its scheduling inputs
+        reading = (setup.case.flow.lambda_, setup.dT) if schedule is None else schedule
+        firmware.set_operating_point(float(reading[0]), float(reading[1]))
     firmware.reset()
     u = np.zeros(rom.n_patches); pending = u.copy()
     t, w, cmd = [], [], []
@@ -152,7 +169,7 @@ def run_active(setup, sensors, firmware, Ts: float, t_on: float, t_end: float, s
         t.append(out.t); w.append(out.w[0] / rom.h); cmd.append(u.copy())
     t, w, cmd = np.array(t), np.array(w), np.array(cmd)
     m = suppression_metrics(t, w, t_on, np.max(np.abs(cmd)) if len(cmd) else 0.0)
-    return LoopResult("active", t, w, cmd, t_on, m, tp, tf)
+    return LoopResult("active", t, w, cmd, t_on, m, tp, tf, schedule_status=schedule_status(firmware))
 
 
 def run_shunt(setup, firmware, Ts: float, t_on: float, t_end: float, substeps: int = 1,
