@@ -49,7 +49,7 @@ OBSERVER = "design-first"
 the observer closest to the design's (the largest process noise; where the design's own observer
 is robust the law is the design's), and among non-robust ones the smallest worst radius;
 "min-worst" always the smallest worst radius (measured on paper-single: 0 of 54 fresh samples
-unstable, but 38 of 45 frozen points stable on the tiny test case); "fastest" the largest process
+unstable; the tiny test case: 38 of 45 frozen points stable with either rule); "fastest" the largest process
 noise always (frozen check 67 of 81 on paper-single; docs/explanation/robust-scheduling.md)."""
 COMMON_OBSERVER = False
 """True: one Kalman process noise for every grid point (the robust choice at the case's own lambda
