@@ -322,6 +322,15 @@ def _cmd_report(args) -> int:
     from flutterquell.harness.consistency import check_run_folder
     from flutterquell.report import main_report
     out = _run_dir(args.dir)
+    if args.check:
+        from flutterquell.report.freshness import describe, stale
+        items = stale(out)
+        if items is None:
+            print(f"{out}: no report with a record of its inputs (report/inputs.json); "
+                  f"`flutterquell report {out}` writes one")
+            return 1
+        print(f"{out}: report stale: {describe(items)}" if items else f"{out}: report up to date")
+        return 1 if items else 0
     with folder_lock(out):
         check_run_folder(out)                 # refuse results that are not this design's
         return main_report(out) if args.time is None else main_report(out, time=args.time)
@@ -465,6 +474,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--time", choices=("s", "tau"), default=None,
                    help="time axis of the time histories: seconds or the paper's tau = omega0 t "
                         "(default: the case's [report] time, else s)")
+    s.add_argument("--check", action="store_true",
+                   help="write nothing: say whether an input changed since the report (exit 1 if stale)")
     s.set_defaults(func=_cmd_report)
     s = sub.add_parser("run", help="analyze -> design -> codegen -> sil -> firmware -> report in one folder")
     s.add_argument("case", nargs="?", default="paper-single", help="case file or built-in name (default paper-single)")

@@ -1,9 +1,13 @@
 """The ``envelope`` and ``campaign`` subcommands (added to the main parser by :func:`add_parsers`).
 
-Exit codes as the rest of the command line: 0 done, 1 a campaign sample failed its
-criterion, 2 bad input (grid, spec, folder, unreachable scheduler), 3 analysis failed (for
+Exit codes as the rest of the command line: 0 done, 1 a check failed after writing every
+result (a campaign sample failed its criterion; an envelope point where a law does harm,
+:mod:`harness.do_no_harm`, or a design point whose envelope state disagrees with SIL), 2 bad
+input (grid, spec, folder, unreachable scheduler), 3 analysis failed (for
 ``campaign``: some sample could not be evaluated, summary written all the same),
 130 interrupted (the finished samples are kept; rerun the same command to resume).
+
+Both rewrite the folder's report when there is one (:func:`flutterquell.report.freshness.refresh`).
 """
 from __future__ import annotations
 
@@ -24,7 +28,19 @@ def _cmd_envelope(args) -> int:
     else:
         print(envelope.format_table(res))
         print(f"written to {args.dir}/{envelope.DIRNAME}/{envelope.FILENAME}")
-    return 0
+    _refresh_report(args.dir, args.json)
+    bad = envelope.failed(res)
+    for b in bad:
+        print(f"not passed: envelope: {b}", file=sys.stderr)
+    return 1 if bad else 0
+
+
+def _refresh_report(folder, quiet: bool) -> None:
+    """Rewrite the folder's report, if it has one, with the results just written (it reads only
+    the run folder, so this is deterministic; a stale report beside new results would show
+    verdicts the folder no longer holds)."""
+    from flutterquell.report.freshness import refresh
+    refresh(folder, out=(lambda m: print(m, file=sys.stderr)) if quiet else print)
 
 
 def _cmd_campaign(args) -> int:
@@ -49,6 +65,7 @@ def _cmd_campaign(args) -> int:
         return 130
     print(campaign.format_summary(s))
     print(f"written to {args.dir}/{campaign.DIRNAME}/{campaign.SUMMARY}")
+    _refresh_report(args.dir, False)
     if s.get("errors"):
         print(f"error: campaign: {s['errors']} of {s['samples']} samples could not be evaluated (their 'error' "
               f"is in {args.dir}/{campaign.DIRNAME}/{campaign.SAMPLES}); the failure probability is over the "

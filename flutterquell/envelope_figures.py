@@ -62,6 +62,7 @@ def envelope_maps(env: dict):
                 x[[tl != "case" for tl in env["linear"]["open_thermal_load"]]] = np.nan   # flat panel's, not drawn
             ax.plot(x, T, color=c, ls=ls, lw=1.8, marker="o", ms=3, label=label)
         _lower_edges(ax, env["linear"], T)
+        _harm_marks(ax, env["points"], mode)
         d = env.get("design") or {}
         if d:
             ax.plot([d["lambda"]], [d["temperature"]], marker="*", ms=12, color="k", ls="none", label="design point")
@@ -69,7 +70,11 @@ def envelope_maps(env: dict):
         ax.set_title(mode)
         ax.set_xlabel("λ")
     axes[0].set_ylabel(f"temperature amplitude ({env.get('distribution', '')}), K")
-    handles, _labels = axes[0].get_legend_handles_labels()
+    seen: dict = {}
+    for ax in axes:                                   # every panel's lines and marks, once per label
+        for h, lb in zip(*ax.get_legend_handles_labels(), strict=True):
+            seen.setdefault(lb, h)
+    handles = list(seen.values())
     handles += [Patch(color=c, label=s) for s, c in zip(STATE_CODE, STATE_COLOURS, strict=True)]
     fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=8)
     return fig
@@ -85,6 +90,21 @@ def _lower_edges(ax, linear: dict, T: np.ndarray) -> None:
         if np.all(np.isnan(x)):
             continue
         ax.plot(x, T, color=c, ls=ls, lw=1.2, marker="v", ms=5, label=label)
+
+
+HARM_STYLE = {"destabilises": ("x", "k", "do no harm: destabilises"),
+              "worse": ("+", "k", "do no harm: worse than uncontrolled"),
+              "worse, beyond authority": ("+", "0.55", "worse, beyond authority")}
+"""Markers of the points where a law fails do-no-harm (envelope.json ``do_no_harm``)."""
+
+
+def _harm_marks(ax, points: list, mode: str) -> None:
+    """Mark, on a law's map, every point whose do-no-harm verdict is not "ok"."""
+    for v, (mk, c, label) in HARM_STYLE.items():
+        xy = [(p["lambda"], p["temperature"]) for p in points if p["mode"] == mode and p.get("do_no_harm") == v]
+        if xy:
+            x, y = zip(*xy, strict=True)
+            ax.plot(x, y, ls="none", marker=mk, ms=11, mew=2.2, color=c, label=label)
 
 
 def campaign_histogram(summary: dict):

@@ -126,10 +126,11 @@ def classify(t: np.ndarray, w: np.ndarray, linear_radius: float | None = None) -
     return response.check(response.classify(t, w, linear_radius=linear_radius), where="loop").state
 
 
-def outcome(result, diverged: str | None = None) -> dict:
+def outcome(result, diverged: str | None = None, linear_radius: float | None = None) -> dict:
     """State, residual oscillation (w/h, last 10 cycles), peak command ratio and settling cycles
     of a run after its switch-on (the whole run for ``uncontrolled``); a compiled run that
-    stopped divergent (``state == "divergent"``) is the ``divergent`` outcome."""
+    stopped divergent (``state == "divergent"``) is the ``divergent`` outcome. ``linear_radius``:
+    the spectral radius per sample of the run's linear loop, which decides a tiny response."""
     if diverged is None and result is not None and getattr(result, "state", "ok") == "divergent":
         diverged = f"{result.reason or 'divergent'} at t = {result.fail_t:.6g} s"
     if diverged is not None or result is None:
@@ -139,20 +140,22 @@ def outcome(result, diverged: str | None = None) -> dict:
     unc = result.mode == "uncontrolled"
     after = np.ones_like(t, bool) if unc else t >= result.t_on - 1e-12
     amp = float(result.metrics["controlled_amplitude_w_over_h"])
-    v = response.check(response.classify(t[after], w[after]), amp, where=f"{result.mode} run")
+    v = response.check(response.classify(t[after], w[after], linear_radius=linear_radius), amp,
+                       where=f"{result.mode} run")
     if v.state == "divergent":
         return outcome(None, f"|w/h| beyond {DIVERGENCE_W_OVER_H:g} or not finite")
     return {"state": v.state, "amplitude_w_over_h": amp, "growth_per_cycle": v.growth_per_cycle, "growing": v.growing,
-            "max_command_ratio": float(result.metrics["max_command_ratio"]),
+            "verdict_method": v.method, "max_command_ratio": float(result.metrics["max_command_ratio"]),
             "settling_cycles": None if unc else result.metrics.get("settling_cycles")}
 
 
-def run_outcome(mode, setup, Ts, t_on, t_end, **kw) -> tuple[dict, object]:
-    """:func:`run_loop` and its :func:`outcome`; a divergent run (a Newmark failure, a compiled
-    run stopped divergent) is a ``divergent`` outcome and no result."""
+def run_outcome(mode, setup, Ts, t_on, t_end, linear_radius: float | None = None, **kw) -> tuple[dict, object]:
+    """:func:`run_loop` and its :func:`outcome` (``linear_radius``: see :func:`outcome`); a
+    divergent run (a Newmark failure, a compiled run stopped divergent) is a ``divergent``
+    outcome and no result."""
     try:
         r = run_loop(mode, setup, Ts, t_on, t_end, **kw)
     except (NewmarkError, FloatingPointError, np.linalg.LinAlgError) as e:
         return outcome(None, f"{type(e).__name__}: {e}"), None
-    o = outcome(r)
+    o = outcome(r, linear_radius=linear_radius)
     return o, (None if o["state"] == "divergent" else r)

@@ -2,6 +2,7 @@
 
 ``DIR/envelope/envelope.json`` (written whole)::
 
+    design_sha256 sha256 of the design.json it was computed for
     lambda        [..] grid of dynamic pressures (the case's lambda definition)
     temperature   [..] grid of temperature amplitudes (K) of ``distribution``
     distribution  the case's thermal distribution, or "sine" when the case is unheated
@@ -18,8 +19,20 @@
                   apart from "the firmware fails", and ``authority_peak_command_ratio`` (the
                   smallest peak |u| of a stabilising law for the standard 0.01 h disturbance;
                   linear: x A / 0.01 for a limit cycle of amplitude A)
+                  Every point also carries ``linear_stable`` and ``linear_radius`` (its loop's
+                  spectral radius per sample, :func:`harness.do_no_harm.linear_at`, which decides
+                  a tiny response), ``growth_per_cycle``, ``growing`` and ``verdict_method``; a
+                  law's point ``do_no_harm`` ("ok" | "destabilises" | "worse" | "worse, beyond
+                  authority") and ``do_no_harm_reason`` (:mod:`harness.do_no_harm`)
+    do_no_harm    {failures, counts {mode: {verdict: n}}, failing_points, worse_tol}
     margins       at the design point (:func:`harness.stability.margins`)
-    design        {lambda, temperature, T_buckling, lambda_cr_analyze}
+    design        {lambda, temperature, T_buckling, lambda_cr_analyze, boundaries, sil_agreement}:
+                  the design point is always a grid node (:func:`with_point`);
+                  ``sil_agreement`` {modes {mode: {envelope, sil, agrees}}, agrees} against
+                  ``sil/results.json`` (None without it)
+
+A point whose state disagrees with its growth or linear verdict is refused as an internal
+error (:func:`check_point`), never written.
 
 Per point the firmware runs in the loop (:mod:`harness.engine`): the panel uncontrolled
 (short circuit) until ``t_on`` — the uncontrolled outcome is read over that stretch — then
@@ -34,11 +47,11 @@ from pathlib import Path
 import numpy as np
 from flutterquell.design import design_file, response, schedule, suppression
 
-from . import cluster, consistency, engine, operating_point, stability
+from . import cluster, consistency, do_no_harm, engine, operating_point, stability
 
 FILENAME = "envelope.json"
 DIRNAME = "envelope"
-DEFAULT_N = (9, 4)
+DEFAULT_N = (9, 5)
 """Default grid sizes (lambda, temperature)."""
 PASSIVE_WINDOW = suppression.PASSIVE_WINDOW   # the one window rule (design/suppression.py)
 MODES = ("uncontrolled", "active", "passive")
@@ -58,33 +71,70 @@ def design_modes(design: dict, modes=MODES) -> tuple:
 
 def point_outcomes(p: dict, lam: float, T: float, time_scale: float = 1.0, modes=MODES,
                    loop_engine: str = engine.DEFAULT_ENGINE) -> list[dict]:
-    """The outcomes of ``modes`` (uncontrolled, active, passive) at (lam, T) (a Dask task;
-    ``loop_engine``: "c" the compiled loop, "python" the numpy one)."""
+    """The outcomes of ``modes`` (uncontrolled, active, passive) at (lam, T), each with the
+    linear verdict of its loop and, for a law, its do-no-harm verdict (:mod:`harness.do_no_harm`)
+    (a Dask task; ``loop_engine``: "c" the compiled loop, "python" the numpy one)."""
     nominal, fw = cluster.materialise(p)
     s = operating_point.setup_at(nominal.setup, lam, T)
     sc = suppression.scenario(s, nominal.Ts)
     t_on, t_end = sc.t_on * time_scale, sc.t_end * time_scale
+    lin = do_no_harm.linear_at(nominal, lam, T)
     out = {}
     if "active" in modes:
         out["active"], ra = engine.run_outcome("active", s, nominal.Ts, t_on, t_end, firmware=fw,
-                                               sensors=nominal.sensors, engine=loop_engine)
+                                               sensors=nominal.sensors, engine=loop_engine,
+                                               linear_radius=lin["active_radius"])
     else:                                       # the uncontrolled stretch alone
         out["uncontrolled"], ra = engine.run_outcome("uncontrolled", s, nominal.Ts, t_on, t_on, firmware=fw,
-                                                     sensors=nominal.sensors, engine=loop_engine)
+                                                     sensors=nominal.sensors, engine=loop_engine,
+                                                     linear_radius=lin["open_radius"])
     if ra is not None:
-        out["uncontrolled"] = _uncontrolled(ra)
-    elif "uncontrolled" not in out:
-        out["uncontrolled"] = dict(out["active"])
+        out["uncontrolled"] = _uncontrolled(ra, lin["open_radius"])
+    elif "uncontrolled" not in out:             # the active run diverged: its uncontrolled stretch alone
+        out["uncontrolled"], _ = engine.run_outcome("uncontrolled", s, nominal.Ts, t_on, t_on, firmware=fw,
+                                                    sensors=nominal.sensors, engine=loop_engine,
+                                                    linear_radius=lin["open_radius"])
     if "passive" in modes:
         out["passive"], _ = engine.run_outcome("passive", s, nominal.Tsh, t_on,
                                                t_on + PASSIVE_WINDOW * (t_end - t_on), firmware=fw,
-                                               engine=loop_engine)
+                                               engine=loop_engine, linear_radius=lin["passive_radius"])
     if "active" in modes:
         peak = authority_peak(nominal, s, lam, T)
         out["active"]["within_authority"] = bool(peak <= float(nominal.design["active"]["u_max"]))
         out["active"]["authority_peak_command_ratio"] = peak if np.isfinite(peak) else None
+    out["uncontrolled"].update(linear_stable=lin["open_stable"], linear_radius=lin["open_radius"])
+    for m in do_no_harm.LAWS:
+        if m in modes:
+            out[m].update(linear_stable=lin[f"{m}_stable"], linear_radius=lin[f"{m}_radius"],
+                          **do_no_harm.judge(out["uncontrolled"], out[m], m, lin))
     base = {"lambda": float(lam), "temperature": float(T)}
-    return [{**base, "mode": m, **out[m]} for m in MODES if m in modes]
+    rows = [{**base, "mode": m, **out[m]} for m in MODES if m in modes]
+    for r in rows:
+        check_point(r)
+    return rows
+
+
+def check_point(r: dict) -> dict:
+    """Refuse (:class:`design.response.ResponseBug`, an internal error) a point whose ``state``
+    disagrees with its own growth or linear verdict: "decay" while growing or with a fitted
+    growth above 1 per cycle, "decay" decided by a linear radius of 1 or more, a state not in
+    :data:`design.response.STATES`, or a divergent point with an amplitude."""
+    where = f"envelope point ({r['lambda']:g}, {r['temperature']:g} K, {r['mode']})"
+    st, g, method = r["state"], r.get("growth_per_cycle"), r.get("verdict_method")
+    bad = None
+    if st not in response.STATES:
+        bad = f"state {st!r} is not one of {response.STATES}"
+    elif st == "decay" and r.get("growing"):
+        bad = "'decay' but growing"
+    elif st == "decay" and method == "trend" and g is not None and g > 1.0:
+        bad = f"'decay' with a fitted growth of {g:.6g} per cycle"
+    elif method == "linear" and (st == "decay") != (r.get("linear_radius") is not None and r["linear_radius"] < 1.0):
+        bad = f"{st!r} decided by a linear radius of {r.get('linear_radius')}"
+    elif st == "divergent" and r.get("amplitude_w_over_h") is not None:
+        bad = f"'divergent' with a finite residual amplitude {r['amplitude_w_over_h']:.4g}"
+    if bad:
+        raise response.ResponseBug(f"{where}: {bad}")
+    return r
 
 
 def authority_peak(nominal, s, lam: float, T: float) -> float:
@@ -99,13 +149,14 @@ def within_authority(nominal, s, lam: float, T: float) -> bool:
     return bool(authority_peak(nominal, s, lam, T) <= float(nominal.design["active"]["u_max"]))
 
 
-def _uncontrolled(r) -> dict:
+def _uncontrolled(r, linear_radius: float | None = None) -> dict:
     """The outcome of the uncontrolled stretch of a run (before the switch-on)."""
     pre = r.t < r.t_on
     amp = float(r.metrics["uncontrolled_amplitude_w_over_h"])
-    v = response.check(response.classify(r.t[pre], r.w_over_h[pre]), amp, where="uncontrolled stretch")
+    v = response.check(response.classify(r.t[pre], r.w_over_h[pre], linear_radius=linear_radius), amp,
+                       where="uncontrolled stretch")
     return {"state": v.state, "amplitude_w_over_h": amp, "growth_per_cycle": v.growth_per_cycle, "growing": v.growing,
-            "max_command_ratio": 0.0, "settling_cycles": None}
+            "verdict_method": v.method, "max_command_ratio": 0.0, "settling_cycles": None}
 
 
 def linear_task(p: dict, T: float) -> dict:
@@ -128,8 +179,8 @@ def run(folder, lam_spec=None, T_spec=None, scheduler=None, n_workers=None, prog
     nominal = operating_point.load_nominal(folder)
     modes = design_modes(nominal.design, modes)
     dl, dt = default_grids(nominal)
-    lams = operating_point.grid(lam_spec, dl, "lambda")
-    temps = operating_point.grid(T_spec, dt, "temperature")
+    lams = with_point(operating_point.grid(lam_spec, dl, "lambda"), nominal.lam)
+    temps = with_point(operating_point.grid(T_spec, dt, "temperature"), nominal.T_case)
     p = cluster.payload(folder)
     with cluster.client(scheduler, n_workers) as c:
         pf = c.scatter(p, broadcast=True)
@@ -144,17 +195,70 @@ def run(folder, lam_spec=None, T_spec=None, scheduler=None, n_workers=None, prog
     points = [r for j in range(len(temps)) for i in range(len(lams)) for r in rows[(i, j)]]
     design_T = nominal.T_case
     at_design = stability.boundaries(nominal, design_T)
-    res = {"lambda": lams.tolist(), "temperature": temps.tolist(), "distribution": nominal.distribution,
+    res = {"design_sha256": consistency.design_sha256(folder) if (folder / "design.json").is_file() else None,
+           "lambda": lams.tolist(), "temperature": temps.tolist(), "distribution": nominal.distribution,
            "convention": stability.CONVENTION,
            "linear": {k: [b[k] for b in lin] for k in lin[0]},
            "points": points,
            "margins": stability.margins(nominal, at_design),
+           "do_no_harm": do_no_harm.summary(points),
            "design": {"lambda": nominal.lam, "temperature": design_T, "T_buckling": nominal.T_buckling,
                       "lambda_cr_analyze": nominal.design["flutter"]["lambda_cr_full"],
-                      "boundaries": at_design}}
+                      "boundaries": at_design,
+                      "sil_agreement": sil_agreement(folder, points, nominal.lam, design_T)}}
     if write:
         design_file.write_folder(folder / DIRNAME, {FILENAME: design_file.dumps(res)})
     return res
+
+
+def with_point(grid: np.ndarray, x: float) -> np.ndarray:
+    """``grid`` with ``x`` inserted (sorted) when it lies inside and is not already a node (to
+    1e-9 relative): the design point is then a grid point, so its cell in the maps is its own
+    outcome, the one SIL shows."""
+    if not (grid[0] <= x <= grid[-1]) or np.any(np.abs(grid - x) <= 1e-9 * max(abs(x), 1.0)):
+        return grid
+    return np.sort(np.append(grid, float(x)))
+
+
+SIL_OF_MODE = {"uncontrolled": ("active", "uncontrolled_state"), "active": ("active", "state"),
+               "passive": ("passive", "state")}
+"""Where SIL's nominal scenarios (``sil/results.json``) record each mode's state at the design point."""
+
+
+def sil_agreement(folder, points: list, lam: float, T: float) -> dict | None:
+    """Per mode, the design point's envelope state beside SIL's (``sil/results.json``, the
+    nominal scenarios), and ``agrees``; None without SIL results or when the design point is
+    not on the grid."""
+    p = Path(folder) / "sil" / "results.json"
+    if not p.is_file():
+        return None
+    import json
+    sc = {x.get("name"): x for x in json.loads(p.read_text(encoding="utf-8")).get("scenarios", [])}
+    here = {r["mode"]: r["state"] for r in points
+            if abs(r["lambda"] - lam) <= 1e-9 * max(lam, 1.0) and abs(r["temperature"] - T) <= 1e-9 * max(T, 1.0)}
+    if not here:
+        return None
+    out = {}
+    for mode, st in here.items():
+        name, key = SIL_OF_MODE[mode]
+        sil = (sc.get(name) or {}).get(key)
+        if sil is not None:
+            out[mode] = {"envelope": st, "sil": sil, "agrees": st == sil}
+    return {"modes": out, "agrees": all(v["agrees"] for v in out.values())}
+
+
+def failed(res: dict) -> list:
+    """Why the envelope fails its checks (empty: it passes): do-no-harm failures and a design
+    point whose envelope state disagrees with SIL's."""
+    out = []
+    n = (res.get("do_no_harm") or {}).get("failures", 0)
+    if n:
+        out.append(f"do no harm: {n} point(s) where a law leaves the panel worse than uncontrolled")
+    ag = (res.get("design") or {}).get("sil_agreement")
+    if ag and not ag["agrees"]:
+        bad = [f"{m} {v['envelope']} (SIL {v['sil']})" for m, v in ag["modes"].items() if not v["agrees"]]
+        out.append("design point disagrees with SIL: " + ", ".join(bad))
+    return out
 
 
 def _bar(it, total, progress, desc):
@@ -181,6 +285,21 @@ def format_table(res: dict) -> str:
         cells = ["".join(code[by[(lam, T, m)]] if (lam, T, m) in by else "-" for m in MODES)
                  for T in res["temperature"]]
         lines.append(f"{lam:8.4g}  " + "  ".join(f"{c:>6}" for c in cells))
+    dh = res.get("do_no_harm")
+    if dh:
+        lines.append("")
+        lines.append(f"do no harm (worse: residual > {1 + dh['worse_tol']:g} x uncontrolled): "
+                     + "; ".join(f"{m} " + ", ".join(f"{v} {n}" for v, n in c.items() if n)
+                                 for m, c in dh["counts"].items())
+                     + f"; {dh['failures']} failing point(s)")
+        for f in dh["failing_points"]:
+            lines.append(f"  FAIL lambda {f['lambda']:.4g}, T {f['temperature']:.3g} K, {f['mode']}: "
+                         f"{f['do_no_harm']} ({f['do_no_harm_reason']})")
+    ag = (res.get("design") or {}).get("sil_agreement")
+    if ag:
+        lines.append("design point against SIL: " + ", ".join(
+            f"{m} {v['envelope']}{'' if v['agrees'] else ' (SIL ' + v['sil'] + ')'}" for m, v in ag["modes"].items())
+            + ("" if ag["agrees"] else "  DISAGREES"))
     m = res["margins"]
     lines.append("")
     lines.append(f"margins at lambda = {m['lambda_design']:g}, T = {m['temperature']:g} K (edge / lambda, "

@@ -3,7 +3,8 @@
 Required: ``design.json`` and ``analysis.json``. Optional: ``design_verification.npz``,
 ``sil/results.json`` (+ ``sil/histories.npz``), ``firmware/`` (+ ``footprint.json``),
 ``pil/`` (+ ``results.json``, ``histories.npz``), ``firmware_eval.json``,
-``envelope/envelope.json`` and ``campaign/summary.json``. A missing
+``envelope/envelope.json``, ``campaign/summary.json`` and ``trend.json``. Nothing outside the
+run folder is read. A missing
 required file, or any present file that cannot be read, raises :class:`ReportError` naming it.
 """
 from __future__ import annotations
@@ -44,6 +45,7 @@ class RunInputs:
     case_toml: dict | None = None
     envelope: dict | None = None                 # envelope/envelope.json
     campaign: dict | None = None                 # campaign/summary.json
+    trend: dict | None = None                    # trend.json (python -m flutterquell.design.trend)
     time: str = "s"                              # time axis of the histories: "s" or "tau"
 
     @property
@@ -136,6 +138,7 @@ def _load_firmware_and_pil(inp: RunInputs) -> None:
         p = _read_json(pp, False)
         if p is not None:
             inp.pil = _scenarios(p, pp)
+            inp.read.append(("pil/results.json", pp.stat().st_size))
         inp.pil_histories = _read_npz(pil / "histories.npz")
 
 
@@ -167,7 +170,8 @@ def _parse_case_echo(design: dict) -> dict | None:
 
 
 def _load_envelope_and_campaign(inp: RunInputs) -> None:
-    for attr, rel in (("envelope", "envelope/envelope.json"), ("campaign", "campaign/summary.json")):
+    for attr, rel in (("envelope", "envelope/envelope.json"), ("campaign", "campaign/summary.json"),
+                      ("trend", "trend.json")):
         p = inp.run_dir / rel
         obj = _read_json(p, False)
         if obj is None:

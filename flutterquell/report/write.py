@@ -1,5 +1,6 @@
 """Writing the report: read the run folder, build the sections, render, then move both files
-into ``run_dir/report/`` atomically (no partial file, no new empty folder on failure).
+(and ``inputs.json``, the record of the inputs read, :mod:`.freshness`) into
+``run_dir/report/`` atomically (no partial file, no new empty folder on failure).
 """
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from .freshness import RECORD, record_bytes
 from .inputs import ReportError, load
 from .render import render_html, render_pdf, render_png
 from .sections import build_sections
@@ -106,6 +108,7 @@ def write_report(run_dir, time: str | None = None) -> ReportFiles:
         import matplotlib  # noqa: F401
     except ImportError:
         raise ReportError("the report needs matplotlib: pip install matplotlib") from None
+    record = record_bytes(run_dir)          # the inputs as read (report/inputs.json, :mod:`.freshness`)
     inp = load(run_dir, time)
     sections, figs = build_sections(inp)
     for f in figs:
@@ -113,7 +116,7 @@ def write_report(run_dir, time: str | None = None) -> ReportFiles:
     html_text = render_html(inp, sections)
     pdf = render_pdf(html_text, figs, sections, f"flutterquell report: {inp.case_name}")
     out = run_dir / "report"
-    _install(out, {"report.html": html_text.encode("utf-8"), "report.pdf": pdf.data})
+    _install(out, {"report.html": html_text.encode("utf-8"), "report.pdf": pdf.data, RECORD: record})
     return ReportFiles(out / "report.html", out / "report.pdf", [f.title for f in figs], pdf.pages,
                        pdf.summary_pages, pdf.figure_pages, pdf.section_pages)
 

@@ -81,18 +81,51 @@ def _state_counts(env: dict) -> Table:
     return Table("Nonlinear outcomes over the grid (points)", ["mode"] + states, rows)
 
 
-def _envelope_blocks(env: dict | None, where) -> list:
+def _do_no_harm_blocks(env: dict) -> list:
+    """The do-no-harm counts per law, the failing points, and the design point against SIL."""
+    dh = env.get("do_no_harm")
+    if not isinstance(dh, dict):
+        return [Para("Do no harm: not checked (envelope.json written before the check; rerun "
+                     "`flutterquell envelope DIR`).", "note")]
+    verdicts = ("ok", "destabilises", "worse", "worse, beyond authority")
+    rows = [[m] + [str(as_dict(c).get(v, 0)) for v in verdicts] for m, c in as_dict(dh.get("counts")).items()]
+    note = (f"At every grid point, each law against the uncontrolled panel at the same point: where the "
+            f"uncontrolled panel decays, the law's run must decay and its linear loop be stable "
+            f"(destabilises otherwise); where it flutters, the law's residual oscillation must stay within "
+            f"{fmt(1 + float(dh.get('worse_tol', 0.0)), 3)} × the uncontrolled one (worse otherwise; beyond "
+            f"authority: no active law within u_max stabilises the point, shown but not counted). "
+            f"{dh.get('failures', 0)} failing point(s).")
+    out = [Table("Do no harm over the grid (points)", ["law"] + list(verdicts), rows, note=note)]
+    fails = dh.get("failing_points") or []
+    if fails:
+        out.append(Table("Points where a law does harm", ["λ", "temperature (K)", "law", "verdict", "why"],
+                         [[fmt(f.get("lambda")), fmt(f.get("temperature")), str(f.get("mode")),
+                           str(f.get("do_no_harm")), str(f.get("do_no_harm_reason") or "")] for f in fails]))
+    ag = as_dict(as_dict(env.get("design")).get("sil_agreement"))
+    if ag.get("modes"):
+        out.append(Para("Design point against SIL: " + "; ".join(
+            f"{m} {v.get('envelope')} (SIL {v.get('sil')}{'' if v.get('agrees') else ': DISAGREES'})"
+            for m, v in as_dict(ag["modes"]).items()) + ".", "p" if ag.get("agrees") else "note"))
+    return out
+
+
+def _envelope_blocks(env: dict | None, where, design_sha256: str | None = None) -> list:
     if env is None:
         return [Para("Envelope: not run (no envelope/envelope.json; `flutterquell envelope DIR` writes it).", "note")]
+    rec = env.get("design_sha256")
+    if rec is not None and design_sha256 is not None and rec != design_sha256:
+        return [Para(f"Envelope: not shown: envelope/envelope.json was computed for design sha256 {rec}, not "
+                     f"for this design.json ({design_sha256}); rerun `flutterquell envelope DIR`.", "note")]
     cap = ("Nonlinear state of every λ × T grid point with the firmware in the loop (decay / limit cycle / "
            "divergent), uncontrolled, active and passive, with the linear stability edges drawn over "
            "them: upper edges (λcr) as lines, lower edges (stable from) as lines with triangles; "
-           "star: the design point.")
+           "star: the design point (a grid point); × and +: points where the law does harm (see the "
+           "do-no-harm table).")
     try:
         fig = envelope_figures.envelope_maps(env)
     except (KeyError, TypeError, ValueError, IndexError) as e:
         raise ReportError(f"{where}: not a complete flutterquell envelope ({type(e).__name__}: {e})") from None
-    return [Fig("Flight envelope: λ × temperature maps", cap, fig),
+    return [Fig("Flight envelope: λ × temperature maps", cap, fig), *_do_no_harm_blocks(env),
             _margins_table(env), _linear_table(env), _state_counts(env)]
 
 
@@ -138,6 +171,8 @@ def _campaign_blocks(summary: dict | None, where) -> list:
 def build(inp: RunInputs) -> Section:
     """The Envelope and robustness section (maps, margins, boundaries, campaign), or "not run" notes."""
     s = Section("envelope", "Envelope and robustness")
-    s.blocks.extend(_envelope_blocks(inp.envelope, inp.run_dir / "envelope" / "envelope.json"))
+    from flutterquell.harness.consistency import design_sha256
+    s.blocks.extend(_envelope_blocks(inp.envelope, inp.run_dir / "envelope" / "envelope.json",
+                                     design_sha256(inp.run_dir)))
     s.blocks.extend(_campaign_blocks(inp.campaign, inp.run_dir / "campaign" / "summary.json"))
     return s

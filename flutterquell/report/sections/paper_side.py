@@ -1,15 +1,11 @@
 """The paper side by side: the figure index, Fig. 8's limit cycle, the LQR weight sweep and its
 cost, the GA layout and convergence (Fig. 11), the temperature trend and the four-case comparison.
 
-Everything is read, nothing recomputed: the run folder's ``design.json`` (``lqr_sweep``,
-``placement``: the GA provenance), ``design_verification.npz`` or ``sil/histories.npz``, and the
-repository's ``docs/trend_*.json`` and committed designs
-(``firmware_c/generated/*/design.json``) when the package runs from a checkout.
+Everything is read from the run folder, nothing recomputed and nothing from elsewhere:
+``design.json`` (``lqr_sweep``, ``placement``: the GA provenance), ``design_verification.npz``
+or ``sil/histories.npz``, and ``trend.json`` (the temperature trend, when it was run there).
 """
 from __future__ import annotations
-
-import json
-from pathlib import Path
 
 import numpy as np
 
@@ -19,20 +15,6 @@ from ..content import Fig, Para, Section, Table, as_dict, fmt
 from ..inputs import RunInputs
 
 PAPER_CASES = ("paper-single", "paper-dual", "paper-thermal-20", "paper-thermal-30")
-REPO = Path(pf.__file__).resolve().parents[1]
-"""The checkout the package runs from (``docs/`` and ``firmware_c/generated/`` live there)."""
-
-
-def _repo_json(*parts) -> dict | None:
-    p = REPO.joinpath(*parts)
-    if not p.is_file():
-        return None
-    try:
-        return json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-
-
 def index_table() -> Table:
     """Each paper figure ("Fig. 1" ... "Fig. 17") and ours, or why we have none."""
     rows = [[e["paper"], e["caption"], e["ours"] or "none", e["reason"] or ""] for e in pf.FIGURE_INDEX]
@@ -138,33 +120,18 @@ def ga_blocks(inp: RunInputs) -> list:
 
 
 def trend_block(inp: RunInputs):
-    """The residual oscillation over temperature (docs/trend_<case>.json, or the thermal-20 one for the dual cases)."""
-    name = inp.case_name
-    if name not in PAPER_CASES[1:]:
-        return Para("Temperature trend: drawn for the dual-patch and thermal cases only.", "note")
-    for fn in (f"trend_{name}.json", "trend_paper-thermal-20.json"):
-        tr = _repo_json("docs", fn)
-        if tr and tr.get("rows"):
-            cap = (f"Residual oscillation over T0 for the dual-patch design (docs/{fn}), active and passive, "
-                   "shunts tuned at each T0, at the case's T0 and cold; below, the heated panel's flutter "
-                   "frequency against the shunts' electrical frequencies (the drift behind the trend). The "
-                   "paper reports about 60 % passive reduction at T0 = 20 K and 30 % at 30 K (its 20 °C and 30 °C are "
-                   "temperature amplitudes, the same in K).")
-            return Fig("Temperature trend of the suppression (cf. paper Figs. 14-17)", cap, pf.trend(tr))
-    return Para("Temperature trend: no docs/trend_*.json beside the package.", "note")
-
-
-def _committed_row(case: str) -> dict | None:
-    d = _repo_json("firmware_c", "generated", case, "design.json")
-    sw = (d or {}).get("lqr_sweep")
-    if not sw:
-        return None
-    r = next((x for x in sw["rows"] if abs(x["r"] - sw["default"]["r"]) < 1e-12 * sw["default"]["r"]), None)
-    if r is None:
-        return None
-    return {"case": f"{case}\n(committed)", "uncontrolled": r.get("uncontrolled_amplitude_w_over_h"),
-            "active": r.get("controlled_amplitude_w_over_h"), "passive": None,
-            "active_command": r.get("peak_command_ratio"), "passive_command": None}
+    """The residual oscillation over temperature: the run folder's ``trend.json`` (written by
+    ``python -m flutterquell.design.trend CASE --out DIR``), else a "not run" note."""
+    tr = inp.trend
+    if not tr or not tr.get("rows"):
+        return Para("Temperature trend (cf. paper Figs. 14-17): not run (no trend.json in the run folder; "
+                    f"`python -m flutterquell.design.trend {inp.case_name or 'CASE'} --out DIR` writes it).", "note")
+    cap = ("Residual oscillation over T0 (trend.json of this run folder), active and passive, "
+           "shunts tuned at each T0, at the case's T0 and cold; below, the heated panel's flutter "
+           "frequency against the shunts' electrical frequencies (the drift behind the trend). The "
+           "paper reports about 60 % passive reduction at T0 = 20 K and 30 % at 30 K (its 20 °C and 30 °C are "
+           "temperature amplitudes, the same in K).")
+    return Fig("Temperature trend of the suppression (cf. paper Figs. 14-17)", cap, pf.trend(tr))
 
 
 def _this_row(inp: RunInputs) -> dict:
@@ -178,16 +145,16 @@ def _this_row(inp: RunInputs) -> dict:
 
 
 def comparison_block(inp: RunInputs):
-    """The four paper cases at a glance: this run's results and the committed designs' recorded ones."""
-    rows = [_this_row(inp) if c == inp.case_name else _committed_row(c) for c in PAPER_CASES]
-    rows = [r for r in rows if r is not None]
-    if len(rows) < 2:
-        return Para("Comparison across the paper cases: fewer than two cases with results available.", "note")
-    cap = ("Residual oscillation (half peak-to-peak) uncontrolled, active and passive, and the peak command. "
-           "This run: its SIL results, else its design verification. The other paper cases: the committed "
-           "firmware_c/generated/<case>/design.json, whose LQR sweep row at the chosen weight records the "
-           "uncontrolled and active outcome; it records no passive run, so those bars are missing.")
-    return Fig("The paper cases at a glance: active against passive", cap, pf.comparison(rows))
+    """This run's uncontrolled, active and passive outcome at a glance (the other paper cases
+    live in their own run folders: the report reads only this one)."""
+    row = _this_row(inp)
+    if row["uncontrolled"] is None:
+        return Para("Active against passive at a glance: no SIL results and no design verification in the run "
+                    "folder.", "note")
+    cap = ("Residual oscillation (half peak-to-peak) uncontrolled, active and passive, and the peak command, "
+           "from this run's SIL results, else its design verification. The other paper cases are in their own "
+           "run folders (the report reads only this one).")
+    return Fig("Active against passive at a glance", cap, pf.comparison([row]))
 
 
 def build(inp: RunInputs) -> Section:

@@ -45,6 +45,12 @@ def build(inp: RunInputs) -> Section:
         rows.append(["firmware", f"{len(inp.firmware)} files, {size_text(sum(b for _, b in inp.firmware))}"])
     if inp.firmware_eval is not None:
         rows.append(["firmware per numeric type", eval_summary(inp.firmware_eval)])
+    env = inp.envelope or {}
+    if isinstance(env.get("do_no_harm"), dict):
+        dh = env["do_no_harm"]
+        rows.append(["envelope: points where a law does harm",
+                     f"{dh.get('failures', 0)} of {sum(1 for p in env.get('points') or [] if p.get('do_no_harm'))} "
+                     "law points"])
     s.blocks.append(Table("Key numbers", ["quantity", "value"], rows))
     s.blocks.append(paper_table(inp))
     note = stand_in_note(inp)
@@ -52,5 +58,8 @@ def build(inp: RunInputs) -> Section:
         s.blocks.append(note)
     s.add(paper_shunt_table(inp.design))          # the paper's R-L circuits run in our model, beside ours
     s.blocks.append(Table("Inputs read", ["file", "size"],
-                          [[n, size_text(b)] for n, b in inp.read]))
+                          [[n, size_text(b)] for n, b in inp.read],
+                          note="Everything in this report comes from these files of the run folder; their "
+                               "sha256 is in report/inputs.json (`flutterquell report DIR --check` says "
+                               "whether one changed since)."))
     return s

@@ -1,0 +1,143 @@
+"""Do no harm (issue 30): the per-point linear verdicts, the judgement against the uncontrolled
+panel, the point check that refuses a state contradicting its growth, and the envelope's
+design point on the grid.
+
+The linear verdicts are checked against an independent computation: the stable lambda
+intervals that :func:`harness.stability.boundaries` bisects (a separate scan of the same loops),
+and the closed-loop eigenvalues built directly from the design's discrete model.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+DUAL = REPO / "firmware_c" / "generated" / "paper-dual"
+
+
+@pytest.fixture(scope="module")
+def dual():
+    from flutterquell.harness import operating_point
+    return operating_point.load_nominal(DUAL)
+
+
+def _inside(ivs, x, margin):
+    """x inside one interval by more than ``margin`` (None: outside all by more than margin)."""
+    for lo, hi in ivs:
+        if lo + margin < x and (hi is None or x < hi - margin):
+            return True
+    if all(x < lo - margin or (hi is not None and x > hi + margin) for lo, hi in ivs):
+        return False
+    return None                                  # within margin of an edge: not tested
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("T", [0.0, 10.0])
+def test_linear_verdicts_agree_with_the_bisected_intervals(dual, T):
+    """At every lambda of a 200..800 grid, linear_at's stable flags are what the stable intervals
+    (stability.boundaries, scanned and bisected to 1e-4) say, away from the edges (5 lambda)."""
+    from flutterquell.harness import do_no_harm, stability
+    b = stability.boundaries(dual, T)
+    n = 0
+    for lam in np.linspace(200.0, 800.0, 9):
+        lin = do_no_harm.linear_at(dual, lam, T)
+        for k in ("open", "active", "passive"):
+            want = _inside(b[f"stable_lambda_{k}"], lam, 5.0)
+            if want is not None:
+                assert lin[f"{k}_stable"] is want, (k, lam, T, lin, b[f"stable_lambda_{k}"])
+                assert (lin[f"{k}_radius"] < 1.0) is want    # the radius says the same as the flag
+                n += 1
+    assert n >= 20
+
+
+def test_active_radius_at_the_design_point_is_the_designed_poles(dual):
+    """At the design point the law's loop has the LQR and estimator poles (separation principle):
+    linear_at's radius is the largest designed pole's modulus, to the 1e-6 of the pole match."""
+    from flutterquell.harness import do_no_harm
+    a = dual.design["active"]
+    poles = [complex(*p) for p in a["lqr"]["poles"]] + [complex(*p) for p in a["observer"]["poles"]]
+    lin = do_no_harm.linear_at(dual, dual.lam, dual.T_case)
+    assert lin["active_radius"] == pytest.approx(max(abs(p) for p in poles), abs=1e-6)
+
+
+def test_a_fixed_law_and_a_one_point_schedule_are_the_same_law(dual):
+    """A schedule whose every grid point carries the design's own tables is the fixed law:
+    law_at gives the same closed loop anywhere (interpolating equal tables is exact to rounding)."""
+    from flutterquell.harness import do_no_harm, stability
+    a = dual.design["active"]
+    dm = a["discrete_model"]
+    tab = {"A": dm["A"], "B": dm["B"], "C": dm["C"], "D": dm["D"], "K": a["lqr"]["K"], "M": a["observer"]["M"],
+           "y_offset": [0.0] * len(dm["C"])}
+    sch = {"lambda": {"lo": 200.0, "hi": 800.0, "n": 2}, "temperature": {"lo": 0.0, "hi": 10.0, "n": 2},
+           "points": [tab] * 4, "robust_index": 0}
+    fixed = stability.Law.from_design(dual.design)
+    got = do_no_harm.law_at({**dual.design, "schedule": sch}, 437.0, 3.0)
+    for x, y in zip((fixed.K, fixed.M, fixed.Ad, fixed.Bd, fixed.C, fixed.D),
+                    (got.K, got.M, got.Ad, got.Bd, got.C, got.D), strict=True):
+        assert np.max(np.abs(x - y)) <= 1e-12 * max(1.0, np.max(np.abs(x)))
+
+
+def _o(state, amp, **kw):
+    return {"state": state, "amplitude_w_over_h": amp, **kw}
+
+
+@pytest.mark.parametrize("unc, law, lin, want", [
+    (_o("decay", 1e-9), _o("decay", 1e-10), {"open_stable": True, "active_stable": True}, "ok"),
+    (_o("decay", 1e-9), _o("lco", 0.26), {"open_stable": True, "active_stable": False}, "destabilises"),
+    # the firmware run decays in its window but the linear loop is unstable: still harm
+    (_o("decay", 1e-9), _o("decay", 1e-12), {"open_stable": True, "active_stable": False}, "destabilises"),
+    (_o("lco", 0.905), _o("lco", 1.131, within_authority=True), {"open_stable": False}, "worse"),
+    (_o("lco", 0.905), _o("lco", 1.131, within_authority=False), {"open_stable": False},
+     "worse, beyond authority"),
+    (_o("lco", 1.088), _o("lco", 1.122), {"open_stable": False}, "worse"),        # passive: 3.1 % > 2 %
+    (_o("lco", 1.088), _o("lco", 1.100), {"open_stable": False}, "ok"),           # 1.1 % < 2 %
+    (_o("lco", 0.3), _o("divergent", None), {"open_stable": False}, "worse"),
+])
+def test_judge(unc, law, lin, want):
+    """The issue's own cases: λ 200 at 10 K (an lco where the panel decays), λ 600 (active 1.131
+    against 0.905), λ 800 (passive 1.122 against 1.088)."""
+    from flutterquell.harness import do_no_harm
+    mode = "active" if "active_stable" in lin or "within_authority" in law else "passive"
+    got = do_no_harm.judge(unc, law, mode, {"passive_stable": None, "active_stable": None, **lin})
+    assert got["do_no_harm"] == want
+    assert (got["do_no_harm_reason"] is None) == (want == "ok")
+
+
+def test_summary_counts_failures_only():
+    from flutterquell.harness import do_no_harm
+    pts = [{"lambda": 1.0, "temperature": 0.0, "mode": "active", "do_no_harm": v, "do_no_harm_reason": "r"}
+           for v in ("ok", "destabilises", "worse", "worse, beyond authority")]
+    pts.append({"lambda": 1.0, "temperature": 0.0, "mode": "uncontrolled"})
+    s = do_no_harm.summary(pts)
+    assert s["failures"] == 2 and len(s["failing_points"]) == 2
+    assert s["counts"] == {"active": {"ok": 1, "destabilises": 1, "worse": 1, "worse, beyond authority": 1}}
+
+
+@pytest.mark.parametrize("point, message", [
+    (dict(state="decay", growing=True), "growing"),
+    (dict(state="decay", growth_per_cycle=1.0005, verdict_method="trend"), "fitted growth"),
+    (dict(state="decay", verdict_method="linear", linear_radius=1.00055), "linear radius"),
+    (dict(state="lco", verdict_method="linear", linear_radius=0.99), "linear radius"),
+    (dict(state="divergent", amplitude_w_over_h=1.0), "divergent"),
+    (dict(state="stable"), "not one of"),
+])
+def test_check_point_refuses_a_state_that_contradicts_its_growth(point, message):
+    """λ 200, T 0 of the issue: 'decay' at a linear radius of 1.00055 is refused, as is any
+    decay that grows; a consistent point passes."""
+    from flutterquell.design.response import ResponseBug
+    from flutterquell.harness.envelope import check_point
+    base = {"lambda": 200.0, "temperature": 0.0, "mode": "active", "amplitude_w_over_h": 1e-8}
+    with pytest.raises(ResponseBug, match=message):
+        check_point({**base, **point})
+    check_point({**base, "state": "lco", "growing": True, "growth_per_cycle": 1.0005, "verdict_method": "trend"})
+    check_point({**base, "state": "decay", "growth_per_cycle": 0.9, "verdict_method": "trend"})
+
+
+def test_design_point_is_a_grid_node():
+    from flutterquell.harness.envelope import with_point
+    g = np.linspace(200.0, 800.0, 9)
+    assert list(with_point(g, 400.0)) == sorted([*g, 400.0])      # exact: inserted as given, sorted
+    assert len(with_point(g, 425.0)) == 9                         # exact: already a node (linspace)
+    assert len(with_point(g, 900.0)) == 9                         # outside: the box is the user's
