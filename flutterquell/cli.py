@@ -365,6 +365,9 @@ def _run_steps(case, out: Path, args) -> tuple[dict, dict | None]:
                 summary = workflow.robustness_step(step, out, args.campaign)
                 if step == "campaign" and isinstance(summary, dict):
                     results = {**results, "campaign_errors": int(summary.get("errors") or 0)}
+                if step == "envelope" and isinstance(summary, dict):
+                    from flutterquell.harness.envelope import failed as envelope_failed
+                    results = {**results, "envelope_failed": envelope_failed(summary)}
             else:
                 workflow.report_step(out)
         except (FlutterquellError, ValueError, RuntimeError, OSError) as e:
@@ -401,13 +404,15 @@ def _cmd_run(args) -> int:
         if other and not bad:
             print(f"note: over budget in a type this run does not deploy (--type {args.type}): "
                   + "; ".join(other))
+    for b in results.get("envelope_failed") or []:
+        print(f"envelope ({out / 'envelope'}): {b} (see the report)")
     print(f"report:   {out / 'report' / 'report.html'} (and report.pdf)")
     print(f"firmware: {out / 'firmware'}")
     if results.get("campaign_errors"):          # as `flutterquell campaign`: unevaluable samples are exit 3
         print(f"error: campaign: {results['campaign_errors']} sample(s) could not be evaluated (their 'error' is "
               f"in {out / 'campaign' / 'samples.jsonl'}; not counted as failures)", file=sys.stderr)
         return 3
-    return EXIT_CHECK_FAILED if failed or bad else 0
+    return EXIT_CHECK_FAILED if failed or bad or results.get("envelope_failed") else 0
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -141,3 +141,54 @@ def test_design_point_is_a_grid_node():
     assert list(with_point(g, 400.0)) == sorted([*g, 400.0])      # exact: inserted as given, sorted
     assert len(with_point(g, 425.0)) == 9                         # exact: already a node (linspace)
     assert len(with_point(g, 900.0)) == 9                         # outside: the box is the user's
+
+
+def _res(failures: int, agrees: bool = True) -> dict:
+    pts = [{"lambda": 200.0, "temperature": 0.0, "mode": "active", "do_no_harm": "destabilises",
+            "do_no_harm_reason": "r"}] * failures
+    from flutterquell.harness import do_no_harm
+    return {"do_no_harm": do_no_harm.summary(pts),
+            "design": {"sil_agreement": {"modes": {"active": {"envelope": "lco", "sil": "decay", "agrees": agrees}},
+                                         "agrees": agrees}}}
+
+
+@pytest.mark.parametrize("failures, agrees, status", [(0, True, 0), (2, True, 1), (0, False, 1)])
+def test_envelope_exit_status_reflects_do_no_harm(tmp_path, monkeypatch, capsys, failures, agrees, status):
+    """`flutterquell envelope` exits 1 (after writing) when a point does harm or the design point
+    disagrees with SIL, 0 otherwise; each reason on a `not passed:` line."""
+    from flutterquell.cli import main
+    from flutterquell.harness import envelope
+    monkeypatch.setattr(envelope, "run", lambda *a, **k: _res(failures, agrees))
+    monkeypatch.setattr(envelope, "format_table", lambda res: "table")
+    assert main(["envelope", str(tmp_path)]) == status
+    err = capsys.readouterr().err
+    assert ("do no harm: 2 point(s)" in err) == (failures == 2)
+    assert ("design point disagrees with SIL: active lco (SIL decay)" in err) == (not agrees)
+
+
+@pytest.mark.slow
+def test_envelope_points_carry_do_no_harm(tmp_path):
+    """On the tiny case (its design point inserted into the grid), every law point carries a
+    do-no-harm verdict consistent with its own linear flag and state, the summary counts the
+    failing ones, and the design point's states are those of SIL's nominal scenarios."""
+    from flutterquell.cli import main
+    from flutterquell.harness import do_no_harm, envelope
+
+    from tests.envelope_helpers import make_tiny
+    d = make_tiny(tmp_path / "tiny")
+    assert main(["sil", str(d), "--quick"]) in (0, 1)           # sil/results.json, pass or fail
+    res = envelope.run(d, "150:300:2", "0:4:2", n_workers=2, progress=False)
+    assert 230.0 in res["lambda"]                                 # exact: the design lambda, inserted
+    law_pts = [p for p in res["points"] if p["mode"] in do_no_harm.LAWS]
+    assert law_pts and all(p["do_no_harm"] in do_no_harm.VERDICTS for p in law_pts)
+    unc = {(p["lambda"], p["temperature"]): p for p in res["points"] if p["mode"] == "uncontrolled"}
+    for p in law_pts:
+        u = unc[(p["lambda"], p["temperature"])]
+        if u["state"] == "decay" and p["state"] != "decay":
+            assert p["do_no_harm"] == "destabilises"
+        if u["linear_stable"] and p["linear_stable"] is False:
+            assert p["do_no_harm"] == "destabilises"
+        assert (p["linear_radius"] < 1.0) == p["linear_stable"] or abs(p["linear_radius"] - 1.0) < 1e-9
+    assert res["do_no_harm"]["failures"] == sum(p["do_no_harm"] in do_no_harm.FAILURES for p in law_pts)
+    ag = res["design"]["sil_agreement"]                         # the star's cell is SIL's outcome
+    assert set(ag["modes"]) == {"uncontrolled", "active", "passive"} and ag["agrees"], ag

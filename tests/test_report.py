@@ -404,6 +404,42 @@ def test_envelope_section_shows_maps_margins_and_campaign(run_dir, tmp_path):
         _blocks(d)
 
 
+def test_envelope_section_shows_do_no_harm(run_dir, tmp_path):
+    """Issue 30: the do-no-harm counts, the failing points, their marks on the law's map, the
+    design point against SIL; an envelope of another design.json is not shown."""
+    import json
+
+    from flutterquell.harness import do_no_harm
+    d = _copy_run(run_dir, tmp_path / "run")
+    env = _envelope_json()
+    for p in env["points"]:
+        if p["mode"] != "uncontrolled":
+            p["do_no_harm"] = "ok"
+    bad = next(p for p in env["points"] if p["mode"] == "active" and p["lambda"] == 200.0)
+    bad.update(state="lco", do_no_harm="destabilises", do_no_harm_reason="the uncontrolled panel decays")
+    env["do_no_harm"] = do_no_harm.summary(env["points"])
+    env["design"]["sil_agreement"] = {"modes": {"active": {"envelope": "decay", "sil": "decay", "agrees": True}},
+                                      "agrees": True}
+    (d / "envelope").mkdir()
+    (d / "envelope" / "envelope.json").write_text(json.dumps(env))
+    secs, _ = _blocks(d)
+    tabs = _tables(secs["envelope"])
+    counts = {r[0]: r[1:] for r in tabs["Do no harm over the grid (points)"].rows}
+    assert counts["active"] == ["5", "1", "0", "0"] and counts["passive"] == ["6", "0", "0", "0"]
+    assert tabs["Points where a law does harm"].rows == [["200", "0", "active", "destabilises",
+                                                          "the uncontrolled panel decays"]]
+    assert "Design point against SIL: active decay (SIL decay)." in _notes(secs["envelope"])
+    fig = next(f for f in secs["envelope"].figures() if f.title.startswith("Flight envelope"))
+    marks = [ln for ax in fig.figure.axes for ln in ax.get_lines() if ln.get_label() == "do no harm: destabilises"]
+    assert len(marks) == 1 and list(marks[0].get_xdata()) == [200.0]      # exact: the grid value
+    key = dict(tuple(r) for r in _tables(secs["summary"])["Key numbers"].rows)
+    assert key["envelope: points where a law does harm"] == "1 of 12 law points"
+    env["design_sha256"] = "0" * 64
+    (d / "envelope" / "envelope.json").write_text(json.dumps(env))
+    secs, _ = _blocks(d)
+    assert "not for this design.json" in _notes(secs["envelope"]) and not secs["envelope"].figures()
+
+
 def test_paper_side_by_side(run_dir):
     """Figure index (Fig. 1 .. Fig. 17), Fig. 8 from the verification run, LQR sweep and its cost, GA, trend."""
     import json
@@ -415,8 +451,11 @@ def test_paper_side_by_side(run_dir):
     assert all(r[2] != "none" or r[3] for r in idx.rows)            # ours, or the reason we have none
     titles = [f.title for f in ps.figures()]
     for want in ("Limit cycle at short circuit (cf. paper Fig. 8)", "LQR weight sweep", "GA patch layout",
-                 "Temperature trend", "The paper cases at a glance"):
+                 "Active against passive at a glance"):
         assert any(t.startswith(want) for t in titles), (want, titles)
+    # issue 30: no trend.json in the run folder, so no trend (the checkout's docs/ are not read)
+    assert not any(t.startswith("Temperature trend") for t in titles)
+    assert "Temperature trend (cf. paper Figs. 14-17): not run (no trend.json in the run folder" in _notes(ps)
     # the cost table reads the sweep's own rows: chosen r and the row nearest r = 1
     sw = json.loads((run_dir / "design.json").read_text())["lqr_sweep"]
     chosen = next(x for x in sw["rows"] if x["r"] == sw["default"]["r"])
@@ -435,8 +474,6 @@ def test_ga_provenance_from_the_run_folder(run_dir, tmp_path, monkeypatch):
     """The GA section reads design.json ``placement`` (method, seed, fitness), never the checkout's docs/."""
     import json
 
-    from flutterquell.report.sections import paper_side
-    monkeypatch.setattr(paper_side, "REPO", tmp_path / "no-checkout")      # no docs/ to fall back on
     pl = json.loads((run_dir / "design.json").read_text())["placement"]
     assert pl["method"] == "ga" and pl["seed"] == 0 and pl["committed"] is True
     secs, _ = _blocks(run_dir)
@@ -455,6 +492,56 @@ def test_ga_provenance_from_the_run_folder(run_dir, tmp_path, monkeypatch):
     (d / "design.json").write_text(json.dumps(design))
     secs, _ = _blocks(d)
     assert "GA placement: not used" in _notes(secs["paper_side"])
+
+
+def test_report_reads_only_the_run_folder(run_dir, tmp_path):
+    """Issue 30: the trend is drawn from the run folder's trend.json and nothing else; the
+    report's sources never name the checkout (docs/, firmware_c/generated/)."""
+    import inspect
+
+    from flutterquell.report import inputs
+    from flutterquell.report.sections import paper_side
+    for mod in (paper_side, inputs):
+        src = inspect.getsource(mod)
+        assert "firmware_c" not in src and "__file__" not in src and "trend_" not in src
+    d = _copy_run(run_dir, tmp_path / "run", ("design.json", "analysis.json", "design_verification.npz"))
+    shutil.copy(Path(__file__).resolve().parent.parent / "docs" / "trend_paper-thermal-20.json", d / "trend.json")
+    secs, _ = _blocks(d)
+    fig = next(f for f in secs["paper_side"].figures() if f.title.startswith("Temperature trend"))
+    assert "trend.json of this run folder" in fig.caption
+    assert "trend.json" in dict(load_read(d))
+
+
+def load_read(d: Path) -> list:
+    from flutterquell.report.inputs import load
+    return load(d).read
+
+
+def test_report_records_its_inputs_and_says_when_stale(run_dir, tmp_path, capsys):
+    """report/inputs.json holds the sha256 of every input; a result written, changed or removed
+    after the report makes `report --check` name it and exit 1; rewriting the report clears it."""
+    import hashlib
+    import json
+
+    from flutterquell.report.freshness import stale
+    d = _copy_run(run_dir, tmp_path / "run", ("design.json", "analysis.json", "design_verification.npz"))
+    assert stale(d) is None                                   # no report yet
+    assert main(["report", str(d), "--check"]) == 1
+    write_report(d)
+    rec = json.loads((d / "report" / "inputs.json").read_text())["inputs"]
+    assert rec["design.json"]["sha256"] == hashlib.sha256((d / "design.json").read_bytes()).hexdigest()
+    assert rec["envelope/envelope.json"] is None
+    assert stale(d) == []
+    capsys.readouterr()
+    assert main(["report", str(d), "--check"]) == 0 and "up to date" in capsys.readouterr().out
+    (d / "envelope").mkdir()
+    (d / "envelope" / "envelope.json").write_text(json.dumps(_envelope_json()))
+    (d / "design_verification.npz").unlink()
+    assert stale(d) == [("design_verification.npz", "removed"), ("envelope/envelope.json", "written")]
+    assert main(["report", str(d), "--check"]) == 1
+    assert "envelope/envelope.json (written since)" in capsys.readouterr().out
+    from flutterquell.report.freshness import refresh
+    assert refresh(d, out=lambda m: None) and stale(d) == []
 
 
 def test_time_axis_tau(run_dir, tmp_path):
