@@ -75,6 +75,8 @@ def point_outcomes(p: dict, lam: float, T: float, time_scale: float = 1.0, modes
     linear verdict of its loop and, for a law, its do-no-harm verdict (:mod:`harness.do_no_harm`)
     (a Dask task; ``loop_engine``: "c" the compiled loop, "python" the numpy one)."""
     nominal, fw = cluster.materialise(p)
+    if hasattr(fw, "set_operating_point"):      # a scheduled firmware: the point, frozen (as do_no_harm.law_at)
+        fw.set_operating_point(float(lam), float(T))
     s = operating_point.setup_at(nominal.setup, lam, T)
     sc = suppression.scenario(s, nominal.Ts)
     t_on, t_end = sc.t_on * time_scale, sc.t_end * time_scale

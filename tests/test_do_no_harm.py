@@ -62,21 +62,27 @@ def test_active_radius_at_the_design_point_is_the_designed_poles(dual):
     assert lin["active_radius"] == pytest.approx(max(abs(p) for p in poles), abs=1e-6)
 
 
-def test_a_fixed_law_and_a_one_point_schedule_are_the_same_law(dual):
-    """A schedule whose every grid point carries the design's own tables is the fixed law:
-    law_at gives the same closed loop anywhere (interpolating equal tables is exact to rounding)."""
+def test_law_at_follows_the_schedule(dual):
+    """A 2 x 2 schedule whose grid point k carries the design's gains x (1 + 0.1 k): at a node
+    law_at gives that node's gains, at the centre their mean (bilinear weights 1/4 by hand),
+    and the plant tables, equal at every node, are the design's; without a schedule, the fixed law."""
     from flutterquell.harness import do_no_harm, stability
     a = dual.design["active"]
     dm = a["discrete_model"]
-    tab = {"A": dm["A"], "B": dm["B"], "C": dm["C"], "D": dm["D"], "K": a["lqr"]["K"], "M": a["observer"]["M"],
-           "y_offset": [0.0] * len(dm["C"])}
+    K = np.asarray(a["lqr"]["K"], float)
+    tab = lambda k: {"A": dm["A"], "B": dm["B"], "C": dm["C"], "D": dm["D"], "K": (K * (1 + 0.1 * k)).tolist(),
+                     "M": a["observer"]["M"], "y_offset": [0.0] * len(dm["C"])}
     sch = {"lambda": {"lo": 200.0, "hi": 800.0, "n": 2}, "temperature": {"lo": 0.0, "hi": 10.0, "n": 2},
-           "points": [tab] * 4, "robust_index": 0}
+           "points": [tab(k) for k in range(4)], "robust_index": 0}        # k = i_lambda * n_T + j_T
+    d = {**dual.design, "schedule": sch}
     fixed = stability.Law.from_design(dual.design)
-    got = do_no_harm.law_at({**dual.design, "schedule": sch}, 437.0, 3.0)
-    for x, y in zip((fixed.K, fixed.M, fixed.Ad, fixed.Bd, fixed.C, fixed.D),
-                    (got.K, got.M, got.Ad, got.Bd, got.C, got.D), strict=True):
-        assert np.max(np.abs(x - y)) <= 1e-12 * max(1.0, np.max(np.abs(x)))
+    for lam, T, factor in ((200.0, 0.0, 1.0), (200.0, 10.0, 1.1), (800.0, 0.0, 1.2), (800.0, 10.0, 1.3),
+                           (500.0, 5.0, 1.15)):
+        got = do_no_harm.law_at(d, lam, T)
+        assert np.max(np.abs(got.K - factor * K)) <= 1e-12 * np.max(np.abs(K)), (lam, T)
+        assert np.max(np.abs(got.Ad - fixed.Ad)) <= 1e-12 * np.max(np.abs(fixed.Ad))
+    # exact: no schedule, so both read the same design.json lists
+    assert np.array_equal(do_no_harm.law_at(dual.design, 500.0, 5.0).K, fixed.K)
 
 
 def _o(state, amp, **kw):
@@ -138,9 +144,9 @@ def test_check_point_refuses_a_state_that_contradicts_its_growth(point, message)
 def test_design_point_is_a_grid_node():
     from flutterquell.harness.envelope import with_point
     g = np.linspace(200.0, 800.0, 9)
-    assert list(with_point(g, 400.0)) == sorted([*g, 400.0])      # exact: inserted as given, sorted
-    assert len(with_point(g, 425.0)) == 9                         # exact: already a node (linspace)
-    assert len(with_point(g, 900.0)) == 9                         # outside: the box is the user's
+    # exact: inserted as given and sorted; 425 is a node of the linspace; 900 is outside the box
+    assert list(with_point(g, 400.0)) == sorted([*g, 400.0])
+    assert len(with_point(g, 425.0)) == 9 and len(with_point(g, 900.0)) == 9
 
 
 def _res(failures: int, agrees: bool = True) -> dict:
