@@ -40,7 +40,8 @@ class PaperValue:
     """One number quoted by the paper.
 
     ``key`` names the quantity (stable, used to find our matching number), ``value`` is in
-    ``unit`` (SI except °C and %), ``source`` is the figure, table or section of the paper,
+    ``unit`` (SI except %; the paper's temperatures are amplitudes, differences, so its °C are
+K here: temperatures are in K throughout the tool), ``source`` is the figure, table or section of the paper,
     ``note`` how we read it (e.g. an OCR slip).
     """
 
@@ -57,8 +58,8 @@ _R_NOTE = "printed as kΩ in the OCR text, read as Ω"
 # --- The panel (Sec. VI, Numerical Results) ------------------------------------------------
 LAMBDA_CR = PaperValue("lambda_cr", "λcr, flutter boundary", 205.0, "", "Sec. VI (text)",
                        "paper: bare panel; ours: full model with the patches bonded (short circuit)")
-T0_CR_SINE = PaperValue("T0_cr_sine", "T0,cr, sine-temperature buckling", 19.07, "°C", "Sec. VI (text)",
-                        "ours: with the patches")
+T0_CR_SINE = PaperValue("T0_cr_sine", "T0,cr, sine-temperature buckling", 19.07, "K", "Sec. VI (text)",
+                        "ours: with the patches; the paper's 19.07 °C is an amplitude, the same in K")
 F11_HZ = PaperValue("f11_hz", "f(1,1), first natural frequency", 64.07, "Hz", "Sec. VI (text), patch of Fig. 3",
                     "ours: with the patches, short circuit, unheated")
 MU_OVER_MACH = PaperValue("mu_over_mach", "aerodynamic damping μ/M", 0.01, "", "Sec. VI (text)")
@@ -77,9 +78,9 @@ R1_DUAL = PaperValue("shunt_R_11", "shunt R1, mode (1,1)", 1653.0, "Ω", "Figs. 
 R2_DUAL = PaperValue("shunt_R_21", "shunt R2, mode (2,1)", 787.0, "Ω", "Figs. 13, 15 and 17", _R_NOTE)
 
 # --- Passive suppression of the heated panel, λ = 250 (Figs. 15 and 17) --------------------
-PASSIVE_REDUCTION_T20 = PaperValue("passive_reduction_percent", "passive peak reduction, T0 = 20 °C",
+PASSIVE_REDUCTION_T20 = PaperValue("passive_reduction_percent", "passive peak reduction, T0 = 20 K",
                                    60.0, "%", "Fig. 15 and its text ('about 60 %')")
-PASSIVE_REDUCTION_T30 = PaperValue("passive_reduction_percent", "passive peak reduction, T0 = 30 °C",
+PASSIVE_REDUCTION_T30 = PaperValue("passive_reduction_percent", "passive peak reduction, T0 = 30 K",
                                    30.0, "%", "Fig. 17 and its text ('about 30 %')")
 
 PANEL_VALUES = (LAMBDA_CR, T0_CR_SINE, F11_HZ)
