@@ -77,7 +77,7 @@ def plant_class(engine: str = "c"):
         return ReducedPlant
     if engine != "c":
         raise ValueError(f"engine must be 'c' or 'python', got {engine!r}")
-    from flutterquell.harness.cplant import CPlant
+    from flutterquell.harness.plant.cplant import CPlant
     return CPlant
 
 
@@ -158,7 +158,8 @@ def sil_step(out: Path, quick: bool = False, progress=None, engine: str = "c") -
 
     Refuses (exit 2) firmware that is not the design's (manifest hash) and an unwritable
     folder before running anything. ``engine="c"``: the compiled plant and loop with the firmware
-    linked in (default); ``"python"``: the numpy plant calling the firmware through cffi."""
+    linked in (default); ``"python"``: the numpy loop calling the firmware through cffi, stepping
+    the same compiled plant (so both engines agree bit for bit)."""
     from flutterquell.design import design_file
     from flutterquell.design.run_folder import check_output_path
     from flutterquell.harness import build, consistency, sil
@@ -230,7 +231,7 @@ def robustness_step(step: str, out: Path, samples: int = 0) -> dict:
         nom = operating_point.load_nominal(out)
         (l0, l1, _), (t0, t1, _) = envelope.default_grids(nom)
         return envelope.run(out, f"{l0}:{l1}:5", f"{t0}:{t1}:2", progress=False)
-    from flutterquell.harness import campaign
+    from flutterquell.harness.campaign import runner as campaign
     return campaign.run(out, samples, 0, progress=False)
 
 
