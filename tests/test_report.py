@@ -436,8 +436,13 @@ def test_envelope_section_shows_do_no_harm(run_dir, tmp_path):
     assert key["envelope: points where a law does harm"] == "1 of 12 law points"
     env["design_sha256"] = "0" * 64
     (d / "envelope" / "envelope.json").write_text(json.dumps(env))
+    (d / "campaign").mkdir()
+    (d / "campaign" / "summary.json").write_text(json.dumps(_campaign_json()))
+    (d / "campaign" / "campaign.json").write_text(json.dumps({"design_sha256": "1" * 64}))
     secs, _ = _blocks(d)
-    assert "not for this design.json" in _notes(secs["envelope"]) and not secs["envelope"].figures()
+    notes = _notes(secs["envelope"])
+    assert "Envelope: not shown" in notes and "Robustness campaign: not shown" in notes
+    assert not secs["envelope"].figures()
 
 
 def test_paper_side_by_side(run_dir):

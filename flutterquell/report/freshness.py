@@ -20,7 +20,7 @@ RECORD = "inputs.json"
 SCHEMA = "flutterquell.report_inputs/1"
 WATCHED = ("design.json", "analysis.json", "design_verification.npz", "sil/results.json", "sil/histories.npz",
            "pil/results.json", "firmware_eval.json", "envelope/envelope.json", "campaign/summary.json",
-           "trend.json")
+           "campaign/campaign.json", "trend.json")
 """Every input the report reads (relative to the run folder)."""
 
 

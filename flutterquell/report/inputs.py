@@ -46,6 +46,7 @@ class RunInputs:
     envelope: dict | None = None                 # envelope/envelope.json
     campaign: dict | None = None                 # campaign/summary.json
     trend: dict | None = None                    # trend.json (python -m flutterquell.design.trend)
+    campaign_meta: dict | None = None            # campaign/campaign.json (seed, spec, design_sha256)
     time: str = "s"                              # time axis of the histories: "s" or "tau"
 
     @property
@@ -171,7 +172,7 @@ def _parse_case_echo(design: dict) -> dict | None:
 
 def _load_envelope_and_campaign(inp: RunInputs) -> None:
     for attr, rel in (("envelope", "envelope/envelope.json"), ("campaign", "campaign/summary.json"),
-                      ("trend", "trend.json")):
+                      ("campaign_meta", "campaign/campaign.json"), ("trend", "trend.json")):
         p = inp.run_dir / rel
         obj = _read_json(p, False)
         if obj is None:

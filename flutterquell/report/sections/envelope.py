@@ -150,10 +150,15 @@ def campaign_rows(summary: dict) -> list:
     return rows
 
 
-def _campaign_blocks(summary: dict | None, where) -> list:
+def _campaign_blocks(summary: dict | None, where, meta: dict | None = None, design_sha256: str | None = None) -> list:
     if summary is None:
         return [Para("Robustness campaign: not run (no campaign/summary.json; "
                      "`flutterquell campaign DIR --samples N` writes it).", "note")]
+    rec = (meta or {}).get("design_sha256")
+    if rec is not None and design_sha256 is not None and rec != design_sha256:
+        return [Para(f"Robustness campaign: not shown: its samples were made for design sha256 {rec}, not for "
+                     f"this design.json ({design_sha256}); rerun `flutterquell campaign DIR` in a new folder.",
+                     "note")]
     blocks = [Table("Monte-Carlo robustness campaign", ["item", "value"], campaign_rows(summary),
                     note="Each sample perturbs the structure, the components, the sensors and the flight point; "
                          "the nominal firmware is kept (no sample re-designs it).")]
@@ -172,7 +177,8 @@ def build(inp: RunInputs) -> Section:
     """The Envelope and robustness section (maps, margins, boundaries, campaign), or "not run" notes."""
     s = Section("envelope", "Envelope and robustness")
     from flutterquell.harness.consistency import design_sha256
-    s.blocks.extend(_envelope_blocks(inp.envelope, inp.run_dir / "envelope" / "envelope.json",
-                                     design_sha256(inp.run_dir)))
-    s.blocks.extend(_campaign_blocks(inp.campaign, inp.run_dir / "campaign" / "summary.json"))
+    sha = design_sha256(inp.run_dir)
+    s.blocks.extend(_envelope_blocks(inp.envelope, inp.run_dir / "envelope" / "envelope.json", sha))
+    s.blocks.extend(_campaign_blocks(inp.campaign, inp.run_dir / "campaign" / "summary.json",
+                                     inp.campaign_meta, sha))
     return s
