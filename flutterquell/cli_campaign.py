@@ -94,7 +94,7 @@ def add_parsers(sub) -> None:
                    help="lambda grid (default 0.5..2 x the design lambda, 9 points)")
     s.add_argument("--temperature", default=None, metavar="LO:HI:N",
                    help="temperature amplitude grid, K (default 0..1.5 x the case's, or x buckling "
-                        "when unheated, 4 points)")
+                        "when unheated, 5 points); the design point is added to both grids")
     s.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="Dask scheduler (tcp://host:8786); default a local cluster on this machine's cores")
     s.add_argument("--json", action="store_true", help="print envelope.json")

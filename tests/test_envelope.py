@@ -110,10 +110,11 @@ def test_envelope_json_contract(tiny_dir, tmp_path):  # noqa: F811
         assert len(doc["linear"][k]) == 2
     assert set(doc["points"][0]) >= {"lambda", "temperature", "mode", "state", "amplitude_w_over_h",
                                      "max_command_ratio", "settling_cycles"}
+    # the design point (lambda 230, T 0) is inserted as a grid node (issue 30)
     assert sorted({(p["lambda"], p["temperature"], p["mode"]) for p in doc["points"]}) == sorted(
-        (a, t, m) for a in (200.0, 300.0) for t in (0.0, 4.0) for m in ("uncontrolled", "active", "passive"))
+        (a, t, m) for a in (200.0, 230.0, 300.0) for t in (0.0, 4.0) for m in ("uncontrolled", "active", "passive"))
     act = envelope.states(res, "active")
-    assert res["linear"]["lambda_cr_active"][0] < 300.0 and act[1, 0] != "decay"
+    assert res["linear"]["lambda_cr_active"][0] < 300.0 and act[2, 0] != "decay"
     # issue 26: every active point says whether any law within u_max stabilises it; the
     # single-point law's failure above its boundary at 300 is not for want of authority
     assert all(isinstance(p["within_authority"], bool) for p in doc["points"] if p["mode"] == "active")
