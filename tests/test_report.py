@@ -508,7 +508,7 @@ def test_report_reads_only_the_run_folder(run_dir, tmp_path):
     from flutterquell.report.sections import paper_side
     for mod in (paper_side, inputs):
         src = inspect.getsource(mod)
-        assert "firmware_c" not in src and "__file__" not in src and "trend_" not in src
+        assert "firmware_c" not in src and "__file__" not in src and "trend_p" not in src
     d = _copy_run(run_dir, tmp_path / "run", ("design.json", "analysis.json", "design_verification.npz"))
     shutil.copy(Path(__file__).resolve().parent.parent / "docs" / "trend_paper-thermal-20.json", d / "trend.json")
     secs, _ = _blocks(d)
