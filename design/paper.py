@@ -40,8 +40,8 @@ class PaperValue:
     """One number quoted by the paper.
 
     ``key`` names the quantity (stable, used to find our matching number), ``value`` is in
-    ``unit`` (SI except %; the paper's temperatures are amplitudes, differences, so its °C are
-K here: temperatures are in K throughout the tool), ``source`` is the figure, table or section of the paper,
+    ``unit`` (SI except %; the paper's temperatures are amplitudes, so its °C are K here, the
+    tool's one temperature unit), ``source`` is the figure, table or section of the paper,
     ``note`` how we read it (e.g. an OCR slip).
     """
 
