@@ -100,14 +100,14 @@ def test_paths_and_no_leftovers(report, run_dir):
 
 def test_figure_list(report):
     titles = report.figures
-    # 9 of the design + the paper side by side (Fig. 8 limit cycle, LQR sweep, GA layout, temperature
-    # trend, four-case comparison); no envelope or campaign in this folder, and no GA convergence:
-    # paper-dual's layout is a committed GA result, so this design ran no search
-    assert len(titles) == 14, titles
+    # 9 of the design + the paper side by side (Fig. 8 limit cycle, LQR sweep, GA layout, this run's
+    # active against passive); no trend.json, envelope or campaign in this folder, and no GA
+    # convergence: paper-dual's layout is a committed GA result, so this design ran no search
+    assert len(titles) == 13, titles
     for want in ("mesh", "Mode shapes", "versus λ, full model", "versus λ, reduced model",
                  "versus L", "versus R", "at the optimal R", "Active control", "Passive control",
                  "Limit cycle at short circuit", "LQR weight sweep", "GA patch layout",
-                 "Temperature trend", "The paper cases at a glance"):
+                 "Active against passive at a glance"):
         assert any(want in t for t in titles), (want, titles)
 
 
@@ -301,11 +301,11 @@ def test_optional_sections_and_main_report(run_dir, tmp_path, capsys):
         assert want in text, want
     assert "SIL: not run" not in text and "Firmware: not generated" not in text
     # mesh, modes, 2 x lambda, 3 x shunt, one SIL history (no verification npz here), and the paper side by
-    # side without Fig. 8 (no uncontrolled history): LQR sweep, GA layout (committed: no convergence), trend,
-    # comparison
-    assert len(p.imgs) == 12
+    # side without Fig. 8 (no uncontrolled history): LQR sweep, GA layout (committed: no convergence),
+    # this run's active against passive (no trend.json here: no trend)
+    assert len(p.imgs) == 11
     pages = _pdf_pages((d / "report" / "report.pdf").read_bytes())
-    assert pages >= 1 + 12
+    assert pages >= 1 + 11
 
 
 def test_peak_change_is_signed_once():
