@@ -216,6 +216,20 @@ class RenderContext(_Checked):
                               "current formats)")
     shunt_ranges: Lines = doc("initialiser lines of the shunt voltage full-scale ranges [V] (fixed: "
                               "in the voltage formats, int64)")
+    # gain schedule (codegen.render_schedule; a fixed-gain firmware: scheduled false, the rest empty)
+    scheduled: bool = doc("the law is gain-scheduled (design.json schedule): working tables in the state")
+    tab: str = doc("what precedes a working table's name in C: '<prefix>_' (static tables) or 's->' (scheduled)")
+    sched_tables: tuple[CoefficientTable, ...] = doc("the const grid tables <prefix>_G_* (one entry per grid point)")
+    sched_ncx: int = doc("stored columns of C (the union of every grid point's non-zero columns)")
+    sched_has_D: bool = doc("some grid point has a non-zero D (the D table is stored)")
+    sched_has_yoff: bool = doc("some grid point has a non-zero y_offset (the y_offset table is stored)")
+    sched_header: Lines = doc("controller.h lines: documentation and macros of the scheduling inputs")
+    sched_consts: Lines = doc("controller.c lines: the grid axes' lo, hi and scale constants")
+    schedule_json: str = doc("JSON: the manifest's schedule entry (grid, robust index, status bits), 'null' if none")
+    mac_schedule: int = doc("multiply-adds of one table load (bilinear blend of the working tables and K M)")
+    tv_sched: Lines = doc("test_vectors.h rows of the schedule cases: inputs, expected status and K")
+    tv_sched_n: str = doc("number of schedule cases, unsigned C literal")
+    tv_sched_point: Lines = doc("(lambda, temperature) of the test vectors' operating point, C literals")
     # operation counts
     mac_output: int = doc("multiply-adds of the controller's output half per step")
     mac_update: int = doc("multiply-adds of the controller's update half per step")
@@ -278,12 +292,14 @@ class FloatContext(RenderContext):
     sfx: str = doc("suffix of the fq_util.h helpers of the type ('_d' or '_f')")
     u_max: str = doc("command limit (dimensionless), C literal")
     zero: str = doc("0 as a C literal of the type")
+    one: str = doc("1 as a C literal of the type")
     innovation_expr: str = doc("C expression of the innovation of sensor i, (y - y_offset) - yp")
     yp_expr: str = doc("C expression of the predicted reading yp of sensor i (structural zeros left out)")
     prediction_expr: str = doc("C expression of the prediction of state j")
     a2_zero: bool = doc("every shunt biquad has a2 = 0 (the a2 term is left out)")
     tv_rtol: str = doc("relative tolerance of the test vectors, C literal")
     tv_u_max: str = doc("the command limit u_max (dimensionless), C literal, for the test runner")
+    tv_sched_tol: str = doc("absolute tolerance of the schedule cases' K entries, C literal")
 
     def __post_init__(self):
         super().__post_init__()
@@ -299,6 +315,7 @@ class FixedContext(RenderContext):
     patches: tuple[FixedPatchRow, ...] = doc("the patches, in command order, with their formats")
     shunts: tuple[FixedShuntRow, ...] = doc("the shunts, with integer coefficients and formats")
     ctl_tables: tuple[FixedCoefficientTable, ...] = doc("the controller's integer tables and shifts")
+    sched_tables: tuple[FixedCoefficientTable, ...] = doc("the const integer grid tables <prefix>_G_* (scheduled)")
     headroom_txt: str = doc("headroom factor of the formats over the measured signal ranges")
     input_headroom_txt: str = doc("least full scale of an input's format over its declared range")
     tv_u_ref: tuple[VectorRow, ...] = doc("double reference commands rounded to u's format [codes]")
@@ -307,6 +324,8 @@ class FixedContext(RenderContext):
     tv_u_max: Lines = doc("initialiser lines of the command limit per patch, in u's format [codes]")
     tv_valid: Lines = doc("initialiser lines of the in.valid sensor mask per step")
     tv_shunt_valid: Lines = doc("initialiser lines of the in.valid shunt-voltage mask per step")
+    sched_frac: int = doc("fixed point: fraction bits of the cell fractions (the weights have twice as many)")
+    sched_weight_bits: int = doc("fixed point: fraction bits of the four bilinear weights (they sum to 2^this)")
     ranges_text: str = doc("the signal_ranges.json text written beside the firmware", template=False)
 
     def __post_init__(self):

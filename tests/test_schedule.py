@@ -3,6 +3,7 @@ schedule is judged with, the bilinear interpolation with clipping, and the toler
 from __future__ import annotations
 
 import copy
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -203,14 +204,21 @@ def test_scheduled_design_holds_where_the_fixed_gain_law_fails(tiny_scheduled, t
 
 
 @pytest.mark.slow
-def test_codegen_refuses_a_scheduled_design_with_one_line(tiny_scheduled, tmp_path, capsys):
+def test_codegen_generates_a_scheduled_design(tiny_scheduled, tmp_path, capsys):
+    """A scheduled design is generated (it was refused before issue 26's firmware side): the
+    manifest lists the grid, and make test passes (tests/test_codegen_schedule.py has the rest)."""
+    import json
+    import subprocess
+
     from flutterquell.cli import main
     from flutterquell.design import design_file
     d, _ = tiny_scheduled
     (tmp_path / "design.json").write_text(design_file.dumps(d))
-    assert main(["codegen", str(tmp_path)]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "schedule: the design is gain-scheduled (3 x 2 grid points)" in err[0]
+    assert main(["codegen", str(tmp_path)]) == 0
+    man = json.loads((tmp_path / "firmware" / "manifest.json").read_text())
+    assert man["schedule"]["lambda"]["n"] == 3 and man["schedule"]["temperature_K"]["n"] == 2
+    r = subprocess.run(["make", "test"], cwd=tmp_path / "firmware", capture_output=True, text=True)
+    assert r.returncode == 0 and ", 0 failed," in r.stdout, r.stdout + r.stderr
 
 
 @pytest.mark.slow
@@ -252,3 +260,92 @@ def test_auto_grid_stops_when_the_finer_frozen_check_is_clean(tmp_path):
     assert v["auto"] and (len(sch.lambdas), len(sch.temps)) == schedule.AUTO_START
     assert v["grid"] == [9, 9] and v["stable"] == 81 and not v["unstable_within_authority"]
     assert sch.lambdas[0] == pytest.approx(115.0) and sch.lambdas[-1] == pytest.approx(460.0)
+
+
+@pytest.mark.slow
+def test_sil_ramps_run_the_generated_firmware(tiny_scheduled, tmp_path):
+    """The SIL suite's ramp-lambda / ramp-temperature on the scheduled firmware (double, cffi):
+    the scheduling input follows the ramp, and each verdict is the Python reference law's
+    (design.scheduled_law) on the same ramp; ramp-lambda holds. (ramp-temperature ends at 1.6 x
+    buckling, beyond this 3 x 2 grid's 1.5 x: both laws let the heated panel oscillate.)"""
+    from flutterquell.codegen.generate import generate
+    from flutterquell.design import design_file
+    from flutterquell.design.scheduled_law import ScheduledLaw
+    from flutterquell.harness import build, operating_point, ramp, sil
+    d, _ = tiny_scheduled
+    (tmp_path / "design.json").write_text(design_file.dumps(d))
+    fw = build.build(generate(tmp_path, "double"), cache_dir=tmp_path / "cache")
+    scen = {s.name: s for s in sil.ramp_scenarios(d, fw.controller())}
+    assert set(scen) == set(ramp.SCENARIOS)
+    nominal = operating_point.load_nominal(tmp_path)
+    for name, s in scen.items():
+        ref = ramp.run_nominal(nominal, ScheduledLaw(d["schedule"], d["active"]["u_max"]), name)
+        assert s.passed == ref["passed"], (name, s.extra, ref)
+        rec = s.to_json()
+        assert rec["criterion"] == sil.RAMP_CRITERION and rec["mode"] == "active"
+    assert scen["ramp-lambda"].passed
+    assert sil.ramp_scenarios({**d, "schedule": None}, fw.controller()) == []
+
+
+@pytest.mark.slow
+def test_both_engines_give_the_scheduled_firmware_the_operating_point(tiny_scheduled, tmp_path):
+    """At an off-design point (lambda 1.5 x the design's, T 0.6 x buckling) the compiled loop (the
+    glue's fqg_schedule) and the numpy loop (Controller.set_operating_point) run the scheduled
+    firmware identically, bit for bit (the python engine steps the same compiled plant), and not
+    as the robust set would: the scheduling input reached the firmware in both."""
+    import numpy as np
+
+    from flutterquell.codegen.generate import generate
+    from flutterquell.design import design_file
+    from flutterquell.harness import build, engine, operating_point
+    d, _ = tiny_scheduled
+    (tmp_path / "design.json").write_text(design_file.dumps(d))
+    fw = build.build(generate(tmp_path, "double"), cache_dir=tmp_path / "cache")
+    nominal = operating_point.load_nominal(tmp_path)
+    setup = operating_point.setup_at(nominal.setup, 1.5 * nominal.lam, 0.6 * nominal.T_buckling)
+    runs = {e: engine.run_loop("active", setup, nominal.Ts, 0.05, 0.1, firmware=fw, sensors=nominal.sensors,
+                               engine=e) for e in engine.ENGINES}
+    # exact: both engines do the same floating-point operations in the same order
+    np.testing.assert_array_equal(runs["c"].command, runs["python"].command)
+
+    class Robust:                       # the same firmware held on its robust set (invalid inputs)
+        def __init__(self):
+            self.c = fw.controller()
+
+        def reset(self):
+            self.c.set_operating_point(float("nan"), 0.0)
+            self.c.reset()
+
+        def step(self, y):
+            return self.c.step(y)
+    rob = engine.run_loop("active", setup, nominal.Ts, 0.05, 0.1, firmware=Robust(), sensors=nominal.sensors,
+                          engine="python")
+    assert not np.array_equal(rob.command, runs["python"].command)
+
+
+@pytest.fixture(scope="module")
+def single_scheduled(tmp_path_factory):
+    """paper-single scheduled on a 3 x 3 grid over its default envelope (about 15 min to design)."""
+    import json
+
+    from flutterquell.design import design_file
+    from flutterquell.design.case import load_case
+    from flutterquell.design.designer import design_case
+    src = (Path(__file__).resolve().parent.parent / "design" / "cases" / "paper-single.toml").read_text()
+    p = tmp_path_factory.mktemp("single") / "paper-single-sched.toml"
+    p.write_text(src + '\n[envelope]\ngrid = [3, 3]\nschedule = "scheduled"\n')
+    d, _ = design_case(load_case(str(p)), verify=False)
+    return json.loads(design_file.dumps(d))
+
+
+@pytest.mark.slow
+def test_paper_single_scheduled_firmware_passes_both_ramps(single_scheduled, tmp_path):
+    """paper-single, 3 x 3 grid, the float firmware (the M4F's type) in the SIL ramps: both hold."""
+    from flutterquell.codegen.generate import generate
+    from flutterquell.design import design_file
+    from flutterquell.harness import build, sil
+    (tmp_path / "design.json").write_text(design_file.dumps(single_scheduled))
+    fw = build.build(generate(tmp_path, "float"), cache_dir=tmp_path / "cache")
+    scen = sil.ramp_scenarios(single_scheduled, fw.controller())
+    assert [s.name for s in scen] == ["ramp-lambda", "ramp-temperature"]
+    assert all(s.passed for s in scen), [s.to_json() for s in scen]
