@@ -321,6 +321,15 @@ def _cmd_report(args) -> int:
     from flutterquell.harness.consistency import check_run_folder
     from flutterquell.report import main_report
     out = _run_dir(args.dir)
+    if args.check:
+        from flutterquell.report.freshness import describe, stale
+        items = stale(out)
+        if items is None:
+            print(f"{out}: no report with a record of its inputs (report/inputs.json); "
+                  f"`flutterquell report {out}` writes one")
+            return 1
+        print(f"{out}: report stale: {describe(items)}" if items else f"{out}: report up to date")
+        return 1 if items else 0
     with folder_lock(out):
         check_run_folder(out)                 # refuse results that are not this design's
         return main_report(out) if args.time is None else main_report(out, time=args.time)
@@ -356,6 +365,9 @@ def _run_steps(case, out: Path, args) -> tuple[dict, dict | None]:
                 summary = workflow.robustness_step(step, out, args.campaign)
                 if step == "campaign" and isinstance(summary, dict):
                     results = {**results, "campaign_errors": int(summary.get("errors") or 0)}
+                if step == "envelope" and isinstance(summary, dict):
+                    from flutterquell.harness.envelope import failed as envelope_failed
+                    results = {**results, "envelope_failed": envelope_failed(summary)}
             else:
                 workflow.report_step(out)
         except (FlutterquellError, ValueError, RuntimeError, OSError) as e:
@@ -392,6 +404,8 @@ def _cmd_run(args) -> int:
         if other and not bad:
             print(f"note: over budget in a type this run does not deploy (--type {args.type}): "
                   + "; ".join(other))
+    for b in results.get("envelope_failed") or []:
+        print(f"envelope ({out / 'envelope'}): {b} (see the report)")
     print(f"report:   {out / 'report' / 'report.html'} (and report.pdf)")
     print(f"firmware: {out / 'firmware'}")
     for line in workflow.next_steps(out, envelope=getattr(args, "envelope", False),
@@ -401,7 +415,7 @@ def _cmd_run(args) -> int:
         print(f"error: campaign: {results['campaign_errors']} sample(s) could not be evaluated (their 'error' is "
               f"in {out / 'campaign' / 'samples.jsonl'}; not counted as failures)", file=sys.stderr)
         return 3
-    return EXIT_CHECK_FAILED if failed or bad else 0
+    return EXIT_CHECK_FAILED if failed or bad or results.get("envelope_failed") else 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -470,6 +484,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--time", choices=("s", "tau"), default=None,
                    help="time axis of the time histories: seconds or the paper's tau = omega0 t "
                         "(default: the case's [report] time, else s)")
+    s.add_argument("--check", action="store_true",
+                   help="write nothing: say whether an input changed since the report (exit 1 if stale)")
     s.set_defaults(func=_cmd_report)
     s = sub.add_parser("run", help="analyze -> design -> codegen -> sil -> firmware -> report in one folder")
     s.add_argument("case", nargs="?", default="paper-single", help="case file or built-in name (default paper-single)")

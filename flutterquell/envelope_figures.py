@@ -70,6 +70,7 @@ def envelope_maps(env: dict):
                 x[[tl != "case" for tl in env["linear"]["open_thermal_load"]]] = np.nan   # flat panel's, not drawn
             ax.plot(x, T, color=c, ls=ls, lw=1.8, marker="o", ms=3, label=label)
         _lower_edges(ax, env["linear"], T)
+        _harm_marks(ax, env["points"], mode)
         d = env.get("design") or {}
         if d:
             ax.plot([d["lambda"]], [d["temperature"]], marker="*", ms=12, color="k", ls="none", label="design point")
@@ -108,6 +109,21 @@ def _lower_edges(ax, linear: dict, T: np.ndarray) -> None:
         if np.all(np.isnan(x)):
             continue
         ax.plot(x, T, color=c, ls=ls, lw=1.2, marker="v", ms=5, label=label)
+
+
+HARM_STYLE = {"destabilises": ("D", "k", "do no harm: destabilises"),
+              "worse": ("+", "k", "do no harm: worse than uncontrolled"),
+              "worse, beyond authority": ("+", "0.55", "worse, beyond authority")}
+"""Markers of the points where a law fails do-no-harm (envelope.json ``do_no_harm``)."""
+
+
+def _harm_marks(ax, points: list, mode: str) -> None:
+    """Mark, on a law's map, every point whose do-no-harm verdict is not "ok"."""
+    for v, (mk, c, label) in HARM_STYLE.items():
+        xy = [(p["lambda"], p["temperature"]) for p in points if p["mode"] == mode and p.get("do_no_harm") == v]
+        if xy:
+            x, y = zip(*xy, strict=True)
+            ax.plot(x, y, ls="none", marker=mk, ms=11, mew=2.2, color=c, mfc="none", label=label)
 
 
 def campaign_histogram(summary: dict):

@@ -142,10 +142,11 @@ def classify(t: np.ndarray, w: np.ndarray, linear_radius: float | None = None) -
     return response.check(response.classify(t, w, linear_radius=linear_radius), where="loop").state
 
 
-def outcome(result, diverged: str | None = None) -> dict:
+def outcome(result, diverged: str | None = None, linear_radius: float | None = None) -> dict:
     """State, residual oscillation (w/h, last 10 cycles), peak command ratio and settling cycles
     of a run after its switch-on (the whole run for ``uncontrolled``); a compiled run that
-    stopped divergent (``state == "divergent"``) is the ``divergent`` outcome."""
+    stopped divergent (``state == "divergent"``) is the ``divergent`` outcome. ``linear_radius``:
+    the spectral radius per sample of the run's linear loop, which decides a tiny response."""
     if diverged is None and result is not None and getattr(result, "state", "ok") == "divergent":
         diverged = f"{result.reason or 'divergent'} at t = {result.fail_t:.6g} s"
     if diverged is not None or result is None:
@@ -155,22 +156,24 @@ def outcome(result, diverged: str | None = None) -> dict:
     unc = result.mode == "uncontrolled"
     after = np.ones_like(t, bool) if unc else t >= result.t_on - 1e-12
     amp = float(result.metrics["controlled_amplitude_w_over_h"])
-    v = response.check(response.classify(t[after], w[after]), amp, where=f"{result.mode} run")
+    v = response.check(response.classify(t[after], w[after], linear_radius=linear_radius), amp,
+                       where=f"{result.mode} run")
     if v.state == "divergent":
         return outcome(None, f"|w/h| beyond {DIVERGENCE_W_OVER_H:g} or not finite")
     return {"state": v.state, "amplitude_w_over_h": amp, "growth_per_cycle": v.growth_per_cycle, "growing": v.growing,
-            "max_command_ratio": float(result.metrics["max_command_ratio"]),
+            "verdict_method": v.method, "max_command_ratio": float(result.metrics["max_command_ratio"]),
             "settling_cycles": None if unc else result.metrics.get("settling_cycles")}
 
 
-def run_outcome(mode, setup, Ts, t_on, t_end, **kw) -> tuple[dict, object]:
-    """:func:`run_loop` and its :func:`outcome`; a divergent run (a Newmark failure, a compiled
-    run stopped divergent) is a ``divergent`` outcome and no result."""
+def run_outcome(mode, setup, Ts, t_on, t_end, linear_radius: float | None = None, **kw) -> tuple[dict, object]:
+    """:func:`run_loop` and its :func:`outcome` (``linear_radius``: see :func:`outcome`); a
+    divergent run (a Newmark failure, a compiled run stopped divergent) is a ``divergent``
+    outcome and no result."""
     try:
         r = run_loop(mode, setup, Ts, t_on, t_end, **kw)
     except (NewmarkError, FloatingPointError, np.linalg.LinAlgError) as e:
         return outcome(None, f"{type(e).__name__}: {e}"), None
-    o = _with_status(mode, outcome(r), r)
+    o = _with_status(mode, outcome(r, linear_radius=linear_radius), r)
     return o, (None if o["state"] == "divergent" else r)
 
 
@@ -186,7 +189,7 @@ def _with_status(mode: str, o: dict, r) -> dict:
 def run_outcomes(mode: str, runs: list, firmware=None, sensors=None, engine: str = DEFAULT_ENGINE) -> list:
     """:func:`run_outcome` for several runs of one ``mode`` at once: ``runs`` is a list of dicts
     with ``setup``, ``Ts``, ``t_on``, ``t_end`` and optionally ``path``, ``ideal``, ``dropout``,
-    ``schedule`` (the scheduling inputs, as :func:`run_outcome`).
+    ``schedule`` (the scheduling inputs) and ``linear_radius`` (as :func:`run_outcome`).
 
     The compiled engine steps them together (:func:`harness.cloop.run_scenarios`: B firmware
     states and B plants, each run its own reduced model, flight condition and timing; runs with
@@ -198,7 +201,7 @@ def run_outcomes(mode: str, runs: list, firmware=None, sensors=None, engine: str
     if engine != "c" or not runs:
         return [run_outcome(mode, r["setup"], r["Ts"], r["t_on"], r["t_end"], firmware=firmware, sensors=sensors,
                             path=r.get("path"), ideal=r.get("ideal"), dropout=r.get("dropout"), engine=engine,
-                            schedule=r.get("schedule"))
+                            schedule=r.get("schedule"), linear_radius=r.get("linear_radius"))
                 for r in runs]
     out: list = [None] * len(runs)
     groups: dict = {}
@@ -209,7 +212,7 @@ def run_outcomes(mode: str, runs: list, firmware=None, sensors=None, engine: str
             if isinstance(res, Exception):
                 out[i] = (outcome(None, f"{type(res).__name__}: {res}"), None)
             else:
-                o = _with_status(mode, outcome(res), res)
+                o = _with_status(mode, outcome(res, linear_radius=runs[i].get("linear_radius")), res)
                 out[i] = (o, None if o["state"] == "divergent" else res)
     return out
 
