@@ -175,31 +175,35 @@ static inline float fq_dot_f(const float *a, const float *x, uint32_t n)
 #endif /* FQ_INTEGER_ONLY */
 
 /*
- * Exact sum_{l < n} a[l] * x[l] of 32 x 32-bit products in 64-bit accumulators (four
- * interleaved partial sums, as fq_dot_d). The code generator bounds
+ * Exact sum_{l < n} a[l] * x[l] of 32 x 32-bit products in two 64-bit accumulators (even and
+ * odd terms, four products per pass). The code generator bounds
  * |a[l]| <= 2^62 / (n_terms 2^31), so every partial sum and the total stay within +-2^62 for
  * any inputs: no overflow, and (integer addition being exact) the same bits in any order.
+ * Two accumulators, not four: four 64-bit sums and the two pointers do not fit the Cortex-M
+ * registers at -Os, and the spills cost more than the interleaving saves (about 9.5 against
+ * 6.75 cycles per product under harness/cycle_model.py).
  */
 static inline int64_t fq_dot_q(const int32_t *a, const int32_t *x, uint32_t n)
 {
     int64_t s0 = 0;
     int64_t s1 = 0;
-    int64_t s2 = 0;
-    int64_t s3 = 0;
-    const uint32_t n4 = n / 4u;
-    const uint32_t base = n4 * 4u;
+    const int32_t *pa = a;
+    const int32_t *px = x;
     uint32_t k;
-    for (k = 0u; k < n4; k++) {
-        const uint32_t l = 4u * k;
-        s0 += (int64_t)a[l] * (int64_t)x[l];
-        s1 += (int64_t)a[l + 1u] * (int64_t)x[l + 1u];
-        s2 += (int64_t)a[l + 2u] * (int64_t)x[l + 2u];
-        s3 += (int64_t)a[l + 3u] * (int64_t)x[l + 3u];
+    for (k = n / 4u; k > 0u; k--) {
+        s0 += (int64_t)pa[0] * (int64_t)px[0];
+        s1 += (int64_t)pa[1] * (int64_t)px[1];
+        s0 += (int64_t)pa[2] * (int64_t)px[2];
+        s1 += (int64_t)pa[3] * (int64_t)px[3];
+        pa += 4;
+        px += 4;
     }
-    for (k = 0u; k < (n - base); k++) {
-        s0 += (int64_t)a[base + k] * (int64_t)x[base + k];
+    for (k = n % 4u; k > 0u; k--) {
+        s0 += (int64_t)pa[0] * (int64_t)px[0];
+        pa++;
+        px++;
     }
-    return (s0 + s2) + (s1 + s3);
+    return s0 + s1;
 }
 
 /*
