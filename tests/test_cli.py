@@ -128,16 +128,16 @@ def test_run_exits_1_when_a_scenario_or_firmware_check_fails(tmp_path, monkeypat
 
 
 def test_run_exits_1_when_the_envelope_finds_harm(tmp_path, monkeypatch, capsys):
-    """Issue 30: `run`'s envelope step counts like `flutterquell envelope`: a point where a law
+    """Issue 30: `run --envelope`'s envelope step counts like `flutterquell envelope`: a point where a law
     does harm is a failed check (exit 1, after the report)."""
     from flutterquell import workflow
     _stub_run(monkeypatch, [dict(_SCEN, passed=True)], [])
     harm = {"do_no_harm": {"failures": 3}, "design": {}}
     monkeypatch.setattr(workflow, "robustness_step", lambda step, out, samples=0: harm)
-    assert main(["run", "paper-single", "--out", str(tmp_path / "r")]) == 1
+    assert main(["run", "paper-single", "--out", str(tmp_path / "r"), "--envelope"]) == 1
     assert "do no harm: 3 point(s)" in capsys.readouterr().out
     monkeypatch.setattr(workflow, "robustness_step", lambda step, out, samples=0: {"do_no_harm": {"failures": 0}})
-    assert main(["run", "paper-single", "--out", str(tmp_path / "r2")]) == 0
+    assert main(["run", "paper-single", "--out", str(tmp_path / "r2"), "--envelope"]) == 0
 
 
 def test_run_exits_3_when_campaign_samples_could_not_be_evaluated(tmp_path, monkeypatch, capsys):

@@ -95,7 +95,8 @@ def test_paths_and_no_leftovers(report, run_dir):
     html_path, pdf_path = report
     assert html_path == run_dir / "report" / "report.html"
     assert pdf_path == run_dir / "report" / "report.pdf"
-    assert _files_in(run_dir / "report") == {"report.html", "report.pdf"}   # no temp files left
+    # no temp files left; inputs.json: the sha256 of what the report read (report --check)
+    assert _files_in(run_dir / "report") == {"report.html", "report.pdf", "inputs.json"}
 
 
 def test_figure_list(report):

@@ -104,6 +104,7 @@ def test_report_shows_both_maps_and_their_coverage(tmp_path):
     from flutterquell.report.sections import envelope as sec
     env = _env_record()
     env["coverage"] = coverage(env)
+    (tmp_path / "design.json").write_text("{}", encoding="utf-8")   # the section reads the folder's design hash
     s = sec.build(RunInputs(tmp_path, {}, {}, [], envelope=env))
     fig = next(b for b in s.blocks if isinstance(b, Fig))
     titles = [ax.get_title() for ax in fig.figure.axes]
