@@ -37,13 +37,13 @@
                   the design point is always a grid node (:func:`with_point`);
                   ``sil_agreement`` {modes {mode: {envelope, sil, agrees}}, agrees} against
                   ``sil/results.json`` (None without it)
-
-A point whose state disagrees with its growth or linear verdict is refused as an internal
-error (:func:`check_point`), never written.
     coverage      per active law (fixed-gain, active): {mode, fluttering, within_authority,
                   suppressed, suppressed_within_authority, schedule_status} (:func:`coverage`)
     schedule      null for a fixed-gain design; else {lambda, temperature (the grid ranges),
                   fixed_gain (where the "fixed-gain" law comes from, :data:`harness.fixed_gain.SOURCE`)}
+
+A point whose state disagrees with its growth or linear verdict is refused as an internal
+error (:func:`check_point`), never written.
 
 Per point the firmware runs in the loop (:mod:`harness.engine`): the panel uncontrolled
 (short circuit) until ``t_on`` — the uncontrolled outcome is read over that stretch — then
