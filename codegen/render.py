@@ -25,6 +25,15 @@ from jinja2 import Environment, FileSystemLoader, StrictUndefined
 from flutterquell.design.identifiers import C_KEYWORDS  # one list of C keywords (case names are checked with it)
 
 from . import fault_policy as fp
+from .c_text import (  # noqa: F401 (re-exported: codegen's errors and text helpers)
+    CodegenError,
+    CodegenImpossibleError,
+    _lines,
+    check_implementable,
+    comment_text,
+    matrix_lines,
+    vector_lines,
+)
 from . import parts
 from . import reference as ref
 from .context import (
@@ -37,7 +46,6 @@ from .context import (
     ShuntRow,
     VectorRow,
 )
-from flutterquell.design.errors import BadInputError, DesignImpossibleError
 
 CODEGEN_VERSION = "0.1.0"
 NUMERIC_TYPES = ("double", "float", "fixed")
@@ -64,27 +72,6 @@ _RESERVED_MACRO_PREFIX = re.compile(
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 EXTERNAL_SIGNIFICANT = 31      # C99 5.2.4.1 (and MISRA C:2012 rule 5.1): external names distinct in 31 chars
 INTERNAL_SIGNIFICANT = 63
-
-
-class CodegenError(BadInputError):
-    """The design cannot be turned into firmware (names the offending item and why)."""
-
-
-class CodegenImpossibleError(DesignImpossibleError):
-    """The design cannot be implemented (exit 4): names the part that fails and a remedy."""
-
-    label = "codegen: "
-
-
-def check_implementable(cc) -> None:
-    """The controller must stabilise its design model (closed loop, unsaturated); its own
-    stability is reported (:func:`codegen.reference.stability`), not required."""
-    rho = ref.closed_loop_radius(cc)
-    if not rho < 1.0:
-        raise CodegenImpossibleError(
-            f"active controller: the closed loop of the design model with the controller is unstable (spectral "
-            f"radius {rho:.6g} >= 1 per sample): the law cannot be implemented; redesign it (flutterquell design, "
-            "e.g. another [control] r or rate_hz) and check design.json active.lqr.poles and active.observer.poles")
 
 
 # --------------------------------------------------------------------------- identifiers
@@ -123,14 +110,6 @@ def default_prefix(case_name: str, numeric_type: str | None = None) -> str:
     body = re.sub(r"[^0-9A-Za-z]+", "_", str(case_name)).strip("_").lower()
     base = f"fq_{body}" if body else "fq"
     return f"{base}_{TYPE_SUFFIX[numeric_type]}" if numeric_type else base
-
-
-def comment_text(text) -> str:
-    """Printable ASCII safe inside a /* */ comment (no '*/', no control characters)."""
-    s = "".join(ch if 32 <= ord(ch) < 127 else "?" for ch in str(text))
-    while "*/" in s or "/*" in s:
-        s = s.replace("*/", "* /").replace("/*", "/ *")
-    return s
 
 
 def _unique(names) -> None:
@@ -188,32 +167,6 @@ class Numbers:
         if math.isinf(v):
             return "TV_INF" if v > 0 else "(-TV_INF)"
         return self.fmt(v)
-
-
-def _lines(values, per_line: int, indent: str = "    ") -> list:
-    """Comma-separated literals wrapped ``per_line`` to a line (no trailing comma)."""
-    out = []
-    for i in range(0, len(values), per_line):
-        chunk = ", ".join(values[i:i + per_line])
-        out.append(indent + chunk + ("," if i + per_line < len(values) else ""))
-    return out
-
-
-def matrix_lines(mat, lit, per_line: int = 4) -> list:
-    """Initialiser lines of a 2-D array, one brace group per row."""
-    mat = np.atleast_2d(np.asarray(mat, float))
-    out = []
-    for r, row in enumerate(mat):
-        body = _lines([lit(v) for v in row], per_line, indent="        ")
-        out.append("    {")
-        out.extend(body)
-        out.append("    }" + ("," if r + 1 < mat.shape[0] else ""))
-    return out
-
-
-def vector_lines(vec, lit, per_line: int = 4) -> list:
-    """C initialiser lines of ``vec`` written with the literal formatter ``lit``, ``per_line`` per line."""
-    return _lines([lit(v) for v in np.asarray(vec, float).ravel()], per_line)
 
 
 # --------------------------------------------------------------------------- context

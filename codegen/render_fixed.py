@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from . import fixed_point as fx
+from .c_text import _ints, int_matrix_lines, int_vector_lines  # noqa: F401 (re-exported)
 from . import parts
 from . import ranges as scaling
 from . import reference as ref
@@ -33,30 +34,6 @@ from .render import (
     vector_description,
     vector_rows,
 )
-
-
-def _ints(values) -> list:
-    out = []
-    for v in np.asarray(values).ravel():
-        v = int(v)
-        out.append(str(v) if v != -2 ** 31 else "INT32_MIN")
-    return out
-
-
-def int_matrix_lines(mat, per_line: int = 6) -> list:
-    """C initialiser lines of an integer matrix, ``per_line`` entries a line."""
-    mat = np.atleast_2d(np.asarray(mat, np.int64))
-    out = []
-    for r, row in enumerate(mat):
-        out.append("    {")
-        out.extend(_lines(_ints(row), per_line, indent="        "))
-        out.append("    }" + ("," if r + 1 < mat.shape[0] else ""))
-    return out
-
-
-def int_vector_lines(vec, per_line: int = 8) -> list:
-    """C initialiser lines of an integer vector, ``per_line`` entries a line."""
-    return _lines(_ints(vec), per_line)
 
 
 def _ceil_lsb(bound, f) -> np.ndarray:

@@ -14,7 +14,7 @@ import numpy as np
 
 from . import scheduled as sch
 from .context import CoefficientTable
-from .render import CodegenError, CodegenImpossibleError, check_implementable, comment_text, matrix_lines
+from .c_text import CodegenError, CodegenImpossibleError, check_implementable, comment_text, matrix_lines
 
 NO_SCHEDULE = {"scheduled": False, "sched_tables": (), "sched_ncx": 0, "sched_has_D": False, "sched_has_yoff": False,
                "sched_header": (), "sched_consts": (), "schedule_json": "null", "mac_schedule": 0,
@@ -176,7 +176,7 @@ def float_schedule(design: dict, numeric_type: str, base, lit, P: str, prefix: s
 def fixed_grid_tables(FS: "sch.FixedSchedule", prefix: str, P: str) -> list:
     """The ``const`` integer grid tables of the fixed-point firmware (row scalings shared by every point)."""
     from .context import FixedCoefficientTable
-    from .render_fixed import int_matrix_lines, int_vector_lines
+    from .c_text import int_matrix_lines, int_vector_lines
     G = f"[{P}_SCHED_POINTS]"
     dims = {"M": f"[{P}_NX][{P}_NY]", "NKM": f"[{P}_NU][{P}_NY]", "AB": f"[{P}_NX][{P}_NX + {P}_NU]",
             "YC": f"[{P}_NY][{P}_NX]", "YD": f"[{P}_NY][{P}_NU]", "NK": f"[{P}_NU][{P}_NX]", "y_offset": f"[{P}_NY]"}

@@ -189,8 +189,15 @@ class ParametricPlant:
         self.Ew = affine("e", "kap", "B")           # int e_rs^T B kappa_t
         self.Eq = affine("e", "e", "A")             # int e_rs^T A e_tu
 
-        # load cases: resultant fields host-affine (thermal) or constant (patches)
-        self._loads = []
+        self._loads = self._load_operators(model, setup, w, dNT, dMT, emf, ef, kapf, E, G, P_, len(pr), n)
+
+        self._mass_and_shapes(mesh, ref, model, host, phi, w, P_, G, bm)
+        self._mfree = mfree
+
+    def _load_operators(self, model, setup, w, dNT, dMT, emf, ef, kapf, E, G, P_, npair, n) -> list:
+        """Per load case: its resultant fields' operators, host-affine (thermal, unit "K") or
+        constant (patches, unit "V")."""
+        out = []
         for lc in self.load_cases:
             if lc.unit == "K":
                 shape = thermal.shape_at_gauss(model, setup.distribution).reshape(-1)
@@ -198,7 +205,7 @@ class ParametricPlant:
                 host_n = lambda X, ws=ws: np.einsum("p,pia->ia", ws, X)    # noqa: E731  (3, a)
                 Nc = (dNT[:, None, :] * shape.reshape(E, G)[..., None]).reshape(P_, 3)
                 Mc = (dMT[:, None, :] * shape.reshape(E, G)[..., None]).reshape(P_, 3)
-                self._loads.append(("K", _Affine(host_n(emf), np.einsum("p,pi,pia->a", w, Nc, emf)),
+                out.append(("K", _Affine(host_n(emf), np.einsum("p,pi,pia->a", w, Nc, emf)),
                                     _Affine(host_n(ef), np.einsum("p,pi,pia->a", w, Nc, ef)),
                                     _Affine(host_n(kapf), np.einsum("p,pi,pia->a", w, Mc, kapf))))
             else:
@@ -206,9 +213,13 @@ class ParametricPlant:
                 z = lambda a: _Affine(np.zeros((3, a)), None)   # noqa: E731
                 py, ne, pw = (np.einsum("p,pi,pia->a", w, N, emf), np.einsum("p,pi,pia->a", w, N, ef),
                               np.einsum("p,pi,pia->a", w, M, kapf))
-                self._loads.append(("V", _Affine(z(self.m).blocks, py), _Affine(z(len(pr)).blocks, ne),
+                out.append(("V", _Affine(z(self.m).blocks, py), _Affine(z(npair).blocks, ne),
                                     _Affine(z(n).blocks, pw)))
+        return out
 
+    def _mass_and_shapes(self, mesh, ref, model, host, phi, w, P_, G, bm) -> None:
+        """The mass operators (host part scaled by rho_h, the patches' constant) and the nominal
+        shapes' sine content, w Gram matrix and nodal values."""
         # mass: host rho_h times int w_r w_s, plus the patches' layers
         wq = np.einsum("ga,eam->egm", ref.N, mesh.expand(phi)[mesh.bending_dofs()]).reshape(P_, -1)
         drho = np.repeat(model.rho_h_e - host.rho_h, G)
@@ -225,7 +236,6 @@ class ParametricPlant:
         wdofs = np.flatnonzero(np.isin(mesh.free, 4 * np.arange(mesh.n_nodes)))
         self._phi_w, self._wdofs = phi[bm], wdofs
         self._phi_nodes = phi[wdofs]
-        self._mfree = mfree
 
     # ------------------------------------------------------------------------------------
     def reduced(self, laminate) -> tuple[modal.ReducedModel, np.ndarray]:

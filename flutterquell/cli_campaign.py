@@ -7,7 +7,7 @@ input (grid, spec, folder, unreachable scheduler), 3 analysis failed (for
 ``campaign``: some sample could not be evaluated, summary written all the same),
 130 interrupted (the finished samples are kept; rerun the same command to resume).
 
-Both rewrite the folder's report when there is one (:func:`flutterquell.report.freshness.refresh`).
+Both rewrite the folder's report when there is one (:func:`flutterquell.report.write.refresh`).
 """
 from __future__ import annotations
 
@@ -39,7 +39,7 @@ def _refresh_report(folder, quiet: bool) -> None:
     """Rewrite the folder's report, if it has one, with the results just written (it reads only
     the run folder, so this is deterministic; a stale report beside new results would show
     verdicts the folder no longer holds)."""
-    from flutterquell.report.freshness import refresh
+    from flutterquell.report.write import refresh
     refresh(folder, out=(lambda m: print(m, file=sys.stderr)) if quiet else print)
 
 

@@ -416,6 +416,7 @@ def test_envelope_section_shows_do_no_harm(run_dir, tmp_path):
     for p in env["points"]:
         if p["mode"] != "uncontrolled":
             p["do_no_harm"] = "ok"
+    # exact: the grid node lambda = 200 is written as given
     bad = next(p for p in env["points"] if p["mode"] == "active" and p["lambda"] == 200.0)
     bad.update(state="lco", do_no_harm="destabilises", do_no_harm_reason="the uncontrolled panel decays")
     env["do_no_harm"] = do_no_harm.summary(env["points"])

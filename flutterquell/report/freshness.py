@@ -7,7 +7,7 @@ which. The comparison is by content, not by modification time (a copied folder k
 verdict; a rerun that writes the same bytes is not a change).
 
 ``flutterquell envelope`` and ``flutterquell campaign`` rewrite a report that exists after
-writing their results (:func:`refresh`); ``flutterquell report DIR --check`` prints the stale
+writing their results (:func:`flutterquell.report.write.refresh`); ``flutterquell report DIR --check`` prints the stale
 inputs and exits 1 when there are any.
 """
 from __future__ import annotations
@@ -68,22 +68,3 @@ def stale(run_dir) -> list | None:
 def describe(items: list) -> str:
     """One line naming the stale inputs."""
     return ", ".join(f"{n} ({why} since)" for n, why in items)
-
-
-def refresh(run_dir, out=print) -> bool:
-    """Rewrite the report of ``run_dir`` if it exists (a command that wrote new results calls
-    this); return whether it did. A missing report is not created: ``flutterquell report DIR``
-    does that. A report that fails is reported on ``out`` and left as it was (the results the
-    command wrote stand)."""
-    d = Path(run_dir)
-    if not (d / "report" / "report.html").is_file():
-        return False
-    from .inputs import ReportError
-    from .write import write_report
-    try:
-        r = write_report(d)
-    except (ReportError, OSError) as e:
-        out(f"warning: report not refreshed: {e}")
-        return False
-    out(f"report refreshed: {r.html}")
-    return True

@@ -134,3 +134,20 @@ def main_report(run_dir, time: str | None = None) -> int:
     print(f"report written to {r.html}")
     print(f"  pdf: {r.pdf} ({r.pdf_pages} pages, {len(r.figures)} figures)")
     return 0
+
+
+def refresh(run_dir, out=print) -> bool:
+    """Rewrite the report of ``run_dir`` if it exists (a command that wrote new results calls
+    this); return whether it did. A missing report is not created: ``flutterquell report DIR``
+    does that. A report that fails is reported on ``out`` and left as it was (the results the
+    command wrote stand)."""
+    d = Path(run_dir)
+    if not (d / "report" / "report.html").is_file():
+        return False
+    try:
+        r = write_report(d)
+    except (ReportError, OSError) as e:
+        out(f"warning: report not refreshed: {e}")
+        return False
+    out(f"report refreshed: {r.html}")
+    return True

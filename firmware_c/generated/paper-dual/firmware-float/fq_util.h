@@ -195,13 +195,13 @@ static inline int64_t fq_dot_q(const int32_t *a, const int32_t *x, uint32_t n)
         s1 += (int64_t)pa[1] * (int64_t)px[1];
         s0 += (int64_t)pa[2] * (int64_t)px[2];
         s1 += (int64_t)pa[3] * (int64_t)px[3];
-        pa += 4;
-        px += 4;
+        pa = &pa[4];                 /* array indexing, not pointer arithmetic (MISRA C:2012 18.4) */
+        px = &px[4];
     }
     for (k = n % 4u; k > 0u; k--) {
         s0 += (int64_t)pa[0] * (int64_t)px[0];
-        pa++;
-        px++;
+        pa = &pa[1];
+        px = &px[1];
     }
     return s0 + s1;
 }
