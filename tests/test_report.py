@@ -547,7 +547,7 @@ def test_report_records_its_inputs_and_says_when_stale(run_dir, tmp_path, capsys
     assert stale(d) == [("design_verification.npz", "removed"), ("envelope/envelope.json", "written")]
     assert main(["report", str(d), "--check"]) == 1
     assert "envelope/envelope.json (written since)" in capsys.readouterr().out
-    from flutterquell.report.freshness import refresh
+    from flutterquell.report.write import refresh
     assert refresh(d, out=lambda m: None) and stale(d) == []
 
 
