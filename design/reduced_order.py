@@ -134,9 +134,10 @@ def _plant(active):
     return Ap, np.vstack([Bd, np.eye(m)]), np.hstack([C, active.kalman.D])
 
 
-def _loop_radius(plant, ctrl, gain: complex = 1.0, delay: int = 0) -> float:
-    """Spectral radius of the loop with the command scaled by ``gain`` and delayed ``delay``
-    extra samples at the actuator (every patch at once)."""
+def loop_matrix(plant, ctrl, gain: complex = 1.0, delay: int = 0) -> np.ndarray:
+    """The closed-loop matrix of ``plant`` (Ap, Bp, Cp) and controller (Ac, Bc, Cc, Dc) with the
+    command scaled by ``gain`` and delayed ``delay`` extra samples at the actuator (every patch
+    at once; :func:`harness.stability.closed_loop` is this matrix)."""
     Ap, Bp, Cp = plant
     Ac, Bc, Cc, Dc = ctrl
     npl, nc, m = Ap.shape[0], Ac.shape[0], Bp.shape[1]
@@ -145,16 +146,22 @@ def _loop_radius(plant, ctrl, gain: complex = 1.0, delay: int = 0) -> float:
     A[:npl, :npl] = Ap
     A[npl:npl + nc, :npl] = Bc @ Cp
     A[npl:npl + nc, npl:npl + nc] = Ac
+    # u = Cc c + Dc Cp x ; the plant receives gain * u (delay 0) or the oldest delay state
     U = np.hstack([Dc @ Cp, Cc])
     if delay == 0:
         A[:npl, :npl + nc] += gain * Bp @ U
-    else:
-        o = npl + nc
-        A[o:o + m, :npl + nc] = gain * U
-        for k in range(1, delay):
-            A[o + k * m:o + (k + 1) * m, o + (k - 1) * m:o + k * m] = np.eye(m)
-        A[:npl, o + (delay - 1) * m:o + delay * m] = Bp
-    return float(np.max(np.abs(np.linalg.eigvals(A))))
+        return A
+    o = npl + nc
+    A[o:o + m, :npl + nc] = gain * U                 # newest delayed command
+    for k in range(1, delay):
+        A[o + k * m:o + (k + 1) * m, o + (k - 1) * m:o + k * m] = np.eye(m)
+    A[:npl, o + (delay - 1) * m:o + delay * m] = Bp
+    return A
+
+
+def _loop_radius(plant, ctrl, gain: complex = 1.0, delay: int = 0) -> float:
+    """Spectral radius of :func:`loop_matrix`."""
+    return float(np.max(np.abs(np.linalg.eigvals(loop_matrix(plant, ctrl, gain, delay)))))
 
 
 def _first_crossing(unstable, lo: float, hi: float, n: int, tol: float = 1e-3):

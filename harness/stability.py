@@ -77,26 +77,10 @@ def plant_discrete(setup, sensors, Ts: float, lam: float, T: float):
 
 
 def closed_loop(plant, ctrl, gain: complex = 1.0, delay: int = 0) -> np.ndarray:
-    """The closed-loop matrix with ``v = gain * u`` delayed ``delay`` samples at the actuator."""
-    Ap, Bp, Cp = plant
-    Ac, Bc, Cc, Dc = ctrl
-    npl, nc, m = Ap.shape[0], Ac.shape[0], Bp.shape[1]
-    N = npl + nc + delay * m
-    A = np.zeros((N, N), dtype=complex if np.iscomplexobj(gain) else float)
-    A[:npl, :npl] = Ap
-    A[npl:npl + nc, :npl] = Bc @ Cp
-    A[npl:npl + nc, npl:npl + nc] = Ac
-    # u = Cc c + Dc Cp x ; the plant receives gain * u (delay 0) or the oldest delay state
-    U = np.hstack([Dc @ Cp, Cc])
-    if delay == 0:
-        A[:npl, :npl + nc] += gain * Bp @ U
-        return A
-    o = npl + nc
-    A[o:o + m, :npl + nc] = gain * U                 # newest delayed command
-    for k in range(1, delay):
-        A[o + k * m:o + (k + 1) * m, o + (k - 1) * m:o + k * m] = np.eye(m)
-    A[:npl, o + (delay - 1) * m:o + delay * m] = Bp
-    return A
+    """The closed-loop matrix with ``v = gain * u`` delayed ``delay`` samples at the actuator
+    (:func:`design.reduced_order.loop_matrix`, the one construction)."""
+    from flutterquell.design.reduced_order import loop_matrix
+    return loop_matrix(plant, ctrl, gain, delay)
 
 
 def spectral_radius(A) -> float:
