@@ -113,6 +113,8 @@ class ShuntSection(SectionModel):
     rate_hz: Rate = 20000.0
     tolerance: ShuntTolerance = Field(default_factory=ShuntTolerance)
     allow_fragile: StrictBool = False
+    allow_harm: StrictBool = False
+    no_harm_temperature_max: Optional[Annotated[float, Field(ge=0, le=1000)]] = None
 
 
 SensorKind = Literal["displacement", "velocity", "acceleration", "patch"]

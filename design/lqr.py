@@ -25,6 +25,11 @@ class NoPassiveDampingError(DesignError):
     to the active-only design when the case allows active control)."""
 
 
+class ShuntHarmError(NoPassiveDampingError):
+    """No R-L value adds damping at the design point without harm somewhere in the envelope box
+    (:mod:`design.shunt_harm`): the same fallback as :class:`NoPassiveDampingError`."""
+
+
 @dataclass
 class Weights:
     """LQR weights: ``Q`` (2n, 2n), ``R`` (m, m)."""

@@ -219,6 +219,7 @@ class ShuntTuning:
     nominal_L: np.ndarray | None = None
     zeta_nominal_optimum: float | None = None
     zeta_worst_of_nominal_optimum: float | None = None
+    harm: dict | None = None                 # the do-no-harm record (design.shunt_harm.tune)
 
 
 def tune(model: ShuntModel, targets, band: float | None = None) -> ShuntTuning:

@@ -11,9 +11,12 @@ Case-file tables (all optional):
 deflection the heat causes; "cold": the unheated flat panel), ``rate_hz`` (20000: the
 synthetic inductor's sample rate; at 10 kHz the sampled law already loses the damping of
 the lightly damped optima, see the SIL rate sweep), ``allow_fragile`` (false: refuse a
-design whose worst tolerance corner is unstable).
+design whose worst tolerance corner is unstable), ``allow_harm`` (false: refuse shunts that
+harm the panel somewhere in the envelope box, :mod:`design.shunt_harm`; true: keep them, flagged),
+``no_harm_temperature_max`` (K; the box's upper temperature, default the envelope's).
 ``[shunt.tolerance]``: ``R`` (5), ``L`` (5), ``Cp`` (10), percent, each in [0, 100): the
-shunts are tuned for the worst case over this box (:func:`design.shunt.tune_robust`).
+shunts are tuned for the worst case over this box (:func:`design.shunt.tune_robust`), subject
+to doing no harm over the envelope box (:func:`design.shunt_harm.tune`).
 ``[simulation]``: ``t_on`` (s, when the suppression is switched on; default 60 cycles of
 mode 1), ``t_end`` (s; default t_on + 60 cycles), ``dt`` (s, plant step; default the
 firmware period).
@@ -24,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import control_law, lqr, observer, response, sensors as sensors_mod, shunt as shunt_mod, statespace
+from . import control_law, lqr, observer, response, sensors as sensors_mod, shunt as shunt_mod, shunt_harm, statespace
 from .case import CaseError
 from .case_sections import section
 from .lqr import DesignError
@@ -157,7 +160,9 @@ def design_passive(setup: ReducedSetup) -> PassiveDesign:
                   else "the case's flow, flat panel")
     sm = shunt_mod.ShuntModel.from_rom(rom, case.flow.lambda_, case.flow.mu_over_mach, dT, q0)
     tol, fragile = shunt_tolerance(case, sh)
-    tuning = shunt_mod.tune_robust(sm, idx, tol, allow_fragile=fragile)
+    grid = shunt_harm.setup_grid(setup, T_max=sh.get("no_harm_temperature_max"))
+    tuning = shunt_harm.tune(sm, idx, tol, grid, allow_fragile=fragile,
+                             allow_harm=bool(sh.get("allow_harm", False)))
     rate = float(sh.get("rate_hz", 20000.0))
     return PassiveDesign(tuning, [list(t) for t in targets], rom.patch_names,
                          {"lambda": case.flow.lambda_, "dT": dT, "reason": reason}, sm, 1.0 / rate)

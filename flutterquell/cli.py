@@ -187,6 +187,22 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
+def harm_line(harm: dict) -> str:
+    """One line on design.json ``passive.do_no_harm`` (:mod:`design.shunt_harm`)."""
+    (l0, l1, nl), (t0, t1, nt) = harm["lambda"], harm["temperature"]
+    where = f"lambda {l0:g}..{l1:g} x T {t0:g}..{t1:.3g} K ({nl} x {nt} nodes, linear)"
+    if not harm["satisfied"]:
+        w = harm["worst_node"]
+        return (f"passive: HARM: the shunts harm {harm['harmed_nodes']} node(s) of {where} (worst lambda "
+                f"{w['lambda']:.4g}, T {w['temperature']:.3g} K: growth {w['shunt_growth_1_s']:+.3g} 1/s against "
+                f"{w['open_growth_1_s']:+.3g} uncontrolled)")
+    u = harm["unconstrained"]
+    moved = (f"; the tolerance-robust optimum (R {', '.join(f'{x:.4g}' for x in u['R_ohm'])} ohm, L "
+             f"{', '.join(f'{x:.4g}' for x in u['L_henry'])} H, worst-case zeta {u['zeta_min_worst']:.3g}) harmed "
+             f"{u['harmed_nodes']} node(s) and was moved" if harm["constrained"] else "")
+    return f"passive: do no harm over {where}: satisfied{moved}"
+
+
 def _cmd_design(args) -> int:
     from flutterquell import workflow
     from flutterquell.design import design_file
@@ -231,6 +247,12 @@ def _cmd_design(args) -> int:
         print(f"  shunt {s['patch']} -> mode {s['mode']}: R = {s['R_ohm']:.4g} ohm, L = {s['L_henry']:.4g} H "
               f"(area {s['area_m2']:.4g} m^2, Cp {s['Cp_farad']:.4g} F, Cs {s['Cs_farad']:.4g} F, "
               f"tuned {s['electrical_frequency_hz']:.1f} Hz)")
+    harm = (d.get("passive") or {}).get("do_no_harm")
+    if harm:
+        print(f"  {harm_line(harm)}")
+        if not harm["satisfied"]:
+            print(f"warning: {case.name}: the shunts harm the panel in the envelope box ([shunt] allow_harm = true): "
+                  f"{harm.get('note', '')}", file=sys.stderr)
     v = d["verification"]
     for mode in ("active", "passive"):
         if mode in v:
