@@ -14,10 +14,11 @@ REPO = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("wheel")
-    # from a copy without the checkout's build/ (setuptools would ship a stale build/lib's files)
+    # from a copy without the checkout's build/ (setuptools would ship a stale build/lib's files) nor
+    # test-output/ (another xdist worker may be writing the report screenshot there meanwhile)
     src = tmp_path_factory.mktemp("src") / "flutterquell"
     shutil.copytree(REPO, src, ignore=shutil.ignore_patterns(".git", "build", "*.egg-info", "__pycache__",
-                                                              ".pytest_cache", ".ruff_cache"))
+                                                              ".pytest_cache", ".ruff_cache", "test-output"))
     r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q",
                         "-w", str(out), str(src)], capture_output=True, text=True, timeout=300)
     if r.returncode != 0:
