@@ -316,11 +316,13 @@ def test_no_mutable_globals_no_library_calls_static_stack(firmware, tmp_path):
         assert all(ln.split()[-1] == "static" for ln in su.strip().splitlines()), su
 
 
-def test_generation_is_deterministic(designs, tmp_path):
+def test_generation_is_deterministic(designs, firmware, tmp_path):
+    """A second generation of each design and type (the session's ``firmware`` is the first,
+    made in another folder earlier in the run) gives the same files, byte for byte."""
     for key, folder in designs.items():
         for t in ("double", "float"):
             a = generate(folder, t, out_dir=tmp_path / f"{key}{t}a")
-            b = generate(folder, t, out_dir=tmp_path / f"{key}{t}b")
+            b = firmware[(key, t)]
             names = sorted(p.name for p in a.iterdir())
             assert names == sorted(p.name for p in b.iterdir())
             for n in names:
@@ -395,15 +397,22 @@ def _fail_in_staging(monkeypatch, where: str, err: int):
         monkeypatch.setattr(gen.os, "rename", lambda src, dst: boom(src))
 
 
+@pytest.fixture(scope="module")
+def tiny_files(tiny_dir) -> dict:
+    """The tiny design's double firmware as {name: text}, rendered once for the write tests
+    (render is a pure function of the folder: test_generation_is_deterministic)."""
+    return render(tiny_dir, "double")
+
+
 @pytest.mark.parametrize("existing", [False, True])
 @pytest.mark.parametrize("where, err", [("write", errno.ENOSPC), ("mkdtemp", errno.EROFS),
                                         ("chmod", errno.EPERM), ("rename", errno.ENOSPC)])
-def test_write_failure_names_the_output_folder_and_leaves_no_temp(tiny_dir, tmp_path, monkeypatch, where, err,
+def test_write_failure_names_the_output_folder_and_leaves_no_temp(tiny_files, tmp_path, monkeypatch, where, err,
                                                                   existing):
     """Disk full / read-only while staging or swapping: one CodegenError naming the final folder
     and the OS reason (never the staging path), the previous folder intact, nothing left over.
     (Monkeypatched: the tests run as root, for whom a chmod-ed read-only folder is writable.)"""
-    files = render(tiny_dir, "double")
+    files = dict(tiny_files)
     out = (tmp_path / "fw").resolve()
     if existing:
         write_tree(out, files)
