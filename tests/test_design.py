@@ -130,14 +130,24 @@ def test_default_sensors_observable_for_builtin_cases(name):
 
 
 @pytest.fixture(scope="module")
-def designs():
-    return {}
+def designs(request):
+    """paper-dual's from the session's run folder (conftest.paper_dual_run: ``flutterquell
+    design`` is design_case(verify=True) on the compiled plant, the same call as below; the
+    design and its verification histories, read back), the others designed here when asked."""
+    def dual():
+        run = request.getfixturevalue("paper_dual_run")
+        with np.load(run / "design_verification.npz") as z:
+            hist = {k: z[k] for k in z.files}
+        return json.loads((run / "design.json").read_text(encoding="utf-8")), hist
+    return {"paper-dual": dual}
 
 
 def _design(designs, name):
     """The verified design of a built-in case, on the compiled plant as ``flutterquell design``
     runs it (the numpy plant is the compiled one's reference: tests/test_cplant.py)."""
     from flutterquell.workflow import plant_class
+    if callable(designs.get(name)):
+        designs[name] = designs[name]()
     if name not in designs:
         designs[name] = design_case(load_case(name), verify=True, plant_factory=plant_class("c"))
     return designs[name]
@@ -176,10 +186,12 @@ def test_shunts_in_the_nonlinear_plant(designs, name, claim):
         assert s["R_ohm"] > 0 and s["L_henry"] > 0 and s["area_m2"] > 0 and s["Cp_farad"] > 0
 
 
-def test_design_json_contract(designs, tmp_path):
+def test_design_json_contract(designs, paper_dual_run, tmp_path):
     d, hist = _design(designs, "paper-dual")
-    text = design_file.dumps(d)
+    # the text flutterquell design wrote of the designed dict (numpy arrays and all)
+    text = (paper_dual_run / "design.json").read_text(encoding="utf-8")
     assert design_file.dumps(json.loads(text)) == text        # deterministic round trip
+    assert design_file.dumps(d) == text
     j = json.loads(text)
     assert j["schema"] == design_file.SCHEMA
     A = np.array(j["active"]["discrete_model"]["A"]); K = np.array(j["active"]["lqr"]["K"])

@@ -33,11 +33,29 @@ def _design_folder(d: Path) -> Path:
 
 
 @pytest.fixture(scope="module")
-def evaluated(tmp_path_factory):
+def eval_cache(tmp_path_factory) -> Path:
+    """This module's own cache of evaluations (conftest turns the user's off): ``evaluated``
+    measures into it and test_cli_firmware_table reads its float and fixed records back, so
+    the CLI's table and verdict are checked on the module's one measurement, not a second one
+    (about 90 s). Only those two use it: the tests that inject a broken tool measure anew."""
+    return tmp_path_factory.mktemp("fweval-cache")
+
+
+def _use_cache(mp: pytest.MonkeyPatch, root: Path) -> None:
+    """Evaluations kept in ``root`` (the type processes are forked: they see the patch)."""
+    mp.setenv("FLUTTERQUELL_FIRMWARE_CACHE", "1")
+    mp.setattr(firmware_eval, "cache_dir", lambda: root)
+
+
+@pytest.fixture(scope="module")
+def evaluated(tmp_path_factory, eval_cache):
     d = _design_folder(tmp_path_factory.mktemp("fweval") / "paper-dual")
     lines = []
-    obj = firmware_eval.evaluate(d, ranges=RANGES, progress=lines.append)
+    with pytest.MonkeyPatch.context() as mp:
+        _use_cache(mp, eval_cache)
+        obj = firmware_eval.evaluate(d, ranges=RANGES, progress=lines.append)
     assert lines, "no progress lines"
+    assert not any(r["cache"]["hit"] for r in obj["types"].values())      # measured, not read back
     return d, obj
 
 
@@ -138,6 +156,8 @@ def test_failures_are_recorded_not_raised(tmp_path, monkeypatch):
     monkeypatch.setattr(backtoback, "measure", boom)
     monkeypatch.setattr(instructions, "measure", boom)
     monkeypatch.setattr(instructions, "available", lambda: None)
+    # no emulator runs: not what this checks (test_pil_results: the PIL runs; "not run" is no failure)
+    monkeypatch.setattr(firmware_eval, "_pil_unavailable", lambda: "qemu-system-arm: not run by this test")
     d = _design_folder(tmp_path / "run")
     obj = firmware_eval.evaluate(d, types=("float", "fixed"), ranges=tmp_path / "no_such_ranges.json")
     fl = obj["types"]["float"]
@@ -152,7 +172,10 @@ def test_failures_are_recorded_not_raised(tmp_path, monkeypatch):
     assert (d / "firmware_eval.json").is_file()
 
 
-def test_cli_firmware_table(tmp_path, capsys):
+def test_cli_firmware_table(evaluated, eval_cache, tmp_path, capsys, monkeypatch):
+    """The CLI's table and exit code on the records ``evaluated`` measured (read back from the
+    module's cache: the same design text, types, ranges and tools)."""
+    _use_cache(monkeypatch, eval_cache)
     d = _design_folder(tmp_path / "run")
     rc = main(["firmware", str(d), "--type", "float", "--type", "fixed", "--ranges", str(RANGES)])
     out = capsys.readouterr().out
@@ -168,7 +191,11 @@ def test_cli_firmware_table(tmp_path, capsys):
     else:
         assert [r[0] for r in rows] == ["float", "fixed", "fixed"]
     assert "firmware_eval.json" in lines[-1]
-    assert set(json.loads((d / "firmware_eval.json").read_text())["types"]) == {"float", "fixed"}
+    written = json.loads((d / "firmware_eval.json").read_text())["types"]
+    assert set(written) == {"float", "fixed"}
+    assert all(written[t]["cache"]["hit"] for t in written)                 # the module's measurement
+    for t in written:                                                      # its firmware, in this run folder
+        assert (d / "firmware-types" / t / "manifest.json").is_file()
 
 
 def test_cli_firmware_exit_code_on_failure(tmp_path, monkeypatch, capsys):
@@ -176,6 +203,10 @@ def test_cli_firmware_exit_code_on_failure(tmp_path, monkeypatch, capsys):
         return {"passed": False, "exit_code": 1, "summary": "x (float): 9 checks, 1 failed, worst |error| / "
                 "tolerance = 2", "checks": 9, "failed": 1, "worst_ratio": 2.0, "command": "make test"}
     monkeypatch.setattr(firmware_eval, "host_test", failing)
+    # the emulator and callgrind are not what this checks (test_pil_results, test_instruction_counts)
+    monkeypatch.setattr(firmware_eval, "_pil_unavailable", lambda: "qemu-system-arm: not run by this test")
+    from flutterquell.harness.pil import instructions
+    monkeypatch.setattr(instructions, "available", lambda: "valgrind: not run by this test")
     d = _design_folder(tmp_path / "run")
     assert main(["firmware", str(d), "--type", "float"]) == 1
     assert "not passed: float: host test failed" in capsys.readouterr().out

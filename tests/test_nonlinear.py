@@ -133,10 +133,17 @@ def test_newmark_step_convergence_and_solve_ivp(single):
     assert peaks[1] == pytest.approx(ref, rel=5e-3)
 
 
+@pytest.mark.slow          # 2500 full-order FE steps (about 45 s); the covering default tests: the docstring
 def test_reduced_matches_full_order_fe():
     """Coarse 6 x 6 bare panel, lambda = 290: 30-mode reduced model vs full-order FE, < 3 %.
 
     The paper's six-mode basis is shown to cost accuracy on the same case.
+
+    Slow: in the default suite the reduction is checked by
+    test_modal_force_equals_projected_full_order_force (the modal force is the projected
+    full-order von Kármán force), test_default_basis_converged_on_test_cases (the basis is
+    converged) and test_linear.py::test_modal_flutter_matches_full_order_dense (the flutter
+    boundary of the reduced model is the full-order one).
     """
     m = build(paper_panel(6, patch=False))
     md = linear.modes(m, 40)

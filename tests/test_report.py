@@ -32,10 +32,11 @@ IMAGE_OBJECT = re.compile(rb"/Subtype\s*/Image")
 
 
 @pytest.fixture(scope="session")
-def run_dir(tmp_path_factory) -> Path:
+def run_dir(tmp_path_factory, paper_dual_run) -> Path:
+    """A copy of the session's paper-dual run folder (``flutterquell analyze`` and ``design``:
+    tests/conftest.py), this module's to write its report into."""
     d = tmp_path_factory.mktemp("report") / "paper-dual"
-    assert main(["analyze", "paper-dual", "--out", str(d)]) == 0
-    assert main(["design", "paper-dual", "--out", str(d)]) == 0
+    shutil.copytree(paper_dual_run, d)
     assert {"analysis.json", "design.json", "design_verification.npz"} <= {p.name for p in d.iterdir()}
     return d
 

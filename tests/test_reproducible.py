@@ -85,8 +85,11 @@ def _redesign(case: str) -> dict:
     return json.loads(design_text(case))
 
 
-def test_redesign_matches_the_committed_design_paper_dual():
-    _compare_designs(_redesign("paper-dual"), json.loads((GENERATED / "paper-dual" / "design.json").read_text()))
+def test_redesign_matches_the_committed_design_paper_dual(paper_dual_run):
+    """The session's fresh paper-dual design (``flutterquell design``, tests/conftest.py: with its
+    verification, which adds to the design and changes none of the compared fields)."""
+    new = json.loads((paper_dual_run / "design.json").read_text())
+    _compare_designs(new, json.loads((GENERATED / "paper-dual" / "design.json").read_text()))
 
 
 @pytest.mark.slow
