@@ -153,7 +153,16 @@ def _design(designs, name):
     return designs[name]
 
 
-@pytest.mark.parametrize("name", ["paper-single", "paper-dual",
+# paper-single's verified design (about 45 s) is in the slow set: in the default suite its law
+# meets Figs. 9-10 in the loop (sil_tests/test_sil.py::test_scenario[*-paper-single-active] and
+# [*-paper-single-passive], the committed design) and the designer's path is the one paper-dual
+# takes here; test_reproducible.py::test_redesign_matches_the_committed_design[paper-single]
+# (slow) ties a fresh paper-single design to the committed one
+SINGLE_SLOW = pytest.param("paper-single", marks=pytest.mark.slow)
+SINGLE_SLOW_COMPLETE = pytest.param("paper-single", "complete", marks=pytest.mark.slow)
+
+
+@pytest.mark.parametrize("name", [SINGLE_SLOW, "paper-dual",
                                   # the heated cases design in ~1 min each: in the slow set
                                   pytest.param("paper-thermal-20", marks=pytest.mark.slow),
                                   pytest.param("paper-thermal-30", marks=pytest.mark.slow)])
@@ -168,7 +177,7 @@ def test_active_suppresses_the_paper_limit_cycles(designs, name):
     assert np.all(np.abs(hist["active_command"]) <= 1.0 + 1e-12)
 
 
-@pytest.mark.parametrize("name, claim", [("paper-single", "complete"), ("paper-dual", "complete"),
+@pytest.mark.parametrize("name, claim", [SINGLE_SLOW_COMPLETE, ("paper-dual", "complete"),
                                          pytest.param("paper-thermal-20", 60.0, marks=pytest.mark.slow)])
 def test_shunts_in_the_nonlinear_plant(designs, name, claim):
     """Figs. 10, 13, 15: one shunt / two shunts suppress; at T0 = 20 °C the paper's ~60 % (its
