@@ -118,16 +118,25 @@ class LQRDesign:
     uncontrollable: list = field(default_factory=list)   # stable modes the patches cannot move
 
 
+def discrete_gain(Ad: np.ndarray, Bd: np.ndarray, weights: Weights) -> tuple:
+    """``(K, poles)``: the discrete LQR gain of the ZOH model ``(Ad, Bd)`` (the gain schedule
+    solves one plant at several input weights with this alone; :func:`design` adds the
+    paper's continuous gain and the controllability check)."""
+    import control
+    # the discrete cost sums x^T Q x Ts: scaling Q and R alike leaves the gain unchanged
+    Kd, _, pd = control.dlqr(Ad, Bd, weights.Q, weights.R)
+    if np.max(np.abs(pd)) >= 1.0:
+        raise DesignError(f"discrete LQR closed loop is unstable (|z| max = {np.max(np.abs(pd)):.6f})")
+    return np.asarray(Kd), np.asarray(pd)
+
+
 def design(plant: LinearPlant, rom, Ts: float, weights: Weights) -> LQRDesign:
     """Continuous LQR (paper) and discrete LQR of the ZOH model at period ``Ts`` (s)."""
     import control          # here, not at import: python-control loads matplotlib and scipy.signal
     unreached = check_controllable(plant, rom)
     Kc, _, pc = control.lqr(plant.A, plant.B, weights.Q, weights.R)
     Ad, Bd = discretize(plant.A, plant.B, Ts)
-    # the discrete cost sums x^T Q x Ts: scaling Q and R alike leaves the gain unchanged
-    Kd, _, pd = control.dlqr(Ad, Bd, weights.Q, weights.R)
-    if np.max(np.abs(pd)) >= 1.0:
-        raise DesignError(f"discrete LQR closed loop is unstable (|z| max = {np.max(np.abs(pd)):.6f})")
+    Kd, pd = discrete_gain(Ad, Bd, weights)
     if np.max(np.real(pc)) >= 0:
         raise DesignError("continuous LQR closed loop is unstable")
     return LQRDesign(np.asarray(Kc), np.asarray(Kd), Ad, Bd, Ts, np.asarray(pc), np.asarray(pd), weights,

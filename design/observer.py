@@ -58,6 +58,15 @@ def design(plant: LinearPlant, rom, Ts: float, C: np.ndarray, D: np.ndarray, sen
     unseen = check_observable(plant, rom, C, sensors)
     n = plant.n
     Ad, Gd = discretize(plant.A, np.vstack([np.zeros((n, n)), np.eye(n)]), Ts)
+    return solve(Ad, Gd, C, D, sensors, sigma_w, unseen)
+
+
+def solve(Ad: np.ndarray, Gd: np.ndarray, C: np.ndarray, D: np.ndarray, sensors, sigma_w: float,
+          unseen=()) -> KalmanDesign:
+    """The filter of :func:`design` on the ZOH model ``Ad`` and noise input ``Gd`` (the
+    detectability check already done: the gain schedule solves one plant at several process
+    noises ``sigma_w``, per unit mass, and checks it once)."""
+    n = Ad.shape[0] // 2
     Qn = sigma_w**2 * np.eye(n)
     sig = np.array([s.sigma for s in sensors], float)
     if np.any(sig <= 0):
@@ -75,4 +84,4 @@ def design(plant: LinearPlant, rom, Ts: float, C: np.ndarray, D: np.ndarray, sen
     poles = np.linalg.eigvals((np.eye(2 * n) - M @ C) @ Ad)
     if np.max(np.abs(poles)) >= 1.0:
         raise DesignError("observer error dynamics are unstable")
-    return KalmanDesign(M, L, P, poles, C, D, Qn, Rn, Gd, unseen)
+    return KalmanDesign(M, L, P, poles, C, D, Qn, Rn, Gd, list(unseen))

@@ -171,13 +171,14 @@ def spectral_radius(Phi) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(Phi))))
 
 
-def worst_radius(plant_list, law, delays=(0,), stop: float = float("inf")) -> float:
+def worst_radius(plant_list, law, delays=(0,), stop: float = float("inf"), beaten=None) -> float:
     """The largest closed-loop spectral radius of ``law`` over ``plant_list`` and ``delays``
-    (returned as soon as one exceeds ``stop``: the caller's bound to beat)."""
+    (returned as soon as one exceeds ``stop``, or ``beaten(worst so far)`` is true: the
+    caller's bound to beat; the value returned is then a lower bound of the full one)."""
     worst = 0.0
     for d in delays:
         for p in plant_list:
             worst = max(worst, spectral_radius(closed_loop(*p, law, d)))
-            if worst > stop:
+            if worst > stop or (beaten is not None and beaten(worst)):
                 return worst
     return worst

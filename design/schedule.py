@@ -183,16 +183,25 @@ def spectral_radius(Phi) -> float:
 
 def peak_command(Phi, rom, nx: int, m: int, steps: int = PEAK_STEPS) -> float:
     """Peak |u| of the linear closed loop ``Phi`` from the standard disturbance: mode 1 displaced
-    to a peak w of INITIAL_W_OVER_H h, estimate and command zero."""
-    z = np.zeros(Phi.shape[0])
-    z[0] = INITIAL_W_OVER_H * rom.h / rom.w_peak[0]
-    peak = 0.0
-    for _ in range(steps):
-        z = Phi @ z
-        peak = max(peak, float(np.max(np.abs(z[-m:]))))
-        if not np.isfinite(peak) or peak > 1e6:
-            return float("inf")
-    return peak
+    to a peak w of INITIAL_W_OVER_H h, estimate and command zero (:func:`peak_commands` of one)."""
+    return float(peak_commands(np.asarray(Phi)[None], rom, m, steps)[0])
+
+
+def peak_commands(Phis, rom, m: int, steps: int = PEAK_STEPS) -> np.ndarray:
+    """:func:`peak_command` of a stack of closed loops ``Phis`` (k, N, N) at once: one batched
+    product per step for every loop, the commands kept and their peak taken once at the end
+    (inf where a loop's command passed 1e6 or overflowed)."""
+    Phis = np.asarray(Phis, float)
+    k, N = Phis.shape[0], Phis.shape[1]
+    z = np.zeros((k, N, 1))
+    z[:, 0, 0] = INITIAL_W_OVER_H * rom.h / rom.w_peak[0]
+    u = np.empty((steps, k, m))
+    for i in range(steps):
+        z = Phis @ z
+        u[i] = z[:, N - m:, 0]
+    with np.errstate(invalid="ignore"):
+        peak = np.max(np.abs(u), axis=(0, 2))
+    return np.where(np.isfinite(peak) & (peak <= 1e6), peak, np.inf)
 
 
 def _candidate(setup_pt, r: float):
@@ -218,33 +227,90 @@ class _Tables:
     M: np.ndarray
 
 
-def _point_candidates(sp, r0: float, noise_factors=None):
-    """The candidate laws of one point: the LQR of every input weight r0 x :data:`R_FACTORS`
-    with the Kalman filter of every process noise x :data:`NOISE_FACTORS` (one LQR and one
-    filter solve each); [(ActiveDesign, r, process-noise fraction)]."""
-    act0 = _candidate(sp, r0)
-    if act0 is None:
-        return None, []
-    rom, Ts = sp.rom, act0.Ts
-    q_ref = rom.h / rom.w_peak[0]
-    gains = []
-    for f in R_FACTORS:
-        try:
-            gains.append((lqr.design(act0.plant, rom, Ts, lqr.energy_weights(rom, act0.lqr.weights.q_weight,
-                                                                             r0 * f)), r0 * f))
-        except DesignImpossibleError:
-            continue
-    filters = []
-    for g in (NOISE_FACTORS if noise_factors is None else noise_factors):
-        pn = act0.process_noise * g
-        try:
-            filters.append((observer.design(act0.plant, rom, Ts, act0.kalman.C, act0.kalman.D, act0.sensors,
-                                            pn * rom.omega[0] ** 2 * q_ref), pn))
-        except DesignImpossibleError:
-            continue
-    out = [(dataclasses.replace(act0, lqr=lg, kalman=kf, process_noise=pn), r, pn)
-           for lg, r in gains for kf, pn in filters]
-    return act0, out
+class _Candidates:
+    """The candidate laws of one point, each designed when first asked for: the LQR of every
+    input weight r0 x :data:`R_FACTORS` with the Kalman filter of every process noise x
+    :data:`NOISE_FACTORS`, candidate (i, j) the i-th weight with the j-th filter.
+
+    One plant, so each gain is one discrete Riccati solve on the design's own ZOH model (the
+    design's own weight and noise are the design's gains, not solved again), and the
+    controllability and detectability checks are the design's: the same gains as a full
+    single-point design per candidate (tests/test_schedule_speed.py), without its continuous
+    LQR (not part of the firmware's law)."""
+
+    def __init__(self, sp, r0: float, noise_factors=None):
+        self.act0 = _candidate(sp, r0)
+        self.r0, self.rom = r0, sp.rom
+        self.weights = [r0 * f for f in R_FACTORS]
+        self.noises = [] if self.act0 is None else \
+            [self.act0.process_noise * g for g in (NOISE_FACTORS if noise_factors is None else noise_factors)]
+        self._lqr, self._kf, self._Gd = {}, {}, None
+
+    def gain(self, i: int):
+        """The LQR design of weight i (None where it cannot be designed)."""
+        if i not in self._lqr:
+            act0, r = self.act0, self.weights[i]
+            if r == self.r0:
+                self._lqr[i] = act0.lqr
+            else:
+                w = lqr.energy_weights(self.rom, act0.lqr.weights.q_weight, r)
+                try:
+                    K, poles = lqr.discrete_gain(act0.lqr.Ad, act0.lqr.Bd, w)
+                    self._lqr[i] = dataclasses.replace(act0.lqr, K=K, poles=poles, weights=w, K_cont=None,
+                                                       poles_cont=None)
+                except DesignImpossibleError:
+                    self._lqr[i] = None
+        return self._lqr[i]
+
+    def filter(self, j: int):
+        """The Kalman design of process noise j (None where it cannot be designed)."""
+        if j not in self._kf:
+            act0, pn = self.act0, self.noises[j]
+            if pn == act0.process_noise:
+                self._kf[j] = act0.kalman
+            else:
+                if self._Gd is None:
+                    n = act0.plant.n   # the filter's own ZOH model (observer.design)
+                    self._Gd = statespace.discretize(act0.plant.A, np.vstack([np.zeros((n, n)), np.eye(n)]),
+                                                     act0.Ts)
+                rom = self.rom
+                q_ref = rom.h / rom.w_peak[0]
+                sigma_w = pn * rom.omega[0] ** 2 * q_ref     # as design_active's, operation for operation
+                try:
+                    self._kf[j] = observer.solve(*self._Gd, act0.kalman.C, act0.kalman.D, act0.sensors, sigma_w,
+                                                 act0.kalman.undetectable)
+                except DesignImpossibleError:
+                    self._kf[j] = None
+        return self._kf[j]
+
+    def design(self, i: int, j: int):
+        """Candidate (i, j) as an ActiveDesign (None where its gain or filter cannot be designed)."""
+        lg = self.gain(i)
+        kf = self.filter(j) if lg is not None else None
+        if kf is None:
+            return None
+        return dataclasses.replace(self.act0, lqr=lg, kalman=kf, process_noise=self.noises[j])
+
+    def all(self) -> list:
+        """Every candidate that can be designed, [(ActiveDesign, r, process noise)], weight-major."""
+        out = []
+        for i, r in enumerate(self.weights):
+            for j, pn in enumerate(self.noises):
+                act = self.design(i, j)
+                if act is not None:
+                    out.append((act, r, pn))
+        return out
+
+
+def _choice_key(ok: bool, worst: float, pn: float, r: float, r0: float) -> tuple:
+    """The order candidates are kept in (smallest first; see :func:`design_point`). For fixed
+    ``pn`` and ``r`` it never decreases as ``worst`` grows, nor from ``ok`` to not ``ok``
+    (every :data:`OBSERVER` and :data:`CHOICE`), so the key at ``ok`` and a partial worst radius
+    bounds the key of the full evaluation from below."""
+    robust = worst < 1.0 or CHOICE == "min-worst"
+    # OBSERVER "fastest": the largest process noise first (the estimate recovers soonest)
+    pref = {"fastest": -pn, "design-first": -pn if worst < 1.0 else 0.0}.get(OBSERVER, 0.0)
+    return (not ok, not worst < 1.0, False, pref, worst if robust else -r / r0)
 
 
 def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: float,
@@ -252,49 +318,69 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
     """The robust law of one grid point; raises :class:`DesignError` when no candidate can even
     be designed there (no equilibrium, unobservable, ...).
 
-    Candidates (:func:`_point_candidates`), and -- where the uncontrolled panel is stable -- the
+    Candidates (:class:`_Candidates`), and -- where the uncontrolled panel is stable -- the
     law switched off (K = 0, the estimator kept). Each is judged on the nominal plant (stable;
     peak command for the standard disturbance within ``u_max``: admissible) and on the tolerance
     plants ``tset`` at (lam, T) with :data:`robustness.DELAYS` (worst spectral radius < 1:
     robust). Kept: admissible first, then robust, then an active law before "off", then the
     fastest observer (:data:`OBSERVER`), then the smallest worst radius
     (:data:`CHOICE` "design-weight": the weight closest to the design's
-    when none is robust). Do no harm: at a stable point an active law is only kept if it is
-    robust, or less unstable over the tolerance plants than the uncontrolled panel."""
+    when none is robust); ties: the first candidate, weight-major. Do no harm: at a stable
+    point an active law is only kept if it is robust, or less unstable over the tolerance
+    plants than the uncontrolled panel.
+
+    The kept candidate is the smallest :func:`_choice_key` (then the first), found best-first:
+    candidates in the order of a lower bound of their key (admissible, worst radius 0), each
+    designed and judged only when its bound does not already lose to the best held, its
+    tolerance plants checked until its key passes the best (it cannot win then); the search
+    ends at the first candidate whose bound loses (every later one's does)."""
     sp = at_point(setup, lam, T)
-    act0, cands = _point_candidates(sp, r0, noise_factors)
-    if not cands:
+    cs = _Candidates(sp, r0, noise_factors)
+    act0 = cs.act0
+    if act0 is None:
         raise DesignError(f"schedule: no active law can be designed at lambda = {lam:g}, T = {T:g} K")
-    rom = sp.rom
+    rom, m = sp.rom, act0.lqr.Bd.shape[1]
     tp = robustness.plants(tset, lam, act0.plant.mu_over_mach, T, act0.Ts, act0.sensors) if tset else []
     rho_open = spectral_radius(act0.lqr.Ad)
-    best = None
-    for act, r, pn in cands:
+    order = sorted((_choice_key(True, 0.0, pn, r, r0), (i, j))
+                   for i, r in enumerate(cs.weights) for j, pn in enumerate(cs.noises))
+    best, held = None, None
+    for low, (i, j) in order:
+        if best is not None and (low, (i, j)) > best:
+            break                      # this and every later candidate cannot beat the best
+        act = cs.design(i, j)
+        if act is None:
+            continue
+        r, pn = cs.weights[i], cs.noises[j]
         law = _law_view(act)
         Phi = closed_loop(act.lqr.Ad, act.lqr.Bd, act.kalman.C, act.kalman.D, law)
         rho_n = spectral_radius(Phi)
-        peak = peak_command(Phi, rom, act.lqr.Ad.shape[0], act.lqr.Bd.shape[1]) if rho_n < 1 else float("inf")
+        peak = float(peak_commands(Phi[None], rom, m)[0]) if rho_n < 1 else float("inf")
         ok = rho_n < 1.0 and peak <= u_max
-        # a robust best so far: a candidate above 1 on some plant cannot win (stop early there)
-        bound = 1.0 if best is not None and best[5] and best[3] < 1.0 else float("inf")
-        worst = max(rho_n, robustness.worst_radius(tp, law, robustness.DELAYS, bound)) if ok else float("inf")
-        robust = worst < 1.0 or CHOICE == "min-worst"
-        # OBSERVER "fastest": the largest process noise first (the estimate recovers soonest)
-        pref = {"fastest": -pn, "design-first": -pn if worst < 1.0 else 0.0}.get(OBSERVER, 0.0)
-        key = (not ok, not worst < 1.0, False, pref, worst if robust else -r / r0)
-        if best is None or key < best[0]:
-            best = (key, act, rho_n, worst, peak, ok, r, pn, "lqg")
-    robust_active = best[5] and best[3] < 1.0
+        if ok:
+            def beaten(w, i=i, j=j, r=r, pn=pn, rho_n=rho_n):
+                return best is not None and (_choice_key(True, max(rho_n, w), pn, r, r0), (i, j)) > best
+            worst = rho_n if beaten(0.0) else \
+                max(rho_n, robustness.worst_radius(tp, law, robustness.DELAYS, beaten=beaten))
+        else:
+            worst = float("inf")
+        key = (_choice_key(ok, worst, pn, r, r0), (i, j))
+        if best is None or key < best:
+            best, held = key, (act, rho_n, worst, peak, ok, r, pn, "lqg")
+    if held is None:
+        raise DesignError(f"schedule: no active law can be designed at lambda = {lam:g}, T = {T:g} K")
+    best = held
+    robust_active = best[4] and best[2] < 1.0
     if rho_open < 1.0 and not robust_active:
         # do no harm: where the panel is stable and no active law is robust, the law is off
         # (K = 0, the estimator kept) unless the active one is less unstable over the tolerances
         off = dataclasses.replace(act0, lqr=dataclasses.replace(act0.lqr, K=np.zeros_like(act0.lqr.K)))
         worst_off = max(rho_open, robustness.worst_radius(tp, _law_view(off), (0,)))
-        if not best[5] or worst_off <= best[3]:
-            best = (None, off, rho_open, worst_off, 0.0, True, float(best[6]), float(best[7]), "off")
-    _, act, rho_n, worst, peak, ok, r, pn, kind = best
+        if not best[4] or worst_off <= best[2]:
+            best = (off, rho_open, worst_off, 0.0, True, float(best[5]), float(best[6]), "off")
+    act, rho_n, worst, peak, ok, r, pn, kind = best
     return PointLaw(float(lam), float(T), act.lqr.Ad, act.lqr.Bd, act.kalman.C, act.kalman.D, act.lqr.K,
-                    act.kalman.M, act.y_offset, act.q_eq, float(r), bool(ok), rho_n, worst, float(peak),
+                    act.kalman.M, act.y_offset, act.q_eq, float(r), bool(ok), float(rho_n), worst, float(peak),
                     float(pn), kind, rho_open)
 
 

@@ -1,0 +1,105 @@
+"""The straightforward evaluation of one grid point's law (the schedule design before its speed-up,
+design/schedule.py at 4d11d5b), kept as the reference the fast design is checked against
+(tests/test_schedule_speed.py) and timed against (benchmarks/schedule_design_speed.py).
+
+Every candidate is a full single-point design (:func:`design.suppression.design_active`, then
+the LQR and the Kalman filter of each weight and process noise, continuous LQR and checks
+included), judged in turn: nominal closed loop, a 4000-step Python loop for the peak command,
+and the worst spectral radius over every tolerance plant and delay (stopping only at 1 once a
+robust candidate is held). Slow by construction: nothing is shared or skipped.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from flutterquell.design import lqr, observer, robustness, schedule, suppression
+from flutterquell.design.errors import DesignImpossibleError
+from flutterquell.design.lqr import DesignError
+from flutterquell.design.plant import INITIAL_W_OVER_H
+
+
+def peak_command(Phi, rom, m: int, steps: int = schedule.PEAK_STEPS) -> float:
+    """Peak |u| of ``Phi`` from the standard disturbance, one step at a time."""
+    z = np.zeros(Phi.shape[0])
+    z[0] = INITIAL_W_OVER_H * rom.h / rom.w_peak[0]
+    peak = 0.0
+    for _ in range(steps):
+        z = Phi @ z
+        peak = max(peak, float(np.max(np.abs(z[-m:]))))
+        if not np.isfinite(peak) or peak > 1e6:
+            return float("inf")
+    return peak
+
+
+def worst_radius(plant_list, law, delays=(0,), stop: float = float("inf")) -> float:
+    """Largest closed-loop spectral radius over the plants and delays, one after the other."""
+    worst = 0.0
+    for d in delays:
+        for p in plant_list:
+            worst = max(worst, schedule.spectral_radius(robustness.closed_loop(*p, law, d)))
+            if worst > stop:
+                return worst
+    return worst
+
+
+def candidates(sp, r0: float):
+    """(the design at r0, [(ActiveDesign, r, process noise)]): every weight x every noise level."""
+    try:
+        act0 = suppression.design_active(sp, r_weight=r0)
+    except DesignImpossibleError:
+        return None, []
+    rom, Ts = sp.rom, act0.Ts
+    q_ref = rom.h / rom.w_peak[0]
+    gains = []
+    for f in schedule.R_FACTORS:
+        try:
+            gains.append((lqr.design(act0.plant, rom, Ts, lqr.energy_weights(rom, act0.lqr.weights.q_weight,
+                                                                             r0 * f)), r0 * f))
+        except DesignImpossibleError:
+            continue
+    filters = []
+    for g in schedule.NOISE_FACTORS:
+        pn = act0.process_noise * g
+        try:
+            filters.append((observer.design(act0.plant, rom, Ts, act0.kalman.C, act0.kalman.D, act0.sensors,
+                                            pn * rom.omega[0] ** 2 * q_ref), pn))
+        except DesignImpossibleError:
+            continue
+    return act0, [(dataclasses.replace(act0, lqr=lg, kalman=kf, process_noise=pn), r, pn)
+                  for lg, r in gains for kf, pn in filters]
+
+
+def design_point(setup, lam: float, T: float, r0: float, u_max: float, tset=None) -> schedule.PointLaw:
+    """The law of one grid point, every candidate judged in full (the rules of
+    :func:`design.schedule.design_point`)."""
+    sp = schedule.at_point(setup, lam, T)
+    act0, cands = candidates(sp, r0)
+    if not cands:
+        raise DesignError(f"schedule: no active law can be designed at lambda = {lam:g}, T = {T:g} K")
+    tp = robustness.plants(tset, lam, act0.plant.mu_over_mach, T, act0.Ts, act0.sensors) if tset else []
+    rho_open = schedule.spectral_radius(act0.lqr.Ad)
+    best = None
+    for act, r, pn in cands:
+        law = schedule._law_view(act)
+        Phi = schedule.closed_loop(act.lqr.Ad, act.lqr.Bd, act.kalman.C, act.kalman.D, law)
+        rho_n = schedule.spectral_radius(Phi)
+        peak = peak_command(Phi, sp.rom, act.lqr.Bd.shape[1]) if rho_n < 1 else float("inf")
+        ok = rho_n < 1.0 and peak <= u_max
+        bound = 1.0 if best is not None and best[5] and best[3] < 1.0 else float("inf")
+        worst = max(rho_n, worst_radius(tp, law, robustness.DELAYS, bound)) if ok else float("inf")
+        robust = worst < 1.0 or schedule.CHOICE == "min-worst"
+        pref = {"fastest": -pn, "design-first": -pn if worst < 1.0 else 0.0}.get(schedule.OBSERVER, 0.0)
+        key = (not ok, not worst < 1.0, False, pref, worst if robust else -r / r0)
+        if best is None or key < best[0]:
+            best = (key, act, rho_n, worst, peak, ok, r, pn, "lqg")
+    if rho_open < 1.0 and not (best[5] and best[3] < 1.0):
+        off = dataclasses.replace(act0, lqr=dataclasses.replace(act0.lqr, K=np.zeros_like(act0.lqr.K)))
+        worst_off = max(rho_open, worst_radius(tp, schedule._law_view(off), (0,)))
+        if not best[5] or worst_off <= best[3]:
+            best = (None, off, rho_open, worst_off, 0.0, True, float(best[6]), float(best[7]), "off")
+    _, act, rho_n, worst, peak, ok, r, pn, kind = best
+    return schedule.PointLaw(float(lam), float(T), act.lqr.Ad, act.lqr.Bd, act.kalman.C, act.kalman.D, act.lqr.K,
+                             act.kalman.M, act.y_offset, act.q_eq, float(r), bool(ok), rho_n, worst, float(peak),
+                             float(pn), kind, rho_open)
