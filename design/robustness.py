@@ -105,15 +105,21 @@ def tolerance_set(setup, sensors, ply_draws: int = PLY_DRAWS) -> ToleranceSet:
     return ToleranceSet(vs)
 
 
-def scaled_plant(rom, lam: float, mu_over_mach: float, T: float, E_scale: float, rho_scale: float,
-                 Ts: float, sensors):
-    """ZOH plant ``(Ad, Bd, C, D)`` of ``rom`` with its structure scaled (stiffness x E, mass x
-    rho; air loads and force per volt unchanged) about its own static equilibrium at (lam, T)."""
-    n = rom.n
+def equilibrium(rom, lam: float, T: float) -> np.ndarray:
+    """The static equilibrium of ``rom`` at (lam, T) (DesignImpossibleError when there is none)."""
     try:
-        q = statespace.equilibrium(rom, lam, T)
+        return statespace.equilibrium(rom, lam, T)
     except statespace.EquilibriumError as e:
         raise DesignImpossibleError(str(e)) from None
+
+
+def scaled_plant(rom, lam: float, mu_over_mach: float, T: float, E_scale: float, rho_scale: float,
+                 Ts: float, sensors, q: np.ndarray | None = None):
+    """ZOH plant ``(Ad, Bd, C, D)`` of ``rom`` with its structure scaled (stiffness x E, mass x
+    rho; air loads and force per volt unchanged) about its own static equilibrium at (lam, T)
+    (``q``, when the caller has it: :func:`equilibrium`)."""
+    n = rom.n
+    q = equilibrium(rom, lam, T) if q is None else q
     ka, ca = rom.aero_coefficients(lam, mu_over_mach)
     Ks = rom.tangent(q, rom.params(T, np.zeros(rom.n_patches)))
     Kt = (E_scale * Ks + ka * rom.A) / rho_scale
@@ -129,11 +135,14 @@ def scaled_plant(rom, lam: float, mu_over_mach: float, T: float, E_scale: float,
 def plants(tset: ToleranceSet, lam: float, mu_over_mach: float, T: float, Ts: float, sensors) -> list:
     """The ZOH plants of every variant at (lam, T) (a variant without a static equilibrium there
     is skipped: the structure has buckled away, no linear verdict)."""
-    out = []
+    out, eq = [], {}
     for v in tset.variants:
         try:
-            out.append(scaled_plant(v.rom, lam, mu_over_mach, T, v.E_scale, v.rho_scale, Ts, sensors))
+            if id(v.rom) not in eq:      # the E x rho corners of one model share its equilibrium
+                eq[id(v.rom)] = equilibrium(v.rom, lam, T)
+            out.append(scaled_plant(v.rom, lam, mu_over_mach, T, v.E_scale, v.rho_scale, Ts, sensors, eq[id(v.rom)]))
         except DesignImpossibleError:
+            eq.setdefault(id(v.rom), None)
             continue
     return out
 
@@ -171,14 +180,25 @@ def spectral_radius(Phi) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(Phi))))
 
 
-def worst_radius(plant_list, law, delays=(0,), stop: float = float("inf"), beaten=None) -> float:
+def worst_radius(plant_list, law, delays=(0,), stop: float = float("inf"), beaten=None, first=None) -> float:
     """The largest closed-loop spectral radius of ``law`` over ``plant_list`` and ``delays``
     (returned as soon as one exceeds ``stop``, or ``beaten(worst so far)`` is true: the
-    caller's bound to beat; the value returned is then a lower bound of the full one)."""
-    worst = 0.0
-    for d in delays:
-        for p in plant_list:
-            worst = max(worst, spectral_radius(closed_loop(*p, law, d)))
-            if worst > stop or (beaten is not None and beaten(worst)):
-                return worst
+    caller's bound to beat; the value returned is then a lower bound of the full one).
+
+    ``first``: a one-element list holding the (delay, plant) pair to try first (the one that
+    decided the caller's last law), updated to the one that decides this law; the maximum does
+    not depend on the order, only how soon a losing law is found out."""
+    pairs = [(d, k) for d in delays for k in range(len(plant_list))]
+    if first is not None and first[0] in pairs:
+        pairs.remove(first[0])
+        pairs.insert(0, first[0])
+    worst, arg = 0.0, None
+    for d, k in pairs:
+        rho = spectral_radius(closed_loop(*plant_list[k], law, d))
+        if rho > worst or arg is None:
+            worst, arg = max(worst, rho), (d, k)
+        if worst > stop or (beaten is not None and beaten(worst)):
+            break
+    if first is not None and arg is not None:
+        first[0] = arg
     return worst

@@ -181,16 +181,17 @@ def spectral_radius(Phi) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(Phi))))
 
 
-def peak_command(Phi, rom, nx: int, m: int, steps: int = PEAK_STEPS) -> float:
+def peak_command(Phi, rom, nx: int, m: int, steps: int | None = None) -> float:
     """Peak |u| of the linear closed loop ``Phi`` from the standard disturbance: mode 1 displaced
     to a peak w of INITIAL_W_OVER_H h, estimate and command zero (:func:`peak_commands` of one)."""
     return float(peak_commands(np.asarray(Phi)[None], rom, m, steps)[0])
 
 
-def peak_commands(Phis, rom, m: int, steps: int = PEAK_STEPS) -> np.ndarray:
+def peak_commands(Phis, rom, m: int, steps: int | None = None) -> np.ndarray:
     """:func:`peak_command` of a stack of closed loops ``Phis`` (k, N, N) at once: one batched
     product per step for every loop, the commands kept and their peak taken once at the end
     (inf where a loop's command passed 1e6 or overflowed)."""
+    steps = PEAK_STEPS if steps is None else steps
     Phis = np.asarray(Phis, float)
     k, N = Phis.shape[0], Phis.shape[1]
     z = np.zeros((k, N, 1))
@@ -344,7 +345,7 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
     rho_open = spectral_radius(act0.lqr.Ad)
     order = sorted((_choice_key(True, 0.0, pn, r, r0), (i, j))
                    for i, r in enumerate(cs.weights) for j, pn in enumerate(cs.noises))
-    best, held = None, None
+    best, held, first = None, None, [None]
     for low, (i, j) in order:
         if best is not None and (low, (i, j)) > best:
             break                      # this and every later candidate cannot beat the best
@@ -355,15 +356,18 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
         law = _law_view(act)
         Phi = closed_loop(act.lqr.Ad, act.lqr.Bd, act.kalman.C, act.kalman.D, law)
         rho_n = spectral_radius(Phi)
-        peak = float(peak_commands(Phi[None], rom, m)[0]) if rho_n < 1 else float("inf")
-        ok = rho_n < 1.0 and peak <= u_max
-        if ok:
+        worst, peak, ok = float("inf"), float("inf"), False
+        if rho_n < 1.0:
+            # the tolerance plants first, as if admissible (a lower bound of the key); the peak
+            # command only for a candidate that would then be the best
             def beaten(w, i=i, j=j, r=r, pn=pn, rho_n=rho_n):
                 return best is not None and (_choice_key(True, max(rho_n, w), pn, r, r0), (i, j)) > best
-            worst = rho_n if beaten(0.0) else \
-                max(rho_n, robustness.worst_radius(tp, law, robustness.DELAYS, beaten=beaten))
-        else:
-            worst = float("inf")
+            w = rho_n if beaten(0.0) else \
+                max(rho_n, robustness.worst_radius(tp, law, robustness.DELAYS, beaten=beaten, first=first))
+            if best is None or (_choice_key(True, w, pn, r, r0), (i, j)) < best:
+                peak = float(peak_commands(Phi[None], rom, m)[0])
+                ok = peak <= u_max
+                worst = w if ok else float("inf")
         key = (_choice_key(ok, worst, pn, r, r0), (i, j))
         if best is None or key < best:
             best, held = key, (act, rho_n, worst, peak, ok, r, pn, "lqg")

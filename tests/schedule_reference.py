@@ -20,8 +20,10 @@ from flutterquell.design.lqr import DesignError
 from flutterquell.design.plant import INITIAL_W_OVER_H
 
 
-def peak_command(Phi, rom, m: int, steps: int = schedule.PEAK_STEPS) -> float:
-    """Peak |u| of ``Phi`` from the standard disturbance, one step at a time."""
+def peak_command(Phi, rom, m: int, steps: int | None = None) -> float:
+    """Peak |u| of ``Phi`` from the standard disturbance, one step at a time (``steps``:
+    schedule.PEAK_STEPS when the call is made)."""
+    steps = schedule.PEAK_STEPS if steps is None else steps
     z = np.zeros(Phi.shape[0])
     z[0] = INITIAL_W_OVER_H * rom.h / rom.w_peak[0]
     peak = 0.0
