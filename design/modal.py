@@ -204,6 +204,49 @@ def _symmetrize(T: np.ndarray, axes: tuple) -> np.ndarray:
     return acc / len(perms)
 
 
+def _load_terms(model, lu, mfree, kap, e, load_cases: list) -> tuple:
+    """``(b, Kg, S)`` of the load cases (modal load, geometric stiffness per unit load, in-plane
+    interaction) on the basis whose curvatures ``kap`` and pair strains ``e`` are given;
+    ``lu`` factors the in-plane stiffness on the free in-plane DOFs ``mfree``."""
+    mesh, A_e, B_e, w = model.mesh, model.A_e, model.B_e, model.ref.weight
+    n = kap.shape[-1]
+    nl = len(load_cases)
+    b = np.zeros((nl, n)); Kg = np.zeros((nl, n, n)); Pm = np.zeros((len(mfree), nl))
+    for k, lc in enumerate(load_cases):
+        Pm[:, k] = lc.P[mfree]
+    Uk = np.zeros((len(mesh.free), nl))
+    Uk[mfree] = lu.solve(Pm) if nl else Uk[mfree]
+    S = Pm.T @ Uk[mfree] if nl else np.zeros((0, 0))
+    if nl:
+        emk = _gauss_fields(model, Uk)[2]                                  # (E,G,3,nl)
+        for k, lc in enumerate(load_cases):
+            N0 = np.einsum("eij,egj->egi", A_e, emk[..., k]) - lc.N
+            M0 = np.einsum("eji,egj->egi", B_e, emk[..., k]) - lc.M
+            b[k] = -np.einsum("g,egir,egi->r", w, kap, M0)
+            Kg[k] = np.einsum("g,egirs,egi->rs", w, e, N0)
+
+    return b, Kg, S
+
+
+def with_load_cases(model, rom: ReducedModel, load_cases: list) -> ReducedModel:
+    """``rom`` with the load cases ``load_cases`` instead of its own: the load terms of
+    :func:`reduce` on the same basis, its modal, aerodynamic, quadratic and cubic terms kept
+    (they do not depend on the loads), so the result is :func:`reduce`'s."""
+    import dataclasses
+    Phi = rom.phi
+    mfree = np.flatnonzero(~model.bending_mask)
+    lu = spla.splu(model.K[mfree][:, mfree].tocsc())
+    kap, s, _ = _gauss_fields(model, Phi)
+    b, Kg, S = _load_terms(model, lu, mfree, kap, _pair_strain(s), load_cases)
+    patch_index = np.array([k for k, lc in enumerate(load_cases) if lc.unit == "V"], dtype=int)
+    cp = {p.name: p for p in model.patches}
+    return dataclasses.replace(
+        rom, load_names=[lc.name for lc in load_cases], b=b, Kg=0.5 * (Kg + Kg.transpose(0, 2, 1)), S=S,
+        Cp=np.array([cp[load_cases[k].name].Cp for k in patch_index]), patch_index=patch_index,
+        thermal_index=next((k for k, lc in enumerate(load_cases) if lc.unit == "K"), None),
+        V_max=np.array([cp[load_cases[k].name].V_max for k in patch_index]), sensor_rows=dict(rom.sensor_rows))
+
+
 def reduce(model, modes: linear.Modes, select, load_cases: list) -> ReducedModel:
     """Build the reduced model on the modes ``select`` (indices into ``modes``)."""
     mesh, ref = model.mesh, model.ref
@@ -240,22 +283,7 @@ def reduce(model, modes: linear.Modes, select, load_cases: list) -> ReducedModel
     ew = (e * w[None, :, None, None, None]).transpose(3, 4, 0, 1, 2).reshape(n * n, P * 3)
     C3 = (ew @ NQ.reshape(P * 3, n * n)).reshape(n, n, n, n)         # int e_rs . N_Q,tu
 
-    # load cases
-    nl = len(load_cases)
-    b = np.zeros((nl, n)); Kg = np.zeros((nl, n, n)); Pm = np.zeros((len(mfree), nl))
-    for k, lc in enumerate(load_cases):
-        Pm[:, k] = lc.P[mfree]
-    Uk = np.zeros((len(mesh.free), nl))
-    Uk[mfree] = lu.solve(Pm) if nl else Uk[mfree]
-    S = Pm.T @ Uk[mfree] if nl else np.zeros((0, 0))
-    if nl:
-        emk = _gauss_fields(model, Uk)[2]                                  # (E,G,3,nl)
-        for k, lc in enumerate(load_cases):
-            N0 = np.einsum("eij,egj->egi", A_e, emk[..., k]) - lc.N
-            M0 = np.einsum("eji,egj->egi", B_e, emk[..., k]) - lc.M
-            b[k] = -np.einsum("g,egir,egi->r", w, kap, M0)
-            Kg[k] = np.einsum("g,egirs,egi->rs", w, e, N0)
-
+    b, Kg, S = _load_terms(model, lu, mfree, kap, e, load_cases)
     patch_index = np.array([k for k, lc in enumerate(load_cases) if lc.unit == "V"], dtype=int)
     thermal_index = next((k for k, lc in enumerate(load_cases) if lc.unit == "K"), None)
     Kr = Phi.T @ (model.K @ Phi)

@@ -115,8 +115,7 @@ def thermal_setup(setup: ReducedSetup) -> ReducedSetup:
     amplitude when the case is unheated (same basis, so the same state coordinates)."""
     if setup.distribution != "none":
         return setup
-    rom = modal.reduce(setup.model, setup.modes, setup.basis, loads.load_cases(setup.model, "sine"))
-    rom.sensor_rows.update(setup.rom.sensor_rows)
+    rom = modal.with_load_cases(setup.model, setup.rom, loads.load_cases(setup.model, "sine"))
     return dataclasses.replace(setup, rom=rom, distribution="sine", dT=0.0)
 
 
@@ -409,14 +408,26 @@ def grid_laws(setup: ReducedSetup, lambdas, temps, r0: float, u_max: float, say=
 
 def most_robust(setup: ReducedSetup, pts: list, Ts: float) -> int:
     """Index of the gain set that stabilises the most grid points' nominal plants (ties: the
-    smallest worst radius) -- the firmware's choice when a scheduling input is invalid."""
-    best = None
+    smallest worst radius, then the first) -- the firmware's choice when a scheduling input is
+    invalid. A gain set is dropped as soon as it has more unstable points than the best so
+    far, or as many and a radius no smaller (the point that decided the last set first)."""
+    best, hint = None, 0
     for k, law in enumerate(pts):
-        radii = [spectral_radius(closed_loop(p.A, p.B, p.C, p.D, law)) for p in pts]
-        key = (-sum(r < 1.0 for r in radii), max(radii))
-        if best is None or key < best[0]:
-            best = (key, k)
-    return best[1]
+        order = [hint] + [i for i in range(len(pts)) if i != hint]
+        unstable, worst, lost, arg = 0, 0.0, False, hint
+        for i in order:
+            p = pts[i]
+            rho = spectral_radius(closed_loop(p.A, p.B, p.C, p.D, law))
+            unstable += rho >= 1.0
+            if rho > worst:
+                worst, arg = rho, i
+            if best is not None and (unstable > best[0] or (unstable >= best[0] and worst >= best[1])):
+                lost = True
+                break
+        hint = arg
+        if not lost:
+            best = (unstable, worst, k)
+    return best[2]
 
 
 def cell(x: float, lo: float, hi: float, n: int) -> tuple[int, float, bool]:
@@ -446,9 +457,10 @@ def nominal_plant(setup: ReducedSetup, act, lam: float, T: float):
     return Ad, Bd, C, D
 
 
-def verify(setup: ReducedSetup, act, sch: Schedule, factor: int = 4) -> dict:
+def verify(setup: ReducedSetup, act, sch: Schedule, factor: int = 4, plants: dict | None = None) -> dict:
     """Frozen-point check on a grid ``factor`` times finer (cell midpoints and corners included):
-    the nominal plant at each point with the interpolated law in the loop. Counts the points
+    the nominal plant at each point (``plants``: by (lam, T), kept between calls) with the
+    interpolated law in the loop. Counts the points
     stable, lists the unstable ones inside a cell whose four corners are all within authority,
     and those where the uncontrolled panel is stable (do no harm: the law made them unstable)."""
     nl, nt = len(sch.lambdas), len(sch.temps)
@@ -457,10 +469,19 @@ def verify(setup: ReducedSetup, act, sch: Schedule, factor: int = 4) -> dict:
     stable, bad_in_authority, worst, harm = 0, [], 0.0, []
     for lam in lams:
         for T in temps:
-            try:
-                Ad, Bd, C, D = nominal_plant(setup, act, float(lam), float(T))
-            except DesignImpossibleError:
+            key = (float(lam), float(T))
+            if plants is None or key not in plants:
+                try:
+                    pl = nominal_plant(setup, act, *key)
+                except DesignImpossibleError:
+                    pl = None
+                if plants is not None:
+                    plants[key] = pl       # the auto grid's next check shares its points
+            else:
+                pl = plants[key]
+            if pl is None:
                 continue
+            Ad, Bd, C, D = pl
             rho = spectral_radius(closed_loop(Ad, Bd, C, D, interpolate(sch, float(lam), float(T))))
             worst = max(worst, rho)
             if rho < 1.0:
@@ -505,13 +526,13 @@ def design(setup: ReducedSetup, act, say=None) -> Schedule:
         own = design_point(ts, float(setup.case.flow.lambda_), float(setup.dT), r0, u_max, tset)
         noise = (own.process_noise_fraction / float(act.process_noise),)
     n = _sizes(env.grid)
-    done = {}
+    done, plants = {}, {}
     while True:
         lams = np.linspace(bx.lam[0], bx.lam[1], n[0])
         temps = np.linspace(bx.temperature[0], bx.temperature[1], n[1])
         pts = grid_laws(ts, lams, temps, r0, u_max, say, tset, done, noise)
         sch = Schedule(lams, temps, bx.distribution, pts, most_robust(ts, pts, act.Ts))
-        sch.verification = verify(ts, act, sch)
+        sch.verification = verify(ts, act, sch, plants=plants)
         grow = tuple(min(2 * k - 1, m) for k, m in zip(n, AUTO_MAX))
         v = sch.verification
         if env.grid != "auto" or not (v["unstable_within_authority"] or v["unstable_where_uncontrolled_stable"]) \

@@ -105,3 +105,15 @@ def design_point(setup, lam: float, T: float, r0: float, u_max: float, tset=None
     return schedule.PointLaw(float(lam), float(T), act.lqr.Ad, act.lqr.Bd, act.kalman.C, act.kalman.D, act.lqr.K,
                              act.kalman.M, act.y_offset, act.q_eq, float(r), bool(ok), rho_n, worst, float(peak),
                              float(pn), kind, rho_open)
+
+
+def most_robust(pts: list) -> int:
+    """The gain set stabilising the most grid points' nominal plants (ties: the smallest worst
+    radius, then the first), every set judged on every point."""
+    best = None
+    for k, law in enumerate(pts):
+        radii = [schedule.spectral_radius(schedule.closed_loop(p.A, p.B, p.C, p.D, law)) for p in pts]
+        key = (-sum(r < 1.0 for r in radii), max(radii))
+        if best is None or key < best[0]:
+            best = (key, k)
+    return best[1]

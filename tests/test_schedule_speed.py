@@ -49,7 +49,8 @@ def _same_law(a, b) -> None:
     # exact: the same eigenvalue calls on the same closed loops; the maximum does not depend on order
     assert (a.rho_nominal, a.rho_worst, a.rho_open, a.within_authority) == \
         (b.rho_nominal, b.rho_worst, b.rho_open, b.within_authority)
-    assert a.peak_command_ratio == b.peak_command_ratio      # exact: the same products, in the same order
+    # exact: the same products, in the same order
+    assert a.peak_command_ratio == b.peak_command_ratio
 
 
 @pytest.mark.parametrize("observer, choice", [("design-first", "min-worst"), ("min-worst", "min-worst"),
@@ -66,7 +67,8 @@ def test_fast_point_design_keeps_the_straightforward_choice(tiny, monkeypatch, o
     r0, u_max = float(act.lqr.weights.r_weight), float(act.u_max)
     for lam, T in ((bx.lam[0], 0.0), (0.5 * (bx.lam[0] + bx.lam[1]), 0.5 * bx.temperature[1]),
                    (bx.lam[1], bx.temperature[1])):
-        _same_law(schedule.design_point(ts, lam, T, r0, u_max, tset), reference.design_point(ts, lam, T, r0, u_max, tset))
+        _same_law(schedule.design_point(ts, lam, T, r0, u_max, tset),
+                  reference.design_point(ts, lam, T, r0, u_max, tset))
 
 
 def test_fast_point_design_switches_off_where_the_reference_does(tiny, monkeypatch):
@@ -93,3 +95,42 @@ def test_fast_grid_is_the_straightforward_grid(tiny):
         for T in np.linspace(*bx.temperature, 3):
             _same_law(schedule.design_point(ts, lam, T, r0, u_max, tset),
                       reference.design_point(ts, lam, T, r0, u_max, tset))
+
+
+def test_thermal_load_case_added_to_the_basis_is_the_full_reduction():
+    """schedule.thermal_setup adds the sine field to the design's reduced model without
+    reducing again (modal.with_load_cases): every term equals a reduction from scratch with
+    the sine load case (modal.reduce), bit for bit, and the sensor rows are kept."""
+    import tomllib
+    from dataclasses import fields
+
+    from flutterquell.design import loads, modal, simulate
+    from flutterquell.design.case import case_from_dict
+    from tests.envelope_helpers import TINY_CASE
+    setup = simulate.reduced_setup(case_from_dict(tomllib.loads(TINY_CASE), source="tiny.toml"))
+    cases = loads.load_cases(setup.model, "sine")
+    full = modal.reduce(setup.model, setup.modes, setup.basis, cases)
+    fast = schedule.thermal_setup(setup).rom
+    assert fast.thermal_index is not None and fast.load_names == full.load_names
+    for f in fields(full):
+        a, b = getattr(full, f.name), getattr(fast, f.name)
+        if isinstance(a, np.ndarray):
+            # exact: the same operations on the same arrays
+            assert np.array_equal(a, b), f.name
+    assert set(setup.rom.sensor_rows) <= set(fast.sensor_rows)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_most_robust_gain_set_is_the_one_every_comparison_finds(seed):
+    """Random grids of plants and laws (some laws stabilise few points, ties in the count):
+    the pruned search keeps the set the full comparison of every set on every point keeps."""
+    from types import SimpleNamespace
+    rng = np.random.default_rng(seed)
+    nx, m, p = 4, 1, 2
+    pts = []
+    for _ in range(7):
+        A = np.diag(rng.uniform(0.6, 1.02, nx)) + 0.05 * rng.standard_normal((nx, nx))
+        pts.append(SimpleNamespace(A=A, B=rng.standard_normal((nx, m)), C=rng.standard_normal((p, nx)),
+                                   D=0.1 * rng.standard_normal((p, m)), K=0.3 * rng.standard_normal((m, nx)),
+                                   M=0.3 * rng.standard_normal((nx, p))))
+    assert schedule.most_robust(None, pts, 1e-4) == reference.most_robust(pts)
