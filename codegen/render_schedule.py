@@ -12,6 +12,8 @@ import json
 
 import numpy as np
 
+from flutterquell.design import footprint
+
 from . import scheduled as sch
 from .context import CoefficientTable
 from .c_text import CodegenError, CodegenImpossibleError, check_implementable, comment_text, matrix_lines
@@ -245,9 +247,9 @@ def fixed_schedule(design: dict, base, ranges: dict, headroom: float, P: str, pr
         "schedule_json": json.dumps({**sch.grid_json(design), "test_point_codes": [lam_q, T_q],
                                      "input_frac_bits": {"lambda": FS.lam.frac, "temperature": FS.temp.frac},
                                      "weights": f"Q{2 * sch.WEIGHT_FRAC} (cell fractions Q{sch.WEIGHT_FRAC})",
-                                     "multiply_adds_per_load": 4 * (nx * p + m * p + nx * (nx + m) + p * nx + p * m
-                                                                    + m * nx + p)}, sort_keys=True),
-        "mac_schedule": 4 * (nx * p + m * p + nx * (nx + m) + p * nx + p * m + m * nx + p),
+                                     "multiply_adds_per_load": 4 * footprint.point_entries(nx, p, m, "fixed", st)},
+                                    sort_keys=True),
+        "mac_schedule": 4 * footprint.point_entries(nx, p, m, "fixed", st),
         "tv_sched": rows, "tv_sched_n": f"{len(rows)}u", "tv_sched_point": (str(lam_q), str(T_q)),
         "sched_tables": fixed_grid_tables(FS, prefix, P), "tab": "s->",
     }

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flutterquell.design import exact
+from flutterquell.design import exact, footprint
 
 from . import reference as ref
 
@@ -180,10 +180,7 @@ class ScheduledCoefficients:
 
     def union_structure(self) -> dict:
         """The structural zeros of every grid point (what no point needs is not stored)."""
-        C, D, yo = (self.tables[k] for k in ("C", "D", "y_offset"))
-        nz = np.flatnonzero(np.any(C != 0.0, axis=(0, 1)))
-        ncx = int(nz[-1]) + 1 if nz.size else 1
-        return {"ncx": ncx, "has_D": bool(np.any(D != 0.0)), "has_yoff": bool(np.any(yo != 0.0))}
+        return footprint.structure(*(self.tables[k] for k in ("C", "D", "y_offset")))
 
 
 def fq_dot(a, x, numeric_type: str):
@@ -203,9 +200,7 @@ def fq_dot(a, x, numeric_type: str):
 
 def multiply_adds(nx: int, p: int, m: int, st: dict) -> int:
     """Multiply-adds of one table load: 4 per stored working-table entry, and K M."""
-    entries = nx * (nx + m) + p * st["ncx"] + (p * m if st["has_D"] else 0) + m * nx + p * nx \
-        + (p if st["has_yoff"] else 0)
-    return 4 * entries + m * p * nx
+    return 4 * footprint.point_entries(nx, p, m, "float", st) + m * p * nx
 
 
 def grid_json(design: dict) -> dict:

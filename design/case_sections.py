@@ -210,20 +210,30 @@ TARGET_CLOCK_HZ = {"cortex-m4f": 168.0e6, "cortex-m3": 72.0e6, "host": None}
 no fixed clock: its laws are not checked against a budget)."""
 BUDGET_DEFAULT = 0.7
 """Default CPU budget: the fraction of a law's period it may use (Embedded Coder's 70 % threshold)."""
+TARGET_FLASH_BYTES = {"cortex-m4f": 256 * 1024, "cortex-m3": 256 * 1024, "host": None}
+"""Default flash of each target core, bytes (issue 26's 256 KiB part; the host: no limit)."""
 
 
 class TargetSection(SectionModel):
-    """``[target]``: the processor the firmware runs on, its clock (Hz) and the fraction of each
-    law's period the law may take (``budget``, default 0.7). The active law and the shunts each
+    """``[target]``: the processor the firmware runs on, its clock (Hz), the fraction of each
+    law's period the law may take (``budget``, default 0.7) and its flash (``flash_bytes``,
+    default 256 KiB on either Cortex-M, no limit on the host). The active law and the shunts each
     keep their own rate (``[control] rate_hz``, ``[shunt] rate_hz``)."""
 
     core: Literal["cortex-m4f", "cortex-m3", "host"] = "cortex-m4f"
     clock_hz: Optional[Annotated[float, Field(ge=1.0e6, le=5.0e9)]] = None
     budget: Annotated[float, Field(gt=0, le=1.0)] = BUDGET_DEFAULT
+    flash_bytes: Optional[Annotated[StrictInt, Field(ge=4096, le=2 ** 32)]] = None
 
     def clock(self) -> float | None:
         """The clock, Hz: ``clock_hz`` or the core's default (None for the host)."""
         return self.clock_hz if self.clock_hz is not None else TARGET_CLOCK_HZ[self.core]
+
+    def flash(self) -> int | None:
+        """The flash the firmware may fill, bytes: ``flash_bytes`` or the core's default (None
+        for the host: no limit). ``[envelope] grid = "auto"`` stops refining before the grid
+        tables would not fit (:mod:`design.footprint`)."""
+        return self.flash_bytes if self.flash_bytes is not None else TARGET_FLASH_BYTES[self.core]
 
 
 GRID_MAX = 16

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import linear, loads, lqr, modal, observer, robustness, statespace, suppression, thermal
+from . import footprint, linear, loads, lqr, modal, observer, robustness, statespace, suppression, thermal
 from .case_sections import section
 from .errors import DesignImpossibleError
 from .lqr import DesignError
@@ -527,6 +527,7 @@ def design(setup: ReducedSetup, act, say=None) -> Schedule:
         noise = (own.process_noise_fraction / float(act.process_noise),)
     n = _sizes(env.grid)
     done, plants = {}, {}
+    flash = section(setup.case, "target").flash()
     while True:
         lams = np.linspace(bx.lam[0], bx.lam[1], n[0])
         temps = np.linspace(bx.temperature[0], bx.temperature[1], n[1])
@@ -535,13 +536,56 @@ def design(setup: ReducedSetup, act, say=None) -> Schedule:
         sch.verification = verify(ts, act, sch, plants=plants)
         grow = tuple(min(2 * k - 1, m) for k, m in zip(n, AUTO_MAX))
         v = sch.verification
-        if env.grid != "auto" or not (v["unstable_within_authority"] or v["unstable_where_uncontrolled_stable"]) \
-                or grow == n:
+        v["flash"] = grid_footprint(pts, n, flash)
+        stop = refinement(env.grid, n, grow, v, grid_footprint(pts, grow, flash) if grow != n else None)
+        if stop is not None:
             v["auto"] = env.grid == "auto"
+            v["refinement"] = stop
             v["design_seconds"] = time.perf_counter() - t0
             v["tolerance_plants"] = len(tset)
+            if say:
+                say(f"schedule: {stop['text']}")
+                if not v["flash"]["fits"]:
+                    say(f"schedule: warning: the {n[0]} x {n[1]} grid's tables take "
+                        f"{v['flash']['tables_bytes'][v['flash']['largest']]} B in {v['flash']['largest']} "
+                        f"(+ {footprint.CODE_ALLOWANCE_BYTES} B of code), more than the [target] flash of {flash} B")
             return sch
         n = grow
+
+
+def grid_footprint(pts: list, n: tuple, flash: int | None) -> dict:
+    """:func:`design.footprint.fits` of an ``n[0]`` x ``n[1]`` grid of laws shaped like ``pts``
+    (their sizes, and the tables none of them needs left out)."""
+    st = footprint.structure([p.C for p in pts], [p.D for p in pts], [p.y_offset for p in pts])
+    nx, m, ny = pts[0].A.shape[0], pts[0].B.shape[1], pts[0].C.shape[0]
+    return {"grid": [int(n[0]), int(n[1])], **footprint.fits(int(n[0] * n[1]), nx, ny, m, st, flash)}
+
+
+def refinement(grid, n: tuple, grow: tuple, v: dict, next_fp: dict | None) -> dict | None:
+    """Why the grid is final (None: refine to ``grow``). ``grid`` "auto" refines while the
+    frozen check ``v`` finds an unstable point within authority or a harmed one, up to
+    :data:`AUTO_MAX`, and only while the grown grid's tables fit the target's flash in every
+    numeric type (design.json serves all three: the type is chosen at code generation).
+    {stopped: "fixed" | "clean" | "grid-max" | "flash", grid, next_grid, next_flash, text}."""
+    bad = len(v["unstable_within_authority"]) + len(v["unstable_where_uncontrolled_stable"])
+    size = f"{n[0]} x {n[1]}"
+    out = {"grid": [int(n[0]), int(n[1])], "next_grid": None, "next_flash": None}
+    if grid != "auto":
+        return {**out, "stopped": "fixed", "text": f"grid {size} (envelope.grid)"}
+    if not bad:
+        return {**out, "stopped": "clean", "text": f"auto grid {size}: the frozen check on the {v['grid'][0]} x "
+                f"{v['grid'][1]} grid is clean"}
+    if grow == n:
+        return {**out, "stopped": "grid-max", "text": f"auto grid {size}: refinement stops at the largest grid "
+                f"(schedule.AUTO_MAX) with {bad} frozen point(s) unstable within authority or harmed"}
+    if not next_fp["fits"]:
+        t = next_fp["largest"]
+        return {**out, "stopped": "flash", "next_grid": [int(grow[0]), int(grow[1])], "next_flash": next_fp,
+                "text": f"auto grid {size}: refinement stops before {grow[0]} x {grow[1]}: its tables would take "
+                        f"{next_fp['tables_bytes'][t]} B in {t} (+ {footprint.CODE_ALLOWANCE_BYTES} B of code), "
+                        f"more than the [target] flash of {next_fp['limit_bytes']} B; {bad} frozen point(s) "
+                        "stay unstable within authority or harmed"}
+    return None
 
 
 def to_json(sch: Schedule) -> dict:

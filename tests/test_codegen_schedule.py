@@ -339,3 +339,27 @@ def test_reference_replays_the_loaded_tables_bit_for_bit(sched_dir, sched_fw, cf
         # exact: the same IEEE operations in the same order (no contraction on this host)
         assert np.array_equal(got["K"], cc.K.ravel()) and np.array_equal(got["KM"], cc.KM.ravel())
         assert np.array_equal(got["AB"], np.hstack([cc.A, cc.B]).ravel()) and ctl.schedule_status == st
+
+
+@pytest.mark.skipif(ARM_CC is None, reason="arm-none-eabi-gcc is not installed")
+def test_grid_table_flash_estimate_is_the_compiled_size(sched_dir, sched_fw, tmp_path):
+    """design.footprint (what grid = "auto" stops refining on) against the object the compiler
+    makes: the sizes arm-none-eabi-nm gives the const grid tables (<prefix>_G_*) sum to the
+    estimate in every type, and the rest of the controller's flash is within the allowance."""
+    from flutterquell.design import footprint
+    d = json.loads((sched_dir / "design.json").read_text())
+    pts = d["schedule"]["points"]
+    st = footprint.structure([p["C"] for p in pts], [p["D"] for p in pts], [p["y_offset"] for p in pts])
+    nx, m, ny = len(pts[0]["A"]), len(pts[0]["B"][0]), len(pts[0]["C"])
+    nm, size = ARM_CC.replace("gcc", "nm"), ARM_CC.replace("gcc", "size")
+    for t, fw in sched_fw.items():
+        obj = tmp_path / f"{t}.o"
+        r = subprocess.run([ARM_CC, *STRICT, *ARM_M4, "-Os", "-c", "controller.c", "-o", str(obj)], cwd=fw,
+                           capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        syms = subprocess.run([nm, "-S", str(obj)], capture_output=True, text=True, check=True).stdout.split("\n")
+        grid = sum(int(f[1], 16) for f in (s.split() for s in syms) if len(f) == 4 and "_G_" in f[3])
+        assert grid == footprint.table_bytes(len(pts), nx, ny, m, t, st), t
+        text = int(subprocess.run([size, str(obj)], capture_output=True, text=True, check=True)
+                   .stdout.split("\n")[1].split()[0])
+        assert grid < text <= grid + footprint.CODE_ALLOWANCE_BYTES, (t, text, grid)

@@ -1,0 +1,104 @@
+"""grid = "auto" stops refining before the grid tables would not fit the target's flash
+(design/footprint.py, schedule.refinement), and says so in design.json and in the output."""
+from __future__ import annotations
+
+import copy
+
+import pytest
+
+from flutterquell.design import footprint, schedule
+from flutterquell.design.case import CaseError, case_from_dict
+from flutterquell.design.case_sections import section
+from tests.helpers import builtin_dict
+
+ST = {"ncx": 21, "has_D": False, "has_yoff": True}
+
+
+def test_paper_single_grid_tables_by_type_and_the_largest_decides():
+    """paper-single's sizes (42 states, 2 displacement sensors, 1 patch): per point 1976 entries
+    in floating point (AB 42 x 43, C 2 x 21, K, M^T, y_offset; no D) and 2022 in fixed point; the
+    3 x 3 tables in double are the 142,272 B of the measured 145,398 B controller.o
+    (docs/reference/firmware.md); 5 x 5 no longer fits 256 KiB in double, but does in float."""
+    assert footprint.point_entries(42, 2, 1, "float", ST) == 42 * 43 + 2 * 21 + 42 + 2 * 42 + 2
+    assert footprint.point_entries(42, 2, 1, "fixed", ST) == 42 * 2 + 2 + 42 * 43 + 2 * 42 + 2 + 42 + 2
+    assert footprint.table_bytes(9, 42, 2, 1, "double", ST) == 142_272
+    f = footprint.fits(25, 42, 2, 1, ST, 256 * 1024)
+    assert not f["fits"] and f["largest"] == "double"
+    assert f["tables_bytes"]["float"] + footprint.CODE_ALLOWANCE_BYTES < 256 * 1024
+    assert footprint.fits(45, 42, 2, 1, ST, None)["fits"]           # the host: no limit
+
+
+def _v(bad=0):
+    return {"grid": [9, 9], "unstable_within_authority": [[1.0, 2.0]] * bad, "unstable_where_uncontrolled_stable": []}
+
+
+def test_refinement_reasons():
+    """fixed grid; auto and clean; auto at AUTO_MAX; auto with the next grid over the flash
+    (its size and bytes recorded); auto refining (None)."""
+    big = {"grid": [5, 5], **footprint.fits(25, 42, 2, 1, ST, 256 * 1024)}
+    small = {"grid": [5, 5], **footprint.fits(25, 42, 2, 1, ST, None)}
+    assert schedule.refinement([3, 3], (3, 3), (5, 5), _v(2), big)["stopped"] == "fixed"
+    assert schedule.refinement("auto", (3, 3), (5, 5), _v(0), big)["stopped"] == "clean"
+    assert schedule.refinement("auto", (9, 5), (9, 5), _v(1), None)["stopped"] == "grid-max"
+    r = schedule.refinement("auto", (3, 3), (5, 5), _v(2), big)
+    assert r["stopped"] == "flash" and r["next_grid"] == [5, 5] and "395200 B in double" in r["text"]
+    assert "2 frozen point(s)" in r["text"]
+    assert schedule.refinement("auto", (3, 3), (5, 5), _v(2), small) is None
+
+
+@pytest.mark.parametrize("value, msg", [(100, "target.flash_bytes: must be >= 4096"),
+                                        (1.5e5, "target.flash_bytes")])
+def test_bad_flash_budget_is_a_keyed_input_error(value, msg):
+    d = copy.deepcopy(builtin_dict("paper-single"))
+    d["target"] = {"flash_bytes": value}
+    with pytest.raises(CaseError) as e:
+        case_from_dict(d, source="t.toml")
+    assert msg in str(e.value)
+
+
+def test_flash_budget_defaults_by_core():
+    d = copy.deepcopy(builtin_dict("paper-single"))
+    assert section(case_from_dict(d, source="t.toml"), "target").flash() == 256 * 1024
+    d["target"] = {"core": "host"}
+    assert section(case_from_dict(d, source="t.toml"), "target").flash() is None
+    d["target"] = {"flash_bytes": 1 << 20}
+    assert section(case_from_dict(d, source="t.toml"), "target").flash() == 1 << 20
+
+
+def _tiny(tmp_path, extra=""):
+    from flutterquell.design import simulate, suppression
+    from flutterquell.design.case import load_case
+    from tests.envelope_helpers import TINY_CASE
+    p = tmp_path / "tiny.toml"
+    p.write_text(TINY_CASE + '\n[envelope]\nschedule = "scheduled"\n' + extra)
+    setup = simulate.reduced_setup(load_case(str(p)))
+    return setup, suppression.design_active(setup)
+
+
+def test_auto_grid_stops_where_the_next_grid_would_not_fit_the_flash(tmp_path, monkeypatch):
+    """The tiny case from a 2 x 2 grid: its frozen check (5 x 5) finds an unstable point within
+    authority, so auto would refine to 3 x 3; with [target] flash_bytes = 14000 the 3 x 3 tables
+    (7632 B in double + the code allowance) do not fit, the 2 x 2 ones (3392 B) do: the grid
+    stays 2 x 2, design.json's verification says why, and so does the output."""
+    monkeypatch.setattr(schedule, "AUTO_START", (2, 2))
+    setup, act = _tiny(tmp_path, "[target]\nflash_bytes = 14000\n")
+    said = []
+    sch = schedule.design(setup, act, said.append)
+    v = schedule.to_json(sch)["verification"]
+    assert (len(sch.lambdas), len(sch.temps)) == (2, 2)
+    assert v["unstable_within_authority"]                     # refinement was wanted
+    assert v["refinement"]["stopped"] == "flash" and v["refinement"]["next_grid"] == [3, 3]
+    nf = v["refinement"]["next_flash"]
+    assert not nf["fits"] and nf["tables_bytes"]["double"] + footprint.CODE_ALLOWANCE_BYTES > 14000
+    assert v["flash"]["fits"] and v["flash"]["grid"] == [2, 2]
+    assert any("refinement stops before 3 x 3" in s and "[target] flash of 14000 B" in s for s in said)
+
+
+@pytest.mark.slow
+def test_auto_grid_refines_when_the_flash_allows(tmp_path, monkeypatch):
+    """The same from 2 x 2 with the default 256 KiB: refined to 3 x 3 (where the check is clean)."""
+    monkeypatch.setattr(schedule, "AUTO_START", (2, 2))
+    setup, act = _tiny(tmp_path)
+    sch = schedule.design(setup, act)
+    assert (len(sch.lambdas), len(sch.temps)) == (3, 3)
+    assert sch.verification["refinement"]["stopped"] in ("clean", "grid-max", "flash")
