@@ -6,6 +6,8 @@ Table 3-1): two loads take 2 + 1 cycles (the second pipelined after the first), 
 cycle on the M4 and up to 7 on the M3, VMLA.F32 3 cycles on the M4F. The estimate is a lower
 bound (loop control, saturation and the fault logic come on top); the harness measures the cycles
 (``flutterquell firmware``: QEMU trace weighted with the same tables, harness/pil/cycle_model.py).
+A scheduled firmware's line adds the flash of its grid tables (manifest ``schedule.grid_table_bytes``,
+from :mod:`design.footprint`, the estimate ``grid = "auto"`` stops refining on).
 """
 from __future__ import annotations
 
@@ -33,4 +35,9 @@ def estimate_lines(manifest: dict, target: dict | None, periods: dict) -> list[s
                    f"{100 * share:.0f} % of its {1e6 * periods[law]:.4g} us period on {core} at "
                    f"{clock / 1e6:g} MHz (budget {100 * budget:.0f} %; a lower bound, measured by "
                    "flutterquell firmware)")
+    sch = manifest.get("schedule") or {}
+    if sch.get("grid_table_bytes"):
+        npts = sch["lambda"]["n"] * sch["temperature_K"]["n"]
+        out.append(f"estimate: schedule grid tables {sch['grid_table_bytes']} B of const data (flash), {npts} "
+                   f"points in {manifest['numeric_type']} (design.footprint; the working tables are the state)")
     return out

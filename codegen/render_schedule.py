@@ -166,7 +166,9 @@ def float_schedule(design: dict, numeric_type: str, base, lit, P: str, prefix: s
                          f"static const {prefix}_real {prefix}_sched_scale[2] = {{ {lit(S.lam.scale)}, "
                          f"{lit(S.temp.scale)} }}; /* (n - 1) / (hi - lo) */"],
         "schedule_json": json.dumps({**sch.grid_json(design), "test_point": [lam, T],
-                                     "multiply_adds_per_load": sch.multiply_adds(nx, p, m, st)}, sort_keys=True),
+                                     "multiply_adds_per_load": sch.multiply_adds(nx, p, m, st),
+                                     "grid_table_bytes": footprint.table_bytes(S.n_points, nx, p, m, numeric_type, st)},
+                                    sort_keys=True),
         "mac_schedule": sch.multiply_adds(nx, p, m, st),
         "tv_sched": rows, "tv_sched_n": f"{len(rows)}u", "tv_sched_point": (lit(lam), lit(T)), "tv_sched_tol": lit(tol),
     }
@@ -247,7 +249,8 @@ def fixed_schedule(design: dict, base, ranges: dict, headroom: float, P: str, pr
         "schedule_json": json.dumps({**sch.grid_json(design), "test_point_codes": [lam_q, T_q],
                                      "input_frac_bits": {"lambda": FS.lam.frac, "temperature": FS.temp.frac},
                                      "weights": f"Q{2 * sch.WEIGHT_FRAC} (cell fractions Q{sch.WEIGHT_FRAC})",
-                                     "multiply_adds_per_load": 4 * footprint.point_entries(nx, p, m, "fixed", st)},
+                                     "multiply_adds_per_load": 4 * footprint.point_entries(nx, p, m, "fixed", st),
+                                     "grid_table_bytes": footprint.table_bytes(FS.S.n_points, nx, p, m, "fixed", st)},
                                     sort_keys=True),
         "mac_schedule": 4 * footprint.point_entries(nx, p, m, "fixed", st),
         "tv_sched": rows, "tv_sched_n": f"{len(rows)}u", "tv_sched_point": (str(lam_q), str(T_q)),

@@ -360,6 +360,8 @@ def test_grid_table_flash_estimate_is_the_compiled_size(sched_dir, sched_fw, tmp
         syms = subprocess.run([nm, "-S", str(obj)], capture_output=True, text=True, check=True).stdout.split("\n")
         grid = sum(int(f[1], 16) for f in (s.split() for s in syms) if len(f) == 4 and "_G_" in f[3])
         assert grid == footprint.table_bytes(len(pts), nx, ny, m, t, st), t
+        man = json.loads((fw / "manifest.json").read_text())
+        assert man["schedule"]["grid_table_bytes"] == grid, t
         text = int(subprocess.run([size, str(obj)], capture_output=True, text=True, check=True)
                    .stdout.split("\n")[1].split()[0])
         assert grid < text <= grid + footprint.CODE_ALLOWANCE_BYTES, (t, text, grid)

@@ -102,3 +102,13 @@ def test_auto_grid_refines_when_the_flash_allows(tmp_path, monkeypatch):
     sch = schedule.design(setup, act)
     assert (len(sch.lambdas), len(sch.temps)) == (3, 3)
     assert sch.verification["refinement"]["stopped"] in ("clean", "grid-max", "flash")
+
+
+def test_codegen_prints_the_grid_tables_flash():
+    """The codegen estimate line of a scheduled firmware gives the manifest's grid-table bytes."""
+    from flutterquell.codegen.estimate import estimate_lines
+    man = {"numeric_type": "float", "multiply_adds": {},
+           "schedule": {"lambda": {"n": 3}, "temperature_K": {"n": 3}, "grid_table_bytes": 71136}}
+    lines = estimate_lines(man, None, {})
+    assert lines == ["estimate: schedule grid tables 71136 B of const data (flash), 9 points in float "
+                     "(design.footprint; the working tables are the state)"]
