@@ -17,19 +17,21 @@ import time
 import numpy as np
 
 
-def _timed(module, names, log):
-    """Wrap ``module.name`` for each name so its time adds to ``log[name]``."""
+def _timed(module, names, log, cpu):
+    """Wrap ``module.name`` for each name so its wall time adds to ``log[name]``, its CPU time
+    (the process's, every thread) to ``cpu[name]``."""
     saved = {}
     for name in names:
         f = getattr(module, name)
         saved[name] = f
 
         def wrap(*a, _f=f, _n=name, **k):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             try:
                 return _f(*a, **k)
             finally:
                 log[_n] = log.get(_n, 0.0) + time.perf_counter() - t
+                cpu[_n] = cpu.get(_n, 0.0) + time.process_time() - c
         setattr(module, name, wrap)
     return saved
 
@@ -50,32 +52,38 @@ def main(argv=None) -> int:
     setup = simulate.reduced_setup(case)
     act = suppression.design_active(setup)
 
-    log = {}
-    saved = _timed(schedule, ["thermal_setup", "box", "grid_laws", "most_robust", "verify"], log)
-    saved_r = _timed(robustness, ["tolerance_set"], log)
-    t = time.perf_counter()
+    log, cpu = {}, {}
+    saved = _timed(schedule, ["thermal_setup", "box", "grid_laws", "most_robust", "verify"], log, cpu)
+    saved_r = _timed(robustness, ["tolerance_set"], log, cpu)
+    t, c = time.perf_counter(), time.process_time()
     sch = schedule.design(setup, act)
-    after_total = time.perf_counter() - t
+    after_total, after_cpu = time.perf_counter() - t, time.process_time() - c
     for k, f in saved.items():
         setattr(schedule, k, f)
     for k, f in saved_r.items():
         setattr(robustness, k, f)
-    after = {"thermal load case and box": log["thermal_setup"] + log["box"], "tolerance set": log["tolerance_set"],
-             "grid points": log["grid_laws"], "most robust set": log["most_robust"], "frozen check": log["verify"]}
+    def stages(x):
+        return {"thermal load case and box": x["thermal_setup"] + x["box"], "tolerance set": x["tolerance_set"],
+                "grid points": x["grid_laws"], "most robust set": x["most_robust"], "frozen check": x["verify"]}
+    after, after_c = stages(log), stages(cpu)
     rows = []
     if not a.no_before:
-        t = time.perf_counter()
-        ref, before = reference.design(setup, act)
-        before_total = time.perf_counter() - t
+        t, c = time.perf_counter(), time.process_time()
+        ref, before, before_c = reference.design(setup, act)
+        before_total, before_cpu = time.perf_counter() - t, time.process_time() - c
     else:
-        ref, before, before_total = None, {}, float("nan")
-    print(f"{a.case}, grid {a.grid[0]} x {a.grid[1]}: schedule design, seconds")
-    print(f"{'stage':28s} {'before':>9s} {'after':>9s} {'ratio':>7s}")
+        ref, before, before_c, before_total, before_cpu = None, {}, {}, float("nan"), float("nan")
+    print(f"{a.case}, grid {a.grid[0]} x {a.grid[1]}: schedule design, seconds (wall; CPU of the process)")
+    print(f"{'stage':28s} {'before':>9s} {'after':>9s} {'ratio':>7s} {'CPU before':>11s} {'CPU after':>10s} "
+          f"{'ratio':>7s}")
+    nan = float("nan")
     for k in after:
-        b = before.get(k, float("nan"))
+        b, bc = before.get(k, nan), before_c.get(k, nan)
         rows.append((k, b, after[k]))
-        print(f"{k:28s} {b:9.2f} {after[k]:9.2f} {b / after[k]:7.1f}")
-    print(f"{'total':28s} {before_total:9.2f} {after_total:9.2f} {before_total / after_total:7.1f}")
+        print(f"{k:28s} {b:9.2f} {after[k]:9.2f} {b / after[k]:7.1f} {bc:11.2f} {after_c[k]:10.2f} "
+              f"{bc / after_c[k]:7.1f}")
+    print(f"{'total':28s} {before_total:9.2f} {after_total:9.2f} {before_total / after_total:7.1f} "
+          f"{before_cpu:11.2f} {after_cpu:10.2f} {before_cpu / after_cpu:7.1f}")
     if ref is not None:
         print("\npoint (lambda, T)        before (r, noise, law)       after                        tables")
         same_all = True

@@ -123,21 +123,21 @@ def design(setup, act, say=None):
     """The schedule of a fixed ``[envelope] grid`` the way design.schedule.design made it before
     its speed-up: the thermal load case by a second full reduction, every point by
     :func:`design_point`, the robust set by :func:`most_robust`, the frozen check without shared
-    plants. (grid, seconds per stage)."""
+    plants. (grid, wall seconds per stage, CPU seconds per stage)."""
     import time
 
     from flutterquell.design import loads, modal
     from flutterquell.design.case_sections import section
-    t = {"start": time.perf_counter()}
+    t, c = {"start": time.perf_counter()}, {"start": time.process_time()}
     ts = setup
     if setup.distribution == "none":
         rom = modal.reduce(setup.model, setup.modes, setup.basis, loads.load_cases(setup.model, "sine"))
         rom.sensor_rows.update(setup.rom.sensor_rows)
         ts = dataclasses.replace(setup, rom=rom, distribution="sine", dT=0.0)
     bx = schedule.box(ts)
-    t["thermal load case and box"] = time.perf_counter()
+    t["thermal load case and box"], c["thermal load case and box"] = time.perf_counter(), time.process_time()
     tset = robustness.tolerance_set(ts, act.sensors)
-    t["tolerance set"] = time.perf_counter()
+    t["tolerance set"], c["tolerance set"] = time.perf_counter(), time.process_time()
     n = tuple(section(setup.case, "envelope").grid)
     lams = np.linspace(bx.lam[0], bx.lam[1], n[0])
     temps = np.linspace(bx.temperature[0], bx.temperature[1], n[1])
@@ -148,10 +148,10 @@ def design(setup, act, say=None):
             if say:
                 say(f"reference: lambda = {lam:.4g}, T = {T:.4g} K")
             pts.append(design_point(ts, float(lam), float(T), r0, u_max, tset))
-    t["grid points"] = time.perf_counter()
+    t["grid points"], c["grid points"] = time.perf_counter(), time.process_time()
     sch = schedule.Schedule(lams, temps, bx.distribution, pts, most_robust(pts))
-    t["most robust set"] = time.perf_counter()
+    t["most robust set"], c["most robust set"] = time.perf_counter(), time.process_time()
     sch.verification = schedule.verify(ts, act, sch)
-    t["frozen check"] = time.perf_counter()
+    t["frozen check"], c["frozen check"] = time.perf_counter(), time.process_time()
     keys = list(t)
-    return sch, {k: t[k] - t[p] for p, k in zip(keys, keys[1:])}
+    return sch, {k: t[k] - t[p] for p, k in zip(keys, keys[1:])}, {k: c[k] - c[p] for p, k in zip(keys, keys[1:])}
