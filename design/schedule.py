@@ -507,9 +507,11 @@ def design(setup: ReducedSetup, act, say=None) -> Schedule:
     weights, sensors and period). ``grid = "auto"``: from :data:`AUTO_START`, the breakpoints
     of both axes doubled (n -> 2n - 1, at most :data:`AUTO_MAX`) while the frozen-point check
     on the grid four times finer finds an unstable point in a cell within authority, or one
-    where the uncontrolled panel is stable. Every point's law is robust over the tolerance set
-    (:func:`design.robustness.tolerance_set`, built once: :data:`robustness.PLY_DRAWS` FE
-    projections)."""
+    where the uncontrolled panel is stable, and the grown grid's tables fit the case's
+    ``[target] flash_bytes`` in every numeric type (:func:`refinement`; design.json
+    ``schedule.verification.refinement`` and the printed line say why it stopped). Every point's
+    law is robust over the tolerance set (:func:`design.robustness.tolerance_set`, built once:
+    :data:`robustness.PLY_DRAWS` FE projections)."""
     import time
     t0 = time.perf_counter()
     env = section(setup.case, "envelope")
