@@ -6,12 +6,15 @@ the same at every point, so the firmware can interpolate the tables): the static
 gain ``K`` and the Kalman current-estimator gain ``M`` -- each built by the single-point design
 (:func:`design.suppression.design_active`) at the point's flow and temperature.
 
-Robustness (see docs/explanation/robust-scheduling.md): a scenario design over a one-parameter
-family of LQR weights. The candidates are ``r = r_design x`` :data:`R_FACTORS`; each is checked
-against the plants of the structural tolerance box (the campaign spec's E and rho +-5 %, the four
-corners, :func:`tolerance_plants`) in the fixed coordinates, and the candidate with the
-smallest worst-case closed-loop spectral radius among those whose peak command for the standard
-disturbance stays within ``u_max`` is kept (:data:`CHOICE`).
+Robustness (see docs/explanation/robust-scheduling.md): a scenario (minimax) design over a
+two-parameter family of LQG laws. The candidates are every LQR input weight ``r_design x``
+:data:`R_FACTORS` with every Kalman process noise ``x`` :data:`NOISE_FACTORS`; each is judged on the
+nominal plant (stable, peak command for the standard disturbance within ``u_max``: admissible) and
+on the tolerance plants of :mod:`design.robustness` (the E x rho corners of the nominal model and of
+ply-angle draws projected on the fixed basis, with 0 and 1 extra samples of delay). Kept:
+admissible, then robust (worst spectral radius < 1), then the observer rule :data:`OBSERVER`, then
+the smallest worst radius (:data:`CHOICE`); where the panel alone is stable and no candidate is
+robust the law is off (do no harm). The search is best-first (:func:`design_point`).
 
 Authority: a point is ``within_authority`` when at least one candidate (the most aggressive is
 ``r_design x min(R_FACTORS)``) stabilises the nominal plant with a peak command, for the standard
