@@ -82,6 +82,20 @@ def int_matrix_lines(mat, per_line: int = 6) -> list:
     return out
 
 
+def int_flat_matrix_lines(mat, per_line: int = 6) -> list:
+    """C initialiser lines of an integer matrix stored row-major in a one-dimensional array
+    (``T[rows * cols]``: element (j, l) at j * cols + l), each row opened by a ``/* row j */`` line."""
+    mat = np.atleast_2d(np.asarray(mat, np.int64))
+    out = []
+    for r, row in enumerate(mat):
+        out.append(f"    /* row {r} */")
+        body = _lines(_ints(row), per_line)
+        if r + 1 < mat.shape[0]:
+            body[-1] += ","
+        out.extend(body)
+    return out
+
+
 def int_vector_lines(vec, per_line: int = 8) -> list:
     """C initialiser lines of an integer vector, ``per_line`` entries a line."""
     return _lines(_ints(vec), per_line)
