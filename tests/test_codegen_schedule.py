@@ -182,6 +182,13 @@ def ctl_dtype(ntype):
     return np.float64 if ntype == "double" else np.float32
 
 
+def _first_row(ctl, name, n, ntype):
+    """The first ``n`` entries of the state's working table ``name`` (its first row: the fixed
+    firmware stores each table row-major in one array, the floating one as a 2-D array)."""
+    dt = np.int32 if ntype == "fixed" else ctl_dtype(ntype)
+    return np.frombuffer(ctl._ffi.buffer(getattr(ctl.state, name)), dtype=dt)[:n].copy()
+
+
 @needs_cc
 @pytest.mark.parametrize("ntype", TYPES)
 def test_invalid_or_nonfinite_input_selects_the_robust_set_and_flags_it(sched_dir, sched_fw, cffi_cache, ntype):
@@ -197,7 +204,7 @@ def test_invalid_or_nonfinite_input_selects_the_robust_set_and_flags_it(sched_di
         robust = FS.grid["NK"][ROBUST][0]
     else:                                 # the robust point's K as the firmware stores it
         robust = ref.stored(d["schedule"]["points"][ROBUST]["K"], ntype)[0]
-    got0 = np.array(ctl._ffi.unpack(getattr(ctl.state, gain)[0], nx))
+    got0 = _first_row(ctl, gain, nx, ntype)
     # exact: init selects the robust set with weights (1, 0, 0, 0), a copy of its stored entries
     assert np.array_equal(got0, robust)
     for args in ((210.0, 12.0, False, True), (210.0, 12.0, True, False), (math.nan, 12.0, True, True),
@@ -208,7 +215,7 @@ def test_invalid_or_nonfinite_input_selects_the_robust_set_and_flags_it(sched_di
         ctl.set_operating_point(*args)
         ctl.update()
         assert ctl.schedule_status == sl.STATUS_INPUT_INVALID, args
-        got = np.array(ctl._ffi.unpack(getattr(ctl.state, gain)[0], len(robust)))
+        got = _first_row(ctl, gain, len(robust), ntype)
         # exact: weights (1, 0, 0, 0) on the robust point copy its stored entries
         assert np.array_equal(got, robust), args
         out = ctl.step(np.zeros(len(d["active"]["observer"]["sensors"])))
@@ -227,7 +234,7 @@ def test_clipping_bits_and_no_extrapolation(sched_dir, sched_fw, cffi_cache, nty
     def loaded(lam, T):
         ctl.set_operating_point(lam, T)
         ctl.update()
-        return ctl.schedule_status, np.array(ctl._ffi.unpack(getattr(ctl.state, gain)[0], 6), float)
+        return ctl.schedule_status, np.array(_first_row(ctl, gain, 6, ntype), float)
     for (lam, T), (lc, Tc), bits in (((20.0, 12.0), (100.0, 12.0), sl.STATUS_LAMBDA_CLIPPED),
                                      ((900.0, 12.0), (400.0, 12.0), sl.STATUS_LAMBDA_CLIPPED),
                                      ((210.0, -4.0), (210.0, 0.0), sl.STATUS_T_CLIPPED),
