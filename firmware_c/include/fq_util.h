@@ -126,9 +126,11 @@ static inline float fq_sat_f(float x, float lim)
  * independent chains let a compiler use packed multiply/add without -ffast-math.
  * Rounding: |computed - exact| <= gamma_n * sum |a[l] x[l]|, gamma_n = n u / (1 - n u),
  * as for any summation order (this is the bound the test-vector tolerances use).
- * The tail is a counted loop over r = n mod 4 < 4 terms from base n - r (not a loop running l
- * on to n), so gcc -O2 cannot derive an out-of-bounds iteration count from it
- * (-Waggressive-loop-optimizations).
+ * Both loops are counted down (the n / 4 passes, then the n mod 4 < 4 trailing terms), not
+ * loops running l on to n, so gcc -O2 cannot derive an out-of-bounds iteration count from them
+ * (-Waggressive-loop-optimizations); each is entered once by a test and closes with one branch
+ * a pass (a Cortex-M pays the pipeline refill on every branch). The operations and their order
+ * are those of the four-sum definition above, so the result has the same bits.
  */
 static inline double fq_dot_d(const double *a, const double *x, uint32_t n)
 {
@@ -136,18 +138,25 @@ static inline double fq_dot_d(const double *a, const double *x, uint32_t n)
     double s1 = 0.0;
     double s2 = 0.0;
     double s3 = 0.0;
-    const uint32_t n4 = n / 4u;
-    const uint32_t base = n4 * 4u;
-    uint32_t k;
-    for (k = 0u; k < n4; k++) {
-        const uint32_t l = 4u * k;
-        s0 += a[l] * x[l];
-        s1 += a[l + 1u] * x[l + 1u];
-        s2 += a[l + 2u] * x[l + 2u];
-        s3 += a[l + 3u] * x[l + 3u];
+    uint32_t l = 0u;
+    uint32_t k = n / 4u;
+    if (k > 0u) {
+        do {
+            s0 += a[l] * x[l];
+            s1 += a[l + 1u] * x[l + 1u];
+            s2 += a[l + 2u] * x[l + 2u];
+            s3 += a[l + 3u] * x[l + 3u];
+            l += 4u;
+            k--;
+        } while (k > 0u);
     }
-    for (k = 0u; k < (n - base); k++) {
-        s0 += a[base + k] * x[base + k];
+    k = n % 4u;
+    if (k > 0u) {
+        do {
+            s0 += a[l] * x[l];
+            l++;
+            k--;
+        } while (k > 0u);
     }
     return (s0 + s2) + (s1 + s3);
 }
@@ -158,18 +167,25 @@ static inline float fq_dot_f(const float *a, const float *x, uint32_t n)
     float s1 = 0.0f;
     float s2 = 0.0f;
     float s3 = 0.0f;
-    const uint32_t n4 = n / 4u;
-    const uint32_t base = n4 * 4u;
-    uint32_t k;
-    for (k = 0u; k < n4; k++) {
-        const uint32_t l = 4u * k;
-        s0 += a[l] * x[l];
-        s1 += a[l + 1u] * x[l + 1u];
-        s2 += a[l + 2u] * x[l + 2u];
-        s3 += a[l + 3u] * x[l + 3u];
+    uint32_t l = 0u;
+    uint32_t k = n / 4u;
+    if (k > 0u) {
+        do {
+            s0 += a[l] * x[l];
+            s1 += a[l + 1u] * x[l + 1u];
+            s2 += a[l + 2u] * x[l + 2u];
+            s3 += a[l + 3u] * x[l + 3u];
+            l += 4u;
+            k--;
+        } while (k > 0u);
     }
-    for (k = 0u; k < (n - base); k++) {
-        s0 += a[base + k] * x[base + k];
+    k = n % 4u;
+    if (k > 0u) {
+        do {
+            s0 += a[l] * x[l];
+            l++;
+            k--;
+        } while (k > 0u);
     }
     return (s0 + s2) + (s1 + s3);
 }
