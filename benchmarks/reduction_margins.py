@@ -26,7 +26,6 @@ over the full-order law's).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 import tempfile

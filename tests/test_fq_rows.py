@@ -62,9 +62,10 @@ def _program(cases, tables) -> str:
                                                + ", ".join(str(q) for q in vals or [0]) + "};")
         lines += [arr("t", t), arr("x", x), arr("tt", t2), arr("xx", x2), arr("sh", sh, "uint_least8_t"),
                   arr("lim", lim), f"    {{ int32_t y[{rows}]; unsigned int cl = 0u; uint32_t j;",
-                  f"      fq_rows_q(y, {rows}u, t{i}, x{i}, {n}u, tt{i}, xx{i}, {n2}u, {step}u, sh{i}, lim{i}, "
-                  f"{1 if len(lim) > 1 else 0}u, &cl);",
-                  f'      for (j = 0u; j < {rows}u; j++) {{ printf("T %ld\\n", (long)y[j]); }} printf("C %u\\n", cl); }}']
+                  f"      fq_rows_q(y, {rows}u, t{i}, x{i}, {n}u, tt{i}, xx{i}, {n2}u, {step}u, sh{i},",
+                  f"                lim{i}, {1 if len(lim) > 1 else 0}u, &cl);",
+                  f'      for (j = 0u; j < {rows}u; j++) {{ printf("T %ld\\n", (long)y[j]); }}',
+                  '      printf("C %u\\n", cl); }']
     lines += ["    return 0;", "}"]
     return "\n".join(lines) + "\n"
 
