@@ -196,6 +196,8 @@ static inline float fq_dot_f(const float *a, const float *x, uint32_t n)
  * odd terms, four products per pass). The code generator bounds
  * |a[l]| <= 2^62 / (n_terms 2^31), so every partial sum and the total stay within +-2^62 for
  * any inputs: no overflow, and (integer addition being exact) the same bits in any order.
+ * (The generated fixed-point step uses fq_rows_q below, which sums a whole table's rows in one
+ * call; this single dot product is kept for hand-written code.)
  * Two accumulators, not four: four 64-bit sums and the two pointers do not fit the Cortex-M
  * registers at -Os, and the spills cost more than the interleaving saves (about 9.5 against
  * 6.75 cycles per product under harness/cycle_model.py).
