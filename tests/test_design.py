@@ -130,20 +130,39 @@ def test_default_sensors_observable_for_builtin_cases(name):
 
 
 @pytest.fixture(scope="module")
-def designs():
-    return {}
+def designs(request):
+    """paper-dual's from the session's run folder (conftest.paper_dual_run: ``flutterquell
+    design`` is design_case(verify=True) on the compiled plant, the same call as below; the
+    design and its verification histories, read back), the others designed here when asked."""
+    def dual():
+        run = request.getfixturevalue("paper_dual_run")
+        with np.load(run / "design_verification.npz") as z:
+            hist = {k: z[k] for k in z.files}
+        return json.loads((run / "design.json").read_text(encoding="utf-8")), hist
+    return {"paper-dual": dual}
 
 
 def _design(designs, name):
     """The verified design of a built-in case, on the compiled plant as ``flutterquell design``
     runs it (the numpy plant is the compiled one's reference: tests/test_cplant.py)."""
     from flutterquell.workflow import plant_class
+    if callable(designs.get(name)):
+        designs[name] = designs[name]()
     if name not in designs:
         designs[name] = design_case(load_case(name), verify=True, plant_factory=plant_class("c"))
     return designs[name]
 
 
-@pytest.mark.parametrize("name", ["paper-single", "paper-dual",
+# paper-single's verified design (about 45 s) is in the slow set: in the default suite its law
+# meets Figs. 9-10 in the loop (sil_tests/test_sil.py::test_scenario[*-paper-single-active] and
+# [*-paper-single-passive], the committed design) and the designer's path is the one paper-dual
+# takes here; test_reproducible.py::test_redesign_matches_the_committed_design[paper-single]
+# (slow) ties a fresh paper-single design to the committed one
+SINGLE_SLOW = pytest.param("paper-single", marks=pytest.mark.slow)
+SINGLE_SLOW_COMPLETE = pytest.param("paper-single", "complete", marks=pytest.mark.slow)
+
+
+@pytest.mark.parametrize("name", [SINGLE_SLOW, "paper-dual",
                                   # the heated cases design in ~1 min each: in the slow set
                                   pytest.param("paper-thermal-20", marks=pytest.mark.slow),
                                   pytest.param("paper-thermal-30", marks=pytest.mark.slow)])
@@ -158,7 +177,7 @@ def test_active_suppresses_the_paper_limit_cycles(designs, name):
     assert np.all(np.abs(hist["active_command"]) <= 1.0 + 1e-12)
 
 
-@pytest.mark.parametrize("name, claim", [("paper-single", "complete"), ("paper-dual", "complete"),
+@pytest.mark.parametrize("name, claim", [SINGLE_SLOW_COMPLETE, ("paper-dual", "complete"),
                                          pytest.param("paper-thermal-20", 60.0, marks=pytest.mark.slow)])
 def test_shunts_in_the_nonlinear_plant(designs, name, claim):
     """Figs. 10, 13, 15: one shunt / two shunts suppress; at T0 = 20 °C the paper's ~60 % (its
@@ -176,10 +195,12 @@ def test_shunts_in_the_nonlinear_plant(designs, name, claim):
         assert s["R_ohm"] > 0 and s["L_henry"] > 0 and s["area_m2"] > 0 and s["Cp_farad"] > 0
 
 
-def test_design_json_contract(designs, tmp_path):
+def test_design_json_contract(designs, paper_dual_run, tmp_path):
     d, hist = _design(designs, "paper-dual")
-    text = design_file.dumps(d)
+    # the text flutterquell design wrote of the designed dict (numpy arrays and all)
+    text = (paper_dual_run / "design.json").read_text(encoding="utf-8")
     assert design_file.dumps(json.loads(text)) == text        # deterministic round trip
+    assert design_file.dumps(d) == text
     j = json.loads(text)
     assert j["schema"] == design_file.SCHEMA
     A = np.array(j["active"]["discrete_model"]["A"]); K = np.array(j["active"]["lqr"]["K"])
