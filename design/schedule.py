@@ -6,12 +6,15 @@ the same at every point, so the firmware can interpolate the tables): the static
 gain ``K`` and the Kalman current-estimator gain ``M`` -- each built by the single-point design
 (:func:`design.suppression.design_active`) at the point's flow and temperature.
 
-Robustness (see docs/explanation/robust-scheduling.md): a scenario design over a one-parameter
-family of LQR weights. The candidates are ``r = r_design x`` :data:`R_FACTORS`; each is checked
-against the plants of the structural tolerance box (the campaign spec's E and rho +-5 %, the four
-corners, :func:`tolerance_plants`) in the fixed coordinates, and the candidate with the
-smallest worst-case closed-loop spectral radius among those whose peak command for the standard
-disturbance stays within ``u_max`` is kept (:data:`CHOICE`).
+Robustness (see docs/explanation/robust-scheduling.md): a scenario (minimax) design over a
+two-parameter family of LQG laws. The candidates are every LQR input weight ``r_design x``
+:data:`R_FACTORS` with every Kalman process noise ``x`` :data:`NOISE_FACTORS`; each is judged on the
+nominal plant (stable, peak command for the standard disturbance within ``u_max``: admissible) and
+on the tolerance plants of :mod:`design.robustness` (the E x rho corners of the nominal model and of
+ply-angle draws projected on the fixed basis, with 0 and 1 extra samples of delay). Kept:
+admissible, then robust (worst spectral radius < 1), then the observer rule :data:`OBSERVER`, then
+the smallest worst radius (:data:`CHOICE`); where the panel alone is stable and no candidate is
+robust the law is off (do no harm). The search is best-first (:func:`design_point`).
 
 Authority: a point is ``within_authority`` when at least one candidate (the most aggressive is
 ``r_design x min(R_FACTORS)``) stabilises the nominal plant with a peak command, for the standard
@@ -24,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import linear, loads, lqr, modal, observer, robustness, statespace, suppression, thermal
+from . import footprint, linear, loads, lqr, modal, observer, robustness, statespace, suppression, thermal
 from .case_sections import section
 from .errors import DesignImpossibleError
 from .lqr import DesignError
@@ -115,8 +118,7 @@ def thermal_setup(setup: ReducedSetup) -> ReducedSetup:
     amplitude when the case is unheated (same basis, so the same state coordinates)."""
     if setup.distribution != "none":
         return setup
-    rom = modal.reduce(setup.model, setup.modes, setup.basis, loads.load_cases(setup.model, "sine"))
-    rom.sensor_rows.update(setup.rom.sensor_rows)
+    rom = modal.with_load_cases(setup.model, setup.rom, loads.load_cases(setup.model, "sine"))
     return dataclasses.replace(setup, rom=rom, distribution="sine", dT=0.0)
 
 
@@ -181,18 +183,28 @@ def spectral_radius(Phi) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(Phi))))
 
 
-def peak_command(Phi, rom, nx: int, m: int, steps: int = PEAK_STEPS) -> float:
+def peak_command(Phi, rom, nx: int, m: int, steps: int | None = None) -> float:
     """Peak |u| of the linear closed loop ``Phi`` from the standard disturbance: mode 1 displaced
-    to a peak w of INITIAL_W_OVER_H h, estimate and command zero."""
-    z = np.zeros(Phi.shape[0])
-    z[0] = INITIAL_W_OVER_H * rom.h / rom.w_peak[0]
-    peak = 0.0
-    for _ in range(steps):
-        z = Phi @ z
-        peak = max(peak, float(np.max(np.abs(z[-m:]))))
-        if not np.isfinite(peak) or peak > 1e6:
-            return float("inf")
-    return peak
+    to a peak w of INITIAL_W_OVER_H h, estimate and command zero (:func:`peak_commands` of one)."""
+    return float(peak_commands(np.asarray(Phi)[None], rom, m, steps)[0])
+
+
+def peak_commands(Phis, rom, m: int, steps: int | None = None) -> np.ndarray:
+    """:func:`peak_command` of a stack of closed loops ``Phis`` (k, N, N) at once: one batched
+    product per step for every loop, the commands kept and their peak taken once at the end
+    (inf where a loop's command passed 1e6 or overflowed)."""
+    steps = PEAK_STEPS if steps is None else steps
+    Phis = np.asarray(Phis, float)
+    k, N = Phis.shape[0], Phis.shape[1]
+    z = np.zeros((k, N, 1))
+    z[:, 0, 0] = INITIAL_W_OVER_H * rom.h / rom.w_peak[0]
+    u = np.empty((steps, k, m))
+    for i in range(steps):
+        z = Phis @ z
+        u[i] = z[:, N - m:, 0]
+    with np.errstate(invalid="ignore"):
+        peak = np.max(np.abs(u), axis=(0, 2))
+    return np.where(np.isfinite(peak) & (peak <= 1e6), peak, np.inf)
 
 
 def _candidate(setup_pt, r: float):
@@ -218,33 +230,90 @@ class _Tables:
     M: np.ndarray
 
 
-def _point_candidates(sp, r0: float, noise_factors=None):
-    """The candidate laws of one point: the LQR of every input weight r0 x :data:`R_FACTORS`
-    with the Kalman filter of every process noise x :data:`NOISE_FACTORS` (one LQR and one
-    filter solve each); [(ActiveDesign, r, process-noise fraction)]."""
-    act0 = _candidate(sp, r0)
-    if act0 is None:
-        return None, []
-    rom, Ts = sp.rom, act0.Ts
-    q_ref = rom.h / rom.w_peak[0]
-    gains = []
-    for f in R_FACTORS:
-        try:
-            gains.append((lqr.design(act0.plant, rom, Ts, lqr.energy_weights(rom, act0.lqr.weights.q_weight,
-                                                                             r0 * f)), r0 * f))
-        except DesignImpossibleError:
-            continue
-    filters = []
-    for g in (NOISE_FACTORS if noise_factors is None else noise_factors):
-        pn = act0.process_noise * g
-        try:
-            filters.append((observer.design(act0.plant, rom, Ts, act0.kalman.C, act0.kalman.D, act0.sensors,
-                                            pn * rom.omega[0] ** 2 * q_ref), pn))
-        except DesignImpossibleError:
-            continue
-    out = [(dataclasses.replace(act0, lqr=lg, kalman=kf, process_noise=pn), r, pn)
-           for lg, r in gains for kf, pn in filters]
-    return act0, out
+class _Candidates:
+    """The candidate laws of one point, each designed when first asked for: the LQR of every
+    input weight r0 x :data:`R_FACTORS` with the Kalman filter of every process noise x
+    :data:`NOISE_FACTORS`, candidate (i, j) the i-th weight with the j-th filter.
+
+    One plant, so each gain is one discrete Riccati solve on the design's own ZOH model (the
+    design's own weight and noise are the design's gains, not solved again), and the
+    controllability and detectability checks are the design's: the same gains as a full
+    single-point design per candidate (tests/test_schedule_speed.py), without its continuous
+    LQR (not part of the firmware's law)."""
+
+    def __init__(self, sp, r0: float, noise_factors=None):
+        self.act0 = _candidate(sp, r0)
+        self.r0, self.rom = r0, sp.rom
+        self.weights = [r0 * f for f in R_FACTORS]
+        self.noises = [] if self.act0 is None else \
+            [self.act0.process_noise * g for g in (NOISE_FACTORS if noise_factors is None else noise_factors)]
+        self._lqr, self._kf, self._Gd = {}, {}, None
+
+    def gain(self, i: int):
+        """The LQR design of weight i (None where it cannot be designed)."""
+        if i not in self._lqr:
+            act0, r = self.act0, self.weights[i]
+            if r == self.r0:
+                self._lqr[i] = act0.lqr
+            else:
+                w = lqr.energy_weights(self.rom, act0.lqr.weights.q_weight, r)
+                try:
+                    K, poles = lqr.discrete_gain(act0.lqr.Ad, act0.lqr.Bd, w)
+                    self._lqr[i] = dataclasses.replace(act0.lqr, K=K, poles=poles, weights=w, K_cont=None,
+                                                       poles_cont=None)
+                except DesignImpossibleError:
+                    self._lqr[i] = None
+        return self._lqr[i]
+
+    def filter(self, j: int):
+        """The Kalman design of process noise j (None where it cannot be designed)."""
+        if j not in self._kf:
+            act0, pn = self.act0, self.noises[j]
+            if pn == act0.process_noise:
+                self._kf[j] = act0.kalman
+            else:
+                if self._Gd is None:
+                    n = act0.plant.n   # the filter's own ZOH model (observer.design)
+                    self._Gd = statespace.discretize(act0.plant.A, np.vstack([np.zeros((n, n)), np.eye(n)]),
+                                                     act0.Ts)
+                rom = self.rom
+                q_ref = rom.h / rom.w_peak[0]
+                sigma_w = pn * rom.omega[0] ** 2 * q_ref     # as design_active's, operation for operation
+                try:
+                    self._kf[j] = observer.solve(*self._Gd, act0.kalman.C, act0.kalman.D, act0.sensors, sigma_w,
+                                                 act0.kalman.undetectable)
+                except DesignImpossibleError:
+                    self._kf[j] = None
+        return self._kf[j]
+
+    def design(self, i: int, j: int):
+        """Candidate (i, j) as an ActiveDesign (None where its gain or filter cannot be designed)."""
+        lg = self.gain(i)
+        kf = self.filter(j) if lg is not None else None
+        if kf is None:
+            return None
+        return dataclasses.replace(self.act0, lqr=lg, kalman=kf, process_noise=self.noises[j])
+
+    def all(self) -> list:
+        """Every candidate that can be designed, [(ActiveDesign, r, process noise)], weight-major."""
+        out = []
+        for i, r in enumerate(self.weights):
+            for j, pn in enumerate(self.noises):
+                act = self.design(i, j)
+                if act is not None:
+                    out.append((act, r, pn))
+        return out
+
+
+def _choice_key(ok: bool, worst: float, pn: float, r: float, r0: float) -> tuple:
+    """The order candidates are kept in (smallest first; see :func:`design_point`). For fixed
+    ``pn`` and ``r`` it never decreases as ``worst`` grows, nor from ``ok`` to not ``ok``
+    (every :data:`OBSERVER` and :data:`CHOICE`), so the key at ``ok`` and a partial worst radius
+    bounds the key of the full evaluation from below."""
+    robust = worst < 1.0 or CHOICE == "min-worst"
+    # OBSERVER "fastest": the largest process noise first (the estimate recovers soonest)
+    pref = {"fastest": -pn, "design-first": -pn if worst < 1.0 else 0.0}.get(OBSERVER, 0.0)
+    return (not ok, not worst < 1.0, False, pref, worst if robust else -r / r0)
 
 
 def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: float,
@@ -252,49 +321,72 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
     """The robust law of one grid point; raises :class:`DesignError` when no candidate can even
     be designed there (no equilibrium, unobservable, ...).
 
-    Candidates (:func:`_point_candidates`), and -- where the uncontrolled panel is stable -- the
+    Candidates (:class:`_Candidates`), and -- where the uncontrolled panel is stable -- the
     law switched off (K = 0, the estimator kept). Each is judged on the nominal plant (stable;
     peak command for the standard disturbance within ``u_max``: admissible) and on the tolerance
     plants ``tset`` at (lam, T) with :data:`robustness.DELAYS` (worst spectral radius < 1:
     robust). Kept: admissible first, then robust, then an active law before "off", then the
     fastest observer (:data:`OBSERVER`), then the smallest worst radius
     (:data:`CHOICE` "design-weight": the weight closest to the design's
-    when none is robust). Do no harm: at a stable point an active law is only kept if it is
-    robust, or less unstable over the tolerance plants than the uncontrolled panel."""
+    when none is robust); ties: the first candidate, weight-major. Do no harm: at a stable
+    point an active law is only kept if it is robust, or less unstable over the tolerance
+    plants than the uncontrolled panel.
+
+    The kept candidate is the smallest :func:`_choice_key` (then the first), found best-first:
+    candidates in the order of a lower bound of their key (admissible, worst radius 0), each
+    designed and judged only when its bound does not already lose to the best held, its
+    tolerance plants checked until its key passes the best (it cannot win then); the search
+    ends at the first candidate whose bound loses (every later one's does)."""
     sp = at_point(setup, lam, T)
-    act0, cands = _point_candidates(sp, r0, noise_factors)
-    if not cands:
+    cs = _Candidates(sp, r0, noise_factors)
+    act0 = cs.act0
+    if act0 is None:
         raise DesignError(f"schedule: no active law can be designed at lambda = {lam:g}, T = {T:g} K")
-    rom = sp.rom
+    rom, m = sp.rom, act0.lqr.Bd.shape[1]
     tp = robustness.plants(tset, lam, act0.plant.mu_over_mach, T, act0.Ts, act0.sensors) if tset else []
     rho_open = spectral_radius(act0.lqr.Ad)
-    best = None
-    for act, r, pn in cands:
+    order = sorted((_choice_key(True, 0.0, pn, r, r0), (i, j))
+                   for i, r in enumerate(cs.weights) for j, pn in enumerate(cs.noises))
+    best, held, first = None, None, [None]
+    for low, (i, j) in order:
+        if best is not None and (low, (i, j)) > best:
+            break                      # this and every later candidate cannot beat the best
+        act = cs.design(i, j)
+        if act is None:
+            continue
+        r, pn = cs.weights[i], cs.noises[j]
         law = _law_view(act)
         Phi = closed_loop(act.lqr.Ad, act.lqr.Bd, act.kalman.C, act.kalman.D, law)
         rho_n = spectral_radius(Phi)
-        peak = peak_command(Phi, rom, act.lqr.Ad.shape[0], act.lqr.Bd.shape[1]) if rho_n < 1 else float("inf")
-        ok = rho_n < 1.0 and peak <= u_max
-        # a robust best so far: a candidate above 1 on some plant cannot win (stop early there)
-        bound = 1.0 if best is not None and best[5] and best[3] < 1.0 else float("inf")
-        worst = max(rho_n, robustness.worst_radius(tp, law, robustness.DELAYS, bound)) if ok else float("inf")
-        robust = worst < 1.0 or CHOICE == "min-worst"
-        # OBSERVER "fastest": the largest process noise first (the estimate recovers soonest)
-        pref = {"fastest": -pn, "design-first": -pn if worst < 1.0 else 0.0}.get(OBSERVER, 0.0)
-        key = (not ok, not worst < 1.0, False, pref, worst if robust else -r / r0)
-        if best is None or key < best[0]:
-            best = (key, act, rho_n, worst, peak, ok, r, pn, "lqg")
-    robust_active = best[5] and best[3] < 1.0
+        worst, peak, ok = float("inf"), float("inf"), False
+        if rho_n < 1.0:
+            # the tolerance plants first, as if admissible (a lower bound of the key); the peak
+            # command only for a candidate that would then be the best
+            def beaten(w, i=i, j=j, r=r, pn=pn, rho_n=rho_n):
+                return best is not None and (_choice_key(True, max(rho_n, w), pn, r, r0), (i, j)) > best
+            w = rho_n if beaten(0.0) else \
+                max(rho_n, robustness.worst_radius(tp, law, robustness.DELAYS, beaten=beaten, first=first))
+            if best is None or (_choice_key(True, w, pn, r, r0), (i, j)) < best:
+                peak = float(peak_commands(Phi[None], rom, m)[0])
+                ok = peak <= u_max
+                worst = w if ok else float("inf")
+        key = (_choice_key(ok, worst, pn, r, r0), (i, j))
+        if best is None or key < best:
+            best, held = key, (act, rho_n, worst, peak, ok, r, pn, "lqg")
+    if held is None:
+        raise DesignError(f"schedule: no active law can be designed at lambda = {lam:g}, T = {T:g} K")
+    best = held
+    robust_active = best[4] and best[2] < 1.0
     if rho_open < 1.0 and not robust_active:
         # do no harm: where the panel is stable and no active law is robust, the law is off
         # (K = 0, the estimator kept) unless the active one is less unstable over the tolerances
         off = dataclasses.replace(act0, lqr=dataclasses.replace(act0.lqr, K=np.zeros_like(act0.lqr.K)))
         worst_off = max(rho_open, robustness.worst_radius(tp, _law_view(off), (0,)))
-        if not best[5] or worst_off <= best[3]:
-            best = (None, off, rho_open, worst_off, 0.0, True, float(best[6]), float(best[7]), "off")
-    _, act, rho_n, worst, peak, ok, r, pn, kind = best
+        if not best[4] or worst_off <= best[2]:
+            best = (off, rho_open, worst_off, 0.0, True, float(best[5]), float(best[6]), "off")
+    act, rho_n, worst, peak, ok, r, pn, kind = best
     return PointLaw(float(lam), float(T), act.lqr.Ad, act.lqr.Bd, act.kalman.C, act.kalman.D, act.lqr.K,
-                    act.kalman.M, act.y_offset, act.q_eq, float(r), bool(ok), rho_n, worst, float(peak),
+                    act.kalman.M, act.y_offset, act.q_eq, float(r), bool(ok), float(rho_n), worst, float(peak),
                     float(pn), kind, rho_open)
 
 
@@ -319,14 +411,26 @@ def grid_laws(setup: ReducedSetup, lambdas, temps, r0: float, u_max: float, say=
 
 def most_robust(setup: ReducedSetup, pts: list, Ts: float) -> int:
     """Index of the gain set that stabilises the most grid points' nominal plants (ties: the
-    smallest worst radius) -- the firmware's choice when a scheduling input is invalid."""
-    best = None
+    smallest worst radius, then the first) -- the firmware's choice when a scheduling input is
+    invalid. A gain set is dropped as soon as it has more unstable points than the best so
+    far, or as many and a radius no smaller (the point that decided the last set first)."""
+    best, hint = None, 0
     for k, law in enumerate(pts):
-        radii = [spectral_radius(closed_loop(p.A, p.B, p.C, p.D, law)) for p in pts]
-        key = (-sum(r < 1.0 for r in radii), max(radii))
-        if best is None or key < best[0]:
-            best = (key, k)
-    return best[1]
+        order = [hint] + [i for i in range(len(pts)) if i != hint]
+        unstable, worst, lost, arg = 0, 0.0, False, hint
+        for i in order:
+            p = pts[i]
+            rho = spectral_radius(closed_loop(p.A, p.B, p.C, p.D, law))
+            unstable += rho >= 1.0
+            if rho > worst:
+                worst, arg = rho, i
+            if best is not None and (unstable > best[0] or (unstable >= best[0] and worst >= best[1])):
+                lost = True
+                break
+        hint = arg
+        if not lost:
+            best = (unstable, worst, k)
+    return best[2]
 
 
 def cell(x: float, lo: float, hi: float, n: int) -> tuple[int, float, bool]:
@@ -356,9 +460,10 @@ def nominal_plant(setup: ReducedSetup, act, lam: float, T: float):
     return Ad, Bd, C, D
 
 
-def verify(setup: ReducedSetup, act, sch: Schedule, factor: int = 4) -> dict:
+def verify(setup: ReducedSetup, act, sch: Schedule, factor: int = 4, plants: dict | None = None) -> dict:
     """Frozen-point check on a grid ``factor`` times finer (cell midpoints and corners included):
-    the nominal plant at each point with the interpolated law in the loop. Counts the points
+    the nominal plant at each point (``plants``: by (lam, T), kept between calls) with the
+    interpolated law in the loop. Counts the points
     stable, lists the unstable ones inside a cell whose four corners are all within authority,
     and those where the uncontrolled panel is stable (do no harm: the law made them unstable)."""
     nl, nt = len(sch.lambdas), len(sch.temps)
@@ -367,10 +472,19 @@ def verify(setup: ReducedSetup, act, sch: Schedule, factor: int = 4) -> dict:
     stable, bad_in_authority, worst, harm = 0, [], 0.0, []
     for lam in lams:
         for T in temps:
-            try:
-                Ad, Bd, C, D = nominal_plant(setup, act, float(lam), float(T))
-            except DesignImpossibleError:
+            key = (float(lam), float(T))
+            if plants is None or key not in plants:
+                try:
+                    pl = nominal_plant(setup, act, *key)
+                except DesignImpossibleError:
+                    pl = None
+                if plants is not None:
+                    plants[key] = pl       # the auto grid's next check shares its points
+            else:
+                pl = plants[key]
+            if pl is None:
                 continue
+            Ad, Bd, C, D = pl
             rho = spectral_radius(closed_loop(Ad, Bd, C, D, interpolate(sch, float(lam), float(T))))
             worst = max(worst, rho)
             if rho < 1.0:
@@ -396,9 +510,11 @@ def design(setup: ReducedSetup, act, say=None) -> Schedule:
     weights, sensors and period). ``grid = "auto"``: from :data:`AUTO_START`, the breakpoints
     of both axes doubled (n -> 2n - 1, at most :data:`AUTO_MAX`) while the frozen-point check
     on the grid four times finer finds an unstable point in a cell within authority, or one
-    where the uncontrolled panel is stable. Every point's law is robust over the tolerance set
-    (:func:`design.robustness.tolerance_set`, built once: :data:`robustness.PLY_DRAWS` FE
-    projections)."""
+    where the uncontrolled panel is stable, and the grown grid's tables fit the case's
+    ``[target] flash_bytes`` in every numeric type (:func:`refinement`; design.json
+    ``schedule.verification.refinement`` and the printed line say why it stopped). Every point's
+    law is robust over the tolerance set (:func:`design.robustness.tolerance_set`, built once:
+    :data:`robustness.PLY_DRAWS` FE projections)."""
     import time
     t0 = time.perf_counter()
     env = section(setup.case, "envelope")
@@ -415,22 +531,66 @@ def design(setup: ReducedSetup, act, say=None) -> Schedule:
         own = design_point(ts, float(setup.case.flow.lambda_), float(setup.dT), r0, u_max, tset)
         noise = (own.process_noise_fraction / float(act.process_noise),)
     n = _sizes(env.grid)
-    done = {}
+    done, plants = {}, {}
+    flash = section(setup.case, "target").flash()
     while True:
         lams = np.linspace(bx.lam[0], bx.lam[1], n[0])
         temps = np.linspace(bx.temperature[0], bx.temperature[1], n[1])
         pts = grid_laws(ts, lams, temps, r0, u_max, say, tset, done, noise)
         sch = Schedule(lams, temps, bx.distribution, pts, most_robust(ts, pts, act.Ts))
-        sch.verification = verify(ts, act, sch)
+        sch.verification = verify(ts, act, sch, plants=plants)
         grow = tuple(min(2 * k - 1, m) for k, m in zip(n, AUTO_MAX))
         v = sch.verification
-        if env.grid != "auto" or not (v["unstable_within_authority"] or v["unstable_where_uncontrolled_stable"]) \
-                or grow == n:
+        v["flash"] = grid_footprint(pts, n, flash)
+        stop = refinement(env.grid, n, grow, v, grid_footprint(pts, grow, flash) if grow != n else None)
+        if stop is not None:
             v["auto"] = env.grid == "auto"
+            v["refinement"] = stop
             v["design_seconds"] = time.perf_counter() - t0
             v["tolerance_plants"] = len(tset)
+            if say:
+                say(f"schedule: {stop['text']}")
+                if not v["flash"]["fits"]:
+                    say(f"schedule: warning: the {n[0]} x {n[1]} grid's tables take "
+                        f"{v['flash']['tables_bytes'][v['flash']['largest']]} B in {v['flash']['largest']} "
+                        f"(+ {footprint.CODE_ALLOWANCE_BYTES} B of code), more than the [target] flash of {flash} B")
             return sch
         n = grow
+
+
+def grid_footprint(pts: list, n: tuple, flash: int | None) -> dict:
+    """:func:`design.footprint.fits` of an ``n[0]`` x ``n[1]`` grid of laws shaped like ``pts``
+    (their sizes, and the tables none of them needs left out)."""
+    st = footprint.structure([p.C for p in pts], [p.D for p in pts], [p.y_offset for p in pts])
+    nx, m, ny = pts[0].A.shape[0], pts[0].B.shape[1], pts[0].C.shape[0]
+    return {"grid": [int(n[0]), int(n[1])], **footprint.fits(int(n[0] * n[1]), nx, ny, m, st, flash)}
+
+
+def refinement(grid, n: tuple, grow: tuple, v: dict, next_fp: dict | None) -> dict | None:
+    """Why the grid is final (None: refine to ``grow``). ``grid`` "auto" refines while the
+    frozen check ``v`` finds an unstable point within authority or a harmed one, up to
+    :data:`AUTO_MAX`, and only while the grown grid's tables fit the target's flash in every
+    numeric type (design.json serves all three: the type is chosen at code generation).
+    {stopped: "fixed" | "clean" | "grid-max" | "flash", grid, next_grid, next_flash, text}."""
+    bad = len(v["unstable_within_authority"]) + len(v["unstable_where_uncontrolled_stable"])
+    size = f"{n[0]} x {n[1]}"
+    out = {"grid": [int(n[0]), int(n[1])], "next_grid": None, "next_flash": None}
+    if grid != "auto":
+        return {**out, "stopped": "fixed", "text": f"grid {size} (envelope.grid)"}
+    if not bad:
+        return {**out, "stopped": "clean", "text": f"auto grid {size}: the frozen check on the {v['grid'][0]} x "
+                f"{v['grid'][1]} grid is clean"}
+    if grow == n:
+        return {**out, "stopped": "grid-max", "text": f"auto grid {size}: refinement stops at the largest grid "
+                f"(schedule.AUTO_MAX) with {bad} frozen point(s) unstable within authority or harmed"}
+    if not next_fp["fits"]:
+        t = next_fp["largest"]
+        return {**out, "stopped": "flash", "next_grid": [int(grow[0]), int(grow[1])], "next_flash": next_fp,
+                "text": f"auto grid {size}: refinement stops before {grow[0]} x {grow[1]}: its tables would take "
+                        f"{next_fp['tables_bytes'][t]} B in {t} (+ {footprint.CODE_ALLOWANCE_BYTES} B of code), "
+                        f"more than the [target] flash of {next_fp['limit_bytes']} B; {bad} frozen point(s) "
+                        "stay unstable within authority or harmed"}
+    return None
 
 
 def to_json(sch: Schedule) -> dict:

@@ -182,6 +182,13 @@ def ctl_dtype(ntype):
     return np.float64 if ntype == "double" else np.float32
 
 
+def _first_row(ctl, name, n, ntype):
+    """The first ``n`` entries of the state's working table ``name`` (its first row: the fixed
+    firmware stores each table row-major in one array, the floating one as a 2-D array)."""
+    dt = np.int32 if ntype == "fixed" else ctl_dtype(ntype)
+    return np.frombuffer(ctl._ffi.buffer(getattr(ctl.state, name)), dtype=dt)[:n].copy()
+
+
 @needs_cc
 @pytest.mark.parametrize("ntype", TYPES)
 def test_invalid_or_nonfinite_input_selects_the_robust_set_and_flags_it(sched_dir, sched_fw, cffi_cache, ntype):
@@ -197,7 +204,7 @@ def test_invalid_or_nonfinite_input_selects_the_robust_set_and_flags_it(sched_di
         robust = FS.grid["NK"][ROBUST][0]
     else:                                 # the robust point's K as the firmware stores it
         robust = ref.stored(d["schedule"]["points"][ROBUST]["K"], ntype)[0]
-    got0 = np.array(ctl._ffi.unpack(getattr(ctl.state, gain)[0], nx))
+    got0 = _first_row(ctl, gain, nx, ntype)
     # exact: init selects the robust set with weights (1, 0, 0, 0), a copy of its stored entries
     assert np.array_equal(got0, robust)
     for args in ((210.0, 12.0, False, True), (210.0, 12.0, True, False), (math.nan, 12.0, True, True),
@@ -208,7 +215,7 @@ def test_invalid_or_nonfinite_input_selects_the_robust_set_and_flags_it(sched_di
         ctl.set_operating_point(*args)
         ctl.update()
         assert ctl.schedule_status == sl.STATUS_INPUT_INVALID, args
-        got = np.array(ctl._ffi.unpack(getattr(ctl.state, gain)[0], len(robust)))
+        got = _first_row(ctl, gain, len(robust), ntype)
         # exact: weights (1, 0, 0, 0) on the robust point copy its stored entries
         assert np.array_equal(got, robust), args
         out = ctl.step(np.zeros(len(d["active"]["observer"]["sensors"])))
@@ -227,7 +234,7 @@ def test_clipping_bits_and_no_extrapolation(sched_dir, sched_fw, cffi_cache, nty
     def loaded(lam, T):
         ctl.set_operating_point(lam, T)
         ctl.update()
-        return ctl.schedule_status, np.array(ctl._ffi.unpack(getattr(ctl.state, gain)[0], 6), float)
+        return ctl.schedule_status, np.array(_first_row(ctl, gain, 6, ntype), float)
     for (lam, T), (lc, Tc), bits in (((20.0, 12.0), (100.0, 12.0), sl.STATUS_LAMBDA_CLIPPED),
                                      ((900.0, 12.0), (400.0, 12.0), sl.STATUS_LAMBDA_CLIPPED),
                                      ((210.0, -4.0), (210.0, 0.0), sl.STATUS_T_CLIPPED),
@@ -339,3 +346,29 @@ def test_reference_replays_the_loaded_tables_bit_for_bit(sched_dir, sched_fw, cf
         # exact: the same IEEE operations in the same order (no contraction on this host)
         assert np.array_equal(got["K"], cc.K.ravel()) and np.array_equal(got["KM"], cc.KM.ravel())
         assert np.array_equal(got["AB"], np.hstack([cc.A, cc.B]).ravel()) and ctl.schedule_status == st
+
+
+@pytest.mark.skipif(ARM_CC is None, reason="arm-none-eabi-gcc is not installed")
+def test_grid_table_flash_estimate_is_the_compiled_size(sched_dir, sched_fw, tmp_path):
+    """design.footprint (what grid = "auto" stops refining on) against the object the compiler
+    makes: the sizes arm-none-eabi-nm gives the const grid tables (<prefix>_G_*) sum to the
+    estimate in every type, and the rest of the controller's flash is within the allowance."""
+    from flutterquell.design import footprint
+    d = json.loads((sched_dir / "design.json").read_text())
+    pts = d["schedule"]["points"]
+    st = footprint.structure([p["C"] for p in pts], [p["D"] for p in pts], [p["y_offset"] for p in pts])
+    nx, m, ny = len(pts[0]["A"]), len(pts[0]["B"][0]), len(pts[0]["C"])
+    nm, size = ARM_CC.replace("gcc", "nm"), ARM_CC.replace("gcc", "size")
+    for t, fw in sched_fw.items():
+        obj = tmp_path / f"{t}.o"
+        r = subprocess.run([ARM_CC, *STRICT, *ARM_M4, "-Os", "-c", "controller.c", "-o", str(obj)], cwd=fw,
+                           capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        syms = subprocess.run([nm, "-S", str(obj)], capture_output=True, text=True, check=True).stdout.split("\n")
+        grid = sum(int(f[1], 16) for f in (s.split() for s in syms) if len(f) == 4 and "_G_" in f[3])
+        assert grid == footprint.table_bytes(len(pts), nx, ny, m, t, st), t
+        man = json.loads((fw / "manifest.json").read_text())
+        assert man["schedule"]["grid_table_bytes"] == grid, t
+        text = int(subprocess.run([size, str(obj)], capture_output=True, text=True, check=True)
+                   .stdout.split("\n")[1].split()[0])
+        assert grid < text <= grid + footprint.CODE_ALLOWANCE_BYTES, (t, text, grid)
