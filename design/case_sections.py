@@ -228,7 +228,7 @@ class TargetSection(SectionModel):
 
 GRID_MAX = 16
 """Most breakpoints of a schedule grid along one axis."""
-DEFAULT_SCHEDULE = "none"
+DEFAULT_SCHEDULE = "scheduled"
 """``[envelope] schedule`` when the case does not say: the ONE place the default law is chosen
 ("scheduled" makes the robust gain-scheduled law every case's default; issue 26)."""
 Range = Annotated[list[Annotated[float, Field(ge=0)]], Field(min_length=2, max_length=2)]
@@ -285,3 +285,23 @@ def section(case, name: str):
     except ValidationError as exc:
         probs = [(f"{name}{'.' if k and not k.startswith('[') else ''}{k}", r) for k, r in pydantic_problems(exc)]
         raise CaseError(getattr(case, "source", "<case>"), probs) from None
+
+
+def active_schedule(case) -> tuple[str, Optional[str]]:
+    """(the active law's schedule, note): ``[envelope] schedule`` as the case gives it or its
+    default (:data:`DEFAULT_SCHEDULE`), except that an explicit ``[control] order`` other than
+    "full" wins over the *default*: a scheduled law is full order (reduced laws at the grid
+    points would each have their own state coordinates, which the firmware cannot
+    interpolate), so such a case gets the single-point law ("none") and the note says why.
+    Both written (``order`` reduced and ``schedule = "scheduled"``) is a keyed error (exit 2)."""
+    sched, order = section(case, "envelope").schedule, section(case, "control").order
+    if sched != "scheduled" or order == "full":
+        return sched, None
+    raw = (getattr(case, "extra", None) or {}).get("envelope") or {}
+    if "schedule" in raw:
+        raise CaseError(getattr(case, "source", "<case>"), [(
+            "control.order", f"{order!r} with envelope.schedule = 'scheduled': a scheduled law is full order "
+            "(reduced laws at the grid points would each have their own state coordinates, which the firmware "
+            "cannot interpolate); use order = 'full', or schedule = 'none' for a reduced single-point law")])
+    return "none", (f"[control] order = {order!r}: the single-point law (envelope.schedule 'none'), not the "
+                    "default scheduled law, which is full order; write [envelope] schedule = 'none' to silence this")

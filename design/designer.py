@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from . import design_file, effort, linear, reduced_order, schedule, shunt as shunt_mod, simulate, suppression
-from .case_sections import section
+from .case_sections import active_schedule, section
 from .lqr import DesignError, NoPassiveDampingError
 from .validation import CaseError
 
@@ -309,10 +309,7 @@ def _designs(case, plant_factory, say):
         how = f"committed GA layout (seed {placed['seed']})" if placed["committed"] else "GA"
         say(f"patch placement: {how}, fitness {placed['fitness']:.4f}")
     want_active, want_passive = section(case, "control").enabled, section(case, "shunt").enabled
-    if want_active and section(case, "control").order != "full" and section(case, "envelope").schedule == "scheduled":
-        raise CaseError(case.source, [("control.order", "a scheduled law (envelope.schedule = 'scheduled') is full "
-                                       "order: reduced laws at the grid points would each have their own state "
-                                       "coordinates, which the firmware cannot interpolate; use order = 'full'")])
+    sched_note = active_schedule(case)[1] if want_active else None   # a bad order/schedule pair: exit 2 first
     if not (want_active or want_passive):
         raise DesignError("[control] and [shunt] are both disabled (enabled = false): there is nothing to design")
     say("reduced model")
@@ -321,7 +318,10 @@ def _designs(case, plant_factory, say):
         raise DesignError("the case has no [[patch]]: there is nothing to design")
     active, lqr_sweep = _active_part(setup, plant_factory, say) if want_active else (None, None)
     passive, note = _passive_part(setup, want_active, say) if want_passive else (None, None)
-    parts = {"active": active is not None, "passive": passive is not None, "passive_note": note}
+    if sched_note:
+        say(f"schedule: {sched_note}")
+    parts = {"active": active is not None, "passive": passive is not None, "passive_note": note,
+             "schedule_note": sched_note}
     return setup, active, passive, lqr_sweep, placed, parts
 
 
@@ -380,7 +380,7 @@ def design_case(case, verify: bool = True, progress=None, plant_factory=None, si
         "placement": placed,
         "lqr_sweep": lqr_sweep,
     }
-    if active is not None and section(case, "envelope").schedule == "scheduled":
+    if active is not None and active_schedule(case)[0] == "scheduled":
         say("schedule: a law per envelope grid point")
         d["schedule"] = schedule.to_json(schedule.design(setup, active, say))
     # the plant step of the verification: the active law's period (as a full design has it)

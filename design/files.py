@@ -331,11 +331,13 @@ class ModelModes(FileModel):
 
 class PartsRecord(FileModel):
     """Which laws a design has: the active law, the shunts (and why the shunts are missing when
-    the case asked for them: no R-L value adds damping)."""
+    the case asked for them: no R-L value adds damping; and why the active law is not scheduled
+    when the case's ``[control] order`` overrode the default schedule)."""
 
     active: bool = True
     passive: bool = True
     passive_note: Optional[StrictStr] = None
+    schedule_note: Optional[StrictStr] = None
 
 
 class TargetRecord(FileModel):

@@ -219,6 +219,8 @@ def _cmd_design(args) -> int:
                                   for r in stab[key]))
     else:
         print("  active: none ([control] enabled = false): passive-only design")
+    if (d.get("parts") or {}).get("schedule_note"):
+        print(f"  schedule: {d['parts']['schedule_note']}")
     note = (d.get("parts") or {}).get("passive_note")
     if note:
         print(f"  passive: {note}")
