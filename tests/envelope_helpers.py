@@ -57,14 +57,17 @@ time_scale = 0.6
 
 
 def make_tiny(folder: Path) -> Path:
-    """Design (no verification) and generate the double firmware of the tiny case in ``folder``."""
+    """Design (no verification) and generate the double firmware of the tiny case in ``folder``,
+    with the single-point law (``[envelope] schedule = "none"``: the envelope and campaign
+    machinery tests need a design in seconds; :func:`make_tiny_scheduled` is the default law)."""
+    from tests.helpers import SINGLE_POINT
     from flutterquell.codegen.generate import main_codegen
     from flutterquell.design import design_file
     from flutterquell.design.case import load_case
     from flutterquell.design.designer import design_case
     folder.mkdir(parents=True, exist_ok=True)
     src = folder.parent / f"{folder.name}-tiny.toml"
-    src.write_text(TINY_CASE, encoding="utf-8")
+    src.write_text(TINY_CASE + SINGLE_POINT, encoding="utf-8")
     d, _ = design_case(load_case(src), verify=False)
     design_file.write_folder(folder, {"design.json": design_file.dumps(d)})
     main_codegen(folder, "double", None)

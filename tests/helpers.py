@@ -4,6 +4,7 @@ from __future__ import annotations
 import copy
 import tomllib
 from importlib import resources
+from pathlib import Path
 
 
 from flutterquell.design.case import case_from_dict
@@ -34,3 +35,22 @@ def paper_panel(nx=12, inplane="immovable", patch=False):
     if not patch:
         d.pop("patch", None)
     return case_from_dict(d)
+
+
+SINGLE_POINT = '\n[envelope]\nschedule = "none"\n'
+"""Appended to a case text: the single-point active law (``[envelope] schedule = "none"``) instead
+of the default scheduled one, for a fast-suite fixture that needs a fresh design but is not about
+scheduling (a scheduled design of a built-in case takes minutes; the scheduled path of the same
+machinery is tested by the slow tests of tests/test_schedule.py and test_schedule_downstream.py)."""
+
+
+def builtin_text(name: str) -> str:
+    """The TOML text of a built-in case."""
+    return resources.files("flutterquell.design").joinpath(f"cases/{name}.toml").read_text()
+
+
+def single_point_file(name: str, folder) -> Path:
+    """A case file in ``folder``: built-in ``name`` with :data:`SINGLE_POINT` appended."""
+    p = Path(folder) / f"{name}-single-point.toml"
+    p.write_text(builtin_text(name) + SINGLE_POINT, encoding="utf-8")
+    return p

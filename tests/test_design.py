@@ -130,16 +130,20 @@ def test_default_sensors_observable_for_builtin_cases(name):
 
 
 @pytest.fixture(scope="module")
-def designs():
-    return {}
+def designs(tmp_path_factory):
+    return {"folder": tmp_path_factory.mktemp("cases")}
 
 
 def _design(designs, name):
     """The verified design of a built-in case, on the compiled plant as ``flutterquell design``
-    runs it (the numpy plant is the compiled one's reference: tests/test_cplant.py)."""
+    runs it (the numpy plant is the compiled one's reference: tests/test_cplant.py), with the
+    single-point law: these are the paper's claims about its one law (the verification is of
+    that law; the scheduled law is judged in tests/test_schedule.py)."""
     from flutterquell.workflow import plant_class
+    from tests.helpers import single_point_file
     if name not in designs:
-        designs[name] = design_case(load_case(name), verify=True, plant_factory=plant_class("c"))
+        case = load_case(str(single_point_file(name, designs["folder"])))
+        designs[name] = design_case(case, verify=True, plant_factory=plant_class("c"))
     return designs[name]
 
 

@@ -33,9 +33,11 @@ IMAGE_OBJECT = re.compile(rb"/Subtype\s*/Image")
 
 @pytest.fixture(scope="session")
 def run_dir(tmp_path_factory) -> Path:
+    from tests.helpers import single_point_file
     d = tmp_path_factory.mktemp("report") / "paper-dual"
-    assert main(["analyze", "paper-dual", "--out", str(d)]) == 0
-    assert main(["design", "paper-dual", "--out", str(d)]) == 0
+    case = single_point_file("paper-dual", d.parent)    # a fresh design in ~1 min (the scheduled one: minutes)
+    assert main(["analyze", str(case), "--out", str(d)]) == 0
+    assert main(["design", str(case), "--out", str(d)]) == 0
     assert {"analysis.json", "design.json", "design_verification.npz"} <= {p.name for p in d.iterdir()}
     return d
 

@@ -80,19 +80,64 @@ def _compare_designs(new: dict, old: dict) -> None:
             assert sn[k] == pytest.approx(so[k], rel=0.1), f"shunts.{k}"
 
 
+def _compare_schedules(new: dict | None, old: dict | None) -> None:
+    """The gain schedules of two designs: the same grid and law kind per point, the point
+    gains under the single-point law's tolerance (the candidate choice per point is discrete:
+    a worst-case radius within a few 1e-6 of 1 could choose differently on another CPU)."""
+    assert (new is None) == (old is None), "schedule: one design has it, the other not"
+    if old is None:
+        return
+    for ax in ("lambda", "temperature"):
+        np.testing.assert_allclose(new[ax]["breakpoints"], old[ax]["breakpoints"], rtol=1e-12,
+                                   err_msg=f"schedule.{ax}")
+    assert new["robust_index"] == old["robust_index"], "schedule.robust_index"
+    for k, (pn, po) in enumerate(zip(new["points"], old["points"], strict=True)):
+        assert (pn["law"], pn["within_authority"]) == (po["law"], po["within_authority"]), f"schedule.points[{k}]"
+        for g in ("K", "M"):
+            gn, go = np.asarray(pn[g], float), np.asarray(po[g], float)
+            assert np.linalg.norm(gn - go) <= 1e-5 * max(np.linalg.norm(go), 1e-300), f"schedule.points[{k}].{g}"
+
+
 def _redesign(case: str) -> dict:
     from flutterquell.regenerate_builtin import design_text
     return json.loads(design_text(case))
 
 
-def test_redesign_matches_the_committed_design_paper_dual():
-    _compare_designs(_redesign("paper-dual"), json.loads((GENERATED / "paper-dual" / "design.json").read_text()))
+def test_redesign_matches_the_committed_design_paper_dual(tmp_path):
+    """The single-point part (active, shunts, model, flutter; a scheduled design keeps its
+    single-point law beside the schedule) from a fresh single-point design: a scheduled one of
+    paper-dual takes minutes (the whole design, schedule included: the slow test below)."""
+    from flutterquell.design import design_file
+    from flutterquell.design.case import load_case
+    from flutterquell.design.designer import design_case
+    from flutterquell.workflow import plant_class
+    from tests.helpers import single_point_file
+    case = load_case(str(single_point_file("paper-dual", tmp_path)))
+    d, _ = design_case(case, verify=False, plant_factory=plant_class("c"))
+    _compare_designs(json.loads(design_file.dumps(d)),
+                     json.loads((GENERATED / "paper-dual" / "design.json").read_text()))
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case", ["paper-single", "paper-thermal-20", "paper-thermal-30"])
+@pytest.mark.parametrize("case", CASES)
 def test_redesign_matches_the_committed_design(case):
-    _compare_designs(_redesign(case), json.loads((GENERATED / case / "design.json").read_text()))
+    new, old = _redesign(case), json.loads((GENERATED / case / "design.json").read_text())
+    _compare_designs(new, old)
+    _compare_schedules(new.get("schedule"), old.get("schedule"))
+
+
+def test_committed_designs_have_the_default_scheduled_law():
+    """Every built-in case with patches has an active law, so its committed design carries the
+    default gain schedule (design.case_sections.DEFAULT_SCHEDULE), over the default box: 0.5..2 x
+    the case's lambda."""
+    from flutterquell.design.case_sections import DEFAULT_SCHEDULE
+    assert DEFAULT_SCHEDULE == "scheduled"
+    for case in CASES:
+        d = json.loads((GENERATED / case / "design.json").read_text())
+        s, lam = d.get("schedule"), d["model"]["lambda"]
+        assert s is not None and s["kind"] == "scheduled", case
+        assert (s["lambda"]["lo"], s["lambda"]["hi"]) == pytest.approx((0.5 * lam, 2.0 * lam), rel=1e-12), case
+        assert d["parts"].get("schedule_note") is None, case
 
 
 def test_compare_designs_sees_a_wrong_gain():

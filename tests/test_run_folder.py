@@ -238,8 +238,9 @@ def test_design_below_the_flutter_boundary_exits_4(tmp_path, capsys):
     """The tiny case at lambda = 150, below its boundary (221; the response decays over its short
     0.25 s uncontrolled phase): exit 4, the reason, nothing written."""
     from tests.envelope_helpers import TINY_CASE
-    case = tmp_path / "below.toml"
-    case.write_text(TINY_CASE.replace("lambda = 230.0", "lambda = 150.0"))
+    from tests.helpers import SINGLE_POINT
+    case = tmp_path / "below.toml"       # the single-point law: the verification is of it either way
+    case.write_text(TINY_CASE.replace("lambda = 230.0", "lambda = 150.0") + SINGLE_POINT)
     out = tmp_path / "o"
     assert main(["design", str(case), "--out", str(out)]) == 4
     assert "no limit cycle" in capsys.readouterr().err

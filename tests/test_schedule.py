@@ -25,10 +25,34 @@ def _case(env):
 
 def test_envelope_section_defaults_and_keys():
     e = section(_case(None), "envelope")
-    assert (e.lambda_, e.temperature, e.grid, e.schedule) == (None, None, "auto", "none")
+    assert (e.lambda_, e.temperature, e.grid, e.schedule) == (None, None, "auto", "scheduled")   # issue 26
     e = section(_case({"lambda": [100, 400], "temperature": [0.0, 20.0], "grid": [3, 2],
                        "schedule": "scheduled"}), "envelope")
     assert e.lambda_ == [100, 400] and e.grid == [3, 2] and e.schedule == "scheduled"
+
+
+def _control_case(control, env):
+    d = copy.deepcopy(builtin_dict("paper-single"))
+    d.setdefault("control", {}).update(control)
+    if env is not None:
+        d["envelope"] = env
+    return case_from_dict(d, source="t.toml")
+
+
+@pytest.mark.parametrize("order", ["auto", 12])
+def test_an_explicit_reduced_order_wins_over_the_default_schedule(order):
+    """The scheduled law is full order; a case that writes a reduced ``[control] order`` but no
+    ``[envelope] schedule`` gets the single-point law and a note naming both keys, not an error
+    about a section it did not write."""
+    from flutterquell.design.case_sections import active_schedule
+    assert active_schedule(_case(None)) == ("scheduled", None)
+    assert active_schedule(_control_case({"order": "full"}, None)) == ("scheduled", None)
+    sched, note = active_schedule(_control_case({"order": order}, None))
+    assert sched == "none" and "[control] order" in note and "schedule 'none'" in note
+    assert active_schedule(_control_case({"order": order}, {"schedule": "none"})) == ("none", None)
+    with pytest.raises(CaseError) as e:                 # both written: the user asked for both
+        active_schedule(_control_case({"order": order}, {"schedule": "scheduled"}))
+    assert "control.order" in str(e.value) and "full order" in str(e.value)
 
 
 @pytest.mark.parametrize("env, key", [
