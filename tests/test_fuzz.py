@@ -139,6 +139,10 @@ def time_limit(seconds):
 
 
 def check_one(tmp_path, d, unknown, capsys, argv_tail=("analyze",)):
+    if argv_tail[0] == "design" and isinstance(d, dict) and "envelope" not in d:
+        # the single-point law: a valid mutation designs within TIME_LIMIT_S (the default
+        # scheduled law takes minutes; this test is about failures leaving no folder)
+        d = {**d, "envelope": {"schedule": "none"}}
     f = tmp_path / "case.toml"
     f.write_text(to_toml(d), encoding="utf-8")
     out = tmp_path / "out"
