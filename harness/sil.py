@@ -363,6 +363,7 @@ def shunt_firmware_at(design: dict, Ts: float, cache_dir=None):
     from . import build
     d = json.loads(json.dumps(design))
     d["active"] = None
+    d.pop("schedule", None)          # the active law's gain schedule goes with it (design.files)
     for s in d["shunts"]:
         s["sample_period_s"] = Ts
     text = design_file.dumps(d)
