@@ -59,9 +59,15 @@ def _write_design(folder: Path, design: dict) -> Path:
 
 @pytest.fixture(scope="session")
 def dual_dir(tmp_path_factory):
-    """paper-dual's committed design.json (the staleness test checks it against a fresh design)."""
+    """paper-dual's committed design.json without its gain schedule: the single-point law these
+    tests check the firmware against (design.json ``active``; the scheduled firmware against the
+    scheduled reference law: tests/test_codegen_schedule.py). The staleness test checks the
+    committed design against a fresh one."""
+    from flutterquell.design import design_file
+    from flutterquell.harness.fixed_gain import single_point_design
     folder = tmp_path_factory.mktemp("paper_dual")
-    shutil.copy(REPO / "firmware_c" / "generated" / "paper-dual" / "design.json", folder / "design.json")
+    d = json.loads((REPO / "firmware_c" / "generated" / "paper-dual" / "design.json").read_text())
+    (folder / "design.json").write_text(design_file.dumps(single_point_design(d) or d))
     return folder
 
 
@@ -657,7 +663,10 @@ def _misra_rule_texts(path: Path) -> Path:
 # row-scaled tables and their shift tables (RY, RYP, R_SHIFT, UP, NKM, U_SHIFT, ZX, M, Z_SHIFT,
 # YC, YD, YP_SHIFT, NK, K_SHIFT, VQ, V_SHIFT, AB, AB_SHIFT, y_offset, y_range, u_max, shunt q,
 # shift, i_max, v_range).
-MISRA_CEILING_FIXED = {"misra-c2012-2.5": 22, "misra-c2012-8.9": 25}   # 2.5: + the 4 fault-word macros
+MISRA_CEILING_FIXED = {"misra-c2012-2.5": 22, "misra-c2012-8.9": 29}   # 2.5: + the 4 fault-word macros
+# 8.9 + 4 since the committed paper-dual is gain-scheduled (the default, issue 26): the scheduling
+# axis tables sched_lo, sched_hi, sched_inv, sched_shift, each used by the one function that
+# computes the cell
 
 
 @pytest.mark.skipif(shutil.which("cppcheck") is None, reason="cppcheck is not installed")
@@ -801,12 +810,12 @@ def test_no_exact_width_8bit_types(firmware_all, tmp_path):
 
 @needs_cc
 @pytest.mark.parametrize("ntype", ["double", "float", "fixed"])
-def test_output_plus_update_equals_step_bit_for_bit(firmware_all, cffi_cache, ntype):
+def test_output_plus_update_equals_step_bit_for_bit(firmware_all, cffi_cache, ntype, dual_dir):
     """Defect 4: the split API; output + update reproduce step exactly (including the faults)."""
     from flutterquell.harness.build import build
     fw = build(firmware_all[ntype], cache_dir=cffi_cache)
     a, b = fw.controller(), fw.controller()
-    design = json.loads((REPO / "firmware_c" / "generated" / "paper-dual" / "design.json").read_text())
+    design = json.loads((dual_dir / "design.json").read_text())
     y = ref.controller_inputs(design, ref.ControllerCoefficients.from_design(design, "double"))
     for k, row in enumerate(y):
         ua = np.array(a.step(row), copy=True)
@@ -859,12 +868,12 @@ def _linear_closed_loop(ctl, design, n_steps: int, nan_every: int, sensor: int =
 
 
 @needs_cc
-def test_a_nan_every_20_samples_on_one_sensor_keeps_the_loop_stable(firmware_all, cffi_cache):
+def test_a_nan_every_20_samples_on_one_sensor_keeps_the_loop_stable(firmware_all, cffi_cache, dual_dir):
     """Defect 5: resetting the whole estimate on every invalid sample made paper-dual's loop
     diverge in the linear plant; dropping the sample (prediction only) keeps it stable over
     10^5 steps (the open-loop plant at the design point is unstable: the loop does the work)."""
     from flutterquell.harness.build import build
-    design = json.loads((REPO / "firmware_c" / "generated" / "paper-dual" / "design.json").read_text())
+    design = json.loads((dual_dir / "design.json").read_text())
     A = np.asarray(design["active"]["discrete_model"]["A"], float)
     rho_open = float(np.max(np.abs(np.linalg.eigvals(A))))
     ctl = build(firmware_all["double"], cache_dir=cffi_cache).controller()
@@ -883,12 +892,12 @@ def test_a_nan_every_20_samples_on_one_sensor_keeps_the_loop_stable(firmware_all
 
 @needs_cc
 @pytest.mark.skipif(CXX is None, reason="no C++ compiler")
-def test_cpp_caller_links_double_and_fixed_in_one_image(firmware_all, tmp_path):
+def test_cpp_caller_links_double_and_fixed_in_one_image(firmware_all, tmp_path, dual_dir):
     """Defect 8: extern "C", prefixed (type-encoding) names, the design SHA-256 and the
     generator version readable at run time; the double and fixed builds of one case link
     together into one C++ program; the section macros reach the object file."""
     d, q = firmware_all["double"], firmware_all["fixed"]
-    sha = hashlib.sha256((REPO / "firmware_c" / "generated" / "paper-dual" / "design.json").read_bytes()).hexdigest()
+    sha = hashlib.sha256((dual_dir / "design.json").read_bytes()).hexdigest()
     main = tmp_path / "main.cpp"
     main.write_text(
         '#include <cstdio>\n#include <cstring>\n'

@@ -28,7 +28,13 @@ def _array(text: str, name: str) -> np.ndarray:
 
 @pytest.mark.parametrize("ntype, ulp", [("double", 2.0 ** -52), ("float", 2.0 ** -23)])
 def test_host_tolerance_is_the_stated_bound(tmp_path, ntype, ulp):
-    fw = generate(DUAL / "design.json", ntype, out_dir=tmp_path / "fw")
+    # the single-point law (the reference bound below is of design.json active's tables)
+    from flutterquell.design import design_file
+    from flutterquell.harness.fixed_gain import single_point_design
+    design = json.loads((DUAL / "design.json").read_text())
+    design = single_point_design(design) or design
+    (tmp_path / "design.json").write_text(design_file.dumps(design))
+    fw = generate(tmp_path / "design.json", ntype, out_dir=tmp_path / "fw")
     man = json.loads((fw / "manifest.json").read_text())
     tv = man["test_vectors"]
     text = (fw / "test_vectors.h").read_text()
@@ -37,7 +43,6 @@ def test_host_tolerance_is_the_stated_bound(tmp_path, ntype, ulp):
         bound = np.asarray(bound, float)
         assert np.all(atol >= bound * (1 - 1e-9)) and np.all(atol <= bound * (1 + 4 * ulp) + 1e-300)
     assert np.allclose(tv["tolerance_u"], tv["bound_u"], rtol=0, atol=0)
-    design = json.loads((DUAL / "design.json").read_text())
     cc = ref.ControllerCoefficients.from_design(design, ntype)
     b = ref.controller_error_bound(cc, ref.run_controller(cc, ref.controller_inputs(design, cc))["local_terms"],
                                    ntype)["u"]
