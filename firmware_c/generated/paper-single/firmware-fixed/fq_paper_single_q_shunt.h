@@ -2,7 +2,7 @@
  * fq_paper_single_q_shunt.h - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-single
- * design.json:       sha256 b0c4f8940f0c91ecb5894f82f65272fd2356f481cd9ab6e9da34e644666976ed
+ * design.json:       sha256 99dd04064e3ad6643a2a9922cb63889b977e8c39b9aeaa64e6a1e76032ad00e7
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_single_q_q)

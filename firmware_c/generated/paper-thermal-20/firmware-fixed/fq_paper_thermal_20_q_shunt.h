@@ -2,7 +2,7 @@
  * fq_paper_thermal_20_q_shunt.h - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-thermal-20
- * design.json:       sha256 1b58ead89fe6c252ee322b6756e5dad64a97c0b700faa7d588d7b659b157a56f
+ * design.json:       sha256 ff484fb909a3a639eba934e77c27699328569a57a6079be18314d57d0c3616fe
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q_q)

@@ -3,7 +3,7 @@
  * when several generated modules share an include path).
  *
  * case:              paper-thermal-30
- * design.json:       sha256 15285bfc1aaa517a25d7238d12dfeebcf5daaabd539ce154c7d1c47ce7451b84
+ * design.json:       sha256 0da635ec78c0dcc3e0a84bb2dc1859db01997eda226eb536423396cbe0bd44cc
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_thermal_30_f_real)
