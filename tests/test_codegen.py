@@ -682,8 +682,8 @@ def test_cppcheck_misra_findings_stay_under_ceiling(firmware, tmp_path, ntype):
     # the test runner is analysed too (it is the user of the API), its own findings not counted
     r = subprocess.run(["cppcheck", f"--addon={addon}", "--std=c99", "--enable=style,warning,performance,portability",
                         "-q", "--template={file}:{line}:{column}:{id}", "controller.c", "shunt.c", "test_runner.c"],
-                       cwd=fw, capture_output=True, text=True, timeout=120)
-    found = [ln.split(":") for ln in (r.stdout + r.stderr).splitlines() if ln.count(":") >= 3]
+                       cwd=fw, capture_output=True, text=True, timeout=600)   # the scheduled fixed firmware:
+    found = [ln.split(":") for ln in (r.stdout + r.stderr).splitlines() if ln.count(":") >= 3]   # > 2 min loaded
     firmware_findings = [f for f in found if f[0] in ("controller.c", "controller.h", "shunt.c", "shunt.h", "fq_util.h")
                          or f[0].endswith(("_controller.h", "_shunt.h"))]
     counts: dict = {}

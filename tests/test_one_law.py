@@ -71,6 +71,7 @@ def _one_law(tmp_path, law: str) -> Path:
         d["shunts"], d["passive"] = [], None
     else:
         d["active"] = None
+        d.pop("schedule", None)          # the gain schedule is the active law's (design.files)
     d["parts"] = {"active": law == "active", "passive": law == "passive", "passive_note": None}
     out = tmp_path / law
     out.mkdir()
