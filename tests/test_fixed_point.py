@@ -147,9 +147,26 @@ def test_fixed_firmware_uses_no_floating_point(tiny_fixed, tmp_path):
 
 
 @needs_cc
+def _dual_single_point(tmp_path) -> tuple[dict, Path]:
+    """paper-dual's committed design without its gain schedule (its single-point law: these tests
+    check the fixed firmware against that law's integer model; the scheduled firmware against
+    the scheduled one: tests/test_codegen_schedule.py) and its fixed firmware, generated with the
+    committed signal ranges."""
+    from flutterquell.design import design_file
+    from flutterquell.harness.fixed_gain import single_point_design
+    d = json.loads((DUAL / "design.json").read_text())
+    d = single_point_design(d) or d
+    folder = tmp_path / "single-point"
+    folder.mkdir()
+    (folder / "design.json").write_text(design_file.dumps(d))
+    fw = generate(folder / "design.json", "fixed", out_dir=folder / "firmware-fixed",
+                  ranges=DUAL / "firmware-fixed" / "signal_ranges.json")
+    return d, fw
+
+
 def test_a_wrong_coefficient_fails_the_bit_exact_check(tmp_path):
     work = tmp_path / "fw"
-    shutil.copytree(DUAL / "firmware-fixed", work)
+    shutil.copytree(_dual_single_point(tmp_path)[1], work)
     c = (work / "controller.c").read_text()
     i = c.index("fq_paper_dual_q_AB[")
     m = re.compile(r"(-?\d{5,})").search(c, c.index("{", c.index("=", i)))
@@ -177,11 +194,9 @@ def _view(ctl, name) -> list:
 
 def test_c_equals_the_integer_model_bit_for_bit(tmp_path):
     """A fresh random sequence (not the test vectors), with saturation and an invalid reading."""
-    design = json.loads((DUAL / "design.json").read_text())
-    # freshly generated from the committed design and ranges (the committed copy is compared
-    # with a fresh one by test_committed_fixed_firmware_is_up_to_date_paper_dual)
-    fresh = generate(DUAL / "design.json", "fixed", out_dir=tmp_path / "fw",
-                     ranges=DUAL / "firmware-fixed" / "signal_ranges.json")
+    # freshly generated from the committed design (its single-point law) and ranges (the
+    # committed copy is compared with a fresh one by tests/test_reproducible.py)
+    design, fresh = _dual_single_point(tmp_path)
     fw, F, S = _model_and_c(fresh, design, tmp_path / "cffi")
     ctl, sh = fw.controller(), fw.shunt()
     rng = np.random.default_rng(5)
