@@ -24,6 +24,21 @@ from flutterquell.codegen.parts import completed, has_parts
 from .build import build
 
 
+def _law_coefficients(design: dict, cc, fw):
+    """The double tables the firmware's controller runs: ``cc`` (design.json ``active``), or for a
+    gain-scheduled design its bilinear blend at the test vectors' operating point
+    (:meth:`codegen.scheduled.ScheduledCoefficients.test_point`), set on ``fw`` (the scheduled
+    firmware otherwise runs its robust set, not the single-point law)."""
+    if design.get("schedule") is None:
+        return cc
+    from flutterquell.codegen import scheduled as sch
+    S = sch.ScheduledCoefficients.from_design(design, "double", cc)
+    lam, T = S.test_point()
+    fw.set_operating_point(lam, T)
+    fw.reset()                                   # the tables load at reset (or the next update)
+    return S.at(lam, 1, T, 1)[0]
+
+
 def measure(firmware_dir, design: dict | None = None, cache_dir=None) -> dict:
     """{"numeric_type", "u_max_error" (m,), "u_bound" (m,), "i_max_error" (ns,), "i_bound" (ns,),
     "u_ratio", "i_ratio" (worst error / bound), "steps"}; ``design`` defaults to the
@@ -48,7 +63,8 @@ def measure(firmware_dir, design: dict | None = None, cache_dir=None) -> dict:
     if has_ctl:
         cc = ref.ControllerCoefficients.from_design(design, "double")
         y = ref.controller_inputs(design, cc)
-        ctl, law = fw.controller(), ref.FirmwareController(cc)
+        ctl = fw.controller()
+        law = ref.FirmwareController(_law_coefficients(design, cc, ctl))
         du = np.zeros(cc.sizes[2])
         for row in y:
             uc = np.array(ctl.step(row), dtype=float)
