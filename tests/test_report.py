@@ -32,12 +32,11 @@ IMAGE_OBJECT = re.compile(rb"/Subtype\s*/Image")
 
 
 @pytest.fixture(scope="session")
-def run_dir(tmp_path_factory) -> Path:
-    from tests.helpers import single_point_file
+def run_dir(tmp_path_factory, paper_dual_run) -> Path:
+    """A copy of the session's paper-dual run folder (``flutterquell analyze`` and ``design``:
+    tests/conftest.py), this module's to write its report into."""
     d = tmp_path_factory.mktemp("report") / "paper-dual"
-    case = single_point_file("paper-dual", d.parent)    # a fresh design in ~1 min (the scheduled one: minutes)
-    assert main(["analyze", str(case), "--out", str(d)]) == 0
-    assert main(["design", str(case), "--out", str(d)]) == 0
+    shutil.copytree(paper_dual_run, d)
     assert {"analysis.json", "design.json", "design_verification.npz"} <= {p.name for p in d.iterdir()}
     return d
 

@@ -103,19 +103,13 @@ def _redesign(case: str) -> dict:
     return json.loads(design_text(case))
 
 
-def test_redesign_matches_the_committed_design_paper_dual(tmp_path):
-    """The single-point part (active, shunts, model, flutter; a scheduled design keeps its
-    single-point law beside the schedule) from a fresh single-point design: a scheduled one of
-    paper-dual takes minutes (the whole design, schedule included: the slow test below)."""
-    from flutterquell.design import design_file
-    from flutterquell.design.case import load_case
-    from flutterquell.design.designer import design_case
-    from flutterquell.workflow import plant_class
-    from tests.helpers import single_point_file
-    case = load_case(str(single_point_file("paper-dual", tmp_path)))
-    d, _ = design_case(case, verify=False, plant_factory=plant_class("c"))
-    _compare_designs(json.loads(design_file.dumps(d)),
-                     json.loads((GENERATED / "paper-dual" / "design.json").read_text()))
+def test_redesign_matches_the_committed_design_paper_dual(paper_dual_run):
+    """The session's fresh paper-dual design (``flutterquell design``, tests/conftest.py: with its
+    verification, which adds to the design and changes none of the compared fields; the
+    single-point law, which the committed scheduled design keeps beside its schedule: the
+    schedule is compared by the slow test below)."""
+    new = json.loads((paper_dual_run / "design.json").read_text())
+    _compare_designs(new, json.loads((GENERATED / "paper-dual" / "design.json").read_text()))
 
 
 @pytest.mark.slow
