@@ -139,17 +139,21 @@ def designs(request):
         with np.load(run / "design_verification.npz") as z:
             hist = {k: z[k] for k in z.files}
         return json.loads((run / "design.json").read_text(encoding="utf-8")), hist
-    return {"paper-dual": dual}
+    return {"paper-dual": dual, "folder": request.getfixturevalue("tmp_path_factory").mktemp("cases")}
 
 
 def _design(designs, name):
     """The verified design of a built-in case, on the compiled plant as ``flutterquell design``
-    runs it (the numpy plant is the compiled one's reference: tests/test_cplant.py)."""
+    runs it (the numpy plant is the compiled one's reference: tests/test_cplant.py), with the
+    single-point law: these are the paper's claims about its one law (the verification is of
+    that law; the scheduled law is judged in tests/test_schedule.py)."""
     from flutterquell.workflow import plant_class
+    from tests.helpers import single_point_file
     if callable(designs.get(name)):
         designs[name] = designs[name]()
     if name not in designs:
-        designs[name] = design_case(load_case(name), verify=True, plant_factory=plant_class("c"))
+        case = load_case(str(single_point_file(name, designs["folder"])))
+        designs[name] = design_case(case, verify=True, plant_factory=plant_class("c"))
     return designs[name]
 
 
