@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import time
 import pickle
 import sys
 from pathlib import Path
@@ -51,14 +52,16 @@ def main(argv=None) -> int:
     env = {"grid": list(args.grid), "schedule": "scheduled"}
     setup_env = dataclasses.replace(nominal.setup,
                                     case=dataclasses.replace(case, extra={**case.extra, "envelope": env}))
+    t_design = None
     if args.schedule and Path(args.schedule).is_file():
         rec = json.loads(Path(args.schedule).read_text())
     else:
+        t0 = time.perf_counter()
         sch = schedule.design(setup_env, act, say=lambda m: print(m, file=sys.stderr, flush=True))
         rec = json.loads(design_file.dumps(schedule.to_json(sch)))
+        t_design = time.perf_counter() - t0
         if args.schedule:
             Path(args.schedule).write_text(json.dumps(rec))
-    t_design = rec["verification"].get("design_seconds")
     sched = ScheduledLaw(rec, float(a["u_max"]))
     spec = campaign_spec.CampaignSpec().resolved()
     cache = {}

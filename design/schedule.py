@@ -546,10 +546,9 @@ def design(setup: ReducedSetup, act, say=None) -> Schedule:
         if stop is not None:
             v["auto"] = env.grid == "auto"
             v["refinement"] = stop
-            v["design_seconds"] = time.perf_counter() - t0
             v["tolerance_plants"] = len(tset)
             if say:
-                say(f"schedule: {stop['text']}")
+                say(f"schedule: {stop['text']} ({time.perf_counter() - t0:.0f} s)")
                 if not v["flash"]["fits"]:
                     say(f"schedule: warning: the {n[0]} x {n[1]} grid's tables take "
                         f"{v['flash']['tables_bytes'][v['flash']['largest']]} B in {v['flash']['largest']} "
