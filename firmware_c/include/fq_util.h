@@ -234,11 +234,17 @@ static inline int64_t fq_dot_q(const int32_t *a, const int32_t *x, uint32_t n)
  */
 static inline int32_t fq_round_sat_q(int64_t v, uint32_t s, int32_t lim, unsigned int *clipped)
 {
-    const unsigned int neg = (v < 0) ? 1u : 0u;
+    unsigned int neg = 0u;
+    unsigned int over = 0u;
+    if (v < 0) {
+        neg = 1u;
+    }
     const uint64_t m = 0u - (uint64_t)neg;                 /* all ones for v < 0 */
     const uint64_t mag = ((((uint64_t)v ^ m) - m) << 1) >> s;
     const uint64_t q = (mag + 1u) >> 1;                    /* round(|v| / 2^s) */
-    const unsigned int over = (q > (uint64_t)lim) ? 1u : 0u;
+    if (q > (uint64_t)lim) {
+        over = 1u;
+    }
     const int32_t r = (over != 0u) ? lim : (int32_t)q;
     *clipped |= over;
     return r * (1 - (2 * (int32_t)neg));                   /* the sign back: r or -r, no branch */
