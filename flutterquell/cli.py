@@ -359,8 +359,8 @@ def _run_steps(case, out: Path, args) -> tuple[dict, dict | None]:
                 workflow.codegen_step(out, args.type)
             elif step == "sil":
                 results = workflow.sil_step(out, quick=args.quick)
-            elif step == "firmware":
-                fw_eval = workflow.firmware_step(out)
+            elif step == "firmware":               # the deployed type only: `flutterquell firmware` does all
+                fw_eval = workflow.firmware_step(out, types=(args.type,))
             elif step in ("envelope", "campaign"):
                 summary = workflow.robustness_step(step, out, args.campaign)
                 if step == "campaign" and isinstance(summary, dict):
@@ -392,18 +392,19 @@ def _cmd_run(args) -> int:
               "(see the report)")
     bad = []
     if fw_eval is not None:
-        from flutterquell.harness.firmware_eval import deployed_types, failures, format_timing, timing_failures
+        from flutterquell.harness.firmware_eval import (NUMERIC_TYPES, deployed_types, failures, format_timing,
+                                                        timing_failures)
         print(format_timing(fw_eval))
         bad = failures(fw_eval) + timing_failures(fw_eval, deployed_types(out))
         if bad:
             print(f"firmware per numeric type: {len(bad)} check(s) did not pass: "
                   + "; ".join(b.splitlines()[0] for b in bad) + " (see the report)")
         else:
-            print(f"firmware per numeric type ({', '.join(fw_eval['types'])}): host tests and PIL runs passed")
-        other = timing_failures(fw_eval)            # every type: those not deployed are a note, not a failure
-        if other and not bad:
-            print(f"note: over budget in a type this run does not deploy (--type {args.type}): "
-                  + "; ".join(other))
+            print(f"firmware ({', '.join(fw_eval['types'])}): host test and PIL runs passed")
+        rest = [t for t in NUMERIC_TYPES if t not in fw_eval["types"]]
+        if rest:
+            print(f"not run: the firmware in {', '.join(rest)} (`flutterquell firmware {out}` evaluates "
+                  "every numeric type)")
     for b in results.get("envelope_failed") or []:
         print(f"envelope ({out / 'envelope'}): {b} (see the report)")
     print(f"report:   {out / 'report' / 'report.html'} (and report.pdf)")
@@ -487,7 +488,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--check", action="store_true",
                    help="write nothing: say whether an input changed since the report (exit 1 if stale)")
     s.set_defaults(func=_cmd_report)
-    s = sub.add_parser("run", help="analyze -> design -> codegen -> sil -> firmware -> report in one folder")
+    s = sub.add_parser("run", help="analyze -> design -> codegen -> sil -> firmware (the --type built) -> report "
+                                   "in one folder")
     s.add_argument("case", nargs="?", default="paper-single", help="case file or built-in name (default paper-single)")
     s.add_argument("--out", default=None, help="run folder (default runs/<case>)")
     s.add_argument("--type", choices=("double", "float", "fixed"), default="double", help="firmware numeric type")

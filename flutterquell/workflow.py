@@ -259,9 +259,10 @@ def robustness_step(step: str, out: Path, samples: int = 0) -> dict:
 
 
 def next_steps(out: Path, envelope: bool = False, campaign: bool = False) -> list[str]:
-    """What ``run`` leaves to other commands (printed after it): the robustness studies and the
-    co-simulation units, which a first report does not need."""
-    lines = ["next:"]
+    """What ``run`` leaves to other commands (printed after it): the firmware in the numeric
+    types it did not build, the robustness studies and the co-simulation units, which a first
+    report does not need."""
+    lines = ["next:", f"  flutterquell firmware {out}              the firmware in every numeric type (PIL, timing)"]
     if not envelope:
         lines.append(f"  flutterquell envelope {out}              flight envelope (lambda x temperature, Dask)")
     if not campaign:

@@ -110,7 +110,7 @@ def _stub_run(monkeypatch, scenarios, fw_failures):
     monkeypatch.setattr(workflow, "design_step", lambda case, out: {})
     monkeypatch.setattr(workflow, "codegen_step", lambda out, t: out)
     monkeypatch.setattr(workflow, "sil_step", lambda out, quick=False: {"scenarios": scenarios})
-    monkeypatch.setattr(workflow, "firmware_step", lambda out: {"types": {"double": {}}})
+    monkeypatch.setattr(workflow, "firmware_step", lambda out, types=None: {"types": {t: {} for t in types}})
     monkeypatch.setattr(firmware_eval, "failures", lambda res: list(fw_failures))
     monkeypatch.setattr(workflow, "robustness_step", lambda step, out, samples=0: {})
     monkeypatch.setattr(workflow, "report_step", lambda out: None)
@@ -174,3 +174,22 @@ def test_run_leaves_the_envelope_to_its_command(tmp_path, monkeypatch, capsys):
     assert ran == [] and f"flutterquell envelope {out}" in text and f"flutterquell campaign {out}" in text
     assert main(["run", "paper-single", "--out", str(out), "--envelope"]) == 0
     assert ran == ["envelope"] and f"flutterquell envelope {out}" not in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("numeric_type", ["double", "fixed"])
+def test_run_evaluates_the_deployed_type_and_names_the_command_for_the_rest(tmp_path, monkeypatch, capsys,
+                                                                           numeric_type):
+    """Issue 24: `run` evaluates the firmware of the type it deploys (--type) only; its output says
+    which types were not run and names `flutterquell firmware DIR`, which evaluates them."""
+    from flutterquell import workflow
+    _stub_run(monkeypatch, [dict(_SCEN, passed=True)], [])
+    asked = []
+    monkeypatch.setattr(workflow, "firmware_step", lambda out, types=None: asked.append(types) or
+                        {"types": {t: {} for t in types}})
+    out = tmp_path / "r"
+    assert main(["run", "paper-single", "--out", str(out), "--type", numeric_type]) == 0
+    text = capsys.readouterr().out
+    assert asked == [(numeric_type,)]
+    rest = [t for t in ("double", "float", "fixed") if t != numeric_type]
+    assert f"not run: the firmware in {', '.join(rest)}" in text
+    assert f"flutterquell firmware {out}" in text

@@ -146,3 +146,24 @@ def test_kernel_builds_with_other_flags_agree(heated, monkeypatch):
     other = _c_outputs(heated)
     span = np.maximum(np.max(np.abs(base), axis=0), 1e-300)
     assert float(np.max(np.max(np.abs(other - base), axis=0) / span)) < REL
+
+
+def test_kernel_objects_are_compiled_once_per_content(tmp_path, monkeypatch):
+    """Issue 24 (the fixed cost of `sil`): a csrc/ kernel is compiled once per source, headers, flags
+    and compiler and then reused by every module (one per firmware); other sources are compiled
+    each time (they may include the firmware's headers)."""
+    from flutterquell.harness.plant import cplant
+    monkeypatch.setenv("FLUTTERQUELL_CACHE", str(tmp_path / "cache"))
+    built = []
+    real = cplant._compile_object
+    monkeypatch.setattr(cplant, "_compile_object", lambda src, *a: built.append(src.name) or real(src, *a))
+    other = tmp_path / "fq_other.c"
+    other.write_text("int fq_other(void) { return 1; }\n")
+    fl = cplant.kernel_flags()
+    for k in range(2):
+        d = tmp_path / f"m{k}"
+        d.mkdir()
+        first = cplant._compile_objects([cplant.CSRC / "fq_plant.c", other], [cplant.CSRC], fl, d)
+    assert built == ["fq_plant.c", "fq_other.c", "fq_other.c"]
+    again = cplant._compile_objects([cplant.CSRC / "fq_plant.c"], [cplant.CSRC], fl + ["-DFQ_TEST_FLAG"], tmp_path)
+    assert built[-1] == "fq_plant.c" and again[0] != first[0]       # other flags: another object

@@ -792,3 +792,15 @@ def test_sequences_are_written_as_prose():
     assert fmt([213.9]) == "213.9" and fmt([250]) == "250"
     assert fmt([[0.95], [0.95], 0.9]) == "0.95; 0.95; 0.9"
     assert _corner_text([[0.95], [0.95], 0.9]) == "R × 0.95, L × 0.95, C_p × 0.9"
+
+
+def test_firmware_section_names_the_types_run_did_not_evaluate():
+    """Issue 24: `run` evaluates the deployed numeric type only; the report says which types are
+    not run and the command that evaluates them (not a silent gap)."""
+    from flutterquell.report.sections.firmware import _firmware_types_blocks, eval_summary
+    ev = {"schema": "flutterquell.firmware_eval/1", "types": {"double": {"host_test": {"passed": True}, "pil": {}}}}
+    assert "not run: float, fixed (`flutterquell firmware DIR`)" in eval_summary(ev)
+    texts = [getattr(b, "text", "") for b in _firmware_types_blocks(ev)]
+    assert any("Firmware in float, fixed: not run" in t and "flutterquell firmware DIR" in t for t in texts)
+    every = {"schema": ev["schema"], "types": {t: ev["types"]["double"] for t in ("double", "float", "fixed")}}
+    assert "not run" not in eval_summary(every).replace("PIL not run", "")

@@ -167,19 +167,49 @@ def build_key(flags) -> str:
 def _compile_objects(sources, include_dirs, flags, tmp: Path) -> list[str]:
     """Compile C sources to position-independent objects with their own flags (the plant kernels);
     an entry ``(source, flags, stem)`` is compiled with its own flags (one level of a kernel
-    compiled once per instruction set) instead of ``flags``."""
-    import subprocess
-    cc = os.environ.get("CC", "cc")
+    compiled once per instruction set) instead of ``flags``. The kernels of ``csrc/`` (which
+    include only their own headers) are compiled once and kept by content (:func:`_kernel_object`),
+    so a module per firmware compiles only its firmware and glue."""
     objs = []
     for entry in sources:
         src, fl, stem = entry if isinstance(entry, tuple) else (entry, flags, Path(entry).stem)
-        obj = tmp / (stem + ".o")
-        cmd = [cc, "-c", "-fPIC", *fl, *[f"-I{d}" for d in include_dirs], str(src), "-o", str(obj)]
-        r = subprocess.run(cmd, capture_output=True, text=True, check=False)
-        if r.returncode:
-            raise fwbuild.BuildError(f"compiling {Path(src).name} failed:\n{r.stderr.strip()}")
-        objs.append(str(obj))
+        if Path(src).resolve().parent == CSRC.resolve():
+            objs.append(str(_kernel_object(Path(src), list(fl), stem)))
+        else:
+            objs.append(str(_compile_object(Path(src), list(fl), include_dirs, tmp / (stem + ".o"))))
     return objs
+
+
+def _compile_object(src: Path, flags: list, include_dirs, obj: Path) -> Path:
+    """``cc -c -fPIC flags -I... src -o obj`` (BuildError with the compiler's message)."""
+    import subprocess
+    cmd = [os.environ.get("CC", "cc"), "-c", "-fPIC", *flags, *[f"-I{d}" for d in include_dirs], str(src),
+           "-o", str(obj)]
+    r = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if r.returncode:
+        raise fwbuild.BuildError(f"compiling {src.name} failed:\n{r.stderr.strip()}")
+    return obj
+
+
+def _kernel_object(src: Path, flags: list, stem: str) -> Path:
+    """The object of one ``csrc/`` kernel for ``flags``, from the cache when built before; keyed by
+    the source, every header of ``csrc/``, the flags and the compiler (:func:`build_key`)."""
+    h = hashlib.sha256()
+    h.update(src.name.encode() + b"\0" + src.read_bytes() + b"\0" + build_key(flags).encode())
+    for hdr in sorted(CSRC.glob("*.h")):
+        h.update(hdr.name.encode() + b"\0" + hdr.read_bytes())
+    h.update(os.environ.get("CC", "cc").encode())
+    root = fwbuild.default_cache_dir() / "objects"
+    obj = root / f"{stem}_{h.hexdigest()[:20]}.o"
+    if obj.is_file():
+        return obj
+    root.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{stem}.", dir=root))
+    try:
+        os.replace(_compile_object(src, flags, [CSRC], tmp / obj.name), obj)   # atomic: a rival build is equal
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return obj
 
 
 BATCH_FLAGS = ["-std=gnu99", "-O3", "-fvisibility=hidden", "-fno-trapping-math", "-ffp-contract=off",

@@ -99,7 +99,15 @@ def eval_summary(ev: dict) -> str:
     parts.append(f"PIL {ran.count('PASS')} of {len(ran)} passed" if ran else "PIL not run")
     if gen_err:
         parts.append(f"generation failed: {', '.join(gen_err)}")
+    rest = not_evaluated(types)
+    if rest:
+        parts.append(f"not run: {', '.join(rest)} (`flutterquell firmware DIR`)")
     return "; ".join(parts)
+
+
+def not_evaluated(types: dict) -> list:
+    """The numeric types firmware_eval.json has no record of (``run`` evaluates the deployed one)."""
+    return [t for t in _TYPE_ORDER if t not in types]
 
 
 _TARGET_KEYS = ("target_instr_step", "target_us_step", "target_instr_shunt_step", "target_us_shunt_step")
@@ -244,6 +252,11 @@ def _firmware_types_blocks(ev: dict | None) -> list:
                      "stack _shunt_step (B)", "instr / controller step", "instr / shunt step",
                      "max |u − u_ref|", "bound", "host test", "PIL", "soft-float calls"],
                     rows, note=_EVAL_NOTE)]
+    rest = not_evaluated(types)
+    if rest:
+        blocks.append(Para(f"Firmware in {', '.join(rest)}: not run (`flutterquell run` evaluates the numeric "
+                           "type it deploys; `flutterquell firmware DIR` evaluates every type, then "
+                           "`flutterquell report DIR`).", "note"))
     st = stack_table(types)
     if st is not None:
         blocks.append(st)
