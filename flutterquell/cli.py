@@ -394,7 +394,11 @@ def _cmd_run(args) -> int:
     if fw_eval is not None:
         from flutterquell.harness.firmware_eval import (NUMERIC_TYPES, deployed_types, failures, format_timing,
                                                         timing_failures)
-        print(format_timing(fw_eval))
+        timing = format_timing(fw_eval)
+        if timing.startswith("timing: no cycle counts") and tuple(fw_eval["types"]) == ("double",):
+            timing = ("timing: no cycle counts for double (its soft-float calls are not traced on the Cortex-M4F; "
+                      "--type float or fixed, or `flutterquell firmware DIR`, counts the cycles of those types)")
+        print(timing)
         bad = failures(fw_eval) + timing_failures(fw_eval, deployed_types(out))
         if bad:
             print(f"firmware per numeric type: {len(bad)} check(s) did not pass: "
