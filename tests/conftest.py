@@ -28,7 +28,10 @@ def paper_dual_run(tmp_path_factory) -> Path:
     design_verification.npz; about 80 s of CPU): made once per test session and, under
     pytest-xdist, once for all workers (the first makes it under a file lock, the others wait
     for it and read it). test_design, test_report and test_reproducible read it; read only
-    (copy it to write into it)."""
+    (copy it to write into it). The case is paper-dual with ``[envelope] schedule = "none"``
+    (tests.helpers.SINGLE_POINT): its readers check the single-point law (the paper's claims, its
+    verification, the committed design's single-point part), and the default scheduled design
+    takes minutes more; the scheduled law's tests are in test_schedule*.py."""
     worker = os.environ.get("PYTEST_XDIST_WORKER")
     root = tmp_path_factory.getbasetemp()
     root = root.parent if worker else root          # pytest-N/: shared by the workers of one session
@@ -38,8 +41,10 @@ def paper_dual_run(tmp_path_factory) -> Path:
             from flutterquell.cli import main
             tmp = root / f".paper-dual-run.{os.getpid()}"
             shutil.rmtree(tmp, ignore_errors=True)
-            assert main(["analyze", "paper-dual", "--out", str(tmp)]) == 0
-            assert main(["design", "paper-dual", "--out", str(tmp)]) == 0
+            from tests.helpers import single_point_file
+            case = str(single_point_file("paper-dual", root))   # the single-point law (below)
+            assert main(["analyze", case, "--out", str(tmp)]) == 0
+            assert main(["design", case, "--out", str(tmp)]) == 0
             try:
                 os.replace(tmp, done)
             except OSError:                         # another worker put it there first (no fcntl)
