@@ -297,6 +297,26 @@ def _requantised(rows, a, f_in) -> np.ndarray:
     return q
 
 
+def fixed_law_reals(S: "ScheduledCoefficients", pts: list, idx, w) -> ref.ControllerCoefficients:
+    """The law a fixed-point scheduled firmware approximates at weights ``w`` (Q30) of points
+    ``idx``: every stored table blended as reals, K M included (the fixed firmware blends the
+    points' K M tables; double and float compute K M of the blended K and M)."""
+    import dataclasses
+    wr = [float(x) * 2.0 ** (-2 * WEIGHT_FRAC) for x in w]
+    real = {k: sum(wk * getattr(pts[i], k) for i, wk in zip(idx, wr))
+            for k in ("A", "B", "C", "D", "K", "M", "y_offset", "KM")}
+    return dataclasses.replace(S.base, **real)
+
+
+def fixed_law_at(S: "ScheduledCoefficients", lam: float, T: float) -> ref.ControllerCoefficients:
+    """:func:`fixed_law_reals` at physical inputs (lambda, T K), both valid, as the firmware codes them."""
+    from . import fixed_point as fx
+    la, ta = FixedAxis.of(S.lam), FixedAxis.of(S.temp)
+    lq, tq = int(fx.to_fixed(lam, la.frac)), int(fx.to_fixed(T, ta.frac))
+    idx, w, _ = fixed_weights(la, ta, S.robust, lq, 1, tq, 1)
+    return fixed_law_reals(S, [S.point(k) for k in range(S.n_points)], idx, w)
+
+
 class FixedSchedule:
     """The fixed-point gain schedule: one row scaling for every grid point (chosen from the
     entrywise largest |coefficient| over the grid, so every point's integers fit), each point's
@@ -350,10 +370,7 @@ class FixedSchedule:
 
         idx, w, st = self.weights(lam_q, lam_valid, T_q, T_valid)
         q = {k: fixed_blend(self.grid[k], idx, w) for k in FIXED_TABLES}
-        wr = [float(x) * 2.0 ** (-2 * WEIGHT_FRAC) for x in w]
-        real = {k: sum(wk * getattr(self.pts[i], k) for i, wk in zip(idx, wr))
-                for k in ("A", "B", "C", "D", "K", "M", "y_offset", "KM")}
-        cc = dataclasses.replace(self.S.base, **real)
+        cc = fixed_law_reals(self.S, self.pts, idx, w)
         F = copy.deepcopy(self.F)
         F.coef = cc
         nx, p, m = cc.sizes

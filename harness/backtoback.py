@@ -28,7 +28,8 @@ def _law_coefficients(design: dict, cc, fw):
     """The double tables the firmware's controller runs: ``cc`` (design.json ``active``), or for a
     gain-scheduled design its bilinear blend at the test vectors' operating point
     (:meth:`codegen.scheduled.ScheduledCoefficients.test_point`), set on ``fw`` (the scheduled
-    firmware otherwise runs its robust set, not the single-point law)."""
+    firmware otherwise runs its robust set, not the single-point law); fixed point blends the
+    points' K M tables where double and float multiply the blended K and M."""
     if design.get("schedule") is None:
         return cc
     from flutterquell.codegen import scheduled as sch
@@ -36,6 +37,8 @@ def _law_coefficients(design: dict, cc, fw):
     lam, T = S.test_point()
     fw.set_operating_point(lam, T)
     fw.reset()                                   # the tables load at reset (or the next update)
+    if fw.fixed:                                 # its law blends K M too (codegen.scheduled.fixed_law_reals)
+        return sch.fixed_law_at(S, lam, T)
     return S.at(lam, 1, T, 1)[0]
 
 
