@@ -3,7 +3,7 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-dual
- * design.json:       sha256 7a34dc9d79b1a4b72c7d0fe93c837bf86fb1cbc7a609d36bffec9c86d049816b
+ * design.json:       sha256 7124d7641fd4902382cd835bd32a21bf0640cd62a3c0ea1b0e8a5a832bf4604a
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q_q)
@@ -23,7 +23,7 @@
 #define FQ_INTEGER_ONLY
 #include "fq_util.h"
 
-const char fq_paper_dual_q_design_sha256[65] = "7a34dc9d79b1a4b72c7d0fe93c837bf86fb1cbc7a609d36bffec9c86d049816b";
+const char fq_paper_dual_q_design_sha256[65] = "7124d7641fd4902382cd835bd32a21bf0640cd62a3c0ea1b0e8a5a832bf4604a";
 const char fq_paper_dual_q_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*
@@ -133,6 +133,9 @@ FQ_PAPER_DUAL_Q_DATA_SECTION static const int64_t fq_paper_dual_q_y_range[FQ_PAP
 FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_u_max[FQ_PAPER_DUAL_Q_NU] = {
     1073741824, 1073741824
 };
+
+/* the limit of a state or reading row: full scale (fq_rows_q clamps every row to a limit) */
+FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_full_scale[1] = { INT32_MAX };
 
 /*
  * G_M: Kalman gain M (schedule.points[k].M), in the correction rows' scaling (Z_SHIFT);
@@ -3230,6 +3233,7 @@ static void fq_paper_dual_q_blend(fq_paper_dual_q_q *dst, const fq_paper_dual_q_
 static uint32_t fq_paper_dual_q_cell(uint32_t a, int32_t x, uint32_t n, uint32_t *cell, unsigned int *clipped)
 {
     int32_t xc = x;
+    int64_t dx;
     uint64_t prod;
     uint64_t i;
     uint32_t f;
@@ -3243,9 +3247,10 @@ static uint32_t fq_paper_dual_q_cell(uint32_t a, int32_t x, uint32_t n, uint32_t
     } else {
         /* inside the grid */
     }
-    prod = (uint64_t)((int64_t)xc - (int64_t)fq_paper_dual_q_sched_lo[a]) * (uint64_t)fq_paper_dual_q_sched_inv[a];
+    dx = (int64_t)xc - (int64_t)fq_paper_dual_q_sched_lo[a];
+    prod = (uint64_t)dx * (uint64_t)fq_paper_dual_q_sched_inv[a];
     i = prod >> fq_paper_dual_q_sched_shift[a];
-    if (i >= (uint64_t)(n - 1u)) {
+    if (i >= ((uint64_t)n - 1u)) {
         *cell = n - 2u;
         f = ((uint32_t)1u) << 15u;
     } else {
@@ -3297,21 +3302,21 @@ static void fq_paper_dual_q_load_tables(fq_paper_dual_q_state *s)
         }
     }
     for (i = 0u; i < FQ_PAPER_DUAL_Q_NX; i++) {
-        fq_paper_dual_q_blend(s->M[i], fq_paper_dual_q_G_M[g[0]][i], fq_paper_dual_q_G_M[g[1]][i], fq_paper_dual_q_G_M[g[2]][i],
+        fq_paper_dual_q_blend(&s->M[i * FQ_PAPER_DUAL_Q_NY], fq_paper_dual_q_G_M[g[0]][i], fq_paper_dual_q_G_M[g[1]][i], fq_paper_dual_q_G_M[g[2]][i],
                      fq_paper_dual_q_G_M[g[3]][i], w, FQ_PAPER_DUAL_Q_NY);
-        fq_paper_dual_q_blend(s->AB[i], fq_paper_dual_q_G_AB[g[0]][i], fq_paper_dual_q_G_AB[g[1]][i], fq_paper_dual_q_G_AB[g[2]][i],
+        fq_paper_dual_q_blend(&s->AB[i * (FQ_PAPER_DUAL_Q_NX + FQ_PAPER_DUAL_Q_NU)], fq_paper_dual_q_G_AB[g[0]][i], fq_paper_dual_q_G_AB[g[1]][i], fq_paper_dual_q_G_AB[g[2]][i],
                      fq_paper_dual_q_G_AB[g[3]][i], w, FQ_PAPER_DUAL_Q_NX + FQ_PAPER_DUAL_Q_NU);
     }
     for (i = 0u; i < FQ_PAPER_DUAL_Q_NY; i++) {
-        fq_paper_dual_q_blend(s->YC[i], fq_paper_dual_q_G_YC[g[0]][i], fq_paper_dual_q_G_YC[g[1]][i], fq_paper_dual_q_G_YC[g[2]][i],
+        fq_paper_dual_q_blend(&s->YC[i * FQ_PAPER_DUAL_Q_NX], fq_paper_dual_q_G_YC[g[0]][i], fq_paper_dual_q_G_YC[g[1]][i], fq_paper_dual_q_G_YC[g[2]][i],
                      fq_paper_dual_q_G_YC[g[3]][i], w, FQ_PAPER_DUAL_Q_NX);
-        fq_paper_dual_q_blend(s->YD[i], fq_paper_dual_q_G_YD[g[0]][i], fq_paper_dual_q_G_YD[g[1]][i], fq_paper_dual_q_G_YD[g[2]][i],
+        fq_paper_dual_q_blend(&s->YD[i * FQ_PAPER_DUAL_Q_NU], fq_paper_dual_q_G_YD[g[0]][i], fq_paper_dual_q_G_YD[g[1]][i], fq_paper_dual_q_G_YD[g[2]][i],
                      fq_paper_dual_q_G_YD[g[3]][i], w, FQ_PAPER_DUAL_Q_NU);
     }
     for (i = 0u; i < FQ_PAPER_DUAL_Q_NU; i++) {
-        fq_paper_dual_q_blend(s->NKM[i], fq_paper_dual_q_G_NKM[g[0]][i], fq_paper_dual_q_G_NKM[g[1]][i],
+        fq_paper_dual_q_blend(&s->NKM[i * FQ_PAPER_DUAL_Q_NY], fq_paper_dual_q_G_NKM[g[0]][i], fq_paper_dual_q_G_NKM[g[1]][i],
                      fq_paper_dual_q_G_NKM[g[2]][i], fq_paper_dual_q_G_NKM[g[3]][i], w, FQ_PAPER_DUAL_Q_NY);
-        fq_paper_dual_q_blend(s->NK[i], fq_paper_dual_q_G_NK[g[0]][i], fq_paper_dual_q_G_NK[g[1]][i], fq_paper_dual_q_G_NK[g[2]][i],
+        fq_paper_dual_q_blend(&s->NK[i * FQ_PAPER_DUAL_Q_NX], fq_paper_dual_q_G_NK[g[0]][i], fq_paper_dual_q_G_NK[g[1]][i], fq_paper_dual_q_G_NK[g[2]][i],
                      fq_paper_dual_q_G_NK[g[3]][i], w, FQ_PAPER_DUAL_Q_NX);
     }
     fq_paper_dual_q_blend(s->y_offset, fq_paper_dual_q_G_y_offset[g[0]], fq_paper_dual_q_G_y_offset[g[1]],
@@ -3323,9 +3328,16 @@ static void fq_paper_dual_q_load_tables(fq_paper_dual_q_state *s)
 FQ_PAPER_DUAL_Q_RAMFUNC void fq_paper_dual_q_set_schedule(fq_paper_dual_q_state *s, fq_paper_dual_q_q lambda, unsigned int lambda_valid,
                                fq_paper_dual_q_q temperature_K, unsigned int temperature_valid)
 {
+    unsigned int valid = 0u;
     s->sched_in[0] = lambda;
     s->sched_in[1] = temperature_K;
-    s->sched_valid = (uint_least16_t)(((lambda_valid != 0u) ? 1u : 0u) | ((temperature_valid != 0u) ? 2u : 0u));
+    if (lambda_valid != 0u) {
+        valid |= 1u;
+    }
+    if (temperature_valid != 0u) {
+        valid |= 2u;
+    }
+    s->sched_valid = (uint_least16_t)valid;
     s->sched_pending = 1u;
 }
 
@@ -3418,10 +3430,10 @@ FQ_PAPER_DUAL_Q_RAMFUNC void fq_paper_dual_q_output(fq_paper_dual_q_state *s, co
     }
     /* command: u = sat(up - KM r) = sat(-K (xp + M r)), up = -K xp precomputed by the update
        (NKM = -K M; r = 0: u = sat(up)) */
-    for (i = 0u; i < FQ_PAPER_DUAL_Q_NU; i++) {
+    {
         unsigned int at_limit = 0u;
-        const int64_t acc = ((int64_t)fq_paper_dual_q_UP[i] * (int64_t)s->up[i]) + fq_dot_q(s->NKM[i], r, FQ_PAPER_DUAL_Q_NY);
-        z[FQ_PAPER_DUAL_Q_NX + i] = fq_satf_q(fq_rshift_q(acc, fq_paper_dual_q_U_SHIFT[i]), fq_paper_dual_q_u_max[i], &at_limit);
+        fq_rows_q(&z[FQ_PAPER_DUAL_Q_NX], FQ_PAPER_DUAL_Q_NU, s->NKM, r, FQ_PAPER_DUAL_Q_NY, fq_paper_dual_q_UP, s->up, 1u, 1u,
+                  fq_paper_dual_q_U_SHIFT, fq_paper_dual_q_u_max, 1u, &at_limit);
         if (at_limit != 0u) {
             w |= FQ_PAPER_DUAL_Q_STATUS_CMD_SAT;
         }
@@ -3458,20 +3470,14 @@ FQ_PAPER_DUAL_Q_RAMFUNC void fq_paper_dual_q_update(fq_paper_dual_q_state *s, co
     (void)in;
     if ((s->fault & FQ_PAPER_DUAL_Q_FAULT_HALT) == 0u) {
         unsigned int clip = 0u;
-        uint32_t i;
         uint32_t j;
         fq_paper_dual_q_q *z = s->z;            /* [xh; u] */
         /* correct: xh = xp + M r (a prediction-only step when r = 0) */
-        for (j = 0u; j < FQ_PAPER_DUAL_Q_NX; j++) {
-            const int64_t acc = ((int64_t)fq_paper_dual_q_ZX[j] * (int64_t)s->xp[j])
-                                + fq_dot_q(s->M[j], s->r, FQ_PAPER_DUAL_Q_NY);
-            z[j] = fq_satf_q(fq_rshift_q(acc, fq_paper_dual_q_Z_SHIFT[j]), INT32_MAX, &clip);
-        }
+        fq_rows_q(z, FQ_PAPER_DUAL_Q_NX, s->M, s->r, FQ_PAPER_DUAL_Q_NY, fq_paper_dual_q_ZX, s->xp, 1u, 1u, fq_paper_dual_q_Z_SHIFT,
+                  fq_paper_dual_q_full_scale, 0u, &clip);
         /* predict: xp = A xh + B u = [A B] [xh; u]; the command is held for D */
-        for (j = 0u; j < FQ_PAPER_DUAL_Q_NX; j++) {
-            s->xp[j] = fq_satf_q(fq_rshift_q(fq_dot_q(s->AB[j], z, FQ_PAPER_DUAL_Q_NX + FQ_PAPER_DUAL_Q_NU),
-                                             fq_paper_dual_q_AB_SHIFT[j]), INT32_MAX, &clip);
-        }
+        fq_rows_q(s->xp, FQ_PAPER_DUAL_Q_NX, s->AB, z, FQ_PAPER_DUAL_Q_NX + FQ_PAPER_DUAL_Q_NU, NULL, NULL, 0u, 0u, fq_paper_dual_q_AB_SHIFT,
+                  fq_paper_dual_q_full_scale, 0u, &clip);
         for (j = 0u; j < FQ_PAPER_DUAL_Q_NU; j++) {
             s->u_prev[j] = z[FQ_PAPER_DUAL_Q_NX + j];
         }
@@ -3480,15 +3486,10 @@ FQ_PAPER_DUAL_Q_RAMFUNC void fq_paper_dual_q_update(fq_paper_dual_q_state *s, co
             fq_paper_dual_q_load_tables(s);
         }
         /* precompute for the next output: yp = C xp + D u (the command just held), up = -K xp */
-        for (i = 0u; i < FQ_PAPER_DUAL_Q_NY; i++) {
-            const int64_t acc = fq_dot_q(s->YC[i], s->xp, FQ_PAPER_DUAL_Q_NX)
-                                + fq_dot_q(s->YD[i], s->u_prev, FQ_PAPER_DUAL_Q_NU);
-            s->yp[i] = fq_satf_q(fq_rshift_q(acc, fq_paper_dual_q_YP_SHIFT[i]), INT32_MAX, &clip);
-        }
-        for (i = 0u; i < FQ_PAPER_DUAL_Q_NU; i++) {
-            s->up[i] = fq_satf_q(fq_rshift_q(fq_dot_q(s->NK[i], s->xp, FQ_PAPER_DUAL_Q_NX), fq_paper_dual_q_K_SHIFT[i]),
-                                 INT32_MAX, &clip);
-        }
+        fq_rows_q(s->yp, FQ_PAPER_DUAL_Q_NY, s->YC, s->xp, FQ_PAPER_DUAL_Q_NX, s->YD, s->u_prev, FQ_PAPER_DUAL_Q_NU, 0u,
+                  fq_paper_dual_q_YP_SHIFT, fq_paper_dual_q_full_scale, 0u, &clip);
+        fq_rows_q(s->up, FQ_PAPER_DUAL_Q_NU, s->NK, s->xp, FQ_PAPER_DUAL_Q_NX, NULL, NULL, 0u, 0u, fq_paper_dual_q_K_SHIFT,
+                  fq_paper_dual_q_full_scale, 0u, &clip);
         if (clip != 0u) {
             s->fault = (uint_least16_t)(s->fault | FQ_PAPER_DUAL_Q_FAULT_STATE_SAT);
             s->latched = (uint_least16_t)(s->latched | FQ_PAPER_DUAL_Q_FAULT_STATE_SAT);

@@ -3,7 +3,7 @@
  * when several generated modules share an include path).
  *
  * case:              paper-dual
- * design.json:       sha256 7a34dc9d79b1a4b72c7d0fe93c837bf86fb1cbc7a609d36bffec9c86d049816b
+ * design.json:       sha256 7124d7641fd4902382cd835bd32a21bf0640cd62a3c0ea1b0e8a5a832bf4604a
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q_q)

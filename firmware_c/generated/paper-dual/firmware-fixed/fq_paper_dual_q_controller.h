@@ -3,7 +3,7 @@
  * 32-bit fixed point (integer arithmetic only: for processors without a floating-point unit).
  *
  * case:              paper-dual
- * design.json:       sha256 7a34dc9d79b1a4b72c7d0fe93c837bf86fb1cbc7a609d36bffec9c86d049816b
+ * design.json:       sha256 7124d7641fd4902382cd835bd32a21bf0640cd62a3c0ea1b0e8a5a832bf4604a
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q_q)
@@ -188,12 +188,13 @@ typedef struct {
     uint_least16_t latched;               /* OR of the fault bits (FAULT_MASK) since reset */
     uint32_t n_invalid;                   /* invalid readings since reset */
     /* gain schedule: the working tables (blended from the grid by the update) and the inputs */
-    fq_paper_dual_q_q M[FQ_PAPER_DUAL_Q_NX][FQ_PAPER_DUAL_Q_NY];    /* Kalman gain, row-scaled */
-    fq_paper_dual_q_q NKM[FQ_PAPER_DUAL_Q_NU][FQ_PAPER_DUAL_Q_NY];  /* -K M, row-scaled */
-    fq_paper_dual_q_q AB[FQ_PAPER_DUAL_Q_NX][FQ_PAPER_DUAL_Q_NX + FQ_PAPER_DUAL_Q_NU];  /* [Ad | Bd], row-scaled */
-    fq_paper_dual_q_q YC[FQ_PAPER_DUAL_Q_NY][FQ_PAPER_DUAL_Q_NX];   /* C, row-scaled */
-    fq_paper_dual_q_q YD[FQ_PAPER_DUAL_Q_NY][FQ_PAPER_DUAL_Q_NU];   /* D, row-scaled */
-    fq_paper_dual_q_q NK[FQ_PAPER_DUAL_Q_NU][FQ_PAPER_DUAL_Q_NX];   /* -K, row-scaled */
+    /* row-major in one array each (row j of a rows x cols table at j * cols) */
+    fq_paper_dual_q_q M[(FQ_PAPER_DUAL_Q_NX) * (FQ_PAPER_DUAL_Q_NY)];    /* Kalman gain, row-scaled */
+    fq_paper_dual_q_q NKM[(FQ_PAPER_DUAL_Q_NU) * (FQ_PAPER_DUAL_Q_NY)];  /* -K M, row-scaled */
+    fq_paper_dual_q_q AB[(FQ_PAPER_DUAL_Q_NX) * (FQ_PAPER_DUAL_Q_NX + FQ_PAPER_DUAL_Q_NU)];  /* [Ad | Bd], row-scaled */
+    fq_paper_dual_q_q YC[(FQ_PAPER_DUAL_Q_NY) * (FQ_PAPER_DUAL_Q_NX)];   /* C, row-scaled */
+    fq_paper_dual_q_q YD[(FQ_PAPER_DUAL_Q_NY) * (FQ_PAPER_DUAL_Q_NU)];   /* D, row-scaled */
+    fq_paper_dual_q_q NK[(FQ_PAPER_DUAL_Q_NU) * (FQ_PAPER_DUAL_Q_NX)];   /* -K, row-scaled */
     fq_paper_dual_q_q y_offset[FQ_PAPER_DUAL_Q_NY];         /* readings at the equilibrium, in the readings' formats */
     fq_paper_dual_q_q sched_in[2];                  /* lambda, temperature_K as given */
     uint_least16_t sched_valid;           /* bit 0: lambda valid, bit 1: temperature valid */

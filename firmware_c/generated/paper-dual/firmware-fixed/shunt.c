@@ -3,7 +3,7 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-dual
- * design.json:       sha256 7a34dc9d79b1a4b72c7d0fe93c837bf86fb1cbc7a609d36bffec9c86d049816b
+ * design.json:       sha256 7124d7641fd4902382cd835bd32a21bf0640cd62a3c0ea1b0e8a5a832bf4604a
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q_q)
@@ -24,21 +24,21 @@
  * electrical_frequency_hz) at the shunt sample period; each sum's scaling in shunt_shift.
  */
 FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_shunt_q[FQ_PAPER_DUAL_Q_SHUNT_N][7] = {
-    /* patch p11: R = 848.294269 ohm, L = 6.19269425 H, f_e = 137.839056 Hz, limit 0.0460408 A */
-    { -212365684, 1073741824, -283154246, 533205779, 33554432, 566308492, 0 },
-    /* patch p21: R = 301.851861 ohm, L = 9.79780546 H, f_e = 109.82545 Hz, limit 0.0369399 A */
-    { -134573934, 1073741824, -179431912, 536044468, 33554432, 717727647, 0 }
+    /* patch p11: R = 639.087504 ohm, L = 6.61637595 H, f_e = 133.352765 Hz, limit 0.0447993 A */
+    { -198965054, 1073741824, -265286738, 534283915, 33554432, 1061146954, 0 },
+    /* patch p21: R = 583.605225 ohm, L = 21.3474618 H, f_e = 74.4036556 Hz, limit 0.025008 A */
+    { -123534386, 1073741824, -164712515, 536137521, 33554432, 658850060, 0 }
 };
 
 /* shunt_shift: right shift (rounding) of each of the three sums to its output format. */
 FQ_PAPER_DUAL_Q_DATA_SECTION static const uint_least8_t fq_paper_dual_q_shunt_shift[FQ_PAPER_DUAL_Q_SHUNT_N][3] = {
-    { 28u, 31u, 27u },
+    { 28u, 31u, 28u },
     { 28u, 31u, 28u }
 };
 
 /* i_max: current limit of each shunt in its current format (design.json shunts[j].current_limit_A, rounded toward zero). */
 FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_shunt_i_max[FQ_PAPER_DUAL_Q_SHUNT_N] = {
-    1581949425, 1269245947
+    1539291843, 1718534031
 };
 
 /* v_range: a voltage is valid when flagged valid and |v| <= v_range (design.json shunts[j].range

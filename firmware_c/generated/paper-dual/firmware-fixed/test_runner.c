@@ -2,7 +2,7 @@
  * test_runner.c - replays test_vectors.h through the generated fixed-point modules (host and PIL).
  *
  * case:              paper-dual
- * design.json:       sha256 7a34dc9d79b1a4b72c7d0fe93c837bf86fb1cbc7a609d36bffec9c86d049816b
+ * design.json:       sha256 7124d7641fd4902382cd835bd32a21bf0640cd62a3c0ea1b0e8a5a832bf4604a
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q_q)
@@ -144,7 +144,7 @@ static void run_schedule(tally *t, fq_paper_dual_q_state *s)
         fq_paper_dual_q_update(s, &in, &out);
         exact(t, "schedule status bits", k, 0u, (int32_t)s->sched_status, (int32_t)c->status);
         for (j = 0u; j < (FQ_PAPER_DUAL_Q_NU * FQ_PAPER_DUAL_Q_NX); j++) {
-            exact(t, "schedule NK", k, j, s->NK[j / FQ_PAPER_DUAL_Q_NX][j % FQ_PAPER_DUAL_Q_NX], c->NK[j]);
+            exact(t, "schedule NK", k, j, s->NK[j], c->NK[j]);
         }
         fq_paper_dual_q_output(s, &in, &out);
         exact(t, "out.schedule", k, 0u, (int32_t)out.schedule, (int32_t)c->status);

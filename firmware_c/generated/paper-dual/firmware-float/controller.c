@@ -2,7 +2,7 @@
  * controller.c - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-dual
- * design.json:       sha256 7a34dc9d79b1a4b72c7d0fe93c837bf86fb1cbc7a609d36bffec9c86d049816b
+ * design.json:       sha256 7124d7641fd4902382cd835bd32a21bf0640cd62a3c0ea1b0e8a5a832bf4604a
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_dual_f_real)
@@ -16,7 +16,7 @@
 #include "fq_paper_dual_f_controller.h"
 #include "fq_util.h"
 
-const char fq_paper_dual_f_design_sha256[65] = "7a34dc9d79b1a4b72c7d0fe93c837bf86fb1cbc7a609d36bffec9c86d049816b";
+const char fq_paper_dual_f_design_sha256[65] = "7124d7641fd4902382cd835bd32a21bf0640cd62a3c0ea1b0e8a5a832bf4604a";
 const char fq_paper_dual_f_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*
@@ -3223,9 +3223,16 @@ static void fq_paper_dual_f_load_tables(fq_paper_dual_f_state *s)
 FQ_PAPER_DUAL_F_RAMFUNC void fq_paper_dual_f_set_schedule(fq_paper_dual_f_state *s, fq_paper_dual_f_real lambda, unsigned int lambda_valid,
                                fq_paper_dual_f_real temperature_K, unsigned int temperature_valid)
 {
+    unsigned int valid = 0u;
     s->sched_in[0] = lambda;
     s->sched_in[1] = temperature_K;
-    s->sched_valid = (uint_least16_t)(((lambda_valid != 0u) ? 1u : 0u) | ((temperature_valid != 0u) ? 2u : 0u));
+    if (lambda_valid != 0u) {
+        valid |= 1u;
+    }
+    if (temperature_valid != 0u) {
+        valid |= 2u;
+    }
+    s->sched_valid = (uint_least16_t)valid;
     s->sched_pending = 1u;
 }
 

@@ -2,7 +2,7 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-dual
- * design.json:       sha256 7a34dc9d79b1a4b72c7d0fe93c837bf86fb1cbc7a609d36bffec9c86d049816b
+ * design.json:       sha256 7124d7641fd4902382cd835bd32a21bf0640cd62a3c0ea1b0e8a5a832bf4604a
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_dual_f_real)
@@ -22,15 +22,15 @@
  * g = -1 / (R + L c), b0 = 1.5 g, b1 = g, b2 = -0.5 g, a1 = (R - L c) / (R + L c), a2 = 0.
  */
 FQ_PAPER_DUAL_F_DATA_SECTION static const fq_paper_dual_f_real fq_paper_dual_f_shunt_sos[FQ_PAPER_DUAL_F_SHUNT_N][5] = {
-    /* patch p11: R = 848.294269 ohm, L = 6.19269425 H, f_e = 137.839056 Hz, limit 0.0460408 A */
-    { -6.03579565e-06f, -4.02386377e-06f, 2.01193188e-06f, -9.93173182e-01f, 0.00000000e+00f },
-    /* patch p21: R = 301.851861 ohm, L = 9.79780546 H, f_e = 109.82545 Hz, limit 0.0369399 A */
-    { -3.82482131e-06f, -2.54988072e-06f, 1.27494036e-06f, -9.98460650e-01f, 0.00000000e+00f }
+    /* patch p11: R = 639.087504 ohm, L = 6.61637595 H, f_e = 133.352765 Hz, limit 0.0447993 A */
+    { -5.65492701e-06f, -3.76995126e-06f, 1.88497563e-06f, -9.95181322e-01f, 0.00000000e+00f },
+    /* patch p21: R = 583.605225 ohm, L = 21.3474618 H, f_e = 74.4036556 Hz, limit 0.025008 A */
+    { -1.75552918e-06f, -1.17035279e-06f, 5.85176394e-07f, -9.98633981e-01f, 0.00000000e+00f }
 };
 
 /* i_max: current limit of each shunt, amperes (design.json shunts[j].current_limit_A). */
 FQ_PAPER_DUAL_F_DATA_SECTION static const fq_paper_dual_f_real fq_paper_dual_f_shunt_i_max[FQ_PAPER_DUAL_F_SHUNT_N] = {
-    4.60407846e-02f, 3.69399153e-02f
+    4.47992869e-02f, 2.50079613e-02f
 };
 
 /* v_range: a voltage is valid when finite and within +-v_range (design.json shunts[j].range,

@@ -2,7 +2,7 @@
  * fq_paper_dual_d_shunt.h - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-dual
- * design.json:       sha256 7a34dc9d79b1a4b72c7d0fe93c837bf86fb1cbc7a609d36bffec9c86d049816b
+ * design.json:       sha256 7124d7641fd4902382cd835bd32a21bf0640cd62a3c0ea1b0e8a5a832bf4604a
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_dual_d_real)
@@ -43,8 +43,8 @@ extern "C" {
 #define FQ_PAPER_DUAL_D_SHUNT_SAMPLE_PERIOD_S (5.0000000000000002e-05)
 
 /* Index of each shunt in the v / i arrays. */
-#define FQ_PAPER_DUAL_D_SHUNT_P11 (0u) /* patch p11: R = 848.294269 ohm, L = 6.19269425 H, f_e = 137.839056 Hz, limit 0.0460408 A */
-#define FQ_PAPER_DUAL_D_SHUNT_P21 (1u) /* patch p21: R = 301.851861 ohm, L = 9.79780546 H, f_e = 109.82545 Hz, limit 0.0369399 A */
+#define FQ_PAPER_DUAL_D_SHUNT_P11 (0u) /* patch p11: R = 639.087504 ohm, L = 6.61637595 H, f_e = 133.352765 Hz, limit 0.0447993 A */
+#define FQ_PAPER_DUAL_D_SHUNT_P21 (1u) /* patch p21: R = 583.605225 ohm, L = 21.3474618 H, f_e = 74.4036556 Hz, limit 0.025008 A */
 
 #define FQ_PAPER_DUAL_D_SHUNT_FAULT_CHANNEL(j) ((uint_least16_t)(1u << (j)))
 #define FQ_PAPER_DUAL_D_SHUNT_FAULT_NONFINITE (0x1000u)

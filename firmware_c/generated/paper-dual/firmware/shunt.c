@@ -2,7 +2,7 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-dual
- * design.json:       sha256 7a34dc9d79b1a4b72c7d0fe93c837bf86fb1cbc7a609d36bffec9c86d049816b
+ * design.json:       sha256 7124d7641fd4902382cd835bd32a21bf0640cd62a3c0ea1b0e8a5a832bf4604a
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_dual_d_real)
@@ -22,15 +22,15 @@
  * g = -1 / (R + L c), b0 = 1.5 g, b1 = g, b2 = -0.5 g, a1 = (R - L c) / (R + L c), a2 = 0.
  */
 FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_shunt_sos[FQ_PAPER_DUAL_D_SHUNT_N][5] = {
-    /* patch p11: R = 848.294269 ohm, L = 6.19269425 H, f_e = 137.839056 Hz, limit 0.0460408 A */
-    { -6.0357957757123313e-06, -4.0238638504748870e-06, 2.0119319252374439e-06, -9.9317315871228451e-01, 0.0000000000000000e+00 },
-    /* patch p21: R = 301.851861 ohm, L = 9.79780546 H, f_e = 109.82545 Hz, limit 0.0369399 A */
-    { -3.8248212413289203e-06, -2.5498808275526136e-06, 1.2749404137763068e-06, -9.9846062745477293e-01, 0.0000000000000000e+00 }
+    /* patch p11: R = 639.087504 ohm, L = 6.61637595 H, f_e = 133.352765 Hz, limit 0.0447993 A */
+    { -5.6549269467651130e-06, -3.7699512978434087e-06, 1.8849756489217043e-06, -9.9518134247229129e-01, 0.0000000000000000e+00 },
+    /* patch p21: R = 583.605225 ohm, L = 21.3474618 H, f_e = 74.4036556 Hz, limit 0.025008 A */
+    { -1.7555292155956043e-06, -1.1703528103970695e-06, 5.8517640519853477e-07, -9.9863395196927740e-01, 0.0000000000000000e+00 }
 };
 
 /* i_max: current limit of each shunt, amperes (design.json shunts[j].current_limit_A). */
 FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_shunt_i_max[FQ_PAPER_DUAL_D_SHUNT_N] = {
-    4.6040787883278110e-02, 3.6939918852764042e-02
+    4.4799288843736573e-02, 2.5007961545846301e-02
 };
 
 /* v_range: a voltage is valid when finite and within +-v_range (design.json shunts[j].range,

@@ -2,7 +2,7 @@
  * test_runner.c - replays test_vectors.h through the generated fixed-point modules (host and PIL).
  *
  * case:              paper-single
- * design.json:       sha256 99dd04064e3ad6643a2a9922cb63889b977e8c39b9aeaa64e6a1e76032ad00e7
+ * design.json:       sha256 0a70ad21d3cf5b6744d64210438797e40aadc52c6a650758a3acb98f7d876101
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_single_q_q)
@@ -144,7 +144,7 @@ static void run_schedule(tally *t, fq_paper_single_q_state *s)
         fq_paper_single_q_update(s, &in, &out);
         exact(t, "schedule status bits", k, 0u, (int32_t)s->sched_status, (int32_t)c->status);
         for (j = 0u; j < (FQ_PAPER_SINGLE_Q_NU * FQ_PAPER_SINGLE_Q_NX); j++) {
-            exact(t, "schedule NK", k, j, s->NK[j / FQ_PAPER_SINGLE_Q_NX][j % FQ_PAPER_SINGLE_Q_NX], c->NK[j]);
+            exact(t, "schedule NK", k, j, s->NK[j], c->NK[j]);
         }
         fq_paper_single_q_output(s, &in, &out);
         exact(t, "out.schedule", k, 0u, (int32_t)out.schedule, (int32_t)c->status);

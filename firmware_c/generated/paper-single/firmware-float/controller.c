@@ -2,7 +2,7 @@
  * controller.c - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-single
- * design.json:       sha256 99dd04064e3ad6643a2a9922cb63889b977e8c39b9aeaa64e6a1e76032ad00e7
+ * design.json:       sha256 0a70ad21d3cf5b6744d64210438797e40aadc52c6a650758a3acb98f7d876101
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_single_f_real)
@@ -16,7 +16,7 @@
 #include "fq_paper_single_f_controller.h"
 #include "fq_util.h"
 
-const char fq_paper_single_f_design_sha256[65] = "99dd04064e3ad6643a2a9922cb63889b977e8c39b9aeaa64e6a1e76032ad00e7";
+const char fq_paper_single_f_design_sha256[65] = "0a70ad21d3cf5b6744d64210438797e40aadc52c6a650758a3acb98f7d876101";
 const char fq_paper_single_f_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*
@@ -5680,9 +5680,16 @@ static void fq_paper_single_f_load_tables(fq_paper_single_f_state *s)
 FQ_PAPER_SINGLE_F_RAMFUNC void fq_paper_single_f_set_schedule(fq_paper_single_f_state *s, fq_paper_single_f_real lambda, unsigned int lambda_valid,
                                fq_paper_single_f_real temperature_K, unsigned int temperature_valid)
 {
+    unsigned int valid = 0u;
     s->sched_in[0] = lambda;
     s->sched_in[1] = temperature_K;
-    s->sched_valid = (uint_least16_t)(((lambda_valid != 0u) ? 1u : 0u) | ((temperature_valid != 0u) ? 2u : 0u));
+    if (lambda_valid != 0u) {
+        valid |= 1u;
+    }
+    if (temperature_valid != 0u) {
+        valid |= 2u;
+    }
+    s->sched_valid = (uint_least16_t)valid;
     s->sched_pending = 1u;
 }
 

@@ -3,7 +3,7 @@
  * 32-bit fixed point (integer arithmetic only: for processors without a floating-point unit).
  *
  * case:              paper-thermal-20
- * design.json:       sha256 ff484fb909a3a639eba934e77c27699328569a57a6079be18314d57d0c3616fe
+ * design.json:       sha256 5114c8f5df135bbb2a8aed77bc46efa0b1012af4c07963abe18bd99bb8a6ae64
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q_q)
@@ -188,12 +188,13 @@ typedef struct {
     uint_least16_t latched;               /* OR of the fault bits (FAULT_MASK) since reset */
     uint32_t n_invalid;                   /* invalid readings since reset */
     /* gain schedule: the working tables (blended from the grid by the update) and the inputs */
-    fq_paper_thermal_20_q_q M[FQ_PAPER_THERMAL_20_Q_NX][FQ_PAPER_THERMAL_20_Q_NY];    /* Kalman gain, row-scaled */
-    fq_paper_thermal_20_q_q NKM[FQ_PAPER_THERMAL_20_Q_NU][FQ_PAPER_THERMAL_20_Q_NY];  /* -K M, row-scaled */
-    fq_paper_thermal_20_q_q AB[FQ_PAPER_THERMAL_20_Q_NX][FQ_PAPER_THERMAL_20_Q_NX + FQ_PAPER_THERMAL_20_Q_NU];  /* [Ad | Bd], row-scaled */
-    fq_paper_thermal_20_q_q YC[FQ_PAPER_THERMAL_20_Q_NY][FQ_PAPER_THERMAL_20_Q_NX];   /* C, row-scaled */
-    fq_paper_thermal_20_q_q YD[FQ_PAPER_THERMAL_20_Q_NY][FQ_PAPER_THERMAL_20_Q_NU];   /* D, row-scaled */
-    fq_paper_thermal_20_q_q NK[FQ_PAPER_THERMAL_20_Q_NU][FQ_PAPER_THERMAL_20_Q_NX];   /* -K, row-scaled */
+    /* row-major in one array each (row j of a rows x cols table at j * cols) */
+    fq_paper_thermal_20_q_q M[(FQ_PAPER_THERMAL_20_Q_NX) * (FQ_PAPER_THERMAL_20_Q_NY)];    /* Kalman gain, row-scaled */
+    fq_paper_thermal_20_q_q NKM[(FQ_PAPER_THERMAL_20_Q_NU) * (FQ_PAPER_THERMAL_20_Q_NY)];  /* -K M, row-scaled */
+    fq_paper_thermal_20_q_q AB[(FQ_PAPER_THERMAL_20_Q_NX) * (FQ_PAPER_THERMAL_20_Q_NX + FQ_PAPER_THERMAL_20_Q_NU)];  /* [Ad | Bd], row-scaled */
+    fq_paper_thermal_20_q_q YC[(FQ_PAPER_THERMAL_20_Q_NY) * (FQ_PAPER_THERMAL_20_Q_NX)];   /* C, row-scaled */
+    fq_paper_thermal_20_q_q YD[(FQ_PAPER_THERMAL_20_Q_NY) * (FQ_PAPER_THERMAL_20_Q_NU)];   /* D, row-scaled */
+    fq_paper_thermal_20_q_q NK[(FQ_PAPER_THERMAL_20_Q_NU) * (FQ_PAPER_THERMAL_20_Q_NX)];   /* -K, row-scaled */
     fq_paper_thermal_20_q_q y_offset[FQ_PAPER_THERMAL_20_Q_NY];         /* readings at the equilibrium, in the readings' formats */
     fq_paper_thermal_20_q_q sched_in[2];                  /* lambda, temperature_K as given */
     uint_least16_t sched_valid;           /* bit 0: lambda valid, bit 1: temperature valid */

@@ -2,7 +2,7 @@
  * fq_paper_thermal_20_q_shunt.h - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-thermal-20
- * design.json:       sha256 ff484fb909a3a639eba934e77c27699328569a57a6079be18314d57d0c3616fe
+ * design.json:       sha256 5114c8f5df135bbb2a8aed77bc46efa0b1012af4c07963abe18bd99bb8a6ae64
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q_q)
@@ -46,10 +46,10 @@ extern "C" {
 #define FQ_PAPER_THERMAL_20_Q_SHUNT_SAMPLE_PERIOD_S (5.0000000000000002e-05)
 
 /* Index of each shunt in the v / i arrays. */
-#define FQ_PAPER_THERMAL_20_Q_SHUNT_P11 (0u) /* patch p11: R = 2147.95721 ohm, L = 5.3890966 H, f_e = 147.35776 Hz, limit 0.0460208 A */
+#define FQ_PAPER_THERMAL_20_Q_SHUNT_P11 (0u) /* patch p11: R = 1408.10834 ohm, L = 6.1928997 H, f_e = 137.462416 Hz, limit 0.0451993 A */
 #define FQ_PAPER_THERMAL_20_Q_SHUNT_P11_V_FRAC (18) /* voltage fraction bits: full scale +-8192 V */
 #define FQ_PAPER_THERMAL_20_Q_SHUNT_P11_I_FRAC (35) /* current fraction bits: LSB 2.91e-11 A */
-#define FQ_PAPER_THERMAL_20_Q_SHUNT_P21 (1u) /* patch p21: R = 577.889713 ohm, L = 17.6974521 H, f_e = 82.0123635 Hz, limit 0.027359 A */
+#define FQ_PAPER_THERMAL_20_Q_SHUNT_P21 (1u) /* patch p21: R = 691.891591 ohm, L = 22.0880053 H, f_e = 73.4102075 Hz, limit 0.0244821 A */
 #define FQ_PAPER_THERMAL_20_Q_SHUNT_P21_V_FRAC (18) /* voltage fraction bits: full scale +-8192 V */
 #define FQ_PAPER_THERMAL_20_Q_SHUNT_P21_I_FRAC (36) /* current fraction bits: LSB 1.46e-11 A */
 

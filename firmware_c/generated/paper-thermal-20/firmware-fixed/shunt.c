@@ -3,7 +3,7 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-thermal-20
- * design.json:       sha256 ff484fb909a3a639eba934e77c27699328569a57a6079be18314d57d0c3616fe
+ * design.json:       sha256 5114c8f5df135bbb2a8aed77bc46efa0b1012af4c07963abe18bd99bb8a6ae64
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q_q)
@@ -24,10 +24,10 @@
  * electrical_frequency_hz) at the shunt sample period; each sum's scaling in shunt_shift.
  */
 FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_shunt_q[FQ_PAPER_THERMAL_20_Q_SHUNT_N][7] = {
-    /* patch p11: R = 2147.95721 ohm, L = 5.3890966 H, f_e = 147.35776 Hz, limit 0.0460208 A */
-    { -242457632, 1073741824, -323276843, 526275440, 67108864, 646553685, 0 },
-    /* patch p21: R = 577.889713 ohm, L = 17.6974521 H, f_e = 82.0123635 Hz, limit 0.027359 A */
-    { -148994398, 1073741824, -198659197, 535995034, 33554432, 794636788, 0 }
+    /* patch p11: R = 1408.10834 ohm, L = 6.1928997 H, f_e = 137.462416 Hz, limit 0.0451993 A */
+    { -211881212, 1073741824, -282508282, 530800931, 67108864, 565016565, 0 },
+    /* patch p21: R = 691.891591 ohm, L = 22.0880053 H, f_e = 73.4102075 Hz, limit 0.0244821 A */
+    { -119380622, 1073741824, -159174163, 536030677, 33554432, 636696652, 0 }
 };
 
 /* shunt_shift: right shift (rounding) of each of the three sums to its output format. */
@@ -38,7 +38,7 @@ FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_2
 
 /* i_max: current limit of each shunt in its current format (design.json shunts[j].current_limit_A, rounded toward zero). */
 FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_shunt_i_max[FQ_PAPER_THERMAL_20_Q_SHUNT_N] = {
-    1581262185, 1880094508
+    1553035690, 1682394541
 };
 
 /* v_range: a voltage is valid when flagged valid and |v| <= v_range (design.json shunts[j].range

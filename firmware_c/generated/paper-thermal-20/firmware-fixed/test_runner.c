@@ -2,7 +2,7 @@
  * test_runner.c - replays test_vectors.h through the generated fixed-point modules (host and PIL).
  *
  * case:              paper-thermal-20
- * design.json:       sha256 ff484fb909a3a639eba934e77c27699328569a57a6079be18314d57d0c3616fe
+ * design.json:       sha256 5114c8f5df135bbb2a8aed77bc46efa0b1012af4c07963abe18bd99bb8a6ae64
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q_q)
@@ -144,7 +144,7 @@ static void run_schedule(tally *t, fq_paper_thermal_20_q_state *s)
         fq_paper_thermal_20_q_update(s, &in, &out);
         exact(t, "schedule status bits", k, 0u, (int32_t)s->sched_status, (int32_t)c->status);
         for (j = 0u; j < (FQ_PAPER_THERMAL_20_Q_NU * FQ_PAPER_THERMAL_20_Q_NX); j++) {
-            exact(t, "schedule NK", k, j, s->NK[j / FQ_PAPER_THERMAL_20_Q_NX][j % FQ_PAPER_THERMAL_20_Q_NX], c->NK[j]);
+            exact(t, "schedule NK", k, j, s->NK[j], c->NK[j]);
         }
         fq_paper_thermal_20_q_output(s, &in, &out);
         exact(t, "out.schedule", k, 0u, (int32_t)out.schedule, (int32_t)c->status);

@@ -2,7 +2,7 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-thermal-20
- * design.json:       sha256 ff484fb909a3a639eba934e77c27699328569a57a6079be18314d57d0c3616fe
+ * design.json:       sha256 5114c8f5df135bbb2a8aed77bc46efa0b1012af4c07963abe18bd99bb8a6ae64
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_thermal_20_f_real)
@@ -22,15 +22,15 @@
  * g = -1 / (R + L c), b0 = 1.5 g, b1 = g, b2 = -0.5 g, a1 = (R - L c) / (R + L c), a2 = 0.
  */
 FQ_PAPER_THERMAL_20_F_DATA_SECTION static const fq_paper_thermal_20_f_real fq_paper_thermal_20_f_shunt_sos[FQ_PAPER_THERMAL_20_F_SHUNT_N][5] = {
-    /* patch p11: R = 2147.95721 ohm, L = 5.3890966 H, f_e = 147.35776 Hz, limit 0.0460208 A */
-    { -6.89106037e-06f, -4.59404009e-06f, 2.29702005e-06f, -9.80264425e-01f, 0.00000000e+00f },
-    /* patch p21: R = 577.889713 ohm, L = 17.6974521 H, f_e = 82.0123635 Hz, limit 0.027359 A */
-    { -2.11733777e-06f, -1.41155851e-06f, 7.05779257e-07f, -9.98368561e-01f, 0.00000000e+00f }
+    /* patch p11: R = 1408.10834 ohm, L = 6.1928997 H, f_e = 137.462416 Hz, limit 0.0451993 A */
+    { -6.02202635e-06f, -4.01468424e-06f, 2.00734212e-06f, -9.88693774e-01f, 0.00000000e+00f },
+    /* patch p21: R = 691.891591 ohm, L = 22.0880053 H, f_e = 73.4102075 Hz, limit 0.0244821 A */
+    { -1.69650070e-06f, -1.13100043e-06f, 5.65500216e-07f, -9.98434961e-01f, 0.00000000e+00f }
 };
 
 /* i_max: current limit of each shunt, amperes (design.json shunts[j].current_limit_A). */
 FQ_PAPER_THERMAL_20_F_DATA_SECTION static const fq_paper_thermal_20_f_real fq_paper_thermal_20_f_shunt_i_max[FQ_PAPER_THERMAL_20_F_SHUNT_N] = {
-    4.60207835e-02f, 2.73589753e-02f
+    4.51992862e-02f, 2.44820621e-02f
 };
 
 /* v_range: a voltage is valid when finite and within +-v_range (design.json shunts[j].range,

@@ -2,7 +2,7 @@
  * controller.c - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-thermal-20
- * design.json:       sha256 ff484fb909a3a639eba934e77c27699328569a57a6079be18314d57d0c3616fe
+ * design.json:       sha256 5114c8f5df135bbb2a8aed77bc46efa0b1012af4c07963abe18bd99bb8a6ae64
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_thermal_20_d_real)
@@ -16,7 +16,7 @@
 #include "fq_paper_thermal_20_d_controller.h"
 #include "fq_util.h"
 
-const char fq_paper_thermal_20_d_design_sha256[65] = "ff484fb909a3a639eba934e77c27699328569a57a6079be18314d57d0c3616fe";
+const char fq_paper_thermal_20_d_design_sha256[65] = "5114c8f5df135bbb2a8aed77bc46efa0b1012af4c07963abe18bd99bb8a6ae64";
 const char fq_paper_thermal_20_d_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*
@@ -3223,9 +3223,16 @@ static void fq_paper_thermal_20_d_load_tables(fq_paper_thermal_20_d_state *s)
 FQ_PAPER_THERMAL_20_D_RAMFUNC void fq_paper_thermal_20_d_set_schedule(fq_paper_thermal_20_d_state *s, fq_paper_thermal_20_d_real lambda, unsigned int lambda_valid,
                                fq_paper_thermal_20_d_real temperature_K, unsigned int temperature_valid)
 {
+    unsigned int valid = 0u;
     s->sched_in[0] = lambda;
     s->sched_in[1] = temperature_K;
-    s->sched_valid = (uint_least16_t)(((lambda_valid != 0u) ? 1u : 0u) | ((temperature_valid != 0u) ? 2u : 0u));
+    if (lambda_valid != 0u) {
+        valid |= 1u;
+    }
+    if (temperature_valid != 0u) {
+        valid |= 2u;
+    }
+    s->sched_valid = (uint_least16_t)valid;
     s->sched_pending = 1u;
 }
 

@@ -2,7 +2,7 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-thermal-20
- * design.json:       sha256 ff484fb909a3a639eba934e77c27699328569a57a6079be18314d57d0c3616fe
+ * design.json:       sha256 5114c8f5df135bbb2a8aed77bc46efa0b1012af4c07963abe18bd99bb8a6ae64
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_thermal_20_d_real)
@@ -22,15 +22,15 @@
  * g = -1 / (R + L c), b0 = 1.5 g, b1 = g, b2 = -0.5 g, a1 = (R - L c) / (R + L c), a2 = 0.
  */
 FQ_PAPER_THERMAL_20_D_DATA_SECTION static const fq_paper_thermal_20_d_real fq_paper_thermal_20_d_shunt_sos[FQ_PAPER_THERMAL_20_D_SHUNT_N][5] = {
-    /* patch p11: R = 2147.95721 ohm, L = 5.3890966 H, f_e = 147.35776 Hz, limit 0.0460208 A */
-    { -6.8910603643446092e-06, -4.5940402428964061e-06, 2.2970201214482031e-06, -9.8026439628339190e-01, 0.0000000000000000e+00 },
-    /* patch p21: R = 577.889713 ohm, L = 17.6974521 H, f_e = 82.0123635 Hz, limit 0.027359 A */
-    { -2.1173377392870042e-06, -1.4115584928580028e-06, 7.0577924642900141e-07, -9.9836854973449596e-01, 0.0000000000000000e+00 }
+    /* patch p11: R = 1408.10834 ohm, L = 6.1928997 H, f_e = 137.462416 Hz, limit 0.0451993 A */
+    { -6.0220262367340574e-06, -4.0146841578227044e-06, 2.0073420789113526e-06, -9.8869377948293202e-01, 0.0000000000000000e+00 },
+    /* patch p21: R = 691.891591 ohm, L = 22.0880053 H, f_e = 73.4102075 Hz, limit 0.0244821 A */
+    { -1.6965006782067486e-06, -1.1310004521378324e-06, 5.6550022606891619e-07, -9.9843494059624982e-01, 0.0000000000000000e+00 }
 };
 
 /* i_max: current limit of each shunt, amperes (design.json shunts[j].current_limit_A). */
 FQ_PAPER_THERMAL_20_D_DATA_SECTION static const fq_paper_thermal_20_d_real fq_paper_thermal_20_d_shunt_i_max[FQ_PAPER_THERMAL_20_D_SHUNT_N] = {
-    4.6020786541961414e-02, 2.7358975912142355e-02
+    4.5199287426945407e-02, 2.4482062746993005e-02
 };
 
 /* v_range: a voltage is valid when finite and within +-v_range (design.json shunts[j].range,

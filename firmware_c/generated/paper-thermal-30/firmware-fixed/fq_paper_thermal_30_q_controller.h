@@ -3,7 +3,7 @@
  * 32-bit fixed point (integer arithmetic only: for processors without a floating-point unit).
  *
  * case:              paper-thermal-30
- * design.json:       sha256 0da635ec78c0dcc3e0a84bb2dc1859db01997eda226eb536423396cbe0bd44cc
+ * design.json:       sha256 51d89f06749b9a0e80b73889f7796d4a291e0637928083b3d1d0b7e71e220eff
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_30_q_q)
@@ -188,12 +188,13 @@ typedef struct {
     uint_least16_t latched;               /* OR of the fault bits (FAULT_MASK) since reset */
     uint32_t n_invalid;                   /* invalid readings since reset */
     /* gain schedule: the working tables (blended from the grid by the update) and the inputs */
-    fq_paper_thermal_30_q_q M[FQ_PAPER_THERMAL_30_Q_NX][FQ_PAPER_THERMAL_30_Q_NY];    /* Kalman gain, row-scaled */
-    fq_paper_thermal_30_q_q NKM[FQ_PAPER_THERMAL_30_Q_NU][FQ_PAPER_THERMAL_30_Q_NY];  /* -K M, row-scaled */
-    fq_paper_thermal_30_q_q AB[FQ_PAPER_THERMAL_30_Q_NX][FQ_PAPER_THERMAL_30_Q_NX + FQ_PAPER_THERMAL_30_Q_NU];  /* [Ad | Bd], row-scaled */
-    fq_paper_thermal_30_q_q YC[FQ_PAPER_THERMAL_30_Q_NY][FQ_PAPER_THERMAL_30_Q_NX];   /* C, row-scaled */
-    fq_paper_thermal_30_q_q YD[FQ_PAPER_THERMAL_30_Q_NY][FQ_PAPER_THERMAL_30_Q_NU];   /* D, row-scaled */
-    fq_paper_thermal_30_q_q NK[FQ_PAPER_THERMAL_30_Q_NU][FQ_PAPER_THERMAL_30_Q_NX];   /* -K, row-scaled */
+    /* row-major in one array each (row j of a rows x cols table at j * cols) */
+    fq_paper_thermal_30_q_q M[(FQ_PAPER_THERMAL_30_Q_NX) * (FQ_PAPER_THERMAL_30_Q_NY)];    /* Kalman gain, row-scaled */
+    fq_paper_thermal_30_q_q NKM[(FQ_PAPER_THERMAL_30_Q_NU) * (FQ_PAPER_THERMAL_30_Q_NY)];  /* -K M, row-scaled */
+    fq_paper_thermal_30_q_q AB[(FQ_PAPER_THERMAL_30_Q_NX) * (FQ_PAPER_THERMAL_30_Q_NX + FQ_PAPER_THERMAL_30_Q_NU)];  /* [Ad | Bd], row-scaled */
+    fq_paper_thermal_30_q_q YC[(FQ_PAPER_THERMAL_30_Q_NY) * (FQ_PAPER_THERMAL_30_Q_NX)];   /* C, row-scaled */
+    fq_paper_thermal_30_q_q YD[(FQ_PAPER_THERMAL_30_Q_NY) * (FQ_PAPER_THERMAL_30_Q_NU)];   /* D, row-scaled */
+    fq_paper_thermal_30_q_q NK[(FQ_PAPER_THERMAL_30_Q_NU) * (FQ_PAPER_THERMAL_30_Q_NX)];   /* -K, row-scaled */
     fq_paper_thermal_30_q_q y_offset[FQ_PAPER_THERMAL_30_Q_NY];         /* readings at the equilibrium, in the readings' formats */
     fq_paper_thermal_30_q_q sched_in[2];                  /* lambda, temperature_K as given */
     uint_least16_t sched_valid;           /* bit 0: lambda valid, bit 1: temperature valid */

@@ -2,7 +2,7 @@
  * fq_paper_thermal_30_q_shunt.h - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-thermal-30
- * design.json:       sha256 0da635ec78c0dcc3e0a84bb2dc1859db01997eda226eb536423396cbe0bd44cc
+ * design.json:       sha256 51d89f06749b9a0e80b73889f7796d4a291e0637928083b3d1d0b7e71e220eff
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_30_q_q)
@@ -46,12 +46,12 @@ extern "C" {
 #define FQ_PAPER_THERMAL_30_Q_SHUNT_SAMPLE_PERIOD_S (5.0000000000000002e-05)
 
 /* Index of each shunt in the v / i arrays. */
-#define FQ_PAPER_THERMAL_30_Q_SHUNT_P11 (0u) /* patch p11: R = 12882.1697 ohm, L = 19.5784499 H, f_e = 77.3110984 Hz, limit 0.0156129 A */
+#define FQ_PAPER_THERMAL_30_Q_SHUNT_P11 (0u) /* patch p11: R = 375.252853 ohm, L = 8.75172604 H, f_e = 115.633625 Hz, limit 0.0392489 A */
 #define FQ_PAPER_THERMAL_30_Q_SHUNT_P11_V_FRAC (18) /* voltage fraction bits: full scale +-8192 V */
-#define FQ_PAPER_THERMAL_30_Q_SHUNT_P11_I_FRAC (37) /* current fraction bits: LSB 7.28e-12 A */
-#define FQ_PAPER_THERMAL_30_Q_SHUNT_P21 (1u) /* patch p21: R = 510.227696 ohm, L = 11.9148374 H, f_e = 99.9518049 Hz, limit 0.033333 A */
+#define FQ_PAPER_THERMAL_30_Q_SHUNT_P11_I_FRAC (35) /* current fraction bits: LSB 2.91e-11 A */
+#define FQ_PAPER_THERMAL_30_Q_SHUNT_P21 (1u) /* patch p21: R = 2686.9363 ohm, L = 30.6604617 H, f_e = 62.3082215 Hz, limit 0.0203245 A */
 #define FQ_PAPER_THERMAL_30_Q_SHUNT_P21_V_FRAC (18) /* voltage fraction bits: full scale +-8192 V */
-#define FQ_PAPER_THERMAL_30_Q_SHUNT_P21_I_FRAC (35) /* current fraction bits: LSB 2.91e-11 A */
+#define FQ_PAPER_THERMAL_30_Q_SHUNT_P21_I_FRAC (36) /* current fraction bits: LSB 1.46e-11 A */
 
 #define FQ_PAPER_THERMAL_30_Q_SHUNT_FAULT_CHANNEL(j) ((uint_least16_t)(1u << (j)))
 #define FQ_PAPER_THERMAL_30_Q_SHUNT_FAULT_NONFINITE (0x1000u)

@@ -29,6 +29,7 @@
 #error "flutterquell firmware: do not build with -ffast-math / -ffinite-math-only (the NaN guards would be removed)"
 #endif
 
+#include <stddef.h>  /* NULL */
 #include <stdint.h>
 #ifndef FQ_INTEGER_ONLY
 #include <math.h>   /* isfinite (C99 macro) */
@@ -125,9 +126,11 @@ static inline float fq_sat_f(float x, float lim)
  * independent chains let a compiler use packed multiply/add without -ffast-math.
  * Rounding: |computed - exact| <= gamma_n * sum |a[l] x[l]|, gamma_n = n u / (1 - n u),
  * as for any summation order (this is the bound the test-vector tolerances use).
- * The tail is a counted loop over r = n mod 4 < 4 terms from base n - r (not a loop running l
- * on to n), so gcc -O2 cannot derive an out-of-bounds iteration count from it
- * (-Waggressive-loop-optimizations).
+ * Both loops are counted down (the n / 4 passes, then the n mod 4 < 4 trailing terms), not
+ * loops running l on to n, so gcc -O2 cannot derive an out-of-bounds iteration count from them
+ * (-Waggressive-loop-optimizations); each is entered once by a test and closes with one branch
+ * a pass (a Cortex-M pays the pipeline refill on every branch). The operations and their order
+ * are those of the four-sum definition above, so the result has the same bits.
  */
 static inline double fq_dot_d(const double *a, const double *x, uint32_t n)
 {
@@ -135,18 +138,25 @@ static inline double fq_dot_d(const double *a, const double *x, uint32_t n)
     double s1 = 0.0;
     double s2 = 0.0;
     double s3 = 0.0;
-    const uint32_t n4 = n / 4u;
-    const uint32_t base = n4 * 4u;
-    uint32_t k;
-    for (k = 0u; k < n4; k++) {
-        const uint32_t l = 4u * k;
-        s0 += a[l] * x[l];
-        s1 += a[l + 1u] * x[l + 1u];
-        s2 += a[l + 2u] * x[l + 2u];
-        s3 += a[l + 3u] * x[l + 3u];
+    uint32_t l = 0u;
+    uint32_t k = n / 4u;
+    if (k > 0u) {
+        do {
+            s0 += a[l] * x[l];
+            s1 += a[l + 1u] * x[l + 1u];
+            s2 += a[l + 2u] * x[l + 2u];
+            s3 += a[l + 3u] * x[l + 3u];
+            l += 4u;
+            k--;
+        } while (k > 0u);
     }
-    for (k = 0u; k < (n - base); k++) {
-        s0 += a[base + k] * x[base + k];
+    k = n % 4u;
+    if (k > 0u) {
+        do {
+            s0 += a[l] * x[l];
+            l++;
+            k--;
+        } while (k > 0u);
     }
     return (s0 + s2) + (s1 + s3);
 }
@@ -157,18 +167,25 @@ static inline float fq_dot_f(const float *a, const float *x, uint32_t n)
     float s1 = 0.0f;
     float s2 = 0.0f;
     float s3 = 0.0f;
-    const uint32_t n4 = n / 4u;
-    const uint32_t base = n4 * 4u;
-    uint32_t k;
-    for (k = 0u; k < n4; k++) {
-        const uint32_t l = 4u * k;
-        s0 += a[l] * x[l];
-        s1 += a[l + 1u] * x[l + 1u];
-        s2 += a[l + 2u] * x[l + 2u];
-        s3 += a[l + 3u] * x[l + 3u];
+    uint32_t l = 0u;
+    uint32_t k = n / 4u;
+    if (k > 0u) {
+        do {
+            s0 += a[l] * x[l];
+            s1 += a[l + 1u] * x[l + 1u];
+            s2 += a[l + 2u] * x[l + 2u];
+            s3 += a[l + 3u] * x[l + 3u];
+            l += 4u;
+            k--;
+        } while (k > 0u);
     }
-    for (k = 0u; k < (n - base); k++) {
-        s0 += a[base + k] * x[base + k];
+    k = n % 4u;
+    if (k > 0u) {
+        do {
+            s0 += a[l] * x[l];
+            l++;
+            k--;
+        } while (k > 0u);
     }
     return (s0 + s2) + (s1 + s3);
 }
@@ -179,6 +196,8 @@ static inline float fq_dot_f(const float *a, const float *x, uint32_t n)
  * odd terms, four products per pass). The code generator bounds
  * |a[l]| <= 2^62 / (n_terms 2^31), so every partial sum and the total stay within +-2^62 for
  * any inputs: no overflow, and (integer addition being exact) the same bits in any order.
+ * (The generated fixed-point step uses fq_rows_q below, which sums a whole table's rows in one
+ * call; this single dot product is kept for hand-written code.)
  * Two accumulators, not four: four 64-bit sums and the two pointers do not fit the Cortex-M
  * registers at -Os, and the spills cost more than the interleaving saves (about 9.5 against
  * 6.75 cycles per product under harness/cycle_model.py).
@@ -204,6 +223,97 @@ static inline int64_t fq_dot_q(const int32_t *a, const int32_t *x, uint32_t n)
         px = &px[1];
     }
     return s0 + s1;
+}
+
+/*
+ * v / 2^s rounded half away from zero (as fq_rshift_q) and clamped to [-lim, lim] (as
+ * fq_satf_q), for |v| <= 2^62, s <= 62, 0 <= lim; *clipped |= 1u when |v / 2^s| rounded
+ * exceeded lim. Without branches: the clamp acts on the magnitude, which the rounding computes
+ * anyway (round(|v| / 2^s) = (((2 |v|) >> s) + 1) >> 1, one variable shift, s = 0 included),
+ * the sign is taken off and put back with a mask.
+ */
+static inline int32_t fq_round_sat_q(int64_t v, uint32_t s, int32_t lim, unsigned int *clipped)
+{
+    unsigned int neg = 0u;
+    unsigned int over = 0u;
+    if (v < 0) {
+        neg = 1u;
+    }
+    const uint64_t m = 0u - (uint64_t)neg;                 /* all ones for v < 0 */
+    const uint64_t mag = ((((uint64_t)v ^ m) - m) << 1) >> s;
+    const uint64_t q = (mag + 1u) >> 1;                    /* round(|v| / 2^s) */
+    if (q > (uint64_t)lim) {
+        over = 1u;
+    }
+    const int32_t r = (over != 0u) ? lim : (int32_t)q;
+    *clipped |= over;
+    return r * (1 - (2 * (int32_t)neg));                   /* the sign back: r or -r, no branch */
+}
+
+/*
+ * A whole row-scaled table times a vector, in one call:
+ * y[j] = fq_round_sat_q(sum_{l < n} t[j n + l] x[l] + sum_{l < n2} t2[j n2 + l] x2[j x2_step + l],
+ *                       shift[j], lim[j lim_step], clipped)                            (j < rows)
+ * t (rows x n) and t2 (rows x n2) row-major in one array each; the second block is a matrix
+ * (x2_step = 0: the same x2 for every row, e.g. D u) or a diagonal (n2 = 1, x2_step = 1:
+ * t2[j] x2[j]), or absent (n2 = 0; t2, x2 not read); limit of row j: lim[j lim_step] (lim_step
+ * = 0: one limit for every row). Each row's sum is
+ * exact, as fq_dot_q's (|t|, |t2| bounded by the code generator so every partial sum stays
+ * within +-2^62; integer addition is exact in any order), so y[j] has the same bits as
+ * fq_satf_q(fq_rshift_q(that sum, shift[j]), lim[j], clipped). One 64-bit accumulator; four
+ * products a pass with one branch; the n mod 4 leading terms by two bit tests, not a loop.
+ */
+static inline void fq_rows_q(int32_t *y, uint32_t rows, const int32_t *t, const int32_t *x, uint32_t n,
+                             const int32_t *t2, const int32_t *x2, uint32_t n2, uint32_t x2_step,
+                             const uint_least8_t *shift, const int32_t *lim, uint32_t lim_step,
+                             unsigned int *clipped)
+{
+    uint32_t j;
+    unsigned int clip = 0u;
+    const uint32_t n4 = n / 4u;
+    const uint32_t lead = n % 4u;
+    for (j = 0u; j < rows; j++) {
+        const int32_t *a = &t[j * n];
+        int64_t v = 0;
+        uint32_t l = lead;
+        uint32_t k;
+        for (k = 0u; k < n2; k++) {
+            v += (int64_t)t2[(j * n2) + k] * (int64_t)x2[(j * x2_step) + k];
+        }
+        if ((lead & 1u) != 0u) {
+            v += (int64_t)a[0] * (int64_t)x[0];
+        }
+        if ((lead & 2u) != 0u) {
+            const uint32_t o = lead & 1u;
+            const int32_t a0 = a[o];
+            const int32_t b0 = x[o];
+            const int32_t a1 = a[o + 1u];
+            const int32_t b1 = x[o + 1u];
+            v += (int64_t)a0 * (int64_t)b0;
+            v += (int64_t)a1 * (int64_t)b1;
+        }
+        k = n4;
+        if (k > 0u) {
+            do {
+                const int32_t a0 = a[l];
+                const int32_t b0 = x[l];
+                const int32_t a1 = a[l + 1u];
+                const int32_t b1 = x[l + 1u];
+                const int32_t a2 = a[l + 2u];
+                const int32_t b2 = x[l + 2u];
+                const int32_t a3 = a[l + 3u];
+                const int32_t b3 = x[l + 3u];
+                v += (int64_t)a0 * (int64_t)b0;
+                v += (int64_t)a1 * (int64_t)b1;
+                v += (int64_t)a2 * (int64_t)b2;
+                v += (int64_t)a3 * (int64_t)b3;
+                l += 4u;
+                k--;
+            } while (k > 0u);
+        }
+        y[j] = fq_round_sat_q(v, (uint32_t)shift[j], lim[j * lim_step], &clip);
+    }
+    *clipped |= clip;
 }
 
 /*

@@ -3,7 +3,7 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-thermal-30
- * design.json:       sha256 0da635ec78c0dcc3e0a84bb2dc1859db01997eda226eb536423396cbe0bd44cc
+ * design.json:       sha256 51d89f06749b9a0e80b73889f7796d4a291e0637928083b3d1d0b7e71e220eff
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_30_q_q)
@@ -24,21 +24,21 @@
  * electrical_frequency_hz) at the shunt sample period; each sum's scaling in shunt_shift.
  */
 FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_shunt_q[FQ_PAPER_THERMAL_30_Q_SHUNT_N][7] = {
-    /* patch p11: R = 12882.1697 ohm, L = 19.5784499 H, f_e = 77.3110984 Hz, limit 0.0156129 A */
-    { -265214943, 1073741824, -353619924, 519493471, 67108864, 707239848, 0 },
-    /* patch p21: R = 510.227696 ohm, L = 11.9148374 H, f_e = 99.9518049 Hz, limit 0.033333 A */
-    { -110627706, 1073741824, -147503608, 535722529, 16777216, 590014431, 0 }
+    /* patch p11: R = 375.252853 ohm, L = 8.75172604 H, f_e = 115.633625 Hz, limit 0.0392489 A */
+    { -150615540, 1073741824, -200820720, 535721032, 33554432, 803282881, 0 },
+    /* patch p21: R = 2686.9363 ohm, L = 30.6604617 H, f_e = 62.3082215 Hz, limit 0.0203245 A */
+    { -85880738, 1073741824, -114507651, 534523540, 16777216, 916061206, 0 }
 };
 
 /* shunt_shift: right shift (rounding) of each of the three sums to its output format. */
 FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_30_q_shunt_shift[FQ_PAPER_THERMAL_30_Q_SHUNT_N][3] = {
     { 28u, 31u, 28u },
-    { 28u, 31u, 27u }
+    { 28u, 31u, 28u }
 };
 
 /* i_max: current limit of each shunt in its current format (design.json shunts[j].current_limit_A, rounded toward zero). */
 FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_shunt_i_max[FQ_PAPER_THERMAL_30_Q_SHUNT_N] = {
-    2145814089, 1145312315
+    1348581389, 1396686573
 };
 
 /* v_range: a voltage is valid when flagged valid and |v| <= v_range (design.json shunts[j].range

@@ -2,7 +2,7 @@
  * test_runner.c - replays test_vectors.h through the generated fixed-point modules (host and PIL).
  *
  * case:              paper-thermal-30
- * design.json:       sha256 0da635ec78c0dcc3e0a84bb2dc1859db01997eda226eb536423396cbe0bd44cc
+ * design.json:       sha256 51d89f06749b9a0e80b73889f7796d4a291e0637928083b3d1d0b7e71e220eff
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_30_q_q)
@@ -144,7 +144,7 @@ static void run_schedule(tally *t, fq_paper_thermal_30_q_state *s)
         fq_paper_thermal_30_q_update(s, &in, &out);
         exact(t, "schedule status bits", k, 0u, (int32_t)s->sched_status, (int32_t)c->status);
         for (j = 0u; j < (FQ_PAPER_THERMAL_30_Q_NU * FQ_PAPER_THERMAL_30_Q_NX); j++) {
-            exact(t, "schedule NK", k, j, s->NK[j / FQ_PAPER_THERMAL_30_Q_NX][j % FQ_PAPER_THERMAL_30_Q_NX], c->NK[j]);
+            exact(t, "schedule NK", k, j, s->NK[j], c->NK[j]);
         }
         fq_paper_thermal_30_q_output(s, &in, &out);
         exact(t, "out.schedule", k, 0u, (int32_t)out.schedule, (int32_t)c->status);

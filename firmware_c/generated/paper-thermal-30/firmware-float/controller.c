@@ -2,7 +2,7 @@
  * controller.c - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-thermal-30
- * design.json:       sha256 0da635ec78c0dcc3e0a84bb2dc1859db01997eda226eb536423396cbe0bd44cc
+ * design.json:       sha256 51d89f06749b9a0e80b73889f7796d4a291e0637928083b3d1d0b7e71e220eff
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_thermal_30_f_real)
@@ -16,7 +16,7 @@
 #include "fq_paper_thermal_30_f_controller.h"
 #include "fq_util.h"
 
-const char fq_paper_thermal_30_f_design_sha256[65] = "0da635ec78c0dcc3e0a84bb2dc1859db01997eda226eb536423396cbe0bd44cc";
+const char fq_paper_thermal_30_f_design_sha256[65] = "51d89f06749b9a0e80b73889f7796d4a291e0637928083b3d1d0b7e71e220eff";
 const char fq_paper_thermal_30_f_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*
@@ -3223,9 +3223,16 @@ static void fq_paper_thermal_30_f_load_tables(fq_paper_thermal_30_f_state *s)
 FQ_PAPER_THERMAL_30_F_RAMFUNC void fq_paper_thermal_30_f_set_schedule(fq_paper_thermal_30_f_state *s, fq_paper_thermal_30_f_real lambda, unsigned int lambda_valid,
                                fq_paper_thermal_30_f_real temperature_K, unsigned int temperature_valid)
 {
+    unsigned int valid = 0u;
     s->sched_in[0] = lambda;
     s->sched_in[1] = temperature_K;
-    s->sched_valid = (uint_least16_t)(((lambda_valid != 0u) ? 1u : 0u) | ((temperature_valid != 0u) ? 2u : 0u));
+    if (lambda_valid != 0u) {
+        valid |= 1u;
+    }
+    if (temperature_valid != 0u) {
+        valid |= 2u;
+    }
+    s->sched_valid = (uint_least16_t)valid;
     s->sched_pending = 1u;
 }
 

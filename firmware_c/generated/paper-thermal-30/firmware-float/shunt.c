@@ -2,7 +2,7 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-thermal-30
- * design.json:       sha256 0da635ec78c0dcc3e0a84bb2dc1859db01997eda226eb536423396cbe0bd44cc
+ * design.json:       sha256 51d89f06749b9a0e80b73889f7796d4a291e0637928083b3d1d0b7e71e220eff
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_thermal_30_f_real)
@@ -22,15 +22,15 @@
  * g = -1 / (R + L c), b0 = 1.5 g, b1 = g, b2 = -0.5 g, a1 = (R - L c) / (R + L c), a2 = 0.
  */
 FQ_PAPER_THERMAL_30_F_DATA_SECTION static const fq_paper_thermal_30_f_real fq_paper_thermal_30_f_shunt_sos[FQ_PAPER_THERMAL_30_F_SHUNT_N][5] = {
-    /* patch p11: R = 12882.1697 ohm, L = 19.5784499 H, f_e = 77.3110984 Hz, limit 0.0156129 A */
-    { -1.88446552e-06f, -1.25631038e-06f, 6.28155192e-07f, -9.67631996e-01f, 0.00000000e+00f },
-    /* patch p21: R = 510.227696 ohm, L = 11.9148374 H, f_e = 99.9518049 Hz, limit 0.033333 A */
-    { -3.14422846e-06f, -2.09615223e-06f, 1.04807611e-06f, -9.97860968e-01f, 0.00000000e+00f }
+    /* patch p11: R = 375.252853 ohm, L = 8.75172604 H, f_e = 115.633625 Hz, limit 0.0392489 A */
+    { -4.28075100e-06f, -2.85383408e-06f, 1.42691704e-06f, -9.97858167e-01f, 0.00000000e+00f },
+    /* patch p21: R = 2686.9363 ohm, L = 30.6604617 H, f_e = 62.3082215 Hz, limit 0.0203245 A */
+    { -1.22043866e-06f, -8.13625775e-07f, 4.06812887e-07f, -9.95627701e-01f, 0.00000000e+00f }
 };
 
 /* i_max: current limit of each shunt, amperes (design.json shunts[j].current_limit_A). */
 FQ_PAPER_THERMAL_30_F_DATA_SECTION static const fq_paper_thermal_30_f_real fq_paper_thermal_30_f_shunt_i_max[FQ_PAPER_THERMAL_30_F_SHUNT_N] = {
-    1.56128518e-02f, 3.33329737e-02f
+    3.92488837e-02f, 2.03244630e-02f
 };
 
 /* v_range: a voltage is valid when finite and within +-v_range (design.json shunts[j].range,

@@ -2,7 +2,7 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-thermal-30
- * design.json:       sha256 0da635ec78c0dcc3e0a84bb2dc1859db01997eda226eb536423396cbe0bd44cc
+ * design.json:       sha256 51d89f06749b9a0e80b73889f7796d4a291e0637928083b3d1d0b7e71e220eff
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_thermal_30_d_real)
@@ -22,15 +22,15 @@
  * g = -1 / (R + L c), b0 = 1.5 g, b1 = g, b2 = -0.5 g, a1 = (R - L c) / (R + L c), a2 = 0.
  */
 FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_shunt_sos[FQ_PAPER_THERMAL_30_D_SHUNT_N][5] = {
-    /* patch p11: R = 12882.1697 ohm, L = 19.5784499 H, f_e = 77.3110984 Hz, limit 0.0156129 A */
-    { -1.8844655109897317e-06, -1.2563103406598213e-06, 6.2815517032991053e-07, -9.6763199394576493e-01, 0.0000000000000000e+00 },
-    /* patch p21: R = 510.227696 ohm, L = 11.9148374 H, f_e = 99.9518049 Hz, limit 0.033333 A */
-    { -3.1442285094726315e-06, -2.0961523396484210e-06, 1.0480761698242105e-06, -9.9786097004060792e-01, 0.0000000000000000e+00 }
+    /* patch p11: R = 375.252853 ohm, L = 8.75172604 H, f_e = 115.633625 Hz, limit 0.0392489 A */
+    { -4.2807511188150249e-06, -2.8538340792100165e-06, 1.4269170396050085e-06, -9.9785818123765990e-01, 0.0000000000000000e+00 },
+    /* patch p21: R = 2686.9363 ohm, L = 30.6604617 H, f_e = 62.3082215 Hz, limit 0.0203245 A */
+    { -1.2204386917871891e-06, -8.1362579452479271e-07, 4.0681289726239636e-07, -9.9562767864229007e-01, 0.0000000000000000e+00 }
 };
 
 /* i_max: current limit of each shunt, amperes (design.json shunts[j].current_limit_A). */
 FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_shunt_i_max[FQ_PAPER_THERMAL_30_D_SHUNT_N] = {
-    1.5612852363808282e-02, 3.3332975454069561e-02
+    3.9248884118525340e-02, 2.0324464614619519e-02
 };
 
 /* v_range: a voltage is valid when finite and within +-v_range (design.json shunts[j].range,
