@@ -120,15 +120,17 @@ def test_redesign_matches_the_committed_design(case):
     _compare_schedules(new.get("schedule"), old.get("schedule"))
 
 
-def test_committed_designs_have_the_default_scheduled_law():
+def test_committed_designs_have_the_default_law():
     """Every built-in case with patches has an active law, so its committed design carries the
-    default gain schedule (design.case_sections.DEFAULT_SCHEDULE), over the default box: 0.5..2 x
-    the case's lambda."""
+    default law (design.case_sections.DEFAULT_SCHEDULE): with "scheduled", the gain schedule over
+    the default box (0.5..2 x the case's lambda); with "none", no schedule."""
     from flutterquell.design.case_sections import DEFAULT_SCHEDULE
-    assert DEFAULT_SCHEDULE == "scheduled"
     for case in CASES:
         d = json.loads((GENERATED / case / "design.json").read_text())
         s, lam = d.get("schedule"), d["model"]["lambda"]
+        if DEFAULT_SCHEDULE == "none":
+            assert s is None, case
+            continue
         assert s is not None and s["kind"] == "scheduled", case
         assert (s["lambda"]["lo"], s["lambda"]["hi"]) == pytest.approx((0.5 * lam, 2.0 * lam), rel=1e-12), case
         assert d["parts"].get("schedule_note") is None, case
