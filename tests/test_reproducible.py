@@ -73,11 +73,19 @@ def _compare_designs(new: dict, old: dict) -> None:
     # Nelder-Mead (xatol 1e-3 on log R, log L; design.shunt.tune_robust) on a flat max-min
     # objective: the damping it reaches is defined to 1e-3 of itself, R and L only to a few
     # per cent (R moved 3.9 % between two runs whose worst-case damping agreed to 5e-4).
+    # A tuning the do-no-harm constraint moved (design.shunt_harm.tune: Nelder-Mead, xatol 1e-2 on
+    # log R, log L, stopped at 400 evaluations on a max-min objective with a constraint wall; the
+    # optimum lies on the constraint's boundary, where the damping is first order in R and L) is
+    # defined to a few per cent of itself: 5e-2 (a native and a foreign-environment run of
+    # paper-dual differed by 1.3 % worst-case, 2.3 % nominal, R by 12 %; rounding the objective to
+    # 1e-10 for the search's comparisons did not make the two runs agree: a CPU-independent
+    # search is open).
+    constrained = bool(((old.get("passive") or {}).get("do_no_harm") or {}).get("constrained"))
     for sn, so in zip(new["shunts"], old["shunts"]):
         for k in ("zeta_min_worst", "zeta_min_nominal"):
-            assert sn[k] == pytest.approx(so[k], rel=2e-3), f"shunts.{k}"
-        for k in ("R_ohm", "L_henry"):
-            assert sn[k] == pytest.approx(so[k], rel=0.1), f"shunts.{k}"
+            assert sn[k] == pytest.approx(so[k], rel=5e-2 if constrained else 2e-3), f"shunts.{k}"
+        for k in ("R_ohm", "L_henry"):      # constrained: R moved 12 % between those two runs
+            assert sn[k] == pytest.approx(so[k], rel=0.2 if constrained else 0.1), f"shunts.{k}"
 
 
 def _compare_schedules(new: dict | None, old: dict | None) -> None:
