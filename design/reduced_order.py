@@ -164,7 +164,7 @@ def _loop_radius(plant, ctrl, gain: complex = 1.0, delay: int = 0) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(loop_matrix(plant, ctrl, gain, delay)))))
 
 
-def _first_crossing(unstable, lo: float, hi: float, n: int, tol: float = 1e-3):
+def first_crossing(unstable, lo: float, hi: float, n: int, tol: float = 1e-3):
     """Smallest x in [lo, hi] where ``unstable(x)`` turns true (scan, then bisect); None if never."""
     xs = np.linspace(lo, hi, n)
     if unstable(xs[0]):
@@ -189,9 +189,9 @@ def margins(setup, active) -> dict:
         return _loop_radius(plant, ctrl, g, d) > 1.0 + 1e-9
     if unstable():
         return {"stable": False, "gain_up_db": None, "gain_down_db": None, "phase_deg": None, "delay_samples": 0}
-    g_hi = _first_crossing(lambda g: unstable(g), 1.0, 100.0, n=200)
-    g_lo = _first_crossing(lambda x: unstable(1.0 - x), 0.0, 1.0, n=100)
-    ph = _first_crossing(lambda p: unstable(np.exp(1j * np.radians(p))), 0.0, 180.0, n=181)
+    g_hi = first_crossing(lambda g: unstable(g), 1.0, 100.0, n=200)
+    g_lo = first_crossing(lambda x: unstable(1.0 - x), 0.0, 1.0, n=100)
+    ph = first_crossing(lambda p: unstable(np.exp(1j * np.radians(p))), 0.0, 180.0, n=181)
     d = next((k for k in range(1, 21) if unstable(1.0, k)), None)
     return {"stable": True, "gain_up_db": None if g_hi is None else float(20 * np.log10(g_hi)),
             "gain_down_db": None if g_lo is None else float(-20 * np.log10(1.0 - g_lo)),

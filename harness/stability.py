@@ -17,12 +17,12 @@ plant as ``g e^{j phi} u`` delayed by ``d`` extra samples, on every patch at onc
 """
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
 
 import numpy as np
 from flutterquell.design import buckled, linear, statespace
 from flutterquell.design.modal import add_sensor_rows
+from flutterquell.design.reduced_order import first_crossing
 from flutterquell.design.sensors import output_matrices
 from flutterquell.design.shunt import ShuntModel
 
@@ -86,20 +86,6 @@ def closed_loop(plant, ctrl, gain: complex = 1.0, delay: int = 0) -> np.ndarray:
 def spectral_radius(A) -> float:
     """Largest |eigenvalue| of ``A`` (a discrete loop is stable below 1)."""
     return float(np.max(np.abs(np.linalg.eigvals(A))))
-
-
-def _first_crossing(unstable, lo: float, hi: float, n: int = 40, tol: float = 1e-3):
-    """Smallest x in [lo, hi] where ``unstable(x)`` turns true (scan then bisect); None if never."""
-    xs = np.linspace(lo, hi, n)
-    if unstable(xs[0]):
-        return float(xs[0])
-    for a, b in itertools.pairwise(xs):
-        if unstable(b):
-            while b - a > tol * max(abs(b), 1.0):
-                c = 0.5 * (a + b)
-                a, b = (a, c) if unstable(c) else (c, b)
-            return float(0.5 * (a + b))
-    return None
 
 
 SCAN_POINTS = 401
@@ -265,9 +251,9 @@ def margins(nominal, bounds: dict) -> dict:
     if not out["stable_at_design_point"]:
         return {**out, "gain_margin_upper_db": None, "gain_margin_lower_db": None,
                 "phase_margin_deg": None, "delay_margin_samples": 0}
-    g_hi = _first_crossing(lambda g: unstable(g), 1.0, 100.0, n=200)
-    g_lo = _first_crossing(lambda x: unstable(1.0 - x), 0.0, 1.0, n=100)
-    ph = _first_crossing(lambda p: unstable(np.exp(1j * np.radians(p))) or unstable(np.exp(-1j * np.radians(p))),
+    g_hi = first_crossing(lambda g: unstable(g), 1.0, 100.0, n=200)
+    g_lo = first_crossing(lambda x: unstable(1.0 - x), 0.0, 1.0, n=100)
+    ph = first_crossing(lambda p: unstable(np.exp(1j * np.radians(p))) or unstable(np.exp(-1j * np.radians(p))),
                          0.0, 180.0, n=181)
     d = next((k for k in range(1, 21) if unstable(1.0, k)), None)
     return {**out,

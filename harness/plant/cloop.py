@@ -298,19 +298,25 @@ def operating_point(dp, sc: ScenarioConfig) -> tuple:
     return float(lam), float(dp.setup.dT if sc.dT is None else sc.dT)
 
 
-def _plants(dp, sc: ScenarioConfig, mod, reuse_steps: int = 0):
+def _plant_args(dp, sc: ScenarioConfig) -> tuple:
+    """(reduced model, lambda, mu/M, dT, plant step s, sensor points, post-switch-on electrics) of a
+    scenario: the operating point and the plants' common arguments (:func:`_plants`, :func:`_refs`)."""
     setup, rom = dp.setup, dp.setup.rom
     case = setup.case
     lam = case.flow.lambda_ if sc.lam is None else sc.lam
     mu = case.flow.mu_over_mach if sc.mu_over_mach is None else sc.mu_over_mach
     dT = setup.dT if sc.dT is None else sc.dT
-    dt = sc.Ts / sc.substeps
     resp = (0.75 * rom.a, 0.5 * rom.b_width)
-    if sc.kind == "active":
-        pts = [(s.x, s.y) for s in dp.sensors if s.x is not None]
-        return CPlant(rom, lam, mu, dT, dt, "voltage", sensors=[resp] + pts, x_limit=sc.x_limit, module=mod,
-                      reuse_steps=reuse_steps), None
+    pts = [resp] + [(s.x, s.y) for s in dp.sensors if s.x is not None]
     post = ("shunt", sc.shunts or dp.shunts) if sc.kind == "ideal" else ("current", None)
+    return rom, lam, mu, dT, sc.Ts / sc.substeps, pts, post
+
+
+def _plants(dp, sc: ScenarioConfig, mod, reuse_steps: int = 0):
+    rom, lam, mu, dT, dt, pts, post = _plant_args(dp, sc)
+    if sc.kind == "active":
+        return CPlant(rom, lam, mu, dT, dt, "voltage", sensors=pts, x_limit=sc.x_limit, module=mod,
+                      reuse_steps=reuse_steps), None
     return (CPlant(rom, lam, mu, dT, dt, "short", x_limit=sc.x_limit, module=mod, reuse_steps=reuse_steps),
             CPlant(rom, lam, mu, dT, dt, post[0], shunts=post[1], x_limit=sc.x_limit, module=mod,
                    reuse_steps=reuse_steps))
@@ -318,17 +324,9 @@ def _plants(dp, sc: ScenarioConfig, mod, reuse_steps: int = 0):
 
 def _refs(dp, sc: ScenarioConfig):
     """The (pre, post) reference plants of a scenario (post None for active), as :func:`_plants`."""
-    setup, rom = dp.setup, dp.setup.rom
-    case = setup.case
-    lam = case.flow.lambda_ if sc.lam is None else sc.lam
-    mu = case.flow.mu_over_mach if sc.mu_over_mach is None else sc.mu_over_mach
-    dT = setup.dT if sc.dT is None else sc.dT
-    dt = sc.Ts / sc.substeps
-    resp = (0.75 * rom.a, 0.5 * rom.b_width)
+    rom, lam, mu, dT, dt, pts, post = _plant_args(dp, sc)
     if sc.kind == "active":
-        pts = [(s.x, s.y) for s in dp.sensors if s.x is not None]
-        return ReducedPlant(rom, lam, mu, dT, dt, "voltage", sensors=[resp] + pts), None
-    post = ("shunt", sc.shunts or dp.shunts) if sc.kind == "ideal" else ("current", None)
+        return ReducedPlant(rom, lam, mu, dT, dt, "voltage", sensors=pts), None
     return (ReducedPlant(rom, lam, mu, dT, dt, "short"),
             ReducedPlant(rom, lam, mu, dT, dt, post[0], shunts=post[1]))
 
