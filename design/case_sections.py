@@ -240,7 +240,7 @@ class TargetSection(SectionModel):
 
 GRID_MAX = 16
 """Most breakpoints of a schedule grid along one axis."""
-DEFAULT_SCHEDULE = "none"
+DEFAULT_SCHEDULE = "scheduled"
 """``[envelope] schedule`` when the case does not say: the ONE place the default law is chosen
 ("scheduled" makes the robust gain-scheduled law every case's default; issue 26)."""
 Range = Annotated[list[Annotated[float, Field(ge=0)]], Field(min_length=2, max_length=2)]

@@ -2,7 +2,7 @@
  * test_runner.c - replays test_vectors.h through the generated fixed-point modules (host and PIL).
  *
  * case:              paper-dual
- * design.json:       sha256 3a91275c08a229411743238de5a1f30c2c6632f2ce6d3b512488b00969aa6eeb
+ * design.json:       sha256 7124d7641fd4902382cd835bd32a21bf0640cd62a3c0ea1b0e8a5a832bf4604a
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q_q)
@@ -128,6 +128,32 @@ static void run_controller(tally *t, fq_paper_dual_q_state *s, uint32_t steps)
     }
 }
 
+/* the schedule cases: status bits and the loaded gain (bit for bit) after set_schedule + update */
+static void run_schedule(tally *t, fq_paper_dual_q_state *s)
+{
+    fq_paper_dual_q_inputs in;
+    fq_paper_dual_q_outputs out;
+    uint32_t k;
+    uint32_t j;
+    memset(&in, 0, sizeof in);
+    memset(&out, 0, sizeof out);
+    for (k = 0u; k < TV_SCHED_CASES; k++) {
+        const tv_sched_case *c = &tv_sched[k];
+        fq_paper_dual_q_reset(s);
+        fq_paper_dual_q_set_schedule(s, c->lambda, c->lambda_valid, c->temperature, c->temperature_valid);
+        fq_paper_dual_q_update(s, &in, &out);
+        exact(t, "schedule status bits", k, 0u, (int32_t)s->sched_status, (int32_t)c->status);
+        for (j = 0u; j < (FQ_PAPER_DUAL_Q_NU * FQ_PAPER_DUAL_Q_NX); j++) {
+            exact(t, "schedule NK", k, j, s->NK[j], c->NK[j]);
+        }
+        fq_paper_dual_q_output(s, &in, &out);
+        exact(t, "out.schedule", k, 0u, (int32_t)out.schedule, (int32_t)c->status);
+        exact(t, "fault-word schedule bit", k, 0u, ((out.fault & FQ_PAPER_DUAL_Q_STATUS_SCHEDULE) != 0u) ? 1 : 0,
+              (c->status != 0u) ? 1 : 0);
+    }
+    printf("schedule: %u cases\n", (unsigned)TV_SCHED_CASES);
+}
+
 static void run_shunt(tally *t, fq_paper_dual_q_shunt_state *s, uint32_t steps)
 {
     fq_paper_dual_q_shunt_inputs in;
@@ -175,6 +201,9 @@ int main(void)
     fq_paper_dual_q_state cs;
     fq_paper_dual_q_shunt_state ss;
     fq_paper_dual_q_init(&cs);
+    exact(&t, "init: the robust set", 0u, 0u, (int32_t)cs.sched_status, (int32_t)FQ_PAPER_DUAL_Q_SCHED_INPUT_INVALID);
+    fq_paper_dual_q_set_schedule(&cs, TV_SCHED_LAMBDA, 1u, TV_SCHED_T_K, 1u);
+    fq_paper_dual_q_reset(&cs);                  /* the test vectors' operating point from the first sample */
     fq_paper_dual_q_shunt_init(&ss);
     run_controller(&t, &cs, TV_STEPS);
     run_shunt(&t, &ss, TV_SHUNT_STEPS);
@@ -183,6 +212,7 @@ int main(void)
     fq_paper_dual_q_shunt_reset(&ss);
     run_controller(&t, &cs, TV_RESET_STEPS);
     run_shunt(&t, &ss, TV_RESET_STEPS);
+    run_schedule(&t, &cs);
     printf("fq_paper_dual_q (fixed): %lu checks, %lu failed, worst |error| / tolerance = %.3g\n",
            t.checked, t.failed, t.worst);
     return (t.failed == 0u) ? EXIT_SUCCESS : EXIT_FAILURE;

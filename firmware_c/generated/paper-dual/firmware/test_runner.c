@@ -2,7 +2,7 @@
  * test_runner.c - replays test_vectors.h through the generated modules (host test).
  *
  * case:              paper-dual
- * design.json:       sha256 3a91275c08a229411743238de5a1f30c2c6632f2ce6d3b512488b00969aa6eeb
+ * design.json:       sha256 7124d7641fd4902382cd835bd32a21bf0640cd62a3c0ea1b0e8a5a832bf4604a
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_dual_d_real)
@@ -118,6 +118,33 @@ static void run_controller(tally *t, fq_paper_dual_d_state *s, uint32_t steps)
     }
 }
 
+
+/* the schedule cases: status bits and the loaded gain after set_schedule + update */
+static void run_schedule(tally *t, fq_paper_dual_d_state *s)
+{
+    fq_paper_dual_d_inputs in;
+    fq_paper_dual_d_outputs out;
+    uint32_t k;
+    uint32_t j;
+    memset(&in, 0, sizeof in);
+    memset(&out, 0, sizeof out);
+    for (k = 0u; k < TV_SCHED_CASES; k++) {
+        const tv_sched_case *c = &tv_sched[k];
+        fq_paper_dual_d_reset(s);
+        fq_paper_dual_d_set_schedule(s, c->lambda, c->lambda_valid, c->temperature_K, c->temperature_valid);
+        expect(t, s->sched_pending != 0u, "set_schedule marks the inputs pending", k);
+        fq_paper_dual_d_update(s, &in, &out);
+        expect(t, s->sched_status == c->status, "schedule status bits", k);
+        for (j = 0u; j < (FQ_PAPER_DUAL_D_NU * FQ_PAPER_DUAL_D_NX); j++) {
+            compare(t, "schedule K", k, j, s->K[j / FQ_PAPER_DUAL_D_NX][j % FQ_PAPER_DUAL_D_NX], c->K[j], tv_sched_tol);
+        }
+        fq_paper_dual_d_output(s, &in, &out);
+        expect(t, out.schedule == c->status, "out.schedule", k);
+        expect(t, ((out.fault & FQ_PAPER_DUAL_D_STATUS_SCHEDULE) != 0u) == (c->status != 0u), "fault-word schedule bit", k);
+    }
+    printf("schedule: %u cases\n", (unsigned)TV_SCHED_CASES);
+}
+
 static void run_shunt(tally *t, fq_paper_dual_d_shunt_state *s, uint32_t steps)
 {
     fq_paper_dual_d_shunt_inputs in;
@@ -163,6 +190,9 @@ int main(void)
     fq_paper_dual_d_state cs;
     fq_paper_dual_d_shunt_state ss;
     fq_paper_dual_d_init(&cs);
+    expect(&t, cs.sched_status == FQ_PAPER_DUAL_D_SCHED_INPUT_INVALID, "init: the robust set", 0u);
+    fq_paper_dual_d_set_schedule(&cs, TV_SCHED_LAMBDA, 1u, TV_SCHED_T_K, 1u);
+    fq_paper_dual_d_reset(&cs);                  /* the test vectors' operating point from the first sample */
     fq_paper_dual_d_shunt_init(&ss);
     run_controller(&t, &cs, TV_STEPS);
     run_shunt(&t, &ss, TV_SHUNT_STEPS);
@@ -171,6 +201,7 @@ int main(void)
     fq_paper_dual_d_shunt_reset(&ss);
     run_controller(&t, &cs, TV_RESET_STEPS);
     run_shunt(&t, &ss, TV_RESET_STEPS);
+    run_schedule(&t, &cs);
     printf("fq_paper_dual_d (double): %lu checks, %lu failed, worst |error| / tolerance = %.3g\n",
            t.checked, t.failed, t.worst);
     return (t.failed == 0u) ? EXIT_SUCCESS : EXIT_FAILURE;

@@ -3,7 +3,7 @@
  * 32-bit fixed point (integer arithmetic only: for processors without a floating-point unit).
  *
  * case:              paper-single
- * design.json:       sha256 c51251730200ecc66515a02b3202fada3cd9bd44377dcd800eba2c0ec5152174
+ * design.json:       sha256 0a70ad21d3cf5b6744d64210438797e40aadc52c6a650758a3acb98f7d876101
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_single_q_q)
@@ -91,6 +91,8 @@ typedef int32_t fq_paper_single_q_q;
  *   bit 13 0x2000u      FQ_PAPER_SINGLE_Q_FAULT_STATE_SAT: an internal signal was saturated (fixed point)
  *   bit 14 0x4000u      FQ_PAPER_SINGLE_Q_STATUS_CMD_SAT: a command is at its limit +-u_max (status, the law
  *                       runs on; not in FQ_PAPER_SINGLE_Q_FAULT_MASK)
+ *   bit 15 0x8000u      FQ_PAPER_SINGLE_Q_STATUS_SCHEDULE: a scheduling input is clipped to the grid or
+ *                       invalid (out.schedule says which; status, not in FQ_PAPER_SINGLE_Q_FAULT_MASK)
  * A single invalid reading (NaN, +-Inf or outside its range) only drops that sample (bit i of
  * .invalid, counted in .n_invalid); fq_paper_single_q_state.latched keeps the OR of the fault bits
  * since reset.
@@ -100,6 +102,7 @@ typedef int32_t fq_paper_single_q_q;
 #define FQ_PAPER_SINGLE_Q_FAULT_NONFINITE (0x1000u)
 #define FQ_PAPER_SINGLE_Q_FAULT_STATE_SAT (0x2000u)
 #define FQ_PAPER_SINGLE_Q_STATUS_CMD_SAT (0x4000u)
+#define FQ_PAPER_SINGLE_Q_STATUS_SCHEDULE (0x8000u)
 #define FQ_PAPER_SINGLE_Q_FAULT_MASK (0x3FFFu)
 #define FQ_PAPER_SINGLE_Q_FAULT_HALT (0x1FFFu) /* the bits that stop the law (sensor faults, non-finite) */
 
@@ -114,6 +117,45 @@ typedef int32_t fq_paper_single_q_q;
 #define FQ_PAPER_SINGLE_Q_DATA_SECTION FQ_DATA_SECTION
 #endif
 
+/*
+ * Scheduling inputs (gain-scheduled law, design.json schedule): call
+ *   fq_paper_single_q_set_schedule(s, lambda, lambda_valid, temperature_K, temperature_valid)
+ * whenever the operating point is known (any rate up to once per sample). The inputs are
+ *   lambda:        non-dimensional dynamic pressure of piston theory,
+ *                  lambda = 2 q a^3 / (beta D110), q the dynamic pressure (Pa), beta = sqrt(M^2 - 1),
+ *                  a = 0.3 m the panel length along the flow, D110 the laminate's
+ *                  bending stiffness (N m); design.json holds neither the Mach number nor D110,
+ *                  so this firmware takes lambda only (convert q on the caller's side);
+ *   temperature_K: amplitude of the panel's sine temperature field, K above the
+ *                  stress-free temperature (the case's [thermal] amplitude convention);
+ * each with a validity flag (non-zero: valid). Range (the grid): lambda 145 .. 580,
+ * temperature 0 .. 28.7997432 K (real value; the input is x * 2^FRAC).
+ * Grid: 3 x 3 points, lambda = 145, 362.5, 580;
+ * temperature_K = 0, 14.3998716, 28.7997432.
+ * The next update (or reset) blends the four surrounding grid points' tables bilinearly into
+ * the law's working tables (in the state); the output half then runs on them with the same
+ * multiply-adds as a fixed-gain law. Inputs given before the update of sample k are used from
+ * the output of sample k+1. Outside the grid an input is clipped to the nearest edge (never
+ * extrapolated: status FQ_PAPER_SINGLE_Q_SCHED_LAMBDA_CLIPPED / FQ_PAPER_SINGLE_Q_SCHED_T_CLIPPED); an invalid flag or a
+ * non-finite input selects grid point FQ_PAPER_SINGLE_Q_SCHED_ROBUST, the most robust gain set
+ * (FQ_PAPER_SINGLE_Q_SCHED_INPUT_INVALID). init selects it too (no operating point yet). The status is
+ * out.schedule; bit FQ_PAPER_SINGLE_Q_STATUS_SCHEDULE of the fault word is set while it is non-zero
+ * (status only: the law runs on).
+ */
+#define FQ_PAPER_SINGLE_Q_SCHED_LAMBDA_N (3u) /* lambda breakpoints */
+#define FQ_PAPER_SINGLE_Q_SCHED_T_N (3u) /* temperature breakpoints */
+#define FQ_PAPER_SINGLE_Q_SCHED_POINTS (9u) /* grid points */
+#define FQ_PAPER_SINGLE_Q_SCHED_ROBUST (6u) /* the gain set of an invalid input */
+#define FQ_PAPER_SINGLE_Q_SCHED_LAMBDA_MIN (145)
+#define FQ_PAPER_SINGLE_Q_SCHED_LAMBDA_MAX (580)
+#define FQ_PAPER_SINGLE_Q_SCHED_T_MIN_K (0)
+#define FQ_PAPER_SINGLE_Q_SCHED_T_MAX_K (28.7997432)
+#define FQ_PAPER_SINGLE_Q_SCHED_LAMBDA_CLIPPED (1u) /* out.schedule: lambda clipped */
+#define FQ_PAPER_SINGLE_Q_SCHED_T_CLIPPED (2u) /* out.schedule: temperature clipped to the grid */
+#define FQ_PAPER_SINGLE_Q_SCHED_INPUT_INVALID (4u) /* out.schedule: robust gain set in use */
+#define FQ_PAPER_SINGLE_Q_SCHED_LAMBDA_FRAC (20) /* lambda input: round(lambda * 2^FRAC) */
+#define FQ_PAPER_SINGLE_Q_SCHED_T_FRAC (25) /* temperature input: round(T_K * 2^FRAC) */
+
 /* Sensor readings of one sample: y[i] = round(reading * 2^FQ_PAPER_SINGLE_Q_Y_<NAME>_FRAC), raw (y_offset is subtracted inside). */
 typedef struct {
     fq_paper_single_q_q y[FQ_PAPER_SINGLE_Q_NY];
@@ -127,6 +169,7 @@ typedef struct {
     uint_least16_t fault;    /* fault status word of this sample (FQ_PAPER_SINGLE_Q_FAULT_*), 0 = nominal */
     uint_least16_t invalid;  /* bit i: reading i invalid this sample (dropped) */
     uint32_t n_invalid;      /* invalid readings since reset (saturates at UINT32_MAX) */
+    uint_least16_t schedule; /* scheduling status (FQ_PAPER_SINGLE_Q_SCHED_*), 0 = inside the grid, inputs valid */
 } fq_paper_single_q_outputs;
 
 /* Everything the law remembers between samples. */
@@ -141,6 +184,19 @@ typedef struct {
     uint_least16_t fault;                 /* fault word of the last output */
     uint_least16_t latched;               /* OR of the fault bits (FAULT_MASK) since reset */
     uint32_t n_invalid;                   /* invalid readings since reset */
+    /* gain schedule: the working tables (blended from the grid by the update) and the inputs */
+    /* row-major in one array each (row j of a rows x cols table at j * cols) */
+    fq_paper_single_q_q M[(FQ_PAPER_SINGLE_Q_NX) * (FQ_PAPER_SINGLE_Q_NY)];    /* Kalman gain, row-scaled */
+    fq_paper_single_q_q NKM[(FQ_PAPER_SINGLE_Q_NU) * (FQ_PAPER_SINGLE_Q_NY)];  /* -K M, row-scaled */
+    fq_paper_single_q_q AB[(FQ_PAPER_SINGLE_Q_NX) * (FQ_PAPER_SINGLE_Q_NX + FQ_PAPER_SINGLE_Q_NU)];  /* [Ad | Bd], row-scaled */
+    fq_paper_single_q_q YC[(FQ_PAPER_SINGLE_Q_NY) * (FQ_PAPER_SINGLE_Q_NX)];   /* C, row-scaled */
+    fq_paper_single_q_q YD[(FQ_PAPER_SINGLE_Q_NY) * (FQ_PAPER_SINGLE_Q_NU)];   /* D, row-scaled */
+    fq_paper_single_q_q NK[(FQ_PAPER_SINGLE_Q_NU) * (FQ_PAPER_SINGLE_Q_NX)];   /* -K, row-scaled */
+    fq_paper_single_q_q y_offset[FQ_PAPER_SINGLE_Q_NY];         /* readings at the equilibrium, in the readings' formats */
+    fq_paper_single_q_q sched_in[2];                  /* lambda, temperature_K as given */
+    uint_least16_t sched_valid;           /* bit 0: lambda valid, bit 1: temperature valid */
+    uint_least16_t sched_pending;         /* inputs given since the last table load */
+    uint_least16_t sched_status;          /* FQ_PAPER_SINGLE_Q_SCHED_* of the tables in use */
 } fq_paper_single_q_state;
 
 /* SHA-256 of the design.json this module was generated from, and the generator version. */
@@ -161,6 +217,12 @@ void fq_paper_single_q_update(fq_paper_single_q_state *s, const fq_paper_single_
 
 /* One sample: fq_paper_single_q_output then fq_paper_single_q_update. */
 void fq_paper_single_q_step(fq_paper_single_q_state *s, const fq_paper_single_q_inputs *in, fq_paper_single_q_outputs *out);
+
+/* The operating point (see the scheduling inputs above): lambda (non-dimensional dynamic pressure)
+   and the temperature amplitude (K), each with a validity flag (non-zero: valid). Cheap: stores
+   them; the next fq_paper_single_q_update (or fq_paper_single_q_reset) loads the tables. */
+void fq_paper_single_q_set_schedule(fq_paper_single_q_state *s, fq_paper_single_q_q lambda, unsigned int lambda_valid,
+                               fq_paper_single_q_q temperature_K, unsigned int temperature_valid);
 
 #ifdef __cplusplus
 }

@@ -2,7 +2,7 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-single
- * design.json:       sha256 c51251730200ecc66515a02b3202fada3cd9bd44377dcd800eba2c0ec5152174
+ * design.json:       sha256 0a70ad21d3cf5b6744d64210438797e40aadc52c6a650758a3acb98f7d876101
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_single_d_real)

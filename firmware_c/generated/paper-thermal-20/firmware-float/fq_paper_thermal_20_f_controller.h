@@ -2,7 +2,7 @@
  * fq_paper_thermal_20_f_controller.h - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-thermal-20
- * design.json:       sha256 c93d3aeb2119c9022b75c2784d90d59a21b567b680a73ab882e2aa52c3535c77
+ * design.json:       sha256 5114c8f5df135bbb2a8aed77bc46efa0b1012af4c07963abe18bd99bb8a6ae64
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_thermal_20_f_real)
@@ -81,6 +81,8 @@ typedef float fq_paper_thermal_20_f_real;
  *   bit 13 0x2000u      FQ_PAPER_THERMAL_20_F_FAULT_STATE_SAT: an internal signal was saturated (fixed point)
  *   bit 14 0x4000u      FQ_PAPER_THERMAL_20_F_STATUS_CMD_SAT: a command is at its limit +-u_max (status, the law
  *                       runs on; not in FQ_PAPER_THERMAL_20_F_FAULT_MASK)
+ *   bit 15 0x8000u      FQ_PAPER_THERMAL_20_F_STATUS_SCHEDULE: a scheduling input is clipped to the grid or
+ *                       invalid (out.schedule says which; status, not in FQ_PAPER_THERMAL_20_F_FAULT_MASK)
  * A single invalid reading (NaN, +-Inf or outside its range) only drops that sample (bit i of
  * .invalid, counted in .n_invalid); fq_paper_thermal_20_f_state.latched keeps the OR of the fault bits
  * since reset.
@@ -90,6 +92,7 @@ typedef float fq_paper_thermal_20_f_real;
 #define FQ_PAPER_THERMAL_20_F_FAULT_NONFINITE (0x1000u)
 #define FQ_PAPER_THERMAL_20_F_FAULT_STATE_SAT (0x2000u)
 #define FQ_PAPER_THERMAL_20_F_STATUS_CMD_SAT (0x4000u)
+#define FQ_PAPER_THERMAL_20_F_STATUS_SCHEDULE (0x8000u)
 #define FQ_PAPER_THERMAL_20_F_FAULT_MASK (0x3FFFu)
 #define FQ_PAPER_THERMAL_20_F_FAULT_HALT (0x1FFFu) /* the bits that stop the law (sensor faults, non-finite) */
 
@@ -104,6 +107,43 @@ typedef float fq_paper_thermal_20_f_real;
 #define FQ_PAPER_THERMAL_20_F_DATA_SECTION FQ_DATA_SECTION
 #endif
 
+/*
+ * Scheduling inputs (gain-scheduled law, design.json schedule): call
+ *   fq_paper_thermal_20_f_set_schedule(s, lambda, lambda_valid, temperature_K, temperature_valid)
+ * whenever the operating point is known (any rate up to once per sample). The inputs are
+ *   lambda:        non-dimensional dynamic pressure of piston theory,
+ *                  lambda = 2 q a^3 / (beta D110), q the dynamic pressure (Pa), beta = sqrt(M^2 - 1),
+ *                  a = 0.3 m the panel length along the flow, D110 the laminate's
+ *                  bending stiffness (N m); design.json holds neither the Mach number nor D110,
+ *                  so this firmware takes lambda only (convert q on the caller's side);
+ *   temperature_K: amplitude of the panel's sine temperature field, K above the
+ *                  stress-free temperature (the case's [thermal] amplitude convention);
+ * each with a validity flag (non-zero: valid). Range (the grid): lambda 125 .. 500,
+ * temperature 0 .. 30 K.
+ * Grid: 3 x 3 points, lambda = 125, 312.5, 500;
+ * temperature_K = 0, 15, 30.
+ * The next update (or reset) blends the four surrounding grid points' tables bilinearly into
+ * the law's working tables (in the state); the output half then runs on them with the same
+ * multiply-adds as a fixed-gain law. Inputs given before the update of sample k are used from
+ * the output of sample k+1. Outside the grid an input is clipped to the nearest edge (never
+ * extrapolated: status FQ_PAPER_THERMAL_20_F_SCHED_LAMBDA_CLIPPED / FQ_PAPER_THERMAL_20_F_SCHED_T_CLIPPED); an invalid flag or a
+ * non-finite input selects grid point FQ_PAPER_THERMAL_20_F_SCHED_ROBUST, the most robust gain set
+ * (FQ_PAPER_THERMAL_20_F_SCHED_INPUT_INVALID). init selects it too (no operating point yet). The status is
+ * out.schedule; bit FQ_PAPER_THERMAL_20_F_STATUS_SCHEDULE of the fault word is set while it is non-zero
+ * (status only: the law runs on).
+ */
+#define FQ_PAPER_THERMAL_20_F_SCHED_LAMBDA_N (3u) /* lambda breakpoints */
+#define FQ_PAPER_THERMAL_20_F_SCHED_T_N (3u) /* temperature breakpoints */
+#define FQ_PAPER_THERMAL_20_F_SCHED_POINTS (9u) /* grid points */
+#define FQ_PAPER_THERMAL_20_F_SCHED_ROBUST (7u) /* the gain set of an invalid input */
+#define FQ_PAPER_THERMAL_20_F_SCHED_LAMBDA_MIN (1.25000000e+02f)
+#define FQ_PAPER_THERMAL_20_F_SCHED_LAMBDA_MAX (5.00000000e+02f)
+#define FQ_PAPER_THERMAL_20_F_SCHED_T_MIN_K (0.00000000e+00f)
+#define FQ_PAPER_THERMAL_20_F_SCHED_T_MAX_K (3.00000000e+01f)
+#define FQ_PAPER_THERMAL_20_F_SCHED_LAMBDA_CLIPPED (1u) /* out.schedule: lambda clipped */
+#define FQ_PAPER_THERMAL_20_F_SCHED_T_CLIPPED (2u) /* out.schedule: temperature clipped to the grid */
+#define FQ_PAPER_THERMAL_20_F_SCHED_INPUT_INVALID (4u) /* out.schedule: robust gain set in use */
+
 /* Sensor readings of one sample, in the sensors' units (raw: y_offset is subtracted inside). */
 typedef struct {
     fq_paper_thermal_20_f_real y[FQ_PAPER_THERMAL_20_F_NY];
@@ -116,6 +156,7 @@ typedef struct {
     uint_least16_t fault;    /* fault status word of this sample (FQ_PAPER_THERMAL_20_F_FAULT_*), 0 = nominal */
     uint_least16_t invalid;  /* bit i: reading i invalid this sample (dropped) */
     uint32_t n_invalid;      /* invalid readings since reset (saturates at UINT32_MAX) */
+    uint_least16_t schedule; /* scheduling status (FQ_PAPER_THERMAL_20_F_SCHED_*), 0 = inside the grid, inputs valid */
 } fq_paper_thermal_20_f_outputs;
 
 /* Everything the law remembers between samples. */
@@ -130,6 +171,17 @@ typedef struct {
     uint_least16_t fault;                 /* fault word of the last output */
     uint_least16_t latched;               /* OR of the fault bits (FAULT_MASK) since reset */
     uint32_t n_invalid;                   /* invalid readings since reset */
+    /* gain schedule: the working tables (blended from the grid by the update) and the inputs */
+    fq_paper_thermal_20_f_real AB[FQ_PAPER_THERMAL_20_F_NX][FQ_PAPER_THERMAL_20_F_NX + FQ_PAPER_THERMAL_20_F_NU];  /* [Ad | Bd] at the operating point */
+    fq_paper_thermal_20_f_real C[FQ_PAPER_THERMAL_20_F_NY][14u];   /* C (the stored columns) */
+    fq_paper_thermal_20_f_real K[FQ_PAPER_THERMAL_20_F_NU][FQ_PAPER_THERMAL_20_F_NX];    /* LQR gain */
+    fq_paper_thermal_20_f_real MT[FQ_PAPER_THERMAL_20_F_NY][FQ_PAPER_THERMAL_20_F_NX];   /* Kalman gain, transposed */
+    fq_paper_thermal_20_f_real KM[FQ_PAPER_THERMAL_20_F_NU][FQ_PAPER_THERMAL_20_F_NY];   /* K M */
+    fq_paper_thermal_20_f_real y_offset[FQ_PAPER_THERMAL_20_F_NY];         /* readings at the equilibrium */
+    fq_paper_thermal_20_f_real sched_in[2];                  /* lambda, temperature_K as given */
+    uint_least16_t sched_valid;           /* bit 0: lambda valid, bit 1: temperature valid */
+    uint_least16_t sched_pending;         /* inputs given since the last table load */
+    uint_least16_t sched_status;          /* FQ_PAPER_THERMAL_20_F_SCHED_* of the tables in use */
 } fq_paper_thermal_20_f_state;
 
 /* SHA-256 of the design.json this module was generated from, and the generator version. */
@@ -150,6 +202,12 @@ void fq_paper_thermal_20_f_update(fq_paper_thermal_20_f_state *s, const fq_paper
 
 /* One sample: fq_paper_thermal_20_f_output then fq_paper_thermal_20_f_update. */
 void fq_paper_thermal_20_f_step(fq_paper_thermal_20_f_state *s, const fq_paper_thermal_20_f_inputs *in, fq_paper_thermal_20_f_outputs *out);
+
+/* The operating point (see the scheduling inputs above): lambda (non-dimensional dynamic pressure)
+   and the temperature amplitude (K), each with a validity flag (non-zero: valid). Cheap: stores
+   them; the next fq_paper_thermal_20_f_update (or fq_paper_thermal_20_f_reset) loads the tables. */
+void fq_paper_thermal_20_f_set_schedule(fq_paper_thermal_20_f_state *s, fq_paper_thermal_20_f_real lambda, unsigned int lambda_valid,
+                               fq_paper_thermal_20_f_real temperature_K, unsigned int temperature_valid);
 
 #ifdef __cplusplus
 }

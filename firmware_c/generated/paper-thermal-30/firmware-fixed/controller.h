@@ -3,7 +3,7 @@
  * when several generated modules share an include path).
  *
  * case:              paper-thermal-30
- * design.json:       sha256 4a4d7c630f77f5c99b79f329f3f62077b23d9df59f34a199167c6f7d41b21793
+ * design.json:       sha256 51d89f06749b9a0e80b73889f7796d4a291e0637928083b3d1d0b7e71e220eff
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_30_q_q)
