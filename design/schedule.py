@@ -64,6 +64,20 @@ PEAK_STEPS = 4000
 """Samples of the linear disturbance response the peak command is read from (0.4 s at 10 kHz)."""
 
 
+RAMP_RANGE = (0.6, 1.6)
+"""The ramp scenarios (harness/ramp.py, issue 26): the operating point goes from 0.6 to 1.6 x the
+design's lambda (ramp-lambda) or temperature amplitude (ramp-temperature; x the buckling
+amplitude when unheated)."""
+ENVELOPE_T_FACTOR = 1.5
+"""Upper temperature of the box ``flutterquell envelope`` uses (harness/envelope.py), x the case's
+amplitude (x the buckling amplitude when unheated)."""
+BOX_T_FACTOR = max(ENVELOPE_T_FACTOR, RAMP_RANGE[1])
+"""Upper temperature of the schedule's default box: it holds the envelope's box and the
+product's own ramp-temperature (1.6 x); lambda's default, 0.5..2 x, already holds 0.6..1.6 x.
+A law clipped at a grid edge the ramp passes is not the law of the ramp's point (measured on
+paper-single: the 1.5 x edge's law at 1.6 x has frozen spectral radius 1.0014)."""
+
+
 @dataclass
 class Box:
     """The envelope: lambda and temperature ranges (K, amplitude of ``distribution``)."""
@@ -123,8 +137,9 @@ def thermal_setup(setup: ReducedSetup) -> ReducedSetup:
 
 
 def box(setup: ReducedSetup) -> Box:
-    """The ``[envelope]`` ranges, defaults those of ``flutterquell envelope``: lambda 0.5..2 x the
-    case's, T 0..1.5 x the case's amplitude (1.5 x buckling when unheated)."""
+    """The ``[envelope]`` ranges. Defaults: lambda 0.5..2 x the case's (the box of ``flutterquell
+    envelope``), T 0..:data:`BOX_T_FACTOR` (1.6) x the case's amplitude (x buckling when
+    unheated): the envelope's 0..1.5 x and the ramp scenarios' 0.6..1.6 x (:data:`RAMP_RANGE`)."""
     env = section(setup.case, "envelope")
     dist = setup.distribution if setup.distribution != "none" else "sine"
     T_b = float(linear.critical_temperature(setup.model, thermal.prestress(setup.model, dist).KG))
@@ -132,7 +147,7 @@ def box(setup: ReducedSetup) -> Box:
     if lam0 <= 0 and env.lambda_ is None:
         raise DesignError("envelope.lambda: the case's lambda is 0, give the range [lo, hi]")
     lam = tuple(env.lambda_) if env.lambda_ is not None else (0.5 * lam0, 2.0 * lam0)
-    T_hi = 1.5 * (setup.dT if setup.dT > 0 else T_b)
+    T_hi = BOX_T_FACTOR * (setup.dT if setup.dT > 0 else T_b)
     T = tuple(env.temperature) if env.temperature is not None else (0.0, T_hi)
     return Box(lam, T, dist, T_b)
 
@@ -176,6 +191,21 @@ def closed_loop(Ad_p, Bd_p, C_p, D_p, law) -> np.ndarray:
     Phi = np.vstack([row_x, row_p, row_u])
     assert Phi.shape == (nx + ne + m, nx + ne + m)
     return Phi
+
+
+def static_command(Ad_p, Bd_p, C_p, D_p, law, bias) -> np.ndarray:
+    """Steady command (u / V_max) of the loop of :func:`closed_loop` when the readings carry the
+    constant ``bias`` (reading minus the law's ``y_offset`` with the panel at its equilibrium;
+    e.g. the interpolated static offset's error): ``u = [0 0 I] (I - Phi)^-1 G bias`` with ``G``
+    the bias's way in through ``xh += M bias``. NaN where the loop is not stable (no steady state)."""
+    Phi = closed_loop(Ad_p, Bd_p, C_p, D_p, law)
+    m = Bd_p.shape[1]
+    if spectral_radius(Phi) >= 1.0:
+        return np.full(m, np.nan)
+    Mb = law.M @ np.asarray(bias, float)
+    Ub = -law.K @ Mb
+    G = np.concatenate([Bd_p @ Ub, law.A @ Mb + law.B @ Ub, Ub])
+    return np.linalg.solve(np.eye(Phi.shape[0]) - Phi, G)[-m:]    # a verdict, not a written number
 
 
 def spectral_radius(Phi) -> float:
@@ -442,22 +472,39 @@ def cell(x: float, lo: float, hi: float, n: int) -> tuple[int, float, bool]:
     return i, s - i, clipped
 
 
-def interpolate(sch: Schedule, lam: float, T: float) -> _Tables:
-    """Bilinear interpolation of every table at (lam, T), clipped to the grid (what P_update does)."""
+def _corners(sch: Schedule, lam: float, T: float) -> tuple:
+    """((i, j, weight) of the four corners) of the bilinear interpolation at (lam, T), clipped."""
     i, fl, _ = cell(lam, sch.lambdas[0], sch.lambdas[-1], len(sch.lambdas))
     j, ft, _ = cell(T, sch.temps[0], sch.temps[-1], len(sch.temps))
-    w = ((i, j, (1 - fl) * (1 - ft)), (i + 1, j, fl * (1 - ft)), (i, j + 1, (1 - fl) * ft), (i + 1, j + 1, fl * ft))
+    return ((i, j, (1 - fl) * (1 - ft)), (i + 1, j, fl * (1 - ft)), (i, j + 1, (1 - fl) * ft), (i + 1, j + 1, fl * ft))
+
+
+def interpolate(sch: Schedule, lam: float, T: float) -> _Tables:
+    """Bilinear interpolation of every table at (lam, T), clipped to the grid (what P_update does)."""
+    w = _corners(sch, lam, T)
     names = ("A", "B", "C", "D", "K", "M")
     return _Tables(*(sum(c * getattr(sch.at(a, b), k) for a, b, c in w) for k in names))
 
 
+def interpolated_offset(sch: Schedule, lam: float, T: float) -> np.ndarray:
+    """The law's ``y_offset`` at (lam, T): the bilinear blend of the grid points' (clipped)."""
+    return sum(c * sch.at(a, b).y_offset for a, b, c in _corners(sch, lam, T))
+
+
 def nominal_plant(setup: ReducedSetup, act, lam: float, T: float):
     """ZOH plant ``(Ad, Bd, C, D)`` at (lam, T) about its static equilibrium (no design)."""
+    return nominal_point(setup, act.Ts, act.sensors, lam, T)[0]
+
+
+def nominal_point(setup: ReducedSetup, Ts: float, sensors, lam: float, T: float):
+    """``((Ad, Bd, C, D), y_s)``: the ZOH plant at (lam, T) about its static equilibrium ``q_s``
+    and the sensors' readings there, ``y_s = C [q_s, 0]`` (what a law's ``y_offset`` should be;
+    the design's rule, :func:`design.suppression.design_active`)."""
     q = suppression.static_state(at_point(setup, lam, T))
     pl = statespace.linearize(setup.rom, lam, setup.case.flow.mu_over_mach, T, q)
-    Ad, Bd = statespace.discretize(pl.A, pl.B, act.Ts)
-    C, D = output_matrices(act.sensors, setup.rom, pl)
-    return Ad, Bd, C, D
+    Ad, Bd = statespace.discretize(pl.A, pl.B, Ts)
+    C, D = output_matrices(sensors, setup.rom, pl)
+    return (Ad, Bd, C, D), C @ np.concatenate([q, np.zeros(setup.rom.n)])
 
 
 def verify(setup: ReducedSetup, act, sch: Schedule, factor: int = 4, plants: dict | None = None) -> dict:
@@ -470,12 +517,13 @@ def verify(setup: ReducedSetup, act, sch: Schedule, factor: int = 4, plants: dic
     lams = np.linspace(sch.lambdas[0], sch.lambdas[-1], factor * (nl - 1) + 1)
     temps = np.linspace(sch.temps[0], sch.temps[-1], factor * (nt - 1) + 1)
     stable, bad_in_authority, worst, harm = 0, [], 0.0, []
+    worst_static, saturating = 0.0, []
     for lam in lams:
         for T in temps:
             key = (float(lam), float(T))
             if plants is None or key not in plants:
                 try:
-                    pl = nominal_plant(setup, act, *key)
+                    pl = nominal_point(setup, act.Ts, act.sensors, *key)
                 except DesignImpossibleError:
                     pl = None
                 if plants is not None:
@@ -484,11 +532,18 @@ def verify(setup: ReducedSetup, act, sch: Schedule, factor: int = 4, plants: dic
                 pl = plants[key]
             if pl is None:
                 continue
-            Ad, Bd, C, D = pl
-            rho = spectral_radius(closed_loop(Ad, Bd, C, D, interpolate(sch, float(lam), float(T))))
+            (Ad, Bd, C, D), y_s = pl
+            law = interpolate(sch, *key)
+            rho = spectral_radius(closed_loop(Ad, Bd, C, D, law))
             worst = max(worst, rho)
             if rho < 1.0:
                 stable += 1
+                # the static command for the interpolated y_offset's error (a blend of the
+                # corners' static readings, not the panel's own): saturated, it leaves no authority
+                u_s = float(np.max(np.abs(static_command(Ad, Bd, C, D, law, y_s - interpolated_offset(sch, *key)))))
+                worst_static = max(worst_static, u_s)
+                if u_s >= act.u_max:
+                    saturating.append([key[0], key[1], u_s])
                 continue
             if spectral_radius(Ad) < 1.0:          # the panel alone is stable there: harm
                 harm.append([float(lam), float(T)])
@@ -498,7 +553,8 @@ def verify(setup: ReducedSetup, act, sch: Schedule, factor: int = 4, plants: dic
                 bad_in_authority.append([float(lam), float(T)])
     return {"grid": [len(lams), len(temps)], "points": len(lams) * len(temps), "stable": stable,
             "unstable_within_authority": bad_in_authority, "worst_spectral_radius": worst,
-            "unstable_where_uncontrolled_stable": harm}
+            "unstable_where_uncontrolled_stable": harm,
+            "worst_static_command": worst_static, "static_command_saturates": saturating}
 
 
 def _sizes(env_grid) -> tuple:
@@ -549,12 +605,24 @@ def design(setup: ReducedSetup, act, say=None) -> Schedule:
             v["tolerance_plants"] = len(tset)
             if say:
                 say(f"schedule: {stop['text']} ({time.perf_counter() - t0:.0f} s)")
+                if v["static_command_saturates"]:
+                    say(static_warning(v, u_max))
                 if not v["flash"]["fits"]:
                     say(f"schedule: warning: the {n[0]} x {n[1]} grid's tables take "
                         f"{v['flash']['tables_bytes'][v['flash']['largest']]} B in {v['flash']['largest']} "
                         f"(+ {footprint.CODE_ALLOWANCE_BYTES} B of code), more than the [target] flash of {flash} B")
             return sch
         n = grow
+
+
+def static_warning(v: dict, u_max: float) -> str:
+    """The design's line for frozen points whose static command (:func:`verify`) saturates."""
+    pts = v["static_command_saturates"]
+    lam, T, u = max(pts, key=lambda p: p[2])
+    return (f"schedule: warning: at {len(pts)} of {v['points']} frozen points the law's static command for the "
+            f"interpolated y_offset's error (the bilinear blend of the grid points' static readings against the "
+            f"panel's own) reaches u_max = {u_max:g} (worst {u:.2f} at lambda {lam:.4g}, T {T:.4g} K): the "
+            f"actuator is saturated by a static deflection there")
 
 
 def grid_footprint(pts: list, n: tuple, flash: int | None) -> dict:

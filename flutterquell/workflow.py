@@ -293,6 +293,8 @@ def verdict_table(results: dict) -> str:
                     f"{s['max_command_ratio']:>8.3f}  {'PASS' if s['passed'] else 'FAIL':<7}  {s['criterion']}")
         if s.get("note"):
             rows.append(f"  note: {s['note']}")
+        if s.get("diagnosis"):
+            rows.append(f"  why: {s['diagnosis']['text']}")
     for r in results.get("shunt_rate_sweep", []):
         if "error" in r:
             rows.append(f"  shunt at {r['rate_hz']:>6} Hz: {r['error']}")

@@ -73,7 +73,7 @@ ACTIVE_MODES = (fixed_gain.MODE, "active")
 
 def default_grids(nominal, n=DEFAULT_N) -> tuple[tuple, tuple]:
     """lambda: 0.5..2 x the design's; T: 0..1.5 x the case's (1.5 x buckling when unheated)."""
-    T_hi = 1.5 * (nominal.T_case if nominal.T_case > 0 else nominal.T_buckling)
+    T_hi = schedule.ENVELOPE_T_FACTOR * (nominal.T_case if nominal.T_case > 0 else nominal.T_buckling)
     return (0.5 * nominal.lam, 2.0 * nominal.lam, n[0]), (0.0, T_hi, n[1])
 
 

@@ -208,6 +208,8 @@ class RampScenario(Scenario):
                      "'uncontrolled' peak); the scheduling input follows the ramp segment by segment"}
         if e.get("note"):
             d["divergent_reason"] = e["note"]
+        if e.get("diagnosis"):          # a failed ramp says why, with numbers (harness.ramp.diagnose)
+            d["diagnosis"] = e["diagnosis"]
         return d
 
 

@@ -75,8 +75,8 @@ def make_tiny(folder: Path) -> Path:
 
 
 TINY_SCHEDULED = '\n[envelope]\nlambda = [115.0, 460.0]\ngrid = [3, 2]\nschedule = "scheduled"\n'
-"""The tiny case scheduled on a 3 x 2 grid over lambda 115..460 (0.5..2 x its 230) and T 0..1.5 x
-buckling (tests/test_schedule.py's ``tiny_scheduled``)."""
+"""The tiny case scheduled on a 3 x 2 grid over lambda 115..460 (0.5..2 x its 230) and T 0..1.6 x
+buckling (the default, design.schedule.BOX_T_FACTOR; tests/test_schedule.py's ``tiny_scheduled``)."""
 
 
 def make_tiny_scheduled(folder: Path, numeric_type: str = "double") -> Path:

@@ -298,7 +298,8 @@ def test_sil_ramps_run_the_generated_firmware(tiny_scheduled, tmp_path):
     """The SIL suite's ramp-lambda / ramp-temperature on the scheduled firmware (double, cffi):
     the scheduling input follows the ramp, and each verdict is the Python reference law's
     (design.scheduled_law) on the same ramp; ramp-lambda holds. (ramp-temperature ends at 1.6 x
-    buckling, beyond this 3 x 2 grid's 1.5 x: both laws let the heated panel oscillate.)"""
+    buckling, the default box's edge; on this 3 x 2 grid both laws may let the heated panel
+    oscillate: the static command of the interpolated y_offset, docs/explanation/robust-scheduling.md.)"""
     from flutterquell.codegen.generate import generate
     from flutterquell.design import design_file
     from flutterquell.design.scheduled_law import ScheduledLaw
