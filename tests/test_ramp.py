@@ -139,3 +139,24 @@ def test_the_default_box_holds_the_products_own_ramps_and_the_envelope(tmp_path)
     # the ramp ends on the box's edge: 1.6 x buckling (issue 26's ramp), not beyond
     assert ramp.schedule_of("ramp-temperature", lam0, bx.T_buckling, 0.0)[1](ramp.RAMP_S) == \
         pytest.approx(bx.temperature[1], rel=1e-15)
+
+
+def test_frozen_check_lists_the_points_whose_static_command_saturates():
+    """schedule.verify on a 2 x 2 grid of the scalar loop above (every corner's y_offset 0.1) with
+    plants whose static reading is 0.1 + 0.2 lambda T: the interpolated offset's error is 0.2 lambda T,
+    the static command -0.15 x that (the closed form: k m / 3.2 with a, b, c, k, m = 0.9, 0.5, 1,
+    0.8, 0.6). With u_max = 0.02 the points with 0.03 lambda T >= 0.02 saturate: on the 5 x 5
+    check grid (0, 0.25, .., 1), (0.75, 1), (1, 0.75), (1, 1); the worst is 0.03 at (1, 1)."""
+    from types import SimpleNamespace
+    one = {k: np.array([[v]]) for k, v in zip("ABCDKM", (0.9, 0.5, 1.0, 0.0, 0.8, 0.6))}
+    pts = [schedule.PointLaw(lam, T, *(one[k] for k in "ABCDKM"), np.full(1, 0.1), np.zeros(1), 1.0, True,
+                             0.5, 0.5, 0.0) for lam in (0.0, 1.0) for T in (0.0, 1.0)]
+    sch = schedule.Schedule(np.array([0.0, 1.0]), np.array([0.0, 1.0]), "sine", pts, 0)
+    g = np.linspace(0.0, 1.0, 5)
+    plants = {(float(lam), float(T)): ((one["A"], one["B"], one["C"], one["D"]), np.array([0.1 + 0.2 * lam * T]))
+              for lam in g for T in g}
+    v = schedule.verify(None, SimpleNamespace(Ts=1e-4, sensors=[], u_max=0.02), sch, plants=plants)
+    assert v["stable"] == 25 and v["grid"] == [5, 5]
+    assert [(p[0], p[1]) for p in v["static_command_saturates"]] == [(0.75, 1.0), (1.0, 0.75), (1.0, 1.0)]
+    assert v["worst_static_command"] == pytest.approx(0.03, rel=1e-12)
+    assert "3 of 25 frozen points" in schedule.static_warning(v, 0.02)
