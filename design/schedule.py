@@ -595,7 +595,7 @@ def design(setup: ReducedSetup, act, say=None) -> Schedule:
         pts = grid_laws(ts, lams, temps, r0, u_max, say, tset, done, noise)
         sch = Schedule(lams, temps, bx.distribution, pts, most_robust(ts, pts, act.Ts))
         sch.verification = verify(ts, act, sch, plants=plants)
-        grow = tuple(min(2 * k - 1, m) for k, m in zip(n, AUTO_MAX))
+        grow = grown(n, pts, flash)
         v = sch.verification
         v["flash"] = grid_footprint(pts, n, flash)
         stop = refinement(env.grid, n, grow, v, grid_footprint(pts, grow, flash) if grow != n else None)
@@ -633,13 +633,31 @@ def grid_footprint(pts: list, n: tuple, flash: int | None) -> dict:
     return {"grid": [int(n[0]), int(n[1])], **footprint.fits(int(n[0] * n[1]), nx, ny, m, st, flash)}
 
 
+def grown(n: tuple, pts: list, flash: int | None) -> tuple:
+    """The auto grid's next size after ``n``: both axes refined (n -> 2n - 1, at most
+    :data:`AUTO_MAX`) when its tables fit the flash in every numeric type; else lambda alone, else
+    T alone, whichever fits first; else both (the refinement then stops on the flash). Lambda
+    first: the static equilibrium, whose interpolated readings the law subtracts, bends most with
+    lambda (paper-single: -0.099, -0.043, -0.035 h at lambda 145, 290, 362.5 and T 14.4 K; 3 x 3
+    saturates the static command at 3 of 81 frozen points, 5 x 3 at none, and 5 x 5 does not fit)."""
+    both = tuple(min(2 * k - 1, m) for k, m in zip(n, AUTO_MAX))
+    if both == n or grid_footprint(pts, both, flash)["fits"]:
+        return both
+    for one in ((both[0], n[1]), (n[0], both[1])):
+        if one != n and grid_footprint(pts, one, flash)["fits"]:
+            return one
+    return both
+
+
 def refinement(grid, n: tuple, grow: tuple, v: dict, next_fp: dict | None) -> dict | None:
-    """Why the grid is final (None: refine to ``grow``). ``grid`` "auto" refines while the
-    frozen check ``v`` finds an unstable point within authority or a harmed one, up to
-    :data:`AUTO_MAX`, and only while the grown grid's tables fit the target's flash in every
-    numeric type (design.json serves all three: the type is chosen at code generation).
+    """Why the grid is final (None: refine to ``grow``, :func:`grown`). ``grid`` "auto" refines
+    while the frozen check ``v`` finds an unstable point within authority, a harmed one, or one
+    whose static command saturates (``static_command_saturates``), up to :data:`AUTO_MAX`, and
+    only while the grown grid's tables fit the target's flash in every numeric type (design.json
+    serves all three: the type is chosen at code generation).
     {stopped: "fixed" | "clean" | "grid-max" | "flash", grid, next_grid, next_flash, text}."""
-    bad = len(v["unstable_within_authority"]) + len(v["unstable_where_uncontrolled_stable"])
+    bad = len(v["unstable_within_authority"]) + len(v["unstable_where_uncontrolled_stable"]) + \
+        len(v.get("static_command_saturates", []))
     size = f"{n[0]} x {n[1]}"
     out = {"grid": [int(n[0]), int(n[1])], "next_grid": None, "next_flash": None}
     if grid != "auto":
@@ -649,14 +667,15 @@ def refinement(grid, n: tuple, grow: tuple, v: dict, next_fp: dict | None) -> di
                 f"{v['grid'][1]} grid is clean"}
     if grow == n:
         return {**out, "stopped": "grid-max", "text": f"auto grid {size}: refinement stops at the largest grid "
-                f"(schedule.AUTO_MAX) with {bad} frozen point(s) unstable within authority or harmed"}
+                f"(schedule.AUTO_MAX) with {bad} frozen point(s) unstable within authority, harmed or "
+                "statically saturated"}
     if not next_fp["fits"]:
         t = next_fp["largest"]
         return {**out, "stopped": "flash", "next_grid": [int(grow[0]), int(grow[1])], "next_flash": next_fp,
                 "text": f"auto grid {size}: refinement stops before {grow[0]} x {grow[1]}: its tables would take "
                         f"{next_fp['tables_bytes'][t]} B in {t} (+ {footprint.CODE_ALLOWANCE_BYTES} B of code), "
                         f"more than the [target] flash of {next_fp['limit_bytes']} B; {bad} frozen point(s) "
-                        "stay unstable within authority or harmed"}
+                        "stay unstable within authority, harmed or statically saturated"}
     return None
 
 

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 
+import numpy as np
 import pytest
 
 from flutterquell.design import footprint, schedule
@@ -77,11 +79,12 @@ def _tiny(tmp_path, extra=""):
 
 def test_auto_grid_stops_where_the_next_grid_would_not_fit_the_flash(tmp_path, monkeypatch):
     """The tiny case from a 2 x 2 grid: its frozen check (5 x 5) finds an unstable point within
-    authority, so auto would refine to 3 x 3; with [target] flash_bytes = 14000 the 3 x 3 tables
-    (7632 B in double + the code allowance) do not fit, the 2 x 2 ones (3392 B) do: the grid
-    stays 2 x 2, design.json's verification says why, and so does the output."""
+    authority, so auto would refine to 3 x 3; with [target] flash_bytes = 13000 the 3 x 3 tables
+    (7632 B in double + the code allowance) do not fit, nor one axis refined (3 x 2 or 2 x 3: 5088 B,
+    13280 B with the allowance), the 2 x 2 ones (3392 B) do: the grid stays 2 x 2, design.json's
+    verification says why, and so does the output."""
     monkeypatch.setattr(schedule, "AUTO_START", (2, 2))
-    setup, act = _tiny(tmp_path, "[target]\nflash_bytes = 14000\n")
+    setup, act = _tiny(tmp_path, "[target]\nflash_bytes = 13000\n")
     said = []
     sch = schedule.design(setup, act, said.append)
     v = schedule.to_json(sch)["verification"]
@@ -89,9 +92,34 @@ def test_auto_grid_stops_where_the_next_grid_would_not_fit_the_flash(tmp_path, m
     assert v["unstable_within_authority"]                     # refinement was wanted
     assert v["refinement"]["stopped"] == "flash" and v["refinement"]["next_grid"] == [3, 3]
     nf = v["refinement"]["next_flash"]
-    assert not nf["fits"] and nf["tables_bytes"]["double"] + footprint.CODE_ALLOWANCE_BYTES > 14000
+    assert not nf["fits"] and nf["tables_bytes"]["double"] + footprint.CODE_ALLOWANCE_BYTES > 13000
     assert v["flash"]["fits"] and v["flash"]["grid"] == [2, 2]
-    assert any("refinement stops before 3 x 3" in s and "[target] flash of 14000 B" in s for s in said)
+    assert any("refinement stops before 3 x 3" in s and "[target] flash of 13000 B" in s for s in said)
+
+
+def test_auto_grid_refines_one_axis_when_both_do_not_fit():
+    """schedule.grown: 3 x 3 does not fit 14000 B (7632 B of tables + 8192 B of code), lambda alone
+    refined (3 x 2: 5088 + 8192 = 13280 B) does, so auto takes it; with 13000 B neither one-axis
+    grid fits and the next grid is both axes' (the refinement then stops on the flash); with the
+    default no limit, both. paper-single's sizes: 3 x 3 -> 5 x 3 (237120 B in double + 8192 B of
+    code fits 256 KiB; 5 x 5, 395200 B, does not)."""
+    rng = np.random.default_rng(0)
+    nx, ny, m = 8, 2, 1
+    C = np.hstack([rng.random((ny, nx // 2)), np.zeros((ny, nx // 2))])     # displacement readings
+    pt = schedule.PointLaw(0.0, 0.0, rng.random((nx, nx)), rng.random((nx, m)), C,
+                           np.zeros((ny, m)), rng.random((m, nx)), rng.random((nx, ny)), rng.random(ny),
+                           np.zeros(nx // 2), 1.0, True, 0.5, 0.5, 0.1)
+    pts = [pt] * 4
+    assert schedule.grid_footprint(pts, (3, 3), 14000)["tables_bytes"]["double"] == 9 * 848
+    assert schedule.grown((2, 2), pts, 14000) == (3, 2)
+    assert schedule.grown((2, 2), pts, 13000) == (3, 3)
+    assert schedule.grown((2, 2), pts, None) == (3, 3)
+    assert schedule.grown((3, 2), pts, 14000) == (5, 3)               # nothing fits: both
+    C42 = np.hstack([np.ones((2, 21)), np.zeros((2, 21))])
+    single = [dataclasses.replace(pt, A=np.zeros((42, 42)), B=np.zeros((42, 1)), C=C42, D=np.zeros((2, 1)),
+                                  K=np.zeros((1, 42)), M=np.zeros((42, 2)), y_offset=np.ones(2))] * 9
+    assert schedule.grid_footprint(single, (5, 3), 1 << 18)["tables_bytes"]["double"] == 237120
+    assert schedule.grown((3, 3), single, 1 << 18) == (5, 3)
 
 
 @pytest.mark.slow
