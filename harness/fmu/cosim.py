@@ -14,6 +14,7 @@ import shutil
 from pathlib import Path
 
 import numpy as np
+from flutterquell.harness.fmu.spec import SCHEDULE_INPUTS
 
 _MESSAGES: dict[str, list] = {}
 _SERIAL = itertools.count(1)
@@ -46,8 +47,12 @@ class CosimUnit:
         missing = [n for n in outputs if n not in by_name]
         if missing:
             raise ValueError(f"{fmu_path}: no output named {', '.join(missing)}")
-        self.input_names = [v.name for v in md.modelVariables if v.causality == "input"]
+        inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+        self.schedule_names = [n for n in SCHEDULE_INPUTS if n in inputs]
+        self.scheduled = bool(self.schedule_names)
+        self.input_names = [n for n in inputs if n not in self.schedule_names]
         self._in = [by_name[n].valueReference for n in self.input_names]
+        self._operating_point: list[float] | None = None
         self._out = [by_name[n].valueReference for n in outputs]
         self._vr = {v.name: v.valueReference for v in md.modelVariables}
         self._type = {v.name: "Integer" if v.type in ("Integer", "Int32") else v.type for v in md.modelVariables}
@@ -111,6 +116,8 @@ class CosimUnit:
             self.slave.enterInitializationMode(startTime=0.0)
         else:
             self.slave.enterInitializationMode()
+        if self._operating_point is not None:      # the scheduling inputs, before the first sample
+            self.set(self.schedule_names, self._operating_point)
         self.slave.exitInitializationMode()
         self._initialised, self._k = True, 0
 
@@ -120,9 +127,27 @@ class CosimUnit:
             self.slave.reset()
         self._initialise()
 
+    def set_operating_point(self, lam: float, T: float, lam_valid: bool = True, T_valid: bool = True) -> None:
+        """The scheduling inputs of a gain-scheduled controller unit (:data:`SCHEDULE_INPUTS`),
+        as :meth:`harness.build.Controller.set_operating_point`: lambda and the temperature
+        amplitude (K) with their validity flags (NaN: invalid). Set in each initialisation (the
+        first sample runs on their tables) and, if the unit is running, now (the tables load in
+        the next sample's update). A unit without scheduling inputs ignores the call."""
+        if not self.scheduled:
+            return
+        self._operating_point = [float(lam), 1.0 if lam_valid else 0.0, float(T), 1.0 if T_valid else 0.0]
+        if self._initialised:
+            self.set(self.schedule_names, self._operating_point)
+
+    @property
+    def schedule_status(self) -> int:
+        """The ``schedule_status`` output (the firmware's scheduling status bits; 0 without a schedule)."""
+        return self.integer("schedule_status") if self.scheduled else 0
+
     def step(self, x) -> np.ndarray:
-        """Inputs at t_k -> the chosen outputs at t_k, and fmi2DoStep(t_k, stepSize): read
-        before the step (``set-get-step``) or after it (``set-step-get``)."""
+        """Inputs at t_k (:attr:`input_names`: every input but the scheduling ones) -> the
+        chosen outputs at t_k, and fmi2DoStep(t_k, stepSize): read before the step
+        (``set-get-step``) or after it (``set-step-get``)."""
         if not self._initialised:
             self._initialise()
         self._set_real(self._in, [float(v) for v in np.atleast_1d(x)])
@@ -182,17 +207,26 @@ def active_cosim(controller: CosimUnit, plant: CosimUnit, names: dict, t_on: flo
 
     Per firmware period: sensor outputs of the plant -> controller inputs (same names), the
     controller's ``V_command_*`` -> the plant's inputs (same names), both advanced by one
-    period. Returns a :class:`harness.loop.LoopResult`.
+    period. A scheduled controller's scheduling inputs are the plant's operating-point outputs
+    (``names["schedule"]``, same names): set in the controller's initialisation (from the plant
+    initialised first) and at every communication step. Returns a :class:`harness.loop.LoopResult`.
     """
     from flutterquell.design.suppression import suppression_metrics
     from flutterquell.harness.loop import LoopResult
     Ts = controller.step_size
     k_on, n = round(t_on / Ts), round(t_end / Ts)
-    controller.reset(); plant.reset()
+    sched = controller.schedule_names
+    plant.reset()
+    if sched:
+        lam, lam_ok, T, T_ok = plant.get(sched)
+        controller.set_operating_point(lam, T, lam_ok != 0.0, T_ok != 0.0)
+    controller.reset()
     t, w, cmd = [], [], []
     u = np.zeros(len(names["u"]))
     for k in range(n):
         if k >= k_on:
+            if sched:
+                controller.set(sched, plant.get(sched))
             out = controller.step(plant.get(names["sensors"]))
             u = out[:len(names["u"])]
             plant.set(names["V_command"], out[len(names["u"]):])

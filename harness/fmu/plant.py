@@ -15,7 +15,9 @@ design point the arrays were computed at: another value is refused with fmi2Erro
 (initial mode-1 amplitude, default the SIL scenarios' 0.01), ``dt_s`` [s] (internal step,
 default the firmware period), ``t_switch_s`` [s] (default the scenario's t_on) and the
 Integer ``drive``; outputs the sensor readings by their design names, ``w_over_h`` at
-(0.75 a, 0.5 b) and ``V_``, ``Q_``, ``I_<patch>`` (I is NaN under drive 1: not modelled).
+(0.75 a, 0.5 b), ``V_``, ``Q_``, ``I_<patch>`` (I is NaN under drive 1: not modelled) and the
+operating point ``schedule_lambda``, ``schedule_temperature_K`` with their validity flags (the
+scheduled controller unit's inputs of the same names: :func:`_operating_point`).
 
 FMI 2.0 and FMI 3.0 units share one C core (``templates/plant_core.c.j2``: the model, the
 build, the internal steps, the checks of every value); ``fmi2_plant.c.j2`` / ``fmi3_plant.c.j2``
@@ -171,6 +173,22 @@ def _variables(design: dict, dp, names: dict) -> tuple[list[Variable], list[Vari
     return v, par_vars
 
 
+def _operating_point(vr0: int, names: dict) -> list[Variable]:
+    """The plant's operating point as outputs named as a scheduled controller's scheduling inputs
+    (:data:`harness.fmu.spec.SCHEDULE_INPUTS`): the ``lambda`` and ``dT`` parameters it runs at,
+    flagged valid (1), so a master couples plant and controller by name (variability as the
+    controller's inputs; constant over a run: the parameters are fixed)."""
+    n_lam, n_flag, n_t, n_tflag = names["schedule"]
+    rows = [(n_lam, None, "continuous", "u->par[FQ_PAR_LAMBDA]",
+             "operating point: the lambda the plant runs at (parameter lambda), for a scheduled controller"),
+            (n_flag, None, "discrete", "1.0", f"validity of {n_lam}: 1 (the plant's own parameter)"),
+            (n_t, "K", "continuous", "u->par[FQ_PAR_DT]",
+             "operating point: the temperature amplitude the plant runs at (parameter dT), for a scheduled controller"),
+            (n_tflag, None, "discrete", "1.0", f"validity of {n_t}: 1 (the plant's own parameter)")]
+    return [Variable(nm, vr0 + k, "output", "Real", unit, desc, expr, variability=var, initial="calculated")
+            for k, (nm, unit, var, expr, desc) in enumerate(rows)]
+
+
 def plant_spec(design: dict, man: dict) -> UnitSpec:
     """The plant unit of a design (its model at the design point, three configurations)."""
     from flutterquell.design.plant import ReducedPlant
@@ -201,6 +219,7 @@ def plant_spec(design: dict, man: dict) -> UnitSpec:
                      "1: patches driven by V_command_* (active); 2: short-circuited until t_switch_s, then "
                      "driven by I_command_* (synthetic shunts)", "", variability="fixed", start=1)
     variables.append(drive)
+    variables += _operating_point(len(variables), names)
     ctx = {"model_arrays": "\n".join(arrays), "real_parameters": par_vars,
            "built_at": ("dT",) if tunable else BUILT_AT, "scaled_size": max(sizes),
            "n_patches": rom.n_patches, "n_in": 2 * rom.n_patches, "n_modes": rom.n,

@@ -14,6 +14,12 @@ BASE_UNITS = {
 }
 
 
+SCHEDULE_INPUTS = ("schedule_lambda", "schedule_lambda_valid", "schedule_temperature_K", "schedule_temperature_valid")
+"""The operating point a gain-scheduled controller unit reads (its last four inputs) and the plant
+unit gives (outputs of the same names): lambda, its validity flag, the temperature amplitude (K),
+its flag (a flag is valid when non-zero; Real, as the firmware's ``unsigned int`` flags)."""
+
+
 class FmuError(ValueError):
     """Bad input for the FMU export (exit 2): the message names the field and the reason."""
 
@@ -75,4 +81,5 @@ def signal_names(design: dict) -> dict:
         "V": [f"V_{p}" for p in patches], "Q": [f"Q_{p}" for p in patches], "I": [f"I_{p}" for p in patches],
         "I_command": [f"I_command_{p}" for p in shunts],
         "shunt_V": [f"V_{p}" for p in shunts],
+        "schedule": list(SCHEDULE_INPUTS),
     }

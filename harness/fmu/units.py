@@ -38,7 +38,15 @@ from pathlib import Path
 import jinja2
 from flutterquell.harness.build import read_manifest
 from flutterquell.harness.consistency import check_firmware
-from flutterquell.harness.fmu.spec import BASE_UNITS, FmuBlocked, FmuError, UnitSpec, Variable, signal_names
+from flutterquell.harness.fmu.spec import (
+    BASE_UNITS,
+    SCHEDULE_INPUTS,
+    FmuBlocked,
+    FmuError,
+    UnitSpec,
+    Variable,
+    signal_names,
+)
 
 KINDS = ("controller", "shunt", "plant")
 FMI_VERSIONS = ("2", "3")
@@ -92,7 +100,7 @@ def controller_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
         v.append(Variable(s["name"], len(v), "input", "Real", s["unit"], f"{s['kind']} reading{where}",
                           f"y[{k}]", variability="continuous", start=0.0,
                           frac_bits=_fixed_bits(man, "controller", "y", k), valid_range=_range(man, "sensor_range", k)))
-    sched_call = _schedule_inputs(design, man, v)
+    sched = _schedule_inputs(design, man, v)
     for k, (nu, nv, p) in enumerate(zip(names["u"], names["V_command"], design["patches"])):
         v.append(Variable(nu, len(v), "output", "Real", None, f"normalised command V / V_max of patch {p['name']}",
                           f"u[{k}]", initial="calculated", frac_bits=_fixed_bits(man, "controller", "u", k)))
@@ -100,7 +108,7 @@ def controller_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
                           f"(V_max = {p['V_max']:g} V)", f"volts[{k}]", initial="calculated",
                           frac_bits=_fixed_bits(man, "controller", "volts", k)))
     v += _fault_variables(len(v), man, "sensor", len(sensors))
-    if sched_call:
+    if sched["schedule_call"]:
         v.append(Variable("schedule_status", len(v), "output", "Integer", None,
                           "scheduling status (firmware out.schedule): 1 lambda clipped to the grid, 2 temperature "
                           "clipped, 4 an input invalid (the robust gain set in use); 0 inside the grid",
@@ -110,39 +118,46 @@ def controller_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
                     "(discrete LQR on the Kalman current estimate)", float(man["sample_period_s"]), v,
                     _pick(man, "controller", ".h"), src,
                     {"step": f"{P}_step", "init": f"{P}_init", "state_t": f"{P}_state",
-                     "inputs_t": f"{P}_inputs", "outputs_t": f"{P}_outputs", "schedule_call": sched_call},
+                     "inputs_t": f"{P}_inputs", "outputs_t": f"{P}_outputs", **sched},
                     _law_files(man, fw_dir, src))
 
 
-SCHEDULE_INPUTS = ("lambda", "lambda_valid", "temperature_K", "temperature_valid")
-"""The controller unit's scheduling inputs (a gain-scheduled firmware), after the sensors."""
+def _schedule_inputs(design: dict, man: dict, v: list) -> dict:
+    """Append the scheduling inputs of a gain-scheduled firmware to ``v`` (:data:`SCHEDULE_INPUTS`,
+    Real: lambda, its flag, the temperature amplitude in K, its flag; a flag is valid when
+    non-zero and the value finite) and return the C of their hand-over to the firmware (empty
+    strings for a fixed-gain firmware): ``schedule_call`` (a changed input, into the sample's
+    state copy: the tables load in that sample's update), ``schedule_start`` (leaving
+    initialization: set, then the firmware's reset loads the tables, so the first sample runs on
+    them) and ``schedule_vr0`` (the first scheduling input's value reference).
 
-
-def _schedule_inputs(design: dict, man: dict, v: list) -> str:
-    """Append the scheduling inputs of a gain-scheduled firmware to ``v`` (Real: lambda, its flag,
-    the temperature amplitude in K, its flag; a flag is valid when non-zero) and return the C call
-    that hands them to the firmware before each sample (empty for a fixed-gain firmware). The
-    start values are the design's operating point, valid: a master that leaves them unconnected
-    runs the design point's tables."""
+    The flags start at 0: a master that leaves the inputs unconnected runs the firmware's most
+    robust gain set, as the firmware without a ``set_schedule`` call, and reads
+    ``schedule_status`` 4 (input invalid); the values start at the design's operating point."""
     sch = man.get("schedule")
     if sch is None:
-        return ""
+        return {"schedule_call": "", "schedule_start": "", "schedule_vr0": len(v)}
     P = man["prefix"]
     lam0 = float(design["model"].get("lambda", sch["lambda"]["lo"]))
     T0 = float((design["model"].get("thermal") or {}).get("amplitude_K", 0.0))
-    rng = (f"grid {sch['lambda']['lo']:g} .. {sch['lambda']['hi']:g}, clipped outside",
-           f"grid {sch['temperature_K']['lo']:g} .. {sch['temperature_K']['hi']:g} K, clipped outside")
+    lo_l, hi_l = float(sch["lambda"]["lo"]), float(sch["lambda"]["hi"])
+    lo_t, hi_t = float(sch["temperature_K"]["lo"]), float(sch["temperature_K"]["hi"])
     base = len(v)
-    v.append(Variable("lambda", base, "input", "Real", None, "scheduling input: non-dimensional dynamic pressure "
-                      f"lambda = 2 q a^3 / (beta D110) ({rng[0]})", "sched:lambda", variability="continuous",
-                      start=lam0))
-    v.append(Variable("lambda_valid", base + 1, "input", "Real", None, "validity of lambda: non-zero = valid (0: the "
-                      "robust gain set)", "sched:lambda_valid", variability="discrete", start=1.0))
-    v.append(Variable("temperature_K", base + 2, "input", "Real", "K", "scheduling input: temperature amplitude of "
-                      f"the panel's {sch['distribution']} field ({rng[1]})", "sched:temperature",
+    n_lam, n_flag, n_t, n_tflag = SCHEDULE_INPUTS
+    v.append(Variable(n_lam, base, "input", "Real", None, "scheduling input: non-dimensional dynamic pressure "
+                      f"lambda = 2 q a^3 / (beta D110); grid {lo_l:g} .. {hi_l:g}, clipped to it outside "
+                      "(schedule_status bit 1); read when its flag is valid", "sched:lambda",
+                      variability="continuous", start=lam0))
+    v.append(Variable(n_flag, base + 1, "input", "Real", None, f"validity of {n_lam}: non-zero = valid; 0 (the "
+                      "start value) or a non-finite value: the robust gain set (schedule_status bit 4)",
+                      "sched:lambda_valid", variability="discrete", start=0.0))
+    v.append(Variable(n_t, base + 2, "input", "Real", "K", "scheduling input: temperature amplitude of "
+                      f"the panel's {sch['distribution']} field; grid {lo_t:g} .. {hi_t:g} K, clipped to it "
+                      "outside (schedule_status bit 2); read when its flag is valid", "sched:temperature",
                       variability="continuous", start=T0))
-    v.append(Variable("temperature_valid", base + 3, "input", "Real", None, "validity of temperature_K: non-zero = "
-                      "valid", "sched:temperature_valid", variability="discrete", start=1.0))
+    v.append(Variable(n_tflag, base + 3, "input", "Real", None, f"validity of {n_t}: non-zero = valid; 0 (the "
+                      "start value) or a non-finite value: the robust gain set (schedule_status bit 4)",
+                      "sched:temperature_valid", variability="discrete", start=0.0))
     i = [f"u->in_real[{base + k}]" for k in range(4)]
     if man["numeric_type"] == "fixed":
         fb = sch["input_frac_bits"]
@@ -150,7 +165,9 @@ def _schedule_inputs(design: dict, man: dict, v: list) -> str:
     else:
         lam, tk = f"({P}_real){i[0]}", f"({P}_real){i[2]}"
     ok = lambda x, f: f"((isfinite({x}) && ({f} != 0.0)) ? 1u : 0u)"          # noqa: E731
-    return f"{P}_set_schedule(&u->next, {lam}, {ok(i[0], i[1])}, {tk}, {ok(i[2], i[3])});"
+    call = lambda s: f"{P}_set_schedule({s}, {lam}, {ok(i[0], i[1])}, {tk}, {ok(i[2], i[3])});"  # noqa: E731
+    return {"schedule_call": call("&u->next"), "schedule_start": f"{call('&u->state')} {P}_reset(&u->state);",
+            "schedule_vr0": base}
 
 
 def shunt_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
@@ -176,7 +193,8 @@ def shunt_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
                     "I = -V / (R + s L)", period, v,
                     _pick(man, "shunt", ".h"), src,
                     {"step": f"{P}_shunt_step", "init": f"{P}_shunt_init", "state_t": f"{P}_shunt_state",
-                     "inputs_t": f"{P}_shunt_inputs", "outputs_t": f"{P}_shunt_outputs", "schedule_call": ""},
+                     "inputs_t": f"{P}_shunt_inputs", "outputs_t": f"{P}_shunt_outputs", "schedule_call": "",
+                     "schedule_start": "", "schedule_vr0": len(v)},
                     _law_files(man, fw_dir, src))
 
 
