@@ -120,7 +120,70 @@ def test_controller_unit_reproduces_sil_active(units, plant_single):
         got = loop.run_active(dp.setup, dp.sensors, unit, dp.Ts, dp.t_on, dp.t_end)
         assert unit.messages == []
     assert sil._complete(got.metrics) == sil._complete(ref.metrics) is True
+    assert got.schedule_status == ref.schedule_status == 0      # the scenario's point, inside the grid
     _same(ref, got)
+
+
+# The operating points of a scheduled run (lambda, T [K], lambda valid, T valid) and their samples;
+# paper-single's grid: lambda 145 .. 580, T 0 .. 28.8 K. The status each point gives by the
+# firmware contract (design.scheduled_law STATUS_*): inside 0, lambda beyond the grid 1 (clipped),
+# a NaN value or a cleared flag 4 (the robust set).
+SCHEDULE_RUN = [((290.0, 0.0, True, True), 8, 0), ((500.0, 10.0, True, True), 8, 0),
+                ((700.0, 10.0, True, True), 6, 1), ((np.nan, 10.0, True, True), 6, 4),
+                ((290.0, 0.0, False, True), 6, 4), ((200.0, 5.0, True, True), 6, 0)]
+
+
+def _scheduled_samples(law, status, y):
+    """(u_p1, status) per sample of ``law`` (the cffi controller or a controller unit) over
+    SCHEDULE_RUN: the first point set before the reset, each next one before its first sample;
+    ``status(law)``: the scheduling status of the sample just run."""
+    u, st, k = [], [], 0
+    for j, (point, n, _) in enumerate(SCHEDULE_RUN):
+        law.set_operating_point(*point)
+        if j == 0:
+            law.reset()
+        for _ in range(n):
+            u.append(float(law.step(y[k])[0])); st.append(status(law)); k += 1
+    return np.array(u), st
+
+
+def _expected_status():
+    """The status per sample by the contract: the first sample runs on the point set before the
+    reset; a changed point loads its tables in that sample's update, so each segment's first
+    sample still reports the previous point's status."""
+    st = []
+    for j, (_, n, s) in enumerate(SCHEDULE_RUN):
+        st += [SCHEDULE_RUN[j - 1][2] if j else s] + [s] * (n - 1)
+    return st
+
+
+def test_scheduling_inputs_follow_the_firmware_set_schedule(units):
+    """The scheduled controller unit's scheduling inputs are the firmware's set_schedule: set
+    before the initialisation they rule the first sample (as set_operating_point + reset); a
+    changed value rules from the next output; NaN or a cleared flag: the robust set (status 4);
+    lambda beyond the grid: clipped (1). Commands to REL and schedule_status exactly (integers)
+    against the cffi build of the same C, statuses as the contract says, and the scheduled
+    commands are not the robust set's (no silent fallback)."""
+    d, paths, _ = units
+    fw = build.build(d / "firmware").controller()
+    y = 1e-4 * np.sin(np.outer(np.arange(1, 41), [1.0, 0.7]))
+    want, want_st = _scheduled_samples(fw, lambda f: int(f.outputs.schedule), y)
+    with cosim.CosimUnit(paths["controller"], ["u_p1"]) as unit:
+        assert unit.scheduled and unit.input_names == SENSORS
+        assert unit.schedule_names == list(fmu.SCHEDULE_INPUTS)
+        got, got_st = _scheduled_samples(unit, lambda u: u.integer("schedule_status"), y)
+        assert unit.messages == []
+    fw.reset()                      # the firmware without set_schedule since init: the robust set
+    fw2 = build.build(d / "firmware").controller()
+    robust = [float(fw2.step(yk)[0]) for yk in y[:8]]
+    with cosim.CosimUnit(paths["controller"], ["u_p1"]) as unit:     # unconnected: flags start 0
+        unit.reset()
+        assert [float(unit.step(yk)[0]) for yk in y[:8]] == pytest.approx(robust, rel=REL, abs=1e-300)
+        assert unit.integer("schedule_status") == 4
+    assert got == pytest.approx(want, rel=REL, abs=1e-300)
+    assert got_st == want_st == _expected_status()
+    # the design point's tables are not the robust set's: the commands differ well above REL
+    assert np.max(np.abs(want[:8] - robust)) > 1e-3 * np.max(np.abs(robust))
 
 
 @pytest.mark.slow
@@ -283,6 +346,14 @@ def test_fmi3_units_valid_and_equal_to_the_fmi2_units(units, tmp_path, capsys):
             with pytest.raises(FMICallException):
                 u3.slave.doStep(0.0, 0.5 * u3.step_size)
             assert u3.messages[-1][0] == 3 and "not the firmware period" in u3.messages[-1][1]
+            if kind == "controller":                   # the scheduling inputs: the same samples, bit for bit
+                st = lambda u: u.integer("schedule_status")     # noqa: E731
+                u2.messages.clear(); u3s.messages.clear()
+                y40 = 1e-4 * np.sin(np.outer(np.arange(1, 41), [1.0, 0.7]))
+                want, want_st = _scheduled_samples(u2, st, y40)
+                got, got_st = _scheduled_samples(u3s, st, y40)
+                # exact: the same C, the same compiler and flags in both units
+                assert np.array_equal(got, want) and got_st == want_st == _expected_status()
 
 
 @pytest.mark.slow
@@ -456,3 +527,26 @@ def _fixed_shunt_check(d: Path, shunt_path: Path) -> None:
             assert got[0] == sh.step([v])[0], k
             assert invalid == int(sh.outputs.invalid) == (1 if not np.isfinite(v) or abs(v) > v_range else 0), k
             assert fault == sh.fault_word
+
+
+def test_fixed_gain_controller_unit_has_no_scheduling_inputs(tmp_path):
+    """The single-point law (design.json without ``schedule``, as ``[envelope] schedule =
+    "none"`` designs it): the controller unit's inputs are the sensors only, it has no
+    ``schedule_status``, an operating point given to it changes nothing, and it gives the cffi
+    build's commands (the single-point firmware has no set_schedule)."""
+    design = json.loads((SINGLE / "design.json").read_text())
+    design.pop("schedule")
+    d = fresh_design(tmp_path / "single-point", design=design)
+    (path,), _ = fmu.build_units(d, ["controller"])
+    var = {v.get("name"): v for v in model_description(path).iter("ScalarVariable")}
+    assert [n for n, v in var.items() if v.get("causality") == "input"] == SENSORS
+    assert "schedule_status" not in var and not set(fmu.SCHEDULE_INPUTS) & set(var)
+    fw = build.build(d / "firmware").controller()
+    assert not fw.scheduled
+    y = 1e-4 * np.sin(np.outer(np.arange(1, 21), [1.0, 0.7]))
+    with cosim.CosimUnit(path, ["u_p1"]) as unit:
+        assert not unit.scheduled and unit.schedule_status == 0
+        unit.set_operating_point(700.0, 10.0)
+        unit.reset(); fw.reset()
+        for yk in y:
+            assert unit.step(yk)[0] == pytest.approx(float(fw.step(yk)[0]), rel=REL, abs=1e-300)

@@ -64,6 +64,23 @@ def test_plant_unit_valid_and_coupled_by_name(built):
     assert start["t_switch_s"] == dp.t_on and start["drive"] == 1
 
 
+def test_plant_operating_point_schedules_the_controller_by_name(built):
+    """The plant unit outputs its operating point (its lambda and dT parameters, flagged valid)
+    under the controller's scheduling-input names, and active_cosim couples them: a plant run at
+    lambda beyond the grid's 580 makes the controller clip (status 1), one inside the grid
+    (lambda 400) gives status 0 -- the operating point reaches the firmware, none is assumed."""
+    _d, paths, design, dp = built
+    names = fmu.signal_names(design)
+    for lam, status in ((700.0, 1), (400.0, 0)):
+        with cosim.CosimUnit(paths["controller"], names["u"] + names["V_command"]) as c, \
+                cosim.CosimUnit(paths["plant"], parameters={"lambda": lam}) as p:
+            p.reset()
+            # exact: the plant's own parameters, copied to its outputs
+            assert list(p.get(names["schedule"])) == [lam, 1.0, dp.setup.dT, 1.0]
+            cosim.active_cosim(c, p, names, 0.01, 0.02)
+            assert c.schedule_status == status and c.messages == [] and p.messages == []
+
+
 def test_plant_unit_steps_multiples_and_refuses_the_rest(built):
     """Communication step 3 dt_s accepted (= three internal steps, same state as 3 x dt_s);
     1.5 dt_s refused with fmi2Error and a logged message; dT is fixed at the design point."""
