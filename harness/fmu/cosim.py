@@ -208,8 +208,10 @@ def active_cosim(controller: CosimUnit, plant: CosimUnit, names: dict, t_on: flo
     Per firmware period: sensor outputs of the plant -> controller inputs (same names), the
     controller's ``V_command_*`` -> the plant's inputs (same names), both advanced by one
     period. A scheduled controller's scheduling inputs are the plant's operating-point outputs
-    (``names["schedule"]``, same names): set in the controller's initialisation (from the plant
-    initialised first) and at every communication step. Returns a :class:`harness.loop.LoopResult`.
+    (``names["schedule"]``, same names), set in the controller's initialisation from the plant
+    initialised first: they are the plant's fixed parameters, constant over the run (a master
+    that also couples them every step sets unchanged values, which reload nothing). Returns a
+    :class:`harness.loop.LoopResult`.
     """
     from flutterquell.design.suppression import suppression_metrics
     from flutterquell.harness.loop import LoopResult
@@ -225,8 +227,6 @@ def active_cosim(controller: CosimUnit, plant: CosimUnit, names: dict, t_on: flo
     u = np.zeros(len(names["u"]))
     for k in range(n):
         if k >= k_on:
-            if sched:
-                controller.set(sched, plant.get(sched))
             out = controller.step(plant.get(names["sensors"]))
             u = out[:len(names["u"])]
             plant.set(names["V_command"], out[len(names["u"]):])
