@@ -433,6 +433,7 @@ def test_fault_and_invalid_variables_follow_the_firmware_api(units):
             assert var[name].get("causality") == "output" and var[name].find("Integer") is not None
         desc = var["fault"].get("description")
         assert all(b in desc for b in ("0x1000", "0x2000", "0x4000", str(man["fault_after"])))
+        assert ("0x8000" in desc) == (kind == "controller")     # the scheduled law's status bit
     fw = build.build(d / "firmware").controller()
     after = man["fault_after"]
     with cosim.CosimUnit(paths["controller"], ["u_p1"]) as unit:

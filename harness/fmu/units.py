@@ -18,7 +18,10 @@ Coupling by name (:func:`signal_names`): the controller's inputs are the sensor 
 outputs ``u_<patch>`` (V / V_max) and ``V_command_<patch>`` (volts); the shunt's inputs are
 ``V_<patch>`` (the patch voltage, volts) and its outputs ``I_command_<patch>`` (amperes); the
 plant unit (:mod:`harness.fmu.plant`) has the ``V_command_`` / ``I_command_<patch>`` inputs and
-the sensor and ``V_`` / ``Q_`` / ``I_<patch>`` outputs. Every unit exists in FMI 2.0 and FMI 3.0
+the sensor and ``V_`` / ``Q_`` / ``I_<patch>`` outputs. A gain-scheduled firmware's controller
+also has the scheduling inputs :data:`SCHEDULE_INPUTS` (and the output ``schedule_status``),
+which the plant unit gives as outputs (its operating point; docs/reference/fmu-units.md,
+"Scheduling inputs"). Every unit exists in FMI 2.0 and FMI 3.0
 (``--fmi 3``, the plant included); FMI 3.0 specifics: :mod:`harness.fmu.fmi3`. The zip entries
 carry a fixed time stamp (:data:`ZIP_STAMP`): the same design gives the same ``.fmu`` bytes.
 """
@@ -107,7 +110,7 @@ def controller_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
         v.append(Variable(nv, len(v), "output", "Real", "V", f"voltage command of patch {p['name']} "
                           f"(V_max = {p['V_max']:g} V)", f"volts[{k}]", initial="calculated",
                           frac_bits=_fixed_bits(man, "controller", "volts", k)))
-    v += _fault_variables(len(v), man, "sensor", len(sensors))
+    v += _fault_variables(len(v), man, "sensor", len(sensors), scheduled=bool(sched["schedule_call"]))
     if sched["schedule_call"]:
         v.append(Variable("schedule_status", len(v), "output", "Integer", None,
                           "scheduling status (firmware out.schedule): 1 lambda clipped to the grid, 2 temperature "
@@ -198,13 +201,17 @@ def shunt_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
                     _law_files(man, fw_dir, src))
 
 
-def _fault_variables(vr0: int, man: dict, what: str, n: int) -> list[Variable]:
-    """``fault`` (the firmware's out.fault word, 16 bits) and ``invalid`` (out.invalid, bit i per input)."""
+def _fault_variables(vr0: int, man: dict, what: str, n: int, scheduled: bool = False) -> list[Variable]:
+    """``fault`` (the firmware's out.fault word, 16 bits) and ``invalid`` (out.invalid, bit i per
+    input); ``scheduled``: the word's scheduling status bit (manifest ``schedule.fault_word_bit``)
+    is described too."""
     after = man.get("fault_after")
+    sched = (f"; {int(man['schedule']['fault_word_bit']):#06x} a scheduling input clipped to the grid or "
+             "invalid (status only, schedule_status says which)") if scheduled else ""
     word = (f"fault status word of this sample (firmware out.fault, 0 = nominal): bit i (i < {n}) "
             f"{what} i invalid for {after} or more consecutive samples; 0x1000 non-finite command or "
             "state (law reset); 0x2000 internal signal saturated (fixed point); 0x4000 an output at its "
-            "limit (status only, the law runs on); cleared by a reset")
+            f"limit (status only, the law runs on){sched}; cleared by a reset")
     return [Variable("fault", vr0, "output", "Integer", None, word, "fault", initial="calculated"),
             Variable("invalid", vr0 + 1, "output", "Integer", None,
                      f"invalid mask of this sample (firmware out.invalid): bit i set when {what} i was "
