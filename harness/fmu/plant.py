@@ -215,11 +215,11 @@ def plant_spec(design: dict, man: dict) -> UnitSpec:
         sizes += [ref.integrator.C.size, (ref._m * ref._N)]
     arrays = [_model_c(tag, ref, aero if tunable else None) for tag, ref, aero in arrays]
     P = man["prefix"]
+    variables += _operating_point(len(variables), names)      # the outputs stay contiguous
     drive = Variable("drive", len(variables), "parameter", "Integer", None,
                      "1: patches driven by V_command_* (active); 2: short-circuited until t_switch_s, then "
                      "driven by I_command_* (synthetic shunts)", "", variability="fixed", start=1)
     variables.append(drive)
-    variables += _operating_point(len(variables), names)
     ctx = {"model_arrays": "\n".join(arrays), "real_parameters": par_vars,
            "built_at": ("dT",) if tunable else BUILT_AT, "scaled_size": max(sizes),
            "n_patches": rom.n_patches, "n_in": 2 * rom.n_patches, "n_modes": rom.n,
