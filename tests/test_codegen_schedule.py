@@ -281,8 +281,9 @@ def test_fixed_point_follows_a_moving_operating_point_bit_for_bit(sched_dir, sch
 @pytest.mark.parametrize("ntype, fmi", [("double", "2"), pytest.param("double", "3", marks=pytest.mark.slow),
                                         pytest.param("fixed", "2", marks=pytest.mark.slow)])
 def test_fmu_controller_takes_the_scheduling_inputs(sched_dir, tmp_path, ntype, fmi):
-    """The controller unit has the inputs lambda, lambda_valid, temperature_K, temperature_valid
-    (after the sensors) and the output schedule_status: inside the grid 0, lambda beyond it 1,
+    """The controller unit has the inputs schedule_lambda, schedule_lambda_valid,
+    schedule_temperature_K, schedule_temperature_valid (after the sensors; fmu.SCHEDULE_INPUTS)
+    and the output schedule_status: inside the grid 0, lambda beyond it 1,
     a cleared flag 4 (the robust set), T below it 2 -- the firmware's bits, through FMPy. The
     output held over a step is that sample's, whose tables are the previous point's (the inputs
     load in the sample's update): one step of latency, the robust set (4) after init."""
