@@ -357,7 +357,8 @@ def test_both_engines_give_the_scheduled_firmware_the_operating_point(tiny_sched
 
 @pytest.fixture(scope="module")
 def single_scheduled(tmp_path_factory):
-    """paper-single scheduled on a 3 x 3 grid over its default envelope (about 15 min to design)."""
+    """paper-single scheduled over its default envelope (T 0..1.6 x buckling) on the auto grid: 5 x 3,
+    refined from 3 x 3 for the static command of the interpolated y_offset (about 5 min to design)."""
     import json
 
     from flutterquell.design import design_file
@@ -365,14 +366,15 @@ def single_scheduled(tmp_path_factory):
     from flutterquell.design.designer import design_case
     src = (Path(__file__).resolve().parent.parent / "design" / "cases" / "paper-single.toml").read_text()
     p = tmp_path_factory.mktemp("single") / "paper-single-sched.toml"
-    p.write_text(src + '\n[envelope]\ngrid = [3, 3]\nschedule = "scheduled"\n')
+    p.write_text(src + '\n[envelope]\ngrid = "auto"\nschedule = "scheduled"\n')
     d, _ = design_case(load_case(str(p)), verify=False)
     return json.loads(design_file.dumps(d))
 
 
 @pytest.mark.slow
 def test_paper_single_scheduled_firmware_passes_both_ramps(single_scheduled, tmp_path):
-    """paper-single, 3 x 3 grid, the float firmware (the M4F's type) in the SIL ramps: both hold."""
+    """paper-single, the default box and auto grid (5 x 3), the float firmware (the M4F's type) in
+    the SIL ramps: both hold (on 3 x 3 ramp-temperature does not: docs/explanation/robust-scheduling.md)."""
     from flutterquell.codegen.generate import generate
     from flutterquell.design import design_file
     from flutterquell.harness import build, sil
@@ -380,4 +382,5 @@ def test_paper_single_scheduled_firmware_passes_both_ramps(single_scheduled, tmp
     fw = build.build(generate(tmp_path, "float"), cache_dir=tmp_path / "cache")
     scen = sil.ramp_scenarios(single_scheduled, fw.controller())
     assert [s.name for s in scen] == ["ramp-lambda", "ramp-temperature"]
+    assert (single_scheduled["schedule"]["lambda"]["n"], single_scheduled["schedule"]["temperature"]["n"]) == (5, 3)
     assert all(s.passed for s in scen), [s.to_json() for s in scen]
