@@ -672,10 +672,13 @@ def _misra_rule_texts(path: Path) -> Path:
 # row-scaled tables and their shift tables (RY, RYP, R_SHIFT, UP, NKM, U_SHIFT, ZX, M, Z_SHIFT,
 # YC, YD, YP_SHIFT, NK, K_SHIFT, VQ, V_SHIFT, AB, AB_SHIFT, y_offset, y_range, u_max, shunt q,
 # shift, i_max, v_range).
-MISRA_CEILING_FIXED = {"misra-c2012-2.5": 22, "misra-c2012-8.9": 29}   # 2.5: + the 4 fault-word macros
-# 8.9 + 4 since the committed paper-dual is gain-scheduled (the default, issue 26): the scheduling
-# axis tables sched_lo, sched_hi, sched_inv, sched_shift, each used by the one function that
-# computes the cell
+MISRA_CEILING_FIXED = {"misra-c2012-2.5": 28, "misra-c2012-8.9": 25}   # 2.5: + the 4 fault-word macros
+# Since the committed paper-dual is gain-scheduled (the default, issue 26): 8.9 is the 25 above
+# (the grid axes sched_lo/hi/inv/shift and fq_rows_q's full_scale limit are block-scope statics of
+# the one function that uses each; the 7 grid tables G_* replace the 7 fixed-gain tables they are
+# blended into); 2.5 + 6: the scheduling inputs' API for the caller (SCHED_LAMBDA_MIN/MAX,
+# SCHED_T_MIN_K/MAX_K: the grid's range; SCHED_LAMBDA_FRAC, SCHED_T_FRAC: the inputs' Q formats),
+# which the firmware itself has no use for
 
 
 @pytest.mark.skipif(shutil.which("cppcheck") is None, reason="cppcheck is not installed")
