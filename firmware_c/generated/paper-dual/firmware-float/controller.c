@@ -3102,9 +3102,6 @@ FQ_PAPER_DUAL_F_DATA_SECTION static const fq_paper_dual_f_real fq_paper_dual_f_G
   { -9.23036350e-05f, 4.07320076e-05f }
 };
 
-FQ_PAPER_DUAL_F_DATA_SECTION static const fq_paper_dual_f_real fq_paper_dual_f_sched_lo[2] = { 2.00000000e+02f, 0.00000000e+00f };
-FQ_PAPER_DUAL_F_DATA_SECTION static const fq_paper_dual_f_real fq_paper_dual_f_sched_hi[2] = { 8.00000000e+02f, 2.99355087e+01f };
-FQ_PAPER_DUAL_F_DATA_SECTION static const fq_paper_dual_f_real fq_paper_dual_f_sched_scale[2] = { 3.33333341e-03f, 6.68102875e-02f }; /* (n - 1) / (hi - lo) */
 
 /* u_max: command limit, |u| <= u_max (design.json active.u_max). */
 static const fq_paper_dual_f_real fq_paper_dual_f_u_max = 1.00000000e+00f;
@@ -3125,6 +3122,10 @@ static void fq_paper_dual_f_blend(fq_paper_dual_f_real *dst, const fq_paper_dual
 static fq_paper_dual_f_real fq_paper_dual_f_cell(uint32_t a, fq_paper_dual_f_real x, uint32_t n, uint32_t *cell,
                                  unsigned int *clipped)
 {
+    /* the grid axes (block scope: used here only) */
+    FQ_PAPER_DUAL_F_DATA_SECTION static const fq_paper_dual_f_real fq_paper_dual_f_sched_lo[2] = { 2.00000000e+02f, 0.00000000e+00f };
+    FQ_PAPER_DUAL_F_DATA_SECTION static const fq_paper_dual_f_real fq_paper_dual_f_sched_hi[2] = { 8.00000000e+02f, 2.99355087e+01f };
+    FQ_PAPER_DUAL_F_DATA_SECTION static const fq_paper_dual_f_real fq_paper_dual_f_sched_scale[2] = { 3.33333341e-03f, 6.68102875e-02f }; /* (n - 1) / (hi - lo) */
     fq_paper_dual_f_real xc = x;
     fq_paper_dual_f_real sc;
     fq_paper_dual_f_real f;

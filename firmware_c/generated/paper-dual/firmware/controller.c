@@ -3102,9 +3102,6 @@ FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_G
   { -9.2303632741405373e-05, 4.0732008112656660e-05 }
 };
 
-FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_sched_lo[2] = { 2.0000000000000000e+02, 0.0000000000000000e+00 };
-FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_sched_hi[2] = { 8.0000000000000000e+02, 2.9935509293182676e+01 };
-FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_sched_scale[2] = { 3.3333333333333335e-03, 6.6810288090053224e-02 }; /* (n - 1) / (hi - lo) */
 
 /* u_max: command limit, |u| <= u_max (design.json active.u_max). */
 static const fq_paper_dual_d_real fq_paper_dual_d_u_max = 1.0000000000000000e+00;
@@ -3125,6 +3122,10 @@ static void fq_paper_dual_d_blend(fq_paper_dual_d_real *dst, const fq_paper_dual
 static fq_paper_dual_d_real fq_paper_dual_d_cell(uint32_t a, fq_paper_dual_d_real x, uint32_t n, uint32_t *cell,
                                  unsigned int *clipped)
 {
+    /* the grid axes (block scope: used here only) */
+    FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_sched_lo[2] = { 2.0000000000000000e+02, 0.0000000000000000e+00 };
+    FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_sched_hi[2] = { 8.0000000000000000e+02, 2.9935509293182676e+01 };
+    FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_sched_scale[2] = { 3.3333333333333335e-03, 6.6810288090053224e-02 }; /* (n - 1) / (hi - lo) */
     fq_paper_dual_d_real xc = x;
     fq_paper_dual_d_real sc;
     fq_paper_dual_d_real f;

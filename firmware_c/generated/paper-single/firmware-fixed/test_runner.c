@@ -139,17 +139,19 @@ static void run_schedule(tally *t, fq_paper_single_q_state *s)
     memset(&out, 0, sizeof out);
     for (k = 0u; k < TV_SCHED_CASES; k++) {
         const tv_sched_case *c = &tv_sched[k];
+        const uint_least16_t status = FQ_TV_U16(c->status);
         fq_paper_single_q_reset(s);
-        fq_paper_single_q_set_schedule(s, c->lambda, c->lambda_valid, c->temperature, c->temperature_valid);
+        fq_paper_single_q_set_schedule(s, FQ_TV_I32(c->lambda), FQ_TV_U16(c->lambda_valid), FQ_TV_I32(c->temperature),
+                               FQ_TV_U16(c->temperature_valid));
         fq_paper_single_q_update(s, &in, &out);
-        exact(t, "schedule status bits", k, 0u, (int32_t)s->sched_status, (int32_t)c->status);
+        exact(t, "schedule status bits", k, 0u, (int32_t)s->sched_status, (int32_t)status);
         for (j = 0u; j < (FQ_PAPER_SINGLE_Q_NU * FQ_PAPER_SINGLE_Q_NX); j++) {
-            exact(t, "schedule NK", k, j, s->NK[j], c->NK[j]);
+            exact(t, "schedule NK", k, j, s->NK[j], FQ_TV_I32(c->NK[j]));
         }
         fq_paper_single_q_output(s, &in, &out);
-        exact(t, "out.schedule", k, 0u, (int32_t)out.schedule, (int32_t)c->status);
+        exact(t, "out.schedule", k, 0u, (int32_t)out.schedule, (int32_t)status);
         exact(t, "fault-word schedule bit", k, 0u, ((out.fault & FQ_PAPER_SINGLE_Q_STATUS_SCHEDULE) != 0u) ? 1 : 0,
-              (c->status != 0u) ? 1 : 0);
+              (status != 0u) ? 1 : 0);
     }
     printf("schedule: %u cases\n", (unsigned)TV_SCHED_CASES);
 }

@@ -2106,13 +2106,14 @@ static const int32_t tv_volts_ref[TV_STEPS][FQ_PAPER_SINGLE_Q_NU] FQ_TV_STORAGE 
 #define TV_SCHED_CASES (11u)
 
 /* schedule cases: set_schedule(lambda, valid, T, valid) then an update; the expected status
-   (out.schedule) and NK = -K of the loaded tables, bit for bit (codegen/scheduled.py) */
+   (out.schedule) and NK = -K of the loaded tables, bit for bit (codegen/scheduled.py); every
+   field is read through FQ_TV_I32 / FQ_TV_U16 (the table may live in flash, FQ_TV_STORAGE) */
 typedef struct {
     int32_t lambda;
-    unsigned int lambda_valid;
+    uint_least16_t lambda_valid;
     int32_t temperature;
-    unsigned int temperature_valid;
-    unsigned int status;
+    uint_least16_t temperature_valid;
+    uint_least16_t status;
     int32_t NK[FQ_PAPER_SINGLE_Q_NU * FQ_PAPER_SINGLE_Q_NX];
 } tv_sched_case;
 

@@ -5559,9 +5559,6 @@ FQ_PAPER_SINGLE_F_DATA_SECTION static const fq_paper_single_f_real fq_paper_sing
   { -5.71084129e-05f, 3.96661744e-05f }
 };
 
-FQ_PAPER_SINGLE_F_DATA_SECTION static const fq_paper_single_f_real fq_paper_single_f_sched_lo[2] = { 1.45000000e+02f, 0.00000000e+00f };
-FQ_PAPER_SINGLE_F_DATA_SECTION static const fq_paper_single_f_real fq_paper_single_f_sched_hi[2] = { 5.80000000e+02f, 2.87997437e+01f };
-FQ_PAPER_SINGLE_F_DATA_SECTION static const fq_paper_single_f_real fq_paper_single_f_sched_scale[2] = { 4.59770113e-03f, 6.94450662e-02f }; /* (n - 1) / (hi - lo) */
 
 /* u_max: command limit, |u| <= u_max (design.json active.u_max). */
 static const fq_paper_single_f_real fq_paper_single_f_u_max = 1.00000000e+00f;
@@ -5582,6 +5579,10 @@ static void fq_paper_single_f_blend(fq_paper_single_f_real *dst, const fq_paper_
 static fq_paper_single_f_real fq_paper_single_f_cell(uint32_t a, fq_paper_single_f_real x, uint32_t n, uint32_t *cell,
                                  unsigned int *clipped)
 {
+    /* the grid axes (block scope: used here only) */
+    FQ_PAPER_SINGLE_F_DATA_SECTION static const fq_paper_single_f_real fq_paper_single_f_sched_lo[2] = { 1.45000000e+02f, 0.00000000e+00f };
+    FQ_PAPER_SINGLE_F_DATA_SECTION static const fq_paper_single_f_real fq_paper_single_f_sched_hi[2] = { 5.80000000e+02f, 2.87997437e+01f };
+    FQ_PAPER_SINGLE_F_DATA_SECTION static const fq_paper_single_f_real fq_paper_single_f_sched_scale[2] = { 4.59770113e-03f, 6.94450662e-02f }; /* (n - 1) / (hi - lo) */
     fq_paper_single_f_real xc = x;
     fq_paper_single_f_real sc;
     fq_paper_single_f_real f;

@@ -5559,9 +5559,6 @@ FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_sing
   { -5.7108414429027543e-05, 3.9666173775053886e-05 }
 };
 
-FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_sched_lo[2] = { 1.4500000000000000e+02, 0.0000000000000000e+00 };
-FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_sched_hi[2] = { 5.8000000000000000e+02, 2.8799743176063622e+01 };
-FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_sched_scale[2] = { 4.5977011494252873e-03, 6.9445063720646766e-02 }; /* (n - 1) / (hi - lo) */
 
 /* u_max: command limit, |u| <= u_max (design.json active.u_max). */
 static const fq_paper_single_d_real fq_paper_single_d_u_max = 1.0000000000000000e+00;
@@ -5582,6 +5579,10 @@ static void fq_paper_single_d_blend(fq_paper_single_d_real *dst, const fq_paper_
 static fq_paper_single_d_real fq_paper_single_d_cell(uint32_t a, fq_paper_single_d_real x, uint32_t n, uint32_t *cell,
                                  unsigned int *clipped)
 {
+    /* the grid axes (block scope: used here only) */
+    FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_sched_lo[2] = { 1.4500000000000000e+02, 0.0000000000000000e+00 };
+    FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_sched_hi[2] = { 5.8000000000000000e+02, 2.8799743176063622e+01 };
+    FQ_PAPER_SINGLE_D_DATA_SECTION static const fq_paper_single_d_real fq_paper_single_d_sched_scale[2] = { 4.5977011494252873e-03, 6.9445063720646766e-02 }; /* (n - 1) / (hi - lo) */
     fq_paper_single_d_real xc = x;
     fq_paper_single_d_real sc;
     fq_paper_single_d_real f;

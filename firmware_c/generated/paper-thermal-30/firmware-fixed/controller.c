@@ -134,9 +134,6 @@ FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_u_
     1073741824, 1073741824
 };
 
-/* the limit of a state or reading row: full scale (fq_rows_q clamps every row to a limit) */
-FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_full_scale[1] = { INT32_MAX };
-
 /*
  * G_M: Kalman gain M (schedule.points[k].M), in the correction rows' scaling (Z_SHIFT);
  * one row scaling for every grid point (from the largest |entry| over the grid);
@@ -3208,10 +3205,6 @@ FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_G_
   }
 };
 
-FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_sched_lo[2] = { 262144000, 0 };
-FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_sched_hi[2] = { 1048576000, 754974720 };
-FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const uint32_t fq_paper_thermal_30_q_sched_inv[2] = { 2932031008u, 3054198967u }; /* ceil(2^shift (n - 1) / (hi - lo)) */
-FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const uint32_t fq_paper_thermal_30_q_sched_shift[2] = { 60u, 60u };
 
 /* dst[k] = round((w0 t0[k] + w1 t1[k] + w2 t2[k] + w3 t3[k]) / 2^30), k < n: one row of a working
    table; the Q30 weights sum to 2^30, so |sum| <= 2^30 max|t| < 2^61 and the result stays within
@@ -3232,6 +3225,11 @@ static void fq_paper_thermal_30_q_blend(fq_paper_thermal_30_q_q *dst, const fq_p
    cell coordinate is (x - lo) inv / 2^shift (one 32 x 32-bit product, no division) */
 static uint32_t fq_paper_thermal_30_q_cell(uint32_t a, int32_t x, uint32_t n, uint32_t *cell, unsigned int *clipped)
 {
+    /* the grid axes (block scope: used here only) */
+    FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_sched_lo[2] = { 262144000, 0 };
+    FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_sched_hi[2] = { 1048576000, 754974720 };
+    FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const uint32_t fq_paper_thermal_30_q_sched_inv[2] = { 2932031008u, 3054198967u }; /* ceil(2^shift (n - 1) / (hi - lo)) */
+    FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const uint32_t fq_paper_thermal_30_q_sched_shift[2] = { 60u, 60u };
     int32_t xc = x;
     int64_t dx;
     uint64_t prod;
@@ -3467,6 +3465,8 @@ FQ_PAPER_THERMAL_30_Q_RAMFUNC void fq_paper_thermal_30_q_output(fq_paper_thermal
 
 FQ_PAPER_THERMAL_30_Q_RAMFUNC void fq_paper_thermal_30_q_update(fq_paper_thermal_30_q_state *s, const fq_paper_thermal_30_q_inputs *in, fq_paper_thermal_30_q_outputs *out)
 {
+    /* the limit of a state or reading row: full scale (fq_rows_q clamps every row to a limit) */
+    FQ_PAPER_THERMAL_30_Q_DATA_SECTION static const int32_t fq_paper_thermal_30_q_full_scale[1] = { INT32_MAX };
     (void)in;
     if ((s->fault & FQ_PAPER_THERMAL_30_Q_FAULT_HALT) == 0u) {
         unsigned int clip = 0u;

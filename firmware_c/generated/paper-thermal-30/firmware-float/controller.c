@@ -3102,9 +3102,6 @@ FQ_PAPER_THERMAL_30_F_DATA_SECTION static const fq_paper_thermal_30_f_real fq_pa
   { -4.85622091e-04f, -1.78111048e-04f }
 };
 
-FQ_PAPER_THERMAL_30_F_DATA_SECTION static const fq_paper_thermal_30_f_real fq_paper_thermal_30_f_sched_lo[2] = { 1.25000000e+02f, 0.00000000e+00f };
-FQ_PAPER_THERMAL_30_F_DATA_SECTION static const fq_paper_thermal_30_f_real fq_paper_thermal_30_f_sched_hi[2] = { 5.00000000e+02f, 4.50000000e+01f };
-FQ_PAPER_THERMAL_30_F_DATA_SECTION static const fq_paper_thermal_30_f_real fq_paper_thermal_30_f_sched_scale[2] = { 5.33333328e-03f, 4.44444455e-02f }; /* (n - 1) / (hi - lo) */
 
 /* u_max: command limit, |u| <= u_max (design.json active.u_max). */
 static const fq_paper_thermal_30_f_real fq_paper_thermal_30_f_u_max = 1.00000000e+00f;
@@ -3125,6 +3122,10 @@ static void fq_paper_thermal_30_f_blend(fq_paper_thermal_30_f_real *dst, const f
 static fq_paper_thermal_30_f_real fq_paper_thermal_30_f_cell(uint32_t a, fq_paper_thermal_30_f_real x, uint32_t n, uint32_t *cell,
                                  unsigned int *clipped)
 {
+    /* the grid axes (block scope: used here only) */
+    FQ_PAPER_THERMAL_30_F_DATA_SECTION static const fq_paper_thermal_30_f_real fq_paper_thermal_30_f_sched_lo[2] = { 1.25000000e+02f, 0.00000000e+00f };
+    FQ_PAPER_THERMAL_30_F_DATA_SECTION static const fq_paper_thermal_30_f_real fq_paper_thermal_30_f_sched_hi[2] = { 5.00000000e+02f, 4.50000000e+01f };
+    FQ_PAPER_THERMAL_30_F_DATA_SECTION static const fq_paper_thermal_30_f_real fq_paper_thermal_30_f_sched_scale[2] = { 5.33333328e-03f, 4.44444455e-02f }; /* (n - 1) / (hi - lo) */
     fq_paper_thermal_30_f_real xc = x;
     fq_paper_thermal_30_f_real sc;
     fq_paper_thermal_30_f_real f;

@@ -3102,9 +3102,6 @@ FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_pa
   { -4.8562209461913198e-04, -1.7811105251030573e-04 }
 };
 
-FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_sched_lo[2] = { 1.2500000000000000e+02, 0.0000000000000000e+00 };
-FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_sched_hi[2] = { 5.0000000000000000e+02, 4.5000000000000000e+01 };
-FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_sched_scale[2] = { 5.3333333333333332e-03, 4.4444444444444446e-02 }; /* (n - 1) / (hi - lo) */
 
 /* u_max: command limit, |u| <= u_max (design.json active.u_max). */
 static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_u_max = 1.0000000000000000e+00;
@@ -3125,6 +3122,10 @@ static void fq_paper_thermal_30_d_blend(fq_paper_thermal_30_d_real *dst, const f
 static fq_paper_thermal_30_d_real fq_paper_thermal_30_d_cell(uint32_t a, fq_paper_thermal_30_d_real x, uint32_t n, uint32_t *cell,
                                  unsigned int *clipped)
 {
+    /* the grid axes (block scope: used here only) */
+    FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_sched_lo[2] = { 1.2500000000000000e+02, 0.0000000000000000e+00 };
+    FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_sched_hi[2] = { 5.0000000000000000e+02, 4.5000000000000000e+01 };
+    FQ_PAPER_THERMAL_30_D_DATA_SECTION static const fq_paper_thermal_30_d_real fq_paper_thermal_30_d_sched_scale[2] = { 5.3333333333333332e-03, 4.4444444444444446e-02 }; /* (n - 1) / (hi - lo) */
     fq_paper_thermal_30_d_real xc = x;
     fq_paper_thermal_30_d_real sc;
     fq_paper_thermal_30_d_real f;
