@@ -1,5 +1,13 @@
-"""A 16-bit-``int`` target: paper-dual's fixed-point firmware on an ATmega2560 under simavr, and
-the narrow-type guards of the generated firmware.
+"""A 16-bit-``int`` target: fixed-point firmware on an ATmega2560 under simavr, and the
+narrow-type guards of the generated firmware.
+
+paper-dual's committed law is gain-scheduled (issue 26); its 3 x 3 grid's const tables (36.6 kB)
+cannot be in the part's 8 KiB of RAM, where avr-gcc puts const data (the C99 firmware has no
+PROGMEM): the run refuses it with one error naming the bytes. So the portability proof is made
+twice: paper-dual's single-point law (the same design.json without its schedule, the law of
+``[envelope] schedule = "none"``), and the scheduled fixed-point code path (grid tables, cell,
+blend, status bits, the schedule cases) on the small hand-made scheduled design of
+tests/schedule_helpers.py (3 modes, 3 x 3 grid: 4.6 kB of grid tables).
 
 Marker ``avr`` (``pytest -m avr``). The tests that build or run for the AVR need avr-gcc,
 avr-libc and simavr (Debian: gcc-avr avr-libc simavr) and skip with the reason otherwise.
@@ -30,9 +38,19 @@ needs_avr_gcc = pytest.mark.skipif(shutil.which(avr.AVR_CC) is None,
 
 
 def _generate(tmp, numeric_type):
+    """paper-dual's single-point law (its committed design.json without the schedule) in
+    ``numeric_type``; fixed point from the committed signal ranges (which include the
+    single-point law's SIL signals, harness/fixed_gain.py)."""
+    import json
+
     from flutterquell.codegen.generate import generate
+    from flutterquell.design import design_file
+    from flutterquell.harness.fixed_gain import single_point_design
+    d = single_point_design(json.loads((DUAL / "design.json").read_text()))
+    src = tmp / f"single-point-{numeric_type}"
+    design_file.write_folder(src, {"design.json": design_file.dumps(d)})
     ranges = DUAL / "firmware-fixed" / "signal_ranges.json" if numeric_type == "fixed" else None
-    return generate(DUAL, numeric_type, out_dir=tmp / numeric_type, ranges=ranges)
+    return generate(src, numeric_type, out_dir=tmp / numeric_type, ranges=ranges)
 
 
 @pytest.fixture(scope="module")
@@ -56,8 +74,8 @@ def _check_lines(out):
 
 @needs_avr
 def test_fixed_point_paper_dual_is_bit_exact_on_atmega2560(fixed_fw, tmp_path):
-    """Every output equals the integer model's bits on a 16-bit-int core, and the run sees
-    exactly what the host run sees (same checks, same saturated-step counts)."""
+    """paper-dual's single-point law: every output equals the integer model's bits on a 16-bit-int
+    core, and the run sees exactly what the host run sees (same checks, same saturated-step counts)."""
     r = avr.run_avr(fixed_fw, timeout=600)
     print(r["output"])
     assert "avr: int 16 bits, long 32 bits, double 32 bits" in r["output"]    # the target is what we claim
@@ -73,6 +91,57 @@ def test_fixed_point_paper_dual_is_bit_exact_on_atmega2560(fixed_fw, tmp_path):
     assert r["tables"] == 19 and r["tables_in_ram"] == [] and 0 < r["tables_end"] <= avr.LPM_LIMIT
     assert r["tables_bytes"] > avr.RAM_BYTES               # why they cannot be in RAM
     assert 0 < r["stack_bytes"] and r["ram_static_bytes"] + r["stack_bytes"] <= avr.RAM_BYTES
+
+
+@pytest.fixture(scope="module")
+def scheduled_fw(tmp_path_factory):
+    """The hand-made scheduled design (tests/schedule_helpers.py) in fixed point."""
+    from flutterquell.codegen.generate import generate
+    from tests.schedule_helpers import scheduled_design
+    from tests.test_codegen import _write_design, tiny_design
+    from tests.test_codegen_schedule import _ranges
+    d = _write_design(tmp_path_factory.mktemp("avr_sched"), scheduled_design(tiny_design()))
+    return generate(d, "fixed", out_dir=d / "firmware-fixed", ranges=_ranges(d))
+
+
+@needs_avr
+def test_scheduled_fixed_point_is_bit_exact_on_atmega2560(scheduled_fw, tmp_path):
+    """The gain-scheduled fixed-point code path on the 16-bit-int core: the vectors at the test
+    operating point (set_schedule, then the blended tables), the reset replay and every schedule
+    case (inside the grid, clipped on each axis, invalid flags: the robust set) bit for bit, the
+    same checks as on the host; the grid tables are in RAM and fit with the stack."""
+    import json
+    r = avr.run_avr(scheduled_fw, timeout=600)
+    print(r["output"])
+    assert r["exit_code"] == 0 and not r["timed_out"] and r["passed"], r["output"]
+    host = _host_output(scheduled_fw, tmp_path)
+    hs = avr.parse_summary(host)
+    assert r["summary"]["failed"] == 0 and r["summary"]["checks"] == hs["checks"]
+    assert _check_lines(r["output"]) == _check_lines(host)
+    man = json.loads((scheduled_fw / "manifest.json").read_text())
+    n_cases = int(re.search(r"#define TV_SCHED_CASES \((\d+)u\)", (scheduled_fw / "test_vectors.h").read_text()).group(1))
+    assert f"schedule: {n_cases} cases" in r["output"] and f"schedule: {n_cases} cases" in host and n_cases >= 9
+    # the const grid tables are static data on the AVR: at least the estimator's bytes (design/footprint.py)
+    assert r["data"] >= man["schedule"]["grid_table_bytes"]
+    assert r["ram_static_bytes"] + r["stack_bytes"] <= avr.RAM_BYTES
+
+
+@needs_avr
+def test_a_schedule_too_large_for_the_ram_is_one_clear_error(capsys):
+    """paper-dual's committed 3 x 3 scheduled fixed firmware: one error naming the static data
+    (the compiled objects', at least the estimator's grid_table_bytes and within 1 kB of it: the
+    other const tables) against the 8 KiB of RAM, exit status 2, no linker dump."""
+    import json
+    fw = DUAL / "firmware-fixed"
+    grid = json.loads((fw / "manifest.json").read_text())["schedule"]["grid_table_bytes"]
+    with pytest.raises(avr.AVRError, match=rf"{grid} B of them the gain schedule's const grid tables") as e:
+        avr.run_avr(fw)
+    static = int(re.search(r"hold (\d+) B of static data", str(e.value)).group(1))
+    assert grid <= static <= grid + 1024 and static > avr.RAM_BYTES
+    assert f"against {avr.RAM_BYTES} B of RAM" in str(e.value) and "region" not in str(e.value)
+    assert avr.main([str(DUAL)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: avr: ") and "do not fit" in err and "Traceback" not in err
 
 
 @needs_avr

@@ -176,8 +176,12 @@ def test_target_instructions_per_step_fit_the_sample_periods(tmp_path):
 @needs_pil
 def test_interrupt_example_runs_under_qemu_with_systick(tmp_path):
     """firmware_c/examples/cortex_m4_isr.c built with FQ_EXAMPLE_QEMU: SysTick at 10 kHz runs the
-    controller ISR (output -> DAC -> update) on the test vectors of the committed paper-dual
-    fixed firmware; every command, voltage and fault word matches the vectors bit for bit."""
+    controller ISR (output -> DAC -> operating point -> update) on the test vectors of the committed
+    paper-dual fixed firmware (gain-scheduled): the "air-data computer" sends the vectors' operating
+    point before the first sample and every 100 samples, init and the ISR hand it to set_schedule (1 + 4
+    times), and every
+    command, voltage and fault word matches the vectors bit for bit (the vectors run at that point:
+    without it the robust set's commands differ), inside the grid (schedule status 0)."""
     import subprocess
     fw = DESIGN / "firmware-fixed"
     ex = REPO / "firmware_c" / "examples" / "cortex_m4_isr.c"
@@ -194,4 +198,6 @@ def test_interrupt_example_runs_under_qemu_with_systick(tmp_path):
     r = subprocess.run([pil.QEMU, "-M", "mps2-an386", "-semihosting", "-nographic", "-monitor", "none",
                         "-kernel", str(elf)], capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
     print(r.stdout)
-    assert r.returncode == 0 and "400 samples by SysTick, 0 mismatches" in r.stdout, r.stdout + r.stderr
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert ("400 samples by SysTick, 0 mismatches, 0 overruns, 5 operating points taken, schedule status 0"
+            in r.stdout), r.stdout

@@ -6,12 +6,30 @@
  * fq_paper_dual_q; the same code works for any prefix through the FW() macro):
  *   - CTL_IRQHandler, 10 kHz (FQ_PAPER_DUAL_Q_SAMPLE_PERIOD_S): read the two displacement ADC
  *     channels, scale them to the Q formats of the header, FW(output), write the two patch
- *     DACs, then FW(update) (the prediction) before returning;
+ *     DACs, then hand the controller the operating point when the air-data computer has sent
+ *     a new one, and FW(update) (the prediction and, after a new operating point, the gain
+ *     schedule's table load) before returning;
  *   - SHUNT_IRQHandler, 20 kHz (FQ_PAPER_DUAL_Q_SHUNT_SAMPLE_PERIOD_S): read the two patch
  *     voltages, FW(shunt_step), write the two current-source DACs.
  * Give the shunt interrupt the higher priority (it is the faster and the shorter one); the
  * controller's update then runs pre-emptible and only FW(output) sits between the sample and
  * the command.
+ *
+ * Scheduling inputs (the gain-scheduled law, issue 26): the air-data computer (or the tunnel's
+ * controller) sends the operating point at its own rate (here: registers AIRDATA_*, a new value
+ * flagged in AIRDATA_STATUS bit 2) as the header's scheduling inputs: lambda, the non-dimensional
+ * dynamic pressure (lambda = 2 q a^3 / (beta D110), from the dynamic pressure q in Pa: see the
+ * header), as round(lambda * 2^FQ_PAPER_DUAL_Q_SCHED_LAMBDA_FRAC), and the panel temperature
+ * amplitude T (K) as round(T * 2^FQ_PAPER_DUAL_Q_SCHED_T_FRAC), each with its validity bit
+ * (AIRDATA_STATUS bits 0 and 1: a failed probe clears it). The ISR calls FW(set_schedule) only
+ * when a new value came (it only stores it); the following FW(update) blends the grid tables
+ * (the one long update; FW(output) keeps its multiply-adds), and the output of the next sample
+ * uses them. Before the first sample fq_example_init sets the operating point and calls FW(reset)
+ * so that sample 0 already runs on its tables (without an operating point, or with a cleared
+ * validity bit, the firmware runs the most robust gain set and reports it in out.schedule and the
+ * fault word's FQ_PAPER_DUAL_Q_STATUS_SCHEDULE bit: status, the law runs on). Outside the grid
+ * (FQ_PAPER_DUAL_Q_SCHED_LAMBDA_MIN .. _MAX, FQ_PAPER_DUAL_Q_SCHED_T_MIN_K .. _MAX_K) an input
+ * is clipped to the grid's edge, never extrapolated, and flagged in out.schedule.
  *
  * Overruns: each handler counts a period it did not finish in time (its timer's update flag
  * set again before it returned) in ctl_overruns / shunt_overruns; a non-zero count means the
@@ -27,8 +45,11 @@
  *
  * FQ_EXAMPLE_QEMU: a PIL build for QEMU's mps2-an386 (harness/pil/qemu_support startup): SysTick
  * fires at 10 kHz and its handler runs CTL_IRQHandler with the firmware's test vectors as the
- * "ADC" (raw codes and valid flags) and checks every command against the expected one; main
- * waits for all the samples and exits with the result (tests/test_pil.py runs it).
+ * "ADC" (raw codes and valid flags) and checks every command, voltage and fault word against the
+ * expected one; the "air-data computer" sends the vectors' operating point (TV_SCHED_LAMBDA,
+ * TV_SCHED_T_K, both valid) before the first sample and again every AIRDATA_PERIOD samples (each
+ * time a table load in the update: the same point, so the same tables); main waits for all the
+ * samples and exits with the result (tests/test_pil.py runs it).
  *
  * The peripherals are placeholders (ADC/DAC data registers and timer status at made-up
  * addresses): map them to the board's. Conversion: a 16-bit ADC code c in [-32768, 32767]
@@ -57,6 +78,11 @@ static volatile uint32_t sim_sr[4];
 #define DAC_CURRENT(j) sim_dac[8u + (j)]
 #define TIM_CTL_SR sim_sr[0]
 #define TIM_SHUNT_SR sim_sr[1]
+static volatile uint32_t sim_air[3];
+#define AIRDATA_LAMBDA sim_air[0]
+#define AIRDATA_T sim_air[1]
+#define AIRDATA_STATUS sim_air[2]
+#define AIRDATA_PERIOD 100u                              /* samples between air-data messages */
 #else
 /* placeholder peripherals (volatile: every access is a bus access) */
 #define REG32(addr) (*(volatile uint32_t *)(addr))
@@ -68,7 +94,13 @@ static volatile uint32_t sim_sr[4];
 #define DAC_CURRENT(j) REG32(0x40007508u + 4u * (uint32_t)(j))     /* current source, signed code */
 #define TIM_CTL_SR REG32(0x40000010u)                              /* bit 0: update (period) flag */
 #define TIM_SHUNT_SR REG32(0x40000410u)
+#define AIRDATA_LAMBDA REG32(0x40013000u)   /* lambda, Q FQ_PAPER_DUAL_Q_SCHED_LAMBDA_FRAC (signed) */
+#define AIRDATA_T REG32(0x40013004u)        /* temperature amplitude K, Q FQ_PAPER_DUAL_Q_SCHED_T_FRAC */
+#define AIRDATA_STATUS REG32(0x40013008u)   /* bit 0: lambda valid, 1: T valid, 2: new (cleared on read) */
 #endif
+#define AIRDATA_LAMBDA_VALID 1u
+#define AIRDATA_T_VALID 2u
+#define AIRDATA_NEW 4u
 
 static FW(state) ctl_state;
 static FW(inputs) ctl_in;
@@ -81,6 +113,7 @@ volatile uint32_t ctl_overruns;
 volatile uint32_t shunt_overruns;
 volatile uint_least16_t ctl_fault;
 volatile uint_least16_t shunt_fault;
+volatile uint32_t ctl_operating_points;             /* operating points handed to the controller */
 
 /* signed 16-bit ADC code (low half-word) -> a Q reading at the format's full scale */
 static int32_t adc_to_q(uint32_t word)
@@ -99,9 +132,24 @@ static uint32_t q_to_dac(int32_t q)
     return (uint32_t)(uint16_t)(int16_t)(q / 65536);
 }
 
+/* the air-data computer's operating point, if a new one came: stored by FW(set_schedule), loaded
+   by the next FW(update) (or FW(reset)) */
+static void take_operating_point(void)
+{
+    const uint32_t status = AIRDATA_STATUS;
+    if ((status & AIRDATA_NEW) != 0u) {
+        FW(set_schedule)(&ctl_state, (FW(q))AIRDATA_LAMBDA, status & AIRDATA_LAMBDA_VALID,
+                         (FW(q))AIRDATA_T, status & AIRDATA_T_VALID);
+        ctl_operating_points++;
+    }
+}
+
 void fq_example_init(void)
 {
-    FW(init)(&ctl_state);
+    ctl_operating_points = 0u;
+    FW(init)(&ctl_state);                             /* no operating point yet: the robust set */
+    take_operating_point();
+    FW(reset)(&ctl_state);                            /* sample 0 on the operating point's tables */
     FW(shunt_init)(&shunt_state);
     ctl_overruns = 0u;
     shunt_overruns = 0u;
@@ -119,6 +167,7 @@ void CTL_IRQHandler(void)
     for (i = 0u; i < FWM(NU); i++) {
         DAC_PATCH(i) = q_to_dac(ctl_out.volts[i]);
     }
+    take_operating_point();                           /* used from the next sample's output */
     FW(update)(&ctl_state, &ctl_in, &ctl_out);        /* prediction for the next sample */
     ctl_fault = ctl_out.fault;
     if ((TIM_CTL_SR & 1u) != 0u) {                     /* the next period began before we ended */
@@ -153,6 +202,14 @@ void SHUNT_IRQHandler(void)
 static volatile uint32_t sample;
 static volatile uint32_t mismatches;
 
+/* the "air-data computer": the test vectors' operating point, both inputs valid */
+static void send_operating_point(void)
+{
+    AIRDATA_LAMBDA = (uint32_t)TV_SCHED_LAMBDA;
+    AIRDATA_T = (uint32_t)TV_SCHED_T_K;
+    AIRDATA_STATUS = AIRDATA_LAMBDA_VALID | AIRDATA_T_VALID | AIRDATA_NEW;
+}
+
 void SysTick_Handler(void)
 {
     uint32_t i;
@@ -164,7 +221,11 @@ void SysTick_Handler(void)
         sim_adc[i] = (uint32_t)tv_y[k][i];
     }
     sim_adc[8] = tv_valid[k];
+    if ((k % AIRDATA_PERIOD) == (AIRDATA_PERIOD - 1u)) {
+        send_operating_point();
+    }
     CTL_IRQHandler();
+    AIRDATA_STATUS &= ~AIRDATA_NEW;                    /* read by the ISR */
     for (i = 0u; i < FWM(NU); i++) {
         if ((ctl_out.u[i] != tv_u[k][i]) || (ctl_out.volts[i] != tv_volts[k][i])) {
             mismatches++;
@@ -178,9 +239,11 @@ void SysTick_Handler(void)
 
 int main(void)
 {
-    fq_example_init();
     sample = 0u;
     mismatches = 0u;
+    send_operating_point();
+    fq_example_init();
+    AIRDATA_STATUS &= ~AIRDATA_NEW;
     SYST_RVR = (SYSCLK_HZ / 10000u) - 1u;               /* 10 kHz */
     SYST_CVR = 0u;
     SYST_CSR = 7u;                                      /* processor clock, interrupt, enable */
@@ -188,8 +251,9 @@ int main(void)
         __asm__ volatile ("wfi");
     }
     SYST_CSR = 0u;
-    printf("isr example: %u samples by SysTick, %u mismatches, %u overruns\n", (unsigned)sample,
-           (unsigned)mismatches, (unsigned)ctl_overruns);
+    printf("isr example: %u samples by SysTick, %u mismatches, %u overruns, %u operating points taken, "
+           "schedule status %u\n", (unsigned)sample, (unsigned)mismatches, (unsigned)ctl_overruns,
+           (unsigned)ctl_operating_points, (unsigned)ctl_out.schedule);
     return (mismatches == 0u) ? 0 : 1;
 }
 #endif

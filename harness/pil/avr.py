@@ -86,11 +86,49 @@ def build(fw: Path, bdir: Path) -> Path:
         _run([AVR_CC, *CFLAGS, f"-I{fw}", *extra, "-c", str(fw / f"{mod}.c"), "-o", str(obj)], bdir,
              f"compiling {mod}.c for the {MCU}")
         objs.append(obj)
+    static = static_data_bytes(objs[:2], bdir)
+    if static > RAM_BYTES:
+        raise AVRError(_ram_message(fw, static))
     start = bdir / "avr_main.o"
     _run([AVR_CC, *CFLAGS, "-c", str(MAIN), "-o", str(start)], bdir, "compiling the AVR start-up")
     elf = bdir / "prog.elf"
-    _run([AVR_CC, *LINK, "-o", str(elf), str(start), *map(str, objs), *LIBS], bdir, "linking the AVR program")
+    try:
+        _run([AVR_CC, *LINK, "-o", str(elf), str(start), *map(str, objs), *LIBS], bdir, "linking the AVR program")
+    except AVRError as e:
+        if "not within region `data'" in str(e):        # with the runner's own data and libc's
+            raise AVRError(_ram_message(fw, static) + " (with the test runner's and libc's data)") from None
+        raise
     return elf
+
+
+DATA_SYMBOLS = frozenset("bBdDrR")
+"""``avr-nm`` symbol types of static data: on the AVR all of them (``const`` tables included, the
+``.rodata`` of avr-gcc's linker script is in ``.data``) are copied to RAM at start-up."""
+
+
+def static_data_bytes(objs, bdir: Path) -> int:
+    """Bytes of the named static data (tables, ``const`` or not, and state) of object files ``objs``:
+    the RAM they take on the AVR (``avr-nm -S``)."""
+    total = 0
+    for line in _run([AVR_NM, "-S", *map(str, objs)], bdir, "avr-nm").stdout.splitlines():
+        f = line.split()
+        if len(f) == 4 and f[2] in DATA_SYMBOLS:
+            total += int(f[1], 16)
+    return total
+
+
+def _ram_message(fw: Path, static: int) -> str:
+    """The one error of a firmware whose tables cannot be in the part's RAM, with the numbers."""
+    try:
+        sched = json.loads((fw / "manifest.json").read_text()).get("schedule") or {}
+    except (OSError, ValueError):
+        sched = {}
+    grid = (f", {sched['grid_table_bytes']} B of them the gain schedule's const grid tables "
+            f"(manifest.json schedule.grid_table_bytes)") if "grid_table_bytes" in sched else ""
+    return (f"{fw}: the firmware's tables do not fit the {MCU}'s RAM: controller.o and shunt.o hold "
+            f"{static} B of static data{grid}, against {RAM_BYTES} B of RAM (avr-gcc copies const data to RAM; "
+            "the C99 firmware has no PROGMEM); the AVR check needs a smaller law: the single-point law "
+            "([envelope] schedule = \"none\") or a smaller grid or model")
 
 
 def memory(elf: Path, bdir: Path) -> dict:
