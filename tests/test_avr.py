@@ -119,7 +119,8 @@ def test_scheduled_fixed_point_is_bit_exact_on_atmega2560(scheduled_fw, tmp_path
     assert r["summary"]["failed"] == 0 and r["summary"]["checks"] == hs["checks"]
     assert _check_lines(r["output"]) == _check_lines(host)
     man = json.loads((scheduled_fw / "manifest.json").read_text())
-    n_cases = int(re.search(r"#define TV_SCHED_CASES \((\d+)u\)", (scheduled_fw / "test_vectors.h").read_text()).group(1))
+    tv = (scheduled_fw / "test_vectors.h").read_text()
+    n_cases = int(re.search(r"#define TV_SCHED_CASES \((\d+)u\)", tv).group(1))
     assert f"schedule: {n_cases} cases" in r["output"] and f"schedule: {n_cases} cases" in host and n_cases >= 9
     # the const grid tables are static data on the AVR: at least the estimator's bytes (design/footprint.py)
     assert r["data"] >= man["schedule"]["grid_table_bytes"]
