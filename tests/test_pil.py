@@ -67,8 +67,47 @@ def test_pil_paper_dual_float_passes_on_cortex_m4f(tmp_path):
     fw = generate(DESIGN, "float", out_dir=tmp_path / "firmware")
     r = run_pil(fw, timeout=60)
     _check_run(r, "float")
-    # single precision on the FPU: smaller code and stack than the software-emulated double build
-    assert r["footprint"]["text"] < 9000
+    # single precision on the FPU: smaller code and stack than the software-emulated double build;
+    # the code alone (.text): the gain-scheduled law's const grid tables are in .rodata
+    fp = r["footprint"]
+    assert fp["code"] < 9000
+    # exact: integer byte counts; Berkeley text is .text + .rodata (the objects have no other sections)
+    assert fp["text"] == fp["code"] + fp["rodata"]
+    _check_tables(r, fw)
+
+
+def _check_tables(r, fw):
+    """The const tables of a scheduled firmware on the target against the one estimator
+    (design/footprint.py): controller.o's .rodata holds the manifest's grid_table_bytes plus the
+    fixed-gain law's few constants (the hash and version strings, 92 B, and the fixed-point row
+    scalings), and code + the rest fit its CODE_ALLOWANCE_BYTES; the state holds one point's set."""
+    import json
+
+    from flutterquell.design import footprint
+    man = json.loads((Path(fw) / "manifest.json").read_text())
+    grid = man["schedule"]["grid_table_bytes"]
+    fp = r["footprint"]
+    assert grid <= fp["per_object"]["controller"]["rodata"] <= grid + 1024
+    assert fp["code"] + fp["rodata"] - grid <= footprint.CODE_ALLOWANCE_BYTES
+    n_points = man["schedule"]["lambda"]["n"] * man["schedule"]["temperature_K"]["n"]
+    assert r["state_bytes"]["controller"] >= grid // n_points      # the working tables: one grid point's
+
+
+@needs_pil
+@pytest.mark.parametrize("case", ["paper-single", "paper-dual"])
+@pytest.mark.parametrize("folder", ["firmware", "firmware-float", "firmware-fixed"])
+def test_scheduled_builtins_fit_the_m4f_part(case, folder):
+    """Issue 26's target: the committed (gain-scheduled) firmware of paper-single and paper-dual
+    passes PIL on the Cortex-M4F in all three types and fits 256 KiB of flash (code + const
+    tables) and 64 KiB of RAM (state structs + both steps' worst-case stacks + static data)."""
+    fw = REPO / "firmware_c" / "generated" / case / folder
+    r = run_pil(fw, timeout=120)
+    b = pil.m4f_budget(r)
+    print(case, folder, r["summary"]["line"], r["footprint"], r["state_bytes"], r["stack_bytes"], b)
+    assert r["passed"], r["output"] + r["stderr"]
+    assert b["flash_bytes"] <= pil.M4F_FLASH_BYTES == 262144 and b["ram_bytes"] <= pil.M4F_RAM_BYTES == 65536
+    assert b["fits"]
+    _check_tables(r, fw)
 
 
 @needs_pil

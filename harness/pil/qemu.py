@@ -151,6 +151,57 @@ def _sizes(objs, cwd) -> dict:
     return res
 
 
+M4F_FLASH_BYTES = 256 * 1024
+M4F_RAM_BYTES = 64 * 1024
+"""The Cortex-M4F part issue 26 targets: 256 KiB of flash, 64 KiB of RAM (every numeric type must fit)."""
+
+
+def _sections(objs, cwd) -> dict:
+    """``arm-none-eabi-size -A`` of object files: {name: {code, rodata, data, bss}}, bytes by section
+    (``.text*`` code, ``.rodata*`` const tables: a scheduled firmware's grid tables are there)."""
+    out = _run([ARM_SIZE, "-A", *map(str, objs)], cwd, "arm-none-eabi-size -A").stdout
+    res, cur = {}, None
+    for line in out.splitlines():
+        f = line.split()
+        if len(f) == 2 and f[1] == ":" or (len(f) == 1 and f[0].endswith(":")):
+            cur = res.setdefault(Path(f[0].rstrip(":")).stem, {"code": 0, "rodata": 0, "data": 0, "bss": 0})
+        elif cur is not None and len(f) == 3 and f[1].isdigit():
+            for kind, pre in (("code", ".text"), ("rodata", ".rodata"), ("data", ".data"), ("bss", ".bss")):
+                if f[0] == pre or f[0].startswith(pre + "."):
+                    cur[kind] += int(f[1])
+    return res
+
+
+def _state_bytes(fw: Path, bdir: Path, prefix: str, mods, cpu_flags) -> dict:
+    """sizeof the caller-owned state struct of each law module on the target, bytes (one object with
+    one instance of each, ``arm-none-eabi-nm -S``): RAM the application adds for the firmware."""
+    types = {"controller": f"{prefix}_state", "shunt": f"{prefix}_shunt_state"}
+    src = bdir / "fq_pil_state_size.c"
+    src.write_text("".join(f'#include "{m}.h"\n' for m in mods)
+                   + "".join(f"{types[m]} fq_pil_state_{m};\n" for m in mods))
+    obj = bdir / "fq_pil_state_size.o"
+    _run([ARM_CC, "-std=c99", *cpu_flags, "-fno-common", f"-I{fw}", "-c", str(src), "-o", str(obj)], bdir,
+         "compiling the state-size probe")
+    sizes = {}
+    for line in _run([ARM_NM, "-S", str(obj)], bdir, "arm-none-eabi-nm").stdout.splitlines():
+        f = line.split()
+        if len(f) == 4 and f[3].startswith("fq_pil_state_"):
+            sizes[f[3][len("fq_pil_state_"):]] = int(f[1], 16)
+    return {m: sizes[m] for m in mods}
+
+
+def m4f_budget(r: dict) -> dict:
+    """The firmware's flash and RAM on the M4F part (:data:`M4F_FLASH_BYTES`, :data:`M4F_RAM_BYTES`)
+    from a :func:`run_pil` result: flash = code + const tables + initialised data of the law
+    objects; RAM = their data + bss, the state structs and the worst-case stacks of both step
+    functions (the shunt ISR may pre-empt the controller's)."""
+    fp = r["footprint"]
+    flash = fp["code"] + fp["rodata"] + fp["data"]
+    ram = fp["data"] + fp["bss"] + sum(r["state_bytes"].values()) + sum(r["stack_bytes"].values())
+    return {"flash_bytes": flash, "ram_bytes": ram, "flash_limit_bytes": M4F_FLASH_BYTES,
+            "ram_limit_bytes": M4F_RAM_BYTES, "fits": flash <= M4F_FLASH_BYTES and ram <= M4F_RAM_BYTES}
+
+
 def _stack_usage(su_files) -> dict:
     """{function: (bytes, kind)} from GCC's ``.su`` files (:func:`harness.pil.stack_depth.stack_usage`)."""
     return stack_depth.stack_usage(su_files)
@@ -186,8 +237,11 @@ def run_pil(firmware_dir, timeout: float = 120, keep_dir=None, machine: str = QE
     Returns a dict with ``passed`` (QEMU exit status 0, the summary line printed and 0 failed
     checks), ``exit_code`` (QEMU's, i.e. main's; None on a time-out), ``timed_out``,
     ``output`` (the runner's stdout), ``stderr``, ``summary`` (parsed summary line or None),
-    ``footprint`` ({text, data, bss} summed over controller.o and shunt.o, plus
-    ``per_object``), ``stack_bytes`` ({``<prefix>_step``: N, ``<prefix>_shunt_step``: N}: the
+    ``footprint`` ({text, data, bss} summed over controller.o and shunt.o (Berkeley: text
+    holds the const tables), ``code`` (``.text*`` sections) and ``rodata`` (``.rodata*``: the
+    const tables, a scheduled firmware's grid tables among them), plus ``per_object``),
+    ``state_bytes`` ({module: sizeof its state struct on the target}, :func:`m4f_budget`),
+    ``stack_bytes`` ({``<prefix>_step``: N, ``<prefix>_shunt_step``: N}: the
     worst case of the whole call tree, :mod:`harness.pil.stack_depth`), ``stack_frame_bytes`` (the
     own frame of every public function), ``stack_call_tree`` ({every public function: {bytes,
     path, external, unbounded}}), ``stack_method``, ``stack_kind`` (GCC's static/dynamic
@@ -229,6 +283,7 @@ def run_pil(firmware_dir, timeout: float = 120, keep_dir=None, machine: str = QE
         elf = _build_program(fw, bdir, machine, mods)
         build_s = time.perf_counter() - t0
         measured = _measure_objects(bdir, elf, prefix, mods)
+        measured["state_bytes"] = _state_bytes(fw, bdir, prefix, mods, cpu_flags)
         t1 = time.perf_counter()
         exit_code, timed_out, out, err = _run_qemu(elf, bdir, machine, timeout)
         run_s = time.perf_counter() - t1
@@ -270,7 +325,9 @@ def _build_program(fw: Path, bdir: Path, machine: str, mods=MODULES) -> Path:
 def _measure_objects(bdir: Path, elf: Path, prefix: str, mods=MODULES) -> dict:
     """Footprint, worst-case stack of the step functions and library calls of the built objects (``mods``)."""
     per_object = _sizes([bdir / f"{m}.o" for m in mods], bdir)
-    footprint = {k: sum(per_object[m][k] for m in mods) for k in ("text", "data", "bss")}
+    for m, sec in _sections([bdir / f"{m}.o" for m in mods], bdir).items():
+        per_object[m].update(code=sec["code"], rodata=sec["rodata"])
+    footprint = {k: sum(per_object[m][k] for m in mods) for k in ("text", "code", "rodata", "data", "bss")}
     undefined = _undefined_symbols([bdir / f"{m}.o" for m in mods], bdir)
     su = _stack_usage([bdir / f"{m}.su" for m in mods])
     try:
@@ -359,6 +416,10 @@ def _main_one(fw: Path, machine: str) -> int:
     fp = r["footprint"]
     parts = ", ".join(f"{m}.o {v['text']}/{v['data']}/{v['bss']}" for m, v in fp["per_object"].items())
     print(f"  footprint (text/data/bss bytes): {fp['text']}/{fp['data']}/{fp['bss']} ({parts})")
+    b = m4f_budget(r)
+    print(f"  code {fp['code']} B, const tables {fp['rodata']} B; state {sum(r['state_bytes'].values())} B; "
+          f"on the M4F part: flash {b['flash_bytes']} of {b['flash_limit_bytes']} B, RAM {b['ram_bytes']} of "
+          f"{b['ram_limit_bytes']} B ({'fits' if b['fits'] else 'does NOT fit'})")
     print("  stack, worst case of the call tree: " + ", ".join(
         f"{fn} {n} B (own frame {r['stack_frame_bytes'][fn]} B, {r['stack_kind'][fn]})"
         for fn, n in r["stack_bytes"].items()))
