@@ -15,7 +15,8 @@ measures each one:
   fixed; :func:`harness.pil.target_instructions.measure_target`), rows keys ``target_instr_step``,
   ``target_us_step``, ``target_instr_shunt_step``, ``target_us_shunt_step``;
 * PIL on each default board of the type (:func:`harness.pil.qemu.default_machines`): verdict,
-  summary line, footprint text/data/bss of controller.o + shunt.o, the worst-case stack of the
+  summary line, footprint text/data/bss of controller.o + shunt.o (``code``: .text, ``rodata``: the
+  const tables) and the state structs' sizes (``state_bytes``), the worst-case stack of the
   whole call tree of every public function (``stack_bytes``: ``step`` / ``shunt_step`` and
   ``by_function``; the own frames in ``frame_by_function``, the deepest path and the external
   callees in ``call_tree``; :mod:`harness.pil.stack_depth`) and the soft-float helpers the objects call;
@@ -152,7 +153,9 @@ def _pil(fw: Path, machine: str, prefix: str) -> dict:
             "timed_out": r["timed_out"], "summary": s["line"] if s else None,
             "checks": s["checks"] if s else None, "failed": s["failed"] if s else None,
             "worst_ratio": s["worst_ratio"] if s else None,
-            "footprint": {"text": fp["text"], "data": fp["data"], "bss": fp["bss"], "per_object": fp["per_object"]},
+            "footprint": {"text": fp["text"], "code": fp["code"], "rodata": fp["rodata"], "data": fp["data"],
+                          "bss": fp["bss"], "per_object": fp["per_object"]},
+            "state_bytes": r["state_bytes"],
             "stack_bytes": {"step": r["stack_bytes"].get(f"{prefix}_step"),
                             "shunt_step": r["stack_bytes"].get(f"{prefix}_shunt_step"),
                             "by_function": {fn: t["bytes"] for fn, t in r["stack_call_tree"].items()},
