@@ -251,6 +251,11 @@ class FirmwareController(fp.ChannelStatus):
         self.xp, self.u = np.zeros(nx), np.zeros(m)
         self.yp, self.up = np.zeros(p), np.zeros(m)
 
+    def _after_prediction(self) -> ControllerCoefficients:
+        """The tables of the rest of the update, after the prediction (a gain-scheduled law
+        loads new working tables here, :class:`codegen.scheduled.ScheduledReference`)."""
+        return self.coef
+
     def step(self, y) -> np.ndarray:
         """One sample as the firmware's output (r, u = sat(up - KM r)) then update (xh, xp, yp, up)."""
         c = self.coef
@@ -271,10 +276,12 @@ class FirmwareController(fp.ChannelStatus):
         if w & fp.FAULT_MASK:
             self.xh = np.zeros_like(self.xp)
             self._zero()
+            self._after_prediction()
         else:
             with np.errstate(all="ignore"):
                 self.xh = self.xp + mm(c.M, r)
                 xp = mm(c.A, self.xh) + mm(c.B, u)
+                c = self._after_prediction()
                 yp, up = mm(c.C, xp) + mm(c.D, u), -mm(c.K, xp)
             if all(np.all(np.isfinite(a)) for a in (xp, yp, up)):
                 self.xp, self.u, self.yp, self.up = xp, u, yp, up

@@ -439,3 +439,58 @@ class ScheduledFixedModel:
         u, _ = self.F.step_raw(yq, valid, load=self._load,
                                status_bits=STATUS_SCHEDULE if self.status else 0)
         return u
+
+
+class ScheduledReference(ref.FirmwareController):
+    """The double reference of a scheduled firmware in the loop: :class:`codegen.reference.FirmwareController`
+    whose working tables follow :meth:`set_operating_point` where the firmware's do (stored
+    inputs; the tables load at reset and in the next update, after the prediction; the robust
+    set before any operating point). ``numeric_type`` picks the blend the firmware approximates:
+    double and float blend every table and compute K M of the blended K and M (:meth:`ScheduledCoefficients.at`,
+    in double here), fixed point blends the points' K M tables with its Q30 weights of the input
+    codes (:func:`fixed_law_reals`). ``schedule_status`` holds the status bits of the loaded tables."""
+
+    scheduled = True
+
+    def __init__(self, design: dict, numeric_type: str = "double"):
+        base = ref.ControllerCoefficients.from_design(design, "double")
+        self.S = ScheduledCoefficients.from_design(design, "double", base)
+        self.fixed = numeric_type == "fixed"
+        if self.fixed:
+            self._axes = (FixedAxis.of(self.S.lam), FixedAxis.of(self.S.temp))
+            self._pts = [self.S.point(k) for k in range(self.S.n_points)]
+        self.inputs = (0.0, False, 0.0, False)
+        self.pending = False
+        self.schedule_status = STATUS_INPUT_INVALID
+        super().__init__(self._tables(*self.inputs)[0])
+
+    def _tables(self, lam, lam_valid, T, T_valid) -> tuple:
+        """(the blended tables, status bits) of scheduling inputs, as the firmware blends them."""
+        if not self.fixed:
+            return self.S.at(lam, lam_valid, T, T_valid)
+        from . import fixed_point as fx
+        la, ta = self._axes
+        lq = int(fx.to_fixed(lam, la.frac)) if lam_valid else 0
+        tq = int(fx.to_fixed(T, ta.frac)) if T_valid else 0
+        idx, w, st = fixed_weights(la, ta, self.S.robust, lq, lam_valid, tq, T_valid)
+        return fixed_law_reals(self.S, self._pts, idx, w), st
+
+    def set_operating_point(self, lam: float, T: float, lam_valid: bool = True, T_valid: bool = True) -> None:
+        """As ``<prefix>_set_schedule`` through the cffi wrapper: a non-finite value clears its flag."""
+        ok_l = bool(lam_valid) and math.isfinite(float(lam))
+        ok_t = bool(T_valid) and math.isfinite(float(T))
+        self.inputs = (float(lam) if ok_l else 0.0, ok_l, float(T) if ok_t else 0.0, ok_t)
+        self.pending = True
+
+    def _load(self) -> None:
+        self.coef, self.schedule_status = self._tables(*self.inputs)
+        self.pending = False
+
+    def reset(self) -> None:
+        self._load()
+        super().reset()
+
+    def _after_prediction(self) -> ref.ControllerCoefficients:
+        if self.pending:
+            self._load()
+        return self.coef

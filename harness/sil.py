@@ -416,11 +416,21 @@ def rate_sweep(design: dict, shunt_fw_factory, rates=(20000, 10000, 5000, 2500),
     return rows
 
 
-def reference_firmware(design: dict):
+def reference_firmware(design: dict, numeric_type: str = "double"):
     """The Python reference laws as firmware objects (active, shunt factory), with the
-    firmware's input ranges and per-channel fault policy (active None in a passive-only design)."""
-    active = (None if design.get("active") is None else
-              reference.FirmwareController(reference.ControllerCoefficients.from_design(design)))
+    firmware's input ranges and per-channel fault policy (active None in a passive-only design).
+
+    A gain-scheduled design's active reference is the law its firmware runs
+    (:class:`codegen.scheduled.ScheduledReference`: the tables follow ``set_operating_point``, the
+    robust set before any), with the blend of the firmware of ``numeric_type`` (fixed point
+    blends the points' K M); a fixed-gain design's is design.json ``active``."""
+    if design.get("active") is None:
+        active = None
+    elif design.get("schedule") is not None:
+        from flutterquell.codegen.scheduled import ScheduledReference
+        active = ScheduledReference(design, numeric_type)
+    else:
+        active = reference.FirmwareController(reference.ControllerCoefficients.from_design(design))
 
     def shunt(Ts):
         d = json.loads(json.dumps(design))

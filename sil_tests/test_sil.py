@@ -82,11 +82,15 @@ def test_scenario(scenarios, name, design, request):
 
 
 def test_back_to_back_in_the_loop(design, firmware):
-    """The C controller and its Python reference on the same closed-loop readings."""
+    """The C controller and its Python reference on the same closed-loop readings; a gain-scheduled
+    firmware and its reference (the blend of the firmware's type) get the same scheduling inputs,
+    the design's operating point (inside the grid, valid: no status bit)."""
     dp = plant_setup.load(design)
     Ts = dp.Ts
-    ref_active, _ = sil.reference_firmware(design)
+    ref_active, _ = sil.reference_firmware(design, firmware.numeric_type)
     c = firmware.controller()
+    scheduled = design.get("schedule") is not None
+    assert c.scheduled is scheduled and hasattr(ref_active, "set_operating_point") is scheduled
 
     class Both:
         def __init__(self):
@@ -103,8 +107,15 @@ def test_back_to_back_in_the_loop(design, firmware):
             self.scale = max(self.scale, float(np.max(np.abs(ur))))
             return ur
 
+    if scheduled:
+        def set_operating_point(lam, T):
+            c.set_operating_point(lam, T); ref_active.set_operating_point(lam, T)
+        Both.set_operating_point = staticmethod(set_operating_point)
+
     both = Both()
     loop.run_active(dp.setup, dp.sensors, both, Ts, dp.t_on, dp.t_on + 0.1)
+    if scheduled:
+        assert c.schedule_status == ref_active.schedule_status == 0
     if firmware.numeric_type == "fixed":
         # the back-to-back bound the generator derived (quantisation + rounding, test vectors,
         # whose burst drives every signal at least as hard as this loop: signal_ranges.json)

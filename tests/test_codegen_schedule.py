@@ -274,6 +274,45 @@ def test_fixed_point_follows_a_moving_operating_point_bit_for_bit(sched_dir, sch
         del u_c
 
 
+@needs_cc
+@pytest.mark.parametrize("ntype", TYPES)
+def test_in_the_loop_reference_follows_a_moving_operating_point(sched_dir, sched_fw, cffi_cache, ntype):
+    """codegen.scheduled.ScheduledReference (the SIL suite's reference of a scheduled firmware,
+    harness.sil.reference_firmware) against the firmware on a ramp of the scheduling inputs across
+    cells, beyond the grid and through invalid and NaN readings, a new point every 7 samples: the
+    same status bits at every sample (the robust set before the first point) and the command within
+    the generator's back-to-back bound (double, float: the test-vector tolerance, the tables
+    replayed in double; fixed: the quantisation bound, against the points' K M blend the fixed
+    firmware runs). Loading the tables at set_operating_point instead of after the next
+    prediction (one sample early) breaks the double check by orders of magnitude."""
+    from flutterquell.codegen.generate import load_design
+    from flutterquell.harness.build import build
+    fw = build(sched_fw[ntype], cache_dir=cffi_cache)
+    ctl = fw.controller()
+    design = load_design(sched_dir)[0]
+    law = sch.ScheduledReference(design, ntype)
+    assert law.schedule_status == ctl.schedule_status == sl.STATUS_INPUT_INVALID
+    if ntype == "fixed":
+        bound = np.asarray(fw.manifest["fixed_point"]["back_to_back"]["u_bound"], float)
+    else:
+        tv = fw.manifest["test_vectors"]
+        bound = np.maximum(np.asarray(tv["bound_u"], float), np.asarray(tv["tolerance_u"], float))
+    y = ref.controller_inputs(design, ref.ControllerCoefficients.from_design(design, "double"))[:300]
+    seen = set()
+    for k, row in enumerate(y):
+        if k % 7 == 0:
+            lam, T = 60.0 + 1.4 * k, 15.0 + 18.0 * math.sin(0.05 * k)
+            lam_ok, T_ok = k % 63 != 21, k % 91 != 49
+            lam = math.nan if k % 77 == 35 else lam
+            ctl.set_operating_point(lam, T, lam_ok, T_ok)
+            law.set_operating_point(lam, T, lam_ok, T_ok)
+        du = np.abs(np.asarray(ctl.step(row), float) - law.step(row))
+        assert np.all(du <= bound), (k, du, bound)
+        assert ctl.schedule_status == law.schedule_status, k
+        seen.add(law.schedule_status)
+    assert seen >= {0, sl.STATUS_INPUT_INVALID, sl.STATUS_LAMBDA_CLIPPED, sl.STATUS_T_CLIPPED}
+
+
 # --------------------------------------------------------------------------- FMU controller
 
 
