@@ -120,7 +120,7 @@ def passive_criterion(claim: float | None, m: dict) -> tuple[str, bool]:
 
 
 def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False, progress=None,
-                  firmware=None, engine: str = "c", plant: str = "c") -> list[Scenario]:
+                  firmware=None, engine: str = "c", plant: str = "c", ramps: bool = True) -> list[Scenario]:
     """All scenarios of one design. ``shunt_fw_factory(Ts)`` builds the shunt firmware at Ts.
 
     ``firmware`` (a :class:`harness.build.Firmware`) with ``engine="c"`` (the default) runs
@@ -128,6 +128,9 @@ def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False
     in; ``active_fw`` and ``shunt_fw_factory`` are then unused); ``engine="python"`` or no
     ``firmware`` runs the numpy loop (:mod:`harness.loop`) with the firmware objects, stepping
     ``plant`` (:data:`harness.loop.PLANTS`: "c" the compiled plant, "numpy" the reference).
+    A gain-scheduled design adds its ramp scenarios (:func:`ramp_scenarios`, unless ``quick`` or
+    ``ramps=False``): ``active_fw`` on the numpy reference plant whatever the engine (the compiled
+    plant holds one operating point), 2.5 s each.
     """
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
@@ -140,7 +143,7 @@ def run_scenarios(design: dict, active_fw, shunt_fw_factory, quick: bool = False
 
     if design.get("active") is not None:
         out += _active_scenarios(run, dp, quick, say)
-        if not quick:
+        if not quick and ramps:
             out += ramp_scenarios(design, active_fw, say)
     if design.get("shunts"):
         out += _passive_scenarios(run, dp, design["case"]["name"], quick, say)

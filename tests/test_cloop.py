@@ -102,8 +102,14 @@ def _both(design: dict, fw: build.Firmware) -> tuple[list, list]:
     def shunt_at(ts):
         assert abs(ts - Ts) < 1e-15
         return fw.shunt()
-    ref = sil.run_scenarios(design, fw.controller(), shunt_at, firmware=fw, engine="python", plant="numpy")
-    got = sil.run_scenarios(design, fw.controller(), shunt_at, firmware=fw, engine="c")
+    # without a scheduled design's ramp scenarios: harness.ramp on the numpy plant in either engine
+    # (the same code in both; tests/test_schedule.py checks them)
+    ref = sil.run_scenarios(design, fw.controller(), shunt_at, firmware=fw, engine="python", plant="numpy",
+                            ramps=False)
+    got = sil.run_scenarios(design, fw.controller(), shunt_at, firmware=fw, engine="c", ramps=False)
+    for a, b in zip(ref, got):          # the same scheduling inputs: the design's point, inside the grid
+        want = 0 if a.mode == "active" and design.get("schedule") is not None else None
+        assert a.result.schedule_status == b.result.schedule_status == want, a.name
     return ref, got
 
 

@@ -36,19 +36,27 @@ def _short(case: str, t_on: float, t_end: float) -> dict:
 
 
 def _run(design, fw, engine):
-    """sil's scenarios with the engine's default plant (what ``flutterquell sil --engine`` runs)."""
-    return sil.run_scenarios(design, fw.controller(), lambda ts: fw.shunt(), firmware=fw, engine=engine)
+    """sil's scenarios with the engine's default plant (what ``flutterquell sil --engine`` runs),
+    without a scheduled design's ramp scenarios: those run harness.ramp on the numpy reference
+    plant whatever the engine (the same code in both; tests/test_schedule.py checks them)."""
+    return sil.run_scenarios(design, fw.controller(), lambda ts: fw.shunt(), firmware=fw, engine=engine,
+                             ramps=False)
 
 
 @pytest.mark.parametrize("folder", ["firmware", "firmware-fixed"])
 def test_python_engine_is_the_c_engine_bit_for_bit(folder):
     """paper-dual, every scenario (noise + 12-bit ADC + delay, half saturation, synthetic and
-    ideal shunts) over a short window: identical histories, metrics to 1e-9."""
+    ideal shunts) over a short window: identical histories, metrics to 1e-9. The firmware is
+    gain-scheduled: both engines give it the design's operating point (inside the grid, valid:
+    status 0, not the robust set's bit), so the same blended law runs in both."""
     d = _short("paper-dual", 0.03, 0.06)
+    assert d.get("schedule") is not None
     fw = build.build(GEN / "paper-dual" / folder)
     c, py = _run(d, fw, "c"), _run(d, fw, "python")
     assert [s.name for s in c] == [s.name for s in py] and len(c) == 5
     for a, b in zip(c, py):
+        want = 0 if a.mode == "active" else None
+        assert a.result.schedule_status == b.result.schedule_status == want, a.name
         for k in ("t", "w_over_h", "command"):
             # exact: both engines do the same floating-point operations in the same order
             np.testing.assert_array_equal(getattr(a.result, k), getattr(b.result, k), err_msg=f"{a.name} {k}")

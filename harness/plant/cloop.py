@@ -26,7 +26,7 @@ from flutterquell.design.simulate import DIVERGENCE_W_OVER_H
 from flutterquell.design.suppression import suppression_metrics
 
 from .. import build as fwbuild
-from ..loop import LoopResult, SensorPath
+from ..loop import LoopResult, SensorPath, schedule_status
 from .cplant import BATCH_CDEF, CSRC, PLANT_CDEF, STATUS, CPlant, CPlantBatch, batch_kernels, compile_module, \
     kernel_flags
 
@@ -298,6 +298,18 @@ def operating_point(dp, sc: ScenarioConfig) -> tuple:
     return float(lam), float(dp.setup.dT if sc.dT is None else sc.dT)
 
 
+def scheduling_reading(dp, sc: ScenarioConfig) -> tuple:
+    """The ``(lambda, T)`` a gain-scheduled law reads in a scenario: ``sc.schedule``, else the
+    scenario's operating point (:func:`operating_point`)."""
+    return operating_point(dp, sc) if sc.schedule is None else (float(sc.schedule[0]), float(sc.schedule[1]))
+
+
+def _schedule_python_law(law, dp, sc: ScenarioConfig) -> None:
+    """Give a gain-scheduled Python law (one with ``set_operating_point``) an active scenario's reading."""
+    if sc.kind == "active" and hasattr(law, "set_operating_point"):
+        law.set_operating_point(*scheduling_reading(dp, sc))
+
+
 def _plant_args(dp, sc: ScenarioConfig) -> tuple:
     """(reduced model, lambda, mu/M, dT, plant step s, sensor points, post-switch-on electrics) of a
     scenario: the operating point and the plants' common arguments (:func:`_plants`, :func:`_refs`)."""
@@ -406,7 +418,8 @@ def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=Non
 
     The law is the firmware ``fw`` linked into the loop, or (``fw=None``) a Python object
     ``law`` with ``reset()`` and ``step(in) -> out`` called back from C (the reference laws,
-    e.g. the shunt-rate sweep), or nothing for "ideal". ``reuse_steps``: modified Newton across
+    e.g. the shunt-rate sweep; a gain-scheduled one, with ``set_operating_point``, gets the
+    scheduling inputs the linked firmware would), or nothing for "ideal". ``reuse_steps``: modified Newton across
     steps (:data:`REUSE_STEPS`; default 0: the numpy loop's Newton path, step for step).
     """
     if sc.kind not in KINDS:
@@ -423,16 +436,17 @@ def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=Non
     keep: list = []
     cfg = _config(ffi, dp, sc, n_periods, k_on, keep)
     npch = rom.n_patches
-    if sc.kind != "ideal" and fw is None:
-        law = _python_law(ffi, law, cfg.n_in, npch, keep)
+    py_law = law if sc.kind != "ideal" and fw is None else None
+    if py_law is not None:
+        _schedule_python_law(py_law, dp, sc)
+        law = _python_law(ffi, py_law, cfg.n_in, npch, keep)
     else:
         law = ffi.new("fq_law *")
         if sc.kind != "ideal":
             g = ffi.new("fqg_controller *" if sc.kind == "active" else "fqg_shunt *")
             (lib.fqg_bind_controller if sc.kind == "active" else lib.fqg_bind_shunt)(law, g)
             if sc.kind == "active":            # the scheduling inputs (a scheduled firmware)
-                lib.fqg_schedule(g, *(operating_point(dp, sc) if sc.schedule is None else
-                                      (float(sc.schedule[0]), float(sc.schedule[1]))))
+                lib.fqg_schedule(g, *scheduling_reading(dp, sc))
     t, w = np.zeros(n_periods), np.zeros(n_periods)
     cmd = np.zeros((n_periods, npch))
     work = np.zeros(cfg.n_in + 6 * npch + 2 * rom.n + 8)
@@ -454,6 +468,8 @@ def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=Non
     sched = None
     if sc.kind == "active" and fw is not None and fw.manifest.get("schedule") is not None:
         sched = int(lib.fqg_schedule_status(g))
+    elif sc.kind == "active" and py_law is not None:
+        sched = schedule_status(py_law)
     return CompiledResult("active" if sc.kind == "active" else "passive", t, w, cmd, sc.t_on, m,
                           wall - float(res.law_seconds), float(res.law_seconds), state=state,
                           fail_step=int(res.fail_step), fail_t=float(res.fail_t),
@@ -546,6 +562,7 @@ def run_scenarios(dps, fw: fwbuild.Firmware | None, scs, module=None, laws=None,
     if kind != "ideal":
         if fw is None:
             for i, lw in enumerate(laws):
+                _schedule_python_law(lw, dps[i], scs[i])
                 one = _python_law(ffi, lw, cfgs[i].n_in, npch, keep)
                 c_laws[i] = one[0]
         else:
@@ -555,8 +572,7 @@ def run_scenarios(dps, fw: fwbuild.Firmware | None, scs, module=None, laws=None,
             for i in range(B):
                 bind(c_laws + i, g + i)
                 if kind == "active":            # the scheduling inputs (a scheduled firmware)
-                    lib.fqg_schedule(g + i, *(operating_point(dps[i], scs[i]) if scs[i].schedule is None else
-                                              (float(scs[i].schedule[0]), float(scs[i].schedule[1]))))
+                    lib.fqg_schedule(g + i, *scheduling_reading(dps[i], scs[i]))
     stride = max(max(p[1] for p in periods), 1)
     t, w = np.zeros((B, stride)), np.zeros((B, stride))
     cmd = np.zeros((B, stride, npch))
@@ -589,5 +605,7 @@ def run_scenarios(dps, fw: fwbuild.Firmware | None, scs, module=None, laws=None,
                                   wall - float(r.law_seconds), float(r.law_seconds), state=state,
                                   fail_step=int(r.fail_step), fail_t=float(r.fail_t),
                                   reason=STATUS.get(int(r.status), "") if r.status else "",
-                                  schedule_status=int(lib.fqg_schedule_status(g + i)) if scheduled else None))
+                                  schedule_status=(int(lib.fqg_schedule_status(g + i)) if scheduled else
+                                                   schedule_status(laws[i]) if fw is None and kind == "active"
+                                                   else None)))
     return out
