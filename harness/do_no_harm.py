@@ -37,7 +37,10 @@ LAWS = ("active", "passive")
 
 def law_at(design: dict, lam: float, T: float) -> stability.Law:
     """The active law the firmware runs at (lam, T): design.json's fixed gains, or its
-    ``schedule`` interpolated there (:class:`design.scheduled_law.ScheduledLaw`)."""
+    ``schedule`` interpolated there (:class:`design.scheduled_law.ScheduledLaw`: at a grid node
+    that node's law, between nodes the bilinear blend of every table, the double and float
+    firmware's; the fixed-point firmware blends the points' K M products instead,
+    :func:`codegen.scheduled.fixed_law_reals`, which this (K, M) pair does not represent)."""
     sch = design.get("schedule")
     if not sch:
         return stability.Law.from_design(design)

@@ -52,14 +52,64 @@ def test_linear_verdicts_agree_with_the_bisected_intervals(dual, T):
     assert n >= 20
 
 
+def _single_point(nominal):
+    """The nominal with its single-point law (design.json ``active``, the fixed-gain firmware's):
+    the design without its schedule."""
+    import dataclasses
+    return dataclasses.replace(nominal, design={k: v for k, v in nominal.design.items() if k != "schedule"})
+
+
 def test_active_radius_at_the_design_point_is_the_designed_poles(dual):
-    """At the design point the law's loop has the LQR and estimator poles (separation principle):
-    linear_at's radius is the largest designed pole's modulus, to the 1e-6 of the pole match."""
+    """The single-point law (design.json ``active``) at the design point: its loop has the LQR and
+    estimator poles (separation principle), linear_at's radius is the largest designed pole's
+    modulus, to the 1e-6 of the pole match."""
     from flutterquell.harness import do_no_harm
-    a = dual.design["active"]
+    fixed = _single_point(dual)
+    a = fixed.design["active"]
     poles = [complex(*p) for p in a["lqr"]["poles"]] + [complex(*p) for p in a["observer"]["poles"]]
-    lin = do_no_harm.linear_at(dual, dual.lam, dual.T_case)
+    lin = do_no_harm.linear_at(fixed, dual.lam, dual.T_case)
     assert lin["active_radius"] == pytest.approx(max(abs(p) for p in poles), abs=1e-6)
+
+
+def test_scheduled_active_radius_at_each_node_is_that_nodes_designed_poles(dual):
+    """The scheduled law (the default) at a grid node is that node's law: linear_at's radius is the
+    largest modulus of the node's own regulator and current-estimator poles, eig(A - B K) and
+    eig((I - M C) A) of its tables (separation principle), to the 1e-6 of the pole match, at every
+    node of the 3 x 3 grid."""
+    from flutterquell.harness import do_no_harm
+    sch = dual.design["schedule"]
+    assert len(sch["points"]) == sch["lambda"]["n"] * sch["temperature"]["n"] == 9
+    for p in sch["points"]:
+        A, B, C, K, M = (np.asarray(p[k], float) for k in "ABCKM")
+        poles = np.concatenate([np.linalg.eigvals(A - B @ K), np.linalg.eigvals((np.eye(len(A)) - M @ C) @ A)])
+        lin = do_no_harm.linear_at(dual, p["lambda"], p["temperature"])
+        assert lin["active_radius"] == pytest.approx(np.max(np.abs(poles)), abs=1e-6), (p["lambda"], p["temperature"])
+
+
+def test_scheduled_law_at_the_design_point_is_the_firmwares_blend(dual):
+    """The design point (lambda 400, T 0) lies between the nodes lambda 200 and 500 on the T = 0
+    edge: law_at there is their bilinear blend, weights 1/3 and 2/3 by hand, and it is the blend
+    the firmware loads (codegen.scheduled.ScheduledCoefficients.at, its arithmetic replayed), each
+    table to 1e-12 of its scale; its loop is stable (design.json's schedule verification)."""
+    from flutterquell.codegen import reference as ref
+    from flutterquell.codegen import scheduled as sch
+    from flutterquell.harness import do_no_harm
+    d = dual.design
+    pts = d["schedule"]["points"]
+    assert (dual.lam, dual.T_case) == (400.0, 0.0)
+    i200, i500 = (next(k for k, p in enumerate(pts) if (p["lambda"], p["temperature"]) == (lam, 0.0))
+                  for lam in (200.0, 500.0))
+    law = do_no_harm.law_at(d, dual.lam, dual.T_case)
+    S = sch.ScheduledCoefficients.from_design(d, "double", ref.ControllerCoefficients.from_design(d, "double"))
+    fw, status = S.at(dual.lam, 1, dual.T_case, 1)
+    assert status == 0
+    for name, got, fw_t in (("K", law.K, fw.K), ("M", law.M, fw.M), ("A", law.Ad, fw.A), ("B", law.Bd, fw.B),
+                            ("C", law.C, fw.C)):
+        want = np.asarray(pts[i200][name], float) / 3.0 + 2.0 * np.asarray(pts[i500][name], float) / 3.0
+        scale = np.max(np.abs(want))
+        assert np.max(np.abs(got - want)) <= 1e-12 * scale, name
+        assert np.max(np.abs(fw_t - got)) <= 1e-12 * scale, name
+    assert do_no_harm.linear_at(dual, dual.lam, dual.T_case)["active_stable"]
 
 
 def test_law_at_follows_the_schedule(dual):
@@ -82,7 +132,7 @@ def test_law_at_follows_the_schedule(dual):
         assert np.max(np.abs(got.K - factor * K)) <= 1e-12 * np.max(np.abs(K)), (lam, T)
         assert np.max(np.abs(got.Ad - fixed.Ad)) <= 1e-12 * np.max(np.abs(fixed.Ad))
     # exact: no schedule, so both read the same design.json lists
-    assert np.array_equal(do_no_harm.law_at(dual.design, 500.0, 5.0).K, fixed.K)
+    assert np.array_equal(do_no_harm.law_at(_single_point(dual).design, 500.0, 5.0).K, fixed.K)
 
 
 def _o(state, amp, **kw):
