@@ -11,7 +11,7 @@ import json
 
 import numpy as np
 import pytest
-from flutterquell.harness import build, loop, sil
+from flutterquell.harness import build, loop, ramp, sil
 from flutterquell.harness.plant import setup as plant_setup
 
 
@@ -45,6 +45,11 @@ KNOWN: dict = {
         "limit cycle about as it is (peak reduction -10 % now; above 20 % with the R-L an earlier run of "
         "the flat robust optimum stopped at); the "
         "paper's 30 % is not reproduced (issue #26/#30 notes)",
+    ("paper-single", "ramp-temperature"):
+        "known: the scheduled law does not hold paper-single through the temperature ramp (0.6 -> 1.6 x "
+        "19.2 K over 2 s at lambda 290): flutter sets in during the ramp and ends in a limit cycle of "
+        "1.40 h (double) / 1.46 h (fixed point) at full command, against the 0.01 h criterion "
+        "(docs/explanation/robust-scheduling.md, 'Making it the default')",
 }
 """Scenarios that fail for a stated physical reason (reported, not hidden): (case, scenario) -> why."""
 
@@ -68,8 +73,10 @@ def _shunt_at(design, firmware, Ts):
 
 
 @pytest.mark.parametrize("name", ["active", "active-noise-adc-delay", "active-half-saturation",
-                                  "passive", "passive-synthetic-vs-ideal"])
+                                  "passive", "passive-synthetic-vs-ideal", *ramp.SCENARIOS])
 def test_scenario(scenarios, name, design, request):
+    if name in ramp.SCENARIOS and design.get("schedule") is None:
+        pytest.skip(sil.RAMP_SKIPPED)
     if name not in scenarios:
         pytest.skip("--sil-quick")
     if (design["case"]["name"], name) in KNOWN:

@@ -64,7 +64,8 @@ def test_edited_shunt_R_reaches_the_ideal_circuit_and_the_synthetic_shunt(no_des
     for key, d in (("base", base), ("edited", edited)):
         seen.clear()
         ref_active, ref_shunt = sil.reference_firmware(d)
-        results[key] = {s.name: s for s in sil.run_scenarios(d, ref_active, ref_shunt, engine=engine)}
+        # the scheduled reference's ramp scenarios (harness.ramp, 2.5 s of plant time each) have no shunt: left out
+        results[key] = {s.name: s for s in sil.run_scenarios(d, ref_active, ref_shunt, engine=engine, ramps=False)}
         ideal = next(c["ideal"] for c in seen if c["ideal"] is not None)
         assert ideal[0][0] == d["shunts"][0]["R_ohm"]                  # the ideal R-L scenario
         assert ideal[1][0] == d["shunts"][1]["R_ohm"]
