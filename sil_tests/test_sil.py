@@ -88,12 +88,11 @@ def test_scenario(scenarios, name, design, request):
     assert d["max_command_ratio"] <= 1.0 + 1e-9
 
 
-def test_back_to_back_in_the_loop(design, firmware):
-    """The C controller and its Python reference on the same closed-loop readings; a gain-scheduled
-    firmware and its reference (the blend of the firmware's type) get the same scheduling inputs,
-    the design's operating point (inside the grid, valid: no status bit)."""
+def _in_the_loop_deviation(design, firmware) -> tuple:
+    """(largest |C - reference| command, largest |reference| command, both laws) over 0.1 s of
+    closed loop after the switch-on, the reference driving the plant; a gain-scheduled pair gets
+    the loop's scheduling inputs (the design's operating point)."""
     dp = plant_setup.load(design)
-    Ts = dp.Ts
     ref_active, _ = sil.reference_firmware(design, firmware.numeric_type)
     c = firmware.controller()
     scheduled = design.get("schedule") is not None
@@ -120,14 +119,40 @@ def test_back_to_back_in_the_loop(design, firmware):
         Both.set_operating_point = staticmethod(set_operating_point)
 
     both = Both()
-    loop.run_active(dp.setup, dp.sensors, both, Ts, dp.t_on, dp.t_on + 0.1)
-    if scheduled:
-        assert c.schedule_status == ref_active.schedule_status == 0
+    loop.run_active(dp.setup, dp.sensors, both, dp.Ts, dp.t_on, dp.t_on + 0.1)
+    return both.dev, both.scale, c, ref_active
+
+
+def _assert_within_back_to_back(firmware, dev: float, scale: float) -> None:
     if firmware.numeric_type == "fixed":
         # the back-to-back bound the generator derived (quantisation + rounding, test vectors,
         # whose burst drives every signal at least as hard as this loop: signal_ranges.json)
         bound = max(firmware.manifest["fixed_point"]["back_to_back"]["u_bound"])
-        assert both.dev <= bound
+        assert dev <= bound
     else:
         tol = 1e-12 if firmware.dtype == np.float64 else 1e-4
-        assert both.dev <= tol * max(both.scale, 1e-3)
+        assert dev <= tol * max(scale, 1e-3)
+
+
+def test_back_to_back_in_the_loop(design, firmware):
+    """The C controller and its Python reference on the same closed-loop readings; a gain-scheduled
+    firmware and its reference (the blend of the firmware's type) get the same scheduling inputs,
+    the design's operating point (inside the grid, valid: no status bit)."""
+    dev, scale, c, ref_active = _in_the_loop_deviation(design, firmware)
+    if design.get("schedule") is not None:
+        assert c.schedule_status == ref_active.schedule_status == 0
+    _assert_within_back_to_back(firmware, dev, scale)
+
+
+def test_back_to_back_in_the_loop_single_point(design, tmp_path):
+    """The single-point law (design.json ``active``: the design without its schedule, its double
+    firmware generated here) against design.json ``active`` on the same closed-loop readings."""
+    from flutterquell.codegen.generate import main_codegen
+    if design.get("schedule") is None:
+        pytest.skip("a fixed-gain design: test_back_to_back_in_the_loop is its check")
+    d = {k: v for k, v in design.items() if k != "schedule"}
+    (tmp_path / "design.json").write_text(json.dumps(d))
+    fw = build.build(main_codegen(tmp_path, "double", None))
+    assert fw.manifest.get("schedule") is None
+    dev, scale, _, _ = _in_the_loop_deviation(d, fw)
+    _assert_within_back_to_back(fw, dev, scale)
