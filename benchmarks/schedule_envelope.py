@@ -53,11 +53,14 @@ def main(argv=None) -> int:
     ap.add_argument("--ramps", action="store_true", help="also run ramp-lambda and ramp-temperature")
     ap.add_argument("--observer", default="design-first", choices=("design-first", "fastest", "min-worst"),
                     help="design.schedule.OBSERVER: the candidate kept among equally robust ones")
+    ap.add_argument("--weight", default="min-worst", choices=("min-worst", "design-first"),
+                    help="design.schedule.WEIGHT: the LQR weight kept among equally preferred robust candidates")
     ap.add_argument("--save-schedule", default=None, help="write the schedule record (JSON) here")
     args = ap.parse_args(argv)
     from flutterquell.design import schedule
     schedule.CHOICE = args.choice
     schedule.OBSERVER = args.observer
+    schedule.WEIGHT = args.weight
     from flutterquell.design import suppression
     from flutterquell.harness import engine, envelope, operating_point
     t0 = time.time()

@@ -54,6 +54,12 @@ is robust the law is the design's), and among non-robust ones the smallest worst
 "min-worst" always the smallest worst radius (measured on paper-single: 0 of 54 fresh samples
 unstable; the tiny test case: 38 of 45 frozen points stable with either rule); "fastest" the largest process
 noise always (frozen check 67 of 81 on paper-single; docs/explanation/robust-scheduling.md)."""
+WEIGHT = "min-worst"
+"""Among robust candidates of the same observer preference: "min-worst" keeps the smallest worst
+radius (in practice the most aggressive robust weight), "design-first" the weight closest to the
+design's (the largest robust r; then the smallest worst radius). Measured on paper-dual
+(docs/explanation/robust-scheduling.md, session 8): the saturated loop switched on into the limit
+cycle recovers with the less aggressive robust weights where the most aggressive ones hold it."""
 COMMON_OBSERVER = False
 """True: one Kalman process noise for every grid point (the robust choice at the case's own lambda
 and T; measured worse on the tiny test case, 34 of 45 frozen points stable); False: each point's."""
@@ -313,7 +319,9 @@ def _choice_key(ok: bool, worst: float, pn: float, r: float, r0: float) -> tuple
     robust = worst < 1.0 or CHOICE == "min-worst"
     # OBSERVER "fastest": the largest process noise first (the estimate recovers soonest)
     pref = {"fastest": -pn, "design-first": -pn if worst < 1.0 else 0.0}.get(OBSERVER, 0.0)
-    return (not ok, not worst < 1.0, False, pref, worst if robust else -r / r0)
+    if worst < 1.0 and WEIGHT == "design-first":
+        return (not ok, False, False, pref, -r / r0, worst)
+    return (not ok, not worst < 1.0, False, pref, worst if robust else -r / r0, 0.0)
 
 
 def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: float,

@@ -93,7 +93,10 @@ def design_point(setup, lam: float, T: float, r0: float, u_max: float, tset=None
         worst = max(rho_n, worst_radius(tp, law, robustness.DELAYS, bound)) if ok else float("inf")
         robust = worst < 1.0 or schedule.CHOICE == "min-worst"
         pref = {"fastest": -pn, "design-first": -pn if worst < 1.0 else 0.0}.get(schedule.OBSERVER, 0.0)
-        key = (not ok, not worst < 1.0, False, pref, worst if robust else -r / r0)
+        if worst < 1.0 and schedule.WEIGHT == "design-first":
+            key = (not ok, False, False, pref, -r / r0, worst)
+        else:
+            key = (not ok, not worst < 1.0, False, pref, worst if robust else -r / r0, 0.0)
         if best is None or key < best[0]:
             best = (key, act, rho_n, worst, peak, ok, r, pn, "lqg")
     if rho_open < 1.0 and not (best[5] and best[3] < 1.0):

@@ -380,3 +380,22 @@ def test_paper_single_scheduled_firmware_passes_both_ramps(single_scheduled, tmp
     scen = sil.ramp_scenarios(single_scheduled, fw.controller())
     assert [s.name for s in scen] == ["ramp-lambda", "ramp-temperature"]
     assert all(s.passed for s in scen), [s.to_json() for s in scen]
+
+
+@pytest.mark.parametrize("weight, kept", [("min-worst", "aggressive"), ("design-first", "design")])
+def test_weight_rule_orders_two_robust_candidates(monkeypatch, weight, kept):
+    """schedule.WEIGHT among two robust candidates of the same observer: "min-worst" keeps the
+    smaller worst radius (here the more aggressive weight, r0 x 0.1), "design-first" the weight
+    closer to the design's (r0 x 1), though its worst radius is larger; a non-robust candidate
+    loses to both under either rule (the rule only orders robust ones)."""
+    monkeypatch.setattr(schedule, "WEIGHT", weight)
+    monkeypatch.setattr(schedule, "OBSERVER", "design-first")
+    r0, pn = 10.0, 0.1
+    design = schedule._choice_key(True, 0.9995, pn, r0, r0)
+    aggressive = schedule._choice_key(True, 0.9990, pn, 0.1 * r0, r0)
+    unrobust = schedule._choice_key(True, 1.0001, pn, r0, r0)
+    assert (min(design, aggressive) == design) == (kept == "design")
+    assert unrobust > design and unrobust > aggressive
+    # the best-first search's lower bound (worst 0) never exceeds the full key
+    for r, w in ((r0, 0.9995), (0.1 * r0, 0.9990), (r0, 1.0001)):
+        assert schedule._choice_key(True, 0.0, pn, r, r0) <= schedule._choice_key(True, w, pn, r, r0)

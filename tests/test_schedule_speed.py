@@ -53,17 +53,21 @@ def _same_law(a, b) -> None:
     assert a.peak_command_ratio == b.peak_command_ratio
 
 
-@pytest.mark.parametrize("observer, choice", [("design-first", "min-worst"), ("min-worst", "min-worst"),
-                                              ("fastest", "design-weight")])
-def test_fast_point_design_keeps_the_straightforward_choice(tiny, monkeypatch, observer, choice):
+@pytest.mark.parametrize("observer, choice, weight", [("design-first", "min-worst", "min-worst"),
+                                                      ("min-worst", "min-worst", "min-worst"),
+                                                      ("fastest", "design-weight", "min-worst"),
+                                                      ("design-first", "min-worst", "design-first")])
+def test_fast_point_design_keeps_the_straightforward_choice(tiny, monkeypatch, observer, choice, weight):
     """Three points of the tiny case's box (the low-lambda cold corner, the middle, and the hot
-    high-lambda corner where no candidate is robust), under each choice rule: the same law
+    high-lambda corner where no candidate is robust), under each choice rule (:data:`schedule.WEIGHT`
+    "design-first" included): the same law
     (weight, process noise, kind, tables) as every candidate designed and judged in full.
     PEAK_STEPS 400 for time (both evaluations read it)."""
     ts, act, bx, tset = tiny
     monkeypatch.setattr(schedule, "PEAK_STEPS", 400)
     monkeypatch.setattr(schedule, "OBSERVER", observer)
     monkeypatch.setattr(schedule, "CHOICE", choice)
+    monkeypatch.setattr(schedule, "WEIGHT", weight)
     r0, u_max = float(act.lqr.weights.r_weight), float(act.u_max)
     for lam, T in ((bx.lam[0], 0.0), (0.5 * (bx.lam[0] + bx.lam[1]), 0.5 * bx.temperature[1]),
                    (bx.lam[1], bx.temperature[1])):
