@@ -24,7 +24,61 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 
 
-def _laws(nominal, grid):
+def _nonlinear_choice(nominal, sch, r0: float, u_max: float) -> None:
+    """A prototype of a nonlinear choice rule (not the design's): at every grid node where the
+    uncontrolled panel flutters, the candidate of the family whose run saturated at u_max from
+    the uncontrolled limit cycle decays, then robust, then the smallest worst radius, replaces
+    the node's law (admissible candidates only; the node keeps its law when none decays)."""
+    import dataclasses
+
+    from flutterquell.design import robustness, schedule, suppression
+    from flutterquell.design.control_law import ActiveLaw
+    from flutterquell.harness import engine, operating_point
+    ts = schedule.thermal_setup(nominal.setup)
+    tset = robustness.tolerance_set(ts, nominal.sensors)
+    mu = float(ts.case.flow.mu_over_mach)
+    for k, p in enumerate(sch.points):
+        s = operating_point.setup_at(nominal.setup, p.lam, p.T)
+        sc = suppression.scenario(s, nominal.Ts)
+        off = ActiveLaw(0 * p.K, p.M, p.A, p.B, p.C, p.D, u_max, p.y_offset)
+        unc, _ = engine.run_outcome("uncontrolled", s, nominal.Ts, sc.t_on, sc.t_end, firmware=off,
+                                    sensors=nominal.sensors)
+        if unc["state"] == "decay":
+            continue
+        cs = schedule._Candidates(schedule.at_point(ts, p.lam, p.T), r0)
+        tp = robustness.plants(tset, p.lam, mu, p.T, nominal.Ts, nominal.sensors)
+        best = None
+        for act, r, pn in cs.all():
+            law = schedule._law_view(act)
+            Phi = schedule.closed_loop(act.lqr.Ad, act.lqr.Bd, act.kalman.C, act.kalman.D, law)
+            rho = schedule.spectral_radius(Phi)
+            if rho >= 1.0:
+                continue
+            peak = schedule.peak_command(Phi, cs.rom, Phi.shape[0], act.lqr.Bd.shape[1])
+            if peak > u_max:
+                continue
+            worst = max(rho, robustness.worst_radius(tp, law, robustness.DELAYS))
+            fw = ActiveLaw(act.lqr.K, act.kalman.M, act.lqr.Ad, act.lqr.Bd, act.kalman.C, act.kalman.D, u_max,
+                           act.y_offset)
+            o, _ = engine.run_outcome("active", s, nominal.Ts, sc.t_on, sc.t_end, firmware=fw,
+                                      sensors=nominal.sensors)
+            key = (o["state"] != "decay", not worst < 1.0, worst)
+            if best is None or key < best[0]:
+                best = (key, act, r, pn, rho, worst, peak)
+        if best is None or best[0][0]:
+            print(f"nonlinear choice: ({p.lam:g}, {p.T:.3g} K) no candidate recovers; kept", file=sys.stderr)
+            continue
+        _, act, r, pn, rho, worst, peak = best
+        sch.points[k] = dataclasses.replace(p, A=act.lqr.Ad, B=act.lqr.Bd, C=act.kalman.C, D=act.kalman.D,
+                                            K=act.lqr.K, M=act.kalman.M, y_offset=act.y_offset, q_s=act.q_eq,
+                                            r_weight=float(r), rho_nominal=rho, rho_worst=worst,
+                                            peak_command_ratio=peak, process_noise_fraction=float(pn))
+        print(f"nonlinear choice: ({p.lam:g}, {p.T:.3g} K) r {p.r_weight:g} -> {r:g}, process noise "
+              f"{p.process_noise_fraction:g} -> {pn:g}, worst {p.rho_worst:.5f} -> {worst:.5f}", file=sys.stderr,
+              flush=True)
+
+
+def _laws(nominal, grid, nonlinear: bool = False):
     from flutterquell.design import design_file, schedule, suppression
     from flutterquell.design.control_law import ActiveLaw
     from flutterquell.design.scheduled_law import ScheduledLaw
@@ -38,6 +92,8 @@ def _laws(nominal, grid):
     import dataclasses
     setup_env = dataclasses.replace(setup, case=dataclasses.replace(case, extra={**case.extra, "envelope": env}))
     sch = schedule.design(setup_env, act, say=lambda m: print(m, file=sys.stderr, flush=True))
+    if nonlinear:
+        _nonlinear_choice(nominal, sch, float(a["lqr"]["r_weight"]), float(a["u_max"]))
     rec = json.loads(design_file.dumps(schedule.to_json(sch)))
     return fixed, ScheduledLaw(rec, float(a["u_max"])), rec
 
@@ -55,6 +111,9 @@ def main(argv=None) -> int:
                     help="design.schedule.OBSERVER: the candidate kept among equally robust ones")
     ap.add_argument("--weight", default="min-worst", choices=("min-worst", "design-first"),
                     help="design.schedule.WEIGHT: the LQR weight kept among equally preferred robust candidates")
+    ap.add_argument("--nonlinear-choice", action="store_true",
+                    help="prototype: replace each fluttering node's law by a candidate that recovers the saturated "
+                         "limit cycle (_nonlinear_choice)")
     ap.add_argument("--save-schedule", default=None, help="write the schedule record (JSON) here")
     args = ap.parse_args(argv)
     from flutterquell.design import schedule
@@ -65,7 +124,7 @@ def main(argv=None) -> int:
     from flutterquell.harness import engine, envelope, operating_point
     t0 = time.time()
     nominal = operating_point.load_nominal(Path(args.design))
-    fixed, sched, rec = _laws(nominal, args.grid)
+    fixed, sched, rec = _laws(nominal, args.grid, args.nonlinear_choice)
     if args.save_schedule:
         Path(args.save_schedule).write_text(json.dumps(rec))
     (l0, l1, nl), (T0, T1, nt) = envelope.default_grids(nominal, tuple(args.n))
