@@ -70,6 +70,20 @@ PEAK_STEPS = 4000
 """Samples of the linear disturbance response the peak command is read from (0.4 s at 10 kHz)."""
 
 
+RAMP_RANGE = (0.6, 1.6)
+"""The ramp scenarios (harness/ramp.py, issue 26): the operating point goes from 0.6 to 1.6 x the
+design's lambda (ramp-lambda) or temperature amplitude (ramp-temperature; x the buckling
+amplitude when unheated)."""
+ENVELOPE_T_FACTOR = 1.5
+"""Upper temperature of the box ``flutterquell envelope`` uses (harness/envelope.py), x the case's
+amplitude (x the buckling amplitude when unheated)."""
+BOX_T_FACTOR = max(ENVELOPE_T_FACTOR, RAMP_RANGE[1])
+"""Upper temperature of the schedule's default box: it holds the envelope's box and the
+product's own ramp-temperature (1.6 x); lambda's default, 0.5..2 x, already holds 0.6..1.6 x.
+A law clipped at a grid edge the ramp passes is not the law of the ramp's point (measured on
+paper-single: the 1.5 x edge's law at 1.6 x has frozen spectral radius 1.0014)."""
+
+
 @dataclass
 class Box:
     """The envelope: lambda and temperature ranges (K, amplitude of ``distribution``)."""
@@ -129,8 +143,9 @@ def thermal_setup(setup: ReducedSetup) -> ReducedSetup:
 
 
 def box(setup: ReducedSetup) -> Box:
-    """The ``[envelope]`` ranges, defaults those of ``flutterquell envelope``: lambda 0.5..2 x the
-    case's, T 0..1.5 x the case's amplitude (1.5 x buckling when unheated)."""
+    """The ``[envelope]`` ranges. Defaults: lambda 0.5..2 x the case's (the box of ``flutterquell
+    envelope``), T 0..:data:`BOX_T_FACTOR` (1.6) x the case's amplitude (x buckling when
+    unheated): the envelope's 0..1.5 x and the ramp scenarios' 0.6..1.6 x (:data:`RAMP_RANGE`)."""
     env = section(setup.case, "envelope")
     dist = setup.distribution if setup.distribution != "none" else "sine"
     T_b = float(linear.critical_temperature(setup.model, thermal.prestress(setup.model, dist).KG))
@@ -138,7 +153,7 @@ def box(setup: ReducedSetup) -> Box:
     if lam0 <= 0 and env.lambda_ is None:
         raise DesignError("envelope.lambda: the case's lambda is 0, give the range [lo, hi]")
     lam = tuple(env.lambda_) if env.lambda_ is not None else (0.5 * lam0, 2.0 * lam0)
-    T_hi = 1.5 * (setup.dT if setup.dT > 0 else T_b)
+    T_hi = BOX_T_FACTOR * (setup.dT if setup.dT > 0 else T_b)
     T = tuple(env.temperature) if env.temperature is not None else (0.0, T_hi)
     return Box(lam, T, dist, T_b)
 
@@ -182,6 +197,21 @@ def closed_loop(Ad_p, Bd_p, C_p, D_p, law) -> np.ndarray:
     Phi = np.vstack([row_x, row_p, row_u])
     assert Phi.shape == (nx + ne + m, nx + ne + m)
     return Phi
+
+
+def static_command(Ad_p, Bd_p, C_p, D_p, law, bias) -> np.ndarray:
+    """Steady command (u / V_max) of the loop of :func:`closed_loop` when the readings carry the
+    constant ``bias`` (reading minus the law's ``y_offset`` with the panel at its equilibrium;
+    e.g. the interpolated static offset's error): ``u = [0 0 I] (I - Phi)^-1 G bias`` with ``G``
+    the bias's way in through ``xh += M bias``. NaN where the loop is not stable (no steady state)."""
+    Phi = closed_loop(Ad_p, Bd_p, C_p, D_p, law)
+    m = Bd_p.shape[1]
+    if spectral_radius(Phi) >= 1.0:
+        return np.full(m, np.nan)
+    Mb = law.M @ np.asarray(bias, float)
+    Ub = -law.K @ Mb
+    G = np.concatenate([Bd_p @ Ub, law.A @ Mb + law.B @ Ub, Ub])
+    return np.linalg.solve(np.eye(Phi.shape[0]) - Phi, G)[-m:]    # a verdict, not a written number
 
 
 def spectral_radius(Phi) -> float:
@@ -450,22 +480,39 @@ def cell(x: float, lo: float, hi: float, n: int) -> tuple[int, float, bool]:
     return i, s - i, clipped
 
 
-def interpolate(sch: Schedule, lam: float, T: float) -> _Tables:
-    """Bilinear interpolation of every table at (lam, T), clipped to the grid (what P_update does)."""
+def _corners(sch: Schedule, lam: float, T: float) -> tuple:
+    """((i, j, weight) of the four corners) of the bilinear interpolation at (lam, T), clipped."""
     i, fl, _ = cell(lam, sch.lambdas[0], sch.lambdas[-1], len(sch.lambdas))
     j, ft, _ = cell(T, sch.temps[0], sch.temps[-1], len(sch.temps))
-    w = ((i, j, (1 - fl) * (1 - ft)), (i + 1, j, fl * (1 - ft)), (i, j + 1, (1 - fl) * ft), (i + 1, j + 1, fl * ft))
+    return ((i, j, (1 - fl) * (1 - ft)), (i + 1, j, fl * (1 - ft)), (i, j + 1, (1 - fl) * ft), (i + 1, j + 1, fl * ft))
+
+
+def interpolate(sch: Schedule, lam: float, T: float) -> _Tables:
+    """Bilinear interpolation of every table at (lam, T), clipped to the grid (what P_update does)."""
+    w = _corners(sch, lam, T)
     names = ("A", "B", "C", "D", "K", "M")
     return _Tables(*(sum(c * getattr(sch.at(a, b), k) for a, b, c in w) for k in names))
 
 
+def interpolated_offset(sch: Schedule, lam: float, T: float) -> np.ndarray:
+    """The law's ``y_offset`` at (lam, T): the bilinear blend of the grid points' (clipped)."""
+    return sum(c * sch.at(a, b).y_offset for a, b, c in _corners(sch, lam, T))
+
+
 def nominal_plant(setup: ReducedSetup, act, lam: float, T: float):
     """ZOH plant ``(Ad, Bd, C, D)`` at (lam, T) about its static equilibrium (no design)."""
+    return nominal_point(setup, act.Ts, act.sensors, lam, T)[0]
+
+
+def nominal_point(setup: ReducedSetup, Ts: float, sensors, lam: float, T: float):
+    """``((Ad, Bd, C, D), y_s)``: the ZOH plant at (lam, T) about its static equilibrium ``q_s``
+    and the sensors' readings there, ``y_s = C [q_s, 0]`` (what a law's ``y_offset`` should be;
+    the design's rule, :func:`design.suppression.design_active`)."""
     q = suppression.static_state(at_point(setup, lam, T))
     pl = statespace.linearize(setup.rom, lam, setup.case.flow.mu_over_mach, T, q)
-    Ad, Bd = statespace.discretize(pl.A, pl.B, act.Ts)
-    C, D = output_matrices(act.sensors, setup.rom, pl)
-    return Ad, Bd, C, D
+    Ad, Bd = statespace.discretize(pl.A, pl.B, Ts)
+    C, D = output_matrices(sensors, setup.rom, pl)
+    return (Ad, Bd, C, D), C @ np.concatenate([q, np.zeros(setup.rom.n)])
 
 
 def verify(setup: ReducedSetup, act, sch: Schedule, factor: int = 4, plants: dict | None = None) -> dict:
@@ -478,12 +525,13 @@ def verify(setup: ReducedSetup, act, sch: Schedule, factor: int = 4, plants: dic
     lams = np.linspace(sch.lambdas[0], sch.lambdas[-1], factor * (nl - 1) + 1)
     temps = np.linspace(sch.temps[0], sch.temps[-1], factor * (nt - 1) + 1)
     stable, bad_in_authority, worst, harm = 0, [], 0.0, []
+    worst_static, saturating = 0.0, []
     for lam in lams:
         for T in temps:
             key = (float(lam), float(T))
             if plants is None or key not in plants:
                 try:
-                    pl = nominal_plant(setup, act, *key)
+                    pl = nominal_point(setup, act.Ts, act.sensors, *key)
                 except DesignImpossibleError:
                     pl = None
                 if plants is not None:
@@ -492,11 +540,18 @@ def verify(setup: ReducedSetup, act, sch: Schedule, factor: int = 4, plants: dic
                 pl = plants[key]
             if pl is None:
                 continue
-            Ad, Bd, C, D = pl
-            rho = spectral_radius(closed_loop(Ad, Bd, C, D, interpolate(sch, float(lam), float(T))))
+            (Ad, Bd, C, D), y_s = pl
+            law = interpolate(sch, *key)
+            rho = spectral_radius(closed_loop(Ad, Bd, C, D, law))
             worst = max(worst, rho)
             if rho < 1.0:
                 stable += 1
+                # the static command for the interpolated y_offset's error (a blend of the
+                # corners' static readings, not the panel's own): saturated, it leaves no authority
+                u_s = float(np.max(np.abs(static_command(Ad, Bd, C, D, law, y_s - interpolated_offset(sch, *key)))))
+                worst_static = max(worst_static, u_s)
+                if u_s >= act.u_max:
+                    saturating.append([key[0], key[1], u_s])
                 continue
             if spectral_radius(Ad) < 1.0:          # the panel alone is stable there: harm
                 harm.append([float(lam), float(T)])
@@ -506,7 +561,8 @@ def verify(setup: ReducedSetup, act, sch: Schedule, factor: int = 4, plants: dic
                 bad_in_authority.append([float(lam), float(T)])
     return {"grid": [len(lams), len(temps)], "points": len(lams) * len(temps), "stable": stable,
             "unstable_within_authority": bad_in_authority, "worst_spectral_radius": worst,
-            "unstable_where_uncontrolled_stable": harm}
+            "unstable_where_uncontrolled_stable": harm,
+            "worst_static_command": worst_static, "static_command_saturates": saturating}
 
 
 def _sizes(env_grid) -> tuple:
@@ -547,7 +603,7 @@ def design(setup: ReducedSetup, act, say=None) -> Schedule:
         pts = grid_laws(ts, lams, temps, r0, u_max, say, tset, done, noise)
         sch = Schedule(lams, temps, bx.distribution, pts, most_robust(ts, pts, act.Ts))
         sch.verification = verify(ts, act, sch, plants=plants)
-        grow = tuple(min(2 * k - 1, m) for k, m in zip(n, AUTO_MAX))
+        grow = grown(n, pts, flash)
         v = sch.verification
         v["flash"] = grid_footprint(pts, n, flash)
         stop = refinement(env.grid, n, grow, v, grid_footprint(pts, grow, flash) if grow != n else None)
@@ -557,12 +613,24 @@ def design(setup: ReducedSetup, act, say=None) -> Schedule:
             v["tolerance_plants"] = len(tset)
             if say:
                 say(f"schedule: {stop['text']} ({time.perf_counter() - t0:.0f} s)")
+                if v["static_command_saturates"]:
+                    say(static_warning(v, u_max))
                 if not v["flash"]["fits"]:
                     say(f"schedule: warning: the {n[0]} x {n[1]} grid's tables take "
                         f"{v['flash']['tables_bytes'][v['flash']['largest']]} B in {v['flash']['largest']} "
                         f"(+ {footprint.CODE_ALLOWANCE_BYTES} B of code), more than the [target] flash of {flash} B")
             return sch
         n = grow
+
+
+def static_warning(v: dict, u_max: float) -> str:
+    """The design's line for frozen points whose static command (:func:`verify`) saturates."""
+    pts = v["static_command_saturates"]
+    lam, T, u = max(pts, key=lambda p: p[2])
+    return (f"schedule: warning: at {len(pts)} of {v['points']} frozen points the law's static command for the "
+            f"interpolated y_offset's error (the bilinear blend of the grid points' static readings against the "
+            f"panel's own) reaches u_max = {u_max:g} (worst {u:.2f} at lambda {lam:.4g}, T {T:.4g} K): the "
+            f"actuator is saturated by a static deflection there")
 
 
 def grid_footprint(pts: list, n: tuple, flash: int | None) -> dict:
@@ -573,13 +641,31 @@ def grid_footprint(pts: list, n: tuple, flash: int | None) -> dict:
     return {"grid": [int(n[0]), int(n[1])], **footprint.fits(int(n[0] * n[1]), nx, ny, m, st, flash)}
 
 
+def grown(n: tuple, pts: list, flash: int | None) -> tuple:
+    """The auto grid's next size after ``n``: both axes refined (n -> 2n - 1, at most
+    :data:`AUTO_MAX`) when its tables fit the flash in every numeric type; else lambda alone, else
+    T alone, whichever fits first; else both (the refinement then stops on the flash). Lambda
+    first: the static equilibrium, whose interpolated readings the law subtracts, bends most with
+    lambda (paper-single: -0.099, -0.043, -0.035 h at lambda 145, 290, 362.5 and T 14.4 K; 3 x 3
+    saturates the static command at 3 of 81 frozen points, 5 x 3 at none, and 5 x 5 does not fit)."""
+    both = tuple(min(2 * k - 1, m) for k, m in zip(n, AUTO_MAX))
+    if both == n or grid_footprint(pts, both, flash)["fits"]:
+        return both
+    for one in ((both[0], n[1]), (n[0], both[1])):
+        if one != n and grid_footprint(pts, one, flash)["fits"]:
+            return one
+    return both
+
+
 def refinement(grid, n: tuple, grow: tuple, v: dict, next_fp: dict | None) -> dict | None:
-    """Why the grid is final (None: refine to ``grow``). ``grid`` "auto" refines while the
-    frozen check ``v`` finds an unstable point within authority or a harmed one, up to
-    :data:`AUTO_MAX`, and only while the grown grid's tables fit the target's flash in every
-    numeric type (design.json serves all three: the type is chosen at code generation).
+    """Why the grid is final (None: refine to ``grow``, :func:`grown`). ``grid`` "auto" refines
+    while the frozen check ``v`` finds an unstable point within authority, a harmed one, or one
+    whose static command saturates (``static_command_saturates``), up to :data:`AUTO_MAX`, and
+    only while the grown grid's tables fit the target's flash in every numeric type (design.json
+    serves all three: the type is chosen at code generation).
     {stopped: "fixed" | "clean" | "grid-max" | "flash", grid, next_grid, next_flash, text}."""
-    bad = len(v["unstable_within_authority"]) + len(v["unstable_where_uncontrolled_stable"])
+    bad = len(v["unstable_within_authority"]) + len(v["unstable_where_uncontrolled_stable"]) + \
+        len(v.get("static_command_saturates", []))
     size = f"{n[0]} x {n[1]}"
     out = {"grid": [int(n[0]), int(n[1])], "next_grid": None, "next_flash": None}
     if grid != "auto":
@@ -589,14 +675,15 @@ def refinement(grid, n: tuple, grow: tuple, v: dict, next_fp: dict | None) -> di
                 f"{v['grid'][1]} grid is clean"}
     if grow == n:
         return {**out, "stopped": "grid-max", "text": f"auto grid {size}: refinement stops at the largest grid "
-                f"(schedule.AUTO_MAX) with {bad} frozen point(s) unstable within authority or harmed"}
+                f"(schedule.AUTO_MAX) with {bad} frozen point(s) unstable within authority, harmed or "
+                "statically saturated"}
     if not next_fp["fits"]:
         t = next_fp["largest"]
         return {**out, "stopped": "flash", "next_grid": [int(grow[0]), int(grow[1])], "next_flash": next_fp,
                 "text": f"auto grid {size}: refinement stops before {grow[0]} x {grow[1]}: its tables would take "
                         f"{next_fp['tables_bytes'][t]} B in {t} (+ {footprint.CODE_ALLOWANCE_BYTES} B of code), "
                         f"more than the [target] flash of {next_fp['limit_bytes']} B; {bad} frozen point(s) "
-                        "stay unstable within authority or harmed"}
+                        "stay unstable within authority, harmed or statically saturated"}
     return None
 
 
