@@ -300,6 +300,30 @@ def _passive_part(setup, with_active: bool, say):
         return None, note
 
 
+def schedule_basis(active):
+    """The one basis of a reduced scheduled law (:class:`design.schedule.Basis`: the single-point
+    law's balanced truncation at the design point), None for a full-order law."""
+    rec = active.reduction
+    if rec is None or rec["order"] == rec["full_order"] or "W" not in rec:
+        return None
+    return schedule.Basis(rec["V"], rec["W"])
+
+
+def schedule_reduction_json(active) -> dict:
+    """design.json ``schedule.reduction``: the order of every grid point's law and where its
+    basis is recorded (``active.reduction``: the kept Hankel singular values and the bound)."""
+    rec = active.reduction
+    return {"order": int(rec["order"]), "full_order": int(rec["full_order"]),
+            "basis": "active.reduction: the balanced truncation of the sampled plant at the design point "
+                     "(x ~= V z, z = W x); every grid point's plant is projected on it (A_r = W A V, B_r = W B, "
+                     "C_r = C V) and its LQR (Q_r = V^T Q V) and Kalman filter (G_r = W G) designed there, so "
+                     "z means the same at every point",
+            "hankel_singular_values_kept": "active.reduction.hankel_singular_values_kept",
+            "error_bound": float(rec["error_bound"]),
+            "error_bound_meaning": "the design point's (active.reduction.error_bound); the other grid points' "
+                                   "projected plants have no such bound"}
+
+
 def _designs(case, plant_factory, say):
     """(setup, active, passive, lqr_sweep, placement record, parts) of a case; ``active`` or
     ``passive`` is None where the case disables it (``[control]`` / ``[shunt] enabled = false``)
@@ -383,7 +407,10 @@ def design_case(case, verify: bool = True, progress=None, plant_factory=None, si
     }
     if active is not None and active_schedule(case)[0] == "scheduled":
         say("schedule: a law per envelope grid point")
-        d["schedule"] = schedule.to_json(schedule.design(setup, active, say))
+        basis = schedule_basis(active)
+        d["schedule"] = schedule.to_json(schedule.design(setup, active, say, basis))
+        if basis is not None:
+            d["schedule"]["reduction"] = schedule_reduction_json(active)
     # the plant step of the verification: the active law's period (as a full design has it)
     sc = suppression.scenario(setup, 1.0 / section(case, "control").rate_hz)
     d["scenario"] = {"t_on_s": sc.t_on, "t_end_s": sc.t_end, "dt_s": sc.dt}

@@ -57,30 +57,53 @@ def reduce_active(active, order: int, bal: balanced.Balanced | None = None):
     except balanced.ReductionError as e:
         raise DesignError(f"control.order: {e}") from None
     sig = noise_scale(active)
-    Ad, Bd = red.A, red.B
-    C, D = red.C * sig[:, None], red.D * sig[:, None]             # back to the sensors' units
+    out = _redesign(active, red.A, red.B, red.C * sig[:, None], red.D * sig[:, None], red.V, red.W)
+    rec = {"order": int(order), "full_order": int(active.lqr.Ad.shape[0]),
+           "n_unstable_kept": red.n_unstable, "hsv_kept": red.hsv_kept, "hsv_discarded": red.hsv_discarded,
+           "error_bound": red.error_bound, "V": red.V, "W": red.W, "C_modal": active.kalman.C}
+    return dataclasses.replace(out, reduction_json=None, reduction=rec)
+
+
+def project_active(active, V: np.ndarray, W: np.ndarray):
+    """The full-order design ``active`` redesigned on its plant projected on a GIVEN basis
+    (``x ~= V z``, ``z = W x``, ``W V = I``): ``A_r = W Ad V``, ``B_r = W Bd``, ``C_r = C V``,
+    the LQR weight ``V^T Q V`` and the process noise ``W G``, as :func:`reduce_active` does with
+    the plant's own balanced basis. The scheduled reduced law projects every grid point's plant
+    on the design point's basis (one basis, one state: docs/explanation/reduced-order-laws.md)."""
+    lq, kf = active.lqr, active.kalman
+    return _redesign(active, W @ lq.Ad @ V, W @ lq.Bd, kf.C @ V, kf.D, V, W)
+
+
+def _redesign(active, Ad, Bd, C, D, V, W):
+    """LQR and Kalman current estimator of ``active`` redesigned on the reduced plant
+    ``(Ad, Bd, C, D)`` (sensor units) with ``x ~= V z``, ``z = W x``."""
+    order = Ad.shape[0]
+    sig = noise_scale(active)
     w8 = active.lqr.weights
-    Qr = red.V.T @ w8.Q @ red.V
+    Qr = V.T @ w8.Q @ V
     Qr = 0.5 * (Qr + Qr.T)
-    Kd, _, pd = control.dlqr(Ad, Bd, Qr, w8.R)
+    try:
+        Kd, _, pd = control.dlqr(Ad, Bd, Qr, w8.R)
+    except Exception as e:              # python-control / slycot: no stabilising solution
+        raise DesignError(f"control.order = {order}: no LQR gain for the reduced plant ({e})") from None
     if np.max(np.abs(pd)) >= 1.0:
         raise DesignError(f"control.order = {order}: the reduced LQR closed loop is unstable")
     gains = dataclasses.replace(active.lqr, K=np.asarray(Kd), Ad=Ad, Bd=Bd, poles=np.asarray(pd),
                                 weights=dataclasses.replace(w8, Q=Qr))
     kf0 = active.kalman
-    Gd = red.W @ kf0.Gd
+    Gd = W @ kf0.Gd
     Cs = C / sig[:, None]
-    W = Gd @ kf0.Qn @ Gd.T
-    P = la.solve_discrete_are(Ad.T, Cs.T, 0.5 * (W + W.T), np.eye(len(sig)))   # a-priori covariance
+    Wn = Gd @ kf0.Qn @ Gd.T
+    try:
+        P = la.solve_discrete_are(Ad.T, Cs.T, 0.5 * (Wn + Wn.T), np.eye(len(sig)))   # a-priori covariance
+    except (np.linalg.LinAlgError, ValueError) as e:
+        raise DesignError(f"control.order = {order}: no Kalman filter for the reduced plant ({e})") from None
     M = (P @ Cs.T @ np.linalg.inv(Cs @ P @ Cs.T + np.eye(len(sig)))) / sig[None, :]
     poles = np.linalg.eigvals((np.eye(order) - M @ C) @ Ad)
     if np.max(np.abs(poles)) >= 1.0:
         raise DesignError(f"control.order = {order}: the reduced observer error dynamics are unstable")
     kf = dataclasses.replace(kf0, M=M, L=Ad @ M, P=P, poles=poles, C=C, D=D, Gd=Gd)
-    rec = {"order": int(order), "full_order": int(active.lqr.Ad.shape[0]),
-                     "n_unstable_kept": red.n_unstable, "hsv_kept": red.hsv_kept, "hsv_discarded": red.hsv_discarded,
-                     "error_bound": red.error_bound, "V": red.V, "C_modal": kf0.C}
-    return dataclasses.replace(active, lqr=gains, kalman=kf, C_plant=kf0.C, reduction_json=None, reduction=rec)
+    return dataclasses.replace(active, lqr=gains, kalman=kf, C_plant=kf0.C)
 
 
 def full_record(active, bal: balanced.Balanced) -> dict:

@@ -354,8 +354,37 @@ def _choice_key(ok: bool, worst: float, pn: float, r: float, r0: float) -> tuple
     return (not ok, not worst < 1.0, False, pref, worst if robust else -r / r0, 0.0)
 
 
+@dataclass
+class Basis:
+    """The ONE reduced basis of a reduced-order schedule (``[control] order = N``): the design
+    point's balanced truncation, ``x ~= V z`` and ``z = W x`` (``W V = I``), applied to every grid
+    point's plant, so the reduced state ``z`` means the same at every point and the tables
+    interpolate (:func:`design.reduced_order.project_active`)."""
+
+    V: np.ndarray
+    W: np.ndarray
+
+    @property
+    def order(self) -> int:
+        return int(self.V.shape[1])
+
+
+def _law_of(act, basis: Basis | None):
+    """(the firmware's law, its ActiveDesign) of the full-order candidate ``act``: itself, or its
+    LQR and Kalman filter redesigned on its plant projected on ``basis`` (None where that fails)."""
+    if basis is None:
+        return _law_view(act), act
+    from .reduced_order import project_active
+    try:
+        red = project_active(act, basis.V, basis.W)
+    except DesignImpossibleError:
+        return None, None
+    return _law_view(red), red
+
+
 def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: float,
-                 tset: robustness.ToleranceSet | None = None, noise_factors=None) -> PointLaw:
+                 tset: robustness.ToleranceSet | None = None, noise_factors=None,
+                 basis: Basis | None = None) -> PointLaw:
     """The robust law of one grid point; raises :class:`DesignError` when no candidate can even
     be designed there (no equilibrium, unobservable, ...).
 
@@ -374,7 +403,11 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
     candidates in the order of a lower bound of their key (admissible, worst radius 0), each
     designed and judged only when its bound does not already lose to the best held, its
     tolerance plants checked until its key passes the best (it cannot win then); the search
-    ends at the first candidate whose bound loses (every later one's does)."""
+    ends at the first candidate whose bound loses (every later one's does).
+
+    ``basis``: a reduced-order law (:class:`Basis`): each candidate's LQR and Kalman filter are
+    redesigned on the point's plant projected on the basis, and judged in the loop with the
+    FULL-order plants (nominal and tolerance), as the full-order candidates are."""
     sp = at_point(setup, lam, T)
     cs = _Candidates(sp, r0, noise_factors)
     act0 = cs.act0
@@ -389,12 +422,14 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
     for low, (i, j) in order:
         if best is not None and (low, (i, j)) > best:
             break                      # this and every later candidate cannot beat the best
-        act = cs.design(i, j)
-        if act is None:
+        full = cs.design(i, j)
+        if full is None:
+            continue
+        law, act = _law_of(full, basis)
+        if law is None:
             continue
         r, pn = cs.weights[i], cs.noises[j]
-        law = _law_view(act)
-        Phi = closed_loop(act.lqr.Ad, act.lqr.Bd, act.kalman.C, act.kalman.D, law)
+        Phi = closed_loop(full.lqr.Ad, full.lqr.Bd, full.kalman.C, full.kalman.D, law)
         rho_n = spectral_radius(Phi)
         worst, peak, ok = float("inf"), float("inf"), False
         if rho_n < 1.0:
@@ -418,7 +453,8 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
     if rho_open < 1.0 and not robust_active:
         # do no harm: where the panel is stable and no active law is robust, the law is off
         # (K = 0, the estimator kept) unless the active one is less unstable over the tolerances
-        off = dataclasses.replace(act0, lqr=dataclasses.replace(act0.lqr, K=np.zeros_like(act0.lqr.K)))
+        base = act0 if basis is None else (_law_of(act0, basis)[1] or _projected_tables(act0, basis))
+        off = dataclasses.replace(base, lqr=dataclasses.replace(base.lqr, K=np.zeros_like(base.lqr.K)))
         worst_off = max(rho_open, robustness.worst_radius(tp, _law_view(off), (0,)))
         if not best[4] or worst_off <= best[2]:
             best = (off, rho_open, worst_off, 0.0, True, float(best[5]), float(best[6]), "off")
@@ -428,8 +464,18 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
                     float(pn), kind, rho_open)
 
 
+def _projected_tables(act, basis: Basis):
+    """``act`` with its plant projected on ``basis`` and no estimator gain (M = 0): the tables of
+    a law that is off where the projected point has no reduced Kalman filter."""
+    lq, kf = act.lqr, act.kalman
+    V, W = basis.V, basis.W
+    return dataclasses.replace(act, lqr=dataclasses.replace(lq, Ad=W @ lq.Ad @ V, Bd=W @ lq.Bd, K=lq.K @ V),
+                               kalman=dataclasses.replace(kf, C=kf.C @ V, M=np.zeros((V.shape[1], kf.C.shape[0]))))
+
+
 def grid_laws(setup: ReducedSetup, lambdas, temps, r0: float, u_max: float, say=None,
-              tset: robustness.ToleranceSet | None = None, done: dict | None = None, noise_factors=None) -> list:
+              tset: robustness.ToleranceSet | None = None, done: dict | None = None, noise_factors=None,
+              basis: Basis | None = None) -> list:
     """The laws of every breakpoint pair, lambda-major (``done``: laws already designed, by
     (lam, T), reused when the auto grid is refined)."""
     out = []
@@ -441,7 +487,7 @@ def grid_laws(setup: ReducedSetup, lambdas, temps, r0: float, u_max: float, say=
                 continue
             if say:
                 say(f"schedule: lambda = {lam:.4g}, T = {T:.4g} K")
-            out.append(design_point(setup, float(lam), float(T), r0, u_max, tset, noise_factors))
+            out.append(design_point(setup, float(lam), float(T), r0, u_max, tset, noise_factors, basis))
             if done is not None:
                 done[key] = out[-1]
     return out
@@ -569,7 +615,7 @@ def _sizes(env_grid) -> tuple:
     return AUTO_START if env_grid == "auto" else tuple(env_grid)
 
 
-def design(setup: ReducedSetup, act, say=None) -> Schedule:
+def design(setup: ReducedSetup, act, say=None, basis: Basis | None = None) -> Schedule:
     """The schedule of the case's ``[envelope]`` around the single-point design ``act`` (its
     weights, sensors and period). ``grid = "auto"``: from :data:`AUTO_START`, the breakpoints
     of both axes doubled (n -> 2n - 1, at most :data:`AUTO_MAX`) while the frozen-point check
@@ -578,7 +624,8 @@ def design(setup: ReducedSetup, act, say=None) -> Schedule:
     ``[target] flash_bytes`` in every numeric type (:func:`refinement`; design.json
     ``schedule.verification.refinement`` and the printed line say why it stopped). Every point's
     law is robust over the tolerance set (:func:`design.robustness.tolerance_set`, built once:
-    :data:`robustness.PLY_DRAWS` FE projections)."""
+    :data:`robustness.PLY_DRAWS` FE projections). ``basis``: a reduced-order schedule, every
+    point's law designed on its plant projected on the one basis (:func:`design_point`)."""
     import time
     t0 = time.perf_counter()
     env = section(setup.case, "envelope")
@@ -592,7 +639,7 @@ def design(setup: ReducedSetup, act, say=None) -> Schedule:
     if COMMON_OBSERVER:
         # one observer bandwidth for the whole grid: the robust choice at the case's own point
         # (blending observers of different bandwidths between neighbours is not a stable law)
-        own = design_point(ts, float(setup.case.flow.lambda_), float(setup.dT), r0, u_max, tset)
+        own = design_point(ts, float(setup.case.flow.lambda_), float(setup.dT), r0, u_max, tset, basis=basis)
         noise = (own.process_noise_fraction / float(act.process_noise),)
     n = _sizes(env.grid)
     done, plants = {}, {}
@@ -600,7 +647,7 @@ def design(setup: ReducedSetup, act, say=None) -> Schedule:
     while True:
         lams = np.linspace(bx.lam[0], bx.lam[1], n[0])
         temps = np.linspace(bx.temperature[0], bx.temperature[1], n[1])
-        pts = grid_laws(ts, lams, temps, r0, u_max, say, tset, done, noise)
+        pts = grid_laws(ts, lams, temps, r0, u_max, say, tset, done, noise, basis)
         sch = Schedule(lams, temps, bx.distribution, pts, most_robust(ts, pts, act.Ts))
         sch.verification = verify(ts, act, sch, plants=plants)
         grow = grown(n, pts, flash)
