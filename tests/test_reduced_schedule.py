@@ -131,14 +131,19 @@ def test_reduced_schedule_is_n_state_everywhere_and_frozen_stable(reduced_sched)
 
 
 @pytest.mark.slow
-def test_reduced_grid_tables_shrink_as_the_footprint_formula_says(reduced_sched):
-    """The manifest's grid_table_bytes and design.footprint agree for the 8-state law, and are
-    the closed-form entry count per point (nx (nx + m) + p ncx + m nx + p nx + p, with the
-    reduced C dense: ncx = nx) x 4 points x 8 bytes -- less than the 12-state law's at its
-    sparsest (C on the displacement half only, ncx = 6)."""
+def test_reduced_grid_tables_shrink_as_the_footprint_formula_says(reduced_sched, tmp_path):
+    """The grid tables of the 8-state law as the compiler lays them out (the sizes of the const
+    ``<P>_G_*`` arrays in controller.o, ``nm -S``) are the manifest's grid_table_bytes and
+    design.footprint's figure, and the closed-form count per point (nx (nx + m) + p ncx + m nx +
+    p nx + p, the reduced C dense: ncx = nx) x 4 points x 8 bytes -- less than the 12-state
+    law's at its sparsest (C on the displacement half only, ncx = 6)."""
+    import shutil
+    import subprocess
+
     from flutterquell.codegen.generate import generate
+    from tests.test_codegen import CC
     d, folder = reduced_sched
-    fw = generate(folder, "double", out_dir=folder.parent / "fw_double")
+    fw = generate(folder, "double", out_dir=tmp_path / "fw_double")
     man = json.loads((fw / "manifest.json").read_text())
     p, m = len(d["active"]["observer"]["sensors"]), 1
     has_d = any(np.any(np.asarray(pt["D"]) != 0) for pt in d["schedule"]["points"])
@@ -147,6 +152,13 @@ def test_reduced_grid_tables_shrink_as_the_footprint_formula_says(reduced_sched)
     assert d["schedule"]["verification"]["flash"]["tables_bytes"]["double"] == 4 * per_point * 8
     full_sparsest = 12 * (12 + m) + p * 6 + m * 12 + p * 12 + p
     assert per_point < full_sparsest
+    if CC is None or shutil.which("nm") is None:
+        pytest.skip("no C compiler or nm")
+    obj = tmp_path / "controller.o"
+    subprocess.run([CC, "-std=c99", "-O2", "-c", "controller.c", "-o", str(obj)], cwd=fw, check=True)
+    rows = subprocess.run(["nm", "-S", str(obj)], capture_output=True, text=True, check=True).stdout.split()
+    sizes = [int(rows[i + 1], 16) for i in range(len(rows) - 3) if "_G_" in rows[i + 3] and rows[i + 2] in "rR"]
+    assert sizes and sum(sizes) == 4 * per_point * 8
 
 
 # The scheduled codegen tests' back-to-back checks, on this design's firmware: compiled
