@@ -3,7 +3,7 @@
  * 32-bit fixed point (integer arithmetic only: for processors without a floating-point unit).
  *
  * case:              paper-dual
- * design.json:       sha256 7124d7641fd4902382cd835bd32a21bf0640cd62a3c0ea1b0e8a5a832bf4604a
+ * design.json:       sha256 c4da97eca6f6b4e8803365ad59519d13b6818571d0f2511cf8d1ca116164b6d5
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q_q)
@@ -132,9 +132,9 @@ typedef int32_t fq_paper_dual_q_q;
  *   temperature_K: amplitude of the panel's sine temperature field, K above the
  *                  stress-free temperature (the case's [thermal] amplitude convention);
  * each with a validity flag (non-zero: valid). Range (the grid): lambda 200 .. 800,
- * temperature 0 .. 29.9355093 K (real value; the input is x * 2^FRAC).
- * Grid: 3 x 3 points, lambda = 200, 500, 800;
- * temperature_K = 0, 14.9677546, 29.9355093.
+ * temperature 0 .. 31.9312099 K (real value; the input is x * 2^FRAC).
+ * Grid: 5 x 5 points, lambda = 200, 350, 500, 650, 800;
+ * temperature_K = 0, 7.98280248, 15.965605, 23.9484074, 31.9312099.
  * The next update (or reset) blends the four surrounding grid points' tables bilinearly into
  * the law's working tables (in the state); the output half then runs on them with the same
  * multiply-adds as a fixed-gain law. Inputs given before the update of sample k are used from
@@ -145,14 +145,14 @@ typedef int32_t fq_paper_dual_q_q;
  * out.schedule; bit FQ_PAPER_DUAL_Q_STATUS_SCHEDULE of the fault word is set while it is non-zero
  * (status only: the law runs on).
  */
-#define FQ_PAPER_DUAL_Q_SCHED_LAMBDA_N (3u) /* lambda breakpoints */
-#define FQ_PAPER_DUAL_Q_SCHED_T_N (3u) /* temperature breakpoints */
-#define FQ_PAPER_DUAL_Q_SCHED_POINTS (9u) /* grid points */
-#define FQ_PAPER_DUAL_Q_SCHED_ROBUST (4u) /* the gain set of an invalid input */
+#define FQ_PAPER_DUAL_Q_SCHED_LAMBDA_N (5u) /* lambda breakpoints */
+#define FQ_PAPER_DUAL_Q_SCHED_T_N (5u) /* temperature breakpoints */
+#define FQ_PAPER_DUAL_Q_SCHED_POINTS (25u) /* grid points */
+#define FQ_PAPER_DUAL_Q_SCHED_ROBUST (12u) /* the gain set of an invalid input */
 #define FQ_PAPER_DUAL_Q_SCHED_LAMBDA_MIN (200)
 #define FQ_PAPER_DUAL_Q_SCHED_LAMBDA_MAX (800)
 #define FQ_PAPER_DUAL_Q_SCHED_T_MIN_K (0)
-#define FQ_PAPER_DUAL_Q_SCHED_T_MAX_K (29.9355093)
+#define FQ_PAPER_DUAL_Q_SCHED_T_MAX_K (31.9312099)
 #define FQ_PAPER_DUAL_Q_SCHED_LAMBDA_CLIPPED (1u) /* out.schedule: lambda clipped */
 #define FQ_PAPER_DUAL_Q_SCHED_T_CLIPPED (2u) /* out.schedule: temperature clipped to the grid */
 #define FQ_PAPER_DUAL_Q_SCHED_INPUT_INVALID (4u) /* out.schedule: robust gain set in use */

@@ -2,7 +2,7 @@
  * fq_paper_dual_f_controller.h - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-dual
- * design.json:       sha256 7124d7641fd4902382cd835bd32a21bf0640cd62a3c0ea1b0e8a5a832bf4604a
+ * design.json:       sha256 c4da97eca6f6b4e8803365ad59519d13b6818571d0f2511cf8d1ca116164b6d5
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_dual_f_real)
@@ -119,9 +119,9 @@ typedef float fq_paper_dual_f_real;
  *   temperature_K: amplitude of the panel's sine temperature field, K above the
  *                  stress-free temperature (the case's [thermal] amplitude convention);
  * each with a validity flag (non-zero: valid). Range (the grid): lambda 200 .. 800,
- * temperature 0 .. 29.9355093 K.
- * Grid: 3 x 3 points, lambda = 200, 500, 800;
- * temperature_K = 0, 14.9677546, 29.9355093.
+ * temperature 0 .. 31.9312099 K.
+ * Grid: 5 x 5 points, lambda = 200, 350, 500, 650, 800;
+ * temperature_K = 0, 7.98280248, 15.965605, 23.9484074, 31.9312099.
  * The next update (or reset) blends the four surrounding grid points' tables bilinearly into
  * the law's working tables (in the state); the output half then runs on them with the same
  * multiply-adds as a fixed-gain law. Inputs given before the update of sample k are used from
@@ -132,14 +132,14 @@ typedef float fq_paper_dual_f_real;
  * out.schedule; bit FQ_PAPER_DUAL_F_STATUS_SCHEDULE of the fault word is set while it is non-zero
  * (status only: the law runs on).
  */
-#define FQ_PAPER_DUAL_F_SCHED_LAMBDA_N (3u) /* lambda breakpoints */
-#define FQ_PAPER_DUAL_F_SCHED_T_N (3u) /* temperature breakpoints */
-#define FQ_PAPER_DUAL_F_SCHED_POINTS (9u) /* grid points */
-#define FQ_PAPER_DUAL_F_SCHED_ROBUST (4u) /* the gain set of an invalid input */
+#define FQ_PAPER_DUAL_F_SCHED_LAMBDA_N (5u) /* lambda breakpoints */
+#define FQ_PAPER_DUAL_F_SCHED_T_N (5u) /* temperature breakpoints */
+#define FQ_PAPER_DUAL_F_SCHED_POINTS (25u) /* grid points */
+#define FQ_PAPER_DUAL_F_SCHED_ROBUST (12u) /* the gain set of an invalid input */
 #define FQ_PAPER_DUAL_F_SCHED_LAMBDA_MIN (2.00000000e+02f)
 #define FQ_PAPER_DUAL_F_SCHED_LAMBDA_MAX (8.00000000e+02f)
 #define FQ_PAPER_DUAL_F_SCHED_T_MIN_K (0.00000000e+00f)
-#define FQ_PAPER_DUAL_F_SCHED_T_MAX_K (2.99355087e+01f)
+#define FQ_PAPER_DUAL_F_SCHED_T_MAX_K (3.19312096e+01f)
 #define FQ_PAPER_DUAL_F_SCHED_LAMBDA_CLIPPED (1u) /* out.schedule: lambda clipped */
 #define FQ_PAPER_DUAL_F_SCHED_T_CLIPPED (2u) /* out.schedule: temperature clipped to the grid */
 #define FQ_PAPER_DUAL_F_SCHED_INPUT_INVALID (4u) /* out.schedule: robust gain set in use */

@@ -3,7 +3,7 @@
  * when several generated modules share an include path).
  *
  * case:              paper-dual
- * design.json:       sha256 7124d7641fd4902382cd835bd32a21bf0640cd62a3c0ea1b0e8a5a832bf4604a
+ * design.json:       sha256 c4da97eca6f6b4e8803365ad59519d13b6818571d0f2511cf8d1ca116164b6d5
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_dual_f_real)

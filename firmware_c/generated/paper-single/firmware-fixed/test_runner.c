@@ -2,7 +2,7 @@
  * test_runner.c - replays test_vectors.h through the generated fixed-point modules (host and PIL).
  *
  * case:              paper-single
- * design.json:       sha256 0a70ad21d3cf5b6744d64210438797e40aadc52c6a650758a3acb98f7d876101
+ * design.json:       sha256 faa5728dc384cca3199fdeffee4c056fa544a3a69938f02fda0cdf38da86a166
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_single_q_q)

@@ -2,7 +2,7 @@
  * fq_paper_single_d_controller.h - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-single
- * design.json:       sha256 0a70ad21d3cf5b6744d64210438797e40aadc52c6a650758a3acb98f7d876101
+ * design.json:       sha256 faa5728dc384cca3199fdeffee4c056fa544a3a69938f02fda0cdf38da86a166
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_single_d_real)
@@ -118,9 +118,9 @@ typedef double fq_paper_single_d_real;
  *   temperature_K: amplitude of the panel's sine temperature field, K above the
  *                  stress-free temperature (the case's [thermal] amplitude convention);
  * each with a validity flag (non-zero: valid). Range (the grid): lambda 145 .. 580,
- * temperature 0 .. 28.7997432 K.
- * Grid: 3 x 3 points, lambda = 145, 362.5, 580;
- * temperature_K = 0, 14.3998716, 28.7997432.
+ * temperature 0 .. 30.7197261 K.
+ * Grid: 5 x 3 points, lambda = 145, 253.75, 362.5, 471.25, 580;
+ * temperature_K = 0, 15.359863, 30.7197261.
  * The next update (or reset) blends the four surrounding grid points' tables bilinearly into
  * the law's working tables (in the state); the output half then runs on them with the same
  * multiply-adds as a fixed-gain law. Inputs given before the update of sample k are used from
@@ -131,14 +131,14 @@ typedef double fq_paper_single_d_real;
  * out.schedule; bit FQ_PAPER_SINGLE_D_STATUS_SCHEDULE of the fault word is set while it is non-zero
  * (status only: the law runs on).
  */
-#define FQ_PAPER_SINGLE_D_SCHED_LAMBDA_N (3u) /* lambda breakpoints */
+#define FQ_PAPER_SINGLE_D_SCHED_LAMBDA_N (5u) /* lambda breakpoints */
 #define FQ_PAPER_SINGLE_D_SCHED_T_N (3u) /* temperature breakpoints */
-#define FQ_PAPER_SINGLE_D_SCHED_POINTS (9u) /* grid points */
-#define FQ_PAPER_SINGLE_D_SCHED_ROBUST (6u) /* the gain set of an invalid input */
+#define FQ_PAPER_SINGLE_D_SCHED_POINTS (15u) /* grid points */
+#define FQ_PAPER_SINGLE_D_SCHED_ROBUST (12u) /* the gain set of an invalid input */
 #define FQ_PAPER_SINGLE_D_SCHED_LAMBDA_MIN (1.4500000000000000e+02)
 #define FQ_PAPER_SINGLE_D_SCHED_LAMBDA_MAX (5.8000000000000000e+02)
 #define FQ_PAPER_SINGLE_D_SCHED_T_MIN_K (0.0000000000000000e+00)
-#define FQ_PAPER_SINGLE_D_SCHED_T_MAX_K (2.8799743176063622e+01)
+#define FQ_PAPER_SINGLE_D_SCHED_T_MAX_K (3.0719726054467863e+01)
 #define FQ_PAPER_SINGLE_D_SCHED_LAMBDA_CLIPPED (1u) /* out.schedule: lambda clipped */
 #define FQ_PAPER_SINGLE_D_SCHED_T_CLIPPED (2u) /* out.schedule: temperature clipped to the grid */
 #define FQ_PAPER_SINGLE_D_SCHED_INPUT_INVALID (4u) /* out.schedule: robust gain set in use */

@@ -3,7 +3,7 @@
  * 32-bit fixed point (integer arithmetic only: for processors without a floating-point unit).
  *
  * case:              paper-thermal-20
- * design.json:       sha256 5114c8f5df135bbb2a8aed77bc46efa0b1012af4c07963abe18bd99bb8a6ae64
+ * design.json:       sha256 bf850155af172ac919f658d5c5dc5ee47748e27fbfbb72741beb8fa50e95291b
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q_q)
@@ -132,9 +132,9 @@ typedef int32_t fq_paper_thermal_20_q_q;
  *   temperature_K: amplitude of the panel's sine temperature field, K above the
  *                  stress-free temperature (the case's [thermal] amplitude convention);
  * each with a validity flag (non-zero: valid). Range (the grid): lambda 125 .. 500,
- * temperature 0 .. 30 K (real value; the input is x * 2^FRAC).
+ * temperature 0 .. 32 K (real value; the input is x * 2^FRAC).
  * Grid: 3 x 3 points, lambda = 125, 312.5, 500;
- * temperature_K = 0, 15, 30.
+ * temperature_K = 0, 16, 32.
  * The next update (or reset) blends the four surrounding grid points' tables bilinearly into
  * the law's working tables (in the state); the output half then runs on them with the same
  * multiply-adds as a fixed-gain law. Inputs given before the update of sample k are used from
@@ -152,12 +152,12 @@ typedef int32_t fq_paper_thermal_20_q_q;
 #define FQ_PAPER_THERMAL_20_Q_SCHED_LAMBDA_MIN (125)
 #define FQ_PAPER_THERMAL_20_Q_SCHED_LAMBDA_MAX (500)
 #define FQ_PAPER_THERMAL_20_Q_SCHED_T_MIN_K (0)
-#define FQ_PAPER_THERMAL_20_Q_SCHED_T_MAX_K (30)
+#define FQ_PAPER_THERMAL_20_Q_SCHED_T_MAX_K (32)
 #define FQ_PAPER_THERMAL_20_Q_SCHED_LAMBDA_CLIPPED (1u) /* out.schedule: lambda clipped */
 #define FQ_PAPER_THERMAL_20_Q_SCHED_T_CLIPPED (2u) /* out.schedule: temperature clipped to the grid */
 #define FQ_PAPER_THERMAL_20_Q_SCHED_INPUT_INVALID (4u) /* out.schedule: robust gain set in use */
 #define FQ_PAPER_THERMAL_20_Q_SCHED_LAMBDA_FRAC (21) /* lambda input: round(lambda * 2^FRAC) */
-#define FQ_PAPER_THERMAL_20_Q_SCHED_T_FRAC (25) /* temperature input: round(T_K * 2^FRAC) */
+#define FQ_PAPER_THERMAL_20_Q_SCHED_T_FRAC (24) /* temperature input: round(T_K * 2^FRAC) */
 
 /* Sensor readings of one sample: y[i] = round(reading * 2^FQ_PAPER_THERMAL_20_Q_Y_<NAME>_FRAC), raw (y_offset is subtracted inside). */
 typedef struct {

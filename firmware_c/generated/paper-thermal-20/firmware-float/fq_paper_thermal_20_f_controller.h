@@ -2,7 +2,7 @@
  * fq_paper_thermal_20_f_controller.h - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-thermal-20
- * design.json:       sha256 5114c8f5df135bbb2a8aed77bc46efa0b1012af4c07963abe18bd99bb8a6ae64
+ * design.json:       sha256 bf850155af172ac919f658d5c5dc5ee47748e27fbfbb72741beb8fa50e95291b
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_thermal_20_f_real)
@@ -119,9 +119,9 @@ typedef float fq_paper_thermal_20_f_real;
  *   temperature_K: amplitude of the panel's sine temperature field, K above the
  *                  stress-free temperature (the case's [thermal] amplitude convention);
  * each with a validity flag (non-zero: valid). Range (the grid): lambda 125 .. 500,
- * temperature 0 .. 30 K.
+ * temperature 0 .. 32 K.
  * Grid: 3 x 3 points, lambda = 125, 312.5, 500;
- * temperature_K = 0, 15, 30.
+ * temperature_K = 0, 16, 32.
  * The next update (or reset) blends the four surrounding grid points' tables bilinearly into
  * the law's working tables (in the state); the output half then runs on them with the same
  * multiply-adds as a fixed-gain law. Inputs given before the update of sample k are used from
@@ -139,7 +139,7 @@ typedef float fq_paper_thermal_20_f_real;
 #define FQ_PAPER_THERMAL_20_F_SCHED_LAMBDA_MIN (1.25000000e+02f)
 #define FQ_PAPER_THERMAL_20_F_SCHED_LAMBDA_MAX (5.00000000e+02f)
 #define FQ_PAPER_THERMAL_20_F_SCHED_T_MIN_K (0.00000000e+00f)
-#define FQ_PAPER_THERMAL_20_F_SCHED_T_MAX_K (3.00000000e+01f)
+#define FQ_PAPER_THERMAL_20_F_SCHED_T_MAX_K (3.20000000e+01f)
 #define FQ_PAPER_THERMAL_20_F_SCHED_LAMBDA_CLIPPED (1u) /* out.schedule: lambda clipped */
 #define FQ_PAPER_THERMAL_20_F_SCHED_T_CLIPPED (2u) /* out.schedule: temperature clipped to the grid */
 #define FQ_PAPER_THERMAL_20_F_SCHED_INPUT_INVALID (4u) /* out.schedule: robust gain set in use */

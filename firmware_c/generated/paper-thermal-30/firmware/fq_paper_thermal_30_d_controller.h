@@ -2,7 +2,7 @@
  * fq_paper_thermal_30_d_controller.h - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-thermal-30
- * design.json:       sha256 51d89f06749b9a0e80b73889f7796d4a291e0637928083b3d1d0b7e71e220eff
+ * design.json:       sha256 839abe5f0d0211c32087492a6c213df0a76eeae5a9281555a65a1a515ad28c1c
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_thermal_30_d_real)
@@ -119,9 +119,9 @@ typedef double fq_paper_thermal_30_d_real;
  *   temperature_K: amplitude of the panel's sine temperature field, K above the
  *                  stress-free temperature (the case's [thermal] amplitude convention);
  * each with a validity flag (non-zero: valid). Range (the grid): lambda 125 .. 500,
- * temperature 0 .. 45 K.
+ * temperature 0 .. 48 K.
  * Grid: 3 x 3 points, lambda = 125, 312.5, 500;
- * temperature_K = 0, 22.5, 45.
+ * temperature_K = 0, 24, 48.
  * The next update (or reset) blends the four surrounding grid points' tables bilinearly into
  * the law's working tables (in the state); the output half then runs on them with the same
  * multiply-adds as a fixed-gain law. Inputs given before the update of sample k are used from
@@ -135,11 +135,11 @@ typedef double fq_paper_thermal_30_d_real;
 #define FQ_PAPER_THERMAL_30_D_SCHED_LAMBDA_N (3u) /* lambda breakpoints */
 #define FQ_PAPER_THERMAL_30_D_SCHED_T_N (3u) /* temperature breakpoints */
 #define FQ_PAPER_THERMAL_30_D_SCHED_POINTS (9u) /* grid points */
-#define FQ_PAPER_THERMAL_30_D_SCHED_ROBUST (7u) /* the gain set of an invalid input */
+#define FQ_PAPER_THERMAL_30_D_SCHED_ROBUST (4u) /* the gain set of an invalid input */
 #define FQ_PAPER_THERMAL_30_D_SCHED_LAMBDA_MIN (1.2500000000000000e+02)
 #define FQ_PAPER_THERMAL_30_D_SCHED_LAMBDA_MAX (5.0000000000000000e+02)
 #define FQ_PAPER_THERMAL_30_D_SCHED_T_MIN_K (0.0000000000000000e+00)
-#define FQ_PAPER_THERMAL_30_D_SCHED_T_MAX_K (4.5000000000000000e+01)
+#define FQ_PAPER_THERMAL_30_D_SCHED_T_MAX_K (4.8000000000000000e+01)
 #define FQ_PAPER_THERMAL_30_D_SCHED_LAMBDA_CLIPPED (1u) /* out.schedule: lambda clipped */
 #define FQ_PAPER_THERMAL_30_D_SCHED_T_CLIPPED (2u) /* out.schedule: temperature clipped to the grid */
 #define FQ_PAPER_THERMAL_30_D_SCHED_INPUT_INVALID (4u) /* out.schedule: robust gain set in use */
