@@ -301,21 +301,9 @@ def section(case, name: str):
 
 def active_schedule(case) -> tuple[str, Optional[str]]:
     """(the active law's schedule, note): ``[envelope] schedule`` as the case gives it or its
-    default (:data:`DEFAULT_SCHEDULE`). A reduced ``[control] order = N`` is scheduled too: every
-    grid point's law is designed on its plant projected on the design point's one balanced basis
-    (:class:`design.schedule.Basis`), so the N-state tables interpolate. ``order = "auto"`` is
-    chosen at the design point for the single-point law only: it wins over the *default*
-    schedule (the single-point law, "none", and the note says why); both written (``order =
-    "auto"`` and ``schedule = "scheduled"``) is a keyed error (exit 2)."""
-    sched, order = section(case, "envelope").schedule, section(case, "control").order
-    if sched != "scheduled" or order != "auto":
-        return sched, None
-    raw = (getattr(case, "extra", None) or {}).get("envelope") or {}
-    if "schedule" in raw:
-        raise CaseError(getattr(case, "source", "<case>"), [(
-            "control.order", "'auto' with envelope.schedule = 'scheduled': the automatic order is chosen for the "
-            "single-point law only; give the order (order = N: a reduced scheduled law on one balanced basis), "
-            "or schedule = 'none'")])
-    return "none", ("[control] order = 'auto': the single-point law (envelope.schedule 'none'), not the default "
-                    "scheduled law (give order = N for a reduced scheduled law); write [envelope] schedule = "
-                    "'none' to silence this")
+    default (:data:`DEFAULT_SCHEDULE`), for every ``[control] order``. A reduced order is
+    scheduled on one basis, the design point's balanced truncation (:class:`design.schedule.Basis`),
+    so the N-state tables interpolate; ``"auto"`` picks the order by its criteria at the design
+    point, and the schedule is then designed at that order. The note is None (kept for
+    design.json ``parts.schedule_note``)."""
+    return section(case, "envelope").schedule, None

@@ -18,7 +18,7 @@ Top-level keys::
     ``parts``: {active, passive (booleans: which laws the design has), passive_note (null, or why
         the shunts are missing although the case asked for them: no R-L value adds damping, so the
         design is active-only), schedule_note (null, or why the active law is the single-point one
-        although the default is scheduled: an explicit ``[control] order = "auto"``)}; ``active``
+        although the default is scheduled; null since every order is scheduled)}; ``active``
         is null in a passive-only design ([control] enabled = false), ``shunts`` is [] and
         ``passive`` null in an active-only one ([shunt] enabled = false)
     ``target``: {core ("cortex-m4f" | "cortex-m3" | "host"), clock_hz (null for the host), budget

@@ -405,19 +405,21 @@ def design_case(case, verify: bool = True, progress=None, plant_factory=None, si
         "placement": placed,
         "lqr_sweep": lqr_sweep,
     }
+    # the plant step of the verification: the active law's period (as a full design has it)
+    sc = suppression.scenario(setup, 1.0 / section(case, "control").rate_hz)
+    d["scenario"] = {"t_on_s": sc.t_on, "t_end_s": sc.t_end, "dt_s": sc.dt}
+    if active is not None and section(case, "control").order == "auto":
+        # the order first, by its criteria at the design point (the single-point law's SIL
+        # scenarios); a schedule is then designed at that order
+        if sil_check is None:
+            raise DesignError("[control] order = \"auto\" needs the SIL scenarios of each candidate order: design "
+                              "with flutterquell design / run, or pass sil_check (flutterquell.workflow.sil_check)")
+        active = _auto_order(d, setup, active, say, sil_check)
     if active is not None and active_schedule(case)[0] == "scheduled":
         say("schedule: a law per envelope grid point")
         basis = schedule_basis(active)
         d["schedule"] = schedule.to_json(schedule.design(setup, active, say, basis))
         if basis is not None:
             d["schedule"]["reduction"] = schedule_reduction_json(active)
-    # the plant step of the verification: the active law's period (as a full design has it)
-    sc = suppression.scenario(setup, 1.0 / section(case, "control").rate_hz)
-    d["scenario"] = {"t_on_s": sc.t_on, "t_end_s": sc.t_end, "dt_s": sc.dt}
-    if active is not None and section(case, "control").order == "auto":
-        if sil_check is None:
-            raise DesignError("[control] order = \"auto\" needs the SIL scenarios of each candidate order: design "
-                              "with flutterquell design / run, or pass sil_check (flutterquell.workflow.sil_check)")
-        active = _auto_order(d, setup, active, say, sil_check)
     histories = _verify(d, setup, active, passive, paper, sc, plant_factory, say) if verify else {}
     return d, histories

@@ -212,11 +212,14 @@ def test_test_signal_of_a_reduced_law_is_the_modal_one():
 
 
 def _tiny_case(tmp_path, control: str):
-    """The envelope tests' tiny case (4 modes, 8 states, fluttering at its lambda 230), active-only."""
+    """The envelope tests' tiny case (4 modes, 8 states, fluttering at its lambda 230), active-only,
+    the single-point law (a reduced scheduled law: tests/test_reduced_schedule.py)."""
     from flutterquell.design.case import load_case
+    from tests.helpers import SINGLE_POINT
     from tests.envelope_helpers import TINY_CASE
     p = tmp_path / "tiny-order.toml"
-    p.write_text(TINY_CASE.replace("[shunt]\n", "[shunt]\nenabled = false\n") + "\n[control]\n" + control + "\n")
+    p.write_text(TINY_CASE.replace("[shunt]\n", "[shunt]\nenabled = false\n") + "\n[control]\n" + control + "\n"
+                 + SINGLE_POINT)
     return load_case(str(p))
 
 
@@ -280,7 +283,7 @@ def test_order_auto_paper_single_slow_estimator(tmp_path):
     base = load_case("paper-single")
     p = tmp_path / "ps-auto.toml"
     p.write_text(case_text(base).replace('name = "paper-single"', 'name = "paper-single-auto"')
-                 + '\n[control]\norder = "auto"\nprocess_noise = 0.001\n')
+                 + '\n[control]\norder = "auto"\nprocess_noise = 0.001\n[envelope]\nschedule = "none"\n')
     from flutterquell.workflow import sil_check
     d, _ = design_case(load_case(str(p)), verify=False, sil_check=sil_check)
     rec = d["active"]["reduction"]

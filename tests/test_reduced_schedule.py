@@ -76,20 +76,13 @@ def test_projection_on_the_plants_own_basis_is_the_single_point_reduced_law(tiny
         assert x.shape == y.shape and np.allclose(x, y, rtol=0, atol=1e-6 * np.max(np.abs(x)))
 
 
-def test_a_reduced_order_is_scheduled_and_auto_keeps_the_single_point_law(tmp_path):
-    """order = N with the schedule (default or written) is scheduled, without a note; "auto" is
-    chosen at the design point for the single-point law, so it still wins over the default
-    schedule with a note and is refused with a written schedule (exit 2, naming control.order)."""
-    from flutterquell.design.case import CaseError
+def test_a_reduced_order_is_scheduled(tmp_path):
+    """order = N and "auto" with the schedule (default or written) are scheduled, without a note."""
     from flutterquell.design.case_sections import DEFAULT_SCHEDULE, active_schedule
     env = '\n[envelope]\nschedule = "scheduled"\n'
-    assert active_schedule(_tiny(tmp_path, "\n[control]\norder = 6\n" + env)) == ("scheduled", None)
-    assert active_schedule(_tiny(tmp_path, "\n[control]\norder = 6\n")) == (DEFAULT_SCHEDULE, None)
-    if DEFAULT_SCHEDULE == "scheduled":
-        sched, note = active_schedule(_tiny(tmp_path, '\n[control]\norder = "auto"\n'))
-        assert sched == "none" and "order = 'auto'" in note
-    with pytest.raises(CaseError, match=r"control\.order"):
-        active_schedule(_tiny(tmp_path, '\n[control]\norder = "auto"\n' + env))
+    for order in ("6", '"auto"'):
+        assert active_schedule(_tiny(tmp_path, f"\n[control]\norder = {order}\n" + env)) == ("scheduled", None)
+        assert active_schedule(_tiny(tmp_path, f"\n[control]\norder = {order}\n")) == (DEFAULT_SCHEDULE, None)
 
 
 # ---------------------------------------------------------------------------------- slow
@@ -128,6 +121,29 @@ def test_reduced_schedule_is_n_state_everywhere_and_frozen_stable(reduced_sched)
         assert A.shape == (8, 8) and B.shape[0] == 8 and K.shape[1] == 8 and M.shape[0] == 8
     v = s["verification"]
     assert v["points"] == 25 and v["stable"] == 25 and v["worst_spectral_radius"] < 1.0
+
+
+@pytest.mark.slow
+def test_auto_picks_the_order_at_the_design_point_then_schedules_it(tmp_path, monkeypatch):
+    """order = "auto" with a schedule: the order is chosen first, by the single-point criteria
+    (the SIL step sees no schedule), and the schedule is then designed on the chosen law's basis.
+    The choice is stubbed (8 states, as if every criterion passed at 8) so the test checks the
+    order of the steps, not the criteria (tests/test_reduced_order.py's auto tests)."""
+    from flutterquell.design import designer
+    seen = {}
+
+    def chosen(d, setup, active, say, sil_check):
+        seen["schedule_at_choice"] = "schedule" in d
+        red = reduced_order.reduce_active(active, 8)
+        red.reduction_json = reduced_order.to_json(red.reduction, "auto", [])
+        d["active"] = designer._active_json(red, setup.rom)
+        return red
+    monkeypatch.setattr(designer, "_auto_order", chosen)
+    d, _ = designer.design_case(_tiny(tmp_path, '\n[control]\norder = "auto"\n' + BOX, modes=6), verify=False,
+                                sil_check=lambda d: (True, []))
+    assert seen == {"schedule_at_choice": False}
+    assert d["schedule"]["reduction"]["order"] == 8 and len(d["schedule"]["points"][0]["A"]) == 8
+    assert d["active"]["reduction"]["order_setting"] == "auto"
 
 
 @pytest.mark.slow

@@ -40,24 +40,15 @@ def _control_case(control, env):
     return case_from_dict(d, source="t.toml")
 
 
-@pytest.mark.parametrize("order", ["auto"])
-def test_an_explicit_auto_order_wins_over_the_default_schedule(order):
-    """order = "auto" is chosen for the single-point law (a reduced ``order = N`` is scheduled
-    on one basis: tests/test_reduced_schedule.py); a case that writes it but no ``[envelope]
-    schedule`` gets the single-point law and a note naming both keys, not an error about a
-    section it did not write."""
+@pytest.mark.parametrize("order", ["full", 12, "auto"])
+def test_every_order_is_scheduled_by_default(order):
+    """A reduced order is scheduled on one basis (tests/test_reduced_schedule.py), "auto" at the
+    order its criteria pick at the design point: the schedule is the case's or the default,
+    whatever ``[control] order`` says, with no note."""
     from flutterquell.design.case_sections import DEFAULT_SCHEDULE, active_schedule
-    if DEFAULT_SCHEDULE != "scheduled":
-        pytest.skip("the default is the single-point law (case_sections.DEFAULT_SCHEDULE): no default to win over")
-    assert active_schedule(_case(None)) == ("scheduled", None)
-    assert active_schedule(_control_case({"order": "full"}, None)) == ("scheduled", None)
-    assert active_schedule(_control_case({"order": 12}, None)) == ("scheduled", None)
-    sched, note = active_schedule(_control_case({"order": order}, None))
-    assert sched == "none" and "[control] order" in note and "schedule 'none'" in note
+    assert active_schedule(_control_case({"order": order}, None)) == (DEFAULT_SCHEDULE, None)
     assert active_schedule(_control_case({"order": order}, {"schedule": "none"})) == ("none", None)
-    with pytest.raises(CaseError) as e:                 # both written: the user asked for both
-        active_schedule(_control_case({"order": order}, {"schedule": "scheduled"}))
-    assert "control.order" in str(e.value) and "single-point law only" in str(e.value)
+    assert active_schedule(_control_case({"order": order}, {"schedule": "scheduled"})) == ("scheduled", None)
 
 
 @pytest.mark.parametrize("env, key", [
