@@ -129,17 +129,19 @@ def test_scheduled_fixed_point_is_bit_exact_on_atmega2560(scheduled_fw, tmp_path
 
 @needs_avr
 def test_a_schedule_too_large_for_the_ram_is_one_clear_error(capsys):
-    """paper-dual's committed 3 x 3 scheduled fixed firmware: one error naming the static data
-    (the compiled objects', at least the estimator's grid_table_bytes and within 1 kB of it: the
-    other const tables) against the 8 KiB of RAM, exit status 2, no linker dump."""
+    """paper-dual's committed scheduled fixed firmware: one error naming the static data (at least
+    the estimator's grid_table_bytes, known from the manifest before compiling: its 5 x 5 tables
+    hold arrays over the AVR's 32 KiB object limit, which avr-gcc itself refuses) against the
+    8 KiB of RAM, exit status 2, no compiler or linker dump."""
     import json
     fw = DUAL / "firmware-fixed"
     grid = json.loads((fw / "manifest.json").read_text())["schedule"]["grid_table_bytes"]
     with pytest.raises(avr.AVRError, match=rf"{grid} B of them the gain schedule's const grid tables") as e:
         avr.run_avr(fw)
-    static = int(re.search(r"hold (\d+) B of static data", str(e.value)).group(1))
+    static = int(re.search(r"hold (?:at least )?(\d+) B of static data", str(e.value)).group(1))
     assert grid <= static <= grid + 1024 and static > avr.RAM_BYTES
-    assert f"against {avr.RAM_BYTES} B of RAM" in str(e.value) and "region" not in str(e.value)
+    assert f"against {avr.RAM_BYTES} B of RAM" in str(e.value)
+    assert "region" not in str(e.value) and "avr-gcc -std" not in str(e.value)
     assert avr.main([str(DUAL)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: avr: ") and "do not fit" in err and "Traceback" not in err

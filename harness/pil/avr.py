@@ -79,6 +79,9 @@ def _run(cmd, cwd, what: str, timeout: float = 300.0) -> subprocess.CompletedPro
 
 def build(fw: Path, bdir: Path) -> Path:
     """Compile the firmware, its runner (tables in flash) and the start-up in ``bdir``; the ELF."""
+    grid = _manifest_schedule(fw).get("grid_table_bytes")
+    if isinstance(grid, int) and grid > RAM_BYTES:   # before avr-gcc refuses an array over 32 KiB
+        raise AVRError(_ram_message(fw, grid, at_least=True))
     objs = []
     for mod, extra in (("controller", []), ("shunt", []),
                        ("test_runner", ["-include", str(TV_HEADER), "-Dmain=fq_avr_runner_main"])):
@@ -117,16 +120,23 @@ def static_data_bytes(objs, bdir: Path) -> int:
     return total
 
 
-def _ram_message(fw: Path, static: int) -> str:
-    """The one error of a firmware whose tables cannot be in the part's RAM, with the numbers."""
+def _manifest_schedule(fw: Path) -> dict:
+    """The ``schedule`` block of ``fw``'s manifest.json ({} for a single-point law or no manifest)."""
     try:
-        sched = json.loads((fw / "manifest.json").read_text()).get("schedule") or {}
+        return json.loads((fw / "manifest.json").read_text()).get("schedule") or {}
     except (OSError, ValueError):
-        sched = {}
+        return {}
+
+
+def _ram_message(fw: Path, static: int, at_least: bool = False) -> str:
+    """The one error of a firmware whose tables cannot be in the part's RAM, with the numbers
+    (``at_least``: ``static`` is the manifest's grid tables alone, known before compiling)."""
+    sched = _manifest_schedule(fw)
     grid = (f", {sched['grid_table_bytes']} B of them the gain schedule's const grid tables "
             f"(manifest.json schedule.grid_table_bytes)") if "grid_table_bytes" in sched else ""
     return (f"{fw}: the firmware's tables do not fit the {MCU}'s RAM: controller.o and shunt.o hold "
-            f"{static} B of static data{grid}, against {RAM_BYTES} B of RAM (avr-gcc copies const data to RAM; "
+            f"{'at least ' if at_least else ''}{static} B of static data{grid}, against {RAM_BYTES} B of RAM "
+            "(avr-gcc copies const data to RAM; "
             "the C99 firmware has no PROGMEM); the AVR check needs a smaller law: the single-point law "
             "([envelope] schedule = \"none\") or a smaller grid or model")
 
