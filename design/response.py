@@ -11,12 +11,21 @@ The verdict comes from the trend, not from a floor on the amplitude:
   crossings) are fitted, over the *last stretch* (the last half of the cycles, at least
   :data:`MIN_CYCLES`), by ``log a_k = c + g k``: ``growth_per_cycle = exp(g)``;
 * ``decay``: the fit says shrinking, by more than :data:`GROWTH_TOL` per cycle beyond twice its
-  standard error, and not slowing down onto a limit cycle (:func:`_settling`: the second half
-  shrinking less than half as fast as the first, towards an extrapolated non-zero amplitude);
-  or the oscillation is at round-off
-  (:data:`ROUNDOFF_W_OVER_H`) and not growing;
-* ``lco``: anything sustained: steady within the tolerance, irregular (a scatter larger than
-  the trend: a chaotic or quasi-periodic oscillation), or growing but inside plate theory
+  standard error; the fit explains the amplitudes (the fitted fall over the stretch,
+  ``|g| (n - 1)`` nats, is at least :data:`TREND_OVER_SCATTER` = 3 times the RMS scatter of
+  ``log a_k`` about the fit, so R^2 >= 0.43; a damped sine has scatter ~0, a two-mode decay a
+  beat far below its fall); it still falls at the end (the fit of the stretch's last
+  quarter, at least :data:`MIN_CYCLES` cycles, is not shallower than ``g / 3`` beyond twice its
+  standard error: a sustained irregular motion whose window happens to fit a slope, e.g.
+  cross-well cycles and then a run of in-well ones, is level or rising there); and it is not
+  slowing down onto a limit cycle (:func:`_settling`: the second half shrinking less than
+  half as fast as the first, towards an extrapolated non-zero amplitude); or the oscillation
+  is at round-off (:data:`ROUNDOFF_W_OVER_H`) and not growing;
+* ``lco``: anything sustained: steady within the tolerance, irregular (a fitted fall smaller
+  than :data:`TREND_OVER_SCATTER` x the scatter, or level at the end: a chaotic or quasi-periodic oscillation, e.g.
+  a buckled panel hopping between its wells, whose cycle amplitudes jump between the
+  cross-well and the in-well size and can happen to fit a shallow negative slope; the note
+  says "irregular"), or growing but inside plate theory
   (``growing`` is then true: the oscillation is heading for a limit cycle that von Karman
   stiffening bounds, or for divergence);
 * ``divergent``: non-finite, beyond :data:`DIVERGENCE_W_OVER_H`, or a run that stopped on a
@@ -45,6 +54,8 @@ ROUNDOFF_W_OVER_H = 1e-12
 """An oscillation (w/h) at this level is round-off of a response that has decayed."""
 TINY_W_OVER_H = 1e-6
 """Below this oscillation (w/h) the linear spectral radius, where known, decides."""
+TREND_OVER_SCATTER = 3.0
+"""A fitted decay must fall, over the stretch, by this many times the RMS scatter of log a_k about it."""
 STATES = ("decay", "lco", "divergent")
 
 
@@ -68,6 +79,7 @@ class Verdict:
     peak_w_over_h: float             # max |w/h| over the last stretch
     max_amplitude_w_over_h: float = 0.0   # the largest cycle amplitude of the whole record
     growing: bool = False
+    scatter: float = 0.0             # RMS of log a_k about the fit over the stretch (nats)
     method: str = "trend"            # "trend" | "linear" | "round-off" | "divergent" | "too short"
     notes: list = field(default_factory=list)
 
@@ -94,14 +106,21 @@ def _cycles(t, z):
 
 def _fit(a: np.ndarray) -> tuple[float, float]:
     """Least-squares slope of log a against the cycle index, and its standard error."""
+    g, se, _ = _fit_scatter(a)
+    return g, se
+
+
+def _fit_scatter(a: np.ndarray) -> tuple[float, float, float]:
+    """:func:`_fit`'s slope and standard error, and the RMS residual of log a about the fit."""
     k = np.arange(len(a), dtype=float)
     la = np.log(np.maximum(a, 1e-300))
     kc = k - k.mean()
     sxx = float(np.sum(kc * kc))
     g = float(np.sum(kc * (la - la.mean())) / sxx)
     res = la - la.mean() - g * kc
-    se = float(np.sqrt(np.sum(res * res) / max(len(a) - 2, 1) / sxx))
-    return g, se
+    ss = float(np.sum(res * res))
+    se = float(np.sqrt(ss / max(len(a) - 2, 1) / sxx))
+    return g, se, float(np.sqrt(ss / len(a)))
 
 
 def classify(t, y, diverged: str | None = None, linear_radius: float | None = None) -> Verdict:
@@ -122,10 +141,10 @@ def classify(t, y, diverged: str | None = None, linear_radius: float | None = No
         return _short(t, y, z, mean, freq, linear_radius)
     stretch = amps[-max(MIN_CYCLES, len(amps) // 2):]
     n = len(stretch)
-    g, se = _fit(stretch)
+    g, se, scatter = _fit_scatter(stretch)
     start = up[len(up) - 1 - n]
     v = Verdict("lco", float(np.exp(g)), float(stretch[-1]), float(stretch[0]), freq, n, mean,
-                float(np.max(np.abs(y[start:]))), float(np.max(amps)))
+                float(np.max(np.abs(y[start:]))), float(np.max(amps)), scatter=scatter)
     tiny = float(np.max(stretch)) < TINY_W_OVER_H
     if tiny and linear_radius is not None:
         v.method = "linear"
@@ -139,11 +158,29 @@ def classify(t, y, diverged: str | None = None, linear_radius: float | None = No
     elif stretch[-1] < ROUNDOFF_W_OVER_H:
         v.state, v.method = "decay", "round-off"
     elif g < -GROWTH_TOL and g + 2.0 * se < 0.0:
-        if _settling(stretch):
+        if not explained(g, n, scatter) or not still_falling(stretch, g):
+            v.notes.append(f"irregular: a fitted fall of {-g * (n - 1):.3g} nats over {n} cycles against a scatter "
+                           f"of {scatter:.3g} nats, or level at its end (chaotic or quasi-periodic), not a decay")
+        elif _settling(stretch):
             v.notes.append("settling onto a limit cycle (the decay slows down towards a non-zero amplitude)")
         else:
             v.state = "decay"
     return v
+
+
+def explained(g: float, n: int, scatter: float) -> bool:
+    """Whether a fitted slope ``g`` (nats per cycle) over ``n`` cycles explains amplitudes that
+    scatter by ``scatter`` (RMS nats) about it: the fall ``|g| (n - 1)`` is at least
+    :data:`TREND_OVER_SCATTER` times the scatter."""
+    return abs(g) * (n - 1) >= TREND_OVER_SCATTER * scatter
+
+
+def still_falling(a: np.ndarray, g: float) -> bool:
+    """Whether amplitudes ``a`` fitted by the slope ``g`` (nats per cycle, negative) still fall
+    at their end: the slope of the last quarter (at least :data:`MIN_CYCLES` cycles) is not
+    shallower than ``g / 3`` beyond twice its standard error."""
+    gq, se = _fit(a[-max(len(a) // 4, MIN_CYCLES):])
+    return gq - 2.0 * se <= g / 3.0
 
 
 def _settling(a: np.ndarray) -> bool:
@@ -185,6 +222,7 @@ def _short(t, y, z, mean, freq, linear_radius) -> Verdict:
 def check(verdict: Verdict, amplitude_w_over_h: float | None = None, where: str = "response") -> Verdict:
     """Refuse (:class:`ResponseBug`) a verdict that disagrees with its amplitude or growth: a
     ``decay`` whose fitted growth says growing or whose last cycle is above every cycle before,
+    a trend ``decay`` whose fit does not explain its amplitudes (:func:`explained`),
     a state outside :data:`STATES`, or a reported amplitude (``amplitude_w_over_h``, e.g. of the
     last ten cycles) above every cycle of the record while the verdict says decay."""
     s = verdict.state
@@ -192,6 +230,11 @@ def check(verdict: Verdict, amplitude_w_over_h: float | None = None, where: str 
         raise ResponseBug(f"{where}: state {s!r} is not one of {STATES}")
     if s == "decay" and verdict.method not in ("linear", "round-off"):
         grew = verdict.growth_per_cycle is not None and verdict.growth_per_cycle > 1.0
+        if verdict.method == "trend" and verdict.growth_per_cycle is not None and not explained(
+                float(np.log(verdict.growth_per_cycle)), verdict.cycles, verdict.scatter):
+            raise ResponseBug(f"{where}: 'decay' from a fit that does not explain its amplitudes (growth "
+                              f"{verdict.growth_per_cycle:.6g} per cycle over {verdict.cycles} cycles, scatter "
+                              f"{verdict.scatter:.3g} nats)")
         if grew or verdict.amplitude_w_over_h > verdict.max_amplitude_w_over_h * (1 + 1e-9) + ROUNDOFF_W_OVER_H:
             raise ResponseBug(f"{where}: 'decay' but the oscillation grew ({verdict.start_amplitude_w_over_h:.4g} -> "
                               f"{verdict.amplitude_w_over_h:.4g} w/h, growth {verdict.growth_per_cycle})")

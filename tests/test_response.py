@@ -101,3 +101,117 @@ def test_a_two_rate_decay_is_still_decay():
     t = np.arange(0.0, 1.5, DT)
     y = (1.0 * np.exp(-4 * t) + 0.05 * np.exp(-0.3 * t)) * np.sin(2 * np.pi * F * t)
     assert response.classify(t, y).state == "decay"
+
+
+# --- "decay" means decaying: a fit must explain the amplitudes (issue 30, session 8) ---------
+
+def _per_cycle(amp):
+    """A sine at F whose k-th cycle has amplitude ``amp[k]`` (w/h)."""
+    t = np.arange(0.0, len(amp) / F, DT)
+    return t, amp[np.minimum((t * F).astype(int), len(amp) - 1)] * np.sin(2 * np.pi * F * t)
+
+
+def _well_hopping(seed, n=400, p=0.03):
+    """A buckled panel hopping between its wells, as recorded at paper-dual (725, 29.9 K): cycle
+    amplitudes 1.6 h (cross-well) or 0.4 h (in-well), +-20 %, switching with probability ``p``
+    per cycle: a sustained irregular oscillation with no trend at all."""
+    rng = np.random.default_rng(seed)
+    s, st = np.empty(n), 1.0
+    for k in range(n):
+        st = 1.0 - st if rng.uniform() < p else st
+        s[k] = st
+    return _per_cycle(np.where(s > 0, 1.6, 0.4) * (1 + 0.2 * rng.uniform(-1, 1, n)))
+
+
+def test_a_well_hopping_oscillation_is_never_decay():
+    """Runs of cross-well and in-well cycles make the last stretch's fit of log a_k happen to
+    slope down beyond twice its (independent-residual) standard error in about a quarter of the
+    realisations; its scatter (~0.6 nats) is larger than that fall, so it is an irregular lco."""
+    irregular = 0
+    for seed in range(100):
+        v = response.classify(*_well_hopping(seed))
+        assert v.state == "lco", (seed, v)
+        irregular += any("irregular" in n for n in v.notes)
+    assert irregular >= 10          # the fits that slope down significantly: 24 of these 100
+
+
+def test_a_limit_cycle_with_noise_is_lco():
+    rng = np.random.default_rng(7)
+    t, y = _per_cycle(0.8 * (1 + 0.1 * rng.uniform(-1, 1, 300)))
+    y = y + 1e-3 * rng.standard_normal(len(y))
+    assert response.classify(t, y).state == "lco"
+
+
+def test_a_chaotic_duffing_oscillator_is_lco():
+    """The forced two-well Duffing oscillator x'' + 0.3 x' - x + x^3 = 0.5 cos(1.2 t) is chaotic
+    (Guckenheimer & Holmes, Nonlinear Oscillations, 1983, sec. 2.2; Moon's buckled beam): a
+    sustained motion, whatever its start."""
+    from scipy.integrate import solve_ivp
+    for x0 in (1.0, -0.3):
+        t = np.arange(0.0, 2000.0, 2 * np.pi / 1.2 / 50)
+        s = solve_ivp(lambda _, q: [q[1], -0.3 * q[1] + q[0] - q[0] ** 3 + 0.5 * np.cos(1.2 * _)],
+                      (0.0, t[-1]), [x0, 0.0], t_eval=t, rtol=1e-7, atol=1e-9)
+        assert response.classify(s.t, s.y[0]).state == "lco"
+
+
+def test_a_slowly_settling_noisy_limit_cycle_is_lco():
+    rng = np.random.default_rng(5)
+    k = np.arange(400)
+    assert response.classify(*_per_cycle((0.2 + 0.3 * np.exp(-k / 80)) *
+                                         (1 + 0.02 * rng.uniform(-1, 1, 400)))).state == "lco"
+
+
+@pytest.mark.parametrize("g", [0.003, 0.01, 0.03])
+def test_a_noisy_slow_decay_is_still_decay(g):
+    """Amplitudes exp(-g k) +-10 %: the fall over the last stretch (>= 0.45 nats) far exceeds
+    the ~0.06 nats scatter, so the rule keeps a real decay, however slow."""
+    for seed in range(20):
+        rng = np.random.default_rng(seed)
+        v = response.classify(*_per_cycle(0.5 * np.exp(-g * np.arange(300)) * (1 + 0.1 * rng.uniform(-1, 1, 300))))
+        assert v.state == "decay" and v.growth_per_cycle == pytest.approx(np.exp(-g), abs=2e-3)
+
+
+def test_a_decaying_two_mode_beat_is_decay():
+    """Two modes (100 and 108 Hz, amplitude ratio 0.5, both zeta 0.005): the beat scatters the
+    cycle amplitudes by ~0.35 nats, the decay falls by 1.4 nats over the stretch."""
+    t = np.arange(0.0, 1.0, DT)
+    y = np.exp(-0.005 * 2 * np.pi * F * t) * (np.sin(2 * np.pi * F * t) + 0.5 * np.sin(2 * np.pi * 108 * t + 0.4))
+    v = response.classify(t, y)
+    assert v.state == "decay"
+    # the envelope of the beat decays at the modes' own rate: exp(-2 pi zeta) per 100 Hz cycle
+    assert v.growth_per_cycle == pytest.approx(np.exp(-2 * np.pi * 0.005), abs=0.01)
+
+
+def test_a_decay_the_fit_does_not_explain_is_refused():
+    v = response.classify(*_well_hopping(0))
+    v.state = "decay"                              # what the rule without the scatter test said
+    with pytest.raises(response.ResponseBug, match="does not explain"):
+        response.check(v)
+
+
+def _recorded(lam, T):
+    """paper-dual's uncontrolled panel at (lam, T), as the envelope runs it (the compiled loop,
+    patches short-circuited until the switch-on)."""
+    from pathlib import Path
+
+    from flutterquell.design import suppression
+    from flutterquell.harness import cluster, do_no_harm, engine, operating_point
+    folder = Path(__file__).resolve().parents[1] / "firmware_c" / "generated" / "paper-dual"
+    nominal, fw = cluster.materialise(cluster.payload(folder))
+    s = operating_point.setup_at(nominal.setup, lam, T)
+    sc = suppression.scenario(s, nominal.Ts)
+    lin = do_no_harm.linear_at(nominal, lam, T)
+    (o, r), = engine.run_outcomes("uncontrolled", [{"setup": s, "Ts": nominal.Ts, "t_on": sc.t_on, "t_end": sc.t_on,
+                                                    "linear_radius": lin["open_radius"]}],
+                                  firmware=fw, sensors=nominal.sensors)
+    return o, r
+
+
+def test_recorded_panel_responses():
+    """paper-dual at (725, 29.9 K), heated past buckling: the panel hops between its wells
+    (|w/h| up to ~2, cycle amplitudes 0.05..1.9 h), which the fit alone called "decay" at 1.21 h;
+    it is an irregular lco. At (200, 0), below flutter (lambda_cr ~ 445), it decays."""
+    o, r = _recorded(725.0, 29.935509293182676)
+    assert o["state"] == "lco" and o["amplitude_w_over_h"] > 0.5
+    o, r = _recorded(200.0, 0.0)
+    assert o["state"] == "decay"
