@@ -5,6 +5,12 @@ configuration, no dashboard). With ``tcp://host:8786``, an existing cluster (any
 ``dask scheduler`` / ``dask worker`` or dask-jobqueue); an unreachable address is a
 :class:`ClusterError` within :data:`CONNECT_TIMEOUT_S`.
 
+Every task runs with its BLAS/OpenMP thread pools limited to one thread (:func:`single_thread`,
+threadpoolctl), wherever it runs: in a local worker (also started with :data:`SINGLE_THREAD`), in
+a remote worker whatever its environment, or in the main process. A multi-threaded BLAS sums in
+another order, and in a saturated or chaotic loop those last bits grow into another verdict;
+pinned, a point's outcome is the same bits in every layout.
+
 The design and the firmware sources travel to the workers as a payload (a dict of texts,
 hashed): a worker writes them to its cache and builds the firmware there once
 (:func:`harness.build.build` caches by content), so remote workers need no shared disk.
@@ -12,6 +18,7 @@ hashed): a worker writes them to its cache and builds the firmware there once
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import json
 import os
@@ -23,6 +30,24 @@ CONNECT_TIMEOUT_S = 5.0
 
 FIRMWARE_FILES = ("controller.c", "controller.h", "shunt.c", "shunt.h", "fq_util.h", "manifest.json")
 SINGLE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+@contextlib.contextmanager
+def single_thread():
+    """BLAS and OpenMP pools limited to one thread for the block (threadpoolctl; restored after):
+    the arithmetic of a single-threaded Dask worker, in any process."""
+    from threadpoolctl import threadpool_limits
+    with threadpool_limits(limits=1):
+        yield
+
+
+def pinned(f):
+    """``f`` run under :func:`single_thread` (the decorator of every Dask task)."""
+    @functools.wraps(f)
+    def run(*a, **kw):
+        with single_thread():
+            return f(*a, **kw)
+    return run
 
 
 class ClusterError(ValueError):
@@ -93,8 +118,10 @@ def payload(folder) -> dict:
 _WORKER_CACHE: dict = {}
 
 
+@pinned
 def materialise(p: dict):
-    """On a worker: (nominal, firmware module) of a payload, built once per process."""
+    """On a worker: (nominal, firmware module) of a payload, built once per process (pinned:
+    the nominal model is the same bits in every process)."""
     key = p["sha256"]
     if key not in _WORKER_CACHE:
         from . import operating_point

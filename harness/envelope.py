@@ -94,6 +94,7 @@ def point_outcomes(p: dict, lam: float, T: float, time_scale: float = 1.0, modes
     return points_outcomes(p, [(lam, T)], time_scale, modes, loop_engine, fixed)[0]
 
 
+@cluster.pinned
 def points_outcomes(p: dict, points, time_scale: float = 1.0, modes=MODES,
                     loop_engine: str = engine.DEFAULT_ENGINE, fixed: dict | None = None) -> list[list[dict]]:
     """:func:`point_outcomes` of several (lam, T) points (one Dask task): each mode's runs of all
@@ -214,7 +215,9 @@ def authority_verdict(nominal, s, lam: float, T: float, unc: dict, active: dict,
     * ``firmware``: the firmware under test itself decays from the limit cycle (a law within
       u_max does), or
     * ``nonlinear-run``: that candidate, saturated at u_max, run in the same plant from the same
-      limit cycle, decays.
+      limit cycle, decays (run by the batched kernel, :func:`harness.engine.run_outcomes`, as
+      the envelope's own runs: the single-run kernel differs in the last bits, which a
+      saturated limit cycle grows into another verdict).
 
     Otherwise beyond authority (``authority_basis`` null): no law of the family is shown to
     recover the limit cycle within u_max -- a stated criterion, not a proof that none can."""
@@ -230,8 +233,8 @@ def authority_verdict(nominal, s, lam: float, T: float, unc: dict, active: dict,
     elif act is not None:
         law = act.law()
         law.u_max = u_max
-        o, _ = engine.run_outcome("active", s, nominal.Ts, t_on, t_end, firmware=law, sensors=nominal.sensors,
-                                  engine=loop_engine)
+        (o, _), = engine.run_outcomes("active", [{"setup": s, "Ts": nominal.Ts, "t_on": t_on, "t_end": t_end}],
+                                      firmware=law, sensors=nominal.sensors, engine=loop_engine)
         basis = "nonlinear-run" if o["state"] == "decay" else None
     return {"within_authority": basis is not None, "authority_basis": basis,
             "authority_peak_command_ratio": peak if np.isfinite(peak) else None,
@@ -254,16 +257,20 @@ def _uncontrolled(r, linear_radius: float | None = None) -> dict:
             "verdict_method": v.method, "max_command_ratio": 0.0, "settling_cycles": None}
 
 
+@cluster.pinned
 def linear_task(p: dict, T: float) -> dict:
     """The linear boundaries at temperature amplitude ``T`` (one Dask task; ``p`` the packed design)."""
     nominal, _ = cluster.materialise(p)
     return stability.boundaries(nominal, T)
 
 
+@cluster.pinned
 def run(folder, lam_spec=None, T_spec=None, scheduler=None, n_workers=None, progress=True,
         time_scale: float = 1.0, write: bool = True, modes=MODES, loop_engine: str = engine.DEFAULT_ENGINE) -> dict:
     """Compute the envelope of ``folder`` on Dask and write ``folder/envelope/envelope.json``
-    (``modes``: a subset of :data:`MODES` for a quicker look, e.g. the uncontrolled panel only)."""
+    (``modes``: a subset of :data:`MODES` for a quicker look, e.g. the uncontrolled panel only).
+    Pinned to one BLAS thread (:func:`harness.cluster.single_thread`), as every task: the
+    design point's boundaries computed here are the workers' bits."""
     from distributed import as_completed
     folder = Path(folder)
     for spec, key in ((lam_spec, "lambda"), (T_spec, "temperature")):

@@ -190,20 +190,22 @@ def test_a_decay_the_fit_does_not_explain_is_refused():
 
 
 def _recorded(lam, T):
-    """paper-dual's uncontrolled panel at (lam, T), as the envelope runs it (the compiled loop,
-    patches short-circuited until the switch-on)."""
+    """paper-dual's uncontrolled panel at (lam, T), as the envelope's worker runs it (the
+    compiled loop, patches short-circuited until the switch-on, one BLAS thread: a chaotic
+    response is another one with other last bits)."""
     from pathlib import Path
 
     from flutterquell.design import suppression
     from flutterquell.harness import cluster, do_no_harm, engine, operating_point
     folder = Path(__file__).resolve().parents[1] / "firmware_c" / "generated" / "paper-dual"
     nominal, fw = cluster.materialise(cluster.payload(folder))
-    s = operating_point.setup_at(nominal.setup, lam, T)
-    sc = suppression.scenario(s, nominal.Ts)
-    lin = do_no_harm.linear_at(nominal, lam, T)
-    (o, r), = engine.run_outcomes("uncontrolled", [{"setup": s, "Ts": nominal.Ts, "t_on": sc.t_on, "t_end": sc.t_on,
-                                                    "linear_radius": lin["open_radius"]}],
-                                  firmware=fw, sensors=nominal.sensors)
+    with cluster.single_thread():
+        s = operating_point.setup_at(nominal.setup, lam, T)
+        sc = suppression.scenario(s, nominal.Ts)
+        lin = do_no_harm.linear_at(nominal, lam, T)
+        (o, r), = engine.run_outcomes("uncontrolled", [{"setup": s, "Ts": nominal.Ts, "t_on": sc.t_on, "t_end": sc.t_on,
+                                                        "linear_radius": lin["open_radius"]}],
+                                      firmware=fw, sensors=nominal.sensors)
     return o, r
 
 
@@ -213,5 +215,6 @@ def test_recorded_panel_responses():
     it is an irregular lco. At (200, 0), below flutter (lambda_cr ~ 445), it decays."""
     o, r = _recorded(725.0, 29.935509293182676)
     assert o["state"] == "lco" and o["amplitude_w_over_h"] > 0.5
+    assert any("irregular" in n for n in response.classify(r.t[r.t < r.t_on], r.w_over_h[r.t < r.t_on]).notes)
     o, r = _recorded(200.0, 0.0)
     assert o["state"] == "decay"

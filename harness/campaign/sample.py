@@ -192,6 +192,7 @@ def run_scenarios_batch(nominal, fw, setups: list, ps: list, spec: dict, keep=Fa
     return outs if keep else [m for m, _ in outs]
 
 
+@cluster.pinned
 def run_samples(payload: dict, spec: dict, seed: int, sample_ids, keep: bool = False,
                 loop_engine: str = engine.DEFAULT_ENGINE) -> list:
     """The rows of several samples (one Dask task): each sample's plant, then every scenario of
