@@ -75,10 +75,10 @@ def test_scheduled_active_radius_at_each_node_is_that_nodes_designed_poles(dual)
     """The scheduled law (the default) at a grid node is that node's law: linear_at's radius is the
     largest modulus of the node's own regulator and current-estimator poles, eig(A - B K) and
     eig((I - M C) A) of its tables (separation principle), to the 1e-6 of the pole match, at every
-    node of the 3 x 3 grid."""
+    node of the grid (5 x 5 since the session-8 re-design)."""
     from flutterquell.harness import do_no_harm
     sch = dual.design["schedule"]
-    assert len(sch["points"]) == sch["lambda"]["n"] * sch["temperature"]["n"] == 9
+    assert len(sch["points"]) == sch["lambda"]["n"] * sch["temperature"]["n"] >= 9
     for p in sch["points"]:
         A, B, C, K, M = (np.asarray(p[k], float) for k in "ABCKM")
         poles = np.concatenate([np.linalg.eigvals(A - B @ K), np.linalg.eigvals((np.eye(len(A)) - M @ C) @ A)])
@@ -87,8 +87,9 @@ def test_scheduled_active_radius_at_each_node_is_that_nodes_designed_poles(dual)
 
 
 def test_scheduled_law_at_the_design_point_is_the_firmwares_blend(dual):
-    """The design point (lambda 400, T 0) lies between the nodes lambda 200 and 500 on the T = 0
-    edge: law_at there is their bilinear blend, weights 1/3 and 2/3 by hand, and it is the blend
+    """The design point (lambda 400, T 0) lies between the nodes lambda 350 and 500 on the T = 0
+    edge (the 5 x 5 grid 200..800 of the session-8 re-design): law_at there is their bilinear
+    blend, weights 2/3 and 1/3 by hand, and it is the blend
     the firmware loads (codegen.scheduled.ScheduledCoefficients.at, its arithmetic replayed), each
     table to 1e-12 of its scale; its loop is stable (design.json's schedule verification)."""
     from flutterquell.codegen import reference as ref
@@ -97,15 +98,17 @@ def test_scheduled_law_at_the_design_point_is_the_firmwares_blend(dual):
     d = dual.design
     pts = d["schedule"]["points"]
     assert (dual.lam, dual.T_case) == (400.0, 0.0)
-    i200, i500 = (next(k for k, p in enumerate(pts) if (p["lambda"], p["temperature"]) == (lam, 0.0))
-                  for lam in (200.0, 500.0))
+    # exact: the grid's own nodes, written as given
+    assert d["schedule"]["lambda"]["breakpoints"][1:3] == [350.0, 500.0]
+    i350, i500 = (next(k for k, p in enumerate(pts) if (p["lambda"], p["temperature"]) == (lam, 0.0))
+                  for lam in (350.0, 500.0))
     law = do_no_harm.law_at(d, dual.lam, dual.T_case)
     S = sch.ScheduledCoefficients.from_design(d, "double", ref.ControllerCoefficients.from_design(d, "double"))
     fw, status = S.at(dual.lam, 1, dual.T_case, 1)
     assert status == 0
     for name, got, fw_t in (("K", law.K, fw.K), ("M", law.M, fw.M), ("A", law.Ad, fw.A), ("B", law.Bd, fw.B),
                             ("C", law.C, fw.C)):
-        want = np.asarray(pts[i200][name], float) / 3.0 + 2.0 * np.asarray(pts[i500][name], float) / 3.0
+        want = 2.0 * np.asarray(pts[i350][name], float) / 3.0 + np.asarray(pts[i500][name], float) / 3.0
         scale = np.max(np.abs(want))
         assert np.max(np.abs(got - want)) <= 1e-12 * scale, name
         assert np.max(np.abs(fw_t - got)) <= 1e-12 * scale, name
