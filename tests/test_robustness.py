@@ -103,10 +103,10 @@ def test_envelope_authority_is_judged_from_the_limit_cycle_the_law_is_switched_o
     cand = SimpleNamespace(law=lambda: law)
     runs = []
 
-    def run_outcome(mode, s, Ts, t_on, t_end, **kw):
+    def run_outcomes(mode, batch, **kw):      # the batched kernel every envelope run uses
         runs.append(kw["firmware"])
-        return {"state": run_state[0]}, None
-    monkeypatch.setattr(envelope.engine, "run_outcome", run_outcome)
+        return [({"state": run_state[0]}, None) for _ in batch]
+    monkeypatch.setattr(envelope.engine, "run_outcomes", run_outcomes)
     monkeypatch.setattr(envelope.schedule, "authority_law", lambda *a: (0.05, cand))   # 0.05 per 0.01 h
     run_state = ["lco"]
 
