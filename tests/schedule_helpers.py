@@ -62,3 +62,39 @@ def scheduled_design(base: dict) -> dict:
     d["schedule"] = {"kind": "scheduled", "lambda": axis(LAMBDAS), "temperature": axis(TEMPS), "distribution": "sine",
                      "robust_index": ROBUST, "points": pts}
     return d
+
+
+def check_reference_follows_moving_point(design: dict, fw, ntype: str, point_at) -> None:
+    """codegen.scheduled.ScheduledReference against the built firmware ``fw`` over 300 samples of
+    the design's controller inputs, a new operating point ``point_at(k) -> (lam, T)`` every 7
+    samples (the robust set before the first), with invalid flags (k % 63 == 21, k % 91 == 49)
+    and a NaN lambda (k % 77 == 35): the same status bits at every sample, every status seen, and
+    the command within the generator's back-to-back bound (fixed: the quantisation bound;
+    double, float: the test-vector bound)."""
+    import math
+
+    from flutterquell.codegen import reference as ref
+    from flutterquell.codegen import scheduled as sch
+    from flutterquell.design import scheduled_law as sl
+    ctl = fw.controller()
+    law = sch.ScheduledReference(design, ntype)
+    assert law.schedule_status == ctl.schedule_status == sl.STATUS_INPUT_INVALID   # the robust set first
+    if ntype == "fixed":
+        bound = np.asarray(fw.manifest["fixed_point"]["back_to_back"]["u_bound"], float)
+    else:
+        tv = fw.manifest["test_vectors"]
+        bound = np.maximum(np.asarray(tv["bound_u"], float), np.asarray(tv["tolerance_u"], float))
+    y = ref.controller_inputs(design, ref.ControllerCoefficients.from_design(design, "double"))[:300]
+    seen = set()
+    for k, row in enumerate(y):
+        if k % 7 == 0:
+            lam, T = point_at(k)
+            lam_ok, T_ok = k % 63 != 21, k % 91 != 49
+            lam = math.nan if k % 77 == 35 else lam
+            ctl.set_operating_point(lam, T, lam_ok, T_ok)
+            law.set_operating_point(lam, T, lam_ok, T_ok)
+        du = np.abs(np.asarray(ctl.step(row), float) - law.step(row))
+        assert np.all(du <= bound), (k, du, bound)
+        assert ctl.schedule_status == law.schedule_status, k
+        seen.add(law.schedule_status)
+    assert seen >= {0, sl.STATUS_INPUT_INVALID, sl.STATUS_LAMBDA_CLIPPED, sl.STATUS_T_CLIPPED}

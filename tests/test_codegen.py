@@ -37,6 +37,20 @@ HAVE_CC = shutil.which("cc") is not None or shutil.which("gcc") is not None
 CC = "cc" if shutil.which("cc") else "gcc"
 needs_cc = pytest.mark.skipif(not HAVE_CC, reason="no C compiler")
 
+
+def compile_strict_and_make_test(fw, tmp_path, sources=("controller.c", "shunt.c", "test_runner.c")):
+    """Compile ``sources`` of the firmware folder ``fw`` under the strict flags at -O2 (no
+    diagnostic at all), then run its ``make test`` in a copy; the finished ``make`` process."""
+    for src in sources:
+        r = subprocess.run([CC, *STRICT, "-O2", "-c", src, "-o", str(tmp_path / (src + ".o"))],
+                           cwd=fw, capture_output=True, text=True)
+        assert r.returncode == 0 and r.stderr == "", r.stderr
+    work = tmp_path / "make"
+    shutil.copytree(fw, work)
+    r = subprocess.run(["make", "test"], cwd=work, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return r
+
 # cppcheck 2.10 --addon=misra findings in the generated firmware (controller.*, shunt.*,
 # fq_util.h; test runner and vectors excluded), by rule, for paper-dual. Both are advisory:
 # 2.5 "unused macro" = the public size / index macros of the API (p + m + n_shunts index
@@ -293,16 +307,8 @@ def test_shunt_reference_limits_and_winds_back():
 @pytest.mark.parametrize("which", ["dual", "tiny"])
 @pytest.mark.parametrize("ntype", ["double", "float"])
 def test_sources_compile_warning_free_and_make_test_passes(firmware, tmp_path, which, ntype):
-    fw = firmware[(which, ntype)]
-    for src in ("controller.c", "shunt.c", "test_runner.c"):
-        r = subprocess.run([CC, *STRICT, "-O2", "-c", src, "-o", str(tmp_path / (src + ".o"))],
-                           cwd=fw, capture_output=True, text=True)
-        assert r.returncode == 0 and r.stderr == "", r.stderr
-    work = tmp_path / "make"
-    shutil.copytree(fw, work)
-    r = subprocess.run(["make", "test"], cwd=work, capture_output=True, text=True)
+    r = compile_strict_and_make_test(firmware[(which, ntype)], tmp_path)
     print(r.stdout)
-    assert r.returncode == 0, r.stdout + r.stderr
     assert "warning" not in r.stderr
     assert ", 0 failed," in r.stdout
 

@@ -21,7 +21,7 @@ from flutterquell.codegen import scheduled as sch
 from flutterquell.codegen.generate import generate
 from flutterquell.design import scheduled_law as sl
 from tests.schedule_helpers import LAMBDAS, ROBUST, TEMPS, scheduled_design
-from tests.test_codegen import CC, STRICT, _write_design, needs_cc, tiny_design
+from tests.test_codegen import STRICT, _write_design, compile_strict_and_make_test, needs_cc, tiny_design
 
 TYPES = ("double", "float", "fixed")
 ARM_CC = shutil.which("arm-none-eabi-gcc")
@@ -86,15 +86,7 @@ def test_scheduled_sources_compile_warning_free_and_make_test_passes(sched_fw, t
     for bit and within its bound), init on the robust set, then the schedule cases: status bits
     (clipped lambda, clipped T, invalid -> robust set), out.schedule, the fault-word bit and the
     loaded gain (codegen.scheduled's replay of the blend; fixed point bit for bit)."""
-    fw = sched_fw[ntype]
-    for src in ("controller.c", "shunt.c", "test_runner.c"):
-        r = subprocess.run([CC, *STRICT, "-O2", "-c", src, "-o", str(tmp_path / (src + ".o"))],
-                           cwd=fw, capture_output=True, text=True)
-        assert r.returncode == 0 and r.stderr == "", r.stderr
-    work = tmp_path / "make"
-    shutil.copytree(fw, work)
-    r = subprocess.run(["make", "test"], cwd=work, capture_output=True, text=True)
-    assert r.returncode == 0, r.stdout + r.stderr
+    r = compile_strict_and_make_test(sched_fw[ntype], tmp_path)
     assert ", 0 failed," in r.stdout and "schedule: 11 cases" in r.stdout
 
 
@@ -287,31 +279,9 @@ def test_in_the_loop_reference_follows_a_moving_operating_point(sched_dir, sched
     prediction (one sample early) breaks the double check by orders of magnitude."""
     from flutterquell.codegen.generate import load_design
     from flutterquell.harness.build import build
-    fw = build(sched_fw[ntype], cache_dir=cffi_cache)
-    ctl = fw.controller()
-    design = load_design(sched_dir)[0]
-    law = sch.ScheduledReference(design, ntype)
-    assert law.schedule_status == ctl.schedule_status == sl.STATUS_INPUT_INVALID
-    if ntype == "fixed":
-        bound = np.asarray(fw.manifest["fixed_point"]["back_to_back"]["u_bound"], float)
-    else:
-        tv = fw.manifest["test_vectors"]
-        bound = np.maximum(np.asarray(tv["bound_u"], float), np.asarray(tv["tolerance_u"], float))
-    y = ref.controller_inputs(design, ref.ControllerCoefficients.from_design(design, "double"))[:300]
-    seen = set()
-    for k, row in enumerate(y):
-        if k % 7 == 0:
-            lam, T = 60.0 + 1.4 * k, 15.0 + 18.0 * math.sin(0.05 * k)
-            lam_ok, T_ok = k % 63 != 21, k % 91 != 49
-            lam = math.nan if k % 77 == 35 else lam
-            ctl.set_operating_point(lam, T, lam_ok, T_ok)
-            law.set_operating_point(lam, T, lam_ok, T_ok)
-        du = np.abs(np.asarray(ctl.step(row), float) - law.step(row))
-        assert np.all(du <= bound), (k, du, bound)
-        assert ctl.schedule_status == law.schedule_status, k
-        seen.add(law.schedule_status)
-    assert seen >= {0, sl.STATUS_INPUT_INVALID, sl.STATUS_LAMBDA_CLIPPED, sl.STATUS_T_CLIPPED}
-
+    from tests.schedule_helpers import check_reference_follows_moving_point
+    check_reference_follows_moving_point(load_design(sched_dir)[0], build(sched_fw[ntype], cache_dir=cffi_cache),
+                                         ntype, lambda k: (60.0 + 1.4 * k, 15.0 + 18.0 * math.sin(0.05 * k)))
 
 # --------------------------------------------------------------------------- FMU controller
 

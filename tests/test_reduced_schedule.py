@@ -208,56 +208,25 @@ def test_reduced_schedule_in_the_loop_reference(sched_dir, sched_fw, cffi_cache,
     cells, beyond both edges, and through invalid and NaN readings."""
     import math
 
-    from flutterquell.codegen import reference as ref
-    from flutterquell.codegen import scheduled as sch
     from flutterquell.codegen.generate import load_design
-    from flutterquell.design import scheduled_law as sl
     from flutterquell.harness.build import build
-    fw = build(sched_fw[ntype], cache_dir=cffi_cache)
-    ctl = fw.controller()
+    from tests.schedule_helpers import check_reference_follows_moving_point
     design = load_design(sched_dir)[0]
-    law = sch.ScheduledReference(design, ntype)
-    if ntype == "fixed":
-        bound = np.asarray(fw.manifest["fixed_point"]["back_to_back"]["u_bound"], float)
-    else:
-        tv = fw.manifest["test_vectors"]
-        bound = np.maximum(np.asarray(tv["bound_u"], float), np.asarray(tv["tolerance_u"], float))
     (l0, l1), (t0, t1) = [(design["schedule"][k]["lo"], design["schedule"][k]["hi"]) for k in ("lambda", "temperature")]
-    y = ref.controller_inputs(design, ref.ControllerCoefficients.from_design(design, "double"))[:300]
-    seen = set()
-    for k, row in enumerate(y):
-        if k % 7 == 0:
-            lam = l0 + (l1 - l0) * (-0.2 + 1.4 * k / 300)
-            T = t0 + (t1 - t0) * (0.5 + 0.7 * math.sin(0.05 * k))
-            lam_ok, T_ok = k % 63 != 21, k % 91 != 49
-            lam = math.nan if k % 77 == 35 else lam
-            ctl.set_operating_point(lam, T, lam_ok, T_ok)
-            law.set_operating_point(lam, T, lam_ok, T_ok)
-        du = np.abs(np.asarray(ctl.step(row), float) - law.step(row))
-        assert np.all(du <= bound), (k, du, bound)
-        assert ctl.schedule_status == law.schedule_status, k
-        seen.add(law.schedule_status)
-    assert seen >= {0, sl.STATUS_INPUT_INVALID, sl.STATUS_LAMBDA_CLIPPED, sl.STATUS_T_CLIPPED}
-
+    check_reference_follows_moving_point(
+        design, build(sched_fw[ntype], cache_dir=cffi_cache), ntype,
+        lambda k: (l0 + (l1 - l0) * (-0.2 + 1.4 * k / 300), t0 + (t1 - t0) * (0.5 + 0.7 * math.sin(0.05 * k))))
 
 @pytest.mark.slow
 @pytest.mark.parametrize("ntype", ["double", "fixed"])
 def test_reduced_schedule_compiles_strict_and_its_vectors_pass(sched_fw, tmp_path, ntype):  # noqa: F811
     import re
-    import shutil
-    import subprocess
 
-    from tests.test_codegen import CC, STRICT
+    from tests.test_codegen import CC, compile_strict_and_make_test
     if CC is None:
         pytest.skip("no C compiler")
     fw = sched_fw[ntype]
     h = next(fw.glob("fq_*_controller.h")).read_text()
     assert re.search(r"_NX \(8u\)", h)
-    for src in ("controller.c", "test_runner.c"):
-        r = subprocess.run([CC, *STRICT, "-O2", "-c", src, "-o", str(tmp_path / (src + ".o"))],
-                           cwd=fw, capture_output=True, text=True)
-        assert r.returncode == 0 and r.stderr == "", r.stderr
-    work = tmp_path / "make"
-    shutil.copytree(fw, work)
-    r = subprocess.run(["make", "test"], cwd=work, capture_output=True, text=True)
-    assert r.returncode == 0 and ", 0 failed," in r.stdout, r.stdout + r.stderr
+    r = compile_strict_and_make_test(fw, tmp_path, ("controller.c", "test_runner.c"))
+    assert ", 0 failed," in r.stdout, r.stdout
