@@ -81,7 +81,8 @@ def _order_spec(v: Any) -> Any:
 
 class ControlSection(SectionModel):
     """``[control]``: the active law (LQR weights, rate, saturation, fault handling, ``order``:
-    "full", N states or "auto", see :mod:`design.reduced_order`); ``enabled = false`` makes a
+    "full", N states or "auto", see :mod:`design.reduced_order`; ``reduction_basis``: the basis of
+    a reduced scheduled law); ``enabled = false`` makes a
     passive-only (shunts only) design."""
 
     enabled: StrictBool = True
@@ -92,6 +93,10 @@ class ControlSection(SectionModel):
     u_max: Annotated[float, Field(gt=0, le=1.0)] = 1.0
     fault_after: Annotated[StrictInt, Field(ge=1, le=1_000_000)] = 10
     order: Annotated[Any, AfterValidator(_order_spec)] = "full"
+    reduction_basis: Literal["envelope", "design-point"] = "envelope"
+    """The one basis of a reduced scheduled law (``order = N`` with a schedule): the balanced
+    truncation of the envelope's mean Gramians (:mod:`design.envelope_basis`) or of the design
+    point's plant (the single-point law's)."""
 
 
 class ShuntTolerance(SectionModel):

@@ -300,20 +300,27 @@ def _passive_part(setup, with_active: bool, say):
         return None, note
 
 
-def schedule_basis(active):
-    """The one basis of a reduced scheduled law (:class:`design.schedule.Basis`: the single-point
-    law's balanced truncation at the design point), None for a full-order law."""
+def schedule_basis(setup, active):
+    """``(basis, design.json schedule.reduction)`` of a reduced scheduled law
+    (:class:`design.schedule.Basis`), ``(None, None)`` for a full-order law. ``[control]
+    reduction_basis``: "envelope" (default) the balanced truncation of the envelope's mean
+    Gramians (:mod:`design.envelope_basis`), "design-point" the single-point law's."""
     rec = active.reduction
     if rec is None or rec["order"] == rec["full_order"] or "W" not in rec:
-        return None
-    return schedule.Basis(rec["V"], rec["W"])
+        return None, None
+    if section(setup.case, "control").reduction_basis == "design-point":
+        return schedule.Basis(rec["V"], rec["W"]), schedule_reduction_json(active)
+    from . import envelope_basis
+    V, W, erec = envelope_basis.envelope_basis(setup, active, rec["order"])
+    return schedule.Basis(V, W), envelope_basis.to_json(erec)
 
 
 def schedule_reduction_json(active) -> dict:
-    """design.json ``schedule.reduction``: the order of every grid point's law and where its
-    basis is recorded (``active.reduction``: the kept Hankel singular values and the bound)."""
+    """design.json ``schedule.reduction`` of the design-point basis: the order of every grid
+    point's law and where its basis is recorded (``active.reduction``: the kept Hankel singular
+    values and the bound)."""
     rec = active.reduction
-    return {"order": int(rec["order"]), "full_order": int(rec["full_order"]),
+    return {"basis_kind": "design-point", "order": int(rec["order"]), "full_order": int(rec["full_order"]),
             "basis": "active.reduction: the balanced truncation of the sampled plant at the design point "
                      "(x ~= V z, z = W x); every grid point's plant is projected on it (A_r = W A V, B_r = W B, "
                      "C_r = C V) and its LQR (Q_r = V^T Q V) and Kalman filter (G_r = W G) designed there, so "
@@ -417,9 +424,11 @@ def design_case(case, verify: bool = True, progress=None, plant_factory=None, si
         active = _auto_order(d, setup, active, say, sil_check)
     if active is not None and active_schedule(case)[0] == "scheduled":
         say("schedule: a law per envelope grid point")
-        basis = schedule_basis(active)
+        basis, basis_json = schedule_basis(setup, active)
+        if basis is not None:
+            say(f"schedule: {basis.order}-state {basis_json['basis_kind']} basis")
         d["schedule"] = schedule.to_json(schedule.design(setup, active, say, basis))
         if basis is not None:
-            d["schedule"]["reduction"] = schedule_reduction_json(active)
+            d["schedule"]["reduction"] = basis_json
     histories = _verify(d, setup, active, passive, paper, sc, plant_factory, say) if verify else {}
     return d, histories
