@@ -50,7 +50,8 @@ def measure(name: str, order, process_noise: float | None, tmp: Path, basis: str
         design_file.write_folder(keep / f"{name}-{order}-{basis}", {"design.json": design_file.dumps(d)})
     s, v = d["schedule"], d["schedule"]["verification"]
     nx = len(s["points"][0]["A"])
-    return {"order": order, "basis": "full" if order == "full" else basis, "states": nx, "grid": [s["lambda"]["n"], s["temperature"]["n"]],
+    return {"order": order, "basis": "full" if order == "full" else basis, "states": nx,
+            "grid": [s["lambda"]["n"], s["temperature"]["n"]],
             "within_authority": sum(p["within_authority"] for p in s["points"]), "grid_points": len(s["points"]),
             "frozen_stable": v["stable"], "frozen_points": v["points"], "worst_radius": v["worst_spectral_radius"],
             "unstable_within_authority": len(v["unstable_within_authority"]),
@@ -87,7 +88,8 @@ def main(argv=None) -> int:
     print(f"{'order':>6} {'basis':>12} {'grid':>6} {'auth':>6} {'frozen stable':>14} {'worst':>8} {'bad':>5} "
           f"{'tables B (double)':>18} {'/point':>7} {'x full':>7} {'design s':>9} {'x full':>7}")
     for r in rows:
-        print(f"{r['states']:6d} {r['basis']:>12} {r['grid'][0]:>3}x{r['grid'][1]:<2} {r['within_authority']:>3}/{r['grid_points']:<2} "
+        print(f"{r['states']:6d} {r['basis']:>12} {r['grid'][0]:>3}x{r['grid'][1]:<2} "
+              f"{r['within_authority']:>3}/{r['grid_points']:<2} "
               f"{r['frozen_stable']:>6}/{r['frozen_points']:<7} {r['worst_radius']:8.5f} "
               f"{r['unstable_within_authority'] + r['harmed']:5d} {r['tables_bytes']['double']:18,d} "
               f"{r['point_bytes_double']:7,d} {r['point_bytes_vs_full']:7.3f} {r['design_s']:9.0f} "

@@ -36,6 +36,9 @@ from .errors import DesignImpossibleError
 BASIS_GRID = (9, 5)
 """(lambda, T) breakpoints of the box whose plants the basis is balanced for: the largest grid
 of ``grid = "auto"`` (:data:`design.schedule.AUTO_MAX`), so every grid the schedule can have."""
+WEIGHTING = "mean"
+"""How the points' Gramians are summed: "mean" (equal weights), or "normalised" (each point's
+``P_i`` and ``Q_i`` divided by its largest Hankel-like value, so every point's largest is 1)."""
 MARGINAL = 1e-9
 """A plant with a mode within this of the unit circle has no L2 Gramian: left out of the mean."""
 
@@ -101,8 +104,11 @@ def envelope_gramians(setup, act, grid: tuple = BASIS_GRID) -> dict:
             except DesignImpossibleError:
                 left.append([float(lam), float(T)])
                 continue
-            P += Pi
-            Q += Qi
+            if WEIGHTING == "normalised":
+                s1 = float(np.sqrt(np.max(np.abs(np.linalg.eigvals(Pi @ Qi)))))
+                Pi, Qi = Pi / s1, Qi / s1
+            P = P + Pi
+            Q = Q + Qi
             used += 1
     if not used:
         raise ReductionError("control.reduction_basis = \"envelope\": no grid point of the box has a plant "

@@ -76,6 +76,110 @@ def test_projection_on_the_plants_own_basis_is_the_single_point_reduced_law(tiny
         assert x.shape == y.shape and np.allclose(x, y, rtol=0, atol=1e-6 * np.max(np.abs(x)))
 
 
+# ------------------------------------------------------------------ the envelope basis
+
+
+def _quadrature_gramians(A, B, C, n_w: int = 4096):
+    """P and Q by the trapezoid rule over the unit circle of (e^jw I - A)^-1 B B^T (.)^* and its
+    dual: an independent computation of the L2 Gramians (the integrand is smooth and periodic,
+    so the rule converges geometrically; 4096 points for poles at |z| 0.8 and 1.25)."""
+    n = A.shape[0]
+    P, Q = np.zeros((n, n), complex), np.zeros((n, n), complex)
+    for w in np.arange(n_w) * 2 * np.pi / n_w:
+        R = np.linalg.inv(np.exp(1j * w) * np.eye(n) - A)
+        X, Y = R @ B, C @ R
+        P += X @ X.conj().T
+        Q += Y.conj().T @ Y
+    return (P / n_w).real, (Q / n_w).real
+
+
+def test_l2_gramians_of_an_unstable_plant():
+    """Zhou, Salomon & Wu's L2 Gramians: a scalar a = 2 (anti-stable) has P = b^2 / (a^2 - 1)
+    = 1/3 (the anti-causal impulse response, sum of a^-2(k+1)); a 4-state plant with a stable
+    pair (|z| = 0.8) and an unstable pair (|z| = 1.25), mixed by a random similarity, has the
+    Gramians of the frequency integral (quadrature, to 1e-10 relative)."""
+    from flutterquell.design import envelope_basis as eb
+    P, Q = eb.frequency_gramians(np.array([[2.0]]), np.array([[1.0]]), np.array([[3.0]]))
+    assert P[0, 0] == pytest.approx(1.0 / 3.0, rel=1e-13) and Q[0, 0] == pytest.approx(9.0 / 3.0, rel=1e-13)
+    rot = lambda r, t: r * np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])  # noqa: E731
+    rng = np.random.default_rng(3)
+    T = rng.normal(size=(4, 4)) + 3 * np.eye(4)
+    A = T @ np.block([[rot(0.8, 0.7), np.zeros((2, 2))], [np.zeros((2, 2)), rot(1.25, 1.9)]]) @ np.linalg.inv(T)
+    B, C = rng.normal(size=(4, 2)), rng.normal(size=(3, 4))
+    P, Q = eb.frequency_gramians(A, B, C)
+    Pq, Qq = _quadrature_gramians(A, B, C)
+    assert np.allclose(P, Pq, rtol=0, atol=1e-10 * np.abs(Pq).max())
+    assert np.allclose(Q, Qq, rtol=0, atol=1e-10 * np.abs(Qq).max())
+    with pytest.raises(eb.ReductionError, match="unit circle"):
+        eb.frequency_gramians(rot(1.0, 0.3), np.ones((2, 1)), np.ones((1, 2)))
+
+
+@pytest.fixture(scope="module")
+def tiny_gramians(tiny_point):
+    """The mean L2 Gramians of the tiny case's 9 x 5 box."""
+    from flutterquell.design import envelope_basis as eb
+    ts, act, _ = tiny_point
+    return eb.envelope_gramians(ts, act)
+
+
+def test_balancing_the_envelope_gramians(tiny_point, tiny_gramians, monkeypatch):
+    """The mean Gramians of the tiny case's 9 x 5 box, balanced: W V = I, W P W^T = V^T Q V =
+    diag(S) (balanced, to 1e-9 of the largest), S descending; a truncation is the leading
+    block; and the basis is the same when the Gramians' square-root factors change sign (the
+    state signs are fixed, not LAPACK's)."""
+    from flutterquell.design import envelope_basis as eb
+    g, n = tiny_gramians, tiny_point[1].lqr.Ad.shape[0]
+    assert g["points"] + len(g["left_out"]) == 45
+    V, W, S = eb.balance_gramians(g["P"], g["Q"], n)
+    assert np.allclose(W @ V, np.eye(n), rtol=0, atol=1e-9)
+    for G in (W @ g["P"] @ W.T, V.T @ g["Q"] @ V):
+        assert np.allclose(G, np.diag(S), rtol=0, atol=1e-9 * S[0])
+    assert np.all(np.diff(S) <= 0)
+    V6, W6, _ = eb.balance_gramians(g["P"], g["Q"], 6)
+    assert np.allclose(V6, V[:, :6], rtol=0, atol=1e-9 * np.abs(V).max())
+    assert np.allclose(W6, W[:6], rtol=0, atol=1e-9 * np.abs(W).max())
+    sqrt_factor = eb._sqrt_factor
+    monkeypatch.setattr(eb, "_sqrt_factor", lambda P: sqrt_factor(P) * (-1.0) ** np.arange(P.shape[0]))
+    Vf, Wf, _ = eb.balance_gramians(g["P"], g["Q"], 6)
+    assert np.allclose(Vf, V6, rtol=0, atol=1e-9 * np.abs(V).max())
+    assert np.allclose(Wf, W6, rtol=0, atol=1e-9 * np.abs(W).max())
+
+
+@pytest.fixture(scope="module")
+def tiny_envelope_basis(tiny_point, tiny_gramians):
+    """The tiny case's envelope basis with every state kept (V square)."""
+    from flutterquell.design import envelope_basis as eb
+    n = tiny_point[1].lqr.Ad.shape[0]
+    V, W, _ = eb.balance_gramians(tiny_gramians["P"], tiny_gramians["Q"], n)
+    return schedule.Basis(V, W)
+
+
+@pytest.mark.parametrize("lam, T", [(230.0, 0.0), (400.0, 5.0)])
+def test_the_full_envelope_basis_reproduces_the_full_order_point_law(tiny_point, tiny_envelope_basis, lam, T):
+    """With every state of the envelope basis kept the projected design is the full-order one
+    in other coordinates (as with the design point's full balanced basis, above): the same
+    candidate, spectral radius and peak command, K V and W M."""
+    ts, act, _ = tiny_point
+    r0, u_max = float(act.lqr.weights.r_weight), float(act.u_max)
+    full = schedule.design_point(ts, lam, T, r0, u_max, None)
+    red = schedule.design_point(ts, lam, T, r0, u_max, None, basis=tiny_envelope_basis)
+    assert (red.law, red.r_weight, red.process_noise_fraction) == (full.law, full.r_weight,
+                                                                   full.process_noise_fraction)
+    assert red.rho_nominal == pytest.approx(full.rho_nominal, abs=1e-10)
+    assert red.peak_command_ratio == pytest.approx(full.peak_command_ratio, rel=1e-8)
+    V, W = tiny_envelope_basis.V, tiny_envelope_basis.W
+    assert np.allclose(red.K, full.K @ V, rtol=0, atol=1e-9 * np.max(np.abs(full.K @ V)))
+    assert np.allclose(red.M, W @ full.M, rtol=0, atol=1e-9 * np.max(np.abs(W @ full.M)))
+
+
+@pytest.mark.parametrize("bad", ["Envelope", "design_point", "", 1, True])
+def test_bad_reduction_basis_refused(tmp_path, bad):
+    from flutterquell.design.validation import CaseError
+    val = f'"{bad}"' if isinstance(bad, str) else str(bad).lower()
+    with pytest.raises(CaseError, match=r"control\.reduction_basis"):
+        _tiny(tmp_path, f"\n[control]\norder = 6\nreduction_basis = {val}\n")
+
+
 def test_a_reduced_order_is_scheduled(tmp_path):
     """order = N and "auto" with the schedule (default or written) are scheduled, without a note."""
     from flutterquell.design.case_sections import DEFAULT_SCHEDULE, active_schedule
@@ -230,3 +334,27 @@ def test_reduced_schedule_compiles_strict_and_its_vectors_pass(sched_fw, tmp_pat
     assert re.search(r"_NX \(8u\)", h)
     r = compile_strict_and_make_test(fw, tmp_path, ("controller.c", "test_runner.c"))
     assert ", 0 failed," in r.stdout, r.stdout
+
+
+@pytest.mark.slow
+def test_the_envelope_basis_covers_the_box_at_least_as_well_as_the_design_point_basis(tmp_path):
+    """The 6-mode tiny case (12 states) reduced to 8 on its default box (lambda 115..460, T
+    0..31.5 K = 1.6 x buckling) with a 3 x 3 grid, on either basis: the envelope basis's
+    schedule is stable at no fewer frozen points (measured 40 of 81 against the design-point
+    basis's 31; full order 74) and is within authority at no fewer grid points (7 of 9 against
+    6; full order 9), and it records its own singular values (12 of them, 8 kept), the box and
+    no a-priori bound. Two schedule designs: about 80 s."""
+    from flutterquell.design.designer import design_case
+    env = '\n[envelope]\ngrid = [3, 3]\nschedule = "scheduled"\n'
+    out = {}
+    for basis in ("envelope", "design-point"):
+        case = _tiny(tmp_path, f'\n[control]\norder = 8\nreduction_basis = "{basis}"\n' + env, modes=6)
+        out[basis] = design_case(case, verify=False)[0]["schedule"]
+    e, p = out["envelope"], out["design-point"]
+    assert e["reduction"]["basis_kind"] == "envelope" and p["reduction"]["basis_kind"] == "design-point"
+    rec = e["reduction"]
+    assert len(rec["singular_values_kept"]) == 8 and len(rec["singular_values_discarded"]) == 4
+    assert rec["error_bound"] is None and rec["basis_points"] == 45
+    assert rec["basis_lambda"] == pytest.approx([115.0, 460.0]) and rec["basis_temperature"][0] == 0.0
+    assert e["verification"]["stable"] >= p["verification"]["stable"]
+    assert sum(q["within_authority"] for q in e["points"]) >= sum(q["within_authority"] for q in p["points"])
