@@ -66,7 +66,7 @@ def main(argv=None) -> int:
     ap.add_argument("--case", default="paper-single")
     ap.add_argument("--orders", nargs="+", type=int, default=[28, 20])
     ap.add_argument("--process-noise", type=float, default=None)
-    ap.add_argument("--basis", nargs="+", choices=["envelope", "design-point"], default=["envelope"],
+    ap.add_argument("--basis", nargs="+", choices=["envelope", "design-point"], default=["envelope", "design-point"],
                     help="the reduced orders' basis (each order is designed on each)")
     ap.add_argument("--no-full", action="store_true", help="leave out the full-order baseline row "
                     "(ratios are then to the first row)")

@@ -93,10 +93,11 @@ class ControlSection(SectionModel):
     u_max: Annotated[float, Field(gt=0, le=1.0)] = 1.0
     fault_after: Annotated[StrictInt, Field(ge=1, le=1_000_000)] = 10
     order: Annotated[Any, AfterValidator(_order_spec)] = "full"
-    reduction_basis: Literal["envelope", "design-point"] = "envelope"
+    reduction_basis: Literal["envelope", "design-point"] = "design-point"
     """The one basis of a reduced scheduled law (``order = N`` with a schedule): the balanced
-    truncation of the envelope's mean Gramians (:mod:`design.envelope_basis`) or of the design
-    point's plant (the single-point law's)."""
+    truncation of the design point's plant (the single-point law's; the default: on paper-single
+    it keeps more of the box than the envelope basis) or of the envelope's mean Gramians
+    (:mod:`design.envelope_basis`); docs/explanation/reduced-order-laws.md."""
 
 
 class ShuntTolerance(SectionModel):

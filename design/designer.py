@@ -303,8 +303,8 @@ def _passive_part(setup, with_active: bool, say):
 def schedule_basis(setup, active):
     """``(basis, design.json schedule.reduction)`` of a reduced scheduled law
     (:class:`design.schedule.Basis`), ``(None, None)`` for a full-order law. ``[control]
-    reduction_basis``: "envelope" (default) the balanced truncation of the envelope's mean
-    Gramians (:mod:`design.envelope_basis`), "design-point" the single-point law's."""
+    reduction_basis``: "design-point" (default) the single-point law's, "envelope" the balanced
+    truncation of the envelope's mean Gramians (:mod:`design.envelope_basis`)."""
     rec = active.reduction
     if rec is None or rec["order"] == rec["full_order"] or "W" not in rec:
         return None, None
