@@ -363,7 +363,7 @@ class FixedController(fp.ChannelStatus):
         if np.any(u != v):
             w |= fp.STATUS_CMD_SAT
         w |= status_bits
-        if w & fp.FAULT_MASK:
+        if w & fp.FAULT_HALT:                          # as the C: the bits that stop the law
             self._zero()
             if load is not None:
                 load()

@@ -273,7 +273,7 @@ class FirmwareController(fp.ChannelStatus):
         elif np.any(np.abs(v) > c.u_max):
             w |= fp.STATUS_CMD_SAT
         u = np.clip(v, -c.u_max, c.u_max)
-        if w & fp.FAULT_MASK:
+        if w & fp.FAULT_HALT:                          # as the C: the bits that stop the law
             self.xh = np.zeros_like(self.xp)
             self._zero()
             self._after_prediction()
@@ -289,7 +289,7 @@ class FirmwareController(fp.ChannelStatus):
                 w |= fp.FAULT_NONFINITE
                 self._zero()
         self.channels.finish(w)
-        return np.zeros_like(u) if w & fp.FAULT_MASK else u
+        return np.zeros_like(u) if w & fp.FAULT_HALT else u
 
 
 def controller_law(coef: ControllerCoefficients) -> ActiveLaw:
