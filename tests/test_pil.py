@@ -194,6 +194,7 @@ def test_unknown_machine_is_an_error():
         run_pil(FIRMWARE, machine="mps2-an999")
 
 
+@pytest.mark.slow                 # 26-35 s: a full QEMU trace of the float firmware
 @needs_pil
 def test_target_instructions_per_step_fit_the_sample_periods(tmp_path):
     """Instructions per step on the Cortex-M4F from the QEMU execution trace: at least one per
