@@ -41,13 +41,7 @@ def law_at(design: dict, lam: float, T: float) -> stability.Law:
     that node's law, between nodes the bilinear blend of every table, the double and float
     firmware's; the fixed-point firmware blends the points' K M products instead,
     :func:`codegen.scheduled.fixed_law_reals`, which this (K, M) pair does not represent)."""
-    sch = design.get("schedule")
-    if not sch:
-        return stability.Law.from_design(design)
-    from flutterquell.design.scheduled_law import ScheduledLaw
-    s = ScheduledLaw(sch, float(design["active"]["u_max"]))
-    s.set_operating_point(lam, T)
-    return stability.Law(*(np.asarray(x, float) for x in (s.K, s.M, s.Ad, s.Bd, s.C, s.D)))
+    return stability.Law.of_firmware(design)(lam, T)
 
 
 def linear_at(nominal, lam: float, T: float) -> dict:

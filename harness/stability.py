@@ -7,8 +7,9 @@ at the temperature amplitude ``T`` about its static state, flat below buckling a
 beyond, what ``analyze`` reports, is kept for reference as ``lambda_cr_open``). Active: the
 discrete closed loop of the plant
 linearised at (lambda, T) about its static equilibrium and sampled at the firmware rate
-(ZOH), with the firmware's own law from ``design.json`` (Kalman current estimator + LQR,
-:mod:`design.control_law`), stable when every eigenvalue is inside the unit circle.
+(ZOH), with the law the firmware runs there (Kalman current estimator + LQR,
+:mod:`design.control_law`; a scheduled design's tables blended at (lambda, T), :meth:`Law.of_firmware`,
+its single-point law kept as ``fixed_gain``), stable when every eigenvalue is inside the unit circle.
 Passive: the designed series R–L circuits on the patches (:class:`design.shunt.ShuntModel`),
 stable when every eigenvalue has a negative real part.
 
@@ -47,6 +48,24 @@ class Law:
         dm = a["discrete_model"]
         return cls(*(np.asarray(x, float) for x in (a["lqr"]["K"], a["observer"]["M"], dm["A"], dm["B"],
                                                      dm["C"], dm["D"])))
+
+    @classmethod
+    def of_firmware(cls, design: dict):
+        """``f(lam, T) -> Law``: the active law the firmware runs at (lam, T): design.json's
+        fixed gains, or its ``schedule`` interpolated there (:class:`design.scheduled_law.ScheduledLaw`:
+        at a grid node that node's law, between nodes the bilinear blend of every table, outside the
+        grid the clipped edge's, as the double and float firmware)."""
+        sch = design.get("schedule")
+        if not sch:
+            fixed = cls.from_design(design)
+            return lambda lam, T: fixed
+        from flutterquell.design.scheduled_law import ScheduledLaw
+        s = ScheduledLaw(sch, float(design["active"]["u_max"]))
+
+        def at(lam: float, T: float) -> Law:
+            s.set_operating_point(float(lam), float(T))
+            return cls(*(np.asarray(x, float).copy() for x in (s.K, s.M, s.Ad, s.Bd, s.C, s.D)))
+        return at
 
     def controller(self):
         """(Ac, Bc, Cc, Dc) from readings y to command u; state [x_pred, u_prev]."""
@@ -153,14 +172,16 @@ def lambda_cr_open(setup, T: float, T_buckling: float):
     return float(b.lambda_cr if b.lambda_divergence is None else b.lambda_divergence)
 
 
-def active_unstable(setup, sensors, law: Law, Ts: float, T: float):
-    """A test ``f(lambda) -> bool``: is the sampled loop (plant + Kalman estimator + LQR of the fixed
-    law) unstable at temperature amplitude ``T`` and that lambda?"""
-    ctrl = law.controller()
+def active_unstable(setup, sensors, law, Ts: float, T: float):
+    """A test ``f(lambda) -> bool``: is the sampled loop (plant + Kalman estimator + LQR) unstable at
+    temperature amplitude ``T`` and that lambda? ``law``: a fixed :class:`Law`, or ``g(lambda) -> Law``
+    (a scheduled law, the one it runs at that lambda)."""
+    ctrl = law.controller() if isinstance(law, Law) else None
 
     def f(lam: float) -> bool:
+        c = ctrl if ctrl is not None else law(lam).controller()
         try:
-            return spectral_radius(closed_loop(plant_discrete(setup, sensors, Ts, lam, T), ctrl)) > 1.0 + 1e-9
+            return spectral_radius(closed_loop(plant_discrete(setup, sensors, Ts, lam, T), c)) > 1.0 + 1e-9
         except statespace.EquilibriumError:
             return True
     return f
@@ -208,20 +229,30 @@ def boundaries(nominal, T: float) -> dict:
     """
     s, hi = nominal.setup, LAMBDA_MAX_FACTOR * nominal.lam
     iv = {"open": stable_intervals(open_unstable(s, T), 0.0, hi), "active": None, "passive": None}
+    scheduled = bool(nominal.design.get("schedule"))
     if nominal.design.get("active") is not None:     # a one-law design: no boundary of the missing law
-        law = Law.from_design(nominal.design)
-        iv["active"] = stable_intervals(active_unstable(s, nominal.sensors, law, nominal.Ts, T), 0.0, hi)
+        at = Law.of_firmware(nominal.design)
+        iv["active"] = stable_intervals(active_unstable(s, nominal.sensors, lambda lam: at(lam, T), nominal.Ts, T),
+                                        0.0, hi)
+        if scheduled:                                # the single-point law it was designed around
+            iv["fixed_gain"] = stable_intervals(active_unstable(s, nominal.sensors, Law.from_design(nominal.design),
+                                                                nominal.Ts, T), 0.0, hi)
     if nominal.shunts:
         iv["passive"] = stable_intervals(passive_unstable(s, nominal.shunts, T), 0.0, hi)
     o_lo, o_hi = interval_near(iv["open"], 0.0)
     a_lo, a_hi = interval_near(iv["active"], nominal.lam) if iv["active"] is not None else (None, None)
     p_lo, p_hi = interval_near(iv["passive"], nominal.lam) if iv["passive"] is not None else (None, None)
-    return {"lambda_cr_open": lambda_cr_open(s, T, nominal.T_buckling), "lambda_cr_open_reduced": o_hi,
-            "open_thermal_load": "case" if T < nominal.T_buckling else "case (buckled, as analyze)",
-            "lambda_cr_active": a_hi, "lambda_cr_passive": p_hi,
-            "lambda_stable_from_open": o_lo,
-            "lambda_stable_from_active": a_lo, "lambda_stable_from_passive": p_lo,
-            **{f"stable_lambda_{k}": v for k, v in iv.items()}}
+    out = {"lambda_cr_open": lambda_cr_open(s, T, nominal.T_buckling), "lambda_cr_open_reduced": o_hi,
+           "open_thermal_load": "case" if T < nominal.T_buckling else "case (buckled, as analyze)",
+           "active_law": None if iv["active"] is None else ("scheduled" if scheduled else "fixed gains"),
+           "lambda_cr_active": a_hi, "lambda_cr_passive": p_hi,
+           "lambda_stable_from_open": o_lo,
+           "lambda_stable_from_active": a_lo, "lambda_stable_from_passive": p_lo,
+           **{f"stable_lambda_{k}": v for k, v in iv.items()}}
+    if "fixed_gain" in iv:
+        f_lo, f_hi = interval_near(iv["fixed_gain"], nominal.lam)
+        out.update({"lambda_cr_fixed_gain": f_hi, "lambda_stable_from_fixed_gain": f_lo})
+    return out
 
 
 _UPPER = {"open": "lambda_cr_open_reduced", "active": "lambda_cr_active", "passive": "lambda_cr_passive"}
@@ -235,17 +266,18 @@ def margins(nominal, bounds: dict) -> dict:
     design lambda, all in :data:`CONVENTION` (the open loop's is the damped reduced model's edge).
     """
     s, lam, T = nominal.setup, nominal.lam, nominal.T_case
+    laws = {**_UPPER, **({"fixed_gain": "lambda_cr_fixed_gain"} if "lambda_cr_fixed_gain" in bounds else {})}
     out = {"lambda_design": lam, "temperature": T,
-           "convention": CONVENTION,
-           **{f"lambda_margin_{k}": _ratio(bounds[u], lam) for k, u in _UPPER.items()},
-           **{f"lambda_margin_lower_{k}": _ratio(bounds[f"lambda_stable_from_{k}"], lam) for k in _UPPER},
-           **{f"stable_lambda_{k}": bounds.get(f"stable_lambda_{k}") for k in _UPPER}}
+           "convention": CONVENTION, "active_law": bounds.get("active_law"),
+           **{f"lambda_margin_{k}": _ratio(bounds[u], lam) for k, u in laws.items()},
+           **{f"lambda_margin_lower_{k}": _ratio(bounds[f"lambda_stable_from_{k}"], lam) for k in laws},
+           **{f"stable_lambda_{k}": bounds.get(f"stable_lambda_{k}") for k in laws}}
     if nominal.design.get("active") is None:       # passive-only: no loop at the actuator
         return {**out, "stable_at_design_point": None, "gain_margin_upper_db": None, "gain_margin_lower_db": None,
                 "phase_margin_deg": None, "delay_margin_samples": None,
                 "note": "passive-only design: no active law, no actuator margins"}
     plant = plant_discrete(s, nominal.sensors, nominal.Ts, lam, T)
-    ctrl = Law.from_design(nominal.design).controller()
+    ctrl = Law.of_firmware(nominal.design)(lam, T).controller()     # the law the firmware runs there
     unstable = lambda g=1.0, d=0: spectral_radius(closed_loop(plant, ctrl, g, d)) > 1.0 + 1e-9
     out["stable_at_design_point"] = not unstable()
     if not out["stable_at_design_point"]:

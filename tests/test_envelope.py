@@ -86,13 +86,34 @@ def test_margins_at_the_design_point(dual):
     assert m["lambda_margin_active"] > 1.0            # the active loop holds the design point
     assert m["gain_margin_upper_db"] > 0 > m["gain_margin_lower_db"]
     assert 0 < m["phase_margin_deg"] < 180
+    assert m["active_law"] == "scheduled"             # paper-dual's firmware is gain-scheduled
     plant = stability.plant_discrete(dual.setup, dual.sensors, dual.Ts, dual.lam, dual.T_case)
-    ctrl = stability.Law.from_design(dual.design).controller()
+    ctrl = stability.Law.of_firmware(dual.design)(dual.lam, dual.T_case).controller()   # the firmware's law there
     d = m["delay_margin_samples"]
     rho = lambda g=1.0, k=0: stability.spectral_radius(stability.closed_loop(plant, ctrl, g, k))
     assert rho(1.0, d) < 1.0 < rho(1.0, d + 1)
     g = 10 ** (m["gain_margin_upper_db"] / 20)
     assert rho(0.99 * g) < 1.0 < rho(1.01 * g)
+
+
+def test_scheduled_intervals_are_the_firmware_law_s(dual):
+    """A scheduled design's active intervals are those of the law its firmware runs at each lambda
+    (the tables blended there), not of the single-point law it was designed around (kept as
+    ``fixed_gain``): every scanned lambda inside an active interval is stable with the blend, every
+    one outside is not, and the two laws' intervals differ (the single-point law loses the low-lambda
+    aerodynamic damping it was designed with)."""
+    from flutterquell.harness import stability
+    T = 0.0
+    b = stability.boundaries(dual, T)
+    at = stability.Law.of_firmware(dual.design)
+    unstable = stability.active_unstable(dual.setup, dual.sensors, lambda lam: at(lam, T), dual.Ts, T)
+    inside = lambda x, ivs: any(lo <= x and (hi is None or x <= hi) for lo, hi in ivs)
+    for lam in np.linspace(20.0, 1500.0, 23):
+        near_edge = any(abs(lam - e) < 1.0 for iv in b["stable_lambda_active"] for e in iv if e is not None)
+        if not near_edge:
+            assert inside(lam, b["stable_lambda_active"]) == (not unstable(lam)), lam
+    assert b["active_law"] == "scheduled" and "stable_lambda_fixed_gain" in b
+    assert b["stable_lambda_fixed_gain"] != b["stable_lambda_active"]
 
 
 @pytest.mark.slow

@@ -11,17 +11,20 @@ from flutterquell import envelope_figures
 from ..content import Fig, Para, Section, Table, as_dict, fmt
 from ..inputs import ReportError, RunInputs
 
-_LAWS = (("open", "open loop"), ("active", "active"), ("passive", "passive"))
+_LAWS = (("open", "open loop"), ("active", "active"), ("fixed_gain", "fixed-gain (single-point) law"),
+         ("passive", "passive"))
 _MARGINS = [
     ("lambda_design", "design λ"), ("temperature", "design temperature (K)"),
     ("lambda_margin_open", "λ margin, open loop (λcr / λ)"),
     ("lambda_margin_active", "λ margin, active (λcr,active / λ)"),
+    ("lambda_margin_fixed_gain", "λ margin, fixed-gain law (λcr / λ)"),
     ("lambda_margin_passive", "λ margin, passive (λcr,passive / λ)"),
     *[(f"lambda_margin_lower_{k}", f"λ margin, {lb}, lower edge (λ stable from / λ)") for k, lb in _LAWS],
     *[(f"stable_lambda_{k}", f"stable λ intervals, {lb}") for k, lb in _LAWS],
     ("gain_margin_lower_db", "gain margin, lower (dB)"), ("gain_margin_upper_db", "gain margin, upper (dB)"),
     ("phase_margin_deg", "phase margin (°)"), ("delay_margin_samples", "delay margin (samples)"),
     ("stable_at_design_point", "active loop stable at the design point"),
+    ("active_law", "active law of these margins"),
 ]
 _NOT_ROWS = ("note", "convention")
 
@@ -65,7 +68,9 @@ def _linear_table(env: dict) -> Table:
     return Table("Linear flutter boundaries per temperature", ["temperature (K)"] + [lb for _, lb in keys], rows,
                  note=(f"Convention: {conv}. " if conv else "")
                  + "Open loop: the panel short-circuited; active: plant + Kalman estimator + LQR at the "
-                   "firmware rate (discrete eigenvalues); passive: with the designed R-L circuits. Each "
+                   "firmware rate (discrete eigenvalues), the law the firmware runs at each λ (a scheduled "
+                   "design's tables blended there); fixed-gain: its single-point law alone; passive: with the "
+                   "designed R-L circuits. Each "
                    "law is stable on the listed intervals only: below the lower edge as well as above the "
                    "upper one it is unstable, and a gap between two intervals is a hole. ∞: stable to the "
                    "searched limit; – : no value.")
