@@ -340,7 +340,7 @@ def test_reduced_schedule_compiles_strict_and_its_vectors_pass(sched_fw, tmp_pat
 def test_the_envelope_basis_covers_the_box_at_least_as_well_as_the_design_point_basis(tmp_path):
     """The 6-mode tiny case (12 states) reduced to 8 on its default box (lambda 115..460, T
     0..31.5 K = 1.6 x buckling) with a 3 x 3 grid, on either basis: the envelope basis's
-    schedule is stable at no fewer frozen points (measured 40 of 81 against the design-point
+    schedule is stable at more frozen points (measured 40 of 81 against the design-point
     basis's 31; full order 74) and is within authority at no fewer grid points (7 of 9 against
     6; full order 9), and it records its own singular values (12 of them, 8 kept), the box and
     no a-priori bound. Two schedule designs: about 80 s."""
@@ -356,5 +356,6 @@ def test_the_envelope_basis_covers_the_box_at_least_as_well_as_the_design_point_
     assert len(rec["singular_values_kept"]) == 8 and len(rec["singular_values_discarded"]) == 4
     assert rec["error_bound"] is None and rec["basis_points"] == 45
     assert rec["basis_lambda"] == pytest.approx([115.0, 460.0]) and rec["basis_temperature"][0] == 0.0
-    assert e["verification"]["stable"] >= p["verification"]["stable"]
+    # strictly more: a basis that fell back to the design point's would give the same count
+    assert e["verification"]["stable"] > p["verification"]["stable"]
     assert sum(q["within_authority"] for q in e["points"]) >= sum(q["within_authority"] for q in p["points"])
