@@ -15,7 +15,8 @@
   samples, ``worst`` (the highest scores, with ids), ``sensitivity`` (Spearman rank
   correlation of every drawn parameter with the score and with failure), ``schedule_status``
   (a gain-scheduled firmware: per status bit, the samples and failures with it set; null for a
-  fixed-gain one);
+  fixed-gain one), ``rules`` (per scenario and verdict rule, ``decay``, ``noise-floor``,
+  ``residual``, ``growing``, ``divergent``: the samples it decided and the failures among them);
 * ``replay-<id>/``: ``sample.json`` and ``histories.npz`` of ``--replay ID``.
 
 Nothing lost, nothing twice: the client is the only writer; a sample is written once, when its
@@ -193,7 +194,22 @@ def summarise(rows: list[dict], spec: dict | None = None) -> dict:
     rows = [r for r in rows if not unevaluated(r)]
     out = _summarise_evaluated(rows, spec)
     return {"samples": n_all, "errors": len(bad), "error_ids": sorted(bad), **out,
-            "schedule_status": schedule_status_counts(rows)}
+            "schedule_status": schedule_status_counts(rows), "rules": rule_counts(rows)}
+
+
+def rule_counts(rows: list[dict]) -> dict:
+    """Per scenario and verdict rule (``metrics.<scenario>.rule``, :data:`sample.RULES`) the
+    evaluated samples it decided and the failures among them (rows of a campaign stored before
+    the rule was recorded: none)."""
+    out: dict = {}
+    for r in rows:
+        for name, m in (r.get("metrics") or {}).items():
+            if "rule" not in m:
+                continue
+            c = out.setdefault(name, {}).setdefault(m["rule"], {"samples": 0, "failures": 0})
+            c["samples"] += 1
+            c["failures"] += int(not m["passed"])
+    return out
 
 
 def schedule_status_counts(rows: list[dict]) -> dict | None:
@@ -306,6 +322,9 @@ def format_summary(s: dict) -> str:
         lines.insert(1, f"{s['errors']} samples could not be evaluated (not counted as failures; ids "
                         f"{', '.join(map(str, ids[:10]))}{' ...' if len(ids) > 10 else ''}): see their "
                         f"'error' in {DIRNAME}/{SAMPLES}")
+    for name, rules in (s.get("rules") or {}).items():
+        lines.append(f"{name} verdicts by rule (samples, failed): " + ", ".join(
+            f"{k} {v['samples']} ({v['failures']})" for k, v in sorted(rules.items())))
     if s.get("schedule_status"):
         lines.append("scheduling status (samples, failed): " + ", ".join(
             f"{k} {v['samples']} ({v['failures']})" for k, v in s["schedule_status"].items()))

@@ -16,7 +16,7 @@ from flutterquell.design.case import case_from_dict
 from flutterquell.design.materials import LIBRARY, Ply
 from flutterquell.design.modal import add_sensor_rows
 
-from .. import cluster, engine, loop, operating_point, schedule_inputs
+from .. import cluster, do_no_harm, engine, loop, noise_floor, operating_point, schedule_inputs
 
 PASSIVE_WINDOW = suppression.PASSIVE_WINDOW   # the one window rule (design/suppression.py)
 
@@ -139,8 +139,7 @@ def _runs(nominal, setup, p: dict, spec: dict) -> dict:
     out = {}
     for name in run["scenarios"]:
         if name == "active":
-            sig = np.array([s.sigma for s in nominal.sensors]) * p["noise_scale"]
-            path = loop.SensorPath(noise=sig, delay=p["extra_delay_samples"], seed=p["noise_seed"])
+            path = loop.SensorPath(noise=sensor_sigma(nominal, p), delay=p["extra_delay_samples"], seed=p["noise_seed"])
             k0 = round((p["dropout_start_s"] or 0.0) / nominal.Ts)
             k1 = k0 + round((p["dropout_duration_s"] or 0.0) / nominal.Ts)
             out[name] = ("active", {"setup": setup, "Ts": nominal.Ts, "t_on": t_on, "t_end": t_end, "path": path,
@@ -158,15 +157,60 @@ def _runs(nominal, setup, p: dict, spec: dict) -> dict:
     return out
 
 
-def _judged(o: dict, r, run: dict) -> dict:
-    """A scenario's outcome with its verdict (pass when decayed, or a non-growing limit cycle
-    within ``pass_fraction`` of the uncontrolled amplitude)."""
+RULES = ("decay", "noise-floor", "residual", "growing", "divergent")
+"""Which rule decided a scenario's verdict (``rule`` of its metrics): ``decay`` the response decays
+(pass); ``noise-floor`` its amplitude is within reach of the noise floor its sensor noise sustains
+in the stable linear loop (pass, whatever a trend fitted on it says; :mod:`harness.noise_floor`);
+``residual`` a steady oscillation, pass within ``pass_fraction`` of the uncontrolled amplitude;
+``growing`` an oscillation that grows (fail); ``divergent`` (fail)."""
+
+
+def sensor_sigma(nominal, p: dict) -> np.ndarray:
+    """The white noise (standard deviation per sensor, sensor units) of a sample's active readings."""
+    return np.array([s.sigma for s in nominal.sensors]) * p["noise_scale"]
+
+
+def active_floor(nominal, setup, p: dict):
+    """The noise floor (:class:`harness.noise_floor.Floor`) of a sample's active loop: its
+    perturbed plant linearised at its (lambda, T), the law the firmware runs at the scheduling
+    inputs it reads (:func:`harness.do_no_harm.law_at`), its extra delay, its sensor noise; None
+    when that loop is unstable or has no static equilibrium (judged as without a floor). The
+    sensor dropout is not in it (the loop with one reading zeroed, for a part of the run)."""
+    if not np.any(sensor_sigma(nominal, p) > 0):
+        return None
+    law = do_no_harm.law_at(nominal.design, *schedule_inputs.reading(p["lambda"], p["temperature"], p))
+    try:
+        Phi, G, h = noise_floor.noisy_loop(setup, nominal.sensors, law, nominal.Ts, p["extra_delay_samples"])
+    except noise_floor.statespace.EquilibriumError:
+        return None
+    return noise_floor.floor(Phi, G, h, sensor_sigma(nominal, p))
+
+
+def _judged(o: dict, r, run: dict, fl=None) -> dict:
+    """A scenario's outcome with its verdict and the rule that decided it (:data:`RULES`): pass
+    when decayed, or within the noise floor's reach (``fl``: the loop's
+    :class:`harness.noise_floor.Floor`, None without noise or when the linear loop is unstable),
+    or a non-growing limit cycle within ``pass_fraction`` of the uncontrolled amplitude."""
     ref = None if r is None else float(r.metrics["uncontrolled_amplitude_w_over_h"])
     amp = o["amplitude_w_over_h"]
-    passed = o["state"] == "decay" or (o["state"] == "lco" and not o.get("growing") and ref is not None
-                                       and amp is not None and amp <= run["pass_fraction"] * ref)
+    sigma = limit = factor = None
+    if fl is not None and r is not None:
+        factor = noise_floor.threshold(fl.rho, noise_floor.window_samples(r.t, r.metrics["lco_frequency_hz"]))
+        sigma, limit = fl.sigma, factor * fl.sigma
+    if o["state"] == "decay":
+        rule, passed = "decay", True
+    elif o["state"] == "divergent" or amp is None:
+        rule, passed = "divergent", False
+    elif limit is not None and amp <= limit:
+        rule, passed = "noise-floor", True
+    elif o.get("growing"):
+        rule, passed = "growing", False
+    else:
+        rule, passed = "residual", ref is not None and amp <= run["pass_fraction"] * ref
     residual = None if amp is None or not ref else amp / ref
-    return {**o, "uncontrolled_amplitude_w_over_h": ref, "residual_ratio": residual, "passed": bool(passed)}
+    return {**o, "uncontrolled_amplitude_w_over_h": ref, "residual_ratio": residual,
+            "noise_floor_w_over_h": sigma, "noise_floor_factor": factor, "noise_floor_threshold_w_over_h": limit,
+            "rule": rule, "passed": bool(passed)}
 
 
 def run_scenarios(nominal, fw, setup, p: dict, spec: dict, keep=False, loop_engine=engine.DEFAULT_ENGINE) -> dict:
@@ -186,8 +230,9 @@ def run_scenarios_batch(nominal, fw, setups: list, ps: list, spec: dict, keep=Fa
         mode = runs[0][name][0]
         got = engine.run_outcomes(mode, [r[name][1] for r in runs], firmware=fw, sensors=nominal.sensors,
                                   engine=loop_engine)
-        for (metrics, results), (o, r) in zip(outs, got):
-            metrics[name] = _judged(o, r, spec["run"])
+        floors = [active_floor(nominal, s, p) if mode == "active" else None for s, p in zip(setups, ps)]
+        for (metrics, results), (o, r), fl in zip(outs, got, floors):
+            metrics[name] = _judged(o, r, spec["run"], fl)
             results[name] = r
     return outs if keep else [m for m, _ in outs]
 
@@ -249,14 +294,15 @@ def run_sample(payload: dict, spec: dict, seed: int, sample_id: int, keep: bool 
 
 def score(metrics: dict) -> float:
     """The sample's worst residual ratio (controlled / uncontrolled oscillation) over the
-    scenarios that did not decay (a decayed one counts 0: the ratio means nothing when the
-    uncontrolled panel itself is below its boundary); divergence counts 1e9. A sample that
+    scenarios that did not decay (a decayed one, or one decayed to its noise floor, counts 0: the
+    ratio means nothing when the uncontrolled panel itself is below its boundary or the residual is
+    the sensor noise's); divergence counts 1e9. A sample that
     could not be evaluated has no score (``None``, see :func:`run_sample`): it is not a
     failure of the firmware."""
     vals = [0.0]
     for m in metrics.values():
         if m["state"] == "divergent":
             vals.append(1e9)
-        elif m["state"] == "lco" and m["residual_ratio"] is not None:
+        elif m["state"] == "lco" and m.get("rule") != "noise-floor" and m["residual_ratio"] is not None:
             vals.append(m["residual_ratio"])
     return float(max(vals))
