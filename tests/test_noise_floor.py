@@ -202,7 +202,7 @@ def test_a_limit_cycle_on_the_rail_still_fails(tiny):
     p = _sample(nominal, sp, 260.0)
     s = sample.plant_of(nominal, p)
     m = sample.run_scenarios(nominal, _Rail(fw.controller(), 0.2), s, p, sp)["active"]
-    assert m["noise_floor_w_over_h"] is not None and m["max_command_ratio"] == pytest.approx(0.2)
+    assert m["noise_floor_w_over_h"] > 1e-4 and m["max_command_ratio"] == pytest.approx(0.2)
     assert m["state"] == "lco" and m["amplitude_w_over_h"] > 10 * m["noise_floor_threshold_w_over_h"]
     assert m["rule"] == "residual" and not m["passed"]
 
