@@ -50,11 +50,12 @@ class Floor:
     radius: float
 
 
-def noisy_loop(setup, sensors, law, Ts: float, delay: int = 0):
+def noisy_loop(setup, sensors, law, Ts: float, delay: int = 0, dropped: int | None = None):
     """``(Phi, G, h)`` of the sampled active loop at the setup's (lambda, T): the transition
     matrix, the noise input (one column per sensor, sensor units) and the judged output row
     (w / h at (0.75 a, 0.5 b)). ``law``: a :class:`harness.stability.Law`; ``delay``: extra
-    samples at the actuator (0 or 1)."""
+    samples at the actuator (0 or 1); ``dropped``: the index of a sensor that reads 0 (a
+    dropout: no signal, no noise)."""
     rom = setup.rom
     lam, T = setup.case.flow.lambda_, setup.dT
     q0 = statespace.equilibrium(rom, lam, T)
@@ -67,6 +68,8 @@ def noisy_loop(setup, sensors, law, Ts: float, delay: int = 0):
     Ap[:nx, :nx] = Ad
     Bp = np.vstack([Bd, np.eye(m), np.zeros((ns, m))])
     Cp = np.hstack([C, D, np.eye(ns)])
+    if dropped is not None:
+        Cp[int(dropped)] = 0.0
     Phi = loop_matrix((Ap, Bp, Cp), law.controller(), 1.0, int(delay))
     G = np.zeros((Phi.shape[0], ns))
     G[nx + m:nx + m + ns] = np.eye(ns)

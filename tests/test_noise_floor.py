@@ -87,12 +87,13 @@ def test_threshold_bounds_the_peak_of_a_stationary_gaussian_window():
     assert c == pytest.approx(math.sqrt(2 * math.log(2 * N / alpha)), rel=0.05)
 
 
-@pytest.mark.parametrize("delay", [0, 1])
-def test_lyapunov_sigma_is_the_monte_carlo_of_the_loop(tiny, delay):
+@pytest.mark.parametrize("delay, dropped", [(0, None), (1, None), (0, 0)])
+def test_lyapunov_sigma_is_the_monte_carlo_of_the_loop(tiny, delay, dropped):
     """The tiny case's loop at lambda 230 with its law and white sensor noise, simulated as the
     firmware and the plant step (the law's own equations, the readings' noise added, the extra
-    delay as a held command: not the loop matrix), 256 chains x 6,000 steps after a burn-in of 40
-    time constants: the variance within 4 standard errors of the chains' spread (about 1 %)."""
+    delay as a held command, a dropped-out reading set to 0: not the loop matrix), 256 chains x
+    6,000 steps after a burn-in of 40 time constants: the variance within 4 standard errors of
+    the chains' spread (about 1 %)."""
     from flutterquell.design import statespace
     from flutterquell.design.sensors import output_matrices
     from flutterquell.harness import do_no_harm, noise_floor
@@ -102,7 +103,7 @@ def test_lyapunov_sigma_is_the_monte_carlo_of_the_loop(tiny, delay):
     s = sample.plant_of(nominal, p)
     law = do_no_harm.law_at(nominal.design, p["lambda"], p["temperature"])
     sig = sample.sensor_sigma(nominal, p)
-    Phi, G, h = noise_floor.noisy_loop(s, nominal.sensors, law, nominal.Ts, delay)
+    Phi, G, h = noise_floor.noisy_loop(s, nominal.sensors, law, nominal.Ts, delay, dropped)
     fl = noise_floor.floor(Phi, G, h, sig)
     assert fl is not None and fl.radius < 1.0
 
@@ -120,6 +121,8 @@ def test_lyapunov_sigma_is_the_monte_carlo_of_the_loop(tiny, delay):
     w = np.empty((steps, B))
     for k in range(burn + steps):
         y = C @ x + D @ ua_prev + sig[:, None] * rng.standard_normal((len(sig), B))
+        if dropped is not None:
+            y[dropped] = 0.0
         xh = xp + law.M @ (y - law.C @ xp - law.D @ u_prev)
         u = -law.K @ xh
         xp, u_prev = law.Ad @ xh + law.Bd @ u, u

@@ -140,8 +140,7 @@ def _runs(nominal, setup, p: dict, spec: dict) -> dict:
     for name in run["scenarios"]:
         if name == "active":
             path = loop.SensorPath(noise=sensor_sigma(nominal, p), delay=p["extra_delay_samples"], seed=p["noise_seed"])
-            k0 = round((p["dropout_start_s"] or 0.0) / nominal.Ts)
-            k1 = k0 + round((p["dropout_duration_s"] or 0.0) / nominal.Ts)
+            k0, k1 = _dropout_steps(nominal, p)
             out[name] = ("active", {"setup": setup, "Ts": nominal.Ts, "t_on": t_on, "t_end": t_end, "path": path,
                                     "dropout": (p["dropout_sensor"], k0, k1),
                                     "schedule": schedule_inputs.reading(p["lambda"], p["temperature"], p)})
@@ -170,20 +169,48 @@ def sensor_sigma(nominal, p: dict) -> np.ndarray:
     return np.array([s.sigma for s in nominal.sensors]) * p["noise_scale"]
 
 
-def active_floor(nominal, setup, p: dict):
+def active_floor(nominal, setup, p: dict, window: tuple | None = None):
     """The noise floor (:class:`harness.noise_floor.Floor`) of a sample's active loop: its
     perturbed plant linearised at its (lambda, T), the law the firmware runs at the scheduling
     inputs it reads (:func:`harness.do_no_harm.law_at`), its extra delay, its sensor noise; None
-    when that loop is unstable or has no static equilibrium (judged as without a floor). The
-    sensor dropout is not in it (the loop with one reading zeroed, for a part of the run)."""
-    if not np.any(sensor_sigma(nominal, p) > 0):
+    when that loop is unstable or has no static equilibrium (judged as without a floor).
+    ``window``: the judged window, law steps after the switch-on ``[k0, k1)``; where the
+    sample's dropout overlaps it, the loop with that reading zeroed is judged too, and the
+    larger floor of the two is the floor (None if the dropout loop is unstable)."""
+    sig = sensor_sigma(nominal, p)
+    if not np.any(sig > 0):
         return None
     law = do_no_harm.law_at(nominal.design, *schedule_inputs.reading(p["lambda"], p["temperature"], p))
-    try:
-        Phi, G, h = noise_floor.noisy_loop(setup, nominal.sensors, law, nominal.Ts, p["extra_delay_samples"])
-    except noise_floor.statespace.EquilibriumError:
-        return None
-    return noise_floor.floor(Phi, G, h, sensor_sigma(nominal, p))
+    loops = [None]
+    if p.get("dropout_sensor") is not None and window is not None:
+        d0, d1 = _dropout_steps(nominal, p)
+        if d0 < window[1] and d1 > window[0]:
+            loops.append(int(p["dropout_sensor"]))
+    floors = []
+    for dropped in loops:
+        try:
+            Phi, G, h = noise_floor.noisy_loop(setup, nominal.sensors, law, nominal.Ts, p["extra_delay_samples"],
+                                               dropped)
+        except noise_floor.statespace.EquilibriumError:
+            return None
+        fl = noise_floor.floor(Phi, G, h, sig)
+        if fl is None:
+            return None
+        floors.append(fl)
+    return max(floors, key=lambda f: f.sigma)
+
+
+def _dropout_steps(nominal, p: dict) -> tuple[int, int]:
+    """The law steps after the switch-on ``[k0, k1)`` during which the sample's dropout zeroes its reading."""
+    k0 = round((p["dropout_start_s"] or 0.0) / nominal.Ts)
+    return k0, k0 + round((p["dropout_duration_s"] or 0.0) / nominal.Ts)
+
+
+def judged_window(r) -> tuple[int, int]:
+    """The amplitude's window of a run (:func:`harness.noise_floor.window_samples`) as law steps
+    after the switch-on ``[k0, k1)``."""
+    k1 = int(np.count_nonzero(r.t >= r.t_on - 1e-12))
+    return k1 - noise_floor.window_samples(r.t, r.metrics["lco_frequency_hz"]), k1
 
 
 def _judged(o: dict, r, run: dict, fl=None) -> dict:
@@ -230,7 +257,8 @@ def run_scenarios_batch(nominal, fw, setups: list, ps: list, spec: dict, keep=Fa
         mode = runs[0][name][0]
         got = engine.run_outcomes(mode, [r[name][1] for r in runs], firmware=fw, sensors=nominal.sensors,
                                   engine=loop_engine)
-        floors = [active_floor(nominal, s, p) if mode == "active" else None for s, p in zip(setups, ps)]
+        floors = [active_floor(nominal, s, p, judged_window(r)) if mode == "active" and r is not None
+                  else None for s, p, (_, r) in zip(setups, ps, got)]
         for (metrics, results), (o, r), fl in zip(outs, got, floors):
             metrics[name] = _judged(o, r, spec["run"], fl)
             results[name] = r
