@@ -87,9 +87,10 @@ def test_threshold_bounds_the_peak_of_a_stationary_gaussian_window():
     assert c == pytest.approx(math.sqrt(2 * math.log(2 * N / alpha)), rel=0.05)
 
 
-@pytest.mark.parametrize("delay, dropped", [(0, None), (1, None), (0, 0)])
-def test_lyapunov_sigma_is_the_monte_carlo_of_the_loop(tiny, delay, dropped):
-    """The tiny case's loop at lambda 230 with its law and white sensor noise, simulated as the
+@pytest.mark.parametrize("lam, delay, dropped", [(230.0, 0, None), (230.0, 1, None), (200.0, 0, 0)])
+def test_lyapunov_sigma_is_the_monte_carlo_of_the_loop(tiny, lam, delay, dropped):
+    """The tiny case's loop at lambda 230 (200 with sensor 0 dropped out: at 230 that loop is
+    unstable) with its law and white sensor noise, simulated as the
     firmware and the plant step (the law's own equations, the readings' noise added, the extra
     delay as a held command, a dropped-out reading set to 0: not the loop matrix), 256 chains x
     6,000 steps after a burn-in of 40 time constants: the variance within 4 standard errors of
@@ -99,7 +100,7 @@ def test_lyapunov_sigma_is_the_monte_carlo_of_the_loop(tiny, delay, dropped):
     from flutterquell.harness import do_no_harm, noise_floor
     from flutterquell.harness.campaign import sample
     nominal, fw, sp = tiny
-    p = _sample(nominal, sp, 230.0, delay)
+    p = _sample(nominal, sp, lam, delay)
     s = sample.plant_of(nominal, p)
     law = do_no_harm.law_at(nominal.design, p["lambda"], p["temperature"])
     sig = sample.sensor_sigma(nominal, p)
