@@ -186,7 +186,8 @@ def _with_status(mode: str, o: dict, r) -> dict:
     return o
 
 
-def run_outcomes(mode: str, runs: list, firmware=None, sensors=None, engine: str = DEFAULT_ENGINE) -> list:
+def run_outcomes(mode: str, runs: list, firmware=None, sensors=None, engine: str = DEFAULT_ENGINE,
+                 shared: dict | None = None) -> list:
     """:func:`run_outcome` for several runs of one ``mode`` at once: ``runs`` is a list of dicts
     with ``setup``, ``Ts``, ``t_on``, ``t_end`` and optionally ``path``, ``ideal``, ``dropout``,
     ``schedule`` (the scheduling inputs) and ``linear_radius`` (as :func:`run_outcome`).
@@ -195,6 +196,11 @@ def run_outcomes(mode: str, runs: list, firmware=None, sensors=None, engine: str
     states and B plants, each run its own reduced model, flight condition and timing; runs with
     another law period go to another batch); a run's numbers are those it has alone, to the last
     bit. The numpy engine runs them one after another. Returns [(outcome, result)] in order.
+
+    ``shared`` (compiled engine; a dict the caller keeps for calls on the same setups): the
+    shunt modes' uncontrolled phase before t_on, which "passive" and "passive-rl" runs of the
+    same setups, flight condition, t_on and period have in common, is run once and kept there
+    (:func:`harness.plant.cloop.run_pre_phase`); the results are the same bits as without it.
     """
     if mode not in MODES:
         raise ValueError(f"mode: must be one of {MODES}, got {mode!r}")
@@ -208,7 +214,7 @@ def run_outcomes(mode: str, runs: list, firmware=None, sensors=None, engine: str
     for i, r in enumerate(runs):
         groups.setdefault(float(r["Ts"]), []).append(i)
     for Ts, idx in groups.items():
-        for i, res in zip(idx, _run_c_batch(mode, [runs[i] for i in idx], Ts, firmware, sensors)):
+        for i, res in zip(idx, _run_c_batch(mode, [runs[i] for i in idx], Ts, firmware, sensors, shared)):
             if isinstance(res, Exception):
                 out[i] = (outcome(None, f"{type(res).__name__}: {res}"), None)
             else:
@@ -217,7 +223,7 @@ def run_outcomes(mode: str, runs: list, firmware=None, sensors=None, engine: str
     return out
 
 
-def _run_c_batch(mode, runs, Ts, firmware, sensors):
+def _run_c_batch(mode, runs, Ts, firmware, sensors, shared=None):
     from .plant.setup import DesignPlant
     fw, law = (firmware, None) if isinstance(firmware, fwbuild.Firmware) else (None, firmware)
     dps, scs = [], []
@@ -234,6 +240,8 @@ def _run_c_batch(mode, runs, Ts, firmware, sensors):
         else:
             scs.append(cloop.ScenarioConfig("active", Ts, r["t_on"], r["t_end"], path=r.get("path"),
                                             dropout=_dropout(r.get("dropout")), schedule=r.get("schedule")))
+    if shared is not None and (mode == "passive-rl" or (mode == "passive" and fw is not None)):
+        return _run_shared_pre(mode, dps, scs, fw, shared)
     if mode == "passive-rl":
         res = cloop.run_scenarios(dps, None, scs)
     else:
@@ -249,3 +257,28 @@ def _run_c_batch(mode, runs, Ts, firmware, sensors):
         for r in res:
             r.mode = "uncontrolled"
     return res
+
+
+def _run_shared_pre(mode, dps, scs, fw, shared: dict) -> list:
+    """A shunt mode's batch from the pre phase kept in ``shared`` (run and kept on first use):
+    lanes that failed before switch-on are divergent (as one run), the others start at k_on."""
+    key = cloop.pre_phase_key(dps, scs)
+    hit = shared.get(key)
+    if hit is None or any(a is not b.setup for a, b in zip(hit[0], dps)):
+        hit = shared[key] = ([dp.setup for dp in dps], cloop.run_pre_phase(dps, scs))
+    pre = hit[1]
+    npch = dps[0].setup.rom.n_patches
+    out: list = [None] * len(dps)
+    alive = [i for i in range(len(dps)) if pre.status[i] == 0]
+    for i in range(len(dps)):
+        if pre.status[i] != 0:
+            out[i] = pre.failed(i, scs[i], npch)
+    if alive:
+        sub = cloop.PrePhase(cloop.pre_phase_key([dps[i] for i in alive], [scs[i] for i in alive]),
+                             *(a[alive] for a in (pre.handover, pre.t, pre.w_over_h, pre.status, pre.periods_done,
+                                                  pre.fail_step, pre.fail_t)))
+        got = cloop.run_scenarios([dps[i] for i in alive], None if mode == "passive-rl" else fw,
+                                  [scs[i] for i in alive], pre_phase=sub)
+        for i, r in zip(alive, got):
+            out[i] = r
+    return out

@@ -209,3 +209,60 @@ def test_batched_closed_loop_equals_one_by_one():
             assert np.array_equal(a.t, b.t)
             assert np.max(np.abs(a.w_over_h - b.w_over_h)) < REL * np.max(np.abs(a.w_over_h))
             assert np.max(np.abs(a.command - b.command)) <= REL * max(np.max(np.abs(a.command)), 1e-300)
+
+
+def _same_result(a, b) -> None:
+    assert (a.state, a.fail_step, a.reason) == (b.state, b.fail_step, b.reason)
+    # exact: the same IEEE operations in the same order (the pre phase run once or per scenario)
+    assert np.array_equal(a.t, b.t) and np.array_equal(a.w_over_h, b.w_over_h)
+    # exact: as above
+    assert np.array_equal(a.command, b.command)
+    assert json.dumps(a.metrics, sort_keys=True) == json.dumps(b.metrics, sort_keys=True)
+
+
+def test_shared_pre_phase_is_the_same_bits_as_one_run():
+    """paper-dual, both shunt kinds, four lanes with their own flight condition and switch-on
+    (the lane with the latest switch-on is the last the pre phase hands over): a run from a
+    pre phase run once (cloop.run_pre_phase) equals the run that steps its own pre phase, bit
+    for bit, and one pre phase serves both kinds."""
+    d = json.loads((GEN / "paper-dual" / "design.json").read_text())
+    dp = plant_setup.load(d)
+    fw = build.build(GEN / "paper-dual" / "firmware")
+    lam0 = dp.setup.case.flow.lambda_
+    Ts = dp.Ts_shunt
+    timing = [(0.02 + 0.003 * i, 0.06 + 0.01 * i, lam0 * (1 + 0.02 * i)) for i in (0, 3, 1, 2)]
+    pre = None
+    for kind in ("shunt", "ideal"):
+        scs = [cloop.ScenarioConfig(kind, Ts, t_on, t_end, lam=lam) for t_on, t_end, lam in timing]
+        pre = pre or cloop.run_pre_phase([dp] * 4, scs)
+        law = fw if kind == "shunt" else None
+        alone = cloop.run_scenarios([dp] * 4, law, scs)
+        for a, b in zip(alone, cloop.run_scenarios([dp] * 4, law, scs, pre_phase=pre)):
+            assert a.state == "ok"
+            _same_result(a, b)
+
+
+def test_shared_pre_phase_keeps_a_divergence_before_switch_on():
+    """A lane that diverges before t_on (flow far above flutter, a tight divergence bound) is
+    the same divergent outcome with the shared pre phase (harness.engine, ``shared``) as
+    without; its neighbour is unaffected."""
+    from flutterquell.harness import engine
+    d = json.loads((GEN / "paper-dual" / "design.json").read_text())
+    dp = plant_setup.load(d)
+    fw = build.build(GEN / "paper-dual" / "firmware")
+    s = dp.setup
+    hot = dataclasses.replace(s, case=dataclasses.replace(s.case, flow=dataclasses.replace(
+        s.case.flow, lambda_=60.0 * s.case.flow.lambda_)))
+    runs = [{"setup": st, "Ts": dp.Ts_shunt, "t_on": 0.1, "t_end": 0.4, "ideal": list(dp.shunts)}
+            for st in (s, hot)]
+    shared: dict = {}
+    for mode in ("passive", "passive-rl"):
+        a = engine.run_outcomes(mode, runs, firmware=fw, sensors=dp.sensors)
+        b = engine.run_outcomes(mode, runs, firmware=fw, sensors=dp.sensors, shared=shared)
+        assert a[1][0]["state"] == "divergent" and a[0][0]["state"] != "divergent"
+        assert json.dumps(a[0][0], sort_keys=True) == json.dumps(b[0][0], sort_keys=True)
+        assert json.dumps(a[1][0], sort_keys=True) == json.dumps(b[1][0], sort_keys=True)
+        _same_result(a[0][1], b[0][1])
+    assert len(shared) == 1
+    (_, pre), = shared.values()
+    assert list(pre.status != 0) == [False, True]        # the hot lane failed before switch-on

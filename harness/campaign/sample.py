@@ -8,6 +8,7 @@ runs it, in which order, or how many samples there are.
 from __future__ import annotations
 
 import copy
+import os
 import time
 
 import numpy as np
@@ -169,6 +170,17 @@ def _judged(o: dict, r, run: dict) -> dict:
     return {**o, "uncontrolled_amplitude_w_over_h": ref, "residual_ratio": residual, "passed": bool(passed)}
 
 
+SHARE_PRE_PHASE_ENV = "FLUTTERQUELL_SHARE_PRE_PHASE"
+
+
+def share_pre_phase() -> bool:
+    """Whether a sample's "passive" and "passive-rl" runs share their uncontrolled phase before
+    switch-on (default yes: the same bits either way, :func:`harness.engine.run_outcomes`);
+    ``$FLUTTERQUELL_SHARE_PRE_PHASE=0`` runs it per scenario (benchmarks/campaign_speed.py's
+    baseline)."""
+    return os.environ.get(SHARE_PRE_PHASE_ENV, "1") != "0"
+
+
 def run_scenarios(nominal, fw, setup, p: dict, spec: dict, keep=False, loop_engine=engine.DEFAULT_ENGINE) -> dict:
     """Each scenario's outcome and verdict ({name: {...}}); ``keep``: also the LoopResults
     (``fw``: the built firmware; ``loop_engine``: "c" compiled loop, "python" numpy loop)."""
@@ -182,10 +194,11 @@ def run_scenarios_batch(nominal, fw, setups: list, ps: list, spec: dict, keep=Fa
     together). A sample's numbers do not depend on the batch (see harness/plant/csrc/fq_batch.h)."""
     runs = [_runs(nominal, s, p, spec) for s, p in zip(setups, ps)]
     outs: list = [({}, {}) for _ in runs]
+    shared: dict | None = {} if share_pre_phase() else None    # the shunt scenarios' common pre phase, once
     for name in spec["run"]["scenarios"]:
         mode = runs[0][name][0]
         got = engine.run_outcomes(mode, [r[name][1] for r in runs], firmware=fw, sensors=nominal.sensors,
-                                  engine=loop_engine)
+                                  engine=loop_engine, shared=shared)
         for (metrics, results), (o, r) in zip(outs, got):
             metrics[name] = _judged(o, r, spec["run"])
             results[name] = r

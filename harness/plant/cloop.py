@@ -58,6 +58,7 @@ void fqg_schedule(fqg_controller *g, double lam, double temperature_K);
 unsigned int fqg_schedule_status(const fqg_controller *g);
 typedef struct {
     double *t; double *w_over_h; double *command; long stride; int n_in_max; double *work; unsigned char *mask;
+    double *handover_out; const double *handover_in;
 } fq_loop_batch_io;
 void fq_loop_batch_run(fq_batch *pre, fq_batch *post, const fq_law *laws, const fq_loop_config *cfgs,
                        const double *x0, const fq_loop_batch_io *io, fq_loop_result *res);
@@ -523,8 +524,81 @@ def run_shunt(setup, firmware, Ts: float, t_on: float, t_end: float, substeps: i
     return run_scenario(dp, fw, ScenarioConfig("shunt", Ts, t_on, t_end, substeps=substeps, path=path), law=law)
 
 
+@dataclass
+class PrePhase:
+    """The uncontrolled phase [0, t_on) of B shunt-kind lanes ("shunt" and "ideal" share it:
+    the short-circuited plant from the mode-1 disturbance, stepped at the law period), run
+    once (:func:`run_pre_phase`) and handed to :func:`run_scenarios` of either kind.
+
+    ``handover``: (B, 2 n + n_patches + 1) the pre plant's x, v, Qm and step count at k_on;
+    ``t``, ``w_over_h``: (B, k_on) its histories; ``status``, ``periods_done``, ``fail_step``,
+    ``fail_t``: per lane (a lane that failed before k_on is divergent in every scenario)."""
+
+    key: tuple
+    handover: np.ndarray
+    t: np.ndarray
+    w_over_h: np.ndarray
+    status: np.ndarray
+    periods_done: np.ndarray
+    fail_step: np.ndarray
+    fail_t: np.ndarray
+
+    def failed(self, i: int, sc: ScenarioConfig, npch: int) -> CompiledResult:
+        """Lane i's result when it failed before switch-on (as one run of any shunt kind)."""
+        done = int(self.periods_done[i])
+        return CompiledResult("passive", self.t[i, :done].copy(), self.w_over_h[i, :done].copy(),
+                              np.zeros((done, npch)), sc.t_on, dict.fromkeys(METRIC_KEYS, float("nan")),
+                              state="divergent", fail_step=int(self.fail_step[i]), fail_t=float(self.fail_t[i]),
+                              reason=STATUS.get(int(self.status[i]), ""))
+
+
+def pre_phase_key(dps, scs) -> tuple:
+    """What a shunt-kind lane's pre phase depends on besides its reduced model (the caller
+    keeps the setups alive while the key is in use): per lane the setup's identity, flight
+    condition overrides, t_on; and the shared Ts, substeps, x_limit."""
+    return (tuple((id(dp.setup), sc.lam, sc.mu_over_mach, sc.dT, sc.t_on) for dp, sc in zip(dps, scs)),
+            scs[0].Ts, scs[0].substeps, scs[0].x_limit)
+
+
+def run_pre_phase(dps, scs, module=None, reuse_steps: int = REUSE_STEPS) -> PrePhase:
+    """The shared pre phase of B shunt-kind lanes (``scs``: their "shunt" or "ideal" configs;
+    only the timing, flight condition and model are read): the short-circuited plants stepped
+    to each lane's k_on, bit for bit those steps of :func:`run_scenarios`."""
+    dps, scs = list(dps), list(scs)
+    mod = module or _ideal_module()
+    ffi, lib = mod.ffi, mod.lib
+    B = len(scs)
+    cut = [ScenarioConfig("ideal", sc.Ts, sc.t_on, sc.t_on, substeps=sc.substeps, lam=sc.lam,
+                          mu_over_mach=sc.mu_over_mach, dT=sc.dT, shunts=[], x_limit=sc.x_limit) for sc in scs]
+    refs = [ReducedPlant(*_plant_args(dp, sc)[:5], "short") for dp, sc in zip(dps, cut)]
+    pre = CPlantBatch(refs, x_limit=scs[0].x_limit, reuse_steps=reuse_steps, module=mod)
+    keep: list = []
+    cfgs = ffi.new("fq_loop_config[]", B)
+    periods = [_periods(sc) for sc in cut]
+    for i, (dp, sc) in enumerate(zip(dps, cut)):
+        _config(ffi, dp, sc, periods[i][1], periods[i][0], keep, cfg=cfgs + i)
+    n, npch = pre.m, pre.np
+    stride = max(max(q[1] for q in periods), 1)
+    t, w = np.zeros((B, stride)), np.zeros((B, stride))
+    cmd = np.zeros((B, stride, npch))
+    hand = np.zeros((B, 2 * n + npch + 1))
+    work = np.zeros(B * (1 + 4 * npch + 2 * n) + 2 * n + 3 * npch + 8)
+    mask = np.zeros(4 * B, np.uint8)
+    x0 = np.ascontiguousarray([r.initial_condition() for r in refs], float)
+    dptr = lambda a: ffi.cast("double *", ffi.from_buffer(a))
+    io = ffi.new("fq_loop_batch_io *")
+    io.t, io.w_over_h, io.command, io.stride, io.n_in_max = dptr(t), dptr(w), dptr(cmd), stride, 1
+    io.work, io.mask = dptr(work), ffi.cast("unsigned char *", ffi.from_buffer(mask))
+    io.handover_out, io.handover_in = dptr(hand), ffi.NULL
+    res = ffi.new("fq_loop_result[]", B)
+    lib.fq_loop_batch_run(pre._b, ffi.NULL, ffi.NULL, cfgs, dptr(x0), io, res)
+    get = lambda f, dt: np.array([getattr(res[i], f) for i in range(B)], dt)
+    return PrePhase(pre_phase_key(dps, scs), hand, t, w, get("status", int), get("periods_done", int),
+                    get("fail_step", int), get("fail_t", float))
+
+
 def run_scenarios(dps, fw: fwbuild.Firmware | None, scs, module=None, laws=None,
-                  reuse_steps: int = REUSE_STEPS) -> list[CompiledResult]:
+                  reuse_steps: int = REUSE_STEPS, pre_phase: PrePhase | None = None) -> list[CompiledResult]:
     """Run B scenarios together (:func:`run_scenario` per lane, the plants batched: one
     :class:`harness.cplant.CPlantBatch` per plant phase, B firmware states).
 
@@ -533,6 +607,10 @@ def run_scenarios(dps, fw: fwbuild.Firmware | None, scs, module=None, laws=None,
     period and the substeps (one plant step). ``fw``: the firmware linked in (one state per
     lane), or ``None`` with ``laws`` (B Python laws) or the kind "ideal". A lane's results do not
     depend on the other lanes, on B or on the kernel level (see fq_batch.h).
+
+    ``pre_phase`` (shunt kinds): the lanes' :func:`run_pre_phase` (its key must match; every
+    lane alive at k_on): the run starts at the hand-over, its histories before k_on are the pre
+    phase's, and its results equal a run without it bit for bit.
     """
     dps, scs = list(dps), list(scs)
     B = len(scs)
@@ -548,8 +626,14 @@ def run_scenarios(dps, fw: fwbuild.Firmware | None, scs, module=None, laws=None,
         raise ValueError(f"a {kind!r} scenario needs a built firmware or Python laws")
     mod = module or (loop_module(fw) if fw is not None else _ideal_module())
     ffi, lib = mod.ffi, mod.lib
-    refs = [_refs(dp, sc) for dp, sc in zip(dps, scs)]
-    pre = CPlantBatch([r[0] for r in refs], x_limit=scs[0].x_limit, reuse_steps=reuse_steps, module=mod)
+    if pre_phase is not None:
+        if kind == "active" or pre_phase.key != pre_phase_key(dps, scs) or np.any(pre_phase.status != 0):
+            raise ValueError("run_scenarios: pre_phase is another batch's, has a failed lane, or the kind is active")
+        refs = [(None, _refs(dp, sc)[1]) for dp, sc in zip(dps, scs)]
+        pre = None
+    else:
+        refs = [_refs(dp, sc) for dp, sc in zip(dps, scs)]
+        pre = CPlantBatch([r[0] for r in refs], x_limit=scs[0].x_limit, reuse_steps=reuse_steps, module=mod)
     post = None if kind == "active" else \
         CPlantBatch([r[1] for r in refs], x_limit=scs[0].x_limit, reuse_steps=reuse_steps, module=mod)
     keep: list = []
@@ -557,7 +641,7 @@ def run_scenarios(dps, fw: fwbuild.Firmware | None, scs, module=None, laws=None,
     periods = [_periods(sc) for sc in scs]
     for i, (dp, sc) in enumerate(zip(dps, scs)):
         _config(ffi, dp, sc, periods[i][1], periods[i][0], keep, cfg=cfgs + i)
-    npch, n = pre.np, dps[0].setup.rom.n
+    npch, n = (pre if pre is not None else post).np, dps[0].setup.rom.n
     c_laws = ffi.new("fq_law[]", B)
     if kind != "ideal":
         if fw is None:
@@ -578,18 +662,25 @@ def run_scenarios(dps, fw: fwbuild.Firmware | None, scs, module=None, laws=None,
     cmd = np.zeros((B, stride, npch))
     n_in_max = max(int(cfgs[i].n_in) for i in range(B))
     m_post = post.m if post is not None else pre.m
-    work = np.zeros(B * (n_in_max + 4 * npch + 2 * m_post) + 2 * n + 2 * npch + 8)
+    work = np.zeros(B * (n_in_max + 4 * npch + 2 * m_post) + 2 * n + 3 * npch + 8)
     mask = np.zeros(4 * B, np.uint8)
-    x0 = np.ascontiguousarray([r[0].initial_condition() for r in refs], float)
+    x0 = np.ascontiguousarray([r[0].initial_condition() for r in refs] if pre is not None else np.zeros((B, n)),
+                              float)
     dptr = lambda a: ffi.cast("double *", ffi.from_buffer(a))
     io = ffi.new("fq_loop_batch_io *")
     io.t, io.w_over_h, io.command, io.stride, io.n_in_max = dptr(t), dptr(w), dptr(cmd), stride, n_in_max
     io.work, io.mask = dptr(work), ffi.cast("unsigned char *", ffi.from_buffer(mask))
+    io.handover_out = ffi.NULL
+    io.handover_in = ffi.NULL if pre_phase is None else dptr(np.ascontiguousarray(pre_phase.handover, float))
     res = ffi.new("fq_loop_result[]", B)
     import time
     w0 = time.perf_counter()
-    lib.fq_loop_batch_run(pre._b, post._b if post is not None else ffi.NULL, c_laws, cfgs, dptr(x0), io, res)
+    lib.fq_loop_batch_run(pre._b if pre is not None else ffi.NULL, post._b if post is not None else ffi.NULL,
+                          c_laws, cfgs, dptr(x0), io, res)
     wall = (time.perf_counter() - w0) / B
+    if pre_phase is not None:                  # the histories before the hand-over: the pre phase's
+        for i, (k_on, _) in enumerate(periods):
+            t[i, :k_on], w[i, :k_on] = pre_phase.t[i, :k_on], pre_phase.w_over_h[i, :k_on]
     scheduled = kind == "active" and fw is not None and fw.manifest.get("schedule") is not None
     out = []
     for i, sc in enumerate(scs):

@@ -194,14 +194,18 @@ static void run_active(fq_batch *p, const fq_law *laws, const fq_loop_config *cf
 static void run_shunt(fq_batch *p0, fq_batch *p, const fq_law *laws, const fq_loop_config *cf,
                       const double *x0, const fq_loop_batch_io *io, fq_loop_result *res)
 {
-    int B = p->B, np = p->np, n = p->n, mp = p->m, ideal = cf[0].kind == FQ_LOOP_IDEAL, l, j;
-    long k, kmax = 0;
+    const fq_batch *any = p0 != NULL ? p0 : p;
+    int B = any->B, np = any->np, n = any->n, mp = p != NULL ? p->m : n, ideal = cf[0].kind == FQ_LOOP_IDEAL, l, j;
+    const double *hin = io->handover_in;
+    long k, kmax = 0, hw = 2L * n + np + 1;
     double *v = io->work, *fresh = v + (long)B * np, *I = fresh + (long)B * np;
     double *pending = I + (long)B * np, *xs = pending + (long)B * np, *vs = xs + (long)B * mp;
-    double *zero = vs + (long)B * mp, *st = zero + np, *cmd = st + 2 * n;   /* st: 2 n, cmd: np */
+    double *zero = vs + (long)B * mp, *st = zero + np, *cmd = st + hw;   /* st: hw, cmd: np */
     unsigned char *alive = io->mask, *mpre = io->mask + B, *mpost = io->mask + 2 * B,
                   *mhand = io->mask + 3 * B;
-    fq_batch_reset(p0, NULL, x0, NULL, NULL);
+    if (hin == NULL) {
+        fq_batch_reset(p0, NULL, x0, NULL, NULL);
+    }
     for (l = 0; l < B; ++l) {
         alive[l] = 1;
         if (cf[l].n_periods > kmax) {
@@ -211,30 +215,45 @@ static void run_shunt(fq_batch *p0, fq_batch *p, const fq_law *laws, const fq_lo
     memset(I, 0, (size_t)B * (size_t)np * sizeof(double));
     memset(pending, 0, (size_t)B * (size_t)np * sizeof(double));
     memset(zero, 0, (size_t)np * sizeof(double));
-    for (k = 0; k < kmax; ++k) {
-        int any_pre = 0, any_post = 0, any_hand = 0;
+    for (k = 0; k < kmax + (p == NULL); ++k) {     /* the pre phase alone: to its hand-over */
+        int any_pre = 0, any_post = 0, any_hand = 0, waiting = 0;
         for (l = 0; l < B; ++l) {       /* hand over: the post plant from the pre plant's q, q' */
+            double *row = st + 2 * n;   /* Qm (np), then k */
             mhand[l] = alive[l] && k == cf[l].k_on;
             if (!mhand[l]) {
                 continue;
             }
             any_hand = 1;
-            fq_batch_get_state(p0, l, st, st + n, NULL, NULL, NULL);
+            if (hin != NULL) {
+                memcpy(st, hin + l * hw, (size_t)hw * sizeof(double));
+            } else {
+                fq_batch_get_state(p0, l, st, st + n, NULL, NULL, NULL);
+                for (j = 0; j < np; ++j) {
+                    row[j] = at(p0, p0->Qm, np, j, l);
+                }
+                row[np] = (double)p0->k[l];
+            }
+            if (io->handover_out != NULL) {
+                memcpy(io->handover_out + l * hw, st, (size_t)hw * sizeof(double));
+            }
+            if (p == NULL) {
+                continue;
+            }
             memset(xs + (long)l * mp, 0, (size_t)mp * sizeof(double));
             memset(vs + (long)l * mp, 0, (size_t)mp * sizeof(double));
             memcpy(xs + (long)l * mp, st, (size_t)n * sizeof(double));
             memcpy(vs + (long)l * mp, st + n, (size_t)n * sizeof(double));
             if (ideal) {
                 for (j = 0; j < np; ++j) {
-                    xs[(long)l * mp + n + j] = at(p0, p0->Qm, np, j, l);
+                    xs[(long)l * mp + n + j] = row[j];
                 }
             }
         }
-        if (any_hand) {
+        if (any_hand && p != NULL) {
             fq_batch_reset(p, mhand, xs, vs, NULL);
             for (l = 0; l < B; ++l) {
                 if (mhand[l]) {
-                    fq_batch_set_k(p, l, p0->k[l]);
+                    fq_batch_set_k(p, l, (long)(hin != NULL ? hin[l * hw + hw - 1] : (double)p0->k[l]));
                     if (!ideal) {
                         laws[l].reset(laws[l].ctx);
                     }
@@ -244,8 +263,9 @@ static void run_shunt(fq_batch *p0, fq_batch *p, const fq_law *laws, const fq_lo
         for (l = 0; l < B; ++l) {
             const fq_loop_config *c = cf + l;
             int live = alive[l] && k < c->n_periods;
-            mpre[l] = live && k < c->k_on;
-            mpost[l] = live && k >= c->k_on;
+            mpre[l] = live && k < c->k_on && hin == NULL;
+            mpost[l] = live && k >= c->k_on && p != NULL;
+            waiting |= live && k < c->k_on && hin != NULL;
             any_pre |= mpre[l];
             any_post |= mpost[l];
             if (mpost[l] && !ideal) {
@@ -258,7 +278,7 @@ static void run_shunt(fq_batch *p0, fq_batch *p, const fq_law *laws, const fq_lo
                 apply(c, I + (long)l * np, pending + (long)l * np, fresh + (long)l * np, np);
             }
         }
-        if (!any_pre && !any_post) {
+        if (!any_pre && !any_post && !waiting) {
             break;
         }
         if (any_pre) {
@@ -295,7 +315,8 @@ void fq_loop_batch_run(fq_batch *pre, fq_batch *post, const fq_law *laws, const 
                        const double *x0, const fq_loop_batch_io *io, fq_loop_result *res)
 {
     int l;
-    for (l = 0; l < pre->B; ++l) {
+    int B = (pre != NULL ? pre : post)->B;
+    for (l = 0; l < B; ++l) {
         memset(res + l, 0, sizeof(res[l]));
     }
     if (cfgs[0].kind == FQ_LOOP_ACTIVE) {

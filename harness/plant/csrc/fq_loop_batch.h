@@ -19,14 +19,24 @@ typedef struct {
     double *command;     /* (B, stride, n_patches) */
     long stride;         /* >= every lane's n_periods */
     int n_in_max;        /* >= every lane's n_in */
-    double *work;        /* B (n_in_max + 4 n_patches + 2 m_post) + 2 n + 2 n_patches doubles */
+    double *work;        /* B (n_in_max + 4 n_patches + 2 m_post) + 2 n + 3 n_patches + 1 doubles */
     unsigned char *mask; /* 4 B bytes */
+    /* The shunt kinds' hand-over at k_on, per lane (B, 2 n + n_patches + 1): x, v (n), the
+     * measured charge Qm (n_patches) and the step count k of the pre plant.  handover_out
+     * (NULL: none): written at the hand-over.  handover_in (NULL: none): the pre phase is not
+     * run (pre may be NULL, no history before k_on is written) and every lane starts its post
+     * plant from these rows at its k_on -- the rows of an earlier run's handover_out give the
+     * same post phase, bit for bit, as one run. */
+    double *handover_out;
+    const double *handover_in;
 } fq_loop_batch_io;
 
 /*
  * Run B scenarios: pre = the plants before t_on (voltage mode for active, short for the
  * shunts), post = those after (current or shunt mode; NULL for active); both B lanes, reset
  * here.  laws: B laws (ignored for FQ_LOOP_IDEAL); x0: (B, n) initial modal coordinates.
+ * The shunt kinds: post may be NULL (the pre phase only, to k_on: see handover_out), pre may be
+ * NULL with io->handover_in.
  */
 void fq_loop_batch_run(fq_batch *pre, fq_batch *post, const fq_law *laws, const fq_loop_config *cfgs,
                        const double *x0, const fq_loop_batch_io *io, fq_loop_result *res);
