@@ -20,8 +20,14 @@ folder (the committed firmware may be stale against it; nothing in the repositor
 The in-process rows also split one sample's time into the perturbed plant (FE rebuild and
 projection) and the scenarios, to show where a miss comes from.
 
+``--parts``: instead, the cost of one campaign task (``--group`` samples, in this process, CPU s
+per sample) split into its parts (draws, perturbed plants, each scenario's batched C loop, the
+shunt scenarios' shared pre phase, the firmware calls, the Python rest), with the pre phase per
+scenario (the baseline, ``$FLUTTERQUELL_SHARE_PRE_PHASE=0``) and shared (the default); then a
+``--samples`` campaign on 2 workers of each, their rates and whether their rows are identical.
+
 Usage: ``python benchmarks/campaign_speed.py [--case paper-single] [--samples 16] [--grid 4x2]
-[--baseline-samples 2] [--full]``
+[--baseline-samples 2] [--full] [--parts [--group 8]]``
 """
 from __future__ import annotations
 
@@ -103,14 +109,116 @@ def breakdown(tmp: Path, k: int) -> dict:
     return {**out, **{n: v / k for n, v in acc.items()}}
 
 
-def campaign_rate(tmp: Path, n: int, workers: int) -> tuple[float, float, float]:
-    """(samples/s over the whole run incl. cluster start, samples/s once started, mean s/sample)."""
-    d = _copy(tmp, f"c{workers}")
-    t0 = time.perf_counter()
-    s = campaign.run(d, n, seed=1, n_workers=workers, progress=False)
-    wall = time.perf_counter() - t0
+def group_parts(tmp: Path, ids: list, share: bool) -> dict:
+    """CPU s per sample of one campaign task (``run_samples`` of ``ids``, in this process, pinned)
+    by part: the draws, the perturbed plants (parametric), each scenario's batched C loop
+    (the shunt scenarios' shared pre phase apart when ``share``), the firmware calls inside
+    them, and the rest (Python: configs, metrics, verdicts). ``share``: the pre phase run once
+    for "passive" and "passive-rl" (the default) or per scenario (the baseline)."""
+    from flutterquell.harness import engine
+    from flutterquell.harness.plant import cloop
+    p = cluster.payload(_copy(tmp, f"parts-{int(share)}"))
+    spec = campaign_spec.load(None).resolved()
+    nominal, fw = cluster.materialise(p)
+    campaign_sample.parametric_plant(nominal)
+    campaign_sample.run_samples(p, spec, 1, [ids[0]])                  # compile and cache
+    k, out = len(ids), {}
+    clock = time.process_time
+    with cluster.single_thread():
+        t0 = clock()
+        ps = [campaign_sample.draw(nominal, spec, 1, i) for i in ids]
+        out["draw"] = clock() - t0
+        t0 = clock()
+        setups = [campaign_sample.plant_of(nominal, q) for q in ps]
+        out["plant (parametric)"] = clock() - t0
+        runs = [campaign_sample._runs(nominal, st, q, spec) for st, q in zip(setups, ps)]
+        shared: dict | None = {} if share else None
+        law = 0.0
+        pre_run = cloop.run_pre_phase
+        pre_t = [0.0]
+
+        def timed_pre(*a, **kw):
+            t = clock()
+            r = pre_run(*a, **kw)
+            pre_t[0] += clock() - t
+            return r
+        cloop.run_pre_phase = timed_pre
+        try:
+            for name in spec["run"]["scenarios"]:
+                mode = runs[0][name][0]
+                t0 = clock()
+                got = engine.run_outcomes(mode, [r[name][1] for r in runs], firmware=fw, sensors=nominal.sensors,
+                                          shared=shared)
+                out[f"{name} C loop"] = clock() - t0
+                law += sum(r.firmware_time_s for _, r in got if r is not None)
+        finally:
+            cloop.run_pre_phase = pre_run
+        if share:
+            out["passive C loop"] -= pre_t[0]
+            out["shunt pre phase (shared)"] = pre_t[0]
+        out["of the loops: firmware calls (wall)"] = law
+        os.environ[campaign_sample.SHARE_PRE_PHASE_ENV] = "1" if share else "0"
+        t0 = clock()
+        campaign_sample.run_samples(p, spec, 1, ids)
+        total = clock() - t0
+        os.environ.pop(campaign_sample.SHARE_PRE_PHASE_ENV)
+    parts = sum(v for n, v in out.items() if not n.startswith("of the loops"))
+    out["rest (Python, metrics, verdicts)"] = max(total - parts, 0.0)
+    out["task (run_samples)"] = total
+    return {n: v / k for n, v in out.items()}
+
+
+def campaign_rate(tmp: Path, n: int, workers: int, share: bool = True) -> tuple[float, float, float, dict]:
+    """(samples/s over the whole run incl. cluster start, samples/s once started, mean s/sample,
+    {id: the row without wall time and worker});
+    ``share``: the shunt scenarios' pre phase shared (default) or per scenario (the baseline; the
+    workers inherit the environment)."""
+    d = _copy(tmp, f"c{workers}-{int(share)}")
+    os.environ[campaign_sample.SHARE_PRE_PHASE_ENV] = "1" if share else "0"
+    try:
+        t0 = time.perf_counter()
+        s = campaign.run(d, n, seed=1, n_workers=workers, progress=False)
+        wall = time.perf_counter() - t0
+    finally:
+        os.environ.pop(campaign_sample.SHARE_PRE_PHASE_ENV)
     per = s["wall_s"]["mean"]
-    return n / wall, workers / per, per
+    rows = campaign.read_samples(d / campaign.DIRNAME / campaign.SAMPLES)
+    return n / wall, workers / per, per, {i: campaign.comparable(r) for i, r in rows.items()}
+
+
+def parts_main(a) -> None:
+    """``--parts``: the per-part table of one task (baseline vs shared pre phase) and the
+    2-worker campaign rate of both, with the rows compared."""
+    for n, v in cluster.SINGLE_THREAD.items():
+        os.environ.setdefault(n, v)
+    ids = list(range(a.group))
+    with tempfile.TemporaryDirectory() as t:
+        tmp = Path(t)
+        base, new = group_parts(tmp, ids, False), group_parts(tmp, ids, True)
+        r_b, run_b, per_b, rows_b = campaign_rate(tmp, a.samples, 2, share=False)
+        r_n, run_n, per_n, rows_n = campaign_rate(tmp, a.samples, 2, share=True)
+    same = rows_b == rows_n
+    print(f"{a.case}, default spec, one task of {a.group} samples in this process (CPU s per sample, pinned); "
+          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    print()
+    print("| part | baseline (pre phase per scenario) | shared pre phase | ratio |")
+    print("|---|---|---|---|")
+    for name in dict.fromkeys([*base, *new]):
+        b, n = base.get(name), new.get(name)
+        ratio = f"{b / n:.2f}" if b and n else "-"
+        print(f"| {name} | {'-' if b is None else f'{b:.3f} s'} | {'-' if n is None else f'{n:.3f} s'} | {ratio} |")
+    print()
+    print(f"| campaign, 2 workers, {a.samples} samples | samples/s (whole run) | samples/s (started) | "
+          "s/sample in a worker | target |")
+    print("|---|---|---|---|---|")
+    for label, r, run, per in (("baseline", r_b, run_b, per_b), ("shared pre phase", r_n, run_n, per_n)):
+        print(f"| {label} | {r:.3f} | {run:.3f} | {per:.2f} | >= {TARGET_RATE} "
+              f"({'PASS' if run >= TARGET_RATE else 'MISS'}) |")
+    print(f"| ratio | {r_n / r_b:.2f} | {run_n / run_b:.2f} | {per_b / per_n:.2f} | - |")
+    print()
+    print(f"rows (parameters, metrics, verdicts, scores) of the two campaigns identical: {same}")
+    print(f"cluster start-up, Dask and load imbalance: {1.0 - r_n / run_n:.2f} of the whole run (shared), "
+          f"{1.0 - r_b / run_b:.2f} (baseline)")
 
 
 def envelope_time(tmp: Path, nl: int, nt: int, workers: int = 2) -> float:
@@ -128,16 +236,22 @@ def main() -> None:
     ap.add_argument("--grid", default="4x2", help="envelope grid measured (lambda x T)")
     ap.add_argument("--baseline-samples", type=int, default=2, help="in-process samples per engine")
     ap.add_argument("--full", action="store_true", help="run 1,000 samples and 20 x 10 points")
+    ap.add_argument("--parts", action="store_true",
+                    help="only the per-part table of one task and the 2-worker rate, baseline vs shared pre phase")
+    ap.add_argument("--group", type=int, default=8, help="samples of the task measured by --parts")
     a = ap.parse_args()
     nl, nt = (int(x) for x in a.grid.split("x"))
     CASE["name"] = a.case
+    if a.parts:
+        parts_main(a)
+        return
     with tempfile.TemporaryDirectory() as t:
         tmp = Path(t)
         parts = breakdown(tmp, a.baseline_samples)
         eng = per_sample(tmp, a.baseline_samples)
         n = 1000 if a.full else a.samples
-        r1, r1_run, per1 = campaign_rate(tmp, a.samples, 1)
-        r2, r2_run, per2 = campaign_rate(tmp, n, 2)
+        r1, r1_run, per1, _ = campaign_rate(tmp, a.samples, 1)
+        r2, r2_run, per2, _ = campaign_rate(tmp, n, 2)
         if a.full:
             nl, nt = 20, 10
         te = envelope_time(tmp, nl, nt)

@@ -304,3 +304,20 @@ def test_campaign_records_the_loop_engine_and_refuses_mixing(tmp_path):
     old = {k: v for k, v in meta.items() if k != "engine"}
     (out / campaign.META).write_text(json.dumps(old))
     campaign._check_meta(out, dict(meta, engine="python"))
+
+
+def test_shared_pre_phase_leaves_every_row_unchanged(tiny_dir, monkeypatch):  # noqa: F811
+    """A task's rows (the two shunt scenarios, perturbed plants, shortened runs) are the same
+    with their pre phase run once (the default) as with it run per scenario
+    ($FLUTTERQUELL_SHARE_PRE_PHASE=0): the same operations in the same order, so equal exactly."""
+    from flutterquell.harness import cluster
+    from flutterquell.harness.campaign import runner, sample as campaign_sample, spec as campaign_spec
+    spec = campaign_spec.load(None).resolved()
+    spec["run"].update(time_scale=0.1, scenarios=["passive", "passive-rl"])
+    p = cluster.payload(tiny_dir)
+    rows = {}
+    for flag in ("0", "1"):
+        monkeypatch.setenv(campaign_sample.SHARE_PRE_PHASE_ENV, flag)
+        rows[flag] = [runner.comparable(r) for r in campaign_sample.run_samples(p, spec, 3, [0, 1, 2])]
+    assert all(r["error"] is None and set(r["metrics"]) == {"passive", "passive-rl"} for r in rows["1"])
+    assert rows["0"] == rows["1"]
