@@ -228,6 +228,14 @@ def check(verdict: Verdict, amplitude_w_over_h: float | None = None, where: str 
     s = verdict.state
     if s not in STATES:
         raise ResponseBug(f"{where}: state {s!r} is not one of {STATES}")
+    if s == "decay" and verdict.method == "too short" and amplitude_w_over_h is not None and amplitude_w_over_h > (
+            verdict.max_amplitude_w_over_h * (1 + 1e-6) + ROUNDOFF_W_OVER_H):
+        # a record of a few cycles, shorter than the window of the reported amplitude: it cannot
+        # show a decay the amplitude contradicts (not a bug of the response: too short to judge)
+        verdict.state = "lco"
+        verdict.notes.append(f"too short to judge: the reported amplitude {amplitude_w_over_h:.4g} w/h is above "
+                             f"every cycle of the {verdict.cycles}-cycle record; not a decay")
+        return verdict
     if s == "decay" and verdict.method not in ("linear", "round-off"):
         grew = verdict.growth_per_cycle is not None and verdict.growth_per_cycle > 1.0
         if verdict.method == "trend" and verdict.growth_per_cycle is not None and not explained(

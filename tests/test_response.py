@@ -95,6 +95,18 @@ def test_a_decay_that_disagrees_with_its_amplitude_is_refused():
         response.check(v)
 
 
+def test_a_record_too_short_to_judge_is_not_a_decay_the_amplitude_contradicts():
+    """A few cycles of decay (the "too short" verdict) with an amplitude, measured over a longer
+    window than the record (e.g. the last ten cycles reaching back before the switch-on), above every
+    cycle of it: too short to judge, so "lco" with a note, not an internal error; a fitted decay that
+    disagrees so is still refused (the test above)."""
+    t, y = _damped(0.05, 0.05)                     # 5 cycles: fewer than a fit needs
+    v = response.classify(t, y)
+    assert v.method == "too short" and v.state == "decay"
+    v = response.check(v, 1.085)
+    assert v.state == "lco" and any("too short to judge" in n for n in v.notes)
+
+
 def test_a_two_rate_decay_is_still_decay():
     """Two modes decaying at different rates (4 and 0.3 1/s: the fast one gone first) slow the decay down but
     head for zero, not for a limit cycle."""
