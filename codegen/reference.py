@@ -574,6 +574,8 @@ class ShuntCoefficients:
     exact: np.ndarray        # (ns, 5) in double, before rounding to the numeric type
     v_range: np.ndarray = None   # (ns,) a voltage is valid when finite and |v| <= v_range
     fault_after: int = fp.FAULT_AFTER_DEFAULT
+    sos_off: np.ndarray = None   # (ns, 5) the off law's biquads (design.shunt_schedule), None: not scheduled
+    region: object = None        # design.shunt_schedule.Region in the firmware's type, None: always connected
 
     @classmethod
     def from_design(cls, design: dict, numeric_type: str = "double") -> "ShuntCoefficients":
@@ -593,8 +595,13 @@ class ShuntCoefficients:
         big = largest_finite(numeric_type)
         vr = np.array([min(float(s.get("range") or V_RANGE_PER_VMAX * v), big) for s, v in zip(design["shunts"], vm)],
                       float)
+        off, region = shunt_schedule_of(design, Ts, numeric_type)
         return cls(stored(exact, numeric_type), stored_limit(imax, numeric_type), np.array(vm), Ts, exact,
-                   stored_limit(vr, numeric_type), fp.fault_after(design))
+                   stored_limit(vr, numeric_type), fp.fault_after(design), off, region)
+
+    def law(self) -> "ShuntLaw":
+        """The reference law of these coefficients (fresh state)."""
+        return ShuntLaw(self.sos, self.i_max, self.v_range, self.fault_after, self.sos_off, self.region)
 
     @property
     def n(self) -> int:
@@ -604,26 +611,84 @@ class ShuntCoefficients:
         return 5 * self.n
 
 
+def shunt_schedule_of(design: dict, Ts: float, numeric_type: str) -> tuple:
+    """(off biquads (ns, 5), :class:`design.shunt_schedule.Region` with its nodes and hysteresis as
+    the firmware stores them) of a scheduled design (design.json ``passive.schedule``), else (None, None)."""
+    sch = (design.get("passive") or {}).get("schedule")
+    if not sch or not design.get("shunts"):
+        return None, None
+    from flutterquell.design import shunt_schedule
+    off = np.array([shunt_schedule.off_coefficients(s["Cs_farad"], Ts) for s in design["shunts"]], float)
+    reg = shunt_schedule.Region.from_json(sch)
+    if numeric_type in ("double", "float"):
+        dt = np.float32 if numeric_type == "float" else np.float64
+        reg = shunt_schedule.Region(reg.lam.astype(dt), reg.T.astype(dt), reg.cell_on, dt(reg.h_lam), dt(reg.h_T))
+        off = stored(off, numeric_type)
+    return off, reg
+
+
+SHUNT_STATUS_OFF = 0x8000
+"""Shunt status bit: the R-L law is scheduled off (the off law drains the patch); not a fault."""
+
+
 class ShuntLaw(fp.ChannelStatus):
     """The synthetic inductors, step for step as the C code: TDF-II, limited output fed back;
     each shunt on its own (an invalid voltage zeroes that shunt's current and restarts its
-    recursion; ``fault_after`` consecutive ones set its fault bit, :mod:`codegen.fault_policy`)."""
+    recursion; ``fault_after`` consecutive ones set its fault bit, :mod:`codegen.fault_policy`).
 
-    def __init__(self, sos, i_max, v_range=None, fault_after: int = fp.FAULT_AFTER_DEFAULT):
+    Scheduled (``region``, ``sos_off``): :meth:`set_schedule` stores the scheduling inputs; the
+    next step decides the connection (:meth:`design.shunt_schedule.Region.next_connected`, with
+    hysteresis), restarts every recursion when it changes (bumpless: the first current is b0 v,
+    limited) and runs the R-L biquads when connected, the off biquads otherwise
+    (:data:`SHUNT_STATUS_OFF` in the word). :meth:`reset` keeps the inputs and decides afresh."""
+
+    def __init__(self, sos, i_max, v_range=None, fault_after: int = fp.FAULT_AFTER_DEFAULT, sos_off=None,
+                 region=None):
         sos = np.asarray(sos, float)
-        self.b0, self.b1, self.b2, self.a1, self.a2 = (sos[:, k].copy() for k in range(5))
+        self.on_sos = sos.copy()
+        self.off_sos = None if sos_off is None else np.asarray(sos_off, float)
+        self.region = region
         self.i_max = np.asarray(i_max, float)
-        self.v_range = np.full(len(self.b0), math.inf) if v_range is None else np.asarray(v_range, float)
-        self.channels = fp.ChannelFaults(len(self.b0), fault_after)
+        self.v_range = np.full(len(sos), math.inf) if v_range is None else np.asarray(v_range, float)
+        self.channels = fp.ChannelFaults(len(sos), fault_after)
+        self.sched_in = (0.0, False, 0.0, False)
+        self.connected = True
+        self.switches = 0
+        self._use(sos)
         self.reset()
 
+    def _use(self, sos) -> None:
+        self.b0, self.b1, self.b2, self.a1, self.a2 = (sos[:, k].copy() for k in range(5))
+
+    def set_schedule(self, lam, lam_valid, T, T_valid) -> None:
+        """The scheduling inputs (lambda, its validity, temperature K, its validity), applied at the next step."""
+        if self.region is None:
+            return
+        dt = type(self.region.lam[0])
+        self.sched_in = (dt(lam), bool(lam_valid), dt(T), bool(T_valid))
+        self._pending = True
+
+    def _decide(self, connected: bool) -> bool:
+        return self.region.next_connected(connected, *self.sched_in)
+
     def reset(self) -> None:
-        self.z1 = np.zeros_like(self.b0)
-        self.z2 = np.zeros_like(self.b0)
+        self.z1 = np.zeros(len(self.on_sos))
+        self.z2 = np.zeros(len(self.on_sos))
         self.channels.reset()
+        self._pending = False
+        if self.region is not None:
+            self.connected = self._decide(False)
+            self._use(self.on_sos if self.connected else self.off_sos)
 
     def step(self, v) -> np.ndarray:
         """Patch voltages ``v`` (V) -> current commands (A), each within +-current_limit_A."""
+        if self.region is not None and self._pending:
+            self._pending = False
+            c = self._decide(self.connected)
+            if c != self.connected:
+                self.connected, self.switches = c, self.switches + 1
+                self.z1 = np.zeros_like(self.z1); self.z2 = np.zeros_like(self.z2)
+                self._use(self.on_sos if c else self.off_sos)
         v = np.asarray(v, float)
         with np.errstate(invalid="ignore"):
             valid = np.isfinite(v) & (np.abs(v) <= self.v_range)
@@ -640,6 +705,8 @@ class ShuntLaw(fp.ChannelStatus):
         if np.any(valid & bad):
             w |= fp.FAULT_NONFINITE
         self.z1, self.z2 = np.where(bad, 0.0, z1), np.where(bad, 0.0, z2)
+        if not self.connected:
+            w |= SHUNT_STATUS_OFF
         self.channels.finish(w)
         return np.where(bad, 0.0, ys)
 
@@ -677,12 +744,15 @@ def shunt_inputs(coef: ShuntCoefficients, design: dict, n_steps: int = N_STEPS) 
 def run_shunt(coef: ShuntCoefficients, v: np.ndarray) -> dict:
     """The reference shunt law over the voltage rows ``v`` (V): currents ``i`` (A), fault words, invalid
     flags, saturation flags and the local error terms (the test-vector expectations)."""
-    law = ShuntLaw(coef.sos, coef.i_max, coef.v_range, coef.fault_after)
+    law = coef.law()
     I, fault, bad, sat, loc = [], [], [], [], []
-    b0, b1, b2, a1, a2 = (coef.sos[:, k] for k in range(5))
-    for row in v:
-        z1, z2 = law.z1.copy(), law.z2.copy()
+    events = dict(shunt_schedule_events(coef, len(v)))
+    for k, row in enumerate(v):
+        if k in events:
+            law.set_schedule(*events[k])
+        z1, z2 = law.z1.copy(), law.z2.copy()   # before a restart: an over-estimate of the terms
         i = law.step(row)
+        b0, b1, b2, a1, a2 = law.b0, law.b1, law.b2, law.a1, law.a2   # the biquads this step ran
         finite = law.channels.invalid == 0 and not law.word & fp.FAULT_MASK and bool(np.all(np.abs(row) < 2.0 ** 64))
         I.append(i); fault.append(law.word); bad.append(law.channels.invalid)
         sat.append(bool(np.any(np.abs(i) >= coef.i_max)))
@@ -706,6 +776,34 @@ def shunt_error_bound(coef: ShuntCoefficients, local_terms: np.ndarray, numeric_
     return propagate_shunt_error(coef, g[:, None] * lt)
 
 
+def shunt_schedule_events(coef: ShuntCoefficients, n_steps: int) -> list:
+    """The test vectors' scheduling inputs of a scheduled shunt: (step, (lambda, valid, T, valid)):
+    at step 0 a connected point (the first whose four corners lie in on-cells), at SCHED_OFF_STEP
+    an invalid reading (off unless every cell is on), at SCHED_ON_STEP the connected point again;
+    none for an unscheduled one."""
+    r = coef.region
+    if r is None:
+        return []
+    on = None
+    for j in range(len(r.T) - 1):
+        for i in range(len(r.lam) - 1):
+            if r.cell_on[j, i]:
+                x, t = (r.lam[i] + r.lam[i + 1]) / 2, (r.T[j] + r.T[j + 1]) / 2
+                on = (float(x), True, float(t), True)
+                break
+        if on:
+            break
+    on = on or (float(r.lam[0]), True, float(r.T[0]), True)
+    return [(0, on), (min(SCHED_OFF_STEP, n_steps - 1), (0.0, False, 0.0, False)),
+            (min(SCHED_ON_STEP, n_steps - 1), on)]
+
+
+SCHED_OFF_STEP = 120
+"""Test-vector step at which a scheduled shunt reads an invalid operating point (switch off)."""
+SCHED_ON_STEP = 200
+"""Test-vector step at which it reads the connected point again (switch on, inside the burst)."""
+
+
 def propagate_shunt_error(coef: ShuntCoefficients, w: np.ndarray) -> dict:
     """Current error bound per shunt for local errors ``w`` (3, ns) of the three TDF-II sums.
 
@@ -716,14 +814,17 @@ def propagate_shunt_error(coef: ShuntCoefficients, w: np.ndarray) -> dict:
     ns = coef.n
     w = np.asarray(w, float).reshape(3, ns)
     out, gains, rhos = np.zeros(ns), [], []
+    sets = [(coef.sos, None)] + ([] if coef.sos_off is None else [(coef.sos_off, N_STEPS)])
     for j in range(ns):
-        a1, a2 = coef.sos[j, 3], coef.sos[j, 4]
-        J = np.array([[-a1, 1.0], [-a2, 0.0]])
-        G = np.array([[-a1, 1.0, 0.0], [-a2, 0.0, 1.0]])
-        H = np.array([[1.0, 0.0]])
-        F = np.array([[1.0, 0.0, 0.0]])
-        ng = _noise_gain(J, G, H, F)
-        out[j] = float(mm(ng, w[:, j])[0])
-        gains.append(float(np.max(ng)))
-        rhos.append(exact.rounded(exact.spectral_radius(J)))
+        for sos, window in sets:        # the off law's integrator (a1 = -1): a finite-window bound
+            a1, a2 = sos[j, 3], sos[j, 4]
+            J = np.array([[-a1, 1.0], [-a2, 0.0]])
+            G = np.array([[-a1, 1.0, 0.0], [-a2, 0.0, 1.0]])
+            H = np.array([[1.0, 0.0]])
+            F = np.array([[1.0, 0.0, 0.0]])
+            ng = _noise_gain(J, G, H, F, window=window)
+            out[j] = max(out[j], float(mm(ng, w[:, j])[0]))
+            gains.append(float(np.max(ng)))
+            if window is None:
+                rhos.append(exact.rounded(exact.spectral_radius(J)))
     return {"i": out, "noise_gain": max(gains) if gains else 0.0, "rho": max(rhos) if rhos else 0.0}

@@ -530,7 +530,9 @@ def common_context(design: dict, design_sha256: str, numeric_type: str, prefix: 
     ctx.update(file_names(prefix))
     ctx.update(macs(cc, st))
     from .render_schedule import NO_SCHEDULE
+    from .render_shunt_schedule import NO_SHUNT_SCHEDULE
     ctx.update(NO_SCHEDULE, tab=f"{prefix}_")
+    ctx.update(NO_SHUNT_SCHEDULE)
     return ctx
 
 
@@ -624,6 +626,8 @@ def build_float_context(design: dict, design_sha256: str, numeric_type: str = "d
         "bound_u_list": json.dumps([float(t) for t in tol_u]),      # the tolerance is the bound
         "bound_i_list": json.dumps([float(t) for t in tol_i]),
     })
+    from .render_shunt_schedule import shunt_schedule_fields
+    ctx.update(shunt_schedule_fields(sc, lit))
     ctx.update(one_law_fields(original, prefix))
     return FloatContext(**ctx)
 

@@ -115,6 +115,7 @@ class ShuntSection(SectionModel):
     allow_fragile: StrictBool = False
     allow_harm: StrictBool = False
     no_harm_temperature_max: Optional[Annotated[float, Field(ge=0, le=1000)]] = None
+    schedule: StrictBool = True
 
 
 SensorKind = Literal["displacement", "velocity", "acceleration", "patch"]

@@ -196,7 +196,8 @@ def _passive_json(passive) -> dict:
             "exact_component_optimum": {"R_ohm": tu.nominal_R, "L_henry": tu.nominal_L,
                                         "zeta_min": tu.zeta_nominal_optimum,
                                         "zeta_min_worst": tu.zeta_worst_of_nominal_optimum},
-            "do_no_harm": tu.harm}
+            "do_no_harm": tu.harm,
+            **({"schedule": passive.schedule} if passive.schedule is not None else {})}
 
 
 def _verify(d: dict, setup, active, passive, paper, sc, plant_factory, say) -> dict:

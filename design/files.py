@@ -296,6 +296,38 @@ class ShuntLaw(FileModel):
     sample_period_s: Optional[Period] = None
 
 
+class ShuntSchedule(FileModel):
+    """``passive.schedule``: where the shunts are connected (:mod:`design.shunt_schedule`):
+    lambda and temperature nodes (increasing), ``cell_on[j][i]`` for the cell [lambda[i],
+    lambda[i+1]] x [temperature[j], temperature[j+1]], and the hysteresis half-widths."""
+
+    lambda_: Annotated[list[float], Field(alias="lambda", min_length=2)]
+    temperature: Annotated[list[float], Field(min_length=2)]
+    cell_on: list[list[bool]]
+    hysteresis_lambda: Annotated[float, Field(ge=0)]
+    hysteresis_temperature: Annotated[float, Field(ge=0)]
+
+    @model_validator(mode="after")
+    def _shape(self):
+        for name, x in (("lambda", self.lambda_), ("temperature", self.temperature)):
+            if any(b <= a for a, b in zip(x, x[1:])):
+                raise ValueError(f"passive.schedule.{name}: the nodes must increase")
+        if len(self.cell_on) != len(self.temperature) - 1 or any(len(r) != len(self.lambda_) - 1 for r in self.cell_on):
+            raise ValueError(f"passive.schedule.cell_on: need {len(self.temperature) - 1} rows of "
+                             f"{len(self.lambda_) - 1} cells (temperature x lambda cells)")
+        for name, h, x in (("hysteresis_lambda", self.hysteresis_lambda, self.lambda_),
+                           ("hysteresis_temperature", self.hysteresis_temperature, self.temperature)):
+            if h >= 0.5 * min(b - a for a, b in zip(x, x[1:])):
+                raise ValueError(f"passive.schedule.{name}: {h} must be below half the smallest cell")
+        return self
+
+
+class PassiveFirmware(FileModel):
+    """What code generation reads of ``passive``: the shunts' connected region, if scheduled."""
+
+    schedule: Optional[ShuntSchedule] = None
+
+
 class ShuntRecord(ShuntLaw):
     """One series R-L shunt and its synthetic-inductor firmware parameters."""
 
@@ -394,6 +426,7 @@ class FirmwareDesign(FileModel):
     active: Optional[ActiveRecord]
     shunts: list[ShuntLaw]
     schedule: Optional[ScheduleRecord] = None
+    passive: Optional[PassiveFirmware] = None
 
     @model_validator(mode="after")
     def _sizes(self):
@@ -442,7 +475,7 @@ class DesignFile(FileModel):
     shunts: list[ShuntRecord]
     parts: PartsRecord = Field(default_factory=PartsRecord)
     target: TargetRecord = Field(default_factory=TargetRecord)
-    passive: Optional[dict[str, Any]] = Field(default_factory=dict)
+    passive: Optional[PassiveFirmware] = Field(default_factory=PassiveFirmware)
     sweeps: dict[str, Any] = Field(default_factory=dict)
     verification: dict[str, Any] = Field(default_factory=dict)
     placement: Optional[PlacementRecord] = None

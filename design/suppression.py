@@ -13,7 +13,10 @@ synthetic inductor's sample rate; at 10 kHz the sampled law already loses the da
 the lightly damped optima, see the SIL rate sweep), ``allow_fragile`` (false: refuse a
 design whose worst tolerance corner is unstable), ``allow_harm`` (false: refuse shunts that
 harm the panel somewhere in the envelope box, :mod:`design.shunt_harm`; true: keep them, flagged),
-``no_harm_temperature_max`` (K; the box's upper temperature, default the envelope's).
+``no_harm_temperature_max`` (K; the box's upper temperature, default the envelope's),
+``schedule`` (true: the shunts are the tolerance-robust optimum, connected only in the region of
+the box where they are harmless and useful, off elsewhere, :mod:`design.shunt_schedule`;
+false: one R-L connected everywhere, tuned to do no harm over the box).
 ``[shunt.tolerance]``: ``R`` (5), ``L`` (5), ``Cp`` (10), percent, each in [0, 100): the
 shunts are tuned for the worst case over this box (:func:`design.shunt.tune_robust`), subject
 to doing no harm over the envelope box (:func:`design.shunt_harm.tune`).
@@ -116,6 +119,7 @@ class PassiveDesign:
     tuned_at: dict
     model: shunt_mod.ShuntModel
     sample_period_s: float = 5e-5   # synthetic-inductor firmware period, s
+    schedule: dict | None = None    # design.json passive.schedule (design.shunt_schedule), None: always on
 
     @property
     def shunts(self) -> list:
@@ -160,12 +164,37 @@ def design_passive(setup: ReducedSetup) -> PassiveDesign:
                   else "the case's flow, flat panel")
     sm = shunt_mod.ShuntModel.from_rom(rom, case.flow.lambda_, case.flow.mu_over_mach, dT, q0)
     tol, fragile = shunt_tolerance(case, sh)
+    rate = float(sh.get("rate_hz", 20000.0))
+    tuned_at = {"lambda": case.flow.lambda_, "dT": dT, "reason": reason}
+    if sh.get("schedule", True):
+        return _scheduled_passive(setup, sm, idx, tol, fragile, sh, targets, tuned_at, 1.0 / rate)
     grid = shunt_harm.setup_grid(setup, T_max=sh.get("no_harm_temperature_max"))
     tuning = shunt_harm.tune(sm, idx, tol, grid, allow_fragile=fragile,
                              allow_harm=bool(sh.get("allow_harm", False)))
-    rate = float(sh.get("rate_hz", 20000.0))
-    return PassiveDesign(tuning, [list(t) for t in targets], rom.patch_names,
-                         {"lambda": case.flow.lambda_, "dT": dT, "reason": reason}, sm, 1.0 / rate)
+    return PassiveDesign(tuning, [list(t) for t in targets], rom.patch_names, tuned_at, sm, 1.0 / rate)
+
+
+def _scheduled_passive(setup, sm, idx, tol, fragile, sh, targets, tuned_at, Ts) -> PassiveDesign:
+    """The tolerance-robust shunts with their connected region (:mod:`design.shunt_schedule`):
+    the do-no-harm record is the unconstrained one; the design point must be connected."""
+    from dataclasses import replace
+
+    from . import shunt_schedule
+    grid = shunt_harm.setup_grid(setup, n=shunt_schedule.GRID_N, T_max=sh.get("no_harm_temperature_max"))
+    rob = shunt_mod.tune_robust(sm, idx, tol, None, fragile)
+    harm = {**grid.record(), "constrained": False, "scheduled": True, **grid.check(rob.R, rob.L, tol),
+            "meaning": "the always-connected shunts on the box; passive.schedule connects them only where harmless"}
+    Cs = np.diag(setup.rom.Cs)
+    region = shunt_schedule.design_region(grid, rob.R, rob.L, Cs, Ts)
+    reg = shunt_schedule.Region.from_json(region)
+    lam0, T0 = setup.case.flow.lambda_, float(setup.dT)
+    if not reg.next_connected(False, lam0, True, T0, True):
+        raise lqr.ShuntHarmError(f"shunt: the design point (lambda {lam0:g}, T {T0:g} K) is not inside the region "
+                                 f"where the shunts are harmless and useful ({region['cells_on']} of "
+                                 f"{region['cells']} cells); set [shunt] schedule = false for the constrained tuning")
+    region["design_point_connected"] = True
+    return PassiveDesign(replace(rob, harm=harm), [list(t) for t in targets], setup.rom.patch_names, tuned_at,
+                         sm, Ts, region)
 
 
 # --- verification in the nonlinear plant ---------------------------------------------------
