@@ -31,7 +31,8 @@ def shunt_schedule_fields(sc: ref.ShuntCoefficients, lit, event_lit=None) -> dic
     event_lit = event_lit or lit
     off = tuple("    { " + ", ".join(lit(float(x)) for x in row) + " }" + ("," if j + 1 < len(sc.sos_off) else "")
                 for j, row in enumerate(sc.sos_off))
-    cells = tuple("    { " + ", ".join("1u" if c else "0u" for c in row) + " }" + ("," if j + 1 < len(r.cell_on) else "")
+    nc = len(r.cell_on)
+    cells = tuple("    { " + ", ".join("1u" if c else "0u" for c in row) + " }" + ("," if j + 1 < nc else "")
                   for j, row in enumerate(r.cell_on))
     everywhere = r.everywhere
     events = tuple({"step": f"{k}u", "lam": event_lit(float(lam)), "lam_valid": "1u" if lv else "0u",
@@ -45,7 +46,8 @@ def shunt_schedule_fields(sc: ref.ShuntCoefficients, lit, event_lit=None) -> dic
             "sched_sh_t": _lines(r.T, lit), "sched_sh_cells": cells,
             "sched_sh_h": f"{lit(float(r.h_lam))}, {lit(float(r.h_T))}",
             "sched_sh_n_lam": len(r.lam), "sched_sh_n_t": len(r.T),
-            "sched_sh_box": f"{float(r.lam[0]):.6g}..{float(r.lam[-1]):.6g}, T {float(r.T[0]):.6g}..{float(r.T[-1]):.6g} K",
+            "sched_sh_box": (f"{float(r.lam[0]):.6g}..{float(r.lam[-1]):.6g}, "
+                             f"T {float(r.T[0]):.6g}..{float(r.T[-1]):.6g} K"),
             "sched_sh_invalid": "connected (every cell is on)" if everywhere else "off",
             "sched_sh_invalid_value": "1u" if everywhere else "0u",
             "sched_sh_events": events, "shunt_schedule_json": json.dumps(man)}

@@ -159,9 +159,10 @@ class Region:
         (the firmware's: float64, float32 or integer codes)."""
         if not (self.lam[0] <= lam <= self.lam[-1] and self.T[0] <= T <= self.T[-1]):
             return 0
-        lams = [min(max(lam - self.h_lam, self.lam[0]), self.lam[-1]), min(max(lam + self.h_lam, self.lam[0]), self.lam[-1])]
-        Ts = [min(max(T - self.h_T, self.T[0]), self.T[-1]), min(max(T + self.h_T, self.T[0]), self.T[-1])]
-        return sum(self._in_on_cell(x, t) for x in lams for t in Ts)
+        lo_l, hi_l, lo_t, hi_t = self.lam[0], self.lam[-1], self.T[0], self.T[-1]
+        lams = [min(max(lam - self.h_lam, lo_l), hi_l), min(max(lam + self.h_lam, lo_l), hi_l)]
+        temps = [min(max(T - self.h_T, lo_t), hi_t), min(max(T + self.h_T, lo_t), hi_t)]
+        return sum(self._in_on_cell(x, t) for x in lams for t in temps)
 
     def next_connected(self, connected: bool, lam: float, lam_valid: bool, T: float, T_valid: bool) -> bool:
         """The connection after reading (lam, T): enter with 4 corners in, leave with 0;
