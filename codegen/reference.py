@@ -668,6 +668,10 @@ class ShuntLaw(fp.ChannelStatus):
         self.sched_in = (dt(lam), bool(lam_valid), dt(T), bool(T_valid))
         self._pending = True
 
+    def set_operating_point(self, lam: float, T: float, lam_valid: bool = True, T_valid: bool = True) -> None:
+        """:meth:`set_schedule` under the controller laws' name (the harness gives both the same reading)."""
+        self.set_schedule(lam, lam_valid and np.isfinite(lam), T, T_valid and np.isfinite(T))
+
     def _decide(self, connected: bool) -> bool:
         return self.region.next_connected(connected, *self.sched_in)
 

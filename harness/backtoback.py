@@ -77,9 +77,13 @@ def measure(firmware_dir, design: dict | None = None, cache_dir=None) -> dict:
     if has_sh:
         sc = ref.ShuntCoefficients.from_design(full, "double")
         v = ref.shunt_inputs(sc, full)
-        sh, slaw = fw.shunt(), ref.ShuntLaw(sc.sos, sc.i_max, sc.v_range, sc.fault_after)
+        sh, slaw = fw.shunt(), sc.law()
         di = np.zeros(sc.n)
-        for row in v:
+        events = dict(ref.shunt_schedule_events(sc, len(v)))   # a scheduled shunt: switched as the vectors
+        for k, row in enumerate(v):
+            if k in events and hasattr(sh, "set_operating_point"):
+                lam, lv, T, tv = events[k]
+                sh.set_operating_point(lam, T, lv, tv); slaw.set_operating_point(lam, T, lv, tv)
             ic = np.array(sh.step(row), dtype=float)
             di = np.maximum(di, np.abs(ic - slaw.step(row)))
         out.update({"steps": out["steps"] or int(len(v)), "i_max_error": di.tolist(), "i_bound": bi.tolist(),

@@ -404,6 +404,31 @@ class Shunt(_Law):
             self.v_range = np.asarray(fw.manifest.get("shunt_range") or np.full(self.n_in, np.inf), float)
         else:
             self.v, self.i = v, i
+        sched = fw.manifest.get("shunt_schedule")
+        self.scheduled = sched is not None
+        if self.scheduled:
+            self._set_schedule = getattr(lib, f"{P}_shunt_set_schedule")
+            fr = sched.get("input_frac_bits") or {}
+            self._sched_frac = (fr.get("lambda"), fr.get("temperature"))
+
+    def set_operating_point(self, lam: float, T: float, lam_valid: bool = True, T_valid: bool = True) -> None:
+        """The scheduling inputs of a scheduled shunt firmware (``<prefix>_shunt_set_schedule``, as
+        :meth:`Controller.set_operating_point`); an always-connected one ignores the call."""
+        if not self.scheduled:
+            return
+        if self.fixed:
+            from flutterquell.codegen.fixed_point import to_fixed
+            ok_l, ok_t = bool(lam_valid) and np.isfinite(lam), bool(T_valid) and np.isfinite(T)
+            lq = int(to_fixed(lam, self._sched_frac[0])) if ok_l else 0
+            tq = int(to_fixed(T, self._sched_frac[1])) if ok_t else 0
+            self._set_schedule(self.state, lq, int(ok_l), tq, int(ok_t))
+        else:
+            self._set_schedule(self.state, float(lam), int(bool(lam_valid)), float(T), int(bool(T_valid)))
+
+    @property
+    def connected(self) -> bool:
+        """The R-L law runs (always, unless a scheduled firmware is scheduled off)."""
+        return bool(self.state.connected) if self.scheduled else True
 
     def step(self, v) -> np.ndarray:
         """Patch voltages (V) -> currents (A); fixed point: converted in and out, as Controller.step."""

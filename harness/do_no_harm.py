@@ -74,9 +74,23 @@ def linear_at(nominal, lam: float, T: float) -> dict:
     if _has(nominal, "passive"):
         R = np.array([r for r, _ in nominal.shunts]); L = np.array([x for _, x in nominal.shunts])
         sm = stability.ShuntModel.from_rom(s.rom, lam, s.case.flow.mu_over_mach, T, q0)
-        re = float(np.max(sm.eigenvalues(R, L).real))
+        if shunt_connected(nominal.design, lam, T):
+            re = float(np.max(sm.eigenvalues(R, L).real))
+        else:                                  # scheduled off: the off law's sampled loop
+            from flutterquell.design import shunt_schedule
+            re = shunt_schedule.off_growth(sm, [x["Cs_farad"] for x in nominal.design["shunts"]], nominal.Tsh)
         out["passive_radius"], out["passive_stable"] = _radius(re, nominal.Tsh), bool(re <= 0.0)
     return out
+
+
+def shunt_connected(design: dict, lam: float, T: float) -> bool:
+    """Whether the shunt firmware runs its R-L law at (lam, T) read from reset (design.json
+    ``passive.schedule``, :class:`design.shunt_schedule.Region`; always without a schedule)."""
+    sch = (design.get("passive") or {}).get("schedule")
+    if not sch:
+        return True
+    from flutterquell.design.shunt_schedule import Region
+    return Region.from_json(sch).next_connected(False, lam, True, T, True)
 
 
 def _has(nominal, mode: str) -> bool:

@@ -204,6 +204,8 @@ def run_shunt(setup, firmware, Ts: float, t_on: float, t_end: float, substeps: i
     else:
         P.reset(s["x"][:n], s["v"][:n])
         P.Q = Q0.copy()
+        if hasattr(firmware, "set_operating_point"):  # a scheduled shunt: the controller's reading
+            firmware.set_operating_point(float(setup.case.flow.lambda_), float(setup.dT))
         firmware.reset()
     P.t, P._k = P0.t, P0._k
     out = P.outputs()

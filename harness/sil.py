@@ -441,8 +441,7 @@ def reference_firmware(design: dict, numeric_type: str = "double"):
         d = json.loads(json.dumps(design))
         for s in d["shunts"]:
             s["sample_period_s"] = Ts
-        c = reference.ShuntCoefficients.from_design(d)
-        return reference.ShuntLaw(c.sos, c.i_max, c.v_range, c.fault_after)
+        return reference.ShuntCoefficients.from_design(d).law()
     return active, shunt
 
 

@@ -56,6 +56,7 @@ void fqg_bind_controller(fq_law *law, fqg_controller *g);
 void fqg_bind_shunt(fq_law *law, fqg_shunt *g);
 void fqg_schedule(fqg_controller *g, double lam, double temperature_K);
 unsigned int fqg_schedule_status(const fqg_controller *g);
+void fqg_shunt_schedule(fqg_shunt *g, double lam, double temperature_K);
 typedef struct {
     double *t; double *w_over_h; double *command; long stride; int n_in_max; double *work; unsigned char *mask;
 } fq_loop_batch_io;
@@ -174,11 +175,28 @@ void fqg_bind_shunt(fq_law *law, fqg_shunt *g)
     {P}_shunt_init(&g->s);
     law->ctx = g; law->reset = fqg_sh_reset; law->step = fqg_sh_step;
 }}
+{schedule}
 """
+
+GLUE_SHUNT_SCHEDULE = """
+/* the scenario's operating point as the shunts' scheduling inputs (decided by the loop's reset) */
+void fqg_shunt_schedule(fqg_shunt *g, double lam, double temperature_K)
+{{
+    {P}_shunt_set_schedule(&g->s, {lam}, isfinite(lam) ? 1u : 0u, {tk}, isfinite(temperature_K) ? 1u : 0u);
+}}
+"""
+GLUE_NO_SHUNT_SCHEDULE = """
+void fqg_shunt_schedule(fqg_shunt *g, double lam, double temperature_K) {{ (void)g; (void)lam; (void)temperature_K; }}
+"""
+"""The glue's shunt scheduling hook: a scheduled shunt firmware (manifest ``shunt_schedule``)
+gets the scenario's (lambda, T) as the controller does; an always-connected one ignores it."""
 
 GLUE_ABSENT = """
 typedef struct {{ int unused; }} fqg_{part};
 void fqg_bind_{part}(fq_law *law, fqg_{part} *g) {{ (void)law; (void)g; }}
+"""
+GLUE_ABSENT_SHUNT_SCHEDULE = """
+void fqg_shunt_schedule(fqg_shunt *g, double lam, double temperature_K) { (void)g; (void)lam; (void)temperature_K; }
 """
 GLUE_ABSENT_SCHEDULE = """
 void fqg_schedule(fqg_controller *g, double lam, double temperature_K) { (void)g; (void)lam; (void)temperature_K; }
@@ -204,9 +222,25 @@ def glue_source(man: dict) -> str:
                                    schedule=_schedule_glue(man)) if ctl else \
         GLUE_ABSENT.format(part="controller") + GLUE_ABSENT_SCHEDULE
     text += GLUE_SHUNT.format(P=P, T=T, ns=s["n_shunts"], sin=sin, sout=sout,
-                              svalid=_valid_mask(s["n_shunts"]) if fixed else "") if sh else \
-        GLUE_ABSENT.format(part="shunt")
+                              svalid=_valid_mask(s["n_shunts"]) if fixed else "",
+                              schedule=_shunt_schedule_glue(man)) if sh else \
+        GLUE_ABSENT.format(part="shunt") + GLUE_ABSENT_SHUNT_SCHEDULE
     return text
+
+
+def _shunt_schedule_glue(man: dict) -> str:
+    """``fqg_shunt_schedule``: ``<prefix>_shunt_set_schedule`` for a scheduled shunt firmware
+    (fixed point: the inputs rounded to their formats), a no-op otherwise."""
+    sch = man.get("shunt_schedule")
+    P = man["prefix"]
+    if sch is None:
+        return GLUE_NO_SHUNT_SCHEDULE.format()
+    if man["numeric_type"] == "fixed":
+        fb = sch["input_frac_bits"]
+        lam, tk = f"fqg_to_q(lam, {int(fb['lambda'])})", f"fqg_to_q(temperature_K, {int(fb['temperature'])})"
+    else:
+        lam, tk = f"({P}_real)lam", f"({P}_real)temperature_K"
+    return GLUE_SHUNT_SCHEDULE.format(P=P, lam=lam, tk=tk)
 
 
 def _schedule_glue(man: dict) -> str:
@@ -447,6 +481,8 @@ def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=Non
             (lib.fqg_bind_controller if sc.kind == "active" else lib.fqg_bind_shunt)(law, g)
             if sc.kind == "active":            # the scheduling inputs (a scheduled firmware)
                 lib.fqg_schedule(g, *scheduling_reading(dp, sc))
+            else:                              # the shunts read the same inputs (a scheduled shunt)
+                lib.fqg_shunt_schedule(g, *scheduling_reading(dp, sc))
     t, w = np.zeros(n_periods), np.zeros(n_periods)
     cmd = np.zeros((n_periods, npch))
     work = np.zeros(cfg.n_in + 6 * npch + 2 * rom.n + 8)
@@ -485,7 +521,9 @@ def _ideal_module(sanitize: bool = False):
            "void fqg_bind_shunt(fq_law *law, fqg_shunt *g) { (void)law; (void)g; }\n"
            "void fqg_schedule(fqg_controller *g, double lam, double temperature_K) "
            "{ (void)g; (void)lam; (void)temperature_K; }\n"
-           "unsigned int fqg_schedule_status(const fqg_controller *g) { (void)g; return 0u; }\n")
+           "unsigned int fqg_schedule_status(const fqg_controller *g) { (void)g; return 0u; }\n"
+           "void fqg_shunt_schedule(fqg_shunt *g, double lam, double temperature_K) "
+           "{ (void)g; (void)lam; (void)temperature_K; }\n")
     san = fwbuild.SANITIZE_FLAGS if sanitize else []
     return compile_module("_fqloop_ideal" + ("_san" if sanitize else ""), PLANT_CDEF + BATCH_CDEF + LOOP_CDEF, src,
                           [], [CSRC], fwbuild.BASE_FLAGS + san, fwbuild.SANITIZE_LINK if sanitize else [],
@@ -573,6 +611,8 @@ def run_scenarios(dps, fw: fwbuild.Firmware | None, scs, module=None, laws=None,
                 bind(c_laws + i, g + i)
                 if kind == "active":            # the scheduling inputs (a scheduled firmware)
                     lib.fqg_schedule(g + i, *scheduling_reading(dps[i], scs[i]))
+                else:
+                    lib.fqg_shunt_schedule(g + i, *scheduling_reading(dps[i], scs[i]))
     stride = max(max(p[1] for p in periods), 1)
     t, w = np.zeros((B, stride)), np.zeros((B, stride))
     cmd = np.zeros((B, stride, npch))
