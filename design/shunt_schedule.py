@@ -201,4 +201,5 @@ def design_region(harm: HarmGrid, R, L, Cs, Ts: float) -> dict:
             "off_max_excess_1_s": float(np.max(e_off)),
             "rule": ("node on: a_shunt < a_open, a_shunt < 0 where a_open > 0, and a(R/N, L/N) <= a_open + "
                      "tol |a_open| for N in describing_gains where a_open > 0 (N = 1 elsewhere); cell on: its 4 "
-                     "nodes on; connect when (lambda +- h_lambda, T +- h_T) are all in on-cells, disconnect when none is")}
+                     "nodes on; connect when (lambda +- h_lambda, T +- h_T) are all in on-cells, "
+                     "disconnect when none is")}
