@@ -330,6 +330,7 @@ class FixedContext(RenderContext):
     sensors: tuple[FixedSensorRow, ...] = doc("the sensors, in input order, with their formats")
     patches: tuple[FixedPatchRow, ...] = doc("the patches, in command order, with their formats")
     shunts: tuple[FixedShuntRow, ...] = doc("the shunts, with integer coefficients and formats")
+    sched_sh_off_shift: Lines = doc("shunt.c lines: the off law's three shifts per shunt (scheduled shunts)")
     ctl_tables: tuple[FixedCoefficientTable, ...] = doc("the controller's integer tables and shifts")
     sched_tables: tuple[FixedCoefficientTable, ...] = doc("the const integer grid tables <prefix>_G_* (scheduled)")
     headroom_txt: str = doc("headroom factor of the formats over the measured signal ranges")

@@ -20,6 +20,7 @@ FAULT_NONFINITE = 0x1000
 FAULT_STATE_SAT = 0x2000
 STATUS_CMD_SAT = 0x4000
 FAULT_MASK = 0x3FFF
+SHUNT_STATUS_OFF = 0x8000      # shunt: the R-L law scheduled off (status; design.shunt_schedule)
 FAULT_HALT = 0x1FFF          # the bits that stop the law (channel faults, non-finite)
 FAULT_AFTER_DEFAULT = 10
 U32_MAX = 2 ** 32 - 1

@@ -451,6 +451,12 @@ class FixedShunt(fp.ChannelStatus):
     clipped: dict = field(default_factory=dict)
     vrange_q: np.ndarray = field(default=None)
     channels: object = field(default=None)
+    off_rows: list = None     # a scheduled shunt: the off law's rows (its z1 in f_z1_off), else None
+    f_z1_off: np.ndarray = None
+    region: object = None     # design.shunt_schedule.Region on integer codes (f_sched fraction bits)
+    f_sched: tuple = None     # fraction bits of the scheduling inputs (lambda, temperature)
+    connected: bool = True
+    switches: int = 0
 
     @classmethod
     def from_coefficients(cls, coef, ranges: dict, headroom: float = HEADROOM) -> "FixedShunt":
@@ -480,23 +486,80 @@ class FixedShunt(fp.ChannelStatus):
         obj = cls(coef, f_v, f_i, f_z1, f_z2, rows, imax_q, float(headroom))
         obj.vrange_q = range_code(vr, f_v)
         obj.channels = fp.ChannelFaults(ns, coef.fault_after)
+        if coef.region is not None:
+            obj._schedule(coef)
         obj.reset()
         return obj
+
+    def _schedule(self, coef) -> None:
+        """The off law's rows (z1 = g v + i: its format from the voltage format's full scale) and
+        the region's nodes and hysteresis as integer codes of the scheduling inputs' formats
+        (:data:`INPUT_RANGE_HEADROOM` over the largest node)."""
+        from flutterquell.design.shunt_schedule import Region
+        ns = coef.n
+        fs_v = full_scale(self.f_v)
+        self.f_z1_off = np.array([frac_bits(abs(coef.sos_off[j, 1]) * fs_v[j] + coef.i_max[j], 1.0)
+                                  for j in range(ns)])
+        rows = []
+        for j in range(ns):
+            b0, b1, b2, a1, a2 = coef.sos_off[j]
+            r0 = scale_rows([[b0, 1.0]], [self.f_v[j], self.f_z1_off[j]], [self.f_i[j]], 2)
+            r1 = scale_rows([[b1, -a1, 1.0]], [self.f_v[j], self.f_i[j], self.f_z2[j]], [self.f_z1_off[j]], 3)
+            r2 = scale_rows([[b2, -a2]], [self.f_v[j], self.f_i[j]], [self.f_z2[j]], 2)
+            if r0.f_out[0] != self.f_i[j] or r1.f_out[0] != self.f_z1_off[j]:
+                raise FixedPointError(f"shunt {j}: the off law does not fit the current and state formats")
+            rows.append((r0, r1, r2))
+        self.off_rows = rows
+        r = coef.region
+        f_l = frac_bits(float(np.max(np.abs(r.lam))), INPUT_RANGE_HEADROOM)
+        f_t = frac_bits(float(max(np.max(np.abs(r.T)), 1e-300)), INPUT_RANGE_HEADROOM)
+        code = lambda x, f: int(np.asarray(to_fixed(np.asarray([float(x)]), f))[0])   # noqa: E731
+        self.f_sched = (f_l, f_t)
+        self.region = Region(np.array([code(x, f_l) for x in r.lam], np.int64),
+                             np.array([code(x, f_t) for x in r.T], np.int64), r.cell_on,
+                             np.int64(code(r.h_lam, f_l)), np.int64(code(r.h_T, f_t)))
+        self.sched_in = (0, False, 0, False)
+
+    def set_schedule_raw(self, lam_q: int, lam_valid, T_q: int, T_valid) -> None:
+        """The scheduling inputs as codes of :attr:`f_sched` (the C ``set_schedule``)."""
+        if self.region is not None:
+            self.sched_in = (int(lam_q), bool(lam_valid), int(T_q), bool(T_valid))
+            self._pending = True
+
+    def set_operating_point(self, lam: float, T: float, lam_valid: bool = True, T_valid: bool = True) -> None:
+        """The scheduling inputs in physical units, rounded to their formats (a non-finite one: invalid)."""
+        if self.region is None:
+            return
+        ok_l, ok_t = bool(lam_valid) and np.isfinite(lam), bool(T_valid) and np.isfinite(T)
+        lq = int(to_fixed(np.array([lam]), self.f_sched[0])[0]) if ok_l else 0
+        tq = int(to_fixed(np.array([T]), self.f_sched[1])[0]) if ok_t else 0
+        self.set_schedule_raw(lq, ok_l, tq, ok_t)
 
     def reset(self) -> None:
         self.z1 = np.zeros(self.coef.n, np.int64)
         self.z2 = np.zeros(self.coef.n, np.int64)
         self.channels.reset()
         self.clipped = {"z1": 0, "z2": 0}
+        self._pending = False
+        if self.region is not None:
+            self.connected = self.region.next_connected(False, *self.sched_in)
 
     def step_raw(self, v_q, valid: int | None = None) -> np.ndarray:
         """Raw voltages and ``in.valid`` (default: all valid) -> raw currents, as the C code."""
         v_q = np.asarray(v_q, np.int64)
         ns = self.coef.n
         ok = mask_bits((1 << ns) - 1 if valid is None else valid, ns) & (np.abs(v_q) <= self.vrange_q)
+        if self.region is not None and self._pending:
+            self._pending = False
+            c = self.region.next_connected(self.connected, *self.sched_in)
+            if c != self.connected:
+                self.connected, self.switches = c, self.switches + 1
+                self.z1[:] = 0; self.z2[:] = 0
         w = self.channels.check(ok)
+        if not self.connected:
+            w |= fp.SHUNT_STATUS_OFF
         out = np.zeros(ns, np.int64)
-        for j, (r0, r1, r2) in enumerate(self.rows):
+        for j, (r0, r1, r2) in enumerate(self.rows if self.connected else self.off_rows):
             if not ok[j]:
                 self.z1[j] = self.z2[j] = 0
                 continue
@@ -521,28 +584,42 @@ class FixedShunt(fp.ChannelStatus):
         return from_fixed(self.step_raw(*self.inputs(v)), self.f_i)
 
     def formats(self) -> dict:
-        return {"v": self.f_v.tolist(), "i": self.f_i.tolist(), "z1": self.f_z1.tolist(), "z2": self.f_z2.tolist()}
+        out = {"v": self.f_v.tolist(), "i": self.f_i.tolist(), "z1": self.f_z1.tolist(), "z2": self.f_z2.tolist()}
+        if self.region is not None:
+            out["z1_off"] = self.f_z1_off.tolist()
+        return out
 
-    def table(self) -> tuple:
-        """(coefficients (ns, 7): b0, e1, b1, -a1, e2, b2, -a2; shifts (ns, 3))."""
+    def table(self, off: bool = False) -> tuple:
+        """(coefficients (ns, 7): b0, e1, b1, -a1, e2, b2, -a2; shifts (ns, 3)); ``off``: the off law's."""
+        rows = self.off_rows if off else self.rows
         q = np.array([[r0.q[0, 0], r0.q[0, 1], r1.q[0, 0], r1.q[0, 1], r1.q[0, 2], r2.q[0, 0], r2.q[0, 1]]
-                      for r0, r1, r2 in self.rows], np.int64)
-        s = np.array([[r0.shift[0], r1.shift[0], r2.shift[0]] for r0, r1, r2 in self.rows], np.int64)
+                      for r0, r1, r2 in rows], np.int64)
+        s = np.array([[r0.shift[0], r1.shift[0], r2.shift[0]] for r0, r1, r2 in rows], np.int64)
         return q, s
 
-    def local_errors(self, xmax: dict) -> np.ndarray:
+    def local_errors_off(self, v_peak) -> np.ndarray:
+        """(3, ns) local error bounds of the off law's sums, for voltages up to ``v_peak`` (its z1 is
+        at most g v + i_max, its z2 zero)."""
+        g = np.abs(self.coef.sos_off[:, 1])
+        vp = np.asarray(v_peak, float)
+        xmax = {"v": vp, "z1": g * vp + self.coef.i_max, "z2": np.zeros(self.coef.n), "i": self.coef.i_max}
+        return self.local_errors(xmax, off=True)
+
+    def local_errors(self, xmax: dict, off: bool = False) -> np.ndarray:
         """(3, ns) local error bounds of the three sums (coefficients, rounding, input, limit)."""
         w = np.zeros((3, self.coef.n))
         lsb = lambda f: math.ldexp(1.0, -int(f))                   # noqa: E731
-        for j, (r0, r1, r2) in enumerate(self.rows):
+        sos = self.coef.sos_off if off else self.coef.sos
+        f_z1 = self.f_z1_off if off else self.f_z1
+        for j, (r0, r1, r2) in enumerate(self.off_rows if off else self.rows):
             vin = 0.5 * lsb(self.f_v[j])                              # input quantisation
-            b0, b1, b2 = self.coef.sos[j, 0], self.coef.sos[j, 1], self.coef.sos[j, 2]
+            b0, b1, b2 = sos[j, 0], sos[j, 1], sos[j, 2]
             vm, zm1, zm2, im = xmax["v"][j], xmax["z1"][j], xmax["z2"][j], xmax["i"][j]
             imax_err = abs(self.coef.i_max[j] - math.ldexp(float(self.imax_q[j]), -int(self.f_i[j])))
             w[0, j] = (abs(r0.error[0, 0]) * vm + abs(r0.error[0, 1]) * zm1 + abs(b0) * vin
                        + 0.5 * lsb(self.f_i[j]) + imax_err)
             w[1, j] = (abs(r1.error[0, 0]) * vm + abs(r1.error[0, 1]) * im + abs(r1.error[0, 2]) * zm2
-                       + abs(b1) * vin + 0.5 * lsb(self.f_z1[j]))
+                       + abs(b1) * vin + 0.5 * lsb(f_z1[j]))
             w[2, j] = (abs(r2.error[0, 0]) * vm + abs(r2.error[0, 1]) * im + abs(b2) * vin
                        + 0.5 * lsb(self.f_z2[j]))
         return w

@@ -627,7 +627,7 @@ def shunt_schedule_of(design: dict, Ts: float, numeric_type: str) -> tuple:
     return off, reg
 
 
-SHUNT_STATUS_OFF = 0x8000
+SHUNT_STATUS_OFF = fp.SHUNT_STATUS_OFF
 """Shunt status bit: the R-L law is scheduled off (the off law drains the patch); not a fault."""
 
 
@@ -808,7 +808,7 @@ SCHED_ON_STEP = 200
 """Test-vector step at which it reads the connected point again (switch on, inside the burst)."""
 
 
-def propagate_shunt_error(coef: ShuntCoefficients, w: np.ndarray) -> dict:
+def propagate_shunt_error(coef: ShuntCoefficients, w: np.ndarray, w_off=None) -> dict:
     """Current error bound per shunt for local errors ``w`` (3, ns) of the three TDF-II sums.
 
     With S in {0, 1} (limited or not) J = [[-a1 S, 1], [-a2 S, 0]], G = [[-a1 S, 1, 0],
@@ -817,17 +817,18 @@ def propagate_shunt_error(coef: ShuntCoefficients, w: np.ndarray) -> dict:
     """
     ns = coef.n
     w = np.asarray(w, float).reshape(3, ns)
+    w_off = w if w_off is None else np.asarray(w_off, float).reshape(3, ns)
     out, gains, rhos = np.zeros(ns), [], []
-    sets = [(coef.sos, None)] + ([] if coef.sos_off is None else [(coef.sos_off, N_STEPS)])
+    sets = [(coef.sos, None, w)] + ([] if coef.sos_off is None else [(coef.sos_off, N_STEPS, w_off)])
     for j in range(ns):
-        for sos, window in sets:        # the off law's integrator (a1 = -1): a finite-window bound
+        for sos, window, ww in sets:        # the off law's integrator (a1 = -1): a finite-window bound
             a1, a2 = sos[j, 3], sos[j, 4]
             J = np.array([[-a1, 1.0], [-a2, 0.0]])
             G = np.array([[-a1, 1.0, 0.0], [-a2, 0.0, 1.0]])
             H = np.array([[1.0, 0.0]])
             F = np.array([[1.0, 0.0, 0.0]])
             ng = _noise_gain(J, G, H, F, window=window)
-            out[j] = max(out[j], float(mm(ng, w[:, j])[0]))
+            out[j] = max(out[j], float(mm(ng, ww[:, j])[0]))
             gains.append(float(np.max(ng)))
             if window is None:
                 rhos.append(exact.rounded(exact.spectral_radius(J)))

@@ -85,17 +85,22 @@ def _controller_vectors(cc, F, y) -> dict:
 
 
 def _shunt_vectors(sc, S, v) -> dict:
-    slaw = ref.ShuntLaw(sc.sos, sc.i_max, sc.v_range, sc.fault_after)
+    slaw = sc.law()
     srec = scaling.RecordingShunt(sc.sos, sc.i_max, sc.v_range, sc.fault_after)
     raw, valid = zip(*(S.inputs(row) for row in v))
     I, IR, sfault, sbad, ssat = [], [], [], [], []
-    for row, vq, vm in zip(v, raw, valid):
+    events = dict(ref.shunt_schedule_events(sc, len(v)))   # a scheduled shunt: switched as the vectors
+    for k, (row, vq, vm) in enumerate(zip(v, raw, valid)):
+        if k in events:
+            lam, lv, T, tv = events[k]
+            S.set_operating_point(lam, T, lv, tv); slaw.set_operating_point(lam, T, lv, tv)
         i = S.step_raw(vq, vm)
         I.append(i); IR.append(slaw.step(row)); srec.step(row)
         sfault.append(S.word); sbad.append(S.channels.invalid)
         ssat.append(bool(np.any(np.abs(i) == S.imax_q)))
     I, IR = np.array(I), np.array(IR)
-    bs = ref.propagate_shunt_error(sc, S.local_errors(srec.peak))
+    w_off = S.local_errors_off(srec.peak["v"]) if S.region is not None else None
+    bs = ref.propagate_shunt_error(sc, S.local_errors(srec.peak), w_off)
     err_i = np.max(np.abs(fx.from_fixed(I, S.f_i) - IR), axis=0)
     if np.any(err_i > bs["i"]):
         raise CodegenError(f"fixed point: the shunt test-vector error {err_i.tolist()} exceeds the derived "
@@ -289,6 +294,8 @@ def build_fixed_context(design: dict, design_sha256: str, prefix: str | None, ra
     def words(arr):
         return _lines([f"{int(x)}u" for x in arr], 16)
 
+    from .render_shunt_schedule import fixed_shunt_schedule_fields
+    ctx.update(fixed_shunt_schedule_fields(sc, S))
     ctx["header"][-1] = ("Generated file: do not edit; regenerate with `flutterquell codegen DIR --type fixed "
                          f"--prefix {prefix}` (formats from {RANGES_FILE}).")
     ctx.update({

@@ -51,3 +51,36 @@ def shunt_schedule_fields(sc: ref.ShuntCoefficients, lit, event_lit=None) -> dic
             "sched_sh_invalid": "connected (every cell is on)" if everywhere else "off",
             "sched_sh_invalid_value": "1u" if everywhere else "0u",
             "sched_sh_events": events, "shunt_schedule_json": json.dumps(man)}
+
+
+def fixed_shunt_schedule_fields(sc: ref.ShuntCoefficients, S) -> dict:
+    """The fields of the fixed-point firmware (:class:`codegen.fixed_point.FixedShunt` ``S``):
+    the off law's integer rows and shifts, the nodes, hysteresis and test events as codes of
+    the scheduling inputs' formats (``S.f_sched``), which the manifest records."""
+    if S.region is None:
+        return {**NO_SHUNT_SCHEDULE, "sched_sh_off_shift": ()}
+    from .c_text import int_vector_lines
+    from .fixed_point import to_fixed
+    f_l, f_t = S.f_sched
+
+    def code(x, f):
+        return str(int(to_fixed(np.array([float(x)]), f)[0]))
+    base = shunt_schedule_fields(sc, str, str)
+    q, sh = S.table(off=True)
+    n = len(q)
+    r = S.region
+    events = tuple({"step": f"{k}u", "lam": code(lam, f_l), "lam_valid": "1u" if lv else "0u",
+                    "t": code(t, f_t), "t_valid": "1u" if tv else "0u"}
+                   for k, (lam, lv, t, tv) in ref.shunt_schedule_events(sc, ref.N_STEPS))
+    man = json.loads(base["shunt_schedule_json"])
+    man["input_frac_bits"] = {"lambda": int(f_l), "temperature": int(f_t)}
+    man["codes"] = {"lambda": [int(x) for x in r.lam], "temperature": [int(x) for x in r.T],
+                    "hysteresis": [int(r.h_lam), int(r.h_T)]}
+    return {**base,
+            "sched_sh_off": tuple("    { " + ", ".join(str(int(x)) for x in row) + " }" + ("," if j + 1 < n else "")
+                                  for j, row in enumerate(q)),
+            "sched_sh_off_shift": tuple("    { " + ", ".join(f"{int(x)}u" for x in row) + " }"
+                                        + ("," if j + 1 < n else "") for j, row in enumerate(sh)),
+            "sched_sh_lam": tuple(int_vector_lines(r.lam)), "sched_sh_t": tuple(int_vector_lines(r.T)),
+            "sched_sh_h": f"{int(r.h_lam)}, {int(r.h_T)}", "sched_sh_events": events,
+            "shunt_schedule_json": json.dumps(man)}

@@ -12,12 +12,7 @@ uncontrolled reference, short circuit).
 :func:`design.shunt_harm.box`) a node is *on* when
 
 * the shunts add damping: ``a_shunt < a_open`` (largest real parts, 1/s, linear about the
-  static equilibrium);
-* where the panel flutters (``a_open > 0``) they suppress it: ``a_shunt < 0``. Where they only
-  slow the growth, the panel still reaches a limit cycle, whose amplitude the linear rule does
-  not bound (paper-dual, always connected: residual up to 1.9 x uncontrolled at lambda 350..800,
-  T 15..30 K, at points where the linear growth with the shunts is 15..40 % below the
-  uncontrolled one); and
+  static equilibrium), and
 * they do no harm (``a <= a_open + HARM_TOL |a_open|``) also with a current-limited admittance:
   a saturated current source acts, by its describing function, as the admittance scaled by
   N < 1 (R / N, L / N); at a node where the panel flutters the limit cycle drives the shunts
@@ -83,7 +78,7 @@ def node_flags(harm: HarmGrid, R, L, off=None) -> dict:
     for N in DESCRIBING_GAINS:
         e = harm.growth(R / N, L / N) - tol
         worst = np.maximum(worst, np.where((a_open > 0.0) | (N == 1.0), e, -np.inf))
-    on = (a_sh < a_open) & (worst <= 0.0) & ((a_open <= 0.0) | (a_sh < 0.0))
+    on = (a_sh < a_open) & (worst <= 0.0)
     out = {"shunt_growth": a_sh, "open_growth": a_open, "excess": worst, "on": on}
     if off is not None:
         out["off_growth"] = np.array([off_growth(sm, *off) for sm in harm.models])
@@ -199,7 +194,7 @@ def design_region(harm: HarmGrid, R, L, Cs, Ts: float) -> dict:
             "nodes_on": int(np.sum(f["on"])), "nodes": int(len(f["on"])),
             "cells_on": int(np.sum(reg.cell_on)), "cells": int(reg.cell_on.size),
             "off_max_excess_1_s": float(np.max(e_off)),
-            "rule": ("node on: a_shunt < a_open, a_shunt < 0 where a_open > 0, and a(R/N, L/N) <= a_open + "
+            "rule": ("node on: a_shunt < a_open and a(R/N, L/N) <= a_open + "
                      "tol |a_open| for N in describing_gains where a_open > 0 (N = 1 elsewhere); cell on: its 4 "
                      "nodes on; connect when (lambda +- h_lambda, T +- h_T) are all in on-cells, "
                      "disconnect when none is")}

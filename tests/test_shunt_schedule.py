@@ -168,7 +168,7 @@ def scheduled_passive(tmp_path) -> Path:
 
 
 @pytest.mark.skipif(shutil.which("cc") is None, reason="no host C compiler")
-@pytest.mark.parametrize("numeric_type", ["double", "float"])
+@pytest.mark.parametrize("numeric_type", ["double", "float", "fixed"])
 def test_firmware_follows_the_reference(scheduled_passive, tmp_path, numeric_type):
     """Strict-warning-free C whose host test (the vectors switch off and on) passes, and the
     compiled shunt against the Python reference over a sequence that crosses the region's edge
@@ -176,7 +176,11 @@ def test_firmware_follows_the_reference(scheduled_passive, tmp_path, numeric_typ
     the numeric type's rounding."""
     from flutterquell.harness import build
     from tests.test_codegen import compile_strict_and_make_test
-    fw_dir = generate(scheduled_passive, numeric_type)
+    ranges = None
+    if numeric_type == "fixed":              # the committed signal ranges (no SIL run here)
+        from flutterquell.codegen.generate import load_ranges
+        ranges = load_ranges(SINGLE.parent / "firmware-fixed")
+    fw_dir = generate(scheduled_passive, numeric_type, ranges=ranges)
     man = json.loads((fw_dir / "manifest.json").read_text())
     assert man["shunt_schedule"]["invalid_input"] == "off"
     r = compile_strict_and_make_test(fw_dir, tmp_path, sources=("shunt.c", "test_runner.c"))
@@ -184,18 +188,23 @@ def test_firmware_follows_the_reference(scheduled_passive, tmp_path, numeric_typ
     fw = build.build(fw_dir)
     sh = fw.shunt()
     design = json.loads((scheduled_passive / "design.json").read_text())
-    law = ref.ShuntCoefficients.from_design(design, numeric_type).law()
+    if numeric_type == "fixed":              # the bit-exact model of the fixed-point shunt
+        from flutterquell.codegen import fixed_point as fx
+        sc = ref.ShuntCoefficients.from_design(design, "double")
+        law = fx.FixedShunt.from_coefficients(sc, ranges["shunt"])
+    else:
+        law = ref.ShuntCoefficients.from_design(design, numeric_type).law()
     rng = np.random.default_rng(3)
     reads = [(450.0, 5.0, True), (296.0, 5.0, True), (293.0, 5.0, True), (310.0, 15.0, True),
              (310.0, 15.0, False), (480.0, 19.0, True)]
-    tol = 1e-12 if numeric_type == "double" else 1e-5
+    tol = {"double": 1e-12, "float": 1e-5, "fixed": 0.0}[numeric_type]
     for lam, T, ok in reads:
         sh.set_operating_point(lam, T, ok, True); law.set_operating_point(lam, T, ok, True)
         for _ in range(60):
             v = [float(rng.normal(0.0, 30.0))]
             i_c, i_r = float(sh.step(v)[0]), float(law.step(v)[0])
             assert sh.connected == law.connected
-            assert abs(i_c - i_r) <= tol * max(1.0, abs(i_r) / 0.01)
+            assert abs(i_c - i_r) <= tol * max(1.0, abs(i_r) / 0.01)   # fixed: bit-exact
             assert int(sh.outputs.fault) == law.word
     assert law.switches >= 3
 
