@@ -151,31 +151,34 @@ def test_unscheduled_law_unchanged():
     assert [float(plain.step([x])[0]) for x in v] == [float(law.step([x])[0]) for x in v]
 
 
-@pytest.fixture
-def scheduled_passive(tmp_path) -> Path:
-    """paper-single, passive only, with a hand-made region (off below lambda 300)."""
+def _scheduled_single(tmp_path, passive_only: bool) -> Path:
+    """paper-single (passive only: no controller to generate; the fixed point keeps its
+    controller, whose committed signal ranges it needs) with a hand-made region (off below
+    lambda 300)."""
     d = json.loads(SINGLE.read_text())
-    d["active"] = None
-    d.pop("schedule", None)
-    d["parts"] = {"active": False, "passive": True, "passive_note": None}
+    if passive_only:
+        d["active"] = None
+        d.pop("schedule", None)
+        d["parts"] = {"active": False, "passive": True, "passive_note": None}
     d["passive"]["schedule"] = {"lambda": [200.0, 300.0, 400.0, 500.0], "temperature": [0.0, 10.0, 20.0],
                                 "cell_on": [[False, True, True], [False, True, True]],
                                 "hysteresis_lambda": 5.0, "hysteresis_temperature": 0.5}
-    out = tmp_path / "passive"
+    out = tmp_path / "design"
     out.mkdir()
     (out / "design.json").write_text(json.dumps(d))
     return out
 
 
 @pytest.mark.skipif(shutil.which("cc") is None, reason="no host C compiler")
-@pytest.mark.parametrize("numeric_type", ["double", "float", "fixed"])
-def test_firmware_follows_the_reference(scheduled_passive, tmp_path, numeric_type):
+@pytest.mark.parametrize("numeric_type", ["double", "float", pytest.param("fixed", marks=pytest.mark.slow)])
+def test_firmware_follows_the_reference(tmp_path, numeric_type):
     """Strict-warning-free C whose host test (the vectors switch off and on) passes, and the
     compiled shunt against the Python reference over a sequence that crosses the region's edge
     both ways and reads an invalid input: the same connection at every step, currents within
-    the numeric type's rounding."""
+    the numeric type's rounding (fixed point: bit-exact against its integer model, 30 s: slow)."""
     from flutterquell.harness import build
     from tests.test_codegen import compile_strict_and_make_test
+    scheduled_passive = _scheduled_single(tmp_path, numeric_type != "fixed")
     ranges = None
     if numeric_type == "fixed":              # the committed signal ranges (no SIL run here)
         from flutterquell.codegen.generate import load_ranges
@@ -183,7 +186,8 @@ def test_firmware_follows_the_reference(scheduled_passive, tmp_path, numeric_typ
     fw_dir = generate(scheduled_passive, numeric_type, ranges=ranges)
     man = json.loads((fw_dir / "manifest.json").read_text())
     assert man["shunt_schedule"]["invalid_input"] == "off"
-    r = compile_strict_and_make_test(fw_dir, tmp_path, sources=("shunt.c", "test_runner.c"))
+    srcs = ("shunt.c", "test_runner.c") if numeric_type != "fixed" else ("controller.c", "shunt.c", "test_runner.c")
+    r = compile_strict_and_make_test(fw_dir, tmp_path, sources=srcs)
     assert "0 failed" in r.stdout
     fw = build.build(fw_dir)
     sh = fw.shunt()
