@@ -189,6 +189,7 @@ def shunt_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
                           f"current command into patch {s['patch']} (R = {s['R_ohm']:.6g} ohm, "
                           f"L = {s['L_henry']:.6g} H, limit {s['current_limit_A']:.6g} A)",
                           f"i[{k}]", initial="calculated", frac_bits=_fixed_bits(man, "shunt", "i", k)))
+    sched = _shunt_schedule_inputs(design, man, v)
     v += _fault_variables(len(v), man, "shunt voltage", len(shunts))
     src = _pick(man, "shunt", ".c")
     period = float(shunts[0].get("sample_period_s", man["sample_period_s"]))
@@ -196,9 +197,47 @@ def shunt_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
                     "I = -V / (R + s L)", period, v,
                     _pick(man, "shunt", ".h"), src,
                     {"step": f"{P}_shunt_step", "init": f"{P}_shunt_init", "state_t": f"{P}_shunt_state",
-                     "inputs_t": f"{P}_shunt_inputs", "outputs_t": f"{P}_shunt_outputs", "schedule_call": "",
-                     "schedule_start": "", "schedule_vr0": len(v)},
+                     "inputs_t": f"{P}_shunt_inputs", "outputs_t": f"{P}_shunt_outputs", **sched},
                     _law_files(man, fw_dir, src))
+
+
+def _shunt_schedule_inputs(design: dict, man: dict, v: list) -> dict:
+    """The scheduling inputs of a scheduled shunt firmware (manifest ``shunt_schedule``), as
+    :func:`_schedule_inputs` gives them to a gain-scheduled controller (the same four names, so
+    a master connects the plant's outputs to both units): the next sample decides the
+    connection; flags start at 0, so an unconnected master leaves the shunts off (unless every
+    cell of the region is on). Empty strings for an always-connected shunt."""
+    sch = man.get("shunt_schedule")
+    if sch is None:
+        return {"schedule_call": "", "schedule_start": "", "schedule_vr0": len(v)}
+    P = man["prefix"]
+    lam0 = float(design["model"].get("lambda", sch["lambda"][0]))
+    T0 = float((design["model"].get("thermal") or {}).get("amplitude_K", 0.0))
+    base = len(v)
+    n_lam, n_flag, n_t, n_tflag = SCHEDULE_INPUTS
+    box = f"region box lambda {sch['lambda'][0]:g} .. {sch['lambda'][-1]:g}, T {sch['temperature'][0]:g} .. " \
+          f"{sch['temperature'][-1]:g} K"
+    v.append(Variable(n_lam, base, "input", "Real", None, "scheduling input: non-dimensional dynamic pressure "
+                      f"lambda (the R-L law connected only inside its region; {box})", "sched:lambda",
+                      variability="continuous", start=lam0))
+    v.append(Variable(n_flag, base + 1, "input", "Real", None, f"validity of {n_lam}: non-zero = valid; 0 (the "
+                      f"start value) or a non-finite value: the shunts {sch['invalid_input']}",
+                      "sched:lambda_valid", variability="discrete", start=0.0))
+    v.append(Variable(n_t, base + 2, "input", "Real", "K", "scheduling input: temperature amplitude (K)",
+                      "sched:temperature", variability="continuous", start=T0))
+    v.append(Variable(n_tflag, base + 3, "input", "Real", None, f"validity of {n_t}: non-zero = valid; 0 or a "
+                      f"non-finite value: the shunts {sch['invalid_input']}", "sched:temperature_valid",
+                      variability="discrete", start=0.0))
+    i = [f"u->in_real[{base + k}]" for k in range(4)]
+    if man["numeric_type"] == "fixed":
+        fb = sch["input_frac_bits"]
+        lam, tk = f"fq_to_q({i[0]}, {int(fb['lambda'])})", f"fq_to_q({i[2]}, {int(fb['temperature'])})"
+    else:
+        lam, tk = f"({P}_real){i[0]}", f"({P}_real){i[2]}"
+    ok = lambda x, f: f"((isfinite({x}) && ({f} != 0.0)) ? 1u : 0u)"          # noqa: E731
+    call = lambda s: f"{P}_shunt_set_schedule({s}, {lam}, {ok(i[0], i[1])}, {tk}, {ok(i[2], i[3])});"  # noqa: E731
+    return {"schedule_call": call("&u->next"), "schedule_start": f"{call('&u->state')} {P}_shunt_reset(&u->state);",
+            "schedule_vr0": base}
 
 
 def _fault_variables(vr0: int, man: dict, what: str, n: int, scheduled: bool = False) -> list[Variable]:
