@@ -183,11 +183,12 @@ def design_region(harm: HarmGrid, R, L, Cs, Ts: float) -> dict:
     :data:`GRID_N` grid, lambda fastest), with the off law's worst excess over the rule
     (``off_max_excess_1_s``: the reference the firmware reproduces when off) and the counts."""
     f = node_flags(harm, R, L, (np.asarray(Cs, float), float(Ts)))
-    lam, T = np.unique(harm.lam), np.unique(harm.T)
-    if len(lam) * len(T) != len(harm.lam):
-        raise ValueError("shunt schedule: the harm grid has skipped nodes (no static equilibrium); "
-                         "the region needs a full grid")
-    reg = Region.from_nodes(lam, T, f["on"])
+    lam = np.unique(np.concatenate([harm.lam, [x for x, _ in harm.skipped]]))
+    T = np.unique(np.concatenate([harm.T, [t for _, t in harm.skipped]]))
+    on = np.zeros((len(T), len(lam)), bool)         # a node without a static equilibrium: off
+    for x, t, o in zip(harm.lam, harm.T, f["on"]):
+        on[np.searchsorted(T, t), np.searchsorted(lam, x)] = o
+    reg = Region.from_nodes(lam, T, on)
     e_off = f["off_growth"] - harm.open_growth - HARM_TOL * np.abs(harm.open_growth)
     return {**reg.record(), "off_law": "I/V = -(Cs/Ts) (2 - z^-1) / (1 - z^-1)",
             "describing_gains": list(DESCRIBING_GAINS), "harm_tolerance": HARM_TOL,
