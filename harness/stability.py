@@ -200,10 +200,17 @@ def open_unstable(setup, T: float):
     return f
 
 
-def passive_unstable(setup, shunts, T: float):
+def passive_unstable(setup, shunts, T: float, design: dict | None = None, Tsh: float | None = None):
     """A test ``f(lambda) -> bool``: is the plant with the designed R-L circuits ``shunts``
-    [(R ohm, L H)] unstable at temperature amplitude ``T`` and that lambda?"""
+    [(R ohm, L H)] unstable at temperature amplitude ``T`` and that lambda? With ``design`` (and
+    the shunt period ``Tsh``, s) whose shunts are scheduled (design.json ``passive.schedule``): where
+    the firmware disconnects them, the off law's sampled loop (:func:`design.shunt_schedule.off_growth`)."""
     R = np.array([r for r, _ in shunts]); L = np.array([x for _, x in shunts])
+    region = (((design or {}).get("passive") or {}).get("schedule")) if Tsh is not None else None
+    if region:
+        from flutterquell.design import shunt_schedule
+        reg = shunt_schedule.Region.from_json(region)
+        Cs = [x["Cs_farad"] for x in design["shunts"]]
 
     def f(lam: float) -> bool:
         try:
@@ -211,6 +218,8 @@ def passive_unstable(setup, shunts, T: float):
         except statespace.EquilibriumError:
             return True
         sm = ShuntModel.from_rom(setup.rom, lam, setup.case.flow.mu_over_mach, T, q0)
+        if region and not reg.next_connected(False, lam, True, T, True):
+            return bool(shunt_schedule.off_growth(sm, Cs, Tsh) > 0.0)
         return bool(np.max(sm.eigenvalues(R, L).real) > 0.0)
     return f
 
@@ -238,7 +247,7 @@ def boundaries(nominal, T: float) -> dict:
             iv["fixed_gain"] = stable_intervals(active_unstable(s, nominal.sensors, Law.from_design(nominal.design),
                                                                 nominal.Ts, T), 0.0, hi)
     if nominal.shunts:
-        iv["passive"] = stable_intervals(passive_unstable(s, nominal.shunts, T), 0.0, hi)
+        iv["passive"] = stable_intervals(passive_unstable(s, nominal.shunts, T, nominal.design, nominal.Tsh), 0.0, hi)
     o_lo, o_hi = interval_near(iv["open"], 0.0)
     a_lo, a_hi = interval_near(iv["active"], nominal.lam) if iv["active"] is not None else (None, None)
     p_lo, p_hi = interval_near(iv["passive"], nominal.lam) if iv["passive"] is not None else (None, None)

@@ -242,3 +242,21 @@ def test_destabilised_point_is_stable_scheduled_off(dual_nominal):
     assert g_off <= g_open + HARM_TOL * abs(g_open)
     assert do_no_harm.linear_at(sched, 450.0, 0.0)["passive_radius"] == \
         do_no_harm.linear_at(always, 450.0, 0.0)["passive_radius"]         # exact: the same R-L loop
+
+
+def test_passive_intervals_know_the_region(dual_nominal):
+    """The envelope's passive intervals (harness.stability.passive_unstable) judge each lambda with
+    the loop the shunt firmware runs there: the R-L loop where the region connects the shunts, the
+    off law's where it disconnects them, as each point's own linear verdict (do_no_harm.linear_at)."""
+    from flutterquell.harness import do_no_harm, stability
+    nom = dual_nominal
+    unc = nom.design["passive"]["do_no_harm"]["unconstrained"]
+    shunts = list(zip(unc["R_ohm"], unc["L_henry"]))
+    region = {"lambda": [200.0, 350.0, 800.0], "temperature": [0.0, 30.0], "cell_on": [[False, True]],
+              "hysteresis_lambda": 5.0, "hysteresis_temperature": 1.0}
+    sched = replace(nom, shunts=shunts, design={**nom.design, "passive": {"schedule": region}})
+    f = stability.passive_unstable(sched.setup, shunts, 0.0, sched.design, sched.Tsh)
+    always = stability.passive_unstable(sched.setup, shunts, 0.0)
+    assert always(300.0) and not f(300.0)                 # destabilised connected, stable off
+    for lam in (300.0, 450.0, 600.0):
+        assert f(lam) == (not do_no_harm.linear_at(sched, lam, 0.0)["passive_stable"]), lam
