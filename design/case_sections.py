@@ -256,12 +256,15 @@ class EnvelopeSection(SectionModel):
     field when unheated; default 0..1.5 x the case's amplitude, 1.5 x buckling when unheated);
     ``grid``: [n_lambda, n_T] evenly spaced breakpoints (2..16 each) or "auto";
     ``schedule``: "scheduled" (a law per grid point, interpolated by the firmware) or "none"
-    (today's single-point law)."""
+    (today's single-point law); ``switch_on``: the saturated switch-on criterion of the
+    schedule's design (:mod:`design.switch_on`: the node choice where the panel flutters, and
+    the auto grid's midpoint check), true by default, false for the linear rule alone."""
 
     lambda_: Optional[Range] = Field(None, alias="lambda")
     temperature: Optional[Range] = None
     grid: Union[Annotated[list[GridSize], Field(min_length=2, max_length=2)], Literal["auto"]] = "auto"
     schedule: Literal["scheduled", "none"] = DEFAULT_SCHEDULE
+    switch_on: StrictBool = True
 
     @model_validator(mode="after")
     def _ordered(self):

@@ -116,6 +116,8 @@ class PointLaw:
     process_noise_fraction: float = 0.1
     law: str = "lqg"
     rho_open: float = float("nan")
+    switch_on: dict | None = None
+    """The node's switch-on choice (:func:`_switch_on_choice`), None where it was not made."""
 
 
 @dataclass
@@ -384,7 +386,7 @@ def _law_of(act, basis: Basis | None):
 
 def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: float,
                  tset: robustness.ToleranceSet | None = None, noise_factors=None,
-                 basis: Basis | None = None) -> PointLaw:
+                 basis: Basis | None = None, switch_on=None) -> PointLaw:
     """The robust law of one grid point; raises :class:`DesignError` when no candidate can even
     be designed there (no equilibrium, unobservable, ...).
 
@@ -407,7 +409,11 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
 
     ``basis``: a reduced-order law (:class:`Basis`): each candidate's LQR and Kalman filter are
     redesigned on the point's plant projected on the basis, and judged in the loop with the
-    FULL-order plants (nominal and tolerance), as the full-order candidates are."""
+    FULL-order plants (nominal and tolerance), as the full-order candidates are.
+
+    ``switch_on`` (a :class:`design.switch_on.SwitchOn`): where the uncontrolled panel flutters
+    at (lam, T), the nonlinear criterion goes first among the admissible candidates
+    (:func:`_switch_on_choice`)."""
     sp = at_point(setup, lam, T)
     cs = _Candidates(sp, r0, noise_factors)
     act0 = cs.act0
@@ -419,6 +425,10 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
     order = sorted((_choice_key(True, 0.0, pn, r, r0), (i, j))
                    for i, r in enumerate(cs.weights) for j, pn in enumerate(cs.noises))
     best, held, first = None, None, [None]
+    record = None
+    if switch_on is not None and switch_on.flutters(lam, T):
+        held, record = _switch_on_choice(switch_on, lam, T, cs, tp, rom, m, r0, u_max, basis)
+        order = []                     # the choice is made
     for low, (i, j) in order:
         if best is not None and (low, (i, j)) > best:
             break                      # this and every later candidate cannot beat the best
@@ -459,9 +469,81 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
         if not best[4] or worst_off <= best[2]:
             best = (off, rho_open, worst_off, 0.0, True, float(best[5]), float(best[6]), "off")
     act, rho_n, worst, peak, ok, r, pn, kind = best
+    if record is not None:
+        record["law"] = kind
     return PointLaw(float(lam), float(T), act.lqr.Ad, act.lqr.Bd, act.kalman.C, act.kalman.D, act.lqr.K,
                     act.kalman.M, act.y_offset, act.q_eq, float(r), bool(ok), float(rho_n), worst, float(peak),
-                    float(pn), kind, rho_open)
+                    float(pn), kind, rho_open, record)
+
+
+SWITCH_ON_CHUNK = 8
+"""Candidates whose switch-on runs are stepped together, in the order of the linear rule."""
+SWITCH_ON_MAX = len(R_FACTORS) * len(NOISE_FACTORS)
+"""Most admissible candidates run per fluttering node: the whole family (the design time's
+bound: at most ``SWITCH_ON_MAX`` x len(switch_on.PHASES) saturated runs per node; the search
+stops at the first chunk holding a candidate that decays at every phase)."""
+
+
+def _switch_on_choice(so, lam: float, T: float, cs: _Candidates, tp: list, rom, m: int, r0: float, u_max: float,
+                      basis: Basis | None):
+    """``(held, record)``: the law of a node where the uncontrolled panel flutters. Every
+    candidate is judged as in :func:`design_point` (nominal stability, peak command: admissible;
+    the full worst radius over the tolerance plants), then the admissible ones, in the order of
+    the linear rule (:func:`_choice_key`), are switched on saturated into the uncontrolled
+    limit cycle (:class:`design.switch_on.SwitchOn`, :data:`SWITCH_ON_CHUNK` at a time, at most
+    :data:`SWITCH_ON_MAX`): kept is the first whose runs decay at every switch-on phase (so: the
+    decaying ones first, then robust, then the linear rule); where none does, the first that
+    decays at the envelope's phase; where none does, the linear rule's choice."""
+    from .switch_on import failures
+    evals = []
+    for i, r in enumerate(cs.weights):
+        for j, pn in enumerate(cs.noises):
+            full = cs.design(i, j)
+            if full is None:
+                continue
+            law, act = _law_of(full, basis)
+            if law is None:
+                continue
+            Phi = closed_loop(full.lqr.Ad, full.lqr.Bd, full.kalman.C, full.kalman.D, law)
+            rho_n = spectral_radius(Phi)
+            worst, peak, ok = float("inf"), float("inf"), False
+            if rho_n < 1.0:
+                peak = float(peak_commands(Phi[None], rom, m)[0])
+                ok = peak <= u_max
+                if ok:
+                    worst = max(rho_n, robustness.worst_radius(tp, law, robustness.DELAYS))
+            evals.append(((_choice_key(ok, worst, pn, r, r0), (i, j)), (act, rho_n, worst, peak, ok, r, pn, "lqg")))
+    if not evals:
+        return None, None
+    evals.sort(key=lambda e: e[0])
+    linear = evals[0][1]
+    adm = [e for e in evals if e[1][4]]
+    n_adm, adm = len(adm), adm[:SWITCH_ON_MAX]
+    n_ph = len(so.phases)
+    tried, chosen = [], None
+    for k in range(0, len(adm), SWITCH_ON_CHUNK):
+        part = adm[k:k + SWITCH_ON_CHUNK]
+        laws = [e[1][0].law() for e in part]
+        for e, st in zip(part, so.verdicts(lam, T, laws)):
+            tried.append((failures(st, n_ph), len(tried), e, st))
+        if any(t[0] == 0 for t in tried):
+            break
+    if tried:
+        best = min(tried, key=lambda t: (t[0], t[1]))
+        chosen = best if best[0] < n_ph else None
+    held = linear if chosen is None else chosen[2][1]
+
+    def who(h):
+        return {"r_weight": float(h[5]), "process_noise_fraction": float(h[6]),
+                "robust": bool(h[4] and h[2] < 1.0)}
+    lin_states = next((list(t[3]) for t in tried if t[2][1] is linear), None)
+    return held, {"flutters": True, "uncontrolled_amplitude_w_over_h": so.uncontrolled([(lam, T)])[0].get(
+                      "amplitude_w_over_h"),
+                  "admissible": n_adm, "run": len(tried), "decaying": sum(t[0] < n_ph for t in tried),
+                  "decaying_every_phase": sum(t[0] == 0 for t in tried),
+                  "chosen": {**who(held), "states": list(chosen[3]) if chosen is not None else lin_states},
+                  "linear_choice": {**who(linear), "states": lin_states},
+                  "changed": held is not linear}
 
 
 def _projected_tables(act, basis: Basis):
@@ -475,10 +557,14 @@ def _projected_tables(act, basis: Basis):
 
 def grid_laws(setup: ReducedSetup, lambdas, temps, r0: float, u_max: float, say=None,
               tset: robustness.ToleranceSet | None = None, done: dict | None = None, noise_factors=None,
-              basis: Basis | None = None) -> list:
+              basis: Basis | None = None, switch_on=None) -> list:
     """The laws of every breakpoint pair, lambda-major (``done``: laws already designed, by
-    (lam, T), reused when the auto grid is refined)."""
+    (lam, T), reused when the auto grid is refined; ``switch_on``: the nonlinear criterion at
+    fluttering nodes, :func:`design_point`, the uncontrolled runs of the new nodes batched first)."""
     out = []
+    if switch_on is not None:
+        switch_on.uncontrolled([(float(a), float(b)) for a in lambdas for b in temps
+                                if done is None or (float(a), float(b)) not in done])
     for lam in lambdas:
         for T in temps:
             key = (float(lam), float(T))
@@ -487,7 +573,7 @@ def grid_laws(setup: ReducedSetup, lambdas, temps, r0: float, u_max: float, say=
                 continue
             if say:
                 say(f"schedule: lambda = {lam:.4g}, T = {T:.4g} K")
-            out.append(design_point(setup, float(lam), float(T), r0, u_max, tset, noise_factors, basis))
+            out.append(design_point(setup, float(lam), float(T), r0, u_max, tset, noise_factors, basis, switch_on))
             if done is not None:
                 done[key] = out[-1]
     return out
@@ -644,12 +730,18 @@ def design(setup: ReducedSetup, act, say=None, basis: Basis | None = None) -> Sc
     n = _sizes(env.grid)
     done, plants = {}, {}
     flash = section(setup.case, "target").flash()
+    so = None
+    if env.switch_on:
+        from .switch_on import SwitchOn
+        so = SwitchOn(ts, act.Ts, act.sensors, u_max)
     while True:
         lams = np.linspace(bx.lam[0], bx.lam[1], n[0])
         temps = np.linspace(bx.temperature[0], bx.temperature[1], n[1])
-        pts = grid_laws(ts, lams, temps, r0, u_max, say, tset, done, noise, basis)
+        pts = grid_laws(ts, lams, temps, r0, u_max, say, tset, done, noise, basis, so)
         sch = Schedule(lams, temps, bx.distribution, pts, most_robust(ts, pts, act.Ts))
         sch.verification = verify(ts, act, sch, plants=plants)
+        if so is not None:
+            sch.verification["switch_on"] = verify_switch_on(ts, sch, so, r0)
         grow = grown(n, pts, flash)
         v = sch.verification
         v["flash"] = grid_footprint(pts, n, flash)
@@ -660,6 +752,8 @@ def design(setup: ReducedSetup, act, say=None, basis: Basis | None = None) -> Sc
             v["tolerance_plants"] = len(tset)
             if say:
                 say(f"schedule: {stop['text']} ({time.perf_counter() - t0:.0f} s)")
+                if so is not None:
+                    say(switch_on_line(sch, so))
                 if v["static_command_saturates"]:
                     say(static_warning(v, u_max))
                 if not v["flash"]["fits"]:
@@ -668,6 +762,59 @@ def design(setup: ReducedSetup, act, say=None, basis: Basis | None = None) -> Sc
                         f"(+ {footprint.CODE_ALLOWANCE_BYTES} B of code), more than the [target] flash of {flash} B")
             return sch
         n = grow
+
+
+def verify_switch_on(setup: ReducedSetup, sch: Schedule, so, r0: float) -> dict:
+    """The blended law's saturated switch-on run (:mod:`design.switch_on`, the envelope's t_on)
+    at every cell midpoint where the uncontrolled panel flutters. A failing midpoint is
+    ``within_authority`` when a law of the family is shown to recover there, as the envelope's
+    verdict (harness/envelope.py ``authority_verdict``): :func:`authority_law`'s linear peak
+    command scaled to the limit cycle's amplitude is within u_max ("linear"), or that law,
+    saturated, decays from the same limit cycle ("nonlinear-run"). ``failing_within_authority``
+    lists (lam, T) of those: ``grid = "auto"`` refines on them (:func:`refinement`)."""
+    from .control_law import ActiveLaw
+    mids = [(0.5 * float(sch.lambdas[i] + sch.lambdas[i + 1]), 0.5 * float(sch.temps[j] + sch.temps[j + 1]))
+            for i in range(len(sch.lambdas) - 1) for j in range(len(sch.temps) - 1)]
+    unc = so.uncontrolled(mids)
+    flut = [(p, u) for p, u in zip(mids, unc) if u["state"] != "decay"]
+    cases = []
+    for (lam, T), _ in flut:
+        t = interpolate(sch, lam, T)
+        cases.append((lam, T, ActiveLaw(t.K, t.M, t.A, t.B, t.C, t.D, so.u_max, interpolated_offset(sch, lam, T))))
+    states = so.states(cases)
+    rows, runs = [], []
+    for ((lam, T), u), st in zip(flut, states):
+        row = {"lambda": lam, "temperature": T, "uncontrolled": u["state"],
+               "uncontrolled_amplitude_w_over_h": u.get("amplitude_w_over_h"), "blend": st,
+               "within_authority": None, "authority_basis": None}
+        if st != "decay":
+            peak, a_act = authority_law(setup, lam, T, r0)
+            A = max(float(u.get("amplitude_w_over_h") or 0.0), INITIAL_W_OVER_H)
+            if a_act is not None and peak * A / INITIAL_W_OVER_H <= so.u_max:
+                row.update(within_authority=True, authority_basis="linear")
+            elif a_act is not None:
+                runs.append((row, (lam, T, a_act.law())))
+            else:
+                row["within_authority"] = False
+        rows.append(row)
+    for (row, _), st in zip(runs, so.states([c for _, c in runs])):
+        row.update(within_authority=st == "decay", authority_basis="nonlinear-run" if st == "decay" else None)
+    return {"points": "cell midpoints", "midpoints": len(mids), "fluttering": len(flut),
+            "blend_decays": sum(r["blend"] == "decay" for r in rows), "rows": rows,
+            "failing_within_authority": [[r["lambda"], r["temperature"]] for r in rows
+                                         if r["blend"] != "decay" and r["within_authority"]]}
+
+
+def switch_on_line(sch: Schedule, so) -> str:
+    """The design's line for the switch-on criterion (nodes changed, midpoints, runs and time)."""
+    recs = [p.switch_on for p in sch.points if p.switch_on is not None]
+    v = sch.verification.get("switch_on", {})
+    decaying = sum(bool(r["chosen"]["states"]) and r["chosen"]["states"][0] == "decay" for r in recs)
+    return (f"schedule: switch-on criterion: {len(recs)} fluttering node(s), {sum(r['changed'] for r in recs)} "
+            f"law(s) changed by it, {decaying} decaying; midpoints: the blend decays at "
+            f"{v.get('blend_decays', 0)} of {v.get('fluttering', 0)} fluttering, "
+            f"{len(v.get('failing_within_authority', []))} failing within authority "
+            f"({so.runs} saturated runs, {so.seconds:.0f} s)")
 
 
 def static_warning(v: dict, u_max: float) -> str:
@@ -707,12 +854,14 @@ def grown(n: tuple, pts: list, flash: int | None) -> tuple:
 def refinement(grid, n: tuple, grow: tuple, v: dict, next_fp: dict | None) -> dict | None:
     """Why the grid is final (None: refine to ``grow``, :func:`grown`). ``grid`` "auto" refines
     while the frozen check ``v`` finds an unstable point within authority, a harmed one, or one
-    whose static command saturates (``static_command_saturates``), up to :data:`AUTO_MAX`, and
+    whose static command saturates (``static_command_saturates``), or the switch-on check a
+    cell midpoint within authority whose blended law does not decay
+    (``switch_on.failing_within_authority``, :func:`verify_switch_on`), up to :data:`AUTO_MAX`, and
     only while the grown grid's tables fit the target's flash in every numeric type (design.json
     serves all three: the type is chosen at code generation).
     {stopped: "fixed" | "clean" | "grid-max" | "flash", grid, next_grid, next_flash, text}."""
     bad = len(v["unstable_within_authority"]) + len(v["unstable_where_uncontrolled_stable"]) + \
-        len(v.get("static_command_saturates", []))
+        len(v.get("static_command_saturates", [])) + len(v.get("switch_on", {}).get("failing_within_authority", []))
     size = f"{n[0]} x {n[1]}"
     out = {"grid": [int(n[0]), int(n[1])], "next_grid": None, "next_flash": None}
     if grid != "auto":
@@ -723,14 +872,15 @@ def refinement(grid, n: tuple, grow: tuple, v: dict, next_fp: dict | None) -> di
     if grow == n:
         return {**out, "stopped": "grid-max", "text": f"auto grid {size}: refinement stops at the largest grid "
                 f"(schedule.AUTO_MAX) with {bad} frozen point(s) unstable within authority, harmed or "
-                "statically saturated"}
+                "statically saturated, or switch-on midpoint(s) failing within authority"}
     if not next_fp["fits"]:
         t = next_fp["largest"]
         return {**out, "stopped": "flash", "next_grid": [int(grow[0]), int(grow[1])], "next_flash": next_fp,
                 "text": f"auto grid {size}: refinement stops before {grow[0]} x {grow[1]}: its tables would take "
                         f"{next_fp['tables_bytes'][t]} B in {t} (+ {footprint.CODE_ALLOWANCE_BYTES} B of code), "
                         f"more than the [target] flash of {next_fp['limit_bytes']} B; {bad} frozen point(s) "
-                        "stay unstable within authority, harmed or statically saturated"}
+                        "stay unstable within authority, harmed or statically saturated, or switch-on "
+                        "midpoint(s) failing within authority"}
     return None
 
 
@@ -743,7 +893,7 @@ def to_json(sch: Schedule) -> dict:
             "within_authority": p.within_authority, "spectral_radius_nominal": p.rho_nominal,
             "spectral_radius_worst": p.rho_worst if np.isfinite(p.rho_worst) else None,
             "spectral_radius_open": p.rho_open, "process_noise_fraction": p.process_noise_fraction,
-            "law": p.law,
+            "law": p.law, "switch_on": p.switch_on,
             "peak_command_ratio": p.peak_command_ratio if np.isfinite(p.peak_command_ratio) else None}
            for p in sch.points]
     return {"kind": "scheduled", "order": "lambda-major: points[i * n_temperature + j]",
@@ -756,8 +906,29 @@ def to_json(sch: Schedule) -> dict:
                            "E": TOLERANCE_E, "rho": TOLERANCE_RHO, "ply_angle_deg": robustness.PLY_ANGLE_DEG,
                            "ply_draws": robustness.PLY_DRAWS, "delays": list(robustness.DELAYS),
                            "common_observer": COMMON_OBSERVER,
+                           "choice": choice_rule(switch_on_used(sch)),
                            "do_no_harm": "where the uncontrolled panel is stable and no active law is robust, "
                                          "the point's law is off (K = 0)"}}
+
+
+def switch_on_used(sch: Schedule) -> bool:
+    """Whether the schedule was designed with the switch-on criterion (``[envelope] switch_on``)."""
+    return "switch_on" in sch.verification
+
+
+def choice_rule(switch_on: bool) -> dict:
+    """design.json ``schedule.robustness.choice``: the rule a node's law was chosen by."""
+    from .switch_on import PHASES
+    order = ["admissible (nominal stable, peak command for the standard disturbance within u_max)"]
+    if switch_on:
+        order.append("at a node where the uncontrolled panel flutters: the saturated switch-on run from its "
+                     "limit cycle decays at every phase, then at the envelope's phase (candidates run in the "
+                     f"order below, at most {SWITCH_ON_MAX})")
+    order += ["robust (worst spectral radius over the tolerance plants < 1)", f"observer: {OBSERVER}",
+              f"weight: {WEIGHT}", f"choice when none is robust: {CHOICE}"]
+    return {"observer": OBSERVER, "choice": CHOICE, "weight": WEIGHT, "switch_on": bool(switch_on),
+            "switch_on_phases_mode1_periods": list(PHASES) if switch_on else None,
+            "switch_on_max_candidates": SWITCH_ON_MAX if switch_on else None, "order": order}
 
 
 def authority_law(setup: ReducedSetup, lam: float, T: float, r0: float):

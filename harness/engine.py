@@ -186,7 +186,8 @@ def _with_status(mode: str, o: dict, r) -> dict:
     return o
 
 
-def run_outcomes(mode: str, runs: list, firmware=None, sensors=None, engine: str = DEFAULT_ENGINE) -> list:
+def run_outcomes(mode: str, runs: list, firmware=None, sensors=None, engine: str = DEFAULT_ENGINE,
+                 laws: list | None = None) -> list:
     """:func:`run_outcome` for several runs of one ``mode`` at once: ``runs`` is a list of dicts
     with ``setup``, ``Ts``, ``t_on``, ``t_end`` and optionally ``path``, ``ideal``, ``dropout``,
     ``schedule`` (the scheduling inputs) and ``linear_radius`` (as :func:`run_outcome`).
@@ -194,21 +195,27 @@ def run_outcomes(mode: str, runs: list, firmware=None, sensors=None, engine: str
     The compiled engine steps them together (:func:`harness.cloop.run_scenarios`: B firmware
     states and B plants, each run its own reduced model, flight condition and timing; runs with
     another law period go to another batch); a run's numbers are those it has alone, to the last
-    bit. The numpy engine runs them one after another. Returns [(outcome, result)] in order.
+    bit. The numpy engine runs them one after another. ``laws``: instead of ``firmware``, one
+    Python law per run (``reset()`` / ``step(y)``, e.g. :class:`design.control_law.ActiveLaw`;
+    the candidates of a schedule node, :mod:`design.switch_on`). Returns [(outcome, result)] in order.
     """
+    if laws is not None and (firmware is not None or len(laws) != len(runs)):
+        raise ValueError("run_outcomes: laws needs one law per run and no firmware")
     if mode not in MODES:
         raise ValueError(f"mode: must be one of {MODES}, got {mode!r}")
     if engine != "c" or not runs:
-        return [run_outcome(mode, r["setup"], r["Ts"], r["t_on"], r["t_end"], firmware=firmware, sensors=sensors,
+        return [run_outcome(mode, r["setup"], r["Ts"], r["t_on"], r["t_end"],
+                            firmware=firmware if laws is None else laws[i], sensors=sensors,
                             path=r.get("path"), ideal=r.get("ideal"), dropout=r.get("dropout"), engine=engine,
                             schedule=r.get("schedule"), linear_radius=r.get("linear_radius"))
-                for r in runs]
+                for i, r in enumerate(runs)]
     out: list = [None] * len(runs)
     groups: dict = {}
     for i, r in enumerate(runs):
         groups.setdefault(float(r["Ts"]), []).append(i)
     for Ts, idx in groups.items():
-        for i, res in zip(idx, _run_c_batch(mode, [runs[i] for i in idx], Ts, firmware, sensors)):
+        for i, res in zip(idx, _run_c_batch(mode, [runs[i] for i in idx], Ts, firmware, sensors,
+                                            None if laws is None else [laws[i] for i in idx])):
             if isinstance(res, Exception):
                 out[i] = (outcome(None, f"{type(res).__name__}: {res}"), None)
             else:
@@ -217,7 +224,7 @@ def run_outcomes(mode: str, runs: list, firmware=None, sensors=None, engine: str
     return out
 
 
-def _run_c_batch(mode, runs, Ts, firmware, sensors):
+def _run_c_batch(mode, runs, Ts, firmware, sensors, laws=None):
     from .plant.setup import DesignPlant
     fw, law = (firmware, None) if isinstance(firmware, fwbuild.Firmware) else (None, firmware)
     dps, scs = [], []
@@ -239,10 +246,9 @@ def _run_c_batch(mode, runs, Ts, firmware, sensors):
     else:
         if mode == "uncontrolled" and fw is not None and not fwbuild.laws(fw.manifest)[0]:
             fw = None
-        laws = None
-        if fw is None and law is not None and len(runs) > 1:
+        if laws is None and fw is None and law is not None and len(runs) > 1:
             raise ValueError("run_outcomes: one Python law cannot serve several runs (its state); pass a Firmware")
-        if fw is None:
+        if laws is None and fw is None:
             laws = [law if law is not None else _Off(r["setup"].rom.n_patches) for r in runs]
         res = cloop.run_scenarios(dps, fw, scs, laws=laws)
     if mode == "uncontrolled":
