@@ -867,8 +867,10 @@ def refinement(grid, n: tuple, grow: tuple, v: dict, next_fp: dict | None) -> di
     if grid != "auto":
         return {**out, "stopped": "fixed", "text": f"grid {size} (envelope.grid)"}
     if not bad:
+        so = "" if "switch_on" not in v else \
+            f" and the switch-on check at the {v['switch_on']['midpoints']} cell midpoint(s)"
         return {**out, "stopped": "clean", "text": f"auto grid {size}: the frozen check on the {v['grid'][0]} x "
-                f"{v['grid'][1]} grid is clean"}
+                f"{v['grid'][1]} grid{so} is clean"}
     if grow == n:
         return {**out, "stopped": "grid-max", "text": f"auto grid {size}: refinement stops at the largest grid "
                 f"(schedule.AUTO_MAX) with {bad} frozen point(s) unstable within authority, harmed or "

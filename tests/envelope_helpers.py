@@ -74,9 +74,12 @@ def make_tiny(folder: Path) -> Path:
     return folder
 
 
-TINY_SCHEDULED = '\n[envelope]\nlambda = [115.0, 460.0]\ngrid = [3, 2]\nschedule = "scheduled"\n'
+TINY_SCHEDULED = ('\n[envelope]\nlambda = [115.0, 460.0]\ngrid = [3, 2]\nschedule = "scheduled"\n'
+                  'switch_on = false\n')
 """The tiny case scheduled on a 3 x 2 grid over lambda 115..460 (0.5..2 x its 230) and T 0..1.6 x
-buckling (the default, design.schedule.BOX_T_FACTOR; tests/test_schedule.py's ``tiny_scheduled``)."""
+buckling (the default, design.schedule.BOX_T_FACTOR; tests/test_schedule.py's ``tiny_scheduled``),
+with the linear choice rule alone (``switch_on = false``: the machinery tests need the design fast;
+the switch-on criterion's own tests are tests/test_switch_on.py)."""
 
 
 def make_tiny_scheduled(folder: Path, numeric_type: str = "double") -> Path:

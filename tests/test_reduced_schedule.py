@@ -87,8 +87,10 @@ def test_a_reduced_order_is_scheduled(tmp_path):
 
 # ---------------------------------------------------------------------------------- slow
 
-BOX = '\n[envelope]\nlambda = [200.0, 260.0]\ntemperature = [0.0, 5.0]\ngrid = [2, 2]\nschedule = "scheduled"\n'
-"""A 2 x 2 grid about the tiny case's design point (lambda 230, unheated)."""
+BOX = ('\n[envelope]\nlambda = [200.0, 260.0]\ntemperature = [0.0, 5.0]\ngrid = [2, 2]\nschedule = "scheduled"\n'
+       'switch_on = false\n')
+"""A 2 x 2 grid about the tiny case's design point (lambda 230, unheated), the linear choice rule
+alone (the reduced basis is what these tests are of; tests/test_switch_on.py has the switch-on rule)."""
 
 
 @pytest.fixture(scope="module")

@@ -195,7 +195,8 @@ def tiny_scheduled(tmp_path_factory):
     from flutterquell.design.designer import design_case
     from tests.envelope_helpers import TINY_CASE
     p = tmp_path_factory.mktemp("sched") / "tiny-sched.toml"
-    p.write_text(TINY_CASE + '\n[envelope]\nlambda = [115.0, 460.0]\ngrid = [3, 2]\nschedule = "scheduled"\n')
+    from tests.envelope_helpers import TINY_SCHEDULED          # the linear rule alone (switch_on = false)
+    p.write_text(TINY_CASE + TINY_SCHEDULED)
     d, _ = design_case(load_case(str(p)), verify=False)
     return json.loads(design_file.dumps(d)), p
 
@@ -276,7 +277,7 @@ def test_auto_grid_stops_when_the_finer_frozen_check_is_clean(tmp_path):
     from flutterquell.design.case import load_case
     from tests.envelope_helpers import TINY_CASE
     p = tmp_path / "tiny-auto.toml"
-    p.write_text(TINY_CASE + '\n[envelope]\nschedule = "scheduled"\n')
+    p.write_text(TINY_CASE + '\n[envelope]\nschedule = "scheduled"\nswitch_on = false\n')   # the frozen check's test
     setup = simulate.reduced_setup(load_case(str(p)))
     act = suppression.design_active(setup)
     sch = schedule.design(setup, act)

@@ -72,7 +72,8 @@ def _tiny(tmp_path, extra=""):
     from flutterquell.design.case import load_case
     from tests.envelope_helpers import TINY_CASE
     p = tmp_path / "tiny.toml"
-    p.write_text(TINY_CASE + '\n[envelope]\nschedule = "scheduled"\n' + extra)
+    # the linear rule alone (switch_on = false): these tests are of the flash budget, and fast
+    p.write_text(TINY_CASE + '\n[envelope]\nschedule = "scheduled"\nswitch_on = false\n' + extra)
     setup = simulate.reduced_setup(load_case(str(p)))
     return setup, suppression.design_active(setup)
 
