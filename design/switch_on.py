@@ -27,6 +27,7 @@ import time
 import numpy as np
 
 from . import response, suppression
+from .errors import DesignImpossibleError
 from .simulate import ReducedSetup
 
 PHASES = (0.0, 0.25)
@@ -101,7 +102,7 @@ class SwitchOn:
                 try:
                     (Ad, _, _, _), _ = nominal_point(self.setup, self.Ts, self.sensors, *k)
                     rho = spectral_radius(Ad)
-                except Exception:                  # no equilibrium: the trend decides
+                except DesignImpossibleError:      # no equilibrium: the trend decides
                     rho = None
                 runs.append({"setup": sp, "Ts": self.Ts, "t_on": t_on, "t_end": t_on, "linear_radius": rho})
             for k, o in zip(todo, self._engine("uncontrolled", runs)):
