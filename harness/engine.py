@@ -187,7 +187,7 @@ def _with_status(mode: str, o: dict, r) -> dict:
 
 
 def run_outcomes(mode: str, runs: list, firmware=None, sensors=None, engine: str = DEFAULT_ENGINE,
-                 shared: dict | None = None) -> list:
+                 shared: dict | None = None, laws: list | None = None) -> list:
     """:func:`run_outcome` for several runs of one ``mode`` at once: ``runs`` is a list of dicts
     with ``setup``, ``Ts``, ``t_on``, ``t_end`` and optionally ``path``, ``ideal``, ``dropout``,
     ``schedule`` (the scheduling inputs) and ``linear_radius`` (as :func:`run_outcome`).
@@ -197,24 +197,31 @@ def run_outcomes(mode: str, runs: list, firmware=None, sensors=None, engine: str
     another law period go to another batch); a run's numbers are those it has alone, to the last
     bit. The numpy engine runs them one after another. Returns [(outcome, result)] in order.
 
+    ``laws``: instead of ``firmware``, one Python law per run (``reset()`` / ``step(y)``, e.g.
+    :class:`design.control_law.ActiveLaw`; the candidates of a schedule node, :mod:`design.switch_on`).
+
     ``shared`` (compiled engine; a dict the caller keeps for calls on the same setups): the
     shunt modes' uncontrolled phase before t_on, which "passive" and "passive-rl" runs of the
     same setups, flight condition, t_on and period have in common, is run once and kept there
     (:func:`harness.plant.cloop.run_pre_phase`); the results are the same bits as without it.
     """
+    if laws is not None and (firmware is not None or len(laws) != len(runs)):
+        raise ValueError("run_outcomes: laws needs one law per run and no firmware")
     if mode not in MODES:
         raise ValueError(f"mode: must be one of {MODES}, got {mode!r}")
     if engine != "c" or not runs:
-        return [run_outcome(mode, r["setup"], r["Ts"], r["t_on"], r["t_end"], firmware=firmware, sensors=sensors,
+        return [run_outcome(mode, r["setup"], r["Ts"], r["t_on"], r["t_end"],
+                            firmware=firmware if laws is None else laws[i], sensors=sensors,
                             path=r.get("path"), ideal=r.get("ideal"), dropout=r.get("dropout"), engine=engine,
                             schedule=r.get("schedule"), linear_radius=r.get("linear_radius"))
-                for r in runs]
+                for i, r in enumerate(runs)]
     out: list = [None] * len(runs)
     groups: dict = {}
     for i, r in enumerate(runs):
         groups.setdefault(float(r["Ts"]), []).append(i)
     for Ts, idx in groups.items():
-        for i, res in zip(idx, _run_c_batch(mode, [runs[i] for i in idx], Ts, firmware, sensors, shared)):
+        for i, res in zip(idx, _run_c_batch(mode, [runs[i] for i in idx], Ts, firmware, sensors, shared,
+                                            None if laws is None else [laws[i] for i in idx])):
             if isinstance(res, Exception):
                 out[i] = (outcome(None, f"{type(res).__name__}: {res}"), None)
             else:
@@ -223,7 +230,7 @@ def run_outcomes(mode: str, runs: list, firmware=None, sensors=None, engine: str
     return out
 
 
-def _run_c_batch(mode, runs, Ts, firmware, sensors, shared=None):
+def _run_c_batch(mode, runs, Ts, firmware, sensors, shared=None, laws=None):
     from .plant.setup import DesignPlant
     fw, law = (firmware, None) if isinstance(firmware, fwbuild.Firmware) else (None, firmware)
     dps, scs = [], []
@@ -247,10 +254,9 @@ def _run_c_batch(mode, runs, Ts, firmware, sensors, shared=None):
     else:
         if mode == "uncontrolled" and fw is not None and not fwbuild.laws(fw.manifest)[0]:
             fw = None
-        laws = None
-        if fw is None and law is not None and len(runs) > 1:
+        if laws is None and fw is None and law is not None and len(runs) > 1:
             raise ValueError("run_outcomes: one Python law cannot serve several runs (its state); pass a Firmware")
-        if fw is None:
+        if laws is None and fw is None:
             laws = [law if law is not None else _Off(r["setup"].rom.n_patches) for r in runs]
         res = cloop.run_scenarios(dps, fw, scs, laws=laws)
     if mode == "uncontrolled":
