@@ -741,6 +741,8 @@ def design(setup: ReducedSetup, act, say=None, basis: Basis | None = None) -> Sc
         sch = Schedule(lams, temps, bx.distribution, pts, most_robust(ts, pts, act.Ts))
         sch.verification = verify(ts, act, sch, plants=plants)
         if so is not None:
+            sch = _guard_switch_on(ts, act, sch, plants, done, (r0, u_max, tset, noise, basis), say)
+        if so is not None:
             sch.verification["switch_on"] = verify_switch_on(ts, sch, so, r0)
         grow = grown(n, pts, flash)
         v = sch.verification
@@ -762,6 +764,53 @@ def design(setup: ReducedSetup, act, say=None, basis: Basis | None = None) -> Sc
                         f"(+ {footprint.CODE_ALLOWANCE_BYTES} B of code), more than the [target] flash of {flash} B")
             return sch
         n = grow
+
+
+def _frozen_failures(v: dict) -> set:
+    """The frozen check's failing points: unstable within authority, or where the panel is calm."""
+    return {tuple(x) for k in ("unstable_within_authority", "unstable_where_uncontrolled_stable") for x in v[k]}
+
+
+def _guard_switch_on(ts: ReducedSetup, act, sch: Schedule, plants: dict, done: dict, args: tuple, say=None) -> Schedule:
+    """The switch-on choice may not cost the frozen check: where a frozen point fails (unstable
+    within authority, or where the panel is calm) that passes with the linear rule's laws at the
+    nodes the criterion changed, the changed corners of its cell get the linear rule's law back
+    (their ``switch_on`` record says so: ``changed`` false, ``reverted`` with the point), until no
+    such point is left. ``args``: (r0, u_max, tolerance set, observer noise, basis)."""
+    r0, u_max, tset, noise, basis = args
+    nl, nt = len(sch.lambdas), len(sch.temps)
+    while True:
+        changed = [k for k, p in enumerate(sch.points) if p.switch_on and p.switch_on.get("changed")]
+        if not changed:
+            return sch
+        linear = {k: design_point(ts, sch.points[k].lam, sch.points[k].T, r0, u_max, tset, noise, basis, None)
+                  for k in changed}
+        lin_pts = [linear.get(k, p) for k, p in enumerate(sch.points)]
+        lin = Schedule(sch.lambdas, sch.temps, sch.distribution, lin_pts, most_robust(ts, lin_pts, act.Ts))
+        cost = _frozen_failures(sch.verification) - _frozen_failures(verify(ts, act, lin, plants=plants))
+        if not cost:
+            return sch
+        revert = {}
+        for lam, T in sorted(cost):
+            i, _, _ = cell(lam, sch.lambdas[0], sch.lambdas[-1], nl)
+            j, _, _ = cell(T, sch.temps[0], sch.temps[-1], nt)
+            for k in (a * nt + b for a in (i, i + 1) for b in (j, j + 1)):
+                if k in linear:
+                    revert.setdefault(k, [float(lam), float(T)])
+        if not revert:                       # cannot happen (an unchanged cell blends the same laws)
+            return sch
+        pts = list(sch.points)
+        for k, at in revert.items():
+            rec = {**sch.points[k].switch_on, "changed": False, "reverted": {
+                "frozen_point": at, "why": "the switch-on law's blend fails the frozen check there, the "
+                                          "linear rule's passes"}}
+            pts[k] = dataclasses.replace(linear[k], switch_on=rec)
+            done[(float(pts[k].lam), float(pts[k].T))] = pts[k]
+            if say:
+                say(f"schedule: switch-on law at lambda = {pts[k].lam:.4g}, T = {pts[k].T:.4g} K reverted to the "
+                    f"linear rule's: its blend fails the frozen check at ({at[0]:.4g}, {at[1]:.4g} K)")
+        sch = Schedule(sch.lambdas, sch.temps, sch.distribution, pts, most_robust(ts, pts, act.Ts))
+        sch.verification = verify(ts, act, sch, plants=plants)
 
 
 def verify_switch_on(setup: ReducedSetup, sch: Schedule, so, r0: float) -> dict:

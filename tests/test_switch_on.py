@@ -114,3 +114,42 @@ def test_a_failing_midpoint_within_authority_refines_the_auto_grid(tiny):
     passed = {**v, "failing_within_authority": []}
     stop = schedule.refinement("auto", (2, 2), (3, 3), {**clean, "switch_on": passed}, {"fits": True})
     assert stop["stopped"] == "clean" and "switch-on check at the 1 cell midpoint(s)" in stop["text"]
+
+
+def test_a_switch_on_law_whose_blend_fails_the_frozen_check_is_reverted(monkeypatch):
+    """The guard (schedule._guard_switch_on): on a 3 x 2 grid where the criterion changed the laws
+    of nodes 0 and 4, a frozen point of the cell of node 4 fails only while node 4 holds its
+    switch-on law; node 4 (and only it: node 0's cell passes either way) gets the linear rule's law
+    back, its record says why, and the cache of designed laws holds the reverted law."""
+    from dataclasses import dataclass, field
+
+    @dataclass
+    class Law:
+        lam: float
+        T: float
+        kind: str
+        switch_on: dict | None = field(default=None)
+
+    lams, temps = np.array([100.0, 200.0, 300.0]), np.array([0.0, 10.0])
+    pts = [Law(a, b, "so" if k in (0, 4) else "lin", {"changed": True} if k in (0, 4) else None)
+           for k, (a, b) in enumerate((a, b) for a in lams for b in temps)]
+    bad = (250.0, 5.0)                       # in the cell of nodes 2..5
+
+    def verify(ts, act, sch, plants=None):
+        fails = [list(bad)] if sch.points[4].kind == "so" else []
+        return {"unstable_within_authority": fails, "unstable_where_uncontrolled_stable": []}
+
+    monkeypatch.setattr(schedule, "verify", verify)
+    monkeypatch.setattr(schedule, "most_robust", lambda ts, pts, Ts: 0)
+    monkeypatch.setattr(schedule, "design_point", lambda ts, lam, T, *a: Law(lam, T, "lin"))
+    sch = schedule.Schedule(lams, temps, "uniform", pts, 0)
+    sch.verification = verify(None, None, sch)
+    done: dict = {}
+    act = type("Act", (), {"Ts": 1e-4})()
+    out = schedule._guard_switch_on(None, act, sch, {}, done, (1.0, 1.0, None, None, None))
+    assert [p.kind for p in out.points] == ["so", "lin", "lin", "lin", "lin", "lin"]
+    rec = out.points[4].switch_on
+    assert rec["changed"] is False and rec["reverted"]["frozen_point"] == list(bad)
+    assert out.points[0].switch_on == {"changed": True}
+    assert done == {(300.0, 0.0): out.points[4]}
+    assert not out.verification["unstable_within_authority"]
