@@ -3,7 +3,7 @@
  * when several generated modules share an include path).
  *
  * case:              paper-dual
- * design.json:       sha256 c4da97eca6f6b4e8803365ad59519d13b6818571d0f2511cf8d1ca116164b6d5
+ * design.json:       sha256 fd45f3ef37709ef2686cb0bb0d9f342774dbe6f77d3d2afc8e095a0b4ae7ba2a
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q_q)

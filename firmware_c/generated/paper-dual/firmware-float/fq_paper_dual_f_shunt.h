@@ -2,7 +2,7 @@
  * fq_paper_dual_f_shunt.h - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-dual
- * design.json:       sha256 c4da97eca6f6b4e8803365ad59519d13b6818571d0f2511cf8d1ca116164b6d5
+ * design.json:       sha256 fd45f3ef37709ef2686cb0bb0d9f342774dbe6f77d3d2afc8e095a0b4ae7ba2a
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_dual_f_real)
@@ -24,6 +24,18 @@
  *   bit j   FQ_PAPER_DUAL_F_SHUNT_FAULT_CHANNEL(j): shunt j invalid for FQ_PAPER_DUAL_F_FAULT_AFTER consecutive samples
  *   0x1000u FQ_PAPER_DUAL_F_SHUNT_FAULT_NONFINITE   0x2000u FQ_PAPER_DUAL_F_SHUNT_FAULT_STATE_SAT (fixed point)
  *   0x4000u FQ_PAPER_DUAL_F_SHUNT_STATUS_LIMIT: a current at its limit (status, not in the fault mask)
+ *   0x8000u FQ_PAPER_DUAL_F_SHUNT_STATUS_OFF: the R-L law is scheduled off (status, not in the fault mask)
+ *
+ * Scheduled connection (design.json passive.schedule): fq_paper_dual_f_shunt_set_schedule gives the
+ * controller's scheduling inputs (dynamic pressure lambda, temperature amplitude K, validity
+ * flags); the next step decides. On a 25 x 9 grid of the envelope box (lambda
+ * 200..800, T 0..29.9355 K) the R-L law is connected in the cells where the design shows it
+ * harmless and useful. It connects when the four points (lambda +- h_lambda, T +- h_T) (clamped to
+ * the box) all lie in such cells, and disconnects when none does (hysteresis); outside the box
+ * or with an invalid input it is off. Disconnected, every shunt runs the off law
+ * I/V = -(C_s/Ts) (2 - z^-1) / (1 - z^-1), which drains the charge the strain brings each sample
+ * (the short-circuited, uncontrolled patch at structural frequencies); a change restarts
+ * every recursion (the first current is b0 v, limited: no step beyond the limit).
  *
  * All state is in fq_paper_dual_f_shunt_state (no dynamic memory, no mutable globals, no recursion).
  */
@@ -43,13 +55,14 @@ extern "C" {
 #define FQ_PAPER_DUAL_F_SHUNT_SAMPLE_PERIOD_S (4.99999987e-05f)
 
 /* Index of each shunt in the v / i arrays. */
-#define FQ_PAPER_DUAL_F_SHUNT_P11 (0u) /* patch p11: R = 639.087504 ohm, L = 6.61637595 H, f_e = 133.352765 Hz, limit 0.0447993 A */
-#define FQ_PAPER_DUAL_F_SHUNT_P21 (1u) /* patch p21: R = 583.605225 ohm, L = 21.3474618 H, f_e = 74.4036556 Hz, limit 0.025008 A */
+#define FQ_PAPER_DUAL_F_SHUNT_P11 (0u) /* patch p11: R = 848.294269 ohm, L = 6.19269425 H, f_e = 137.839056 Hz, limit 0.0460408 A */
+#define FQ_PAPER_DUAL_F_SHUNT_P21 (1u) /* patch p21: R = 301.851861 ohm, L = 9.79780546 H, f_e = 109.82545 Hz, limit 0.0369399 A */
 
 #define FQ_PAPER_DUAL_F_SHUNT_FAULT_CHANNEL(j) ((uint_least16_t)(1u << (j)))
 #define FQ_PAPER_DUAL_F_SHUNT_FAULT_NONFINITE (0x1000u)
 #define FQ_PAPER_DUAL_F_SHUNT_FAULT_STATE_SAT (0x2000u)
 #define FQ_PAPER_DUAL_F_SHUNT_STATUS_LIMIT (0x4000u)
+#define FQ_PAPER_DUAL_F_SHUNT_STATUS_OFF (0x8000u)
 #define FQ_PAPER_DUAL_F_SHUNT_FAULT_MASK (0x3FFFu)
 
 typedef struct {
@@ -70,6 +83,11 @@ typedef struct {
     uint_least16_t fault;    /* fault word of the last step */
     uint_least16_t latched;  /* OR of the fault bits since reset */
     uint32_t n_invalid;      /* invalid voltages since reset */
+    fq_paper_dual_f_real sched_in[2];     /* scheduling inputs: lambda, temperature (K) */
+    uint_least16_t sched_valid;   /* bit 0: lambda valid, bit 1: temperature valid */
+    uint_least16_t sched_pending; /* new scheduling inputs for the next step */
+    uint_least16_t connected;     /* 1: the R-L law runs; 0: the off law (SHUNT_STATUS_OFF) */
+    uint32_t n_switch;       /* connection changes since init (saturates) */
 } fq_paper_dual_f_shunt_state;
 
 /* Start-up: zero recursions, faults cleared. Call once before the first step. */
@@ -77,6 +95,11 @@ void fq_paper_dual_f_shunt_init(fq_paper_dual_f_shunt_state *s);
 
 /* Restart at run time (same effect as init). */
 void fq_paper_dual_f_shunt_reset(fq_paper_dual_f_shunt_state *s);
+
+/* The scheduling inputs (lambda, temperature K, each with a validity flag), as the controller's;
+   the next step connects or disconnects the R-L law (see the header). */
+void fq_paper_dual_f_shunt_set_schedule(fq_paper_dual_f_shunt_state *s, fq_paper_dual_f_real lambda, unsigned int lambda_valid,
+                                     fq_paper_dual_f_real temperature_K, unsigned int temperature_valid);
 
 /* One sample: patch voltages in, current commands out (all pointers valid and distinct). */
 void fq_paper_dual_f_shunt_step(fq_paper_dual_f_shunt_state *s, const fq_paper_dual_f_shunt_inputs *in,

@@ -2,7 +2,7 @@
  * test_runner.c - replays test_vectors.h through the generated modules (host test).
  *
  * case:              paper-dual
- * design.json:       sha256 c4da97eca6f6b4e8803365ad59519d13b6818571d0f2511cf8d1ca116164b6d5
+ * design.json:       sha256 fd45f3ef37709ef2686cb0bb0d9f342774dbe6f77d3d2afc8e095a0b4ae7ba2a
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_dual_f_real)
@@ -155,6 +155,15 @@ static void run_shunt(tally *t, fq_paper_dual_f_shunt_state *s, uint32_t steps)
 
     for (k = 0u; k < steps; k++) {
         int sat = 0;
+        if (k == 0u) {
+            fq_paper_dual_f_shunt_set_schedule(s, 2.12500000e+02f, 1u, 1.87096930e+00f, 1u);
+        }
+        if (k == 120u) {
+            fq_paper_dual_f_shunt_set_schedule(s, 0.00000000e+00f, 0u, 0.00000000e+00f, 0u);
+        }
+        if (k == 200u) {
+            fq_paper_dual_f_shunt_set_schedule(s, 2.12500000e+02f, 1u, 1.87096930e+00f, 1u);
+        }
         for (j = 0u; j < FQ_PAPER_DUAL_F_SHUNT_N; j++) {
             in.v[j] = tv_v[k][j];
         }

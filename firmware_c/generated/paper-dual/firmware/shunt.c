@@ -2,7 +2,7 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-dual
- * design.json:       sha256 c4da97eca6f6b4e8803365ad59519d13b6818571d0f2511cf8d1ca116164b6d5
+ * design.json:       sha256 fd45f3ef37709ef2686cb0bb0d9f342774dbe6f77d3d2afc8e095a0b4ae7ba2a
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_dual_d_real)
@@ -22,15 +22,15 @@
  * g = -1 / (R + L c), b0 = 1.5 g, b1 = g, b2 = -0.5 g, a1 = (R - L c) / (R + L c), a2 = 0.
  */
 FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_shunt_sos[FQ_PAPER_DUAL_D_SHUNT_N][5] = {
-    /* patch p11: R = 639.087504 ohm, L = 6.61637595 H, f_e = 133.352765 Hz, limit 0.0447993 A */
-    { -5.6549269467651130e-06, -3.7699512978434087e-06, 1.8849756489217043e-06, -9.9518134247229129e-01, 0.0000000000000000e+00 },
-    /* patch p21: R = 583.605225 ohm, L = 21.3474618 H, f_e = 74.4036556 Hz, limit 0.025008 A */
-    { -1.7555292155956043e-06, -1.1703528103970695e-06, 5.8517640519853477e-07, -9.9863395196927740e-01, 0.0000000000000000e+00 }
+    /* patch p11: R = 848.294269 ohm, L = 6.19269425 H, f_e = 137.839056 Hz, limit 0.0460408 A */
+    { -6.0357957757123313e-06, -4.0238638504748870e-06, 2.0119319252374439e-06, -9.9317315871228451e-01, 0.0000000000000000e+00 },
+    /* patch p21: R = 301.851861 ohm, L = 9.79780546 H, f_e = 109.82545 Hz, limit 0.0369399 A */
+    { -3.8248212413289203e-06, -2.5498808275526136e-06, 1.2749404137763068e-06, -9.9846062745477293e-01, 0.0000000000000000e+00 }
 };
 
 /* i_max: current limit of each shunt, amperes (design.json shunts[j].current_limit_A). */
 FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_shunt_i_max[FQ_PAPER_DUAL_D_SHUNT_N] = {
-    4.4799288843736573e-02, 2.5007961545846301e-02
+    4.6040787883278110e-02, 3.6939918852764042e-02
 };
 
 /* v_range: a voltage is valid when finite and within +-v_range (design.json shunts[j].range,
@@ -39,8 +39,113 @@ FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_s
     2.5000000000000000e+03, 2.5000000000000000e+03
 };
 
+/* sos_off: the off law per shunt, I/V = -g (2 - z^-1) / (1 - z^-1), g = Cs_farad / T:
+   b0 = -2 g, b1 = g, b2 = 0, a1 = -1, a2 = 0 (design/shunt_schedule.py off_coefficients). */
+FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_shunt_sos_off[FQ_PAPER_DUAL_D_SHUNT_N][5] = {
+    { -8.6114450305074530e-03, 4.3057225152537265e-03, 0.0000000000000000e+00, -1.0000000000000000e+00, 0.0000000000000000e+00 },
+    { -8.5736442942116881e-03, 4.2868221471058440e-03, 0.0000000000000000e+00, -1.0000000000000000e+00, 0.0000000000000000e+00 }
+};
+
+/* the connected region (design.json passive.schedule): lambda and temperature nodes, cell flags
+   [temperature cell][lambda cell], hysteresis half-widths */
+#define FQ_PAPER_DUAL_D_SHUNT_SCHED_NL (25u)
+#define FQ_PAPER_DUAL_D_SHUNT_SCHED_NT (9u)
+FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_shunt_sched_lam[FQ_PAPER_DUAL_D_SHUNT_SCHED_NL] = {
+    2.0000000000000000e+02, 2.2500000000000000e+02, 2.5000000000000000e+02, 2.7500000000000000e+02, 3.0000000000000000e+02, 3.2500000000000000e+02,
+    3.5000000000000000e+02, 3.7500000000000000e+02, 4.0000000000000000e+02, 4.2500000000000000e+02, 4.5000000000000000e+02, 4.7500000000000000e+02,
+    5.0000000000000000e+02, 5.2500000000000000e+02, 5.5000000000000000e+02, 5.7500000000000000e+02, 6.0000000000000000e+02, 6.2500000000000000e+02,
+    6.5000000000000000e+02, 6.7500000000000000e+02, 7.0000000000000000e+02, 7.2500000000000000e+02, 7.5000000000000000e+02, 7.7500000000000000e+02,
+    8.0000000000000000e+02
+};
+FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_shunt_sched_t[FQ_PAPER_DUAL_D_SHUNT_SCHED_NT] = {
+    0.0000000000000000e+00, 3.7419386616478345e+00, 7.4838773232956690e+00, 1.1225815984943504e+01, 1.4967754646591338e+01, 1.8709693308239174e+01,
+    2.2451631969887007e+01, 2.6193570631534840e+01, 2.9935509293182676e+01
+};
+FQ_PAPER_DUAL_D_DATA_SECTION static const uint_least16_t fq_paper_dual_d_shunt_sched_on[FQ_PAPER_DUAL_D_SHUNT_SCHED_NT - 1u][FQ_PAPER_DUAL_D_SHUNT_SCHED_NL - 1u] = {
+    { 1u, 0u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 0u, 0u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 0u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u }
+};
+FQ_PAPER_DUAL_D_DATA_SECTION static const fq_paper_dual_d_real fq_paper_dual_d_shunt_sched_h[2] = { 2.5000000000000000e+00, 3.7419386616478345e-01 };
+
+/* x clamped to [lo, hi] */
+static fq_paper_dual_d_real fq_paper_dual_d_shunt_clamp(fq_paper_dual_d_real x, fq_paper_dual_d_real lo, fq_paper_dual_d_real hi)
+{
+    fq_paper_dual_d_real y = x;
+    if (y < lo) {
+        y = lo;
+    }
+    if (y > hi) {
+        y = hi;
+    }
+    return y;
+}
+
+/* the cell flag at (lam, tk), both within the box: the largest node at or below, the last cell at the top */
+static unsigned int fq_paper_dual_d_shunt_cell(fq_paper_dual_d_real lam, fq_paper_dual_d_real tk)
+{
+    uint32_t i = 0u;
+    uint32_t j = 0u;
+    while (((i + 2u) < FQ_PAPER_DUAL_D_SHUNT_SCHED_NL) && (lam >= fq_paper_dual_d_shunt_sched_lam[i + 1u])) {
+        i++;
+    }
+    while (((j + 2u) < FQ_PAPER_DUAL_D_SHUNT_SCHED_NT) && (tk >= fq_paper_dual_d_shunt_sched_t[j + 1u])) {
+        j++;
+    }
+    return (unsigned int)fq_paper_dual_d_shunt_sched_on[j][i];
+}
+
+/* the connection after the stored scheduling inputs, from `connected` (hysteresis) */
+static uint_least16_t fq_paper_dual_d_shunt_decide(const fq_paper_dual_d_shunt_state *s, unsigned int connected)
+{
+    const fq_paper_dual_d_real *ln = fq_paper_dual_d_shunt_sched_lam;
+    const fq_paper_dual_d_real *tn = fq_paper_dual_d_shunt_sched_t;
+    const fq_paper_dual_d_real lam = s->sched_in[0];
+    const fq_paper_dual_d_real tk = s->sched_in[1];
+    const fq_paper_dual_d_real lo_l = ln[0];
+    const fq_paper_dual_d_real hi_l = ln[FQ_PAPER_DUAL_D_SHUNT_SCHED_NL - 1u];
+    const fq_paper_dual_d_real lo_t = tn[0];
+    const fq_paper_dual_d_real hi_t = tn[FQ_PAPER_DUAL_D_SHUNT_SCHED_NT - 1u];
+    unsigned int n = 0u;
+    if ((s->sched_valid != 3u) || (fq_isfinite_d(lam) == 0u) || (fq_isfinite_d(tk) == 0u)) {
+        return 0u;
+    }
+    if ((lam >= lo_l) && (lam <= hi_l) && (tk >= lo_t) && (tk <= hi_t)) {
+        const fq_paper_dual_d_real l0 = fq_paper_dual_d_shunt_clamp(lam - fq_paper_dual_d_shunt_sched_h[0], lo_l, hi_l);
+        const fq_paper_dual_d_real l1 = fq_paper_dual_d_shunt_clamp(lam + fq_paper_dual_d_shunt_sched_h[0], lo_l, hi_l);
+        const fq_paper_dual_d_real t0 = fq_paper_dual_d_shunt_clamp(tk - fq_paper_dual_d_shunt_sched_h[1], lo_t, hi_t);
+        const fq_paper_dual_d_real t1 = fq_paper_dual_d_shunt_clamp(tk + fq_paper_dual_d_shunt_sched_h[1], lo_t, hi_t);
+        n = fq_paper_dual_d_shunt_cell(l0, t0) + fq_paper_dual_d_shunt_cell(l0, t1)
+            + fq_paper_dual_d_shunt_cell(l1, t0) + fq_paper_dual_d_shunt_cell(l1, t1);
+    }
+    return (uint_least16_t)((connected != 0u) ? (n > 0u) : (n == 4u));
+}
+
+FQ_PAPER_DUAL_D_RAMFUNC void fq_paper_dual_d_shunt_set_schedule(fq_paper_dual_d_shunt_state *s, fq_paper_dual_d_real lambda, unsigned int lambda_valid,
+                                     fq_paper_dual_d_real temperature_K, unsigned int temperature_valid)
+{
+    unsigned int valid = 0u;
+    s->sched_in[0] = lambda;
+    s->sched_in[1] = temperature_K;
+    if (lambda_valid != 0u) {
+        valid |= 1u;
+    }
+    if (temperature_valid != 0u) {
+        valid |= 2u;
+    }
+    s->sched_valid = (uint_least16_t)valid;
+    s->sched_pending = 1u;
+}
+
 FQ_PAPER_DUAL_D_CODE_SECTION void fq_paper_dual_d_shunt_init(fq_paper_dual_d_shunt_state *s)
 {
+    fq_paper_dual_d_shunt_set_schedule(s, 0.0000000000000000e+00, 0u, 0.0000000000000000e+00, 0u);   /* no operating point yet */
+    s->n_switch = 0u;
     fq_paper_dual_d_shunt_reset(s);
 }
 
@@ -55,6 +160,8 @@ FQ_PAPER_DUAL_D_CODE_SECTION void fq_paper_dual_d_shunt_reset(fq_paper_dual_d_sh
     s->fault = 0u;
     s->latched = 0u;
     s->n_invalid = 0u;
+    s->connected = fq_paper_dual_d_shunt_decide(s, 0u);   /* the stored inputs, decided afresh */
+    s->sched_pending = 0u;
 }
 
 FQ_PAPER_DUAL_D_RAMFUNC void fq_paper_dual_d_shunt_step(fq_paper_dual_d_shunt_state *s, const fq_paper_dual_d_shunt_inputs *in,
@@ -64,8 +171,27 @@ FQ_PAPER_DUAL_D_RAMFUNC void fq_paper_dual_d_shunt_step(fq_paper_dual_d_shunt_st
     unsigned int invalid = 0u;
     uint32_t j;
 
+    if (s->sched_pending != 0u) {
+        const uint_least16_t c = fq_paper_dual_d_shunt_decide(s, (unsigned int)s->connected);
+        s->sched_pending = 0u;
+        if (c != s->connected) {
+            /* connection change: every recursion restarts (bumpless: the first current is b0 v, limited) */
+            for (j = 0u; j < FQ_PAPER_DUAL_D_SHUNT_N; j++) {
+                s->z1[j] = 0.0000000000000000e+00;
+                s->z2[j] = 0.0000000000000000e+00;
+            }
+            s->connected = c;
+            if (s->n_switch < UINT32_MAX) {
+                s->n_switch++;
+            }
+        }
+    }
+    if (s->connected == 0u) {
+        w |= FQ_PAPER_DUAL_D_SHUNT_STATUS_OFF;   /* scheduled off: status only */
+    }
+
     for (j = 0u; j < FQ_PAPER_DUAL_D_SHUNT_N; j++) {
-        const fq_paper_dual_d_real *c = fq_paper_dual_d_shunt_sos[j];
+        const fq_paper_dual_d_real *c = (s->connected != 0u) ? fq_paper_dual_d_shunt_sos[j] : fq_paper_dual_d_shunt_sos_off[j];
         const fq_paper_dual_d_real x = in->v[j];
         fq_paper_dual_d_real i = 0.0000000000000000e+00;
         if (fq_inrange_d(x, fq_paper_dual_d_shunt_v_range[j]) == 0u) {

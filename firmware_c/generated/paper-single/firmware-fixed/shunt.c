@@ -3,7 +3,7 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-single
- * design.json:       sha256 faa5728dc384cca3199fdeffee4c056fa544a3a69938f02fda0cdf38da86a166
+ * design.json:       sha256 fa2bdee9ff5864a08f47d77ecb0274f6dbb90edc07bd3305c72e47f1f789b78b
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_single_q_q)
@@ -45,8 +45,116 @@ FQ_PAPER_SINGLE_Q_DATA_SECTION static const int64_t fq_paper_single_q_shunt_v_ra
     INT64_C(655360000)
 };
 
+/* shunt_q_off, shunt_shift_off: the off law per shunt, I/V = -g (2 - z^-1) / (1 - z^-1),
+   g = Cs_farad / T (design/shunt_schedule.py off_coefficients), in the rows of shunt_q (its z1
+   in its own format, manifest fixed_point.frac_bits.shunt.z1_off; z2 = 0). */
+FQ_PAPER_SINGLE_Q_DATA_SECTION static const int32_t fq_paper_single_q_shunt_q_off[FQ_PAPER_SINGLE_Q_SHUNT_N][7] = {
+    { -621121439, 536870912, 621121439, 1048576, 131072, 0, 0 }
+};
+FQ_PAPER_SINGLE_Q_DATA_SECTION static const uint_least8_t fq_paper_single_q_shunt_shift_off[FQ_PAPER_SINGLE_Q_SHUNT_N][3] = {
+    { 19u, 30u, 0u }
+};
+
+/* the connected region (design.json passive.schedule) as codes of the scheduling inputs'
+   formats (manifest shunt_schedule.input_frac_bits): nodes, cell flags [temperature cell][lambda
+   cell], hysteresis half-widths */
+#define FQ_PAPER_SINGLE_Q_SHUNT_SCHED_NL (25u)
+#define FQ_PAPER_SINGLE_Q_SHUNT_SCHED_NT (9u)
+FQ_PAPER_SINGLE_Q_DATA_SECTION static const int32_t fq_paper_single_q_shunt_sched_lam[FQ_PAPER_SINGLE_Q_SHUNT_SCHED_NL] = {
+    152043520, 171048960, 190054400, 209059840, 228065280, 247070720, 266076160, 285081600,
+    304087040, 323092480, 342097920, 361103360, 380108800, 399114240, 418119680, 437125120,
+    456130560, 475136000, 494141440, 513146880, 532152320, 551157760, 570163200, 589168640,
+    608174080
+};
+FQ_PAPER_SINGLE_Q_DATA_SECTION static const int32_t fq_paper_single_q_shunt_sched_t[FQ_PAPER_SINGLE_Q_SHUNT_SCHED_NT] = {
+    0, 120794878, 241589756, 362384634, 483179512, 603974390, 724769268, 845564146,
+    966359024
+};
+FQ_PAPER_SINGLE_Q_DATA_SECTION static const uint_least16_t fq_paper_single_q_shunt_sched_on[FQ_PAPER_SINGLE_Q_SHUNT_SCHED_NT - 1u][FQ_PAPER_SINGLE_Q_SHUNT_SCHED_NL - 1u] = {
+    { 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 1u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 0u, 0u, 1u, 0u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 1u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u }
+};
+FQ_PAPER_SINGLE_Q_DATA_SECTION static const int32_t fq_paper_single_q_shunt_sched_h[2] = { 1900544, 12079488 };
+
+/* x clamped to [lo, hi] (64-bit: x +- h cannot overflow) */
+static int64_t fq_paper_single_q_shunt_clamp(int64_t x, int64_t lo, int64_t hi)
+{
+    int64_t y = x;
+    if (y < lo) {
+        y = lo;
+    }
+    if (y > hi) {
+        y = hi;
+    }
+    return y;
+}
+
+/* the cell flag at (lam, tk), both within the box: the largest node at or below, the last cell at the top */
+static unsigned int fq_paper_single_q_shunt_cell(int64_t lam, int64_t tk)
+{
+    uint32_t i = 0u;
+    uint32_t j = 0u;
+    while (((i + 2u) < FQ_PAPER_SINGLE_Q_SHUNT_SCHED_NL) && (lam >= (int64_t)fq_paper_single_q_shunt_sched_lam[i + 1u])) {
+        i++;
+    }
+    while (((j + 2u) < FQ_PAPER_SINGLE_Q_SHUNT_SCHED_NT) && (tk >= (int64_t)fq_paper_single_q_shunt_sched_t[j + 1u])) {
+        j++;
+    }
+    return (unsigned int)fq_paper_single_q_shunt_sched_on[j][i];
+}
+
+/* the connection after the stored scheduling inputs, from `connected` (hysteresis) */
+static uint_least16_t fq_paper_single_q_shunt_decide(const fq_paper_single_q_shunt_state *s, unsigned int connected)
+{
+    const int64_t lam = (int64_t)s->sched_in[0];
+    const int64_t tk = (int64_t)s->sched_in[1];
+    const int64_t lo_l = (int64_t)fq_paper_single_q_shunt_sched_lam[0];
+    const int64_t hi_l = (int64_t)fq_paper_single_q_shunt_sched_lam[FQ_PAPER_SINGLE_Q_SHUNT_SCHED_NL - 1u];
+    const int64_t lo_t = (int64_t)fq_paper_single_q_shunt_sched_t[0];
+    const int64_t hi_t = (int64_t)fq_paper_single_q_shunt_sched_t[FQ_PAPER_SINGLE_Q_SHUNT_SCHED_NT - 1u];
+    const int64_t hl = (int64_t)fq_paper_single_q_shunt_sched_h[0];
+    const int64_t ht = (int64_t)fq_paper_single_q_shunt_sched_h[1];
+    unsigned int n = 0u;
+    if (s->sched_valid != 3u) {
+        return 0u;
+    }
+    if ((lam >= lo_l) && (lam <= hi_l) && (tk >= lo_t) && (tk <= hi_t)) {
+        const int64_t l0 = fq_paper_single_q_shunt_clamp(lam - hl, lo_l, hi_l);
+        const int64_t l1 = fq_paper_single_q_shunt_clamp(lam + hl, lo_l, hi_l);
+        const int64_t t0 = fq_paper_single_q_shunt_clamp(tk - ht, lo_t, hi_t);
+        const int64_t t1 = fq_paper_single_q_shunt_clamp(tk + ht, lo_t, hi_t);
+        n = fq_paper_single_q_shunt_cell(l0, t0) + fq_paper_single_q_shunt_cell(l0, t1)
+            + fq_paper_single_q_shunt_cell(l1, t0) + fq_paper_single_q_shunt_cell(l1, t1);
+    }
+    return (uint_least16_t)((connected != 0u) ? (n > 0u) : (n == 4u));
+}
+
+FQ_PAPER_SINGLE_Q_RAMFUNC void fq_paper_single_q_shunt_set_schedule(fq_paper_single_q_shunt_state *s, fq_paper_single_q_q lambda, unsigned int lambda_valid,
+                                     fq_paper_single_q_q temperature_K, unsigned int temperature_valid)
+{
+    unsigned int valid = 0u;
+    s->sched_in[0] = lambda;
+    s->sched_in[1] = temperature_K;
+    if (lambda_valid != 0u) {
+        valid |= 1u;
+    }
+    if (temperature_valid != 0u) {
+        valid |= 2u;
+    }
+    s->sched_valid = (uint_least16_t)valid;
+    s->sched_pending = 1u;
+}
+
 FQ_PAPER_SINGLE_Q_CODE_SECTION void fq_paper_single_q_shunt_init(fq_paper_single_q_shunt_state *s)
 {
+    fq_paper_single_q_shunt_set_schedule(s, 0, 0u, 0, 0u);   /* no operating point yet */
+    s->n_switch = 0u;
     fq_paper_single_q_shunt_reset(s);
 }
 
@@ -61,6 +169,8 @@ FQ_PAPER_SINGLE_Q_CODE_SECTION void fq_paper_single_q_shunt_reset(fq_paper_singl
     s->fault = 0u;
     s->latched = 0u;
     s->n_invalid = 0u;
+    s->connected = fq_paper_single_q_shunt_decide(s, 0u);   /* the stored inputs, decided afresh */
+    s->sched_pending = 0u;
 }
 
 FQ_PAPER_SINGLE_Q_RAMFUNC void fq_paper_single_q_shunt_step(fq_paper_single_q_shunt_state *s, const fq_paper_single_q_shunt_inputs *in,
@@ -69,6 +179,25 @@ FQ_PAPER_SINGLE_Q_RAMFUNC void fq_paper_single_q_shunt_step(fq_paper_single_q_sh
     unsigned int w = 0u;
     unsigned int invalid = 0u;
     uint32_t j;
+
+    if (s->sched_pending != 0u) {
+        const uint_least16_t c = fq_paper_single_q_shunt_decide(s, (unsigned int)s->connected);
+        s->sched_pending = 0u;
+        if (c != s->connected) {
+            /* connection change: every recursion restarts (bumpless: the first current is b0 v, limited) */
+            for (j = 0u; j < FQ_PAPER_SINGLE_Q_SHUNT_N; j++) {
+                s->z1[j] = 0;
+                s->z2[j] = 0;
+            }
+            s->connected = c;
+            if (s->n_switch < UINT32_MAX) {
+                s->n_switch++;
+            }
+        }
+    }
+    if (s->connected == 0u) {
+        w |= FQ_PAPER_SINGLE_Q_SHUNT_STATUS_OFF;   /* scheduled off: status only */
+    }
 
     for (j = 0u; j < FQ_PAPER_SINGLE_Q_SHUNT_N; j++) {
         const int64_t x = (int64_t)in->v[j];
@@ -86,8 +215,8 @@ FQ_PAPER_SINGLE_Q_RAMFUNC void fq_paper_single_q_shunt_step(fq_paper_single_q_sh
             s->z1[j] = 0;
             s->z2[j] = 0;
         } else {
-            const int32_t *c = fq_paper_single_q_shunt_q[j];
-            const uint_least8_t *sh = fq_paper_single_q_shunt_shift[j];
+            const int32_t *c = (s->connected != 0u) ? fq_paper_single_q_shunt_q[j] : fq_paper_single_q_shunt_q_off[j];
+            const uint_least8_t *sh = (s->connected != 0u) ? fq_paper_single_q_shunt_shift[j] : fq_paper_single_q_shunt_shift_off[j];
             unsigned int at_limit = 0u;
             unsigned int clip = 0u;
             s->run[j] = 0u;

@@ -2,7 +2,7 @@
  * test_runner.c - replays test_vectors.h through the generated fixed-point modules (host and PIL).
  *
  * case:              paper-single
- * design.json:       sha256 faa5728dc384cca3199fdeffee4c056fa544a3a69938f02fda0cdf38da86a166
+ * design.json:       sha256 fa2bdee9ff5864a08f47d77ecb0274f6dbb90edc07bd3305c72e47f1f789b78b
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_single_q_q)
@@ -166,6 +166,15 @@ static void run_shunt(tally *t, fq_paper_single_q_shunt_state *s, uint32_t steps
 
     for (k = 0u; k < steps; k++) {
         int sat = 0;
+        if (k == 0u) {
+            fq_paper_single_q_shunt_set_schedule(s, 161546240, 1u, 60397439, 1u);
+        }
+        if (k == 120u) {
+            fq_paper_single_q_shunt_set_schedule(s, 0, 0u, 0, 0u);
+        }
+        if (k == 200u) {
+            fq_paper_single_q_shunt_set_schedule(s, 161546240, 1u, 60397439, 1u);
+        }
         for (j = 0u; j < FQ_PAPER_SINGLE_Q_SHUNT_N; j++) {
             in.v[j] = FQ_TV_I32(tv_v[k][j]);
         }

@@ -2,7 +2,7 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-single
- * design.json:       sha256 faa5728dc384cca3199fdeffee4c056fa544a3a69938f02fda0cdf38da86a166
+ * design.json:       sha256 fa2bdee9ff5864a08f47d77ecb0274f6dbb90edc07bd3305c72e47f1f789b78b
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_single_f_real)
@@ -37,8 +37,112 @@ FQ_PAPER_SINGLE_F_DATA_SECTION static const fq_paper_single_f_real fq_paper_sing
     2.50000000e+03f
 };
 
+/* sos_off: the off law per shunt, I/V = -g (2 - z^-1) / (1 - z^-1), g = Cs_farad / T:
+   b0 = -2 g, b1 = g, b2 = 0, a1 = -1, a2 = 0 (design/shunt_schedule.py off_coefficients). */
+FQ_PAPER_SINGLE_F_DATA_SECTION static const fq_paper_single_f_real fq_paper_single_f_shunt_sos_off[FQ_PAPER_SINGLE_F_SHUNT_N][5] = {
+    { -9.03850608e-03f, 4.51925304e-03f, 0.00000000e+00f, -1.00000000e+00f, 0.00000000e+00f }
+};
+
+/* the connected region (design.json passive.schedule): lambda and temperature nodes, cell flags
+   [temperature cell][lambda cell], hysteresis half-widths */
+#define FQ_PAPER_SINGLE_F_SHUNT_SCHED_NL (25u)
+#define FQ_PAPER_SINGLE_F_SHUNT_SCHED_NT (9u)
+FQ_PAPER_SINGLE_F_DATA_SECTION static const fq_paper_single_f_real fq_paper_single_f_shunt_sched_lam[FQ_PAPER_SINGLE_F_SHUNT_SCHED_NL] = {
+    1.45000000e+02f, 1.63125000e+02f, 1.81250000e+02f, 1.99375000e+02f, 2.17500000e+02f, 2.35625000e+02f,
+    2.53750000e+02f, 2.71875000e+02f, 2.90000000e+02f, 3.08125000e+02f, 3.26250000e+02f, 3.44375000e+02f,
+    3.62500000e+02f, 3.80625000e+02f, 3.98750000e+02f, 4.16875000e+02f, 4.35000000e+02f, 4.53125000e+02f,
+    4.71250000e+02f, 4.89375000e+02f, 5.07500000e+02f, 5.25625000e+02f, 5.43750000e+02f, 5.61875000e+02f,
+    5.80000000e+02f
+};
+FQ_PAPER_SINGLE_F_DATA_SECTION static const fq_paper_single_f_real fq_paper_single_f_shunt_sched_t[FQ_PAPER_SINGLE_F_SHUNT_SCHED_NT] = {
+    0.00000000e+00f, 3.59996796e+00f, 7.19993591e+00f, 1.07999039e+01f, 1.43998718e+01f, 1.79998398e+01f,
+    2.15998077e+01f, 2.51997757e+01f, 2.87997437e+01f
+};
+FQ_PAPER_SINGLE_F_DATA_SECTION static const uint_least16_t fq_paper_single_f_shunt_sched_on[FQ_PAPER_SINGLE_F_SHUNT_SCHED_NT - 1u][FQ_PAPER_SINGLE_F_SHUNT_SCHED_NL - 1u] = {
+    { 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 1u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 0u, 0u, 1u, 0u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 1u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u }
+};
+FQ_PAPER_SINGLE_F_DATA_SECTION static const fq_paper_single_f_real fq_paper_single_f_shunt_sched_h[2] = { 1.81250000e+00f, 3.59996796e-01f };
+
+/* x clamped to [lo, hi] */
+static fq_paper_single_f_real fq_paper_single_f_shunt_clamp(fq_paper_single_f_real x, fq_paper_single_f_real lo, fq_paper_single_f_real hi)
+{
+    fq_paper_single_f_real y = x;
+    if (y < lo) {
+        y = lo;
+    }
+    if (y > hi) {
+        y = hi;
+    }
+    return y;
+}
+
+/* the cell flag at (lam, tk), both within the box: the largest node at or below, the last cell at the top */
+static unsigned int fq_paper_single_f_shunt_cell(fq_paper_single_f_real lam, fq_paper_single_f_real tk)
+{
+    uint32_t i = 0u;
+    uint32_t j = 0u;
+    while (((i + 2u) < FQ_PAPER_SINGLE_F_SHUNT_SCHED_NL) && (lam >= fq_paper_single_f_shunt_sched_lam[i + 1u])) {
+        i++;
+    }
+    while (((j + 2u) < FQ_PAPER_SINGLE_F_SHUNT_SCHED_NT) && (tk >= fq_paper_single_f_shunt_sched_t[j + 1u])) {
+        j++;
+    }
+    return (unsigned int)fq_paper_single_f_shunt_sched_on[j][i];
+}
+
+/* the connection after the stored scheduling inputs, from `connected` (hysteresis) */
+static uint_least16_t fq_paper_single_f_shunt_decide(const fq_paper_single_f_shunt_state *s, unsigned int connected)
+{
+    const fq_paper_single_f_real *ln = fq_paper_single_f_shunt_sched_lam;
+    const fq_paper_single_f_real *tn = fq_paper_single_f_shunt_sched_t;
+    const fq_paper_single_f_real lam = s->sched_in[0];
+    const fq_paper_single_f_real tk = s->sched_in[1];
+    const fq_paper_single_f_real lo_l = ln[0];
+    const fq_paper_single_f_real hi_l = ln[FQ_PAPER_SINGLE_F_SHUNT_SCHED_NL - 1u];
+    const fq_paper_single_f_real lo_t = tn[0];
+    const fq_paper_single_f_real hi_t = tn[FQ_PAPER_SINGLE_F_SHUNT_SCHED_NT - 1u];
+    unsigned int n = 0u;
+    if ((s->sched_valid != 3u) || (fq_isfinite_f(lam) == 0u) || (fq_isfinite_f(tk) == 0u)) {
+        return 0u;
+    }
+    if ((lam >= lo_l) && (lam <= hi_l) && (tk >= lo_t) && (tk <= hi_t)) {
+        const fq_paper_single_f_real l0 = fq_paper_single_f_shunt_clamp(lam - fq_paper_single_f_shunt_sched_h[0], lo_l, hi_l);
+        const fq_paper_single_f_real l1 = fq_paper_single_f_shunt_clamp(lam + fq_paper_single_f_shunt_sched_h[0], lo_l, hi_l);
+        const fq_paper_single_f_real t0 = fq_paper_single_f_shunt_clamp(tk - fq_paper_single_f_shunt_sched_h[1], lo_t, hi_t);
+        const fq_paper_single_f_real t1 = fq_paper_single_f_shunt_clamp(tk + fq_paper_single_f_shunt_sched_h[1], lo_t, hi_t);
+        n = fq_paper_single_f_shunt_cell(l0, t0) + fq_paper_single_f_shunt_cell(l0, t1)
+            + fq_paper_single_f_shunt_cell(l1, t0) + fq_paper_single_f_shunt_cell(l1, t1);
+    }
+    return (uint_least16_t)((connected != 0u) ? (n > 0u) : (n == 4u));
+}
+
+FQ_PAPER_SINGLE_F_RAMFUNC void fq_paper_single_f_shunt_set_schedule(fq_paper_single_f_shunt_state *s, fq_paper_single_f_real lambda, unsigned int lambda_valid,
+                                     fq_paper_single_f_real temperature_K, unsigned int temperature_valid)
+{
+    unsigned int valid = 0u;
+    s->sched_in[0] = lambda;
+    s->sched_in[1] = temperature_K;
+    if (lambda_valid != 0u) {
+        valid |= 1u;
+    }
+    if (temperature_valid != 0u) {
+        valid |= 2u;
+    }
+    s->sched_valid = (uint_least16_t)valid;
+    s->sched_pending = 1u;
+}
+
 FQ_PAPER_SINGLE_F_CODE_SECTION void fq_paper_single_f_shunt_init(fq_paper_single_f_shunt_state *s)
 {
+    fq_paper_single_f_shunt_set_schedule(s, 0.00000000e+00f, 0u, 0.00000000e+00f, 0u);   /* no operating point yet */
+    s->n_switch = 0u;
     fq_paper_single_f_shunt_reset(s);
 }
 
@@ -53,6 +157,8 @@ FQ_PAPER_SINGLE_F_CODE_SECTION void fq_paper_single_f_shunt_reset(fq_paper_singl
     s->fault = 0u;
     s->latched = 0u;
     s->n_invalid = 0u;
+    s->connected = fq_paper_single_f_shunt_decide(s, 0u);   /* the stored inputs, decided afresh */
+    s->sched_pending = 0u;
 }
 
 FQ_PAPER_SINGLE_F_RAMFUNC void fq_paper_single_f_shunt_step(fq_paper_single_f_shunt_state *s, const fq_paper_single_f_shunt_inputs *in,
@@ -62,8 +168,27 @@ FQ_PAPER_SINGLE_F_RAMFUNC void fq_paper_single_f_shunt_step(fq_paper_single_f_sh
     unsigned int invalid = 0u;
     uint32_t j;
 
+    if (s->sched_pending != 0u) {
+        const uint_least16_t c = fq_paper_single_f_shunt_decide(s, (unsigned int)s->connected);
+        s->sched_pending = 0u;
+        if (c != s->connected) {
+            /* connection change: every recursion restarts (bumpless: the first current is b0 v, limited) */
+            for (j = 0u; j < FQ_PAPER_SINGLE_F_SHUNT_N; j++) {
+                s->z1[j] = 0.00000000e+00f;
+                s->z2[j] = 0.00000000e+00f;
+            }
+            s->connected = c;
+            if (s->n_switch < UINT32_MAX) {
+                s->n_switch++;
+            }
+        }
+    }
+    if (s->connected == 0u) {
+        w |= FQ_PAPER_SINGLE_F_SHUNT_STATUS_OFF;   /* scheduled off: status only */
+    }
+
     for (j = 0u; j < FQ_PAPER_SINGLE_F_SHUNT_N; j++) {
-        const fq_paper_single_f_real *c = fq_paper_single_f_shunt_sos[j];
+        const fq_paper_single_f_real *c = (s->connected != 0u) ? fq_paper_single_f_shunt_sos[j] : fq_paper_single_f_shunt_sos_off[j];
         const fq_paper_single_f_real x = in->v[j];
         fq_paper_single_f_real i = 0.00000000e+00f;
         if (fq_inrange_f(x, fq_paper_single_f_shunt_v_range[j]) == 0u) {

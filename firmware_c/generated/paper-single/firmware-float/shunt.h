@@ -3,7 +3,7 @@
  * when several generated modules share an include path).
  *
  * case:              paper-single
- * design.json:       sha256 faa5728dc384cca3199fdeffee4c056fa544a3a69938f02fda0cdf38da86a166
+ * design.json:       sha256 fa2bdee9ff5864a08f47d77ecb0274f6dbb90edc07bd3305c72e47f1f789b78b
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_single_f_real)

@@ -2,7 +2,7 @@
  * test_runner.c - replays test_vectors.h through the generated modules (host test).
  *
  * case:              paper-single
- * design.json:       sha256 faa5728dc384cca3199fdeffee4c056fa544a3a69938f02fda0cdf38da86a166
+ * design.json:       sha256 fa2bdee9ff5864a08f47d77ecb0274f6dbb90edc07bd3305c72e47f1f789b78b
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_single_f_real)
@@ -155,6 +155,15 @@ static void run_shunt(tally *t, fq_paper_single_f_shunt_state *s, uint32_t steps
 
     for (k = 0u; k < steps; k++) {
         int sat = 0;
+        if (k == 0u) {
+            fq_paper_single_f_shunt_set_schedule(s, 1.54062500e+02f, 1u, 1.79998398e+00f, 1u);
+        }
+        if (k == 120u) {
+            fq_paper_single_f_shunt_set_schedule(s, 0.00000000e+00f, 0u, 0.00000000e+00f, 0u);
+        }
+        if (k == 200u) {
+            fq_paper_single_f_shunt_set_schedule(s, 1.54062500e+02f, 1u, 1.79998398e+00f, 1u);
+        }
         for (j = 0u; j < FQ_PAPER_SINGLE_F_SHUNT_N; j++) {
             in.v[j] = tv_v[k][j];
         }

@@ -2,7 +2,7 @@
  * fq_paper_single_d_shunt.h - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-single
- * design.json:       sha256 faa5728dc384cca3199fdeffee4c056fa544a3a69938f02fda0cdf38da86a166
+ * design.json:       sha256 fa2bdee9ff5864a08f47d77ecb0274f6dbb90edc07bd3305c72e47f1f789b78b
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_single_d_real)
@@ -24,6 +24,18 @@
  *   bit j   FQ_PAPER_SINGLE_D_SHUNT_FAULT_CHANNEL(j): shunt j invalid for FQ_PAPER_SINGLE_D_FAULT_AFTER consecutive samples
  *   0x1000u FQ_PAPER_SINGLE_D_SHUNT_FAULT_NONFINITE   0x2000u FQ_PAPER_SINGLE_D_SHUNT_FAULT_STATE_SAT (fixed point)
  *   0x4000u FQ_PAPER_SINGLE_D_SHUNT_STATUS_LIMIT: a current at its limit (status, not in the fault mask)
+ *   0x8000u FQ_PAPER_SINGLE_D_SHUNT_STATUS_OFF: the R-L law is scheduled off (status, not in the fault mask)
+ *
+ * Scheduled connection (design.json passive.schedule): fq_paper_single_d_shunt_set_schedule gives the
+ * controller's scheduling inputs (dynamic pressure lambda, temperature amplitude K, validity
+ * flags); the next step decides. On a 25 x 9 grid of the envelope box (lambda
+ * 145..580, T 0..28.7997 K) the R-L law is connected in the cells where the design shows it
+ * harmless and useful. It connects when the four points (lambda +- h_lambda, T +- h_T) (clamped to
+ * the box) all lie in such cells, and disconnects when none does (hysteresis); outside the box
+ * or with an invalid input it is off. Disconnected, every shunt runs the off law
+ * I/V = -(C_s/Ts) (2 - z^-1) / (1 - z^-1), which drains the charge the strain brings each sample
+ * (the short-circuited, uncontrolled patch at structural frequencies); a change restarts
+ * every recursion (the first current is b0 v, limited: no step beyond the limit).
  *
  * All state is in fq_paper_single_d_shunt_state (no dynamic memory, no mutable globals, no recursion).
  */
@@ -49,6 +61,7 @@ extern "C" {
 #define FQ_PAPER_SINGLE_D_SHUNT_FAULT_NONFINITE (0x1000u)
 #define FQ_PAPER_SINGLE_D_SHUNT_FAULT_STATE_SAT (0x2000u)
 #define FQ_PAPER_SINGLE_D_SHUNT_STATUS_LIMIT (0x4000u)
+#define FQ_PAPER_SINGLE_D_SHUNT_STATUS_OFF (0x8000u)
 #define FQ_PAPER_SINGLE_D_SHUNT_FAULT_MASK (0x3FFFu)
 
 typedef struct {
@@ -69,6 +82,11 @@ typedef struct {
     uint_least16_t fault;    /* fault word of the last step */
     uint_least16_t latched;  /* OR of the fault bits since reset */
     uint32_t n_invalid;      /* invalid voltages since reset */
+    fq_paper_single_d_real sched_in[2];     /* scheduling inputs: lambda, temperature (K) */
+    uint_least16_t sched_valid;   /* bit 0: lambda valid, bit 1: temperature valid */
+    uint_least16_t sched_pending; /* new scheduling inputs for the next step */
+    uint_least16_t connected;     /* 1: the R-L law runs; 0: the off law (SHUNT_STATUS_OFF) */
+    uint32_t n_switch;       /* connection changes since init (saturates) */
 } fq_paper_single_d_shunt_state;
 
 /* Start-up: zero recursions, faults cleared. Call once before the first step. */
@@ -76,6 +94,11 @@ void fq_paper_single_d_shunt_init(fq_paper_single_d_shunt_state *s);
 
 /* Restart at run time (same effect as init). */
 void fq_paper_single_d_shunt_reset(fq_paper_single_d_shunt_state *s);
+
+/* The scheduling inputs (lambda, temperature K, each with a validity flag), as the controller's;
+   the next step connects or disconnects the R-L law (see the header). */
+void fq_paper_single_d_shunt_set_schedule(fq_paper_single_d_shunt_state *s, fq_paper_single_d_real lambda, unsigned int lambda_valid,
+                                     fq_paper_single_d_real temperature_K, unsigned int temperature_valid);
 
 /* One sample: patch voltages in, current commands out (all pointers valid and distinct). */
 void fq_paper_single_d_shunt_step(fq_paper_single_d_shunt_state *s, const fq_paper_single_d_shunt_inputs *in,

@@ -3,7 +3,7 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-thermal-20
- * design.json:       sha256 bf850155af172ac919f658d5c5dc5ee47748e27fbfbb72741beb8fa50e95291b
+ * design.json:       sha256 5a930368ac2d915b809e3bff29e2684018e2a9099fa93dc55d73faddda911171
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q_q)
@@ -24,10 +24,10 @@
  * electrical_frequency_hz) at the shunt sample period; each sum's scaling in shunt_shift.
  */
 FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_shunt_q[FQ_PAPER_THERMAL_20_Q_SHUNT_N][7] = {
-    /* patch p11: R = 1408.10834 ohm, L = 6.1928997 H, f_e = 137.462416 Hz, limit 0.0451993 A */
-    { -211881212, 1073741824, -282508282, 530800931, 67108864, 565016565, 0 },
-    /* patch p21: R = 691.891591 ohm, L = 22.0880053 H, f_e = 73.4102075 Hz, limit 0.0244821 A */
-    { -119380622, 1073741824, -159174163, 536030677, 33554432, 636696652, 0 }
+    /* patch p11: R = 2147.95721 ohm, L = 5.3890966 H, f_e = 147.35776 Hz, limit 0.0460208 A */
+    { -242457632, 1073741824, -323276843, 526275440, 67108864, 646553685, 0 },
+    /* patch p21: R = 577.889713 ohm, L = 17.6974521 H, f_e = 82.0123635 Hz, limit 0.027359 A */
+    { -148994398, 1073741824, -198659197, 535995034, 33554432, 794636788, 0 }
 };
 
 /* shunt_shift: right shift (rounding) of each of the three sums to its output format. */
@@ -38,7 +38,7 @@ FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_2
 
 /* i_max: current limit of each shunt in its current format (design.json shunts[j].current_limit_A, rounded toward zero). */
 FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_shunt_i_max[FQ_PAPER_THERMAL_20_Q_SHUNT_N] = {
-    1553035690, 1682394541
+    1581262185, 1880094508
 };
 
 /* v_range: a voltage is valid when flagged valid and |v| <= v_range (design.json shunts[j].range
@@ -48,8 +48,118 @@ FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int64_t fq_paper_thermal_20_q_sh
     INT64_C(655360000), INT64_C(655360000)
 };
 
+/* shunt_q_off, shunt_shift_off: the off law per shunt, I/V = -g (2 - z^-1) / (1 - z^-1),
+   g = Cs_farad / T (design/shunt_schedule.py off_coefficients), in the rows of shunt_q (its z1
+   in its own format, manifest fixed_point.frac_bits.shunt.z1_off; z2 = 0). */
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_shunt_q_off[FQ_PAPER_THERMAL_20_Q_SHUNT_N][7] = {
+    { -595001563, 536870912, 595001563, 1048576, 131072, 0, 0 },
+    { -584939160, 536870912, 584939160, 524288, 32768, 0, 0 }
+};
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const uint_least8_t fq_paper_thermal_20_q_shunt_shift_off[FQ_PAPER_THERMAL_20_Q_SHUNT_N][3] = {
+    { 19u, 30u, 0u },
+    { 18u, 30u, 0u }
+};
+
+/* the connected region (design.json passive.schedule) as codes of the scheduling inputs'
+   formats (manifest shunt_schedule.input_frac_bits): nodes, cell flags [temperature cell][lambda
+   cell], hysteresis half-widths */
+#define FQ_PAPER_THERMAL_20_Q_SHUNT_SCHED_NL (25u)
+#define FQ_PAPER_THERMAL_20_Q_SHUNT_SCHED_NT (9u)
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_shunt_sched_lam[FQ_PAPER_THERMAL_20_Q_SHUNT_SCHED_NL] = {
+    262144000, 294912000, 327680000, 360448000, 393216000, 425984000, 458752000, 491520000,
+    524288000, 557056000, 589824000, 622592000, 655360000, 688128000, 720896000, 753664000,
+    786432000, 819200000, 851968000, 884736000, 917504000, 950272000, 983040000, 1015808000,
+    1048576000
+};
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_shunt_sched_t[FQ_PAPER_THERMAL_20_Q_SHUNT_SCHED_NT] = {
+    0, 125829120, 251658240, 377487360, 503316480, 629145600, 754974720, 880803840,
+    1006632960
+};
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const uint_least16_t fq_paper_thermal_20_q_shunt_sched_on[FQ_PAPER_THERMAL_20_Q_SHUNT_SCHED_NT - 1u][FQ_PAPER_THERMAL_20_Q_SHUNT_SCHED_NL - 1u] = {
+    { 1u, 1u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 1u, 1u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 1u, 1u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 1u, 1u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 1u, 1u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 1u, 1u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 1u, 1u, 1u, 1u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+    { 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u }
+};
+FQ_PAPER_THERMAL_20_Q_DATA_SECTION static const int32_t fq_paper_thermal_20_q_shunt_sched_h[2] = { 3276800, 12582912 };
+
+/* x clamped to [lo, hi] (64-bit: x +- h cannot overflow) */
+static int64_t fq_paper_thermal_20_q_shunt_clamp(int64_t x, int64_t lo, int64_t hi)
+{
+    int64_t y = x;
+    if (y < lo) {
+        y = lo;
+    }
+    if (y > hi) {
+        y = hi;
+    }
+    return y;
+}
+
+/* the cell flag at (lam, tk), both within the box: the largest node at or below, the last cell at the top */
+static unsigned int fq_paper_thermal_20_q_shunt_cell(int64_t lam, int64_t tk)
+{
+    uint32_t i = 0u;
+    uint32_t j = 0u;
+    while (((i + 2u) < FQ_PAPER_THERMAL_20_Q_SHUNT_SCHED_NL) && (lam >= (int64_t)fq_paper_thermal_20_q_shunt_sched_lam[i + 1u])) {
+        i++;
+    }
+    while (((j + 2u) < FQ_PAPER_THERMAL_20_Q_SHUNT_SCHED_NT) && (tk >= (int64_t)fq_paper_thermal_20_q_shunt_sched_t[j + 1u])) {
+        j++;
+    }
+    return (unsigned int)fq_paper_thermal_20_q_shunt_sched_on[j][i];
+}
+
+/* the connection after the stored scheduling inputs, from `connected` (hysteresis) */
+static uint_least16_t fq_paper_thermal_20_q_shunt_decide(const fq_paper_thermal_20_q_shunt_state *s, unsigned int connected)
+{
+    const int64_t lam = (int64_t)s->sched_in[0];
+    const int64_t tk = (int64_t)s->sched_in[1];
+    const int64_t lo_l = (int64_t)fq_paper_thermal_20_q_shunt_sched_lam[0];
+    const int64_t hi_l = (int64_t)fq_paper_thermal_20_q_shunt_sched_lam[FQ_PAPER_THERMAL_20_Q_SHUNT_SCHED_NL - 1u];
+    const int64_t lo_t = (int64_t)fq_paper_thermal_20_q_shunt_sched_t[0];
+    const int64_t hi_t = (int64_t)fq_paper_thermal_20_q_shunt_sched_t[FQ_PAPER_THERMAL_20_Q_SHUNT_SCHED_NT - 1u];
+    const int64_t hl = (int64_t)fq_paper_thermal_20_q_shunt_sched_h[0];
+    const int64_t ht = (int64_t)fq_paper_thermal_20_q_shunt_sched_h[1];
+    unsigned int n = 0u;
+    if (s->sched_valid != 3u) {
+        return 0u;
+    }
+    if ((lam >= lo_l) && (lam <= hi_l) && (tk >= lo_t) && (tk <= hi_t)) {
+        const int64_t l0 = fq_paper_thermal_20_q_shunt_clamp(lam - hl, lo_l, hi_l);
+        const int64_t l1 = fq_paper_thermal_20_q_shunt_clamp(lam + hl, lo_l, hi_l);
+        const int64_t t0 = fq_paper_thermal_20_q_shunt_clamp(tk - ht, lo_t, hi_t);
+        const int64_t t1 = fq_paper_thermal_20_q_shunt_clamp(tk + ht, lo_t, hi_t);
+        n = fq_paper_thermal_20_q_shunt_cell(l0, t0) + fq_paper_thermal_20_q_shunt_cell(l0, t1)
+            + fq_paper_thermal_20_q_shunt_cell(l1, t0) + fq_paper_thermal_20_q_shunt_cell(l1, t1);
+    }
+    return (uint_least16_t)((connected != 0u) ? (n > 0u) : (n == 4u));
+}
+
+FQ_PAPER_THERMAL_20_Q_RAMFUNC void fq_paper_thermal_20_q_shunt_set_schedule(fq_paper_thermal_20_q_shunt_state *s, fq_paper_thermal_20_q_q lambda, unsigned int lambda_valid,
+                                     fq_paper_thermal_20_q_q temperature_K, unsigned int temperature_valid)
+{
+    unsigned int valid = 0u;
+    s->sched_in[0] = lambda;
+    s->sched_in[1] = temperature_K;
+    if (lambda_valid != 0u) {
+        valid |= 1u;
+    }
+    if (temperature_valid != 0u) {
+        valid |= 2u;
+    }
+    s->sched_valid = (uint_least16_t)valid;
+    s->sched_pending = 1u;
+}
+
 FQ_PAPER_THERMAL_20_Q_CODE_SECTION void fq_paper_thermal_20_q_shunt_init(fq_paper_thermal_20_q_shunt_state *s)
 {
+    fq_paper_thermal_20_q_shunt_set_schedule(s, 0, 0u, 0, 0u);   /* no operating point yet */
+    s->n_switch = 0u;
     fq_paper_thermal_20_q_shunt_reset(s);
 }
 
@@ -64,6 +174,8 @@ FQ_PAPER_THERMAL_20_Q_CODE_SECTION void fq_paper_thermal_20_q_shunt_reset(fq_pap
     s->fault = 0u;
     s->latched = 0u;
     s->n_invalid = 0u;
+    s->connected = fq_paper_thermal_20_q_shunt_decide(s, 0u);   /* the stored inputs, decided afresh */
+    s->sched_pending = 0u;
 }
 
 FQ_PAPER_THERMAL_20_Q_RAMFUNC void fq_paper_thermal_20_q_shunt_step(fq_paper_thermal_20_q_shunt_state *s, const fq_paper_thermal_20_q_shunt_inputs *in,
@@ -72,6 +184,25 @@ FQ_PAPER_THERMAL_20_Q_RAMFUNC void fq_paper_thermal_20_q_shunt_step(fq_paper_the
     unsigned int w = 0u;
     unsigned int invalid = 0u;
     uint32_t j;
+
+    if (s->sched_pending != 0u) {
+        const uint_least16_t c = fq_paper_thermal_20_q_shunt_decide(s, (unsigned int)s->connected);
+        s->sched_pending = 0u;
+        if (c != s->connected) {
+            /* connection change: every recursion restarts (bumpless: the first current is b0 v, limited) */
+            for (j = 0u; j < FQ_PAPER_THERMAL_20_Q_SHUNT_N; j++) {
+                s->z1[j] = 0;
+                s->z2[j] = 0;
+            }
+            s->connected = c;
+            if (s->n_switch < UINT32_MAX) {
+                s->n_switch++;
+            }
+        }
+    }
+    if (s->connected == 0u) {
+        w |= FQ_PAPER_THERMAL_20_Q_SHUNT_STATUS_OFF;   /* scheduled off: status only */
+    }
 
     for (j = 0u; j < FQ_PAPER_THERMAL_20_Q_SHUNT_N; j++) {
         const int64_t x = (int64_t)in->v[j];
@@ -89,8 +220,8 @@ FQ_PAPER_THERMAL_20_Q_RAMFUNC void fq_paper_thermal_20_q_shunt_step(fq_paper_the
             s->z1[j] = 0;
             s->z2[j] = 0;
         } else {
-            const int32_t *c = fq_paper_thermal_20_q_shunt_q[j];
-            const uint_least8_t *sh = fq_paper_thermal_20_q_shunt_shift[j];
+            const int32_t *c = (s->connected != 0u) ? fq_paper_thermal_20_q_shunt_q[j] : fq_paper_thermal_20_q_shunt_q_off[j];
+            const uint_least8_t *sh = (s->connected != 0u) ? fq_paper_thermal_20_q_shunt_shift[j] : fq_paper_thermal_20_q_shunt_shift_off[j];
             unsigned int at_limit = 0u;
             unsigned int clip = 0u;
             s->run[j] = 0u;

@@ -3,7 +3,7 @@
  * when several generated modules share an include path).
  *
  * case:              paper-thermal-20
- * design.json:       sha256 bf850155af172ac919f658d5c5dc5ee47748e27fbfbb72741beb8fa50e95291b
+ * design.json:       sha256 5a930368ac2d915b809e3bff29e2684018e2a9099fa93dc55d73faddda911171
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q_q)

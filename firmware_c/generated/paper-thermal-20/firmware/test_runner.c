@@ -2,7 +2,7 @@
  * test_runner.c - replays test_vectors.h through the generated modules (host test).
  *
  * case:              paper-thermal-20
- * design.json:       sha256 bf850155af172ac919f658d5c5dc5ee47748e27fbfbb72741beb8fa50e95291b
+ * design.json:       sha256 5a930368ac2d915b809e3bff29e2684018e2a9099fa93dc55d73faddda911171
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_thermal_20_d_real)
@@ -155,6 +155,15 @@ static void run_shunt(tally *t, fq_paper_thermal_20_d_shunt_state *s, uint32_t s
 
     for (k = 0u; k < steps; k++) {
         int sat = 0;
+        if (k == 0u) {
+            fq_paper_thermal_20_d_shunt_set_schedule(s, 1.3281250000000000e+02, 1u, 1.8750000000000000e+00, 1u);
+        }
+        if (k == 120u) {
+            fq_paper_thermal_20_d_shunt_set_schedule(s, 0.0000000000000000e+00, 0u, 0.0000000000000000e+00, 0u);
+        }
+        if (k == 200u) {
+            fq_paper_thermal_20_d_shunt_set_schedule(s, 1.3281250000000000e+02, 1u, 1.8750000000000000e+00, 1u);
+        }
         for (j = 0u; j < FQ_PAPER_THERMAL_20_D_SHUNT_N; j++) {
             in.v[j] = tv_v[k][j];
         }

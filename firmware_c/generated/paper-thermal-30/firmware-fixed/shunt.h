@@ -3,7 +3,7 @@
  * when several generated modules share an include path).
  *
  * case:              paper-thermal-30
- * design.json:       sha256 839abe5f0d0211c32087492a6c213df0a76eeae5a9281555a65a1a515ad28c1c
+ * design.json:       sha256 a91dae8a308ac11785041a29716463100cfc799be50ba7f8c7adcf965f9bd033
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_30_q_q)

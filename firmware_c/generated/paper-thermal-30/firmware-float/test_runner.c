@@ -2,7 +2,7 @@
  * test_runner.c - replays test_vectors.h through the generated modules (host test).
  *
  * case:              paper-thermal-30
- * design.json:       sha256 839abe5f0d0211c32087492a6c213df0a76eeae5a9281555a65a1a515ad28c1c
+ * design.json:       sha256 a91dae8a308ac11785041a29716463100cfc799be50ba7f8c7adcf965f9bd033
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_thermal_30_f_real)
@@ -155,6 +155,15 @@ static void run_shunt(tally *t, fq_paper_thermal_30_f_shunt_state *s, uint32_t s
 
     for (k = 0u; k < steps; k++) {
         int sat = 0;
+        if (k == 0u) {
+            fq_paper_thermal_30_f_shunt_set_schedule(s, 1.32812500e+02f, 1u, 2.81250000e+00f, 1u);
+        }
+        if (k == 120u) {
+            fq_paper_thermal_30_f_shunt_set_schedule(s, 0.00000000e+00f, 0u, 0.00000000e+00f, 0u);
+        }
+        if (k == 200u) {
+            fq_paper_thermal_30_f_shunt_set_schedule(s, 1.32812500e+02f, 1u, 2.81250000e+00f, 1u);
+        }
         for (j = 0u; j < FQ_PAPER_THERMAL_30_F_SHUNT_N; j++) {
             in.v[j] = tv_v[k][j];
         }
