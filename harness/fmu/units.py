@@ -184,12 +184,12 @@ def shunt_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
         v.append(Variable(nv, len(v), "input", "Real", "V", f"voltage across patch {s['patch']}", f"v[{k}]",
                           variability="continuous", start=0.0, frac_bits=_fixed_bits(man, "shunt", "v", k),
                           valid_range=_range(man, "shunt_range", k)))
+    sched = _shunt_schedule_inputs(design, man, v)     # inputs first: in_real[] is indexed by value reference
     for k, (ni, s) in enumerate(zip(names["I_command"], shunts)):
         v.append(Variable(ni, len(v), "output", "Real", "A",
                           f"current command into patch {s['patch']} (R = {s['R_ohm']:.6g} ohm, "
                           f"L = {s['L_henry']:.6g} H, limit {s['current_limit_A']:.6g} A)",
                           f"i[{k}]", initial="calculated", frac_bits=_fixed_bits(man, "shunt", "i", k)))
-    sched = _shunt_schedule_inputs(design, man, v)
     v += _fault_variables(len(v), man, "shunt voltage", len(shunts))
     src = _pick(man, "shunt", ".c")
     period = float(shunts[0].get("sample_period_s", man["sample_period_s"]))
