@@ -47,6 +47,8 @@ t_on = 0.25
 t_end = 0.4
 [shunt]
 allow_fragile = true        # the single patch's shunt is fragile at the tolerance corners
+schedule = false            # the scheduled shunts' region leaves out this design point (lambda 230, flat),
+                            # which makes the design active-only; tests/test_shunt_schedule.py covers them
 """
 
 FAST_SPEC = """
