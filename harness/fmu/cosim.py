@@ -238,12 +238,19 @@ def active_cosim(controller: CosimUnit, plant: CosimUnit, names: dict, t_on: flo
 
 def shunt_cosim(shunt: CosimUnit, plant: CosimUnit, names: dict, V_max, t_on: float, t_end: float):
     """The SIL passive scenario with both units (plant with ``drive = 2``, ``dt_s`` = the shunt
-    period, ``t_switch_s = t_on``): patch voltages ``V_*`` -> shunt, ``I_command_*`` -> plant."""
+    period, ``t_switch_s = t_on``): patch voltages ``V_*`` -> shunt, ``I_command_*`` -> plant.
+    A scheduled shunt unit's scheduling inputs are the plant's operating-point outputs, set in
+    its initialisation as :func:`active_cosim` sets the controller's (unset, the flags stay 0 and
+    the shunts keep their invalid-input connection)."""
     from flutterquell.design.suppression import suppression_metrics
     from flutterquell.harness.loop import LoopResult
     Ts = shunt.step_size
     k_on, n2 = round(t_on / Ts), round((t_end - t_on) / Ts)
-    shunt.reset(); plant.reset()
+    plant.reset()
+    if shunt.schedule_names:
+        lam, lam_ok, T, T_ok = plant.get(shunt.schedule_names)
+        shunt.set_operating_point(lam, T, lam_ok != 0.0, T_ok != 0.0)
+    shunt.reset()
     I_names = [f"I_{n[len('V_'):]}" for n in names["shunt_V"]]
     t, w, cmd = [], [], []
     vmax = 0.0
