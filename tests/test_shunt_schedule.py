@@ -85,6 +85,7 @@ def test_off_law_drains_deadbeat():
         # state [V, z1, v_prev]: V' = V + a (b0 V + z1), z1' = b1 V + (b0 V + z1)
         J = np.array([[1 + a * b0, a, 0.0], [b1 + b0, 1.0, 0.0], [1.0, 0.0, 0.0]])
         rho = np.max(np.abs(np.linalg.eigvals(J)))
+        # exact: fC is one of the literals of the loop's tuple, never computed
         if fC == 1.0:
             assert rho < 1e-6                        # deadbeat
         assert (rho < 1.0) == (fC > 0.75), (fC, rho)
@@ -213,6 +214,13 @@ def test_firmware_follows_the_reference(tmp_path, numeric_type):
     assert law.switches >= 3
 
 
+def _robust_shunts(design: dict) -> list:
+    """The tolerance-robust (unconstrained) R-L values of a scheduled-shunt design: its own
+    shunts (its do-no-harm record is that of these values always connected, ``constrained: false``)."""
+    assert design["passive"]["do_no_harm"]["constrained"] is False and "schedule" in design["passive"]
+    return [(s["R_ohm"], s["L_henry"]) for s in design["shunts"]]
+
+
 @pytest.fixture(scope="module")
 def dual_nominal():
     from flutterquell.harness import operating_point
@@ -227,8 +235,7 @@ def test_destabilised_point_is_stable_scheduled_off(dual_nominal):
     from flutterquell.design.shunt_harm import HARM_TOL
     from flutterquell.harness import do_no_harm
     nom = dual_nominal
-    unc = nom.design["passive"]["do_no_harm"]["unconstrained"]
-    shunts = list(zip(unc["R_ohm"], unc["L_henry"]))
+    shunts = _robust_shunts(nom.design)
     always = replace(nom, shunts=shunts, design={**nom.design, "passive": {}})
     a = do_no_harm.linear_at(always, 300.0, 0.0)
     assert a["open_stable"] and not a["passive_stable"]
@@ -250,8 +257,7 @@ def test_passive_intervals_know_the_region(dual_nominal):
     off law's where it disconnects them, as each point's own linear verdict (do_no_harm.linear_at)."""
     from flutterquell.harness import do_no_harm, stability
     nom = dual_nominal
-    unc = nom.design["passive"]["do_no_harm"]["unconstrained"]
-    shunts = list(zip(unc["R_ohm"], unc["L_henry"]))
+    shunts = _robust_shunts(nom.design)
     region = {"lambda": [200.0, 350.0, 800.0], "temperature": [0.0, 30.0], "cell_on": [[False, True]],
               "hysteresis_lambda": 5.0, "hysteresis_temperature": 1.0}
     sched = replace(nom, shunts=shunts, design={**nom.design, "passive": {"schedule": region}})
