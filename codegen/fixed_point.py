@@ -495,7 +495,7 @@ class FixedShunt(fp.ChannelStatus):
         """The off law's rows (z1 = g v + i: its format from the voltage format's full scale) and
         the region's nodes and hysteresis as integer codes of the scheduling inputs' formats
         (:data:`INPUT_RANGE_HEADROOM` over the largest node)."""
-        from flutterquell.design.shunt_schedule import Region
+        from flutterquell.design.shunt_region import Region
         ns = coef.n
         fs_v = full_scale(self.f_v)
         self.f_z1_off = np.array([frac_bits(abs(coef.sos_off[j, 1]) * fs_v[j] + coef.i_max[j], 1.0)

@@ -617,7 +617,7 @@ def shunt_schedule_of(design: dict, Ts: float, numeric_type: str) -> tuple:
     sch = (design.get("passive") or {}).get("schedule")
     if not sch or not design.get("shunts"):
         return None, None
-    from flutterquell.design import shunt_schedule
+    from flutterquell.design import shunt_region as shunt_schedule
     off = np.array([shunt_schedule.off_coefficients(s["Cs_farad"], Ts) for s in design["shunts"]], float)
     reg = shunt_schedule.Region.from_json(sch)
     if numeric_type in ("double", "float"):

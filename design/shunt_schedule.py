@@ -46,25 +46,16 @@ back (anti-windup). Its linear growth is :func:`off_growth` (the sampled loop, e
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from .shunt_harm import HARM_TOL, HarmGrid
+from .shunt_region import HYSTERESIS, Region, off_coefficients  # noqa: F401  (light home, for codegen)
 
 GRID_N = (25, 9)
 """Grid sizes (lambda, T) of the region: 1/16 of the design lambda and 1/8 of the box's T apart."""
-HYSTERESIS = 0.1
-"""Half-width of the switching band, as a fraction of a cell on each axis."""
 DESCRIBING_GAINS = (1.0, 0.5, 0.25, 0.125)
 """Describing-function gains of a current-limited shunt checked at fluttering nodes (N = 1:
 linear; N = 0.125: a current 8 x its limit)."""
-
-
-def off_coefficients(Cs: float, Ts: float) -> tuple:
-    """Biquad (b0, b1, b2, a1, a2), a0 = 1, of the off law I/V = -g (2 - z^-1) / (1 - z^-1), g = C_s / Ts."""
-    g = float(Cs) / float(Ts)
-    return (-2.0 * g, g, 0.0, -1.0, 0.0)
 
 
 def node_flags(harm: HarmGrid, R, L, off=None) -> dict:
@@ -117,65 +108,6 @@ def off_growth(sm, Cs, Ts: float, coefficients=None) -> float:
     bot = np.hstack([C, Z, Z])
     ev = np.linalg.eigvals(np.vstack([top, mid, bot]))
     return float(np.log(np.max(np.abs(ev))) / Ts)
-
-
-@dataclass
-class Region:
-    """The connected region on a lambda x T grid: node coordinates, cell flags, hysteresis."""
-
-    lam: np.ndarray        # (N,) lambda nodes, increasing
-    T: np.ndarray          # (M,) temperature nodes (K), increasing
-    cell_on: np.ndarray    # (M - 1, N - 1) bool, [T cell][lambda cell]
-    h_lam: float
-    h_T: float
-
-    @classmethod
-    def from_nodes(cls, lam, T, node_on, hysteresis: float = HYSTERESIS) -> "Region":
-        lam = np.asarray(lam, float); T = np.asarray(T, float)
-        on = np.asarray(node_on, bool).reshape(len(T), len(lam))
-        cells = on[:-1, :-1] & on[1:, :-1] & on[:-1, 1:] & on[1:, 1:]
-        return cls(lam, T, cells, hysteresis * float(lam[1] - lam[0]),
-                   hysteresis * float(T[1] - T[0]) if len(T) > 1 else 0.0)
-
-    @classmethod
-    def from_json(cls, d: dict) -> "Region":
-        return cls(np.asarray(d["lambda"], float), np.asarray(d["temperature"], float),
-                   np.asarray(d["cell_on"], bool), float(d["hysteresis_lambda"]), float(d["hysteresis_temperature"]))
-
-    @property
-    def everywhere(self) -> bool:
-        return bool(np.all(self.cell_on))
-
-    def _in_on_cell(self, lam: float, T: float) -> bool:
-        if not (self.lam[0] <= lam <= self.lam[-1] and self.T[0] <= T <= self.T[-1]):
-            return False
-        i = min(int(np.searchsorted(self.lam, lam, side="right")) - 1, len(self.lam) - 2)
-        j = min(int(np.searchsorted(self.T, T, side="right")) - 1, len(self.T) - 2)
-        return bool(self.cell_on[j, i])
-
-    def corners(self, lam, T) -> int:
-        """How many of the four points (lam +- h_lam, T +- h_T), each clamped to the box, lie in an
-        on-cell (0..4); 0 when (lam, T) is outside the box. Arithmetic in the type of the arrays
-        (the firmware's: float64, float32 or integer codes)."""
-        if not (self.lam[0] <= lam <= self.lam[-1] and self.T[0] <= T <= self.T[-1]):
-            return 0
-        lo_l, hi_l, lo_t, hi_t = self.lam[0], self.lam[-1], self.T[0], self.T[-1]
-        lams = [min(max(lam - self.h_lam, lo_l), hi_l), min(max(lam + self.h_lam, lo_l), hi_l)]
-        temps = [min(max(T - self.h_T, lo_t), hi_t), min(max(T + self.h_T, lo_t), hi_t)]
-        return sum(self._in_on_cell(x, t) for x in lams for t in temps)
-
-    def next_connected(self, connected: bool, lam: float, lam_valid: bool, T: float, T_valid: bool) -> bool:
-        """The connection after reading (lam, T): enter with 4 corners in, leave with 0;
-        invalid readings: connected only when every cell is on."""
-        if not (lam_valid and T_valid and np.isfinite(lam) and np.isfinite(T)):
-            return self.everywhere
-        n = self.corners(lam, T)
-        return n > 0 if connected else n == 4
-
-    def record(self) -> dict:
-        return {"lambda": self.lam.tolist(), "temperature": self.T.tolist(),
-                "cell_on": self.cell_on.astype(bool).tolist(),
-                "hysteresis_lambda": self.h_lam, "hysteresis_temperature": self.h_T}
 
 
 def design_region(harm: HarmGrid, R, L, Cs, Ts: float) -> dict:
