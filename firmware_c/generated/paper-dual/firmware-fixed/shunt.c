@@ -48,21 +48,13 @@ FQ_PAPER_DUAL_Q_DATA_SECTION static const int64_t fq_paper_dual_q_shunt_v_range[
     INT64_C(655360000), INT64_C(655360000)
 };
 
-/* shunt_q_off, shunt_shift_off: the off law per shunt, I/V = -g (2 - z^-1) / (1 - z^-1),
+/* the off law per shunt (shunt_q_off, shunt_shift_off, in shunt_step), I/V = -g (2 - z^-1) / (1 - z^-1),
    g = Cs_farad / T (design/shunt_schedule.py off_coefficients), in the rows of shunt_q (its z1
    in its own format, manifest fixed_point.frac_bits.shunt.z1_off; z2 = 0). */
-FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_shunt_q_off[FQ_PAPER_DUAL_Q_SHUNT_N][7] = {
-    { -591773996, 536870912, 591773996, 1048576, 65536, 0, 0 },
-    { -589176350, 536870912, 589176350, 1048576, 65536, 0, 0 }
-};
-FQ_PAPER_DUAL_Q_DATA_SECTION static const uint_least8_t fq_paper_dual_q_shunt_shift_off[FQ_PAPER_DUAL_Q_SHUNT_N][3] = {
-    { 19u, 30u, 0u },
-    { 19u, 30u, 0u }
-};
 
 /* the connected region (design.json passive.schedule) as codes of the scheduling inputs'
    formats (manifest shunt_schedule.input_frac_bits): nodes, cell flags [temperature cell][lambda
-   cell], hysteresis half-widths */
+   cell] (in shunt_cell), hysteresis half-widths (in shunt_decide) */
 #define FQ_PAPER_DUAL_Q_SHUNT_SCHED_NL (25u)
 #define FQ_PAPER_DUAL_Q_SHUNT_SCHED_NT (9u)
 FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_shunt_sched_lam[FQ_PAPER_DUAL_Q_SHUNT_SCHED_NL] = {
@@ -75,17 +67,6 @@ FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_shunt_sched_t[
     0, 125558626, 251117253, 376675879, 502234505, 627793132, 753351758, 878910385,
     1004469011
 };
-FQ_PAPER_DUAL_Q_DATA_SECTION static const uint_least16_t fq_paper_dual_q_shunt_sched_on[FQ_PAPER_DUAL_Q_SHUNT_SCHED_NT - 1u][FQ_PAPER_DUAL_Q_SHUNT_SCHED_NL - 1u] = {
-    { 1u, 0u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
-    { 0u, 0u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
-    { 0u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
-    { 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
-    { 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
-    { 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
-    { 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
-    { 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u }
-};
-FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_shunt_sched_h[2] = { 2621440, 12555863 };
 
 /* x clamped to [lo, hi] (64-bit: x +- h cannot overflow) */
 static int64_t fq_paper_dual_q_shunt_clamp(int64_t x, int64_t lo, int64_t hi)
@@ -103,6 +84,16 @@ static int64_t fq_paper_dual_q_shunt_clamp(int64_t x, int64_t lo, int64_t hi)
 /* the cell flag at (lam, tk), both within the box: the largest node at or below, the last cell at the top */
 static unsigned int fq_paper_dual_q_shunt_cell(int64_t lam, int64_t tk)
 {
+    FQ_PAPER_DUAL_Q_DATA_SECTION static const uint_least16_t fq_paper_dual_q_shunt_sched_on[FQ_PAPER_DUAL_Q_SHUNT_SCHED_NT - 1u][FQ_PAPER_DUAL_Q_SHUNT_SCHED_NL - 1u] = {
+        { 1u, 0u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+        { 0u, 0u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+        { 0u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+        { 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+        { 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+        { 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+        { 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u },
+        { 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 1u }
+    };
     uint32_t i = 0u;
     uint32_t j = 0u;
     while (((i + 2u) < FQ_PAPER_DUAL_Q_SHUNT_SCHED_NL) && (lam >= (int64_t)fq_paper_dual_q_shunt_sched_lam[i + 1u])) {
@@ -117,6 +108,7 @@ static unsigned int fq_paper_dual_q_shunt_cell(int64_t lam, int64_t tk)
 /* the connection after the stored scheduling inputs, from `connected` (hysteresis) */
 static uint_least16_t fq_paper_dual_q_shunt_decide(const fq_paper_dual_q_shunt_state *s, unsigned int connected)
 {
+    FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_shunt_sched_h[2] = { 2621440, 12555863 };
     const int64_t lam = (int64_t)s->sched_in[0];
     const int64_t tk = (int64_t)s->sched_in[1];
     const int64_t lo_l = (int64_t)fq_paper_dual_q_shunt_sched_lam[0];
@@ -181,6 +173,14 @@ FQ_PAPER_DUAL_Q_CODE_SECTION void fq_paper_dual_q_shunt_reset(fq_paper_dual_q_sh
 FQ_PAPER_DUAL_Q_RAMFUNC void fq_paper_dual_q_shunt_step(fq_paper_dual_q_shunt_state *s, const fq_paper_dual_q_shunt_inputs *in,
                              fq_paper_dual_q_shunt_outputs *out)
 {
+    FQ_PAPER_DUAL_Q_DATA_SECTION static const int32_t fq_paper_dual_q_shunt_q_off[FQ_PAPER_DUAL_Q_SHUNT_N][7] = {
+        { -591773996, 536870912, 591773996, 1048576, 65536, 0, 0 },
+        { -589176350, 536870912, 589176350, 1048576, 65536, 0, 0 }
+    };
+    FQ_PAPER_DUAL_Q_DATA_SECTION static const uint_least8_t fq_paper_dual_q_shunt_shift_off[FQ_PAPER_DUAL_Q_SHUNT_N][3] = {
+        { 19u, 30u, 0u },
+        { 19u, 30u, 0u }
+    };
     unsigned int w = 0u;
     unsigned int invalid = 0u;
     uint32_t j;
