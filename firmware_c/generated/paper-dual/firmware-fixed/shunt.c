@@ -117,19 +117,21 @@ static uint_least16_t fq_paper_dual_q_shunt_decide(const fq_paper_dual_q_shunt_s
     const int64_t hi_t = (int64_t)fq_paper_dual_q_shunt_sched_t[FQ_PAPER_DUAL_Q_SHUNT_SCHED_NT - 1u];
     const int64_t hl = (int64_t)fq_paper_dual_q_shunt_sched_h[0];
     const int64_t ht = (int64_t)fq_paper_dual_q_shunt_sched_h[1];
-    unsigned int n = 0u;
-    if (s->sched_valid != 3u) {
-        return 0u;
-    }
-    if ((lam >= lo_l) && (lam <= hi_l) && (tk >= lo_t) && (tk <= hi_t)) {
+    uint_least16_t c;
+    if ((s->sched_valid == 3u) && (lam >= lo_l) && (lam <= hi_l) && (tk >= lo_t) && (tk <= hi_t)) {
         const int64_t l0 = fq_paper_dual_q_shunt_clamp(lam - hl, lo_l, hi_l);
         const int64_t l1 = fq_paper_dual_q_shunt_clamp(lam + hl, lo_l, hi_l);
         const int64_t t0 = fq_paper_dual_q_shunt_clamp(tk - ht, lo_t, hi_t);
         const int64_t t1 = fq_paper_dual_q_shunt_clamp(tk + ht, lo_t, hi_t);
-        n = fq_paper_dual_q_shunt_cell(l0, t0) + fq_paper_dual_q_shunt_cell(l0, t1)
+        const unsigned int n = fq_paper_dual_q_shunt_cell(l0, t0) + fq_paper_dual_q_shunt_cell(l0, t1)
             + fq_paper_dual_q_shunt_cell(l1, t0) + fq_paper_dual_q_shunt_cell(l1, t1);
+        c = (uint_least16_t)((connected != 0u) ? (n > 0u) : (n == 4u));
+    } else if (s->sched_valid == 3u) {
+        c = 0u;                                   /* outside the box: off */
+    } else {
+        c = 0u;         /* an input invalid: the invalid-input connection */
     }
-    return (uint_least16_t)((connected != 0u) ? (n > 0u) : (n == 4u));
+    return c;
 }
 
 FQ_PAPER_DUAL_Q_RAMFUNC void fq_paper_dual_q_shunt_set_schedule(fq_paper_dual_q_shunt_state *s, fq_paper_dual_q_q lambda, unsigned int lambda_valid,
