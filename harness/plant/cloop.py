@@ -635,6 +635,47 @@ def run_pre_phase(dps, scs, module=None, reuse_steps: int = REUSE_STEPS) -> PreP
                     get("fail_step", int), get("fail_t", float))
 
 
+def _batch_kind(dps, scs, fw, laws) -> str:
+    """The kind the lanes of a :func:`run_scenarios` batch share (ValueError when they do not,
+    or when the kind needs a law and none is given)."""
+    B = len(scs)
+    if B == 0 or len(dps) != B:
+        raise ValueError("run_scenarios: one DesignPlant per ScenarioConfig, at least one")
+    kind = scs[0].kind
+    if kind not in KINDS:
+        raise ValueError(f"scenario kind must be one of {sorted(KINDS)}, got {kind!r}")
+    for sc in scs:
+        if (sc.kind, sc.Ts, sc.substeps, sc.x_limit) != (kind, scs[0].Ts, scs[0].substeps, scs[0].x_limit):
+            raise ValueError("run_scenarios: the lanes of a batch share kind, Ts, substeps and x_limit")
+    if fw is None and laws is None and kind != "ideal":
+        raise ValueError(f"a {kind!r} scenario needs a built firmware or Python laws")
+    return kind
+
+
+def _bind_laws(ffi, lib, kind, dps, scs, fw, laws, cfgs, npch, keep):
+    """(the B ``fq_law`` of a batch, the firmware glue states or None): the Python laws, or the
+    firmware's controller / shunt per lane with its scheduling inputs (a scheduled firmware)."""
+    B = len(scs)
+    c_laws, g = ffi.new("fq_law[]", B), None
+    if kind == "ideal":
+        return c_laws, g
+    if fw is None:
+        for i, lw in enumerate(laws):
+            _schedule_python_law(lw, dps[i], scs[i])
+            c_laws[i] = _python_law(ffi, lw, cfgs[i].n_in, npch, keep)[0]
+        return c_laws, g
+    g = ffi.new(("fqg_controller[]" if kind == "active" else "fqg_shunt[]"), B)
+    keep.append(g)
+    bind = lib.fqg_bind_controller if kind == "active" else lib.fqg_bind_shunt
+    for i in range(B):
+        bind(c_laws + i, g + i)
+        if kind == "active":
+            lib.fqg_schedule(g + i, *scheduling_reading(dps[i], scs[i]))
+        else:
+            lib.fqg_shunt_schedule(g + i, *scheduling_reading(dps[i], scs[i]))
+    return c_laws, g
+
+
 def run_scenarios(dps, fw: fwbuild.Firmware | None, scs, module=None, laws=None,
                   reuse_steps: int = REUSE_STEPS, pre_phase: PrePhase | None = None) -> list[CompiledResult]:
     """Run B scenarios together (:func:`run_scenario` per lane, the plants batched: one
@@ -652,16 +693,7 @@ def run_scenarios(dps, fw: fwbuild.Firmware | None, scs, module=None, laws=None,
     """
     dps, scs = list(dps), list(scs)
     B = len(scs)
-    if B == 0 or len(dps) != B:
-        raise ValueError("run_scenarios: one DesignPlant per ScenarioConfig, at least one")
-    kind = scs[0].kind
-    if kind not in KINDS:
-        raise ValueError(f"scenario kind must be one of {sorted(KINDS)}, got {kind!r}")
-    for sc in scs:
-        if (sc.kind, sc.Ts, sc.substeps, sc.x_limit) != (kind, scs[0].Ts, scs[0].substeps, scs[0].x_limit):
-            raise ValueError("run_scenarios: the lanes of a batch share kind, Ts, substeps and x_limit")
-    if fw is None and laws is None and kind != "ideal":
-        raise ValueError(f"a {kind!r} scenario needs a built firmware or Python laws")
+    kind = _batch_kind(dps, scs, fw, laws)
     mod = module or (loop_module(fw) if fw is not None else _ideal_module())
     ffi, lib = mod.ffi, mod.lib
     if pre_phase is not None:
@@ -680,23 +712,7 @@ def run_scenarios(dps, fw: fwbuild.Firmware | None, scs, module=None, laws=None,
     for i, (dp, sc) in enumerate(zip(dps, scs)):
         _config(ffi, dp, sc, periods[i][1], periods[i][0], keep, cfg=cfgs + i)
     npch, n = (pre if pre is not None else post).np, dps[0].setup.rom.n
-    c_laws = ffi.new("fq_law[]", B)
-    if kind != "ideal":
-        if fw is None:
-            for i, lw in enumerate(laws):
-                _schedule_python_law(lw, dps[i], scs[i])
-                one = _python_law(ffi, lw, cfgs[i].n_in, npch, keep)
-                c_laws[i] = one[0]
-        else:
-            g = ffi.new(("fqg_controller[]" if kind == "active" else "fqg_shunt[]"), B)
-            keep.append(g)
-            bind = lib.fqg_bind_controller if kind == "active" else lib.fqg_bind_shunt
-            for i in range(B):
-                bind(c_laws + i, g + i)
-                if kind == "active":            # the scheduling inputs (a scheduled firmware)
-                    lib.fqg_schedule(g + i, *scheduling_reading(dps[i], scs[i]))
-                else:
-                    lib.fqg_shunt_schedule(g + i, *scheduling_reading(dps[i], scs[i]))
+    c_laws, g = _bind_laws(ffi, lib, kind, dps, scs, fw, laws, cfgs, npch, keep)
     stride = max(max(p[1] for p in periods), 1)
     t, w = np.zeros((B, stride)), np.zeros((B, stride))
     cmd = np.zeros((B, stride, npch))
