@@ -340,8 +340,10 @@ def scheduling_reading(dp, sc: ScenarioConfig) -> tuple:
 
 
 def _schedule_python_law(law, dp, sc: ScenarioConfig) -> None:
-    """Give a gain-scheduled Python law (one with ``set_operating_point``) an active scenario's reading."""
-    if sc.kind == "active" and hasattr(law, "set_operating_point"):
+    """Give a scheduled Python law (one with ``set_operating_point``: a gain-scheduled controller
+    or a scheduled shunt) the scenario's reading, as the firmware glue gets it (fqg_schedule,
+    fqg_shunt_schedule) and as harness.loop gives it to both."""
+    if hasattr(law, "set_operating_point"):
         law.set_operating_point(*scheduling_reading(dp, sc))
 
 
