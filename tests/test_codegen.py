@@ -542,7 +542,11 @@ def test_cffi_step_matches_active_law(firmware, designs, cffi_cache, which, ntyp
         np.testing.assert_allclose(ctl.volts, u_c * coef.V_max, rtol=2 ** -23)
         assert ctl.fault == law.fault and ctl.fault_word == law.word
     sh = fw.shunt()
-    slaw = ref.ShuntLaw(sc.sos, sc.i_max, sc.v_range, sc.fault_after)
+    slaw = sc.law()            # a scheduled design's: its region and off law, as the firmware's
+    if sc.region is not None:  # at the design point, connected (design.json design_point_connected)
+        op = (float(design["model"]["lambda"]), float((design["model"].get("thermal") or {}).get("amplitude_K", 0.0)))
+        sh.set_operating_point(*op)
+        slaw.set_operating_point(*op)
     worst_i = 0.0
     for k, row in enumerate(v):
         i_c = sh.step(row).astype(float)
