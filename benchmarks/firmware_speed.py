@@ -25,6 +25,7 @@ from pathlib import Path
 
 from flutterquell.harness.pil.instructions import BENCH_MAIN, InstructionCountError, available  # noqa: F401  (re-exported)
 from flutterquell.harness.pil.instructions import measure as _measure
+from flutterquell.workflow import switch_on_runner
 
 
 def measure(firmware_dir, opt: str = "-O2", cc: str = "cc", reps: int = 1) -> dict:
@@ -44,7 +45,7 @@ def _firmware_for(source: str, numeric_type: str, workdir: Path, ranges=None) ->
     from flutterquell.design import design_file
     from flutterquell.design.case import load_case
     from flutterquell.design.designer import design_case
-    d, _ = design_case(load_case(source), verify=False)
+    d, _ = design_case(load_case(source), verify=False, switch_on_runner=switch_on_runner)
     ddir = workdir / f"design_{re.sub(r'[^A-Za-z0-9]+', '_', source)}"
     design_file.write_folder(ddir, {"design.json": design_file.dumps(d)})
     return generate(ddir, numeric_type, out_dir=out, ranges=ranges)

@@ -21,6 +21,7 @@ from pathlib import Path
 from flutterquell.design.case import load_case
 from flutterquell.design.designer import design_case
 from flutterquell.design.patch_layout import apply_placement
+from flutterquell.workflow import switch_on_runner
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = ROOT / "docs" / "ga_paper_dual.json"
@@ -67,7 +68,7 @@ def run(verify: bool = True) -> dict:
            "layouts": {"ga": ga["patches"], "stand_in": STAND_IN}, "designs": {}}
     for name, layout in (("ga", ga["patches"]), ("stand_in", STAND_IN)):
         t0 = time.perf_counter()
-        d, _ = design_case(with_layout(case, layout), verify=verify)
+        d, _ = design_case(with_layout(case, layout), verify=verify, switch_on_runner=switch_on_runner)
         out["designs"][name] = {**summarise(d), "time_s": time.perf_counter() - t0}
     return out
 

@@ -22,6 +22,7 @@ from pathlib import Path
 
 from flutterquell.design.case import load_case
 from flutterquell.design.designer import design_case
+from flutterquell.workflow import switch_on_runner
 
 
 def case_text(name: str, order, process_noise: float | None, basis: str = "envelope") -> str:
@@ -43,7 +44,7 @@ def measure(name: str, order, process_noise: float | None, tmp: Path, basis: str
     src = tmp / f"{name}-{order}-{basis}.toml"
     src.write_text(case_text(name, order, process_noise, basis), encoding="utf-8")
     t0 = time.perf_counter()
-    d, _ = design_case(load_case(str(src)), verify=False)
+    d, _ = design_case(load_case(str(src)), verify=False, switch_on_runner=switch_on_runner)
     dt = time.perf_counter() - t0
     if keep is not None:
         from flutterquell.design import design_file

@@ -21,6 +21,7 @@ import time
 import pickle
 import sys
 from pathlib import Path
+from flutterquell.workflow import switch_on_runner
 
 import numpy as np
 
@@ -57,7 +58,8 @@ def main(argv=None) -> int:
         rec = json.loads(Path(args.schedule).read_text())
     else:
         t0 = time.perf_counter()
-        sch = schedule.design(setup_env, act, say=lambda m: print(m, file=sys.stderr, flush=True))
+        sch = schedule.design(setup_env, act, say=lambda m: print(m, file=sys.stderr, flush=True),
+                              switch_on_runner=switch_on_runner)
         rec = json.loads(design_file.dumps(schedule.to_json(sch)))
         t_design = time.perf_counter() - t0
         if args.schedule:

@@ -40,6 +40,7 @@ def main(argv=None) -> int:
     from flutterquell.design import robustness, schedule, simulate, suppression
     from flutterquell.design.case import case_from_dict
     from tests import schedule_reference as reference
+    from flutterquell.workflow import switch_on_runner
     from tests.helpers import builtin_dict
     ap = argparse.ArgumentParser()
     ap.add_argument("--case", default="paper-single")
@@ -56,7 +57,7 @@ def main(argv=None) -> int:
     saved = _timed(schedule, ["thermal_setup", "box", "grid_laws", "most_robust", "verify"], log, cpu)
     saved_r = _timed(robustness, ["tolerance_set"], log, cpu)
     t, c = time.perf_counter(), time.process_time()
-    sch = schedule.design(setup, act)
+    sch = schedule.design(setup, act, switch_on_runner=switch_on_runner)
     after_total, after_cpu = time.perf_counter() - t, time.process_time() - c
     for k, f in saved.items():
         setattr(schedule, k, f)

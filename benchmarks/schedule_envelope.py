@@ -82,6 +82,7 @@ def _laws(nominal, grid, nonlinear: bool = False):
     from flutterquell.design import design_file, schedule, suppression
     from flutterquell.design.control_law import ActiveLaw
     from flutterquell.design.scheduled_law import ScheduledLaw
+    from flutterquell.workflow import switch_on_runner
     a = nominal.design["active"]
     fixed = ActiveLaw(a["lqr"]["K"], a["observer"]["M"], a["discrete_model"]["A"], a["discrete_model"]["B"],
                       a["discrete_model"]["C"], a["discrete_model"]["D"], a["u_max"], a["observer"]["y_offset"])
@@ -91,7 +92,8 @@ def _laws(nominal, grid, nonlinear: bool = False):
     case = setup.case
     import dataclasses
     setup_env = dataclasses.replace(setup, case=dataclasses.replace(case, extra={**case.extra, "envelope": env}))
-    sch = schedule.design(setup_env, act, say=lambda m: print(m, file=sys.stderr, flush=True))
+    sch = schedule.design(setup_env, act, say=lambda m: print(m, file=sys.stderr, flush=True),
+                          switch_on_runner=switch_on_runner)
     if nonlinear:
         _nonlinear_choice(nominal, sch, float(a["lqr"]["r_weight"]), float(a["u_max"]))
     rec = json.loads(design_file.dumps(schedule.to_json(sch)))

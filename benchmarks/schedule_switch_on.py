@@ -22,12 +22,13 @@ from pathlib import Path
 
 def _design(nominal, act, on: bool):
     from flutterquell.design import schedule
+    from flutterquell.workflow import switch_on_runner
     case = nominal.setup.case
     env = dict(case.extra.get("envelope") or {})
     env["switch_on"] = on
     setup = dataclasses.replace(nominal.setup, case=dataclasses.replace(case, extra={**case.extra, "envelope": env}))
     t0 = time.perf_counter()
-    sch = schedule.design(setup, act, say=lambda m: print(m, flush=True))
+    sch = schedule.design(setup, act, say=lambda m: print(m, flush=True), switch_on_runner=switch_on_runner)
     return sch, time.perf_counter() - t0
 
 

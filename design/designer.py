@@ -366,7 +366,8 @@ def _target_json(case, active, passive) -> dict:
             "shunt_rate_hz": None if passive is None else 1.0 / passive.sample_period_s}
 
 
-def design_case(case, verify: bool = True, progress=None, plant_factory=None, sil_check=None):
+def design_case(case, verify: bool = True, progress=None, plant_factory=None, sil_check=None,
+                switch_on_runner=None):
     """Everything ``flutterquell design`` writes: ``(design dict, {name: array} histories)``.
 
     ``plant_factory``: the nonlinear plant class of the verification (default the numpy
@@ -374,7 +375,9 @@ def design_case(case, verify: bool = True, progress=None, plant_factory=None, si
     design has ``shunts: []`` and ``passive: null``; a passive-only one ``active: null``.
     ``sil_check(design dict) -> (passed, rows)``: the SIL step of ``[control] order = "auto"``
     (the workflow passes :func:`flutterquell.workflow.sil_check`; design does not import the
-    harness).
+    harness). ``switch_on_runner``: the saturated switch-on runs of a scheduled design's
+    ``[envelope] switch_on`` (:data:`design.switch_on.Runner`; the workflow passes
+    :func:`flutterquell.workflow.switch_on_runner`).
     """
     say = progress or (lambda msg: None)
     setup, active, passive, lqr_sweep, placed, parts = _designs(case, plant_factory, say)
@@ -428,7 +431,7 @@ def design_case(case, verify: bool = True, progress=None, plant_factory=None, si
         basis, basis_json = schedule_basis(setup, active)
         if basis is not None:
             say(f"schedule: {basis.order}-state {basis_json['basis_kind']} basis")
-        d["schedule"] = schedule.to_json(schedule.design(setup, active, say, basis))
+        d["schedule"] = schedule.to_json(schedule.design(setup, active, say, basis, switch_on_runner))
         if basis is not None:
             d["schedule"]["reduction"] = basis_json
     histories = _verify(d, setup, active, passive, paper, sc, plant_factory, say) if verify else {}

@@ -701,7 +701,7 @@ def _sizes(env_grid) -> tuple:
     return AUTO_START if env_grid == "auto" else tuple(env_grid)
 
 
-def design(setup: ReducedSetup, act, say=None, basis: Basis | None = None) -> Schedule:
+def design(setup: ReducedSetup, act, say=None, basis: Basis | None = None, switch_on_runner=None) -> Schedule:
     """The schedule of the case's ``[envelope]`` around the single-point design ``act`` (its
     weights, sensors and period). ``grid = "auto"``: from :data:`AUTO_START`, the breakpoints
     of both axes doubled (n -> 2n - 1, at most :data:`AUTO_MAX`) while the frozen-point check
@@ -711,7 +711,10 @@ def design(setup: ReducedSetup, act, say=None, basis: Basis | None = None) -> Sc
     ``schedule.verification.refinement`` and the printed line say why it stopped). Every point's
     law is robust over the tolerance set (:func:`design.robustness.tolerance_set`, built once:
     :data:`robustness.PLY_DRAWS` FE projections). ``basis``: a reduced-order schedule, every
-    point's law designed on its plant projected on the one basis (:func:`design_point`)."""
+    point's law designed on its plant projected on the one basis (:func:`design_point`).
+    ``switch_on_runner``: the closed-loop runs of ``[envelope] switch_on``
+    (:data:`design.switch_on.Runner`; the workflow passes
+    :func:`flutterquell.workflow.switch_on_runner`); required when the criterion is on."""
     import time
     t0 = time.perf_counter()
     env = section(setup.case, "envelope")
@@ -732,8 +735,11 @@ def design(setup: ReducedSetup, act, say=None, basis: Basis | None = None) -> Sc
     flash = section(setup.case, "target").flash()
     so = None
     if env.switch_on:
-        from .switch_on import SwitchOn
-        so = SwitchOn(ts, act.Ts, act.sensors, u_max)
+        if switch_on_runner is None:
+            raise DesignError("[envelope] switch_on = true needs the saturated switch-on runs of the harness: design "
+                              "with flutterquell design / run, pass switch_on_runner "
+                              "(flutterquell.workflow.switch_on_runner), or set [envelope] switch_on = false")
+        so = switch_on_runs(ts, act.Ts, act.sensors, u_max, switch_on_runner)
     while True:
         lams = np.linspace(bx.lam[0], bx.lam[1], n[0])
         temps = np.linspace(bx.temperature[0], bx.temperature[1], n[1])
@@ -764,6 +770,21 @@ def design(setup: ReducedSetup, act, say=None, basis: Basis | None = None) -> Sc
                         f"(+ {footprint.CODE_ALLOWANCE_BYTES} B of code), more than the [target] flash of {flash} B")
             return sch
         n = grow
+
+
+def switch_on_runs(ts: ReducedSetup, Ts: float, sensors, u_max: float, runner):
+    """The :class:`design.switch_on.SwitchOn` of a schedule's design on the thermal setup ``ts``
+    (:func:`thermal_setup`): its points are :func:`at_point`, the uncontrolled linear radius that
+    of :func:`nominal_point`'s discrete plant (None without a static equilibrium)."""
+    from .switch_on import SwitchOn
+
+    def radius(lam: float, T: float):
+        try:
+            (Ad, _, _, _), _ = nominal_point(ts, Ts, sensors, lam, T)
+        except DesignImpossibleError:      # no equilibrium: the trend decides
+            return None
+        return spectral_radius(Ad)
+    return SwitchOn(Ts, sensors, u_max, runner, lambda lam, T: at_point(ts, lam, T), radius)
 
 
 def _frozen_failures(v: dict) -> set:

@@ -15,19 +15,20 @@ cycle (docs/explanation/robust-scheduling.md). The schedule's design uses this r
 
 The runs are the harness's compiled plant and loop with the law as a Python reference
 (:class:`design.control_law.ActiveLaw`, double), stepped in batches by the same kernel the
-envelope uses (:func:`harness.engine.run_outcomes`), on one BLAS thread (the envelope worker's
-arithmetic, :func:`harness.cluster.single_thread`). A saturated limit cycle is sensitive to
+envelope uses, on one BLAS thread (the envelope worker's arithmetic). Design does not import the
+harness: the caller passes the ``runner`` (:data:`Runner`; the workflow passes
+:func:`flutterquell.workflow.switch_on_runner`). A saturated limit cycle is sensitive to
 the last bits, so a verdict is asked of two switch-on phases (:data:`PHASES`): the envelope's
 ``t_on`` and one a quarter of a mode-1 period later.
 """
 from __future__ import annotations
 
 import time
+from typing import Callable
 
 import numpy as np
 
 from . import response, suppression
-from .errors import DesignImpossibleError
 from .simulate import ReducedSetup
 
 PHASES = (0.0, 0.25)
@@ -36,18 +37,27 @@ window length after it)."""
 BATCH = 16
 """Runs stepped together by the batched kernel (one call)."""
 
-
-def _at(setup: ReducedSetup, lam: float, T: float) -> ReducedSetup:
-    from .schedule import at_point
-    return at_point(setup, lam, T)
+Runner = Callable[[str, list, "list | None", list], list]
+"""``runner(mode, runs, laws, sensors) -> [outcome dict]``: the closed-loop runs of ``mode``
+("uncontrolled" | "active"), each run a dict (``setup``, ``Ts``, ``t_on``, ``t_end``, and for
+the uncontrolled runs ``linear_radius``), ``laws`` the active laws (one per run, or None); an
+outcome has at least ``state``. It raises :class:`design.response.ResponseBug` for a run its
+classifier refuses."""
 
 
 class SwitchOn:
     """The switch-on runs of one schedule design: the uncontrolled outcome of every (lam, T)
-    kept (by point), the law runs batched. ``seconds``: wall time spent in runs; ``runs``: how many."""
+    kept (by point), the law runs batched. ``seconds``: wall time spent in runs; ``runs``: how many.
 
-    def __init__(self, setup: ReducedSetup, Ts: float, sensors, u_max: float, phases=PHASES):
-        self.setup, self.Ts, self.sensors, self.u_max = setup, float(Ts), list(sensors or []), float(u_max)
+    ``at(lam, T)``: the setup at an operating point (:func:`design.schedule.at_point`);
+    ``radius(lam, T)``: the uncontrolled linear spectral radius there, None without a static
+    equilibrium (the trend decides); ``runner``: :data:`Runner`. :func:`design.schedule.switch_on_runs`
+    builds one for a schedule's design."""
+
+    def __init__(self, Ts: float, sensors, u_max: float, runner: Runner, at: Callable, radius: Callable,
+                 phases=PHASES):
+        self.Ts, self.sensors, self.u_max = float(Ts), list(sensors or []), float(u_max)
+        self.runner, self.at, self.radius = runner, at, radius
         self.phases = tuple(phases)
         self._unc: dict = {}
         self.seconds, self.runs = 0.0, 0
@@ -63,27 +73,23 @@ class SwitchOn:
         """The outcomes of ``runs`` (batched; a run the classifier refuses,
         :class:`design.response.ResponseBug`, is run alone and its state is "unclassified":
         not a decay)."""
-        from flutterquell.harness import cluster, engine
         t0 = time.perf_counter()
         out = []
 
         def batch(part, lw):
-            if lw is None:
-                return [o for o, _ in engine.run_outcomes(mode, part, sensors=self.sensors)]
-            for law in lw:
+            for law in lw or []:
                 law.reset()
-            return [o for o, _ in engine.run_outcomes(mode, part, laws=lw, sensors=self.sensors)]
-        with cluster.single_thread():
-            for k in range(0, len(runs), BATCH):
-                part, lw = runs[k:k + BATCH], None if laws is None else laws[k:k + BATCH]
-                try:
-                    out += batch(part, lw)
-                except response.ResponseBug as e:
-                    for i in range(len(part)):
-                        try:
-                            out += batch(part[i:i + 1], None if lw is None else lw[i:i + 1])
-                        except response.ResponseBug:
-                            out.append({"state": "unclassified", "note": str(e)})
+            return list(self.runner(mode, part, lw, self.sensors))
+        for k in range(0, len(runs), BATCH):
+            part, lw = runs[k:k + BATCH], None if laws is None else laws[k:k + BATCH]
+            try:
+                out += batch(part, lw)
+            except response.ResponseBug as e:
+                for i in range(len(part)):
+                    try:
+                        out += batch(part[i:i + 1], None if lw is None else lw[i:i + 1])
+                    except response.ResponseBug:
+                        out.append({"state": "unclassified", "note": str(e)})
         self.seconds += time.perf_counter() - t0
         self.runs += len(runs)
         return out
@@ -94,17 +100,11 @@ class SwitchOn:
         keys = [(float(lam), float(T)) for lam, T in points]
         todo = [k for k in dict.fromkeys(keys) if k not in self._unc]
         if todo:
-            from .schedule import spectral_radius, nominal_point
             runs = []
             for k in todo:
-                sp = _at(self.setup, *k)
+                sp = self.at(*k)
                 t_on, _ = self.window(sp)
-                try:
-                    (Ad, _, _, _), _ = nominal_point(self.setup, self.Ts, self.sensors, *k)
-                    rho = spectral_radius(Ad)
-                except DesignImpossibleError:      # no equilibrium: the trend decides
-                    rho = None
-                runs.append({"setup": sp, "Ts": self.Ts, "t_on": t_on, "t_end": t_on, "linear_radius": rho})
+                runs.append({"setup": sp, "Ts": self.Ts, "t_on": t_on, "t_end": t_on, "linear_radius": self.radius(*k)})
             for k, o in zip(todo, self._engine("uncontrolled", runs)):
                 self._unc[k] = o
         return [self._unc[k] for k in keys]
@@ -118,7 +118,7 @@ class SwitchOn:
         (``law``: a :class:`design.control_law.ActiveLaw`, saturated at ``u_max``)."""
         runs, laws = [], []
         for lam, T, law in cases:
-            sp = _at(self.setup, lam, T)
+            sp = self.at(lam, T)
             t_on, t_end = self.window(sp, phase)
             law.u_max = self.u_max
             runs.append({"setup": sp, "Ts": self.Ts, "t_on": t_on, "t_end": t_end})

@@ -43,8 +43,9 @@ def design_text(case_name: str) -> str:
     from flutterquell.design import design_file
     from flutterquell.design.case import load_case
     from flutterquell.design.designer import design_case
-    from flutterquell.workflow import plant_class
-    d, _ = design_case(load_case(case_name), verify=False, plant_factory=plant_class("c"))
+    from flutterquell.workflow import plant_class, switch_on_runner
+    d, _ = design_case(load_case(case_name), verify=False, plant_factory=plant_class("c"),
+                       switch_on_runner=switch_on_runner)
     return design_file.dumps(d)
 
 

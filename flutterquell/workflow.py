@@ -97,7 +97,7 @@ def design_step(case, out: Path, progress=None, verify: bool = True, engine: str
     from flutterquell.design.lqr import DesignError
     from flutterquell.design.suppression import verification_problems
     d, hist = design_case(case, verify=verify, progress=progress, plant_factory=plant_class(engine),
-                          sil_check=sil_check)
+                          sil_check=sil_check, switch_on_runner=switch_on_runner)
     u_max = d["active"]["u_max"] if d.get("active") else 1.0
     bad = verification_problems(d["verification"], u_max, d.get("flutter")) if verify else []
     if bad:
@@ -137,6 +137,16 @@ def codegen_step(out: Path, numeric_type: str = "double", prefix: str | None = N
     if numeric_type == "fixed" and ranges is None:
         ranges = measure_ranges(out, progress)
     return main_codegen(out, numeric_type, prefix, ranges=ranges)
+
+
+def switch_on_runner(mode: str, runs: list, laws, sensors) -> list:
+    """The saturated switch-on runs of a schedule's design (:data:`design.switch_on.Runner`):
+    the harness's batched compiled loop (:func:`harness.engine.run_outcomes`) on one BLAS
+    thread, the envelope worker's arithmetic (:func:`harness.cluster.single_thread`)."""
+    from flutterquell.harness import cluster, engine
+    with cluster.single_thread():
+        return [o for o, _ in engine.run_outcomes(mode, runs, sensors=sensors,
+                                                  **({} if laws is None else {"laws": laws}))]
 
 
 def sil_check(design: dict) -> tuple[bool, list]:

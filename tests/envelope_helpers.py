@@ -11,6 +11,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from flutterquell.workflow import switch_on_runner
 
 import pytest
 
@@ -70,7 +71,7 @@ def make_tiny(folder: Path) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     src = folder.parent / f"{folder.name}-tiny.toml"
     src.write_text(TINY_CASE + SINGLE_POINT, encoding="utf-8")
-    d, _ = design_case(load_case(src), verify=False)
+    d, _ = design_case(load_case(src), verify=False, switch_on_runner=switch_on_runner)
     design_file.write_folder(folder, {"design.json": design_file.dumps(d)})
     main_codegen(folder, "double", None)
     return folder
@@ -94,7 +95,7 @@ def make_tiny_scheduled(folder: Path, numeric_type: str = "double") -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     src = folder.parent / f"{folder.name}-tiny-scheduled.toml"
     src.write_text(TINY_CASE + TINY_SCHEDULED, encoding="utf-8")
-    d, _ = design_case(load_case(src), verify=False)
+    d, _ = design_case(load_case(src), verify=False, switch_on_runner=switch_on_runner)
     design_file.write_folder(folder, {"design.json": design_file.dumps(d)})
     main_codegen(folder, numeric_type, None)
     return folder

@@ -112,8 +112,9 @@ def test_design_verification_with_the_compiled_plant_matches_numpy():
     from flutterquell.design.case import load_case
     from flutterquell.design.designer import design_case
 
-    from flutterquell.workflow import plant_class
-    got = {e: design_case(load_case("paper-dual"), verify=True, plant_factory=plant_class(e))[0]["verification"]
+    from flutterquell.workflow import plant_class, switch_on_runner
+    got = {e: design_case(load_case("paper-dual"), verify=True, plant_factory=plant_class(e),
+                          switch_on_runner=switch_on_runner)[0]["verification"]
            for e in ("c", "python")}
     for mode in ("active", "passive"):
         a, b = got["c"][mode], got["python"][mode]

@@ -147,13 +147,14 @@ def _design(designs, name):
     runs it (the numpy plant is the compiled one's reference: tests/test_cplant.py), with the
     single-point law: these are the paper's claims about its one law (the verification is of
     that law; the scheduled law is judged in tests/test_schedule.py)."""
-    from flutterquell.workflow import plant_class
+    from flutterquell.workflow import switch_on_runner, plant_class
     from tests.helpers import single_point_file
     if callable(designs.get(name)):
         designs[name] = designs[name]()
     if name not in designs:
         case = load_case(str(single_point_file(name, designs["folder"])))
-        designs[name] = design_case(case, verify=True, plant_factory=plant_class("c"))
+        designs[name] = design_case(case, verify=True, plant_factory=plant_class("c"),
+                                    switch_on_runner=switch_on_runner)
     return designs[name]
 
 

@@ -15,6 +15,7 @@ import pytest
 
 from flutterquell.design import reduced_order, schedule, simulate, suppression
 from flutterquell.design.case import load_case
+from flutterquell.workflow import switch_on_runner
 from tests.envelope_helpers import TINY_CASE
 
 
@@ -210,7 +211,8 @@ def reduced_sched(tmp_path_factory):
     from flutterquell.design import design_file
     from flutterquell.design.designer import design_case
     root = tmp_path_factory.mktemp("reduced_sched")
-    d, _ = design_case(_tiny(root, "\n[control]\norder = 8\n" + BOX, modes=6), verify=False)
+    d, _ = design_case(_tiny(root, "\n[control]\norder = 8\n" + BOX, modes=6), verify=False,
+                       switch_on_runner=switch_on_runner)
     folder = root / "design"
     design_file.write_folder(folder, {"design.json": design_file.dumps(d)})
     return d, folder
@@ -252,7 +254,7 @@ def test_auto_picks_the_order_at_the_design_point_then_schedules_it(tmp_path, mo
         return red
     monkeypatch.setattr(designer, "_auto_order", chosen)
     d, _ = designer.design_case(_tiny(tmp_path, '\n[control]\norder = "auto"\n' + BOX, modes=6), verify=False,
-                                sil_check=lambda d: (True, []))
+                                sil_check=lambda d: (True, []), switch_on_runner=switch_on_runner)
     assert seen == {"schedule_at_choice": False}
     assert d["schedule"]["reduction"]["order"] == 8 and len(d["schedule"]["points"][0]["A"]) == 8
     assert d["active"]["reduction"]["order_setting"] == "auto"
@@ -357,7 +359,7 @@ def test_the_envelope_basis_covers_the_box_at_least_as_well_as_the_design_point_
     out = {}
     for basis in ("envelope", "design-point"):
         case = _tiny(tmp_path, f'\n[control]\norder = 8\nreduction_basis = "{basis}"\n' + env, modes=6)
-        out[basis] = design_case(case, verify=False)[0]["schedule"]
+        out[basis] = design_case(case, verify=False, switch_on_runner=switch_on_runner)[0]["schedule"]
     e, p = out["envelope"], out["design-point"]
     assert e["reduction"]["basis_kind"] == "envelope" and p["reduction"]["basis_kind"] == "design-point"
     rec = e["reduction"]

@@ -14,6 +14,7 @@ from flutterquell.design.case_sections import section
 from flutterquell.design.control_law import ActiveLaw
 from flutterquell.design.plant import INITIAL_W_OVER_H
 from tests.helpers import builtin_dict
+from flutterquell.workflow import switch_on_runner
 
 
 def _case(env):
@@ -197,7 +198,7 @@ def tiny_scheduled(tmp_path_factory):
     p = tmp_path_factory.mktemp("sched") / "tiny-sched.toml"
     from tests.envelope_helpers import TINY_SCHEDULED          # the linear rule alone (switch_on = false)
     p.write_text(TINY_CASE + TINY_SCHEDULED)
-    d, _ = design_case(load_case(str(p)), verify=False)
+    d, _ = design_case(load_case(str(p)), verify=False, switch_on_runner=switch_on_runner)
     return json.loads(design_file.dumps(d)), p
 
 
@@ -280,7 +281,7 @@ def test_auto_grid_stops_when_the_finer_frozen_check_is_clean(tmp_path):
     p.write_text(TINY_CASE + '\n[envelope]\nschedule = "scheduled"\nswitch_on = false\n')   # the frozen check's test
     setup = simulate.reduced_setup(load_case(str(p)))
     act = suppression.design_active(setup)
-    sch = schedule.design(setup, act)
+    sch = schedule.design(setup, act, switch_on_runner=switch_on_runner)
     v = sch.verification
     assert v["auto"] and (len(sch.lambdas), len(sch.temps)) == schedule.AUTO_START
     assert v["grid"] == [9, 9] and v["stable"] == 81 and not v["unstable_within_authority"]
@@ -361,7 +362,7 @@ def single_scheduled(tmp_path_factory):
     src = (Path(__file__).resolve().parent.parent / "design" / "cases" / "paper-single.toml").read_text()
     p = tmp_path_factory.mktemp("single") / "paper-single-sched.toml"
     p.write_text(src + '\n[envelope]\ngrid = "auto"\nschedule = "scheduled"\n')
-    d, _ = design_case(load_case(str(p)), verify=False)
+    d, _ = design_case(load_case(str(p)), verify=False, switch_on_runner=switch_on_runner)
     return json.loads(design_file.dumps(d))
 
 

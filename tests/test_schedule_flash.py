@@ -12,6 +12,7 @@ from flutterquell.design import footprint, schedule
 from flutterquell.design.case import CaseError, case_from_dict
 from flutterquell.design.case_sections import section
 from tests.helpers import builtin_dict
+from flutterquell.workflow import switch_on_runner
 
 ST = {"ncx": 21, "has_D": False, "has_yoff": True}
 
@@ -87,7 +88,7 @@ def test_auto_grid_stops_where_the_next_grid_would_not_fit_the_flash(tmp_path, m
     monkeypatch.setattr(schedule, "AUTO_START", (2, 2))
     setup, act = _tiny(tmp_path, "[target]\nflash_bytes = 13000\n")
     said = []
-    sch = schedule.design(setup, act, said.append)
+    sch = schedule.design(setup, act, said.append, switch_on_runner=switch_on_runner)
     v = schedule.to_json(sch)["verification"]
     assert (len(sch.lambdas), len(sch.temps)) == (2, 2)
     assert v["unstable_within_authority"]                     # refinement was wanted
@@ -128,7 +129,7 @@ def test_auto_grid_refines_when_the_flash_allows(tmp_path, monkeypatch):
     """The same from 2 x 2 with the default 256 KiB: refined to 3 x 3 (where the check is clean)."""
     monkeypatch.setattr(schedule, "AUTO_START", (2, 2))
     setup, act = _tiny(tmp_path)
-    sch = schedule.design(setup, act)
+    sch = schedule.design(setup, act, switch_on_runner=switch_on_runner)
     assert (len(sch.lambdas), len(sch.temps)) == (3, 3)
     assert sch.verification["refinement"]["stopped"] in ("clean", "grid-max", "flash")
 

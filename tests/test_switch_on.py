@@ -10,10 +10,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flutterquell.design import robustness, schedule, simulate, suppression, switch_on
+from flutterquell.design import robustness, schedule, simulate, suppression
 from flutterquell.design.case import load_case
 from flutterquell.design.control_law import ActiveLaw
 from flutterquell.harness import engine
+from flutterquell.workflow import switch_on_runner
 
 SWITCH_ON_NODE = (330.0, 0.0)
 """A tiny-case point (lambda, T K) where the panel flutters (a 0.99 h limit cycle) and the linear
@@ -56,7 +57,7 @@ def test_the_switch_on_choice_keeps_a_law_that_recovers_the_saturated_limit_cycl
     ts, act, tset = tiny
     lam, T = SWITCH_ON_NODE
     r0, u_max = float(act.lqr.weights.r_weight), float(act.u_max)
-    so = switch_on.SwitchOn(ts, act.Ts, act.sensors, u_max)
+    so = schedule.switch_on_runs(ts, act.Ts, act.sensors, u_max, switch_on_runner)
     assert so.flutters(lam, T)
     lin = schedule.design_point(ts, lam, T, r0, u_max, tset)
     nl = schedule.design_point(ts, lam, T, r0, u_max, tset, switch_on=so)
@@ -95,7 +96,7 @@ def test_a_failing_midpoint_within_authority_refines_the_auto_grid(tiny):
     lams, temps = np.array([115.0, 287.5]), np.array([0.0, 31.507024225517597])
     pts = schedule.grid_laws(ts, lams, temps, r0, u_max, tset=tset)
     sch = schedule.Schedule(lams, temps, "sine", pts, 0)
-    so = switch_on.SwitchOn(ts, act.Ts, act.sensors, u_max)
+    so = schedule.switch_on_runs(ts, act.Ts, act.sensors, u_max, switch_on_runner)
     v = schedule.verify_switch_on(ts, sch, so, r0)
     assert v["midpoints"] == 1 and v["fluttering"] == 1
     (row,) = v["rows"]
