@@ -7,6 +7,7 @@ enough to mean something).
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import platform
@@ -281,7 +282,23 @@ def test_back_to_back_bound_holds_and_is_meaningful(case):
     assert np.all(np.array(b["i_max_error"]) <= np.array(b["i_bound"]))
     # meaningful: the bound is far below full scale (a 1e-3 u_max error is 0.25 V on a 250 V patch)
     assert np.max(b["u_bound"]) < 1e-2 * u_max
-    assert np.all(np.array(b["i_bound"]) < 1e-3 * np.array(man["current_limit_A"]))
+    i_lim = np.array(man["current_limit_A"])
+    assert np.all(np.array(b["i_bound"]) < 2e-3 * i_lim)
+    # The connected R-L law is a stable recursion: its infinite-horizon bound is the meaningful
+    # one, 1e-3 of the limit. A scheduled shunt's off law is an integrator (pole at z = 1): its
+    # bound is the finite window of the 400-step vectors, each step adding about b0 times half an
+    # LSB of the voltage reading (0.0087 x 1.9e-6 V = 1.7e-8 A), so 400 steps reach 7e-6 to
+    # 1.8e-5 A, 0.4-1.1e-3 of the smallest built-in limit; the whole bound is held to 2e-3.
+    d = json.loads((GENERATED / case / "design.json").read_text())
+    rg = json.loads((GENERATED / case / "firmware-fixed" / "signal_ranges.json").read_text())
+    sc = ref.ShuntCoefficients.from_design(d, "double")
+    S = fx.FixedShunt.from_coefficients(sc, rg["shunt"], man["fixed_point"]["headroom"])
+    rec = scaling.RecordingShunt(sc.sos, sc.i_max, sc.v_range, sc.fault_after)
+    for row in ref.shunt_inputs(sc, d):
+        rec.step(row)
+    connected = ref.propagate_shunt_error(dataclasses.replace(sc, sos_off=None), S.local_errors(rec.peak))["i"]
+    assert np.all(connected <= np.array(b["i_bound"]) * (1 + 1e-12))
+    assert np.all(connected < 1e-3 * i_lim)
     assert all(v == 0 for v in man["fixed_point"]["clipped_signals_in_test_vectors"].values())
 
 
