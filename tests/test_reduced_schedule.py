@@ -132,8 +132,14 @@ def test_balancing_the_envelope_gramians(tiny_point, tiny_gramians, monkeypatch)
     assert g["points"] + len(g["left_out"]) == 45
     V, W, S = eb.balance_gramians(g["P"], g["Q"], n)
     assert np.allclose(W @ V, np.eye(n), rtol=0, atol=1e-9)
-    for G in (W @ g["P"] @ W.T, V.T @ g["Q"] @ V):
-        assert np.allclose(G, np.diag(S), rtol=0, atol=1e-9 * S[0])
+    # the round-off of a congruence X G X^T is at most ~ n eps |X|^2 |G| (any summation order, so
+    # any BLAS threading); 10 x that is the allowance, and it is below 1e-6 of the largest value
+    eps = np.finfo(float).eps
+    for X, G in ((W, g["P"]), (V.T, g["Q"])):
+        tol = 10 * n * eps * np.linalg.norm(X, 2) ** 2 * np.linalg.norm(G, 2)
+        print("balanced to", np.abs(X @ G @ X.T - np.diag(S)).max() / S[0], "of S[0]; allowance", tol / S[0])
+        assert tol < 1e-6 * S[0]
+        assert np.allclose(X @ G @ X.T, np.diag(S), rtol=0, atol=tol)
     assert np.all(np.diff(S) <= 0)
     V6, W6, _ = eb.balance_gramians(g["P"], g["Q"], 6)
     assert np.allclose(V6, V[:, :6], rtol=0, atol=1e-9 * np.abs(V).max())
