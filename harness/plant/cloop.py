@@ -597,6 +597,21 @@ def run_pre_phase(dps, scs, module=None, reuse_steps: int = REUSE_STEPS) -> PreP
                     get("fail_step", int), get("fail_t", float))
 
 
+def _batch_kind(dps: list, scs: list, fw, laws) -> str:
+    """The kind shared by a batch's lanes (ValueError when the lanes cannot run together)."""
+    if not scs or len(dps) != len(scs):
+        raise ValueError("run_scenarios: one DesignPlant per ScenarioConfig, at least one")
+    kind = scs[0].kind
+    if kind not in KINDS:
+        raise ValueError(f"scenario kind must be one of {sorted(KINDS)}, got {kind!r}")
+    for sc in scs:
+        if (sc.kind, sc.Ts, sc.substeps, sc.x_limit) != (kind, scs[0].Ts, scs[0].substeps, scs[0].x_limit):
+            raise ValueError("run_scenarios: the lanes of a batch share kind, Ts, substeps and x_limit")
+    if fw is None and laws is None and kind != "ideal":
+        raise ValueError(f"a {kind!r} scenario needs a built firmware or Python laws")
+    return kind
+
+
 def run_scenarios(dps, fw: fwbuild.Firmware | None, scs, module=None, laws=None,
                   reuse_steps: int = REUSE_STEPS, pre_phase: PrePhase | None = None) -> list[CompiledResult]:
     """Run B scenarios together (:func:`run_scenario` per lane, the plants batched: one
@@ -613,17 +628,7 @@ def run_scenarios(dps, fw: fwbuild.Firmware | None, scs, module=None, laws=None,
     phase's, and its results equal a run without it bit for bit.
     """
     dps, scs = list(dps), list(scs)
-    B = len(scs)
-    if B == 0 or len(dps) != B:
-        raise ValueError("run_scenarios: one DesignPlant per ScenarioConfig, at least one")
-    kind = scs[0].kind
-    if kind not in KINDS:
-        raise ValueError(f"scenario kind must be one of {sorted(KINDS)}, got {kind!r}")
-    for sc in scs:
-        if (sc.kind, sc.Ts, sc.substeps, sc.x_limit) != (kind, scs[0].Ts, scs[0].substeps, scs[0].x_limit):
-            raise ValueError("run_scenarios: the lanes of a batch share kind, Ts, substeps and x_limit")
-    if fw is None and laws is None and kind != "ideal":
-        raise ValueError(f"a {kind!r} scenario needs a built firmware or Python laws")
+    B, kind = len(scs), _batch_kind(dps, scs, fw, laws)
     mod = module or (loop_module(fw) if fw is not None else _ideal_module())
     ffi, lib = mod.ffi, mod.lib
     if pre_phase is not None:
