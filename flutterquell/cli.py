@@ -191,15 +191,21 @@ def harm_line(harm: dict) -> str:
     """One line on design.json ``passive.do_no_harm`` (:mod:`design.shunt_harm`)."""
     (l0, l1, nl), (t0, t1, nt) = harm["lambda"], harm["temperature"]
     where = f"lambda {l0:g}..{l1:g} x T {t0:g}..{t1:.3g} K ({nl} x {nt} nodes, linear)"
+    if harm.get("scheduled"):
+        n = harm["harmed_nodes"]
+        return (f"passive: scheduled shunts over {where}: connected only where harmless (passive.schedule); "
+                + (f"always connected they would harm {n} node(s)" if n else "always connected they harm none"))
     if not harm["satisfied"]:
         w = harm["worst_node"]
         return (f"passive: HARM: the shunts harm {harm['harmed_nodes']} node(s) of {where} (worst lambda "
                 f"{w['lambda']:.4g}, T {w['temperature']:.3g} K: growth {w['shunt_growth_1_s']:+.3g} 1/s against "
                 f"{w['open_growth_1_s']:+.3g} uncontrolled)")
-    u = harm["unconstrained"]
-    moved = (f"; the tolerance-robust optimum (R {', '.join(f'{x:.4g}' for x in u['R_ohm'])} ohm, L "
-             f"{', '.join(f'{x:.4g}' for x in u['L_henry'])} H, worst-case zeta {u['zeta_min_worst']:.3g}) harmed "
-             f"{u['harmed_nodes']} node(s) and was moved" if harm["constrained"] else "")
+    moved = ""
+    if harm["constrained"]:
+        u = harm["unconstrained"]
+        moved = (f"; the tolerance-robust optimum (R {', '.join(f'{x:.4g}' for x in u['R_ohm'])} ohm, L "
+                 f"{', '.join(f'{x:.4g}' for x in u['L_henry'])} H, worst-case zeta {u['zeta_min_worst']:.3g}) "
+                 f"harmed {u['harmed_nodes']} node(s) and was moved")
     return f"passive: do no harm over {where}: satisfied{moved}"
 
 

@@ -266,3 +266,18 @@ def test_passive_intervals_know_the_region(dual_nominal):
     assert always(300.0) and not f(300.0)                 # destabilised connected, stable off
     for lam in (300.0, 450.0, 600.0):
         assert f(lam) == (not do_no_harm.linear_at(sched, lam, 0.0)["passive_stable"]), lam
+
+
+@pytest.mark.parametrize("case", ["paper-single", "paper-dual", "paper-thermal-20", "paper-thermal-30"])
+def test_design_prints_the_do_no_harm_line_of_a_scheduled_design(case):
+    """``flutterquell design`` prints one line on ``passive.do_no_harm``: for scheduled shunts
+    (no ``unconstrained`` record: their values are not moved) it names the schedule and the
+    always-connected count, and never fails on the missing key (it raised KeyError)."""
+    from flutterquell.cli import harm_line
+    repo = Path(__file__).resolve().parent.parent
+    d = json.loads((repo / "firmware_c" / "generated" / case / "design.json").read_text())
+    harm = d["passive"]["do_no_harm"]
+    line = harm_line(harm)
+    assert harm["scheduled"] and "unconstrained" not in harm
+    assert line.startswith("passive: scheduled shunts over lambda")
+    assert (f"would harm {harm['harmed_nodes']} node(s)" in line) if harm["harmed_nodes"] else "harm none" in line
