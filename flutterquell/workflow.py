@@ -141,12 +141,11 @@ def codegen_step(out: Path, numeric_type: str = "double", prefix: str | None = N
 
 def switch_on_runner(mode: str, runs: list, laws, sensors) -> list:
     """The saturated switch-on runs of a schedule's design (:data:`design.switch_on.Runner`):
-    the harness's batched compiled loop (:func:`harness.engine.run_outcomes`) on one BLAS
-    thread, the envelope worker's arithmetic (:func:`harness.cluster.single_thread`)."""
-    from flutterquell.harness import cluster, engine
-    with cluster.single_thread():
-        return [o for o, _ in engine.run_outcomes(mode, runs, sensors=sensors,
-                                                  **({} if laws is None else {"laws": laws}))]
+    the harness's batched compiled loop on one BLAS thread, the envelope worker's arithmetic,
+    each batch cut over this machine's cores (:func:`harness.local_runs.run_outcomes`: the same
+    outcomes as one batch in one process)."""
+    from flutterquell.harness import local_runs
+    return local_runs.run_outcomes(mode, runs, laws, sensors)
 
 
 def sil_check(design: dict) -> tuple[bool, list]:

@@ -154,3 +154,33 @@ def test_a_switch_on_law_whose_blend_fails_the_frozen_check_is_reverted(monkeypa
     assert out.points[0].switch_on == {"changed": True}
     assert done == {(300.0, 0.0): out.points[4]}
     assert not out.verification["unstable_within_authority"]
+
+
+def test_the_runner_cut_over_processes_gives_the_one_batch_outcomes(tiny, monkeypatch):
+    """:func:`harness.local_runs.run_outcomes` cuts a batch over worker processes; each run's
+    outcome is the same bits as in one batch in this process (a run's numbers do not depend on
+    the runs it is batched with), so the design does not depend on the core count."""
+    from flutterquell.harness import local_runs
+    ts, act, _ = tiny
+    lam, T = SWITCH_ON_NODE
+    sp = schedule.at_point(ts, lam, T)
+    sc = suppression.scenario(sp, act.Ts)
+    runs = [{"setup": sp, "Ts": act.Ts, "t_on": sc.t_on + k * act.Ts, "t_end": sc.t_end} for k in range(3)]
+
+    def laws():
+        out = []
+        for r in (0.1, 1.0, 10.0):
+            a = suppression.design_active(ts, r_weight=r * float(act.lqr.weights.r_weight))
+            lw = a.law()
+            lw.u_max = float(act.u_max)
+            out.append(lw)
+        return out
+    monkeypatch.setenv(local_runs.WORKERS_ENV, "1")
+    one = local_runs.run_outcomes("active", runs, laws(), act.sensors)
+    monkeypatch.setenv(local_runs.WORKERS_ENV, "2")
+    cut = local_runs.run_outcomes("active", runs, laws(), act.sensors)
+    assert [o["state"] for o in one] == [o["state"] for o in cut]
+    assert one == cut                     # every number of every outcome, bit for bit
+    monkeypatch.setenv(local_runs.WORKERS_ENV, "0")
+    with pytest.raises(ValueError, match="FLUTTERQUELL_RUN_WORKERS: must be a whole number >= 1"):
+        local_runs.run_outcomes("active", runs, laws(), act.sensors)
