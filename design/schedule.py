@@ -476,8 +476,13 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
                     float(pn), kind, rho_open, record)
 
 
-SWITCH_ON_CHUNK = 8
-"""Candidates whose switch-on runs are stepped together, in the order of the linear rule."""
+SWITCH_ON_CHUNK = 16
+"""Candidates whose switch-on runs are asked for together, in the order of the linear rule: two
+full tiles of the batched kernel (8 lanes each), so the runner can step them on two cores at
+once (:func:`flutterquell.workflow.switch_on_runner`). The kept law does not depend on it (the
+first candidate in that order whose runs decay at every phase, else the first that decays at
+``t_on``; each run's verdict is its own, whatever it is batched with); the record's ``run``
+and ``decaying`` counts do."""
 SWITCH_ON_MAX = len(R_FACTORS) * len(NOISE_FACTORS)
 """Most admissible candidates run per fluttering node: the whole family (the design time's
 bound: at most ``SWITCH_ON_MAX`` x len(switch_on.PHASES) saturated runs per node; the search

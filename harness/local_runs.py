@@ -1,7 +1,8 @@
 """Closed-loop runs split over this machine's cores, for the design's own runs.
 
 The schedule's switch-on criterion (:mod:`design.switch_on`) asks for batches of saturated
-runs, one batch at a time. :func:`run_outcomes` cuts each batch into contiguous parts, one per
+runs, one batch at a time; its candidate laws run in C (:mod:`harness.plant.lqg_law`).
+:func:`run_outcomes` cuts each batch into contiguous parts, one per
 worker process, and steps each part with :func:`harness.engine.run_outcomes` on one BLAS
 thread (:func:`harness.cluster.single_thread`). A run's numbers do not depend on the runs it is
 batched with (the batched kernel's contract), nor on the process, so the outcomes are the same
@@ -63,10 +64,22 @@ def _part(mode: str, runs: list, laws, sensors) -> list:
         return [o for o, _ in run(mode, runs, sensors=sensors, **({} if laws is None else {"laws": laws}))]
 
 
+def _in_c(law):
+    """An :class:`design.control_law.ActiveLaw` as the C law of the loop
+    (:class:`harness.plant.lqg_law.LQGLaw`: the same arithmetic, no Python call per period);
+    any other law as it is."""
+    from flutterquell.design.control_law import ActiveLaw
+
+    from .plant.lqg_law import LQGLaw
+    return LQGLaw.of(law) if type(law) is ActiveLaw else law
+
+
 def run_outcomes(mode: str, runs: list, laws, sensors) -> list:
     """``[outcome]`` of ``runs`` (:data:`design.switch_on.Runner`), the batch cut over
     :func:`workers` processes; the same outcomes as one :func:`harness.engine.run_outcomes`
-    batch. An exception of a part (e.g. :class:`design.response.ResponseBug`) is raised here."""
+    batch. An :class:`design.control_law.ActiveLaw` runs as its C law (:func:`_in_c`). An
+    exception of a part (e.g. :class:`design.response.ResponseBug`) is raised here."""
+    laws = None if laws is None else [_in_c(lw) for lw in laws]
     n = min(workers(), len(runs))
     if n <= 1:
         return _part(mode, runs, laws, sensors)

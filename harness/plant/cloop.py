@@ -27,6 +27,7 @@ from flutterquell.design.suppression import suppression_metrics
 
 from .. import build as fwbuild
 from ..loop import LoopResult, SensorPath, schedule_status
+from .lqg_law import LQGLaw
 from .cplant import BATCH_CDEF, CSRC, PLANT_CDEF, STATUS, CPlant, CPlantBatch, batch_kernels, compile_module, \
     kernel_flags
 
@@ -63,6 +64,10 @@ typedef struct {
 } fq_loop_batch_io;
 void fq_loop_batch_run(fq_batch *pre, fq_batch *post, const fq_law *laws, const fq_loop_config *cfgs,
                        const double *x0, const fq_loop_batch_io *io, fq_loop_result *res);
+typedef struct {
+    int n, p, m; const double *K, *M, *A, *B, *C, *D, *y0; double u_max; double *xp, *xh, *u, *r; int fault;
+} fq_lqg;
+void fq_lqg_bind(fq_law *law, fq_lqg *g);
 """
 REUSE_STEPS = 32
 """Modified Newton across steps in the compiled loop: a step starts from the LU factors of the
@@ -105,6 +110,7 @@ GLUE_HEAD = """
 {includes}
 #include "fq_loop.h"
 #include "fq_loop_batch.h"
+#include "fq_lqg.h"
 
 /* round half to even (numpy.rint), saturate to +-(2^31 - 1); a non-finite reading gives 0 here
    and travels as a cleared bit of in.valid (fixed point: validity is out of band) */
@@ -279,7 +285,8 @@ def loop_module(fw: fwbuild.Firmware, sanitize: bool = False):
 
 def _kernels(san) -> list:
     """The plant, the loop, the batched loop (kernel flags) and the batched plant (one object per level)."""
-    return [CSRC / "fq_plant.c", CSRC / "fq_loop.c", CSRC / "fq_loop_batch.c", *batch_kernels(san)]
+    return [CSRC / "fq_plant.c", CSRC / "fq_loop.c", CSRC / "fq_loop_batch.c", CSRC / "fq_lqg.c",
+            *batch_kernels(san)]
 
 
 @dataclass
@@ -474,7 +481,9 @@ def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=Non
     cfg = _config(ffi, dp, sc, n_periods, k_on, keep)
     npch = rom.n_patches
     py_law = law if sc.kind != "ideal" and fw is None else None
-    if py_law is not None:
+    if isinstance(py_law, LQGLaw):
+        law = py_law.bind(ffi, lib, keep)
+    elif py_law is not None:
         _schedule_python_law(py_law, dp, sc)
         law = _python_law(ffi, py_law, cfg.n_in, npch, keep)
     else:
@@ -518,7 +527,8 @@ def run_scenario(dp, fw: fwbuild.Firmware | None, sc: ScenarioConfig, module=Non
 
 def _ideal_module(sanitize: bool = False):
     """Plant + loop without firmware (the ideal R-L scenario): a glue with no firmware calls."""
-    src = ('#include "fq_loop.h"\n#include "fq_loop_batch.h"\ntypedef struct { int unused; } fqg_controller;\n'
+    src = ('#include "fq_loop.h"\n#include "fq_loop_batch.h"\n#include "fq_lqg.h"\n'
+           "typedef struct { int unused; } fqg_controller;\n"
            "typedef struct { int unused; } fqg_shunt;\n"
            "void fqg_bind_controller(fq_law *law, fqg_controller *g) { (void)law; (void)g; }\n"
            "void fqg_bind_shunt(fq_law *law, fqg_shunt *g) { (void)law; (void)g; }\n"
@@ -663,6 +673,9 @@ def _bind_laws(ffi, lib, kind, dps, scs, fw, laws, cfgs, npch, keep):
         return c_laws, g
     if fw is None:
         for i, lw in enumerate(laws):
+            if isinstance(lw, LQGLaw):
+                c_laws[i] = lw.bind(ffi, lib, keep)[0]
+                continue
             _schedule_python_law(lw, dps[i], scs[i])
             c_laws[i] = _python_law(ffi, lw, cfgs[i].n_in, npch, keep)[0]
         return c_laws, g
