@@ -3,7 +3,7 @@
  * 32-bit fixed point with 64-bit accumulators (integer arithmetic only).
  *
  * case:              paper-dual
- * design.json:       sha256 fd45f3ef37709ef2686cb0bb0d9f342774dbe6f77d3d2afc8e095a0b4ae7ba2a
+ * design.json:       sha256 be1ed172d710fb06189509d78ebb338f221adb8bf1bf06413c369ec46bc79271
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_dual_q_q)
@@ -23,7 +23,7 @@
 #define FQ_INTEGER_ONLY
 #include "fq_util.h"
 
-const char fq_paper_dual_q_design_sha256[65] = "fd45f3ef37709ef2686cb0bb0d9f342774dbe6f77d3d2afc8e095a0b4ae7ba2a";
+const char fq_paper_dual_q_design_sha256[65] = "be1ed172d710fb06189509d78ebb338f221adb8bf1bf06413c369ec46bc79271";
 const char fq_paper_dual_q_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*

@@ -2,7 +2,7 @@
  * fq_paper_dual_d_shunt.h - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-dual
- * design.json:       sha256 fd45f3ef37709ef2686cb0bb0d9f342774dbe6f77d3d2afc8e095a0b4ae7ba2a
+ * design.json:       sha256 be1ed172d710fb06189509d78ebb338f221adb8bf1bf06413c369ec46bc79271
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_dual_d_real)

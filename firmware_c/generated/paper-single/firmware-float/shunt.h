@@ -3,7 +3,7 @@
  * when several generated modules share an include path).
  *
  * case:              paper-single
- * design.json:       sha256 fa2bdee9ff5864a08f47d77ecb0274f6dbb90edc07bd3305c72e47f1f789b78b
+ * design.json:       sha256 546fca339a6521b9429fe260daa50c9768645925c52f4fb351b1d58c45bbd29a
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_single_f_real)

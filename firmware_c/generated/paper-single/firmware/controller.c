@@ -2,7 +2,7 @@
  * controller.c - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-single
- * design.json:       sha256 fa2bdee9ff5864a08f47d77ecb0274f6dbb90edc07bd3305c72e47f1f789b78b
+ * design.json:       sha256 546fca339a6521b9429fe260daa50c9768645925c52f4fb351b1d58c45bbd29a
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_single_d_real)
@@ -16,7 +16,7 @@
 #include "fq_paper_single_d_controller.h"
 #include "fq_util.h"
 
-const char fq_paper_single_d_design_sha256[65] = "fa2bdee9ff5864a08f47d77ecb0274f6dbb90edc07bd3305c72e47f1f789b78b";
+const char fq_paper_single_d_design_sha256[65] = "546fca339a6521b9429fe260daa50c9768645925c52f4fb351b1d58c45bbd29a";
 const char fq_paper_single_d_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*

@@ -3,7 +3,7 @@
  * 32-bit fixed point (integer arithmetic only: for processors without a floating-point unit).
  *
  * case:              paper-thermal-20
- * design.json:       sha256 5a930368ac2d915b809e3bff29e2684018e2a9099fa93dc55d73faddda911171
+ * design.json:       sha256 e7949e93db12a0e29aa0d100a4bf6b18cb3bdaaf96c152807924babfa6d699f2
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      fixed (32-bit Q-format data, 64-bit accumulators; fq_paper_thermal_20_q_q)

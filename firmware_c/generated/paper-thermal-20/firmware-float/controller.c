@@ -2,7 +2,7 @@
  * controller.c - active flutter suppression: discrete LQR on the Kalman current estimate.
  *
  * case:              paper-thermal-20
- * design.json:       sha256 5a930368ac2d915b809e3bff29e2684018e2a9099fa93dc55d73faddda911171
+ * design.json:       sha256 e7949e93db12a0e29aa0d100a4bf6b18cb3bdaaf96c152807924babfa6d699f2
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_thermal_20_f_real)
@@ -16,7 +16,7 @@
 #include "fq_paper_thermal_20_f_controller.h"
 #include "fq_util.h"
 
-const char fq_paper_thermal_20_f_design_sha256[65] = "5a930368ac2d915b809e3bff29e2684018e2a9099fa93dc55d73faddda911171";
+const char fq_paper_thermal_20_f_design_sha256[65] = "e7949e93db12a0e29aa0d100a4bf6b18cb3bdaaf96c152807924babfa6d699f2";
 const char fq_paper_thermal_20_f_generator_version[27] = "flutterquell codegen 0.1.0";
 
 /*

@@ -2,7 +2,7 @@
  * shunt.c - synthetic-inductor shunts: the admittance I = -V / (R + s L) per patch.
  *
  * case:              paper-thermal-20
- * design.json:       sha256 5a930368ac2d915b809e3bff29e2684018e2a9099fa93dc55d73faddda911171
+ * design.json:       sha256 e7949e93db12a0e29aa0d100a4bf6b18cb3bdaaf96c152807924babfa6d699f2
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      float (fq_paper_thermal_20_f_real)

@@ -3,7 +3,7 @@
  * when several generated modules share an include path).
  *
  * case:              paper-thermal-30
- * design.json:       sha256 a91dae8a308ac11785041a29716463100cfc799be50ba7f8c7adcf965f9bd033
+ * design.json:       sha256 41df2ac9d38a3263bca44a7d91487458933a5f38d13beb81ab01c1c4cbdaf54b
  * design generator:  flutterquell 0.1.0 (design.json generator.version)
  * code generator:    flutterquell codegen 0.1.0
  * numeric type:      double (fq_paper_thermal_30_d_real)
