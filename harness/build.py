@@ -261,6 +261,22 @@ class _Law:
         self._reset(self.state)
 
 
+def _push_schedule(fw, lam: float, T: float, lam_valid: bool, T_valid: bool) -> None:
+    """The scheduling inputs into a scheduled firmware object's ``_set_schedule`` (fixed point:
+    converted to the inputs' formats, a non-finite value clearing its flag); a firmware without
+    a schedule ignores them."""
+    if not fw.scheduled:
+        return
+    if fw.fixed:
+        from flutterquell.codegen.fixed_point import to_fixed
+        ok_l, ok_t = bool(lam_valid) and np.isfinite(lam), bool(T_valid) and np.isfinite(T)
+        lq = int(to_fixed(lam, fw._sched_frac[0])) if ok_l else 0
+        tq = int(to_fixed(T, fw._sched_frac[1])) if ok_t else 0
+        fw._set_schedule(fw.state, lq, int(ok_l), tq, int(ok_t))
+    else:
+        fw._set_schedule(fw.state, float(lam), int(bool(lam_valid)), float(T), int(bool(T_valid)))
+
+
 class Controller(_Law):
     """``<prefix>_step`` with state, inputs and outputs allocated once.
 
@@ -321,16 +337,7 @@ class Controller(_Law):
         and the temperature amplitude (K), each with its validity flag; the next update loads
         the tables. Fixed point: converted to the inputs' formats (round, saturate; a non-finite
         value clears its flag). A fixed-gain firmware ignores the call (it has no schedule)."""
-        if not self.scheduled:
-            return
-        if self.fixed:
-            from flutterquell.codegen.fixed_point import to_fixed
-            ok_l, ok_t = bool(lam_valid) and np.isfinite(lam), bool(T_valid) and np.isfinite(T)
-            lq = int(to_fixed(lam, self._sched_frac[0])) if ok_l else 0
-            tq = int(to_fixed(T, self._sched_frac[1])) if ok_t else 0
-            self._set_schedule(self.state, lq, int(ok_l), tq, int(ok_t))
-        else:
-            self._set_schedule(self.state, float(lam), int(bool(lam_valid)), float(T), int(bool(T_valid)))
+        _push_schedule(self, lam, T, lam_valid, T_valid)
 
     @property
     def schedule_status(self) -> int:
@@ -414,16 +421,7 @@ class Shunt(_Law):
     def set_operating_point(self, lam: float, T: float, lam_valid: bool = True, T_valid: bool = True) -> None:
         """The scheduling inputs of a scheduled shunt firmware (``<prefix>_shunt_set_schedule``, as
         :meth:`Controller.set_operating_point`); an always-connected one ignores the call."""
-        if not self.scheduled:
-            return
-        if self.fixed:
-            from flutterquell.codegen.fixed_point import to_fixed
-            ok_l, ok_t = bool(lam_valid) and np.isfinite(lam), bool(T_valid) and np.isfinite(T)
-            lq = int(to_fixed(lam, self._sched_frac[0])) if ok_l else 0
-            tq = int(to_fixed(T, self._sched_frac[1])) if ok_t else 0
-            self._set_schedule(self.state, lq, int(ok_l), tq, int(ok_t))
-        else:
-            self._set_schedule(self.state, float(lam), int(bool(lam_valid)), float(T), int(bool(T_valid)))
+        _push_schedule(self, lam, T, lam_valid, T_valid)
 
     @property
     def connected(self) -> bool:
