@@ -384,6 +384,18 @@ def _law_of(act, basis: Basis | None):
     return _law_view(red), red
 
 
+def _candidate_law(cs: _Candidates, i: int, j: int, basis: Basis | None):
+    """``(design, law, nominal closed loop)`` of candidate (weight i, noise j) of a point, or
+    None where it cannot be designed (or has no law on ``basis``)."""
+    full = cs.design(i, j)
+    if full is None:
+        return None
+    law, act = _law_of(full, basis)
+    if law is None:
+        return None
+    return act, law, closed_loop(full.lqr.Ad, full.lqr.Bd, full.kalman.C, full.kalman.D, law)
+
+
 def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: float,
                  tset: robustness.ToleranceSet | None = None, noise_factors=None,
                  basis: Basis | None = None, switch_on=None) -> PointLaw:
@@ -432,14 +444,11 @@ def design_point(setup: ReducedSetup, lam: float, T: float, r0: float, u_max: fl
     for low, (i, j) in order:
         if best is not None and (low, (i, j)) > best:
             break                      # this and every later candidate cannot beat the best
-        full = cs.design(i, j)
-        if full is None:
+        cand = _candidate_law(cs, i, j, basis)
+        if cand is None:
             continue
-        law, act = _law_of(full, basis)
-        if law is None:
-            continue
+        act, law, Phi = cand
         r, pn = cs.weights[i], cs.noises[j]
-        Phi = closed_loop(full.lqr.Ad, full.lqr.Bd, full.kalman.C, full.kalman.D, law)
         rho_n = spectral_radius(Phi)
         worst, peak, ok = float("inf"), float("inf"), False
         if rho_n < 1.0:
@@ -503,13 +512,10 @@ def _switch_on_choice(so, lam: float, T: float, cs: _Candidates, tp: list, rom, 
     evals = []
     for i, r in enumerate(cs.weights):
         for j, pn in enumerate(cs.noises):
-            full = cs.design(i, j)
-            if full is None:
+            cand = _candidate_law(cs, i, j, basis)
+            if cand is None:
                 continue
-            law, act = _law_of(full, basis)
-            if law is None:
-                continue
-            Phi = closed_loop(full.lqr.Ad, full.lqr.Bd, full.kalman.C, full.kalman.D, law)
+            act, law, Phi = cand
             rho_n = spectral_radius(Phi)
             worst, peak, ok = float("inf"), float("inf"), False
             if rho_n < 1.0:
