@@ -125,6 +125,21 @@ def controller_spec(design: dict, man: dict, fw_dir: Path) -> UnitSpec:
                     _law_files(man, fw_dir, src))
 
 
+def _schedule_call_args(man: dict, sch: dict, base: int) -> tuple:
+    """(the four in_real expressions from value reference ``base``, the lambda and temperature
+    arguments of the set_schedule call (fixed point: in the inputs' formats), the validity
+    expression of a value and its flag)."""
+    P = man["prefix"]
+    i = [f"u->in_real[{base + k}]" for k in range(4)]
+    if man["numeric_type"] == "fixed":
+        fb = sch["input_frac_bits"]
+        lam, tk = f"fq_to_q({i[0]}, {int(fb['lambda'])})", f"fq_to_q({i[2]}, {int(fb['temperature'])})"
+    else:
+        lam, tk = f"({P}_real){i[0]}", f"({P}_real){i[2]}"
+    ok = lambda x, f: f"((isfinite({x}) && ({f} != 0.0)) ? 1u : 0u)"          # noqa: E731
+    return i, lam, tk, ok
+
+
 def _schedule_inputs(design: dict, man: dict, v: list) -> dict:
     """Append the scheduling inputs of a gain-scheduled firmware to ``v`` (:data:`SCHEDULE_INPUTS`,
     Real: lambda, its flag, the temperature amplitude in K, its flag; a flag is valid when
@@ -161,13 +176,7 @@ def _schedule_inputs(design: dict, man: dict, v: list) -> dict:
     v.append(Variable(n_tflag, base + 3, "input", "Real", None, f"validity of {n_t}: non-zero = valid; 0 (the "
                       "start value) or a non-finite value: the robust gain set (schedule_status bit 4)",
                       "sched:temperature_valid", variability="discrete", start=0.0))
-    i = [f"u->in_real[{base + k}]" for k in range(4)]
-    if man["numeric_type"] == "fixed":
-        fb = sch["input_frac_bits"]
-        lam, tk = f"fq_to_q({i[0]}, {int(fb['lambda'])})", f"fq_to_q({i[2]}, {int(fb['temperature'])})"
-    else:
-        lam, tk = f"({P}_real){i[0]}", f"({P}_real){i[2]}"
-    ok = lambda x, f: f"((isfinite({x}) && ({f} != 0.0)) ? 1u : 0u)"          # noqa: E731
+    i, lam, tk, ok = _schedule_call_args(man, sch, base)
     call = lambda s: f"{P}_set_schedule({s}, {lam}, {ok(i[0], i[1])}, {tk}, {ok(i[2], i[3])});"  # noqa: E731
     return {"schedule_call": call("&u->next"), "schedule_start": f"{call('&u->state')} {P}_reset(&u->state);",
             "schedule_vr0": base}
@@ -228,13 +237,7 @@ def _shunt_schedule_inputs(design: dict, man: dict, v: list) -> dict:
     v.append(Variable(n_tflag, base + 3, "input", "Real", None, f"validity of {n_t}: non-zero = valid; 0 or a "
                       f"non-finite value: the shunts {sch['invalid_input']}", "sched:temperature_valid",
                       variability="discrete", start=0.0))
-    i = [f"u->in_real[{base + k}]" for k in range(4)]
-    if man["numeric_type"] == "fixed":
-        fb = sch["input_frac_bits"]
-        lam, tk = f"fq_to_q({i[0]}, {int(fb['lambda'])})", f"fq_to_q({i[2]}, {int(fb['temperature'])})"
-    else:
-        lam, tk = f"({P}_real){i[0]}", f"({P}_real){i[2]}"
-    ok = lambda x, f: f"((isfinite({x}) && ({f} != 0.0)) ? 1u : 0u)"          # noqa: E731
+    i, lam, tk, ok = _schedule_call_args(man, sch, base)
     call = lambda s: f"{P}_shunt_set_schedule({s}, {lam}, {ok(i[0], i[1])}, {tk}, {ok(i[2], i[3])});"  # noqa: E731
     return {"schedule_call": call("&u->next"), "schedule_start": f"{call('&u->state')} {P}_shunt_reset(&u->state);",
             "schedule_vr0": base}

@@ -235,34 +235,31 @@ def glue_source(man: dict) -> str:
     return text
 
 
-def _shunt_schedule_glue(man: dict) -> str:
-    """``fqg_shunt_schedule``: ``<prefix>_shunt_set_schedule`` for a scheduled shunt firmware
-    (fixed point: the inputs rounded to their formats), a no-op otherwise."""
-    sch = man.get("shunt_schedule")
+def _schedule_call(man: dict, key: str, on: str, off: str) -> str:
+    """The glue's scheduling call of the firmware's ``man[key]`` schedule (``on`` formatted with
+    the prefix and the two inputs; fixed point: rounded to their formats), ``off`` without one."""
+    sch = man.get(key)
     P = man["prefix"]
     if sch is None:
-        return GLUE_NO_SHUNT_SCHEDULE.format()
+        return off.format()
     if man["numeric_type"] == "fixed":
         fb = sch["input_frac_bits"]
         lam, tk = f"fqg_to_q(lam, {int(fb['lambda'])})", f"fqg_to_q(temperature_K, {int(fb['temperature'])})"
     else:
         lam, tk = f"({P}_real)lam", f"({P}_real)temperature_K"
-    return GLUE_SHUNT_SCHEDULE.format(P=P, lam=lam, tk=tk)
+    return on.format(P=P, lam=lam, tk=tk)
+
+
+def _shunt_schedule_glue(man: dict) -> str:
+    """``fqg_shunt_schedule``: ``<prefix>_shunt_set_schedule`` for a scheduled shunt firmware, a
+    no-op otherwise."""
+    return _schedule_call(man, "shunt_schedule", GLUE_SHUNT_SCHEDULE, GLUE_NO_SHUNT_SCHEDULE)
 
 
 def _schedule_glue(man: dict) -> str:
-    """``fqg_schedule`` of a firmware: ``<prefix>_set_schedule`` for a gain-scheduled one
-    (fixed point: the inputs rounded to their formats), a no-op otherwise."""
-    sch = man.get("schedule")
-    P = man["prefix"]
-    if sch is None:
-        return GLUE_NO_SCHEDULE.format()
-    if man["numeric_type"] == "fixed":
-        fb = sch["input_frac_bits"]
-        lam, tk = f"fqg_to_q(lam, {int(fb['lambda'])})", f"fqg_to_q(temperature_K, {int(fb['temperature'])})"
-    else:
-        lam, tk = f"({P}_real)lam", f"({P}_real)temperature_K"
-    return GLUE_SCHEDULE.format(P=P, lam=lam, tk=tk)
+    """``fqg_schedule`` of a firmware: ``<prefix>_set_schedule`` for a gain-scheduled one, a no-op
+    otherwise."""
+    return _schedule_call(man, "schedule", GLUE_SCHEDULE, GLUE_NO_SCHEDULE)
 
 
 def _valid_mask(n: int) -> str:
