@@ -23,6 +23,7 @@ import hashlib
 import json
 import os
 import tempfile
+import warnings
 from pathlib import Path
 
 CONNECT_TIMEOUT_S = 5.0
@@ -76,7 +77,10 @@ def client(scheduler: str | None = None, n_workers: int | None = None):
         return
     n = n_workers or os.cpu_count() or 1
     with dask.config.set({"distributed.nanny.pre-spawn-environ": SINGLE_THREAD,
-                          "distributed.worker.daemon": False}):
+                          "distributed.worker.daemon": False}), warnings.catch_warnings():
+        # a second local cluster on this machine (an envelope while a campaign runs) finds the
+        # scheduler's HTTP port taken and moves to another one: nothing for the user to do
+        warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                silence_logs=logging.ERROR)
     c = Client(cluster)
