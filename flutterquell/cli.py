@@ -539,6 +539,10 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+INTERRUPTED = 130
+"""Exit status after Ctrl-C (128 + SIGINT, the shells' convention)."""
+
+
 def main(argv=None) -> int:
     """Run one command; every error becomes one ``error:`` line and its exit status.
 
@@ -551,6 +555,9 @@ def main(argv=None) -> int:
     except (FlutterquellError, ValueError, RuntimeError, OSError) as e:
         print(f"error: {message_of(e)}", file=sys.stderr)
         return exit_code_of(e)
+    except KeyboardInterrupt:
+        print("interrupted (Ctrl-C)", file=sys.stderr)
+        return INTERRUPTED
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -18,6 +18,7 @@ import atexit
 import concurrent.futures as futures
 import multiprocessing
 import os
+import signal
 
 from .cluster import single_thread
 
@@ -47,8 +48,15 @@ def _executor(n: int) -> futures.ProcessPoolExecutor:
     if _pool is None or _pool[0] != n:
         if _pool is not None:
             _pool[1].shutdown(cancel_futures=True)
-        _pool = (n, futures.ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn")))
+        _pool = (n, futures.ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"),
+                                                initializer=_quiet_worker))
     return _pool[1]
+
+
+def _quiet_worker() -> None:
+    """A worker leaves Ctrl-C to the main process (which stops the design with one message and
+    shuts the pool down): no traceback from each worker."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 @atexit.register

@@ -193,3 +193,16 @@ def test_run_evaluates_the_deployed_type_and_names_the_command_for_the_rest(tmp_
     rest = [t for t in ("double", "float", "fixed") if t != numeric_type]
     assert f"not run: the firmware in {', '.join(rest)}" in text
     assert f"flutterquell firmware {out}" in text
+
+
+def test_ctrl_c_is_one_line_and_exit_130(monkeypatch, capsys):
+    """Ctrl-C in any command (here analyze, interrupted in its work) ends with one line and the
+    shells' 128 + SIGINT status, not a traceback."""
+    from flutterquell import cli
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(cli, "_cmd_analyze", interrupted)
+    assert cli.main(["analyze", "paper-single"]) == cli.INTERRUPTED == 130
+    err = capsys.readouterr().err
+    assert err.strip() == "interrupted (Ctrl-C)" and "Traceback" not in err
