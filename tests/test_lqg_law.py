@@ -29,7 +29,7 @@ def test_the_c_step_is_the_active_law_step_including_saturation_and_fault():
     command (ActiveLaw's fault), after which both restart from zero."""
     rng = np.random.default_rng(7)
     K, M, A, B, C, D, y0 = _matrices(rng)
-    ref, lq = ActiveLaw(K, M, A, B, C, D, 0.5, y0), LQGLaw(K, M, A, B, C, D, 0.5, y0)
+    ref, lq = ActiveLaw(K, M, A, B, C, D, 0.5, y0), LQGLaw.of(ActiveLaw(K, M, A, B, C, D, 0.5, y0))
     mod = cloop._ideal_module()
     ffi, keep = mod.ffi, []
     law = lq.bind(ffi, mod.lib, keep)
@@ -48,12 +48,9 @@ def test_the_c_step_is_the_active_law_step_including_saturation_and_fault():
         if k == 200:
             assert ref.fault and np.all(out == 0.0)
     assert saturated > 10                       # the clip was exercised
-    # the numpy statement of the C law is the same law
-    lq.reset()
-    ref.reset()
-    for _ in range(50):
-        yv = rng.normal(size=2)
-        assert np.allclose(lq.step(yv), ref.step(yv), rtol=0, atol=BOUND)
+    # a law whose matrices do not fit is refused before C reads them
+    with pytest.raises(ValueError, match=r"LQGLaw: M has shape \(12, 3\), expected \(12, 2\)"):
+        LQGLaw.of(ActiveLaw(K, np.zeros((12, 3)), A, B, C, D, 0.5, y0))
 
 
 def test_a_saturated_switch_on_run_in_c_is_the_python_laws_run():

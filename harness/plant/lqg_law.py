@@ -6,7 +6,7 @@ period, about half of a saturated switch-on run (:mod:`design.switch_on`). :clas
 holds the same matrices and runs the same four lines in C, each sum in index order: no BLAS, so
 the same bits on every machine for one compiler and the kernel flags (a BLAS ``dgemv`` sums in
 an order its CPU kernel chooses). It equals ActiveLaw to round-off (tests/test_lqg_law.py); its
-:meth:`step` is that C arithmetic's numpy statement, for the numpy engine.
+:meth:`step` is the ActiveLaw's own, for the numpy engine.
 """
 from __future__ import annotations
 
@@ -14,45 +14,39 @@ import numpy as np
 
 
 class LQGLaw:
-    """``K`` (m, n), ``M`` (n, p), ``A`` (n, n), ``B`` (n, m), ``C`` (p, n), ``D`` (p, m),
-    ``y_offset`` (p); commands in [-u_max, u_max] (V / V_max)."""
+    """The C law of an :class:`design.control_law.ActiveLaw` (``law``): its matrices K (m, n),
+    M (n, p), Ad (n, n), Bd (n, m), C (p, n), D (p, m), y_offset (p) and u_max, read when the
+    loop binds it. :meth:`reset` and :meth:`step` are the ActiveLaw's own (the numpy engine's
+    path)."""
 
-    def __init__(self, K, M, A, B, C, D, u_max: float, y_offset=None):
+    def __init__(self, law):
+        self.law = law
         f = lambda a: np.ascontiguousarray(a, dtype=np.float64)     # noqa: E731
-        self.K, self.M, self.A, self.B, self.C, self.D = (f(a) for a in (K, M, A, B, C, D))
+        self.K, self.M, self.A, self.B, self.C, self.D = (f(a) for a in (law.K, law.M, law.Ad, law.Bd, law.C, law.D))
+        self.y_offset = f(law.y_offset)
         n, p, m = self.A.shape[0], self.C.shape[0], self.K.shape[0]
-        shapes = {"K": (m, n), "M": (n, p), "A": (n, n), "B": (n, m), "C": (p, n), "D": (p, m)}
+        shapes = {"K": (m, n), "M": (n, p), "A": (n, n), "B": (n, m), "C": (p, n), "D": (p, m), "y_offset": (p,)}
         for name, shape in shapes.items():
             if getattr(self, name).shape != shape:
                 raise ValueError(f"LQGLaw: {name} has shape {getattr(self, name).shape}, expected {shape}")
-        self.y_offset = f(np.zeros(p) if y_offset is None else y_offset)
-        self.u_max = float(u_max)
         self.n, self.p, self.m = n, p, m
-        self.reset()
 
     @classmethod
     def of(cls, law) -> "LQGLaw":
-        """The C law of an :class:`design.control_law.ActiveLaw` (its matrices and u_max)."""
-        return cls(law.K, law.M, law.Ad, law.Bd, law.C, law.D, law.u_max, law.y_offset)
+        """The C law of an :class:`design.control_law.ActiveLaw`."""
+        return cls(law)
 
     def reset(self) -> None:
-        self.xp, self.u, self.fault = np.zeros(self.n), np.zeros(self.m), False
+        self.law.reset()
 
     def step(self, y) -> np.ndarray:
-        """One sample in numpy (the numpy engine's path; the compiled loop runs :meth:`bind`'s)."""
-        y = np.asarray(y, float)
-        if not np.all(np.isfinite(y)):
-            self.fault, self.xp, self.u = True, np.zeros(self.n), np.zeros(self.m)
-            return self.u.copy()
-        xh = self.xp + self.M @ ((y - self.y_offset) - self.C @ self.xp - self.D @ self.u)
-        self.u = np.clip(-(self.K @ xh), -self.u_max, self.u_max)
-        self.xp = self.A @ xh + self.B @ self.u
-        return self.u.copy()
+        """One sample in numpy (ActiveLaw's; the compiled loop runs :meth:`bind`'s C)."""
+        return self.law.step(y)
 
     def bind(self, ffi, lib, keep: list):
         """A fresh ``fq_law *`` of this law in a loop module (its state and work kept in ``keep``)."""
         g = ffi.new("fq_lqg *")
-        g.n, g.p, g.m, g.u_max = self.n, self.p, self.m, self.u_max
+        g.n, g.p, g.m, g.u_max = self.n, self.p, self.m, float(self.law.u_max)
         ptr = lambda a: ffi.cast("double *", ffi.from_buffer(a))     # noqa: E731
         work = [np.zeros(self.n), np.zeros(self.n), np.zeros(self.m), np.zeros(self.p)]
         g.K, g.M, g.A, g.B, g.C, g.D, g.y0 = (ptr(a) for a in (self.K, self.M, self.A, self.B, self.C, self.D,
