@@ -206,3 +206,19 @@ def test_ctrl_c_is_one_line_and_exit_130(monkeypatch, capsys):
     assert cli.main(["analyze", "paper-single"]) == cli.INTERRUPTED == 130
     err = capsys.readouterr().err
     assert err.strip() == "interrupted (Ctrl-C)" and "Traceback" not in err
+
+
+def test_a_bad_worker_count_is_one_keyed_error(monkeypatch, capsys):
+    """``FLUTTERQUELL_RUN_WORKERS`` that is not a whole number >= 1: exit 2 and one line naming it
+    (before any design work uses the pool)."""
+    from flutterquell import cli
+    from flutterquell.harness import local_runs
+
+    def design_asking_for_workers(args):
+        local_runs.workers()
+        return 0
+    monkeypatch.setattr(cli, "_cmd_design", design_asking_for_workers)
+    monkeypatch.setenv(local_runs.WORKERS_ENV, "two")
+    assert cli.main(["design", "paper-single", "--out", "x"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: FLUTTERQUELL_RUN_WORKERS: must be a whole number >= 1, got 'two'")
