@@ -311,7 +311,6 @@ class FloatContext(RenderContext):
     one: str = doc("1 as a C literal of the type")
     innovation_expr: str = doc("C expression of the innovation of sensor i, (y - y_offset) - yp")
     yp_expr: str = doc("C expression of the predicted reading yp of sensor i (structural zeros left out)")
-    prediction_expr: str = doc("C expression of the prediction of state j")
     a2_zero: bool = doc("every shunt biquad has a2 = 0 (the a2 term is left out)")
     tv_rtol: str = doc("relative tolerance of the test vectors, C literal")
     tv_u_max: str = doc("the command limit u_max (dimensionless), C literal, for the test runner")

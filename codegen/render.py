@@ -383,15 +383,14 @@ def float_tables(design: dict, cc, lit, P: str, prefix: str, st: dict, scheduled
 
 
 def float_expressions(prefix: str, P: str, sfx: str, st: dict, tab: str | None = None) -> dict:
-    """The innovation, prediction and predicted-reading expressions, without the structural-zero
+    """The innovation and predicted-reading expressions, without the structural-zero
     terms (``tab``: what precedes a table's name, ``<prefix>_`` or ``s->`` for working tables)."""
     tab = f"{prefix}_" if tab is None else tab
     y = f"(in->y[i] - {tab}y_offset[i])" if st["has_yoff"] else "in->y[i]"
     yp = f"fq_dot{sfx}({tab}C[i], s->xp, {st['ncx']}u)"
     if st["has_D"]:
         yp = f"{yp} + fq_dot{sfx}({tab}D[i], s->u_prev, {P}_NU)"
-    return {"innovation_expr": f"{y} - s->yp[i]", "yp_expr": yp,
-            "prediction_expr": f"fq_dot{sfx}({tab}AB[j], s->z, {P}_NX + {P}_NU)"}
+    return {"innovation_expr": f"{y} - s->yp[i]", "yp_expr": yp}
 
 
 def macs(cc, st: dict) -> dict:

@@ -9479,19 +9479,23 @@ FQ_PAPER_SINGLE_D_RAMFUNC void fq_paper_single_d_update(fq_paper_single_d_state 
         uint32_t i;
         uint32_t j;
         fq_paper_single_d_real *z = s->z;       /* [xh; u] */
-        /* correct: xh = xp + M r (M^T row by row; r = 0 for a dropped sample) */
+        /* correct: xh = xp + M r, each entry ((xp + M[j][0] r[0]) + M[j][1] r[1]) + ... (r = 0 for a
+           dropped sample), summed in a register */
         for (j = 0u; j < FQ_PAPER_SINGLE_D_NX; j++) {
-            z[j] = s->xp[j];
-        }
-        for (i = 0u; i < FQ_PAPER_SINGLE_D_NY; i++) {
-            const fq_paper_single_d_real ri = s->r[i];
-            for (j = 0u; j < FQ_PAPER_SINGLE_D_NX; j++) {
-                z[j] += s->MT[i][j] * ri;
+            fq_paper_single_d_real v = s->xp[j];
+            for (i = 0u; i < FQ_PAPER_SINGLE_D_NY; i++) {
+                v += s->MT[i][j] * s->r[i];
             }
+            z[j] = v;
         }
-        /* predict: xp = A xh + B u = [A B] [xh; u]; the command is held for D */
+        /* predict: xp = A xh + B u = [A B] [xh; u], two rows a pass; the command is held for D */
+        for (j = 0u; (j + 1u) < FQ_PAPER_SINGLE_D_NX; j += 2u) {
+            fq_dot2_d(s->AB[j], s->AB[j + 1u], z, FQ_PAPER_SINGLE_D_NX + FQ_PAPER_SINGLE_D_NU, &s->xp[j], &s->xp[j + 1u]);
+        }
+        if (j < FQ_PAPER_SINGLE_D_NX) {
+            s->xp[j] = fq_dot_d(s->AB[j], z, FQ_PAPER_SINGLE_D_NX + FQ_PAPER_SINGLE_D_NU);     /* an odd last row */
+        }
         for (j = 0u; j < FQ_PAPER_SINGLE_D_NX; j++) {
-            s->xp[j] = fq_dot_d(s->AB[j], s->z, FQ_PAPER_SINGLE_D_NX + FQ_PAPER_SINGLE_D_NU);
             finite &= fq_isfinite_d(s->xp[j]);
         }
         for (j = 0u; j < FQ_PAPER_SINGLE_D_NU; j++) {

@@ -189,6 +189,103 @@ static inline float fq_dot_f(const float *a, const float *x, uint32_t n)
     }
     return (s0 + s2) + (s1 + s3);
 }
+
+/*
+ * Two dot products with one x, each exactly as fq_dot_d: *ya = fq_dot_d(a, x, n) and
+ * *yb = fq_dot_d(b, x, n), the same operations in the same order, so the same bits. The two rows
+ * share the loads of x and the loop, which cost about as much as the products on a Cortex-M:
+ * the prediction [A B] [xh; u] in row pairs takes paper-single's float controller step on the
+ * Cortex-M4F from 19,809 to 15,751 cycles (harness/pil/cycle_model.py, QEMU trace).
+ */
+static inline void fq_dot2_d(const double *a, const double *b, const double *x, uint32_t n, double *ya, double *yb)
+{
+    double a0 = 0.0;
+    double a1 = 0.0;
+    double a2 = 0.0;
+    double a3 = 0.0;
+    double b0 = 0.0;
+    double b1 = 0.0;
+    double b2 = 0.0;
+    double b3 = 0.0;
+    uint32_t l = 0u;
+    uint32_t k = n / 4u;
+    if (k > 0u) {
+        do {
+            const double x0 = x[l];
+            const double x1 = x[l + 1u];
+            const double x2 = x[l + 2u];
+            const double x3 = x[l + 3u];
+            a0 += a[l] * x0;
+            b0 += b[l] * x0;
+            a1 += a[l + 1u] * x1;
+            b1 += b[l + 1u] * x1;
+            a2 += a[l + 2u] * x2;
+            b2 += b[l + 2u] * x2;
+            a3 += a[l + 3u] * x3;
+            b3 += b[l + 3u] * x3;
+            l += 4u;
+            k--;
+        } while (k > 0u);
+    }
+    k = n % 4u;
+    if (k > 0u) {
+        do {
+            const double x0 = x[l];
+            a0 += a[l] * x0;
+            b0 += b[l] * x0;
+            l++;
+            k--;
+        } while (k > 0u);
+    }
+    *ya = (a0 + a2) + (a1 + a3);
+    *yb = (b0 + b2) + (b1 + b3);
+}
+
+/* fq_dot2_d in float: *ya = fq_dot_f(a, x, n), *yb = fq_dot_f(b, x, n), the same bits. */
+static inline void fq_dot2_f(const float *a, const float *b, const float *x, uint32_t n, float *ya, float *yb)
+{
+    float a0 = 0.0f;
+    float a1 = 0.0f;
+    float a2 = 0.0f;
+    float a3 = 0.0f;
+    float b0 = 0.0f;
+    float b1 = 0.0f;
+    float b2 = 0.0f;
+    float b3 = 0.0f;
+    uint32_t l = 0u;
+    uint32_t k = n / 4u;
+    if (k > 0u) {
+        do {
+            const float x0 = x[l];
+            const float x1 = x[l + 1u];
+            const float x2 = x[l + 2u];
+            const float x3 = x[l + 3u];
+            a0 += a[l] * x0;
+            b0 += b[l] * x0;
+            a1 += a[l + 1u] * x1;
+            b1 += b[l + 1u] * x1;
+            a2 += a[l + 2u] * x2;
+            b2 += b[l + 2u] * x2;
+            a3 += a[l + 3u] * x3;
+            b3 += b[l + 3u] * x3;
+            l += 4u;
+            k--;
+        } while (k > 0u);
+    }
+    k = n % 4u;
+    if (k > 0u) {
+        do {
+            const float x0 = x[l];
+            a0 += a[l] * x0;
+            b0 += b[l] * x0;
+            l++;
+            k--;
+        } while (k > 0u);
+    }
+    *ya = (a0 + a2) + (a1 + a3);
+    *yb = (b0 + b2) + (b1 + b3);
+}
+
 #endif /* FQ_INTEGER_ONLY */
 
 /*
