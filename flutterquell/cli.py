@@ -342,6 +342,8 @@ def _cmd_firmware(args) -> int:
         print(firmware_eval.format_timing(res))
         for b in bad:
             print(f"not passed: {b.splitlines()[0]}")
+        if any(b.startswith("timing:") for b in bad):
+            print(f"  {firmware_eval.timing_advice(res, out)}")
         print(f"results written to {out / firmware_eval.FILENAME} (firmware in {out / firmware_eval.TYPES_DIRNAME})")
     return 1 if bad else 0
 
@@ -424,15 +426,14 @@ def _cmd_run(args) -> int:
     if fw_eval is not None:
         from flutterquell.harness.firmware_eval import (NUMERIC_TYPES, deployed_types, failures, format_timing,
                                                         timing_failures)
-        timing = format_timing(fw_eval)
-        if timing.startswith("timing: no cycle counts") and tuple(fw_eval["types"]) == ("double",):
-            timing = ("timing: no cycle counts for double (its soft-float calls are not traced on the Cortex-M4F; "
-                      "--type float or fixed, or `flutterquell firmware DIR`, counts the cycles of those types)")
-        print(timing)
+        print(format_timing(fw_eval))
         bad = failures(fw_eval) + timing_failures(fw_eval, deployed_types(out))
         if bad:
             print(f"firmware per numeric type: {len(bad)} check(s) did not pass: "
                   + "; ".join(b.splitlines()[0] for b in bad) + " (see the report)")
+            if any(b.startswith("timing:") for b in bad):
+                from flutterquell.harness.firmware_eval import timing_advice
+                print(f"  {timing_advice(fw_eval, out)}")
         else:
             print(f"firmware ({', '.join(fw_eval['types'])}): host test and PIL runs passed")
         rest = [t for t in NUMERIC_TYPES if t not in fw_eval["types"]]

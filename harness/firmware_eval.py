@@ -168,8 +168,9 @@ def _pil(fw: Path, machine: str, prefix: str) -> dict:
 
 def _target(fw: Path, machine: str = "mps2-an386") -> dict:
     """Instructions and cycles per step on a board and the implied µs at 168 MHz
-    (:func:`harness.pil.target_instructions.measure_target`; double is skipped: its soft-float
-    library calls are not counted and tracing them takes minutes)."""
+    (:func:`harness.pil.target_instructions.measure_target`, the library calls counted with the
+    law; double on its first ``SOFT_FLOAT_STEPS`` steps, as tracing its soft-float calls over
+    every step takes minutes)."""
     from flutterquell.harness.pil.target_instructions import measure_target
     return measure_target(fw, machine=machine)
 
@@ -230,22 +231,20 @@ def evaluate_type(run_dir, numeric_type: str, design: dict, ranges=None, progres
             continue
         _say(progress, f"{numeric_type}: PIL on {machine}")
         rec["pil"][machine] = _timed(timings, f"pil {machine}", _pil, fw, machine, prefix)
-        if numeric_type != "double":
-            _say(progress, f"{numeric_type}: instructions and cycles per step on {machine} (QEMU trace)")
-            traces[machine] = _timed(timings, f"target_instructions {machine}", _target, fw, machine)
-        rec["pil"][machine]["timing"] = _timing(design, machine, numeric_type, traces.get(machine))
+        _say(progress, f"{numeric_type}: instructions and cycles per step on {machine} (QEMU trace)")
+        traces[machine] = _timed(timings, f"target_instructions {machine}", _target, fw, machine)
+        rec["pil"][machine]["timing"] = _timing(design, machine, traces.get(machine))
     if traces:
         rec["target_instructions"] = traces.get("mps2-an386") or next(iter(traces.values()))
         rec["target_instructions_by_board"] = traces
     return rec
 
 
-def _timing(design: dict, machine: str, numeric_type: str, trace: dict | None) -> dict:
+def _timing(design: dict, machine: str, trace: dict | None) -> dict:
     """The ``timing`` record of one board (:func:`harness.timing.timing`), or why there is none."""
     from flutterquell.harness import timing
     if trace is None:
-        return {"not_run": "double: the soft-float library calls are not traced (a lower bound only)"
-                if numeric_type == "double" else "no QEMU trace"}
+        return {"not_run": "no QEMU trace"}
     if "error" in trace or "not_run" in trace:
         return {"not_run": trace.get("error") or trace.get("not_run")}
     return timing.timing(design, machine, trace)
@@ -478,6 +477,25 @@ def timing_failures(obj: dict, numeric_types=None) -> list:
             if tm.get("target") and tm.get("passed") is False:
                 out.append(f"timing: {describe(tm, m, t)}")
     return out
+
+
+def timing_advice(obj: dict, run_dir) -> str:
+    """What to change when the deployed type is over budget: the target-board utilisation of each
+    evaluated type, and the levers (one line)."""
+    fits = []
+    for t, r in _ordered(obj.get("types", {}), NUMERIC_TYPES):
+        for _m, p in _ordered(r.get("pil") or {}, BOARD_ORDER):
+            tm = p.get("timing") or {}
+            u = (tm.get("utilisation") or {}).get("controller")
+            if tm.get("target") and u is not None:
+                fits.append(f"{t} {100 * u:.0f} %")
+    rest = [t for t in NUMERIC_TYPES if t not in obj.get("types", {})]
+    line = ("the controller on the target: " + ", ".join(fits) + "; " if fits else "")
+    line += ("to fit it: [control] order (the work grows as the states squared), a lower [control] rate_hz, "
+             "a faster [target] clock_hz, or another numeric type (--type)")
+    if rest:
+        line += f"; `flutterquell firmware {run_dir}` times {' and '.join(rest)} too"
+    return line
 
 
 BOARD_ORDER = ("mps2-an386", "mps2-an385")

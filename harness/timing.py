@@ -8,7 +8,10 @@ from the cycle model on the board's core (:mod:`harness.pil.cycle_model`, throug
 target is timed at that core's default clock (168 MHz Cortex-M4F, 72 MHz Cortex-M3).
 
 ``passed`` is True when every law fits its budget, False when one does not, None when the count
-is a lower bound (soft-float library calls not counted) that fits: then the fit is unknown.
+is a lower bound that fits (then the fit is unknown; the counts of
+:mod:`harness.pil.target_instructions` include the library calls and are not lower bounds).
+``max_steps`` says how many steps of each law were traced (0: every test-vector step; a
+``double`` build traces its first few, see ``SOFT_FLOAT_STEPS``).
 """
 from __future__ import annotations
 
@@ -57,7 +60,7 @@ def timing(design: dict, machine: str, measured: dict) -> dict:
     passed = False if over else (None if lower or not vals else True)
     return {"core": core, "clock_hz": clock, "budget": budget, "period_s": {k: per.get(k) for k in cyc},
             "cycles_per_step": cyc, "utilisation": util, "lower_bound": lower,
-            "target": is_target(design, machine), "passed": passed}
+            "target": is_target(design, machine), "passed": passed, "max_steps": int(measured.get("max_steps") or 0)}
 
 
 def describe(t: dict, board: str, numeric_type: str) -> str:

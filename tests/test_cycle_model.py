@@ -61,7 +61,8 @@ def test_fpu_and_worst_case_branches(tmp_path):
 
 @pytest.mark.parametrize("mnemonic, base", [("bls", "b"), ("bl", "bl"), ("adds", "add"), ("ldr.w", "ldr"),
                                             ("itte", "it"), ("movne", "mov"), ("vmla.f32", "vmla"),
-                                            ("mls", "mls"), ("lsls", "lsl"), ("smlal", "smlal")])
+                                            ("mls", "mls"), ("lsls", "lsl"), ("smlal", "smlal"),
+                                            ("andsne.w", "and"), ("orrseq", "orr"), ("subscs", "sub")])
 def test_base_mnemonic(mnemonic, base):
     """Condition, flag and width suffixes are stripped without eating the mnemonic (BLS is B + LS)."""
     assert cm.base_mnemonic(mnemonic) == base
@@ -115,3 +116,21 @@ def test_code_ranges_are_text_sections_only():
     from flutterquell.harness.pil.target_instructions import _code_ranges
     assert _code_ranges(MAP, "controller.o") == [(0x30c, 0x30c + 0x290)]
     assert _code_ranges(MAP, "shunt.o") == [(0x84c, 0x84c + 0x154)]
+
+
+def test_library_calls_count_with_the_law_that_made_them(tmp_path):
+    """A law's count includes the library code it calls (soft-float, memcpy): the instructions
+    outside every law and the bench, between a law's instruction and the bench's next. Library
+    code the bench itself runs (printf, startup) is no law's."""
+    from flutterquell.harness.pil.target_instructions import _count
+    law, bench = (0x100, 0x200), (0x400, 0x480)         # the library: 0x800..0x900
+    pcs = [0x400, 0x804,                  # the bench calls the library itself: nobody's
+           0x410, 0x100, 0x104, 0x800, 0x804, 0x808, 0x108,   # a controller step calling a library function
+           0x414, 0x300, 0x304, 0x808,    # the shunt's code calls it too
+           0x418, 0x80c]                  # the bench again, then the library for the bench
+    (tmp_path / "t.log").write_bytes(b"".join(
+        f"Trace {i}: 0x7f0000 [00000000/{pc:08x}/00000000/ff200000]\n".encode() for i, pc in enumerate(pcs)))
+    counts, _ = _count(tmp_path / "t.log", {"controller": [law], "shunt": [(0x300, 0x380)]}, caller=[bench])
+    assert counts == {"controller": 6, "shunt": 3}
+    counts, _ = _count(tmp_path / "t.log", {"controller": [law], "shunt": [(0x300, 0x380)]})
+    assert counts == {"controller": 3, "shunt": 2}, "without the bench's ranges only the laws' own code counts"

@@ -26,9 +26,10 @@ multiple load/store.
 
 Not modelled: flash wait states (ST's ART accelerator hides most of them on an STM32F4 at
 168 MHz; an STM32F103 at 72 MHz has 2 wait states behind a prefetch buffer), the extra cycle
-of a load whose address depends on the instruction just before it, and IT folding. Soft-float
-library calls (double on the M4F, float and double on the M3) are outside the law's code and
-not counted, as for the instruction counts.
+of a load whose address depends on the instruction just before it, and IT folding. The
+library functions a law calls (the soft-float arithmetic of double on the M4F, of float and
+double on the M3; memcpy) are counted with the law, with the same table
+(:func:`harness.pil.target_instructions._count`).
 """
 from __future__ import annotations
 
@@ -113,7 +114,8 @@ def base_mnemonic(mnemonic: str) -> str:
     if m[:1] == "b" and m[1:] in _CONDS:
         return "b"
     for cut in (m[:-1] if m.endswith("s") else None, m[:-2] if m[-2:] in _CONDS else None,
-                m[:-3] if m[-3:-1] in _CONDS and m.endswith("s") else None):
+                m[:-3] if m[-3:-1] in _CONDS and m.endswith("s") else None,
+                m[:-3] if m[-2:] in _CONDS and m[-3:-2] == "s" else None):      # ands + ne (UAL: andsne)
         if cut and (cut in _BASE or _DSP.match(cut)):
             return cut
     return m

@@ -61,7 +61,7 @@ int main(void)
     for (rep = 0u; rep < %(reps)du; rep++) {
 #if FQ_BENCH_CTL
         for (k = 0u; k < TV_STEPS; k++) {
-            if (tv_input_fault[k] == 0u) {
+            if ((tv_input_fault[k] == 0u) && ((%(cap)du == 0u) || (n_ctl < %(cap)dul))) {
                 for (j = 0u; j < %(PU)s_NY; j++) {
                     ci.y[j] = tv_y[k][j];
                 }
@@ -74,7 +74,7 @@ int main(void)
 #endif
 #if FQ_BENCH_SH
         for (k = 0u; k < TV_SHUNT_STEPS; k++) {
-            if (tv_shunt_input_fault[k] == 0u) {
+            if ((tv_shunt_input_fault[k] == 0u) && ((%(cap)du == 0u) || (n_sh < %(cap)dul))) {
                 for (j = 0u; j < %(PU)s_SHUNT_N; j++) {
                     si.v[j] = tv_v[k][j];
                 }
@@ -114,13 +114,14 @@ def sample_type(manifest: dict) -> str:
     return f"{P}_q" if manifest.get("numeric_type") == "fixed" else f"{P}_real"
 
 
-def bench_source(manifest: dict, reps: int = 1) -> str:
-    """C source of the instruction-count benchmark of a firmware (``reps`` steps per module)."""
+def bench_source(manifest: dict, reps: int = 1, max_steps: int = 0) -> str:
+    """C source of the instruction-count benchmark of a firmware (``reps`` passes over the test
+    vectors per module; ``max_steps`` > 0: at most that many steps of each law in all)."""
     P = manifest["prefix"]
     fixed = manifest.get("numeric_type") == "fixed"
     from ..build import laws
     ctl, sh = laws(manifest)
-    return BENCH_MAIN % {"P": P, "PU": P.upper(), "T": sample_type(manifest), "reps": int(reps),
+    return BENCH_MAIN % {"P": P, "PU": P.upper(), "T": sample_type(manifest), "reps": int(reps), "cap": int(max_steps),
                          "ctl": int(ctl), "sh": int(sh),
                          "valid_c": "ci.valid = tv_valid[k];" if fixed else "",
                          "valid_s": "si.valid = tv_shunt_valid[k];" if fixed else ""}

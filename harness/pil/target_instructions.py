@@ -7,10 +7,12 @@ flags (:mod:`harness.pil.qemu`: ``-Os``, Cortex-M4F hard-float), and run under
 ``qemu-system-arm -M mps2-an386 -singlestep -d exec,nochain``: one translation block per
 instruction, one trace line per executed instruction. Every executed address inside the
 code of ``controller.o`` (``shunt.o``), located from the link map, counts for the controller
-(shunt); divided by the calls the bench reports, that is the instructions per step, inlined
-helpers included. Calls into the C library (the software double arithmetic of a ``double``
-build on the single-precision FPU) are *not* counted: for ``double`` the count is a lower
-bound and the result says so. ``us_at_clock`` is the time at ``clock_hz`` (168 MHz, an STM32F4)
+(shunt), and so does every instruction of the libraries it calls: the code outside the laws
+and the bench, executed between a law's instruction and the bench's next (the software double
+arithmetic of a ``double`` build on the single-precision FPU, ``memcpy``). Divided by the calls
+the bench reports, that is the instructions per step, inlined helpers and library calls
+included; ``lower_bound`` is False (it was True for ``double`` while the library calls were
+left out). ``us_at_clock`` is the time at ``clock_hz`` (168 MHz, an STM32F4)
 at one cycle per instruction; ``cycles_per_step`` weights each executed instruction with the
 core's documented cycle count (:mod:`harness.pil.cycle_model`: ARM's Cortex-M4 / M3 TRM tables,
 worst-case branches, load pipelining), the figure the timing budget is checked with.
@@ -51,13 +53,19 @@ def _code_ranges(map_text: str, obj: str) -> list:
     return out
 
 
-def _count(trace: Path, ranges: dict, disasm: dict | None = None, core: str | None = None) -> tuple:
-    """(instructions, cycles) executed inside each law's code ranges; cycles from the cycle model
+def _count(trace: Path, ranges: dict, disasm: dict | None = None, core: str | None = None,
+           caller: list | None = None) -> tuple:
+    """(instructions, cycles) of each law: executed inside its code ranges, and, with ``caller``
+    (the code ranges of the bench that calls the laws), also every instruction outside both
+    executed after the law's own and before the bench's next: the library functions the law
+    calls (the software double arithmetic, memcpy). Cycles from the cycle model
     (:mod:`harness.pil.cycle_model`) on ``core`` with the disassembly ``disasm`` (else None)."""
     counts = {k: 0 for k in ranges}
     cycles = {k: 0 for k in ranges} if disasm is not None else None
     bounds = {k: sorted(v) for k, v in ranges.items()}
+    bench = sorted(caller or ())
     prev = None
+    inside = None                              # the law whose call is under way (None: in the bench)
     with open(trace, "rb") as fh:
         for line in fh:
             m = _TRACE_PC.search(line)
@@ -65,14 +73,17 @@ def _count(trace: Path, ranges: dict, disasm: dict | None = None, core: str | No
                 continue
             pc = int(m.group(1), 16)
             insn = disasm.get(pc) if disasm is not None else None
-            for k, rs in bounds.items():
-                if any(a <= pc < b for a, b in rs):
-                    counts[k] += 1
-                    if cycles is not None:
-                        if insn is None:
-                            raise cycle_model.CycleModelError(f"no disassembly at 0x{pc:x}")
-                        cycles[k] += cycle_model.instruction_cycles(insn, core, prev)
-                    break
+            law = next((k for k, rs in bounds.items() if any(a <= pc < b for a, b in rs)), None)
+            if law is not None:
+                inside = law
+            elif caller is None or any(a <= pc < b for a, b in bench):
+                inside = None
+            if inside is not None:
+                counts[inside] += 1
+                if cycles is not None:
+                    if insn is None:
+                        raise cycle_model.CycleModelError(f"no disassembly at 0x{pc:x}")
+                    cycles[inside] += cycle_model.instruction_cycles(insn, core, prev)
             prev = insn
     return counts, cycles
 
@@ -81,13 +92,23 @@ CORE_OF_MACHINE = {"mps2-an386": "cortex-m4f", "mps2-an385": "cortex-m3"}
 """The cycle-model core of each emulated board."""
 
 
+SOFT_FLOAT_STEPS = 8
+"""Steps of each law a ``double`` bench traces: its soft-float calls make a step some 30 times
+longer than a float one (paper-single on the Cortex-M4F: 249,455 instructions a step, a 7 GB
+trace and 15 minutes for all 381 test-vector steps). The soft-float time depends on the
+operands, and the first steps of the test vectors cost the most: their mean is an estimate from
+above (paper-single: 519,055 cycles over the first 8, 452,290 over 24, 420,336 over all 381)."""
+
+
 def measure_target(firmware_dir, machine: str = "mps2-an386", clock_hz: float = CLOCK_HZ,
-                   timeout: float = 600.0) -> dict:
+                   timeout: float = 600.0, max_steps: int | None = None) -> dict:
     """Instructions per ``P_step`` and ``P_shunt_step`` on the target; see the module docstring.
+    ``max_steps``: at most that many steps of each law (0: every valid test-vector sample; default
+    :data:`SOFT_FLOAT_STEPS` for ``double``, 0 otherwise).
 
     Returns {"machine", "cpu", "core", "flags", "numeric_type", "method", "controller": {"instructions_per_step",
     "us_at_clock", "calls", "cycles_per_step", "us_at_clock_cycles"}, "shunt": {...} (None for a law the
-    firmware lacks), "clock_hz", "lower_bound"}.
+    firmware lacks), "clock_hz", "lower_bound", "max_steps" (0: every step)}.
     """
     fw = Path(firmware_dir).resolve()
     man = json.loads((fw / "manifest.json").read_text(encoding="utf-8"))
@@ -95,7 +116,8 @@ def measure_target(firmware_dir, machine: str = "mps2-an386", clock_hz: float = 
     flags = ["-std=c99", *pil.MACHINES[machine]["flags"], *pil.OPT_FLAGS, f"-I{fw}"]
     with tempfile.TemporaryDirectory(prefix="fq-target-") as tmp:
         b = Path(tmp)
-        (b / "bench_main.c").write_text(bench_source(man, 1))
+        cap = (SOFT_FLOAT_STEPS if man["numeric_type"] == "double" else 0) if max_steps is None else int(max_steps)
+        (b / "bench_main.c").write_text(bench_source(man, 1, cap))
         objs = []
         from ..build import law_files
         for src in (*(fw / f for f in law_files(man)[0]), b / "bench_main.c", pil.STARTUP):
@@ -117,12 +139,12 @@ def measure_target(firmware_dir, machine: str = "mps2-an386", clock_hz: float = 
         core = CORE_OF_MACHINE[machine]
         counts, cycles = _count(trace, {"controller": _code_ranges(map_text, "controller.o"),
                                         "shunt": _code_ranges(map_text, "shunt.o")},
-                                cycle_model.disassemble(elf), core)
+                                cycle_model.disassemble(elf), core, _code_ranges(map_text, "bench_main.o"))
     res = {"machine": machine, "cpu": pil.MACHINES[machine]["cpu"], "flags": flags[1:-1],
            "numeric_type": man["numeric_type"], "clock_hz": clock_hz,
-           "method": "qemu -singlestep -d exec trace, addresses of controller.o / shunt.o; cycles: "
-                     "harness.pil.cycle_model (TRM cycle counts, worst-case branches)", "core": core,
-           "lower_bound": man["numeric_type"] == "double"}
+           "method": "qemu -singlestep -d exec trace, addresses of controller.o / shunt.o and of the library code "
+                     "they call; cycles: harness.pil.cycle_model (TRM cycle counts, worst-case branches)", "core": core,
+           "lower_bound": False, "max_steps": cap}
     for k, n in (("controller", n_ctl), ("shunt", n_sh)):
         if not n:
             res[k] = None                      # the firmware has no such law (a one-law design)

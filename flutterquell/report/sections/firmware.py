@@ -53,9 +53,9 @@ _EVAL_NOTE = (
 
 _TARGET_NOTE = (
     "Instructions per controller and per shunt step on the Cortex-M4F target (firmware_eval.json "
-    "target_instructions: QEMU's instruction-count plugin if the distribution ships it, else the "
-    "disassembly of the straight-line step) and the implied time at 168 MHz; – where not measured "
-    "(double is skipped: it is soft-float on this FPU).")
+    "target_instructions: QEMU's one-instruction-per-block execution trace of the law's code) and "
+    "the implied time at 168 MHz, the library calls included (double: its soft-float arithmetic, "
+    "traced over its first 8 steps); – where not measured.")
 
 
 def _maxf(x):
