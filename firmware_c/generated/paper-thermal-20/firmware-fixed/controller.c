@@ -3472,9 +3472,18 @@ FQ_PAPER_THERMAL_20_Q_RAMFUNC void fq_paper_thermal_20_q_update(fq_paper_thermal
         unsigned int clip = 0u;
         uint32_t j;
         fq_paper_thermal_20_q_q *z = s->z;            /* [xh; u] */
-        /* correct: xh = xp + M r (a prediction-only step when r = 0) */
-        fq_rows_q(z, FQ_PAPER_THERMAL_20_Q_NX, s->M, s->r, FQ_PAPER_THERMAL_20_Q_NY, fq_paper_thermal_20_q_ZX, s->xp, 1u, 1u, fq_paper_thermal_20_q_Z_SHIFT,
-                  fq_paper_thermal_20_q_full_scale, 0u, &clip);
+        /* correct: xh = xp + M r (a prediction-only step when r = 0), each row the exact sum of its NY
+           products and the unit-coefficient xp term, rounded as fq_rows_q's rows (the same bits; a
+           row of NY = 1..3 products costs less written out here than through fq_rows_q's set-up) */
+        for (j = 0u; j < FQ_PAPER_THERMAL_20_Q_NX; j++) {
+            const int32_t *mj = &s->M[j * FQ_PAPER_THERMAL_20_Q_NY];
+            int64_t v = (int64_t)fq_paper_thermal_20_q_ZX[j] * (int64_t)s->xp[j];
+            uint32_t i;
+            for (i = 0u; i < FQ_PAPER_THERMAL_20_Q_NY; i++) {
+                v += (int64_t)mj[i] * (int64_t)s->r[i];
+            }
+            z[j] = fq_round_sat_q(v, (uint32_t)fq_paper_thermal_20_q_Z_SHIFT[j], INT32_MAX, &clip);
+        }
         /* predict: xp = A xh + B u = [A B] [xh; u]; the command is held for D */
         fq_rows_q(s->xp, FQ_PAPER_THERMAL_20_Q_NX, s->AB, z, FQ_PAPER_THERMAL_20_Q_NX + FQ_PAPER_THERMAL_20_Q_NU, NULL, NULL, 0u, 0u, fq_paper_thermal_20_q_AB_SHIFT,
                   fq_paper_thermal_20_q_full_scale, 0u, &clip);
