@@ -219,6 +219,10 @@ TARGET_CLOCK_HZ = {"cortex-m4f": 168.0e6, "cortex-m3": 72.0e6, "host": None}
 no fixed clock: its laws are not checked against a budget)."""
 BUDGET_DEFAULT = 0.7
 """Default CPU budget: the fraction of a law's period it may use (Embedded Coder's 70 % threshold)."""
+TARGET_NUMERIC_TYPE = {"cortex-m4f": "float", "cortex-m3": "fixed", "host": "double"}
+"""The firmware's numeric type on each core when none is asked for (``codegen``, ``run`` without
+``--type``): the Cortex-M4F's FPU is single precision (double would be software arithmetic, 20 to
+30 times slower), the Cortex-M3 has no FPU (32-bit fixed point, integer only), the host has double."""
 TARGET_FLASH_BYTES = {"cortex-m4f": 256 * 1024, "cortex-m3": 256 * 1024, "host": None}
 """Default flash of each target core, bytes (issue 26's 256 KiB part; the host: no limit)."""
 
@@ -237,6 +241,10 @@ class TargetSection(SectionModel):
     def clock(self) -> float | None:
         """The clock, Hz: ``clock_hz`` or the core's default (None for the host)."""
         return self.clock_hz if self.clock_hz is not None else TARGET_CLOCK_HZ[self.core]
+
+    def numeric_type(self) -> str:
+        """The firmware's numeric type on this core when none is asked for (:data:`TARGET_NUMERIC_TYPE`)."""
+        return TARGET_NUMERIC_TYPE[self.core]
 
     def flash(self) -> int | None:
         """The flash the firmware may fill, bytes: ``flash_bytes`` or the core's default (None

@@ -286,13 +286,15 @@ def _run_dir(path) -> Path:
 
 def _cmd_codegen(args) -> int:
     from flutterquell import workflow
-    say = None
-    if args.type == "fixed" and args.ranges is None:
-        say = (lambda msg: print(f"  ... signal ranges: {msg}", file=sys.stderr))
     from flutterquell.design.run_folder import folder_lock
     with folder_lock(_run_dir(args.dir)) as run:
-        out = workflow.codegen_step(run, args.type, args.prefix, ranges=args.ranges, progress=say)
-    print(f"firmware written to {out}")
+        numeric_type = args.type or workflow.target_numeric_type(run)
+        say = None
+        if numeric_type == "fixed" and args.ranges is None:
+            say = (lambda msg: print(f"  ... signal ranges: {msg}", file=sys.stderr))
+        out = workflow.codegen_step(run, numeric_type, args.prefix, ranges=args.ranges, progress=say)
+    why = "" if args.type else ", the [target] core's type"
+    print(f"firmware ({numeric_type}{why}) written to {out}")
     for line in workflow.codegen_estimate(run, out):
         print(line)
     return 0
@@ -412,8 +414,11 @@ def _run_steps(case, out: Path, args) -> tuple[dict, dict | None]:
 
 def _cmd_run(args) -> int:
     from flutterquell import workflow
+    from flutterquell.design.case_sections import section
     from flutterquell.design.run_folder import check_output_path, folder_lock
     case = load_case(args.case)
+    if args.type is None:                                 # the target core's type (float on the Cortex-M4F)
+        args.type = section(case, "target").numeric_type()
     out = check_output_path(args.out or f"runs/{case.name}")
     with folder_lock(out):
         results, fw_eval = _run_steps(case, out, args)
@@ -484,8 +489,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_design)
     s = sub.add_parser("codegen", help="generate the C firmware of a design folder into DIR/firmware/")
     s.add_argument("dir", help="design folder (with design.json)")
-    s.add_argument("--type", choices=("double", "float", "fixed"), default="double",
-                   help="numeric type (default double; fixed: 32-bit Q-format, integer only)")
+    s.add_argument("--type", choices=("double", "float", "fixed"), default=None,
+                   help="numeric type (default: the [target] core's: float on the cortex-m4f, fixed on the "
+                        "cortex-m3, double on the host; fixed: 32-bit Q-format, integer only)")
     s.add_argument("--prefix", default=None, help="C symbol prefix (default from the case name)")
     s.add_argument("--ranges", default=None, metavar="FILE",
                    help="fixed: signal ranges to scale from (a signal_ranges.json, or a firmware folder); "
@@ -527,7 +533,9 @@ def build_parser() -> argparse.ArgumentParser:
                                    "in one folder")
     s.add_argument("case", nargs="?", default="paper-single", help="case file or built-in name (default paper-single)")
     s.add_argument("--out", default=None, help="run folder (default runs/<case>)")
-    s.add_argument("--type", choices=("double", "float", "fixed"), default="double", help="firmware numeric type")
+    s.add_argument("--type", choices=("double", "float", "fixed"), default=None,
+                   help="firmware numeric type (default: the [target] core's: float on the cortex-m4f, fixed on "
+                        "the cortex-m3, double on the host)")
     s.add_argument("--quick", action="store_true", help="only the nominal SIL scenarios")
     s.add_argument("--campaign", type=int, default=0, metavar="N", help="also a Monte-Carlo campaign of N samples")
     s.add_argument("--envelope", action="store_true", help="also a small flight envelope (5 x 2 points, Dask)")

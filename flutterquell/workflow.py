@@ -130,10 +130,22 @@ def measure_ranges(out: Path, progress=None) -> dict:
         raise CodegenError(f"signal ranges (SIL run with the reference law): {e}") from None
 
 
-def codegen_step(out: Path, numeric_type: str = "double", prefix: str | None = None, ranges=None,
+def target_numeric_type(out: Path) -> str:
+    """The numeric type of ``out/design.json``'s target core (``[target] core``: float on the
+    Cortex-M4F, fixed on the Cortex-M3, double on the host; double for a design without a target)."""
+    from flutterquell.codegen.generate import load_design
+    from flutterquell.design.case_sections import TARGET_NUMERIC_TYPE
+    design, _ = load_design(out)
+    return TARGET_NUMERIC_TYPE.get((design.get("target") or {}).get("core", "host"), "double")
+
+
+def codegen_step(out: Path, numeric_type: str | None = None, prefix: str | None = None, ranges=None,
                  progress=None) -> Path:
-    """Generate ``out/firmware``; fixed point without ``ranges`` measures them first."""
+    """Generate ``out/firmware`` in ``numeric_type`` (default: the target core's,
+    :func:`target_numeric_type`); fixed point without ``ranges`` measures them first."""
     from flutterquell.codegen.generate import main_codegen
+    if numeric_type is None:
+        numeric_type = target_numeric_type(out)
     if numeric_type == "fixed" and ranges is None:
         ranges = measure_ranges(out, progress)
     return main_codegen(out, numeric_type, prefix, ranges=ranges)

@@ -222,3 +222,33 @@ def test_a_bad_worker_count_is_one_keyed_error(monkeypatch, capsys):
     assert cli.main(["design", "paper-single", "--out", "x"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: FLUTTERQUELL_RUN_WORKERS: must be a whole number >= 1, got 'two'")
+
+
+def test_run_deploys_the_target_cores_type_by_default(tmp_path, monkeypatch, capsys):
+    """Issue 27: without --type, `run` builds and times the numeric type of the case's [target] core:
+    float on the Cortex-M4F (its FPU is single precision), fixed on the Cortex-M3, double on the host."""
+    from flutterquell import workflow
+    _stub_run(monkeypatch, [dict(_SCEN, passed=True)], [])
+    built = []
+    monkeypatch.setattr(workflow, "codegen_step", lambda out, t: built.append(t) or out)
+    assert main(["run", "paper-single", "--out", str(tmp_path / "r")]) == 0
+    case = tmp_path / "host.toml"
+    text = (Path(__file__).resolve().parent.parent / "design" / "cases" / "paper-single.toml").read_text()
+    assert "[target]" not in text
+    case.write_text(text + '\n[target]\ncore = "host"\n')
+    assert main(["run", str(case), "--out", str(tmp_path / "h")]) == 0
+    assert built == ["float", "double"]
+
+
+def test_codegen_default_type_is_the_designs_target_core(tmp_path):
+    """`codegen DIR` without --type: the type of design.json's target core (the committed built-ins
+    target the Cortex-M4F: float); a design without a target keeps double."""
+    from flutterquell import workflow
+    gen = Path(__file__).resolve().parent.parent / "firmware_c" / "generated"
+    d = json.loads((gen / "paper-dual" / "design.json").read_text())
+    (tmp_path / "design.json").write_text(json.dumps(d))
+    assert workflow.target_numeric_type(tmp_path) == "float"
+    for core, t in (("cortex-m3", "fixed"), ("host", "double")):
+        d["target"]["core"] = core
+        (tmp_path / "design.json").write_text(json.dumps(d))
+        assert workflow.target_numeric_type(tmp_path) == t
