@@ -440,7 +440,7 @@ def _cmd_run(args) -> int:
                 from flutterquell.harness.firmware_eval import timing_advice
                 print(f"  {timing_advice(fw_eval, out)}")
         else:
-            print(f"firmware ({', '.join(fw_eval['types'])}): host test and PIL runs passed")
+            print(f"firmware ({', '.join(fw_eval['types'])}): host test, PIL runs and timing budget passed")
         rest = [t for t in NUMERIC_TYPES if t not in fw_eval["types"]]
         if rest:
             print(f"not run: the firmware in {', '.join(rest)} (`flutterquell firmware {out}` evaluates "

@@ -134,3 +134,20 @@ def test_library_calls_count_with_the_law_that_made_them(tmp_path):
     assert counts == {"controller": 6, "shunt": 3}
     counts, _ = _count(tmp_path / "t.log", {"controller": [law], "shunt": [(0x300, 0x380)]})
     assert counts == {"controller": 3, "shunt": 2}, "without the bench's ranges only the laws' own code counts"
+
+
+def test_a_law_counts_from_its_step_entry_only(tmp_path):
+    """With the step functions' addresses, the law's init (a scheduled law's first table load, in
+    the same object, once) is no step's: paper-single's float count over 64 steps held about
+    1,600 cycles of it a step before, and agreed with all 381 steps to 0.03 % after."""
+    from flutterquell.harness.pil.target_instructions import _count
+    pcs = [0x400, 0x180, 0x184, 0x800,    # the bench calls init: law code and a library call, no step
+           0x410, 0x100, 0x104, 0x180, 0x800, 0x108,        # a step (entry 0x100) calling into init's code too
+           0x418]
+    (tmp_path / "t.log").write_bytes(b"".join(
+        f"Trace {i}: 0x7f0000 [00000000/{pc:08x}/00000000/ff200000]\n".encode() for i, pc in enumerate(pcs)))
+    ranges = {"controller": [(0x100, 0x200)]}
+    counts, _ = _count(tmp_path / "t.log", ranges, caller=[(0x400, 0x480)], entry={"controller": 0x100})
+    assert counts == {"controller": 5}
+    counts, _ = _count(tmp_path / "t.log", ranges, caller=[(0x400, 0x480)])
+    assert counts == {"controller": 8}

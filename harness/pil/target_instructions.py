@@ -54,16 +54,19 @@ def _code_ranges(map_text: str, obj: str) -> list:
 
 
 def _count(trace: Path, ranges: dict, disasm: dict | None = None, core: str | None = None,
-           caller: list | None = None) -> tuple:
+           caller: list | None = None, entry: dict | None = None) -> tuple:
     """(instructions, cycles) of each law: executed inside its code ranges, and, with ``caller``
     (the code ranges of the bench that calls the laws), also every instruction outside both
     executed after the law's own and before the bench's next: the library functions the law
-    calls (the software double arithmetic, memcpy). Cycles from the cycle model
+    calls (the software double arithmetic, memcpy). With ``entry`` ({law: address of its step
+    function}), a law's call counts from that address only, so its ``init`` (a scheduled law's
+    first table load, once) is no step's. Cycles from the cycle model
     (:mod:`harness.pil.cycle_model`) on ``core`` with the disassembly ``disasm`` (else None)."""
     counts = {k: 0 for k in ranges}
     cycles = {k: 0 for k in ranges} if disasm is not None else None
     bounds = {k: sorted(v) for k, v in ranges.items()}
     bench = sorted(caller or ())
+    starts = {a: k for k, a in (entry or {}).items()}
     prev = None
     inside = None                              # the law whose call is under way (None: in the bench)
     with open(trace, "rb") as fh:
@@ -75,7 +78,8 @@ def _count(trace: Path, ranges: dict, disasm: dict | None = None, core: str | No
             insn = disasm.get(pc) if disasm is not None else None
             law = next((k for k, rs in bounds.items() if any(a <= pc < b for a, b in rs)), None)
             if law is not None:
-                inside = law
+                if entry is None or pc in starts:
+                    inside = law
             elif caller is None or any(a <= pc < b for a, b in bench):
                 inside = None
             if inside is not None:
@@ -88,23 +92,42 @@ def _count(trace: Path, ranges: dict, disasm: dict | None = None, core: str | No
     return counts, cycles
 
 
+def _step_entries(elf: Path, prefix: str) -> dict:
+    """{law: address of its step function} in ``elf`` (``<prefix>_step``, ``<prefix>_shunt_step``;
+    the Thumb bit cleared), from ``nm``."""
+    p = subprocess.run([pil.ARM_CC.replace("gcc", "nm"), str(elf)], capture_output=True, text=True, check=False)
+    if p.returncode != 0:
+        raise pil.PILError(f"nm {elf.name}: {(p.stderr or p.stdout)[-300:]}")
+    syms = {}
+    for line in p.stdout.splitlines():
+        f = line.split()
+        if len(f) == 3 and f[1] in ("T", "t"):
+            syms[f[2]] = int(f[0], 16) & ~1
+    names = {"controller": f"{prefix}_step", "shunt": f"{prefix}_shunt_step"}
+    return {law: syms[n] for law, n in names.items() if n in syms}
+
+
 CORE_OF_MACHINE = {"mps2-an386": "cortex-m4f", "mps2-an385": "cortex-m3"}
 """The cycle-model core of each emulated board."""
 
 
+TRACE_STEPS = 64
+"""Steps of each law a ``float`` or ``fixed`` bench traces: the step is straight-line but for its
+saturation and fault branches, so a few dozen steps give the mean of all (paper-single float on
+the Cortex-M4F: 15,290 cycles a step over the first 64, 15,294 over all 381; 6 s against 31 s)."""
 SOFT_FLOAT_STEPS = 8
 """Steps of each law a ``double`` bench traces: its soft-float calls make a step some 30 times
-longer than a float one (paper-single on the Cortex-M4F: 249,455 instructions a step, a 7 GB
-trace and 15 minutes for all 381 test-vector steps). The soft-float time depends on the
-operands, and the first steps of the test vectors cost the most: their mean is an estimate from
-above (paper-single: 519,055 cycles over the first 8, 452,290 over 24, 420,336 over all 381)."""
+longer than a float one (paper-single on the Cortex-M4F: about 250,000 instructions a step, a
+7 GB trace and 15 minutes for all 381 test-vector steps). The soft-float time depends on the
+operands, little on these: 418,026 cycles a step over the first 8, 420,336 over all 381 (that
+figure still held the init's table load, about 2,000 cycles a step)."""
 
 
 def measure_target(firmware_dir, machine: str = "mps2-an386", clock_hz: float = CLOCK_HZ,
                    timeout: float = 600.0, max_steps: int | None = None) -> dict:
     """Instructions per ``P_step`` and ``P_shunt_step`` on the target; see the module docstring.
     ``max_steps``: at most that many steps of each law (0: every valid test-vector sample; default
-    :data:`SOFT_FLOAT_STEPS` for ``double``, 0 otherwise).
+    :data:`SOFT_FLOAT_STEPS` for ``double``, :data:`TRACE_STEPS` otherwise).
 
     Returns {"machine", "cpu", "core", "flags", "numeric_type", "method", "controller": {"instructions_per_step",
     "us_at_clock", "calls", "cycles_per_step", "us_at_clock_cycles"}, "shunt": {...} (None for a law the
@@ -116,7 +139,8 @@ def measure_target(firmware_dir, machine: str = "mps2-an386", clock_hz: float = 
     flags = ["-std=c99", *pil.MACHINES[machine]["flags"], *pil.OPT_FLAGS, f"-I{fw}"]
     with tempfile.TemporaryDirectory(prefix="fq-target-") as tmp:
         b = Path(tmp)
-        cap = (SOFT_FLOAT_STEPS if man["numeric_type"] == "double" else 0) if max_steps is None else int(max_steps)
+        cap = (SOFT_FLOAT_STEPS if man["numeric_type"] == "double" else TRACE_STEPS) if max_steps is None \
+            else int(max_steps)
         (b / "bench_main.c").write_text(bench_source(man, 1, cap))
         objs = []
         from ..build import law_files
@@ -139,7 +163,8 @@ def measure_target(firmware_dir, machine: str = "mps2-an386", clock_hz: float = 
         core = CORE_OF_MACHINE[machine]
         counts, cycles = _count(trace, {"controller": _code_ranges(map_text, "controller.o"),
                                         "shunt": _code_ranges(map_text, "shunt.o")},
-                                cycle_model.disassemble(elf), core, _code_ranges(map_text, "bench_main.o"))
+                                cycle_model.disassemble(elf), core, _code_ranges(map_text, "bench_main.o"),
+                                _step_entries(elf, man["prefix"]))
     res = {"machine": machine, "cpu": pil.MACHINES[machine]["cpu"], "flags": flags[1:-1],
            "numeric_type": man["numeric_type"], "clock_hz": clock_hz,
            "method": "qemu -singlestep -d exec trace, addresses of controller.o / shunt.o and of the library code "

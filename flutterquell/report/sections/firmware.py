@@ -54,8 +54,8 @@ _EVAL_NOTE = (
 _TARGET_NOTE = (
     "Instructions per controller and per shunt step on the Cortex-M4F target (firmware_eval.json "
     "target_instructions: QEMU's one-instruction-per-block execution trace of the law's code) and "
-    "the implied time at 168 MHz, the library calls included (double: its soft-float arithmetic, "
-    "traced over its first 8 steps); – where not measured.")
+    "the implied time at 168 MHz, the library calls included (double: its soft-float arithmetic), "
+    "over the first 64 steps (double: 8) from the step's entry; – where not measured.")
 
 
 def _maxf(x):

@@ -195,7 +195,8 @@ static inline float fq_dot_f(const float *a, const float *x, uint32_t n)
  * *yb = fq_dot_d(b, x, n), the same operations in the same order, so the same bits. The two rows
  * share the loads of x and the loop, which cost about as much as the products on a Cortex-M:
  * the prediction [A B] [xh; u] in row pairs takes paper-single's float controller step on the
- * Cortex-M4F from 19,809 to 15,751 cycles (harness/pil/cycle_model.py, QEMU trace).
+ * Cortex-M4F from 19,809 to 15,751 cycles (harness/pil/cycle_model.py, QEMU trace; with the
+ * correction summed in a register, 15,290).
  */
 static inline void fq_dot2_d(const double *a, const double *b, const double *x, uint32_t n, double *ya, double *yb)
 {
