@@ -17,7 +17,10 @@ reference law, ~15 s per case); the SIL suite runs these folders by default.
 The committed firmware is a pure function of the committed ``design.json`` (and, for fixed
 point, of the committed ``signal_ranges.json``): ``--codegen-only`` rewrites ``firmware/``,
 ``firmware-float/`` and ``firmware-fixed/`` from them without designing anything, and the
-test ``tests/test_reproducible.py`` checks those bytes on any machine. A fresh design from the
+test ``tests/test_reproducible.py`` checks those bytes on any machine. ``firmware/`` holds the
+double build, the reference the tests are written against; the built-ins target the Cortex-M4F,
+so ``flutterquell codegen DIR`` without ``--type`` makes their float build, ``firmware-float/``
+(``codegen DIR --type double`` makes ``firmware/``). A fresh design from the
 case file is compared with the committed ``design.json`` under physics tolerances instead
 (gains, poles and frequencies move in the last digits with the BLAS kernel).
 """
