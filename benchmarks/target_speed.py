@@ -1,6 +1,7 @@
 """The timing targets of issue 27: utilisation of the controller period on the target cores, from
 the cycle model (harness/pil/cycle_model.py: ARM's documented cycle counts, worst-case branches)
-beside the one-cycle-per-instruction figure, for paper-single (fixed and float on the Cortex-M4F
+beside the one-cycle-per-instruction figure, and (a scheduled law) the step whose update blends
+new tables (new scheduling inputs before every step), for paper-single (fixed and float on the Cortex-M4F
 at 168 MHz, fixed on the Cortex-M3 at 72 MHz) and paper-dual.
 
 Counted from QEMU's one-instruction-per-block execution trace (:mod:`harness.pil.target_instructions`)
@@ -79,7 +80,12 @@ def measure(cases, design_dir=None) -> list:
             r = measure_target(fw, machine=board, clock_hz=CLOCK[board])
             period = json.loads((Path(fw) / "manifest.json").read_text())["sample_period_s"]
             c = r["controller"]
-            rows.append({"case": case, "order": _order(base), "type": t, "board": board, "core": r["core"],
+            man = json.loads((Path(fw) / "manifest.json").read_text())
+            load = (measure_target(fw, machine=board, clock_hz=CLOCK[board], load_every_step=True)["controller"]
+                    ["cycles_per_step"] if man.get("schedule") else None)
+            rows.append({"cycles_with_load": load,
+                         "utilisation_with_load": None if load is None else load / (CLOCK[board] * period),
+                         "case": case, "order": _order(base), "type": t, "board": board, "core": r["core"],
                          "clock_hz": CLOCK[board],
                          "target": goal, "instructions": c["instructions_per_step"],
                          "cycles": c["cycles_per_step"],
@@ -104,13 +110,15 @@ def main(argv=None) -> int:
         print(json.dumps(rows, indent=1))
         return 0
     print(f"{'target':46} {'order':>9} {'instr':>7} {'1 CPI':>7} {'cycles':>7} {'cycle model':>12} "
-          f"{'vs full':>8}  met")
+          f"{'vs full':>8}  met  {'with a table load':>18}")
     for r in rows:
         what = f"{r['case']} {r['type']} on {r['core']} @ {r['clock_hz'] / 1e6:g} MHz <= {100 * r['target']:.0f} %"
         ratio = "" if r["cycles_vs_full_order"] is None else f"{r['cycles_vs_full_order']:.3f}"
         print(f"{what:46} {r['order']:>9} {r['instructions']:7.0f} {100 * r['utilisation_1cpi']:6.1f}% "
               f"{r['cycles']:7.0f} {100 * r['utilisation']:11.1f}% {ratio:>8}  "
-              f"{'yes' if r['utilisation'] <= r['target'] else 'no'}")
+              f"{'yes' if r['utilisation'] <= r['target'] else 'no':>3}  "
+              + ("-" if r["cycles_with_load"] is None else
+                 f"{r['cycles_with_load']:7.0f} {100 * r['utilisation_with_load']:8.1f}%"))
     for line in NOT_HERE:
         print(f"not measured here: {line}")
     return 0

@@ -207,10 +207,16 @@ def test_target_instructions_per_step_fit_the_sample_periods(tmp_path):
     mac = __import__("json").loads((fw / "manifest.json").read_text())["multiply_adds"]
     c, s = r["controller"], r["shunt"]
     print(r)
-    assert c["calls"] > 300 and s["calls"] > 300 and not r["lower_bound"]
+    from flutterquell.harness.pil.target_instructions import TRACE_STEPS
+    assert c["calls"] == TRACE_STEPS and s["calls"] == TRACE_STEPS and not r["lower_bound"]
     assert mac["controller_step"] <= c["instructions_per_step"] <= 20 * mac["controller_step"]
     assert mac["shunt_step"] <= s["instructions_per_step"] <= 100 * mac["shunt_step"]
     assert c["us_at_clock"] < 100.0 and s["us_at_clock"] < 50.0
+    # a scheduled law given new inputs before every step blends its tables in every update: at
+    # least one instruction per multiply-add of the load (4 per working-table entry) more
+    if "controller_schedule_load" in mac:
+        w = measure_target(fw, load_every_step=True)["controller"]
+        assert w["instructions_per_step"] - c["instructions_per_step"] >= mac["controller_schedule_load"]
 
 
 @needs_pil

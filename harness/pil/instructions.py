@@ -66,6 +66,7 @@ int main(void)
                     ci.y[j] = tv_y[k][j];
                 }
                 %(valid_c)s
+                %(sched_c)s
                 %(P)s_step(&cs, &ci, &co);
                 fq_bench_sink = co.u[0];
                 n_ctl++;
@@ -114,16 +115,26 @@ def sample_type(manifest: dict) -> str:
     return f"{P}_q" if manifest.get("numeric_type") == "fixed" else f"{P}_real"
 
 
-def bench_source(manifest: dict, reps: int = 1, max_steps: int = 0) -> str:
+def bench_source(manifest: dict, reps: int = 1, max_steps: int = 0, load_every_step: bool = False) -> str:
     """C source of the instruction-count benchmark of a firmware (``reps`` passes over the test
-    vectors per module; ``max_steps`` > 0: at most that many steps of each law in all)."""
+    vectors per module; ``max_steps`` > 0: at most that many steps of each law in all).
+    ``load_every_step`` (a scheduled law): new scheduling inputs before every controller step,
+    the test vectors' first two schedule cases in turn (both valid, in different cells), so
+    that every step's update blends the tables: the worst case of an application that gives
+    the operating point every sample."""
     P = manifest["prefix"]
     fixed = manifest.get("numeric_type") == "fixed"
     from ..build import laws
     ctl, sh = laws(manifest)
+    sched = ""
+    if load_every_step:
+        if not manifest.get("schedule"):
+            raise InstructionCountError("load_every_step: the firmware has no gain schedule")
+        c, t = "tv_sched[k % 2u]", "temperature" if fixed else "temperature_K"
+        sched = f"{P}_set_schedule(&cs, {c}.lambda, {c}.lambda_valid, {c}.{t}, {c}.temperature_valid);"
     return BENCH_MAIN % {"P": P, "PU": P.upper(), "T": sample_type(manifest), "reps": int(reps), "cap": int(max_steps),
                          "ctl": int(ctl), "sh": int(sh),
-                         "valid_c": "ci.valid = tv_valid[k];" if fixed else "",
+                         "valid_c": "ci.valid = tv_valid[k];" if fixed else "", "sched_c": sched,
                          "valid_s": "si.valid = tv_shunt_valid[k];" if fixed else ""}
 
 

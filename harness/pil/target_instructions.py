@@ -124,10 +124,12 @@ figure still held the init's table load, about 2,000 cycles a step)."""
 
 
 def measure_target(firmware_dir, machine: str = "mps2-an386", clock_hz: float = CLOCK_HZ,
-                   timeout: float = 600.0, max_steps: int | None = None) -> dict:
+                   timeout: float = 600.0, max_steps: int | None = None, load_every_step: bool = False) -> dict:
     """Instructions per ``P_step`` and ``P_shunt_step`` on the target; see the module docstring.
     ``max_steps``: at most that many steps of each law (0: every valid test-vector sample; default
-    :data:`SOFT_FLOAT_STEPS` for ``double``, :data:`TRACE_STEPS` otherwise).
+    :data:`SOFT_FLOAT_STEPS` for ``double``, :data:`TRACE_STEPS` otherwise). ``load_every_step``: a
+    scheduled law given new scheduling inputs before every step, so every step loads its tables
+    (:func:`harness.pil.instructions.bench_source`).
 
     Returns {"machine", "cpu", "core", "flags", "numeric_type", "method", "controller": {"instructions_per_step",
     "us_at_clock", "calls", "cycles_per_step", "us_at_clock_cycles"}, "shunt": {...} (None for a law the
@@ -141,7 +143,7 @@ def measure_target(firmware_dir, machine: str = "mps2-an386", clock_hz: float = 
         b = Path(tmp)
         cap = (SOFT_FLOAT_STEPS if man["numeric_type"] == "double" else TRACE_STEPS) if max_steps is None \
             else int(max_steps)
-        (b / "bench_main.c").write_text(bench_source(man, 1, cap))
+        (b / "bench_main.c").write_text(bench_source(man, 1, cap, load_every_step))
         objs = []
         from ..build import law_files
         for src in (*(fw / f for f in law_files(man)[0]), b / "bench_main.c", pil.STARTUP):
@@ -169,7 +171,7 @@ def measure_target(firmware_dir, machine: str = "mps2-an386", clock_hz: float = 
            "numeric_type": man["numeric_type"], "clock_hz": clock_hz,
            "method": "qemu -singlestep -d exec trace, addresses of controller.o / shunt.o and of the library code "
                      "they call; cycles: harness.pil.cycle_model (TRM cycle counts, worst-case branches)", "core": core,
-           "lower_bound": False, "max_steps": cap}
+           "lower_bound": False, "max_steps": cap, "load_every_step": bool(load_every_step)}
     for k, n in (("controller", n_ctl), ("shunt", n_sh)):
         if not n:
             res[k] = None                      # the firmware has no such law (a one-law design)
