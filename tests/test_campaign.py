@@ -321,3 +321,17 @@ def test_shared_pre_phase_leaves_every_row_unchanged(tiny_dir, monkeypatch):  # 
         rows[flag] = [runner.comparable(r) for r in campaign_sample.run_samples(p, spec, 3, [0, 1, 2])]
     assert all(r["error"] is None and set(r["metrics"]) == {"passive", "passive-rl"} for r in rows["1"])
     assert rows["0"] == rows["1"]
+
+
+def test_the_campaign_runs_the_scenarios_of_the_laws_the_design_has():
+    """An active-only design ([shunt] enabled = false) runs no passive scenario, a passive-only one
+    no active scenario (they segfaulted in the shunt loop, or failed to draw a dropout sensor);
+    a spec that leaves nothing to run is one error naming run.scenarios."""
+    from flutterquell.harness.campaign.runner import CampaignError, design_scenarios
+    spec = {"run": {"scenarios": ["active", "passive", "passive-rl"], "time_scale": 1.0}}
+    assert design_scenarios({"active": {"K": 1}, "shunts": []}, spec)["run"]["scenarios"] == ["active"]
+    assert design_scenarios({"active": None, "shunts": [{}]}, spec)["run"]["scenarios"] == ["passive", "passive-rl"]
+    full = {"active": {"K": 1}, "shunts": [{"R": 1}]}
+    assert design_scenarios(full, spec)["run"]["scenarios"] == spec["run"]["scenarios"]
+    with pytest.raises(CampaignError, match="run.scenarios: passive, passive-rl need a law"):
+        design_scenarios({"active": {"K": 1}, "shunts": []}, {"run": {"scenarios": ["passive", "passive-rl"]}})

@@ -100,6 +100,7 @@ def run(folder, n: int, seed: int = 0, spec_path=None, scheduler=None, n_workers
     if not (folder / "design.json").is_file():
         raise CampaignError(f"{folder}: no design.json (run flutterquell design CASE --out {folder})")
     consistency.check_run_folder(folder)                   # firmware / results of another design: exit 2
+    spec = design_scenarios(json.loads((folder / "design.json").read_text(encoding="utf-8")), spec)
     p = cluster.payload(folder)
     out = folder / DIRNAME
     _check_meta(out, {"seed": int(seed), "spec": spec, "design_sha256": p["sha256"], "engine": loop_engine})
@@ -111,6 +112,23 @@ def run(folder, n: int, seed: int = 0, spec_path=None, scheduler=None, n_workers
     summary = summarise([rows[i] for i in range(int(n))], spec)
     design_file.write_folder(out, {SUMMARY: design_file.dumps(summary)})
     return summary
+
+
+LAW_OF_SCENARIO = {"active": "active", "passive": "shunts", "passive-rl": "shunts"}
+"""The design.json part a campaign scenario runs: the active law, or the shunts."""
+
+
+def design_scenarios(design: dict, spec: dict) -> dict:
+    """``spec`` with ``run.scenarios`` cut to the laws ``design`` has: an active-only design
+    (``[shunt] enabled = false``) runs no passive scenario, a passive-only one no active scenario.
+    Raises :class:`CampaignError` (naming ``run.scenarios``) when none is left."""
+    want = list(spec["run"]["scenarios"])
+    keep = [n for n in want if design.get(LAW_OF_SCENARIO[n])]
+    if not keep:
+        laws = [k for k in ("active", "shunts") if design.get(k)] or ["no law"]
+        raise CampaignError(f"run.scenarios: {', '.join(want)} need a law the design does not have "
+                            f"(it has: {', '.join(laws)})")
+    return {**spec, "run": {**spec["run"], "scenarios": keep}}
 
 
 GROUP = 8
@@ -127,7 +145,9 @@ def groups(todo: list, n_workers: int | None, size: int = GROUP) -> list[list]:
 
 
 def _compute(p, spec, seed, todo, rows, path, scheduler, n_workers, progress, loop_engine) -> None:
-    from distributed import as_completed
+    from concurrent.futures import CancelledError
+
+    from distributed import KilledWorker, as_completed
     with cluster.client(scheduler, n_workers) as c:
         pf = c.scatter(p, broadcast=True)
         tag = f"fq-samples-{p['sha256'][:12]}-{seed}"
@@ -140,7 +160,12 @@ def _compute(p, spec, seed, todo, rows, path, scheduler, n_workers, progress, lo
                        file=sys.stderr)
         with open(path, "a", encoding="utf-8") as f:
             for fut in as_completed(futs):
-                got = fut.result()
+                try:
+                    got = fut.result()
+                except (CancelledError, KilledWorker) as e:    # a worker process died (a crash in C)
+                    raise CampaignError(f"a Dask worker died running samples of task {fut.key} "
+                                        f"({type(e).__name__}); the {len(rows)} sample(s) written are "
+                                        f"kept in {path}: run the command again to resume") from None
                 fut.release()
                 for row in got:
                     if row["id"] in rows:              # a late duplicate (never written twice)
@@ -282,6 +307,7 @@ def replay(folder, sample_id: int, seed: int | None = None, spec_path=None) -> d
     if sample_id < 0:
         raise CampaignError(f"--replay: a sample id is >= 0, got {sample_id}")
     consistency.check_run_folder(folder)
+    spec = design_scenarios(json.loads((folder / "design.json").read_text(encoding="utf-8")), spec)
     p = cluster.payload(folder)
     with cluster.client(None, 1) as c:     # a worker like the campaign's: single-threaded BLAS, same round-off
         row, results = c.submit(campaign_sample.run_sample, p, spec, int(seed), int(sample_id), True,

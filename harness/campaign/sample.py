@@ -43,18 +43,20 @@ def draw(nominal, spec: dict, seed: int, sample_id: int) -> dict:
     st, el, se = spec["structure"], spec["electrical"], spec["sensors"]
     u = lambda tol, n=None: 1.0 + tol * rng.uniform(-1.0, 1.0, n)
     n_ply = len(nominal.design_case["laminate"]["angles_deg"])
-    n_p, n_s = len(nominal.shunts), len(nominal.sensors)
+    # every patch has a capacitance, a shunt only where the design has one (none when active-only);
+    # a design with shunts has one per patch, so both counts and the stream of draws are the same
+    n_c, n_p, n_s = nominal.setup.rom.n_patches, len(nominal.shunts), len(nominal.sensors)
     lam_box, T_box = operating_box(nominal, spec)
     sc = suppression.scenario(nominal.setup, nominal.Ts)
     window = (sc.t_end - sc.t_on) * spec["run"]["time_scale"]
     p = {"E_scale": float(u(st["E"])), "rho_scale": float(u(st["rho"])),
          "ply_angle_offset_deg": (st["ply_angle_deg"] * rng.uniform(-1, 1, n_ply)).tolist(),
-         "capacitance_scale": u(el["capacitance"], n_p).tolist(),
+         "capacitance_scale": u(el["capacitance"], n_c).tolist(),
          "R_scale": u(el["R"], n_p).tolist(), "L_scale": u(el["L"], n_p).tolist(),
          "noise_scale": float(rng.uniform(*se["noise_scale"])),
          "extra_delay_samples": int(rng.uniform() < se["delay_probability"])}
-    drop = rng.uniform() < se["dropout_probability"]
-    sensor, start, dur = int(rng.integers(n_s)), float(rng.uniform(0.0, window)), \
+    drop = rng.uniform() < se["dropout_probability"] and n_s > 0      # a passive-only design has no sensor
+    sensor, start, dur = int(rng.integers(max(n_s, 1))), float(rng.uniform(0.0, window)), \
         float(rng.uniform(0.0, se["dropout_max_fraction"] * window))
     p.update({"dropout_sensor": sensor if drop else None, "dropout_start_s": start if drop else None,
               "dropout_duration_s": dur if drop else None,
