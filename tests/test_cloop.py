@@ -216,3 +216,17 @@ def test_drop_in_interface_of_harness_loop():
     a = loop.run_shunt(dp.setup, None, dp.Ts_shunt, 0.05, 0.1, ideal=dp.shunts)
     b = cloop.run_shunt(dp.setup, None, dp.Ts_shunt, 0.05, 0.1, ideal=dp.shunts)
     np.testing.assert_allclose(b.w_over_h, a.w_over_h, rtol=0, atol=REL * np.max(np.abs(a.w_over_h)))
+
+
+def test_a_shunt_scenario_without_shunts_is_refused_not_run():
+    """A shunt or ideal R-L batch on an active-only design (no shunts, a firmware without a shunt
+    law) is one ValueError before the C loop is entered (it read past the empty shunt arrays)."""
+    from types import SimpleNamespace as NS
+
+    from flutterquell.harness.plant.cloop import ScenarioConfig, _batch_kind
+    dp = NS(setup=NS(rom=NS(n_patches=2)), shunts=[])
+    fw = NS(manifest={"parts": {"controller": True, "shunt": False}})
+    with pytest.raises(ValueError, match="needs shunts"):
+        _batch_kind([dp], [ScenarioConfig("ideal", 5e-5, 0.1, 0.2)], None, None)
+    with pytest.raises(ValueError, match="shunt law"):
+        _batch_kind([dp], [ScenarioConfig("shunt", 5e-5, 0.1, 0.2)], fw, None)

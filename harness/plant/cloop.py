@@ -658,6 +658,12 @@ def _batch_kind(dps, scs, fw, laws) -> str:
             raise ValueError("run_scenarios: the lanes of a batch share kind, Ts, substeps and x_limit")
     if fw is None and laws is None and kind != "ideal":
         raise ValueError(f"a {kind!r} scenario needs a built firmware or Python laws")
+    if kind != "active" and any(dp.setup.rom.n_patches == 0 or not (sc.shunts or dp.shunts or kind == "shunt")
+                                for dp, sc in zip(dps, scs)):
+        raise ValueError(f"a {kind!r} scenario needs shunts: the design has none (an active-only design)")
+    if kind == "shunt" and fw is not None and not fwbuild.laws(fw.manifest)[1]:
+        raise ValueError("a 'shunt' scenario needs the firmware's shunt law: this firmware has none "
+                         "(an active-only design)")
     return kind
 
 
