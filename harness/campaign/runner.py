@@ -100,8 +100,8 @@ def run(folder, n: int, seed: int = 0, spec_path=None, scheduler=None, n_workers
     if not (folder / "design.json").is_file():
         raise CampaignError(f"{folder}: no design.json (run flutterquell design CASE --out {folder})")
     consistency.check_run_folder(folder)                   # firmware / results of another design: exit 2
-    spec = design_scenarios(json.loads((folder / "design.json").read_text(encoding="utf-8")), spec)
     p = cluster.payload(folder)
+    spec = design_scenarios(json.loads(p["design"]), spec)
     out = folder / DIRNAME
     _check_meta(out, {"seed": int(seed), "spec": spec, "design_sha256": p["sha256"], "engine": loop_engine})
     path = out / SAMPLES
@@ -307,8 +307,8 @@ def replay(folder, sample_id: int, seed: int | None = None, spec_path=None) -> d
     if sample_id < 0:
         raise CampaignError(f"--replay: a sample id is >= 0, got {sample_id}")
     consistency.check_run_folder(folder)
-    spec = design_scenarios(json.loads((folder / "design.json").read_text(encoding="utf-8")), spec)
     p = cluster.payload(folder)
+    spec = design_scenarios(json.loads(p["design"]), spec)
     with cluster.client(None, 1) as c:     # a worker like the campaign's: single-threaded BLAS, same round-off
         row, results = c.submit(campaign_sample.run_sample, p, spec, int(seed), int(sample_id), True,
                                 pure=False).result()

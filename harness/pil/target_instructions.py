@@ -95,7 +95,7 @@ def _count(trace: Path, ranges: dict, disasm: dict | None = None, core: str | No
 def _step_entries(elf: Path, prefix: str) -> dict:
     """{law: address of its step function} in ``elf`` (``<prefix>_step``, ``<prefix>_shunt_step``;
     the Thumb bit cleared), from ``nm``."""
-    p = subprocess.run([pil.ARM_CC.replace("gcc", "nm"), str(elf)], capture_output=True, text=True, check=False)
+    p = subprocess.run([pil.ARM_NM, str(elf)], capture_output=True, text=True, check=False)
     if p.returncode != 0:
         raise pil.PILError(f"nm {elf.name}: {(p.stderr or p.stdout)[-300:]}")
     syms = {}
